@@ -1,0 +1,47 @@
+"""ve_circuits: acausal circuit-analogy simulator for lumped viscoelastic mechanical systems.
+
+Write masses, springs, dashpots and sources in a netlist; get the state space,
+exact transfer functions, time responses, electrical analogues and SPICE decks.
+
+>>> import ve_circuits as vc
+>>> net = vc.parse_netlist(".param m=1 k=4\\nM1 a m\\nK1 a 0 k\\nF1 a 0 1")
+>>> vc.transfer_function(net, "F1", "x(a)").expr
+1/(k + m*s**2)
+"""
+
+from .elements import Domain, Role
+from .errors import AnalysisError, HandModelError, NetlistError, TopologyError, VeCircuitsError
+from .handmodel import Comparison, HandModel, compare, read_hand_model
+from .laplace import TransferFunction, transfer_function
+from .netlist import FRAME, Element, Netlist, parse_netlist, read_netlist
+from .statespace import NumericStateSpace, StateSpace, numeric_state_space, s, state_space
+from .topology import check_network
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "FRAME",
+    "AnalysisError",
+    "Comparison",
+    "Domain",
+    "Element",
+    "HandModel",
+    "HandModelError",
+    "Netlist",
+    "NetlistError",
+    "NumericStateSpace",
+    "Role",
+    "StateSpace",
+    "TopologyError",
+    "TransferFunction",
+    "VeCircuitsError",
+    "check_network",
+    "compare",
+    "numeric_state_space",
+    "parse_netlist",
+    "read_hand_model",
+    "read_netlist",
+    "s",
+    "state_space",
+    "transfer_function",
+]

@@ -1,0 +1,916 @@
+"""Numeric time-response kernel for continuous-time LTI systems.
+
+The system is ``x' = A x + B u``, ``y = C x + D u + D1 u'`` with real
+arrays ``A (n, n)``, ``B (n, m)``, ``C (p, n)``, ``D (p, m)`` and
+``D1 (p, m)`` (``n`` may be 0).  Inputs are samples on a strictly
+increasing time grid ``t`` and are treated as piecewise linear between
+samples (first-order hold, FOH), so piecewise-linear and sampled inputs
+are integrated exactly; the only approximation is floating point.
+
+Conventions
+-----------
+* Arrays are time-major: ``u`` has shape ``(len(t), m)``, the response
+  ``x`` has shape ``(len(t), n)`` and ``y`` has shape ``(len(t), p)``
+  (as in :func:`scipy.signal.lsim`).  A 1-D ``u`` is accepted when
+  ``m == 1``.
+* ``u'`` of a piecewise-linear input is piecewise constant.  The value
+  used at a grid time ``t[k]`` is the *right-sided* slope, i.e. the slope
+  of the interval ``[t[k], t[k+1]]``; at the last sample (no interval to
+  its right) the slope of the last interval is used.
+  :func:`periodic_steady_state` instead uses the first interval's slope at
+  the last sample, which is the right-sided slope of the periodic input.
+* A jump of the input cannot be represented on a strictly increasing grid;
+  a step applied at ``t[0]`` from rest is represented by ``x0 = 0`` and
+  ``u[0] = value`` (the grid starts at ``t = 0+``).  States are continuous
+  across such a jump; the Dirac impulse ``D1 * jump * delta(t)`` in ``y``
+  is not represented.
+
+Algorithms
+----------
+The grid steps are grouped into classes of equal length (equal up to the
+rounding noise of the time values), and every class is discretised
+exactly.  Two engines run the recurrence
+``x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1]``:
+
+``"modal"``
+    ``A = V diag(lam) V^-1``.  Each mode obeys a scalar recurrence, run at
+    C speed with :func:`scipy.signal.lfilter` on uniform grids or a
+    bidiagonal LAPACK solve (``?tbtrs``) on non-uniform grids, and the
+    step coefficients come from closed forms (``phi`` functions), so
+    non-uniform grids cost no more than uniform ones.  It is used only when
+    the eigenvector matrix is well conditioned (``cond_1(V) <= 1e5``), which
+    bounds the error amplification of the change of basis.  Conjugate
+    pairs are run once and the state is rebuilt with one real matrix
+    product.
+``"dense"``
+    Van Loan discretisation (one matrix exponential per step class) and a
+    blocked recurrence: the run is cut into chunks of ``L`` steps, the
+    zero-state chunk responses are computed for all chunks at once with
+    matrix-matrix products, the chunk start states are chained with
+    ``Ad^L``, and a second batched pass fills in the states.  This turns
+    ``N`` memory-bound matrix-vector products into BLAS-3 work.  It is
+    exact for defective ``A`` (e.g. a free mass: a Jordan block at 0).
+
+``method="auto"`` uses ``"modal"`` for small systems (``n <= 256``) or grids
+with many step classes, falls back to ``"dense"`` when ``V`` is ill
+conditioned, and uses ``"dense"`` otherwise (for large ``n`` a dense
+eigendecomposition costs more than a few matrix exponentials).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal, NamedTuple
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import ArrayLike, NDArray
+from scipy.signal import lfilter
+
+__all__ = [
+    "FohMatrices",
+    "LtiResponse",
+    "bilinear_weight",
+    "discretize_foh",
+    "input_slopes",
+    "periodic_steady_state",
+    "quadratic_integral",
+    "simulate_lti",
+]
+
+FloatArray = NDArray[np.float64]
+Method = Literal["auto", "modal", "dense"]
+
+# Eigenvector matrices worse conditioned than this use the dense engine:
+# the modal change of basis amplifies rounding errors by about cond(V).
+_MODAL_COND_LIMIT = 1e5
+# Above this state dimension a dense eigendecomposition (~25 n^3 flops, not
+# BLAS-3 friendly) costs more than the dense engine on few step classes.
+_MODAL_MAX_STATES = 256
+# Target number of elements per block of modes (limits temporary memory).
+_BLOCK_ELEMENTS = 4_000_000
+
+
+class FohMatrices(NamedTuple):
+    """Exact first-order-hold discretisation of ``x' = A x + B u``.
+
+    ``x[k+1] = Ad @ x[k] + B0 @ u[k] + B1 @ u[k+1]`` for an input that is
+    linear between ``u[k]`` and ``u[k+1]`` over one step.  A named tuple so
+    that ``Ad, B0, B1 = discretize_foh(...)`` unpacks.
+    """
+
+    Ad: FloatArray
+    B0: FloatArray
+    B1: FloatArray
+
+
+@dataclass(frozen=True)
+class LtiResponse:
+    """Sampled response of an LTI system.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Time grid.
+    x : ndarray, shape (N, n)
+        State at the grid times.
+    y : ndarray, shape (N, p)
+        Output at the grid times (``u'`` taken as documented in the module).
+    """
+
+    t: FloatArray
+    x: FloatArray
+    y: FloatArray
+
+
+# ---------------------------------------------------------------------------
+# validation helpers
+# ---------------------------------------------------------------------------
+
+
+def _matrix(name: str, value: ArrayLike, shape: tuple[int | None, int | None]) -> FloatArray:
+    """Return ``value`` as a finite 2-D float array with the given shape."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be a real numeric array, got {type(value).__name__}") from exc
+    if arr.ndim != 2:
+        raise ValueError(f"{name} must be 2-D with shape {_fmt_shape(shape)}, got shape {arr.shape}")
+    for axis, want in enumerate(shape):
+        if want is not None and arr.shape[axis] != want:
+            raise ValueError(f"{name} must have shape {_fmt_shape(shape)}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} contains NaN or inf")
+    return arr
+
+
+def _fmt_shape(shape: tuple[int | None, int | None]) -> str:
+    return "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
+
+
+def _system(
+    A: ArrayLike, B: ArrayLike, C: ArrayLike | None = None, D: ArrayLike | None = None,
+    D1: ArrayLike | None = None,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Validate the system matrices; missing C/D/D1 become empty/zero."""
+    A_ = _matrix("A", A, (None, None))
+    n = A_.shape[0]
+    if A_.shape[1] != n:
+        raise ValueError(f"A must be square, got shape {A_.shape}")
+    B_ = _matrix("B", B, (n, None))
+    m = B_.shape[1]
+    C_ = np.zeros((0, n)) if C is None else _matrix("C", C, (None, n))
+    p = C_.shape[0]
+    D_ = np.zeros((p, m)) if D is None else _matrix("D", D, (p, m))
+    D1_ = np.zeros((p, m)) if D1 is None else _matrix("D1", D1, (p, m))
+    return A_, B_, C_, D_, D1_
+
+
+def _time_grid(t: ArrayLike, *, min_len: int = 1) -> FloatArray:
+    """Validate a strictly increasing, finite 1-D time grid."""
+    t_ = np.asarray(t, dtype=float)
+    if t_.ndim != 1:
+        raise ValueError(f"t must be 1-D, got shape {t_.shape}")
+    if t_.size < min_len:
+        raise ValueError(f"t must have at least {min_len} samples, got {t_.size}")
+    if not np.all(np.isfinite(t_)):
+        raise ValueError(f"t contains NaN or inf at index {int(np.flatnonzero(~np.isfinite(t_))[0])}")
+    dt = np.diff(t_)
+    if np.any(dt <= 0):
+        k = int(np.flatnonzero(dt <= 0)[0])
+        raise ValueError(
+            f"t must be strictly increasing; t[{k}] = {t_[k]!r} >= t[{k + 1}] = {t_[k + 1]!r}"
+        )
+    return t_
+
+
+def _input(u: ArrayLike, n_samples: int, m: int) -> FloatArray:
+    """Validate input samples; return shape (n_samples, m)."""
+    u_ = np.asarray(u, dtype=float)
+    if u_.ndim == 1 and m == 1:
+        u_ = u_[:, None]
+    if u_.ndim == 0 and m == 0:
+        u_ = np.zeros((n_samples, 0))
+    if u_.shape != (n_samples, m):
+        raise ValueError(f"u must have shape (len(t), m) = ({n_samples}, {m}), got {u_.shape}")
+    bad = ~np.isfinite(u_)
+    if np.any(bad):
+        k, j = np.argwhere(bad)[0]
+        raise ValueError(f"u contains NaN or inf at sample {k}, input {j} (value {u_[k, j]!r})")
+    return u_
+
+
+def _initial_state(x0: ArrayLike | None, n: int) -> FloatArray:
+    if x0 is None:
+        return np.zeros(n)
+    x0_ = np.asarray(x0, dtype=float)
+    if x0_.shape != (n,):
+        raise ValueError(f"x0 must have shape ({n},), got {x0_.shape}")
+    if not np.all(np.isfinite(x0_)):
+        raise ValueError("x0 contains NaN or inf")
+    return x0_
+
+
+# ---------------------------------------------------------------------------
+# discretisation
+# ---------------------------------------------------------------------------
+
+
+def discretize_foh(A: ArrayLike, B: ArrayLike, dt: float) -> FohMatrices:
+    """Exact first-order-hold discretisation (Van Loan block exponential).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    B : array_like, shape (n, m)
+    dt : float
+        Step length, > 0.
+
+    Returns
+    -------
+    FohMatrices
+        ``(Ad, B0, B1)`` with ``x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1]``.
+
+    Notes
+    -----
+    ``expm(dt * [[A, B, 0], [0, 0, I/dt], [0, 0, 0]])`` (written in
+    normalised time) gives ``[[Ad, G1, G2], ...]`` with
+    ``G1 = int_0^dt e^{A s} ds B`` and ``G2`` the ramp integral; then
+    ``B0 = G1 - G2`` and ``B1 = G2``.  scipy's scaling-and-squaring
+    ``expm`` keeps stiff modes (``|lambda| dt >> 1``) accurate.
+
+    Examples
+    --------
+    >>> Ad, B0, B1 = discretize_foh([[-1.0]], [[1.0]], 0.5)
+    >>> bool(np.isclose(Ad[0, 0], np.exp(-0.5)))
+    True
+    >>> bool(np.isclose(B0[0, 0] + B1[0, 0], 1 - np.exp(-0.5)))
+    True
+    """
+    A_, B_, *_ = _system(A, B)
+    h = float(dt)
+    if not (np.isfinite(h) and h > 0):
+        raise ValueError(f"dt must be a finite positive number, got {dt!r}")
+    return _foh(A_, B_, h)
+
+
+def _foh(A: FloatArray, B: FloatArray, h: float) -> FohMatrices:
+    n, m = B.shape
+    M = np.zeros((n + 2 * m, n + 2 * m))
+    M[:n, :n] = A * h
+    M[:n, n : n + m] = B * h
+    M[n : n + m, n + m :] = np.eye(m)
+    E = sla.expm(M)
+    Ad = E[:n, :n].copy()
+    G1 = E[:n, n : n + m]
+    G2 = E[:n, n + m :]
+    return FohMatrices(Ad, G1 - G2, G2.copy())
+
+
+def _phi12(z: NDArray) -> tuple[NDArray, NDArray]:
+    """``phi1(z) = (e^z - 1)/z`` and ``phi2(z) = (e^z - 1 - z)/z^2``.
+
+    Taylor series near 0 avoid the cancellation of the closed forms.
+    """
+    z = np.asarray(z)
+    p1 = np.empty_like(z)
+    p2 = np.empty_like(z)
+    small = np.abs(z) < 0.5
+    zl = z[~small]
+    em1 = np.expm1(zl)
+    p1[~small] = em1 / zl
+    p2[~small] = (em1 - zl) / (zl * zl)
+    zs = z[small]
+    # Horner on sum_k z^k/(k+1)! and sum_k z^k/(k+2)!; 20 terms: 0.5^20/21! ~ 1e-26.
+    s1 = np.zeros_like(zs)
+    s2 = np.zeros_like(zs)
+    for k in range(20, -1, -1):
+        s1 = s1 * zs / (k + 2) + 1.0
+        s2 = s2 * zs / (k + 3) + 1.0
+    p1[small] = s1
+    p2[small] = s2 / 2.0
+    return p1, p2
+
+
+def _step_classes(t: FloatArray) -> tuple[FloatArray, NDArray[np.intp] | None]:
+    """Group grid steps of equal length.
+
+    Returns the representative step of every class and the class index of
+    every step (None when the grid is uniform: a single class).  Steps equal up to the rounding noise of ``t`` (16 ulp of
+    ``max|t|``) share a class; the representative is the class mean, so a
+    linspace grid is one class and positions do not drift.
+    """
+    h = np.diff(t)
+    if h.size == 0:
+        return np.zeros(0), None
+    tol = 16 * np.finfo(float).eps * max(abs(t[0]), abs(t[-1]))
+    if h.max() - h.min() <= tol:
+        return np.array([(t[-1] - t[0]) / h.size]), None
+    order = np.argsort(h, kind="stable")
+    hs = h[order]
+    starts = np.concatenate(([True], np.diff(hs) > tol))
+    cls_sorted = np.cumsum(starts) - 1
+    # Chained near-equal values could make a class wide; split such classes.
+    spread = np.maximum.reduceat(hs, np.flatnonzero(starts)) - hs[starts]
+    if np.any(spread > 4 * tol):
+        uniq, cls_sorted = np.unique(hs, return_inverse=True)
+    key = np.empty_like(cls_sorted)
+    key[order] = cls_sorted
+    counts = np.bincount(key)
+    reps = np.bincount(key, weights=h) / counts
+    return reps, key.astype(np.intp)
+
+
+def input_slopes(t: ArrayLike, u: ArrayLike, *, periodic: bool = False) -> FloatArray:
+    """Right-sided slopes ``u'`` of the piecewise-linear input at grid times.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+    u : array_like, shape (N, m) or (N,)
+    periodic : bool, keyword-only
+        If True the slope at the last sample is the first interval's slope
+        (the input repeats); otherwise it is the last interval's slope.
+
+    Returns
+    -------
+    ndarray, same shape as ``u``
+        ``du[k] = (u[k+1] - u[k]) / (t[k+1] - t[k])``; zeros when ``N == 1``.
+
+    Examples
+    --------
+    >>> input_slopes([0.0, 1.0, 3.0], [0.0, 2.0, 2.0]).tolist()
+    [2.0, 0.0, 0.0]
+    """
+    t_ = _time_grid(t)
+    u_ = np.asarray(u, dtype=float)
+    squeeze = u_.ndim == 1
+    u2 = _input(u_[:, None] if squeeze else u_, t_.size, 1 if squeeze else u_.shape[-1])
+    du = np.zeros_like(u2)
+    if t_.size > 1:
+        du[:-1] = np.diff(u2, axis=0) / np.diff(t_)[:, None]
+        du[-1] = du[0] if periodic else du[-2]
+    return du[:, 0] if squeeze else du
+
+
+# ---------------------------------------------------------------------------
+# simulation
+# ---------------------------------------------------------------------------
+
+
+def simulate_lti(
+    A: ArrayLike,
+    B: ArrayLike,
+    C: ArrayLike,
+    D: ArrayLike,
+    t: ArrayLike,
+    u: ArrayLike,
+    *,
+    x0: ArrayLike | None = None,
+    D1: ArrayLike | None = None,
+    method: Method = "auto",
+) -> LtiResponse:
+    """Exact response of ``x' = Ax + Bu, y = Cx + Du + D1 u'`` to a PWL input.
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        Shapes (n, n), (n, m), (p, n), (p, m); ``n`` may be 0.
+    t : array_like, shape (N,)
+        Strictly increasing sample times, uniform or not.
+    u : array_like, shape (N, m)
+        Input samples, linear between samples.  1-D allowed if ``m == 1``.
+    x0 : array_like, shape (n,), optional, keyword-only
+        State at ``t[0]`` (default zero: at rest).
+    D1 : array_like, shape (p, m), optional, keyword-only
+        Coefficient of ``u'`` (right-sided slope, see module notes).
+    method : {"auto", "modal", "dense"}, keyword-only
+        Engine (see module notes).  ``"modal"`` raises ValueError if the
+        eigenvector matrix is ill conditioned.
+
+    Returns
+    -------
+    LtiResponse
+
+    Examples
+    --------
+    First-order lag ``x' = -x + u`` with a unit step from rest:
+
+    >>> t = np.linspace(0.0, 2.0, 5)
+    >>> r = simulate_lti([[-1.0]], [[1.0]], [[1.0]], [[0.0]], t, np.ones(5))
+    >>> bool(np.allclose(r.y[:, 0], 1 - np.exp(-t), rtol=1e-12, atol=0))
+    True
+    """
+    A_, B_, C_, D_, D1_ = _system(A, B, C, D, D1)
+    t_ = _time_grid(t)
+    u_ = _input(u, t_.size, B_.shape[1])
+    x0_ = _initial_state(x0, A_.shape[0])
+    x = _states(A_, B_, t_, u_, x0_, method)
+    y = _outputs(C_, D_, D1_, x, t_, u_, periodic=False)
+    return LtiResponse(t_, x, y)
+
+
+def _outputs(
+    C: FloatArray, D: FloatArray, D1: FloatArray, x: FloatArray, t: FloatArray, u: FloatArray,
+    *, periodic: bool,
+) -> FloatArray:
+    y = x @ C.T + u @ D.T
+    if np.any(D1):
+        y += input_slopes(t, u, periodic=periodic) @ D1.T
+    return y
+
+
+def _states(
+    A: FloatArray, B: FloatArray, t: FloatArray, u: FloatArray, x0: FloatArray, method: Method
+) -> FloatArray:
+    n = A.shape[0]
+    N = t.size
+    if n == 0:
+        return np.zeros((N, 0))
+    if N == 1:
+        return x0[None, :].copy()
+    if method not in ("auto", "modal", "dense"):
+        raise ValueError(f"method must be 'auto', 'modal' or 'dense', got {method!r}")
+    reps, key = _step_classes(t)
+    if method == "modal" or (
+        method == "auto" and (n <= _MODAL_MAX_STATES or reps.size > 8)
+    ):
+        x = _simulate_modal(A, B, u, x0, reps, key)
+        if x is not None:
+            return x
+        if method == "modal":
+            raise ValueError(
+                f"modal method needs a well-conditioned eigenvector matrix "
+                f"(cond_1(V) <= {_MODAL_COND_LIMIT:g}); A is defective or nearly so: use 'dense'"
+            )
+    return _simulate_dense(A, B, u, x0, reps, key)
+
+
+def _simulate_modal(
+    A: FloatArray, B: FloatArray, u: FloatArray, x0: FloatArray, reps: FloatArray,
+    key: NDArray[np.intp] | None,
+) -> FloatArray | None:
+    """Modal engine; returns None when A is not safely diagonalisable."""
+    n = A.shape[0]
+    N = u.shape[0]
+    lam, V = sla.eig(A, check_finite=False)
+    try:
+        W = np.linalg.inv(V)
+    except np.linalg.LinAlgError:
+        return None
+    kappa = np.linalg.norm(V, 1) * np.linalg.norm(W, 1)
+    if not np.isfinite(kappa) or kappa > _MODAL_COND_LIMIT:
+        return None
+    # LAPACK returns real eigenvalues with imag == 0 exactly and conjugate
+    # pairs with exactly conjugate vectors: run one member of each pair.
+    real_idx = np.flatnonzero(lam.imag == 0)
+    cplx_idx = np.flatnonzero(lam.imag > 0)
+    nr, nc = real_idx.size, cplx_idx.size
+    if nr + 2 * nc != n:
+        return None
+    # x = T @ Z with Z = [z_real; Re z_pair; Im z_pair] and the real matrix
+    # T = [V_real, 2 Re V_pair, -2 Im V_pair]: one real GEMM at the end.
+    T = np.hstack((V[:, real_idx].real, 2 * V[:, cplx_idx].real, -2 * V[:, cplx_idx].imag))
+    Z = np.empty((N, n))
+    Wr = W[real_idx].real
+    Wc = W[cplx_idx]
+    Z[:, :nr] = _modal_run(lam[real_idx].real, Wr @ B, Wr @ x0, u, reps, key)
+    zc = _modal_run(lam[cplx_idx], Wc @ B, Wc @ x0, u, reps, key)
+    Z[:, nr : nr + nc] = zc.real
+    Z[:, nr + nc :] = zc.imag
+    return Z @ T.T
+
+
+def _modal_run(
+    lam: NDArray, Bm: NDArray, z0: NDArray, u: FloatArray, reps: FloatArray,
+    key: NDArray[np.intp] | None,
+) -> NDArray:
+    """Scalar FOH recurrences ``z[k+1] = a z[k] + c0 b.u[k] + c1 b.u[k+1]``.
+
+    Returns shape (N, modes).  ``key is None`` means a uniform grid.
+    """
+    N, m = u.shape
+    z = np.empty((N, lam.size), dtype=lam.dtype)
+    if lam.size == 0:
+        return z
+    arg = reps[:, None] * lam[None, :]  # (classes, modes)
+    decay = np.exp(arg)
+    p1, p2 = _phi12(arg)
+    c0 = reps[:, None] * (p1 - p2)
+    c1 = reps[:, None] * p2
+    if key is None:
+        # lfilter: z[k] = a z[k-1] + c1 v[k] + c0 v[k-1] with v = b.u; the
+        # initial condition zi makes z[0] = z0.
+        for j in range(lam.size):
+            if m == 1:
+                v = u[:, 0]
+                b = np.array([c1[0, j], c0[0, j]]) * Bm[j, 0]
+            else:
+                v = u @ Bm[j]
+                b = np.array([c1[0, j], c0[0, j]])
+            zi = np.array([z0[j] - b[0] * v[0]])
+            z[:, j] = lfilter(b, np.array([1.0, -decay[0, j]]), v, zi=zi)[0]
+        return z
+    # Non-uniform: z[k+1] - a_k z[k] = g_k is a unit lower-bidiagonal solve
+    # (LAPACK ?tbtrs), done per block of modes to bound temporaries.
+    nb = max(1, _BLOCK_ELEMENTS // N)
+    ab = np.zeros((2, N), dtype=lam.dtype)
+    ab[0] = 1.0
+    rhs = np.empty((N, 1), dtype=lam.dtype)
+    tbtrs = sla.get_lapack_funcs("tbtrs", (rhs,))
+    for s in range(0, lam.size, nb):
+        sl_ = slice(s, s + nb)
+        ub = u @ Bm[sl_].T  # (N, nb)
+        g = c0[key, sl_] * ub[:-1] + c1[key, sl_] * ub[1:]
+        for jj, j in enumerate(range(s, min(s + nb, lam.size))):
+            ab[1, :-1] = -decay[key, j]
+            rhs[0, 0] = z0[j]
+            rhs[1:, 0] = g[:, jj]
+            sol, info = tbtrs(ab, rhs, uplo="L", trans="N", diag="U")
+            if info != 0:  # pragma: no cover - a unit diagonal is never singular
+                raise RuntimeError(f"LAPACK tbtrs failed with info={info}")
+            z[:, j] = sol[:, 0]
+    return z
+
+
+def _simulate_dense(
+    A: FloatArray, B: FloatArray, u: FloatArray, x0: FloatArray, reps: FloatArray,
+    key: NDArray[np.intp] | None,
+) -> FloatArray:
+    """Dense engine: Van Loan per step class and blocked recurrences."""
+    n = A.shape[0]
+    N = u.shape[0]
+    x = np.empty((N, n))
+    x[0] = x0
+    if key is None:
+        Ad, B0, B1 = _foh(A, B, float(reps[0]))
+        w = u[:-1] @ B0.T
+        w += u[1:] @ B1.T
+        _recur_dense(Ad, x0, w, x)
+        return x
+    Ads: list[FloatArray] = []
+    w = np.empty((N - 1, n))
+    for c, h in enumerate(reps):
+        Ad, B0, B1 = _foh(A, B, float(h))
+        Ads.append(Ad)
+        sel = np.flatnonzero(key == c)
+        w[sel] = u[sel] @ B0.T + u[sel + 1] @ B1.T
+    # Maximal runs of consecutive steps of one class.
+    change = np.flatnonzero(np.diff(key)) + 1
+    bounds = np.concatenate(([0], change, [N - 1]))
+    for s, e in zip(bounds[:-1], bounds[1:], strict=True):
+        _recur_dense(Ads[key[s]], x[s], w[s:e], x[s : e + 1])
+    return x
+
+
+def _chunk_length(n: int, K: int) -> int:
+    """Chunk length (a power of 2) minimising a cost model of the recurrence.
+
+    Rough costs on a 2-core AVX machine (seconds): a Python-level BLAS call
+    3e-6; a squaring of ``Ad`` ``2 n^3 / 1.1e11``; a sequential matvec
+    ``8 n^2 / 5e10`` (memory bound); the two batched passes
+    ``4 K n^2 / R`` where GEMM throughput ``R`` grows with the batch
+    (chunk count ``c``) as ``1.2e11 c / (c + 100)``.  ``L = 1`` is the plain
+    loop of matvecs.
+    """
+    best, best_cost = 1, K * (3e-6 + 8.0 * n * n / 5e10)
+    L = 2
+    while L <= K:
+        c = -(-K // L)
+        cost = (
+            np.log2(L) * (3e-6 + 2.0 * n**3 / 1.1e11)
+            + c * (3e-6 + 8.0 * n * n / 5e10)
+            + 2 * L * (3e-6 + 2.0 * c * n * n / (1.2e11 * c / (c + 100)))
+        )
+        if cost < best_cost:
+            best, best_cost = L, cost
+        L *= 2
+    return best
+
+
+def _recur_dense(Ad: FloatArray, x0: FloatArray, w: FloatArray, out: FloatArray) -> None:
+    """Fill ``out[k] = x[k]`` for ``x[k+1] = Ad x[k] + w[k]``, ``x[0] = x0``.
+
+    ``out`` has shape (K+1, n).  Chunked in time (see module notes):
+    chunk-local zero-state responses for all chunks in one batched pass,
+    chunk start states chained with ``Ad^L``, then a batched pass from the
+    true start states.  Row-vector form (``x @ Ad.T``) keeps time contiguous.
+    """
+    K, n = w.shape
+    AdT = Ad.T
+    out[0] = x0
+    L = _chunk_length(n, K)
+    if L == 1:
+        xk = x0
+        for k in range(K):
+            xk = xk @ AdT + w[k]
+            out[k + 1] = xk
+        return
+    nc = K // L
+    rem = K - nc * L
+    w3 = w[: nc * L].reshape(nc, L, n)
+    s = np.zeros((nc, n))
+    for j in range(L):
+        s = s @ AdT + w3[:, j, :]
+    P = Ad
+    for _ in range(int(np.log2(L))):
+        P = P @ P
+    PT = P.T
+    starts = np.empty((nc, n))
+    starts[0] = x0
+    for c in range(1, nc):
+        starts[c] = starts[c - 1] @ PT + s[c - 1]
+    f3 = out[: nc * L].reshape(nc, L, n)
+    xc = starts
+    for j in range(L):
+        f3[:, j, :] = xc
+        xc = xc @ AdT + w3[:, j, :]
+    # xc[-1] is x[nc L]; finish the remainder (< L steps) with matvecs.
+    xk = xc[-1]
+    out[nc * L] = xk
+    for k in range(nc * L, nc * L + rem):
+        xk = xk @ AdT + w[k]
+        out[k + 1] = xk
+
+
+# ---------------------------------------------------------------------------
+# periodic steady state
+# ---------------------------------------------------------------------------
+
+
+def periodic_steady_state(
+    A: ArrayLike,
+    B: ArrayLike,
+    C: ArrayLike,
+    D: ArrayLike,
+    t: ArrayLike,
+    u: ArrayLike,
+    *,
+    D1: ArrayLike | None = None,
+    require_stable: bool = True,
+    method: Method = "auto",
+) -> LtiResponse:
+    """Periodic steady-state response to a periodic PWL input (no transient).
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        System matrices (see :func:`simulate_lti`).
+    t : array_like, shape (N,), N >= 2
+        Grid over exactly one closed period ``[t0, t0 + T]``, ``T = t[-1] - t[0]``.
+    u : array_like, shape (N, m)
+        One period of input samples with ``u[-1] == u[0]`` (checked to
+        ``1e-9 * max|u|``); the last sample is the first of the next period.
+    D1 : array_like, shape (p, m), optional, keyword-only
+    require_stable : bool, keyword-only
+        If True (default) every eigenvalue of ``A`` must have a negative real
+        part, so that the periodic solution is the attracting steady state.
+        If False only poles on the imaginary axis are rejected (an unstable
+        system still has a unique, non-attracting periodic solution).
+    method : {"auto", "modal", "dense"}, keyword-only
+
+    Returns
+    -------
+    LtiResponse
+        Over the one period; ``x[-1] == x[0]`` up to rounding.  At the last
+        sample ``u'`` is the first interval's slope (periodic continuation).
+
+    Raises
+    ------
+    ValueError
+        If the input is not closed over the period, or ``A`` has a pole at 0
+        or on the imaginary axis: then ``I - e^{AT}`` is singular and the
+        periodic solution is not unique or does not exist.  Example: a mass
+        on a dashpot under a periodic force has a periodic velocity, but its
+        position is defined only up to a constant, and drifts if the force
+        has a non-zero mean; use velocity states only.
+
+    Notes
+    -----
+    Solves ``(I - Phi) x0 = x_zs(t0 + T)`` with ``Phi = expm(A T)`` and
+    ``x_zs`` the zero-state response over one period, then simulates one
+    period from ``x0``.
+    """
+    A_, B_, C_, D_, D1_ = _system(A, B, C, D, D1)
+    t_ = _time_grid(t, min_len=2)
+    u_ = _input(u, t_.size, B_.shape[1])
+    gap = np.abs(u_[-1] - u_[0])
+    scale = np.max(np.abs(u_), initial=0.0)
+    if np.any(gap > 1e-9 * scale):
+        j = int(np.argmax(gap))
+        raise ValueError(
+            "u must cover exactly one closed period with u[-1] == u[0]; "
+            f"input {j}: u[0] = {u_[0, j]!r}, u[-1] = {u_[-1, j]!r}"
+        )
+    u_ = u_.copy()
+    u_[-1] = u_[0]
+    n = A_.shape[0]
+    T = float(t_[-1] - t_[0])
+    if n > 0:
+        lam = np.linalg.eigvals(A_)
+        normA = np.linalg.norm(A_, 1)
+        marginal = np.abs(lam.real) * T <= 1e-9 * max(1.0, normA * T)
+        if np.any(marginal):
+            raise ValueError(
+                "A has pole(s) on the imaginary axis "
+                f"({', '.join(f'{v:.3g}' for v in lam[marginal])}): I - expm(A T) is singular, "
+                "so the periodic solution is not unique or does not exist (e.g. a mass on a "
+                "dashpot: its position is defined only up to a constant and drifts under a "
+                "force with non-zero mean); remove rigid-body/integrating states"
+            )
+        if require_stable and np.any(lam.real > 0):
+            raise ValueError(
+                "A is not asymptotically stable (max Re(pole) = "
+                f"{lam.real.max():.3g} > 0): no attracting periodic steady state; "
+                "pass require_stable=False for the non-attracting periodic solution"
+            )
+    zs = _states(A_, B_, t_, u_, np.zeros(n), method)
+    if n > 0:
+        Phi = sla.expm(A_ * T)
+        x0 = np.linalg.solve(np.eye(n) - Phi, zs[-1])
+        x = _states(A_, B_, t_, u_, x0, method)
+    else:
+        x = zs
+    y = _outputs(C_, D_, D1_, x, t_, u_, periodic=True)
+    return LtiResponse(t_, x, y)
+
+
+# ---------------------------------------------------------------------------
+# quadratic integrals
+# ---------------------------------------------------------------------------
+
+
+def bilinear_weight(
+    left: ArrayLike, right: ArrayLike, M: ArrayLike | None = None
+) -> FloatArray:
+    """Symmetric weight ``W`` with ``z^T W z = (left z)^T M (right z)``.
+
+    Use with :func:`quadratic_integral` and ``z = [x; u; u']``: e.g. the
+    power of a force input ``u_j`` on a velocity output ``y_i`` is
+    ``bilinear_weight(L_y[i:i+1], L_u[j:j+1])`` with ``L_y = [C, D, D1]``
+    and ``L_u = [0, I, 0]``.
+
+    Parameters
+    ----------
+    left : array_like, shape (q, r)
+    right : array_like, shape (s, r)
+    M : array_like, shape (q, s), optional
+        Default identity (requires ``q == s``).
+
+    Returns
+    -------
+    ndarray, shape (r, r)
+
+    Examples
+    --------
+    >>> bilinear_weight([[1.0, 0.0]], [[0.0, 1.0]]).tolist()
+    [[0.0, 0.5], [0.5, 0.0]]
+    """
+    Lf = _matrix("left", left, (None, None))
+    Rt = _matrix("right", right, (None, Lf.shape[1]))
+    if M is None:
+        if Lf.shape[0] != Rt.shape[0]:
+            raise ValueError(
+                f"left and right need the same row count without M, got {Lf.shape[0]} and {Rt.shape[0]}"
+            )
+        M_ = np.eye(Lf.shape[0])
+    else:
+        M_ = _matrix("M", M, (Lf.shape[0], Rt.shape[0]))
+    G = Lf.T @ M_ @ Rt
+    return 0.5 * (G + G.T)
+
+
+def quadratic_integral(
+    A: ArrayLike,
+    B: ArrayLike,
+    t: ArrayLike,
+    u: ArrayLike,
+    *,
+    Q: ArrayLike | None = None,
+    S: ArrayLike | None = None,
+    R: ArrayLike | None = None,
+    weight: ArrayLike | None = None,
+    x0: ArrayLike | None = None,
+    x: ArrayLike | None = None,
+    method: Method = "auto",
+) -> FloatArray:
+    """Exact cumulative integral of a quadratic form of state and PWL input.
+
+    Either ``J(t) = int_{t0}^{t} (x^T Q x + 2 x^T S u + u^T R u) dt``
+    (``Q``, ``S``, ``R``; omitted ones are zero), or, with ``weight``,
+    ``J(t) = int z^T W z dt`` with ``z = [x; u; u']`` (size ``n + 2m``; see
+    :func:`bilinear_weight`), which also covers ``D1`` terms because ``u'``
+    is constant on each step.
+
+    Parameters
+    ----------
+    A, B : array_like
+        Shapes (n, n), (n, m).
+    t : array_like, shape (N,)
+        Strictly increasing grid.
+    u : array_like, shape (N, m)
+        Input samples, linear between samples.
+    Q, S, R : array_like, optional, keyword-only
+        Shapes (n, n), (n, m), (m, m).  Q and R are symmetrised.
+    weight : array_like, shape (n + 2m, n + 2m), optional, keyword-only
+        Full weight on ``[x; u; u']``; exclusive with Q, S, R.
+    x0 : array_like, shape (n,), optional, keyword-only
+        Initial state (default 0) used when ``x`` is not given.
+    x : array_like, shape (N, n), optional, keyword-only
+        States at the grid times (e.g. ``simulate_lti(...).x``); computed
+        with :func:`simulate_lti` if omitted.
+    method : {"auto", "modal", "dense"}, keyword-only
+        Engine for the state computation when ``x`` is omitted.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``J[0] = 0`` and ``J[k]`` the integral up to ``t[k]``.
+
+    Notes
+    -----
+    With ``xi = [x; u; u']``, ``xi' = F xi`` on each step, and the step
+    integral is ``xi_k^T M(h) xi_k`` with ``M(h) = int_0^h e^{F^T s} W e^{F s} ds``
+    from Van Loan's exponential of ``[[-F^T, W], [0, F]]``.  Its
+    ``e^{-F^T h}`` block would overflow for stiff modes, so ``M`` is
+    computed on ``h / 2^j`` with ``|F| h / 2^j <= 1`` and doubled ``j``
+    times with ``M(2d) = M(d) + e^{F^T d} M(d) e^{F d}``.  One matrix
+    exponential per distinct step length.
+
+    Examples
+    --------
+    ``int_0^1 (e^{-s})^2 ds = (1 - e^{-2}) / 2`` for ``x' = -x``, ``x(0) = 1``:
+
+    >>> J = quadratic_integral([[-1.0]], [[0.0]], [0.0, 1.0], [0.0, 0.0],
+    ...                        Q=[[1.0]], x0=[1.0])
+    >>> bool(np.isclose(J[-1], (1 - np.exp(-2)) / 2, rtol=1e-14))
+    True
+    """
+    A_, B_, *_ = _system(A, B)
+    n, m = B_.shape
+    t_ = _time_grid(t)
+    u_ = _input(u, t_.size, m)
+    r = n + 2 * m
+    if weight is not None:
+        if Q is not None or S is not None or R is not None:
+            raise TypeError("pass either weight or Q/S/R, not both")
+        Wz = _matrix("weight", weight, (r, r))
+        Wz = 0.5 * (Wz + Wz.T)
+    else:
+        Wz = np.zeros((r, r))
+        if Q is not None:
+            Q_ = _matrix("Q", Q, (n, n))
+            Wz[:n, :n] = 0.5 * (Q_ + Q_.T)
+        if S is not None:
+            S_ = _matrix("S", S, (n, m))
+            Wz[:n, n : n + m] = S_
+            Wz[n : n + m, :n] = S_.T
+        if R is not None:
+            R_ = _matrix("R", R, (m, m))
+            Wz[n : n + m, n : n + m] = 0.5 * (R_ + R_.T)
+    if x is None:
+        xs = _states(A_, B_, t_, u_, _initial_state(x0, n), method)
+    else:
+        if x0 is not None:
+            raise TypeError("pass either x or x0, not both")
+        xs = _matrix("x", x, (t_.size, n))
+    N = t_.size
+    J = np.zeros(N)
+    if N == 1:
+        return J
+    du = np.diff(u_, axis=0) / np.diff(t_)[:, None]
+    xi = np.hstack((xs[:-1], u_[:-1], du))  # (N-1, r)
+    F = np.zeros((r, r))
+    F[:n, :n] = A_
+    F[:n, n : n + m] = B_
+    F[n : n + m, n + m :] = np.eye(m)
+    reps, key = _step_classes(t_)
+    if key is None:
+        step = np.einsum("ki,ki->k", xi @ _gramian(F, Wz, float(reps[0])), xi)
+    else:
+        step = np.empty(N - 1)
+        for c, h in enumerate(reps):
+            sel = np.flatnonzero(key == c)
+            xs_ = xi[sel]
+            step[sel] = np.einsum("ki,ki->k", xs_ @ _gramian(F, Wz, float(h)), xs_)
+    J[1:] = np.cumsum(step)
+    return J
+
+
+def _gramian(F: FloatArray, W: FloatArray, h: float) -> FloatArray:
+    """``int_0^h e^{F^T s} W e^{F s} ds`` (Van Loan, with step doubling)."""
+    r = F.shape[0]
+    normF = np.linalg.norm(F, 1) * h
+    j = max(0, int(np.ceil(np.log2(normF)))) if normF > 1 else 0
+    d = h / 2.0**j
+    Z = np.zeros((2 * r, 2 * r))
+    Z[:r, :r] = -F.T * d
+    Z[:r, r:] = W * d
+    Z[r:, r:] = F * d
+    E = sla.expm(Z)
+    Ed = E[r:, r:]
+    M = Ed.T @ E[:r, r:]
+    for _ in range(j):
+        M = M + Ed.T @ M @ Ed
+        Ed = Ed @ Ed
+    return 0.5 * (M + M.T)

@@ -1,0 +1,92 @@
+"""Output names: ``x(node)``, ``v(a,b)``, ``f(K1)``, ``i(R1)``, ``q(C1)`` ...
+
+An :class:`Output` says which quantity of which nodes or element is wanted.
+In the engine's words, ``order`` counts time derivatives of the across
+variable (``x`` is -1, ``v`` is 0, ``a`` is 1) or of the through variable
+(``f``/``i`` is 0, ``q`` is -1).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from .elements import Domain
+from .errors import AnalysisError
+from .netlist import FRAME, Netlist
+
+__all__ = ["Output", "parse_output"]
+
+_OUTPUT_RE = re.compile(r"^\s*([A-Za-z])\s*\(\s*([^,()\s]+)\s*(?:,\s*([^,()\s]+)\s*)?\)\s*$")
+
+# quantity letter -> (variable, order)
+_QUANTITIES = {
+    Domain.MECHANICAL: {"x": ("across", -1), "v": ("across", 0), "a": ("across", 1),
+                        "f": ("through", 0)},
+    Domain.ELECTRICAL: {"v": ("across", 0), "i": ("through", 0), "q": ("through", -1)},
+}
+_HELP = {
+    Domain.MECHANICAL: "x(node), v(node), a(node), x(n1,n2), v(n1,n2), a(n1,n2) or f(ELEMENT)",
+    Domain.ELECTRICAL: "v(node), v(n1,n2), i(ELEMENT) or q(ELEMENT)",
+}
+
+
+@dataclass(frozen=True)
+class Output:
+    """A requested output.
+
+    ``variable`` is ``"across"`` (nodes ``a``, ``b``) or ``"through"`` (``element``).
+    """
+
+    name: str
+    variable: str
+    order: int
+    a: str = FRAME
+    b: str = FRAME
+    element: str = ""
+
+
+def parse_output(text: str, netlist: Netlist) -> Output:
+    """Parse and validate an output name against a netlist.
+
+    >>> from ve_circuits.netlist import parse_netlist
+    >>> net = parse_netlist("M1 top 1\\nK1 top 0 4\\nF1 top 0 1")
+    >>> parse_output("x(top)", net)
+    Output(name='x(top)', variable='across', order=-1, a='top', b='0', element='')
+    >>> parse_output("f(k1)", net).element
+    'K1'
+    """
+    match = _OUTPUT_RE.match(text)
+    domain = netlist.domain
+    if not match:
+        raise AnalysisError(f"malformed output {text!r} (expected {_HELP[domain]})")
+    letter, first, second = match.groups()
+    letter = letter.lower()
+    quantity = _QUANTITIES[domain].get(letter)
+    if quantity is None:
+        raise AnalysisError(f"unknown output quantity {letter!r} in {text!r} for a "
+                            f"{domain.value} netlist (expected {_HELP[domain]})")
+    variable, order = quantity
+    if variable == "through":
+        if second is not None:
+            raise AnalysisError(f"output {text!r}: {letter}() takes one element name "
+                                f"(expected {_HELP[domain]})")
+        if not netlist.has_element(first):
+            names = ", ".join(e.name for e in netlist.elements)
+            raise AnalysisError(f"unknown output {text!r}: no element {first!r} in "
+                                f"{netlist.source} (elements: {names})")
+        element = netlist.element(first).name
+        return Output(f"{letter}({element})", variable, order, element=element)
+    nodes = []
+    for raw in (first, second):
+        if raw is None:
+            nodes.append(FRAME)
+            continue
+        node = FRAME if raw.lower() in ("0", "gnd") else raw.lower()
+        if node not in netlist.nodes:
+            known = ", ".join(n for n in netlist.nodes if n != FRAME)
+            raise AnalysisError(f"unknown output {text!r}: no node {raw!r} in {netlist.source} "
+                                f"(nodes: {known}; 0 is the frame)")
+        nodes.append(node)
+    name = f"{letter}({nodes[0]})" if second is None else f"{letter}({nodes[0]},{nodes[1]})"
+    return Output(name, variable, order, a=nodes[0], b=nodes[1])

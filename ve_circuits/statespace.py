@@ -1,0 +1,593 @@
+"""State-space equations assembled from the netlist by the normal-tree method.
+
+Nobody assigns causality by hand.  A normal tree is chosen (across sources,
+then masses, dashpots, springs; through sources always in links).  The states
+are the velocities of tree masses and the forces of link springs: one per
+*independent* energy store.  Masses in links (two masses on one node) and
+springs in the tree (a spring in series with a force source) are dependent
+stores: they add to the mass/compliance matrix, not to the order.
+
+When a dependent store is driven directly by a source the equations contain
+the input's derivative.  The states are then shifted (``w = z - P u``) so the
+state equation is proper, and what remains shows up as ``D_derivatives``: the
+coefficients of ``u'``, ``u''`` in the outputs, i.e. an improper ``D(s)``.
+
+The same assembly runs on sympy expressions (symbolic) or on floats (numeric),
+so the numeric path never goes through sympy.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+import sympy as sp
+
+from .elements import Domain, Role
+from .errors import AnalysisError
+from .netlist import Element, Netlist
+from .outputs import Output, parse_output
+from .topology import check_network, graph_of, normal_tree
+
+__all__ = ["NumericStateSpace", "StateSpace", "numeric_state_space", "state_space", "s"]
+
+#: The Laplace variable used in every transfer function.
+s = sp.Symbol("s")
+
+# Keys of the linear combinations the assembly works with.
+# ("z", i): state i;  ("zd", i): its derivative;  ("u", j, k): k-th derivative of input j;
+# ("r", i): across variable of the i-th tree dissipator (eliminated algebraically).
+Key = tuple
+Lin = dict
+
+
+def _add(target: Lin, other: Lin, scale: object = 1) -> None:
+    for key, value in other.items():
+        target[key] = target.get(key, 0) + scale * value
+
+
+def _combine(terms: Iterable[tuple[object, Lin]]) -> Lin:
+    out: Lin = {}
+    for scale, lin in terms:
+        _add(out, lin, scale)
+    return out
+
+
+@dataclass(frozen=True)
+class _Raw:
+    """What the assembly produces, before it is wrapped as symbolic or numeric."""
+
+    A: list[list[object]]
+    B: list[list[list[object]]]  # B[k] coefficient of u^(k) in the state equation (shifted: k=0)
+    C: list[list[object]]
+    D: list[list[list[object]]]  # D[k] coefficient of u^(k) in the outputs
+    states: tuple[str, ...]
+    definitions: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+
+
+class _Assembly:
+    def __init__(self, netlist: Netlist, numeric: bool) -> None:
+        self.netlist = netlist
+        self.numeric = numeric
+        self.tree = normal_tree(netlist)
+        self.in_tree = {e.name for e in self.tree.tree}
+        self.inputs = [e for e in netlist.elements if e.kind.is_source]
+        self.input_index = {e.name: j for j, e in enumerate(self.inputs)}
+        self.cutsets: dict[str, dict[str, int]] = {}
+        for link in self.tree.links:
+            for branch, sign in self.tree.loops[link.name].items():
+                self.cutsets.setdefault(branch, {})[link.name] = sign
+        self.elements = {e.name: e for e in netlist.elements}
+        self.state_elements: list[Element] = [e for e in self.tree.tree if e.role is Role.A_STORE]
+        self.state_elements += [e for e in self.tree.links if e.role is Role.T_STORE]
+        self.state_index = {e.name: i for i, e in enumerate(self.state_elements)}
+        dissipators = [e for e in self.tree.tree if e.role is Role.DISSIPATOR]
+        self.r_index = {e.name: i for i, e in enumerate(dissipators)}
+        self.r_solution: list[Lin] | None = None
+        self.zd_solution: list[Lin] | None = None
+        self._solve_dissipators()
+        self._solve_states()
+
+    # -- numbers ------------------------------------------------------------
+
+    def coef(self, element: Element) -> object:
+        value = element.kind.coefficient(sp.sympify(element.value))
+        if self.numeric:
+            return float(value)
+        return value
+
+    def _zero(self, value: object) -> bool:
+        if self.numeric:
+            return value == 0
+        return sp.sympify(value).is_zero is True or sp.cancel(value) == 0
+
+    def _clean(self, lin: Lin) -> Lin:
+        if self.numeric:
+            return {k: v for k, v in lin.items() if v != 0}
+        out = {}
+        for k, v in lin.items():
+            v = sp.cancel(sp.sympify(v))
+            if v != 0:
+                out[k] = v
+        return out
+
+    # -- branch variables ---------------------------------------------------
+
+    def across_tree(self, element: Element) -> Lin:
+        role = element.role
+        if role is Role.A_SOURCE:
+            return {("u", self.input_index[element.name], 1 if element.kind.integrated else 0): 1}
+        if role is Role.A_STORE:
+            return {("z", self.state_index[element.name]): 1}
+        if role is Role.DISSIPATOR:
+            return {("r", self.r_index[element.name]): 1}
+        if role is Role.T_STORE:  # dependent spring: v = (1/k) df/dt
+            return _combine([(1 / self.coef(element), self.derivative(self.through(element)))])
+        raise AssertionError(f"{element.name} cannot be a tree branch")  # pragma: no cover
+
+    def across_nodes(self, a: str, b: str) -> Lin:
+        terms = []
+        for name, sign in self.tree.potentials[a].items():
+            terms.append((sign, self.across_tree(self.elements[name])))
+        for name, sign in self.tree.potentials[b].items():
+            terms.append((-sign, self.across_tree(self.elements[name])))
+        return self.substitute(_combine(terms))
+
+    def across(self, element: Element) -> Lin:
+        if element.name in self.in_tree:
+            return self.across_tree(element)
+        loop = self.tree.loops[element.name]
+        return _combine((sign, self.across_tree(self.elements[n])) for n, sign in loop.items())
+
+    def through(self, element: Element) -> Lin:
+        """Passive through variable (flows from node a to node b inside the element)."""
+        if element.name in self.in_tree:
+            cut = self.cutsets.get(element.name, {})
+            return _combine((-sign, self.through(self.elements[n])) for n, sign in cut.items())
+        role = element.role
+        if role is Role.T_STORE:
+            return {("z", self.state_index[element.name]): 1}
+        if role is Role.T_SOURCE:
+            return {("u", self.input_index[element.name], 0): element.kind.through_sign}
+        if role is Role.DISSIPATOR:
+            return _combine([(self.coef(element), self.across(element))])
+        if role is Role.A_STORE:  # dependent mass: f = m dv/dt
+            return _combine([(self.coef(element), self.derivative(self.across(element)))])
+        raise AssertionError(f"{element.name} cannot be a link")  # pragma: no cover
+
+    # -- algebra ------------------------------------------------------------
+
+    def substitute(self, lin: Lin) -> Lin:
+        """Replace dissipator unknowns and state derivatives by their solutions."""
+        out: Lin = {}
+        for key, value in lin.items():
+            if key[0] == "r" and self.r_solution is not None:
+                _add(out, self.substitute(self.r_solution[key[1]]), value)
+            elif key[0] == "zd" and self.zd_solution is not None:
+                _add(out, self.zd_solution[key[1]], value)
+            else:
+                out[key] = out.get(key, 0) + value
+        return self._clean(out)
+
+    def derivative(self, lin: Lin) -> Lin:
+        out: Lin = {}
+        for key, value in self.substitute(lin).items():
+            if key[0] == "z":
+                _add(out, {("zd", key[1]): 1}, value)
+            elif key[0] == "u":
+                _add(out, {("u", key[1], key[2] + 1): 1}, value)
+            else:
+                raise AssertionError(f"derivative of {key} before it is solved")  # pragma: no cover
+        return self.substitute(out) if self.zd_solution is not None else out
+
+    def _linear_solve(self, equations: list[Lin], unknown: str) -> list[Lin]:
+        """Solve sum(coef * unknown_i) + rest = 0 for the unknowns of kind ``unknown``."""
+        n = len(equations)
+        if n == 0:
+            return []
+        others = sorted({k for eq in equations for k in eq if k[0] != unknown}, key=repr)
+        col = {k: j for j, k in enumerate(others)}
+        if self.numeric:
+            M = np.zeros((n, n))
+            R = np.zeros((n, len(others)))
+        else:
+            M = sp.zeros(n, n)
+            R = sp.zeros(n, len(others))
+        for i, eq in enumerate(equations):
+            for key, value in eq.items():
+                if key[0] == unknown:
+                    M[i, key[1]] += value
+                else:
+                    R[i, col[key]] -= value
+        if self.numeric:
+            X = np.linalg.solve(M, R) if others else np.zeros((n, 0))
+        elif all(M[i, j] == 0 for i in range(n) for j in range(n) if i != j):
+            X = sp.Matrix(n, len(others), lambda i, j: R[i, j] / M[i, i])
+        else:
+            X = M.LUsolve(R) if others else sp.zeros(n, 0)
+        return [self._clean({k: X[i, col[k]] for k in others}) for i in range(n)]
+
+    def _solve_dissipators(self) -> None:
+        equations = []
+        for name in self.r_index:
+            element = self.elements[name]
+            eq = {("r", self.r_index[name]): self.coef(element)}
+            _add(eq, self.through(element), -1)  # G r - f = 0, f from the cut set
+            equations.append(self._clean(eq))
+        self.r_solution = self._linear_solve(equations, "r")
+
+    def _solve_states(self) -> None:
+        equations = []
+        for element in self.state_elements:
+            i = self.state_index[element.name]
+            coef = self.coef(element)
+            if element.role is Role.A_STORE:  # C dv/dt - (cut-set through) = 0
+                eq = {("zd", i): coef}
+                _add(eq, self.through(element), -1)
+            else:  # (1/k) df/dt - (loop across) = 0
+                eq = {("zd", i): 1 / coef}
+                _add(eq, self.across(element), -1)
+            equations.append(self.substitute(eq))
+        self.zd_solution = self._linear_solve(equations, "zd")
+
+    # -- outputs ------------------------------------------------------------
+
+    def output(self, out: Output) -> tuple[Lin, Lin | None, str | None]:
+        """The output as a combination of states and inputs, plus an optional
+        integrator (its derivative) when a displacement/charge needs one."""
+        if out.variable == "through":
+            element = self.elements[out.element]
+            sign = element.kind.output_sign
+            if out.order == 0:
+                return self.substitute(_combine([(sign, self.through(element))])), None, None
+            if element.role is Role.A_STORE:  # charge of a capacitor: q = C v
+                return self.substitute(_combine([(self.coef(element), self.across(element))])), \
+                    None, None
+            return {}, self.substitute(_combine([(sign, self.through(element))])), out.name
+        if out.order == 0:
+            return self.across_nodes(out.a, out.b), None, None
+        if out.order == 1:
+            return self.derivative(self.across_nodes(out.a, out.b)), None, None
+        static = self._static_displacement(out.a, out.b)
+        if static is not None:
+            return static, None, None
+        return {}, self.across_nodes(out.a, out.b), out.name
+
+    def _static_displacement(self, a: str, b: str) -> Lin | None:
+        """x(a) - x(b) from spring deflections and displacement sources, if a path exists."""
+        graph = graph_of(self.netlist, [Role.T_STORE, Role.A_SOURCE])
+        graph.remove_edges_from([(u, v, k) for u, v, k, d in graph.edges(keys=True, data=True)
+                                 if d["element"].role is Role.A_SOURCE
+                                 and not d["element"].kind.integrated])
+        if a not in graph or b not in graph or not nx.has_path(graph, a, b):
+            return None
+        path = nx.shortest_path(graph, a, b)
+        terms = []
+        for p, q in zip(path, path[1:], strict=False):
+            element = next(iter(graph.get_edge_data(p, q).values()))["element"]
+            sign = 1 if element.a == p else -1
+            if element.role is Role.A_SOURCE:
+                terms.append((sign, {("u", self.input_index[element.name], 0): 1}))
+            else:
+                terms.append((sign / self.coef(element) if self.numeric
+                              else sp.Integer(sign) / self.coef(element),
+                              self.through(element)))
+        return self.substitute(_combine(terms))
+
+    # -- state names ----------------------------------------------------------
+
+    def state_name(self, element: Element) -> tuple[str, str]:
+        mech = self.netlist.domain is Domain.MECHANICAL
+        if element.role is Role.A_STORE:
+            if mech:
+                return f"v({element.a})", f"velocity of node {element.a} (mass {element.name}) [m/s]"
+            return f"v({element.name})", f"voltage across {element.name} [V]"
+        if mech:
+            return f"f({element.name})", (f"force of spring {element.name}, "
+                                          f"k*(x({element.a})-x({element.b})) [N]")
+        return f"i({element.name})", f"current through {element.name} [A]"
+
+
+def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Raw:
+    check_network(netlist)
+    parsed = [parse_output(o, netlist) for o in outputs]
+    asm = _Assembly(netlist, numeric)
+    m = len(asm.inputs)
+    zero = 0.0 if numeric else sp.Integer(0)
+    # State equation in the original basis: zd = sum over keys.
+    rows: list[Lin] = list(asm.zd_solution or [])
+    names = [asm.state_name(e) for e in asm.state_elements]
+    out_rows: list[Lin] = []
+    for out in parsed:
+        lin, integrand, label = asm.output(out)
+        if integrand is not None:
+            # Integrator state xi' = (states, u) part; input-derivative terms integrate to
+            # lower derivatives straight into the output.
+            idx = len(rows)
+            rows.append({k: v for k, v in integrand.items() if k[0] == "z" or k[2] == 0})
+            lin = {("z", idx): 1}
+            for k, v in integrand.items():
+                if k[0] == "u" and k[2] > 0:
+                    lin[(k[0], k[1], k[2] - 1)] = v
+            what = "displacement" if out.name.startswith("x") else "integral"
+            names.append((label or out.name, f"{what} {label} (integrator state)"))
+        out_rows.append(lin)
+    n = len(rows)
+    orders = [k[2] for lin in (*rows, *out_rows) for k in lin if k[0] == "u"]
+    top = max(orders, default=0)
+
+    def matrix(lins: list[Lin], kind: str, order: int | None, width: int) -> list[list[object]]:
+        out = [[zero] * width for _ in lins]
+        for i, lin in enumerate(lins):
+            for key, value in lin.items():
+                if key[0] == kind == "z":
+                    out[i][key[1]] = out[i][key[1]] + value
+                elif key[0] == kind == "u" and key[2] == order:
+                    out[i][key[1]] = out[i][key[1]] + value
+        return out
+
+    A = matrix(rows, "z", None, n)
+    Bk = [matrix(rows, "u", k, m) for k in range(top + 1)]
+    C = matrix(out_rows, "z", None, n)
+    Dk = [matrix(out_rows, "u", k, m) for k in range(top + 2)]
+    A, Bk, C, Dk, shifted = _shift_states(A, Bk, C, Dk, numeric=numeric)
+    definitions = []
+    states = []
+    input_names = [e.name for e in asm.inputs]
+    for i, (name, meaning) in enumerate(names):
+        if shifted[i]:
+            # z = w + sum P_k u^(k-1): the state is the physical variable minus input terms.
+            terms = " + ".join(
+                f"({sp.sympify(c)})*{_derivative_name(input_names[j], k - 1)}"
+                for k, j, c in shifted[i])
+            states.append(f"{name}~")
+            definitions.append(f"{name} - [{terms}], where {name} is the {meaning}")
+        else:
+            states.append(name)
+            definitions.append(meaning)
+    return _Raw(A, [Bk[0]], C, Dk, tuple(states), tuple(definitions),
+                tuple(e.name for e in asm.inputs), tuple(o.name for o in parsed))
+
+
+def _derivative_name(name: str, order: int) -> str:
+    return name if order == 0 else f"d{order}({name})/dt{order}" if order > 1 else f"d({name})/dt"
+
+
+def _shift_states(A, Bk, C, Dk, *, numeric: bool):
+    """Remove input derivatives from the state equation: z = w + sum_k P_k u^(k-1)."""
+    top = len(Bk) - 1
+    n = len(A)
+    m = len(Bk[0][0]) if Bk and Bk[0] else 0
+    flags: list = [[] for _ in range(n)]
+    if numeric:
+        An = np.array(A, dtype=float).reshape(n, n)
+        Bn = [np.array(b, dtype=float).reshape(n, m) for b in Bk]
+        Cn = np.array(C, dtype=float).reshape(len(C), n)
+        Dn = [np.array(d, dtype=float).reshape(len(C), m) for d in Dk]
+        nonzero = [k for k in range(1, top + 1) if np.any(Bn[k])]
+        if not nonzero:
+            return An, Bn, Cn, Dn, flags
+        P = [None] * (top + 2)
+        P[top + 1] = np.zeros((n, m))
+        for k in range(top, 0, -1):
+            P[k] = Bn[k] + An @ P[k + 1]
+        B0 = Bn[0] + An @ P[1]
+        for k in range(0, top + 1):
+            Dn[k] = Dn[k] + Cn @ P[k + 1]
+        for i in range(n):
+            terms = [(k, j, P[k][i, j]) for k in range(1, top + 1) for j in range(m)
+                     if P[k][i, j] != 0]
+            flags[i] = terms
+        return An, [B0], Cn, Dn, flags
+    As = sp.Matrix(A) if n else sp.zeros(0, 0)
+    Bs = [sp.Matrix(b) if n else sp.zeros(0, m) for b in Bk]
+    Cs = sp.Matrix(C) if C and n else sp.zeros(len(C), n)
+    Ds = [sp.Matrix(d) if d else sp.zeros(0, m) for d in Dk]
+    nonzero = [k for k in range(1, top + 1) if any(x != 0 for x in Bs[k])]
+    if not nonzero:
+        return As, Bs, Cs, Ds, flags
+    P = [None] * (top + 2)
+    P[top + 1] = sp.zeros(n, m)
+    for k in range(top, 0, -1):
+        P[k] = (Bs[k] + As * P[k + 1]).applyfunc(sp.cancel)
+    B0 = (Bs[0] + As * P[1]).applyfunc(sp.cancel)
+    for k in range(0, top + 1):
+        Ds[k] = (Ds[k] + Cs * P[k + 1]).applyfunc(sp.cancel)
+    for i in range(n):
+        flags[i] = [(k, j, P[k][i, j]) for k in range(1, top + 1) for j in range(m)
+                    if P[k][i, j] != 0]
+    return As, [B0], Cs, Ds, flags
+
+
+def _trim_derivatives(Ds: list) -> list:
+    """Drop trailing all-zero derivative coefficients."""
+    while len(Ds) > 1 and not any(x != 0 for x in np.asarray(Ds[-1]).ravel()):
+        Ds = Ds[:-1]
+    return Ds
+
+
+@dataclass(frozen=True)
+class StateSpace:
+    """Symbolic state-space model ``x' = A x + B u``, ``y = C x + D u + D1 u' + ...``.
+
+    Attributes
+    ----------
+    A, B, C, D : sympy immutable matrices.
+    D_derivatives : coefficients of ``u'``, ``u''``, ... in the outputs; empty
+        when the model is proper.  A non-empty tuple means ``D(s)`` is
+        improper (an output needs the input's derivative).
+    states, inputs, outputs : names; inputs are named after their source element.
+    state_definitions : what each state is physically, with its unit.
+    """
+
+    A: sp.ImmutableMatrix
+    B: sp.ImmutableMatrix
+    C: sp.ImmutableMatrix
+    D: sp.ImmutableMatrix
+    D_derivatives: tuple[sp.ImmutableMatrix, ...]
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    state_definitions: tuple[str, ...]
+
+    @property
+    def order(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def is_proper(self) -> bool:
+        return not self.D_derivatives
+
+    @property
+    def parameters(self) -> tuple[sp.Symbol, ...]:
+        mats = [self.A, self.B, self.C, self.D, *self.D_derivatives]
+        free = set().union(*(mat.free_symbols for mat in mats))
+        return tuple(sorted(free, key=str))
+
+    def D_of_s(self) -> sp.ImmutableMatrix:
+        """The feedthrough as a polynomial matrix in ``s``: ``D + D1 s + D2 s^2 ...``."""
+        out = sp.Matrix(self.D)
+        for k, Dk in enumerate(self.D_derivatives, start=1):
+            out += Dk * s**k
+        return sp.ImmutableMatrix(out)
+
+    def transfer_function(self, input: str, output: str) -> sp.Expr:
+        """``C (sI - A)^-1 B + D(s)`` for one input/output pair, cancelled.
+
+        >>> from ve_circuits.netlist import parse_netlist
+        >>> net = parse_netlist(".param m=1 c=2\\nM1 a m\\nD1 a 0 c\\nF1 a 0 1")
+        >>> state_space(net, outputs=["v(a)"]).transfer_function("F1", "v(a)")
+        1/(c + m*s)
+        """
+        j = _index(self.inputs, input, "input")
+        i = _index(self.outputs, output, "output")
+        n = self.order
+        extra = self.D_of_s()[i, j]
+        if n == 0:
+            return sp.cancel(extra)
+        M = s * sp.eye(n) - sp.Matrix(self.A)
+        x = M.LUsolve(sp.Matrix(self.B[:, j]))
+        value = (sp.Matrix(self.C[i, :]) * x)[0, 0] + extra
+        return sp.factor_terms(sp.cancel(sp.together(value)))
+
+    def to_sympy(self):
+        """A ``sympy.physics.control.StateSpace`` (proper part; raises if improper)."""
+        from sympy.physics.control import StateSpace as SympyStateSpace
+
+        if not self.is_proper:
+            raise AnalysisError("the model is improper (an output needs an input derivative); "
+                                "sympy's StateSpace cannot hold D(s)")
+        return SympyStateSpace(self.A, self.B, self.C, self.D)
+
+    def subs(self, values: Mapping[sp.Symbol | str, object]) -> StateSpace:
+        """A new model with parameters replaced (names or symbols to numbers)."""
+        table = {sp.Symbol(k) if isinstance(k, str) else k: sp.sympify(v)
+                 for k, v in values.items()}
+
+        def sub(mat: sp.ImmutableMatrix) -> sp.ImmutableMatrix:
+            return sp.ImmutableMatrix(mat.subs(table).applyfunc(sp.cancel))
+
+        return StateSpace(sub(self.A), sub(self.B), sub(self.C), sub(self.D),
+                          tuple(sub(d) for d in self.D_derivatives), self.states, self.inputs,
+                          self.outputs, self.state_definitions)
+
+
+def _index(names: Sequence[str], name: str, what: str) -> int:
+    for i, candidate in enumerate(names):
+        if candidate.lower() == name.lower().replace(" ", ""):
+            return i
+    raise AnalysisError(f"unknown {what} {name!r} (known: {', '.join(names) or 'none'})")
+
+
+@dataclass(frozen=True)
+class NumericStateSpace:
+    """Numeric state-space model (numpy float arrays), same layout as :class:`StateSpace`."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    D_derivatives: tuple[np.ndarray, ...]
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    state_definitions: tuple[str, ...]
+
+    def to_scipy(self):
+        """A ``scipy.signal.StateSpace`` (proper part; raises if improper)."""
+        from scipy import signal
+
+        if self.D_derivatives:
+            raise AnalysisError("the model is improper (an output needs an input derivative); "
+                                "scipy.signal cannot hold D(s)")
+        return signal.StateSpace(self.A, self.B, self.C, self.D)
+
+
+def _default_outputs(netlist: Netlist) -> list[str]:
+    if netlist.domain is Domain.MECHANICAL:
+        nodes = [n for n in netlist.nodes if n != "0"]
+        return [f"v({n})" for n in nodes]
+    return [f"v({n})" for n in netlist.nodes if n != "0"]
+
+
+def state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
+                values: Mapping[str, object] | None = None) -> StateSpace:
+    """Symbolic state space of a netlist.
+
+    Parameters
+    ----------
+    netlist : a parsed netlist.
+    outputs : output names (default: the velocity/voltage of every node).
+    values : parameters to replace by numbers first (``{"m": 2}``); the
+        others stay symbols.
+
+    Examples
+    --------
+    >>> from ve_circuits.netlist import parse_netlist
+    >>> net = parse_netlist(".param m=1 k=4\\nM1 a m\\nK1 a 0 k\\nF1 a 0 1")
+    >>> ss = state_space(net, outputs=["x(a)"])
+    >>> ss.states, ss.A
+    (('v(a)', 'f(K1)'), Matrix([
+    [0, -1/m],
+    [k,    0]]))
+    >>> ss.C
+    Matrix([[0, 1/k]])
+    """
+    if values:
+        netlist = netlist.with_values(values)
+    raw = _assemble(netlist, list(outputs) if outputs is not None else _default_outputs(netlist),
+                    numeric=False)
+    n = len(raw.states)
+    m = len(raw.inputs)
+    p = len(raw.outputs)
+
+    def imm(mat, rows: int, cols: int) -> sp.ImmutableMatrix:
+        mat = sp.Matrix(mat) if rows and cols else sp.zeros(rows, cols)
+        return sp.ImmutableMatrix(mat.applyfunc(lambda x: sp.factor_terms(sp.cancel(x))))
+
+    Ds = _trim_derivatives([imm(d, p, m) for d in raw.D])
+    return StateSpace(imm(raw.A, n, n), imm(raw.B[0], n, m), imm(raw.C, p, n), Ds[0],
+                      tuple(Ds[1:]), raw.states, raw.inputs, raw.outputs, raw.definitions)
+
+
+def numeric_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
+                        values: Mapping[str, object] | None = None) -> NumericStateSpace:
+    """Numeric state space, assembled directly in floats (no sympy algebra).
+
+    Every parameter needs a number (``.param`` defaults, then ``values``).
+    """
+    netlist = netlist.numeric(values)
+    raw = _assemble(netlist, list(outputs) if outputs is not None else _default_outputs(netlist),
+                    numeric=True)
+    n, m, p = len(raw.states), len(raw.inputs), len(raw.outputs)
+
+    def arr(mat, rows: int, cols: int) -> np.ndarray:
+        return np.array(mat, dtype=float).reshape(rows, cols)
+
+    Ds = _trim_derivatives([arr(d, p, m) for d in raw.D])
+    return NumericStateSpace(arr(raw.A, n, n), arr(raw.B[0], n, m), arr(raw.C, p, n), Ds[0],
+                             tuple(Ds[1:]), raw.states, raw.inputs, raw.outputs, raw.definitions)

@@ -1,0 +1,167 @@
+"""Network topology: the checks made before any algebra, and the normal tree.
+
+The network is a networkx multigraph whose edges are elements (a mass is an
+edge from its node to the frame).  The checks find what would make the motion
+undetermined or over-determined and name the elements and their lines.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import networkx as nx
+
+from .elements import Role
+from .errors import TopologyError
+from .netlist import FRAME, Element, Netlist
+
+__all__ = ["NormalTree", "check_network", "dangling_nodes", "graph_of", "normal_tree"]
+
+# Normal-tree priority: sources of the across variable first, through sources never.
+_TREE_PRIORITY = {Role.A_SOURCE: 0, Role.A_STORE: 1, Role.DISSIPATOR: 2, Role.T_STORE: 3,
+                  Role.T_SOURCE: 4}
+
+
+def graph_of(netlist: Netlist, roles: Iterable[Role] | None = None) -> nx.MultiGraph:
+    """The netlist as a multigraph (nodes: node names; edges keyed by element name)."""
+    wanted = set(roles) if roles is not None else None
+    graph = nx.MultiGraph()
+    graph.add_nodes_from(netlist.nodes)
+    for element in netlist.elements:
+        if wanted is None or element.role in wanted:
+            graph.add_edge(element.a, element.b, key=element.name, element=element)
+    return graph
+
+
+def _describe(elements: Iterable[Element]) -> str:
+    return ", ".join(f"{e.name} (line {e.location.line})" for e in elements)
+
+
+def _first(elements: list[Element]) -> Element:
+    return min(elements, key=lambda e: (e.location.source, e.location.line))
+
+
+def _error(elements: list[Element], message: str, expected: str) -> TopologyError:
+    where = _first(elements).location
+    return TopologyError(message, source=where.source, line=where.line, text=where.text,
+                         expected=expected)
+
+
+def dangling_nodes(netlist: Netlist) -> dict[str, Element]:
+    """Nodes (other than the frame) touched by exactly one element, with that element."""
+    touching: dict[str, list[Element]] = {}
+    for element in netlist.elements:
+        for node in {element.a, element.b}:
+            touching.setdefault(node, []).append(element)
+    return {n: els[0] for n, els in touching.items() if n != FRAME and len(els) == 1}
+
+
+def check_network(netlist: Netlist) -> tuple[str, ...]:
+    """Raise :class:`TopologyError` for a network whose motion is not determined.
+
+    Returns the warnings (dangling nodes), each naming the element and line.
+
+    Errors: a part with no path to the frame (or to a mass: masses always
+    reach the frame); a loop made only of velocity/displacement (or voltage)
+    sources; a cut set made only of force (or current) sources.
+    """
+    full = graph_of(netlist)
+    for component in nx.connected_components(full):
+        if FRAME not in component:
+            elements = [d["element"] for _, _, d in full.subgraph(component).edges(data=True)]
+            raise _error(
+                elements,
+                f"nodes {', '.join(sorted(component))} have no path to the frame or to a mass, "
+                f"so their motion is undetermined: {_describe(elements)}",
+                "every part connected to node 0 (the frame), e.g. through a mass, spring or "
+                "dashpot",
+            )
+    sources = graph_of(netlist, [Role.A_SOURCE])
+    forest = nx.utils.UnionFind()
+    for a, b, data in sources.edges(data=True):
+        if forest[a] == forest[b]:
+            loop_graph = nx.MultiGraph(sources)
+            loop_graph.remove_edge(a, b, key=data["element"].name)
+            path = nx.shortest_path(loop_graph, a, b)
+            members = [data["element"]]
+            for p, q in zip(path, path[1:], strict=False):
+                members.append(next(iter(loop_graph.get_edge_data(p, q).values()))["element"])
+            kind = "velocity/displacement" if netlist.domain.value == "mechanical" else "voltage"
+            raise _error(
+                members,
+                f"loop made only of {kind} sources (over-determined): {_describe(members)}",
+                "no closed loop of sources: put a spring or dashpot in the loop",
+            )
+        forest.union(a, b)
+    without = graph_of(netlist, [r for r in Role if r is not Role.T_SOURCE])
+    for component in nx.connected_components(without):
+        if FRAME in component:
+            continue
+        cut = [e for e in netlist.sources if e.role is Role.T_SOURCE
+               and ((e.a in component) != (e.b in component))]
+        kind = "force" if netlist.domain.value == "mechanical" else "current"
+        raise _error(
+            cut,
+            f"cut set made only of {kind} sources (the {kind} has nowhere to go): "
+            f"{_describe(cut)} separate node(s) {', '.join(sorted(component))} from the frame",
+            "a mass, spring or dashpot at the nodes the source drives",
+        )
+    warnings = []
+    for node, element in dangling_nodes(netlist).items():
+        warnings.append(f"{element.location}: warning: node {node!r} is connected only to "
+                        f"{element.name}")
+    return tuple(warnings)
+
+
+@dataclass(frozen=True)
+class NormalTree:
+    """A normal tree: tree branches and links, and each link's fundamental loop.
+
+    ``loops[link][branch]`` is +1/-1 when the tree ``branch`` lies on the link's
+    fundamental loop with that orientation: across(link) = sum(sign * across(branch)).
+    ``potentials[node]`` gives a node's across variable the same way.
+    """
+
+    tree: tuple[Element, ...]
+    links: tuple[Element, ...]
+    loops: dict[str, dict[str, int]]
+    potentials: dict[str, dict[str, int]]
+
+
+def normal_tree(netlist: Netlist) -> NormalTree:
+    """Choose a normal tree (sources, then masses, dashpots, springs) of a checked network."""
+    order = sorted(netlist.elements, key=lambda e: _TREE_PRIORITY[e.role])
+    forest = nx.utils.UnionFind(netlist.nodes)
+    tree: list[Element] = []
+    links: list[Element] = []
+    for element in order:
+        if forest[element.a] != forest[element.b]:
+            forest.union(element.a, element.b)
+            tree.append(element)
+        else:
+            links.append(element)
+    # Node potentials from the frame along tree branches (across = phi(a) - phi(b)).
+    adjacency: dict[str, list[tuple[str, Element]]] = {}
+    for element in tree:
+        adjacency.setdefault(element.a, []).append((element.b, element))
+        adjacency.setdefault(element.b, []).append((element.a, element))
+    potentials: dict[str, dict[str, int]] = {FRAME: {}}
+    stack = [FRAME]
+    while stack:
+        here = stack.pop()
+        for there, element in adjacency.get(here, []):
+            if there in potentials:
+                continue
+            phi = dict(potentials[here])
+            sign = -1 if element.a == here else 1  # phi(b) = phi(a) - v ; phi(a) = phi(b) + v
+            phi[element.name] = phi.get(element.name, 0) + sign
+            potentials[there] = {k: v for k, v in phi.items() if v}
+            stack.append(there)
+    loops: dict[str, dict[str, int]] = {}
+    for link in links:
+        combined = dict(potentials[link.a])
+        for name, sign in potentials[link.b].items():
+            combined[name] = combined.get(name, 0) - sign
+        loops[link.name] = {k: v for k, v in combined.items() if v}
+    return NormalTree(tuple(tree), tuple(links), loops, potentials)
