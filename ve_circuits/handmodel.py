@@ -33,6 +33,7 @@ from .errors import HandModelError
 from .expr import ExpressionError, parse_expression
 from .laplace import TransferFunction, _make, transfer_function
 from .netlist import Netlist
+from .report import poly_str
 from .statespace import s, state_space
 
 __all__ = ["Comparison", "HandModel", "compare", "read_hand_model"]
@@ -235,9 +236,10 @@ class Comparison:
     notes: tuple[str, ...]
 
     def report(self) -> str:
-        lines = [f"netlist : {self.netlist_tf.output}/{self.netlist_tf.input} = "
-                 f"({self.netlist_tf.num}) / ({self.netlist_tf.den})",
-                 f"hand    : ({self.hand_tf.num}) / ({self.hand_tf.den})"]
+        net, hand = self.netlist_tf, self.hand_tf
+        lines = [f"netlist : {net.output}/{net.input} = ({poly_str(net.num)}) / "
+                 f"({poly_str(net.den)})",
+                 f"hand    : ({poly_str(hand.num)}) / ({poly_str(hand.den)})"]
         if self.equivalent:
             lines.append("verdict : EQUIVALENT - same transfer function")
             if self.transformation is not None:

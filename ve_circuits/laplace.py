@@ -52,7 +52,8 @@ class TransferFunction:
         """Replace parameters by numbers (exactly) and cancel again."""
         table = {sp.Symbol(k) if isinstance(k, str) else k: sp.nsimplify(v, rational=True)
                  if isinstance(v, float) else sp.sympify(v) for k, v in values.items()}
-        return _make(self.input, self.output, self.num.subs(table), self.den.subs(table))
+        return _make(self.input, self.output, self.num.subs(table, simultaneous=True),
+                     self.den.subs(table, simultaneous=True))
 
     def _numeric_polys(self) -> tuple[np.ndarray, np.ndarray]:
         if self.parameters:

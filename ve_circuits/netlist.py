@@ -80,7 +80,7 @@ class SourceSpec:
     path: Path | None = None
 
     def substitute(self, values: Mapping[sp.Symbol, sp.Expr]) -> SourceSpec:
-        return replace(self, args=tuple(sp.sympify(a).subs(values) for a in self.args))
+        return replace(self, args=tuple(sp.sympify(a).subs(values, simultaneous=True) for a in self.args))
 
 
 @dataclass(frozen=True)
@@ -190,7 +190,7 @@ class Netlist:
             subs[symbol] = _to_number(raw)
         elements = []
         for element in self.elements:
-            value = sp.sympify(element.value).subs(subs)
+            value = sp.sympify(element.value).subs(subs, simultaneous=True)
             _check_value(element.kind, value, element.location)
             source = element.source.substitute(subs) if element.source else None
             elements.append(replace(element, value=value, source=source))

@@ -489,7 +489,7 @@ class StateSpace:
                  for k, v in values.items()}
 
         def sub(mat: sp.ImmutableMatrix) -> sp.ImmutableMatrix:
-            return sp.ImmutableMatrix(mat.subs(table).applyfunc(sp.cancel))
+            return sp.ImmutableMatrix(mat.subs(table, simultaneous=True).applyfunc(sp.cancel))
 
         return StateSpace(sub(self.A), sub(self.B), sub(self.C), sub(self.D),
                           tuple(sub(d) for d in self.D_derivatives), self.states, self.inputs,

@@ -1,0 +1,243 @@
+"""The ``ve-circuits`` command line.
+
+Exit status: 0 success, 1 a negative verdict (``compare``: not equivalent) or an
+unexpected failure, 2 bad input or bad arguments (``FILE:LINE: error: ...`` on
+stderr, never a traceback).  Set ``VE_CIRCUITS_DEBUG=1`` to see tracebacks of
+unexpected failures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+
+from . import __version__
+from .errors import VeCircuitsError
+from .netlist import Netlist, read_netlist
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+
+
+class UsageError(VeCircuitsError, ValueError):
+    """Bad command-line arguments (exit 2)."""
+
+
+def parse_param_options(items: Sequence[str] | None) -> dict[str, str]:
+    """``["m=2", "k=4k"]`` -> ``{"m": "2", "k": "4k"}`` (values parsed later, safely)."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise UsageError(f"--param {item!r}: expected NAME=VALUE, e.g. --param m=2")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def load(path: str, params: Sequence[str] | None = None, *, numeric: bool = False) -> Netlist:
+    """Read a netlist, print its warnings, apply ``--param`` (and ``--numeric``)."""
+    netlist = read_netlist(path)
+    for warning in netlist.warnings:
+        print(warning, file=sys.stderr)
+    values = parse_param_options(params)
+    try:
+        if numeric:
+            return netlist.numeric(values)
+        return netlist.with_values(values) if values else netlist
+    except KeyError as err:
+        raise UsageError(str(err.args[0])) from None
+
+
+def _add_param(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="substitute a number for a parameter (repeatable)")
+
+
+# -- commands ---------------------------------------------------------------
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from .statespace import state_space
+    from .topology import check_network
+
+    netlist = load(args.file, args.param)
+    for warning in check_network(netlist):
+        print(warning, file=sys.stderr)
+    ss = state_space(netlist, outputs=[])
+    kinds: dict[str, int] = {}
+    for e in netlist.elements:
+        kinds[e.kind.noun] = kinds.get(e.kind.noun, 0) + 1
+    counted = ", ".join(f"{n} {k}{'s' if n > 1 else ''}" for k, n in kinds.items())
+    moving = len(netlist.nodes) - 1
+    free = sorted(str(x) for x in netlist.free_symbols)
+    print(f"{netlist.source}: {netlist.title} ({netlist.domain.value}). "
+          f"{len(netlist.elements)} elements ({counted}) on {moving} node"
+          f"{'s' if moving != 1 else ''} besides the frame ({', '.join(netlist.nodes[1:])}). "
+          f"{ss.order} state{'s' if ss.order != 1 else ''} "
+          f"({', '.join(ss.states) or 'none'}), "
+          f"{len(ss.inputs)} input{'s' if len(ss.inputs) != 1 else ''} "
+          f"({', '.join(ss.inputs) or 'none'}). Parameters: "
+          + (", ".join(f"{k}={v}" for k, v in netlist.defaults.items()) or "none")
+          + (f"; without a value: {', '.join(free)}" if free else "") + ".")
+    return EXIT_OK
+
+
+def cmd_ss(args: argparse.Namespace) -> int:
+    from .report import state_space_json, state_space_latex, state_space_text
+    from .statespace import state_space
+
+    netlist = load(args.file, args.param, numeric=args.numeric)
+    ss = state_space(netlist, outputs=args.to)
+    if args.json:
+        print(json.dumps(state_space_json(ss), indent=2))
+    elif args.latex:
+        print(state_space_latex(ss))
+    else:
+        print(state_space_text(ss))
+    return EXIT_OK
+
+
+def cmd_tf(args: argparse.Namespace) -> int:
+    from .laplace import transfer_function
+    from .report import tf_json, tf_latex, tf_text
+
+    netlist = load(args.file, args.param, numeric=args.numeric)
+    results = [transfer_function(netlist, args.source, out) for out in args.to]
+    numeric = all(not tf.parameters for tf in results)
+    if args.json:
+        objs = []
+        for tf in results:
+            obj = tf_json(tf)
+            if numeric:
+                obj["poles"] = [[float(z.real), float(z.imag)] for z in tf.poles()]
+                obj["zeros"] = [[float(z.real), float(z.imag)] for z in tf.zeros()]
+                gain = tf.dc_gain()
+                obj["dc_gain"] = str(gain)
+            objs.append(obj)
+        print(json.dumps(objs[0] if len(objs) == 1 else objs, indent=2))
+        return EXIT_OK
+    for tf in results:
+        print(tf_latex(tf) if args.latex else tf_text(tf))
+        if numeric:
+            print(f"  poles: {', '.join(f'{p:.6g}' for p in tf.poles()) or 'none'}")
+            print(f"  zeros: {', '.join(f'{z:.6g}' for z in tf.zeros()) or 'none'}")
+            print(f"  DC gain: {tf.dc_gain()}")
+    return EXIT_OK
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .handmodel import compare, read_hand_model
+
+    netlist = load(args.netlist, args.param)
+    hand = read_hand_model(args.handfile)
+    result = compare(netlist, hand)
+    if args.json:
+        print(json.dumps({
+            "equivalent": result.equivalent,
+            "netlist_tf": {"num": str(result.netlist_tf.num), "den": str(result.netlist_tf.den)},
+            "hand_tf": {"num": str(result.hand_tf.num), "den": str(result.hand_tf.den)},
+            "netlist_states": list(result.netlist_states),
+            "hand_states": list(result.hand_states),
+            "transformation": None if result.transformation is None
+            else [[str(x) for x in result.transformation.row(i)]
+                  for i in range(result.transformation.shape[0])],
+            "differences": [{"coefficient": d.where, "netlist": str(d.netlist),
+                             "hand": str(d.hand), "difference": str(d.difference)}
+                            for d in result.differences],
+            "notes": list(result.notes),
+        }, indent=2))
+    else:
+        print(result.report())
+    return EXIT_OK if result.equivalent else EXIT_FAIL
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .demo import run_demo
+
+    run_demo(latex=args.latex, out=sys.stdout)
+    return EXIT_OK
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ve-circuits",
+        description="Acausal circuit-analogy simulator for lumped viscoelastic mechanical "
+        "systems.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = sub.add_parser("check", help="parse and check a netlist; print a summary")
+    p.add_argument("file")
+    _add_param(p)
+    p.set_defaults(run=cmd_check)
+
+    p = sub.add_parser("ss", help="symbolic state space")
+    p.add_argument("file")
+    p.add_argument("--to", action="append", metavar="OUT",
+                   help="output, e.g. 'x(mid)' or 'f(K1)' (repeatable; default: node velocities)")
+    _add_param(p)
+    p.add_argument("--numeric", action="store_true", help="use the .param values for all")
+    fmt = p.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true")
+    fmt.add_argument("--latex", action="store_true")
+    p.set_defaults(run=cmd_ss)
+
+    p = sub.add_parser("tf", help="exact transfer function")
+    p.add_argument("file")
+    p.add_argument("--from", dest="source", required=True, metavar="SRC", help="source element")
+    p.add_argument("--to", action="append", required=True, metavar="OUT", help="output")
+    _add_param(p)
+    p.add_argument("--numeric", action="store_true",
+                   help="use the .param values for all (prints poles, zeros, DC gain)")
+    fmt = p.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true")
+    fmt.add_argument("--latex", action="store_true")
+    p.set_defaults(run=cmd_tf)
+
+    p = sub.add_parser("compare", help="compare a netlist with a hand-derived model (TOML)")
+    p.add_argument("netlist")
+    p.add_argument("handfile")
+    _add_param(p)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_compare)
+
+    p = sub.add_parser("demo", help="the seed paper's Kelvin and Maxwell models, end to end")
+    p.add_argument("--latex", action="store_true", help="equations as LaTeX")
+    p.set_defaults(run=cmd_demo)
+
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = _build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_:  # argparse: 2 for bad arguments, 0 for --help
+        return int(exit_.code or 0)
+    try:
+        return int(args.run(args))
+    except VeCircuitsError as err:
+        print(err if str(err).count(": error: ") else f"ve-circuits: error: {err}",
+              file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("ve-circuits: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return EXIT_OK
+    except Exception as err:  # anything else: exit 1, one line, no traceback
+        if os.environ.get("VE_CIRCUITS_DEBUG"):
+            raise
+        print(f"ve-circuits: internal error: {type(err).__name__}: {err} "
+              "(set VE_CIRCUITS_DEBUG=1 for a traceback)", file=sys.stderr)
+        return EXIT_FAIL
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

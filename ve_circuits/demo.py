@@ -1,0 +1,90 @@
+"""The main job: the seed paper's Kelvin and Maxwell models, end to end.
+
+Reads ``netlists/kelvin.net`` and ``netlists/maxwell.net`` and the paper's
+hand-derived matrices in ``netlists/paper/``, prints both models' state spaces
+and transfer functions and the verdicts of the comparison.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TextIO
+
+import sympy as sp
+
+from .errors import AnalysisError
+from .handmodel import compare, read_hand_model
+from .laplace import transfer_function
+from .netlist import read_netlist
+from .report import poly_str, state_space_latex, state_space_text, tf_latex, tf_text
+from .statespace import state_space
+
+__all__ = ["netlists_dir", "run_demo"]
+
+
+def netlists_dir() -> Path:
+    """The shipped ``netlists/`` folder (next to the package in a source checkout)."""
+    here = Path(__file__).resolve().parent.parent / "netlists"
+    if not (here / "kelvin.net").is_file():
+        raise AnalysisError(f"cannot find the shipped netlists (looked in {here}); run the demo "
+                            "from a source checkout of ve_circuits")
+    return here
+
+
+def _rule(title: str) -> str:
+    return f"\n{'=' * 78}\n{title}\n{'=' * 78}"
+
+
+def run_demo(*, latex: bool = False, out: TextIO) -> None:
+    """Print the demo to ``out``."""
+    folder = netlists_dir()
+    w = out.write
+    w("ve_circuits demo: the seed paper's viscoelastic sucker-rod models\n")
+    w("(Kelvin and Maxwell units with a mass m, driven by the load F; paper values\n"
+      " k = 4 N/m, m = 1 kg, c0 = 0.2 N*s/m, k0 = 4 N/m, dead weight W0 = 10 N)\n")
+    models = [
+        ("kelvin", "x(mid)", "u2 (node between spring k and the Kelvin unit)",
+         ["kelvin_hand.toml"]),
+        ("maxwell", "x(top)", "u (the mass)", ["maxwell_hand.toml",
+                                                "maxwell_hand_without_dF.toml"]),
+    ]
+    for name, output, meaning, hands in models:
+        path = folder / f"{name}.net"
+        net = read_netlist(path)
+        w(_rule(f"{net.title}  ({path.relative_to(folder.parent)})"))
+        w("\n")
+        w(path.read_text(encoding="utf-8"))
+        ss = state_space(net, outputs=[output])
+        w("\nState space (states chosen by the program: mass velocities, spring forces):\n")
+        w((state_space_latex(ss) if latex else state_space_text(ss)) + "\n")
+        tf = transfer_function(net, "F1", output)
+        w(f"\nTransfer function to the paper's output {meaning}:\n")
+        w(("  " + tf_latex(tf) if latex else "  " + tf_text(tf)) + "\n")
+        poles = tf.subs(net.defaults).poles()
+        w("  poles at the paper's values: " + ", ".join(f"{p:.5g}" for p in poles) + "\n")
+        for hand_name in hands:
+            hand = read_hand_model(folder / "paper" / hand_name)
+            result = compare(net, hand)
+            w(f"\nCompare with the paper's hand derivation ({hand.title}):\n")
+            w("  " + result.report().replace("\n", "\n  ") + "\n")
+    w(_rule("Kelvin and Maxwell with a mass are one family (the standard linear solid)"))
+    m, k, k0, c0 = sp.symbols("m k k0 c0")
+    kelvin = transfer_function(read_netlist(folder / "kelvin.net"), "F1", "x(top)")
+    mapping = {"k": k * k0 / (k + k0), "k0": k**2 / (k + k0), "c0": c0 * k**2 / (k + k0) ** 2}
+    maxwell_net = read_netlist(folder / "maxwell.net")
+    maxwell = transfer_function(maxwell_net.with_values(mapping), "F1", "x(top)")
+    same = sp.cancel(kelvin.expr - maxwell.expr) == 0
+    w("\nMaxwell netlist with K = k k0/(k+k0), K0 = k^2/(k+k0), C0 = c0 k^2/(k+k0)^2:\n")
+    w(f"  Kelvin  x(top)/F1 = ({poly_str(kelvin.num)}) / ({poly_str(kelvin.den)})\n")
+    w(f"  Maxwell x(top)/F1 = ({poly_str(maxwell.num)}) / ({poly_str(maxwell.den)})\n")
+    w(f"  identical: {'yes' if same else 'NO'}\n")
+    w(_rule("Special cases (limits of the exact transfer functions)"))
+    maxwell_u = transfer_function(maxwell_net, "F1", "x(top)")
+    lim = sp.factor(sp.cancel(maxwell_u.expr.subs(c0, 0)))
+    w(f"\nMaxwell, c0 -> 0: x/F = {lim}   i.e. m u'' + k u = F "
+      "(the paper prints a spurious c0 u' term)\n")
+    kel_u2 = transfer_function(read_netlist(folder / "kelvin.net"), "F1", "x(mid)")
+    w(f"Kelvin, c0 -> 0: x(top)/F = {sp.factor(sp.cancel(kelvin.expr.subs(c0, 0)))}"
+      "   (two springs in series: k k0/(k+k0))\n")
+    w(f"Kelvin, k -> oo: u2/F = {sp.factor(sp.limit(kel_u2.expr, k, sp.oo))}"
+      "   (mass-spring-dashpot m u'' + c0 u' + k0 u = F)\n")
