@@ -81,7 +81,7 @@ class TransferFunction:
 
     @property
     def is_proper(self) -> bool:
-        return sp.degree(self.num, s) <= sp.degree(self.den, s)
+        return bool(sp.degree(self.num, s) <= sp.degree(self.den, s))
 
     def to_sympy(self):
         """A ``sympy.physics.control.TransferFunction``."""

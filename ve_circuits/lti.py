@@ -89,6 +89,25 @@ _MODAL_COND_LIMIT = 1e5
 _MODAL_MAX_STATES = 256
 # Target number of elements per block of modes (limits temporary memory).
 _BLOCK_ELEMENTS = 4_000_000
+# Flush-to-zero in the dense engine.  expm of a sparse (e.g. chain) A has
+# entries decaying super-exponentially away from the diagonal; products of
+# such entries with small states are subnormal floats, which make BLAS
+# ~100x slower.  Matrix entries below 1e-120 * max|entry| and state values
+# below 1e-150 (far below any physical quantity in any unit system) are set
+# to zero, so all products stay above ~1e-270 and never go subnormal.
+_MATRIX_FLUSH = 1e-120
+_STATE_FLUSH = 1e-150
+
+
+def _flush(a: FloatArray, threshold: float = _STATE_FLUSH) -> FloatArray:
+    """Set entries with ``|a| < threshold`` to zero, in place; return ``a``."""
+    a[np.abs(a) < threshold] = 0.0
+    return a
+
+
+def _flush_matrix(a: FloatArray) -> FloatArray:
+    """Flush entries below ``_MATRIX_FLUSH`` times the largest magnitude."""
+    return _flush(a, _MATRIX_FLUSH * float(np.max(np.abs(a), initial=0.0)))
 
 
 class FohMatrices(NamedTuple):
@@ -543,7 +562,7 @@ def _simulate_dense(
     x = np.empty((N, n))
     x[0] = x0
     if key is None:
-        Ad, B0, B1 = _foh(A, B, float(reps[0]))
+        Ad, B0, B1 = (_flush_matrix(M) for M in _foh(A, B, float(reps[0])))
         w = u[:-1] @ B0.T
         w += u[1:] @ B1.T
         _recur_dense(Ad, x0, w, x)
@@ -551,7 +570,7 @@ def _simulate_dense(
     Ads: list[FloatArray] = []
     w = np.empty((N - 1, n))
     for c, h in enumerate(reps):
-        Ad, B0, B1 = _foh(A, B, float(h))
+        Ad, B0, B1 = (_flush_matrix(M) for M in _foh(A, B, float(h)))
         Ads.append(Ad)
         sel = np.flatnonzero(key == c)
         w[sel] = u[sel] @ B0.T + u[sel + 1] @ B1.T
@@ -611,20 +630,21 @@ def _recur_dense(Ad: FloatArray, x0: FloatArray, w: FloatArray, out: FloatArray)
     w3 = w[: nc * L].reshape(nc, L, n)
     s = np.zeros((nc, n))
     for j in range(L):
-        s = s @ AdT + w3[:, j, :]
+        s = _flush(s @ AdT + w3[:, j, :])
     P = Ad
     for _ in range(int(np.log2(L))):
-        P = P @ P
+        P = _flush_matrix(P @ P)
     PT = P.T
     starts = np.empty((nc, n))
     starts[0] = x0
     for c in range(1, nc):
         starts[c] = starts[c - 1] @ PT + s[c - 1]
+    _flush(starts)
     f3 = out[: nc * L].reshape(nc, L, n)
     xc = starts
     for j in range(L):
         f3[:, j, :] = xc
-        xc = xc @ AdT + w3[:, j, :]
+        xc = _flush(xc @ AdT + w3[:, j, :])
     # xc[-1] is x[nc L]; finish the remainder (< L steps) with matvecs.
     xk = xc[-1]
     out[nc * L] = xk
