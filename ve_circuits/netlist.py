@@ -9,6 +9,7 @@ the file and line it came from.
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
@@ -19,7 +20,7 @@ import sympy as sp
 
 from .elements import Domain, ElementKind, Role, kind_for, letters
 from .errors import NetlistError
-from .expr import ExpressionError, parse_expression, parse_number
+from .expr import ExpressionError, approximate, parse_expression
 
 __all__ = [
     "FRAME",
@@ -35,11 +36,23 @@ __all__ = [
 FRAME = "0"
 _FRAME_ALIASES = {"0", "gnd"}
 
-_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_.\-]*$")
-_PARAM_NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-_NODE_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.\-]*$")
+# ASCII only, and no "." in names written in a netlist: the dot joins a
+# subcircuit instance to what is inside it (X1.K1, x1.mid), so a top-level
+# node called "x1.mid" would silently short to the inside of X1.
+_NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+_PARAM_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_NODE_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_\-]*")
+_SUBCKT_NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_\-]*")
+# Function names and pi are the expression language's; s is the Laplace
+# variable and t is time in the analyses, so a parameter must not take them.
 _RESERVED = {"pi", "sqrt", "exp", "log", "sin", "cos", "s", "t"}
-_WAVEFORMS = {"SIN": (2, 6), "PULSE": (2, 7), "PWL": (2, None), "CSV": (1, 1)}
+_WAVEFORMS = {"SIN": (3, 6), "PULSE": (2, 7), "PWL": (2, None), "CSV": (1, 1)}
+#: A flattened netlist may have at most this many elements (nested subcircuits
+#: multiply: ten instances of ten instances of ... explode quickly).
+MAX_ELEMENTS = 100_000
+# Control characters other than tab: a sign of a binary or corrupted file.
+_CONTROL_RE = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
+_TEXT_LIMIT = 240  # characters of a line shown in an error message
 # Analysis cards a SPICE deck may carry; an electrical netlist ignores them.
 _SPICE_ANALYSIS = {".tran", ".ac", ".dc", ".op", ".print", ".plot", ".probe", ".options",
                    ".option", ".ic", ".save", ".meas", ".measure", ".temp", ".nodeset"}
@@ -58,9 +71,11 @@ class Location:
         """A :class:`NetlistError` pointing at this location."""
         if self.via:
             message = f"{message} [in subcircuit instance {self.via}]"
-        return NetlistError(
-            message, source=self.source, line=self.line, text=self.text, expected=expected
-        )
+        text = self.text.strip()
+        if len(text) > _TEXT_LIMIT:  # a 100 kB line would drown the message
+            text = text[: _TEXT_LIMIT - 4] + " ..."
+        return NetlistError(message, source=self.source, line=self.line, text=text,
+                            expected=expected)
 
     def __str__(self) -> str:
         return f"{self.source}:{self.line}"
@@ -80,7 +95,9 @@ class SourceSpec:
     path: Path | None = None
 
     def substitute(self, values: Mapping[sp.Symbol, sp.Expr]) -> SourceSpec:
-        return replace(self, args=tuple(sp.sympify(a).subs(values, simultaneous=True) for a in self.args))
+        """The same waveform with ``values`` substituted into its arguments."""
+        args = tuple(sp.sympify(a).subs(values, simultaneous=True) for a in self.args)
+        return replace(self, args=args)
 
 
 @dataclass(frozen=True)
@@ -174,8 +191,12 @@ class Netlist:
     def with_values(self, values: Mapping[str, object]) -> Netlist:
         """A new netlist with the named parameters replaced by numbers.
 
-        ``values`` maps parameter names to numbers (or numeric strings with a
-        SPICE suffix).  Unknown names raise ``KeyError`` naming the known ones.
+        ``values`` maps parameter names to numbers (or numeric strings such as
+        ``"2.5k"``, ``"-4"`` or ``"2*pi"``).  Unknown names raise ``KeyError``
+        naming the known ones; a value that is not a number raises
+        :class:`NetlistError`, and so does a value that makes an element's
+        value non-positive (mass, stiffness, damping ...) or not finite, at
+        that element's line.
 
         >>> net = parse_netlist(".param k=4\\nK1 a 0 k\\nF1 a 0 1")
         >>> net.with_values({"k": 2}).element("K1").value
@@ -187,15 +208,61 @@ class Netlist:
             if symbol is None:
                 known = ", ".join(sorted(self.symbols)) or "none"
                 raise KeyError(f"no parameter {name!r} in {self.source} (parameters: {known})")
-            subs[symbol] = _to_number(raw)
+            subs[symbol] = _to_number(raw, name, self.source)
+        # Floats of every known number, to check each value before the exact
+        # substitution: sympy would compute 2**k for k = 1e10 exactly.
+        known = {**self.defaults, **subs}
+        env = {sym: approximate(val) for sym, val in known.items()}
         elements = []
         for element in self.elements:
+            _check_value(element.kind, element.value, element.location, env, name=element.name)
+            if element.source is not None:
+                for arg in element.source.args:
+                    _check_value(element.kind, arg, element.location, env, argument=True,
+                                 name=element.name)
             value = sp.sympify(element.value).subs(subs, simultaneous=True)
-            _check_value(element.kind, value, element.location)
             source = element.source.substitute(subs) if element.source else None
             elements.append(replace(element, value=value, source=source))
         defaults = {s: v for s, v in self.defaults.items() if s not in subs}
         symbols = {n: s for n, s in self.symbols.items() if s not in subs}
+        return replace(self, elements=tuple(elements), defaults=MappingProxyType(defaults),
+                       symbols=MappingProxyType(symbols))
+
+    def substitute(self, expressions: Mapping[str, sp.Expr]) -> Netlist:
+        """A new netlist with parameters replaced by sympy expressions (simultaneously).
+
+        For symbolic work in Python, e.g. a parameter mapping between two models;
+        symbols in the expressions become parameters of the new netlist (with no
+        default unless they had one).  Use :meth:`with_values` for numbers.
+
+        >>> import sympy as sp
+        >>> net = parse_netlist("K1 a 0 k\nK2 a 0 k0\nF1 a 0 1")
+        >>> k, k0 = sp.symbols("k k0")
+        >>> net.substitute({"k": k * k0, "k0": k + k0}).element("K2").value
+        k + k0
+        """
+        subs: dict[sp.Symbol, sp.Expr] = {}
+        for name, value in expressions.items():
+            symbol = self.symbols.get(name)
+            if symbol is None:
+                known = ", ".join(sorted(self.symbols)) or "none"
+                raise KeyError(f"no parameter {name!r} in {self.source} (parameters: {known})")
+            if not isinstance(value, sp.Basic):
+                raise TypeError(f"parameter {name}: expected a sympy expression, got "
+                                f"{type(value).__name__} (use with_values for numbers)")
+            subs[symbol] = value
+        elements = []
+        used: set[sp.Symbol] = set()
+        for element in self.elements:
+            value = sp.sympify(element.value).subs(subs, simultaneous=True)
+            source = element.source.substitute(subs) if element.source else None
+            used |= value.free_symbols
+            if source is not None:
+                for arg in source.args:
+                    used |= sp.sympify(arg).free_symbols
+            elements.append(replace(element, value=value, source=source))
+        symbols = {str(x): x for x in sorted(used, key=str)}
+        defaults = {x: v for x, v in self.defaults.items() if x in used and x not in subs}
         return replace(self, elements=tuple(elements), defaults=MappingProxyType(defaults),
                        symbols=MappingProxyType(symbols))
 
@@ -222,33 +289,69 @@ class Netlist:
         return result
 
 
-def _to_number(raw: object) -> sp.Expr:
-    if isinstance(raw, sp.Basic):
-        return raw
+def _no_names(name: str) -> sp.Expr:
+    raise ExpressionError(f"a parameter value must be a number, not the name {name!r}", 0)
+
+
+def _to_number(raw: object, name: str, source: str) -> sp.Expr:
+    """A parameter value given in Python (or on the command line) as an exact number."""
     if isinstance(raw, bool):
-        raise TypeError(f"expected a number, got {raw!r}")
-    if isinstance(raw, int):
-        return sp.Integer(raw)
+        raise TypeError(f"parameter {name}: expected a number, got {raw!r}")
     if isinstance(raw, float):
-        return sp.Rational(repr(raw))
+        if not math.isfinite(raw):
+            raise NetlistError(f"parameter {name}: {raw!r} is not a finite number",
+                               source=source, expected="a finite number")
+        raw = repr(raw)  # exact decimal of the float the user typed, through the range checks
+    if isinstance(raw, int):
+        raw = str(raw)
     if isinstance(raw, str):
         try:
-            return parse_number(raw)
+            value = parse_expression(raw.strip(), _no_names)
+            approximate(value)
         except ExpressionError as err:
-            raise ValueError(f"{err.message} (expected a number such as 4, 0.2 or 2.5k)") from None
-    raise TypeError(f"expected a number, got {type(raw).__name__}")
+            raise NetlistError(f"parameter {name}: bad value {raw[:40]!r}: {err.message}",
+                               source=source,
+                               expected="a number such as 4, -0.2, 2.5k or 1e-3") from None
+        return value
+    if isinstance(raw, sp.Basic) and not raw.free_symbols:
+        try:
+            approximate(raw)
+        except ExpressionError as err:
+            raise NetlistError(f"parameter {name}: {err.message}", source=source,
+                               expected="a finite real number") from None
+        return raw
+    raise TypeError(f"parameter {name}: expected a number, got {type(raw).__name__}")
 
 
-def _check_value(kind: ElementKind, value: sp.Expr, location: Location) -> None:
-    if not kind.positive:
+def _check_value(kind: ElementKind, value: sp.Expr, location: Location,
+                 env: Mapping[sp.Symbol, float | None], *, argument: bool = False,
+                 name: str = "") -> None:
+    """Refuse a value that is not finite and real, or not positive where it must be.
+
+    ``env`` holds the floats of the parameters that have numbers.  Only the
+    float shadow is computed (:func:`approximate`), never an exact ``subs``,
+    so a hostile value fails here instead of hanging sympy.
+    """
+    known = {sym: val for sym, val in env.items() if val is not None}
+    try:
+        number = approximate(sp.sympify(value), known)
+    except ExpressionError as err:
+        raise location.error(f"value {_short(value)} of {kind.noun} {name} is not usable: "
+                             f"{err.message}", expected=f"a finite {kind.value_name} in "
+                             f"{kind.unit}") from None
+    if number is None or argument or not kind.positive:
         return
-    if value.is_number:
-        number = complex(value.evalf())
-        if number.imag != 0 or number.real <= 0:
-            raise location.error(
-                f"{kind.value_name} must be positive, got {value}",
-                expected=f"a positive {kind.value_name} in {kind.unit}",
-            )
+    # Exact sign when the value is an exact number (floats would round 1e-30 + 1 - 1 to 0).
+    positive = bool(value > 0) if value.is_Rational else number > 0
+    if not positive:
+        shown = _short(value) if not value.free_symbols else f"{_short(value)} = {number:.6g}"
+        raise location.error(f"{kind.value_name} must be positive, got {shown}",
+                             expected=f"a positive {kind.value_name} in {kind.unit}")
+
+
+def _short(value: object) -> str:
+    text = str(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 # ---------------------------------------------------------------------------
@@ -260,6 +363,7 @@ def _check_value(kind: ElementKind, value: sp.Expr, location: Location) -> None:
 class _Line:
     location: Location
     body: str  # comments removed, continuations joined
+    base: Path | None = None  # folder that relative paths on this line start from
 
 
 def _decode(data: bytes, source: str) -> str:
@@ -276,9 +380,25 @@ def _decode(data: bytes, source: str) -> str:
         ) from None
 
 
-def _logical_lines(text: str, source: str) -> list[_Line]:
+def _physical_lines(text: str) -> list[str]:
+    """Split on LF, CRLF or CR only: ``str.splitlines`` also splits on form feed,
+    U+0085, U+2028 ..., which would make line numbers disagree with editors."""
+    return text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+
+
+def _logical_lines(text: str, source: str, base: Path | None = None) -> list[_Line]:
     lines: list[_Line] = []
-    for number, raw in enumerate(text.splitlines(), start=1):
+    if text.startswith("\ufeff"):  # a BOM left by an editor (read_netlist strips it too)
+        text = text[1:]
+    for number, raw in enumerate(_physical_lines(text), start=1):
+        control = _CONTROL_RE.search(raw)
+        if control:
+            what = "a NUL byte" if control.group() == "\x00" else \
+                f"control character U+{ord(control.group()):04X}"
+            raise NetlistError(f"{what} in column {control.start() + 1}: this is not netlist "
+                               "text", source=source, line=number,
+                               text=raw.encode("unicode_escape").decode("ascii")[:_TEXT_LIMIT],
+                               expected="plain UTF-8 text (tabs are fine)")
         stripped = raw.strip()
         if not stripped or stripped.startswith("*"):
             continue
@@ -292,11 +412,11 @@ def _logical_lines(text: str, source: str) -> list[_Line]:
             joined = f"{previous.body} {body[1:].strip()}".strip()
             loc = replace(previous.location,
                           text=f"{previous.location.text.strip()} {stripped}")
-            lines[-1] = _Line(loc, joined)
+            lines[-1] = _Line(loc, joined, previous.base)
             continue
         if not body:
             continue
-        lines.append(_Line(Location(source, number, raw), body))
+        lines.append(_Line(Location(source, number, raw), body, base))
     return lines
 
 
@@ -380,6 +500,7 @@ class _Parser:
         self.subckts: dict[str, _Subckt] = {}
         self.top: list[_Line] = []
         self.warnings: list[str] = []
+        self.instances: dict[str, Location] = {}  # flattened instance name -> where
         # resolved parameters
         self.values: dict[str, sp.Expr] = {}
         self.defaults: dict[sp.Symbol, sp.Rational] = {}
@@ -388,13 +509,16 @@ class _Parser:
 
     # -- pass 1: structure ---------------------------------------------------
 
-    def read(self, lines: list[_Line], include_stack: tuple[Path, ...], base: Path | None) -> bool:
-        """Collect directives, subcircuits and element lines. Returns False at ``.end``."""
+    def read(self, lines: list[_Line], include_stack: tuple[Path, ...], base: Path | None) -> None:
+        """Collect directives, subcircuits and element lines, up to ``.end``.
+
+        ``.end`` in an included file ends that file only (as in ngspice).
+        """
         it: Iterator[_Line] = iter(lines)
         for line in it:
             word = line.body.split()[0].lower()
             if word == ".end":
-                return False
+                return
             if word == ".subckt":
                 self._read_subckt(line, it)
             elif word == ".ends":
@@ -405,17 +529,19 @@ class _Parser:
                     if inner.body.split()[0].lower() == ".endc":
                         break
                 else:
-                    raise line.location.error("'.control' without '.endc'")
-            elif word == ".include" or word == ".inc":
-                if not self._include(line, include_stack, base):
-                    return False
+                    raise line.location.error("'.control' without '.endc'",
+                                              expected="'.endc' closing the block")
+            elif word in (".include", ".inc"):
+                self._include(line, include_stack, base)
             elif word.startswith("."):
                 self._directive(line, word)
             else:
                 self.top.append(line)
-        return True
+                if len(self.top) > MAX_ELEMENTS:
+                    raise line.location.error(f"more than {MAX_ELEMENTS} element lines",
+                                              expected="a smaller netlist")
 
-    def _include(self, line: _Line, stack: tuple[Path, ...], base: Path | None) -> bool:
+    def _include(self, line: _Line, stack: tuple[Path, ...], base: Path | None) -> None:
         parts = line.body.split(None, 1)
         if len(parts) < 2:
             raise line.location.error("'.include' needs a file name", expected=".include FILE")
@@ -424,17 +550,24 @@ class _Parser:
         path = (folder / name).resolve()
         if path in stack:
             raise line.location.error(f"'.include {name}' includes itself (include cycle: "
-                                      + " -> ".join(p.name for p in (*stack, path)) + ")")
+                                      + " -> ".join(p.name for p in (*stack, path)) + ")",
+                                      expected="no file that includes itself")
+        if len(stack) > 50:  # distinct files only (cycles are caught above), but bound it
+            raise line.location.error("'.include' nested more than 50 files deep",
+                                      expected="fewer levels of .include")
+        if path.is_dir():
+            raise line.location.error(f"'.include {name}' names a folder, not a file ({path})",
+                                      expected="a netlist file, relative to the including file")
         try:
             data = path.read_bytes()
         except FileNotFoundError:
             raise line.location.error(f"included file {name!r} not found (looked for {path})",
                                       expected="a path relative to the including file") from None
         except OSError as err:
-            raise line.location.error(f"cannot read included file {name!r}: {err.strerror}") \
-                from None
+            raise line.location.error(f"cannot read included file {name!r}: {err.strerror}",
+                                      expected="a readable netlist file") from None
         text = _decode(data, str(path))
-        return self.read(_logical_lines(text, str(path)), (*stack, path), path.parent)
+        self.read(_logical_lines(text, str(path), path.parent), (*stack, path), path.parent)
 
     def _directive(self, line: _Line, word: str) -> None:
         rest = line.body.split(None, 1)[1] if len(line.body.split(None, 1)) > 1 else ""
@@ -453,10 +586,12 @@ class _Parser:
                                           expected="'.domain' before any element line")
             if self.domain_location is not None and domain is not self.domain:
                 raise line.location.error(
-                    f"second '.domain' disagrees with {self.domain_location}")
+                    f"second '.domain' disagrees with {self.domain_location}",
+                    expected="one '.domain' per netlist")
             if self.forced_domain is not None and domain is not self.forced_domain:
                 raise line.location.error(
-                    f"netlist declares {domain.value} but {self.forced_domain.value} was asked for")
+                    f"netlist declares {domain.value} but {self.forced_domain.value} was asked for",
+                    expected=f"'.domain {self.forced_domain.value}' or no '.domain'")
             self.domain = domain
             self.domain_location = line.location
         elif word == ".param":
@@ -481,7 +616,8 @@ class _Parser:
             self._check_param_name(name, line.location)
             if name in into:
                 prev = into[name].location if isinstance(into[name], _ParamDef) else into[name][1]
-                raise line.location.error(f"parameter {name!r} defined twice (first at {prev})")
+                raise line.location.error(f"parameter {name!r} defined twice (first at {prev})",
+                                          expected="one definition per parameter")
             into[name] = _ParamDef(value, line.location) if into is self.params \
                 else (value, line.location)
 
@@ -500,6 +636,9 @@ class _Parser:
             raise line.location.error("'.subckt' needs a name and ports",
                                       expected=".subckt NAME PORT... [param=value ...]")
         name = fields[0].upper()
+        if not _SUBCKT_NAME_RE.fullmatch(fields[0]):
+            raise line.location.error(f"bad subcircuit name {fields[0][:40]!r}",
+                                      expected="ASCII letters, digits, _ and -")
         ports: list[str] = []
         defaults: dict[str, tuple[str, Location]] = {}
         for f in fields[1:]:
@@ -511,10 +650,17 @@ class _Parser:
                 if defaults:
                     raise line.location.error(f"port {f!r} after parameters",
                                               expected="ports before param=value pairs")
-                ports.append(self._node(f, line.location))
+                port = self._node(f, line.location)
+                if port == FRAME:
+                    raise line.location.error(
+                        f"port {f!r} of subcircuit {name} is the frame",
+                        expected="port names other than 0 and gnd (the frame is global: use 0 "
+                        "inside the body)")
+                ports.append(port)
         if name in self.subckts:
             raise line.location.error(
-                f"subcircuit {name!r} defined twice (first at {self.subckts[name].location})")
+                f"subcircuit {name!r} defined twice (first at {self.subckts[name].location})",
+                expected="one definition per subcircuit name")
         if len(set(ports)) != len(ports):
             raise line.location.error("a port is listed twice", expected="distinct port names")
         body: list[_Line] = []
@@ -540,13 +686,26 @@ class _Parser:
             return self.values[name]
         definition = self.params.get(name)
         if definition is None:
+            if name in _RESERVED:
+                raise ExpressionError(f"{name!r} is reserved (s is the Laplace variable, t is "
+                                      "time) and cannot be a parameter", 0)
             # A name with no .param value is a free symbol.
-            symbol = self.symbols.setdefault(name, sp.Symbol(name))
-            return symbol
+            if name not in self.symbols:
+                twins = [p for p in self.params if p.lower() == name.lower()]
+                if twins:
+                    self.warnings.append(
+                        f"{self.source}: warning: {name!r} has no value but {twins[0]!r} has "
+                        "(parameter names are case-sensitive)")
+            return self.symbols.setdefault(name, sp.Symbol(name))
         if name in self._resolving:
             chain = " -> ".join([*self._resolving[self._resolving.index(name):], name])
             raise definition.location.error(f"parameter {name!r} is defined in terms of itself "
-                                            f"({chain})")
+                                            f"({chain})",
+                                            expected="parameters that bottom out in numbers")
+        if len(self._resolving) >= 50:  # keeps the recursion far from Python's limit
+            raise definition.location.error(
+                f"parameter {name!r} is defined through more than 50 other parameters",
+                expected="a shallower chain of .param definitions")
         self._resolving.append(name)
         try:
             value = self._value(definition.text, definition.location, self.resolve_global,
@@ -556,7 +715,9 @@ class _Parser:
         if value.is_number:
             # A number given by .param: the parameter stays a symbol with a default.
             symbol = self.symbols.setdefault(name, sp.Symbol(name))
-            self.defaults[symbol] = sp.nsimplify(value) if not value.is_Rational else value
+            # The value is exact already (the parser never makes floats); nsimplify
+            # would only risk replacing it by a nearby rational.
+            self.defaults[symbol] = value
             self.values[name] = symbol
             return symbol
         self.values[name] = value
@@ -565,14 +726,14 @@ class _Parser:
     def _value(self, text: str, location: Location, resolve: Callable[[str], sp.Expr],
                *, what: str) -> sp.Expr:
         raw = text
-        if text.startswith("{") and text.endswith("}"):
-            raw = text[1:-1]
-        elif text.startswith("'") and text.endswith("'") and len(text) > 1:
+        # {expr} and SPICE's 'expr' both mean an expression.
+        if len(text) > 1 and (text[0], text[-1]) in (("{", "}"), ("'", "'")):
             raw = text[1:-1]
         try:
             return parse_expression(raw, resolve)
         except ExpressionError as err:
-            raise location.error(f"bad value {text!r} for {what}: {err.message}",
+            shown = text if len(text) <= 60 else text[:57] + "..."
+            raise location.error(f"bad value {shown!r} for {what}: {err.message}",
                                  expected="a number (with optional suffix T G MEG K M U N P F),"
                                  " a parameter name or {expression}") from None
 
@@ -590,9 +751,11 @@ class _Parser:
         node = text.lower()
         if node in _FRAME_ALIASES:
             return FRAME
-        if not _NODE_RE.match(text):
-            raise location.error(f"bad node name {text!r}",
-                                 expected="letters, digits, _ . -  (0 or gnd is the frame)")
+        if not _NODE_RE.fullmatch(text):
+            shown = text if len(text) <= 40 else text[:37] + "..."
+            hint = " ('.' is reserved for subcircuit paths such as x1.mid)" if "." in text else ""
+            raise location.error(f"bad node name {shown!r}{hint}",
+                                 expected="ASCII letters, digits, _ and - (0 or gnd is the frame)")
         return node
 
     def _expand(self, lines: list[_Line], *, prefix: str, ports: dict[str, str],
@@ -603,9 +766,10 @@ class _Parser:
             loc = replace(line.location, via=via) if via else line.location
             fields = _split_fields(line.body, loc)
             name = fields[0]
-            if not _NAME_RE.match(name):
-                raise loc.error(f"bad element name {name!r}",
-                                expected="a letter followed by letters, digits or _")
+            if not _NAME_RE.fullmatch(name):
+                shown = name if len(name) <= 40 else name[:37] + "..."
+                raise loc.error(f"bad element name {shown!r}",
+                                expected="an ASCII letter followed by letters, digits or _")
             letter = name[0].upper()
 
             def node(text: str, loc: Location = loc) -> str:
@@ -614,26 +778,32 @@ class _Parser:
                     return FRAME
                 if n in ports:
                     return ports[n]
-                return f"{prefix}{n}" if prefix else n
+                # Internal nodes of an instance are lower-case like every node
+                # (x1.mid), so outputs can name them: x(X1.mid) == x(x1.mid).
+                return f"{prefix.lower()}{n}"
 
             if letter == "X":
                 self._instance(fields, loc, node, prefix=prefix, resolve=resolve, stack=stack,
-                               out=out)
+                               out=out, base=line.base)
                 continue
             kind = kind_for(domain, letter)
             if kind is None:
                 raise loc.error(f"unknown element letter {letter!r} in a {domain.value} netlist",
                                 expected=f"one of {letters(domain)} X")
             out.append(self._element(kind, f"{prefix}{name.upper()}", fields, loc, node,
-                                     resolve))
+                                     resolve, line.base))
+            if len(out) > MAX_ELEMENTS:
+                raise loc.error(f"the flattened netlist has more than {MAX_ELEMENTS} elements",
+                                expected="fewer (or less deeply nested) subcircuit instances")
 
     def _element(self, kind: ElementKind, name: str, fields: list[str], loc: Location,
-                 node: Callable[[str], str], resolve: Callable[[str], sp.Expr]) -> Element:
+                 node: Callable[[str], str], resolve: Callable[[str], sp.Expr],
+                 base: Path | None) -> Element:
         args = fields[1:]
         what = f"{kind.noun} {name}"
         if kind.role is Role.A_STORE and kind.domain is Domain.MECHANICAL:
             if len(args) == 2:
-                nodes = (node(args[0]),)
+                nodes: tuple[str, ...] = (node(args[0]),)
                 value_fields = args[1:]
             elif len(args) == 3:
                 nodes = (node(args[0]), node(args[1]))
@@ -641,14 +811,15 @@ class _Parser:
                     raise loc.error(f"mass {name} has second node {args[1]!r}: a mass is always "
                                     "referenced to the inertial frame",
                                     expected=f"'{name} NODE VALUE' or '{name} NODE 0 VALUE'")
-                if nodes[0] == FRAME:
-                    raise loc.error(f"mass {name} sits on the frame", expected="a moving node")
                 value_fields = args[2:]
             elif len(args) < 2:
                 raise loc.error(f"{what} needs a node and a value",
                                 expected=f"'{name} NODE VALUE'")
             else:
                 raise loc.error(f"too many fields for {what}", expected=f"'{name} NODE VALUE'")
+            if nodes[0] == FRAME:
+                raise loc.error(f"mass {name} sits on the frame (node {args[0]!r})",
+                                expected="a moving node: the frame does not move")
         else:
             if len(args) < 3:
                 missing = "a value" if len(args) == 2 else "two nodes and a value"
@@ -660,73 +831,121 @@ class _Parser:
                 raise loc.error(f"{what} has both ends on node {args[0]!r}",
                                 expected="two different nodes")
         if kind.is_source:
-            value, source = self._source(value_fields, loc, resolve, what)
+            value, source = self._source(value_fields, loc, resolve, name, kind, base)
             return Element(name, kind, nodes, value, loc, source)
         if len(value_fields) != 1:
-            raise loc.error(f"too many fields for {what}: {' '.join(value_fields)!r}",
+            raise loc.error(f"too many fields for {what}: {' '.join(value_fields)[:60]!r}",
                             expected=f"one value ({kind.value_name} in {kind.unit})")
         value = self._value(value_fields[0], loc, resolve, what=what)
-        _check_value(kind, self._with_defaults(value), loc)
+        _check_value(kind, value, loc, self._floats(), name=name)
         return Element(name, kind, nodes, value, loc)
 
-    def _with_defaults(self, value: sp.Expr) -> sp.Expr:
-        return value.subs(self.defaults)
+    def _floats(self) -> dict[sp.Symbol, float | None]:
+        """Floats of the parameter defaults, for the value checks."""
+        return {sym: approximate(val) for sym, val in self.defaults.items()}
 
     def _source(self, fields: list[str], loc: Location, resolve: Callable[[str], sp.Expr],
-                what: str) -> tuple[sp.Expr, SourceSpec]:
+                name: str, kind: ElementKind, base: Path | None) -> tuple[sp.Expr, SourceSpec]:
+        what = f"{kind.noun} {name}"
         if fields and fields[0].upper() == "DC":
             fields = fields[1:]
+        # "SIN (0 1 2)" with a space, as SPICE allows, is one waveform.
+        if len(fields) == 2 and fields[0].upper() in _WAVEFORMS and fields[1].startswith("("):
+            fields = [fields[0] + fields[1]]
         if len(fields) != 1:
-            raise loc.error(f"bad value for {what}: {' '.join(fields) or 'nothing'}",
+            raise loc.error(f"bad value for {what}: {' '.join(fields)[:60] or 'nothing'}",
                             expected="a constant, SIN(...), PULSE(...), PWL(...) or CSV(file)")
         text = fields[0]
-        match = re.match(r"^([A-Za-z]+)\s*\((.*)\)$", text, re.S)
+        match = re.fullmatch(r"([A-Za-z]+)\s*\((.*)\)", text, re.S)
         if match and match.group(1).upper() in _WAVEFORMS:
-            kind = match.group(1).upper()
+            wave = match.group(1).upper()
             inner = match.group(2)
-            low, high = _WAVEFORMS[kind]
-            if kind == "CSV":
-                path_text = inner.strip().strip("'\"")
-                if not path_text:
-                    raise loc.error("CSV() needs a file name", expected="CSV(path/to/file.csv)")
-                base = Path(loc.source).parent if not loc.source.startswith("<") else Path.cwd()
-                path = (base / path_text).resolve()
-                return sp.Integer(0), SourceSpec("CSV", (), path)
+            low, high = _WAVEFORMS[wave]
+            if wave == "CSV":
+                return sp.Integer(0), SourceSpec("CSV", (), self._csv_path(inner, loc, base))
             parts = _split_fields(inner.replace(",", " "), loc)
             if len(parts) < low or (high is not None and len(parts) > high):
                 count = f"{low} to {high}" if high else f"at least {low}"
-                raise loc.error(f"{kind}() takes {count} values, got {len(parts)}",
-                                expected=_WAVEFORM_HELP[kind])
-            if kind == "PWL" and len(parts) % 2:
+                raise loc.error(f"{wave}() takes {count} values, got {len(parts)}",
+                                expected=_WAVEFORM_HELP[wave])
+            if wave == "PWL" and len(parts) % 2:
                 raise loc.error("PWL() needs time-value pairs, got an odd count",
-                                expected=_WAVEFORM_HELP[kind])
-            args = tuple(self._value(p, loc, resolve, what=f"{what} {kind}()") for p in parts)
-            offset = args[0] if kind in ("SIN", "PULSE") else (args[1] if args else 0)
-            return sp.sympify(offset), SourceSpec(kind, args)
+                                expected=_WAVEFORM_HELP[wave])
+            args = tuple(self._value(p, loc, resolve, what=f"{what} {wave}()") for p in parts)
+            env = {s: v for s, v in self._floats().items() if v is not None}
+            for arg in args:
+                _check_value(kind, arg, loc, env, argument=True, name=name)
+            self._check_times(wave, args, env, loc)
+            offset = args[0] if wave in ("SIN", "PULSE") else args[1]
+            return sp.sympify(offset), SourceSpec(wave, args)
         if match:
-            raise loc.error(f"unknown waveform {match.group(1)!r} for {what}",
-                            expected="SIN PULSE PWL CSV")
+            raise loc.error(f"unknown waveform {match.group(1)[:20]!r} for {what}",
+                            expected="a constant, SIN(...), PULSE(...), PWL(...) or CSV(file)")
         value = self._value(text, loc, resolve, what=what)
+        _check_value(kind, value, loc, self._floats(), name=name)
         return value, SourceSpec("DC", (value,))
+
+    @staticmethod
+    def _check_times(wave: str, args: tuple[sp.Expr, ...], env: Mapping[sp.Symbol, float],
+                     loc: Location) -> None:
+        """The time arguments that are numbers must make sense (as ngspice requires)."""
+        values = [approximate(a, env) for a in args]
+        if wave == "PWL":
+            times = values[0::2]
+            for i in range(1, len(times)):
+                earlier, later = times[i - 1], times[i]
+                if earlier is not None and later is not None and later < earlier:
+                    raise loc.error(f"PWL() time {later:g} comes before {earlier:g}",
+                                    expected="non-decreasing times (a repeated time is a jump)")
+        elif wave == "PULSE":
+            names = ("v1", "v2", "delay", "rise", "fall", "width", "period")
+            for label, v in zip(names[2:], values[2:], strict=False):
+                if v is not None and v < 0:
+                    raise loc.error(f"PULSE() {label} is negative ({v:g})",
+                                    expected=_WAVEFORM_HELP[wave] + " with times >= 0")
+            if len(values) == 7 and values[6] is not None and values[6] <= 0:
+                raise loc.error(f"PULSE() period must be positive, got {values[6]:g}",
+                                expected=_WAVEFORM_HELP[wave])
+        elif wave == "SIN" and values[2] is not None and values[2] < 0:
+            raise loc.error(f"SIN() frequency is negative ({values[2]:g})",
+                            expected=_WAVEFORM_HELP[wave] + " with freq >= 0 in Hz")
+
+    def _csv_path(self, inner: str, loc: Location, base: Path | None) -> Path:
+        path_text = inner.strip().strip("'\"")
+        if not path_text:
+            raise loc.error("CSV() needs a file name", expected=_WAVEFORM_HELP["CSV"])
+        # Relative to the file this line is in (or base_dir for text given directly).
+        path = ((base if base is not None else Path.cwd()) / path_text).resolve()
+        if not path.is_file():
+            problem = "is a folder" if path.is_dir() else "not found"
+            raise loc.error(f"CSV file {path_text!r} {problem} (looked for {path})",
+                            expected="a CSV file, relative to the netlist that names it")
+        return path
 
     def _instance(self, fields: list[str], loc: Location, node: Callable[[str], str], *,
                   prefix: str, resolve: Callable[[str], sp.Expr], stack: tuple[str, ...],
-                  out: list[Element]) -> None:
+                  out: list[Element], base: Path | None) -> None:
         name = fields[0].upper()
         positional = [f for f in fields[1:] if "=" not in f]
         overrides_raw = [f for f in fields[1:] if "=" in f]
         if not positional:
             raise loc.error(f"subcircuit instance {name} names no subcircuit",
                             expected=f"'{name} NODE... SUBCKT_NAME [param=value ...]'")
+        full = f"{prefix}{name}"
+        if full in self.instances:
+            raise loc.error(f"duplicate subcircuit instance name {full} (first at "
+                            f"{self.instances[full]})", expected="unique names (case-insensitive)")
+        self.instances[full] = loc
         sub_name = positional[-1].upper()
         sub = self.subckts.get(sub_name)
         if sub is None:
             known = ", ".join(sorted(self.subckts)) or "none defined"
-            raise loc.error(f"unknown subcircuit {positional[-1]!r}",
+            raise loc.error(f"unknown subcircuit {positional[-1][:40]!r}",
                             expected=f"one of: {known}")
         if sub_name in stack:
             raise loc.error(f"subcircuit {sub_name} instantiates itself "
-                            f"({' -> '.join((*stack, sub_name))})")
+                            f"({' -> '.join((*stack, sub_name))})",
+                            expected="no recursive subcircuits")
         nodes = [node(n) for n in positional[:-1]]
         if len(nodes) != len(sub.ports):
             raise loc.error(
@@ -741,24 +960,29 @@ class _Parser:
             raise loc.error(f"{name} sets unknown parameter(s) {', '.join(sorted(unknown))} of "
                             f"{sub_name}", expected=f"one of: {', '.join(sub.defaults) or 'none'}")
         local: dict[str, sp.Expr] = {}
+
+        def default_resolve(pname: str) -> sp.Expr:
+            # A default may use the subcircuit parameters before it, then globals.
+            return local[pname] if pname in local else self.resolve_global(pname)
+
         for pname, (ptext, ploc) in sub.defaults.items():
             if pname in overrides:
                 ptext, ploc = overrides[pname]
                 local[pname] = self._value(ptext, ploc, resolve, what=f"parameter {pname}")
             else:
-                local[pname] = self._value(ptext, ploc, self.resolve_global,
+                local[pname] = self._value(ptext, ploc, default_resolve,
                                            what=f"parameter {pname}")
 
         def sub_resolve(pname: str) -> sp.Expr:
             return local[pname] if pname in local else self.resolve_global(pname)
 
         port_map = dict(zip(sub.ports, nodes, strict=True))
-        self._expand(sub.body, prefix=f"{prefix}{name}.", ports=port_map, resolve=sub_resolve,
-                     via=f"{prefix}{name} at {loc}", stack=(*stack, sub_name), out=out)
+        self._expand(sub.body, prefix=f"{full}.", ports=port_map, resolve=sub_resolve,
+                     via=f"{full} at {loc}", stack=(*stack, sub_name), out=out)
 
 
 _WAVEFORM_HELP = {
-    "SIN": "SIN(offset amplitude freq [delay damping phase])",
+    "SIN": "SIN(offset amplitude freq [delay damping phase_deg])",
     "PULSE": "PULSE(v1 v2 [delay rise fall width period])",
     "PWL": "PWL(t1 v1 t2 v2 ...)",
     "CSV": "CSV(file.csv)",
@@ -792,13 +1016,13 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
     """
     forced = Domain(domain) if domain is not None else None
     parser = _Parser(source, forced)
-    lines = _logical_lines(text, source)
-    if not lines:
-        raise NetlistError("empty netlist: no element lines", source=source, line=1,
-                           expected="at least one element line such as 'K1 a 0 4'")
     if base_dir is None and not source.startswith("<"):
         base_dir = Path(source).parent
     base = Path(base_dir).resolve() if base_dir is not None else None
+    lines = _logical_lines(text, source, base)
+    if not lines:
+        raise NetlistError("empty netlist: no element lines", source=source, line=1,
+                           expected="at least one element line such as 'K1 a 0 4'")
     stack = (Path(source).resolve(),) if not source.startswith("<") else ()
     parser.read(lines, stack, base)
     elements = parser.elements()

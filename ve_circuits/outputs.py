@@ -12,8 +12,9 @@ import re
 from dataclasses import dataclass
 
 from .elements import Domain
-from .errors import AnalysisError
+from .errors import AnalysisError, TopologyError
 from .netlist import FRAME, Netlist
+from .topology import dangling_nodes
 
 __all__ = ["Output", "parse_output"]
 
@@ -46,8 +47,19 @@ class Output:
     element: str = ""
 
 
-def parse_output(text: str, netlist: Netlist) -> Output:
+def parse_output(text: str, netlist: Netlist, *, allow_dangling: bool = False) -> Output:
     """Parse and validate an output name against a netlist.
+
+    Node names are case-insensitive (``x(X1.mid)`` is node ``x1.mid``).
+
+    Raises
+    ------
+    AnalysisError
+        A malformed output, an unknown quantity, node or element.
+    TopologyError
+        An output that asks for a dangling node (one touched by a single
+        element); it points at that element's line.  ``allow_dangling=True``
+        skips this check, for callers that handle such nodes themselves.
 
     >>> from ve_circuits.netlist import parse_netlist
     >>> net = parse_netlist("M1 top 1\\nK1 top 0 4\\nF1 top 0 1")
@@ -88,5 +100,15 @@ def parse_output(text: str, netlist: Netlist) -> Output:
             raise AnalysisError(f"unknown output {text!r}: no node {raw!r} in {netlist.source} "
                                 f"(nodes: {known}; 0 is the frame)")
         nodes.append(node)
+    dangling = {} if allow_dangling else dangling_nodes(netlist)
+    for node in nodes:
+        if node in dangling:
+            element = dangling[node]
+            where = element.location
+            raise TopologyError(
+                f"output {text.strip()!r} asks for node {node!r}, which is dangling: only "
+                f"{element.name} touches it, so nothing else sets its motion",
+                source=where.source, line=where.line, text=where.text,
+                expected="an output at a node joined to two or more elements")
     name = f"{letter}({nodes[0]})" if second is None else f"{letter}({nodes[0]},{nodes[1]})"
     return Output(name, variable, order, a=nodes[0], b=nodes[1])

@@ -29,7 +29,7 @@ from .elements import Domain, Role
 from .errors import AnalysisError
 from .netlist import Element, Netlist
 from .outputs import Output, parse_output
-from .topology import check_network, graph_of, normal_tree
+from .topology import check_network, dangling_nodes, graph_of, normal_tree
 
 __all__ = ["NumericStateSpace", "StateSpace", "numeric_state_space", "state_space", "s"]
 
@@ -528,10 +528,9 @@ class NumericStateSpace:
 
 
 def _default_outputs(netlist: Netlist) -> list[str]:
-    if netlist.domain is Domain.MECHANICAL:
-        nodes = [n for n in netlist.nodes if n != "0"]
-        return [f"v({n})" for n in nodes]
-    return [f"v({n})" for n in netlist.nodes if n != "0"]
+    # Dangling nodes are refused as explicit outputs; the default list leaves them out.
+    dangling = dangling_nodes(netlist)
+    return [f"v({n})" for n in netlist.nodes if n != "0" and n not in dangling]
 
 
 def state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from itertools import pairwise
 
 import networkx as nx
 
@@ -62,10 +63,19 @@ def check_network(netlist: Netlist) -> tuple[str, ...]:
 
     Returns the warnings (dangling nodes), each naming the element and line.
 
-    Errors: a part with no path to the frame (or to a mass: masses always
-    reach the frame); a loop made only of velocity/displacement (or voltage)
-    sources; a cut set made only of force (or current) sources.
+    Errors: a mass with a second node other than the frame (the parser
+    refuses it too; this guards elements built in Python); a part with no
+    path to the frame (or to a mass: masses always reach the frame); a loop
+    made only of velocity/displacement (or voltage) sources; a cut set made
+    only of force (or current) sources.
     """
+    for element in netlist.elements:
+        if (element.role is Role.A_STORE and netlist.domain.value == "mechanical"
+                and len(element.nodes) > 1 and element.nodes[1] != FRAME):
+            raise _error([element],
+                         f"mass {element.name} has second node {element.nodes[1]!r}: a mass is "
+                         "always referenced to the inertial frame",
+                         f"'{element.name} NODE VALUE' or '{element.name} NODE 0 VALUE'")
     full = graph_of(netlist)
     for component in nx.connected_components(full):
         if FRAME not in component:
@@ -85,7 +95,7 @@ def check_network(netlist: Netlist) -> tuple[str, ...]:
             loop_graph.remove_edge(a, b, key=data["element"].name)
             path = nx.shortest_path(loop_graph, a, b)
             members = [data["element"]]
-            for p, q in zip(path, path[1:], strict=False):
+            for p, q in pairwise(path):
                 members.append(next(iter(loop_graph.get_edge_data(p, q).values()))["element"])
             kind = "velocity/displacement" if netlist.domain.value == "mechanical" else "voltage"
             raise _error(
