@@ -15,6 +15,7 @@ import sys
 from collections.abc import Sequence
 
 from . import __version__
+from .cli_analogy import register as register_analogy
 from .errors import VeCircuitsError
 from .netlist import Netlist, read_netlist
 
@@ -210,6 +211,7 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--latex", action="store_true", help="equations as LaTeX")
     p.set_defaults(run=cmd_demo)
 
+    register_analogy(sub)  # analog, spice (ve_circuits/cli_analogy.py)
     return parser
 
 

@@ -12,6 +12,7 @@ from typing import TextIO
 
 import sympy as sp
 
+from .analogy import electrical_analogue
 from .errors import AnalysisError
 from .handmodel import compare, read_hand_model
 from .laplace import transfer_function
@@ -72,7 +73,7 @@ def run_demo(*, latex: bool = False, out: TextIO) -> None:
     kelvin = transfer_function(read_netlist(folder / "kelvin.net"), "F1", "x(top)")
     mapping = {"k": k * k0 / (k + k0), "k0": k**2 / (k + k0), "c0": c0 * k**2 / (k + k0) ** 2}
     maxwell_net = read_netlist(folder / "maxwell.net")
-    maxwell = transfer_function(maxwell_net.with_values(mapping), "F1", "x(top)")
+    maxwell = transfer_function(maxwell_net.substitute(mapping), "F1", "x(top)")
     same = sp.cancel(kelvin.expr - maxwell.expr) == 0
     w("\nMaxwell netlist with K = k k0/(k+k0), K0 = k^2/(k+k0), C0 = c0 k^2/(k+k0)^2:\n")
     w(f"  Kelvin  x(top)/F1 = ({poly_str(kelvin.num)}) / ({poly_str(kelvin.den)})\n")
@@ -88,3 +89,9 @@ def run_demo(*, latex: bool = False, out: TextIO) -> None:
       "   (two springs in series: k k0/(k+k0))\n")
     w(f"Kelvin, k -> oo: u2/F = {sp.factor(sp.limit(kel_u2.expr, k, sp.oo))}"
       "   (mass-spring-dashpot m u'' + c0 u' + k0 u = F)\n")
+    w(_rule("Electrical analogues (the paper built these circuits in NI Multisim)"))
+    for name in ("kelvin", "maxwell"):
+        net = read_netlist(folder / f"{name}.net")
+        for analogy in ("force-voltage", "force-current"):
+            w(f"\n$ ve-circuits analog netlists/{name}.net --analogy {analogy}\n")
+            w(electrical_analogue(net, analogy=analogy).text)

@@ -1,0 +1,495 @@
+"""ngspice decks of electrical analogues, the ngspice runner, and the cross-check.
+
+A deck is the analogue circuit of :mod:`ve_circuits.analogy` with numbers for
+every value, the sources' waveforms, a ``.tran`` card and a ``.control``
+block that writes the circuit quantities a mechanical output is read from and
+the mechanical outputs themselves (computed by ngspice with ``let``).
+Everything but the ``.control`` block is plain SPICE (Multisim and other
+simulators import it).
+
+Starting from rest
+------------------
+ve_circuits applies a constant source as a step at ``t = 0`` from rest.  A
+SPICE simulator would start a DC source at its operating point (the static
+deflection), so a constant is written as ``PWL(0 0 TR W)`` with a rise ``TR``
+far below the time step, and ``.tran ... uic`` with ``.ic v(node)=0`` starts
+every capacitor voltage and inductor current at zero without an operating
+point.  Waveform sources (SIN, PULSE, PWL and CSV series, written as PWL)
+start at their ``t = 0`` value from rest, which is what ve_circuits does.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+from scipy.integrate import cumulative_trapezoid
+
+from .analogy import Analogue, Analogy, Reading, electrical_analogue, format_value, source_text
+from .errors import AnalysisError
+from .netlist import FRAME, Element, Netlist
+from .outputs import parse_output
+
+__all__ = [
+    "CrossCheck",
+    "SpiceDeck",
+    "SpiceResult",
+    "cross_check",
+    "find_ngspice",
+    "reference_response",
+    "run_ngspice",
+    "spice_deck",
+]
+
+#: ngspice accuracy options written into every deck (see :func:`spice_deck`).
+SPICE_OPTIONS = "reltol=1e-6 abstol=1e-12 vntol=1e-9 chgtol=1e-15"
+#: Default relative tolerance of the cross-check, as a fraction of each output's peak.
+DEFAULT_TOLERANCE = 1e-4
+
+
+@dataclass(frozen=True)
+class SpiceDeck:
+    """An ngspice deck of a mechanical netlist's electrical analogue.
+
+    Attributes
+    ----------
+    text : the deck.
+    analogue : the analogue it was written from (numeric values).
+    outputs : the mechanical outputs the deck's data file gives.
+    readings : each output in circuit quantities.
+    vectors : the ngspice vectors ``wrdata`` writes, in column order.
+    data_file : the file name ``wrdata`` writes (relative to the folder ngspice runs in).
+    t_end, dt : the ``.tran`` stop time and maximum step [s].
+    rise : the rise time [s] of the ramp that stands for a constant source's step.
+    """
+
+    text: str
+    analogue: Analogue
+    outputs: tuple[str, ...]
+    readings: tuple[Reading, ...]
+    vectors: tuple[str, ...]
+    data_file: str
+    t_end: float
+    dt: float
+    rise: float
+
+
+@dataclass(frozen=True)
+class SpiceResult:
+    """What ngspice computed, read back in mechanical terms.
+
+    ``t`` has shape ``(N,)``; ``y`` has shape ``(N, len(outputs))``; ``log`` is
+    ngspice's standard output and error.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    outputs: tuple[str, ...]
+    log: str
+
+
+@dataclass(frozen=True)
+class CrossCheck:
+    """ngspice against ve_circuits' own simulation, output by output.
+
+    The samples compared are ngspice's time points after the deck's rise time
+    (``result`` holds just those).
+
+    ``deviation[i]`` is ``max |y_ngspice - y_ve_circuits|`` of output ``i``,
+    ``peak[i]`` is ``max |y_ve_circuits|``; an output agrees when its
+    deviation is at most ``tolerance * peak`` (or ``tolerance`` when the peak
+    is zero).
+    """
+
+    deck: SpiceDeck
+    result: SpiceResult
+    reference: np.ndarray
+    deviation: tuple[float, ...]
+    peak: tuple[float, ...]
+    tolerance: float
+
+    @property
+    def relative(self) -> tuple[float, ...]:
+        return tuple(d / p if p > 0 else d for d, p in zip(self.deviation, self.peak,
+                                                           strict=True))
+
+    @property
+    def agrees(self) -> bool:
+        return all(r <= self.tolerance for r in self.relative)
+
+    def report(self) -> str:
+        """A plain-text table and the verdict."""
+        n = len(self.result.t)
+        lines = [f"ngspice ran the {self.deck.analogue.analogy.value} analogue: {n} time points, "
+                 f"t = 0 .. {self.deck.t_end:g} s, max step {self.deck.dt:g} s",
+                 f"{'output':<14} {'read from the circuit':<34} {'max |ngspice - ve_circuits|':>28}"
+                 f" {'peak':>12} {'relative':>10}"]
+        for out, reading, dev, peak, rel in zip(self.deck.outputs, self.deck.readings,
+                                                self.deviation, self.peak, self.relative,
+                                                strict=True):
+            body = str(reading).split(" = ", 1)[1]
+            lines.append(f"{out:<14} {body:<34} {dev:>28.3e} {peak:>12.4g} {rel:>10.2e}")
+        worst = max(self.relative, default=0.0)
+        verdict = "yes" if self.agrees else "NO"
+        lines.append(f"agreement: {verdict} (largest deviation {worst:.2e} of the peak; "
+                     f"tolerance {self.tolerance:g})")
+        return "\n".join(lines)
+
+
+def find_ngspice() -> str | None:
+    """The ngspice executable on ``PATH`` (or ``$NGSPICE``), or ``None``."""
+    explicit = os.environ.get("NGSPICE")
+    if explicit:
+        return shutil.which(explicit)
+    return shutil.which("ngspice")
+
+
+# ---------------------------------------------------------------------------
+# Writing the deck
+# ---------------------------------------------------------------------------
+
+
+def _default_outputs(netlist: Netlist) -> list[str]:
+    return [f"x({n})" for n in netlist.nodes if n != FRAME]
+
+
+def _vectors_for(reading: Reading, circuit: Netlist) -> list[str]:
+    out: list[str] = []
+    for term in reading.terms:
+        out += _quantity_vectors(term.quantity, circuit)
+    return out
+
+
+def _node_vectors(a: str, b: str) -> list[str]:
+    return [f"v({n})" for n in (a, b) if n != FRAME]
+
+
+def _quantity_vectors(quantity: str, circuit: Netlist) -> list[str]:
+    out = parse_output(quantity, circuit)
+    if out.variable == "across":
+        return _node_vectors(out.a, out.b)
+    element = circuit.element(out.element)
+    letter = element.kind.letter
+    if out.order == -1 and letter == "C":
+        return _node_vectors(element.a, element.b)
+    if letter in ("L", "V"):
+        return [f"i({element.name.lower()})"]  # branch currents
+    if letter == "R":
+        return _node_vectors(element.a, element.b)
+    if letter == "C":
+        return [f"@{element.name.lower()}[i]"]
+    return [f"@{element.name.lower()}[current]"]
+
+
+def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: float,
+               outputs: Sequence[str] | None = None, data_file: str = "ve_circuits.data",
+               values: dict[str, object] | None = None) -> SpiceDeck:
+    """An ngspice deck of the analogue of a mechanical netlist.
+
+    Parameters
+    ----------
+    netlist : a mechanical netlist; every parameter needs a number.
+    analogy : ``"force-voltage"`` or ``"force-current"``.
+    t_end, dt : simulated time and the largest time step [s].
+    outputs : mechanical outputs to write (default: ``x`` of every node).
+    data_file : the file ``wrdata`` writes, relative to where ngspice runs.
+    values : parameter values to use instead of the ``.param`` defaults.
+
+    Examples
+    --------
+    >>> from ve_circuits.netlist import parse_netlist
+    >>> net = parse_netlist(".param m=1 k=4\\nM1 a m\\nK1 a 0 k\\nF1 a 0 2")
+    >>> deck = spice_deck(net, analogy="force-voltage", t_end=1, dt=1e-3, outputs=["x(a)"])
+    >>> deck.vectors, str(deck.readings[0])
+    (('v(n2)',), 'x(a) = q(CK1)')
+    >>> [line for line in deck.text.splitlines() if line.startswith(".tran")]
+    ['.tran 0.001 1 0 0.001 uic']
+    """
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise AnalysisError(f"--t-end must be a positive time, got {t_end!r}")
+    if not (math.isfinite(dt) and 0 < dt <= t_end):
+        raise AnalysisError(f"--dt must be a positive time step no longer than t_end, got {dt!r}")
+    if t_end / dt > 5e7:
+        raise AnalysisError(f"t_end/dt = {t_end / dt:.3g} time steps is too many for a deck")
+    numeric = netlist.numeric(values)
+    analogue = electrical_analogue(numeric, analogy=analogy)
+    circuit = analogue.electrical
+    names = [parse_output(o, numeric).name for o in (outputs or _default_outputs(numeric))]
+    if not names:
+        raise AnalysisError("no outputs to write (the network has no moving node)")
+    readings = tuple(analogue.electrical_reading(o) for o in names)
+    vectors: list[str] = []
+    for reading in readings:
+        for v in _vectors_for(reading, circuit):
+            if v not in vectors:
+                vectors.append(v)
+    if not vectors:  # outputs that are identically zero still need a column
+        vectors.append("time")
+    rise = min(1e-9 * t_end, 1e-3 * dt)
+    lines = [analogue.text.splitlines()[0].replace("electrical analogue", "ngspice deck of the "
+                                                    "electrical analogue")]
+    for line in analogue.text.splitlines()[1:]:
+        if line.startswith("*") and "add an analysis card" not in line and "'.tran" not in line:
+            lines.append(line)
+    lines += [
+        f"* Constant sources are steps at t = 0 from rest: written PWL(0 0 {rise:.3g} W), and",
+        "* '.tran ... uic' with '.ic v(node)=0' starts all capacitor voltages and inductor",
+        "* currents at zero (no DC operating point, which would start at the static",
+        "* deflection).  The .control block (ngspice) writes the columns listed below.",
+        f".title {circuit.title}",
+    ]
+    for e in circuit.elements:
+        lines.append(_deck_line(e, rise))
+    nodes = [n for n in circuit.nodes if n != FRAME]
+    lines.append(f".options {SPICE_OPTIONS}")
+    lines.append(f".tran {dt:.12g} {t_end:.12g} 0 {dt:.12g} uic")
+    if nodes:
+        lines.append(".ic " + " ".join(f"v({n})=0" for n in nodes))
+    saves = [v for v in vectors if v.startswith("@")]
+    mech = _mechanical_vector_names(names, vectors)
+    lines += [f"* Columns of the data file: time, then {' '.join(vectors)} (circuit), then",
+              f"* {' '.join(mech)} (the mechanical outputs:)"]
+    lines += [f"*   {r}" for r in readings]
+    lines += [".control"]
+    if saves:
+        lines.append("save all " + " ".join(saves))
+    lines += ["run"]
+    # The mechanical outputs themselves, so the data file reads in mechanical terms.
+    for name, reading in zip(mech, readings, strict=True):
+        lines.append(f"let {name} = {_ngspice_expression(reading, circuit)}")
+    lines += ["set wr_singlescale", "set wr_vecnames",
+              f"wrdata {data_file} " + " ".join([*vectors, *mech]),
+              "quit 0",  # ngspice -b exits 1 after a .control run without 'quit'
+              ".endc", ".end"]
+    return SpiceDeck("\n".join(lines) + "\n", analogue, tuple(names), readings, tuple(vectors),
+                     data_file, float(t_end), float(dt), rise)
+
+
+def _mechanical_vector_names(outputs: Sequence[str], taken: Sequence[str]) -> list[str]:
+    """ngspice vector names for the outputs: ``x(top)`` -> ``x_top``, unique."""
+    used = {v.lower() for v in taken}
+    out = []
+    for output in outputs:
+        base = re.sub(r"[^a-z0-9]+", "_", output.lower()).strip("_")
+        name = base
+        n = 1
+        while name in used:
+            n += 1
+            name = f"{base}_{n}"
+        used.add(name)
+        out.append(name)
+    return out
+
+
+def _node_expression(a: str, b: str) -> str:
+    if b == FRAME:
+        return f"v({a})" if a != FRAME else "0"
+    return f"(v({a})-v({b}))" if a != FRAME else f"(-v({b}))"
+
+
+def _ngspice_expression(reading: Reading, circuit: Netlist) -> str:
+    """A reading as an ngspice vector expression (``integ`` for running integrals)."""
+    parts = []
+    for term in reading.terms:
+        out = parse_output(term.quantity, circuit)
+        if out.variable == "across":
+            expr = _node_expression(out.a, out.b)
+        else:
+            e = circuit.element(out.element)
+            letter = e.kind.letter
+            value = format_value(e.value, numeric=True)
+            if out.order == -1 and letter == "C":
+                expr = f"{value}*{_node_expression(e.a, e.b)}"
+            else:
+                if letter in ("L", "V"):
+                    current = f"i({e.name.lower()})"
+                elif letter == "R":
+                    current = f"{_node_expression(e.a, e.b)}/{value}"
+                elif letter == "C":
+                    current = f"@{e.name.lower()}[i]"
+                else:
+                    current = f"@{e.name.lower()}[current]"
+                expr = f"integ({current})" if out.order == -1 else current
+        if term.integrated:
+            expr = f"integ({expr})"
+        parts.append(f"({format_value(term.coefficient, numeric=True)})*{expr}")
+    return " + ".join(parts) if parts else "0*time"
+
+
+def _deck_line(e: Element, rise: float) -> str:
+    nodes = " ".join(e.nodes) if len(e.nodes) == 2 else f"{e.a} {FRAME}"
+    if e.kind.is_source:
+        if e.source is None or e.source.kind == "DC":
+            w = format_value(e.value, numeric=True)
+            value = f"PWL(0 0 {rise:.6g} {w})"
+        else:
+            value = source_text(e, numeric=True)
+    else:
+        value = format_value(e.value, numeric=True)
+    return f"{e.name} {nodes} {value}"
+
+
+# ---------------------------------------------------------------------------
+# Running ngspice and reading the result
+# ---------------------------------------------------------------------------
+
+
+def run_ngspice(deck: SpiceDeck, *, ngspice: str | None = None,
+                timeout: float = 600.0) -> SpiceResult:
+    """Run ``ngspice -b`` on the deck in a temporary folder and read the outputs back.
+
+    Raises :class:`AnalysisError` when ngspice is not installed or fails.
+    """
+    exe = ngspice or find_ngspice()
+    if exe is None:
+        raise AnalysisError("ngspice is not installed (no 'ngspice' on PATH; set NGSPICE to its "
+                            "path, or install it, e.g. 'apt-get install ngspice'); the deck can "
+                            "still be written with -o and run elsewhere")
+    with tempfile.TemporaryDirectory(prefix="ve_circuits_spice_") as folder:
+        deck_path = Path(folder) / "deck.cir"
+        deck_path.write_text(deck.text, encoding="utf-8")
+        try:
+            done = subprocess.run([exe, "-b", deck_path.name], cwd=folder, capture_output=True,
+                                  text=True, timeout=timeout, check=False)
+        except subprocess.TimeoutExpired:
+            raise AnalysisError(f"ngspice did not finish within {timeout:g} s") from None
+        except OSError as err:
+            raise AnalysisError(f"cannot run ngspice ({exe}): {err.strerror}") from None
+        log = done.stdout + done.stderr
+        data_path = Path(folder) / deck.data_file
+        errors = [line for line in log.splitlines() if line.lower().startswith("error")]
+        if done.returncode != 0 or errors or not data_path.is_file():
+            tail = "\n".join((errors or log.splitlines())[-8:])
+            raise AnalysisError(f"ngspice failed (exit status {done.returncode}):\n{tail}")
+        table = np.loadtxt(data_path, skiprows=1, ndmin=2)
+    return _mechanical(deck, table, log)
+
+
+def _mechanical(deck: SpiceDeck, table: np.ndarray, log: str) -> SpiceResult:
+    # ngspice writes a breakpoint's time twice; keep one row per time.
+    keep = np.concatenate((np.diff(table[:, 0]) > 0, [True]))
+    table = table[keep]
+    t = table[:, 0]
+    columns = {v: table[:, 1 + i] for i, v in enumerate(deck.vectors)}
+    circuit = deck.analogue.electrical
+    y = np.zeros((t.size, len(deck.outputs)))
+    for j, reading in enumerate(deck.readings):
+        for term in reading.terms:
+            series = _quantity(term.quantity, circuit, columns, t)
+            if term.integrated:
+                series = _integral(series, t)
+            y[:, j] += float(term.coefficient) * series
+    return SpiceResult(t, y, deck.outputs, log)
+
+
+def _integral(series: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Running integral from t = 0 (the first sample is just after 0, from rest)."""
+    tt = np.concatenate(([0.0], t))
+    return cumulative_trapezoid(np.concatenate(([0.0], series)), tt)
+
+
+def _across(columns: dict[str, np.ndarray], a: str, b: str, t: np.ndarray) -> np.ndarray:
+    va = columns[f"v({a})"] if a != FRAME else np.zeros_like(t)
+    vb = columns[f"v({b})"] if b != FRAME else np.zeros_like(t)
+    return va - vb
+
+
+def _quantity(quantity: str, circuit: Netlist, columns: dict[str, np.ndarray],
+              t: np.ndarray) -> np.ndarray:
+    out = parse_output(quantity, circuit)
+    if out.variable == "across":
+        return _across(columns, out.a, out.b, t)
+    element = circuit.element(out.element)
+    letter = element.kind.letter
+    value = float(element.value)
+    if out.order == -1 and letter == "C":
+        return value * _across(columns, element.a, element.b, t)
+    if letter in ("L", "V"):
+        current = columns[f"i({element.name.lower()})"]
+    elif letter == "R":
+        current = _across(columns, element.a, element.b, t) / value
+    elif letter == "C":
+        current = columns[f"@{element.name.lower()}[i]"]
+    else:
+        current = columns[f"@{element.name.lower()}[current]"]
+    # q of anything but a capacitor is the running integral of its current.
+    return _integral(current, t) if out.order == -1 else current
+
+
+# ---------------------------------------------------------------------------
+# ve_circuits' own response and the comparison
+# ---------------------------------------------------------------------------
+
+
+def _waveform(element: Element, t_end: float, dt: float):
+    from . import waveforms as wf
+    from .analogy import read_series
+
+    spec = element.source
+    if spec is None or spec.kind == "DC":
+        return wf.Step(float(element.value))
+    args = [float(sp.sympify(a)) for a in spec.args]
+    if spec.kind == "SIN":
+        return wf.Sine(*args)
+    if spec.kind == "PULSE":
+        return wf.Pulse(*args).with_defaults(dt, t_end)
+    if spec.kind == "PWL":
+        return wf.Pwl(tuple(args[0::2]), tuple(args[1::2]))
+    assert spec.path is not None
+    times, values = read_series(spec.path)
+    return wf.Series(tuple(times.tolist()), tuple(values.tolist()))
+
+
+def reference_response(netlist: Netlist, *, outputs: Sequence[str], t: np.ndarray,
+                       t_end: float | None = None, dt: float | None = None) -> np.ndarray:
+    """ve_circuits' own response of the mechanical outputs at the times ``t`` (from rest).
+
+    Exact (first-order hold) for piecewise-linear inputs whose corners are
+    sample times, as ngspice's time points are.  ``t_end`` and ``dt`` resolve
+    ngspice's PULSE defaults.  Returns shape ``(len(t), len(outputs))``.
+    """
+    from .lti import simulate_lti
+    from .statespace import numeric_state_space
+
+    ss = numeric_state_space(netlist, outputs=list(outputs))
+    if len(ss.D_derivatives) > 1:
+        raise AnalysisError("an output needs the second derivative of an input; "
+                            "it cannot be simulated")
+    t = np.asarray(t, dtype=float)
+    grid = t if t[0] == 0.0 else np.concatenate(([0.0], t))
+    stop = t_end if t_end is not None else float(grid[-1])
+    step = dt if dt is not None else stop / 1000
+    numeric = netlist.numeric()
+    u = np.column_stack([_waveform(numeric.element(name), stop, step).evaluate(grid)
+                         for name in ss.inputs]) if ss.inputs else np.zeros((grid.size, 0))
+    response = simulate_lti(ss.A, ss.B, ss.C, ss.D, grid, u,
+                            D1=ss.D_derivatives[0] if ss.D_derivatives else None)
+    return response.y if t[0] == 0.0 else response.y[1:]
+
+
+def cross_check(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: float,
+                outputs: Sequence[str] | None = None, tolerance: float = DEFAULT_TOLERANCE,
+                ngspice: str | None = None) -> CrossCheck:
+    """Run the analogue in ngspice and compare with ve_circuits' own simulation."""
+    deck = spice_deck(netlist, analogy=analogy, t_end=t_end, dt=dt, outputs=outputs)
+    result = run_ngspice(deck, ngspice=ngspice)
+    # Samples inside the deck's rise time (constant sources are written as a ramp of
+    # deck.rise seconds) show the ramp, not the ideal step: compare after it.
+    keep = result.t >= deck.rise
+    t = result.t[keep]
+    y = result.y[keep]
+    ref = reference_response(netlist, outputs=deck.outputs, t=t, t_end=t_end, dt=dt)
+    deviation = tuple(float(np.max(np.abs(y[:, j] - ref[:, j])))
+                      for j in range(len(deck.outputs)))
+    peak = tuple(float(np.max(np.abs(ref[:, j]))) for j in range(len(deck.outputs)))
+    result = SpiceResult(t, y, result.outputs, result.log)
+    return CrossCheck(deck, result, ref, deviation, peak, tolerance)
