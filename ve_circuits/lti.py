@@ -43,18 +43,33 @@ exactly.  Two engines run the recurrence
     pairs are run once and the state is rebuilt with one real matrix
     product.
 ``"dense"``
-    Van Loan discretisation (one matrix exponential per step class) and a
-    blocked recurrence: the run is cut into chunks of ``L`` steps, the
-    zero-state chunk responses are computed for all chunks at once with
-    matrix-matrix products, the chunk start states are chained with
-    ``Ad^L``, and a second batched pass fills in the states.  This turns
+    Van Loan discretisation (one matrix exponential per step class; the
+    eigen form instead when a step is stiff and ``V`` is well conditioned,
+    see :func:`discretize_foh`) and a blocked recurrence: the run is cut
+    into chunks of ``L`` steps; the zero-state response at every chunk end
+    is one product of the chunk inputs with the Krylov blocks ``Ad^i B``;
+    the chunk start states are chained with ``Ad^L``; one batched pass of
+    ``L`` matrix-matrix products then fills in all states.  This turns
     ``N`` memory-bound matrix-vector products into BLAS-3 work.  It is
     exact for defective ``A`` (e.g. a free mass: a Jordan block at 0).
+    Values below ``1e-150`` (states) or ``1e-120`` of the largest entry
+    (matrices) are flushed to zero: subnormal floats, common in ``e^{A h}``
+    of a long chain, make BLAS ~100x slower.
 
 ``method="auto"`` uses ``"modal"`` for small systems (``n <= 256``) or grids
 with many step classes, falls back to ``"dense"`` when ``V`` is ill
 conditioned, and uses ``"dense"`` otherwise (for large ``n`` a dense
 eigendecomposition costs more than a few matrix exponentials).
+
+Cost: the modal engine is ``O(n^3 + n N (m + n))`` for any grid.  The
+dense engine and :func:`quadratic_integral` need one matrix exponential
+per distinct step length, so they are meant for uniform grids or grids
+that are uniform between a few breakpoints (see
+:func:`ve_circuits.waveforms.time_grid`); an arbitrary grid with ``N``
+distinct steps costs ``N`` exponentials (batched for ``n + 2m <= 32``:
+~10-20 us each, e.g. 1e5 random steps of a 3-state system take ~1 s in the
+dense engine and ~2 s in :func:`quadratic_integral`; the modal engine
+takes ~0.07 s).
 """
 
 from __future__ import annotations
@@ -154,7 +169,9 @@ def _matrix(name: str, value: ArrayLike, shape: tuple[int | None, int | None]) -
     except (TypeError, ValueError) as exc:
         raise TypeError(f"{name} must be a real numeric array, got {type(value).__name__}") from exc
     if arr.ndim != 2:
-        raise ValueError(f"{name} must be 2-D with shape {_fmt_shape(shape)}, got shape {arr.shape}")
+        raise ValueError(
+            f"{name} must be 2-D with shape {_fmt_shape(shape)}, got shape {arr.shape}"
+        )
     for axis, want in enumerate(shape):
         if want is not None and arr.shape[axis] != want:
             raise ValueError(f"{name} must have shape {_fmt_shape(shape)}, got {arr.shape}")
@@ -168,7 +185,10 @@ def _fmt_shape(shape: tuple[int | None, int | None]) -> str:
 
 
 def _system(
-    A: ArrayLike, B: ArrayLike, C: ArrayLike | None = None, D: ArrayLike | None = None,
+    A: ArrayLike,
+    B: ArrayLike,
+    C: ArrayLike | None = None,
+    D: ArrayLike | None = None,
     D1: ArrayLike | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Validate the system matrices; missing C/D/D1 become empty/zero."""
@@ -193,12 +213,14 @@ def _time_grid(t: ArrayLike, *, min_len: int = 1) -> FloatArray:
     if t_.size < min_len:
         raise ValueError(f"t must have at least {min_len} samples, got {t_.size}")
     if not np.all(np.isfinite(t_)):
-        raise ValueError(f"t contains NaN or inf at index {int(np.flatnonzero(~np.isfinite(t_))[0])}")
+        k = int(np.flatnonzero(~np.isfinite(t_))[0])
+        raise ValueError(f"t contains NaN or inf at index {k}")
     dt = np.diff(t_)
     if np.any(dt <= 0):
         k = int(np.flatnonzero(dt <= 0)[0])
         raise ValueError(
-            f"t must be strictly increasing; t[{k}] = {t_[k]!r} >= t[{k + 1}] = {t_[k + 1]!r}"
+            f"t must be strictly increasing; t[{k}] = {float(t_[k])!r} >= "
+            f"t[{k + 1}] = {float(t_[k + 1])!r}"
         )
     return t_
 
@@ -215,7 +237,9 @@ def _input(u: ArrayLike, n_samples: int, m: int) -> FloatArray:
     bad = ~np.isfinite(u_)
     if np.any(bad):
         k, j = np.argwhere(bad)[0]
-        raise ValueError(f"u contains NaN or inf at sample {k}, input {j} (value {u_[k, j]!r})")
+        raise ValueError(
+            f"u contains NaN or inf at sample {k}, input {j} (value {float(u_[k, j])!r})"
+        )
     return u_
 
 
@@ -255,8 +279,12 @@ def discretize_foh(A: ArrayLike, B: ArrayLike, dt: float) -> FohMatrices:
     ``expm(dt * [[A, B, 0], [0, 0, I/dt], [0, 0, 0]])`` (written in
     normalised time) gives ``[[Ad, G1, G2], ...]`` with
     ``G1 = int_0^dt e^{A s} ds B`` and ``G2`` the ramp integral; then
-    ``B0 = G1 - G2`` and ``B1 = G2``.  scipy's scaling-and-squaring
-    ``expm`` keeps stiff modes (``|lambda| dt >> 1``) accurate.
+    ``B0 = G1 - G2`` and ``B1 = G2``.  For stiff steps (``|A dt|_1 >> 1``)
+    scipy's ``expm`` needs ``s`` squarings and loses about ``2^s`` ulps;
+    then, if ``A`` is diagonalisable with ``cond(V) < 2^s`` (and
+    ``n <= 256``), the same matrices are formed from the eigen
+    decomposition, ``V diag(e^{lam dt}, dt phi_1, dt phi_2) V^-1``, which is
+    accurate to ``cond(V)`` ulps.
 
     Examples
     --------
@@ -270,11 +298,47 @@ def discretize_foh(A: ArrayLike, B: ArrayLike, dt: float) -> FohMatrices:
     h = float(dt)
     if not (np.isfinite(h) and h > 0):
         raise ValueError(f"dt must be a finite positive number, got {dt!r}")
-    return _foh(A_, B_, h)
+    return _foh(A_, B_, h, _modal_factors(A_, h))
 
 
-def _foh(A: FloatArray, B: FloatArray, h: float) -> FohMatrices:
+# scipy's expm uses Pade-13 with 2^s squarings, s ~ log2(|A h|_1 / 5.37); its
+# relative error grows like 2^s eps, which accumulates over many steps of a
+# stiff system.  The eigen form e^{A h} = V e^{Lambda h} V^-1 has error
+# ~cond(V) eps instead, so it is preferred when cond(V) < |A h|_1 / 5.37.
+_PADE13_THETA = 5.37
+
+
+def _modal_factors(A: FloatArray, h_max: float) -> tuple[NDArray, NDArray, NDArray] | None:
+    """``(lam, V, V^-1)`` if the eigen form beats expm's squarings at ``h_max``."""
+    n = A.shape[0]
+    ratio = np.linalg.norm(A, 1) * h_max / _PADE13_THETA
+    if n == 0 or n > _MODAL_MAX_STATES or ratio <= 1.0:
+        return None
+    lam, V = sla.eig(A, check_finite=False)
+    try:
+        W = np.linalg.inv(V)
+    except np.linalg.LinAlgError:
+        return None
+    kappa = np.linalg.norm(V, 1) * np.linalg.norm(W, 1)
+    return (lam, V, W) if np.isfinite(kappa) and kappa < ratio else None
+
+
+def _foh(
+    A: FloatArray,
+    B: FloatArray,
+    h: float,
+    modal: tuple[NDArray, NDArray, NDArray] | None = None,
+) -> FohMatrices:
     n, m = B.shape
+    if modal is not None and np.linalg.norm(A, 1) * h > _PADE13_THETA:
+        lam, V, W = modal
+        z = lam * h
+        p1, p2 = _phi12(z)
+        WB = W @ B
+        Ad = ((V * np.exp(z)) @ W).real
+        G1 = ((V * (h * p1)) @ WB).real
+        G2 = ((V * (h * p2)) @ WB).real
+        return FohMatrices(Ad, G1 - G2, G2)
     M = np.zeros((n + 2 * m, n + 2 * m))
     M[:n, :n] = A * h
     M[:n, n : n + m] = B * h
@@ -284,6 +348,117 @@ def _foh(A: FloatArray, B: FloatArray, h: float) -> FohMatrices:
     G1 = E[:n, n : n + m]
     G2 = E[:n, n + m :]
     return FohMatrices(Ad, G1 - G2, G2.copy())
+
+
+# Pade coefficients and 1-norm bounds of Higham (2005), "The scaling and
+# squaring method for the matrix exponential revisited", for the batch.
+_PADE = {
+    3: (1.495585217958292e-2, (120.0, 60.0, 12.0, 1.0)),
+    5: (2.539398330063230e-1, (30240.0, 15120.0, 3360.0, 420.0, 30.0, 1.0)),
+    7: (
+        9.504178996162932e-1,
+        (17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0),
+    ),
+    9: (
+        2.097847961257068,
+        (
+            17643225600.0, 8821612800.0, 2075673600.0, 302702400.0, 30270240.0,
+            2162160.0, 110880.0, 3960.0, 90.0, 1.0,
+        ),
+    ),
+    13: (
+        _PADE13_THETA,
+        (
+            64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
+            1187353796428800.0, 129060195264000.0, 10559470521600.0, 670442572800.0,
+            33522128640.0, 1323241920.0, 40840800.0, 960960.0, 16380.0, 182.0, 1.0,
+        ),
+    ),
+}  # fmt: skip
+# Below this size, exponentials of many matrices are done as one vectorised
+# batch (scipy's expm costs ~0.1 ms of overhead per call for tiny matrices).
+_BATCH_EXPM_MAX = 32
+
+
+def _pade_uv(X: FloatArray, degree: int) -> tuple[FloatArray, FloatArray]:
+    """Odd and even parts ``U``, ``V`` of the diagonal Pade approximant."""
+    b = _PADE[degree][1]
+    eye = np.eye(X.shape[-1])
+    X2 = X @ X
+    if degree == 13:
+        X4 = X2 @ X2
+        X6 = X4 @ X2
+        U = X @ (X6 @ (b[13] * X6 + b[11] * X4 + b[9] * X2) + b[7] * X6 + b[5] * X4
+                 + b[3] * X2 + b[1] * eye)  # fmt: skip
+        V = (X6 @ (b[12] * X6 + b[10] * X4 + b[8] * X2) + b[6] * X6 + b[4] * X4
+             + b[2] * X2 + b[0] * eye)  # fmt: skip
+        return U, V
+    powers = [eye, X2]
+    for _ in range(2, degree // 2 + 1):
+        powers.append(powers[-1] @ X2)
+    U = X @ sum(b[2 * i + 1] * P for i, P in enumerate(powers))
+    V = sum(b[2 * i] * P for i, P in enumerate(powers))
+    return U, V
+
+
+def _expm_batch(Z: FloatArray) -> FloatArray:
+    """``expm`` of a stack ``(k, r, r)`` by scaling and squaring (Higham 2005).
+
+    The Pade degree (3..13) and the number of squarings are chosen per
+    matrix from its 1-norm; matrices sharing both are processed together
+    with stacked matmul/solve, so the cost per small matrix is microseconds.
+    """
+    out = np.empty_like(Z)
+    if Z.shape[0] == 0:
+        return out
+    norms = np.abs(Z).sum(axis=1).max(axis=1)
+    degree = np.full(norms.shape, 13)
+    for d in (9, 7, 5, 3):
+        degree[norms <= _PADE[d][0]] = d
+    with np.errstate(divide="ignore"):
+        sq = np.ceil(np.log2(norms / _PADE13_THETA))
+    sq = np.where(np.isfinite(sq) & (degree == 13), np.maximum(sq, 0), 0).astype(int)
+    for d, j in set(zip(degree.tolist(), sq.tolist(), strict=True)):
+        idx = np.flatnonzero((degree == d) & (sq == j))
+        U, V = _pade_uv(Z[idx] / 2.0**j, d)
+        R = np.linalg.solve(V - U, V + U)
+        for _ in range(j):
+            R = R @ R
+        out[idx] = R
+    return out
+
+
+def _foh_many(
+    A: FloatArray,
+    B: FloatArray,
+    hs: FloatArray,
+    modal: tuple[NDArray, NDArray, NDArray] | None,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`_foh` for several step lengths; stacks ``(Ad, B0, B1)``.
+
+    Small systems are batched; stiff steps use the eigen form if ``modal``.
+    """
+    n, m = B.shape
+    r = n + 2 * m
+    Ads = np.empty((hs.size, n, n))
+    B0s = np.empty((hs.size, n, m))
+    B1s = np.empty((hs.size, n, m))
+    stiff = np.linalg.norm(A, 1) * hs > _PADE13_THETA
+    use_modal = stiff if modal is not None else np.zeros(hs.size, dtype=bool)
+    batch = r <= _BATCH_EXPM_MAX and hs.size > 1
+    for i in np.flatnonzero(use_modal | (not batch)):
+        Ads[i], B0s[i], B1s[i] = _foh(A, B, float(hs[i]), modal)
+    rest = np.flatnonzero(~use_modal) if batch else np.zeros(0, dtype=np.intp)
+    if rest.size:
+        M = np.zeros((rest.size, r, r))
+        M[:, :n, :n] = A[None] * hs[rest, None, None]
+        M[:, :n, n : n + m] = B[None] * hs[rest, None, None]
+        M[:, n : n + m, n + m :] = np.eye(m)
+        E = _expm_batch(M)
+        Ads[rest] = E[:, :n, :n]
+        B1s[rest] = E[:, :n, n + m :]
+        B0s[rest] = E[:, :n, n : n + m] - B1s[rest]
+    return Ads, B0s, B1s
 
 
 def _phi12(z: NDArray) -> tuple[NDArray, NDArray]:
@@ -315,7 +490,8 @@ def _step_classes(t: FloatArray) -> tuple[FloatArray, NDArray[np.intp] | None]:
     """Group grid steps of equal length.
 
     Returns the representative step of every class and the class index of
-    every step (None when the grid is uniform: a single class).  Steps equal up to the rounding noise of ``t`` (16 ulp of
+    every step (None when the grid is uniform: a single class).  Steps
+    equal up to the rounding noise of ``t`` (16 ulp of
     ``max|t|``) share a class; the representative is the class mean, so a
     linspace grid is one class and positions do not drift.
     """
@@ -332,7 +508,7 @@ def _step_classes(t: FloatArray) -> tuple[FloatArray, NDArray[np.intp] | None]:
     # Chained near-equal values could make a class wide; split such classes.
     spread = np.maximum.reduceat(hs, np.flatnonzero(starts)) - hs[starts]
     if np.any(spread > 4 * tol):
-        uniq, cls_sorted = np.unique(hs, return_inverse=True)
+        cls_sorted = np.unique(hs, return_inverse=True)[1]
     key = np.empty_like(cls_sorted)
     key[order] = cls_sorted
     counts = np.bincount(key)
@@ -430,8 +606,14 @@ def simulate_lti(
 
 
 def _outputs(
-    C: FloatArray, D: FloatArray, D1: FloatArray, x: FloatArray, t: FloatArray, u: FloatArray,
-    *, periodic: bool,
+    C: FloatArray,
+    D: FloatArray,
+    D1: FloatArray,
+    x: FloatArray,
+    t: FloatArray,
+    u: FloatArray,
+    *,
+    periodic: bool,
 ) -> FloatArray:
     y = x @ C.T + u @ D.T
     if np.any(D1):
@@ -451,9 +633,7 @@ def _states(
     if method not in ("auto", "modal", "dense"):
         raise ValueError(f"method must be 'auto', 'modal' or 'dense', got {method!r}")
     reps, key = _step_classes(t)
-    if method == "modal" or (
-        method == "auto" and (n <= _MODAL_MAX_STATES or reps.size > 8)
-    ):
+    if method == "modal" or (method == "auto" and (n <= _MODAL_MAX_STATES or reps.size > 8)):
         x = _simulate_modal(A, B, u, x0, reps, key)
         if x is not None:
             return x
@@ -466,7 +646,11 @@ def _states(
 
 
 def _simulate_modal(
-    A: FloatArray, B: FloatArray, u: FloatArray, x0: FloatArray, reps: FloatArray,
+    A: FloatArray,
+    B: FloatArray,
+    u: FloatArray,
+    x0: FloatArray,
+    reps: FloatArray,
     key: NDArray[np.intp] | None,
 ) -> FloatArray | None:
     """Modal engine; returns None when A is not safely diagonalisable."""
@@ -497,11 +681,16 @@ def _simulate_modal(
     zc = _modal_run(lam[cplx_idx], Wc @ B, Wc @ x0, u, reps, key)
     Z[:, nr : nr + nc] = zc.real
     Z[:, nr + nc :] = zc.imag
-    return Z @ T.T
+    # Decayed modes can be subnormal, which would slow the product ~100x.
+    return _flush(Z) @ T.T
 
 
 def _modal_run(
-    lam: NDArray, Bm: NDArray, z0: NDArray, u: FloatArray, reps: FloatArray,
+    lam: NDArray,
+    Bm: NDArray,
+    z0: NDArray,
+    u: FloatArray,
+    reps: FloatArray,
     key: NDArray[np.intp] | None,
 ) -> NDArray:
     """Scalar FOH recurrences ``z[k+1] = a z[k] + c0 b.u[k] + c1 b.u[k+1]``.
@@ -552,8 +741,24 @@ def _modal_run(
     return z
 
 
+# Runs of at least this many equal steps use the blocked recurrence; shorter
+# runs (non-uniform stretches) use a plain loop with per-step matrices.
+_LONG_RUN = 32
+
+
+def _flush_stack(M: FloatArray) -> FloatArray:
+    """:func:`_flush_matrix` applied to every matrix of a stack, in place."""
+    thr = _MATRIX_FLUSH * np.abs(M).max(axis=(1, 2), initial=0.0)
+    M[np.abs(M) < thr[:, None, None]] = 0.0
+    return M
+
+
 def _simulate_dense(
-    A: FloatArray, B: FloatArray, u: FloatArray, x0: FloatArray, reps: FloatArray,
+    A: FloatArray,
+    B: FloatArray,
+    u: FloatArray,
+    x0: FloatArray,
+    reps: FloatArray,
     key: NDArray[np.intp] | None,
 ) -> FloatArray:
     """Dense engine: Van Loan per step class and blocked recurrences."""
@@ -561,36 +766,47 @@ def _simulate_dense(
     N = u.shape[0]
     x = np.empty((N, n))
     x[0] = x0
+    modal = _modal_factors(A, float(np.max(reps)))
+    Ads, B0s, B1s = (_flush_stack(M) for M in _foh_many(A, B, reps, modal))
     if key is None:
-        Ad, B0, B1 = (_flush_matrix(M) for M in _foh(A, B, float(reps[0])))
-        w = u[:-1] @ B0.T
-        w += u[1:] @ B1.T
-        _recur_dense(Ad, x0, w, x)
-        return x
-    Ads: list[FloatArray] = []
-    w = np.empty((N - 1, n))
-    for c, h in enumerate(reps):
-        Ad, B0, B1 = (_flush_matrix(M) for M in _foh(A, B, float(h)))
-        Ads.append(Ad)
-        sel = np.flatnonzero(key == c)
-        w[sel] = u[sel] @ B0.T + u[sel + 1] @ B1.T
+        key = np.zeros(N - 1, dtype=np.intp)
     # Maximal runs of consecutive steps of one class.
     change = np.flatnonzero(np.diff(key)) + 1
     bounds = np.concatenate(([0], change, [N - 1]))
-    for s, e in zip(bounds[:-1], bounds[1:], strict=True):
-        _recur_dense(Ads[key[s]], x[s], w[s:e], x[s : e + 1])
+    starts, ends = bounds[:-1], bounds[1:]
+    is_long = ends - starts >= _LONG_RUN
+    short = np.ones(N - 1, dtype=bool)
+    for s, e in zip(starts[is_long], ends[is_long], strict=True):
+        short[s:e] = False
+    idx = np.flatnonzero(short)
+    w = np.empty((N - 1, n))
+    if idx.size:
+        # forcing of the short-run steps, each with its own class matrices
+        ks = key[idx]
+        w[idx] = np.einsum("kij,kj->ki", B0s[ks], u[idx])
+        w[idx] += np.einsum("kij,kj->ki", B1s[ks], u[idx + 1])
+    AdTs = np.swapaxes(Ads, 1, 2)
+    for s, e, long_run in zip(starts, ends, is_long, strict=True):
+        if long_run:
+            c = key[s]
+            _recur_dense(Ads[c], B0s[c], B1s[c], u[s : e + 1], x[s : e + 1])
+            continue
+        xk = x[s]
+        for k in range(s, e):
+            xk = xk @ AdTs[key[k]] + w[k]
+            x[k + 1] = xk
     return x
 
 
-def _chunk_length(n: int, K: int) -> int:
+def _chunk_length(n: int, m: int, K: int) -> int:
     """Chunk length (a power of 2) minimising a cost model of the recurrence.
 
     Rough costs on a 2-core AVX machine (seconds): a Python-level BLAS call
     3e-6; a squaring of ``Ad`` ``2 n^3 / 1.1e11``; a sequential matvec
-    ``8 n^2 / 5e10`` (memory bound); the two batched passes
-    ``4 K n^2 / R`` where GEMM throughput ``R`` grows with the batch
-    (chunk count ``c``) as ``1.2e11 c / (c + 100)``.  ``L = 1`` is the plain
-    loop of matvecs.
+    ``8 n^2 / 5e10`` (memory bound); the batched pass ``2 K n^2 / R`` where
+    GEMM throughput ``R`` grows with the batch (chunk count ``c``) as
+    ``1.2e11 c / (c + 100)``; the Krylov blocks ``L`` products of
+    ``2 n^2 m`` flops.  ``L = 1`` is the plain loop of matvecs.
     """
     best, best_cost = 1, K * (3e-6 + 8.0 * n * n / 5e10)
     L = 2
@@ -599,7 +815,8 @@ def _chunk_length(n: int, K: int) -> int:
         cost = (
             np.log2(L) * (3e-6 + 2.0 * n**3 / 1.1e11)
             + c * (3e-6 + 8.0 * n * n / 5e10)
-            + 2 * L * (3e-6 + 2.0 * c * n * n / (1.2e11 * c / (c + 100)))
+            + L * (3e-6 + 2.0 * c * n * n / (1.2e11 * c / (c + 100)))
+            + 2 * L * (3e-6 + max(8.0 * n * n / 5e10, 2.0 * n * n * m / 1.2e11))
         )
         if cost < best_cost:
             best, best_cost = L, cost
@@ -607,49 +824,66 @@ def _chunk_length(n: int, K: int) -> int:
     return best
 
 
-def _recur_dense(Ad: FloatArray, x0: FloatArray, w: FloatArray, out: FloatArray) -> None:
-    """Fill ``out[k] = x[k]`` for ``x[k+1] = Ad x[k] + w[k]``, ``x[0] = x0``.
+def _recur_dense(
+    Ad: FloatArray, B0: FloatArray, B1: FloatArray, u: FloatArray, out: FloatArray
+) -> None:
+    """Fill ``out[1:]`` from ``out[0]`` with ``x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1]``.
 
-    ``out`` has shape (K+1, n).  Chunked in time (see module notes):
-    chunk-local zero-state responses for all chunks in one batched pass,
-    chunk start states chained with ``Ad^L``, then a batched pass from the
-    true start states.  Row-vector form (``x @ Ad.T``) keeps time contiguous.
+    ``u`` and ``out`` have K+1 rows.  Chunked in time (see module notes):
+
+    1. zero-state response at the end of every chunk of ``L`` steps, for all
+       chunks at once: ``s_c = sum_j Ad^(L-1-j) (B0 u[cL+j] + B1 u[cL+j+1])``
+       is one product of the chunk inputs with the Krylov blocks
+       ``Ad^i B0``, ``Ad^i B1`` (cost ``O(n^2 m L + n m K)``, not ``n^2 K``);
+    2. chunk start states chained with ``Ad^L`` (``log2 L`` squarings);
+    3. a batched pass over the ``L`` steps of all chunks from their true
+       start states (``L`` matrix-matrix products).
+
+    This replaces ``K`` memory-bound matvecs by BLAS-3 work.  Row-vector
+    form (``x @ Ad.T``) keeps time contiguous; the forcing is formed per
+    batch instead of stored.
     """
-    K, n = w.shape
-    AdT = Ad.T
-    out[0] = x0
-    L = _chunk_length(n, K)
-    if L == 1:
-        xk = x0
-        for k in range(K):
-            xk = xk @ AdT + w[k]
-            out[k + 1] = xk
-        return
-    nc = K // L
-    rem = K - nc * L
-    w3 = w[: nc * L].reshape(nc, L, n)
-    s = np.zeros((nc, n))
-    for j in range(L):
-        s = _flush(s @ AdT + w3[:, j, :])
-    P = Ad
-    for _ in range(int(np.log2(L))):
-        P = _flush_matrix(P @ P)
-    PT = P.T
-    starts = np.empty((nc, n))
-    starts[0] = x0
-    for c in range(1, nc):
-        starts[c] = starts[c - 1] @ PT + s[c - 1]
-    _flush(starts)
-    f3 = out[: nc * L].reshape(nc, L, n)
-    xc = starts
-    for j in range(L):
-        f3[:, j, :] = xc
-        xc = _flush(xc @ AdT + w3[:, j, :])
-    # xc[-1] is x[nc L]; finish the remainder (< L steps) with matvecs.
-    xk = xc[-1]
-    out[nc * L] = xk
-    for k in range(nc * L, nc * L + rem):
-        xk = xk @ AdT + w[k]
+    K = u.shape[0] - 1
+    n = Ad.shape[0]
+    m = u.shape[1]
+    AdT, B0T, B1T = Ad.T, B0.T, B1.T
+    L = _chunk_length(n, m, K)
+    nc = K // L if L > 1 else 0
+    if nc > 0:
+        ua = u[: nc * L].reshape(nc, L, m)
+        ub = u[1 : nc * L + 1].reshape(nc, L, m)
+        # Krylov blocks, row form: K0[j] = (Ad^(L-1-j) B0)^T, likewise K1.
+        K0 = np.empty((L, m, n))
+        K1 = np.empty((L, m, n))
+        K0[L - 1], K1[L - 1] = B0T, B1T
+        for j in range(L - 2, -1, -1):
+            K0[j] = _flush(K0[j + 1] @ AdT, _MATRIX_FLUSH * float(np.max(np.abs(B0), initial=0)))
+            K1[j] = _flush(K1[j + 1] @ AdT, _MATRIX_FLUSH * float(np.max(np.abs(B1), initial=0)))
+        s = ua.reshape(nc, L * m) @ K0.reshape(L * m, n)
+        s += ub.reshape(nc, L * m) @ K1.reshape(L * m, n)
+        _flush(s)
+        P = Ad
+        for _ in range(int(np.log2(L))):
+            P = _flush_matrix(P @ P)
+        PT = P.T
+        starts = np.empty((nc, n))
+        starts[0] = out[0]
+        for c in range(1, nc):
+            starts[c] = starts[c - 1] @ PT + s[c - 1]
+        _flush(starts)
+        f3 = out[: nc * L].reshape(nc, L, n)
+        xc = starts
+        for j in range(L):
+            f3[:, j] = xc
+            xc = xc @ AdT
+            xc += ua[:, j] @ B0T
+            xc += ub[:, j] @ B1T
+            _flush(xc)
+        out[nc * L] = xc[-1]
+    # Plain matvec loop for short runs and the remainder (< L steps).
+    xk = out[nc * L]
+    for k in range(nc * L, K):
+        xk = xk @ AdT + u[k] @ B0T + u[k + 1] @ B1T
         out[k + 1] = xk
 
 
@@ -720,7 +954,7 @@ def periodic_steady_state(
         j = int(np.argmax(gap))
         raise ValueError(
             "u must cover exactly one closed period with u[-1] == u[0]; "
-            f"input {j}: u[0] = {u_[0, j]!r}, u[-1] = {u_[-1, j]!r}"
+            f"input {j}: u[0] = {float(u_[0, j])!r}, u[-1] = {float(u_[-1, j])!r}"
         )
     u_ = u_.copy()
     u_[-1] = u_[0]
@@ -760,9 +994,7 @@ def periodic_steady_state(
 # ---------------------------------------------------------------------------
 
 
-def bilinear_weight(
-    left: ArrayLike, right: ArrayLike, M: ArrayLike | None = None
-) -> FloatArray:
+def bilinear_weight(left: ArrayLike, right: ArrayLike, M: ArrayLike | None = None) -> FloatArray:
     """Symmetric weight ``W`` with ``z^T W z = (left z)^T M (right z)``.
 
     Use with :func:`quadratic_integral` and ``z = [x; u; u']``: e.g. the
@@ -791,7 +1023,8 @@ def bilinear_weight(
     if M is None:
         if Lf.shape[0] != Rt.shape[0]:
             raise ValueError(
-                f"left and right need the same row count without M, got {Lf.shape[0]} and {Rt.shape[0]}"
+                "left and right need the same row count without M, "
+                f"got {Lf.shape[0]} and {Rt.shape[0]}"
             )
         M_ = np.eye(Lf.shape[0])
     else:
@@ -855,7 +1088,7 @@ def quadratic_integral(
     ``e^{-F^T h}`` block would overflow for stiff modes, so ``M`` is
     computed on ``h / 2^j`` with ``|F| h / 2^j <= 1`` and doubled ``j``
     times with ``M(2d) = M(d) + e^{F^T d} M(d) e^{F d}``.  One matrix
-    exponential per distinct step length.
+    exponential per distinct step length (batched for small systems).
 
     Examples
     --------
@@ -905,32 +1138,45 @@ def quadratic_integral(
     F[:n, n : n + m] = B_
     F[n : n + m, n + m :] = np.eye(m)
     reps, key = _step_classes(t_)
+    Ms = _gramians(F, Wz, reps)
     if key is None:
-        step = np.einsum("ki,ki->k", xi @ _gramian(F, Wz, float(reps[0])), xi)
+        step = np.einsum("ki,ki->k", xi @ Ms[0], xi)
     else:
+        # xi_k^T M(h_k) xi_k with each step's class matrix, in chunks that
+        # bound the gathered (chunk, r, r) temporary.
         step = np.empty(N - 1)
-        for c, h in enumerate(reps):
-            sel = np.flatnonzero(key == c)
-            xs_ = xi[sel]
-            step[sel] = np.einsum("ki,ki->k", xs_ @ _gramian(F, Wz, float(h)), xs_)
+        chunk = max(1, _BLOCK_ELEMENTS // (r * r))
+        for s in range(0, N - 1, chunk):
+            sl = slice(s, s + chunk)
+            step[sl] = np.einsum("ki,kij,kj->k", xi[sl], Ms[key[sl]], xi[sl])
     J[1:] = np.cumsum(step)
     return J
 
 
-def _gramian(F: FloatArray, W: FloatArray, h: float) -> FloatArray:
-    """``int_0^h e^{F^T s} W e^{F s} ds`` (Van Loan, with step doubling)."""
+def _gramians(F: FloatArray, W: FloatArray, hs: FloatArray) -> FloatArray:
+    """``int_0^h e^{F^T s} W e^{F s} ds`` for every ``h`` in ``hs``; (k, r, r).
+
+    Van Loan on ``d = h / 2^j`` with ``|F| d <= 1`` (no overflow of the
+    ``e^{-F^T d}`` block), then ``j`` doublings
+    ``M(2d) = M(d) + e^{F^T d} M(d) e^{F d}``.  Batched for small ``r``.
+    """
     r = F.shape[0]
-    normF = np.linalg.norm(F, 1) * h
-    j = max(0, int(np.ceil(np.log2(normF)))) if normF > 1 else 0
-    d = h / 2.0**j
-    Z = np.zeros((2 * r, 2 * r))
-    Z[:r, :r] = -F.T * d
-    Z[:r, r:] = W * d
-    Z[r:, r:] = F * d
-    E = sla.expm(Z)
-    Ed = E[r:, r:]
-    M = Ed.T @ E[:r, r:]
-    for _ in range(j):
-        M = M + Ed.T @ M @ Ed
-        Ed = Ed @ Ed
-    return 0.5 * (M + M.T)
+    normF = np.linalg.norm(F, 1) * hs
+    with np.errstate(divide="ignore"):
+        jj = np.ceil(np.log2(normF))
+    jj = np.where(np.isfinite(jj), np.maximum(jj, 0), 0).astype(int)
+    d = hs / 2.0**jj
+    Z = np.zeros((hs.size, 2 * r, 2 * r))
+    Z[:, :r, :r] = -F.T[None] * d[:, None, None]
+    Z[:, :r, r:] = W[None] * d[:, None, None]
+    Z[:, r:, r:] = F[None] * d[:, None, None]
+    small = 2 * r <= _BATCH_EXPM_MAX
+    E = _expm_batch(Z) if small else np.stack([sla.expm(Zi) for Zi in Z])
+    Ed = E[:, r:, r:]
+    M = np.swapaxes(Ed, 1, 2) @ E[:, :r, r:]
+    for j in range(1, int(jj.max(initial=0)) + 1):
+        sel = jj >= j
+        Es = Ed[sel]
+        M[sel] = M[sel] + np.swapaxes(Es, 1, 2) @ M[sel] @ Es
+        Ed[sel] = Es @ Es
+    return 0.5 * (M + np.swapaxes(M, 1, 2))
