@@ -69,15 +69,15 @@ def run_demo(*, latex: bool = False, out: TextIO) -> None:
             w(f"\nCompare with the paper's hand derivation ({hand.title}):\n")
             w("  " + result.report().replace("\n", "\n  ") + "\n")
     w(_rule("Kelvin and Maxwell with a mass are one family (the standard linear solid)"))
-    m, k, k0, c0 = sp.symbols("m k k0 c0")
+    k, k0, c0 = sp.symbols("k k0 c0")
     kelvin = transfer_function(read_netlist(folder / "kelvin.net"), "F1", "x(top)")
     mapping = {"k": k * k0 / (k + k0), "k0": k**2 / (k + k0), "c0": c0 * k**2 / (k + k0) ** 2}
     maxwell_net = read_netlist(folder / "maxwell.net")
     maxwell = transfer_function(maxwell_net.substitute(mapping), "F1", "x(top)")
     same = sp.cancel(kelvin.expr - maxwell.expr) == 0
     w("\nMaxwell netlist with K = k k0/(k+k0), K0 = k^2/(k+k0), C0 = c0 k^2/(k+k0)^2:\n")
-    w(f"  Kelvin  x(top)/F1 = ({poly_str(kelvin.num)}) / ({poly_str(kelvin.den)})\n")
-    w(f"  Maxwell x(top)/F1 = ({poly_str(maxwell.num)}) / ({poly_str(maxwell.den)})\n")
+    for label, tf in (("Kelvin ", kelvin), ("Maxwell", maxwell)):
+        w(f"  {label} x(top)/F1 = ({poly_str(tf.num_coeffs)}) / ({poly_str(tf.den_coeffs)})\n")
     w(f"  identical: {'yes' if same else 'NO'}\n")
     w(_rule("Special cases (limits of the exact transfer functions)"))
     maxwell_u = transfer_function(maxwell_net, "F1", "x(top)")

@@ -25,19 +25,19 @@ elec      I current       T_SOURCE    SPICE: flows a -> b inside   [A]
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 import sympy as sp
 
 __all__ = ["KINDS", "Domain", "ElementKind", "Role", "kind_for"]
 
 
-class Domain(str, Enum):
+class Domain(StrEnum):
     MECHANICAL = "mechanical"
     ELECTRICAL = "electrical"
 
 
-class Role(str, Enum):
+class Role(StrEnum):
     A_STORE = "across store"  # mass, capacitor: stores energy in the across variable
     T_STORE = "through store"  # spring, inductor: stores energy in the through variable
     DISSIPATOR = "dissipator"  # dashpot, resistor

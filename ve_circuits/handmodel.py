@@ -237,9 +237,9 @@ class Comparison:
 
     def report(self) -> str:
         net, hand = self.netlist_tf, self.hand_tf
-        lines = [f"netlist : {net.output}/{net.input} = ({poly_str(net.num)}) / "
-                 f"({poly_str(net.den)})",
-                 f"hand    : ({poly_str(hand.num)}) / ({poly_str(hand.den)})"]
+        lines = [f"netlist : {net.output}/{net.input} = ({poly_str(net.num_coeffs)}) / "
+                 f"({poly_str(net.den_coeffs)})",
+                 f"hand    : ({poly_str(hand.num_coeffs)}) / ({poly_str(hand.den_coeffs)})"]
         if self.equivalent:
             lines.append("verdict : EQUIVALENT - same transfer function")
             if self.transformation is not None:
@@ -257,11 +257,9 @@ class Comparison:
 
 
 def _monic(tf: TransferFunction) -> tuple[list[sp.Expr], list[sp.Expr]]:
-    num = sp.Poly(tf.num, s)
-    den = sp.Poly(tf.den, s)
-    lead = den.LC()
-    return ([sp.factor(sp.cancel(c / lead)) for c in num.all_coeffs()],
-            [sp.factor(sp.cancel(c / lead)) for c in den.all_coeffs()])
+    lead = tf.den_coeffs[0]
+    return ([sp.factor(sp.cancel(c / lead)) for c in tf.num_coeffs],
+            [sp.factor(sp.cancel(c / lead)) for c in tf.den_coeffs])
 
 
 def _differences(net: TransferFunction, hand: TransferFunction) -> list[CoefficientDifference]:

@@ -30,14 +30,24 @@ __all__ = ["TransferFunction", "transfer_function"]
 class TransferFunction:
     """An exact transfer function ``num(s)/den(s)`` from one input to one output.
 
-    ``num`` and ``den`` are sympy polynomials in ``s`` (as expressions) with no
-    common factor; each coefficient is collected and factored in the parameters.
+    ``num_coeffs`` and ``den_coeffs`` are the polynomial coefficients, highest
+    power of ``s`` first; num and den have no common factor, the denominator's
+    leading coefficient has a positive leading term, and each coefficient is
+    collected (and, when small, factored) in the parameters.
     """
 
     input: str
     output: str
-    num: sp.Expr
-    den: sp.Expr
+    num_coeffs: tuple[sp.Expr, ...]
+    den_coeffs: tuple[sp.Expr, ...]
+
+    @property
+    def num(self) -> sp.Expr:
+        return _poly_expr(self.num_coeffs)
+
+    @property
+    def den(self) -> sp.Expr:
+        return _poly_expr(self.den_coeffs)
 
     @property
     def expr(self) -> sp.Expr:
@@ -45,7 +55,9 @@ class TransferFunction:
 
     @property
     def parameters(self) -> tuple[sp.Symbol, ...]:
-        free = (self.num.free_symbols | self.den.free_symbols) - {s}
+        free: set[sp.Symbol] = set()
+        for c in (*self.num_coeffs, *self.den_coeffs):
+            free |= c.free_symbols
         return tuple(sorted(free, key=str))
 
     def subs(self, values: Mapping[str | sp.Symbol, object]) -> TransferFunction:
@@ -60,9 +72,8 @@ class TransferFunction:
             names = ", ".join(str(p) for p in self.parameters)
             raise AnalysisError(f"parameters {names} have no value; numbers are needed here "
                                 "(give .param values or --param NAME=VALUE)")
-        num = [float(c) for c in sp.Poly(self.num, s).all_coeffs()]
-        den = [float(c) for c in sp.Poly(self.den, s).all_coeffs()]
-        return np.array(num), np.array(den)
+        return (np.array([float(c) for c in self.num_coeffs]),
+                np.array([float(c) for c in self.den_coeffs]))
 
     def poles(self) -> np.ndarray:
         """Roots of the denominator (numeric parameters needed)."""
@@ -74,14 +85,14 @@ class TransferFunction:
 
     def dc_gain(self) -> sp.Expr:
         """Value at ``s = 0`` (``zoo`` for a pole at the origin)."""
-        den0 = self.den.subs(s, 0)
+        den0 = self.den_coeffs[-1]
         if den0 == 0:
             return sp.zoo
-        return sp.cancel(self.num.subs(s, 0) / den0)
+        return sp.cancel(self.num_coeffs[-1] / den0)
 
     @property
     def is_proper(self) -> bool:
-        return bool(sp.degree(self.num, s) <= sp.degree(self.den, s))
+        return len(self.num_coeffs) <= len(self.den_coeffs)
 
     def to_sympy(self):
         """A ``sympy.physics.control.TransferFunction``."""
@@ -101,22 +112,206 @@ class TransferFunction:
         return signal.TransferFunction(num, den)
 
 
-def _collect(poly: sp.Expr) -> sp.Expr:
-    p = sp.Poly(poly, s)
-    return sp.Add(*(sp.factor(c) * s**k for (k,), c in zip(p.monoms(), p.coeffs(), strict=True)))
+def _poly_expr(coeffs: tuple[sp.Expr, ...]) -> sp.Expr:
+    top = len(coeffs) - 1
+    return sp.Add(*(c * s ** (top - i) for i, c in enumerate(coeffs)))
+
+
+# Coefficients with more terms than this are left expanded: factoring large
+# multivariate polynomials costs far more than the solve itself.
+_FACTOR_TERMS = 40
+
+
+def _tidy(coef: sp.Expr) -> sp.Expr:
+    return sp.factor(coef) if len(sp.Add.make_args(coef)) <= _FACTOR_TERMS else coef
 
 
 def _make(input: str, output: str, num: sp.Expr, den: sp.Expr) -> TransferFunction:
-    ratio = sp.cancel(sp.together(num / den))
-    n, d = sp.fraction(ratio)
+    """A transfer function from sympy expressions num/den (cancelled here)."""
+    n, d = sp.fraction(sp.cancel(sp.together(num / den)))
     if d == 0:
         raise AnalysisError(f"{output}/{input}: the network equations are singular")
-    # Normalise the sign so the highest power of s in the denominator has a positive
-    # (leading-term) coefficient, then collect coefficients in the parameters.
-    lead = sp.Poly(d, s).LC()
-    if sp.Poly(lead, *sorted(lead.free_symbols, key=str) or [s]).LC() < 0:
-        n, d = -n, -d
-    return TransferFunction(input, output, _collect(sp.expand(n)), _collect(sp.expand(d)))
+    nc = [sp.expand(c) for c in sp.Poly(n, s).all_coeffs()]
+    dc = [sp.expand(c) for c in sp.Poly(d, s).all_coeffs()]
+    return _finish(input, output, nc, dc)
+
+
+def _finish(input: str, output: str, nc: list[sp.Expr], dc: list[sp.Expr]) -> TransferFunction:
+    # Sign: the denominator's leading coefficient gets a positive leading term.
+    lead = dc[0]
+    gens = sorted(lead.free_symbols, key=str)
+    if (sp.Poly(lead, *gens).LC() if gens else lead) < 0:
+        nc, dc = [-c for c in nc], [-c for c in dc]
+    return TransferFunction(input, output, tuple(_tidy(c) for c in nc),
+                            tuple(_tidy(c) for c in dc))
+
+
+def _coefficients(poly, ring, s_index: int | None) -> list[sp.Expr]:
+    """Coefficients in s (highest first) of a ring element, as sympy expressions."""
+    if s_index is None:
+        return [poly.as_expr()]
+    groups: dict[int, dict[tuple[int, ...], object]] = {}
+    for monom, coef in poly.terms():
+        rest = tuple(0 if i == s_index else e for i, e in enumerate(monom))
+        groups.setdefault(monom[s_index], {})[rest] = coef
+    top = max(groups, default=0)
+    return [ring.from_dict(groups[k]).as_expr() if k in groups else sp.Integer(0)
+            for k in range(top, -1, -1)]
+
+
+def _sparse_det(rows: list[dict[int, object]], zero: object, one: object,
+                limit: int = 200_000) -> object | None:
+    """Division-free determinant by expansion along rows with memoised minors.
+
+    The minor left after expanding the first ``i`` rows depends only on the set
+    of columns still free, so each set is solved once.  For the banded matrices
+    of chains and ladders few sets are reachable.  Returns ``None`` past
+    ``limit`` minors (a dense matrix), so the caller can use another method.
+    """
+    n = len(rows)
+    memo: dict[int, object] = {}
+    full = (1 << n) - 1
+
+    def minor(mask: int) -> object:
+        i = n - mask.bit_count()
+        if i == n:
+            return one
+        hit = memo.get(mask)
+        if hit is not None:
+            return hit
+        if len(memo) > limit:
+            raise _TooDense
+        total = zero
+        for col, value in rows[i].items():
+            bit = 1 << col
+            if not mask & bit:
+                continue
+            sub = minor(mask & ~bit)
+            if not sub:
+                continue
+            term = value * sub
+            total = total - term if (mask & (bit - 1)).bit_count() % 2 else total + term
+        memo[mask] = total
+        return total
+
+    try:
+        return minor(full)
+    except _TooDense:
+        return None
+
+
+class _TooDense(Exception):
+    pass
+
+
+def _band_order(pattern: list[set[int]]) -> list[int]:
+    """Reverse Cuthill-McKee order of a (symmetrised) sparsity pattern."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    n = len(pattern)
+    rows_idx, cols_idx = [], []
+    for i, cols in enumerate(pattern):
+        for j in cols:
+            rows_idx += [i, j]
+            cols_idx += [j, i]
+    mat = csr_matrix((np.ones(len(rows_idx)), (rows_idx, cols_idx)), shape=(n, n))
+    return [int(i) for i in reverse_cuthill_mckee(mat, symmetric_mode=True)]
+
+
+def _determinants(bordered: sp.Matrix) -> tuple[object, object, object]:
+    """det of ``bordered`` and of its leading block, as elements of one domain ``K``."""
+    dm = DomainMatrix.from_Matrix(bordered)
+    K = dm.domain
+    rep = dm.to_sparse().rep
+    size = bordered.shape[0]
+    dets = []
+    for n in (size - 1, size):
+        if n == 0:
+            dets.append(K.one)
+            continue
+        rows = [{j: v for j, v in rep.get(i, {}).items() if j < n} for i in range(n)]
+        order = _band_order([set(r) for r in rows])
+        where = {old: new for new, old in enumerate(order)}
+        permuted = [{where[j]: v for j, v in rows[i].items()} for i in order]
+        det = None
+        if not K.is_Numerical:
+            det = _sparse_det(permuted, K.zero, K.one)
+        if det is None:
+            det = DomainMatrix.from_Matrix(bordered[:n, :n]).convert_to(K).det()
+        dets.append(det)
+    return dets[0], dets[1], K
+
+
+def _reduce(num: object, den: object, K) -> tuple[object, object]:
+    """num/den in lowest terms, avoiding a full multivariate gcd where it cannot matter.
+
+    deg_s gcd(num, den) can only grow when the parameters are fixed at numbers
+    (leading coefficients kept nonzero), so if the specialised gcd is constant
+    in s the true gcd is free of s, and only a content in the parameters can be
+    common: found with gcds of the (few-term) coefficients.
+    """
+    ring = K.ring
+    s_index = list(ring.symbols).index(s) if s in ring.symbols else None
+    # common power of s
+    if s_index is not None:
+        low = min(m[s_index] for m in (*num.monoms(), *den.monoms()))
+        if low:  # divide by s**low by shifting exponents (ring division is slow here)
+            def lower(poly):
+                return ring.from_dict({
+                    tuple(e - low if i == s_index else e for i, e in enumerate(m)): c
+                    for m, c in poly.terms()})
+            num, den = lower(num), lower(den)
+    others = [g for g in ring.symbols if g != s]
+    common = None
+    if s_index is not None and others:
+        rng = np.random.default_rng(20261213)
+        point = {ring.symbols.index(g): int(v) for g, v in
+                 zip(others, rng.integers(7, 10_007, size=len(others)), strict=True)}
+        n_s = sp.Poly(_evaluate(num, point, ring, s_index), s)
+        d_s = sp.Poly(_evaluate(den, point, ring, s_index), s)
+        if (n_s.degree() == _s_degree(num, s_index) and d_s.degree() == _s_degree(den, s_index)
+                and n_s.gcd(d_s).degree() == 0):
+            common = _content_gcd(num, den, ring, s_index)
+    if common is None:
+        common = ring.gcd(num, den) if hasattr(ring, "gcd") else num.gcd(den)
+    if common != ring.one:
+        num, den = num.exquo(common), den.exquo(common)
+    return num, den
+
+
+def _s_degree(poly, s_index: int) -> int:
+    return max((m[s_index] for m in poly.monoms()), default=0)
+
+
+def _evaluate(poly, point: dict[int, int], ring, s_index: int) -> sp.Expr:
+    out: dict[int, int] = {}
+    for monom, coef in poly.terms():
+        value = int(coef)
+        for i, e in enumerate(monom):
+            if i != s_index and e:
+                value *= point[i] ** e
+        out[monom[s_index]] = out.get(monom[s_index], 0) + value
+    return sp.Add(*(c * s**k for k, c in out.items()))
+
+
+def _content_gcd(num, den, ring, s_index: int):
+    """gcd of all s-coefficients of num and den (polynomials in the parameters)."""
+    coefficients: dict[tuple[int, int], object] = {}
+    for which, poly in enumerate((num, den)):
+        for monom, coef in poly.terms():
+            key = (which, monom[s_index])
+            rest = tuple(0 if i == s_index else e for i, e in enumerate(monom))
+            coefficients[key] = coefficients.get(key, ring.zero) + ring({rest: coef})
+    ordered = sorted(coefficients.values(), key=lambda p: len(p.terms()))
+    g = ordered[0]
+    for c in ordered[1:]:
+        if g == ring.one or len(g.terms()) == 0:
+            break
+        g = g.gcd(c)
+    if g.terms() and g.LC < 0:
+        g = -g
+    return g if g.terms() else ring.one
 
 
 class _Nodal:
@@ -199,13 +394,6 @@ class _Nodal:
         return w, const
 
 
-def _domain_det(M: sp.Matrix) -> sp.Expr:
-    if M.shape == (0, 0):
-        return sp.Integer(1)
-    dm = DomainMatrix.from_Matrix(M)
-    return dm.domain.to_sympy(dm.det())
-
-
 def transfer_function(netlist: Netlist, input: str, output: str, *,
                       values: Mapping[str, object] | None = None) -> TransferFunction:
     """Exact transfer function from a source to an output by a Laplace nodal solve.
@@ -243,9 +431,15 @@ def transfer_function(netlist: Netlist, input: str, output: str, *,
     shift = 2
     wp = (w * s**shift).applyfunc(sp.cancel)
     bordered = nodal.M.row_join(b).col_join(wp.row_join(sp.zeros(1, 1)))
-    den = _domain_det(nodal.M)
-    if den == 0:
+    den, full, K = _determinants(bordered)
+    if den == K.zero:
         raise AnalysisError("the network equations are singular (no unique solution)")
-    num = -_domain_det(bordered)
-    ratio_num = num + const * den * s**shift
-    return _make(source, out.name, ratio_num, den * s**shift)
+    # output = -det(bordered)/det(M) + const * input; the s**shift comes back in the denominator.
+    s_power = K.convert(s**shift) if shift else K.one
+    num = -full + K.convert(const) * den * s_power
+    if not getattr(K, "is_PolynomialRing", False):  # e.g. sqrt(k) in a value: plain sympy
+        return _make(source, out.name, K.to_sympy(num), K.to_sympy(den * s_power))
+    n, d = _reduce(num, den * s_power, K)
+    s_index = list(K.ring.symbols).index(s) if s in K.ring.symbols else None
+    return _finish(source, out.name, _coefficients(n, K.ring, s_index),
+                   _coefficients(d, K.ring, s_index))

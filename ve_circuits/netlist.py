@@ -236,7 +236,7 @@ class Netlist:
         default unless they had one).  Use :meth:`with_values` for numbers.
 
         >>> import sympy as sp
-        >>> net = parse_netlist("K1 a 0 k\nK2 a 0 k0\nF1 a 0 1")
+        >>> net = parse_netlist("K1 a 0 k\\nK2 a 0 k0\\nF1 a 0 1")
         >>> k, k0 = sp.symbols("k k0")
         >>> net.substitute({"k": k * k0, "k0": k + k0}).element("K2").value
         k + k0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import sympy as sp
 
 from .laplace import TransferFunction
@@ -10,19 +12,26 @@ from .statespace import StateSpace, s
 __all__ = ["poly_str", "state_space_json", "state_space_text", "tf_json", "tf_text"]
 
 
-def poly_str(expr: sp.Expr, *, latex: bool = False) -> str:
-    """A polynomial in ``s`` in descending powers, coefficients factored.
-
-    The plain form is sympy-parsable.
+def poly_str(poly: sp.Expr | Sequence[sp.Expr], *, latex: bool = False) -> str:
+    """A polynomial in ``s`` in descending powers (an expression, or its
+    coefficients highest power first).  The plain form is sympy-parsable.
 
     >>> k, m, c = sp.symbols("k m c")
     >>> poly_str(m*s**2 + c*s + k + k*s**2)
     '(k + m)*s**2 + c*s + k'
+    >>> poly_str([m, 0, k])
+    'm*s**2 + k'
     """
-    poly = sp.Poly(expr, s)
+    if isinstance(poly, sp.Basic):
+        p = sp.Poly(poly, s)
+        coeffs = [sp.factor(c) for c in p.all_coeffs()]
+    else:
+        coeffs = list(poly)
+    top = len(coeffs) - 1
     terms = []
-    for (power,), coef in zip(poly.monoms(), poly.coeffs(), strict=True):
-        coef = sp.factor(coef)
+    for power, coef in ((top - i, c) for i, c in enumerate(coeffs)):
+        if coef == 0:
+            continue
         if latex:
             c = sp.latex(coef)
             if isinstance(coef, sp.Add) and power:
@@ -119,15 +128,16 @@ def state_space_json(ss: StateSpace) -> dict:
 
 
 def tf_text(tf: TransferFunction) -> str:
-    return f"{tf.output}/{tf.input} = ({poly_str(tf.num)}) / ({poly_str(tf.den)})"
+    return f"{tf.output}/{tf.input} = ({poly_str(tf.num_coeffs)}) / ({poly_str(tf.den_coeffs)})"
 
 
 def tf_latex(tf: TransferFunction) -> str:
-    return (rf"\frac{{{tf.output}}}{{{tf.input}}}(s) = "
-            rf"\frac{{{poly_str(tf.num, latex=True)}}}{{{poly_str(tf.den, latex=True)}}}")
+    num = poly_str(tf.num_coeffs, latex=True)
+    den = poly_str(tf.den_coeffs, latex=True)
+    return rf"\frac{{{tf.output}}}{{{tf.input}}}(s) = \frac{{{num}}}{{{den}}}"
 
 
 def tf_json(tf: TransferFunction) -> dict:
-    return {"from": tf.input, "to": tf.output, "num": poly_str(tf.num),
-            "den": poly_str(tf.den), "parameters": [str(p) for p in tf.parameters],
+    return {"from": tf.input, "to": tf.output, "num": poly_str(tf.num_coeffs),
+            "den": poly_str(tf.den_coeffs), "parameters": [str(p) for p in tf.parameters],
             "proper": tf.is_proper}

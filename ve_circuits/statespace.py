@@ -18,6 +18,7 @@ so the numeric path never goes through sympy.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -31,7 +32,7 @@ from .netlist import Element, Netlist
 from .outputs import Output, parse_output
 from .topology import check_network, dangling_nodes, graph_of, normal_tree
 
-__all__ = ["NumericStateSpace", "StateSpace", "numeric_state_space", "state_space", "s"]
+__all__ = ["NumericStateSpace", "StateSpace", "numeric_state_space", "s", "state_space"]
 
 #: The Laplace variable used in every transfer function.
 s = sp.Symbol("s")
@@ -267,7 +268,7 @@ class _Assembly:
             return None
         path = nx.shortest_path(graph, a, b)
         terms = []
-        for p, q in zip(path, path[1:], strict=False):
+        for p, q in itertools.pairwise(path):
             element = next(iter(graph.get_edge_data(p, q).values()))["element"]
             sign = 1 if element.a == p else -1
             if element.role is Role.A_SOURCE:
@@ -284,7 +285,8 @@ class _Assembly:
         mech = self.netlist.domain is Domain.MECHANICAL
         if element.role is Role.A_STORE:
             if mech:
-                return f"v({element.a})", f"velocity of node {element.a} (mass {element.name}) [m/s]"
+                return (f"v({element.a})",
+                        f"velocity of node {element.a} (mass {element.name}) [m/s]")
             return f"v({element.name})", f"voltage across {element.name} [V]"
         if mech:
             return f"f({element.name})", (f"force of spring {element.name}, "
@@ -324,9 +326,7 @@ def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Ra
         out = [[zero] * width for _ in lins]
         for i, lin in enumerate(lins):
             for key, value in lin.items():
-                if key[0] == kind == "z":
-                    out[i][key[1]] = out[i][key[1]] + value
-                elif key[0] == kind == "u" and key[2] == order:
+                if key[0] == kind == "z" or (key[0] == kind == "u" and key[2] == order):
                     out[i][key[1]] = out[i][key[1]] + value
         return out
 
