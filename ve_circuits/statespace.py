@@ -68,6 +68,7 @@ class _Raw:
     definitions: tuple[str, ...]
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
+    shift: list[list[list[object]]]  # P_k (k = 1..K): physical states z = x + sum P_k u^(k-1)
 
 
 class _Assembly:
@@ -349,8 +350,13 @@ def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Ra
         else:
             states.append(name)
             definitions.append(meaning)
+    top_shift = max((k for terms in shifted for k, _, _ in terms), default=0)
+    shift = [[[zero] * m for _ in range(n)] for _ in range(top_shift)]
+    for i, terms in enumerate(shifted):
+        for k, j, c in terms:
+            shift[k - 1][i][j] = c
     return _Raw(A, [Bk[0]], C, Dk, tuple(states), tuple(definitions),
-                tuple(e.name for e in asm.inputs), tuple(o.name for o in parsed))
+                tuple(e.name for e in asm.inputs), tuple(o.name for o in parsed), shift)
 
 
 def _derivative_name(name: str, order: int) -> str:
@@ -422,6 +428,10 @@ class StateSpace:
         improper (an output needs the input's derivative).
     states, inputs, outputs : names; inputs are named after their source element.
     state_definitions : what each state is physically, with its unit.
+    input_shift : ``(P1, P2, ...)`` when a source drives a dependent store
+        directly: the physical variables (mass velocities, spring forces) are
+        ``x + P1 u + P2 u' + ...``; the states ``x`` are continuous when ``u``
+        jumps, which is what gives the consistent start.  Empty otherwise.
     """
 
     A: sp.ImmutableMatrix
@@ -433,6 +443,7 @@ class StateSpace:
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
     state_definitions: tuple[str, ...]
+    input_shift: tuple[sp.ImmutableMatrix, ...] = ()
 
     @property
     def order(self) -> int:
@@ -493,7 +504,8 @@ class StateSpace:
 
         return StateSpace(sub(self.A), sub(self.B), sub(self.C), sub(self.D),
                           tuple(sub(d) for d in self.D_derivatives), self.states, self.inputs,
-                          self.outputs, self.state_definitions)
+                          self.outputs, self.state_definitions,
+                          tuple(sub(p) for p in self.input_shift))
 
 
 def _index(names: Sequence[str], name: str, what: str) -> int:
@@ -516,6 +528,7 @@ class NumericStateSpace:
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
     state_definitions: tuple[str, ...]
+    input_shift: tuple[np.ndarray, ...] = ()
 
     def to_scipy(self):
         """A ``scipy.signal.StateSpace`` (proper part; raises if improper)."""
@@ -570,7 +583,8 @@ def state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
 
     Ds = _trim_derivatives([imm(d, p, m) for d in raw.D])
     return StateSpace(imm(raw.A, n, n), imm(raw.B[0], n, m), imm(raw.C, p, n), Ds[0],
-                      tuple(Ds[1:]), raw.states, raw.inputs, raw.outputs, raw.definitions)
+                      tuple(Ds[1:]), raw.states, raw.inputs, raw.outputs, raw.definitions,
+                      tuple(imm(P, n, m) for P in raw.shift))
 
 
 def numeric_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
@@ -589,4 +603,5 @@ def numeric_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = Non
 
     Ds = _trim_derivatives([arr(d, p, m) for d in raw.D])
     return NumericStateSpace(arr(raw.A, n, n), arr(raw.B[0], n, m), arr(raw.C, p, n), Ds[0],
-                             tuple(Ds[1:]), raw.states, raw.inputs, raw.outputs, raw.definitions)
+                             tuple(Ds[1:]), raw.states, raw.inputs, raw.outputs, raw.definitions,
+                             tuple(arr(P, n, m) for P in raw.shift))
