@@ -290,8 +290,11 @@ class _Assembly:
                         f"velocity of node {element.a} (mass {element.name}) [m/s]")
             return f"v({element.name})", f"voltage across {element.name} [V]"
         if mech:
+            stiffness = sp.sstr(sp.sympify(element.value))
+            if not sp.sympify(element.value).is_Atom:
+                stiffness = f"({stiffness})"
             return f"f({element.name})", (f"force of spring {element.name}, "
-                                          f"k*(x({element.a})-x({element.b})) [N]")
+                                          f"{stiffness}*(x({element.a})-x({element.b})) [N]")
         return f"i({element.name})", f"current through {element.name} [A]"
 
 
