@@ -117,9 +117,9 @@ def _poly_expr(coeffs: tuple[sp.Expr, ...]) -> sp.Expr:
     return sp.Add(*(c * s ** (top - i) for i, c in enumerate(coeffs)))
 
 
-# Coefficients with more terms than this are left expanded: factoring large
-# multivariate polynomials costs far more than the solve itself.
-_FACTOR_TERMS = 40
+# Coefficients with more terms than this are left expanded: factoring (even
+# factor_terms) on large multivariate polynomials costs far more than the solve.
+_FACTOR_TERMS = 8
 
 
 def _tidy(coef: sp.Expr) -> sp.Expr:
