@@ -96,7 +96,7 @@ def test_unknown_param_and_bad_param_syntax(capsys):
 
 
 def test_demo_prints_both_models_and_the_verdicts(capsys):
-    assert main(["demo"]) == 0
+    assert main(["demo", "--no-figures"]) == 0
     text = capsys.readouterr().out
     assert text.count("EQUIVALENT") == 2
     assert "DIFFERENT dynamics" in text

@@ -273,33 +273,15 @@ def _safe(name: str) -> str:
 
 
 def read_series(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """Read a ``CSV(...)`` source file: time and value columns, header lines skipped.
+    """Read a ``CSV(...)`` source file as (times, values) in SI units.
 
-    Raises :class:`AnalysisError` for a missing file or fewer than two rows.
+    Delegates to :func:`ve_circuits.simulate.load_series`, so a load given in
+    lbf reaches a SPICE deck in newtons exactly as it reaches the simulator.
     """
-    try:
-        lines = Path(path).read_text(encoding="utf-8-sig").splitlines()
-    except OSError as err:
-        raise AnalysisError(f"cannot read source data {path}: {err.strerror}") from None
-    rows: list[tuple[float, float]] = []
-    for line in lines:
-        text = line.split("#", 1)[0].strip()
-        if not text:
-            continue
-        fields = [f for f in re.split(r"[,;\s]+", text) if f]
-        try:
-            rows.append((float(fields[0]), float(fields[1])))
-        except (ValueError, IndexError):
-            if rows:
-                raise AnalysisError(f"{path}: bad data line {line.strip()!r} "
-                                    "(expected 'time, value')") from None
-            continue  # a header line
-    if len(rows) < 2:
-        raise AnalysisError(f"{path}: fewer than two 'time, value' rows")
-    data = np.array(rows)
-    if np.any(np.diff(data[:, 0]) <= 0):
-        raise AnalysisError(f"{path}: times must increase strictly")
-    return data[:, 0], data[:, 1]
+    from .simulate import load_series
+
+    series = load_series(path)
+    return np.asarray(series.times, dtype=float), np.asarray(series.values, dtype=float)
 
 
 def source_text(element: Element, *, numeric: bool = False) -> str:

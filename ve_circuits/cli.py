@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 from . import __version__
 from .cli_analogy import register as register_analogy
+from .cli_simulate import register as register_simulate
 from .errors import VeCircuitsError
 from .netlist import Netlist, read_netlist
 
@@ -157,9 +158,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from .demo import run_demo
 
-    run_demo(latex=args.latex, out=sys.stdout)
+    run_demo(latex=args.latex, out=sys.stdout,
+             figures=None if args.no_figures else Path(args.figures))
     return EXIT_OK
 
 
@@ -209,9 +213,14 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("demo", help="the seed paper's Kelvin and Maxwell models, end to end")
     p.add_argument("--latex", action="store_true", help="equations as LaTeX")
+    p.add_argument("--figures", metavar="DIR", default="demo-output",
+                   help="folder for the PNG figures (default demo-output; created, and reused "
+                   "only if it holds nothing but the demo's own figures)")
+    p.add_argument("--no-figures", action="store_true", help="text only")
     p.set_defaults(run=cmd_demo)
 
     register_analogy(sub)  # analog, spice (ve_circuits/cli_analogy.py)
+    register_simulate(sub)  # simulate (ve_circuits/cli_simulate.py)
     return parser
 
 

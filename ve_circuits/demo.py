@@ -36,8 +36,8 @@ def _rule(title: str) -> str:
     return f"\n{'=' * 78}\n{title}\n{'=' * 78}"
 
 
-def run_demo(*, latex: bool = False, out: TextIO) -> None:
-    """Print the demo to ``out``."""
+def run_demo(*, latex: bool = False, out: TextIO, figures: Path | None = None) -> None:
+    """Print the demo to ``out``; write the figures into the folder ``figures``."""
     folder = netlists_dir()
     w = out.write
     w("ve_circuits demo: the seed paper's viscoelastic sucker-rod models\n")
@@ -89,9 +89,17 @@ def run_demo(*, latex: bool = False, out: TextIO) -> None:
       "   (two springs in series: k k0/(k+k0))\n")
     w(f"Kelvin, k -> oo: u2/F = {sp.factor(sp.limit(kel_u2.expr, k, sp.oo))}"
       "   (mass-spring-dashpot m u'' + c0 u' + k0 u = F)\n")
-    w(_rule("Electrical analogues (the paper built these circuits in NI Multisim)"))
+    w(_rule("Electrical analogues (the paper built these circuits in NI Multisim)") + "\n")
     for name in ("kelvin", "maxwell"):
         net = read_netlist(folder / f"{name}.net")
         for analogy in ("force-voltage", "force-current"):
             w(f"\n$ ve-circuits analog netlists/{name}.net --analogy {analogy}\n")
             w(electrical_analogue(net, analogy=analogy).text)
+    if figures is not None:
+        from .figures import write_demo_figures
+
+        w(_rule("Time responses: dead weight, consistent start, hysteresis loops") + "\n")
+        made = write_demo_figures(figures)
+        w(made.summary + "\n")
+        w(f"\nwrote {len(made.paths)} figures into {figures.resolve()}/: "
+          + ", ".join(p.name for p in made.paths) + "\n")

@@ -31,7 +31,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import sympy as sp
 from scipy.integrate import cumulative_trapezoid
 
 from .analogy import Analogue, Analogy, Reading, electrical_analogue, format_value, source_text
@@ -431,22 +430,10 @@ def _quantity(quantity: str, circuit: Netlist, columns: dict[str, np.ndarray],
 
 
 def _waveform(element: Element, t_end: float, dt: float):
-    from . import waveforms as wf
-    from .analogy import read_series
+    # One definition of what a source applies, shared with simulate (units included).
+    from .simulate import source_waveform
 
-    spec = element.source
-    if spec is None or spec.kind == "DC":
-        return wf.Step(float(element.value))
-    args = [float(sp.sympify(a)) for a in spec.args]
-    if spec.kind == "SIN":
-        return wf.Sine(*args)
-    if spec.kind == "PULSE":
-        return wf.Pulse(*args).with_defaults(dt, t_end)
-    if spec.kind == "PWL":
-        return wf.Pwl(tuple(args[0::2]), tuple(args[1::2]))
-    assert spec.path is not None
-    times, values = read_series(spec.path)
-    return wf.Series(tuple(times.tolist()), tuple(values.tolist()))
+    return source_waveform(element, t_end=t_end, dt=dt)
 
 
 def reference_response(netlist: Netlist, *, outputs: Sequence[str], t: np.ndarray,

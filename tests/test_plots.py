@@ -1,0 +1,74 @@
+"""Plots: Agg backend, axes returned with labels, readable PNG files written."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pytest
+
+from ve_circuits import plots
+from ve_circuits.errors import AnalysisError
+from ve_circuits.figures import FIGURE_NAMES, prepare_folder, write_demo_figures
+from ve_circuits.netlist import read_netlist
+from ve_circuits.simulate import simulate
+
+NETS = Path(__file__).resolve().parent.parent / "netlists"
+
+
+def test_backend_is_agg():
+    assert matplotlib.get_backend().lower() == "agg"
+
+
+def test_time_and_response(tmp_path):
+    r = simulate(read_netlist(NETS / "kelvin.net"), outputs=["x(mid)", "x(top)"], t_end=5.0)
+    ax = plots.plot_response(r)
+    assert ax.get_xlabel() == "time t [s]"
+    assert ax.get_ylabel() == "displacement [m]"
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["x(mid) [m]", "x(top) [m]"]
+    path = plots.save(ax, tmp_path / "r.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_loop_scale_and_labels():
+    theta = np.linspace(0, 2 * np.pi, 50)
+    ax = plots.plot_loop(np.cos(theta), np.sin(theta), scale=85, label="model")
+    assert ax.get_xlabel() == "85 × displacement [m]"
+    assert ax.get_ylabel() == "load [N]"
+    x = ax.lines[0].get_xdata()
+    assert x.max() == pytest.approx(85.0)
+    assert x[0] == x[-1]  # closed
+
+
+def test_bode_and_pole_zero():
+    # x(top)/F of a mass-spring-dashpot: 1/(s^2 + 0.4 s + 4)
+    mag, ph = plots.plot_bode(([1.0], [1.0, 0.4, 4.0]), title="bode")
+    w = mag.lines[0].get_xdata()
+    db = mag.lines[0].get_ydata()
+    h = 1 / ((1j * w) ** 2 + 0.4j * w + 4)
+    assert np.allclose(db, 20 * np.log10(np.abs(h)))
+    assert ph.get_xlabel().startswith("angular frequency")
+    ax = plots.plot_pole_zero(([1.0, 2.0], [1.0, 0.4, 4.0]))
+    offsets = ax.collections[0].get_offsets()
+    assert np.allclose(sorted(offsets[:, 1]), [-np.sqrt(4 - 0.04), np.sqrt(4 - 0.04)])
+    assert ax.get_xlabel().startswith("real part")
+
+
+def test_step_responses_overlaid():
+    t = np.linspace(0, 1, 5)
+    ax = plots.plot_step_responses({"a": (t, t), "b": (t, 2 * t)}, title="steps")
+    assert len(ax.lines) == 2 and ax.get_title() == "steps"
+
+
+def test_demo_figures(tmp_path):
+    out = write_demo_figures(tmp_path / "demo-output", dt=0.02)
+    assert [p.name for p in out.paths] == list(FIGURE_NAMES)
+    for p in out.paths:
+        assert p.stat().st_size > 10_000
+    assert "4.638" in out.summary and "W0/m" in out.summary
+    # reused when it holds only our files; refused when it holds others
+    write_demo_figures(tmp_path / "demo-output", dt=0.05)
+    (tmp_path / "demo-output" / "notes.txt").write_text("mine")
+    with pytest.raises(AnalysisError, match="not the demo's"):
+        prepare_folder(tmp_path / "demo-output")

@@ -1,0 +1,172 @@
+"""The ``simulate`` subcommand of ``ve-circuits``.
+
+``cli.py`` calls :func:`register` on its subparsers.  Bad input raises
+:mod:`ve_circuits.errors` exceptions, which ``cli.main`` reports with exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .errors import AnalysisError
+
+__all__ = ["cmd_simulate", "register"]
+
+EXIT_OK = 0
+# Runs longer than this (samples) say what they do on stderr even without a terminal.
+_LONG_RUN = 2_000_000
+
+
+def _pairs(items: list[str] | None, option: str) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise AnalysisError(f"{option} {item!r}: expected SRC=VALUE, e.g. "
+                                f"{option} F1={'data.csv' if 'csv' in option else 'SIN(0 1 0.5)'}")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def _target(path: str | None, force: bool) -> Path | None:
+    if path is None or path == "-":
+        return None
+    target = Path(path)
+    if target.exists() and not force:
+        raise AnalysisError(f"{path} exists; not overwriting it (use --force to replace it)")
+    if target.parent and not target.parent.is_dir():
+        raise AnalysisError(f"cannot write {path}: folder {target.parent} does not exist")
+    return target
+
+
+def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
+    header = ",".join(f'"{n}"' if "," in n else n for n in ("t", *names))
+    buf = io.StringIO()
+    buf.write(header + "\n")
+    np.savetxt(buf, np.column_stack((t, y)), delimiter=",", fmt="%.12g")
+    return buf.getvalue()
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Simulate a netlist and write the outputs as CSV (and a plot)."""
+    from .cli import load, parse_param_options
+    from .simulate import load_series, parse_waveform, periodic_response, simulate, stderr_progress
+
+    netlist = load(args.file, args.param)
+    values = parse_param_options(args.param)
+    csv_path = _target(args.csv, args.force)
+    plot_path = _target(args.plot, args.force)
+    inputs: dict[str, object] = {}
+    for src, text in _pairs(args.input, "--input").items():
+        inputs[src] = parse_waveform(text, netlist, src, values=values)
+    periodic = args.periodic or args.repeat
+    for src, path in _pairs(args.input_csv, "--input-csv").items():
+        if not netlist.has_element(src) or not netlist.element(src).kind.is_source:
+            names = ", ".join(e.name for e in netlist.sources) or "none"
+            raise AnalysisError(f"--input-csv {src}=...: no source {src!r} in {netlist.source} "
+                                f"(sources: {names})")
+        inputs[netlist.element(src).name] = load_series(path, periodic=periodic)
+    if args.repeat:
+        # CSV sources of the netlist itself repeat too.
+        from .simulate import source_waveform
+
+        numeric = netlist.numeric(values)
+        for e in numeric.sources:
+            if e.name not in inputs and e.source is not None and e.source.kind == "CSV":
+                inputs[e.name] = source_waveform(e, periodic=True)
+    if args.periodic:
+        response = periodic_response(netlist, outputs=args.to, period=args.t_end, dt=args.dt,
+                                     inputs=inputs, values=values)
+    else:
+        if args.t_end is None:
+            raise AnalysisError("--t-end is needed (the simulated time in s), unless --periodic")
+        dt = args.dt if args.dt is not None else args.t_end / 1000
+        samples = args.t_end / dt
+        show = stderr_progress()
+        if show is None and samples > _LONG_RUN:
+            print(f"simulating {samples:.3g} time steps ...", file=sys.stderr)
+        response = simulate(netlist, outputs=args.to, t_end=args.t_end, dt=dt, inputs=inputs,
+                            values=values, progress=show)
+    text = _csv_text(response.names, response.t, response.y)
+    if csv_path is None and plot_path is None:
+        sys.stdout.write(text)
+    if csv_path is not None:
+        try:
+            csv_path.write_text(text, encoding="utf-8")
+        except OSError as err:
+            raise AnalysisError(f"cannot write {csv_path}: {err.strerror}") from None
+        print(f"wrote {csv_path} ({response.t.size} rows: t, {', '.join(response.names)})",
+              file=sys.stderr)
+    if plot_path is not None:
+        from . import plots
+
+        what = "periodic steady state" if response.periodic else "time response"
+        ax = plots.plot_response(response, title=f"{netlist.title}: {what}")
+        try:
+            plots.save(ax, plot_path)
+        except (OSError, ValueError) as err:
+            raise AnalysisError(f"cannot write {plot_path}: {err}") from None
+        print(f"wrote {plot_path}", file=sys.stderr)
+    if args.energy:
+        from .energy import energy_balance
+
+        print(energy_balance(response).report(), file=sys.stderr)
+    return EXIT_OK
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a time in seconds, got {text!r}") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive time, got {text!r}")
+    return value
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``simulate`` subcommand to ``ve-circuits``' subparsers.
+
+    >>> parser = argparse.ArgumentParser(prog="ve-circuits")
+    >>> register(parser.add_subparsers(dest="command"))
+    >>> parser.parse_args(["simulate", "k.net", "--to", "x(mid)", "--t-end", "30"]).t_end
+    30.0
+    """
+    p = subparsers.add_parser(
+        "simulate", help="exact time response (CSV, plot); --periodic: periodic steady state",
+        description="Simulate a netlist with numbers for every parameter.  Sources apply their "
+        "waveforms (a constant is a step at t = 0 from rest); the response is exact for "
+        "piecewise-linear and sampled inputs (first-order hold, every breakpoint on the grid). "
+        "Writes a CSV with the header 't,<output>,...' (to stdout unless --csv/--plot).")
+    p.add_argument("file")
+    p.add_argument("--to", action="append", metavar="OUT",
+                   help="output, e.g. 'x(mid)', 'v(top)', 'a(top)', 'f(K1)' (repeatable; "
+                   "default: the velocity of every node)")
+    p.add_argument("--t-end", type=_positive, metavar="T",
+                   help="simulated time [s] (with --periodic: the period, default the inputs')")
+    p.add_argument("--dt", type=_positive, metavar="DT",
+                   help="largest time step [s] (default T/1000); breakpoints are added")
+    p.add_argument("--input", action="append", metavar="SRC=WAVEFORM",
+                   help="replace a source's waveform, e.g. F1='SIN(0 1 0.5)' or F1='PWL(0 0 1 "
+                   "5)' or F1=7 (netlist syntax; repeatable)")
+    p.add_argument("--input-csv", action="append", metavar="SRC=PATH",
+                   help="drive a source with a CSV time series 'time, value' (units from the "
+                   "header: s; N, kN, lbf; lbf is converted to N)")
+    p.add_argument("--periodic", action="store_true",
+                   help="periodic steady state over one period (CSV inputs repeated; no "
+                   "start-up transient)")
+    p.add_argument("--repeat", action="store_true",
+                   help="repeat CSV inputs periodically over --t-end (transient from rest)")
+    p.add_argument("--csv", metavar="OUT.csv", help="write the outputs here")
+    p.add_argument("--plot", metavar="OUT.png", help="plot the outputs over time here")
+    p.add_argument("--energy", action="store_true",
+                   help="print the energy balance (work, stored, dissipated) on stderr")
+    p.add_argument("--force", action="store_true", help="replace --csv/--plot files")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="substitute a number for a parameter (repeatable)")
+    p.set_defaults(run=cmd_simulate)

@@ -1,0 +1,216 @@
+"""Plots of time responses, hysteresis loops, Bode plots and pole-zero maps.
+
+matplotlib with the Agg backend (files only, no windows).  Every function
+takes data and an optional ``ax`` (a new figure is made when it is None) and
+returns the axes it drew on; nothing is shown.  Save with
+``ax.figure.savefig(path)`` or :func:`save`.
+
+>>> import numpy as np
+>>> t = np.linspace(0, 1, 11)
+>>> ax = plot_time(t, {"x(top)": t**2}, units={"x(top)": "m"})
+>>> ax.get_xlabel()
+'time t [s]'
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+from numpy.typing import ArrayLike
+
+__all__ = [
+    "output_unit",
+    "plot_bode",
+    "plot_loop",
+    "plot_pole_zero",
+    "plot_response",
+    "plot_step_responses",
+    "plot_time",
+    "save",
+]
+
+_UNITS = {"x": "m", "v": "m/s", "a": "m/s²", "f": "N", "i": "A", "q": "C"}
+_WORDS = {"x": "displacement", "v": "velocity", "a": "acceleration", "f": "force",
+          "i": "current", "q": "charge"}
+
+
+def output_unit(name: str, *, electrical: bool = False) -> str:
+    """The SI unit of an output name (``x(top)`` -> ``m``; electrical ``v`` -> ``V``)."""
+    letter = name.strip()[:1].lower()
+    if electrical and letter == "v":
+        return "V"
+    return _UNITS.get(letter, "")
+
+
+def _axes(ax: Any | None, size: tuple[float, float] = (7.0, 4.2)) -> Any:
+    if ax is not None:
+        return ax
+    fig = plt.figure(figsize=size, layout="constrained")
+    return fig.add_subplot()
+
+
+def save(ax: Any, path: str | Path, *, dpi: int = 120) -> Path:
+    """Save the figure of ``ax`` to ``path`` (PNG, SVG or PDF by suffix) and close it."""
+    fig = ax.figure if not isinstance(ax, np.ndarray) else ax.flat[0].figure
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_time(t: ArrayLike, series: Mapping[str, ArrayLike], *, ax: Any | None = None,
+              units: Mapping[str, str] | None = None, title: str | None = None) -> Any:
+    """Curves over time, one per entry of ``series`` (label: the key, with its unit)."""
+    ax = _axes(ax)
+    tt = np.asarray(t, dtype=float)
+    units = dict(units or {})
+    shown = set()
+    for name, values in series.items():
+        unit = units.get(name, output_unit(name))
+        shown.add(unit)
+        ax.plot(tt, np.asarray(values, dtype=float), label=f"{name} [{unit}]" if unit else name)
+    ax.set_xlabel("time t [s]")
+    if len(shown) == 1:
+        unit = next(iter(shown))
+        letters = {n.strip()[:1].lower() for n in series}
+        word = _WORDS.get(next(iter(letters)), "value") if len(letters) == 1 else "value"
+        ax.set_ylabel(f"{word} [{unit}]" if unit else word)
+    else:
+        ax.set_ylabel("value (units in the legend)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_response(response: Any, names: Sequence[str] | None = None, *, ax: Any | None = None,
+                  title: str | None = None) -> Any:
+    """The outputs of a :class:`~ve_circuits.simulate.Response` over time."""
+    chosen = list(names) if names is not None else list(response.names)
+    electrical = response.netlist.domain.value == "electrical"
+    series = {n: response[n] for n in chosen}
+    units = {n: output_unit(n, electrical=electrical) for n in chosen}
+    return plot_time(response.t, series, ax=ax, units=units,
+                     title=title or f"{response.netlist.title}: time response")
+
+
+def plot_loop(x: ArrayLike, f: ArrayLike, *, ax: Any | None = None, scale: float = 1.0,
+              label: str | None = None, x_label: str = "displacement",
+              f_label: str = "load", x_unit: str = "m", f_unit: str = "N",
+              title: str | None = None, close: bool = True) -> Any:
+    """Force-displacement hysteresis loop, dynamometer-card style.
+
+    Displacement (times ``scale``, the paper's magnification factor, e.g. 85)
+    on the horizontal axis, load on the vertical axis.  ``close`` joins the
+    last sample to the first.
+    """
+    ax = _axes(ax, (6.4, 4.8))
+    xx = np.asarray(x, dtype=float) * scale
+    ff = np.asarray(f, dtype=float)
+    if close and xx.size:
+        xx = np.append(xx, xx[0])
+        ff = np.append(ff, ff[0])
+    ax.plot(xx, ff, label=label)
+    if xx.size > 2:  # direction of travel
+        k = xx.size // 8
+        ax.annotate("", xy=(xx[k + 1], ff[k + 1]), xytext=(xx[k], ff[k]),
+                    arrowprops={"arrowstyle": "->", "color": ax.lines[-1].get_color()})
+    prefix = f"{scale:g} × " if scale != 1 else ""
+    ax.set_xlabel(f"{prefix}{x_label} [{x_unit}]")
+    ax.set_ylabel(f"{f_label} [{f_unit}]")
+    ax.grid(True, alpha=0.3)
+    if label:
+        ax.legend(loc="best")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_step_responses(curves: Mapping[str, tuple[ArrayLike, ArrayLike]], *,
+                        ax: Any | None = None, y_label: str = "displacement [m]",
+                        title: str | None = None) -> Any:
+    """Several step responses overlaid: ``{label: (t, y)}``."""
+    ax = _axes(ax)
+    for label, (t, y) in curves.items():
+        ax.plot(np.asarray(t, dtype=float), np.asarray(y, dtype=float), label=label)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(y_label)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def _polys(tf: Any) -> tuple[np.ndarray, np.ndarray]:
+    if hasattr(tf, "num_coeffs"):
+        return (np.array([float(c) for c in tf.num_coeffs]),
+                np.array([float(c) for c in tf.den_coeffs]))
+    num, den = tf
+    return np.atleast_1d(np.asarray(num, dtype=float)), np.atleast_1d(np.asarray(den, dtype=float))
+
+
+def plot_bode(tf: Any, *, ax: Any | None = None, w: ArrayLike | None = None,
+              title: str | None = None, label: str | None = None,
+              gain_unit: str = "") -> Any:
+    """Bode plot (magnitude in dB and phase in degrees over rad/s).
+
+    ``tf`` is a :class:`~ve_circuits.laplace.TransferFunction` with numbers
+    or a pair ``(num, den)`` of coefficients, highest power first.  ``ax``
+    is a pair of axes (magnitude, phase); returns that pair.
+    """
+    num, den = _polys(tf)
+    if ax is None:
+        fig = plt.figure(figsize=(7.0, 5.6), layout="constrained")
+        ax = fig.subplots(2, 1, sharex=True)
+    mag_ax, ph_ax = ax
+    if w is None:
+        roots = np.concatenate((np.roots(den), np.roots(num))) if num.size > 1 else np.roots(den)
+        scales = np.abs(roots[np.abs(roots) > 0])
+        lo = scales.min() / 30 if scales.size else 1e-2
+        hi = scales.max() * 30 if scales.size else 1e2
+        w = np.logspace(np.log10(lo), np.log10(hi), 800)
+    ww = np.asarray(w, dtype=float)
+    h = np.polyval(num, 1j * ww) / np.polyval(den, 1j * ww)
+    mag_ax.semilogx(ww, 20 * np.log10(np.abs(h)), label=label)
+    ph_ax.semilogx(ww, np.degrees(np.unwrap(np.angle(h))), label=label)
+    unit = f" re 1 {gain_unit}" if gain_unit else ""
+    mag_ax.set_ylabel(f"magnitude [dB{unit}]")
+    ph_ax.set_ylabel("phase [deg]")
+    ph_ax.set_xlabel("angular frequency ω [rad/s]")
+    for a in (mag_ax, ph_ax):
+        a.grid(True, which="both", alpha=0.3)
+    if label:
+        mag_ax.legend(loc="best")
+    if title:
+        mag_ax.set_title(title)
+    return ax
+
+
+def plot_pole_zero(tf: Any, *, ax: Any | None = None, title: str | None = None) -> Any:
+    """Pole-zero map: poles as x, zeros as o, in the complex s-plane."""
+    num, den = _polys(tf)
+    ax = _axes(ax, (5.6, 4.8))
+    poles = np.roots(den)
+    zeros = np.roots(num) if num.size > 1 else np.zeros(0)
+    ax.axhline(0, color="0.6", lw=0.8)
+    ax.axvline(0, color="0.6", lw=0.8)
+    ax.scatter(poles.real, poles.imag, marker="x", s=60, label=f"poles ({poles.size})")
+    if zeros.size:
+        ax.scatter(zeros.real, zeros.imag, marker="o", s=60, facecolors="none",
+                   edgecolors="C1", label=f"zeros ({zeros.size})")
+    ax.set_xlabel("real part σ [1/s]")
+    ax.set_ylabel("imaginary part ω [rad/s]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    if title:
+        ax.set_title(title)
+    return ax
