@@ -220,7 +220,7 @@ class Netlist:
                 for arg in element.source.args:
                     _check_value(element.kind, arg, element.location, env, argument=True,
                                  name=element.name)
-            value = sp.sympify(element.value).subs(subs, simultaneous=True)
+            value = sp.sympify(element.value).xreplace(subs)  # numbers: exact, fast
             source = element.source.substitute(subs) if element.source else None
             elements.append(replace(element, value=value, source=source))
         defaults = {s: v for s, v in self.defaults.items() if s not in subs}
@@ -272,6 +272,8 @@ class Netlist:
         Raises :class:`NetlistError` at the first element line that uses a
         parameter with no value.
         """
+        if not values and not self.symbols:
+            return self  # already numeric: nothing to substitute or check again
         merged: dict[str, object] = {n: self.defaults[s] for n, s in self.symbols.items()
                                      if s in self.defaults}
         merged.update(values or {})

@@ -187,10 +187,39 @@ class _Assembly:
         return self.substitute(out) if self.zd_solution is not None else out
 
     def _linear_solve(self, equations: list[Lin], unknown: str) -> list[Lin]:
-        """Solve sum(coef * unknown_i) + rest = 0 for the unknowns of kind ``unknown``."""
+        """Solve sum(coef * unknown_i) + rest = 0 for the unknowns of kind ``unknown``.
+
+        The unknowns split into blocks that share no equation (each mass or spring
+        usually stands alone); each block is solved on its own, so the work
+        follows the coupling, not the size of the network.
+        """
         n = len(equations)
-        if n == 0:
-            return []
+        forest = nx.utils.UnionFind(range(n))
+        for i, eq in enumerate(equations):
+            for key in eq:
+                if key[0] == unknown:
+                    forest.union(i, key[1])
+        solution: list[Lin] = [{} for _ in range(n)]
+        for block in forest.to_sets():
+            rows = sorted(block)
+            if len(rows) == 1:
+                (i,) = rows
+                diagonal = equations[i].get((unknown, i), 0)
+                if self._zero(diagonal):
+                    raise AnalysisError("the network equations are singular (no unique "
+                                        "solution)")
+                solution[i] = self._clean({k: -v / diagonal for k, v in equations[i].items()
+                                           if k[0] != unknown})
+                continue
+            local = {old: new for new, old in enumerate(rows)}
+            block_eqs = [{(k[0], local[k[1]]) if k[0] == unknown else k: v
+                          for k, v in equations[i].items()} for i in rows]
+            for i, lin in zip(rows, self._dense_solve(block_eqs, unknown), strict=True):
+                solution[i] = lin
+        return solution
+
+    def _dense_solve(self, equations: list[Lin], unknown: str) -> list[Lin]:
+        n = len(equations)
         others = sorted({k for eq in equations for k in eq if k[0] != unknown}, key=repr)
         col = {k: j for j, k in enumerate(others)}
         if self.numeric:
