@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 from . import __version__
 from .cli_analogy import register as register_analogy
+from .cli_fit import register as register_fit
 from .cli_simulate import register as register_simulate
 from .errors import VeCircuitsError
 from .netlist import Netlist, read_netlist
@@ -221,6 +222,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     register_analogy(sub)  # analog, spice (ve_circuits/cli_analogy.py)
     register_simulate(sub)  # simulate (ve_circuits/cli_simulate.py)
+    register_fit(sub)  # fit (ve_circuits/cli_fit.py)
     return parser
 
 

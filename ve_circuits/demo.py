@@ -13,7 +13,9 @@ from typing import TextIO
 import sympy as sp
 
 from .analogy import electrical_analogue
+from .cards import read_card
 from .errors import AnalysisError
+from .fit import compare_models
 from .handmodel import compare, read_hand_model
 from .laplace import transfer_function
 from .netlist import read_netlist
@@ -95,6 +97,19 @@ def run_demo(*, latex: bool = False, out: TextIO, figures: Path | None = None) -
         for analogy in ("force-voltage", "force-current"):
             w(f"\n$ ve-circuits analog netlists/{name}.net --analogy {analogy}\n")
             w(electrical_analogue(net, analogy=analogy).text)
+    w(_rule("Fitting the models to a dynamometer card (ve-circuits fit; docs/fitting.md)") + "\n")
+    card_path = folder / "data" / "cards" / "rodstring_20seg.csv"
+    card = read_card(card_path)
+    w(f"$ ve-circuits fit netlists/kelvin.net --card {card_path.relative_to(folder.parent)} "
+      "--fit m,c0,k0 --scale --compare netlists/maxwell.net\n")
+    w("(the card comes from a 20-segment rod string with a valve-switching pump, a richer\n"
+      " model than any fitted: netlists/data/cards/make_cards.py)\n\n")
+    comparison = compare_models(card, [
+        ("kelvin", read_netlist(folder / "kelvin.net"), ["m", "c0", "k0"]),
+        ("maxwell", read_netlist(folder / "maxwell.net"), ["m", "c0", "k0"]),
+    ])
+    w(comparison.table() + "\n\n")
+    w(next(r.result for r in comparison.rows if r.name == "kelvin").report() + "\n")
     if figures is not None:
         from .figures import write_demo_figures
 

@@ -1,0 +1,261 @@
+"""Fitting cards: the periodic model against an independent solution, recovery of
+known parameters within the reported intervals, and the identifiability verdicts.
+
+The reference cards are made here by harmonic balance, not by the code under
+test: the load is piecewise linear between uniform samples, so its Fourier
+coefficients are the DFT times sinc^2(k/N) (the triangle kernel), and the
+periodic response is the sum over harmonics of the exact transfer function,
+written out by hand below (Kelvin: x(top)/F = (k + k0 + c0 s) /
+(m s^2 (k + k0 + c0 s) + k (k0 + c0 s))).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.stats as st
+
+from ve_circuits.cards import Card, read_card
+from ve_circuits.fit import (
+    FitError,
+    PeriodicModel,
+    compare_models,
+    fit_card,
+    kelvin_to_maxwell,
+)
+from ve_circuits.netlist import read_netlist
+
+ROOT = Path(__file__).resolve().parent.parent
+KELVIN = read_netlist(ROOT / "netlists" / "kelvin.net")
+MAXWELL = read_netlist(ROOT / "netlists" / "maxwell.net")
+GENERALIZED = read_netlist(ROOT / "netlists" / "generalized.net")
+TRUE = {"m": 0.5, "k": 4.0, "c0": 2.0, "k0": 3.0}
+N, PERIOD = 240, 9.375
+
+
+def kelvin_h(s, m, k, c0, k0):
+    return (k + k0 + c0 * s) / (m * s**2 * (k + k0 + c0 * s) + k * (k0 + c0 * s))
+
+
+def maxwell_h(s, m, k, c0, k0):
+    arm = k0 * c0 * s / (k0 + c0 * s)  # spring k0 in series with dashpot c0
+    return 1.0 / (m * s**2 + k + arm)
+
+
+def harmonic_balance(load: np.ndarray, h, period: float, aliases: int = 200) -> np.ndarray:
+    """Exact periodic response at the samples to the PWL interpolant of ``load``."""
+    n = load.size
+    U = np.fft.fft(load)
+    w0 = 2 * np.pi / period
+    r = np.fft.fftfreq(n, 1.0 / n)  # -n/2 .. n/2 as integers
+    acc = np.zeros(n, dtype=complex)
+    for a in range(-aliases, aliases + 1):
+        k = r + a * n
+        with np.errstate(divide="ignore", invalid="ignore"):
+            H = np.where(k == 0, h(0.0), h(1j * k * w0))
+        acc += H * np.sinc(k / n) ** 2
+    return np.fft.ifft(U * acc).real
+
+
+def test_load() -> np.ndarray:
+    """A rich periodic load [N] (12 harmonics), N uniform samples over one stroke."""
+    t = np.arange(N) * PERIOD / N
+    w = 2 * np.pi / PERIOD
+    load = np.full(N, 40000.0)
+    for j in range(1, 13):
+        load += 6000.0 / j * np.sin(j * w * t + 0.7 * j)
+    return load
+
+
+test_load.__test__ = False  # a helper, not a test
+
+
+def make_card(x: np.ndarray, load: np.ndarray, *, noise: float, seed: int,
+              scale: float | None = None, origin: float = 0.01) -> tuple[Card, float]:
+    """Card with position ``scale * x + origin`` (stroke 2.54 m) plus white noise."""
+    scale = 2.54 / np.ptp(x) if scale is None else scale
+    rng = np.random.default_rng(seed)
+    pos = scale * x + origin + rng.normal(0.0, noise * 2.54, x.size)
+    t = np.arange(N + 1) * PERIOD / N
+    return Card(t=t, position=np.append(pos, pos[0]), load=np.append(load, load[0]),
+                period=PERIOD, position_unit="in", load_unit="lbf"), scale
+
+
+def test_periodic_model_matches_harmonic_balance():
+    load = test_load()
+    t = np.arange(N + 1) * PERIOD / N
+    for net, h in ((KELVIN, kelvin_h), (MAXWELL, maxwell_h)):
+        model = PeriodicModel(net, ["m", "c0", "k0"])
+        y = model.response({"m": 0.5, "c0": 2.0, "k0": 3.0}, t, np.append(load, load[0]))
+        ref = harmonic_balance(load, lambda s, h=h: h(s, 0.5, 4.0, 2.0, 3.0), PERIOD)
+        np.testing.assert_allclose(y[:-1], ref, rtol=0, atol=1e-9 * np.ptp(ref))
+        assert model.static_compliance({"m": 0.5, "c0": 2.0, "k0": 3.0}) == pytest.approx(
+            h(0.0, 0.5, 4.0, 2.0, 3.0))
+
+
+@pytest.mark.parametrize("noise", [0.001, 0.003, 0.01])
+def test_recovery_within_reported_intervals(noise):
+    """3 seeds x 3 noise levels x 5 parameters: true values inside the 99% CIs.
+
+    Tolerance: at most one of the 15 checks per noise level may miss (at 99%
+    about 0.15 misses are expected); with these fixed seeds none does.
+    """
+    load = test_load()
+    x = harmonic_balance(load, lambda s: kelvin_h(s, **TRUE), PERIOD)
+    misses = 0
+    for seed in (1, 2, 3):
+        card, scale = make_card(x, load, noise=noise, seed=seed)
+        res = fit_card(KELVIN, card, free=["m", "c0", "k0"], confidence=0.99)
+        assert res.identifiable, res.verdict
+        truth = {**TRUE, "scale": scale, "x0": 0.01}
+        for name in ("m", "c0", "k0", "scale", "x0"):
+            p = res.parameter(name)
+            misses += not (p.ci_low <= truth[name] <= p.ci_high)
+        assert res.nrmse == pytest.approx(noise, rel=0.2)
+        assert res.r2 > 0.99
+    assert misses <= 1
+
+
+def test_confidence_intervals_have_their_coverage():
+    """40 noisy cards: the 95% intervals of m cover the truth 85-100% of the time."""
+    load = test_load()
+    x = harmonic_balance(load, lambda s: kelvin_h(s, **TRUE), PERIOD)
+    model = PeriodicModel(KELVIN, ["m", "c0", "k0"])
+    covered = 0
+    z = []
+    for seed in range(40):
+        card, _ = make_card(x, load, noise=0.01, seed=100 + seed)
+        res = fit_card(KELVIN, card, free=["m", "c0", "k0"], start=TRUE_FREE, screen=False,
+                       errors="white", model=model)
+        p = res.parameter("m")
+        covered += p.ci_low <= TRUE["m"] <= p.ci_high
+        z.append(np.log(p.value / TRUE["m"]) / p.log_stderr)
+    assert 34 <= covered <= 40
+    # and the standardised errors look standard normal
+    assert abs(np.mean(z)) < 0.5 and 0.7 < np.std(z) < 1.4
+    assert st.kstest(z, "norm").pvalue > 0.01
+
+
+TRUE_FREE = {"m": 0.5, "c0": 2.0, "k0": 3.0}
+
+
+def test_scale_with_every_element_free_is_not_identifiable():
+    load = test_load()
+    x = harmonic_balance(load, lambda s: kelvin_h(s, **TRUE), PERIOD)
+    card, _ = make_card(x, load, noise=0.003, seed=5)
+    res = fit_card(KELVIN, card, free=["m", "k", "c0", "k0"], start=TRUE)
+    assert not res.identifiable
+    for name in ("m", "k", "c0", "k0", "scale"):
+        assert res.parameter(name).stderr == np.inf
+    assert res.parameter("x0").stderr < np.inf  # the origin is still determined
+    assert "Multiplying every free mass, stiffness and damping" in res.verdict
+    assert "+1 log m +1 log k +1 log c0 +1 log k0 +1 log scale" in res.verdict
+    assert res.n_effective_parameters == 5  # six free, one direction missing
+    assert res.singular_values[-1] < 1e-6
+    # fixing the level (k) makes the rest identifiable again
+    assert fit_card(KELVIN, card, free=["m", "c0", "k0"]).identifiable
+
+
+def test_static_load_and_origin_are_confounded_but_static_load_alone_is_not():
+    load = test_load()
+    f_static = 30000.0
+    x = harmonic_balance(load - f_static, lambda s: kelvin_h(s, **TRUE), PERIOD)
+    card, _ = make_card(x, load, noise=0.003, seed=6, origin=0.0)
+    both = fit_card(KELVIN, card, free=["m", "c0", "k0"], fit_static_load=True)
+    assert not both.identifiable
+    assert both.parameter("x0").stderr == np.inf
+    assert both.parameter("F_static").stderr == np.inf
+    assert "the free origin x0 absorbs" in both.verdict
+    alone = fit_card(KELVIN, card, free=["m", "c0", "k0"], fit_static_load=True,
+                     fit_origin=False, confidence=0.99)
+    assert alone.identifiable, alone.verdict
+    p = alone.parameter("F_static")
+    assert p.ci_low <= f_static <= p.ci_high and p.stderr < 0.01 * f_static
+
+
+def test_kelvin_and_maxwell_fit_a_card_equally():
+    load = test_load()
+    x = harmonic_balance(load, lambda s: kelvin_h(s, **TRUE), PERIOD)
+    card, _ = make_card(x, load, noise=0.003, seed=7)
+    cmp = compare_models(card, [("kelvin", KELVIN, ["m", "c0", "k0"]),
+                                ("maxwell", MAXWELL, ["m", "c0", "k0"])])
+    assert [tuple(sorted(e[:2])) for e in cmp.equivalent] == [("kelvin", "maxwell")]
+    assert "fit this card equally" in cmp.table()
+    kel = next(r.result for r in cmp.rows if r.name == "kelvin")
+    mx = next(r.result for r in cmp.rows if r.name == "maxwell")
+    assert kel.rss == pytest.approx(mx.rss, rel=1e-6)
+    assert abs(kel.aic - mx.aic) < 1e-3
+    # the Maxwell values are the Kelvin ones mapped, up to the overall level
+    # (k is fixed at 4 in both, so Maxwell's K = 4 fixes the factor)
+    v = kel.values
+    mapped = kelvin_to_maxwell(v["m"], 4.0, v["c0"], v["k0"])
+    alpha = 4.0 / mapped["k"]
+    for name in ("m", "c0", "k0"):
+        assert mx.values[name] == pytest.approx(alpha * mapped[name], rel=1e-4)
+    assert mx.values["scale"] == pytest.approx(alpha * v["scale"], rel=1e-4)
+
+
+def test_generalized_model_in_a_comparison():
+    load = test_load()
+    x = harmonic_balance(load, lambda s: kelvin_h(s, **TRUE), PERIOD)
+    card, _ = make_card(x, load, noise=0.003, seed=8)
+    cmp = compare_models(card, [("kelvin", KELVIN, ["m", "c0", "k0"]),
+                                ("generalized", GENERALIZED, ["m", "k1", "c1", "k2", "c2"])],
+                         n_starts=2)
+    gen = next(r.result for r in cmp.rows if r.name == "generalized")
+    kel = next(r.result for r in cmp.rows if r.name == "kelvin")
+    assert gen.rss <= kel.rss * (1 + 1e-6)  # it contains the standard linear solid
+    assert "AIC" in cmp.table() and cmp.rows[0].delta_aic == 0.0
+
+
+def test_shipped_cards_fit():
+    card = read_card(ROOT / "netlists" / "data" / "cards" / "kelvin_known.csv")
+    res = fit_card(KELVIN, card, free=["m", "c0", "k0"], confidence=0.99)
+    assert res.identifiable, res.verdict
+    for name, value in TRUE_FREE.items():  # the values the card was made with
+        p = res.parameter(name)
+        assert p.ci_low <= value <= p.ci_high, (name, p)
+    assert res.seconds < 5
+    rod = read_card(ROOT / "netlists" / "data" / "cards" / "rodstring_20seg.csv")
+    res = fit_card(KELVIN, rod, free=["m", "c0", "k0"])
+    assert res.nrmse < 0.03 and res.r2 > 0.99
+    assert res.residual_autocorrelation > 0.9  # model mismatch, and the report says so
+    assert "model mismatch" in res.verdict
+    obj = res.to_json()
+    assert {"parameters", "correlation", "nrmse", "r2", "iterations", "seconds",
+            "identifiable", "verdict"} <= set(obj)
+
+
+def test_setup_errors():
+    card = read_card(ROOT / "netlists" / "data" / "cards" / "kelvin_known.csv")
+    with pytest.raises(FitError, match=r"no parameter 'mass'.*parameters: W0, c0, k, k0, m"):
+        fit_card(KELVIN, card, free=["mass"])
+    with pytest.raises(FitError, match="only sets a source value"):
+        fit_card(KELVIN, card, free=["W0"])
+    with pytest.raises(FitError, match="outside its bounds"):
+        fit_card(KELVIN, card, free=["m"], bounds={"m": (2.0, 3.0)})
+    with pytest.raises(FitError, match="not free"):
+        fit_card(KELVIN, card, free=["m"], start={"k": 2.0})
+    with pytest.raises(FitError, match="not a force source"):
+        fit_card(KELVIN, card, free=["m"], source="K1")
+
+
+def test_plots_take_axes_and_return_them(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    from ve_circuits.fit_plots import fit_figure, plot_card_overlay, plot_residuals
+
+    card = read_card(ROOT / "netlists" / "data" / "cards" / "kelvin_known.csv")
+    res = fit_card(KELVIN, card, free=["m", "c0", "k0"], start=TRUE_FREE, screen=False)
+    ax1, ax2 = Figure().subplots(1, 2)
+    assert plot_card_overlay(card, [("kelvin", res.position)], ax=ax1) is ax1
+    assert plot_residuals(card, [("kelvin", res.residuals)], ax=ax2) is ax2
+    assert ax1.get_xlabel() == "polished-rod position [in]"
+    assert ax1.get_ylabel() == "polished-rod load [lbf]"
+    fig = fit_figure(card, [("kelvin", res.position, res.residuals)], path=tmp_path / "f.png")
+    assert len(fig.axes) == 2 and (tmp_path / "f.png").stat().st_size > 10_000

@@ -1,0 +1,994 @@
+"""Fit a netlist's parameters to a dynamometer card, with honest uncertainty.
+
+The model
+---------
+The card's measured polished-rod load drives the netlist's force source
+(``F1`` by default) and the model's position is an output (``x(top)``, the
+mass: the polished rod).  A card is one stroke, so the response is the
+*periodic steady state* under the measured load (exact first-order hold,
+:func:`ve_circuits.lti.periodic_steady_state`)::
+
+    position_model(t) = scale * x_top(t; load(t) - F_static) + x0
+
+* ``scale`` -- the displacement scale factor (the seed paper's
+  "magnification factor" 85); fitted with ``scale=True``, else fixed.
+* ``F_static`` -- the static part of the load (rod weight in fluid, fluid
+  load): fixed (default 0) or fitted with ``fit_static_load=True``.
+* ``x0`` -- the position origin: fitted by default (``fit_origin=True``).
+
+Because the model is linear, ``x_top(load - F_static) = x_top(load) -
+G(0) F_static`` with ``G(0)`` the static compliance: a constant load offset
+only shifts the position.  With ``x0`` free, ``F_static`` is therefore *not
+identifiable* (only ``x0 - scale G(0) F_static`` is); it is reported so.
+
+Method
+------
+The netlist parameters named free are fitted in log space (positivity is
+kept; bounds are bounds on the logarithms), by
+:func:`scipy.optimize.least_squares` (trust-region reflective).  ``scale``,
+``x0`` and ``F_static`` enter linearly, so for each trial of the netlist
+parameters they are solved by linear least squares (variable projection,
+separable least squares): the optimiser only sees the netlist parameters.
+The Jacobian is by central finite differences in log space (step 1e-6)
+of the exact periodic response.  The state space is made symbolic once in
+the free parameters (:func:`~ve_circuits.statespace.state_space`) and
+compiled with :func:`sympy.lambdify`, so each trial costs one periodic
+solve (~1 ms for a three-state model on 300 samples).
+
+Uncertainty and identifiability
+-------------------------------
+At the optimum the full Jacobian ``J`` of the residual in the reporting
+coordinates (log of each positive parameter and of ``scale``, ``x0`` [m],
+``F_static`` [N]) gives the covariance ``s^2 (J^T J)^-1`` with ``s^2 =
+RSS / (N - p)``.  Card residuals are usually correlated in time (model
+mismatch is smooth, not white), which makes white-noise standard errors
+too small; by default (``errors="ar1"``) the variance is inflated by
+``(1 + r1) / (1 - r1)`` with ``r1`` the lag-1 autocorrelation of the
+residuals (an AR(1) effective sample size), and the degrees of freedom
+shrink accordingly.  Confidence intervals use Student's t; for log
+coordinates they are ``value * exp(+-t se)`` (never negative).
+
+The columns of ``J`` are scaled to unit length and its singular values
+computed.  A singular value below ``1e-6`` of the largest marks a
+direction of parameter space along which the card cannot move the fit; its
+right singular vector names the combination, e.g. ``+1 log m +1 log k +1
+log c0 +1 log k0 +1 log scale``: multiplying every mass, stiffness and
+damping by ``a`` scales ``x(top)`` by ``1/a``, which a free scale undoes.
+Parameters on that direction get an infinite standard error.  A fit is
+also called not identifiable when a parameter ends on a bound, a relative
+standard error exceeds 1 (a confidence interval wider than a factor of
+~e^2 either way), or two parameters correlate beyond 0.999.
+
+Model comparison
+----------------
+:func:`compare_models` fits several netlists to one card and tabulates
+RSS, NRMSE, R^2, AIC, AICc and BIC (``p`` = number of identifiable
+directions + 1 for the noise variance).  Two models whose fitted
+positions coincide (to 1% of the residual RMS, everywhere) are reported as
+indistinguishable on the card: the Kelvin and Maxwell models with a mass
+are one family (Maxwell with ``K = k k0/(k+k0)``, ``K0 = k^2/(k+k0)``,
+``C0 = c0 k^2/(k+k0)^2`` has the Kelvin transfer function for ``x(top)``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import scipy.optimize as so
+import scipy.stats as st
+import sympy as sp
+from numpy.typing import NDArray
+
+from .cards import Card
+from .elements import Role
+from .errors import AnalysisError
+from .lti import periodic_steady_state, simulate_lti
+from .netlist import Netlist
+from .statespace import state_space
+
+__all__ = [
+    "KELVIN_TO_MAXWELL",
+    "FitError",
+    "FitResult",
+    "FittedParameter",
+    "ModelComparison",
+    "ModelRow",
+    "PeriodicModel",
+    "compare_models",
+    "fit_card",
+    "kelvin_to_maxwell",
+]
+
+FloatArray = NDArray[np.float64]
+Errors = Literal["ar1", "white"]
+
+#: Relative singular value below which a direction is called not identifiable.
+NULL_TOL = 1e-6
+#: Relative standard error (in log space) above which a parameter is "not determined".
+MAX_LOG_STDERR = 1.0
+#: Correlation beyond which two parameters are "not separately identifiable".
+MAX_CORRELATION = 0.999
+#: Step of the central differences, in log-parameter space.
+FD_STEP = 1e-6
+#: Models whose fitted positions differ by less than this fraction of the
+#: residual RMS (everywhere on the card) are called indistinguishable.
+EQUIVALENT_TOL = 0.01
+# Largest cond_1(V) for the eigen-form periodic solve (else lti.periodic_steady_state).
+_FAST_COND_LIMIT = 1e6
+#: Screening points per free parameter, and their spread (log, a factor 100).
+SCREEN_PER_PARAMETER = 20
+SCREEN_SPAN = math.log(30.0)
+#: Screened points that become extra starts (when they beat the start).
+SCREEN_STARTS = 2
+#: Default bounds, as factors below and above the start value.
+DEFAULT_BOUND_FACTOR = 1e4
+
+#: The Kelvin -> Maxwell mapping under which both give the same x(top)/F.
+KELVIN_TO_MAXWELL = "K = k k0/(k+k0), K0 = k^2/(k+k0), C0 = c0 k^2/(k+k0)^2"
+
+
+class FitError(AnalysisError):
+    """A fit that cannot be set up (unknown parameter, bad bounds, unusable netlist)."""
+
+
+def kelvin_to_maxwell(m: float, k: float, c0: float, k0: float) -> dict[str, float]:
+    """Maxwell parameters with the same ``x(top)/F`` as the Kelvin ones.
+
+    >>> kelvin_to_maxwell(1.0, 4.0, 0.2, 4.0)
+    {'m': 1.0, 'k': 2.0, 'k0': 2.0, 'c0': 0.05}
+    """
+    return {"m": m, "k": k * k0 / (k + k0), "k0": k**2 / (k + k0),
+            "c0": c0 * k**2 / (k + k0) ** 2}
+
+
+# ---------------------------------------------------------------------------
+# the compiled periodic model
+# ---------------------------------------------------------------------------
+
+
+def _driving_source(netlist: Netlist, name: str | None) -> str:
+    forces = [e.name for e in netlist.elements if e.role is Role.T_SOURCE]
+    if name is not None:
+        if not netlist.has_element(name) or netlist.element(name).role is not Role.T_SOURCE:
+            raise FitError(f"{name!r} is not a force source of {netlist.source} (force "
+                           f"sources: {', '.join(forces) or 'none'})")
+        return netlist.element(name).name
+    if "F1" in forces:
+        return "F1"
+    if len(forces) == 1:
+        return forces[0]
+    raise FitError(f"{netlist.source}: cannot tell which force source the card's load drives "
+                   f"(force sources: {', '.join(forces) or 'none'}); name it")
+
+
+class PeriodicModel:
+    """A netlist compiled for fast periodic responses in its free parameters.
+
+    Parameters
+    ----------
+    netlist : Netlist
+    free : sequence of str
+        Parameters left free (the others take their ``.param`` values, or
+        ``values``).
+    output : str, keyword-only
+        The position output, default ``"x(top)"``.
+    source : str, optional, keyword-only
+        The force source the card's load drives (default ``F1``, or the only
+        force source).  Other sources are held at zero.
+    values : mapping, optional, keyword-only
+        Values replacing ``.param`` defaults of the fixed parameters.
+
+    Examples
+    --------
+    >>> from ve_circuits.netlist import parse_netlist
+    >>> net = parse_netlist(".param m=1 k=4 c=2\\nM1 a m\\nK1 a 0 k\\nD1 a 0 c\\nF1 a 0 1")
+    >>> model = PeriodicModel(net, ["m", "c"], output="x(a)")
+    >>> model.static_compliance({"m": 1.0, "c": 2.0})
+    0.25
+    """
+
+    def __init__(self, netlist: Netlist, free: Sequence[str], *, output: str = "x(top)",
+                 source: str | None = None, values: Mapping[str, float] | None = None) -> None:
+        self.netlist = netlist
+        self.output = output
+        self.source = _driving_source(netlist, source)
+        known = sorted(netlist.symbols)
+        names: list[str] = []
+        for name in free:
+            name = name.strip()
+            if name not in netlist.symbols:
+                raise FitError(f"no parameter {name!r} in {netlist.source} to fit "
+                               f"(parameters: {', '.join(known) or 'none'})")
+            if name in names:
+                raise FitError(f"parameter {name!r} named twice in the free list")
+            names.append(name)
+        self.free = tuple(names)
+        values = dict(values or {})
+        for name in values:
+            if name not in netlist.symbols:
+                raise FitError(f"no parameter {name!r} in {netlist.source} "
+                               f"(parameters: {', '.join(known) or 'none'})")
+        fixed: dict[str, object] = {}
+        for name, symbol in netlist.symbols.items():
+            if name in self.free:
+                continue
+            if name in values:
+                fixed[name] = values[name]
+            elif symbol in netlist.defaults:
+                fixed[name] = netlist.defaults[symbol]
+            else:
+                raise FitError(f"parameter {name!r} of {netlist.source} has no value; give it "
+                               "one (--param) or fit it")
+        self.fixed = {n: float(v) for n, v in fixed.items()}
+        ss = state_space(netlist, outputs=[output], values=fixed)
+        if len(ss.D_derivatives) > 1:
+            raise FitError(f"{output} needs the second derivative of the load (an improper "
+                           "model); a sampled card cannot drive it")
+        j = list(ss.inputs).index(self.source)
+        A = ss.A
+        B = ss.B[:, j]
+        C = ss.C
+        D = ss.D[:, j]
+        D1 = ss.D_derivatives[0][:, j] if ss.D_derivatives else sp.zeros(1, 1)
+        symbols = [netlist.symbols[n] for n in self.free]
+        used = set().union(*(mat.free_symbols for mat in (A, B, C, D, D1)))
+        for name, symbol in zip(self.free, symbols, strict=True):
+            if symbol not in used:
+                raise FitError(f"parameter {name!r} does not change {output} under the card's "
+                               f"load (it only sets a source value, which the card replaces, "
+                               "or an element the output does not see): it cannot be fitted")
+        self.n_states = A.shape[0]
+        self._fn = sp.lambdify(symbols, [A, B, C, D, D1], modules="numpy", cse=True)
+        self.starts = {}
+        for name, symbol in zip(self.free, symbols, strict=True):
+            if symbol in netlist.defaults:
+                self.starts[name] = float(netlist.defaults[symbol])
+
+    def matrices(self, params: Mapping[str, float] | Sequence[float]
+                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``A, B, C, D, D1`` (B, D, D1 for the driving source only)."""
+        args = ([float(params[n]) for n in self.free] if isinstance(params, Mapping)
+                else [float(v) for v in params])
+        A, B, C, D, D1 = self._fn(*args)
+        n = self.n_states
+        return (np.asarray(A, dtype=float).reshape(n, n),
+                np.asarray(B, dtype=float).reshape(n, 1),
+                np.asarray(C, dtype=float).reshape(1, n),
+                np.asarray(D, dtype=float).reshape(1, 1),
+                np.asarray(D1, dtype=float).reshape(1, 1))
+
+    def static_compliance(self, params: Mapping[str, float] | Sequence[float]) -> float:
+        """``G(0) = D - C A^-1 B``: static position per unit load."""
+        A, B, C, D, _ = self.matrices(params)
+        if self.n_states == 0:
+            return float(D[0, 0])
+        return float(D[0, 0] - (C @ np.linalg.solve(A, B))[0, 0])
+
+    def response(self, params: Mapping[str, float] | Sequence[float], t: FloatArray,
+                 load: FloatArray) -> FloatArray:
+        """Periodic steady-state output on the closed grid ``t`` under ``load``.
+
+        Equal to :func:`ve_circuits.lti.periodic_steady_state` (and computed
+        by it when the eigenvectors of ``A`` are ill conditioned).  The fast
+        path uses the eigen decomposition ``A = V diag(lam) V^-1``: one
+        zero-state run of :func:`ve_circuits.lti.simulate_lti` gives
+        ``x_zs(T)``, the periodic start is ``x0 = V diag(1/(1 - e^{lam T}))
+        V^-1 x_zs(T)``, and its free response ``C V diag(e^{lam t}) V^-1 x0``
+        is added in closed form (no matrix exponential).  At the closing
+        sample ``u'`` is the last interval's slope (the fit drops that sample).
+        """
+        A, B, C, D, D1 = self.matrices(params)
+        n = self.n_states
+        if n == 0:
+            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0]
+        lam, V = np.linalg.eig(A)
+        T = float(t[-1] - t[0])
+        try:
+            W = np.linalg.inv(V)
+        except np.linalg.LinAlgError:
+            W = None
+        if (W is None or np.linalg.cond(V, 1) > _FAST_COND_LIMIT
+                or np.any(lam.real * T >= -1e-9) or np.any(lam.real > 0)):
+            # ill conditioned, marginal or unstable: the general solver (which raises
+            # ValueError on poles on the imaginary axis).
+            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0]
+        zs = simulate_lti(A, B, C, D, t, load, D1=D1, method="modal")
+        q = (W @ zs.x[-1]) / (1.0 - np.exp(lam * T))
+        free = (np.exp(np.outer(t - t[0], lam)) * (C @ V)[0]) @ q
+        return zs.y[:, 0] + free.real
+
+
+# ---------------------------------------------------------------------------
+# results
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FittedParameter:
+    """One parameter of a fit (SI units; ``stderr`` is ``inf`` if not identifiable)."""
+
+    name: str
+    value: float
+    stderr: float
+    ci_low: float
+    ci_high: float
+    free: bool
+    kind: Literal["netlist", "scale", "origin", "static_load"]
+    unit: str = ""
+    at_bound: bool = False
+    log_stderr: float | None = None
+
+    def to_json(self) -> dict[str, object]:
+        return {"value": self.value, "stderr": _finite(self.stderr),
+                "ci_low": _finite(self.ci_low), "ci_high": _finite(self.ci_high),
+                "free": self.free, "kind": self.kind, "unit": self.unit,
+                "at_bound": self.at_bound, "log_stderr": _finite(self.log_stderr)}
+
+
+def _finite(value: float | None) -> float | None:
+    if value is None or not math.isfinite(value):
+        return None
+    return float(value)
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The result of :func:`fit_card`.
+
+    ``parameters`` lists every free parameter first (in the order of the
+    correlation matrix), then the fixed ones.  Values are SI; ``position``
+    and ``residuals`` are on the card's closed grid (``card.t``).
+    """
+
+    model: str
+    netlist_source: str
+    card_source: str
+    output: str
+    input: str
+    parameters: tuple[FittedParameter, ...]
+    correlation_names: tuple[str, ...]
+    correlation: FloatArray
+    singular_values: FloatArray
+    n_samples: int
+    dof: float
+    rss: float
+    rms: float
+    nrmse: float
+    r2: float
+    aic: float
+    aicc: float
+    bic: float
+    n_effective_parameters: int
+    iterations: int
+    evaluations: int
+    seconds: float
+    identifiable: bool
+    verdict: str
+    problems: tuple[str, ...]
+    residual_autocorrelation: float
+    variance_inflation: float
+    confidence: float
+    errors: str
+    position: FloatArray = field(repr=False)
+    residuals: FloatArray = field(repr=False)
+    card: Card = field(repr=False)
+    message: str = ""
+
+    def parameter(self, name: str) -> FittedParameter:
+        """The parameter called ``name`` (``scale``, ``x0``, ``F_static`` or a netlist one)."""
+        for p in self.parameters:
+            if p.name == name:
+                return p
+        raise KeyError(f"no parameter {name!r} (have {', '.join(p.name for p in self.parameters)})")
+
+    @property
+    def values(self) -> dict[str, float]:
+        return {p.name: p.value for p in self.parameters}
+
+    def to_json(self) -> dict[str, object]:
+        """A JSON-ready dictionary (non-finite numbers become ``null``)."""
+        corr = [[_finite(v) for v in row] for row in self.correlation]
+        return {
+            "model": self.model, "netlist": self.netlist_source, "card": self.card_source,
+            "output": self.output, "input": self.input,
+            "parameters": {p.name: p.to_json() for p in self.parameters},
+            "correlation": {"names": list(self.correlation_names), "matrix": corr},
+            "nrmse": self.nrmse, "r2": _finite(self.r2), "rss": self.rss, "rms_m": self.rms,
+            "n_samples": self.n_samples, "dof": self.dof,
+            "aic": self.aic, "aicc": _finite(self.aicc), "bic": self.bic,
+            "n_effective_parameters": self.n_effective_parameters,
+            "iterations": self.iterations, "evaluations": self.evaluations,
+            "seconds": self.seconds, "identifiable": self.identifiable,
+            "verdict": self.verdict, "problems": list(self.problems),
+            "singular_values": [float(v) for v in self.singular_values],
+            "residual_autocorrelation": self.residual_autocorrelation,
+            "variance_inflation": self.variance_inflation,
+            "confidence": self.confidence, "errors": self.errors,
+            "units": {"position": "m", "load": "N", "card_position": self.card.position_unit,
+                      "card_load": self.card.load_unit},
+            "message": self.message,
+        }
+
+    def report(self) -> str:
+        """A plain-text summary."""
+        pct = f"{100 * self.confidence:g}%"
+        lines = [f"{self.model}: fit of {self.output} to {self.card_source} "
+                 f"({self.n_samples} samples, {self.card.spm:.4g} strokes/min)",
+                 f"  {'parameter':<10} {'value':>13} {'stderr':>11}   {pct + ' CI':<27} unit"]
+        for p in self.parameters:
+            if not p.free:
+                lines.append(f"  {p.name:<10} {p.value:>13.6g} {'(fixed)':>11}   "
+                             f"{'':<27} {p.unit}")
+                continue
+            se = f"{p.stderr:.3g}" if math.isfinite(p.stderr) else "inf"
+            ci = (f"[{p.ci_low:.5g}, {p.ci_high:.5g}]" if math.isfinite(p.stderr)
+                  else "not identifiable")
+            flag = "  at bound" if p.at_bound else ""
+            lines.append(f"  {p.name:<10} {p.value:>13.6g} {se:>11}   {ci:<27} {p.unit}{flag}")
+        cf = self.card.position_factor
+        lines.append(f"  position: NRMSE {self.nrmse:.4g} (RMS {self.rms / cf:.4g} "
+                     f"{self.card.position_unit} over a {self.card.stroke / cf:.4g} "
+                     f"{self.card.position_unit} stroke), R^2 {self.r2:.6f}")
+        lines.append(f"  AIC {self.aic:.2f}, BIC {self.bic:.2f}; {self.iterations} iterations, "
+                     f"{self.evaluations} responses, {self.seconds:.3f} s")
+        lines.append(f"  residual lag-1 autocorrelation {self.residual_autocorrelation:.3f}"
+                     f" -> variance x{self.variance_inflation:.3g} ({self.errors} errors)")
+        names = self.correlation_names
+        if len(names) > 1:
+            lines.append("  correlation:")
+            lines.append("    " + " " * 10 + "".join(f"{n:>10}" for n in names))
+            for n, row in zip(names, self.correlation, strict=True):
+                lines.append(f"    {n:<10}" + "".join(
+                    f"{v:>10.3f}" if math.isfinite(v) else f"{'-':>10}" for v in row))
+        lines.append(f"  identifiable: {'yes' if self.identifiable else 'NO'}")
+        lines.append("  " + self.verdict.replace("\n", "\n  "))
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------
+# fitting
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Setup:
+    model: PeriodicModel
+    card: Card
+    t: FloatArray
+    u: FloatArray  # load minus its mean, closed
+    mean_load: float
+    y: FloatArray  # measured position, N distinct samples
+    fit_scale: bool
+    scale: float
+    fit_origin: bool
+    origin: float
+    fit_static: bool
+    static: float
+
+
+def _projection(setup: _Setup, yc: FloatArray, g0: float
+                ) -> tuple[float, float, float, FloatArray]:
+    """Solve the linear parameters; return ``(scale, x0, F_static, model position)``."""
+    n = setup.y.size
+    base = yc[:n]
+    shift0 = g0 * (setup.mean_load - setup.static)  # static response to the fixed F_static
+    scale, origin, static = setup.scale, setup.origin, setup.static
+    offset_free = setup.fit_origin or setup.fit_static
+    if setup.fit_scale and offset_free:
+        M = np.column_stack([base, np.ones(n)])
+        (a, b), *_ = np.linalg.lstsq(M, setup.y, rcond=None)
+        scale = float(a)
+        if setup.fit_origin:
+            origin = float(b - scale * shift0)
+        else:
+            static = float(setup.mean_load - (b - origin) / (scale * g0))
+    elif setup.fit_scale:
+        col = base + shift0
+        denom = float(col @ col)
+        scale = float(col @ (setup.y - origin) / denom) if denom > 0 else setup.scale
+    elif offset_free:
+        b = float(np.mean(setup.y - scale * base))
+        if setup.fit_origin:
+            origin = b - scale * shift0
+        else:
+            static = float(setup.mean_load - (b - origin) / (scale * g0))
+    model = scale * (base + g0 * (setup.mean_load - static)) + origin
+    return scale, origin, static, model
+
+
+def _evaluate(setup: _Setup, theta: FloatArray) -> tuple[FloatArray, float]:
+    params = np.exp(theta)
+    yc = setup.model.response(params, setup.t, setup.u)
+    return yc, setup.model.static_compliance(params)
+
+
+def _parse_bounds(free: Sequence[str], starts: Mapping[str, float],
+                  bounds: Mapping[str, tuple[float, float]]) -> tuple[FloatArray, FloatArray]:
+    lo, hi = [], []
+    for name in bounds:
+        if name not in free:
+            raise FitError(f"bounds for {name!r}, which is not free (free: {', '.join(free)})")
+    for name in free:
+        start = starts[name]
+        a, b = bounds.get(name, (start / DEFAULT_BOUND_FACTOR, start * DEFAULT_BOUND_FACTOR))
+        if not (0 < a < b) or not math.isfinite(a) or not (math.isfinite(b) or b == math.inf):
+            raise FitError(f"bounds of {name!r} must satisfy 0 < low < high, got ({a}, {b})")
+        if not a <= start <= b:
+            raise FitError(f"the start value {start:g} of {name!r} is outside its bounds "
+                           f"({a:g}, {b:g})")
+        lo.append(math.log(a))
+        hi.append(math.log(b) if math.isfinite(b) else np.inf)
+    return np.array(lo), np.array(hi)
+
+
+def fit_card(
+    netlist: Netlist,
+    card: Card,
+    *,
+    free: Sequence[str] = ("m", "c0", "k0"),
+    fit_scale: bool = True,
+    scale: float = 1.0,
+    fit_origin: bool = True,
+    origin: float = 0.0,
+    fit_static_load: bool = False,
+    static_load: float = 0.0,
+    output: str = "x(top)",
+    source: str | None = None,
+    values: Mapping[str, float] | None = None,
+    start: Mapping[str, float] | None = None,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
+    n_starts: int = 1,
+    seed: int = 0,
+    screen: bool = True,
+    confidence: float = 0.95,
+    errors: Errors = "ar1",
+    model: PeriodicModel | None = None,
+) -> FitResult:
+    """Fit ``scale * x_top(load - F_static) + x0`` to a card's position.
+
+    Parameters
+    ----------
+    netlist : Netlist
+    card : Card
+    free : sequence of str, keyword-only
+        Netlist parameters to fit (positive; fitted in log space).
+    fit_scale, fit_origin, fit_static_load : bool, keyword-only
+        Fit the scale factor, the position origin ``x0`` [m], the static load
+        ``F_static`` [N]; when not fitted they keep ``scale``, ``origin``,
+        ``static_load``.
+    output, source : str, keyword-only
+        Position output and driving force source (see :class:`PeriodicModel`).
+    values : mapping, optional, keyword-only
+        Values replacing ``.param`` defaults of the fixed parameters.
+    start : mapping, optional, keyword-only
+        Start values of free parameters (default: the ``.param`` defaults).
+    bounds : mapping name -> (low, high), optional, keyword-only
+        Default: start / 1e4 to start * 1e4.
+    n_starts : int, keyword-only
+        Number of starts: the first from ``start``, the others log-uniform
+        within a factor 10 of it (seeded by ``seed``); the best fit is kept.
+    screen : bool, keyword-only
+        Before fitting, evaluate the cost at ``20 p`` random points within a
+        factor 30 of the start and also start from the best two of them if
+        they beat the start (a local optimiser from the netlist defaults
+        alone can end in a degenerate limit).  Costs ``20 p`` periodic solves
+        and up to two more local fits.
+    confidence : float, keyword-only
+        Level of the confidence intervals.
+    errors : {"ar1", "white"}, keyword-only
+        Noise model of the standard errors (see the module).
+    model : PeriodicModel, optional, keyword-only
+        A compiled model to reuse (must match ``netlist``, ``free``...).
+
+    Returns
+    -------
+    FitResult
+    """
+    t_start = time.perf_counter()
+    if not 0 < confidence < 1:
+        raise FitError(f"confidence must be between 0 and 1, got {confidence}")
+    if errors not in ("ar1", "white"):
+        raise FitError(f"errors must be 'ar1' or 'white', got {errors!r}")
+    if n_starts < 1:
+        raise FitError(f"n_starts must be at least 1, got {n_starts}")
+    if not fit_scale and not math.isfinite(scale):
+        raise FitError(f"scale must be finite, got {scale}")
+    if model is None:
+        model = PeriodicModel(netlist, free, output=output, source=source, values=values)
+    free = model.free
+    starts = dict(model.starts)
+    for name, value in (start or {}).items():
+        if name not in free:
+            raise FitError(f"start value for {name!r}, which is not free (free: "
+                           f"{', '.join(free) or 'none'})")
+        starts[name] = float(value)
+    for name in free:
+        if name not in starts:
+            raise FitError(f"free parameter {name!r} has no start value; give one")
+        if not starts[name] > 0 or not math.isfinite(starts[name]):
+            raise FitError(f"free parameter {name!r} starts at {starts[name]:g}; fitting in log "
+                           "space needs a positive start (masses, stiffnesses and dampings "
+                           "are positive)")
+    lo, hi = _parse_bounds(free, starts, bounds or {})
+    mean_load = float(np.mean(card.load[:-1]))
+    setup = _Setup(model=model, card=card, t=card.t, u=card.load - mean_load,
+                   mean_load=mean_load, y=card.position[:-1], fit_scale=fit_scale,
+                   scale=float(scale), fit_origin=fit_origin, origin=float(origin),
+                   fit_static=fit_static_load, static=float(static_load))
+    n = setup.y.size
+    counter = {"evals": 0}
+    penalty = (setup.y - np.mean(setup.y)) * 10.0 + np.ptp(setup.y)
+
+    def residual(theta: FloatArray) -> FloatArray:
+        counter["evals"] += 1
+        try:
+            yc, g0 = _evaluate(setup, theta)
+        except (ValueError, np.linalg.LinAlgError):
+            return penalty
+        return _projection(setup, yc, g0)[3] - setup.y
+
+    def jacobian(theta: FloatArray) -> FloatArray:
+        J = np.empty((n, theta.size))
+        for i in range(theta.size):
+            step = np.zeros_like(theta)
+            step[i] = FD_STEP
+            J[:, i] = (residual(theta + step) - residual(theta - step)) / (2 * FD_STEP)
+        return J
+
+    theta0 = np.log([starts[name] for name in free])
+    iterations = 0
+    message = "no netlist parameter free: linear least squares only"
+    if free:
+        rng = np.random.default_rng(seed)
+        candidates = [theta0]
+        if screen:
+            # Screening: the projected cost at SCREEN_PER_PARAMETER * p points drawn
+            # log-uniformly within a factor 30 of the start (one periodic solve
+            # each); the best SCREEN_STARTS of them that beat the start are extra starts.
+            trials = theta0 + rng.uniform(-SCREEN_SPAN, SCREEN_SPAN,
+                                          size=(SCREEN_PER_PARAMETER * theta0.size,
+                                                theta0.size))
+            trials = np.clip(trials, lo + 1e-9, hi - 1e-9)
+            start_cost = float(np.sum(residual(theta0) ** 2))
+            costs = np.array([float(np.sum(residual(x) ** 2)) for x in trials])
+            for j in np.argsort(costs)[:SCREEN_STARTS]:
+                if costs[j] < start_cost:
+                    candidates.append(trials[j])
+        for _ in range(n_starts - 1):
+            trial = theta0 + rng.uniform(-math.log(10), math.log(10), size=theta0.size)
+            candidates.append(np.clip(trial, lo + 1e-9, hi - 1e-9))
+        best = None
+        for x_start in candidates:
+            sol = so.least_squares(residual, x_start, jac=jacobian, bounds=(lo, hi),
+                                   method="trf", x_scale=1.0, ftol=1e-12, xtol=1e-10,
+                                   gtol=1e-10, max_nfev=200)
+            iterations += int(sol.njev or 0)
+            if best is None or sol.cost < best.cost:
+                best = sol
+        assert best is not None
+        theta = best.x
+        message = str(best.message)
+    else:
+        theta = theta0
+    yc, g0 = _evaluate(setup, theta)
+    fit_s, fit_x0, fit_fs, position = _projection(setup, yc, g0)
+    resid = setup.y - position
+    rss = float(resid @ resid)
+
+    # ---- full Jacobian of the model in the reporting coordinates ----------
+    cols: list[FloatArray] = []
+    coords: list[tuple[str, str, str]] = []  # (name, coordinate label, kind)
+
+    def model_at(th: FloatArray) -> FloatArray:
+        yc_, g0_ = _evaluate(setup, th)
+        return fit_s * (yc_[:n] + g0_ * (setup.mean_load - fit_fs)) + fit_x0
+
+    for i, name in enumerate(free):
+        step = np.zeros_like(theta)
+        step[i] = FD_STEP
+        cols.append((model_at(theta + step) - model_at(theta - step)) / (2 * FD_STEP))
+        coords.append((name, f"log {name}", "netlist"))
+    counter["evals"] += 2 * len(free)
+    static_part = yc[:n] + g0 * (setup.mean_load - fit_fs)
+    if fit_scale:
+        cols.append(fit_s * static_part)
+        coords.append(("scale", "log scale", "scale"))
+    if fit_origin:
+        cols.append(np.ones(n))
+        coords.append(("x0", "x0 [m]", "origin"))
+    if fit_static_load:
+        cols.append(np.full(n, -fit_s * g0))
+        coords.append(("F_static", "F_static [N]", "static_load"))
+    p = len(cols)
+    J = np.column_stack(cols) if cols else np.zeros((n, 0))
+
+    # ---- identifiability ---------------------------------------------------
+    norms = np.linalg.norm(J, axis=0)
+    zero_cols = norms <= 1e-300
+    safe = np.where(zero_cols, 1.0, norms)
+    Js = J / safe
+    if p:
+        _, sv, Vt = np.linalg.svd(Js, full_matrices=False)
+    else:
+        sv, Vt = np.zeros(0), np.zeros((0, 0))
+    smax = float(sv[0]) if sv.size else 0.0
+    null = [i for i in range(sv.size) if smax == 0 or sv[i] < NULL_TOL * smax]
+    rank = p - len(null)
+    unidentified = np.zeros(p, dtype=bool)
+    problems: list[str] = []
+    for i in null:
+        w = Vt[i]  # unit vector in the column-scaled coordinates
+        v = w / safe  # the same direction in the reporting coordinates
+        # A parameter with any component on a null direction has no finite
+        # variance; 1e-4 is far above the rounding noise of the SVD.
+        big = np.abs(w) > 1e-4
+        unidentified |= big
+        problems.append(_describe_null(v, big, coords))
+
+    # ---- covariance ------------------------------------------------------------
+    dof = float(n - rank)
+    # lag-1 autocorrelation of the residuals (circular: the card is periodic)
+    r1 = float(np.dot(resid, np.roll(resid, 1)) / max(rss, 1e-300)) if n > 2 else 0.0
+    inflation = (1 + r1) / (1 - r1) if errors == "ar1" and 0 < r1 < 1 else 1.0
+    inflation = min(inflation, float(n))
+    dof_eff = max(1.0, dof)
+    sigma2_white = rss / dof_eff
+    sigma2 = sigma2_white * inflation
+    tq = float(st.t.ppf(0.5 + confidence / 2, dof_eff))
+    if p:
+        keep = [i for i in range(sv.size) if i not in null]
+        Vk = Vt[keep]
+        cov_s = (Vk.T / sv[keep] ** 2) @ Vk
+        cov = cov_s / np.outer(safe, safe) * sigma2
+    else:
+        cov = np.zeros((0, 0))
+    se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    se[unidentified] = np.inf
+    # identifiability is a property of the Jacobian, judged at the white-noise level
+    se_white = se / math.sqrt(inflation)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(se, se)
+    corr[unidentified, :] = np.nan
+    corr[:, unidentified] = np.nan
+    for i in range(p):
+        corr[i, i] = 1.0 if not unidentified[i] else np.nan
+
+    params: list[FittedParameter] = []
+    for i, (name, _label, kind) in enumerate(coords):
+        if kind == "netlist":
+            value = float(math.exp(theta[i]))
+            at_bound = bool(theta[i] <= lo[i] + 1e-6 or theta[i] >= hi[i] - 1e-6)
+            params.append(_log_param(name, value, se[i], tq, kind, "", at_bound))
+        elif kind == "scale":
+            params.append(_log_param(name, fit_s, se[i], tq, kind, "", False))
+        else:
+            value = fit_x0 if kind == "origin" else fit_fs
+            unit = "m" if kind == "origin" else "N"
+            params.append(FittedParameter(name, float(value), float(se[i]),
+                                          float(value - tq * se[i]),
+                                          float(value + tq * se[i]), True, kind, unit))
+    for name, value in model.fixed.items():
+        params.append(FittedParameter(name, value, 0.0, value, value, False, "netlist"))
+    if not fit_scale:
+        params.append(FittedParameter("scale", fit_s, 0.0, fit_s, fit_s, False, "scale"))
+    if not fit_origin:
+        params.append(FittedParameter("x0", fit_x0, 0.0, fit_x0, fit_x0, False, "origin", "m"))
+    if not fit_static_load:
+        params.append(FittedParameter("F_static", fit_fs, 0.0, fit_fs, fit_fs, False,
+                                      "static_load", "N"))
+
+    for i, prm in enumerate(params[:p]):
+        if unidentified[i]:
+            continue
+        if prm.at_bound:
+            problems.append(f"{prm.name} ended on its bound ({prm.value:.4g}): the card does "
+                            "not determine it within the bounds")
+        elif prm.log_stderr is not None and se_white[i] > MAX_LOG_STDERR:
+            problems.append(f"{prm.name} is practically not determined: relative standard "
+                            f"error {se_white[i]:.3g} even for white residuals (its "
+                            f"{100 * confidence:g}% CI spans {prm.ci_low:.3g} to "
+                            f"{prm.ci_high:.3g})")
+    for i in range(p):
+        for j in range(i + 1, p):
+            if abs(corr[i, j]) > MAX_CORRELATION:
+                problems.append(f"{coords[i][0]} and {coords[j][0]} are not separately "
+                                f"identifiable (correlation {corr[i, j]:+.4f}): only a "
+                                "combination is determined")
+    identifiable = not problems
+    notes = []
+    if inflation > 4:
+        notes.append(f"The residuals are strongly correlated in time (lag-1 autocorrelation "
+                     f"{r1:.3f}): they are model mismatch rather than measurement noise; the "
+                     f"standard errors are inflated by {math.sqrt(inflation):.3g} for it, and "
+                     "even so they describe how well the data pin this model down, not how "
+                     "right the model is.")
+    if identifiable:
+        verdict = (f"All {p} free parameters are identifiable from this card (smallest "
+                   f"relative singular value {sv[-1] / smax:.2g})." if p else
+                   "Nothing is free.")
+    else:
+        verdict = "Not identifiable:\n- " + "\n- ".join(problems)
+    if notes:
+        verdict += "\n" + "\n".join(notes)
+
+    ss_tot = float(np.sum((setup.y - np.mean(setup.y)) ** 2))
+    k_aic = rank + 1
+    loglik = n * math.log(max(rss, 1e-300) / n)
+    aic = loglik + 2 * k_aic
+    aicc = aic + (2 * k_aic * (k_aic + 1) / (n - k_aic - 1) if n - k_aic - 1 > 0 else math.inf)
+    bic = loglik + k_aic * math.log(n)
+    full_position = np.append(position, position[0])
+    return FitResult(
+        model=model.netlist.title, netlist_source=model.netlist.source,
+        card_source=card.source, output=model.output, input=model.source,
+        parameters=tuple(params), correlation_names=tuple(c[0] for c in coords),
+        correlation=corr, singular_values=sv / smax if smax else sv, n_samples=n,
+        dof=dof_eff, rss=rss, rms=math.sqrt(rss / n), nrmse=math.sqrt(rss / n) / card.stroke,
+        r2=1 - rss / ss_tot if ss_tot > 0 else math.nan, aic=aic, aicc=aicc, bic=bic,
+        n_effective_parameters=rank, iterations=iterations, evaluations=counter["evals"],
+        seconds=time.perf_counter() - t_start, identifiable=identifiable, verdict=verdict,
+        problems=tuple(problems), residual_autocorrelation=r1, variance_inflation=inflation,
+        confidence=confidence, errors=errors, position=full_position,
+        residuals=np.append(resid, resid[0]), card=card, message=message)
+
+
+def _log_param(name: str, value: float, se_log: float, tq: float, kind: str, unit: str,
+               at_bound: bool) -> FittedParameter:
+    """A parameter estimated through its logarithm: CI ``value * exp(+-t se)``."""
+    if not math.isfinite(se_log):
+        return FittedParameter(name, value, math.inf, -math.inf if value < 0 else 0.0,
+                               math.inf if value > 0 else 0.0, True, kind, unit, at_bound,
+                               math.inf)
+    with np.errstate(over="ignore"):
+        a, b = value * float(np.exp(-tq * se_log)), value * float(np.exp(tq * se_log))
+    return FittedParameter(name, value, abs(value) * se_log, min(a, b), max(a, b), True, kind,
+                           unit, at_bound, float(se_log))
+
+
+def _describe_null(v: FloatArray, big: NDArray[np.bool_], coords: list[tuple[str, str, str]]
+                   ) -> str:
+    """Explain one direction along which the fit does not change."""
+    names = [coords[i][0] for i in range(len(coords)) if big[i]]
+    kinds = {coords[i][2] for i in range(len(coords)) if big[i]}
+    logs = [i for i in range(len(coords)) if big[i] and coords[i][2] in ("netlist", "scale")]
+    pool = logs or [i for i in range(len(coords)) if big[i]]
+    lead = max(pool, key=lambda i: abs(v[i]))
+    ref = float(v[lead])  # the largest component becomes +1 (the sign is arbitrary)
+    terms = " ".join(f"{v[i] / ref:+.3g} {coords[i][1]}" for i in range(len(coords)) if big[i])
+    text = (f"{', '.join(names)} are not identifiable: moving along ({terms}) leaves the "
+            "fitted position unchanged")
+    if "scale" in kinds and kinds <= {"netlist", "scale"}:
+        same = np.allclose(v[logs] / ref, 1.0, atol=0.02)
+        if same:
+            text += (". Multiplying every free mass, stiffness and damping by a scales the "
+                     "displacement by 1/a, and the free scale factor undoes it (the seed "
+                     "paper's factor 85 is this freedom): fix one of them (leave one "
+                     "stiffness out of the free list, or fix the scale)")
+    elif kinds == {"netlist"} and len(logs) == len(names):
+        same = np.allclose(v[logs] / ref, 1.0, atol=0.02)
+        if same:
+            text += ("; only ratios of these parameters are determined")
+    if kinds == {"origin", "static_load"}:
+        text += (". A constant load offset only shifts the position by scale*G(0)*F_static, "
+                 "which the free origin x0 absorbs: fit one of them (fix x0 to fit the "
+                 "static load)")
+    return text
+
+
+# ---------------------------------------------------------------------------
+# model comparison
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ModelRow:
+    """One model of a :class:`ModelComparison`."""
+
+    name: str
+    result: FitResult
+    delta_aic: float
+    weight: float  # Akaike weight
+
+
+@dataclass(frozen=True)
+class ModelComparison:
+    """Several models fitted to one card, best (lowest AICc) first."""
+
+    rows: tuple[ModelRow, ...]
+    equivalent: tuple[tuple[str, str, float], ...]  # (a, b, max |dx| / residual RMS)
+    notes: tuple[str, ...]
+
+    def table(self) -> str:
+        head = (f"{'model':<22} {'p':>3} {'NRMSE':>9} {'R^2':>9} {'AIC':>10} {'AICc':>10} "
+                f"{'BIC':>10} {'dAIC':>8} {'weight':>7}  identifiable")
+        out = [head]
+        for row in self.rows:
+            r = row.result
+            out.append(f"{row.name:<22} {r.n_effective_parameters:>3} {r.nrmse:>9.4g} "
+                       f"{r.r2:>9.5f} {r.aic:>10.2f} {r.aicc:>10.2f} {r.bic:>10.2f} "
+                       f"{row.delta_aic:>8.2f} {row.weight:>7.3f}  "
+                       f"{'yes' if r.identifiable else 'NO'}")
+        out.extend(self.notes)
+        return "\n".join(out)
+
+    def to_json(self) -> dict[str, object]:
+        return {"models": [{"name": row.name, "delta_aic": row.delta_aic,
+                            "akaike_weight": row.weight, **row.result.to_json()}
+                           for row in self.rows],
+                "equivalent": [{"a": a, "b": b, "max_difference_over_rms": d}
+                               for a, b, d in self.equivalent],
+                "notes": list(self.notes)}
+
+
+def compare_models(
+    card: Card,
+    models: Sequence[tuple[str, Netlist, Sequence[str]]],
+    *,
+    fit_scale: bool = True,
+    scale: float = 1.0,
+    fit_origin: bool = True,
+    origin: float = 0.0,
+    fit_static_load: bool = False,
+    static_load: float = 0.0,
+    n_starts: int = 4,
+    seed: int = 0,
+    confidence: float = 0.95,
+    errors: Errors = "ar1",
+) -> ModelComparison:
+    """Fit each ``(name, netlist, free)`` to ``card``; compare by AIC/AICc/BIC.
+
+    Each model gets ``n_starts`` starts (default 4: a single start from the
+    netlist defaults can stop in a degenerate limit, e.g. a Maxwell arm
+    spring running to its bound, which would make equivalent models look
+    different).
+
+    Models whose fitted positions agree to within a fraction
+    (:data:`EQUIVALENT_TOL`) are reported as indistinguishable on this card
+    (for instance Kelvin and Maxwell with a mass: one family, see :data:`KELVIN_TO_MAXWELL`).
+    """
+    if not models:
+        raise FitError("no models to compare")
+    results = []
+    for name, netlist, free in models:
+        res = fit_card(netlist, card, free=free, fit_scale=fit_scale, scale=scale,
+                       fit_origin=fit_origin, origin=origin, fit_static_load=fit_static_load,
+                       static_load=static_load, n_starts=n_starts, seed=seed,
+                       confidence=confidence, errors=errors)
+        results.append((name, res))
+    best = min(r.aicc for _, r in results)
+    weights = np.array([math.exp(-(r.aicc - best) / 2) for _, r in results])
+    weights /= weights.sum()
+    rows = sorted((ModelRow(name, r, r.aicc - best, float(w))
+                   for (name, r), w in zip(results, weights, strict=True)),
+                  key=lambda row: row.result.aicc)
+    equivalent = []
+    group = {name: {name} for name, _ in results}
+    for i, (na, ra) in enumerate(results):
+        for nb, rb in results[i + 1:]:
+            rms = max(ra.rms, rb.rms, 1e-300)
+            diff = float(np.max(np.abs(ra.position - rb.position))) / rms
+            if diff < EQUIVALENT_TOL:
+                equivalent.append((na, nb, diff))
+                merged = group[na] | group[nb]
+                for name in merged:
+                    group[name] = merged
+    notes = []
+    seen: list[set[str]] = []
+    for name, _ in results:
+        members = group[name]
+        if len(members) < 2 or members in seen:
+            continue
+        seen.append(members)
+        names = [n for n, _ in results if n in members]
+        worst = max(d for a, b, d in equivalent if a in members and b in members)
+        notes.append(f"{', '.join(names)} fit this card equally (fitted positions differ by at "
+                     f"most {worst:.2g} of the residual RMS): the card cannot tell them apart; "
+                     "their parameter values are descriptions of one response, not evidence "
+                     "for one model over another (Kelvin and Maxwell with a mass are one "
+                     f"family exactly: {KELVIN_TO_MAXWELL}).")
+    return ModelComparison(tuple(rows), tuple(equivalent), tuple(notes))
