@@ -16,48 +16,27 @@ from collections.abc import Sequence
 
 from . import __version__
 from .cli_analogy import register as register_analogy
+from .cli_common import (
+    EXIT_FAIL,
+    EXIT_OK,
+    EXIT_USAGE,
+    load,
+)
+from .cli_common import add_param_option as _add_param
 from .cli_fit import register as register_fit
 from .cli_simulate import register as register_simulate
 from .errors import VeCircuitsError
-from .netlist import Netlist, read_netlist
 
 __all__ = ["main"]
 
-EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 
 
-class UsageError(VeCircuitsError, ValueError):
-    """Bad command-line arguments (exit 2)."""
 
 
-def parse_param_options(items: Sequence[str] | None) -> dict[str, str]:
-    """``["m=2", "k=4k"]`` -> ``{"m": "2", "k": "4k"}`` (values parsed later, safely)."""
-    out: dict[str, str] = {}
-    for item in items or []:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip() or not value.strip():
-            raise UsageError(f"--param {item!r}: expected NAME=VALUE, e.g. --param m=2")
-        out[name.strip()] = value.strip()
-    return out
 
 
-def load(path: str, params: Sequence[str] | None = None, *, numeric: bool = False) -> Netlist:
-    """Read a netlist, print its warnings, apply ``--param`` (and ``--numeric``)."""
-    netlist = read_netlist(path)
-    for warning in netlist.warnings:
-        print(warning, file=sys.stderr)
-    values = parse_param_options(params)
-    try:
-        if numeric:
-            return netlist.numeric(values)
-        return netlist.with_values(values) if values else netlist
-    except KeyError as err:
-        raise UsageError(str(err.args[0])) from None
 
 
-def _add_param(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--param", action="append", metavar="NAME=VALUE",
-                   help="substitute a number for a parameter (repeatable)")
 
 
 # -- commands ---------------------------------------------------------------

@@ -8,47 +8,29 @@ exit status (0 success, 1 ngspice disagrees); bad input raises
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
+from .cli_common import (
+    EXIT_FAIL,
+    EXIT_OK,
+    add_param_option,
+    load,
+    positive_number,
+    write_output,
+)
 from .errors import AnalysisError
 
 __all__ = ["cmd_analog", "cmd_spice", "register"]
 
-EXIT_OK, EXIT_FAIL = 0, 1
 _ANALOGIES = ("force-voltage", "force-current")
 
 
-def _write(path: str | None, text: str, *, force: bool) -> None:
-    """Write ``text`` to ``path`` (stdout when None); never replace a file unasked."""
-    if path is None or path == "-":
-        sys.stdout.write(text)
-        return
-    target = Path(path)
-    if target.exists() and not force:
-        raise AnalysisError(f"{path} exists; not overwriting it (use --force to replace it)")
-    try:
-        target.write_text(text, encoding="utf-8")
-    except OSError as err:
-        raise AnalysisError(f"cannot write {path}: {err.strerror}") from None
-    print(f"wrote {path}", file=sys.stderr)
 
 
 def _load(args: argparse.Namespace, *, numeric: bool = False):
-    from .cli import load, parse_param_options
-    from .netlist import read_netlist
-
-    if not getattr(args, "electrical", False):
-        return load(args.file, args.param, numeric=numeric)
-    # A SPICE file carries no '.domain' card: read it as electrical explicitly.
-    netlist = read_netlist(args.file, domain="electrical")
-    for warning in netlist.warnings:
-        print(warning, file=sys.stderr)
-    values = parse_param_options(args.param)
-    try:
-        return netlist.with_values(values) if values else netlist
-    except KeyError as err:
-        raise AnalysisError(str(err.args[0])) from None
+    # A SPICE file carries no '.domain' card: --electrical reads it as electrical.
+    domain = "electrical" if getattr(args, "electrical", False) else None
+    return load(args.file, args.param, numeric=numeric, domain=domain)
 
 
 def cmd_analog(args: argparse.Namespace) -> int:
@@ -58,7 +40,7 @@ def cmd_analog(args: argparse.Namespace) -> int:
     netlist = _load(args)
     make = mechanical_analogue if args.electrical else electrical_analogue
     analogue = make(netlist, analogy=args.analogy)
-    _write(args.output, analogue.text, force=args.force)
+    write_output(args.output, analogue.text, force=args.force)
     return EXIT_OK
 
 
@@ -72,7 +54,7 @@ def cmd_spice(args: argparse.Namespace) -> int:
     deck = spice_deck(netlist, analogy=args.analogy, t_end=args.t_end, dt=args.dt,
                       outputs=args.to, data_file=data_file)
     if args.output is not None or not args.run_ngspice:
-        _write(args.output, deck.text, force=args.force)
+        write_output(args.output, deck.text, force=args.force)
     if not args.run_ngspice:
         return EXIT_OK
     if find_ngspice() is None:
@@ -85,14 +67,6 @@ def cmd_spice(args: argparse.Namespace) -> int:
     return EXIT_OK if check.agrees else EXIT_FAIL
 
 
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a time in seconds, got {text!r}") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive time, got {text!r}")
-    return value
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -115,7 +89,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="FILE is an electrical (SPICE) netlist: write its mechanical model")
     p.add_argument("-o", "--output", metavar="OUT", help="write here (default: stdout)")
     p.add_argument("--force", action="store_true", help="replace OUT if it exists")
-    _add_param(p)
+    add_param_option(p)
     p.set_defaults(run=cmd_analog)
 
     p = subparsers.add_parser(
@@ -127,9 +101,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "deviation from ve_circuits' own simulation (exit 1 if beyond the tolerance).")
     p.add_argument("file")
     p.add_argument("--analogy", required=True, choices=_ANALOGIES)
-    p.add_argument("--t-end", required=True, type=_positive, metavar="T",
+    p.add_argument("--t-end", required=True, type=positive_number, metavar="T",
                    help="simulated time [s]")
-    p.add_argument("--dt", required=True, type=_positive, metavar="DT",
+    p.add_argument("--dt", required=True, type=positive_number, metavar="DT",
                    help="largest time step [s]")
     p.add_argument("--to", action="append", metavar="OUT",
                    help="mechanical output, e.g. 'x(mid)' or 'f(K1)' (repeatable; default: x of "
@@ -140,13 +114,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace DECK if it exists")
     p.add_argument("--run", dest="run_ngspice", action="store_true",
                    help="run ngspice and compare with ve_circuits' own simulation")
-    p.add_argument("--tolerance", type=_positive, metavar="REL",
+    p.add_argument("--tolerance", type=positive_number, metavar="REL",
                    help="largest deviation accepted, as a fraction of each output's peak "
                    "(default 1e-4)")
-    _add_param(p)
+    add_param_option(p)
     p.set_defaults(run=cmd_spice)
 
-
-def _add_param(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--param", action="append", metavar="NAME=VALUE",
-                   help="substitute a number for a parameter (repeatable)")

@@ -17,25 +17,26 @@ import os
 import sys
 from pathlib import Path
 
+from .cli_common import (
+    EXIT_OK,
+    EXIT_USAGE,
+    finite_number,
+    output_target,
+    parse_pairs,
+    positive_number,
+    whole_number,
+    write_output,
+)
 from .errors import AnalysisError, VeCircuitsError
 
 __all__ = ["cmd_fit", "register"]
 
-EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 
 
 def _names(text: str) -> list[str]:
     return [n.strip() for n in text.split(",") if n.strip()]
 
 
-def _pairs(items: list[str] | None, what: str) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for item in items or []:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip() or not value.strip():
-            raise AnalysisError(f"--{what} {item!r}: expected NAME=VALUE")
-        out[name.strip()] = value.strip()
-    return out
 
 
 def _number(text: str, what: str) -> float:
@@ -50,7 +51,7 @@ def _number(text: str, what: str) -> float:
 
 def _bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
     out = {}
-    for name, text in _pairs(items, "bounds").items():
+    for name, text in parse_pairs(items, "--bounds", example="m=0.1:10").items():
         low, sep, high = text.partition(":")
         if not sep:
             raise AnalysisError(f"--bounds {name}={text}: expected NAME=LOW:HIGH, e.g. m=0.1:10")
@@ -62,11 +63,12 @@ def _bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
 def _options(args: argparse.Namespace) -> dict[str, object]:
     """Everything a worker needs, as plain data (picklable)."""
     return {
-        "netlist": args.netlist, "params": _pairs(args.param, "param"),
+        "netlist": args.netlist, "params": parse_pairs(args.param, "--param", example="m=2"),
         "free": _names(args.fit), "scale": args.scale, "scale_value": args.scale_value,
         "origin": not args.no_origin, "origin_value": args.origin_value,
         "fit_static": args.fit_static_load, "static_value": args.static_load,
-        "output": args.to, "input": args.input, "start": _pairs(args.start, "start"),
+        "output": args.to, "input": args.input,
+        "start": parse_pairs(args.start, "--start", example="m=2"),
         "bounds": _bounds(args.bounds), "starts": args.starts, "seed": args.seed,
         "confidence": args.confidence, "errors": args.errors,
         "position_unit": args.position_unit, "load_unit": args.load_unit, "spm": args.spm,
@@ -137,18 +139,6 @@ def _worker(path: str, opts: dict[str, object]) -> dict[str, object]:
     return _row(path, result)
 
 
-def _write(path: str | None, text: str, *, force: bool) -> None:
-    if path is None or path == "-":
-        sys.stdout.write(text)
-        return
-    target = Path(path)
-    if target.exists() and not force:
-        raise AnalysisError(f"{path} exists; not overwriting it (use --force to replace it)")
-    try:
-        target.write_text(text, encoding="utf-8")
-    except OSError as err:
-        raise AnalysisError(f"cannot write {path}: {err.strerror}") from None
-    print(f"wrote {path}", file=sys.stderr)
 
 
 def _table(rows: list[dict[str, object]], *, as_json: bool) -> str:
@@ -166,9 +156,6 @@ def _table(rows: list[dict[str, object]], *, as_json: bool) -> str:
     return buf.getvalue()
 
 
-def _check_plot_target(path: str | None, *, force: bool) -> None:
-    if path is not None and Path(path).exists() and not force:
-        raise AnalysisError(f"{path} exists; not overwriting it (use --force to replace it)")
 
 
 def cmd_fit(args: argparse.Namespace) -> int:
@@ -184,8 +171,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
         paths = sorted(str(p) for p in card_path.glob("*.csv"))
         if not paths:
             raise AnalysisError(f"no *.csv cards in {card_path}")
-        if args.table and Path(args.table).exists() and not args.force:
-            raise AnalysisError(f"{args.table} exists; not overwriting it (use --force)")
+        output_target(args.table, force=args.force)  # refuse early, before any fitting
         # Fail early (exit 2) on a netlist or option problem rather than once per card.
         from .fit import PeriodicModel
         from .netlist import read_netlist
@@ -198,13 +184,13 @@ def cmd_fit(args: argparse.Namespace) -> int:
         else:
             with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
                 rows = list(pool.map(_worker, paths, [opts] * len(paths)))
-        _write(args.table, _table(rows, as_json=args.json), force=args.force)
+        write_output(args.table, _table(rows, as_json=args.json), force=args.force)
         failed = [r for r in rows if r.get("error")]
         print(f"fitted {len(rows) - len(failed)} of {len(rows)} cards with {workers} "
               f"worker{'s' if workers > 1 else ''}", file=sys.stderr)
         return EXIT_USAGE if failed else EXIT_OK
 
-    _check_plot_target(args.plot, force=args.force)
+    output_target(args.plot, force=args.force)
     result, card = _fit_one(str(card_path), opts)
     comparison = None
     if hasattr(result, "rows"):
@@ -216,7 +202,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
         text = (comparison.table() + "\n\n" + "\n\n".join(r.result.report()
                                                           for r in comparison.rows)
                 if comparison is not None else result.report()) + "\n"
-    _write(args.table, text, force=args.force)
+    write_output(args.table, text, force=args.force)
     if args.plot:
         from .fit_plots import fit_figure
 
@@ -238,34 +224,10 @@ def _probability(text: str) -> float:
     return value
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
-    return value
 
 
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
 
 
-def _finite(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
-    return value
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -291,15 +253,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--fit", default="", metavar="NAMES",
                    help="comma-separated netlist parameters to fit, e.g. m,c0,k0")
     p.add_argument("--scale", action="store_true", help="fit the displacement scale factor")
-    p.add_argument("--scale-value", type=_finite, default=1.0, metavar="S",
+    p.add_argument("--scale-value", type=finite_number, default=1.0, metavar="S",
                    help="the scale factor when not fitted (default 1)")
     p.add_argument("--no-origin", action="store_true",
                    help="do not fit the position origin x0 (keep --origin)")
-    p.add_argument("--origin", dest="origin_value", type=_finite, default=0.0, metavar="X0",
+    p.add_argument("--origin", dest="origin_value", type=finite_number, default=0.0, metavar="X0",
                    help="position origin in the card's position unit when not fitted (default 0)")
     p.add_argument("--fit-static-load", action="store_true",
                    help="fit the static load F_static (identifiable only with --no-origin)")
-    p.add_argument("--static-load", type=_finite, default=0.0, metavar="F",
+    p.add_argument("--static-load", type=finite_number, default=0.0, metavar="F",
                    help="static load in the card's load unit when not fitted (default 0)")
     p.add_argument("--to", default="x(top)", metavar="OUT",
                    help="the model's position output (default x(top))")
@@ -308,7 +270,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="start value of a free parameter (default: its .param value)")
     p.add_argument("--bounds", action="append", metavar="NAME=LOW:HIGH",
                    help="bounds of a free parameter (default start/1e4 to start*1e4)")
-    p.add_argument("--starts", type=_count, default=1, metavar="N",
+    p.add_argument("--starts", type=whole_number, default=1, metavar="N",
                    help="number of starts (multi-start; default 1, 4 with --compare)")
     p.add_argument("--seed", type=int, default=0, help="seed of the multi-start draws")
     p.add_argument("--confidence", type=_probability, default=0.95, metavar="P",
@@ -323,7 +285,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="position unit if the card does not declare it (m, mm, in, ft ...)")
     p.add_argument("--load-unit", metavar="UNIT",
                    help="load unit if the card does not declare it (N, kN, lbf, klbf)")
-    p.add_argument("--spm", type=_positive, metavar="SPM",
+    p.add_argument("--spm", type=positive_number, metavar="SPM",
                    help="strokes per minute if the card does not declare them")
     p.add_argument("--plot", metavar="OUT.png", help="draw the measured and fitted card and "
                    "the residuals")
@@ -331,7 +293,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--table", metavar="OUT", help="write the report or table here (default "
                    "stdout)")
     p.add_argument("--force", action="store_true", help="replace OUT files that exist")
-    p.add_argument("--jobs", type=_count, metavar="N",
+    p.add_argument("--jobs", type=whole_number, metavar="N",
                    help="worker processes for a folder (default: all cores)")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="substitute a number for a fixed parameter (repeatable)")

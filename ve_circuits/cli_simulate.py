@@ -9,39 +9,27 @@ from __future__ import annotations
 import argparse
 import io
 import sys
-from pathlib import Path
 
 import numpy as np
 
+from .cli_common import (
+    EXIT_OK,
+    load,
+    output_target,
+    parse_pairs,
+    parse_param_options,
+    positive_number,
+)
 from .errors import AnalysisError
 
 __all__ = ["cmd_simulate", "register"]
 
-EXIT_OK = 0
 # Runs longer than this (samples) say what they do on stderr even without a terminal.
 _LONG_RUN = 2_000_000
 
 
-def _pairs(items: list[str] | None, option: str) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for item in items or []:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip() or not value.strip():
-            raise AnalysisError(f"{option} {item!r}: expected SRC=VALUE, e.g. "
-                                f"{option} F1={'data.csv' if 'csv' in option else 'SIN(0 1 0.5)'}")
-        out[name.strip()] = value.strip()
-    return out
 
 
-def _target(path: str | None, force: bool) -> Path | None:
-    if path is None or path == "-":
-        return None
-    target = Path(path)
-    if target.exists() and not force:
-        raise AnalysisError(f"{path} exists; not overwriting it (use --force to replace it)")
-    if target.parent and not target.parent.is_dir():
-        raise AnalysisError(f"cannot write {path}: folder {target.parent} does not exist")
-    return target
 
 
 def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
@@ -54,18 +42,19 @@ def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Simulate a netlist and write the outputs as CSV (and a plot)."""
-    from .cli import load, parse_param_options
     from .simulate import load_series, parse_waveform, periodic_response, simulate, stderr_progress
 
     netlist = load(args.file, args.param)
     values = parse_param_options(args.param)
-    csv_path = _target(args.csv, args.force)
-    plot_path = _target(args.plot, args.force)
+    csv_path = output_target(args.csv, force=args.force)
+    plot_path = output_target(args.plot, force=args.force)
     inputs: dict[str, object] = {}
-    for src, text in _pairs(args.input, "--input").items():
+    for src, text in parse_pairs(args.input, "--input", example="F1='SIN(0 1 0.5)'",
+                                 form="SRC=VALUE").items():
         inputs[src] = parse_waveform(text, netlist, src, values=values)
     periodic = args.periodic or args.repeat
-    for src, path in _pairs(args.input_csv, "--input-csv").items():
+    for src, path in parse_pairs(args.input_csv, "--input-csv", example="F1=load.csv",
+                                 form="SRC=VALUE").items():
         if not netlist.has_element(src) or not netlist.element(src).kind.is_source:
             names = ", ".join(e.name for e in netlist.sources) or "none"
             raise AnalysisError(f"--input-csv {src}=...: no source {src!r} in {netlist.source} "
@@ -119,14 +108,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a time in seconds, got {text!r}") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive time, got {text!r}")
-    return value
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -147,9 +128,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--to", action="append", metavar="OUT",
                    help="output, e.g. 'x(mid)', 'v(top)', 'a(top)', 'f(K1)' (repeatable; "
                    "default: the velocity of every node)")
-    p.add_argument("--t-end", type=_positive, metavar="T",
+    p.add_argument("--t-end", type=positive_number, metavar="T",
                    help="simulated time [s] (with --periodic: the period, default the inputs')")
-    p.add_argument("--dt", type=_positive, metavar="DT",
+    p.add_argument("--dt", type=positive_number, metavar="DT",
                    help="largest time step [s] (default T/1000); breakpoints are added")
     p.add_argument("--input", action="append", metavar="SRC=WAVEFORM",
                    help="replace a source's waveform, e.g. F1='SIN(0 1 0.5)' or F1='PWL(0 0 1 "

@@ -1,0 +1,137 @@
+"""What every ``ve-circuits`` subcommand shares: loading netlists with ``--param``,
+``NAME=VALUE`` options, argument types, and writing files without overwriting
+a user's file unasked.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from .errors import VeCircuitsError
+from .netlist import Netlist, read_netlist
+
+__all__ = [
+    "EXIT_FAIL",
+    "EXIT_OK",
+    "EXIT_USAGE",
+    "UsageError",
+    "add_param_option",
+    "finite_number",
+    "load",
+    "output_target",
+    "parse_pairs",
+    "parse_param_options",
+    "positive_number",
+    "whole_number",
+    "write_output",
+]
+
+EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+
+
+class UsageError(VeCircuitsError, ValueError):
+    """Bad command-line arguments (exit 2)."""
+
+
+def parse_pairs(items: Sequence[str] | None, option: str, *, example: str = "NAME=VALUE",
+                form: str = "NAME=VALUE") -> dict[str, str]:
+    """``["F1=SIN(0 1 2)"]`` -> ``{"F1": "SIN(0 1 2)"}``; values are parsed later, safely.
+
+    >>> parse_pairs(["m=2", "k = 4k"], "--param")
+    {'m': '2', 'k': '4k'}
+    """
+    out: dict[str, str] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise UsageError(f"{option} {item!r}: expected {form}, e.g. {option} {example}")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def parse_param_options(items: Sequence[str] | None) -> dict[str, str]:
+    """The ``--param NAME=VALUE`` options."""
+    return parse_pairs(items, "--param", example="m=2")
+
+
+def add_param_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--param", action="append", metavar="NAME=VALUE",
+                        help="substitute a number for a parameter (repeatable)")
+
+
+def load(path: str, params: Sequence[str] | None = None, *, numeric: bool = False,
+         domain: str | None = None) -> Netlist:
+    """Read a netlist, print its warnings, apply ``--param`` (and ``--numeric``)."""
+    netlist = read_netlist(path, domain=domain)
+    for warning in netlist.warnings:
+        print(warning, file=sys.stderr)
+    values = parse_param_options(params)
+    try:
+        if numeric:
+            return netlist.numeric(values)
+        return netlist.with_values(values) if values else netlist
+    except KeyError as err:
+        raise UsageError(str(err.args[0])) from None
+
+
+def output_target(path: str | None, *, force: bool) -> Path | None:
+    """The file to write (``None`` for stdout); refuses to replace a file unless ``force``."""
+    if path is None or path == "-":
+        return None
+    target = Path(path)
+    if target.exists() and not force:
+        raise UsageError(f"{path} exists; not overwriting it (use --force to replace it)")
+    if not target.parent.is_dir():
+        raise UsageError(f"cannot write {path}: folder {target.parent} does not exist")
+    return target
+
+
+def write_output(path: str | None, text: str, *, force: bool) -> None:
+    """Write ``text`` to ``path`` (stdout for ``None`` or ``-``); never replace a file unasked."""
+    target = output_target(path, force=force)
+    if target is None:
+        sys.stdout.write(text)
+        return
+    try:
+        target.write_text(text, encoding="utf-8")
+    except OSError as err:
+        raise UsageError(f"cannot write {path}: {err.strerror}") from None
+    print(f"wrote {path}", file=sys.stderr)
+
+
+def _number(text: str, what: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+
+
+def positive_number(text: str) -> float:
+    """argparse type: a finite number > 0 (a time, a step, a tolerance)."""
+    value = _number(text, "a positive number")
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def finite_number(text: str) -> float:
+    """argparse type: any finite number."""
+    value = _number(text, "a number")
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def whole_number(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
+    return value
