@@ -9,7 +9,6 @@ computes independently of the analogy code.
 
 from __future__ import annotations
 
-import argparse
 import itertools
 from pathlib import Path
 
@@ -29,7 +28,6 @@ from ve_circuits.analogy import (
     to_electrical,
     to_mechanical,
 )
-from ve_circuits.cli_analogy import register
 from ve_circuits.errors import AnalysisError, NetlistError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -380,17 +378,7 @@ def test_format_value_reads_back():
 
 
 def run(argv, monkeypatch, capsys):
-    """cli.main with the analog/spice commands registered (as cli.py will do)."""
-    build = cli._build_parser
-
-    def with_analogy() -> argparse.ArgumentParser:
-        parser = build()
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        if "analog" not in sub.choices:
-            register(sub)
-        return parser
-
-    monkeypatch.setattr(cli, "_build_parser", with_analogy)
+    """The real entry point, ve_circuits.cli.main (monkeypatch kept for the callers)."""
     code = cli.main([str(a) for a in argv])
     out = capsys.readouterr()
     return code, out.out, out.err

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import json
@@ -12,8 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from ve_circuits.cli_fit import register
-from ve_circuits.errors import VeCircuitsError
+from ve_circuits.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 KELVIN = str(ROOT / "netlists" / "kelvin.net")
@@ -22,32 +20,10 @@ CARDS = ROOT / "netlists" / "data" / "cards"
 
 
 def run(*argv: str) -> tuple[int, str, str]:
-    """Parse and run like ``ve_circuits.cli.main`` (errors -> exit 2, one line)."""
-    try:
-        from ve_circuits.cli import main  # the real entry point, once it registers 'fit'
-
-        probe = io.StringIO()
-        with redirect_stdout(probe), redirect_stderr(probe):
-            wired = main(["fit", "--help"]) == 0
-    except ImportError:  # pragma: no cover
-        wired = False
+    """Run the real entry point ``ve_circuits.cli.main``; returns (code, stdout, stderr)."""
     out, err = io.StringIO(), io.StringIO()
     with redirect_stdout(out), redirect_stderr(err):
-        if wired:
-            code = main(list(argv))
-        else:
-            parser = argparse.ArgumentParser(prog="ve-circuits")
-            register(parser.add_subparsers(dest="command"))
-            try:
-                args = parser.parse_args(list(argv))
-            except SystemExit as exit_:
-                code = int(exit_.code or 0)
-            else:
-                try:
-                    code = args.run(args)
-                except VeCircuitsError as error:
-                    print(f"ve-circuits: error: {error}", file=err)
-                    code = 2
+        code = main(list(argv))
     return code, out.getvalue(), err.getvalue()
 
 

@@ -8,28 +8,11 @@ import numpy as np
 import pytest
 
 from ve_circuits import cli
-from ve_circuits.cli_simulate import register
 
 NETS = Path(__file__).resolve().parent.parent / "netlists"
 KELVIN = str(NETS / "kelvin.net")
 MAXWELL = str(NETS / "maxwell.net")
 LOAD = str(NETS / "data" / "polished_rod_load.csv")
-
-
-@pytest.fixture(autouse=True)
-def _with_simulate(monkeypatch):
-    """Register ``simulate`` if cli.py does not (yet)."""
-    original = cli._build_parser
-
-    def build():
-        parser = original()
-        sub = next(a for a in parser._actions if hasattr(a, "choices") and
-                   isinstance(a.choices, dict) and "check" in a.choices)
-        if "simulate" not in sub.choices:
-            register(sub)
-        return parser
-
-    monkeypatch.setattr(cli, "_build_parser", build)
 
 
 def test_csv_and_plot(tmp_path, capsys):

@@ -22,7 +22,6 @@ for the ideal step.
 
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 from pathlib import Path
@@ -33,7 +32,6 @@ import pytest
 import ve_circuits as vc
 from ve_circuits import cli
 from ve_circuits.analogy import electrical_analogue
-from ve_circuits.cli_analogy import register
 from ve_circuits.errors import AnalysisError
 from ve_circuits.spice import (
     DEFAULT_TOLERANCE,
@@ -135,16 +133,7 @@ def test_missing_ngspice_is_a_clear_error(monkeypatch):
 
 
 def run(argv, monkeypatch, capsys):
-    build = cli._build_parser
-
-    def with_analogy() -> argparse.ArgumentParser:
-        parser = build()
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        if "spice" not in sub.choices:
-            register(sub)
-        return parser
-
-    monkeypatch.setattr(cli, "_build_parser", with_analogy)
+    """The real entry point, ve_circuits.cli.main (monkeypatch kept for the callers)."""
     code = cli.main([str(a) for a in argv])
     out = capsys.readouterr()
     return code, out.out, out.err
