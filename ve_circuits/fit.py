@@ -763,7 +763,8 @@ def fit_card(
         if kind == "netlist":
             value = float(math.exp(theta[i]))
             at_bound = bool(theta[i] <= lo[i] + 1e-6 or theta[i] >= hi[i] - 1e-6)
-            params.append(_log_param(name, value, se[i], tq, kind, "", at_bound))
+            params.append(_log_param(name, value, se[i], tq, kind,
+                                     parameter_unit(netlist, name), at_bound))
         elif kind == "scale":
             params.append(_log_param(name, fit_s, se[i], tq, kind, "", False))
         else:
@@ -773,7 +774,8 @@ def fit_card(
                                           float(value - tq * se[i]),
                                           float(value + tq * se[i]), True, kind, unit))
     for name, value in model.fixed.items():
-        params.append(FittedParameter(name, value, 0.0, value, value, False, "netlist"))
+        params.append(FittedParameter(name, value, 0.0, value, value, False, "netlist",
+                                      parameter_unit(netlist, name)))
     if not fit_scale:
         params.append(FittedParameter("scale", fit_s, 0.0, fit_s, fit_s, False, "scale"))
     if not fit_origin:
@@ -835,6 +837,17 @@ def fit_card(
         problems=tuple(problems), residual_autocorrelation=r1, variance_inflation=inflation,
         confidence=confidence, errors=errors, position=full_position,
         residuals=np.append(resid, resid[0]), card=card, message=message)
+
+
+def parameter_unit(netlist: Netlist, name: str) -> str:
+    """The SI unit of a parameter that is the whole value of elements of one kind, else "".
+
+    >>> from ve_circuits.netlist import parse_netlist
+    >>> parameter_unit(parse_netlist(".param k=4\\nK1 a 0 k\\nF1 a 0 1"), "k")
+    'N/m'
+    """
+    units = {e.kind.unit for e in netlist.elements if str(e.value) == name}
+    return units.pop() if len(units) == 1 else ""
 
 
 def _log_param(name: str, value: float, se_log: float, tq: float, kind: str, unit: str,
