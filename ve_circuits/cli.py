@@ -42,6 +42,18 @@ __all__ = ["main"]
 # -- commands ---------------------------------------------------------------
 
 
+def _plural(count: int, noun: str) -> str:
+    if count == 1:
+        return f"1 {noun}"
+    return f"{count} {noun}es" if noun.endswith(("s", "x")) else f"{count} {noun}s"
+
+
+def _listed(names: Sequence[str], most: int = 8) -> str:
+    shown = ", ".join(names[:most])
+    return shown + (f", ... ({len(names) - most} more)" if len(names) > most else "") \
+        if names else "none"
+
+
 def cmd_check(args: argparse.Namespace) -> int:
     from .statespace import state_space
     from .topology import check_network
@@ -53,17 +65,17 @@ def cmd_check(args: argparse.Namespace) -> int:
     kinds: dict[str, int] = {}
     for e in netlist.elements:
         kinds[e.kind.noun] = kinds.get(e.kind.noun, 0) + 1
-    counted = ", ".join(f"{n} {k}{'s' if n > 1 else ''}" for k, n in kinds.items())
-    moving = len(netlist.nodes) - 1
+    counted = ", ".join(_plural(n, k) for k, n in kinds.items())
+    nodes = list(netlist.nodes[1:])
     free = sorted(str(x) for x in netlist.free_symbols)
-    print(f"{netlist.source}: {netlist.title} ({netlist.domain.value}). "
-          f"{len(netlist.elements)} elements ({counted}) on {moving} node"
-          f"{'s' if moving != 1 else ''} besides the frame ({', '.join(netlist.nodes[1:])}). "
-          f"{ss.order} state{'s' if ss.order != 1 else ''} "
-          f"({', '.join(ss.states) or 'none'}), "
-          f"{len(ss.inputs)} input{'s' if len(ss.inputs) != 1 else ''} "
-          f"({', '.join(ss.inputs) or 'none'}). Parameters: "
-          + (", ".join(f"{k}={v}" for k, v in netlist.defaults.items()) or "none")
+    title = "" if netlist.title == netlist.source else f" {netlist.title}"
+    params = ", ".join(f"{k}={v}" for k, v in netlist.defaults.items())
+    print(f"{netlist.source}:{title} ({netlist.domain.value}). "
+          f"{_plural(len(netlist.elements), 'element')} ({counted}) on "
+          f"{_plural(len(nodes), 'node')} besides the frame ({_listed(nodes)}). "
+          f"{_plural(ss.order, 'state')} ({_listed(list(ss.states))}), "
+          f"{_plural(len(ss.inputs), 'input')} ({_listed(list(ss.inputs))}). "
+          f"Parameters: {params or 'none'}"
           + (f"; without a value: {', '.join(free)}" if free else "") + ".")
     return EXIT_OK
 
