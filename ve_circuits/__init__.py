@@ -19,6 +19,35 @@ from .topology import check_network
 
 __version__ = "0.1.0"
 
+# Time responses, analogues, SPICE and fitting load scipy.optimize and friends:
+# imported on first use so `import ve_circuits` (and every CLI call) stays quick.
+_LAZY = {
+    "simulate": "simulate", "periodic_response": "simulate", "Response": "simulate",
+    "load_series": "simulate",
+    "energy_balance": "energy", "EnergyBalance": "energy",
+    "Analogy": "analogy", "Analogue": "analogy", "to_electrical": "analogy",
+    "to_mechanical": "analogy", "electrical_analogue": "analogy",
+    "mechanical_analogue": "analogy",
+    "spice_deck": "spice", "run_ngspice": "spice", "cross_check": "spice",
+    "Card": "cards", "read_card": "cards",
+    "fit_card": "fit", "FitResult": "fit", "compare_models": "fit",
+}
+
+
+def __getattr__(name: str) -> object:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 've_circuits' has no attribute {name!r}")
+    from importlib import import_module
+
+    value = getattr(import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])
+
 __all__ = [
     "FRAME",
     "AnalysisError",
@@ -44,4 +73,5 @@ __all__ = [
     "s",
     "state_space",
     "transfer_function",
+    *_LAZY,
 ]
