@@ -28,7 +28,7 @@ def test_notebook_runs(path, monkeypatch):
     namespace: dict[str, object] = {"__name__": "__notebook__"}
     for number, cell in enumerate(code, start=1):
         source = "".join(cell["source"])
-        exec(compile(source, f"{path.name}[cell {number}]", "exec"), namespace)  # noqa: S102
+        exec(compile(source, f"{path.name}[cell {number}]", "exec"), namespace)
     plt.close("all")
     assert os.getcwd() == str(NOTEBOOKS)
 
