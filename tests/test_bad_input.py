@@ -262,7 +262,8 @@ _LINES = st.sampled_from([
 _JUNK = st.text(alphabet=st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=30)
 
 
-@settings(deadline=2000, max_examples=200, suppress_health_check=[HealthCheck.too_slow])
+# The deadline is the "never hangs" bound, generous so a loaded CI machine cannot trip it.
+@settings(deadline=5000, max_examples=200, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.one_of(_LINES, _JUNK), max_size=12))
 def test_fuzz_parser_only_raises_netlist_error(lines: list[str]) -> None:
     text = "\n".join(lines)

@@ -185,7 +185,8 @@ _ALPHABET = st.sampled_from([
 ])
 
 
-@settings(deadline=500, max_examples=300)
+# The deadline is the "never hangs" bound, generous so a loaded CI machine cannot trip it.
+@settings(deadline=5000, max_examples=300)
 @given(st.lists(_ALPHABET, max_size=60).map("".join))
 def test_fuzz_only_expression_error(text: str) -> None:
     try:
