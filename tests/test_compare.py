@@ -75,3 +75,16 @@ def test_bad_hand_files_name_file_and_line(tmp_path, body, needle):
         read_hand_model(path)
     assert needle in str(err.value)
     assert str(path) in str(err.value)
+
+
+def test_the_dropped_form_is_the_response_of_the_arm_node():
+    # k0/(m c0 s^3 + m k0 s^2 + c0 (k+k0) s + k k0): the node between k0 and c0, by hand:
+    # the dashpot force c0 s x_arm equals the arm spring's k0 (x_top - x_arm).
+    from ve_circuits import transfer_function
+
+    s = sp.Symbol("s")
+    hand = read_hand_model(PAPER / "maxwell_hand_without_dF.toml").transfer_function()
+    arm = transfer_function(read_netlist(NETLISTS / "maxwell.net"), "F1", "x(arm)")
+    written = k0 / (m * c0 * s**3 + m * k0 * s**2 + c0 * (k + k0) * s + k * k0)
+    assert sp.cancel(hand.expr - written) == 0
+    assert sp.cancel(arm.expr - written) == 0

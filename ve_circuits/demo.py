@@ -91,6 +91,15 @@ def run_demo(*, latex: bool = False, out: TextIO, figures: Path | None = None) -
       "   (two springs in series: k k0/(k+k0))\n")
     w(f"Kelvin, k -> oo: u2/F = {sp.factor(sp.limit(kel_u2.expr, k, sp.oo))}"
       "   (mass-spring-dashpot m u'' + c0 u' + k0 u = F)\n")
+    w(_rule("The paper's printed equations, corrected (each checked above)") + "\n")
+    w("Kelvin : (m c0/k) u2''' + (m/k)(k+k0) u2'' + c0 u2' + k0 u2 = F   (printed: u2-dot "
+      "for the cubic term);\n         the paper's A and f are right.\n"
+      "Maxwell: F - m u'' = k u + F0   (printed: F - m u = k u'' + F0); the third-order "
+      "equation is in u, not u2:\n"
+      "         (m/k0) u''' + (m/c0) u'' + ((k+k0)/k0) u' + (k/c0) u = F'/k0 + F/c0;\n"
+      "         the paper's A and f are right and f needs F'.  Dropping F' is a different "
+      "model\n         (its output is x(arm), the node between k0 and c0, not the mass).\n"
+      "Maxwell, c0 -> 0: m u'' + k u = F   (printed with a c0 u' term).\n")
     w(_rule("Electrical analogues (the paper built these circuits in NI Multisim)") + "\n")
     for name in ("kelvin", "maxwell"):
         net = read_netlist(folder / f"{name}.net")
