@@ -259,3 +259,20 @@ def test_plots_take_axes_and_return_them(tmp_path):
     assert ax1.get_ylabel() == "polished-rod load [lbf]"
     fig = fit_figure(card, [("kelvin", res.position, res.residuals)], path=tmp_path / "f.png")
     assert len(fig.axes) == 2 and (tmp_path / "f.png").stat().st_size > 10_000
+
+
+def test_wide_intervals_are_called_poorly_determined():
+    """Noise of half the stroke leaves every interval wide: the verdict must say so;
+    at 0.1 % noise (recovery test level) it must not."""
+    load = test_load()
+    x = harmonic_balance(load, lambda s: kelvin_h(s, **TRUE), PERIOD)
+    noisy, _ = make_card(x, load, noise=0.5, seed=4)
+    res = fit_card(KELVIN, noisy, free=["m", "c0", "k0"])
+    wide = [p.name for p in res.parameters if p.free and p.log_stderr is not None
+            and p.ci_high / p.ci_low > 100]
+    assert wide, "half-stroke noise should leave some interval wider than a factor 100"
+    assert "Poorly determined" in res.verdict
+    for name in wide:
+        assert name in res.verdict.split("Poorly determined:")[1].split("(")[0]
+    clean, _ = make_card(x, load, noise=0.001, seed=4)
+    assert "Poorly determined" not in fit_card(KELVIN, clean, free=["m", "c0", "k0"]).verdict

@@ -809,6 +809,14 @@ def fit_card(
                      f"standard errors are inflated by {math.sqrt(inflation):.3g} for it, and "
                      "even so they describe how well the data pin this model down, not how "
                      "right the model is.")
+    # Identifiable is about the data pinning a parameter down at all; say also when the
+    # (residual-corrected) interval is so wide that the number means little.
+    loose = [prm.name for prm in params[:p] if prm.log_stderr is not None
+             and math.isfinite(prm.log_stderr) and 2 * tq * prm.log_stderr > math.log(100)]
+    if loose:
+        notes.append(f"Poorly determined: {', '.join(loose)} (the {100 * confidence:g}% "
+                     "interval spans more than a factor of 100); read their values as one "
+                     "description of this card, not as measurements.")
     if identifiable:
         verdict = (f"All {p} free parameters are identifiable from this card (smallest "
                    f"relative singular value {sv[-1] / smax:.2g})." if p else
