@@ -264,3 +264,17 @@ def test_interoperates_with_sympy_and_scipy():
             for x in w]
     h_hand = 4 / (0.2 * (1j * w) ** 3 + 8 * (1j * w) ** 2 + 0.8 * (1j * w) + 16)
     assert np.allclose(h_ss, h_hand, rtol=1e-12)
+
+
+def test_interoperates_with_python_control():
+    import control
+    net = read_netlist(NETLISTS / "kelvin.net")
+    sys_ss = numeric_state_space(net, outputs=["x(mid)"]).to_control()
+    assert list(sys_ss.state_labels) == ["v(top)", "f(K1)", "f(K0)"]
+    sys_tf = transfer_function(net, "F1", "x(mid)").subs(net.defaults).to_control()
+    # DC gain 1/k0 by hand (the springs carry the whole dead weight at rest)
+    assert control.dcgain(sys_ss) == pytest.approx(0.25)
+    assert control.dcgain(sys_tf) == pytest.approx(0.25)
+    poles = sorted(control.poles(sys_tf), key=lambda z: (z.real, z.imag))
+    hand = sorted(np.roots([0.2, 8.0, 0.8, 16.0]), key=lambda z: (z.real, z.imag))
+    assert np.allclose(poles, hand)

@@ -111,6 +111,15 @@ class TransferFunction:
                                 "scipy.signal cannot represent it")
         return signal.TransferFunction(num, den)
 
+    def to_control(self):
+        """A python-control ``TransferFunction`` (numeric parameters needed; the
+        optional extra ``pip install 've_circuits[control]'``)."""
+        from .statespace import _python_control
+
+        control = _python_control()
+        num, den = self._numeric_polys()
+        return control.tf(num, den, inputs=[self.input], outputs=[self.output])
+
 
 def _poly_expr(coeffs: tuple[sp.Expr, ...]) -> sp.Expr:
     top = len(coeffs) - 1

@@ -571,6 +571,25 @@ class NumericStateSpace:
                                 "scipy.signal cannot hold D(s)")
         return signal.StateSpace(self.A, self.B, self.C, self.D)
 
+    def to_control(self):
+        """A python-control ``StateSpace`` with the state, input and output names
+        (the optional extra ``pip install 've_circuits[control]'``)."""
+        control = _python_control()
+        if self.D_derivatives:
+            raise AnalysisError("the model is improper (an output needs an input derivative); "
+                                "python-control cannot hold D(s)")
+        return control.ss(self.A, self.B, self.C, self.D, states=list(self.states),
+                          inputs=list(self.inputs), outputs=list(self.outputs))
+
+
+def _python_control():
+    try:
+        import control
+    except ImportError:
+        raise AnalysisError("python-control is not installed: pip install control "
+                            "(or the extra: pip install 've_circuits[control]')") from None
+    return control
+
 
 def _default_outputs(netlist: Netlist) -> list[str]:
     # Dangling nodes are refused as explicit outputs; the default list leaves them out.
