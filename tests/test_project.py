@@ -31,3 +31,17 @@ def test_runtime_dependencies_are_only_the_five():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     names = sorted(re.split(r"[<>=!~ ]", d)[0] for d in project["dependencies"])
     assert names == ["matplotlib", "networkx", "numpy", "scipy", "sympy"]
+
+
+def test_lazy_exports_do_not_collide_with_submodules():
+    # Importing a submodule sets the package attribute of that name to the module,
+    # which would shadow a function exported lazily under the same name.
+    import importlib
+
+    import ve_circuits
+
+    modules = {p.stem for p in (ROOT / "ve_circuits").glob("*.py")}
+    assert not modules & set(ve_circuits._LAZY)
+    for module in set(ve_circuits._LAZY.values()):
+        importlib.import_module(f"ve_circuits.{module}")
+    assert callable(ve_circuits.simulate) and callable(ve_circuits.fit_card)

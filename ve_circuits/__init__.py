@@ -22,8 +22,9 @@ __version__ = "0.1.0"
 # Time responses, analogues, SPICE and fitting load scipy.optimize and friends:
 # imported on first use so `import ve_circuits` (and every CLI call) stays quick.
 _LAZY = {
-    "simulate": "simulate", "periodic_response": "simulate", "Response": "simulate",
-    "load_series": "simulate",
+    "simulate": "timeresponse", "periodic_response": "timeresponse",
+    "Response": "timeresponse",
+    "load_series": "timeresponse",
     "energy_balance": "energy", "EnergyBalance": "energy",
     "Analogy": "analogy", "Analogue": "analogy", "to_electrical": "analogy",
     "to_mechanical": "analogy", "electrical_analogue": "analogy",

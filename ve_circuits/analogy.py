@@ -275,10 +275,10 @@ def _safe(name: str) -> str:
 def read_series(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Read a ``CSV(...)`` source file as (times, values) in SI units.
 
-    Delegates to :func:`ve_circuits.simulate.load_series`, so a load given in
+    Delegates to :func:`ve_circuits.timeresponse.load_series`, so a load given in
     lbf reaches a SPICE deck in newtons exactly as it reaches the simulator.
     """
-    from .simulate import load_series
+    from .timeresponse import load_series
 
     series = load_series(path)
     return np.asarray(series.times, dtype=float), np.asarray(series.values, dtype=float)

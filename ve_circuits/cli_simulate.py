@@ -42,7 +42,13 @@ def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Simulate a netlist and write the outputs as CSV (and a plot)."""
-    from .simulate import load_series, parse_waveform, periodic_response, simulate, stderr_progress
+    from .timeresponse import (
+        load_series,
+        parse_waveform,
+        periodic_response,
+        simulate,
+        stderr_progress,
+    )
 
     netlist = load(args.file, args.param)
     values = parse_param_options(args.param)
@@ -62,7 +68,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         inputs[netlist.element(src).name] = load_series(path, periodic=periodic)
     if args.repeat:
         # CSV sources of the netlist itself repeat too.
-        from .simulate import source_waveform
+        from .timeresponse import source_waveform
 
         numeric = netlist.numeric(values)
         for e in numeric.sources:

@@ -1,6 +1,6 @@
 """Energy of a time response: work of the sources, stored and dissipated energy.
 
-For a simulated :class:`~ve_circuits.simulate.Response` this module computes,
+For a simulated :class:`~ve_circuits.timeresponse.Response` this module computes,
 over time,
 
 * the work done by every source, ``int F (v(a) - v(b)) dt`` for a force
@@ -40,8 +40,8 @@ from .elements import Role
 from .errors import AnalysisError
 from .lti import bilinear_weight, input_slopes, quadratic_integral
 from .netlist import FRAME, Element
-from .simulate import Response
 from .statespace import numeric_state_space
+from .timeresponse import Response
 
 __all__ = ["EnergyBalance", "energy_balance", "loop_area"]
 
@@ -121,7 +121,7 @@ def energy_balance(response: Response) -> EnergyBalance:
     Examples
     --------
     >>> from ve_circuits.netlist import parse_netlist
-    >>> from ve_circuits.simulate import simulate
+    >>> from ve_circuits.timeresponse import simulate
     >>> net = parse_netlist("M1 a 1\\nK1 a 0 4\\nD1 a 0 0.5\\nF1 a 0 PWL(0 0 1 2 5 2)")
     >>> e = energy_balance(simulate(net, outputs=["x(a)"], t_end=5.0, dt=0.01))
     >>> e.relative_residual < 1e-12

@@ -26,7 +26,7 @@ from .energy import energy_balance, loop_area
 from .errors import AnalysisError
 from .lti import simulate_lti
 from .netlist import read_netlist
-from .simulate import load_series, periodic_response, simulate
+from .timeresponse import load_series, periodic_response, simulate
 
 __all__ = [
     "FIGURE_NAMES",

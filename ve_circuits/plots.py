@@ -93,7 +93,7 @@ def plot_time(t: ArrayLike, series: Mapping[str, ArrayLike], *, ax: Any | None =
 
 def plot_response(response: Any, names: Sequence[str] | None = None, *, ax: Any | None = None,
                   title: str | None = None) -> Any:
-    """The outputs of a :class:`~ve_circuits.simulate.Response` over time."""
+    """The outputs of a :class:`~ve_circuits.timeresponse.Response` over time."""
     chosen = list(names) if names is not None else list(response.names)
     electrical = response.netlist.domain.value == "electrical"
     series = {n: response[n] for n in chosen}

@@ -431,7 +431,7 @@ def _quantity(quantity: str, circuit: Netlist, columns: dict[str, np.ndarray],
 
 def _waveform(element: Element, t_end: float, dt: float):
     # One definition of what a source applies, shared with simulate (units included).
-    from .simulate import source_waveform
+    from .timeresponse import source_waveform
 
     return source_waveform(element, t_end=t_end, dt=dt)
 
