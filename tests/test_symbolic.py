@@ -278,3 +278,20 @@ def test_interoperates_with_python_control():
     poles = sorted(control.poles(sys_tf), key=lambda z: (z.real, z.imag))
     hand = sorted(np.roots([0.2, 8.0, 0.8, 16.0]), key=lambda z: (z.real, z.imag))
     assert np.allclose(poles, hand)
+
+
+def test_long_numeric_ladder_transfer_function_is_exact():
+    # 60 segments, numbers: nodal route vs the state-space route at complex frequencies.
+    n = 60
+    lines = [f"M{i} n{i} 1" for i in range(1, n + 1)]
+    lines += [f"D{i} n{i} 0 1/2" for i in range(1, n + 1)]
+    lines += [f"K{i} n{i} n{i + 1} 100" for i in range(1, n)] + [f"K{n} n{n} 0 100"]
+    net = parse_netlist("\n".join([*lines, "F1 n1 0 1"]))
+    tf = transfer_function(net, "F1", f"x(n{n})")
+    assert len(tf.den_coeffs) == 2 * n + 1  # order 2N, no spurious cancellation
+    ss = numeric_state_space(net, outputs=[f"x(n{n})"])
+    num = [complex(c) for c in tf.num_coeffs]
+    den = [complex(c) for c in tf.den_coeffs]
+    for z in (0.3 + 2.0j, 1.1 + 0.4j):
+        h_ss = (ss.C @ np.linalg.solve(z * np.eye(2 * n) - ss.A, ss.B))[0, 0]
+        assert np.isclose(np.polyval(num, z) / np.polyval(den, z), h_ss, rtol=1e-8)

@@ -180,11 +180,20 @@ def _sparse_det(rows: list[dict[int, object]], zero: object, one: object,
     n = len(rows)
     memo: dict[int, object] = {}
     full = (1 << n) - 1
+    # Columns that rows i.. still touch: a free column outside them makes the minor
+    # zero, so that branch is cut at once instead of expanded to the end.
+    reachable = [0] * (n + 1)
+    for i in range(n - 1, -1, -1):
+        reachable[i] = reachable[i + 1]
+        for col in rows[i]:
+            reachable[i] |= 1 << col
 
     def minor(mask: int) -> object:
         i = n - mask.bit_count()
         if i == n:
             return one
+        if mask & ~reachable[i]:
+            return zero
         hit = memo.get(mask)
         if hit is not None:
             return hit
