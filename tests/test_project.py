@@ -45,3 +45,12 @@ def test_lazy_exports_do_not_collide_with_submodules():
     for module in set(ve_circuits._LAZY.values()):
         importlib.import_module(f"ve_circuits.{module}")
     assert callable(ve_circuits.simulate) and callable(ve_circuits.fit_card)
+
+
+def test_readme_python_example_runs(monkeypatch):
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.+?)\n```", text, re.S)
+    assert blocks
+    monkeypatch.chdir(ROOT)
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), {"__name__": "__readme__"})
