@@ -314,13 +314,22 @@ def _modal_factors(A: FloatArray, h_max: float) -> tuple[NDArray, NDArray, NDArr
     ratio = np.linalg.norm(A, 1) * h_max / _PADE13_THETA
     if n == 0 or n > _MODAL_MAX_STATES or ratio <= 1.0:
         return None
+    eigen = _eigen_form(A)
+    if eigen is None:
+        return None
+    lam, V, W, kappa = eigen
+    return (lam, V, W) if kappa < ratio else None
+
+
+def _eigen_form(A: FloatArray) -> tuple[NDArray, NDArray, NDArray, float] | None:
+    """``(lam, V, V^-1, cond_1(V))``, or None when V is singular or not finite."""
     lam, V = sla.eig(A, check_finite=False)
     try:
         W = np.linalg.inv(V)
     except np.linalg.LinAlgError:
         return None
-    kappa = np.linalg.norm(V, 1) * np.linalg.norm(W, 1)
-    return (lam, V, W) if np.isfinite(kappa) and kappa < ratio else None
+    kappa = float(np.linalg.norm(V, 1) * np.linalg.norm(W, 1))
+    return (lam, V, W, kappa) if np.isfinite(kappa) else None
 
 
 def _foh(
@@ -656,14 +665,10 @@ def _simulate_modal(
     """Modal engine; returns None when A is not safely diagonalisable."""
     n = A.shape[0]
     N = u.shape[0]
-    lam, V = sla.eig(A, check_finite=False)
-    try:
-        W = np.linalg.inv(V)
-    except np.linalg.LinAlgError:
+    eigen = _eigen_form(A)
+    if eigen is None or eigen[3] > _MODAL_COND_LIMIT:
         return None
-    kappa = np.linalg.norm(V, 1) * np.linalg.norm(W, 1)
-    if not np.isfinite(kappa) or kappa > _MODAL_COND_LIMIT:
-        return None
+    lam, V, W, _ = eigen
     # LAPACK returns real eigenvalues with imag == 0 exactly and conjugate
     # pairs with exactly conjugate vectors: run one member of each pair.
     real_idx = np.flatnonzero(lam.imag == 0)
