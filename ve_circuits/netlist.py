@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
@@ -180,13 +180,14 @@ class Netlist:
     @property
     def free_symbols(self) -> frozenset[sp.Symbol]:
         """Parameter symbols with no numeric default."""
-        used: set[sp.Symbol] = set()
-        for element in self.elements:
-            used |= sp.sympify(element.value).free_symbols
-            if element.source is not None:
-                for arg in element.source.args:
-                    used |= sp.sympify(arg).free_symbols
-        return frozenset(s for s in used if s not in self.defaults)
+        return frozenset(s for s in _used_symbols(self.elements) if s not in self.defaults)
+
+    def _symbol(self, name: str) -> sp.Symbol:
+        symbol = self.symbols.get(name)
+        if symbol is None:
+            known = ", ".join(sorted(self.symbols)) or "none"
+            raise KeyError(f"no parameter {name!r} in {self.source} (parameters: {known})")
+        return symbol
 
     def with_values(self, values: Mapping[str, object]) -> Netlist:
         """A new netlist with the named parameters replaced by numbers.
@@ -204,11 +205,7 @@ class Netlist:
         """
         subs: dict[sp.Symbol, sp.Expr] = {}
         for name, raw in values.items():
-            symbol = self.symbols.get(name)
-            if symbol is None:
-                known = ", ".join(sorted(self.symbols)) or "none"
-                raise KeyError(f"no parameter {name!r} in {self.source} (parameters: {known})")
-            subs[symbol] = _to_number(raw, name, self.source)
+            subs[self._symbol(name)] = _to_number(raw, name, self.source)
         # Floats of every known number, to check each value before the exact
         # substitution: sympy would compute 2**k for k = 1e10 exactly.
         known = {**self.defaults, **subs}
@@ -243,24 +240,17 @@ class Netlist:
         """
         subs: dict[sp.Symbol, sp.Expr] = {}
         for name, value in expressions.items():
-            symbol = self.symbols.get(name)
-            if symbol is None:
-                known = ", ".join(sorted(self.symbols)) or "none"
-                raise KeyError(f"no parameter {name!r} in {self.source} (parameters: {known})")
+            symbol = self._symbol(name)
             if not isinstance(value, sp.Basic):
                 raise TypeError(f"parameter {name}: expected a sympy expression, got "
                                 f"{type(value).__name__} (use with_values for numbers)")
             subs[symbol] = value
         elements = []
-        used: set[sp.Symbol] = set()
         for element in self.elements:
             value = sp.sympify(element.value).subs(subs, simultaneous=True)
             source = element.source.substitute(subs) if element.source else None
-            used |= value.free_symbols
-            if source is not None:
-                for arg in source.args:
-                    used |= sp.sympify(arg).free_symbols
             elements.append(replace(element, value=value, source=source))
+        used = _used_symbols(elements)
         symbols = {str(x): x for x in sorted(used, key=str)}
         defaults = {x: v for x, v in self.defaults.items() if x in used and x not in subs}
         return replace(self, elements=tuple(elements), defaults=MappingProxyType(defaults),
@@ -289,6 +279,17 @@ class Netlist:
                     "or --param NAME=VALUE",
                 )
         return result
+
+
+def _used_symbols(elements: Iterable[Element]) -> set[sp.Symbol]:
+    """Every symbol an element value or a source waveform argument uses."""
+    used: set[sp.Symbol] = set()
+    for element in elements:
+        used |= sp.sympify(element.value).free_symbols
+        if element.source is not None:
+            for arg in element.source.args:
+                used |= sp.sympify(arg).free_symbols
+    return used
 
 
 def _no_names(name: str) -> sp.Expr:
@@ -1039,12 +1040,7 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
                 f"duplicate element name {element.name} (first at {seen[element.name].location})",
                 expected="unique names (case-insensitive)")
         seen[element.name] = element
-    used: set[sp.Symbol] = set()
-    for element in elements:
-        used |= sp.sympify(element.value).free_symbols
-        if element.source:
-            for arg in element.source.args:
-                used |= sp.sympify(arg).free_symbols
+    used = _used_symbols(elements)
     symbols = {str(s): s for s in sorted(used, key=str)}
     defaults = {s: v for s, v in sorted(parser.defaults.items(), key=lambda kv: str(kv[0]))
                 if s in used}
