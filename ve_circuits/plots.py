@@ -57,6 +57,16 @@ def _axes(ax: Any | None, size: tuple[float, float] = (7.0, 4.2)) -> Any:
     return fig.add_subplot()
 
 
+def _finish(ax: Any, *, title: str | None, legend: bool = True) -> Any:
+    """The common last touches: a light grid, the legend, the title."""
+    ax.grid(True, alpha=0.3)
+    if legend:
+        ax.legend(loc="best")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
 def save(ax: Any, path: str | Path, *, dpi: int = 120) -> Path:
     """Save the figure of ``ax`` to ``path`` (PNG, SVG or PDF by suffix) and close it."""
     fig = ax.figure if not isinstance(ax, np.ndarray) else ax.flat[0].figure
@@ -84,11 +94,7 @@ def plot_time(t: ArrayLike, series: Mapping[str, ArrayLike], *, ax: Any | None =
         ax.set_ylabel(f"{word} [{unit}]" if unit else word)
     else:
         ax.set_ylabel("value (units in the legend)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best")
-    if title:
-        ax.set_title(title)
-    return ax
+    return _finish(ax, title=title)
 
 
 def plot_response(response: Any, names: Sequence[str] | None = None, *, ax: Any | None = None,
@@ -126,12 +132,7 @@ def plot_loop(x: ArrayLike, f: ArrayLike, *, ax: Any | None = None, scale: float
     prefix = f"{scale:g} × " if scale != 1 else ""
     ax.set_xlabel(f"{prefix}{x_label} [{x_unit}]")
     ax.set_ylabel(f"{f_label} [{f_unit}]")
-    ax.grid(True, alpha=0.3)
-    if label:
-        ax.legend(loc="best")
-    if title:
-        ax.set_title(title)
-    return ax
+    return _finish(ax, title=title, legend=bool(label))
 
 
 def plot_step_responses(curves: Mapping[str, tuple[ArrayLike, ArrayLike]], *,
@@ -143,11 +144,7 @@ def plot_step_responses(curves: Mapping[str, tuple[ArrayLike, ArrayLike]], *,
         ax.plot(np.asarray(t, dtype=float), np.asarray(y, dtype=float), label=label)
     ax.set_xlabel("time t [s]")
     ax.set_ylabel(y_label)
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best")
-    if title:
-        ax.set_title(title)
-    return ax
+    return _finish(ax, title=title)
 
 
 def _polys(tf: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -209,8 +206,4 @@ def plot_pole_zero(tf: Any, *, ax: Any | None = None, title: str | None = None) 
                    edgecolors="C1", label=f"zeros ({zeros.size})")
     ax.set_xlabel("real part σ [1/s]")
     ax.set_ylabel("imaginary part ω [rad/s]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best")
-    if title:
-        ax.set_title(title)
-    return ax
+    return _finish(ax, title=title)
