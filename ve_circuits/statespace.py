@@ -61,7 +61,7 @@ class _Raw:
     """What the assembly produces, before it is wrapped as symbolic or numeric."""
 
     A: list[list[object]]
-    B: list[list[list[object]]]  # B[k] coefficient of u^(k) in the state equation (shifted: k=0)
+    B: list[list[object]]  # input matrix of the (shifted, derivative-free) state equation
     C: list[list[object]]
     D: list[list[list[object]]]  # D[k] coefficient of u^(k) in the outputs
     states: tuple[str, ...]
@@ -387,7 +387,7 @@ def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Ra
     for i, terms in enumerate(shifted):
         for k, j, c in terms:
             shift[k - 1][i][j] = c
-    return _Raw(A, [Bk[0]], C, Dk, tuple(states), tuple(definitions),
+    return _Raw(A, Bk[0], C, Dk, tuple(states), tuple(definitions),
                 tuple(e.name for e in asm.inputs), tuple(o.name for o in parsed), shift)
 
 
@@ -633,7 +633,7 @@ def state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         return sp.ImmutableMatrix(mat.applyfunc(lambda x: sp.factor_terms(sp.cancel(x))))
 
     Ds = _trim_derivatives([imm(d, p, m) for d in raw.D])
-    return StateSpace(imm(raw.A, n, n), imm(raw.B[0], n, m), imm(raw.C, p, n), Ds[0],
+    return StateSpace(imm(raw.A, n, n), imm(raw.B, n, m), imm(raw.C, p, n), Ds[0],
                       tuple(Ds[1:]), raw.states, raw.inputs, raw.outputs, raw.definitions,
                       tuple(imm(P, n, m) for P in raw.shift))
 
@@ -653,6 +653,6 @@ def numeric_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = Non
         return np.array(mat, dtype=float).reshape(rows, cols)
 
     Ds = _trim_derivatives([arr(d, p, m) for d in raw.D])
-    return NumericStateSpace(arr(raw.A, n, n), arr(raw.B[0], n, m), arr(raw.C, p, n), Ds[0],
+    return NumericStateSpace(arr(raw.A, n, n), arr(raw.B, n, m), arr(raw.C, p, n), Ds[0],
                              tuple(Ds[1:]), raw.states, raw.inputs, raw.outputs, raw.definitions,
                              tuple(arr(P, n, m) for P in raw.shift))
