@@ -31,9 +31,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from ve_circuits.cards import read_card, write_card  # noqa: E402
-from ve_circuits.fit import PeriodicModel, fit_card  # noqa: E402
-from ve_circuits.netlist import read_netlist  # noqa: E402
+from ve_circuits.netlist.parser import read_netlist  # noqa: E402
+from ve_circuits.wells.cards import read_card, write_card  # noqa: E402
+from ve_circuits.wells.fit import PeriodicModel, fit_card  # noqa: E402
 
 CARDS = ROOT / "netlists" / "data" / "cards"
 
@@ -71,7 +71,7 @@ def folder(n_cards: int) -> None:
             fit_card(net, read_card(path), free=["m", "c0", "k0"], model=model)
         seq = time.perf_counter() - t0
         print(f"(b) {n_cards} cards, one process: {seq:.2f} s = {n_cards / seq:.2f} cards/s")
-        from ve_circuits.cli_fit import register
+        from ve_circuits.cli.fit import register
 
         parser = argparse.ArgumentParser(prog="ve-circuits")
         register(parser.add_subparsers(dest="command"))

@@ -1,4 +1,4 @@
-"""Time-response benchmarks of ve_circuits.timeresponse (netlist level).
+"""Time-response benchmarks of ve_circuits.timedomain.timeresponse (netlist level).
 
 Run: ``python benchmarks/simulate.py [--repeats 3] [--quick]``
 
@@ -30,10 +30,10 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import lsim, residue
 
-from ve_circuits.netlist import parse_netlist, read_netlist
-from ve_circuits.spice import find_ngspice, spice_deck
-from ve_circuits.statespace import numeric_state_space
-from ve_circuits.timeresponse import simulate
+from ve_circuits.analog.spice import find_ngspice, spice_deck
+from ve_circuits.analysis.statespace import numeric_state_space
+from ve_circuits.netlist.parser import parse_netlist, read_netlist
+from ve_circuits.timedomain.timeresponse import simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 KELVIN = ROOT / "netlists" / "kelvin.net"
@@ -79,8 +79,8 @@ def bench_lsim(repeats: int, n: int) -> None:
 
 _OURS = """
 import sys, numpy as np
-from ve_circuits.netlist import read_netlist
-from ve_circuits.timeresponse import simulate
+from ve_circuits.netlist.parser import read_netlist
+from ve_circuits.timedomain.timeresponse import simulate
 r = simulate(read_netlist(sys.argv[1]), outputs=["x(mid)"], t_end=float(sys.argv[2]),
              dt=float(sys.argv[3]))
 np.savetxt(sys.argv[4], np.column_stack((r.t, r.y)), delimiter=",", fmt="%.12g",

@@ -1,4 +1,4 @@
-"""Scratch benchmark of the LTI time-response kernel (ve_circuits.lti).
+"""Scratch benchmark of the LTI time-response kernel (ve_circuits.timedomain.lti).
 
 Run: ``python benchmarks/simulate_kernel.py [--repeats 3] [--quick]``
 
@@ -24,7 +24,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.signal import lsim
 
-from ve_circuits.lti import simulate_lti
+from ve_circuits.timedomain.lti import simulate_lti
 
 
 def median_time(fn: Callable[[], object], repeats: int) -> tuple[float, object]:

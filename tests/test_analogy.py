@@ -19,8 +19,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ve_circuits as vc
-from ve_circuits import cli
-from ve_circuits.analogy import (
+from ve_circuits.analog.analogy import (
     Analogy,
     electrical_analogue,
     format_value,
@@ -28,6 +27,7 @@ from ve_circuits.analogy import (
     to_electrical,
     to_mechanical,
 )
+from ve_circuits.cli import app as cli
 from ve_circuits.errors import AnalysisError, NetlistError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -378,7 +378,7 @@ def test_format_value_reads_back():
 
 
 def run(argv, monkeypatch, capsys):
-    """The real entry point, ve_circuits.cli.main (monkeypatch kept for the callers)."""
+    """The real entry point, ve_circuits.cli.app.main (monkeypatch kept for the callers)."""
     code = cli.main([str(a) for a in argv])
     out = capsys.readouterr()
     return code, out.out, out.err

@@ -1,6 +1,6 @@
 """Bad input (issue #2, section 7): one clear error with the line, exit 2, no traceback.
 
-Every case runs through the command line (``ve_circuits.cli.main``) and
+Every case runs through the command line (``ve_circuits.cli.app.main``) and
 through the parser, and checks the exception's ``line``, ``source`` and
 ``expected`` as well as its message.
 """
@@ -13,9 +13,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ve_circuits.cli import main
+from ve_circuits.cli.app import main
 from ve_circuits.errors import NetlistError
-from ve_circuits.netlist import parse_netlist, read_netlist
+from ve_circuits.netlist.parser import parse_netlist, read_netlist
 
 OK_TAIL = "M1 a 1\nK1 a 0 4\nF1 a 0 1\n"
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ve_circuits.cards import Card, CardError, parse_card, read_card, write_card
 from ve_circuits.errors import NetlistError
+from ve_circuits.wells.cards import Card, CardError, parse_card, read_card, write_card
 
 CARDS = Path(__file__).resolve().parent.parent / "netlists" / "data" / "cards"
 IN, LBF = 0.0254, 4.4482216152605

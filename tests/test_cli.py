@@ -7,7 +7,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from ve_circuits.cli import main
+from ve_circuits.cli.app import main
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 KELVIN = str(NETLISTS / "kelvin.net")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from ve_circuits.cli import main
+from ve_circuits.cli.app import main
 
 ROOT = Path(__file__).resolve().parent.parent
 KELVIN = str(ROOT / "netlists" / "kelvin.net")
@@ -20,7 +20,7 @@ CARDS = ROOT / "netlists" / "data" / "cards"
 
 
 def run(*argv: str) -> tuple[int, str, str]:
-    """Run the real entry point ``ve_circuits.cli.main``; returns (code, stdout, stderr)."""
+    """Run the real entry point ``ve_circuits.cli.app.main``; returns (code, stdout, stderr)."""
     out, err = io.StringIO(), io.StringIO()
     with redirect_stdout(out), redirect_stderr(err):
         code = main(list(argv))

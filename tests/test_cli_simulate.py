@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ve_circuits import cli
+from ve_circuits.cli import app as cli
 
 NETS = Path(__file__).resolve().parent.parent / "netlists"
 KELVIN = str(NETS / "kelvin.net")

@@ -11,9 +11,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import trapezoid
 
-from ve_circuits.energy import energy_balance, loop_area
-from ve_circuits.netlist import parse_netlist, read_netlist
-from ve_circuits.timeresponse import load_series, periodic_response, simulate
+from ve_circuits.netlist.parser import parse_netlist, read_netlist
+from ve_circuits.timedomain.energy import energy_balance, loop_area
+from ve_circuits.timedomain.timeresponse import load_series, periodic_response, simulate
 
 NETS = Path(__file__).resolve().parent.parent / "netlists"
 

@@ -7,7 +7,7 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ve_circuits.expr import ExpressionError, approximate, parse_expression, parse_number
+from ve_circuits.netlist.expr import ExpressionError, approximate, parse_expression, parse_number
 
 k, m = sp.symbols("k m")
 

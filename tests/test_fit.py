@@ -17,15 +17,15 @@ import numpy as np
 import pytest
 import scipy.stats as st
 
-from ve_circuits.cards import Card, read_card
-from ve_circuits.fit import (
+from ve_circuits.netlist.parser import read_netlist
+from ve_circuits.wells.cards import Card, read_card
+from ve_circuits.wells.fit import (
     FitError,
     PeriodicModel,
     compare_models,
     fit_card,
     kelvin_to_maxwell,
 )
-from ve_circuits.netlist import read_netlist
 
 ROOT = Path(__file__).resolve().parent.parent
 KELVIN = read_netlist(ROOT / "netlists" / "kelvin.net")
@@ -248,7 +248,7 @@ def test_plots_take_axes_and_return_them(tmp_path):
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    from ve_circuits.fit_plots import fit_figure, plot_card_overlay, plot_residuals
+    from ve_circuits.wells.fit_plots import fit_figure, plot_card_overlay, plot_residuals
 
     card = read_card(ROOT / "netlists" / "data" / "cards" / "kelvin_known.csv")
     res = fit_card(KELVIN, card, free=["m", "c0", "k0"], start=TRUE_FREE, screen=False)

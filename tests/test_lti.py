@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.signal import lsim
 
-from ve_circuits.lti import (
+from ve_circuits.timedomain.lti import (
     LtiResponse,
     bilinear_weight,
     discretize_foh,

@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 import sympy as sp
 
-from ve_circuits.elements import Domain, Role
 from ve_circuits.errors import NetlistError
-from ve_circuits.netlist import FRAME, Location, SourceSpec, parse_netlist, read_netlist
+from ve_circuits.netlist.elements import Domain, Role
+from ve_circuits.netlist.parser import FRAME, Location, SourceSpec, parse_netlist, read_netlist
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data"

@@ -11,8 +11,8 @@ import pytest
 from ve_circuits import plots
 from ve_circuits.errors import AnalysisError
 from ve_circuits.figures import FIGURE_NAMES, prepare_folder, write_demo_figures
-from ve_circuits.netlist import read_netlist
-from ve_circuits.timeresponse import simulate
+from ve_circuits.netlist.parser import read_netlist
+from ve_circuits.timedomain.timeresponse import simulate
 
 NETS = Path(__file__).resolve().parent.parent / "netlists"
 

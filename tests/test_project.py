@@ -41,6 +41,7 @@ def test_lazy_exports_do_not_collide_with_submodules():
     import ve_circuits
 
     modules = {p.stem for p in (ROOT / "ve_circuits").glob("*.py")}
+    modules |= {p.parent.name for p in (ROOT / "ve_circuits").glob("*/__init__.py")}
     assert not modules & set(ve_circuits._LAZY)
     for module in set(ve_circuits._LAZY.values()):
         importlib.import_module(f"ve_circuits.{module}")

@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ve_circuits import parse_netlist, transfer_function
-from ve_circuits.statespace import numeric_state_space
+from ve_circuits.analysis.statespace import numeric_state_space
 
 s = sp.Symbol("s")
 

@@ -11,11 +11,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.signal import residue
 
-from ve_circuits import timeresponse as simmod
-from ve_circuits import waveforms as wf
 from ve_circuits.errors import AnalysisError, NetlistError
-from ve_circuits.netlist import parse_netlist, read_netlist
-from ve_circuits.timeresponse import (
+from ve_circuits.netlist.parser import parse_netlist, read_netlist
+from ve_circuits.timedomain import timeresponse as simmod
+from ve_circuits.timedomain import waveforms as wf
+from ve_circuits.timedomain.timeresponse import (
     LBF,
     load_series,
     parse_waveform,

@@ -30,16 +30,16 @@ import numpy as np
 import pytest
 
 import ve_circuits as vc
-from ve_circuits import cli
-from ve_circuits.analogy import electrical_analogue
-from ve_circuits.errors import AnalysisError
-from ve_circuits.spice import (
+from ve_circuits.analog.analogy import electrical_analogue
+from ve_circuits.analog.spice import (
     DEFAULT_TOLERANCE,
     cross_check,
     find_ngspice,
     run_ngspice,
     spice_deck,
 )
+from ve_circuits.cli import app as cli
+from ve_circuits.errors import AnalysisError
 
 ROOT = Path(__file__).resolve().parent.parent
 BOTH = ["force-voltage", "force-current"]
@@ -133,7 +133,7 @@ def test_missing_ngspice_is_a_clear_error(monkeypatch):
 
 
 def run(argv, monkeypatch, capsys):
-    """The real entry point, ve_circuits.cli.main (monkeypatch kept for the callers)."""
+    """The real entry point, ve_circuits.cli.app.main (monkeypatch kept for the callers)."""
     code = cli.main([str(a) for a in argv])
     out = capsys.readouterr()
     return code, out.out, out.err

@@ -20,7 +20,7 @@ from ve_circuits import (
     state_space,
     transfer_function,
 )
-from ve_circuits.statespace import numeric_state_space
+from ve_circuits.analysis.statespace import numeric_state_space
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 s = sp.Symbol("s")

@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pytest
 
-from ve_circuits.cli import main
+from ve_circuits.cli.app import main
 from ve_circuits.errors import AnalysisError, TopologyError
-from ve_circuits.netlist import Netlist, parse_netlist
-from ve_circuits.outputs import parse_output
-from ve_circuits.topology import check_network, dangling_nodes, normal_tree
+from ve_circuits.netlist.outputs import parse_output
+from ve_circuits.netlist.parser import Netlist, parse_netlist
+from ve_circuits.netlist.topology import check_network, dangling_nodes, normal_tree
 
 
 def _raises(text: str) -> TopologyError:

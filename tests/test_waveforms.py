@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ve_circuits.lti import simulate_lti
-from ve_circuits.waveforms import (
+from ve_circuits.timedomain.lti import simulate_lti
+from ve_circuits.timedomain.waveforms import (
     Pulse,
     Pwl,
     Series,

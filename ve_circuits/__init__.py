@@ -9,29 +9,41 @@ exact transfer functions, time responses, electrical analogues and SPICE decks.
 1/(k + m*s**2)
 """
 
-from .elements import Domain, Role
-from .errors import AnalysisError, HandModelError, NetlistError, TopologyError, VeCircuitsError
-from .handmodel import Comparison, HandModel, compare, read_hand_model
-from .laplace import TransferFunction, transfer_function
-from .netlist import FRAME, Element, Netlist, parse_netlist, read_netlist
-from .statespace import NumericStateSpace, StateSpace, numeric_state_space, s, state_space
-from .topology import check_network
+from ve_circuits.analysis.handmodel import Comparison, HandModel, compare, read_hand_model
+from ve_circuits.analysis.laplace import TransferFunction, transfer_function
+from ve_circuits.analysis.statespace import (
+    NumericStateSpace,
+    StateSpace,
+    numeric_state_space,
+    s,
+    state_space,
+)
+from ve_circuits.errors import (
+    AnalysisError,
+    HandModelError,
+    NetlistError,
+    TopologyError,
+    VeCircuitsError,
+)
+from ve_circuits.netlist.elements import Domain, Role
+from ve_circuits.netlist.parser import FRAME, Element, Netlist, parse_netlist, read_netlist
+from ve_circuits.netlist.topology import check_network
 
 __version__ = "0.1.0"
 
 # Time responses, analogues, SPICE and fitting load scipy.optimize and friends:
 # imported on first use so `import ve_circuits` (and every CLI call) stays quick.
 _LAZY = {
-    "simulate": "timeresponse", "periodic_response": "timeresponse",
-    "Response": "timeresponse",
-    "load_series": "timeresponse",
-    "energy_balance": "energy", "EnergyBalance": "energy",
-    "Analogy": "analogy", "Analogue": "analogy", "to_electrical": "analogy",
-    "to_mechanical": "analogy", "electrical_analogue": "analogy",
-    "mechanical_analogue": "analogy",
-    "spice_deck": "spice", "run_ngspice": "spice", "cross_check": "spice",
-    "Card": "cards", "read_card": "cards",
-    "fit_card": "fit", "FitResult": "fit", "compare_models": "fit",
+    "simulate": "timedomain.timeresponse", "periodic_response": "timedomain.timeresponse",
+    "Response": "timedomain.timeresponse",
+    "load_series": "timedomain.timeresponse",
+    "energy_balance": "timedomain.energy", "EnergyBalance": "timedomain.energy",
+    "Analogy": "analog.analogy", "Analogue": "analog.analogy", "to_electrical": "analog.analogy",
+    "to_mechanical": "analog.analogy", "electrical_analogue": "analog.analogy",
+    "mechanical_analogue": "analog.analogy",
+    "spice_deck": "analog.spice", "run_ngspice": "analog.spice", "cross_check": "analog.spice",
+    "Card": "wells.cards", "read_card": "wells.cards",
+    "fit_card": "wells.fit", "FitResult": "wells.fit", "compare_models": "wells.fit",
 }
 
 

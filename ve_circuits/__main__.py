@@ -2,6 +2,6 @@
 
 import sys
 
-from .cli import main
+from ve_circuits.cli.app import main
 
 sys.exit(main())

@@ -12,15 +12,21 @@ from typing import TextIO
 
 import sympy as sp
 
-from .analogy import electrical_analogue
-from .cards import read_card
-from .errors import AnalysisError
-from .fit import compare_models
-from .handmodel import compare, read_hand_model
-from .laplace import transfer_function
-from .netlist import read_netlist
-from .report import poly_str, state_space_latex, state_space_text, tf_latex, tf_text
-from .statespace import state_space
+from ve_circuits.analog.analogy import electrical_analogue
+from ve_circuits.analysis.handmodel import compare, read_hand_model
+from ve_circuits.analysis.laplace import transfer_function
+from ve_circuits.analysis.report import (
+    poly_str,
+    state_space_latex,
+    state_space_text,
+    tf_latex,
+    tf_text,
+)
+from ve_circuits.analysis.statespace import state_space
+from ve_circuits.errors import AnalysisError
+from ve_circuits.netlist.parser import read_netlist
+from ve_circuits.wells.cards import read_card
+from ve_circuits.wells.fit import compare_models
 
 __all__ = ["netlists_dir", "run_demo"]
 
@@ -120,7 +126,7 @@ def run_demo(*, latex: bool = False, out: TextIO, figures: Path | None = None) -
     w(comparison.table() + "\n\n")
     w(next(r.result for r in comparison.rows if r.name == "kelvin").report() + "\n")
     if figures is not None:
-        from .figures import write_demo_figures
+        from ve_circuits.figures import write_demo_figures
 
         w(_rule("Time responses: dead weight, consistent start, hysteresis loops") + "\n")
         made = write_demo_figures(figures)

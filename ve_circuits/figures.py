@@ -22,11 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .energy import energy_balance, loop_area
-from .errors import AnalysisError
-from .lti import simulate_lti
-from .netlist import read_netlist
-from .timeresponse import load_series, periodic_response, simulate
+from ve_circuits.errors import AnalysisError
+from ve_circuits.netlist.parser import read_netlist
+from ve_circuits.timedomain.energy import energy_balance, loop_area
+from ve_circuits.timedomain.lti import simulate_lti
+from ve_circuits.timedomain.timeresponse import load_series, periodic_response, simulate
 
 __all__ = [
     "FIGURE_NAMES",
@@ -98,7 +98,7 @@ def write_demo_figures(folder: str | Path, *, dt: float = 0.01) -> DemoFigures:
     Returns the files written and a summary (peaks, the consistent-start
     numbers, loop areas against dissipated energy per cycle).
     """
-    from . import plots
+    from ve_circuits import plots
 
     out = prepare_folder(folder)
     root = _root()
@@ -163,7 +163,7 @@ def write_demo_figures(folder: str | Path, *, dt: float = 0.01) -> DemoFigures:
     paths.append(plots.save(axes, out / "hysteresis_loops.png"))
 
     # Bode plots and pole-zero maps.
-    from .laplace import transfer_function
+    from ve_circuits.analysis.laplace import transfer_function
 
     fig = plt.figure(figsize=(11.0, 6.0), layout="constrained")
     grid = fig.add_gridspec(2, 2)

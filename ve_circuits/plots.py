@@ -99,7 +99,7 @@ def plot_time(t: ArrayLike, series: Mapping[str, ArrayLike], *, ax: Any | None =
 
 def plot_response(response: Any, names: Sequence[str] | None = None, *, ax: Any | None = None,
                   title: str | None = None) -> Any:
-    """The outputs of a :class:`~ve_circuits.timeresponse.Response` over time."""
+    """The outputs of a :class:`~ve_circuits.timedomain.timeresponse.Response` over time."""
     chosen = list(names) if names is not None else list(response.names)
     electrical = response.netlist.domain.value == "electrical"
     series = {n: response[n] for n in chosen}
@@ -160,7 +160,7 @@ def plot_bode(tf: Any, *, ax: Any | None = None, w: ArrayLike | None = None,
               gain_unit: str = "") -> Any:
     """Bode plot (magnitude in dB and phase in degrees over rad/s).
 
-    ``tf`` is a :class:`~ve_circuits.laplace.TransferFunction` with numbers
+    ``tf`` is a :class:`~ve_circuits.analysis.laplace.TransferFunction` with numbers
     or a pair ``(num, den)`` of coefficients, highest power first.  ``ax``
     is a pair of axes (magnitude, phase); returns that pair.
     """

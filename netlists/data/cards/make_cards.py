@@ -125,9 +125,9 @@ def rod_string_card() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def kelvin_card(t: np.ndarray, load: np.ndarray) -> np.ndarray:
     sys.path.insert(0, str(ROOT))
-    from ve_circuits.lti import periodic_steady_state
-    from ve_circuits.netlist import read_netlist
-    from ve_circuits.statespace import numeric_state_space
+    from ve_circuits.analysis.statespace import numeric_state_space
+    from ve_circuits.netlist.parser import read_netlist
+    from ve_circuits.timedomain.lti import periodic_steady_state
 
     net = read_netlist(ROOT / "netlists" / "kelvin.net")
     ss = numeric_state_space(net, outputs=["x(top)"], values={"m": 0.5, "c0": 2, "k0": 3})
@@ -142,7 +142,7 @@ def kelvin_card(t: np.ndarray, load: np.ndarray) -> np.ndarray:
 
 def main() -> None:
     sys.path.insert(0, str(ROOT))
-    from ve_circuits.cards import write_card
+    from ve_circuits.wells.cards import write_card
 
     t, pos, load = rod_string_card()
     write_card(HERE / "rodstring_20seg.csv", t, pos, load, spm=SPM, notes=(

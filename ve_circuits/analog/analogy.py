@@ -45,10 +45,10 @@ import networkx as nx
 import numpy as np
 import sympy as sp
 
-from .elements import Domain, Role, kind_for
-from .errors import AnalysisError, NetlistError
-from .netlist import FRAME, Element, Netlist, parse_netlist
-from .outputs import Output, parse_output
+from ve_circuits.errors import AnalysisError, NetlistError
+from ve_circuits.netlist.elements import Domain, Role, kind_for
+from ve_circuits.netlist.outputs import Output, parse_output
+from ve_circuits.netlist.parser import FRAME, Element, Netlist, parse_netlist
 
 __all__ = [
     "Analogue",
@@ -135,7 +135,7 @@ class Reading:
     for a circuit; ``x``, ``v``, ``f`` ... for a mechanism).  An empty sum is
     zero (an element that carries no force and does not move).
 
-    >>> from ve_circuits.netlist import parse_netlist
+    >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = parse_netlist(".param m=1 k=4\\nM1 a m\\nK1 a 0 k\\nF1 a 0 1")
     >>> str(electrical_analogue(net, analogy="force-current").electrical_reading("x(a)"))
     'x(a) = (1/k)*i(LK1)'
@@ -183,7 +183,7 @@ class Analogue:
     def counterpart(self, name: str) -> str:
         """The element of the other netlist that corresponds to ``name``.
 
-        >>> from ve_circuits.netlist import parse_netlist
+        >>> from ve_circuits.netlist.parser import parse_netlist
         >>> net = parse_netlist("M1 a 1\\nK1 a 0 4\\nF1 a 0 1")
         >>> electrical_analogue(net, analogy="force-voltage").counterpart("k1")
         'CK1'
@@ -213,8 +213,8 @@ class Analogue:
         ``source`` and ``output`` name a source and an output of the original;
         the exact transfer functions of the analogue's readings are summed.
         """
-        from .laplace import transfer_function
-        from .statespace import s
+        from ve_circuits.analysis.laplace import transfer_function
+        from ve_circuits.analysis.statespace import s
 
         if not self.original.has_element(source):
             raise AnalysisError(f"no source {source!r} in {self.original.source}")
@@ -275,10 +275,10 @@ def _safe(name: str) -> str:
 def read_series(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Read a ``CSV(...)`` source file as (times, values) in SI units.
 
-    Delegates to :func:`ve_circuits.timeresponse.load_series`, so a load given in
+    Delegates to :func:`ve_circuits.timedomain.timeresponse.load_series`, so a load given in
     lbf reaches a SPICE deck in newtons exactly as it reaches the simulator.
     """
-    from .timeresponse import load_series
+    from ve_circuits.timedomain.timeresponse import load_series
 
     series = load_series(path)
     return np.asarray(series.times, dtype=float), np.asarray(series.values, dtype=float)
@@ -407,7 +407,7 @@ def _new_names(netlist: Netlist, analogy: Analogy, to: Domain) -> dict[str, str]
 
 
 def _check_convertible(netlist: Netlist) -> None:
-    from .topology import check_network
+    from ve_circuits.netlist.topology import check_network
 
     check_network(netlist)
     for e in netlist.elements:
@@ -604,7 +604,7 @@ def electrical_analogue(netlist: Netlist, *, analogy: Analogy | str) -> Analogue
 
     Examples
     --------
-    >>> from ve_circuits.netlist import parse_netlist
+    >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = parse_netlist(".param m=1 k=4\\nM1 a m\\nK1 a 0 k\\nF1 a 0 1")
     >>> an = electrical_analogue(net, analogy="force-current")
     >>> [(e.name, e.nodes, e.value) for e in an.electrical.elements]
@@ -618,7 +618,7 @@ def electrical_analogue(netlist: Netlist, *, analogy: Analogy | str) -> Analogue
 def mechanical_analogue(netlist: Netlist, *, analogy: Analogy | str) -> Analogue:
     """The mechanical model of an electrical netlist (for example a SPICE circuit).
 
-    >>> from ve_circuits.netlist import parse_netlist
+    >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = parse_netlist("V1 a 0 1\\nL1 a b 2\\nC1 b 0 0.25", domain="electrical")
     >>> an = mechanical_analogue(net, analogy="force-voltage")
     >>> sorted((e.name, e.value) for e in an.mechanical.elements)

@@ -1,6 +1,6 @@
 """Energy of a time response: work of the sources, stored and dissipated energy.
 
-For a simulated :class:`~ve_circuits.timeresponse.Response` this module computes,
+For a simulated :class:`~ve_circuits.timedomain.timeresponse.Response` this module computes,
 over time,
 
 * the work done by every source, ``int F (v(a) - v(b)) dt`` for a force
@@ -11,7 +11,7 @@ over time,
 * the energy dissipated in every dashpot, ``int c (v(a) - v(b))^2 dt``
   (electrical: ``int v^2 / R dt``).
 
-Each integral is computed exactly on its own (:func:`ve_circuits.lti.quadratic_integral`:
+Each integral is computed exactly on its own (:func:`ve_circuits.timedomain.lti.quadratic_integral`:
 the states and the piecewise-linear inputs make every integrand a quadratic
 form with a closed-form integral over each step), never as a difference of
 the others, so the balance
@@ -36,12 +36,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .elements import Role
-from .errors import AnalysisError
-from .lti import bilinear_weight, input_slopes, quadratic_integral
-from .netlist import FRAME, Element
-from .statespace import numeric_state_space
-from .timeresponse import Response
+from ve_circuits.analysis.statespace import numeric_state_space
+from ve_circuits.errors import AnalysisError
+from ve_circuits.netlist.elements import Role
+from ve_circuits.netlist.parser import FRAME, Element
+from ve_circuits.timedomain.lti import bilinear_weight, input_slopes, quadratic_integral
+from ve_circuits.timedomain.timeresponse import Response
 
 __all__ = ["EnergyBalance", "energy_balance", "loop_area"]
 
@@ -120,8 +120,8 @@ def energy_balance(response: Response) -> EnergyBalance:
 
     Examples
     --------
-    >>> from ve_circuits.netlist import parse_netlist
-    >>> from ve_circuits.timeresponse import simulate
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> from ve_circuits.timedomain.timeresponse import simulate
     >>> net = parse_netlist("M1 a 1\\nK1 a 0 4\\nD1 a 0 0.5\\nF1 a 0 PWL(0 0 1 2 5 2)")
     >>> e = energy_balance(simulate(net, outputs=["x(a)"], t_end=5.0, dt=0.01))
     >>> e.relative_residual < 1e-12

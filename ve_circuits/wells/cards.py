@@ -60,7 +60,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import NetlistError
+from ve_circuits.errors import NetlistError
 
 __all__ = [
     "LOAD_UNITS",

@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from .cli_common import (
+from ve_circuits.cli.common import (
     EXIT_OK,
     load,
     output_target,
@@ -20,7 +20,7 @@ from .cli_common import (
     parse_param_options,
     positive_number,
 )
-from .errors import AnalysisError
+from ve_circuits.errors import AnalysisError
 
 __all__ = ["cmd_simulate", "register"]
 
@@ -42,7 +42,7 @@ def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Simulate a netlist and write the outputs as CSV (and a plot)."""
-    from .timeresponse import (
+    from ve_circuits.timedomain.timeresponse import (
         load_series,
         parse_waveform,
         periodic_response,
@@ -68,7 +68,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         inputs[netlist.element(src).name] = load_series(path, periodic=periodic)
     if args.repeat:
         # CSV sources of the netlist itself repeat too.
-        from .timeresponse import source_waveform
+        from ve_circuits.timedomain.timeresponse import source_waveform
 
         numeric = netlist.numeric(values)
         for e in numeric.sources:
@@ -98,7 +98,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print(f"wrote {csv_path} ({response.t.size} rows: t, {', '.join(response.names)})",
               file=sys.stderr)
     if plot_path is not None:
-        from . import plots
+        from ve_circuits import plots
 
         what = "periodic steady state" if response.periodic else "time response"
         ax = plots.plot_response(response, title=f"{netlist.title}: {what}")
@@ -108,7 +108,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             raise AnalysisError(f"cannot write {plot_path}: {err}") from None
         print(f"wrote {plot_path}", file=sys.stderr)
     if args.energy:
-        from .energy import energy_balance
+        from ve_circuits.timedomain.energy import energy_balance
 
         print(energy_balance(response).report(), file=sys.stderr)
     return EXIT_OK

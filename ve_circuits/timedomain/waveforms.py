@@ -7,7 +7,7 @@ Every waveform is a frozen dataclass of plain floats with
   where the slope changes (or the value jumps), so that a simulation grid
   can include them; between breakpoints a :class:`Pwl`, :class:`Pulse`,
   :class:`Series` or :class:`Step` is exactly linear and the first-order
-  hold of :mod:`ve_circuits.lti` integrates it exactly.  A :class:`Sine`
+  hold of :mod:`ve_circuits.timedomain.lti` integrates it exactly.  A :class:`Sine`
   is smooth: only its start time is a breakpoint and the grid step sets the
   interpolation error.
 
@@ -18,7 +18,7 @@ returned.  A strictly increasing grid cannot hold a jump; sampled on a
 grid, a jump at a grid time ``t[k]`` is seen as a ramp over
 ``[t[k-1], t[k]]``.  A :class:`Step` is meant to start at the first grid
 time ``t = 0`` from rest (the grid starts at ``t = 0+``, see
-:mod:`ve_circuits.lti`), which is exact.  Give other jumps a short ramp
+:mod:`ve_circuits.timedomain.lti`), which is exact.  Give other jumps a short ramp
 (``Pulse`` rise/fall, or two close ``Pwl`` points) to control where the
 transition happens.
 

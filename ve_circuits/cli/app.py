@@ -14,18 +14,18 @@ import os
 import sys
 from collections.abc import Sequence
 
-from . import __version__
-from .cli_analogy import register as register_analogy
-from .cli_common import (
+from ve_circuits import __version__
+from ve_circuits.cli.analogy import register as register_analogy
+from ve_circuits.cli.common import (
     EXIT_FAIL,
     EXIT_OK,
     EXIT_USAGE,
     load,
 )
-from .cli_common import add_param_option as _add_param
-from .cli_fit import register as register_fit
-from .cli_simulate import register as register_simulate
-from .errors import VeCircuitsError
+from ve_circuits.cli.common import add_param_option as _add_param
+from ve_circuits.cli.fit import register as register_fit
+from ve_circuits.cli.simulate import register as register_simulate
+from ve_circuits.errors import VeCircuitsError
 
 __all__ = ["main"]
 
@@ -55,8 +55,8 @@ def _listed(names: Sequence[str], most: int = 8) -> str:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from .statespace import state_space
-    from .topology import check_network
+    from ve_circuits.analysis.statespace import state_space
+    from ve_circuits.netlist.topology import check_network
 
     netlist = load(args.file, args.param)
     for warning in check_network(netlist):
@@ -81,8 +81,8 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_ss(args: argparse.Namespace) -> int:
-    from .report import state_space_json, state_space_latex, state_space_text
-    from .statespace import state_space
+    from ve_circuits.analysis.report import state_space_json, state_space_latex, state_space_text
+    from ve_circuits.analysis.statespace import state_space
 
     netlist = load(args.file, args.param, numeric=args.numeric)
     ss = state_space(netlist, outputs=args.to)
@@ -96,8 +96,8 @@ def cmd_ss(args: argparse.Namespace) -> int:
 
 
 def cmd_tf(args: argparse.Namespace) -> int:
-    from .laplace import transfer_function
-    from .report import tf_json, tf_latex, tf_text
+    from ve_circuits.analysis.laplace import transfer_function
+    from ve_circuits.analysis.report import tf_json, tf_latex, tf_text
 
     netlist = load(args.file, args.param, numeric=args.numeric)
     results = [transfer_function(netlist, args.source, out) for out in args.to]
@@ -124,7 +124,7 @@ def cmd_tf(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from .handmodel import compare, read_hand_model
+    from ve_circuits.analysis.handmodel import compare, read_hand_model
 
     netlist = load(args.netlist, args.param)
     hand = read_hand_model(args.handfile)
@@ -152,7 +152,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .demo import run_demo
+    from ve_circuits.demo import run_demo
 
     run_demo(latex=args.latex, out=sys.stdout,
              figures=None if args.no_figures else Path(args.figures))

@@ -11,8 +11,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .errors import VeCircuitsError
-from .netlist import Netlist, read_netlist
+from ve_circuits.errors import VeCircuitsError
+from ve_circuits.netlist.parser import Netlist, read_netlist
 
 __all__ = [
     "EXIT_FAIL",

@@ -16,12 +16,12 @@ import numpy as np
 import sympy as sp
 from sympy.polys.matrices import DomainMatrix
 
-from .elements import Role
-from .errors import AnalysisError
-from .netlist import FRAME, Netlist
-from .outputs import Output, parse_output
-from .statespace import s
-from .topology import check_network
+from ve_circuits.analysis.statespace import s
+from ve_circuits.errors import AnalysisError
+from ve_circuits.netlist.elements import Role
+from ve_circuits.netlist.outputs import Output, parse_output
+from ve_circuits.netlist.parser import FRAME, Netlist
+from ve_circuits.netlist.topology import check_network
 
 __all__ = ["TransferFunction", "transfer_function"]
 
@@ -114,7 +114,7 @@ class TransferFunction:
     def to_control(self):
         """A python-control ``TransferFunction`` (numeric parameters needed; the
         optional extra ``pip install 've_circuits[control]'``)."""
-        from .statespace import _python_control
+        from ve_circuits.analysis.statespace import _python_control
 
         control = _python_control()
         num, den = self._numeric_polys()
@@ -425,7 +425,7 @@ def transfer_function(netlist: Netlist, input: str, output: str, *,
 
     Examples
     --------
-    >>> from ve_circuits.netlist import parse_netlist
+    >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = parse_netlist(".param m=1 c=2 k=4\\nM1 a m\\nD1 a 0 c\\nK1 a 0 k\\nF1 a 0 1")
     >>> tf = transfer_function(net, "F1", "x(a)")
     >>> tf.num, tf.den

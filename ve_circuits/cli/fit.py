@@ -17,7 +17,7 @@ import os
 import sys
 from pathlib import Path
 
-from .cli_common import (
+from ve_circuits.cli.common import (
     EXIT_OK,
     EXIT_USAGE,
     finite_number,
@@ -27,7 +27,7 @@ from .cli_common import (
     whole_number,
     write_output,
 )
-from .errors import AnalysisError, VeCircuitsError
+from ve_circuits.errors import AnalysisError, VeCircuitsError
 
 __all__ = ["cmd_fit", "register"]
 
@@ -85,9 +85,9 @@ def _compare_spec(text: str, default: list[str]) -> tuple[str, list[str]]:
 
 def _fit_one(card_path: str, opts: dict[str, object]):
     """Fit one card (in a worker process or here); returns (result or comparison, card)."""
-    from .cards import read_card
-    from .fit import compare_models, fit_card
-    from .netlist import read_netlist
+    from ve_circuits.netlist.parser import read_netlist
+    from ve_circuits.wells.cards import read_card
+    from ve_circuits.wells.fit import compare_models, fit_card
 
     card = read_card(card_path, position_unit=opts["position_unit"],
                      load_unit=opts["load_unit"], spm=opts["spm"])
@@ -173,8 +173,8 @@ def cmd_fit(args: argparse.Namespace) -> int:
             raise AnalysisError(f"no *.csv cards in {card_path}")
         output_target(args.table, force=args.force)  # refuse early, before any fitting
         # Fail early (exit 2) on a netlist or option problem rather than once per card.
-        from .fit import PeriodicModel
-        from .netlist import read_netlist
+        from ve_circuits.netlist.parser import read_netlist
+        from ve_circuits.wells.fit import PeriodicModel
 
         PeriodicModel(read_netlist(args.netlist), opts["free"], output=args.to,
                       source=args.input)
@@ -204,7 +204,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
                 if comparison is not None else result.report()) + "\n"
     write_output(args.table, text, force=args.force)
     if args.plot:
-        from .fit_plots import fit_figure
+        from ve_circuits.wells.fit_plots import fit_figure
 
         fitted = ([(r.name, r.result.position, r.result.residuals) for r in comparison.rows]
                   if comparison is not None

@@ -13,9 +13,9 @@ from itertools import pairwise
 
 import networkx as nx
 
-from .elements import Role
-from .errors import TopologyError
-from .netlist import FRAME, Element, Netlist
+from ve_circuits.errors import TopologyError
+from ve_circuits.netlist.elements import Role
+from ve_circuits.netlist.parser import FRAME, Element, Netlist
 
 __all__ = ["NormalTree", "check_network", "dangling_nodes", "graph_of", "normal_tree"]
 

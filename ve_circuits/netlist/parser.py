@@ -18,9 +18,9 @@ from types import MappingProxyType
 
 import sympy as sp
 
-from .elements import Domain, ElementKind, Role, kind_for, letters
-from .errors import NetlistError
-from .expr import ExpressionError, approximate, parse_expression
+from ve_circuits.errors import NetlistError
+from ve_circuits.netlist.elements import Domain, ElementKind, Role, kind_for, letters
+from ve_circuits.netlist.expr import ExpressionError, approximate, parse_expression
 
 __all__ = [
     "FRAME",

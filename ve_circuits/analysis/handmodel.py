@@ -29,12 +29,12 @@ from pathlib import Path
 
 import sympy as sp
 
-from .errors import HandModelError
-from .expr import ExpressionError, parse_expression
-from .laplace import TransferFunction, _make, transfer_function
-from .netlist import Netlist
-from .report import poly_str
-from .statespace import s, state_space
+from ve_circuits.analysis.laplace import TransferFunction, _make, transfer_function
+from ve_circuits.analysis.report import poly_str
+from ve_circuits.analysis.statespace import s, state_space
+from ve_circuits.errors import HandModelError
+from ve_circuits.netlist.expr import ExpressionError, parse_expression
+from ve_circuits.netlist.parser import Netlist
 
 __all__ = ["Comparison", "HandModel", "compare", "read_hand_model"]
 

@@ -26,11 +26,11 @@ import networkx as nx
 import numpy as np
 import sympy as sp
 
-from .elements import Domain, Role
-from .errors import AnalysisError
-from .netlist import Element, Netlist
-from .outputs import Output, parse_output
-from .topology import check_network, dangling_nodes, graph_of, normal_tree
+from ve_circuits.errors import AnalysisError
+from ve_circuits.netlist.elements import Domain, Role
+from ve_circuits.netlist.outputs import Output, parse_output
+from ve_circuits.netlist.parser import Element, Netlist
+from ve_circuits.netlist.topology import check_network, dangling_nodes, graph_of, normal_tree
 
 __all__ = ["NumericStateSpace", "StateSpace", "numeric_state_space", "s", "state_space"]
 
@@ -501,7 +501,7 @@ class StateSpace:
     def transfer_function(self, input: str, output: str) -> sp.Expr:
         """``C (sI - A)^-1 B + D(s)`` for one input/output pair, cancelled.
 
-        >>> from ve_circuits.netlist import parse_netlist
+        >>> from ve_circuits.netlist.parser import parse_netlist
         >>> net = parse_netlist(".param m=1 c=2\\nM1 a m\\nD1 a 0 c\\nF1 a 0 1")
         >>> state_space(net, outputs=["v(a)"]).transfer_function("F1", "v(a)")
         1/(c + m*s)
@@ -610,7 +610,7 @@ def state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
 
     Examples
     --------
-    >>> from ve_circuits.netlist import parse_netlist
+    >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = parse_netlist(".param m=1 k=4\\nM1 a m\\nK1 a 0 k\\nF1 a 0 1")
     >>> ss = state_space(net, outputs=["x(a)"])
     >>> ss.states, ss.A

@@ -11,10 +11,10 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from .elements import Domain
-from .errors import AnalysisError, TopologyError
-from .netlist import FRAME, Netlist
-from .topology import dangling_nodes
+from ve_circuits.errors import AnalysisError, TopologyError
+from ve_circuits.netlist.elements import Domain
+from ve_circuits.netlist.parser import FRAME, Netlist
+from ve_circuits.netlist.topology import dangling_nodes
 
 __all__ = ["Output", "parse_output"]
 
@@ -61,7 +61,7 @@ def parse_output(text: str, netlist: Netlist, *, allow_dangling: bool = False) -
         element); it points at that element's line.  ``allow_dangling=True``
         skips this check, for callers that handle such nodes themselves.
 
-    >>> from ve_circuits.netlist import parse_netlist
+    >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = parse_netlist("M1 top 1\\nK1 top 0 4\\nF1 top 0 1")
     >>> parse_output("x(top)", net)
     Output(name='x(top)', variable='across', order=-1, a='top', b='0', element='')

@@ -1,6 +1,6 @@
 """ngspice decks of electrical analogues, the ngspice runner, and the cross-check.
 
-A deck is the analogue circuit of :mod:`ve_circuits.analogy` with numbers for
+A deck is the analogue circuit of :mod:`ve_circuits.analog.analogy` with numbers for
 every value, the sources' waveforms, a ``.tran`` card and a ``.control``
 block that writes the circuit quantities a mechanical output is read from and
 the mechanical outputs themselves (computed by ngspice with ``let``).
@@ -33,10 +33,17 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
-from .analogy import Analogue, Analogy, Reading, electrical_analogue, format_value, source_text
-from .errors import AnalysisError
-from .netlist import FRAME, Element, Netlist
-from .outputs import parse_output
+from ve_circuits.analog.analogy import (
+    Analogue,
+    Analogy,
+    Reading,
+    electrical_analogue,
+    format_value,
+    source_text,
+)
+from ve_circuits.errors import AnalysisError
+from ve_circuits.netlist.outputs import parse_output
+from ve_circuits.netlist.parser import FRAME, Element, Netlist
 
 __all__ = [
     "CrossCheck",
@@ -205,7 +212,7 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
 
     Examples
     --------
-    >>> from ve_circuits.netlist import parse_netlist
+    >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = parse_netlist(".param m=1 k=4\\nM1 a m\\nK1 a 0 k\\nF1 a 0 2")
     >>> deck = spice_deck(net, analogy="force-voltage", t_end=1, dt=1e-3, outputs=["x(a)"])
     >>> deck.vectors, str(deck.readings[0])
@@ -431,7 +438,7 @@ def _quantity(quantity: str, circuit: Netlist, columns: dict[str, np.ndarray],
 
 def _waveform(element: Element, t_end: float, dt: float):
     # One definition of what a source applies, shared with simulate (units included).
-    from .timeresponse import source_waveform
+    from ve_circuits.timedomain.timeresponse import source_waveform
 
     return source_waveform(element, t_end=t_end, dt=dt)
 
@@ -444,8 +451,8 @@ def reference_response(netlist: Netlist, *, outputs: Sequence[str], t: np.ndarra
     sample times, as ngspice's time points are.  ``t_end`` and ``dt`` resolve
     ngspice's PULSE defaults.  Returns shape ``(len(t), len(outputs))``.
     """
-    from .lti import simulate_lti
-    from .statespace import numeric_state_space
+    from ve_circuits.analysis.statespace import numeric_state_space
+    from ve_circuits.timedomain.lti import simulate_lti
 
     ss = numeric_state_space(netlist, outputs=list(outputs))
     if len(ss.D_derivatives) > 1:

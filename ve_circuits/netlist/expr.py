@@ -135,7 +135,7 @@ def parse_number(text: str) -> sp.Rational:
     >>> parse_number("1e999")
     Traceback (most recent call last):
     ...
-    ve_circuits.expr.ExpressionError: number '1e999' is too large (the limit is 1e300)
+    ve_circuits.netlist.expr.ExpressionError: number '1e999' is too large (the limit is 1e300)
     """
     body = text.strip()
     if not body or not (body[0] in _DIGITS or (body[0] == "." and body[1:2].isdigit())):
@@ -285,7 +285,7 @@ def approximate(expr: sp.Basic, values: Mapping[sp.Symbol, float] | None = None)
     >>> approximate(2 ** k, {k: 1e10})
     Traceback (most recent call last):
     ...
-    ve_circuits.expr.ExpressionError: exponent 1e+10 is too large (the limit is 1000)
+    ve_circuits.netlist.expr.ExpressionError: exponent 1e+10 is too large (the limit is 1000)
     """
     env = values or {}
 
@@ -554,11 +554,11 @@ def parse_expression(text: str, resolve: Callable[[str], sp.Expr]) -> sp.Expr:
     >>> parse_expression("__import__('os')", sp.Symbol)
     Traceback (most recent call last):
     ...
-    ve_circuits.expr.ExpressionError: unexpected character "'" in expression
+    ve_circuits.netlist.expr.ExpressionError: unexpected character "'" in expression
     >>> parse_expression("10**10**10", sp.Symbol)
     Traceback (most recent call last):
     ...
-    ve_circuits.expr.ExpressionError: exponent 1e+10 is too large (the limit is 1000)
+    ve_circuits.netlist.expr.ExpressionError: exponent 1e+10 is too large (the limit is 1000)
     """
     if len(text) > _MAX_LENGTH:
         raise ExpressionError(f"expression is {len(text)} characters long "

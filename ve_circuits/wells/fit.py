@@ -6,7 +6,7 @@ The card's measured polished-rod load drives the netlist's force source
 (``F1`` by default) and the model's position is an output (``x(top)``, the
 mass: the polished rod).  A card is one stroke, so the response is the
 *periodic steady state* under the measured load (exact first-order hold,
-:func:`ve_circuits.lti.periodic_steady_state`)::
+:func:`ve_circuits.timedomain.lti.periodic_steady_state`)::
 
     position_model(t) = scale * x_top(t; load(t) - F_static) + x0
 
@@ -31,7 +31,7 @@ parameters they are solved by linear least squares (variable projection,
 separable least squares): the optimiser only sees the netlist parameters.
 The Jacobian is by central finite differences in log space (step 1e-6)
 of the exact periodic response.  The state space is made symbolic once in
-the free parameters (:func:`~ve_circuits.statespace.state_space`) and
+the free parameters (:func:`~ve_circuits.analysis.statespace.state_space`) and
 compiled with :func:`sympy.lambdify`, so each trial costs one periodic
 solve (~1 ms for a three-state model on 300 samples).
 
@@ -84,12 +84,12 @@ import scipy.stats as st
 import sympy as sp
 from numpy.typing import NDArray
 
-from .cards import Card
-from .elements import Role
-from .errors import AnalysisError
-from .lti import periodic_steady_state, simulate_lti
-from .netlist import Netlist
-from .statespace import state_space
+from ve_circuits.analysis.statespace import state_space
+from ve_circuits.errors import AnalysisError
+from ve_circuits.netlist.elements import Role
+from ve_circuits.netlist.parser import Netlist
+from ve_circuits.timedomain.lti import periodic_steady_state, simulate_lti
+from ve_circuits.wells.cards import Card
 
 __all__ = [
     "KELVIN_TO_MAXWELL",
@@ -185,7 +185,7 @@ class PeriodicModel:
 
     Examples
     --------
-    >>> from ve_circuits.netlist import parse_netlist
+    >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = parse_netlist(".param m=1 k=4 c=2\\nM1 a m\\nK1 a 0 k\\nD1 a 0 c\\nF1 a 0 1")
     >>> model = PeriodicModel(net, ["m", "c"], output="x(a)")
     >>> model.static_compliance({"m": 1.0, "c": 2.0})
@@ -273,10 +273,10 @@ class PeriodicModel:
                  load: FloatArray) -> FloatArray:
         """Periodic steady-state output on the closed grid ``t`` under ``load``.
 
-        Equal to :func:`ve_circuits.lti.periodic_steady_state` (and computed
+        Equal to :func:`ve_circuits.timedomain.lti.periodic_steady_state` (and computed
         by it when the eigenvectors of ``A`` are ill conditioned).  The fast
         path uses the eigen decomposition ``A = V diag(lam) V^-1``: one
-        zero-state run of :func:`ve_circuits.lti.simulate_lti` gives
+        zero-state run of :func:`ve_circuits.timedomain.lti.simulate_lti` gives
         ``x_zs(T)``, the periodic start is ``x0 = V diag(1/(1 - e^{lam T}))
         V^-1 x_zs(T)``, and its free response ``C V diag(e^{lam t}) V^-1 x0``
         is added in closed form (no matrix exponential).  At the closing
@@ -850,7 +850,7 @@ def fit_card(
 def parameter_unit(netlist: Netlist, name: str) -> str:
     """The SI unit of a parameter that is the whole value of elements of one kind, else "".
 
-    >>> from ve_circuits.netlist import parse_netlist
+    >>> from ve_circuits.netlist.parser import parse_netlist
     >>> parameter_unit(parse_netlist(".param k=4\\nK1 a 0 k\\nF1 a 0 1"), "k")
     'N/m'
     """

@@ -6,8 +6,8 @@ from collections.abc import Sequence
 
 import sympy as sp
 
-from .laplace import TransferFunction
-from .statespace import StateSpace, s
+from ve_circuits.analysis.laplace import TransferFunction
+from ve_circuits.analysis.statespace import StateSpace, s
 
 __all__ = ["poly_str", "state_space_json", "state_space_text", "tf_json", "tf_text"]
 

@@ -65,7 +65,7 @@ Cost: the modal engine is ``O(n^3 + n N (m + n))`` for any grid.  The
 dense engine and :func:`quadratic_integral` need one matrix exponential
 per distinct step length, so they are meant for uniform grids or grids
 that are uniform between a few breakpoints (see
-:func:`ve_circuits.waveforms.time_grid`); an arbitrary grid with ``N``
+:func:`ve_circuits.timedomain.waveforms.time_grid`); an arbitrary grid with ``N``
 distinct steps costs ``N`` exponentials (batched for ``n + 2m <= 32``:
 ~10-20 us each, e.g. 1e5 random steps of a 3-state system take ~1 s in the
 dense engine and ~2 s in :func:`quadratic_integral`; the modal engine

@@ -2,12 +2,12 @@
 
 :func:`simulate` runs a netlist with numbers for every parameter: the numeric
 state space is assembled once in floats (no sympy in the time loop) and the
-exact first-order-hold kernel of :mod:`ve_circuits.lti` integrates it.  The
+exact first-order-hold kernel of :mod:`ve_circuits.timedomain.lti` integrates it.  The
 inputs are the sources' waveforms (a constant is a step at ``t = 0``), which
 Python callers and the command line can replace.  The grid holds every
 waveform breakpoint (PWL corners, pulse corners, sample times of a measured
 load), so piecewise-linear and sampled inputs are integrated without
-truncation error; only a :class:`~ve_circuits.waveforms.Sine` is interpolated
+truncation error; only a :class:`~ve_circuits.timedomain.waveforms.Sine` is interpolated
 linearly between grid times.
 
 Consistent start
@@ -51,11 +51,11 @@ import numpy as np
 import sympy as sp
 from numpy.typing import ArrayLike, NDArray
 
-from . import waveforms as wf
-from .errors import AnalysisError, NetlistError
-from .lti import periodic_steady_state, simulate_lti
-from .netlist import Element, Netlist, parse_netlist
-from .statespace import NumericStateSpace, numeric_state_space
+from ve_circuits.analysis.statespace import NumericStateSpace, numeric_state_space
+from ve_circuits.errors import AnalysisError, NetlistError
+from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
+from ve_circuits.timedomain import waveforms as wf
+from ve_circuits.timedomain.lti import periodic_steady_state, simulate_lti
 
 __all__ = [
     "LBF",
@@ -96,7 +96,7 @@ class Response:
         The engine's states (see ``system.states``) at the grid times.
     u : ndarray, shape (N, m)
         The input samples (linear between grid times).
-    system : the :class:`~ve_circuits.statespace.NumericStateSpace` used.
+    system : the :class:`~ve_circuits.analysis.statespace.NumericStateSpace` used.
     netlist : the numeric netlist simulated.
     waveforms : the waveform of every input, by source name (``None`` for
         samples given as an array).
@@ -159,7 +159,7 @@ def source_waveform(element: Element, *, t_end: float | None = None, dt: float |
                     periodic: bool = False) -> wf.Waveform:
     """The waveform of a source element of a numeric netlist.
 
-    A constant (``DC``) is a :class:`~ve_circuits.waveforms.Step` at ``t = 0``;
+    A constant (``DC``) is a :class:`~ve_circuits.timedomain.waveforms.Step` at ``t = 0``;
     ``PULSE`` defaults are resolved with ``dt`` and ``t_end`` as in ngspice;
     ``CSV`` files are read with :func:`load_series` (``periodic`` repeats them).
 
@@ -249,7 +249,8 @@ def _unit(header: str) -> str | None:
 
 
 def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
-    """Read a CSV time series (time, value) into a :class:`~ve_circuits.waveforms.Series`.
+    """Read a CSV time series (time, value) into a
+    :class:`~ve_circuits.timedomain.waveforms.Series`.
 
     Lines starting with ``#`` are comments.  The first other line may be a
     header; units in it (``t [s]``, ``load [lbf]``, ``load_lbf``,
@@ -581,7 +582,7 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
 
     The periodic initial state solves ``(I - e^{A T}) x0 = x_zs(T)`` (no
     start-up transient is simulated).  CSV sources of the netlist are
-    repeated; a given :class:`~ve_circuits.waveforms.Series` must be
+    repeated; a given :class:`~ve_circuits.timedomain.waveforms.Series` must be
     ``periodic=True``.  Constant sources stay constant.
 
     Parameters

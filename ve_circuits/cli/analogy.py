@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .cli_common import (
+from ve_circuits.cli.common import (
     EXIT_FAIL,
     EXIT_OK,
     add_param_option,
@@ -18,7 +18,7 @@ from .cli_common import (
     positive_number,
     write_output,
 )
-from .errors import AnalysisError
+from ve_circuits.errors import AnalysisError
 
 __all__ = ["cmd_analog", "cmd_spice", "register"]
 
@@ -35,7 +35,7 @@ def _load(args: argparse.Namespace, *, numeric: bool = False):
 
 def cmd_analog(args: argparse.Namespace) -> int:
     """Write the electrical analogue (or, with --electrical, the mechanical model)."""
-    from .analogy import electrical_analogue, mechanical_analogue
+    from ve_circuits.analog.analogy import electrical_analogue, mechanical_analogue
 
     netlist = _load(args)
     make = mechanical_analogue if args.electrical else electrical_analogue
@@ -46,7 +46,7 @@ def cmd_analog(args: argparse.Namespace) -> int:
 
 def cmd_spice(args: argparse.Namespace) -> int:
     """Write an ngspice deck; with --run, run it and compare with ve_circuits."""
-    from .spice import DEFAULT_TOLERANCE, cross_check, find_ngspice, spice_deck
+    from ve_circuits.analog.spice import DEFAULT_TOLERANCE, cross_check, find_ngspice, spice_deck
 
     netlist = _load(args, numeric=True)
     data_file = (Path(args.output).with_suffix(".data").name

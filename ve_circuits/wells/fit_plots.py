@@ -1,6 +1,6 @@
 """Plots of card fits: measured and fitted card overlaid, residuals over the stroke.
 
-Every function takes data (a :class:`~ve_circuits.cards.Card`, fitted
+Every function takes data (a :class:`~ve_circuits.wells.cards.Card`, fitted
 positions) and an optional matplotlib ``ax``, draws in the card's own units
 (e.g. in and lbf) and returns the axes.  :func:`fit_figure` puts both panels
 in one figure and can save it as PNG (Agg backend, no display needed).
@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .cards import Card
+from ve_circuits.wells.cards import Card
 
 __all__ = ["fit_figure", "plot_card_overlay", "plot_residuals"]
 

@@ -1,0 +1,1 @@
+"""Electrical analogues and SPICE decks."""

@@ -1,0 +1,1 @@
+"""Analysis: state space, exact transfer functions, hand-model comparison and their renderings."""

@@ -1,0 +1,1 @@
+"""Netlists: the parser, expressions, the element table, topology checks and output names."""

@@ -1,0 +1,1 @@
+"""Dynamometer cards and wells: card files, fits to cards and their plots."""
