@@ -55,3 +55,66 @@ def test_readme_python_example_runs(monkeypatch):
     monkeypatch.chdir(ROOT)
     for block in blocks:
         exec(compile(block, "README.md", "exec"), {"__name__": "__readme__"})
+
+
+def _package_modules() -> dict[str, Path]:
+    package = ROOT / "ve_circuits"
+    modules = {}
+    for path in package.rglob("*.py"):
+        parts = path.relative_to(ROOT).with_suffix("").parts
+        modules[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return modules
+
+
+def test_no_import_cycles_between_modules():
+    # Counting imports inside functions too: a lazy import that closes a cycle is
+    # still a cycle in the design, only one that fails later.
+    import ast
+
+    import networkx as nx
+
+    modules = _package_modules()
+    graph = nx.DiGraph()
+    for name, path in modules.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                targets = [node.module, *(f"{node.module}.{a.name}" for a in node.names)]
+            elif isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            else:
+                continue
+            for target in targets:
+                if target in modules and target not in (name, "ve_circuits"):
+                    graph.add_edge(name, target)
+    assert graph.number_of_edges() > 20  # the walk really saw the package's imports
+    assert list(nx.simple_cycles(graph)) == []
+
+
+# Functions past ~80 lines are split into named steps; these are the ones left, each
+# capped at its length today so that none grows and no new one appears.
+LONG_FUNCTIONS = {
+    ("analog/spice.py", "spice_deck"): 82,
+    ("analysis/handmodel.py", "_build"): 95,
+    ("demo.py", "run_demo"): 89,
+    ("figures.py", "write_demo_figures"): 96,
+    ("timedomain/lti.py", "periodic_steady_state"): 95,
+    ("timedomain/lti.py", "quadratic_integral"): 118,
+    ("timedomain/timeresponse.py", "load_series"): 86,
+    ("wells/cards.py", "parse_card"): 232,
+    ("wells/fit.py", "fit_card"): 319,
+}
+
+
+def test_long_functions_do_not_grow():
+    import ast
+
+    found = {}
+    for path in (ROOT / "ve_circuits").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                length = node.end_lineno - node.lineno + 1
+                if length > 80:
+                    found[(path.relative_to(ROOT / "ve_circuits").as_posix(), node.name)] = length
+    grown = {k: (v, LONG_FUNCTIONS.get(k)) for k, v in found.items()
+             if v > LONG_FUNCTIONS.get(k, 80)}
+    assert grown == {}, f"functions past 80 lines (length, allowed): {grown}"
