@@ -1,0 +1,364 @@
+"""Rod strings from rod data: a taper of sections becomes a two-port netlist.
+
+A taper is a list of sections from the top (polished rod) down to the pump,
+each a diameter, a length and a material.  SI inside; oilfield units (in, ft,
+psi, lb/ft^3) at the edges.
+
+Rods file (TOML, read with :mod:`tomllib`; nothing is evaluated)::
+
+    # rods.toml: a 3-taper steel string (API 86)
+    units = "oilfield"        # oilfield: diameter in, length ft; or "si": m, m
+    fluid_sg = 1.0            # specific gravity of the well fluid (buoyancy)
+
+    [[section]]
+    size = "1"                # API size name (5/8 3/4 7/8 1 1 1/8 1 1/4), or diameter = 1.0
+    length = 1200
+    material = "steel"        # steel | fiberglass (fibreglass); optional
+                              # modulus = 30.5e6 (psi, or Pa in SI), density = 490 (lb/ft^3, kg/m^3)
+
+    [[section]]
+    size = "7/8"
+    length = 1400
+
+    [[section]]
+    size = "3/4"
+    length = 1900
+
+Defaults: steel ``E = 30.5e6 psi`` (210.3 GPa), ``490 lb/ft^3`` (7849 kg/m^3),
+wave speed 16,980 ft/s (the field figure 16,300 ft/s includes the couplings);
+fiberglass ``E = 7.2e6 psi``, ``156 lb/ft^3`` (2500 kg/m^3), typical of
+fiberglass sucker rods -- give ``modulus`` and ``density`` for your rods.
+
+The netlist (:func:`rodstring_netlist`) is a ``.subckt NAME top pump`` of
+``segments`` cells per section: the segment masses on the nodes (half a
+segment mass at the two ends of a section), springs ``E A / h`` between them,
+and the damping model's dashpots (:mod:`ve_circuits.wells.line`).  Gravity is
+not in it: the netlist moves about the static equilibrium, and the rod weight
+is a constant added to the top load (:attr:`RodString.buoyant_weight`).
+
+Examples
+--------
+>>> rods = rod_string([("7/8", 4000)], units="oilfield", fluid_sg=1.0)
+>>> round(rods.sections[0].wave_speed / 0.3048)
+16982
+>>> round(rods.weight_in_air / 4.4482216152605)  # lbf
+8185
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ve_circuits.errors import NetlistError
+from ve_circuits.wells.line import Damping
+
+__all__ = [
+    "API_SIZES",
+    "MATERIALS",
+    "G",
+    "RodSection",
+    "RodString",
+    "RodsError",
+    "parse_rods",
+    "read_rods",
+    "rod_string",
+    "rodstring_netlist",
+]
+
+IN, FT, LBF = 0.0254, 0.3048, 4.4482216152605
+PSI = 6894.757293168361
+LB_FT3 = 16.018463373960138  # kg/m^3 per lb/ft^3
+G = 9.80665
+WATER = 999.0  # kg/m^3 at 15 C: specific gravity 1
+
+#: API sucker-rod sizes [in] by name.
+API_SIZES: Mapping[str, float] = {"5/8": 0.625, "3/4": 0.75, "7/8": 0.875, "1": 1.0,
+                                  "1 1/8": 1.125, "1 1/4": 1.25}
+#: Default materials: (Young's modulus [Pa], density [kg/m^3]).
+MATERIALS: Mapping[str, tuple[float, float]] = {
+    "steel": (30.5e6 * PSI, 490.0 * LB_FT3),
+    "fiberglass": (7.2e6 * PSI, 2500.0),
+}
+_MATERIAL_ALIASES = {"fibreglass": "fiberglass", "frp": "fiberglass", "glass": "fiberglass"}
+_UNITS = {"oilfield": (IN, FT, PSI, LB_FT3), "si": (1.0, 1.0, 1.0, 1.0)}
+#: Bounds that catch a unit mix-up (diameter 0.875 m, length 4000 in ...).
+_DIAMETER_RANGE = (0.25 * IN, 3.0 * IN)
+_LENGTH_MAX = 40000 * FT
+
+
+class RodsError(NetlistError):
+    """A rods file or taper that cannot be used (names the file and the section)."""
+
+
+@dataclass(frozen=True)
+class RodSection:
+    """One uniform section of a taper, SI.
+
+    Attributes
+    ----------
+    diameter, length : m.
+    material : name.
+    modulus : Young's modulus [Pa].
+    density : kg/m^3.
+    """
+
+    diameter: float
+    length: float
+    material: str
+    modulus: float
+    density: float
+
+    @property
+    def area(self) -> float:
+        """Cross-section [m^2]."""
+        return math.pi * self.diameter**2 / 4
+
+    @property
+    def mass(self) -> float:
+        """Mass [kg]."""
+        return self.density * self.area * self.length
+
+    @property
+    def wave_speed(self) -> float:
+        """``sqrt(E / rho)`` [m/s]."""
+        return math.sqrt(self.modulus / self.density)
+
+    @property
+    def compliance(self) -> float:
+        """Static stretch per unit tension ``L / (A E)`` [m/N]."""
+        return self.length / (self.area * self.modulus)
+
+    def describe(self) -> str:
+        """``'7/8 in steel, 4000 ft'``."""
+        d = self.diameter / IN
+        name = next((k for k, v in API_SIZES.items() if abs(v - d) < 1e-9), f"{d:.4g}")
+        return f"{name} in {self.material}, {self.length / FT:.6g} ft"
+
+
+@dataclass(frozen=True)
+class RodString:
+    """A taper from the top down, with the well fluid's specific gravity.
+
+    Examples
+    --------
+    >>> rods = rod_string([(0.0254, 1000.0)], units="si", fluid_sg=0.0)
+    >>> round(rods.length), round(rods.static_stretch(1000.0) * 1e3, 3)  # m, mm
+    (1000, 9.385)
+    """
+
+    sections: tuple[RodSection, ...]
+    fluid_sg: float
+    source: str = "<rods>"
+
+    @property
+    def length(self) -> float:
+        """Pump depth along the string [m]."""
+        return sum(sec.length for sec in self.sections)
+
+    @property
+    def weight_in_air(self) -> float:
+        """Weight of the rods [N]."""
+        return sum(sec.mass for sec in self.sections) * G
+
+    @property
+    def buoyant_weight(self) -> float:
+        """Weight of the rods in the fluid [N] (Archimedes: less the displaced fluid)."""
+        return sum((sec.density - self.fluid_sg * WATER) * sec.area * sec.length
+                   for sec in self.sections) * G
+
+    def static_stretch(self, load: float) -> float:
+        """Stretch under a load ``F`` at the pump [m]: ``sum F L / (A E)``."""
+        return load * sum(sec.compliance for sec in self.sections)
+
+    def travel_time(self) -> float:
+        """One-way wave travel time top to pump [s]."""
+        return sum(sec.length / sec.wave_speed for sec in self.sections)
+
+
+def _diameter(value: object, where: str, unit: float, *, source: str) -> float:
+    if isinstance(value, str):
+        key = " ".join(value.replace('"', "").replace("in", "").split())
+        if key not in API_SIZES:
+            raise RodsError(f"{where}: unknown API rod size {value!r}", source=source,
+                            expected=f"one of {', '.join(API_SIZES)} (inches)")
+        return API_SIZES[key] * IN
+    return _number(value, "diameter", where, source=source) * unit
+
+
+def _number(value: object, name: str, where: str, *, source: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) \
+            or not math.isfinite(value) or value <= 0:
+        raise RodsError(f"{where}: {name} must be a positive number, got {value!r}",
+                        source=source)
+    return float(value)
+
+
+def _section(item: Mapping[str, object], where: str, units: str, *,
+             source: str) -> RodSection:
+    dia_u, len_u, mod_u, den_u = _UNITS[units]
+    known = {"size", "diameter", "length", "material", "modulus", "density"}
+    extra = sorted(set(item) - known)
+    if extra:
+        raise RodsError(f"{where}: unknown key {extra[0]!r}", source=source,
+                        expected=", ".join(sorted(known)))
+    if ("size" in item) == ("diameter" in item):
+        raise RodsError(f"{where}: give one of size (API name) or diameter", source=source)
+    raw = item.get("size", item.get("diameter"))
+    dia = _diameter(raw, where, dia_u, source=source)
+    if not _DIAMETER_RANGE[0] <= dia <= _DIAMETER_RANGE[1]:
+        raise RodsError(f"{where}: diameter {dia / IN:.4g} in is not a sucker rod "
+                        f"(units = {units!r}: diameter in {'in' if units == 'oilfield' else 'm'})",
+                        source=source, expected="0.25 to 3 in")
+    if "length" not in item:
+        raise RodsError(f"{where}: missing length", source=source)
+    length = _number(item["length"], "length", where, source=source) * len_u
+    if length > _LENGTH_MAX:
+        raise RodsError(f"{where}: length {length / FT:.6g} ft is longer than any well",
+                        source=source, expected=f"at most {_LENGTH_MAX / FT:.0f} ft")
+    mat = str(item.get("material", "steel")).strip().lower()
+    mat = _MATERIAL_ALIASES.get(mat, mat)
+    if mat not in MATERIALS and not ("modulus" in item and "density" in item):
+        raise RodsError(f"{where}: unknown material {mat!r}", source=source,
+                        expected=f"{' or '.join(MATERIALS)}, or modulus and density")
+    e0, rho0 = MATERIALS.get(mat, (0.0, 0.0))
+    modulus = _number(item["modulus"], "modulus", where, source=source) * mod_u \
+        if "modulus" in item else e0
+    density = _number(item["density"], "density", where, source=source) * den_u \
+        if "density" in item else rho0
+    return RodSection(dia, length, mat, modulus, density)
+
+
+def rod_string(sections: Sequence[tuple[object, float] | tuple[object, float, str]
+                                  | Mapping[str, object]], *,
+               units: str, fluid_sg: float, source: str = "<rods>") -> RodString:
+    """A taper from ``(size or diameter, length[, material])`` tuples or mappings.
+
+    ``units`` is ``"oilfield"`` (diameter in, length ft, modulus psi, density
+    lb/ft^3) or ``"si"`` (m, m, Pa, kg/m^3).  A string diameter is an API size
+    name (``"7/8"``).  ``fluid_sg`` is the fluid's specific gravity (0 for
+    rods in air).
+    """
+    if units not in _UNITS:
+        raise RodsError(f"units must be 'oilfield' or 'si', got {units!r}", source=source)
+    if not (isinstance(fluid_sg, int | float) and math.isfinite(fluid_sg)
+            and 0 <= fluid_sg <= 2.5):
+        raise RodsError(f"fluid_sg must be a specific gravity 0 to 2.5, got {fluid_sg!r}",
+                        source=source)
+    if not sections:
+        raise RodsError("no sections: a rod string needs at least one", source=source,
+                        expected="[[section]] tables")
+    out = []
+    for i, item in enumerate(sections, 1):
+        if not isinstance(item, Mapping):
+            keys = ("size" if isinstance(item[0], str) else "diameter", "length", "material")
+            item = dict(zip(keys, item, strict=False))
+        out.append(_section(item, f"section {i}", units, source=source))
+    return RodString(tuple(out), float(fluid_sg), source)
+
+
+def parse_rods(text: str, *, source: str = "<rods>") -> RodString:
+    """Read a rods file's text (TOML, see the module docstring)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        line = getattr(err, "lineno", None)
+        raise RodsError(f"not a valid TOML rods file: {err}", source=source, line=line,
+                        expected='units = "oilfield", fluid_sg = 1.0, [[section]] tables') \
+            from None
+    extra = sorted(set(data) - {"units", "fluid_sg", "section"})
+    if extra:
+        raise RodsError(f"unknown key {extra[0]!r}", source=source,
+                        expected="units, fluid_sg, [[section]]")
+    if "units" not in data or "fluid_sg" not in data:
+        raise RodsError("the rods file must say units (\"oilfield\" or \"si\") and fluid_sg",
+                        source=source, expected='units = "oilfield" and fluid_sg = 1.0')
+    sections = data.get("section", [])
+    if not isinstance(sections, list) or not all(isinstance(s, dict) for s in sections):
+        raise RodsError("section must be an array of tables ([[section]])", source=source)
+    return rod_string(sections, units=str(data["units"]).lower(),
+                      fluid_sg=data["fluid_sg"], source=source)
+
+
+def read_rods(path: str | Path) -> RodString:
+    """Read a rods file (TOML); errors name the file."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as err:
+        raise RodsError(f"cannot read rods file: {err.strerror}", source=str(path)) from None
+    if len(raw) > 1_000_000:
+        raise RodsError("rods file is larger than 1 MB", source=str(path))
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise RodsError("rods file is not UTF-8 text", source=str(path)) from None
+    return parse_rods(text, source=str(path))
+
+
+def _g(x: float) -> str:
+    return f"{x:.12g}"
+
+
+def _cell_lines(i: int, top: str, bot: str, k: float, damping: Damping) -> list[str]:
+    model = damping.model
+    if model == "maxwell":
+        return [f"K{i} {top} m{i} {_g(k)}", f"D{i} m{i} {bot} {_g(damping.tau * k)}"]
+    lines = [f"K{i} {top} {bot} {_g(k)}"]
+    if model == "kelvin-voigt":
+        lines.append(f"D{i} {top} {bot} {_g(damping.tau * k)}")
+    elif model == "sls":
+        k1 = damping.ratio * k
+        lines += [f"Ka{i} {top} m{i} {_g(k1)}", f"D{i} m{i} {bot} {_g(damping.tau * k1)}"]
+    return lines
+
+
+def rodstring_netlist(rods: RodString, *, segments: int, damping: Damping,
+                      name: str = "rodstring") -> str:
+    """The lumped ladder as netlist text: ``.subckt NAME top pump`` ... ``.ends``.
+
+    ``segments`` cells per section; SI values (kg, N/m, N*s/m).
+
+    Examples
+    --------
+    >>> rods = rod_string([("1", 1000)], units="oilfield", fluid_sg=1.0)
+    >>> text = rodstring_netlist(rods, segments=2, damping=Damping("viscous", c=0.5))
+    >>> [line for line in text.splitlines() if line.startswith(".")]
+    ['.subckt rodstring top pump', '.ends']
+    >>> len([line for line in text.splitlines() if line.startswith("M")])  # 3 nodes
+    3
+    """
+    if not isinstance(segments, int) or not 1 <= segments <= 20000:
+        raise RodsError(f"segments must be an integer 1 to 20000, got {segments!r}",
+                        source=rods.source)
+    node_mass: list[float] = []
+    cells: list[tuple[float, float]] = []  # (k, m) per cell
+    for sec in rods.sections:
+        h = sec.length / segments
+        m, k = sec.density * sec.area * h, sec.modulus * sec.area / h
+        if not node_mass:
+            node_mass.append(0.0)
+        node_mass[-1] += m / 2
+        for j in range(segments):
+            node_mass.append(m if j < segments - 1 else m / 2)
+            cells.append((k, m))
+    nodes = ["top", *(f"n{i}" for i in range(1, len(node_mass) - 1)), "pump"]
+    head = [f"* rod string from {rods.source}: "
+            + "; ".join(sec.describe() for sec in rods.sections),
+            f"* {segments} segment(s) per section, damping {damping.describe()}; SI units "
+            "(kg, N/m, N*s/m); gravity not included (motion about static equilibrium)",
+            f"* buoyant rod weight {rods.buoyant_weight:.6g} N (fluid sg {rods.fluid_sg:g})",
+            f".subckt {name} top pump"]
+    body: list[str] = []
+    c = damping.frame()
+    for i, (node, mass) in enumerate(zip(nodes, node_mass, strict=True)):
+        body.append(f"M{i} {node} {_g(mass)}")
+        if c > 0:
+            body.append(f"Dv{i} {node} 0 {_g(c * mass)}")
+    for i, (k, _) in enumerate(cells, 1):
+        body += _cell_lines(i, nodes[i - 1], nodes[i], k, damping)
+    return "\n".join([*head, *body, ".ends", ""])
+
