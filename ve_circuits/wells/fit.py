@@ -79,13 +79,20 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-import scipy.optimize as so
-import scipy.stats as st
 import sympy as sp
 from numpy.typing import NDArray
 
 from ve_circuits.analysis.statespace import state_space
-from ve_circuits.errors import AnalysisError
+from ve_circuits.fitting import (
+    FD_STEP,
+    Assessment,
+    Coordinate,
+    FitError,
+    assess,
+    log_bounds,
+    minimise,
+    start_points,
+)
 from ve_circuits.netlist.elements import Role
 from ve_circuits.netlist.parser import Netlist
 from ve_circuits.timedomain.lti import periodic_steady_state, simulate_lti
@@ -107,33 +114,14 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 Errors = Literal["ar1", "white"]
 
-#: Relative singular value below which a direction is called not identifiable.
-NULL_TOL = 1e-6
-#: Relative standard error (in log space) above which a parameter is "not determined".
-MAX_LOG_STDERR = 1.0
-#: Correlation beyond which two parameters are "not separately identifiable".
-MAX_CORRELATION = 0.999
-#: Step of the central differences, in log-parameter space.
-FD_STEP = 1e-6
 #: Models whose fitted positions differ by less than this fraction of the
 #: residual RMS (everywhere on the card) are called indistinguishable.
 EQUIVALENT_TOL = 0.01
 # Largest cond_1(V) for the eigen-form periodic solve (else lti.periodic_steady_state).
 _FAST_COND_LIMIT = 1e6
-#: Screening points per free parameter, and their spread (log, a factor 100).
-SCREEN_PER_PARAMETER = 20
-SCREEN_SPAN = math.log(30.0)
-#: Screened points that become extra starts (when they beat the start).
-SCREEN_STARTS = 2
-#: Default bounds, as factors below and above the start value.
-DEFAULT_BOUND_FACTOR = 1e4
 
 #: The Kelvin -> Maxwell mapping under which both give the same x(top)/F.
 KELVIN_TO_MAXWELL = "K = k k0/(k+k0), K0 = k^2/(k+k0), C0 = c0 k^2/(k+k0)^2"
-
-
-class FitError(AnalysisError):
-    """A fit that cannot be set up (unknown parameter, bad bounds, unusable netlist)."""
 
 
 def kelvin_to_maxwell(m: float, k: float, c0: float, k0: float) -> dict[str, float]:
@@ -507,25 +495,6 @@ def _evaluate(setup: _Setup, theta: FloatArray) -> tuple[FloatArray, float]:
     return yc, setup.model.static_compliance(params)
 
 
-def _parse_bounds(free: Sequence[str], starts: Mapping[str, float],
-                  bounds: Mapping[str, tuple[float, float]]) -> tuple[FloatArray, FloatArray]:
-    lo, hi = [], []
-    for name in bounds:
-        if name not in free:
-            raise FitError(f"bounds for {name!r}, which is not free (free: {', '.join(free)})")
-    for name in free:
-        start = starts[name]
-        a, b = bounds.get(name, (start / DEFAULT_BOUND_FACTOR, start * DEFAULT_BOUND_FACTOR))
-        if not (0 < a < b) or not math.isfinite(a) or not (math.isfinite(b) or b == math.inf):
-            raise FitError(f"bounds of {name!r} must satisfy 0 < low < high, got ({a}, {b})")
-        if not a <= start <= b:
-            raise FitError(f"the start value {start:g} of {name!r} is outside its bounds "
-                           f"({a:g}, {b:g})")
-        lo.append(math.log(a))
-        hi.append(math.log(b) if math.isfinite(b) else np.inf)
-    return np.array(lo), np.array(hi)
-
-
 def fit_card(
     netlist: Netlist,
     card: Card,
@@ -548,8 +517,16 @@ def fit_card(
     confidence: float = 0.95,
     errors: Errors = "ar1",
     model: PeriodicModel | None = None,
+    extra_starts: Sequence[Mapping[str, float]] = (),
 ) -> FitResult:
     """Fit ``scale * x_top(load - F_static) + x0`` to a card's position.
+
+    The steps: check the options, compile the model, set up the card
+    (:func:`_card_setup`), choose starts and optimise the netlist parameters
+    with the linear ones projected out (:func:`_optimise`, on the shared
+    machinery of :mod:`ve_circuits.fitting`), then the full Jacobian in the
+    reporting coordinates (:func:`_full_jacobian`) and its assessment
+    (:func:`ve_circuits.fitting.assess`), and the record (:func:`_record`).
 
     Parameters
     ----------
@@ -572,6 +549,7 @@ def fit_card(
     n_starts : int, keyword-only
         Number of starts: the first from ``start``, the others log-uniform
         within a factor 10 of it (seeded by ``seed``); the best fit is kept.
+        Hopeless starts are dropped after a short first stage.
     screen : bool, keyword-only
         Before fitting, evaluate the cost at ``20 p`` random points within a
         factor 30 of the start and also start from the best two of them if
@@ -584,12 +562,44 @@ def fit_card(
         Noise model of the standard errors (see the module).
     model : PeriodicModel, optional, keyword-only
         A compiled model to reuse (must match ``netlist``, ``free``...).
+    extra_starts : sequence of mappings, keyword-only
+        Further start points (e.g. a smaller model's optimum, for a model that
+        contains it); missing names take the main start.
 
     Returns
     -------
     FitResult
     """
     t_start = time.perf_counter()
+    _check_options(confidence, errors, n_starts, fit_scale, scale)
+    if model is None:
+        model = PeriodicModel(netlist, free, output=output, source=source, values=values)
+    starts = _start_values(model, start)
+    lo, hi = log_bounds(model.free, starts, bounds or {})
+    setup = _card_setup(model, card, fit_scale=fit_scale, scale=scale, fit_origin=fit_origin,
+                        origin=origin, fit_static=fit_static_load, static=static_load)
+    theta0 = np.log([starts[name] for name in model.free])
+    extra = [np.log([float(s.get(n, starts[n])) for n in model.free]) for s in extra_starts]
+    theta, iterations, evals, message = _optimise(setup, theta0, lo, hi, n_starts=n_starts,
+                                                  seed=seed, screen=screen, extra=extra)
+    yc, g0 = _evaluate(setup, theta)
+    linear = _projection(setup, yc, g0)
+    J, coords = _full_jacobian(setup, theta, yc, g0, linear)
+    resid = setup.y - linear[3]
+    values_ = [float(math.exp(theta[i])) for i in range(theta.size)]
+    values_ += [{"scale": linear[0], "origin": linear[1], "static_load": linear[2]}[c.kind]
+                for c in coords[theta.size:]]
+    at = [bool(theta[i] <= lo[i] + 1e-6 or theta[i] >= hi[i] - 1e-6) for i in range(theta.size)]
+    at += [False] * (len(coords) - theta.size)
+    assessment = assess(J, resid, coords, values_, at_bound=at, confidence=confidence,
+                        errors=errors, describe_null=_describe_null)
+    return _record(setup, assessment, linear, resid, iterations=iterations,
+                   evaluations=evals + 2 * theta.size, message=message,
+                   seconds=time.perf_counter() - t_start)
+
+
+def _check_options(confidence: float, errors: str, n_starts: int, fit_scale: bool,
+                   scale: float) -> None:
     if not 0 < confidence < 1:
         raise FitError(f"confidence must be between 0 and 1, got {confidence}")
     if errors not in ("ar1", "white"):
@@ -598,8 +608,9 @@ def fit_card(
         raise FitError(f"n_starts must be at least 1, got {n_starts}")
     if not fit_scale and not math.isfinite(scale):
         raise FitError(f"scale must be finite, got {scale}")
-    if model is None:
-        model = PeriodicModel(netlist, free, output=output, source=source, values=values)
+
+
+def _start_values(model: PeriodicModel, start: Mapping[str, float] | None) -> dict[str, float]:
     free = model.free
     starts = dict(model.starts)
     for name, value in (start or {}).items():
@@ -614,237 +625,107 @@ def fit_card(
             raise FitError(f"free parameter {name!r} starts at {starts[name]:g}; fitting in log "
                            "space needs a positive start (masses, stiffnesses and dampings "
                            "are positive)")
-    lo, hi = _parse_bounds(free, starts, bounds or {})
+    return starts
+
+
+def _card_setup(model: PeriodicModel, card: Card, *, fit_scale: bool, scale: float,
+                fit_origin: bool, origin: float, fit_static: bool, static: float) -> _Setup:
     mean_load = float(np.mean(card.load[:-1]))
-    setup = _Setup(model=model, card=card, t=card.t, u=card.load - mean_load,
-                   mean_load=mean_load, y=card.position[:-1], fit_scale=fit_scale,
-                   scale=float(scale), fit_origin=fit_origin, origin=float(origin),
-                   fit_static=fit_static_load, static=float(static_load))
-    n = setup.y.size
-    counter = {"evals": 0}
+    return _Setup(model=model, card=card, t=card.t, u=card.load - mean_load,
+                  mean_load=mean_load, y=card.position[:-1], fit_scale=fit_scale,
+                  scale=float(scale), fit_origin=fit_origin, origin=float(origin),
+                  fit_static=fit_static, static=float(static))
+
+
+def _optimise(setup: _Setup, theta0: FloatArray, lo: FloatArray, hi: FloatArray, *,
+              n_starts: int, seed: int, screen: bool, extra: Sequence[FloatArray]
+              ) -> tuple[FloatArray, int, int, str]:
+    """Variable projection: the optimiser sees only the netlist parameters."""
+    counter = [0]
     penalty = (setup.y - np.mean(setup.y)) * 10.0 + np.ptp(setup.y)
 
     def residual(theta: FloatArray) -> FloatArray:
-        counter["evals"] += 1
+        counter[0] += 1
         try:
             yc, g0 = _evaluate(setup, theta)
         except (ValueError, np.linalg.LinAlgError):
             return penalty
         return _projection(setup, yc, g0)[3] - setup.y
 
-    def jacobian(theta: FloatArray) -> FloatArray:
-        J = np.empty((n, theta.size))
-        for i in range(theta.size):
-            step = np.zeros_like(theta)
-            step[i] = FD_STEP
-            J[:, i] = (residual(theta + step) - residual(theta - step)) / (2 * FD_STEP)
-        return J
+    if not theta0.size:
+        return theta0, 0, 0, "no netlist parameter free: linear least squares only"
+    starts = start_points(residual, theta0, lo, hi, n_starts=n_starts, seed=seed,
+                          screen=screen, extra=extra)
+    best, iterations, _, _ = minimise(residual, starts, lo, hi)
+    return best.x, iterations, counter[0], str(best.message)
 
-    theta0 = np.log([starts[name] for name in free])
-    iterations = 0
-    message = "no netlist parameter free: linear least squares only"
-    if free:
-        rng = np.random.default_rng(seed)
-        candidates = [theta0]
-        if screen:
-            # Screening: the projected cost at SCREEN_PER_PARAMETER * p points drawn
-            # log-uniformly within a factor 30 of the start (one periodic solve
-            # each); the best SCREEN_STARTS of them that beat the start are extra starts.
-            trials = theta0 + rng.uniform(-SCREEN_SPAN, SCREEN_SPAN,
-                                          size=(SCREEN_PER_PARAMETER * theta0.size,
-                                                theta0.size))
-            trials = np.clip(trials, lo + 1e-9, hi - 1e-9)
-            start_cost = float(np.sum(residual(theta0) ** 2))
-            costs = np.array([float(np.sum(residual(x) ** 2)) for x in trials])
-            for j in np.argsort(costs)[:SCREEN_STARTS]:
-                if costs[j] < start_cost:
-                    candidates.append(trials[j])
-        for _ in range(n_starts - 1):
-            trial = theta0 + rng.uniform(-math.log(10), math.log(10), size=theta0.size)
-            candidates.append(np.clip(trial, lo + 1e-9, hi - 1e-9))
-        best = None
-        for x_start in candidates:
-            sol = so.least_squares(residual, x_start, jac=jacobian, bounds=(lo, hi),
-                                   method="trf", x_scale=1.0, ftol=1e-12, xtol=1e-10,
-                                   gtol=1e-10, max_nfev=200)
-            iterations += int(sol.njev or 0)
-            if best is None or sol.cost < best.cost:
-                best = sol
-        assert best is not None
-        theta = best.x
-        message = str(best.message)
-    else:
-        theta = theta0
-    yc, g0 = _evaluate(setup, theta)
-    fit_s, fit_x0, fit_fs, position = _projection(setup, yc, g0)
-    resid = setup.y - position
-    rss = float(resid @ resid)
 
-    # ---- full Jacobian of the model in the reporting coordinates ----------
-    cols: list[FloatArray] = []
-    coords: list[tuple[str, str, str]] = []  # (name, coordinate label, kind)
+def _full_jacobian(setup: _Setup, theta: FloatArray, yc: FloatArray, g0: float,
+                   linear: tuple[float, float, float, FloatArray]
+                   ) -> tuple[FloatArray, list[Coordinate]]:
+    """Derivatives of the model position in the reporting coordinates at the optimum."""
+    fit_s, fit_x0, fit_fs, _ = linear
+    n = setup.y.size
+    netlist = setup.model.netlist
 
     def model_at(th: FloatArray) -> FloatArray:
         yc_, g0_ = _evaluate(setup, th)
         return fit_s * (yc_[:n] + g0_ * (setup.mean_load - fit_fs)) + fit_x0
 
-    for i, name in enumerate(free):
+    cols: list[FloatArray] = []
+    coords: list[Coordinate] = []
+    for i, name in enumerate(setup.model.free):
         step = np.zeros_like(theta)
         step[i] = FD_STEP
         cols.append((model_at(theta + step) - model_at(theta - step)) / (2 * FD_STEP))
-        coords.append((name, f"log {name}", "netlist"))
-    counter["evals"] += 2 * len(free)
-    static_part = yc[:n] + g0 * (setup.mean_load - fit_fs)
-    if fit_scale:
-        cols.append(fit_s * static_part)
-        coords.append(("scale", "log scale", "scale"))
-    if fit_origin:
+        coords.append(Coordinate(name, parameter_unit(netlist, name), kind="netlist"))
+    if setup.fit_scale:
+        cols.append(fit_s * (yc[:n] + g0 * (setup.mean_load - fit_fs)))
+        coords.append(Coordinate("scale", "", kind="scale"))
+    if setup.fit_origin:
         cols.append(np.ones(n))
-        coords.append(("x0", "x0 [m]", "origin"))
-    if fit_static_load:
+        coords.append(Coordinate("x0", "m", log=False, kind="origin"))
+    if setup.fit_static:
         cols.append(np.full(n, -fit_s * g0))
-        coords.append(("F_static", "F_static [N]", "static_load"))
-    p = len(cols)
-    J = np.column_stack(cols) if cols else np.zeros((n, 0))
+        coords.append(Coordinate("F_static", "N", log=False, kind="static_load"))
+    return (np.column_stack(cols) if cols else np.zeros((n, 0))), coords
 
-    # ---- identifiability ---------------------------------------------------
-    norms = np.linalg.norm(J, axis=0)
-    zero_cols = norms <= 1e-300
-    safe = np.where(zero_cols, 1.0, norms)
-    Js = J / safe
-    if p:
-        _, sv, Vt = np.linalg.svd(Js, full_matrices=False)
-    else:
-        sv, Vt = np.zeros(0), np.zeros((0, 0))
-    smax = float(sv[0]) if sv.size else 0.0
-    null = [i for i in range(sv.size) if smax == 0 or sv[i] < NULL_TOL * smax]
-    rank = p - len(null)
-    unidentified = np.zeros(p, dtype=bool)
-    problems: list[str] = []
-    for i in null:
-        w = Vt[i]  # unit vector in the column-scaled coordinates
-        v = w / safe  # the same direction in the reporting coordinates
-        # A parameter with any component on a null direction has no finite
-        # variance; 1e-4 is far above the rounding noise of the SVD.
-        big = np.abs(w) > 1e-4
-        unidentified |= big
-        problems.append(_describe_null(v, big, coords))
 
-    # ---- covariance ------------------------------------------------------------
-    dof = float(n - rank)
-    # lag-1 autocorrelation of the residuals (circular: the card is periodic)
-    r1 = float(np.dot(resid, np.roll(resid, 1)) / max(rss, 1e-300)) if n > 2 else 0.0
-    inflation = (1 + r1) / (1 - r1) if errors == "ar1" and 0 < r1 < 1 else 1.0
-    inflation = min(inflation, float(n))
-    dof_eff = max(1.0, dof)
-    sigma2_white = rss / dof_eff
-    sigma2 = sigma2_white * inflation
-    tq = float(st.t.ppf(0.5 + confidence / 2, dof_eff))
-    if p:
-        keep = [i for i in range(sv.size) if i not in null]
-        Vk = Vt[keep]
-        cov_s = (Vk.T / sv[keep] ** 2) @ Vk
-        cov = cov_s / np.outer(safe, safe) * sigma2
-    else:
-        cov = np.zeros((0, 0))
-    se = np.sqrt(np.clip(np.diag(cov), 0, None))
-    se[unidentified] = np.inf
-    # identifiability is a property of the Jacobian, judged at the white-noise level
-    se_white = se / math.sqrt(inflation)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        corr = cov / np.outer(se, se)
-    corr[unidentified, :] = np.nan
-    corr[:, unidentified] = np.nan
-    for i in range(p):
-        corr[i, i] = 1.0 if not unidentified[i] else np.nan
-
-    params: list[FittedParameter] = []
-    for i, (name, _label, kind) in enumerate(coords):
-        if kind == "netlist":
-            value = float(math.exp(theta[i]))
-            at_bound = bool(theta[i] <= lo[i] + 1e-6 or theta[i] >= hi[i] - 1e-6)
-            params.append(_log_param(name, value, se[i], tq, kind,
-                                     parameter_unit(netlist, name), at_bound))
-        elif kind == "scale":
-            params.append(_log_param(name, fit_s, se[i], tq, kind, "", False))
-        else:
-            value = fit_x0 if kind == "origin" else fit_fs
-            unit = "m" if kind == "origin" else "N"
-            params.append(FittedParameter(name, float(value), float(se[i]),
-                                          float(value - tq * se[i]),
-                                          float(value + tq * se[i]), True, kind, unit))
+def _record(setup: _Setup, a: Assessment, linear: tuple[float, float, float, FloatArray],
+            resid: FloatArray, *, iterations: int, evaluations: int, message: str,
+            seconds: float) -> FitResult:
+    """The :class:`FitResult`: free parameters first, then the fixed ones."""
+    model, card = setup.model, setup.card
+    fit_s, fit_x0, fit_fs, position = linear
+    params = [FittedParameter(e.name, e.value, e.stderr, e.ci_low, e.ci_high, True, c.kind,
+                              e.unit, e.at_bound, e.log_stderr)
+              for e, c in zip(a.estimates, a.coordinates, strict=True)]
     for name, value in model.fixed.items():
         params.append(FittedParameter(name, value, 0.0, value, value, False, "netlist",
-                                      parameter_unit(netlist, name)))
-    if not fit_scale:
+                                      parameter_unit(model.netlist, name)))
+    if not setup.fit_scale:
         params.append(FittedParameter("scale", fit_s, 0.0, fit_s, fit_s, False, "scale"))
-    if not fit_origin:
+    if not setup.fit_origin:
         params.append(FittedParameter("x0", fit_x0, 0.0, fit_x0, fit_x0, False, "origin", "m"))
-    if not fit_static_load:
+    if not setup.fit_static:
         params.append(FittedParameter("F_static", fit_fs, 0.0, fit_fs, fit_fs, False,
                                       "static_load", "N"))
-
-    for i, prm in enumerate(params[:p]):
-        if unidentified[i]:
-            continue
-        if prm.at_bound:
-            problems.append(f"{prm.name} ended on its bound ({prm.value:.4g}): the card does "
-                            "not determine it within the bounds")
-        elif prm.log_stderr is not None and se_white[i] > MAX_LOG_STDERR:
-            problems.append(f"{prm.name} is practically not determined: relative standard "
-                            f"error {se_white[i]:.3g} even for white residuals (its "
-                            f"{100 * confidence:g}% CI spans {prm.ci_low:.3g} to "
-                            f"{prm.ci_high:.3g})")
-    for i in range(p):
-        for j in range(i + 1, p):
-            if abs(corr[i, j]) > MAX_CORRELATION:
-                problems.append(f"{coords[i][0]} and {coords[j][0]} are not separately "
-                                f"identifiable (correlation {corr[i, j]:+.4f}): only a "
-                                "combination is determined")
-    identifiable = not problems
-    notes = []
-    if inflation > 4:
-        notes.append(f"The residuals are strongly correlated in time (lag-1 autocorrelation "
-                     f"{r1:.3f}): they are model mismatch rather than measurement noise; the "
-                     f"standard errors are inflated by {math.sqrt(inflation):.3g} for it, and "
-                     "even so they describe how well the data pin this model down, not how "
-                     "right the model is.")
-    # Identifiable is about the data pinning a parameter down at all; say also when the
-    # (residual-corrected) interval is so wide that the number means little.
-    loose = [prm.name for prm in params[:p] if prm.log_stderr is not None
-             and math.isfinite(prm.log_stderr) and 2 * tq * prm.log_stderr > math.log(100)]
-    if loose:
-        notes.append(f"Poorly determined: {', '.join(loose)} (the {100 * confidence:g}% "
-                     "interval spans more than a factor of 100); read their values as one "
-                     "description of this card, not as measurements.")
-    if identifiable:
-        verdict = (f"All {p} free parameters are identifiable from this card (smallest "
-                   f"relative singular value {sv[-1] / smax:.2g})." if p else
-                   "Nothing is free.")
-    else:
-        verdict = "Not identifiable:\n- " + "\n- ".join(problems)
-    if notes:
-        verdict += "\n" + "\n".join(notes)
-
+    n = setup.y.size
+    rss = a.rss
     ss_tot = float(np.sum((setup.y - np.mean(setup.y)) ** 2))
-    k_aic = rank + 1
-    loglik = n * math.log(max(rss, 1e-300) / n)
-    aic = loglik + 2 * k_aic
-    aicc = aic + (2 * k_aic * (k_aic + 1) / (n - k_aic - 1) if n - k_aic - 1 > 0 else math.inf)
-    bic = loglik + k_aic * math.log(n)
-    full_position = np.append(position, position[0])
     return FitResult(
         model=model.netlist.title, netlist_source=model.netlist.source,
         card_source=card.source, output=model.output, input=model.source,
-        parameters=tuple(params), correlation_names=tuple(c[0] for c in coords),
-        correlation=corr, singular_values=sv / smax if smax else sv, n_samples=n,
-        dof=dof_eff, rss=rss, rms=math.sqrt(rss / n), nrmse=math.sqrt(rss / n) / card.stroke,
-        r2=1 - rss / ss_tot if ss_tot > 0 else math.nan, aic=aic, aicc=aicc, bic=bic,
-        n_effective_parameters=rank, iterations=iterations, evaluations=counter["evals"],
-        seconds=time.perf_counter() - t_start, identifiable=identifiable, verdict=verdict,
-        problems=tuple(problems), residual_autocorrelation=r1, variance_inflation=inflation,
-        confidence=confidence, errors=errors, position=full_position,
-        residuals=np.append(resid, resid[0]), card=card, message=message)
+        parameters=tuple(params), correlation_names=tuple(c.name for c in a.coordinates),
+        correlation=a.correlation, singular_values=a.singular_values, n_samples=n,
+        dof=a.dof, rss=rss, rms=math.sqrt(rss / n), nrmse=math.sqrt(rss / n) / card.stroke,
+        r2=1 - rss / ss_tot if ss_tot > 0 else math.nan, aic=a.aic, aicc=a.aicc, bic=a.bic,
+        n_effective_parameters=a.rank, iterations=iterations, evaluations=evaluations,
+        seconds=seconds, identifiable=a.identifiable, verdict=a.verdict,
+        problems=a.problems, residual_autocorrelation=a.residual_autocorrelation,
+        variance_inflation=a.variance_inflation, confidence=a.confidence, errors=a.errors,
+        position=np.append(position, position[0]), residuals=np.append(resid, resid[0]),
+        card=card, message=message)
 
 
 def parameter_unit(netlist: Netlist, name: str) -> str:
@@ -857,30 +738,16 @@ def parameter_unit(netlist: Netlist, name: str) -> str:
     units = {e.kind.unit for e in netlist.elements if str(e.value) == name}
     return units.pop() if len(units) == 1 else ""
 
-
-def _log_param(name: str, value: float, se_log: float, tq: float, kind: str, unit: str,
-               at_bound: bool) -> FittedParameter:
-    """A parameter estimated through its logarithm: CI ``value * exp(+-t se)``."""
-    if not math.isfinite(se_log):
-        return FittedParameter(name, value, math.inf, -math.inf if value < 0 else 0.0,
-                               math.inf if value > 0 else 0.0, True, kind, unit, at_bound,
-                               math.inf)
-    with np.errstate(over="ignore"):
-        a, b = value * float(np.exp(-tq * se_log)), value * float(np.exp(tq * se_log))
-    return FittedParameter(name, value, abs(value) * se_log, min(a, b), max(a, b), True, kind,
-                           unit, at_bound, float(se_log))
-
-
-def _describe_null(v: FloatArray, big: NDArray[np.bool_], coords: list[tuple[str, str, str]]
+def _describe_null(v: FloatArray, big: NDArray[np.bool_], coords: Sequence[Coordinate]
                    ) -> str:
     """Explain one direction along which the fit does not change."""
-    names = [coords[i][0] for i in range(len(coords)) if big[i]]
-    kinds = {coords[i][2] for i in range(len(coords)) if big[i]}
-    logs = [i for i in range(len(coords)) if big[i] and coords[i][2] in ("netlist", "scale")]
+    names = [coords[i].name for i in range(len(coords)) if big[i]]
+    kinds = {coords[i].kind for i in range(len(coords)) if big[i]}
+    logs = [i for i in range(len(coords)) if big[i] and coords[i].kind in ("netlist", "scale")]
     pool = logs or [i for i in range(len(coords)) if big[i]]
     lead = max(pool, key=lambda i: abs(v[i]))
     ref = float(v[lead])  # the largest component becomes +1 (the sign is arbitrary)
-    terms = " ".join(f"{v[i] / ref:+.3g} {coords[i][1]}" for i in range(len(coords)) if big[i])
+    terms = " ".join(f"{v[i] / ref:+.3g} {coords[i].text}" for i in range(len(coords)) if big[i])
     text = (f"{', '.join(names)} are not identifiable: moving along ({terms}) leaves the "
             "fitted position unchanged")
     if "scale" in kinds and kinds <= {"netlist", "scale"}:
