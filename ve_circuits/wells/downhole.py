@@ -1,0 +1,459 @@
+"""The downhole (pump) card: the surface card pushed through the rod string's inverse chain matrix.
+
+Gibbs' method (1963) for a tapered, damped string, harmonic by harmonic.  The
+measured polished-rod position ``u0(t)`` and load ``F0(t)`` over one stroke
+are resampled on a uniform grid and expanded in a Fourier series
+``u0 = sum U0_k exp(i w_k t)``, ``w_k = 2 pi k / T``.  For each harmonic
+``k = 1 .. K`` the pump end follows from the chain matrix ``M(s)`` of
+:mod:`ve_circuits.wells.line` at ``s = i w_k`` (``det M = 1``)::
+
+    [U_pump, F_pump] = M^-1 [U0, F0] = [[D, -B], [-C, A]] [U0, F0]
+
+with the exact damped line (``method="exact"``) or the lumped ladder's own
+matrix (``method="lumped"``, ``segments`` per section).  The mean
+(``k = 0``) is statics: the pump load's mean is the surface load's mean less
+the **buoyant rod weight** (rods in air less the displaced fluid), so the
+pump load is the *effective* load on the plunger (zero with the travelling
+valve open, the fluid load with the standing valve open); the pump position
+is reported from the bottom of its stroke.
+
+Energy per stroke, computed per harmonic (Parseval):
+``W = T sum_k 2 Re(F_k conj(i w_k U_k))`` at the surface and at the pump, and
+independently the damping's dissipation along the string from the field
+``U(x)``: ``T sum_k 2 int (rho A c w^2 |U|^2 + A E w Im f |dU/dx|^2) dx``
+(Gauss-Legendre in each section; for the lumped ladder a sum over its
+dashpots).  ``W_surface - W_pump = W_damping`` closes to rounding.
+
+Damping given, or found by the hydraulic-work criterion (Gibbs): the viscous
+``c`` for which the pump card's area (work per stroke) equals the hydraulic
+work of the production, ``rho_w sg g H q T`` (``H`` the net lift, taken as
+the pump depth: fluid level at the pump).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ve_circuits.errors import AnalysisError
+from ve_circuits.wells.line import Damping, ladder_chain, string_chain
+from ve_circuits.wells.rodstring import WATER, G, RodString
+
+__all__ = [
+    "BBL",
+    "DownholeCard",
+    "downhole_card",
+    "downhole_report",
+    "hydraulic_work",
+    "plot_downhole",
+    "solve_damping",
+    "surface_card",
+]
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+#: m^3 per barrel.
+BBL = 0.158987294928
+DEFAULT_HARMONICS = 30
+_METHODS = ("exact", "lumped")
+
+
+@dataclass(frozen=True)
+class DownholeCard:
+    """Surface and pump cards over one stroke (SI), with the energy per stroke.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n + 1,)
+        Uniform time grid over the closed period [s].
+    surface_position, surface_load : ndarray
+        The measured card on the grid [m], [N].
+    pump_position, pump_load : ndarray
+        Plunger position from the bottom of its stroke (offset by the surface
+        card's minimum position) [m] and the effective pump load [N].
+    period : float
+        Stroke period [s].
+    harmonics : int
+        Harmonics used (``K``).
+    method : str
+        ``"exact"`` (damped wave equation) or ``"lumped"``.
+    segments : int or None
+        Segments per section for ``"lumped"``.
+    damping : Damping
+        The damping model and its values.
+    buoyant_weight : float
+        Rods in the fluid [N], taken off the mean load.
+    surface_work, pump_work, damping_work : float
+        Work per stroke [J]: polished rod, pump (card areas, harmonics 1..K),
+        and the damping's dissipation computed from the field.
+    position_unit, load_unit : str
+        The card's units (for reports and plots).
+    source : str
+        The card's file.
+    criterion : str
+        How the damping was chosen.
+    """
+
+    t: FloatArray
+    surface_position: FloatArray
+    surface_load: FloatArray
+    pump_position: FloatArray
+    pump_load: FloatArray
+    period: float
+    harmonics: int
+    method: str
+    segments: int | None
+    damping: Damping
+    buoyant_weight: float
+    surface_work: float
+    pump_work: float
+    damping_work: float
+    position_unit: str = "m"
+    load_unit: str = "N"
+    source: str = "<card>"
+    criterion: str = "given"
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def energy_residual(self) -> float:
+        """``(W_surface - W_pump - W_damping) / W_surface``: rounding if all is right."""
+        return (self.surface_work - self.pump_work - self.damping_work) / self.surface_work
+
+    @property
+    def pump_stroke(self) -> float:
+        """Gross plunger stroke [m]."""
+        return float(np.ptp(self.pump_position))
+
+    def load_levels(self) -> tuple[float, float]:
+        """Lower and upper load plateaus [N]: medians of the pump loads below and
+        above the middle of their range."""
+        load = self.pump_load[:-1]
+        mid = 0.5 * (load.max() + load.min())
+        return float(np.median(load[load <= mid])), float(np.median(load[load > mid]))
+
+    @property
+    def fluid_load(self) -> float:
+        """Upper less lower load plateau of the pump card [N]."""
+        lower, upper = self.load_levels()
+        return upper - lower
+
+    @property
+    def net_pump_stroke(self) -> float:
+        """Plunger travel from where the upstroke load first reaches half the fluid load
+        to the top of the stroke [m] (the gross stroke less the load-transfer travel)."""
+        x, f = self.pump_position[:-1], self.pump_load[:-1]
+        lower, upper = self.load_levels()
+        half = 0.5 * (lower + upper)
+        i, top = int(np.argmin(x)), int(np.argmax(x))
+        while i != top and f[i] < half:
+            i = (i + 1) % x.size
+        return float(x[top] - x[i])
+
+
+# -- harmonics ---------------------------------------------------------------
+
+
+def _uniform(card: object) -> tuple[FloatArray, FloatArray, float]:
+    t, x, f = (np.asarray(getattr(card, k), dtype=float) for k in ("t", "position", "load"))
+    period = float(card.period)  # type: ignore[attr-defined]
+    n = t.size - 1
+    if n < 8:
+        raise AnalysisError(f"{getattr(card, 'source', 'card')}: a card needs at least 8 "
+                            f"samples per stroke, got {n}")
+    grid = t[0] + period * np.arange(n) / n
+    if np.allclose(t[:-1], grid, rtol=0, atol=1e-9 * period):
+        return x[:-1], f[:-1], period
+    return (np.interp(grid, t, x, period=period), np.interp(grid, t, f, period=period),
+            period)
+
+
+def _chain(s: ComplexArray, rods: RodString, damping: Damping, method: str,
+           segments: int | None) -> ComplexArray:
+    if method == "exact":
+        return string_chain(s, rods.sections, damping)
+    if method == "lumped":
+        if segments is None:
+            raise AnalysisError("method 'lumped' needs segments (per section)")
+        return ladder_chain(s, rods.sections, damping, segments=segments)
+    raise AnalysisError(f"unknown method {method!r} (expected one of {', '.join(_METHODS)})")
+
+
+def _check_harmonics(harmonics: int, n: int) -> int:
+    top = (n - 1) // 2
+    if not isinstance(harmonics, int) or harmonics < 1:
+        raise AnalysisError(f"harmonics must be a positive integer, got {harmonics!r}")
+    if harmonics > top:
+        raise AnalysisError(f"{harmonics} harmonics need at least {2 * harmonics + 1} "
+                            f"samples per stroke; the card has {n} (at most {top})")
+    return harmonics
+
+
+def _work(period: float, omega: FloatArray, u: ComplexArray, f: ComplexArray) -> float:
+    """Work per stroke ``int F du`` from the harmonics (Parseval)."""
+    return float(period * 2 * np.sum(np.real(f * np.conj(1j * omega * u))))
+
+
+def _gauss(n: int) -> tuple[FloatArray, FloatArray]:
+    y, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (y + 1), 0.5 * w
+
+
+def _field_dissipation(rods: RodString, damping: Damping, omega: FloatArray,
+                       ub: ComplexArray, tb: ComplexArray) -> float:
+    """Dissipated power sum over harmonics of the exact line, from the bottom up."""
+    s = 1j * omega
+    f = damping.modulus_factor(s)
+    total = np.zeros(omega.shape)
+    for sec in reversed(rods.sections):
+        inertia = sec.density * sec.area * (s * s + damping.frame() * s)
+        stiff = sec.area * sec.modulus * f
+        g2 = inertia / stiff
+        q = int(24 + 2 * np.max(np.sqrt(np.abs(g2))) * sec.length)
+        y, w = _gauss(min(q, 4000))
+        y, w = y * sec.length, w * sec.length
+        gy = np.sqrt(g2[:, None] * y[None, :] ** 2)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sc = np.where(np.abs(gy) < 1e-8, 1.0, np.sinh(gy) / np.where(gy == 0, 1, gy))
+        ch = np.cosh(gy)
+        u = ch * ub[:, None] + y * sc / stiff[:, None] * tb[:, None]
+        t = inertia[:, None] * y * sc * ub[:, None] + ch * tb[:, None]
+        strain = t / stiff[:, None]
+        density = (sec.density * sec.area * damping.frame() * omega[:, None] ** 2 * np.abs(u) ** 2
+                   + sec.area * sec.modulus * omega[:, None] * np.imag(f)[:, None]
+                   * np.abs(strain) ** 2)
+        total += density @ w
+        m = _chain(s, RodString((sec,), rods.fluid_sg), damping, "exact", None)
+        ub, tb = m[:, 0, 0] * ub + m[:, 0, 1] * tb, m[:, 1, 0] * ub + m[:, 1, 1] * tb
+    return float(2 * np.sum(total))
+
+
+def _ladder_dissipation(rods: RodString, damping: Damping, omega: FloatArray,
+                        ub: ComplexArray, tb: ComplexArray, segments: int) -> float:
+    """Dissipated power of the lumped ladder's dashpots, from the bottom up."""
+    s = 1j * omega
+    f = damping.modulus_factor(s)
+    c = damping.frame()
+    total = np.zeros(omega.shape)
+    for sec in reversed(rods.sections):
+        h = sec.length / segments
+        m, k = sec.density * sec.area * h, sec.modulus * sec.area / h
+        for _ in range(segments):
+            total += 0.5 * m * c * omega**2 * np.abs(ub) ** 2
+            tb = tb + 0.5 * m * (s * s + c * s) * ub
+            du = tb / (k * f)
+            total += k * omega * np.imag(f) * np.abs(du) ** 2
+            ub = ub + du
+            total += 0.5 * m * c * omega**2 * np.abs(ub) ** 2
+            tb = tb + 0.5 * m * (s * s + c * s) * ub
+    return float(2 * np.sum(total))
+
+
+# -- the downhole card ------------------------------------------------------------
+
+
+def downhole_card(card: object, rods: RodString, *, damping: Damping,
+                  harmonics: int = DEFAULT_HARMONICS, method: str = "exact",
+                  segments: int | None = None, criterion: str = "given") -> DownholeCard:
+    """The pump card from a surface card (Gibbs' method, harmonic by harmonic).
+
+    Parameters
+    ----------
+    card : a :class:`~ve_circuits.wells.cards.Card` (``t``, ``position``,
+        ``load``, ``period``; SI), e.g. from ``read_card``.
+    rods : the rod string (:func:`~ve_circuits.wells.rodstring.read_rods`).
+    damping : the damping model and values.
+    harmonics : harmonics ``K`` of the stroke frequency used (default 30,
+        stated in the report); the rest of the card's spectrum is dropped.
+    method : ``"exact"`` (damped wave equation) or ``"lumped"`` (the ladder
+        of ``segments`` cells per section).
+
+    Examples
+    --------
+    A card that is only the buoyant rod weight gives a pump card at zero load:
+
+    >>> from types import SimpleNamespace
+    >>> from ve_circuits.wells.rodstring import rod_string
+    >>> rods = rod_string([("7/8", 4000)], units="oilfield", fluid_sg=1.0)
+    >>> t = np.linspace(0, 10, 65)
+    >>> card = SimpleNamespace(t=t, position=np.zeros(65), period=10.0,
+    ...                        load=np.full(65, rods.buoyant_weight))
+    >>> dh = downhole_card(card, rods, damping=Damping("viscous", c=0.2), harmonics=5)
+    >>> float(np.max(np.abs(dh.pump_load))) < 1e-9
+    True
+    """
+    x, f, period = _uniform(card)
+    n = x.size
+    k = _check_harmonics(harmonics, n)
+    omega = 2 * math.pi * np.arange(1, k + 1) / period
+    ux, fx = np.fft.rfft(x) / n, np.fft.rfft(f) / n
+    m = _chain(1j * omega, rods, damping, method, segments)
+    u0, f0 = ux[1:k + 1], fx[1:k + 1]
+    ub = m[:, 1, 1] * u0 - m[:, 0, 1] * f0
+    fb = -m[:, 1, 0] * u0 + m[:, 0, 0] * f0
+    if not (np.all(np.isfinite(ub)) and np.all(np.isfinite(fb))):
+        raise AnalysisError(f"the inverse chain matrix overflows at {k} harmonics with "
+                            f"damping {damping.describe()}: use fewer harmonics")
+    w_s, w_p = _work(period, omega, u0, f0), _work(period, omega, ub, fb)
+    w_d = period * (_field_dissipation(rods, damping, omega, ub, fb) if method == "exact"
+                    else _ladder_dissipation(rods, damping, omega, ub, fb, segments or 1))
+    spec_u = np.zeros(n // 2 + 1, dtype=complex)
+    spec_f = np.zeros_like(spec_u)
+    spec_u[1:k + 1], spec_f[1:k + 1] = ub, fb
+    spec_f[0] = fx[0] - rods.buoyant_weight
+    pump_x = np.fft.irfft(spec_u * n, n)
+    pump_x = pump_x - pump_x.min() + x.min()
+    pump_f = np.fft.irfft(spec_f * n, n)
+    close = lambda a: np.append(a, a[0])  # noqa: E731
+    t = np.arange(n + 1) * period / n
+    return DownholeCard(t, close(x), close(f), close(pump_x), close(pump_f), period, k,
+                        method, segments if method == "lumped" else None, damping,
+                        rods.buoyant_weight, w_s, w_p, w_d,
+                        getattr(card, "position_unit", "m"), getattr(card, "load_unit", "N"),
+                        getattr(card, "source", "<card>"), criterion)
+
+
+def surface_card(t: FloatArray, surface_position: FloatArray, pump_load: FloatArray, *,
+                 period: float, rods: RodString, damping: Damping, method: str = "exact",
+                 segments: int | None = None) -> tuple[FloatArray, FloatArray]:
+    """Forward problem: the polished-rod load and the pump position over one stroke.
+
+    The polished rod follows ``surface_position`` (a displacement source) and
+    the plunger carries ``pump_load`` (effective load, N); all harmonics of the
+    uniform grid ``t`` (one open period, ``t[i] = i T / n``) are kept.
+    Returns ``(surface_load, pump_position)`` on the same grid, the load with
+    the buoyant rod weight added; the pump position's mean follows the
+    surface position's (statics not modelled).
+    """
+    x = np.asarray(surface_position, dtype=float)
+    fp = np.asarray(pump_load, dtype=float)
+    n = x.size
+    if np.asarray(t).size != n or fp.size != n:
+        raise AnalysisError("t, surface_position and pump_load need the same length")
+    k = (n - 1) // 2
+    omega = 2 * math.pi * np.arange(1, k + 1) / period
+    m = _chain(1j * omega, rods, damping, method, segments)
+    ux, fx = np.fft.rfft(x) / n, np.fft.rfft(fp) / n
+    u0, fb = ux[1:k + 1], fx[1:k + 1]
+    ub = (u0 - m[:, 0, 1] * fb) / m[:, 0, 0]
+    f0 = m[:, 1, 0] * ub + m[:, 1, 1] * fb
+    spec_f = np.zeros(n // 2 + 1, dtype=complex)
+    spec_u = np.zeros_like(spec_f)
+    spec_f[0], spec_u[0] = fx[0] + rods.buoyant_weight, ux[0]
+    spec_f[1:k + 1], spec_u[1:k + 1] = f0, ub
+    return np.fft.irfft(spec_f * n, n), np.fft.irfft(spec_u * n, n)
+
+
+# -- damping from the production ----------------------------------------------
+
+
+def hydraulic_work(*, production_bbl_d: float, pump_depth: float, fluid_sg: float,
+                   period: float) -> float:
+    """Hydraulic work per stroke [J]: ``rho_w sg g H q T`` (``H`` the net lift [m]).
+
+    >>> round(hydraulic_work(production_bbl_d=100, pump_depth=1500, fluid_sg=1.0,
+    ...                      period=10.0))
+    27041
+    """
+    for name, value in (("production", production_bbl_d), ("pump depth", pump_depth),
+                        ("fluid sg", fluid_sg), ("period", period)):
+        if not (math.isfinite(value) and value > 0):
+            raise AnalysisError(f"{name} must be a positive number, got {value!r}")
+    q = production_bbl_d * BBL / 86400.0
+    return WATER * fluid_sg * G * pump_depth * q * period
+
+
+def solve_damping(card: object, rods: RodString, *, target_work: float,
+                  harmonics: int = DEFAULT_HARMONICS, method: str = "exact",
+                  segments: int | None = None) -> DownholeCard:
+    """The viscous damping ``c`` whose pump card area equals ``target_work`` [J].
+
+    Gibbs' criterion: the damping dissipates the difference between the
+    polished-rod work and the hydraulic work.  Searched on ``1e-4 .. 20`` 1/s
+    (brentq on ``log c``); raises :class:`AnalysisError` if no ``c`` there does.
+    """
+    from scipy.optimize import brentq
+
+    def card_for(logc: float) -> DownholeCard:
+        return downhole_card(card, rods, damping=Damping("viscous", c=math.exp(logc)),
+                             harmonics=harmonics, method=method, segments=segments)
+
+    lo, hi = math.log(1e-4), math.log(20.0)
+    g_lo, g_hi = card_for(lo).pump_work - target_work, card_for(hi).pump_work - target_work
+    if g_lo * g_hi > 0:
+        surface = card_for(lo).surface_work
+        raise AnalysisError(
+            f"no viscous damping 1e-4..20 1/s gives a pump card area of {target_work:.6g} J "
+            f"per stroke (the surface card's is {surface:.6g} J; pump card area "
+            f"{g_lo + target_work:.6g} J at c = 1e-4, {g_hi + target_work:.6g} J at c = 20): "
+            "check the production, pump depth and fluid gravity")
+    logc = brentq(lambda v: card_for(v).pump_work - target_work, lo, hi, xtol=1e-10,
+                  rtol=1e-12)
+    c = math.exp(logc)
+    result = card_for(logc)
+    return DownholeCard(**{**result.__dict__, "criterion":
+                           f"viscous c = {c:.4g} 1/s: pump card area = hydraulic work "
+                           f"{target_work:.6g} J per stroke (Gibbs' criterion)"})
+
+
+# -- report and plot -------------------------------------------------------------
+
+
+def _units(card: DownholeCard) -> tuple[float, float]:
+    from ve_circuits.wells.cards import LOAD_UNITS, POSITION_UNITS
+
+    return (POSITION_UNITS.get(card.position_unit.lower(), 1.0),
+            LOAD_UNITS.get(card.load_unit.lower(), 1.0))
+
+
+def downhole_report(card: DownholeCard) -> str:
+    """The downhole card's figures in the card's units (and J for energy)."""
+    px, pf = _units(card)
+    pu, lu = card.position_unit, card.load_unit
+    lower, upper = card.load_levels()
+    how = ("exact damped wave equation" if card.method == "exact"
+           else f"lumped ladder, {card.segments} segments per section")
+
+    def work(j: float) -> str:
+        return f"{j / (px * pf):,.6g} {lu}*{pu} ({j:,.6g} J)"
+
+    lines = [
+        f"downhole card of {card.source} ({60 / card.period:.4g} SPM, "
+        f"{card.t.size - 1} samples/stroke)",
+        f"  method     : Gibbs, {how}, {card.harmonics} harmonics",
+        f"  damping    : {card.damping.describe()} ({card.criterion})",
+        f"  rod weight : buoyant {card.buoyant_weight / pf:,.6g} {lu} taken off the mean "
+        "load (pump load is the effective plunger load)",
+        f"  pump stroke: {card.pump_stroke / px:.4g} {pu} gross, "
+        f"{card.net_pump_stroke / px:.4g} {pu} net (upstroke travel above half the fluid load)",
+        f"  pump load  : peak {card.pump_load.max() / pf:,.6g} {lu}, "
+        f"min {card.pump_load.min() / pf:,.6g} {lu}",
+        f"  fluid load : {card.fluid_load / pf:,.6g} {lu} (upper {upper / pf:,.6g} less lower "
+        f"{lower / pf:,.6g} {lu} plateau)",
+        f"  work/stroke: surface {work(card.surface_work)}, pump {work(card.pump_work)}",
+        f"               damping {work(card.damping_work)}; balance closes to "
+        f"{card.energy_residual:.1e} of the surface work",
+    ]
+    return "\n".join(lines)
+
+
+def plot_downhole(card: DownholeCard, *, ax=None, title: str | None = None):
+    """Surface and pump cards together, in the card's units; returns the axes."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(7, 4.5))
+    px, pf = _units(card)
+    ax.plot(card.surface_position / px, card.surface_load / pf, color="C0", lw=1.6,
+            label="surface (polished rod)")
+    ax.plot(card.pump_position / px, card.pump_load / pf, color="C3", lw=1.6,
+            label=f"pump ({card.method}, {card.harmonics} harmonics)")
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel(f"position [{card.position_unit}]")
+    ax.set_ylabel(f"load [{card.load_unit}]")
+    ax.set_title(title or f"{card.source}: {card.damping.describe()}", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+    return ax
