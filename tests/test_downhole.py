@@ -214,3 +214,72 @@ def test_plot_takes_an_axis_and_labels_units():
     xs_in = ax.lines[1].get_xdata()
     assert np.ptp(xs_in) == pytest.approx(80, rel=0.01)
     plt.close(fig)
+
+
+def run_cli(*args, cwd=ROOT):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "ve_circuits", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_cli_downhole_with_plot_csv_and_the_hydraulic_criterion(tmp_path):
+    card = "netlists/data/cards/rodstring_20seg.csv"
+    rods = "netlists/data/rods/rodstring_20seg.toml"
+    out = run_cli("downhole", card, "--rods", rods, "--damping", "viscous:c=0.4",
+                  "--plot", str(tmp_path / "dh.png"), "--csv", str(tmp_path / "dh.csv"))
+    assert out.returncode == 0, out.stderr
+    assert "fluid load : 3,72" in out.stdout and "buoyant 7,247" in out.stdout
+    assert (tmp_path / "dh.png").stat().st_size > 10_000
+    rows = (tmp_path / "dh.csv").read_text().splitlines()
+    assert rows[2] == "t,surface_position,surface_load,pump_position,pump_load"
+    assert len(rows) == 3 + 283
+    again = run_cli("downhole", card, "--rods", rods, "--damping", "viscous:c=0.4",
+                    "--csv", str(tmp_path / "dh.csv"))
+    assert again.returncode == 2 and "use --force" in again.stderr
+    # the production of the simulated pump (make_cards.py): the plunger travels
+    # gross - Fo/k_f with the standing valve open (k_f = 1.3e5 N/m, the fluid's stiffness)
+    gross_in = float(out.stdout.split("pump stroke: ")[1].split(" in gross")[0])
+    area = math.pi / 4 * (1.75 * IN) ** 2
+    fo = 900 * 9.81 * 1219.2 * area
+    stroke = gross_in * IN - fo / 1.3e5
+    bbl_d = area * stroke * 6.4 * 1440 / BBL
+    found = run_cli("downhole", card, "--rods", rods, "--production", f"{bbl_d:.6g}",
+                    "--pump-depth", "4000")
+    assert found.returncode == 0, found.stderr
+    c = float(found.stdout.split("damping    : viscous c=")[1].split(" ")[0])
+    assert c == pytest.approx(0.4, rel=0.03)  # the simulation's 0.4 1/s
+    assert "Gibbs' criterion" in found.stdout
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--damping", "viscous:c=0.4", "--production", "100"], "not both"),
+    ([], "the damping is needed"),
+    (["--damping", "viscose:1"], "unknown damping model"),
+    (["--damping", "viscous:0.4", "--harmonics", "200"], "harmonics need at least"),
+])
+def test_cli_downhole_bad_input_exits_2(args, message):
+    out = run_cli("downhole", "netlists/data/cards/rodstring_20seg.csv", "--rods",
+                  "netlists/data/rods/rodstring_20seg.toml", *args)
+    assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr
+
+
+def test_cli_rodstring_writes_a_netlist_the_engine_reads(tmp_path):
+    from ve_circuits.analysis.statespace import numeric_state_space
+    from ve_circuits.netlist.parser import read_netlist
+
+    target = tmp_path / "rods.net"
+    out = run_cli("rodstring", "netlists/data/rods/taper_86.toml", "--segments", "3",
+                  "--damping", "kelvin-voigt:tau=0.01", "-o", str(target))
+    assert out.returncode == 0, out.stderr
+    assert "wave speed 16,982 ft/s" in out.stdout and "buoyant" in out.stdout
+    (tmp_path / "top.net").write_text(".include rods.net\nX1 top pump rodstring\n"
+                                      "S1 top 0 0\nF1 pump 0 0\n")
+    ss = numeric_state_space(read_netlist(tmp_path / "top.net"), outputs=["x(pump)"])
+    assert ss.A.shape == (18, 18)  # 9 springs, 10 masses of which the top one is driven
+    bad = tmp_path / "bad.toml"
+    bad.write_text('units = "oilfield"\nfluid_sg = 1\n[[section]]\nsize = "9/8"\nlength = 1\n')
+    out = run_cli("rodstring", str(bad), "--segments", "3", "--damping", "none")
+    assert out.returncode == 2 and "bad.toml" in out.stderr and "unknown API rod size" \
+        in out.stderr

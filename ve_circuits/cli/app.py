@@ -25,6 +25,7 @@ from ve_circuits.cli.common import (
 from ve_circuits.cli.common import add_param_option as _add_param
 from ve_circuits.cli.fit import register as register_fit
 from ve_circuits.cli.simulate import register as register_simulate
+from ve_circuits.cli.wells import register as register_wells
 from ve_circuits.errors import VeCircuitsError
 
 __all__ = ["main"]
@@ -214,6 +215,7 @@ def _build_parser() -> argparse.ArgumentParser:
     register_analogy(sub)  # analog, spice (ve_circuits/cli_analogy.py)
     register_simulate(sub)  # simulate (ve_circuits/cli_simulate.py)
     register_fit(sub)  # fit (ve_circuits/cli_fit.py)
+    register_wells(sub)  # rodstring, downhole (ve_circuits/cli/wells.py)
     return parser
 
 

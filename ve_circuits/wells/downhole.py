@@ -391,11 +391,10 @@ def solve_damping(card: object, rods: RodString, *, target_work: float,
             "check the production, pump depth and fluid gravity")
     logc = brentq(lambda v: card_for(v).pump_work - target_work, lo, hi, xtol=1e-10,
                   rtol=1e-12)
-    c = math.exp(logc)
     result = card_for(logc)
     return DownholeCard(**{**result.__dict__, "criterion":
-                           f"viscous c = {c:.4g} 1/s: pump card area = hydraulic work "
-                           f"{target_work:.6g} J per stroke (Gibbs' criterion)"})
+                           f"found: pump card area = hydraulic work {target_work:.6g} J "
+                           "per stroke, Gibbs' criterion"})
 
 
 # -- report and plot -------------------------------------------------------------
