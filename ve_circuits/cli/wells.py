@@ -172,6 +172,23 @@ def cmd_downhole(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_fit_rods(args: argparse.Namespace) -> int:
+    from ve_circuits.cli.common import EXIT_FAIL
+    from ve_circuits.wells.rodfit import compare_damping, rodfit_report
+    from ve_circuits.wells.rodstring import read_rods
+
+    rods = read_rods(args.rods)
+    card = _read_card(args)
+    models = ("viscous", "kelvin-voigt", "maxwell", "sls") if args.model == "all" \
+        else (args.model,)
+    fits = compare_damping(card, rods, models=models, harmonics=args.harmonics,
+                           method="lumped" if args.segments else "exact",
+                           segments=args.segments, starts=args.starts)
+    print(rodfit_report(fits))
+    best = fits[0].fit.assessment
+    return EXIT_OK if best is not None and best.identifiable else EXIT_FAIL
+
+
 def _card_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--position-unit", metavar="UNIT",
                    help="position unit if the card does not declare it (m, mm, in, ft ...)")
@@ -182,7 +199,7 @@ def _card_options(p: argparse.ArgumentParser) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add ``rodstring`` and ``downhole`` to ``ve-circuits``' subparsers.
+    """Add ``rodstring``, ``downhole`` and ``fit-rods`` to ``ve-circuits``' subparsers.
 
     >>> parser = argparse.ArgumentParser(prog="ve-circuits")
     >>> register(parser.add_subparsers(dest="command"))
@@ -237,3 +254,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--csv", metavar="OUT.csv", help="write the surface and pump cards")
     p.add_argument("--force", action="store_true", help="replace existing output files")
     p.set_defaults(run=cmd_downhole)
+
+    p = sub.add_parser("fit-rods", help="fit the rod-string damping to a surface card "
+                       "(position in, load out, rod data known)",
+                       description="Fit the damping model of the known rod string with the "
+                       "polished-rod position as the input and the polished-rod load as the "
+                       "output (periodic steady state per harmonic), the pump a full-pump "
+                       "trapezoid (fluid load and load-transfer times, fitted too).  Values "
+                       "with uncertainty and identifiability; with --model all, the models "
+                       "ranked by AIC.  Exit 1 if the best model is not identifiable.")
+    p.add_argument("card", metavar="CARD", help="surface card file")
+    p.add_argument("--rods", required=True, metavar="RODS", help="rods file (TOML)")
+    p.add_argument("--model", default="all",
+                   choices=("viscous", "kelvin-voigt", "maxwell", "sls", "all"),
+                   help="damping model to fit (default all: compare by AIC)")
+    p.add_argument("--harmonics", type=whole_number, default=30, metavar="K",
+                   help="harmonics of the stroke compared (default 30)")
+    p.add_argument("--segments", type=whole_number, metavar="N",
+                   help="the lumped ladder of N segments per section (default: exact line)")
+    p.add_argument("--starts", type=whole_number, default=1, metavar="N",
+                   help="number of starts (default 1)")
+    _card_options(p)
+    p.set_defaults(run=cmd_fit_rods)

@@ -1,0 +1,245 @@
+"""Fit the rod-string damping in the causal direction: polished-rod position in, load out.
+
+The rod data are known (:mod:`ve_circuits.wells.rodstring`).  The polished
+rod's measured position drives the string (a displacement source at ``top``);
+the model's polished-rod load is compared with the measured one.  The pump
+end needs a load, and a surface card alone cannot tell the damping from an
+arbitrary pump card, so the pump is modelled as a **full pump**: the
+effective plunger load is a trapezoid in time, ``Fo`` on the upstroke and 0 on
+the downstroke, rising from ``t_up`` over ``ramp_up`` seconds and falling
+from ``t_down`` over ``ramp_down`` seconds (the load transfers of the valves).
+The fitted parameters are the damping model's, ``Fo`` and the four times.
+
+Per harmonic ``k`` of the stroke (periodic steady state, exact in the
+frequency domain; no time stepping), with the chain matrix ``M = [[A, B],
+[C, D]]`` (exact line or the lumped ladder)::
+
+    F_top,k = (C / A) U_top,k + (1 / A) Fo H_k ,   F_top,0 = W_buoyant + Fo H_0
+
+where ``H_k`` are the trapezoid's Fourier coefficients in closed form (so the
+fit is smooth in the times).  The residual is the difference of the complex
+harmonics ``0..K`` (real and imaginary parts, scaled by the load range): the
+``2 K + 1`` numbers the model can explain.  Least squares in log space with
+uncertainty and identifiability from :mod:`ve_circuits.fitting`; models
+compared by AIC on the same residual.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ve_circuits.errors import AnalysisError
+from ve_circuits.fitting import LogFit, fit_log_parameters
+from ve_circuits.wells.downhole import _chain, _uniform, downhole_card
+from ve_circuits.wells.line import DAMPING_MODELS, Damping
+from ve_circuits.wells.rodstring import RodString
+
+__all__ = ["RodFit", "compare_damping", "fit_rod_damping", "rodfit_report"]
+
+FloatArray = NDArray[np.float64]
+#: Start values of the damping parameters (SI).
+_STARTS = {"c": 0.5, "tau": 0.05, "ratio": 0.5}
+_TAU_STARTS = {"kelvin-voigt": 0.05, "maxwell": 3.0, "sls": 0.5}
+PUMP = ("Fo", "t_up", "ramp_up", "t_down", "ramp_down")
+
+
+@dataclass(frozen=True)
+class RodFit:
+    """A damping fit: the model, the fitted values, the assessment, the fit itself.
+
+    ``fit.names`` are the damping parameters then ``Fo`` [N] and the times
+    [s] (``t_up``, ``t_down`` counted from ``t_ref``).
+    """
+
+    damping: Damping
+    fluid_load: float
+    t_ref: float
+    fit: LogFit
+    harmonics: int
+    method: str
+    segments: int | None
+    n_values: int
+    nrmse: float
+    source: str
+    position_unit: str
+    load_unit: str
+    rods: RodString
+    period: float
+
+    @property
+    def aic(self) -> float:
+        return float(self.fit.assessment.aic) if self.fit.assessment else math.nan
+
+
+def _trapezoid_harmonics(k: NDArray[np.int_], period: float, t_up: float, ramp_up: float,
+                         t_down: float, ramp_down: float) -> NDArray[np.complex128]:
+    """Fourier coefficients ``(1/T) int H exp(-i w_k t) dt`` of the unit trapezoid."""
+    w = 2 * math.pi * k / period
+    kinks = ((t_up, 1 / ramp_up), (t_up + ramp_up, -1 / ramp_up),
+             (t_down, -1 / ramp_down), (t_down + ramp_down, 1 / ramp_down))
+    out = np.zeros(k.shape, dtype=complex)
+    nz = k != 0
+    for tj, dslope in kinks:
+        out[nz] += dslope * np.exp(-1j * w[nz] * tj)
+    out[nz] = -out[nz] / (w[nz] ** 2 * period)
+    # mean: the time at 1 plus half the ramps
+    high = (t_down - (t_up + ramp_up)) % period
+    out[~nz] = (high + 0.5 * (ramp_up + ramp_down)) / period
+    return out
+
+
+def _starts_from_gibbs(card: object, rods: RodString, harmonics: int) -> tuple[float, ...]:
+    """Fo and the load-transfer times from a Gibbs downhole card at c = 0.5 1/s."""
+    dh = downhole_card(card, rods, damping=Damping("viscous", c=0.5), harmonics=harmonics)
+    f, t = dh.pump_load[:-1], dh.t[:-1]
+    lower, upper = dh.load_levels()
+    level = (f - lower) / max(upper - lower, 1e-12)
+    n, period = f.size, dh.period
+
+    def crossing(value: float, rising: bool) -> float:
+        for j in range(n):
+            a, b = level[j - 1], level[j]
+            if (a < value <= b) if rising else (a > value >= b):
+                return float(t[j])
+        raise AnalysisError(f"{dh.source}: the Gibbs pump card does not look like a pump "
+                            "card (no load rise and fall); the full-pump model cannot start")
+
+    r10, r90 = crossing(0.1, True), crossing(0.9, True)
+    f90, f10 = crossing(0.9, False), crossing(0.1, False)
+    ramp_up = max(((r90 - r10) % period) / 0.8, 0.01 * period)
+    ramp_down = max(((f10 - f90) % period) / 0.8, 0.01 * period)
+    return (max(upper - lower, 1.0), (r10 - 0.1 * ramp_up) % period, ramp_up,
+            (f90 - 0.1 * ramp_down) % period, ramp_down)
+
+
+def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int = 30,
+                    method: str = "exact", segments: int | None = None,
+                    starts: int = 1, seed: int = 0) -> RodFit:
+    """Fit the damping ``model`` (and the full-pump load) to a surface card.
+
+    Parameters
+    ----------
+    card : a card (``t``, ``position``, ``load``, ``period``, SI).
+    rods : the known rod string.
+    model : ``viscous``, ``kelvin-voigt``, ``maxwell`` or ``sls``.
+    harmonics : harmonics of the stroke compared (default 30).
+    method : ``"exact"`` line or ``"lumped"`` ladder of ``segments`` per section.
+    starts : number of starts (multi-start, :mod:`ve_circuits.fitting`).
+    """
+    if model not in DAMPING_MODELS or model == "none":
+        raise AnalysisError(f"unknown damping model {model!r} to fit (expected one of "
+                            f"{', '.join(m for m in DAMPING_MODELS if m != 'none')})")
+    x, f, period = _uniform(card)
+    n = x.size
+    k_max = min(harmonics, (n - 1) // 2)
+    k = np.arange(0, k_max + 1)
+    X, Fm = np.fft.rfft(x)[: k_max + 1] / n, np.fft.rfft(f)[: k_max + 1] / n
+    s = 2j * math.pi * k[1:] / period
+    scale = float(np.ptp(f)) or 1.0
+    fo0, t_up0, r_up0, t_down0, r_down0 = _starts_from_gibbs(card, rods, k_max)
+    t_ref = t_up0 - 0.25 * period  # t_up starts at T/4 after t_ref: away from 0 and T
+    pump0 = (fo0, 0.25 * period, r_up0, (t_down0 - t_ref) % period, r_down0)
+    names = tuple(n_ for n_, _ in DAMPING_MODELS[model])
+    units = tuple(u for _, u in DAMPING_MODELS[model])
+    damp0 = tuple(_TAU_STARTS.get(model, 0.05) if nm == "tau" else _STARTS[nm]
+                  for nm in names)
+
+    def split(theta: FloatArray) -> tuple[Damping, FloatArray]:
+        v = np.exp(theta)
+        return Damping(model, **{k: float(x) for k, x in zip(names, v, strict=False)}), \
+            v[len(names):]
+
+    def predict(theta: FloatArray) -> NDArray[np.complex128]:
+        damping, (fo, t_up, r_up, t_down, r_down) = split(theta)
+        m = _chain(s, rods, damping, method, segments)
+        h = _trapezoid_harmonics(k, period, t_ref + t_up, r_up, t_ref + t_down, r_down)
+        out = np.empty(k.shape, dtype=complex)
+        out[0] = rods.buoyant_weight + fo * h[0]
+        a = m[:, 0, 0]
+        out[1:] = (m[:, 1, 0] * X[1:] + fo * h[1:]) / a
+        return out
+
+    def residual(theta: FloatArray) -> FloatArray:
+        d = (predict(theta) - Fm) / scale
+        d[1:] *= math.sqrt(2.0)  # each harmonic k >= 1 stands for k and -k
+        return np.concatenate([[d[0].real], d[1:].real, d[1:].imag])
+
+    bounds = {**{nm: (1e-5, 1e3) for nm in names if nm != "ratio"},
+              **({"ratio": (1e-4, 1e2)} if "ratio" in names else {}),
+              "Fo": (1e-3 * fo0, 1e3 * fo0), "t_up": (0.01 * period, period),
+              "t_down": (0.01 * period, 1.5 * period), "ramp_up": (1e-3 * period, period),
+              "ramp_down": (1e-3 * period, period)}
+    fit = fit_log_parameters(residual, names=(*names, *PUMP),
+                             units=(*units, "N", "s", "s", "s", "s"),
+                             starts=[(*damp0, *pump0)], bounds=bounds, n_starts=starts,
+                             seed=seed, subject="card")
+    damping, pump = split(fit.theta)
+    r = residual(fit.theta)
+    nrmse = float(np.sqrt(np.mean(r**2)))
+    return RodFit(damping, float(pump[0]), t_ref, fit, k_max, method,
+                  segments if method == "lumped" else None, r.size, nrmse,
+                  getattr(card, "source", "<card>"), getattr(card, "position_unit", "m"),
+                  getattr(card, "load_unit", "N"), rods, period)
+
+
+def compare_damping(card: object, rods: RodString, *, models: tuple[str, ...] =
+                    ("viscous", "kelvin-voigt", "maxwell", "sls"), **options) -> list[RodFit]:
+    """Fit each damping model to one card; sorted by AIC (best first)."""
+    fits = [fit_rod_damping(card, rods, model=m, **options) for m in models]
+    return sorted(fits, key=lambda f: f.aic)
+
+
+def _value_lines(fit: RodFit) -> list[str]:
+    from ve_circuits.wells.cards import LOAD_UNITS
+
+    pf = LOAD_UNITS.get(fit.load_unit.lower(), 1.0)
+    lines = []
+    est = fit.fit.assessment.estimates if fit.fit.assessment else ()
+    sec = fit.rods.sections[0]
+    for e in est:
+        ci = f"[{e.ci_low:.4g}, {e.ci_high:.4g}]"
+        extra = ""
+        if e.name == "Fo":
+            extra = (f"  = {e.value / pf:,.6g} {fit.load_unit} "
+                     f"[{e.ci_low / pf:,.6g}, {e.ci_high / pf:,.6g}]")
+        elif e.name == "c":
+            per_len = e.value * sec.density * sec.area  # N s/m per m of the top section
+            extra = (f"  = {per_len:.4g} N*s/m per m of the top section "
+                     f"({per_len * 0.3048**2 / 4.4482216152605:.4g} lbf*s/ft per ft)")
+        elif e.name == "tau" and fit.damping.model == "kelvin-voigt":
+            eta = e.value * sec.modulus
+            extra = f"  : eta = tau E = {eta:.4g} Pa*s ({eta / 6894.757293168361:.4g} psi*s)"
+        elif e.name in ("t_up", "t_down"):
+            extra = f"  (at t = {(fit.t_ref + e.value) % fit.period:.4g} s of the stroke)"
+        flag = "  AT A BOUND" if e.at_bound else ""
+        lines.append(f"    {e.name:<10} {e.value:.6g} {e.unit:<4} +- {e.stderr:.3g}  "
+                     f"{ci}{extra}{flag}")
+    return lines
+
+
+def rodfit_report(fits: list[RodFit]) -> str:
+    """Values with uncertainty, identifiability, and the AIC table when several."""
+    lines = []
+    best = fits[0]
+    lines.append(f"rod-string damping fit of {best.source}: polished-rod position in, load "
+                 f"out; {best.harmonics} harmonics ({best.n_values} values), "
+                 + ("exact line" if best.method == "exact"
+                    else f"lumped ladder, {best.segments} segments per section")
+                 + "; pump: full-pump trapezoid (Fo, load-transfer times)")
+    for fit in fits:
+        lines.append(f"  {fit.damping.describe()}: NRMSE {fit.nrmse:.3g} of the load range, "
+                     f"AIC {fit.aic:.2f}")
+        lines += _value_lines(fit)
+        if fit.fit.assessment:
+            lines += ["    " + v for v in fit.fit.assessment.verdict.splitlines()]
+    if len(fits) > 1:
+        lines.append("  AIC (lower is better; differences below 2 do not rank the models):")
+        for fit in fits:
+            d = fit.aic - best.aic
+            lines.append(f"    {fit.damping.model:<13} AIC {fit.aic:10.2f}  dAIC {d:8.2f}"
+                         + ("" if d >= 2 or fit is best else "  (not distinguishable)"))
+    return "\n".join(lines)
