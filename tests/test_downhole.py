@@ -259,10 +259,13 @@ def test_cli_downhole_with_plot_csv_and_the_hydraulic_criterion(tmp_path):
     (["--damping", "viscose:1"], "unknown damping model"),
     (["--damping", "viscous:0.4", "--harmonics", "200"], "harmonics need at least"),
 ])
-def test_cli_downhole_bad_input_exits_2(args, message):
-    out = run_cli("downhole", "netlists/data/cards/rodstring_20seg.csv", "--rods",
-                  "netlists/data/rods/rodstring_20seg.toml", *args)
-    assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr
+def test_cli_downhole_bad_input_exits_2(args, message, capsys):
+    from ve_circuits.cli.app import main
+
+    code = main(["downhole", str(ROOT / "netlists/data/cards/rodstring_20seg.csv"), "--rods",
+                 str(ROOT / "netlists/data/rods/rodstring_20seg.toml"), *args])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and "Traceback" not in err
 
 
 def test_cli_rodstring_writes_a_netlist_the_engine_reads(tmp_path):
@@ -283,3 +286,39 @@ def test_cli_rodstring_writes_a_netlist_the_engine_reads(tmp_path):
     out = run_cli("rodstring", str(bad), "--segments", "3", "--damping", "none")
     assert out.returncode == 2 and "bad.toml" in out.stderr and "unknown API rod size" \
         in out.stderr
+
+
+@pytest.mark.parametrize("damping", [MODELS[0], MODELS[1]], ids=lambda d: d.model)
+def test_forward_problem_agrees_with_the_engines_periodic_steady_state(damping):
+    """The netlist through the engine's time-domain periodic steady state (exact for
+    piecewise-linear inputs, an independent path from the chain matrices): polished rod
+    driven by SIN, pump loaded by two SIN sources."""
+    from ve_circuits.netlist.parser import parse_netlist
+    from ve_circuits.timedomain.timeresponse import periodic_response
+    from ve_circuits.wells.rodstring import rodstring_netlist
+
+    period, f = 7.5, 1 / 7.5
+    text = rodstring_netlist(RODS, segments=10, damping=damping) + (
+        f"X1 top pump rodstring\nS1 top 0 SIN(0 1.0 {f})\n"
+        f"F1 pump 0 SIN(0 20000 {f} 0 0 30)\nF2 pump 0 SIN(0 5000 {3 * f} 0 0 -50)\n")
+    net = parse_netlist(text)
+    kv = ["f(X1.D1)"] if damping.model == "kelvin-voigt" else []  # dashpot across K1
+    r = periodic_response(net, outputs=["f(X1.K1)", "x(pump)", *kv], period=period,
+                          dt=period / 2000)
+    t, w = r.t[:-1], 2 * math.pi * f
+    value = {e.name: float(e.value) for e in net.elements}
+    # top load = the first spring's tension + the top half-mass's inertia (+ its dashpot)
+    top = (r.y[:-1, 0] - value["X1.M0"] * w * w * np.sin(w * t)
+           + value.get("X1.DV0", 0.0) * w * np.cos(w * t))
+    if kv:
+        top = top + r.y[:-1, 2]
+    fp = -(20000 * np.sin(w * t + math.radians(30))
+           + 5000 * np.sin(3 * w * t - math.radians(50)))
+    load, xp = surface_card(t, np.sin(w * t), fp, period=period, rods=RODS, damping=damping,
+                            method="lumped", segments=10, harmonics=10)
+    # the engine samples SIN as piecewise linear: second order in dt, except that a
+    # dashpot on the driven node sees a piecewise-constant velocity (first order: the
+    # Kelvin-Voigt difference, 4.7e-3 at T/2000, measured 2.1e-3 at T/4000)
+    tol = 1e-2 if kv else 2e-4
+    assert np.max(np.abs(load - RODS.buoyant_weight - top)) < tol * np.ptp(top)
+    assert np.max(np.abs(xp - r.y[:-1, 1])) < 1e-5 * np.ptp(xp)

@@ -317,12 +317,15 @@ def downhole_card(card: object, rods: RodString, *, damping: Damping,
 
 def surface_card(t: FloatArray, surface_position: FloatArray, pump_load: FloatArray, *,
                  period: float, rods: RodString, damping: Damping, method: str = "exact",
-                 segments: int | None = None) -> tuple[FloatArray, FloatArray]:
+                 segments: int | None = None,
+                 harmonics: int | None = None) -> tuple[FloatArray, FloatArray]:
     """Forward problem: the polished-rod load and the pump position over one stroke.
 
     The polished rod follows ``surface_position`` (a displacement source) and
-    the plunger carries ``pump_load`` (effective load, N); all harmonics of the
-    uniform grid ``t`` (one open period, ``t[i] = i T / n``) are kept.
+    the plunger carries ``pump_load`` (effective load, N); the first
+    ``harmonics`` harmonics of the uniform grid ``t`` (one open period,
+    ``t[i] = i T / n``) are kept (default all below the Nyquist frequency; a
+    lumped ladder is only meaningful below its cut-off ``2 c / h``).
     Returns ``(surface_load, pump_position)`` on the same grid, the load with
     the buoyant rod weight added; the pump position's mean follows the
     surface position's (statics not modelled).
@@ -332,7 +335,7 @@ def surface_card(t: FloatArray, surface_position: FloatArray, pump_load: FloatAr
     n = x.size
     if np.asarray(t).size != n or fp.size != n:
         raise AnalysisError("t, surface_position and pump_load need the same length")
-    k = (n - 1) // 2
+    k = (n - 1) // 2 if harmonics is None else _check_harmonics(harmonics, n)
     omega = 2 * math.pi * np.arange(1, k + 1) / period
     m = _chain(1j * omega, rods, damping, method, segments)
     ux, fx = np.fft.rfft(x) / n, np.fft.rfft(fp) / n
