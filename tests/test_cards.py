@@ -9,7 +9,14 @@ import numpy as np
 import pytest
 
 from ve_circuits.errors import NetlistError
-from ve_circuits.wells.cards import Card, CardError, parse_card, read_card, write_card
+from ve_circuits.wells.cards import (
+    Card,
+    CardError,
+    card_files,
+    parse_card,
+    read_card,
+    write_card,
+)
 
 CARDS = Path(__file__).resolve().parent.parent / "netlists" / "data" / "cards"
 IN, LBF = 0.0254, 4.4482216152605
@@ -84,9 +91,7 @@ def test_write_then_read_round_trip(tmp_path):
         (card_text([f"{k / 2},3.0,{9000 + k}" for k in range(20)]), 3, "no stroke"),
         (card_text(rows(), header="t,position,torque"), 2, "unknown column 'torque'"),
         (card_text(rows(), header="t,position"), 2, "4 fields|no load column"),
-        (card_text(rows(), meta=""), 1, "position unit is not declared"),
         (card_text(rows(), meta="# units: position=furlong, load=lbf\n"), 1, "unknown position"),
-        (card_text(rows(time=False), header="index,position,load"), 2, "needs the strokes"),
         (card_text(rows(), meta="# units: position=in, load=lbf\n# spm: 60\n"), 7,
          "longer than one stroke"),
         (card_text(rows()).replace("t,position,load\n", ""), 2, "numbers, not column names"),
@@ -101,6 +106,18 @@ def test_bad_cards_name_the_row(text, line, message):
     if err.line is not None:
         assert err.line == line, str(err)
     assert str(err).startswith("bad.csv")
+
+
+def test_units_and_spm_not_given_are_assumed_and_said():
+    card = parse_card(card_text(rows(), meta=""))
+    assert card.position_unit == "in" and card.load_unit == "lbf"
+    assert card.stroke == pytest.approx(100 * IN)
+    assert card.assumptions == ("no position unit given: assumed in",
+                                "no load unit given: assumed lbf")
+    assert card.spm_known  # the time column gives the period
+    index = parse_card(card_text(rows(time=False), header="index,position,load"))
+    assert not index.spm_known and index.period == pytest.approx(6.0)
+    assert any("assumed 10 SPM" in a and "scale with T^2" in a for a in index.assumptions)
 
 
 def test_not_a_card_at_all(tmp_path):
@@ -121,3 +138,172 @@ def test_shipped_cards_read():
         assert card.closed_by_reader  # 282 samples at 30/s, T = 9.375 s: closed at t0 + T
         assert 95 * IN < card.stroke < 105 * IN
         assert card.load.min() > 5000 * LBF and card.load.max() < 13500 * LBF
+
+
+# ---------------------------------------------------------------------------
+# cards as they come from the field
+# ---------------------------------------------------------------------------
+
+FORMATS = CARDS / "formats"
+KGF, DAN = 9.80665, 10.0
+
+
+def test_every_format_holds_the_same_card():
+    """The simulated crank card exported by make_formats.py reads back the same in
+    CSV, semicolon/decimal-comma, whitespace, JSON and MAT (to the rounding written)."""
+    ref = read_card(CARDS / "rodstring_20seg.csv")
+    for name in ("crank_card.csv", "crank_card_semicolon.csv", "crank_card_whitespace.txt",
+                 "crank_card.json", "crank_card.mat"):
+        card = read_card(FORMATS / name)
+        assert card.n_samples == 282, name
+        np.testing.assert_allclose(card.position[:-1], ref.position[:-1], atol=1e-6, rtol=0)
+        np.testing.assert_allclose(card.load[:-1], ref.load[:-1], atol=0.05, rtol=0)
+        np.testing.assert_allclose(card.t[:-1], ref.t[:-1], atol=1e-6)
+    assert read_card(FORMATS / "crank_card_semicolon.csv").load_unit == "kgf"
+    assert read_card(FORMATS / "crank_card_whitespace.txt").load_unit == "daN"
+    mat = read_card(FORMATS / "crank_card.mat")
+    assert mat.assumptions == ("no position unit given: assumed in",
+                               "no load unit given: assumed lbf")
+    assert read_card(FORMATS / "crank_card.mat", position_unit="in",
+                     load_unit="lbf").assumptions == ()
+
+
+def crank_x(phase: np.ndarray, radius: float = 50.0, ratio: float = 0.3) -> np.ndarray:
+    """Slider crank written out by hand: R (1 - cos th) + L (1 - sqrt(1 - (R/L sin th)^2))."""
+    th = 2 * np.pi * phase
+    rod = radius / ratio
+    return radius * (1 - np.cos(th)) + rod * (1 - np.sqrt(1 - (ratio * np.sin(th)) ** 2))
+
+
+def test_a_card_sampled_by_position_gets_time_from_the_stated_kinematics(tmp_path):
+    ref = read_card(CARDS / "rodstring_20seg.csv")
+    errors = {}
+    for kin in ("crank:50,0.3", None):
+        card = read_card(FORMATS / "crank_by_position.csv", kinematics=kin)
+        assert card.n_samples == 200 and card.period == pytest.approx(60 / 6.4)
+        true_x = np.interp(card.t, ref.t, ref.position)  # the simulation's position then
+        errors[kin] = float(np.max(np.abs(true_x - card.position))) / IN
+    assert errors["crank:50,0.3"] < 0.02  # the true motion: times right to interpolation
+    assert errors[None] > 1.0  # harmonic is only an approximation of a crank
+    default = read_card(FORMATS / "crank_by_position.csv")
+    assert any("harmonic kinematics" in a and "(the default)" in a for a in default.assumptions)
+    # the same crank motion given as a file of polished-rod position over one stroke
+    ph = np.arange(400) / 400
+    (tmp_path / "motion.csv").write_text("t,position\n" + "\n".join(
+        f"{p * 9.375:.6f},{x:.8f}" for p, x in zip(ph, crank_x(ph), strict=True)) + "\n")
+    by_file = read_card(FORMATS / "crank_by_position.csv", kinematics=str(tmp_path / "motion.csv"))
+    crank = read_card(FORMATS / "crank_by_position.csv", kinematics="crank:50,0.3")
+    np.testing.assert_allclose(by_file.t, crank.t, atol=2e-3)
+    with pytest.raises(CardError, match="kinematics are for cards sampled by position"):
+        read_card(FORMATS / "crank_card.csv", kinematics="harmonic")
+    with pytest.raises(CardError, match="crank:R,ratio"):
+        read_card(FORMATS / "crank_by_position.csv", kinematics="crank:50")
+
+
+def test_headerless_files_need_the_column_order():
+    with pytest.raises(CardError, match=r"--columns position,load") as info:
+        read_card(FORMATS / "crank_headerless.txt")
+    assert info.value.line == 3
+    card = read_card(FORMATS / "crank_headerless.txt", columns="load,position")
+    by_pos = read_card(FORMATS / "crank_by_position.csv")
+    np.testing.assert_allclose(card.position, by_pos.position, atol=1e-8)
+    np.testing.assert_allclose(card.load, by_pos.load, atol=1e-3)
+    assert "no load unit given: assumed lbf" in card.assumptions
+
+
+@pytest.mark.parametrize(("unit", "newtons"), [("kgf", KGF), ("lb", LBF), ("lbs", LBF),
+                                                ("daN", DAN), ("tf", 1000 * KGF),
+                                                ("klbf", 1000 * LBF), ("kN", 1000.0)])
+def test_load_units(unit, newtons):
+    card = parse_card(card_text(rows(), meta=f"# units: position=in, load={unit}\n"))
+    assert card.load.max() == pytest.approx(10000 * newtons, rel=1e-3)
+    assert card.assumptions == ()
+
+
+def one_stroke(n: int = 40, *, strokes: int = 1, reverse: bool = False) -> list[str]:
+    out = []
+    for k in range(n):
+        th = 2 * math.pi * strokes * k / n
+        x, f = 50 - 50 * math.cos(th), 9000 + 1000 * math.sin(th)
+        out.append((k, x, f))
+    if reverse:
+        out = [(k, x, f) for k, (_, x, f) in enumerate(out[::-1])]
+    return [f"{k * 0.25:g},{x:.9f},{f:.6f}" for k, x, f in out]
+
+
+def test_two_strokes_in_one_card_are_refused_at_the_second_stroke():
+    text = card_text(one_stroke(40, strokes=2))
+    with pytest.raises(CardError, match="the card is 2 strokes") as info:
+        parse_card(text, source="two.csv")
+    # rows start at line 3; the second rise through 75 % is sample 20 + 7 (1 - cos > 1.5)
+    k = next(k for k in range(21, 40) if 0.5 - 0.5 * math.cos(4 * math.pi * k / 40) > 0.75)
+    assert info.value.line == 3 + k
+    assert parse_card(card_text(one_stroke(40))).n_samples == 40
+
+
+def test_a_time_column_that_is_a_sample_index_is_refused():
+    body = [f"{k},{row.split(',', 1)[1]}" for k, row in enumerate(one_stroke(40))]
+    with pytest.raises(CardError, match="a sample index, not time"):
+        parse_card(card_text(body, meta="# units: position=in, load=lbf\n# spm: 6\n"))
+    with pytest.raises(CardError, match="a sample index, not seconds"):
+        parse_card(card_text([f"{k},{row.split(',', 1)[1]}" for k, row in
+                              enumerate(one_stroke(100))]))
+    # the same samples in seconds (0.25 s apart, 10 s = 60/6) are fine
+    ok = parse_card(card_text(one_stroke(40), meta="# units: position=in, load=lbf\n# spm: 6\n"))
+    assert ok.period == 10.0
+
+
+def test_a_loop_running_the_wrong_way_is_refused():
+    with pytest.raises(CardError, match=r"load and position reversed or time reversed\?"):
+        parse_card(card_text(one_stroke(40, reverse=True)))
+    # F dx integrated by hand for x = 50 (1 - cos), F = 9000 + 1000 sin: 50 000 pi in lbf
+    card = parse_card(card_text(one_stroke(400)))
+    assert card.work == pytest.approx(50000 * math.pi * IN * LBF, rel=1e-3)
+
+
+def test_a_gap_in_the_loop_is_refused():
+    body = one_stroke(40)
+    with pytest.raises(CardError, match="a gap in the loop") as info:
+        parse_card(card_text(body[:10] + body[16:]))
+    assert info.value.line == 3 + 9  # the last sample before the gap
+    by_pos = (FORMATS / "crank_by_position.csv").read_text().splitlines()
+    head = [ln for ln in by_pos if ln.startswith("#")] + ["position,load"]
+    data = by_pos[len(head):]
+    with pytest.raises(CardError, match="a gap in the loop"):
+        parse_card("\n".join(head + data[:40] + data[80:]))
+    assert parse_card("\n".join(head + data)).n_samples == 200
+
+
+def test_json_and_mat_errors_name_what_is_wrong(tmp_path):
+    import json
+
+    import scipy.io
+
+    good = {"position": [50 - 50 * math.cos(2 * math.pi * k / 20) for k in range(20)],
+            "load": [9000 + 1000 * math.sin(2 * math.pi * k / 20) for k in range(20)],
+            "spm": 6, "units": {"position": "in", "load": "lbf"}}
+    (tmp_path / "ok.json").write_text(json.dumps(good))
+    assert read_card(tmp_path / "ok.json").period == 10.0
+    for change, message in ((("load", None), "no 'load' list"),
+                            (("position", [1.0, "x"]), r"position\[1\] = 'x'"),
+                            (("colour", 1), "unknown key 'colour'"),
+                            (("units", {"load": "stone"}), "unknown load unit")):
+        bad = dict(good)
+        key, value = change
+        if value is None:
+            del bad[key]
+        else:
+            bad[key] = value
+        (tmp_path / "bad.json").write_text(json.dumps(bad))
+        with pytest.raises(CardError, match=message):
+            read_card(tmp_path / "bad.json")
+    scipy.io.savemat(tmp_path / "bad.mat", {"X": np.arange(20.0)})
+    with pytest.raises(CardError, match="no load vector"):
+        read_card(tmp_path / "bad.mat")
+
+
+def test_card_files_of_a_mixed_folder():
+    names = [p.name for p in card_files(FORMATS)]
+    assert names == sorted(["crank_by_position.csv", "crank_card.csv", "crank_card.json",
+                            "crank_card.mat", "crank_card_semicolon.csv",
+                            "crank_card_whitespace.txt", "crank_headerless.txt"])

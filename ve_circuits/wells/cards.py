@@ -1,13 +1,13 @@
 """Dynamometer cards: polished-rod load and position over one pump stroke.
 
-A card is read from CSV and converted to SI (m, N, s).  The file holds one
-stroke: either a time column, or a sample index together with the strokes
-per minute (``spm``).  Units are declared in the header, in the column names
-or as options; nothing is guessed.
+A card is read from a file as it comes from the field and converted to SI
+(m, N, s).  The file holds one stroke.  Units are declared in the file, in the
+column names or as options; when none is given the oilfield units ``in`` and
+``lbf`` are assumed, and the card says so (``Card.assumptions``).
 
-File format
------------
-::
+Formats
+-------
+Text (``.csv``, ``.txt``, ``.dat`` or anything else)::
 
     # ve_circuits dynamometer card
     # units: time=s, position=in, load=lbf
@@ -17,43 +17,70 @@ File format
     0.0333,0.25,8140.9
     ...
 
+* Fields separated by commas, semicolons (then a decimal comma is read too:
+  ``0,21;8123,4``), tabs or spaces -- whichever the first data row uses.
 * Comment lines start with ``#``.  ``# units: position=in, load=lbf`` and
   ``# spm: 6.4`` are read; other comments are kept as the card's notes.
 * Column names (case-insensitive): time ``t``/``time``; sample index
   ``index``/``sample``/``i``/``n``; position ``position``/``pos``/``x``/
   ``displacement``; load ``load``/``force``/``f``.  A unit may follow the
   name in brackets or parentheses: ``position [in]``, ``load (lbf)``.
-* Units: position ``m``, ``cm``, ``mm``, ``in``, ``ft``; load ``N``, ``kN``,
-  ``lbf``, ``klbf``/``kip``; time ``s``, ``ms``, ``min``.
+* Headerless files (the first row is numbers) need the column order:
+  ``columns=("position", "load")`` (``--columns position,load`` on the
+  command line), or ``load,position``, or ``t,position,load``.
 
-Closing the period
-------------------
-The model response is the periodic steady state under the measured load,
-so the card must be one closed period ``[t0, t0 + T]``.
+JSON (``.json``)::
 
-* With ``spm``, ``T = 60 / spm``.  Without it (time column only) the samples
-  are taken as one stroke of uniform sampling, ``T = t[-1] - t[0] + dt``
-  with ``dt`` the median step, unless the file is *closed*: its last row
-  repeats the first row's load and position exactly, and then
-  ``T = t[-1] - t[0]``.
-* An open card gets a closing sample at ``t0 + T`` that repeats the first
-  sample (``Card.closed_by_reader`` says so).  A card longer than ``T`` is an
-  error.
-* With a sample index, ``t = (index - index[0]) * T / N`` where ``N`` is the
-  number of samples (``N - 1`` for a closed file).
+    {"position": [0.2, 0.3, ...], "load": [8123.4, 8140.9, ...],
+     "time": [0.0, 0.033, ...],            (optional)
+     "spm": 6.4,                           (optional)
+     "units": {"position": "in", "load": "lbf", "time": "s"},
+     "notes": ["well 12-A, 2026-11-03"]}  (optional)
 
-Errors name the file and the line: :class:`CardError` is a
-:class:`~ve_circuits.errors.NetlistError`, so the command line reports it
-with exit status 2.
+MAT (``.mat``, MATLAB 5/7 via :func:`scipy.io.loadmat`): vectors ``X``
+(position) and ``F`` (load), optionally ``t`` and a scalar ``spm``; units from
+the options (or assumed and said).
+
+Units: position ``m``, ``cm``, ``mm``, ``in``, ``ft``; load ``N``, ``daN``,
+``kN``, ``lbf`` (also ``lb``/``lbs``: pound-force), ``klbf``/``kip``,
+``kgf``, ``tf`` (tonne-force); time ``s``, ``ms``, ``min``.
+
+Time
+----
+* A time column: ``T = 60 / spm`` with ``spm``; else one stroke of uniform
+  sampling, ``T = t[-1] - t[0] + dt`` (``dt`` the median step), or
+  ``T = t[-1] - t[0]`` if the file is *closed* (its last row repeats the
+  first row's load and position exactly).
+* A sample index: ``t = (index - index[0]) * T / N``, ``T = 60 / spm``.
+* Neither (a card sampled by **position**, as many controllers store it):
+  time from the polished-rod kinematics, ``kinematics=`` ``"harmonic"``
+  (the default, ``x = S/2 (1 - cos 2 pi t / T)``), ``"crank:R,ratio"``
+  (slider crank of radius ``R`` in the card's position unit and crank /
+  connecting-rod ratio ``R/L``, at constant crank speed), or the name of a
+  file of polished-rod position over one stroke (``t,position`` or one
+  column of positions uniform in time).  The card is rolled to start at the
+  bottom of the stroke; the assumption is recorded.
+* With no spm and no time, a period of 60/10 s (10 SPM) is assumed and said:
+  fitted masses then scale with the assumed ``T^2``.
+
+Refusals
+--------
+Errors name the file and the row (``CardError`` is a
+:class:`~ve_circuits.errors.NetlistError`: exit status 2 on the command line):
+too few samples, a position that does not move, a constant load, a card that
+is two strokes, a time column that is a sample index (``T`` far from
+``60/spm``), a loop that runs the wrong way (``closed integral F dx < 0``:
+load and position swapped, or time reversed), a gap in the loop.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -63,13 +90,20 @@ from numpy.typing import NDArray
 from ve_circuits.errors import NetlistError
 
 __all__ = [
+    "ASSUMED_LOAD_UNIT",
+    "ASSUMED_POSITION_UNIT",
+    "ASSUMED_SPM",
+    "CARD_SUFFIXES",
     "LOAD_UNITS",
     "MIN_SAMPLES",
     "POSITION_UNITS",
     "TIME_UNITS",
     "Card",
     "CardError",
+    "card_files",
+    "kinematics_curve",
     "parse_card",
+    "parse_json_card",
     "read_card",
     "write_card",
 ]
@@ -79,13 +113,27 @@ FloatArray = NDArray[np.float64]
 #: Metres per unit of position.
 POSITION_UNITS: Mapping[str, float] = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254,
                                        "ft": 0.3048}
-#: Newtons per unit of load (lbf: the international avoirdupois pound-force).
-LOAD_UNITS: Mapping[str, float] = {"n": 1.0, "kn": 1000.0, "lbf": 4.4482216152605,
-                                   "klbf": 4448.2216152605, "kip": 4448.2216152605}
+_LBF = 4.4482216152605
+#: Newtons per unit of load (lbf: the international avoirdupois pound-force;
+#: lb and lbs on a load are read as pound-force).
+LOAD_UNITS: Mapping[str, float] = {"n": 1.0, "dan": 10.0, "kn": 1000.0, "lbf": _LBF,
+                                   "lb": _LBF, "lbs": _LBF, "klbf": 1000 * _LBF,
+                                   "kip": 1000 * _LBF, "kgf": 9.80665, "tf": 9806.65}
 #: Seconds per unit of time.
 TIME_UNITS: Mapping[str, float] = {"s": 1.0, "ms": 0.001, "min": 60.0}
 #: Fewest samples a card may have (one stroke needs a shape, not two points).
 MIN_SAMPLES = 16
+#: Units assumed (and said) when a card declares none.
+ASSUMED_POSITION_UNIT, ASSUMED_LOAD_UNIT = "in", "lbf"
+#: Strokes per minute assumed (and said) for a card with no time and no spm.
+ASSUMED_SPM = 10.0
+#: File endings read by :func:`card_files` (text, JSON, MAT).
+CARD_SUFFIXES = (".csv", ".txt", ".dat", ".json", ".mat")
+#: A step of the loop longer than this (in position / stroke and load / load
+#: range together) and than 10 median steps is a gap.
+GAP_FRACTION = 0.25
+#: Relative tolerance between a time column's span and 60/spm.
+PERIOD_TOL = 0.2
 
 _ALIASES = {
     "time": ("t", "time"),
@@ -94,7 +142,7 @@ _ALIASES = {
     "load": ("load", "force", "f"),
 }
 _UNIT_TABLES = {"time": TIME_UNITS, "position": POSITION_UNITS, "load": LOAD_UNITS}
-_DISPLAY = {"n": "N", "kn": "kN"}
+_DISPLAY = {"n": "N", "kn": "kN", "dan": "daN"}
 _HEADER_RE = re.compile(r"^\s*([A-Za-z_]+)\s*(?:[\[(]\s*([A-Za-z]+)\s*[\])])?\s*$")
 
 
@@ -124,12 +172,16 @@ class Card:
         True if the reader appended the closing sample.
     notes : tuple of str
         The file's other comment lines.
+    assumptions : tuple of str
+        What the reader assumed (units, kinematics, period), in words.
+    spm_known : bool
+        False when the period is assumed (:data:`ASSUMED_SPM`).
 
     Examples
     --------
     >>> text = "# units: position=in, load=lbf\\n# spm: 6\\nn,position,load\\n" + "".join(
-    ...     f"{k},{50 - 50 * math.cos(2 * math.pi * k / 20):.6f},{9000 + k}\\n"
-    ...     for k in range(20))
+    ...     f"{k},{50 - 50 * math.cos(2 * math.pi * k / 20):.6f},"
+    ...     f"{9000 + 900 * math.sin(2 * math.pi * k / 20):.1f}\\n" for k in range(20))
     >>> card = parse_card(text, source="demo.csv")
     >>> card.period, card.n_samples, card.closed_by_reader
     (10.0, 20, True)
@@ -146,6 +198,8 @@ class Card:
     load_unit: str = "N"
     closed_by_reader: bool = False
     notes: tuple[str, ...] = field(default=())
+    assumptions: tuple[str, ...] = field(default=())
+    spm_known: bool = True
 
     @property
     def n_samples(self) -> int:
@@ -172,6 +226,41 @@ class Card:
         """Newtons per unit of the file's load."""
         return LOAD_UNITS[self.load_unit.lower()]
 
+    @property
+    def work(self) -> float:
+        """Closed integral of load d(position) [J]: the work per stroke (> 0)."""
+        return _loop_work(self.position, self.load)
+
+
+# ---------------------------------------------------------------------------
+# what every reader produces
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class _Raw:
+    """The columns of a card as read (file units), with where each sample came from."""
+
+    source: str
+    columns: dict[str, FloatArray]
+    declared: dict[str, tuple[str, int | None]]
+    spm: tuple[float, int | None] | None = None
+    notes: tuple[str, ...] = ()
+    lines: list[int | None] | None = None  # file line of each sample (text files)
+    texts: list[str] | None = None
+    header_line: int | None = None
+    header_text: str | None = None
+    what: str = "sample"  # how a sample is named where there are no lines
+
+    def at(self, r: int) -> dict[str, object]:
+        """``line`` and ``text`` for an error about sample ``r``."""
+        if self.lines is not None:
+            return {"line": self.lines[r], "text": self.texts[r] if self.texts else None}
+        return {"line": None, "text": f"{self.what} {r + 1} of {len(self)}"}
+
+    def __len__(self) -> int:
+        return len(next(iter(self.columns.values())))
+
 
 def _unit(kind: str, unit: str, where: str, *, source: str, line: int | None,
           text: str | None = None) -> str:
@@ -187,6 +276,615 @@ def _fmt_number(value: float) -> str:
     return f"{value:.10g}"
 
 
+# ---------------------------------------------------------------------------
+# text files
+# ---------------------------------------------------------------------------
+
+
+def _comment(raw: str, number: int, source: str, declared: dict, notes: list
+             ) -> tuple[float, int] | None:
+    """Read one comment line: units, spm or a note; returns a declared spm."""
+    body = raw.strip().lstrip("#").strip()
+    key, sep, value = body.partition(":")
+    key = key.strip().lower()
+    if sep and key == "units":
+        for item in value.split(","):
+            name, eq, unit = item.partition("=")
+            name = name.strip().lower()
+            if not eq or name not in _UNIT_TABLES:
+                raise CardError(f"cannot read units item {item.strip()!r}", source=source,
+                                line=number, text=raw,
+                                expected="'# units: time=s, position=in, load=lbf'")
+            declared[name] = (_unit(name, unit.strip(), "in the header", source=source,
+                                    line=number, text=raw), number)
+    elif sep and key in ("spm", "strokes per minute"):
+        try:
+            return float(value), number
+        except ValueError:
+            raise CardError(f"spm {value.strip()!r} is not a number", source=source,
+                            line=number, text=raw) from None
+    elif body:
+        notes.append(body)
+    return None
+
+
+def _splitter(line: str):
+    """The field splitter of a file, from its first data row; and decimal comma."""
+    if ";" in line:
+        return (lambda s: [f.strip().replace(",", ".") for f in s.split(";")]), "semicolon"
+    if "," in line:
+        return (lambda s: next(csv.reader(io.StringIO(s)))), "comma"
+    return (lambda s: s.split()), "whitespace"
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _header(names: list[str], line: int, text: str, source: str, declared: dict
+            ) -> list[str]:
+    """The kind of each named column (units in the names go to ``declared``)."""
+    kinds: list[str] = []
+    for name in names:
+        match = _HEADER_RE.match(name)
+        kind = None
+        if match:
+            word = match.group(1).lower()
+            kind = next((k for k, words in _ALIASES.items() if word in words), None)
+        if kind is None:
+            raise CardError(f"unknown column {name.strip()!r}", source=source, line=line,
+                            text=text, expected="columns time (t) or sample index, position, "
+                            "load")
+        if kind in kinds:
+            raise CardError(f"two {kind} columns", source=source, line=line, text=text)
+        kinds.append(kind)
+        if match.group(2) and kind != "index":
+            unit = _unit(kind, match.group(2), f"in column {name.strip()!r}", source=source,
+                         line=line, text=text)
+            if kind in declared and declared[kind][0].lower() != unit.lower():
+                raise CardError(f"column {name.strip()!r} says {kind} is in {unit}, the header "
+                                f"says {declared[kind][0]}", source=source, line=line,
+                                text=text)
+            declared[kind] = (unit, line)
+    return kinds
+
+
+def _column_option(columns: Sequence[str] | str, source: str) -> list[str]:
+    names = columns.split(",") if isinstance(columns, str) else list(columns)
+    kinds = []
+    for name in names:
+        word = name.strip().lower()
+        kind = next((k for k, words in _ALIASES.items() if word in words), None)
+        if kind is None or kind in kinds:
+            raise CardError(f"columns {','.join(names)!r}: cannot read {name.strip()!r}",
+                            source=source, expected="e.g. position,load or load,position or "
+                            "t,position,load")
+        kinds.append(kind)
+    return kinds
+
+
+def _text_rows(text: str, source: str) -> tuple[list[tuple[int, str]], dict, tuple | None,
+                                                list[str]]:
+    declared: dict[str, tuple[str, int | None]] = {}
+    spm = None
+    notes: list[str] = []
+    rows: list[tuple[int, str]] = []
+    for number, raw in enumerate(text.splitlines(), start=1):
+        stripped = raw.strip()
+        if not stripped:
+            continue
+        if stripped.startswith("#"):
+            spm = _comment(raw, number, source, declared, notes) or spm
+            continue
+        rows.append((number, raw))
+    if not rows:
+        raise CardError("no header and no data: not a card", source=source,
+                        expected="a header such as 't,position,load' and one row per sample")
+    return rows, declared, spm, notes
+
+
+def _read_text(text: str, source: str, columns: Sequence[str] | str | None) -> _Raw:
+    rows, declared, spm, notes = _text_rows(text, source)
+    data_at = 1 if len(rows) > 1 else 0
+    split, _ = _splitter(rows[data_at][1])
+    first = split(rows[0][1])
+    headerless = all(_is_number(f) for f in first if f.strip())
+    if headerless:
+        if columns is None:
+            raise CardError("the first row is numbers, not column names", source=source,
+                            line=rows[0][0], text=rows[0][1],
+                            expected="a header such as 't,position,load', or the column order "
+                            "of a headerless file (--columns position,load)")
+        kinds, body, names = _column_option(columns, source), rows, None
+        header_line, header_text = None, None
+    else:
+        kinds = _header(first, rows[0][0], rows[0][1], source, declared)
+        if columns is not None and _column_option(columns, source) != kinds:
+            raise CardError(f"the header names the columns {','.join(kinds)}, but the columns "
+                            f"option says {columns}", source=source, line=rows[0][0],
+                            text=rows[0][1])
+        body, names = rows[1:], [f.strip() for f in first]
+        header_line, header_text = rows[0]
+        for need in ("position", "load"):
+            if need not in kinds:
+                raise CardError(f"no {need} column", source=source, line=header_line,
+                                text=header_text, expected="columns time (t) or sample "
+                                "index, position, load")
+    data = _numbers(body, split, kinds, names, source)
+    return _Raw(source=source, columns={k: data[:, c] for c, k in enumerate(kinds)},
+                declared=declared, spm=spm, notes=tuple(notes),
+                lines=[n for n, _ in body], texts=[t for _, t in body],
+                header_line=header_line, header_text=header_text)
+
+
+def _numbers(body: list[tuple[int, str]], split, kinds: list[str], names: list[str] | None,
+             source: str) -> FloatArray:
+    width = len(kinds)
+    data = np.empty((len(body), width))
+    for r, (number, raw) in enumerate(body):
+        fields = split(raw)
+        if len(fields) != width:
+            what = "the header has" if names is not None else "the columns option names"
+            raise CardError(f"{len(fields)} fields, {what} {width}", source=source,
+                            line=number, text=raw)
+        for c, item in enumerate(fields):
+            label = names[c] if names is not None else kinds[c]
+            try:
+                value = float(item)
+            except ValueError:
+                raise CardError(f"{label!r} value {item.strip()!r} is not a number",
+                                source=source, line=number, text=raw) from None
+            if not math.isfinite(value):
+                raise CardError(f"{label!r} value {item.strip()!r} is not finite (NaN or inf)",
+                                source=source, line=number, text=raw)
+            data[r, c] = value
+    return data
+
+
+# ---------------------------------------------------------------------------
+# JSON and MAT files
+# ---------------------------------------------------------------------------
+
+
+def _vector(obj: object, key: str, source: str) -> FloatArray:
+    if not isinstance(obj, list):
+        raise CardError(f"{key!r} must be a list of numbers", source=source)
+    out = np.empty(len(obj))
+    for i, v in enumerate(obj):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise CardError(f"{key}[{i}] = {v!r} is not a finite number", source=source)
+        out[i] = v
+    return out
+
+
+def parse_json_card(text: str, *, source: str = "<card>") -> _Raw:
+    """Read a JSON card (see the module) into columns; :func:`read_card` builds the card."""
+    try:
+        obj = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise CardError(f"not JSON: {err.msg}", source=source, line=err.lineno) from None
+    if not isinstance(obj, dict):
+        raise CardError("a JSON card is an object", source=source,
+                        expected='{"position": [...], "load": [...], "spm": ..., "units": {}}')
+    known = {"position", "load", "time", "t", "spm", "units", "notes"}
+    unknown = sorted(set(obj) - known)
+    if unknown:
+        raise CardError(f"unknown key {unknown[0]!r}", source=source,
+                        expected="keys " + ", ".join(sorted(known)))
+    columns = {}
+    for key, kind in (("time", "time"), ("t", "time"), ("position", "position"),
+                      ("load", "load")):
+        if key in obj:
+            columns[kind] = _vector(obj[key], key, source)
+        elif kind != "time":
+            raise CardError(f"no {key!r} list", source=source)
+    sizes = {k: v.size for k, v in columns.items()}
+    if len(set(sizes.values())) > 1:
+        raise CardError(f"lists of different lengths: {sizes}", source=source)
+    units = obj.get("units", {})
+    if not isinstance(units, dict):
+        raise CardError("'units' must be an object such as {\"position\": \"in\"}", source=source)
+    declared = {}
+    for kind, unit in units.items():
+        if kind not in _UNIT_TABLES or not isinstance(unit, str):
+            raise CardError(f"units: cannot read {kind!r}: {unit!r}", source=source,
+                            expected='{"position": "in", "load": "lbf", "time": "s"}')
+        declared[kind] = (_unit(kind, unit, "in 'units'", source=source, line=None), None)
+    spm = None
+    if "spm" in obj:
+        if isinstance(obj["spm"], bool) or not isinstance(obj["spm"], (int, float)):
+            raise CardError(f"spm {obj['spm']!r} is not a number", source=source)
+        spm = (float(obj["spm"]), None)
+    notes = obj.get("notes", [])
+    notes = [notes] if isinstance(notes, str) else [str(n) for n in notes]
+    return _Raw(source=source, columns=columns, declared=declared, spm=spm,
+                notes=tuple(notes), what="element")
+
+
+def _read_mat(path: Path) -> _Raw:
+    import scipy.io
+
+    source = str(path)
+    try:
+        mat = scipy.io.loadmat(path, squeeze_me=True)
+    except (ValueError, OSError, NotImplementedError, TypeError) as err:
+        raise CardError(f"cannot read the MAT file: {err}", source=source) from None
+    names = {k.lower(): k for k in mat if not k.startswith("__")}
+    columns = {}
+    for kind, keys in (("position", ("x", "position")), ("load", ("f", "load")),
+                       ("time", ("t", "time"))):
+        key = next((names[k] for k in keys if k in names), None)
+        if key is None:
+            if kind == "time":
+                continue
+            raise CardError(f"no {kind} vector ({' or '.join(k.upper() for k in keys[:1])} / "
+                            f"{keys[1]}) in the MAT file (variables: "
+                            f"{', '.join(sorted(names.values())) or 'none'})", source=source)
+        arr = np.asarray(mat[key])
+        if arr.ndim != 1 or not np.issubdtype(arr.dtype, np.number):
+            raise CardError(f"{key} must be a numeric vector, got shape {arr.shape}",
+                            source=source)
+        arr = arr.astype(float)
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise CardError(f"{key}({bad[0] + 1}) is not finite", source=source)
+        columns[kind] = arr
+    if len({v.size for v in columns.values()}) > 1:
+        raise CardError("the vectors have different lengths: "
+                        + ", ".join(f"{k} {v.size}" for k, v in columns.items()), source=source)
+    spm = None
+    if "spm" in names:
+        spm = (float(np.asarray(mat[names["spm"]]).ravel()[0]), None)
+    return _Raw(source=source, columns=columns, declared={}, spm=spm, what="element")
+
+
+# ---------------------------------------------------------------------------
+# kinematics: time for a card sampled by position
+# ---------------------------------------------------------------------------
+
+
+def kinematics_curve(spec: str, *, source: str = "<card>", samples: int = 4001
+                     ) -> tuple[FloatArray, FloatArray, str]:
+    """The polished-rod position over one stroke, normalised: ``(phase, q, description)``.
+
+    ``phase`` runs over ``[0, 1]`` from the bottom of the stroke; ``q`` is the
+    position as a fraction of the stroke (0 at the bottom, 1 at the top).
+
+    >>> phase, q, text = kinematics_curve("harmonic")
+    >>> float(q[0]), float(q[len(q) // 2]), text.split(":")[0]
+    (0.0, 1.0, 'harmonic kinematics')
+    """
+    phase = np.linspace(0.0, 1.0, samples)
+    spec = spec.strip()
+    if spec == "harmonic":
+        return phase, 0.5 * (1 - np.cos(2 * np.pi * phase)), (
+            "harmonic kinematics: polished rod x = S/2 (1 - cos 2 pi t/T)")
+    if spec.startswith("crank:"):
+        try:
+            radius, ratio = (float(v) for v in spec[6:].split(","))
+        except ValueError:
+            raise CardError(f"kinematics {spec!r}: expected crank:R,ratio (crank radius in the "
+                            "card's position unit, crank / connecting-rod length), e.g. "
+                            "crank:50,0.3", source=source) from None
+        if not (radius > 0 and 0 <= ratio < 1):
+            raise CardError(f"kinematics {spec!r}: need R > 0 and 0 <= ratio < 1",
+                            source=source)
+        th = 2 * np.pi * phase
+        x = (1 - np.cos(th)) + (1 - np.sqrt(1 - (ratio * np.sin(th)) ** 2)) / max(ratio, 1e-300)
+        x = x if ratio > 0 else 1 - np.cos(th)
+        return phase, x / np.max(x), (f"slider-crank kinematics (crank radius {radius:g}, "
+                                      f"crank/rod ratio {ratio:g}, constant crank speed)")
+    return _kinematics_file(Path(spec), source)
+
+
+def _kinematics_file(path: Path, source: str) -> tuple[FloatArray, FloatArray, str]:
+    try:
+        rows = [ln for ln in path.read_text(encoding="utf-8-sig").splitlines()
+                if ln.strip() and not ln.lstrip().startswith("#")]
+    except (OSError, UnicodeDecodeError) as err:
+        raise CardError(f"kinematics: not 'harmonic', 'crank:R,ratio' or a readable file "
+                        f"({err})", source=str(path)) from None
+    split, _ = _splitter(rows[-1] if rows else "")
+    if rows and not all(_is_number(f) for f in split(rows[0])):
+        rows = rows[1:]  # a header
+    try:
+        data = np.array([[float(f) for f in split(r)] for r in rows])
+    except ValueError:
+        raise CardError("kinematics file: rows must be numbers (t,position or position)",
+                        source=str(path)) from None
+    if data.ndim != 2 or data.shape[0] < 8 or data.shape[1] not in (1, 2):
+        raise CardError("kinematics file: at least 8 rows of t,position (or position alone, "
+                        "uniform in time over one stroke)", source=str(path))
+    x = data[:, -1]
+    t = data[:, 0] if data.shape[1] == 2 else np.arange(x.size, dtype=float)
+    period = t[-1] - t[0] + (0 if x[-1] == x[0] else float(np.median(np.diff(t))))
+    t = np.append(t - t[0], period) if x[-1] != x[0] else t - t[0]
+    x = np.append(x, x[0]) if x[-1] != x[0] else x
+    k = int(np.argmin(x[:-1]))
+    ph = ((t - t[k]) / period) % 1.0
+    order = np.argsort(ph[:-1], kind="stable")
+    ph, x = np.append(ph[:-1][order], 1.0), np.append(x[:-1][order], x[k])
+    q = (x - x.min()) / np.ptp(x)
+    return ph, q, f"polished-rod kinematics from {path}"
+
+
+def _phase_from_position(q: FloatArray, phase: FloatArray, curve: FloatArray, raw: _Raw,
+                         order: NDArray[np.int_]) -> FloatArray:
+    """Phase of each sample (rolled to start at the bottom) on the kinematics' branches."""
+    top = int(np.argmax(curve))
+    k_top = int(np.argmax(q))
+    up_q, up_ph = np.maximum.accumulate(curve[:top + 1]), phase[:top + 1]
+    down_q, down_ph = np.minimum.accumulate(curve[top:]), phase[top:]
+    out = np.empty(q.size)
+    out[:k_top + 1] = np.interp(q[:k_top + 1], up_q, up_ph)
+    out[k_top + 1:] = np.interp(-q[k_top + 1:], -down_q, down_ph)
+    steps = np.diff(out)
+    if np.any(steps <= 0):
+        r = int(np.flatnonzero(steps <= 0)[0]) + 1
+        leg = "rising to the top" if r <= k_top else "falling to the bottom"
+        raise CardError(f"a card sampled by position must move one way on each leg; the "
+                        f"position turns back while {leg} here", source=raw.source,
+                        **raw.at(int(order[r])), expected="one stroke sampled in order "
+                        "(or a time column)")
+    return out
+
+
+# ---------------------------------------------------------------------------
+# building the card: units, period, time, refusals, closing
+# ---------------------------------------------------------------------------
+
+
+def _resolve_units(raw: _Raw, options: Mapping[str, str | None]) -> tuple[dict[str, str],
+                                                                          list[str]]:
+    units: dict[str, str] = {}
+    assumed: list[str] = []
+    for kind, option in options.items():
+        if option is not None:
+            _unit(kind, option, "(option)", source=raw.source, line=None)
+        if kind in raw.declared:
+            unit, line = raw.declared[kind]
+            if option is not None and option.lower() != unit.lower():
+                raise CardError(f"the file declares {kind} in {unit} but {option} was given",
+                                source=raw.source, line=line)
+            units[kind] = unit
+        elif option is not None:
+            units[kind] = option
+        elif kind == "time":
+            units[kind] = "s"
+        else:
+            units[kind] = ASSUMED_POSITION_UNIT if kind == "position" else ASSUMED_LOAD_UNIT
+            assumed.append(f"no {kind} unit given: assumed {units[kind]}")
+    return units, assumed
+
+
+def _resolve_spm(raw: _Raw, spm: float | None) -> float | None:
+    if raw.spm is not None:
+        value, line = raw.spm
+        if spm is not None and not math.isclose(spm, value, rel_tol=1e-12):
+            raise CardError(f"the file declares spm {value:g} but {spm:g} was given",
+                            source=raw.source, line=line)
+        spm = value
+    if spm is not None and not (math.isfinite(spm) and spm > 0):
+        raise CardError(f"spm must be a positive number, got {spm!r}", source=raw.source,
+                        line=raw.spm[1] if raw.spm else None)
+    return spm
+
+
+def _check_columns(raw: _Raw) -> None:
+    head = {"line": raw.header_line, "text": raw.header_text}
+    for need in ("position", "load"):
+        if need not in raw.columns:
+            raise CardError(f"no {need} column", source=raw.source, **head,
+                            expected="columns time (t) or sample index, position, load")
+    if "time" in raw.columns and "index" in raw.columns:
+        raise CardError("both a time and a sample-index column; give one", source=raw.source,
+                        **head)
+    n = len(raw)
+    if n < MIN_SAMPLES:
+        raise CardError(f"{n} samples; a card needs at least {MIN_SAMPLES}", source=raw.source,
+                        **(raw.at(n - 1) if n else head))
+
+
+def _increasing(values: FloatArray, raw: _Raw, what: str) -> None:
+    steps = np.diff(values)
+    if np.any(steps <= 0):
+        r = int(np.flatnonzero(steps <= 0)[0]) + 1
+        raise CardError(f"{what} {values[r]:g} does not increase (the row before has "
+                        f"{values[r - 1]:g})", source=raw.source, **raw.at(r),
+                        expected=f"strictly increasing {what}")
+
+
+def _time_column(raw: _Raw, t_file: FloatArray, factor: float, spm: float | None,
+                 closed: bool) -> tuple[FloatArray, float, bool]:
+    _increasing(t_file, raw, "time")
+    t = (t_file - t_file[0]) * factor
+    span = float(t[-1])
+    steps = np.diff(t)
+    dt = float(np.median(steps))
+    integer = bool(np.all(t_file == np.round(t_file)) and np.all(np.diff(t_file) == 1))
+    if spm is None:
+        if integer and span + dt > 60.0:
+            raise CardError(f"the time column counts 0, 1, 2, ... {int(t_file[-1])}: a sample "
+                            f"index, not seconds (one stroke would take {span + dt:g} s, "
+                            f"{60 / (span + dt):.2g} SPM)", source=raw.source, **raw.at(0),
+                            expected="time in seconds, or name the column 'index' and give "
+                            "the spm")
+        return t, span if closed else span + dt, closed
+    period = 60.0 / spm
+    if closed and not math.isclose(span, period, rel_tol=1e-6):
+        closed = False
+    full = span if closed else span + dt
+    if integer and abs(full - period) > PERIOD_TOL * period:
+        raise CardError(f"the time column counts 0, 1, 2, ...: a sample index, not time "
+                        f"(T = {full:g} s from it, far from 60/spm = {period:.4g} s)",
+                        source=raw.source, **raw.at(0), expected="time in seconds, or name "
+                        "the column 'index'")
+    if span > period * (1 + 1e-9):
+        r = int(np.flatnonzero(t > period * (1 + 1e-9))[0])
+        raise CardError(f"the card spans {span:.6g} s, longer than one stroke "
+                        f"(60/spm = {period:.6g} s); this row is past the stroke",
+                        source=raw.source, **raw.at(r), expected="one stroke")
+    if full < (1 - PERIOD_TOL) * period:
+        raise CardError(f"the card spans {full:.4g} s of a {period:.4g} s stroke (60/spm): a "
+                        "gap at the end of the loop, or time in the wrong unit",
+                        source=raw.source, **raw.at(t.size - 1), expected="one whole stroke")
+    return t, period, closed
+
+
+def _time_index(raw: _Raw, index: FloatArray, period: float, closed: bool) -> FloatArray:
+    _increasing(index, raw, "sample index")
+    intervals = (index[-1] - index[0]) if closed else (index[-1] - index[0] + 1)
+    return (index - index[0]) * period / intervals
+
+
+def _time_kinematics(raw: _Raw, position: FloatArray, period: float, kinematics: str
+                     ) -> tuple[FloatArray, NDArray[np.int_], str]:
+    """Time of a card sampled by position; returns ``(t, order of samples, text)``."""
+    phase, curve, text = kinematics_curve(kinematics, source=raw.source)
+    k0 = int(np.argmin(position))
+    order = np.roll(np.arange(position.size), -k0)
+    q = (position[order] - position.min()) / np.ptp(position)
+    ph = _phase_from_position(q, phase, curve, raw, order)
+    return (ph - ph[0]) * period, order, text
+
+
+def _strokes(q: FloatArray) -> list[int]:
+    """Indices where the position rises through 75 % of the stroke after being below 25 %."""
+    k0 = int(np.argmin(q))
+    seq = np.roll(q, -k0)
+    state, rises = "low", []
+    for i, v in enumerate(seq):
+        if state == "low" and v > 0.75:
+            state = "high"
+            rises.append((i + k0) % q.size)
+        elif state == "high" and v < 0.25:
+            state = "low"
+    return rises
+
+
+def _check_strokes(raw: _Raw, position: FloatArray) -> None:
+    """Refuse a card that is two (or more) strokes."""
+    q = (position - position.min()) / float(np.ptp(position))
+    rises = _strokes(q)
+    if len(rises) > 1:
+        raise CardError(f"the card is {len(rises)} strokes: the position rises to the top "
+                        f"again here", source=raw.source, **raw.at(rises[1]),
+                        expected="one stroke per card (split the file)")
+
+
+def _check_loop(raw: _Raw, t: FloatArray | None, position: FloatArray, load: FloatArray,
+                order: NDArray[np.int_]) -> None:
+    """Refuse a gap in the loop and a loop that runs the wrong way.
+
+    A gap: a position step (the closing one included) longer than
+    :data:`GAP_FRACTION` of the stroke and 10 median steps, or a time step
+    longer than 5 median steps (``t`` on the closed grid; ``None`` when the
+    time comes from the kinematics).  Load jumps alone are not gaps (valves).
+    """
+    stroke, span = float(np.ptp(position)), float(np.ptp(load))
+    q = (position - position.min()) / stroke
+    step = np.abs(np.diff(np.append(q, q[0])))
+    limit = max(GAP_FRACTION, 10 * float(np.median(step)))
+    bad = step > limit
+    if t is not None:
+        dt = np.diff(t)
+        bad |= dt > 5 * float(np.median(dt))
+    if np.any(bad):
+        r = int(np.flatnonzero(bad)[0])
+        nxt = (r + 1) % position.size
+        jump = (f"{100 * step[r]:.0f} % of the stroke" if step[r] > limit else
+                f"{dt[r]:.4g} s, {dt[r] / float(np.median(dt)):.0f} sample steps")
+        raise CardError(f"a gap in the loop between this sample and the "
+                        f"{'first' if nxt == 0 else 'next'} one (a jump of {jump})",
+                        source=raw.source, **raw.at(int(order[r])),
+                        expected="a closed loop sampled all the way round")
+    work = _loop_work(np.append(position, position[0]), np.append(load, load[0]))
+    if work < -1e-3 * stroke * span:
+        raise CardError(f"the loop runs the wrong way (closed integral of F dx = {work:.4g} "
+                        "J < 0): load and position reversed or time reversed?",
+                        source=raw.source, **raw.at(int(order[0])), expected="a card "
+                        "traversed with the upstroke at the higher load (positive work)")
+
+
+def _loop_work(position: FloatArray, load: FloatArray) -> float:
+    return float(np.sum(0.5 * (load[1:] + load[:-1]) * np.diff(position)))
+
+
+def _build(raw: _Raw, *, position_unit: str | None, load_unit: str | None,
+           time_unit: str | None, spm: float | None, kinematics: str | None) -> Card:
+    _check_columns(raw)
+    units, assumptions = _resolve_units(raw, {"position": position_unit, "load": load_unit,
+                                              "time": time_unit})
+    spm = _resolve_spm(raw, spm)
+    position = raw.columns["position"] * POSITION_UNITS[units["position"].lower()]
+    load = raw.columns["load"] * LOAD_UNITS[units["load"].lower()]
+    if np.ptp(position) <= 1e-9 * max(1.0, float(np.max(np.abs(position)))):
+        raise CardError("the position does not move: no stroke", source=raw.source,
+                        **raw.at(0), expected="one pump stroke")
+    if np.ptp(load) <= 1e-12 * max(1.0, float(np.max(np.abs(load)))):
+        raise CardError("the load is constant: nothing drives the model", source=raw.source,
+                        **raw.at(0))
+    closed = bool(position[-1] == position[0] and load[-1] == load[0])
+    spm_known = spm is not None or "time" in raw.columns
+    if spm is None and "time" not in raw.columns:
+        spm = ASSUMED_SPM
+        assumptions.append(f"strokes per minute not given: assumed {ASSUMED_SPM:g} SPM (a "
+                           f"{60 / ASSUMED_SPM:g} s stroke); fitted masses scale with T^2, "
+                           "dampings with T")
+    if kinematics is not None and ("time" in raw.columns or "index" in raw.columns):
+        raise CardError("kinematics are for cards sampled by position; this card has "
+                        f"{'a time column' if 'time' in raw.columns else 'a sample index'}",
+                        source=raw.source)
+    _check_strokes(raw, position)
+    order = np.arange(position.size)
+    if "time" in raw.columns:
+        t, period, closed = _time_column(raw, raw.columns["time"],
+                                         TIME_UNITS[units["time"].lower()], spm, closed)
+    elif "index" in raw.columns:
+        period = 60.0 / spm
+        t = _time_index(raw, raw.columns["index"], period, closed)
+    else:
+        if closed:
+            position, load, closed = position[:-1], load[:-1], False
+        period = 60.0 / spm
+        t, order, text = _time_kinematics(raw, position, period, kinematics or "harmonic")
+        position, load = position[order], load[order]
+        assumptions.append(f"no time in the card (sampled by position): time from {text}"
+                           f"{'' if kinematics else ' (the default)'}; the card starts at "
+                           "the bottom of the stroke")
+    n = position.size - (1 if closed else 0)
+    timed = "time" in raw.columns or "index" in raw.columns
+    grid = (t if closed else np.append(t, period)) if timed else None
+    _check_loop(raw, grid, position[:n], load[:n], order)
+    return _close(raw, t, position, load, period, closed, units, assumptions, spm_known)
+
+
+def _close(raw: _Raw, t: FloatArray, position: FloatArray, load: FloatArray, period: float,
+           closed: bool, units: dict[str, str], assumptions: list[str],
+           spm_known: bool) -> Card:
+    if closed:
+        t, position, load = t.copy(), position.copy(), load.copy()
+        t[-1] = period
+        position[-1], load[-1] = position[0], load[0]
+    else:
+        t = np.append(t, period)
+        position = np.append(position, position[0])
+        load = np.append(load, load[0])
+    return Card(t=t, position=position, load=load, period=float(period), source=raw.source,
+                position_unit=units["position"], load_unit=units["load"],
+                closed_by_reader=not closed, notes=raw.notes,
+                assumptions=tuple(assumptions), spm_known=spm_known)
+
+
+# ---------------------------------------------------------------------------
+# public readers
+# ---------------------------------------------------------------------------
+
+
 def parse_card(
     text: str,
     *,
@@ -195,230 +893,37 @@ def parse_card(
     load_unit: str | None = None,
     time_unit: str | None = None,
     spm: float | None = None,
+    columns: Sequence[str] | str | None = None,
+    kinematics: str | None = None,
 ) -> Card:
-    """Parse the text of a card (see the module for the format).
+    """Parse the text of a card (see the module for the formats).
 
     Parameters
     ----------
     text : str
-        CSV text.
+        Text (comma, semicolon, tab or space separated).
     source : str, keyword-only
         Name used in error messages.
     position_unit, load_unit, time_unit : str, optional, keyword-only
         Units when the file does not declare them; a file that declares a
-        different unit is an error.  ``time_unit`` defaults to seconds.
+        different unit is an error.  Default time unit: seconds; position and
+        load: assumed ``in`` and ``lbf``, said in ``Card.assumptions``.
     spm : float, optional, keyword-only
         Strokes per minute, when the file does not declare them.
+    columns : sequence of str or "a,b", optional, keyword-only
+        Column order of a headerless file, e.g. ``"position,load"``.
+    kinematics : str, optional, keyword-only
+        For a card sampled by position: ``"harmonic"`` (default),
+        ``"crank:R,ratio"`` or a file (see the module).
 
     Raises
     ------
     CardError
-        Naming the file and line: no header, unknown or missing columns,
-        a row with the wrong number of fields, a value that is not a finite
-        number, time not strictly increasing, too few samples, a position
-        that does not move (no stroke) or a constant load, undeclared units.
+        Naming the file and line (see the module's refusals).
     """
-    declared: dict[str, tuple[str, int]] = {}
-    declared_spm: tuple[float, int] | None = None
-    notes: list[str] = []
-    rows: list[tuple[int, str]] = []
-    for number, raw in enumerate(text.splitlines(), start=1):
-        stripped = raw.strip()
-        if not stripped:
-            continue
-        if stripped.startswith("#"):
-            body = stripped.lstrip("#").strip()
-            key, sep, value = body.partition(":")
-            key = key.strip().lower()
-            if sep and key == "units":
-                for item in value.split(","):
-                    name, eq, unit = item.partition("=")
-                    name = name.strip().lower()
-                    if not eq or name not in _UNIT_TABLES:
-                        raise CardError(f"cannot read units item {item.strip()!r}",
-                                        source=source, line=number, text=raw,
-                                        expected="'# units: time=s, position=in, load=lbf'")
-                    declared[name] = (_unit(name, unit.strip(), "in the header", source=source,
-                                            line=number, text=raw), number)
-            elif sep and key in ("spm", "strokes per minute"):
-                try:
-                    declared_spm = (float(value), number)
-                except ValueError:
-                    raise CardError(f"spm {value.strip()!r} is not a number", source=source,
-                                    line=number, text=raw) from None
-            elif body:
-                notes.append(body)
-            continue
-        rows.append((number, raw))
-    if not rows:
-        raise CardError("no header and no data: not a card", source=source,
-                        expected="a header such as 't,position,load' and one row per sample")
-    header_line, header_text = rows[0]
-    names = next(csv.reader(io.StringIO(header_text)))
-    columns: dict[str, int] = {}
-    for col, name in enumerate(names):
-        match = _HEADER_RE.match(name)
-        kind = None
-        if match:
-            word = match.group(1).lower()
-            kind = next((k for k, words in _ALIASES.items() if word in words), None)
-        if kind is None:
-            try:
-                float(name)
-            except ValueError:
-                pass
-            else:
-                raise CardError("the first row is numbers, not column names", source=source,
-                                line=header_line, text=header_text,
-                                expected="a header such as 't,position,load'")
-            raise CardError(f"unknown column {name.strip()!r}", source=source,
-                            line=header_line, text=header_text,
-                            expected="columns time (t) or sample index, position, load")
-        if kind in columns:
-            raise CardError(f"two {kind} columns", source=source, line=header_line,
-                            text=header_text)
-        columns[kind] = col
-        if match.group(2) and kind != "index":
-            unit = _unit(kind, match.group(2), f"in column {name.strip()!r}", source=source,
-                         line=header_line, text=header_text)
-            if kind in declared and declared[kind][0].lower() != unit.lower():
-                raise CardError(f"column {name.strip()!r} says {kind} is in {unit}, the header "
-                                f"says {declared[kind][0]}", source=source, line=header_line,
-                                text=header_text)
-            declared[kind] = (unit, header_line)
-    for need in ("position", "load"):
-        if need not in columns:
-            raise CardError(f"no {need} column", source=source, line=header_line,
-                            text=header_text, expected="columns time (t) or sample index, "
-                            "position, load")
-    if "time" in columns and "index" in columns:
-        raise CardError("both a time and a sample-index column; give one", source=source,
-                        line=header_line, text=header_text)
-    if "time" not in columns and "index" not in columns:
-        raise CardError("no time column and no sample index", source=source, line=header_line,
-                        text=header_text, expected="a column 't' [s], or 'index' with spm")
-
-    units: dict[str, str] = {}
-    for kind, option in (("position", position_unit), ("load", load_unit),
-                         ("time", time_unit)):
-        if option is not None:
-            _unit(kind, option, "(option)", source=source, line=None)
-        if kind in declared:
-            unit, line = declared[kind]
-            if option is not None and option.lower() != unit.lower():
-                raise CardError(f"the file declares {kind} in {unit} but {option} was given",
-                                source=source, line=line)
-            units[kind] = unit
-        elif option is not None:
-            units[kind] = option
-        elif kind == "time":
-            units[kind] = "s"
-        else:
-            raise CardError(f"the {kind} unit is not declared", source=source,
-                            line=header_line, text=header_text,
-                            expected=f"'# units: position=in, load=lbf', a column name such as "
-                            f"'{kind} [{'in' if kind == 'position' else 'lbf'}]', or an option")
-    if declared_spm is not None:
-        value, line = declared_spm
-        if spm is not None and not math.isclose(spm, value, rel_tol=1e-12):
-            raise CardError(f"the file declares spm {value:g} but {spm:g} was given",
-                            source=source, line=line)
-        spm = value
-    if spm is not None and not (math.isfinite(spm) and spm > 0):
-        raise CardError(f"spm must be a positive number, got {spm!r}", source=source,
-                        line=declared_spm[1] if declared_spm else None)
-
-    width = len(names)
-    data = np.empty((len(rows) - 1, width))
-    lines = np.empty(len(rows) - 1, dtype=int)
-    for r, (number, raw) in enumerate(rows[1:]):
-        fields = next(csv.reader(io.StringIO(raw)))
-        if len(fields) != width:
-            raise CardError(f"{len(fields)} fields, the header has {width}", source=source,
-                            line=number, text=raw)
-        for c, item in enumerate(fields):
-            try:
-                value = float(item)
-            except ValueError:
-                raise CardError(f"{names[c].strip()!r} value {item.strip()!r} is not a number",
-                                source=source, line=number, text=raw) from None
-            if not math.isfinite(value):
-                raise CardError(f"{names[c].strip()!r} value {item.strip()!r} is not finite "
-                                "(NaN or inf)", source=source, line=number, text=raw)
-            data[r, c] = value
-        lines[r] = number
-    n = data.shape[0]
-    if n < MIN_SAMPLES:
-        raise CardError(f"{n} samples; a card needs at least {MIN_SAMPLES}", source=source,
-                        line=int(lines[-1]) if n else header_line)
-
-    def row_text(r: int) -> str:
-        return rows[r + 1][1]
-
-    pos_factor = POSITION_UNITS[units["position"].lower()]
-    load_factor = LOAD_UNITS[units["load"].lower()]
-    position = data[:, columns["position"]] * pos_factor
-    load = data[:, columns["load"]] * load_factor
-    closed = bool(position[-1] == position[0] and load[-1] == load[0])
-
-    if "time" in columns:
-        t = data[:, columns["time"]] * TIME_UNITS[units["time"].lower()]
-        steps = np.diff(t)
-        if np.any(steps <= 0):
-            r = int(np.flatnonzero(steps <= 0)[0]) + 1
-            raise CardError(f"time {data[r, columns['time']]:g} does not increase (the row "
-                            f"before has {data[r - 1, columns['time']]:g})", source=source,
-                            line=int(lines[r]), text=row_text(r),
-                            expected="strictly increasing time")
-        t = t - t[0]
-        span = float(t[-1])
-        if spm is not None:
-            period = 60.0 / spm
-            if closed and not math.isclose(span, period, rel_tol=1e-6):
-                closed = False
-            if span > period * (1 + 1e-9):
-                r = int(np.flatnonzero(t > period * (1 + 1e-9))[0])
-                raise CardError(f"the card spans {span:.6g} s, longer than one stroke "
-                                f"(60/spm = {period:.6g} s); this row is past the stroke",
-                                source=source, line=int(lines[r]), text=row_text(r),
-                                expected="one stroke")
-        elif closed:
-            period = span
-        else:
-            period = span + float(np.median(steps))
-    else:
-        if spm is None:
-            raise CardError("a card with a sample index needs the strokes per minute",
-                            source=source, line=header_line, text=header_text,
-                            expected="'# spm: 6.4' or the spm option")
-        index = data[:, columns["index"]]
-        steps = np.diff(index)
-        if np.any(steps <= 0):
-            r = int(np.flatnonzero(steps <= 0)[0]) + 1
-            raise CardError(f"sample index {index[r]:g} does not increase", source=source,
-                            line=int(lines[r]), text=row_text(r),
-                            expected="strictly increasing sample index")
-        period = 60.0 / spm
-        intervals = (index[-1] - index[0]) if closed else (index[-1] - index[0] + 1)
-        t = (index - index[0]) * period / intervals
-
-    if np.ptp(position) <= 1e-9 * max(1.0, float(np.max(np.abs(position)))):
-        raise CardError("the position does not move: no stroke", source=source,
-                        line=int(lines[0]), text=row_text(0), expected="one pump stroke")
-    if np.ptp(load) <= 1e-12 * max(1.0, float(np.max(np.abs(load)))):
-        raise CardError("the load is constant: nothing drives the model", source=source,
-                        line=int(lines[0]), text=row_text(0))
-    closed_by_reader = not closed
-    if closed_by_reader:
-        t = np.append(t, period)
-        position = np.append(position, position[0])
-        load = np.append(load, load[0])
-    else:
-        t[-1] = period
-        position[-1], load[-1] = position[0], load[0]
-    return Card(t=t, position=position, load=load, period=float(period), source=source,
-                position_unit=units["position"], load_unit=units["load"],
-                closed_by_reader=closed_by_reader, notes=tuple(notes))
+    raw = _read_text(text, source, columns)
+    return _build(raw, position_unit=position_unit, load_unit=load_unit,
+                  time_unit=time_unit, spm=spm, kinematics=kinematics)
 
 
 def read_card(
@@ -428,9 +933,21 @@ def read_card(
     load_unit: str | None = None,
     time_unit: str | None = None,
     spm: float | None = None,
+    columns: Sequence[str] | str | None = None,
+    kinematics: str | None = None,
 ) -> Card:
-    """Read a card from a CSV file (see :func:`parse_card`)."""
+    """Read a card file: ``.json`` and ``.mat`` by their format, anything else as text.
+
+    Options as for :func:`parse_card` (``columns`` applies to text only).
+    """
     path = Path(path)
+    opts = {"position_unit": position_unit, "load_unit": load_unit, "time_unit": time_unit,
+            "spm": spm, "kinematics": kinematics}
+    suffix = path.suffix.lower()
+    if suffix == ".mat":
+        if not path.is_file():
+            raise CardError("cannot read the card: no such file", source=str(path))
+        return _build(_read_mat(path), **opts)
     try:
         data = path.read_bytes()
     except OSError as err:
@@ -438,10 +955,17 @@ def read_card(
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
-        raise CardError(f"not UTF-8 text (byte {err.start}): not a CSV card",
+        raise CardError(f"not UTF-8 text (byte {err.start}): not a text card",
                         source=str(path)) from None
-    return parse_card(text, source=str(path), position_unit=position_unit,
-                      load_unit=load_unit, time_unit=time_unit, spm=spm)
+    if suffix == ".json":
+        return _build(parse_json_card(text, source=str(path)), **opts)
+    return parse_card(text, source=str(path), columns=columns, **opts)
+
+
+def card_files(folder: str | Path) -> list[Path]:
+    """The card files of a folder (:data:`CARD_SUFFIXES`), sorted by name."""
+    return sorted(p for p in Path(folder).iterdir()
+                  if p.is_file() and p.suffix.lower() in CARD_SUFFIXES)
 
 
 def write_card(
