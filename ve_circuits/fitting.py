@@ -258,6 +258,35 @@ def start_points(residual: Residual, theta0: FloatArray, lo: FloatArray, hi: Flo
     return out
 
 
+def forward_jacobian(residual: Residual, step: float = 1e-7) -> Callable[[FloatArray],
+                                                                         FloatArray]:
+    """Forward differences in log space (``p`` residual calls a Jacobian, not ``2 p``).
+
+    It remembers the last residual it was asked for, which the trust-region
+    step has always just computed at the same point, so the base costs
+    nothing.  Used while optimising; the assessment uses central differences.
+    """
+    last: dict[str, FloatArray] = {}
+
+    def remembered(theta: FloatArray) -> FloatArray:
+        r = residual(theta)
+        last["x"], last["r"] = theta.copy(), r
+        return r
+
+    def jac(theta: FloatArray) -> FloatArray:
+        seen = "x" in last and np.array_equal(last["x"], theta)
+        r0 = last["r"] if seen else residual(theta)
+        cols = []
+        for i in range(theta.size):
+            d = np.zeros_like(theta)
+            d[i] = step
+            cols.append((residual(theta + d) - r0) / step)
+        return np.column_stack(cols)
+
+    jac.residual = remembered  # type: ignore[attr-defined]
+    return jac
+
+
 def _cost(residual: Residual, theta: FloatArray) -> float:
     r = residual(theta)
     return float(r @ r)
@@ -300,7 +329,11 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
 
     Returns ``(best, iterations, final cost per start, dropped)``.
     """
-    jac = jacobian or central_jacobian(residual)
+    if jacobian is None:
+        jac = forward_jacobian(residual)
+        residual = jac.residual  # type: ignore[attr-defined]
+    else:
+        jac = jacobian
     iterations = 0
     if len(starts) > 1 and early_exit:
         first = [_solve(residual, jac, x, lo, hi, FIRST_STAGE_NFEV) for x in starts]
@@ -529,7 +562,8 @@ def fit_log_parameters(
     bounds : mapping name -> (low, high), optional
         Default: each main start / 1e4 to * 1e4.
     jacobian : callable, optional
-        ``theta -> d residual / d theta``; default central differences.
+        ``theta -> d residual / d theta``; default forward differences while
+        optimising, central differences for the assessment.
     n_starts, seed, screen :
         Random starts and screening (see :func:`start_points`).
     early_exit : bool
@@ -562,12 +596,11 @@ def fit_log_parameters(
     theta0 = np.log(np.array([main[n] for n in names]))
     pts = start_points(counted, theta0, lo, hi, n_starts=n_starts, seed=seed, screen=screen,
                        extra=extra)
-    jac = jacobian or central_jacobian(counted)
-    best, iterations, finals, dropped = minimise(counted, pts, lo, hi, jacobian=jac,
+    best, iterations, finals, dropped = minimise(counted, pts, lo, hi, jacobian=jacobian,
                                                  early_exit=early_exit)
     theta = best.x
     r = counted(theta)
-    J = jac(theta)
+    J = (jacobian or central_jacobian(counted))(theta)
     coords = [Coordinate(n, u) for n, u in zip(names, units, strict=True)]
     at = [bool(theta[i] <= lo[i] + 1e-6 or theta[i] >= hi[i] - 1e-6) for i in range(theta.size)]
     a = assess(J, r, coords, np.exp(theta), at_bound=at, confidence=confidence, errors=errors,

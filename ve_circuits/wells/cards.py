@@ -839,6 +839,9 @@ def _build(raw: _Raw, *, position_unit: str | None, load_unit: str | None,
         raise CardError("kinematics are for cards sampled by position; this card has "
                         f"{'a time column' if 'time' in raw.columns else 'a sample index'}",
                         source=raw.source)
+    for kind, what in (("time", "time"), ("index", "sample index")):
+        if kind in raw.columns:
+            _increasing(raw.columns[kind], raw, what)
     _check_strokes(raw, position)
     order = np.arange(position.size)
     if "time" in raw.columns:

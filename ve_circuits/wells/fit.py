@@ -95,7 +95,7 @@ from ve_circuits.fitting import (
 )
 from ve_circuits.netlist.elements import Role
 from ve_circuits.netlist.parser import Netlist
-from ve_circuits.timedomain.lti import periodic_steady_state, simulate_lti
+from ve_circuits.timedomain.lti import input_slopes, periodic_steady_state
 from ve_circuits.wells.cards import Card
 
 __all__ = [
@@ -262,33 +262,88 @@ class PeriodicModel:
         """Periodic steady-state output on the closed grid ``t`` under ``load``.
 
         Equal to :func:`ve_circuits.timedomain.lti.periodic_steady_state` (and computed
-        by it when the eigenvectors of ``A`` are ill conditioned).  The fast
-        path uses the eigen decomposition ``A = V diag(lam) V^-1``: one
-        zero-state run of :func:`ve_circuits.timedomain.lti.simulate_lti` gives
-        ``x_zs(T)``, the periodic start is ``x0 = V diag(1/(1 - e^{lam T}))
-        V^-1 x_zs(T)``, and its free response ``C V diag(e^{lam t}) V^-1 x0``
-        is added in closed form (no matrix exponential).  At the closing
-        sample ``u'`` is the last interval's slope (the fit drops that sample).
+        by it when the eigenvectors of ``A`` are ill conditioned, or a pole is
+        marginal or unstable).  The fast path works mode by mode: with ``A = V
+        diag(lam) W``, each modal coordinate obeys ``z' = lam z + (W B) u``; under
+        the piecewise-linear load the exact step over ``h`` is ``z+ = e^{lam h} z +
+        h (phi1 - phi2) u0 + h phi2 u1`` (``phi1(x) = (e^x - 1)/x``, ``phi2(x) =
+        (e^x - 1 - x)/x^2``, series for small ``x``), run as a linear filter
+        (:func:`scipy.signal.lfilter`) on uniform steps; the periodic start is
+        ``z0 = z_zs(T) / (1 - e^{lam T})``.  At the closing sample ``u'`` is the
+        last interval's slope (the fit drops that sample).
         """
+        return self.evaluate(params, t, load)[0]
+
+    def evaluate(self, params: Mapping[str, float] | Sequence[float], t: FloatArray,
+                 load: FloatArray) -> tuple[FloatArray, float]:
+        """``(response(params, t, load), static_compliance(params))`` from one compile call."""
         A, B, C, D, D1 = self.matrices(params)
         n = self.n_states
         if n == 0:
-            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0]
+            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0], float(D[0, 0])
+        g0 = float(D[0, 0] - (C @ np.linalg.solve(A, B))[0, 0])
         lam, V = np.linalg.eig(A)
         T = float(t[-1] - t[0])
         try:
             W = np.linalg.inv(V)
         except np.linalg.LinAlgError:
             W = None
-        if (W is None or np.linalg.cond(V, 1) > _FAST_COND_LIMIT
-                or np.any(lam.real * T >= -1e-9) or np.any(lam.real > 0)):
+        if (W is None or np.linalg.norm(V, 1) * np.linalg.norm(W, 1) > _FAST_COND_LIMIT
+                or np.any(lam.real * T >= -1e-9)):
             # ill conditioned, marginal or unstable: the general solver (which raises
             # ValueError on poles on the imaginary axis).
-            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0]
-        zs = simulate_lti(A, B, C, D, t, load, D1=D1, method="modal")
-        q = (W @ zs.x[-1]) / (1.0 - np.exp(lam * T))
-        free = (np.exp(np.outer(t - t[0], lam)) * (C @ V)[0]) @ q
-        return zs.y[:, 0] + free.real
+            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0], g0
+        z = _modal_periodic(lam, (W @ B)[:, 0], t, load)
+        y = (z @ (C @ V)[0]).real + D[0, 0] * load
+        if D1[0, 0] != 0:
+            y = y + D1[0, 0] * input_slopes(t, load[:, None], periodic=False)[:, 0]
+        return y, g0
+
+
+def _phi(x: NDArray[np.complex128]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """``phi1(x) = (e^x - 1)/x`` and ``phi2(x) = (e^x - 1 - x)/x^2`` (series near 0)."""
+    small = np.abs(x) < 1e-2
+    xs = np.where(small, 1.0, x) if small.any() else x
+    e = np.exp(xs)
+    phi1 = (e - 1) / xs
+    phi2 = (e - 1 - xs) / (xs * xs)
+    if small.any():
+        y = x[small]
+        phi1[small] = 1 + y / 2 + y**2 / 6 + y**3 / 24 + y**4 / 120 + y**5 / 720
+        phi2[small] = 0.5 + y / 6 + y**2 / 24 + y**3 / 120 + y**4 / 720 + y**5 / 5040
+    return phi1, phi2
+
+
+def _modal_periodic(lam: NDArray[np.complex128], beta: NDArray[np.complex128], t: FloatArray,
+                    u: FloatArray) -> NDArray[np.complex128]:
+    """Periodic modal coordinates ``z[k, j]`` under the PWL input ``u`` on the closed grid.
+
+    The zero-state recurrence ``z[k+1] = e^{lam h_k} z[k] + b_k`` is solved in
+    closed form, ``z[k] = E_k sum_{i<k} b_i / E_{i+1}`` with ``E_k = e^{lam
+    (t_k - t_0)}``, for the modes with ``|Re lam| T <= 200`` (no overflow; every
+    term is a product, so the rounding is relative to the largest term), and by
+    the recurrence itself for the faster modes.
+    """
+    h = np.diff(t)[:, None]
+    x = lam[None, :] * h
+    p1, p2 = _phi(x)
+    b = beta[None, :] * h * ((p1 - p2) * u[:-1, None] + p2 * u[1:, None])
+    full = np.exp(np.outer(t - t[0], lam))
+    z = np.zeros((t.size, lam.size), dtype=complex)
+    mild = np.abs(lam.real) * (t[-1] - t[0]) <= 200.0
+    if mild.any():
+        fm = full[1:, mild]
+        z[1:, mild] = fm * np.cumsum(b[:, mild] / fm, axis=0)
+    for j in np.flatnonzero(~mild):
+        a = np.exp(x[:, j]).tolist()
+        bj = b[:, j].tolist()
+        zk, out = 0j, [0j]
+        for ak, bk in zip(a, bj, strict=True):
+            zk = ak * zk + bk
+            out.append(zk)
+        z[:, j] = out
+    free = z[-1] / (1.0 - full[-1])
+    return z + free[None, :] * full
 
 
 # ---------------------------------------------------------------------------
@@ -490,9 +545,7 @@ def _projection(setup: _Setup, yc: FloatArray, g0: float
 
 
 def _evaluate(setup: _Setup, theta: FloatArray) -> tuple[FloatArray, float]:
-    params = np.exp(theta)
-    yc = setup.model.response(params, setup.t, setup.u)
-    return yc, setup.model.static_compliance(params)
+    return setup.model.evaluate(np.exp(theta), setup.t, setup.u)
 
 
 def fit_card(
@@ -648,9 +701,11 @@ def _optimise(setup: _Setup, theta0: FloatArray, lo: FloatArray, hi: FloatArray,
         counter[0] += 1
         try:
             yc, g0 = _evaluate(setup, theta)
+            if not (np.all(np.isfinite(yc)) and math.isfinite(g0)):
+                return penalty
+            return _projection(setup, yc, g0)[3] - setup.y
         except (ValueError, np.linalg.LinAlgError):
             return penalty
-        return _projection(setup, yc, g0)[3] - setup.y
 
     if not theta0.size:
         return theta0, 0, 0, "no netlist parameter free: linear least squares only"
