@@ -276,3 +276,109 @@ def test_wide_intervals_are_called_poorly_determined():
         assert name in res.verdict.split("Poorly determined:")[1].split("(")[0]
     clean, _ = make_card(x, load, noise=0.001, seed=4)
     assert "Poorly determined" not in fit_card(KELVIN, clean, free=["m", "c0", "k0"]).verdict
+
+
+# ---------------------------------------------------------------------------
+# when a fit is not to be believed (each warning: a card that triggers it, one that does not)
+# ---------------------------------------------------------------------------
+
+
+def true_card(seed: int = 11, noise: float = 0.003):
+    load = test_load()
+    x = harmonic_balance(load, lambda s: kelvin_h(s, **TRUE), PERIOD)
+    return make_card(x, load, noise=noise, seed=seed)[0]
+
+
+def test_a_resonance_tuned_to_a_harmonic_is_not_to_be_believed():
+    """A Kelvin model with a nearly rigid dashpot is an almost undamped m-k oscillator;
+    tuned to the 2nd harmonic (m = k / (2 w0)^2), its card fits well and is flagged."""
+    w0 = 2 * np.pi / PERIOD
+    tuned = {"m": 4.0 / (2 * w0) ** 2, "k": 4.0, "c0": 400.0, "k0": 3.0}
+    load = test_load()
+    x = harmonic_balance(load, lambda s: kelvin_h(s, **tuned), PERIOD)
+    card, _ = make_card(x, load, noise=1e-4, seed=12)
+    res = fit_card(KELVIN, card, free=["m", "c0", "k0"], start={"m": tuned["m"], "c0": 400.0,
+                                                              "k0": 3.0})
+    assert any("tuned a resonance to the pumping rate" in w and "harmonic 2" in w
+               for w in res.warnings), res.warnings
+    assert not res.believable and res.nrmse < 1e-3
+    pole = max(res.poles, key=lambda p: p.imag)
+    assert abs(abs(pole) / (2 * w0) - 1) < 0.03 and -pole.real / abs(pole) < 0.05
+    plain = fit_card(KELVIN, true_card(), free=["m", "c0", "k0"])
+    assert plain.warnings == () and plain.believable
+
+
+def test_a_single_sinusoid_position_is_not_to_be_believed():
+    t = np.arange(N + 1) * PERIOD / N
+    load = np.append(test_load(), test_load()[0])
+    pos = 1.27 * (1 - np.cos(2 * np.pi * t / PERIOD))
+    card = Card(t=t, position=pos, load=load, period=PERIOD, position_unit="in",
+                load_unit="lbf")
+    res = fit_card(KELVIN, card, free=["m", "c0", "k0"], n_starts=1)
+    assert any(w.startswith("the position is one sinusoid") for w in res.warnings)
+    rich = pos + 0.02 * 1.27 * np.sin(4 * np.pi * t / PERIOD)  # 2 % second harmonic
+    res = fit_card(KELVIN, Card(t=t, position=rich, load=load, period=PERIOD), free=["m"],
+                   n_starts=1)
+    assert not any("sinusoid" in w for w in res.warnings)
+
+
+def test_a_negative_scale_is_not_to_be_believed():
+    card = true_card()
+    flipped = Card(t=card.t, position=-card.position, load=card.load, period=card.period)
+    res = fit_card(KELVIN, flipped, free=["m", "c0", "k0"])
+    assert res.values["scale"] < 0
+    assert any("scale factor is negative" in w for w in res.warnings) and not res.believable
+    assert all(v < 0 for _, v, *_ in res.per_card_unit)
+    good = fit_card(KELVIN, card, free=["m", "c0", "k0"])
+    assert good.values["scale"] > 0 and not good.warnings
+
+
+def test_a_parameter_at_its_bound_is_in_the_verdict():
+    card = true_card()
+    res = fit_card(KELVIN, card, free=["m", "c0", "k0"], bounds={"m": (0.6, 10.0)},
+                   start={"m": 1.0})
+    assert res.parameter("m").at_bound and res.values["m"] == pytest.approx(0.6)
+    assert "m ended on its bound" in res.verdict and not res.believable
+    assert "bound" not in fit_card(KELVIN, card, free=["m", "c0", "k0"]).verdict
+
+
+def test_spm_unknown_says_the_values_scale_with_the_assumed_period():
+    """Same samples, two assumed periods: the NRMSE is the same and m scales as T^2
+    (time scaling t -> a t maps m s^2 to m s^2 / a^2), which the warning says."""
+    card = true_card()
+    body = "".join(f"{k},{x / 0.0254:.9f},{f / 4.4482216152605:.6f}\n" for k, (x, f) in
+                   enumerate(zip(card.position[:-1], card.load[:-1], strict=True)))
+    text = "# units: position=in, load=lbf\nindex,position,load\n" + body
+    unknown = read_card_text(text)
+    assert not unknown.spm_known and unknown.period == pytest.approx(6.0)
+    res = fit_card(KELVIN, unknown, free=["m", "c0", "k0"])
+    assert any("strokes per minute are unknown" in w and "T^2" in w for w in res.warnings)
+    slow = fit_card(KELVIN, read_card_text(text, spm=5.0), free=["m", "c0", "k0"])
+    assert slow.warnings == ()
+    assert slow.nrmse == pytest.approx(res.nrmse, rel=1e-6)
+    # k = 4 is fixed, so the time scaling shows up in m relative to k: m ~ T^2
+    assert slow.values["m"] / res.values["m"] == pytest.approx((12.0 / 6.0) ** 2, rel=1e-4)
+
+
+def read_card_text(text: str, **kw):
+    from ve_circuits.wells.cards import parse_card
+
+    return parse_card(text, source="index.csv", **kw)
+
+
+def test_the_papers_model_per_unit_of_the_real_card():
+    """Dividing every mass, stiffness and damping by the scale gives the model whose
+    displacement is the card's: check it by simulating that model with scale 1."""
+    card = true_card()
+    res = fit_card(KELVIN, card, free=["m", "c0", "k0"])
+    per = {n: v for n, v, *_ in res.per_card_unit}
+    s = res.values["scale"]
+    assert per["m"] == pytest.approx(res.values["m"] / s) and per["k"] == pytest.approx(4 / s)
+    direct = harmonic_balance(card.load[:-1], lambda z: kelvin_h(z, per["m"], per["k"],
+                                                                per["c0"], per["k0"]), PERIOD)
+    fitted = res.position[:-1] - res.values["x0"]
+    np.testing.assert_allclose(direct - direct.mean(), fitted - fitted.mean(),
+                               atol=1e-6 * card.stroke)
+    lbf_per_in = 4.4482216152605 / 0.0254
+    k_card = next(cv for n, _, _, cv, cu in res.per_card_unit if n == "k")
+    assert k_card == pytest.approx(4 / s / lbf_per_in) and "lbf/in" in res.report()

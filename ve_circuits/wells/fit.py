@@ -75,7 +75,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -109,11 +109,18 @@ __all__ = [
     "compare_models",
     "fit_card",
     "kelvin_to_maxwell",
+    "not_to_be_believed",
 ]
 
 FloatArray = NDArray[np.float64]
 Errors = Literal["ar1", "white"]
 
+#: A pole within this fraction of a harmonic of the stroke frequency ...
+RESONANCE_TOL = 0.03
+#: ... with a damping ratio below this is a resonance tuned to the pumping rate.
+RESONANCE_ZETA = 0.05
+#: A position that is one sinusoid to this fraction of the stroke (RMS).
+SINUSOID_TOL = 1e-4
 #: Models whose fitted positions differ by less than this fraction of the
 #: residual RMS (everywhere on the card) are called indistinguishable.
 EQUIVALENT_TOL = 0.01
@@ -421,6 +428,34 @@ class FitResult:
     residuals: FloatArray = field(repr=False)
     card: Card = field(repr=False)
     message: str = ""
+    warnings: tuple[str, ...] = ()
+    poles: tuple[complex, ...] = ()
+
+    @property
+    def believable(self) -> bool:
+        """Identifiable and with no 'not to be believed' warning (exit status 0)."""
+        return self.identifiable and not self.warnings
+
+    @property
+    def per_card_unit(self) -> tuple[tuple[str, float, str, float, str], ...]:
+        """The paper's model per unit of the real card: ``(name, SI value, SI unit,
+        value in the card's units, card unit)`` for every mass, stiffness and
+        damping divided by the scale factor (the model whose displacement *is*
+        the card's, with scale 1).  Empty when the scale is 1.
+        """
+        s = self.values.get("scale", 1.0)
+        if s == 1.0:
+            return ()
+        lu, pu = self.card.load_unit, self.card.position_unit
+        lf, pf = self.card.load_factor, self.card.position_factor
+        conv = {"kg": (1 / 0.45359237, "lb"), "N/m": (pf / lf, f"{lu}/{pu}"),
+                "N*s/m": (pf / lf, f"{lu}*s/{pu}")}
+        out = []
+        for p in self.parameters:
+            if p.kind == "netlist" and p.unit in conv:
+                factor, unit = conv[p.unit]
+                out.append((p.name, p.value / s, p.unit, p.value / s * factor, unit))
+        return tuple(out)
 
     def parameter(self, name: str) -> FittedParameter:
         """The parameter called ``name`` (``scale``, ``x0``, ``F_static`` or a netlist one)."""
@@ -454,7 +489,11 @@ class FitResult:
             "confidence": self.confidence, "errors": self.errors,
             "units": {"position": "m", "load": "N", "card_position": self.card.position_unit,
                       "card_load": self.card.load_unit},
-            "message": self.message,
+            "message": self.message, "warnings": list(self.warnings),
+            "believable": self.believable,
+            "per_card_unit": {n: {"value": v, "unit": u, "card_value": cv, "card_unit": cu}
+                              for n, v, u, cv, cu in self.per_card_unit},
+            "assumptions": list(self.card.assumptions),
         }
 
     def report(self) -> str:
@@ -490,6 +529,17 @@ class FitResult:
                     f"{v:>10.3f}" if math.isfinite(v) else f"{'-':>10}" for v in row))
         lines.append(f"  identifiable: {'yes' if self.identifiable else 'NO'}")
         lines.append("  " + self.verdict.replace("\n", "\n  "))
+        if self.per_card_unit:
+            scale = self.values["scale"]
+            lines.append(f"  per unit of the real card (each value / scale {scale:.6g}: the "
+                         "model whose displacement is the card's):")
+            lines.extend(f"    {n:<8} {v:>13.6g} {u:<6} = {cv:.6g} {cu}"
+                         for n, v, u, cv, cu in self.per_card_unit)
+        for text in self.card.assumptions:
+            lines.append(f"  assumed: {text}")
+        if self.warnings:
+            lines.append("  NOT TO BE BELIEVED:")
+            lines.extend("  - " + w for w in self.warnings)
         return "\n".join(lines)
 
 
@@ -646,9 +696,74 @@ def fit_card(
     at += [False] * (len(coords) - theta.size)
     assessment = assess(J, resid, coords, values_, at_bound=at, confidence=confidence,
                         errors=errors, describe_null=_describe_null)
-    return _record(setup, assessment, linear, resid, iterations=iterations,
-                   evaluations=evals + 2 * theta.size, message=message,
-                   seconds=time.perf_counter() - t_start)
+    poles = _poles(setup, theta)
+    result = _record(setup, assessment, linear, resid, iterations=iterations,
+                     evaluations=evals + 2 * theta.size, message=message,
+                     seconds=time.perf_counter() - t_start)
+    return replace(result, warnings=tuple(not_to_be_believed(card, linear[0], poles)),
+                   poles=tuple(complex(p) for p in poles))
+
+
+def _poles(setup: _Setup, theta: FloatArray) -> NDArray[np.complex128]:
+    A = setup.model.matrices(np.exp(theta))[0]
+    return np.linalg.eigvals(A) if A.size else np.zeros(0, dtype=complex)
+
+
+def not_to_be_believed(card: Card, scale: float, poles: Sequence[complex]) -> list[str]:
+    """Reasons a fit to ``card`` is not to be believed, whatever its NRMSE (empty: none).
+
+    * a pole within :data:`RESONANCE_TOL` of the stroke frequency or one of its
+      harmonics with damping ratio below :data:`RESONANCE_ZETA`: the fit tuned
+      a resonance to the pumping rate;
+    * a position that is one sinusoid to :data:`SINUSOID_TOL` of the stroke:
+      nothing beyond one harmonic to fit;
+    * a negative (sign-flipped) scale factor;
+    * strokes per minute unknown (the period was assumed).
+
+    >>> import numpy as np
+    >>> t = np.linspace(0, 10, 41)
+    >>> x = 1 - np.cos(2 * np.pi * t / 10)
+    >>> card = Card(t=t, position=x, load=1e4 + 1e3 * np.sin(2 * np.pi * t / 10), period=10.0)
+    >>> for w in not_to_be_believed(card, -2.0, [-0.01 + 2j * np.pi / 10]):
+    ...     print(w[:28])
+    the fit tuned a resonance to
+    the position is one sinusoid
+    the scale factor is negative
+    """
+    out = []
+    w0 = 2 * math.pi / card.period
+    harmonics = max(1, card.n_samples // 2)
+    for p in poles:
+        wn = abs(p)
+        if p.imag <= 0 or wn == 0:
+            continue
+        zeta = -p.real / wn
+        k = max(1, round(wn / w0))
+        if zeta < RESONANCE_ZETA and k <= harmonics and abs(wn - k * w0) <= RESONANCE_TOL * k * w0:
+            out.append(f"the fit tuned a resonance to the pumping rate: a pole at {wn:.5g} rad/s "
+                       f"(damping ratio {zeta:.2g}) is {abs(wn / (k * w0) - 1):.2%} from "
+                       f"{'the stroke frequency' if k == 1 else f'harmonic {k} of the stroke'} "
+                       f"({k * w0:.5g} rad/s); a nearly undamped resonance on a harmonic fits "
+                       "any card, so the parameters describe the pumping rate, not the well")
+    t, x = card.t[:-1], card.position[:-1]
+    M = np.column_stack([np.ones_like(t), np.cos(w0 * t), np.sin(w0 * t)])
+    coef, *_ = np.linalg.lstsq(M, x, rcond=None)
+    rest = float(np.sqrt(np.mean((x - M @ coef) ** 2))) / max(card.stroke, 1e-300)
+    if rest < SINUSOID_TOL:
+        source = (" (its time came from harmonic kinematics)" if any(
+            "harmonic kinematics" in a for a in card.assumptions) else "")
+        out.append(f"the position is one sinusoid to {rest:.1g} of the stroke{source}: "
+                   "nothing beyond one harmonic to fit; a linear model is then pinned by one "
+                   "amplitude ratio and one phase, whatever its number of parameters")
+    if scale < 0:
+        out.append(f"the scale factor is negative ({scale:.4g}): the model moves against the "
+                   "card (every mass, stiffness and damping per unit of the card is negative); "
+                   "load and position swapped, or a model that cannot describe this card")
+    if not card.spm_known:
+        out.append(f"the strokes per minute are unknown: the period {card.period:g} s was "
+                   "assumed; the NRMSE does not depend on it while masses scale with T^2 and "
+                   "dampings with T: the values hold only for the assumed period (give --spm)")
+    return out
 
 
 def _check_options(confidence: float, errors: str, n_starts: int, fit_scale: bool,
