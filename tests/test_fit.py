@@ -128,7 +128,7 @@ def test_confidence_intervals_have_their_coverage():
     for seed in range(40):
         card, _ = make_card(x, load, noise=0.01, seed=100 + seed)
         res = fit_card(KELVIN, card, free=["m", "c0", "k0"], start=TRUE_FREE, screen=False,
-                       errors="white", model=model)
+                       errors="white", model=model, n_starts=1)
         p = res.parameter("m")
         covered += p.ci_low <= TRUE["m"] <= p.ci_high
         z.append(np.log(p.value / TRUE["m"]) / p.log_stderr)
@@ -382,3 +382,43 @@ def test_the_papers_model_per_unit_of_the_real_card():
     lbf_per_in = 4.4482216152605 / 0.0254
     k_card = next(cv for n, _, _, cv, cu in res.per_card_unit if n == "k")
     assert k_card == pytest.approx(4 / s / lbf_per_in) and "lbf/in" in res.report()
+
+
+def test_a_bigger_model_is_started_from_the_smaller_ones_optimum():
+    """Generalized Maxwell contains Kelvin (arm 2 off, Kelvin -> Maxwell mapped); from
+    poor defaults and one start it stalls far worse, and must be restarted."""
+    text = (ROOT / "netlists" / "generalized.net").read_text().replace(
+        ".param m=1 k=4 k1=4 c1=0.2 k2=4 c2=2", ".param m=30 k=4 k1=0.01 c1=300 k2=0.01 c2=300")
+    from ve_circuits.netlist.parser import parse_netlist
+
+    poor = parse_netlist(text, source="poor_start.net")
+    card = read_card(ROOT / "netlists" / "data" / "cards" / "kelvin_known.csv")
+    alone = fit_card(poor, card, free=["m", "k1", "c1", "k2", "c2"], n_starts=1)
+    kel = fit_card(KELVIN, card, free=["m", "c0", "k0"], n_starts=1)
+    assert alone.rss > 10 * kel.rss  # the trigger: on its own it fits far worse
+    cmp = compare_models(card, [("kelvin", KELVIN, ["m", "c0", "k0"]),
+                                ("generalized", poor, ["m", "k1", "c1", "k2", "c2"])],
+                         n_starts=1)
+    gen = next(r for r in cmp.rows if r.name == "generalized")
+    kr = next(r for r in cmp.rows if r.name == "kelvin")
+    assert gen.result.rss <= kr.result.rss * (1 + 1e-6)
+    assert any("generalized contains kelvin" in n for n in cmp.notes)
+    assert gen.rank == kr.rank and gen.tied  # the same response: not ranked apart
+    # good defaults: it already fits as well, no restart is needed or said
+    plain = compare_models(card, [("kelvin", KELVIN, ["m", "c0", "k0"]),
+                                  ("generalized", GENERALIZED, ["m", "k1", "c1", "k2", "c2"])],
+                           n_starts=1)
+    assert not any("started from" in n for n in plain.notes)
+
+
+def test_compare_ranks_only_real_differences():
+    card = true_card()
+    cmp = compare_models(card, [("kelvin", KELVIN, ["m", "c0", "k0"]),
+                                ("maxwell", MAXWELL, ["m", "c0", "k0"]),
+                                ("mass only", KELVIN, ["m"])], n_starts=1)
+    ranks = {r.name: (r.rank, r.tied) for r in cmp.rows}
+    assert ranks["kelvin"] == ranks["maxwell"] == (1, True)
+    assert ranks["mass only"] == (2, False)
+    table = cmp.table().splitlines()
+    assert table[1].startswith("1=") and table[2].startswith("1=")
+    assert table[3].startswith("2 ") and "mass only" in table[3]

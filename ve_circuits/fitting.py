@@ -240,7 +240,8 @@ def start_points(residual: Residual, theta0: FloatArray, lo: FloatArray, hi: Flo
     ``n_starts - 1`` log-uniform draws within a factor 10 (seeded).
     """
     rng = np.random.default_rng(seed)
-    out = [np.asarray(theta0, dtype=float), *(np.asarray(x, dtype=float) for x in extra)]
+    out = [np.asarray(theta0, dtype=float),
+           *(np.clip(np.asarray(x, dtype=float), lo + 1e-9, hi - 1e-9) for x in extra)]
     p = theta0.size
     if p == 0:
         return out[:1]

@@ -614,7 +614,7 @@ def fit_card(
     values: Mapping[str, float] | None = None,
     start: Mapping[str, float] | None = None,
     bounds: Mapping[str, tuple[float, float]] | None = None,
-    n_starts: int = 1,
+    n_starts: int = 8,
     seed: int = 0,
     screen: bool = True,
     confidence: float = 0.95,
@@ -650,9 +650,11 @@ def fit_card(
     bounds : mapping name -> (low, high), optional, keyword-only
         Default: start / 1e4 to start * 1e4.
     n_starts : int, keyword-only
-        Number of starts: the first from ``start``, the others log-uniform
-        within a factor 10 of it (seeded by ``seed``); the best fit is kept.
-        Hopeless starts are dropped after a short first stage.
+        Number of starts (default 8: on real cards one start from the netlist
+        defaults can stall far from the optimum): the first from ``start``, the
+        others log-uniform within a factor 10 of it (seeded by ``seed``); the
+        best fit is kept.  Hopeless starts are dropped after a short first
+        stage (:func:`ve_circuits.fitting.minimise`).
     screen : bool, keyword-only
         Before fitting, evaluate the cost at ``20 p`` random points within a
         factor 30 of the start and also start from the best two of them if
@@ -945,12 +947,19 @@ def _describe_null(v: FloatArray, big: NDArray[np.bool_], coords: Sequence[Coord
 
 @dataclass(frozen=True)
 class ModelRow:
-    """One model of a :class:`ModelComparison`."""
+    """One model of a :class:`ModelComparison`.
+
+    ``rank`` is shared by models the card cannot tell apart (fitted positions
+    equal, or residuals equal to optimiser noise with the same number of
+    parameters): they are never ranked against each other.
+    """
 
     name: str
     result: FitResult
     delta_aic: float
     weight: float  # Akaike weight
+    rank: int = 1
+    tied: bool = False
 
 
 @dataclass(frozen=True)
@@ -962,25 +971,56 @@ class ModelComparison:
     notes: tuple[str, ...]
 
     def table(self) -> str:
-        head = (f"{'model':<22} {'p':>3} {'NRMSE':>9} {'R^2':>9} {'AIC':>10} {'AICc':>10} "
-                f"{'BIC':>10} {'dAIC':>8} {'weight':>7}  identifiable")
+        head = (f"{'rank':<5} {'model':<22} {'p':>3} {'NRMSE':>9} {'R^2':>9} {'AIC':>10} "
+                f"{'AICc':>10} {'BIC':>10} {'dAICc':>8} {'weight':>7}  identifiable  believable")
         out = [head]
         for row in self.rows:
             r = row.result
-            out.append(f"{row.name:<22} {r.n_effective_parameters:>3} {r.nrmse:>9.4g} "
+            rank = f"{row.rank}{'=' if row.tied else ''}"
+            out.append(f"{rank:<5} {row.name:<22} {r.n_effective_parameters:>3} {r.nrmse:>9.4g} "
                        f"{r.r2:>9.5f} {r.aic:>10.2f} {r.aicc:>10.2f} {r.bic:>10.2f} "
                        f"{row.delta_aic:>8.2f} {row.weight:>7.3f}  "
-                       f"{'yes' if r.identifiable else 'NO'}")
+                       f"{'yes' if r.identifiable else 'NO':<12}  "
+                       f"{'yes' if r.believable else 'NO'}")
         out.extend(self.notes)
         return "\n".join(out)
 
     def to_json(self) -> dict[str, object]:
-        return {"models": [{"name": row.name, "delta_aic": row.delta_aic,
-                            "akaike_weight": row.weight, **row.result.to_json()}
-                           for row in self.rows],
+        return {"models": [{"name": row.name, "rank": row.rank, "tied": row.tied,
+                            "delta_aic": row.delta_aic, "akaike_weight": row.weight,
+                            **row.result.to_json()} for row in self.rows],
                 "equivalent": [{"a": a, "b": b, "max_difference_over_rms": d}
                                for a, b, d in self.equivalent],
                 "notes": list(self.notes)}
+
+
+#: Residual sums of squares within this relative difference (same number of
+#: parameters) differ by optimiser noise only: never ranked.
+NOISE_RTOL = 1e-6
+#: A model that reproduces a smaller model's fitted card to this fraction of
+#: the smaller model's residual RMS contains it (on this card).
+CONTAINS_TOL = 1e-3
+
+
+def _maxwell_in_generalized(v: Mapping[str, float], fixed: Mapping[str, float]
+                            ) -> dict[str, float]:
+    """Maxwell (m, k, k0, c0) as the two-arm model with arm 2 nearly off."""
+    a = fixed.get("k", v["k"]) / v["k"]  # the overall level the fixed k imposes
+    return {"m": a * v["m"], "k": a * v["k"], "k1": a * v["k0"], "c1": a * v["c0"],
+            "k2": 1e-6 * a * v["k0"], "c2": a * v["c0"]}
+
+
+def _kelvin_in_generalized(v: Mapping[str, float], fixed: Mapping[str, float]
+                           ) -> dict[str, float]:
+    return _maxwell_in_generalized(kelvin_to_maxwell(v["m"], v["k"], v["c0"], v["k0"]), fixed)
+
+
+#: Known nestings of the shipped models (by netlist title): the bigger model's
+#: parameters that reproduce the smaller one, used as an extra start.
+NESTINGS = {
+    ("Kelvin model", "Generalized Maxwell model (two arms)"): _kelvin_in_generalized,
+    ("Maxwell model", "Generalized Maxwell model (two arms)"): _maxwell_in_generalized,
+}
 
 
 def compare_models(
@@ -993,60 +1033,132 @@ def compare_models(
     origin: float = 0.0,
     fit_static_load: bool = False,
     static_load: float = 0.0,
-    n_starts: int = 4,
+    n_starts: int = 8,
     seed: int = 0,
     confidence: float = 0.95,
     errors: Errors = "ar1",
 ) -> ModelComparison:
     """Fit each ``(name, netlist, free)`` to ``card``; compare by AIC/AICc/BIC.
 
-    Each model gets ``n_starts`` starts (default 4: a single start from the
-    netlist defaults can stop in a degenerate limit, e.g. a Maxwell arm
-    spring running to its bound, which would make equivalent models look
-    different).
-
-    Models whose fitted positions agree to within a fraction
-    (:data:`EQUIVALENT_TOL`) are reported as indistinguishable on this card
-    (for instance Kelvin and Maxwell with a mass: one family, see :data:`KELVIN_TO_MAXWELL`).
+    Each model gets ``n_starts`` starts (default 8: a single start from the
+    netlist defaults can stop in a degenerate limit).  A model with more free
+    parameters that fits worse than a smaller one is started again from the
+    smaller one's optimum (its parameters fitted to the smaller model's fitted
+    card); when it reproduces that card it *contains* the smaller model, and
+    it then fits at least as well.  Models whose fitted positions agree
+    (:data:`EQUIVALENT_TOL`) or whose residuals differ by optimiser noise
+    (:data:`NOISE_RTOL`) share a rank.
     """
     if not models:
         raise FitError("no models to compare")
-    results = []
-    for name, netlist, free in models:
-        res = fit_card(netlist, card, free=free, fit_scale=fit_scale, scale=scale,
-                       fit_origin=fit_origin, origin=origin, fit_static_load=fit_static_load,
-                       static_load=static_load, n_starts=n_starts, seed=seed,
-                       confidence=confidence, errors=errors)
-        results.append((name, res))
-    best = min(r.aicc for _, r in results)
-    weights = np.array([math.exp(-(r.aicc - best) / 2) for _, r in results])
-    weights /= weights.sum()
-    rows = sorted((ModelRow(name, r, r.aicc - best, float(w))
-                   for (name, r), w in zip(results, weights, strict=True)),
-                  key=lambda row: row.result.aicc)
+    common = {"fit_scale": fit_scale, "scale": scale, "fit_origin": fit_origin,
+              "origin": origin, "fit_static_load": fit_static_load,
+              "static_load": static_load, "n_starts": n_starts, "seed": seed,
+              "confidence": confidence, "errors": errors}
+    results = {name: fit_card(net, card, free=free, **common) for name, net, free in models}
+    if len(results) != len(models):
+        raise FitError("two models with one name; name them apart")
+    notes = _nested_refits(card, models, results, common)
+    equivalent, groups = _equivalent(results)
+    notes += _equivalence_notes(results, equivalent, groups)
+    rows = _ranked_rows(results, groups)
+    close = [row.name for row in rows[1:] if row.delta_aic < 2 and not row.tied]
+    if close:
+        notes.append(f"{', '.join(close)} within 2 of the best AICc: not distinguishable by "
+                     "AIC on this card.")
+    return ModelComparison(tuple(rows), tuple(equivalent), tuple(notes))
+
+
+def _nested_refits(card: Card, models: Sequence[tuple[str, Netlist, Sequence[str]]],
+                   results: dict[str, FitResult], common: dict) -> list[str]:
+    """Start every bigger model that fits worse from each smaller model's optimum."""
+    notes = []
+    spec = {name: (net, list(free)) for name, net, free in models}
+    for small, big in ((a, b) for a in results for b in results
+                       if len(spec[b][1]) > len(spec[a][1])):
+        rs, rb = results[small], results[big]
+        if rb.rss <= rs.rss * (1 + NOISE_RTOL):
+            continue
+        target = replace(card, position=rs.position)
+        net, free = spec[big]
+        known = NESTINGS.get((rs.model, rb.model))
+        extra = []
+        if known is not None:
+            fixed = {p.name: p.value for p in rb.parameters if not p.free}
+            mapped = known(rs.values, fixed)
+            extra = [{n: mapped[n] for n in free if n in mapped}]
+        mimic = fit_card(net, target, free=free, extra_starts=extra,
+                         **{**common, "n_starts": max(8, common["n_starts"])})
+        if mimic.rms > CONTAINS_TOL * max(rs.rms, 1e-300):
+            notes.append(f"{big} fits worse than {small} and could not reproduce its fitted "
+                         f"card (to {mimic.rms / max(rs.rms, 1e-300):.2g} of its residual RMS):"
+                         f" either it does not contain {small} or its starts are poor; its "
+                         "rank is as fitted.")
+            continue
+        start = {n: mimic.values[n] for n in free}
+        refit = fit_card(net, card, free=free, **{**common, "n_starts": 1},
+                         extra_starts=[start])
+        if refit.rss < rb.rss:
+            results[big] = replace(refit, seconds=rb.seconds + mimic.seconds + refit.seconds)
+        notes.append(f"{big} contains {small} (it reproduces {small}'s fitted card to "
+                     f"{mimic.rms / max(rs.rms, 1e-300):.1g} of its residual RMS) and was "
+                     f"started from {small}'s optimum: it fits at least as well.")
+    return notes
+
+
+def _equivalent(results: dict[str, FitResult]
+                ) -> tuple[list[tuple[str, str, float]], dict[str, set[str]]]:
     equivalent = []
-    group = {name: {name} for name, _ in results}
-    for i, (na, ra) in enumerate(results):
-        for nb, rb in results[i + 1:]:
+    group = {name: {name} for name in results}
+    names = list(results)
+    for i, na in enumerate(names):
+        for nb in names[i + 1:]:
+            ra, rb = results[na], results[nb]
             rms = max(ra.rms, rb.rms, 1e-300)
             diff = float(np.max(np.abs(ra.position - rb.position))) / rms
+            noise = (ra.n_effective_parameters == rb.n_effective_parameters
+                     and abs(ra.rss - rb.rss) <= NOISE_RTOL * max(ra.rss, rb.rss))
             if diff < EQUIVALENT_TOL:
                 equivalent.append((na, nb, diff))
+            if diff < EQUIVALENT_TOL or noise:
                 merged = group[na] | group[nb]
                 for name in merged:
                     group[name] = merged
-    notes = []
-    seen: list[set[str]] = []
-    for name, _ in results:
+    return equivalent, group
+
+
+def _equivalence_notes(results: dict[str, FitResult], equivalent: list, group: dict
+                       ) -> list[str]:
+    notes, seen = [], []
+    for name in results:
         members = group[name]
         if len(members) < 2 or members in seen:
             continue
         seen.append(members)
-        names = [n for n, _ in results if n in members]
-        worst = max(d for a, b, d in equivalent if a in members and b in members)
-        notes.append(f"{', '.join(names)} fit this card equally (fitted positions differ by at "
-                     f"most {worst:.2g} of the residual RMS): the card cannot tell them apart; "
-                     "their parameter values are descriptions of one response, not evidence "
-                     "for one model over another (Kelvin and Maxwell with a mass are one "
-                     f"family exactly: {KELVIN_TO_MAXWELL}).")
-    return ModelComparison(tuple(rows), tuple(equivalent), tuple(notes))
+        names = [n for n in results if n in members]
+        pairs = [d for a, b, d in equivalent if a in members and b in members]
+        how = (f"fitted positions differ by at most {max(pairs):.2g} of the residual RMS"
+               if pairs else "residuals equal to optimiser noise")
+        notes.append(f"{', '.join(names)} fit this card equally ({how}): the card cannot tell "
+                     "them apart and they share a rank; their parameter values are "
+                     "descriptions of one response, not evidence for one model over another "
+                     f"(for instance Kelvin and Maxwell with a mass are one family exactly: "
+                     f"{KELVIN_TO_MAXWELL}).")
+    return notes
+
+
+def _ranked_rows(results: dict[str, FitResult], group: dict[str, set[str]]) -> list[ModelRow]:
+    best = min(r.aicc for r in results.values())
+    weights = {n: math.exp(-(r.aicc - best) / 2) for n, r in results.items()}
+    total = sum(weights.values())
+    order = sorted(results, key=lambda n: results[n].aicc)
+    rows, rank_of, rank = [], {}, 0
+    for name in order:
+        key = frozenset(group[name])
+        if key not in rank_of:
+            rank += 1
+            rank_of[key] = rank
+        rows.append(ModelRow(name, results[name], results[name].aicc - best,
+                             weights[name] / total, rank_of[key], len(group[name]) > 1))
+    # tied models sit together, by rank then AICc
+    return sorted(rows, key=lambda row: (row.rank, row.result.aicc))
