@@ -194,8 +194,8 @@ def test_a_card_sampled_by_position_gets_time_from_the_stated_kinematics(tmp_pat
     by_file = read_card(FORMATS / "crank_by_position.csv", kinematics=str(tmp_path / "motion.csv"))
     crank = read_card(FORMATS / "crank_by_position.csv", kinematics="crank:50,0.3")
     np.testing.assert_allclose(by_file.t, crank.t, atol=2e-3)
-    with pytest.raises(CardError, match="kinematics are for cards sampled by position"):
-        read_card(FORMATS / "crank_card.csv", kinematics="harmonic")
+    timed = read_card(FORMATS / "crank_card.csv", kinematics="harmonic")
+    assert timed.assumptions == ("kinematics 'harmonic' not used: the card has a time column",)
     with pytest.raises(CardError, match="crank:R,ratio"):
         read_card(FORMATS / "crank_by_position.csv", kinematics="crank:50")
 

@@ -58,7 +58,7 @@ def test_non_identifiable_set_is_reported():
     code, out, _ = run("fit", KELVIN, "--card", str(CARDS / "kelvin_known.csv"),
                        "--fit", "m,k,c0,k0", "--scale", "--start", "m=0.5", "--start", "c0=2",
                        "--start", "k0=3", "--json")
-    assert code == 0
+    assert code == 1  # a negative verdict
     obj = json.loads(out)
     assert obj["identifiable"] is False
     assert "scale" in obj["verdict"] and obj["parameters"]["k"]["stderr"] is None
@@ -87,7 +87,8 @@ def test_folder_of_cards_in_parallel(tmp_path):
                                                      "rodstring_20seg.csv"]
     assert "1 samples" in rows[0]["error"] and "broken.csv:3" in rows[0]["error"]
     assert float(rows[1]["m"]) == pytest.approx(0.5, rel=0.05)
-    assert "fitted 2 of 3 cards with 2 workers" in err
+    assert {r["model"] for r in rows} == {"kelvin"}
+    assert "fitted 2 of 3 cards on 2 local workers" in err
     code, _, err = run("fit", KELVIN, "--card", str(folder), "--fit", "m", "--table",
                        str(table))
     assert code == 2 and "exists" in err
@@ -114,3 +115,88 @@ def test_bad_card_exit_2_naming_file_and_row(tmp_path):
     code, _, err = run("fit", KELVIN, "--card", str(bad), "--fit", "m")
     assert code == 2
     assert f"{bad}:13: error: time 3 does not increase" in err
+
+
+FORMATS = CARDS / "formats"
+
+
+def test_exit_1_for_a_card_not_to_be_believed_and_0_for_one_that_is():
+    code, out, err = run("fit", KELVIN, "--card", str(FORMATS / "crank_by_position.csv"),
+                         "--fit", "m,c0,k0", "--scale")
+    assert code == 1 and "negative verdict: not to be believed" in err
+    assert "NOT TO BE BELIEVED" in out and "tuned a resonance to the pumping rate" in out
+    assert "assumed: no time in the card (sampled by position): time from harmonic" in out
+    code, out, _ = run("fit", KELVIN, "--card", str(FORMATS / "crank_by_position.csv"),
+                       "--fit", "m,c0,k0", "--scale", "--kinematics", "crank:50,0.3")
+    assert code == 0 and "NOT TO BE BELIEVED" not in out
+    assert "per unit of the real card" in out and "lbf/in" in out
+
+
+def mixed_folder(tmp_path: Path) -> Path:
+    folder = tmp_path / "mixed"
+    folder.mkdir()
+    for name in ("crank_card.json", "crank_card.mat", "crank_headerless.txt"):
+        shutil.copy(FORMATS / name, folder / name)
+    return folder
+
+
+def test_a_mixed_folder_gives_one_row_per_card_naming_its_model(tmp_path):
+    folder = mixed_folder(tmp_path)
+    table = tmp_path / "t.csv"
+    code, _, err = run("fit", KELVIN, "--card", str(folder), "--fit", "m,c0,k0", "--scale",
+                       "--columns", "load,position", "--table", str(table), "--jobs", "1",
+                       "--progress")
+    rows = list(csv.DictReader(io.StringIO(table.read_text())))
+    assert [Path(r["card"]).name for r in rows] == ["crank_card.json", "crank_card.mat",
+                                                     "crank_headerless.txt"]
+    assert all(r["model"] == "kelvin" and not r["error"] for r in rows)
+    believable = {Path(r["card"]).name: r["believable"] for r in rows}
+    assert believable == {"crank_card.json": "True", "crank_card.mat": "True",
+                          "crank_headerless.txt": "False"}
+    assert "assumed lbf" in rows[1]["assumptions"]  # MAT files carry no units
+    assert code == 1  # one card has a negative verdict
+    assert "3/3 cards" in err and "1 row with a negative verdict" in err
+
+
+def test_compare_in_a_folder_labels_every_row(tmp_path):
+    folder = tmp_path / "two"
+    folder.mkdir()
+    shutil.copy(CARDS / "kelvin_known.csv", folder / "a.csv")
+    shutil.copy(FORMATS / "crank_card.json", folder / "b.json")
+    code, out, _ = run("fit", KELVIN, "--card", str(folder), "--fit", "m,c0,k0", "--scale",
+                       "--compare", MAXWELL, "--jobs", "1", "--starts", "2")
+    rows = list(csv.DictReader(io.StringIO(out)))
+    # tied models sit in AICc order, so the order within a card is not asserted
+    assert sorted((Path(r["card"]).name, r["model"]) for r in rows) == [
+        ("a.csv", "kelvin"), ("a.csv", "maxwell"), ("b.json", "kelvin"), ("b.json", "maxwell")]
+    assert code in (0, 1) and all(not r["error"] for r in rows)
+    assert {r["rank"] for r in rows} == {"1="}  # Kelvin and Maxwell: one family, never ranked
+
+
+def test_a_folder_on_a_dask_local_cluster(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    folder = tmp_path / "fleet"
+    folder.mkdir()
+    for i in range(2):
+        shutil.copy(FORMATS / "crank_card.json", folder / f"well{i}.json")
+    # in-process workers keep the test fast (a worker process costs ~10 s of imports
+    # here); what travels to a fleet's workers must pickle, checked below
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        code, out, err = run("fit", KELVIN, "--card", str(folder), "--fit", "m,c0,k0",
+                             "--scale", "--scheduler", cluster.scheduler_address,
+                             "--starts", "2")
+    assert code == 0, err
+    rows = list(csv.DictReader(io.StringIO(out)))
+    assert [Path(r["card"]).name for r in rows] == ["well0.json", "well1.json"]
+    assert len({r["m"] for r in rows}) == 1  # the same card: the same fit on every worker
+    assert f"on the Dask cluster at {cluster.scheduler_address}" in err
+    import pickle
+
+    from ve_circuits.cli import fit as cli_fit
+
+    assert pickle.loads(pickle.dumps(cli_fit._worker)) is cli_fit._worker
+    # (an address that does not answer fails the same way after the 3 s connect timeout)
+    code, _, err = run("fit", KELVIN, "--card", str(folder), "--fit", "m",
+                       "--scheduler", "nonsense://127.0.0.1:9")
+    assert code == 2 and "cannot reach the Dask scheduler" in err

@@ -1,8 +1,14 @@
 """The ``fit`` subcommand of ``ve-circuits``: fit a netlist to dynamometer cards.
 
-``cli.py`` calls :func:`register` on its subparsers.  Exit status: 0 success;
-2 bad input (a bad card, an unknown parameter: ``FILE:LINE: error: ...``);
-with a folder of cards, 2 if any card failed (its row carries the error).
+``cli/app.py`` calls :func:`register` on its subparsers.  Exit status: 0 success;
+1 a negative verdict (not identifiable, or not to be believed: the report says
+why); 2 bad input (a bad card, an unknown parameter: ``FILE:LINE: error: ...``).
+With a folder of cards (every ``.csv``, ``.txt``, ``.dat``, ``.json``, ``.mat``):
+one summary row per card naming its model (per card and model with
+``--compare``), 2 if any card failed (its row carries the error), else 1 if any
+verdict is negative.  Folders run on local cores, or on a Dask cluster with
+``--scheduler ADDRESS`` (the ``[dask]`` extra); a progress bar goes to stderr on
+long runs (``--progress`` to force it).
 """
 
 from __future__ import annotations
@@ -15,9 +21,11 @@ import json
 import math
 import os
 import sys
+import time
 from pathlib import Path
 
 from ve_circuits.cli.common import (
+    EXIT_FAIL,
     EXIT_OK,
     EXIT_USAGE,
     finite_number,
@@ -72,6 +80,8 @@ def _options(args: argparse.Namespace) -> dict[str, object]:
         "bounds": _bounds(args.bounds), "starts": args.starts, "seed": args.seed,
         "confidence": args.confidence, "errors": args.errors,
         "position_unit": args.position_unit, "load_unit": args.load_unit, "spm": args.spm,
+        "columns": args.columns, "kinematics": args.kinematics,
+        "model_name": Path(args.netlist).stem,
         "compare": [_compare_spec(c, _names(args.fit)) for c in args.compare or []],
     }
 
@@ -90,7 +100,8 @@ def _fit_one(card_path: str, opts: dict[str, object]):
     from ve_circuits.wells.fit import compare_models, fit_card
 
     card = read_card(card_path, position_unit=opts["position_unit"],
-                     load_unit=opts["load_unit"], spm=opts["spm"])
+                     load_unit=opts["load_unit"], spm=opts["spm"], columns=opts["columns"],
+                     kinematics=opts["kinematics"])
     net = read_netlist(opts["netlist"])
     static = float(opts["static_value"]) * card.load_factor
     origin = float(opts["origin_value"]) * card.position_factor
@@ -108,7 +119,7 @@ def _fit_one(card_path: str, opts: dict[str, object]):
         models = [(Path(opts["netlist"]).stem, net, opts["free"])]
         for path, free in opts["compare"]:
             models.append((Path(path).stem, read_netlist(path), free))
-        return compare_models(card, models, n_starts=max(opts["starts"], 4), **common), card
+        return compare_models(card, models, n_starts=opts["starts"], **common), card
     start = {k: _number(v, f"--start {k}") for k, v in opts["start"].items()}
     result = fit_card(net, card, free=opts["free"], output=opts["output"],
                       source=opts["input"], start=start, bounds=opts["bounds"],
@@ -116,29 +127,87 @@ def _fit_one(card_path: str, opts: dict[str, object]):
     return result, card
 
 
-def _row(path: str, result) -> dict[str, object]:
-    row: dict[str, object] = {"card": path, "error": ""}
+def _row(path: str, model: str, result, rank: str = "") -> dict[str, object]:
+    row: dict[str, object] = {"card": path, "model": model, "error": ""}
+    if rank:
+        row["rank"] = rank
     row.update({"nrmse": result.nrmse, "r2": result.r2, "aic": result.aic,
-                "identifiable": result.identifiable, "iterations": result.iterations,
-                "seconds": round(result.seconds, 4)})
+                "identifiable": result.identifiable, "believable": result.believable,
+                "iterations": result.iterations, "seconds": round(result.seconds, 4)})
     for p in result.parameters:
         if p.free:
             row[p.name] = p.value
             row[f"{p.name}_stderr"] = p.stderr if math.isfinite(p.stderr) else ""
     row["verdict"] = " ".join(result.verdict.split())
+    row["warnings"] = " | ".join(result.warnings)
+    row["assumptions"] = " | ".join(result.card.assumptions)
     return row
 
 
-def _worker(path: str, opts: dict[str, object]) -> dict[str, object]:
+def _worker(path: str, opts: dict[str, object]) -> list[dict[str, object]]:
+    """The summary rows of one card: one row, or one per model with --compare."""
     try:
         result, _ = _fit_one(path, opts)
     except (VeCircuitsError, ValueError) as err:
-        return {"card": path, "error": " ".join(str(err).split())}
-    if not hasattr(result, "parameters"):  # a comparison: one row, best model
-        result = result.rows[0].result
-    return _row(path, result)
+        return [{"card": path, "model": opts["model_name"], "error": " ".join(str(err).split())}]
+    if hasattr(result, "rows"):  # a comparison: every model, labelled and ranked
+        return [_row(path, r.name, r.result, f"{r.rank}{'=' if r.tied else ''}")
+                for r in result.rows]
+    return [_row(path, str(opts["model_name"]), result)]
 
 
+class _Progress:
+    """A one-line progress bar on stderr: cards done, elapsed, time left."""
+
+    def __init__(self, total: int, *, show: bool) -> None:
+        self.total, self.show, self.done, self.t0 = total, show, 0, time.perf_counter()
+
+    def step(self) -> None:
+        self.done += 1
+        if not self.show:
+            return
+        elapsed = time.perf_counter() - self.t0
+        left = elapsed / self.done * (self.total - self.done)
+        bar = "#" * (30 * self.done // self.total)
+        print(f"\r[{bar:<30}] {self.done}/{self.total} cards, {elapsed:.1f} s, "
+              f"{left:.0f} s left", end="" if self.done < self.total else "\n",
+              file=sys.stderr, flush=True)
+
+
+def _run_local(paths: list[str], opts: dict[str, object], workers: int,
+               progress: _Progress) -> list[list[dict[str, object]]]:
+    if workers == 1:
+        out = []
+        for p in paths:
+            out.append(_worker(p, opts))
+            progress.step()
+        return out
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(_worker, p, opts) for p in paths]
+        for _ in concurrent.futures.as_completed(futures):
+            progress.step()
+        return [f.result() for f in futures]
+
+
+def _run_dask(paths: list[str], opts: dict[str, object], address: str,
+              progress: _Progress) -> list[list[dict[str, object]]]:
+    """The same worker function on a Dask cluster (``[dask]`` extra)."""
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise AnalysisError("--scheduler needs Dask: pip install 've-circuits[dask]'") from None
+    try:
+        client = Client(address, timeout="3s")
+    except (OSError, TimeoutError, ValueError) as err:
+        raise AnalysisError(f"--scheduler {address}: cannot reach the Dask scheduler "
+                            f"({err})") from None
+    try:
+        futures = client.map(_worker, paths, opts=opts, pure=False)
+        for _ in as_completed(futures):
+            progress.step()
+        return client.gather(futures)
+    finally:
+        client.close()
 
 
 def _table(rows: list[dict[str, object]], *, as_json: bool) -> str:
@@ -166,30 +235,9 @@ def cmd_fit(args: argparse.Namespace) -> int:
               file=sys.stderr)
     card_path = Path(args.card)
     if card_path.is_dir():
-        if args.plot:
-            raise AnalysisError("--plot draws one card; give a card file, not a folder")
-        paths = sorted(str(p) for p in card_path.glob("*.csv"))
-        if not paths:
-            raise AnalysisError(f"no *.csv cards in {card_path}")
-        output_target(args.table, force=args.force)  # refuse early, before any fitting
-        # Fail early (exit 2) on a netlist or option problem rather than once per card.
-        from ve_circuits.netlist.parser import read_netlist
-        from ve_circuits.wells.fit import PeriodicModel
-
-        PeriodicModel(read_netlist(args.netlist), opts["free"], output=args.to,
-                      source=args.input)
-        workers = max(1, min(args.jobs or os.cpu_count() or 1, len(paths)))
-        if workers == 1:
-            rows = [_worker(p, opts) for p in paths]
-        else:
-            with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
-                rows = list(pool.map(_worker, paths, [opts] * len(paths)))
-        write_output(args.table, _table(rows, as_json=args.json), force=args.force)
-        failed = [r for r in rows if r.get("error")]
-        print(f"fitted {len(rows) - len(failed)} of {len(rows)} cards with {workers} "
-              f"worker{'s' if workers > 1 else ''}", file=sys.stderr)
-        return EXIT_USAGE if failed else EXIT_OK
-
+        return _fit_folder(args, opts, card_path)
+    if args.scheduler:
+        raise AnalysisError("--scheduler runs a folder of cards; give a folder")
     output_target(args.plot, force=args.force)
     result, card = _fit_one(str(card_path), opts)
     comparison = None
@@ -211,7 +259,47 @@ def cmd_fit(args: argparse.Namespace) -> int:
                   else [(Path(args.netlist).stem, result.position, result.residuals)])
         fit_figure(card, fitted, path=args.plot)
         print(f"wrote {args.plot}", file=sys.stderr)
+    if not result.believable:
+        why = "not to be believed" if result.warnings else "not identifiable"
+        print(f"ve-circuits: negative verdict: {why} (see the report)", file=sys.stderr)
+        return EXIT_FAIL
     return EXIT_OK
+
+
+def _fit_folder(args: argparse.Namespace, opts: dict[str, object], folder: Path) -> int:
+    """Every card of a folder, one summary row per card (per card and model)."""
+    from ve_circuits.wells.cards import card_files
+
+    if args.plot:
+        raise AnalysisError("--plot draws one card; give a card file, not a folder")
+    paths = [str(p) for p in card_files(folder)]
+    if not paths:
+        raise AnalysisError(f"no cards (*.csv, *.txt, *.dat, *.json, *.mat) in {folder}")
+    output_target(args.table, force=args.force)  # refuse early, before any fitting
+    # Fail early (exit 2) on a netlist or option problem rather than once per card.
+    from ve_circuits.netlist.parser import read_netlist
+    from ve_circuits.wells.fit import PeriodicModel
+
+    PeriodicModel(read_netlist(args.netlist), opts["free"], output=args.to, source=args.input)
+    progress = _Progress(len(paths), show=args.progress or (sys.stderr.isatty()
+                                                             and len(paths) >= 8))
+    if args.scheduler:
+        where = f"the Dask cluster at {args.scheduler}"
+        nested = _run_dask(paths, opts, args.scheduler, progress)
+    else:
+        workers = max(1, min(args.jobs or os.cpu_count() or 1, len(paths)))
+        where = f"{workers} local worker{'s' if workers > 1 else ''}"
+        nested = _run_local(paths, opts, workers, progress)
+    rows = [row for card_rows in nested for row in card_rows]
+    write_output(args.table, _table(rows, as_json=args.json), force=args.force)
+    failed = [r for r in rows if r.get("error")]
+    negative = [r for r in rows if not r.get("error") and not r.get("believable")]
+    print(f"fitted {len(paths) - len({r['card'] for r in failed})} of {len(paths)} cards on "
+          f"{where}; {len(negative)} row{'s' if len(negative) != 1 else ''} with a negative "
+          "verdict", file=sys.stderr)
+    if failed:
+        return EXIT_USAGE
+    return EXIT_FAIL if negative else EXIT_OK
 
 
 def _probability(text: str) -> float:
@@ -245,11 +333,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "model driven by the card's load (periodic steady state over the stroke).  Free "
         "netlist parameters are fitted in log space; scale, x0 and F_static by linear least "
         "squares inside (variable projection).  Prints values, standard errors, confidence "
-        "intervals, correlations, NRMSE, R^2 and an identifiability verdict.  With a folder "
-        "of cards, fits every *.csv in parallel and writes one table.")
+        "intervals, correlations, NRMSE, R^2, an identifiability verdict and the reasons a fit is "
+        "not to be believed (exit 1).  With a folder of cards, fits every card in parallel "
+        "(local cores or --scheduler) and writes one row per card naming its model.")
     p.add_argument("netlist", metavar="NETLIST")
     p.add_argument("--card", required=True, metavar="CARD",
-                   help="card CSV file, or a folder of *.csv cards")
+                   help="card file (text, .json, .mat), or a folder of them")
     p.add_argument("--fit", default="", metavar="NAMES",
                    help="comma-separated netlist parameters to fit, e.g. m,c0,k0")
     p.add_argument("--scale", action="store_true", help="fit the displacement scale factor")
@@ -270,8 +359,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="start value of a free parameter (default: its .param value)")
     p.add_argument("--bounds", action="append", metavar="NAME=LOW:HIGH",
                    help="bounds of a free parameter (default start/1e4 to start*1e4)")
-    p.add_argument("--starts", type=whole_number, default=1, metavar="N",
-                   help="number of starts (multi-start; default 1, 4 with --compare)")
+    p.add_argument("--starts", type=whole_number, default=8, metavar="N",
+                   help="number of starts (multi-start, hopeless starts dropped early; "
+                   "default 8: one start stalls on real cards)")
     p.add_argument("--seed", type=int, default=0, help="seed of the multi-start draws")
     p.add_argument("--confidence", type=_probability, default=0.95, metavar="P",
                    help="confidence level of the intervals (default 0.95)")
@@ -286,7 +376,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--load-unit", metavar="UNIT",
                    help="load unit if the card does not declare it (N, kN, lbf, klbf)")
     p.add_argument("--spm", type=positive_number, metavar="SPM",
-                   help="strokes per minute if the card does not declare them")
+                   help="strokes per minute if the card does not declare them (else a "
+                   "card without time assumes 10 and says so)")
+    p.add_argument("--columns", metavar="A,B[,C]",
+                   help="column order of headerless text cards: position,load or "
+                   "load,position or t,position,load (files with a header keep theirs)")
+    p.add_argument("--kinematics", metavar="KIND",
+                   help="time for cards sampled by position (no time column): harmonic "
+                   "(the default, said in the report), crank:R,ratio (crank radius in the "
+                   "card's position unit, crank/rod length), or a file of polished-rod "
+                   "position over one stroke")
     p.add_argument("--plot", metavar="OUT.png", help="draw the measured and fitted card and "
                    "the residuals")
     p.add_argument("--json", action="store_true", help="JSON instead of text (or CSV table)")
@@ -295,6 +394,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace OUT files that exist")
     p.add_argument("--jobs", type=whole_number, metavar="N",
                    help="worker processes for a folder (default: all cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run a folder on the Dask cluster at ADDRESS (e.g. tcp://host:8786; "
+                   "needs the [dask] extra)")
+    p.add_argument("--progress", action="store_true",
+                   help="progress bar on stderr for a folder (default: on a terminal, for 8 "
+                   "cards or more)")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="substitute a number for a fixed parameter (repeatable)")
     p.set_defaults(run=cmd_fit)

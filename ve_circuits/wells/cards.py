@@ -403,10 +403,6 @@ def _read_text(text: str, source: str, columns: Sequence[str] | str | None) -> _
         header_line, header_text = None, None
     else:
         kinds = _header(first, rows[0][0], rows[0][1], source, declared)
-        if columns is not None and _column_option(columns, source) != kinds:
-            raise CardError(f"the header names the columns {','.join(kinds)}, but the columns "
-                            f"option says {columns}", source=source, line=rows[0][0],
-                            text=rows[0][1])
         body, names = rows[1:], [f.strip() for f in first]
         header_line, header_text = rows[0]
         for need in ("position", "load"):
@@ -836,9 +832,8 @@ def _build(raw: _Raw, *, position_unit: str | None, load_unit: str | None,
                            f"{60 / ASSUMED_SPM:g} s stroke); fitted masses scale with T^2, "
                            "dampings with T")
     if kinematics is not None and ("time" in raw.columns or "index" in raw.columns):
-        raise CardError("kinematics are for cards sampled by position; this card has "
-                        f"{'a time column' if 'time' in raw.columns else 'a sample index'}",
-                        source=raw.source)
+        assumptions.append(f"kinematics {kinematics!r} not used: the card has "
+                           f"{'a time column' if 'time' in raw.columns else 'a sample index'}")
     for kind, what in (("time", "time"), ("index", "sample index")):
         if kind in raw.columns:
             _increasing(raw.columns[kind], raw, what)
@@ -914,10 +909,12 @@ def parse_card(
     spm : float, optional, keyword-only
         Strokes per minute, when the file does not declare them.
     columns : sequence of str or "a,b", optional, keyword-only
-        Column order of a headerless file, e.g. ``"position,load"``.
+        Column order of a headerless file, e.g. ``"position,load"`` (a file
+        with a header keeps its own, so that one option serves a folder).
     kinematics : str, optional, keyword-only
         For a card sampled by position: ``"harmonic"`` (default),
-        ``"crank:R,ratio"`` or a file (see the module).
+        ``"crank:R,ratio"`` or a file (see the module).  A card with a time
+        column or sample index does not use it (and says so).
 
     Raises
     ------
