@@ -75,7 +75,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -95,7 +95,7 @@ from ve_circuits.fitting import (
 )
 from ve_circuits.netlist.elements import Role
 from ve_circuits.netlist.parser import Netlist
-from ve_circuits.timedomain.lti import periodic_steady_state, simulate_lti
+from ve_circuits.timedomain.lti import input_slopes, periodic_steady_state
 from ve_circuits.wells.cards import Card
 
 __all__ = [
@@ -109,11 +109,18 @@ __all__ = [
     "compare_models",
     "fit_card",
     "kelvin_to_maxwell",
+    "not_to_be_believed",
 ]
 
 FloatArray = NDArray[np.float64]
 Errors = Literal["ar1", "white"]
 
+#: A pole within this fraction of a harmonic of the stroke frequency ...
+RESONANCE_TOL = 0.03
+#: ... with a damping ratio below this is a resonance tuned to the pumping rate.
+RESONANCE_ZETA = 0.05
+#: A position that is one sinusoid to this fraction of the stroke (RMS).
+SINUSOID_TOL = 1e-4
 #: Models whose fitted positions differ by less than this fraction of the
 #: residual RMS (everywhere on the card) are called indistinguishable.
 EQUIVALENT_TOL = 0.01
@@ -262,33 +269,88 @@ class PeriodicModel:
         """Periodic steady-state output on the closed grid ``t`` under ``load``.
 
         Equal to :func:`ve_circuits.timedomain.lti.periodic_steady_state` (and computed
-        by it when the eigenvectors of ``A`` are ill conditioned).  The fast
-        path uses the eigen decomposition ``A = V diag(lam) V^-1``: one
-        zero-state run of :func:`ve_circuits.timedomain.lti.simulate_lti` gives
-        ``x_zs(T)``, the periodic start is ``x0 = V diag(1/(1 - e^{lam T}))
-        V^-1 x_zs(T)``, and its free response ``C V diag(e^{lam t}) V^-1 x0``
-        is added in closed form (no matrix exponential).  At the closing
-        sample ``u'`` is the last interval's slope (the fit drops that sample).
+        by it when the eigenvectors of ``A`` are ill conditioned, or a pole is
+        marginal or unstable).  The fast path works mode by mode: with ``A = V
+        diag(lam) W``, each modal coordinate obeys ``z' = lam z + (W B) u``; under
+        the piecewise-linear load the exact step over ``h`` is ``z+ = e^{lam h} z +
+        h (phi1 - phi2) u0 + h phi2 u1`` (``phi1(x) = (e^x - 1)/x``, ``phi2(x) =
+        (e^x - 1 - x)/x^2``, series for small ``x``), run as a linear filter
+        (:func:`scipy.signal.lfilter`) on uniform steps; the periodic start is
+        ``z0 = z_zs(T) / (1 - e^{lam T})``.  At the closing sample ``u'`` is the
+        last interval's slope (the fit drops that sample).
         """
+        return self.evaluate(params, t, load)[0]
+
+    def evaluate(self, params: Mapping[str, float] | Sequence[float], t: FloatArray,
+                 load: FloatArray) -> tuple[FloatArray, float]:
+        """``(response(params, t, load), static_compliance(params))`` from one compile call."""
         A, B, C, D, D1 = self.matrices(params)
         n = self.n_states
         if n == 0:
-            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0]
+            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0], float(D[0, 0])
+        g0 = float(D[0, 0] - (C @ np.linalg.solve(A, B))[0, 0])
         lam, V = np.linalg.eig(A)
         T = float(t[-1] - t[0])
         try:
             W = np.linalg.inv(V)
         except np.linalg.LinAlgError:
             W = None
-        if (W is None or np.linalg.cond(V, 1) > _FAST_COND_LIMIT
-                or np.any(lam.real * T >= -1e-9) or np.any(lam.real > 0)):
+        if (W is None or np.linalg.norm(V, 1) * np.linalg.norm(W, 1) > _FAST_COND_LIMIT
+                or np.any(lam.real * T >= -1e-9)):
             # ill conditioned, marginal or unstable: the general solver (which raises
             # ValueError on poles on the imaginary axis).
-            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0]
-        zs = simulate_lti(A, B, C, D, t, load, D1=D1, method="modal")
-        q = (W @ zs.x[-1]) / (1.0 - np.exp(lam * T))
-        free = (np.exp(np.outer(t - t[0], lam)) * (C @ V)[0]) @ q
-        return zs.y[:, 0] + free.real
+            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0], g0
+        z = _modal_periodic(lam, (W @ B)[:, 0], t, load)
+        y = (z @ (C @ V)[0]).real + D[0, 0] * load
+        if D1[0, 0] != 0:
+            y = y + D1[0, 0] * input_slopes(t, load[:, None], periodic=False)[:, 0]
+        return y, g0
+
+
+def _phi(x: NDArray[np.complex128]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """``phi1(x) = (e^x - 1)/x`` and ``phi2(x) = (e^x - 1 - x)/x^2`` (series near 0)."""
+    small = np.abs(x) < 1e-2
+    xs = np.where(small, 1.0, x) if small.any() else x
+    e = np.exp(xs)
+    phi1 = (e - 1) / xs
+    phi2 = (e - 1 - xs) / (xs * xs)
+    if small.any():
+        y = x[small]
+        phi1[small] = 1 + y / 2 + y**2 / 6 + y**3 / 24 + y**4 / 120 + y**5 / 720
+        phi2[small] = 0.5 + y / 6 + y**2 / 24 + y**3 / 120 + y**4 / 720 + y**5 / 5040
+    return phi1, phi2
+
+
+def _modal_periodic(lam: NDArray[np.complex128], beta: NDArray[np.complex128], t: FloatArray,
+                    u: FloatArray) -> NDArray[np.complex128]:
+    """Periodic modal coordinates ``z[k, j]`` under the PWL input ``u`` on the closed grid.
+
+    The zero-state recurrence ``z[k+1] = e^{lam h_k} z[k] + b_k`` is solved in
+    closed form, ``z[k] = E_k sum_{i<k} b_i / E_{i+1}`` with ``E_k = e^{lam
+    (t_k - t_0)}``, for the modes with ``|Re lam| T <= 200`` (no overflow; every
+    term is a product, so the rounding is relative to the largest term), and by
+    the recurrence itself for the faster modes.
+    """
+    h = np.diff(t)[:, None]
+    x = lam[None, :] * h
+    p1, p2 = _phi(x)
+    b = beta[None, :] * h * ((p1 - p2) * u[:-1, None] + p2 * u[1:, None])
+    full = np.exp(np.outer(t - t[0], lam))
+    z = np.zeros((t.size, lam.size), dtype=complex)
+    mild = np.abs(lam.real) * (t[-1] - t[0]) <= 200.0
+    if mild.any():
+        fm = full[1:, mild]
+        z[1:, mild] = fm * np.cumsum(b[:, mild] / fm, axis=0)
+    for j in np.flatnonzero(~mild):
+        a = np.exp(x[:, j]).tolist()
+        bj = b[:, j].tolist()
+        zk, out = 0j, [0j]
+        for ak, bk in zip(a, bj, strict=True):
+            zk = ak * zk + bk
+            out.append(zk)
+        z[:, j] = out
+    free = z[-1] / (1.0 - full[-1])
+    return z + free[None, :] * full
 
 
 # ---------------------------------------------------------------------------
@@ -366,6 +428,34 @@ class FitResult:
     residuals: FloatArray = field(repr=False)
     card: Card = field(repr=False)
     message: str = ""
+    warnings: tuple[str, ...] = ()
+    poles: tuple[complex, ...] = ()
+
+    @property
+    def believable(self) -> bool:
+        """Identifiable and with no 'not to be believed' warning (exit status 0)."""
+        return self.identifiable and not self.warnings
+
+    @property
+    def per_card_unit(self) -> tuple[tuple[str, float, str, float, str], ...]:
+        """The paper's model per unit of the real card: ``(name, SI value, SI unit,
+        value in the card's units, card unit)`` for every mass, stiffness and
+        damping divided by the scale factor (the model whose displacement *is*
+        the card's, with scale 1).  Empty when the scale is 1.
+        """
+        s = self.values.get("scale", 1.0)
+        if s == 1.0:
+            return ()
+        lu, pu = self.card.load_unit, self.card.position_unit
+        lf, pf = self.card.load_factor, self.card.position_factor
+        conv = {"kg": (1 / 0.45359237, "lb"), "N/m": (pf / lf, f"{lu}/{pu}"),
+                "N*s/m": (pf / lf, f"{lu}*s/{pu}")}
+        out = []
+        for p in self.parameters:
+            if p.kind == "netlist" and p.unit in conv:
+                factor, unit = conv[p.unit]
+                out.append((p.name, p.value / s, p.unit, p.value / s * factor, unit))
+        return tuple(out)
 
     def parameter(self, name: str) -> FittedParameter:
         """The parameter called ``name`` (``scale``, ``x0``, ``F_static`` or a netlist one)."""
@@ -399,7 +489,11 @@ class FitResult:
             "confidence": self.confidence, "errors": self.errors,
             "units": {"position": "m", "load": "N", "card_position": self.card.position_unit,
                       "card_load": self.card.load_unit},
-            "message": self.message,
+            "message": self.message, "warnings": list(self.warnings),
+            "believable": self.believable,
+            "per_card_unit": {n: {"value": v, "unit": u, "card_value": cv, "card_unit": cu}
+                              for n, v, u, cv, cu in self.per_card_unit},
+            "assumptions": list(self.card.assumptions),
         }
 
     def report(self) -> str:
@@ -435,6 +529,17 @@ class FitResult:
                     f"{v:>10.3f}" if math.isfinite(v) else f"{'-':>10}" for v in row))
         lines.append(f"  identifiable: {'yes' if self.identifiable else 'NO'}")
         lines.append("  " + self.verdict.replace("\n", "\n  "))
+        if self.per_card_unit:
+            scale = self.values["scale"]
+            lines.append(f"  per unit of the real card (each value / scale {scale:.6g}: the "
+                         "model whose displacement is the card's):")
+            lines.extend(f"    {n:<8} {v:>13.6g} {u:<6} = {cv:.6g} {cu}"
+                         for n, v, u, cv, cu in self.per_card_unit)
+        for text in self.card.assumptions:
+            lines.append(f"  assumed: {text}")
+        if self.warnings:
+            lines.append("  NOT TO BE BELIEVED:")
+            lines.extend("  - " + w for w in self.warnings)
         return "\n".join(lines)
 
 
@@ -490,9 +595,7 @@ def _projection(setup: _Setup, yc: FloatArray, g0: float
 
 
 def _evaluate(setup: _Setup, theta: FloatArray) -> tuple[FloatArray, float]:
-    params = np.exp(theta)
-    yc = setup.model.response(params, setup.t, setup.u)
-    return yc, setup.model.static_compliance(params)
+    return setup.model.evaluate(np.exp(theta), setup.t, setup.u)
 
 
 def fit_card(
@@ -511,7 +614,7 @@ def fit_card(
     values: Mapping[str, float] | None = None,
     start: Mapping[str, float] | None = None,
     bounds: Mapping[str, tuple[float, float]] | None = None,
-    n_starts: int = 1,
+    n_starts: int = 8,
     seed: int = 0,
     screen: bool = True,
     confidence: float = 0.95,
@@ -547,9 +650,11 @@ def fit_card(
     bounds : mapping name -> (low, high), optional, keyword-only
         Default: start / 1e4 to start * 1e4.
     n_starts : int, keyword-only
-        Number of starts: the first from ``start``, the others log-uniform
-        within a factor 10 of it (seeded by ``seed``); the best fit is kept.
-        Hopeless starts are dropped after a short first stage.
+        Number of starts (default 8: on real cards one start from the netlist
+        defaults can stall far from the optimum): the first from ``start``, the
+        others log-uniform within a factor 10 of it (seeded by ``seed``); the
+        best fit is kept.  Hopeless starts are dropped after a short first
+        stage (:func:`ve_circuits.fitting.minimise`).
     screen : bool, keyword-only
         Before fitting, evaluate the cost at ``20 p`` random points within a
         factor 30 of the start and also start from the best two of them if
@@ -593,9 +698,74 @@ def fit_card(
     at += [False] * (len(coords) - theta.size)
     assessment = assess(J, resid, coords, values_, at_bound=at, confidence=confidence,
                         errors=errors, describe_null=_describe_null)
-    return _record(setup, assessment, linear, resid, iterations=iterations,
-                   evaluations=evals + 2 * theta.size, message=message,
-                   seconds=time.perf_counter() - t_start)
+    poles = _poles(setup, theta)
+    result = _record(setup, assessment, linear, resid, iterations=iterations,
+                     evaluations=evals + 2 * theta.size, message=message,
+                     seconds=time.perf_counter() - t_start)
+    return replace(result, warnings=tuple(not_to_be_believed(card, linear[0], poles)),
+                   poles=tuple(complex(p) for p in poles))
+
+
+def _poles(setup: _Setup, theta: FloatArray) -> NDArray[np.complex128]:
+    A = setup.model.matrices(np.exp(theta))[0]
+    return np.linalg.eigvals(A) if A.size else np.zeros(0, dtype=complex)
+
+
+def not_to_be_believed(card: Card, scale: float, poles: Sequence[complex]) -> list[str]:
+    """Reasons a fit to ``card`` is not to be believed, whatever its NRMSE (empty: none).
+
+    * a pole within :data:`RESONANCE_TOL` of the stroke frequency or one of its
+      harmonics with damping ratio below :data:`RESONANCE_ZETA`: the fit tuned
+      a resonance to the pumping rate;
+    * a position that is one sinusoid to :data:`SINUSOID_TOL` of the stroke:
+      nothing beyond one harmonic to fit;
+    * a negative (sign-flipped) scale factor;
+    * strokes per minute unknown (the period was assumed).
+
+    >>> import numpy as np
+    >>> t = np.linspace(0, 10, 41)
+    >>> x = 1 - np.cos(2 * np.pi * t / 10)
+    >>> card = Card(t=t, position=x, load=1e4 + 1e3 * np.sin(2 * np.pi * t / 10), period=10.0)
+    >>> for w in not_to_be_believed(card, -2.0, [-0.01 + 2j * np.pi / 10]):
+    ...     print(w[:28])
+    the fit tuned a resonance to
+    the position is one sinusoid
+    the scale factor is negative
+    """
+    out = []
+    w0 = 2 * math.pi / card.period
+    harmonics = max(1, card.n_samples // 2)
+    for p in poles:
+        wn = abs(p)
+        if p.imag <= 0 or wn == 0:
+            continue
+        zeta = -p.real / wn
+        k = max(1, round(wn / w0))
+        if zeta < RESONANCE_ZETA and k <= harmonics and abs(wn - k * w0) <= RESONANCE_TOL * k * w0:
+            out.append(f"the fit tuned a resonance to the pumping rate: a pole at {wn:.5g} rad/s "
+                       f"(damping ratio {zeta:.2g}) is {abs(wn / (k * w0) - 1):.2%} from "
+                       f"{'the stroke frequency' if k == 1 else f'harmonic {k} of the stroke'} "
+                       f"({k * w0:.5g} rad/s); a nearly undamped resonance on a harmonic fits "
+                       "any card, so the parameters describe the pumping rate, not the well")
+    t, x = card.t[:-1], card.position[:-1]
+    M = np.column_stack([np.ones_like(t), np.cos(w0 * t), np.sin(w0 * t)])
+    coef, *_ = np.linalg.lstsq(M, x, rcond=None)
+    rest = float(np.sqrt(np.mean((x - M @ coef) ** 2))) / max(card.stroke, 1e-300)
+    if rest < SINUSOID_TOL:
+        source = (" (its time came from harmonic kinematics)" if any(
+            "harmonic kinematics" in a for a in card.assumptions) else "")
+        out.append(f"the position is one sinusoid to {rest:.1g} of the stroke{source}: "
+                   "nothing beyond one harmonic to fit; a linear model is then pinned by one "
+                   "amplitude ratio and one phase, whatever its number of parameters")
+    if scale < 0:
+        out.append(f"the scale factor is negative ({scale:.4g}): the model moves against the "
+                   "card (every mass, stiffness and damping per unit of the card is negative); "
+                   "load and position swapped, or a model that cannot describe this card")
+    if not card.spm_known:
+        out.append(f"the strokes per minute are unknown: the period {card.period:g} s was "
+                   "assumed; the NRMSE does not depend on it while masses scale with T^2 and "
+                   "dampings with T: the values hold only for the assumed period (give --spm)")
+    return out
 
 
 def _check_options(confidence: float, errors: str, n_starts: int, fit_scale: bool,
@@ -648,9 +818,11 @@ def _optimise(setup: _Setup, theta0: FloatArray, lo: FloatArray, hi: FloatArray,
         counter[0] += 1
         try:
             yc, g0 = _evaluate(setup, theta)
+            if not (np.all(np.isfinite(yc)) and math.isfinite(g0)):
+                return penalty
+            return _projection(setup, yc, g0)[3] - setup.y
         except (ValueError, np.linalg.LinAlgError):
             return penalty
-        return _projection(setup, yc, g0)[3] - setup.y
 
     if not theta0.size:
         return theta0, 0, 0, "no netlist parameter free: linear least squares only"
@@ -775,12 +947,19 @@ def _describe_null(v: FloatArray, big: NDArray[np.bool_], coords: Sequence[Coord
 
 @dataclass(frozen=True)
 class ModelRow:
-    """One model of a :class:`ModelComparison`."""
+    """One model of a :class:`ModelComparison`.
+
+    ``rank`` is shared by models the card cannot tell apart (fitted positions
+    equal, or residuals equal to optimiser noise with the same number of
+    parameters): they are never ranked against each other.
+    """
 
     name: str
     result: FitResult
     delta_aic: float
     weight: float  # Akaike weight
+    rank: int = 1
+    tied: bool = False
 
 
 @dataclass(frozen=True)
@@ -792,25 +971,56 @@ class ModelComparison:
     notes: tuple[str, ...]
 
     def table(self) -> str:
-        head = (f"{'model':<22} {'p':>3} {'NRMSE':>9} {'R^2':>9} {'AIC':>10} {'AICc':>10} "
-                f"{'BIC':>10} {'dAIC':>8} {'weight':>7}  identifiable")
+        head = (f"{'rank':<5} {'model':<22} {'p':>3} {'NRMSE':>9} {'R^2':>9} {'AIC':>10} "
+                f"{'AICc':>10} {'BIC':>10} {'dAICc':>8} {'weight':>7}  identifiable  believable")
         out = [head]
         for row in self.rows:
             r = row.result
-            out.append(f"{row.name:<22} {r.n_effective_parameters:>3} {r.nrmse:>9.4g} "
+            rank = f"{row.rank}{'=' if row.tied else ''}"
+            out.append(f"{rank:<5} {row.name:<22} {r.n_effective_parameters:>3} {r.nrmse:>9.4g} "
                        f"{r.r2:>9.5f} {r.aic:>10.2f} {r.aicc:>10.2f} {r.bic:>10.2f} "
                        f"{row.delta_aic:>8.2f} {row.weight:>7.3f}  "
-                       f"{'yes' if r.identifiable else 'NO'}")
+                       f"{'yes' if r.identifiable else 'NO':<12}  "
+                       f"{'yes' if r.believable else 'NO'}")
         out.extend(self.notes)
         return "\n".join(out)
 
     def to_json(self) -> dict[str, object]:
-        return {"models": [{"name": row.name, "delta_aic": row.delta_aic,
-                            "akaike_weight": row.weight, **row.result.to_json()}
-                           for row in self.rows],
+        return {"models": [{"name": row.name, "rank": row.rank, "tied": row.tied,
+                            "delta_aic": row.delta_aic, "akaike_weight": row.weight,
+                            **row.result.to_json()} for row in self.rows],
                 "equivalent": [{"a": a, "b": b, "max_difference_over_rms": d}
                                for a, b, d in self.equivalent],
                 "notes": list(self.notes)}
+
+
+#: Residual sums of squares within this relative difference (same number of
+#: parameters) differ by optimiser noise only: never ranked.
+NOISE_RTOL = 1e-6
+#: A model that reproduces a smaller model's fitted card to this fraction of
+#: the smaller model's residual RMS contains it (on this card).
+CONTAINS_TOL = 1e-3
+
+
+def _maxwell_in_generalized(v: Mapping[str, float], fixed: Mapping[str, float]
+                            ) -> dict[str, float]:
+    """Maxwell (m, k, k0, c0) as the two-arm model with arm 2 nearly off."""
+    a = fixed.get("k", v["k"]) / v["k"]  # the overall level the fixed k imposes
+    return {"m": a * v["m"], "k": a * v["k"], "k1": a * v["k0"], "c1": a * v["c0"],
+            "k2": 1e-6 * a * v["k0"], "c2": a * v["c0"]}
+
+
+def _kelvin_in_generalized(v: Mapping[str, float], fixed: Mapping[str, float]
+                           ) -> dict[str, float]:
+    return _maxwell_in_generalized(kelvin_to_maxwell(v["m"], v["k"], v["c0"], v["k0"]), fixed)
+
+
+#: Known nestings of the shipped models (by netlist title): the bigger model's
+#: parameters that reproduce the smaller one, used as an extra start.
+NESTINGS = {
+    ("Kelvin model", "Generalized Maxwell model (two arms)"): _kelvin_in_generalized,
+    ("Maxwell model", "Generalized Maxwell model (two arms)"): _maxwell_in_generalized,
+}
 
 
 def compare_models(
@@ -823,60 +1033,132 @@ def compare_models(
     origin: float = 0.0,
     fit_static_load: bool = False,
     static_load: float = 0.0,
-    n_starts: int = 4,
+    n_starts: int = 8,
     seed: int = 0,
     confidence: float = 0.95,
     errors: Errors = "ar1",
 ) -> ModelComparison:
     """Fit each ``(name, netlist, free)`` to ``card``; compare by AIC/AICc/BIC.
 
-    Each model gets ``n_starts`` starts (default 4: a single start from the
-    netlist defaults can stop in a degenerate limit, e.g. a Maxwell arm
-    spring running to its bound, which would make equivalent models look
-    different).
-
-    Models whose fitted positions agree to within a fraction
-    (:data:`EQUIVALENT_TOL`) are reported as indistinguishable on this card
-    (for instance Kelvin and Maxwell with a mass: one family, see :data:`KELVIN_TO_MAXWELL`).
+    Each model gets ``n_starts`` starts (default 8: a single start from the
+    netlist defaults can stop in a degenerate limit).  A model with more free
+    parameters that fits worse than a smaller one is started again from the
+    smaller one's optimum (its parameters fitted to the smaller model's fitted
+    card); when it reproduces that card it *contains* the smaller model, and
+    it then fits at least as well.  Models whose fitted positions agree
+    (:data:`EQUIVALENT_TOL`) or whose residuals differ by optimiser noise
+    (:data:`NOISE_RTOL`) share a rank.
     """
     if not models:
         raise FitError("no models to compare")
-    results = []
-    for name, netlist, free in models:
-        res = fit_card(netlist, card, free=free, fit_scale=fit_scale, scale=scale,
-                       fit_origin=fit_origin, origin=origin, fit_static_load=fit_static_load,
-                       static_load=static_load, n_starts=n_starts, seed=seed,
-                       confidence=confidence, errors=errors)
-        results.append((name, res))
-    best = min(r.aicc for _, r in results)
-    weights = np.array([math.exp(-(r.aicc - best) / 2) for _, r in results])
-    weights /= weights.sum()
-    rows = sorted((ModelRow(name, r, r.aicc - best, float(w))
-                   for (name, r), w in zip(results, weights, strict=True)),
-                  key=lambda row: row.result.aicc)
+    common = {"fit_scale": fit_scale, "scale": scale, "fit_origin": fit_origin,
+              "origin": origin, "fit_static_load": fit_static_load,
+              "static_load": static_load, "n_starts": n_starts, "seed": seed,
+              "confidence": confidence, "errors": errors}
+    results = {name: fit_card(net, card, free=free, **common) for name, net, free in models}
+    if len(results) != len(models):
+        raise FitError("two models with one name; name them apart")
+    notes = _nested_refits(card, models, results, common)
+    equivalent, groups = _equivalent(results)
+    notes += _equivalence_notes(results, equivalent, groups)
+    rows = _ranked_rows(results, groups)
+    close = [row.name for row in rows[1:] if row.delta_aic < 2 and not row.tied]
+    if close:
+        notes.append(f"{', '.join(close)} within 2 of the best AICc: not distinguishable by "
+                     "AIC on this card.")
+    return ModelComparison(tuple(rows), tuple(equivalent), tuple(notes))
+
+
+def _nested_refits(card: Card, models: Sequence[tuple[str, Netlist, Sequence[str]]],
+                   results: dict[str, FitResult], common: dict) -> list[str]:
+    """Start every bigger model that fits worse from each smaller model's optimum."""
+    notes = []
+    spec = {name: (net, list(free)) for name, net, free in models}
+    for small, big in ((a, b) for a in results for b in results
+                       if len(spec[b][1]) > len(spec[a][1])):
+        rs, rb = results[small], results[big]
+        if rb.rss <= rs.rss * (1 + NOISE_RTOL):
+            continue
+        target = replace(card, position=rs.position)
+        net, free = spec[big]
+        known = NESTINGS.get((rs.model, rb.model))
+        extra = []
+        if known is not None:
+            fixed = {p.name: p.value for p in rb.parameters if not p.free}
+            mapped = known(rs.values, fixed)
+            extra = [{n: mapped[n] for n in free if n in mapped}]
+        mimic = fit_card(net, target, free=free, extra_starts=extra,
+                         **{**common, "n_starts": max(8, common["n_starts"])})
+        if mimic.rms > CONTAINS_TOL * max(rs.rms, 1e-300):
+            notes.append(f"{big} fits worse than {small} and could not reproduce its fitted "
+                         f"card (to {mimic.rms / max(rs.rms, 1e-300):.2g} of its residual RMS):"
+                         f" either it does not contain {small} or its starts are poor; its "
+                         "rank is as fitted.")
+            continue
+        start = {n: mimic.values[n] for n in free}
+        refit = fit_card(net, card, free=free, **{**common, "n_starts": 1},
+                         extra_starts=[start])
+        if refit.rss < rb.rss:
+            results[big] = replace(refit, seconds=rb.seconds + mimic.seconds + refit.seconds)
+        notes.append(f"{big} contains {small} (it reproduces {small}'s fitted card to "
+                     f"{mimic.rms / max(rs.rms, 1e-300):.1g} of its residual RMS) and was "
+                     f"started from {small}'s optimum: it fits at least as well.")
+    return notes
+
+
+def _equivalent(results: dict[str, FitResult]
+                ) -> tuple[list[tuple[str, str, float]], dict[str, set[str]]]:
     equivalent = []
-    group = {name: {name} for name, _ in results}
-    for i, (na, ra) in enumerate(results):
-        for nb, rb in results[i + 1:]:
+    group = {name: {name} for name in results}
+    names = list(results)
+    for i, na in enumerate(names):
+        for nb in names[i + 1:]:
+            ra, rb = results[na], results[nb]
             rms = max(ra.rms, rb.rms, 1e-300)
             diff = float(np.max(np.abs(ra.position - rb.position))) / rms
+            noise = (ra.n_effective_parameters == rb.n_effective_parameters
+                     and abs(ra.rss - rb.rss) <= NOISE_RTOL * max(ra.rss, rb.rss))
             if diff < EQUIVALENT_TOL:
                 equivalent.append((na, nb, diff))
+            if diff < EQUIVALENT_TOL or noise:
                 merged = group[na] | group[nb]
                 for name in merged:
                     group[name] = merged
-    notes = []
-    seen: list[set[str]] = []
-    for name, _ in results:
+    return equivalent, group
+
+
+def _equivalence_notes(results: dict[str, FitResult], equivalent: list, group: dict
+                       ) -> list[str]:
+    notes, seen = [], []
+    for name in results:
         members = group[name]
         if len(members) < 2 or members in seen:
             continue
         seen.append(members)
-        names = [n for n, _ in results if n in members]
-        worst = max(d for a, b, d in equivalent if a in members and b in members)
-        notes.append(f"{', '.join(names)} fit this card equally (fitted positions differ by at "
-                     f"most {worst:.2g} of the residual RMS): the card cannot tell them apart; "
-                     "their parameter values are descriptions of one response, not evidence "
-                     "for one model over another (Kelvin and Maxwell with a mass are one "
-                     f"family exactly: {KELVIN_TO_MAXWELL}).")
-    return ModelComparison(tuple(rows), tuple(equivalent), tuple(notes))
+        names = [n for n in results if n in members]
+        pairs = [d for a, b, d in equivalent if a in members and b in members]
+        how = (f"fitted positions differ by at most {max(pairs):.2g} of the residual RMS"
+               if pairs else "residuals equal to optimiser noise")
+        notes.append(f"{', '.join(names)} fit this card equally ({how}): the card cannot tell "
+                     "them apart and they share a rank; their parameter values are "
+                     "descriptions of one response, not evidence for one model over another "
+                     f"(for instance Kelvin and Maxwell with a mass are one family exactly: "
+                     f"{KELVIN_TO_MAXWELL}).")
+    return notes
+
+
+def _ranked_rows(results: dict[str, FitResult], group: dict[str, set[str]]) -> list[ModelRow]:
+    best = min(r.aicc for r in results.values())
+    weights = {n: math.exp(-(r.aicc - best) / 2) for n, r in results.items()}
+    total = sum(weights.values())
+    order = sorted(results, key=lambda n: results[n].aicc)
+    rows, rank_of, rank = [], {}, 0
+    for name in order:
+        key = frozenset(group[name])
+        if key not in rank_of:
+            rank += 1
+            rank_of[key] = rank
+        rows.append(ModelRow(name, results[name], results[name].aicc - best,
+                             weights[name] / total, rank_of[key], len(group[name]) > 1))
+    # tied models sit together, by rank then AICc
+    return sorted(rows, key=lambda row: (row.rank, row.result.aicc))
