@@ -322,3 +322,23 @@ def test_forward_problem_agrees_with_the_engines_periodic_steady_state(damping):
     tol = 1e-2 if kv else 2e-4
     assert np.max(np.abs(load - RODS.buoyant_weight - top)) < tol * np.ptp(top)
     assert np.max(np.abs(xp - r.y[:-1, 1])) < 1e-5 * np.ptp(xp)
+
+
+@pytest.mark.parametrize(("name", "options"), [
+    ("crank_card.csv", {}), ("crank_card_semicolon.csv", {}),
+    ("crank_card_whitespace.txt", {}), ("crank_card.json", {}), ("crank_card.mat", {}),
+    ("crank_by_position.csv", {"kinematics": "crank:50,0.3"}),
+    ("crank_headerless.txt", {"columns": "load,position", "kinematics": "crank:50,0.3",
+                              "spm": 6.4}),
+])
+def test_every_card_format_gets_the_same_downhole_card(name, options):
+    """The example crank card in each format the reader takes (netlists/data/cards/formats)."""
+    rods = parse_rods('units = "si"\nfluid_sg = 0.9009\n[[section]]\ndiameter = 0.022225\n'
+                      'length = 1219.2\nmodulus = 2.05e11\ndensity = 7850\n')
+    card = read_card(ROOT / "netlists/data/cards/formats" / name, **options)
+    dh = downhole_card(card, rods, damping=Damping("viscous", c=0.4), harmonics=30)
+    fo = 900 * 9.81 * 1219.2 * math.pi / 4 * (1.75 * IN) ** 2
+    # 200 samples by position and re-timed by the crank law: within 1 %; sampled in time: 0.7 %
+    assert dh.fluid_load == pytest.approx(fo, rel=0.012)
+    assert dh.pump_stroke == pytest.approx(92.1 * IN, rel=0.002)
+    assert abs(dh.energy_residual) < 1e-12

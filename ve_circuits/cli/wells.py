@@ -101,8 +101,11 @@ def cmd_rodstring(args: argparse.Namespace) -> int:
 def _read_card(args: argparse.Namespace):
     from ve_circuits.wells.cards import read_card
 
-    return read_card(args.card, position_unit=args.position_unit, load_unit=args.load_unit,
-                     spm=args.spm)
+    card = read_card(args.card, position_unit=args.position_unit, load_unit=args.load_unit,
+                     spm=args.spm, columns=args.columns, kinematics=args.kinematics)
+    for note in getattr(card, "assumptions", ()):
+        print(f"{args.card}: note: {note}", file=sys.stderr)
+    return card
 
 
 def _downhole(args: argparse.Namespace, card, rods):
@@ -195,7 +198,14 @@ def _card_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--load-unit", metavar="UNIT",
                    help="load unit if the card does not declare it (N, kN, lbf, klbf)")
     p.add_argument("--spm", type=positive_number, metavar="SPM",
-                   help="strokes per minute if the card does not declare them")
+                   help="strokes per minute if the card does not declare them (the downhole "
+                   "card depends on the period: an assumed SPM is said on stderr)")
+    p.add_argument("--columns", metavar="A,B[,C]",
+                   help="column order of headerless text cards: position,load or "
+                   "load,position or t,position,load")
+    p.add_argument("--kinematics", metavar="KIND",
+                   help="time for cards sampled by position: harmonic (default), "
+                   "crank:R,ratio, or a file of polished-rod position over one stroke")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
