@@ -18,6 +18,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ve_circuits.errors import AnalysisError
 from ve_circuits.wells.cards import read_card
@@ -342,3 +344,17 @@ def test_every_card_format_gets_the_same_downhole_card(name, options):
     assert dh.fluid_load == pytest.approx(fo, rel=0.012)
     assert dh.pump_stroke == pytest.approx(92.1 * IN, rel=0.002)
     assert abs(dh.energy_residual) < 1e-12
+
+
+@settings(max_examples=15, deadline=None)
+@given(model=st.sampled_from(["viscous", "kelvin-voigt", "maxwell", "sls"]),
+       value=st.floats(0.01, 3.0), ratio=st.floats(0.05, 2.0),
+       harmonics=st.integers(3, 60))
+def test_energy_balance_closes_for_any_damping(model, value, ratio, harmonics):
+    params = {"viscous": {"c": value}, "kelvin-voigt": {"tau": value / 50},
+              "maxwell": {"tau": value * 3}, "sls": {"ratio": ratio, "tau": value}}[model]
+    damping = Damping(model, **params)
+    t, xs, fs, _, _ = forward(damping)
+    dh = downhole_card(as_card(t, xs, fs), RODS, damping=damping, harmonics=harmonics)
+    assert abs(dh.energy_residual) < 1e-10
+    assert dh.damping_work > 0

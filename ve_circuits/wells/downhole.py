@@ -411,7 +411,21 @@ def _units(card: DownholeCard) -> tuple[float, float]:
 
 
 def downhole_report(card: DownholeCard) -> str:
-    """The downhole card's figures in the card's units (and J for energy)."""
+    """The downhole card's figures in the card's units (and J for energy).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> import ve_circuits
+    >>> from ve_circuits.wells.cards import read_card
+    >>> from ve_circuits.wells.rodstring import read_rods
+    >>> data = Path(ve_circuits.__file__).parents[1] / "netlists" / "data"
+    >>> card = read_card(data / "cards" / "rodstring_20seg.csv")
+    >>> rods = read_rods(data / "rods" / "rodstring_20seg.toml")
+    >>> dh = downhole_card(card, rods, damping=Damping("viscous", c=0.4))
+    >>> print(downhole_report(dh).splitlines()[6])
+      fluid load : 3,729.55 lbf (upper 3,745.78 less lower 16.2379 lbf plateau)
+    """
     px, pf = _units(card)
     pu, lu = card.position_unit, card.load_unit
     lower, upper = card.load_levels()

@@ -129,6 +129,25 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
     harmonics : harmonics of the stroke compared (default 30).
     method : ``"exact"`` line or ``"lumped"`` ladder of ``segments`` per section.
     starts : number of starts (multi-start, :mod:`ve_circuits.fitting`).
+
+    Examples
+    --------
+    A card simulated with viscous c = 0.35 1/s and a trapezoid pump load:
+
+    >>> from types import SimpleNamespace
+    >>> from ve_circuits.wells.downhole import surface_card
+    >>> from ve_circuits.wells.rodstring import rod_string
+    >>> rods = rod_string([("7/8", 2000), ("3/4", 2500)], units="oilfield", fluid_sg=1.0)
+    >>> t = np.arange(240) * 7.5 / 240
+    >>> x = 1.1 * (1 - np.cos(2 * np.pi * t / 7.5))
+    >>> fp = np.interp(t, [0, 0.6, 1.4, 4.2, 5.2, 7.5], [0, 0, 2e4, 2e4, 0, 0])
+    >>> load, _ = surface_card(t, x, fp, period=7.5, rods=rods,
+    ...                        damping=Damping("viscous", c=0.35))
+    >>> card = SimpleNamespace(t=np.append(t, 7.5), position=np.append(x, x[0]),
+    ...                        load=np.append(load, load[0]), period=7.5)
+    >>> fit = fit_rod_damping(card, rods, model="viscous")
+    >>> round(fit.damping.c, 2), round(fit.fluid_load / 1e4, 2)
+    (0.35, 2.0)
     """
     if model not in DAMPING_MODELS or model == "none":
         raise AnalysisError(f"unknown damping model {model!r} to fit (expected one of "
