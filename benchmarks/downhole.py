@@ -126,7 +126,8 @@ def case_d(repeats: int) -> None:
     box = {}
 
     def run() -> None:
-        box["fit"] = fit_rod_damping(card, RODS, model="viscous", method="lumped", segments=50)
+        box["fit"] = fit_rod_damping(card, RODS, model="viscous", method="lumped", segments=50,
+                                     pump="linear")  # the shape the cards were made with
 
     took = timed(run, repeats)
     fit = box["fit"]

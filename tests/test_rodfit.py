@@ -21,7 +21,12 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.wells.cards import read_card
 from ve_circuits.wells.downhole import surface_card
 from ve_circuits.wells.line import Damping
-from ve_circuits.wells.rodfit import compare_damping, fit_rod_damping, rodfit_report
+from ve_circuits.wells.rodfit import (
+    compare_damping,
+    fit_rod_damping,
+    pump_sensitivity,
+    rodfit_report,
+)
 from ve_circuits.wells.rodstring import read_rods, rod_string
 
 IN, LBF = 0.0254, 4.4482216152605
@@ -31,7 +36,7 @@ RODS = rod_string([("1", 1200), ("7/8", 1400), ("3/4", 1900)], units="oilfield",
 FO = 6000 * LBF
 
 
-def synthetic(damping: Damping, noise: float = 0.002, seed: int = 7):
+def synthetic(damping: Damping, noise: float = 0.002, seed: int = 7, shape: str = "linear"):
     t = np.arange(N) * T / N
     theta = 2 * np.pi * t / T
     crank, rod = 43 * IN, 43 * IN / 0.3
@@ -40,6 +45,9 @@ def synthetic(damping: Damping, noise: float = 0.002, seed: int = 7):
     knots_t = np.array([0.0, 0.6, 1.4, 4.2, 5.2, T])
     knots_f = np.array([0.0, 0.0, FO, FO, 0.0, 0.0])
     fp = np.interp(t, knots_t, knots_f)
+    if shape == "quadratic":  # the same times, load growing as the square of the time
+        u, d = np.clip((t - 0.6) / 0.8, 0, 1), np.clip((t - 4.2) / 1.0, 0, 1)
+        fp = FO * np.where(t < 4.2, u**2, 1 - d**2)
     load, _ = surface_card(t, x, fp, period=T, rods=RODS, damping=damping)
     rng = np.random.default_rng(seed)
     load = load + noise * np.ptp(load) * rng.standard_normal(N)
@@ -52,13 +60,14 @@ def estimate(fit, name):
     return next(e for e in fit.fit.assessment.estimates if e.name == name)
 
 
-@pytest.mark.parametrize(("damping", "name", "value"), [
-    (Damping("viscous", c=0.35), "c", 0.35),
-    (Damping("kelvin-voigt", tau=0.05), "tau", 0.05),
+@pytest.mark.parametrize(("damping", "name", "value", "shape"), [
+    (Damping("viscous", c=0.35), "c", 0.35, "linear"),
+    (Damping("viscous", c=0.35), "c", 0.35, "quadratic"),
+    (Damping("kelvin-voigt", tau=0.05), "tau", 0.05, "linear"),
 ])
-def test_the_damping_of_a_simulated_card_is_recovered(damping, name, value):
-    card = synthetic(damping)
-    fit = fit_rod_damping(card, RODS, model=damping.model)
+def test_the_damping_of_a_simulated_card_is_recovered(damping, name, value, shape):
+    card = synthetic(damping, shape=shape)
+    fit = fit_rod_damping(card, RODS, model=damping.model, pump=shape)
     e = estimate(fit, name)
     assert e.ci_low < value < e.ci_high
     assert e.value == pytest.approx(value, rel=0.15)
@@ -71,33 +80,35 @@ def test_the_damping_of_a_simulated_card_is_recovered(damping, name, value):
 
 def test_lumped_ladder_fit_with_50_segments_agrees_with_the_exact_line():
     card = synthetic(Damping("viscous", c=0.35))
-    exact = fit_rod_damping(card, RODS, model="viscous")
-    lumped = fit_rod_damping(card, RODS, model="viscous", method="lumped", segments=50)
+    exact = fit_rod_damping(card, RODS, model="viscous", pump="linear")
+    lumped = fit_rod_damping(card, RODS, model="viscous", method="lumped", segments=50,
+                             pump="linear")
     assert lumped.damping.c == pytest.approx(exact.damping.c, rel=0.01)
 
 
 def test_aic_ranks_the_generating_model_first():
     card = synthetic(Damping("kelvin-voigt", tau=0.05))
-    fits = compare_damping(card, RODS)
+    fits = compare_damping(card, RODS, pump="linear")
     assert fits[0].damping.model == "kelvin-voigt" or fits[1].aic - fits[0].aic < 2
     text = rodfit_report(fits)
     assert "AIC (lower is better" in text and text.count("dAIC") == 4
 
 
-def test_example_card_viscous_fit_and_its_bias():
+def test_example_card_damping_depends_on_the_pump_shape():
     """rodstring_20seg.csv was simulated with c = 0.4 1/s and a compressible-fluid pump
-    whose load transfer is linear in plunger position, not in time: the trapezoid is only
-    an approximation of it, and the fit is biased low (0.24) with an interval that still
-    holds 0.4; Fo comes out 5 % above the true 3,755 lbf."""
+    (load proportional to plunger travel) on a 20-segment ladder.  Neither pump shape is
+    that model: linear ramps give c = 0.24, quadratic ones (the better fit by AIC) 0.61;
+    they bracket the truth, and the report says the damping is uncertain by that much."""
     card = read_card(ROOT / "netlists/data/cards/rodstring_20seg.csv")
     rods = read_rods(ROOT / "netlists/data/rods/rodstring_20seg.toml")
-    fits = compare_damping(card, rods, models=("viscous", "sls"))
-    viscous = next(f for f in fits if f.damping.model == "viscous")
-    c = estimate(viscous, "c")
-    assert c.ci_low < 0.4 < c.ci_high
+    linear = fit_rod_damping(card, rods, model="viscous", pump="linear")
+    quadratic = fit_rod_damping(card, rods, model="viscous", pump="quadratic")
+    assert linear.damping.c < 0.4 < quadratic.damping.c
+    assert quadratic.aic < linear.aic - 10
     fo_true = 900 * 9.81 * 1219.2 * math.pi / 4 * (1.75 * IN) ** 2
-    assert estimate(viscous, "Fo").value == pytest.approx(fo_true, rel=0.08)
-    sls = next(f for f in fits if f.damping.model == "sls")
+    assert quadratic.fluid_load == pytest.approx(fo_true, rel=0.05)
+    assert "0.6099 (quadratic) vs 0.2366 (linear)" in pump_sensitivity(quadratic, linear)
+    sls = fit_rod_damping(card, rods, model="sls", pump="quadratic")
     assert not sls.fit.assessment.identifiable  # two parameters where one suffices
 
 
@@ -114,6 +125,7 @@ def test_cli_fit_rods_exit_status_follows_the_verdict():
                         capture_output=True, text=True, timeout=120)
     assert ok.returncode == 0, ok.stderr
     assert "lbf" in ok.stdout and "1/s" in ok.stdout and "identifiable" in ok.stdout
+    assert "pump-shape sensitivity of viscous" in ok.stdout
     bad = subprocess.run([*base, "--model", "sls"], cwd=ROOT, capture_output=True, text=True,
                          timeout=120)
     assert bad.returncode == 1 and "Not identifiable" in bad.stdout

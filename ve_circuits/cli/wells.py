@@ -177,17 +177,25 @@ def cmd_downhole(args: argparse.Namespace) -> int:
 
 def cmd_fit_rods(args: argparse.Namespace) -> int:
     from ve_circuits.cli.common import EXIT_FAIL
-    from ve_circuits.wells.rodfit import compare_damping, rodfit_report
+    from ve_circuits.wells.rodfit import (
+        compare_damping,
+        fit_rod_damping,
+        pump_sensitivity,
+        rodfit_report,
+    )
     from ve_circuits.wells.rodstring import read_rods
 
     rods = read_rods(args.rods)
     card = _read_card(args)
     models = ("viscous", "kelvin-voigt", "maxwell", "sls") if args.model == "all" \
         else (args.model,)
-    fits = compare_damping(card, rods, models=models, harmonics=args.harmonics,
-                           method="lumped" if args.segments else "exact",
-                           segments=args.segments, starts=args.starts)
+    options = {"harmonics": args.harmonics, "method": "lumped" if args.segments else "exact",
+               "segments": args.segments, "starts": args.starts}
+    fits = compare_damping(card, rods, models=models, pump=args.pump, **options)
     print(rodfit_report(fits))
+    other = "linear" if args.pump == "quadratic" else "quadratic"
+    alt = fit_rod_damping(card, rods, model=fits[0].damping.model, pump=other, **options)
+    print(pump_sensitivity(fits[0], alt))
     best = fits[0].fit.assessment
     return EXIT_OK if best is not None and best.identifiable else EXIT_FAIL
 
@@ -282,6 +290,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="harmonics of the stroke compared (default 30)")
     p.add_argument("--segments", type=whole_number, metavar="N",
                    help="the lumped ladder of N segments per section (default: exact line)")
+    p.add_argument("--pump", choices=("quadratic", "linear"), default="quadratic",
+                   help="shape of the pump's load transfers: quadratic in time (load "
+                   "proportional to plunger travel from its reversal; default) or linear; "
+                   "the other shape is fitted too and the difference reported")
     p.add_argument("--starts", type=whole_number, default=1, metavar="N",
                    help="number of starts (default 1)")
     _card_options(p)

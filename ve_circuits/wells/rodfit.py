@@ -38,7 +38,8 @@ from ve_circuits.wells.downhole import _chain, _uniform, downhole_card
 from ve_circuits.wells.line import DAMPING_MODELS, Damping
 from ve_circuits.wells.rodstring import RodString
 
-__all__ = ["RodFit", "compare_damping", "fit_rod_damping", "rodfit_report"]
+__all__ = ["RodFit", "compare_damping", "fit_rod_damping", "pump_sensitivity",
+           "rodfit_report"]
 
 FloatArray = NDArray[np.float64]
 #: Start values of the damping parameters (SI).
@@ -69,6 +70,7 @@ class RodFit:
     load_unit: str
     rods: RodString
     period: float
+    pump: str = "quadratic"
 
     @property
     def aic(self) -> float:
@@ -76,19 +78,38 @@ class RodFit:
 
 
 def _trapezoid_harmonics(k: NDArray[np.int_], period: float, t_up: float, ramp_up: float,
-                         t_down: float, ramp_down: float) -> NDArray[np.complex128]:
-    """Fourier coefficients ``(1/T) int H exp(-i w_k t) dt`` of the unit trapezoid."""
+                         t_down: float, ramp_down: float, *,
+                         shape: str = "linear") -> NDArray[np.complex128]:
+    """Fourier coefficients ``(1/T) int H exp(-i w_k t) dt`` of the unit pump load.
+
+    ``shape="linear"``: straight ramps.  ``"quadratic"``: the load grows as the
+    square of the time since the plunger's reversal (a compressible fluid: load
+    proportional to plunger travel, the plunger starting from rest), ``u**2`` up
+    and ``1 - u**2`` down.  By parts, for a continuous periodic piecewise
+    polynomial: ``T c_k = sum_j e^(-i w t_j) (dH'_j / (i w)^2 + dH''_j / (i w)^3)``
+    with ``dH'``, ``dH''`` the jumps of the first and second derivatives.
+    """
     w = 2 * math.pi * k / period
-    kinks = ((t_up, 1 / ramp_up), (t_up + ramp_up, -1 / ramp_up),
-             (t_down, -1 / ramp_down), (t_down + ramp_down, 1 / ramp_down))
+    if shape == "linear":
+        kinks = ((t_up, 1 / ramp_up, 0.0), (t_up + ramp_up, -1 / ramp_up, 0.0),
+                 (t_down, -1 / ramp_down, 0.0), (t_down + ramp_down, 1 / ramp_down, 0.0))
+        area = 0.5
+    elif shape == "quadratic":
+        kinks = ((t_up, 0.0, 2 / ramp_up**2), (t_up + ramp_up, -2 / ramp_up, -2 / ramp_up**2),
+                 (t_down, 0.0, -2 / ramp_down**2),
+                 (t_down + ramp_down, 2 / ramp_down, 2 / ramp_down**2))
+        area = 1 / 3
+    else:
+        raise AnalysisError(f"unknown pump ramp shape {shape!r} (expected linear or quadratic)")
     out = np.zeros(k.shape, dtype=complex)
     nz = k != 0
-    for tj, dslope in kinks:
-        out[nz] += dslope * np.exp(-1j * w[nz] * tj)
-    out[nz] = -out[nz] / (w[nz] ** 2 * period)
-    # mean: the time at 1 plus half the ramps
+    iw = 1j * w[nz]
+    for tj, d1, d2 in kinks:
+        out[nz] += np.exp(-iw * tj) * (d1 / iw**2 + d2 / iw**3)
+    out[nz] /= period
+    # mean: the time at 1 plus the ramps' areas
     high = (t_down - (t_up + ramp_up)) % period
-    out[~nz] = (high + 0.5 * (ramp_up + ramp_down)) / period
+    out[~nz] = (high + area * ramp_up + (1 - area) * ramp_down) / period
     return out
 
 
@@ -118,7 +139,7 @@ def _starts_from_gibbs(card: object, rods: RodString, harmonics: int) -> tuple[f
 
 def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int = 30,
                     method: str = "exact", segments: int | None = None,
-                    starts: int = 1, seed: int = 0) -> RodFit:
+                    pump: str = "quadratic", starts: int = 1, seed: int = 0) -> RodFit:
     """Fit the damping ``model`` (and the full-pump load) to a surface card.
 
     Parameters
@@ -128,6 +149,8 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
     model : ``viscous``, ``kelvin-voigt``, ``maxwell`` or ``sls``.
     harmonics : harmonics of the stroke compared (default 30).
     method : ``"exact"`` line or ``"lumped"`` ladder of ``segments`` per section.
+    pump : the load transfers' shape: ``"quadratic"`` (load proportional to plunger
+        travel from its reversal: a compressible fluid) or ``"linear"`` in time.
     starts : number of starts (multi-start, :mod:`ve_circuits.fitting`).
 
     Examples
@@ -145,7 +168,7 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
     ...                        damping=Damping("viscous", c=0.35))
     >>> card = SimpleNamespace(t=np.append(t, 7.5), position=np.append(x, x[0]),
     ...                        load=np.append(load, load[0]), period=7.5)
-    >>> fit = fit_rod_damping(card, rods, model="viscous")
+    >>> fit = fit_rod_damping(card, rods, model="viscous", pump="linear")
     >>> round(fit.damping.c, 2), round(fit.fluid_load / 1e4, 2)
     (0.35, 2.0)
     """
@@ -175,7 +198,8 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
     def predict(theta: FloatArray) -> NDArray[np.complex128]:
         damping, (fo, t_up, r_up, t_down, r_down) = split(theta)
         m = _chain(s, rods, damping, method, segments)
-        h = _trapezoid_harmonics(k, period, t_ref + t_up, r_up, t_ref + t_down, r_down)
+        h = _trapezoid_harmonics(k, period, t_ref + t_up, r_up, t_ref + t_down, r_down,
+                                 shape=pump)
         out = np.empty(k.shape, dtype=complex)
         out[0] = rods.buoyant_weight + fo * h[0]
         a = m[:, 0, 0]
@@ -196,13 +220,13 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
                              units=(*units, "N", "s", "s", "s", "s"),
                              starts=[(*damp0, *pump0)], bounds=bounds, n_starts=starts,
                              seed=seed, subject="card")
-    damping, pump = split(fit.theta)
+    damping, pump_values = split(fit.theta)
     r = residual(fit.theta)
     nrmse = float(np.sqrt(np.mean(r**2)))
-    return RodFit(damping, float(pump[0]), t_ref, fit, k_max, method,
+    return RodFit(damping, float(pump_values[0]), t_ref, fit, k_max, method,
                   segments if method == "lumped" else None, r.size, nrmse,
                   getattr(card, "source", "<card>"), getattr(card, "position_unit", "m"),
-                  getattr(card, "load_unit", "N"), rods, period)
+                  getattr(card, "load_unit", "N"), rods, period, pump)
 
 
 def compare_damping(card: object, rods: RodString, *, models: tuple[str, ...] =
@@ -248,7 +272,8 @@ def rodfit_report(fits: list[RodFit]) -> str:
                  f"out; {best.harmonics} harmonics ({best.n_values} values), "
                  + ("exact line" if best.method == "exact"
                     else f"lumped ladder, {best.segments} segments per section")
-                 + "; pump: full-pump trapezoid (Fo, load-transfer times)")
+                 + f"; pump: full pump, {best.pump} load transfers (Fo and their times "
+                 "fitted)")
     for fit in fits:
         lines.append(f"  {fit.damping.describe()}: NRMSE {fit.nrmse:.3g} of the load range, "
                      f"AIC {fit.aic:.2f}")
@@ -262,3 +287,15 @@ def rodfit_report(fits: list[RodFit]) -> str:
             lines.append(f"    {fit.damping.model:<13} AIC {fit.aic:10.2f}  dAIC {d:8.2f}"
                          + ("" if d >= 2 or fit is best else "  (not distinguishable)"))
     return "\n".join(lines)
+
+
+def pump_sensitivity(fit: RodFit, other: RodFit) -> str:
+    """One line: the damping under the other pump-load shape (a model error the
+    intervals do not hold)."""
+    parts = []
+    for name, value in fit.damping.parameters.items():
+        alt = other.damping.parameters[name]
+        parts.append(f"{name} = {value:.4g} ({fit.pump}) vs {alt:.4g} ({other.pump})")
+    return (f"  pump-shape sensitivity of {fit.damping.model}: " + ", ".join(parts)
+            + "; the damping is uncertain by at least this much (the intervals assume the "
+            "pump model is right): cross-check with downhole --production")
