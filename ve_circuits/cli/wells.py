@@ -89,6 +89,7 @@ def cmd_rodstring(args: argparse.Namespace) -> int:
     from ve_circuits.wells.line import parse_damping
     from ve_circuits.wells.rodstring import read_rods, rodstring_netlist
 
+    output_target(args.output, force=args.force)  # refuse before any work or output
     rods = read_rods(args.rods)
     damping = parse_damping(args.damping)
     text = rodstring_netlist(rods, segments=args.segments, damping=damping, name=args.name)
