@@ -75,20 +75,27 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
-import scipy.optimize as so
-import scipy.stats as st
 import sympy as sp
 from numpy.typing import NDArray
 
 from ve_circuits.analysis.statespace import state_space
-from ve_circuits.errors import AnalysisError
+from ve_circuits.fitting import (
+    FD_STEP,
+    Assessment,
+    Coordinate,
+    FitError,
+    assess,
+    log_bounds,
+    minimise,
+    start_points,
+)
 from ve_circuits.netlist.elements import Role
 from ve_circuits.netlist.parser import Netlist
-from ve_circuits.timedomain.lti import periodic_steady_state, simulate_lti
+from ve_circuits.timedomain.lti import input_slopes, periodic_steady_state
 from ve_circuits.wells.cards import Card
 
 __all__ = [
@@ -102,38 +109,26 @@ __all__ = [
     "compare_models",
     "fit_card",
     "kelvin_to_maxwell",
+    "not_to_be_believed",
 ]
 
 FloatArray = NDArray[np.float64]
 Errors = Literal["ar1", "white"]
 
-#: Relative singular value below which a direction is called not identifiable.
-NULL_TOL = 1e-6
-#: Relative standard error (in log space) above which a parameter is "not determined".
-MAX_LOG_STDERR = 1.0
-#: Correlation beyond which two parameters are "not separately identifiable".
-MAX_CORRELATION = 0.999
-#: Step of the central differences, in log-parameter space.
-FD_STEP = 1e-6
+#: A pole within this fraction of a harmonic of the stroke frequency ...
+RESONANCE_TOL = 0.03
+#: ... with a damping ratio below this is a resonance tuned to the pumping rate.
+RESONANCE_ZETA = 0.05
+#: A position that is one sinusoid to this fraction of the stroke (RMS).
+SINUSOID_TOL = 1e-4
 #: Models whose fitted positions differ by less than this fraction of the
 #: residual RMS (everywhere on the card) are called indistinguishable.
 EQUIVALENT_TOL = 0.01
 # Largest cond_1(V) for the eigen-form periodic solve (else lti.periodic_steady_state).
 _FAST_COND_LIMIT = 1e6
-#: Screening points per free parameter, and their spread (log, a factor 100).
-SCREEN_PER_PARAMETER = 20
-SCREEN_SPAN = math.log(30.0)
-#: Screened points that become extra starts (when they beat the start).
-SCREEN_STARTS = 2
-#: Default bounds, as factors below and above the start value.
-DEFAULT_BOUND_FACTOR = 1e4
 
 #: The Kelvin -> Maxwell mapping under which both give the same x(top)/F.
 KELVIN_TO_MAXWELL = "K = k k0/(k+k0), K0 = k^2/(k+k0), C0 = c0 k^2/(k+k0)^2"
-
-
-class FitError(AnalysisError):
-    """A fit that cannot be set up (unknown parameter, bad bounds, unusable netlist)."""
 
 
 def kelvin_to_maxwell(m: float, k: float, c0: float, k0: float) -> dict[str, float]:
@@ -274,33 +269,88 @@ class PeriodicModel:
         """Periodic steady-state output on the closed grid ``t`` under ``load``.
 
         Equal to :func:`ve_circuits.timedomain.lti.periodic_steady_state` (and computed
-        by it when the eigenvectors of ``A`` are ill conditioned).  The fast
-        path uses the eigen decomposition ``A = V diag(lam) V^-1``: one
-        zero-state run of :func:`ve_circuits.timedomain.lti.simulate_lti` gives
-        ``x_zs(T)``, the periodic start is ``x0 = V diag(1/(1 - e^{lam T}))
-        V^-1 x_zs(T)``, and its free response ``C V diag(e^{lam t}) V^-1 x0``
-        is added in closed form (no matrix exponential).  At the closing
-        sample ``u'`` is the last interval's slope (the fit drops that sample).
+        by it when the eigenvectors of ``A`` are ill conditioned, or a pole is
+        marginal or unstable).  The fast path works mode by mode: with ``A = V
+        diag(lam) W``, each modal coordinate obeys ``z' = lam z + (W B) u``; under
+        the piecewise-linear load the exact step over ``h`` is ``z+ = e^{lam h} z +
+        h (phi1 - phi2) u0 + h phi2 u1`` (``phi1(x) = (e^x - 1)/x``, ``phi2(x) =
+        (e^x - 1 - x)/x^2``, series for small ``x``), run as a linear filter
+        (:func:`scipy.signal.lfilter`) on uniform steps; the periodic start is
+        ``z0 = z_zs(T) / (1 - e^{lam T})``.  At the closing sample ``u'`` is the
+        last interval's slope (the fit drops that sample).
         """
+        return self.evaluate(params, t, load)[0]
+
+    def evaluate(self, params: Mapping[str, float] | Sequence[float], t: FloatArray,
+                 load: FloatArray) -> tuple[FloatArray, float]:
+        """``(response(params, t, load), static_compliance(params))`` from one compile call."""
         A, B, C, D, D1 = self.matrices(params)
         n = self.n_states
         if n == 0:
-            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0]
+            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0], float(D[0, 0])
+        g0 = float(D[0, 0] - (C @ np.linalg.solve(A, B))[0, 0])
         lam, V = np.linalg.eig(A)
         T = float(t[-1] - t[0])
         try:
             W = np.linalg.inv(V)
         except np.linalg.LinAlgError:
             W = None
-        if (W is None or np.linalg.cond(V, 1) > _FAST_COND_LIMIT
-                or np.any(lam.real * T >= -1e-9) or np.any(lam.real > 0)):
+        if (W is None or np.linalg.norm(V, 1) * np.linalg.norm(W, 1) > _FAST_COND_LIMIT
+                or np.any(lam.real * T >= -1e-9)):
             # ill conditioned, marginal or unstable: the general solver (which raises
             # ValueError on poles on the imaginary axis).
-            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0]
-        zs = simulate_lti(A, B, C, D, t, load, D1=D1, method="modal")
-        q = (W @ zs.x[-1]) / (1.0 - np.exp(lam * T))
-        free = (np.exp(np.outer(t - t[0], lam)) * (C @ V)[0]) @ q
-        return zs.y[:, 0] + free.real
+            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0], g0
+        z = _modal_periodic(lam, (W @ B)[:, 0], t, load)
+        y = (z @ (C @ V)[0]).real + D[0, 0] * load
+        if D1[0, 0] != 0:
+            y = y + D1[0, 0] * input_slopes(t, load[:, None], periodic=False)[:, 0]
+        return y, g0
+
+
+def _phi(x: NDArray[np.complex128]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """``phi1(x) = (e^x - 1)/x`` and ``phi2(x) = (e^x - 1 - x)/x^2`` (series near 0)."""
+    small = np.abs(x) < 1e-2
+    xs = np.where(small, 1.0, x) if small.any() else x
+    e = np.exp(xs)
+    phi1 = (e - 1) / xs
+    phi2 = (e - 1 - xs) / (xs * xs)
+    if small.any():
+        y = x[small]
+        phi1[small] = 1 + y / 2 + y**2 / 6 + y**3 / 24 + y**4 / 120 + y**5 / 720
+        phi2[small] = 0.5 + y / 6 + y**2 / 24 + y**3 / 120 + y**4 / 720 + y**5 / 5040
+    return phi1, phi2
+
+
+def _modal_periodic(lam: NDArray[np.complex128], beta: NDArray[np.complex128], t: FloatArray,
+                    u: FloatArray) -> NDArray[np.complex128]:
+    """Periodic modal coordinates ``z[k, j]`` under the PWL input ``u`` on the closed grid.
+
+    The zero-state recurrence ``z[k+1] = e^{lam h_k} z[k] + b_k`` is solved in
+    closed form, ``z[k] = E_k sum_{i<k} b_i / E_{i+1}`` with ``E_k = e^{lam
+    (t_k - t_0)}``, for the modes with ``|Re lam| T <= 200`` (no overflow; every
+    term is a product, so the rounding is relative to the largest term), and by
+    the recurrence itself for the faster modes.
+    """
+    h = np.diff(t)[:, None]
+    x = lam[None, :] * h
+    p1, p2 = _phi(x)
+    b = beta[None, :] * h * ((p1 - p2) * u[:-1, None] + p2 * u[1:, None])
+    full = np.exp(np.outer(t - t[0], lam))
+    z = np.zeros((t.size, lam.size), dtype=complex)
+    mild = np.abs(lam.real) * (t[-1] - t[0]) <= 200.0
+    if mild.any():
+        fm = full[1:, mild]
+        z[1:, mild] = fm * np.cumsum(b[:, mild] / fm, axis=0)
+    for j in np.flatnonzero(~mild):
+        a = np.exp(x[:, j]).tolist()
+        bj = b[:, j].tolist()
+        zk, out = 0j, [0j]
+        for ak, bk in zip(a, bj, strict=True):
+            zk = ak * zk + bk
+            out.append(zk)
+        z[:, j] = out
+    free = z[-1] / (1.0 - full[-1])
+    return z + free[None, :] * full
 
 
 # ---------------------------------------------------------------------------
@@ -378,6 +428,34 @@ class FitResult:
     residuals: FloatArray = field(repr=False)
     card: Card = field(repr=False)
     message: str = ""
+    warnings: tuple[str, ...] = ()
+    poles: tuple[complex, ...] = ()
+
+    @property
+    def believable(self) -> bool:
+        """Identifiable and with no 'not to be believed' warning (exit status 0)."""
+        return self.identifiable and not self.warnings
+
+    @property
+    def per_card_unit(self) -> tuple[tuple[str, float, str, float, str], ...]:
+        """The paper's model per unit of the real card: ``(name, SI value, SI unit,
+        value in the card's units, card unit)`` for every mass, stiffness and
+        damping divided by the scale factor (the model whose displacement *is*
+        the card's, with scale 1).  Empty when the scale is 1.
+        """
+        s = self.values.get("scale", 1.0)
+        if s == 1.0:
+            return ()
+        lu, pu = self.card.load_unit, self.card.position_unit
+        lf, pf = self.card.load_factor, self.card.position_factor
+        conv = {"kg": (1 / 0.45359237, "lb"), "N/m": (pf / lf, f"{lu}/{pu}"),
+                "N*s/m": (pf / lf, f"{lu}*s/{pu}")}
+        out = []
+        for p in self.parameters:
+            if p.kind == "netlist" and p.unit in conv:
+                factor, unit = conv[p.unit]
+                out.append((p.name, p.value / s, p.unit, p.value / s * factor, unit))
+        return tuple(out)
 
     def parameter(self, name: str) -> FittedParameter:
         """The parameter called ``name`` (``scale``, ``x0``, ``F_static`` or a netlist one)."""
@@ -411,7 +489,11 @@ class FitResult:
             "confidence": self.confidence, "errors": self.errors,
             "units": {"position": "m", "load": "N", "card_position": self.card.position_unit,
                       "card_load": self.card.load_unit},
-            "message": self.message,
+            "message": self.message, "warnings": list(self.warnings),
+            "believable": self.believable,
+            "per_card_unit": {n: {"value": v, "unit": u, "card_value": cv, "card_unit": cu}
+                              for n, v, u, cv, cu in self.per_card_unit},
+            "assumptions": list(self.card.assumptions),
         }
 
     def report(self) -> str:
@@ -447,6 +529,17 @@ class FitResult:
                     f"{v:>10.3f}" if math.isfinite(v) else f"{'-':>10}" for v in row))
         lines.append(f"  identifiable: {'yes' if self.identifiable else 'NO'}")
         lines.append("  " + self.verdict.replace("\n", "\n  "))
+        if self.per_card_unit:
+            scale = self.values["scale"]
+            lines.append(f"  per unit of the real card (each value / scale {scale:.6g}: the "
+                         "model whose displacement is the card's):")
+            lines.extend(f"    {n:<8} {v:>13.6g} {u:<6} = {cv:.6g} {cu}"
+                         for n, v, u, cv, cu in self.per_card_unit)
+        for text in self.card.assumptions:
+            lines.append(f"  assumed: {text}")
+        if self.warnings:
+            lines.append("  NOT TO BE BELIEVED:")
+            lines.extend("  - " + w for w in self.warnings)
         return "\n".join(lines)
 
 
@@ -502,28 +595,7 @@ def _projection(setup: _Setup, yc: FloatArray, g0: float
 
 
 def _evaluate(setup: _Setup, theta: FloatArray) -> tuple[FloatArray, float]:
-    params = np.exp(theta)
-    yc = setup.model.response(params, setup.t, setup.u)
-    return yc, setup.model.static_compliance(params)
-
-
-def _parse_bounds(free: Sequence[str], starts: Mapping[str, float],
-                  bounds: Mapping[str, tuple[float, float]]) -> tuple[FloatArray, FloatArray]:
-    lo, hi = [], []
-    for name in bounds:
-        if name not in free:
-            raise FitError(f"bounds for {name!r}, which is not free (free: {', '.join(free)})")
-    for name in free:
-        start = starts[name]
-        a, b = bounds.get(name, (start / DEFAULT_BOUND_FACTOR, start * DEFAULT_BOUND_FACTOR))
-        if not (0 < a < b) or not math.isfinite(a) or not (math.isfinite(b) or b == math.inf):
-            raise FitError(f"bounds of {name!r} must satisfy 0 < low < high, got ({a}, {b})")
-        if not a <= start <= b:
-            raise FitError(f"the start value {start:g} of {name!r} is outside its bounds "
-                           f"({a:g}, {b:g})")
-        lo.append(math.log(a))
-        hi.append(math.log(b) if math.isfinite(b) else np.inf)
-    return np.array(lo), np.array(hi)
+    return setup.model.evaluate(np.exp(theta), setup.t, setup.u)
 
 
 def fit_card(
@@ -542,14 +614,22 @@ def fit_card(
     values: Mapping[str, float] | None = None,
     start: Mapping[str, float] | None = None,
     bounds: Mapping[str, tuple[float, float]] | None = None,
-    n_starts: int = 1,
+    n_starts: int = 8,
     seed: int = 0,
     screen: bool = True,
     confidence: float = 0.95,
     errors: Errors = "ar1",
     model: PeriodicModel | None = None,
+    extra_starts: Sequence[Mapping[str, float]] = (),
 ) -> FitResult:
     """Fit ``scale * x_top(load - F_static) + x0`` to a card's position.
+
+    The steps: check the options, compile the model, set up the card
+    (:func:`_card_setup`), choose starts and optimise the netlist parameters
+    with the linear ones projected out (:func:`_optimise`, on the shared
+    machinery of :mod:`ve_circuits.fitting`), then the full Jacobian in the
+    reporting coordinates (:func:`_full_jacobian`) and its assessment
+    (:func:`ve_circuits.fitting.assess`), and the record (:func:`_record`).
 
     Parameters
     ----------
@@ -570,8 +650,11 @@ def fit_card(
     bounds : mapping name -> (low, high), optional, keyword-only
         Default: start / 1e4 to start * 1e4.
     n_starts : int, keyword-only
-        Number of starts: the first from ``start``, the others log-uniform
-        within a factor 10 of it (seeded by ``seed``); the best fit is kept.
+        Number of starts (default 8: on real cards one start from the netlist
+        defaults can stall far from the optimum): the first from ``start``, the
+        others log-uniform within a factor 10 of it (seeded by ``seed``); the
+        best fit is kept.  Hopeless starts are dropped after a short first
+        stage (:func:`ve_circuits.fitting.minimise`).
     screen : bool, keyword-only
         Before fitting, evaluate the cost at ``20 p`` random points within a
         factor 30 of the start and also start from the best two of them if
@@ -584,12 +667,109 @@ def fit_card(
         Noise model of the standard errors (see the module).
     model : PeriodicModel, optional, keyword-only
         A compiled model to reuse (must match ``netlist``, ``free``...).
+    extra_starts : sequence of mappings, keyword-only
+        Further start points (e.g. a smaller model's optimum, for a model that
+        contains it); missing names take the main start.
 
     Returns
     -------
     FitResult
     """
     t_start = time.perf_counter()
+    _check_options(confidence, errors, n_starts, fit_scale, scale)
+    if model is None:
+        model = PeriodicModel(netlist, free, output=output, source=source, values=values)
+    starts = _start_values(model, start)
+    lo, hi = log_bounds(model.free, starts, bounds or {})
+    setup = _card_setup(model, card, fit_scale=fit_scale, scale=scale, fit_origin=fit_origin,
+                        origin=origin, fit_static=fit_static_load, static=static_load)
+    theta0 = np.log([starts[name] for name in model.free])
+    extra = [np.log([float(s.get(n, starts[n])) for n in model.free]) for s in extra_starts]
+    theta, iterations, evals, message = _optimise(setup, theta0, lo, hi, n_starts=n_starts,
+                                                  seed=seed, screen=screen, extra=extra)
+    yc, g0 = _evaluate(setup, theta)
+    linear = _projection(setup, yc, g0)
+    J, coords = _full_jacobian(setup, theta, yc, g0, linear)
+    resid = setup.y - linear[3]
+    values_ = [float(math.exp(theta[i])) for i in range(theta.size)]
+    values_ += [{"scale": linear[0], "origin": linear[1], "static_load": linear[2]}[c.kind]
+                for c in coords[theta.size:]]
+    at = [bool(theta[i] <= lo[i] + 1e-6 or theta[i] >= hi[i] - 1e-6) for i in range(theta.size)]
+    at += [False] * (len(coords) - theta.size)
+    assessment = assess(J, resid, coords, values_, at_bound=at, confidence=confidence,
+                        errors=errors, describe_null=_describe_null)
+    poles = _poles(setup, theta)
+    result = _record(setup, assessment, linear, resid, iterations=iterations,
+                     evaluations=evals + 2 * theta.size, message=message,
+                     seconds=time.perf_counter() - t_start)
+    return replace(result, warnings=tuple(not_to_be_believed(card, linear[0], poles)),
+                   poles=tuple(complex(p) for p in poles))
+
+
+def _poles(setup: _Setup, theta: FloatArray) -> NDArray[np.complex128]:
+    A = setup.model.matrices(np.exp(theta))[0]
+    return np.linalg.eigvals(A) if A.size else np.zeros(0, dtype=complex)
+
+
+def not_to_be_believed(card: Card, scale: float, poles: Sequence[complex]) -> list[str]:
+    """Reasons a fit to ``card`` is not to be believed, whatever its NRMSE (empty: none).
+
+    * a pole within :data:`RESONANCE_TOL` of the stroke frequency or one of its
+      harmonics with damping ratio below :data:`RESONANCE_ZETA`: the fit tuned
+      a resonance to the pumping rate;
+    * a position that is one sinusoid to :data:`SINUSOID_TOL` of the stroke:
+      nothing beyond one harmonic to fit;
+    * a negative (sign-flipped) scale factor;
+    * strokes per minute unknown (the period was assumed).
+
+    >>> import numpy as np
+    >>> t = np.linspace(0, 10, 41)
+    >>> x = 1 - np.cos(2 * np.pi * t / 10)
+    >>> card = Card(t=t, position=x, load=1e4 + 1e3 * np.sin(2 * np.pi * t / 10), period=10.0)
+    >>> for w in not_to_be_believed(card, -2.0, [-0.01 + 2j * np.pi / 10]):
+    ...     print(w[:28])
+    the fit tuned a resonance to
+    the position is one sinusoid
+    the scale factor is negative
+    """
+    out = []
+    w0 = 2 * math.pi / card.period
+    harmonics = max(1, card.n_samples // 2)
+    for p in poles:
+        wn = abs(p)
+        if p.imag <= 0 or wn == 0:
+            continue
+        zeta = -p.real / wn
+        k = max(1, round(wn / w0))
+        if zeta < RESONANCE_ZETA and k <= harmonics and abs(wn - k * w0) <= RESONANCE_TOL * k * w0:
+            out.append(f"the fit tuned a resonance to the pumping rate: a pole at {wn:.5g} rad/s "
+                       f"(damping ratio {zeta:.2g}) is {abs(wn / (k * w0) - 1):.2%} from "
+                       f"{'the stroke frequency' if k == 1 else f'harmonic {k} of the stroke'} "
+                       f"({k * w0:.5g} rad/s); a nearly undamped resonance on a harmonic fits "
+                       "any card, so the parameters describe the pumping rate, not the well")
+    t, x = card.t[:-1], card.position[:-1]
+    M = np.column_stack([np.ones_like(t), np.cos(w0 * t), np.sin(w0 * t)])
+    coef, *_ = np.linalg.lstsq(M, x, rcond=None)
+    rest = float(np.sqrt(np.mean((x - M @ coef) ** 2))) / max(card.stroke, 1e-300)
+    if rest < SINUSOID_TOL:
+        source = (" (its time came from harmonic kinematics)" if any(
+            "harmonic kinematics" in a for a in card.assumptions) else "")
+        out.append(f"the position is one sinusoid to {rest:.1g} of the stroke{source}: "
+                   "nothing beyond one harmonic to fit; a linear model is then pinned by one "
+                   "amplitude ratio and one phase, whatever its number of parameters")
+    if scale < 0:
+        out.append(f"the scale factor is negative ({scale:.4g}): the model moves against the "
+                   "card (every mass, stiffness and damping per unit of the card is negative); "
+                   "load and position swapped, or a model that cannot describe this card")
+    if not card.spm_known:
+        out.append(f"the strokes per minute are unknown: the period {card.period:g} s was "
+                   "assumed; the NRMSE does not depend on it while masses scale with T^2 and "
+                   "dampings with T: the values hold only for the assumed period (give --spm)")
+    return out
+
+
+def _check_options(confidence: float, errors: str, n_starts: int, fit_scale: bool,
+                   scale: float) -> None:
     if not 0 < confidence < 1:
         raise FitError(f"confidence must be between 0 and 1, got {confidence}")
     if errors not in ("ar1", "white"):
@@ -598,8 +778,9 @@ def fit_card(
         raise FitError(f"n_starts must be at least 1, got {n_starts}")
     if not fit_scale and not math.isfinite(scale):
         raise FitError(f"scale must be finite, got {scale}")
-    if model is None:
-        model = PeriodicModel(netlist, free, output=output, source=source, values=values)
+
+
+def _start_values(model: PeriodicModel, start: Mapping[str, float] | None) -> dict[str, float]:
     free = model.free
     starts = dict(model.starts)
     for name, value in (start or {}).items():
@@ -614,237 +795,109 @@ def fit_card(
             raise FitError(f"free parameter {name!r} starts at {starts[name]:g}; fitting in log "
                            "space needs a positive start (masses, stiffnesses and dampings "
                            "are positive)")
-    lo, hi = _parse_bounds(free, starts, bounds or {})
+    return starts
+
+
+def _card_setup(model: PeriodicModel, card: Card, *, fit_scale: bool, scale: float,
+                fit_origin: bool, origin: float, fit_static: bool, static: float) -> _Setup:
     mean_load = float(np.mean(card.load[:-1]))
-    setup = _Setup(model=model, card=card, t=card.t, u=card.load - mean_load,
-                   mean_load=mean_load, y=card.position[:-1], fit_scale=fit_scale,
-                   scale=float(scale), fit_origin=fit_origin, origin=float(origin),
-                   fit_static=fit_static_load, static=float(static_load))
-    n = setup.y.size
-    counter = {"evals": 0}
+    return _Setup(model=model, card=card, t=card.t, u=card.load - mean_load,
+                  mean_load=mean_load, y=card.position[:-1], fit_scale=fit_scale,
+                  scale=float(scale), fit_origin=fit_origin, origin=float(origin),
+                  fit_static=fit_static, static=float(static))
+
+
+def _optimise(setup: _Setup, theta0: FloatArray, lo: FloatArray, hi: FloatArray, *,
+              n_starts: int, seed: int, screen: bool, extra: Sequence[FloatArray]
+              ) -> tuple[FloatArray, int, int, str]:
+    """Variable projection: the optimiser sees only the netlist parameters."""
+    counter = [0]
     penalty = (setup.y - np.mean(setup.y)) * 10.0 + np.ptp(setup.y)
 
     def residual(theta: FloatArray) -> FloatArray:
-        counter["evals"] += 1
+        counter[0] += 1
         try:
             yc, g0 = _evaluate(setup, theta)
+            if not (np.all(np.isfinite(yc)) and math.isfinite(g0)):
+                return penalty
+            return _projection(setup, yc, g0)[3] - setup.y
         except (ValueError, np.linalg.LinAlgError):
             return penalty
-        return _projection(setup, yc, g0)[3] - setup.y
 
-    def jacobian(theta: FloatArray) -> FloatArray:
-        J = np.empty((n, theta.size))
-        for i in range(theta.size):
-            step = np.zeros_like(theta)
-            step[i] = FD_STEP
-            J[:, i] = (residual(theta + step) - residual(theta - step)) / (2 * FD_STEP)
-        return J
+    if not theta0.size:
+        return theta0, 0, 0, "no netlist parameter free: linear least squares only"
+    starts = start_points(residual, theta0, lo, hi, n_starts=n_starts, seed=seed,
+                          screen=screen, extra=extra)
+    best, iterations, _, _ = minimise(residual, starts, lo, hi)
+    return best.x, iterations, counter[0], str(best.message)
 
-    theta0 = np.log([starts[name] for name in free])
-    iterations = 0
-    message = "no netlist parameter free: linear least squares only"
-    if free:
-        rng = np.random.default_rng(seed)
-        candidates = [theta0]
-        if screen:
-            # Screening: the projected cost at SCREEN_PER_PARAMETER * p points drawn
-            # log-uniformly within a factor 30 of the start (one periodic solve
-            # each); the best SCREEN_STARTS of them that beat the start are extra starts.
-            trials = theta0 + rng.uniform(-SCREEN_SPAN, SCREEN_SPAN,
-                                          size=(SCREEN_PER_PARAMETER * theta0.size,
-                                                theta0.size))
-            trials = np.clip(trials, lo + 1e-9, hi - 1e-9)
-            start_cost = float(np.sum(residual(theta0) ** 2))
-            costs = np.array([float(np.sum(residual(x) ** 2)) for x in trials])
-            for j in np.argsort(costs)[:SCREEN_STARTS]:
-                if costs[j] < start_cost:
-                    candidates.append(trials[j])
-        for _ in range(n_starts - 1):
-            trial = theta0 + rng.uniform(-math.log(10), math.log(10), size=theta0.size)
-            candidates.append(np.clip(trial, lo + 1e-9, hi - 1e-9))
-        best = None
-        for x_start in candidates:
-            sol = so.least_squares(residual, x_start, jac=jacobian, bounds=(lo, hi),
-                                   method="trf", x_scale=1.0, ftol=1e-12, xtol=1e-10,
-                                   gtol=1e-10, max_nfev=200)
-            iterations += int(sol.njev or 0)
-            if best is None or sol.cost < best.cost:
-                best = sol
-        assert best is not None
-        theta = best.x
-        message = str(best.message)
-    else:
-        theta = theta0
-    yc, g0 = _evaluate(setup, theta)
-    fit_s, fit_x0, fit_fs, position = _projection(setup, yc, g0)
-    resid = setup.y - position
-    rss = float(resid @ resid)
 
-    # ---- full Jacobian of the model in the reporting coordinates ----------
-    cols: list[FloatArray] = []
-    coords: list[tuple[str, str, str]] = []  # (name, coordinate label, kind)
+def _full_jacobian(setup: _Setup, theta: FloatArray, yc: FloatArray, g0: float,
+                   linear: tuple[float, float, float, FloatArray]
+                   ) -> tuple[FloatArray, list[Coordinate]]:
+    """Derivatives of the model position in the reporting coordinates at the optimum."""
+    fit_s, fit_x0, fit_fs, _ = linear
+    n = setup.y.size
+    netlist = setup.model.netlist
 
     def model_at(th: FloatArray) -> FloatArray:
         yc_, g0_ = _evaluate(setup, th)
         return fit_s * (yc_[:n] + g0_ * (setup.mean_load - fit_fs)) + fit_x0
 
-    for i, name in enumerate(free):
+    cols: list[FloatArray] = []
+    coords: list[Coordinate] = []
+    for i, name in enumerate(setup.model.free):
         step = np.zeros_like(theta)
         step[i] = FD_STEP
         cols.append((model_at(theta + step) - model_at(theta - step)) / (2 * FD_STEP))
-        coords.append((name, f"log {name}", "netlist"))
-    counter["evals"] += 2 * len(free)
-    static_part = yc[:n] + g0 * (setup.mean_load - fit_fs)
-    if fit_scale:
-        cols.append(fit_s * static_part)
-        coords.append(("scale", "log scale", "scale"))
-    if fit_origin:
+        coords.append(Coordinate(name, parameter_unit(netlist, name), kind="netlist"))
+    if setup.fit_scale:
+        cols.append(fit_s * (yc[:n] + g0 * (setup.mean_load - fit_fs)))
+        coords.append(Coordinate("scale", "", kind="scale"))
+    if setup.fit_origin:
         cols.append(np.ones(n))
-        coords.append(("x0", "x0 [m]", "origin"))
-    if fit_static_load:
+        coords.append(Coordinate("x0", "m", log=False, kind="origin"))
+    if setup.fit_static:
         cols.append(np.full(n, -fit_s * g0))
-        coords.append(("F_static", "F_static [N]", "static_load"))
-    p = len(cols)
-    J = np.column_stack(cols) if cols else np.zeros((n, 0))
+        coords.append(Coordinate("F_static", "N", log=False, kind="static_load"))
+    return (np.column_stack(cols) if cols else np.zeros((n, 0))), coords
 
-    # ---- identifiability ---------------------------------------------------
-    norms = np.linalg.norm(J, axis=0)
-    zero_cols = norms <= 1e-300
-    safe = np.where(zero_cols, 1.0, norms)
-    Js = J / safe
-    if p:
-        _, sv, Vt = np.linalg.svd(Js, full_matrices=False)
-    else:
-        sv, Vt = np.zeros(0), np.zeros((0, 0))
-    smax = float(sv[0]) if sv.size else 0.0
-    null = [i for i in range(sv.size) if smax == 0 or sv[i] < NULL_TOL * smax]
-    rank = p - len(null)
-    unidentified = np.zeros(p, dtype=bool)
-    problems: list[str] = []
-    for i in null:
-        w = Vt[i]  # unit vector in the column-scaled coordinates
-        v = w / safe  # the same direction in the reporting coordinates
-        # A parameter with any component on a null direction has no finite
-        # variance; 1e-4 is far above the rounding noise of the SVD.
-        big = np.abs(w) > 1e-4
-        unidentified |= big
-        problems.append(_describe_null(v, big, coords))
 
-    # ---- covariance ------------------------------------------------------------
-    dof = float(n - rank)
-    # lag-1 autocorrelation of the residuals (circular: the card is periodic)
-    r1 = float(np.dot(resid, np.roll(resid, 1)) / max(rss, 1e-300)) if n > 2 else 0.0
-    inflation = (1 + r1) / (1 - r1) if errors == "ar1" and 0 < r1 < 1 else 1.0
-    inflation = min(inflation, float(n))
-    dof_eff = max(1.0, dof)
-    sigma2_white = rss / dof_eff
-    sigma2 = sigma2_white * inflation
-    tq = float(st.t.ppf(0.5 + confidence / 2, dof_eff))
-    if p:
-        keep = [i for i in range(sv.size) if i not in null]
-        Vk = Vt[keep]
-        cov_s = (Vk.T / sv[keep] ** 2) @ Vk
-        cov = cov_s / np.outer(safe, safe) * sigma2
-    else:
-        cov = np.zeros((0, 0))
-    se = np.sqrt(np.clip(np.diag(cov), 0, None))
-    se[unidentified] = np.inf
-    # identifiability is a property of the Jacobian, judged at the white-noise level
-    se_white = se / math.sqrt(inflation)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        corr = cov / np.outer(se, se)
-    corr[unidentified, :] = np.nan
-    corr[:, unidentified] = np.nan
-    for i in range(p):
-        corr[i, i] = 1.0 if not unidentified[i] else np.nan
-
-    params: list[FittedParameter] = []
-    for i, (name, _label, kind) in enumerate(coords):
-        if kind == "netlist":
-            value = float(math.exp(theta[i]))
-            at_bound = bool(theta[i] <= lo[i] + 1e-6 or theta[i] >= hi[i] - 1e-6)
-            params.append(_log_param(name, value, se[i], tq, kind,
-                                     parameter_unit(netlist, name), at_bound))
-        elif kind == "scale":
-            params.append(_log_param(name, fit_s, se[i], tq, kind, "", False))
-        else:
-            value = fit_x0 if kind == "origin" else fit_fs
-            unit = "m" if kind == "origin" else "N"
-            params.append(FittedParameter(name, float(value), float(se[i]),
-                                          float(value - tq * se[i]),
-                                          float(value + tq * se[i]), True, kind, unit))
+def _record(setup: _Setup, a: Assessment, linear: tuple[float, float, float, FloatArray],
+            resid: FloatArray, *, iterations: int, evaluations: int, message: str,
+            seconds: float) -> FitResult:
+    """The :class:`FitResult`: free parameters first, then the fixed ones."""
+    model, card = setup.model, setup.card
+    fit_s, fit_x0, fit_fs, position = linear
+    params = [FittedParameter(e.name, e.value, e.stderr, e.ci_low, e.ci_high, True, c.kind,
+                              e.unit, e.at_bound, e.log_stderr)
+              for e, c in zip(a.estimates, a.coordinates, strict=True)]
     for name, value in model.fixed.items():
         params.append(FittedParameter(name, value, 0.0, value, value, False, "netlist",
-                                      parameter_unit(netlist, name)))
-    if not fit_scale:
+                                      parameter_unit(model.netlist, name)))
+    if not setup.fit_scale:
         params.append(FittedParameter("scale", fit_s, 0.0, fit_s, fit_s, False, "scale"))
-    if not fit_origin:
+    if not setup.fit_origin:
         params.append(FittedParameter("x0", fit_x0, 0.0, fit_x0, fit_x0, False, "origin", "m"))
-    if not fit_static_load:
+    if not setup.fit_static:
         params.append(FittedParameter("F_static", fit_fs, 0.0, fit_fs, fit_fs, False,
                                       "static_load", "N"))
-
-    for i, prm in enumerate(params[:p]):
-        if unidentified[i]:
-            continue
-        if prm.at_bound:
-            problems.append(f"{prm.name} ended on its bound ({prm.value:.4g}): the card does "
-                            "not determine it within the bounds")
-        elif prm.log_stderr is not None and se_white[i] > MAX_LOG_STDERR:
-            problems.append(f"{prm.name} is practically not determined: relative standard "
-                            f"error {se_white[i]:.3g} even for white residuals (its "
-                            f"{100 * confidence:g}% CI spans {prm.ci_low:.3g} to "
-                            f"{prm.ci_high:.3g})")
-    for i in range(p):
-        for j in range(i + 1, p):
-            if abs(corr[i, j]) > MAX_CORRELATION:
-                problems.append(f"{coords[i][0]} and {coords[j][0]} are not separately "
-                                f"identifiable (correlation {corr[i, j]:+.4f}): only a "
-                                "combination is determined")
-    identifiable = not problems
-    notes = []
-    if inflation > 4:
-        notes.append(f"The residuals are strongly correlated in time (lag-1 autocorrelation "
-                     f"{r1:.3f}): they are model mismatch rather than measurement noise; the "
-                     f"standard errors are inflated by {math.sqrt(inflation):.3g} for it, and "
-                     "even so they describe how well the data pin this model down, not how "
-                     "right the model is.")
-    # Identifiable is about the data pinning a parameter down at all; say also when the
-    # (residual-corrected) interval is so wide that the number means little.
-    loose = [prm.name for prm in params[:p] if prm.log_stderr is not None
-             and math.isfinite(prm.log_stderr) and 2 * tq * prm.log_stderr > math.log(100)]
-    if loose:
-        notes.append(f"Poorly determined: {', '.join(loose)} (the {100 * confidence:g}% "
-                     "interval spans more than a factor of 100); read their values as one "
-                     "description of this card, not as measurements.")
-    if identifiable:
-        verdict = (f"All {p} free parameters are identifiable from this card (smallest "
-                   f"relative singular value {sv[-1] / smax:.2g})." if p else
-                   "Nothing is free.")
-    else:
-        verdict = "Not identifiable:\n- " + "\n- ".join(problems)
-    if notes:
-        verdict += "\n" + "\n".join(notes)
-
+    n = setup.y.size
+    rss = a.rss
     ss_tot = float(np.sum((setup.y - np.mean(setup.y)) ** 2))
-    k_aic = rank + 1
-    loglik = n * math.log(max(rss, 1e-300) / n)
-    aic = loglik + 2 * k_aic
-    aicc = aic + (2 * k_aic * (k_aic + 1) / (n - k_aic - 1) if n - k_aic - 1 > 0 else math.inf)
-    bic = loglik + k_aic * math.log(n)
-    full_position = np.append(position, position[0])
     return FitResult(
         model=model.netlist.title, netlist_source=model.netlist.source,
         card_source=card.source, output=model.output, input=model.source,
-        parameters=tuple(params), correlation_names=tuple(c[0] for c in coords),
-        correlation=corr, singular_values=sv / smax if smax else sv, n_samples=n,
-        dof=dof_eff, rss=rss, rms=math.sqrt(rss / n), nrmse=math.sqrt(rss / n) / card.stroke,
-        r2=1 - rss / ss_tot if ss_tot > 0 else math.nan, aic=aic, aicc=aicc, bic=bic,
-        n_effective_parameters=rank, iterations=iterations, evaluations=counter["evals"],
-        seconds=time.perf_counter() - t_start, identifiable=identifiable, verdict=verdict,
-        problems=tuple(problems), residual_autocorrelation=r1, variance_inflation=inflation,
-        confidence=confidence, errors=errors, position=full_position,
-        residuals=np.append(resid, resid[0]), card=card, message=message)
+        parameters=tuple(params), correlation_names=tuple(c.name for c in a.coordinates),
+        correlation=a.correlation, singular_values=a.singular_values, n_samples=n,
+        dof=a.dof, rss=rss, rms=math.sqrt(rss / n), nrmse=math.sqrt(rss / n) / card.stroke,
+        r2=1 - rss / ss_tot if ss_tot > 0 else math.nan, aic=a.aic, aicc=a.aicc, bic=a.bic,
+        n_effective_parameters=a.rank, iterations=iterations, evaluations=evaluations,
+        seconds=seconds, identifiable=a.identifiable, verdict=a.verdict,
+        problems=a.problems, residual_autocorrelation=a.residual_autocorrelation,
+        variance_inflation=a.variance_inflation, confidence=a.confidence, errors=a.errors,
+        position=np.append(position, position[0]), residuals=np.append(resid, resid[0]),
+        card=card, message=message)
 
 
 def parameter_unit(netlist: Netlist, name: str) -> str:
@@ -857,30 +910,16 @@ def parameter_unit(netlist: Netlist, name: str) -> str:
     units = {e.kind.unit for e in netlist.elements if str(e.value) == name}
     return units.pop() if len(units) == 1 else ""
 
-
-def _log_param(name: str, value: float, se_log: float, tq: float, kind: str, unit: str,
-               at_bound: bool) -> FittedParameter:
-    """A parameter estimated through its logarithm: CI ``value * exp(+-t se)``."""
-    if not math.isfinite(se_log):
-        return FittedParameter(name, value, math.inf, -math.inf if value < 0 else 0.0,
-                               math.inf if value > 0 else 0.0, True, kind, unit, at_bound,
-                               math.inf)
-    with np.errstate(over="ignore"):
-        a, b = value * float(np.exp(-tq * se_log)), value * float(np.exp(tq * se_log))
-    return FittedParameter(name, value, abs(value) * se_log, min(a, b), max(a, b), True, kind,
-                           unit, at_bound, float(se_log))
-
-
-def _describe_null(v: FloatArray, big: NDArray[np.bool_], coords: list[tuple[str, str, str]]
+def _describe_null(v: FloatArray, big: NDArray[np.bool_], coords: Sequence[Coordinate]
                    ) -> str:
     """Explain one direction along which the fit does not change."""
-    names = [coords[i][0] for i in range(len(coords)) if big[i]]
-    kinds = {coords[i][2] for i in range(len(coords)) if big[i]}
-    logs = [i for i in range(len(coords)) if big[i] and coords[i][2] in ("netlist", "scale")]
+    names = [coords[i].name for i in range(len(coords)) if big[i]]
+    kinds = {coords[i].kind for i in range(len(coords)) if big[i]}
+    logs = [i for i in range(len(coords)) if big[i] and coords[i].kind in ("netlist", "scale")]
     pool = logs or [i for i in range(len(coords)) if big[i]]
     lead = max(pool, key=lambda i: abs(v[i]))
     ref = float(v[lead])  # the largest component becomes +1 (the sign is arbitrary)
-    terms = " ".join(f"{v[i] / ref:+.3g} {coords[i][1]}" for i in range(len(coords)) if big[i])
+    terms = " ".join(f"{v[i] / ref:+.3g} {coords[i].text}" for i in range(len(coords)) if big[i])
     text = (f"{', '.join(names)} are not identifiable: moving along ({terms}) leaves the "
             "fitted position unchanged")
     if "scale" in kinds and kinds <= {"netlist", "scale"}:
@@ -908,12 +947,19 @@ def _describe_null(v: FloatArray, big: NDArray[np.bool_], coords: list[tuple[str
 
 @dataclass(frozen=True)
 class ModelRow:
-    """One model of a :class:`ModelComparison`."""
+    """One model of a :class:`ModelComparison`.
+
+    ``rank`` is shared by models the card cannot tell apart (fitted positions
+    equal, or residuals equal to optimiser noise with the same number of
+    parameters): they are never ranked against each other.
+    """
 
     name: str
     result: FitResult
     delta_aic: float
     weight: float  # Akaike weight
+    rank: int = 1
+    tied: bool = False
 
 
 @dataclass(frozen=True)
@@ -925,25 +971,56 @@ class ModelComparison:
     notes: tuple[str, ...]
 
     def table(self) -> str:
-        head = (f"{'model':<22} {'p':>3} {'NRMSE':>9} {'R^2':>9} {'AIC':>10} {'AICc':>10} "
-                f"{'BIC':>10} {'dAIC':>8} {'weight':>7}  identifiable")
+        head = (f"{'rank':<5} {'model':<22} {'p':>3} {'NRMSE':>9} {'R^2':>9} {'AIC':>10} "
+                f"{'AICc':>10} {'BIC':>10} {'dAICc':>8} {'weight':>7}  identifiable  believable")
         out = [head]
         for row in self.rows:
             r = row.result
-            out.append(f"{row.name:<22} {r.n_effective_parameters:>3} {r.nrmse:>9.4g} "
+            rank = f"{row.rank}{'=' if row.tied else ''}"
+            out.append(f"{rank:<5} {row.name:<22} {r.n_effective_parameters:>3} {r.nrmse:>9.4g} "
                        f"{r.r2:>9.5f} {r.aic:>10.2f} {r.aicc:>10.2f} {r.bic:>10.2f} "
                        f"{row.delta_aic:>8.2f} {row.weight:>7.3f}  "
-                       f"{'yes' if r.identifiable else 'NO'}")
+                       f"{'yes' if r.identifiable else 'NO':<12}  "
+                       f"{'yes' if r.believable else 'NO'}")
         out.extend(self.notes)
         return "\n".join(out)
 
     def to_json(self) -> dict[str, object]:
-        return {"models": [{"name": row.name, "delta_aic": row.delta_aic,
-                            "akaike_weight": row.weight, **row.result.to_json()}
-                           for row in self.rows],
+        return {"models": [{"name": row.name, "rank": row.rank, "tied": row.tied,
+                            "delta_aic": row.delta_aic, "akaike_weight": row.weight,
+                            **row.result.to_json()} for row in self.rows],
                 "equivalent": [{"a": a, "b": b, "max_difference_over_rms": d}
                                for a, b, d in self.equivalent],
                 "notes": list(self.notes)}
+
+
+#: Residual sums of squares within this relative difference (same number of
+#: parameters) differ by optimiser noise only: never ranked.
+NOISE_RTOL = 1e-6
+#: A model that reproduces a smaller model's fitted card to this fraction of
+#: the smaller model's residual RMS contains it (on this card).
+CONTAINS_TOL = 1e-3
+
+
+def _maxwell_in_generalized(v: Mapping[str, float], fixed: Mapping[str, float]
+                            ) -> dict[str, float]:
+    """Maxwell (m, k, k0, c0) as the two-arm model with arm 2 nearly off."""
+    a = fixed.get("k", v["k"]) / v["k"]  # the overall level the fixed k imposes
+    return {"m": a * v["m"], "k": a * v["k"], "k1": a * v["k0"], "c1": a * v["c0"],
+            "k2": 1e-6 * a * v["k0"], "c2": a * v["c0"]}
+
+
+def _kelvin_in_generalized(v: Mapping[str, float], fixed: Mapping[str, float]
+                           ) -> dict[str, float]:
+    return _maxwell_in_generalized(kelvin_to_maxwell(v["m"], v["k"], v["c0"], v["k0"]), fixed)
+
+
+#: Known nestings of the shipped models (by netlist title): the bigger model's
+#: parameters that reproduce the smaller one, used as an extra start.
+NESTINGS = {
+    ("Kelvin model", "Generalized Maxwell model (two arms)"): _kelvin_in_generalized,
+    ("Maxwell model", "Generalized Maxwell model (two arms)"): _maxwell_in_generalized,
+}
 
 
 def compare_models(
@@ -956,60 +1033,132 @@ def compare_models(
     origin: float = 0.0,
     fit_static_load: bool = False,
     static_load: float = 0.0,
-    n_starts: int = 4,
+    n_starts: int = 8,
     seed: int = 0,
     confidence: float = 0.95,
     errors: Errors = "ar1",
 ) -> ModelComparison:
     """Fit each ``(name, netlist, free)`` to ``card``; compare by AIC/AICc/BIC.
 
-    Each model gets ``n_starts`` starts (default 4: a single start from the
-    netlist defaults can stop in a degenerate limit, e.g. a Maxwell arm
-    spring running to its bound, which would make equivalent models look
-    different).
-
-    Models whose fitted positions agree to within a fraction
-    (:data:`EQUIVALENT_TOL`) are reported as indistinguishable on this card
-    (for instance Kelvin and Maxwell with a mass: one family, see :data:`KELVIN_TO_MAXWELL`).
+    Each model gets ``n_starts`` starts (default 8: a single start from the
+    netlist defaults can stop in a degenerate limit).  A model with more free
+    parameters that fits worse than a smaller one is started again from the
+    smaller one's optimum (its parameters fitted to the smaller model's fitted
+    card); when it reproduces that card it *contains* the smaller model, and
+    it then fits at least as well.  Models whose fitted positions agree
+    (:data:`EQUIVALENT_TOL`) or whose residuals differ by optimiser noise
+    (:data:`NOISE_RTOL`) share a rank.
     """
     if not models:
         raise FitError("no models to compare")
-    results = []
-    for name, netlist, free in models:
-        res = fit_card(netlist, card, free=free, fit_scale=fit_scale, scale=scale,
-                       fit_origin=fit_origin, origin=origin, fit_static_load=fit_static_load,
-                       static_load=static_load, n_starts=n_starts, seed=seed,
-                       confidence=confidence, errors=errors)
-        results.append((name, res))
-    best = min(r.aicc for _, r in results)
-    weights = np.array([math.exp(-(r.aicc - best) / 2) for _, r in results])
-    weights /= weights.sum()
-    rows = sorted((ModelRow(name, r, r.aicc - best, float(w))
-                   for (name, r), w in zip(results, weights, strict=True)),
-                  key=lambda row: row.result.aicc)
+    common = {"fit_scale": fit_scale, "scale": scale, "fit_origin": fit_origin,
+              "origin": origin, "fit_static_load": fit_static_load,
+              "static_load": static_load, "n_starts": n_starts, "seed": seed,
+              "confidence": confidence, "errors": errors}
+    results = {name: fit_card(net, card, free=free, **common) for name, net, free in models}
+    if len(results) != len(models):
+        raise FitError("two models with one name; name them apart")
+    notes = _nested_refits(card, models, results, common)
+    equivalent, groups = _equivalent(results)
+    notes += _equivalence_notes(results, equivalent, groups)
+    rows = _ranked_rows(results, groups)
+    close = [row.name for row in rows[1:] if row.delta_aic < 2 and not row.tied]
+    if close:
+        notes.append(f"{', '.join(close)} within 2 of the best AICc: not distinguishable by "
+                     "AIC on this card.")
+    return ModelComparison(tuple(rows), tuple(equivalent), tuple(notes))
+
+
+def _nested_refits(card: Card, models: Sequence[tuple[str, Netlist, Sequence[str]]],
+                   results: dict[str, FitResult], common: dict) -> list[str]:
+    """Start every bigger model that fits worse from each smaller model's optimum."""
+    notes = []
+    spec = {name: (net, list(free)) for name, net, free in models}
+    for small, big in ((a, b) for a in results for b in results
+                       if len(spec[b][1]) > len(spec[a][1])):
+        rs, rb = results[small], results[big]
+        if rb.rss <= rs.rss * (1 + NOISE_RTOL):
+            continue
+        target = replace(card, position=rs.position)
+        net, free = spec[big]
+        known = NESTINGS.get((rs.model, rb.model))
+        extra = []
+        if known is not None:
+            fixed = {p.name: p.value for p in rb.parameters if not p.free}
+            mapped = known(rs.values, fixed)
+            extra = [{n: mapped[n] for n in free if n in mapped}]
+        mimic = fit_card(net, target, free=free, extra_starts=extra,
+                         **{**common, "n_starts": max(8, common["n_starts"])})
+        if mimic.rms > CONTAINS_TOL * max(rs.rms, 1e-300):
+            notes.append(f"{big} fits worse than {small} and could not reproduce its fitted "
+                         f"card (to {mimic.rms / max(rs.rms, 1e-300):.2g} of its residual RMS):"
+                         f" either it does not contain {small} or its starts are poor; its "
+                         "rank is as fitted.")
+            continue
+        start = {n: mimic.values[n] for n in free}
+        refit = fit_card(net, card, free=free, **{**common, "n_starts": 1},
+                         extra_starts=[start])
+        if refit.rss < rb.rss:
+            results[big] = replace(refit, seconds=rb.seconds + mimic.seconds + refit.seconds)
+        notes.append(f"{big} contains {small} (it reproduces {small}'s fitted card to "
+                     f"{mimic.rms / max(rs.rms, 1e-300):.1g} of its residual RMS) and was "
+                     f"started from {small}'s optimum: it fits at least as well.")
+    return notes
+
+
+def _equivalent(results: dict[str, FitResult]
+                ) -> tuple[list[tuple[str, str, float]], dict[str, set[str]]]:
     equivalent = []
-    group = {name: {name} for name, _ in results}
-    for i, (na, ra) in enumerate(results):
-        for nb, rb in results[i + 1:]:
+    group = {name: {name} for name in results}
+    names = list(results)
+    for i, na in enumerate(names):
+        for nb in names[i + 1:]:
+            ra, rb = results[na], results[nb]
             rms = max(ra.rms, rb.rms, 1e-300)
             diff = float(np.max(np.abs(ra.position - rb.position))) / rms
+            noise = (ra.n_effective_parameters == rb.n_effective_parameters
+                     and abs(ra.rss - rb.rss) <= NOISE_RTOL * max(ra.rss, rb.rss))
             if diff < EQUIVALENT_TOL:
                 equivalent.append((na, nb, diff))
+            if diff < EQUIVALENT_TOL or noise:
                 merged = group[na] | group[nb]
                 for name in merged:
                     group[name] = merged
-    notes = []
-    seen: list[set[str]] = []
-    for name, _ in results:
+    return equivalent, group
+
+
+def _equivalence_notes(results: dict[str, FitResult], equivalent: list, group: dict
+                       ) -> list[str]:
+    notes, seen = [], []
+    for name in results:
         members = group[name]
         if len(members) < 2 or members in seen:
             continue
         seen.append(members)
-        names = [n for n, _ in results if n in members]
-        worst = max(d for a, b, d in equivalent if a in members and b in members)
-        notes.append(f"{', '.join(names)} fit this card equally (fitted positions differ by at "
-                     f"most {worst:.2g} of the residual RMS): the card cannot tell them apart; "
-                     "their parameter values are descriptions of one response, not evidence "
-                     "for one model over another (Kelvin and Maxwell with a mass are one "
-                     f"family exactly: {KELVIN_TO_MAXWELL}).")
-    return ModelComparison(tuple(rows), tuple(equivalent), tuple(notes))
+        names = [n for n in results if n in members]
+        pairs = [d for a, b, d in equivalent if a in members and b in members]
+        how = (f"fitted positions differ by at most {max(pairs):.2g} of the residual RMS"
+               if pairs else "residuals equal to optimiser noise")
+        notes.append(f"{', '.join(names)} fit this card equally ({how}): the card cannot tell "
+                     "them apart and they share a rank; their parameter values are "
+                     "descriptions of one response, not evidence for one model over another "
+                     f"(for instance Kelvin and Maxwell with a mass are one family exactly: "
+                     f"{KELVIN_TO_MAXWELL}).")
+    return notes
+
+
+def _ranked_rows(results: dict[str, FitResult], group: dict[str, set[str]]) -> list[ModelRow]:
+    best = min(r.aicc for r in results.values())
+    weights = {n: math.exp(-(r.aicc - best) / 2) for n, r in results.items()}
+    total = sum(weights.values())
+    order = sorted(results, key=lambda n: results[n].aicc)
+    rows, rank_of, rank = [], {}, 0
+    for name in order:
+        key = frozenset(group[name])
+        if key not in rank_of:
+            rank += 1
+            rank_of[key] = rank
+        rows.append(ModelRow(name, results[name], results[name].aicc - best,
+                             weights[name] / total, rank_of[key], len(group[name]) > 1))
+    # tied models sit together, by rank then AICc
+    return sorted(rows, key=lambda row: (row.rank, row.result.aicc))
