@@ -1,10 +1,12 @@
-"""Plots: Agg backend, axes returned with labels, readable PNG files written."""
+"""Plots: no backend chosen at import, axes returned with labels, readable PNG files written."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
-import matplotlib
 import numpy as np
 import pytest
 
@@ -17,8 +19,28 @@ from ve_circuits.timedomain.timeresponse import simulate
 NETS = Path(__file__).resolve().parent.parent / "netlists"
 
 
-def test_backend_is_agg():
-    assert matplotlib.get_backend().lower() == "agg"
+def test_import_chooses_no_backend():
+    # In a fresh interpreter with no MPLBACKEND, importing the plotting modules
+    # must leave the backend to matplotlib: a notebook's inline backend is only
+    # kept if nobody calls matplotlib.use("Agg").
+    modules = ["ve_circuits.plots", "ve_circuits.wells.fit_plots", "ve_circuits.figures"]
+    code = (f"import matplotlib, importlib; [importlib.import_module(m) for m in {modules!r}]; "
+            "print(matplotlib.rcParams._get_backend_or_none())")
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "None"
+
+
+def test_functions_return_what_they_drew_on():
+    from matplotlib.figure import Figure
+
+    ax = Figure().add_subplot()
+    assert plots.plot_time([0, 1], {"x(a)": [0, 1]}, ax=ax) is ax
+    assert plots.plot_loop([0, 1, 0], [0, 1, 1], ax=ax) is ax
+    assert plots.plot_pole_zero(([1.0], [1.0, 1.0]), ax=ax) is ax
+    pair = Figure().subplots(2, 1)
+    assert plots.plot_bode(([1.0], [1.0, 1.0]), ax=pair) is pair
 
 
 def test_time_and_response(tmp_path):

@@ -1,9 +1,11 @@
 """Plots of time responses, hysteresis loops, Bode plots and pole-zero maps.
 
-matplotlib with the Agg backend (files only, no windows).  Every function
-takes data and an optional ``ax`` (a new figure is made when it is None) and
-returns the axes it drew on; nothing is shown.  Save with
-``ax.figure.savefig(path)`` or :func:`save`.
+No backend is chosen here: matplotlib picks one (the inline backend in a
+notebook, a window on a desktop, Agg on a headless machine; the command line
+asks for Agg because it only writes files).  Every function takes data and an
+optional ``ax`` (a new figure is made when it is None) and returns the axes it
+drew on, so a notebook cell that ends with the call shows the figure.  Save
+with ``ax.figure.savefig(path)`` or :func:`save`.
 
 >>> import numpy as np
 >>> t = np.linspace(0, 1, 11)
@@ -17,10 +19,6 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
-
-import matplotlib
-
-matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
 import numpy as np

@@ -3,7 +3,7 @@
 Every function takes data (a :class:`~ve_circuits.wells.cards.Card`, fitted
 positions) and an optional matplotlib ``ax``, draws in the card's own units
 (e.g. in and lbf) and returns the axes.  :func:`fit_figure` puts both panels
-in one figure and can save it as PNG (Agg backend, no display needed).
+in one figure and can save it as PNG; no backend is chosen here (a notebook shows the figure).
 """
 
 from __future__ import annotations
@@ -28,9 +28,6 @@ _STYLES = (("-", 2.6), ("--", 1.8), (":", 1.6), ("-.", 1.4), ((0, (5, 1, 1, 1)),
 def _axes(ax):
     if ax is not None:
         return ax
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     _, ax = plt.subplots(figsize=(6.4, 4.8))
@@ -95,9 +92,6 @@ def fit_figure(card: Card, fitted: Sequence[tuple[str, FloatArray, FloatArray]],
     ``fitted`` is a sequence of (label, fitted position [m], residual [m]).
     Returns the figure.
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(13, 5.2), layout="constrained")
