@@ -23,7 +23,8 @@ def test_import_chooses_no_backend():
     # In a fresh interpreter with no MPLBACKEND, importing the plotting modules
     # must leave the backend to matplotlib: a notebook's inline backend is only
     # kept if nobody calls matplotlib.use("Agg").
-    modules = ["ve_circuits.plots", "ve_circuits.wells.fit_plots", "ve_circuits.figures"]
+    modules = ["ve_circuits.plots", "ve_circuits.wells.fit_plots", "ve_circuits.figures",
+               "ve_circuits.drawing"]
     code = (f"import matplotlib, importlib; [importlib.import_module(m) for m in {modules!r}]; "
             "print(matplotlib.rcParams._get_backend_or_none())")
     env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}

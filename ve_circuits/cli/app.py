@@ -25,6 +25,7 @@ from ve_circuits.cli.common import (
 from ve_circuits.cli.common import add_param_option as _add_param
 from ve_circuits.cli.fit import register as register_fit
 from ve_circuits.cli.simulate import register as register_simulate
+from ve_circuits.cli.teach import register as register_teach
 from ve_circuits.errors import VeCircuitsError
 
 __all__ = ["main"]
@@ -58,7 +59,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.statespace import state_space
     from ve_circuits.netlist.topology import check_network
 
-    netlist = load(args.file, args.param)
+    netlist = load(args.file, args.param, domain=args.domain)
     for warning in check_network(netlist):
         print(warning, file=sys.stderr)
     ss = state_space(netlist, outputs=[])
@@ -171,6 +172,8 @@ def _build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check", help="parse and check a netlist; print a summary")
     p.add_argument("file")
     _add_param(p)
+    p.add_argument("--domain", choices=["mechanical", "electrical"],
+                   help="read FILE in this domain (default: its .domain card or its header)")
     p.set_defaults(run=cmd_check)
 
     p = sub.add_parser("ss", help="symbolic state space")
@@ -214,6 +217,7 @@ def _build_parser() -> argparse.ArgumentParser:
     register_analogy(sub)  # analog, spice (ve_circuits/cli_analogy.py)
     register_simulate(sub)  # simulate (ve_circuits/cli_simulate.py)
     register_fit(sub)  # fit (ve_circuits/cli_fit.py)
+    register_teach(sub)  # draw (ve_circuits/cli/teach.py)
     return parser
 
 

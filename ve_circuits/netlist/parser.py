@@ -992,6 +992,33 @@ _WAVEFORM_HELP = {
 }
 
 
+_HEADER_DOMAIN_RE = re.compile(r"\(domain=(mechanical|electrical)\)")
+
+
+def _header_domain(text: str) -> Domain | None:
+    """The domain a generated deck states in its leading comment lines, if any.
+
+    Analogue decks cannot carry ``.domain`` (SPICE does not know it), so they say
+    ``(domain=electrical)`` in a ``*`` comment before the first element; a
+    ``.domain`` card still overrides it.
+
+    >>> _header_domain("* a deck (domain=electrical);\\nR1 a 0 1")
+    <Domain.ELECTRICAL: 'electrical'>
+    >>> _header_domain("K1 a 0 1\\n* (domain=electrical)") is None
+    True
+    """
+    for line in text.splitlines():
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if not stripped.startswith("*"):
+            return None
+        found = _HEADER_DOMAIN_RE.search(stripped)
+        if found:
+            return Domain(found.group(1))
+    return None
+
+
 def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str | None = None,
                   base_dir: str | Path | None = None) -> Netlist:
     """Parse netlist text into a flattened, immutable :class:`Netlist`.
@@ -1019,6 +1046,8 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
     """
     forced = Domain(domain) if domain is not None else None
     parser = _Parser(source, forced)
+    if forced is None:  # a deck ve_circuits wrote names its domain in its header comment
+        parser.domain = _header_domain(text)
     if base_dir is None and not source.startswith("<"):
         base_dir = Path(source).parent
     base = Path(base_dir).resolve() if base_dir is not None else None

@@ -1,0 +1,90 @@
+"""``ve-circuits draw`` (schematics) and the ``ss --steps`` derivation printout.
+
+``draw FILE [-o OUT.svg|png] [--analogy force-voltage|force-current] [--force]``
+lays the netlist (or its electrical analogue) out and writes the drawing; the
+file is written atomically (a temporary file renamed into place) and an
+existing file is replaced only with ``--force``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from ve_circuits.cli.common import EXIT_OK, UsageError, add_param_option, load, output_target
+
+__all__ = ["print_steps", "register"]
+
+_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def _default_name(file: str, analogy: str | None) -> str:
+    stem = Path(file).stem
+    return f"{stem}_{analogy}.png" if analogy else f"{stem}.png"
+
+
+def _save_atomically(fig, target: Path) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix,
+                               dir=target.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=130, format=target.suffix[1:])
+        os.replace(tmp, target)
+    except OSError as err:
+        raise UsageError(f"cannot write {target}: {err.strerror}") from None
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+
+
+def cmd_draw(args: argparse.Namespace) -> int:
+    from matplotlib.figure import Figure
+
+    from ve_circuits.drawing import layout, render
+
+    name = args.output or _default_name(args.file, args.analogy)
+    if Path(name).suffix.lower() not in _SUFFIXES:
+        raise UsageError(f"-o {name}: expected a file name ending in "
+                         + ", ".join(_SUFFIXES))
+    target = output_target(name, force=args.force)
+    netlist = load(args.file, args.param)
+    if args.analogy:
+        from ve_circuits.analog.analogy import electrical_analogue
+
+        netlist = electrical_analogue(netlist, analogy=args.analogy).electrical
+    drawing = layout(netlist)
+    xmin, xmax, ymin, ymax = drawing.extent
+    fig = Figure(figsize=(min(0.75 * (xmax - xmin + 1.5) + 0.5, 12.0),
+                          min(0.75 * (ymax - ymin + 1.5) + 0.6, 12.0)), layout="constrained")
+    render(drawing, ax=fig.add_subplot())
+    _save_atomically(fig, target)
+    print(f"wrote {name} ({drawing.arrangement} layout, {len(drawing.symbols)} symbols)",
+          file=sys.stderr)
+    return EXIT_OK
+
+
+def print_steps(netlist, outputs, *, latex: bool) -> int:
+    """Print the step-by-step derivation (``ss FILE --steps [--latex]``)."""
+    from ve_circuits.analysis.steps import derive
+
+    steps = derive(netlist, outputs=outputs)
+    print(steps.latex() if latex else steps.text())
+    return EXIT_OK
+
+
+def register(sub) -> None:
+    """Add the ``draw`` subcommand."""
+    p = sub.add_parser("draw", help="draw the network (or its electrical analogue) as a "
+                       "schematic (PNG, SVG or PDF)")
+    p.add_argument("file")
+    p.add_argument("-o", "--output", metavar="OUT.png|svg",
+                   help="the file to write (default: FILE's name with .png, in this folder)")
+    p.add_argument("--analogy", choices=["force-voltage", "force-current"],
+                   help="draw the electrical analogue instead")
+    add_param_option(p)
+    p.add_argument("--force", action="store_true", help="replace OUT if it exists")
+    p.set_defaults(run=cmd_draw)

@@ -1,0 +1,511 @@
+"""Lay a netlist out as a schematic: a record of placed symbols and node wires.
+
+The network graph (springs, dashpots, motion sources; resistors, inductors,
+capacitors and sources) is reduced to series and parallel blocks between two
+terminals: in a mechanical network the frame (drawn on top, hatched, as in the
+paper's Fig. 1) and the node the load acts on; in a circuit the two nodes of its
+source, the source drawn as the left branch.  Series blocks stack downwards,
+parallel branches side by side between two bus bars.  Masses are blocks at
+their node (inertia is referred to the frame, so they have no second wire) and
+force sources to the frame are arrows at their node.  A network that is not
+series-parallel (a bridge) is laid out in layers by distance from the frame.
+
+The result, a :class:`Drawing`, is plain data: every symbol with its terminal
+points, every node with the wire segments drawn at its potential.  A symbol's
+terminal lies on a wire of its node; the wires of one node touch each other and
+never those of another node.  :func:`~ve_circuits.drawing.render.render` draws
+it.
+
+>>> from ve_circuits.netlist.parser import parse_netlist
+>>> d = layout(parse_netlist("M1 top 1\\nK1 top 0 4\\nD1 top 0 0.2\\nF1 top 0 10"))
+>>> d.arrangement, sorted(s.element for s in d.symbols)
+('series-parallel', ['D1', 'F1', 'K1', 'M1'])
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict, deque
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from ve_circuits.netlist.elements import Domain, Role
+from ve_circuits.netlist.parser import FRAME, Element, Netlist
+
+from .symbols import Symbol, symbol_for
+
+__all__ = ["Drawing", "PlacedNode", "PlacedSymbol", "layout"]
+
+Point = tuple[float, float]
+Segment = tuple[Point, Point]
+
+LEAF_HEIGHT = 1.3  # drawn length of a two-terminal symbol
+COLUMN = 2.6  # width of one branch column (symbol and its label)
+STUB = 0.3  # wire between a bus bar and the branch below it
+JOINT = 0.25  # wire at a series joint without a mass
+BLOCK = (1.1, 0.7)  # mass block width and height
+ARROW = 0.9  # force arrow length
+
+
+@dataclass(frozen=True)
+class PlacedSymbol:
+    """One element as drawn.
+
+    ``ends`` are the terminal points, in the order of ``nodes``: for a
+    two-terminal symbol the a and b ends; for a mass block the middles of its
+    top and bottom edges (both on node a); for a force arrow the point on its
+    node.  ``box`` is the mass block ``(x0, y0, x1, y1)``; ``shaft`` an arrow's
+    (tail, head).
+    """
+
+    element: str
+    symbol: Symbol
+    nodes: tuple[str, ...]
+    ends: tuple[Point, ...]
+    label: str
+    label_at: Point
+    box: tuple[float, float, float, float] | None = None
+    shaft: tuple[Point, Point] | None = None
+
+
+@dataclass(frozen=True)
+class PlacedNode:
+    """A node as drawn: the wire segments at its potential and where its name goes."""
+
+    name: str
+    segments: tuple[Segment, ...]
+    label_at: Point
+    is_frame: bool
+    #: where the frame hatch (a horizontal wire: its two ends) or the ground
+    #: symbol (a point at the end of a tap wire) goes; ``None`` for other nodes.
+    mark: tuple[Point, Point] | None = None
+
+
+@dataclass(frozen=True)
+class Drawing:
+    """A laid-out schematic (see the module notes)."""
+
+    title: str
+    domain: Domain
+    arrangement: str  # "series-parallel" or "layered"
+    symbols: tuple[PlacedSymbol, ...]
+    nodes: tuple[PlacedNode, ...]
+    notes: tuple[str, ...] = ()
+
+    def node(self, name: str) -> PlacedNode:
+        return next(n for n in self.nodes if n.name == name)
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """``(xmin, xmax, ymin, ymax)`` of everything placed."""
+        xs, ys = [], []
+        for n in self.nodes:
+            for seg in n.segments:
+                xs += [seg[0][0], seg[1][0]]
+                ys += [seg[0][1], seg[1][1]]
+        for s in self.symbols:
+            xs += [p[0] for p in s.ends] + [s.label_at[0] + 1.6]
+            ys += [p[1] for p in s.ends]
+            if s.box:
+                xs += [s.box[0], s.box[2]]
+                ys += [s.box[1], s.box[3]]
+            if s.shaft:
+                xs += [p[0] for p in s.shaft]
+                ys += [p[1] for p in s.shaft]
+        return min(xs), max(xs), min(ys), max(ys)
+
+
+# -- series-parallel reduction ---------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Leaf:
+    element: Element
+    top: str  # the node drawn at the top end
+
+    def flipped(self) -> _Leaf:
+        a, b = self.element.a, self.element.b
+        return _Leaf(self.element, b if self.top == a else a)
+
+
+@dataclass(frozen=True)
+class _Series:
+    parts: tuple  # blocks, top to bottom
+    joints: tuple[str, ...]  # node between parts[i] and parts[i+1]
+
+    def flipped(self) -> _Series:
+        return _Series(tuple(p.flipped() for p in reversed(self.parts)), self.joints[::-1])
+
+
+@dataclass(frozen=True)
+class _Parallel:
+    branches: tuple
+
+    def flipped(self) -> _Parallel:
+        return _Parallel(tuple(b.flipped() for b in self.branches))
+
+
+def _series(first, joint: str, second) -> _Series:
+    parts, joints = [], []
+    for i, block in enumerate((first, second)):
+        if i:
+            joints.append(joint)
+        if isinstance(block, _Series):
+            parts += block.parts
+            joints += block.joints
+        else:
+            parts.append(block)
+    return _Series(tuple(parts), tuple(joints))
+
+
+def _parallel(blocks) -> _Parallel:
+    branches = []
+    for block in blocks:
+        branches += block.branches if isinstance(block, _Parallel) else [block]
+    return _Parallel(tuple(branches))
+
+
+def _reduce(edges: list[tuple[str, str, object]], top: str, bottom: str):
+    """Series-parallel reduction between ``top`` and ``bottom``; ``None`` if not SP."""
+    edges = list(edges)
+    changed = True
+    while changed and len(edges) > 1:
+        changed = False
+        groups: dict[frozenset, list[int]] = defaultdict(list)
+        for i, (u, v, _) in enumerate(edges):
+            if u != v:
+                groups[frozenset((u, v))].append(i)
+        for ids in groups.values():
+            if len(ids) > 1:
+                u, v, _ = edges[ids[0]]
+                blocks = [b if (x, y) == (u, v) else b.flipped()
+                          for x, y, b in (edges[i] for i in ids)]
+                edges = [e for i, e in enumerate(edges) if i not in ids] + [
+                    (u, v, _parallel(blocks))]
+                changed = True
+                break
+        if changed:
+            continue
+        ends: dict[str, list[int]] = defaultdict(list)
+        for i, (u, v, _) in enumerate(edges):
+            ends[u].append(i)
+            ends[v].append(i)
+        for node, ids in ends.items():
+            if node in (top, bottom) or len(ids) != 2 or ids[0] == ids[1]:
+                continue
+            (u1, v1, b1), (u2, v2, b2) = edges[ids[0]], edges[ids[1]]
+            if v1 != node:
+                u1, v1, b1 = v1, u1, b1.flipped()
+            if u2 != node:
+                u2, v2, b2 = v2, u2, b2.flipped()
+            edges = [e for i, e in enumerate(edges) if i not in ids] + [
+                (u1, v2, _series(b1, node, b2))]
+            changed = True
+            break
+    if len(edges) != 1:
+        return None
+    u, v, block = edges[0]
+    if {u, v} != {top, bottom}:
+        return None
+    return block if u == top else block.flipped()
+
+
+# -- placing blocks ----------------------------------------------------------
+
+
+@dataclass
+class _Canvas:
+    netlist: Netlist
+    masses: dict[str, list[Element]]
+    arrows: dict[str, list[Element]]
+    wires: dict[str, list[Segment]] = field(default_factory=lambda: defaultdict(list))
+    symbols: list[PlacedSymbol] = field(default_factory=list)
+    top: str | None = None  # the node drawn at the top (series-parallel arrangement)
+
+    def wire(self, node: str, p: Point, q: Point) -> None:
+        self.wires[node].append((p, q))
+
+
+def _size(block, canvas: _Canvas) -> tuple[float, float]:
+    if isinstance(block, _Leaf):
+        return COLUMN, LEAF_HEIGHT
+    if isinstance(block, _Series):
+        sizes = [_size(p, canvas) for p in block.parts]
+        joints = sum(_joint_height(j, canvas) for j in block.joints)
+        return max(w for w, _ in sizes), sum(h for _, h in sizes) + joints
+    sizes = [_size(b, canvas) for b in block.branches]
+    return sum(w for w, _ in sizes), max(h for _, h in sizes) + 2 * STUB
+
+
+def _joint_height(node: str, canvas: _Canvas) -> float:
+    return BLOCK[1] * len(canvas.masses.get(node, ())) if node in canvas.masses else JOINT
+
+
+def _place(block, canvas: _Canvas, x: float, y: float, top: str, bottom: str) -> None:
+    """Place ``block`` with its top end at ``(x, y)``; its bottom end at ``(x, y - height)``."""
+    if isinstance(block, _Leaf):
+        e = block.element
+        pa, pb = (x, y), (x, y - LEAF_HEIGHT)
+        ends = (pa, pb) if block.top == e.a else (pb, pa)
+        canvas.symbols.append(PlacedSymbol(
+            e.name, symbol_for(e.kind.domain, e.kind.letter), (e.a, e.b), ends,
+            _label(e, canvas.netlist), (x + 0.32, y - LEAF_HEIGHT / 2)))
+        return
+    if isinstance(block, _Series):
+        for i, part in enumerate(block.parts):
+            upper = top if i == 0 else block.joints[i - 1]
+            lower = bottom if i == len(block.parts) - 1 else block.joints[i]
+            _place(part, canvas, x, y, upper, lower)
+            y -= _size(part, canvas)[1]
+            if i < len(block.joints):
+                y = _joint(block.joints[i], canvas, x, y)
+        return
+    width, height = _size(block, canvas)
+    left = x - width / 2
+    centres = []
+    for branch in block.branches:
+        w, h = _size(branch, canvas)
+        cx = left + w / 2
+        centres.append(cx)
+        canvas.wire(top, (cx, y), (cx, y - STUB))
+        _place(branch, canvas, cx, y - STUB, top, bottom)
+        canvas.wire(bottom, (cx, y - STUB - h), (cx, y - height))
+        left += w
+    canvas.wire(top, (centres[0], y), (centres[-1], y))
+    canvas.wire(bottom, (centres[0], y - height), (centres[-1], y - height))
+
+
+def _joint(node: str, canvas: _Canvas, x: float, y: float, *, arrows: str = "side") -> float:
+    """Draw a series joint (a wire, or the node's mass blocks) from ``y`` down; new ``y``.
+
+    The node's force arrows point right from the joint (``arrows="side"``) or
+    down from its bottom (``"below"``, the load under the last mass).
+    """
+    masses = canvas.masses.get(node, [])
+    bottom = y - _joint_height(node, canvas)
+    canvas.wire(node, (x, y), (x, bottom))
+    for i, mass in enumerate(masses):
+        _block(mass, canvas, x, y - i * BLOCK[1])
+    for i, force in enumerate(canvas.arrows.get(node, [])):
+        if arrows == "side":
+            _arrow(force, canvas, (x, (y + bottom) / 2 - 0.15 * i), (1.0, 0.0))
+        else:
+            _arrow(force, canvas, (x + 0.25 * i, bottom), (0.0, -1.0))
+    return bottom
+
+
+def _block(mass: Element, canvas: _Canvas, x: float, top: float) -> None:
+    w, h = BLOCK
+    canvas.symbols.append(PlacedSymbol(
+        mass.name, symbol_for(mass.kind.domain, mass.kind.letter), (mass.a,),
+        ((x, top), (x, top - h)), _label(mass, canvas.netlist), (x + w / 2 + 0.12, top - h / 2),
+        box=(x - w / 2, top - h, x + w / 2, top)))
+
+
+def _arrow(force: Element, canvas: _Canvas, start: Point, direction: Point) -> None:
+    """A force arrow at ``start`` (on its node), pointing along ``direction`` if the
+    source pushes its node that way (``F1 node 0``), else at the node (``F1 0 node``)."""
+    node, away = (force.b, False) if force.a == FRAME else (force.a, True)
+    far = (start[0] + ARROW * direction[0], start[1] + ARROW * direction[1])
+    shaft = (start, far) if away else (far, start)
+    label_at = (max(start[0], far[0]) + 0.12, (start[1] + far[1]) / 2 - 0.1)
+    canvas.symbols.append(PlacedSymbol(
+        force.name, symbol_for(force.kind.domain, force.kind.letter), (node,), (start,),
+        _label(force, canvas.netlist), label_at, shaft=shaft))
+
+
+def _terminal_end(node: str, canvas: _Canvas, x: float, y: float, *, on_bus: bool) -> None:
+    """The bottom terminal: its masses and loads below it (a bare bus bar needs nothing)."""
+    if on_bus and node not in canvas.masses and node not in canvas.arrows:
+        return
+    _joint(node, canvas, x, y, arrows="below")
+
+
+def _frame_mark(canvas: _Canvas, domain: Domain, top: str | None) -> tuple[Point, Point] | None:
+    """Where the frame hatch or ground symbol goes; adds a tap wire when it needs one."""
+    segs = canvas.wires.get(FRAME)
+    if not segs:
+        return None
+    flat = [s for s in segs if s[0][1] == s[1][1] and s[0][0] != s[1][0]]
+    if domain is Domain.MECHANICAL and top == FRAME and flat:
+        (x0, y), (x1, _) = max(flat, key=lambda s: (s[0][1], abs(s[1][0] - s[0][0])))
+        return (min(x0, x1), y), (max(x0, x1), y)
+    if flat:
+        (x0, y), (x1, _) = min(flat, key=lambda s: s[0][1])
+        start = (max(x0, x1), y)
+    else:
+        start = min((p for s in segs for p in s), key=lambda p: (p[1], -p[0]))
+    end = (start[0] + 0.7, start[1])
+    canvas.wire(FRAME, start, end)
+    return end, end
+
+
+# -- labels -------------------------------------------------------------------
+
+
+def _label(e: Element, netlist: Netlist) -> str:
+    value = sp.sympify(e.value)
+    shown = str(value)
+    number = value.subs(netlist.defaults)
+    unit = e.kind.unit.replace("*", "·")
+    if e.source is not None and e.source.kind != "DC":
+        return f"{e.name}\n{e.source.kind}(...) [{unit}]"
+    if number.is_number and not value.is_number:
+        return f"{e.name}\n{shown} = {float(number):.4g} {unit}"
+    if value.is_number:
+        return f"{e.name}\n{float(value):.4g} {unit}"
+    return f"{e.name}\n{shown} [{unit}]"
+
+
+# -- the two arrangements ------------------------------------------------------
+
+
+def _is_edge(e: Element) -> bool:
+    if e.kind.domain is Domain.MECHANICAL and e.role is Role.A_STORE:
+        return False
+    return not (e.kind.domain is Domain.MECHANICAL and e.role is Role.T_SOURCE
+                and FRAME in (e.a, e.b))
+
+
+def _terminals(netlist: Netlist, edges: list[Element],
+               arrows: dict[str, list[Element]],
+               masses: dict[str, list[Element]]) -> tuple[str, str, Element | None]:
+    sources = [e for e in edges if e.kind.is_source]
+    if sources:
+        src = sources[0]
+        a, b = src.a, src.b
+        if a == FRAME and netlist.domain is Domain.ELECTRICAL:
+            a, b = b, a
+        if b == FRAME and netlist.domain is Domain.MECHANICAL:
+            a, b = b, a
+        return a, b, src
+    if arrows:
+        return FRAME, next(iter(arrows)), None
+    if masses:
+        return FRAME, next(iter(masses)), None
+    far = _depths(netlist, edges)
+    return FRAME, max(far, key=lambda n: far[n]) if far else FRAME, None
+
+
+def _depths(netlist: Netlist, edges: list[Element]) -> dict[str, int]:
+    adj: dict[str, set[str]] = defaultdict(set)
+    for e in edges:
+        adj[e.a].add(e.b)
+        adj[e.b].add(e.a)
+    depth = {FRAME: 0}
+    queue = deque([FRAME])
+    while queue:
+        n = queue.popleft()
+        for m in sorted(adj[n]):
+            if m not in depth:
+                depth[m] = depth[n] + 1
+                queue.append(m)
+    last = max(depth.values()) + 1
+    for n in netlist.nodes:
+        depth.setdefault(n, last)
+    return depth
+
+
+def _series_parallel(netlist: Netlist, canvas: _Canvas, edges: list[Element]) -> bool:
+    top, bottom, source = _terminals(netlist, edges, canvas.arrows, canvas.masses)
+    rest = [e for e in edges if e is not source]
+    block = _reduce([(e.a, e.b, _Leaf(e, e.a)) for e in rest], top, bottom) if rest else None
+    if block is None and rest:
+        return False
+    if source is not None:
+        leaf = _Leaf(source, top)
+        block = leaf if block is None else _Parallel((leaf, *(
+            block.branches if isinstance(block, _Parallel) else (block,))))
+    if block is None or top == bottom:
+        return False
+    placed_nodes = {top, bottom, *_joints_of(block)}
+    if set(netlist.nodes) - placed_nodes:
+        return False  # a node off the series-parallel structure
+    _, height = _size(block, canvas)
+    canvas.wire(top, (-0.6, 0.0), (0.6, 0.0))
+    _place(block, canvas, 0.0, 0.0, top, bottom)
+    for i, force in enumerate(canvas.arrows.get(top, [])):
+        _arrow(force, canvas, (0.6 + 0.2 * i, 0.0), (0.0, 1.0))
+    _terminal_end(bottom, canvas, 0.0, -height, on_bus=isinstance(block, _Parallel))
+    canvas.top = top
+    return True
+
+
+def _joints_of(block) -> set[str]:
+    if isinstance(block, _Leaf):
+        return set()
+    if isinstance(block, _Series):
+        out = set(block.joints)
+        for p in block.parts:
+            out |= _joints_of(p)
+        return out
+    out: set[str] = set()
+    for b in block.branches:
+        out |= _joints_of(b)
+    return out
+
+
+def _layered(netlist: Netlist, canvas: _Canvas, edges: list[Element]) -> None:
+    depth = _depths(netlist, edges)
+    layers: dict[int, list[str]] = defaultdict(list)
+    for node in netlist.nodes:
+        layers[depth[node]].append(node)
+    where: dict[str, Point] = {}
+    for d, names in layers.items():
+        for i, name in enumerate(names):
+            where[name] = ((i - (len(names) - 1) / 2) * 2 * COLUMN, -d * (LEAF_HEIGHT + 1.0))
+    pairs: dict[frozenset, list[Element]] = defaultdict(list)
+    for e in edges:
+        pairs[frozenset((e.a, e.b))].append(e)
+    for group in pairs.values():
+        for i, e in enumerate(group):
+            off = (i - (len(group) - 1) / 2) * 0.9
+            pa = (where[e.a][0] + off, where[e.a][1])
+            pb = (where[e.b][0] + off, where[e.b][1])
+            for node, p in ((e.a, pa), (e.b, pb)):
+                canvas.wire(node, where[node], p)
+            mid = ((pa[0] + pb[0]) / 2 + 0.3, (pa[1] + pb[1]) / 2)
+            canvas.symbols.append(PlacedSymbol(
+                e.name, symbol_for(e.kind.domain, e.kind.letter), (e.a, e.b), (pa, pb),
+                _label(e, netlist), mid))
+    for node, (x, y) in where.items():
+        canvas.wire(node, (x - 0.3, y), (x + 0.3, y))
+        if node in canvas.masses:
+            _joint(node, canvas, x, y)
+        else:
+            for i, force in enumerate(canvas.arrows.get(node, [])):
+                _arrow(force, canvas, (x + 0.3, y - 0.15 * i), (1.0, 0.0))
+
+
+def layout(netlist: Netlist) -> Drawing:
+    """The schematic of ``netlist`` as a :class:`Drawing` record (see the module notes)."""
+    masses: dict[str, list[Element]] = defaultdict(list)
+    arrows: dict[str, list[Element]] = defaultdict(list)
+    edges = []
+    for e in netlist.elements:
+        if e.kind.domain is Domain.MECHANICAL and e.role is Role.A_STORE:
+            masses[e.a].append(e)
+        elif not _is_edge(e):
+            arrows[e.b if e.a == FRAME else e.a].append(e)
+        else:
+            edges.append(e)
+    canvas = _Canvas(netlist, dict(masses), dict(arrows))
+    arrangement = "series-parallel"
+    if not _series_parallel(netlist, canvas, edges):
+        canvas = _Canvas(netlist, dict(masses), dict(arrows))
+        _layered(netlist, canvas, edges)
+        arrangement = "layered"
+    mark = _frame_mark(canvas, netlist.domain, canvas.top)
+    nodes = []
+    for name in netlist.nodes:
+        segs = tuple(canvas.wires.get(name, ()))
+        if not segs:
+            continue
+        lowest = min(segs, key=lambda s: min(s[0][1], s[1][1]))
+        at = (min(p[0] for s in segs for p in s) - 0.15, max(lowest[0][1], lowest[1][1]))
+        nodes.append(PlacedNode(name, segs, at, name == FRAME, mark if name == FRAME else None))
+    notes = ()
+    if netlist.domain is Domain.MECHANICAL:
+        notes = ("positive displacement points away from the frame (down the page)",)
+    return Drawing(netlist.title, netlist.domain, arrangement, tuple(canvas.symbols),
+                   tuple(nodes), notes)

@@ -1,0 +1,127 @@
+"""Schematic symbols as data: one row per element kind, for both domains.
+
+A two-terminal symbol is drawn in a local frame: ``u`` runs along the element
+from terminal a (``u = 0``) to terminal b (``u = 1``), ``w`` is across it, both
+in units of the element's drawn length.  A row lists the strokes (open
+polylines), closed outlines (filled white, so wires behind them vanish) and
+circles of the symbol in that frame, and the text shown inside (a source's
+letter) if any.  Masses are drawn as blocks at their node and force sources to
+the frame as arrows at their node; those rows have ``placement`` ``"block"`` or
+``"arrow"`` and no geometry.
+
+Adding an element kind (the pump's hydraulic elements, say) is adding a row;
+a kind with no row is drawn as a labelled box (:data:`FALLBACK`).
+
+>>> symbol_for("mechanical", "K").name
+'zig-zag spring'
+>>> symbol_for("electrical", "R").name
+'resistor'
+>>> symbol_for("hydraulic", "Q").name
+'box'
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["FALLBACK", "SYMBOLS", "Symbol", "symbol_for"]
+
+Point = tuple[float, float]
+Polyline = tuple[Point, ...]
+
+
+@dataclass(frozen=True)
+class Symbol:
+    """One row of the symbol table.
+
+    Attributes
+    ----------
+    domain, letter : the element kind this row draws (as in the element table).
+    name : what the symbol is (``"dashpot"``).
+    placement : ``"two-terminal"`` (drawn along the element), ``"block"`` (a mass
+        block at node a) or ``"arrow"`` (a force arrow at node a).
+    strokes : open polylines in the local ``(u, w)`` frame.
+    outlines : closed polylines, filled white.
+    circles : ``(u, w, radius)``.
+    text : drawn at the middle of the symbol (a source's letter), or ``""``.
+    """
+
+    domain: str
+    letter: str
+    name: str
+    placement: str = "two-terminal"
+    strokes: tuple[Polyline, ...] = ()
+    outlines: tuple[Polyline, ...] = ()
+    circles: tuple[tuple[float, float, float], ...] = ()
+    text: str = ""
+
+
+def _zigzag(start: float, end: float, teeth: int, amplitude: float) -> Polyline:
+    step = (end - start) / (2 * teeth)
+    points = [(0.0, 0.0), (start, 0.0)]
+    for i in range(2 * teeth):
+        points.append((start + step * (i + 0.5), amplitude if i % 2 == 0 else -amplitude))
+    points += [(end, 0.0), (1.0, 0.0)]
+    return tuple(points)
+
+
+def _coil(start: float, end: float, turns: int, radius: float) -> Polyline:
+    import math
+
+    points = [(0.0, 0.0), (start, 0.0)]
+    width = (end - start) / turns
+    for i in range(turns):
+        for j in range(1, 13):
+            angle = math.pi * j / 12
+            centre = start + width * (i + 0.5)
+            points.append((centre - width / 2 * math.cos(angle), radius * math.sin(angle)))
+    points += [(end, 0.0), (1.0, 0.0)]
+    return tuple(points)
+
+
+_LEADS = (((0.0, 0.0), (0.3, 0.0)), ((0.7, 0.0), (1.0, 0.0)))
+_CIRCLE_LEADS = (((0.0, 0.0), (0.32, 0.0)), ((0.68, 0.0), (1.0, 0.0)))
+
+SYMBOLS: tuple[Symbol, ...] = (
+    # -- mechanical --------------------------------------------------------
+    Symbol("mechanical", "M", "mass block", placement="block"),
+    Symbol("mechanical", "K", "zig-zag spring", strokes=(_zigzag(0.22, 0.78, 4, 0.16),)),
+    Symbol("mechanical", "D", "dashpot", strokes=(
+        ((0.0, 0.0), (0.42, 0.0)),                              # rod to the piston
+        ((0.42, -0.13), (0.42, 0.13)),                          # piston
+        ((0.3, -0.19), (0.62, -0.19), (0.62, 0.19), (0.3, 0.19)),  # cylinder, open at a
+        ((0.62, 0.0), (1.0, 0.0)),                              # cylinder to terminal b
+    )),
+    Symbol("mechanical", "F", "force arrow", placement="arrow"),
+    Symbol("mechanical", "V", "velocity source", strokes=_CIRCLE_LEADS,
+           circles=((0.5, 0.0, 0.18),), text="v"),
+    Symbol("mechanical", "S", "displacement source", strokes=_CIRCLE_LEADS,
+           circles=((0.5, 0.0, 0.18),), text="x"),
+    # -- electrical --------------------------------------------------------
+    Symbol("electrical", "R", "resistor", strokes=(_zigzag(0.25, 0.75, 3, 0.12),)),
+    Symbol("electrical", "L", "inductor", strokes=(_coil(0.25, 0.75, 4, 0.1),)),
+    Symbol("electrical", "C", "capacitor", strokes=(
+        ((0.0, 0.0), (0.45, 0.0)), ((0.45, -0.2), (0.45, 0.2)),
+        ((0.55, -0.2), (0.55, 0.2)), ((0.55, 0.0), (1.0, 0.0)),
+    )),
+    Symbol("electrical", "V", "voltage source", strokes=_CIRCLE_LEADS,
+           circles=((0.5, 0.0, 0.18),), text="±"),
+    Symbol("electrical", "I", "current source", strokes=(
+        *_CIRCLE_LEADS, ((0.4, 0.0), (0.6, 0.0)), ((0.53, -0.06), (0.6, 0.0), (0.53, 0.06)),
+    ), circles=((0.5, 0.0, 0.18),)),
+)
+
+#: What a kind without a row of its own is drawn as: a box with its letter.
+FALLBACK = Symbol("", "", "box", strokes=_LEADS,
+                  outlines=(((0.3, -0.15), (0.7, -0.15), (0.7, 0.15), (0.3, 0.15)),))
+
+_BY_KEY = {(row.domain, row.letter): row for row in SYMBOLS}
+
+
+def symbol_for(domain: str, letter: str) -> Symbol:
+    """The symbol row of an element kind (the :data:`FALLBACK` box if none)."""
+    row = _BY_KEY.get((str(domain), letter.upper()))
+    if row is None:
+        return Symbol(str(domain), letter.upper(), FALLBACK.name, strokes=FALLBACK.strokes,
+                      outlines=FALLBACK.outlines, text=letter.upper())
+    return row
