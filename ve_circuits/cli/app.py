@@ -86,6 +86,10 @@ def cmd_ss(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.statespace import state_space
 
     netlist = load(args.file, args.param, numeric=args.numeric)
+    if args.steps:  # the derivation, ending in the matrices printed below (cli/teach.py)
+        from ve_circuits.cli.teach import print_steps
+
+        return print_steps(netlist, args.to, latex=args.latex)
     ss = state_space(netlist, outputs=args.to)
     if args.json:
         print(json.dumps(state_space_json(ss), indent=2))
@@ -185,6 +189,8 @@ def _build_parser() -> argparse.ArgumentParser:
     fmt = p.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true")
     fmt.add_argument("--latex", action="store_true")
+    p.add_argument("--steps", action="store_true",
+                   help="the derivation step by step: tree, laws, KCL/KVL, elimination, A B C D")
     p.set_defaults(run=cmd_ss)
 
     p = sub.add_parser("tf", help="exact transfer function")

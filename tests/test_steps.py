@@ -1,0 +1,92 @@
+"""The step-by-step derivation: substituted back, against the assembly and by hand."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import textwrap
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+from ve_circuits.analysis.statespace import state_space
+from ve_circuits.analysis.steps import derive, io_equation
+from ve_circuits.cli import main
+from ve_circuits.netlist.parser import parse_netlist, read_netlist
+
+NETS = Path(__file__).resolve().parent.parent / "netlists"
+m, k, c0, k0 = sp.symbols("m k c0 k0")
+
+
+@pytest.mark.parametrize(("name", "out"), [("kelvin", "x(mid)"), ("maxwell", "x(top)"),
+                                           ("generalized", "x(top)")])
+def test_solution_satisfies_every_equation_and_gives_the_assembly(name, out):
+    net = read_netlist(NETS / f"{name}.net")
+    d = derive(net, outputs=[out])
+    assert d.independent
+    for eq in (*d.laws, *d.kcl, *d.kvl):
+        residual = (eq.lhs - eq.rhs).subs(d.solution)
+        assert sp.cancel(residual) == 0, eq
+    ss = state_space(net, outputs=[out])
+    assert sp.simplify(d.A - sp.Matrix(ss.A)) == sp.zeros(*d.A.shape)
+    assert sp.simplify(d.B - sp.Matrix(ss.B)) == sp.zeros(*d.B.shape)
+
+
+def test_kelvin_by_hand():
+    d = derive(read_netlist(NETS / "kelvin.net"), outputs=["x(mid)"])
+    # node balances written out by hand: top: f_M1 + f_K1 + f_F1 = 0; mid: f_K0 + f_D0 = f_K1
+    f = {n: sp.Symbol(f"f_{n}") for n in ("M1", "K1", "K0", "D0", "F1")}
+    assert {sp.expand(e.lhs - e.rhs) for e in d.kcl} == {
+        f["M1"] + f["K1"] + f["F1"], f["K0"] + f["D0"] - f["K1"]}
+    # the paper's corrected third-order form: (m c0/k) u2''' + (m/k)(k+k0) u2'' + c0 u2' + k0 u2 = F
+    eq = d.io[0]
+    assert [sp.simplify(a - b) for a, b in zip(eq.a, (k0, c0, m * (k + k0) / k, m * c0 / k),
+                                                 strict=True)] == [0, 0, 0, 0]
+    assert eq.b == (1,)
+
+
+def test_maxwell_form_and_the_papers_state_variables():
+    net = read_netlist(NETS / "maxwell.net")
+    d = derive(net, outputs=["x(top)"], scale={"x(top)": c0})
+    eq = d.io[0]  # (m/k0) u''' + (m/c0) u'' + ((k+k0)/k0) u' + (k/c0) u = F'/k0 + F/c0
+    want_a = (k / c0, (k + k0) / k0, m / c0, m / k0)
+    assert all(sp.simplify(a - b) == 0 for a, b in zip(eq.a, want_a, strict=True))
+    assert all(sp.simplify(a - b) == 0 for a, b in zip(eq.b, (1 / c0, 1 / k0), strict=True))
+    # (u, u', u'') = T x + G F: simulate nothing, check T against the model's own algebra
+    text = d.text()
+    assert "G = [[0, 0, 0], [0, 0, 0], [1/m, 0, 0]]" in text  # u'' jumps with F (u'' = ... + F/m)
+
+
+def test_io_equation_of_a_mass_spring_dashpot():
+    net = parse_netlist(".param m=1 c=2 k=4\nM1 a m\nD1 a 0 c\nK1 a 0 k\nF1 a 0 1")
+    eq = io_equation(net, "F1", "x(a)")
+    c = sp.Symbol("c")
+    assert eq.a == (k, c, m) and eq.b == (1,)
+    assert eq.text() == "m*x(a)'' + c*x(a)' + k*x(a) = F1"
+
+
+def test_dependent_stores_are_said_and_the_assembly_shown():
+    net = parse_netlist("M1 a 1\nM2 a 2\nK1 a 0 4\nF1 a 0 1")
+    d = derive(net, outputs=["x(a)"])
+    assert not d.independent and d.A is None
+    assert "DEPENDENT" in d.text() and "shifted states" in d.text()
+
+
+def _run(*args):
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = main(list(args))
+    return code, out.getvalue()
+
+
+def test_cli_steps_end_in_the_matrices_ss_prints():
+    code, plain = _run("ss", str(NETS / "kelvin.net"), "--to", "x(mid)")
+    assert code == 0
+    code, steps = _run("ss", str(NETS / "kelvin.net"), "--to", "x(mid)", "--steps")
+    assert code == 0
+    tail = "\n".join(steps.rstrip().splitlines()[-len(plain.rstrip().splitlines()):])
+    assert textwrap.dedent(tail) == plain.rstrip()
+    assert "KCL" in steps and "KVL" in steps and "STATE" in steps
+    code, tex = _run("ss", str(NETS / "kelvin.net"), "--to", "x(mid)", "--steps", "--latex")
+    assert code == 0 and r"\begin{align*}" in tex and "\\dot{v_" in tex

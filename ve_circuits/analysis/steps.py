@@ -1,0 +1,434 @@
+"""The derivation of the state space, step by step, as a teacher writes it out.
+
+:func:`derive` goes the way the normal-tree method does by hand:
+
+1. the graph: every element is a branch between two nodes (a mass between its
+   node and the frame, because its inertia is referred to the frame);
+2. the normal tree (across sources, masses, dashpots, springs in that order)
+   and, for each energy store, why it is a state or not: a mass in the tree
+   has a free velocity (state), a spring in a link a free force (state); a mass
+   in a link or a spring in the tree is fixed by the others (dependent);
+3. the element laws, ``f = m v'``, ``f' = k v``, ``f = c v``, the sources;
+4. the node force balances (KCL): at every node the forces the elements take
+   from it sum to zero;
+5. the loop compatibilities (KVL): the velocity across every link is the sum
+   of the tree velocities round its loop;
+6. the elimination: all branch variables but the states solved from 3-5;
+7. for each chosen output, the input-output differential equation (the paper's
+   third-order forms, divided so the input stands alone) and the
+   transformation ``(y, y', y'') = T x + G u`` to the paper's state variables;
+8. the result ``x' = A x + B u``, ``y = C x + D u``: what ``ss`` prints, last.
+
+Signs: a branch ``a -> b`` has across ``v = v(a) - v(b)`` and carries ``f``; at
+node ``a`` it takes ``f``, at node ``b`` it gives it back.  A spring's ``f`` is
+``k (x(a) - x(b))``, positive in compression; a force source ``F1 a 0 W``
+pushes node ``a`` by ``+W`` (its branch variable is ``-W``).  These are the
+conventions of :mod:`ve_circuits.analysis.statespace`.
+
+Step 6 is done here, independently of the assembly, by sympy's linear solver;
+the test suite substitutes the solution back into every equation and compares
+the result with :func:`~ve_circuits.analysis.statespace.state_space`.  Networks
+with dependent stores or displacement sources (where the assembly shifts the
+states by input derivatives) get steps 1-5 and the assembly's matrices, with a
+note saying so.
+
+>>> from ve_circuits.netlist.parser import parse_netlist
+>>> d = derive(parse_netlist(".param m=1 k=4\\nM1 a m\\nK1 a 0 k\\nF1 a 0 1"),
+...            outputs=["x(a)"])
+>>> d.A
+Matrix([
+[0, -1/m],
+[k,    0]])
+>>> d.independent
+True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import sympy as sp
+
+from ve_circuits.analysis.laplace import transfer_function
+from ve_circuits.analysis.statespace import StateSpace, state_space
+from ve_circuits.errors import AnalysisError
+from ve_circuits.netlist.elements import Role
+from ve_circuits.netlist.parser import FRAME, Element, Netlist
+from ve_circuits.netlist.topology import normal_tree
+
+__all__ = ["Derivation", "IOEquation", "Step", "derive", "io_equation"]
+
+t = sp.Symbol("t", real=True)
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step: a heading, lines of explanation and the equations it states."""
+
+    title: str
+    lines: tuple[str, ...]
+    equations: tuple[sp.Eq, ...] = ()
+    #: how the equations read in plain text, when sympy's own printing would not
+    #: do (derivatives as primes, highest order first); empty: printed by sympy.
+    plain: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class IOEquation:
+    """``sum a_i y^(i) = sum b_j u^(j)``: ``a`` and ``b`` lowest order first."""
+
+    output: str
+    input: str
+    a: tuple[sp.Expr, ...]
+    b: tuple[sp.Expr, ...]
+
+    def equation(self) -> sp.Eq:
+        y, u = sp.Function(_fname(self.output))(t), sp.Function(self.input)(t)
+        lhs = sum((c * y.diff(t, i) if i else c * y) for i, c in enumerate(self.a))
+        rhs = sum((c * u.diff(t, j) if j else c * u) for j, c in enumerate(self.b))
+        return sp.Eq(lhs, rhs)
+
+    def text(self) -> str:
+        """Plain text, highest derivative first: ``m*x(a)'' + k*x(a) = F1``."""
+        def side(coeffs: tuple[sp.Expr, ...], name: str) -> str:
+            terms = []
+            for i in reversed(range(len(coeffs))):
+                c = coeffs[i]
+                if c == 0:
+                    continue
+                var = name + "'" * i
+                terms.append(var if c == 1 else f"({sp.sstr(c)})*{var}"
+                             if isinstance(c, sp.Add) else f"{sp.sstr(c)}*{var}")
+            return " + ".join(terms).replace("+ -", "- ") or "0"
+
+        return f"{side(self.a, self.output)} = {side(self.b, self.input)}"
+
+    def normalised(self) -> IOEquation:
+        """Divided by the lowest-order input coefficient, so that ``u`` stands alone
+        (the paper's Kelvin form, and ``m u'' + c u' + k u = F``)."""
+        lowest = next((c for c in self.b if c != 0), sp.Integer(1))
+        return self.scaled(lowest)
+
+    def scaled(self, factor: sp.Expr) -> IOEquation:
+        """Both sides divided by ``factor`` (e.g. ``k`` for the paper's Kelvin form)."""
+        return IOEquation(self.output, self.input,
+                          tuple(sp.factor(sp.cancel(c / factor)) for c in self.a),
+                          tuple(sp.factor(sp.cancel(c / factor)) for c in self.b))
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """What :func:`derive` found: the steps and the equations of each kind.
+
+    ``solution`` maps every eliminated branch variable and every state
+    derivative (as plain symbols, see :attr:`symbols`) to states and inputs;
+    ``A``, ``B`` are the matrices it gives (``None`` when the network has
+    dependent stores); ``state_space`` is the assembly's result.
+    """
+
+    netlist: Netlist
+    steps: tuple[Step, ...]
+    laws: tuple[sp.Eq, ...]
+    kcl: tuple[sp.Eq, ...]
+    kvl: tuple[sp.Eq, ...]
+    states: tuple[sp.Symbol, ...]
+    inputs: tuple[sp.Symbol, ...]
+    solution: dict[sp.Symbol, sp.Expr]
+    A: sp.Matrix | None
+    B: sp.Matrix | None
+    state_space: StateSpace
+    independent: bool
+    io: tuple[IOEquation, ...] = ()
+
+    def text(self) -> str:
+        """The derivation as plain text."""
+        out = []
+        for number, step in enumerate(self.steps, start=1):
+            out.append(f"{number}. {step.title}")
+            out += [f"   {line}".rstrip() for line in step.lines]
+            out += [f"   {line}" for line in (step.plain or map(_plain, step.equations)) if line]
+            out.append("")
+        return "\n".join(out).rstrip() + "\n"
+
+    def latex(self) -> str:
+        """The derivation as LaTeX (a ``\\section*`` per step, ``align*`` equations)."""
+        out = []
+        for number, step in enumerate(self.steps, start=1):
+            out.append(f"\\subsection*{{{number}. {_tex_text(step.title)}}}")
+            out += [_tex_text(line) + r"\\" for line in step.lines]
+            if step.equations:
+                out.append(r"\begin{align*}")
+                out.append(" \\\\\n".join(_tex_eq(eq) for eq in step.equations))
+                out.append(r"\end{align*}")
+        return "\n".join(out) + "\n"
+
+    def _repr_latex_(self) -> str:  # notebooks
+        body = []
+        for number, step in enumerate(self.steps, start=1):
+            body.append(rf"\text{{{number}. {_tex_text(step.title)}}}")
+            body += [_tex_eq(eq) for eq in step.equations]
+        return "$$\\begin{gathered}" + r"\\ ".join(body) + r"\end{gathered}$$"
+
+
+# -- names and printing --------------------------------------------------------
+
+
+def _fname(name: str) -> str:
+    return name.replace("(", "_").replace(")", "").replace(",", "_").replace(".", "_")
+
+
+def _var(kind: str, e: Element) -> sp.Symbol:
+    return sp.Symbol(f"{kind}_{e.name}")
+
+
+def _dot(symbol: sp.Symbol) -> sp.Symbol:
+    return sp.Symbol(f"{symbol.name}'")
+
+
+def _plain(eq: sp.Eq) -> str:
+    return f"{sp.sstr(eq.lhs)} = {sp.sstr(eq.rhs)}"
+
+
+def _tex_eq(eq: sp.Eq) -> str:
+    return f"{_tex(eq.lhs)} &= {_tex(eq.rhs)}"
+
+
+def _tex(expr: sp.Expr) -> str:
+    names = {}
+    for sym in sp.sympify(expr).free_symbols:
+        base = sym.name.rstrip("'")
+        primes = len(sym.name) - len(base)
+        if "_" in base:
+            head, tail = base.split("_", 1)
+            shown = f"{head}_{{\\mathrm{{{tail}}}}}"
+        else:
+            shown = sp.latex(sp.Symbol(base))
+        names[sym] = (f"\\dot{{{shown}}}" if primes == 1 else shown)
+    return sp.latex(expr, symbol_names=names)
+
+
+def _tex_text(text: str) -> str:
+    return text.replace("_", r"\_").replace("&", r"\&").replace("#", r"\#")
+
+
+# -- the equations -------------------------------------------------------------
+
+
+def _law(e: Element, value: sp.Expr) -> sp.Eq:
+    v, f = _var("v", e), _var("f", e)
+    if e.role is Role.A_STORE:
+        return sp.Eq(f, value * _dot(v))
+    if e.role is Role.T_STORE:
+        return sp.Eq(_dot(f), value * v)
+    if e.role is Role.DISSIPATOR:
+        return sp.Eq(f, value * v)
+    if e.role is Role.T_SOURCE:
+        return sp.Eq(f, e.kind.through_sign * sp.Symbol(e.name))
+    return sp.Eq(v, sp.Symbol(e.name))  # velocity source (across)
+
+
+def _coefficient(e: Element) -> sp.Expr:
+    return sp.sympify(e.kind.coefficient(sp.sympify(e.value)))
+
+
+def _kcl(netlist: Netlist) -> list[sp.Eq]:
+    balances = []
+    for node in netlist.nodes:
+        if node == FRAME:
+            continue
+        terms = [(_var("f", e) if e.a == node else -_var("f", e))
+                 for e in netlist.elements if node in (e.a, e.b) and e.a != e.b]
+        if terms:
+            balances.append(sp.Eq(sp.Add(*terms), 0))
+    return balances
+
+
+def _kvl(tree, by_name: dict[str, Element]) -> list[sp.Eq]:
+    loops = []
+    for link in tree.links:
+        rhs = sp.Add(*(sign * _var("v", by_name[b]) for b, sign in tree.loops[link.name].items()))
+        loops.append(sp.Eq(_var("v", link), rhs))
+    return loops
+
+
+def _store_reasons(tree) -> list[str]:
+    lines = []
+    for e in tree.tree:
+        if e.role is Role.A_STORE:
+            lines.append(f"{e.name} ({e.kind.noun}) is in the tree: its velocity v_{e.name} "
+                         "is free, a STATE")
+        elif e.role is Role.T_STORE:
+            lines.append(f"{e.name} ({e.kind.noun}) is in the tree: its force is fixed by the "
+                         "links of its cut set, DEPENDENT (adds compliance, not order)")
+    for e in tree.links:
+        if e.role is Role.T_STORE:
+            lines.append(f"{e.name} ({e.kind.noun}) is a link: its force f_{e.name} is free, "
+                         "a STATE")
+        elif e.role is Role.A_STORE:
+            lines.append(f"{e.name} ({e.kind.noun}) is a link: its velocity is fixed by the "
+                         "tree round its loop, DEPENDENT (adds inertia, not order)")
+    return lines
+
+
+def _graph_lines(netlist: Netlist) -> list[str]:
+    lines = [f"nodes: {', '.join(netlist.nodes)} (0 is the fixed frame)"]
+    for e in netlist.elements:
+        ends = f"{e.a} -> {e.b}" + (" (inertia referred to the frame)"
+                                     if e.role is Role.A_STORE and len(e.nodes) == 1 else "")
+        lines.append(f"{e.name}: {e.kind.noun}, {ends}, value {e.value} [{e.kind.unit}]")
+    return lines
+
+
+# -- elimination -----------------------------------------------------------------
+
+
+def _eliminate(equations, states, inputs, unknowns):
+    solved = sp.solve(equations, unknowns, dict=True)
+    if len(solved) != 1:
+        raise AnalysisError("the network equations do not have one solution "
+                            f"({len(solved)} found); is the network checked?")
+    return {k: sp.cancel(v) for k, v in solved[0].items()}
+
+
+def _matrices(solution, states, inputs):
+    rows = [sp.expand(solution[_dot(x)]) for x in states]
+    A = sp.Matrix([[sp.cancel(r.coeff(x)) for x in states] for r in rows])
+    B = sp.Matrix([[sp.cancel(r.coeff(u)) for u in inputs] for r in rows])
+    return A, B
+
+
+def io_equation(netlist: Netlist, source: str, output: str) -> IOEquation:
+    """The input-output differential equation of ``output`` driven by ``source``.
+
+    From the exact transfer function ``num(s)/den(s)``: ``den(d/dt) y = num(d/dt) u``.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist(".param m=1 c=2 k=4\\nM1 a m\\nD1 a 0 c\\nK1 a 0 k\\nF1 a 0 1")
+    >>> io_equation(net, "F1", "x(a)").equation()
+    Eq(c*Derivative(x_a(t), t) + k*x_a(t) + m*Derivative(x_a(t), (t, 2)), F1(t))
+    """
+    tf = transfer_function(netlist, source, output)
+    num = tuple(reversed(tf.num_coeffs))
+    den = tuple(reversed(tf.den_coeffs))
+    return IOEquation(output, tf.input, den, num)
+
+
+def _transformation(ss: StateSpace, index: int, order: int) -> tuple[sp.Matrix, sp.Matrix]:
+    """``(y, y', ...) = T x + G (u, u', ...)`` for output ``index`` (proper models)."""
+    A, B, C, D = (sp.Matrix(m) for m in (ss.A, ss.B, ss.C, ss.D))
+    rows_t, rows_g = [], []
+    c = C[index, :]
+    for k in range(order):
+        rows_t.append(c)
+        g = [sp.zeros(1, B.shape[1]) for _ in range(order)]
+        if k == 0:
+            g[0] = D[index, :]
+        for j in range(k):  # y^(k) = C A^k x + sum_j C A^(k-1-j) B u^(j) (+ D u^(k))
+            g[j] = (C[index, :] * A ** (k - 1 - j) * B).applyfunc(sp.cancel)
+        if k:
+            g[k] = D[index, :]
+        rows_g.append(sp.Matrix.hstack(*g))
+        c = (c * A).applyfunc(sp.cancel)
+    return sp.Matrix.vstack(*rows_t), sp.Matrix.vstack(*rows_g)
+
+
+def derive(netlist: Netlist, *, outputs: Sequence[str] | None = None,
+           scale: dict[str, sp.Expr] | None = None) -> Derivation:
+    """The derivation of ``netlist``'s state space, step by step (see the module notes).
+
+    ``outputs`` are the outputs of step 7 and the ones that get an
+    input-output equation (step 8); ``scale`` divides an output's equation by a
+    factor (``{"x(mid)": k}`` gives the paper's Kelvin form).
+    """
+    ss = state_space(netlist, outputs=outputs)
+    tree = normal_tree(netlist)
+    by_name = {e.name: e for e in netlist.elements}
+    laws = [_law(e, _coefficient(e)) for e in netlist.elements]
+    kcl, kvl = _kcl(netlist), _kvl(tree, by_name)
+    states = tuple([_var("v", e) for e in tree.tree if e.role is Role.A_STORE]
+                   + [_var("f", e) for e in tree.links if e.role is Role.T_STORE])
+    inputs = tuple(sp.Symbol(e.name) for e in netlist.elements if e.kind.is_source)
+    independent = (all(e.role is not Role.A_STORE for e in tree.links)
+                   and all(e.role is not Role.T_STORE for e in tree.tree)
+                   and not any(e.kind.integrated for e in netlist.elements))
+    steps = [
+        Step("The graph", tuple(_graph_lines(netlist))),
+        Step("The normal tree and the states",
+             (f"tree (across sources, masses, dashpots, springs first): "
+              f"{', '.join(e.name for e in tree.tree) or 'none'}",
+              f"links: {', '.join(e.name for e in tree.links) or 'none'}",
+              *_store_reasons(tree),
+              f"states: {', '.join(ss.states) or 'none'} (order {ss.order})")),
+        Step("Element laws (v across, f through; x' is the derivative)",
+             ("mass f = m v', spring f' = k v, dashpot f = c v; a force source's branch "
+              "variable is minus its push on node a",), tuple(laws)),
+        Step("Node force balances (KCL): the forces the elements take from a node sum to 0",
+             (), tuple(kcl)),
+        Step("Loop compatibilities (KVL): velocity across each link = sum round its loop",
+             (), tuple(kvl)),
+    ]
+    solution: dict[sp.Symbol, sp.Expr] = {}
+    A = B = None
+    if independent:
+        unknowns = [s for eq in (*laws, *kcl, *kvl) for s in eq.free_symbols
+                    if s.name.startswith(("v_", "f_")) and s not in states]
+        unknowns = sorted(set(unknowns), key=lambda s: s.name)
+        solution = _eliminate([*laws, *kcl, *kvl], states, inputs, unknowns)
+        A, B = _matrices(solution, states, inputs)
+        steps.append(Step(
+            "Elimination: every other branch variable in terms of the states and inputs",
+            ("solve the laws, KCL and KVL together (a linear system); what the state "
+             "derivatives come to is the state equation",),
+            tuple(sp.Eq(k, solution[k]) for k in sorted(solution, key=lambda s: s.name))))
+    else:
+        steps.append(Step("Elimination", (
+            "this network has dependent stores or a displacement source: the assembly "
+            "eliminates them with shifted states (docs/netlist.md); its result follows",)))
+    io = tuple(io_equation(netlist, inp, out).normalised()
+               for inp in ss.inputs[:1] for out in ss.outputs)
+    if scale:
+        io = tuple(eq.scaled(sp.sympify(scale[eq.output])) if eq.output in scale else eq
+                   for eq in io)
+    for eq in io:
+        steps.append(_io_step(ss, eq))
+    steps.append(_result_step(ss))
+    return Derivation(netlist, tuple(steps), tuple(laws), tuple(kcl), tuple(kvl), states, inputs,
+                      solution, A, B, ss, independent, io)
+
+
+def _result_step(ss: StateSpace) -> Step:
+    from ve_circuits.analysis.report import state_space_text
+
+    x = sp.Matrix([sp.Symbol(n) for n in ss.states])
+    u = sp.Matrix([sp.Symbol(n) for n in ss.inputs])
+    xd = sp.Matrix([sp.Symbol(n + "'") for n in ss.states])
+    eqs = [sp.Eq(xd[i], (sp.Matrix(ss.A) * x + sp.Matrix(ss.B) * u)[i]) for i in range(ss.order)]
+    if ss.outputs:
+        y = sp.Matrix(ss.C) * x + sp.Matrix(ss.D) * u
+        eqs += [sp.Eq(sp.Symbol(o), y[i]) for i, o in enumerate(ss.outputs)]
+    lines = ("x' = A x + B u,  y = C x + D u: what 've-circuits ss' prints", "",
+             *state_space_text(ss).splitlines())
+    return Step("The result", lines, tuple(eqs), plain=("",))
+
+
+def _io_step(ss: StateSpace, eq: IOEquation) -> Step:
+    lines = [f"from the transfer function {eq.output}/{eq.input} = num(s)/den(s): "
+             "den(d/dt) y = num(d/dt) u, divided so that the input stands alone:",
+             eq.text()]
+    order = len(eq.a) - 1
+    eqs = [eq.equation()]
+    if ss.is_proper and order == ss.order >= 1:
+        T, G = _transformation(ss, ss.outputs.index(eq.output), order)
+        y = eq.output
+        names = [y] + [y + "'" * k for k in range(1, order)]
+        lines.append(f"the paper's state ({', '.join(names)}) = T x + G (u, u', ...), x = "
+                     f"({', '.join(ss.states)}):")
+        lines.append(f"T = {sp.sstr(T.tolist())}")
+        if any(g != 0 for g in G):
+            lines.append(f"G = {sp.sstr(G.tolist())} (the input enters the higher derivatives)")
+        lines.append("T is invertible: the two state forms have the same dynamics"
+                     if sp.simplify(T.det()) != 0 else
+                     "T is singular: the output does not see every state")
+    return Step(f"Input-output equation of {eq.output}", tuple(lines), tuple(eqs),
+                plain=("",))
