@@ -8,8 +8,9 @@
   paper's state form with the ``F'`` term dropped and zero initial
   acceleration;
 * ``hysteresis_loops.png``: both models in periodic steady state under the
-  shipped (synthetic) polished-rod load, displacement magnified 85 times as
-  in the paper (its Figs. 4 and 5);
+  shipped (synthetic) polished-rod load, read in klbf and inches as the
+  paper's numbers require and magnified 85 times as in the paper (its Figs. 4
+  and 5; see :class:`PaperLoop`);
 * ``bode_pole_zero.png``: Bode plots and pole-zero maps of ``x(top)/F1``.
 
 It returns the paths and a short text summary for the demo to print.
@@ -30,8 +31,12 @@ from ve_circuits.timedomain.timeresponse import load_series, periodic_response, 
 
 __all__ = [
     "FIGURE_NAMES",
+    "KLBF",
     "DemoFigures",
+    "PaperLoop",
     "maxwell_without_dF",
+    "paper_loop",
+    "plot_paper_loop",
     "prepare_folder",
     "write_demo_figures",
 ]
@@ -41,6 +46,72 @@ FIGURE_NAMES = ("kelvin_step.png", "maxwell_step.png", "maxwell_consistent_start
                 "hysteresis_loops.png", "bode_pole_zero.png")
 #: The paper's magnification factor for the hysteresis loops.
 PAPER_SCALE = 85.0
+#: One klbf in newtons (the load unit the paper's numbers fit, see :func:`paper_loop`).
+KLBF = 4448.2216152605
+#: One inch in metres.
+INCH = 0.0254
+
+
+@dataclass(frozen=True)
+class PaperLoop:
+    """A hysteresis loop made the way the paper must have made its Figs. 4-5.
+
+    The paper feeds a measured polished-rod load to models with ``k = k0 = 4``,
+    ``m = 1``, ``c0 = 0.2`` and a dead weight ``W0 = 10``; the card's load is
+    7,300-12,200 lbf.  Those numbers fit together only if the load is in
+    **klbf** (a 10 klbf dead weight), so the springs are 4 klbf/in, the mass
+    1 klbf*s^2/in and the dashpot 0.2 klbf*s/in, and the displacement comes out
+    in **inches**; the paper then magnifies it 85 times.  Fed in newtons, as SI
+    would read it, the same loop spans about 1.5e6 m.
+
+    ``t`` [s], ``x`` the model displacement [in] (unmagnified), ``load`` [klbf];
+    ``stroke_m`` is the magnified loop's span in metres.
+    """
+
+    model: str
+    t: np.ndarray
+    x: np.ndarray
+    load: np.ndarray
+    scale: float
+    period: float
+
+    @property
+    def stroke_in(self) -> float:
+        return float(self.scale * (self.x.max() - self.x.min()))
+
+    @property
+    def stroke_m(self) -> float:
+        return self.stroke_in * INCH
+
+
+def paper_loop(netlist, load_path: str | Path, *, scale: float = PAPER_SCALE,
+               dt: float = 0.01, output: str = "x(top)") -> PaperLoop:
+    """The periodic loop of ``netlist`` under the load in ``load_path``, in klbf and inches.
+
+    The load is read (converted to N by its header), expressed in klbf and fed
+    to the model with its own parameter values read as klbf, inches and
+    seconds (see :class:`PaperLoop`); periodic steady state, no start-up.
+    """
+    from ve_circuits.timedomain.waveforms import Series
+
+    in_newtons = load_series(load_path, periodic=True)
+    load = Series(in_newtons.times, tuple(v / KLBF for v in in_newtons.values), periodic=True)
+    source = next(e.name for e in netlist.elements if e.kind.is_source)
+    r = periodic_response(netlist, outputs=[output, f"f({source})"], inputs={source: load},
+                          dt=dt)
+    return PaperLoop(netlist.title, r.t[:-1], r[output][:-1], r[f"f({source})"][:-1], scale,
+                     load.period)
+
+
+def plot_paper_loop(loop: PaperLoop, *, ax=None, label: str | None = None):
+    """The magnified loop: ``scale`` x displacement [in] against load [klbf]; returns ``ax``."""
+    from ve_circuits import plots
+
+    return plots.plot_loop(loop.x - loop.x.min(), loop.load, ax=ax, scale=loop.scale,
+                           label=label, x_label="polished-rod position (model, from its lowest)",
+                           x_unit="in", f_label="polished-rod load", f_unit="klbf",
+                           title=f"{loop.model}: loop × {loop.scale:g}, spans "
+                           f"{loop.stroke_in:.0f} in = {loop.stroke_m:.2f} m")
 
 
 @dataclass(frozen=True)
@@ -147,19 +218,18 @@ def write_demo_figures(folder: str | Path, *, dt: float = 0.01) -> DemoFigures:
     fig = plt.figure(figsize=(11.0, 4.6), layout="constrained")
     axes = fig.subplots(1, 2)
     for a, (label, net) in zip(axes, (("Kelvin", kelvin), ("Maxwell", maxwell)), strict=True):
+        plot_paper_loop(paper_loop(net, load_path, dt=dt), ax=a)
         r = periodic_response(net, outputs=["x(top)", "f(F1)"], inputs={"F1": load}, dt=dt)
         x, f = r["x(top)"], r["f(F1)"]
-        plots.plot_loop(x[:-1], f[:-1] / 1e3, ax=a, scale=PAPER_SCALE, f_unit="kN",
-                        x_label="x(top)", f_label="polished-rod load",
-                        title=f"{label} model, periodic steady state")
         e = energy_balance(r)
         cycle = float(e.total_dissipated[-1])
         lines.append(f"{label}, synthetic polished-rod load ({load.period:.4g} s stroke): loop "
                      f"area oint F dx = {e.work['F1'][-1]:.6g} J, dissipated per cycle "
                      f"{cycle:.6g} J, shoelace area of the samples "
                      f"{loop_area(x[:-1], f[:-1]):.6g} J")
-    fig.suptitle(f"Load-displacement loops under {load_path.name} (synthetic, 6.4 strokes/min), "
-                 f"displacement × {PAPER_SCALE:g} as in the paper")
+    fig.suptitle(f"Loops under {load_path.name} (synthetic, 6.4 strokes/min) read as the "
+                 f"paper must have: load in klbf, springs 4 klbf/in, displacement [in] × "
+                 f"{PAPER_SCALE:g}", fontsize=10)
     paths.append(plots.save(axes, out / "hysteresis_loops.png"))
 
     # Bode plots and pole-zero maps.
