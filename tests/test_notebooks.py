@@ -1,37 +1,76 @@
-"""Every notebook's code cells run, in order, from the notebooks/ folder.
+"""Every notebook runs top to bottom in a real Jupyter kernel, from another folder.
 
-No Jupyter needed: the cells are plain Python read from the .ipynb JSON.  Lines
-that are IPython-only (``%magic``, ``!shell``) would fail here on purpose.
+Each notebook is copied to a temporary folder and executed there with nbclient
+and ipykernel (the [test] extra), with ``MPLBACKEND`` removed so that the kernel
+uses the inline backend a student's Jupyter gives: a plot function that chose
+a backend itself, or a figure returned bare, would show nothing, and the test
+sees that.  Cells tagged ``figure`` must have a PNG output; every cell that
+plots must carry the tag; cells tagged ``ngspice`` may skip their figure when
+ngspice is not installed (and must not when ``REQUIRE_NGSPICE=1``).
 """
 
 from __future__ import annotations
 
-import json
 import os
+import re
+import shutil
 from pathlib import Path
 
-import matplotlib
+import nbformat
 import pytest
+from nbclient import NotebookClient
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
+PLOTTING = re.compile(r"\bplt\.|\bdraw\(|\bplot_\w+\(|fit_figure\(")
+EXPECTED = {"kelvin_maxwell.ipynb", "paper_figures.ipynb", "exercises.ipynb"}
+
+
+def _tags(cell) -> set[str]:
+    return set(cell.get("metadata", {}).get("tags", []))
+
+
+def _has_png(cell) -> bool:
+    return any("image/png" in out.get("data", {}) for out in cell.get("outputs", []))
+
+
+def test_the_notebooks_are_there():
+    assert {p.name for p in NOTEBOOKS.glob("*.ipynb")} >= EXPECTED
 
 
 @pytest.mark.parametrize("path", sorted(NOTEBOOKS.glob("*.ipynb")), ids=lambda p: p.name)
-def test_notebook_runs(path, monkeypatch):
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def test_notebook_runs_in_a_kernel_and_shows_its_figures(path, tmp_path, monkeypatch):
+    monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's own (inline) backend
+    copy = tmp_path / path.name
+    shutil.copy(path, copy)
+    nb = nbformat.read(copy, as_version=4)
+    for cell in nb.cells:  # a stale output must not pass for a fresh one
+        if cell.cell_type == "code":
+            cell.outputs = []
+    client = NotebookClient(nb, timeout=240, kernel_name="python3",
+                            resources={"metadata": {"path": str(tmp_path)}})
+    client.execute()
+    have_ngspice = shutil.which("ngspice") is not None
+    if os.environ.get("REQUIRE_NGSPICE") == "1":
+        assert have_ngspice, "REQUIRE_NGSPICE=1 but ngspice is not installed"
+    figures = 0
+    for number, cell in enumerate(nb.cells, start=1):
+        if cell.cell_type != "code":
+            continue
+        tags = _tags(cell)
+        if PLOTTING.search(cell.source):
+            assert "figure" in tags, f"{path.name} cell {number} plots but is not tagged figure"
+        if "figure" not in tags:
+            continue
+        if "ngspice" in tags and not have_ngspice:
+            continue
+        assert _has_png(cell), f"{path.name} cell {number} shows no figure"
+        figures += 1
+    assert figures >= 1
+    assert not list(tmp_path.glob("*.png"))  # nothing written next to the notebook unasked
 
-    monkeypatch.chdir(NOTEBOOKS)
-    cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
-    code = [c for c in cells if c["cell_type"] == "code"]
-    assert code, f"{path.name} has no code cells"
-    namespace: dict[str, object] = {"__name__": "__notebook__"}
-    for number, cell in enumerate(code, start=1):
-        source = "".join(cell["source"])
-        exec(compile(source, f"{path.name}[cell {number}]", "exec"), namespace)
-    plt.close("all")
-    assert os.getcwd() == str(NOTEBOOKS)
 
-
-def test_there_is_a_notebook():
-    assert list(NOTEBOOKS.glob("*.ipynb"))
+def test_solutions_are_hidden_by_default():
+    nb = nbformat.read(NOTEBOOKS / "exercises.ipynb", as_version=4)
+    solutions = [c for c in nb.cells if "solution" in _tags(c)]
+    assert len(solutions) >= 3
+    assert all(c.metadata.get("jupyter", {}).get("source_hidden") for c in solutions)

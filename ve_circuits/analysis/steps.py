@@ -98,8 +98,10 @@ class IOEquation:
                 if c == 0:
                     continue
                 var = name + "'" * i
-                terms.append(var if c == 1 else f"({sp.sstr(c)})*{var}"
-                             if isinstance(c, sp.Add) else f"{sp.sstr(c)}*{var}")
+                terms.append(var if c == 1 else f"{sp.sstr(c)}*{var}"
+                             if c.is_Atom or (c.is_Mul and c.could_extract_minus_sign()
+                                              and (-c).is_Atom)
+                             else f"({sp.sstr(c)})*{var}")
             return " + ".join(terms).replace("+ -", "- ") or "0"
 
         return f"{side(self.a, self.output)} = {side(self.b, self.input)}"
@@ -117,7 +119,7 @@ class IOEquation:
                           tuple(sp.factor(sp.cancel(c / factor)) for c in self.b))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Derivation:
     """What :func:`derive` found: the steps and the equations of each kind.
 
@@ -140,6 +142,10 @@ class Derivation:
     state_space: StateSpace
     independent: bool
     io: tuple[IOEquation, ...] = ()
+
+    def __repr__(self) -> str:
+        return (f"<Derivation of {self.netlist.title!r}: {len(self.steps)} steps, states "
+                f"{', '.join(self.state_space.states)}>")
 
     def text(self) -> str:
         """The derivation as plain text."""
