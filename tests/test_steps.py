@@ -33,6 +33,29 @@ def test_solution_satisfies_every_equation_and_gives_the_assembly(name, out):
     assert sp.simplify(d.B - sp.Matrix(ss.B)) == sp.zeros(*d.B.shape)
 
 
+EDGE = {
+    "no states": "D1 a 0 1\nF1 a 0 1",
+    "velocity source": "V1 a 0 1\nK1 a b 2\nD1 b 0 3",
+    "two masses": "M1 a 1\nM2 b 2\nK1 a 0 1\nK2 a b 1\nD1 b 0 1\nF1 b 0 1",
+    "electrical": ".domain electrical\nR1 a b 1\nC1 b 0 1\nL1 b 0 1\nV1 a 0 1",
+    "output is a state": "M1 a 1\nK1 a 0 1\nF1 a 0 1",
+}
+
+
+@pytest.mark.parametrize("text", EDGE.values(), ids=EDGE.keys())
+def test_other_networks_substitute_back_and_match(text):
+    net = parse_netlist(text)
+    d = derive(net, outputs=["v(a)"])
+    assert d.independent
+    for eq in (*d.laws, *d.kcl, *d.kvl):
+        assert sp.cancel((eq.lhs - eq.rhs).subs(d.solution)) == 0, eq
+    ss = state_space(net, outputs=["v(a)"])
+    assert d.A.shape == ss.A.shape and d.B.shape == ss.B.shape
+    assert sp.simplify(d.A - sp.Matrix(ss.A)) == sp.zeros(*ss.A.shape)
+    assert sp.simplify(d.B - sp.Matrix(ss.B)) == sp.zeros(*ss.B.shape)
+    assert d.text() and d.latex()  # both renderings work, edge cases included
+
+
 def test_kelvin_by_hand():
     d = derive(read_netlist(NETS / "kelvin.net"), outputs=["x(mid)"])
     # node balances written out by hand: top: f_M1 + f_K1 + f_F1 = 0; mid: f_K0 + f_D0 = f_K1

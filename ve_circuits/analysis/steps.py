@@ -62,6 +62,11 @@ __all__ = ["Derivation", "IOEquation", "Step", "derive", "io_equation"]
 t = sp.Symbol("t", real=True)
 
 
+def _eq(lhs: sp.Expr, rhs: sp.Expr) -> sp.Eq:
+    """An equation kept as written (``v = v`` stays an equation, not ``True``)."""
+    return sp.Eq(lhs, rhs, evaluate=False)
+
+
 @dataclass(frozen=True)
 class Step:
     """One step: a heading, lines of explanation and the equations it states."""
@@ -87,7 +92,7 @@ class IOEquation:
         y, u = sp.Function(_fname(self.output))(t), sp.Function(self.input)(t)
         lhs = sum((c * y.diff(t, i) if i else c * y) for i, c in enumerate(self.a))
         rhs = sum((c * u.diff(t, j) if j else c * u) for j, c in enumerate(self.b))
-        return sp.Eq(lhs, rhs)
+        return _eq(lhs, rhs)
 
     def text(self) -> str:
         """Plain text, highest derivative first: ``m*x(a)'' + k*x(a) = F1``."""
@@ -224,14 +229,14 @@ def _tex_text(text: str) -> str:
 def _law(e: Element, value: sp.Expr) -> sp.Eq:
     v, f = _var("v", e), _var("f", e)
     if e.role is Role.A_STORE:
-        return sp.Eq(f, value * _dot(v))
+        return _eq(f, value * _dot(v))
     if e.role is Role.T_STORE:
-        return sp.Eq(_dot(f), value * v)
+        return _eq(_dot(f), value * v)
     if e.role is Role.DISSIPATOR:
-        return sp.Eq(f, value * v)
+        return _eq(f, value * v)
     if e.role is Role.T_SOURCE:
-        return sp.Eq(f, e.kind.through_sign * sp.Symbol(e.name))
-    return sp.Eq(v, sp.Symbol(e.name))  # velocity source (across)
+        return _eq(f, e.kind.through_sign * sp.Symbol(e.name))
+    return _eq(v, sp.Symbol(e.name))  # velocity source (across)
 
 
 def _coefficient(e: Element) -> sp.Expr:
@@ -246,7 +251,7 @@ def _kcl(netlist: Netlist) -> list[sp.Eq]:
         terms = [(_var("f", e) if e.a == node else -_var("f", e))
                  for e in netlist.elements if node in (e.a, e.b) and e.a != e.b]
         if terms:
-            balances.append(sp.Eq(sp.Add(*terms), 0))
+            balances.append(_eq(sp.Add(*terms), 0))
     return balances
 
 
@@ -254,7 +259,7 @@ def _kvl(tree, by_name: dict[str, Element]) -> list[sp.Eq]:
     loops = []
     for link in tree.links:
         rhs = sp.Add(*(sign * _var("v", by_name[b]) for b, sign in tree.loops[link.name].items()))
-        loops.append(sp.Eq(_var("v", link), rhs))
+        loops.append(_eq(_var("v", link), rhs))
     return loops
 
 
@@ -299,8 +304,9 @@ def _eliminate(equations, states, inputs, unknowns):
 
 def _matrices(solution, states, inputs):
     rows = [sp.expand(solution[_dot(x)]) for x in states]
-    A = sp.Matrix([[sp.cancel(r.coeff(x)) for x in states] for r in rows])
-    B = sp.Matrix([[sp.cancel(r.coeff(u)) for u in inputs] for r in rows])
+    n, p = len(states), len(inputs)
+    A = sp.Matrix(n, n, [sp.cancel(r.coeff(x)) for r in rows for x in states])
+    B = sp.Matrix(n, p, [sp.cancel(r.coeff(u)) for r in rows for u in inputs])
     return A, B
 
 
@@ -386,7 +392,7 @@ def derive(netlist: Netlist, *, outputs: Sequence[str] | None = None,
             "Elimination: every other branch variable in terms of the states and inputs",
             ("solve the laws, KCL and KVL together (a linear system); what the state "
              "derivatives come to is the state equation",),
-            tuple(sp.Eq(k, solution[k]) for k in sorted(solution, key=lambda s: s.name))))
+            tuple(_eq(k, solution[k]) for k in sorted(solution, key=lambda s: s.name))))
     else:
         steps.append(Step("Elimination", (
             "this network has dependent stores or a displacement source: the assembly "
@@ -406,13 +412,13 @@ def derive(netlist: Netlist, *, outputs: Sequence[str] | None = None,
 def _result_step(ss: StateSpace) -> Step:
     from ve_circuits.analysis.report import state_space_text
 
-    x = sp.Matrix([sp.Symbol(n) for n in ss.states])
-    u = sp.Matrix([sp.Symbol(n) for n in ss.inputs])
-    xd = sp.Matrix([sp.Symbol(n + "'") for n in ss.states])
-    eqs = [sp.Eq(xd[i], (sp.Matrix(ss.A) * x + sp.Matrix(ss.B) * u)[i]) for i in range(ss.order)]
+    x = sp.Matrix(ss.order, 1, [sp.Symbol(n) for n in ss.states])
+    u = sp.Matrix(len(ss.inputs), 1, [sp.Symbol(n) for n in ss.inputs])
+    xd = sp.Matrix(ss.order, 1, [sp.Symbol(n + "'") for n in ss.states])
+    eqs = [_eq(xd[i], (sp.Matrix(ss.A) * x + sp.Matrix(ss.B) * u)[i]) for i in range(ss.order)]
     if ss.outputs:
         y = sp.Matrix(ss.C) * x + sp.Matrix(ss.D) * u
-        eqs += [sp.Eq(sp.Symbol(o), y[i]) for i, o in enumerate(ss.outputs)]
+        eqs += [_eq(sp.Symbol(o), y[i]) for i, o in enumerate(ss.outputs)]
     lines = ("x' = A x + B u,  y = C x + D u: what 've-circuits ss' prints", "",
              *state_space_text(ss).splitlines())
     return Step("The result", lines, tuple(eqs), plain=("",))
