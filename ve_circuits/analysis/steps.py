@@ -53,7 +53,7 @@ import sympy as sp
 from ve_circuits.analysis.laplace import transfer_function
 from ve_circuits.analysis.statespace import StateSpace, state_space
 from ve_circuits.errors import AnalysisError
-from ve_circuits.netlist.elements import Role
+from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.parser import FRAME, Element, Netlist
 from ve_circuits.netlist.topology import normal_tree
 
@@ -263,27 +263,40 @@ def _kvl(tree, by_name: dict[str, Element]) -> list[sp.Eq]:
     return loops
 
 
-def _store_reasons(tree) -> list[str]:
+def _store_reasons(tree, domain: Domain) -> list[str]:
+    through, across = _WORDS[domain]
     lines = []
     for e in tree.tree:
         if e.role is Role.A_STORE:
-            lines.append(f"{e.name} ({e.kind.noun}) is in the tree: its velocity v_{e.name} "
+            lines.append(f"{e.name} ({e.kind.noun}) is in the tree: its {across} v_{e.name} "
                          "is free, a STATE")
         elif e.role is Role.T_STORE:
-            lines.append(f"{e.name} ({e.kind.noun}) is in the tree: its force is fixed by the "
-                         "links of its cut set, DEPENDENT (adds compliance, not order)")
+            lines.append(f"{e.name} ({e.kind.noun}) is in the tree: its {through} is fixed by "
+                         "the links of its cut set, DEPENDENT (adds compliance, not order)")
     for e in tree.links:
         if e.role is Role.T_STORE:
-            lines.append(f"{e.name} ({e.kind.noun}) is a link: its force f_{e.name} is free, "
-                         "a STATE")
+            lines.append(f"{e.name} ({e.kind.noun}) is a link: its {through} f_{e.name} is "
+                         "free, a STATE")
         elif e.role is Role.A_STORE:
-            lines.append(f"{e.name} ({e.kind.noun}) is a link: its velocity is fixed by the "
+            lines.append(f"{e.name} ({e.kind.noun}) is a link: its {across} is fixed by the "
                          "tree round its loop, DEPENDENT (adds inertia, not order)")
     return lines
 
 
+_LAWS = {
+    Domain.MECHANICAL: "mass f = m v', spring f' = k v, dashpot f = c v (v: velocity, f: force); "
+    "a force source's branch variable is minus its push on node a",
+    Domain.ELECTRICAL: "capacitor f = C v', inductor f' = v/L, resistor f = v/R (v: voltage, f: "
+    "current); a current source's f is its current, a voltage source fixes v",
+}
+_ORDER = {Domain.MECHANICAL: "masses, dashpots, springs",
+          Domain.ELECTRICAL: "capacitors, resistors, inductors"}
+_WORDS = {Domain.MECHANICAL: ("force", "velocity"), Domain.ELECTRICAL: ("current", "voltage")}
+
+
 def _graph_lines(netlist: Netlist) -> list[str]:
-    lines = [f"nodes: {', '.join(netlist.nodes)} (0 is the fixed frame)"]
+    frame = "the fixed frame" if netlist.domain is Domain.MECHANICAL else "ground"
+    lines = [f"nodes: {', '.join(netlist.nodes)} (0 is {frame})"]
     for e in netlist.elements:
         ends = f"{e.a} -> {e.b}" + (" (inertia referred to the frame)"
                                      if e.role is Role.A_STORE and len(e.nodes) == 1 else "")
@@ -367,18 +380,17 @@ def derive(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     steps = [
         Step("The graph", tuple(_graph_lines(netlist))),
         Step("The normal tree and the states",
-             (f"tree (across sources, masses, dashpots, springs first): "
+             (f"tree (across sources, then {_ORDER[netlist.domain]} first): "
               f"{', '.join(e.name for e in tree.tree) or 'none'}",
               f"links: {', '.join(e.name for e in tree.links) or 'none'}",
-              *_store_reasons(tree),
+              *_store_reasons(tree, netlist.domain),
               f"states: {', '.join(ss.states) or 'none'} (order {ss.order})")),
         Step("Element laws (v across, f through; x' is the derivative)",
-             ("mass f = m v', spring f' = k v, dashpot f = c v; a force source's branch "
-              "variable is minus its push on node a",), tuple(laws)),
-        Step("Node force balances (KCL): the forces the elements take from a node sum to 0",
-             (), tuple(kcl)),
-        Step("Loop compatibilities (KVL): velocity across each link = sum round its loop",
-             (), tuple(kvl)),
+             (_LAWS[netlist.domain],), tuple(laws)),
+        Step(f"Node {_WORDS[netlist.domain][0]} balances (KCL): the {_WORDS[netlist.domain][0]}s "
+             "the elements take from a node sum to 0", (), tuple(kcl)),
+        Step(f"Loop compatibilities (KVL): {_WORDS[netlist.domain][1]} across each link = sum "
+             "round its loop", (), tuple(kvl)),
     ]
     solution: dict[sp.Symbol, sp.Expr] = {}
     A = B = None

@@ -89,7 +89,7 @@ def cmd_ss(args: argparse.Namespace) -> int:
     if args.steps:  # the derivation, ending in the matrices printed below (cli/teach.py)
         from ve_circuits.cli.teach import print_steps
 
-        return print_steps(netlist, args.to, latex=args.latex)
+        return print_steps(netlist, args.to, latex=args.latex, json=args.json)
     ss = state_space(netlist, outputs=args.to)
     if args.json:
         print(json.dumps(state_space_json(ss), indent=2))

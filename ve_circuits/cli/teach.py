@@ -67,9 +67,12 @@ def cmd_draw(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def print_steps(netlist, outputs, *, latex: bool) -> int:
+def print_steps(netlist, outputs, *, latex: bool, json: bool = False) -> int:
     """Print the step-by-step derivation (``ss FILE --steps [--latex]``)."""
     from ve_circuits.analysis.steps import derive
+
+    if json:
+        raise UsageError("--steps prints text or LaTeX (--latex), not --json")
 
     steps = derive(netlist, outputs=outputs)
     print(steps.latex() if latex else steps.text())
