@@ -288,7 +288,11 @@ def _joint(node: str, canvas: _Canvas, x: float, y: float, *, arrows: str = "sid
         _block(mass, canvas, x, y - i * BLOCK[1])
     for i, force in enumerate(canvas.arrows.get(node, [])):
         if arrows == "side":
-            _arrow(force, canvas, (x, (y + bottom) / 2 - 0.15 * i), (1.0, 0.0))
+            edge = x + (BLOCK[0] / 2 if masses else 0.0)
+            start = (edge, (y + bottom) / 2 - 0.15 * i)
+            if masses:  # a wire under the block to its edge, where the arrow starts
+                canvas.wire(node, (x, start[1]), start)
+            _arrow(force, canvas, start, (1.0, 0.0))
         else:
             _arrow(force, canvas, (x + 0.25 * i, bottom), (0.0, -1.0))
     return bottom
@@ -446,6 +450,8 @@ def _joints_of(block) -> set[str]:
 
 
 def _layered(netlist: Netlist, canvas: _Canvas, edges: list[Element]) -> None:
+    """Nodes in rows by distance from the frame (staggered within a row); each element a
+    symbol of the usual size in the middle of the line between its nodes, wired to them."""
     depth = _depths(netlist, edges)
     layers: dict[int, list[str]] = defaultdict(list)
     for node in netlist.nodes:
@@ -453,28 +459,46 @@ def _layered(netlist: Netlist, canvas: _Canvas, edges: list[Element]) -> None:
     where: dict[str, Point] = {}
     for d, names in layers.items():
         for i, name in enumerate(names):
-            where[name] = ((i - (len(names) - 1) / 2) * 2 * COLUMN, -d * (LEAF_HEIGHT + 1.0))
+            where[name] = ((i - (len(names) - 1) / 2) * 1.6 * COLUMN,
+                           -d * 2 * (LEAF_HEIGHT + 0.6) - (i % 2) * (LEAF_HEIGHT + 0.6))
     pairs: dict[frozenset, list[Element]] = defaultdict(list)
     for e in edges:
         pairs[frozenset((e.a, e.b))].append(e)
     for group in pairs.values():
         for i, e in enumerate(group):
-            off = (i - (len(group) - 1) / 2) * 0.9
-            pa = (where[e.a][0] + off, where[e.a][1])
-            pb = (where[e.b][0] + off, where[e.b][1])
-            for node, p in ((e.a, pa), (e.b, pb)):
-                canvas.wire(node, where[node], p)
-            mid = ((pa[0] + pb[0]) / 2 + 0.3, (pa[1] + pb[1]) / 2)
-            canvas.symbols.append(PlacedSymbol(
-                e.name, symbol_for(e.kind.domain, e.kind.letter), (e.a, e.b), (pa, pb),
-                _label(e, netlist), mid))
+            _straight(e, canvas, where, (i - (len(group) - 1) / 2) * 0.9)
     for node, (x, y) in where.items():
         canvas.wire(node, (x - 0.3, y), (x + 0.3, y))
-        if node in canvas.masses:
-            _joint(node, canvas, x, y)
-        else:
-            for i, force in enumerate(canvas.arrows.get(node, [])):
-                _arrow(force, canvas, (x + 0.3, y - 0.15 * i), (1.0, 0.0))
+        for i, mass in enumerate(canvas.masses.get(node, [])):  # blocks to the left
+            w, h = BLOCK
+            right = x - 0.3 - i * (w + 0.2)
+            canvas.symbols.append(PlacedSymbol(
+                mass.name, symbol_for(mass.kind.domain, mass.kind.letter), (node,),
+                ((right, y),), _label(mass, canvas.netlist), (right - w, y + h / 2 + 0.25),
+                box=(right - w, y - h / 2, right, y + h / 2)))
+            canvas.wire(node, (right, y), (x - 0.3, y))
+        for i, force in enumerate(canvas.arrows.get(node, [])):
+            _arrow(force, canvas, (x + 0.3, y - 0.15 * i), (1.0, 0.0))
+
+
+def _straight(e: Element, canvas: _Canvas, where: dict[str, Point], offset: float) -> None:
+    """One element between two placed nodes: wire, symbol (usual size), wire."""
+    (xa, ya), (xb, yb) = where[e.a], where[e.b]
+    length = max(((xb - xa) ** 2 + (yb - ya) ** 2) ** 0.5, 1e-9)
+    dx, dy = (xb - xa) / length, (yb - ya) / length
+    nx, ny = -dy * offset, dx * offset
+    size = min(LEAF_HEIGHT, 0.6 * length)
+    mx, my = (xa + xb) / 2 + nx, (ya + yb) / 2 + ny
+    sa = (mx - dx * size / 2, my - dy * size / 2)
+    sb = (mx + dx * size / 2, my + dy * size / 2)
+    bend_a, bend_b = (xa + nx, ya + ny), (xb + nx, yb + ny)
+    for node, (x, y), bend, end in ((e.a, where[e.a], bend_a, sa), (e.b, where[e.b], bend_b, sb)):
+        if offset:
+            canvas.wire(node, (x, y), bend)
+        canvas.wire(node, bend, end)
+    canvas.symbols.append(PlacedSymbol(
+        e.name, symbol_for(e.kind.domain, e.kind.letter), (e.a, e.b), (sa, sb),
+        _label(e, canvas.netlist), (mx + 0.3, my)))
 
 
 def layout(netlist: Netlist) -> Drawing:

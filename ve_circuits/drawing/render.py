@@ -130,7 +130,8 @@ def render(drawing: Drawing, *, ax: Any | None = None, title: str | None = None,
     ax.set_xlim(xmin - 0.6, xmax + 0.4)
     ax.set_ylim(ymin - 0.7, ymax + 0.5)
     ax.set_axis_off()
-    heading = title if title is not None else drawing.title
+    heading = title if title is not None else (
+        "" if drawing.title.startswith("<") else drawing.title)
     if heading:
         ax.set_title(heading, fontsize=10)
     return ax
