@@ -95,3 +95,22 @@ def test_demo_figures(tmp_path):
     (tmp_path / "demo-output" / "notes.txt").write_text("mine")
     with pytest.raises(AnalysisError, match="not the demo's"):
         prepare_folder(tmp_path / "demo-output")
+
+
+def test_paper_loop_units_make_a_real_stroke():
+    from ve_circuits.figures import INCH, KLBF, paper_loop
+    from ve_circuits.timedomain.timeresponse import load_series, periodic_response
+
+    kelvin = read_netlist(NETS / "kelvin.net")
+    path = NETS / "data" / "polished_rod_load.csv"
+    loop = paper_loop(kelvin, path, dt=0.02)
+    assert loop.load.min() == pytest.approx(7.3, abs=0.01)  # klbf: the card's 7,300 lbf
+    assert loop.load.max() == pytest.approx(12.2, abs=0.01)
+    assert 1.0 < loop.stroke_m < 10.0 and loop.stroke_m == pytest.approx(loop.stroke_in * INCH)
+    # the same model fed newtons: linear, so every displacement is KLBF times larger,
+    # and the x85 loop would span ~1e6 m (the figure's old bug)
+    r = periodic_response(kelvin, outputs=["x(top)"], inputs={"F1": load_series(path,
+                          periodic=True)}, dt=0.02)
+    span_newtons = 85 * (r["x(top)"].max() - r["x(top)"].min())
+    assert span_newtons == pytest.approx(loop.stroke_in * KLBF, rel=1e-6)
+    assert span_newtons > 1e6
