@@ -1,10 +1,12 @@
-"""Plots: Agg backend, axes returned with labels, readable PNG files written."""
+"""Plots: no backend chosen at import, axes returned with labels, readable PNG files written."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
-import matplotlib
 import numpy as np
 import pytest
 
@@ -17,8 +19,29 @@ from ve_circuits.timedomain.timeresponse import simulate
 NETS = Path(__file__).resolve().parent.parent / "netlists"
 
 
-def test_backend_is_agg():
-    assert matplotlib.get_backend().lower() == "agg"
+def test_import_chooses_no_backend():
+    # In a fresh interpreter with no MPLBACKEND, importing the plotting modules
+    # must leave the backend to matplotlib: a notebook's inline backend is only
+    # kept if nobody calls matplotlib.use("Agg").
+    modules = ["ve_circuits.plots", "ve_circuits.wells.fit_plots", "ve_circuits.figures",
+               "ve_circuits.drawing"]
+    code = (f"import matplotlib, importlib; [importlib.import_module(m) for m in {modules!r}]; "
+            "print(matplotlib.rcParams._get_backend_or_none())")
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "None"
+
+
+def test_functions_return_what_they_drew_on():
+    from matplotlib.figure import Figure
+
+    ax = Figure().add_subplot()
+    assert plots.plot_time([0, 1], {"x(a)": [0, 1]}, ax=ax) is ax
+    assert plots.plot_loop([0, 1, 0], [0, 1, 1], ax=ax) is ax
+    assert plots.plot_pole_zero(([1.0], [1.0, 1.0]), ax=ax) is ax
+    pair = Figure().subplots(2, 1)
+    assert plots.plot_bode(([1.0], [1.0, 1.0]), ax=pair) is pair
 
 
 def test_time_and_response(tmp_path):
@@ -72,3 +95,22 @@ def test_demo_figures(tmp_path):
     (tmp_path / "demo-output" / "notes.txt").write_text("mine")
     with pytest.raises(AnalysisError, match="not the demo's"):
         prepare_folder(tmp_path / "demo-output")
+
+
+def test_paper_loop_units_make_a_real_stroke():
+    from ve_circuits.figures import INCH, KLBF, paper_loop
+    from ve_circuits.timedomain.timeresponse import load_series, periodic_response
+
+    kelvin = read_netlist(NETS / "kelvin.net")
+    path = NETS / "data" / "polished_rod_load.csv"
+    loop = paper_loop(kelvin, path, dt=0.02)
+    assert loop.load.min() == pytest.approx(7.3, abs=0.01)  # klbf: the card's 7,300 lbf
+    assert loop.load.max() == pytest.approx(12.2, abs=0.01)
+    assert 1.0 < loop.stroke_m < 10.0 and loop.stroke_m == pytest.approx(loop.stroke_in * INCH)
+    # the same model fed newtons: linear, so every displacement is KLBF times larger,
+    # and the x85 loop would span ~1e6 m (the figure's old bug)
+    r = periodic_response(kelvin, outputs=["x(top)"], inputs={"F1": load_series(path,
+                          periodic=True)}, dt=0.02)
+    span_newtons = 85 * (r["x(top)"].max() - r["x(top)"].min())
+    assert span_newtons == pytest.approx(loop.stroke_in * KLBF, rel=1e-6)
+    assert span_newtons > 1e6

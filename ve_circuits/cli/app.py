@@ -25,6 +25,7 @@ from ve_circuits.cli.common import (
 from ve_circuits.cli.common import add_param_option as _add_param
 from ve_circuits.cli.fit import register as register_fit
 from ve_circuits.cli.simulate import register as register_simulate
+from ve_circuits.cli.teach import register as register_teach
 from ve_circuits.cli.wells import register as register_wells
 from ve_circuits.errors import VeCircuitsError
 
@@ -59,7 +60,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.statespace import state_space
     from ve_circuits.netlist.topology import check_network
 
-    netlist = load(args.file, args.param)
+    netlist = load(args.file, args.param, domain=args.domain)
     for warning in check_network(netlist):
         print(warning, file=sys.stderr)
     ss = state_space(netlist, outputs=[])
@@ -86,6 +87,10 @@ def cmd_ss(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.statespace import state_space
 
     netlist = load(args.file, args.param, numeric=args.numeric)
+    if args.steps:  # the derivation, ending in the matrices printed below (cli/teach.py)
+        from ve_circuits.cli.teach import print_steps
+
+        return print_steps(netlist, args.to, latex=args.latex, json=args.json)
     ss = state_space(netlist, outputs=args.to)
     if args.json:
         print(json.dumps(state_space_json(ss), indent=2))
@@ -172,6 +177,8 @@ def _build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check", help="parse and check a netlist; print a summary")
     p.add_argument("file")
     _add_param(p)
+    p.add_argument("--domain", choices=["mechanical", "electrical"],
+                   help="read FILE in this domain (default: its .domain card or its header)")
     p.set_defaults(run=cmd_check)
 
     p = sub.add_parser("ss", help="symbolic state space")
@@ -183,6 +190,8 @@ def _build_parser() -> argparse.ArgumentParser:
     fmt = p.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true")
     fmt.add_argument("--latex", action="store_true")
+    p.add_argument("--steps", action="store_true",
+                   help="the derivation step by step: tree, laws, KCL/KVL, elimination, A B C D")
     p.set_defaults(run=cmd_ss)
 
     p = sub.add_parser("tf", help="exact transfer function")
@@ -216,6 +225,7 @@ def _build_parser() -> argparse.ArgumentParser:
     register_simulate(sub)  # simulate (ve_circuits/cli_simulate.py)
     register_fit(sub)  # fit (ve_circuits/cli_fit.py)
     register_wells(sub)  # rodstring, downhole (ve_circuits/cli/wells.py)
+    register_teach(sub)  # draw (ve_circuits/cli/teach.py)
     return parser
 
 
