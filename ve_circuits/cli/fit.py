@@ -371,21 +371,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--compare", action="append", metavar="NETLIST[:NAMES]",
                    help="also fit this netlist (its free parameters after ':', default the "
                    "--fit list) and compare the models (repeatable)")
-    p.add_argument("--position-unit", metavar="UNIT",
-                   help="position unit if the card does not declare it (m, mm, in, ft ...)")
-    p.add_argument("--load-unit", metavar="UNIT",
-                   help="load unit if the card does not declare it (N, kN, lbf, klbf)")
-    p.add_argument("--spm", type=positive_number, metavar="SPM",
-                   help="strokes per minute if the card does not declare them (else a "
-                   "card without time assumes 10 and says so)")
-    p.add_argument("--columns", metavar="A,B[,C]",
-                   help="column order of headerless text cards: position,load or "
-                   "load,position or t,position,load (files with a header keep theirs)")
-    p.add_argument("--kinematics", metavar="KIND",
-                   help="time for cards sampled by position (no time column): harmonic "
-                   "(the default, said in the report), crank:R,ratio (crank radius in the "
-                   "card's position unit, crank/rod length), or a file of polished-rod "
-                   "position over one stroke")
+    _card_options(p)
     p.add_argument("--plot", metavar="OUT.png", help="draw the measured and fitted card and "
                    "the residuals")
     p.add_argument("--json", action="store_true", help="JSON instead of text (or CSV table)")
@@ -403,3 +389,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="substitute a number for a fixed parameter (repeatable)")
     p.set_defaults(run=cmd_fit)
+
+
+def _card_options(p: argparse.ArgumentParser) -> None:
+    """How cards are read: units, strokes per minute, column order, kinematics."""
+    p.add_argument("--position-unit", metavar="UNIT",
+                   help="position unit if the card does not declare it (m, mm, in, ft ...)")
+    p.add_argument("--load-unit", metavar="UNIT",
+                   help="load unit if the card does not declare it (N, kN, lbf, klbf)")
+    p.add_argument("--spm", type=positive_number, metavar="SPM",
+                   help="strokes per minute if the card does not declare them (else a "
+                   "card without time assumes 10 and says so)")
+    p.add_argument("--columns", metavar="A,B[,C]",
+                   help="column order of headerless text cards: position,load or "
+                   "load,position or t,position,load (files with a header keep theirs)")
+    p.add_argument("--kinematics", metavar="KIND",
+                   help="time for cards sampled by position (no time column): harmonic "
+                   "(the default, said in the report), crank:R,ratio (crank radius in the "
+                   "card's position unit, crank/rod length), or a file of polished-rod "
+                   "position over one stroke")

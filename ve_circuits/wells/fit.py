@@ -603,33 +603,21 @@ def fit_card(
     card: Card,
     *,
     free: Sequence[str] = ("m", "c0", "k0"),
-    fit_scale: bool = True,
-    scale: float = 1.0,
-    fit_origin: bool = True,
-    origin: float = 0.0,
-    fit_static_load: bool = False,
-    static_load: float = 0.0,
-    output: str = "x(top)",
-    source: str | None = None,
-    values: Mapping[str, float] | None = None,
-    start: Mapping[str, float] | None = None,
+    fit_scale: bool = True, scale: float = 1.0,
+    fit_origin: bool = True, origin: float = 0.0,
+    fit_static_load: bool = False, static_load: float = 0.0,
+    output: str = "x(top)", source: str | None = None,
+    values: Mapping[str, float] | None = None, start: Mapping[str, float] | None = None,
     bounds: Mapping[str, tuple[float, float]] | None = None,
-    n_starts: int = 8,
-    seed: int = 0,
-    screen: bool = True,
-    confidence: float = 0.95,
-    errors: Errors = "ar1",
-    model: PeriodicModel | None = None,
-    extra_starts: Sequence[Mapping[str, float]] = (),
+    n_starts: int = 8, seed: int = 0, screen: bool = True,
+    confidence: float = 0.95, errors: Errors = "ar1",
+    model: PeriodicModel | None = None, extra_starts: Sequence[Mapping[str, float]] = (),
 ) -> FitResult:
     """Fit ``scale * x_top(load - F_static) + x0`` to a card's position.
 
-    The steps: check the options, compile the model, set up the card
-    (:func:`_card_setup`), choose starts and optimise the netlist parameters
-    with the linear ones projected out (:func:`_optimise`, on the shared
-    machinery of :mod:`ve_circuits.fitting`), then the full Jacobian in the
-    reporting coordinates (:func:`_full_jacobian`) and its assessment
-    (:func:`ve_circuits.fitting.assess`), and the record (:func:`_record`).
+    Steps: :func:`_card_setup`, :func:`_optimise` (variable projection on
+    :mod:`ve_circuits.fitting`), :func:`_full_jacobian`, :func:`~ve_circuits.fitting.assess`,
+    :func:`_record`, :func:`not_to_be_believed`.
 
     Parameters
     ----------
@@ -643,28 +631,20 @@ def fit_card(
         ``static_load``.
     output, source : str, keyword-only
         Position output and driving force source (see :class:`PeriodicModel`).
-    values : mapping, optional, keyword-only
-        Values replacing ``.param`` defaults of the fixed parameters.
-    start : mapping, optional, keyword-only
-        Start values of free parameters (default: the ``.param`` defaults).
+    values, start : mapping, optional, keyword-only
+        Values replacing ``.param`` defaults of the fixed parameters; start
+        values of the free ones (default: their ``.param`` defaults).
     bounds : mapping name -> (low, high), optional, keyword-only
         Default: start / 1e4 to start * 1e4.
     n_starts : int, keyword-only
-        Number of starts (default 8: on real cards one start from the netlist
-        defaults can stall far from the optimum): the first from ``start``, the
-        others log-uniform within a factor 10 of it (seeded by ``seed``); the
-        best fit is kept.  Hopeless starts are dropped after a short first
-        stage (:func:`ve_circuits.fitting.minimise`).
+        Starts (default 8: on real cards one start can stall far from the
+        optimum): ``start``, then log-uniform within a factor 10 (``seed``);
+        hopeless ones dropped early (:func:`ve_circuits.fitting.minimise`).
     screen : bool, keyword-only
-        Before fitting, evaluate the cost at ``20 p`` random points within a
-        factor 30 of the start and also start from the best two of them if
-        they beat the start (a local optimiser from the netlist defaults
-        alone can end in a degenerate limit).  Costs ``20 p`` periodic solves
-        and up to two more local fits.
-    confidence : float, keyword-only
-        Level of the confidence intervals.
-    errors : {"ar1", "white"}, keyword-only
-        Noise model of the standard errors (see the module).
+        Also start from the best two of ``20 p`` random points within a factor
+        30 of the start if they beat it (:func:`ve_circuits.fitting.start_points`).
+    confidence, errors : keyword-only
+        Level of the intervals; noise model ``"ar1"`` or ``"white"`` (see the module).
     model : PeriodicModel, optional, keyword-only
         A compiled model to reuse (must match ``netlist``, ``free``...).
     extra_starts : sequence of mappings, keyword-only
@@ -687,17 +667,8 @@ def fit_card(
     extra = [np.log([float(s.get(n, starts[n])) for n in model.free]) for s in extra_starts]
     theta, iterations, evals, message = _optimise(setup, theta0, lo, hi, n_starts=n_starts,
                                                   seed=seed, screen=screen, extra=extra)
-    yc, g0 = _evaluate(setup, theta)
-    linear = _projection(setup, yc, g0)
-    J, coords = _full_jacobian(setup, theta, yc, g0, linear)
-    resid = setup.y - linear[3]
-    values_ = [float(math.exp(theta[i])) for i in range(theta.size)]
-    values_ += [{"scale": linear[0], "origin": linear[1], "static_load": linear[2]}[c.kind]
-                for c in coords[theta.size:]]
-    at = [bool(theta[i] <= lo[i] + 1e-6 or theta[i] >= hi[i] - 1e-6) for i in range(theta.size)]
-    at += [False] * (len(coords) - theta.size)
-    assessment = assess(J, resid, coords, values_, at_bound=at, confidence=confidence,
-                        errors=errors, describe_null=_describe_null)
+    assessment, linear, resid = _assess_at(setup, theta, lo, hi, confidence=confidence,
+                                           errors=errors)
     poles = _poles(setup, theta)
     result = _record(setup, assessment, linear, resid, iterations=iterations,
                      evaluations=evals + 2 * theta.size, message=message,
@@ -766,6 +737,24 @@ def not_to_be_believed(card: Card, scale: float, poles: Sequence[complex]) -> li
                    "assumed; the NRMSE does not depend on it while masses scale with T^2 and "
                    "dampings with T: the values hold only for the assumed period (give --spm)")
     return out
+
+
+def _assess_at(setup: _Setup, theta: FloatArray, lo: FloatArray, hi: FloatArray, *,
+               confidence: float, errors: Errors
+               ) -> tuple[Assessment, tuple[float, float, float, FloatArray], FloatArray]:
+    """The linear parameters, residuals and assessment at the optimum ``theta``."""
+    yc, g0 = _evaluate(setup, theta)
+    linear = _projection(setup, yc, g0)
+    J, coords = _full_jacobian(setup, theta, yc, g0, linear)
+    resid = setup.y - linear[3]
+    values = [float(math.exp(theta[i])) for i in range(theta.size)]
+    values += [{"scale": linear[0], "origin": linear[1], "static_load": linear[2]}[c.kind]
+               for c in coords[theta.size:]]
+    at = [bool(theta[i] <= lo[i] + 1e-6 or theta[i] >= hi[i] - 1e-6) for i in range(theta.size)]
+    at += [False] * (len(coords) - theta.size)
+    assessment = assess(J, resid, coords, values, at_bound=at, confidence=confidence,
+                        errors=errors, describe_null=_describe_null)
+    return assessment, linear, resid
 
 
 def _check_options(confidence: float, errors: str, n_starts: int, fit_scale: bool,
