@@ -195,7 +195,8 @@ def test_a_folder_on_a_dask_local_cluster(tmp_path):
 
     from ve_circuits.cli import fit as cli_fit
 
-    assert pickle.loads(pickle.dumps(cli_fit._worker)) is cli_fit._worker
+    worker = cli_fit._picklable_worker()
+    assert pickle.loads(pickle.dumps(worker)) is worker
     # (an address that does not answer fails the same way after the 3 s connect timeout)
     code, _, err = run("fit", KELVIN, "--card", str(folder), "--fit", "m",
                        "--scheduler", "nonsense://127.0.0.1:9")

@@ -174,6 +174,14 @@ class _Progress:
               file=sys.stderr, flush=True)
 
 
+def _picklable_worker():
+    """:func:`_worker` as this module's name resolves it now (a process pool or Dask
+    pickles it by name; a second import of this module, as a doctest collector makes,
+    would otherwise leave ``cmd_fit`` holding a function pickle cannot find)."""
+    module = sys.modules.get(__name__)
+    return getattr(module, "_worker", _worker)
+
+
 def _run_local(paths: list[str], opts: dict[str, object], workers: int,
                progress: _Progress) -> list[list[dict[str, object]]]:
     if workers == 1:
@@ -183,7 +191,7 @@ def _run_local(paths: list[str], opts: dict[str, object], workers: int,
             progress.step()
         return out
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(_worker, p, opts) for p in paths]
+        futures = [pool.submit(_picklable_worker(), p, opts) for p in paths]
         for _ in concurrent.futures.as_completed(futures):
             progress.step()
         return [f.result() for f in futures]
@@ -202,7 +210,7 @@ def _run_dask(paths: list[str], opts: dict[str, object], address: str,
         raise AnalysisError(f"--scheduler {address}: cannot reach the Dask scheduler "
                             f"({err})") from None
     try:
-        futures = client.map(_worker, paths, opts=opts, pure=False)
+        futures = client.map(_picklable_worker(), paths, opts=opts, pure=False)
         for _ in as_completed(futures):
             progress.step()
         return client.gather(futures)
