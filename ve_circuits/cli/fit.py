@@ -250,7 +250,9 @@ def cmd_fit(args: argparse.Namespace) -> int:
     result, card = _fit_one(str(card_path), opts)
     comparison = None
     if hasattr(result, "rows"):
-        comparison, result = result, result.rows[0].result
+        # the verdict of a comparison: a believable model among the best-ranked ones
+        top = [r.result for r in result.rows if r.rank == result.rows[0].rank]
+        comparison, result = result, next((r for r in top if r.believable), top[0])
     if args.json:
         obj = comparison.to_json() if comparison is not None else result.to_json()
         text = json.dumps(obj, indent=2, allow_nan=False) + "\n"

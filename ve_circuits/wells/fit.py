@@ -1149,5 +1149,6 @@ def _ranked_rows(results: dict[str, FitResult], group: dict[str, set[str]]) -> l
             rank_of[key] = rank
         rows.append(ModelRow(name, results[name], results[name].aicc - best,
                              weights[name] / total, rank_of[key], len(group[name]) > 1))
-    # tied models sit together, by rank then AICc
-    return sorted(rows, key=lambda row: (row.rank, row.result.aicc))
+    # tied models sit together, by rank, then AICc, then the fewer free parameters
+    return sorted(rows, key=lambda row: (row.rank, row.result.aicc,
+                                         len(row.result.correlation_names)))
