@@ -78,12 +78,15 @@ def resampled(card, n: int):
 
 
 def timed(fn, repeats: int):
-    times, res = [], None
+    """Median wall and CPU seconds (on a shared machine the CPU time of this
+    single-threaded process is the better estimate of a quiet machine's wall time)."""
+    times, cpu, res = [], [], None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = fn()
         times.append(time.perf_counter() - t0)
-    return statistics.median(times), res
+        cpu.append(time.process_time() - c0)
+    return (statistics.median(times), statistics.median(cpu)), res
 
 
 def one_card(repeats: int) -> None:
@@ -92,9 +95,10 @@ def one_card(repeats: int) -> None:
     cards = [("kelvin_known.csv (282)", read_card(CARDS / "kelvin_known.csv")),
              ("rodstring_20seg.csv (282)", rod), ("rodstring resampled (300)", resampled(rod, 300))]
     free = ["m", "c0", "k0"]
-    print("(a) one card, Kelvin --fit m,c0,k0 --scale, 8 starts; median of", repeats)
-    print(f"    {'card':<28} {'ve_circuits':>12} {'responses':>10} {'reference':>11} "
-          f"{'responses':>10} {'ratio':>7}  NRMSE (new / reference)")
+    print(f"(a) one card, Kelvin --fit m,c0,k0 --scale, 8 starts; median of {repeats}; load "
+          f"average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; ratio of CPU times")
+    print(f"    {'card':<27} {'ve_circuits wall/CPU':>21} {'responses':>9} "
+          f"{'reference wall/CPU':>19} {'responses':>9} {'ratio':>6}  NRMSE (new / reference)")
     for name, card in cards:
         model = PeriodicModel(net, free)
         new_s, new = timed(lambda card=card, model=model: fit_card(net, card, free=free,
@@ -109,8 +113,9 @@ def one_card(repeats: int) -> None:
                                repeats)
         finally:
             fitmod.minimise = saved
-        print(f"    {name:<28} {new_s:>10.3f} s {new.evaluations:>10} {ref_s:>9.3f} s "
-              f"{ref.evaluations:>10} {ref_s / new_s:>6.1f}x  {new.nrmse:.6g} / {ref.nrmse:.6g}")
+        print(f"    {name:<27} {new_s[0]:>9.3f} / {new_s[1]:.3f} s {new.evaluations:>9} "
+              f"{ref_s[0]:>8.3f} / {ref_s[1]:.3f} s {ref.evaluations:>9} "
+              f"{ref_s[1] / new_s[1]:>5.1f}x  {new.nrmse:.6g} / {ref.nrmse:.6g}")
     t0 = time.perf_counter()
     PeriodicModel(net, free)
     print(f"    (the model is compiled once per card outside the timing: "

@@ -331,10 +331,15 @@ def _modal_periodic(lam: NDArray[np.complex128], beta: NDArray[np.complex128], t
     term is a product, so the rounding is relative to the largest term), and by
     the recurrence itself for the faster modes.
     """
-    h = np.diff(t)[:, None]
-    x = lam[None, :] * h
+    steps = np.diff(t)
+    # a card's steps take few distinct values (uniform sampling, rounded times):
+    # the step coefficients are computed once per distinct step
+    hs, which = np.unique(steps, return_inverse=True)
+    x = lam[None, :] * hs[:, None]
     p1, p2 = _phi(x)
-    b = beta[None, :] * h * ((p1 - p2) * u[:-1, None] + p2 * u[1:, None])
+    c0, c1 = (hs[:, None] * (p1 - p2))[which], (hs[:, None] * p2)[which]
+    x = x[which]
+    b = beta[None, :] * (c0 * u[:-1, None] + c1 * u[1:, None])
     full = np.exp(np.outer(t - t[0], lam))
     z = np.zeros((t.size, lam.size), dtype=complex)
     mild = np.abs(lam.real) * (t[-1] - t[0]) <= 200.0
