@@ -307,3 +307,17 @@ def test_card_files_of_a_mixed_folder():
     assert names == sorted(["crank_by_position.csv", "crank_card.csv", "crank_card.json",
                             "crank_card.mat", "crank_card_semicolon.csv",
                             "crank_card_whitespace.txt", "crank_headerless.txt"])
+
+
+def test_sizes_are_bounded_before_they_are_spent(tmp_path, monkeypatch):
+    import ve_circuits.wells.cards as cards
+
+    monkeypatch.setattr(cards, "MAX_CARD_BYTES", 1000)
+    (tmp_path / "big.csv").write_text(card_text(one_stroke(100)))
+    with pytest.raises(CardError, match="larger than a card can be"):
+        read_card(tmp_path / "big.csv")
+    monkeypatch.setattr(cards, "MAX_SAMPLES", 50)
+    with pytest.raises(CardError, match="100 samples; one stroke is at most 50") as info:
+        parse_card(card_text(one_stroke(100)))
+    assert info.value.line == 3 + 50
+    assert parse_card(card_text(one_stroke(40))).n_samples == 40

@@ -201,3 +201,24 @@ def test_a_folder_on_a_dask_local_cluster(tmp_path):
     code, _, err = run("fit", KELVIN, "--card", str(folder), "--fit", "m",
                        "--scheduler", "nonsense://127.0.0.1:9")
     assert code == 2 and "cannot reach the Dask scheduler" in err
+
+
+def test_as_the_user_runs_it_in_a_process(tmp_path):
+    """The real process: exit 1 with the reasons for a card not to be believed, exit 2
+    and one error line (no traceback) for a bad JSON card."""
+    import subprocess
+    import sys
+
+    def proc(*argv: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "ve_circuits", *argv], capture_output=True,
+                              text=True, timeout=120, cwd=tmp_path)
+
+    done = proc("fit", KELVIN, "--card", str(FORMATS / "crank_headerless.txt"),
+                "--columns", "load,position", "--fit", "m,c0,k0", "--scale")
+    assert done.returncode == 1, done.stderr
+    assert "the position is one sinusoid" in done.stdout
+    assert "assumed: no load unit given: assumed lbf" in done.stdout
+    (tmp_path / "bad.json").write_text('{"position": [1, 2], "load": [3, "x"]}')
+    done = proc("fit", KELVIN, "--card", "bad.json", "--fit", "m")
+    assert done.returncode == 2
+    assert done.stderr.strip() == "bad.json: error: load[1] = 'x' is not a finite number"

@@ -95,6 +95,8 @@ __all__ = [
     "ASSUMED_SPM",
     "CARD_SUFFIXES",
     "LOAD_UNITS",
+    "MAX_CARD_BYTES",
+    "MAX_SAMPLES",
     "MIN_SAMPLES",
     "POSITION_UNITS",
     "TIME_UNITS",
@@ -123,6 +125,11 @@ LOAD_UNITS: Mapping[str, float] = {"n": 1.0, "dan": 10.0, "kn": 1000.0, "lbf": _
 TIME_UNITS: Mapping[str, float] = {"s": 1.0, "ms": 0.001, "min": 60.0}
 #: Fewest samples a card may have (one stroke needs a shape, not two points).
 MIN_SAMPLES = 16
+#: Largest card file read (bytes) and most samples in one stroke: bounded before
+#: they are spent (a card is a few hundred samples; 100,000 is a 1 kHz recording
+#: of a 100 s stroke).
+MAX_CARD_BYTES = 64 * 2**20
+MAX_SAMPLES = 100_000
 #: Units assumed (and said) when a card declares none.
 ASSUMED_POSITION_UNIT, ASSUMED_LOAD_UNIT = "in", "lbf"
 #: Strokes per minute assumed (and said) for a card with no time and no spm.
@@ -680,6 +687,9 @@ def _check_columns(raw: _Raw) -> None:
         raise CardError("both a time and a sample-index column; give one", source=raw.source,
                         **head)
     n = len(raw)
+    if n > MAX_SAMPLES:
+        raise CardError(f"{n} samples; one stroke is at most {MAX_SAMPLES} (decimate the "
+                        "recording)", source=raw.source, **raw.at(MAX_SAMPLES))
     if n < MIN_SAMPLES:
         raise CardError(f"{n} samples; a card needs at least {MIN_SAMPLES}", source=raw.source,
                         **(raw.at(n - 1) if n else head))
@@ -941,6 +951,13 @@ def read_card(
     Options as for :func:`parse_card` (``columns`` applies to text only).
     """
     path = Path(path)
+    try:
+        size = path.stat().st_size
+    except OSError as err:
+        raise CardError(f"cannot read the card: {err.strerror}", source=str(path)) from None
+    if size > MAX_CARD_BYTES:
+        raise CardError(f"{size / 2**20:.0f} MiB: larger than a card can be "
+                        f"({MAX_CARD_BYTES // 2**20} MiB)", source=str(path))
     opts = {"position_unit": position_unit, "load_unit": load_unit, "time_unit": time_unit,
             "spm": spm, "kinematics": kinematics}
     suffix = path.suffix.lower()
