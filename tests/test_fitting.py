@@ -71,3 +71,21 @@ def test_white_and_ar1_errors_and_bad_input():
         white.estimates[0].stderr * math.sqrt(ar1.variance_inflation))
     with pytest.raises(FitError, match="positive start"):
         fit_log_parameters(lambda th: th, names=("a",), starts=[(-1.0,)])
+
+
+def test_starts_that_meet_a_reached_optimum_stop_and_the_result_does_not_change(monkeypatch):
+    import ve_circuits.fitting as fitting
+
+    monkeypatch.setattr(fitting, "HOPELESS_FACTOR", 1e300)  # no start is hopeless here
+    rng = np.random.default_rng(4)
+    y = decay(2.0, 1.5) + rng.normal(0, 0.01, T.size)
+
+    def residual(th):
+        return decay(*np.exp(th)) - y
+
+    many = fit_log_parameters(residual, names=("a", "b"), starts=[(0.02, 20.0)], n_starts=8,
+                              seed=2)
+    one = fit_log_parameters(residual, names=("a", "b"), starts=[(0.02, 20.0)], n_starts=1)
+    assert many.values == pytest.approx(one.values, rel=1e-8)
+    assert many.dropped >= 1  # one basin: later starts stop where an earlier one ended
+    assert sum(math.isfinite(c) for c in many.start_costs) == 8 - many.dropped

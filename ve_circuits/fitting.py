@@ -312,10 +312,32 @@ def central_jacobian(residual: Residual, step: float = FD_STEP) -> Callable[[Flo
 
 
 def _solve(residual: Residual, jac: Callable | str, x0: FloatArray, lo: FloatArray,
-           hi: FloatArray, max_nfev: int) -> so.OptimizeResult:
+           hi: FloatArray, max_nfev: int, callback: Callable | None = None
+           ) -> so.OptimizeResult:
+    opts = {"callback": callback} if callback is not None and _HAS_CALLBACK else {}
     return so.least_squares(residual, x0, jac=jac, bounds=(lo, hi), method="trf",
                             x_scale=1.0, ftol=1e-12, xtol=1e-10, gtol=1e-10,
-                            max_nfev=max_nfev)
+                            max_nfev=max_nfev, **opts)
+
+
+def _has_callback() -> bool:
+    import inspect
+
+    return "callback" in inspect.signature(so.least_squares).parameters
+
+
+_HAS_CALLBACK = _has_callback()
+#: A start that comes within this distance (every log coordinate) of an optimum
+#: another start has reached is stopped there: it would only walk the same path.
+MEET_RADIUS = 1e-2
+
+
+def _meets(optima: list[FloatArray]) -> Callable:
+    def callback(x: FloatArray) -> None:
+        for opt in optima:
+            if np.max(np.abs(np.asarray(x) - opt)) < MEET_RADIUS:
+                raise StopIteration
+    return callback
 
 
 def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
@@ -325,8 +347,11 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
 
     With several starts and ``early_exit``, every start first runs
     :data:`FIRST_STAGE_NFEV` iterations; a start whose cost is then more than
-    :data:`HOPELESS_FACTOR` times the best one's (and not within 1e-12 of the
-    stroke scale of it) is dropped; the others run on from where they stopped.
+    :data:`HOPELESS_FACTOR` times the best one's is dropped; the others run on
+    from where they stopped, best first, and one that comes within
+    :data:`MEET_RADIUS` (every log coordinate) of an optimum an earlier start
+    reached is stopped there: it would only walk the same path (SciPy >= 1.16;
+    older SciPy runs it to the end).
 
     Returns ``(best, iterations, final cost per start, dropped)``.
     """
@@ -346,20 +371,30 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
         keep = [True] * len(starts)
     finals: list[float] = []
     best = None
-    for x0, pre, go in zip(starts, first, keep, strict=True):
+    optima: list[FloatArray] = []
+    order = sorted(range(len(starts)), key=lambda i: first[i].cost if first[i] else 0.0)
+    by_index: dict[int, float] = {}
+    for i in order:
+        pre, go = first[i], keep[i]
         if not go:
-            finals.append(math.inf)
+            by_index[i] = math.inf
             continue
         if pre is not None and pre.status != 0:  # converged in the first stage
             sol = pre
         else:
-            sol = _solve(residual, jac, pre.x if pre is not None else x0, lo, hi, max_nfev)
+            sol = _solve(residual, jac, pre.x if pre is not None else starts[i], lo, hi,
+                         max_nfev, callback=_meets(optima) if early_exit else None)
             iterations += int(sol.njev or 0)
-        finals.append(float(sol.cost))
+        if sol.status == -2:  # met an optimum already reached: the same basin
+            by_index[i] = math.inf
+            continue
+        optima.append(np.asarray(sol.x))
+        by_index[i] = float(sol.cost)
         if best is None or sol.cost < best.cost:
             best = sol
+    finals = [by_index[i] for i in range(len(starts))]
     assert best is not None
-    return best, iterations, tuple(finals), keep.count(False)
+    return best, iterations, tuple(finals), sum(math.isinf(c) for c in finals)
 
 
 # ---------------------------------------------------------------------------
