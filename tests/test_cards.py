@@ -321,3 +321,18 @@ def test_sizes_are_bounded_before_they_are_spent(tmp_path, monkeypatch):
         parse_card(card_text(one_stroke(100)))
     assert info.value.line == 3 + 50
     assert parse_card(card_text(one_stroke(40))).n_samples == 40
+
+
+def test_a_card_sampled_unevenly_in_position_gets_the_same_times():
+    """Keep a random two thirds of the 200 samples (uneven in position): with the crank
+    kinematics each kept sample gets the time it had in the even card."""
+    lines = (FORMATS / "crank_by_position.csv").read_text().splitlines()
+    head = [ln for ln in lines if ln.startswith("#")] + ["position,load"]
+    data = lines[len(head):]
+    rng = np.random.default_rng(8)
+    keep = sorted({0, 100, *rng.choice(len(data), size=130, replace=False).tolist()})
+    even = parse_card("\n".join(head + data), kinematics="crank:50,0.3")
+    uneven = parse_card("\n".join(head + [data[i] for i in keep]), kinematics="crank:50,0.3")
+    assert uneven.n_samples == len(keep)
+    # the even card starts at its bottom sample (row 0): kept rows keep their times
+    np.testing.assert_allclose(uneven.t[:-1], even.t[:-1][keep], atol=1e-9)
