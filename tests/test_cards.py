@@ -307,3 +307,32 @@ def test_card_files_of_a_mixed_folder():
     assert names == sorted(["crank_by_position.csv", "crank_card.csv", "crank_card.json",
                             "crank_card.mat", "crank_card_semicolon.csv",
                             "crank_card_whitespace.txt", "crank_headerless.txt"])
+
+
+def test_sizes_are_bounded_before_they_are_spent(tmp_path, monkeypatch):
+    import ve_circuits.wells.cards as cards
+
+    monkeypatch.setattr(cards, "MAX_CARD_BYTES", 1000)
+    (tmp_path / "big.csv").write_text(card_text(one_stroke(100)))
+    with pytest.raises(CardError, match="larger than a card can be"):
+        read_card(tmp_path / "big.csv")
+    monkeypatch.setattr(cards, "MAX_SAMPLES", 50)
+    with pytest.raises(CardError, match="100 samples; one stroke is at most 50") as info:
+        parse_card(card_text(one_stroke(100)))
+    assert info.value.line == 3 + 50
+    assert parse_card(card_text(one_stroke(40))).n_samples == 40
+
+
+def test_a_card_sampled_unevenly_in_position_gets_the_same_times():
+    """Keep a random two thirds of the 200 samples (uneven in position): with the crank
+    kinematics each kept sample gets the time it had in the even card."""
+    lines = (FORMATS / "crank_by_position.csv").read_text().splitlines()
+    head = [ln for ln in lines if ln.startswith("#")] + ["position,load"]
+    data = lines[len(head):]
+    rng = np.random.default_rng(8)
+    keep = sorted({0, 100, *rng.choice(len(data), size=130, replace=False).tolist()})
+    even = parse_card("\n".join(head + data), kinematics="crank:50,0.3")
+    uneven = parse_card("\n".join(head + [data[i] for i in keep]), kinematics="crank:50,0.3")
+    assert uneven.n_samples == len(keep)
+    # the even card starts at its bottom sample (row 0): kept rows keep their times
+    np.testing.assert_allclose(uneven.t[:-1], even.t[:-1][keep], atol=1e-9)

@@ -174,6 +174,14 @@ class _Progress:
               file=sys.stderr, flush=True)
 
 
+def _picklable_worker():
+    """:func:`_worker` as this module's name resolves it now (a process pool or Dask
+    pickles it by name; a second import of this module, as a doctest collector makes,
+    would otherwise leave ``cmd_fit`` holding a function pickle cannot find)."""
+    module = sys.modules.get(__name__)
+    return getattr(module, "_worker", _worker)
+
+
 def _run_local(paths: list[str], opts: dict[str, object], workers: int,
                progress: _Progress) -> list[list[dict[str, object]]]:
     if workers == 1:
@@ -183,7 +191,7 @@ def _run_local(paths: list[str], opts: dict[str, object], workers: int,
             progress.step()
         return out
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(_worker, p, opts) for p in paths]
+        futures = [pool.submit(_picklable_worker(), p, opts) for p in paths]
         for _ in concurrent.futures.as_completed(futures):
             progress.step()
         return [f.result() for f in futures]
@@ -202,7 +210,7 @@ def _run_dask(paths: list[str], opts: dict[str, object], address: str,
         raise AnalysisError(f"--scheduler {address}: cannot reach the Dask scheduler "
                             f"({err})") from None
     try:
-        futures = client.map(_worker, paths, opts=opts, pure=False)
+        futures = client.map(_picklable_worker(), paths, opts=opts, pure=False)
         for _ in as_completed(futures):
             progress.step()
         return client.gather(futures)
@@ -242,7 +250,9 @@ def cmd_fit(args: argparse.Namespace) -> int:
     result, card = _fit_one(str(card_path), opts)
     comparison = None
     if hasattr(result, "rows"):
-        comparison, result = result, result.rows[0].result
+        # the verdict of a comparison: a believable model among the best-ranked ones
+        top = [r.result for r in result.rows if r.rank == result.rows[0].rank]
+        comparison, result = result, next((r for r in top if r.believable), top[0])
     if args.json:
         obj = comparison.to_json() if comparison is not None else result.to_json()
         text = json.dumps(obj, indent=2, allow_nan=False) + "\n"
@@ -371,21 +381,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--compare", action="append", metavar="NETLIST[:NAMES]",
                    help="also fit this netlist (its free parameters after ':', default the "
                    "--fit list) and compare the models (repeatable)")
-    p.add_argument("--position-unit", metavar="UNIT",
-                   help="position unit if the card does not declare it (m, mm, in, ft ...)")
-    p.add_argument("--load-unit", metavar="UNIT",
-                   help="load unit if the card does not declare it (N, kN, lbf, klbf)")
-    p.add_argument("--spm", type=positive_number, metavar="SPM",
-                   help="strokes per minute if the card does not declare them (else a "
-                   "card without time assumes 10 and says so)")
-    p.add_argument("--columns", metavar="A,B[,C]",
-                   help="column order of headerless text cards: position,load or "
-                   "load,position or t,position,load (files with a header keep theirs)")
-    p.add_argument("--kinematics", metavar="KIND",
-                   help="time for cards sampled by position (no time column): harmonic "
-                   "(the default, said in the report), crank:R,ratio (crank radius in the "
-                   "card's position unit, crank/rod length), or a file of polished-rod "
-                   "position over one stroke")
+    _card_options(p)
     p.add_argument("--plot", metavar="OUT.png", help="draw the measured and fitted card and "
                    "the residuals")
     p.add_argument("--json", action="store_true", help="JSON instead of text (or CSV table)")
@@ -403,3 +399,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="substitute a number for a fixed parameter (repeatable)")
     p.set_defaults(run=cmd_fit)
+
+
+def _card_options(p: argparse.ArgumentParser) -> None:
+    """How cards are read: units, strokes per minute, column order, kinematics."""
+    p.add_argument("--position-unit", metavar="UNIT",
+                   help="position unit if the card does not declare it (m, mm, in, ft ...)")
+    p.add_argument("--load-unit", metavar="UNIT",
+                   help="load unit if the card does not declare it (N, kN, lbf, klbf)")
+    p.add_argument("--spm", type=positive_number, metavar="SPM",
+                   help="strokes per minute if the card does not declare them (else a "
+                   "card without time assumes 10 and says so)")
+    p.add_argument("--columns", metavar="A,B[,C]",
+                   help="column order of headerless text cards: position,load or "
+                   "load,position or t,position,load (files with a header keep theirs)")
+    p.add_argument("--kinematics", metavar="KIND",
+                   help="time for cards sampled by position (no time column): harmonic "
+                   "(the default, said in the report), crank:R,ratio (crank radius in the "
+                   "card's position unit, crank/rod length), or a file of polished-rod "
+                   "position over one stroke")
