@@ -45,6 +45,9 @@ _NODE_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_\-]*")
 _SUBCKT_NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_\-]*")
 # Function names and pi are the expression language's; s is the Laplace
 # variable and t is time in the analyses, so a parameter must not take them.
+#: Files shipped with the package, named ``ve:NAME`` in ``.include``/``.lib``.
+_SHIPPED = Path(__file__).resolve().parent.parent / "materials"
+_SHIPPED_FILES = ("models.lib",)
 _RESERVED = {"pi", "sqrt", "exp", "log", "sin", "cos", "s", "t"}
 _WAVEFORMS = {"SIN": (3, 6), "PULSE": (2, 7), "PWL": (2, None), "CSV": (1, 1)}
 #: A flattened netlist may have at most this many elements (nested subcircuits
@@ -501,6 +504,7 @@ class _Parser:
         self.title: str | None = None
         self.params: dict[str, _ParamDef] = {}
         self.subckts: dict[str, _Subckt] = {}
+        self.libraries: set[Path] = set()  # files read by .lib (read once each)
         self.top: list[_Line] = []
         self.warnings: list[str] = []
         self.instances: dict[str, Location] = {}  # flattened instance name -> where
@@ -534,8 +538,8 @@ class _Parser:
                 else:
                     raise line.location.error("'.control' without '.endc'",
                                               expected="'.endc' closing the block")
-            elif word in (".include", ".inc"):
-                self._include(line, include_stack, base)
+            elif word in (".include", ".inc", ".lib"):
+                self._include(line, include_stack, base, library=word == ".lib")
             elif word.startswith("."):
                 self._directive(line, word)
             else:
@@ -544,13 +548,30 @@ class _Parser:
                     raise line.location.error(f"more than {MAX_ELEMENTS} element lines",
                                               expected="a smaller netlist")
 
-    def _include(self, line: _Line, stack: tuple[Path, ...], base: Path | None) -> None:
+    def _include(self, line: _Line, stack: tuple[Path, ...], base: Path | None, *,
+                 library: bool = False) -> None:
         parts = line.body.split(None, 1)
         if len(parts) < 2:
             raise line.location.error("'.include' needs a file name", expected=".include FILE")
         name = parts[1].strip().strip("'\"")
+        wanted = None
+        if library:  # .lib FILE [NAME]: read FILE once; NAME must be a subcircuit of it
+            fields = parts[1].split()
+            if len(fields) > 2:
+                raise line.location.error("'.lib' takes a file and at most one name",
+                                          expected=".lib FILE [SUBCKT_NAME]")
+            name = fields[0].strip("'\"")
+            wanted = fields[1].upper() if len(fields) == 2 else None
         folder = base if base is not None else Path.cwd()
+        if name.lower().startswith("ve:"):  # a file shipped with ve_circuits (ve:models.lib)
+            folder, name = _SHIPPED, name[3:]
+            if name not in _SHIPPED_FILES:
+                raise line.location.error(f"no shipped file {name!r}",
+                                          expected=" or ".join(f"ve:{f}" for f in _SHIPPED_FILES))
         path = (folder / name).resolve()
+        if library and path in self.libraries:
+            self._check_lib_name(line, wanted, name)
+            return
         if path in stack:
             raise line.location.error(f"'.include {name}' includes itself (include cycle: "
                                       + " -> ".join(p.name for p in (*stack, path)) + ")",
@@ -571,6 +592,14 @@ class _Parser:
                                       expected="a readable netlist file") from None
         text = _decode(data, str(path))
         self.read(_logical_lines(text, str(path), path.parent), (*stack, path), path.parent)
+        if library:
+            self.libraries.add(path)
+            self._check_lib_name(line, wanted, name)
+
+    def _check_lib_name(self, line: _Line, wanted: str | None, name: str) -> None:
+        if wanted is not None and wanted not in self.subckts:
+            raise line.location.error(f"'.lib {name}' has no subcircuit {wanted}",
+                                      expected="one of: " + ", ".join(sorted(self.subckts)))
 
     def _directive(self, line: _Line, word: str) -> None:
         rest = line.body.split(None, 1)[1] if len(line.body.split(None, 1)) > 1 else ""
@@ -604,7 +633,7 @@ class _Parser:
         else:
             raise line.location.error(
                 f"unknown directive {word!r}",
-                expected=".title .domain .param .include .subckt .ends .end",
+                expected=".title .domain .param .include .lib .subckt .ends .end",
             )
 
     def _read_params(self, line: _Line, rest: str, into: dict) -> None:
