@@ -222,7 +222,7 @@ def material_functions(netlist: Netlist, port: tuple[str, str] | str = ("a", "b"
     >>> net = parse_netlist(".include ve:models.lib\\nX1 a 0 MAXWELL E=E eta=eta")
     >>> mat = material_functions(net, ("a", "0"))
     >>> mat.operator
-    (E + eta*s, E*eta*s)
+    (1 + eta*s/E, eta*s)
     >>> mat.relaxation()
     E*exp(-E*t/eta)
     >>> mat.creep()
