@@ -43,7 +43,7 @@ from __future__ import annotations
 from pathlib import Path
 
 __all__ = ["LIBRARY_PATH", "MODEL_NAMES", "generalized_kelvin", "generalized_maxwell",
-           "library_text"]
+           "library_text", "model_netlist", "model_parameters"]
 
 LIBRARY_PATH = Path(__file__).resolve().parent / "models.lib"
 MAX_SHIPPED_ARMS = 6
@@ -126,3 +126,41 @@ def library_text() -> str:
         out += ["", f"* GKELVIN{n}: spring E0 -- {n} Kelvin unit(s) (Ei || etai);"
                 f" J(t) = 1/E0 + sum (1 - exp(-t Ei/etai))/Ei", generalized_kelvin(n)]
     return "\n".join(out) + "\n"
+
+
+def model_parameters(name: str) -> tuple[str, ...]:
+    """The parameter names of a library model (any ``GMAXWELLn``/``GKELVINn``).
+
+    >>> model_parameters("zener")
+    ('E0', 'E1', 'eta1')
+    """
+    key = name.strip().upper()
+    if key in _BASIC:
+        return tuple(item.split("=")[0] for item in _BASIC[key][1].split())
+    for prefix, first in (("GMAXWELL", "Einf"), ("GKELVIN", "E0")):
+        if key.startswith(prefix) and key[len(prefix):].isdigit():
+            n = int(key[len(prefix):])
+            _check_arms(n)
+            return (first, *(p for i in range(1, n + 1) for p in (f"E{i}", f"eta{i}")))
+    raise ValueError(f"unknown library model {name!r}: expected one of "
+                     f"{', '.join(_BASIC)}, GMAXWELLn, GKELVINn")
+
+
+def model_netlist(name: str) -> str:
+    """Netlist text of one library model between node ``a`` and the frame, with symbolic
+    parameters named as the model's.
+
+    >>> print(model_netlist("MAXWELL"))
+    .title MAXWELL (ve:models.lib)
+    .lib ve:models.lib MAXWELL
+    X1 a 0 MAXWELL E=E eta=eta
+    """
+    key = name.strip().upper()
+    params = model_parameters(key)
+    args = " ".join(f"{p}={p}" for p in params)
+    n = (len(params) - 1) // 2
+    if key in _BASIC or n <= MAX_SHIPPED_ARMS:
+        head = f".lib ve:models.lib {key}"
+    else:  # longer chains than the file ships: the subcircuit written out
+        head = generalized_maxwell(n) if key.startswith("GMAXWELL") else generalized_kelvin(n)
+    return f".title {key} (ve:models.lib)\n{head}\nX1 a 0 {key} {args}"

@@ -1,0 +1,278 @@
+"""Material test data (creep, relaxation, DMA sweeps) read from CSV with units, to SI.
+
+File format
+-----------
+::
+
+    # DMA sweep of a polymer bar, 30 C
+    f [Hz], E' [MPa], E'' [MPa]
+    0.01, 1.52, 0.11
+    ...
+
+* Comment lines start with ``#``; they are kept as notes.
+* The first other line names the columns, each with its unit in brackets or
+  parentheses.  Column names (case-insensitive):
+
+  ==============  ======================================  =========================
+  test            columns                                 units
+  ==============  ======================================  =========================
+  relaxation      ``t`` (``time``), ``G`` (``E(t)``)      time; stress
+  creep           ``t`` (``time``), ``J`` (``D(t)``)      time; 1/stress
+  DMA sweep       ``f`` (``freq``) or ``omega`` (``w``),  frequency; stress, stress
+                  ``E'`` (``storage``), ``E''`` (``loss``)
+  ==============  ======================================  =========================
+
+  A ``tan delta`` column may be present and is ignored (E'' / E' is it).
+* Units: time ``s``, ``ms``, ``min``, ``h``; frequency ``Hz``, ``kHz``,
+  ``rad/s``; stress ``Pa``, ``kPa``, ``MPa``, ``GPa``, ``psi``, ``ksi``;
+  compliance ``1/Pa``, ``1/kPa``, ``1/MPa``, ``1/GPa``, ``1/psi``.  A column
+  without a unit is an error: nothing is guessed.
+* Values must be finite and positive (E'' may be zero only where E' is not).
+
+Errors name the file and the line (:class:`MaterialDataError` is a
+:class:`~ve_circuits.errors.NetlistError`: the command line exits 2).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ve_circuits.errors import NetlistError
+
+__all__ = ["COMPLIANCE_UNITS", "FREQUENCY_UNITS", "STRESS_UNITS", "TIME_UNITS",
+           "MaterialData", "MaterialDataError", "parse_material_data", "read_material_data",
+           "write_material_data"]
+
+FloatArray = NDArray[np.float64]
+
+TIME_UNITS: Mapping[str, float] = {"s": 1.0, "ms": 1e-3, "min": 60.0, "h": 3600.0}
+#: rad/s per unit.
+FREQUENCY_UNITS: Mapping[str, float] = {"rad/s": 1.0, "hz": 2 * math.pi, "khz": 2e3 * math.pi}
+STRESS_UNITS: Mapping[str, float] = {"pa": 1.0, "kpa": 1e3, "mpa": 1e6, "gpa": 1e9,
+                                     "psi": 6894.757293168361, "ksi": 6894757.293168361}
+COMPLIANCE_UNITS: Mapping[str, float] = {f"1/{k}": 1 / v for k, v in STRESS_UNITS.items()}
+MIN_POINTS = 4
+MAX_POINTS = 1_000_000
+MAX_BYTES = 64 * 1024 * 1024
+
+_COLUMNS = {
+    "time": ("t", "time"),
+    "frequency": ("f", "freq", "frequency"),
+    "omega": ("omega", "w", "angular frequency"),
+    "G": ("g", "e(t)", "g(t)", "relaxation modulus", "modulus"),
+    "J": ("j", "d(t)", "j(t)", "creep compliance", "compliance"),
+    "E1": ("e'", "e1", "storage", "storage modulus"),
+    "E2": ("e''", "e\"", "e2", "loss", "loss modulus"),
+    "tan": ("tan delta", "tan_delta", "tandelta", "tan d", "tan"),
+}
+_HEADER_RE = re.compile(r"^\s*(.*?)\s*(?:[\[(]\s*([^\])]*?)\s*[\])])?\s*$")
+
+
+class MaterialDataError(NetlistError):
+    """A material data file that cannot be read (names file, line and what was expected)."""
+
+
+@dataclass(frozen=True)
+class MaterialData:
+    """One material test in SI: ``x`` is time [s] or angular frequency [rad/s].
+
+    ``kind`` is ``"relaxation"`` (``y`` = G [Pa]), ``"creep"`` (``y`` = J
+    [1/Pa]) or ``"dma"`` (``y`` = E' [Pa], ``y2`` = E'' [Pa]); ``units`` are the
+    file's units, ``notes`` its comments.
+    """
+
+    kind: str
+    x: FloatArray = field(repr=False)
+    y: FloatArray = field(repr=False)
+    y2: FloatArray | None = field(default=None, repr=False)
+    units: tuple[str, ...] = ()
+    source: str = "<data>"
+    notes: tuple[str, ...] = ()
+
+    @property
+    def decades(self) -> float:
+        """The span of ``x`` in decades."""
+        return float(math.log10(self.x.max() / self.x.min()))
+
+    def __len__(self) -> int:
+        return int(self.x.size)
+
+
+def _unit_factor(kind: str, unit: str, table: Mapping[str, float], source: str, line: int,
+                 text: str) -> float:
+    key = unit.strip().lower().replace(" ", "")
+    if not key:
+        raise MaterialDataError(f"the {kind} column has no unit", source=source, line=line,
+                                text=text, expected=f"a unit in brackets, one of "
+                                f"{', '.join(table)}")
+    if key not in table:
+        raise MaterialDataError(f"unknown {kind} unit {unit!r}", source=source, line=line,
+                                text=text, expected="one of " + ", ".join(table))
+    return table[key]
+
+
+def _column_kind(name: str) -> str | None:
+    key = name.strip().lower()
+    for kind, names in _COLUMNS.items():
+        if key in names:
+            return kind
+    return None
+
+
+def _header(fields: list[str], source: str, line: int, text: str
+            ) -> tuple[str, list[tuple[str, float]], tuple[str, ...]]:
+    cols: list[tuple[str, float]] = []
+    units: list[str] = []
+    for raw in fields:
+        m = _HEADER_RE.match(raw)
+        name, unit = (m.group(1), m.group(2) or "") if m else (raw, "")
+        kind = _column_kind(name)
+        if kind is None:
+            raise MaterialDataError(
+                f"unknown column {name!r}", source=source, line=line, text=text,
+                expected="t, G, J, f, omega, E', E'' or tan delta, each with a [unit]")
+        if kind == "tan":
+            cols.append((kind, 1.0))
+            continue
+        table = {"time": TIME_UNITS, "frequency": FREQUENCY_UNITS, "omega": FREQUENCY_UNITS,
+                 "J": COMPLIANCE_UNITS}.get(kind, STRESS_UNITS)
+        factor = _unit_factor(kind, unit, table, source, line, text)
+        if kind == "frequency" and unit.strip().lower() == "rad/s":
+            kind = "omega"
+        if kind == "omega" and unit.strip().lower() in ("hz", "khz"):
+            raise MaterialDataError(f"column {name!r} is an angular frequency but its unit is "
+                                    f"{unit}", source=source, line=line, text=text,
+                                    expected="omega [rad/s] or f [Hz]")
+        cols.append((kind, factor))
+        units.append(f"{name} [{unit}]")
+    kinds = [k for k, _ in cols if k != "tan"]
+    if len(set(kinds)) != len(kinds):
+        raise MaterialDataError("a quantity appears in two columns", source=source, line=line,
+                                text=text, expected="one column per quantity")
+    found = set(kinds)
+    for test, need in (("relaxation", {"time", "G"}), ("creep", {"time", "J"}),
+                       ("dma", {"frequency", "E1", "E2"}), ("dma", {"omega", "E1", "E2"})):
+        if found == need:
+            return test, cols, tuple(units)
+    raise MaterialDataError(
+        f"columns {', '.join(sorted(found))} are not one test", source=source, line=line,
+        text=text, expected="t,G (relaxation), t,J (creep) or f|omega,E',E'' (DMA)")
+
+
+def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
+    """Parse material data text (see the module docstring for the format).
+
+    Examples
+    --------
+    >>> d = parse_material_data("# a relaxation test\\nt [min], G [MPa]\\n1, 3\\n2, 2.5\\n"
+    ...                         "4, 2.2\\n8, 2.1\\n")
+    >>> d.kind, d.x[:2].tolist(), d.y[0], d.units
+    ('relaxation', [60.0, 120.0], 3000000.0, ('t [min]', 'G [MPa]'))
+    """
+    notes: list[str] = []
+    header: tuple[str, list[tuple[str, float]], tuple[str, ...]] | None = None
+    rows: list[list[float]] = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        body = line.strip()
+        if not body:
+            continue
+        if body.startswith("#"):
+            notes.append(body.lstrip("#").strip())
+            continue
+        fields = [f.strip() for f in body.split(",")]
+        if header is None:
+            try:
+                [float(f) for f in fields]
+            except ValueError:
+                header = _header(fields, source, number, line)
+                continue
+            raise MaterialDataError("the first row is numbers, not column names",
+                                    source=source, line=number, text=line,
+                                    expected="a header such as 't [s], G [MPa]'")
+        if len(fields) != len(header[1]):
+            raise MaterialDataError(f"{len(fields)} values, the header has {len(header[1])}",
+                                    source=source, line=number, text=line,
+                                    expected="one value per column")
+        try:
+            values = [float(f) for f in fields]
+        except ValueError:
+            raise MaterialDataError("a value is not a number", source=source, line=number,
+                                    text=line, expected="numbers") from None
+        for (kind, _), v in zip(header[1], values, strict=True):
+            ok = math.isfinite(v) and (v > 0 or (kind in ("E2", "tan") and v == 0))
+            if not ok:
+                raise MaterialDataError(f"{kind} value {v:g} is not a positive number",
+                                        source=source, line=number, text=line,
+                                        expected="finite positive values")
+        rows.append(values)
+        if len(rows) > MAX_POINTS:
+            raise MaterialDataError(f"more than {MAX_POINTS} rows", source=source, line=number,
+                                    expected="a smaller file")
+    if header is None:
+        raise MaterialDataError("no header and no data", source=source, line=1,
+                                expected="a header such as 't [s], G [MPa]' and rows")
+    if len(rows) < MIN_POINTS:
+        raise MaterialDataError(f"only {len(rows)} data rows", source=source,
+                                expected=f"at least {MIN_POINTS}")
+    test, cols, units = header
+    table = np.array(rows)
+    data = {kind: table[:, j] * factor for j, (kind, factor) in enumerate(cols)}
+    x = data["time"] if test in ("relaxation", "creep") else data.get("omega", data.get(
+        "frequency"))
+    if np.unique(x).size != x.size:
+        raise MaterialDataError("a time or frequency appears twice", source=source,
+                                expected="distinct times or frequencies")
+    order = np.argsort(x)
+    y = {"relaxation": "G", "creep": "J", "dma": "E1"}[test]
+    y2 = data["E2"][order] if test == "dma" else None
+    return MaterialData(test, x[order], data[y][order], y2, units, source, tuple(notes))
+
+
+def read_material_data(path: str | Path) -> MaterialData:
+    """Read a material data file (UTF-8 CSV with a header naming columns and units)."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise MaterialDataError(f"file is {size} bytes", source=str(path),
+                                    expected=f"at most {MAX_BYTES} bytes")
+        text = path.read_bytes().decode("utf-8-sig")
+    except FileNotFoundError:
+        raise MaterialDataError("no such file", source=str(path)) from None
+    except IsADirectoryError:
+        raise MaterialDataError("is a folder, not a data file", source=str(path)) from None
+    except UnicodeDecodeError:
+        raise MaterialDataError("not UTF-8 text", source=str(path),
+                                expected="a CSV text file") from None
+    except OSError as err:
+        raise MaterialDataError(f"cannot read file: {err.strerror}", source=str(path)) from None
+    return parse_material_data(text, source=str(path))
+
+
+def write_material_data(path: str | Path, header: str, columns: list[FloatArray], *,
+                        notes: tuple[str, ...] = (), force: bool = False) -> Path:
+    """Write columns under ``header`` (with units), atomically; never overwrite unless ``force``."""
+    import os
+    import tempfile
+
+    path = Path(path)
+    if path.exists() and not force:
+        raise FileExistsError(f"{path} exists (pass force=True to overwrite)")
+    lines = [f"# {n}" for n in notes] + [header]
+    lines += [", ".join(f"{v:.9g}" for v in row) for row in zip(*columns, strict=True)]
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write("\n".join(lines) + "\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

@@ -1,0 +1,462 @@
+"""Fits to material data: Prony series and any network, with honest uncertainty.
+
+Models
+------
+* ``prony`` with ``n`` arms -- for relaxation data and DMA sweeps the
+  generalized Maxwell (Wiechert) model, parameters ``Einf, E1, tau1, ...``::
+
+      G(t)   = Einf + sum E_i exp(-t/tau_i)
+      E'(w)  = Einf + sum E_i (w tau_i)^2 / (1 + (w tau_i)^2)
+      E''(w) =        sum E_i  w tau_i    / (1 + (w tau_i)^2)
+
+  for creep data the generalized Kelvin model (spring ``E0`` and ``n``
+  Kelvin units ``E_j || eta_j``), parameters ``E0, E1, lambda1, ...``::
+
+      J(t) = 1/E0 + sum (1 - exp(-t/lambda_j)) / E_j
+
+  The dashpots follow as ``eta_i = E_i tau_i`` (``E_j lambda_j``).
+* any network (a netlist or a library model name such as ``ZENER``): its
+  free parameters, through its exact operator ``E(s) = Q(s)/P(s)``
+  (:mod:`ve_circuits.materials.functions`), G and J by partial fractions.
+
+Units: data are in Pa (and s); the fitted springs are moduli in Pa and the
+dashpots viscosities in Pa s -- the network with unit geometry (area/length
+= 1 m).  For a specimen of area A and length L the network's springs in N/m
+are the moduli times A/L.
+
+Method
+------
+Residuals are ``log(model) - log(data)`` (relative errors, fair over decades;
+for DMA E' and E'' together), least squares in the logarithms of the
+parameters by the shared machinery of :mod:`ve_circuits.fitting`
+(multi-start, bounds, covariance, Student t intervals, identifiability from
+the Jacobian's singular vectors, AIC/AICc/BIC).  The arms are reported in
+increasing relaxation time.
+
+How many arms
+-------------
+Two relaxation times closer than about a decade cannot be told apart by
+data, and an arm outside the data's span is not seen at all: a span of ``D``
+decades supports at most ``floor(D) + 1`` arms (:func:`max_arms`); more is
+refused with that reason.  With ``arms="auto"`` every count from 1 to that
+limit (and at most :data:`MAX_AUTO_ARMS`) is fitted and the smallest BIC
+wins; the table of all counts is kept.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+from numpy.typing import NDArray
+
+from ve_circuits.analysis.statespace import s
+from ve_circuits.fitting import FitError, LogFit, fit_log_parameters
+from ve_circuits.materials.data import MaterialData
+from ve_circuits.materials.functions import material_functions
+from ve_circuits.netlist.parser import Netlist
+
+__all__ = ["MAX_AUTO_ARMS", "ArmCount", "MaterialFit", "fit_network", "fit_prony", "max_arms"]
+
+FloatArray = NDArray[np.float64]
+MAX_AUTO_ARMS = 6
+_TINY = 1e-300
+
+
+def max_arms(decades: float) -> int:
+    """Arms a span of ``decades`` supports: about one per decade, ``floor(D) + 1``.
+
+    >>> max_arms(2.0), max_arms(6.0), max_arms(0.5)
+    (3, 7, 1)
+    """
+    return math.floor(decades + 1e-9) + 1
+
+
+@dataclass(frozen=True)
+class ArmCount:
+    """One row of the arm-count table: ``n`` arms, its fit's BIC, AICc and verdict."""
+
+    n: int
+    bic: float
+    aicc: float
+    rms_log: float
+    identifiable: bool
+
+
+@dataclass(frozen=True)
+class MaterialFit:
+    """A fit to material data.
+
+    ``names``/``values``/``units`` are the fitted parameters; ``fit`` the
+    shared :class:`~ve_circuits.fitting.LogFit` (estimates, intervals,
+    verdict); ``rms_log`` the rms of ``log(model/data)`` (0.01 = 1 %).
+    """
+
+    model: str
+    data: MaterialData = field(repr=False)
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    fit: LogFit = field(repr=False)
+    rms_log: float
+    arms: int | None = None
+    table: tuple[ArmCount, ...] = ()
+    _predict: object = field(default=None, repr=False, compare=False)
+
+    @property
+    def values(self) -> dict[str, float]:
+        return dict(zip(self.names, self.fit.values, strict=True))
+
+    @property
+    def identifiable(self) -> bool:
+        return bool(self.fit.assessment.identifiable)
+
+    @property
+    def verdict(self) -> str:
+        a = self.fit.assessment
+        if a.identifiable:
+            text = (f"All {len(self.names)} parameters are identifiable from these data "
+                    f"(smallest relative singular value {a.singular_values[-1]:.2g}).")
+        else:
+            text = "Not identifiable:\n- " + "\n- ".join(a.problems)
+        return "\n".join([text, *a.notes])
+
+    def predict(self, x: FloatArray) -> tuple[FloatArray, ...]:
+        """Model values at ``x`` (times [s] or rad/s): ``(G,)``, ``(J,)`` or ``(E', E'')``."""
+        return self._predict(np.log(np.array(self.fit.values)), np.asarray(x, dtype=float))
+
+    def report(self) -> str:
+        d = self.data
+        what = {"relaxation": "relaxation modulus G(t)", "creep": "creep compliance J(t)",
+                "dma": "storage and loss moduli E'(w), E''(w)"}[d.kind]
+        lines = [f"fit of {self.model} to the {what} of {d.source} ({len(d)} points, "
+                 f"{d.decades:.2g} decades; file units {', '.join(d.units)})",
+                 f"rms misfit {100 * self.rms_log:.3g} % (log residuals)"]
+        if self.table:
+            lines.append("arms  BIC         AICc        rms %    identifiable")
+            for row in self.table:
+                mark = " <" if row.n == self.arms else ""
+                lines.append(f"{row.n:4d}  {row.bic:10.2f}  {row.aicc:10.2f}  "
+                             f"{100 * row.rms_log:7.3g}  {'yes' if row.identifiable else 'no'}"
+                             f"{mark}")
+        conf = 100 * self.fit.assessment.confidence
+        lines.append(f"parameter      value         {conf:g}% interval              unit")
+        for e in self.fit.assessment.estimates:
+            lines.append(f"{e.name:10s} {e.value:12.5g}   [{e.ci_low:10.4g}, {e.ci_high:10.4g}]"
+                         f"   {e.unit}")
+        for name, value, unit in self.derived():
+            lines.append(f"{name:10s} {value:12.5g}   (derived)                   {unit}")
+        lines.append("moduli in Pa, viscosities in Pa*s: the network with area/length = 1 m")
+        lines.append(self.verdict)
+        return "\n".join(lines)
+
+    def derived(self) -> list[tuple[str, float, str]]:
+        """The dashpots of a Prony fit, ``eta_i = E_i tau_i``."""
+        v = self.values
+        out = []
+        for name in self.names:
+            if name.startswith(("tau", "lambda")):
+                i = name.removeprefix("tau").removeprefix("lambda")
+                out.append((f"eta{i}", v[f"E{i}"] * v[name], "Pa*s"))
+        return out
+
+    def to_json(self) -> dict[str, object]:
+        a = self.fit.assessment
+        return {
+            "model": self.model, "data": self.data.source, "kind": self.data.kind,
+            "points": len(self.data), "decades": self.data.decades, "arms": self.arms,
+            "rms_log": self.rms_log, "identifiable": a.identifiable,
+            "problems": list(a.problems), "notes": list(a.notes),
+            "parameters": [{"name": e.name, "value": e.value, "unit": e.unit,
+                            "ci_low": _finite(e.ci_low), "ci_high": _finite(e.ci_high),
+                            "at_bound": e.at_bound} for e in a.estimates],
+            "derived": [{"name": n, "value": v, "unit": u} for n, v, u in self.derived()],
+            "aic": a.aic, "aicc": a.aicc, "bic": a.bic,
+            "table": [{"arms": r.n, "bic": r.bic, "aicc": r.aicc, "rms_log": r.rms_log,
+                       "identifiable": r.identifiable} for r in self.table],
+            "units_note": "moduli in Pa, viscosities in Pa*s (network with area/length = 1 m)",
+        }
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+# -- Prony series ----------------------------------------------------------------
+
+
+def _prony_model(kind: str, n: int):
+    def model(theta: FloatArray, x: FloatArray) -> tuple[FloatArray, ...]:
+        p = np.exp(theta)
+        const, mod, times = p[0], p[1:n + 1], p[n + 1:]
+        if kind == "relaxation":
+            return (const + (mod * np.exp(-x[:, None] / times)).sum(axis=1),)
+        if kind == "creep":
+            return (1 / const + ((1 - np.exp(-x[:, None] / times)) / mod).sum(axis=1),)
+        wt = x[:, None] * times
+        return (const + (mod * wt**2 / (1 + wt**2)).sum(axis=1),
+                (mod * wt / (1 + wt**2)).sum(axis=1))
+
+    return model
+
+
+def _prony_jacobian(kind: str, n: int, data: MaterialData):
+    """d log(model) / d theta, exactly (the residuals are log(model) - log(data))."""
+    model = _prony_model(kind, n)
+    x = data.x
+    keep = _keep(data)
+
+    def jac(theta: FloatArray) -> FloatArray:
+        p = np.exp(theta)
+        const, mod, times = p[0], p[1:n + 1], p[n + 1:]
+        values = model(theta, x)
+        if kind == "relaxation":
+            e = mod * np.exp(-x[:, None] / times)
+            d = np.column_stack([np.full_like(x, const), e, e * x[:, None] / times])
+            blocks = [d / values[0][:, None]]
+        elif kind == "creep":
+            e = np.exp(-x[:, None] / times)
+            d = np.column_stack([np.full_like(x, -1 / const), -(1 - e) / mod,
+                                 -e * x[:, None] / times / mod])
+            blocks = [d / values[0][:, None]]
+        else:
+            u = x[:, None] * times
+            den = 1 + u**2
+            d1 = np.column_stack([np.full_like(x, const), mod * u**2 / den,
+                                  mod * 2 * u**2 / den**2])
+            d2 = np.column_stack([np.zeros_like(x), mod * u / den, mod * u * (1 - u**2) / den**2])
+            blocks = [d1 / values[0][:, None], d2 / np.maximum(values[1], _TINY)[:, None]]
+        return np.vstack(blocks)[keep]
+
+    return jac
+
+
+def _keep(data: MaterialData) -> NDArray[np.bool_]:
+    return np.concatenate([data.y] if data.y2 is None else [data.y, data.y2]) > 0
+
+
+def _targets(data: MaterialData) -> FloatArray:
+    ys = [data.y] if data.y2 is None else [data.y, data.y2]
+    return np.concatenate([np.log(np.maximum(y, _TINY)) for y in ys])
+
+
+def _residual(model, data: MaterialData):
+    target = _targets(data)
+    keep = _keep(data)
+
+    def residual(theta: FloatArray) -> FloatArray:
+        out = np.concatenate([np.log(np.maximum(np.real(v), _TINY))
+                              for v in model(theta, data.x)])
+        return (out - target)[keep]
+
+    return residual
+
+
+def _prony_starts(data: MaterialData, n: int) -> tuple[list[list[float]], tuple[float, float]]:
+    x = data.x
+    span = (x.min(), x.max()) if data.kind != "dma" else (1 / x.max(), 1 / x.min())
+    lo, hi = math.log(span[0]), math.log(span[1])
+    step = (hi - lo) / n
+    y = data.y
+    if data.kind == "creep":
+        const, total = 1 / y.min(), y.max() - y.min()
+        mods = [n / max(total, y.min() * 1e-3)] * n
+    else:
+        const = max(y.min(), y.max() * 1e-4) * 0.9
+        mods = [max(y.max() - y.min(), y.max() * 1e-3) / n] * n
+    starts = []
+    for shift in (0.5, 0.25, 0.75):
+        times = [math.exp(lo + step * (i + shift)) for i in range(n)]
+        starts.append([const, *mods, *times])
+    return starts, (span[0] / 1e3, span[1] * 1e3)
+
+
+def _prony_names(kind: str, n: int) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    first, time = ("E0", "lambda") if kind == "creep" else ("Einf", "tau")
+    names = (first, *(f"E{i}" for i in range(1, n + 1)), *(f"{time}{i}" for i in range(1, n + 1)))
+    units = ("Pa",) * (n + 1) + ("s",) * n
+    return names, units
+
+
+def _fit_prony_n(data: MaterialData, n: int, *, seed: int, confidence: float
+                 ) -> tuple[LogFit, float]:
+    names, units = _prony_names(data.kind, n)
+    starts, (tlo, thi) = _prony_starts(data, n)
+    bounds = {name: (tlo, thi) for name in names[n + 1:]}
+    for name, start in zip(names[: n + 1], starts[0][: n + 1], strict=True):
+        bounds[name] = (start / 1e6, start * 1e6)
+    model = _prony_model(data.kind, n)
+    residual = _residual(model, data)
+    jac = _prony_jacobian(data.kind, n, data)
+    fit = fit_log_parameters(residual, names=names, units=units, starts=starts, bounds=bounds,
+                             jacobian=jac, n_starts=4, seed=seed, screen=True,
+                             subject="data set", confidence=confidence)
+    # sort the arms by time and refit from there, so that the names follow the order
+    v = np.array(fit.values)
+    order = np.argsort(v[n + 1:])
+    sorted_start = [v[0], *v[1:n + 1][order], *v[n + 1:][order]]
+    sorted_start = [min(max(x, bounds[nm][0] * 1.000001), bounds[nm][1] / 1.000001)
+                    for x, nm in zip(sorted_start, names, strict=True)]
+    fit = fit_log_parameters(residual, names=names, units=units, starts=[sorted_start],
+                             bounds=bounds, jacobian=jac, subject="data set",
+                             confidence=confidence)
+    r = residual(fit.theta)
+    return fit, float(np.sqrt(np.mean(r**2)))
+
+
+def fit_prony(data: MaterialData, *, arms: int | str = "auto", seed: int = 0,
+              confidence: float = 0.95) -> MaterialFit:
+    """Fit a Prony series (generalized Maxwell; generalized Kelvin for creep) to ``data``.
+
+    Parameters
+    ----------
+    data : relaxation, creep or DMA data (:func:`~ve_circuits.materials.data.read_material_data`).
+    arms : the number of arms, or ``"auto"``: every count up to :func:`max_arms`
+        of the span (and :data:`MAX_AUTO_ARMS`), the smallest BIC chosen.
+    seed : for the random starts.
+    confidence : of the reported intervals (each parameter's own).
+
+    Raises
+    ------
+    FitError
+        More arms than the span supports, with the reason.
+    """
+    limit = max_arms(data.decades)
+    what = "frequency" if data.kind == "dma" else "time"
+    if arms == "auto":
+        counts = range(1, min(limit, MAX_AUTO_ARMS) + 1)
+    else:
+        if not isinstance(arms, int) or isinstance(arms, bool) or arms < 1:
+            raise FitError(f"arms must be a positive integer or 'auto', got {arms!r}")
+        if arms > limit:
+            raise FitError(
+                f"{arms} arms refused: the data span {data.decades:.2g} decades of {what}, "
+                f"which supports at most {limit} arm(s) (about one per decade: relaxation "
+                "times closer than a decade apart cannot be told apart, and an arm outside "
+                "the span is not seen). Use fewer arms or data over a wider span.")
+        counts = range(arms, arms + 1)
+    results = []
+    for n in counts:
+        fit, rms = _fit_prony_n(data, n, seed=seed, confidence=confidence)
+        results.append((n, fit, rms))
+    table = tuple(ArmCount(n, f.assessment.bic, f.assessment.aicc, rms,
+                           f.assessment.identifiable) for n, f, rms in results)
+    n, fit, rms = min(results, key=lambda r: r[1].assessment.bic)
+    names, units = _prony_names(data.kind, n)
+    label = ("generalized Kelvin" if data.kind == "creep" else "generalized Maxwell") + \
+        f" ({n} arm{'s' if n > 1 else ''})"
+    return MaterialFit(label, data, names, units, fit, rms, n,
+                       table if arms == "auto" else (), _prony_model(data.kind, n))
+
+
+# -- any network -----------------------------------------------------------------
+
+
+def _time_function(pc: FloatArray, qc: FloatArray, x: FloatArray, *, creep: bool) -> FloatArray:
+    """G(t) = L^-1[Q/(sP)] or J(t) = L^-1[P/(sQ)] at t > 0, by residues at simple roots.
+
+    ``N/(s D)`` with ``D = s^k D1`` (k = 0, or 1 for a fluid's compliance).
+    """
+    num, den = (pc, qc) if creep else (qc, pc)
+    den = np.trim_zeros(np.asarray(den, dtype=float), "f")
+    num = np.trim_zeros(np.asarray(num, dtype=float), "f")
+    k = 0
+    while den.size > 1 and den[-1] == 0:
+        den, k = den[:-1], k + 1
+    if k > 1 or den.size == 0:
+        return np.full_like(x, np.nan)
+    roots = np.roots(den)
+    dprime = np.polyder(den) if den.size > 1 else np.zeros(1)
+    out = np.zeros(x.shape, dtype=complex)
+    for r in roots:
+        out += np.polyval(num, r) / (r ** (k + 1) * np.polyval(dprime, r)) * np.exp(r * x)
+    n0, d0 = np.polyval(num, 0.0), np.polyval(den, 0.0)
+    if k == 0:
+        out += n0 / d0
+    else:  # double pole at 0: t N(0)/D1(0) + d/ds (N/D1) at 0
+        n1 = np.polyval(np.polyder(num), 0.0) if num.size > 1 else 0.0
+        d1 = np.polyval(dprime, 0.0) if den.size > 1 else 0.0
+        out += x * n0 / d0 + (n1 * d0 - n0 * d1) / d0**2
+    return out.real
+
+
+def _network_model(netlist: Netlist, port: str, free: Sequence[str], kind: str):
+    mat = material_functions(netlist.with_values({k: v for k, v in netlist.defaults.items()
+                                                  if str(k) not in free}), port)
+    symbols = [sp.Symbol(name) for name in free]
+    missing = sorted(map(str, mat.symbols - set(symbols)))
+    if missing:
+        raise FitError(f"parameters {', '.join(missing)} have no value and are not fitted")
+    pcoef = sp.lambdify(symbols, sp.Poly(mat.P, s).all_coeffs(), "numpy")
+    qcoef = sp.lambdify(symbols, sp.Poly(mat.Q, s).all_coeffs(), "numpy")
+
+    def model(theta: FloatArray, x: FloatArray) -> tuple[FloatArray, ...]:
+        values = np.exp(theta)
+        pc = np.array(pcoef(*values), dtype=float)
+        qc = np.array(qcoef(*values), dtype=float)
+        if kind == "dma":
+            e = np.polyval(qc, 1j * x) / np.polyval(pc, 1j * x)
+            return (e.real, e.imag)
+        return (_time_function(pc, qc, x, creep=kind == "creep"),)
+
+    return model, mat
+
+
+def _network_starts(netlist: Netlist, free: Sequence[str], data: MaterialData) -> list[float]:
+    """Starts from the data's scales: springs a modulus, dashpots modulus x time."""
+    if data.kind == "creep":
+        modulus = float(np.exp(-np.mean(np.log(data.y))))
+    else:
+        modulus = float(np.exp(np.mean(np.log(data.y))))
+    span = (data.x.min(), data.x.max()) if data.kind != "dma" else \
+        (1 / data.x.max(), 1 / data.x.min())
+    kinds = []
+    for name in free:
+        sym = sp.Symbol(name)
+        letters = {e.kind.letter for e in netlist.elements if sym in e.value.free_symbols}
+        if len(letters) != 1 or next(iter(letters)) not in "KDM":
+            raise FitError(f"{name} must be the value of springs, dashpots or masses only "
+                           f"(it is used by {', '.join(sorted(letters)) or 'no element'})")
+        kinds.append(letters.pop())
+    # dashpots start at times spread over the span (alike starts would stay alike)
+    n_d = kinds.count("D")
+    times = iter(np.exp(np.linspace(math.log(span[0]), math.log(span[1]), n_d + 2)[1:-1]))
+    t0 = math.sqrt(span[0] * span[1])
+    return [modulus if k == "K" else modulus * next(times) if k == "D" else modulus * t0**2
+            for k in kinds]
+
+
+def fit_network(data: MaterialData, netlist: Netlist, *, free: Sequence[str] | None = None,
+                port: str = "a,0", seed: int = 0, n_starts: int = 8,
+                label: str | None = None, confidence: float = 0.95) -> MaterialFit:
+    """Fit the named (default: all) parameters of a network to material data.
+
+    Parameters
+    ----------
+    data : relaxation, creep or DMA data.
+    netlist : the network, e.g. ``.include ve:models.lib`` and ``X1 a 0 ZENER E0=E0 ...``.
+    free : the parameters to fit (others keep their ``.param`` values).
+    port : the two port nodes.
+    """
+    if free is None:
+        free = sorted(map(str, material_functions(netlist, port).symbols))
+    free = list(free)
+    if not free:
+        raise FitError("nothing to fit: the network has no parameters")
+    model, _ = _network_model(netlist, port, free, data.kind)
+    residual = _residual(model, data)
+    start = _network_starts(netlist, free, data)
+    bounds = {name: (v / 1e6, v * 1e6) for name, v in zip(free, start, strict=True)}
+    units = []
+    for name in free:
+        letters = {e.kind.letter for e in netlist.elements if sp.Symbol(name) in
+                   e.value.free_symbols}
+        units.append({"K": "Pa", "D": "Pa*s", "M": "Pa*s^2"}[letters.pop()])
+    fit = fit_log_parameters(residual, names=free, units=units, starts=[start], bounds=bounds,
+                             n_starts=n_starts, seed=seed, screen=True, subject="data set",
+                             confidence=confidence)
+    r = residual(fit.theta)
+    return MaterialFit(label or netlist.title, data, tuple(free), tuple(units), fit,
+                       float(np.sqrt(np.mean(r**2))), None, (), model)
