@@ -173,7 +173,7 @@ def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
     --------
     >>> d = parse_material_data("# a relaxation test\\nt [min], G [MPa]\\n1, 3\\n2, 2.5\\n"
     ...                         "4, 2.2\\n8, 2.1\\n")
-    >>> d.kind, d.x[:2].tolist(), d.y[0], d.units
+    >>> d.kind, d.x[:2].tolist(), float(d.y[0]), d.units
     ('relaxation', [60.0, 120.0], 3000000.0, ('t [min]', 'G [MPa]'))
     """
     notes: list[str] = []
