@@ -121,8 +121,27 @@ class _Inverse:
     def expr(self) -> sp.Expr:
         out = sum((c * sp.DiracDelta(t, k) if k else c * sp.DiracDelta(t)
                    for k, c in enumerate(self.impulses) if c != 0), sp.Integer(0))
-        for term in self.terms:
-            out += term.coef * t**term.power / sp.factorial(term.power) * sp.exp(term.root * t)
+        seen: set[int] = set()
+        for i, term in enumerate(self.terms):
+            if i in seen:
+                continue
+            base = t**term.power / sp.factorial(term.power)
+            coef = None
+            root = complex(term.root) if term.root.is_number else 0j
+            if abs(root.imag) > 0 and term.root.has(sp.Float):
+                # a numeric complex pair: 2 Re(c exp(r t)), written with cos and sin
+                mate = next((j for j, o in enumerate(self.terms) if j > i and j not in seen
+                             and o.power == term.power and o.root.is_number
+                             and abs(complex(o.root) - root.conjugate()) < 1e-20 * abs(root)),
+                            None)
+                if mate is not None:
+                    seen.add(mate)
+                    c = complex(term.coef)
+                    a, b = sp.Float(root.real, 30), sp.Float(abs(root.imag), 30)
+                    sign = 1 if root.imag > 0 else -1
+                    coef = sp.exp(a * t) * (2 * sp.Float(c.real, 30) * sp.cos(b * t)
+                                            - 2 * sign * sp.Float(c.imag, 30) * sp.sin(b * t))
+            out += base * (coef if coef is not None else term.coef * sp.exp(term.root * t))
         return out
 
 

@@ -1,0 +1,265 @@
+"""The materials subcommands of ``ve-circuits``: ``material``, ``equivalent``, ``fit-material``.
+
+``cli/app.py`` calls :func:`register` on its subparsers.  Exit status: 0
+success; 1 for ``equivalent`` when no parameter map exists (a negative
+verdict, with the reason); 2 bad input (``FILE:LINE: error: ...``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from ve_circuits.cli.common import (
+    EXIT_FAIL,
+    EXIT_OK,
+    add_param_option,
+    load,
+    output_target,
+    positive_number,
+    write_output,
+)
+from ve_circuits.errors import AnalysisError
+
+__all__ = ["cmd_equivalent", "cmd_fit_material", "cmd_material", "register"]
+
+
+def _save_figure(fig, path: str, *, force: bool) -> None:
+    """Write a figure atomically (a temporary file in the same folder, then renamed)."""
+    target = output_target(path, force=force)
+    assert target is not None
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, format="png")
+        os.replace(tmp, target)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+    print(f"wrote {path}", file=sys.stderr)
+
+
+def _geometry(args: argparse.Namespace):
+    from ve_circuits.materials.functions import Geometry
+
+    if (args.area is None) != (args.length is None):
+        raise AnalysisError("--area and --length go together (the modulus in Pa is "
+                            "force/displacement x length/area)")
+    return Geometry(args.area, args.length) if args.area is not None else None
+
+
+def _material_text(mat) -> str:
+    from ve_circuits.errors import AnalysisError as _Err
+
+    unit = mat.unit
+    inverse = "m/N" if unit == "N/m" else f"1/{unit}"
+    p, q = mat.operator
+    lines = [f"material functions of {mat.source} between {mat.port[0]} and {mat.port[1]}",
+             f"  operator: P(s) sigma = Q(s) eps, order (deg P, deg Q) = {mat.order}",
+             f"    P(s) = {p}", f"    Q(s) = {q}",
+             f"  E(s) = Q/P = {mat.modulus}   [{unit}]"]
+    for label, fn in (("G(t)", mat.relaxation), ("J(t)", mat.creep)):
+        try:
+            lines.append(f"  {label} = {fn()}   [{unit if label == 'G(t)' else inverse}]")
+        except _Err as err:
+            lines.append(f"  {label}: {err}")
+    e1, e2 = mat.complex_modulus()
+    lines += [f"  E'(omega)  = {e1}   [{unit}]", f"  E''(omega) = {e2}   [{unit}]",
+              f"  tan delta  = {mat.loss_tangent()}",
+              f"  glassy modulus E(oo) = {mat.glassy_modulus}   [{unit}]",
+              f"  rubbery modulus E(0) = {mat.rubbery_modulus}   [{unit}]"]
+    for name, fn in (("relaxation", mat.relaxation_spectrum),
+                     ("retardation", mat.retardation_spectrum)):
+        try:
+            spec = fn()
+        except _Err as err:
+            lines.append(f"  {name} spectrum: {err}")
+            continue
+        pairs = ", ".join(f"({tau}, {wt})" for tau, wt in zip(spec.times, spec.weights,
+                                                               strict=True)) or "none"
+        extra = (f"E_e = {spec.constant}, impulse eta = {spec.linear}, inertia = {spec.inertia}"
+                 if name == "relaxation" else f"J_g = {spec.constant}, 1/eta_f = {spec.linear}")
+        lines.append(f"  {name} spectrum (time [s], weight): {pairs}; {extra}")
+    if unit == "N/m":
+        lines.append("  units: 'modulus' is force/displacement (N/m), viscosities N*s/m; give "
+                     "--area and --length for Pa")
+    else:
+        lines.append("  units: Pa (modulus = force/displacement x length/area)")
+    return "\n".join(lines) + "\n"
+
+
+def cmd_material(args: argparse.Namespace) -> int:
+    """Material functions of a network between two port nodes."""
+    from ve_circuits.materials.functions import material_functions
+
+    netlist = load(args.netlist, args.param, numeric=args.numeric)
+    mat = material_functions(netlist, args.port, geometry=_geometry(args))
+    if args.plot:
+        output_target(args.plot, force=args.force)
+    if args.json:
+        import sympy as sp
+
+        e1, e2 = mat.complex_modulus()
+        obj = {"source": mat.source, "port": list(mat.port), "unit": mat.unit,
+               "P": str(mat.operator[0]), "Q": str(mat.operator[1]), "order": list(mat.order),
+               "E(s)": str(mat.modulus), "E'": str(e1), "E''": str(e2),
+               "glassy": str(mat.glassy_modulus), "rubbery": str(mat.rubbery_modulus)}
+        for key, fn in (("G(t)", mat.relaxation), ("J(t)", mat.creep)):
+            try:
+                obj[key] = str(sp.sympify(fn()))
+            except AnalysisError as err:
+                obj[key] = None
+                obj[f"{key} error"] = str(err)
+        write_output(args.output, json.dumps(obj, indent=2) + "\n", force=args.force)
+    else:
+        write_output(args.output, _material_text(mat), force=args.force)
+    if args.plot:
+        from ve_circuits.materials.plots import material_figure
+
+        _save_figure(material_figure(mat), args.plot, force=args.force)
+    return EXIT_OK
+
+
+def cmd_equivalent(args: argparse.Namespace) -> int:
+    """The parameters of B that make it equivalent to A (exit 1 when none exist)."""
+    from ve_circuits.materials.convert import ConversionError, equivalent
+
+    a = load(args.a, args.param)
+    b = args.b if args.b.upper().startswith(("GMAXWELL", "GKELVIN")) and \
+        not Path(args.b).exists() else load(args.b)
+    try:
+        eq = equivalent(a, b, port_a=args.port_a, port_b=args.port_b)
+    except ConversionError as err:
+        print(f"ve-circuits: {err}", file=sys.stderr)
+        return EXIT_FAIL
+    text = eq.report()
+    try:
+        values = {sym: v for sym, v in a.defaults.items()}
+        nums = eq.numbers(values)
+        text += "\n  with the values of " + a.source + ": " + ", ".join(
+            f"{k} = {v:.6g}" for k, v in nums.items())
+    except ConversionError:
+        pass
+    if args.json:
+        text = json.dumps({"a": eq.a, "b": eq.b, "method": eq.method,
+                           "mapping": {k: str(v) for k, v in eq.mapping.items()}}, indent=2)
+    write_output(None, text + "\n", force=False)
+    return EXIT_OK
+
+
+def _model(args: argparse.Namespace):
+    """The network for ``--model``: a library name or a netlist file (``None`` for prony)."""
+    from ve_circuits.materials.library import model_netlist
+    from ve_circuits.netlist.parser import parse_netlist
+
+    name = args.model
+    if name.lower() == "prony":
+        return None
+    if Path(name).suffix in (".net", ".cir", ".sp") or Path(name).is_file():
+        return load(name, args.param)
+    try:
+        text = model_netlist(name)
+    except ValueError as err:
+        raise AnalysisError(f"--model {name}: {err}; or 'prony', or a netlist file") from None
+    return parse_netlist(text, source=f"ve:models.lib {name.upper()}")
+
+
+def cmd_fit_material(args: argparse.Namespace) -> int:
+    """Fit a model to creep, relaxation or DMA data."""
+    from ve_circuits.materials.data import read_material_data
+    from ve_circuits.materials.fit import fit_network, fit_prony
+
+    data = read_material_data(args.data)
+    if args.plot:
+        output_target(args.plot, force=args.force)
+    network = _model(args)
+    if network is None:
+        arms: int | str = "auto" if args.arms == "auto" else _arms(args.arms)
+        fit = fit_prony(data, arms=arms, seed=args.seed)
+    else:
+        if args.arms != "auto":
+            raise AnalysisError("--arms is for --model prony")
+        free = [n.strip() for n in args.fit.split(",") if n.strip()] if args.fit else None
+        label = network.title if not network.source.startswith("ve:") else \
+            network.source.removeprefix("ve:models.lib ")
+        fit = fit_network(data, network, free=free, port=args.port, seed=args.seed,
+                          label=label)
+    text = json.dumps(fit.to_json(), indent=2, allow_nan=False) if args.json else fit.report()
+    write_output(args.output, text + "\n", force=args.force)
+    if args.plot:
+        from ve_circuits.materials.plots import fit_figure
+
+        _save_figure(fit_figure(fit), args.plot, force=args.force)
+    return EXIT_OK
+
+
+def _arms(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise AnalysisError(f"--arms {text!r}: expected a whole number or 'auto'") from None
+    if value < 1:
+        raise AnalysisError(f"--arms {text!r}: expected at least 1")
+    return value
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``material``, ``equivalent`` and ``fit-material`` to ``ve-circuits``' subparsers.
+
+    >>> parser = argparse.ArgumentParser(prog="ve-circuits")
+    >>> register(parser.add_subparsers(dest="command"))
+    >>> args = parser.parse_args(["fit-material", "d.csv", "--model", "zener"])
+    >>> args.model, args.arms, args.port
+    ('zener', 'auto', 'a,0')
+    """
+    p = subparsers.add_parser(
+        "material", help="material functions of a network: operator, G(t), J(t), E*, spectra",
+        description="Exact material functions of the network between two port nodes: the "
+        "operator P(s) sigma = Q(s) eps, relaxation modulus G(t), creep compliance J(t), "
+        "E'(omega), E''(omega), tan delta, spectra and limits. 'Modulus' is force/displacement "
+        "(N/m) unless --area and --length are given (then Pa).")
+    p.add_argument("netlist", metavar="FILE")
+    p.add_argument("--port", required=True, metavar="A,B", help="the two port nodes, e.g. a,0")
+    add_param_option(p)
+    p.add_argument("--numeric", action="store_true", help="use the .param numbers")
+    p.add_argument("--area", type=positive_number, metavar="M2", help="specimen area [m^2]")
+    p.add_argument("--length", type=positive_number, metavar="M", help="specimen length [m]")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("-o", "--output", metavar="OUT", help="write the report here (default stdout)")
+    p.add_argument("--plot", metavar="OUT.png", help="J, G, E', E'', tan delta (numeric only)")
+    p.add_argument("--force", action="store_true", help="overwrite output files")
+    p.set_defaults(run=cmd_material)
+
+    p = subparsers.add_parser(
+        "equivalent", help="parameters making network B equivalent to network A",
+        description="Solve for B's parameters so that B has A's material functions (same "
+        "operator). B is a netlist or a library chain GMAXWELLn / GKELVINn (partial "
+        "fractions). Exit 1, with the reason, when no map exists.")
+    p.add_argument("a", metavar="A.net")
+    p.add_argument("b", metavar="B.net|GMAXWELLn|GKELVINn")
+    p.add_argument("--port-a", default="a,0", metavar="A,B", help="ports of A (default a,0)")
+    p.add_argument("--port-b", default="a,0", metavar="A,B", help="ports of B (default a,0)")
+    add_param_option(p)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_equivalent)
+
+    p = subparsers.add_parser(
+        "fit-material", help="fit a model to creep, relaxation or DMA data (CSV with units)",
+        description="Fit a library model (spring, dashpot, kelvin, maxwell, zener, pth, "
+        "burgers, gmaxwellN, gkelvinN), a netlist, or a Prony series (--model prony, arms by "
+        "BIC) to material data; values, intervals, identifiability verdict.")
+    p.add_argument("data", metavar="DATA.csv")
+    p.add_argument("--model", required=True, metavar="NAME|FILE.net|prony")
+    p.add_argument("--arms", default="auto", metavar="N|auto", help="Prony arms (default auto)")
+    p.add_argument("--fit", metavar="P1,P2", help="parameters to fit (default all)")
+    p.add_argument("--port", default="a,0", metavar="A,B", help="model port (default a,0)")
+    add_param_option(p)
+    p.add_argument("--seed", type=int, default=0, help="random starts seed (default 0)")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("-o", "--output", metavar="OUT", help="write the report here (default stdout)")
+    p.add_argument("--plot", metavar="OUT.png", help="data and fitted model")
+    p.add_argument("--force", action="store_true", help="overwrite output files")
+    p.set_defaults(run=cmd_fit_material)
