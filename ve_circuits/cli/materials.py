@@ -28,6 +28,12 @@ from ve_circuits.errors import AnalysisError
 __all__ = ["cmd_equivalent", "cmd_fit_material", "cmd_material", "register"]
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def _save_figure(fig, path: str, *, force: bool) -> None:
     """Write a figure atomically (a temporary file in the same folder, then renamed)."""
     target = output_target(path, force=force)
@@ -36,6 +42,7 @@ def _save_figure(fig, path: str, *, force: bool) -> None:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110, format="png")
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a figure is as any file
         os.replace(tmp, target)
     finally:
         Path(tmp).unlink(missing_ok=True)
