@@ -133,3 +133,20 @@ def test_example_files_are_the_documented_models():
     assert fit.values["E0"] == pytest.approx(10e6, rel=0.03)
     assert fit.values["E1"] == pytest.approx(990e6, rel=0.03)
     assert fit.values["eta1"] / fit.values["E1"] == pytest.approx(0.1, rel=0.03)
+
+
+def test_report_gives_the_files_units_and_warns_of_times_outside_the_data():
+    d = parse_material_data("t [min], J [1/GPa]\n1, 0.5\n2, 0.6\n5, 0.7\n10, 0.9\n")
+    assert (d.time_unit, d.stress_unit) == ("min", "gpa")
+    assert d.in_file_units(600.0, "s") == (10.0, "min")
+    assert d.in_file_units(2e9, "Pa") == (2.0, "GPa")
+    assert d.in_file_units(6e10, "Pa*s") == (1.0, "GPa*min")
+    # relaxation over 1..100 s with arms at 10 s and 1e4 s (noise-free): the slow arm's
+    # time lies beyond the data, and the report says it is extrapolated
+    t = np.logspace(0, 2, 30)
+    g = 1e6 + 1e6 * np.exp(-t / 10) + 1e6 * np.exp(-t / 1e4)
+    fit = fit_prony(MaterialData("relaxation", t, g, None), arms=2)
+    assert fit.values["tau1"] == pytest.approx(10, rel=1e-3)
+    assert fit.values["tau2"] > 100
+    assert "tau2" in fit.report() and "outside the times the data reach" in fit.report()
+    assert "tau1 =" not in " ".join(fit.plausibility())

@@ -95,6 +95,20 @@ class MaterialData:
     units: tuple[str, ...] = ()
     source: str = "<data>"
     notes: tuple[str, ...] = ()
+    time_unit: str = "s"  # the file's units, for reports: a key of TIME_UNITS
+    stress_unit: str = "Pa"  # a key of STRESS_UNITS (for J files, the inverse's)
+
+    def in_file_units(self, value: float, unit: str) -> tuple[float, str]:
+        """An SI ``value`` in ``unit`` (Pa, s, Pa*s, Pa*s^2) in the file's units."""
+        stress = STRESS_UNITS[self.stress_unit.lower()]
+        time = TIME_UNITS[self.time_unit]
+        shown = {"pa": "Pa", "kpa": "kPa", "mpa": "MPa", "gpa": "GPa"}.get(
+            self.stress_unit.lower(), self.stress_unit)
+        table = {"Pa": (stress, shown), "s": (time, self.time_unit),
+                 "Pa*s": (stress * time, f"{shown}*{self.time_unit}"),
+                 "Pa*s^2": (stress * time**2, f"{shown}*{self.time_unit}^2")}
+        factor, label = table.get(unit, (1.0, unit))
+        return value / factor, label
 
     @property
     def decades(self) -> float:
@@ -127,9 +141,10 @@ def _column_kind(name: str) -> str | None:
 
 
 def _header(fields: list[str], source: str, line: int, text: str
-            ) -> tuple[str, list[tuple[str, float]], tuple[str, ...]]:
+            ) -> tuple[str, list[tuple[str, float]], tuple[str, ...], dict[str, str]]:
     cols: list[tuple[str, float]] = []
     units: list[str] = []
+    chosen: dict[str, str] = {}
     for raw in fields:
         m = _HEADER_RE.match(raw)
         name, unit = (m.group(1), m.group(2) or "") if m else (raw, "")
@@ -152,6 +167,13 @@ def _header(fields: list[str], source: str, line: int, text: str
                                     expected="omega [rad/s] or f [Hz]")
         cols.append((kind, factor))
         units.append(f"{name} [{unit}]")
+        key = unit.strip().lower().replace(" ", "")
+        if kind == "time":
+            chosen["time"] = key
+        elif kind in ("G", "E1", "E2"):
+            chosen["stress"] = key
+        elif kind == "J":
+            chosen["stress"] = key.removeprefix("1/")
     kinds = [k for k, _ in cols if k != "tan"]
     if len(set(kinds)) != len(kinds):
         raise MaterialDataError("a quantity appears in two columns", source=source, line=line,
@@ -160,7 +182,7 @@ def _header(fields: list[str], source: str, line: int, text: str
     for test, need in (("relaxation", {"time", "G"}), ("creep", {"time", "J"}),
                        ("dma", {"frequency", "E1", "E2"}), ("dma", {"omega", "E1", "E2"})):
         if found == need:
-            return test, cols, tuple(units)
+            return test, cols, tuple(units), chosen
     raise MaterialDataError(
         f"columns {', '.join(sorted(found))} are not one test", source=source, line=line,
         text=text, expected="t,G (relaxation), t,J (creep) or f|omega,E',E'' (DMA)")
@@ -177,7 +199,7 @@ def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
     ('relaxation', [60.0, 120.0], 3000000.0, ('t [min]', 'G [MPa]'))
     """
     notes: list[str] = []
-    header: tuple[str, list[tuple[str, float]], tuple[str, ...]] | None = None
+    header: tuple[str, list[tuple[str, float]], tuple[str, ...], dict[str, str]] | None = None
     rows: list[list[float]] = []
     for number, line in enumerate(text.splitlines(), start=1):
         body = line.strip()
@@ -221,7 +243,7 @@ def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
     if len(rows) < MIN_POINTS:
         raise MaterialDataError(f"only {len(rows)} data rows", source=source,
                                 expected=f"at least {MIN_POINTS}")
-    test, cols, units = header
+    test, cols, units, chosen = header
     table = np.array(rows)
     data = {kind: table[:, j] * factor for j, (kind, factor) in enumerate(cols)}
     x = data["time"] if test in ("relaxation", "creep") else data.get("omega", data.get(
@@ -232,7 +254,8 @@ def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
     order = np.argsort(x)
     y = {"relaxation": "G", "creep": "J", "dma": "E1"}[test]
     y2 = data["E2"][order] if test == "dma" else None
-    return MaterialData(test, x[order], data[y][order], y2, units, source, tuple(notes))
+    return MaterialData(test, x[order], data[y][order], y2, units, source, tuple(notes),
+                        chosen.get("time", "s"), chosen.get("stress", "pa"))
 
 
 def read_material_data(path: str | Path) -> MaterialData:

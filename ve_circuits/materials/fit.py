@@ -142,15 +142,28 @@ class MaterialFit:
                              f"{100 * row.rms_log:7.3g}  {'yes' if row.identifiable else 'no'}"
                              f"{mark}")
         conf = 100 * self.fit.assessment.confidence
-        lines.append(f"parameter      value         {conf:g}% interval              unit")
+        lines.append(f"parameter      value         {conf:g}% interval              unit"
+                     "      in the file's units")
         for e in self.fit.assessment.estimates:
             lines.append(f"{e.name:10s} {e.value:12.5g}   [{e.ci_low:10.4g}, {e.ci_high:10.4g}]"
-                         f"   {e.unit}")
+                         f"   {e.unit:8s}  {_file_units(d, e.value, e.unit)}")
         for name, value, unit in self.derived():
-            lines.append(f"{name:10s} {value:12.5g}   (derived)                   {unit}")
+            lines.append(f"{name:10s} {value:12.5g}   (derived)                   {unit:8s}  "
+                         f"{_file_units(d, value, unit)}")
         lines.append("moduli in Pa, viscosities in Pa*s: the network with area/length = 1 m")
         lines.append(self.verdict)
+        lines += self.plausibility()
         return "\n".join(lines)
+
+    def plausibility(self) -> list[str]:
+        """Warnings about fitted times the data do not reach (Prony fits)."""
+        d, out = self.data, []
+        lo, hi = (d.x.min(), d.x.max()) if d.kind != "dma" else (1 / d.x.max(), 1 / d.x.min())
+        for name, value in self.values.items():
+            if name.startswith(("tau", "lambda")) and not lo <= value <= hi:
+                out.append(f"Warning: {name} = {value:.3g} s is outside the times the data "
+                           f"reach ({lo:.3g} to {hi:.3g} s): extrapolated, not measured.")
+        return out
 
     def derived(self) -> list[tuple[str, float, str]]:
         """The dashpots of a Prony fit, ``eta_i = E_i tau_i``."""
@@ -177,7 +190,13 @@ class MaterialFit:
             "table": [{"arms": r.n, "bic": r.bic, "aicc": r.aicc, "rms_log": r.rms_log,
                        "identifiable": r.identifiable} for r in self.table],
             "units_note": "moduli in Pa, viscosities in Pa*s (network with area/length = 1 m)",
+            "warnings": self.plausibility(),
         }
+
+
+def _file_units(data: MaterialData, value: float, unit: str) -> str:
+    shown, label = data.in_file_units(value, unit)
+    return f"{shown:.5g} {label}"
 
 
 def _finite(x: float) -> float | None:
