@@ -120,10 +120,25 @@ def test_burgers_operator_creep_and_relaxation():
     # Findley (5.39): G(t) = [(q1 - q2 r1) e^{-r1 t} - (q1 - q2 r2) e^{-r2 t}] / A
     A = sp.sqrt(p1**2 - 4 * p2)
     r1, r2 = (p1 - A) / (2 * p2), (p1 + A) / (2 * p2)
-    textbook = ((q1 - q2 * r1) * sp.exp(-r1 * t) - (q1 - q2 * r2) * sp.exp(-r2 * t)) / A
+    textbook_rates = (r1, r2)
+    textbook_weights = ((q1 - q2 * r1) / A, -(q1 - q2 * r2) / A)
+    # symbolically, for positive parameters (sqrt((x y)^2) = x y needs the signs)
+    pos = {x: sp.Symbol(x.name, positive=True) for x in (E1, E2, eta1, eta2)}
+    spec = m.relaxation_spectrum()
+    assert spec.constant == 0 and spec.linear == 0
+    rates = [(1 / tau).xreplace(pos) for tau in spec.times]
+    weights = [wt.xreplace(pos) for wt in spec.weights]
+    order = [next(j for j, r in enumerate(textbook_rates) if sp.simplify(rate - r.xreplace(pos))
+                  == 0) for rate in rates]
+    assert sorted(order) == [0, 1]
+    for wt, j in zip(weights, order, strict=True):
+        assert sp.simplify(wt - textbook_weights[j].xreplace(pos)) == 0
+    # and the whole G(t) at 30-digit points
+    textbook = sum(wt * sp.exp(-r * t) for wt, r in zip(textbook_weights, textbook_rates,
+                                                          strict=True))
     got = m.relaxation()
     rng = np.random.default_rng(3)
-    for _ in range(5):  # the square roots defeat simplify: compare at 30-digit points
+    for _ in range(3):
         point = {x: sp.Rational(int(rng.integers(1, 50)), int(rng.integers(1, 20)))
                  for x in (E1, E2, eta1, eta2)}
         point[t] = sp.Rational(int(rng.integers(1, 30)), 7)
@@ -150,15 +165,11 @@ def test_generalized_kelvin_two_units():
     m = model("GKELVIN2", "E0=E0 E1=E1 eta1=eta1 E2=E2 eta2=eta2")
     assert same(m.creep(), 1 / E0 + sum((1 - sp.exp(-Ei * t / ei)) / Ei
                                         for Ei, ei in ((E1, eta1), (E2, eta2))))
-    # J*(w) = 1/E0 + sum 1/(Ei + i w etai) = 1/E*(w)
+    # J*(w) = 1/E0 + sum 1/(Ei + i w etai) = 1/E*(w), so E* J* - 1 = 0 (real parameters)
     jstar = 1 / E0 + 1 / (E1 + sp.I * w * eta1) + 1 / (E2 + sp.I * w * eta2)
     e1, e2 = m.complex_modulus()
-    rng = np.random.default_rng(5)
-    for _ in range(5):
-        point = {x: sp.Rational(int(rng.integers(1, 40)), int(rng.integers(1, 9)))
-                 for x in (E0, E1, E2, eta1, eta2)}
-        point[w] = sp.Rational(int(rng.integers(1, 40)), 7)
-        assert abs(complex(sp.N(((e1 + sp.I * e2) * jstar).subs(point), 30)) - 1) < 1e-20
+    pos = {x: sp.Symbol(x.name, positive=True) for x in (E0, E1, E2, eta1, eta2)}
+    assert sp.cancel(sp.together(((e1 + sp.I * e2) * jstar).xreplace(pos) - 1)) == 0
     assert m.glassy_modulus == E0
 
 
