@@ -108,7 +108,14 @@ def test_data_files_units_and_errors(tmp_path):
     d = parse_material_data("omega [rad/s], E' [psi], E'' [psi]\n1, 1, 0\n2, 1, 1\n3, 1, 1\n"
                             "4, 1, 1\n")
     assert d.x[0] == 1.0 and d.y[0] == pytest.approx(6894.757, rel=1e-6)
+    real = parse_material_data(
+        "Temperature (C), Frequency (Hz), Storage Modulus (MPa), Loss Modulus (MPa), Tan Delta\n"
+        + "".join(f"30, {f}, {10 + f}, 1, {1 / (10 + f)}\n" for f in (1, 2, 3, 4)))
+    assert real.kind == "dma" and real.y[0] == 11e6 and real.stress_unit == "mpa"
     bad = {
+        "temp [C], f [Hz], E' [MPa], E'' [MPa]\n" + "".join(
+            f"{c}, {f}, 1, 1\n" for c, f in ((30, 1), (30, 2), (60, 1), (60, 2))):
+            "several temperatures .30 to 60.: time-temperature superposition is not done",
         "t, G [MPa]\n1, 2\n": "the time column has no unit",
         "t [fortnight], G [MPa]\n1, 2\n": "unknown time unit 'fortnight'",
         "t [s], G [MPa]\n1, 2\n2, -1\n": "G value -1 is not a positive number",

@@ -22,7 +22,9 @@ File format
                   ``E'`` (``storage``), ``E''`` (``loss``)
   ==============  ======================================  =========================
 
-  A ``tan delta`` column may be present and is ignored (E'' / E' is it).
+  A ``tan delta`` column may be present and is ignored (E'' / E' is it), and so may a
+  ``temperature`` column (one sweep is one temperature: time-temperature superposition is
+  not done).
 * Units: time ``s``, ``ms``, ``min``, ``h``; frequency ``Hz``, ``kHz``,
   ``rad/s``; stress ``Pa``, ``kPa``, ``MPa``, ``GPa``, ``psi``, ``ksi``;
   compliance ``1/Pa``, ``1/kPa``, ``1/MPa``, ``1/GPa``, ``1/psi``.  A column
@@ -71,6 +73,7 @@ _COLUMNS = {
     "E1": ("e'", "e1", "storage", "storage modulus"),
     "E2": ("e''", "e\"", "e2", "loss", "loss modulus"),
     "tan": ("tan delta", "tan_delta", "tandelta", "tan d", "tan"),
+    "temperature": ("temperature", "temp"),
 }
 _HEADER_RE = re.compile(r"^\s*(.*?)\s*(?:[\[(]\s*([^\])]*?)\s*[\])])?\s*$")
 
@@ -152,8 +155,9 @@ def _header(fields: list[str], source: str, line: int, text: str
         if kind is None:
             raise MaterialDataError(
                 f"unknown column {name!r}", source=source, line=line, text=text,
-                expected="t, G, J, f, omega, E', E'' or tan delta, each with a [unit]")
-        if kind == "tan":
+                expected="t, G, J, f, omega, E', E'', tan delta or temperature, each with a "
+                "[unit]")
+        if kind in ("tan", "temperature"):  # read, checked as numbers, not used
             cols.append((kind, 1.0))
             continue
         table = {"time": TIME_UNITS, "frequency": FREQUENCY_UNITS, "omega": FREQUENCY_UNITS,
@@ -174,7 +178,7 @@ def _header(fields: list[str], source: str, line: int, text: str
             chosen["stress"] = key
         elif kind == "J":
             chosen["stress"] = key.removeprefix("1/")
-    kinds = [k for k, _ in cols if k != "tan"]
+    kinds = [k for k, _ in cols if k not in ("tan", "temperature")]
     if len(set(kinds)) != len(kinds):
         raise MaterialDataError("a quantity appears in two columns", source=source, line=line,
                                 text=text, expected="one column per quantity")
@@ -228,7 +232,8 @@ def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
             raise MaterialDataError("a value is not a number", source=source, line=number,
                                     text=line, expected="numbers") from None
         for (kind, _), v in zip(header[1], values, strict=True):
-            ok = math.isfinite(v) and (v > 0 or (kind in ("E2", "tan") and v == 0))
+            ok = math.isfinite(v) and (v > 0 or (kind in ("E2", "tan") and v == 0)
+                                       or kind == "temperature")
             if not ok:
                 raise MaterialDataError(f"{kind} value {v:g} is not a positive number",
                                         source=source, line=number, text=line,
@@ -246,6 +251,11 @@ def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
     test, cols, units, chosen = header
     table = np.array(rows)
     data = {kind: table[:, j] * factor for j, (kind, factor) in enumerate(cols)}
+    if "temperature" in data and np.ptp(data["temperature"]) > 1.0:
+        raise MaterialDataError(
+            f"the file holds several temperatures ({data['temperature'].min():g} to "
+            f"{data['temperature'].max():g}): time-temperature superposition is not done",
+            source=source, expected="one temperature per file (fit each on its own)")
     x = data["time"] if test in ("relaxation", "creep") else data.get("omega", data.get(
         "frequency"))
     if np.unique(x).size != x.size:

@@ -128,13 +128,28 @@ def library_text() -> str:
     return "\n".join(out) + "\n"
 
 
-def model_parameters(name: str) -> tuple[str, ...]:
-    """The parameter names of a library model (any ``GMAXWELLn``/``GKELVINn``).
+#: Other names users type for a model.
+ALIASES = {"SLS": "ZENER", "VOIGT": "KELVIN", "KELVIN-VOIGT": "KELVIN",
+           "POYNTING-THOMSON": "PTH", "WIECHERT": "GMAXWELL"}
 
-    >>> model_parameters("zener")
-    ('E0', 'E1', 'eta1')
-    """
+
+def _key(name: str) -> str:
     key = name.strip().upper()
+    for alias, model in ALIASES.items():
+        if key == alias or (model == "GMAXWELL" and key.startswith(alias)
+                            and key[len(alias):].isdigit()):
+            return model + key[len(alias):]
+    return key
+
+
+def model_parameters(name: str) -> tuple[str, ...]:
+    """The parameter names of a library model (any ``GMAXWELLn``/``GKELVINn``; ``SLS`` is
+    ``ZENER``).
+
+    >>> model_parameters("zener"), model_parameters("sls")
+    (('E0', 'E1', 'eta1'), ('E0', 'E1', 'eta1'))
+    """
+    key = _key(name)
     if key in _BASIC:
         return tuple(item.split("=")[0] for item in _BASIC[key][1].split())
     for prefix, first in (("GMAXWELL", "Einf"), ("GKELVIN", "E0")):
@@ -155,7 +170,7 @@ def model_netlist(name: str) -> str:
     .lib ve:models.lib MAXWELL
     X1 a 0 MAXWELL E=E eta=eta
     """
-    key = name.strip().upper()
+    key = _key(name)
     params = model_parameters(key)
     args = " ".join(f"{p}={p}" for p in params)
     n = (len(params) - 1) // 2
