@@ -59,6 +59,9 @@ def test_two_decade_curve_refuses_more_than_three_arms_with_the_reason():
                        r"which supports at most 3 arm\(s\) \(about one per decade"):
         fit_prony(data, arms=4)
     assert max(row.n for row in fit_prony(data).table) == 3  # auto stops at the limit
+    wide = MaterialData("relaxation", np.logspace(-40, 40, 30), np.linspace(2, 1, 30), None)
+    with pytest.raises(FitError, match="at most 20 are fitted"):
+        fit_prony(wide, arms=25)
 
 
 def test_dma_sweep_fits_a_standard_linear_solid():

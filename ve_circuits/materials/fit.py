@@ -59,10 +59,13 @@ from ve_circuits.materials.data import MaterialData
 from ve_circuits.materials.functions import material_functions
 from ve_circuits.netlist.parser import Netlist
 
-__all__ = ["MAX_AUTO_ARMS", "ArmCount", "MaterialFit", "fit_network", "fit_prony", "max_arms"]
+__all__ = ["MAX_ARMS", "MAX_AUTO_ARMS", "ArmCount", "MaterialFit", "fit_network", "fit_prony",
+           "max_arms"]
 
 FloatArray = NDArray[np.float64]
 MAX_AUTO_ARMS = 6
+#: At most this many arms even when the span would allow more (each costs a fit).
+MAX_ARMS = 20
 _TINY = 1e-300
 
 
@@ -349,6 +352,8 @@ def fit_prony(data: MaterialData, *, arms: int | str = "auto", seed: int = 0,
     else:
         if not isinstance(arms, int) or isinstance(arms, bool) or arms < 1:
             raise FitError(f"arms must be a positive integer or 'auto', got {arms!r}")
+        if arms > MAX_ARMS:
+            raise FitError(f"{arms} arms refused: at most {MAX_ARMS} are fitted")
         if arms > limit:
             raise FitError(
                 f"{arms} arms refused: the data span {data.decades:.2g} decades of {what}, "
