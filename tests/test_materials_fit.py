@@ -160,3 +160,18 @@ def test_report_gives_the_files_units_and_warns_of_times_outside_the_data():
     assert fit.values["tau2"] > 100
     assert "tau2" in fit.report() and "outside the times the data reach" in fit.report()
     assert "tau1 =" not in " ".join(fit.plausibility())
+
+
+def test_a_fluid_prony_series_has_no_equilibrium_modulus():
+    # two Maxwell arms, no equilibrium spring: G = 1e6 e^{-t/0.1} + 5e5 e^{-t/10}
+    t = np.logspace(-2, 2.3, 35)
+    g = noisy(1e6 * np.exp(-t / 0.1) + 5e5 * np.exp(-t / 10), 0.01, 9)
+    data = MaterialData("relaxation", t, g, None)
+    fluid = fit_prony(data, arms=2, fluid=True)
+    assert "Einf" not in fluid.names and fluid.identifiable
+    assert fluid.values["tau1"] == pytest.approx(0.1, rel=0.05)
+    assert fluid.values["tau2"] == pytest.approx(10, rel=0.02)
+    solid = fit_prony(data, arms=2)  # a solid's Einf is then not determined, and it says so
+    assert not solid.identifiable and "Einf" in solid.verdict
+    with pytest.raises(FitError, match="fluid=True is for relaxation and DMA"):
+        fit_prony(MaterialData("creep", t, 1 / g[::-1], None), fluid=True)

@@ -185,10 +185,10 @@ def cmd_fit_material(args: argparse.Namespace) -> int:
     network = _model(args)
     if network is None:
         arms: int | str = "auto" if args.arms == "auto" else _arms(args.arms)
-        fit = fit_prony(data, arms=arms, seed=args.seed)
+        fit = fit_prony(data, arms=arms, seed=args.seed, fluid=args.fluid)
     else:
-        if args.arms != "auto":
-            raise AnalysisError("--arms is for --model prony")
+        if args.arms != "auto" or args.fluid:
+            raise AnalysisError("--arms and --fluid are for --model prony")
         free = [n.strip() for n in args.fit.split(",") if n.strip()] if args.fit else None
         label = network.title if not network.source.startswith("ve:") else \
             network.source.removeprefix("ve:models.lib ")
@@ -261,6 +261,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("data", metavar="DATA.csv")
     p.add_argument("--model", required=True, metavar="NAME|FILE.net|prony")
     p.add_argument("--arms", default="auto", metavar="N|auto", help="Prony arms (default auto)")
+    p.add_argument("--fluid", action="store_true",
+                   help="Prony series without an equilibrium modulus (relaxation, DMA)")
     p.add_argument("--fit", metavar="P1,P2", help="parameters to fit (default all)")
     p.add_argument("--port", default="a,0", metavar="A,B", help="model port (default a,0)")
     add_param_option(p)

@@ -135,7 +135,7 @@ class MaterialFit:
         what = {"relaxation": "relaxation modulus G(t)", "creep": "creep compliance J(t)",
                 "dma": "storage and loss moduli E'(w), E''(w)"}[d.kind]
         lines = [f"fit of {self.model} to the {what} of {d.source} ({len(d)} points, "
-                 f"{d.decades:.2g} decades; file units {', '.join(d.units)})",
+                 f"{d.decades:.2g} decades; file units {', '.join(d.units) or 'SI'})",
                  f"rms misfit {100 * self.rms_log:.3g} % (log residuals)"]
         if self.table:
             lines.append("arms  BIC         AICc        rms %    identifiable")
@@ -237,7 +237,7 @@ def _prony_jacobian(kind: str, n: int, data: MaterialData):
         if kind == "relaxation":
             e = mod * np.exp(-x[:, None] / times)
             d = np.column_stack([np.full_like(x, const), e, e * x[:, None] / times])
-            blocks = [d / values[0][:, None]]
+            blocks = [d / np.maximum(values[0], _TINY)[:, None]]
         elif kind == "creep":
             e = np.exp(-x[:, None] / times)
             d = np.column_stack([np.full_like(x, -1 / const), -(1 - e) / mod,
@@ -249,7 +249,8 @@ def _prony_jacobian(kind: str, n: int, data: MaterialData):
             d1 = np.column_stack([np.full_like(x, const), mod * u**2 / den,
                                   mod * 2 * u**2 / den**2])
             d2 = np.column_stack([np.zeros_like(x), mod * u / den, mod * u * (1 - u**2) / den**2])
-            blocks = [d1 / values[0][:, None], d2 / np.maximum(values[1], _TINY)[:, None]]
+            blocks = [d1 / np.maximum(values[0], _TINY)[:, None],
+                      d2 / np.maximum(values[1], _TINY)[:, None]]
         return np.vstack(blocks)[keep]
 
     return jac
@@ -302,23 +303,37 @@ def _prony_names(kind: str, n: int) -> tuple[tuple[str, ...], tuple[str, ...]]:
     return names, units
 
 
-def _fit_prony_n(data: MaterialData, n: int, *, seed: int, confidence: float
-                 ) -> tuple[LogFit, float]:
+def _prony_functions(data: MaterialData, n: int, fluid: bool):
+    """Model, Jacobian, names and units; a fluid has no equilibrium modulus (Einf = 0)."""
     names, units = _prony_names(data.kind, n)
+    model, jac = _prony_model(data.kind, n), _prony_jacobian(data.kind, n, data)
+    if not fluid:
+        return model, jac, names, units
+
+    def full(theta: FloatArray) -> FloatArray:
+        return np.concatenate([[-np.inf], theta])  # exp(-inf) = 0: no Einf
+
+    return (lambda theta, x: model(full(theta), x), lambda theta: jac(full(theta))[:, 1:],
+            names[1:], units[1:])
+
+
+def _fit_prony_n(data: MaterialData, n: int, *, seed: int, confidence: float,
+                 fluid: bool = False) -> tuple[LogFit, float]:
+    model, jac, names, units = _prony_functions(data, n, fluid)
+    c = 0 if fluid else 1  # the arms' moduli start at index c, their times at c + n
     starts, (tlo, thi) = _prony_starts(data, n)
-    bounds = {name: (tlo, thi) for name in names[n + 1:]}
-    for name, start in zip(names[: n + 1], starts[0][: n + 1], strict=True):
+    starts = [start[1 - c:] for start in starts]
+    bounds = {name: (tlo, thi) for name in names[c + n:]}
+    for name, start in zip(names[: c + n], starts[0][: c + n], strict=True):
         bounds[name] = (start / 1e6, start * 1e6)
-    model = _prony_model(data.kind, n)
     residual = _residual(model, data)
-    jac = _prony_jacobian(data.kind, n, data)
     fit = fit_log_parameters(residual, names=names, units=units, starts=starts, bounds=bounds,
                              jacobian=jac, n_starts=4, seed=seed, screen=True,
                              subject="data set", confidence=confidence)
     # sort the arms by time and refit from there, so that the names follow the order
     v = np.array(fit.values)
-    order = np.argsort(v[n + 1:])
-    sorted_start = [v[0], *v[1:n + 1][order], *v[n + 1:][order]]
+    order = np.argsort(v[c + n:])
+    sorted_start = [*v[:c], *v[c:c + n][order], *v[c + n:][order]]
     sorted_start = [min(max(x, bounds[nm][0] * 1.000001), bounds[nm][1] / 1.000001)
                     for x, nm in zip(sorted_start, names, strict=True)]
     fit = fit_log_parameters(residual, names=names, units=units, starts=[sorted_start],
@@ -329,7 +344,7 @@ def _fit_prony_n(data: MaterialData, n: int, *, seed: int, confidence: float
 
 
 def fit_prony(data: MaterialData, *, arms: int | str = "auto", seed: int = 0,
-              confidence: float = 0.95) -> MaterialFit:
+              confidence: float = 0.95, fluid: bool = False) -> MaterialFit:
     """Fit a Prony series (generalized Maxwell; generalized Kelvin for creep) to ``data``.
 
     Parameters
@@ -339,12 +354,17 @@ def fit_prony(data: MaterialData, *, arms: int | str = "auto", seed: int = 0,
         of the span (and :data:`MAX_AUTO_ARMS`), the smallest BIC chosen.
     seed : for the random starts.
     confidence : of the reported intervals (each parameter's own).
+    fluid : no equilibrium modulus (``Einf = 0``: a Maxwell fluid's arms only); relaxation
+        and DMA data.
 
     Raises
     ------
     FitError
         More arms than the span supports, with the reason.
     """
+    if fluid and data.kind == "creep":
+        raise FitError("fluid=True is for relaxation and DMA data; a creeping fluid needs a "
+                       "flow term: fit a network with a dashpot in series (e.g. BURGERS)")
     limit = max_arms(data.decades)
     what = "frequency" if data.kind == "dma" else "time"
     if arms == "auto":
@@ -363,16 +383,16 @@ def fit_prony(data: MaterialData, *, arms: int | str = "auto", seed: int = 0,
         counts = range(arms, arms + 1)
     results = []
     for n in counts:
-        fit, rms = _fit_prony_n(data, n, seed=seed, confidence=confidence)
+        fit, rms = _fit_prony_n(data, n, seed=seed, confidence=confidence, fluid=fluid)
         results.append((n, fit, rms))
     table = tuple(ArmCount(n, f.assessment.bic, f.assessment.aicc, rms,
                            f.assessment.identifiable) for n, f, rms in results)
     n, fit, rms = min(results, key=lambda r: r[1].assessment.bic)
-    names, units = _prony_names(data.kind, n)
+    model, _, names, units = _prony_functions(data, n, fluid)
     label = ("generalized Kelvin" if data.kind == "creep" else "generalized Maxwell") + \
-        f" ({n} arm{'s' if n > 1 else ''})"
+        f" ({n} arm{'s' if n > 1 else ''}{', fluid' if fluid else ''})"
     return MaterialFit(label, data, names, units, fit, rms, n,
-                       table if arms == "auto" else (), _prony_model(data.kind, n))
+                       table if arms == "auto" else (), model)
 
 
 # -- any network -----------------------------------------------------------------
