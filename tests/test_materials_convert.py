@@ -92,3 +92,8 @@ def test_refusals_say_why():
     assert sp.simplify(equivalent(two_springs, one).mapping["q"] - k1 * k2 / (k1 + k2)) == 0
     with pytest.raises(ConversionError, match="no unique map"):
         equivalent(one, two_springs)
+    from ve_circuits.materials.library import model_netlist
+
+    kel3 = parse_netlist(LIB + "X1 a 0 GKELVIN3 E0=7 E1=2 eta1=1 E2=3 eta2=10 E3=5 eta3=100")
+    with pytest.raises(ConversionError, match=r"7 parameters: too many .* GMAXWELLn"):
+        equivalent(kel3, parse_netlist(model_netlist("GMAXWELL3")))

@@ -7,8 +7,9 @@ are the unknowns.  :func:`equivalent` solves ``P_A Q_B - P_B Q_A = 0``
 coefficient by coefficient:
 
 * exactly (``sympy.solve``) when B has at most :data:`MAX_EXACT_UNKNOWNS`
-  parameters -- Zener <-> Poynting-Thomson, the paper's Kelvin-with-mass <->
-  Maxwell-with-mass, Burgers <-> a four-parameter fluid;
+  parameters (:data:`MAX_NUMERIC_UNKNOWNS` when A's are numbers) -- Zener <->
+  Poynting-Thomson, the paper's Kelvin-with-mass <-> Maxwell-with-mass, Burgers <-> a
+  four-parameter fluid;
 * for the generalized Maxwell (``GMAXWELLn``) and generalized Kelvin
   (``GKELVINn``) library models by partial fractions: the arms of a Wiechert
   model are the relaxation spectrum of A, the units of a Kelvin chain its
@@ -34,10 +35,13 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.materials.functions import MaterialFunctions, material_functions
 from ve_circuits.netlist.parser import Netlist
 
-__all__ = ["MAX_EXACT_UNKNOWNS", "ConversionError", "Equivalence", "equivalent",
-           "generalized_kelvin_of", "generalized_maxwell_of"]
+__all__ = ["MAX_EXACT_UNKNOWNS", "MAX_NUMERIC_UNKNOWNS", "ConversionError", "Equivalence",
+           "equivalent", "generalized_kelvin_of", "generalized_maxwell_of"]
 
 MAX_EXACT_UNKNOWNS = 4
+#: With numbers for A the polynomial system is smaller; beyond this many unknowns a
+#: Groebner solve can take minutes: refused (a library chain name solves any n).
+MAX_NUMERIC_UNKNOWNS = 5
 _LIBRARY_CHAIN = re.compile(r"^(GMAXWELL|GKELVIN)(\d+)$", re.IGNORECASE)
 
 
@@ -190,11 +194,13 @@ def equivalent(a: Netlist, b: Netlist | str, *, port_a: str = "a,0",
             f"no unique map: {b.source} has {len(unknowns_b)} parameters "
             f"({', '.join(map(str, unknowns_b))}) but its operator fixes only {fixed} "
             "combinations of them")
-    if len(unknowns_b) > MAX_EXACT_UNKNOWNS and mat_a.symbols:
+    limit = MAX_EXACT_UNKNOWNS if mat_a.symbols else MAX_NUMERIC_UNKNOWNS
+    if len(unknowns_b) > limit:
         raise ConversionError(
-            f"{b.source} has {len(unknowns_b)} parameters: too many for an exact symbolic solve"
-            f" (at most {MAX_EXACT_UNKNOWNS}); give {a.source} numbers, or use a library chain "
-            "name GMAXWELLn / GKELVINn as B")
+            f"{b.source} has {len(unknowns_b)} parameters: too many for an exact solve of the "
+            f"coefficient equations (at most {MAX_EXACT_UNKNOWNS} with symbols in "
+            f"{a.source}, {MAX_NUMERIC_UNKNOWNS} with numbers); use a library chain name "
+            "GMAXWELLn / GKELVINn as B (partial fractions, any n)")
     renamed_b = MaterialFunctions(mat_b.source, mat_b.port, mat_b.P.xreplace(rename),
                                   mat_b.Q.xreplace(rename), mat_b.unit)
     unknowns = [rename.get(x, x) for x in unknowns_b]
