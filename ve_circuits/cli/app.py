@@ -24,6 +24,7 @@ from ve_circuits.cli.common import (
 )
 from ve_circuits.cli.common import add_param_option as _add_param
 from ve_circuits.cli.fit import register as register_fit
+from ve_circuits.cli.materials import register as register_materials
 from ve_circuits.cli.simulate import register as register_simulate
 from ve_circuits.cli.teach import register as register_teach
 from ve_circuits.cli.wells import register as register_wells
@@ -226,6 +227,7 @@ def _build_parser() -> argparse.ArgumentParser:
     register_fit(sub)  # fit (ve_circuits/cli_fit.py)
     register_wells(sub)  # rodstring, downhole (ve_circuits/cli/wells.py)
     register_teach(sub)  # draw (ve_circuits/cli/teach.py)
+    register_materials(sub)  # material, equivalent, fit-material (ve_circuits/cli/materials.py)
     return parser
 
 
