@@ -227,6 +227,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     >>> args.harmonics, args.segments
     (30, None)
     """
+    _register_rodstring(sub)
+    _register_downhole(sub)
+    _register_fit_rods(sub)
+
+
+def _register_rodstring(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("rodstring", help="rod string from rod data (TOML taper) as a netlist "
                        ".subckt with ports top and pump",
                        description="Write the lumped rod string (SEGMENTS mass-spring cells per "
@@ -244,6 +250,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing output file")
     p.set_defaults(run=cmd_rodstring)
 
+
+def _register_downhole(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("downhole", help="the downhole (pump) card from a surface card "
                        "(Gibbs' method)",
                        description="Push the surface card through the rod string's inverse "
@@ -274,6 +282,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace existing output files")
     p.set_defaults(run=cmd_downhole)
 
+
+def _register_fit_rods(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fit-rods", help="fit the rod-string damping to a surface card "
                        "(position in, load out, rod data known)",
                        description="Fit the damping model of the known rod string with the "

@@ -137,6 +137,34 @@ def _starts_from_gibbs(card: object, rods: RodString, harmonics: int) -> tuple[f
             (f90 - 0.1 * ramp_down) % period, ramp_down)
 
 
+def _check_model(model: str) -> None:
+    if model not in DAMPING_MODELS or model == "none":
+        raise AnalysisError(f"unknown damping model {model!r} to fit (expected one of "
+                            f"{', '.join(m for m in DAMPING_MODELS if m != 'none')})")
+
+
+def _card_harmonics(card: object, harmonics: int
+                    ) -> tuple[float, int, NDArray[np.int_], NDArray[np.complex128],
+                               NDArray[np.complex128], float]:
+    """The card's period, highest harmonic used, harmonic numbers, position and load
+    harmonics (one-sided, divided by the sample count) and the load range for scaling."""
+    x, f, period = _uniform(card)
+    n = x.size
+    k_max = min(harmonics, (n - 1) // 2)
+    X, Fm = np.fft.rfft(x)[: k_max + 1] / n, np.fft.rfft(f)[: k_max + 1] / n
+    return period, k_max, np.arange(0, k_max + 1), X, Fm, float(np.ptp(f)) or 1.0
+
+
+def _bounds(names: tuple[str, ...], fo0: float, period: float
+            ) -> dict[str, tuple[float, float]]:
+    """Search bounds of the damping parameters ``names`` and the pump's trapezoid."""
+    return {**{nm: (1e-5, 1e3) for nm in names if nm != "ratio"},
+            **({"ratio": (1e-4, 1e2)} if "ratio" in names else {}),
+            "Fo": (1e-3 * fo0, 1e3 * fo0), "t_up": (0.01 * period, period),
+            "t_down": (0.01 * period, 1.5 * period), "ramp_up": (1e-3 * period, period),
+            "ramp_down": (1e-3 * period, period)}
+
+
 def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int = 30,
                     method: str = "exact", segments: int | None = None,
                     pump: str = "quadratic", starts: int = 1, seed: int = 0) -> RodFit:
@@ -172,16 +200,9 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
     >>> round(fit.damping.c, 2), round(fit.fluid_load / 1e4, 2)
     (0.35, 2.0)
     """
-    if model not in DAMPING_MODELS or model == "none":
-        raise AnalysisError(f"unknown damping model {model!r} to fit (expected one of "
-                            f"{', '.join(m for m in DAMPING_MODELS if m != 'none')})")
-    x, f, period = _uniform(card)
-    n = x.size
-    k_max = min(harmonics, (n - 1) // 2)
-    k = np.arange(0, k_max + 1)
-    X, Fm = np.fft.rfft(x)[: k_max + 1] / n, np.fft.rfft(f)[: k_max + 1] / n
+    _check_model(model)
+    period, k_max, k, X, Fm, scale = _card_harmonics(card, harmonics)
     s = 2j * math.pi * k[1:] / period
-    scale = float(np.ptp(f)) or 1.0
     fo0, t_up0, r_up0, t_down0, r_down0 = _starts_from_gibbs(card, rods, k_max)
     t_ref = t_up0 - 0.25 * period  # t_up starts at T/4 after t_ref: away from 0 and T
     pump0 = (fo0, 0.25 * period, r_up0, (t_down0 - t_ref) % period, r_down0)
@@ -211,11 +232,7 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
         d[1:] *= math.sqrt(2.0)  # each harmonic k >= 1 stands for k and -k
         return np.concatenate([[d[0].real], d[1:].real, d[1:].imag])
 
-    bounds = {**{nm: (1e-5, 1e3) for nm in names if nm != "ratio"},
-              **({"ratio": (1e-4, 1e2)} if "ratio" in names else {}),
-              "Fo": (1e-3 * fo0, 1e3 * fo0), "t_up": (0.01 * period, period),
-              "t_down": (0.01 * period, 1.5 * period), "ramp_up": (1e-3 * period, period),
-              "ramp_down": (1e-3 * period, period)}
+    bounds = _bounds(names, fo0, period)
     fit = fit_log_parameters(residual, names=(*names, *PUMP),
                              units=(*units, "N", "s", "s", "s", "s"),
                              starts=[(*damp0, *pump0)], bounds=bounds, n_starts=starts,
