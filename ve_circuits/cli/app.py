@@ -24,6 +24,7 @@ from ve_circuits.cli.common import (
 )
 from ve_circuits.cli.common import add_param_option as _add_param
 from ve_circuits.cli.fit import register as register_fit
+from ve_circuits.cli.pump import register as register_pump
 from ve_circuits.cli.simulate import register as register_simulate
 from ve_circuits.errors import VeCircuitsError
 
@@ -214,6 +215,7 @@ def _build_parser() -> argparse.ArgumentParser:
     register_analogy(sub)  # analog, spice (ve_circuits/cli_analogy.py)
     register_simulate(sub)  # simulate (ve_circuits/cli_simulate.py)
     register_fit(sub)  # fit (ve_circuits/cli_fit.py)
+    register_pump(sub)  # leakage, predict (ve_circuits/cli/pump.py)
     return parser
 
 
