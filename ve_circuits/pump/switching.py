@@ -1,0 +1,302 @@
+"""Piecewise-linear simulation of networks with one-way elements (valves, contacts).
+
+A network with ``n`` switches (check valves, one-sided springs, a cavity that
+can empty) is a different LTI network in each of its ``2^n`` switch states.
+In each state ``x' = A x + B u``, ``y = C x + D u`` and every switch has a
+*switching function* ``s = S x + T u``: a switch is on (valve open, contact
+closed) exactly while ``s > 0``.  Check valves use ``s = dp - p_crack`` in
+both states, so their flow ``s / R_open`` is continuous; contacts use the
+penetration.
+
+Between grid times the input is linear and each piece is propagated with the
+exact first-order-hold kernel (:func:`ve_circuits.timedomain.lti.discretize_foh`),
+so there is no step-size error inside a piece however stiff it is.  When a
+switching function changes sign over a step, the switching instant is found by
+Brent's method on the exact propagated ``s(t)`` to ``time_tol`` seconds; the
+state at that instant is carried into the new switch state unchanged (the
+state vector is the same physical quantities in every switch state), and the
+other switches are re-checked there (one switch may open another).
+
+Limitation: a switching function that goes positive and back within one grid
+step is not seen; the grid must resolve the switching function's wiggles (not
+the network's fast decays, which the kernel handles exactly).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ve_circuits.timedomain.lti import discretize_foh
+
+__all__ = [
+    "SwitchEvent",
+    "SwitchedMode",
+    "SwitchedResponse",
+    "SwitchedSystem",
+    "periodic_switched",
+    "simulate_switched",
+    "tabulate",
+]
+
+State = tuple[bool, ...]
+
+
+@dataclass(frozen=True)
+class SwitchedMode:
+    """One LTI piece: ``x' = A x + B u``, ``y = C x + D u``, switching ``s = S x + T u``."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    S: np.ndarray
+    T: np.ndarray
+
+
+@dataclass(frozen=True)
+class SwitchedSystem:
+    """A piecewise-linear system: one :class:`SwitchedMode` per tuple of switch states.
+
+    ``names`` name the switches (``"standing valve"``); ``modes[on]`` with
+    ``on`` a tuple of booleans (True: open / in contact).
+    """
+
+    names: tuple[str, ...]
+    modes: Mapping[State, SwitchedMode]
+
+    @property
+    def order(self) -> int:
+        return next(iter(self.modes.values())).A.shape[0]
+
+
+def tabulate(names: tuple[str, ...], build: Callable[[State], SwitchedMode]) -> SwitchedSystem:
+    """The system whose mode for switch states ``on`` is ``build(on)`` (all ``2^n`` built)."""
+    modes = {on: build(on) for on in itertools.product((False, True), repeat=len(names))}
+    return SwitchedSystem(tuple(names), modes)
+
+
+@dataclass(frozen=True)
+class SwitchEvent:
+    """Switch ``index`` (named ``name``) turned ``on`` (True) or off at ``time``."""
+
+    time: float
+    index: int
+    name: str
+    on: bool
+
+
+@dataclass(frozen=True)
+class SwitchedResponse:
+    """States ``x`` (N, n), outputs ``y`` (N, p) and switch states ``on`` (N, k) on grid ``t``."""
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    on: np.ndarray
+    events: tuple[SwitchEvent, ...]
+
+
+class _Stepper:
+    """Exact propagation of one mode over a (partial) step, with cached full steps."""
+
+    def __init__(self, system: SwitchedSystem, time_tol: float) -> None:
+        self.system = system
+        self.time_tol = time_tol
+        self.cache: dict[tuple[State, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def propagate(self, on: State, x: np.ndarray, u0: np.ndarray, u1: np.ndarray,
+                  h: float) -> np.ndarray:
+        key = (on, h)
+        if key not in self.cache:
+            mode = self.system.modes[on]
+            self.cache[key] = tuple(discretize_foh(mode.A, mode.B, h))
+        Ad, B0, B1 = self.cache[key]
+        return Ad @ x + B0 @ u0 + B1 @ u1
+
+    def propagate_once(self, on: State, x: np.ndarray, u0: np.ndarray, u1: np.ndarray,
+                       h: float) -> np.ndarray:
+        if h <= 0:
+            return x
+        mode = self.system.modes[on]
+        Ad, B0, B1 = discretize_foh(mode.A, mode.B, h)
+        return Ad @ x + B0 @ u0 + B1 @ u1
+
+
+def _violation(mode: SwitchedMode, on: State, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """> 0 where a switch must flip: ``s > 0`` while off, ``s <= 0`` while on."""
+    s = mode.S @ x + mode.T @ u
+    sign = np.where(np.array(on, dtype=bool), -1.0, 1.0)
+    v = sign * s
+    # an on switch at exactly s = 0 turns off; an off switch at s = 0 stays off
+    return np.where(np.array(on, dtype=bool) & (s == 0), np.inf, v)
+
+
+def consistent_state(system: SwitchedSystem, on: State, x: np.ndarray, u: np.ndarray,
+                     *, where: float) -> State:
+    """Flip violated switches one at a time until none is violated (at most ``2^n`` flips)."""
+    seen = {on}
+    for _ in range(2 ** len(on) + 1):
+        v = _violation(system.modes[on], on, x, u)
+        if not np.any(v > 0):
+            return on
+        k = int(np.argmax(v))
+        on = tuple(not o if i == k else o for i, o in enumerate(on))
+        if on in seen:
+            break
+        seen.add(on)
+    raise ValueError(f"no consistent switch state at t = {where:.9g} s: the switches "
+                     f"{', '.join(system.names)} keep flipping each other (check the valve "
+                     "directions and opening pressures)")
+
+
+def _first_crossing(stepper: _Stepper, on: State, x: np.ndarray, u0: np.ndarray,
+                    u1: np.ndarray, h: float, v_end: np.ndarray) -> tuple[float, np.ndarray]:
+    """Earliest ``tau`` in ``(0, h]`` where a violated switch crosses, and the switches there."""
+    mode = stepper.system.modes[on]
+    sign = np.where(np.array(on, dtype=bool), -1.0, 1.0)
+
+    def s_at(tau: float, k: int) -> float:
+        ut = u0 + (u1 - u0) * (tau / h)
+        xt = stepper.propagate_once(on, x, u0, ut, tau)
+        return float(sign[k] * (mode.S[k] @ xt + mode.T[k] @ ut))
+
+    best = h
+    for k in np.flatnonzero(v_end > 0):
+        lo_value = float(sign[k] * (mode.S[k] @ x + mode.T[k] @ u0))
+        if lo_value > 0:  # already violated at the start: flip at once
+            return 0.0, np.array([k])
+        if math.isinf(v_end[k]):
+            continue
+        root = brentq(s_at, 0.0, h, args=(int(k),), xtol=stepper.time_tol,
+                      rtol=4 * np.finfo(float).eps)
+        best = min(best, root)
+    tau = min(h, best + stepper.time_tol)  # just past the crossing: the new state holds there
+    return tau, np.flatnonzero(v_end > 0)
+
+
+def _check(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, x0: np.ndarray) -> None:
+    if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0) or not np.all(np.isfinite(t)):
+        raise ValueError("t must be a finite, strictly increasing grid of at least 2 samples")
+    m = next(iter(system.modes.values())).B.shape[1]
+    if u.shape != (t.size, m) or not np.all(np.isfinite(u)):
+        raise ValueError(f"u must be finite with shape (len(t), {m}), got {u.shape}")
+    if x0.shape != (system.order,) or not np.all(np.isfinite(x0)):
+        raise ValueError(f"x0 must be finite with shape ({system.order},)")
+
+
+def simulate_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *, x0: np.ndarray,
+                      time_tol: float = 1e-9, max_switches_per_step: int = 64,
+                      on0: State | None = None) -> SwitchedResponse:
+    """Simulate a piecewise-linear system on grid ``t`` with inputs ``u`` linear between samples.
+
+    Parameters
+    ----------
+    system : SwitchedSystem
+    t : ndarray, shape (N,)
+        Strictly increasing output grid [s].
+    u : ndarray, shape (N, m)
+        Input samples (linear in between).
+    x0 : ndarray, shape (n,)
+        State at ``t[0]``.
+    time_tol : float
+        Switching instants are located to this many seconds (Brent's method).
+    max_switches_per_step : int
+        More switches than this inside one step is reported as chattering.
+    on0 : tuple of bool, optional
+        Initial switch states; by default the consistent state reached from all off.
+
+    Examples
+    --------
+    A mass falling under gravity from 1 m onto a stiff one-sided spring bounces back:
+
+    >>> m, k, g = 1.0, 1e4, 9.81
+    >>> def build(on):
+    ...     kk = k if on[0] else 0.0
+    ...     A = np.array([[0.0, 1.0], [-kk / m, 0.0]]); B = np.array([[0.0], [-g]])
+    ...     return SwitchedMode(A, B, np.eye(2), np.zeros((2, 1)), np.array([[-1.0, 0.0]]),
+    ...                         np.zeros((1, 1)))
+    >>> ball = tabulate(("contact",), build)
+    >>> t = np.linspace(0.0, 1.0, 201)
+    >>> r = simulate_switched(ball, t, np.ones((201, 1)), x0=np.array([1.0, 0.0]))
+    >>> print(f"{r.events[0].time:.6f}", f"{math.sqrt(2 / g):.6f}")
+    0.451524 0.451524
+    """
+    t = np.asarray(t, dtype=float)
+    u = np.asarray(u, dtype=float)
+    x = np.asarray(x0, dtype=float).copy()
+    _check(system, t, u, x)
+    if not (time_tol > 0):
+        raise ValueError("time_tol must be > 0")
+    stepper = _Stepper(system, time_tol)
+    on = consistent_state(system, on0 or (False,) * len(system.names), x, u[0], where=t[0])
+    xs, ons, events = [x.copy()], [on], []
+    for i in range(t.size - 1):
+        x, on = _step(stepper, on, x, t[i], t[i + 1], u[i], u[i + 1], events,
+                      max_switches_per_step)
+        xs.append(x.copy())
+        ons.append(on)
+    X = np.array(xs)
+    ON = np.array(ons, dtype=bool)
+    Y = np.empty((t.size, next(iter(system.modes.values())).C.shape[0]))
+    for i in range(t.size):
+        mode = system.modes[tuple(ON[i])]
+        Y[i] = mode.C @ X[i] + mode.D @ u[i]
+    return SwitchedResponse(t, X, Y, ON, tuple(events))
+
+
+def _step(stepper: _Stepper, on: State, x: np.ndarray, t0: float, t1: float, u0: np.ndarray,
+          u1: np.ndarray, events: list[SwitchEvent], limit: int) -> tuple[np.ndarray, State]:
+    """Advance one grid step, switching as often as the switching functions demand."""
+    system = stepper.system
+    h, full = t1 - t0, True
+    for _ in range(limit):
+        x_end = (stepper.propagate if full else stepper.propagate_once)(on, x, u0, u1, h)
+        v_end = _violation(system.modes[on], on, x_end, u1)
+        if not np.any(v_end > 0):
+            return x_end, on
+        tau, _ = _first_crossing(stepper, on, x, u0, u1, h, v_end)
+        ut = u0 + (u1 - u0) * (tau / h)
+        x = stepper.propagate_once(on, x, u0, ut, tau) if tau > 0 else x
+        new = consistent_state(system, on, x, ut, where=t0 + tau)
+        when = t0 + tau
+        for k, (a, b) in enumerate(zip(on, new, strict=True)):
+            if a != b:
+                events.append(SwitchEvent(when, k, system.names[k], b))
+        on, t0, u0, h, full = new, when, ut, t1 - when, False
+        if h <= 0:
+            return x, on
+    raise ValueError(f"more than {limit} switches between t = {t0:.9g} s and {t1:.9g} s "
+                     "(chattering): refine the grid or give the valves an open resistance")
+
+
+def periodic_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *,
+                      x0: np.ndarray, tol: float = 1e-8, max_periods: int = 200,
+                      time_tol: float = 1e-9) -> tuple[SwitchedResponse, int]:
+    """Periodic steady state by repeating the period ``t[0]..t[-1]`` until the state repeats.
+
+    ``u`` must be periodic (``u[-1] == u[0]``).  Converged when the state at
+    the end of a period differs from its start by less than ``tol`` times the
+    state's range over the period (each state scaled on its own).  Returns the
+    last period's response and the number of periods run.
+    """
+    u = np.asarray(u, dtype=float)
+    if not np.allclose(u[-1], u[0], rtol=1e-12, atol=1e-12 * (np.abs(u).max() + 1)):
+        raise ValueError("periodic steady state needs u[-1] == u[0]")
+    x = np.asarray(x0, dtype=float)
+    on = None
+    for period in range(1, max_periods + 1):
+        r = simulate_switched(system, t, u, x0=x, time_tol=time_tol, on0=on)
+        scale = np.ptp(r.x, axis=0) + 1e-300
+        change = np.max(np.abs(r.x[-1] - r.x[0]) / np.maximum(scale, np.abs(r.x).max(axis=0)
+                                                               * 1e-12))
+        x, on = r.x[-1], tuple(bool(b) for b in r.on[-1])
+        if change < tol:
+            return r, period
+    raise ValueError(f"no periodic steady state after {max_periods} periods (last change "
+                     f"{change:.3g} of the state's range)")
