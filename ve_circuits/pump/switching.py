@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ve_circuits.timedomain.lti import discretize_foh
+from ve_circuits.timedomain.lti import _eigen_form, _phi12, discretize_foh
 
 __all__ = [
     "SwitchEvent",
@@ -102,6 +102,12 @@ class SwitchedResponse:
     events: tuple[SwitchEvent, ...]
 
 
+# Partial steps (root finding, the rest of a step after a switch) use the
+# eigen form of the same exact FOH solution when the eigenvectors are this well
+# conditioned (error ~ cond(V) ulps); otherwise the Van Loan exponential.
+_EIGEN_COND_LIMIT = 1e6
+
+
 class _Stepper:
     """Exact propagation of one mode over a (partial) step, with cached full steps."""
 
@@ -109,6 +115,7 @@ class _Stepper:
         self.system = system
         self.time_tol = time_tol
         self.cache: dict[tuple[State, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.eigen: dict[State, tuple[np.ndarray, ...] | None] = {}
 
     def propagate(self, on: State, x: np.ndarray, u0: np.ndarray, u1: np.ndarray,
                   h: float) -> np.ndarray:
@@ -119,13 +126,31 @@ class _Stepper:
         Ad, B0, B1 = self.cache[key]
         return Ad @ x + B0 @ u0 + B1 @ u1
 
+    def _eigen(self, on: State) -> tuple[np.ndarray, ...] | None:
+        if on not in self.eigen:
+            mode = self.system.modes[on]
+            form = _eigen_form(mode.A) if mode.A.size else None
+            if form is None or form[3] > _EIGEN_COND_LIMIT:
+                self.eigen[on] = None
+            else:
+                lam, V, W, _ = form
+                self.eigen[on] = (lam, V, W, W @ mode.B)
+        return self.eigen[on]
+
     def propagate_once(self, on: State, x: np.ndarray, u0: np.ndarray, u1: np.ndarray,
                        h: float) -> np.ndarray:
         if h <= 0:
             return x
-        mode = self.system.modes[on]
-        Ad, B0, B1 = discretize_foh(mode.A, mode.B, h)
-        return Ad @ x + B0 @ u0 + B1 @ u1
+        form = self._eigen(on)
+        if form is None:
+            mode = self.system.modes[on]
+            Ad, B0, B1 = discretize_foh(mode.A, mode.B, h)
+            return Ad @ x + B0 @ u0 + B1 @ u1
+        lam, V, W, WB = form
+        z = lam * h
+        p1, p2 = _phi12(z)
+        xi = np.exp(z) * (W @ x) + h * (p1 - p2) * (WB @ u0) + h * p2 * (WB @ u1)
+        return (V @ xi).real
 
 
 def _violation(mode: SwitchedMode, on: State, x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -233,33 +258,44 @@ def simulate_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *, x
     _check(system, t, u, x)
     if not (time_tol > 0):
         raise ValueError("time_tol must be > 0")
-    stepper = _Stepper(system, time_tol)
+    return _run(_Stepper(system, time_tol), t, u, x, on0, max_switches_per_step)
+
+
+def _run(stepper: _Stepper, t: np.ndarray, u: np.ndarray, x: np.ndarray, on0: State | None,
+         limit: int) -> SwitchedResponse:
+    system = stepper.system
     on = consistent_state(system, on0 or (False,) * len(system.names), x, u[0], where=t[0])
-    xs, ons, events = [x.copy()], [on], []
+    X = np.empty((t.size, x.size))
+    ON = np.empty((t.size, len(on)), dtype=bool)
+    X[0], ON[0] = x, on
+    events: list[SwitchEvent] = []
+    ends = t[1:].copy()
+    steps = np.diff(t)
+    if np.ptp(steps) <= 1e-12 * steps.mean():  # a uniform grid: one kernel per switch state
+        steps[:] = steps.mean()
     for i in range(t.size - 1):
-        x, on = _step(stepper, on, x, t[i], t[i + 1], u[i], u[i + 1], events,
-                      max_switches_per_step)
-        xs.append(x.copy())
-        ons.append(on)
-    X = np.array(xs)
-    ON = np.array(ons, dtype=bool)
+        x, on = _step(stepper, on, x, ends[i] - steps[i], steps[i], u[i], u[i + 1], events,
+                      limit)
+        X[i + 1], ON[i + 1] = x, on
     Y = np.empty((t.size, next(iter(system.modes.values())).C.shape[0]))
-    for i in range(t.size):
-        mode = system.modes[tuple(ON[i])]
-        Y[i] = mode.C @ X[i] + mode.D @ u[i]
+    for state in {tuple(row) for row in ON}:
+        rows = np.flatnonzero(np.all(np.array(state) == ON, axis=1))
+        mode = system.modes[state]
+        Y[rows] = X[rows] @ mode.C.T + u[rows] @ mode.D.T
     return SwitchedResponse(t, X, Y, ON, tuple(events))
 
 
-def _step(stepper: _Stepper, on: State, x: np.ndarray, t0: float, t1: float, u0: np.ndarray,
+def _step(stepper: _Stepper, on: State, x: np.ndarray, t0: float, h: float, u0: np.ndarray,
           u1: np.ndarray, events: list[SwitchEvent], limit: int) -> tuple[np.ndarray, State]:
-    """Advance one grid step, switching as often as the switching functions demand."""
+    """Advance one grid step of length ``h``, switching as the switching functions demand."""
     system = stepper.system
-    h, full = t1 - t0, True
+    t1, full = t0 + h, True
     for _ in range(limit):
         x_end = (stepper.propagate if full else stepper.propagate_once)(on, x, u0, u1, h)
-        v_end = _violation(system.modes[on], on, x_end, u1)
-        if not np.any(v_end > 0):
+        mode = system.modes[on]
+        if tuple((mode.S @ x_end + mode.T @ u1 > 0).tolist()) == on:  # nothing to switch
             return x_end, on
+        v_end = _violation(mode, on, x_end, u1)
         tau, _ = _first_crossing(stepper, on, x, u0, u1, h, v_end)
         ut = u0 + (u1 - u0) * (tau / h)
         x = stepper.propagate_once(on, x, u0, ut, tau) if tau > 0 else x
@@ -288,10 +324,13 @@ def periodic_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *,
     u = np.asarray(u, dtype=float)
     if not np.allclose(u[-1], u[0], rtol=1e-12, atol=1e-12 * (np.abs(u).max() + 1)):
         raise ValueError("periodic steady state needs u[-1] == u[0]")
+    t = np.asarray(t, dtype=float)
     x = np.asarray(x0, dtype=float)
+    _check(system, t, u, x)
+    stepper = _Stepper(system, time_tol)
     on = None
     for period in range(1, max_periods + 1):
-        r = simulate_switched(system, t, u, x0=x, time_tol=time_tol, on0=on)
+        r = _run(stepper, t, u, x, on, 64)
         scale = np.ptp(r.x, axis=0) + 1e-300
         change = np.max(np.abs(r.x[-1] - r.x[0]) / np.maximum(scale, np.abs(r.x).max(axis=0)
                                                                * 1e-12))

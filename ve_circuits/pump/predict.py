@@ -1,0 +1,350 @@
+"""Predicted dynamometer cards: rod string + plunger + gap + two valves + chamber, to steady state.
+
+The model (SI inside, positions up positive, pressures gauge):
+
+* **rod string** -- a ladder of ``n`` lumped segments (mass ``rho_s A_r L/n`` at
+  the bottom of each spring ``E A_r n / L``), viscous damping ``nu * m`` to the
+  tubing on every mass, each mass pulled down by its weight in fluid
+  ``m g (1 - rho_f / rho_s)``.  The top spring hangs from the polished rod,
+  whose position is imposed (harmonic or slider-crank).  Built by
+  :func:`rod_ladder` here; it is the place to call the rod-string generator
+  (``ve_circuits.wells.rodstring``) once that exists.
+* **plunger** -- the bottom mass; the pump chamber below it pushes up with
+  ``(p_c - p_d) A_p``, the discharge (tubing) pressure ``p_d = p_head + rho_f g H``
+  above it; the annular gap (:mod:`ve_circuits.pump.gap`) adds ``a (p_c - p_d) - c v``
+  and leaks ``g (p_c - p_d) + a v`` up the gap.  The plunger is a transformer of
+  area ``A_p`` between the mechanical and hydraulic sides (``F = A_p dp``,
+  ``Q = A_p v``).
+* **pump chamber** -- compliance ``C = V_ch ((1 - phi) / K_l + phi / p_gas)``
+  (liquid bulk modulus ``K_l`` plus a free-gas volume fraction ``phi``,
+  isothermal and linearised at the intake pressure); its state is the stored
+  volume ``w = C (p_c - p_void)``.  It can empty: while ``w < 0`` the chamber
+  holds a void at ``p_void`` (incomplete fillage, fluid pound).
+* **valves** -- standing valve (intake -> chamber) and travelling valve
+  (chamber -> tubing), ideal check valves with an open resistance and an
+  opening pressure; a leaking travelling valve has a finite resistance when shut.
+
+Three switches (standing valve, travelling valve, void), eight LTI networks,
+simulated by :mod:`ve_circuits.pump.switching` until one stroke repeats.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ve_circuits.pump.gap import AnnularGap
+from ve_circuits.pump.switching import (
+    SwitchedMode,
+    SwitchedResponse,
+    SwitchedSystem,
+    periodic_switched,
+    tabulate,
+)
+from ve_circuits.pump.units import FT, IN, LBF, PSI
+
+__all__ = [
+    "G",
+    "PredictedCard",
+    "PumpWell",
+    "RodString",
+    "example_well",
+    "hand_estimate",
+    "plot_cards",
+    "predict_card",
+    "pump_system",
+    "rod_ladder",
+]
+
+G = 9.80665  #: standard gravity [m/s^2]
+STEEL_E = 30.5e6 * PSI  #: Young's modulus of steel rods [Pa]
+STEEL_DENSITY = 490 * 0.45359237 / FT**3  #: 490 lb/ft^3 [kg/m^3]
+
+
+@dataclass(frozen=True)
+class RodString:
+    """A single-taper rod string (SI): length [m], diameter [m], lumped into ``segments``."""
+
+    length: float
+    diameter: float
+    segments: int
+    modulus: float = STEEL_E
+    density: float = STEEL_DENSITY
+
+    @property
+    def area(self) -> float:
+        return math.pi * self.diameter**2 / 4
+
+    @property
+    def weight(self) -> float:
+        """Weight in air [N]."""
+        return self.density * self.area * self.length * G
+
+
+def rod_ladder(rods: RodString) -> tuple[np.ndarray, np.ndarray]:
+    """Lumped masses [kg] and spring stiffnesses [N/m], top segment first.
+
+    >>> m, k = rod_ladder(RodString(length=1000.0, diameter=0.02, segments=4))
+    >>> round(float(m.sum()), 3), round(float(k[0] / 4), 1)
+    (2463.064, 15963485.0)
+    """
+    if rods.segments < 1:
+        raise ValueError("the rod string needs at least one segment")
+    for name in ("length", "diameter", "modulus", "density"):
+        if not getattr(rods, name) > 0:
+            raise ValueError(f"rod string {name} must be > 0")
+    seg = rods.length / rods.segments
+    m = np.full(rods.segments, rods.density * rods.area * seg)
+    k = np.full(rods.segments, rods.modulus * rods.area / seg)
+    return m, k
+
+
+@dataclass(frozen=True)
+class PumpWell:
+    """Everything a predicted card depends on (SI; pressures gauge).
+
+    See :func:`example_well` for a typical 4,000 ft well with every field set.
+    ``tv_leak_resistance = inf`` is a sound travelling valve; ``gas_fraction``
+    is the free-gas volume fraction in the chamber at intake pressure.
+    """
+
+    rods: RodString
+    plunger_diameter: float
+    plunger_length: float
+    clearance: float  # diametral
+    viscosity: float
+    fluid_density: float
+    head_pressure: float
+    intake_pressure: float
+    chamber_volume: float
+    bulk_modulus: float
+    gas_fraction: float
+    valve_resistance: float
+    valve_opening: float
+    tv_leak_resistance: float
+    damping: float  # nu [1/s]: damping force nu * m * v on every rod mass
+    spm: float
+    stroke: float
+    motion: str  # "harmonic" or "crank"
+    crank_ratio: float = 0.3  # crank radius / connecting rod (motion="crank")
+    void_pressure: float = -101325.0  # a void holds vacuum (gauge)
+
+    @property
+    def plunger_area(self) -> float:
+        return math.pi * self.plunger_diameter**2 / 4
+
+    @property
+    def discharge_pressure(self) -> float:
+        return self.head_pressure + self.fluid_density * G * self.rods.length
+
+    @property
+    def period(self) -> float:
+        return 60.0 / self.spm
+
+    @property
+    def gap(self) -> AnnularGap:
+        return AnnularGap(diameter=self.plunger_diameter, gap=self.clearance / 2,
+                          length=self.plunger_length, viscosity=self.viscosity)
+
+    @property
+    def compliance(self) -> float:
+        gas = self.gas_fraction / max(self.intake_pressure - self.void_pressure, 1.0)
+        return self.chamber_volume * ((1 - self.gas_fraction) / self.bulk_modulus + gas)
+
+
+def example_well(**changes: object) -> PumpWell:
+    """4,000 ft of 7/8 in steel rods (20 segments), 1.75 in pump, 6.4 SPM, 100 in stroke.
+
+    Water-cut light oil (900 kg/m^3, 5 cP), 500 psi intake, 0.003 in clearance,
+    48 in plunger, chamber 1.2 x the swept volume, harmonic motion; ``changes``
+    replace fields (``example_well(intake_pressure=20 * PSI)``).
+
+    >>> w = example_well()
+    >>> round(w.discharge_pressure / PSI), round(w.plunger_area / IN**2, 3)
+    (1561, 2.405)
+    """
+    area = math.pi * (1.75 * IN) ** 2 / 4
+    well = PumpWell(
+        rods=RodString(length=4000 * FT, diameter=0.875 * IN, segments=20),
+        plunger_diameter=1.75 * IN, plunger_length=48 * IN, clearance=0.003 * IN,
+        viscosity=5e-3, fluid_density=900.0, head_pressure=0.0,
+        intake_pressure=500 * PSI, chamber_volume=1.2 * area * 100 * IN,
+        bulk_modulus=1.5e9, gas_fraction=0.0, valve_resistance=2e8,
+        valve_opening=5 * PSI, tv_leak_resistance=math.inf, damping=0.4,
+        spm=6.4, stroke=100 * IN, motion="harmonic",
+    )
+    return replace(well, **changes)
+
+
+def _check_well(well: PumpWell) -> None:
+    positive = ("plunger_diameter", "plunger_length", "viscosity", "fluid_density",
+                "chamber_volume", "bulk_modulus", "valve_resistance", "tv_leak_resistance",
+                "spm", "stroke")
+    for name in positive:
+        if not getattr(well, name) > 0:
+            raise ValueError(f"{name} must be > 0, got {getattr(well, name)!r}")
+    if not 0 <= well.gas_fraction < 1:
+        raise ValueError("gas_fraction must be in [0, 1)")
+    if well.damping < 0 or well.valve_opening < 0:
+        raise ValueError("damping and valve_opening must be >= 0")
+    if well.motion not in ("harmonic", "crank"):
+        raise ValueError(f"motion must be 'harmonic' or 'crank', got {well.motion!r}")
+
+
+# state: u_1..u_n, v_1..v_n, w ; inputs: x_pr, 1 ; outputs below
+OUTPUTS = ("polished-rod load", "plunger position", "pump load", "chamber pressure",
+           "standing-valve flow", "travelling-valve flow")
+
+
+def pump_system(well: PumpWell) -> SwitchedSystem:
+    """The eight LTI networks (standing valve, travelling valve, void) of a well."""
+    _check_well(well)
+    m, k = rod_ladder(well.rods)
+    return tabulate(("standing valve", "travelling valve", "void"),
+                    lambda on: _mode(well, m, k, on))
+
+
+def _mode(well: PumpWell, m: np.ndarray, k: np.ndarray, on: tuple[bool, ...]) -> SwitchedMode:
+    n = m.size
+    N = 2 * n + 1
+    sv, tv, void = on
+    gap, Ap, C = well.gap, well.plunger_area, well.compliance
+    pd, pv = well.discharge_pressure, well.void_pressure
+    # chamber pressure p_c = Pw * w + P1 (a row over the state, a constant)
+    Pw, P1 = (0.0, pv) if void else (1.0 / C, pv)
+    A, B = np.zeros((N, N)), np.zeros((N, 2))
+    iu, iv, iw = np.arange(n), n + np.arange(n), 2 * n
+    A[iu, iv] = 1.0
+    for i in range(n):  # spring i joins node i-1 (the polished rod for i = 0) to mass i
+        if i == 0:
+            B[iv[0], 0] += k[0] / m[0]
+        else:
+            A[iv[i], iu[i - 1]] += k[i] / m[i]
+            A[iv[i - 1], iu[i]] += k[i] / m[i - 1]
+            A[iv[i - 1], iu[i - 1]] -= k[i] / m[i - 1]
+        A[iv[i], iu[i]] -= k[i] / m[i]
+        A[iv[i], iv[i]] -= well.damping
+        B[iv[i], 1] -= G * (1 - well.fluid_density / well.rods.density)
+    # plunger force (Ap + a)(p_c - p_d) - c v on the bottom mass
+    bottom = iv[-1]
+    A[bottom, iw] += (Ap + gap.coupling) * Pw / m[-1]
+    B[bottom, 1] += (Ap + gap.coupling) * (P1 - pd) / m[-1]
+    A[bottom, bottom] -= gap.drag / m[-1]
+    # chamber volume balance: w' = q_sv - q_tv - Q_gap - Ap v
+    g_sv = 1 / well.valve_resistance if sv else 0.0
+    g_tv = 1 / well.valve_resistance if tv else 1 / well.tv_leak_resistance
+    crack_tv = well.valve_opening if tv else 0.0
+    # q_sv = g_sv (p_in - p_c - crack); q_tv = g_tv (p_c - p_d - crack_tv)
+    A[iw, iw] -= (g_sv + g_tv + gap.conductance) * Pw
+    B[iw, 1] += (g_sv * (well.intake_pressure - P1 - well.valve_opening)
+                 - g_tv * (P1 - pd - crack_tv) - gap.conductance * (P1 - pd))
+    A[iw, bottom] -= Ap + gap.coupling
+    # switching functions: s_sv = p_in - p_c - crack; s_tv = p_c - p_d - crack; s_void = -w
+    S, T = np.zeros((3, N)), np.zeros((3, 2))
+    S[0, iw], T[0, 1] = -Pw, well.intake_pressure - P1 - well.valve_opening
+    S[1, iw], T[1, 1] = Pw, P1 - pd - well.valve_opening
+    S[2, iw] = -1.0
+    Cout, Dout = np.zeros((len(OUTPUTS), N)), np.zeros((len(OUTPUTS), 2))
+    Cout[0, iu[0]], Dout[0, 0] = -k[0], k[0]  # top spring tension
+    Cout[1, iu[-1]] = 1.0
+    Cout[2, iw], Dout[2, 1] = -(Ap + gap.coupling) * Pw, -(Ap + gap.coupling) * (P1 - pd)
+    Cout[2, bottom] = gap.drag
+    Cout[3, iw], Dout[3, 1] = Pw, P1
+    Cout[4, iw], Dout[4, 1] = -g_sv * Pw, g_sv * (well.intake_pressure - P1 - well.valve_opening)
+    Cout[5, iw], Dout[5, 1] = g_tv * Pw, g_tv * (P1 - pd - crack_tv)
+    return SwitchedMode(A, B, Cout, Dout, S, T)
+
+
+def polished_rod_position(well: PumpWell, t: np.ndarray) -> np.ndarray:
+    """Polished-rod position [m] above the bottom of its stroke."""
+    theta = 2 * math.pi * np.asarray(t) / well.period
+    half = well.stroke / 2
+    if well.motion == "harmonic":
+        return half * (1 - np.cos(theta))
+    rod = half / well.crank_ratio
+    return (half * (1 - np.cos(theta))
+            + rod * (1 - np.sqrt(1 - (well.crank_ratio * np.sin(theta)) ** 2)))
+
+
+@dataclass(frozen=True)
+class PredictedCard:
+    """One stroke in periodic steady state (SI).
+
+    ``surface_position``/``surface_load``: polished rod; ``pump_position`` (from
+    the bottom of the plunger's travel) / ``pump_load`` (fluid and gap force
+    down on the plunger); ``response`` holds every state and switch event.
+    """
+
+    well: PumpWell
+    t: np.ndarray
+    surface_position: np.ndarray
+    surface_load: np.ndarray
+    pump_position: np.ndarray
+    pump_load: np.ndarray
+    chamber_pressure: np.ndarray
+    response: SwitchedResponse
+    periods: int
+
+
+def _static_state(system: SwitchedSystem, u0: np.ndarray) -> np.ndarray:
+    """Rods hanging at rest with the travelling valve open (the plunger at the bottom)."""
+    mode = system.modes[(False, True, False)]
+    return np.linalg.solve(mode.A, -mode.B @ u0)
+
+
+def predict_card(well: PumpWell, *, steps: int = 2000, tol: float = 1e-7,
+                 max_strokes: int = 200) -> PredictedCard:
+    """Simulate ``well`` to periodic steady state; ``steps`` grid steps per stroke.
+
+    Examples
+    --------
+    >>> card = predict_card(example_well(), steps=1000)
+    >>> f"{card.surface_load.max() / LBF:.0f} lbf peak, {card.surface_load.min() / LBF:.0f} min"
+    '11733 lbf peak, 5318 min'
+    """
+    if steps < 50:
+        raise ValueError("need at least 50 steps per stroke")
+    system = pump_system(well)
+    t = np.linspace(0.0, well.period, steps + 1)
+    u = np.column_stack((polished_rod_position(well, t), np.ones_like(t)))
+    u[-1, 0] = u[0, 0]
+    r, periods = periodic_switched(system, t, u, x0=_static_state(system, u[0]), tol=tol,
+                                   max_periods=max_strokes)
+    plunger = r.y[:, 1]
+    return PredictedCard(well, t, u[:, 0], r.y[:, 0], plunger - plunger.min(), r.y[:, 2],
+                         r.y[:, 3], r, periods)
+
+
+def hand_estimate(well: PumpWell) -> tuple[float, float]:
+    """Classical peak and minimum polished-rod loads [N] (Mills' acceleration factor).
+
+    ``PPRL = W_rf + F_o + W_r alpha`` and ``MPRL = W_rf - W_r alpha`` with
+    ``W_r`` the rod weight in air, ``W_rf = W_r (1 - rho_f / rho_s)`` in fluid,
+    ``F_o = (p_d - p_in) A_p`` the fluid load and Mills' factor
+    ``alpha = S N^2 / 70471.2`` (``S`` stroke [in], ``N`` [SPM]).
+    """
+    wr = well.rods.weight
+    wrf = wr * (1 - well.fluid_density / well.rods.density)
+    fo = (well.discharge_pressure - well.intake_pressure) * well.plunger_area
+    alpha = (well.stroke / IN) * well.spm**2 / 70471.2
+    return wrf + fo + wr * alpha, wrf - wr * alpha
+
+
+def plot_cards(card: PredictedCard, *, ax=None, label: str | None = None):
+    """Surface and pump cards in oilfield units (in, klbf) on one axes; returns it."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(7, 4.5))
+    kl = 1000 * LBF
+    sp = ax.plot(card.surface_position / IN, card.surface_load / kl,
+                 label=f"surface{' — ' + label if label else ''}")
+    ax.plot(card.pump_position / IN, card.pump_load / kl, "--", color=sp[0].get_color(),
+            label=f"pump{' — ' + label if label else ''}")
+    ax.set_xlabel("position [in] (polished rod; plunger from its lowest point)")
+    ax.set_ylabel("load [klbf]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
