@@ -87,8 +87,8 @@ def rod_ladder(rods: RodString) -> tuple[np.ndarray, np.ndarray]:
     """Lumped masses [kg] and spring stiffnesses [N/m], top segment first.
 
     >>> m, k = rod_ladder(RodString(length=1000.0, diameter=0.02, segments=4))
-    >>> round(float(m.sum()), 3), round(float(k[0] / 4), 1)
-    (2463.064, 15963485.0)
+    >>> round(float(m.sum()), 3), round(float(k[0] / 4), 1)  # rho A L; E A / L
+    (2465.851, 66064.6)
     """
     if rods.segments < 1:
         raise ValueError("the rod string needs at least one segment")
