@@ -23,6 +23,8 @@ The model (SI inside, positions up positive, pressures gauge):
 * **valves** -- standing valve (intake -> chamber) and travelling valve
   (chamber -> tubing), ideal check valves with an open resistance and an
   opening pressure; a leaking travelling valve has a finite resistance when shut.
+  The standing valve's open resistance stands for the whole inflow path
+  (formation, perforations, valve): it limits how fast the chamber fills.
 
 Three switches (standing valve, travelling valve, void), eight LTI networks,
 simulated by :mod:`ve_circuits.pump.switching` until one stroke repeats.
@@ -121,7 +123,8 @@ class PumpWell:
     chamber_volume: float
     bulk_modulus: float
     gas_fraction: float
-    valve_resistance: float
+    inflow_resistance: float  # intake -> chamber with the standing valve open [Pa s/m^3]
+    valve_resistance: float  # chamber -> tubing with the travelling valve open [Pa s/m^3]
     valve_opening: float
     tv_leak_resistance: float
     damping: float  # nu [1/s]: damping force nu * m * v on every rod mass
@@ -171,7 +174,7 @@ def example_well(**changes: object) -> PumpWell:
         plunger_diameter=1.75 * IN, plunger_length=48 * IN, clearance=0.003 * IN,
         viscosity=5e-3, fluid_density=900.0, head_pressure=0.0,
         intake_pressure=500 * PSI, chamber_volume=1.2 * area * 100 * IN,
-        bulk_modulus=1.5e9, gas_fraction=0.0, valve_resistance=2e8,
+        bulk_modulus=1.5e9, gas_fraction=0.0, inflow_resistance=3e8, valve_resistance=2e8,
         valve_opening=5 * PSI, tv_leak_resistance=math.inf, damping=0.4,
         spm=6.4, stroke=100 * IN, motion="harmonic",
     )
@@ -180,7 +183,8 @@ def example_well(**changes: object) -> PumpWell:
 
 def _check_well(well: PumpWell) -> None:
     positive = ("plunger_diameter", "plunger_length", "viscosity", "fluid_density",
-                "chamber_volume", "bulk_modulus", "valve_resistance", "tv_leak_resistance",
+                "chamber_volume", "bulk_modulus", "inflow_resistance", "valve_resistance",
+                "tv_leak_resistance",
                 "spm", "stroke")
     for name in positive:
         if not getattr(well, name) > 0:
@@ -233,7 +237,7 @@ def _mode(well: PumpWell, m: np.ndarray, k: np.ndarray, on: tuple[bool, ...]) ->
     B[bottom, 1] += (Ap + gap.coupling) * (P1 - pd) / m[-1]
     A[bottom, bottom] -= gap.drag / m[-1]
     # chamber volume balance: w' = q_sv - q_tv - Q_gap - Ap v
-    g_sv = 1 / well.valve_resistance if sv else 0.0
+    g_sv = 1 / well.inflow_resistance if sv else 0.0
     g_tv = 1 / well.valve_resistance if tv else 1 / well.tv_leak_resistance
     crack_tv = well.valve_opening if tv else 0.0
     # q_sv = g_sv (p_in - p_c - crack); q_tv = g_tv (p_c - p_d - crack_tv)

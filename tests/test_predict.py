@@ -1,0 +1,132 @@
+"""Predicted cards: laws the lumped model must obey, the classical hand estimates, the shapes."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ve_circuits.pump.predict import (
+    example_well,
+    hand_estimate,
+    polished_rod_position,
+    predict_card,
+    rod_ladder,
+)
+from ve_circuits.pump.units import FT, IN, LBF, PSI
+
+
+@pytest.fixture(scope="module")
+def full():
+    return predict_card(example_well(), steps=1000)
+
+
+def _buoyant_rod_weight(well):
+    return well.rods.weight * (1 - well.fluid_density / well.rods.density)
+
+
+def test_mean_polished_rod_load_is_rod_weight_in_fluid_plus_mean_pump_load(full):
+    # periodic steady state: mean inertia and mean damping force vanish, so the mean of the
+    # top-spring force is the buoyant rod weight plus the mean load on the plunger
+    w = full.well
+    mean = np.trapezoid(full.surface_load - full.pump_load, full.t) / w.period
+    assert mean == pytest.approx(_buoyant_rod_weight(w), rel=1e-5)
+
+
+def test_steady_state_repeats(full):
+    x = full.response.x
+    assert np.max(np.abs(x[-1] - x[0]) / (np.ptp(x, axis=0) + 1e-30)) < 1e-6
+
+
+def test_the_weights_are_those_of_7_8_in_steel_rods():
+    w = example_well()
+    # 7/8 in rod: area 0.6013 in^2, steel 490 lb/ft^3 -> 2.046 lb/ft, 4000 ft
+    per_foot = 490 * math.pi * 0.875**2 / 4 / 144
+    assert w.rods.weight / LBF == pytest.approx(per_foot * 4000, rel=1e-3)
+    m, k = rod_ladder(w.rods)
+    assert m.size == 20 and k.sum() == pytest.approx(20 * 20 * w.rods.modulus * w.rods.area
+                                                     / (4000 * FT))
+
+
+def test_slow_pumping_matches_the_classical_hand_estimate_within_a_few_percent():
+    """At 1 SPM the rods are nearly quasi-static: Mills' estimate should hold."""
+    w = example_well(spm=1.0)
+    card = predict_card(w, steps=1000)
+    peak, low = hand_estimate(w)
+    assert card.surface_load.max() == pytest.approx(peak, rel=0.04)
+    assert card.surface_load.min() == pytest.approx(low, rel=0.04)
+    # the upstroke plateau of the pump card is the fluid load (p_d - p_in) A_p
+    fluid = (w.discharge_pressure - w.intake_pressure) * w.plunger_area
+    plateau = np.median(card.pump_load[card.response.on[:, 0]])
+    assert plateau == pytest.approx(fluid, rel=0.02)
+
+
+def test_typical_well_against_mills_hand_estimate(full):
+    """4,000 ft of 7/8 in rods, 1.75 in plunger, 6.4 SPM, 100 in: PPRL = W_rf + F_o + W_r a.
+
+    Mills' rigid-rod estimate misses the rod string's elastic response to the fluid-load
+    transfer and the rod friction: the model's peak is 14 % above it and its minimum 21 %
+    below (docs/pump.md).  This test pins those figures so that a change shows.
+    """
+    w = full.well
+    peak, low = hand_estimate(w)
+    wr = w.rods.weight
+    alpha = 100 * 6.4**2 / 70471.2
+    wrf = wr * (1 - 900 / w.rods.density)
+    fo = (900 * 9.80665 * 4000 * FT - 500 * PSI) * math.pi * (1.75 * IN) ** 2 / 4
+    assert peak == pytest.approx(wrf + fo + wr * alpha, rel=1e-12)
+    assert peak / LBF == pytest.approx(10273, abs=2)
+    assert low / LBF == pytest.approx(6770, abs=2)
+    assert full.surface_load.max() / peak - 1 == pytest.approx(0.142, abs=0.01)
+    assert full.surface_load.min() / low - 1 == pytest.approx(-0.214, abs=0.01)
+
+
+def test_grid_refinement_does_not_change_the_card(full):
+    fine = predict_card(example_well(), steps=4000)
+    np.testing.assert_allclose(fine.surface_load[::4], full.surface_load, rtol=2e-4)
+    assert len(fine.response.events) == len(full.response.events) == 4
+
+
+def _event(card, name, on):
+    return [e.time for e in card.response.events if e.name == name and e.on == on]
+
+
+def test_four_textbook_shapes_each_from_one_input(full):
+    pound = predict_card(example_well(intake_pressure=10 * PSI), steps=2000)
+    gas = predict_card(example_well(gas_fraction=0.2), steps=1000)
+    leak = predict_card(example_well(tv_leak_resistance=1e10), steps=1000)
+    half = full.well.period / 2
+    # full pump: no void; the travelling valve opens within 5 % of the downstroke
+    assert not _event(full, "void", True)
+    tv_open = _event(full, "travelling valve", True)[0]
+    assert np.interp(tv_open, full.t, full.pump_position) > 0.9 * full.pump_position.max()
+    # fluid pound: a void forms on the upstroke; the load stays on the plunger well into the
+    # downstroke and then drops within a few hundredths of the stroke
+    assert _event(pound, "void", True)
+    opened = _event(pound, "travelling valve", True)[0]
+    where = np.interp(opened, pound.t, pound.pump_position) / pound.pump_position.max()
+    assert opened > half and 0.3 < where < 0.8
+    # gas interference: the travelling valve opens much later on the downstroke
+    gas_open = _event(gas, "travelling valve", True)[0]
+    assert np.interp(gas_open, gas.t, gas.pump_position) < 0.6 * gas.pump_position.max()
+    # leaking travelling valve: the standing valve shuts well before the top of the stroke
+    assert _event(leak, "standing valve", False)[0] < _event(full, "standing valve", False)[0] - 0.5
+
+
+def test_crank_motion_is_a_slider_crank():
+    w = example_well(motion="crank")
+    x = polished_rod_position(w, np.array([0.0, w.period / 2]))
+    assert x[0] == pytest.approx(0.0) and x[1] == pytest.approx(100 * IN)
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    (dict(plunger_diameter=0.0), "plunger_diameter must be > 0"),
+    (dict(plunger_diameter=-1.0), "plunger_diameter must be > 0"),
+    (dict(clearance=1.75 * IN), "clearance >= radius"),
+    (dict(gas_fraction=1.0), "gas_fraction"),
+    (dict(motion="sine"), "motion"),
+])
+def test_bad_wells_are_refused(change, words):
+    with pytest.raises(ValueError, match=words):
+        predict_card(example_well(**change), steps=100)
