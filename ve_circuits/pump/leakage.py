@@ -39,10 +39,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ve_circuits.pump.gap import LAMINAR_REYNOLDS, AnnularGap, gap_flow
 from ve_circuits.pump.units import BBL_PER_DAY, IN, PSI
 
-__all__ = ["Leakage", "StrokeLeakage", "arco_hf", "leakage", "patterson"]
+__all__ = ["Leakage", "StrokeLeakage", "arco_hf", "leakage", "leakage_sweep", "patterson",
+           "plot_leakage_sweep"]
 
 
 def arco_hf(*, diameter_in: float, dp_psi: float, clearance_in: float, viscosity_cp: float,
@@ -172,3 +175,48 @@ def leakage(*, diameter: float, clearance: float, length: float, dp: float, visc
         over = _over_stroke(gap, dp, rate, spm=spm, stroke=stroke, density=density)
     return Leakage(gap, dp, rate, rate * 2.5, flow.reynolds, _regime(gap, flow.reynolds), over,
                    correlations)
+
+
+def leakage_sweep(clearances: np.ndarray, *, diameter: float, length: float, dp: float,
+                  viscosity: float, spm: float) -> dict[str, np.ndarray]:
+    """Leakage [m^3/s] over diametral ``clearances`` [m]: theory and both correlations.
+
+    Keys: ``"concentric"``, ``"touching"`` (x2.5), ``"ARCO/Hydro-F"``, ``"Patterson"``.
+
+    >>> s = leakage_sweep(np.array([0.003 * IN]), diameter=1.75 * IN, length=48 * IN,
+    ...                   dp=2500 * PSI, viscosity=1e-3, spm=6.4)
+    >>> [round(float(v[0] / BBL_PER_DAY), 1) for v in s.values()]
+    [4.9, 12.4, 11.6, 11.5]
+    """
+    out: dict[str, list[float]] = {"concentric": [], "touching": [], "ARCO/Hydro-F": [],
+                                   "Patterson": []}
+    for c in np.asarray(clearances, dtype=float):
+        r = leakage(diameter=diameter, clearance=float(c), length=length, dp=dp,
+                    viscosity=viscosity, spm=spm, stroke=1.0)
+        arco, patt = r.correlations.values()
+        for key, value in zip(out, (r.rate, r.rate_eccentric, arco, patt), strict=True):
+            out[key].append(value)
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def plot_leakage_sweep(clearances: np.ndarray, sweep: dict[str, np.ndarray], *, ax=None,
+                       title: str | None = None):
+    """Leakage [bbl/d] against diametral clearance [in] (log scale); returns the axes."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(6.5, 4.5))
+    c = np.asarray(clearances) / IN
+    ax.fill_between(c, sweep["concentric"] / BBL_PER_DAY, sweep["touching"] / BBL_PER_DAY,
+                    alpha=0.25, label="laminar gap, concentric to touching (x2.5)")
+    ax.plot(c, sweep["concentric"] / BBL_PER_DAY, "k-", lw=1)
+    ax.plot(c, sweep["ARCO/Hydro-F"] / BBL_PER_DAY, "--", label="ARCO/Hydro-F (2000)")
+    ax.plot(c, sweep["Patterson"] / BBL_PER_DAY, ":", label="Patterson (with SPM; unverified)")
+    ax.set_yscale("log")
+    ax.set_xlabel("diametral clearance [in]")
+    ax.set_ylabel("leakage [bbl/d]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title, fontsize=9)
+    return ax

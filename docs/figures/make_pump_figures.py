@@ -1,0 +1,93 @@
+"""Make the figures and the table of docs/pump.md (deterministic; ~20 s).
+
+Run from the repository root: ``python docs/figures/make_pump_figures.py``
+(refuses to overwrite existing figures unless ``--force``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ve_circuits.pump.leakage import leakage, leakage_sweep, plot_leakage_sweep
+from ve_circuits.pump.predict import example_well, plot_cards, predict_card
+from ve_circuits.pump.units import BBL_PER_DAY, IN, PSI
+
+HERE = Path(__file__).resolve().parent
+
+
+def _save(fig, name, force):
+    path = HERE / name
+    if path.exists() and not force:
+        raise SystemExit(f"{path} exists (use --force)")
+    tmp = path.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    tmp.replace(path)
+    print("wrote", path)
+
+
+def leakage_figure(force):
+    c = np.linspace(0.001, 0.012, 60) * IN
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for ax, mu in zip(axes, (1e-3, 20e-3), strict=True):
+        sweep = leakage_sweep(c, diameter=1.75 * IN, length=48 * IN, dp=2500 * PSI,
+                              viscosity=mu, spm=6.4)
+        plot_leakage_sweep(c, sweep, ax=ax, title=f"1.75 in plunger, 48 in, 2500 psi, "
+                           f"{mu * 1e3:g} cP, 6.4 SPM")
+    fig.tight_layout()
+    _save(fig, "pump_leakage_vs_clearance.png", force)
+
+
+def table():
+    print("| plunger [in] | clearance [in] | dp [psi] | mu [cP] | SPM | laminar, concentric "
+          "[bbl/d] | touching [bbl/d] | ARCO/Hydro-F [bbl/d] | Patterson [bbl/d] | Re | regime |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for d, c, dp, mu, spm in [(1.25, 0.001, 500, 0.5, 5), (1.25, 0.003, 1500, 1, 10),
+                              (1.75, 0.003, 2500, 1, 6.4), (1.75, 0.005, 2500, 5, 10),
+                              (2.25, 0.005, 3000, 1, 15), (2.75, 0.007, 3000, 0.5, 15),
+                              (2.75, 0.007, 3000, 100, 5), (2.25, 0.004, 1000, 20, 8)]:
+        r = leakage(diameter=d * IN, clearance=c * IN, length=48 * IN, dp=dp * PSI,
+                    viscosity=mu * 1e-3, spm=spm, stroke=100 * IN)
+        arco, patt = (v / BBL_PER_DAY for v in r.correlations.values())
+        print(f"| {d} | {c} | {dp} | {mu} | {spm} | {r.rate / BBL_PER_DAY:.3g} | "
+              f"{r.rate_eccentric / BBL_PER_DAY:.3g} | {arco:.3g} | {patt:.3g} | "
+              f"{r.reynolds:.3g} | {'laminar' if r.reynolds < 2000 else 'NOT laminar'} |")
+
+
+CASES = {
+    "full pump": {},
+    "fluid pound: intake 500 -> 10 psi": {"intake_pressure": 10 * PSI},
+    "gas interference: 20 % free gas": {"gas_fraction": 0.2},
+    "leaking travelling valve: R_leak 1e10 Pa s/m^3": {"tv_leak_resistance": 1e10},
+}
+
+
+def cards_figure(force):
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8.5), sharex=True, sharey=True)
+    for ax, (name, change) in zip(axes.flat, CASES.items(), strict=True):
+        card = predict_card(example_well(**change), steps=2000)
+        plot_cards(card, ax=ax)
+        ax.set_title(f"{name} ({len(card.response.events)} switches/stroke)", fontsize=10)
+    fig.suptitle("Predicted cards: 4,000 ft of 7/8 in rods (20 segments), 1.75 in pump, "
+                 "6.4 SPM, 100 in harmonic stroke", fontsize=11)
+    fig.tight_layout()
+    _save(fig, "pump_cards.png", force)
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--force", action="store_true")
+    args = parser.parse_args()
+    table()
+    leakage_figure(args.force)
+    cards_figure(args.force)
+
+
+if __name__ == "__main__":
+    main()
