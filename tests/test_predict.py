@@ -130,3 +130,32 @@ def test_crank_motion_is_a_slider_crank():
 def test_bad_wells_are_refused(change, words):
     with pytest.raises(ValueError, match=words):
         predict_card(example_well(**change), steps=100)
+
+
+def _cli(*args, cwd=None):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "ve_circuits", *args], capture_output=True,
+                          text=True, timeout=120, cwd=cwd)
+
+
+def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path):
+    png = tmp_path / "card.png"
+    run = _cli("predict", "--steps", "1000", "--plot", str(png))
+    assert run.returncode == 0, run.stderr
+    assert "peak polished-rod load 1173" in run.stdout and "Mills hand estimate 10273" in run.stdout
+    assert png.stat().st_size > 10_000
+    again = _cli("predict", "--steps", "1000", "--plot", str(png))
+    assert again.returncode == 2 and "--force" in again.stderr
+
+
+@pytest.mark.parametrize(("args", "words"), [
+    (["--plunger", "0in"], "plunger_diameter must be > 0"),
+    (["--clearance", "2in"], "clearance >= radius"),
+    (["--gas", "1.5"], "gas_fraction"),
+    (["--depth", "4000"], "unit"),
+])
+def test_cli_predict_bad_input_exits_2(args, words):
+    run = _cli("predict", "--steps", "100", *args)
+    assert run.returncode == 2 and words in run.stderr and "Traceback" not in run.stderr

@@ -10,7 +10,7 @@ import argparse
 
 from ve_circuits.cli.common import EXIT_OK, UsageError, positive_number
 
-__all__ = ["cmd_leakage", "register"]
+__all__ = ["cmd_leakage", "cmd_predict", "register"]
 
 
 def _quantity(dimension: str):
@@ -64,8 +64,75 @@ def cmd_leakage(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _well_from(args: argparse.Namespace):
+    from dataclasses import replace
+
+    from ve_circuits.pump.predict import example_well
+
+    well = example_well()
+    rods = replace(well.rods, **{k: v for k, v in (("length", args.depth),
+                                                 ("diameter", args.rod),
+                                                 ("segments", args.segments)) if v is not None})
+    changes = {"rods": rods}
+    for option, field in (("plunger", "plunger_diameter"), ("clearance", "clearance"),
+                          ("spm", "spm"), ("stroke", "stroke"), ("intake", "intake_pressure"),
+                          ("gas", "gas_fraction"), ("tv_leak", "tv_leak_resistance"),
+                          ("viscosity", "viscosity"), ("motion", "motion")):
+        value = getattr(args, option)
+        if value is not None:
+            changes[field] = value
+    if args.stroke is not None or args.plunger is not None:  # chamber: 1.2 x the swept volume
+        import math
+
+        d = changes.get("plunger_diameter", well.plunger_diameter)
+        changes["chamber_volume"] = 1.2 * math.pi * d**2 / 4 * changes.get("stroke", well.stroke)
+    return replace(well, **changes)
+
+
+def cmd_predict(args: argparse.Namespace) -> int:
+    """Predict the surface and pump cards of a well; print loads beside the hand estimate."""
+    from ve_circuits.cli.common import output_target
+    from ve_circuits.pump.predict import hand_estimate, predict_card
+    from ve_circuits.pump.units import IN, LBF
+
+    plot_path = output_target(args.plot, force=args.force)
+    try:
+        well = _well_from(args)
+        card = predict_card(well, steps=args.steps)
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    peak, low = hand_estimate(well)
+    print(f"predicted card: {well.rods.length / 0.3048:.0f} ft of {well.rods.diameter / IN:.4g} "
+          f"in rods ({well.rods.segments} segments), {well.plunger_diameter / IN:.4g} in pump, "
+          f"{well.spm:g} SPM, {well.stroke / IN:.4g} in {well.motion} stroke")
+    print(f"  periodic steady state after {card.periods} strokes, "
+          f"{len(card.response.events)} valve/void switches per stroke")
+    print(f"  peak polished-rod load {card.surface_load.max() / LBF:.0f} lbf "
+          f"(Mills hand estimate {peak / LBF:.0f} lbf)")
+    print(f"  min polished-rod load  {card.surface_load.min() / LBF:.0f} lbf "
+          f"(Mills hand estimate {low / LBF:.0f} lbf)")
+    print(f"  plunger stroke {card.pump_position.max() / IN:.1f} in, max pump load "
+          f"{card.pump_load.max() / LBF:.0f} lbf")
+    if plot_path is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from ve_circuits.pump.predict import plot_cards
+
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        plot_cards(card, ax=ax)
+        tmp = plot_path.with_name(plot_path.name + ".tmp.png")
+        fig.savefig(tmp, dpi=110)
+        tmp.replace(plot_path)
+        plt.close(fig)
+        print(f"wrote {plot_path}")
+    return EXIT_OK
+
+
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``leakage`` subcommand to the ``ve-circuits`` subparsers."""
+    """Add the ``leakage`` and ``predict`` subcommands to the ``ve-circuits`` subparsers."""
     p = sub.add_parser("leakage", help="plunger leakage (slippage) in bbl/d and m^3/s")
     p.add_argument("--plunger", required=True, type=_quantity("length"), metavar="D",
                    help="plunger diameter, e.g. 1.75in")
@@ -82,3 +149,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--spm", type=positive_number, help="strokes per minute (with --stroke)")
     p.add_argument("--stroke", type=_quantity("length"), help="plunger stroke, e.g. 100in")
     p.set_defaults(run=cmd_leakage)
+
+    p = sub.add_parser("predict", help="predicted surface and pump cards of a sucker-rod well",
+                       description="Options not given keep the example well's values "
+                       "(docs/pump.md): 4000ft of 0.875in rods in 20 segments, 1.75in pump, "
+                       "0.003in clearance, 5cP, 500psi intake, 6.4 SPM, 100in harmonic.")
+    p.add_argument("--depth", type=_quantity("length"), help="rod length = pump depth, e.g. 4000ft")
+    p.add_argument("--rod", type=_quantity("length"), help="rod diameter, e.g. 0.875in")
+    p.add_argument("--segments", type=int, help="lumped rod segments")
+    p.add_argument("--plunger", type=_quantity("length"), help="plunger diameter, e.g. 1.75in")
+    p.add_argument("--clearance", type=_quantity("length"), help="diametral clearance")
+    p.add_argument("--viscosity", type=_quantity("viscosity"), help="e.g. 5cP")
+    p.add_argument("--spm", type=positive_number, help="strokes per minute")
+    p.add_argument("--stroke", type=_quantity("length"), help="polished-rod stroke, e.g. 100in")
+    p.add_argument("--motion", choices=("harmonic", "crank"))
+    p.add_argument("--intake", type=_quantity("pressure"), help="pump intake pressure (gauge)")
+    p.add_argument("--gas", type=float, help="free-gas volume fraction in the chamber [0, 1)")
+    p.add_argument("--tv-leak", type=positive_number, metavar="PA_S_PER_M3",
+                   help="travelling-valve resistance when shut (leaking valve)")
+    p.add_argument("--steps", type=int, default=2000, help="grid steps per stroke (2000)")
+    p.add_argument("--plot", metavar="PNG", help="write the surface and pump cards")
+    p.add_argument("--force", action="store_true", help="replace an existing --plot file")
+    p.set_defaults(run=cmd_predict)
