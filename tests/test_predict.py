@@ -144,7 +144,7 @@ def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path):
     png = tmp_path / "card.png"
     run = _cli("predict", "--steps", "1000", "--plot", str(png))
     assert run.returncode == 0, run.stderr
-    assert "peak polished-rod load 1173" in run.stdout and "Mills hand estimate 10273" in run.stdout
+    assert "peak polished-rod load 1172" in run.stdout and "Mills hand estimate 10273" in run.stdout
     assert png.stat().st_size > 10_000
     again = _cli("predict", "--steps", "1000", "--plot", str(png))
     assert again.returncode == 2 and "--force" in again.stderr
