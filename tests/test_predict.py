@@ -159,3 +159,22 @@ def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path):
 def test_cli_predict_bad_input_exits_2(args, words):
     run = _cli("predict", "--steps", "100", *args)
     assert run.returncode == 2 and words in run.stderr and "Traceback" not in run.stderr
+
+
+def test_engine_reproduces_the_runge_kutta_card_in_the_repository():
+    """netlists/data/cards/rodstring_20seg.csv was made by a hand-written RK4 loop (an
+    independent integrator, g = 9.81); make_cards.py now builds the same well for the engine."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location(
+        "make_cards", root / "netlists" / "data" / "cards" / "make_cards.py")
+    make_cards = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make_cards)
+    t, pos, load = make_cards.rod_string_card()
+    old = np.loadtxt(root / "netlists" / "data" / "cards" / "rodstring_20seg.csv",
+                     delimiter=",", comments="#", skiprows=8)
+    np.testing.assert_allclose(t, old[:, 0], atol=1e-6)
+    np.testing.assert_allclose(pos / IN, old[:, 1], atol=1e-6)
+    assert np.max(np.abs(load / LBF - old[:, 2])) < 0.002 * np.ptp(old[:, 2])  # 0.2 %

@@ -198,6 +198,8 @@ def _first_crossing(stepper: _Stepper, on: State, x: np.ndarray, u0: np.ndarray,
             return 0.0, np.array([k])
         if math.isinf(v_end[k]):
             continue
+        if s_at(h, int(k)) <= 0:  # marginal: the two exact forms differ in the last bits
+            continue
         root = brentq(s_at, 0.0, h, args=(int(k),), xtol=stepper.time_tol,
                       rtol=4 * np.finfo(float).eps)
         best = min(best, root)

@@ -17,8 +17,12 @@ Run from the repository root::
     plunger) while the standing valve is open, falls with downward travel
     when the motion reverses and is zero while the travelling valve is open.
     That is a nonlinear, hysteretic boundary condition; the string has 40
-    states plus the pump.  Integrated with classical Runge-Kutta (step 1/600
-    s) for 12 strokes from rest; the last stroke is recorded at 30 samples/s.
+    states plus the pump.  Simulated with the ve_circuits.pump piecewise-linear
+    engine (exact first-order-hold pieces, valve switching instants located to
+    1e-9 s) on a 1/600 s grid to periodic steady state; the last stroke is
+    recorded at 30 samples/s.  It replaced a hand-written Runge-Kutta loop
+    (step 1/600 s, 12 strokes, g = 9.81) that made the committed CSV; the two
+    agree to 11 lbf (0.16 % of the load range), so the CSV was not remade.
     The recorded load is the polished-rod load: the buoyant weight of the
     rods plus the force of the top spring.  No noise is added.
 
@@ -46,7 +50,6 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
 
 IN, LBF, FT = 0.0254, 4.4482216152605, 0.3048
-G = 9.81
 
 # ---- the rod string ---------------------------------------------------------
 SPM = 6.4
@@ -61,66 +64,52 @@ FRICTION = 0.4  # fluid friction per unit rod mass [1/s]
 PUMP_STIFFNESS = 1.3e5  # fluid compressibility seen by the plunger [N/m]
 STEP = 1.0 / 600.0
 SAMPLE_RATE = 30.0
-STROKES = 12
 KELVIN_SCALE = 1.4e-4  # gives a stroke of about 100 in
 
 
-def polished_rod(t: np.ndarray | float) -> np.ndarray | float:
-    """Slider-crank position [m] from the bottom of the stroke, and its velocity."""
-    theta = 2 * math.pi * np.asarray(t) / PERIOD
-    rod = CRANK / RATIO
-    x = CRANK * (1 - np.cos(theta)) + rod * (1 - np.sqrt(1 - (RATIO * np.sin(theta)) ** 2))
-    return x
+def _well():
+    """The rod string and pump above as a ``ve_circuits.pump.predict.PumpWell``.
+
+    The old pump (a load that follows the plunger with stiffness PUMP_STIFFNESS
+    while both valves are shut, clamped between 0 and the fluid load) is the
+    pump chamber of the engine with compliance ``A_p^2 / PUMP_STIFFNESS``, zero
+    intake pressure, zero valve opening pressure and valves that are nearly
+    ideal (open resistance 1e6 Pa s/m^3: 1.3 kPa at the peak plunger flow).
+    The old pump had no barrel gap; a 0.001 in clearance with 1 cP fluid leaks
+    2e-7 m^3/s under the full load and drags 13 N s/m (11 N at the peak speed).
+    (A much tighter gap is not "no gap": its shear drag grows like 1/clearance.)
+    """
+    from ve_circuits.pump.predict import PumpWell, RodString
+
+    area = math.pi * PLUNGER_DIAMETER**2 / 4
+    bulk = 1.5e9
+    return PumpWell(
+        rods=RodString(length=LENGTH, diameter=ROD_DIAMETER, segments=SEGMENTS,
+                       modulus=E_STEEL, density=RHO_STEEL),
+        plunger_diameter=PLUNGER_DIAMETER, plunger_length=48 * IN, clearance=0.001 * IN,
+        viscosity=1e-3, fluid_density=RHO_FLUID, head_pressure=0.0, intake_pressure=0.0,
+        chamber_volume=area**2 / PUMP_STIFFNESS * bulk, bulk_modulus=bulk, gas_fraction=0.0,
+        inflow_resistance=1e6, valve_resistance=1e6, valve_opening=0.0,
+        tv_leak_resistance=math.inf, damping=FRICTION, spm=SPM, stroke=2 * CRANK,
+        motion="crank", crank_ratio=RATIO,
+    )
 
 
 def rod_string_card() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    area = math.pi * ROD_DIAMETER**2 / 4
-    seg = LENGTH / SEGMENTS
-    m = RHO_STEEL * area * seg
-    k = E_STEEL * area / seg
-    c = FRICTION * m
-    buoyant_weight = (RHO_STEEL - RHO_FLUID) * area * LENGTH * G
-    fluid_load = RHO_FLUID * G * LENGTH * math.pi * PLUNGER_DIAMETER**2 / 4
+    """One steady-state stroke at SAMPLE_RATE: time [s], polished-rod position [m], load [N].
 
-    # displacements u_1..u_n (upward, from static equilibrium), velocities, pump load
-    def rhs(t: float, z: np.ndarray) -> np.ndarray:
-        u, v, fp = z[:SEGMENTS], z[SEGMENTS:2 * SEGMENTS], z[-1]
-        u0 = polished_rod(t)
-        left = np.concatenate(([u0], u[:-1]))
-        right = np.concatenate((u[1:], [u[-1]]))
-        spring = k * (left - u) - k * (u - right)
-        a = (spring - c * v) / m
-        a[-1] -= fp / m
-        vp = v[-1]
-        moving = (0 < fp < fluid_load) or (fp <= 0 and vp > 0) or (fp >= fluid_load and vp < 0)
-        dfp = PUMP_STIFFNESS * vp if moving else 0.0
-        return np.concatenate((v, a, [dfp]))
+    Simulated by ``ve_circuits.pump`` (exact piecewise-linear engine, switching
+    instants located to 1e-9 s) on a 1/600 s grid, to periodic steady state.
+    """
+    sys.path.insert(0, str(ROOT))
+    from ve_circuits.pump import predict
 
-    z = np.zeros(2 * SEGMENTS + 1)
-    per_stroke = round(PERIOD / STEP)
+    steps = round(PERIOD / STEP)
+    card = predict.predict_card(_well(), steps=steps, tol=1e-9)
     per_sample = round(1 / (SAMPLE_RATE * STEP))
     n_samples = math.floor(PERIOD * SAMPLE_RATE - 1e-9) + 1  # samples in [0, T)
-    t_rec, load_rec, pos_rec = [], [], []
-    last = {}
-    for stroke in range(STROKES):
-        for i in range(per_stroke):
-            t = (stroke * per_stroke + i) * STEP
-            if stroke >= STROKES - 2 and i % per_sample == 0 and i // per_sample < n_samples:
-                load = buoyant_weight + k * (polished_rod(t) - z[0])
-                last.setdefault(stroke, []).append((t - stroke * PERIOD, polished_rod(t), load))
-            k1 = rhs(t, z)
-            k2 = rhs(t + STEP / 2, z + STEP / 2 * k1)
-            k3 = rhs(t + STEP / 2, z + STEP / 2 * k2)
-            k4 = rhs(t + STEP, z + STEP * k3)
-            z = z + STEP / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            z[-1] = min(max(z[-1], 0.0), fluid_load)
-    prev = np.array(last[STROKES - 2])
-    rec = np.array(last[STROKES - 1])
-    change = np.max(np.abs(rec[:, 2] - prev[:, 2])) / np.ptp(rec[:, 2])
-    if change > 1e-4:
-        raise SystemExit(f"not in steady state: the load changed by {change:.2g} of its range")
-    t_rec, pos_rec, load_rec = rec[:, 0], rec[:, 1], rec[:, 2]
-    return t_rec, pos_rec, load_rec
+    keep = slice(0, n_samples * per_sample, per_sample)
+    return card.t[keep], card.surface_position[keep], card.surface_load[keep]
 
 
 def kelvin_card(t: np.ndarray, load: np.ndarray) -> np.ndarray:
