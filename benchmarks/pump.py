@@ -9,7 +9,8 @@ Run: ``PYTHONPATH=. python benchmarks/pump.py [--repeats 3]``
     event location on the same switching functions) over the last stroke from
     the same start; accuracy as max |difference| of the polished-rod load.
 (b) a hundred switches per stroke: a mass bouncing on a one-sided spring, 50
-    bounces per "stroke", on a coarse grid (1,000 steps: 20 per bounce); event
+    bounces per "stroke", on a coarse grid (1,000 steps: 20 per bounce, each step
+    longer than a contact); event
     times against the closed form, and the same against solve_ivp with events.
 
 Timings are medians over the repeats; the machine may be shared (compare the
@@ -130,7 +131,7 @@ def bench_switches(repeats):
     expected = math.sqrt(2 * h0 / g) + period * np.arange(on.size)
     err = np.max(np.abs(on - expected))
     print(f"(b) bouncing mass, {len(r.events)} switches in one 'stroke' of {t.size - 1} steps "
-          f"(step {t[1] / t_contact:.0f}x the contact time): {elapsed:.3f} s; "
+          f"(step {t[1] / t_contact:.2g}x the contact time): {elapsed:.3f} s; "
           f"max switch-time error vs closed form {err:.2g} s")
     start = time.perf_counter()
     pieces, switches = _reference(ball, t[-1], lambda tt: np.array([1.0]), np.array([h0, 0.0]),

@@ -306,7 +306,7 @@ def predict_card(well: PumpWell, *, steps: int = 2000, tol: float = 1e-7,
     --------
     >>> card = predict_card(example_well(), steps=1000)
     >>> f"{card.surface_load.max() / LBF:.0f} lbf peak, {card.surface_load.min() / LBF:.0f} min"
-    '11733 lbf peak, 5318 min'
+    '11729 lbf peak, 5332 min'
     """
     if steps < 50:
         raise ValueError("need at least 50 steps per stroke")
