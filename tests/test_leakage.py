@@ -176,11 +176,13 @@ def test_cli_leakage_in_oilfield_units():
     (["--dp", "-5psi"], "differential pressure"),
     (["--spm", "6"], "both"),
 ])
-def test_cli_leakage_bad_input_exits_2(args, words):
+def test_cli_leakage_bad_input_exits_2(args, words, capsys):
+    from ve_circuits.cli.app import main  # in-process: the subprocess path is tested above
+
     base = {"--plunger": "1.75in", "--clearance": "0.003in", "--length": "48in",
             "--dp": "2500psi", "--viscosity": "1cP"}
     for k, val in zip(args[::2], args[1::2], strict=True):
         base[k] = val
-    run = _cli("leakage", *[f"{k}={val}" for k, val in base.items()])
-    assert run.returncode == 2
-    assert "error:" in run.stderr and words in run.stderr and "Traceback" not in run.stderr
+    assert main(["leakage", *[f"{k}={val}" for k, val in base.items()]]) == 2
+    err = capsys.readouterr().err
+    assert "error:" in err and words in err and "Traceback" not in err

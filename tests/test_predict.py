@@ -156,9 +156,12 @@ def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path):
     (["--gas", "1.5"], "gas_fraction"),
     (["--depth", "4000"], "unit"),
 ])
-def test_cli_predict_bad_input_exits_2(args, words):
-    run = _cli("predict", "--steps", "100", *args)
-    assert run.returncode == 2 and words in run.stderr and "Traceback" not in run.stderr
+def test_cli_predict_bad_input_exits_2(args, words, capsys):
+    from ve_circuits.cli.app import main  # in-process: the subprocess path is tested above
+
+    assert main(["predict", "--steps", "100", *args]) == 2
+    err = capsys.readouterr().err
+    assert "error:" in err and words in err and "Traceback" not in err
 
 
 def test_engine_reproduces_the_runge_kutta_card_in_the_repository():
