@@ -25,6 +25,7 @@ from ve_circuits.cli.common import (
 from ve_circuits.cli.common import add_param_option as _add_param
 from ve_circuits.cli.fit import register as register_fit
 from ve_circuits.cli.materials import register as register_materials
+from ve_circuits.cli.pump import register as register_pump
 from ve_circuits.cli.simulate import register as register_simulate
 from ve_circuits.cli.teach import register as register_teach
 from ve_circuits.cli.wells import register as register_wells
@@ -228,6 +229,7 @@ def _build_parser() -> argparse.ArgumentParser:
     register_wells(sub)  # rodstring, downhole (ve_circuits/cli/wells.py)
     register_teach(sub)  # draw (ve_circuits/cli/teach.py)
     register_materials(sub)  # material, equivalent, fit-material (ve_circuits/cli/materials.py)
+    register_pump(sub)  # leakage, predict (ve_circuits/cli/pump.py)
     return parser
 
 
