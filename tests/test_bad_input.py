@@ -209,7 +209,7 @@ def test_missing_file_and_folder(tmp_path: Path, capsys: pytest.CaptureFixture[s
     err = capsys.readouterr().err
     assert "Traceback" not in err
     assert f"{tmp_path / 'nope.net'}: error: no such file" in err
-    assert f"{tmp_path}: error: is a folder, not a netlist file" in err
+    assert f"{tmp_path}: error: is a folder, not a regular file (expected a netlist file)" in err
 
 
 def test_bom_file_is_fine(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

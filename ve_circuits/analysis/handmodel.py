@@ -35,6 +35,7 @@ from ve_circuits.analysis.statespace import s, state_space
 from ve_circuits.errors import HandModelError
 from ve_circuits.netlist.expr import ExpressionError, parse_expression
 from ve_circuits.netlist.parser import Netlist
+from ve_circuits.safeio import read_input
 
 __all__ = ["Comparison", "HandModel", "compare", "read_hand_model"]
 
@@ -78,13 +79,7 @@ def read_hand_model(path: str | Path) -> HandModel:
     naming the file, the line and what was expected."""
     path = Path(path)
     source = str(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise HandModelError("no such file", source=source,
-                             expected="a hand-model TOML file") from None
-    except OSError as err:
-        raise HandModelError(f"cannot read file: {err.strerror}", source=source) from None
+    data = read_input(path, what="a hand-model TOML file", error=HandModelError)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError:

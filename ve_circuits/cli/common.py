@@ -10,9 +10,11 @@ import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from ve_circuits.errors import VeCircuitsError
 from ve_circuits.netlist.parser import Netlist, read_netlist
+from ve_circuits.safeio import final_plot_path, write_atomic
 
 __all__ = [
     "EXIT_FAIL",
@@ -20,12 +22,14 @@ __all__ = [
     "EXIT_USAGE",
     "UsageError",
     "add_param_option",
+    "distinct_outputs",
     "finite_number",
     "load",
     "output_target",
     "parse_pairs",
     "parse_param_options",
     "positive_number",
+    "save_figure",
     "whole_number",
     "write_output",
 ]
@@ -78,29 +82,75 @@ def load(path: str, params: Sequence[str] | None = None, *, numeric: bool = Fals
         raise UsageError(str(err.args[0])) from None
 
 
-def output_target(path: str | None, *, force: bool) -> Path | None:
-    """The file to write (``None`` for stdout); refuses to replace a file unless ``force``."""
+def output_target(path: str | None, *, force: bool, plot: bool = False) -> Path | None:
+    """The file to write (``None`` for stdout); refuses to replace a file unless ``force``.
+
+    For a plot (``plot=True``) the name checked and returned is the one
+    matplotlib writes: ``out`` becomes ``out.png``.  Checked before any work;
+    :func:`write_output` and :func:`save_figure` check again when writing.
+    """
     if path is None or path == "-":
         return None
-    target = Path(path)
+    target = final_plot_path(path) if plot else Path(path)
+    if target.is_dir():
+        raise UsageError(f"cannot write {target}: it is a folder")
     if target.exists() and not force:
-        raise UsageError(f"{path} exists; not overwriting it (use --force to replace it)")
+        raise UsageError(f"{target} exists; not overwriting it (use --force to replace it)")
     if not target.parent.is_dir():
-        raise UsageError(f"cannot write {path}: folder {target.parent} does not exist")
+        raise UsageError(f"cannot write {target}: folder {target.parent} does not exist")
     return target
 
 
-def write_output(path: str | None, text: str, *, force: bool) -> None:
-    """Write ``text`` to ``path`` (stdout for ``None`` or ``-``); never replace a file unasked."""
-    target = output_target(path, force=force)
+def distinct_outputs(**targets: Path | None) -> None:
+    """Refuse two outputs on one file (``--csv X --plot X`` would keep only one).
+
+    >>> distinct_outputs(csv=Path("a.csv"), plot=Path("a.png"), table=None)
+    >>> try:
+    ...     distinct_outputs(csv=Path("a.png"), plot=Path("./a.png"))
+    ... except UsageError as err:
+    ...     print(err)
+    --csv and --plot both name a.png: give each output its own file
+    """
+    seen: dict[Path, str] = {}
+    for option, target in targets.items():
+        if target is None:
+            continue
+        key = target.resolve()
+        if key in seen:
+            raise UsageError(f"--{seen[key]} and --{option} both name {target}: give each "
+                             "output its own file")
+        seen[key] = option
+
+
+def write_output(path: str | Path | None, text: str, *, force: bool) -> None:
+    """Write ``text`` to ``path`` (stdout for ``None`` or ``-``) atomically; never
+    replace a file unasked.  Every OS error is an :class:`OutputFileError` (exit 2)."""
+    target = output_target(None if path is None else str(path), force=force)
     if target is None:
         sys.stdout.write(text)
         return
+    write_atomic(target, text, force=force)
+    print(f"wrote {target}", file=sys.stderr)
+
+
+def save_figure(fig: Any, path: str | Path, *, force: bool, dpi: int = 120) -> Path:
+    """Save a matplotlib figure (or the figure of an axes) atomically and close it.
+
+    The format follows the final name (:func:`ve_circuits.safeio.final_plot_path`).
+    """
+    import matplotlib.pyplot as plt
+
+    figure = getattr(fig, "figure", fig) if not hasattr(fig, "savefig") else fig
+    target = final_plot_path(path)
+    fmt = target.suffix.lstrip(".").lower()
     try:
-        target.write_text(text, encoding="utf-8")
-    except OSError as err:
-        raise UsageError(f"cannot write {path}: {err.strerror}") from None
-    print(f"wrote {path}", file=sys.stderr)
+        write_atomic(target, lambda handle: figure.savefig(handle, format=fmt, dpi=dpi),
+                     force=force)
+    except ValueError as err:  # matplotlib: a format it cannot write
+        raise UsageError(f"cannot write {target}: {err}") from None
+    finally:
+        plt.close(figure)
+    return target
 
 
 def _number(text: str, what: str) -> float:

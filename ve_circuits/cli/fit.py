@@ -20,10 +20,12 @@ from pathlib import Path
 from ve_circuits.cli.common import (
     EXIT_OK,
     EXIT_USAGE,
+    distinct_outputs,
     finite_number,
     output_target,
     parse_pairs,
     positive_number,
+    save_figure,
     whole_number,
     write_output,
 )
@@ -190,7 +192,8 @@ def cmd_fit(args: argparse.Namespace) -> int:
               f"worker{'s' if workers > 1 else ''}", file=sys.stderr)
         return EXIT_USAGE if failed else EXIT_OK
 
-    output_target(args.plot, force=args.force)
+    distinct_outputs(table=output_target(args.table, force=args.force),
+                     plot=output_target(args.plot, force=args.force, plot=True))
     result, card = _fit_one(str(card_path), opts)
     comparison = None
     if hasattr(result, "rows"):
@@ -209,8 +212,8 @@ def cmd_fit(args: argparse.Namespace) -> int:
         fitted = ([(r.name, r.result.position, r.result.residuals) for r in comparison.rows]
                   if comparison is not None
                   else [(Path(args.netlist).stem, result.position, result.residuals)])
-        fit_figure(card, fitted, path=args.plot)
-        print(f"wrote {args.plot}", file=sys.stderr)
+        plot_path = save_figure(fit_figure(card, fitted), args.plot, force=args.force, dpi=110)
+        print(f"wrote {plot_path}", file=sys.stderr)
     return EXIT_OK
 
 

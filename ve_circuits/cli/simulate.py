@@ -14,13 +14,16 @@ import numpy as np
 
 from ve_circuits.cli.common import (
     EXIT_OK,
+    distinct_outputs,
     load,
     output_target,
     parse_pairs,
     parse_param_options,
     positive_number,
+    save_figure,
 )
 from ve_circuits.errors import AnalysisError
+from ve_circuits.safeio import write_atomic
 
 __all__ = ["cmd_simulate", "register"]
 
@@ -53,7 +56,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     netlist = load(args.file, args.param)
     values = parse_param_options(args.param)
     csv_path = output_target(args.csv, force=args.force)
-    plot_path = output_target(args.plot, force=args.force)
+    plot_path = output_target(args.plot, force=args.force, plot=True)
+    distinct_outputs(csv=csv_path, plot=plot_path)
     inputs: dict[str, object] = {}
     for src, text in parse_pairs(args.input, "--input", example="F1='SIN(0 1 0.5)'",
                                  form="SRC=VALUE").items():
@@ -91,10 +95,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if csv_path is None and plot_path is None:
         sys.stdout.write(text)
     if csv_path is not None:
-        try:
-            csv_path.write_text(text, encoding="utf-8")
-        except OSError as err:
-            raise AnalysisError(f"cannot write {csv_path}: {err.strerror}") from None
+        write_atomic(csv_path, text, force=args.force)
         print(f"wrote {csv_path} ({response.t.size} rows: t, {', '.join(response.names)})",
               file=sys.stderr)
     if plot_path is not None:
@@ -102,10 +103,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
         what = "periodic steady state" if response.periodic else "time response"
         ax = plots.plot_response(response, title=f"{netlist.title}: {what}")
-        try:
-            plots.save(ax, plot_path)
-        except (OSError, ValueError) as err:
-            raise AnalysisError(f"cannot write {plot_path}: {err}") from None
+        save_figure(ax.figure, plot_path, force=args.force)
         print(f"wrote {plot_path}", file=sys.stderr)
     if args.energy:
         from ve_circuits.timedomain.energy import energy_balance

@@ -29,6 +29,8 @@ from decimal import Decimal, InvalidOperation
 
 import sympy as sp
 
+from ve_circuits.errors import VeCircuitsError
+
 __all__ = [
     "LIMITS",
     "SCALE_SUFFIXES",
@@ -82,7 +84,7 @@ _NOT_NUMBERS = {"nan", "inf", "infinity", "oo", "zoo"}
 _DIGITS = "0123456789"
 
 
-class ExpressionError(ValueError):
+class ExpressionError(VeCircuitsError, ValueError):
     """An expression that is not arithmetic; ``column`` is 0-based within the text."""
 
     def __init__(self, message: str, column: int) -> None:

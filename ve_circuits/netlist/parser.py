@@ -18,9 +18,10 @@ from types import MappingProxyType
 
 import sympy as sp
 
-from ve_circuits.errors import NetlistError
+from ve_circuits.errors import InputFileError, NetlistError
 from ve_circuits.netlist.elements import Domain, ElementKind, Role, kind_for, letters
 from ve_circuits.netlist.expr import ExpressionError, approximate, parse_expression
+from ve_circuits.safeio import read_input
 
 __all__ = [
     "FRAME",
@@ -550,7 +551,11 @@ class _Parser:
             raise line.location.error("'.include' needs a file name", expected=".include FILE")
         name = parts[1].strip().strip("'\"")
         folder = base if base is not None else Path.cwd()
-        path = (folder / name).resolve()
+        try:
+            path = (folder / name).resolve()
+        except (OSError, RuntimeError):  # RuntimeError: a symlink loop on older Pythons
+            raise line.location.error(f"cannot resolve '.include {name}' (a symlink loop?)",
+                                      expected="a regular netlist file") from None
         if path in stack:
             raise line.location.error(f"'.include {name}' includes itself (include cycle: "
                                       + " -> ".join(p.name for p in (*stack, path)) + ")",
@@ -558,17 +563,20 @@ class _Parser:
         if len(stack) > 50:  # distinct files only (cycles are caught above), but bound it
             raise line.location.error("'.include' nested more than 50 files deep",
                                       expected="fewer levels of .include")
-        if path.is_dir():
-            raise line.location.error(f"'.include {name}' names a folder, not a file ({path})",
-                                      expected="a netlist file, relative to the including file")
         try:
-            data = path.read_bytes()
-        except FileNotFoundError:
-            raise line.location.error(f"included file {name!r} not found (looked for {path})",
-                                      expected="a path relative to the including file") from None
-        except OSError as err:
-            raise line.location.error(f"cannot read included file {name!r}: {err.strerror}",
-                                      expected="a readable netlist file") from None
+            data = read_input(path, what="a netlist file")
+        except InputFileError as err:
+            if err.message == "no such file":
+                raise line.location.error(f"included file {name!r} not found (looked for "
+                                          f"{path})", expected="a path relative to the including "
+                                          "file") from None
+            if err.message.startswith("is a folder"):
+                raise line.location.error(f"'.include {name}' names a folder, not a file "
+                                          f"({path})", expected="a netlist file, relative to the "
+                                          "including file") from None
+            raise line.location.error(f"cannot read included file {name!r} ({path}): "
+                                      f"{err.message}", expected="a regular netlist file") \
+                from None
         text = _decode(data, str(path))
         self.read(_logical_lines(text, str(path), path.parent), (*stack, path), path.parent)
 
@@ -1058,16 +1066,15 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
 def read_netlist(path: str | Path, *, domain: Domain | str | None = None) -> Netlist:
     """Read and parse a netlist file (UTF-8 text).
 
-    Raises :class:`NetlistError` for a missing, binary or non-UTF-8 file.
+    Raises :class:`~ve_circuits.errors.InputFileError` (a :class:`NetlistError`)
+    for a missing file, a folder, FIFO, device, symlink loop or a file over
+    :data:`ve_circuits.safeio.MAX_INPUT_BYTES`; :class:`NetlistError` for a
+    binary or non-UTF-8 file and for bad netlist text; ``TypeError`` when
+    ``path`` is not a path.
     """
+    if not isinstance(path, (str, Path)):
+        raise TypeError(f"read_netlist: expected a path (str or pathlib.Path), got "
+                        f"{type(path).__name__}")
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise NetlistError("no such file", source=str(path), expected="an existing netlist file") \
-            from None
-    except IsADirectoryError:
-        raise NetlistError("is a folder, not a netlist file", source=str(path)) from None
-    except OSError as err:
-        raise NetlistError(f"cannot read file: {err.strerror}", source=str(path)) from None
+    data = read_input(path, what="a netlist file")
     return parse_netlist(_decode(data, str(path)), source=str(path), domain=domain)

@@ -276,15 +276,14 @@ def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
     (4.4482216152605, 8.896443230521)
     """
     name = str(path)
+    from ve_circuits.safeio import read_input
+
+    data = read_input(path, what="a CSV file 'time, value'")
     try:
-        lines = Path(path).read_text(encoding="utf-8-sig").splitlines()
-    except FileNotFoundError:
-        raise NetlistError("no such file", source=name, expected="a CSV file 'time, value'") \
-            from None
-    except IsADirectoryError:
-        raise NetlistError("is a folder, not a CSV file", source=name) from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise NetlistError(f"cannot read the file: {err}", source=name) from None
+        lines = data.decode("utf-8-sig").splitlines()
+    except UnicodeDecodeError as err:
+        raise NetlistError(f"not UTF-8 text (byte {err.start})", source=name,
+                           expected="a CSV file 'time, value'") from None
     times: list[float] = []
     vals: list[float] = []
     t_scale, v_scale = 1.0, 1.0

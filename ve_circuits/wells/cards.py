@@ -431,10 +431,12 @@ def read_card(
 ) -> Card:
     """Read a card from a CSV file (see :func:`parse_card`)."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as err:
-        raise CardError(f"cannot read the card: {err.strerror}", source=str(path)) from None
+    from ve_circuits.safeio import read_input
+
+    def refused(message: str, **where: str) -> CardError:
+        return CardError(f"cannot read the card: {message}", **where)
+
+    data = read_input(path, what="a dynamometer card (CSV)", error=refused)
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
