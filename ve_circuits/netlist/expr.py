@@ -36,6 +36,7 @@ __all__ = [
     "SCALE_SUFFIXES",
     "ExpressionError",
     "approximate",
+    "exact_digits",
     "parse_expression",
     "parse_number",
 ]
@@ -63,6 +64,9 @@ LIMITS: Mapping[str, float] = {
     "max_depth": 100,  # nesting of parentheses, signs, powers and function calls
     "max_length": 10_000,  # characters in one expression
     "max_digits": 100,  # digits in one number literal
+    # digits of the numerator or denominator of any exact rational a value
+    # computes ((1+1e-10)**1000 has 10,000): checked before sympy computes it
+    "max_exact_digits": 1000,
 }
 _MAX = LIMITS["max_magnitude"]
 _MIN = LIMITS["min_magnitude"]
@@ -70,6 +74,8 @@ _MAX_EXP = LIMITS["max_exponent"]
 _MAX_DEPTH = int(LIMITS["max_depth"])
 _MAX_LENGTH = int(LIMITS["max_length"])
 _MAX_DIGITS = int(LIMITS["max_digits"])
+_MAX_EXACT = int(LIMITS["max_exact_digits"])
+_LOG10_2 = math.log10(2)
 
 _FUNCTIONS: dict[str, Callable[[sp.Expr], sp.Expr]] = {
     "sqrt": sp.sqrt,
@@ -183,6 +189,62 @@ def parse_number(text: str) -> sp.Rational:
 
 
 # ---------------------------------------------------------------------------
+# Size shadow: the digits of the exact rationals a value computes
+# ---------------------------------------------------------------------------
+
+
+def _rational_digits(value: sp.Rational) -> float:
+    """Decimal digits of the longer of numerator and denominator (from bit lengths)."""
+    bits = max(abs(int(value.p)).bit_length(), int(value.q).bit_length())  # type: ignore[attr-defined]
+    return bits * _LOG10_2
+
+
+def exact_digits(expr: sp.Basic, sizes: Mapping[sp.Symbol, float] | None = None) -> float:
+    """An upper estimate of the digits of the exact rationals in ``expr`` once the
+    symbols take exact values of ``sizes[symbol]`` digits (unknown symbols: 0).
+
+    A sum or product of rationals has at most the sum of their digits, and
+    ``x**n`` about ``n`` times those of ``x`` - which is what lets a value be
+    refused *before* sympy spends minutes computing a million-digit power.
+
+    Examples
+    --------
+    >>> x = sp.Symbol("x")
+    >>> round(exact_digits(x**1000, {x: 11.0}), -2)
+    11000.0
+    >>> exact_digits(sp.Rational(1, 3) * x) < 1
+    True
+    """
+    env = sizes or {}
+
+    def walk(e: sp.Basic) -> float:
+        if e.is_Rational:
+            return _rational_digits(e)  # type: ignore[arg-type]
+        if e.is_Symbol:
+            return float(env.get(e, 0.0))  # type: ignore[call-overload]
+        if e.is_Pow:
+            base, exponent = e.args
+            if exponent.is_number and exponent.is_real:
+                try:
+                    power = abs(float(exponent))
+                except (TypeError, ValueError):
+                    power = 1.0
+                return walk(base) * max(power, 1.0) + walk(exponent)
+            return walk(base) + walk(exponent)
+        return sum((walk(arg) for arg in e.args), 0.0)
+
+    return walk(expr)
+
+
+def _check_exact(digits: float, column: int, what: str = "the exact value") -> None:
+    if digits > _MAX_EXACT:
+        raise ExpressionError(
+            f"{what} would need about {digits:.3g} digits, more than the limit of "
+            f"{_MAX_EXACT} for exact numbers (write the number as a decimal, e.g. "
+            "1.00000010000005, instead of a long exact power or product)", column)
+
+
+# ---------------------------------------------------------------------------
 # Floating-point shadow: checks a number before sympy builds it exactly
 # ---------------------------------------------------------------------------
 
@@ -290,6 +352,7 @@ def approximate(expr: sp.Basic, values: Mapping[sp.Symbol, float] | None = None)
     ve_circuits.netlist.expr.ExpressionError: exponent 1e+10 is too large (the limit is 1000)
     """
     env = values or {}
+    _check_exact(exact_digits(expr), 0)
 
     def walk(e: sp.Basic) -> float | None:
         if e.is_Rational:
@@ -441,6 +504,8 @@ class _Parser:
                 rhs, rhs_approx = -rhs, (None if rhs_approx is None else -rhs_approx)
             approx = _f_add(approx, rhs_approx, token.column)
             terms.append(rhs)
+        if len(terms) > 1:
+            _check_exact(sum(exact_digits(x) for x in terms), 0, "the exact sum")
         return (terms[0] if len(terms) == 1 else sp.Add(*terms)), approx
 
     def term(self) -> _Value:
@@ -457,6 +522,8 @@ class _Parser:
             else:
                 approx = _f_mul(approx, rhs_approx, token.column)
                 factors.append(rhs)
+        if len(factors) > 1:
+            _check_exact(sum(exact_digits(x) for x in factors), 0, "the exact product")
         return (factors[0] if len(factors) == 1 else sp.Mul(*factors)), approx
 
     def unary(self) -> _Value:
@@ -483,6 +550,8 @@ class _Parser:
                 raise ExpressionError("division by zero (0 to a negative power)", token.column)
             # Checked in floats first: sympy would compute 10**10**10 exactly.
             approx = _f_pow(base_approx, exp_approx, token.column)
+            _check_exact(exact_digits(sp.Pow(base, exponent, evaluate=False)), token.column,
+                         "the exact power")
             return base**exponent, approx
         return base, base_approx
 

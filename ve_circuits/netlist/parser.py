@@ -20,7 +20,13 @@ import sympy as sp
 
 from ve_circuits.errors import InputFileError, NetlistError
 from ve_circuits.netlist.elements import Domain, ElementKind, Role, kind_for, letters
-from ve_circuits.netlist.expr import ExpressionError, approximate, parse_expression
+from ve_circuits.netlist.expr import LIMITS as EXPR_LIMITS
+from ve_circuits.netlist.expr import (
+    ExpressionError,
+    approximate,
+    exact_digits,
+    parse_expression,
+)
 from ve_circuits.safeio import read_input
 
 __all__ = [
@@ -211,8 +217,10 @@ class Netlist:
         # substitution: sympy would compute 2**k for k = 1e10 exactly.
         known = {**self.defaults, **subs}
         env = {sym: approximate(val) for sym, val in known.items()}
+        sizes = {sym: exact_digits(val) for sym, val in known.items()}
         elements = []
         for element in self.elements:
+            _check_size(element, sizes)
             _check_value(element.kind, element.value, element.location, env, name=element.name)
             if element.source is not None:
                 for arg in element.source.args:
@@ -351,6 +359,19 @@ def _check_value(kind: ElementKind, value: sp.Expr, location: Location,
         shown = _short(value) if not value.free_symbols else f"{_short(value)} = {number:.6g}"
         raise location.error(f"{kind.value_name} must be positive, got {shown}",
                              expected=f"a positive {kind.value_name} in {kind.unit}")
+
+
+def _check_size(element: Element, sizes: Mapping[sp.Symbol, float]) -> None:
+    """Refuse a value whose exact substitution would compute a huge rational
+    (``a**900`` with ``a = 1.2345678901`` has 9,000 digits) before ``xreplace`` does."""
+    exprs = [element.value, *(element.source.args if element.source else ())]
+    digits = max(exact_digits(sp.sympify(x), sizes) for x in exprs)
+    if digits > EXPR_LIMITS["max_exact_digits"]:
+        raise element.location.error(
+            f"the exact value of {element.name} with these parameter values would need about "
+            f"{digits:.3g} digits (the limit for exact numbers is "
+            f"{EXPR_LIMITS['max_exact_digits']:g})",
+            expected="parameter values with fewer digits, or a decimal value for the element")
 
 
 def _short(value: object) -> str:
