@@ -22,7 +22,7 @@ from ve_circuits.cli.common import (
     positive_number,
     save_figure,
 )
-from ve_circuits.errors import AnalysisError
+from ve_circuits.errors import AnalysisError, NumericalError
 from ve_circuits.safeio import write_atomic
 
 __all__ = ["cmd_simulate", "register"]
@@ -33,6 +33,34 @@ _LONG_RUN = 2_000_000
 
 
 
+
+
+def _check_grid(netlist: object, inputs: dict[str, object], values: dict[str, str],
+                t_end: float, dt: float) -> None:
+    """Count the grid (steps and every input breakpoint) before anything is allocated."""
+    from ve_circuits.timedomain.gridsize import check_grid
+    from ve_circuits.timedomain.timeresponse import source_waveform
+
+    waves = list(inputs.values())
+    for element in netlist.numeric(values).sources:  # type: ignore[attr-defined]
+        if element.name not in inputs and not (element.source and element.source.kind == "CSV"):
+            waves.append(source_waveform(element, t_end=t_end, dt=dt))
+    check_grid(t_end, dt, waves)
+
+
+def _check_finite(response: object) -> None:
+    """NaN or inf in a result is an error, never printed."""
+    y = np.asarray(response.y)  # type: ignore[attr-defined]
+    bad = ~np.isfinite(y)
+    if not bad.any():
+        return
+    row, col = np.argwhere(bad)[0]
+    t = float(np.asarray(response.t)[row])  # type: ignore[attr-defined]
+    name = response.names[col]  # type: ignore[attr-defined]
+    raise NumericalError(
+        f"the response is not finite: {name} = {y[row, col]} at t = {t:.6g} s "
+        f"({int(bad.sum())} values NaN or inf); floating point cannot represent this run "
+        "(a very long --t-end, a huge step or extreme parameter values): nothing was written")
 
 
 def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
@@ -79,18 +107,24 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             if e.name not in inputs and e.source is not None and e.source.kind == "CSV":
                 inputs[e.name] = source_waveform(e, periodic=True)
     if args.periodic:
+        if args.t_end is not None:
+            _check_grid(netlist, inputs, values, args.t_end,
+                        args.dt if args.dt is not None else args.t_end / 1000)
         response = periodic_response(netlist, outputs=args.to, period=args.t_end, dt=args.dt,
                                      inputs=inputs, values=values)
     else:
         if args.t_end is None:
             raise AnalysisError("--t-end is needed (the simulated time in s), unless --periodic")
         dt = args.dt if args.dt is not None else args.t_end / 1000
+        _check_grid(netlist, inputs, values, args.t_end, dt)
         samples = args.t_end / dt
         show = stderr_progress()
         if show is None and samples > _LONG_RUN:
             print(f"simulating {samples:.3g} time steps ...", file=sys.stderr)
-        response = simulate(netlist, outputs=args.to, t_end=args.t_end, dt=dt, inputs=inputs,
-                            values=values, progress=show)
+        with np.errstate(all="ignore"):  # a NaN or inf is refused below, with its time
+            response = simulate(netlist, outputs=args.to, t_end=args.t_end, dt=dt,
+                                inputs=inputs, values=values, progress=show)
+    _check_finite(response)
     text = _csv_text(response.names, response.t, response.y)
     if csv_path is None and plot_path is None:
         sys.stdout.write(text)
