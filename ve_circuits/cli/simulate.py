@@ -29,6 +29,8 @@ __all__ = ["cmd_simulate", "register"]
 
 # Runs longer than this (samples) say what they do on stderr even without a terminal.
 _LONG_RUN = 2_000_000
+# Inputs all below this drive states into the engines' flush-to-zero range (1e-150).
+_TINY_INPUT = 1e-140
 
 
 
@@ -49,7 +51,18 @@ def _check_grid(netlist: object, inputs: dict[str, object], values: dict[str, st
 
 
 def _check_finite(response: object) -> None:
-    """NaN or inf in a result is an error, never printed."""
+    """NaN or inf in a result is an error, never printed; so is a model whose matrices
+    span more than floating point simulates reliably (a 1e-150 N/m spring)."""
+    from ve_circuits.analysis.health import check_numerical_health
+
+    system = response.system  # type: ignore[attr-defined]
+    check_numerical_health(system.A, system.B)
+    u = np.abs(np.asarray(response.u))  # type: ignore[attr-defined]
+    peak = float(u.max()) if u.size else 0.0
+    if 0.0 < peak < _TINY_INPUT:
+        raise NumericalError(f"the inputs never exceed {peak:.3g}: the time engine treats "
+                             "states below 1e-150 as zero, so the response would print as 0; "
+                             "scale the inputs (e.g. to 1) and the outputs by the same factor")
     y = np.asarray(response.y)  # type: ignore[attr-defined]
     bad = ~np.isfinite(y)
     if not bad.any():
