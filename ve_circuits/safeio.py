@@ -155,6 +155,13 @@ def write_atomic(path: str | Path, data: bytes | str | Callable[[IO[bytes]], Non
         raise OutputFileError(f"cannot write {name}: {_reason(err)}", source=name) from None
     done = False
     try:
+        # mkstemp makes the file private (0600): give it the mode a plain open()
+        # would (0666 less the umask), or the replaced file's mode.
+        try:
+            mode = stat.S_IMODE(os.stat(target).st_mode)
+        except OSError:
+            mode = 0o666 & ~_umask()
+        os.fchmod(fd, mode)
         with os.fdopen(fd, "wb") as handle:
             if callable(data):
                 data(handle)
@@ -182,6 +189,12 @@ def write_atomic(path: str | Path, data: bytes | str | Callable[[IO[bytes]], Non
                 os.unlink(tmp)
     _fsync_folder(folder)
     return target
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def _fsync_folder(folder: Path) -> None:

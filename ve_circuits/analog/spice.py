@@ -264,14 +264,14 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
     mech = _mechanical_vector_names(names, vectors)
     lines += [f"* Columns of the data file: time, then {' '.join(vectors)} (circuit), then",
               f"* {' '.join(mech)} (the mechanical outputs:)"]
-    lines += [f"*   {r}" for r in readings]
+    lines += [f"*   {_shown(r)}" for r in readings]
     lines += [".control"]
     if saves:
         lines.append("save all " + " ".join(saves))
     lines += ["run"]
     # The mechanical outputs themselves, so the data file reads in mechanical terms.
     for name, reading in zip(mech, readings, strict=True):
-        lines.append(f"let {name} = {_ngspice_expression(reading, circuit)}")
+        lines += _let_lines(name, _ngspice_terms(reading, circuit))
     lines += ["set wr_singlescale", "set wr_vecnames",
               f"wrdata {data_file} " + " ".join([*vectors, *mech]),
               "quit 0",  # ngspice -b exits 1 after a .control run without 'quit'
@@ -302,8 +302,47 @@ def _node_expression(a: str, b: str) -> str:
     return f"(v({a})-v({b}))" if a != FRAME else f"(-v({b}))"
 
 
+# ngspice's 'let' refuses long expressions ("let: too many args", then no data
+# file at all; 700 terms fail, 300 pass): longer sums are built from partial sums.
+_LET_TERMS = 50
+# A reading in the deck's comment header is cut here, so the header grows as N, not N^2.
+_SHOWN_READING = 160
+
+
+def _shown(reading: Reading) -> str:
+    text = str(reading)
+    if len(text) <= _SHOWN_READING:
+        return text
+    return f"{text[:_SHOWN_READING]} ... ({len(reading.terms)} terms; see the let lines)"
+
+
+def _let_lines(name: str, parts: Sequence[str]) -> list[str]:
+    """``let name = a + b + ...``, through partial sums of at most ``_LET_TERMS`` terms.
+
+    >>> _let_lines("x", ["a", "b", "c"])
+    ['let x = a + b + c']
+    >>> len(_let_lines("x", [f"v{i}" for i in range(120)]))
+    4
+    """
+    if len(parts) <= _LET_TERMS:
+        return [f"let {name} = {' + '.join(parts) if parts else '0*time'}"]
+    lines: list[str] = []
+    partial: list[str] = []
+    for k, start in enumerate(range(0, len(parts), _LET_TERMS), start=1):
+        partial_name = f"{name}__p{k}"
+        lines.append(f"let {partial_name} = {' + '.join(parts[start:start + _LET_TERMS])}")
+        partial.append(partial_name)
+    return lines + _let_lines(f"{name}__s" if len(partial) > _LET_TERMS else name, partial) \
+        + ([f"let {name} = {name}__s"] if len(partial) > _LET_TERMS else [])
+
+
 def _ngspice_expression(reading: Reading, circuit: Netlist) -> str:
     """A reading as an ngspice vector expression (``integ`` for running integrals)."""
+    return " + ".join(_ngspice_terms(reading, circuit)) or "0*time"
+
+
+def _ngspice_terms(reading: Reading, circuit: Netlist) -> list[str]:
+    """The terms of :func:`_ngspice_expression`, one per term of the reading."""
     parts = []
     for term in reading.terms:
         out = parse_output(term.quantity, circuit)
@@ -328,7 +367,7 @@ def _ngspice_expression(reading: Reading, circuit: Netlist) -> str:
         if term.integrated:
             expr = f"integ({expr})"
         parts.append(f"({format_value(term.coefficient, numeric=True)})*{expr}")
-    return " + ".join(parts) if parts else "0*time"
+    return parts
 
 
 def _deck_line(e: Element, rise: float) -> str:
@@ -372,12 +411,36 @@ def run_ngspice(deck: SpiceDeck, *, ngspice: str | None = None,
             raise AnalysisError(f"cannot run ngspice ({exe}): {err.strerror}") from None
         log = done.stdout + done.stderr
         data_path = Path(folder) / deck.data_file
-        errors = [line for line in log.splitlines() if line.lower().startswith("error")]
+        errors = [line for line in log.splitlines()
+                  if line.lower().startswith("error") or _NGSPICE_COMPLAINT.search(line)]
         if done.returncode != 0 or errors or not data_path.is_file():
             tail = "\n".join((errors or log.splitlines())[-8:])
-            raise AnalysisError(f"ngspice failed (exit status {done.returncode}):\n{tail}")
-        table = np.loadtxt(data_path, skiprows=1, ndmin=2)
+            missing = "" if data_path.is_file() else " and wrote no data file"
+            raise AnalysisError(f"ngspice failed (exit status {done.returncode}){missing}:"
+                                f"\n{tail}")
+        table = _read_table(data_path, deck)
     return _mechanical(deck, table, log)
+
+
+# Lines ngspice prints for a command it did not carry out, while still exiting 0.
+_NGSPICE_COMPLAINT = re.compile(r"too many args|no such vector|^\s*\w+: syntax error",
+                                re.IGNORECASE)
+
+
+def _read_table(path: Path, deck: SpiceDeck) -> np.ndarray:
+    """The data file, checked: one column per vector written and at least two rows."""
+    expected = 1 + len(deck.vectors) + len(deck.outputs)
+    try:
+        table = np.loadtxt(path, skiprows=1, ndmin=2)
+    except ValueError as err:
+        raise AnalysisError(f"ngspice's data file {path.name} cannot be read: {err}") from None
+    if table.shape[0] < 2 or table.shape[1] != expected:
+        raise AnalysisError(
+            f"ngspice's data file {path.name} holds {table.shape[0]} rows of {table.shape[1]} "
+            f"columns; expected time and {expected - 1} vectors over the run (missing data)")
+    if not np.all(np.isfinite(table)):
+        raise AnalysisError(f"ngspice's data file {path.name} holds NaN or inf values")
+    return table
 
 
 def _mechanical(deck: SpiceDeck, table: np.ndarray, log: str) -> SpiceResult:
