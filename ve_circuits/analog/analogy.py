@@ -45,6 +45,7 @@ import networkx as nx
 import numpy as np
 import sympy as sp
 
+from ve_circuits.checks import check_netlist
 from ve_circuits.errors import AnalysisError, NetlistError
 from ve_circuits.netlist.elements import Domain, Role, kind_for
 from ve_circuits.netlist.outputs import Output, parse_output
@@ -610,6 +611,7 @@ def electrical_analogue(netlist: Netlist, *, analogy: Analogy | str) -> Analogue
     >>> [(e.name, e.nodes, e.value) for e in an.electrical.elements]
     [('CM1', ('a', '0'), m), ('LK1', ('a', '0'), 1/k), ('IF1', ('0', 'a'), 1)]
     """
+    check_netlist(netlist, "electrical_analogue")
     if netlist.domain is not Domain.MECHANICAL:
         raise AnalysisError(f"{netlist.source} is already electrical (use to_mechanical)")
     return _convert(netlist, _analogy(analogy))

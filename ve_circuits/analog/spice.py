@@ -41,6 +41,7 @@ from ve_circuits.analog.analogy import (
     format_value,
     source_text,
 )
+from ve_circuits.checks import check_mapping, check_netlist, output_names
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.outputs import parse_output
 from ve_circuits.netlist.parser import FRAME, Element, Netlist
@@ -220,6 +221,9 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
     >>> [line for line in deck.text.splitlines() if line.startswith(".tran")]
     ['.tran 0.001 1 0 0.001 uic']
     """
+    check_netlist(netlist, "spice_deck")
+    outputs = output_names(outputs, "spice_deck")
+    check_mapping(values, "spice_deck")
     if not (math.isfinite(t_end) and t_end > 0):
         raise AnalysisError(f"--t-end must be a positive time, got {t_end!r}")
     if not (math.isfinite(dt) and 0 < dt <= t_end):
@@ -537,6 +541,8 @@ def cross_check(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: f
                 outputs: Sequence[str] | None = None, tolerance: float = DEFAULT_TOLERANCE,
                 ngspice: str | None = None) -> CrossCheck:
     """Run the analogue in ngspice and compare with ve_circuits' own simulation."""
+    check_netlist(netlist, "cross_check")
+    outputs = output_names(outputs, "cross_check")
     deck = spice_deck(netlist, analogy=analogy, t_end=t_end, dt=dt, outputs=outputs)
     result = run_ngspice(deck, ngspice=ngspice)
     # Samples inside the deck's rise time (constant sources are written as a ramp of

@@ -17,6 +17,7 @@ import sympy as sp
 from sympy.polys.matrices import DomainMatrix
 
 from ve_circuits.analysis.statespace import s
+from ve_circuits.checks import check_mapping, check_netlist, check_text
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import Role
 from ve_circuits.netlist.outputs import Output, parse_output
@@ -433,6 +434,10 @@ def transfer_function(netlist: Netlist, input: str, output: str, *,
     >>> transfer_function(net, "F1", "x(a)", values={"m": 1, "c": 2, "k": 4}).poles()
     array([-1.+1.73205081j, -1.-1.73205081j])
     """
+    check_netlist(netlist, "transfer_function")
+    check_mapping(values, "transfer_function")
+    check_text(input, "input (a source name such as 'F1')", "transfer_function")
+    check_text(output, "output (a name such as 'x(top)')", "transfer_function")
     if values:
         netlist = netlist.with_values(values)
     check_network(netlist)

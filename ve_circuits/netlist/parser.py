@@ -10,6 +10,7 @@ the file and line it came from.
 from __future__ import annotations
 
 import math
+import numbers
 import re
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
@@ -18,6 +19,7 @@ from types import MappingProxyType
 
 import sympy as sp
 
+from ve_circuits.checks import check_mapping
 from ve_circuits.errors import InputFileError, NetlistError
 from ve_circuits.netlist.elements import Domain, ElementKind, Role, kind_for, letters
 from ve_circuits.netlist.expr import LIMITS as EXPR_LIMITS
@@ -200,7 +202,8 @@ class Netlist:
         """A new netlist with the named parameters replaced by numbers.
 
         ``values`` maps parameter names to numbers (or numeric strings such as
-        ``"2.5k"``, ``"-4"`` or ``"2*pi"``).  Unknown names raise ``KeyError``
+        ``"2.5k"``, ``"-4"`` or ``"2*pi"``; numpy scalars too).  A ``values``
+        that is not a mapping of str raises ``TypeError``.  Unknown names raise ``KeyError``
         naming the known ones; a value that is not a number raises
         :class:`NetlistError`, and so does a value that makes an element's
         value non-positive (mass, stiffness, damping ...) or not finite, at
@@ -210,6 +213,7 @@ class Netlist:
         >>> net.with_values({"k": 2}).element("K1").value
         2
         """
+        check_mapping(values, "Netlist.with_values")
         subs: dict[sp.Symbol, sp.Expr] = {}
         for name, raw in values.items():
             subs[self._symbol(name)] = _to_number(raw, name, self.source)
@@ -307,8 +311,12 @@ def _no_names(name: str) -> sp.Expr:
 
 def _to_number(raw: object, name: str, source: str) -> sp.Expr:
     """A parameter value given in Python (or on the command line) as an exact number."""
-    if isinstance(raw, bool):
+    if isinstance(raw, bool) or (hasattr(raw, "dtype") and raw.dtype == bool):
         raise TypeError(f"parameter {name}: expected a number, got {raw!r}")
+    if isinstance(raw, numbers.Integral) and not isinstance(raw, int):
+        raw = int(raw)  # numpy integers
+    elif isinstance(raw, numbers.Real) and not isinstance(raw, (int, sp.Basic)):
+        raw = float(raw)  # numpy floats (np.float64's repr is 'np.float64(2.0)')
     if isinstance(raw, float):
         if not math.isfinite(raw):
             raise NetlistError(f"parameter {name}: {raw!r} is not a finite number",

@@ -52,6 +52,7 @@ import sympy as sp
 from numpy.typing import ArrayLike, NDArray
 
 from ve_circuits.analysis.statespace import NumericStateSpace, numeric_state_space
+from ve_circuits.checks import check_mapping, check_netlist, output_names
 from ve_circuits.errors import AnalysisError, NetlistError
 from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
 from ve_circuits.timedomain import waveforms as wf
@@ -477,6 +478,9 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     >>> float(r["a(a)"][0])
     10.0
     """
+    check_netlist(netlist, "simulate")
+    outputs = output_names(outputs, "simulate")
+    check_mapping(values, "simulate")
     numeric, ss = _system(netlist, outputs, values)
     if t is not None:
         if t_end is not None or dt is not None:
@@ -605,6 +609,9 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     >>> bool(np.allclose(r.x[0], r.x[-1], rtol=0, atol=1e-12))
     True
     """
+    check_netlist(netlist, "periodic_response")
+    outputs = output_names(outputs, "periodic_response")
+    check_mapping(values, "periodic_response")
     numeric, ss = _system(netlist, outputs, values)
     waves = _waveforms(numeric, ss, inputs, t_end=period, dt=dt, periodic=True)
     for w in waves.values():

@@ -1,0 +1,94 @@
+"""Argument checks at the boundary of the Python API.
+
+A wrong *type* is a programming error and raises the builtin ``TypeError``
+saying what was expected (never an ``AttributeError`` from deep inside);
+wrong *values* raise the package's own errors (:mod:`ve_circuits.errors`).
+Numbers of any numpy scalar type are numbers; a single output name given as
+a string is accepted as a one-item list.
+
+Examples
+--------
+>>> output_names("x(top)", "state_space")
+['x(top)']
+>>> output_names(("x(top)", "f(K1)"), "simulate")
+['x(top)', 'f(K1)']
+>>> try:
+...     output_names([1], "simulate")
+... except TypeError as err:
+...     print(str(err)[-22:])
+got a list holding int
+>>> real_number(__import__("numpy").float32(0.5), "t_end", "simulate")
+0.5
+"""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+__all__ = ["check_mapping", "check_netlist", "check_text", "output_names", "real_number"]
+
+
+def check_netlist(netlist: Any, function: str) -> None:
+    """``TypeError`` unless ``netlist`` is a :class:`~ve_circuits.netlist.parser.Netlist`."""
+    from ve_circuits.netlist.parser import Netlist
+
+    if not isinstance(netlist, Netlist):
+        hint = " (read it first: read_netlist(path))" if isinstance(netlist, str) else ""
+        raise TypeError(f"{function}: expected a Netlist (from read_netlist or parse_netlist), "
+                        f"got {type(netlist).__name__}{hint}")
+
+
+def output_names(outputs: Any, function: str) -> list[str] | None:
+    """``None``, one name (``"x(top)"``) or a sequence of names, as a list (or ``None``)."""
+    if outputs is None:
+        return None
+    if isinstance(outputs, str):
+        return [outputs]
+    if isinstance(outputs, Sequence) or hasattr(outputs, "__iter__"):
+        names = list(outputs)
+        bad = [type(o).__name__ for o in names if not isinstance(o, str)]
+        if not bad:
+            return names
+        got = f"a {type(outputs).__name__} holding {bad[0]}"
+    else:
+        got = type(outputs).__name__
+    raise TypeError(f"{function}: outputs must be output names such as 'x(top)' (a str or a "
+                    f"list of str), got {got}")
+
+
+def check_text(value: Any, what: str, function: str) -> str:
+    """``value`` if it is a str, else ``TypeError`` naming ``what``."""
+    if not isinstance(value, str):
+        raise TypeError(f"{function}: {what} must be a str, got {type(value).__name__}")
+    return value
+
+
+def check_mapping(values: Any, function: str, what: str = "values") -> Mapping[str, Any] | None:
+    """``None`` or a mapping with str keys (parameter names to numbers)."""
+    if values is None:
+        return None
+    if not isinstance(values, Mapping):
+        raise TypeError(f"{function}: {what} must be a mapping of parameter names to numbers, "
+                        f"e.g. {{'m': 2.0}}, got {type(values).__name__}")
+    for key in values:
+        if not isinstance(key, str):
+            raise TypeError(f"{function}: {what} keys must be parameter names (str), got "
+                            f"{type(key).__name__}")
+    return values
+
+
+def real_number(value: Any, what: str, function: str) -> float:
+    """A real number of any type (int, float, numpy scalar, exact sympy number) as float."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        try:
+            import sympy as sp
+
+            if isinstance(value, sp.Basic) and value.is_number and value.is_real:
+                return float(value)
+        except (TypeError, ValueError):  # pragma: no cover - sympy refused the conversion
+            pass
+        raise TypeError(f"{function}: {what} must be a real number, got "
+                        f"{type(value).__name__}")
+    return float(value)
