@@ -28,6 +28,7 @@ from ve_circuits.cli.common import add_param_option as _add_param
 from ve_circuits.cli.fit import register as register_fit
 from ve_circuits.cli.simulate import register as register_simulate
 from ve_circuits.errors import VeCircuitsError
+from ve_circuits.netlist.parser import Netlist
 
 __all__ = ["main"]
 
@@ -56,14 +57,39 @@ def _listed(names: Sequence[str], most: int = 8) -> str:
         if names else "none"
 
 
-def cmd_check(args: argparse.Namespace) -> int:
+# Above this many elements 'check' counts states from the normal tree instead of
+# assembling the state space (dense n x n matrices: 1e4 elements took 200 s and 2.9 GB).
+_CHECK_ASSEMBLE_MAX = 2000
+
+
+def _check_states(netlist: Netlist) -> argparse.Namespace:
+    """The states and inputs 'check' reports, in memory linear in the netlist's size."""
     from ve_circuits.analysis.statespace import state_space
+    from ve_circuits.netlist.elements import Role
+    from ve_circuits.netlist.topology import normal_tree
+
+    if len(netlist.elements) <= _CHECK_ASSEMBLE_MAX:
+        ss = state_space(netlist, outputs=[])
+        return argparse.Namespace(order=ss.order, states=ss.states, inputs=ss.inputs)
+    tree = normal_tree(netlist)
+    mech = netlist.domain.value == "mechanical"
+    states = [f"v({e.a})" if mech else f"v({e.name})" for e in tree.tree
+              if e.role is Role.A_STORE]
+    states += [f"f({e.name})" if mech else f"i({e.name})" for e in tree.links
+               if e.role is Role.T_STORE]
+    inputs = [e.name for e in netlist.elements if e.kind.is_source]
+    print(f"{netlist.source}: note: {len(netlist.elements)} elements: states counted from the "
+          "normal tree, state space not assembled (use 'ss' for the matrices)", file=sys.stderr)
+    return argparse.Namespace(order=len(states), states=tuple(states), inputs=tuple(inputs))
+
+
+def cmd_check(args: argparse.Namespace) -> int:
     from ve_circuits.netlist.topology import check_network
 
     netlist = load(args.file, args.param)
     for warning in check_network(netlist):
         print(warning, file=sys.stderr)
-    ss = state_space(netlist, outputs=[])
+    ss = _check_states(netlist)
     kinds: dict[str, int] = {}
     for e in netlist.elements:
         kinds[e.kind.noun] = kinds.get(e.kind.noun, 0) + 1
