@@ -108,12 +108,24 @@ def cmd_check(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _symbolic_budget(args: argparse.Namespace, what: str):
+    """The ``--time-limit`` budget of a symbolic (not --numeric) ss or tf."""
+    from ve_circuits.budget import time_budget
+
+    if args.numeric or not args.time_limit:
+        return time_budget(None, what=what, advice="")
+    return time_budget(args.time_limit, what=what, advice=(
+        "too large to simplify symbolically; use --numeric (the .param values, or --param "
+        "N=V for each), or a longer --time-limit"))
+
+
 def cmd_ss(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.report import state_space_json, state_space_latex, state_space_text
     from ve_circuits.analysis.statespace import state_space
 
     netlist = load(args.file, args.param, numeric=args.numeric)
-    ss = state_space(netlist, outputs=args.to)
+    with _symbolic_budget(args, "the symbolic state space"):
+        ss = state_space(netlist, outputs=args.to)
     if args.json:
         print(json.dumps(state_space_json(ss), indent=2))
     elif args.latex:
@@ -128,7 +140,8 @@ def cmd_tf(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.report import tf_json, tf_latex, tf_text
 
     netlist = load(args.file, args.param, numeric=args.numeric)
-    results = [transfer_function(netlist, args.source, out) for out in args.to]
+    with _symbolic_budget(args, "the symbolic transfer function"):
+        results = [transfer_function(netlist, args.source, out) for out in args.to]
     numeric = all(not tf.parameters for tf in results)
     if args.json:
         objs = []
@@ -187,6 +200,16 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _add_time_limit(parser: argparse.ArgumentParser) -> None:
+    from ve_circuits.budget import SYMBOLIC_BUDGET
+    from ve_circuits.cli.common import positive_number
+
+    parser.add_argument("--time-limit", type=positive_number, metavar="S",
+                        default=SYMBOLIC_BUDGET,
+                        help=f"seconds allowed for symbolic algebra (default {SYMBOLIC_BUDGET:g}; "
+                        "not used with --numeric)")
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ve-circuits",
@@ -210,6 +233,7 @@ def _build_parser() -> argparse.ArgumentParser:
     fmt = p.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true")
     fmt.add_argument("--latex", action="store_true")
+    _add_time_limit(p)
     p.set_defaults(run=cmd_ss)
 
     p = sub.add_parser("tf", help="exact transfer function")
@@ -222,6 +246,7 @@ def _build_parser() -> argparse.ArgumentParser:
     fmt = p.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true")
     fmt.add_argument("--latex", action="store_true")
+    _add_time_limit(p)
     p.set_defaults(run=cmd_tf)
 
     p = sub.add_parser("compare", help="compare a netlist with a hand-derived model (TOML)")
