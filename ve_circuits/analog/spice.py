@@ -249,7 +249,7 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
                                                     "electrical analogue")]
     for line in analogue.text.splitlines()[1:]:
         if line.startswith("*") and "add an analysis card" not in line and "'.tran" not in line:
-            lines.append(line)
+            lines.append(_cut(line))
     lines += [
         f"* Constant sources are steps at t = 0 from rest: written PWL(0 0 {rise:.3g} W), and",
         "* '.tran ... uic' with '.ic v(node)=0' starts all capacitor voltages and inductor",
@@ -311,6 +311,13 @@ def _node_expression(a: str, b: str) -> str:
 _LET_TERMS = 50
 # A reading in the deck's comment header is cut here, so the header grows as N, not N^2.
 _SHOWN_READING = 160
+
+
+def _cut(comment: str) -> str:
+    """A comment line of the analogue (a reading with N terms) cut for the deck header."""
+    if len(comment) <= 2 * _SHOWN_READING:
+        return comment
+    return f"{comment[:_SHOWN_READING]} ... (cut; the let lines below hold the full sums)"
 
 
 def _shown(reading: Reading) -> str:
