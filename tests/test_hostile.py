@@ -83,15 +83,22 @@ def test_include_of_a_fifo_points_at_the_include_line(tmp_path: Path) -> None:
     refused(done.returncode, done.stderr, f"{net}:2: error:", "FIFO")
 
 
-@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom", "/dev/null"])
-def test_devices_are_refused(device: str, tmp_path: Path) -> None:
-    if not os.path.exists(device):
-        pytest.skip(f"no {device}")
-    done = run_cli(["check", device], timeout=30)
-    refused(done.returncode, done.stderr, f"{device}: error:", "device")
-    net = write(tmp_path, "inc.net", f"M1 a 1\nF1 a 0 1\n.include {device}\n")
+def test_dev_zero_is_refused_without_reading(tmp_path: Path) -> None:
+    net = write(tmp_path, "inc.net", "M1 a 1\nF1 a 0 1\n.include /dev/zero\n")
     done = run_cli(["check", str(net)], timeout=30)
     refused(done.returncode, done.stderr, f"{net}:3: error:", "device")
+
+
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom", "/dev/null"])
+def test_devices_are_refused(device: str, tmp_path: Path,
+                             capsys: pytest.CaptureFixture[str]) -> None:
+    if not os.path.exists(device):
+        pytest.skip(f"no {device}")
+    status, _, err = call(["check", device], capsys, bound=5)
+    refused(status, err, f"{device}: error:", "device")
+    net = write(tmp_path, "inc.net", f"M1 a 1\nF1 a 0 1\n.include {device}\n")
+    status, _, err = call(["check", str(net)], capsys, bound=5)
+    refused(status, err, f"{net}:3: error:", "device")
 
 
 def test_symlink_loop(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -418,32 +425,48 @@ def test_full_disk_real(tiny_disk: Path, tmp_path: Path) -> None:
     assert [p.name for p in tiny_disk.iterdir()] == ["out.csv"]
 
 
+# The real command line in a child whose fsync takes 5 s, so that SIGTERM surely
+# arrives while the new file is written but not yet in place (a kill at a random time
+# could miss the window on a fast disk).
+_SLOW_FSYNC = """
+import os, sys, time
+real = os.fsync
+def slow(fd):
+    time.sleep(5)
+    real(fd)
+os.fsync = slow
+from ve_circuits.cli.app import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 def test_sigterm_mid_write_leaves_old_or_complete(tmp_path: Path) -> None:
     net = write(tmp_path, "rc.net", RC)
     target = write(tmp_path, "out.csv", "old,complete\n")
-    caught = 0
-    for _ in range(3):
-        child = subprocess.Popen(
-            [sys.executable, "-m", "ve_circuits", "simulate", str(net), "--to", "x(a)",
-             "--to", "v(a)", "--to", "f(K1)", "--t-end", "1000", "--dt", "0.0004", "--csv",
-             str(target), "--force"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV)
-        deadline = time.monotonic() + 120
-        while child.poll() is None and time.monotonic() < deadline:
-            if list(tmp_path.glob(".out.csv.*.part")):
-                child.send_signal(signal.SIGTERM)
-                caught += 1
-                break
-            time.sleep(0.0005)
-        child.communicate(timeout=120)
-        text = target.read_text()
-        # the old file, or the complete new one (2.5e6 + 1 rows), never a partial one
-        assert text == "old,complete\n" or text.count("\n") == 2_500_002, text[-80:]
-        assert not list(tmp_path.glob(".out.csv.*")), "temporary file left behind"
-        if caught:
-            assert child.returncode == 128 + signal.SIGTERM
-            assert text == "old,complete\n"
+    child = subprocess.Popen(
+        [sys.executable, "-c", _SLOW_FSYNC, "simulate", str(net), "--to", "x(a)", "--t-end",
+         "100", "--dt", "0.001", "--csv", str(target), "--force"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV)
+    deadline = time.monotonic() + 60
+    while child.poll() is None and time.monotonic() < deadline:
+        parts = list(tmp_path.glob(".out.csv.*.part"))
+        if parts and parts[0].stat().st_size > 1_000_000:  # the rows are being written
             break
-    assert caught, "never caught the write in progress"
+        time.sleep(0.01)
+    assert child.poll() is None, "the child ended before the write"
+    child.send_signal(signal.SIGTERM)
+    _, err = child.communicate(timeout=30)
+    assert child.returncode == 128 + signal.SIGTERM, err
+    assert b"Traceback" not in err
+    assert target.read_text() == "old,complete\n"  # --force replaces only a complete file
+    assert not list(tmp_path.glob(".out.csv*")), "temporary file left behind"
+    # and without the kill the new file is complete: 1e5 + 1 rows and the header
+    done = run_cli(["simulate", str(net), "--to", "x(a)", "--t-end", "100", "--dt", "0.001",
+                    "--csv", str(target), "--force"])
+    assert done.returncode == 0, done.stderr
+    rows = target.read_text().splitlines()
+    assert len(rows) == 100_002 and rows[0] == "t,x(a)"
+    assert abs(float(rows[-1].split(",")[1]) - (1 - np.exp(-100))) < 1e-12
 
 
 # ---------------------------------------------------------------------------
