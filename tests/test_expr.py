@@ -55,7 +55,7 @@ def test_numbers_are_exact(text: str, expected: sp.Rational) -> None:
         ("k", "malformed number"),
         ("-1", "malformed number"),  # a sign belongs to an expression, not a number
         ("1e999", "too large"),
-        ("1e300", "too large"),
+        ("1.5e300", "too large"),
         ("1e298k", "too large"),  # the suffix counts
         ("1e99999999999", "too large"),  # must not compute 10**99999999999
         ("1e-999", "too small"),

@@ -177,7 +177,8 @@ def parse_number(text: str) -> sp.Rational:
     if decimal.is_zero():
         return sp.Integer(0)
     magnitude = decimal.adjusted() + scale  # floor(log10(|x|)), up to the last digit
-    if magnitude >= 300:
+    # 1e300 itself is allowed (|x| <= 1e300, as documented); 1.0000001e300 is not.
+    if magnitude > 300 or (magnitude == 300 and abs(decimal).scaleb(-decimal.adjusted()) > 1):
         raise ExpressionError(f"number {_shorten(body)!r} is too large (the limit is 1e300)", 0)
     if magnitude < -300:
         raise ExpressionError(f"number {_shorten(body)!r} is too small "

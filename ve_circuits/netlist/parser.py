@@ -966,6 +966,8 @@ class _Parser:
                   prefix: str, resolve: Callable[[str], sp.Expr], stack: tuple[str, ...],
                   out: list[Element], base: Path | None) -> None:
         name = fields[0].upper()
+        # SPICE's optional 'params:' keyword before the overrides (docs/netlist.md)
+        fields = [f for f in fields if f.lower() != "params:"]
         positional = [f for f in fields[1:] if "=" not in f]
         overrides_raw = [f for f in fields[1:] if "=" in f]
         if not positional:
