@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import errno
 import os
+import re
 import resource
 import signal
 import subprocess
@@ -569,3 +570,149 @@ def test_wrong_types_are_type_errors(call_) -> None:
     net = parse_netlist(MASS)
     with pytest.raises(TypeError, match=r"expected|must be"):
         call_(net)
+
+
+# ---------------------------------------------------------------------------
+# Docs and code agree: one test per documented limit or rule
+# ---------------------------------------------------------------------------
+
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+
+
+def _table_rows(text: str, first_header: str) -> dict[str, str]:
+    """The two first cells of each row of the markdown table whose header starts so."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f"| {first_header}"))
+    rows = {}
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
+        rows[cells[0]] = cells[1]
+    return rows
+
+
+def test_netlist_doc_limits_table_is_the_code() -> None:
+    from ve_circuits.netlist.expr import LIMITS
+
+    rows = _table_rows((DOCS / "netlist.md").read_text(encoding="utf-8"), "Limit")
+    assert rows["magnitude of any number or intermediate result"] == \
+        "zero, or 1e-300 <= \\|x\\| <= 1e300"
+    assert LIMITS["max_magnitude"] == 1e300 and LIMITS["min_magnitude"] == 1e-300
+    assert rows["exponent `y` in `x**y` (and in `exp(y*log(x))`)"] == \
+        f"\\|y\\| <= {LIMITS['max_exponent']:g}"
+    assert rows["nesting (parentheses, signs, powers, calls)"] == \
+        f"{LIMITS['max_depth']:g} levels"
+    assert rows["length of one expression"] == f"{LIMITS['max_length']:g} characters"
+    assert rows["digits in one number"] == f"{LIMITS['max_digits']:g}"
+    assert rows["digits of any exact rational a value computes"] == \
+        f"{LIMITS['max_exact_digits']:g}"
+
+
+def test_errors_doc_limits_are_the_code() -> None:
+    from ve_circuits.analysis.health import MAX_SPREAD
+    from ve_circuits.budget import SYMBOLIC_BUDGET
+    from ve_circuits.netlist.parser import MAX_ELEMENTS
+    from ve_circuits.safeio import MAX_INPUT_BYTES
+    from ve_circuits.timedomain.gridsize import MAX_GRID_POINTS
+
+    rows = _table_rows((DOCS / "errors.md").read_text(encoding="utf-8"), "What")
+    assert rows["elements, after flattening subcircuits"] == str(MAX_ELEMENTS)
+    assert rows["size of any input file (netlist, include, CSV, card, TOML)"] == \
+        f"{MAX_INPUT_BYTES // 2**20} MiB"
+    assert rows["time points of a simulation (steps + input breakpoints)"] == \
+        f"{MAX_GRID_POINTS:.0e}".replace("e+0", "e")
+    assert rows["spread of nonzero entries of the numeric `[A B]`"] == f"{MAX_SPREAD:.0e}" \
+        .replace("e+", "e")
+    assert rows["symbolic `ss` / `tf` (not `--numeric`)"].startswith(f"{SYMBOLIC_BUDGET:g} s")
+
+
+def test_literal_1e300_is_allowed_and_no_more() -> None:
+    assert parse_netlist("K1 a 0 1e300\nD1 a 0 1\nF1 a 0 1").element("K1").value == 10**300
+    assert parse_netlist("K1 a 0 1e288T\nD1 a 0 1\nF1 a 0 1").element("K1").value == 10**300
+    assert parse_netlist("K1 a 0 1e-300\nD1 a 0 1\nF1 a 0 1").element("K1").value == \
+        sp.Rational(1, 10**300)
+    for text in ("1.0000001e300", "1e301", "9e-301"):
+        with pytest.raises(vc.NetlistError, match=r"too (large|small)"):
+            parse_netlist(f"K1 a 0 {text}\nD1 a 0 1\nF1 a 0 1")
+
+
+def test_params_keyword_in_an_instance_is_ignored() -> None:
+    body = ".subckt kel a b k=1\nK1 a b k\nD1 a b 1\n.ends\n"
+    for line in ("X1 top 0 kel params: k=3", "X1 top 0 kel PARAMS: k=3", "X1 top 0 kel k=3"):
+        net = parse_netlist(body + line + "\nM1 top 1\nF1 top 0 1\n")
+        assert net.element("X1.K1").value == 3
+
+
+def test_param_chain_depth_is_the_documented_one() -> None:
+    def chain(n: int) -> str:  # p1={p2}, ..., p(n-1)={pn}, pn=1: n names resolved at once
+        params = [f".param p{i}={{p{i + 1}}}" for i in range(1, n)] + [f".param p{n}=1"]
+        return "\n".join([*params, "K1 a 0 p1", "D1 a 0 1", "F1 a 0 1"])
+
+    assert parse_netlist(chain(50)).numeric().element("K1").value == 1
+    with pytest.raises(vc.NetlistError, match="more than 50 other parameters"):
+        parse_netlist(chain(51))
+    # defined in order, a chain of any length is resolved one step at a time
+    forward = [".param p0=1"] + [f".param p{i}={{p{i - 1}}}" for i in range(1, 200)]
+    net = parse_netlist("\n".join([*forward, "K1 a 0 p199", "D1 a 0 1", "F1 a 0 1"]))
+    assert net.numeric().element("K1").value == 1
+
+
+def test_include_nesting_is_the_documented_one(tmp_path: Path) -> None:
+    def nest(n: int) -> Path:
+        folder = tmp_path / f"n{n}"
+        folder.mkdir()
+        for i in range(n):
+            (folder / f"f{i}.net").write_text(f".include f{i + 1}.net\n")
+        (folder / f"f{n}.net").write_text("M1 a 1\nF1 a 0 1\n")
+        return folder / "f0.net"
+
+    assert len(vc.read_netlist(nest(50)).elements) == 2
+    with pytest.raises(vc.NetlistError, match="more than 50 files deep"):
+        vc.read_netlist(nest(52))
+
+
+def test_unicode_spaces_separate_fields_as_documented() -> None:
+    plain = parse_netlist("M1 a 1\nK1 a 0 {2*k}\nF1 a 0 1\n.param k=2")
+    for space in ("\u00a0", "\u2009", "\u3000"):
+        text = f"M1{space}a 1\nK1 a{space}0 {{2*{space}k}}\nF1 a 0 1\n.param{space}k=2"
+        net = parse_netlist(text)
+        assert [(e.name, e.nodes, e.value) for e in net.elements] == \
+            [(e.name, e.nodes, e.value) for e in plain.elements]
+
+
+def test_ragged_input_csv_rows(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    net = write(tmp_path, "rc.net", RC)
+    ragged = write(tmp_path, "ragged.csv", "t,load\n0,0\n1,1,5\n2,2\n3,3,7,8\n")
+    status, out, err = call(["simulate", str(net), "--to", "x(a)", "--t-end", "3", "--dt", "1",
+                             "--input-csv", f"F1={ragged}"], capsys)
+    assert status == 0, err
+    t, x = np.loadtxt(out.splitlines(), delimiter=",", skiprows=1).T
+    # u = t (extra cells ignored): x' = t - x, x(0) = 0 -> x = t - 1 + exp(-t)
+    assert np.allclose(x, t - 1 + np.exp(-t), rtol=1e-10, atol=1e-12)
+    for bad, line in (("t,load\n0,0\n1\n2,2\n", 3), ("t,load\n0,0\n1,,5\n2,2\n", 3)):
+        path = write(tmp_path, "bad.csv", bad)
+        status, _, err = call(["simulate", str(net), "--to", "x(a)", "--t-end", "2",
+                               "--input-csv", f"F1={path}"], capsys)
+        refused(status, err, f"{path}:{line}: error:")
+
+
+def test_grid_limit_is_exact() -> None:
+    from ve_circuits.errors import ResourceError
+    from ve_circuits.timedomain import waveforms as wf
+    from ve_circuits.timedomain.gridsize import MAX_GRID_POINTS, check_grid
+
+    step = wf.Step(1.0)
+    assert check_grid(1.0, 1.0 / (MAX_GRID_POINTS - 3), [step]) <= MAX_GRID_POINTS
+    with pytest.raises(ResourceError, match="the limit is 5e\\+07"):
+        check_grid(1.0, 1.0 / MAX_GRID_POINTS, [step])
+
+
+def test_spread_limit_is_exact() -> None:
+    from ve_circuits.analysis.health import MAX_SPREAD, check_numerical_health
+    from ve_circuits.errors import NumericalError
+
+    B = np.array([[1.0], [0.0]])
+    check_numerical_health(np.array([[0.0, -1.0], [1 / MAX_SPREAD, 0.0]]), B)
+    with pytest.raises(NumericalError, match="condition number"):
+        check_numerical_health(np.array([[0.0, -1.0], [0.5 / MAX_SPREAD, 0.0]]), B)

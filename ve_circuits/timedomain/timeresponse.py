@@ -258,8 +258,9 @@ def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
     ``F (kN)``) convert the columns to SI: time ``s``/``ms``/``min``; value
     ``N``/``kN``/``lbf``/``klbf``/``kip`` (and ``m``/``mm``/``in``/``ft`` for
     displacements).  Without a unit the numbers are taken as SI.  Only the
-    first two columns are read.  ``periodic`` repeats the series with period
-    ``times[-1] - times[0]``.
+    first two columns are read: a row may have more cells (ignored), but fewer
+    than two, or an empty one among the first two, is an error naming the row.
+    ``periodic`` repeats the series with period ``times[-1] - times[0]``.
 
     Raises
     ------
@@ -293,9 +294,13 @@ def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
         text = raw.strip()
         if not text or text.startswith("#"):
             continue
-        fields = [f.strip() for f in re.split(r"[,;\t]|\s{2,}", text) if f.strip()]
+        # Cells keep their place: '0,,5' is an empty value, not the value 5.
+        fields = [f.strip() for f in re.split(r"[,;\t]|\s{2,}", text)]
         if len(fields) == 1:
             fields = text.split()
+        if any(not f for f in fields[:2]):
+            raise NetlistError("empty cell in the first two columns", source=name, line=number,
+                               text=raw, expected="'time, value' numbers")
         try:
             if len(fields) < 2:
                 raise ValueError
