@@ -135,6 +135,20 @@ def cmd_ss(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _check_finite_roots(results: Sequence[object]) -> None:
+    """NaN or inf in printed poles or zeros is an error, never printed."""
+    import numpy as np
+
+    from ve_circuits.errors import NumericalError
+
+    for tf in results:
+        for what in ("poles", "zeros"):
+            roots = np.asarray(getattr(tf, what)(), dtype=complex)
+            if roots.size and not np.all(np.isfinite(roots)):
+                raise NumericalError(f"the {what} of {tf} are not finite in floating point "
+                                     "(coefficients out of range); nothing printed")
+
+
 def cmd_tf(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.laplace import transfer_function
     from ve_circuits.analysis.report import tf_json, tf_latex, tf_text
@@ -143,6 +157,8 @@ def cmd_tf(args: argparse.Namespace) -> int:
     with _symbolic_budget(args, "the symbolic transfer function"):
         results = [transfer_function(netlist, args.source, out) for out in args.to]
     numeric = all(not tf.parameters for tf in results)
+    if numeric:
+        _check_finite_roots(results)
     if args.json:
         objs = []
         for tf in results:
