@@ -374,6 +374,34 @@ def test_os_write_errors_exit_2_with_path(target: str, tmp_path: Path,
     refused(status, err, str(tmp_path / target.split("/")[0]))
 
 
+def test_devices_and_links_as_outputs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A rename onto /dev/full would replace the device node itself (we run as root in
+    CI): non-regular targets are refused; a symlink stays a link to the new file."""
+    from ve_circuits.errors import OutputFileError
+    from ve_circuits.safeio import write_atomic
+
+    net = write(tmp_path, "rc.net", RC)
+    for device in ("/dev/full", "/dev/null"):
+        if not os.path.exists(device):
+            continue
+        before = os.stat(device)
+        status, _, err = call(["simulate", str(net), "--to", "x(a)", "--t-end", "1", "--csv",
+                               device, "--force"], capsys)
+        refused(status, err, f"cannot write {device}", "not a regular file")
+        with pytest.raises(OutputFileError, match="not a regular file"):
+            write_atomic(device, b"x", force=True)
+        after = os.stat(device)
+        assert (after.st_mode, after.st_rdev, after.st_ino) == \
+            (before.st_mode, before.st_rdev, before.st_ino)
+    real = write(tmp_path, "real.csv", "old\n")
+    link = tmp_path / "link.csv"
+    link.symlink_to(real.name)
+    status, _, err = call(["simulate", str(net), "--to", "x(a)", "--t-end", "1", "--csv",
+                           str(link), "--force"], capsys)
+    assert status == 0, err
+    assert link.is_symlink() and real.read_text().startswith("t,x(a)\n")
+
+
 def _full_disk(monkeypatch: pytest.MonkeyPatch) -> None:
     """ENOSPC on fsync, as a full disk reports it on flush (simulated)."""
     real_fsync = os.fsync

@@ -143,8 +143,8 @@ def write_atomic(path: str | Path, data: bytes | str | Callable[[IO[bytes]], Non
     Raises :class:`~ve_circuits.errors.OutputFileError` naming the path and
     the OS reason (full disk, permission, missing folder, ...).
     """
-    target = Path(path)
-    name = str(target)
+    name = str(path)
+    target = _writable_target(Path(path), name)
     if target.exists() and not force:
         raise OutputFileError(f"{name} exists; not overwriting it (use --force to replace it)",
                               source=name)
@@ -189,6 +189,25 @@ def write_atomic(path: str | Path, data: bytes | str | Callable[[IO[bytes]], Non
                 os.unlink(tmp)
     _fsync_folder(folder)
     return target
+
+
+def _writable_target(target: Path, name: str) -> Path:
+    """The file to rename onto: a symlink's target (the link stays a link); anything
+    but a regular file or nothing (a device such as /dev/full, a FIFO, a folder) is
+    refused - a rename would replace the device node itself."""
+    try:
+        info = os.stat(target)
+    except FileNotFoundError:
+        if target.is_symlink():  # a dangling link: write where it points
+            return Path(os.path.realpath(target))
+        return target
+    except OSError as err:
+        raise OutputFileError(f"cannot write {name}: {_reason(err)}", source=name) from None
+    if not stat.S_ISREG(info.st_mode):
+        hint = " (leave the option out to write to stdout)" if name.startswith("/dev/") else ""
+        raise OutputFileError(f"cannot write {name}: it is {_kind(info.st_mode)}, not a "
+                              f"regular file{hint}", source=name)
+    return Path(os.path.realpath(target)) if target.is_symlink() else target
 
 
 def _umask() -> int:

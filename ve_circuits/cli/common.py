@@ -92,8 +92,9 @@ def output_target(path: str | None, *, force: bool, plot: bool = False) -> Path 
     if path is None or path == "-":
         return None
     target = final_plot_path(path) if plot else Path(path)
-    if target.is_dir():
-        raise UsageError(f"cannot write {target}: it is a folder")
+    if target.exists() and not target.is_file():
+        kind = "a folder" if target.is_dir() else "not a regular file"
+        raise UsageError(f"cannot write {target}: it is {kind}")
     if target.exists() and not force:
         raise UsageError(f"{target} exists; not overwriting it (use --force to replace it)")
     if not target.parent.is_dir():
