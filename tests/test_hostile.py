@@ -744,3 +744,26 @@ def test_spread_limit_is_exact() -> None:
     check_numerical_health(np.array([[0.0, -1.0], [1 / MAX_SPREAD, 0.0]]), B)
     with pytest.raises(NumericalError, match="condition number"):
         check_numerical_health(np.array([[0.0, -1.0], [0.5 / MAX_SPREAD, 0.0]]), B)
+
+
+def test_simulate_param_applies_once(capsys: pytest.CaptureFixture[str]) -> None:
+    """'simulate --param k=2' failed with an internal KeyError (the value was applied twice)."""
+    from scipy.integrate import solve_ivp
+
+    kelvin = str(Path(__file__).resolve().parent.parent / "netlists" / "kelvin.net")
+    status, out, err = call(["simulate", kelvin, "--to", "x(top)", "--t-end", "3", "--dt",
+                             "0.5", "--param", "k=2"], capsys)
+    assert status == 0, err
+    t, x = np.loadtxt(out.splitlines(), delimiter=",", skiprows=1).T
+    m, k, k0, c0, w0 = 1.0, 2.0, 4.0, 0.2, 10.0  # kelvin.net with k = 2
+
+    def rhs(_t: float, y: np.ndarray) -> list[float]:  # hand-written equations
+        x_top, v_top, x_mid = y
+        spring = k * (x_top - x_mid)
+        return [v_top, (w0 - spring) / m, (spring - k0 * x_mid) / c0]
+
+    ref = solve_ivp(rhs, (0, 3), [0, 0, 0], t_eval=t, rtol=1e-11, atol=1e-12, method="Radau")
+    assert np.allclose(x, ref.y[0], rtol=1e-7, atol=1e-9)
+    status, _, err = call(["simulate", kelvin, "--to", "x(top)", "--t-end", "3", "--param",
+                           "q=2"], capsys)
+    refused(status, err, "no parameter 'q'")

@@ -14,6 +14,7 @@ import numpy as np
 
 from ve_circuits.cli.common import (
     EXIT_OK,
+    UsageError,
     distinct_outputs,
     load,
     output_target,
@@ -94,8 +95,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         stderr_progress,
     )
 
-    netlist = load(args.file, args.param)
+    # The --param values are applied once, by simulate(values=...): loading with them
+    # too removed the parameters, and simulate then failed on "no parameter 'k'".
+    netlist = load(args.file)
     values = parse_param_options(args.param)
+    try:
+        netlist.with_values(values)  # unknown names and bad values: exit 2 here
+    except KeyError as err:
+        raise UsageError(str(err.args[0])) from None
     csv_path = output_target(args.csv, force=args.force)
     plot_path = output_target(args.plot, force=args.force, plot=True)
     distinct_outputs(csv=csv_path, plot=plot_path)
