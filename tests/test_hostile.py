@@ -102,6 +102,14 @@ def test_devices_are_refused(device: str, tmp_path: Path,
     refused(status, err, f"{net}:3: error:", "device")
 
 
+def test_csv_source_from_a_device_or_fifo(tmp_path: Path) -> None:
+    os.mkfifo(tmp_path / "pipe.csv")
+    for name in ("/dev/zero", "pipe.csv"):
+        net = write(tmp_path, "csv.net", f"M1 a 1\nK1 a 0 1\nF1 a 0 CSV({name})\n")
+        done = run_cli(["simulate", str(net), "--to", "x(a)", "--t-end", "1"], timeout=30)
+        refused(done.returncode, done.stderr, f"{net}:3: error:", "not a regular file")
+
+
 def test_symlink_loop(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     (tmp_path / "a.net").symlink_to(tmp_path / "b.net")
     (tmp_path / "b.net").symlink_to(tmp_path / "a.net")

@@ -955,9 +955,16 @@ class _Parser:
         if not path_text:
             raise loc.error("CSV() needs a file name", expected=_WAVEFORM_HELP["CSV"])
         # Relative to the file this line is in (or base_dir for text given directly).
-        path = ((base if base is not None else Path.cwd()) / path_text).resolve()
+        try:
+            path = ((base if base is not None else Path.cwd()) / path_text).resolve()
+            exists = path.exists()
+        except (OSError, RuntimeError):  # a symlink loop
+            raise loc.error(f"cannot resolve CSV file {path_text!r} (a symlink loop?)",
+                            expected="a regular CSV file") from None
         if not path.is_file():
-            problem = "is a folder" if path.is_dir() else "not found"
+            problem = ("is a folder" if path.is_dir() else
+                       "is not a regular file (a device, FIFO or socket)" if exists
+                       else "not found")
             raise loc.error(f"CSV file {path_text!r} {problem} (looked for {path})",
                             expected="a CSV file, relative to the netlist that names it")
         return path
