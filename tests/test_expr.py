@@ -194,3 +194,27 @@ def test_fuzz_only_expression_error(text: str) -> None:
     except ExpressionError:
         return
     assert isinstance(value, sp.Basic)
+
+
+@settings(max_examples=60, deadline=None)
+@given(p=st.integers(1, 10**12), q=st.integers(1, 10**12), n=st.integers(1, 1000))
+def test_exact_powers_are_exact_or_refused_by_size(p: int, q: int, n: int) -> None:
+    """(p/q)**n is either the exact rational or refused for its size - never a hang,
+    never an approximation - and the limit is the documented 1000 digits."""
+    import time
+
+    from ve_circuits.netlist.expr import LIMITS
+
+    exact = sp.Rational(p, q)
+    start = time.monotonic()
+    try:
+        value = parse_expression(f"({p}/{q})**{n}", sp.Symbol)
+    except ExpressionError as err:
+        assert "digits" in err.message or "too large" in err.message or "too small" in \
+            err.message, err.message
+        digits = max(len(str(exact.p)), len(str(exact.q))) * n
+        assert digits > LIMITS["max_exact_digits"] * 0.9 or "digits" not in err.message
+    else:
+        assert value == exact**n
+        assert max(len(str(value.p)), len(str(value.q))) <= LIMITS["max_exact_digits"]
+    assert time.monotonic() - start < 2.0
