@@ -616,6 +616,10 @@ def parse_expression(text: str, resolve: Callable[[str], sp.Expr]) -> sp.Expr:
     ``resolve`` turns a parameter name into its sympy value (a symbol, a number
     or an expression); it may raise :class:`ExpressionError`.
 
+    Raises :class:`ExpressionError` (a :class:`~ve_circuits.errors.VeCircuitsError`
+    and ``ValueError``, with the 0-based ``column``) for text that is not
+    arithmetic or breaks a limit of :data:`LIMITS` - see ``docs/errors.md``.
+
     Examples
     --------
     >>> import sympy as sp
