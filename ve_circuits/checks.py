@@ -27,17 +27,29 @@ import numbers
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["check_mapping", "check_netlist", "check_text", "output_names", "real_number"]
+__all__ = ["check_call", "check_mapping", "check_netlist", "check_text", "output_names",
+           "real_number"]
 
 
 def check_netlist(netlist: Any, function: str) -> None:
-    """``TypeError`` unless ``netlist`` is a :class:`~ve_circuits.netlist.parser.Netlist`."""
-    from ve_circuits.netlist.parser import Netlist
+    """``TypeError`` unless ``netlist`` is a :class:`~ve_circuits.netlist.parser.Netlist`.
 
-    if not isinstance(netlist, Netlist):
+    Checked by its attributes, so this module imports nothing of the package (the
+    parser uses it: no import cycle).
+    """
+    if not all(hasattr(netlist, a) for a in ("elements", "with_values", "numeric", "domain")):
         hint = " (read it first: read_netlist(path))" if isinstance(netlist, str) else ""
         raise TypeError(f"{function}: expected a Netlist (from read_netlist or parse_netlist), "
                         f"got {type(netlist).__name__}{hint}")
+
+
+def check_call(function: str, netlist: Any, outputs: Any = None,
+               values: Any = None) -> list[str] | None:
+    """The checks of a public function taking ``(netlist, *, outputs, values)``, in one
+    call: the netlist's type, the values' mapping, and the outputs as a list (or None)."""
+    check_netlist(netlist, function)
+    check_mapping(values, function)
+    return output_names(outputs, function)
 
 
 def output_names(outputs: Any, function: str) -> list[str] | None:

@@ -41,7 +41,7 @@ from ve_circuits.analog.analogy import (
     format_value,
     source_text,
 )
-from ve_circuits.checks import check_mapping, check_netlist, output_names
+from ve_circuits.checks import check_call, check_netlist, output_names
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.outputs import parse_output
 from ve_circuits.netlist.parser import FRAME, Element, Netlist
@@ -176,6 +176,16 @@ def _vectors_for(reading: Reading, circuit: Netlist) -> list[str]:
     return out
 
 
+def _deck_vectors(readings: Sequence[Reading], circuit: Netlist) -> list[str]:
+    """The circuit vectors the readings need, each once, in order (``time`` if none)."""
+    vectors: list[str] = []
+    for reading in readings:
+        for v in _vectors_for(reading, circuit):
+            if v not in vectors:
+                vectors.append(v)
+    return vectors or ["time"]  # outputs that are identically zero still need a column
+
+
 def _node_vectors(a: str, b: str) -> list[str]:
     return [f"v({n})" for n in (a, b) if n != FRAME]
 
@@ -221,9 +231,7 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
     >>> [line for line in deck.text.splitlines() if line.startswith(".tran")]
     ['.tran 0.001 1 0 0.001 uic']
     """
-    check_netlist(netlist, "spice_deck")
-    outputs = output_names(outputs, "spice_deck")
-    check_mapping(values, "spice_deck")
+    outputs = check_call("spice_deck", netlist, outputs, values)
     if not (math.isfinite(t_end) and t_end > 0):
         raise AnalysisError(f"--t-end must be a positive time, got {t_end!r}")
     if not (math.isfinite(dt) and 0 < dt <= t_end):
@@ -237,13 +245,7 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
     if not names:
         raise AnalysisError("no outputs to write (the network has no moving node)")
     readings = tuple(analogue.electrical_reading(o) for o in names)
-    vectors: list[str] = []
-    for reading in readings:
-        for v in _vectors_for(reading, circuit):
-            if v not in vectors:
-                vectors.append(v)
-    if not vectors:  # outputs that are identically zero still need a column
-        vectors.append("time")
+    vectors = _deck_vectors(readings, circuit)
     rise = min(1e-9 * t_end, 1e-3 * dt)
     lines = [analogue.text.splitlines()[0].replace("electrical analogue", "ngspice deck of the "
                                                     "electrical analogue")]

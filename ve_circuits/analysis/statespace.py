@@ -26,7 +26,7 @@ import networkx as nx
 import numpy as np
 import sympy as sp
 
-from ve_circuits.checks import check_mapping, check_netlist, output_names
+from ve_circuits.checks import check_call
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.outputs import Output, parse_output
@@ -621,9 +621,7 @@ def state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     >>> ss.C
     Matrix([[0, 1/k]])
     """
-    check_netlist(netlist, "state_space")
-    outputs = output_names(outputs, "state_space")
-    check_mapping(values, "state_space")
+    outputs = check_call("state_space", netlist, outputs, values)
     if values:
         netlist = netlist.with_values(values)
     raw = _assemble(netlist, list(outputs) if outputs is not None else _default_outputs(netlist),
@@ -648,9 +646,7 @@ def numeric_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = Non
 
     Every parameter needs a number (``.param`` defaults, then ``values``).
     """
-    check_netlist(netlist, "numeric_state_space")
-    outputs = output_names(outputs, "numeric_state_space")
-    check_mapping(values, "numeric_state_space")
+    outputs = check_call("numeric_state_space", netlist, outputs, values)
     netlist = netlist.numeric(values)
     raw = _assemble(netlist, list(outputs) if outputs is not None else _default_outputs(netlist),
                     numeric=True)

@@ -52,7 +52,7 @@ import sympy as sp
 from numpy.typing import ArrayLike, NDArray
 
 from ve_circuits.analysis.statespace import NumericStateSpace, numeric_state_space
-from ve_circuits.checks import check_mapping, check_netlist, output_names
+from ve_circuits.checks import check_call
 from ve_circuits.errors import AnalysisError, NetlistError
 from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
 from ve_circuits.timedomain import waveforms as wf
@@ -249,6 +249,17 @@ def _unit(header: str) -> str | None:
     return next(g for g in match.groups() if g is not None).strip().lower()
 
 
+def _cells(text: str, source: str, number: int) -> list[str]:
+    """The cells of a CSV row; they keep their place: '0,,5' is an empty value, not 5."""
+    fields = [f.strip() for f in re.split(r"[,;\t]|\s{2,}", text)]
+    if len(fields) == 1:
+        fields = text.split()
+    if any(not f for f in fields[:2]):
+        raise NetlistError("empty cell in the first two columns", source=source, line=number,
+                           text=text, expected="'time, value' numbers")
+    return fields
+
+
 def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
     """Read a CSV time series (time, value) into a
     :class:`~ve_circuits.timedomain.waveforms.Series`.
@@ -294,13 +305,7 @@ def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
         text = raw.strip()
         if not text or text.startswith("#"):
             continue
-        # Cells keep their place: '0,,5' is an empty value, not the value 5.
-        fields = [f.strip() for f in re.split(r"[,;\t]|\s{2,}", text)]
-        if len(fields) == 1:
-            fields = text.split()
-        if any(not f for f in fields[:2]):
-            raise NetlistError("empty cell in the first two columns", source=name, line=number,
-                               text=raw, expected="'time, value' numbers")
+        fields = _cells(text, name, number)
         try:
             if len(fields) < 2:
                 raise ValueError
@@ -483,9 +488,7 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     >>> float(r["a(a)"][0])
     10.0
     """
-    check_netlist(netlist, "simulate")
-    outputs = output_names(outputs, "simulate")
-    check_mapping(values, "simulate")
+    outputs = check_call("simulate", netlist, outputs, values)
     numeric, ss = _system(netlist, outputs, values)
     if t is not None:
         if t_end is not None or dt is not None:
@@ -614,9 +617,7 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     >>> bool(np.allclose(r.x[0], r.x[-1], rtol=0, atol=1e-12))
     True
     """
-    check_netlist(netlist, "periodic_response")
-    outputs = output_names(outputs, "periodic_response")
-    check_mapping(values, "periodic_response")
+    outputs = check_call("periodic_response", netlist, outputs, values)
     numeric, ss = _system(netlist, outputs, values)
     waves = _waveforms(numeric, ss, inputs, t_end=period, dt=dt, periodic=True)
     for w in waves.values():
