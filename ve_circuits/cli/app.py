@@ -11,7 +11,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 from ve_circuits import __version__
@@ -30,6 +32,7 @@ from ve_circuits.cli.simulate import register as register_simulate
 from ve_circuits.cli.teach import register as register_teach
 from ve_circuits.cli.wells import register as register_wells
 from ve_circuits.errors import VeCircuitsError
+from ve_circuits.netlist.parser import Netlist
 
 __all__ = ["main"]
 
@@ -58,14 +61,39 @@ def _listed(names: Sequence[str], most: int = 8) -> str:
         if names else "none"
 
 
-def cmd_check(args: argparse.Namespace) -> int:
+# Above this many elements 'check' counts states from the normal tree instead of
+# assembling the state space (dense n x n matrices: 1e4 elements took 200 s and 2.9 GB).
+_CHECK_ASSEMBLE_MAX = 2000
+
+
+def _check_states(netlist: Netlist) -> argparse.Namespace:
+    """The states and inputs 'check' reports, in memory linear in the netlist's size."""
     from ve_circuits.analysis.statespace import state_space
+    from ve_circuits.netlist.elements import Role
+    from ve_circuits.netlist.topology import normal_tree
+
+    if len(netlist.elements) <= _CHECK_ASSEMBLE_MAX:
+        ss = state_space(netlist, outputs=[])
+        return argparse.Namespace(order=ss.order, states=ss.states, inputs=ss.inputs)
+    tree = normal_tree(netlist)
+    mech = netlist.domain.value == "mechanical"
+    states = [f"v({e.a})" if mech else f"v({e.name})" for e in tree.tree
+              if e.role is Role.A_STORE]
+    states += [f"f({e.name})" if mech else f"i({e.name})" for e in tree.links
+               if e.role is Role.T_STORE]
+    inputs = [e.name for e in netlist.elements if e.kind.is_source]
+    print(f"{netlist.source}: note: {len(netlist.elements)} elements: states counted from the "
+          "normal tree, state space not assembled (use 'ss' for the matrices)", file=sys.stderr)
+    return argparse.Namespace(order=len(states), states=tuple(states), inputs=tuple(inputs))
+
+
+def cmd_check(args: argparse.Namespace) -> int:
     from ve_circuits.netlist.topology import check_network
 
     netlist = load(args.file, args.param, domain=args.domain)
     for warning in check_network(netlist):
         print(warning, file=sys.stderr)
-    ss = state_space(netlist, outputs=[])
+    ss = _check_states(netlist)
     kinds: dict[str, int] = {}
     for e in netlist.elements:
         kinds[e.kind.noun] = kinds.get(e.kind.noun, 0) + 1
@@ -84,6 +112,17 @@ def cmd_check(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _symbolic_budget(args: argparse.Namespace, what: str):
+    """The ``--time-limit`` budget of a symbolic (not --numeric) ss or tf."""
+    from ve_circuits.budget import time_budget
+
+    if args.numeric or not args.time_limit:
+        return time_budget(None, what=what, advice="")
+    return time_budget(args.time_limit, what=what, advice=(
+        "too large to simplify symbolically; use --numeric (the .param values, or --param "
+        "N=V for each), or a longer --time-limit"))
+
+
 def cmd_ss(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.report import state_space_json, state_space_latex, state_space_text
     from ve_circuits.analysis.statespace import state_space
@@ -93,7 +132,8 @@ def cmd_ss(args: argparse.Namespace) -> int:
         from ve_circuits.cli.teach import print_steps
 
         return print_steps(netlist, args.to, latex=args.latex, json=args.json)
-    ss = state_space(netlist, outputs=args.to)
+    with _symbolic_budget(args, "the symbolic state space"):
+        ss = state_space(netlist, outputs=args.to)
     if args.json:
         print(json.dumps(state_space_json(ss), indent=2))
     elif args.latex:
@@ -103,13 +143,30 @@ def cmd_ss(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _check_finite_roots(results: Sequence[object]) -> None:
+    """NaN or inf in printed poles or zeros is an error, never printed."""
+    import numpy as np
+
+    from ve_circuits.errors import NumericalError
+
+    for tf in results:
+        for what in ("poles", "zeros"):
+            roots = np.asarray(getattr(tf, what)(), dtype=complex)
+            if roots.size and not np.all(np.isfinite(roots)):
+                raise NumericalError(f"the {what} of {tf} are not finite in floating point "
+                                     "(coefficients out of range); nothing printed")
+
+
 def cmd_tf(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.laplace import transfer_function
     from ve_circuits.analysis.report import tf_json, tf_latex, tf_text
 
     netlist = load(args.file, args.param, numeric=args.numeric)
-    results = [transfer_function(netlist, args.source, out) for out in args.to]
+    with _symbolic_budget(args, "the symbolic transfer function"):
+        results = [transfer_function(netlist, args.source, out) for out in args.to]
     numeric = all(not tf.parameters for tf in results)
+    if numeric:
+        _check_finite_roots(results)
     if args.json:
         objs = []
         for tf in results:
@@ -167,6 +224,16 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _add_time_limit(parser: argparse.ArgumentParser) -> None:
+    from ve_circuits.budget import SYMBOLIC_BUDGET
+    from ve_circuits.cli.common import positive_number
+
+    parser.add_argument("--time-limit", type=positive_number, metavar="S",
+                        default=SYMBOLIC_BUDGET,
+                        help=f"seconds allowed for symbolic algebra (default {SYMBOLIC_BUDGET:g}; "
+                        "not used with --numeric)")
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ve-circuits",
@@ -194,6 +261,7 @@ def _build_parser() -> argparse.ArgumentParser:
     fmt.add_argument("--latex", action="store_true")
     p.add_argument("--steps", action="store_true",
                    help="the derivation step by step: tree, laws, KCL/KVL, elimination, A B C D")
+    _add_time_limit(p)
     p.set_defaults(run=cmd_ss)
 
     p = sub.add_parser("tf", help="exact transfer function")
@@ -206,6 +274,7 @@ def _build_parser() -> argparse.ArgumentParser:
     fmt = p.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true")
     fmt.add_argument("--latex", action="store_true")
+    _add_time_limit(p)
     p.set_defaults(run=cmd_tf)
 
     p = sub.add_parser("compare", help="compare a netlist with a hand-derived model (TOML)")
@@ -233,8 +302,15 @@ def _build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminated(signum: int, frame: object) -> None:
+    # SIGTERM unwinds like Ctrl-C, so a file being written is removed, never left partial.
+    raise SystemExit(128 + signum)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminated)
     parser = _build_parser()
     try:
         args = parser.parse_args(argv)

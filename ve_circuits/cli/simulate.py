@@ -14,22 +14,67 @@ import numpy as np
 
 from ve_circuits.cli.common import (
     EXIT_OK,
+    UsageError,
+    distinct_outputs,
     load,
     output_target,
     parse_pairs,
     parse_param_options,
     positive_number,
+    save_figure,
 )
-from ve_circuits.errors import AnalysisError
+from ve_circuits.errors import AnalysisError, NumericalError
+from ve_circuits.safeio import write_atomic
 
 __all__ = ["cmd_simulate", "register"]
 
 # Runs longer than this (samples) say what they do on stderr even without a terminal.
 _LONG_RUN = 2_000_000
+# Inputs all below this drive states into the engines' flush-to-zero range (1e-150).
+_TINY_INPUT = 1e-140
 
 
 
 
+
+
+def _check_grid(netlist: object, inputs: dict[str, object], values: dict[str, str],
+                t_end: float, dt: float) -> None:
+    """Count the grid (steps and every input breakpoint) before anything is allocated."""
+    from ve_circuits.timedomain.gridsize import check_grid
+    from ve_circuits.timedomain.timeresponse import source_waveform
+
+    waves = list(inputs.values())
+    for element in netlist.numeric(values).sources:  # type: ignore[attr-defined]
+        if element.name not in inputs and not (element.source and element.source.kind == "CSV"):
+            waves.append(source_waveform(element, t_end=t_end, dt=dt))
+    check_grid(t_end, dt, waves)
+
+
+def _check_finite(response: object) -> None:
+    """NaN or inf in a result is an error, never printed; so is a model whose matrices
+    span more than floating point simulates reliably (a 1e-150 N/m spring)."""
+    from ve_circuits.analysis.health import check_numerical_health
+
+    system = response.system  # type: ignore[attr-defined]
+    check_numerical_health(system.A, system.B)
+    u = np.abs(np.asarray(response.u))  # type: ignore[attr-defined]
+    peak = float(u.max()) if u.size else 0.0
+    if 0.0 < peak < _TINY_INPUT:
+        raise NumericalError(f"the inputs never exceed {peak:.3g}: the time engine treats "
+                             "states below 1e-150 as zero, so the response would print as 0; "
+                             "scale the inputs (e.g. to 1) and the outputs by the same factor")
+    y = np.asarray(response.y)  # type: ignore[attr-defined]
+    bad = ~np.isfinite(y)
+    if not bad.any():
+        return
+    row, col = np.argwhere(bad)[0]
+    t = float(np.asarray(response.t)[row])  # type: ignore[attr-defined]
+    name = response.names[col]  # type: ignore[attr-defined]
+    raise NumericalError(
+        f"the response is not finite: {name} = {y[row, col]} at t = {t:.6g} s "
+        f"({int(bad.sum())} values NaN or inf); floating point cannot represent this run "
+        "(a very long --t-end, a huge step or extreme parameter values): nothing was written")
 
 
 def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
@@ -50,10 +95,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         stderr_progress,
     )
 
-    netlist = load(args.file, args.param)
+    # The --param values are applied once, by simulate(values=...): loading with them
+    # too removed the parameters, and simulate then failed on "no parameter 'k'".
+    netlist = load(args.file)
     values = parse_param_options(args.param)
+    try:
+        netlist.with_values(values)  # unknown names and bad values: exit 2 here
+    except KeyError as err:
+        raise UsageError(str(err.args[0])) from None
     csv_path = output_target(args.csv, force=args.force)
-    plot_path = output_target(args.plot, force=args.force)
+    plot_path = output_target(args.plot, force=args.force, plot=True)
+    distinct_outputs(csv=csv_path, plot=plot_path)
     inputs: dict[str, object] = {}
     for src, text in parse_pairs(args.input, "--input", example="F1='SIN(0 1 0.5)'",
                                  form="SRC=VALUE").items():
@@ -75,26 +127,29 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             if e.name not in inputs and e.source is not None and e.source.kind == "CSV":
                 inputs[e.name] = source_waveform(e, periodic=True)
     if args.periodic:
+        if args.t_end is not None:
+            _check_grid(netlist, inputs, values, args.t_end,
+                        args.dt if args.dt is not None else args.t_end / 1000)
         response = periodic_response(netlist, outputs=args.to, period=args.t_end, dt=args.dt,
                                      inputs=inputs, values=values)
     else:
         if args.t_end is None:
             raise AnalysisError("--t-end is needed (the simulated time in s), unless --periodic")
         dt = args.dt if args.dt is not None else args.t_end / 1000
+        _check_grid(netlist, inputs, values, args.t_end, dt)
         samples = args.t_end / dt
         show = stderr_progress()
         if show is None and samples > _LONG_RUN:
             print(f"simulating {samples:.3g} time steps ...", file=sys.stderr)
-        response = simulate(netlist, outputs=args.to, t_end=args.t_end, dt=dt, inputs=inputs,
-                            values=values, progress=show)
+        with np.errstate(all="ignore"):  # a NaN or inf is refused below, with its time
+            response = simulate(netlist, outputs=args.to, t_end=args.t_end, dt=dt,
+                                inputs=inputs, values=values, progress=show)
+    _check_finite(response)
     text = _csv_text(response.names, response.t, response.y)
     if csv_path is None and plot_path is None:
         sys.stdout.write(text)
     if csv_path is not None:
-        try:
-            csv_path.write_text(text, encoding="utf-8")
-        except OSError as err:
-            raise AnalysisError(f"cannot write {csv_path}: {err.strerror}") from None
+        write_atomic(csv_path, text, force=args.force)
         print(f"wrote {csv_path} ({response.t.size} rows: t, {', '.join(response.names)})",
               file=sys.stderr)
     if plot_path is not None:
@@ -102,10 +157,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
         what = "periodic steady state" if response.periodic else "time response"
         ax = plots.plot_response(response, title=f"{netlist.title}: {what}")
-        try:
-            plots.save(ax, plot_path)
-        except (OSError, ValueError) as err:
-            raise AnalysisError(f"cannot write {plot_path}: {err}") from None
+        save_figure(ax.figure, plot_path, force=args.force)
         print(f"wrote {plot_path}", file=sys.stderr)
     if args.energy:
         from ve_circuits.timedomain.energy import energy_balance

@@ -10,6 +10,7 @@ the file and line it came from.
 from __future__ import annotations
 
 import math
+import numbers
 import re
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
@@ -18,9 +19,17 @@ from types import MappingProxyType
 
 import sympy as sp
 
-from ve_circuits.errors import NetlistError
+from ve_circuits.checks import check_mapping
+from ve_circuits.errors import InputFileError, NetlistError
 from ve_circuits.netlist.elements import Domain, ElementKind, Role, kind_for, letters
-from ve_circuits.netlist.expr import ExpressionError, approximate, parse_expression
+from ve_circuits.netlist.expr import LIMITS as EXPR_LIMITS
+from ve_circuits.netlist.expr import (
+    ExpressionError,
+    approximate,
+    exact_digits,
+    parse_expression,
+)
+from ve_circuits.safeio import read_input
 
 __all__ = [
     "FRAME",
@@ -196,7 +205,8 @@ class Netlist:
         """A new netlist with the named parameters replaced by numbers.
 
         ``values`` maps parameter names to numbers (or numeric strings such as
-        ``"2.5k"``, ``"-4"`` or ``"2*pi"``).  Unknown names raise ``KeyError``
+        ``"2.5k"``, ``"-4"`` or ``"2*pi"``; numpy scalars too).  A ``values``
+        that is not a mapping of str raises ``TypeError``.  Unknown names raise ``KeyError``
         naming the known ones; a value that is not a number raises
         :class:`NetlistError`, and so does a value that makes an element's
         value non-positive (mass, stiffness, damping ...) or not finite, at
@@ -206,6 +216,7 @@ class Netlist:
         >>> net.with_values({"k": 2}).element("K1").value
         2
         """
+        check_mapping(values, "Netlist.with_values")
         subs: dict[sp.Symbol, sp.Expr] = {}
         for name, raw in values.items():
             subs[self._symbol(name)] = _to_number(raw, name, self.source)
@@ -213,8 +224,10 @@ class Netlist:
         # substitution: sympy would compute 2**k for k = 1e10 exactly.
         known = {**self.defaults, **subs}
         env = {sym: approximate(val) for sym, val in known.items()}
+        sizes = {sym: exact_digits(val) for sym, val in known.items()}
         elements = []
         for element in self.elements:
+            _check_size(element, sizes)
             _check_value(element.kind, element.value, element.location, env, name=element.name)
             if element.source is not None:
                 for arg in element.source.args:
@@ -301,8 +314,12 @@ def _no_names(name: str) -> sp.Expr:
 
 def _to_number(raw: object, name: str, source: str) -> sp.Expr:
     """A parameter value given in Python (or on the command line) as an exact number."""
-    if isinstance(raw, bool):
+    if isinstance(raw, bool) or (hasattr(raw, "dtype") and raw.dtype == bool):
         raise TypeError(f"parameter {name}: expected a number, got {raw!r}")
+    if isinstance(raw, numbers.Integral) and not isinstance(raw, int):
+        raw = int(raw)  # numpy integers
+    elif isinstance(raw, numbers.Real) and not isinstance(raw, (int, sp.Basic)):
+        raw = float(raw)  # numpy floats (np.float64's repr is 'np.float64(2.0)')
     if isinstance(raw, float):
         if not math.isfinite(raw):
             raise NetlistError(f"parameter {name}: {raw!r} is not a finite number",
@@ -353,6 +370,19 @@ def _check_value(kind: ElementKind, value: sp.Expr, location: Location,
         shown = _short(value) if not value.free_symbols else f"{_short(value)} = {number:.6g}"
         raise location.error(f"{kind.value_name} must be positive, got {shown}",
                              expected=f"a positive {kind.value_name} in {kind.unit}")
+
+
+def _check_size(element: Element, sizes: Mapping[sp.Symbol, float]) -> None:
+    """Refuse a value whose exact substitution would compute a huge rational
+    (``a**900`` with ``a = 1.2345678901`` has 9,000 digits) before ``xreplace`` does."""
+    exprs = [element.value, *(element.source.args if element.source else ())]
+    digits = max(exact_digits(sp.sympify(x), sizes) for x in exprs)
+    if digits > EXPR_LIMITS["max_exact_digits"]:
+        raise element.location.error(
+            f"the exact value of {element.name} with these parameter values would need about "
+            f"{digits:.3g} digits (the limit for exact numbers is "
+            f"{EXPR_LIMITS['max_exact_digits']:g})",
+            expected="parameter values with fewer digits, or a decimal value for the element")
 
 
 def _short(value: object) -> str:
@@ -568,7 +598,11 @@ class _Parser:
             if name not in _SHIPPED_FILES:
                 raise line.location.error(f"no shipped file {name!r}",
                                           expected=" or ".join(f"ve:{f}" for f in _SHIPPED_FILES))
-        path = (folder / name).resolve()
+        try:
+            path = (folder / name).resolve()
+        except (OSError, RuntimeError):  # RuntimeError: a symlink loop on older Pythons
+            raise line.location.error(f"cannot resolve '.include {name}' (a symlink loop?)",
+                                      expected="a regular netlist file") from None
         if library and path in self.libraries:
             self._check_lib_name(line, wanted, name)
             return
@@ -579,17 +613,20 @@ class _Parser:
         if len(stack) > 50:  # distinct files only (cycles are caught above), but bound it
             raise line.location.error("'.include' nested more than 50 files deep",
                                       expected="fewer levels of .include")
-        if path.is_dir():
-            raise line.location.error(f"'.include {name}' names a folder, not a file ({path})",
-                                      expected="a netlist file, relative to the including file")
         try:
-            data = path.read_bytes()
-        except FileNotFoundError:
-            raise line.location.error(f"included file {name!r} not found (looked for {path})",
-                                      expected="a path relative to the including file") from None
-        except OSError as err:
-            raise line.location.error(f"cannot read included file {name!r}: {err.strerror}",
-                                      expected="a readable netlist file") from None
+            data = read_input(path, what="a netlist file")
+        except InputFileError as err:
+            if err.message == "no such file":
+                raise line.location.error(f"included file {name!r} not found (looked for "
+                                          f"{path})", expected="a path relative to the including "
+                                          "file") from None
+            if err.message.startswith("is a folder"):
+                raise line.location.error(f"'.include {name}' names a folder, not a file "
+                                          f"({path})", expected="a netlist file, relative to the "
+                                          "including file") from None
+            raise line.location.error(f"cannot read included file {name!r} ({path}): "
+                                      f"{err.message}", expected="a regular netlist file") \
+                from None
         text = _decode(data, str(path))
         self.read(_logical_lines(text, str(path), path.parent), (*stack, path), path.parent)
         if library:
@@ -947,9 +984,16 @@ class _Parser:
         if not path_text:
             raise loc.error("CSV() needs a file name", expected=_WAVEFORM_HELP["CSV"])
         # Relative to the file this line is in (or base_dir for text given directly).
-        path = ((base if base is not None else Path.cwd()) / path_text).resolve()
+        try:
+            path = ((base if base is not None else Path.cwd()) / path_text).resolve()
+            exists = path.exists()
+        except (OSError, RuntimeError):  # a symlink loop
+            raise loc.error(f"cannot resolve CSV file {path_text!r} (a symlink loop?)",
+                            expected="a regular CSV file") from None
         if not path.is_file():
-            problem = "is a folder" if path.is_dir() else "not found"
+            problem = ("is a folder" if path.is_dir() else
+                       "is not a regular file (a device, FIFO or socket)" if exists
+                       else "not found")
             raise loc.error(f"CSV file {path_text!r} {problem} (looked for {path})",
                             expected="a CSV file, relative to the netlist that names it")
         return path
@@ -958,6 +1002,8 @@ class _Parser:
                   prefix: str, resolve: Callable[[str], sp.Expr], stack: tuple[str, ...],
                   out: list[Element], base: Path | None) -> None:
         name = fields[0].upper()
+        # SPICE's optional 'params:' keyword before the overrides (docs/netlist.md)
+        fields = [f for f in fields if f.lower() != "params:"]
         positional = [f for f in fields[1:] if "=" not in f]
         overrides_raw = [f for f in fields[1:] if "=" in f]
         if not positional:
@@ -1116,16 +1162,15 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
 def read_netlist(path: str | Path, *, domain: Domain | str | None = None) -> Netlist:
     """Read and parse a netlist file (UTF-8 text).
 
-    Raises :class:`NetlistError` for a missing, binary or non-UTF-8 file.
+    Raises :class:`~ve_circuits.errors.InputFileError` (a :class:`NetlistError`)
+    for a missing file, a folder, FIFO, device, symlink loop or a file over
+    :data:`ve_circuits.safeio.MAX_INPUT_BYTES`; :class:`NetlistError` for a
+    binary or non-UTF-8 file and for bad netlist text; ``TypeError`` when
+    ``path`` is not a path.
     """
+    if not isinstance(path, (str, Path)):
+        raise TypeError(f"read_netlist: expected a path (str or pathlib.Path), got "
+                        f"{type(path).__name__}")
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise NetlistError("no such file", source=str(path), expected="an existing netlist file") \
-            from None
-    except IsADirectoryError:
-        raise NetlistError("is a folder, not a netlist file", source=str(path)) from None
-    except OSError as err:
-        raise NetlistError(f"cannot read file: {err.strerror}", source=str(path)) from None
+    data = read_input(path, what="a netlist file")
     return parse_netlist(_decode(data, str(path)), source=str(path), domain=domain)

@@ -52,6 +52,7 @@ import sympy as sp
 from numpy.typing import ArrayLike, NDArray
 
 from ve_circuits.analysis.statespace import NumericStateSpace, numeric_state_space
+from ve_circuits.checks import check_call
 from ve_circuits.errors import AnalysisError, NetlistError
 from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
 from ve_circuits.timedomain import waveforms as wf
@@ -248,6 +249,17 @@ def _unit(header: str) -> str | None:
     return next(g for g in match.groups() if g is not None).strip().lower()
 
 
+def _cells(text: str, source: str, number: int) -> list[str]:
+    """The cells of a CSV row; they keep their place: '0,,5' is an empty value, not 5."""
+    fields = [f.strip() for f in re.split(r"[,;\t]|\s{2,}", text)]
+    if len(fields) == 1:
+        fields = text.split()
+    if any(not f for f in fields[:2]):
+        raise NetlistError("empty cell in the first two columns", source=source, line=number,
+                           text=text, expected="'time, value' numbers")
+    return fields
+
+
 def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
     """Read a CSV time series (time, value) into a
     :class:`~ve_circuits.timedomain.waveforms.Series`.
@@ -257,8 +269,9 @@ def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
     ``F (kN)``) convert the columns to SI: time ``s``/``ms``/``min``; value
     ``N``/``kN``/``lbf``/``klbf``/``kip`` (and ``m``/``mm``/``in``/``ft`` for
     displacements).  Without a unit the numbers are taken as SI.  Only the
-    first two columns are read.  ``periodic`` repeats the series with period
-    ``times[-1] - times[0]``.
+    first two columns are read: a row may have more cells (ignored), but fewer
+    than two, or an empty one among the first two, is an error naming the row.
+    ``periodic`` repeats the series with period ``times[-1] - times[0]``.
 
     Raises
     ------
@@ -276,15 +289,14 @@ def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
     (4.4482216152605, 8.896443230521)
     """
     name = str(path)
+    from ve_circuits.safeio import read_input
+
+    data = read_input(path, what="a CSV file 'time, value'")
     try:
-        lines = Path(path).read_text(encoding="utf-8-sig").splitlines()
-    except FileNotFoundError:
-        raise NetlistError("no such file", source=name, expected="a CSV file 'time, value'") \
-            from None
-    except IsADirectoryError:
-        raise NetlistError("is a folder, not a CSV file", source=name) from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise NetlistError(f"cannot read the file: {err}", source=name) from None
+        lines = data.decode("utf-8-sig").splitlines()
+    except UnicodeDecodeError as err:
+        raise NetlistError(f"not UTF-8 text (byte {err.start})", source=name,
+                           expected="a CSV file 'time, value'") from None
     times: list[float] = []
     vals: list[float] = []
     t_scale, v_scale = 1.0, 1.0
@@ -293,9 +305,7 @@ def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
         text = raw.strip()
         if not text or text.startswith("#"):
             continue
-        fields = [f.strip() for f in re.split(r"[,;\t]|\s{2,}", text) if f.strip()]
-        if len(fields) == 1:
-            fields = text.split()
+        fields = _cells(text, name, number)
         try:
             if len(fields) < 2:
                 raise ValueError
@@ -478,6 +488,7 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     >>> float(r["a(a)"][0])
     10.0
     """
+    outputs = check_call("simulate", netlist, outputs, values)
     numeric, ss = _system(netlist, outputs, values)
     if t is not None:
         if t_end is not None or dt is not None:
@@ -606,6 +617,7 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     >>> bool(np.allclose(r.x[0], r.x[-1], rtol=0, atol=1e-12))
     True
     """
+    outputs = check_call("periodic_response", netlist, outputs, values)
     numeric, ss = _system(netlist, outputs, values)
     waves = _waveforms(numeric, ss, inputs, t_end=period, dt=dt, periodic=True)
     for w in waves.values():

@@ -965,10 +965,12 @@ def read_card(
         if not path.is_file():
             raise CardError("cannot read the card: no such file", source=str(path))
         return _build(_read_mat(path), **opts)
-    try:
-        data = path.read_bytes()
-    except OSError as err:
-        raise CardError(f"cannot read the card: {err.strerror}", source=str(path)) from None
+    from ve_circuits.safeio import read_input
+
+    def refused(message: str, **where: str) -> CardError:
+        return CardError(f"cannot read the card: {message}", **where)
+
+    data = read_input(path, what="a dynamometer card", limit=MAX_CARD_BYTES, error=refused)
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
