@@ -9,6 +9,7 @@ from __future__ import annotations
 
 __all__ = [
     "AnalysisError",
+    "DroppedImpulseWarning",
     "HandModelError",
     "NetlistError",
     "TopologyError",
@@ -68,3 +69,7 @@ class AnalysisError(VeCircuitsError, ValueError):
 
 class HandModelError(NetlistError):
     """A hand-derived model file (TOML) that cannot be read."""
+
+
+class DroppedImpulseWarning(UserWarning):
+    """A sampled output misses a Dirac impulse (an input jumps into its derivative)."""

@@ -46,7 +46,8 @@ _SUBCKT_NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_\-]*")
 # Function names and pi are the expression language's; s is the Laplace
 # variable and t is time in the analyses, so a parameter must not take them.
 _RESERVED = {"pi", "sqrt", "exp", "log", "sin", "cos", "s", "t"}
-_WAVEFORMS = {"SIN": (3, 6), "PULSE": (2, 7), "PWL": (2, None), "CSV": (1, 1)}
+_WAVEFORMS = {"SIN": (3, 6), "PULSE": (2, 7), "PWL": (2, None), "CSV": (1, 1), "EXP": (6, 6),
+              "SFFM": (5, 5)}
 #: A flattened netlist may have at most this many elements (nested subcircuits
 #: multiply: ten instances of ten instances of ... explode quickly).
 MAX_ELEMENTS = 100_000
@@ -857,7 +858,8 @@ class _Parser:
             fields = [fields[0] + fields[1]]
         if len(fields) != 1:
             raise loc.error(f"bad value for {what}: {' '.join(fields)[:60] or 'nothing'}",
-                            expected="a constant, SIN(...), PULSE(...), PWL(...) or CSV(file)")
+                            expected="a constant, SIN(...), PULSE(...), PWL(...), EXP(...), "
+                            "SFFM(...) or CSV(file)")
         text = fields[0]
         match = re.fullmatch(r"([A-Za-z]+)\s*\((.*)\)", text, re.S)
         if match and match.group(1).upper() in _WAVEFORMS:
@@ -879,11 +881,12 @@ class _Parser:
             for arg in args:
                 _check_value(kind, arg, loc, env, argument=True, name=name)
             self._check_times(wave, args, env, loc)
-            offset = args[0] if wave in ("SIN", "PULSE") else args[1]
+            offset = args[1] if wave == "PWL" else args[0]
             return sp.sympify(offset), SourceSpec(wave, args)
         if match:
             raise loc.error(f"unknown waveform {match.group(1)[:20]!r} for {what}",
-                            expected="a constant, SIN(...), PULSE(...), PWL(...) or CSV(file)")
+                            expected="a constant, SIN(...), PULSE(...), PWL(...), EXP(...), "
+                            "SFFM(...) or CSV(file)")
         value = self._value(text, loc, resolve, what=what)
         _check_value(kind, value, loc, self._floats(), name=name)
         return value, SourceSpec("DC", (value,))
@@ -909,6 +912,23 @@ class _Parser:
             if len(values) == 7 and values[6] is not None and values[6] <= 0:
                 raise loc.error(f"PULSE() period must be positive, got {values[6]:g}",
                                 expected=_WAVEFORM_HELP[wave])
+        elif wave == "EXP":
+            td1, tau1, td2, tau2 = values[2:6]
+            if td1 is not None and td1 < 0:
+                raise loc.error(f"EXP() td1 is negative ({td1:g})", expected=_WAVEFORM_HELP[wave])
+            for label, v in (("tau1", tau1), ("tau2", tau2)):
+                if v is not None and v <= 0:
+                    raise loc.error(f"EXP() {label} must be positive, got {v:g}",
+                                    expected=_WAVEFORM_HELP[wave])
+            if td1 is not None and td2 is not None and td2 < td1:
+                raise loc.error(f"EXP() td2 = {td2:g} comes before td1 = {td1:g}",
+                                expected=_WAVEFORM_HELP[wave] + " with td2 >= td1")
+        elif wave == "SFFM":
+            for label, v in zip(("carrier_freq", "modulation_index", "signal_freq"), values[2:5],
+                                strict=True):
+                if v is not None and v < 0:
+                    raise loc.error(f"SFFM() {label} is negative ({v:g})",
+                                    expected=_WAVEFORM_HELP[wave])
         elif wave == "SIN" and values[2] is not None and values[2] < 0:
             raise loc.error(f"SIN() frequency is negative ({values[2]:g})",
                             expected=_WAVEFORM_HELP[wave] + " with freq >= 0 in Hz")
@@ -989,6 +1009,8 @@ _WAVEFORM_HELP = {
     "PULSE": "PULSE(v1 v2 [delay rise fall width period])",
     "PWL": "PWL(t1 v1 t2 v2 ...)",
     "CSV": "CSV(file.csv)",
+    "EXP": "EXP(v1 v2 td1 tau1 td2 tau2)",
+    "SFFM": "SFFM(offset amplitude carrier_freq modulation_index signal_freq)",
 }
 
 

@@ -40,8 +40,8 @@ from ve_circuits.analysis.statespace import numeric_state_space
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import Role
 from ve_circuits.netlist.parser import FRAME, Element
-from ve_circuits.timedomain.lti import bilinear_weight, input_slopes, quadratic_integral
-from ve_circuits.timedomain.timeresponse import Response
+from ve_circuits.timedomain.lti import bilinear_weight
+from ve_circuits.timedomain.timeresponse import Response, exact_form
 
 __all__ = ["EnergyBalance", "energy_balance", "loop_area"]
 
@@ -155,12 +155,10 @@ def energy_balance(response: Response) -> EnergyBalance:
         raise AnalysisError("the response's states do not match the network's")
     if len(ss.D_derivatives) > 1:
         raise AnalysisError("an energy term needs the second derivative of an input")
-    x = response.x[:, :n]
-    t, u = response.t, response.u
-    D1 = ss.D_derivatives[0] if ss.D_derivatives else np.zeros_like(ss.D)
-    L = np.hstack((ss.C, ss.D, D1))  # rows: outputs as linear forms of [x; u; u']
-    du = input_slopes(t, u, periodic=response.periodic) if t.size > 1 else np.zeros_like(u)
-    y = x @ ss.C.T + u @ ss.D.T + du @ D1.T
+    t = response.t
+    # The run's own augmented system and jump-cut knots (sine generators, jumps).
+    exact = exact_form(response, ss)
+    L, y = exact.L, exact.y  # rows of L: outputs as linear forms of [w; u; u']
     work: dict[str, FloatArray] = {}
     stored: dict[str, FloatArray] = {}
     dissipated: dict[str, FloatArray] = {}
@@ -175,12 +173,12 @@ def energy_balance(response: Response) -> EnergyBalance:
             continue
         if what == "dissipated":
             W = coef * bilinear_weight(L[rows[0]:rows[0] + 1], L[rows[0]:rows[0] + 1])
-            dissipated[e.name] = quadratic_integral(ss.A, ss.B, t, u, weight=W, x=x)
+            dissipated[e.name] = exact.integral(W)
             continue
         # delivered power = -output_sign * (reported through) * across(a, b)
         f_row, v_row = rows
         W = -e.kind.output_sign * bilinear_weight(L[f_row:f_row + 1], L[v_row:v_row + 1])
-        work[e.name] = quadratic_integral(ss.A, ss.B, t, u, weight=W, x=x)
+        work[e.name] = exact.integral(W)
     return EnergyBalance(t, work, stored, dissipated)
 
 

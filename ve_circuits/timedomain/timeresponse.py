@@ -40,22 +40,25 @@ periodic steady state under one stroke repeated, without start-up transient.
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 import sys
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import scipy.linalg as sla
 import sympy as sp
 from numpy.typing import ArrayLike, NDArray
 
 from ve_circuits.analysis.statespace import NumericStateSpace, numeric_state_space
-from ve_circuits.errors import AnalysisError, NetlistError
+from ve_circuits.errors import AnalysisError, DroppedImpulseWarning, NetlistError
 from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
 from ve_circuits.timedomain import waveforms as wf
-from ve_circuits.timedomain.lti import periodic_steady_state, simulate_lti
+from ve_circuits.timedomain.lti import quadratic_integral, simulate_lti
 
 __all__ = [
     "LBF",
@@ -101,6 +104,11 @@ class Response:
     waveforms : the waveform of every input, by source name (``None`` for
         samples given as an array).
     periodic : True for a periodic steady state (one period, ``x[-1] == x[0]``).
+    jumps : ndarray, shape (J,)
+        Times in ``(0, t[-1]]`` where an input jumps or a generator starts
+        (the run is cut there); ``y`` holds the right limits.
+    y_left, x_left : ndarray, shapes (J, p) and (J, n)
+        The outputs and states just before each of ``jumps`` (left limits).
     """
 
     t: FloatArray
@@ -112,6 +120,10 @@ class Response:
     netlist: Netlist
     waveforms: Mapping[str, wf.Waveform | None] = field(default_factory=dict)
     periodic: bool = False
+    jumps: FloatArray = field(default_factory=lambda: np.zeros(0))
+    y_left: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+    x_left: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+    exact: _Exact | None = field(default=None, repr=False, compare=False)
 
     def __getitem__(self, name: str) -> FloatArray:
         """One output by name (case- and space-insensitive): ``response["x(mid)"]``."""
@@ -189,6 +201,10 @@ def source_waveform(element: Element, *, t_end: float | None = None, dt: float |
             return pulse
         if spec.kind == "PWL":
             return wf.Pwl(tuple(args[0::2]), tuple(args[1::2]))
+        if spec.kind == "EXP":
+            return wf.Exp(*args)
+        if spec.kind == "SFFM":
+            return wf.Sffm(*args)
     except (TypeError, ValueError) as err:
         if isinstance(err, NetlistError):
             raise
@@ -395,25 +411,8 @@ def _grid(t_end: float, dt: float, waves: Sequence[wf.Waveform], *, t0: float = 
     return knots[keep]
 
 
-def _samples(waves: Mapping[str, wf.Waveform | FloatArray], names: Sequence[str],
-             t: FloatArray) -> FloatArray:
-    u = np.zeros((t.size, len(names)))
-    for j, name in enumerate(names):
-        w = waves[name]
-        if isinstance(w, np.ndarray):
-            if w.shape != t.shape:
-                raise AnalysisError(f"input samples for {name} have shape {w.shape}; they must "
-                                    f"match the time grid {t.shape}")
-            if not np.all(np.isfinite(w)):
-                raise AnalysisError(f"input samples for {name} contain NaN or inf")
-            u[:, j] = w
-        else:
-            u[:, j] = wf.sample(w, t)
-    return u
-
-
-def _initial(ss: NumericStateSpace, initial: Mapping[str, float] | ArrayLike | None
-             ) -> FloatArray:
+def _initial(ss: NumericStateSpace, numeric: Netlist,
+             initial: Mapping[str, float] | ArrayLike | None) -> FloatArray:
     n = len(ss.states)
     if initial is None:
         return np.zeros(n)
@@ -437,6 +436,320 @@ def _initial(ss: NumericStateSpace, initial: Mapping[str, float] | ArrayLike | N
     return x0
 
 
+# ---------------------------------------------------------------------------
+# the exact engine: exosystem states, breakpoints and jumps
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """The augmented system ``[x; w]`` of the plant and the sources' generators."""
+
+    A: FloatArray
+    B: FloatArray
+    C: FloatArray
+    D: FloatArray
+    D1: FloatArray | None
+    n: int  # plant states; rows n: are the modes' states
+    linear: tuple[wf.Waveform, ...]  # piecewise-linear part of every input
+    modes: tuple[tuple[int, wf.Mode, slice], ...]  # (input, mode, its rows)
+
+
+def _plan(ss: NumericStateSpace, waves: Sequence[wf.Waveform]) -> _Plan:
+    n, m, p = len(ss.states), len(ss.inputs), len(ss.outputs)
+    D1 = ss.D_derivatives[0] if ss.D_derivatives else None
+    linear, modes, k = [], [], n
+    for j, w in enumerate(waves):
+        lin, own = wf.decompose(w)
+        linear.append(lin)
+        for mode in own:
+            size = mode.S.shape[0]
+            modes.append((j, mode, slice(k, k + size)))
+            k += size
+    A = np.zeros((k, k))
+    A[:n, :n] = ss.A
+    B = np.zeros((k, m))
+    B[:n] = ss.B
+    C = np.zeros((p, k))
+    C[:, :n] = ss.C
+    for j, mode, rows in modes:
+        A[rows, rows] = mode.S
+        A[:n, rows] = np.outer(ss.B[:, j], mode.c)
+        C[:, rows] = np.outer(ss.D[:, j], mode.c)
+        if D1 is not None:
+            C[:, rows] += np.outer(D1[:, j], mode.c @ mode.S)
+    return _Plan(A, B, C, ss.D, D1, n, tuple(linear), tuple(modes))
+
+
+@dataclass(frozen=True)
+class _Run:
+    t: FloatArray  # every knot of [0, T]
+    x: FloatArray  # augmented states at the knots (right limits)
+    y: FloatArray  # outputs at the knots (right limits)
+    u: FloatArray  # inputs at the knots (right limits, sum of both parts)
+    events: FloatArray  # knot times where an input jumps or a generator starts
+    x_left: FloatArray  # augmented states just before each event
+    y_left: FloatArray  # outputs just before each event
+    jump: FloatArray  # (events, m) jump of every input at each event
+
+
+def _knots(plan: _Plan, T: float, extra: FloatArray) -> FloatArray:
+    """0, T, every breakpoint and generator start in [0, T], and the ``extra`` times.
+
+    Breakpoints within rounding of an ``extra`` (output) time are moved onto it."""
+    pts = [np.array([0.0, T]), extra]
+    pts += [wf.breakpoints(w, 0.0, T) for w in plan.linear]
+    pts.append(np.array([mode.start for _, mode, _ in plan.modes if mode.start <= T]))
+    knots = np.unique(np.concatenate(pts))
+    tol = 1e-12 * T
+    knots = knots[np.concatenate(([True], np.diff(knots) > tol))]
+    if extra.size:
+        near = np.clip(np.searchsorted(knots, extra), 0, knots.size - 1)
+        lower = np.clip(near - 1, 0, knots.size - 1)
+        pick = np.where(np.abs(knots[lower] - extra) < np.abs(knots[near] - extra), lower, near)
+        knots[pick] = extra
+    knots[-1] = T
+    return knots
+
+
+def _linear_values(plan: _Plan, t: FloatArray, *, left: FloatArray | None = None
+                   ) -> FloatArray:
+    """Linear parts at ``t`` (right limits), or left limits when ``left`` gives the knots."""
+    u = np.zeros((t.size, len(plan.linear)))
+    for j, w in enumerate(plan.linear):
+        u[:, j] = wf.sample(w, t) if left is None else wf.left_limits(w, t, left)
+    return u
+
+
+def _events(plan: _Plan, knots: FloatArray, *, periodic: bool
+            ) -> tuple[FloatArray, FloatArray]:
+    """Times in (0, T] where a linear part jumps or a mode starts, and the input jumps."""
+    inner = knots[1:]
+    right = _linear_values(plan, inner)
+    left = _linear_values(plan, inner, left=knots)
+    jump = right - left
+    starts = np.zeros(inner.size, dtype=bool)
+    for j, mode, _ in plan.modes:
+        hit = np.flatnonzero(inner == mode.start)
+        starts[hit] = True
+        jump[hit, j] += mode.c @ mode.w0
+    scale = np.maximum(np.abs(right), np.abs(left))
+    moved = np.any(np.abs(right - left) > 1e-14 * scale, axis=1) | starts
+    if periodic:
+        moved[-1] = False  # the period boundary: the next period starts there
+    return inner[moved], jump[moved]
+
+
+def _kernel(plan: _Plan, t: FloatArray, u: FloatArray, x0: FloatArray,
+            report: Callable[[float], None] | None = None) -> tuple[FloatArray, FloatArray]:
+    """The exact FOH recurrence, in chunks of :data:`CHUNK` samples for long runs."""
+    N = t.size
+    if N == 1:
+        return x0[None, :].copy(), (x0 @ plan.C.T + u[0] @ plan.D.T)[None, :]
+    if N <= CHUNK:
+        r = simulate_lti(plan.A, plan.B, plan.C, plan.D, t, u, x0=x0, D1=plan.D1)
+        return r.x, r.y
+    x = np.empty((N, x0.size))
+    y = np.empty((N, plan.C.shape[0]))
+    start, state = 0, x0
+    while start < N - 1:
+        stop = min(start + CHUNK, N - 1)
+        r = simulate_lti(plan.A, plan.B, plan.C, plan.D, t[start:stop + 1], u[start:stop + 1],
+                         x0=state, D1=plan.D1)
+        # The chunk's last sample is the next chunk's first: its u' is the next interval's.
+        last = stop if stop == N - 1 else stop - 1
+        x[start:last + 1] = r.x[: last - start + 1]
+        y[start:last + 1] = r.y[: last - start + 1]
+        state = r.x[-1]
+        start = stop
+        if report is not None:
+            report(float(t[stop]))
+    return x, y
+
+
+def _tail(plan: _Plan, T: float, knots: FloatArray) -> float:
+    """A time after ``T`` with no breakpoint in between (for the right-sided slope at T)."""
+    h = float(knots[-1] - knots[-2]) if knots.size > 1 else max(T, 1.0)
+    after = [wf.breakpoints(w, T, T + h) for w in plan.linear]
+    nxt = np.concatenate([a[a > T] for a in after] + [np.array([T + h])])
+    return T + 0.5 * float(nxt.min() - T)
+
+
+def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
+              progress: Callable[[float], None] | None) -> _Run:
+    """Run segment by segment between events; the state carries over (it is continuous)."""
+    T = float(knots[-1])
+    events, jump = _events(plan, knots, periodic=periodic)
+    bounds = np.searchsorted(knots, events)
+    cuts = [0, *bounds.tolist(), knots.size - 1]
+    k = plan.A.shape[0]
+    x = np.empty((knots.size, k))
+    y = np.empty((knots.size, plan.C.shape[0]))
+    x_left = np.empty((events.size, k))
+    y_left = np.empty((events.size, plan.C.shape[0]))
+    state = np.zeros(k)
+    state[: plan.n] = x0
+    for _, mode, rows in plan.modes:
+        if mode.start == 0.0:
+            state[rows] = mode.w0
+    for s, (lo, hi) in enumerate(itertools.pairwise(cuts)):
+        final = s == len(cuts) - 2
+        t = knots[lo:hi + 1]
+        u = _linear_values(plan, t)
+        if final and not periodic:
+            # one more point after T, so that u'(T) is the right-sided slope
+            t = np.append(t, _tail(plan, T, knots))
+            u = np.vstack((u, _linear_values(plan, t[-1:])))
+        elif hi > lo:  # the interval before an event (or the period end) sees the left limit
+            u[-1] = _linear_values(plan, t[-1:], left=knots)[0]
+        report = None if progress is None else (lambda time: progress(min(time / T, 1.0)))
+        xs, ys = _kernel(plan, t, u, state, report)
+        if final:
+            x[lo:hi + 1], y[lo:hi + 1] = xs[: hi - lo + 1], ys[: hi - lo + 1]
+        else:
+            x[lo:hi], y[lo:hi] = xs[:-1], ys[:-1]
+            e = s  # the segment ends at event number s
+            x_left[e], y_left[e] = xs[-1], ys[-1]
+            state = xs[-1].copy()
+            for _, mode, rows in plan.modes:
+                if mode.start == knots[hi]:
+                    state[rows] += mode.w0
+        if progress is not None:
+            progress(float(knots[hi]) / T)
+    u_total = _linear_values(plan, knots)
+    for j, mode, _ in plan.modes:
+        u_total[:, j] += mode.evaluate(knots)
+    return _Run(knots, x, y, u_total, events, x_left, y_left, jump)
+
+
+def _warn_impulses(plan: _Plan, ss: NumericStateSpace, run: _Run, u0: FloatArray | None
+                   ) -> None:
+    """Warn when an input jumps into an output that holds its derivative (a Dirac impulse)."""
+    if plan.D1 is None:
+        return
+    times = list(run.events)
+    jumps = list(run.jump)
+    if u0 is not None:  # switch-on at t = 0 from rest
+        times.insert(0, 0.0)
+        jumps.insert(0, u0)
+    for time, jump in zip(times, jumps, strict=True):
+        for j in np.flatnonzero(jump):
+            for i in np.flatnonzero(plan.D1[:, j]):
+                warnings.warn(
+                    f"{ss.inputs[j]} jumps by {jump[j]:.6g} at t = {time:.6g} s: output "
+                    f"{ss.outputs[i]} holds the input's derivative, so it has an impulse "
+                    f"{plan.D1[i, j] * jump[j]:.6g} * delta(t - {time:.6g}) that the samples "
+                    "do not show (give the source a ramp to see a finite peak)",
+                    DroppedImpulseWarning, stacklevel=4)
+                return
+
+
+@dataclass(frozen=True)
+class _Exact:
+    """What the exact run needs again (energy integrals): the knots and augmented states."""
+
+    waves: tuple[wf.Waveform, ...]
+    knots: FloatArray
+    x: FloatArray  # augmented states at the knots (right limits)
+    events: FloatArray
+    pick: NDArray[np.intp]  # the response's times among the knots
+    periodic: bool
+
+
+@dataclass(frozen=True)
+class ExactForm:
+    """A response's exact run restated for the outputs of another state space ``ss``.
+
+    ``L`` gives those outputs as linear forms of ``[w; u; u']`` with ``w`` the
+    augmented state (plant and source generators) and ``u`` the
+    piecewise-linear input parts; :meth:`integral` integrates a quadratic
+    weight on ``[w; u; u']`` exactly, segment by segment between jumps.
+    """
+
+    A: FloatArray
+    B: FloatArray
+    L: FloatArray
+    y: FloatArray  # the outputs at the response's times (right limits)
+    segments: tuple[tuple[FloatArray, FloatArray, FloatArray], ...]
+    pick: NDArray[np.intp]
+
+    def integral(self, weight: FloatArray) -> FloatArray:
+        """``int_{t0}^{t} z^T W z dt`` at the response's times, ``z = [w; u; u']``."""
+        total = [np.zeros(1)]
+        offset = 0.0
+        for t, x, u in self.segments:
+            J = quadratic_integral(self.A, self.B, t, u, weight=weight, x=x)
+            total.append(offset + J[1:])
+            offset += float(J[-1])
+        return np.concatenate(total)[self.pick]
+
+
+def exact_form(response: Response, ss: NumericStateSpace) -> ExactForm:
+    """The exact run of ``response`` with the outputs of ``ss`` (same network and states).
+
+    For :mod:`ve_circuits.timedomain.energy`: its integrals must use the
+    same augmented system and jump-cut knots as the run, or a sine input
+    would be interpolated again.
+    """
+    ex = response.exact
+    if ex is None:
+        raise AnalysisError("the response has no exact run (a zero-length simulation)")
+    plan = _plan(ss, ex.waves)
+    knots = ex.knots
+    D1 = plan.D1 if plan.D1 is not None else np.zeros_like(plan.D)
+    bounds = [0, *np.searchsorted(knots, ex.events).tolist(), knots.size - 1]
+    slopes = np.zeros((knots.size, len(plan.linear)))
+    segments = []
+    for lo, hi in itertools.pairwise(bounds):
+        t = knots[lo:hi + 1]
+        u = _linear_values(plan, t)
+        u[-1] = _linear_values(plan, t[-1:], left=knots)[0]
+        slopes[lo:hi] = np.diff(u, axis=0) / np.diff(t)[:, None]
+        segments.append((t, ex.x[lo:hi + 1], u))
+    if ex.periodic:
+        slopes[-1] = slopes[0]
+    else:
+        T = float(knots[-1])
+        tail = _tail(plan, T, knots)
+        slopes[-1] = (_linear_values(plan, np.array([tail]))[0]
+                      - _linear_values(plan, knots[-1:])[0]) / (tail - T)
+    u_right = _linear_values(plan, knots)
+    y = ex.x @ plan.C.T + u_right @ plan.D.T + slopes @ D1.T
+    L = np.hstack((plan.C, plan.D, D1))
+    return ExactForm(plan.A, plan.B, L, y[ex.pick], tuple(segments), ex.pick)
+
+
+def _explicit_grid(t: ArrayLike) -> FloatArray:
+    grid = np.asarray(t, dtype=float)
+    if grid.ndim != 1 or grid.size < 1 or not np.all(np.isfinite(grid)):
+        raise AnalysisError("t must be a finite 1-D grid")
+    if grid.size > 1 and np.any(np.diff(grid) <= 0):
+        k = int(np.flatnonzero(np.diff(grid) <= 0)[0])
+        raise AnalysisError(f"t must increase strictly (t[{k}] = {grid[k]!r}, "
+                            f"t[{k + 1}] = {grid[k + 1]!r})")
+    if grid[0] < 0:
+        raise AnalysisError("t must start at t >= 0 (sources switch on at t = 0)")
+    return grid
+
+
+def _as_waveforms(waves: Mapping[str, wf.Waveform | FloatArray], names: Sequence[str],
+                  grid: FloatArray) -> list[wf.Waveform]:
+    """Sample arrays at the caller's grid become linearly interpolated series."""
+    out = []
+    for name in names:
+        w = waves[name]
+        if isinstance(w, np.ndarray):
+            if w.shape != grid.shape:
+                raise AnalysisError(f"input samples for {name} have shape {w.shape}; they must "
+                                    f"match the time grid {grid.shape}")
+            if not np.all(np.isfinite(w)):
+                raise AnalysisError(f"input samples for {name} contain NaN or inf")
+            w = wf.Series(tuple(grid.tolist()), tuple(w.tolist())) if grid.size > 1 \
+                else wf.Pwl((float(grid[0]),), (float(w[0]),))
+        out.append(w)
+    return out
+
+
 def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
              t_end: float | None = None, dt: float | None = None,
              t: ArrayLike | None = None, inputs: Inputs | None = None,
@@ -445,26 +758,43 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
              progress: Callable[[float], None] | None = None) -> Response:
     """Exact time response of a linear netlist.
 
+    Exact for every waveform: the run is cut at every jump of an input (a
+    repeated PWL time, a PULSE edge with zero rise, a sine's delay) and the
+    state carries over (it is continuous); between jumps the grid holds
+    every breakpoint, so the piecewise-linear part of the inputs is
+    integrated exactly by the first-order hold, and the smooth parts (SIN,
+    EXP, SFFM) are generated by extra states (their own linear generators).
+    Output times need not hit a breakpoint.  Outputs are right-continuous;
+    the left limits at the jumps are in ``Response.y_left``.
+
     Parameters
     ----------
     netlist : a netlist; every parameter needs a number (``.param`` or ``values``).
     outputs : output names (``x(mid)``, ``v(top)``, ``a(top)``, ``f(K1)``; electrical
         ``v(n)``, ``i(R1)``, ``q(C1)``); default: the velocity/voltage of every node.
-    t_end, dt : simulated time and largest step [s]; the grid is ``k dt`` plus
-        every waveform breakpoint.  ``dt`` defaults to ``t_end / 1000``.
-    t : an explicit strictly increasing grid starting at 0 (instead of t_end/dt;
-        breakpoints are then the caller's business).
+    t_end, dt : simulated time and largest step [s]; the output grid is ``k dt``
+        plus every waveform breakpoint.  ``dt`` defaults to ``t_end / 1000``.
+    t : an explicit strictly increasing output grid starting at ``t >= 0``
+        (instead of t_end/dt); the run still holds every breakpoint.
     inputs : waveforms replacing the sources' own, by source name; with ``t``
-        also arrays of samples at ``t``.
+        also arrays of samples at ``t`` (linear between samples).
     values : parameter values (override the ``.param`` defaults).
     initial : the physical state just before the sources switch on at ``t = 0``
-        (by state name, e.g. ``{"f(K1)": 2.0, "v(top)": 0.1}``, or an array in
-        the order of ``system.states``); default: at rest.
-    progress : called with the fraction done (0..1) for runs cut into chunks.
+        (by state name, e.g. ``{"f(K1)": 2.0, "v(top)": 0.1}``, by displacement
+        ``{"x(top)": 0.1}`` (springs stretched accordingly), or an array in
+        the order of ``system.states``); default: the netlist's ``.ic``, else rest.
+    progress : called with the fraction done (0..1).
 
     Returns
     -------
     Response
+
+    Warns
+    -----
+    DroppedImpulseWarning
+        An input jumps into an output that holds its derivative (the force of
+        a dashpot driven by a displacement step): the output has a Dirac
+        impulse the samples cannot show.
 
     Examples
     --------
@@ -477,20 +807,20 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     True
     >>> float(r["a(a)"][0])
     10.0
+
+    An RC circuit under a unit jump at ``t = 1`` (a repeated PWL time), at
+    output times that miss it:
+
+    >>> rc = parse_netlist(".domain electrical\\nV1 1 0 PWL(0 0 1 0 1 1 5 1)\\nR1 1 2 1\\nC1 2 0 1")
+    >>> r = simulate(rc, outputs=["v(2)"], t=[0.5, 1.0, 1.5])
+    >>> bool(np.allclose(r["v(2)"], [0.0, 0.0, 1 - np.exp(-0.5)], rtol=1e-12, atol=1e-15))
+    True
     """
     numeric, ss = _system(netlist, outputs, values)
     if t is not None:
         if t_end is not None or dt is not None:
             raise TypeError("pass either t or t_end/dt, not both")
-        grid = np.asarray(t, dtype=float)
-        if grid.ndim != 1 or grid.size < 1 or not np.all(np.isfinite(grid)):
-            raise AnalysisError("t must be a finite 1-D grid")
-        if grid.size > 1 and np.any(np.diff(grid) <= 0):
-            k = int(np.flatnonzero(np.diff(grid) <= 0)[0])
-            raise AnalysisError(f"t must increase strictly (t[{k}] = {grid[k]!r}, "
-                                f"t[{k + 1}] = {grid[k + 1]!r})")
-        if grid[0] < 0:
-            raise AnalysisError("t must start at t >= 0 (sources switch on at t = 0)")
+        grid = _explicit_grid(t)
         waves = _waveforms(numeric, ss, inputs, t_end=float(grid[-1]),
                            dt=float(np.min(np.diff(grid))) if grid.size > 1 else 1.0,
                            periodic=False)
@@ -503,46 +833,25 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         if any(isinstance(w, np.ndarray) for w in waves.values()):
             raise AnalysisError("input samples as arrays need an explicit grid t")
         grid = _grid(t_end, dt, [w for w in waves.values() if not isinstance(w, np.ndarray)])
-    u = _samples(waves, ss.inputs, grid)
-    x0 = _initial(ss, initial)
-    if grid[0] > 0:
-        # from t = 0 (where the sources switch on) to the first requested time
-        full = np.concatenate(([0.0], grid))
-        uf = np.vstack((_samples(waves, ss.inputs, full[:1]), u))
-        x, y = _run(ss, full, uf, x0, progress)
-        x, y = x[1:], y[1:]
-    else:
-        x, y = _run(ss, grid, u, x0, progress)
+    plan_waves = tuple(_as_waveforms(waves, ss.inputs, grid))
+    plan = _plan(ss, plan_waves)
+    x0 = _initial(ss, numeric, initial)
+    T = float(grid[-1])
+    if T == 0.0:
+        u = _linear_values(plan, grid)
+        y = x0 @ ss.C.T + u @ ss.D.T
+        stored = {k: (None if isinstance(w, np.ndarray) else w) for k, w in waves.items()}
+        return Response(grid, y[None, :] if y.ndim == 1 else y, ss.outputs, x0[None, :], u, ss,
+                        numeric, stored)
+    knots = _knots(plan, T, grid)
+    run = _segments(plan, knots, x0, periodic=False, progress=progress)
+    _warn_impulses(plan, ss, run, run.u[0] if knots[0] == 0.0 else None)
+    pick = np.searchsorted(run.t, grid)
     stored = {k: (None if isinstance(w, np.ndarray) else w) for k, w in waves.items()}
-    return Response(grid, y, ss.outputs, x, u, ss, numeric, stored, periodic=False)
-
-
-def _run(ss: NumericStateSpace, t: FloatArray, u: FloatArray, x0: FloatArray,
-         progress: Callable[[float], None] | None) -> tuple[FloatArray, FloatArray]:
-    """The exact FOH recurrence, in chunks of :data:`CHUNK` samples for long runs."""
-    D1 = ss.D_derivatives[0] if ss.D_derivatives else None
-    N = t.size
-    if N <= CHUNK:
-        r = simulate_lti(ss.A, ss.B, ss.C, ss.D, t, u, x0=x0, D1=D1)
-        if progress is not None:
-            progress(1.0)
-        return r.x, r.y
-    x = np.empty((N, len(ss.states)))
-    y = np.empty((N, len(ss.outputs)))
-    start, state = 0, x0
-    while start < N - 1:
-        stop = min(start + CHUNK, N - 1)
-        r = simulate_lti(ss.A, ss.B, ss.C, ss.D, t[start:stop + 1], u[start:stop + 1],
-                         x0=state, D1=D1)
-        # The chunk's last sample is the next chunk's first: its u' is the next interval's.
-        last = stop if stop == N - 1 else stop - 1
-        x[start:last + 1] = r.x[: last - start + 1]
-        y[start:last + 1] = r.y[: last - start + 1]
-        state = r.x[-1]
-        start = stop
-        if progress is not None:
-            progress(stop / (N - 1))
-    return x, y
+    exact = _Exact(plan_waves, run.t, run.x, run.events, pick, False)
+    return Response(grid, run.y[pick], ss.outputs, run.x[pick, :plan.n], run.u[pick], ss,
+                    numeric, stored, periodic=False, jumps=run.events,
+                    y_left=run.y_left, x_left=run.x_left[:, :plan.n], exact=exact)
 
 
 # ---------------------------------------------------------------------------
@@ -574,6 +883,35 @@ def _check_periodic(name: str, w: wf.Waveform, period: float) -> None:
                             f"{own:g} s of {name}'s input")
 
 
+def _periodic_start(plan: _Plan, knots: FloatArray) -> FloatArray:
+    """The plant state at ``t = 0`` of the periodic solution: ``(I - e^{AT}) x0 = x_zs(T)``.
+
+    ``x_zs`` is the response from plant rest with the generators running; they
+    are periodic themselves, so superposition gives the closed condition."""
+    n = plan.n
+    if n == 0:
+        return np.zeros(0)
+    T = float(knots[-1] - knots[0])
+    A = plan.A[:n, :n]
+    lam = np.linalg.eigvals(A)
+    normA = np.linalg.norm(A, 1)
+    marginal = np.abs(lam.real) * T <= 1e-9 * max(1.0, normA * T)
+    if np.any(marginal):
+        raise AnalysisError(
+            "no periodic steady state: A has pole(s) on the imaginary axis "
+            f"({', '.join(f'{v:.3g}' for v in lam[marginal])}): I - expm(A T) is singular, "
+            "so the periodic solution is not unique or does not exist (e.g. a mass on a "
+            "dashpot: its position is defined only up to a constant and drifts under a "
+            "force with non-zero mean); remove rigid-body/integrating states")
+    if np.any(lam.real > 0):
+        raise AnalysisError(
+            "no periodic steady state: A is not asymptotically stable (max Re(pole) = "
+            f"{lam.real.max():.3g} > 0): no attracting periodic steady state")
+    zs = _segments(plan, knots, np.zeros(n), periodic=True, progress=None)
+    Phi = sla.expm(A * T)
+    return np.linalg.solve(np.eye(n) - Phi, zs.x[-1, :n])
+
+
 def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                       period: float | None = None, dt: float | None = None,
                       inputs: Inputs | None = None,
@@ -581,15 +919,18 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     """Periodic steady state under periodic inputs, over one period ``[0, T]``.
 
     The periodic initial state solves ``(I - e^{A T}) x0 = x_zs(T)`` (no
-    start-up transient is simulated).  CSV sources of the netlist are
-    repeated; a given :class:`~ve_circuits.timedomain.waveforms.Series` must be
-    ``periodic=True``.  Constant sources stay constant.
+    start-up transient is simulated); the run is the exact one of
+    :func:`simulate` (jumps, breakpoints and sine generators).  CSV sources
+    of the netlist are repeated; a given
+    :class:`~ve_circuits.timedomain.waveforms.Series` must be
+    ``periodic=True``.  Constant sources stay constant.  The last sample is
+    the first of the next period (``x[-1] == x[0]``, ``y[-1] == y[0]``).
 
     Parameters
     ----------
     period : T [s]; default: the common period of the inputs.
-    dt : largest step [s]; default ``T / 1000``.  The grid also holds every
-        sample time of a measured load, so those are exact.
+    dt : largest output step [s]; default ``T / 1000``.  The grid also holds
+        every breakpoint.
     outputs, inputs, values : as in :func:`simulate`.
 
     Raises
@@ -621,14 +962,18 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         _check_periodic(name, w, period)
     step = float(dt) if dt is not None else period / 1000
     grid = _grid(period, step, list(waves.values()))
-    u = _samples(waves, ss.inputs, grid)
-    u[-1] = u[0]
-    D1 = ss.D_derivatives[0] if ss.D_derivatives else None
-    try:
-        r = periodic_steady_state(ss.A, ss.B, ss.C, ss.D, grid, u, D1=D1)
-    except ValueError as err:
-        raise AnalysisError(f"no periodic steady state: {err}") from None
-    return Response(grid, r.y, ss.outputs, r.x, u, ss, numeric, dict(waves), periodic=True)
+    plan_waves = tuple(waves[name] for name in ss.inputs)
+    plan = _plan(ss, plan_waves)  # type: ignore[arg-type]
+    knots = _knots(plan, period, grid)
+    x0 = _periodic_start(plan, knots)
+    run = _segments(plan, knots, x0, periodic=True, progress=None)
+    pick = np.searchsorted(run.t, grid)
+    x, y, u = run.x[pick, :plan.n], run.y[pick], run.u[pick]
+    x[-1], y[-1], u[-1] = x[0], y[0], u[0]  # the next period's start
+    exact = _Exact(plan_waves, run.t, run.x, run.events, pick, True)  # type: ignore[arg-type]
+    return Response(grid, y, ss.outputs, x, u, ss, numeric, dict(waves), periodic=True,
+                    jumps=run.events, y_left=run.y_left, x_left=run.x_left[:, :plan.n],
+                    exact=exact)
 
 
 def stderr_progress(label: str = "simulating") -> Callable[[float], None] | None:

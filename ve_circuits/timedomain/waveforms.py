@@ -37,13 +37,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "Exp",
+    "Mode",
     "Pulse",
     "Pwl",
     "Series",
+    "Sffm",
     "Sine",
     "Step",
     "Waveform",
     "breakpoints",
+    "decompose",
+    "left_limits",
     "sample",
     "time_grid",
 ]
@@ -308,7 +313,9 @@ def _interp(tp: FloatArray, vp: FloatArray, t: FloatArray) -> FloatArray:
         out[...] = vp[0]
         return out
     t0, t1 = tp[lo], tp[hi]
-    frac = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
+    width = t1 - t0
+    frac = np.clip((t - t0) / np.where(width > 0, width, 1.0), 0.0, 1.0)
+    frac = np.where(width > 0, frac, 1.0)  # a repeated time: the value after the jump
     out = vp[lo] + (vp[hi] - vp[lo]) * frac
     out = np.where(idx == 0, vp[0], out)
     return np.where(idx >= tp.size, vp[-1], out)
@@ -407,14 +414,271 @@ class Series:
         return _in_window((shifts[:, None] + tp[None, :-1]).ravel(), a, b)
 
 
-Waveform = Step | Sine | Pulse | Pwl | Series
-_WAVEFORM_TYPES = (Step, Sine, Pulse, Pwl, Series)
+@dataclass(frozen=True)
+class Exp:
+    """Two-exponential pulse, SPICE ``EXP(V1 V2 TD1 TAU1 TD2 TAU2)``.
+
+    ``V1`` before ``TD1``; ``V1 + (V2 - V1)(1 - e^{-(t-TD1)/TAU1})`` from
+    ``TD1``; from ``TD2`` on ``(V1 - V2)(1 - e^{-(t-TD2)/TAU2})`` is added
+    (ngspice's definition).  All six arguments are required here (ngspice's
+    defaults depend on ``TSTEP``).  Simulated exactly: each exponential is a
+    one-state linear generator (see :func:`decompose`).
+
+    Raises
+    ------
+    ValueError
+        ``TD1 < 0``, ``TAU1 <= 0``, ``TAU2 <= 0`` or ``TD2 < TD1``.
+
+    Examples
+    --------
+    >>> w = Exp(0.0, 1.0, 1.0, 0.5, 3.0, 1.0)
+    >>> [round(v, 12) for v in w.evaluate([0.0, 1.0, 3.0]).tolist()]
+    [0.0, 0.0, 0.981684361111]
+    """
+
+    v1: float
+    v2: float
+    td1: float
+    tau1: float
+    td2: float
+    tau2: float
+
+    def __post_init__(self) -> None:
+        for name in ("v1", "v2", "td1", "tau1", "td2", "tau2"):
+            object.__setattr__(self, name, _real(name, getattr(self, name)))
+        if self.td1 < 0:
+            raise ValueError(f"td1 must be >= 0, got {self.td1!r}")
+        if self.tau1 <= 0 or self.tau2 <= 0:
+            raise ValueError(f"tau1 and tau2 must be > 0, got {self.tau1!r}, {self.tau2!r}")
+        if self.td2 < self.td1:
+            raise ValueError(f"td2 must be >= td1, got td1={self.td1!r}, td2={self.td2!r}")
+
+    def evaluate(self, t: ArrayLike) -> FloatArray:
+        """Values at times ``t`` (any shape)."""
+        tt = _times(t)
+        dv = self.v2 - self.v1
+        rise = np.where(tt >= self.td1, 1.0 - np.exp(-np.maximum(tt - self.td1, 0) / self.tau1),
+                        0.0)
+        fall = np.where(tt >= self.td2, 1.0 - np.exp(-np.maximum(tt - self.td2, 0) / self.tau2),
+                        0.0)
+        return self.v1 + dv * rise - dv * fall
+
+    def breakpoints(self, t_start: float, t_end: float) -> FloatArray:
+        """``TD1`` and ``TD2`` in the window (slope kinks)."""
+        a, b = _window(t_start, t_end)
+        return _in_window(np.array([self.td1, self.td2]), a, b)
+
+
+#: Jacobi-Anger terms are kept while this bound on the dropped tail holds (relative to VA).
+SFFM_TAIL = 1e-15
+#: At most this many Jacobi-Anger terms (2 states each); a larger MDI is refused.
+SFFM_MAX_TERMS = 201
+
+
+@dataclass(frozen=True)
+class Sffm:
+    """Single-frequency FM, SPICE ``SFFM(VO VA FC MDI FS)``.
+
+    ``v(t) = VO + VA sin(2 pi FC t + MDI sin(2 pi FS t))`` (ngspice's
+    definition, phases zero).  ``FC`` and ``FS`` are required (ngspice
+    defaults them to ``1/TSTOP``).  Simulated through the Jacobi-Anger
+    expansion ``sin(a + m sin b) = sum_n J_n(m) sin(a + n b)``: a finite sum
+    of sines, each a two-state linear generator, truncated where the dropped
+    tail is below :data:`SFFM_TAIL` ``* |VA|`` (the bound
+    ``|J_n(m)| <= (m/2)^|n| / |n|!`` is summed, not estimated).
+
+    Raises
+    ------
+    ValueError
+        Negative ``FC``, ``FS`` or ``MDI``, or an ``MDI`` needing more than
+        :data:`SFFM_MAX_TERMS` terms.
+
+    Examples
+    --------
+    >>> w = Sffm(0.0, 1.0, 1.0, 0.0, 1.0)
+    >>> round(float(w.evaluate(0.25)), 12)
+    1.0
+    """
+
+    offset: float
+    amplitude: float
+    carrier: float
+    index: float
+    signal: float
+
+    def __post_init__(self) -> None:
+        for name in ("offset", "amplitude", "carrier", "index", "signal"):
+            object.__setattr__(self, name, _real(name, getattr(self, name)))
+        for name in ("carrier", "index", "signal"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        self.terms()  # refuses an index that needs too many terms
+
+    def terms(self) -> int:
+        """``N``: the expansion keeps ``n = -N..N`` (bounded tail, see the class notes)."""
+        m = self.index
+        if m == 0 or self.signal == 0:
+            return 0
+        n, tail = 0, math.inf
+        while tail > SFFM_TAIL:
+            n += 1
+            if 2 * n + 1 > SFFM_MAX_TERMS:
+                raise ValueError(f"SFFM modulation index {m:g} needs more than "
+                                 f"{SFFM_MAX_TERMS} Jacobi-Anger terms (at most about 80)")
+            if n + 1 <= m:
+                continue
+            # tail bound 2 * sum_{k>n} (m/2)^k / k!, a geometric majorant from k = n + 1
+            first = math.exp((n + 1) * math.log(m / 2) - math.lgamma(n + 2)) if m > 0 else 0.0
+            ratio = (m / 2) / (n + 2)
+            tail = 2 * first / (1 - ratio) if ratio < 1 else math.inf
+        return n
+
+    def evaluate(self, t: ArrayLike) -> FloatArray:
+        """Values at times ``t`` (any shape)."""
+        tt = _times(t)
+        arg = 2 * math.pi * self.carrier * tt + self.index * np.sin(2 * math.pi * self.signal * tt)
+        return self.offset + self.amplitude * np.sin(arg)
+
+    def breakpoints(self, t_start: float, t_end: float) -> FloatArray:
+        """``[0.0]`` if in the window (it switches on at ``t = 0``)."""
+        a, b = _window(t_start, t_end)
+        return _in_window(np.array([0.0]), a, b)
+
+
+@dataclass(frozen=True)
+class Mode:
+    """A smooth part of a waveform: ``c . w(t)`` for ``t >= start``, 0 before.
+
+    ``w' = S w`` with ``w(start) = w0`` (the source's own linear generator,
+    an *exosystem*).  :func:`decompose` splits a waveform into a
+    piecewise-linear part and modes; a simulation adds ``w`` to the state.
+    """
+
+    start: float
+    S: FloatArray
+    c: FloatArray
+    w0: FloatArray
+
+    def evaluate(self, t: ArrayLike) -> FloatArray:
+        """``c . expm(S (t - start)) w0`` for ``t >= start`` (closed forms), else 0."""
+        tt = _times(t)
+        tau = np.maximum(tt - self.start, 0.0)
+        if self.S.shape == (1, 1):
+            val = self.c[0] * self.w0[0] * np.exp(self.S[0, 0] * tau)
+        else:  # [[-d, w], [-w, -d]]: a damped rotation
+            d, om = -self.S[0, 0], self.S[0, 1]
+            cs, sn = np.cos(om * tau), np.sin(om * tau)
+            w1 = np.exp(-d * tau) * (cs * self.w0[0] + sn * self.w0[1])
+            w2 = np.exp(-d * tau) * (-sn * self.w0[0] + cs * self.w0[1])
+            val = self.c[0] * w1 + self.c[1] * w2
+        return np.where(tt >= self.start, val, 0.0)
+
+
+def _rotation(damping: float, omega: float) -> FloatArray:
+    return np.array([[-damping, omega], [-omega, -damping]])
+
+
+def _sine_modes(w: Sine) -> tuple[Pwl, tuple[Mode, ...]]:
+    phi = math.radians(w.phase_deg)
+    before = w.offset + w.amplitude * math.sin(phi)
+    linear = Pwl((w.delay, w.delay), (before, w.offset))
+    if w.amplitude == 0:
+        return Pwl((0.0,), (w.offset,)), ()
+    # w = A e^{-d tau} [sin(om tau + phi), cos(om tau + phi)]
+    om = 2 * math.pi * w.freq
+    w0 = w.amplitude * np.array([math.sin(phi), math.cos(phi)])
+    return linear, (Mode(w.delay, _rotation(w.damping, om), np.array([1.0, 0.0]), w0),)
+
+
+def _exp_modes(w: Exp) -> tuple[Pwl, tuple[Mode, ...]]:
+    dv = w.v2 - w.v1
+    linear = Pwl((w.td1, w.td1, w.td2, w.td2), (w.v1, w.v2, w.v2, w.v1))
+    if dv == 0:
+        return Pwl((0.0,), (w.v1,)), ()
+    one = np.array([1.0])
+    return linear, (Mode(w.td1, np.array([[-1.0 / w.tau1]]), one, np.array([-dv])),
+                    Mode(w.td2, np.array([[-1.0 / w.tau2]]), one, np.array([dv])))
+
+
+def _sffm_modes(w: Sffm) -> tuple[Pwl, tuple[Mode, ...]]:
+    from scipy.special import jv
+
+    if w.amplitude == 0:
+        return Pwl((0.0,), (w.offset,)), ()
+    N = w.terms()
+    modes = []
+    for n in range(-N, N + 1):
+        weight = float(jv(n, w.index)) if N else 1.0
+        if weight == 0.0:
+            continue
+        om = 2 * math.pi * (w.carrier + n * w.signal)
+        # amplitude * J_n(m) * sin(om t): w = [sin, cos] * amplitude * J_n, from t = 0
+        modes.append(Mode(0.0, _rotation(0.0, om), np.array([1.0, 0.0]),
+                          np.array([0.0, w.amplitude * weight])))
+    return Pwl((0.0,), (w.offset,)), tuple(modes)
+
+
+def decompose(waveform: Waveform) -> tuple[Waveform, tuple[Mode, ...]]:
+    """Split a waveform into a piecewise-linear part and smooth :class:`Mode` s.
+
+    ``waveform(t) == linear(t) + sum(mode(t))`` for ``t >= 0``.  The linear
+    part is integrated exactly by the first-order hold on a grid holding its
+    breakpoints; each mode is a linear generator added to the state, so a
+    sine, an exponential or an FM source is simulated without interpolation
+    error.  Piecewise-linear waveforms come back unchanged with no modes.
+
+    Examples
+    --------
+    >>> lin, modes = decompose(Sine(1.0, 2.0, 0.5))
+    >>> t = np.linspace(0.0, 3.0, 7)
+    >>> bool(np.allclose(lin.evaluate(t) + modes[0].evaluate(t), Sine(1.0, 2.0, 0.5).evaluate(t)))
+    True
+    """
+    _check(waveform)
+    if isinstance(waveform, Sine):
+        return _sine_modes(waveform)
+    if isinstance(waveform, Exp):
+        return _exp_modes(waveform)
+    if isinstance(waveform, Sffm):
+        return _sffm_modes(waveform)
+    return waveform, ()
+
+
+def left_limits(waveform: Waveform, t: ArrayLike, knots: ArrayLike) -> FloatArray:
+    """Left limits ``w(t-)`` of a piecewise-linear waveform at times ``t > knots[0]``.
+
+    ``knots`` are sorted times holding every breakpoint of ``waveform``
+    between ``knots[0]`` and ``max(t)`` (e.g. :func:`breakpoints` plus the
+    window start).  On the open interval before ``t`` the waveform is linear,
+    so the limit is the linear extrapolation of two interior values (exact up
+    to rounding).
+
+    Examples
+    --------
+    >>> left_limits(Pwl((1.0, 1.0), (0.0, 5.0)), [1.0], [0.0, 1.0]).tolist()
+    [0.0]
+    """
+    tt = np.atleast_1d(np.asarray(t, dtype=float))
+    kk = np.asarray(knots, dtype=float)
+    idx = np.searchsorted(kk, tt, side="left") - 1
+    if np.any(idx < 0):
+        raise ValueError("left_limits: every t must be after knots[0]")
+    prev = kk[idx]
+    p = prev + 0.5 * (tt - prev)  # midpoint
+    q = prev + 0.25 * (tt - prev)
+    fp, fq = waveform.evaluate(p), waveform.evaluate(q)
+    return fp + (fp - fq) * 2.0
+
+
+Waveform = Step | Sine | Pulse | Pwl | Series | Exp | Sffm
+_WAVEFORM_TYPES = (Step, Sine, Pulse, Pwl, Series, Exp, Sffm)
 
 
 def _check(waveform: object) -> None:
     if not isinstance(waveform, _WAVEFORM_TYPES):
         raise TypeError(
-            f"waveform must be Step, Sine, Pulse, Pwl or Series, got {type(waveform).__name__}"
+            "waveform must be Step, Sine, Pulse, Pwl, Series, Exp or Sffm, got "
+            f"{type(waveform).__name__}"
         )
 
 
