@@ -367,7 +367,11 @@ def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Ra
     Bk = [matrix(rows, "u", k, m) for k in range(top + 1)]
     C = matrix(out_rows, "z", None, n)
     Dk = [matrix(out_rows, "u", k, m) for k in range(top + 2)]
-    A, Bk, C, Dk, shifted = _shift_states(A, Bk, C, Dk, numeric=numeric)
+    A, Bk, C, Dk, shifted = _shift_states(A, Bk, C, Dk, numeric=numeric, m=m)
+    keep = _free_states(A, Bk[0], shifted, numeric=numeric)
+    if len(keep) < n:
+        A, Bk, C, shifted, names = _take_states(A, Bk, C, shifted, names, keep, numeric=numeric)
+        n = len(keep)
     definitions = []
     states = []
     input_names = [e.name for e in asm.inputs]
@@ -391,15 +395,61 @@ def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Ra
                 tuple(e.name for e in asm.inputs), tuple(o.name for o in parsed), shift)
 
 
+def _free_states(A, B, shifted: list, *, numeric: bool) -> list[int]:
+    """The states to keep: drop those fixed by the inputs (minimal realisation).
+
+    A store driven directly by a source (a spring across a displacement
+    source) gets a shifted state ``x = z - P u`` whose row of ``A`` and of
+    ``B`` are zero: ``x`` stays at its value from rest, 0, for ever (the
+    physical variable is ``P u``, already in ``D``).  Such a state is an
+    uncontrollable pole at 0 that no output sees; it is removed, and so is
+    every shifted state that becomes constant once those are gone.
+    """
+    n = len(shifted)
+
+    def zero(value: object) -> bool:
+        return value == 0 if numeric else sp.sympify(value).is_zero is True
+
+    keep = list(range(n))
+    changed = True
+    while changed:
+        changed = False
+        for i in list(keep):
+            if not shifted[i]:
+                continue
+            if all(zero(A[i, j]) for j in keep) and all(zero(b) for b in _row(B, i)):
+                keep.remove(i)
+                changed = True
+    return keep
+
+
+def _row(M, i: int) -> list:
+    return list(M[i, :]) if M.shape[1] else []
+
+
+def _take_states(A, Bk, C, shifted, names, keep: list[int], *, numeric: bool):
+    """The state space restricted to the states ``keep`` (the others stay 0)."""
+    if numeric:
+        idx = np.array(keep, dtype=int)
+        A2 = A[np.ix_(idx, idx)]
+        B2 = [b[idx, :] for b in Bk]
+        C2 = C[:, idx]
+    else:
+        A2 = A.extract(keep, keep) if keep else sp.zeros(0, 0)
+        B2 = [b.extract(keep, list(range(b.shape[1]))) if keep else sp.zeros(0, b.shape[1])
+              for b in Bk]
+        C2 = C.extract(list(range(C.shape[0])), keep) if keep else sp.zeros(C.shape[0], 0)
+    return A2, B2, C2, [shifted[i] for i in keep], [names[i] for i in keep]
+
+
 def _derivative_name(name: str, order: int) -> str:
     return name if order == 0 else f"d{order}({name})/dt{order}" if order > 1 else f"d({name})/dt"
 
 
-def _shift_states(A, Bk, C, Dk, *, numeric: bool):
+def _shift_states(A, Bk, C, Dk, *, numeric: bool, m: int):
     """Remove input derivatives from the state equation: z = w + sum_k P_k u^(k-1)."""
     top = len(Bk) - 1
     n = len(A)
-    m = len(Bk[0][0]) if Bk and Bk[0] else 0
     flags: list = [[] for _ in range(n)]
     if numeric:
         An = np.array(A, dtype=float).reshape(n, n)
