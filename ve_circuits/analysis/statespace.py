@@ -85,7 +85,9 @@ class _Assembly:
                 self.cutsets.setdefault(branch, {})[link.name] = sign
         self.elements = {e.name: e for e in netlist.elements}
         self.state_elements: list[Element] = [e for e in self.tree.tree if e.role is Role.A_STORE]
-        self.state_elements += [e for e in self.tree.links if e.role is Role.T_STORE]
+        springs, self.spring_paths = _spring_cycles(
+            [e for e in self.tree.links if e.role is Role.T_STORE])
+        self.state_elements += springs
         self.state_index = {e.name: i for i, e in enumerate(self.state_elements)}
         dissipators = [e for e in self.tree.tree if e.role is Role.DISSIPATOR]
         self.r_index = {e.name: i for i, e in enumerate(dissipators)}
@@ -151,6 +153,11 @@ class _Assembly:
             cut = self.cutsets.get(element.name, {})
             return _combine((-sign, self.through(self.elements[n])) for n, sign in cut.items())
         role = element.role
+        if role is Role.T_STORE and element.name in self.spring_paths:
+            # stretch = sum of the stretches of the springs on the cycle it closes
+            coef = self.coef(element)
+            return {("z", self.state_index[name]): coef * sign / self.coef(self.elements[name])
+                    for name, sign in self.spring_paths[element.name]}
         if role is Role.T_STORE:
             return {("z", self.state_index[element.name]): 1}
         if role is Role.T_SOURCE:
@@ -325,6 +332,37 @@ class _Assembly:
             return f"f({element.name})", (f"force of spring {element.name}, "
                                           f"{stiffness}*(x({element.a})-x({element.b})) [N]")
         return f"i({element.name})", f"current through {element.name} [A]"
+
+
+def _spring_cycles(springs: list[Element]) -> tuple[list[Element], dict[str, list]]:
+    """Link springs (inductors) whose stretch is fixed by the others: those closing a cycle.
+
+    A link spring's stretch is ``x(a) - x(b)`` integrated from the tree's
+    velocities, so springs that form a cycle among themselves (two in
+    parallel, a triangle between three masses) have stretches that sum to
+    zero around it: one of them is not a state (it would be an
+    uncontrollable pole at 0).  Returns the springs that stay states, and for
+    each dependent one the ``(spring, sign)`` path whose stretches add up to
+    its own (from rest, the consistent start).
+    """
+    graph = nx.Graph()
+    forest = nx.utils.UnionFind()
+    states: list[Element] = []
+    paths: dict[str, list] = {}
+    for e in springs:
+        a, b = e.a, e.b
+        if forest[a] == forest[b]:
+            path = nx.shortest_path(graph, a, b)
+            terms = []
+            for p, q in itertools.pairwise(path):
+                other = graph.edges[p, q]["element"]
+                terms.append((other.name, 1 if other.a == p else -1))
+            paths[e.name] = terms
+            continue
+        forest.union(a, b)
+        graph.add_edge(a, b, element=e)
+        states.append(e)
+    return states, paths
 
 
 def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Raw:

@@ -512,32 +512,45 @@ def _knots(plan: _Plan, T: float, extra: FloatArray) -> FloatArray:
     return knots
 
 
-def _linear_values(plan: _Plan, t: FloatArray, *, left: FloatArray | None = None
+def _linear_values(plan: _Plan, t: FloatArray, ext: FloatArray, *, side: str = "right"
                    ) -> FloatArray:
-    """Linear parts at ``t`` (right limits), or left limits when ``left`` gives the knots."""
+    """Right (or left) limits of the linear parts at knots ``t``.
+
+    ``ext`` are all the knots plus one tail point after ``T``: every limit is
+    taken from inside the neighbouring interval, never by evaluating at a
+    breakpoint (rounding could put it on the wrong side of a jump)."""
     u = np.zeros((t.size, len(plan.linear)))
+    limit = wf.right_limits if side == "right" else wf.left_limits
     for j, w in enumerate(plan.linear):
-        u[:, j] = wf.sample(w, t) if left is None else wf.left_limits(w, t, left)
+        u[:, j] = limit(w, t, ext)
     return u
 
 
-def _events(plan: _Plan, knots: FloatArray, *, periodic: bool
+def _events(plan: _Plan, ext: FloatArray, *, periodic: bool
             ) -> tuple[FloatArray, FloatArray]:
     """Times in (0, T] where a linear part jumps or a mode starts, and the input jumps."""
-    inner = knots[1:]
-    right = _linear_values(plan, inner)
-    left = _linear_values(plan, inner, left=knots)
+    inner = ext[1:-1]
+    right = _linear_values(plan, inner, ext)
+    left = _linear_values(plan, inner, ext, side="left")
     jump = right - left
     starts = np.zeros(inner.size, dtype=bool)
     for j, mode, _ in plan.modes:
-        hit = np.flatnonzero(inner == mode.start)
-        starts[hit] = True
-        jump[hit, j] += mode.c @ mode.w0
+        at = _start_index(ext[:-1], mode.start)
+        if at is not None and at > 0:
+            starts[at - 1] = True
+            jump[at - 1, j] += mode.c @ mode.w0
     scale = np.maximum(np.abs(right), np.abs(left))
     moved = np.any(np.abs(right - left) > 1e-14 * scale, axis=1) | starts
     if periodic:
         moved[-1] = False  # the period boundary: the next period starts there
     return inner[moved], jump[moved]
+
+
+def _start_index(knots: FloatArray, start: float) -> int | None:
+    """The knot a generator starts at (knots may have moved onto output times by rounding)."""
+    span = float(knots[-1] - knots[0]) if knots.size > 1 else 1.0
+    at = int(np.argmin(np.abs(knots - start)))
+    return at if abs(knots[at] - start) <= 2e-12 * max(span, abs(start)) else None
 
 
 def _kernel(plan: _Plan, t: FloatArray, u: FloatArray, x0: FloatArray,
@@ -571,7 +584,9 @@ def _tail(plan: _Plan, T: float, knots: FloatArray) -> float:
     """A time after ``T`` with no breakpoint in between (for the right-sided slope at T)."""
     h = float(knots[-1] - knots[-2]) if knots.size > 1 else max(T, 1.0)
     after = [wf.breakpoints(w, T, T + h) for w in plan.linear]
-    nxt = np.concatenate([a[a > T] for a in after] + [np.array([T + h])])
+    # breakpoints within rounding of T are T's own (the knots merged them)
+    tol = 1e-12 * max(T, h)
+    nxt = np.concatenate([a[a > T + tol] for a in after] + [np.array([T + h])])
     return T + 0.5 * float(nxt.min() - T)
 
 
@@ -579,7 +594,8 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
               progress: Callable[[float], None] | None) -> _Run:
     """Run segment by segment between events; the state carries over (it is continuous)."""
     T = float(knots[-1])
-    events, jump = _events(plan, knots, periodic=periodic)
+    ext = np.append(knots, _tail(plan, T, knots))
+    events, jump = _events(plan, ext, periodic=periodic)
     bounds = np.searchsorted(knots, events)
     cuts = [0, *bounds.tolist(), knots.size - 1]
     k = plan.A.shape[0]
@@ -589,36 +605,37 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
     y_left = np.empty((events.size, plan.C.shape[0]))
     state = np.zeros(k)
     state[: plan.n] = x0
-    for _, mode, rows in plan.modes:
-        if mode.start == 0.0:
+    first = [_start_index(knots, mode.start) for _, mode, _ in plan.modes]
+    for (_, mode, rows), at in zip(plan.modes, first, strict=True):
+        if at == 0:
             state[rows] = mode.w0
     for s, (lo, hi) in enumerate(itertools.pairwise(cuts)):
         final = s == len(cuts) - 2
-        t = knots[lo:hi + 1]
-        u = _linear_values(plan, t)
+        t = ext[lo:hi + 1]
+        u = _linear_values(plan, t, ext)
         if final and not periodic:
             # one more point after T, so that u'(T) is the right-sided slope
-            t = np.append(t, _tail(plan, T, knots))
-            u = np.vstack((u, _linear_values(plan, t[-1:])))
+            t = ext[lo:]
+            u = np.vstack((u, _linear_values(plan, ext[-1:], ext, side="left")))
         elif hi > lo:  # the interval before an event (or the period end) sees the left limit
-            u[-1] = _linear_values(plan, t[-1:], left=knots)[0]
+            u[-1] = _linear_values(plan, t[-1:], ext, side="left")[0]
         report = None if progress is None else (lambda time: progress(min(time / T, 1.0)))
         xs, ys = _kernel(plan, t, u, state, report)
         if final:
             x[lo:hi + 1], y[lo:hi + 1] = xs[: hi - lo + 1], ys[: hi - lo + 1]
         else:
             x[lo:hi], y[lo:hi] = xs[:-1], ys[:-1]
-            e = s  # the segment ends at event number s
-            x_left[e], y_left[e] = xs[-1], ys[-1]
+            x_left[s], y_left[s] = xs[-1], ys[-1]  # the segment ends at event number s
             state = xs[-1].copy()
-            for _, mode, rows in plan.modes:
-                if mode.start == knots[hi]:
+            for (_, mode, rows), at in zip(plan.modes, first, strict=True):
+                if at == hi:
                     state[rows] += mode.w0
         if progress is not None:
             progress(float(knots[hi]) / T)
-    u_total = _linear_values(plan, knots)
-    for j, mode, _ in plan.modes:
-        u_total[:, j] += mode.evaluate(knots)
+    u_total = _linear_values(plan, knots, ext)
+    for (j, mode, _), at in zip(plan.modes, first, strict=True):
+        if at is not None:
+            u_total[at:, j] += mode.evaluate(np.maximum(knots[at:], mode.start))
     return _Run(knots, x, y, u_total, events, x_left, y_left, jump)
 
 
@@ -696,24 +713,23 @@ def exact_form(response: Response, ss: NumericStateSpace) -> ExactForm:
         raise AnalysisError("the response has no exact run (a zero-length simulation)")
     plan = _plan(ss, ex.waves)
     knots = ex.knots
+    ext = np.append(knots, _tail(plan, float(knots[-1]), knots))
     D1 = plan.D1 if plan.D1 is not None else np.zeros_like(plan.D)
     bounds = [0, *np.searchsorted(knots, ex.events).tolist(), knots.size - 1]
     slopes = np.zeros((knots.size, len(plan.linear)))
     segments = []
     for lo, hi in itertools.pairwise(bounds):
         t = knots[lo:hi + 1]
-        u = _linear_values(plan, t)
-        u[-1] = _linear_values(plan, t[-1:], left=knots)[0]
+        u = _linear_values(plan, t, ext)
+        u[-1] = _linear_values(plan, t[-1:], ext, side="left")[0]
         slopes[lo:hi] = np.diff(u, axis=0) / np.diff(t)[:, None]
         segments.append((t, ex.x[lo:hi + 1], u))
+    u_right = _linear_values(plan, knots, ext)
     if ex.periodic:
         slopes[-1] = slopes[0]
     else:
-        T = float(knots[-1])
-        tail = _tail(plan, T, knots)
-        slopes[-1] = (_linear_values(plan, np.array([tail]))[0]
-                      - _linear_values(plan, knots[-1:])[0]) / (tail - T)
-    u_right = _linear_values(plan, knots)
+        tail = _linear_values(plan, ext[-1:], ext, side="left")[0]
+        slopes[-1] = (tail - u_right[-1]) / (ext[-1] - ext[-2])
     y = ex.x @ plan.C.T + u_right @ plan.D.T + slopes @ D1.T
     L = np.hstack((plan.C, plan.D, D1))
     return ExactForm(plan.A, plan.B, L, y[ex.pick], tuple(segments), ex.pick)
@@ -838,7 +854,7 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     x0 = _initial(ss, numeric, initial)
     T = float(grid[-1])
     if T == 0.0:
-        u = _linear_values(plan, grid)
+        u = _linear_values(plan, grid, np.array([0.0, 1.0]))
         y = x0 @ ss.C.T + u @ ss.D.T
         stored = {k: (None if isinstance(w, np.ndarray) else w) for k, w in waves.items()}
         return Response(grid, y[None, :] if y.ndim == 1 else y, ss.outputs, x0[None, :], u, ss,

@@ -49,6 +49,7 @@ __all__ = [
     "breakpoints",
     "decompose",
     "left_limits",
+    "right_limits",
     "sample",
     "time_grid",
 ]
@@ -663,9 +664,34 @@ def left_limits(waveform: Waveform, t: ArrayLike, knots: ArrayLike) -> FloatArra
     idx = np.searchsorted(kk, tt, side="left") - 1
     if np.any(idx < 0):
         raise ValueError("left_limits: every t must be after knots[0]")
-    prev = kk[idx]
-    p = prev + 0.5 * (tt - prev)  # midpoint
-    q = prev + 0.25 * (tt - prev)
+    return _extrapolate(waveform, tt, kk[idx])
+
+
+def right_limits(waveform: Waveform, t: ArrayLike, knots: ArrayLike) -> FloatArray:
+    """Right limits ``w(t+)`` at times ``t < knots[-1]``, as :func:`left_limits` does.
+
+    Evaluating exactly at a breakpoint is at the mercy of rounding (a pulse's
+    phase ``mod(t - TD, PER)`` may land just before its edge); the limit from
+    the open interval after ``t`` is not.
+
+    Examples
+    --------
+    >>> p = Pulse(0.0, 1.0, 0.0, 0.0, 0.0, 0.3, 0.5)
+    >>> right_limits(p, [2.3], [2.3, 2.5]).tolist()
+    [0.0]
+    """
+    tt = np.atleast_1d(np.asarray(t, dtype=float))
+    kk = np.asarray(knots, dtype=float)
+    idx = np.searchsorted(kk, tt, side="right")
+    if np.any(idx >= kk.size):
+        raise ValueError("right_limits: every t must be before knots[-1]")
+    return _extrapolate(waveform, tt, kk[idx])
+
+
+def _extrapolate(waveform: Waveform, t: FloatArray, other: FloatArray) -> FloatArray:
+    """The linear piece between ``t`` and the neighbouring knot ``other``, taken to ``t``."""
+    p = t + 0.5 * (other - t)  # midpoint
+    q = t + 0.75 * (other - t)
     fp, fq = waveform.evaluate(p), waveform.evaluate(q)
     return fp + (fp - fq) * 2.0
 
