@@ -550,3 +550,87 @@ def test_parallel_and_triangle_springs_keep_one_state_per_independent_stretch():
 def test_series_capacitors_are_minimal():
     net = parse_netlist(".domain electrical\nV1 1 0 1\nR1 1 a 1\nC1 a b 1\nC2 b 0 2")
     assert len(numeric_state_space(net, outputs=["v(b)"]).states) == 1
+
+
+# ---------------------------------------------------------------------------
+# Modelica Standard Library examples against their closed forms
+# ---------------------------------------------------------------------------
+
+MSL = __import__("pathlib").Path(__file__).resolve().parent.parent / "netlists" / "msl"
+
+
+def _oscillator_closed_form(t: np.ndarray, *, d: float) -> np.ndarray:
+    """x'' + d x' + c x = sin(w t) from rest (m = 1, c = 1e4, w = 2 pi 15.9155), in mpmath
+    (the undamped case is 1.3e-4 rad/s off resonance: floats would cancel)."""
+    import mpmath as mp
+
+    mp.mp.dps = 40
+    c, w = mp.mpf(10000), 2 * mp.pi * mp.mpf("15.9155")
+    G = 1 / (c - w**2 + 1j * d * w)  # particular solution Im(G e^{i w t})
+    r1 = (-d + mp.sqrt(mp.mpf(d) ** 2 - 4 * c + 0j)) / 2
+    r2 = (-d - mp.sqrt(mp.mpf(d) ** 2 - 4 * c + 0j)) / 2
+    # homogeneous a e^{r1 t} + b e^{r2 t} with x(0) = -Im(G), x'(0) = -Im(i w G)
+    x0, v0 = -mp.im(G), -mp.im(1j * w * G)
+    b = (v0 - r1 * x0) / (r2 - r1)
+    a = x0 - b
+    return np.array([float(mp.im(G * mp.exp(1j * w * tt)) + mp.re(a * mp.exp(r1 * tt)
+                                                                  + b * mp.exp(r2 * tt)))
+                     for tt in map(mp.mpf, t.tolist())])
+
+
+def test_msl_oscillator_matches_closed_form_at_modelica_interval():
+    from ve_circuits.netlist.parser import read_netlist
+
+    net = read_netlist(MSL / "oscillator.net")
+    r = simulate(net, outputs=["x(mass1)", "x(mass2)"], t_end=1.0, dt=0.001)  # Interval
+    assert r.t.size == 1001
+    for out, d in (("x(mass1)", 0.0), ("x(mass2)", 10.0)):
+        want = _oscillator_closed_form(r.t, d=d)
+        err = np.max(np.abs(r[out] - want)) / np.max(np.abs(want))
+        assert err < 1e-9, (out, err)
+
+
+def _cauer_closed_form(t: np.ndarray) -> np.ndarray:
+    """Nodal analysis by hand (sympy), step at t = 1 through H(s), residues in mpmath."""
+    import mpmath as mp
+    import sympy as sp
+
+    s = sp.Symbol("s")
+    l1, l2 = sp.Rational("1.304"), sp.Rational("0.8586")
+    c1, c3, c5 = sp.Rational("1.072"), sp.Rational("1.682"), sp.Rational("0.7262")
+    c2 = 1 / (sp.Rational("1.704992") ** 2 * l1)
+    c4 = 1 / (sp.Rational("1.179945") ** 2 * l2)
+    v2, v3, v4 = sp.symbols("v2 v3 v4")
+    y1, y2 = s * c2 + 1 / (s * l1), s * c4 + 1 / (s * l2)
+    eqs = [(v2 - 1) / 1 + s * c1 * v2 + (v2 - v3) * y1,
+           (v3 - v2) * y1 + s * c3 * v3 + (v3 - v4) * y2,
+           (v4 - v3) * y2 + s * c5 * v4 + v4 / 1]
+    H = sp.cancel(sp.solve(eqs, [v2, v3, v4])[v4])
+    num, den = sp.fraction(H)
+    num_c = [mp.mpf(sp.Rational(x).p) / sp.Rational(x).q for x in sp.Poly(num, s).all_coeffs()]
+    den_c = [mp.mpf(sp.Rational(x).p) / sp.Rational(x).q for x in sp.Poly(den, s).all_coeffs()]
+    mp.mp.dps = 40
+    poles = mp.polyroots(den_c, maxsteps=200, extraprec=200)
+    dden = [c * (len(den_c) - 1 - i) for i, c in enumerate(den_c[:-1])]
+    H0 = mp.polyval(num_c, 0) / mp.polyval(den_c, 0)
+    out = []
+    for tt in t.tolist():
+        tau = mp.mpf(tt) - 1
+        if tau < 0:
+            out.append(0.0)
+            continue
+        y = H0 + sum(mp.polyval(num_c, p) / (p * mp.polyval(dden, p)) * mp.exp(p * tau)
+                     for p in poles)
+        out.append(float(mp.re(y)))
+    return np.array(out)
+
+
+def test_msl_cauer_low_pass_matches_closed_form_at_modelica_interval():
+    from ve_circuits.netlist.parser import read_netlist
+
+    net = read_netlist(MSL / "cauer_low_pass.net")
+    r = simulate(net, outputs=["v(4)"], t_end=60.0, dt=60.0 / 500)  # default Interval
+    want = _cauer_closed_form(r.t)
+    err = np.max(np.abs(r["v(4)"] - want)) / np.max(np.abs(want))
+    assert err < 1e-9, err
+    assert r.jumps.tolist() == [1.0]
