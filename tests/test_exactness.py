@@ -634,3 +634,121 @@ def test_msl_cauer_low_pass_matches_closed_form_at_modelica_interval():
     err = np.max(np.abs(r["v(4)"] - want)) / np.max(np.abs(want))
     assert err < 1e-9, err
     assert r.jumps.tolist() == [1.0]
+
+
+# ---------------------------------------------------------------------------
+# initial conditions, zero damping, the impulse warning, new sources (item 8)
+# ---------------------------------------------------------------------------
+
+
+def test_ic_displacement_and_velocity_forms():
+    """m x'' + k x = 0 from x(0) = X, v(0) = V: x = X cos(w t) + (V/w) sin(w t)."""
+    net = parse_netlist(".param m=1 k=4 X=0.5\nM1 top m\nK1 top 0 k\nF1 top 0 0\n"
+                        ".ic x(top)={X} v(top)=2")
+    t = np.array([0.0, 0.3, 1.1])
+    r = simulate(net, outputs=["x(top)", "f(K1)"], t=t)
+    want = 0.5 * np.cos(2 * t) + np.sin(2 * t)
+    assert np.allclose(r["x(top)"], want, rtol=1e-12)
+    assert np.allclose(r["f(K1)"], 4 * want, rtol=1e-12)
+    # the API's initial= wins over .ic, in every form
+    for start in ({"x(top)": 1.0, "v(top)": 0.0}, {"f(K1)": 4.0}, {"x(K1)": 1.0}):
+        r = simulate(net, outputs=["x(top)"], t=t, initial=start)
+        moving = "v(top)" not in start  # the .ic v(top) = 2 stays unless replaced
+        assert np.allclose(r["x(top)"], np.cos(2 * t) + (np.sin(2 * t) if moving else 0.0),
+                           rtol=1e-12), start
+
+
+def test_ic_displacement_of_a_node_between_springs_stretches_both():
+    """Two springs in series with a mass at the joint: x(b) = 0.2 stretches K1 by 0.2 and
+    K2 by -0.2 (node c at 0); the motion is then 0.2 cos(w t), w^2 = (k1 + k2)/m."""
+    net = parse_netlist("K1 b 0 3\nK2 b c 5\nM1 b 2\nM2 c 1\nK3 c 0 1\nF1 b 0 0\n"
+                        ".ic x(b)=0.2")
+    ss = numeric_state_space(net, outputs=["x(b)"])
+    x0 = np.zeros(len(ss.states))
+    x0[ss.states.index("f(K1)")] = 3 * 0.2
+    x0[ss.states.index("f(K2)")] = 5 * 0.2
+    t = np.linspace(0, 2, 9)
+    want = np.array([(ss.C @ sla.expm(ss.A * tt) @ x0)[0] for tt in t])
+    r = simulate(net, outputs=["x(b)"], t=t)
+    assert np.allclose(r["x(b)"], want, rtol=0, atol=1e-12)
+    assert r["x(b)"][0] == pytest.approx(0.2)
+
+
+def test_ic_errors_name_the_problem():
+    net = parse_netlist("D1 a 0 1\nK1 a b 1\nM1 b 1\nF1 b 0 1")
+    with pytest.raises(AnalysisError, match="node a has no mass"):
+        simulate(net, outputs=["x(b)"], t=[0.0, 1.0], initial={"v(a)": 1.0})
+    with pytest.raises(AnalysisError, match="no such state"):
+        simulate(net, outputs=["x(b)"], t=[0.0, 1.0], initial={"f(K9)": 1.0})
+    from ve_circuits.errors import NetlistError
+
+    with pytest.raises(NetlistError, match=r":2:.*malformed \.ic"):
+        parse_netlist("K1 a 0 1\n.ic x(a) 3\nF1 a 0 1")
+
+
+def test_zero_damping_is_a_parameter_value_where_well_posed():
+    kelvin = ".param m=1 k=4 c0=0.2 k0=4\nM1 top m\nK1 top mid k\nK0 mid 0 k0\nD0 mid 0 c0\n" \
+             "F1 top 0 10"
+    net = parse_netlist(kelvin)
+    r = simulate(net, outputs=["x(top)", "f(D0)"], t=[0.0, 0.5, 1.0], values={"c0": 0})
+    # k and k0 in series: 2 N/m; x = 5 (1 - cos(sqrt(2) t)); no force in the dashpot
+    t = np.array([0.0, 0.5, 1.0])
+    assert np.allclose(r["x(top)"], 5 * (1 - np.cos(math.sqrt(2) * t)), rtol=1e-12)
+    assert np.all(r["f(D0)"] == 0)
+    # a force into a dashpot of zero damping has nothing to push: a clear error
+    bad = parse_netlist(".param c=1\nK1 b 0 1\nD1 a b c\nF1 a 0 1")
+    with pytest.raises(TopologyError, match="zero damping in D1"):
+        simulate(bad, outputs=["v(b)"], t=[0.0, 1.0], values={"c": 0})
+
+
+def test_displacement_step_into_a_dashpot_warns_about_the_dropped_impulse():
+    net = parse_netlist("S1 a 0 PWL(0 0 1 0 1 0.5)\nD1 a 0 2\nK1 a 0 1")
+    with pytest.warns(DroppedImpulseWarning, match=r"S1 jumps by 0.5 at t = 1 .*impulse 1 "):
+        r = simulate(net, outputs=["f(S1)"], t=[0.5, 1.0, 2.0])
+    assert np.allclose(r["f(S1)"], [0.0, 0.5, 0.5])  # k X after the step; the impulse is off
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DroppedImpulseWarning)
+        simulate(net, outputs=["x(a)"], t=[0.5, 1.0, 2.0])  # no derivative: no warning
+
+
+def test_exp_source_through_a_pure_gain_matches_spice_definition():
+    net = parse_netlist("D1 a 0 0.5\nF1 a 0 EXP(1 -2 0.2 0.5 1.0 0.3)")
+    t = np.array([0.0, 0.2, 0.7, 1.0, 1.4, 3.0])
+    r = simulate(net, outputs=["v(a)"], t=t)
+    e1 = np.where(t >= 0.2, 1 - np.exp(-(t - 0.2) / 0.5), 0.0)
+    e2 = np.where(t >= 1.0, 1 - np.exp(-(t - 1.0) / 0.3), 0.0)
+    assert np.allclose(r["v(a)"], (1 - 3 * e1 + 3 * e2) / 0.5, rtol=1e-13, atol=1e-15)
+
+
+def _cli(*args, cwd):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "ve_circuits", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_cli_ic_param_zero_damping_and_zero_state(tmp_path):
+    (tmp_path / "osc.net").write_text(".param m=1 k=4 c=0.5\nM1 top m\nK1 top 0 k\n"
+                                      "D1 top 0 c\nF1 top 0 0\n.ic x(top)=0.5\n")
+    p = _cli("simulate", "osc.net", "--to", "x(top)", "--t-end", "1", "--dt", "0.5",
+             "--param", "c=0", "--ic", "v(top)=2", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    rows = [list(map(float, line.split(","))) for line in p.stdout.splitlines()[1:]]
+    t = np.array([r[0] for r in rows])
+    assert np.allclose([r[1] for r in rows], 0.5 * np.cos(2 * t) + np.sin(2 * t), rtol=1e-9)
+    p = _cli("simulate", "osc.net", "--to", "x(top)", "--t-end", "1", "--ic", "v(nope)=1",
+             cwd=tmp_path)
+    assert p.returncode == 2 and "v(nope)" in p.stderr and "Traceback" not in p.stderr
+    (tmp_path / "fd.net").write_text("F1 a 0 1\nD1 a 0 2\n")
+    (tmp_path / "vr.net").write_text(".domain electrical\nV1 1 0 1\nR1 1 0 2\n")
+    for name, out in (("fd.net", "v(a)"), ("vr.net", "i(R1)")):
+        for extra in ((), ("--periodic",)):
+            p = _cli("simulate", name, "--to", out, "--t-end", "1", "--dt", "0.5", *extra,
+                     cwd=tmp_path)
+            assert p.returncode == 0, p.stderr
+            assert [float(r.split(",")[1]) for r in p.stdout.splitlines()[1:]] == [0.5] * 3
+    (tmp_path / "imp.net").write_text("S1 a 0 PWL(0 0 1 0 1 1)\nD1 a 0 2\nK1 a 0 1\n")
+    p = _cli("simulate", "imp.net", "--to", "f(S1)", "--t-end", "2", "--dt", "0.5",
+             cwd=tmp_path)
+    assert p.returncode == 0 and "warning: S1 jumps by 1 at t = 1" in p.stderr

@@ -18,6 +18,7 @@ so the numeric path never goes through sympy.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -26,7 +27,7 @@ import networkx as nx
 import numpy as np
 import sympy as sp
 
-from ve_circuits.errors import AnalysisError
+from ve_circuits.errors import AnalysisError, TopologyError
 from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.outputs import Output, parse_output
 from ve_circuits.netlist.parser import Element, Netlist
@@ -278,6 +279,8 @@ class _Assembly:
         """The output as a combination of states and inputs, plus an optional
         integrator (its derivative) when a displacement/charge needs one."""
         if out.variable == "through":
+            if out.element not in self.elements:  # a zero-valued dashpot: no force
+                return {}, None, None
             element = self.elements[out.element]
             sign = element.kind.output_sign
             if out.order == 0:
@@ -365,9 +368,32 @@ def _spring_cycles(springs: list[Element]) -> tuple[list[Element], dict[str, lis
     return states, paths
 
 
+def _without_zero_dampers(netlist: Netlist) -> tuple[Netlist, frozenset[str]]:
+    """The netlist without dashpots of zero damping (they carry no force: open links)."""
+    zero = frozenset(e.name for e in netlist.elements
+                     if e.kind.zero_allowed and sp.sympify(e.value).is_zero is True)
+    if not zero:
+        return netlist, zero
+    kept = tuple(e for e in netlist.elements if e.name not in zero)
+    return dataclasses.replace(netlist, elements=kept), zero
+
+
 def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Raw:
-    check_network(netlist)
     parsed = [parse_output(o, netlist) for o in outputs]
+    netlist, zero = _without_zero_dampers(netlist)
+    try:
+        check_network(netlist)
+    except TopologyError as err:
+        if not zero:
+            raise
+        raise TopologyError(f"with zero damping in {', '.join(sorted(zero))} (left out: it "
+                            f"carries no force) the network is not well posed: {err.message}",
+                            source=err.source, line=err.line, text=err.text,
+                            expected=err.expected) from None
+    missing = sorted({n for o in parsed for n in (o.a, o.b) if n and n not in netlist.nodes})
+    if missing:
+        raise AnalysisError(f"node(s) {', '.join(missing)} hang only on zero-valued dashpots "
+                            f"({', '.join(sorted(zero))}): their motion is not defined")
     asm = _Assembly(netlist, numeric)
     m = len(asm.inputs)
     zero = 0.0 if numeric else sp.Integer(0)

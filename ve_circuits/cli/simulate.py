@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import io
 import sys
+import warnings
 
 import numpy as np
 
@@ -20,7 +21,7 @@ from ve_circuits.cli.common import (
     parse_param_options,
     positive_number,
 )
-from ve_circuits.errors import AnalysisError
+from ve_circuits.errors import AnalysisError, DroppedImpulseWarning
 
 __all__ = ["cmd_simulate", "register"]
 
@@ -70,13 +71,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         # CSV sources of the netlist itself repeat too.
         from ve_circuits.timedomain.timeresponse import source_waveform
 
-        numeric = netlist.numeric(values)
+        numeric = netlist.numeric()  # load() applied --param already
         for e in numeric.sources:
             if e.name not in inputs and e.source is not None and e.source.kind == "CSV":
                 inputs[e.name] = source_waveform(e, periodic=True)
     if args.periodic:
         response = periodic_response(netlist, outputs=args.to, period=args.t_end, dt=args.dt,
-                                     inputs=inputs, values=values)
+                                     inputs=inputs)
     else:
         if args.t_end is None:
             raise AnalysisError("--t-end is needed (the simulated time in s), unless --periodic")
@@ -85,8 +86,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         show = stderr_progress()
         if show is None and samples > _LONG_RUN:
             print(f"simulating {samples:.3g} time steps ...", file=sys.stderr)
-        response = simulate(netlist, outputs=args.to, t_end=args.t_end, dt=dt, inputs=inputs,
-                            values=values, progress=show)
+        initial = parse_pairs(args.ic, "--ic", example="x(top)=0.1", form="QUANTITY=VALUE")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", DroppedImpulseWarning)
+            response = simulate(netlist, outputs=args.to, t_end=args.t_end, dt=dt,
+                                inputs=inputs, progress=show,
+                                initial=initial or None)
+        for w in caught:
+            print(f"ve-circuits: warning: {w.message}", file=sys.stderr)
     text = _csv_text(response.names, response.t, response.y)
     if csv_path is None and plot_path is None:
         sys.stdout.write(text)
@@ -144,6 +151,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--input-csv", action="append", metavar="SRC=PATH",
                    help="drive a source with a CSV time series 'time, value' (units from the "
                    "header: s; N, kN, lbf; lbf is converted to N)")
+    p.add_argument("--ic", action="append", metavar="QUANTITY=VALUE",
+                   help="initial condition at t = 0- (overrides the netlist's .ic): x(node)= "
+                   "displacement [m] (springs stretched to match), v(node)= velocity of a "
+                   "mass, f(K1)= spring force [N], x(K1)= spring stretch [m], or a state "
+                   "name (repeatable)")
     p.add_argument("--periodic", action="store_true",
                    help="periodic steady state over one period (CSV inputs repeated; no "
                    "start-up transient)")

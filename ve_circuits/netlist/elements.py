@@ -64,6 +64,8 @@ class ElementKind:
         ``f(...)``/``i(...)``; mechanical sources report the force on node a.
     integrated : an across source whose value is the integral of the across
         variable (displacement source: v = dX/dt).
+    zero_allowed : a zero value is accepted (zero damping: the element carries no
+        through variable and is left out of the network, if it stays well posed).
     """
 
     letter: str
@@ -77,6 +79,7 @@ class ElementKind:
     through_sign: int = 1
     output_sign: int = 1
     integrated: bool = False
+    zero_allowed: bool = False
 
     @property
     def is_source(self) -> bool:
@@ -92,7 +95,7 @@ _M, _E = Domain.MECHANICAL, Domain.ELECTRICAL
 KINDS: tuple[ElementKind, ...] = (
     ElementKind("M", _M, "mass", Role.A_STORE, "mass m", "kg"),
     ElementKind("K", _M, "spring", Role.T_STORE, "stiffness k", "N/m"),
-    ElementKind("D", _M, "dashpot", Role.DISSIPATOR, "damping c", "N*s/m"),
+    ElementKind("D", _M, "dashpot", Role.DISSIPATOR, "damping c", "N*s/m", zero_allowed=True),
     ElementKind(
         "F", _M, "force source", Role.T_SOURCE, "force", "N",
         positive=False, through_sign=-1, output_sign=-1,

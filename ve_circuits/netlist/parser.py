@@ -25,6 +25,7 @@ from ve_circuits.netlist.expr import ExpressionError, approximate, parse_express
 __all__ = [
     "FRAME",
     "Element",
+    "InitialValue",
     "Location",
     "Netlist",
     "SourceSpec",
@@ -102,6 +103,22 @@ class SourceSpec:
 
 
 @dataclass(frozen=True)
+class InitialValue:
+    """One ``.ic`` assignment: ``x(top)=0.1``, ``v(top)=0``, ``f(K1)=2`` or ``x(K1)=0.01``.
+
+    ``name`` is the quantity as written, without spaces (nodes lower-case,
+    element names upper-case); ``value`` a sympy expression (parameters allowed).
+    """
+
+    name: str
+    value: sp.Expr
+    location: Location
+
+
+_IC_RE = re.compile(r"([A-Za-z]+)\(\s*([^()]+?)\s*\)")
+
+
+@dataclass(frozen=True)
 class Element:
     """One element of a flattened netlist.
 
@@ -144,6 +161,7 @@ class Netlist:
     symbols : every parameter symbol an element value uses, by name.
     source : the file (or ``<string>``) the netlist was read from.
     warnings : things worth saying that do not stop the analysis.
+    initial : the ``.ic`` initial conditions, in file order.
     """
 
     title: str
@@ -153,6 +171,7 @@ class Netlist:
     symbols: Mapping[str, sp.Symbol]
     source: str
     warnings: tuple[str, ...] = ()
+    initial: tuple[InitialValue, ...] = ()
     _index: Mapping[str, Element] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -223,8 +242,10 @@ class Netlist:
             elements.append(replace(element, value=value, source=source))
         defaults = {s: v for s, v in self.defaults.items() if s not in subs}
         symbols = {n: s for n, s in self.symbols.items() if s not in subs}
+        initial = tuple(replace(v, value=sp.sympify(v.value).xreplace(subs))
+                        for v in self.initial)
         return replace(self, elements=tuple(elements), defaults=MappingProxyType(defaults),
-                       symbols=MappingProxyType(symbols))
+                       symbols=MappingProxyType(symbols), initial=initial)
 
     def substitute(self, expressions: Mapping[str, sp.Expr]) -> Netlist:
         """A new netlist with parameters replaced by sympy expressions (simultaneously).
@@ -347,6 +368,8 @@ def _check_value(kind: ElementKind, value: sp.Expr, location: Location,
         return
     # Exact sign when the value is an exact number (floats would round 1e-30 + 1 - 1 to 0).
     positive = bool(value > 0) if value.is_Rational else number > 0
+    if kind.zero_allowed and (value == 0 if value.is_Rational else number == 0):
+        return  # zero damping: the element carries no force and drops out
     if not positive:
         shown = _short(value) if not value.free_symbols else f"{_short(value)} = {number:.6g}"
         raise location.error(f"{kind.value_name} must be positive, got {shown}",
@@ -505,6 +528,7 @@ class _Parser:
         self.top: list[_Line] = []
         self.warnings: list[str] = []
         self.instances: dict[str, Location] = {}  # flattened instance name -> where
+        self.ic_raw: list[tuple[str, str, Location]] = []  # .ic quantity, value text, where
         # resolved parameters
         self.values: dict[str, sp.Expr] = {}
         self.defaults: dict[sp.Symbol, sp.Rational] = {}
@@ -600,6 +624,8 @@ class _Parser:
             self.domain_location = line.location
         elif word == ".param":
             self._read_params(line, rest, self.params)
+        elif word == ".ic":
+            self._read_ic(line, rest)
         elif word in _SPICE_ANALYSIS and (self.domain or Domain.MECHANICAL) is Domain.ELECTRICAL:
             self.warnings.append(f"{line.location}: SPICE analysis card {word} ignored")
         else:
@@ -624,6 +650,30 @@ class _Parser:
                                           expected="one definition per parameter")
             into[name] = _ParamDef(value, line.location) if into is self.params \
                 else (value, line.location)
+
+    def _read_ic(self, line: _Line, rest: str) -> None:
+        """``.ic x(top)=0.1 v(top)=0 f(K1)=2``: kept as text, resolved after the parameters."""
+        expected = "'.ic QUANTITY=VALUE ...' with x(node), v(node), f(spring) or x(spring)"
+        items = re.findall(r"([A-Za-z]+\s*\([^()]*\))\s*=\s*(\S+)", rest)
+        leftover = re.sub(r"([A-Za-z]+\s*\([^()]*\))\s*=\s*(\S+)", "", rest).strip()
+        if not items or leftover:
+            raise line.location.error(f"malformed .ic {leftover or rest.strip()!r}",
+                                      expected=expected)
+        for quantity, value in items:
+            match = _IC_RE.fullmatch(quantity.strip())
+            if match is None or match.group(1).lower() not in ("x", "v", "f", "i"):
+                raise line.location.error(f"unknown initial quantity {quantity!r}",
+                                          expected=expected)
+            self.ic_raw.append((f"{match.group(1).lower()}({match.group(2)})", value,
+                                line.location))
+
+    def initial_values(self) -> list[InitialValue]:
+        """The ``.ic`` values as expressions of the parameters."""
+        out = []
+        for name, text, loc in self.ic_raw:
+            value = self._value(text, loc, self.resolve_global, what=f".ic {name}")
+            out.append(InitialValue(name, value, loc))
+        return out
 
     @staticmethod
     def _check_param_name(name: str, location: Location) -> None:
@@ -1062,7 +1112,9 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
                 f"duplicate element name {element.name} (first at {seen[element.name].location})",
                 expected="unique names (case-insensitive)")
         seen[element.name] = element
-    used = _used_symbols(elements)
+    initial = parser.initial_values()
+    used = _used_symbols(elements) | set().union(*(sp.sympify(v.value).free_symbols
+                                                   for v in initial))
     symbols = {str(s): s for s in sorted(used, key=str)}
     defaults = {s: v for s, v in sorted(parser.defaults.items(), key=lambda kv: str(kv[0]))
                 if s in used}
@@ -1074,6 +1126,7 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
         symbols=MappingProxyType(symbols),
         source=source,
         warnings=tuple(parser.warnings),
+        initial=tuple(initial),
     )
 
 

@@ -56,6 +56,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ve_circuits.analysis.statespace import NumericStateSpace, numeric_state_space
 from ve_circuits.errors import AnalysisError, DroppedImpulseWarning, NetlistError
+from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
 from ve_circuits.timedomain import waveforms as wf
 from ve_circuits.timedomain.lti import quadratic_integral, simulate_lti
@@ -413,27 +414,94 @@ def _grid(t_end: float, dt: float, waves: Sequence[wf.Waveform], *, t0: float = 
 
 def _initial(ss: NumericStateSpace, numeric: Netlist,
              initial: Mapping[str, float] | ArrayLike | None) -> FloatArray:
+    """The engine's state at ``t = 0`` from the ``.ic`` cards and ``initial`` (which wins).
+
+    Sources are zero before ``t = 0``, so a shifted state (``x = z - P u``)
+    starts at the physical value ``z(0-)``."""
     n = len(ss.states)
-    if initial is None:
-        return np.zeros(n)
-    if isinstance(initial, Mapping):
-        x0 = np.zeros(n)
-        plain = [s.rstrip("~").lower() for s in ss.states]
-        for key, value in initial.items():
-            k = key.replace(" ", "").lower()
-            if k not in plain:
-                raise AnalysisError(f"initial value for {key!r}, which is not a state "
-                                    f"(states: {', '.join(s.rstrip('~') for s in ss.states)})")
-            x0[plain.index(k)] = float(value)
-    else:
+    if initial is not None and not isinstance(initial, Mapping):
         x0 = np.asarray(initial, dtype=float)
         if x0.shape != (n,):
             raise AnalysisError(f"initial state needs {n} values ({', '.join(ss.states)}), "
                                 f"got shape {x0.shape}")
-    if not np.all(np.isfinite(x0)):
-        raise AnalysisError("initial values must be finite")
-    # Physical state z = x + P1 u + ...; sources are zero before t = 0, so x(0) = z(0-).
+        if not np.all(np.isfinite(x0)):
+            raise AnalysisError("initial values must be finite")
+        return x0
+    given: dict[str, tuple[float, str]] = {}
+    for ic in numeric.initial:
+        given[_ic_key(ic.name)] = (_ic_number(ic.value, str(ic.location)), str(ic.location))
+    for key, value in (initial or {}).items():
+        given[_ic_key(key)] = (_ic_number(value, f"initial {key!r}"), f"initial {key!r}")
+    return _initial_states(ss, numeric, given)
+
+
+def _ic_key(name: str) -> str:
+    return name.replace(" ", "").lower()
+
+
+def _ic_number(value: object, where: str) -> float:
+    try:
+        # never sympify user text (it would eval it): strings go through float()
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise AnalysisError(f"{where}: the initial value {value!r} is not a number") from None
+    if not math.isfinite(number):
+        raise AnalysisError(f"{where}: initial values must be finite, got {number!r}")
+    return number
+
+
+def _initial_states(ss: NumericStateSpace, numeric: Netlist,
+                    given: Mapping[str, tuple[float, str]]) -> FloatArray:
+    """Map ``x(node)``, ``v(node)``, ``f(spring)``, ``x(spring)`` and state names to states.
+
+    Node displacements not given are 0: a spring's force is ``k (x(a) - x(b))``
+    unless its force or stretch is given itself."""
+    x0 = np.zeros(len(ss.states))
+    plain = {s.rstrip("~").lower(): i for i, s in enumerate(ss.states)}
+    springs = {e.name.lower(): e for e in numeric.elements if e.role is Role.T_STORE}
+    nodes = {nd.lower() for nd in numeric.nodes}
+    displacement: dict[str, float] = {}
+    set_by_hand: set[int] = set()
+    mech = numeric.domain is Domain.MECHANICAL
+    for key, (value, where) in given.items():
+        kind, _, arg = key.partition("(")
+        arg = arg.rstrip(")")
+        if key in plain and not (kind == "x" and arg in nodes and mech):
+            x0[plain[key]] = value
+            set_by_hand.add(plain[key])
+        elif mech and kind == "x" and arg in springs:
+            name = f"f({arg})"
+            if name not in plain:
+                raise _not_a_state(where, key, ss, "its stretch is fixed by other springs or a "
+                                   "motion source")
+            x0[plain[name]] = float(springs[arg].kind.coefficient(springs[arg].value)) * value
+            set_by_hand.add(plain[name])
+        elif mech and kind == "x" and arg in nodes:
+            displacement[arg] = value
+        elif kind == "v" and arg in nodes:
+            raise _not_a_state(where, key, ss, f"node {arg} has no mass of its own: its "
+                               "velocity follows from the forces")
+        else:
+            raise _not_a_state(where, key, ss, "no such state, node or spring")
+    if displacement:
+        for name, e in springs.items():
+            i = plain.get(f"f({name})")
+            if i is None or i in set_by_hand:
+                continue
+            a, b = e.a.lower(), e.b.lower()
+            stretch = displacement.get(a, 0.0) - displacement.get(b, 0.0)
+            x0[i] = float(e.kind.coefficient(e.value)) * stretch
+        for node, value in displacement.items():
+            i = plain.get(f"x({node})")
+            if i is not None and i not in set_by_hand:
+                x0[i] = value
     return x0
+
+
+def _not_a_state(where: str, key: str, ss: NumericStateSpace, why: str) -> AnalysisError:
+    return AnalysisError(f"{where}: cannot start from {key}: {why} (states: "
+                         f"{', '.join(s.rstrip('~') for s in ss.states) or 'none'}; also "
+                         "x(node) displacements and x(spring) stretches)")
 
 
 # ---------------------------------------------------------------------------
