@@ -752,3 +752,26 @@ def test_cli_ic_param_zero_damping_and_zero_state(tmp_path):
     p = _cli("simulate", "imp.net", "--to", "f(S1)", "--t-end", "2", "--dt", "0.5",
              cwd=tmp_path)
     assert p.returncode == 0 and "warning: S1 jumps by 1 at t = 1" in p.stderr
+
+
+def test_acceleration_source_imposes_the_integral_from_rest():
+    """A1 with a = 2t drives node a: v = t^2, x = t^3/3; the mass on the spring behind it
+    obeys x_b'' = 4 (x_a - x_b), checked against the expm of the hand-written system."""
+    net = parse_netlist("A1 a 0 PWL(0 0 1 2)\nM1 b 1\nK1 a b 4")
+    t = np.array([0.25, 0.5, 1.0])
+    r = simulate(net, outputs=["x(a)", "v(a)", "a(a)", "x(b)"], t=t)
+    assert np.allclose(r["a(a)"], 2 * t, rtol=1e-13)
+    assert np.allclose(r["v(a)"], t**2, rtol=1e-13)
+    assert np.allclose(r["x(a)"], t**3 / 3, rtol=1e-13)
+    # z = [x_b, v_b, x_a, v_a, a_a, jerk]: jerk = 2 constant on [0, 1]
+    F = np.zeros((6, 6))
+    F[0, 1] = 1
+    F[1, 0], F[1, 2] = -4, 4
+    F[2, 3], F[3, 4], F[4, 5] = 1, 1, 1
+    z0 = np.array([0, 0, 0, 0, 0, 2.0])
+    want = [(sla.expm(F * tt) @ z0)[0] for tt in t]
+    assert np.allclose(r["x(b)"], want, rtol=1e-12)
+    from ve_circuits.analysis.laplace import transfer_function
+
+    tf = transfer_function(net, "A1", "x(b)")  # (4 / (s^2 + 4)) * (1 / s^2)
+    assert tf.num_coeffs == (4,) and tf.den_coeffs == (1, 0, 4, 0, 0)

@@ -416,6 +416,11 @@ def _check_convertible(netlist: Netlist) -> None:
                 f"displacement source {e.name} has no R L C V I analogue (it would need the "
                 "derivative of its waveform)",
                 expected="a velocity source V with the derivative of the displacement")
+        if e.kind.accelerating:
+            raise e.location.error(
+                f"acceleration source {e.name} has no R L C V I analogue (it would need the "
+                "integral of its waveform)",
+                expected="a velocity source V with the integral of the acceleration")
 
 
 def _convert(netlist: Netlist, analogy: Analogy) -> Analogue:

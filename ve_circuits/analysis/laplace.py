@@ -372,7 +372,8 @@ class _Nodal:
         element = self.netlist.element(source)
         b = sp.zeros(self.size, 1)
         if element.role is Role.A_SOURCE:
-            b[self.source_index[element.name], 0] = s if element.kind.integrated else 1
+            b[self.source_index[element.name], 0] = (
+                s if element.kind.integrated else 1 / s if element.kind.accelerating else 1)
         else:  # KCL rows carry s * (injected through variable)
             inj = -element.kind.through_sign * s
             if element.a != FRAME:

@@ -86,6 +86,8 @@ class _Assembly:
                 self.cutsets.setdefault(branch, {})[link.name] = sign
         self.elements = {e.name: e for e in netlist.elements}
         self.state_elements: list[Element] = [e for e in self.tree.tree if e.role is Role.A_STORE]
+        # an acceleration source imposes the integral of its value: that velocity is a state
+        self.state_elements += [e for e in self.tree.tree if e.kind.accelerating]
         springs, self.spring_paths = _spring_cycles(
             [e for e in self.tree.links if e.role is Role.T_STORE])
         self.state_elements += springs
@@ -124,6 +126,8 @@ class _Assembly:
 
     def across_tree(self, element: Element) -> Lin:
         role = element.role
+        if role is Role.A_SOURCE and element.kind.accelerating:
+            return {("z", self.state_index[element.name]): 1}
         if role is Role.A_SOURCE:
             return {("u", self.input_index[element.name], 1 if element.kind.integrated else 0): 1}
         if role is Role.A_STORE:
@@ -263,6 +267,11 @@ class _Assembly:
         equations = []
         for element in self.state_elements:
             i = self.state_index[element.name]
+            if element.kind.accelerating:  # dv/dt = U
+                one = 1.0 if self.numeric else sp.Integer(1)
+                equations.append({("zd", i): one,
+                                  ("u", self.input_index[element.name], 0): -one})
+                continue
             coef = self.coef(element)
             if element.role is Role.A_STORE:  # C dv/dt - (cut-set through) = 0
                 eq = {("zd", i): coef}
@@ -323,6 +332,9 @@ class _Assembly:
 
     def state_name(self, element: Element) -> tuple[str, str]:
         mech = self.netlist.domain is Domain.MECHANICAL
+        if element.kind.accelerating:
+            return (f"v({element.name})", f"velocity v({element.a})-v({element.b}) imposed by "
+                    f"acceleration source {element.name} (its integral from rest) [m/s]")
         if element.role is Role.A_STORE:
             if mech:
                 return (f"v({element.a})",

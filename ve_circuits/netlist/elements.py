@@ -14,6 +14,7 @@ mech      D dashpot       DISSIPATOR  through = c * across         [N s/m]
 mech      F force         T_SOURCE    pushes node a by +F          [N]
 mech      V velocity      A_SOURCE    v(a) - v(b) = U              [m/s]
 mech      S displacement  A_SOURCE    x(a) - x(b) = X              [m]
+mech      A acceleration  A_SOURCE    a(a) - a(b) = U (from rest)  [m/s^2]
 elec      C capacitor     A_STORE     = C                          [F]
 elec      L inductor      T_STORE     = 1 / L                      [H]
 elec      R resistor      DISSIPATOR  = 1 / R                      [ohm]
@@ -64,6 +65,9 @@ class ElementKind:
         ``f(...)``/``i(...)``; mechanical sources report the force on node a.
     integrated : an across source whose value is the integral of the across
         variable (displacement source: v = dX/dt).
+    accelerating : an across source whose value is the derivative of the across
+        variable (acceleration source: v = integral of U from rest; the velocity it
+        imposes is a state).
     zero_allowed : a zero value is accepted (zero damping: the element carries no
         through variable and is left out of the network, if it stays well posed).
     """
@@ -79,6 +83,7 @@ class ElementKind:
     through_sign: int = 1
     output_sign: int = 1
     integrated: bool = False
+    accelerating: bool = False
     zero_allowed: bool = False
 
     @property
@@ -107,6 +112,10 @@ KINDS: tuple[ElementKind, ...] = (
     ElementKind(
         "S", _M, "displacement source", Role.A_SOURCE, "displacement", "m",
         positive=False, output_sign=-1, integrated=True,
+    ),
+    ElementKind(
+        "A", _M, "acceleration source", Role.A_SOURCE, "acceleration", "m/s^2",
+        positive=False, output_sign=-1, accelerating=True,
     ),
     ElementKind("C", _E, "capacitor", Role.A_STORE, "capacitance", "F"),
     ElementKind("L", _E, "inductor", Role.T_STORE, "inductance", "H", invert=True),
