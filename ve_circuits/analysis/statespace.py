@@ -89,7 +89,8 @@ class _Assembly:
         # an acceleration source imposes the integral of its value: that velocity is a state
         self.state_elements += [e for e in self.tree.tree if e.kind.accelerating]
         springs, self.spring_paths = _spring_cycles(
-            [e for e in self.tree.links if e.role is Role.T_STORE])
+            [e for e in self.tree.links if e.role is Role.T_STORE],
+            [e for e in netlist.elements if e.kind.integrated])
         self.state_elements += springs
         self.state_index = {e.name: i for i, e in enumerate(self.state_elements)}
         dissipators = [e for e in self.tree.tree if e.role is Role.DISSIPATOR]
@@ -161,8 +162,14 @@ class _Assembly:
         if role is Role.T_STORE and element.name in self.spring_paths:
             # stretch = sum of the stretches of the springs on the cycle it closes
             coef = self.coef(element)
-            return {("z", self.state_index[name]): coef * sign / self.coef(self.elements[name])
-                    for name, sign in self.spring_paths[element.name]}
+            out: Lin = {}
+            for name, sign in self.spring_paths[element.name]:
+                other = self.elements[name]
+                if other.kind.integrated:  # a displacement source: its stretch is u
+                    _add(out, {("u", self.input_index[name], 0): coef * sign})
+                else:
+                    _add(out, {("z", self.state_index[name]): coef * sign / self.coef(other)})
+            return out
         if role is Role.T_STORE:
             return {("z", self.state_index[element.name]): 1}
         if role is Role.T_SOURCE:
@@ -349,7 +356,8 @@ class _Assembly:
         return f"i({element.name})", f"current through {element.name} [A]"
 
 
-def _spring_cycles(springs: list[Element]) -> tuple[list[Element], dict[str, list]]:
+def _spring_cycles(springs: list[Element], displacements: list[Element]
+                   ) -> tuple[list[Element], dict[str, list]]:
     """Link springs (inductors) whose stretch is fixed by the others: those closing a cycle.
 
     A link spring's stretch is ``x(a) - x(b)`` integrated from the tree's
@@ -358,12 +366,18 @@ def _spring_cycles(springs: list[Element]) -> tuple[list[Element], dict[str, lis
     zero around it: one of them is not a state (it would be an
     uncontrollable pole at 0).  Returns the springs that stay states, and for
     each dependent one the ``(spring, sign)`` path whose stretches add up to
-    its own (from rest, the consistent start).
+    its own (from rest, the consistent start).  Displacement sources take part
+    as springs whose stretch is the input itself (a spring in a loop with
+    springs and a displacement source is fixed by the others and the input).
     """
     graph = nx.Graph()
     forest = nx.utils.UnionFind()
     states: list[Element] = []
     paths: dict[str, list] = {}
+    for e in displacements:  # no loop of sources alone (the topology check refuses it)
+        if forest[e.a] != forest[e.b]:
+            forest.union(e.a, e.b)
+            graph.add_edge(e.a, e.b, element=e)
     for e in springs:
         a, b = e.a, e.b
         if forest[a] == forest[b]:

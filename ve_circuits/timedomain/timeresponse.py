@@ -79,6 +79,9 @@ _VALUE_UNITS = {"n": 1.0, "kn": 1e3, "lbf": LBF, "klbf": 1e3 * LBF, "kip": 1e3 *
                 "a": 1.0}
 _TIME_UNITS = {"s": 1.0, "ms": 1e-3, "min": 60.0}
 _UNIT_RE = re.compile(r"(?:\[\s*([^\]]+?)\s*\]|\(\s*([^)]+?)\s*\)|_([A-Za-z/]+))\s*$")
+#: An input change at a knot larger than this (relative to the input's largest value)
+#: is a jump: the run is cut there.
+_JUMP_TOL = 1e-11
 #: Runs with more samples than this are cut into chunks (bounded memory, progress).
 CHUNK = 1_000_000
 
@@ -607,8 +610,10 @@ def _events(plan: _Plan, ext: FloatArray, *, periodic: bool
         if at is not None and at > 0:
             starts[at - 1] = True
             jump[at - 1, j] += mode.c @ mode.w0
-    scale = np.maximum(np.abs(right), np.abs(left))
-    moved = np.any(np.abs(right - left) > 1e-14 * scale, axis=1) | starts
+    # A jump is a change beyond the rounding of the limits (which are extrapolated from
+    # inside the intervals: ~1e-14 of the waveform's size); a smaller one is not worth a cut.
+    scale = np.max(np.abs(right), axis=0, initial=0.0)
+    moved = np.any(np.abs(right - left) > _JUMP_TOL * scale, axis=1) | starts
     if periodic:
         moved[-1] = False  # the period boundary: the next period starts there
     return inner[moved], jump[moved]
