@@ -109,7 +109,7 @@ CASES: dict[str, tuple[str, int, str]] = {
     "PWL odd": ("M1 a 1\nK1 a 0 1\nF1 a 0 PWL(0 1 2)\n", 3, "time-value pairs"),
     "PWL backwards": ("M1 a 1\nK1 a 0 1\nF1 a 0 PWL(0 0 2 1 1 0)\n", 3,
                       "PWL() time 1 comes before 2"),
-    "unknown waveform": ("M1 a 1\nK1 a 0 1\nF1 a 0 EXP(0 1)\n", 3, "unknown waveform 'EXP'"),
+    "unknown waveform": ("M1 a 1\nK1 a 0 1\nF1 a 0 AM(0 1)\n", 3, "unknown waveform 'AM'"),
     "CSV missing": ("M1 a 1\nK1 a 0 1\nF1 a 0 CSV(nope.csv)\n", 3, "CSV file 'nope.csv' not"),
     "CSV empty": ("M1 a 1\nK1 a 0 1\nF1 a 0 CSV()\n", 3, "CSV() needs a file name"),
     "bad domain": (".domain hydraulic\n" + OK_TAIL, 1, "unknown domain 'hydraulic'"),

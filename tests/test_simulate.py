@@ -127,7 +127,7 @@ def test_initial_values_free_vibration():
     net = parse_netlist("M1 a 1\nK1 a 0 4\nF1 a 0 0")
     r = simulate(net, outputs=["x(a)"], t_end=3.0, dt=0.01, initial={"f(K1)": 2.0})
     assert np.max(np.abs(r["x(a)"] - 0.5 * np.cos(2 * r.t))) < 1e-12
-    with pytest.raises(AnalysisError, match="not a state"):
+    with pytest.raises(AnalysisError, match="no such state"):
         simulate(net, outputs=["x(a)"], t_end=1.0, initial={"x(b)": 1.0})
 
 

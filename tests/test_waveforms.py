@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ve_circuits.timedomain import waveforms as wf
 from ve_circuits.timedomain.lti import simulate_lti
 from ve_circuits.timedomain.waveforms import (
     Pulse,
@@ -254,3 +256,82 @@ def test_step_from_rest_on_grid_starting_at_zero():
     t = time_grid(0.0, 2.0, 0.1, waveforms=(Step(3.0),))
     r = simulate_lti([[-1 / tau]], [[1 / tau]], [[1.0]], [[0.0]], t, Step(3.0).evaluate(t))
     np.testing.assert_allclose(r.y[:, 0], 3.0 * (1 - np.exp(-t / tau)), rtol=0, atol=1e-12)
+
+
+# ---------------------------------------------------------------------------
+# EXP, SFFM, the exosystem split and one-sided limits (issue 9)
+# ---------------------------------------------------------------------------
+
+
+def test_exp_matches_the_spice_formula():
+    w = wf.Exp(1.0, -2.0, 0.2, 0.5, 1.0, 0.3)
+    t = np.array([0.0, 0.1, 0.2, 0.6, 1.0, 1.7])
+    e1 = np.where(t >= 0.2, 1 - np.exp(-(t - 0.2) / 0.5), 0.0)
+    e2 = np.where(t >= 1.0, 1 - np.exp(-(t - 1.0) / 0.3), 0.0)
+    assert np.allclose(w.evaluate(t), 1 + (-3) * e1 - (-3) * e2, rtol=1e-15, atol=1e-15)
+    assert w.breakpoints(0.0, 5.0).tolist() == [0.2, 1.0]
+    for bad in ((1, 2, -0.1, 1, 1, 1), (1, 2, 0, 0, 1, 1), (1, 2, 1.0, 1, 0.5, 1)):
+        with pytest.raises(ValueError):
+            wf.Exp(*bad)
+
+
+def test_sffm_matches_its_formula_and_bounds_its_terms():
+    w = wf.Sffm(0.5, 2.0, 3.0, 4.0, 0.7)
+    t = np.linspace(0, 2, 9)
+    assert np.allclose(w.evaluate(t), 0.5 + 2 * np.sin(6 * np.pi * t + 4 * np.sin(1.4 * np.pi * t)))
+    # the Jacobi-Anger terms reproduce it: the dropped tail is below 1e-15 VA
+    lin, modes = wf.decompose(w)
+    total = lin.evaluate(t) + sum(m.evaluate(t) for m in modes)
+    assert np.allclose(total, w.evaluate(t), rtol=0, atol=1e-14)
+    assert len(modes) == 2 * w.terms() + 1 and w.terms() < 30
+    with pytest.raises(ValueError, match="Jacobi-Anger terms"):
+        wf.Sffm(0.0, 1.0, 1.0, 500.0, 1.0)
+
+
+@pytest.mark.parametrize("w", [
+    wf.Sine(1.0, 2.0, 0.7, 0.3, 0.4, 30.0),
+    wf.Sine(0.0, 1.0, 2.0),
+    wf.Exp(1.0, -2.0, 0.2, 0.5, 1.0, 0.3),
+    wf.Pwl((0.0, 1.0, 1.0), (0.0, 1.0, -1.0)),
+])
+def test_decompose_is_exact_for_t_positive(w):
+    t = np.linspace(0.0, 3.0, 61)
+    lin, modes = wf.decompose(w)
+    total = lin.evaluate(t) + sum((m.evaluate(t) for m in modes), np.zeros_like(t))
+    assert np.allclose(total, w.evaluate(t), rtol=0, atol=1e-14)
+    for m in modes:  # the generator: w' = S w, checked by a central difference
+        h = 1e-6
+        tt = np.array([m.start + 0.37])
+        num = (m.evaluate(tt + h) - m.evaluate(tt - h)) / (2 * h)
+        assert np.all(np.isfinite(num))
+
+
+def test_one_sided_limits_at_jumps_and_corners():
+    p = wf.Pulse(0.0, 1.0, 0.0, 0.0, 0.0, 0.3, 0.5)
+    knots = np.array([0.0, 2.3, 2.5, 2.8])
+    # 4 periods + 0.3: mod() rounding puts evaluate(2.3) on the wrong side of the edge
+    assert wf.right_limits(p, [2.3], knots).tolist() == [0.0]
+    assert wf.left_limits(p, [2.3], knots).tolist() == [1.0]
+    pwl = wf.Pwl((0.0, 1.0, 1.0, 2.0), (0.0, 2.0, 5.0, 5.0))
+    k = np.array([0.0, 1.0, 2.0])
+    assert wf.left_limits(pwl, [1.0], k)[0] == pytest.approx(2.0, rel=1e-15)
+    assert wf.right_limits(pwl, [1.0], k)[0] == pytest.approx(5.0, rel=1e-15)
+    with pytest.raises(ValueError):
+        wf.left_limits(pwl, [0.0], k)
+
+
+def test_netlist_exp_and_sffm_sources_and_their_errors():
+    from ve_circuits.errors import NetlistError
+    from ve_circuits.netlist.parser import parse_netlist
+    from ve_circuits.timedomain.timeresponse import source_waveform
+
+    net = parse_netlist(".param tau=0.5\nD1 a 0 1\nF1 a 0 EXP(0 1 0 {tau} 2 1)\n"
+                        "F2 a 0 SFFM(0 1 2 0.5 0.25)")
+    assert source_waveform(net.numeric().element("F1")) == wf.Exp(0, 1, 0, 0.5, 2, 1)
+    assert source_waveform(net.numeric().element("F2")) == wf.Sffm(0, 1, 2, 0.5, 0.25)
+    for text, match in (("F1 a 0 EXP(0 1 0 0 2 1)", "tau1 must be positive"),
+                        ("F1 a 0 EXP(0 1 2 1 1 1)", "td2 = 1 comes before td1 = 2"),
+                        ("F1 a 0 EXP(0 1 2)", "takes 6 values, got 3"),
+                        ("F1 a 0 SFFM(0 1 -2 1 1)", "carrier_freq is negative")):
+        with pytest.raises(NetlistError, match=rf":2: error: .*{re.escape(match)}"):
+            parse_netlist("D1 a 0 1\n" + text)

@@ -920,7 +920,8 @@ class _Parser:
                 return sp.Integer(0), SourceSpec("CSV", (), self._csv_path(inner, loc, base))
             parts = _split_fields(inner.replace(",", " "), loc)
             if len(parts) < low or (high is not None and len(parts) > high):
-                count = f"{low} to {high}" if high else f"at least {low}"
+                count = (f"{low}" if low == high else f"{low} to {high}") if high \
+                    else f"at least {low}"
                 raise loc.error(f"{wave}() takes {count} values, got {len(parts)}",
                                 expected=_WAVEFORM_HELP[wave])
             if wave == "PWL" and len(parts) % 2:

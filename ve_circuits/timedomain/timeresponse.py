@@ -583,17 +583,19 @@ def _knots(plan: _Plan, T: float, extra: FloatArray) -> FloatArray:
     return knots
 
 
-def _linear_values(plan: _Plan, t: FloatArray, ext: FloatArray, *, side: str = "right"
+def _linear_values(plan: _Plan, ext: FloatArray, idx: slice, *, side: str = "right"
                    ) -> FloatArray:
-    """Right (or left) limits of the linear parts at knots ``t``.
+    """Right (or left) limits of the linear parts at the knots ``ext[idx]``.
 
     ``ext`` are all the knots plus one tail point after ``T``: every limit is
     taken from inside the neighbouring interval, never by evaluating at a
     breakpoint (rounding could put it on the wrong side of a jump)."""
+    start, stop, _ = idx.indices(ext.size)
+    t = ext[start:stop]
+    other = ext[start + 1:stop + 1] if side == "right" else ext[start - 1:stop - 1]
     u = np.zeros((t.size, len(plan.linear)))
-    limit = wf.right_limits if side == "right" else wf.left_limits
     for j, w in enumerate(plan.linear):
-        u[:, j] = limit(w, t, ext)
+        u[:, j] = wf.one_sided_limits(w, t, other)
     return u
 
 
@@ -601,8 +603,8 @@ def _events(plan: _Plan, ext: FloatArray, *, periodic: bool
             ) -> tuple[FloatArray, FloatArray]:
     """Times in (0, T] where a linear part jumps or a mode starts, and the input jumps."""
     inner = ext[1:-1]
-    right = _linear_values(plan, inner, ext)
-    left = _linear_values(plan, inner, ext, side="left")
+    right = _linear_values(plan, ext, slice(1, ext.size - 1))
+    left = _linear_values(plan, ext, slice(1, ext.size - 1), side="left")
     jump = right - left
     starts = np.zeros(inner.size, dtype=bool)
     for j, mode, _ in plan.modes:
@@ -685,13 +687,13 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
     for s, (lo, hi) in enumerate(itertools.pairwise(cuts)):
         final = s == len(cuts) - 2
         t = ext[lo:hi + 1]
-        u = _linear_values(plan, t, ext)
+        u = _linear_values(plan, ext, slice(lo, hi + 1))
         if final and not periodic:
             # one more point after T, so that u'(T) is the right-sided slope
             t = ext[lo:]
-            u = np.vstack((u, _linear_values(plan, ext[-1:], ext, side="left")))
+            u = np.vstack((u, _linear_values(plan, ext, slice(-1, None), side="left")))
         elif hi > lo:  # the interval before an event (or the period end) sees the left limit
-            u[-1] = _linear_values(plan, t[-1:], ext, side="left")[0]
+            u[-1] = _linear_values(plan, ext, slice(hi, hi + 1), side="left")[0]
         report = None if progress is None else (lambda time: progress(min(time / T, 1.0)))
         xs, ys = _kernel(plan, t, u, state, report)
         if final:
@@ -705,7 +707,7 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
                     state[rows] += mode.w0
         if progress is not None:
             progress(float(knots[hi]) / T)
-    u_total = _linear_values(plan, knots, ext)
+    u_total = _linear_values(plan, ext, slice(0, knots.size))
     for (j, mode, _), at in zip(plan.modes, first, strict=True):
         if at is not None:
             u_total[at:, j] += mode.evaluate(np.maximum(knots[at:], mode.start))
@@ -793,15 +795,15 @@ def exact_form(response: Response, ss: NumericStateSpace) -> ExactForm:
     segments = []
     for lo, hi in itertools.pairwise(bounds):
         t = knots[lo:hi + 1]
-        u = _linear_values(plan, t, ext)
-        u[-1] = _linear_values(plan, t[-1:], ext, side="left")[0]
+        u = _linear_values(plan, ext, slice(lo, hi + 1))
+        u[-1] = _linear_values(plan, ext, slice(hi, hi + 1), side="left")[0]
         slopes[lo:hi] = np.diff(u, axis=0) / np.diff(t)[:, None]
         segments.append((t, ex.x[lo:hi + 1], u))
-    u_right = _linear_values(plan, knots, ext)
+    u_right = _linear_values(plan, ext, slice(0, knots.size))
     if ex.periodic:
         slopes[-1] = slopes[0]
     else:
-        tail = _linear_values(plan, ext[-1:], ext, side="left")[0]
+        tail = _linear_values(plan, ext, slice(-1, None), side="left")[0]
         slopes[-1] = (tail - u_right[-1]) / (ext[-1] - ext[-2])
     y = ex.x @ plan.C.T + u_right @ plan.D.T + slopes @ D1.T
     L = np.hstack((plan.C, plan.D, D1))
@@ -927,7 +929,7 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     x0 = _initial(ss, numeric, initial)
     T = float(grid[-1])
     if T == 0.0:
-        u = _linear_values(plan, grid, np.array([0.0, 1.0]))
+        u = _linear_values(plan, np.array([0.0, 1.0]), slice(0, 1))
         y = x0 @ ss.C.T + u @ ss.D.T
         stored = {k: (None if isinstance(w, np.ndarray) else w) for k, w in waves.items()}
         return Response(grid, y[None, :] if y.ndim == 1 else y, ss.outputs, x0[None, :], u, ss,

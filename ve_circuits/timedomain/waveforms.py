@@ -49,6 +49,7 @@ __all__ = [
     "breakpoints",
     "decompose",
     "left_limits",
+    "one_sided_limits",
     "right_limits",
     "sample",
     "time_grid",
@@ -664,7 +665,7 @@ def left_limits(waveform: Waveform, t: ArrayLike, knots: ArrayLike) -> FloatArra
     idx = np.searchsorted(kk, tt, side="left") - 1
     if np.any(idx < 0):
         raise ValueError("left_limits: every t must be after knots[0]")
-    return _extrapolate(waveform, tt, kk[idx])
+    return one_sided_limits(waveform, tt, kk[idx])
 
 
 def right_limits(waveform: Waveform, t: ArrayLike, knots: ArrayLike) -> FloatArray:
@@ -685,11 +686,18 @@ def right_limits(waveform: Waveform, t: ArrayLike, knots: ArrayLike) -> FloatArr
     idx = np.searchsorted(kk, tt, side="right")
     if np.any(idx >= kk.size):
         raise ValueError("right_limits: every t must be before knots[-1]")
-    return _extrapolate(waveform, tt, kk[idx])
+    return one_sided_limits(waveform, tt, kk[idx])
 
 
-def _extrapolate(waveform: Waveform, t: FloatArray, other: FloatArray) -> FloatArray:
-    """The linear piece between ``t`` and the neighbouring knot ``other``, taken to ``t``."""
+def one_sided_limits(waveform: Waveform, t: FloatArray, other: FloatArray) -> FloatArray:
+    """Limits at ``t`` from the side of ``other`` (the neighbouring knots, no breakpoint
+    strictly between): the linear piece on that open interval, taken to ``t``.
+
+    Examples
+    --------
+    >>> one_sided_limits(Pwl((1.0, 1.0), (0.0, 5.0)), np.array([1.0]), np.array([2.0])).tolist()
+    [5.0]
+    """
     p = t + 0.5 * (other - t)  # midpoint
     q = t + 0.75 * (other - t)
     fp, fq = waveform.evaluate(p), waveform.evaluate(q)
