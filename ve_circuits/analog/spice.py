@@ -447,27 +447,24 @@ def reference_response(netlist: Netlist, *, outputs: Sequence[str], t: np.ndarra
                        t_end: float | None = None, dt: float | None = None) -> np.ndarray:
     """ve_circuits' own response of the mechanical outputs at the times ``t`` (from rest).
 
-    Exact (first-order hold) for piecewise-linear inputs whose corners are
-    sample times, as ngspice's time points are.  ``t_end`` and ``dt`` resolve
-    ngspice's PULSE defaults.  Returns shape ``(len(t), len(outputs))``.
+    The exact run of :func:`ve_circuits.timedomain.timeresponse.simulate` (jumps,
+    breakpoints and smooth sources generated, whatever the sample times).
+    ``t_end`` and ``dt`` resolve ngspice's PULSE defaults.  Returns shape
+    ``(len(t), len(outputs))``.
     """
-    from ve_circuits.analysis.statespace import numeric_state_space
-    from ve_circuits.timedomain.lti import simulate_lti
+    import warnings
 
-    ss = numeric_state_space(netlist, outputs=list(outputs))
-    if len(ss.D_derivatives) > 1:
-        raise AnalysisError("an output needs the second derivative of an input; "
-                            "it cannot be simulated")
+    from ve_circuits.errors import DroppedImpulseWarning
+    from ve_circuits.timedomain.timeresponse import simulate
+
     t = np.asarray(t, dtype=float)
-    grid = t if t[0] == 0.0 else np.concatenate(([0.0], t))
-    stop = t_end if t_end is not None else float(grid[-1])
+    stop = t_end if t_end is not None else float(t[-1])
     step = dt if dt is not None else stop / 1000
     numeric = netlist.numeric()
-    u = np.column_stack([_waveform(numeric.element(name), stop, step).evaluate(grid)
-                         for name in ss.inputs]) if ss.inputs else np.zeros((grid.size, 0))
-    response = simulate_lti(ss.A, ss.B, ss.C, ss.D, grid, u,
-                            D1=ss.D_derivatives[0] if ss.D_derivatives else None)
-    return response.y if t[0] == 0.0 else response.y[1:]
+    waves = {e.name: _waveform(e, stop, step) for e in numeric.sources}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DroppedImpulseWarning)  # ngspice shows no impulse
+        return simulate(numeric, outputs=list(outputs), t=t, inputs=waves).y
 
 
 def cross_check(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: float,
