@@ -794,3 +794,22 @@ def test_acceleration_source_imposes_the_integral_from_rest():
 def test_spring_only_network_behind_a_velocity_source_is_minimal():
     net = parse_netlist("V1 d 0 1\nK4 d a 1\nK1 a 0 1\nK5 c a 1\nK3 c 0 1")
     assert len(numeric_state_space(net, outputs=["f(V1)"]).states) == 1
+
+
+@pytest.mark.parametrize("analogy", ["force-voltage", "force-current"])
+def test_zero_state_network_in_the_analogues_and_ngspice(analogy):
+    """F1 into a dashpot: the analogue is a source on a resistor, ngspice agrees."""
+    import shutil
+
+    from ve_circuits.analog.analogy import to_electrical
+    from ve_circuits.analog.spice import cross_check
+
+    net = parse_netlist("F1 a 0 PWL(0 0 0.5 2 1 2)\nD1 a 0 2")
+    elec = to_electrical(net, analogy=analogy)
+    assert numeric_state_space(elec).A.shape == (0, 0)
+    if shutil.which("ngspice") is None:
+        pytest.skip("ngspice not installed")
+    check = cross_check(net, analogy=analogy, t_end=1.0, dt=0.05, outputs=["v(a)"])
+    assert check.agrees, check.deviation
+    t = check.result.t
+    assert np.allclose(check.reference[:, 0], np.minimum(4 * t, 2.0) / 2, atol=1e-14)  # F/c
