@@ -335,3 +335,9 @@ def test_netlist_exp_and_sffm_sources_and_their_errors():
                         ("F1 a 0 SFFM(0 1 -2 1 1)", "carrier_freq is negative")):
         with pytest.raises(NetlistError, match=rf":2: error: .*{re.escape(match)}"):
             parse_netlist("D1 a 0 1\n" + text)
+
+
+def test_sffm_index_limit_is_the_documented_one():
+    assert 2 * wf.Sffm(0.0, 1.0, 1.0, 53.0, 1.0).terms() + 1 <= wf.SFFM_MAX_TERMS
+    with pytest.raises(ValueError, match="indices up to 53"):
+        wf.Sffm(0.0, 1.0, 1.0, 54.0, 1.0)

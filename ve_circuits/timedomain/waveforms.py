@@ -526,7 +526,8 @@ class Sffm:
             n += 1
             if 2 * n + 1 > SFFM_MAX_TERMS:
                 raise ValueError(f"SFFM modulation index {m:g} needs more than "
-                                 f"{SFFM_MAX_TERMS} Jacobi-Anger terms (at most about 80)")
+                                 f"{SFFM_MAX_TERMS} Jacobi-Anger terms "
+                                 "(indices up to 53 are accepted)")
             if n + 1 <= m:
                 continue
             # tail bound 2 * sum_{k>n} (m/2)^k / k!, a geometric majorant from k = n + 1
