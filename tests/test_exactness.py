@@ -740,30 +740,35 @@ def _cli(*args, cwd):
                           capture_output=True, text=True, timeout=120)
 
 
-def test_cli_ic_param_zero_damping_and_zero_state(tmp_path):
+def test_cli_ic_param_zero_damping_and_zero_state(tmp_path, capsys, monkeypatch):
+    from ve_circuits.cli.app import main
+
+    monkeypatch.chdir(tmp_path)
     (tmp_path / "osc.net").write_text(".param m=1 k=4 c=0.5\nM1 top m\nK1 top 0 k\n"
                                       "D1 top 0 c\nF1 top 0 0\n.ic x(top)=0.5\n")
+    # as a user runs it, once: a subprocess
     p = _cli("simulate", "osc.net", "--to", "x(top)", "--t-end", "1", "--dt", "0.5",
              "--param", "c=0", "--ic", "v(top)=2", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     rows = [list(map(float, line.split(","))) for line in p.stdout.splitlines()[1:]]
     t = np.array([r[0] for r in rows])
     assert np.allclose([r[1] for r in rows], 0.5 * np.cos(2 * t) + np.sin(2 * t), rtol=1e-9)
-    p = _cli("simulate", "osc.net", "--to", "x(top)", "--t-end", "1", "--ic", "v(nope)=1",
-             cwd=tmp_path)
-    assert p.returncode == 2 and "v(nope)" in p.stderr and "Traceback" not in p.stderr
+    capsys.readouterr()
+    assert main(["simulate", "osc.net", "--to", "x(top)", "--t-end", "1",
+                 "--ic", "v(nope)=1"]) == 2
+    err = capsys.readouterr().err
+    assert "v(nope)" in err and "Traceback" not in err
     (tmp_path / "fd.net").write_text("F1 a 0 1\nD1 a 0 2\n")
     (tmp_path / "vr.net").write_text(".domain electrical\nV1 1 0 1\nR1 1 0 2\n")
     for name, out in (("fd.net", "v(a)"), ("vr.net", "i(R1)")):
         for extra in ((), ("--periodic",)):
-            p = _cli("simulate", name, "--to", out, "--t-end", "1", "--dt", "0.5", *extra,
-                     cwd=tmp_path)
-            assert p.returncode == 0, p.stderr
-            assert [float(r.split(",")[1]) for r in p.stdout.splitlines()[1:]] == [0.5] * 3
+            code = main(["simulate", name, "--to", out, "--t-end", "1", "--dt", "0.5", *extra])
+            got = capsys.readouterr()
+            assert code == 0, got.err
+            assert [float(r.split(",")[1]) for r in got.out.splitlines()[1:]] == [0.5] * 3
     (tmp_path / "imp.net").write_text("S1 a 0 PWL(0 0 1 0 1 1)\nD1 a 0 2\nK1 a 0 1\n")
-    p = _cli("simulate", "imp.net", "--to", "f(S1)", "--t-end", "2", "--dt", "0.5",
-             cwd=tmp_path)
-    assert p.returncode == 0 and "warning: S1 jumps by 1 at t = 1" in p.stderr
+    assert main(["simulate", "imp.net", "--to", "f(S1)", "--t-end", "2", "--dt", "0.5"]) == 0
+    assert "warning: S1 jumps by 1 at t = 1" in capsys.readouterr().err
 
 
 def test_acceleration_source_imposes_the_integral_from_rest():
