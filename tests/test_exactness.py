@@ -818,3 +818,21 @@ def test_zero_state_network_in_the_analogues_and_ngspice(analogy):
     assert check.agrees, check.deviation
     t = check.result.t
     assert np.allclose(check.reference[:, 0], np.minimum(4 * t, 2.0) / 2, atol=1e-14)  # F/c
+
+
+def test_electrical_ic_node_voltage_as_in_spice():
+    """.ic v(2)=1 on an RC discharge: v = e^{-t/RC}; a node without a grounded capacitor
+    state is refused with its name."""
+    net = parse_netlist(".domain electrical\nV1 1 0 0\nR1 1 2 2\nC1 2 0 0.5\n.ic v(2)=1")
+    t = np.array([0.0, 0.5, 1.0])
+    assert np.allclose(simulate(net, outputs=["v(2)"], t=t)["v(2)"], np.exp(-t), rtol=1e-12)
+    with pytest.raises(AnalysisError, match="no capacitor state from node 1"):
+        simulate(net, outputs=["v(2)"], t=t, initial={"v(1)": 1.0})
+    # a deck ve_circuits writes (.ic v(node)=0 for every node) reads back and runs
+    from ve_circuits.analog.spice import spice_deck
+
+    mech = parse_netlist("M1 a 1\nK1 a 0 4\nD1 a 0 1\nF1 a 0 1")
+    deck = spice_deck(mech, analogy="force-current", t_end=1.0, dt=0.1, outputs=["v(a)"])
+    back = parse_netlist(deck.text, domain="electrical")
+    assert any(v.name.startswith("v(") for v in back.initial)
+    simulate(back, t=[0.0, 0.5])

@@ -481,6 +481,15 @@ def _initial_states(ss: NumericStateSpace, numeric: Netlist,
             set_by_hand.add(plain[name])
         elif mech and kind == "x" and arg in nodes:
             displacement[arg] = value
+        elif kind == "v" and arg in nodes and not mech:
+            i, sign = _grounded_capacitor(numeric, plain, arg)
+            if i is None and value == 0.0:
+                continue  # at rest anyway (the decks ve_circuits writes say v(node)=0)
+            if i is None:
+                raise _not_a_state(where, key, ss, f"no capacitor state from node {arg} to "
+                                   "ground (its voltage follows from the others)")
+            x0[i] = sign * value
+            set_by_hand.add(i)
         elif kind == "v" and arg in nodes:
             raise _not_a_state(where, key, ss, f"node {arg} has no mass of its own: its "
                                "velocity follows from the forces")
@@ -499,6 +508,20 @@ def _initial_states(ss: NumericStateSpace, numeric: Netlist,
             if i is not None and i not in set_by_hand:
                 x0[i] = value
     return x0
+
+
+def _grounded_capacitor(numeric: Netlist, plain: Mapping[str, int], node: str
+                        ) -> tuple[int | None, float]:
+    """The state of a capacitor between ``node`` and ground (SPICE's ``.ic v(node)=``)."""
+    for e in numeric.elements:
+        i = plain.get(f"v({e.name.lower()})")
+        if i is None or e.role is not Role.A_STORE:
+            continue
+        if (e.a.lower(), e.b) == (node, "0"):
+            return i, 1.0
+        if (e.b.lower(), e.a) == (node, "0"):
+            return i, -1.0
+    return None, 1.0
 
 
 def _not_a_state(where: str, key: str, ss: NumericStateSpace, why: str) -> AnalysisError:
