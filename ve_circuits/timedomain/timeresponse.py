@@ -591,11 +591,17 @@ def _knots(plan: _Plan, T: float, extra: FloatArray) -> FloatArray:
     """0, T, every breakpoint and generator start in [0, T], and the ``extra`` times.
 
     Breakpoints within rounding of an ``extra`` (output) time are moved onto it."""
-    pts = [np.array([0.0, T]), extra]
-    pts += [wf.breakpoints(w, 0.0, T) for w in plan.linear]
-    pts.append(np.array([mode.start for _, mode, _ in plan.modes if mode.start <= T]))
-    knots = np.unique(np.concatenate(pts))
+    bps = [np.array([0.0, T])] + [wf.breakpoints(w, 0.0, T) for w in plan.linear]
+    bps.append(np.array([mode.start for _, mode, _ in plan.modes if mode.start <= T]))
+    special = np.unique(np.concatenate(bps))
     tol = 1e-12 * T
+    if extra.size > 1 and extra[0] == 0.0 and extra[-1] == T and special.size < 10_000:
+        # the common case: the output grid holds every breakpoint already (t_end/dt grids)
+        at = np.clip(np.searchsorted(extra, special), 1, extra.size - 1)
+        near = np.minimum(np.abs(extra[at] - special), np.abs(extra[at - 1] - special))
+        if np.all(near <= tol):
+            return extra.copy()
+    knots = np.unique(np.concatenate([special, extra]))
     knots = knots[np.concatenate(([True], np.diff(knots) > tol))]
     if extra.size:
         near = np.clip(np.searchsorted(knots, extra), 0, knots.size - 1)
@@ -684,8 +690,9 @@ def _tail(plan: _Plan, T: float, knots: FloatArray) -> float:
     after = [wf.breakpoints(w, T, T + h) for w in plan.linear]
     # breakpoints within rounding of T are T's own (the knots merged them)
     tol = 1e-12 * max(T, h)
-    nxt = np.concatenate([a[a > T + tol] for a in after] + [np.array([T + h])])
-    return T + 0.5 * float(nxt.min() - T)
+    nxt = float(np.concatenate([a[a > T + tol] for a in after] + [np.array([T + h])]).min())
+    # one more step of the same length keeps a uniform grid uniform (one step class)
+    return T + h if nxt >= T + h else T + 0.5 * (nxt - T)
 
 
 def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
@@ -960,7 +967,7 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     knots = _knots(plan, T, grid)
     run = _segments(plan, knots, x0, periodic=False, progress=progress)
     _warn_impulses(plan, ss, run, run.u[0] if knots[0] == 0.0 else None)
-    pick = np.searchsorted(run.t, grid)
+    pick = np.arange(grid.size) if run.t.size == grid.size else np.searchsorted(run.t, grid)
     stored = {k: (None if isinstance(w, np.ndarray) else w) for k, w in waves.items()}
     exact = _Exact(plan_waves, run.t, run.x, run.events, pick, False)
     return Response(grid, run.y[pick], ss.outputs, run.x[pick, :plan.n], run.u[pick], ss,
