@@ -134,8 +134,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "simulate", help="exact time response (CSV, plot); --periodic: periodic steady state",
         description="Simulate a netlist with numbers for every parameter.  Sources apply their "
-        "waveforms (a constant is a step at t = 0 from rest); the response is exact for "
-        "piecewise-linear and sampled inputs (first-order hold, every breakpoint on the grid). "
+        "waveforms (a constant is a step at t = 0 from rest); the response is exact for every "
+        "waveform (cut at jumps, every breakpoint a knot, SIN/EXP/SFFM generated). "
         "Writes a CSV with the header 't,<output>,...' (to stdout unless --csv/--plot).")
     p.add_argument("file")
     p.add_argument("--to", action="append", metavar="OUT",

@@ -7,20 +7,21 @@ Every waveform is a frozen dataclass of plain floats with
   where the slope changes (or the value jumps), so that a simulation grid
   can include them; between breakpoints a :class:`Pwl`, :class:`Pulse`,
   :class:`Series` or :class:`Step` is exactly linear and the first-order
-  hold of :mod:`ve_circuits.timedomain.lti` integrates it exactly.  A :class:`Sine`
-  is smooth: only its start time is a breakpoint and the grid step sets the
-  interpolation error.
+  hold of :mod:`ve_circuits.timedomain.lti` integrates it exactly.  A
+  :class:`Sine`, :class:`Exp` or :class:`Sffm` is smooth: :func:`decompose`
+  splits it into a piecewise-linear part and :class:`Mode` s (linear
+  generators ``w' = S w``) that a simulation adds to its state.
 
 Jumps
 -----
 Values are right-continuous: at a jump time the value after the jump is
-returned.  A strictly increasing grid cannot hold a jump; sampled on a
-grid, a jump at a grid time ``t[k]`` is seen as a ramp over
-``[t[k-1], t[k]]``.  A :class:`Step` is meant to start at the first grid
-time ``t = 0`` from rest (the grid starts at ``t = 0+``, see
-:mod:`ve_circuits.timedomain.lti`), which is exact.  Give other jumps a short ramp
-(``Pulse`` rise/fall, or two close ``Pwl`` points) to control where the
-transition happens.
+returned.  :func:`left_limits` and :func:`right_limits` give the one-sided
+limits at knots from inside the neighbouring intervals (never by
+evaluating at a corner, where rounding may pick the wrong side);
+:func:`ve_circuits.timedomain.timeresponse.simulate` cuts its run at every
+jump.  A strictly increasing grid cannot hold a jump: the raw kernel
+:func:`ve_circuits.timedomain.lti.simulate_lti` sees a jump at a grid time
+``t[k]`` as a ramp over ``[t[k-1], t[k]]``.
 
 The parser builds these records from numbers; no netlist text is handled
 here.  ngspice defaults that depend on the analysis (``TSTEP``, ``TSTOP``)
