@@ -29,6 +29,7 @@ from __future__ import annotations
 
 __all__ = [
     "AnalysisError",
+    "DroppedImpulseWarning",
     "HandModelError",
     "InputFileError",
     "NetlistError",
@@ -126,3 +127,7 @@ class OutputFileError(VeCircuitsError, OSError):
 
     def __str__(self) -> str:
         return self.message
+
+
+class DroppedImpulseWarning(UserWarning):
+    """A sampled output misses a Dirac impulse (an input jumps into its derivative)."""

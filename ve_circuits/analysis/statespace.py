@@ -18,6 +18,7 @@ so the numeric path never goes through sympy.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -27,7 +28,7 @@ import numpy as np
 import sympy as sp
 
 from ve_circuits.checks import check_call
-from ve_circuits.errors import AnalysisError
+from ve_circuits.errors import AnalysisError, TopologyError
 from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.outputs import Output, parse_output
 from ve_circuits.netlist.parser import Element, Netlist
@@ -86,7 +87,12 @@ class _Assembly:
                 self.cutsets.setdefault(branch, {})[link.name] = sign
         self.elements = {e.name: e for e in netlist.elements}
         self.state_elements: list[Element] = [e for e in self.tree.tree if e.role is Role.A_STORE]
-        self.state_elements += [e for e in self.tree.links if e.role is Role.T_STORE]
+        # an acceleration source imposes the integral of its value: that velocity is a state
+        self.state_elements += [e for e in self.tree.tree if e.kind.accelerating]
+        springs, self.spring_paths = _spring_cycles(
+            [e for e in self.tree.links if e.role is Role.T_STORE],
+            [e for e in netlist.elements if e.kind.integrated])
+        self.state_elements += springs
         self.state_index = {e.name: i for i, e in enumerate(self.state_elements)}
         dissipators = [e for e in self.tree.tree if e.role is Role.DISSIPATOR]
         self.r_index = {e.name: i for i, e in enumerate(dissipators)}
@@ -122,6 +128,8 @@ class _Assembly:
 
     def across_tree(self, element: Element) -> Lin:
         role = element.role
+        if role is Role.A_SOURCE and element.kind.accelerating:
+            return {("z", self.state_index[element.name]): 1}
         if role is Role.A_SOURCE:
             return {("u", self.input_index[element.name], 1 if element.kind.integrated else 0): 1}
         if role is Role.A_STORE:
@@ -152,6 +160,17 @@ class _Assembly:
             cut = self.cutsets.get(element.name, {})
             return _combine((-sign, self.through(self.elements[n])) for n, sign in cut.items())
         role = element.role
+        if role is Role.T_STORE and element.name in self.spring_paths:
+            # stretch = sum of the stretches of the springs on the cycle it closes
+            coef = self.coef(element)
+            out: Lin = {}
+            for name, sign in self.spring_paths[element.name]:
+                other = self.elements[name]
+                if other.kind.integrated:  # a displacement source: its stretch is u
+                    _add(out, {("u", self.input_index[name], 0): coef * sign})
+                else:
+                    _add(out, {("z", self.state_index[name]): coef * sign / self.coef(other)})
+            return out
         if role is Role.T_STORE:
             return {("z", self.state_index[element.name]): 1}
         if role is Role.T_SOURCE:
@@ -256,6 +275,11 @@ class _Assembly:
         equations = []
         for element in self.state_elements:
             i = self.state_index[element.name]
+            if element.kind.accelerating:  # dv/dt = U
+                one = 1.0 if self.numeric else sp.Integer(1)
+                equations.append({("zd", i): one,
+                                  ("u", self.input_index[element.name], 0): -one})
+                continue
             coef = self.coef(element)
             if element.role is Role.A_STORE:  # C dv/dt - (cut-set through) = 0
                 eq = {("zd", i): coef}
@@ -272,6 +296,8 @@ class _Assembly:
         """The output as a combination of states and inputs, plus an optional
         integrator (its derivative) when a displacement/charge needs one."""
         if out.variable == "through":
+            if out.element not in self.elements:  # a zero-valued dashpot: no force
+                return {}, None, None
             element = self.elements[out.element]
             sign = element.kind.output_sign
             if out.order == 0:
@@ -314,6 +340,9 @@ class _Assembly:
 
     def state_name(self, element: Element) -> tuple[str, str]:
         mech = self.netlist.domain is Domain.MECHANICAL
+        if element.kind.accelerating:
+            return (f"v({element.name})", f"velocity v({element.a})-v({element.b}) imposed by "
+                    f"acceleration source {element.name} (its integral from rest) [m/s]")
         if element.role is Role.A_STORE:
             if mech:
                 return (f"v({element.a})",
@@ -328,9 +357,70 @@ class _Assembly:
         return f"i({element.name})", f"current through {element.name} [A]"
 
 
+def _spring_cycles(springs: list[Element], displacements: list[Element]
+                   ) -> tuple[list[Element], dict[str, list]]:
+    """Link springs (inductors) whose stretch is fixed by the others: those closing a cycle.
+
+    A link spring's stretch is ``x(a) - x(b)`` integrated from the tree's
+    velocities, so springs that form a cycle among themselves (two in
+    parallel, a triangle between three masses) have stretches that sum to
+    zero around it: one of them is not a state (it would be an
+    uncontrollable pole at 0).  Returns the springs that stay states, and for
+    each dependent one the ``(spring, sign)`` path whose stretches add up to
+    its own (from rest, the consistent start).  Displacement sources take part
+    as springs whose stretch is the input itself (a spring in a loop with
+    springs and a displacement source is fixed by the others and the input).
+    """
+    graph = nx.Graph()
+    forest = nx.utils.UnionFind()
+    states: list[Element] = []
+    paths: dict[str, list] = {}
+    for e in displacements:  # no loop of sources alone (the topology check refuses it)
+        if forest[e.a] != forest[e.b]:
+            forest.union(e.a, e.b)
+            graph.add_edge(e.a, e.b, element=e)
+    for e in springs:
+        a, b = e.a, e.b
+        if forest[a] == forest[b]:
+            path = nx.shortest_path(graph, a, b)
+            terms = []
+            for p, q in itertools.pairwise(path):
+                other = graph.edges[p, q]["element"]
+                terms.append((other.name, 1 if other.a == p else -1))
+            paths[e.name] = terms
+            continue
+        forest.union(a, b)
+        graph.add_edge(a, b, element=e)
+        states.append(e)
+    return states, paths
+
+
+def _without_zero_dampers(netlist: Netlist) -> tuple[Netlist, frozenset[str]]:
+    """The netlist without dashpots of zero damping (they carry no force: open links)."""
+    zero = frozenset(e.name for e in netlist.elements
+                     if e.kind.zero_allowed and sp.sympify(e.value).is_zero is True)
+    if not zero:
+        return netlist, zero
+    kept = tuple(e for e in netlist.elements if e.name not in zero)
+    return dataclasses.replace(netlist, elements=kept), zero
+
+
 def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Raw:
-    check_network(netlist)
     parsed = [parse_output(o, netlist) for o in outputs]
+    netlist, zero = _without_zero_dampers(netlist)
+    try:
+        check_network(netlist)
+    except TopologyError as err:
+        if not zero:
+            raise
+        raise TopologyError(f"with zero damping in {', '.join(sorted(zero))} (left out: it "
+                            f"carries no force) the network is not well posed: {err.message}",
+                            source=err.source, line=err.line, text=err.text,
+                            expected=err.expected) from None
+    missing = sorted({n for o in parsed for n in (o.a, o.b) if n and n not in netlist.nodes})
+    if missing:
+        raise AnalysisError(f"node(s) {', '.join(missing)} hang only on zero-valued dashpots "
+                            f"({', '.join(sorted(zero))}): their motion is not defined")
     asm = _Assembly(netlist, numeric)
     m = len(asm.inputs)
     zero = 0.0 if numeric else sp.Integer(0)
@@ -368,7 +458,11 @@ def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Ra
     Bk = [matrix(rows, "u", k, m) for k in range(top + 1)]
     C = matrix(out_rows, "z", None, n)
     Dk = [matrix(out_rows, "u", k, m) for k in range(top + 2)]
-    A, Bk, C, Dk, shifted = _shift_states(A, Bk, C, Dk, numeric=numeric)
+    A, Bk, C, Dk, shifted = _shift_states(A, Bk, C, Dk, numeric=numeric, m=m)
+    keep = _free_states(A, Bk[0], shifted, numeric=numeric)
+    if len(keep) < n:
+        A, Bk, C, shifted, names = _take_states(A, Bk, C, shifted, names, keep, numeric=numeric)
+        n = len(keep)
     definitions = []
     states = []
     input_names = [e.name for e in asm.inputs]
@@ -392,15 +486,61 @@ def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Ra
                 tuple(e.name for e in asm.inputs), tuple(o.name for o in parsed), shift)
 
 
+def _free_states(A, B, shifted: list, *, numeric: bool) -> list[int]:
+    """The states to keep: drop those fixed by the inputs (minimal realisation).
+
+    A store driven directly by a source (a spring across a displacement
+    source) gets a shifted state ``x = z - P u`` whose row of ``A`` and of
+    ``B`` are zero: ``x`` stays at its value from rest, 0, for ever (the
+    physical variable is ``P u``, already in ``D``).  Such a state is an
+    uncontrollable pole at 0 that no output sees; it is removed, and so is
+    every shifted state that becomes constant once those are gone.
+    """
+    n = len(shifted)
+
+    def zero(value: object) -> bool:
+        return value == 0 if numeric else sp.sympify(value).is_zero is True
+
+    keep = list(range(n))
+    changed = True
+    while changed:
+        changed = False
+        for i in list(keep):
+            if not shifted[i]:
+                continue
+            if all(zero(A[i, j]) for j in keep) and all(zero(b) for b in _row(B, i)):
+                keep.remove(i)
+                changed = True
+    return keep
+
+
+def _row(M, i: int) -> list:
+    return list(M[i, :]) if M.shape[1] else []
+
+
+def _take_states(A, Bk, C, shifted, names, keep: list[int], *, numeric: bool):
+    """The state space restricted to the states ``keep`` (the others stay 0)."""
+    if numeric:
+        idx = np.array(keep, dtype=int)
+        A2 = A[np.ix_(idx, idx)]
+        B2 = [b[idx, :] for b in Bk]
+        C2 = C[:, idx]
+    else:
+        A2 = A.extract(keep, keep) if keep else sp.zeros(0, 0)
+        B2 = [b.extract(keep, list(range(b.shape[1]))) if keep else sp.zeros(0, b.shape[1])
+              for b in Bk]
+        C2 = C.extract(list(range(C.shape[0])), keep) if keep else sp.zeros(C.shape[0], 0)
+    return A2, B2, C2, [shifted[i] for i in keep], [names[i] for i in keep]
+
+
 def _derivative_name(name: str, order: int) -> str:
     return name if order == 0 else f"d{order}({name})/dt{order}" if order > 1 else f"d({name})/dt"
 
 
-def _shift_states(A, Bk, C, Dk, *, numeric: bool):
+def _shift_states(A, Bk, C, Dk, *, numeric: bool, m: int):
     """Remove input derivatives from the state equation: z = w + sum_k P_k u^(k-1)."""
     top = len(Bk) - 1
     n = len(A)
-    m = len(Bk[0][0]) if Bk and Bk[0] else 0
     flags: list = [[] for _ in range(n)]
     if numeric:
         An = np.array(A, dtype=float).reshape(n, n)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import io
 import sys
+import warnings
 
 import numpy as np
 
@@ -23,7 +24,7 @@ from ve_circuits.cli.common import (
     positive_number,
     save_figure,
 )
-from ve_circuits.errors import AnalysisError, NumericalError
+from ve_circuits.errors import AnalysisError, DroppedImpulseWarning, NumericalError
 from ve_circuits.safeio import write_atomic
 
 __all__ = ["cmd_simulate", "register"]
@@ -122,7 +123,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         # CSV sources of the netlist itself repeat too.
         from ve_circuits.timedomain.timeresponse import source_waveform
 
-        numeric = netlist.numeric(values)
+        numeric = netlist.numeric()  # load() applied --param already
         for e in numeric.sources:
             if e.name not in inputs and e.source is not None and e.source.kind == "CSV":
                 inputs[e.name] = source_waveform(e, periodic=True)
@@ -141,9 +142,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         show = stderr_progress()
         if show is None and samples > _LONG_RUN:
             print(f"simulating {samples:.3g} time steps ...", file=sys.stderr)
-        with np.errstate(all="ignore"):  # a NaN or inf is refused below, with its time
+        initial = parse_pairs(args.ic, "--ic", example="x(top)=0.1", form="QUANTITY=VALUE")
+        with np.errstate(all="ignore"), warnings.catch_warnings(record=True) as caught:
+            # a NaN or inf is refused below, with its time
+            warnings.simplefilter("always", DroppedImpulseWarning)
             response = simulate(netlist, outputs=args.to, t_end=args.t_end, dt=dt,
-                                inputs=inputs, values=values, progress=show)
+                                inputs=inputs, values=values, progress=show,
+                                initial=initial or None)
+        for w in caught:
+            print(f"ve-circuits: warning: {w.message}", file=sys.stderr)
     _check_finite(response)
     text = _csv_text(response.names, response.t, response.y)
     if csv_path is None and plot_path is None:
@@ -179,8 +186,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "simulate", help="exact time response (CSV, plot); --periodic: periodic steady state",
         description="Simulate a netlist with numbers for every parameter.  Sources apply their "
-        "waveforms (a constant is a step at t = 0 from rest); the response is exact for "
-        "piecewise-linear and sampled inputs (first-order hold, every breakpoint on the grid). "
+        "waveforms (a constant is a step at t = 0 from rest); the response is exact for every "
+        "waveform (cut at jumps, every breakpoint a knot, SIN/EXP/SFFM generated). "
         "Writes a CSV with the header 't,<output>,...' (to stdout unless --csv/--plot).")
     p.add_argument("file")
     p.add_argument("--to", action="append", metavar="OUT",
@@ -196,6 +203,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--input-csv", action="append", metavar="SRC=PATH",
                    help="drive a source with a CSV time series 'time, value' (units from the "
                    "header: s; N, kN, lbf; lbf is converted to N)")
+    p.add_argument("--ic", action="append", metavar="QUANTITY=VALUE",
+                   help="initial condition at t = 0- (overrides the netlist's .ic): x(node)= "
+                   "displacement [m] (springs stretched to match), v(node)= velocity of a "
+                   "mass, f(K1)= spring force [N], x(K1)= spring stretch [m], or a state "
+                   "name (repeatable)")
     p.add_argument("--periodic", action="store_true",
                    help="periodic steady state over one period (CSV inputs repeated; no "
                    "start-up transient)")

@@ -34,6 +34,7 @@ from ve_circuits.safeio import read_input
 __all__ = [
     "FRAME",
     "Element",
+    "InitialValue",
     "Location",
     "Netlist",
     "SourceSpec",
@@ -58,7 +59,8 @@ _SUBCKT_NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_\-]*")
 _SHIPPED = Path(__file__).resolve().parent.parent / "materials"
 _SHIPPED_FILES = ("models.lib",)
 _RESERVED = {"pi", "sqrt", "exp", "log", "sin", "cos", "s", "t"}
-_WAVEFORMS = {"SIN": (3, 6), "PULSE": (2, 7), "PWL": (2, None), "CSV": (1, 1)}
+_WAVEFORMS = {"SIN": (3, 6), "PULSE": (2, 7), "PWL": (2, None), "CSV": (1, 1), "EXP": (6, 6),
+              "SFFM": (5, 5)}
 #: A flattened netlist may have at most this many elements (nested subcircuits
 #: multiply: ten instances of ten instances of ... explode quickly).
 MAX_ELEMENTS = 100_000
@@ -113,6 +115,22 @@ class SourceSpec:
 
 
 @dataclass(frozen=True)
+class InitialValue:
+    """One ``.ic`` assignment: ``x(top)=0.1``, ``v(top)=0``, ``f(K1)=2`` or ``x(K1)=0.01``.
+
+    ``name`` is the quantity as written, without spaces (nodes lower-case,
+    element names upper-case); ``value`` a sympy expression (parameters allowed).
+    """
+
+    name: str
+    value: sp.Expr
+    location: Location
+
+
+_IC_RE = re.compile(r"([A-Za-z]+)\(\s*([^()]+?)\s*\)")
+
+
+@dataclass(frozen=True)
 class Element:
     """One element of a flattened netlist.
 
@@ -155,6 +173,7 @@ class Netlist:
     symbols : every parameter symbol an element value uses, by name.
     source : the file (or ``<string>``) the netlist was read from.
     warnings : things worth saying that do not stop the analysis.
+    initial : the ``.ic`` initial conditions, in file order.
     """
 
     title: str
@@ -164,6 +183,7 @@ class Netlist:
     symbols: Mapping[str, sp.Symbol]
     source: str
     warnings: tuple[str, ...] = ()
+    initial: tuple[InitialValue, ...] = ()
     _index: Mapping[str, Element] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -238,8 +258,10 @@ class Netlist:
             elements.append(replace(element, value=value, source=source))
         defaults = {s: v for s, v in self.defaults.items() if s not in subs}
         symbols = {n: s for n, s in self.symbols.items() if s not in subs}
+        initial = tuple(replace(v, value=sp.sympify(v.value).xreplace(subs))
+                        for v in self.initial)
         return replace(self, elements=tuple(elements), defaults=MappingProxyType(defaults),
-                       symbols=MappingProxyType(symbols))
+                       symbols=MappingProxyType(symbols), initial=initial)
 
     def substitute(self, expressions: Mapping[str, sp.Expr]) -> Netlist:
         """A new netlist with parameters replaced by sympy expressions (simultaneously).
@@ -366,6 +388,8 @@ def _check_value(kind: ElementKind, value: sp.Expr, location: Location,
         return
     # Exact sign when the value is an exact number (floats would round 1e-30 + 1 - 1 to 0).
     positive = bool(value > 0) if value.is_Rational else number > 0
+    if kind.zero_allowed and (value == 0 if value.is_Rational else number == 0):
+        return  # zero damping: the element carries no force and drops out
     if not positive:
         shown = _short(value) if not value.free_symbols else f"{_short(value)} = {number:.6g}"
         raise location.error(f"{kind.value_name} must be positive, got {shown}",
@@ -538,6 +562,7 @@ class _Parser:
         self.top: list[_Line] = []
         self.warnings: list[str] = []
         self.instances: dict[str, Location] = {}  # flattened instance name -> where
+        self.ic_raw: list[tuple[str, str, Location]] = []  # .ic quantity, value text, where
         # resolved parameters
         self.values: dict[str, sp.Expr] = {}
         self.defaults: dict[sp.Symbol, sp.Rational] = {}
@@ -665,6 +690,8 @@ class _Parser:
             self.domain_location = line.location
         elif word == ".param":
             self._read_params(line, rest, self.params)
+        elif word == ".ic":
+            self._read_ic(line, rest)
         elif word in _SPICE_ANALYSIS and (self.domain or Domain.MECHANICAL) is Domain.ELECTRICAL:
             self.warnings.append(f"{line.location}: SPICE analysis card {word} ignored")
         else:
@@ -689,6 +716,30 @@ class _Parser:
                                           expected="one definition per parameter")
             into[name] = _ParamDef(value, line.location) if into is self.params \
                 else (value, line.location)
+
+    def _read_ic(self, line: _Line, rest: str) -> None:
+        """``.ic x(top)=0.1 v(top)=0 f(K1)=2``: kept as text, resolved after the parameters."""
+        expected = "'.ic QUANTITY=VALUE ...' with x(node), v(node), f(spring) or x(spring)"
+        items = re.findall(r"([A-Za-z]+\s*\([^()]*\))\s*=\s*(\S+)", rest)
+        leftover = re.sub(r"([A-Za-z]+\s*\([^()]*\))\s*=\s*(\S+)", "", rest).strip()
+        if not items or leftover:
+            raise line.location.error(f"malformed .ic {leftover or rest.strip()!r}",
+                                      expected=expected)
+        for quantity, value in items:
+            match = _IC_RE.fullmatch(quantity.strip())
+            if match is None or match.group(1).lower() not in ("x", "v", "f", "i"):
+                raise line.location.error(f"unknown initial quantity {quantity!r}",
+                                          expected=expected)
+            self.ic_raw.append((f"{match.group(1).lower()}({match.group(2)})", value,
+                                line.location))
+
+    def initial_values(self) -> list[InitialValue]:
+        """The ``.ic`` values as expressions of the parameters."""
+        out = []
+        for name, text, loc in self.ic_raw:
+            value = self._value(text, loc, self.resolve_global, what=f".ic {name}")
+            out.append(InitialValue(name, value, loc))
+        return out
 
     @staticmethod
     def _check_param_name(name: str, location: Location) -> None:
@@ -923,7 +974,8 @@ class _Parser:
             fields = [fields[0] + fields[1]]
         if len(fields) != 1:
             raise loc.error(f"bad value for {what}: {' '.join(fields)[:60] or 'nothing'}",
-                            expected="a constant, SIN(...), PULSE(...), PWL(...) or CSV(file)")
+                            expected="a constant, SIN(...), PULSE(...), PWL(...), EXP(...), "
+                            "SFFM(...) or CSV(file)")
         text = fields[0]
         match = re.fullmatch(r"([A-Za-z]+)\s*\((.*)\)", text, re.S)
         if match and match.group(1).upper() in _WAVEFORMS:
@@ -934,7 +986,8 @@ class _Parser:
                 return sp.Integer(0), SourceSpec("CSV", (), self._csv_path(inner, loc, base))
             parts = _split_fields(inner.replace(",", " "), loc)
             if len(parts) < low or (high is not None and len(parts) > high):
-                count = f"{low} to {high}" if high else f"at least {low}"
+                count = (f"{low}" if low == high else f"{low} to {high}") if high \
+                    else f"at least {low}"
                 raise loc.error(f"{wave}() takes {count} values, got {len(parts)}",
                                 expected=_WAVEFORM_HELP[wave])
             if wave == "PWL" and len(parts) % 2:
@@ -945,11 +998,12 @@ class _Parser:
             for arg in args:
                 _check_value(kind, arg, loc, env, argument=True, name=name)
             self._check_times(wave, args, env, loc)
-            offset = args[0] if wave in ("SIN", "PULSE") else args[1]
+            offset = args[1] if wave == "PWL" else args[0]
             return sp.sympify(offset), SourceSpec(wave, args)
         if match:
             raise loc.error(f"unknown waveform {match.group(1)[:20]!r} for {what}",
-                            expected="a constant, SIN(...), PULSE(...), PWL(...) or CSV(file)")
+                            expected="a constant, SIN(...), PULSE(...), PWL(...), EXP(...), "
+                            "SFFM(...) or CSV(file)")
         value = self._value(text, loc, resolve, what=what)
         _check_value(kind, value, loc, self._floats(), name=name)
         return value, SourceSpec("DC", (value,))
@@ -975,6 +1029,23 @@ class _Parser:
             if len(values) == 7 and values[6] is not None and values[6] <= 0:
                 raise loc.error(f"PULSE() period must be positive, got {values[6]:g}",
                                 expected=_WAVEFORM_HELP[wave])
+        elif wave == "EXP":
+            td1, tau1, td2, tau2 = values[2:6]
+            if td1 is not None and td1 < 0:
+                raise loc.error(f"EXP() td1 is negative ({td1:g})", expected=_WAVEFORM_HELP[wave])
+            for label, v in (("tau1", tau1), ("tau2", tau2)):
+                if v is not None and v <= 0:
+                    raise loc.error(f"EXP() {label} must be positive, got {v:g}",
+                                    expected=_WAVEFORM_HELP[wave])
+            if td1 is not None and td2 is not None and td2 < td1:
+                raise loc.error(f"EXP() td2 = {td2:g} comes before td1 = {td1:g}",
+                                expected=_WAVEFORM_HELP[wave] + " with td2 >= td1")
+        elif wave == "SFFM":
+            for label, v in zip(("carrier_freq", "modulation_index", "signal_freq"), values[2:5],
+                                strict=True):
+                if v is not None and v < 0:
+                    raise loc.error(f"SFFM() {label} is negative ({v:g})",
+                                    expected=_WAVEFORM_HELP[wave])
         elif wave == "SIN" and values[2] is not None and values[2] < 0:
             raise loc.error(f"SIN() frequency is negative ({values[2]:g})",
                             expected=_WAVEFORM_HELP[wave] + " with freq >= 0 in Hz")
@@ -1064,6 +1135,8 @@ _WAVEFORM_HELP = {
     "PULSE": "PULSE(v1 v2 [delay rise fall width period])",
     "PWL": "PWL(t1 v1 t2 v2 ...)",
     "CSV": "CSV(file.csv)",
+    "EXP": "EXP(v1 v2 td1 tau1 td2 tau2)",
+    "SFFM": "SFFM(offset amplitude carrier_freq modulation_index signal_freq)",
 }
 
 
@@ -1144,7 +1217,9 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
                 f"duplicate element name {element.name} (first at {seen[element.name].location})",
                 expected="unique names (case-insensitive)")
         seen[element.name] = element
-    used = _used_symbols(elements)
+    initial = parser.initial_values()
+    used = _used_symbols(elements) | set().union(*(sp.sympify(v.value).free_symbols
+                                                   for v in initial))
     symbols = {str(s): s for s in sorted(used, key=str)}
     defaults = {s: v for s, v in sorted(parser.defaults.items(), key=lambda kv: str(kv[0]))
                 if s in used}
@@ -1156,6 +1231,7 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
         symbols=MappingProxyType(symbols),
         source=source,
         warnings=tuple(parser.warnings),
+        initial=tuple(initial),
     )
 
 
