@@ -90,19 +90,26 @@ def test_no_import_cycles_between_modules():
     assert list(nx.simple_cycles(graph)) == []
 
 
-# Functions past ~80 lines are split into named steps; these are the ones left, each
-# capped at its length today so that none grows and no new one appears.
+# Functions past ~80 lines of code (docstrings not counted) are split into named steps;
+# these are the ones left, each capped at its length today so that none grows and no new
+# one appears.
 LONG_FUNCTIONS = {
-    ("analog/spice.py", "spice_deck"): 82,
     ("analysis/handmodel.py", "_build"): 95,
-    ("demo.py", "run_demo"): 89,
-    ("figures.py", "write_demo_figures"): 96,
-    ("timedomain/lti.py", "periodic_steady_state"): 95,
-    ("timedomain/lti.py", "quadratic_integral"): 118,
-    ("timedomain/timeresponse.py", "load_series"): 86,
-    ("wells/cards.py", "parse_card"): 232,
-    ("wells/fit.py", "fit_card"): 319,
+    ("demo.py", "run_demo"): 88,
+    ("figures.py", "write_demo_figures"): 90,
 }
+
+
+def _code_lines(node) -> int:
+    """Lines of a function from its signature to its end, less its docstring."""
+    import ast
+
+    length = node.end_lineno - node.lineno + 1
+    first = node.body[0]
+    if (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+            and isinstance(first.value.value, str)):
+        length -= first.end_lineno - first.lineno + 1
+    return length
 
 
 def test_long_functions_do_not_grow():
@@ -112,7 +119,7 @@ def test_long_functions_do_not_grow():
     for path in (ROOT / "ve_circuits").rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
-                length = node.end_lineno - node.lineno + 1
+                length = _code_lines(node)
                 if length > 80:
                     found[(path.relative_to(ROOT / "ve_circuits").as_posix(), node.name)] = length
     grown = {k: (v, LONG_FUNCTIONS.get(k)) for k, v in found.items()

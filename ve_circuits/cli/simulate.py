@@ -25,6 +25,7 @@ from ve_circuits.cli.common import (
     save_figure,
 )
 from ve_circuits.errors import AnalysisError, DroppedImpulseWarning, NumericalError
+from ve_circuits.netlist.parser import Netlist
 from ve_circuits.safeio import write_atomic
 
 __all__ = ["cmd_simulate", "register"]
@@ -86,27 +87,11 @@ def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
     return buf.getvalue()
 
 
-def cmd_simulate(args: argparse.Namespace) -> int:
-    """Simulate a netlist and write the outputs as CSV (and a plot)."""
-    from ve_circuits.timedomain.timeresponse import (
-        load_series,
-        parse_waveform,
-        periodic_response,
-        simulate,
-        stderr_progress,
-    )
+def _inputs(args: argparse.Namespace, netlist: Netlist, values: dict[str, float]
+            ) -> dict[str, object]:
+    """The waveforms of --input and --input-csv (and repeated CSV sources), by source."""
+    from ve_circuits.timedomain.timeresponse import load_series, parse_waveform
 
-    # The --param values are applied once, by simulate(values=...): loading with them
-    # too removed the parameters, and simulate then failed on "no parameter 'k'".
-    netlist = load(args.file)
-    values = parse_param_options(args.param)
-    try:
-        netlist.with_values(values)  # unknown names and bad values: exit 2 here
-    except KeyError as err:
-        raise UsageError(str(err.args[0])) from None
-    csv_path = output_target(args.csv, force=args.force)
-    plot_path = output_target(args.plot, force=args.force, plot=True)
-    distinct_outputs(csv=csv_path, plot=plot_path)
     inputs: dict[str, object] = {}
     for src, text in parse_pairs(args.input, "--input", example="F1='SIN(0 1 0.5)'",
                                  form="SRC=VALUE").items():
@@ -123,10 +108,33 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         # CSV sources of the netlist itself repeat too.
         from ve_circuits.timedomain.timeresponse import source_waveform
 
-        numeric = netlist.numeric()  # load() applied --param already
+        numeric = netlist.numeric(values)  # --param values, applied once here
         for e in numeric.sources:
             if e.name not in inputs and e.source is not None and e.source.kind == "CSV":
                 inputs[e.name] = source_waveform(e, periodic=True)
+    return inputs
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Simulate a netlist and write the outputs as CSV (and a plot)."""
+    from ve_circuits.timedomain.timeresponse import (
+        periodic_response,
+        simulate,
+        stderr_progress,
+    )
+
+    # The --param values are applied once, by simulate(values=...): loading with them
+    # too removed the parameters, and simulate then failed on "no parameter 'k'".
+    netlist = load(args.file)
+    values = parse_param_options(args.param)
+    try:
+        netlist.with_values(values)  # unknown names and bad values: exit 2 here
+    except KeyError as err:
+        raise UsageError(str(err.args[0])) from None
+    csv_path = output_target(args.csv, force=args.force)
+    plot_path = output_target(args.plot, force=args.force, plot=True)
+    distinct_outputs(csv=csv_path, plot=plot_path)
+    inputs = _inputs(args, netlist, values)
     if args.periodic:
         if args.t_end is not None:
             _check_grid(netlist, inputs, values, args.t_end,
