@@ -112,7 +112,7 @@ CASES: dict[str, tuple[str, int, str]] = {
     "unknown waveform": ("M1 a 1\nK1 a 0 1\nF1 a 0 EXP(0 1)\n", 3, "unknown waveform 'EXP'"),
     "CSV missing": ("M1 a 1\nK1 a 0 1\nF1 a 0 CSV(nope.csv)\n", 3, "CSV file 'nope.csv' not"),
     "CSV empty": ("M1 a 1\nK1 a 0 1\nF1 a 0 CSV()\n", 3, "CSV() needs a file name"),
-    "bad domain": (".domain hydraulic\n" + OK_TAIL, 1, "unknown domain 'hydraulic'"),
+    "bad domain": (".domain pneumatic\n" + OK_TAIL, 1, "unknown domain 'pneumatic'"),
     "domain too late": (OK_TAIL + ".domain electrical\n", 4, "'.domain' after the first"),
     "control character": ("M1 a 1\nK1 a 0 4\x07\n", 2, "control character U+0007"),
     "include without file": (".include\n" + OK_TAIL, 1, "'.include' needs a file name"),

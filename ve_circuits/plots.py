@@ -35,16 +35,23 @@ __all__ = [
     "save",
 ]
 
-_UNITS = {"x": "m", "v": "m/s", "a": "m/s²", "f": "N", "i": "A", "q": "C"}
+_UNITS = {"x": "m", "v": "m/s", "a": "m/s²", "f": "N", "i": "A", "q": "m³/s", "p": "Pa"}
 _WORDS = {"x": "displacement", "v": "velocity", "a": "acceleration", "f": "force",
-          "i": "current", "q": "charge"}
+          "i": "current", "q": "charge", "p": "pressure"}
 
 
 def output_unit(name: str, *, electrical: bool = False) -> str:
-    """The SI unit of an output name (``x(top)`` -> ``m``; electrical ``v`` -> ``V``)."""
+    """The SI unit of an output name.
+
+    ``x(top)`` -> ``m``; electrical ``v`` -> ``V`` and ``q`` (charge) -> ``C``;
+    otherwise ``q`` is a hydraulic flow and ``p`` a pressure.
+
+    >>> output_unit("p(h)"), output_unit("q(HR1)"), output_unit("q(C1)", electrical=True)
+    ('Pa', 'm³/s', 'C')
+    """
     letter = name.strip()[:1].lower()
-    if electrical and letter == "v":
-        return "V"
+    if electrical and letter in "vq":
+        return {"v": "V", "q": "C"}[letter]
     return _UNITS.get(letter, "")
 
 
@@ -89,6 +96,8 @@ def plot_time(t: ArrayLike, series: Mapping[str, ArrayLike], *, ax: Any | None =
         unit = next(iter(shown))
         letters = {n.strip()[:1].lower() for n in series}
         word = _WORDS.get(next(iter(letters)), "value") if len(letters) == 1 else "value"
+        if word == "charge" and unit != "C":
+            word = "flow"
         ax.set_ylabel(f"{word} [{unit}]" if unit else word)
     else:
         ax.set_ylabel("value (units in the legend)")

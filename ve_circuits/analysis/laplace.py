@@ -355,7 +355,19 @@ class _Nodal:
                     if node != FRAME:
                         M[self.node_index[node], k] += sign  # unknown is s * through
                         M[k, self.node_index[node]] += sign
+            elif role is Role.GYRATOR:
+                self._stamp_plunger(M, element, coef)
         self.M = M
+
+    def _stamp_plunger(self, M: sp.Matrix, element, area: sp.Expr) -> None:
+        """The plunger's antisymmetric block: through(mech pair) = A p(hyd pair),
+        through(hyd pair) = -A v(mech pair) (rows carry s * through, like G s)."""
+        mech, hyd = element.nodes[:2], element.nodes[2:]
+        for rows, cols, scale in ((mech, hyd, area * s), (hyd, mech, -area * s)):
+            for row, row_sign in zip(rows, (1, -1), strict=True):
+                for col, col_sign in zip(cols, (1, -1), strict=True):
+                    if row != FRAME and col != FRAME:
+                        M[self.node_index[row], self.node_index[col]] += row_sign * col_sign * scale
 
     def _stamp(self, M: sp.Matrix, a: str, b: str, y: sp.Expr) -> None:
         ia = self.node_index.get(a)
@@ -399,7 +411,10 @@ class _Nodal:
         sign = element.kind.output_sign * s**out.order
         coef = element.kind.coefficient(sp.sympify(element.value))
         role = element.role
-        if role is Role.A_STORE:
+        if role is Role.GYRATOR:  # f(HA1) = A dp, q(HA1) = A v: the other pair's across
+            pair = element.nodes[:2] if out.port == 1 else element.nodes[2:]
+            across(pair[0], pair[1], sign * coef)
+        elif role is Role.A_STORE:
             across(element.a, element.b, sign * coef * s)
         elif role is Role.DISSIPATOR:
             across(element.a, element.b, sign * coef)

@@ -27,10 +27,16 @@ import numpy as np
 import sympy as sp
 
 from ve_circuits.errors import AnalysisError
-from ve_circuits.netlist.elements import Domain, Role
+from ve_circuits.netlist.elements import Domain, Role, node_domains
 from ve_circuits.netlist.outputs import Output, parse_output
 from ve_circuits.netlist.parser import Element, Netlist
-from ve_circuits.netlist.topology import check_network, dangling_nodes, graph_of, normal_tree
+from ve_circuits.netlist.topology import (
+    check_network,
+    dangling_nodes,
+    graph_of,
+    normal_tree,
+    winding_key,
+)
 
 __all__ = ["NumericStateSpace", "StateSpace", "numeric_state_space", "s", "state_space"]
 
@@ -83,6 +89,9 @@ class _Assembly:
         for link in self.tree.links:
             for branch, sign in self.tree.loops[link.name].items():
                 self.cutsets.setdefault(branch, {})[link.name] = sign
+        for key, loop in self.tree.windings.items():  # plunger windings are links too
+            for branch, sign in loop.items():
+                self.cutsets.setdefault(branch, {})[key] = sign
         self.elements = {e.name: e for e in netlist.elements}
         self.state_elements: list[Element] = [e for e in self.tree.tree if e.role is Role.A_STORE]
         self.state_elements += [e for e in self.tree.links if e.role is Role.T_STORE]
@@ -149,7 +158,7 @@ class _Assembly:
         """Passive through variable (flows from node a to node b inside the element)."""
         if element.name in self.in_tree:
             cut = self.cutsets.get(element.name, {})
-            return _combine((-sign, self.through(self.elements[n])) for n, sign in cut.items())
+            return _combine((-sign, self._link_through(n)) for n, sign in cut.items())
         role = element.role
         if role is Role.T_STORE:
             return {("z", self.state_index[element.name]): 1}
@@ -159,8 +168,24 @@ class _Assembly:
             return _combine([(self.coef(element), self.across(element))])
         if role is Role.A_STORE:  # dependent mass: f = m dv/dt
             return _combine([(self.coef(element), self.derivative(self.across(element)))])
+        if role is Role.GYRATOR:
+            return self.winding_through(element, 0)
         raise AssertionError(f"{element.name} cannot be a link")  # pragma: no cover
 
+    def _link_through(self, key: str) -> Lin:
+        """Through variable of a link: an element name or a plunger winding key."""
+        name, _, port = key.partition("/")
+        if port:
+            return self.winding_through(self.elements[name], int(port))
+        return self.through(self.elements[name])
+
+    def winding_through(self, element: Element, port: int) -> Lin:
+        """Plunger of area A: mechanical through = A * p(hyd pair), hydraulic through =
+        -A * v(mech pair) (it delivers A v into its hydraulic node a); lossless."""
+        area = self.coef(element)
+        other = self.tree.windings[winding_key(element.name, 1 - port)]
+        across = _combine((sign, self.across_tree(self.elements[n])) for n, sign in other.items())
+        return _combine([(area if port == 0 else -area, across)])
     # -- algebra ------------------------------------------------------------
 
     def substitute(self, lin: Lin) -> Lin:
@@ -270,6 +295,10 @@ class _Assembly:
     def output(self, out: Output) -> tuple[Lin, Lin | None, str | None]:
         """The output as a combination of states and inputs, plus an optional
         integrator (its derivative) when a displacement/charge needs one."""
+        if out.variable == "through" and out.port == 1:  # q(HA1) = A v, into its node a
+            element = self.elements[out.element]
+            return self.substitute(_combine([(-1, self.winding_through(element, 1))])), None, \
+                None
         if out.variable == "through":
             element = self.elements[out.element]
             sign = element.kind.output_sign
@@ -313,6 +342,8 @@ class _Assembly:
 
     def state_name(self, element: Element) -> tuple[str, str]:
         mech = self.netlist.domain is Domain.MECHANICAL
+        if element.kind.domain is Domain.HYDRAULIC:
+            return _hydraulic_state_name(element)
         if element.role is Role.A_STORE:
             if mech:
                 return (f"v({element.a})",
@@ -325,6 +356,14 @@ class _Assembly:
             return f"f({element.name})", (f"force of spring {element.name}, "
                                           f"{stiffness}*(x({element.a})-x({element.b})) [N]")
         return f"i({element.name})", f"current through {element.name} [A]"
+
+
+def _hydraulic_state_name(element: Element) -> tuple[str, str]:
+    """Name and meaning of a compliance's pressure or an inertance's flow state."""
+    if element.role is Role.A_STORE:
+        return (f"p({element.a})",
+                f"pressure at node {element.a} (compliance {element.name}) [Pa]")
+    return f"q({element.name})", f"flow through inertance {element.name} [m^3/s]"
 
 
 def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Raw:
@@ -594,7 +633,17 @@ def _python_control():
 def _default_outputs(netlist: Netlist) -> list[str]:
     # Dangling nodes are refused as explicit outputs; the default list leaves them out.
     dangling = dangling_nodes(netlist)
-    return [f"v({n})" for n in netlist.nodes if n != "0" and n not in dangling]
+    hydraulic = _hydraulic_nodes(netlist)
+    return [f"p({n})" if n in hydraulic else f"v({n})"
+            for n in netlist.nodes if n != "0" and n not in dangling]
+
+
+def _hydraulic_nodes(netlist: Netlist) -> set[str]:
+    """The nodes of the hydraulic domain (all of them in a hydraulic netlist)."""
+    if netlist.domain is Domain.HYDRAULIC:
+        return set(netlist.nodes)
+    domains, _ = node_domains(netlist.elements)
+    return {n for n, d in domains.items() if d is Domain.HYDRAULIC}
 
 
 def state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,

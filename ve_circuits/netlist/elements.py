@@ -19,22 +19,40 @@ elec      L inductor      T_STORE     = 1 / L                      [H]
 elec      R resistor      DISSIPATOR  = 1 / R                      [ohm]
 elec      V voltage       A_SOURCE    v(a) - v(b) = V              [V]
 elec      I current       T_SOURCE    SPICE: flows a -> b inside   [A]
+hyd       C compliance    A_STORE     = C  (volume / bulk modulus) [m^3/Pa]
+hyd       L inertance     T_STORE     = 1 / I  (I = rho L / A)     [Pa*s^2/m^3]
+hyd       R resistance    DISSIPATOR  = 1 / R  (laminar)           [Pa*s/m^3]
+hyd       P pressure      A_SOURCE    p(a) - p(b) = P              [Pa]
+hyd       Q flow          T_SOURCE    delivers Q into node a       [m^3/s]
+mech+hyd  A plunger       GYRATOR     area A: F = A dp, Q = A v    [m^2]
 ========  ==============  ==========  ========================================
+
+The hydraulic domain has pressure as its across variable and flow as its
+through variable; its signs follow the mechanical ones (a flow source, like a
+force source, delivers into node a; a compliance, like a mass, is referenced
+to node 0, the reservoir).  In a ``.domain hydraulic`` netlist the hydraulic
+letters stand alone (``R1 a b 1e9``); in a mechanical netlist they carry the
+prefix ``H`` (``HR1 a b 1e9``), and the plunger ``HA1 MA MB HA HB AREA``
+couples the mechanical node pair (MA, MB) to the hydraulic pair (HA, HB).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import Any
 
 import sympy as sp
 
-__all__ = ["KINDS", "Domain", "ElementKind", "Role", "kind_for"]
+__all__ = ["KINDS", "PLUNGER", "Domain", "ElementKind", "Role", "kind_for", "kind_of_name",
+           "node_domains"]
 
 
 class Domain(StrEnum):
     MECHANICAL = "mechanical"
     ELECTRICAL = "electrical"
+    HYDRAULIC = "hydraulic"
 
 
 class Role(StrEnum):
@@ -43,6 +61,7 @@ class Role(StrEnum):
     DISSIPATOR = "dissipator"  # dashpot, resistor
     A_SOURCE = "across source"  # velocity/displacement source, voltage source
     T_SOURCE = "through source"  # force source, current source
+    GYRATOR = "gyrator"  # plunger: each side's through set by the other side's across
 
 
 @dataclass(frozen=True)
@@ -64,6 +83,10 @@ class ElementKind:
         ``f(...)``/``i(...)``; mechanical sources report the force on node a.
     integrated : an across source whose value is the integral of the across
         variable (displacement source: v = dX/dt).
+    grounded : an across store with one node, referenced to node 0 (mass,
+        hydraulic compliance).
+    prefix : the letters before ``letter`` in a mechanical netlist (``"H"``
+        for the hydraulic elements and the plunger).
     """
 
     letter: str
@@ -77,6 +100,13 @@ class ElementKind:
     through_sign: int = 1
     output_sign: int = 1
     integrated: bool = False
+    grounded: bool = False
+    prefix: str = ""
+
+    @property
+    def spelling(self) -> str:
+        """How the kind's names start in a mechanical netlist (``"HR"``)."""
+        return self.prefix + self.letter
 
     @property
     def is_source(self) -> bool:
@@ -87,10 +117,10 @@ class ElementKind:
         return 1 / value if self.invert else value
 
 
-_M, _E = Domain.MECHANICAL, Domain.ELECTRICAL
+_M, _E, _H = Domain.MECHANICAL, Domain.ELECTRICAL, Domain.HYDRAULIC
 
 KINDS: tuple[ElementKind, ...] = (
-    ElementKind("M", _M, "mass", Role.A_STORE, "mass m", "kg"),
+    ElementKind("M", _M, "mass", Role.A_STORE, "mass m", "kg", grounded=True),
     ElementKind("K", _M, "spring", Role.T_STORE, "stiffness k", "N/m"),
     ElementKind("D", _M, "dashpot", Role.DISSIPATOR, "damping c", "N*s/m"),
     ElementKind(
@@ -110,9 +140,24 @@ KINDS: tuple[ElementKind, ...] = (
     ElementKind("R", _E, "resistor", Role.DISSIPATOR, "resistance", "ohm", invert=True),
     ElementKind("V", _E, "voltage source", Role.A_SOURCE, "voltage", "V", positive=False),
     ElementKind("I", _E, "current source", Role.T_SOURCE, "current", "A", positive=False),
+    ElementKind("C", _H, "compliance", Role.A_STORE, "compliance", "m^3/Pa", grounded=True,
+                prefix="H"),
+    ElementKind("L", _H, "inertance", Role.T_STORE, "inertance rho*L/A", "Pa*s^2/m^3",
+                invert=True, prefix="H"),
+    ElementKind("R", _H, "hydraulic resistance", Role.DISSIPATOR, "laminar resistance",
+                "Pa*s/m^3", invert=True, prefix="H"),
+    ElementKind("P", _H, "pressure source", Role.A_SOURCE, "pressure", "Pa", positive=False,
+                output_sign=-1, prefix="H"),
+    ElementKind("Q", _H, "flow source", Role.T_SOURCE, "flow", "m^3/s", positive=False,
+                through_sign=-1, output_sign=-1, prefix="H"),
 )
 
+# The plunger: a two-port, not a row of one domain (its first node pair is
+# mechanical, its second hydraulic).  Only mechanical netlists spell it (HA).
+PLUNGER = ElementKind("A", _M, "plunger", Role.GYRATOR, "area A", "m^2", prefix="H")
+
 _BY_KEY = {(k.domain, k.letter): k for k in KINDS}
+_BY_SPELLING = {k.spelling: k for k in (*KINDS, PLUNGER) if k.prefix}
 
 
 def kind_for(domain: Domain, letter: str) -> ElementKind | None:
@@ -126,6 +171,56 @@ def kind_for(domain: Domain, letter: str) -> ElementKind | None:
     return _BY_KEY.get((domain, letter.upper()))
 
 
+def kind_of_name(domain: Domain, name: str) -> ElementKind | None:
+    """The kind of an element named ``name`` in a netlist of ``domain``, or ``None``.
+
+    A mechanical netlist also takes the hydraulic kinds and the plunger, spelled
+    with their prefix (``HR1`` is a hydraulic resistance).
+
+    >>> kind_of_name(Domain.MECHANICAL, "hr1").noun
+    'hydraulic resistance'
+    >>> kind_of_name(Domain.MECHANICAL, "HA1").noun
+    'plunger'
+    >>> kind_of_name(Domain.HYDRAULIC, "R1").unit
+    'Pa*s/m^3'
+    """
+    if domain is Domain.MECHANICAL and len(name) >= 2:
+        kind = _BY_SPELLING.get(name[:2].upper())
+        if kind is not None:
+            return kind
+    return kind_for(domain, name[0])
+
+
 def letters(domain: Domain) -> str:
     """The element letters of a domain, for error messages."""
-    return " ".join(k.letter for k in KINDS if k.domain is domain)
+    own = [k.letter for k in KINDS if k.domain is domain]
+    if domain is Domain.MECHANICAL:
+        own += sorted(_BY_SPELLING)
+    return " ".join(own)
+
+
+def node_domains(elements: Iterable[Any]) -> tuple[dict[str, Domain], dict[str, Any]]:
+    """The domain of every node (node 0 belongs to all), and the element that set it.
+
+    ``elements`` are parsed elements (``.kind``, ``.nodes``); a plunger's first
+    node pair is mechanical and its second hydraulic.  Raises ``ValueError``
+    with ``(node, first element, domain, second element, domain)`` when an
+    element joins a node already in another domain.
+    """
+    domains: dict[str, Domain] = {}
+    owner: dict[str, Any] = {}
+    for element in elements:
+        kind = element.kind
+        if kind.role is Role.GYRATOR:
+            sides = [(n, Domain.MECHANICAL) for n in element.nodes[:2]]
+            sides += [(n, Domain.HYDRAULIC) for n in element.nodes[2:]]
+        else:
+            sides = [(n, kind.domain) for n in element.nodes]
+        for node, domain in sides:
+            if node == "0":
+                continue
+            known = domains.setdefault(node, domain)
+            owner.setdefault(node, element)
+            if known is not domain:
+                raise ValueError(node, owner[node], known, element, domain)
+    return domains, owner

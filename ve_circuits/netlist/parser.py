@@ -19,7 +19,14 @@ from types import MappingProxyType
 import sympy as sp
 
 from ve_circuits.errors import NetlistError
-from ve_circuits.netlist.elements import Domain, ElementKind, Role, kind_for, letters
+from ve_circuits.netlist.elements import (
+    Domain,
+    ElementKind,
+    Role,
+    kind_of_name,
+    letters,
+    node_domains,
+)
 from ve_circuits.netlist.expr import ExpressionError, approximate, parse_expression
 
 __all__ = [
@@ -329,6 +336,52 @@ def _to_number(raw: object, name: str, source: str) -> sp.Expr:
     raise TypeError(f"parameter {name}: expected a number, got {type(raw).__name__}")
 
 
+_REFERENCE = {Domain.MECHANICAL: "the inertial frame",
+              Domain.HYDRAULIC: "node 0, the reservoir"}
+_ZERO = {Domain.MECHANICAL: "the frame", Domain.HYDRAULIC: "the reservoir"}
+_ON_FRAME = {Domain.MECHANICAL: "a moving node: the frame does not move",
+             Domain.HYDRAULIC: "a node of the fluid: node 0 is the reservoir, at zero pressure"}
+
+
+def _plunger_nodes(name: str, args: list[str], loc: Location,
+                   node: Callable[[str], str]) -> tuple[tuple[str, ...], list[str]]:
+    """The four nodes (mechanical pair, hydraulic pair) and value field of a plunger line."""
+    usage = f"'{name} MECH_A MECH_B HYD_A HYD_B AREA' (area in m^2)"
+    if len(args) != 5:
+        raise loc.error(f"plunger {name} needs four nodes and an area, got {len(args)} fields",
+                        expected=usage)
+    nodes = tuple(node(a) for a in args[:4])
+    for pair, what in ((nodes[:2], "mechanical"), (nodes[2:], "hydraulic")):
+        if pair[0] == pair[1]:
+            raise loc.error(f"plunger {name} has both {what} ends on node {pair[0]!r}",
+                            expected=usage)
+    if set(nodes[:2]) & set(nodes[2:]) - {FRAME}:
+        shared = sorted(set(nodes[:2]) & set(nodes[2:]) - {FRAME})
+        raise loc.error(f"plunger {name} joins node {shared[0]!r} to itself: its mechanical "
+                        "and hydraulic pairs share it, but a node belongs to one domain",
+                        expected="a mechanical node pair and a different, hydraulic node pair")
+    return nodes, args[4:]
+
+
+def _check_domains(elements: list[Element]) -> None:
+    """Refuse a node that elements of two domains (mechanical, hydraulic) both touch."""
+    try:
+        node_domains(elements)
+    except ValueError as err:
+        node, first, known, second, domain = err.args
+        if first.role is Role.GYRATOR and second.role is not Role.GYRATOR:
+            first, known, second, domain = second, domain, first, known  # blame the plunger
+        side = ""
+        if second.role is Role.GYRATOR:
+            side = f" (its {'hydraulic' if domain is Domain.HYDRAULIC else 'mechanical'} pair)"
+        raise second.location.error(
+            f"{second.kind.noun} {second.name}{side} joins node {node!r}, a {domain.value} "
+            f"node for it, to {first.kind.noun} {first.name} ({first.location}), which makes "
+            f"it a {known.value} node: every node belongs to one domain",
+            expected="mechanical elements (M K D F V S) and hydraulic ones (HR HC HL HP HQ) on "
+                     "separate nodes, joined only through a plunger (HA)") from None
+
+
 def _check_value(kind: ElementKind, value: sp.Expr, location: Location,
                  env: Mapping[sp.Symbol, float | None], *, argument: bool = False,
                  name: str = "") -> None:
@@ -611,7 +664,8 @@ class _Parser:
                 domain = Domain(value)
             except ValueError:
                 raise line.location.error(f"unknown domain {rest.strip()!r}",
-                                          expected="'.domain mechanical' or '.domain electrical'") \
+                                          expected="'.domain mechanical', '.domain electrical' "
+                                                   "or '.domain hydraulic'") \
                     from None
             if self.top:
                 raise line.location.error("'.domain' after the first element",
@@ -818,7 +872,7 @@ class _Parser:
                 self._instance(fields, loc, node, prefix=prefix, resolve=resolve, stack=stack,
                                out=out, base=line.base)
                 continue
-            kind = kind_for(domain, letter)
+            kind = kind_of_name(domain, name)
             if kind is None:
                 raise loc.error(f"unknown element letter {letter!r} in a {domain.value} netlist",
                                 expected=f"one of {letters(domain)} X")
@@ -833,15 +887,18 @@ class _Parser:
                  base: Path | None) -> Element:
         args = fields[1:]
         what = f"{kind.noun} {name}"
-        if kind.role is Role.A_STORE and kind.domain is Domain.MECHANICAL:
+        if kind.role is Role.GYRATOR:
+            nodes, value_fields = _plunger_nodes(name, args, loc, node)
+        elif kind.grounded:
             if len(args) == 2:
                 nodes: tuple[str, ...] = (node(args[0]),)
                 value_fields = args[1:]
             elif len(args) == 3:
                 nodes = (node(args[0]), node(args[1]))
                 if nodes[1] != FRAME:
-                    raise loc.error(f"mass {name} has second node {args[1]!r}: a mass is always "
-                                    "referenced to the inertial frame",
+                    raise loc.error(f"{kind.noun} {name} has second node {args[1]!r}: a "
+                                    f"{kind.noun} is always referenced to "
+                                    f"{_REFERENCE[kind.domain]}",
                                     expected=f"'{name} NODE VALUE' or '{name} NODE 0 VALUE'")
                 value_fields = args[2:]
             elif len(args) < 2:
@@ -850,8 +907,9 @@ class _Parser:
             else:
                 raise loc.error(f"too many fields for {what}", expected=f"'{name} NODE VALUE'")
             if nodes[0] == FRAME:
-                raise loc.error(f"mass {name} sits on the frame (node {args[0]!r})",
-                                expected="a moving node: the frame does not move")
+                raise loc.error(f"{kind.noun} {name} sits on {_ZERO[kind.domain]} (node "
+                                f"{args[0]!r})",
+                                expected=_ON_FRAME[kind.domain])
         else:
             if len(args) < 3:
                 missing = "a value" if len(args) == 2 else "two nodes and a value"
@@ -1091,6 +1149,7 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
         raise NetlistError("empty netlist: no element lines", source=source,
                            line=lines[-1].location.line,
                            expected="at least one element line such as 'K1 a 0 4'")
+    _check_domains(elements)
     seen: dict[str, Element] = {}
     for element in elements:
         if element.name in seen:

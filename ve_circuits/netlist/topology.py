@@ -8,7 +8,7 @@ undetermined or over-determined and name the elements and their lines.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import pairwise
 
 import networkx as nx
@@ -17,11 +17,24 @@ from ve_circuits.errors import TopologyError
 from ve_circuits.netlist.elements import Role
 from ve_circuits.netlist.parser import FRAME, Element, Netlist
 
-__all__ = ["NormalTree", "check_network", "dangling_nodes", "graph_of", "normal_tree"]
+__all__ = ["NormalTree", "check_network", "dangling_nodes", "graph_of", "normal_tree",
+           "winding_key", "windings"]
 
 # Normal-tree priority: sources of the across variable first, through sources never.
 _TREE_PRIORITY = {Role.A_SOURCE: 0, Role.A_STORE: 1, Role.DISSIPATOR: 2, Role.T_STORE: 3,
                   Role.T_SOURCE: 4}
+# A plunger (gyrator) is never a tree branch: each of its two node pairs ("windings")
+# is a link whose through variable the other pair's across variable sets.
+
+
+def winding_key(name: str, port: int) -> str:
+    """The link key of a plunger's winding: ``"HA1/0"`` mechanical, ``"HA1/1"`` hydraulic."""
+    return f"{name}/{port}"
+
+
+def windings(element: Element) -> tuple[tuple[str, str], tuple[str, str]]:
+    """A plunger's mechanical and hydraulic node pairs."""
+    return (element.nodes[0], element.nodes[1]), (element.nodes[2], element.nodes[3])
 
 
 def graph_of(netlist: Netlist, roles: Iterable[Role] | None = None) -> nx.MultiGraph:
@@ -30,7 +43,12 @@ def graph_of(netlist: Netlist, roles: Iterable[Role] | None = None) -> nx.MultiG
     graph = nx.MultiGraph()
     graph.add_nodes_from(netlist.nodes)
     for element in netlist.elements:
-        if wanted is None or element.role in wanted:
+        if wanted is not None and element.role not in wanted:
+            continue
+        if element.role is Role.GYRATOR:
+            for port, (a, b) in enumerate(windings(element)):
+                graph.add_edge(a, b, key=winding_key(element.name, port), element=element)
+        else:
             graph.add_edge(element.a, element.b, key=element.name, element=element)
     return graph
 
@@ -53,7 +71,7 @@ def dangling_nodes(netlist: Netlist) -> dict[str, Element]:
     """Nodes (other than the frame) touched by exactly one element, with that element."""
     touching: dict[str, list[Element]] = {}
     for element in netlist.elements:
-        for node in {element.a, element.b}:
+        for node in {*element.nodes, element.b}:
             touching.setdefault(node, []).append(element)
     return {n: els[0] for n, els in touching.items() if n != FRAME and len(els) == 1}
 
@@ -70,7 +88,7 @@ def check_network(netlist: Netlist) -> tuple[str, ...]:
     only of force (or current) sources.
     """
     for element in netlist.elements:
-        if (element.role is Role.A_STORE and netlist.domain.value == "mechanical"
+        if (element.kind.grounded and element.kind.domain.value == "mechanical"
                 and len(element.nodes) > 1 and element.nodes[1] != FRAME):
             raise _error([element],
                          f"mass {element.name} has second node {element.nodes[1]!r}: a mass is "
@@ -97,20 +115,30 @@ def check_network(netlist: Netlist) -> tuple[str, ...]:
             members = [data["element"]]
             for p, q in pairwise(path):
                 members.append(next(iter(loop_graph.get_edge_data(p, q).values()))["element"])
-            kind = "velocity/displacement" if netlist.domain.value == "mechanical" else "voltage"
+            kind = {"mechanical": "velocity/displacement", "electrical": "voltage",
+                    "hydraulic": "pressure"}[netlist.domain.value]
             raise _error(
                 members,
                 f"loop made only of {kind} sources (over-determined): {_describe(members)}",
                 "no closed loop of sources: put a spring or dashpot in the loop",
             )
         forest.union(a, b)
-    without = graph_of(netlist, [r for r in Role if r is not Role.T_SOURCE])
+    without = graph_of(netlist, [r for r in Role if r not in (Role.T_SOURCE, Role.GYRATOR)])
     for component in nx.connected_components(without):
         if FRAME in component:
             continue
-        cut = [e for e in netlist.sources if e.role is Role.T_SOURCE
-               and ((e.a in component) != (e.b in component))]
-        kind = "force" if netlist.domain.value == "mechanical" else "current"
+        cut = [e for e in netlist.elements if _crosses(e, component)]
+        kind = {"mechanical": "force", "electrical": "current",
+                "hydraulic": "flow"}[netlist.domain.value]
+        if any(e.role is Role.GYRATOR for e in cut):
+            raise _error(
+                cut,
+                f"cut set made only of sources and plunger sides: node(s) "
+                f"{', '.join(sorted(component))} reach node 0 only through {_describe(cut)}; a "
+                "plunger sets the flow (force) on one side from the other side's velocity "
+                "(pressure), so nothing sets their own pressure (velocity)",
+                "at those nodes a path of their own domain to node 0: a hydraulic resistance, "
+                "compliance or pressure source (or a mass, spring or dashpot)")
         raise _error(
             cut,
             f"cut set made only of {kind} sources (the {kind} has nowhere to go): "
@@ -124,6 +152,13 @@ def check_network(netlist: Netlist) -> tuple[str, ...]:
     return tuple(warnings)
 
 
+def _crosses(element: Element, component: set[str]) -> bool:
+    """A through source or plunger winding with one end in ``component``."""
+    if element.role is Role.GYRATOR:
+        return any((a in component) != (b in component) for a, b in windings(element))
+    return element.role is Role.T_SOURCE and (element.a in component) != (element.b in component)
+
+
 @dataclass(frozen=True)
 class NormalTree:
     """A normal tree: tree branches and links, and each link's fundamental loop.
@@ -131,17 +166,21 @@ class NormalTree:
     ``loops[link][branch]`` is +1/-1 when the tree ``branch`` lies on the link's
     fundamental loop with that orientation: across(link) = sum(sign * across(branch)).
     ``potentials[node]`` gives a node's across variable the same way.
+    ``windings[winding_key(name, port)]`` is the loop of a plunger's node pair
+    (plungers are neither tree branches nor ``links``).
     """
 
     tree: tuple[Element, ...]
     links: tuple[Element, ...]
     loops: dict[str, dict[str, int]]
     potentials: dict[str, dict[str, int]]
+    windings: dict[str, dict[str, int]] = field(default_factory=dict)
 
 
 def normal_tree(netlist: Netlist) -> NormalTree:
     """Choose a normal tree (sources, then masses, dashpots, springs) of a checked network."""
-    order = sorted(netlist.elements, key=lambda e: _TREE_PRIORITY[e.role])
+    order = sorted((e for e in netlist.elements if e.role is not Role.GYRATOR),
+                   key=lambda e: _TREE_PRIORITY[e.role])
     forest = nx.utils.UnionFind(netlist.nodes)
     tree: list[Element] = []
     links: list[Element] = []
@@ -168,10 +207,14 @@ def normal_tree(netlist: Netlist) -> NormalTree:
             phi[element.name] = phi.get(element.name, 0) + sign
             potentials[there] = {k: v for k, v in phi.items() if v}
             stack.append(there)
-    loops: dict[str, dict[str, int]] = {}
-    for link in links:
-        combined = dict(potentials[link.a])
-        for name, sign in potentials[link.b].items():
+    def loop(a: str, b: str) -> dict[str, int]:
+        combined = dict(potentials[a])
+        for name, sign in potentials[b].items():
             combined[name] = combined.get(name, 0) - sign
-        loops[link.name] = {k: v for k, v in combined.items() if v}
-    return NormalTree(tuple(tree), tuple(links), loops, potentials)
+        return {k: v for k, v in combined.items() if v}
+
+    loops = {link.name: loop(link.a, link.b) for link in links}
+    plungers = {winding_key(e.name, port): loop(a, b)
+                for e in netlist.elements if e.role is Role.GYRATOR
+                for port, (a, b) in enumerate(windings(e))}
+    return NormalTree(tuple(tree), tuple(links), loops, potentials, plungers)

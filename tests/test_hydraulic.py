@@ -1,0 +1,246 @@
+"""The hydraulic domain and the plunger, against closed forms derived by hand here.
+
+Conventions (docs/netlist.md, "Hydraulic elements"): pressure is the across
+variable and flow the through variable; ``Q1 a b q`` delivers q into node a;
+the plunger ``HA1 MA MB HA HB A`` delivers the flow A*v(MA,MB) into node HA and
+loads its mechanical pair with the force A*p(HA,HB).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ve_circuits.analysis.laplace import transfer_function
+from ve_circuits.analysis.statespace import numeric_state_space, state_space
+from ve_circuits.cli.app import main
+from ve_circuits.errors import AnalysisError, NetlistError, TopologyError
+from ve_circuits.netlist.outputs import parse_output
+from ve_circuits.netlist.parser import parse_netlist
+from ve_circuits.timedomain.timeresponse import simulate
+
+s = sp.Symbol("s")
+R, C, Ii, P0, q0 = sp.symbols("R C I P0 q0", positive=True)
+m, A = sp.symbols("m A", positive=True)
+
+
+def _plain(expr: sp.Expr) -> sp.Expr:
+    """The expression with every symbol replaced by a plain one of the same name."""
+    expr = sp.sympify(expr)
+    return expr.subs({x: sp.Symbol(x.name) for x in expr.free_symbols}, simultaneous=True)
+
+
+def _same(a: sp.Expr, b: sp.Expr) -> bool:
+    return sp.simplify(sp.together(_plain(a) - _plain(b))) == 0
+
+
+def _both_routes(net, source: str, output: str) -> tuple[sp.Expr, sp.Expr]:
+    """The transfer function by the state space and by the Laplace nodal solve."""
+    ss = state_space(net, outputs=[output])
+    return ss.transfer_function(source, output), transfer_function(net, source, output).expr
+
+
+# -- the hydraulic domain on its own ----------------------------------------------------------
+
+RC = ".domain hydraulic\n.param R=1 C=1 P0=1\nP1 in 0 P0\nR1 in out R\nC1 out C\n"
+RLC = ".domain hydraulic\n.param R=1 C=1 I=1\nP1 in 0 1\nL1 in a I\nR1 a out R\nC1 out C\n"
+
+
+def test_hydraulic_rc_transfer_functions() -> None:
+    # p(out) = P / (1 + R C s): the flow R1 carries fills C1, q = C s p(out).
+    net = parse_netlist(RC)
+    for output, expected in (("p(out)", 1 / (R * C * s + 1)),
+                             ("q(R1)", C * s / (R * C * s + 1)),
+                             ("q(C1)", C * s / (R * C * s + 1)),
+                             ("q(P1)", C * s / (R * C * s + 1))):  # the source delivers into in
+        for route in _both_routes(net, "P1", output):
+            assert _same(route, expected), (output, route)
+
+
+def test_hydraulic_rlc_transfer_function() -> None:
+    # Series inertance I, resistance R into compliance C: I q' + R q + p_C = P, q = C p_C'.
+    net = parse_netlist(RLC)
+    expected = 1 / (Ii * C * s**2 + R * C * s + 1)
+    for route in _both_routes(net, "P1", "p(out)"):
+        assert _same(route, expected)
+    for route in _both_routes(net, "P1", "q(L1)"):
+        assert _same(route, C * s * expected)
+    ss = state_space(net)
+    assert set(ss.states) == {"p(out)", "q(L1)"}
+
+
+def test_flow_source_delivers_into_its_first_node() -> None:
+    # Q1 out 0 q0 into C || R: p = q0 R / (R C s + 1); q(Q1) reports the flow delivered.
+    net = parse_netlist(".domain hydraulic\n.param R=1 C=1\nQ1 out 0 1\nR1 out 0 R\nC1 out C\n")
+    for route in _both_routes(net, "Q1", "p(out)"):
+        assert _same(route, R / (R * C * s + 1))
+    for route in _both_routes(net, "Q1", "q(Q1)"):
+        assert _same(route, sp.Integer(1))
+
+
+def test_hydraulic_rc_step_response_closed_form() -> None:
+    # A pressure step P0 through R into C: p(t) = P0 (1 - exp(-t/RC)), q(t) = P0/R exp(-t/RC).
+    r, c, p0 = 2.0e9, 5.0e-10, 3.0e5  # Pa*s/m^3, m^3/Pa, Pa: tau = 1 s
+    net = parse_netlist(RC).with_values({"R": r, "C": c, "P0": p0})
+    resp = simulate(net, outputs=["p(out)", "q(R1)"], t_end=5.0, dt=0.05)
+    tau = r * c
+    assert np.allclose(resp["p(out)"], p0 * (1 - np.exp(-resp.t / tau)), rtol=1e-10, atol=1e-6)
+    assert np.allclose(resp["q(R1)"], p0 / r * np.exp(-resp.t / tau), rtol=1e-10, atol=1e-18)
+
+
+def test_hydraulic_rlc_step_response_closed_form() -> None:
+    # Underdamped: wn = 1/sqrt(I C), zeta = R/2 sqrt(C/I); unit pressure step.
+    i_, r, c = 4.0e6, 1.0e6, 1.0e-7  # wn = 1/sqrt(0.4) rad/s, zeta = 0.5 * 1e6 * sqrt(2.5e-14)
+    net = parse_netlist(RLC).with_values({"R": r, "C": c, "I": i_})
+    resp = simulate(net, outputs=["p(out)"], t_end=10.0, dt=0.01)
+    wn, zeta = 1 / np.sqrt(i_ * c), r / 2 * np.sqrt(c / i_)
+    wd = wn * np.sqrt(1 - zeta**2)
+    t = resp.t
+    expected = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta**2)
+                                             * np.sin(wd * t))
+    assert 0 < zeta < 1
+    assert np.allclose(resp["p(out)"], expected, rtol=1e-9, atol=1e-12)
+
+
+def test_output_names_and_units() -> None:
+    net = parse_netlist(RC)
+    assert parse_output("p(out)", net).unit == "Pa"
+    assert parse_output("q(R1)", net).unit == "m^3/s"
+    assert parse_output("p(in,out)", net).name == "p(in,out)"
+    with pytest.raises(AnalysisError, match="unknown output quantity 'v'"):
+        parse_output("v(out)", net)
+    ss = state_space(net)
+    assert ss.states == ("p(out)",)
+    assert "[Pa]" in ss.state_definitions[0]
+
+
+# -- mixed netlists: the H prefix and one domain per node ------------------------------------
+
+def test_prefixed_hydraulic_elements_in_a_mechanical_netlist() -> None:
+    net = parse_netlist("M1 top 1\nK1 top 0 4\nF1 top 0 1\nHP1 in 0 1\nHR1 in out 1\nHC1 out 1\n")
+    assert [e.kind.noun for e in net.elements[3:]] == ["pressure source", "hydraulic resistance",
+                                                       "compliance"]
+    for route in _both_routes(net, "HP1", "p(out)"):
+        assert _same(route, 1 / (s + 1))
+    assert parse_output("p(out)", net).unit == "Pa"
+    assert parse_output("x(top)", net).unit == "m"
+    with pytest.raises(AnalysisError, match="node 'out' is a hydraulic node"):
+        parse_output("v(out)", net)
+    with pytest.raises(AnalysisError, match="node 'top' is a mechanical node"):
+        parse_output("p(top)", net)
+    with pytest.raises(AnalysisError, match="K1 is a mechanical element"):
+        parse_output("q(K1)", net)
+
+
+def test_a_node_in_two_domains_is_refused_at_the_joining_element() -> None:
+    text = "M1 top 1\nK1 top 0 4\nHR1 top 0 1e9\n"
+    with pytest.raises(NetlistError) as err:
+        parse_netlist(text, source="mix.net")
+    message = str(err.value)
+    assert message.startswith("mix.net:3: error: hydraulic resistance HR1 joins node 'top'")
+    assert "mass M1 (mix.net:1)" in message
+
+
+# -- the plunger ------------------------------------------------------------------------------
+
+PLUNGER = (".param m=1 A=1 R=1 C=1\nM1 top m\nF1 top 0 1\nHA1 top 0 h 0 A\n"
+           "HR1 h c R\nHC1 c C\n")
+
+
+def _plunger_closed_forms() -> dict[str, sp.Expr]:
+    """By hand: the plunger delivers Q = A v into h; Q flows through R into C, so
+    p_c = Q/(C s) and p_h = Q (R + 1/(C s)); the mass feels F - A p_h:
+    m s V = F - A^2 (R + 1/(C s)) V, i.e. V/F = C s / (m C s^2 + A^2 R C s + A^2):
+    seen from the mass, R and C (in series, one flow) act as a dashpot A^2 R beside a
+    spring A^2/C (one velocity)."""
+    den = m * C * s**2 + A**2 * R * C * s + A**2
+    v = C * s / den
+    return {"v(top)": v, "q(HA1)": A * v, "q(HR1)": A * v, "p(h)": A * v * (R + 1 / (C * s)),
+            "p(c)": A * v / (C * s), "f(HA1)": A**2 * v * (R + 1 / (C * s))}
+
+
+@pytest.mark.parametrize("output", list(_plunger_closed_forms()))
+def test_mass_on_a_plunger_closed_form(output: str) -> None:
+    net = parse_netlist(PLUNGER)
+    expected = _plunger_closed_forms()[output]
+    for route in _both_routes(net, "F1", output):
+        assert _same(route, expected), (output, route)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(0.1, 10), st.floats(1e-3, 1e-1), st.floats(1e6, 1e10), st.floats(1e-12, 1e-8),
+       st.floats(-3, 3), st.floats(0.1, 30))
+def test_plunger_routes_agree_at_random_s(mass: float, area: float, res: float, comp: float,
+                                          sigma: float, omega: float) -> None:
+    # A longer chain (compliance at the plunger, an inertance, a spring on the mass): the state
+    # space and the Laplace nodal solve are independent routes; they agree at a random s.
+    text = (f"M1 top {mass}\nK1 top 0 {mass * 4}\nF1 top 0 1\nHA1 top 0 h 0 {area}\n"
+            f"HC1 h {comp}\nHL1 h c {res / 10}\nHR1 c 0 {res}\n")
+    net = parse_netlist(text)
+    point = complex(sigma, omega)
+    for output in ("v(top)", "p(h)", "q(HL1)", "f(HA1)"):
+        ss = numeric_state_space(net, outputs=[output])
+        a, b, c_, d = ss.A, ss.B, ss.C, ss.D
+        g_ss = (c_ @ np.linalg.solve(point * np.eye(a.shape[0]) - a, b) + d)[0, 0]
+        tf = transfer_function(net, "F1", output)
+        g_tf = complex(tf.expr.subs(s, point).evalf())
+        assert abs(g_ss - g_tf) <= 1e-8 * max(abs(g_tf), 1e-30), (output, g_ss, g_tf)
+
+
+def test_power_in_equals_power_out_across_the_plunger() -> None:
+    # F v = m a v + f(HA1) v (mechanical side); f(HA1) v = q(HA1) p(h) (the plunger is
+    # lossless); q(HA1) p(h) = R q(HR1)^2 + p(c) q(HR1) (hydraulic side: dissipated + stored).
+    mass, area, res, comp, force = 2.0, 0.01, 1e9, 1e-10, 50.0
+    net = parse_netlist(f"M1 top {mass}\nF1 top 0 {force}\nHA1 top 0 h 0 {area}\n"
+                        f"HR1 h c {res}\nHC1 c {comp}\n")
+    names = ["v(top)", "a(top)", "f(HA1)", "q(HA1)", "p(h)", "p(c)", "q(HR1)"]
+    r = simulate(net, outputs=names, t_end=1.0, dt=1e-3)
+    v, acc, f, q, ph, pc, qr = (r[n] for n in names)
+    scale = np.max(np.abs(force * v))
+    assert scale > 0
+    assert np.allclose(force * v, mass * acc * v + f * v, atol=1e-9 * scale)
+    assert np.allclose(f * v, q * ph, atol=1e-9 * scale)
+    assert np.allclose(q * ph, res * qr**2 + pc * qr, atol=1e-9 * scale)
+    assert np.max(np.abs(f * v)) > 1e-3 * scale  # the plunger really carries power
+
+
+def test_plunger_as_the_only_path_is_a_cut_set_error() -> None:
+    # The hydraulic node h touches nothing but the plunger: like a lone force source.
+    with pytest.raises(TopologyError, match="reach node 0 only through HA1"):
+        state_space(parse_netlist("M1 top 1\nF1 top 0 1\nHA1 top 0 h 0 0.01\n"))
+
+
+BAD = {
+    "zero area": ("M1 top 1\nHA1 top 0 h 0 0\nHR1 h 0 1\n", 2, "area A must be positive, got 0"),
+    "negative area": ("M1 top 1\nHA1 top 0 h 0 -0.01\nHR1 h 0 1\n", 2,
+                      "area A must be positive, got -1/100"),
+    "two mechanical pairs": ("M1 top 1\nM2 low 1\nHA1 top 0 low 0 0.01\n", 3,
+                             "plunger HA1 (its hydraulic pair) joins node 'low'"),
+    "plunger to itself": ("M1 top 1\nHA1 top 0 top 0 0.01\n", 2,
+                          "plunger HA1 joins node 'top' to itself"),
+    "plunger fields": ("M1 top 1\nHA1 top 0 h 0.01\n", 2, "plunger HA1 needs four nodes"),
+    "hydraulic on a mass": ("M1 top 1\nK1 top 0 1\nHC1 top 1e-9\n", 3,
+                            "compliance HC1 joins node 'top'"),
+    "compliance second node": (".domain hydraulic\nP1 a 0 1\nC1 a b 1\nR1 a b 1\n", 3,
+                               "node 0, the reservoir"),
+    "compliance on the reservoir": (".domain hydraulic\nP1 a 0 1\nC1 0 1\n", 3,
+                                    "compliance C1 sits on the reservoir"),
+    "negative resistance": (".domain hydraulic\nP1 a 0 1\nR1 a 0 -5\n", 3,
+                            "laminar resistance must be positive"),
+    "lone plunger side": ("M1 top 1\nF1 top 0 1\nHA1 top 0 h 0 0.01\n", 3, "cut set"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_bad_hydraulic_input_exits_2_with_file_and_line(case: str, tmp_path, capsys) -> None:
+    text, line, fragment = BAD[case]
+    path = tmp_path / "bad.net"
+    path.write_text(text)
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert err.startswith(f"{path}:{line}: error: "), err[:300]
+    assert fragment in err, err[:400]
