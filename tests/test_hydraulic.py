@@ -244,3 +244,23 @@ def test_bad_hydraulic_input_exits_2_with_file_and_line(case: str, tmp_path, cap
     assert "Traceback" not in err
     assert err.startswith(f"{path}:{line}: error: "), err[:300]
     assert fragment in err, err[:400]
+
+
+@pytest.mark.parametrize(("args", "fragment"), [
+    (["analog", "{path}", "--analogy", "force-current"], "plunger HA1 has no electrical analogue"),
+    (["spice", "{path}", "--analogy", "force-voltage", "--t-end", "1", "--dt", "0.1"],
+     "plunger HA1 has no electrical analogue"),
+    (["ss", "{path}", "--steps"], "does not cover the plunger HA1"),
+    (["draw", "{path}", "-o", "{out}"], "cannot draw the plunger HA1"),
+])
+def test_commands_without_plunger_support_refuse_it_cleanly(args, fragment, tmp_path,
+                                                            capsys) -> None:
+    # Not yet covered: a clear FILE:LINE error and exit 2, never a traceback or a wrong answer.
+    path = tmp_path / "plunger.net"
+    path.write_text(PLUNGER)
+    argv = [a.format(path=path, out=tmp_path / "x.png") for a in args]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"{path}:4: error: "), err[:300]
+    assert fragment in err
+    assert not (tmp_path / "x.png").exists()

@@ -411,6 +411,12 @@ def _check_convertible(netlist: Netlist) -> None:
 
     check_network(netlist)
     for e in netlist.elements:
+        if e.kind.domain is Domain.HYDRAULIC or e.role is Role.GYRATOR:
+            raise e.location.error(
+                f"{e.kind.noun} {e.name} has no electrical analogue in this version (the "
+                "analogues and SPICE decks cover mechanical networks only)",
+                expected="a mechanical network for 'analog' and 'spice'; ss, tf and simulate "
+                         "take hydraulic elements and plungers")
         if e.kind.domain is Domain.MECHANICAL and e.kind.letter == "S":
             raise e.location.error(
                 f"displacement source {e.name} has no R L C V I analogue (it would need the "
@@ -610,7 +616,7 @@ def electrical_analogue(netlist: Netlist, *, analogy: Analogy | str) -> Analogue
     >>> [(e.name, e.nodes, e.value) for e in an.electrical.elements]
     [('CM1', ('a', '0'), m), ('LK1', ('a', '0'), 1/k), ('IF1', ('0', 'a'), 1)]
     """
-    if netlist.domain is not Domain.MECHANICAL:
+    if netlist.domain is Domain.ELECTRICAL:
         raise AnalysisError(f"{netlist.source} is already electrical (use to_mechanical)")
     return _convert(netlist, _analogy(analogy))
 

@@ -288,17 +288,24 @@ _LAWS = {
     "a force source's branch variable is minus its push on node a",
     Domain.ELECTRICAL: "capacitor f = C v', inductor f' = v/L, resistor f = v/R (v: voltage, f: "
     "current); a current source's f is its current, a voltage source fixes v",
+    Domain.HYDRAULIC: "compliance f = C v', inertance f' = v/I, resistance f = v/R (v: pressure, "
+    "f: flow); a flow source's branch variable is minus its flow into node a",
 }
 _ORDER = {Domain.MECHANICAL: "masses, dashpots, springs",
-          Domain.ELECTRICAL: "capacitors, resistors, inductors"}
-_WORDS = {Domain.MECHANICAL: ("force", "velocity"), Domain.ELECTRICAL: ("current", "voltage")}
+          Domain.ELECTRICAL: "capacitors, resistors, inductors",
+          Domain.HYDRAULIC: "compliances, resistances, inertances"}
+_WORDS = {Domain.MECHANICAL: ("force", "velocity"), Domain.ELECTRICAL: ("current", "voltage"),
+          Domain.HYDRAULIC: ("flow", "pressure")}
 
 
 def _graph_lines(netlist: Netlist) -> list[str]:
-    frame = "the fixed frame" if netlist.domain is Domain.MECHANICAL else "ground"
+    frame = {Domain.MECHANICAL: "the fixed frame", Domain.ELECTRICAL: "ground",
+             Domain.HYDRAULIC: "the reservoir"}[netlist.domain]
     lines = [f"nodes: {', '.join(netlist.nodes)} (0 is {frame})"]
     for e in netlist.elements:
-        ends = f"{e.a} -> {e.b}" + (" (inertia referred to the frame)"
+        referred = (" (fluid volume referred to the reservoir)"
+                    if e.kind.domain is Domain.HYDRAULIC else " (inertia referred to the frame)")
+        ends = f"{e.a} -> {e.b}" + (referred
                                      if e.role is Role.A_STORE and len(e.nodes) == 1 else "")
         lines.append(f"{e.name}: {e.kind.noun}, {ends}, value {e.value} [{e.kind.unit}]")
     return lines
@@ -367,6 +374,12 @@ def derive(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     factor (``{"x(mid)": k}`` gives the paper's Kelvin form).
     """
     ss = state_space(netlist, outputs=outputs)
+    for e in netlist.elements:
+        if e.role is Role.GYRATOR:
+            raise e.location.error(
+                f"the step-by-step derivation does not cover the plunger {e.name} yet",
+                expected="'ve-circuits ss' without --steps (the state space itself takes "
+                         "plungers), or a network without one")
     tree = normal_tree(netlist)
     by_name = {e.name: e for e in netlist.elements}
     laws = [_law(e, _coefficient(e)) for e in netlist.elements]

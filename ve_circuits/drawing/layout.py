@@ -503,6 +503,10 @@ def _straight(e: Element, canvas: _Canvas, where: dict[str, Point], offset: floa
 
 def layout(netlist: Netlist) -> Drawing:
     """The schematic of ``netlist`` as a :class:`Drawing` record (see the module notes)."""
+    for e in netlist.elements:
+        if e.role is Role.GYRATOR:  # a two-port: the layouts here draw two-terminal elements
+            raise e.location.error(f"the schematic cannot draw the plunger {e.name} yet",
+                                   expected="a network without a plunger for 'draw'")
     masses: dict[str, list[Element]] = defaultdict(list)
     arrows: dict[str, list[Element]] = defaultdict(list)
     edges = []

@@ -109,6 +109,24 @@ SYMBOLS: tuple[Symbol, ...] = (
     Symbol("electrical", "I", "current source", strokes=(
         *_CIRCLE_LEADS, ((0.4, 0.0), (0.6, 0.0)), ((0.53, -0.06), (0.6, 0.0), (0.53, 0.06)),
     ), circles=((0.5, 0.0, 0.18),)),
+    # -- hydraulic (pressure across, flow through) --------------------------
+    Symbol("hydraulic", "R", "restriction", strokes=(
+        ((0.0, 0.0), (0.3, 0.0)), ((0.7, 0.0), (1.0, 0.0)),
+        ((0.3, 0.15), (0.45, 0.04), (0.55, 0.04), (0.7, 0.15)),     # narrowing wall
+        ((0.3, -0.15), (0.45, -0.04), (0.55, -0.04), (0.7, -0.15)),
+    )),
+    Symbol("hydraulic", "L", "long pipe (inertance)", strokes=(
+        ((0.0, 0.0), (0.2, 0.0)), ((0.8, 0.0), (1.0, 0.0)),
+        ((0.2, 0.07), (0.8, 0.07)), ((0.2, -0.07), (0.8, -0.07)),  # pipe walls
+        ((0.2, -0.07), (0.2, 0.07)), ((0.8, -0.07), (0.8, 0.07)),
+    )),
+    Symbol("hydraulic", "C", "accumulator (compliance)", strokes=(
+        *_LEADS, ((0.3, 0.04), (0.7, 0.04)),                     # gas over liquid
+    ), outlines=(((0.3, -0.2), (0.7, -0.2), (0.7, 0.2), (0.3, 0.2)),)),
+    Symbol("hydraulic", "P", "pressure source", strokes=_CIRCLE_LEADS,
+           circles=((0.5, 0.0, 0.18),), text="p"),
+    Symbol("hydraulic", "Q", "flow source", strokes=_CIRCLE_LEADS,  # delivers into node a
+           circles=((0.5, 0.0, 0.18),), text="Q"),
 )
 
 #: What a kind without a row of its own is drawn as: a box with its letter.
