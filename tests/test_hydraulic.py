@@ -8,6 +8,8 @@ loads its mechanical pair with the force A*p(HA,HB).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import sympy as sp
@@ -264,3 +266,26 @@ def test_commands_without_plunger_support_refuse_it_cleanly(args, fragment, tmp_
     assert err.startswith(f"{path}:4: error: "), err[:300]
     assert fragment in err
     assert not (tmp_path / "x.png").exists()
+
+
+def test_shipped_examples_run_from_the_cli(capsys) -> None:
+    # As a user runs them: the numbers of netlists/hydraulic/*.net against the closed forms.
+    root = Path(__file__).resolve().parent.parent / "netlists" / "hydraulic"
+    assert main(["tf", str(root / "plunger.net"), "--from", "F1", "--to", "v(top)",
+                 "--numeric"]) == 0
+    out = capsys.readouterr().out
+    mass, area, res, comp = 2.0, 0.01, 1e9, 1e-10
+    poles = np.roots([mass * comp, area**2 * res * comp, area**2])
+    for pole in poles:
+        assert f"{pole.real:.5g}" in out, out
+    assert main(["simulate", str(root / "rlc.net"), "--t-end", "1", "--dt", "0.5",
+                 "--to", "p(out)"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    i_, r, c = 4e6, 1e6, 1e-7
+    wn, zeta = 1 / np.sqrt(i_ * c), r / 2 * np.sqrt(c / i_)
+    wd = wn * np.sqrt(1 - zeta**2)
+    t, p = (float(x) for x in lines[-1].split(","))
+    expected = 1e5 * (1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta**2)
+                                                    * np.sin(wd * t)))
+    assert t == 1.0
+    assert p == pytest.approx(expected, rel=1e-9)
