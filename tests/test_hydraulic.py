@@ -8,6 +8,8 @@ loads its mechanical pair with the force A*p(HA,HB).
 
 from __future__ import annotations
 
+import os
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +18,7 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ve_circuits.analog.spice import find_ngspice
 from ve_circuits.analysis.laplace import transfer_function
 from ve_circuits.analysis.statespace import numeric_state_space, state_space
 from ve_circuits.cli.app import main
@@ -289,3 +292,60 @@ def test_shipped_examples_run_from_the_cli(capsys) -> None:
                                                     * np.sin(wd * t)))
     assert t == 1.0
     assert p == pytest.approx(expected, rel=1e-9)
+
+
+# -- the plunger in ngspice: an independent program -----------------------------------------
+
+NGSPICE = find_ngspice()
+needs_ngspice = pytest.mark.skipif(
+    NGSPICE is None and os.environ.get("REQUIRE_NGSPICE") != "1",
+    reason="ngspice is not installed (set REQUIRE_NGSPICE=1 to make this a failure)")
+
+# The force-current analogue written by hand: velocity and pressure are voltages, force and
+# flow currents; the mass a capacitor to ground, the force source a current into top; the
+# plunger two voltage-controlled current sources (G cards), one per side:
+#   Gm: current A*V(h) from top to ground (the pressure's force drawn from the mass),
+#   Gh: current -A*V(top) from h to ground (the flow A*v delivered into h).
+PLUNGER_DECK = """* mass on a plunger, force-current analogue with two G cards
+Cm top 0 {m}
+I1 0 top DC {force}
+Gm top 0 h 0 {area}
+Gh h 0 top 0 {minus_area}
+Rr h c {res}
+Cc c 0 {comp}
+.options reltol=1e-7 abstol=1e-15 vntol=1e-12
+.tran {dt} {t_end} 0 {dt} uic
+.ic v(top)=0 v(h)=0 v(c)=0
+.control
+run
+set wr_singlescale
+wrdata out.txt v(top) v(h) v(c)
+quit 0
+.endc
+.end
+"""
+
+
+@needs_ngspice
+def test_plunger_against_ngspice_controlled_sources(tmp_path) -> None:
+    if NGSPICE is None:  # only reached with REQUIRE_NGSPICE=1
+        pytest.fail("REQUIRE_NGSPICE=1 but ngspice is not on PATH")
+    # Underdamped on purpose: A^2 R = 1 N*s/m, A^2/C = 10 N/m on a 1 kg mass.
+    mass, area, res, comp, force = 1.0, 0.1, 100.0, 1e-3, 5.0
+    t_end, dt = 5.0, 1e-3
+    deck = PLUNGER_DECK.format(m=mass, force=force, area=area, minus_area=-area, res=res,
+                               comp=comp, dt=dt, t_end=t_end)
+    (tmp_path / "deck.cir").write_text(deck)
+    done = subprocess.run([NGSPICE, "-b", "deck.cir"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120, check=False)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    table = np.loadtxt(tmp_path / "out.txt")
+    t, spice = table[:, 0], {"v(top)": table[:, 1], "p(h)": table[:, 2], "p(c)": table[:, 3]}
+    net = parse_netlist(f"M1 top {mass}\nF1 top 0 {force}\nHA1 top 0 h 0 {area}\n"
+                        f"HR1 h c {res}\nHC1 c {comp}\n")
+    ours = simulate(net, outputs=list(spice), t_end=t_end, dt=dt)
+    for name, values in spice.items():
+        mine = np.interp(t, ours.t, ours[name])
+        scale = np.max(np.abs(mine))
+        assert scale > 0
+        assert np.max(np.abs(mine - values)) < 1e-3 * scale, name
