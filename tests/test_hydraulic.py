@@ -25,6 +25,7 @@ from ve_circuits.cli.app import main
 from ve_circuits.errors import AnalysisError, NetlistError, TopologyError
 from ve_circuits.netlist.outputs import parse_output
 from ve_circuits.netlist.parser import parse_netlist
+from ve_circuits.timedomain.energy import energy_balance
 from ve_circuits.timedomain.timeresponse import simulate
 
 s = sp.Symbol("s")
@@ -349,3 +350,22 @@ def test_plunger_against_ngspice_controlled_sources(tmp_path) -> None:
         scale = np.max(np.abs(mine))
         assert scale > 0
         assert np.max(np.abs(mine - values)) < 1e-3 * scale, name
+
+
+def test_energy_balance_across_domains() -> None:
+    # Work of the force = kinetic energy of the mass + energy in the compliance + heat in the
+    # restriction; the plunger only passes power on.  Each term against its own formula.
+    mass, area, res, comp, force = 1.0, 0.1, 100.0, 1e-3, 5.0
+    net = parse_netlist(f"M1 top {mass}\nF1 top 0 {force}\nHA1 top 0 h 0 {area}\n"
+                        f"HR1 h c {res}\nHC1 c {comp}\n")
+    r = simulate(net, outputs=["v(top)", "p(c)", "q(HR1)"], t_end=4.0, dt=1e-3)
+    e = energy_balance(r)
+    v, pc, qr = r["v(top)"], r["p(c)"], r["q(HR1)"]
+    assert e.relative_residual < 1e-9
+    assert e.stored["M1"][-1] == pytest.approx(0.5 * mass * v[-1] ** 2, rel=1e-9)
+    assert e.stored["HC1"][-1] == pytest.approx(0.5 * comp * pc[-1] ** 2, rel=1e-9)
+    heat = np.sum(0.5 * (res * qr[1:] ** 2 + res * qr[:-1] ** 2) * np.diff(r.t))  # trapezoid
+    assert e.dissipated["HR1"][-1] == pytest.approx(heat, rel=1e-5)
+    work = np.sum(0.5 * force * (v[1:] + v[:-1]) * np.diff(r.t))
+    assert e.work["F1"][-1] == pytest.approx(work, rel=1e-5)
+    assert "HA1" not in e.work and "HA1" not in e.stored and "HA1" not in e.dissipated

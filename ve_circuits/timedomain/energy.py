@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ve_circuits.analysis.statespace import numeric_state_space
 from ve_circuits.errors import AnalysisError
-from ve_circuits.netlist.elements import Role
+from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.parser import FRAME, Element
 from ve_circuits.timedomain.lti import bilinear_weight, input_slopes, quadratic_integral
 from ve_circuits.timedomain.timeresponse import Response
@@ -108,10 +108,13 @@ class EnergyBalance:
 
 
 def _across_name(e: Element) -> str:
-    return f"v({e.a},{e.b})" if e.b != FRAME else f"v({e.a})"
+    letter = "p" if e.kind.domain is Domain.HYDRAULIC else "v"
+    return f"{letter}({e.a},{e.b})" if e.b != FRAME else f"{letter}({e.a})"
 
 
 def _through_name(e: Element, mechanical: bool) -> str:
+    if e.kind.domain is Domain.HYDRAULIC:
+        return f"q({e.name})"
     return f"{'f' if mechanical else 'i'}({e.name})"
 
 
@@ -141,6 +144,8 @@ def energy_balance(response: Response) -> EnergyBalance:
     plan: list[tuple[str, Element, tuple[int, ...]]] = []
     for e in net.elements:
         role = e.role
+        if role is Role.GYRATOR:  # a plunger stores and dissipates nothing: F v = Q dp
+            continue
         if role is Role.A_STORE:
             plan.append(("stored", e, (want(_across_name(e)),)))
         elif role is Role.T_STORE:
