@@ -369,3 +369,35 @@ def test_energy_balance_across_domains() -> None:
     work = np.sum(0.5 * force * (v[1:] + v[:-1]) * np.diff(r.t))
     assert e.work["F1"][-1] == pytest.approx(work, rel=1e-5)
     assert "HA1" not in e.work and "HA1" not in e.stored and "HA1" not in e.dissipated
+
+
+@pytest.mark.parametrize(("text", "source", "output", "expected"), [
+    # A velocity source drives the plunger into a compliance: p = A V / (C s).
+    ("V1 top 0 1\nHA1 top 0 h 0 A\nHC1 h C\n", "V1", "p(h)", A / (C * s)),
+    # ... and the pressure force on the plunger, f(HA1) = A p.
+    ("V1 top 0 1\nHA1 top 0 h 0 A\nHC1 h C\n", "V1", "f(HA1)", A**2 / (C * s)),
+    # A pressure source behind the plunger holds a mass: m s v = -A P.
+    ("M1 top m\nHA1 top 0 h 0 A\nHP1 h 0 1\n", "HP1", "v(top)", -A / (m * s)),
+    # The source delivers q(HP1) = -A v into h (it takes the plunger's flow A v).
+    ("M1 top m\nHA1 top 0 h 0 A\nHP1 h 0 1\n", "HP1", "q(HP1)", A**2 / (m * s)),
+    # No states: a dashpot c beside the fluid's A^2 R: v = F / (c + A^2 R).
+    ("D1 top 0 c\nF1 top 0 1\nHA1 top 0 h 0 A\nHR1 h 0 R\n", "F1", "v(top)",
+     1 / (sp.Symbol("c") + A**2 * R)),
+    # A plunger between two moving masses (a pump barrel that moves too): the relative
+    # velocity drives the flow.  Mass 2 held by spring k; F on mass 1; fluid R to the reservoir.
+    ("M1 a m\nM2 b m\nK1 b 0 k\nF1 a 0 1\nHA1 a b h 0 A\nHR1 h 0 R\n", "F1", "q(HR1)", None),
+])
+def test_plunger_with_sources_and_without_states(text, source, output, expected) -> None:
+    net = parse_netlist(".param m=1 A=1 R=1 C=1 c=1 k=1\n" + text)
+    ss_route, tf_route = _both_routes(net, source, output)
+    assert _same(ss_route, tf_route)
+    if expected is None:
+        # By hand: g = A^2 R between a and b; m s Va = F - g (Va - Vb);
+        # m s Vb + k Vb / s = g (Va - Vb); q = A (Va - Vb).
+        k = sp.Symbol("k")
+        va, vb = sp.symbols("va vb")
+        g = A**2 * R
+        sol = sp.solve([m * s * va - 1 + g * (va - vb), m * s * vb + k * vb / s - g * (va - vb)],
+                       [va, vb])
+        expected = A * (sol[va] - sol[vb])
+    assert _same(ss_route, expected)
