@@ -401,3 +401,12 @@ def test_plunger_with_sources_and_without_states(text, source, output, expected)
                        [va, vb])
         expected = A * (sol[va] - sol[vb])
     assert _same(ss_route, expected)
+
+
+@pytest.mark.parametrize("area", ["0", "-1e-3"])
+def test_bad_area_given_on_the_command_line(area: str, capsys) -> None:
+    # --param reaches the plunger's line with the same check as a number written there.
+    path = Path(__file__).resolve().parent.parent / "netlists" / "hydraulic" / "plunger.net"
+    assert main(["check", str(path), "--param", f"A={area}"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"{path}:9: error: area A must be positive, got A = "), err[:300]
