@@ -1,4 +1,4 @@
-"""Schematic symbols as data: one row per element kind, for both domains.
+"""Schematic symbols as data: one row per element kind, for every domain.
 
 A two-terminal symbol is drawn in a local frame: ``u`` runs along the element
 from terminal a (``u = 0``) to terminal b (``u = 1``), ``w`` is across it, both
@@ -9,14 +9,15 @@ letter) if any.  Masses are drawn as blocks at their node and force sources to
 the frame as arrows at their node; those rows have ``placement`` ``"block"`` or
 ``"arrow"`` and no geometry.
 
-Adding an element kind (the pump's hydraulic elements, say) is adding a row;
-a kind with no row is drawn as a labelled box (:data:`FALLBACK`).
+Adding an element kind is adding a row; a kind with no row is drawn as a
+labelled box (:data:`FALLBACK`).  The plunger (a two-port) has no row: the
+layouts draw two-terminal elements only, and refuse it.
 
 >>> symbol_for("mechanical", "K").name
 'zig-zag spring'
->>> symbol_for("electrical", "R").name
-'resistor'
->>> symbol_for("hydraulic", "Q").name
+>>> symbol_for("hydraulic", "R").name
+'restriction'
+>>> symbol_for("pneumatic", "Z").name
 'box'
 """
 

@@ -206,6 +206,12 @@ def node_domains(elements: Iterable[Any]) -> tuple[dict[str, Domain], dict[str, 
     node pair is mechanical and its second hydraulic.  Raises ``ValueError``
     with ``(node, first element, domain, second element, domain)`` when an
     element joins a node already in another domain.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 top 1\\nHA1 top 0 h 0 0.01\\nHR1 h 0 1e9")
+    >>> domains, owner = node_domains(net.elements)
+    >>> {n: d.value for n, d in domains.items()}, owner["h"].name
+    ({'top': 'mechanical', 'h': 'hydraulic'}, 'HA1')
     """
     domains: dict[str, Domain] = {}
     owner: dict[str, Any] = {}

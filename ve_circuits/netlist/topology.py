@@ -28,12 +28,22 @@ _TREE_PRIORITY = {Role.A_SOURCE: 0, Role.A_STORE: 1, Role.DISSIPATOR: 2, Role.T_
 
 
 def winding_key(name: str, port: int) -> str:
-    """The link key of a plunger's winding: ``"HA1/0"`` mechanical, ``"HA1/1"`` hydraulic."""
+    """The link key of a plunger's winding: ``"HA1/0"`` mechanical, ``"HA1/1"`` hydraulic.
+
+    >>> winding_key("HA1", 1)
+    'HA1/1'
+    """
     return f"{name}/{port}"
 
 
 def windings(element: Element) -> tuple[tuple[str, str], tuple[str, str]]:
-    """A plunger's mechanical and hydraulic node pairs."""
+    """A plunger's mechanical and hydraulic node pairs.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 top 1\\nHA1 top 0 h 0 0.01\\nHR1 h 0 1e9")
+    >>> windings(net.element("HA1"))
+    (('top', '0'), ('h', '0'))
+    """
     return (element.nodes[0], element.nodes[1]), (element.nodes[2], element.nodes[3])
 
 
