@@ -1,4 +1,4 @@
-"""Schematic symbols as data: one row per element kind, for both domains.
+"""Schematic symbols as data: one row per element kind, for every domain.
 
 A two-terminal symbol is drawn in a local frame: ``u`` runs along the element
 from terminal a (``u = 0``) to terminal b (``u = 1``), ``w`` is across it, both
@@ -9,14 +9,15 @@ letter) if any.  Masses are drawn as blocks at their node and force sources to
 the frame as arrows at their node; those rows have ``placement`` ``"block"`` or
 ``"arrow"`` and no geometry.
 
-Adding an element kind (the pump's hydraulic elements, say) is adding a row;
-a kind with no row is drawn as a labelled box (:data:`FALLBACK`).
+Adding an element kind is adding a row; a kind with no row is drawn as a
+labelled box (:data:`FALLBACK`).  The plunger (a two-port) has no row: the
+layouts draw two-terminal elements only, and refuse it.
 
 >>> symbol_for("mechanical", "K").name
 'zig-zag spring'
->>> symbol_for("electrical", "R").name
-'resistor'
->>> symbol_for("hydraulic", "Q").name
+>>> symbol_for("hydraulic", "R").name
+'restriction'
+>>> symbol_for("pneumatic", "Z").name
 'box'
 """
 
@@ -109,6 +110,24 @@ SYMBOLS: tuple[Symbol, ...] = (
     Symbol("electrical", "I", "current source", strokes=(
         *_CIRCLE_LEADS, ((0.4, 0.0), (0.6, 0.0)), ((0.53, -0.06), (0.6, 0.0), (0.53, 0.06)),
     ), circles=((0.5, 0.0, 0.18),)),
+    # -- hydraulic (pressure across, flow through) --------------------------
+    Symbol("hydraulic", "R", "restriction", strokes=(
+        ((0.0, 0.0), (0.3, 0.0)), ((0.7, 0.0), (1.0, 0.0)),
+        ((0.3, 0.15), (0.45, 0.04), (0.55, 0.04), (0.7, 0.15)),     # narrowing wall
+        ((0.3, -0.15), (0.45, -0.04), (0.55, -0.04), (0.7, -0.15)),
+    )),
+    Symbol("hydraulic", "L", "long pipe (inertance)", strokes=(
+        ((0.0, 0.0), (0.2, 0.0)), ((0.8, 0.0), (1.0, 0.0)),
+        ((0.2, 0.07), (0.8, 0.07)), ((0.2, -0.07), (0.8, -0.07)),  # pipe walls
+        ((0.2, -0.07), (0.2, 0.07)), ((0.8, -0.07), (0.8, 0.07)),
+    )),
+    Symbol("hydraulic", "C", "accumulator (compliance)", strokes=(
+        *_LEADS, ((0.3, 0.04), (0.7, 0.04)),                     # gas over liquid
+    ), outlines=(((0.3, -0.2), (0.7, -0.2), (0.7, 0.2), (0.3, 0.2)),)),
+    Symbol("hydraulic", "P", "pressure source", strokes=_CIRCLE_LEADS,
+           circles=((0.5, 0.0, 0.18),), text="p"),
+    Symbol("hydraulic", "Q", "flow source", strokes=_CIRCLE_LEADS,  # delivers into node a
+           circles=((0.5, 0.0, 0.18),), text="Q"),
 )
 
 #: What a kind without a row of its own is drawn as: a box with its letter.
