@@ -98,6 +98,8 @@ SYMBOLS: tuple[Symbol, ...] = (
            circles=((0.5, 0.0, 0.18),), text="v"),
     Symbol("mechanical", "S", "displacement source", strokes=_CIRCLE_LEADS,
            circles=((0.5, 0.0, 0.18),), text="x"),
+    Symbol("mechanical", "A", "acceleration source", strokes=_CIRCLE_LEADS,
+           circles=((0.5, 0.0, 0.18),), text="a"),
     # -- electrical --------------------------------------------------------
     Symbol("electrical", "R", "resistor", strokes=(_zigzag(0.25, 0.75, 3, 0.12),)),
     Symbol("electrical", "L", "inductor", strokes=(_coil(0.25, 0.75, 4, 0.1),)),
