@@ -99,13 +99,16 @@ def cmd_rodstring(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _read_card(args: argparse.Namespace):
+def _read_card(args: argparse.Namespace, rods):
+    """The card, its assumptions on stderr, refused if it cannot be these rods' card."""
     from ve_circuits.wells.cards import read_card
+    from ve_circuits.wells.downhole import check_card_for_rods
 
     card = read_card(args.card, position_unit=args.position_unit, load_unit=args.load_unit,
                      spm=args.spm, columns=args.columns, kinematics=args.kinematics)
     for note in getattr(card, "assumptions", ()):
         print(f"{args.card}: note: {note}", file=sys.stderr)
+    check_card_for_rods(card, rods)
     return card
 
 
@@ -156,7 +159,7 @@ def cmd_downhole(args: argparse.Namespace) -> int:
     plot = output_target(args.plot, force=args.force)
     csv = output_target(args.csv, force=args.force)
     rods = read_rods(args.rods)
-    card = _read_card(args)
+    card = _read_card(args, rods)
     dh = _downhole(args, card, rods)
     print(downhole_report(dh))
     if csv is not None:
@@ -187,7 +190,7 @@ def cmd_fit_rods(args: argparse.Namespace) -> int:
     from ve_circuits.wells.rodstring import read_rods
 
     rods = read_rods(args.rods)
-    card = _read_card(args)
+    card = _read_card(args, rods)
     models = ("viscous", "kelvin-voigt", "maxwell", "sls") if args.model == "all" \
         else (args.model,)
     options = {"harmonics": args.harmonics, "method": "lumped" if args.segments else "exact",

@@ -45,6 +45,7 @@ from ve_circuits.wells.rodstring import WATER, G, RodString
 __all__ = [
     "BBL",
     "DownholeCard",
+    "check_card_for_rods",
     "downhole_card",
     "downhole_report",
     "hydraulic_work",
@@ -59,6 +60,9 @@ ComplexArray = NDArray[np.complex128]
 BBL = 0.158987294928
 DEFAULT_HARMONICS = 30
 _METHODS = ("exact", "lumped")
+#: Polished-rod strokes a pumping unit makes [in]: the smallest beam units stroke about
+#: 16 in, the longest long-stroke units about 360 in.
+STROKE_RANGE_IN = (12.0, 400.0)
 
 
 @dataclass(frozen=True)
@@ -168,6 +172,66 @@ def _uniform(card: object) -> tuple[FloatArray, FloatArray, float]:
         return x[:-1], f[:-1], period
     return (np.interp(grid, t, x, period=period), np.interp(grid, t, f, period=period),
             period)
+
+
+def check_card_for_rods(card: object, rods: RodString) -> None:
+    """Refuse a card that cannot be this string's polished-rod card (a unit mix-up).
+
+    Two facts any surface card of a rod pump obeys: the polished-rod stroke is
+    one a pumping unit makes (:data:`STROKE_RANGE_IN`), and the mean load is at
+    least about the buoyant rod weight (the mean pump load is the surface mean
+    less it, and a plunger does not push the rods up all stroke; 10 % is
+    allowed).  Both fail when a unit is wrong (inches read as metres, lbf read
+    as newtons, millimetres assumed to be inches) or the rods are not the well's.
+
+    Raises
+    ------
+    CardError
+        Naming the card (and the rods file), the numbers and the likely cause.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from ve_circuits.wells.rodstring import rod_string
+    >>> rods = rod_string([("7/8", 4000)], units="oilfield", fluid_sg=1.0)
+    >>> t = np.linspace(0, 10, 65)
+    >>> x = 1.27 * (1 - np.cos(2 * np.pi * t / 10))         # a 100 in stroke [m]
+    >>> card = SimpleNamespace(t=t, position=x, load=np.full(65, 1.2 * rods.buoyant_weight),
+    ...                        period=10.0, source="c.csv", position_unit="in",
+    ...                        load_unit="lbf")
+    >>> check_card_for_rods(card, rods)                      # plausible: passes
+    >>> light = SimpleNamespace(**{**vars(card), "load": card.load / 4.448})
+    >>> try:
+    ...     check_card_for_rods(light, rods)
+    ... except ValueError as err:
+    ...     print(str(err)[:70])
+    c.csv: error: the card's mean load 1,927 lbf is below the buoyant weig
+    """
+    from ve_circuits.wells.cards import LOAD_UNITS, POSITION_UNITS, CardError
+
+    source = getattr(card, "source", "<card>")
+    pu, lu = getattr(card, "position_unit", "m"), getattr(card, "load_unit", "N")
+    px, pf = POSITION_UNITS.get(pu.lower(), 1.0), LOAD_UNITS.get(lu.lower(), 1.0)
+    t = np.asarray(card.t, dtype=float)
+    x = np.asarray(card.position, dtype=float)
+    f = np.asarray(card.load, dtype=float)
+    stroke = float(np.ptp(x))
+    low, high = STROKE_RANGE_IN
+    if not low * 0.0254 <= stroke <= high * 0.0254:
+        raise CardError(
+            f"the polished-rod stroke is {stroke / px:,.5g} {pu} ({stroke / 0.0254:,.5g} in): "
+            "not a stroke a pumping unit makes", source=source,
+            expected=f"{low:g} to {high:g} in: is the position unit right (inches read as "
+            "m, or mm assumed to be in?); give it with --position-unit")
+    mean = float(np.sum((f[1:] + f[:-1]) * np.diff(t)) / (2 * (t[-1] - t[0])))
+    weight = rods.buoyant_weight
+    if mean < 0.9 * weight:
+        raise CardError(
+            f"the card's mean load {mean / pf:,.5g} {lu} is below the buoyant weight "
+            f"{weight / pf:,.5g} {lu} of the rods in {rods.source}: the pump would push the "
+            "rods up all stroke", source=source,
+            expected="a mean load of at least about the buoyant rod weight: is the load unit "
+            "right (lbf read as N?), give it with --load-unit; or are these the well's rods?")
 
 
 def _chain(s: ComplexArray, rods: RodString, damping: Damping, method: str,
