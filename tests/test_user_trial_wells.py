@@ -79,7 +79,7 @@ def test_a_load_unit_that_puts_the_mean_load_below_the_rod_weight_is_refused(com
 
 
 @pytest.mark.parametrize(("scale", "unit", "needle"), [
-    (1.0, "m", "100 m"),          # inches read as metres: a 100 m stroke
+    (1.0, "m", "(3,937 in)"),     # inches read as metres: a 100 m stroke
     (25.4, None, "2,540 in"),     # millimetres with no unit: assumed in
 ])
 def test_a_stroke_no_pumping_unit_makes_is_refused(tmp_path, scale, unit, needle):
