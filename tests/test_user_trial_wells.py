@@ -88,3 +88,28 @@ def test_a_stroke_no_pumping_unit_makes_is_refused(tmp_path, scale, unit, needle
     proc = run("downhole", str(card), "--columns", "load,position", *units, "--rods",
                str(RODS), "--damping", "viscous:c=0.4")
     assert_refused(proc, str(card), "stroke", needle, "position unit")
+
+
+def test_a_rods_file_that_is_not_toml_names_the_file_and_line():
+    proc = run("downhole", str(FORMATS / "crank_card.csv"), "--rods",
+               str(FORMATS / "crank_card.csv"), "--damping", "viscous:c=0.4")
+    assert_refused(proc, f"{FORMATS / 'crank_card.csv'}:4: error: not a valid TOML rods file")
+
+
+@pytest.mark.parametrize("command", ["downhole", "fit-rods"])
+def test_a_missing_rods_file_or_a_card_of_two_strokes_is_refused(tmp_path, command):
+    extra = ["--damping", "viscous:c=0.4"] if command == "downhole" else ["--model", "viscous"]
+    card = FORMATS / "crank_card.csv"
+    assert_refused(run(command, str(card), "--rods", str(tmp_path / "none.toml"), *extra),
+                   f"{tmp_path / 'none.toml'}: error: cannot read rods file")
+    # the same stroke twice, 9.375 s apart: refused at the row where the second one starts
+    lines = card.read_text().splitlines()
+    head = [ln for ln in lines if not ln[:1].isdigit() and not ln.startswith("# spm")]
+    rows = [ln for ln in lines if ln[:1].isdigit()]
+    again = [f"{float(r.split(',')[0]) + 9.375:.6f},{r.split(',', 1)[1]}" for r in rows]
+    two = tmp_path / "two.csv"
+    two.write_text("\n".join(head + rows + again) + "\n")
+    proc = run(command, str(two), "--rods", str(RODS), *extra)
+    assert_refused(proc, f"{two}:", "2 strokes")
+    line = int(proc.stderr.split(f"{two}:")[1].split(":")[0])
+    assert len(head) + len(rows) < line <= len(head) + 2 * len(rows)

@@ -48,6 +48,7 @@ Examples
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -265,7 +266,9 @@ def parse_rods(text: str, *, source: str = "<rods>") -> RodString:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        line = getattr(err, "lineno", None)
+        # Python < 3.14 has no err.lineno: the line is in the message, "(at line N, ...)"
+        found = re.search(r"\(at line (\d+), column \d+\)", str(err))
+        line = getattr(err, "lineno", None) or (int(found.group(1)) if found else None)
         raise RodsError(f"not a valid TOML rods file: {err}", source=source, line=line,
                         expected='units = "oilfield", fluid_sg = 1.0, [[section]] tables') \
             from None
