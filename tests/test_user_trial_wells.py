@@ -11,12 +11,16 @@ under test.  Bad input exits 2 with a message naming the file, no traceback.
 
 from __future__ import annotations
 
+import csv
 import math
 import os
+import re
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,12 +39,43 @@ AREA_PLUNGER = math.pi / 4 * (1.75 * IN) ** 2
 BUOYANT = RHO_STEEL * G * AREA_ROD * LENGTH * (1 - SG * RHO_WATER / RHO_STEEL) / LBF
 #: fluid load on the plunger: fluid gradient x depth x plunger area [lbf]
 FLUID = RHO_FLUID * 9.81 * LENGTH * AREA_PLUNGER / LBF   # make_cards.py uses g = 9.81
+#: plunger travel while the load transfers (fluid compressibility 1.3e5 N/m) [in]
+TRANSFER = FLUID * LBF / 1.3e5 / IN
+SURFACE_STROKE = 100.0                          # 2 x the 50 in crank [in]
+SPM = 6.4
+TO_SI = {"in": IN, "mm": 1e-3, "m": 1.0, "lbf": LBF, "kgf": KGF, "daN": 10.0}
+
+#: every example format, with the options its docs say it needs
+CARDS = {
+    "csv": ("crank_card.csv", []),
+    "semicolon": ("crank_card_semicolon.csv", []),
+    "whitespace": ("crank_card_whitespace.txt", []),
+    "json": ("crank_card.json", []),
+    "mat": ("crank_card.mat", []),
+    "by-position": ("crank_by_position.csv", ["--kinematics", "crank:50,0.3"]),
+    "headerless": ("crank_headerless.txt", ["--columns", "load,position",
+                                            "--kinematics", "crank:50,0.3"]),
+}
 
 
 def run(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     env = {**os.environ, "MPLBACKEND": "Agg"}
     return subprocess.run([sys.executable, "-m", "ve_circuits", *args], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=120)
+
+
+def main(*args: str) -> subprocess.CompletedProcess:
+    """The command in this process (the refusals: cheaper than a process each; the
+    processes above show the same exit status and stderr)."""
+    import contextlib
+    import io
+
+    from ve_circuits.cli.app import main as cli
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = cli(list(args))
+    return subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
 
 
 def assert_refused(proc: subprocess.CompletedProcess, *needles: str) -> None:
@@ -51,65 +86,152 @@ def assert_refused(proc: subprocess.CompletedProcess, *needles: str) -> None:
         assert needle in proc.stderr, proc.stderr
 
 
-def headerless_copy(tmp_path: Path, scale_position: float = 1.0) -> Path:
-    """The headerless card (load position, no units), positions scaled."""
-    rows = []
-    for line in (FORMATS / "crank_headerless.txt").read_text().splitlines():
-        if line.startswith("#"):
-            rows.append(line)
-            continue
-        load, pos = line.split()
-        rows.append(f"{load} {float(pos) * scale_position:.6f}")
-    out = tmp_path / "card.txt"
-    out.write_text("\n".join(rows) + "\n")
-    return out
-
-
-@pytest.mark.parametrize("command", ["downhole", "fit-rods"])
-def test_a_load_unit_that_puts_the_mean_load_below_the_rod_weight_is_refused(command):
-    # the card in lbf read as newtons: its mean load (~2,100 "lbf") is far below the
-    # buoyant weight of its own rods (7,247 lbf): the pump would push the rods up all stroke
-    extra = ["--damping", "viscous:c=0.4"] if command == "downhole" else ["--model", "viscous"]
-    proc = run(command, str(FORMATS / "crank_headerless.txt"), "--columns", "load,position",
-               "--load-unit", "N", "--rods", str(RODS), *extra)
-    assert_refused(proc, "crank_headerless.txt", "buoyant", str(RODS.name), "load unit")
-    ok = run(command, str(FORMATS / "crank_headerless.txt"), "--columns", "load,position",
-             "--rods", str(RODS), *extra)
-    assert ok.returncode == 0, ok.stderr
-
-
-@pytest.mark.parametrize(("scale", "unit", "needle"), [
-    (1.0, "m", "(3,937 in)"),     # inches read as metres: a 100 m stroke
-    (25.4, None, "2,540 in"),     # millimetres with no unit: assumed in
-])
-def test_a_stroke_no_pumping_unit_makes_is_refused(tmp_path, scale, unit, needle):
-    card = headerless_copy(tmp_path, scale)
-    units = ["--position-unit", unit] if unit else []
-    proc = run("downhole", str(card), "--columns", "load,position", *units, "--rods",
-               str(RODS), "--damping", "viscous:c=0.4")
-    assert_refused(proc, str(card), "stroke", needle, "position unit")
-
-
-def test_a_rods_file_that_is_not_toml_names_the_file_and_line():
-    proc = run("downhole", str(FORMATS / "crank_card.csv"), "--rods",
-               str(FORMATS / "crank_card.csv"), "--damping", "viscous:c=0.4")
-    assert_refused(proc, f"{FORMATS / 'crank_card.csv'}:4: error: not a valid TOML rods file")
-
-
-@pytest.mark.parametrize("command", ["downhole", "fit-rods"])
-def test_a_missing_rods_file_or_a_card_of_two_strokes_is_refused(tmp_path, command):
-    extra = ["--damping", "viscous:c=0.4"] if command == "downhole" else ["--model", "viscous"]
-    card = FORMATS / "crank_card.csv"
-    assert_refused(run(command, str(card), "--rods", str(tmp_path / "none.toml"), *extra),
-                   f"{tmp_path / 'none.toml'}: error: cannot read rods file")
-    # the same stroke twice, 9.375 s apart: refused at the row where the second one starts
-    lines = card.read_text().splitlines()
+def _two_strokes(path: Path) -> tuple[Path, int]:
+    """crank_card.csv with its stroke twice, 9.375 s apart (no spm); the first row of the
+    second stroke's line number."""
+    lines = (FORMATS / "crank_card.csv").read_text().splitlines()
     head = [ln for ln in lines if not ln[:1].isdigit() and not ln.startswith("# spm")]
     rows = [ln for ln in lines if ln[:1].isdigit()]
     again = [f"{float(r.split(',')[0]) + 9.375:.6f},{r.split(',', 1)[1]}" for r in rows]
-    two = tmp_path / "two.csv"
-    two.write_text("\n".join(head + rows + again) + "\n")
-    proc = run(command, str(two), "--rods", str(RODS), *extra)
-    assert_refused(proc, f"{two}:", "2 strokes")
-    line = int(proc.stderr.split(f"{two}:")[1].split(":")[0])
-    assert len(head) + len(rows) < line <= len(head) + 2 * len(rows)
+    path.write_text("\n".join(head + rows + again) + "\n")
+    return path, len(head) + len(rows) + 1
+
+
+def _jobs(out: Path) -> dict[tuple[str, str], tuple[str, ...]]:
+    jobs: dict[tuple[str, str], tuple[str, ...]] = {}
+    rods = ("--rods", str(RODS))
+    for key, (name, options) in CARDS.items():
+        card = str(FORMATS / name)
+        jobs[key, "downhole"] = ("downhole", card, *rods, "--damping", "viscous:c=0.4",
+                                 *options, "--csv", str(out / f"{key}.csv"),
+                                 "--plot", str(out / f"{key}.png"))
+        jobs[key, "fit-rods"] = ("fit-rods", card, *rods, "--model", "viscous", *options)
+    two, _ = _two_strokes(out / "two.csv")
+    jobs["two strokes", "downhole"] = ("downhole", str(two), *rods, "--damping", "viscous:c=0.4")
+    jobs["two strokes", "fit-rods"] = ("fit-rods", str(two), *rods, "--model", "viscous")
+    return jobs
+
+
+@pytest.fixture(scope="module")
+def trial(tmp_path_factory):
+    """Each format through downhole (--csv, --plot) and fit-rods, and the card of two
+    strokes, as processes 3 at a time."""
+    out = tmp_path_factory.mktemp("trial")
+    jobs = _jobs(out)
+    # to keep this file near 20 s on 2 shared cores, the fits of the cards that hold the
+    # same time samples as crank_card.csv (semicolon, JSON, MAT) and the by-position card
+    # (the headerless one's samples) run in this process: their reading is the downhole
+    # processes' too, and fit-rods' own process behaviour is shown on the other three
+    inline = {(k, "fit-rods") for k in ("semicolon", "json", "mat", "by-position")}
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        futures = {key: pool.submit(run, *args) for key, args in jobs.items()
+                   if key not in inline}
+        done = {key: main(*jobs[key]) for key in inline}
+        done.update({key: future.result() for key, future in futures.items()})
+    return out, done
+
+
+def _pump_card(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Pump position [in] and load [lbf] from a downhole --csv file, by its stated units."""
+    text = path.read_text()
+    units = dict(re.findall(r"(position|load)=(\w+)", text.splitlines()[1]))
+    rows = list(csv.DictReader(ln for ln in text.splitlines() if not ln.startswith("#")))
+    x = np.array([float(r["pump_position"]) for r in rows]) * TO_SI[units["position"]] / IN
+    f = np.array([float(r["pump_load"]) for r in rows]) * TO_SI[units["load"]] / LBF
+    return x, f
+
+
+@pytest.mark.parametrize("key", list(CARDS))
+def test_every_format_gets_a_physical_downhole_card(trial, key):
+    out, done = trial
+    proc = done[key, "downhole"]
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    # the period is the simulation's, whether from spm, the time column or the kinematics
+    assert f"({SPM:g} SPM," in proc.stdout
+    # the buoyant rod weight taken off: rho_s g A L (1 - sg rho_w / rho_s), in the card's unit
+    found = re.search(r"buoyant ([\d,.]+) (\w+) taken off", proc.stdout)
+    weight = float(found.group(1).replace(",", "")) * TO_SI[found.group(2)] / LBF
+    assert weight == pytest.approx(BUOYANT, rel=1e-3)
+    assert (out / f"{key}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    x, f = _pump_card(out / f"{key}.csv")
+    # a full pump: the upper plateau less the lower is plunger area x fluid gradient x depth
+    upper = np.median(f[f > f.min() + 0.5 * np.ptp(f)])
+    lower = np.median(f[f <= f.min() + 0.5 * np.ptp(f)])
+    assert upper - lower == pytest.approx(FLUID, rel=0.02)
+    assert abs(lower) < 0.03 * FLUID
+    # roughly rectangular: most of the stroke sits on one plateau or the other
+    on = (np.abs(f - upper) < 0.1 * FLUID) | (np.abs(f - lower) < 0.1 * FLUID)
+    assert on.mean() > 0.8
+    # gross pump stroke: the polished-rod stroke less the stretch under the fluid load
+    # F L / (A E), give or take the overtravel of a slow (6.4 SPM) stroke
+    stretch = FLUID * LBF * LENGTH / (AREA_ROD * 2.05e11) / IN
+    assert SURFACE_STROKE - stretch - 2 < np.ptp(x) < SURFACE_STROKE - stretch + 5
+    # its area is a parallelogram's: Fo x (gross stroke - the travel of the load transfers)
+    area = 0.5 * abs(np.dot(x, np.roll(f, -1)) - np.dot(f, np.roll(x, -1)))
+    assert area == pytest.approx(FLUID * (np.ptp(x) - TRANSFER), rel=0.03)
+
+
+@pytest.mark.parametrize("key", list(CARDS))
+def test_every_format_gets_a_physical_damping_fit(trial, key):
+    _, done = trial
+    proc = done[key, "fit-rods"]
+    assert proc.returncode == 0, proc.stderr
+    # the fitted fluid load, in the card's unit, against plunger area x gradient x depth
+    found = re.search(r"Fo .*?= ([\d,.]+) (\w+) \[", proc.stdout)
+    fo = float(found.group(1).replace(",", "")) * TO_SI[found.group(2)] / LBF
+    assert fo == pytest.approx(FLUID, rel=0.06)
+    # the damping: the simulation's 0.4 1/s within a factor 2 (the fit's pump model is not
+    # the simulation's pump, and docs/wells.md says how far that moves it)
+    c = float(re.search(r"viscous c=([\d.]+) 1/s", proc.stdout).group(1))
+    assert 0.2 < c < 0.8
+    assert "pump-shape sensitivity" in proc.stdout
+
+
+HEADERLESS = (str(FORMATS / "crank_headerless.txt"), "--columns", "load,position")
+EXTRA = {"downhole": ("--damping", "viscous:c=0.4"), "fit-rods": ("--model", "viscous")}
+
+
+@pytest.mark.parametrize("command", ["downhole", "fit-rods"])
+def test_a_load_unit_that_puts_the_mean_load_below_the_rod_weight_is_refused(trial, command):
+    # the card in lbf read as newtons: its mean load (~2,100 "lbf") is far below the
+    # buoyant weight of its own rods (7,247 lbf): the pump would push the rods up
+    proc = main(command, *HEADERLESS, "--load-unit", "N", "--rods", str(RODS), *EXTRA[command])
+    assert_refused(proc, "crank_headerless.txt", "buoyant", RODS.name, "load unit")
+    _, done = trial
+    assert done["headerless", command].returncode == 0   # the same card in its own unit
+
+
+def test_a_stroke_no_pumping_unit_makes_is_refused(tmp_path):
+    # inches read as metres: a 100 m stroke
+    proc = main("downhole", *HEADERLESS, "--position-unit", "m", "--rods", str(RODS),
+                *EXTRA["downhole"])
+    assert_refused(proc, "stroke", "m (3,937 in)", "position unit")
+    # millimetres in a file without units, assumed inches
+    mm = tmp_path / "mm.txt"
+    mm.write_text("".join(
+        ln + "\n" if ln.startswith("#") else
+        f"{ln.split()[0]} {float(ln.split()[1]) * 25.4:.4f}\n"
+        for ln in (FORMATS / "crank_headerless.txt").read_text().splitlines()))
+    proc = main("fit-rods", str(mm), "--columns", "load,position", "--rods", str(RODS))
+    assert_refused(proc, str(mm), "stroke", "(2,540 in)", "position unit")
+
+
+def test_a_rods_file_that_is_not_toml_names_the_file_and_line():
+    card = str(FORMATS / "crank_card.csv")
+    assert_refused(main("downhole", card, "--rods", card, *EXTRA["downhole"]),
+                   f"{card}:4: error: not a valid TOML rods file")
+
+
+@pytest.mark.parametrize("command", ["downhole", "fit-rods"])
+def test_a_missing_rods_file_or_a_card_of_two_strokes_is_refused(trial, tmp_path, command):
+    missing = tmp_path / "none.toml"
+    assert_refused(main(command, str(FORMATS / "crank_card.csv"), "--rods", str(missing),
+                        *EXTRA[command]), f"{missing}: error: cannot read rods file")
+    # as a process: refused at the row where the second stroke rises to the top again
+    out, done = trial
+    _, second = _two_strokes(tmp_path / "two.csv")
+    proc = done["two strokes", command]
+    assert_refused(proc, f"{out / 'two.csv'}:", "2 strokes")
+    line = int(proc.stderr.split("two.csv:")[1].split(":")[0])
+    assert second < line < second + 282

@@ -13,7 +13,8 @@ valves at the bottom; 282 samples at 30 samples/s.  Written here as
 * ``crank_card.csv`` -- comma separated, ``t,position,load``, in / lbf, spm;
 * ``crank_card_semicolon.csv`` -- semicolons and decimal commas, mm / kgf;
 * ``crank_card_whitespace.txt`` -- space separated, m / daN, no spm (the
-  time column gives the period);
+  time column gives the period: the file closes itself with a last row at
+  ``t0 + T`` repeating the first);
 * ``crank_card.json`` -- the documented JSON card (time, position, load,
   spm, units);
 * ``crank_card.mat`` -- MATLAB 5 vectors ``X`` [in], ``F`` [lbf], ``t`` [s]
@@ -71,7 +72,11 @@ def main() -> None:
     (HERE / "crank_card_semicolon.csv").write_text(
         f"# {NOTE}\n# spm: {spm:.10g}\nt;position [mm];load [kgf]\n" + "\n".join(rows) + "\n",
         encoding="utf-8")
-    rows = [f"{ti:10.6f} {xi:12.8f} {fi / DAN:12.4f}" for ti, xi, fi in zip(t, x, f, strict=True)]
+    # no spm: the time column must give the period, so the file closes itself (a last row
+    # at t0 + T repeating the first); the 282 samples at 1/30 s do not tile T = 9.375 s
+    # (t[-1] + dt = 9.4 s would be read as 6.383 SPM)
+    rows = [f"{ti:10.6f} {xi:12.8f} {fi / DAN:12.4f}" for ti, xi, fi in
+            zip((*t, card.period), (*x, x[0]), (*f, f[0]), strict=True)]
     (HERE / "crank_card_whitespace.txt").write_text(
         f"# {NOTE}\n# units: time=s, position=m, load=daN\ntime position load\n"
         + "\n".join(rows) + "\n", encoding="utf-8")
