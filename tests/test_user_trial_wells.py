@@ -105,7 +105,8 @@ def _jobs(out: Path) -> dict[tuple[str, str], tuple[str, ...]]:
         jobs[key, "downhole"] = ("downhole", card, *rods, "--damping", "viscous:c=0.4",
                                  *options, "--csv", str(out / f"{key}.csv"),
                                  "--plot", str(out / f"{key}.png"))
-        jobs[key, "fit-rods"] = ("fit-rods", card, *rods, "--model", "viscous", *options)
+        jobs[key, "fit-rods"] = ("fit-rods", card, *rods, "--model", "viscous", *options,
+                                 "--plot", str(out / f"{key}-fit.png"))
     two, _ = _two_strokes(out / "two.csv")
     jobs["two strokes", "downhole"] = ("downhole", str(two), *rods, "--damping", "viscous:c=0.4")
     jobs["two strokes", "fit-rods"] = ("fit-rods", str(two), *rods, "--model", "viscous")
@@ -174,9 +175,10 @@ def test_every_format_gets_a_physical_downhole_card(trial, key):
 
 @pytest.mark.parametrize("key", list(CARDS))
 def test_every_format_gets_a_physical_damping_fit(trial, key):
-    _, done = trial
+    out, done = trial
     proc = done[key, "fit-rods"]
     assert proc.returncode == 0, proc.stderr
+    assert (out / f"{key}-fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # the fitted fluid load, in the card's unit, against plunger area x gradient x depth
     found = re.search(r"Fo .*?= ([\d,.]+) (\w+) \[", proc.stdout)
     fo = float(found.group(1).replace(",", "")) * TO_SI[found.group(2)] / LBF
@@ -235,3 +237,27 @@ def test_a_missing_rods_file_or_a_card_of_two_strokes_is_refused(trial, tmp_path
     assert_refused(proc, f"{out / 'two.csv'}:", "2 strokes")
     line = int(proc.stderr.split("two.csv:")[1].split(":")[0])
     assert second < line < second + 282
+
+
+def test_the_fit_figure_holds_the_fitted_cards():
+    """fit-rods --plot draws these: the fitted surface load follows the measured one and
+    the fitted pump load is the trapezoid, 0 to Fo (against the fluid load computed here)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from ve_circuits.wells.cards import read_card
+    from ve_circuits.wells.rodfit import fit_rod_damping, plot_rodfit
+    from ve_circuits.wells.rodstring import read_rods
+
+    card = read_card(FORMATS / "crank_card_semicolon.csv")
+    fit = fit_rod_damping(card, read_rods(RODS), model="viscous")
+    load = fit.load / LBF
+    misfit = fit.model_load / LBF - load
+    assert np.max(np.abs(misfit)) < 0.15 * np.ptp(load)
+    assert np.min(fit.pump_model) == pytest.approx(0.0, abs=0.02 * FLUID * LBF)  # K harmonics
+    assert np.max(fit.pump_model) / LBF == pytest.approx(FLUID, rel=0.06)
+    assert np.ptp(fit.downhole.pump_position) / IN == pytest.approx(92, abs=3)
+    ax = plot_rodfit(fit)
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("position [mm]", "load [kgf]")
+    assert len(ax.lines) == 5   # four cards and the zero line
+    matplotlib.pyplot.close(ax.figure)

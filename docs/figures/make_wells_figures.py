@@ -78,6 +78,19 @@ def recovery() -> None:
     plt.close(fig)
 
 
+def rodfit() -> None:
+    from ve_circuits.wells.rodfit import fit_rod_damping, plot_rodfit
+
+    card = read_card(ROOT / "netlists/data/cards/formats/crank_card_semicolon.csv")
+    rods = read_rods(ROOT / "netlists/data/rods/rodstring_20seg.toml")
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    plot_rodfit(fit_rod_damping(card, rods, model="viscous"), ax=ax)
+    fig.tight_layout()
+    fig.savefig(HERE / "wells_rodfit.png", dpi=110)
+    plt.close(fig)
+
+
 if __name__ == "__main__":
     example_card()
     recovery()
+    rodfit()

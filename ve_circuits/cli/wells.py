@@ -165,18 +165,23 @@ def cmd_downhole(args: argparse.Namespace) -> int:
     if csv is not None:
         _write_text(args.csv, _card_csv(dh), force=args.force)
     if plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
         from ve_circuits.wells.downhole import plot_downhole
 
-        ax = plot_downhole(dh)
-        _atomic_write(plot, lambda p: ax.figure.savefig(p, dpi=120))
-        plt.close(ax.figure)
-        print(f"wrote {args.plot}", file=sys.stderr)
+        _save_plot(plot, args.plot, lambda: plot_downhole(dh))
     return EXIT_OK
+
+
+def _save_plot(target: Path, name: str, draw) -> None:
+    """Draw (``draw()`` returns the axes) and write the figure atomically, Agg backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ax = draw()
+    _atomic_write(target, lambda p: ax.figure.savefig(p, dpi=120))
+    plt.close(ax.figure)
+    print(f"wrote {name}", file=sys.stderr)
 
 
 def cmd_fit_rods(args: argparse.Namespace) -> int:
@@ -189,6 +194,7 @@ def cmd_fit_rods(args: argparse.Namespace) -> int:
     )
     from ve_circuits.wells.rodstring import read_rods
 
+    plot = output_target(args.plot, force=args.force)  # refuse before any work or output
     rods = read_rods(args.rods)
     card = _read_card(args, rods)
     models = ("viscous", "kelvin-voigt", "maxwell", "sls") if args.model == "all" \
@@ -200,6 +206,10 @@ def cmd_fit_rods(args: argparse.Namespace) -> int:
     other = "linear" if args.pump == "quadratic" else "quadratic"
     alt = fit_rod_damping(card, rods, model=fits[0].damping.model, pump=other, **options)
     print(pump_sensitivity(fits[0], alt))
+    if plot is not None:
+        from ve_circuits.wells.rodfit import plot_rodfit
+
+        _save_plot(plot, args.plot, lambda: plot_rodfit(fits[0]))
     best = fits[0].fit.assessment
     return EXIT_OK if best is not None and best.identifiable else EXIT_FAIL
 
@@ -301,4 +311,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--starts", type=whole_number, default=1, metavar="N",
                    help="number of starts (default 1)")
     _card_options(p)
+    p.add_argument("--plot", metavar="OUT.png", help="the best model's fit: surface card "
+                   "measured and fitted, pump card (Gibbs, fitted damping) and fitted pump load")
+    p.add_argument("--force", action="store_true", help="replace an existing plot")
     p.set_defaults(run=cmd_fit_rods)

@@ -535,5 +535,7 @@ def plot_downhole(card: DownholeCard, *, ax=None, title: str | None = None):
     ax.set_ylabel(f"load [{card.load_unit}]")
     ax.set_title(title or f"{card.source}: {card.damping.describe()}", fontsize=10)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=9)
+    low, high = ax.get_ylim()  # headroom: the legend above the cards, not on them
+    ax.set_ylim(low, high + 0.15 * (high - low))
+    ax.legend(loc="upper center", ncol=2, fontsize=9)
     return ax

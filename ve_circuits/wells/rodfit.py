@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,7 +39,7 @@ from ve_circuits.wells.downhole import _chain, _uniform, downhole_card
 from ve_circuits.wells.line import DAMPING_MODELS, Damping
 from ve_circuits.wells.rodstring import RodString
 
-__all__ = ["RodFit", "compare_damping", "fit_rod_damping", "pump_sensitivity",
+__all__ = ["RodFit", "compare_damping", "fit_rod_damping", "plot_rodfit", "pump_sensitivity",
            "rodfit_report"]
 
 FloatArray = NDArray[np.float64]
@@ -53,7 +54,13 @@ class RodFit:
     """A damping fit: the model, the fitted values, the assessment, the fit itself.
 
     ``fit.names`` are the damping parameters then ``Fo`` [N] and the times
-    [s] (``t_up``, ``t_down`` counted from ``t_ref``).
+    [s] (``t_up``, ``t_down`` counted from ``t_ref``).  For the figure
+    (:func:`plot_rodfit`), on the card's uniform grid over one stroke, closed
+    (``N + 1`` samples, SI): the measured ``position`` and ``load``, the fitted
+    polished-rod load ``model_load`` (harmonics 0..K), the fitted pump load
+    ``pump_model`` (the trapezoid), and ``downhole``, the Gibbs downhole card
+    with the fitted damping (its ``pump_position`` is where both pump loads are
+    drawn).
     """
 
     damping: Damping
@@ -71,6 +78,11 @@ class RodFit:
     rods: RodString
     period: float
     pump: str = "quadratic"
+    position: FloatArray | None = None
+    load: FloatArray | None = None
+    model_load: FloatArray | None = None
+    pump_model: FloatArray | None = None
+    downhole: object | None = None
 
     @property
     def aic(self) -> float:
@@ -223,10 +235,29 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
     damping, pump_values = split(fit.theta)
     r = residual(fit.theta)
     nrmse = float(np.sqrt(np.mean(r**2)))
-    return RodFit(damping, float(pump_values[0]), t_ref, fit, k_max, method,
+    fo, t_up, r_up, t_down, r_down = pump_values
+    h = _trapezoid_harmonics(k, period, t_ref + t_up, r_up, t_ref + t_down, r_down, shape=pump)
+    dh = downhole_card(card, rods, damping=damping, harmonics=k_max, method=method,
+                       segments=segments)
+    model_load = _series(predict(fit.theta), n)
+    return RodFit(damping, float(fo), t_ref, fit, k_max, method,
                   segments if method == "lumped" else None, r.size, nrmse,
                   getattr(card, "source", "<card>"), getattr(card, "position_unit", "m"),
-                  getattr(card, "load_unit", "N"), rods, period, pump)
+                  getattr(card, "load_unit", "N"), rods, period, pump,
+                  position=_closed(x), load=_closed(f),
+                  model_load=_closed(model_load),
+                  pump_model=_closed(_series(fo * h, n)), downhole=dh)
+
+
+def _series(harmonics: NDArray[np.complex128], n: int) -> FloatArray:
+    """``n`` uniform samples of ``c_0 + 2 Re sum_k c_k exp(i w_k t)``, ``k = 0..K``."""
+    full = np.zeros(n // 2 + 1, dtype=complex)
+    full[: harmonics.size] = harmonics
+    return np.fft.irfft(full * n, n)
+
+
+def _closed(values: FloatArray) -> FloatArray:
+    return np.append(values, values[0])
 
 
 def compare_damping(card: object, rods: RodString, *, models: tuple[str, ...] =
@@ -287,6 +318,61 @@ def rodfit_report(fits: list[RodFit]) -> str:
             lines.append(f"    {fit.damping.model:<13} AIC {fit.aic:10.2f}  dAIC {d:8.2f}"
                          + ("" if d >= 2 or fit is best else "  (not distinguishable)"))
     return "\n".join(lines)
+
+
+def plot_rodfit(fit: RodFit, *, ax=None, title: str | None = None):
+    """The fit in the card's units: surface card measured and fitted, and at the pump the
+    Gibbs downhole card with the fitted damping beside the fitted pump load; returns the
+    axes.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> from types import SimpleNamespace
+    >>> from ve_circuits.wells.downhole import surface_card
+    >>> from ve_circuits.wells.rodstring import rod_string
+    >>> rods = rod_string([("7/8", 4500)], units="oilfield", fluid_sg=1.0)
+    >>> t = np.arange(200) * 7.5 / 200
+    >>> x = 1.1 * (1 - np.cos(2 * np.pi * t / 7.5))
+    >>> fp = np.interp(t, [0, 0.6, 1.4, 4.2, 5.2, 7.5], [0, 0, 2e4, 2e4, 0, 0])
+    >>> load, _ = surface_card(t, x, fp, period=7.5, rods=rods,
+    ...                        damping=Damping("viscous", c=0.35))
+    >>> card = SimpleNamespace(t=np.append(t, 7.5), position=np.append(x, x[0]),
+    ...                        load=np.append(load, load[0]), period=7.5)
+    >>> ax = plot_rodfit(fit_rod_damping(card, rods, model="viscous", pump="linear"))
+    >>> ax.get_xlabel(), ax.get_ylabel()
+    ('position [m]', 'load [N]')
+    """
+    from ve_circuits.wells.cards import LOAD_UNITS, POSITION_UNITS
+
+    if fit.model_load is None or fit.downhole is None:
+        raise AnalysisError("this fit holds no curves to plot (made by fit_rod_damping?)")
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(7, 4.5))
+    px = POSITION_UNITS.get(fit.position_unit.lower(), 1.0)
+    pf = LOAD_UNITS.get(fit.load_unit.lower(), 1.0)
+    pump_x = fit.downhole.pump_position / px
+    ax.plot(fit.position / px, fit.load / pf, color="C0", lw=1.6, label="surface, measured")
+    ax.plot(fit.position / px, fit.model_load / pf, color="k", lw=1.0, ls="--",
+            label=f"surface, fitted ({fit.harmonics} harmonics)")
+    ax.plot(pump_x, fit.downhole.pump_load / pf, color="C3", lw=1.6,
+            label="pump, Gibbs with the fitted damping")
+    ax.plot(pump_x, fit.pump_model / pf, color="C1", lw=1.0, ls="--",
+            label=f"pump, fitted full-pump load ({fit.pump} transfers)")
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel(f"position [{fit.position_unit}]")
+    ax.set_ylabel(f"load [{fit.load_unit}]")
+    values = ", ".join(f"{k}={v:.3g}" for k, v in fit.damping.parameters.items())
+    ax.set_title(title or f"{Path(fit.source).name}: {fit.damping.model} {values} fitted "
+                 f"(SI), NRMSE {fit.nrmse:.3g}", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    low, high = ax.get_ylim()  # headroom: the legend above the cards, not on them
+    ax.set_ylim(low, high + 0.28 * (high - low))
+    ax.legend(loc="upper center", ncol=2, fontsize=8)
+    return ax
 
 
 def pump_sensitivity(fit: RodFit, other: RodFit) -> str:
