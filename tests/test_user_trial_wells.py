@@ -254,6 +254,11 @@ def test_the_fit_figure_holds_the_fitted_cards():
     load = fit.load / LBF
     misfit = fit.model_load / LBF - load
     assert np.max(np.abs(misfit)) < 0.15 * np.ptp(load)
+    # the NRMSE the report prints is the RMS misfit over the stroke the figure shows
+    # (it was the RMS of the 61 residual values: 0.00425 for a 0.033 misfit)
+    assert fit.nrmse == pytest.approx(np.sqrt(np.mean(misfit[:-1] ** 2)) / np.ptp(load),
+                                      rel=1e-9)
+    assert 0.01 < fit.nrmse < 0.06
     assert np.min(fit.pump_model) == pytest.approx(0.0, abs=0.02 * FLUID * LBF)  # K harmonics
     assert np.max(fit.pump_model) / LBF == pytest.approx(FLUID, rel=0.06)
     assert np.ptp(fit.downhole.pump_position) / IN == pytest.approx(92, abs=3)

@@ -234,12 +234,15 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
                              seed=seed, subject="card")
     damping, pump_values = split(fit.theta)
     r = residual(fit.theta)
-    nrmse = float(np.sqrt(np.mean(r**2)))
     fo, t_up, r_up, t_down, r_down = pump_values
     h = _trapezoid_harmonics(k, period, t_ref + t_up, r_up, t_ref + t_down, r_down, shape=pump)
     dh = downhole_card(card, rods, damping=damping, harmonics=k_max, method=method,
                        segments=segments)
     model_load = _series(predict(fit.theta), n)
+    # the RMS over the stroke of the fitted less the measured load (what the figure shows;
+    # the harmonics above K count as misfit), not the RMS of the 2K + 1 residual values,
+    # which is sqrt(2K + 1) times smaller
+    nrmse = float(np.sqrt(np.mean((model_load - f) ** 2)) / scale)
     return RodFit(damping, float(fo), t_ref, fit, k_max, method,
                   segments if method == "lumped" else None, r.size, nrmse,
                   getattr(card, "source", "<card>"), getattr(card, "position_unit", "m"),
@@ -306,8 +309,8 @@ def rodfit_report(fits: list[RodFit]) -> str:
                  + f"; pump: full pump, {best.pump} load transfers (Fo and their times "
                  "fitted)")
     for fit in fits:
-        lines.append(f"  {fit.damping.describe()}: NRMSE {fit.nrmse:.3g} of the load range, "
-                     f"AIC {fit.aic:.2f}")
+        lines.append(f"  {fit.damping.describe()}: NRMSE {fit.nrmse:.3g} of the load range "
+                     f"(RMS over the stroke), AIC {fit.aic:.2f}")
         lines += _value_lines(fit)
         if fit.fit.assessment:
             lines += ["    " + v for v in fit.fit.assessment.verdict.splitlines()]
