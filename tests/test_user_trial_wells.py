@@ -188,6 +188,14 @@ def test_every_format_gets_a_physical_damping_fit(trial, key):
     c = float(re.search(r"viscous c=([\d.]+) 1/s", proc.stdout).group(1))
     assert 0.2 < c < 0.8
     assert "pump-shape sensitivity" in proc.stdout
+    # the load transfers in the stroke's own time: near the crank's bottom (t = 0 = T) and
+    # top (T/2), give or take the wave travel time down 4000 ft (0.24 s) and the stretch
+    period = 60 / SPM
+    rise = float(re.search(r"starts to rise at t = ([\d.]+) s", proc.stdout).group(1))
+    fall = float(re.search(r"starts to fall at t = ([\d.]+) s", proc.stdout).group(1))
+    assert 0 <= rise < period and 0 <= fall < period
+    assert min(rise, period - rise) < 0.6
+    assert abs(fall - period / 2) < 0.6
 
 
 HEADERLESS = (str(FORMATS / "crank_headerless.txt"), "--columns", "load,position")

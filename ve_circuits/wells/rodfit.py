@@ -291,7 +291,9 @@ def _value_lines(fit: RodFit) -> list[str]:
             eta = e.value * sec.modulus
             extra = f"  : eta = tau E = {eta:.4g} Pa*s ({eta / 6894.757293168361:.4g} psi*s)"
         elif e.name in ("t_up", "t_down"):
-            extra = f"  (at t = {(fit.t_ref + e.value) % fit.period:.4g} s of the stroke)"
+            what = "rise" if e.name == "t_up" else "fall"
+            extra = (f"  counted from {fit.t_ref % fit.period:.4g} s: the pump load starts to "
+                     f"{what} at t = {(fit.t_ref + e.value) % fit.period:.4g} s of the stroke")
         flag = "  AT A BOUND" if e.at_bound else ""
         lines.append(f"    {e.name:<10} {e.value:.6g} {e.unit:<4} +- {e.stderr:.3g}  "
                      f"{ci}{extra}{flag}")
