@@ -274,3 +274,15 @@ def test_the_fit_figure_holds_the_fitted_cards():
     assert (ax.get_xlabel(), ax.get_ylabel()) == ("position [mm]", "load [kgf]")
     assert len(ax.lines) == 5   # four cards and the zero line
     matplotlib.pyplot.close(ax.figure)
+
+
+def test_the_production_criterion_finds_the_simulations_friction():
+    # the simulated plunger's displacement: area x its stroke with the standing valve open
+    # (the pump stroke less the load transfer's travel) x 6.4 SPM, in bbl/d as docs/wells.md
+    bbl_d = AREA_PLUNGER / IN**2 * 87.1 * IN**3 * SPM * 1440 / 0.158987294928
+    assert bbl_d == pytest.approx(199, abs=0.5)
+    proc = main("downhole", str(FORMATS / "crank_card.json"), "--rods", str(RODS),
+                "--production", "199")
+    assert proc.returncode == 0, proc.stderr
+    c = float(re.search(r"viscous c=([\d.]+) 1/s \(found", proc.stdout).group(1))
+    assert c == pytest.approx(0.4, rel=0.05)   # make_cards.py's FRICTION
