@@ -287,6 +287,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace existing output files")
     p.set_defaults(run=cmd_downhole)
 
+    _register_fit_rods(sub)
+
+
+def _register_fit_rods(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fit-rods", help="fit the rod-string damping to a surface card "
                        "(position in, load out, rod data known)",
                        description="Fit the damping model of the known rod string with the "

@@ -188,17 +188,15 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
         raise AnalysisError(f"unknown damping model {model!r} to fit (expected one of "
                             f"{', '.join(m for m in DAMPING_MODELS if m != 'none')})")
     x, f, period = _uniform(card)
-    n = x.size
-    k_max = min(harmonics, (n - 1) // 2)
+    k_max = min(harmonics, (x.size - 1) // 2)
     k = np.arange(0, k_max + 1)
-    X, Fm = np.fft.rfft(x)[: k_max + 1] / n, np.fft.rfft(f)[: k_max + 1] / n
+    X, Fm = np.fft.rfft(x)[: k_max + 1] / x.size, np.fft.rfft(f)[: k_max + 1] / x.size
     s = 2j * math.pi * k[1:] / period
     scale = float(np.ptp(f)) or 1.0
     fo0, t_up0, r_up0, t_down0, r_down0 = _starts_from_gibbs(card, rods, k_max)
     t_ref = t_up0 - 0.25 * period  # t_up starts at T/4 after t_ref: away from 0 and T
     pump0 = (fo0, 0.25 * period, r_up0, (t_down0 - t_ref) % period, r_down0)
-    names = tuple(n_ for n_, _ in DAMPING_MODELS[model])
-    units = tuple(u for _, u in DAMPING_MODELS[model])
+    names, units = (tuple(column) for column in zip(*DAMPING_MODELS[model], strict=True))
     damp0 = tuple(_TAU_STARTS.get(model, 0.05) if nm == "tau" else _STARTS[nm]
                   for nm in names)
 
@@ -223,32 +221,46 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
         d[1:] *= math.sqrt(2.0)  # each harmonic k >= 1 stands for k and -k
         return np.concatenate([[d[0].real], d[1:].real, d[1:].imag])
 
-    bounds = {**{nm: (1e-5, 1e3) for nm in names if nm != "ratio"},
-              **({"ratio": (1e-4, 1e2)} if "ratio" in names else {}),
-              "Fo": (1e-3 * fo0, 1e3 * fo0), "t_up": (0.01 * period, period),
-              "t_down": (0.01 * period, 1.5 * period), "ramp_up": (1e-3 * period, period),
-              "ramp_down": (1e-3 * period, period)}
     fit = fit_log_parameters(residual, names=(*names, *PUMP),
                              units=(*units, "N", "s", "s", "s", "s"),
-                             starts=[(*damp0, *pump0)], bounds=bounds, n_starts=starts,
-                             seed=seed, subject="card")
+                             starts=[(*damp0, *pump0)], bounds=_bounds(names, fo0, period),
+                             n_starts=starts, seed=seed, subject="card")
     damping, pump_values = split(fit.theta)
-    r = residual(fit.theta)
+    return _rod_fit(card, rods, fit, damping, pump_values, predict(fit.theta), x, f,
+                    t_ref=t_ref, period=period, pump=pump, method=method, segments=segments,
+                    n_values=residual(fit.theta).size)
+
+
+def _bounds(names: tuple[str, ...], fo0: float, period: float) -> dict[str, tuple]:
+    """Bounds of the damping parameters, Fo [N] and the times [s]."""
+    return {**{nm: (1e-5, 1e3) for nm in names if nm != "ratio"},
+            **({"ratio": (1e-4, 1e2)} if "ratio" in names else {}),
+            "Fo": (1e-3 * fo0, 1e3 * fo0), "t_up": (0.01 * period, period),
+            "t_down": (0.01 * period, 1.5 * period), "ramp_up": (1e-3 * period, period),
+            "ramp_down": (1e-3 * period, period)}
+
+
+def _rod_fit(card: object, rods: RodString, fit: LogFit, damping: Damping,
+             pump_values: FloatArray, surface: NDArray[np.complex128], x: FloatArray,
+             f: FloatArray, *, t_ref: float, period: float, pump: str, method: str,
+             segments: int | None, n_values: int) -> RodFit:
+    """The record, with the curves of the figure (fitted surface and pump loads on the
+    card's grid, the Gibbs downhole card with the fitted damping)."""
+    n, k = x.size, np.arange(surface.size)
     fo, t_up, r_up, t_down, r_down = pump_values
     h = _trapezoid_harmonics(k, period, t_ref + t_up, r_up, t_ref + t_down, r_down, shape=pump)
-    dh = downhole_card(card, rods, damping=damping, harmonics=k_max, method=method,
+    dh = downhole_card(card, rods, damping=damping, harmonics=k.size - 1, method=method,
                        segments=segments)
-    model_load = _series(predict(fit.theta), n)
+    model_load = _series(surface, n)
     # the RMS over the stroke of the fitted less the measured load (what the figure shows;
     # the harmonics above K count as misfit), not the RMS of the 2K + 1 residual values,
     # which is sqrt(2K + 1) times smaller
-    nrmse = float(np.sqrt(np.mean((model_load - f) ** 2)) / scale)
-    return RodFit(damping, float(fo), t_ref, fit, k_max, method,
-                  segments if method == "lumped" else None, r.size, nrmse,
+    nrmse = float(np.sqrt(np.mean((model_load - f) ** 2)) / (float(np.ptp(f)) or 1.0))
+    return RodFit(damping, float(fo), t_ref, fit, k.size - 1, method,
+                  segments if method == "lumped" else None, n_values, nrmse,
                   getattr(card, "source", "<card>"), getattr(card, "position_unit", "m"),
                   getattr(card, "load_unit", "N"), rods, period, pump,
-                  position=_closed(x), load=_closed(f),
-                  model_load=_closed(model_load),
+                  position=_closed(x), load=_closed(f), model_load=_closed(model_load),
                   pump_model=_closed(_series(fo * h, n)), downhole=dh)
 
 
