@@ -99,13 +99,16 @@ def cmd_rodstring(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _read_card(args: argparse.Namespace):
+def _read_card(args: argparse.Namespace, rods):
+    """The card, its assumptions on stderr, refused if it cannot be these rods' card."""
     from ve_circuits.wells.cards import read_card
+    from ve_circuits.wells.downhole import check_card_for_rods
 
     card = read_card(args.card, position_unit=args.position_unit, load_unit=args.load_unit,
                      spm=args.spm, columns=args.columns, kinematics=args.kinematics)
     for note in getattr(card, "assumptions", ()):
         print(f"{args.card}: note: {note}", file=sys.stderr)
+    check_card_for_rods(card, rods)
     return card
 
 
@@ -156,24 +159,29 @@ def cmd_downhole(args: argparse.Namespace) -> int:
     plot = output_target(args.plot, force=args.force)
     csv = output_target(args.csv, force=args.force)
     rods = read_rods(args.rods)
-    card = _read_card(args)
+    card = _read_card(args, rods)
     dh = _downhole(args, card, rods)
     print(downhole_report(dh))
     if csv is not None:
         _write_text(args.csv, _card_csv(dh), force=args.force)
     if plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
         from ve_circuits.wells.downhole import plot_downhole
 
-        ax = plot_downhole(dh)
-        _atomic_write(plot, lambda p: ax.figure.savefig(p, dpi=120))
-        plt.close(ax.figure)
-        print(f"wrote {args.plot}", file=sys.stderr)
+        _save_plot(plot, args.plot, lambda: plot_downhole(dh))
     return EXIT_OK
+
+
+def _save_plot(target: Path, name: str, draw) -> None:
+    """Draw (``draw()`` returns the axes) and write the figure atomically, Agg backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ax = draw()
+    _atomic_write(target, lambda p: ax.figure.savefig(p, dpi=120))
+    plt.close(ax.figure)
+    print(f"wrote {name}", file=sys.stderr)
 
 
 def cmd_fit_rods(args: argparse.Namespace) -> int:
@@ -186,8 +194,9 @@ def cmd_fit_rods(args: argparse.Namespace) -> int:
     )
     from ve_circuits.wells.rodstring import read_rods
 
+    plot = output_target(args.plot, force=args.force)  # refuse before any work or output
     rods = read_rods(args.rods)
-    card = _read_card(args)
+    card = _read_card(args, rods)
     models = ("viscous", "kelvin-voigt", "maxwell", "sls") if args.model == "all" \
         else (args.model,)
     options = {"harmonics": args.harmonics, "method": "lumped" if args.segments else "exact",
@@ -197,6 +206,10 @@ def cmd_fit_rods(args: argparse.Namespace) -> int:
     other = "linear" if args.pump == "quadratic" else "quadratic"
     alt = fit_rod_damping(card, rods, model=fits[0].damping.model, pump=other, **options)
     print(pump_sensitivity(fits[0], alt))
+    if plot is not None:
+        from ve_circuits.wells.rodfit import plot_rodfit
+
+        _save_plot(plot, args.plot, lambda: plot_rodfit(fits[0]))
     best = fits[0].fit.assessment
     return EXIT_OK if best is not None and best.identifiable else EXIT_FAIL
 
@@ -227,12 +240,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     >>> args.harmonics, args.segments
     (30, None)
     """
-    _register_rodstring(sub)
-    _register_downhole(sub)
-    _register_fit_rods(sub)
-
-
-def _register_rodstring(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("rodstring", help="rod string from rod data (TOML taper) as a netlist "
                        ".subckt with ports top and pump",
                        description="Write the lumped rod string (SEGMENTS mass-spring cells per "
@@ -250,8 +257,6 @@ def _register_rodstring(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing output file")
     p.set_defaults(run=cmd_rodstring)
 
-
-def _register_downhole(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("downhole", help="the downhole (pump) card from a surface card "
                        "(Gibbs' method)",
                        description="Push the surface card through the rod string's inverse "
@@ -282,6 +287,8 @@ def _register_downhole(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace existing output files")
     p.set_defaults(run=cmd_downhole)
 
+    _register_fit_rods(sub)
+
 
 def _register_fit_rods(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fit-rods", help="fit the rod-string damping to a surface card "
@@ -308,4 +315,7 @@ def _register_fit_rods(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--starts", type=whole_number, default=1, metavar="N",
                    help="number of starts (default 1)")
     _card_options(p)
+    p.add_argument("--plot", metavar="OUT.png", help="the best model's fit: surface card "
+                   "measured and fitted, pump card (Gibbs, fitted damping) and fitted pump load")
+    p.add_argument("--force", action="store_true", help="replace an existing plot")
     p.set_defaults(run=cmd_fit_rods)

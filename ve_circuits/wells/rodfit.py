@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,7 +39,7 @@ from ve_circuits.wells.downhole import _chain, _uniform, downhole_card
 from ve_circuits.wells.line import DAMPING_MODELS, Damping
 from ve_circuits.wells.rodstring import RodString
 
-__all__ = ["RodFit", "compare_damping", "fit_rod_damping", "pump_sensitivity",
+__all__ = ["RodFit", "compare_damping", "fit_rod_damping", "plot_rodfit", "pump_sensitivity",
            "rodfit_report"]
 
 FloatArray = NDArray[np.float64]
@@ -53,7 +54,13 @@ class RodFit:
     """A damping fit: the model, the fitted values, the assessment, the fit itself.
 
     ``fit.names`` are the damping parameters then ``Fo`` [N] and the times
-    [s] (``t_up``, ``t_down`` counted from ``t_ref``).
+    [s] (``t_up``, ``t_down`` counted from ``t_ref``).  For the figure
+    (:func:`plot_rodfit`), on the card's uniform grid over one stroke, closed
+    (``N + 1`` samples, SI): the measured ``position`` and ``load``, the fitted
+    polished-rod load ``model_load`` (harmonics 0..K), the fitted pump load
+    ``pump_model`` (the trapezoid), and ``downhole``, the Gibbs downhole card
+    with the fitted damping (its ``pump_position`` is where both pump loads are
+    drawn).
     """
 
     damping: Damping
@@ -71,6 +78,11 @@ class RodFit:
     rods: RodString
     period: float
     pump: str = "quadratic"
+    position: FloatArray | None = None
+    load: FloatArray | None = None
+    model_load: FloatArray | None = None
+    pump_model: FloatArray | None = None
+    downhole: object | None = None
 
     @property
     def aic(self) -> float:
@@ -137,34 +149,6 @@ def _starts_from_gibbs(card: object, rods: RodString, harmonics: int) -> tuple[f
             (f90 - 0.1 * ramp_down) % period, ramp_down)
 
 
-def _check_model(model: str) -> None:
-    if model not in DAMPING_MODELS or model == "none":
-        raise AnalysisError(f"unknown damping model {model!r} to fit (expected one of "
-                            f"{', '.join(m for m in DAMPING_MODELS if m != 'none')})")
-
-
-def _card_harmonics(card: object, harmonics: int
-                    ) -> tuple[float, int, NDArray[np.int_], NDArray[np.complex128],
-                               NDArray[np.complex128], float]:
-    """The card's period, highest harmonic used, harmonic numbers, position and load
-    harmonics (one-sided, divided by the sample count) and the load range for scaling."""
-    x, f, period = _uniform(card)
-    n = x.size
-    k_max = min(harmonics, (n - 1) // 2)
-    X, Fm = np.fft.rfft(x)[: k_max + 1] / n, np.fft.rfft(f)[: k_max + 1] / n
-    return period, k_max, np.arange(0, k_max + 1), X, Fm, float(np.ptp(f)) or 1.0
-
-
-def _bounds(names: tuple[str, ...], fo0: float, period: float
-            ) -> dict[str, tuple[float, float]]:
-    """Search bounds of the damping parameters ``names`` and the pump's trapezoid."""
-    return {**{nm: (1e-5, 1e3) for nm in names if nm != "ratio"},
-            **({"ratio": (1e-4, 1e2)} if "ratio" in names else {}),
-            "Fo": (1e-3 * fo0, 1e3 * fo0), "t_up": (0.01 * period, period),
-            "t_down": (0.01 * period, 1.5 * period), "ramp_up": (1e-3 * period, period),
-            "ramp_down": (1e-3 * period, period)}
-
-
 def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int = 30,
                     method: str = "exact", segments: int | None = None,
                     pump: str = "quadratic", starts: int = 1, seed: int = 0) -> RodFit:
@@ -200,14 +184,19 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
     >>> round(fit.damping.c, 2), round(fit.fluid_load / 1e4, 2)
     (0.35, 2.0)
     """
-    _check_model(model)
-    period, k_max, k, X, Fm, scale = _card_harmonics(card, harmonics)
+    if model not in DAMPING_MODELS or model == "none":
+        raise AnalysisError(f"unknown damping model {model!r} to fit (expected one of "
+                            f"{', '.join(m for m in DAMPING_MODELS if m != 'none')})")
+    x, f, period = _uniform(card)
+    k_max = min(harmonics, (x.size - 1) // 2)
+    k = np.arange(0, k_max + 1)
+    X, Fm = np.fft.rfft(x)[: k_max + 1] / x.size, np.fft.rfft(f)[: k_max + 1] / x.size
     s = 2j * math.pi * k[1:] / period
+    scale = float(np.ptp(f)) or 1.0
     fo0, t_up0, r_up0, t_down0, r_down0 = _starts_from_gibbs(card, rods, k_max)
     t_ref = t_up0 - 0.25 * period  # t_up starts at T/4 after t_ref: away from 0 and T
     pump0 = (fo0, 0.25 * period, r_up0, (t_down0 - t_ref) % period, r_down0)
-    names = tuple(n_ for n_, _ in DAMPING_MODELS[model])
-    units = tuple(u for _, u in DAMPING_MODELS[model])
+    names, units = (tuple(column) for column in zip(*DAMPING_MODELS[model], strict=True))
     damp0 = tuple(_TAU_STARTS.get(model, 0.05) if nm == "tau" else _STARTS[nm]
                   for nm in names)
 
@@ -232,18 +221,58 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
         d[1:] *= math.sqrt(2.0)  # each harmonic k >= 1 stands for k and -k
         return np.concatenate([[d[0].real], d[1:].real, d[1:].imag])
 
-    bounds = _bounds(names, fo0, period)
     fit = fit_log_parameters(residual, names=(*names, *PUMP),
                              units=(*units, "N", "s", "s", "s", "s"),
-                             starts=[(*damp0, *pump0)], bounds=bounds, n_starts=starts,
-                             seed=seed, subject="card")
+                             starts=[(*damp0, *pump0)], bounds=_bounds(names, fo0, period),
+                             n_starts=starts, seed=seed, subject="card")
     damping, pump_values = split(fit.theta)
-    r = residual(fit.theta)
-    nrmse = float(np.sqrt(np.mean(r**2)))
-    return RodFit(damping, float(pump_values[0]), t_ref, fit, k_max, method,
-                  segments if method == "lumped" else None, r.size, nrmse,
+    return _rod_fit(card, rods, fit, damping, pump_values, predict(fit.theta), x, f,
+                    t_ref=t_ref, period=period, pump=pump, method=method, segments=segments,
+                    n_values=residual(fit.theta).size)
+
+
+def _bounds(names: tuple[str, ...], fo0: float, period: float) -> dict[str, tuple]:
+    """Bounds of the damping parameters, Fo [N] and the times [s]."""
+    return {**{nm: (1e-5, 1e3) for nm in names if nm != "ratio"},
+            **({"ratio": (1e-4, 1e2)} if "ratio" in names else {}),
+            "Fo": (1e-3 * fo0, 1e3 * fo0), "t_up": (0.01 * period, period),
+            "t_down": (0.01 * period, 1.5 * period), "ramp_up": (1e-3 * period, period),
+            "ramp_down": (1e-3 * period, period)}
+
+
+def _rod_fit(card: object, rods: RodString, fit: LogFit, damping: Damping,
+             pump_values: FloatArray, surface: NDArray[np.complex128], x: FloatArray,
+             f: FloatArray, *, t_ref: float, period: float, pump: str, method: str,
+             segments: int | None, n_values: int) -> RodFit:
+    """The record, with the curves of the figure (fitted surface and pump loads on the
+    card's grid, the Gibbs downhole card with the fitted damping)."""
+    n, k = x.size, np.arange(surface.size)
+    fo, t_up, r_up, t_down, r_down = pump_values
+    h = _trapezoid_harmonics(k, period, t_ref + t_up, r_up, t_ref + t_down, r_down, shape=pump)
+    dh = downhole_card(card, rods, damping=damping, harmonics=k.size - 1, method=method,
+                       segments=segments)
+    model_load = _series(surface, n)
+    # the RMS over the stroke of the fitted less the measured load (what the figure shows;
+    # the harmonics above K count as misfit), not the RMS of the 2K + 1 residual values,
+    # which is sqrt(2K + 1) times smaller
+    nrmse = float(np.sqrt(np.mean((model_load - f) ** 2)) / (float(np.ptp(f)) or 1.0))
+    return RodFit(damping, float(fo), t_ref, fit, k.size - 1, method,
+                  segments if method == "lumped" else None, n_values, nrmse,
                   getattr(card, "source", "<card>"), getattr(card, "position_unit", "m"),
-                  getattr(card, "load_unit", "N"), rods, period, pump)
+                  getattr(card, "load_unit", "N"), rods, period, pump,
+                  position=_closed(x), load=_closed(f), model_load=_closed(model_load),
+                  pump_model=_closed(_series(fo * h, n)), downhole=dh)
+
+
+def _series(harmonics: NDArray[np.complex128], n: int) -> FloatArray:
+    """``n`` uniform samples of ``c_0 + 2 Re sum_k c_k exp(i w_k t)``, ``k = 0..K``."""
+    full = np.zeros(n // 2 + 1, dtype=complex)
+    full[: harmonics.size] = harmonics
+    return np.fft.irfft(full * n, n)
+
+
+def _closed(values: FloatArray) -> FloatArray:
+    return np.append(values, values[0])
 
 
 def compare_damping(card: object, rods: RodString, *, models: tuple[str, ...] =
@@ -274,7 +303,9 @@ def _value_lines(fit: RodFit) -> list[str]:
             eta = e.value * sec.modulus
             extra = f"  : eta = tau E = {eta:.4g} Pa*s ({eta / 6894.757293168361:.4g} psi*s)"
         elif e.name in ("t_up", "t_down"):
-            extra = f"  (at t = {(fit.t_ref + e.value) % fit.period:.4g} s of the stroke)"
+            what = "rise" if e.name == "t_up" else "fall"
+            extra = (f"  counted from {fit.t_ref % fit.period:.4g} s: the pump load starts to "
+                     f"{what} at t = {(fit.t_ref + e.value) % fit.period:.4g} s of the stroke")
         flag = "  AT A BOUND" if e.at_bound else ""
         lines.append(f"    {e.name:<10} {e.value:.6g} {e.unit:<4} +- {e.stderr:.3g}  "
                      f"{ci}{extra}{flag}")
@@ -292,8 +323,8 @@ def rodfit_report(fits: list[RodFit]) -> str:
                  + f"; pump: full pump, {best.pump} load transfers (Fo and their times "
                  "fitted)")
     for fit in fits:
-        lines.append(f"  {fit.damping.describe()}: NRMSE {fit.nrmse:.3g} of the load range, "
-                     f"AIC {fit.aic:.2f}")
+        lines.append(f"  {fit.damping.describe()}: NRMSE {fit.nrmse:.3g} of the load range "
+                     f"(RMS over the stroke), AIC {fit.aic:.2f}")
         lines += _value_lines(fit)
         if fit.fit.assessment:
             lines += ["    " + v for v in fit.fit.assessment.verdict.splitlines()]
@@ -304,6 +335,61 @@ def rodfit_report(fits: list[RodFit]) -> str:
             lines.append(f"    {fit.damping.model:<13} AIC {fit.aic:10.2f}  dAIC {d:8.2f}"
                          + ("" if d >= 2 or fit is best else "  (not distinguishable)"))
     return "\n".join(lines)
+
+
+def plot_rodfit(fit: RodFit, *, ax=None, title: str | None = None):
+    """The fit in the card's units: surface card measured and fitted, and at the pump the
+    Gibbs downhole card with the fitted damping beside the fitted pump load; returns the
+    axes.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> from types import SimpleNamespace
+    >>> from ve_circuits.wells.downhole import surface_card
+    >>> from ve_circuits.wells.rodstring import rod_string
+    >>> rods = rod_string([("7/8", 4500)], units="oilfield", fluid_sg=1.0)
+    >>> t = np.arange(200) * 7.5 / 200
+    >>> x = 1.1 * (1 - np.cos(2 * np.pi * t / 7.5))
+    >>> fp = np.interp(t, [0, 0.6, 1.4, 4.2, 5.2, 7.5], [0, 0, 2e4, 2e4, 0, 0])
+    >>> load, _ = surface_card(t, x, fp, period=7.5, rods=rods,
+    ...                        damping=Damping("viscous", c=0.35))
+    >>> card = SimpleNamespace(t=np.append(t, 7.5), position=np.append(x, x[0]),
+    ...                        load=np.append(load, load[0]), period=7.5)
+    >>> ax = plot_rodfit(fit_rod_damping(card, rods, model="viscous", pump="linear"))
+    >>> ax.get_xlabel(), ax.get_ylabel()
+    ('position [m]', 'load [N]')
+    """
+    from ve_circuits.wells.cards import LOAD_UNITS, POSITION_UNITS
+
+    if fit.model_load is None or fit.downhole is None:
+        raise AnalysisError("this fit holds no curves to plot (made by fit_rod_damping?)")
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(7, 4.5))
+    px = POSITION_UNITS.get(fit.position_unit.lower(), 1.0)
+    pf = LOAD_UNITS.get(fit.load_unit.lower(), 1.0)
+    pump_x = fit.downhole.pump_position / px
+    ax.plot(fit.position / px, fit.load / pf, color="C0", lw=1.6, label="surface, measured")
+    ax.plot(fit.position / px, fit.model_load / pf, color="k", lw=1.0, ls="--",
+            label=f"surface, fitted ({fit.harmonics} harmonics)")
+    ax.plot(pump_x, fit.downhole.pump_load / pf, color="C3", lw=1.6,
+            label="pump, Gibbs with the fitted damping")
+    ax.plot(pump_x, fit.pump_model / pf, color="C1", lw=1.0, ls="--",
+            label=f"pump, fitted full-pump load ({fit.pump} transfers)")
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel(f"position [{fit.position_unit}]")
+    ax.set_ylabel(f"load [{fit.load_unit}]")
+    values = ", ".join(f"{k}={v:.3g}" for k, v in fit.damping.parameters.items())
+    ax.set_title(title or f"{Path(fit.source).name}: {fit.damping.model} {values} fitted "
+                 f"(SI), NRMSE {fit.nrmse:.3g}", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    low, high = ax.get_ylim()  # headroom: the legend above the cards, not on them
+    ax.set_ylim(low, high + 0.28 * (high - low))
+    ax.legend(loc="upper center", ncol=2, fontsize=8)
+    return ax
 
 
 def pump_sensitivity(fit: RodFit, other: RodFit) -> str:
