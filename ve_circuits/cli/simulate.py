@@ -87,6 +87,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             print(f"simulating {samples:.3g} time steps ...", file=sys.stderr)
         response = simulate(netlist, outputs=args.to, t_end=args.t_end, dt=dt, inputs=inputs,
                             values=values, progress=show)
+    if args.verbose:
+        n = len(response.system.states)
+        bound = response.cond * max(n, 1) * np.finfo(float).eps
+        print(f"engine: {response.engine} ({n} states, {response.t.size} samples; error "
+              f"amplification {response.cond:.3g}: about {bound:.1g} relative)", file=sys.stderr)
     text = _csv_text(response.names, response.t, response.y)
     if csv_path is None and plot_path is None:
         sys.stdout.write(text)
@@ -156,4 +161,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace --csv/--plot files")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="substitute a number for a parameter (repeatable)")
+    p.add_argument("--verbose", action="store_true",
+                   help="say on stderr which time engine ran (modal, dense, classical) and "
+                   "its error amplification")
     p.set_defaults(run=cmd_simulate)

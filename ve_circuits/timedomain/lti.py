@@ -74,13 +74,17 @@ takes ~0.07 s).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sps
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import lfilter
+
+from ve_circuits.timedomain.banded import ClassicalModes, classical_modes
 
 __all__ = [
     "FohMatrices",
@@ -94,7 +98,7 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-Method = Literal["auto", "modal", "dense"]
+Method = Literal["auto", "modal", "dense", "classical"]
 
 # Eigenvector matrices worse conditioned than this use the dense engine:
 # the modal change of basis amplifies rounding errors by about cond(V).
@@ -138,7 +142,7 @@ class FohMatrices(NamedTuple):
     B1: FloatArray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LtiResponse:
     """Sampled response of an LTI system.
 
@@ -147,14 +151,44 @@ class LtiResponse:
     t : ndarray, shape (N,)
         Time grid.
     x : ndarray, shape (N, n)
-        State at the grid times.
+        State at the grid times.  The ``"classical"`` engine computes the
+        outputs without the states; it forms ``x`` on first access (``N n``
+        memory, ``N n^2`` work), so read :attr:`x_final` or ``y`` when they
+        are enough.
     y : ndarray, shape (N, p)
         Output at the grid times (``u'`` taken as documented in the module).
+    engine : str
+        The engine that ran: ``"modal"``, ``"dense"``, ``"classical"`` or
+        ``"none"`` (no states).
+    cond : float
+        Error amplification of the engine's change of basis (1 for the dense
+        engine): results are accurate to about ``cond * n * eps`` relative.
     """
 
     t: FloatArray
-    x: FloatArray
+    _x: FloatArray | Callable[[], FloatArray]
     y: FloatArray
+    engine: str = "dense"
+    cond: float = 1.0
+    _final: Callable[[], FloatArray] | None = None
+
+    @property
+    def x(self) -> FloatArray:
+        """The states at the grid times, shape (N, n) (formed on first access)."""
+        if callable(self._x):
+            object.__setattr__(self, "_x", self._x())
+        return self._x  # type: ignore[return-value]
+
+    @property
+    def x_final(self) -> FloatArray:
+        """The state at ``t[-1]``, shape (n,), without forming :attr:`x`."""
+        if self._final is not None and callable(self._x):
+            return self._final()
+        return self.x[-1]
+
+    def states_thunk(self) -> FloatArray | Callable[[], FloatArray]:
+        """``x`` if already formed, else a zero-argument callable that forms it."""
+        return self._x if not callable(self._x) else (lambda: self.x)
 
 
 # ---------------------------------------------------------------------------
@@ -191,8 +225,16 @@ def _system(
     D: ArrayLike | None = None,
     D1: ArrayLike | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Validate the system matrices; missing C/D/D1 become empty/zero."""
-    A_ = _matrix("A", A, (None, None))
+    """Validate the system matrices; missing C/D/D1 become empty/zero.
+
+    ``A`` may be a scipy.sparse matrix (kept sparse, as CSR).
+    """
+    if sps.issparse(A):
+        A_ = sps.csr_matrix(A, dtype=float)
+        if A_.ndim != 2 or not np.all(np.isfinite(A_.data)):
+            raise ValueError("A contains NaN or inf")
+    else:
+        A_ = _matrix("A", A, (None, None))
     n = A_.shape[0]
     if A_.shape[1] != n:
         raise ValueError(f"A must be square, got shape {A_.shape}")
@@ -609,9 +651,225 @@ def simulate_lti(
     t_ = _time_grid(t)
     u_ = _input(u, t_.size, B_.shape[1])
     x0_ = _initial_state(x0, A_.shape[0])
-    x = _states(A_, B_, t_, u_, x0_, method)
-    y = _outputs(C_, D_, D1_, x, t_, u_, periodic=False)
-    return LtiResponse(t_, x, y)
+    return _respond(A_, B_, C_, D_, D1_, t_, u_, x0_, method, periodic=False)
+
+
+def _respond(
+    A: FloatArray | sps.spmatrix,
+    B: FloatArray,
+    C: FloatArray,
+    D: FloatArray,
+    D1: FloatArray,
+    t: FloatArray,
+    u: FloatArray,
+    x0: FloatArray,
+    method: Method,
+    *,
+    periodic: bool,
+) -> LtiResponse:
+    """Choose the engine, run it, return the response (``periodic``: steady state)."""
+    if method not in _METHODS:
+        raise ValueError(f"method must be one of {', '.join(map(repr, _METHODS))}, got {method!r}")
+    n = A.shape[0]
+    if n > 0 and t.size > 1 and (method == "classical" or (
+            method == "auto" and (n > _MODAL_MAX_STATES or sps.issparse(A)))):
+        modes = classical_modes(A, B, C, x0)
+        if modes is not None and modes.cond <= _MODAL_COND_LIMIT:
+            return _classical_response(modes, A, B, C, D, D1, t, u, x0, periodic=periodic)
+        if method == "classical":
+            raise ValueError(
+                "classical method needs a classically damped second-order structure "
+                "(A = [[A11, A12], [A21, 0]] with symmetrisable -A12 A21 and damping "
+                "decoupled by its modes, no mode near critical damping)"
+            )
+    A = _dense(A)
+    if periodic:
+        x, (engine, cond) = _periodic_states(A, B, t, u, method)
+    else:
+        x, (engine, cond) = _states_engine(A, B, t, u, x0, method)
+    y = _outputs(C, D, D1, x, t, u, periodic=periodic)
+    return LtiResponse(t, x, y, engine, cond)
+
+
+_METHODS = ("auto", "modal", "dense", "classical")
+# A sparse A is densified for the dense/modal engines only up to this size.
+_DENSIFY_MAX = 8000
+
+
+def _dense(A: FloatArray | sps.spmatrix) -> FloatArray:
+    if not sps.issparse(A):
+        return A  # type: ignore[return-value]
+    if A.shape[0] > _DENSIFY_MAX:
+        raise ValueError(
+            f"sparse A with {A.shape[0]} states lacks the classically damped structure the "
+            f"sparse engine needs, and is too large (> {_DENSIFY_MAX}) for the dense engines"
+        )
+    return A.toarray()
+
+
+def _classical_response(
+    modes: ClassicalModes,
+    A: FloatArray | sps.spmatrix,
+    B: FloatArray,
+    C: FloatArray,
+    D: FloatArray,
+    D1: FloatArray,
+    t: FloatArray,
+    u: FloatArray,
+    x0: FloatArray,
+    *,
+    periodic: bool,
+) -> LtiResponse:
+    """Outputs from the modes of :func:`~ve_circuits.timedomain.banded.classical_modes`.
+
+    The modal trajectories are run in blocks of modes and projected on the
+    outputs at once (``N * block`` memory); the states are formed only if
+    :attr:`LtiResponse.x` is read (by re-running the modes on the state basis).
+    """
+    reps, key = _step_classes(t)
+    weight = np.where(modes.pair, 2.0, 1.0)
+    CV = modes.CV * weight[None, :]
+    z0 = modes.Wx0
+    if periodic:
+        z0 = _periodic_modal_start(modes.lam, modes.WB, u, reps, key, float(t[-1] - t[0]))
+    yx, z_end = _modal_project(modes.lam, modes.WB, z0, CV, u, reps, key)
+    y = yx + u @ D.T
+    if np.any(D1):
+        y += input_slopes(t, u, periodic=periodic) @ D1.T
+
+    def states() -> FloatArray:
+        V = modes.state_basis() * weight[None, :]
+        return _modal_project(modes.lam, modes.WB, z0, V, u, reps, key)[0]
+
+    def final() -> FloatArray:
+        return (modes.state_basis() * weight[None, :] @ z_end).real
+
+    return LtiResponse(t, states, y, "classical", modes.cond, final)
+
+
+def _modal_project(
+    lam: NDArray,
+    WB: NDArray,
+    z0: NDArray,
+    CV: NDArray,
+    u: FloatArray,
+    reps: FloatArray,
+    key: NDArray[np.intp] | None,
+) -> tuple[FloatArray, NDArray]:
+    """``Re(CV z(t))`` for the complex scalar modes ``z``, and the final modes ``z[-1]``.
+
+    On a uniform grid with few outputs the response is the free response
+    plus the convolution of the input with the exact discrete impulse
+    response (the FOH Markov parameters ``sum_i CV_i a_i^l c_i b_i``), formed
+    from blocks of mode powers by matrix products; otherwise the modes are
+    run one by one (:func:`_modal_run`).  Memory is ``N * block`` either way.
+    """
+    N, m = u.shape
+    p = CV.shape[0]
+    if key is None and N > 2 and p * m <= _CONV_MAX_CHANNELS and lam.size > 64:
+        return _modal_convolve(lam, WB, z0, CV, u, float(reps[0]))
+    out = np.zeros((N, p))
+    z_end = np.empty(lam.size, dtype=complex)
+    nb = max(1, _BLOCK_ELEMENTS // (2 * N))
+    for s in range(0, lam.size, nb):
+        sl = slice(s, s + nb)
+        z = _modal_run(lam[sl], WB[sl], z0[sl], u, reps, key)
+        z_end[sl] = z[-1]
+        _flush(z.real)
+        out += (z @ CV[:, sl].T).real
+    return out, z_end
+
+
+# The convolution form is used up to this many output-input channels p * m.
+_CONV_MAX_CHANNELS = 8
+# Direct (exactly summed) convolution up to this many samples, FFT beyond.
+_DIRECT_CONV_MAX = 20_000
+
+
+def _mode_powers(lam: NDArray, h: float, N: int) -> NDArray:
+    """``a_i^l = e^{lam_i h l}`` for ``l < N``, shape (N, modes), by blocked products."""
+    L = max(1, int(np.sqrt(N)))
+    a = np.exp(lam * h)
+    head = np.empty((L, lam.size), dtype=complex)
+    head[0] = 1.0
+    for j in range(1, L):
+        head[j] = head[j - 1] * a
+    out = np.empty((N, lam.size), dtype=complex)
+    for b in range(0, N, L):
+        rows = min(L, N - b)
+        out[b : b + rows] = head[:rows] * np.exp(lam * (h * b))[None, :]
+    # zero the decayed tails (|a|^l < 1e-150): subnormals slow the products
+    with np.errstate(divide="ignore"):
+        cut = np.ceil(np.log(_STATE_FLUSH) / (lam.real * h))
+    for i in np.flatnonzero((lam.real < 0) & (cut < N)):
+        out[int(cut[i]) :, i] = 0.0
+    return out
+
+
+def _modal_convolve(
+    lam: NDArray, WB: NDArray, z0: NDArray, CV: NDArray, u: FloatArray, h: float
+) -> tuple[FloatArray, NDArray]:
+    """:func:`_modal_project` on a uniform grid by impulse-response convolution."""
+    N, m = u.shape
+    p = CV.shape[0]
+    z = lam * h
+    p1, p2 = _phi12(z)
+    c0 = h * (p1 - p2)
+    c1 = h * p2
+    free = np.zeros((N, p))
+    H0 = np.zeros((N, p, m))
+    H1 = np.zeros((N, p, m))
+    z_end = np.empty(lam.size, dtype=complex)
+    ur = np.ascontiguousarray(np.hstack((u[N - 2 :: -1], u[N - 1 : 0 : -1])))
+    nb = max(1, _BLOCK_ELEMENTS // (2 * N))
+    for s in range(0, lam.size, nb):
+        sl = slice(s, s + nb)
+        Pw = _mode_powers(lam[sl], h, N)
+        k = Pw.shape[1]
+        # one complex GEMM for the free response and both Markov sequences
+        G = np.empty((k, p + 2 * p * m), dtype=complex)
+        G[:, :p] = (CV[:, sl] * z0[sl][None, :]).T
+        G[:, p : p + p * m] = (CV[:, sl, None] * (c0[sl, None] * WB[sl])[None]).transpose(
+            1, 0, 2).reshape(k, p * m)
+        G[:, p + p * m :] = (CV[:, sl, None] * (c1[sl, None] * WB[sl])[None]).transpose(
+            1, 0, 2).reshape(k, p * m)
+        R = (Pw @ G).real
+        free += R[:, :p]
+        H0 += R[:, p : p + p * m].reshape(N, p, m)
+        H1 += R[:, p + p * m :].reshape(N, p, m)
+        # z[N-1] = a^(N-1) z0 + sum_j a^(N-2-j) (c0 b.u[j] + c1 b.u[j+1])
+        q = Pw[: N - 1].T @ ur  # (block, 2m): sums of a^l u[N-2-l] and a^l u[N-1-l]
+        z_end[sl] = (Pw[N - 1] * z0[sl] + c0[sl] * np.sum(q[:, :m] * WB[sl], axis=1)
+                     + c1[sl] * np.sum(q[:, m:] * WB[sl], axis=1))
+    out = free
+    conv = np.convolve if N <= _DIRECT_CONV_MAX else _fft_convolve
+    # y[k] += sum_j H0[k-1-j] u[j] + H1[k-j] u[j] - H1[k] u[0]: one kernel
+    # Hs[l] = H0[l-1] + H1[l] per channel.
+    Hs = H1.copy()
+    Hs[1:] += H0[:-1]
+    for i in range(p):
+        for j in range(m):
+            out[1:, i] += conv(Hs[:, i, j], u[:, j])[1:N] - H1[1:, i, j] * u[0, j]
+    return out, z_end
+
+
+def _fft_convolve(a: FloatArray, b: FloatArray) -> FloatArray:
+    from scipy.signal import oaconvolve
+
+    return oaconvolve(a, b)
+
+
+def _periodic_modal_start(
+    lam: NDArray, WB: NDArray, u: FloatArray, reps: FloatArray, key, T: float
+) -> NDArray:
+    """Modal initial state of the periodic solution: ``z_zs(T) / (1 - e^{lam T})``."""
+    N = u.shape[0]
+    z_end = np.empty(lam.size, dtype=complex)
+    nb = max(1, _BLOCK_ELEMENTS // (2 * N))
+    for s in range(0, lam.size, nb):
+        sl = slice(s, s + nb)
+        z_end[sl] = _modal_run(lam[sl], WB[sl], np.zeros(lam[sl].size, complex), u, reps, key)[-1]
+    return z_end / (1.0 - np.exp(lam * T))
 
 
 def _outputs(
@@ -633,25 +891,32 @@ def _outputs(
 def _states(
     A: FloatArray, B: FloatArray, t: FloatArray, u: FloatArray, x0: FloatArray, method: Method
 ) -> FloatArray:
+    return _states_engine(A, B, t, u, x0, method)[0]
+
+
+def _states_engine(
+    A: FloatArray, B: FloatArray, t: FloatArray, u: FloatArray, x0: FloatArray, method: Method
+) -> tuple[FloatArray, tuple[str, float]]:
+    """States by the modal or dense engine, and the name of the one that ran."""
     n = A.shape[0]
     N = t.size
     if n == 0:
-        return np.zeros((N, 0))
+        return np.zeros((N, 0)), ("none", 1.0)
     if N == 1:
-        return x0[None, :].copy()
-    if method not in ("auto", "modal", "dense"):
-        raise ValueError(f"method must be 'auto', 'modal' or 'dense', got {method!r}")
+        return x0[None, :].copy(), ("none", 1.0)
+    if method not in _METHODS:
+        raise ValueError(f"method must be one of {', '.join(map(repr, _METHODS))}, got {method!r}")
     reps, key = _step_classes(t)
     if method == "modal" or (method == "auto" and (n <= _MODAL_MAX_STATES or reps.size > 8)):
-        x = _simulate_modal(A, B, u, x0, reps, key)
-        if x is not None:
-            return x
+        modal = _simulate_modal(A, B, u, x0, reps, key)
+        if modal is not None:
+            return modal[0], ("modal", modal[1])
         if method == "modal":
             raise ValueError(
                 f"modal method needs a well-conditioned eigenvector matrix "
                 f"(cond_1(V) <= {_MODAL_COND_LIMIT:g}); A is defective or nearly so: use 'dense'"
             )
-    return _simulate_dense(A, B, u, x0, reps, key)
+    return _simulate_dense(A, B, u, x0, reps, key), ("dense", 1.0)
 
 
 def _simulate_modal(
@@ -661,14 +926,14 @@ def _simulate_modal(
     x0: FloatArray,
     reps: FloatArray,
     key: NDArray[np.intp] | None,
-) -> FloatArray | None:
-    """Modal engine; returns None when A is not safely diagonalisable."""
+) -> tuple[FloatArray, float] | None:
+    """Modal engine: states and cond_1(V); None when A is not safely diagonalisable."""
     n = A.shape[0]
     N = u.shape[0]
     eigen = _eigen_form(A)
     if eigen is None or eigen[3] > _MODAL_COND_LIMIT:
         return None
-    lam, V, W, _ = eigen
+    lam, V, W, kappa = eigen
     # LAPACK returns real eigenvalues with imag == 0 exactly and conjugate
     # pairs with exactly conjugate vectors: run one member of each pair.
     real_idx = np.flatnonzero(lam.imag == 0)
@@ -687,7 +952,7 @@ def _simulate_modal(
     Z[:, nr : nr + nc] = zc.real
     Z[:, nr + nc :] = zc.imag
     # Decayed modes can be subnormal, which would slow the product ~100x.
-    return _flush(Z) @ T.T
+    return _flush(Z) @ T.T, kappa
 
 
 def _modal_run(
@@ -964,34 +1229,51 @@ def periodic_steady_state(
     u_ = u_.copy()
     u_[-1] = u_[0]
     n = A_.shape[0]
-    T = float(t_[-1] - t_[0])
+    if n > 0 and (method == "classical" or (method == "auto" and (
+            n > _MODAL_MAX_STATES or sps.issparse(A_)))):
+        modes = classical_modes(A_, B_, C_, np.zeros(n))
+        if modes is not None and modes.cond <= _MODAL_COND_LIMIT:
+            T = float(t_[-1] - t_[0])
+            _check_periodic_poles(modes.lam, T, float(np.max(np.abs(modes.lam), initial=0.0)),
+                                  require_stable=require_stable)
+            return _classical_response(modes, A_, B_, C_, D_, D1_, t_, u_, np.zeros(n),
+                                       periodic=True)
+    A_ = _dense(A_)
     if n > 0:
-        lam = np.linalg.eigvals(A_)
-        normA = np.linalg.norm(A_, 1)
-        marginal = np.abs(lam.real) * T <= 1e-9 * max(1.0, normA * T)
-        if np.any(marginal):
-            raise ValueError(
-                "A has pole(s) on the imaginary axis "
-                f"({', '.join(f'{v:.3g}' for v in lam[marginal])}): I - expm(A T) is singular, "
-                "so the periodic solution is not unique or does not exist (e.g. a mass on a "
-                "dashpot: its position is defined only up to a constant and drifts under a "
-                "force with non-zero mean); remove rigid-body/integrating states"
-            )
-        if require_stable and np.any(lam.real > 0):
-            raise ValueError(
-                "A is not asymptotically stable (max Re(pole) = "
-                f"{lam.real.max():.3g} > 0): no attracting periodic steady state; "
-                "pass require_stable=False for the non-attracting periodic solution"
-            )
-    zs = _states(A_, B_, t_, u_, np.zeros(n), method)
-    if n > 0:
-        Phi = sla.expm(A_ * T)
-        x0 = np.linalg.solve(np.eye(n) - Phi, zs[-1])
-        x = _states(A_, B_, t_, u_, x0, method)
-    else:
-        x = zs
-    y = _outputs(C_, D_, D1_, x, t_, u_, periodic=True)
-    return LtiResponse(t_, x, y)
+        _check_periodic_poles(np.linalg.eigvals(A_), float(t_[-1] - t_[0]),
+                              float(np.linalg.norm(A_, 1)), require_stable=require_stable)
+    return _respond(A_, B_, C_, D_, D1_, t_, u_, np.zeros(n), method, periodic=True)
+
+
+def _check_periodic_poles(lam: NDArray, T: float, normA: float, *, require_stable: bool) -> None:
+    """Refuse poles on the imaginary axis (and unstable ones if ``require_stable``)."""
+    marginal = np.abs(lam.real) * T <= 1e-9 * max(1.0, normA * T)
+    if np.any(marginal):
+        raise ValueError(
+            "A has pole(s) on the imaginary axis "
+            f"({', '.join(f'{v:.3g}' for v in lam[marginal][:10])}): I - expm(A T) is "
+            "singular, so the periodic solution is not unique or does not exist (e.g. a mass "
+            "on a dashpot: its position is defined only up to a constant and drifts under a "
+            "force with non-zero mean); remove rigid-body/integrating states"
+        )
+    if require_stable and np.any(lam.real > 0):
+        raise ValueError(
+            "A is not asymptotically stable (max Re(pole) = "
+            f"{lam.real.max():.3g} > 0): no attracting periodic steady state; "
+            "pass require_stable=False for the non-attracting periodic solution"
+        )
+
+
+def _periodic_states(A: FloatArray, B: FloatArray, t: FloatArray, u: FloatArray,
+                     method: Method) -> tuple[FloatArray, tuple[str, float]]:
+    """States of the periodic solution: ``(I - e^{AT}) x0 = x_zs(T)``, then one period."""
+    n = A.shape[0]
+    zs, engine = _states_engine(A, B, t, u, np.zeros(n), method)
+    if n == 0:
+        return zs, engine
+    Phi = sla.expm(A * float(t[-1] - t[0]))
+    x0 = np.linalg.solve(np.eye(n) - Phi, zs[-1])
+    return _states_engine(A, B, t, u, x0, method)
 
 
 # ---------------------------------------------------------------------------
@@ -1127,7 +1409,7 @@ def quadratic_integral(
             R_ = _matrix("R", R, (m, m))
             Wz[n : n + m, n : n + m] = 0.5 * (R_ + R_.T)
     if x is None:
-        xs = _states(A_, B_, t_, u_, _initial_state(x0, n), method)
+        xs = _states(_dense(A_), B_, t_, u_, _initial_state(x0, n), method)
     else:
         if x0 is not None:
             raise TypeError("pass either x or x0, not both")

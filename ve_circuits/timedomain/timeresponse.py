@@ -93,7 +93,8 @@ class Response:
         The outputs, one column per name in ``names``.
     names : the output names, normalised (``x(mid)``, ``f(K1)``).
     x : ndarray, shape (N, n)
-        The engine's states (see ``system.states``) at the grid times.
+        The engine's states (see ``system.states``) at the grid times (formed
+        on first access when the engine computed the outputs without them).
     u : ndarray, shape (N, m)
         The input samples (linear between grid times).
     system : the :class:`~ve_circuits.analysis.statespace.NumericStateSpace` used.
@@ -101,17 +102,27 @@ class Response:
     waveforms : the waveform of every input, by source name (``None`` for
         samples given as an array).
     periodic : True for a periodic steady state (one period, ``x[-1] == x[0]``).
+    engine : the time engine that ran (see :func:`ve_circuits.timedomain.lti.simulate_lti`)
+        and its error amplification ``cond``.
     """
 
     t: FloatArray
     y: FloatArray
     names: tuple[str, ...]
-    x: FloatArray
+    _x: FloatArray | Callable[[], FloatArray]
     u: FloatArray
     system: NumericStateSpace
     netlist: Netlist
     waveforms: Mapping[str, wf.Waveform | None] = field(default_factory=dict)
     periodic: bool = False
+    engine: str = ""
+    cond: float = 1.0
+
+    @property
+    def x(self) -> FloatArray:
+        if callable(self._x):
+            object.__setattr__(self, "_x", self._x())
+        return self._x  # type: ignore[return-value]
 
     def __getitem__(self, name: str) -> FloatArray:
         """One output by name (case- and space-insensitive): ``response["x(mid)"]``."""
@@ -509,24 +520,30 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         # from t = 0 (where the sources switch on) to the first requested time
         full = np.concatenate(([0.0], grid))
         uf = np.vstack((_samples(waves, ss.inputs, full[:1]), u))
-        x, y = _run(ss, full, uf, x0, progress)
-        x, y = x[1:], y[1:]
+        x, y, engine = _run(ss, full, uf, x0, progress)
+        x, y = (lambda x=x: (x() if callable(x) else x)[1:]), y[1:]
     else:
-        x, y = _run(ss, grid, u, x0, progress)
+        x, y, engine = _run(ss, grid, u, x0, progress)
     stored = {k: (None if isinstance(w, np.ndarray) else w) for k, w in waves.items()}
-    return Response(grid, y, ss.outputs, x, u, ss, numeric, stored, periodic=False)
+    return Response(grid, y, ss.outputs, x, u, ss, numeric, stored, periodic=False,
+                    engine=engine[0], cond=engine[1])
 
 
 def _run(ss: NumericStateSpace, t: FloatArray, u: FloatArray, x0: FloatArray,
-         progress: Callable[[float], None] | None) -> tuple[FloatArray, FloatArray]:
-    """The exact FOH recurrence, in chunks of :data:`CHUNK` samples for long runs."""
+         progress: Callable[[float], None] | None
+         ) -> tuple[FloatArray | Callable[[], FloatArray], FloatArray, tuple[str, float]]:
+    """The exact FOH recurrence, in chunks of :data:`CHUNK` samples for long runs.
+
+    Returns the states (or a callable forming them), the outputs and the
+    engine's name and error amplification.
+    """
     D1 = ss.D_derivatives[0] if ss.D_derivatives else None
     N = t.size
     if N <= CHUNK:
         r = simulate_lti(ss.A, ss.B, ss.C, ss.D, t, u, x0=x0, D1=D1)
         if progress is not None:
             progress(1.0)
-        return r.x, r.y
+        return r.states_thunk(), r.y, (r.engine, r.cond)
     x = np.empty((N, len(ss.states)))
     y = np.empty((N, len(ss.outputs)))
     start, state = 0, x0
@@ -542,7 +559,7 @@ def _run(ss: NumericStateSpace, t: FloatArray, u: FloatArray, x0: FloatArray,
         start = stop
         if progress is not None:
             progress(stop / (N - 1))
-    return x, y
+    return x, y, (r.engine, r.cond)
 
 
 # ---------------------------------------------------------------------------
@@ -628,7 +645,8 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         r = periodic_steady_state(ss.A, ss.B, ss.C, ss.D, grid, u, D1=D1)
     except ValueError as err:
         raise AnalysisError(f"no periodic steady state: {err}") from None
-    return Response(grid, r.y, ss.outputs, r.x, u, ss, numeric, dict(waves), periodic=True)
+    return Response(grid, r.y, ss.outputs, r.states_thunk(), u, ss, numeric, dict(waves),
+                    periodic=True, engine=r.engine, cond=r.cond)
 
 
 def stderr_progress(label: str = "simulating") -> Callable[[float], None] | None:

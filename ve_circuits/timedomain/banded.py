@@ -1,0 +1,368 @@
+"""Modes of classically damped second-order networks from a banded eigenproblem.
+
+A lumped rod string (masses, springs, dashpots to the frame in proportion to
+the masses, or in parallel with the springs in proportion to the stiffness)
+has a state matrix of the form, after a permutation of the states,
+
+.. math::
+
+    A = \\begin{bmatrix} A_{11} & A_{12} \\\\ A_{21} & 0 \\end{bmatrix},
+    \\qquad K_q = -A_{12} A_{21}, \\quad C_q = -A_{11},
+
+with square, invertible ``A12`` (``v`` = mass velocities and ``f`` = spring
+forces, or ``v`` = velocities and ``f`` = displacements).  With
+``g = A12 f`` the system is ``v' = -C_q v + g + ...``, ``g' = -K_q v + ...``.
+``K_q = M^{-1} K`` is symmetrised by a diagonal similarity ``S`` (found from
+the matrix: ``(s_i / s_j)^2 = k_{ji} / k_{ij}``), and its eigenvectors ``Phi``
+(orthogonal, from :func:`scipy.linalg.eigh_tridiagonal` for chains or
+:func:`scipy.linalg.eig_banded` / :func:`scipy.linalg.eigh`) decouple the
+damping too when it is classical: ``S C_q S^{-1} Phi = Phi diag(d)``, which is
+checked.  Each mode is then a 2-state system ``[[-d, w], [-kappa / w, 0]]``
+(``w = sqrt(kappa)``), diagonalised in closed form; modes near critical
+damping (ill-conditioned 2x2 eigenvectors) make the structure unusable and
+the caller falls back to another engine.
+
+:func:`classical_modes` returns the eigenvalues and the modal projections of
+the input, the initial state and the outputs, so that a response costs
+``O(n N p)`` without ever forming the states; the state basis is built only
+on request (:meth:`ClassicalModes.state_basis`).  Everything here is
+``O(n^2)`` time and memory (the eigenvectors), never ``O(n^3)``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sps
+from numpy.typing import NDArray
+from scipy.sparse.csgraph import breadth_first_order, reverse_cuthill_mckee
+from scipy.sparse.linalg import splu
+
+__all__ = ["ClassicalModes", "classical_modes"]
+
+FloatArray = NDArray[np.float64]
+
+# Relative tolerances of the structure checks (rounding of assembled values
+# is ~1e-16; a genuine departure from the structure is much larger).
+_SYM_TOL = 1e-12
+_DAMP_TOL = 1e-10
+# Largest condition number of a mode's 2x2 eigenvector matrix.
+_MODE_COND_LIMIT = 1e5
+# Dense symmetric eigh is used for bandwidths above this (after RCM).
+_MAX_BAND = 64
+
+
+@dataclass(frozen=True)
+class ClassicalModes:
+    """Modal form of a classically damped second-order system.
+
+    Attributes
+    ----------
+    lam : ndarray, complex, shape (r,)
+        One eigenvalue per real mode and per conjugate pair (``Im > 0``).
+    pair : ndarray, bool, shape (r,)
+        True where ``lam`` stands for a conjugate pair.
+    WB : ndarray, complex, shape (r, m)
+        Modal input matrix (left eigenvectors times ``B``).
+    Wx0 : ndarray, complex, shape (r,)
+        Modal initial state.
+    CV : ndarray, complex, shape (p, r)
+        Outputs times right eigenvectors; a pair contributes
+        ``2 Re(CV z)``, a real mode ``CV z``.
+    cond : float
+        Bound on the error amplification of the change of basis.
+    solver : str
+        Eigen solver used (``"eigh_tridiagonal"``, ``"eig_banded"``, ``"eigh"``).
+    """
+
+    lam: NDArray[np.complex128]
+    pair: NDArray[np.bool_]
+    WB: NDArray[np.complex128]
+    Wx0: NDArray[np.complex128]
+    CV: NDArray[np.complex128]
+    cond: float
+    solver: str
+    _basis: tuple
+
+    def project_state(self, x: FloatArray) -> NDArray[np.complex128]:
+        """Modal coordinates of a state vector ``x`` (shape (n,))."""
+        return _modal_state(self._basis, np.asarray(x, dtype=float))
+
+    def state_basis(self) -> NDArray[np.complex128]:
+        """Right eigenvectors as columns, shape (n, r): ``x = 2 Re(V z)`` for pairs."""
+        vi, fi, s, Phi, A12, w, P, _, src = self._basis
+        Vv = (Phi / s[:, None])[:, src] * P[0][None, :]
+        lu = splu(sps.csc_matrix(A12))
+        Vf = lu.solve(np.ascontiguousarray(Phi / s[:, None] * w[None, :]))[:, src]
+        V = np.empty((2 * vi.size, src.size), dtype=complex)
+        V[vi] = Vv
+        V[fi] = Vf * P[1][None, :]
+        return V
+
+
+def classical_modes(A, B: FloatArray, C: FloatArray, x0: FloatArray) -> ClassicalModes | None:
+    """Modes of ``A`` by the banded symmetric route, or None if it does not apply.
+
+    Parameters
+    ----------
+    A : ndarray or scipy.sparse matrix, shape (n, n)
+    B : ndarray, shape (n, m)
+    C : ndarray, shape (p, n)
+    x0 : ndarray, shape (n,)
+
+    Returns
+    -------
+    ClassicalModes or None
+        None when ``A`` lacks the structure (no velocity/force split, ``K_q``
+        not symmetrisable, non-classical damping, a mode near critical
+        damping, singular ``A12``).
+
+    Examples
+    --------
+    A unit mass on a unit spring with a dashpot 0.2 (states ``v``, ``f``):
+
+    >>> modes = classical_modes(np.array([[-0.2, -1.0], [1.0, 0.0]]), np.array([[1.0], [0.0]]),
+    ...                         np.eye(2), np.zeros(2))
+    >>> complex(modes.lam[0]).real, round(complex(modes.lam[0]).imag, 12)
+    (-0.1, 0.994987437107)
+    """
+    As = sps.csr_matrix(A)
+    split = _split(As)
+    if split is None:
+        return None
+    vi, fi = split
+    A11 = As[vi][:, vi]
+    A12 = As[vi][:, fi].tocsc()
+    A21 = As[fi][:, vi]
+    Kq = (-(A12 @ A21)).tocsr()
+    Cq = (-A11).tocsr()
+    s = _symmetriser(Kq)
+    if s is None:
+        return None
+    Ks = _scaled(Kq, s)
+    Cs = _scaled(Cq, s)
+    if not (_symmetric(Ks) and _symmetric(Cs)):
+        return None
+    Ks = 0.5 * (Ks + Ks.T)
+    Cs = 0.5 * (Cs + Cs.T)
+    try:
+        lu = splu(A12)
+    except RuntimeError:  # exactly singular
+        return None
+    eig = _eigh_sparse(Ks)
+    if eig is None:
+        return None
+    kappa, Phi, solver = eig
+    CsPhi = Cs @ Phi
+    d = np.einsum("ij,ij->j", Phi, CsPhi)
+    scale = max(float(abs(Cs).max()) if Cs.nnz else 0.0, 1e-300)
+    if Cs.nnz and np.max(np.abs(CsPhi - Phi * d[None, :])) > _DAMP_TOL * scale:
+        return None
+    modes = _mode_pairs(kappa, d)
+    if modes is None:
+        return None
+    lam, pair, P, Pinv, cond2, src = modes
+    w = np.where(kappa > 0, np.sqrt(np.abs(kappa)), 1.0)
+    a_in = Phi.T @ (s[:, None] * B[vi])
+    b_in = Phi.T @ (s[:, None] * (A12 @ B[fi])) / w[:, None]
+    WB = Pinv[0][:, None] * a_in[src] + Pinv[1][:, None] * b_in[src]
+    Cv, Cf = C[:, vi], C[:, fi]
+    if Cf.size:
+        Y = lu.solve(np.ascontiguousarray(Cf.T, dtype=float), trans="T")
+    else:
+        Y = np.zeros((vi.size, C.shape[0]))
+    cv = (Cv / s[None, :]) @ Phi
+    cf = ((Y.T / s[None, :]) @ Phi) * w[None, :]
+    CV = cv[:, src] * P[0][None, :] + cf[:, src] * P[1][None, :]
+    basis = (vi, fi, s, Phi, A12, w, P, Pinv, src)
+    Wx0 = _modal_state(basis, x0)
+    cond = cond2 * float(s.max() / s.min())
+    return ClassicalModes(lam, pair, WB, Wx0, CV, cond, solver, basis)
+
+
+def _modal_state(basis: tuple, x: FloatArray) -> NDArray[np.complex128]:
+    vi, fi, s, Phi, A12, w, _, Pinv, src = basis
+    a0 = Phi.T @ (s * x[vi])
+    b0 = Phi.T @ (s * (A12 @ x[fi])) / w
+    return Pinv[0] * a0[src] + Pinv[1] * b0[src]
+
+
+# ---------------------------------------------------------------------------
+# structure detection
+# ---------------------------------------------------------------------------
+
+
+def _split(As: sps.csr_matrix) -> tuple[NDArray[np.intp], NDArray[np.intp]] | None:
+    """Velocity-like and force-like state indices with ``A_ff = 0``, or None.
+
+    Force-like states have a zero diagonal and no coupling among themselves.
+    Zero-diagonal states coupled to each other (undamped parts) are split by
+    a 2-colouring of their coupling graph.
+    """
+    n = As.shape[0]
+    if n < 2 or n % 2:
+        return None
+    zero = As.diagonal() == 0
+    pattern = (abs(As) + abs(As.T)).tocsr()
+    pattern.setdiag(0)
+    pattern.eliminate_zeros()
+    zidx = np.flatnonzero(zero)
+    sub = pattern[zidx][:, zidx].tocsr()
+    colour = np.zeros(zidx.size, dtype=np.int8)  # 0: force-like, 1: velocity-like
+    seen = np.zeros(zidx.size, dtype=bool)
+    indptr, indices = sub.indptr, sub.indices
+    for root in range(zidx.size):
+        if seen[root] or indptr[root] == indptr[root + 1]:
+            continue
+        seen[root] = True
+        queue = deque([root])
+        while queue:
+            i = queue.popleft()
+            for j in indices[indptr[i] : indptr[i + 1]]:
+                if not seen[j]:
+                    seen[j] = True
+                    colour[j] = 1 - colour[i]
+                    queue.append(j)
+                elif colour[j] == colour[i]:
+                    return None  # odd cycle: not bipartite
+    fmask = np.zeros(n, dtype=bool)
+    fmask[zidx[colour == 0]] = True
+    if fmask.sum() != n // 2:
+        return None
+    fi = np.flatnonzero(fmask)
+    vi = np.flatnonzero(~fmask)
+    if As[fi][:, fi].count_nonzero():
+        return None
+    return vi, fi
+
+
+def _symmetriser(Kq: sps.csr_matrix) -> FloatArray | None:
+    """Diagonal ``s`` with ``s_i k_ij / s_j`` symmetric (BFS on the graph), or None."""
+    n = Kq.shape[0]
+    coo = sps.triu(Kq, k=1).tocoo()
+    if coo.nnz == 0:
+        return np.ones(n)
+    low = Kq.T.tocsr()
+    kij = coo.data
+    kji = np.asarray(low[coo.row, coo.col]).ravel()
+    if np.any(kij * kji <= 0):
+        return None
+    # log s_j - log s_i = 0.5 log(k_ij / k_ji) along every edge i<j
+    ratio = 0.5 * np.log(kij / kji)
+    graph = sps.coo_matrix((np.ones_like(ratio), (coo.row, coo.col)), shape=(n, n))
+    graph = (graph + graph.T).tocsr()
+    weight = dict(zip(zip(coo.row.tolist(), coo.col.tolist(), strict=True), ratio.tolist(),
+                      strict=True))
+    logs = np.zeros(n)
+    seen = np.zeros(n, dtype=bool)
+    for root in range(n):
+        if seen[root]:
+            continue
+        order, pred = breadth_first_order(graph, root, directed=False)
+        seen[order] = True
+        for j in order[1:].tolist():
+            i = int(pred[j])
+            logs[j] = logs[i] + (weight[(i, j)] if i < j else -weight[(j, i)])
+    logs -= logs.mean()
+    return np.exp(logs)
+
+
+def _scaled(M: sps.csr_matrix, s: FloatArray) -> sps.csr_matrix:
+    """``S M S^-1`` for ``S = diag(s)``."""
+    return (sps.diags(s) @ M @ sps.diags(1.0 / s)).tocsr()
+
+
+def _symmetric(M: sps.csr_matrix) -> bool:
+    if M.nnz == 0:
+        return True
+    diff = M - M.T
+    return float(abs(diff).max()) <= _SYM_TOL * float(abs(M).max()) if diff.nnz else True
+
+
+def _eigh_sparse(Ks: sps.csr_matrix) -> tuple[FloatArray, FloatArray, str] | None:
+    """Eigenvalues and orthonormal eigenvectors of a sparse symmetric matrix."""
+    n = Ks.shape[0]
+    coo = Ks.tocoo()
+    band = int(np.max(np.abs(coo.row - coo.col), initial=0))
+    perm = None
+    if band > 1:
+        perm = reverse_cuthill_mckee(Ks, symmetric_mode=True)
+        Kp = Ks[perm][:, perm].tocoo()
+        band_p = int(np.max(np.abs(Kp.row - Kp.col), initial=0))
+        if band_p < band:
+            Ks, coo, band = Kp.tocsr(), Kp, band_p
+        else:
+            perm = None
+    if band <= 1:
+        dg = Ks.diagonal()
+        off = Ks.diagonal(1) if n > 1 else np.zeros(0)
+        kappa, Phi = sla.eigh_tridiagonal(dg, off, check_finite=False)
+        solver = "eigh_tridiagonal"
+    elif band <= _MAX_BAND:
+        ab = np.zeros((band + 1, n))
+        for k in range(band + 1):
+            ab[k, : n - k] = Ks.diagonal(-k)
+        kappa, Phi = sla.eig_banded(ab, lower=True, check_finite=False)
+        solver = "eig_banded"
+    else:
+        kappa, Phi = sla.eigh(Ks.toarray(), check_finite=False)
+        solver = "eigh"
+    if perm is not None:
+        inv = np.empty_like(Phi)
+        inv[perm] = Phi
+        Phi = inv
+    if not (np.all(np.isfinite(kappa)) and np.all(np.isfinite(Phi))):
+        return None
+    return kappa, Phi, solver
+
+
+def _mode_pairs(kappa: FloatArray, d: FloatArray):
+    """Closed-form eigen decomposition of every 2x2 mode ``[[-d, w], [-kappa/w, 0]]``.
+
+    Returns ``(lam, pair, P, Pinv, cond, src)``, one entry per complex pair
+    and two per real (overdamped) mode: ``P[0], P[1]`` are the two components
+    of each entry's right eigenvector, ``Pinv[0], Pinv[1]`` those of its left
+    one (a row of ``P^-1``) and ``src`` the index of the 2x2 mode it comes
+    from; None when a mode is defective or nearly so.
+    """
+    w = np.where(kappa > 0, np.sqrt(np.abs(kappa)), 1.0)
+    half = d / 2.0
+    disc = half * half - kappa
+    pair = disc < 0
+    root = np.sqrt(np.abs(disc))
+    lam = np.where(pair, -half + 1j * root, 0.0 + 0j)
+    # real modes: both roots, the larger in magnitude first (no cancellation)
+    big = -(half + np.copysign(root, half))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        small = np.where(big != 0, kappa / big, 0.0)
+    real = ~pair
+    lam_r1 = big[real]
+    lam_r2 = small[real]
+    idx_r = np.flatnonzero(real)
+    idx_c = np.flatnonzero(pair)
+    # one entry per complex pair, two per real mode
+    lam_all = np.concatenate((lam[idx_c], lam_r1 + 0j, lam_r2 + 0j))
+    src = np.concatenate((idx_c, idx_r, idx_r))
+    is_pair = np.concatenate((np.ones(idx_c.size, bool), np.zeros(2 * idx_r.size, bool)))
+    # right eigenvector of [[-d, w], [-kappa/w, 0]] for lam: (w, lam + d)
+    p0 = w[src] + 0j
+    p1 = lam_all + d[src]
+    norm = np.sqrt(np.abs(p0) ** 2 + np.abs(p1) ** 2)
+    p0, p1 = p0 / norm, p1 / norm
+    # the other eigenvector of the same 2x2 (conjugate, or the other real root)
+    other = np.concatenate((np.conj(lam[idx_c]), lam_r2 + 0j, lam_r1 + 0j))
+    q0 = w[src] + 0j
+    q1 = other + d[src]
+    qn = np.sqrt(np.abs(q0) ** 2 + np.abs(q1) ** 2)
+    q0, q1 = q0 / qn, q1 / qn
+    det = p0 * q1 - q0 * p1
+    if np.any(np.abs(det) < 1.0 / _MODE_COND_LIMIT):
+        return None
+    # row of [[p0, q0], [p1, q1]]^-1 that picks this mode's coordinate
+    i0 = q1 / det
+    i1 = -q0 / det
+    cond = float(np.max(2.0 / np.abs(det), initial=1.0))
+    return lam_all, is_pair, np.vstack((p0, p1)), np.vstack((i0, i1)), cond, src
