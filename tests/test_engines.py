@@ -185,8 +185,8 @@ def test_critical_damping_is_refused() -> None:
 
 
 def test_netlist_ladder_uses_classical_and_matches_dense() -> None:
-    """Above 256 states ``auto`` picks the banded engine; the states are formed on demand."""
-    N = 140
+    """From 32 states ``auto`` picks the banded engine; the states are formed on demand."""
+    N = 60
     lines = [".param m=1 k=100 c=0.5", "F1 n1 0 1"]
     lines += [f"M{i} n{i} m" for i in range(1, N + 1)]
     lines += [f"K{i} n{i} n{i + 1} k" for i in range(1, N)] + [f"K{N} n{N} 0 k"]

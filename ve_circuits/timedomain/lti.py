@@ -672,7 +672,7 @@ def _respond(
         raise ValueError(f"method must be one of {', '.join(map(repr, _METHODS))}, got {method!r}")
     n = A.shape[0]
     if n > 0 and t.size > 1 and (method == "classical" or (
-            method == "auto" and (n > _MODAL_MAX_STATES or sps.issparse(A)))):
+            method == "auto" and (n >= _CLASSICAL_MIN_STATES or sps.issparse(A)))):
         modes = classical_modes(A, B, C, x0)
         if modes is not None and modes.cond <= _MODAL_COND_LIMIT:
             return _classical_response(modes, A, B, C, D, D1, t, u, x0, periodic=periodic)
@@ -692,6 +692,9 @@ def _respond(
 
 
 _METHODS = ("auto", "modal", "dense", "classical")
+# From this many states "auto" tries the classical engine first (its structure
+# check costs ~1 ms; a dense eigendecomposition of 32 states about as much).
+_CLASSICAL_MIN_STATES = 32
 # A sparse A is densified for the dense/modal engines only up to this size.
 _DENSIFY_MAX = 8000
 
@@ -1230,7 +1233,7 @@ def periodic_steady_state(
     u_[-1] = u_[0]
     n = A_.shape[0]
     if n > 0 and (method == "classical" or (method == "auto" and (
-            n > _MODAL_MAX_STATES or sps.issparse(A_)))):
+            n >= _CLASSICAL_MIN_STATES or sps.issparse(A_)))):
         modes = classical_modes(A_, B_, C_, np.zeros(n))
         if modes is not None and modes.cond <= _MODAL_COND_LIMIT:
             T = float(t_[-1] - t_[0])

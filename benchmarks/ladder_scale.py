@@ -1,0 +1,201 @@
+"""Rod-string ladders at scale: ve_circuits against scipy lsim and ngspice, side by side.
+
+Run: ``PYTHONPATH=. python benchmarks/ladder_scale.py [--sizes 100 1000 2000] [--repeats 3]
+[--damping frame|kv] [--no-lsim] [--no-ngspice] [--kernel-max 10000]``
+
+An N-segment ladder (N masses m = 1 kg, N springs k = 100 N/m, the top mass
+driven by a unit step force, the bottom spring to the frame) with
+
+* ``frame``: a dashpot c = 0.5 N s/m from every mass to the frame (viscous
+  damping in proportion to mass), or
+* ``kv``: a dashpot c = 0.005 N s/m across every spring (Kelvin-Voigt,
+  in proportion to stiffness);
+
+2N states, 10^4 output steps (dt = 0.01 s, 100 s), outputs x(n1) and x(nN).
+
+For each N, in the same run:
+
+* ``simulate``: ve_circuits' netlist-level ``simulate`` (parse + assemble +
+  run), and the kernel alone (``simulate_lti`` on the assembled matrices);
+* ``lsim``: scipy.signal.lsim(interp=True) on the same matrices and input
+  (the same exact first-order hold);
+* ``ngspice -b``: the force-current analogue deck of ``ve-circuits spice``.
+
+Accuracy: every result against the closed-form modal solution (eigenvectors
+of the symmetric K/M from numpy.linalg.eigh, written here), max error relative
+to the largest displacement.  The engine that ran is printed.  Then the kernel
+alone on bigger ladders built as scipy.sparse matrices (no netlist assembly),
+with the peak memory of the process (``ru_maxrss``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+import scipy.sparse as sps
+from scipy.signal import lsim
+
+from ve_circuits.analog.spice import find_ngspice, run_ngspice, spice_deck
+from ve_circuits.netlist.parser import parse_netlist
+from ve_circuits.timedomain.lti import simulate_lti
+from ve_circuits.timedomain.timeresponse import simulate
+
+M, K, C_FRAME, C_KV = 1.0, 100.0, 0.5, 0.005
+DT, T_END = 0.01, 100.0
+
+
+def median_time(fn: Callable[[], object], repeats: int) -> tuple[float, object]:
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def ladder(N: int, damping: str) -> str:
+    lines = [f".param m={M} k={K} c={C_FRAME if damping == 'frame' else C_KV}", "F1 n1 0 1"]
+    lines += [f"M{i} n{i} m" for i in range(1, N + 1)]
+    lines += [f"K{i} n{i} n{i + 1} k" for i in range(1, N)] + [f"K{N} n{N} 0 k"]
+    if damping == "frame":
+        lines += [f"D{i} n{i} 0 c" for i in range(1, N + 1)]
+    else:
+        lines += [f"D{i} n{i} n{i + 1} c" for i in range(1, N)] + [f"D{N} n{N} 0 c"]
+    return "\n".join(lines)
+
+
+def stiffness(N: int) -> np.ndarray:
+    """K of the chain: top mass free, bottom spring to the frame."""
+    Km = np.zeros((N, N))
+    for i in range(N - 1):  # spring i+1 between masses i and i+1
+        Km[i, i] += K
+        Km[i + 1, i + 1] += K
+        Km[i, i + 1] -= K
+        Km[i + 1, i] -= K
+    Km[N - 1, N - 1] += K
+    return Km
+
+
+def closed_form(N: int, damping: str, t: np.ndarray) -> np.ndarray:
+    """x(n1), x(nN) for a unit step force on mass 1 from rest, by modes (classical damping)."""
+    w2, Phi = np.linalg.eigh(stiffness(N) / M)
+    d = np.full(N, C_FRAME / M) if damping == "frame" else (C_KV / K) * w2
+    a = d / 2
+    wd = np.sqrt((w2 - a**2).astype(complex))
+    f = Phi[0] / M
+    out = np.zeros((t.size, 2))
+    for s in range(0, N, 200):  # blocks of modes: bounded temporaries
+        sl = slice(s, s + 200)
+        tt = t[:, None]
+        q = (f[sl] / w2[sl]) * (1 - np.exp(-a[sl] * tt) * (np.cos(wd[sl] * tt)
+                                                           + a[sl] / wd[sl] * np.sin(wd[sl] * tt)))
+        out += q.real @ Phi[[0, N - 1], sl].T
+    return out
+
+
+def rel(a: np.ndarray, ref: np.ndarray) -> float:
+    return float(np.max(np.abs(a - ref)) / np.max(np.abs(ref)))
+
+
+def run_spice(N: int, damping: str) -> tuple[float, float, np.ndarray, np.ndarray] | None:
+    """Time ``ngspice -b`` on the deck (with reading its data back) once."""
+    if find_ngspice() is None:
+        return None
+    net = parse_netlist(ladder(N, damping))
+    deck = spice_deck(net, analogy="force-current", t_end=T_END, dt=DT,
+                      outputs=["x(n1)", f"x(n{N})"])
+    t0 = time.perf_counter()
+    result = run_ngspice(deck)
+    elapsed = time.perf_counter() - t0
+    return elapsed, deck.rise, result.t, result.y
+
+
+def bench_size(N: int, damping: str, repeats: int, *, do_lsim: bool, do_spice: bool) -> None:
+    text = ladder(N, damping)
+    outputs = ["x(n1)", f"x(n{N})"]
+    reps = repeats if N <= 1000 else max(1, repeats // 2)
+    t_sim, r = median_time(lambda: simulate(parse_netlist(text), outputs=outputs, t_end=T_END,
+                                            dt=DT), reps)
+    ss = r.system  # type: ignore[attr-defined]
+    t = r.t  # type: ignore[attr-defined]
+    u = r.u  # type: ignore[attr-defined]
+    t_ker, rk = median_time(lambda: simulate_lti(ss.A, ss.B, ss.C, ss.D, t, u), reps)
+    ref = closed_form(N, damping, t)
+    line = (f"  N = {N:5d} ({2 * N:5d} states)  simulate {t_sim:7.3f} s (kernel {t_ker:6.3f} s, "
+            f"engine {r.engine}, cond {r.cond:.3g})  err {rel(r.y, ref):.1e}")  # type: ignore
+    print(line, flush=True)
+    if do_lsim:
+        t_l, out = median_time(lambda: lsim((ss.A, ss.B, ss.C, ss.D), u[:, 0], t, interp=True), 1)
+        print(f"      lsim(interp)  {t_l:7.3f} s  err {rel(out[1], ref):.1e}   "  # type: ignore
+              f"simulate is {t_l / t_sim:5.1f}x faster (kernel {t_l / t_ker:5.1f}x)", flush=True)
+    if do_spice:
+        res = run_spice(N, damping)
+        if res is None:
+            print("      ngspice: not installed")
+        else:
+            t_s, rise, ts, ys = res
+            keep = ts >= rise
+            ref_s = closed_form(N, damping, ts[keep])
+            print(f"      ngspice -b    {t_s:7.3f} s  err {rel(ys[keep], ref_s):.1e} "
+                  f"({ts.size} points)   simulate is {t_s / t_sim:5.1f}x faster "
+                  f"(kernel {t_s / t_ker:5.1f}x)", flush=True)
+    del rk
+
+
+def sparse_ladder(N: int, damping: str) -> tuple[sps.csr_matrix, np.ndarray, np.ndarray]:
+    """The same ladder's A, B, C in states [v_1..v_N, f_1..f_N], built sparse."""
+    G = sps.diags([np.ones(N), -np.ones(N - 1)], [0, -1], shape=(N, N), format="csr")
+    # v_i' = (f_{i-1} - f_i - damping + F) / m ; f_i' = k (v_i - v_{i+1})
+    Kd = sps.identity(N) * K
+    Cd = sps.identity(N) * C_FRAME if damping == "frame" else (G @ G.T) * C_KV
+    A = sps.bmat([[-Cd / M, -G / M], [Kd @ G.T, None]], format="csr")
+    B = np.zeros((2 * N, 1))
+    B[0, 0] = 1.0 / M
+    C = np.zeros((2, 2 * N))
+    C[0, N:] = 1.0 / K  # x(n1) = sum of spring stretches
+    C[1, 2 * N - 1] = 1.0 / K
+    return A, B, C
+
+
+def bench_kernel_large(sizes: list[int], damping: str) -> None:
+    t = np.arange(round(T_END / DT) + 1) * DT
+    u = np.ones(t.size)
+    for N in sizes:
+        A, B, C = sparse_ladder(N, damping)
+        t0 = time.perf_counter()
+        r = simulate_lti(A, B, C, np.zeros((2, 1)), t, u)
+        elapsed = time.perf_counter() - t0
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        check = ""
+        if N <= 4000:
+            check = f"  err {rel(r.y, closed_form(N, damping, t)):.1e}"
+        print(f"  N = {N:6d} ({2 * N:6d} states, sparse A)  kernel {elapsed:7.3f} s  engine "
+              f"{r.engine}  peak RSS so far {peak:7.0f} MiB{check}", flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[100, 1000, 2000])
+    parser.add_argument("--kernel-sizes", type=int, nargs="*", default=[5000, 10000])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--damping", choices=["frame", "kv"], default="frame")
+    parser.add_argument("--no-lsim", action="store_true")
+    parser.add_argument("--no-ngspice", action="store_true")
+    args = parser.parse_args()
+    print(f"rod-string ladder, {args.damping} damping, 10^4 steps (dt = {DT} s); medians of "
+          f"{args.repeats} (1 for lsim and ngspice); errors vs the closed-form modal solution")
+    for N in args.sizes:
+        bench_size(N, args.damping, args.repeats, do_lsim=not args.no_lsim,
+                   do_spice=not args.no_ngspice)
+    if args.kernel_sizes:
+        print("kernel alone on sparse A (no netlist assembly)")
+        bench_kernel_large(args.kernel_sizes, args.damping)
+
+
+if __name__ == "__main__":
+    main()
