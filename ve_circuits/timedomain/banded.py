@@ -156,10 +156,8 @@ def classical_modes(A, B: FloatArray, C: FloatArray, x0: FloatArray) -> Classica
     if eig is None:
         return None
     kappa, Phi, solver = eig
-    CsPhi = Cs @ Phi
-    d = np.einsum("ij,ij->j", Phi, CsPhi)
-    scale = max(float(abs(Cs).max()) if Cs.nnz else 0.0, 1e-300)
-    if Cs.nnz and np.max(np.abs(CsPhi - Phi * d[None, :])) > _DAMP_TOL * scale:
+    d = _modal_damping(Cs, Ks, kappa, Phi)
+    if d is None:
         return None
     modes = _mode_pairs(kappa, d)
     if modes is None:
@@ -183,8 +181,37 @@ def classical_modes(A, B: FloatArray, C: FloatArray, x0: FloatArray) -> Classica
     return ClassicalModes(lam, pair, WB, Wx0, CV, cond, solver, basis)
 
 
+def _modal_damping(Cs: sps.csr_matrix, Ks: sps.csr_matrix, kappa: FloatArray,
+                   Phi: FloatArray) -> FloatArray | None:
+    """Modal damping ``diag(Phi^T Cs Phi)`` if ``Phi`` diagonalises ``Cs`` too, else None.
+
+    Rayleigh damping ``Cs = alpha I + beta Ks`` (viscous to the frame in
+    proportion to mass, Kelvin-Voigt in proportion to stiffness) is
+    recognised on the sparse matrices; other damping is checked on ``Phi``.
+    """
+    if Cs.nnz == 0:
+        return np.zeros(kappa.size)
+    scale = float(abs(Cs).max())
+    off_k = sps.triu(Ks, k=1).tocoo()
+    beta = 0.0
+    if off_k.nnz:
+        j = int(np.argmax(np.abs(off_k.data)))
+        beta = float(Cs[off_k.row[j], off_k.col[j]]) / float(off_k.data[j])
+    alpha = float(np.mean(Cs.diagonal() - beta * Ks.diagonal()))
+    rest = Cs - beta * Ks - alpha * sps.identity(Cs.shape[0], format="csr")
+    if rest.nnz == 0 or float(abs(rest).max()) <= _DAMP_TOL * scale:
+        return alpha + beta * kappa
+    CsPhi = Cs @ Phi
+    d = np.einsum("ij,ij->j", Phi, CsPhi)
+    if np.max(np.abs(CsPhi - Phi * d[None, :])) > _DAMP_TOL * scale:
+        return None
+    return d
+
+
 def _modal_state(basis: tuple, x: FloatArray) -> NDArray[np.complex128]:
     vi, fi, s, Phi, A12, w, _, Pinv, src = basis
+    if not np.any(x):
+        return np.zeros(src.size, dtype=complex)
     a0 = Phi.T @ (s * x[vi])
     b0 = Phi.T @ (s * (A12 @ x[fi])) / w
     return Pinv[0] * a0[src] + Pinv[1] * b0[src]
