@@ -9,15 +9,21 @@ exact transfer functions, time responses, electrical analogues and SPICE decks.
 1/(k + m*s**2)
 """
 
-from ve_circuits.analysis.handmodel import Comparison, HandModel, compare, read_hand_model
-from ve_circuits.analysis.laplace import TransferFunction, transfer_function
-from ve_circuits.analysis.statespace import (
-    NumericStateSpace,
-    StateSpace,
-    numeric_state_space,
-    s,
-    state_space,
-)
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ve_circuits.analysis.handmodel import Comparison, HandModel, compare, read_hand_model
+    from ve_circuits.analysis.laplace import TransferFunction, transfer_function
+    from ve_circuits.analysis.statespace import (
+        NumericStateSpace,
+        StateSpace,
+        numeric_state_space,
+        s,
+        state_space,
+    )
+    from ve_circuits.netlist.elements import Domain, Role
+    from ve_circuits.netlist.parser import FRAME, Element, Netlist, parse_netlist, read_netlist
+    from ve_circuits.netlist.topology import check_network
 from ve_circuits.errors import (
     AnalysisError,
     HandModelError,
@@ -25,15 +31,22 @@ from ve_circuits.errors import (
     TopologyError,
     VeCircuitsError,
 )
-from ve_circuits.netlist.elements import Domain, Role
-from ve_circuits.netlist.parser import FRAME, Element, Netlist, parse_netlist, read_netlist
-from ve_circuits.netlist.topology import check_network
 
 __version__ = "0.1.0"
 
-# Time responses, analogues, SPICE and fitting load scipy.optimize and friends:
-# imported on first use so `import ve_circuits` (and every CLI call) stays quick.
+# Everything but the errors loads sympy (0.3 s) or scipy: imported on first use so
+# `import ve_circuits` and `ve-circuits --help` stay quick.
 _LAZY = {
+    "Comparison": "analysis.handmodel", "HandModel": "analysis.handmodel",
+    "compare": "analysis.handmodel", "read_hand_model": "analysis.handmodel",
+    "TransferFunction": "analysis.laplace", "transfer_function": "analysis.laplace",
+    "NumericStateSpace": "analysis.statespace", "StateSpace": "analysis.statespace",
+    "numeric_state_space": "analysis.statespace", "s": "analysis.statespace",
+    "state_space": "analysis.statespace",
+    "Domain": "netlist.elements", "Role": "netlist.elements",
+    "FRAME": "netlist.parser", "Element": "netlist.parser", "Netlist": "netlist.parser",
+    "parse_netlist": "netlist.parser", "read_netlist": "netlist.parser",
+    "check_network": "netlist.topology",
     "simulate": "timedomain.timeresponse", "periodic_response": "timedomain.timeresponse",
     "Response": "timedomain.timeresponse",
     "load_series": "timedomain.timeresponse",

@@ -10,9 +10,12 @@ import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ve_circuits.errors import VeCircuitsError
-from ve_circuits.netlist.parser import Netlist, read_netlist
+
+if TYPE_CHECKING:  # the parser needs sympy: imported when a netlist is read, not for --help
+    from ve_circuits.netlist.parser import Netlist
 
 __all__ = [
     "EXIT_FAIL",
@@ -66,6 +69,8 @@ def add_param_option(parser: argparse.ArgumentParser) -> None:
 def load(path: str, params: Sequence[str] | None = None, *, numeric: bool = False,
          domain: str | None = None) -> Netlist:
     """Read a netlist, print its warnings, apply ``--param`` (and ``--numeric``)."""
+    from ve_circuits.netlist.parser import read_netlist
+
     netlist = read_netlist(path, domain=domain)
     for warning in netlist.warnings:
         print(warning, file=sys.stderr)

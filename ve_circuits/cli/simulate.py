@@ -9,8 +9,7 @@ from __future__ import annotations
 import argparse
 import io
 import sys
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ve_circuits.cli.common import (
     EXIT_OK,
@@ -21,6 +20,9 @@ from ve_circuits.cli.common import (
     positive_number,
 )
 from ve_circuits.errors import AnalysisError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["cmd_simulate", "register"]
 
@@ -33,6 +35,8 @@ _LONG_RUN = 2_000_000
 
 
 def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
+    import numpy as np
+
     header = ",".join(f'"{n}"' if "," in n else n for n in ("t", *names))
     buf = io.StringIO()
     buf.write(header + "\n")
@@ -89,7 +93,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                             values=values, progress=show)
     if args.verbose:
         n = len(response.system.states)
-        bound = response.cond * max(n, 1) * np.finfo(float).eps
+        bound = response.cond * max(n, 1) * 2.220446049250313e-16  # cond * n * eps
         print(f"engine: {response.engine} ({n} states, {response.t.size} samples; error "
               f"amplification {response.cond:.3g}: about {bound:.1g} relative)", file=sys.stderr)
     text = _csv_text(response.names, response.t, response.y)
