@@ -23,7 +23,7 @@ from ve_circuits.netlist.outputs import Output, parse_output
 from ve_circuits.netlist.parser import FRAME, Netlist
 from ve_circuits.netlist.topology import check_network
 
-__all__ = ["TransferFunction", "transfer_function"]
+__all__ = ["NumericFactors", "TransferFunction", "numeric_factors", "transfer_function"]
 
 
 @dataclass(frozen=True)
@@ -461,3 +461,183 @@ def transfer_function(netlist: Netlist, input: str, output: str, *,
     s_index = list(K.ring.symbols).index(s) if s in K.ring.symbols else None
     return _finish(source, out.name, _coefficients(n, K.ring, s_index),
                    _coefficients(d, K.ring, s_index))
+
+
+# ---------------------------------------------------------------------------
+# poles and zeros from the realisation (numbers)
+# ---------------------------------------------------------------------------
+
+#: Zeros come from a dense QZ of the minimal realisation up to this order.
+ZEROS_MAX_ORDER = 800
+# A mode whose normalised input or output coupling is below this is cancelled.
+_COUPLING_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class NumericFactors:
+    """Poles, zeros and DC gain of one input-output pair, from its realisation.
+
+    Attributes
+    ----------
+    input, output : the pair.
+    poles : ndarray, complex
+        Eigenvalues of the minimal realisation (modes both excited by the
+        input and seen by the output), sorted by real part, then by
+        decreasing imaginary part.
+    zeros : ndarray, complex, or None
+        Finite generalised eigenvalues of the minimal realisation's system
+        pencil ``[[A - sI, b], [c, d]]``, sorted like the poles; None when not
+        computed (order above
+        :data:`ZEROS_MAX_ORDER` and the structure leaves finite zeros).
+    dc_gain : float
+        ``H(0) = d - c A^-1 b`` (inf for a pole at 0).
+    order : int
+        Order of the realisation before cancellation.
+    solver : str
+        Eigen solver used (``"classical"`` banded or ``"dense"``).
+    """
+
+    input: str
+    output: str
+    poles: np.ndarray
+    zeros: np.ndarray | None
+    dc_gain: float
+    order: int
+    solver: str
+
+
+def numeric_factors(netlist: Netlist, input: str, output: str, *,
+                    degrees: tuple[int, int] | None = None) -> NumericFactors:
+    """Poles and zeros of ``output/input`` from eigenvalues of the minimal realisation.
+
+    Never from polynomial roots: the roots of an expanded denominator lose
+    all accuracy from about 15 masses on (and its exact coefficients
+    overflow floats from about 150).  Lightly damped rod-string ladders use
+    the banded symmetric eigenproblem (:mod:`ve_circuits.timedomain.banded`).
+
+    Parameters
+    ----------
+    netlist : a netlist with numbers for every parameter.
+    input, output : source name and output (``"x(mid)"``).
+    degrees : (numerator degree, denominator degree) of the exact transfer
+        function, optional: then exactly that many poles are kept.
+
+    Examples
+    --------
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> f = numeric_factors(parse_netlist("M1 a 1\\nK1 a 0 4\\nD1 a 0 2\\nF1 a 0 1"), "F1", "x(a)")
+    >>> [complex(round(p.real, 9), round(p.imag, 9)) for p in f.poles], round(f.dc_gain, 12)
+    ([(-1+1.732050808j), (-1-1.732050808j)], 0.25)
+    """
+    from ve_circuits.analysis.statespace import numeric_state_space
+
+    nss = numeric_state_space(netlist, outputs=[output])
+    names = [u.lower() for u in nss.inputs]
+    if input.lower() not in names:
+        raise AnalysisError(f"no source {input!r} (sources: {', '.join(nss.inputs) or 'none'})")
+    j = names.index(input.lower())
+    A, b, c, d = nss.A, nss.B[:, j], nss.C[0], float(nss.D[0, j])
+    lam, wb, cv, solver = _modes(A, b, c)
+    keep = _coupled(wb, cv, None if degrees is None else degrees[1])
+    lam, wb, cv = lam[keep], wb[keep], cv[keep]
+    order = np.lexsort((-lam.imag, lam.real))
+    lam, wb, cv = lam[order], wb[order], cv[order]
+    poles = _tidy_conjugates(lam)
+    zeros = _zeros(A, b, c, d, lam, wb, cv, None if degrees is None else degrees[0])
+    if np.any(np.abs(lam) <= 1e-12 * max(1.0, float(np.max(np.abs(lam), initial=0.0)))):
+        dc = float("inf")
+    else:
+        dc = float((d - np.sum(cv * wb / lam)).real)
+    return NumericFactors(input, output, poles, zeros, dc, A.shape[0], solver)
+
+
+def _modes(A: np.ndarray, b: np.ndarray, c: np.ndarray):
+    """Eigenvalues with the modal input and output couplings (both conjugates of a pair)."""
+    n = A.shape[0]
+    if n == 0:
+        return np.zeros(0, complex), np.zeros(0, complex), np.zeros(0, complex), "none"
+    from ve_circuits.timedomain.banded import classical_modes
+
+    modes = classical_modes(A, b[:, None], c[None, :], np.zeros(n)) if n >= 32 else None
+    if modes is not None and modes.cond < 1e5:
+        pair = modes.pair
+        lam = np.concatenate((modes.lam, np.conj(modes.lam[pair])))
+        wb = np.concatenate((modes.WB[:, 0], np.conj(modes.WB[pair, 0])))
+        cv = np.concatenate((modes.CV[0], np.conj(modes.CV[0, pair])))
+        return lam, wb, cv, "classical"
+    import scipy.linalg as sla
+
+    lam, V = sla.eig(A)
+    W = np.linalg.inv(V)
+    # normalise each mode: unit right eigenvector, left one scaled to match
+    norms = np.linalg.norm(V, axis=0)
+    return lam, (W @ b) * norms, (c @ V) / norms, "dense"
+
+
+def _coupled(wb: np.ndarray, cv: np.ndarray, degree: int | None) -> np.ndarray:
+    """Indices of the modes both excited and observed (``degree`` of them if given)."""
+    if wb.size == 0:
+        return np.zeros(0, dtype=np.intp)
+    cw = np.abs(wb) / max(float(np.max(np.abs(wb))), 1e-300)
+    co = np.abs(cv) / max(float(np.max(np.abs(cv))), 1e-300)
+    score = np.minimum(cw, co)
+    if degree is not None:
+        return np.sort(np.argsort(-score, kind="stable")[:degree])
+    return np.flatnonzero(score > _COUPLING_TOL)
+
+
+def _tidy_conjugates(z: np.ndarray) -> np.ndarray:
+    z = np.asarray(z, dtype=complex).copy()
+    small = np.abs(z.imag) <= 1e-12 * np.abs(z)
+    z[small] = z[small].real
+    return z
+
+
+def _zeros(A, b, c, d, lam, wb, cv, degree: int | None) -> np.ndarray | None:
+    """Finite generalised eigenvalues of the modal system pencil, or None if too large."""
+    k = lam.size
+    if degree == 0 or (d == 0 and _structural_relative_degree(A, b, c) >= k):
+        return np.zeros(0, dtype=complex)
+    if k > ZEROS_MAX_ORDER:
+        return None
+    import scipy.linalg as sla
+
+    M = np.zeros((k + 1, k + 1), dtype=complex)
+    M[np.arange(k), np.arange(k)] = lam
+    M[:k, k] = wb
+    M[k, :k] = cv
+    M[k, k] = d
+    E = np.zeros((k + 1, k + 1))
+    E[np.arange(k), np.arange(k)] = 1.0
+    alpha, beta = sla.eig(M, E, right=False, homogeneous_eigvals=True)
+    scale = max(1.0, float(np.max(np.abs(lam), initial=0.0)))
+    finite = np.abs(beta) * 1e8 * scale > np.abs(alpha)
+    z = alpha[finite] / beta[finite]
+    if degree is not None and z.size > degree:
+        z = z[np.argsort(np.abs(z))[:degree]]
+    # a zero within rounding of the origin (|z| <= 1e-12 of the largest pole) is 0
+    z = np.where(np.abs(z) <= 1e-12 * scale, 0.0, z)
+    z = z[np.lexsort((-z.imag, z.real))]
+    return _tidy_conjugates(z)
+
+
+def _structural_relative_degree(A: np.ndarray, b: np.ndarray, c: np.ndarray) -> int:
+    """1 + the shortest path from an input state to an output state in the graph of A."""
+    from collections import deque
+
+    n = A.shape[0]
+    dist = np.full(n, -1)
+    queue = deque(int(i) for i in np.flatnonzero(b))
+    for i in queue:
+        dist[i] = 0
+    cols = [np.flatnonzero(A[:, j]) for j in range(n)] if n <= 4000 else None
+    targets = set(np.flatnonzero(c).tolist())
+    while queue:
+        j = queue.popleft()
+        if j in targets:
+            return int(dist[j]) + 1
+        for i in (cols[j] if cols is not None else np.flatnonzero(A[:, j])):
+            if dist[i] < 0:
+                dist[i] = dist[j] + 1
+                queue.append(int(i))
+    return n + 1  # the output never sees the input

@@ -85,6 +85,14 @@ def cmd_ss(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.statespace import state_space
 
     netlist = load(args.file, args.param, numeric=args.numeric)
+    if args.numeric and not (args.json or args.latex):
+        from ve_circuits.analysis.report import numeric_state_space_text
+        from ve_circuits.analysis.statespace import numeric_state_space
+
+        nss = numeric_state_space(netlist, outputs=args.to)
+        if len(nss.states) > EXACT_NUMERIC_MAX_ORDER:
+            print(numeric_state_space_text(nss))
+            return EXIT_OK
     ss = state_space(netlist, outputs=args.to)
     if args.json:
         print(json.dumps(state_space_json(ss), indent=2))
@@ -95,31 +103,68 @@ def cmd_ss(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+#: ``tf --numeric`` prints the factored form (no expanded coefficients) above this order.
+EXACT_NUMERIC_MAX_ORDER = 60
+
+
+def _complex_list(values) -> str:
+    return ", ".join(f"{complex(v):.6g}" for v in values) or "none"
+
+
 def cmd_tf(args: argparse.Namespace) -> int:
-    from ve_circuits.analysis.laplace import transfer_function
-    from ve_circuits.analysis.report import tf_json, tf_latex, tf_text
+    from ve_circuits.analysis.laplace import numeric_factors, transfer_function
+    from ve_circuits.analysis.report import factored_text, tf_json, tf_latex, tf_text
 
     netlist = load(args.file, args.param, numeric=args.numeric)
+    if args.numeric and not args.expand:
+        factors = [numeric_factors(netlist, args.source, out) for out in args.to]
+        if any(f.order > EXACT_NUMERIC_MAX_ORDER for f in factors):
+            return _print_factored(factors, as_json=args.json, text=factored_text)
     results = [transfer_function(netlist, args.source, out) for out in args.to]
     numeric = all(not tf.parameters for tf in results)
+    factors = [numeric_factors(netlist, args.source, tf.output,
+                               degrees=(len(tf.num_coeffs) - 1, len(tf.den_coeffs) - 1))
+               for tf in results] if numeric else []
     if args.json:
         objs = []
-        for tf in results:
+        for i, tf in enumerate(results):
             obj = tf_json(tf)
             if numeric:
-                obj["poles"] = [[float(z.real), float(z.imag)] for z in tf.poles()]
-                obj["zeros"] = [[float(z.real), float(z.imag)] for z in tf.zeros()]
-                gain = tf.dc_gain()
-                obj["dc_gain"] = str(gain)
+                obj.update(_factors_json(factors[i]))
+                obj["dc_gain"] = str(tf.dc_gain())
             objs.append(obj)
         print(json.dumps(objs[0] if len(objs) == 1 else objs, indent=2))
         return EXIT_OK
-    for tf in results:
+    for i, tf in enumerate(results):
         print(tf_latex(tf) if args.latex else tf_text(tf))
         if numeric:
-            print(f"  poles: {', '.join(f'{p:.6g}' for p in tf.poles()) or 'none'}")
-            print(f"  zeros: {', '.join(f'{z:.6g}' for z in tf.zeros()) or 'none'}")
+            print(f"  poles: {_complex_list(factors[i].poles)}")
+            print(f"  zeros: {_complex_list(factors[i].zeros)}")
             print(f"  DC gain: {tf.dc_gain()}")
+    return EXIT_OK
+
+
+def _pairs(values) -> list[list[float]] | None:
+    return None if values is None else [[float(z.real), float(z.imag)] for z in values]
+
+
+def _factors_json(f) -> dict:
+    return {"poles": _pairs(f.poles), "zeros": _pairs(f.zeros)}
+
+
+def _print_factored(factors, *, as_json: bool, text) -> int:
+    if as_json:
+        objs = [{"from": f.input, "to": f.output, "factored": True, "order": f.order,
+                 **_factors_json(f), "dc_gain": f.dc_gain} for f in factors]
+        print(json.dumps(objs[0] if len(objs) == 1 else objs, indent=2))
+        return EXIT_OK
+    for f in factors:
+        print(text(f))
+        print(f"  poles: {_complex_list(f.poles)}")
+        zeros = ("not computed (order above the QZ limit; --expand for exact coefficients)"
+                 if f.zeros is None else _complex_list(f.zeros))
+        print(f"  zeros: {zeros}")
+        print(f"  DC gain: {f.dc_gain:.12g}")
     return EXIT_OK
 
 
@@ -190,7 +235,11 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--to", action="append", required=True, metavar="OUT", help="output")
     _add_param(p)
     p.add_argument("--numeric", action="store_true",
-                   help="use the .param values for all (prints poles, zeros, DC gain)")
+                   help="use the .param values for all (prints poles, zeros, DC gain from the "
+                   "eigenvalues of the minimal realisation; above "
+                   f"{EXACT_NUMERIC_MAX_ORDER} states the factored form only)")
+    p.add_argument("--expand", action="store_true",
+                   help="with --numeric: the exact expanded coefficients at any size")
     fmt = p.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true")
     fmt.add_argument("--latex", action="store_true")
