@@ -178,7 +178,6 @@ def _sparse_det(rows: list[dict[int, object]], zero: object, one: object,
     ``limit`` minors (a dense matrix), so the caller can use another method.
     """
     n = len(rows)
-    memo: dict[int, object] = {}
     full = (1 << n) - 1
     # Columns that rows i.. still touch: a free column outside them makes the minor
     # zero, so that branch is cut at once instead of expanded to the end.
@@ -188,38 +187,39 @@ def _sparse_det(rows: list[dict[int, object]], zero: object, one: object,
         for col in rows[i]:
             reachable[i] |= 1 << col
 
-    def minor(mask: int) -> object:
-        i = n - mask.bit_count()
-        if i == n:
-            return one
-        if mask & ~reachable[i]:
-            return zero
-        hit = memo.get(mask)
-        if hit is not None:
-            return hit
-        if len(memo) > limit:
-            raise _TooDense
-        total = zero
-        for col, value in rows[i].items():
-            bit = 1 << col
-            if not mask & bit:
-                continue
-            sub = minor(mask & ~bit)
-            if not sub:
-                continue
-            term = value * sub
-            total = total - term if (mask & (bit - 1)).bit_count() % 2 else total + term
-        memo[mask] = total
-        return total
-
-    try:
-        return minor(full)
-    except _TooDense:
-        return None
-
-
-class _TooDense(Exception):
-    pass
+    # Iteration, not recursion (a 1000-mass chain is 1000 levels deep): a forward
+    # pass collects the free-column sets reachable at every row, a backward pass
+    # evaluates their minors from the last row up.
+    levels: list[list[int]] = [[full]]
+    count = 1
+    for i in range(n):
+        nxt: set[int] = set()
+        for mask in levels[i]:
+            for col in rows[i]:
+                bit = 1 << col
+                if mask & bit and not (mask & ~bit & ~reachable[i + 1]):
+                    nxt.add(mask & ~bit)
+        count += len(nxt)
+        if count > limit:
+            return None
+        levels.append(list(nxt))
+    below: dict[int, object] = {0: one} if 0 in set(levels[n]) else {}
+    for i in range(n - 1, -1, -1):
+        here: dict[int, object] = {}
+        for mask in levels[i]:
+            total = zero
+            for col, value in rows[i].items():
+                bit = 1 << col
+                if not mask & bit:
+                    continue
+                sub = below.get(mask & ~bit)
+                if sub is None or not sub:
+                    continue
+                term = value * sub
+                total = total - term if (mask & (bit - 1)).bit_count() % 2 else total + term
+            here[mask] = total
+        below = here
+    return below.get(full, zero)
 
 
 def _band_order(pattern: list[set[int]]) -> list[int]:
