@@ -164,8 +164,59 @@ def _coefficients(poly, ring, s_index: int | None) -> list[sp.Expr]:
         rest = tuple(0 if i == s_index else e for i, e in enumerate(monom))
         groups.setdefault(monom[s_index], {})[rest] = coef
     top = max(groups, default=0)
-    return [ring.from_dict(groups[k]).as_expr() if k in groups else sp.Integer(0)
+    return [_fast_expr(groups[k], ring) if k in groups else sp.Integer(0)
             for k in range(top, -1, -1)]
+
+
+def _fast_expr(terms: dict[tuple[int, ...], object], ring) -> sp.Expr:
+    """The canonical sympy expression of a polynomial given as ``{monomial: coefficient}``.
+
+    Builds each ``Mul`` and the ``Add`` from their arguments already in
+    sympy's canonical order (``_from_args``) instead of letting sympy flatten
+    and sort every product again: the same expression as ``as_expr()``
+    (checked by the tests) in a fraction of the time, which dominated the
+    symbolic ladders (70 % of the 8-segment ladder's TF).
+    """
+    from sympy.core.basic import _args_sortkey
+
+    gens = ring.symbols
+    domain = ring.domain
+    pows: dict[tuple[int, int], sp.Expr] = {}
+    out = []
+    for monom, coef in terms.items():
+        c = domain.to_sympy(coef)
+        if c == 0:
+            continue
+        factors = []
+        for i, e in enumerate(monom):
+            if e:
+                key = (i, e)
+                f = pows.get(key)
+                if f is None:
+                    f = pows[key] = gens[i] if e == 1 else sp.Pow(gens[i], e)
+                factors.append(f)
+        if not factors:
+            out.append(c)
+            continue
+        factors.sort(key=_args_sortkey)
+        if c == 1 and len(factors) == 1:
+            out.append(factors[0])
+        elif c == 1:
+            out.append(sp.Mul._from_args(factors, True))
+        else:
+            out.append(sp.Mul._from_args([c, *factors], True))
+    if not out:
+        return sp.Integer(0)
+    if len(out) == 1:
+        return out[0]
+    numbers = [t for t in out if t.is_Number]
+    rest = [t for t in out if not t.is_Number]
+    rest.sort(key=_args_sortkey)
+    if numbers:
+        total = sum(numbers[1:], numbers[0])
+        if total != 0:
+            rest.insert(0, total)
+    return rest[0] if len(rest) == 1 else sp.Add._from_args(rest)
 
 
 def _sparse_det(rows: list[dict[int, object]], zero: object, one: object,
