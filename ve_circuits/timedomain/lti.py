@@ -56,10 +56,27 @@ exactly.  Two engines run the recurrence
     (matrices) are flushed to zero: subnormal floats, common in ``e^{A h}``
     of a long chain, make BLAS ~100x slower.
 
-``method="auto"`` uses ``"modal"`` for small systems (``n <= 256``) or grids
-with many step classes, falls back to ``"dense"`` when ``V`` is ill
-conditioned, and uses ``"dense"`` otherwise (for large ``n`` a dense
-eigendecomposition costs more than a few matrix exponentials).
+``"classical"``
+    Classically damped second-order networks (rod-string ladders with
+    dashpots to the frame in proportion to the masses, or across the springs
+    in proportion to the stiffness; any damping the undamped modes
+    decouple): ``A = [[A11, A12], [A21, 0]]`` after a permutation, modes from
+    the symmetric banded eigenproblem of ``-A12 A21`` (``eigh_tridiagonal``
+    for chains), see :mod:`ve_circuits.timedomain.banded`.  The outputs are
+    computed without the states: on a uniform grid as the free response plus
+    the convolution of the input with the exact FOH impulse response (Markov
+    parameters from blocks of mode powers, one complex GEMM per block; direct
+    summation up to 20,000 samples), else mode by mode; memory is
+    ``N * block``.  The states are formed only if :attr:`LtiResponse.x` is
+    read.  ``O(n^2 + N n p)`` instead of ``O(n^3 + N n^2)``.  Accepts a
+    ``scipy.sparse`` ``A``.
+
+``method="auto"`` tries ``"classical"`` from 32 states (and for a sparse
+``A``), then uses ``"modal"`` for small systems (``n <= 256``) or grids with
+many step classes, falls back to ``"dense"`` when ``V`` is ill conditioned,
+and uses ``"dense"`` otherwise (for large ``n`` a dense eigendecomposition
+costs more than a few matrix exponentials).  :attr:`LtiResponse.engine` says
+which engine ran and :attr:`LtiResponse.cond` its error amplification.
 
 Cost: the modal engine is ``O(n^3 + n N (m + n))`` for any grid.  The
 dense engine and :func:`quadratic_integral` need one matrix exponential
@@ -630,9 +647,10 @@ def simulate_lti(
         State at ``t[0]`` (default zero: at rest).
     D1 : array_like, shape (p, m), optional, keyword-only
         Coefficient of ``u'`` (right-sided slope, see module notes).
-    method : {"auto", "modal", "dense"}, keyword-only
+    method : {"auto", "modal", "dense", "classical"}, keyword-only
         Engine (see module notes).  ``"modal"`` raises ValueError if the
-        eigenvector matrix is ill conditioned.
+        eigenvector matrix is ill conditioned, ``"classical"`` if ``A`` lacks
+        the classically damped structure.
 
     Returns
     -------
@@ -1194,7 +1212,10 @@ def periodic_steady_state(
         part, so that the periodic solution is the attracting steady state.
         If False only poles on the imaginary axis are rejected (an unstable
         system still has a unique, non-attracting periodic solution).
-    method : {"auto", "modal", "dense"}, keyword-only
+    method : {"auto", "modal", "dense", "classical"}, keyword-only
+        ``"classical"`` (tried first by ``"auto"`` from 32 states) solves the
+        periodic problem per mode in closed form, ``z0 = z_zs(T) / (1 - e^{lam T})``:
+        no matrix exponential of the whole system.
 
     Returns
     -------
@@ -1216,7 +1237,8 @@ def periodic_steady_state(
     -----
     Solves ``(I - Phi) x0 = x_zs(t0 + T)`` with ``Phi = expm(A T)`` and
     ``x_zs`` the zero-state response over one period, then simulates one
-    period from ``x0``.
+    period from ``x0`` (dense and modal engines); the classical engine does
+    the same per mode.
     """
     A_, B_, C_, D_, D1_ = _system(A, B, C, D, D1)
     t_ = _time_grid(t, min_len=2)
