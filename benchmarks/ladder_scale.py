@@ -31,6 +31,7 @@ with the peak memory of the process (``ru_maxrss``).
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import statistics
 import time
@@ -42,7 +43,7 @@ from scipy.signal import lsim
 
 from ve_circuits.analog.spice import find_ngspice, run_ngspice, spice_deck
 from ve_circuits.netlist.parser import parse_netlist
-from ve_circuits.timedomain.lti import simulate_lti
+from ve_circuits.timedomain.lti import periodic_steady_state, simulate_lti
 from ve_circuits.timedomain.timeresponse import simulate
 
 M, K, C_FRAME, C_KV = 1.0, 100.0, 0.5, 0.005
@@ -178,20 +179,44 @@ def bench_kernel_large(sizes: list[int], damping: str) -> None:
               f"{r.engine}  peak RSS so far {peak:7.0f} MiB{check}", flush=True)
 
 
+def bench_periodic(sizes: list[int], damping: str) -> None:
+    """One period (T = 10 s, 1000 samples) of the steady state under a sine force."""
+    T = 10.0
+    t = np.linspace(0.0, T, 1001)
+    u = np.sin(2 * np.pi * t / T)
+    for N in sizes:
+        A, B, C = sparse_ladder(N, damping)
+        D = np.zeros((2, 1))
+        elapsed, r = median_time(lambda A=A, B=B, C=C, D=D: periodic_steady_state(
+            A, B, C, D, t, u), 3)
+        check = ""
+        if N <= 200:
+            t_d, ref = median_time(lambda A=A, B=B, C=C, D=D: periodic_steady_state(
+                A.toarray(), B, C, D, t, u, method="dense"), 1)
+            check = f"  vs dense engine ({t_d:.3f} s, expm of A T): {rel(r.y, ref.y):.1e}"  # type: ignore
+        print(f"  N = {N:6d} ({2 * N:6d} states)  periodic_steady_state {elapsed:7.3f} s  "
+              f"engine {r.engine}{check}", flush=True)  # type: ignore[attr-defined]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[100, 1000, 2000])
+    parser.add_argument("--sizes", type=int, nargs="*", default=[100, 1000, 2000])
     parser.add_argument("--kernel-sizes", type=int, nargs="*", default=[5000, 10000])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--damping", choices=["frame", "kv"], default="frame")
     parser.add_argument("--no-lsim", action="store_true")
     parser.add_argument("--no-ngspice", action="store_true")
+    parser.add_argument("--periodic-sizes", type=int, nargs="*", default=[200, 2000])
     args = parser.parse_args()
     print(f"rod-string ladder, {args.damping} damping, 10^4 steps (dt = {DT} s); medians of "
-          f"{args.repeats} (1 for lsim and ngspice); errors vs the closed-form modal solution")
+          f"{args.repeats} (1 for lsim and ngspice); errors vs the closed-form modal solution; "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     for N in args.sizes:
         bench_size(N, args.damping, args.repeats, do_lsim=not args.no_lsim,
                    do_spice=not args.no_ngspice)
+    if args.periodic_sizes:
+        print("periodic steady state, per-mode closed form (sparse A)")
+        bench_periodic(args.periodic_sizes, args.damping)
     if args.kernel_sizes:
         print("kernel alone on sparse A (no netlist assembly)")
         bench_kernel_large(args.kernel_sizes, args.damping)

@@ -95,12 +95,15 @@ def _lcapy_chain_ss(n: int, queue) -> None:
     queue.put(time.perf_counter() - start)
 
 
-def _terms(expr: sp.Expr) -> int:
-    return len(sp.Add.make_args(sp.expand(expr)))
+def _terms(coeffs: tuple[sp.Expr, ...]) -> int:
+    """Terms of the expanded polynomial, counted per coefficient of s (already expanded
+    unless small enough to be shown factored)."""
+    return sum(len(sp.Add.make_args(c if c.is_Add else sp.expand(c))) for c in coeffs)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--min-n", type=int, default=2, help="smallest ladder (default 2)")
     parser.add_argument("--max-n", type=int, default=8, help="largest ladder (default 8)")
     parser.add_argument("--lcapy-timeout", type=float, default=60.0,
                         help="seconds allowed for lcapy's state space (default 60)")
@@ -114,10 +117,10 @@ def main() -> None:
     print(f"sympy {sp.__version__}; lcapy {lcapy_version or 'not installed'}")
     print("\n1. Rod-string ladder, exact transfer function force -> v(last node), 3N symbols")
     print(f"{'N':>3} {'ve_circuits s':>14} {'lcapy s':>10} {'lcapy/ours':>11} {'den terms':>10}")
-    for n in range(2, args.max_n + 1):
+    for n in range(args.min_n, args.max_n + 1):
         repeats = 5 if n <= 5 else (3 if n <= 6 else 1)
         ours, tf = _median_time(lambda n=n: ours_ladder(n), repeats)
-        terms = _terms(tf.den)
+        terms = _terms(tf.den_coeffs)
         theirs = ratio = ""
         if lcapy_version and n <= 4:
             t_lcapy, expr = _median_time(lambda n=n: lcapy_ladder(n), 3 if n <= 3 else 1)

@@ -23,7 +23,8 @@ from ve_circuits.netlist.outputs import Output, parse_output
 from ve_circuits.netlist.parser import FRAME, Netlist
 from ve_circuits.netlist.topology import check_network
 
-__all__ = ["NumericFactors", "TransferFunction", "numeric_factors", "transfer_function"]
+__all__ = ["NumericFactors", "TransferFunction", "numeric_factors", "numeric_factors_all",
+           "transfer_function"]
 
 
 @dataclass(frozen=True)
@@ -580,41 +581,55 @@ def numeric_factors(netlist: Netlist, input: str, output: str, *,
     >>> [complex(round(p.real, 9), round(p.imag, 9)) for p in f.poles], round(f.dc_gain, 12)
     ([(-1+1.732050808j), (-1-1.732050808j)], 0.25)
     """
+    return numeric_factors_all(netlist, input, [output],
+                               degrees=None if degrees is None else [degrees])[0]
+
+
+def numeric_factors_all(netlist: Netlist, input: str, outputs: list[str], *,
+                        degrees: list[tuple[int, int]] | None = None) -> list[NumericFactors]:
+    """:func:`numeric_factors` for several outputs, sharing one assembly and one eigensolve."""
     from ve_circuits.analysis.statespace import numeric_state_space
 
-    nss = numeric_state_space(netlist, outputs=[output])
+    nss = numeric_state_space(netlist, outputs=list(outputs))
     names = [u.lower() for u in nss.inputs]
     if input.lower() not in names:
         raise AnalysisError(f"no source {input!r} (sources: {', '.join(nss.inputs) or 'none'})")
     j = names.index(input.lower())
-    A, b, c, d = nss.A, nss.B[:, j], nss.C[0], float(nss.D[0, j])
-    lam, wb, cv, solver = _modes(A, b, c)
-    keep = _coupled(wb, cv, None if degrees is None else degrees[1])
-    lam, wb, cv = lam[keep], wb[keep], cv[keep]
-    order = np.lexsort((-lam.imag, lam.real))
-    lam, wb, cv = lam[order], wb[order], cv[order]
-    poles = _tidy_conjugates(lam)
-    zeros = _zeros(A, b, c, d, lam, wb, cv, None if degrees is None else degrees[0])
-    if np.any(np.abs(lam) <= 1e-12 * max(1.0, float(np.max(np.abs(lam), initial=0.0)))):
-        dc = float("inf")
-    else:
-        dc = float((d - np.sum(cv * wb / lam)).real)
-    return NumericFactors(input, output, poles, zeros, dc, A.shape[0], solver)
+    A, b = nss.A, nss.B[:, j]
+    lam_all, wb_all, cv_all, solver = _modes(A, b, nss.C)
+    out = []
+    for i, name in enumerate(nss.outputs):
+        c, d = nss.C[i], float(nss.D[i, j])
+        deg = None if degrees is None else degrees[i]
+        keep = _coupled(wb_all, cv_all[i], None if deg is None else deg[1])
+        lam, wb, cv = lam_all[keep], wb_all[keep], cv_all[i][keep]
+        order = np.lexsort((-lam.imag, lam.real))
+        lam, wb, cv = lam[order], wb[order], cv[order]
+        zeros = _zeros(A, b, c, d, lam, wb, cv, None if deg is None else deg[0])
+        if np.any(np.abs(lam) <= 1e-12 * max(1.0, float(np.max(np.abs(lam), initial=0.0)))):
+            dc = float("inf")
+        else:
+            dc = float((d - np.sum(cv * wb / lam)).real)
+        out.append(NumericFactors(input, name, _tidy_conjugates(lam), zeros, dc, A.shape[0],
+                                  solver))
+    return out
 
 
-def _modes(A: np.ndarray, b: np.ndarray, c: np.ndarray):
-    """Eigenvalues with the modal input and output couplings (both conjugates of a pair)."""
+def _modes(A: np.ndarray, b: np.ndarray, C: np.ndarray):
+    """Eigenvalues, modal input couplings and output couplings (rows of ``C``), with
+    both conjugates of a pair."""
     n = A.shape[0]
     if n == 0:
-        return np.zeros(0, complex), np.zeros(0, complex), np.zeros(0, complex), "none"
+        z = np.zeros(0, complex)
+        return z, z, np.zeros((C.shape[0], 0), complex), "none"
     from ve_circuits.timedomain.banded import classical_modes
 
-    modes = classical_modes(A, b[:, None], c[None, :], np.zeros(n)) if n >= 32 else None
+    modes = classical_modes(A, b[:, None], C, np.zeros(n)) if n >= 32 else None
     if modes is not None and modes.cond < 1e5:
         pair = modes.pair
         lam = np.concatenate((modes.lam, np.conj(modes.lam[pair])))
         wb = np.concatenate((modes.WB[:, 0], np.conj(modes.WB[pair, 0])))
-        cv = np.concatenate((modes.CV[0], np.conj(modes.CV[0, pair])))
+        cv = np.concatenate((modes.CV, np.conj(modes.CV[:, pair])), axis=1)
         return lam, wb, cv, "classical"
     import scipy.linalg as sla
 
@@ -622,7 +637,7 @@ def _modes(A: np.ndarray, b: np.ndarray, c: np.ndarray):
     W = np.linalg.inv(V)
     # normalise each mode: unit right eigenvector, left one scaled to match
     norms = np.linalg.norm(V, axis=0)
-    return lam, (W @ b) * norms, (c @ V) / norms, "dense"
+    return lam, (W @ b) * norms, (C @ V) / norms[None, :], "dense"
 
 
 def _coupled(wb: np.ndarray, cv: np.ndarray, degree: int | None) -> np.ndarray:

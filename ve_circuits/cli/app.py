@@ -112,19 +112,18 @@ def _complex_list(values) -> str:
 
 
 def cmd_tf(args: argparse.Namespace) -> int:
-    from ve_circuits.analysis.laplace import numeric_factors, transfer_function
+    from ve_circuits.analysis.laplace import numeric_factors_all, transfer_function
     from ve_circuits.analysis.report import factored_text, tf_json, tf_latex, tf_text
 
     netlist = load(args.file, args.param, numeric=args.numeric)
     if args.numeric and not args.expand:
-        factors = [numeric_factors(netlist, args.source, out) for out in args.to]
+        factors = numeric_factors_all(netlist, args.source, args.to)
         if any(f.order > EXACT_NUMERIC_MAX_ORDER for f in factors):
             return _print_factored(factors, as_json=args.json, text=factored_text)
     results = [transfer_function(netlist, args.source, out) for out in args.to]
     numeric = all(not tf.parameters for tf in results)
-    factors = [numeric_factors(netlist, args.source, tf.output,
-                               degrees=(len(tf.num_coeffs) - 1, len(tf.den_coeffs) - 1))
-               for tf in results] if numeric else []
+    factors = numeric_factors_all(netlist, args.source, [tf.output for tf in results], degrees=[
+        (len(tf.num_coeffs) - 1, len(tf.den_coeffs) - 1) for tf in results]) if numeric else []
     if args.json:
         objs = []
         for i, tf in enumerate(results):
