@@ -208,3 +208,52 @@ def test_cli_verbose_names_the_engine(tmp_path) -> None:
                          timeout=60, env={**os.environ, "MPLBACKEND": "Agg"})
     assert out.returncode == 0, out.stderr
     assert "engine: modal (4 states" in out.stderr
+
+
+def augmented_with_sine(A, B, C, D, w: float):
+    """The plant driven through input 0 by a sine generator w' = [[0, w], [-w, 0]] w."""
+    n = A.shape[0]
+    S = np.array([[0.0, w], [-w, 0.0]])
+    c = np.array([1.0, 0.0])
+    Aa = np.zeros((n + 2, n + 2))
+    Aa[:n, :n], Aa[n:, n:], Aa[:n, n:] = A, S, np.outer(B[:, 0], c)
+    Ba = np.zeros((n + 2, B.shape[1]))
+    Ba[:n] = B
+    Ca = np.zeros((C.shape[0], n + 2))
+    Ca[:, :n], Ca[:, n:] = C, np.outer(D[:, 0], c)
+    return Aa, Ba, Ca
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), damping=st.sampled_from(["frame", "kv"]))
+def test_sine_generator_states_keep_the_classical_engine(seed: int, damping: str) -> None:
+    """A source's own linear generator (exosystem) appended to a ladder's states."""
+    rng = np.random.default_rng(seed)
+    n_mass = int(rng.integers(16, 24))
+    A, B, C, D = system(tree_netlist(rng, n_mass, damping, chain=True),
+                        [f"x(n{n_mass})", "a(n1)"])
+    Aa, Ba, Ca = augmented_with_sine(A, B, C, D, float(rng.uniform(0.5, 5.0)))
+    t = np.linspace(0.0, 4.0, 801)
+    u = random_input(rng, t)
+    x0 = np.zeros(Aa.shape[0])
+    x0[-2:] = rng.normal(size=2)
+    ref = simulate_lti(Aa, Ba, Ca, D, t, u, x0=x0, method="dense")
+    got = simulate_lti(Aa, Ba, Ca, D, t, u, x0=x0)
+    assert got.engine == "classical"
+    assert rel_err(got.y, ref.y) <= RTOL
+    assert rel_err(got.x, ref.x) <= RTOL
+
+
+def test_generator_resonant_with_an_undamped_mode_falls_back() -> None:
+    """Forcing an undamped chain at one of its frequencies: secular growth, no closed form."""
+    rng = np.random.default_rng(5)
+    A, B, C, D = system(tree_netlist(rng, 20, "none", chain=True), ["x(n20)"])
+    w = float(np.max(np.abs(np.linalg.eigvals(A).imag)))
+    Aa, Ba, Ca = augmented_with_sine(A, B, C, D, w)
+    t = np.linspace(0.0, 2.0, 401)
+    x0 = np.zeros(Aa.shape[0])
+    x0[-1] = 1.0
+    got = simulate_lti(Aa, Ba, Ca, D, t, np.zeros_like(t), x0=x0)
+    ref = simulate_lti(Aa, Ba, Ca, D, t, np.zeros_like(t), x0=x0, method="dense")
+    assert got.engine != "classical"
+    assert rel_err(got.y, ref.y) <= 1e-8

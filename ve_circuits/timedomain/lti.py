@@ -694,6 +694,9 @@ def _respond(
         modes = classical_modes(A, B, C, x0)
         if modes is not None and modes.cond <= _MODAL_COND_LIMIT:
             return _classical_response(modes, A, B, C, D, D1, t, u, x0, periodic=periodic)
+        exo = None if periodic or sps.issparse(A) else _exo_response(A, B, C, D, D1, t, u, x0)
+        if exo is not None:
+            return exo
         if method == "classical":
             raise ValueError(
                 "classical method needs a classically damped second-order structure "
@@ -766,6 +769,61 @@ def _classical_response(
         return (modes.state_basis() * weight[None, :] @ z_end).real
 
     return LtiResponse(t, states, y, "classical", modes.cond, final)
+
+
+# Largest autonomous trailing block (a source's own generator, e.g. the 2 states
+# of a sine) split off before the classical engine.
+_EXO_MAX = 16
+
+
+def _exo_response(A, B, C, D, D1, t, u, x0) -> LtiResponse | None:
+    """Classical engine for a plant driven by its sources' own linear generators.
+
+    ``A = [[Ap, Apw], [0, Aw]]`` with ``B = [Bp; 0]``: the trailing ``w``
+    states (at most 16) evolve on their own, ``w(t) = e^{Aw (t - t0)} w0``
+    (e.g. the exosystem of a sine source).  With ``Aw = Q diag(mu) Q^-1`` the
+    plant's modes get the exact particular solution
+    ``z_i = sum_j gamma_ij e^{mu_j t} / (mu_j - lam_i)`` and a shifted free
+    response; None when the plant lacks the classical structure, ``Aw`` is
+    not safely diagonalisable, or a mode resonates with a generator.
+    """
+    n = A.shape[0]
+    n_p = next((k for k in range(n - 1, max(n - _EXO_MAX, 1) - 1, -1)
+                if not np.any(A[k:, :k]) and not np.any(B[k:])), None)
+    if n_p is None or n_p < 2:
+        return None
+    Aw, Apw, w0 = A[n_p:, n_p:], A[:n_p, n_p:], x0[n_p:]
+    eigen = _eigen_form(Aw)
+    if eigen is None or eigen[3] > _MODAL_COND_LIMIT:
+        return None
+    mu, Q, Qi, _ = eigen
+    m = B.shape[1]
+    modes = classical_modes(A[:n_p, :n_p], np.hstack((B[:n_p], Apw)), C[:, :n_p], x0[:n_p])
+    if modes is None or modes.cond > _MODAL_COND_LIMIT:
+        return None
+    lam = modes.lam
+    gap = mu[None, :] - lam[:, None]
+    if np.any(np.abs(gap) <= 1e-8 * np.maximum(np.abs(lam), 1.0)[:, None]):
+        return None  # resonance: the particular solution is secular
+    Pm = (modes.WB[:, m:] @ Q) * (Qi @ w0)[None, :] / gap  # (modes, generators)
+    reps, key = _step_classes(t)
+    weight = np.where(modes.pair, 2.0, 1.0)
+    z0 = modes.Wx0 - Pm.sum(axis=1)
+    E = np.exp(np.outer(t - t[0], mu))  # (N, generators)
+    w = (E * (Qi @ w0)[None, :]) @ Q.T  # w(t), (N, n - n_p)
+    yp, _ = _modal_project(lam, modes.WB[:, :m], z0, modes.CV * weight[None, :], u, reps, key)
+    y = yp + (E @ (Pm.T @ (modes.CV * weight[None, :]).T)).real + w.real @ C[:, n_p:].T
+    y += u @ D.T
+    if np.any(D1):
+        y += input_slopes(t, u, periodic=False) @ D1.T
+
+    def states() -> FloatArray:
+        V = modes.state_basis() * weight[None, :]
+        xp, _ = _modal_project(lam, modes.WB[:, :m], z0, V, u, reps, key)
+        xp += (E @ (Pm.T @ V.T)).real
+        return np.hstack((xp, w.real))
+
+    return LtiResponse(t, states, y, "classical", modes.cond * eigen[3])
 
 
 def _modal_project(
