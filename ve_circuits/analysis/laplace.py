@@ -24,7 +24,8 @@ from ve_circuits.netlist.outputs import Output, parse_output
 from ve_circuits.netlist.parser import FRAME, Netlist
 from ve_circuits.netlist.topology import check_network
 
-__all__ = ["TransferFunction", "transfer_function"]
+__all__ = ["NumericFactors", "TransferFunction", "numeric_factors", "numeric_factors_all",
+           "transfer_function"]
 
 
 @dataclass(frozen=True)
@@ -165,8 +166,59 @@ def _coefficients(poly, ring, s_index: int | None) -> list[sp.Expr]:
         rest = tuple(0 if i == s_index else e for i, e in enumerate(monom))
         groups.setdefault(monom[s_index], {})[rest] = coef
     top = max(groups, default=0)
-    return [ring.from_dict(groups[k]).as_expr() if k in groups else sp.Integer(0)
+    return [_fast_expr(groups[k], ring) if k in groups else sp.Integer(0)
             for k in range(top, -1, -1)]
+
+
+def _fast_expr(terms: dict[tuple[int, ...], object], ring) -> sp.Expr:
+    """The canonical sympy expression of a polynomial given as ``{monomial: coefficient}``.
+
+    Builds each ``Mul`` and the ``Add`` from their arguments already in
+    sympy's canonical order (``_from_args``) instead of letting sympy flatten
+    and sort every product again: the same expression as ``as_expr()``
+    (checked by the tests) in a fraction of the time, which dominated the
+    symbolic ladders (70 % of the 8-segment ladder's TF).
+    """
+    from sympy.core.basic import _args_sortkey
+
+    gens = ring.symbols
+    domain = ring.domain
+    pows: dict[tuple[int, int], sp.Expr] = {}
+    out = []
+    for monom, coef in terms.items():
+        c = domain.to_sympy(coef)
+        if c == 0:
+            continue
+        factors = []
+        for i, e in enumerate(monom):
+            if e:
+                key = (i, e)
+                f = pows.get(key)
+                if f is None:
+                    f = pows[key] = gens[i] if e == 1 else sp.Pow(gens[i], e)
+                factors.append(f)
+        if not factors:
+            out.append(c)
+            continue
+        factors.sort(key=_args_sortkey)
+        if c == 1 and len(factors) == 1:
+            out.append(factors[0])
+        elif c == 1:
+            out.append(sp.Mul._from_args(factors, True))
+        else:
+            out.append(sp.Mul._from_args([c, *factors], True))
+    if not out:
+        return sp.Integer(0)
+    if len(out) == 1:
+        return out[0]
+    numbers = [t for t in out if t.is_Number]
+    rest = [t for t in out if not t.is_Number]
+    rest.sort(key=_args_sortkey)
+    if numbers:
+        total = sum(numbers[1:], numbers[0])
+        if total != 0:
+            rest.insert(0, total)
+    return rest[0] if len(rest) == 1 else sp.Add._from_args(rest)
 
 
 def _sparse_det(rows: list[dict[int, object]], zero: object, one: object,
@@ -179,7 +231,6 @@ def _sparse_det(rows: list[dict[int, object]], zero: object, one: object,
     ``limit`` minors (a dense matrix), so the caller can use another method.
     """
     n = len(rows)
-    memo: dict[int, object] = {}
     full = (1 << n) - 1
     # Columns that rows i.. still touch: a free column outside them makes the minor
     # zero, so that branch is cut at once instead of expanded to the end.
@@ -189,38 +240,39 @@ def _sparse_det(rows: list[dict[int, object]], zero: object, one: object,
         for col in rows[i]:
             reachable[i] |= 1 << col
 
-    def minor(mask: int) -> object:
-        i = n - mask.bit_count()
-        if i == n:
-            return one
-        if mask & ~reachable[i]:
-            return zero
-        hit = memo.get(mask)
-        if hit is not None:
-            return hit
-        if len(memo) > limit:
-            raise _TooDense
-        total = zero
-        for col, value in rows[i].items():
-            bit = 1 << col
-            if not mask & bit:
-                continue
-            sub = minor(mask & ~bit)
-            if not sub:
-                continue
-            term = value * sub
-            total = total - term if (mask & (bit - 1)).bit_count() % 2 else total + term
-        memo[mask] = total
-        return total
-
-    try:
-        return minor(full)
-    except _TooDense:
-        return None
-
-
-class _TooDense(Exception):
-    pass
+    # Iteration, not recursion (a 1000-mass chain is 1000 levels deep): a forward
+    # pass collects the free-column sets reachable at every row, a backward pass
+    # evaluates their minors from the last row up.
+    levels: list[list[int]] = [[full]]
+    count = 1
+    for i in range(n):
+        nxt: set[int] = set()
+        for mask in levels[i]:
+            for col in rows[i]:
+                bit = 1 << col
+                if mask & bit and not (mask & ~bit & ~reachable[i + 1]):
+                    nxt.add(mask & ~bit)
+        count += len(nxt)
+        if count > limit:
+            return None
+        levels.append(list(nxt))
+    below: dict[int, object] = {0: one} if 0 in set(levels[n]) else {}
+    for i in range(n - 1, -1, -1):
+        here: dict[int, object] = {}
+        for mask in levels[i]:
+            total = zero
+            for col, value in rows[i].items():
+                bit = 1 << col
+                if not mask & bit:
+                    continue
+                sub = below.get(mask & ~bit)
+                if sub is None or not sub:
+                    continue
+                term = value * sub
+                total = total - term if (mask & (bit - 1)).bit_count() % 2 else total + term
+            here[mask] = total
+        below = here
+    return below.get(full, zero)
 
 
 def _band_order(pattern: list[set[int]]) -> list[int]:
@@ -482,3 +534,197 @@ def transfer_function(netlist: Netlist, input: str, output: str, *,
     s_index = list(K.ring.symbols).index(s) if s in K.ring.symbols else None
     return _finish(source, out.name, _coefficients(n, K.ring, s_index),
                    _coefficients(d, K.ring, s_index))
+
+
+# ---------------------------------------------------------------------------
+# poles and zeros from the realisation (numbers)
+# ---------------------------------------------------------------------------
+
+#: Zeros come from a dense QZ of the minimal realisation up to this order.
+ZEROS_MAX_ORDER = 800
+# A mode whose normalised input or output coupling is below this is cancelled.
+_COUPLING_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class NumericFactors:
+    """Poles, zeros and DC gain of one input-output pair, from its realisation.
+
+    Attributes
+    ----------
+    input, output : the pair.
+    poles : ndarray, complex
+        Eigenvalues of the minimal realisation (modes both excited by the
+        input and seen by the output), sorted by real part, then by
+        decreasing imaginary part.
+    zeros : ndarray, complex, or None
+        Finite generalised eigenvalues of the minimal realisation's system
+        pencil ``[[A - sI, b], [c, d]]``, sorted like the poles; None when not
+        computed (order above
+        :data:`ZEROS_MAX_ORDER` and the structure leaves finite zeros).
+    dc_gain : float
+        ``H(0) = d - c A^-1 b`` (inf for a pole at 0).
+    order : int
+        Order of the realisation before cancellation.
+    solver : str
+        Eigen solver used (``"classical"`` banded or ``"dense"``).
+    """
+
+    input: str
+    output: str
+    poles: np.ndarray
+    zeros: np.ndarray | None
+    dc_gain: float
+    order: int
+    solver: str
+
+
+def numeric_factors(netlist: Netlist, input: str, output: str, *,
+                    degrees: tuple[int, int] | None = None) -> NumericFactors:
+    """Poles and zeros of ``output/input`` from eigenvalues of the minimal realisation.
+
+    Never from polynomial roots: the roots of an expanded denominator lose
+    all accuracy from about 15 masses on (and its exact coefficients
+    overflow floats from about 150).  Lightly damped rod-string ladders use
+    the banded symmetric eigenproblem (:mod:`ve_circuits.timedomain.banded`).
+
+    Parameters
+    ----------
+    netlist : a netlist with numbers for every parameter.
+    input, output : source name and output (``"x(mid)"``).
+    degrees : (numerator degree, denominator degree) of the exact transfer
+        function, optional: then exactly that many poles are kept.
+
+    Examples
+    --------
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> f = numeric_factors(parse_netlist("M1 a 1\\nK1 a 0 4\\nD1 a 0 2\\nF1 a 0 1"), "F1", "x(a)")
+    >>> [complex(round(p.real, 9), round(p.imag, 9)) for p in f.poles], round(f.dc_gain, 12)
+    ([(-1+1.732050808j), (-1-1.732050808j)], 0.25)
+    """
+    return numeric_factors_all(netlist, input, [output],
+                               degrees=None if degrees is None else [degrees])[0]
+
+
+def numeric_factors_all(netlist: Netlist, input: str, outputs: list[str], *,
+                        degrees: list[tuple[int, int]] | None = None) -> list[NumericFactors]:
+    """:func:`numeric_factors` for several outputs, sharing one assembly and one eigensolve."""
+    from ve_circuits.analysis.statespace import numeric_state_space
+
+    nss = numeric_state_space(netlist, outputs=list(outputs))
+    names = [u.lower() for u in nss.inputs]
+    if input.lower() not in names:
+        raise AnalysisError(f"no source {input!r} (sources: {', '.join(nss.inputs) or 'none'})")
+    j = names.index(input.lower())
+    A, b = nss.A, nss.B[:, j]
+    lam_all, wb_all, cv_all, solver = _modes(A, b, nss.C)
+    out = []
+    for i, name in enumerate(nss.outputs):
+        c, d = nss.C[i], float(nss.D[i, j])
+        deg = None if degrees is None else degrees[i]
+        keep = _coupled(wb_all, cv_all[i], None if deg is None else deg[1])
+        lam, wb, cv = lam_all[keep], wb_all[keep], cv_all[i][keep]
+        order = np.lexsort((-lam.imag, lam.real))
+        lam, wb, cv = lam[order], wb[order], cv[order]
+        zeros = _zeros(A, b, c, d, lam, wb, cv, None if deg is None else deg[0])
+        if np.any(np.abs(lam) <= 1e-12 * max(1.0, float(np.max(np.abs(lam), initial=0.0)))):
+            dc = float("inf")
+        else:
+            dc = float((d - np.sum(cv * wb / lam)).real)
+        out.append(NumericFactors(input, name, _tidy_conjugates(lam), zeros, dc, A.shape[0],
+                                  solver))
+    return out
+
+
+def _modes(A: np.ndarray, b: np.ndarray, C: np.ndarray):
+    """Eigenvalues, modal input couplings and output couplings (rows of ``C``), with
+    both conjugates of a pair."""
+    n = A.shape[0]
+    if n == 0:
+        z = np.zeros(0, complex)
+        return z, z, np.zeros((C.shape[0], 0), complex), "none"
+    from ve_circuits.timedomain.banded import classical_modes
+
+    modes = classical_modes(A, b[:, None], C, np.zeros(n)) if n >= 32 else None
+    if modes is not None and modes.cond < 1e5:
+        pair = modes.pair
+        lam = np.concatenate((modes.lam, np.conj(modes.lam[pair])))
+        wb = np.concatenate((modes.WB[:, 0], np.conj(modes.WB[pair, 0])))
+        cv = np.concatenate((modes.CV, np.conj(modes.CV[:, pair])), axis=1)
+        return lam, wb, cv, "classical"
+    import scipy.linalg as sla
+
+    lam, V = sla.eig(A)
+    W = np.linalg.inv(V)
+    # normalise each mode: unit right eigenvector, left one scaled to match
+    norms = np.linalg.norm(V, axis=0)
+    return lam, (W @ b) * norms, (C @ V) / norms[None, :], "dense"
+
+
+def _coupled(wb: np.ndarray, cv: np.ndarray, degree: int | None) -> np.ndarray:
+    """Indices of the modes both excited and observed (``degree`` of them if given)."""
+    if wb.size == 0:
+        return np.zeros(0, dtype=np.intp)
+    cw = np.abs(wb) / max(float(np.max(np.abs(wb))), 1e-300)
+    co = np.abs(cv) / max(float(np.max(np.abs(cv))), 1e-300)
+    score = np.minimum(cw, co)
+    if degree is not None:
+        return np.sort(np.argsort(-score, kind="stable")[:degree])
+    return np.flatnonzero(score > _COUPLING_TOL)
+
+
+def _tidy_conjugates(z: np.ndarray) -> np.ndarray:
+    z = np.asarray(z, dtype=complex).copy()
+    small = np.abs(z.imag) <= 1e-12 * np.abs(z)
+    z[small] = z[small].real
+    return z
+
+
+def _zeros(A, b, c, d, lam, wb, cv, degree: int | None) -> np.ndarray | None:
+    """Finite generalised eigenvalues of the modal system pencil, or None if too large."""
+    k = lam.size
+    if degree == 0 or (d == 0 and _structural_relative_degree(A, b, c) >= k):
+        return np.zeros(0, dtype=complex)
+    if k > ZEROS_MAX_ORDER:
+        return None
+    import scipy.linalg as sla
+
+    M = np.zeros((k + 1, k + 1), dtype=complex)
+    M[np.arange(k), np.arange(k)] = lam
+    M[:k, k] = wb
+    M[k, :k] = cv
+    M[k, k] = d
+    E = np.zeros((k + 1, k + 1))
+    E[np.arange(k), np.arange(k)] = 1.0
+    alpha, beta = sla.eig(M, E, right=False, homogeneous_eigvals=True)
+    scale = max(1.0, float(np.max(np.abs(lam), initial=0.0)))
+    finite = np.abs(beta) * 1e8 * scale > np.abs(alpha)
+    z = alpha[finite] / beta[finite]
+    if degree is not None and z.size > degree:
+        z = z[np.argsort(np.abs(z))[:degree]]
+    # a zero within rounding of the origin (|z| <= 1e-12 of the largest pole) is 0
+    z = np.where(np.abs(z) <= 1e-12 * scale, 0.0, z)
+    z = z[np.lexsort((-z.imag, z.real))]
+    return _tidy_conjugates(z)
+
+
+def _structural_relative_degree(A: np.ndarray, b: np.ndarray, c: np.ndarray) -> int:
+    """1 + the shortest path from an input state to an output state in the graph of A."""
+    from collections import deque
+
+    n = A.shape[0]
+    dist = np.full(n, -1)
+    queue = deque(int(i) for i in np.flatnonzero(b))
+    for i in queue:
+        dist[i] = 0
+    cols = [np.flatnonzero(A[:, j]) for j in range(n)] if n <= 4000 else None
+    targets = set(np.flatnonzero(c).tolist())
+    while queue:
+        j = queue.popleft()
+        if j in targets:
+            return int(dist[j]) + 1
+        for i in (cols[j] if cols is not None else np.flatnonzero(A[:, j])):
+            if dist[i] < 0:
+                dist[i] = dist[j] + 1
+                queue.append(int(i))
+    return n + 1  # the output never sees the input

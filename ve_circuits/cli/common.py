@@ -10,11 +10,13 @@ import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ve_circuits.errors import VeCircuitsError
-from ve_circuits.netlist.parser import Netlist, read_netlist
 from ve_circuits.safeio import final_plot_path, write_atomic
+
+if TYPE_CHECKING:  # the parser needs sympy: imported when a netlist is read, not for --help
+    from ve_circuits.netlist.parser import Netlist
 
 __all__ = [
     "EXIT_FAIL",
@@ -70,6 +72,8 @@ def add_param_option(parser: argparse.ArgumentParser) -> None:
 def load(path: str, params: Sequence[str] | None = None, *, numeric: bool = False,
          domain: str | None = None) -> Netlist:
     """Read a netlist, print its warnings, apply ``--param`` (and ``--numeric``)."""
+    from ve_circuits.netlist.parser import read_netlist
+
     netlist = read_netlist(path, domain=domain)
     for warning in netlist.warnings:
         print(warning, file=sys.stderr)

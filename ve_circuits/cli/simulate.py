@@ -10,8 +10,7 @@ import argparse
 import io
 import sys
 import warnings
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ve_circuits.cli.common import (
     EXIT_OK,
@@ -25,8 +24,12 @@ from ve_circuits.cli.common import (
     save_figure,
 )
 from ve_circuits.errors import AnalysisError, DroppedImpulseWarning, NumericalError
-from ve_circuits.netlist.parser import Netlist
 from ve_circuits.safeio import write_atomic
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ve_circuits.netlist.parser import Netlist
 
 __all__ = ["cmd_simulate", "register"]
 
@@ -56,6 +59,8 @@ def _check_grid(netlist: object, inputs: dict[str, object], values: dict[str, st
 def _check_finite(response: object) -> None:
     """NaN or inf in a result is an error, never printed; so is a model whose matrices
     span more than floating point simulates reliably (a 1e-150 N/m spring)."""
+    import numpy as np
+
     from ve_circuits.analysis.health import check_numerical_health
 
     system = response.system  # type: ignore[attr-defined]
@@ -80,6 +85,8 @@ def _check_finite(response: object) -> None:
 
 
 def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
+    import numpy as np
+
     header = ",".join(f'"{n}"' if "," in n else n for n in ("t", *names))
     buf = io.StringIO()
     buf.write(header + "\n")
@@ -117,6 +124,8 @@ def _inputs(args: argparse.Namespace, netlist: Netlist, values: dict[str, float]
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Simulate a netlist and write the outputs as CSV (and a plot)."""
+    import numpy as np
+
     from ve_circuits.timedomain.timeresponse import (
         periodic_response,
         simulate,
@@ -160,6 +169,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         for w in caught:
             print(f"ve-circuits: warning: {w.message}", file=sys.stderr)
     _check_finite(response)
+    if args.verbose:
+        n = len(response.system.states)
+        bound = response.cond * max(n, 1) * 2.220446049250313e-16  # cond * n * eps
+        print(f"engine: {response.engine} ({n} states, {response.t.size} samples; error "
+              f"amplification {response.cond:.3g}: about {bound:.1g} relative)", file=sys.stderr)
     text = _csv_text(response.names, response.t, response.y)
     if csv_path is None and plot_path is None:
         sys.stdout.write(text)
@@ -228,4 +242,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace --csv/--plot files")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="substitute a number for a parameter (repeatable)")
+    p.add_argument("--verbose", action="store_true",
+                   help="say on stderr which time engine ran (modal, dense, classical) and "
+                   "its error amplification")
     p.set_defaults(run=cmd_simulate)

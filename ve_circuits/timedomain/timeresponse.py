@@ -61,7 +61,7 @@ from ve_circuits.errors import AnalysisError, DroppedImpulseWarning, NetlistErro
 from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
 from ve_circuits.timedomain import waveforms as wf
-from ve_circuits.timedomain.lti import quadratic_integral, simulate_lti
+from ve_circuits.timedomain.lti import periodic_steady_state, quadratic_integral, simulate_lti
 
 __all__ = [
     "LBF",
@@ -102,7 +102,8 @@ class Response:
         The outputs, one column per name in ``names``.
     names : the output names, normalised (``x(mid)``, ``f(K1)``).
     x : ndarray, shape (N, n)
-        The engine's states (see ``system.states``) at the grid times.
+        The engine's states (see ``system.states``) at the grid times (formed
+        on first access when the engine computed the outputs without them).
     u : ndarray, shape (N, m)
         The input samples (linear between grid times).
     system : the :class:`~ve_circuits.analysis.statespace.NumericStateSpace` used.
@@ -115,12 +116,14 @@ class Response:
         (the run is cut there); ``y`` holds the right limits.
     y_left, x_left : ndarray, shapes (J, p) and (J, n)
         The outputs and states just before each of ``jumps`` (left limits).
+    engine : the time engine that ran (see :func:`ve_circuits.timedomain.lti.simulate_lti`)
+        and its error amplification ``cond``.
     """
 
     t: FloatArray
     y: FloatArray
     names: tuple[str, ...]
-    x: FloatArray
+    _x: FloatArray | Callable[[], FloatArray]
     u: FloatArray
     system: NumericStateSpace
     netlist: Netlist
@@ -130,6 +133,14 @@ class Response:
     y_left: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     x_left: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     exact: _Exact | None = field(default=None, repr=False, compare=False)
+    engine: str = ""
+    cond: float = 1.0
+
+    @property
+    def x(self) -> FloatArray:
+        if callable(self._x):
+            object.__setattr__(self, "_x", self._x())
+        return self._x  # type: ignore[return-value]
 
     def __getitem__(self, name: str) -> FloatArray:
         """One output by name (case- and space-insensitive): ``response["x(mid)"]``."""
@@ -596,6 +607,8 @@ class _Run:
     x_left: FloatArray  # augmented states just before each event
     y_left: FloatArray  # outputs just before each event
     jump: FloatArray  # (events, m) jump of every input at each event
+    engine: str = "none"  # the time engine that ran (the last segment's)
+    cond: float = 1.0  # its error amplification
 
 
 def _knots(plan: _Plan, T: float, extra: FloatArray) -> FloatArray:
@@ -693,14 +706,18 @@ def _start_index(knots: FloatArray, start: float) -> int | None:
 
 
 def _kernel(plan: _Plan, t: FloatArray, u: FloatArray, x0: FloatArray,
-            report: Callable[[float], None] | None = None) -> tuple[FloatArray, FloatArray]:
-    """The exact FOH recurrence, in chunks of :data:`CHUNK` samples for long runs."""
+            report: Callable[[float], None] | None = None
+            ) -> tuple[FloatArray, FloatArray, tuple[str, float]]:
+    """The exact FOH recurrence, in chunks of :data:`CHUNK` samples for long runs.
+
+    Returns the states, the outputs, and the engine that ran with its error
+    amplification (see :func:`~ve_circuits.timedomain.lti.simulate_lti`)."""
     N = t.size
     if N == 1:
-        return x0[None, :].copy(), (x0 @ plan.C.T + u[0] @ plan.D.T)[None, :]
+        return x0[None, :].copy(), (x0 @ plan.C.T + u[0] @ plan.D.T)[None, :], ("none", 1.0)
     if N <= CHUNK:
         r = simulate_lti(plan.A, plan.B, plan.C, plan.D, t, u, x0=x0, D1=plan.D1)
-        return r.x, r.y
+        return r.x, r.y, (r.engine, r.cond)
     x = np.empty((N, x0.size))
     y = np.empty((N, plan.C.shape[0]))
     start, state = 0, x0
@@ -716,7 +733,7 @@ def _kernel(plan: _Plan, t: FloatArray, u: FloatArray, x0: FloatArray,
         start = stop
         if report is not None:
             report(float(t[stop]))
-    return x, y
+    return x, y, (r.engine, r.cond)
 
 
 def _tail(plan: _Plan, T: float, knots: FloatArray) -> float:
@@ -749,6 +766,7 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
     for (_, mode, rows), at in zip(plan.modes, first, strict=True):
         if at == 0:
             state[rows] = mode.w0
+    ran = ("none", 1.0)
     for s, (lo, hi) in enumerate(itertools.pairwise(cuts)):
         final = s == len(cuts) - 2
         t = ext[lo:hi + 1]
@@ -760,7 +778,9 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
         elif hi > lo:  # the interval before an event (or the period end) sees the left limit
             u[-1] = _linear_values(plan, ext, slice(hi, hi + 1), side="left")[0]
         report = None if progress is None else (lambda time: progress(min(time / T, 1.0)))
-        xs, ys = _kernel(plan, t, u, state, report)
+        xs, ys, engine = _kernel(plan, t, u, state, report)
+        if engine[0] != "none":
+            ran = engine
         if final:
             x[lo:hi + 1], y[lo:hi + 1] = xs[: hi - lo + 1], ys[: hi - lo + 1]
         else:
@@ -776,7 +796,7 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
     for (j, mode, _), at in zip(plan.modes, first, strict=True):
         if at is not None:
             u_total[at:, j] += mode.evaluate(np.maximum(knots[at:], mode.start))
-    return _Run(knots, x, y, u_total, events, x_left, y_left, jump)
+    return _Run(knots, x, y, u_total, events, x_left, y_left, jump, *ran)
 
 
 def _warn_impulses(plan: _Plan, ss: NumericStateSpace, run: _Run, u0: FloatArray | None
@@ -1008,7 +1028,8 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     exact = _Exact(plan_waves, run.t, run.x, run.events, pick, False)
     return Response(grid, run.y[pick], ss.outputs, run.x[pick, :plan.n], run.u[pick], ss,
                     numeric, stored, periodic=False, jumps=run.events,
-                    y_left=run.y_left, x_left=run.x_left[:, :plan.n], exact=exact)
+                    y_left=run.y_left, x_left=run.x_left[:, :plan.n], exact=exact,
+                    engine=run.engine, cond=run.cond)
 
 
 # ---------------------------------------------------------------------------
@@ -1038,6 +1059,26 @@ def _check_periodic(name: str, w: wf.Waveform, period: float) -> None:
     if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
         raise AnalysisError(f"the period {period:g} s is not a multiple of the period "
                             f"{own:g} s of {name}'s input")
+
+
+# From this many plant states, a periodic run without jumps or generator states goes to
+# the kernel's periodic solver (per-mode closed form for classically damped ladders: no
+# dense expm of the whole system per call); smaller plants use the segment run below.
+_PERIODIC_MODAL_MIN = 200
+
+
+def _periodic_by_modes(ss: NumericStateSpace, plan: _Plan, grid: FloatArray,
+                       numeric: Netlist, waves: Mapping[str, wf.Waveform]) -> Response | None:
+    """The periodic steady state from :func:`~ve_circuits.timedomain.lti.periodic_steady_state`
+    on the grid (every breakpoint is a grid point and no input jumps: FOH is exact)."""
+    u = _linear_values(plan, grid, slice(0, grid.size))
+    u[-1] = u[0]
+    try:
+        r = periodic_steady_state(ss.A, ss.B, ss.C, ss.D, grid, u, D1=plan.D1)
+    except ValueError:
+        return None  # the segment run says why, in its own words
+    return Response(grid, r.y, ss.outputs, r.states_thunk(), u, ss, numeric, dict(waves),
+                    periodic=True, engine=r.engine, cond=r.cond)
 
 
 def _periodic_start(plan: _Plan, knots: FloatArray) -> FloatArray:
@@ -1123,6 +1164,10 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     plan_waves = tuple(waves[name] for name in ss.inputs)
     plan = _plan(ss, plan_waves)  # type: ignore[arg-type]
     knots = _knots(plan, period, grid)
+    if plan.n >= _PERIODIC_MODAL_MIN and not plan.modes and knots.size == grid.size:
+        fast = _periodic_by_modes(ss, plan, grid, numeric, waves)
+        if fast is not None:
+            return fast
     x0 = _periodic_start(plan, knots)
     run = _segments(plan, knots, x0, periodic=True, progress=None)
     pick = np.searchsorted(run.t, grid)
@@ -1131,7 +1176,7 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     exact = _Exact(plan_waves, run.t, run.x, run.events, pick, True)  # type: ignore[arg-type]
     return Response(grid, y, ss.outputs, x, u, ss, numeric, dict(waves), periodic=True,
                     jumps=run.events, y_left=run.y_left, x_left=run.x_left[:, :plan.n],
-                    exact=exact)
+                    exact=exact, engine=run.engine, cond=run.cond)
 
 
 def stderr_progress(label: str = "simulating") -> Callable[[float], None] | None:
