@@ -600,7 +600,7 @@ def _plan(ss: NumericStateSpace, waves: Sequence[wf.Waveform]) -> _Plan:
 @dataclass(frozen=True)
 class _Run:
     t: FloatArray  # every knot of [0, T]
-    x: FloatArray  # augmented states at the knots (right limits)
+    _x: FloatArray | Callable[[], FloatArray]  # augmented states at the knots (right limits)
     y: FloatArray  # outputs at the knots (right limits)
     u: FloatArray  # inputs at the knots (right limits, sum of both parts)
     events: FloatArray  # knot times where an input jumps or a generator starts
@@ -609,6 +609,14 @@ class _Run:
     jump: FloatArray  # (events, m) jump of every input at each event
     engine: str = "none"  # the time engine that ran (the last segment's)
     cond: float = 1.0  # its error amplification
+
+    @property
+    def x(self) -> FloatArray:
+        """The augmented states at the knots, formed on first access (the classical
+        engine gives the outputs of a run without jumps without forming them)."""
+        if callable(self._x):
+            object.__setattr__(self, "_x", self._x())
+        return self._x  # type: ignore[return-value]
 
 
 def _knots(plan: _Plan, T: float, extra: FloatArray) -> FloatArray:
@@ -710,14 +718,15 @@ def _kernel(plan: _Plan, t: FloatArray, u: FloatArray, x0: FloatArray,
             ) -> tuple[FloatArray, FloatArray, tuple[str, float]]:
     """The exact FOH recurrence, in chunks of :data:`CHUNK` samples for long runs.
 
-    Returns the states, the outputs, and the engine that ran with its error
+    Returns the states (a callable forming them, when the engine gave the
+    outputs without them), the outputs, and the engine that ran with its error
     amplification (see :func:`~ve_circuits.timedomain.lti.simulate_lti`)."""
     N = t.size
     if N == 1:
         return x0[None, :].copy(), (x0 @ plan.C.T + u[0] @ plan.D.T)[None, :], ("none", 1.0)
     if N <= CHUNK:
         r = simulate_lti(plan.A, plan.B, plan.C, plan.D, t, u, x0=x0, D1=plan.D1)
-        return r.x, r.y, (r.engine, r.cond)
+        return r.states_thunk(), r.y, (r.engine, r.cond)
     x = np.empty((N, x0.size))
     y = np.empty((N, plan.C.shape[0]))
     start, state = 0, x0
@@ -767,6 +776,7 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
         if at == 0:
             state[rows] = mode.w0
     ran = ("none", 1.0)
+    lazy = None
     for s, (lo, hi) in enumerate(itertools.pairwise(cuts)):
         final = s == len(cuts) - 2
         t = ext[lo:hi + 1]
@@ -781,9 +791,13 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
         xs, ys, engine = _kernel(plan, t, u, state, report)
         if engine[0] != "none":
             ran = engine
-        if final:
+        if final and len(cuts) == 2 and callable(xs):  # one segment: states formed on demand
+            lazy, y[lo:hi + 1] = (lambda xs=xs, n=hi - lo + 1: xs()[:n]), ys[: hi - lo + 1]
+        elif final:
+            xs = xs() if callable(xs) else xs
             x[lo:hi + 1], y[lo:hi + 1] = xs[: hi - lo + 1], ys[: hi - lo + 1]
         else:
+            xs = xs() if callable(xs) else xs
             x[lo:hi], y[lo:hi] = xs[:-1], ys[:-1]
             x_left[s], y_left[s] = xs[-1], ys[-1]  # the segment ends at event number s
             state = xs[-1].copy()
@@ -796,7 +810,8 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
     for (j, mode, _), at in zip(plan.modes, first, strict=True):
         if at is not None:
             u_total[at:, j] += mode.evaluate(np.maximum(knots[at:], mode.start))
-    return _Run(knots, x, y, u_total, events, x_left, y_left, jump, *ran)
+    return _Run(knots, lazy if lazy is not None else x, y, u_total, events, x_left, y_left,
+                jump, *ran)
 
 
 def _warn_impulses(plan: _Plan, ss: NumericStateSpace, run: _Run, u0: FloatArray | None
@@ -827,10 +842,14 @@ class _Exact:
 
     waves: tuple[wf.Waveform, ...]
     knots: FloatArray
-    x: FloatArray  # augmented states at the knots (right limits)
+    run: _Run  # its x: the augmented states at the knots (right limits)
     events: FloatArray
     pick: NDArray[np.intp]  # the response's times among the knots
     periodic: bool
+
+    @property
+    def x(self) -> FloatArray:
+        return self.run.x
 
 
 @dataclass(frozen=True)
@@ -1025,8 +1044,8 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     _warn_impulses(plan, ss, run, run.u[0] if knots[0] == 0.0 else None)
     pick = np.arange(grid.size) if run.t.size == grid.size else np.searchsorted(run.t, grid)
     stored = {k: (None if isinstance(w, np.ndarray) else w) for k, w in waves.items()}
-    exact = _Exact(plan_waves, run.t, run.x, run.events, pick, False)
-    return Response(grid, run.y[pick], ss.outputs, run.x[pick, :plan.n], run.u[pick], ss,
+    exact = _Exact(plan_waves, run.t, run, run.events, pick, False)
+    return Response(grid, run.y[pick], ss.outputs, lambda: run.x[pick, :plan.n], run.u[pick], ss,
                     numeric, stored, periodic=False, jumps=run.events,
                     y_left=run.y_left, x_left=run.x_left[:, :plan.n], exact=exact,
                     engine=run.engine, cond=run.cond)
@@ -1173,7 +1192,7 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     pick = np.searchsorted(run.t, grid)
     x, y, u = run.x[pick, :plan.n], run.y[pick], run.u[pick]
     x[-1], y[-1], u[-1] = x[0], y[0], u[0]  # the next period's start
-    exact = _Exact(plan_waves, run.t, run.x, run.events, pick, True)  # type: ignore[arg-type]
+    exact = _Exact(plan_waves, run.t, run, run.events, pick, True)  # type: ignore[arg-type]
     return Response(grid, y, ss.outputs, x, u, ss, numeric, dict(waves), periodic=True,
                     jumps=run.events, y_left=run.y_left, x_left=run.x_left[:, :plan.n],
                     exact=exact, engine=run.engine, cond=run.cond)
