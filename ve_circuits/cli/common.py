@@ -190,3 +190,21 @@ def whole_number(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
     return value
+
+
+def add_card_options(p: argparse.ArgumentParser, *, spm_help: str) -> None:
+    """How card files are read (``fit``, ``downhole``, ``fit-rods``): units, strokes per
+    minute, the column order of headerless files, the kinematics of cards by position."""
+    p.add_argument("--position-unit", metavar="UNIT",
+                   help="position unit if the card does not declare it (m, mm, in, ft ...)")
+    p.add_argument("--load-unit", metavar="UNIT",
+                   help="load unit if the card does not declare it (N, kN, lbf, klbf)")
+    p.add_argument("--spm", type=positive_number, metavar="SPM", help=spm_help)
+    p.add_argument("--columns", metavar="A,B[,C]",
+                   help="column order of headerless text cards: position,load or "
+                   "load,position or t,position,load (files with a header keep theirs)")
+    p.add_argument("--kinematics", metavar="KIND",
+                   help="time for cards sampled by position (no time column): harmonic "
+                   "(the default, said in the report), crank:R,ratio (crank radius in the "
+                   "card's position unit, crank/rod length), or a file of polished-rod "
+                   "position over one stroke")

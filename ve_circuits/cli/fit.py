@@ -28,11 +28,11 @@ from ve_circuits.cli.common import (
     EXIT_FAIL,
     EXIT_OK,
     EXIT_USAGE,
+    add_card_options,
     distinct_outputs,
     finite_number,
     output_target,
     parse_pairs,
-    positive_number,
     save_figure,
     whole_number,
     write_output,
@@ -405,19 +405,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _card_options(p: argparse.ArgumentParser) -> None:
-    """How cards are read: units, strokes per minute, column order, kinematics."""
-    p.add_argument("--position-unit", metavar="UNIT",
-                   help="position unit if the card does not declare it (m, mm, in, ft ...)")
-    p.add_argument("--load-unit", metavar="UNIT",
-                   help="load unit if the card does not declare it (N, kN, lbf, klbf)")
-    p.add_argument("--spm", type=positive_number, metavar="SPM",
-                   help="strokes per minute if the card does not declare them (else a "
-                   "card without time assumes 10 and says so)")
-    p.add_argument("--columns", metavar="A,B[,C]",
-                   help="column order of headerless text cards: position,load or "
-                   "load,position or t,position,load (files with a header keep theirs)")
-    p.add_argument("--kinematics", metavar="KIND",
-                   help="time for cards sampled by position (no time column): harmonic "
-                   "(the default, said in the report), crank:R,ratio (crank radius in the "
-                   "card's position unit, crank/rod length), or a file of polished-rod "
-                   "position over one stroke")
+    add_card_options(p, spm_help="strokes per minute if the card does not declare them"
+                     " (else a card without time assumes 10 and says so)")

@@ -13,7 +13,13 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ve_circuits.cli.common import EXIT_OK, output_target, positive_number, whole_number
+from ve_circuits.cli.common import (
+    EXIT_OK,
+    add_card_options,
+    output_target,
+    positive_number,
+    whole_number,
+)
 from ve_circuits.errors import AnalysisError
 
 __all__ = ["register"]
@@ -215,19 +221,8 @@ def cmd_fit_rods(args: argparse.Namespace) -> int:
 
 
 def _card_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--position-unit", metavar="UNIT",
-                   help="position unit if the card does not declare it (m, mm, in, ft ...)")
-    p.add_argument("--load-unit", metavar="UNIT",
-                   help="load unit if the card does not declare it (N, kN, lbf, klbf)")
-    p.add_argument("--spm", type=positive_number, metavar="SPM",
-                   help="strokes per minute if the card does not declare them (the downhole "
-                   "card depends on the period: an assumed SPM is said on stderr)")
-    p.add_argument("--columns", metavar="A,B[,C]",
-                   help="column order of headerless text cards: position,load or "
-                   "load,position or t,position,load")
-    p.add_argument("--kinematics", metavar="KIND",
-                   help="time for cards sampled by position: harmonic (default), "
-                   "crank:R,ratio, or a file of polished-rod position over one stroke")
+    add_card_options(p, spm_help="strokes per minute if the card does not declare them"
+                     " (the downhole card depends on the period: an assumed SPM is said on stderr)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
