@@ -23,7 +23,7 @@ from ve_circuits.cli.common import (
     positive_number,
     save_figure,
 )
-from ve_circuits.errors import AnalysisError, DroppedImpulseWarning, NumericalError
+from ve_circuits.errors import AnalysisError, DroppedImpulseWarning
 from ve_circuits.safeio import write_atomic
 
 if TYPE_CHECKING:
@@ -35,53 +35,6 @@ __all__ = ["cmd_simulate", "register"]
 
 # Runs longer than this (samples) say what they do on stderr even without a terminal.
 _LONG_RUN = 2_000_000
-# Inputs all below this drive states into the engines' flush-to-zero range (1e-150).
-_TINY_INPUT = 1e-140
-
-
-
-
-
-
-def _check_grid(netlist: object, inputs: dict[str, object], values: dict[str, str],
-                t_end: float, dt: float) -> None:
-    """Count the grid (steps and every input breakpoint) before anything is allocated."""
-    from ve_circuits.timedomain.gridsize import check_grid
-    from ve_circuits.timedomain.timeresponse import source_waveform
-
-    waves = list(inputs.values())
-    for element in netlist.numeric(values).sources:  # type: ignore[attr-defined]
-        if element.name not in inputs and not (element.source and element.source.kind == "CSV"):
-            waves.append(source_waveform(element, t_end=t_end, dt=dt))
-    check_grid(t_end, dt, waves)
-
-
-def _check_finite(response: object) -> None:
-    """NaN or inf in a result is an error, never printed; so is a model whose matrices
-    span more than floating point simulates reliably (a 1e-150 N/m spring)."""
-    import numpy as np
-
-    from ve_circuits.analysis.health import check_numerical_health
-
-    system = response.system  # type: ignore[attr-defined]
-    check_numerical_health(system.A, system.B)
-    u = np.abs(np.asarray(response.u))  # type: ignore[attr-defined]
-    peak = float(u.max()) if u.size else 0.0
-    if 0.0 < peak < _TINY_INPUT:
-        raise NumericalError(f"the inputs never exceed {peak:.3g}: the time engine treats "
-                             "states below 1e-150 as zero, so the response would print as 0; "
-                             "scale the inputs (e.g. to 1) and the outputs by the same factor")
-    y = np.asarray(response.y)  # type: ignore[attr-defined]
-    bad = ~np.isfinite(y)
-    if not bad.any():
-        return
-    row, col = np.argwhere(bad)[0]
-    t = float(np.asarray(response.t)[row])  # type: ignore[attr-defined]
-    name = response.names[col]  # type: ignore[attr-defined]
-    raise NumericalError(
-        f"the response is not finite: {name} = {y[row, col]} at t = {t:.6g} s "
-        f"({int(bad.sum())} values NaN or inf); floating point cannot represent this run "
-        "(a very long --t-end, a huge step or extreme parameter values): nothing was written")
 
 
 def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
@@ -144,17 +97,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     plot_path = output_target(args.plot, force=args.force, plot=True)
     distinct_outputs(csv=csv_path, plot=plot_path)
     inputs = _inputs(args, netlist, values)
+    # simulate and periodic_response count the grid before allocating it and refuse a
+    # model or result floating point cannot give (NaN/inf, 1e-150 N/m springs): exit 2.
     if args.periodic:
-        if args.t_end is not None:
-            _check_grid(netlist, inputs, values, args.t_end,
-                        args.dt if args.dt is not None else args.t_end / 1000)
         response = periodic_response(netlist, outputs=args.to, period=args.t_end, dt=args.dt,
                                      inputs=inputs, values=values)
     else:
         if args.t_end is None:
             raise AnalysisError("--t-end is needed (the simulated time in s), unless --periodic")
         dt = args.dt if args.dt is not None else args.t_end / 1000
-        _check_grid(netlist, inputs, values, args.t_end, dt)
         samples = args.t_end / dt
         show = stderr_progress()
         if show is None and samples > _LONG_RUN:
@@ -168,7 +119,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                                 initial=initial or None)
         for w in caught:
             print(f"ve-circuits: warning: {w.message}", file=sys.stderr)
-    _check_finite(response)
     if args.verbose:
         n = len(response.system.states)
         bound = response.cond * max(n, 1) * 2.220446049250313e-16  # cond * n * eps

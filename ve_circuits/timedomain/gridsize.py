@@ -63,16 +63,30 @@ def count_grid_points(t_end: float, dt: float, waves: Iterable[object], *,
 
 
 def check_grid(t_end: float, dt: float, waves: Iterable[object], *, t0: float = 0.0,
-               limit: int = MAX_GRID_POINTS) -> float:
-    """Refuse (:class:`~ve_circuits.errors.ResourceError`) a grid over ``limit`` points;
-    return the count otherwise."""
+               limit: int = MAX_GRID_POINTS, points: int | None = None) -> float:
+    """Refuse a grid over ``limit`` points; return the count otherwise.
+
+    ``points``: the length of an explicit output grid, counted instead of the
+    uniform steps ``(t_end - t0) / dt + 1`` (``dt`` is then unused).
+
+    Raises
+    ------
+    ResourceError
+        The steps and breakpoints together exceed ``limit`` (or are not finite).
+    """
     waves = list(waves)
-    steps = (t_end - t0) / dt + 1.0 if dt > 0 else math.inf
+    if points is not None:
+        steps = float(points)
+        what = f"{points} output times"
+    else:
+        steps = (t_end - t0) / dt + 1.0 if dt > 0 else math.inf
+        what = f"{steps:.4g} steps of dt = {dt:.4g} s"
     extra = sum(count_breakpoints(w, t0, t_end) for w in waves)
     total = steps + extra
     if not total <= limit:  # also catches inf and nan
         raise ResourceError(
-            f"the time grid would have about {total:.3g} points ({steps:.4g} steps of "
-            f"dt = {dt:.4g} s up to t_end = {t_end:.4g} s and {extra:.3g} input breakpoints); "
-            f"the limit is {limit:.3g}: use a longer --dt, a shorter --t-end or slower edges")
+            f"the time grid would have about {total:.3g} points ({what} up to "
+            f"t_end = {t_end:.4g} s and {extra:.3g} input breakpoints); "
+            f"the limit is {limit:.3g}: use a longer dt (--dt), a shorter t_end (--t-end) "
+            "or slower edges")
     return total

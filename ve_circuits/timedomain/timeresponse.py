@@ -55,17 +55,20 @@ import scipy.linalg as sla
 import sympy as sp
 from numpy.typing import ArrayLike, NDArray
 
+from ve_circuits.analysis.health import check_numerical_health
 from ve_circuits.analysis.statespace import NumericStateSpace, numeric_state_space
 from ve_circuits.checks import check_call
-from ve_circuits.errors import AnalysisError, DroppedImpulseWarning, NetlistError
+from ve_circuits.errors import AnalysisError, DroppedImpulseWarning, NetlistError, NumericalError
 from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
 from ve_circuits.timedomain import waveforms as wf
+from ve_circuits.timedomain.gridsize import check_grid
 from ve_circuits.timedomain.lti import periodic_steady_state, quadratic_integral, simulate_lti
 
 __all__ = [
     "LBF",
     "Response",
+    "check_response",
     "load_series",
     "parse_waveform",
     "periodic_response",
@@ -86,6 +89,8 @@ _UNIT_RE = re.compile(r"(?:\[\s*([^\]]+?)\s*\]|\(\s*([^)]+?)\s*\)|_([A-Za-z/]+))
 _JUMP_TOL = 1e-11
 #: Runs with more samples than this are cut into chunks (bounded memory, progress).
 CHUNK = 1_000_000
+#: Inputs all below this drive states into the engines' flush-to-zero range (1e-150).
+_TINY_INPUT = 1e-140
 
 Inputs = Mapping[str, "wf.Waveform | ArrayLike"]
 
@@ -385,8 +390,11 @@ def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
 
 def _system(netlist: Netlist, outputs: Sequence[str] | None,
             values: Mapping[str, object] | None) -> tuple[Netlist, NumericStateSpace]:
+    """The numeric netlist and state space, refused (NumericalError) when its matrices
+    span more than floating point simulates reliably (a 1e-150 N/m spring)."""
     numeric = netlist.numeric(values)
     ss = numeric_state_space(numeric, outputs=outputs)
+    check_numerical_health(ss.A, ss.B)
     if len(ss.D_derivatives) > 1:
         raise AnalysisError("an output needs the second derivative of an input (e.g. the "
                             "acceleration of a node driven by a velocity source); a "
@@ -422,9 +430,8 @@ def _grid(t_end: float, dt: float, waves: Sequence[wf.Waveform], *, t0: float = 
         raise AnalysisError(f"t_end must be a positive time, got {t_end!r}")
     if not (math.isfinite(dt) and 0 < dt <= t_end - t0):
         raise AnalysisError(f"dt must be a positive step no longer than t_end, got {dt!r}")
+    check_grid(t_end, dt, waves, t0=t0)  # steps and breakpoints, counted before allocating
     steps = math.ceil((t_end - t0) / dt * (1 - 1e-12))
-    if steps > 5e8:
-        raise AnalysisError(f"(t_end - t0)/dt = {steps:.3g} steps is too many")
     base = t0 + dt * np.arange(steps + 1, dtype=float)
     base[-1] = t_end
     extra = [wf.breakpoints(w, t0, t_end) for w in waves]
@@ -435,6 +442,44 @@ def _grid(t_end: float, dt: float, waves: Sequence[wf.Waveform], *, t0: float = 
     tol = 1e-9 * dt
     keep = np.concatenate(([True], np.diff(knots) > tol))
     return knots[keep]
+
+
+def check_response(response: Response) -> Response:
+    """Refuse a result floating point did not give reliably; return it otherwise.
+
+    :func:`simulate` and :func:`periodic_response` call this on every result
+    (and so does the command line, through them).
+
+    Raises
+    ------
+    NumericalError
+        An output is NaN or inf (named with its first such time), or every
+        input stays below 1e-140 (the engines flush states below 1e-150 to
+        zero, so the response would be a confident 0).
+
+    Examples
+    --------
+    >>> r = simulate(parse_netlist("K1 a 0 1\\nD1 a 0 1\\nF1 a 0 1"), outputs=["x(a)"],
+    ...              t_end=1.0, dt=0.5)
+    >>> check_response(r) is r
+    True
+    """
+    u = np.abs(np.asarray(response.u))
+    peak = float(u.max()) if u.size else 0.0
+    if 0.0 < peak < _TINY_INPUT:
+        raise NumericalError(f"the inputs never exceed {peak:.3g}: the time engine treats "
+                             "states below 1e-150 as zero, so the response would print as 0; "
+                             "scale the inputs (e.g. to 1) and the outputs by the same factor")
+    y = np.asarray(response.y)
+    bad = ~np.isfinite(y)
+    if not bad.any():
+        return response
+    row, col = np.argwhere(bad)[0]
+    t = float(np.asarray(response.t)[row])
+    raise NumericalError(
+        f"the response is not finite: {response.names[col]} = {y[row, col]} at t = {t:.6g} s "
+        f"({int(bad.sum())} values NaN or inf); floating point cannot represent this run "
+        "(a very long t_end, a huge step or extreme parameter values)")
 
 
 def _initial(ss: NumericStateSpace, numeric: Netlist,
@@ -1020,6 +1065,9 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         waves = _waveforms(numeric, ss, inputs, t_end=float(grid[-1]),
                            dt=float(np.min(np.diff(grid))) if grid.size > 1 else 1.0,
                            periodic=False)
+        check_grid(float(grid[-1]), 1.0, [w for w in waves.values()
+                                          if not isinstance(w, np.ndarray)],
+                   points=grid.size)
     else:
         if t_end is None:
             raise AnalysisError("give t_end (and dt) or a grid t")
@@ -1037,18 +1085,19 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         u = _linear_values(plan, np.array([0.0, 1.0]), slice(0, 1))
         y = x0 @ ss.C.T + u @ ss.D.T
         stored = {k: (None if isinstance(w, np.ndarray) else w) for k, w in waves.items()}
-        return Response(grid, y[None, :] if y.ndim == 1 else y, ss.outputs, x0[None, :], u, ss,
-                        numeric, stored)
+        return check_response(Response(grid, y[None, :] if y.ndim == 1 else y, ss.outputs,
+                                       x0[None, :], u, ss, numeric, stored))
     knots = _knots(plan, T, grid)
-    run = _segments(plan, knots, x0, periodic=False, progress=progress)
+    with np.errstate(over="ignore", invalid="ignore"):  # a NaN or inf is refused below
+        run = _segments(plan, knots, x0, periodic=False, progress=progress)
     _warn_impulses(plan, ss, run, run.u[0] if knots[0] == 0.0 else None)
     pick = np.arange(grid.size) if run.t.size == grid.size else np.searchsorted(run.t, grid)
     stored = {k: (None if isinstance(w, np.ndarray) else w) for k, w in waves.items()}
     exact = _Exact(plan_waves, run.t, run, run.events, pick, False)
-    return Response(grid, run.y[pick], ss.outputs, lambda: run.x[pick, :plan.n], run.u[pick], ss,
-                    numeric, stored, periodic=False, jumps=run.events,
-                    y_left=run.y_left, x_left=run.x_left[:, :plan.n], exact=exact,
-                    engine=run.engine, cond=run.cond)
+    return check_response(Response(
+        grid, run.y[pick], ss.outputs, lambda: run.x[pick, :plan.n], run.u[pick], ss,
+        numeric, stored, periodic=False, jumps=run.events, y_left=run.y_left,
+        x_left=run.x_left[:, :plan.n], exact=exact, engine=run.engine, cond=run.cond))
 
 
 # ---------------------------------------------------------------------------
@@ -1186,16 +1235,18 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     if plan.n >= _PERIODIC_MODAL_MIN and not plan.modes and knots.size == grid.size:
         fast = _periodic_by_modes(ss, plan, grid, numeric, waves)
         if fast is not None:
-            return fast
-    x0 = _periodic_start(plan, knots)
-    run = _segments(plan, knots, x0, periodic=True, progress=None)
+            return check_response(fast)
+    with np.errstate(over="ignore", invalid="ignore"):  # a NaN or inf is refused below
+        x0 = _periodic_start(plan, knots)
+        run = _segments(plan, knots, x0, periodic=True, progress=None)
     pick = np.searchsorted(run.t, grid)
     x, y, u = run.x[pick, :plan.n], run.y[pick], run.u[pick]
     x[-1], y[-1], u[-1] = x[0], y[0], u[0]  # the next period's start
     exact = _Exact(plan_waves, run.t, run, run.events, pick, True)  # type: ignore[arg-type]
-    return Response(grid, y, ss.outputs, x, u, ss, numeric, dict(waves), periodic=True,
-                    jumps=run.events, y_left=run.y_left, x_left=run.x_left[:, :plan.n],
-                    exact=exact, engine=run.engine, cond=run.cond)
+    return check_response(Response(
+        grid, y, ss.outputs, x, u, ss, numeric, dict(waves), periodic=True, jumps=run.events,
+        y_left=run.y_left, x_left=run.x_left[:, :plan.n], exact=exact, engine=run.engine,
+        cond=run.cond))
 
 
 def stderr_progress(label: str = "simulating") -> Callable[[float], None] | None:
