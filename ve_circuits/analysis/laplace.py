@@ -10,7 +10,7 @@ determinant: ``w^T M^-1 b = -det([[M, b], [w^T, 0]]) / det(M)``.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import sympy as sp
@@ -36,12 +36,19 @@ class TransferFunction:
     power of ``s`` first; num and den have no common factor, the denominator's
     leading coefficient has a positive leading term, and each coefficient is
     collected (and, when small, factored) in the parameters.
+
+    ``realisation``: the netlist it was computed from, kept by
+    :func:`transfer_function` (and :meth:`subs`) so that :meth:`poles` and
+    :meth:`zeros` of a numeric transfer function come from eigenvalues of its
+    minimal realisation (:func:`numeric_factors`), never from roots of the
+    expanded coefficients (which lose all accuracy from about 15 masses).
     """
 
     input: str
     output: str
     num_coeffs: tuple[sp.Expr, ...]
     den_coeffs: tuple[sp.Expr, ...]
+    realisation: Netlist | None = field(default=None, compare=False, repr=False)
 
     @property
     def num(self) -> sp.Expr:
@@ -66,8 +73,24 @@ class TransferFunction:
         """Replace parameters by numbers (exactly) and cancel again."""
         table = {sp.Symbol(k) if isinstance(k, str) else k: sp.nsimplify(v, rational=True)
                  if isinstance(v, float) else sp.sympify(v) for k, v in values.items()}
-        return _make(self.input, self.output, self.num.subs(table, simultaneous=True),
-                     self.den.subs(table, simultaneous=True))
+        out = _make(self.input, self.output, self.num.subs(table, simultaneous=True),
+                    self.den.subs(table, simultaneous=True))
+        net = self.realisation
+        if net is not None:
+            try:
+                net = net.with_values({str(k): v for k, v in table.items()})
+            except (KeyError, ValueError):  # a name or value the netlist does not take
+                net = None
+        return replace(out, realisation=net)
+
+    def _factors(self) -> NumericFactors | None:
+        """Poles and zeros from the realisation, or None when there is none (a transfer
+        function built by hand, or whose netlist keeps parameters with no number)."""
+        net = self.realisation
+        if net is None or net.free_symbols:
+            return None
+        degrees = (len(self.num_coeffs) - 1, len(self.den_coeffs) - 1)
+        return numeric_factors(net.numeric(), self.input, self.output, degrees=degrees)
 
     def _numeric_polys(self) -> tuple[np.ndarray, np.ndarray]:
         if self.parameters:
@@ -78,12 +101,44 @@ class TransferFunction:
                 np.array([float(c) for c in self.den_coeffs]))
 
     def poles(self) -> np.ndarray:
-        """Roots of the denominator (numeric parameters needed)."""
-        return np.roots(self._numeric_polys()[1])
+        """The poles (numeric parameters needed), sorted by real part, then by
+        decreasing imaginary part.
+
+        From eigenvalues of the minimal realisation of the netlist (as
+        ``tf --numeric`` prints them: :func:`numeric_factors`, exactly
+        ``len(den_coeffs) - 1`` of them); only a transfer function with no
+        netlist behind it (built by hand) falls back to ``np.roots`` of the
+        denominator, which is accurate for low orders only.
+
+        Raises
+        ------
+        AnalysisError
+            A parameter has no number.
+        """
+        self._numeric_polys()  # every parameter a number, or AnalysisError
+        factors = self._factors()
+        if factors is None:
+            return np.roots(self._numeric_polys()[1])
+        return factors.poles
 
     def zeros(self) -> np.ndarray:
-        """Roots of the numerator (numeric parameters needed)."""
-        return np.roots(self._numeric_polys()[0])
+        """The finite zeros (numeric parameters needed), sorted like :meth:`poles`.
+
+        Generalised eigenvalues of the minimal realisation's system pencil
+        (:func:`numeric_factors`); ``np.roots`` of the numerator only without a
+        netlist behind it, or above :data:`ZEROS_MAX_ORDER` states where the
+        pencil is not formed.
+
+        Raises
+        ------
+        AnalysisError
+            A parameter has no number.
+        """
+        self._numeric_polys()
+        factors = self._factors()
+        if factors is None or factors.zeros is None:
+            return np.roots(self._numeric_polys()[0])
+        return factors.zeros
 
     def dc_gain(self) -> sp.Expr:
         """Value at ``s = 0`` (``zoo`` for a pole at the origin)."""
@@ -529,11 +584,13 @@ def transfer_function(netlist: Netlist, input: str, output: str, *,
     s_power = K.convert(s**shift) if shift else K.one
     num = -full + K.convert(const) * den * s_power
     if not getattr(K, "is_PolynomialRing", False):  # e.g. sqrt(k) in a value: plain sympy
-        return _make(source, out.name, K.to_sympy(num), K.to_sympy(den * s_power))
-    n, d = _reduce(num, den * s_power, K)
-    s_index = list(K.ring.symbols).index(s) if s in K.ring.symbols else None
-    return _finish(source, out.name, _coefficients(n, K.ring, s_index),
-                   _coefficients(d, K.ring, s_index))
+        tf = _make(source, out.name, K.to_sympy(num), K.to_sympy(den * s_power))
+    else:
+        n, d = _reduce(num, den * s_power, K)
+        s_index = list(K.ring.symbols).index(s) if s in K.ring.symbols else None
+        tf = _finish(source, out.name, _coefficients(n, K.ring, s_index),
+                     _coefficients(d, K.ring, s_index))
+    return replace(tf, realisation=netlist)  # poles and zeros from its eigenvalues
 
 
 # ---------------------------------------------------------------------------
