@@ -125,3 +125,89 @@ def test_long_functions_do_not_grow():
     grown = {k: (v, LONG_FUNCTIONS.get(k)) for k, v in found.items()
              if v > LONG_FUNCTIONS.get(k, 80)}
     assert grown == {}, f"functions past 80 lines (length, allowed): {grown}"
+
+
+# The public functions the command line calls that ve_circuits/__init__ does not export
+# itself (tf --numeric, simulate --input, spice --run, the netlist reader).
+CLI_FACING = [
+    "ve_circuits.analysis.laplace:numeric_factors",
+    "ve_circuits.analysis.laplace:numeric_factors_all",
+    "ve_circuits.timedomain.timeresponse:parse_waveform",
+    "ve_circuits.timedomain.timeresponse:source_waveform",
+    "ve_circuits.timedomain.timeresponse:check_response",
+    "ve_circuits.analog.spice:reference_response",
+    "ve_circuits.wells.cards:parse_card",
+]
+# Errors defined next to their subject, listed in errors.py's hierarchy and docs/errors.md.
+_SUBCLASSES = {"CardError": "ve_circuits.wells.cards", "FitError": "ve_circuits.wells.fit",
+               "ExpressionError": "ve_circuits.netlist.expr",
+               "UsageError": "ve_circuits.cli.common"}
+
+
+def _raises_section(doc: str) -> list[str]:
+    """The exception names of a numpydoc ``Raises`` section ([] if there is none)."""
+    lines = doc.splitlines()
+    for i, line in enumerate(lines[:-1]):
+        if line.strip() == "Raises" and set(lines[i + 1].strip()) == {"-"}:
+            names: list[str] = []
+            for entry in lines[i + 2:]:
+                if not entry.strip():
+                    continue
+                if entry[:1].isspace():  # a description line
+                    continue
+                if entry.strip() in ("Warns", "Examples", "See Also", "Notes", "Returns"):
+                    break
+                names += [n.strip() for n in entry.split(",")]
+            return names
+    return []
+
+
+def _exported_functions() -> dict[str, object]:
+    import importlib
+    import inspect
+
+    import ve_circuits as vc
+
+    found = {name: getattr(vc, name) for name in vc.__all__
+             if inspect.isfunction(getattr(vc, name))}
+    for spec in CLI_FACING:
+        module, name = spec.split(":")
+        found[spec] = getattr(importlib.import_module(module), name)
+    return found
+
+
+def test_raises_section_parser_by_hand():
+    doc = "Do.\n\nRaises\n------\nTypeError, NetlistError\n    why\nAnalysisError\n    why\n"
+    assert _raises_section(doc) == ["TypeError", "NetlistError", "AnalysisError"]
+    assert _raises_section("Do.\n\nRaises :class:`AnalysisError` on failure.\n") == []
+
+
+def test_every_exported_function_documents_what_it_raises():
+    import builtins
+    import importlib
+    import inspect
+
+    from ve_circuits import errors
+
+    docs = (ROOT / "docs" / "errors.md").read_text(encoding="utf-8")
+    functions = _exported_functions()
+    assert len(functions) >= 25  # the 18 of __init__ and the CLI-facing ones
+    missing, unknown = [], {}
+    for name, function in functions.items():
+        names = _raises_section(inspect.getdoc(function) or "")
+        if not names:
+            missing.append(name)
+        for exc in names:
+            short = exc.rsplit(".", 1)[-1]
+            if exc in ("TypeError", "ValueError") or exc in errors.__all__:
+                cls = getattr(errors, exc, None) or getattr(builtins, exc, None)
+                ok = isinstance(cls, type) and issubclass(cls, Exception)
+            elif short in _SUBCLASSES:
+                cls = getattr(importlib.import_module(_SUBCLASSES[short]), short)
+                ok = issubclass(cls, errors.VeCircuitsError) and short in docs
+            else:
+                ok = False
+            if not ok or short not in docs:
+                unknown.setdefault(name, []).append(exc)
+    assert missing == [], f"no numpydoc Raises section: {missing}"
+    assert unknown == {}, f"raises names not in ve_circuits.errors nor docs/errors.md: {unknown}"

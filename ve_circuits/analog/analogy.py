@@ -614,6 +614,13 @@ def _header(netlist: Netlist, analogy: Analogy, to: Domain, corr: list[Correspon
 def electrical_analogue(netlist: Netlist, *, analogy: Analogy | str) -> Analogue:
     """The electrical analogue of a mechanical netlist, with the maps between them.
 
+    Raises
+    ------
+    TypeError
+        ``netlist`` is not a Netlist.
+    AnalysisError
+        The netlist is already electrical, or an unknown analogy.
+
     Examples
     --------
     >>> from ve_circuits.netlist.parser import parse_netlist
@@ -631,12 +638,22 @@ def electrical_analogue(netlist: Netlist, *, analogy: Analogy | str) -> Analogue
 def mechanical_analogue(netlist: Netlist, *, analogy: Analogy | str) -> Analogue:
     """The mechanical model of an electrical netlist (for example a SPICE circuit).
 
+    Raises
+    ------
+    TypeError
+        ``netlist`` is not a Netlist.
+    AnalysisError
+        The netlist is already mechanical, or an unknown analogy.
+
+    Examples
+    --------
     >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = parse_netlist("V1 a 0 1\\nL1 a b 2\\nC1 b 0 0.25", domain="electrical")
     >>> an = mechanical_analogue(net, analogy="force-voltage")
     >>> sorted((e.name, e.value) for e in an.mechanical.elements)
     [('FV1', 1), ('KC1', 4), ('ML1', 2)]
     """
+    check_netlist(netlist, "mechanical_analogue")
     if netlist.domain is not Domain.ELECTRICAL:
         raise AnalysisError(f"{netlist.source} is already mechanical (use to_electrical)")
     return _convert(netlist, _analogy(analogy))
@@ -646,12 +663,27 @@ def to_electrical(netlist: Netlist, *, analogy: Analogy | str) -> Netlist:
     """The electrical analogue netlist (R L C V I) of a mechanical netlist.
 
     See :func:`electrical_analogue` for the maps between the two.
+
+    Raises
+    ------
+    TypeError
+        ``netlist`` is not a Netlist.
+    AnalysisError
+        The netlist is already electrical, or an unknown analogy.
     """
     return electrical_analogue(netlist, analogy=analogy).electrical
 
 
 def to_mechanical(netlist: Netlist, *, analogy: Analogy | str) -> Netlist:
-    """The mechanical netlist (M K D F V) of an electrical one."""
+    """The mechanical netlist (M K D F V) of an electrical one.
+
+    Raises
+    ------
+    TypeError
+        ``netlist`` is not a Netlist.
+    AnalysisError
+        The netlist is already mechanical, or an unknown analogy.
+    """
     return mechanical_analogue(netlist, analogy=analogy).mechanical
 
 

@@ -221,6 +221,14 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
     data_file : the file ``wrdata`` writes, relative to where ngspice runs.
     values : parameter values to use instead of the ``.param`` defaults.
 
+    Raises
+    ------
+    TypeError
+        ``netlist`` is not a Netlist, ``values`` not a mapping, ``outputs`` not names.
+    AnalysisError
+        A bad ``t_end``/``dt``, too many time steps for a deck, no outputs, or an
+        unknown analogy or output.
+
     Examples
     --------
     >>> from ve_circuits.netlist.parser import parse_netlist
@@ -405,7 +413,11 @@ def run_ngspice(deck: SpiceDeck, *, ngspice: str | None = None,
                 timeout: float = 600.0) -> SpiceResult:
     """Run ``ngspice -b`` on the deck in a temporary folder and read the outputs back.
 
-    Raises :class:`AnalysisError` when ngspice is not installed or fails.
+    Raises
+    ------
+    AnalysisError
+        ngspice is not installed or fails, complains (``too many args``, ``no
+        such vector``, ``Error: ...``), or writes missing or short data.
     """
     exe = ngspice or find_ngspice()
     if exe is None:
@@ -527,6 +539,15 @@ def reference_response(netlist: Netlist, *, outputs: Sequence[str], t: np.ndarra
     breakpoints and smooth sources generated, whatever the sample times).
     ``t_end`` and ``dt`` resolve ngspice's PULSE defaults.  Returns shape
     ``(len(t), len(outputs))``.
+
+    Raises
+    ------
+    AnalysisError
+        As :func:`~ve_circuits.timedomain.timeresponse.simulate`: a bad grid or output.
+    ResourceError
+        Too many time points (steps plus input breakpoints).
+    NumericalError
+        Matrices beyond floating point or a result with NaN or inf.
     """
     import warnings
 
@@ -546,7 +567,18 @@ def reference_response(netlist: Netlist, *, outputs: Sequence[str], t: np.ndarra
 def cross_check(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: float,
                 outputs: Sequence[str] | None = None, tolerance: float = DEFAULT_TOLERANCE,
                 ngspice: str | None = None) -> CrossCheck:
-    """Run the analogue in ngspice and compare with ve_circuits' own simulation."""
+    """Run the analogue in ngspice and compare with ve_circuits' own simulation.
+
+    Raises
+    ------
+    TypeError
+        ``netlist`` is not a Netlist, ``outputs`` not names.
+    AnalysisError
+        As :func:`spice_deck`, or ngspice is missing, fails, or writes missing data
+        (:func:`run_ngspice`).
+    NumericalError
+        The reference simulation is not finite (as :func:`simulate`).
+    """
     check_netlist(netlist, "cross_check")
     outputs = output_names(outputs, "cross_check")
     deck = spice_deck(netlist, analogy=analogy, t_end=t_end, dt=dt, outputs=outputs)

@@ -76,7 +76,15 @@ def _line_of(text: str, key: str) -> int | None:
 
 def read_hand_model(path: str | Path) -> HandModel:
     """Read a hand-model TOML file; every problem is a :class:`HandModelError`
-    naming the file, the line and what was expected."""
+    naming the file, the line and what was expected.
+
+    Raises
+    ------
+    InputFileError
+        The file is missing, not a regular file or too large.
+    HandModelError
+        Not UTF-8, not TOML, or a missing or malformed entry (file and line).
+    """
     path = Path(path)
     source = str(path)
     data = read_input(path, what="a hand-model TOML file", error=HandModelError)
@@ -282,6 +290,13 @@ def compare(netlist: Netlist, hand: HandModel) -> Comparison:
     Both transfer functions are exact; equal ones are *equivalent*, and when
     both models are minimal of one order the state transformation ``T`` is
     found from the observability matrices and checked on ``A``, ``B`` and ``C``.
+
+    Raises
+    ------
+    TopologyError
+        The netlist cannot determine its motion.
+    AnalysisError
+        The hand model's input or output is not a source or output of the netlist.
     """
     net_tf = transfer_function(netlist, hand.netlist_input, hand.netlist_output)
     hand_tf = hand.transfer_function()

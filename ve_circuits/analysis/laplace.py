@@ -547,6 +547,15 @@ def transfer_function(netlist: Netlist, input: str, output: str, *,
     output : an output name (``"x(mid)"``).
     values : parameters to replace by numbers first; the others stay symbols.
 
+    Raises
+    ------
+    TypeError
+        ``netlist`` is not a Netlist, ``input``/``output`` not str, ``values`` not a mapping.
+    TopologyError
+        The network cannot determine its motion.
+    AnalysisError
+        ``input`` is not a source, an unknown output, or singular network equations.
+
     Examples
     --------
     >>> from ve_circuits.netlist.parser import parse_netlist
@@ -652,6 +661,17 @@ def numeric_factors(netlist: Netlist, input: str, output: str, *,
     degrees : (numerator degree, denominator degree) of the exact transfer
         function, optional: then exactly that many poles are kept.
 
+    Raises
+    ------
+    TypeError
+        ``netlist`` is not a Netlist.
+    NetlistError
+        A parameter has no number (at the element's line).
+    TopologyError
+        The network cannot determine its motion.
+    AnalysisError
+        ``input`` is not a source, or an unknown output.
+
     Examples
     --------
     >>> from ve_circuits.netlist.parser import parse_netlist
@@ -665,7 +685,13 @@ def numeric_factors(netlist: Netlist, input: str, output: str, *,
 
 def numeric_factors_all(netlist: Netlist, input: str, outputs: list[str], *,
                         degrees: list[tuple[int, int]] | None = None) -> list[NumericFactors]:
-    """:func:`numeric_factors` for several outputs, sharing one assembly and one eigensolve."""
+    """:func:`numeric_factors` for several outputs, sharing one assembly and one eigensolve.
+
+    Raises
+    ------
+    TypeError, NetlistError, TopologyError, AnalysisError
+        As :func:`numeric_factors`.
+    """
     from ve_circuits.analysis.statespace import numeric_state_space
 
     nss = numeric_state_space(netlist, outputs=list(outputs))

@@ -798,6 +798,15 @@ def state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     values : parameters to replace by numbers first (``{"m": 2}``); the
         others stay symbols.
 
+    Raises
+    ------
+    TypeError
+        ``netlist`` is not a Netlist, ``values`` not a mapping, ``outputs`` not names.
+    TopologyError
+        The network cannot determine its motion.
+    AnalysisError
+        An unknown or malformed output name.
+
     Examples
     --------
     >>> from ve_circuits.netlist.parser import parse_netlist
@@ -834,6 +843,17 @@ def numeric_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = Non
     """Numeric state space, assembled directly in floats (no sympy algebra).
 
     Every parameter needs a number (``.param`` defaults, then ``values``).
+
+    Raises
+    ------
+    TypeError
+        ``netlist`` is not a Netlist, ``values`` not a mapping, ``outputs`` not names.
+    NetlistError
+        A parameter has no number (at the element's line).
+    TopologyError
+        The network cannot determine its motion.
+    AnalysisError
+        An unknown or malformed output name.
     """
     outputs = check_call("numeric_state_space", netlist, outputs, values)
     netlist = netlist.numeric(values)

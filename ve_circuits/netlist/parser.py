@@ -1237,6 +1237,14 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
     base_dir : where ``.include`` and ``CSV(...)`` paths start (default: the
         folder of ``source`` when it is a file, else the working folder).
 
+    Raises
+    ------
+    NetlistError
+        A line that cannot be read (source, line, the text and what was expected),
+        including bad ``{expression}`` text and an empty netlist.
+    InputFileError
+        An ``.include`` or ``CSV(...)`` file that cannot be read safely.
+
     Examples
     --------
     >>> net = parse_netlist('''
@@ -1297,11 +1305,15 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
 def read_netlist(path: str | Path, *, domain: Domain | str | None = None) -> Netlist:
     """Read and parse a netlist file (UTF-8 text).
 
-    Raises :class:`~ve_circuits.errors.InputFileError` (a :class:`NetlistError`)
-    for a missing file, a folder, FIFO, device, symlink loop or a file over
-    :data:`ve_circuits.safeio.MAX_INPUT_BYTES`; :class:`NetlistError` for a
-    binary or non-UTF-8 file and for bad netlist text; ``TypeError`` when
-    ``path`` is not a path.
+    Raises
+    ------
+    InputFileError
+        A missing file, a folder, FIFO, device, symlink loop or a file over
+        :data:`ve_circuits.safeio.MAX_INPUT_BYTES` (a :class:`NetlistError`).
+    NetlistError
+        A binary or non-UTF-8 file, or bad netlist text (file and line).
+    TypeError
+        ``path`` is not a path.
     """
     if not isinstance(path, (str, Path)):
         raise TypeError(f"read_netlist: expected a path (str or pathlib.Path), got "

@@ -96,6 +96,12 @@ def check_network(netlist: Netlist) -> tuple[str, ...]:
     path to the frame (or to a mass: masses always reach the frame); a loop
     made only of velocity/displacement (or voltage) sources; a cut set made
     only of force (or current) sources.
+
+    Raises
+    ------
+    TopologyError
+        The network cannot determine its motion (a floating part, a loop of
+        motion sources, a cut set of force sources ...), at the elements' lines.
     """
     for element in netlist.elements:
         if (element.kind.grounded and element.kind.domain.value == "mechanical"

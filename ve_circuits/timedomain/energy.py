@@ -121,6 +121,12 @@ def _through_name(e: Element, mechanical: bool) -> str:
 def energy_balance(response: Response) -> EnergyBalance:
     """Work, stored and dissipated energy of every element along ``response``.
 
+    Raises
+    ------
+    AnalysisError
+        The response's states do not match its network, or an energy term needs
+        the second derivative of an input.
+
     Examples
     --------
     >>> from ve_circuits.netlist.parser import parse_netlist

@@ -197,6 +197,14 @@ def source_waveform(element: Element, *, t_end: float | None = None, dt: float |
     ``PULSE`` defaults are resolved with ``dt`` and ``t_end`` as in ngspice;
     ``CSV`` files are read with :func:`load_series` (``periodic`` repeats them).
 
+    Raises
+    ------
+    AnalysisError
+        ``element`` is not a source.
+    NetlistError
+        The waveform uses a parameter with no number or has bad arguments (at
+        the element's line); a CSV file that cannot be read (file and line).
+
     Examples
     --------
     >>> net = parse_netlist("M1 a 1\\nK1 a 0 4\\nF1 a 0 SIN(0 2 0.5)")
@@ -243,6 +251,13 @@ def parse_waveform(text: str, netlist: Netlist, source: str, *,
     source's letter and the netlist's parameters), never ``eval``; the
     parameters of ``netlist`` (and ``values``) may be used.  ``CSV(path)``
     paths start at ``base_dir`` (default: the working folder).
+
+    Raises
+    ------
+    AnalysisError
+        ``source`` is not a source of ``netlist``.
+    NetlistError
+        The text is not a waveform, or uses a parameter with no number.
 
     Examples
     --------
@@ -1029,6 +1044,27 @@ def simulate(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     -------
     Response
 
+    Raises
+    ------
+    TypeError
+        ``netlist`` is not a Netlist, ``values`` not a mapping, ``outputs`` not
+        names, or both ``t`` and ``t_end``/``dt`` given.
+    NetlistError
+        A parameter with no number, or a bad waveform (at the element's line).
+    TopologyError
+        The network cannot determine its motion.
+    AnalysisError
+        A bad grid, initial state, input or output.
+    ResourceError
+        The grid (steps plus every input breakpoint) would exceed
+        :data:`~ve_circuits.timedomain.gridsize.MAX_GRID_POINTS`; counted before
+        anything is allocated (``dt=5e-324``, picosecond pulses over 1000 s).
+    NumericalError
+        The model's matrices span more than floating point simulates reliably
+        (:data:`~ve_circuits.analysis.health.MAX_SPREAD`: a 1e-150 N/m spring), every
+        input stays below 1e-140, or the result holds NaN or inf (the output and
+        the time are named).
+
     Warns
     -----
     DroppedImpulseWarning
@@ -1205,6 +1241,13 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         Inputs that are not periodic (or not with a common period), or a
         network with no unique periodic state: a free mass has a pole at 0
         (its position drifts), e.g. ``x(node)`` of a node held only by dashpots.
+    TypeError
+        ``netlist`` is not a Netlist, ``values`` not a mapping, ``outputs`` not names.
+    ResourceError
+        The grid over one period would be too large (as :func:`simulate`).
+    NumericalError
+        As :func:`simulate`: matrices beyond floating point, or a result with
+        NaN or inf.
 
     Examples
     --------

@@ -949,6 +949,12 @@ def read_card(
     """Read a card file: ``.json`` and ``.mat`` by their format, anything else as text.
 
     Options as for :func:`parse_card` (``columns`` applies to text only).
+
+    Raises
+    ------
+    wells.cards.CardError
+        The file is missing, too large, not UTF-8, or not a card (its
+        columns, units or rows), naming the file and the line (a NetlistError).
     """
     path = Path(path)
     try:

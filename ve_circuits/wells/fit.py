@@ -659,6 +659,12 @@ def fit_card(
     Returns
     -------
     FitResult
+
+    Raises
+    ------
+    wells.fit.FitError
+        Bad options (confidence, errors, n_starts, scale, start values for
+        parameters that are not free) or a fit that cannot be made (an AnalysisError).
     """
     t_start = time.perf_counter()
     _check_options(confidence, errors, n_starts, fit_scale, scale)
@@ -1042,6 +1048,11 @@ def compare_models(
     it then fits at least as well.  Models whose fitted positions agree
     (:data:`EQUIVALENT_TOL`) or whose residuals differ by optimiser noise
     (:data:`NOISE_RTOL`) share a rank.
+
+    Raises
+    ------
+    wells.fit.FitError
+        No models, or two models with one name (an AnalysisError).
     """
     if not models:
         raise FitError("no models to compare")
