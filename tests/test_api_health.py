@@ -103,3 +103,19 @@ def test_cli_has_no_copy_of_the_checks() -> None:
     text = Path(cli.__file__).read_text()
     for name in ("check_numerical_health", "check_grid", "isfinite"):
         assert name not in text
+
+
+@pytest.mark.parametrize("call_", [
+    lambda: vc.to_electrical("k.net", analogy="force-current"),
+    lambda: vc.to_mechanical("k.net", analogy="force-current"),
+    lambda: vc.electrical_analogue("k.net", analogy="force-current"),
+    lambda: vc.mechanical_analogue("k.net", analogy="force-current"),
+    lambda: vc.spice_deck("k.net", analogy="force-current", t_end=1.0, dt=0.1),
+    lambda: vc.periodic_response("k.net", period=1.0),
+    lambda: __import__("ve_circuits.analysis.laplace", fromlist=["x"]).numeric_factors(
+        "k.net", "F1", "x(a)"),
+])
+def test_documented_type_errors_are_raised(call_) -> None:
+    # each of these documents "TypeError: netlist is not a Netlist" in its Raises section
+    with pytest.raises(TypeError, match="expected a Netlist"):
+        call_()
