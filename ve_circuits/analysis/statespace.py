@@ -485,13 +485,8 @@ def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Ra
     orders = [k[2] for lin in (*rows, *out_rows) for k in lin if k[0] == "u"]
     top = max(orders, default=0)
 
-    def matrix(lins: list[Lin], kind: str, order: int | None, width: int) -> list[list[object]]:
-        out = [[zero] * width for _ in lins]
-        for i, lin in enumerate(lins):
-            for key, value in lin.items():
-                if key[0] == kind == "z" or (key[0] == kind == "u" and key[2] == order):
-                    out[i][key[1]] = out[i][key[1]] + value
-        return out
+    def matrix(lins: list[Lin], kind: str, order: int | None, width: int):
+        return _matrix(lins, kind, order, width, zero=zero, numeric=numeric)
 
     A = matrix(rows, "z", None, n)
     Bk = [matrix(rows, "u", k, m) for k in range(top + 1)]
@@ -523,6 +518,23 @@ def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Ra
             shift[k - 1][i][j] = c
     return _Raw(A, Bk[0], C, Dk, tuple(states), tuple(definitions),
                 tuple(e.name for e in asm.inputs), tuple(o.name for o in parsed), shift)
+
+
+def _matrix(lins: list[Lin], kind: str, order: int | None, width: int, *, zero: object,
+            numeric: bool):
+    """The coefficients of the states (``kind="z"``) or of the input derivative ``order``
+    (``kind="u"``) in ``lins``, one row each.
+
+    Numbers go straight into a numpy array: a list of n lists of n python floats
+    costs an object per entry, and as much again to convert (seconds at 4,000 states).
+    """
+    out = np.zeros((len(lins), width)) if numeric else [[zero] * width for _ in lins]
+    for i, lin in enumerate(lins):
+        row = out[i]
+        for key, value in lin.items():
+            if key[0] == kind == "z" or (key[0] == kind == "u" and key[2] == order):
+                row[key[1]] = row[key[1]] + value
+    return out
 
 
 def _free_states(A, B, shifted: list, *, numeric: bool) -> list[int]:
@@ -582,10 +594,10 @@ def _shift_states(A, Bk, C, Dk, *, numeric: bool, m: int):
     n = len(A)
     flags: list = [[] for _ in range(n)]
     if numeric:
-        An = np.array(A, dtype=float).reshape(n, n)
-        Bn = [np.array(b, dtype=float).reshape(n, m) for b in Bk]
-        Cn = np.array(C, dtype=float).reshape(len(C), n)
-        Dn = [np.array(d, dtype=float).reshape(len(C), m) for d in Dk]
+        An = np.asarray(A, dtype=float).reshape(n, n)  # built as arrays: no copy
+        Bn = [np.asarray(b, dtype=float).reshape(n, m) for b in Bk]
+        Cn = np.asarray(C, dtype=float).reshape(len(C), n)
+        Dn = [np.asarray(d, dtype=float).reshape(len(C), m) for d in Dk]
         nonzero = [k for k in range(1, top + 1) if np.any(Bn[k])]
         if not nonzero:
             return An, Bn, Cn, Dn, flags
@@ -842,7 +854,7 @@ def numeric_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = Non
     n, m, p = len(raw.states), len(raw.inputs), len(raw.outputs)
 
     def arr(mat, rows: int, cols: int) -> np.ndarray:
-        return np.array(mat, dtype=float).reshape(rows, cols)
+        return np.asarray(mat, dtype=float).reshape(rows, cols)
 
     Ds = _trim_derivatives([arr(d, p, m) for d in raw.D])
     return NumericStateSpace(arr(raw.A, n, n), arr(raw.B, n, m), arr(raw.C, p, n), Ds[0],
