@@ -365,6 +365,8 @@ def approximate(expr: sp.Basic, values: Mapping[sp.Symbol, float] | None = None)
             except OverflowError:
                 raise ExpressionError(f"number {_shorten(str(e))} is too large "
                                       "(the limit is 1e300)", 0) from None
+            if _MIN <= abs(value) <= _MAX:  # the usual case: no message to print
+                return value
             return _in_range(value, f"number {_shorten(str(e))}", 0)
         if e.is_Symbol:
             got = env.get(e)  # type: ignore[call-overload]

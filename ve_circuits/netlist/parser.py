@@ -621,6 +621,7 @@ class _Parser:
         self.defaults: dict[sp.Symbol, sp.Rational] = {}
         self.symbols: dict[str, sp.Symbol] = {}
         self._resolving: list[str] = []
+        self._float_cache: tuple[int, dict[sp.Symbol, float | None]] = (0, {})
 
     # -- pass 1: structure ---------------------------------------------------
 
@@ -1019,8 +1020,17 @@ class _Parser:
         return Element(name, kind, nodes, value, loc)
 
     def _floats(self) -> dict[sp.Symbol, float | None]:
-        """Floats of the parameter defaults, for the value checks."""
-        return {sym: approximate(val) for sym, val in self.defaults.items()}
+        """Floats of the parameter defaults, for the value checks.
+
+        Computed once per set of defaults (they only grow, one parameter at a time,
+        and never change), not once per element line: a 6,000-element netlist paid
+        6,000 times for every parameter.
+        """
+        size, floats = self._float_cache
+        if size != len(self.defaults):
+            floats = {sym: approximate(val) for sym, val in self.defaults.items()}
+            self._float_cache = (len(self.defaults), floats)
+        return dict(floats)
 
     def _source(self, fields: list[str], loc: Location, resolve: Callable[[str], sp.Expr],
                 name: str, kind: ElementKind, base: Path | None) -> tuple[sp.Expr, SourceSpec]:
