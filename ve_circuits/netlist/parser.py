@@ -253,7 +253,14 @@ class Netlist:
         env = {sym: approximate(val) for sym, val in known.items()}
         sizes = {sym: exact_digits(val) for sym, val in known.items()}
         elements = []
+        # A value met before with the same kind passed the same checks and gives the same
+        # number: a 6,000-element ladder has three distinct values.
+        done: dict[tuple, sp.Expr] = {}
         for element in self.elements:
+            key = (element.kind, type(element.value), element.value)
+            if element.source is None and key in done:
+                elements.append(replace(element, value=done[key]))
+                continue
             _check_size(element, sizes)
             _check_value(element.kind, element.value, element.location, env, name=element.name)
             if element.source is not None:
@@ -262,6 +269,8 @@ class Netlist:
                                  name=element.name)
             value = sp.sympify(element.value).xreplace(subs)  # numbers: exact, fast
             source = element.source.substitute(subs) if element.source else None
+            if source is None:
+                done[key] = value
             elements.append(replace(element, value=value, source=source))
         defaults = {s: v for s, v in self.defaults.items() if s not in subs}
         symbols = {n: s for n, s in self.symbols.items() if s not in subs}
@@ -536,6 +545,8 @@ def _logical_lines(text: str, source: str, base: Path | None = None) -> list[_Li
 def _split_fields(body: str, location: Location) -> list[str]:
     """Split on white space, keeping ``{...}`` and ``(...)`` groups whole and
     gluing ``name = value`` into one field."""
+    if not any(ch in body for ch in "{}()="):  # the usual element line: nothing to keep whole
+        return body.split()
     fields: list[str] = []
     current = ""
     depth = 0
@@ -622,6 +633,7 @@ class _Parser:
         self.symbols: dict[str, sp.Symbol] = {}
         self._resolving: list[str] = []
         self._float_cache: tuple[int, dict[sp.Symbol, float | None]] = (0, {})
+        self._checked: set[tuple] = set()  # (kind, value) pairs that passed _check_value
 
     # -- pass 1: structure ---------------------------------------------------
 
@@ -1016,7 +1028,10 @@ class _Parser:
             raise loc.error(f"too many fields for {what}: {' '.join(value_fields)[:60]!r}",
                             expected=f"one value ({kind.value_name} in {kind.unit})")
         value = self._value(value_fields[0], loc, resolve, what=what)
-        _check_value(kind, value, loc, self._floats(), name=name)
+        key = (kind, type(value), value, len(self.defaults))
+        if key not in self._checked:  # the same value and kind passes the same check
+            _check_value(kind, value, loc, self._floats(), name=name)
+            self._checked.add(key)
         return Element(name, kind, nodes, value, loc)
 
     def _floats(self) -> dict[sp.Symbol, float | None]:
