@@ -107,6 +107,7 @@ class _Assembly:
         self.r_index = {e.name: i for i, e in enumerate(dissipators)}
         self.r_solution: list[Lin] | None = None
         self.zd_solution: list[Lin] | None = None
+        self._springs_graph: nx.MultiGraph | None = None
         self._solve_dissipators()
         self._solve_states()
 
@@ -346,10 +347,7 @@ class _Assembly:
 
     def _static_displacement(self, a: str, b: str) -> Lin | None:
         """x(a) - x(b) from spring deflections and displacement sources, if a path exists."""
-        graph = graph_of(self.netlist, [Role.T_STORE, Role.A_SOURCE])
-        graph.remove_edges_from([(u, v, k) for u, v, k, d in graph.edges(keys=True, data=True)
-                                 if d["element"].role is Role.A_SOURCE
-                                 and not d["element"].kind.integrated])
+        graph = self._displacement_graph()
         if a not in graph or b not in graph or not nx.has_path(graph, a, b):
             return None
         path = nx.shortest_path(graph, a, b)
@@ -364,6 +362,17 @@ class _Assembly:
                               else sp.Integer(sign) / self.coef(element),
                               self.through(element)))
         return self.substitute(_combine(terms))
+
+    def _displacement_graph(self) -> nx.MultiGraph:
+        """Springs and displacement sources: built once, for every displacement output."""
+        if self._springs_graph is None:
+            graph = graph_of(self.netlist, [Role.T_STORE, Role.A_SOURCE])
+            graph.remove_edges_from([(u, v, k)
+                                     for u, v, k, d in graph.edges(keys=True, data=True)
+                                     if d["element"].role is Role.A_SOURCE
+                                     and not d["element"].kind.integrated])
+            self._springs_graph = graph
+        return self._springs_graph
 
     # -- state names ----------------------------------------------------------
 

@@ -9,6 +9,7 @@ the file and line it came from.
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 import re
@@ -203,9 +204,10 @@ class Netlist:
     def has_element(self, name: str) -> bool:
         return name.upper() in self._index
 
-    @property
+    @functools.cached_property
     def nodes(self) -> tuple[str, ...]:
-        """All node names, the frame first, then in order of appearance."""
+        """All node names, the frame first, then in order of appearance (computed once:
+        the assembly asks a dozen times)."""
         seen: dict[str, None] = {FRAME: None}
         for element in self.elements:
             for node in (*element.nodes, FRAME) if element.role is Role.A_STORE else element.nodes:

@@ -52,14 +52,16 @@ def graph_of(netlist: Netlist, roles: Iterable[Role] | None = None) -> nx.MultiG
     wanted = set(roles) if roles is not None else None
     graph = nx.MultiGraph()
     graph.add_nodes_from(netlist.nodes)
+    edges = []  # added at once: add_edge one by one costs more than the rest of the work
     for element in netlist.elements:
         if wanted is not None and element.role not in wanted:
             continue
         if element.role is Role.GYRATOR:
             for port, (a, b) in enumerate(windings(element)):
-                graph.add_edge(a, b, key=winding_key(element.name, port), element=element)
+                edges.append((a, b, winding_key(element.name, port), {"element": element}))
         else:
-            graph.add_edge(element.a, element.b, key=element.name, element=element)
+            edges.append((element.a, element.b, element.name, {"element": element}))
+    graph.add_edges_from(edges)
     return graph
 
 
