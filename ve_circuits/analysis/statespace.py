@@ -27,6 +27,7 @@ import networkx as nx
 import numpy as np
 import sympy as sp
 
+from ve_circuits._gc import paused_gc
 from ve_circuits.checks import check_call
 from ve_circuits.errors import AnalysisError, TopologyError
 from ve_circuits.netlist.elements import Domain, Role, node_domains
@@ -850,6 +851,7 @@ def state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                       tuple(imm(P, n, m) for P in raw.shift))
 
 
+@paused_gc
 def numeric_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                         values: Mapping[str, object] | None = None) -> NumericStateSpace:
     """Numeric state space, assembled directly in floats (no sympy algebra).

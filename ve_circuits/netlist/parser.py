@@ -20,6 +20,7 @@ from types import MappingProxyType
 
 import sympy as sp
 
+from ve_circuits._gc import paused_gc
 from ve_circuits.checks import check_mapping
 from ve_circuits.errors import InputFileError, NetlistError
 from ve_circuits.netlist.elements import (
@@ -230,6 +231,7 @@ class Netlist:
             raise KeyError(f"no parameter {name!r} in {self.source} (parameters: {known})")
         return symbol
 
+    @paused_gc
     def with_values(self, values: Mapping[str, object]) -> Netlist:
         """A new netlist with the named parameters replaced by numbers.
 
@@ -1252,6 +1254,7 @@ def _header_domain(text: str) -> Domain | None:
     return None
 
 
+@paused_gc
 def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str | None = None,
                   base_dir: str | Path | None = None) -> Netlist:
     """Parse netlist text into a flattened, immutable :class:`Netlist`.
