@@ -27,6 +27,7 @@ import networkx as nx
 import numpy as np
 import sympy as sp
 
+from ve_circuits._gc import paused_gc
 from ve_circuits.checks import check_call
 from ve_circuits.errors import AnalysisError, TopologyError
 from ve_circuits.netlist.elements import Domain, Role, node_domains
@@ -107,6 +108,7 @@ class _Assembly:
         self.r_index = {e.name: i for i, e in enumerate(dissipators)}
         self.r_solution: list[Lin] | None = None
         self.zd_solution: list[Lin] | None = None
+        self._springs_graph: nx.MultiGraph | None = None
         self._solve_dissipators()
         self._solve_states()
 
@@ -346,10 +348,7 @@ class _Assembly:
 
     def _static_displacement(self, a: str, b: str) -> Lin | None:
         """x(a) - x(b) from spring deflections and displacement sources, if a path exists."""
-        graph = graph_of(self.netlist, [Role.T_STORE, Role.A_SOURCE])
-        graph.remove_edges_from([(u, v, k) for u, v, k, d in graph.edges(keys=True, data=True)
-                                 if d["element"].role is Role.A_SOURCE
-                                 and not d["element"].kind.integrated])
+        graph = self._displacement_graph()
         if a not in graph or b not in graph or not nx.has_path(graph, a, b):
             return None
         path = nx.shortest_path(graph, a, b)
@@ -364,6 +363,17 @@ class _Assembly:
                               else sp.Integer(sign) / self.coef(element),
                               self.through(element)))
         return self.substitute(_combine(terms))
+
+    def _displacement_graph(self) -> nx.MultiGraph:
+        """Springs and displacement sources: built once, for every displacement output."""
+        if self._springs_graph is None:
+            graph = graph_of(self.netlist, [Role.T_STORE, Role.A_SOURCE])
+            graph.remove_edges_from([(u, v, k)
+                                     for u, v, k, d in graph.edges(keys=True, data=True)
+                                     if d["element"].role is Role.A_SOURCE
+                                     and not d["element"].kind.integrated])
+            self._springs_graph = graph
+        return self._springs_graph
 
     # -- state names ----------------------------------------------------------
 
@@ -485,13 +495,8 @@ def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Ra
     orders = [k[2] for lin in (*rows, *out_rows) for k in lin if k[0] == "u"]
     top = max(orders, default=0)
 
-    def matrix(lins: list[Lin], kind: str, order: int | None, width: int) -> list[list[object]]:
-        out = [[zero] * width for _ in lins]
-        for i, lin in enumerate(lins):
-            for key, value in lin.items():
-                if key[0] == kind == "z" or (key[0] == kind == "u" and key[2] == order):
-                    out[i][key[1]] = out[i][key[1]] + value
-        return out
+    def matrix(lins: list[Lin], kind: str, order: int | None, width: int):
+        return _matrix(lins, kind, order, width, zero=zero, numeric=numeric)
 
     A = matrix(rows, "z", None, n)
     Bk = [matrix(rows, "u", k, m) for k in range(top + 1)]
@@ -523,6 +528,23 @@ def _assemble(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) -> _Ra
             shift[k - 1][i][j] = c
     return _Raw(A, Bk[0], C, Dk, tuple(states), tuple(definitions),
                 tuple(e.name for e in asm.inputs), tuple(o.name for o in parsed), shift)
+
+
+def _matrix(lins: list[Lin], kind: str, order: int | None, width: int, *, zero: object,
+            numeric: bool):
+    """The coefficients of the states (``kind="z"``) or of the input derivative ``order``
+    (``kind="u"``) in ``lins``, one row each.
+
+    Numbers go straight into a numpy array: a list of n lists of n python floats
+    costs an object per entry, and as much again to convert (seconds at 4,000 states).
+    """
+    out = np.zeros((len(lins), width)) if numeric else [[zero] * width for _ in lins]
+    for i, lin in enumerate(lins):
+        row = out[i]
+        for key, value in lin.items():
+            if key[0] == kind == "z" or (key[0] == kind == "u" and key[2] == order):
+                row[key[1]] = row[key[1]] + value
+    return out
 
 
 def _free_states(A, B, shifted: list, *, numeric: bool) -> list[int]:
@@ -582,10 +604,10 @@ def _shift_states(A, Bk, C, Dk, *, numeric: bool, m: int):
     n = len(A)
     flags: list = [[] for _ in range(n)]
     if numeric:
-        An = np.array(A, dtype=float).reshape(n, n)
-        Bn = [np.array(b, dtype=float).reshape(n, m) for b in Bk]
-        Cn = np.array(C, dtype=float).reshape(len(C), n)
-        Dn = [np.array(d, dtype=float).reshape(len(C), m) for d in Dk]
+        An = np.asarray(A, dtype=float).reshape(n, n)  # built as arrays: no copy
+        Bn = [np.asarray(b, dtype=float).reshape(n, m) for b in Bk]
+        Cn = np.asarray(C, dtype=float).reshape(len(C), n)
+        Dn = [np.asarray(d, dtype=float).reshape(len(C), m) for d in Dk]
         nonzero = [k for k in range(1, top + 1) if np.any(Bn[k])]
         if not nonzero:
             return An, Bn, Cn, Dn, flags
@@ -838,6 +860,7 @@ def state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                       tuple(imm(P, n, m) for P in raw.shift))
 
 
+@paused_gc
 def numeric_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                         values: Mapping[str, object] | None = None) -> NumericStateSpace:
     """Numeric state space, assembled directly in floats (no sympy algebra).
@@ -862,7 +885,7 @@ def numeric_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = Non
     n, m, p = len(raw.states), len(raw.inputs), len(raw.outputs)
 
     def arr(mat, rows: int, cols: int) -> np.ndarray:
-        return np.array(mat, dtype=float).reshape(rows, cols)
+        return np.asarray(mat, dtype=float).reshape(rows, cols)
 
     Ds = _trim_derivatives([arr(d, p, m) for d in raw.D])
     return NumericStateSpace(arr(raw.A, n, n), arr(raw.B, n, m), arr(raw.C, p, n), Ds[0],

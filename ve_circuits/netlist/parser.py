@@ -9,6 +9,7 @@ the file and line it came from.
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 import re
@@ -19,6 +20,7 @@ from types import MappingProxyType
 
 import sympy as sp
 
+from ve_circuits._gc import paused_gc
 from ve_circuits.checks import check_mapping
 from ve_circuits.errors import InputFileError, NetlistError
 from ve_circuits.netlist.elements import (
@@ -203,9 +205,10 @@ class Netlist:
     def has_element(self, name: str) -> bool:
         return name.upper() in self._index
 
-    @property
+    @functools.cached_property
     def nodes(self) -> tuple[str, ...]:
-        """All node names, the frame first, then in order of appearance."""
+        """All node names, the frame first, then in order of appearance (computed once:
+        the assembly asks a dozen times)."""
         seen: dict[str, None] = {FRAME: None}
         for element in self.elements:
             for node in (*element.nodes, FRAME) if element.role is Role.A_STORE else element.nodes:
@@ -228,6 +231,7 @@ class Netlist:
             raise KeyError(f"no parameter {name!r} in {self.source} (parameters: {known})")
         return symbol
 
+    @paused_gc
     def with_values(self, values: Mapping[str, object]) -> Netlist:
         """A new netlist with the named parameters replaced by numbers.
 
@@ -253,7 +257,14 @@ class Netlist:
         env = {sym: approximate(val) for sym, val in known.items()}
         sizes = {sym: exact_digits(val) for sym, val in known.items()}
         elements = []
+        # A value met before with the same kind passed the same checks and gives the same
+        # number: a 6,000-element ladder has three distinct values.
+        done: dict[tuple, sp.Expr] = {}
         for element in self.elements:
+            key = (element.kind, type(element.value), element.value)
+            if element.source is None and key in done:
+                elements.append(replace(element, value=done[key]))
+                continue
             _check_size(element, sizes)
             _check_value(element.kind, element.value, element.location, env, name=element.name)
             if element.source is not None:
@@ -262,6 +273,8 @@ class Netlist:
                                  name=element.name)
             value = sp.sympify(element.value).xreplace(subs)  # numbers: exact, fast
             source = element.source.substitute(subs) if element.source else None
+            if source is None:
+                done[key] = value
             elements.append(replace(element, value=value, source=source))
         defaults = {s: v for s, v in self.defaults.items() if s not in subs}
         symbols = {n: s for n, s in self.symbols.items() if s not in subs}
@@ -536,6 +549,8 @@ def _logical_lines(text: str, source: str, base: Path | None = None) -> list[_Li
 def _split_fields(body: str, location: Location) -> list[str]:
     """Split on white space, keeping ``{...}`` and ``(...)`` groups whole and
     gluing ``name = value`` into one field."""
+    if not any(ch in body for ch in "{}()="):  # the usual element line: nothing to keep whole
+        return body.split()
     fields: list[str] = []
     current = ""
     depth = 0
@@ -621,6 +636,8 @@ class _Parser:
         self.defaults: dict[sp.Symbol, sp.Rational] = {}
         self.symbols: dict[str, sp.Symbol] = {}
         self._resolving: list[str] = []
+        self._float_cache: tuple[int, dict[sp.Symbol, float | None]] = (0, {})
+        self._checked: set[tuple] = set()  # (kind, value) pairs that passed _check_value
 
     # -- pass 1: structure ---------------------------------------------------
 
@@ -1015,12 +1032,24 @@ class _Parser:
             raise loc.error(f"too many fields for {what}: {' '.join(value_fields)[:60]!r}",
                             expected=f"one value ({kind.value_name} in {kind.unit})")
         value = self._value(value_fields[0], loc, resolve, what=what)
-        _check_value(kind, value, loc, self._floats(), name=name)
+        key = (kind, type(value), value, len(self.defaults))
+        if key not in self._checked:  # the same value and kind passes the same check
+            _check_value(kind, value, loc, self._floats(), name=name)
+            self._checked.add(key)
         return Element(name, kind, nodes, value, loc)
 
     def _floats(self) -> dict[sp.Symbol, float | None]:
-        """Floats of the parameter defaults, for the value checks."""
-        return {sym: approximate(val) for sym, val in self.defaults.items()}
+        """Floats of the parameter defaults, for the value checks.
+
+        Computed once per set of defaults (they only grow, one parameter at a time,
+        and never change), not once per element line: a 6,000-element netlist paid
+        6,000 times for every parameter.
+        """
+        size, floats = self._float_cache
+        if size != len(self.defaults):
+            floats = {sym: approximate(val) for sym, val in self.defaults.items()}
+            self._float_cache = (len(self.defaults), floats)
+        return dict(floats)
 
     def _source(self, fields: list[str], loc: Location, resolve: Callable[[str], sp.Expr],
                 name: str, kind: ElementKind, base: Path | None) -> tuple[sp.Expr, SourceSpec]:
@@ -1225,6 +1254,7 @@ def _header_domain(text: str) -> Domain | None:
     return None
 
 
+@paused_gc
 def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str | None = None,
                   base_dir: str | Path | None = None) -> Netlist:
     """Parse netlist text into a flattened, immutable :class:`Netlist`.
