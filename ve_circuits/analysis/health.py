@@ -50,38 +50,64 @@ class Health:
     finite: bool
 
 
-def numerical_health(A: ArrayLike, B: ArrayLike) -> Health:
-    """Measure the spread and condition of the state matrix ``A`` and input matrix ``B``."""
-    a = np.asarray(A, dtype=float)
-    b = np.asarray(B, dtype=float)
+def _spread(a: np.ndarray, b: np.ndarray) -> tuple[bool, float, float]:
+    """Whether ``[A B]`` is finite, and its smallest and largest nonzero |entry| (0, 0
+    when it has none): linear in the entries, so cheap at any size."""
     entries = np.concatenate([a.ravel(), b.ravel()])
     finite = bool(np.all(np.isfinite(entries)))
     mags = np.abs(entries[np.isfinite(entries) & (entries != 0)])
     if mags.size == 0:
-        return Health(1.0, 0.0, 0.0, 1.0, finite)
-    smallest, largest = float(mags.min()), float(mags.max())
+        return finite, 0.0, 0.0
+    return finite, float(mags.min()), float(mags.max())
+
+
+def _condition(a: np.ndarray, finite: bool) -> float:
     if a.size == 0:
-        condition = 1.0
-    elif not finite:
-        condition = float("inf")
-    else:
-        with np.errstate(all="ignore"):
-            condition = float(np.linalg.cond(a))
-    return Health(largest / smallest, smallest, largest, condition, finite)
+        return 1.0
+    if not finite:
+        return float("inf")
+    with np.errstate(all="ignore"):
+        return float(np.linalg.cond(a))
 
 
-def check_numerical_health(A: ArrayLike, B: ArrayLike, *, limit: float = MAX_SPREAD) -> Health:
-    """:func:`numerical_health`, raising :class:`~ve_circuits.errors.NumericalError`
-    when the matrices are not finite or span more than ``limit``."""
-    health = numerical_health(A, B)
-    if not health.finite:
+def numerical_health(A: ArrayLike, B: ArrayLike) -> Health:
+    """Measure the spread and condition of the state matrix ``A`` and input matrix ``B``.
+
+    The condition number costs an SVD of ``A`` (``O(n^3)``: seconds at a few thousand
+    states); :func:`check_numerical_health` computes it only for its error message.
+    """
+    a = np.asarray(A, dtype=float)
+    b = np.asarray(B, dtype=float)
+    finite, smallest, largest = _spread(a, b)
+    if largest == 0.0:
+        return Health(1.0, 0.0, 0.0, 1.0, finite)
+    return Health(largest / smallest, smallest, largest, _condition(a, finite), finite)
+
+
+def check_numerical_health(A: ArrayLike, B: ArrayLike, *, limit: float = MAX_SPREAD) -> None:
+    """Raise :class:`~ve_circuits.errors.NumericalError` when the matrices are not
+    finite or their nonzero entries span more than ``limit`` (see :func:`numerical_health`).
+
+    Linear in the number of entries when the model passes; the condition number of
+    ``A`` is computed only for the message of a refusal.
+
+    Raises
+    ------
+    NumericalError
+        NaN or inf in ``A`` or ``B``, or a spread beyond ``limit``.
+    """
+    a = np.asarray(A, dtype=float)
+    b = np.asarray(B, dtype=float)
+    finite, smallest, largest = _spread(a, b)
+    if not finite:
         raise NumericalError("the model's matrices hold NaN or inf: a parameter is out of "
                              "floating-point range")
-    if health.spread > limit:
-        spread = f"{health.spread:.3g}" if np.isfinite(health.spread) else "more than 1e308"
-        raise NumericalError(
-            f"the model's matrix entries span {spread} (from {health.smallest:.3g} "
-            f"to {health.largest:.3g}), more than the {limit:.3g} floating point can simulate "
-            f"reliably (condition number of A: {health.condition:.3g}); restate the "
-            "parameters in units that bring them closer together")
-    return health
+    if largest == 0.0 or largest / smallest <= limit:
+        return
+    spread = largest / smallest
+    text = f"{spread:.3g}" if np.isfinite(spread) else "more than 1e308"
+    raise NumericalError(
+        f"the model's matrix entries span {text} (from {smallest:.3g} "
+        f"to {largest:.3g}), more than the {limit:.3g} floating point can simulate "
+        f"reliably (condition number of A: {_condition(a, finite):.3g}); restate the "
+        "parameters in units that bring them closer together")
