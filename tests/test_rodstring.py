@@ -206,3 +206,12 @@ def test_chain_matrix_is_reciprocal_det_one(model, re, im, length):
     m = string_chain(np.array([re + 1j * im]), rods.sections, model)[0]
     det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
     assert abs(det - 1) < 1e-12 * (abs(m[0, 0] * m[1, 1]) + abs(m[0, 1] * m[1, 0]))
+
+
+def test_rods_file_that_is_a_device_or_folder_is_refused_before_reading(tmp_path):
+    # /dev/zero never ends: read whole, it would fill memory before any size check.
+    from ve_circuits.wells.rodstring import RodsError, read_rods
+
+    for path, why in (("/dev/zero", "character device"), (tmp_path, "folder")):
+        with pytest.raises(RodsError, match=f"cannot read rods file: is a {why}"):
+            read_rods(path)

@@ -270,45 +270,32 @@ def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
 
 def read_material_data(path: str | Path) -> MaterialData:
     """Read a material data file (UTF-8 CSV with a header naming columns and units)."""
+    from ve_circuits.safeio import read_input
+
     path = Path(path)
+    data = read_input(path, what="a material data file (CSV)", limit=MAX_BYTES,
+                      error=MaterialDataError)
     try:
-        size = path.stat().st_size
-        if size > MAX_BYTES:
-            raise MaterialDataError(f"file is {size} bytes", source=str(path),
-                                    expected=f"at most {MAX_BYTES} bytes")
-        text = path.read_bytes().decode("utf-8-sig")
-    except FileNotFoundError:
-        raise MaterialDataError("no such file", source=str(path)) from None
-    except IsADirectoryError:
-        raise MaterialDataError("is a folder, not a data file", source=str(path)) from None
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise MaterialDataError("not UTF-8 text", source=str(path),
                                 expected="a CSV text file") from None
-    except OSError as err:
-        raise MaterialDataError(f"cannot read file: {err.strerror}", source=str(path)) from None
     return parse_material_data(text, source=str(path))
 
 
 def write_material_data(path: str | Path, header: str, columns: list[FloatArray], *,
                         notes: tuple[str, ...] = (), force: bool = False) -> Path:
-    """Write columns under ``header`` (with units), atomically; never overwrite unless ``force``."""
-    import os
-    import tempfile
+    """Write columns under ``header`` (with units), atomically; never overwrite unless ``force``.
+
+    Raises
+    ------
+    OutputFileError
+        The file exists (without ``force``) or cannot be written.
+    """
+    from ve_circuits.safeio import write_atomic
 
     path = Path(path)
-    if path.exists() and not force:
-        raise FileExistsError(f"{path} exists (pass force=True to overwrite)")
     lines = [f"# {n}" for n in notes] + [header]
     lines += [", ".join(f"{v:.9g}" for v in row) for row in zip(*columns, strict=True)]
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write("\n".join(lines) + "\n")
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes 0600; a data file is as any file
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, "\n".join(lines) + "\n", force=force)
     return path

@@ -508,12 +508,13 @@ def parse_json_card(text: str, *, source: str = "<card>") -> _Raw:
                 notes=tuple(notes), what="element")
 
 
-def _read_mat(path: Path) -> _Raw:
+def _read_mat(data: bytes, source: str) -> _Raw:
+    import io
+
     import scipy.io
 
-    source = str(path)
     try:
-        mat = scipy.io.loadmat(path, squeeze_me=True)
+        mat = scipy.io.loadmat(io.BytesIO(data), squeeze_me=True)
     except (ValueError, OSError, NotImplementedError, TypeError) as err:
         raise CardError(f"cannot read the MAT file: {err}", source=source) from None
     names = {k.lower(): k for k in mat if not k.startswith("__")}
@@ -585,12 +586,18 @@ def kinematics_curve(spec: str, *, source: str = "<card>", samples: int = 4001
 
 
 def _kinematics_file(path: Path, source: str) -> tuple[FloatArray, FloatArray, str]:
+    from ve_circuits.safeio import read_input
+
+    def refused(message: str, **where: str) -> CardError:
+        return CardError(f"kinematics: not 'harmonic', 'crank:R,ratio' or a readable file "
+                         f"({message})", **where)
+
+    data = read_input(path, what="a kinematics file", limit=MAX_CARD_BYTES, error=refused)
     try:
-        rows = [ln for ln in path.read_text(encoding="utf-8-sig").splitlines()
+        rows = [ln for ln in data.decode("utf-8-sig").splitlines()
                 if ln.strip() and not ln.lstrip().startswith("#")]
-    except (OSError, UnicodeDecodeError) as err:
-        raise CardError(f"kinematics: not 'harmonic', 'crank:R,ratio' or a readable file "
-                        f"({err})", source=str(path)) from None
+    except UnicodeDecodeError as err:
+        raise refused(str(err), source=str(path)) from None
     split, _ = _splitter(rows[-1] if rows else "")
     if rows and not all(_is_number(f) for f in split(rows[0])):
         rows = rows[1:]  # a header
@@ -966,17 +973,16 @@ def read_card(
                         f"({MAX_CARD_BYTES // 2**20} MiB)", source=str(path))
     opts = {"position_unit": position_unit, "load_unit": load_unit, "time_unit": time_unit,
             "spm": spm, "kinematics": kinematics}
-    suffix = path.suffix.lower()
-    if suffix == ".mat":
-        if not path.is_file():
-            raise CardError("cannot read the card: no such file", source=str(path))
-        return _build(_read_mat(path), **opts)
     from ve_circuits.safeio import read_input
 
     def refused(message: str, **where: str) -> CardError:
         return CardError(f"cannot read the card: {message}", **where)
 
+    # one reader for every format: regular files only (no FIFO, device or symlink loop)
     data = read_input(path, what="a dynamometer card", limit=MAX_CARD_BYTES, error=refused)
+    suffix = path.suffix.lower()
+    if suffix == ".mat":
+        return _build(_read_mat(data, str(path)), **opts)
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:

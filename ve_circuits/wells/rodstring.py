@@ -288,13 +288,14 @@ def parse_rods(text: str, *, source: str = "<rods>") -> RodString:
 
 def read_rods(path: str | Path) -> RodString:
     """Read a rods file (TOML); errors name the file."""
+    from ve_circuits.safeio import read_input
+
+    def refused(message: str, **where: str) -> RodsError:
+        return RodsError(f"cannot read rods file: {message}", **where)
+
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as err:
-        raise RodsError(f"cannot read rods file: {err.strerror}", source=str(path)) from None
-    if len(raw) > 1_000_000:
-        raise RodsError("rods file is larger than 1 MB", source=str(path))
+    # regular files only, at most 1 MB, refused before reading (a FIFO or /dev/zero too)
+    raw = read_input(path, what="a rods file (TOML)", limit=1_000_000, error=refused)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
