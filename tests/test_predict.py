@@ -14,6 +14,7 @@ from ve_circuits.pump.predict import (
     polished_rod_position,
     predict_card,
     rod_ladder,
+    well_hand_estimate,
 )
 from ve_circuits.pump.units import FT, IN, LBF, PSI
 
@@ -105,6 +106,100 @@ def test_typical_well_against_mills_hand_estimate(full):
     assert full.surface_load.min() / low - 1 == pytest.approx(-0.214, abs=0.01)
 
 
+def _rod_wave_loads_field_units(*, depth_ft, rod_in, stroke_in, spm, fo_lbf, c, sg):
+    """Mills plus the rod-wave term, by hand in oilfield units (lbf, ft, s, psi).
+
+    Steel 30.5e6 psi and 490 lb/ft^3; g = 32.174 ft/s^2.  The plunger is held while the
+    rods stretch by F_o L / (E A); harmonic motion reaches that stretch at theta_r; the
+    rods' velocity deficit (v_r at the top, 0 at the pump) reaches the polished rod as a
+    stress wave of Z v_r one transit L/a later (Z = E A / a), attenuated by exp(-c tau/2)
+    and on top of the rod inertia W_r alpha cos(theta) and the viscous drag c W_r/g v.
+    """
+    e_psi, gamma, g = 30.5e6, 490.0, 32.174
+    area = math.pi * rod_in**2 / 4  # in^2
+    wr = gamma * area / 144 * depth_ft  # lbf
+    wrf = wr * (1 - 62.428 * sg / gamma)  # 62.428 lb/ft^3 of water
+    a = math.sqrt(e_psi * 144 * g / gamma)  # ft/s
+    z = e_psi * area / a  # lbf s/ft
+    omega = 2 * math.pi * spm / 60
+    half = stroke_in / 2 / 12  # ft
+    stretch = fo_lbf * depth_ft / (e_psi * area)  # ft
+    theta_r = math.acos(1 - stretch / half)
+    v_r = half * omega * math.sin(theta_r)  # ft/s
+    tau = depth_ft / a
+    theta_p = theta_r + omega * tau
+    inertia = wr * half * omega**2 / g * math.cos(theta_p)
+    drag = c * wr / g * half * omega * math.sin(theta_p)
+    dyn = inertia + drag + z * v_r * math.exp(-c * tau / 2)
+    return wrf + fo_lbf + dyn, wrf - dyn
+
+
+def test_typical_well_against_the_rod_wave_hand_estimate(full):
+    """The Done-when point: 4,000 ft of 7/8 in rods, 1.75 in plunger, 6.4 SPM, 100 in.
+
+    Hand estimate: rod weight in fluid + fluid load +- the dynamic term, the dynamic term
+    being Mills' rigid-rod inertia plus the rods' wave term (above; docs/pump.md).  The
+    model's peak and minimum are within 2 % of it (measured +0.1 % / -0.9 %), where Mills
+    alone is 12.7 % / 27.6 % off; the package's ``wave_pprl`` is the same algebra in SI.
+    """
+    w = full.well
+    fo = (w.discharge_pressure - w.intake_pressure) * w.plunger_area / LBF
+    assert fo == pytest.approx((0.9 * 0.433 * 4000 - 500) * math.pi * 1.75**2 / 4, rel=2e-3)
+    peak, low = _rod_wave_loads_field_units(depth_ft=4000, rod_in=0.875, stroke_in=100,
+                                            spm=6.4, fo_lbf=fo, c=w.damping, sg=0.9)
+    assert full.surface_load.max() / LBF == pytest.approx(peak, rel=0.02)
+    assert full.surface_load.min() / LBF == pytest.approx(low, rel=0.02)
+    h = well_hand_estimate(w)
+    assert h.wave_pprl / LBF == pytest.approx(peak, rel=2e-3)
+    assert h.wave_mprl / LBF == pytest.approx(low, rel=2e-3)
+
+
+@pytest.mark.parametrize("depth_ft, spm", [(2000, 6.4), (4000, 2), (4000, 10), (6000, 6.4),
+                                           (8000, 8)])
+def test_the_rod_wave_estimate_holds_over_the_field_range(depth_ft, spm):
+    """Across depths and speeds (N/N_o 0.03-0.26) the model stays within 2.5 % (peak) and
+    4 % (minimum) of the rod-wave hand estimate, while Mills' rigid-rod estimate misses the
+    peak by 4-17 % and the minimum by 7-56 %: the elastic term is what the card is made of.
+    Where it does not hold (measured, left out of this test): a shallow well pumped fast,
+    2,000 ft at 10 and 12 SPM, where the minimum load is small and the ringing left by the
+    pick-up itself counts, misses the minimum by -3.9 % and -11 %."""
+    area = math.pi * (1.75 * IN) ** 2 / 4
+    w = example_well(spm=spm, chamber_volume=1.2 * area * 100 * IN,
+                     rods=replace(example_well().rods, length=depth_ft * FT))
+    card = predict_card(w, steps=1000)
+    fo = (w.discharge_pressure - w.intake_pressure) * w.plunger_area / LBF
+    peak, low = _rod_wave_loads_field_units(depth_ft=depth_ft, rod_in=0.875, stroke_in=100,
+                                            spm=spm, fo_lbf=fo, c=w.damping, sg=0.9)
+    assert card.surface_load.max() / LBF == pytest.approx(peak, rel=0.025)
+    assert card.surface_load.min() / LBF == pytest.approx(low, rel=0.04)
+    mills_peak, mills_low = hand_estimate(w)
+    assert abs(mills_peak / card.surface_load.max() - 1) > 0.035
+    assert abs(mills_low / card.surface_load.min() - 1) > 0.06
+
+
+def test_the_rod_wave_estimate_at_its_edges():
+    """No fluid load and no damping: Mills' estimate, but for the inertia's phase, which moves
+    by omega L / a (a cosine: second order).  A fluid load that stretches the rods by more
+    than the stroke: no estimate (NaN) and the notes say why.  Negative damping: refused."""
+    from ve_circuits.pump.handcalc import hand_estimate as classical
+
+    rods = example_well().rods
+    base = dict(rod_length=rods.length, rod_area=rods.area, rod_modulus=rods.modulus,
+                rod_density=rods.density, fluid_density=900.0, stroke=100 * IN, spm=6.4)
+    h = classical(**base, fluid_load=1e-12, damping=0.0)  # (Z v_r grows as sqrt(F_o))
+    phase = 2 * math.pi * 6.4 / 60 * rods.length / math.sqrt(rods.modulus / rods.density)
+    inertia = h.rod_weight * h.alpha
+    assert h.wave_pprl - h.pprl == pytest.approx(inertia * (math.cos(phase) - 1), rel=1e-4)
+    assert h.wave_mprl - h.mprl == pytest.approx(-inertia * (math.cos(phase) - 1), rel=1e-4)
+    # stretch F_o L / (E A) = 101 in > 100 in stroke
+    heavy = 101 * IN * rods.modulus * rods.area / rods.length
+    h = classical(**base, fluid_load=heavy, damping=0.4)
+    assert math.isnan(h.wave_pprl) and math.isnan(h.wave_mprl)
+    assert "plunger would not move" in h.notes
+    with pytest.raises(ValueError, match="damping must be"):
+        classical(**base, fluid_load=1000.0, damping=-0.1)
+
+
 def test_grid_refinement_does_not_change_the_card(full):
     fine = predict_card(example_well(), steps=4000)
     np.testing.assert_allclose(fine.surface_load[::4], full.surface_load, rtol=2e-4)
@@ -168,7 +263,9 @@ def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path):
     run = _cli("predict", "--steps", "1000", "--plot", str(png))
     assert run.returncode == 0, run.stderr
     out = run.stdout
-    assert "peak polished-rod load 11768 lbf (Mills rigid-rod hand estimate 10274 lbf)" in out
+    assert ("peak polished-rod load 11768 lbf (hand: Mills rigid rods 10274 lbf, with the "
+            "rod-wave term 11783 lbf)") in out
+    assert "rod-wave term within its checked range" in out
     assert "= 94.6 in)" in out and "N/No 0.105" in out and "OUTSIDE their range" in out
     assert png.stat().st_size > 10_000
     again = _cli("predict", "--steps", "1000", "--plot", str(png))

@@ -1,4 +1,4 @@
-"""Make the figures and the table of docs/pump.md (deterministic; ~20 s).
+"""Make the figures and the tables of docs/pump.md (deterministic; ~1 min).
 
 Run from the repository root: ``python docs/figures/make_pump_figures.py``
 (refuses to overwrite existing figures unless ``--force``).
@@ -7,6 +7,8 @@ Run from the repository root: ``python docs/figures/make_pump_figures.py``
 from __future__ import annotations
 
 import argparse
+import math
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
@@ -17,7 +19,7 @@ import numpy as np
 
 from ve_circuits.pump.leakage import leakage, leakage_sweep, plot_leakage_sweep
 from ve_circuits.pump.predict import example_well, plot_cards, predict_card, well_hand_estimate
-from ve_circuits.pump.units import BBL_PER_DAY, IN, LBF, PSI
+from ve_circuits.pump.units import BBL_PER_DAY, FT, IN, LBF, PSI
 
 HERE = Path(__file__).resolve().parent
 
@@ -91,30 +93,56 @@ def cards_figure(force):
 
 
 def hand_figure(force):
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
-    for ax, spm in zip(axes, (1.0, 6.4), strict=True):
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.8), sharey=True)
+    for ax, spm in zip(axes, (1.0, 6.4, 10.0), strict=True):
         well = example_well(spm=spm)
         card = predict_card(well, steps=2000)
         h = well_hand_estimate(well)
         plot_cards(card, ax=ax, label="model")
-        for value, name, style in ((h.pprl, "Mills PPRL", "--"), (h.mprl, "Mills MPRL", ":")):
-            ax.axhline(value / (1000 * LBF), color="k", ls=style, lw=1, label=name)
-        ax.axvline(h.plunger_stroke / IN, color="C3", lw=1,
-                   label=f"hand plunger stroke {h.plunger_stroke / IN:.1f} in")
+        for value, name, style, colour in (
+                (h.pprl, "Mills PPRL", "--", "k"), (h.mprl, "Mills MPRL", ":", "k"),
+                (h.wave_pprl, "rod-wave PPRL", "--", "C2"),
+                (h.wave_mprl, "rod-wave MPRL", ":", "C2")):
+            ax.axhline(value / (1000 * LBF), color=colour, ls=style, lw=1, label=name)
+        ax.axvline(h.plunger_stroke / IN, color="C3", lw=1, label="hand plunger stroke")
         peak, low = card.surface_load.max() / LBF, card.surface_load.min() / LBF
-        ax.set_title(f"{spm:g} SPM (N/No {h.n_over_no:.3g}): PPRL {peak:,.0f} vs Mills "
-                     f"{h.pprl / LBF:,.0f} lbf, MPRL {low:,.0f} vs {h.mprl / LBF:,.0f}", fontsize=9)
-        ax.legend(fontsize=7, loc="center", bbox_to_anchor=(0.36, 0.39))
+        ax.set_title(f"{spm:g} SPM (N/No {h.n_over_no:.3g}) [lbf]: PPRL {peak:,.0f}, Mills "
+                     f"{h.pprl / LBF:,.0f}, rod-wave {h.wave_pprl / LBF:,.0f}\n"
+                     f"MPRL {low:,.0f}, Mills {h.mprl / LBF:,.0f}, "
+                     f"rod-wave {h.wave_mprl / LBF:,.0f}", fontsize=9)
+    for ax in axes:
+        ax.get_legend().remove()
+    handles, labels = axes[0].get_legend_handles_labels()
+    labels[-1] = "hand plunger stroke (elastic rods)"
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
     fig.suptitle("Typical well (4,000 ft of 7/8 in rods, 1.75 in pump, 100 in harmonic) "
-                 "against the classical hand estimates", fontsize=10)
-    fig.tight_layout()
+                 "against the hand estimates", fontsize=10)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     _save(fig, "pump_hand_estimates.png", force)
+
+
+def wave_table():
+    """Each hand estimate against the model over depth and speed (docs/pump.md)."""
+    area = math.pi * (1.75 * IN) ** 2 / 4
+    print("| depth [ft] | SPM | N/No | Mills peak / min | rod-wave peak / min |")
+    print("|---|---|---|---|---|")
+    for depth in (2000, 4000, 6000, 8000):
+        for spm in (2, 4, 6.4, 8, 10, 12):
+            well = example_well(spm=spm, chamber_volume=1.2 * area * 100 * IN,
+                                rods=replace(example_well().rods, length=depth * FT))
+            card = predict_card(well, steps=1000)
+            h = well_hand_estimate(well)
+            peak, low = card.surface_load.max(), card.surface_load.min()
+            print(f"| {depth} | {spm:g} | {h.n_over_no:.3f} | {h.pprl / peak - 1:+.1%} / "
+                  f"{h.mprl / low - 1:+.1%} | {h.wave_pprl / peak - 1:+.1%} / "
+                  f"{h.wave_mprl / low - 1:+.1%} |")
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--force", action="store_true")
-    parser.add_argument("--only", choices=("leakage", "cards", "hand"), help="make only these")
+    parser.add_argument("--only", choices=("leakage", "cards", "hand", "wave"),
+                        help="make only these")
     args = parser.parse_args()
     if args.only in (None, "leakage"):
         table()
@@ -123,6 +151,8 @@ def main():
         cards_figure(args.force)
     if args.only in (None, "hand"):
         hand_figure(args.force)
+    if args.only in (None, "wave"):
+        wave_table()
 
 
 if __name__ == "__main__":

@@ -137,10 +137,13 @@ def cmd_predict(args: argparse.Namespace) -> int:
           f"{well.spm:g} SPM, {well.stroke / IN:.4g} in {well.motion} stroke")
     print(f"  periodic steady state after {card.periods} strokes, "
           f"{len(card.response.events)} valve/void switches per stroke")
+    harmonic = "" if well.motion == "harmonic" else ", for harmonic motion"
     print(f"  peak polished-rod load {card.surface_load.max() / LBF:.0f} lbf "
-          f"(Mills rigid-rod hand estimate {h.pprl / LBF:.0f} lbf)")
+          f"(hand{harmonic}: Mills rigid rods {h.pprl / LBF:.0f} lbf, "
+          f"with the rod-wave term {h.wave_pprl / LBF:.0f} lbf)")
     print(f"  min polished-rod load  {card.surface_load.min() / LBF:.0f} lbf "
-          f"(Mills rigid-rod hand estimate {h.mprl / LBF:.0f} lbf)")
+          f"(hand{harmonic}: Mills rigid rods {h.mprl / LBF:.0f} lbf, "
+          f"with the rod-wave term {h.wave_mprl / LBF:.0f} lbf)")
     print(f"  plunger stroke {card.pump_position.max() / IN:.1f} in (hand: stroke - rod stretch "
           f"{h.rod_stretch / IN:.2f} in + overtravel {h.overtravel / IN:.2f} in = "
           f"{h.plunger_stroke / IN:.1f} in), max pump load {card.pump_load.max() / LBF:.0f} lbf")

@@ -1,4 +1,4 @@
-"""Classical hand estimates for a sucker-rod well: Mills' rigid rods, the elastic plunger stroke.
+"""Hand estimates for a sucker-rod well: Mills' rigid rods, the rod-wave term, the plunger stroke.
 
 SI inside (inputs and results); the classical field-unit forms are quoted for
 reference.  Single-taper steel string, tubing anchored (no tubing stretch: the
@@ -11,6 +11,30 @@ predicted-card model has none), harmonic polished-rod motion.
   harmonic motion in g (field form ``S N^2 / 70471.2``, S in inches, N in SPM).
   The rods move as a rigid body: valid only while the pumping speed is far below
   the rods' first longitudinal mode, ``N / N_o -> 0``.
+* **Mills plus the rod-wave term (elastic rods; the package's derivation,
+  docs/pump.md).**  Mills has no term for the rods' elasticity, and at field
+  speeds that term is as large as the inertia one.  On the upstroke the plunger
+  is held while the rods stretch by ``e_r = F_o L / (E A_r)``; harmonic motion
+  ``x = (S/2)(1 - cos theta)`` gets there at ``theta_r = arccos(1 - 2 e_r / S)``,
+  with the polished rod moving at ``v_r = (S/2) omega sin theta_r``.  When the
+  plunger is let go the rods' velocity falls from ``v_r`` at the top to 0 at the
+  pump, linearly; the deficit against rigid motion travels up at the bar speed
+  ``a = sqrt(E / rho_s)`` (d'Alembert), doubles its stress at the position-driven
+  top and is cancelled by its own reflection from the pump end, so the load rises
+  by ``Z v_r`` over one transit ``tau = L / a`` and falls back over the next,
+  ``Z = E A_r / a`` the rods' mechanical impedance.  Viscous damping ``c`` (per
+  unit mass, 1/s) attenuates a wave by ``exp(-c tau / 2)`` and drags the rods by
+  ``c (W_r / g) v``.  At ``theta_p = theta_r + omega tau``::
+
+      D    = W_r alpha cos(theta_p) + c (W_r/g)(S/2) omega sin(theta_p) + Z v_r exp(-c tau/2)
+      PPRL = W_rf + F_o + D,        MPRL = W_rf - D
+
+  the downstroke being the mirror of the upstroke under harmonic motion.  As
+  ``F_o -> 0`` and ``c -> 0`` it is Mills' estimate.  It ignores the ringing left
+  by the load pick-up itself and by earlier strokes, so it holds while the
+  pick-up takes longer than a transit (``N / N_o`` up to about 0.3; measured
+  against the package's model over 2,000-8,000 ft and 2-12 SPM in docs/pump.md,
+  five of those points tested in tests/test_predict.py).
 * **Plunger stroke (elastic rods, quasi-static inertia; Marsh, Coberly).**
   ``S_p = S - e_r + e_o``: the fluid load stretches the rods by
   ``e_r = F_o L / (E A_r)`` when it is picked up and released, and the rods'
@@ -45,6 +69,9 @@ RP11L_WAVE_SPEED = 16300 * 0.3048
 #: without a warning.  The package's choice, not the RP's: one tenth of the first
 #: longitudinal mode, where a harmonic term is amplified by ``1 / (1 - 0.1^2)``, 1 %.
 RIGID_LIMIT = 0.1
+#: Largest ``N / N_o`` at which the rod-wave estimate was checked against the package's
+#: model (tests/test_predict.py; 2,000-8,000 ft, 2-12 SPM): peak within 2.5 %.
+WAVE_LIMIT = 0.3
 
 
 @dataclass(frozen=True)
@@ -52,6 +79,10 @@ class HandEstimate:
     """Classical estimates for one well (SI: N, m).
 
     ``pprl``/``mprl``: Mills' peak and minimum polished-rod loads;
+    ``wave_pprl``/``wave_mprl``: the same with the rod-wave term (module notes), with
+    ``impedance`` ``Z = E A_r / a`` [N s/m], ``transit`` ``L / a`` [s] and
+    ``pickup_velocity`` ``v_r`` [m/s] (both loads NaN when the fluid load stretches the
+    rods by the whole stroke: the plunger would not move);
     ``plunger_stroke = stroke - rod_stretch + overtravel``; ``alpha`` the peak
     acceleration in g; ``rod_weight`` (air) and ``rod_weight_fluid``;
     ``fluid_load``; ``n_over_no`` and ``fo_over_skr`` the RP 11L groups;
@@ -71,12 +102,19 @@ class HandEstimate:
     fo_over_skr: float
     rigid: bool
     notes: str
+    wave_pprl: float
+    wave_mprl: float
+    impedance: float
+    transit: float
+    pickup_velocity: float
 
 
 def hand_estimate(*, rod_length: float, rod_area: float, rod_modulus: float,
                   rod_density: float, fluid_density: float, fluid_load: float, stroke: float,
-                  spm: float) -> HandEstimate:
-    """Mills' loads, the elastic plunger stroke and the RP 11L groups (see the module notes).
+                  spm: float, damping: float) -> HandEstimate:
+    """Mills' loads, with the rod-wave term, the plunger stroke and the RP 11L groups.
+
+    See the module notes for each formula and where it holds.
 
     Parameters
     ----------
@@ -90,6 +128,9 @@ def hand_estimate(*, rod_length: float, rod_area: float, rod_modulus: float,
         Polished-rod stroke [m].
     spm : float
         Strokes per minute.
+    damping : float
+        Viscous damping of the rods per unit mass [1/s] (``c``: a drag ``c m v`` on
+        each piece of rod of mass ``m``); 0 for none.  Enters the rod-wave loads only.
 
     Returns
     -------
@@ -98,7 +139,8 @@ def hand_estimate(*, rod_length: float, rod_area: float, rod_modulus: float,
     Raises
     ------
     ValueError
-        If a size, load or speed is not positive, or the fluid is denser than the rods.
+        If a size, load or speed is not positive, the damping is negative, or the fluid is
+        denser than the rods.
 
     Examples
     --------
@@ -108,9 +150,11 @@ def hand_estimate(*, rod_length: float, rod_area: float, rod_modulus: float,
     >>> h = hand_estimate(rod_length=1219.2, rod_area=math.pi * (0.875 * inch) ** 2 / 4,
     ...                   rod_modulus=30.5e6 * 6894.757, rod_density=7849.0,
     ...                   fluid_density=900.0, fluid_load=2552 * lbf, stroke=100 * inch,
-    ...                   spm=6.4)
+    ...                   spm=6.4, damping=0.4)
     >>> round(h.plunger_stroke / inch, 2), round(h.overtravel / inch, 3), round(h.n_over_no, 3)
     (94.57, 1.246, 0.105)
+    >>> round(h.pprl / lbf), round(h.wave_pprl / lbf), round(h.mprl / lbf), round(h.wave_mprl / lbf)
+    (10274, 11784, 6770, 5261)
     """
     values = dict(rod_length=rod_length, rod_area=rod_area, rod_modulus=rod_modulus,
                   rod_density=rod_density, fluid_density=fluid_density, fluid_load=fluid_load,
@@ -118,6 +162,8 @@ def hand_estimate(*, rod_length: float, rod_area: float, rod_modulus: float,
     for name, value in values.items():
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"hand estimate: {name} must be a finite number > 0, got {value!r}")
+    if not (math.isfinite(damping) and damping >= 0):
+        raise ValueError(f"hand estimate: damping must be a finite number >= 0, got {damping!r}")
     if fluid_density >= rod_density:
         raise ValueError("hand estimate: the fluid is denser than the rods (they would float)")
     omega = 2 * math.pi * spm / 60
@@ -133,6 +179,41 @@ def hand_estimate(*, rod_length: float, rod_area: float, rod_modulus: float,
         f" within their range (N/No {n_over_no:.3g} <= {RIGID_LIMIT:g})" if rigid else
         f" OUTSIDE their range: N/No {n_over_no:.3g} > {RIGID_LIMIT:g}, the rods' elastic "
         "response is not small"))
-    return HandEstimate(wrf + fluid_load + wr * alpha, wrf - wr * alpha,
-                        stroke - stretch + overtravel, stretch, overtravel, alpha, wr, wrf,
-                        fluid_load, n_over_no, fluid_load / (stroke * kr), rigid, notes)
+    if stretch >= stroke:
+        notes += ("; no rod-wave estimate: the fluid load stretches the rods by more than "
+                  "the stroke, the plunger would not move")
+    elif n_over_no > WAVE_LIMIT:
+        notes += f"; rod-wave term OUTSIDE its checked range (N/No <= {WAVE_LIMIT:g})"
+    else:
+        notes += f"; rod-wave term within its checked range (N/No <= {WAVE_LIMIT:g})"
+    wave = _rod_wave(length=rod_length, area=rod_area, modulus=rod_modulus,
+                     density=rod_density, stretch=stretch, stroke=stroke, omega=omega,
+                     damping=damping, rod_weight=wr, alpha=alpha)
+    return HandEstimate(
+        pprl=wrf + fluid_load + wr * alpha, mprl=wrf - wr * alpha,
+        plunger_stroke=stroke - stretch + overtravel, rod_stretch=stretch,
+        overtravel=overtravel, alpha=alpha, rod_weight=wr, rod_weight_fluid=wrf,
+        fluid_load=fluid_load, n_over_no=n_over_no, fo_over_skr=fluid_load / (stroke * kr),
+        rigid=rigid, notes=notes, wave_pprl=wrf + fluid_load + wave[0],
+        wave_mprl=wrf - wave[0], impedance=wave[1], transit=wave[2], pickup_velocity=wave[3])
+
+
+def _rod_wave(*, length: float, area: float, modulus: float, density: float, stretch: float,
+              stroke: float, omega: float, damping: float, rod_weight: float,
+              alpha: float) -> tuple[float, float, float, float]:
+    """The dynamic term ``D`` of Mills plus the rod-wave term, ``Z``, ``tau`` and ``v_r``.
+
+    ``D`` is NaN when the rod stretch reaches the stroke (no pick-up inside the stroke).
+    """
+    speed = math.sqrt(modulus / density)
+    impedance = modulus * area / speed
+    transit = length / speed
+    if stretch >= stroke:
+        return math.nan, impedance, transit, math.nan
+    theta_r = math.acos(1 - 2 * stretch / stroke)
+    v_r = stroke / 2 * omega * math.sin(theta_r)
+    theta_p = theta_r + omega * transit
+    dynamic = (rod_weight * alpha * math.cos(theta_p)
+               + damping * rod_weight / G * stroke / 2 * omega * math.sin(theta_p)
+               + impedance * v_r * math.exp(-damping * transit / 2))
+    return dynamic, impedance, transit, v_r

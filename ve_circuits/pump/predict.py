@@ -407,7 +407,9 @@ def predict_card(well: PumpWell, *, steps: int = 2000, tol: float = 1e-7,
 def well_hand_estimate(well: PumpWell) -> HandEstimate:
     """The classical hand estimates of :mod:`ve_circuits.pump.handcalc` for ``well``.
 
-    Fluid load ``F_o = (p_d - p_in) A_p``; rods, fluid, stroke and speed from the well.
+    Fluid load ``F_o = (p_d - p_in) A_p``; rods, fluid, stroke, speed and the rods'
+    damping from the well.  The formulas assume harmonic motion: for a crank-driven
+    well they are the estimate of the harmonic motion of the same stroke and speed.
 
     Raises
     ------
@@ -420,7 +422,7 @@ def well_hand_estimate(well: PumpWell) -> HandEstimate:
     rods = well.rods
     return classical(rod_length=rods.length, rod_area=rods.area, rod_modulus=rods.modulus,
                      rod_density=rods.density, fluid_density=well.fluid_density, fluid_load=fo,
-                     stroke=well.stroke, spm=well.spm)
+                     stroke=well.stroke, spm=well.spm, damping=well.damping)
 
 
 def hand_estimate(well: PumpWell) -> tuple[float, float]:
