@@ -142,7 +142,10 @@ def prepare_folder(folder: str | Path) -> Path:
             shown = ", ".join(foreign[:5]) + (" ..." if len(foreign) > 5 else "")
             raise AnalysisError(f"{path} holds files that are not the demo's ({shown}); "
                                 "not writing the figures there (name another folder)")
-    path.mkdir(parents=True, exist_ok=True)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:  # a read-only or missing place: say so, not a traceback
+        raise AnalysisError(f"cannot make the folder {path}: {err.strerror or err}") from None
     return path
 
 

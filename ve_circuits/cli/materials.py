@@ -38,14 +38,18 @@ def _save_figure(fig, path: str, *, force: bool) -> None:
     """Write a figure atomically (a temporary file in the same folder, then renamed)."""
     target = output_target(path, force=force)
     assert target is not None
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".png")
-    os.close(fd)
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".png")
+        os.close(fd)
         fig.savefig(tmp, dpi=110, format="png")
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a figure is as any file
         os.replace(tmp, target)
+    except OSError as err:
+        raise AnalysisError(f"cannot write {target}: {err.strerror or err}") from None
     finally:
-        Path(tmp).unlink(missing_ok=True)
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
     print(f"wrote {path}", file=sys.stderr)
 
 

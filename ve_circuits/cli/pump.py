@@ -125,7 +125,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     from ve_circuits.pump.predict import predict_card, well_hand_estimate
     from ve_circuits.pump.units import IN, LBF
 
-    plot_path = output_target(args.plot, force=args.force)
+    plot_path = output_target(args.plot, force=args.force, plot=True)
     try:
         well = _well_from(args)
         card = predict_card(well, steps=args.steps)
@@ -155,15 +155,14 @@ def cmd_predict(args: argparse.Namespace) -> int:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
+        from ve_circuits.cli.common import save_figure
         from ve_circuits.pump.predict import plot_cards
 
         fig, ax = plt.subplots(figsize=(7, 4.5))
         plot_cards(card, ax=ax)
-        tmp = plot_path.with_name(plot_path.name + ".tmp.png")
-        fig.savefig(tmp, dpi=110)
-        tmp.replace(plot_path)
-        plt.close(fig)
-        print(f"wrote {plot_path}")
+        # atomic (a unique temporary file, removed on any failure or Ctrl-C), and an
+        # unwritable folder is "cannot write", exit 2
+        print(f"wrote {save_figure(fig, plot_path, force=args.force, dpi=110)}")
     return EXIT_OK
 
 

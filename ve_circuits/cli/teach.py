@@ -28,17 +28,19 @@ def _default_name(file: str, analogy: str | None) -> str:
 
 
 def _save_atomically(fig, target: Path) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix,
-                               dir=target.parent)
-    os.close(fd)
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix,
+                                   dir=target.parent)
+        os.close(fd)
         fig.savefig(tmp, dpi=130, format=target.suffix[1:])
         os.replace(tmp, target)
     except OSError as err:
         raise UsageError(f"cannot write {target}: {err.strerror}") from None
     finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+        if tmp is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
 
 
 def cmd_draw(args: argparse.Namespace) -> int:
