@@ -56,3 +56,60 @@ def test_the_demo_figures_folder_that_cannot_be_made_is_named(tmp_path):
     blocker.write_text("not a folder")
     with pytest.raises(AnalysisError, match=r"cannot make the folder .*afile/demo"):
         prepare_folder(blocker / "demo")
+
+
+# ---- a card as a field export writes it ---------------------------------------------------
+
+def _harmonic_rows(n: int = 40) -> list[tuple[float, float, float]]:
+    """One stroke sampled in time: x = 50 (1 - cos), F = 9000 + 900 sin (in, lbf)."""
+    import math
+
+    period = 60 / 6.4
+    return [(period * k / n, 50 - 50 * math.cos(2 * math.pi * k / n),
+             9000 + 900 * math.sin(2 * math.pi * k / n)) for k in range(n)]
+
+
+def test_a_tab_export_with_spaced_names_and_decimal_commas_is_read():
+    # before: the tab file's header split on its spaces ("unknown column '(s)'"), or with
+    # decimal commas on commas, and '# SPM: 6,4' was "not a number"
+    from ve_circuits.wells.cards import parse_card
+
+    rows = _harmonic_rows()
+    text = ("# Well: Smith 3-12\n# SPM: 6,4\nTime (s)\tPolished Rod Position (in)\t"
+            "Polished Rod Load (lbf)\n" + "".join(
+                f"{t:.4f}\t{x:.4f}\t{f:.2f}\n".replace(".", ",") for t, x, f in rows))
+    card = parse_card(text, source="field.txt")
+    assert card.period == pytest.approx(60 / 6.4, rel=1e-12)
+    assert card.n_samples == len(rows)
+    # the stroke is 100 in and the load peaks at 9900 lbf, in SI inside
+    assert card.stroke == pytest.approx(100 * 0.0254, abs=1e-4 * 0.0254)
+    assert card.load.max() == pytest.approx(9900 * 4.4482216152605, abs=0.01 * 4.45)
+    assert (card.position_unit, card.load_unit) == ("in", "lbf")
+
+
+@pytest.mark.parametrize("unit", ["klb", "klbs", "kips"])
+def test_thousand_pound_loads_are_klbf(unit):
+    from ve_circuits.wells.cards import parse_card
+
+    rows = _harmonic_rows()
+    text = f"# spm: 6.4\nt [s],position [in],load [{unit}]\n" + "".join(
+        f"{t:.6f},{x:.6f},{f / 1000:.6f}\n" for t, x, f in rows)
+    card = parse_card(text, source="k.csv")
+    assert card.load.max() == pytest.approx(9.9 * 4448.2216152605, rel=1e-6)
+
+
+def test_a_column_name_naming_two_kinds_is_refused_not_guessed():
+    from ve_circuits.wells.cards import CardError, parse_card
+
+    text = "t,position load,load\n" + "".join(f"{t},{x},{f}\n" for t, x, f in _harmonic_rows())
+    with pytest.raises(CardError, match="unknown column 'position load'"):
+        parse_card(text, source="bad.csv")
+
+
+def test_a_preamble_without_hash_is_refused_saying_how_to_mark_it():
+    from ve_circuits.wells.cards import CardError, parse_card
+
+    text = "Well: Smith 3-12\nt,position,load\n" + "".join(
+        f"{t},{x},{f}\n" for t, x, f in _harmonic_rows())
+    with pytest.raises(CardError, match="lines above the header start with '#'"):
+        parse_card(text, source="pre.csv")

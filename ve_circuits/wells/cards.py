@@ -120,7 +120,9 @@ _LBF = 4.4482216152605
 #: lb and lbs on a load are read as pound-force).
 LOAD_UNITS: Mapping[str, float] = {"n": 1.0, "dan": 10.0, "kn": 1000.0, "lbf": _LBF,
                                    "lb": _LBF, "lbs": _LBF, "klbf": 1000 * _LBF,
-                                   "kip": 1000 * _LBF, "kgf": 9.80665, "tf": 9806.65}
+                                   "klb": 1000 * _LBF, "klbs": 1000 * _LBF,
+                                   "kip": 1000 * _LBF, "kips": 1000 * _LBF, "kgf": 9.80665,
+                                   "tf": 9806.65}
 #: Seconds per unit of time.
 TIME_UNITS: Mapping[str, float] = {"s": 1.0, "ms": 0.001, "min": 60.0}
 #: Fewest samples a card may have (one stroke needs a shape, not two points).
@@ -150,7 +152,7 @@ _ALIASES = {
 }
 _UNIT_TABLES = {"time": TIME_UNITS, "position": POSITION_UNITS, "load": LOAD_UNITS}
 _DISPLAY = {"n": "N", "kn": "kN", "dan": "daN"}
-_HEADER_RE = re.compile(r"^\s*([A-Za-z_]+)\s*(?:[\[(]\s*([A-Za-z]+)\s*[\])])?\s*$")
+_HEADER_RE = re.compile(r"^\s*([A-Za-z_][A-Za-z_ ]*?)\s*(?:[\[(]\s*([A-Za-z]+)\s*[\])])?\s*$")
 
 
 class CardError(NetlistError):
@@ -305,8 +307,8 @@ def _comment(raw: str, number: int, source: str, declared: dict, notes: list
             declared[name] = (_unit(name, unit.strip(), "in the header", source=source,
                                     line=number, text=raw), number)
     elif sep and key in ("spm", "strokes per minute"):
-        try:
-            return float(value), number
+        try:  # '6,4' is a decimal comma (one stroke rate, never a list)
+            return float(value.replace(",", ".") if "." not in value else value), number
         except ValueError:
             raise CardError(f"spm {value.strip()!r} is not a number", source=source,
                             line=number, text=raw) from None
@@ -317,6 +319,9 @@ def _comment(raw: str, number: int, source: str, declared: dict, notes: list
 
 def _splitter(line: str):
     """The field splitter of a file, from its first data row; and decimal comma."""
+    if "\t" in line:  # a spreadsheet's tab export: names may hold spaces, commas are decimal
+        return (lambda s: [f.strip().replace(",", ".")
+                           for f in re.split(r"\t+", s.strip())]), "tab"
     if ";" in line:
         return (lambda s: [f.strip().replace(",", ".") for f in s.split(";")]), "semicolon"
     if "," in line:
@@ -339,13 +344,14 @@ def _header(names: list[str], line: int, text: str, source: str, declared: dict
     for name in names:
         match = _HEADER_RE.match(name)
         kind = None
-        if match:
-            word = match.group(1).lower()
-            kind = next((k for k, words in _ALIASES.items() if word in words), None)
+        if match:  # 'Polished Rod Position [in]': the one word that names a column kind
+            found = {k for word in match.group(1).lower().split()
+                     for k, words in _ALIASES.items() if word in words}
+            kind = found.pop() if len(found) == 1 else None
         if kind is None:
             raise CardError(f"unknown column {name.strip()!r}", source=source, line=line,
                             text=text, expected="columns time (t) or sample index, position, "
-                            "load")
+                            "load; lines above the header start with '#' ('# spm: 6.4')")
         if kind in kinds:
             raise CardError(f"two {kind} columns", source=source, line=line, text=text)
         kinds.append(kind)
