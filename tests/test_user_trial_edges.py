@@ -113,3 +113,28 @@ def test_a_preamble_without_hash_is_refused_saying_how_to_mark_it():
         f"{t},{x},{f}\n" for t, x, f in _harmonic_rows())
     with pytest.raises(CardError, match="lines above the header start with '#'"):
         parse_card(text, source="pre.csv")
+
+
+# ---- material data as an instrument exports it --------------------------------------------
+
+@pytest.mark.parametrize("sep, decimal", [("\t", "."), (";", ","), (",", ".")],
+                         ids=["tab", "semicolon-decimal-comma", "comma"])
+def test_material_data_in_tab_or_semicolon_files_is_read(sep, decimal):
+    # before: tab and semicolon files were "unknown column \"t [min]\\tG [MPa]\""
+    from ve_circuits.materials.data import parse_material_data
+
+    rows = [(0.5, 3.25), (1.0, 2.5), (2.0, 2.125), (4.0, 2.0625), (8.0, 2.03125)]
+    text = "# relaxation, 23 C\n" + sep.join(["t [min]", "G [MPa]"]) + "\n" + "".join(
+        sep.join(f"{v:g}".replace(".", decimal) for v in row) + "\n" for row in rows)
+    data = parse_material_data(text, source="inst.txt")
+    assert data.kind == "relaxation"
+    assert data.x.tolist() == [60 * t for t, _ in rows]          # minutes -> seconds
+    assert data.y.tolist() == pytest.approx([1e6 * g for _, g in rows], rel=1e-15)
+
+
+def test_a_negative_loss_modulus_is_named_as_the_file_names_it():
+    from ve_circuits.materials.data import MaterialDataError, parse_material_data
+
+    text = "f [Hz], E' [MPa], E'' [MPa]\n1, 10, 5\n2, 11, -6\n3, 12, 7\n4, 13, 8\n"
+    with pytest.raises(MaterialDataError, match="E'' value -6 is not a positive number"):
+        parse_material_data(text, source="dma.csv")

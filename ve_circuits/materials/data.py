@@ -212,7 +212,11 @@ def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
         if body.startswith("#"):
             notes.append(body.lstrip("#").strip())
             continue
-        fields = [f.strip() for f in body.split(",")]
+        if header is None:  # the header says the separator: tab, ';' (decimal commas) or ','
+            sep = "\t" if "\t" in body else ";" if ";" in body else ","
+        fields = [f.strip() for f in body.split(sep)]
+        if sep == ";":
+            fields = [f.replace(",", ".") for f in fields]
         if header is None:
             try:
                 [float(f) for f in fields]
@@ -235,7 +239,8 @@ def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
             ok = math.isfinite(v) and (v > 0 or (kind in ("E2", "tan") and v == 0)
                                        or kind == "temperature")
             if not ok:
-                raise MaterialDataError(f"{kind} value {v:g} is not a positive number",
+                label = {"E1": "E'", "E2": "E''", "tan": "tan delta"}.get(kind, kind)
+                raise MaterialDataError(f"{label} value {v:g} is not a positive number",
                                         source=source, line=number, text=line,
                                         expected="finite positive values")
         rows.append(values)
