@@ -138,3 +138,59 @@ def test_a_negative_loss_modulus_is_named_as_the_file_names_it():
     text = "f [Hz], E' [MPa], E'' [MPa]\n1, 10, 5\n2, 11, -6\n3, 12, 7\n4, 13, 8\n"
     with pytest.raises(MaterialDataError, match="E'' value -6 is not a positive number"):
         parse_material_data(text, source="dma.csv")
+
+
+# ---- predict as a field engineer types it -------------------------------------------------
+
+@pytest.mark.parametrize("text, inches", [("7/8in", 7 / 8), ("1-1/4in", 1.25),
+                                          ("1 1/4 in", 1.25), ("3/4 IN", 0.75)])
+def test_rod_and_plunger_sizes_as_fractions(text, inches):
+    # before: '7/8in' was "expected a length with a unit"
+    from ve_circuits.pump.units import parse_quantity
+
+    assert parse_quantity(text, "length") == pytest.approx(inches * 0.0254, rel=1e-15)
+
+
+def test_a_fraction_over_zero_is_refused():
+    from ve_circuits.pump.units import parse_quantity
+
+    with pytest.raises(ValueError, match="expected a length with a unit"):
+        parse_quantity("7/0in", "length")
+
+
+def test_an_intake_above_the_column_pressure_is_refused_with_both_pressures(capsys):
+    # before: "hand estimate: fluid_load must be a finite number > 0, got -4514.7"
+    status = main(["predict", "--depth", "200ft", "--segments", "4", "--steps", "200"])
+    err = capsys.readouterr().err
+    assert status == 2
+    # 900 kg/m^3 x g x 200 ft over the pump, tubing head 0: 78.04 psi; the intake 500 psi
+    column_psi = 900 * 9.80665 * 200 * 0.3048 / (4.4482216152605 / 0.0254**2)
+    assert f"discharge pressure {column_psi:.0f} psi" in err
+    assert "intake pressure 500 psi" in err and "fluid_load" not in err
+
+
+def _predict(capsys, *options: str) -> str:
+    assert main(["predict", "--segments", "5", "--steps", "300", *options]) == 0
+    return capsys.readouterr().out
+
+
+def _min_load(report: str) -> float:
+    import re
+
+    return float(re.search(r"min polished-rod load\s+(-?\d+) lbf", report).group(1))
+
+
+def test_a_negative_polished_rod_load_is_warned_about(capsys):
+    # 60 SPM on 4000 ft of rods: far above what the linear rods describe
+    fast = _predict(capsys, "--spm", "60")
+    assert _min_load(fast) < 0 and "WARNING: the polished-rod load goes negative" in fast
+    slow = _predict(capsys)                       # the example well, 6.4 SPM
+    assert _min_load(slow) > 0 and "WARNING" not in slow
+
+
+def test_no_nan_in_the_predict_report(capsys):
+    # 40,000 ft: the fluid load stretches the rods more than the 100 in stroke, so the
+    # rod-wave estimate has no value; it printed 'nan lbf' and a -726 in hand stroke
+    report = _predict(capsys, "--depth", "40000ft")
+    assert "nan" not in report.lower()
+    assert "not estimated" in report and "none: the rods stretch more than the stroke" in report

@@ -7,6 +7,7 @@ Quantities are given with their units (``1.75in``, ``2500psi``, ``1cP``,
 from __future__ import annotations
 
 import argparse
+import math
 
 from ve_circuits.cli.common import EXIT_OK, UsageError, positive_number
 
@@ -112,8 +113,6 @@ def _well_from(args: argparse.Namespace):
         if value is not None:
             changes[field] = value
     if args.stroke is not None or args.plunger is not None:  # chamber: 1.2 x the swept volume
-        import math
-
         d = changes.get("plunger_diameter", well.plunger_diameter)
         changes["chamber_volume"] = 1.2 * math.pi * d**2 / 4 * changes.get("stroke", well.stroke)
     return replace(well, **changes)
@@ -138,17 +137,29 @@ def cmd_predict(args: argparse.Namespace) -> int:
     print(f"  periodic steady state after {card.periods} strokes, "
           f"{len(card.response.events)} valve/void switches per stroke")
     harmonic = "" if well.motion == "harmonic" else ", for harmonic motion"
+
+    def lbf(value: float) -> str:  # the rod-wave term is NaN where it has no estimate
+        return f"{value / LBF:.0f} lbf" if math.isfinite(value) else "not estimated (below)"
+
     print(f"  peak polished-rod load {card.surface_load.max() / LBF:.0f} lbf "
-          f"(hand{harmonic}: Mills rigid rods {h.pprl / LBF:.0f} lbf, "
-          f"with the rod-wave term {h.wave_pprl / LBF:.0f} lbf)")
+          f"(hand{harmonic}: Mills rigid rods {lbf(h.pprl)}, "
+          f"with the rod-wave term {lbf(h.wave_pprl)})")
     print(f"  min polished-rod load  {card.surface_load.min() / LBF:.0f} lbf "
-          f"(hand{harmonic}: Mills rigid rods {h.mprl / LBF:.0f} lbf, "
-          f"with the rod-wave term {h.wave_mprl / LBF:.0f} lbf)")
+          f"(hand{harmonic}: Mills rigid rods {lbf(h.mprl)}, "
+          f"with the rod-wave term {lbf(h.wave_mprl)})")
+    hand_stroke = (f"{h.plunger_stroke / IN:.1f} in" if h.plunger_stroke > 0
+                   else "none: the rods stretch more than the stroke")
     print(f"  plunger stroke {card.pump_position.max() / IN:.1f} in (hand: stroke - rod stretch "
           f"{h.rod_stretch / IN:.2f} in + overtravel {h.overtravel / IN:.2f} in = "
-          f"{h.plunger_stroke / IN:.1f} in), max pump load {card.pump_load.max() / LBF:.0f} lbf")
+          f"{hand_stroke}), max pump load {card.pump_load.max() / LBF:.0f} lbf")
     print(f"  API RP 11L groups: N/No {h.n_over_no:.3g}, Fo/Skr {h.fo_over_skr:.3g} (chart loads "
           f"not computed, docs/pump.md); {h.notes}")
+    if card.surface_load.min() < 0:
+        print(f"  WARNING: the polished-rod load goes negative (min "
+              f"{card.surface_load.min() / LBF:.0f} lbf): the rods would be pushed into "
+              "compression and the carrier bar leave the polished-rod clamp, which this linear "
+              "rod model does not describe; the loads above are not this well's (slower "
+              "pumping, or a shorter stroke)")
     if plot_path is not None:
         import matplotlib
 
@@ -190,7 +201,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "(docs/pump.md): 4000ft of 0.875in rods in 20 segments, 1.75in pump, "
                        "0.003in clearance, 5cP, 500psi intake, 6.4 SPM, 100in harmonic.")
     p.add_argument("--depth", type=_quantity("length"), help="rod length = pump depth, e.g. 4000ft")
-    p.add_argument("--rod", type=_quantity("length"), help="rod diameter, e.g. 0.875in")
+    p.add_argument("--rod", type=_quantity("length"), help="rod diameter, e.g. 0.875in or 7/8in")
     p.add_argument("--segments", type=int, help="lumped rod segments")
     p.add_argument("--plunger", type=_quantity("length"), help="plunger diameter, e.g. 1.75in")
     p.add_argument("--clearance", type=_quantity("length"), help="diametral clearance")

@@ -250,6 +250,13 @@ def _check_well(well: PumpWell) -> None:
         raise ValueError("damping and valve_opening must be >= 0")
     if well.motion not in ("harmonic", "crank"):
         raise ValueError(f"motion must be 'harmonic' or 'crank', got {well.motion!r}")
+    if not well.intake_pressure < well.discharge_pressure:  # the pump would lift nothing
+        raise ValueError(
+            f"the intake pressure {well.intake_pressure / PSI:.0f} psi is not below the "
+            f"discharge pressure {well.discharge_pressure / PSI:.0f} psi (tubing head "
+            f"{well.head_pressure / PSI:.0f} psi + {well.rods.length / FT:.0f} ft of fluid over "
+            "the pump): the well would flow and the pump lift nothing; give a lower intake "
+            "pressure or a deeper pump")
 
 
 # state: u_1..u_n, v_1..v_n, w ; inputs: x_pr, 1 ; outputs below

@@ -34,6 +34,8 @@ _UNITS: dict[str, dict[str, float]] = {
 _EXAMPLE = {"length": "in", "pressure": "psi", "viscosity": "cP", "rate": "spm",
             "density": "kg/m3", "flow": "bbl/d"}
 
+#: a field fraction of a length: "7/8in", "1-1/4in", "1 1/4 in"
+_FRACTION = re.compile(r"^\s*(?:(\d+)[\s-]+)?(\d+)\s*/\s*(\d+)\s*([A-Za-z]+)\s*$")
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z/*.^0-9]*)\s*$")
 
 
@@ -51,6 +53,8 @@ def parse_quantity(text: str, dimension: str, *, default_unit: str | None = None
     17.2369
     >>> parse_quantity("1cP", "viscosity")
     0.001
+    >>> parse_quantity("7/8in", "length") == 0.875 * IN, parse_quantity("1-1/4in", "length")
+    (True, 0.03175)
     >>> parse_quantity("3", "pressure")
     Traceback (most recent call last):
     ...
@@ -58,6 +62,10 @@ def parse_quantity(text: str, dimension: str, *, default_unit: str | None = None
     """
     table = _UNITS[dimension]
     accepted = ", ".join(table)
+    fraction = _FRACTION.match(text) if dimension == "length" else None
+    if fraction and fraction.group(4).lower() in table and int(fraction.group(3)) > 0:
+        whole, num, den, unit = fraction.groups()
+        return (int(whole or 0) + int(num) / int(den)) * table[unit.lower()]
     match = _NUMBER.match(text)
     unit = (match.group(2) if match else "").lower() or (default_unit or "")
     if match is None or unit not in table:
