@@ -194,3 +194,25 @@ def test_no_nan_in_the_predict_report(capsys):
     report = _predict(capsys, "--depth", "40000ft")
     assert "nan" not in report.lower()
     assert "not estimated" in report and "none: the rods stretch more than the stroke" in report
+
+
+@pytest.mark.parametrize("unit, shown", [("in", "the polished-rod stroke is 2,000 in: not"),
+                                         ("mm", "is 50,800 mm (2,000 in): not")])
+def test_the_stroke_refusal_gives_inches_once(unit, shown):
+    # before: 'the polished-rod stroke is 9.9999e+07 in (9.9999e+07 in)' for an inch card
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from ve_circuits.wells.cards import CardError
+    from ve_circuits.wells.downhole import check_card_for_rods
+    from ve_circuits.wells.rodstring import rod_string
+
+    rods = rod_string([("7/8", 4000)], units="oilfield", fluid_sg=1.0)
+    t = np.linspace(0, 10, 65)
+    x = 1000 * 0.0254 * (1 - np.cos(2 * np.pi * t / 10))    # a 2000 in stroke [m]
+    card = SimpleNamespace(t=t, position=x, load=np.full(65, 1.2 * rods.buoyant_weight),
+                           period=10.0, source="c.csv", position_unit=unit, load_unit="lbf")
+    with pytest.raises(CardError) as err:
+        check_card_for_rods(card, rods)
+    assert shown in str(err.value)

@@ -218,8 +218,9 @@ def check_card_for_rods(card: object, rods: RodString) -> None:
     stroke = float(np.ptp(x))
     low, high = STROKE_RANGE_IN
     if not low * 0.0254 <= stroke <= high * 0.0254:
+        inches = "" if pu.lower() == "in" else f" ({stroke / 0.0254:,.5g} in)"
         raise CardError(
-            f"the polished-rod stroke is {stroke / px:,.5g} {pu} ({stroke / 0.0254:,.5g} in): "
+            f"the polished-rod stroke is {stroke / px:,.5g} {pu}{inches}: "
             "not a stroke a pumping unit makes", source=source,
             expected=f"{low:g} to {high:g} in: is the position unit right (inches read as "
             "m, or mm assumed to be in?); give it with --position-unit")
