@@ -216,3 +216,15 @@ def test_the_stroke_refusal_gives_inches_once(unit, shown):
     with pytest.raises(CardError) as err:
         check_card_for_rods(card, rods)
     assert shown in str(err.value)
+
+
+def test_material_plot_of_a_symbolic_network_is_refused_first_saying_numeric(tmp_path, capsys):
+    # before: the report was printed, then 'give the parameters numbers first: c0, k, k0,
+    # m' (exit 2) without naming --numeric; kelvin.net has .param values for all four
+    out = tmp_path / "k.png"
+    argv = ["material", str(NETLISTS / "kelvin.net"), "--port", "top,0", "--plot", str(out)]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert "--plot needs numbers for c0, k, k0, m: add --numeric" in captured.err
+    assert captured.out == "" and not out.exists()
+    assert main([*argv, "--numeric"]) == 0 and out.stat().st_size > 0

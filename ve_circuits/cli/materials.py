@@ -110,6 +110,10 @@ def cmd_material(args: argparse.Namespace) -> int:
     mat = material_functions(netlist, args.port, geometry=_geometry(args))
     if args.plot:
         output_target(args.plot, force=args.force)
+        if mat.symbols:  # refused before the report is written, saying how to give numbers
+            names = ", ".join(sorted(map(str, mat.symbols)))
+            raise AnalysisError(f"--plot needs numbers for {names}: add --numeric (the .param "
+                                "values) or --param NAME=VALUE")
     if args.json:
         import sympy as sp
 
