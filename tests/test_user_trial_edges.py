@@ -228,3 +228,44 @@ def test_material_plot_of_a_symbolic_network_is_refused_first_saying_numeric(tmp
     assert "--plot needs numbers for c0, k, k0, m: add --numeric" in captured.err
     assert captured.out == "" and not out.exists()
     assert main([*argv, "--numeric"]) == 0 and out.stat().st_size > 0
+
+
+# ---- poles at the edges of floating point ----------------------------------------------
+
+def _factors(text: str, output: str = "x(top)"):
+    from ve_circuits.analysis.laplace import numeric_factors
+    from ve_circuits.netlist.parser import parse_netlist
+
+    return numeric_factors(parse_netlist(text, source="edge.net"), "F1", output)
+
+
+@pytest.mark.parametrize("m, k", [(1.0, 1e-150), (1e150, 1e-150), (1e200, 1e-200),
+                                  (1e300, 1e-300), (1e-300, 1e-300), (1e300, 1e300),
+                                  (1e-12, 1e12)])
+def test_undamped_oscillator_poles_at_any_scale(m, k):
+    # before: 0+0j (m = 1, k = 1e-150), 6.7e-139j (m = 1e200, k = 1e-200), an internal
+    # error (1e-300, 1e-300) or LinAlgError (1e300, 1e300); poles are +-i sqrt(k/m)
+    import math
+
+    f = _factors(f"M1 top 0 {m:g}\nK1 top 0 {k:g}\nF1 top 0 1\n")
+    w = math.sqrt(k) / math.sqrt(m)
+    assert sorted(f.poles.imag) == pytest.approx([-w, w], rel=1e-12)
+    assert max(abs(f.poles.real)) <= 1e-12 * w
+    assert f.dc_gain == pytest.approx(1 / k, rel=1e-12)
+
+
+@pytest.mark.parametrize("scale", [1e-60, 1.0, 1e40, 1e200])
+def test_kelvin_poles_and_zero_do_not_change_when_every_parameter_is_scaled(scale):
+    # x(top)/F1 of the paper's Kelvin model: (c0 s + k + k0) / (c0 m s^3 + m (k + k0) s^2
+    # + c0 k s + k k0), m = 1, c0 = 0.2, k = k0 = 4: zero -(k + k0)/c0 = -40, poles the
+    # roots of s^3 + 40 s^2 + 4 s + 80, DC gain (k + k0)/(k k0) = 1/2; every parameter
+    # times the same factor keeps the roots and divides the gain.  Before: 0+0j at 1e40.
+    import numpy as np
+
+    text = (f"M1 top 0 {scale:g}\nK1 top mid {4 * scale:g}\nK0 mid 0 {4 * scale:g}\n"
+            f"D0 mid 0 {0.2 * scale:g}\nF1 top 0 1\n")
+    f = _factors(text)
+    expected = np.roots([1.0, 40.0, 4.0, 80.0])
+    assert np.sort_complex(f.poles) == pytest.approx(np.sort_complex(expected), rel=1e-9)
+    assert f.zeros.tolist() == pytest.approx([-40.0], rel=1e-9)
+    assert f.dc_gain == pytest.approx(0.5 / scale, rel=1e-9)

@@ -9,6 +9,7 @@ determinant: ``w^T M^-1 b = -det([[M, b], [w^T, 0]]) / det(M)``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -17,6 +18,7 @@ import numpy as np
 import sympy as sp
 from sympy.polys.matrices import DomainMatrix
 
+from ve_circuits.analysis.health import check_numerical_health
 from ve_circuits.analysis.ladder import LadderForm, Tridiagonal, path_order
 from ve_circuits.analysis.statespace import s
 from ve_circuits.checks import check_mapping, check_netlist, check_text
@@ -922,6 +924,9 @@ def numeric_factors(netlist: Netlist, input: str, output: str, *,
         The network cannot determine its motion.
     AnalysisError
         ``input`` is not a source, or an unknown output.
+    NumericalError
+        The model's matrix entries, balanced, still span more than floating point
+        holds (:func:`ve_circuits.analysis.health.check_numerical_health`).
 
     Examples
     --------
@@ -940,7 +945,7 @@ def numeric_factors_all(netlist: Netlist, input: str, outputs: list[str], *,
 
     Raises
     ------
-    TypeError, NetlistError, TopologyError, AnalysisError
+    TypeError, NetlistError, TopologyError, AnalysisError, NumericalError
         As :func:`numeric_factors`.
     """
     from ve_circuits.analysis.statespace import numeric_state_space
@@ -952,10 +957,13 @@ def numeric_factors_all(netlist: Netlist, input: str, outputs: list[str], *,
     j = names.index(input.lower())
     A, b = nss.A, nss.B[:, j]
     modal = _classical(A, b, nss.C)
+    exponents = (0, [0] * len(nss.outputs))  # of 2: frequency and gain scales (below)
     if modal is None:
+        nss, exponents = _normalised(nss, j)
+        A, b = nss.A, nss.B[:, j]
         staircase = _staircase_factors(input, nss, j, degrees)
         if staircase is not None:
-            return staircase
+            return _rescaled(staircase, *exponents)
         modal = _modes(A, b, nss.C)
     lam_all, wb_all, cv_all, solver, scores = modal
     out = []
@@ -974,7 +982,67 @@ def numeric_factors_all(netlist: Netlist, input: str, outputs: list[str], *,
             dc = float((d - np.sum(cv * wb / lam)).real)
         out.append(NumericFactors(input, name, _tidy_conjugates(lam), zeros, dc, A.shape[0],
                                   solver))
-    return out
+    return _rescaled(out, *exponents)
+
+
+def _balance_exponents(A: np.ndarray, sweeps: int = 60) -> np.ndarray:
+    """Exponents ``e`` with ``D = diag(2**e)`` balancing ``D^-1 A D`` (row and column
+    off-diagonal 1-norms within a factor ~4): simultaneous half steps of Osborne's
+    iteration in powers of 2 (exact; they settle a 2x2 ``[[0, a], [b, 0]]`` at once)."""
+    M = np.abs(A)
+    np.fill_diagonal(M, 0.0)
+    e = np.zeros(A.shape[0], dtype=int)
+    with np.errstate(all="ignore"):
+        for _ in range(sweeps):
+            r, c = M.sum(axis=1), M.sum(axis=0)
+            k = np.rint(0.25 * (np.log2(r) - np.log2(c)))
+            k[~np.isfinite(k)] = 0
+            k = k.astype(int)
+            if not k.any():
+                break
+            e += k
+            M = np.ldexp(M, k[None, :] - k[:, None])
+    return e
+
+
+def _normalised(nss, j: int):
+    """``nss`` as unit-sized numbers for the eigensolvers, and the exponents to undo it.
+
+    States rescaled by powers of 2 to balance ``A`` (``D^-1 A D``, ``D^-1 B``, ``C D``),
+    then ``A`` divided by ``2**p`` (its size), input ``j`` by ``2**q`` and each output by
+    ``2**r_i``: poles and zeros are ``2**p`` times those of the result and the DC gain
+    ``2**(q + r_i - p)`` times.  Without it a 1 kg mass on a 1e-150 N/m spring (``A``
+    holds 1 and 1e-150) or m, c, k all 1e40 times their paper values gave poles 0+0j
+    (at +-1e-75j and -1 +- 1.73j), and m = 1e200 kg, k = 1e-200 N/m overflowed norms.
+    A model still spanning more than floats hold is refused (``NumericalError``).
+    """
+    A = nss.A.toarray() if hasattr(nss.A, "toarray") else np.asarray(nss.A, dtype=float)
+    e = _balance_exponents(A)
+    A = np.ldexp(A, e[None, :] - e[:, None])
+    B = np.ldexp(np.asarray(nss.B, dtype=float), -e[:, None])
+    C = np.ldexp(np.asarray(nss.C, dtype=float), e[None, :])
+
+    def size(v: np.ndarray) -> int:
+        top = float(np.max(np.abs(v), initial=0.0))
+        return int(np.rint(np.log2(top))) if top > 0 and np.isfinite(top) else 0
+
+    p, q = size(A), size(B[:, j])
+    r = [size(C[i]) for i in range(C.shape[0])]
+    A, B = np.ldexp(A, -p), B.copy()
+    B[:, j] = np.ldexp(B[:, j], -q)
+    C = np.ldexp(C, -np.array(r, dtype=int)[:, None]) if r else C
+    D = np.asarray(nss.D, dtype=float).copy()
+    D[:, j] = [np.ldexp(D[i, j], p - q - r[i]) for i in range(D.shape[0])]
+    check_numerical_health(A, B[:, j])
+    return dataclasses.replace(nss, A=A, B=B, C=C, D=D), (p, [q + ri - p for ri in r])
+
+
+def _rescaled(factors: list[NumericFactors], p: int, gains: list[int]) -> list[NumericFactors]:
+    """Undo :func:`_normalised`: poles and zeros times ``2**p``, DC gains times ``2**g``."""
+    return [dataclasses.replace(f, poles=np.ldexp(f.poles.real, p) + 1j * np.ldexp(
+        f.poles.imag, p), zeros=None if f.zeros is None else np.ldexp(
+        f.zeros.real, p) + 1j * np.ldexp(f.zeros.imag, p), dc_gain=float(np.ldexp(
+            f.dc_gain, g))) if p or g else f for f, g in zip(factors, gains, strict=True)]
 
 
 def _classical(A, b: np.ndarray, C: np.ndarray):
