@@ -269,3 +269,26 @@ def test_kelvin_poles_and_zero_do_not_change_when_every_parameter_is_scaled(scal
     assert np.sort_complex(f.poles) == pytest.approx(np.sort_complex(expected), rel=1e-9)
     assert f.zeros.tolist() == pytest.approx([-40.0], rel=1e-9)
     assert f.dc_gain == pytest.approx(0.5 / scale, rel=1e-9)
+
+
+# ---- an input series in the wrong quantity -------------------------------------------
+
+def test_an_input_csv_whose_value_is_a_length_does_not_drive_a_force(tmp_path, capsys):
+    # before: a card file 'Time [s],Position [in],Load [lbf]' given to --input-csv F1=
+    # drove the force source with the position converted to metres, read as newtons
+    card = tmp_path / "card.csv"
+    card.write_text("Time [s],Position [in],Load [lbf]\n0,0,7000\n1,50,9000\n2,100,8000\n")
+    argv = ["simulate", str(NETLISTS / "kelvin.net"), "--to", "x(top)", "--t-end", "2",
+            "--input-csv", f"F1={card}"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"{card}:1: error: the value column 'Position [in]' is in 'in'" in err
+    assert "the source it drives is in N" in err
+
+
+def test_an_input_csv_in_lbf_still_drives_a_force_in_newtons(tmp_path):
+    from ve_circuits.timedomain.timeresponse import load_series
+
+    path = tmp_path / "load.csv"
+    path.write_text("t [s],load [lbf]\n0,1\n1,2\n")
+    assert load_series(path, unit="N").values == (4.4482216152605, 2 * 4.4482216152605)

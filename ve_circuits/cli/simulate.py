@@ -63,7 +63,8 @@ def _inputs(args: argparse.Namespace, netlist: Netlist, values: dict[str, float]
             names = ", ".join(e.name for e in netlist.sources) or "none"
             raise AnalysisError(f"--input-csv {src}=...: no source {src!r} in {netlist.source} "
                                 f"(sources: {names})")
-        inputs[netlist.element(src).name] = load_series(path, periodic=periodic)
+        element = netlist.element(src)
+        inputs[element.name] = load_series(path, periodic=periodic, unit=element.kind.unit)
     if args.repeat:
         # CSV sources of the netlist itself repeat too.
         from ve_circuits.timedomain.timeresponse import source_waveform

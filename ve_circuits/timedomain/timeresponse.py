@@ -91,6 +91,9 @@ LBF = 4.4482216152605
 _VALUE_UNITS = {"n": 1.0, "kn": 1e3, "lbf": LBF, "klbf": 1e3 * LBF, "kip": 1e3 * LBF,
                 "m": 1.0, "mm": 1e-3, "in": 0.0254, "ft": 0.3048, "m/s": 1.0, "v": 1.0,
                 "a": 1.0}
+#: The SI unit each value unit above converts to (checked against the source's own).
+_VALUE_SI = {"n": "N", "kn": "N", "lbf": "N", "klbf": "N", "kip": "N", "m": "m", "mm": "m",
+             "in": "m", "ft": "m", "m/s": "m/s", "v": "V", "a": "A"}
 _TIME_UNITS = {"s": 1.0, "ms": 1e-3, "min": 60.0}
 _UNIT_RE = re.compile(r"(?:\[\s*([^\]]+?)\s*\]|\(\s*([^)]+?)\s*\)|_([A-Za-z/]+))\s*$")
 #: An input change at a knot larger than this (relative to the input's largest value)
@@ -231,7 +234,7 @@ def source_waveform(element: Element, *, t_end: float | None = None, dt: float |
             return wf.Step(_floats([element.value], element)[0])
         if spec.kind == "CSV":
             assert spec.path is not None
-            return load_series(spec.path, periodic=periodic)
+            return load_series(spec.path, periodic=periodic, unit=element.kind.unit)
         args = _floats(spec.args, element)
         if spec.kind == "SIN":
             return wf.Sine(*args)
@@ -324,7 +327,8 @@ def _cells(text: str, source: str, number: int) -> list[str]:
     return fields
 
 
-def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
+def load_series(path: str | Path, *, periodic: bool = False,
+                unit: str | None = None) -> wf.Series:
     """Read a CSV time series (time, value) into a
     :class:`~ve_circuits.timedomain.waveforms.Series`.
 
@@ -336,12 +340,15 @@ def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
     first two columns are read: a row may have more cells (ignored), but fewer
     than two, or an empty one among the first two, is an error naming the row.
     ``periodic`` repeats the series with period ``times[-1] - times[0]``.
+    ``unit``: the SI unit of the source it drives (``"N"`` for a force source): a header
+    unit of another kind (a position in ``in`` driving a force) is an error.
 
     Raises
     ------
     NetlistError
         ``FILE:LINE: error: ...`` for a missing file, a bad number, NaN,
-        times that do not increase, fewer than two rows or an unknown unit.
+        times that do not increase, fewer than two rows, an unknown unit or a value
+        unit of another quantity than ``unit``.
 
     Examples
     --------
@@ -391,6 +398,14 @@ def load_series(path: str | Path, *, periodic: bool = False) -> wf.Series:
                                                source=name, line=number, text=raw,
                                                expected="N, kN, lbf, klbf, kip, m, mm, in "
                                                "or ft") from None
+                        if unit is not None and _VALUE_SI[vu] != unit:
+                            raise NetlistError(
+                                f"the value column {fields[1]!r} is in {vu!r}, a quantity in "
+                                f"{_VALUE_SI[vu]}, but the source it drives is in {unit}",
+                                source=name, line=number, text=raw,
+                                expected=f"'time, value' with the value in {unit} (or a unit "
+                                "converting to it); only the first two columns are read"
+                            ) from None
                         v_scale = _VALUE_UNITS[vu]
                 continue
             raise NetlistError("bad data row", source=name, line=number, text=raw,
