@@ -292,3 +292,12 @@ def test_an_input_csv_in_lbf_still_drives_a_force_in_newtons(tmp_path):
     path = tmp_path / "load.csv"
     path.write_text("t [s],load [lbf]\n0,1\n1,2\n")
     assert load_series(path, unit="N").values == (4.4482216152605, 2 * 4.4482216152605)
+
+
+def test_a_bad_input_waveform_names_the_users_source(capsys):
+    # before: "unknown waveform 'bogus' for force source FINPUT" (an internal stand-in)
+    argv = ["simulate", str(NETLISTS / "kelvin.net"), "--to", "x(top)", "--t-end", "1",
+            "--input", "F1=bogus(1)"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "unknown waveform 'bogus' for force source F1" in err and "INPUT" not in err

@@ -298,7 +298,9 @@ def parse_waveform(text: str, netlist: Netlist, source: str, *,
                                  domain=netlist.domain,
                                  base_dir=base_dir if base_dir is not None else Path.cwd())
     except NetlistError as err:
-        raise NetlistError(f"bad waveform for {element.name}: {err.message}",
+        # the fragment's element is a stand-in: name the user's source, not 'FINPUT'
+        message = err.message.replace(f"{letter}INPUT", element.name)
+        raise NetlistError(f"bad waveform for {element.name}: {message}",
                            source=f"--input {element.name}", expected=err.expected,
                            text=text) from None
     return source_waveform(fragment.numeric().element(f"{letter}INPUT"))
