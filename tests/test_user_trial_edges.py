@@ -301,3 +301,35 @@ def test_a_bad_input_waveform_names_the_users_source(capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "unknown waveform 'bogus' for force source F1" in err and "INPUT" not in err
+
+
+# ---- a rods file with a unit slip -------------------------------------------------------
+
+@pytest.mark.parametrize("units, extra, said", [
+    ("oilfield", "modulus = 30.5", "modulus 30.5 psi is not a sucker rod's"),
+    ("oilfield", "density = 7850", "density 7850 lb/ft^3 is not a sucker rod's"),
+    ("si", "modulus = 205\ndensity = 7850", "modulus 205 Pa is not a sucker rod's")])
+def test_a_rod_modulus_or_density_in_the_wrong_unit_is_refused(tmp_path, units, extra, said):
+    # before: 'modulus = 30.5' (meant 30.5e6 psi) gave a 17 ft/s wave speed, no word
+    from ve_circuits.wells.rodstring import RodsError, read_rods
+
+    size = 'size = "7/8"' if units == "oilfield" else "diameter = 0.0222"
+    path = tmp_path / "rods.toml"
+    path.write_text(f'units = "{units}"\nfluid_sg = 1.0\n[[section]]\n{size}\n'
+                    f"length = 1200\n{extra}\n")
+    with pytest.raises(RodsError) as err:
+        read_rods(path)
+    assert said in str(err.value)
+
+
+def test_steel_and_fiberglass_rods_given_by_modulus_and_density_are_read(tmp_path):
+    from ve_circuits.wells.rodstring import read_rods
+
+    path = tmp_path / "rods.toml"
+    path.write_text('units = "oilfield"\nfluid_sg = 1.0\n[[section]]\nsize = "1"\nlength = 2000\n'
+                    "modulus = 7.2e6\ndensity = 156\n[[section]]\nsize = \"7/8\"\n"
+                    "length = 2000\nmodulus = 30.5e6\ndensity = 490\n")
+    rods = read_rods(path)
+    # sqrt(E / rho) of steel in ft/s: 30.5e6 psi over 490 lb/ft^3
+    steel = (30.5e6 * 6894.757293168361 / (490 * 16.018463373960138)) ** 0.5 / 0.3048
+    assert rods.sections[1].wave_speed / 0.3048 == pytest.approx(steel, rel=1e-12)

@@ -224,7 +224,7 @@ def test_a_stroke_no_pumping_unit_makes_is_refused(tmp_path):
         f"{ln.split()[0]} {float(ln.split()[1]) * 25.4:.4f}\n"
         for ln in (FORMATS / "crank_headerless.txt").read_text().splitlines()))
     proc = main("fit-rods", str(mm), "--columns", "load,position", "--rods", str(RODS))
-    assert_refused(proc, str(mm), "stroke", "(2,540 in)", "position unit")
+    assert_refused(proc, str(mm), "stroke is 2,540 in: not", "position unit")
 
 
 def test_a_rods_file_that_is_not_toml_names_the_file_and_line():

@@ -89,6 +89,10 @@ _UNITS = {"oilfield": (IN, FT, PSI, LB_FT3), "si": (1.0, 1.0, 1.0, 1.0)}
 #: Bounds that catch a unit mix-up (diameter 0.875 m, length 4000 in ...).
 _DIAMETER_RANGE = (0.25 * IN, 3.0 * IN)
 _LENGTH_MAX = 40000 * FT
+#: Young's modulus and density a rod can have (fiberglass 7.2e6 psi, 156 lb/ft^3 to steel
+#: 30.5e6 psi, 490 lb/ft^3, with room): outside is a unit slip.
+_MODULUS_RANGE = (1e6 * PSI, 1e8 * PSI)
+_DENSITY_RANGE = (50 * LB_FT3, 1000 * LB_FT3)
 
 
 class RodsError(NetlistError):
@@ -230,7 +234,25 @@ def _section(item: Mapping[str, object], where: str, units: str, *,
         if "modulus" in item else e0
     density = _number(item["density"], "density", where, source=source) * den_u \
         if "density" in item else rho0
+    _check_material(modulus, density, where, units, source=source)
     return RodSection(dia, length, mat, modulus, density)
+
+
+def _check_material(modulus: float, density: float, where: str, units: str, *,
+                    source: str) -> None:
+    """A modulus or density no rod has is a unit slip (``modulus = 30.5`` meant 30.5e6
+    psi gave a 17 ft/s wave speed): refused, in the file's units."""
+    oil = units == "oilfield"
+    steel, glass = MATERIALS["steel"], MATERIALS["fiberglass"]
+    for k, (name, value, (low, high), unit, factor) in enumerate((
+            ("modulus", modulus, _MODULUS_RANGE, "psi" if oil else "Pa", PSI if oil else 1.0),
+            ("density", density, _DENSITY_RANGE, "lb/ft^3" if oil else "kg/m^3",
+             LB_FT3 if oil else 1.0))):
+        if not low <= value <= high:
+            raise RodsError(f"{where}: {name} {value / factor:.4g} {unit} is not a sucker "
+                            f"rod's (units = {units!r}: {name} in {unit})", source=source,
+                            expected=f"{low / factor:.4g} to {high / factor:.4g} {unit}; steel "
+                            f"{steel[k] / factor:.4g}, fiberglass {glass[k] / factor:.4g}")
 
 
 def rod_string(sections: Sequence[tuple[object, float] | tuple[object, float, str]
