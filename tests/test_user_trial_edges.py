@@ -333,3 +333,34 @@ def test_steel_and_fiberglass_rods_given_by_modulus_and_density_are_read(tmp_pat
     # sqrt(E / rho) of steel in ft/s: 30.5e6 psi over 490 lb/ft^3
     steel = (30.5e6 * 6894.757293168361 / (490 * 16.018463373960138)) ** 0.5 / 0.3048
     assert rods.sections[1].wave_speed / 0.3048 == pytest.approx(steel, rel=1e-12)
+
+
+# ---- spice --run at a coarse step ---------------------------------------------------------
+
+def _ngspice_or_skip() -> None:
+    import os
+
+    from ve_circuits.analog.spice import find_ngspice
+
+    if find_ngspice() is None:
+        if os.environ.get("REQUIRE_NGSPICE") == "1":
+            pytest.fail("REQUIRE_NGSPICE=1 but ngspice is not on PATH")
+        pytest.skip("ngspice is not installed")
+
+
+def test_a_coarse_spice_step_says_to_refine_it_and_refining_agrees(tmp_path, capsys):
+    # before: 'agreement: NO' at --dt 0.01 with nothing saying it is ngspice's own
+    # trapezoidal error; the hint's claim (the deviation falls as dt^2) is checked here
+    import re
+
+    _ngspice_or_skip()
+    relative = {}
+    for dt in ("0.01", "0.001"):
+        status = main(["spice", str(NETLISTS / "kelvin.net"), "--analogy", "force-current",
+                       "--t-end", "30", "--dt", dt, "--to", "x(top)",
+                       "-o", str(tmp_path / f"k{dt}.cir"), "--run"])
+        out = capsys.readouterr().out
+        relative[dt] = float(re.search(r"largest deviation (\S+) of the peak", out).group(1))
+        hinted = "rerun with --dt 0.001" in out
+        assert (status, hinted) == ((1, True) if dt == "0.01" else (0, False)), out
+    assert 50 < relative["0.01"] / relative["0.001"] < 200

@@ -165,6 +165,10 @@ class CrossCheck:
                   if p < f / self.tolerance]
         lines.append(f"agreement: {verdict} (largest deviation {worst:.2e} of the peak; "
                      f"tolerance {self.tolerance:g})")
+        if not self.agrees:  # most often ngspice's own step error, which falls as dt^2
+            lines.append(f"  ngspice's trapezoidal rule errs by about t_end dt^2 w^3 / 12 of the "
+                         f"amplitude (docs/analogies.md): rerun with --dt {self.deck.dt / 10:g}; "
+                         "a deviation that does not shrink about 100 times is a real difference")
         return "\n".join(lines)
 
 
