@@ -364,3 +364,34 @@ def test_a_coarse_spice_step_says_to_refine_it_and_refining_agrees(tmp_path, cap
         hinted = "rerun with --dt 0.001" in out
         assert (status, hinted) == ((1, True) if dt == "0.01" else (0, False)), out
     assert 50 < relative["0.01"] / relative["0.001"] < 200
+
+
+# ---- reports with huge and tiny parameters ------------------------------------------------
+
+def test_tiny_and_huge_parameters_print_as_numbers_not_300_digits(tmp_path, capsys):
+    # before: ss and tf printed 1e-300 as 1/1000...000 (301 digits) in every cell
+    net = tmp_path / "edge.net"
+    net.write_text("M1 top 0 1e300\nK1 top 0 1e-300\nF1 top 0 1\n")
+    assert main(["tf", str(net), "--from", "F1", "--to", "x(top)"]) == 0
+    out = capsys.readouterr().out
+    # x/F = 1/(m s^2 + k) = 1e300 / (1e600 s^2 + 1); DC gain 1/k
+    assert "x(top)/F1 = (1e+300) / (1e+600*s**2 + 1)" in out and "DC gain: 1e+300" in out
+    assert main(["ss", str(net), "--numeric"]) == 0
+    out = capsys.readouterr().out
+    assert "f(K1): force of spring K1, 1e-300*(x(top)-x(0)) [N]" in out
+    assert "[      0  -1e-300 ]" in out and "000000000" not in out
+
+
+@pytest.mark.parametrize("value, text", [
+    ((1, 10**300), "1e-300"), ((-123456789, 10**40), "-1.23456789e-32"),
+    ((10**40 + 1, 1), "1.0000000000000000000000000000000000000001e+40"),
+    ((7, 2), "7/2"), ((1, 3 * 10**40), "1/3" + "0" * 40)])
+def test_number_text_is_exact(value, text):
+    import sympy as sp
+
+    from ve_circuits.netlist.expr import number_text
+
+    assert number_text(sp.Rational(*value)) == text
+    if "e" in text:  # the decimal it prints is the number itself
+        mantissa, exponent = text.split("e")
+        assert sp.Rational(mantissa) * sp.Rational(10) ** int(exponent) == sp.Rational(*value)

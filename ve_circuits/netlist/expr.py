@@ -37,6 +37,7 @@ __all__ = [
     "ExpressionError",
     "approximate",
     "exact_digits",
+    "number_text",
     "parse_expression",
     "parse_number",
 ]
@@ -97,6 +98,43 @@ class ExpressionError(VeCircuitsError, ValueError):
         super().__init__(message)
         self.message = message
         self.column = column
+
+
+#: An exact number printed longer than this is shown in e-notation when that is exact.
+_LONG_NUMBER = 24
+
+
+def number_text(value: sp.Basic) -> str:
+    """``sympy.sstr(value)``, but a long exact number as its exact decimal in e-notation.
+
+    A parameter of 1e-300 is the exact rational 1/10**300, whose 300 digits made
+    ``ss`` and ``tf`` unreadable; any rational whose denominator is a product of 2s and
+    5s is a terminating decimal and keeps every digit in e-notation.  Others (1/3 of
+    it) and expressions print as sympy prints them.
+
+    >>> number_text(sp.Rational(1, 10**300)), number_text(-25 * sp.Integer(10)**40)
+    ('1e-300', '-2.5e+41')
+    >>> number_text(sp.Rational(5, 2)), number_text(sp.Integer(10)**12)
+    ('5/2', '1000000000000')
+    >>> len(number_text(sp.Rational(1, 3 * 10**40)))   # not a terminating decimal
+    43
+    """
+    text = sp.sstr(value)
+    if len(text) <= _LONG_NUMBER or not isinstance(value, sp.Rational):
+        return text
+    p, q = int(value.p), int(value.q)
+    twos = (q & -q).bit_length() - 1
+    rest, fives = q >> twos, 0
+    while rest % 5 == 0:
+        rest, fives = rest // 5, fives + 1
+    if rest != 1:
+        return text
+    n = max(twos, fives)  # value = digits / 10**n exactly
+    digits = str(abs(p) * 2 ** (n - twos) * 5 ** (n - fives))
+    mantissa = digits.rstrip("0")
+    exponent = len(digits) - n - 1
+    body = mantissa[0] + (f".{mantissa[1:]}" if len(mantissa) > 1 else "")
+    return f"{'-' if p < 0 else ''}{body}e{exponent:+d}"
 
 
 def _shorten(text: str, limit: int = 40) -> str:
