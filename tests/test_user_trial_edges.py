@@ -395,3 +395,13 @@ def test_number_text_is_exact(value, text):
     if "e" in text:  # the decimal it prints is the number itself
         mantissa, exponent = text.split("e")
         assert sp.Rational(mantissa) * sp.Rational(10) ** int(exponent) == sp.Rational(*value)
+
+
+def test_the_derivation_steps_print_tiny_parameters_readably(tmp_path, capsys):
+    net = tmp_path / "edge.net"
+    net.write_text("M1 top 0 1e300\nK1 top 0 1e-300\nF1 top 0 1\n")
+    assert main(["ss", str(net), "--steps"]) == 0
+    out = capsys.readouterr().out
+    # the spring law f' = k v with k = 1e-300, the mass law f = m v' with m = 1e300
+    assert "f_K1' = v_K1/1e+300" in out and "f_M1 = 1e+300*v_M1'" in out
+    assert "value 1e-300 [N/m]" in out and "0" * 20 not in out

@@ -12,7 +12,7 @@ import numpy as np
 import sympy as sp
 
 from ve_circuits.analysis.laplace import NumericFactors, TransferFunction
-from ve_circuits.netlist.expr import number_text
+from ve_circuits.netlist.expr import expr_text
 
 __all__ = ["dc_gain_text", "pole_order_at_origin"]
 
@@ -70,7 +70,7 @@ def dc_gain_text(tf: TransferFunction | NumericFactors) -> str:
     if order:
         return f"infinite (pole at s = 0, order {order})"
     if isinstance(tf, TransferFunction):
-        return number_text(tf.dc_gain())
+        return expr_text(tf.dc_gain())
     if not np.isfinite(tf.dc_gain):  # a pole at 0 the tolerance did not call one
         return "infinite (pole at s = 0)"
     if _numeric_origin(tf) < 0:  # a zero at s = 0: exactly 0, not the rounding left over

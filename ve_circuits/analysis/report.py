@@ -10,7 +10,7 @@ import sympy as sp
 from ve_circuits.analysis.ladder import LadderForm
 from ve_circuits.analysis.laplace import NumericFactors, TransferFunction
 from ve_circuits.analysis.statespace import StateSpace, s
-from ve_circuits.netlist.expr import number_text
+from ve_circuits.netlist.expr import expr_text
 
 __all__ = ["factored_text", "ladder_json", "ladder_latex", "ladder_text",
            "numeric_state_space_text", "poly_str", "state_space_json", "state_space_text",
@@ -49,7 +49,7 @@ def poly_str(poly: sp.Expr | Sequence[sp.Expr], *, latex: bool = False) -> str:
                 c = "-"
             terms.append(f"{c} {sv}".strip() if sv else c)
             continue
-        c = number_text(coef)
+        c = expr_text(coef)
         if isinstance(coef, sp.Add) and power:
             c = f"({c})"
         sv = "" if power == 0 else ("s" if power == 1 else f"s**{power}")
@@ -72,7 +72,7 @@ def poly_str(poly: sp.Expr | Sequence[sp.Expr], *, latex: bool = False) -> str:
 def _matrix_text(name: str, mat: sp.Matrix, rows: tuple[str, ...] | None = None) -> str:
     if mat.shape[0] == 0 or mat.shape[1] == 0:
         return f"{name} = [] ({mat.shape[0]}x{mat.shape[1]})"
-    cells = [[number_text(x) for x in mat.row(i)] for i in range(mat.shape[0])]
+    cells = [[expr_text(x) for x in mat.row(i)] for i in range(mat.shape[0])]
     widths = [max(len(cells[i][j]) for i in range(len(cells))) for j in range(mat.shape[1])]
     lines = [f"{name} ="]
     for i, row in enumerate(cells):

@@ -32,7 +32,7 @@ from ve_circuits.analysis.conserved import conservation_candidates, eliminate_co
 from ve_circuits.checks import check_call
 from ve_circuits.errors import AnalysisError, TopologyError
 from ve_circuits.netlist.elements import Domain, Role, node_domains, refuse_switches
-from ve_circuits.netlist.expr import number_text
+from ve_circuits.netlist.expr import expr_text
 from ve_circuits.netlist.outputs import Output, parse_output
 from ve_circuits.netlist.parser import Element, Netlist
 from ve_circuits.netlist.topology import (
@@ -392,7 +392,7 @@ class _Assembly:
                         f"velocity of node {element.a} (mass {element.name}) [m/s]")
             return f"v({element.name})", f"voltage across {element.name} [V]"
         if mech:
-            stiffness = number_text(sp.sympify(element.value))
+            stiffness = expr_text(sp.sympify(element.value))
             if not sp.sympify(element.value).is_Atom:
                 stiffness = f"({stiffness})"
             return f"f({element.name})", (f"force of spring {element.name}, "

@@ -54,6 +54,7 @@ from ve_circuits.analysis.laplace import transfer_function
 from ve_circuits.analysis.statespace import StateSpace, state_space
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import Domain, Role
+from ve_circuits.netlist.expr import expr_text
 from ve_circuits.netlist.parser import FRAME, Element, Netlist
 from ve_circuits.netlist.topology import normal_tree
 
@@ -103,10 +104,10 @@ class IOEquation:
                 if c == 0:
                     continue
                 var = name + "'" * i
-                terms.append(var if c == 1 else f"{sp.sstr(c)}*{var}"
+                terms.append(var if c == 1 else f"{expr_text(c)}*{var}"
                              if c.is_Atom or (c.is_Mul and c.could_extract_minus_sign()
                                               and (-c).is_Atom)
-                             else f"({sp.sstr(c)})*{var}")
+                             else f"({expr_text(c)})*{var}")
             return " + ".join(terms).replace("+ -", "- ") or "0"
 
         return f"{side(self.a, self.output)} = {side(self.b, self.input)}"
@@ -198,7 +199,7 @@ def _dot(symbol: sp.Symbol) -> sp.Symbol:
 
 
 def _plain(eq: sp.Eq) -> str:
-    return f"{sp.sstr(eq.lhs)} = {sp.sstr(eq.rhs)}"
+    return f"{expr_text(eq.lhs)} = {expr_text(eq.rhs)}"
 
 
 def _tex_eq(eq: sp.Eq) -> str:
@@ -371,7 +372,7 @@ def _graph_lines(netlist: Netlist) -> list[str]:
                     if e.kind.domain is Domain.HYDRAULIC else " (inertia referred to the frame)")
         ends = f"{e.a} -> {e.b}" + (referred
                                      if e.role is Role.A_STORE and len(e.nodes) == 1 else "")
-        lines.append(f"{e.name}: {e.kind.noun}, {ends}, value {e.value} [{e.kind.unit}]")
+        lines.append(f"{e.name}: {e.kind.noun}, {ends}, value {expr_text(e.value)} [{e.kind.unit}]")
     return lines
 
 
@@ -540,9 +541,9 @@ def _io_step(ss: StateSpace, eq: IOEquation) -> Step:
         names = [y] + [y + "'" * k for k in range(1, order)]
         lines.append(f"the paper's state ({', '.join(names)}) = T x + G (u, u', ...), x = "
                      f"({', '.join(ss.states)}):")
-        lines.append(f"T = {sp.sstr(T.tolist())}")
+        lines.append(f"T = {expr_text(T.tolist())}")
         if any(g != 0 for g in G):
-            lines.append(f"G = {sp.sstr(G.tolist())} (the input enters the higher derivatives)")
+            lines.append(f"G = {expr_text(G.tolist())} (the input enters the higher derivatives)")
         lines.append("T is invertible: the two state forms have the same dynamics"
                      if sp.simplify(T.det()) != 0 else
                      "T is singular: the output does not see every state")

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from decimal import Decimal, InvalidOperation
 
 import sympy as sp
+from sympy.printing.str import StrPrinter
 
 from ve_circuits.errors import VeCircuitsError
 
@@ -37,6 +38,7 @@ __all__ = [
     "ExpressionError",
     "approximate",
     "exact_digits",
+    "expr_text",
     "number_text",
     "parse_expression",
     "parse_number",
@@ -135,6 +137,26 @@ def number_text(value: sp.Basic) -> str:
     exponent = len(digits) - n - 1
     body = mantissa[0] + (f".{mantissa[1:]}" if len(mantissa) > 1 else "")
     return f"{'-' if p < 0 else ''}{body}e{exponent:+d}"
+
+
+class _ReadablePrinter(StrPrinter):
+    """sympy's ``str`` printer with long exact numbers in exact e-notation."""
+
+    def _print_Integer(self, expr: sp.Integer) -> str:
+        return number_text(expr)
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        return number_text(expr)
+
+
+def expr_text(expr: object) -> str:
+    """``sympy.sstr(expr)`` with every long exact number as :func:`number_text` prints it.
+
+    >>> x = sp.Symbol("v")
+    >>> expr_text(x / sp.Integer(10)**300), expr_text(sp.Rational(1, 4) * x + 2)
+    ('v/1e+300', 'v/4 + 2')
+    """
+    return _ReadablePrinter().doprint(expr)
 
 
 def _shorten(text: str, limit: int = 40) -> str:
