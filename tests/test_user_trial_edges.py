@@ -405,3 +405,28 @@ def test_the_derivation_steps_print_tiny_parameters_readably(tmp_path, capsys):
     # the spring law f' = k v with k = 1e-300, the mass law f = m v' with m = 1e300
     assert "f_K1' = v_K1/1e+300" in out and "f_M1 = 1e+300*v_M1'" in out
     assert "value 1e-300 [N/m]" in out and "0" * 20 not in out
+
+
+# ---- a spreadsheet's "Unicode text" export (UTF-16 with a byte-order mark, tabs) ---------
+
+def test_a_utf16_tab_card_reads_as_the_same_card_in_utf8(tmp_path):
+    # before: 'not UTF-8 text (byte 0): not a text card'
+    from ve_circuits.wells.cards import read_card
+
+    rows = _harmonic_rows()
+    text = "# spm: 6.4\nTime (s)\tPosition (in)\tLoad (lbf)\n" + "".join(
+        f"{t:.6f}\t{x:.6f}\t{f:.3f}\n" for t, x, f in rows)
+    (tmp_path / "u16.txt").write_bytes(text.encode("utf-16"))
+    (tmp_path / "u8.txt").write_text(text, encoding="utf-8")
+    a, b = read_card(tmp_path / "u16.txt"), read_card(tmp_path / "u8.txt")
+    assert a.load.tolist() == b.load.tolist() and a.position.tolist() == b.position.tolist()
+    assert a.period == pytest.approx(60 / 6.4, rel=1e-12)
+
+
+def test_utf16_material_data_is_read(tmp_path):
+    from ve_circuits.materials.data import read_material_data
+
+    path = tmp_path / "relax.txt"
+    path.write_bytes("t [s]\tG [MPa]\n1\t3\n2\t2.5\n4\t2.25\n8\t2.125\n".encode("utf-16"))
+    data = read_material_data(path)
+    assert data.y.tolist() == [3e6, 2.5e6, 2.25e6, 2.125e6]

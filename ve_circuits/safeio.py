@@ -43,6 +43,7 @@ from ve_circuits.errors import InputFileError, OutputFileError
 __all__ = [
     "MAX_INPUT_BYTES",
     "PLOT_FORMATS",
+    "decode_text",
     "final_plot_path",
     "read_input",
     "write_atomic",
@@ -112,6 +113,25 @@ def read_input(path: str | Path, *, what: str, limit: int = MAX_INPUT_BYTES,
     if len(data) > limit:  # the file grew after the stat
         raise fail(f"is more than {limit} bytes long")
     return data
+
+
+def decode_text(data: bytes) -> str:
+    r"""Text of a data file: UTF-8 (a byte-order mark is dropped), or UTF-16 when it starts
+    with a UTF-16 byte-order mark (spreadsheets' "Unicode text" export).
+
+    Raises ``UnicodeDecodeError`` for bytes that are neither (UTF-16 must be mostly ASCII,
+    as a data file is).
+
+    >>> decode_text("t,x\n".encode("utf-16")), decode_text(b"\xef\xbb\xbft,x\n")
+    ('t,x\n', 't,x\n')
+    """
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        text = data.decode("utf-16")
+        # a data file is mostly ASCII; binary bytes after 0xff 0xfe decode as CJK
+        if sum(ord(c) < 128 for c in text) < 0.95 * len(text):
+            raise UnicodeDecodeError("utf-16", data, 0, 2, "not text in UTF-16 either")
+        return text
+    return data.decode("utf-8-sig")
 
 
 def _reason(err: OSError) -> str:

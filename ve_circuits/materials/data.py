@@ -275,13 +275,13 @@ def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
 
 def read_material_data(path: str | Path) -> MaterialData:
     """Read a material data file (UTF-8 CSV with a header naming columns and units)."""
-    from ve_circuits.safeio import read_input
+    from ve_circuits.safeio import decode_text, read_input
 
     path = Path(path)
     data = read_input(path, what="a material data file (CSV)", limit=MAX_BYTES,
                       error=MaterialDataError)
     try:
-        text = data.decode("utf-8-sig")
+        text = decode_text(data)
     except UnicodeDecodeError:
         raise MaterialDataError("not UTF-8 text", source=str(path),
                                 expected="a CSV text file") from None

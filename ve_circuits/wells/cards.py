@@ -979,7 +979,7 @@ def read_card(
                         f"({MAX_CARD_BYTES // 2**20} MiB)", source=str(path))
     opts = {"position_unit": position_unit, "load_unit": load_unit, "time_unit": time_unit,
             "spm": spm, "kinematics": kinematics}
-    from ve_circuits.safeio import read_input
+    from ve_circuits.safeio import decode_text, read_input
 
     def refused(message: str, **where: str) -> CardError:
         return CardError(f"cannot read the card: {message}", **where)
@@ -990,7 +990,7 @@ def read_card(
     if suffix == ".mat":
         return _build(_read_mat(data, str(path)), **opts)
     try:
-        text = data.decode("utf-8-sig")
+        text = decode_text(data)
     except UnicodeDecodeError as err:
         raise CardError(f"not UTF-8 text (byte {err.start}): not a text card",
                         source=str(path)) from None
