@@ -854,3 +854,22 @@ def test_electrical_ic_node_voltage_as_in_spice():
     back = parse_netlist(deck.text, domain="electrical")
     assert any(v.name.startswith("v(") for v in back.initial)
     simulate(back, t=[0.0, 0.5])
+
+
+@pytest.mark.parametrize("segments", [1, 150])  # the modal engine, the classical engine
+@pytest.mark.parametrize("drive", ["EXP(0 1 0 0.1 1 0.2)", "SFFM(0 1 5 2 1)",
+                                   "SIN(0 3 2 0 0.5)", "PWL(0 0 0.3 2)"])
+def test_a_network_at_rest_starts_at_exactly_zero(segments, drive):
+    """From rest every output is 0 at t = 0, exactly -- not the 1e-18 a change of basis
+    to modes and back leaves (the state at t0 is x0 by definition)."""
+    lines = [f"M{i} n{i} 1\nK{i} {f'n{i - 1}' if i > 1 else '0'} n{i} 50\nD{i} n{i} 0 0.3"
+             for i in range(1, segments + 1)]
+    lines.append(f"F1 n{segments} 0 {drive}")
+    net = parse_netlist("\n".join(lines))
+    outs = [f"x(n{segments})", f"v(n{segments})", "f(K1)", "f(D1)"]
+    r = simulate(net, outputs=outs, t_end=2.0, dt=0.05)
+    if drive[:3] in ("SIN", "PWL"):  # the engines that change basis (others may run dense)
+        assert r.engine == ("modal" if segments == 1 else "classical")
+    assert np.all(r.y[0] == 0.0), r.y[0]
+    assert np.all(r.x[0] == 0.0)
+    assert np.any(r.y[1] != 0.0)  # and then it moves

@@ -679,7 +679,33 @@ def simulate_lti(
     t_ = _time_grid(t)
     u_ = _input(u, t_.size, B_.shape[1])
     x0_ = _initial_state(x0, A_.shape[0])
-    return _respond(A_, B_, C_, D_, D1_, t_, u_, x0_, method, periodic=False)
+    return _exact_start(_respond(A_, B_, C_, D_, D1_, t_, u_, x0_, method, periodic=False),
+                        C_, D_, D1_, u_, x0_)
+
+
+def _exact_start(r: LtiResponse, C: FloatArray, D: FloatArray, D1: FloatArray, u: FloatArray,
+                 x0: FloatArray) -> LtiResponse:
+    """The first sample as given, not as the engine's change of basis returns it.
+
+    A modal engine gives ``x(t0) = V (V^-1 x0)``, within ``cond * eps`` of ``x0``: an
+    output that starts at rest would read 1e-18 instead of 0.  At ``t0`` the state is
+    ``x0`` by definition, so ``x[0] = x0`` and ``y[0] = C x0 + D u0 + D1 u0'`` exactly.
+    """
+    if r.t.size < 2 or r.engine in ("none", "dense"):
+        return r
+    y = r.y.copy()
+    y[0] = C @ x0 + D @ u[0]
+    if np.any(D1):
+        y[0] += D1 @ ((u[1] - u[0]) / (r.t[1] - r.t[0]))
+    states = r.states_thunk()
+
+    def exact_states(states=states) -> FloatArray:
+        x = states() if callable(states) else states.copy()
+        x[0] = x0
+        return x
+
+    return LtiResponse(r.t, exact_states if callable(states) else exact_states(), y, r.engine,
+                       r.cond, r._final)
 
 
 def _respond(
