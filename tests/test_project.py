@@ -91,13 +91,8 @@ def test_no_import_cycles_between_modules():
 
 
 # Functions past ~80 lines of code (docstrings not counted) are split into named steps;
-# these are the ones left, each capped at its length today so that none grows and no new
-# one appears.
-LONG_FUNCTIONS = {
-    ("analysis/handmodel.py", "_build"): 95,
-    ("demo.py", "run_demo"): 88,
-    ("figures.py", "write_demo_figures"): 90,
-}
+# none is left (a function that must stay longer is listed here with its length as a cap).
+LONG_FUNCTIONS: dict[tuple[str, str], int] = {}
 
 
 def _code_lines(node) -> int:

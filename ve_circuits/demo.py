@@ -7,6 +7,7 @@ and transfer functions and the verdicts of the comparison.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import TextIO
 
@@ -51,6 +52,23 @@ def run_demo(*, latex: bool = False, out: TextIO, figures: Path | None = None) -
     w("ve_circuits demo: the seed paper's viscoelastic sucker-rod models\n")
     w("(Kelvin and Maxwell units with a mass m, driven by the load F; paper values\n"
       " k = 4 N/m, m = 1 kg, c0 = 0.2 N*s/m, k0 = 4 N/m, dead weight W0 = 10 N)\n")
+    _demo_models(w, folder, latex=latex)
+    _demo_family(w, folder)
+    _demo_corrections(w)
+    _demo_analogues(w, folder)
+    _demo_fit(w, folder)
+    if figures is not None:
+        from ve_circuits.figures import write_demo_figures
+
+        w(_rule("Time responses: dead weight, consistent start, hysteresis loops") + "\n")
+        made = write_demo_figures(figures)
+        w(made.summary + "\n")
+        w(f"\nwrote {len(made.paths)} figures into {figures.resolve()}/: "
+          + ", ".join(p.name for p in made.paths) + "\n")
+
+
+def _demo_models(w: Callable[[str], object], folder: Path, *, latex: bool) -> None:
+    """Each paper model: its netlist, state space, transfer function, the hand comparison."""
     models = [
         ("kelvin", "x(mid)", "u2 (node between spring k and the Kelvin unit)",
          ["kelvin_hand.toml"]),
@@ -76,6 +94,10 @@ def run_demo(*, latex: bool = False, out: TextIO, figures: Path | None = None) -
             result = compare(net, hand)
             w(f"\nCompare with the paper's hand derivation ({hand.title}):\n")
             w("  " + result.report().replace("\n", "\n  ") + "\n")
+
+
+def _demo_family(w: Callable[[str], object], folder: Path) -> None:
+    """Kelvin and Maxwell as one family, and the special cases of their exact TFs."""
     w(_rule("Kelvin and Maxwell with a mass are one family (the standard linear solid)"))
     k, k0, c0 = sp.symbols("k k0 c0")
     kelvin = transfer_function(read_netlist(folder / "kelvin.net"), "F1", "x(top)")
@@ -97,6 +119,10 @@ def run_demo(*, latex: bool = False, out: TextIO, figures: Path | None = None) -
       "   (two springs in series: k k0/(k+k0))\n")
     w(f"Kelvin, k -> oo: u2/F = {sp.factor(sp.limit(kel_u2.expr, k, sp.oo))}"
       "   (mass-spring-dashpot m u'' + c0 u' + k0 u = F)\n")
+
+
+def _demo_corrections(w: Callable[[str], object]) -> None:
+    """The paper's printed equations, corrected."""
     w(_rule("The paper's printed equations, corrected (each checked above)") + "\n")
     w("Kelvin : (m c0/k) u2''' + (m/k)(k+k0) u2'' + c0 u2' + k0 u2 = F   (printed: u2-dot "
       "for the cubic term);\n         the paper's A and f are right.\n"
@@ -106,12 +132,20 @@ def run_demo(*, latex: bool = False, out: TextIO, figures: Path | None = None) -
       "         the paper's A and f are right and f needs F'.  Dropping F' is a different "
       "model\n         (its output is x(arm), the node between k0 and c0, not the mass).\n"
       "Maxwell, c0 -> 0: m u'' + k u = F   (printed with a c0 u' term, zero in this limit).\n")
+
+
+def _demo_analogues(w: Callable[[str], object], folder: Path) -> None:
+    """Both electrical analogues of both models."""
     w(_rule("Electrical analogues (the paper built these circuits in NI Multisim)") + "\n")
     for name in ("kelvin", "maxwell"):
         net = read_netlist(folder / f"{name}.net")
         for analogy in ("force-voltage", "force-current"):
             w(f"\n$ ve-circuits analog netlists/{name}.net --analogy {analogy}\n")
             w(electrical_analogue(net, analogy=analogy).text)
+
+
+def _demo_fit(w: Callable[[str], object], folder: Path) -> None:
+    """Both models fitted to the shipped dynamometer card."""
     w(_rule("Fitting the models to a dynamometer card (ve-circuits fit; docs/fitting.md)") + "\n")
     card_path = folder / "data" / "cards" / "rodstring_20seg.csv"
     card = read_card(card_path)
@@ -125,11 +159,3 @@ def run_demo(*, latex: bool = False, out: TextIO, figures: Path | None = None) -
     ])
     w(comparison.table() + "\n\n")
     w(next(r.result for r in comparison.rows if r.name == "kelvin").report() + "\n")
-    if figures is not None:
-        from ve_circuits.figures import write_demo_figures
-
-        w(_rule("Time responses: dead weight, consistent start, hysteresis loops") + "\n")
-        made = write_demo_figures(figures)
-        w(made.summary + "\n")
-        w(f"\nwrote {len(made.paths)} figures into {figures.resolve()}/: "
-          + ", ".join(p.name for p in made.paths) + "\n")

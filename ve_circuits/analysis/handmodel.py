@@ -110,96 +110,128 @@ def _fail(text: str, source: str, key: str, message: str, expected: str) -> Hand
     return HandModelError(message, source=source, line=line, text=shown, expected=expected)
 
 
-def _build(doc: dict, text: str, source: str) -> HandModel:
-    def need(table: dict, key: str, kind: type, where: str) -> object:
+@dataclass(frozen=True)
+class _Reader:
+    """Reads the model file's values; every failure names its key and line."""
+
+    text: str
+    source: str
+    names: dict
+    known: str
+
+    def need(self, table: dict, key: str, kind: type, where: str) -> object:
         if key not in table:
-            raise _fail(text, source, where, f"missing key {key!r}",
+            raise _fail(self.text, self.source, where, f"missing key {key!r}",
                         f"'{key} = ...' ({kind.__name__})")
         value = table[key]
         if not isinstance(value, kind):
-            raise _fail(text, source, key, f"{key!r} should be a {kind.__name__}, "
+            raise _fail(self.text, self.source, key, f"{key!r} should be a {kind.__name__}, "
                         f"got {type(value).__name__}", f"a TOML {kind.__name__}")
         return value
 
-    netlist_input = need(doc, "netlist_input", str, "netlist_input")
-    netlist_output = need(doc, "netlist_output", str, "netlist_output")
-    inp = need(doc, "input", dict, "[input]")
-    model = need(doc, "model", dict, "[model]")
-    u_name = need(inp, "name", str, "name")
-    du_name = inp.get("derivative")
-    params = model.get("parameters", [])
-    if not isinstance(params, list) or not all(isinstance(p, str) for p in params):
-        raise _fail(text, source, "parameters", "'parameters' should be a list of names",
-                    'parameters = ["m", "k"]')
-    states = need(model, "states", list, "states")
-    n = len(states)
-    u, du = sp.Symbol("__u"), sp.Symbol("__du")
-    names = {p: sp.Symbol(p) for p in params}
-    names[u_name] = u
-    if isinstance(du_name, str):
-        names[du_name] = du
-
-    def entry(value: object, key: str) -> sp.Expr:
+    def entry(self, value: object, key: str) -> sp.Expr:
         if isinstance(value, bool):
-            raise _fail(text, source, key, f"{key} holds a boolean", "numbers or strings")
+            raise _fail(self.text, self.source, key, f"{key} holds a boolean",
+                        "numbers or strings")
         if isinstance(value, int):
             return sp.Integer(value)
         if isinstance(value, float):
             return sp.nsimplify(value, rational=True)
         if not isinstance(value, str):
-            raise _fail(text, source, key, f"{key} holds a {type(value).__name__}",
+            raise _fail(self.text, self.source, key, f"{key} holds a {type(value).__name__}",
                         "numbers or expression strings")
 
         def resolve(name: str) -> sp.Expr:
-            if name in names:
-                return names[name]
+            if name in self.names:
+                return self.names[name]
             raise ExpressionError(f"unknown name {name!r}", 0)
 
         try:
             return parse_expression(value, resolve)
         except ExpressionError as err:
-            known = ", ".join([*params, u_name, *([du_name] if isinstance(du_name, str) else [])])
-            raise _fail(text, source, key, f"bad entry {value!r} in {key}: {err.message}",
-                        f"arithmetic in {known}") from None
+            raise _fail(self.text, self.source, key,
+                        f"bad entry {value!r} in {key}: {err.message}",
+                        f"arithmetic in {self.known}") from None
 
-    def matrix(key: str, rows: int | None, cols: int) -> sp.Matrix:
-        value = need(model, key, list, key)
+    def matrix(self, model: dict, key: str, rows: int | None, cols: int) -> sp.Matrix:
+        value = self.need(model, key, list, key)
         if rows is not None and len(value) != rows:
-            raise _fail(text, source, key, f"{key} has {len(value)} rows", f"{rows} rows")
+            raise _fail(self.text, self.source, key, f"{key} has {len(value)} rows",
+                        f"{rows} rows")
         out = []
         for row in value:
             if not isinstance(row, list) or len(row) != cols:
-                raise _fail(text, source, key, f"a row of {key} does not have {cols} entries",
+                raise _fail(self.text, self.source, key,
+                            f"a row of {key} does not have {cols} entries",
                             f"{cols} entries per row (one per state)")
-            out.append([entry(x, key) for x in row])
+            out.append([self.entry(x, key) for x in row])
         return sp.Matrix(out) if out else sp.zeros(0, cols)
 
-    A = matrix("A", n, n)
-    C = matrix("C", 1, n)
+
+_U, _DU = sp.Symbol("__u"), sp.Symbol("__du")
+
+
+def _reader(doc: dict, text: str, source: str) -> tuple[_Reader, str, object]:
+    """The reader for ``doc``'s names: its parameters, the input and its derivative."""
+    bare = _Reader(text, source, {}, "")
+    inp = bare.need(doc, "input", dict, "[input]")
+    model = bare.need(doc, "model", dict, "[model]")
+    u_name = bare.need(inp, "name", str, "name")
+    du_name = inp.get("derivative")
+    params = model.get("parameters", [])
+    if not isinstance(params, list) or not all(isinstance(p, str) for p in params):
+        raise _fail(text, source, "parameters", "'parameters' should be a list of names",
+                    'parameters = ["m", "k"]')
+    names = {p: sp.Symbol(p) for p in params}
+    names[u_name] = _U
+    if isinstance(du_name, str):
+        names[du_name] = _DU
+    known = ", ".join([*params, u_name, *([du_name] if isinstance(du_name, str) else [])])
+    return _Reader(text, source, names, known), u_name, du_name
+
+
+def _forcing(read: _Reader, model: dict, n: int, u_name: str,
+             du_name: object) -> tuple[list, list]:
+    """The forcing ``f = b0 u + b1 u'`` from ``f`` or ``B``: its two coefficient vectors."""
     if "f" in model:
-        f_raw = need(model, "f", list, "f")
+        f_raw = read.need(model, "f", list, "f")
         if len(f_raw) != n:
-            raise _fail(text, source, "f", f"f has {len(f_raw)} entries", f"{n} (one per state)")
-        f = [entry(x, "f") for x in f_raw]
+            raise _fail(read.text, read.source, "f", f"f has {len(f_raw)} entries",
+                        f"{n} (one per state)")
+        f = [read.entry(x, "f") for x in f_raw]
     elif "B" in model:
-        f = [x * u for x in matrix("B", n, 1)]
+        f = [x * _U for x in read.matrix(model, "B", n, 1)]
     else:
-        raise _fail(text, source, "[model]", "no forcing vector",
+        raise _fail(read.text, read.source, "[model]", "no forcing vector",
                     "'f = [...]' (may use the input and its derivative) or 'B = [[...], ...]'")
     b0, b1 = [], []
     for entry_f in f:
         expanded = sp.expand(entry_f)
-        c0, c1 = expanded.coeff(u), expanded.coeff(du)
-        rest = sp.expand(expanded - c0 * u - c1 * du)
-        if rest != 0 or (c0.free_symbols | c1.free_symbols) & {u, du}:
-            raise _fail(text, source, "f", f"forcing entry {entry_f} is not linear in "
-                        f"{u_name}" + (f" and {du_name}" if isinstance(du_name, str) else ""),
+        c0, c1 = expanded.coeff(_U), expanded.coeff(_DU)
+        rest = sp.expand(expanded - c0 * _U - c1 * _DU)
+        if rest != 0 or (c0.free_symbols | c1.free_symbols) & {_U, _DU}:
+            raise _fail(read.text, read.source, "f", f"forcing entry {entry_f} is not linear "
+                        f"in {u_name}" + (f" and {du_name}" if isinstance(du_name, str) else ""),
                         "each entry a coefficient times the input (or its derivative)")
         b0.append(c0)
         b1.append(c1)
-    D = entry(model.get("D", 0), "D")
+    return b0, b1
+
+
+def _build(doc: dict, text: str, source: str) -> HandModel:
+    bare = _Reader(text, source, {}, "")
+    netlist_input = bare.need(doc, "netlist_input", str, "netlist_input")
+    netlist_output = bare.need(doc, "netlist_output", str, "netlist_output")
+    read, u_name, du_name = _reader(doc, text, source)
+    model = read.need(doc, "model", dict, "[model]")
+    states = read.need(model, "states", list, "states")
+    n = len(states)
+    A = read.matrix(model, "A", n, n)
+    C = read.matrix(model, "C", 1, n)
+    b0, b1 = _forcing(read, model, n, u_name, du_name)
+    D = read.entry(model.get("D", 0), "D")
     for x in [*A, *C, D, *b0, *b1]:
-        if x.free_symbols & {u, du}:
+        if x.free_symbols & {_U, _DU}:
             raise _fail(text, source, "A", "the input appears outside the forcing vector",
                         "the input only in f")
     return HandModel(source, str(doc.get("title", source)), netlist_input, netlist_output,
