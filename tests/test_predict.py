@@ -272,6 +272,21 @@ def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path):
     assert again.returncode == 2 and "--force" in again.stderr
 
 
+def test_cli_predict_says_when_a_hand_estimate_does_not_exist(capsys):
+    """10,000 ft of 7/8 in rods on a 30 in stroke: the fluid load F_o = (0.9 * 0.433 * 10000
+    - 500 psi) * 2.405 in^2 = 8,170 lbf stretches the rods by F_o L / (E A) = 8170 * 120000 /
+    (30.5e6 * 0.6013) = 53.5 in, more than the stroke; no rod-wave estimate and no hand
+    plunger stroke, said in words, not 'nan'."""
+    from ve_circuits.cli.app import main
+
+    assert main(["predict", "--steps", "300", "--depth", "10000ft", "--stroke", "30in"]) == 0
+    out = capsys.readouterr().out
+    assert "nan" not in out
+    assert "with the rod-wave term none (see the notes below)" in out
+    assert "none: the stretch exceeds stroke plus overtravel" in out
+    assert "plunger would not move" in out
+
+
 @pytest.mark.parametrize(("args", "words"), [
     (["--plunger", "0in"], "plunger_diameter must be > 0"),
     (["--clearance", "2in"], "clearance >= radius"),

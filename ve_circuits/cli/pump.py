@@ -7,6 +7,7 @@ Quantities are given with their units (``1.75in``, ``2500psi``, ``1cP``,
 from __future__ import annotations
 
 import argparse
+import math
 
 from ve_circuits.cli.common import EXIT_OK, UsageError, positive_number
 
@@ -112,8 +113,6 @@ def _well_from(args: argparse.Namespace):
         if value is not None:
             changes[field] = value
     if args.stroke is not None or args.plunger is not None:  # chamber: 1.2 x the swept volume
-        import math
-
         d = changes.get("plunger_diameter", well.plunger_diameter)
         changes["chamber_volume"] = 1.2 * math.pi * d**2 / 4 * changes.get("stroke", well.stroke)
     return replace(well, **changes)
@@ -138,15 +137,21 @@ def cmd_predict(args: argparse.Namespace) -> int:
     print(f"  periodic steady state after {card.periods} strokes, "
           f"{len(card.response.events)} valve/void switches per stroke")
     harmonic = "" if well.motion == "harmonic" else ", for harmonic motion"
+
+    def lbf(value: float) -> str:
+        return "none (see the notes below)" if math.isnan(value) else f"{value / LBF:.0f} lbf"
+
     print(f"  peak polished-rod load {card.surface_load.max() / LBF:.0f} lbf "
           f"(hand{harmonic}: Mills rigid rods {h.pprl / LBF:.0f} lbf, "
-          f"with the rod-wave term {h.wave_pprl / LBF:.0f} lbf)")
+          f"with the rod-wave term {lbf(h.wave_pprl)})")
     print(f"  min polished-rod load  {card.surface_load.min() / LBF:.0f} lbf "
           f"(hand{harmonic}: Mills rigid rods {h.mprl / LBF:.0f} lbf, "
-          f"with the rod-wave term {h.wave_mprl / LBF:.0f} lbf)")
+          f"with the rod-wave term {lbf(h.wave_mprl)})")
     print(f"  plunger stroke {card.pump_position.max() / IN:.1f} in (hand: stroke - rod stretch "
           f"{h.rod_stretch / IN:.2f} in + overtravel {h.overtravel / IN:.2f} in = "
-          f"{h.plunger_stroke / IN:.1f} in), max pump load {card.pump_load.max() / LBF:.0f} lbf")
+          + (f"{h.plunger_stroke / IN:.1f} in" if h.plunger_stroke > 0 else
+             "none: the stretch exceeds stroke plus overtravel")
+          + f"), max pump load {card.pump_load.max() / LBF:.0f} lbf")
     print(f"  API RP 11L groups: N/No {h.n_over_no:.3g}, Fo/Skr {h.fo_over_skr:.3g} (chart loads "
           f"not computed, docs/pump.md); {h.notes}")
     if plot_path is not None:
