@@ -177,6 +177,53 @@ def test_the_rod_wave_estimate_holds_over_the_field_range(depth_ft, spm):
     assert abs(mills_low / card.surface_load.min() - 1) > 0.06
 
 
+def test_the_rod_wave_estimate_of_a_crank_uses_the_crank_motion():
+    """Given the motion as a function, the estimate finds the release instants by root
+    finding: with harmonic motion written out here it is the closed form; with a crank
+    (x = S/2 (1 - cos) + S/(2r) (1 - sqrt(1 - r^2 sin^2)), written out here too) the
+    model's peak and minimum are within 2 % of it at 4 and 6.4 SPM (measured 0.5-1.6 %)."""
+    from ve_circuits.pump.handcalc import hand_estimate as classical
+
+    w = example_well()
+    rods = w.rods
+    fo = (w.discharge_pressure - w.intake_pressure) * w.plunger_area
+    base = dict(rod_length=rods.length, rod_area=rods.area, rod_modulus=rods.modulus,
+                rod_density=rods.density, fluid_density=w.fluid_density, fluid_load=fo,
+                stroke=w.stroke, damping=w.damping)
+    half = w.stroke / 2
+
+    def harmonic(spm):
+        om = 2 * math.pi * spm / 60
+        return lambda t: (half * (1 - math.cos(om * t)), half * om * math.sin(om * t),
+                          half * om**2 * math.cos(om * t))
+
+    closed = classical(**base, spm=6.4)
+    general = classical(**base, spm=6.4, motion=harmonic(6.4))
+    assert general.wave_pprl == pytest.approx(closed.wave_pprl, rel=1e-9)
+    assert general.wave_mprl == pytest.approx(closed.wave_mprl, rel=1e-9)
+
+    r = w.crank_ratio
+
+    def crank(spm):
+        om = 2 * math.pi * spm / 60
+
+        def x(t):
+            return (half * (1 - math.cos(om * t))
+                    + half / r * (1 - math.sqrt(1 - (r * math.sin(om * t)) ** 2)))
+
+        def motion(t, h=1e-5):  # derivatives by central differences of the hand formula
+            return x(t), (x(t + h) - x(t - h)) / (2 * h), (x(t + h) - 2 * x(t) + x(t - h)) / h**2
+        return motion
+
+    for spm in (4.0, 6.4):
+        h = classical(**base, spm=spm, motion=crank(spm))
+        card = predict_card(example_well(spm=spm, motion="crank"), steps=1000)
+        assert card.surface_load.max() == pytest.approx(h.wave_pprl, rel=0.02)
+        assert card.surface_load.min() == pytest.approx(h.wave_mprl, rel=0.02)
+    with pytest.raises(ValueError, match="does not pass"):
+        classical(**base, spm=6.4, motion=lambda t: (0.0, 0.0, 0.0))
+
+
 def test_the_rod_wave_estimate_at_its_edges():
     """No fluid load and no damping: Mills' estimate, but for the inertia's phase, which moves
     by omega L / a (a cosine: second order).  A fluid load that stretches the rods by more

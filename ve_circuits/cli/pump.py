@@ -136,16 +136,16 @@ def cmd_predict(args: argparse.Namespace) -> int:
           f"{well.spm:g} SPM, {well.stroke / IN:.4g} in {well.motion} stroke")
     print(f"  periodic steady state after {card.periods} strokes, "
           f"{len(card.response.events)} valve/void switches per stroke")
-    harmonic = "" if well.motion == "harmonic" else ", for harmonic motion"
+    harmonic = "" if well.motion == "harmonic" else " for harmonic motion"
 
     def lbf(value: float) -> str:
         return "none (see the notes below)" if math.isnan(value) else f"{value / LBF:.0f} lbf"
 
     print(f"  peak polished-rod load {card.surface_load.max() / LBF:.0f} lbf "
-          f"(hand{harmonic}: Mills rigid rods {h.pprl / LBF:.0f} lbf, "
+          f"(hand: Mills rigid rods{harmonic} {h.pprl / LBF:.0f} lbf, "
           f"with the rod-wave term {lbf(h.wave_pprl)})")
     print(f"  min polished-rod load  {card.surface_load.min() / LBF:.0f} lbf "
-          f"(hand{harmonic}: Mills rigid rods {h.mprl / LBF:.0f} lbf, "
+          f"(hand: Mills rigid rods{harmonic} {h.mprl / LBF:.0f} lbf, "
           f"with the rod-wave term {lbf(h.wave_mprl)})")
     print(f"  plunger stroke {card.pump_position.max() / IN:.1f} in (hand: stroke - rod stretch "
           f"{h.rod_stretch / IN:.2f} in + overtravel {h.overtravel / IN:.2f} in = "

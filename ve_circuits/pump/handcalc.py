@@ -58,9 +58,13 @@ predicted-card model has none), harmonic polished-rod motion.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
-__all__ = ["RP11L_WAVE_SPEED", "HandEstimate", "hand_estimate"]
+__all__ = ["RP11L_WAVE_SPEED", "HandEstimate", "Motion", "hand_estimate"]
+
+#: A polished-rod motion: ``t -> (position, velocity, acceleration)`` (m, m/s, m/s^2).
+Motion = Callable[[float], tuple[float, float, float]]
 
 G = 9.80665  #: standard gravity [m/s^2]
 #: API RP 11L's rod wave speed, 16,300 ft/s [m/s].
@@ -111,7 +115,8 @@ class HandEstimate:
 
 def hand_estimate(*, rod_length: float, rod_area: float, rod_modulus: float,
                   rod_density: float, fluid_density: float, fluid_load: float, stroke: float,
-                  spm: float, damping: float) -> HandEstimate:
+                  spm: float, damping: float,
+                  motion: Motion | None = None) -> HandEstimate:
     """Mills' loads, with the rod-wave term, the plunger stroke and the RP 11L groups.
 
     See the module notes for each formula and where it holds.
@@ -131,6 +136,14 @@ def hand_estimate(*, rod_length: float, rod_area: float, rod_modulus: float,
     damping : float
         Viscous damping of the rods per unit mass [1/s] (``c``: a drag ``c m v`` on
         each piece of rod of mass ``m``); 0 for none.  Enters the rod-wave loads only.
+    motion : callable, optional
+        ``t -> (x, v, a)``: the polished rod's position above the bottom of its stroke
+        [m], velocity and acceleration, over one stroke of ``60 / spm`` s with the
+        bottom at ``t = 0`` and the top (``x = stroke``) at half the period (a crank
+        does this).  The rod-wave term then uses this motion: the pick-up and release
+        instants where ``x = e_r`` and ``x = stroke - e_r``, the speeds there, and the
+        acceleration and speed one transit later.  Default: harmonic motion, in closed
+        form.  Mills' ``alpha`` is the harmonic one either way.
 
     Returns
     -------
@@ -189,13 +202,47 @@ def hand_estimate(*, rod_length: float, rod_area: float, rod_modulus: float,
     wave = _rod_wave(length=rod_length, area=rod_area, modulus=rod_modulus,
                      density=rod_density, stretch=stretch, stroke=stroke, omega=omega,
                      damping=damping, rod_weight=wr, alpha=alpha)
+    up, down = wave[0], -wave[0]
+    if motion is not None and stretch < stroke:
+        up, down = _rod_wave_of(motion, period=2 * math.pi / omega, stretch=stretch,
+                                stroke=stroke, impedance=wave[1], transit=wave[2],
+                                damping=damping, rod_mass=wr / G)
     return HandEstimate(
         pprl=wrf + fluid_load + wr * alpha, mprl=wrf - wr * alpha,
         plunger_stroke=stroke - stretch + overtravel, rod_stretch=stretch,
         overtravel=overtravel, alpha=alpha, rod_weight=wr, rod_weight_fluid=wrf,
         fluid_load=fluid_load, n_over_no=n_over_no, fo_over_skr=fluid_load / (stroke * kr),
-        rigid=rigid, notes=notes, wave_pprl=wrf + fluid_load + wave[0],
-        wave_mprl=wrf - wave[0], impedance=wave[1], transit=wave[2], pickup_velocity=wave[3])
+        rigid=rigid, notes=notes, wave_pprl=wrf + fluid_load + up,
+        wave_mprl=wrf + down, impedance=wave[1], transit=wave[2], pickup_velocity=wave[3])
+
+
+def _rod_wave_of(motion: Motion, *, period: float, stretch: float, stroke: float,
+                 impedance: float, transit: float, damping: float,
+                 rod_mass: float) -> tuple[float, float]:
+    """The rod-wave dynamic terms of the upstroke and the downstroke for a given motion.
+
+    Upstroke: released where ``x = e_r``, peak a transit later; downstroke: released
+    where ``x = S - e_r`` (the rods have given the load back), low a transit later.
+    """
+    from scipy.optimize import brentq
+
+    def crossing(level: float, a: float, b: float) -> float:
+        def f(t: float) -> float:
+            return motion(t)[0] - level
+
+        if not f(a) < 0 < f(b) and not f(a) > 0 > f(b):
+            raise ValueError(f"hand estimate: the motion does not pass {level:.6g} m between "
+                             f"t = {a:.6g} and {b:.6g} s (bottom at t = 0, top at T/2?)")
+        return brentq(f, a, b, xtol=1e-12 * period)
+
+    terms = []
+    for level, a, b in ((stretch, 0.0, period / 2), (stroke - stretch, period / 2, period)):
+        released = crossing(level, a, b)
+        v_r = motion(released)[1]
+        _, v, acc = motion(released + transit)
+        terms.append(rod_mass * acc + damping * rod_mass * v
+                     + impedance * v_r * math.exp(-damping * transit / 2))
+    return terms[0], terms[1]
 
 
 def _rod_wave(*, length: float, area: float, modulus: float, density: float, stretch: float,

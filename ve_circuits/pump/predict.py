@@ -408,8 +408,8 @@ def well_hand_estimate(well: PumpWell) -> HandEstimate:
     """The classical hand estimates of :mod:`ve_circuits.pump.handcalc` for ``well``.
 
     Fluid load ``F_o = (p_d - p_in) A_p``; rods, fluid, stroke, speed and the rods'
-    damping from the well.  The formulas assume harmonic motion: for a crank-driven
-    well they are the estimate of the harmonic motion of the same stroke and speed.
+    damping from the well.  For a crank-driven well the rod-wave term uses the crank's
+    motion (Mills' estimate stays the harmonic one).
 
     Raises
     ------
@@ -420,9 +420,16 @@ def well_hand_estimate(well: PumpWell) -> HandEstimate:
 
     fo = (well.discharge_pressure - well.intake_pressure) * well.plunger_area
     rods = well.rods
+
+    def motion(t: float) -> tuple[float, float, float]:
+        at = np.array([t])
+        v, a = polished_rod_motion(well, at)
+        return float(polished_rod_position(well, at)[0]), float(v[0]), float(a[0])
+
     return classical(rod_length=rods.length, rod_area=rods.area, rod_modulus=rods.modulus,
                      rod_density=rods.density, fluid_density=well.fluid_density, fluid_load=fo,
-                     stroke=well.stroke, spm=well.spm, damping=well.damping)
+                     stroke=well.stroke, spm=well.spm, damping=well.damping,
+                     motion=None if well.motion == "harmonic" else motion)
 
 
 def hand_estimate(well: PumpWell) -> tuple[float, float]:
