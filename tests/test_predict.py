@@ -247,6 +247,42 @@ def test_the_rod_wave_estimate_at_its_edges():
         classical(**base, fluid_load=1000.0, damping=-0.1)
 
 
+@pytest.mark.parametrize("change", [{}, {"intake_pressure": 10 * PSI}, {"gas_fraction": 0.2},
+                                    {"tv_leak_resistance": 1e10}, {"motion": "crank"}])
+def test_energy_per_stroke_balances(change):
+    """At periodic steady state the energy stored in the rods returns to its start, so the
+    polished rod's work (the surface card's area) is the work done on the plunger (the pump
+    card's area) plus what the rods' damping dissipates -- for every card shape.  The sums
+    are trapezoidal on the grid: at 1000 steps the balance closes to 3.6e-6 (full pump) and
+    1.2e-4 (fluid pound: the impact falls between grid points), and it converges -- the
+    pound's 2.6e-5, 4.1e-6, 1.4e-7 at 2000, 4000, 8000 steps (checked here at 4000)."""
+    from ve_circuits.pump.predict import card_energy
+
+    card = predict_card(example_well(**change), steps=1000)
+    e = card_energy(card)
+    assert abs(e.imbalance) < 2e-4
+    if change.get("intake_pressure"):
+        finer = card_energy(predict_card(example_well(**change), steps=4000))
+        assert abs(finer.imbalance) < abs(e.imbalance) / 10
+    assert e.rod_dissipation > 0 and e.surface_work > e.pump_work > 0
+    # and the surface work is the area inside the surface card, by the shoelace formula
+    x, f = card.surface_position, card.surface_load
+    area = 0.5 * abs(np.dot(x, np.roll(f, -1)) - np.dot(f, np.roll(x, -1)))
+    assert e.surface_work == pytest.approx(area, rel=2e-3)
+
+
+def test_pump_work_of_a_full_pump_is_about_the_fluid_load_times_the_plunger_stroke(full):
+    """A full pump's card is nearly the rectangle F_o x S_p; the valves' and the intake's
+    pressure drops (some 100 psi on 1061 psi) make it larger, not smaller."""
+    from ve_circuits.pump.predict import card_energy
+
+    w = full.well
+    rectangle = (w.discharge_pressure - w.intake_pressure) * w.plunger_area * \
+        full.pump_position.max()
+    e = card_energy(full)
+    assert 1.0 < e.pump_work / rectangle < 1.15
+
+
 def test_grid_refinement_does_not_change_the_card(full):
     fine = predict_card(example_well(), steps=4000)
     np.testing.assert_allclose(fine.surface_load[::4], full.surface_load, rtol=2e-4)
@@ -313,6 +349,7 @@ def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path):
     assert ("peak polished-rod load 11768 lbf (hand: Mills rigid rods 10274 lbf, with the "
             "rod-wave term 11783 lbf)") in out
     assert "rod-wave term within its checked range" in out
+    assert "polished-rod power 4.96 hp" in out and "to the pump 4.23 hp" in out
     assert "= 94.6 in)" in out and "N/No 0.105" in out and "OUTSIDE their range" in out
     assert png.stat().st_size > 10_000
     again = _cli("predict", "--steps", "1000", "--plot", str(png))

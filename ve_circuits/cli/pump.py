@@ -121,7 +121,7 @@ def _well_from(args: argparse.Namespace):
 def cmd_predict(args: argparse.Namespace) -> int:
     """Predict the surface and pump cards of a well; print loads beside the hand estimates."""
     from ve_circuits.cli.common import output_target
-    from ve_circuits.pump.predict import predict_card, well_hand_estimate
+    from ve_circuits.pump.predict import HP, card_energy, predict_card, well_hand_estimate
     from ve_circuits.pump.units import IN, LBF
 
     plot_path = output_target(args.plot, force=args.force)
@@ -152,6 +152,11 @@ def cmd_predict(args: argparse.Namespace) -> int:
           + (f"{h.plunger_stroke / IN:.1f} in" if h.plunger_stroke > 0 else
              "none: the stretch exceeds stroke plus overtravel")
           + f"), max pump load {card.pump_load.max() / LBF:.0f} lbf")
+    energy = card_energy(card)
+    print(f"  polished-rod power {energy.surface_power / HP:.2f} hp (surface card area "
+          f"{energy.surface_work / (IN * LBF):,.0f} in*lbf per stroke); to the pump "
+          f"{energy.pump_power / HP:.2f} hp; lost in the rods' damping "
+          f"{energy.rod_dissipation / energy.period / HP:.2f} hp")
     print(f"  API RP 11L groups: N/No {h.n_over_no:.3g}, Fo/Skr {h.fo_over_skr:.3g} (chart loads "
           f"not computed, docs/pump.md); {h.notes}")
     if plot_path is not None:

@@ -52,11 +52,14 @@ from ve_circuits.pump.switching import (
 from ve_circuits.pump.units import FT, IN, LBF, PSI
 
 __all__ = [
+    "HP",
+    "CardEnergy",
     "G",
     "PredictedCard",
     "PumpWell",
     "RodLadder",
     "RodString",
+    "card_energy",
     "example_well",
     "hand_estimate",
     "plot_cards",
@@ -402,6 +405,71 @@ def predict_card(well: PumpWell, *, steps: int = 2000, tol: float = 1e-7,
     top = ladder.top_mass * (buoyant + acceleration) + ladder.top_damping * velocity
     return PredictedCard(well, t, u[:, 0], r.y[:, 0] + top, plunger - plunger.min(),
                          r.y[:, 2], r.y[:, 3], r, periods)
+
+
+#: One mechanical horsepower [W] (550 ft lbf/s).
+HP = 550 * FT * 4.4482216152605
+
+
+@dataclass(frozen=True)
+class CardEnergy:
+    """Work per stroke of a predicted card (J) and the powers at its pumping speed (W).
+
+    ``surface_work``: the polished rod's, ``∮ F dx`` over the surface card (its area);
+    ``pump_work``: what the rods do on the plunger, ``∮ F_pump dx_plunger`` (the pump
+    card's area); ``rod_dissipation``: the rods' viscous damping, ``∫ Σ c_i v_i² dt``
+    (the polished rod's own node included).  At periodic steady state the stored
+    energy returns to its start, so ``surface_work = pump_work + rod_dissipation``;
+    ``imbalance`` is what the grid leaves of that, relative to ``surface_work``.
+    """
+
+    surface_work: float
+    pump_work: float
+    rod_dissipation: float
+    period: float
+
+    @property
+    def surface_power(self) -> float:
+        """Polished-rod power [W] (PRHP in W)."""
+        return self.surface_work / self.period
+
+    @property
+    def pump_power(self) -> float:
+        return self.pump_work / self.period
+
+    @property
+    def imbalance(self) -> float:
+        return (self.surface_work - self.pump_work - self.rod_dissipation) / self.surface_work
+
+
+def card_energy(card: PredictedCard) -> CardEnergy:
+    """Work and power of the polished rod, of the pump, and lost in the rods, per stroke.
+
+    Trapezoidal sums on the card's grid (second order in the step).
+
+    Raises
+    ------
+    ValueError
+        If the card does not cover exactly one stroke.
+
+    Examples
+    --------
+    >>> e = card_energy(predict_card(example_well(), steps=1000))
+    >>> round(e.surface_power / HP, 2), round(e.pump_power / HP, 2), abs(e.imbalance) < 1e-3
+    (4.96, 4.23, True)
+    """
+    well, t = card.well, card.t
+    if not math.isclose(float(t[-1] - t[0]), well.period, rel_tol=1e-9):
+        raise ValueError(f"the card covers {t[-1] - t[0]:.6g} s, not one stroke of "
+                         f"{well.period:.6g} s")
+    ladder = rod_ladder(well.rods, damping=well.damping)
+    n = ladder.masses.size
+    v_top, _ = polished_rod_motion(well, t)
+    v = card.response.x[:, n:2 * n]
+    surface = np.trapezoid(card.surface_load * v_top, t)
+    pump = np.trapezoid(card.pump_load * v[:, -1], t)
+    lost = np.trapezoid(v**2 @ ladder.damping + ladder.top_damping * v_top**2, t)
+    return CardEnergy(float(surface), float(pump), float(lost), well.period)
 
 
 def well_hand_estimate(well: PumpWell) -> HandEstimate:
