@@ -412,3 +412,66 @@ def test_engine_reproduces_the_runge_kutta_card_in_the_repository():
     assert abs(diff.mean()) < 0.001 * np.ptp(old[:, 2])
     assert np.ptp(load / LBF) == pytest.approx(np.ptp(old[:, 2]), rel=0.02)
     assert np.max(np.abs(diff)) < 0.065 * np.ptp(old[:, 2])
+
+
+def _taper_86(segments):
+    from ve_circuits.pump.predict import TaperedRods
+    from ve_circuits.wells.rodstring import rod_string
+
+    string = rod_string([("1", 1200), ("7/8", 1400), ("3/4", 1900)], units="oilfield",
+                        fluid_sg=0.9)
+    return TaperedRods(string, segments=segments)
+
+
+def test_a_taper_of_identical_sections_is_the_single_taper_string():
+    """Two 2,000 ft sections of 7/8 in, 10 cells each, lump exactly as 4,000 ft in 20."""
+    from ve_circuits.pump.predict import TaperedRods
+    from ve_circuits.wells.rodstring import rod_string
+
+    w = example_well()
+    r = w.rods
+    string = rod_string([{"diameter": r.diameter, "length": r.length / 2, "modulus": r.modulus,
+                          "density": r.density}] * 2, units="si", fluid_sg=0.9)
+    tapered = predict_card(replace(w, rods=TaperedRods(string, segments=10)), steps=500)
+    single = predict_card(w, steps=500)
+    np.testing.assert_allclose(tapered.surface_load, single.surface_load, rtol=1e-9)
+
+
+def test_tapered_string_obeys_the_mean_load_law_and_the_quasi_static_hand_values():
+    """API 86 taper (1 in 1,200 ft, 7/8 in 1,400 ft, 3/4 in 1,900 ft), 1.75 in pump, 100 in.
+    Mean polished-rod load = the rods' weight in fluid + the mean pump load (periodic steady
+    state); at 1 SPM the loads are Mills' within 4 % and the plunger stroke is the stroke
+    less the tapers' stretch F_o sum(L_i / (E A_i)) within 0.5 in -- all by hand here."""
+    rods = _taper_86(segments=8)
+    w = example_well(rods=rods, spm=1.0)
+    card = predict_card(w, steps=1000)
+    areas = [math.pi * d**2 / 4 for d in (1.0, 0.875, 0.75)]  # in^2
+    lengths = (1200, 1400, 1900)  # ft
+    wr = sum(490 * a / 144 * L for a, L in zip(areas, lengths, strict=True)) * LBF  # N
+    wrf = wr * (1 - 900 / w.rods.density)
+    mean = np.trapezoid(card.surface_load - card.pump_load, card.t) / w.period
+    assert mean == pytest.approx(wrf, rel=1e-4)
+    fo = (w.discharge_pressure - w.intake_pressure) * w.plunger_area
+    alpha = 100 * 1.0**2 / 70471.2
+    assert card.surface_load.max() == pytest.approx(wrf + fo + wr * alpha, rel=0.04)
+    assert card.surface_load.min() == pytest.approx(wrf - wr * alpha, rel=0.04)
+    stretch = fo / LBF * sum(12 * L / (30.5e6 * a) for a, L in zip(areas, lengths, strict=True))
+    assert card.pump_position.max() / IN == pytest.approx(100 - stretch, abs=0.5)
+    with pytest.raises(ValueError, match="single-taper"):
+        well_hand_estimate(w)
+
+
+def test_cli_predict_takes_a_tapered_string_from_a_rods_file(tmp_path):
+    from pathlib import Path
+
+    rods = Path(__file__).resolve().parents[1] / "netlists" / "data" / "rods" / "taper_86.toml"
+    run = _cli("predict", "--rods", str(rods), "--steps", "500")
+    assert run.returncode == 0, run.stderr
+    assert "4500 ft of rods (1 in steel, 1200 ft; 7/8 in steel, 1400 ft; 3/4 in steel, " \
+        "1900 ft; 7 segments per taper)" in run.stdout
+    assert "fluid 999 kg/m^3" in run.stdout and "no hand estimates" in run.stdout
+    both = _cli("predict", "--rods", str(rods), "--rod", "0.875in")
+    assert both.returncode == 2 and "drop --depth and --rod" in both.stderr
+    missing = _cli("predict", "--rods", str(tmp_path / "none.toml"))
+    assert missing.returncode == 2 and "none.toml" in missing.stderr
+    assert "Traceback" not in both.stderr + missing.stderr

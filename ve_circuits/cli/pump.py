@@ -101,10 +101,12 @@ def _well_from(args: argparse.Namespace):
     from ve_circuits.pump.predict import example_well
 
     well = example_well()
-    rods = replace(well.rods, **{k: v for k, v in (("length", args.depth),
-                                                 ("diameter", args.rod),
-                                                 ("segments", args.segments)) if v is not None})
-    changes = {"rods": rods}
+    if args.rods is not None:
+        changes = _tapered_from(args)
+    else:
+        changes = {"rods": replace(well.rods, **{k: v for k, v in (
+            ("length", args.depth), ("diameter", args.rod), ("segments", args.segments))
+            if v is not None})}
     for option, field in (("plunger", "plunger_diameter"), ("clearance", "clearance"),
                           ("spm", "spm"), ("stroke", "stroke"), ("intake", "intake_pressure"),
                           ("gas", "gas_fraction"), ("tv_leak", "tv_leak_resistance"),
@@ -118,24 +120,39 @@ def _well_from(args: argparse.Namespace):
     return replace(well, **changes)
 
 
-def cmd_predict(args: argparse.Namespace) -> int:
-    """Predict the surface and pump cards of a well; print loads beside the hand estimates."""
-    from ve_circuits.cli.common import output_target
-    from ve_circuits.pump.predict import HP, card_energy, predict_card, well_hand_estimate
+def _tapered_from(args: argparse.Namespace) -> dict:
+    """The rods (and the fluid) of a ``--rods`` file, for :func:`_well_from`."""
+    from ve_circuits.pump.predict import TaperedRods
+    from ve_circuits.wells.rodstring import WATER, read_rods
+
+    if args.depth is not None or args.rod is not None:
+        raise UsageError("--rods gives the string: drop --depth and --rod")
+    string = read_rods(args.rods)
+    if not string.fluid_sg > 0:
+        raise UsageError(f"{args.rods}: fluid_sg must be > 0 for a predicted card (the "
+                         f"fluid column loads the plunger), got {string.fluid_sg:g}")
+    n = len(string.sections)
+    segments = args.segments if args.segments is not None else max(1, math.ceil(20 / n))
+    return {"rods": TaperedRods(string, segments=segments),
+            "fluid_density": string.fluid_sg * WATER}
+
+
+def _describe_rods(rods) -> str:
+    from ve_circuits.pump.predict import TaperedRods
+    from ve_circuits.pump.units import IN
+
+    if isinstance(rods, TaperedRods):
+        tapers = "; ".join(sec.describe() for sec in rods.string.sections)
+        return (f"{rods.length / 0.3048:.0f} ft of rods ({tapers}; {rods.segments} segments "
+                f"per taper)")
+    return (f"{rods.length / 0.3048:.0f} ft of {rods.diameter / IN:.4g} in rods "
+            f"({rods.segments} segments)")
+
+
+def _print_hand(well, card, h) -> None:
+    """The loads and the plunger stroke beside the hand estimates ``h``."""
     from ve_circuits.pump.units import IN, LBF
 
-    plot_path = output_target(args.plot, force=args.force)
-    try:
-        well = _well_from(args)
-        card = predict_card(well, steps=args.steps)
-        h = well_hand_estimate(well)
-    except ValueError as err:
-        raise UsageError(str(err)) from None
-    print(f"predicted card: {well.rods.length / 0.3048:.0f} ft of {well.rods.diameter / IN:.4g} "
-          f"in rods ({well.rods.segments} segments), {well.plunger_diameter / IN:.4g} in pump, "
-          f"{well.spm:g} SPM, {well.stroke / IN:.4g} in {well.motion} stroke")
-    print(f"  periodic steady state after {card.periods} strokes, "
-          f"{len(card.response.events)} valve/void switches per stroke")
     harmonic = "" if well.motion == "harmonic" else " for harmonic motion"
 
     def lbf(value: float) -> str:
@@ -152,13 +169,49 @@ def cmd_predict(args: argparse.Namespace) -> int:
           + (f"{h.plunger_stroke / IN:.1f} in" if h.plunger_stroke > 0 else
              "none: the stretch exceeds stroke plus overtravel")
           + f"), max pump load {card.pump_load.max() / LBF:.0f} lbf")
+
+
+def _print_energy(card) -> None:
+    from ve_circuits.pump.predict import HP, card_energy
+    from ve_circuits.pump.units import IN, LBF
+
     energy = card_energy(card)
     print(f"  polished-rod power {energy.surface_power / HP:.2f} hp (surface card area "
           f"{energy.surface_work / (IN * LBF):,.0f} in*lbf per stroke); to the pump "
           f"{energy.pump_power / HP:.2f} hp; lost in the rods' damping "
           f"{energy.rod_dissipation / energy.period / HP:.2f} hp")
-    print(f"  API RP 11L groups: N/No {h.n_over_no:.3g}, Fo/Skr {h.fo_over_skr:.3g} (chart loads "
-          f"not computed, docs/pump.md); {h.notes}")
+
+
+def cmd_predict(args: argparse.Namespace) -> int:
+    """Predict the surface and pump cards of a well; print loads beside the hand estimates."""
+    from ve_circuits.cli.common import output_target
+    from ve_circuits.pump.predict import TaperedRods, predict_card, well_hand_estimate
+    from ve_circuits.pump.units import IN, LBF
+
+    plot_path = output_target(args.plot, force=args.force)
+    try:
+        well = _well_from(args)
+        card = predict_card(well, steps=args.steps)
+        tapered = isinstance(well.rods, TaperedRods) and len(well.rods.string.sections) > 1
+        h = None if tapered else well_hand_estimate(well)
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    print(f"predicted card: {_describe_rods(well.rods)}, {well.plunger_diameter / IN:.4g} in "
+          f"pump, {well.spm:g} SPM, {well.stroke / IN:.4g} in {well.motion} stroke, fluid "
+          f"{well.fluid_density:g} kg/m^3")
+    print(f"  periodic steady state after {card.periods} strokes, "
+          f"{len(card.response.events)} valve/void switches per stroke")
+    if h is None:
+        print(f"  peak polished-rod load {card.surface_load.max() / LBF:.0f} lbf, min "
+              f"{card.surface_load.min() / LBF:.0f} lbf, plunger stroke "
+              f"{card.pump_position.max() / IN:.1f} in (no hand estimates: they are for a "
+              "single-taper string)")
+    else:
+        _print_hand(well, card, h)
+    _print_energy(card)
+    if h is not None:
+        print(f"  API RP 11L groups: N/No {h.n_over_no:.3g}, Fo/Skr {h.fo_over_skr:.3g} "
+              f"(chart loads not computed, docs/pump.md); {h.notes}")
     if plot_path is not None:
         import matplotlib
 
@@ -202,7 +255,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "0.003in clearance, 5cP, 500psi intake, 6.4 SPM, 100in harmonic.")
     p.add_argument("--depth", type=_quantity("length"), help="rod length = pump depth, e.g. 4000ft")
     p.add_argument("--rod", type=_quantity("length"), help="rod diameter, e.g. 0.875in")
-    p.add_argument("--segments", type=int, help="lumped rod segments")
+    p.add_argument("--rods", metavar="RODS.toml",
+                   help="a tapered string from a rods file (as for rodstring and downhole; "
+                   "its fluid_sg sets the fluid); instead of --depth and --rod")
+    p.add_argument("--segments", type=int,
+                   help="lumped rod segments (with --rods: per taper, default 20 in all)")
     p.add_argument("--plunger", type=_quantity("length"), help="plunger diameter, e.g. 1.75in")
     p.add_argument("--clearance", type=_quantity("length"), help="diametral clearance")
     p.add_argument("--viscosity", type=_quantity("viscosity"), help="e.g. 5cP")

@@ -59,6 +59,7 @@ __all__ = [
     "PumpWell",
     "RodLadder",
     "RodString",
+    "TaperedRods",
     "card_energy",
     "example_well",
     "hand_estimate",
@@ -96,6 +97,59 @@ class RodString:
 
 
 @dataclass(frozen=True)
+class TaperedRods:
+    """A tapered string for the predicted card: ``string`` (a rods file, read by
+    :func:`ve_circuits.wells.rodstring.read_rods`) lumped into ``segments`` cells per
+    section.
+
+    One material throughout (each node's weight in fluid uses one density).
+
+    Examples
+    --------
+    >>> from ve_circuits.wells.rodstring import rod_string
+    >>> rods = TaperedRods(rod_string([("1", 1200), ("7/8", 1400), ("3/4", 1900)],
+    ...                               units="oilfield", fluid_sg=1.0), segments=5)
+    >>> round(rods.length / FT), rods.cells, round(rods.diameter / IN, 3)
+    (4500, 15, 1.0)
+    """
+
+    string: object  # ve_circuits.wells.rodstring.RodString
+    segments: int
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.segments, int) or self.segments < 1:
+            raise ValueError(f"segments per section must be an integer >= 1, got "
+                             f"{self.segments!r}")
+        densities = {sec.density for sec in self.string.sections}
+        if len(densities) > 1:
+            raise ValueError("the predicted card takes one rod material: these tapers have "
+                             "densities " + ", ".join(f"{d:.6g}" for d in sorted(densities))
+                             + " kg/m^3 (each node's weight in fluid uses one density)")
+
+    @property
+    def length(self) -> float:
+        return self.string.length
+
+    @property
+    def weight(self) -> float:
+        """Weight in air [N]."""
+        return self.string.weight_in_air
+
+    @property
+    def density(self) -> float:
+        return self.string.sections[0].density
+
+    @property
+    def diameter(self) -> float:
+        """The top taper's [m]."""
+        return self.string.sections[0].diameter
+
+    @property
+    def cells(self) -> int:
+        return self.segments * len(self.string.sections)
+
+
+@dataclass(frozen=True)
 class RodLadder:
     """The lumped rod string of :func:`rod_ladder` (SI), top first.
 
@@ -112,7 +166,7 @@ class RodLadder:
     top_damping: float
 
 
-def rod_ladder(rods: RodString, *, damping: float) -> RodLadder:
+def rod_ladder(rods: RodString | TaperedRods, *, damping: float) -> RodLadder:
     """The rod string as the rod-string generator lumps it (one rod model in the package).
 
     Builds :func:`ve_circuits.wells.rodstring.rodstring_netlist` for the string
@@ -138,20 +192,24 @@ def rod_ladder(rods: RodString, *, damping: float) -> RodLadder:
     from ve_circuits.wells.line import Damping
     from ve_circuits.wells.rodstring import rod_string, rodstring_netlist
 
-    if rods.segments < 1:
-        raise ValueError("the rod string needs at least one segment")
-    for name in ("length", "diameter", "modulus", "density"):
-        if not getattr(rods, name) > 0:
-            raise ValueError(f"rod string {name} must be > 0")
     if not damping >= 0:
         raise ValueError(f"damping must be >= 0, got {damping!r}")
-    string = rod_string([{"diameter": rods.diameter, "length": rods.length,
-                          "modulus": rods.modulus, "density": rods.density,
-                          "material": "steel"}], units="si", fluid_sg=0.0)
+    if isinstance(rods, TaperedRods):
+        string, per_section, cells = rods.string, rods.segments, rods.cells
+    else:
+        if rods.segments < 1:
+            raise ValueError("the rod string needs at least one segment")
+        for name in ("length", "diameter", "modulus", "density"):
+            if not getattr(rods, name) > 0:
+                raise ValueError(f"rod string {name} must be > 0")
+        string = rod_string([{"diameter": rods.diameter, "length": rods.length,
+                              "modulus": rods.modulus, "density": rods.density,
+                              "material": "steel"}], units="si", fluid_sg=0.0)
+        per_section = cells = rods.segments
     model = Damping("viscous", c=damping) if damping > 0 else Damping("none")
-    text = rodstring_netlist(string, segments=rods.segments, damping=model)
+    text = rodstring_netlist(string, segments=per_section, damping=model)
     net = parse_netlist(text + "X1 pr pump rodstring\n.end\n", source="<rod ladder>")
-    nodes = ["pr", *(f"x1.n{i}" for i in range(1, rods.segments)), "pump"]
+    nodes = ["pr", *(f"x1.n{i}" for i in range(1, cells)), "pump"]
     mass = {e.nodes[0]: float(e.value) for e in net.elements if e.kind.letter == "M"}
     dash = {e.nodes[0]: float(e.value) for e in net.elements if e.kind.letter == "D"}
     spring = {e.nodes: float(e.value) for e in net.elements if e.kind.letter == "K"}
@@ -170,7 +228,7 @@ class PumpWell:
     is the free-gas volume fraction in the chamber at intake pressure.
     """
 
-    rods: RodString
+    rods: RodString | TaperedRods
     plunger_diameter: float
     plunger_length: float
     clearance: float  # diametral
@@ -482,10 +540,19 @@ def well_hand_estimate(well: PumpWell) -> HandEstimate:
     Raises
     ------
     ValueError
-        As :func:`ve_circuits.pump.handcalc.hand_estimate`.
+        As :func:`ve_circuits.pump.handcalc.hand_estimate`; or the string has several
+        tapers (the hand estimates are for one).
     """
     from ve_circuits.pump.handcalc import hand_estimate as classical
 
+    if isinstance(well.rods, TaperedRods) and len(well.rods.string.sections) > 1:
+        raise ValueError("the hand estimates are for a single-taper string; this one has "
+                         f"{len(well.rods.string.sections)} tapers")
+    if isinstance(well.rods, TaperedRods):
+        sec = well.rods.string.sections[0]
+        well = replace(well, rods=RodString(length=sec.length, diameter=sec.diameter,
+                                            segments=well.rods.segments,
+                                            modulus=sec.modulus, density=sec.density))
     fo = (well.discharge_pressure - well.intake_pressure) * well.plunger_area
     rods = well.rods
 
