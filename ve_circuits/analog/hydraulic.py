@@ -291,8 +291,8 @@ def hydraulic_analogue_text(netlist: Netlist, *, analogy: str = "force-current",
     """The electrical analogue of a netlist with hydraulic elements, plungers or valves, as
     SPICE text (no analysis card; constants written as DC values).
 
-    ``ve-circuits check`` does not read it back: its ``G`` and ``S`` cards have no
-    ve_circuits element kind.
+    :mod:`ve_circuits.analog.readback` reads it back into the netlist (``ve-circuits
+    analog --electrical``, ``ve-circuits check``); its header says ``(domain=electrical)``.
 
     Raises
     ------
@@ -307,7 +307,11 @@ def hydraulic_analogue_text(netlist: Netlist, *, analogy: str = "force-current",
     """
     numeric = netlist.numeric(values)
     circuit = _circuit(numeric, 0.0, analogy)
-    head = [f"* electrical analogue of {numeric.source}: {numeric.title}", *circuit.head[1:]]
+    head = [f"* electrical analogue of {numeric.source}: {numeric.title}", *circuit.head[1:],
+            "* ve_circuits reads this file as an electrical netlist (domain=electrical) and"
+            " maps it back",
+            "* with 've-circuits analog --electrical'; no '.domain' card (SPICE does not know"
+            " it)."]
     body = [re.sub(r"PWL\(0 0 0 ([^ )]+)\)$", r"\1", line) for line in circuit.body]
     return "\n".join([*head, f".title {numeric.title} (electrical analogue)", *body, ".end"]) \
         + "\n"

@@ -773,10 +773,10 @@ def read_back(deck: Deck, *, analogy: Analogy | str | None = None) -> ReadBack:
     >>> [(e.name, e.nodes) for e in read_back(deck).netlist.elements][-3:]
     [('HR1', ('h', 'c')), ('HC1', ('c',)), ('HA1', ('top', '0', 'h', '0'))]
     """
-    chosen = _deck_analogy(deck, analogy)
     plungers, used = _transformers(deck)
     plungers += _gyrators(deck)
     valves = _valves(deck, used)
+    chosen = _deck_analogy(deck, analogy)
     used |= {n for v in valves for n in v.parts}
     plain = [e for e in deck.netlist.elements if e.name not in used]
     domain = _domains(plain, plungers, valves)

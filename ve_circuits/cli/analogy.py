@@ -8,19 +8,26 @@ exit status (0 success, 1 ngspice disagrees); bad input raises
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ve_circuits.cli.common import (
     EXIT_FAIL,
     EXIT_OK,
+    UsageError,
     add_param_option,
     load,
+    parse_param_options,
     positive_number,
     write_output,
 )
 from ve_circuits.errors import AnalysisError
 
-__all__ = ["cmd_analog", "cmd_spice", "register"]
+if TYPE_CHECKING:
+    from ve_circuits.netlist.parser import Netlist
+
+__all__ = ["cmd_analog", "cmd_spice", "load_checked", "register"]
 
 _ANALOGIES = ("force-voltage", "force-current")
 
@@ -33,10 +40,53 @@ def _load(args: argparse.Namespace, *, numeric: bool = False):
     return load(args.file, args.param, numeric=numeric, domain=domain)
 
 
+def _read_back(args: argparse.Namespace, *, analogy: str | None):
+    """The deck read back (:mod:`ve_circuits.analog.readback`), or None for a plain circuit."""
+    from dataclasses import replace
+
+    from ve_circuits.analog.readback import read_back, read_deck
+
+    deck = read_deck(args.file)
+    if not deck.needs_read_back:
+        return None
+    for warning in deck.netlist.warnings:
+        print(warning, file=sys.stderr)
+    values = parse_param_options(args.param)
+    if values:
+        try:
+            deck = replace(deck, netlist=deck.netlist.with_values(values))
+        except KeyError as err:
+            raise UsageError(str(err.args[0])) from None
+    return read_back(deck, analogy=analogy)
+
+
+def load_checked(args: argparse.Namespace) -> Netlist:
+    """The netlist ``check`` reads: an analogue deck with controlled sources or switches
+    is read back into its mechanical and hydraulic netlist (said on stdout)."""
+    from ve_circuits.analog.readback import is_electrical_text, parse_deck
+    from ve_circuits.netlist.parser import _decode
+    from ve_circuits.safeio import read_input
+
+    path = Path(args.file)
+    text = _decode(read_input(path, what="a netlist file"), str(path))
+    if is_electrical_text(text, args.domain) and parse_deck(text, source=str(path)).cards:
+        back = _read_back(args, analogy=None)
+        print(f"{path}: electrical analogue deck ({back.analogy.value} plungers); "
+              + "; ".join(back.notes) + ". Checked as the netlist it maps back to "
+              "('ve-circuits analog --electrical' writes it):")
+        return back.netlist
+    return load(args.file, args.param, domain=args.domain)
+
+
 def cmd_analog(args: argparse.Namespace) -> int:
     """Write the electrical analogue (or, with --electrical, the mechanical model)."""
     from ve_circuits.analog.analogy import electrical_analogue, mechanical_analogue
 
+    if args.electrical:
+        back = _read_back(args, analogy=args.analogy)
+        if back is not None:
+            write_output(args.output, back.text, force=args.force)
+            return EXIT_OK
     netlist = _load(args)
     from ve_circuits.analog.hydraulic import hydraulic_analogue_text, needs_hydraulic_deck
 

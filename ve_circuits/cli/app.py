@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from ve_circuits import __version__
+from ve_circuits.cli.analogy import load_checked
 from ve_circuits.cli.analogy import register as register_analogy
 from ve_circuits.cli.common import (
     EXIT_FAIL,
@@ -98,7 +99,7 @@ def _check_states(netlist: Netlist) -> argparse.Namespace:
 def cmd_check(args: argparse.Namespace) -> int:
     from ve_circuits.netlist.topology import check_network
 
-    netlist = load(args.file, args.param, domain=args.domain)
+    netlist = load_checked(args)  # an analogue deck of plungers and valves: read back
     for warning in check_network(netlist):
         print(warning, file=sys.stderr)
     ss = _check_states(netlist)

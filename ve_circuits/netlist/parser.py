@@ -74,6 +74,16 @@ _WAVEFORMS = {"SIN": (3, 6), "PULSE": (2, 7), "PWL": (2, None), "CSV": (1, 1), "
 #: multiply: ten instances of ten instances of ... explode quickly).
 MAX_ELEMENTS = 100_000
 # Control characters other than tab: a sign of a binary or corrupted file.
+# Controlled sources and switches of the analogue decks of plungers and valves: not
+# network elements here; ve_circuits.analog.readback maps such a deck back.
+_CONTROLLED = {"E": "voltage-controlled voltage source", "F": "current-controlled current "
+               "source", "G": "voltage-controlled current source", "S": "voltage-controlled "
+               "switch"}
+_READ_BACK = ("an electrical netlist here holds R L C V I and X only, so the state space, "
+              "transfer functions and simulation do not take this deck; 've-circuits analog "
+              "--electrical --analogy force-current|force-voltage FILE' maps an analogue deck "
+              "of plungers (G pairs, or E + ammeter + F) and valves (S) back to its mechanical "
+              "and hydraulic netlist, which they do take, and 've-circuits check FILE' reads it")
 _CONTROL_RE = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
 _TEXT_LIMIT = 240  # characters of a line shown in an error message
 # Analysis cards a SPICE deck may carry; an electrical netlist ignores them.
@@ -802,6 +812,9 @@ class _Parser:
             self._read_params(line, rest, self.params)
         elif word == ".ic":
             self._read_ic(line, rest)
+        elif word == ".model" and self.domain is Domain.ELECTRICAL:
+            raise line.location.error(f"a '.model' card (the model of a switch S): {_READ_BACK}",
+                                      expected="R L C V I X elements only")
         elif word in _SPICE_ANALYSIS and (self.domain or Domain.MECHANICAL) is Domain.ELECTRICAL:
             self.warnings.append(f"{line.location}: SPICE analysis card {word} ignored")
         else:
@@ -1017,9 +1030,14 @@ class _Parser:
                                out=out, base=line.base)
                 continue
             kind = kind_of_name(domain, name)
+            if kind is None and domain is Domain.ELECTRICAL and letter in _CONTROLLED:
+                raise loc.error(f"{_CONTROLLED[letter]} {name.upper()}: {_READ_BACK}",
+                                expected="R L C V I X elements only")
             if kind is None:
+                also = (", or E F G S as the analogue decks of plungers and valves have them"
+                        if domain is Domain.ELECTRICAL else "")
                 raise loc.error(f"unknown element letter {letter!r} in a {domain.value} netlist",
-                                expected=f"one of {letters(domain)} X")
+                                expected=f"one of {letters(domain)} X{also}")
             out.append(self._element(kind, f"{prefix}{name.upper()}", fields, loc, node,
                                      resolve, line.base))
             if len(out) > MAX_ELEMENTS:
