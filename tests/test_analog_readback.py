@@ -10,6 +10,7 @@ the hydraulic RLC a closed form written here by hand.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -18,8 +19,9 @@ import numpy as np
 import pytest
 
 import ve_circuits as vc
-from ve_circuits.analog.hydraulic import hydraulic_analogue_text
+from ve_circuits.analog.hydraulic import HydraulicDeck, hydraulic_analogue_text, run_hydraulic_deck
 from ve_circuits.analog.readback import parse_deck, read_back
+from ve_circuits.analog.spice import find_ngspice
 from ve_circuits.cli import app as cli
 from ve_circuits.errors import AnalysisError, NetlistError
 from ve_circuits.netlist.parser import parse_netlist
@@ -301,3 +303,46 @@ def test_plain_circuits_still_map_back_as_before(capsys):
     # No controlled source and no writer-named hydraulic element: the old path.
     text = "V1 a 0 1\nL1 a b 2\nC1 b 0 0.25\n"
     assert not parse_deck(text).needs_read_back
+
+
+# -- ngspice runs the very deck that is read back ----------------------------------------
+
+needs_ngspice = pytest.mark.skipif(find_ngspice() is None and not os.environ.get(
+    "REQUIRE_NGSPICE"), reason="ngspice is not installed")
+
+
+def _ngspice_pressure(deck_text: str, t_end: float, dt: float):
+    """Run the `analog` deck as written, with only an analysis and a data card added."""
+    lines = deck_text.splitlines()
+    assert lines[-1] == ".end"
+    card = [".options reltol=1e-6 abstol=1e-15 vntol=1e-6 chgtol=1e-18",
+            f".tran {dt:g} {t_end:g} 0 {dt:g} uic", ".control", "run", "let out0 = v(c)",
+            "set wr_singlescale", "set wr_vecnames", "wrdata ve.data out0", "quit 0", ".endc"]
+    deck = HydraulicDeck("\n".join([*lines[:-1], *card, ".end"]) + "\n", ("p(c)",),
+                         ("out0",), "ve.data", t_end, dt, 0.0, ())
+    t, y = run_hydraulic_deck(deck)
+    return t, y[:, 0]
+
+
+@needs_ngspice
+@pytest.mark.parametrize("analogy", ANALOGIES)
+@pytest.mark.parametrize("path", [HYD / "plunger_spring.net", VALVES / "pump_valves.net"],
+                         ids=["plunger_spring", "pump_valves"])
+def test_ngspice_runs_the_deck_and_its_read_back_netlist_agrees(path, analogy):
+    from ve_circuits.pump.netvalves import simulate_valves
+    from ve_circuits.timedomain.timeresponse import simulate
+
+    original = vc.read_netlist(path)
+    text = hydraulic_analogue_text(original, analogy=analogy)
+    back = read_back(parse_deck(text, source="deck.cir"), analogy=analogy).netlist
+    valves = path.parent == VALVES
+    dt = 2.5e-4 if valves else 1e-3
+    t_sp, p_sp = _ngspice_pressure(text, 1.0, dt)
+    run = simulate_valves if valves else simulate
+    ref = run(back, outputs=["p(c)"], t_end=1.0, dt=dt)
+    mine = np.interp(ref.t, t_sp, p_sp)
+    peak = np.abs(ref.y[:, 0]).max()
+    # tolerances as tests/test_hydraulic_spice.py's for these networks: the valves'
+    # switches act within one ngspice step
+    # measured 2.4e-5 (plunger_spring) and 6.4e-4 (pump_valves) of the peak, both analogies
+    assert np.abs(mine - ref.y[:, 0]).max() <= (5e-3 if valves else 1e-4) * peak
