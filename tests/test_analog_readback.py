@@ -346,3 +346,49 @@ def test_ngspice_runs_the_deck_and_its_read_back_netlist_agrees(path, analogy):
     # switches act within one ngspice step
     # measured 2.4e-5 (plunger_spring) and 6.4e-4 (pump_valves) of the peak, both analogies
     assert np.abs(mine - ref.y[:, 0]).max() <= (5e-3 if valves else 1e-4) * peak
+
+
+EVERY = """* every element kind the hydraulic deck writes, both source kinds of both domains
+.title every kind
+M1  top 2
+K1  top mid 2000
+D1  mid 0 30
+M2  mid 1
+F1  top 0 SIN(0 10 1)
+V1  base 0 0.1
+K2  base top 500
+HA1 mid 0 h 0 0.01
+HR1 h c 1e9
+HC1 c 1e-10
+HL1 c d 4e6
+HR2 d 0 2e9
+HQ1 h 0 1e-6
+HP1 e 0 1e5
+HR3 e c 5e8
+.end
+"""
+
+
+@pytest.mark.parametrize("analogy", ANALOGIES)
+def test_every_kind_round_trips_with_its_sources_the_right_way(analogy):
+    # A source read back the wrong way round flips the sign of its column; a value
+    # inverted twice or not at all moves the poles.
+    original = parse_netlist(EVERY)
+    text = hydraulic_analogue_text(original, analogy=analogy)
+    back = read_back(parse_deck(text), analogy=analogy).netlist
+    assert {e.name: e.kind.noun for e in back.elements} == \
+        {e.name: e.kind.noun for e in original.elements}
+
+    def outputs(net):
+        return [f"v({net.element('M1').a})", f"v({net.element('M2').a})", "p(c)", "p(h)",
+                "q(HL1)", "f(K1)", "f(D1)", "f(V1)", "q(HP1)", "f(HA1)"]
+
+    one, h_orig = _frequency_response(original, outputs(original))
+    two, h_back = _frequency_response(back, outputs(back))
+    assert one.inputs == two.inputs == ("F1", "V1", "HQ1", "HP1")
+    _same_poles(np.linalg.eigvals(np.asarray(one.A, float)),
+                np.linalg.eigvals(np.asarray(two.A, float)))
+    for s in POINTS:
+        # the force-current deck writes 1/c of D1 to 12 digits: 1e-12 apart
+        np.testing.assert_allclose(h_back[s], h_orig[s], rtol=1e-9,
+                                   atol=1e-10 * np.abs(h_orig[s]).max())
