@@ -274,6 +274,8 @@ def parse_deck(text: str, *, source: str = "<string>") -> Deck:
     NetlistError
         A line that cannot be read (file and line), including a controlled
         source or switch of a form that is not read back, or one inside a ``.subckt``.
+    TypeError
+        ``text`` is not a string.
 
     Examples
     --------
@@ -281,6 +283,8 @@ def parse_deck(text: str, *, source: str = "<string>") -> Deck:
     >>> [e.name for e in deck.netlist.elements], [c.name for c in deck.cards]
     (['C1', 'R1'], ['G1', 'G2'])
     """
+    if not isinstance(text, str):
+        raise TypeError(f"parse_deck: expected the deck as text (str), got {type(text).__name__}")
     rest, raw_cards = _split_cards(text, source)
     cards: list[_Card] = []
     models: dict[str, _Model] = {}
@@ -765,6 +769,8 @@ def read_back(deck: Deck, *, analogy: Analogy | str | None = None) -> ReadBack:
     AnalysisError
         An analogy that disagrees with the deck's plungers, or a force-voltage
         mechanical part with no dual.
+    TypeError
+        ``deck`` is not a :class:`Deck`.
 
     Examples
     --------
@@ -773,6 +779,9 @@ def read_back(deck: Deck, *, analogy: Analogy | str | None = None) -> ReadBack:
     >>> [(e.name, e.nodes) for e in read_back(deck).netlist.elements][-3:]
     [('HR1', ('h', 'c')), ('HC1', ('c',)), ('HA1', ('top', '0', 'h', '0'))]
     """
+    if not isinstance(deck, Deck):
+        raise TypeError(f"read_back: expected a Deck (from parse_deck or read_deck), got "
+                        f"{type(deck).__name__}")
     plungers, used = _transformers(deck)
     plungers += _gyrators(deck)
     valves = _valves(deck, used)

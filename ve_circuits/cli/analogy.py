@@ -180,7 +180,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("file")
     p.add_argument("--analogy", required=True, choices=_ANALOGIES)
     p.add_argument("--electrical", action="store_true",
-                   help="FILE is an electrical (SPICE) netlist: write its mechanical model")
+                   help="FILE is an electrical (SPICE) netlist: write its mechanical model "
+                   "(an analogue deck of plungers and valves: its mechanical and hydraulic "
+                   "netlist)")
     p.add_argument("-o", "--output", metavar="OUT", help="write here (default: stdout)")
     p.add_argument("--force", action="store_true", help="replace OUT if it exists")
     add_param_option(p)
