@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 import ve_circuits as vc
 from ve_circuits.analog.hydraulic import HydraulicDeck, hydraulic_analogue_text, run_hydraulic_deck
@@ -391,4 +393,53 @@ def test_every_kind_round_trips_with_its_sources_the_right_way(analogy):
     for s in POINTS:
         # the force-current deck writes 1/c of D1 to 12 digits: 1e-12 apart
         np.testing.assert_allclose(h_back[s], h_orig[s], rtol=1e-9,
+                                   atol=1e-10 * np.abs(h_orig[s]).max())
+
+
+# -- random networks (hypothesis) --------------------------------------------------------
+
+VALUES = st.floats(min_value=0.1, max_value=10.0)
+
+
+@st.composite
+def plunger_networks(draw):
+    """A chain of masses on springs (some with dashpots) driven by a force, a plunger on
+    one mass, and a hydraulic chain of resistances, compliances and an inertance with a
+    flow or pressure source."""
+    n = draw(st.integers(1, 3))
+    lines = ["F1 n1 0 SIN(0 10 1)"]
+    for i in range(1, n + 1):
+        below = "0" if i == 1 else f"n{i - 1}"
+        lines += [f"M{i} n{i} {draw(VALUES):.6g}", f"K{i} n{i} {below} {100 * draw(VALUES):.6g}"]
+        if draw(st.booleans()):
+            lines.append(f"D{i} n{i} {below} {draw(VALUES):.6g}")
+    lines.append(f"HA1 n{draw(st.integers(1, n))} 0 h1 0 {0.01 * draw(VALUES):.6g}")
+    lines += [f"HR1 h1 h2 {1e8 * draw(VALUES):.6g}", f"HC1 h2 {1e-10 * draw(VALUES):.6g}"]
+    if draw(st.booleans()):
+        lines += [f"HL1 h2 h3 {1e6 * draw(VALUES):.6g}", f"HR2 h3 0 {1e8 * draw(VALUES):.6g}"]
+    source = draw(st.sampled_from(["none", "flow", "pressure"]))
+    if source == "flow":
+        lines.append(f"HQ1 h2 0 {1e-6 * draw(VALUES):.6g}")
+    elif source == "pressure":
+        lines += [f"HP1 p 0 {1e5 * draw(VALUES):.6g}", f"HR3 p h1 {1e8 * draw(VALUES):.6g}"]
+    return "\n".join(lines) + "\n"
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(text=plunger_networks(), analogy=st.sampled_from(ANALOGIES))
+def test_random_plunger_networks_round_trip(text, analogy):
+    original = parse_netlist(text)
+    try:
+        deck = hydraulic_analogue_text(original, analogy=analogy)
+    except AnalysisError:  # the force-voltage deck refuses bridges (a dashpot-free chain)
+        assume(False)
+    back = read_back(parse_deck(deck), analogy=analogy).netlist
+    outputs = ["p(h1)", "p(h2)", "q(HR1)", "f(HA1)", "f(K1)"]
+    one, h_orig = _frequency_response(original, outputs)
+    two, h_back = _frequency_response(back, outputs)
+    assert one.inputs == two.inputs
+    _same_poles(np.linalg.eigvals(np.asarray(one.A, float)),
+                np.linalg.eigvals(np.asarray(two.A, float)))
+    for s in POINTS[1:]:
+        np.testing.assert_allclose(h_back[s], h_orig[s], rtol=1e-8,
                                    atol=1e-10 * np.abs(h_orig[s]).max())
