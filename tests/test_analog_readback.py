@@ -443,3 +443,39 @@ def test_random_plunger_networks_round_trip(text, analogy):
     for s in POINTS[1:]:
         np.testing.assert_allclose(h_back[s], h_orig[s], rtol=1e-8,
                                    atol=1e-10 * np.abs(h_orig[s]).max())
+
+
+SUBCKT = """* a rod of two segments as subcircuit instances, on a plunger
+.subckt seg a b
+M1 b 1
+K1 a b 1000
+D1 a b 2
+.ends
+F1 top 0 SIN(0 10 1)
+M0 top 1
+X1 top mid seg
+X2 mid bot seg
+HA1 bot 0 h 0 0.01
+HR1 h c 1e9
+HC1 c 1e-10
+.end
+"""
+
+
+@pytest.mark.parametrize("analogy", ANALOGIES)
+def test_subcircuit_elements_named_by_path_read_back(analogy):
+    # The writer names X1.M1's capacitor c_x1.m1; a netlist name has no '.', so X1_M1.
+    original = parse_netlist(SUBCKT)
+    text = hydraulic_analogue_text(original, analogy=analogy)
+    assert "x1.m1 " in text
+    back = read_back(parse_deck(text), analogy=analogy).netlist
+    assert {"MX1_M1", "KX1_K1", "DX1_D1", "MX2_M1", "HA1", "F1"} <= \
+        {e.name for e in back.elements}
+    outputs = ["p(c)", "q(HR1)", "f(HA1)"]
+    one, h_orig = _frequency_response(original, outputs)
+    two, h_back = _frequency_response(back, outputs)
+    _same_poles(np.linalg.eigvals(np.asarray(one.A, float)),
+                np.linalg.eigvals(np.asarray(two.A, float)))
+    for s in POINTS:
+        np.testing.assert_allclose(h_back[s], h_orig[s], rtol=1e-9,
+                                   atol=1e-10 * np.abs(h_orig[s]).max())

@@ -196,6 +196,10 @@ def _split_cards(text: str, source: str) -> tuple[str, list[tuple[Location, str]
                                 expected="E F G S lines and .model cards at the top level")
             cards.append((loc, body))
             out.append("")
+        elif not word.startswith(".") and "." in body.split()[0]:
+            # the writer names a subcircuit's element after its path (c_x1.m1): no '.' here
+            first = body.split()[0]
+            out.append(raw.replace(first, first.replace(".", "_"), 1))
         else:
             out.append(raw)
         if word == ".end":
@@ -223,8 +227,8 @@ def _number(text: str, loc: Location, what: str) -> sp.Rational:
 
 def _card(loc: Location, body: str) -> _Card:
     fields = body.split()
-    name, letter = fields[0].upper(), fields[0][0].upper()
-    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", fields[0]):
+    name, letter = fields[0].upper().replace(".", "_"), fields[0][0].upper()
+    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_.]*", fields[0]):
         raise loc.error(f"bad element name {fields[0][:40]!r}",
                         expected="an ASCII letter followed by letters, digits or _")
     size = {"E": 6, "G": 6, "F": 5, "S": 6}[letter]
@@ -608,6 +612,8 @@ def _back_name(name: str, spelling: str) -> str:
         return "H" + orig
     if len(spelling) == 1 and orig.startswith("H" + spelling):  # HR1, no mechanical part
         return orig[1:]
+    if orig.rsplit("_", 1)[-1].startswith(spelling):  # X1.M1 of a subcircuit, as X1_M1
+        return spelling + orig
     return spelling + re.sub(r"[^A-Z0-9_]", "_", name.upper())
 
 
