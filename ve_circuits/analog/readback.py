@@ -73,7 +73,7 @@ from ve_circuits.netlist.parser import (
 )
 from ve_circuits.safeio import read_input
 
-__all__ = ["Deck", "ReadBack", "parse_deck", "read_back", "read_deck"]
+__all__ = ["Deck", "ReadBack", "is_electrical_text", "parse_deck", "read_back", "read_deck"]
 
 _CARD_LETTERS = "EFGS"
 _FORMS = {
@@ -329,7 +329,16 @@ def read_deck(path: str | Path) -> Deck:
 
 
 def is_electrical_text(text: str, domain: str | None) -> bool:
-    """The deck is read as electrical: ``domain`` says so, or its header comment does."""
+    """The deck is read as electrical: ``domain`` says so, or its header comment does.
+
+    Raises
+    ------
+    ValueError
+        ``domain`` is not a domain's name.
+
+    >>> is_electrical_text("* a deck (domain=electrical)\\nR1 a 0 1", None)
+    True
+    """
     if domain is not None:
         return Domain(domain) is Domain.ELECTRICAL
     return _header_domain(text) is Domain.ELECTRICAL
