@@ -479,3 +479,16 @@ def test_subcircuit_elements_named_by_path_read_back(analogy):
     for s in POINTS:
         np.testing.assert_allclose(h_back[s], h_orig[s], rtol=1e-9,
                                    atol=1e-10 * np.abs(h_orig[s]).max())
+
+
+@pytest.mark.parametrize("analogy", ANALOGIES)
+def test_check_reads_a_valve_deck_with_no_plunger(analogy, tmp_path, capsys):
+    deck = tmp_path / "r.cir"
+    code, _, err = _cli(["analog", VALVES / "rectifier.net", "--analogy", analogy, "-o", deck],
+                        capsys)
+    assert code == 0, err
+    code, out, err = _cli(["check", deck], capsys)
+    assert code == 0, err
+    assert "(no plungers); valve V1: VAM_V1 + VPO_V1 + S_V1; ideal" in out
+    assert "(hydraulic). 3 elements (1 pressure source, 1 hydraulic resistance, 1 check " \
+        "valve)" in out

@@ -71,7 +71,9 @@ def load_checked(args: argparse.Namespace) -> Netlist:
     text = _decode(read_input(path, what="a netlist file"), str(path))
     if is_electrical_text(text, args.domain) and parse_deck(text, source=str(path)).cards:
         back = _read_back(args, analogy=None)
-        print(f"{path}: electrical analogue deck ({back.analogy.value} plungers); "
+        plungers = any(n.startswith("plunger") for n in back.notes)
+        print(f"{path}: electrical analogue deck "
+              f"({back.analogy.value + ' plungers' if plungers else 'no plungers'}); "
               + "; ".join(back.notes) + ". Checked as the netlist it maps back to "
               "('ve-circuits analog --electrical' writes it):")
         return back.netlist
