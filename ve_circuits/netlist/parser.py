@@ -73,7 +73,6 @@ _WAVEFORMS = {"SIN": (3, 6), "PULSE": (2, 7), "PWL": (2, None), "CSV": (1, 1), "
 #: A flattened netlist may have at most this many elements (nested subcircuits
 #: multiply: ten instances of ten instances of ... explode quickly).
 MAX_ELEMENTS = 100_000
-# Control characters other than tab: a sign of a binary or corrupted file.
 # Controlled sources and switches of the analogue decks of plungers and valves: not
 # network elements here; ve_circuits.analog.readback maps such a deck back.
 _CONTROLLED = {"E": "voltage-controlled voltage source", "F": "current-controlled current "
@@ -84,6 +83,7 @@ _READ_BACK = ("an electrical netlist here holds R L C V I and X only, so the sta
               "--electrical --analogy force-current|force-voltage FILE' maps an analogue deck "
               "of plungers (G pairs, or E + ammeter + F) and valves (S) back to its mechanical "
               "and hydraulic netlist, which they do take, and 've-circuits check FILE' reads it")
+# Control characters other than tab: a sign of a binary or corrupted file.
 _CONTROL_RE = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
 _TEXT_LIMIT = 240  # characters of a line shown in an error message
 # Analysis cards a SPICE deck may carry; an electrical netlist ignores them.
