@@ -177,6 +177,53 @@ def test_the_rod_wave_estimate_holds_over_the_field_range(depth_ft, spm):
     assert abs(mills_low / card.surface_load.min() - 1) > 0.06
 
 
+def test_the_rod_wave_estimate_of_a_crank_uses_the_crank_motion():
+    """Given the motion as a function, the estimate finds the release instants by root
+    finding: with harmonic motion written out here it is the closed form; with a crank
+    (x = S/2 (1 - cos) + S/(2r) (1 - sqrt(1 - r^2 sin^2)), written out here too) the
+    model's peak and minimum are within 2 % of it at 4 and 6.4 SPM (measured 0.5-1.6 %)."""
+    from ve_circuits.pump.handcalc import hand_estimate as classical
+
+    w = example_well()
+    rods = w.rods
+    fo = (w.discharge_pressure - w.intake_pressure) * w.plunger_area
+    base = dict(rod_length=rods.length, rod_area=rods.area, rod_modulus=rods.modulus,
+                rod_density=rods.density, fluid_density=w.fluid_density, fluid_load=fo,
+                stroke=w.stroke, damping=w.damping)
+    half = w.stroke / 2
+
+    def harmonic(spm):
+        om = 2 * math.pi * spm / 60
+        return lambda t: (half * (1 - math.cos(om * t)), half * om * math.sin(om * t),
+                          half * om**2 * math.cos(om * t))
+
+    closed = classical(**base, spm=6.4)
+    general = classical(**base, spm=6.4, motion=harmonic(6.4))
+    assert general.wave_pprl == pytest.approx(closed.wave_pprl, rel=1e-9)
+    assert general.wave_mprl == pytest.approx(closed.wave_mprl, rel=1e-9)
+
+    r = w.crank_ratio
+
+    def crank(spm):
+        om = 2 * math.pi * spm / 60
+
+        def x(t):
+            return (half * (1 - math.cos(om * t))
+                    + half / r * (1 - math.sqrt(1 - (r * math.sin(om * t)) ** 2)))
+
+        def motion(t, h=1e-5):  # derivatives by central differences of the hand formula
+            return x(t), (x(t + h) - x(t - h)) / (2 * h), (x(t + h) - 2 * x(t) + x(t - h)) / h**2
+        return motion
+
+    for spm in (4.0, 6.4):
+        h = classical(**base, spm=spm, motion=crank(spm))
+        card = predict_card(example_well(spm=spm, motion="crank"), steps=1000)
+        assert card.surface_load.max() == pytest.approx(h.wave_pprl, rel=0.02)
+        assert card.surface_load.min() == pytest.approx(h.wave_mprl, rel=0.02)
+    with pytest.raises(ValueError, match="does not pass"):
+        classical(**base, spm=6.4, motion=lambda t: (0.0, 0.0, 0.0))
+
+
 def test_the_rod_wave_estimate_at_its_edges():
     """No fluid load and no damping: Mills' estimate, but for the inertia's phase, which moves
     by omega L / a (a cosine: second order).  A fluid load that stretches the rods by more
@@ -198,6 +245,42 @@ def test_the_rod_wave_estimate_at_its_edges():
     assert "plunger would not move" in h.notes
     with pytest.raises(ValueError, match="damping must be"):
         classical(**base, fluid_load=1000.0, damping=-0.1)
+
+
+@pytest.mark.parametrize("change", [{}, {"intake_pressure": 10 * PSI}, {"gas_fraction": 0.2},
+                                    {"tv_leak_resistance": 1e10}, {"motion": "crank"}])
+def test_energy_per_stroke_balances(change):
+    """At periodic steady state the energy stored in the rods returns to its start, so the
+    polished rod's work (the surface card's area) is the work done on the plunger (the pump
+    card's area) plus what the rods' damping dissipates -- for every card shape.  The sums
+    are trapezoidal on the grid: at 1000 steps the balance closes to 3.6e-6 (full pump) and
+    1.2e-4 (fluid pound: the impact falls between grid points), and it converges -- the
+    pound's 2.6e-5, 4.1e-6, 1.4e-7 at 2000, 4000, 8000 steps (checked here at 4000)."""
+    from ve_circuits.pump.predict import card_energy
+
+    card = predict_card(example_well(**change), steps=1000)
+    e = card_energy(card)
+    assert abs(e.imbalance) < 2e-4
+    if change.get("intake_pressure"):
+        finer = card_energy(predict_card(example_well(**change), steps=4000))
+        assert abs(finer.imbalance) < abs(e.imbalance) / 10
+    assert e.rod_dissipation > 0 and e.surface_work > e.pump_work > 0
+    # and the surface work is the area inside the surface card, by the shoelace formula
+    x, f = card.surface_position, card.surface_load
+    area = 0.5 * abs(np.dot(x, np.roll(f, -1)) - np.dot(f, np.roll(x, -1)))
+    assert e.surface_work == pytest.approx(area, rel=2e-3)
+
+
+def test_pump_work_of_a_full_pump_is_about_the_fluid_load_times_the_plunger_stroke(full):
+    """A full pump's card is nearly the rectangle F_o x S_p; the valves' and the intake's
+    pressure drops (some 100 psi on 1061 psi) make it larger, not smaller."""
+    from ve_circuits.pump.predict import card_energy
+
+    w = full.well
+    rectangle = (w.discharge_pressure - w.intake_pressure) * w.plunger_area * \
+        full.pump_position.max()
+    e = card_energy(full)
+    assert 1.0 < e.pump_work / rectangle < 1.15
 
 
 def test_grid_refinement_does_not_change_the_card(full):
@@ -266,10 +349,26 @@ def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path):
     assert ("peak polished-rod load 11768 lbf (hand: Mills rigid rods 10274 lbf, with the "
             "rod-wave term 11783 lbf)") in out
     assert "rod-wave term within its checked range" in out
+    assert "polished-rod power 4.96 hp" in out and "to the pump 4.23 hp" in out
     assert "= 94.6 in)" in out and "N/No 0.105" in out and "OUTSIDE their range" in out
     assert png.stat().st_size > 10_000
     again = _cli("predict", "--steps", "1000", "--plot", str(png))
     assert again.returncode == 2 and "--force" in again.stderr
+
+
+def test_cli_predict_says_when_a_hand_estimate_does_not_exist(capsys):
+    """10,000 ft of 7/8 in rods on a 30 in stroke: the fluid load F_o = (0.9 * 0.433 * 10000
+    - 500 psi) * 2.405 in^2 = 8,170 lbf stretches the rods by F_o L / (E A) = 8170 * 120000 /
+    (30.5e6 * 0.6013) = 53.5 in, more than the stroke; no rod-wave estimate and no hand
+    plunger stroke, said in words, not 'nan'."""
+    from ve_circuits.cli.app import main
+
+    assert main(["predict", "--steps", "300", "--depth", "10000ft", "--stroke", "30in"]) == 0
+    out = capsys.readouterr().out
+    assert "nan" not in out
+    assert "with the rod-wave term none (see the notes below)" in out
+    assert "none: the stretch exceeds stroke plus overtravel" in out
+    assert "plunger would not move" in out
 
 
 @pytest.mark.parametrize(("args", "words"), [
@@ -313,3 +412,66 @@ def test_engine_reproduces_the_runge_kutta_card_in_the_repository():
     assert abs(diff.mean()) < 0.001 * np.ptp(old[:, 2])
     assert np.ptp(load / LBF) == pytest.approx(np.ptp(old[:, 2]), rel=0.02)
     assert np.max(np.abs(diff)) < 0.065 * np.ptp(old[:, 2])
+
+
+def _taper_86(segments):
+    from ve_circuits.pump.predict import TaperedRods
+    from ve_circuits.wells.rodstring import rod_string
+
+    string = rod_string([("1", 1200), ("7/8", 1400), ("3/4", 1900)], units="oilfield",
+                        fluid_sg=0.9)
+    return TaperedRods(string, segments=segments)
+
+
+def test_a_taper_of_identical_sections_is_the_single_taper_string():
+    """Two 2,000 ft sections of 7/8 in, 10 cells each, lump exactly as 4,000 ft in 20."""
+    from ve_circuits.pump.predict import TaperedRods
+    from ve_circuits.wells.rodstring import rod_string
+
+    w = example_well()
+    r = w.rods
+    string = rod_string([{"diameter": r.diameter, "length": r.length / 2, "modulus": r.modulus,
+                          "density": r.density}] * 2, units="si", fluid_sg=0.9)
+    tapered = predict_card(replace(w, rods=TaperedRods(string, segments=10)), steps=500)
+    single = predict_card(w, steps=500)
+    np.testing.assert_allclose(tapered.surface_load, single.surface_load, rtol=1e-9)
+
+
+def test_tapered_string_obeys_the_mean_load_law_and_the_quasi_static_hand_values():
+    """API 86 taper (1 in 1,200 ft, 7/8 in 1,400 ft, 3/4 in 1,900 ft), 1.75 in pump, 100 in.
+    Mean polished-rod load = the rods' weight in fluid + the mean pump load (periodic steady
+    state); at 1 SPM the loads are Mills' within 4 % and the plunger stroke is the stroke
+    less the tapers' stretch F_o sum(L_i / (E A_i)) within 0.5 in -- all by hand here."""
+    rods = _taper_86(segments=8)
+    w = example_well(rods=rods, spm=1.0)
+    card = predict_card(w, steps=1000)
+    areas = [math.pi * d**2 / 4 for d in (1.0, 0.875, 0.75)]  # in^2
+    lengths = (1200, 1400, 1900)  # ft
+    wr = sum(490 * a / 144 * L for a, L in zip(areas, lengths, strict=True)) * LBF  # N
+    wrf = wr * (1 - 900 / w.rods.density)
+    mean = np.trapezoid(card.surface_load - card.pump_load, card.t) / w.period
+    assert mean == pytest.approx(wrf, rel=1e-4)
+    fo = (w.discharge_pressure - w.intake_pressure) * w.plunger_area
+    alpha = 100 * 1.0**2 / 70471.2
+    assert card.surface_load.max() == pytest.approx(wrf + fo + wr * alpha, rel=0.04)
+    assert card.surface_load.min() == pytest.approx(wrf - wr * alpha, rel=0.04)
+    stretch = fo / LBF * sum(12 * L / (30.5e6 * a) for a, L in zip(areas, lengths, strict=True))
+    assert card.pump_position.max() / IN == pytest.approx(100 - stretch, abs=0.5)
+    with pytest.raises(ValueError, match="single-taper"):
+        well_hand_estimate(w)
+
+
+def test_cli_predict_takes_a_tapered_string_from_a_rods_file(tmp_path):
+    from pathlib import Path
+
+    rods = Path(__file__).resolve().parents[1] / "netlists" / "data" / "rods" / "taper_86.toml"
+    run = _cli("predict", "--rods", str(rods), "--steps", "500")
+    assert run.returncode == 0, run.stderr
+    assert "4500 ft of rods (1 in steel, 1200 ft; 7/8 in steel, 1400 ft; 3/4 in steel, " \
+        "1900 ft; 7 segments per taper)" in run.stdout
+    assert "fluid 999 kg/m^3" in run.stdout and "no hand estimates" in run.stdout
+    both = _cli("predict", "--rods", str(rods), "--rod", "0.875in")
+    assert both.returncode == 2 and "drop --depth and --rod" in both.stderr
+    missing = _cli("predict", "--rods", str(tmp_path / "none.toml"))
+    assert missing.returncode == 2 and "none.toml" in missing.stderr
+    assert "Traceback" not in both.stderr + missing.stderr

@@ -191,9 +191,10 @@ def test_a_negative_polished_rod_load_is_warned_about(capsys):
 def test_no_nan_in_the_predict_report(capsys):
     # 40,000 ft: the fluid load stretches the rods more than the 100 in stroke, so the
     # rod-wave estimate has no value; it printed 'nan lbf' and a -726 in hand stroke
+    # (main fixed the same in parallel; its wording kept at the merge)
     report = _predict(capsys, "--depth", "40000ft")
     assert "nan" not in report.lower()
-    assert "not estimated" in report and "none: the rods stretch more than the stroke" in report
+    assert "none (see the notes below)" in report and "none: the stretch exceeds" in report
 
 
 @pytest.mark.parametrize("unit, shown", [("in", "the polished-rod stroke is 2,000 in: not"),

@@ -52,11 +52,15 @@ from ve_circuits.pump.switching import (
 from ve_circuits.pump.units import FT, IN, LBF, PSI
 
 __all__ = [
+    "HP",
+    "CardEnergy",
     "G",
     "PredictedCard",
     "PumpWell",
     "RodLadder",
     "RodString",
+    "TaperedRods",
+    "card_energy",
     "example_well",
     "hand_estimate",
     "plot_cards",
@@ -93,6 +97,59 @@ class RodString:
 
 
 @dataclass(frozen=True)
+class TaperedRods:
+    """A tapered string for the predicted card: ``string`` (a rods file, read by
+    :func:`ve_circuits.wells.rodstring.read_rods`) lumped into ``segments`` cells per
+    section.
+
+    One material throughout (each node's weight in fluid uses one density).
+
+    Examples
+    --------
+    >>> from ve_circuits.wells.rodstring import rod_string
+    >>> rods = TaperedRods(rod_string([("1", 1200), ("7/8", 1400), ("3/4", 1900)],
+    ...                               units="oilfield", fluid_sg=1.0), segments=5)
+    >>> round(rods.length / FT), rods.cells, round(rods.diameter / IN, 3)
+    (4500, 15, 1.0)
+    """
+
+    string: object  # ve_circuits.wells.rodstring.RodString
+    segments: int
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.segments, int) or self.segments < 1:
+            raise ValueError(f"segments per section must be an integer >= 1, got "
+                             f"{self.segments!r}")
+        densities = {sec.density for sec in self.string.sections}
+        if len(densities) > 1:
+            raise ValueError("the predicted card takes one rod material: these tapers have "
+                             "densities " + ", ".join(f"{d:.6g}" for d in sorted(densities))
+                             + " kg/m^3 (each node's weight in fluid uses one density)")
+
+    @property
+    def length(self) -> float:
+        return self.string.length
+
+    @property
+    def weight(self) -> float:
+        """Weight in air [N]."""
+        return self.string.weight_in_air
+
+    @property
+    def density(self) -> float:
+        return self.string.sections[0].density
+
+    @property
+    def diameter(self) -> float:
+        """The top taper's [m]."""
+        return self.string.sections[0].diameter
+
+    @property
+    def cells(self) -> int:
+        return self.segments * len(self.string.sections)
+
+
+@dataclass(frozen=True)
 class RodLadder:
     """The lumped rod string of :func:`rod_ladder` (SI), top first.
 
@@ -109,7 +166,7 @@ class RodLadder:
     top_damping: float
 
 
-def rod_ladder(rods: RodString, *, damping: float) -> RodLadder:
+def rod_ladder(rods: RodString | TaperedRods, *, damping: float) -> RodLadder:
     """The rod string as the rod-string generator lumps it (one rod model in the package).
 
     Builds :func:`ve_circuits.wells.rodstring.rodstring_netlist` for the string
@@ -135,20 +192,24 @@ def rod_ladder(rods: RodString, *, damping: float) -> RodLadder:
     from ve_circuits.wells.line import Damping
     from ve_circuits.wells.rodstring import rod_string, rodstring_netlist
 
-    if rods.segments < 1:
-        raise ValueError("the rod string needs at least one segment")
-    for name in ("length", "diameter", "modulus", "density"):
-        if not getattr(rods, name) > 0:
-            raise ValueError(f"rod string {name} must be > 0")
     if not damping >= 0:
         raise ValueError(f"damping must be >= 0, got {damping!r}")
-    string = rod_string([{"diameter": rods.diameter, "length": rods.length,
-                          "modulus": rods.modulus, "density": rods.density,
-                          "material": "steel"}], units="si", fluid_sg=0.0)
+    if isinstance(rods, TaperedRods):
+        string, per_section, cells = rods.string, rods.segments, rods.cells
+    else:
+        if rods.segments < 1:
+            raise ValueError("the rod string needs at least one segment")
+        for name in ("length", "diameter", "modulus", "density"):
+            if not getattr(rods, name) > 0:
+                raise ValueError(f"rod string {name} must be > 0")
+        string = rod_string([{"diameter": rods.diameter, "length": rods.length,
+                              "modulus": rods.modulus, "density": rods.density,
+                              "material": "steel"}], units="si", fluid_sg=0.0)
+        per_section = cells = rods.segments
     model = Damping("viscous", c=damping) if damping > 0 else Damping("none")
-    text = rodstring_netlist(string, segments=rods.segments, damping=model)
+    text = rodstring_netlist(string, segments=per_section, damping=model)
     net = parse_netlist(text + "X1 pr pump rodstring\n.end\n", source="<rod ladder>")
-    nodes = ["pr", *(f"x1.n{i}" for i in range(1, rods.segments)), "pump"]
+    nodes = ["pr", *(f"x1.n{i}" for i in range(1, cells)), "pump"]
     mass = {e.nodes[0]: float(e.value) for e in net.elements if e.kind.letter == "M"}
     dash = {e.nodes[0]: float(e.value) for e in net.elements if e.kind.letter == "D"}
     spring = {e.nodes: float(e.value) for e in net.elements if e.kind.letter == "K"}
@@ -167,7 +228,7 @@ class PumpWell:
     is the free-gas volume fraction in the chamber at intake pressure.
     """
 
-    rods: RodString
+    rods: RodString | TaperedRods
     plunger_diameter: float
     plunger_length: float
     clearance: float  # diametral
@@ -411,25 +472,106 @@ def predict_card(well: PumpWell, *, steps: int = 2000, tol: float = 1e-7,
                          r.y[:, 2], r.y[:, 3], r, periods)
 
 
-def well_hand_estimate(well: PumpWell) -> HandEstimate:
-    """The classical hand estimates of :mod:`ve_circuits.pump.handcalc` for ``well``.
+#: One mechanical horsepower [W] (550 ft lbf/s).
+HP = 550 * FT * 4.4482216152605
 
-    Fluid load ``F_o = (p_d - p_in) A_p``; rods, fluid, stroke, speed and the rods'
-    damping from the well.  The formulas assume harmonic motion: for a crank-driven
-    well they are the estimate of the harmonic motion of the same stroke and speed.
+
+@dataclass(frozen=True)
+class CardEnergy:
+    """Work per stroke of a predicted card (J) and the powers at its pumping speed (W).
+
+    ``surface_work``: the polished rod's, ``∮ F dx`` over the surface card (its area);
+    ``pump_work``: what the rods do on the plunger, ``∮ F_pump dx_plunger`` (the pump
+    card's area); ``rod_dissipation``: the rods' viscous damping, ``∫ Σ c_i v_i² dt``
+    (the polished rod's own node included).  At periodic steady state the stored
+    energy returns to its start, so ``surface_work = pump_work + rod_dissipation``;
+    ``imbalance`` is what the grid leaves of that, relative to ``surface_work``.
+    """
+
+    surface_work: float
+    pump_work: float
+    rod_dissipation: float
+    period: float
+
+    @property
+    def surface_power(self) -> float:
+        """Polished-rod power [W] (PRHP in W)."""
+        return self.surface_work / self.period
+
+    @property
+    def pump_power(self) -> float:
+        return self.pump_work / self.period
+
+    @property
+    def imbalance(self) -> float:
+        return (self.surface_work - self.pump_work - self.rod_dissipation) / self.surface_work
+
+
+def card_energy(card: PredictedCard) -> CardEnergy:
+    """Work and power of the polished rod, of the pump, and lost in the rods, per stroke.
+
+    Trapezoidal sums on the card's grid (second order in the step).
 
     Raises
     ------
     ValueError
-        As :func:`ve_circuits.pump.handcalc.hand_estimate`.
+        If the card does not cover exactly one stroke.
+
+    Examples
+    --------
+    >>> e = card_energy(predict_card(example_well(), steps=1000))
+    >>> round(e.surface_power / HP, 2), round(e.pump_power / HP, 2), abs(e.imbalance) < 1e-3
+    (4.96, 4.23, True)
+    """
+    well, t = card.well, card.t
+    if not math.isclose(float(t[-1] - t[0]), well.period, rel_tol=1e-9):
+        raise ValueError(f"the card covers {t[-1] - t[0]:.6g} s, not one stroke of "
+                         f"{well.period:.6g} s")
+    ladder = rod_ladder(well.rods, damping=well.damping)
+    n = ladder.masses.size
+    v_top, _ = polished_rod_motion(well, t)
+    v = card.response.x[:, n:2 * n]
+    surface = np.trapezoid(card.surface_load * v_top, t)
+    pump = np.trapezoid(card.pump_load * v[:, -1], t)
+    lost = np.trapezoid(v**2 @ ladder.damping + ladder.top_damping * v_top**2, t)
+    return CardEnergy(float(surface), float(pump), float(lost), well.period)
+
+
+def well_hand_estimate(well: PumpWell) -> HandEstimate:
+    """The classical hand estimates of :mod:`ve_circuits.pump.handcalc` for ``well``.
+
+    Fluid load ``F_o = (p_d - p_in) A_p``; rods, fluid, stroke, speed and the rods'
+    damping from the well.  For a crank-driven well the rod-wave term uses the crank's
+    motion (Mills' estimate stays the harmonic one).
+
+    Raises
+    ------
+    ValueError
+        As :func:`ve_circuits.pump.handcalc.hand_estimate`; or the string has several
+        tapers (the hand estimates are for one).
     """
     from ve_circuits.pump.handcalc import hand_estimate as classical
 
+    if isinstance(well.rods, TaperedRods) and len(well.rods.string.sections) > 1:
+        raise ValueError("the hand estimates are for a single-taper string; this one has "
+                         f"{len(well.rods.string.sections)} tapers")
+    if isinstance(well.rods, TaperedRods):
+        sec = well.rods.string.sections[0]
+        well = replace(well, rods=RodString(length=sec.length, diameter=sec.diameter,
+                                            segments=well.rods.segments,
+                                            modulus=sec.modulus, density=sec.density))
     fo = (well.discharge_pressure - well.intake_pressure) * well.plunger_area
     rods = well.rods
+
+    def motion(t: float) -> tuple[float, float, float]:
+        at = np.array([t])
+        v, a = polished_rod_motion(well, at)
+        return float(polished_rod_position(well, at)[0]), float(v[0]), float(a[0])
+
     return classical(rod_length=rods.length, rod_area=rods.area, rod_modulus=rods.modulus,
                      rod_density=rods.density, fluid_density=well.fluid_density, fluid_load=fo,
-                     stroke=well.stroke, spm=well.spm, damping=well.damping)
+                     stroke=well.stroke, spm=well.spm, damping=well.damping,
+                     motion=None if well.motion == "harmonic" else motion)
 
 
 def hand_estimate(well: PumpWell) -> tuple[float, float]:
