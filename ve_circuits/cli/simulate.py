@@ -128,6 +128,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         bound = response.cond * max(n, 1) * 2.220446049250313e-16  # cond * n * eps
         print(f"engine: {response.engine} ({n} states, {response.t.size} samples; error "
               f"amplification {response.cond:.3g}: about {bound:.1g} relative)", file=sys.stderr)
+        if response.start:
+            print(f"periodic start: {response.start}", file=sys.stderr)
     text = _csv_text(response.names, response.t, response.y)
     if csv_path is None and plot_path is None:
         sys.stdout.write(text)
@@ -242,5 +244,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="substitute a number for a parameter (repeatable)")
     p.add_argument("--verbose", action="store_true",
                    help="say on stderr which time engine ran (modal, dense, classical) and "
-                   "its error amplification")
+                   "its error amplification; with --periodic also how the periodic start "
+                   "was found (dense expm, sparse solves, or GMRES and its residual)")
     p.set_defaults(run=cmd_simulate)

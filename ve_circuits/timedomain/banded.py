@@ -102,6 +102,29 @@ class ClassicalModes:
         """Modal coordinates of a state vector ``x`` (shape (n,))."""
         return _modal_state(self._basis, np.asarray(x, dtype=float))
 
+    def state_of(self, z: NDArray[np.complex128]) -> FloatArray:
+        """The real state of modal coordinates ``z`` (shape (r,)): ``x = Re(V (c z))`` with
+        ``c = 2`` for a pair, 1 for a real mode, without forming ``V`` (``n r`` complex):
+        products with the stiffness eigenvectors and one solve with ``A12``.
+
+        Raises
+        ------
+        ResourceError
+            The blocked eigenvectors (from 4,000 modes) would exceed the memory budget
+            when formed as one matrix.
+        """
+        vi, fi, s, Phi, A12, w, P, _, src = self._basis
+        if isinstance(Phi, TridiagonalVectors):
+            Phi = Phi.full()
+        cz = np.where(self.pair, 2.0, 1.0) * np.asarray(z, dtype=complex)
+        k = Phi.shape[1]
+        qv = np.bincount(src, weights=(P[0] * cz).real, minlength=k)
+        qf = np.bincount(src, weights=(P[1] * cz).real, minlength=k)
+        x = np.empty(2 * vi.size)
+        x[vi] = (Phi @ qv) / s
+        x[fi] = splu(sps.csc_matrix(A12)).solve((Phi @ (w * qf)) / s)
+        return x
+
     def state_basis(self) -> NDArray[np.complex128]:
         """Right eigenvectors as columns, shape (n, r): ``x = 2 Re(V z)`` for pairs."""
         vi, fi, s, Phi, A12, w, P, _, src = self._basis

@@ -782,9 +782,7 @@ def _classical_response(
         return _modal_project(modes.lam, modes.WB, z0, V, u, reps, key)[0]
 
     def final() -> FloatArray:
-        check_memory(16.0 * n * r, what=f"the modal basis of {n} states",
-                     advice="ask for outputs over one run instead of states")
-        return (modes.state_basis() * weight[None, :] @ z_end).real
+        return modes.state_of(z_end)  # no n x r basis: products with the eigenvectors
 
     return LtiResponse(t, states, y, "classical", modes.cond, final)
 
@@ -838,7 +836,8 @@ def _exo_response(A, B, C, D, D1, t, u, x0) -> LtiResponse | None:
     z0 = modes.Wx0 - Pm.sum(axis=1)
     E = np.exp(np.outer(t - t[0], mu))  # (N, generators)
     w = (E * (Qi @ w0)[None, :]) @ Q.T  # w(t), (N, n - n_p)
-    yp, _ = _modal_project(lam, modes.WB[:, :m], z0, modes.CV * weight[None, :], u, reps, key)
+    yp, z_end = _modal_project(lam, modes.WB[:, :m], z0, modes.CV * weight[None, :], u, reps,
+                               key)
     y = yp + (E @ (Pm.T @ (modes.CV * weight[None, :]).T)).real + w.real @ C[:, n_p:].T
     y += u @ D.T
     if np.any(D1):
@@ -853,7 +852,10 @@ def _exo_response(A, B, C, D, D1, t, u, x0) -> LtiResponse | None:
         xp += (E @ (Pm.T @ V.T)).real
         return np.hstack((xp, w.real))
 
-    return LtiResponse(t, states, y, "classical", modes.cond * eigen[3])
+    def final() -> FloatArray:  # the plant's modes at t[-1] with their particular part
+        return np.concatenate((modes.state_of(z_end + Pm @ E[-1]), w[-1].real))
+
+    return LtiResponse(t, states, y, "classical", modes.cond * eigen[3], final)
 
 
 def _modal_project(

@@ -68,11 +68,13 @@ from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
 from ve_circuits.timedomain import waveforms as wf
 from ve_circuits.timedomain.gridsize import check_grid
 from ve_circuits.timedomain.lti import (
+    _MODAL_COND_LIMIT,
     _check_periodic_poles,
     periodic_steady_state,
     quadratic_integral,
     simulate_lti,
 )
+from ve_circuits.timedomain.periodic_start import KrylovStart, krylov_start
 
 __all__ = [
     "LBF",
@@ -135,6 +137,8 @@ class Response:
         The outputs and states just before each of ``jumps`` (left limits).
     engine : the time engine that ran (see :func:`ve_circuits.timedomain.lti.simulate_lti`)
         and its error amplification ``cond``.
+    start : for a periodic steady state, the route that found its initial state
+        (dense ``expm(A T)``, sparse solves, or GMRES with its products and residual).
     """
 
     t: FloatArray
@@ -152,6 +156,7 @@ class Response:
     exact: _Exact | None = field(default=None, repr=False, compare=False)
     engine: str = ""
     cond: float = 1.0
+    start: str = ""  # a periodic steady state: how its start was found (docs/engines.md)
 
     @property
     def x(self) -> FloatArray:
@@ -1268,15 +1273,22 @@ _PERIODIC_MODAL_MIN = 200
 def _periodic_by_modes(ss: NumericStateSpace, plan: _Plan, grid: FloatArray,
                        numeric: Netlist, waves: Mapping[str, wf.Waveform]) -> Response | None:
     """The periodic steady state from :func:`~ve_circuits.timedomain.lti.periodic_steady_state`
-    on the grid (every breakpoint is a grid point and no input jumps: FOH is exact)."""
-    u = _linear_values(plan, grid, slice(0, grid.size))
+    on the grid (every breakpoint is a grid point: FOH is exact); None when an input jumps
+    (the first-order hold would ramp across the step before it) or the solver refuses."""
+    T = float(grid[-1])
+    ext = np.append(grid, _tail(plan, T, grid))  # a corner at T takes its limit from inside
+    if _events(plan, ext, periodic=True)[0].size:
+        return None
+    u = _linear_values(plan, ext, slice(0, grid.size))
     u[-1] = u[0]
     try:
         r = periodic_steady_state(plan.A, plan.B, plan.C, ss.D, grid, u, D1=plan.D1)
     except ValueError:
         return None  # the segment run says why, in its own words
+    start = ("per-mode closed form z0 = z_zs(T) / (1 - e^{lam T}) (classical modes)"
+             if r.engine == "classical" else f"dense expm(A T) ({plan.n} states)")
     return Response(grid, r.y, ss.outputs, r.states_thunk(), u, ss, numeric, dict(waves),
-                    periodic=True, engine=r.engine, cond=r.cond)
+                    periodic=True, engine=r.engine, cond=r.cond, start=start)
 
 
 def _refuse_without_periodic_state(lam: NDArray, T: float, normA: float) -> None:
@@ -1335,24 +1347,86 @@ def _harmonic_start(plan: _Plan, knots: FloatArray) -> FloatArray | None:
     return x0
 
 
-def _periodic_start(plan: _Plan, knots: FloatArray) -> FloatArray:
-    """The plant state at ``t = 0`` of the periodic solution: ``(I - e^{AT}) x0 = x_zs(T)``.
+def _march_final(plan: _Plan, knots: FloatArray) -> tuple[FloatArray, float]:
+    """The augmented state at ``T`` from plant rest (generators running) and the march's
+    error amplification: the run of :func:`_segments`, cut at the same jumps, keeping
+    only each segment's final state (no ``N n`` states, no ``n x r`` modal basis)."""
+    T = float(knots[-1])
+    ext = np.append(knots, _tail(plan, T, knots))
+    events, _ = _events(plan, ext, periodic=True)
+    cuts = [0, *np.searchsorted(knots, events).tolist(), knots.size - 1]
+    state = np.zeros(plan.A.shape[0])
+    first = [_start_index(knots, mode.start) for _, mode, _ in plan.modes]
+    for (_, mode, rows), at in zip(plan.modes, first, strict=True):
+        if at == 0:
+            state[rows] = mode.w0
+    cond = 1.0
+    for lo, hi in itertools.pairwise(cuts):
+        u = _linear_values(plan, ext, slice(lo, hi + 1))
+        u[-1] = _linear_values(plan, ext, slice(hi, hi + 1), side="left")[0]
+        for a in range(lo, hi, CHUNK):  # bounded runs, the state carried over
+            b = min(a + CHUNK, hi)
+            r = simulate_lti(plan.A, plan.B, plan.C, plan.D, ext[a:b + 1], u[a - lo:b - lo + 1],
+                             x0=state, D1=plan.D1)
+            state, cond = np.array(r.x_final, dtype=float), max(cond, r.cond)
+        if hi != knots.size - 1:
+            for (_, mode, rows), at in zip(plan.modes, first, strict=True):
+                if at == hi:
+                    state[rows] += mode.w0
+    return state, cond
+
+
+# From this many plant states a classically damped model takes the GMRES periodic start
+# (one march and the banded modes) instead of the dense expm(A T) (measured: equal cost
+# near 200 states, 10x faster at 1,000; benchmarks/README.md).
+_KRYLOV_MIN = 200
+
+
+def _krylov_plant(plan: _Plan, knots: FloatArray) -> KrylovStart | None:
+    """The GMRES periodic start of a classically damped plant, or None (no such modes)."""
+    from scipy.sparse.linalg import norm as sparse_norm
+
+    from ve_circuits.timedomain.banded import classical_modes
+
+    n = plan.n
+    A = sps.csr_matrix(plan.A[:n, :n])
+    modes = classical_modes(A, np.zeros((n, 1)), np.zeros((1, n)), np.zeros(n))
+    if modes is None or modes.cond > _MODAL_COND_LIMIT:
+        return None
+    T = float(knots[-1] - knots[0])
+    _refuse_without_periodic_state(modes.lam, T, float(sparse_norm(A, 1)))
+    b, cond = _march_final(plan, knots)
+    return krylov_start(modes, T, b[:n], cond=max(cond, modes.cond))
+
+
+def _periodic_start(plan: _Plan, knots: FloatArray) -> tuple[FloatArray, str]:
+    """The plant state at ``t = 0`` of the periodic solution, ``(I - e^{AT}) x0 = x_zs(T)``,
+    and the route that found it (for ``--verbose``).
 
     ``x_zs`` is the response from plant rest with the generators running; they
-    are periodic themselves, so superposition gives the closed condition."""
+    are periodic themselves, so superposition gives the closed condition.  The route
+    (docs/engines.md): a sparse model under constants and undamped sines by sparse
+    solves (:func:`_harmonic_start`); any other input on a classically damped model of
+    :data:`_KRYLOV_MIN` states or more (sparse or not) by GMRES with the march as the
+    product (:mod:`~ve_circuits.timedomain.periodic_start`); otherwise ``expm(A T)``."""
     n = plan.n
     if n == 0:
-        return np.zeros(0)
+        return np.zeros(0), "none (no states)"
     T = float(knots[-1] - knots[0])
     if sps.issparse(plan.A):
         harmonic = _harmonic_start(plan, knots)
         if harmonic is not None:
-            return harmonic
+            return harmonic, ("sparse solves: A x_dc = -B u_dc and a Sylvester system "
+                              "per sine (constants and undamped sines)")
+    if sps.issparse(plan.A) or n >= _KRYLOV_MIN:
+        krylov = _krylov_plant(plan, knots)
+        if krylov is not None:
+            return krylov.x0, krylov.describe()
     A = _dense_plant(plan.A[:n, :n], "the periodic start (I - expm(A T)) x0 = x(T)")
     _refuse_without_periodic_state(np.linalg.eigvals(A), T, float(np.linalg.norm(A, 1)))
     zs = _segments(plan, knots, np.zeros(n), periodic=True, progress=None)
     Phi = sla.expm(A * T)
-    return np.linalg.solve(np.eye(n) - Phi, zs.x[-1, :n])
+    return np.linalg.solve(np.eye(n) - Phi, zs.x[-1, :n]), f"dense expm(A T) ({n} states)"
 
 
 def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
@@ -1423,7 +1497,7 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         if fast is not None:
             return check_response(fast)
     with np.errstate(over="ignore", invalid="ignore"):  # a NaN or inf is refused below
-        x0 = _periodic_start(plan, knots)
+        x0, start = _periodic_start(plan, knots)
         run = _segments(plan, knots, x0, periodic=True, progress=None)
     pick = np.searchsorted(run.t, grid)
     x, y, u = run.x[pick, :plan.n], run.y[pick], run.u[pick]
@@ -1432,7 +1506,7 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     return check_response(Response(
         grid, y, ss.outputs, x, u, ss, numeric, dict(waves), periodic=True, jumps=run.events,
         y_left=run.y_left, x_left=run.x_left[:, :plan.n], exact=exact, engine=run.engine,
-        cond=run.cond))
+        cond=run.cond, start=start))
 
 
 def stderr_progress(label: str = "simulating") -> Callable[[float], None] | None:
