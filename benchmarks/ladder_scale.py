@@ -2,7 +2,8 @@
 
 Run: ``PYTHONPATH=. python benchmarks/ladder_scale.py [--sizes 100 1000 2000] [--repeats 3]
 [--damping frame|kv] [--no-lsim] [--no-ngspice] [--kernel-sizes 5000 10000]
-[--process-sizes 1000 2000 5000 10000] [--reference-max 2000]``
+[--process-sizes 1000 2000 5000 10000] [--reference-max 2000]
+[--periodic-start-sizes 1000 3000] [--dense-start-max 1000]``
 
 An N-segment ladder (N masses m = 1 kg, N springs k = 100 N/m, the top mass
 driven by a unit step force, the bottom spring to the frame) with
@@ -201,6 +202,89 @@ def bench_periodic(sizes: list[int], damping: str) -> None:
               f"engine {r.engine}{check}", flush=True)  # type: ignore[attr-defined]
 
 
+def _timed_start(run: Callable[[], object]) -> tuple[float, float, object]:
+    """``run()`` (a periodic_response) with its periodic start timed on its own:
+    (total s, start s, response); the per-mode route has no separate start (nan)."""
+    from ve_circuits.timedomain import timeresponse as tr
+
+    orig, spent = tr._periodic_start, [float("nan")]
+
+    def timed(plan, knots):  # type: ignore[no-untyped-def]
+        t0 = time.perf_counter()
+        out = orig(plan, knots)
+        spent[0] = time.perf_counter() - t0
+        return out
+
+    tr._periodic_start = timed
+    try:
+        t0 = time.perf_counter()
+        r = run()
+        return time.perf_counter() - t0, spent[0], r
+    finally:
+        tr._periodic_start = orig
+
+
+def _rod_motion(N: int, pump: bool) -> tuple[str, object]:
+    """A sampled polished-rod motion (30 samples/s over T = 9.375 s, 6.4 SPM, stroke 2.54 m)
+    imposed at the top of the N-segment ladder (frame damping), and with ``pump`` a pump
+    load that switches on and off (a PULSE with zero rise: two jumps per stroke)."""
+    from ve_circuits.timedomain import waveforms as wf
+
+    T = 9.375
+    tt = np.linspace(0.0, T, 282)
+    x = 1.27 * (1 - np.cos(2 * np.pi * tt / T)) + 0.1 * np.sin(4 * np.pi * tt / T)
+    lines = [f".param m={M} k={K} c={C_FRAME}", "S1 n1 0 0"]
+    if pump:
+        lines.append(f"F2 n{N} 0 PULSE(0 -30 1 0 0 4 {T})")
+    lines += [f"M{i} n{i} m" for i in range(1, N + 1)]
+    lines += [f"K{i} n{i} n{i + 1} k" for i in range(1, N)] + [f"K{N} n{N} 0 k"]
+    lines += [f"D{i} n{i} 0 c" for i in range(1, N + 1)]
+    return "\n".join(lines), wf.Series(tuple(tt), tuple(x), periodic=True)
+
+
+def bench_periodic_start(sizes: list[int], dense_max: int) -> None:
+    """``periodic_response`` under a sampled polished-rod motion, by each route of the
+    periodic start: the default one, GMRES with the march as the product (forced for the
+    motion alone, where the per-mode closed form is the default), and the dense
+    ``expm(A T)`` up to ``dense_max`` segments; outputs f(K1) and x(nN), dt = 0.01 s."""
+    from ve_circuits.timedomain import timeresponse as tr
+    from ve_circuits.timedomain.timeresponse import periodic_response
+
+    def run(text: str, motion: object, N: int, **force: int) -> tuple[float, float, object]:
+        saved = {k: getattr(tr, k) for k in force}
+        for k, v in force.items():
+            setattr(tr, k, v)
+        try:
+            return _timed_start(lambda: periodic_response(
+                parse_netlist(text), outputs=["f(K1)", f"x(n{N})"], inputs={"S1": motion},
+                dt=0.01))
+        finally:
+            for k, v in saved.items():
+                setattr(tr, k, v)
+
+    big = 10**9
+    for N in sizes:
+        for pump in (False, True):
+            text, motion = _rod_motion(N, pump)
+            label = "motion + pump PULSE" if pump else "motion alone"
+            ref = None
+            rows = [("default", {})]
+            if not pump:
+                rows.append(("GMRES (forced)", {"_PERIODIC_MODAL_MIN": big}))
+            if dense_max >= N:
+                rows.append(("dense expm", {"_PERIODIC_MODAL_MIN": big, "_KRYLOV_MIN": big,
+                                            "SPARSE_FROM": big}))  # dense A: expm(A T)
+            for name, force in rows:
+                total, start, r = run(text, motion, N, **force)
+                err = "" if ref is None else f"  vs default {rel(r.y, ref[2].y):.1e}"
+                ratio = "" if ref is None else f"  ({total / ref[0]:.1f}x the default's time)"
+                ref = ref or (total, start, r)
+                peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+                print(f"  N = {N:5d} ({2 * N:5d} states) {label:19s} {name:15s} total "
+                      f"{total:7.2f} s  start {start:7.2f} s{ratio}{err}  peak RSS "
+                      f"{peak:5.0f} MiB\n      start: {r.start}", flush=True)
+
+
 def _time_v(report: str) -> tuple[float, float]:
     """Wall time [s] and peak RSS [MiB] from ``/usr/bin/time -v``'s report."""
     wall = rss = float("nan")
@@ -264,6 +348,12 @@ def main() -> None:
     parser.add_argument("--no-lsim", action="store_true")
     parser.add_argument("--no-ngspice", action="store_true")
     parser.add_argument("--periodic-sizes", type=int, nargs="*", default=[200, 2000])
+    parser.add_argument("--periodic-start-sizes", type=int, nargs="*", default=[],
+                        help="ladder sizes for the periodic start under a sampled polished-rod "
+                        "motion, by each route (e.g. 1000 3000)")
+    parser.add_argument("--dense-start-max", type=int, default=1000,
+                        help="largest N run by the dense expm(A T) start in "
+                        "--periodic-start-sizes")
     parser.add_argument("--process-sizes", type=int, nargs="*", default=[],
                         help="netlist sizes for whole-process `ve-circuits simulate` runs under "
                         "/usr/bin/time -v (e.g. 1000 2000 5000 10000)")
@@ -283,6 +373,9 @@ def main() -> None:
     if args.periodic_sizes:
         print("periodic steady state, per-mode closed form (sparse A)")
         bench_periodic(args.periodic_sizes, args.damping)
+    if args.periodic_start_sizes:
+        print("periodic start under a sampled polished-rod motion, by route")
+        bench_periodic_start(args.periodic_start_sizes, args.dense_start_max)
     if args.kernel_sizes:
         print("kernel alone on sparse A (no netlist assembly)")
         bench_kernel_large(args.kernel_sizes, args.damping)

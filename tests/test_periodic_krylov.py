@@ -156,9 +156,14 @@ def test_a_mode_nearly_resonant_with_the_period_is_refused_by_name():
     A = np.array([[-1e-7, -1.0], [w**2, 0.0]])
     modes = classical_modes(A, np.zeros((2, 1)), np.zeros((1, 2)), np.zeros(2))
     tr._refuse_without_periodic_state(modes.lam, 1.0, float(np.linalg.norm(A, 1)))
-    # ... but the march's rounding (1e-13) times 2e7 is beyond the 1e-6 accepted
+    # ... but a march with error amplification 1e3 (cond * n * eps = 4.4e-13) times 2e7
+    # is beyond the 1e-6 accepted
     with pytest.raises(AnalysisError, match=r"mode at 1 Hz.*add damping"):
-        krylov_start(modes, 1.0, np.array([1.0, 0.0]), cond=1.0)
+        krylov_start(modes, 1.0, np.array([1.0, 0.0]), cond=1e3)
+    # with a march accurate to 4.4e-16 it is found: against solve(I - expm(A T), b)
+    start = krylov_start(modes, 1.0, np.array([1.0, 0.0]), cond=1.0)
+    want = np.linalg.solve(np.eye(2) - sla.expm(A), [1.0, 0.0])
+    assert np.linalg.norm(start.x0 - want) <= 1e-6 * np.linalg.norm(want)  # normwise
 
 
 def test_verbose_names_the_periodic_start(tmp_path):

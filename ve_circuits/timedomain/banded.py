@@ -32,7 +32,7 @@ on request (:meth:`ClassicalModes.state_basis`).  Everything here is
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
@@ -97,6 +97,7 @@ class ClassicalModes:
     cond: float
     solver: str
     _basis: tuple
+    _cache: dict = field(default_factory=dict, compare=False, repr=False)  # LU, vectors
 
     def project_state(self, x: FloatArray) -> NDArray[np.complex128]:
         """Modal coordinates of a state vector ``x`` (shape (n,))."""
@@ -114,15 +115,19 @@ class ClassicalModes:
             when formed as one matrix.
         """
         vi, fi, s, Phi, A12, w, P, _, src = self._basis
-        if isinstance(Phi, TridiagonalVectors):
-            Phi = Phi.full()
+        if isinstance(Phi, TridiagonalVectors):  # formed once, kept for the next products
+            if "Phi" not in self._cache:
+                self._cache["Phi"] = Phi.full()
+            Phi = self._cache["Phi"]
         cz = np.where(self.pair, 2.0, 1.0) * np.asarray(z, dtype=complex)
         k = Phi.shape[1]
         qv = np.bincount(src, weights=(P[0] * cz).real, minlength=k)
         qf = np.bincount(src, weights=(P[1] * cz).real, minlength=k)
         x = np.empty(2 * vi.size)
         x[vi] = (Phi @ qv) / s
-        x[fi] = splu(sps.csc_matrix(A12)).solve((Phi @ (w * qf)) / s)
+        if "lu" not in self._cache:
+            self._cache["lu"] = splu(sps.csc_matrix(A12))
+        x[fi] = self._cache["lu"].solve((Phi @ (w * qf)) / s)
         return x
 
     def state_basis(self) -> NDArray[np.complex128]:

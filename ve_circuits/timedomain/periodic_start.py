@@ -39,8 +39,8 @@ FloatArray = NDArray[np.float64]
 
 #: Most march products GMRES may use (with the modal preconditioner it needs 1-2).
 MAX_PRODUCTS = 8
-#: Largest relative error of the periodic start accepted: the march's rounding times
-#: the largest amplification ``1 / |1 - e^{lam T}|`` of a mode.
+#: Largest relative error of the periodic start accepted: the march's rounding estimate
+#: ``cond * n * eps`` times the largest amplification ``1 / |1 - e^{lam T}|`` of a mode.
 MAX_FORWARD_ERROR = 1e-6
 #: The residual may exceed the march's own rounding ``cond * n * eps`` by this factor.
 _RESIDUAL_FACTOR = 100.0
@@ -90,10 +90,13 @@ def _slowest(modes: ClassicalModes, T: float) -> str:
     decay = np.abs(np.exp(modes.lam * T))
     i = int(np.argmax(decay))
     lam = complex(modes.lam[i])
-    zeta = -lam.real / abs(lam) if lam != 0 else 0.0
-    return (f"the mode at {abs(lam.imag) / (2 * np.pi):.4g} Hz (pole {lam.real:.3g}"
-            f"{lam.imag:+.3g}j, damping ratio {zeta:.2g}) keeps {decay[i]:.6f} of its "
-            f"amplitude over the period {T:g} s")
+    if modes.pair[i]:
+        zeta = -lam.real / abs(lam)
+        what = (f"the mode at {lam.imag / (2 * np.pi):.4g} Hz (pole {lam.real:.3g}"
+                f"{lam.imag:+.3g}j, damping ratio {zeta:.2g})")
+    else:
+        what = f"the overdamped mode with pole {lam.real:.3g} 1/s"
+    return f"{what} keeps {decay[i]:.6f} of its amplitude over the period {T:g} s"
 
 
 def check_cost(modes: ClassicalModes, n: int) -> None:
@@ -156,10 +159,11 @@ def krylov_start(modes: ClassicalModes, T: float, b: FloatArray, *, cond: float
     gain = 1.0 / (1.0 - decay)
     amplification = float(np.max(np.abs(gain), initial=1.0))
     tol = residual_tolerance(n, cond)
-    if amplification * tol > MAX_FORWARD_ERROR:
+    rounding = cond * max(n, 1) * _EPS
+    if amplification * rounding > MAX_FORWARD_ERROR:
         raise AnalysisError(
             f"the periodic start cannot be found accurately: {_slowest(modes, T)}, so "
-            f"(I - expm(A T)) amplifies the march's rounding ({tol:.1e}) by "
+            f"(I - expm(A T)) amplifies the march's rounding ({rounding:.1e}) by "
             f"{amplification:.3g}, beyond {MAX_FORWARD_ERROR:g}: add damping to that mode "
             "(a dashpot), or simulate from rest over many periods (simulate --t-end)")
     counted = [0]

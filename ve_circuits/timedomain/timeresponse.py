@@ -42,6 +42,7 @@ periodic steady state under one stroke repeated, without start-up transient.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 import re
@@ -66,10 +67,12 @@ from ve_circuits.errors import AnalysisError, DroppedImpulseWarning, NetlistErro
 from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
 from ve_circuits.timedomain import waveforms as wf
+from ve_circuits.timedomain.banded import ClassicalModes
 from ve_circuits.timedomain.gridsize import check_grid
 from ve_circuits.timedomain.lti import (
     _MODAL_COND_LIMIT,
     _check_periodic_poles,
+    _classical_response,
     periodic_steady_state,
     quadratic_integral,
     simulate_lti,
@@ -857,6 +860,23 @@ def _start_index(knots: FloatArray, start: float) -> int | None:
     return at if abs(knots[at] - start) <= 2e-12 * max(span, abs(start)) else None
 
 
+@dataclass(frozen=True)
+class _LazyStates:
+    """A segment's states formed when called, and its last state without them."""
+
+    form: Callable[[], FloatArray]
+    last: Callable[[], FloatArray]
+
+    def __call__(self) -> FloatArray:
+        return self.form()
+
+
+def _last_state(xs: FloatArray | Callable[[], FloatArray]) -> FloatArray:
+    if isinstance(xs, _LazyStates):
+        return np.array(xs.last(), dtype=float)
+    return (xs() if callable(xs) else xs)[-1].copy()
+
+
 def _kernel(plan: _Plan, t: FloatArray, u: FloatArray, x0: FloatArray,
             report: Callable[[float], None] | None = None
             ) -> tuple[FloatArray, FloatArray, tuple[str, float]]:
@@ -870,7 +890,10 @@ def _kernel(plan: _Plan, t: FloatArray, u: FloatArray, x0: FloatArray,
         return x0[None, :].copy(), (x0 @ plan.C.T + u[0] @ plan.D.T)[None, :], ("none", 1.0)
     if N <= CHUNK:
         r = simulate_lti(plan.A, plan.B, plan.C, plan.D, t, u, x0=x0, D1=plan.D1)
-        return r.states_thunk(), r.y, (r.engine, r.cond)
+        xs = r.states_thunk()
+        if callable(xs):  # the last state without the others (a segment's carry-over)
+            xs = _LazyStates(xs, lambda r=r: r.x_final)
+        return xs, r.y, (r.engine, r.cond)
     check_memory(8.0 * N * x0.size, what=f"the states of a {N}-sample run ({x0.size} states, "
                  "run in chunks)", advice="use a longer step (--dt) or a shorter run")
     x = np.empty((N, x0.size))
@@ -902,6 +925,22 @@ def _tail(plan: _Plan, T: float, knots: FloatArray) -> float:
     return T + h if nxt >= T + h else T + 0.5 * (nxt - T)
 
 
+#: Runs cut into at most this many segments keep their states unformed until read.
+_LAZY_SEGMENTS = 4
+
+
+def _joined(pieces: Sequence[tuple[int, int, FloatArray | Callable[[], FloatArray]]],
+            size: int, k: int, jumps: int) -> FloatArray:
+    """The states of a run cut at input jumps, from its segments' (formed when called)."""
+    check_memory(8.0 * size * k, what=f"the states of a run cut at {jumps} input jump(s) "
+                 f"({k} states x {size} times)",
+                 advice="use a longer step (--dt) or smooth the jumps into ramps")
+    x = np.empty((size, k))
+    for lo, stop, xs in pieces:
+        x[lo:stop] = (xs() if callable(xs) else xs)[: stop - lo]
+    return x
+
+
 def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
               progress: Callable[[float], None] | None) -> _Run:
     """Run segment by segment between events; the state carries over (it is continuous)."""
@@ -911,11 +950,11 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
     bounds = np.searchsorted(knots, events)
     cuts = [0, *bounds.tolist(), knots.size - 1]
     k = plan.A.shape[0]
-    if len(cuts) > 2:  # the state carries over each jump: the states are formed
-        check_memory(8.0 * knots.size * k, what=f"the states of a run cut at {len(cuts) - 2} "
-                     f"input jump(s) ({k} states x {knots.size} times)",
-                     advice="use a longer step (--dt) or smooth the jumps into ramps")
-    x = np.empty((knots.size, k)) if len(cuts) > 2 else None
+    # the state carries over each jump; with a few segments their states are formed only
+    # when read (each keeps its engine's modes meanwhile), with more as the run goes
+    eager = len(cuts) - 1 > _LAZY_SEGMENTS
+    x = _joined([], knots.size, k, len(cuts) - 2) if eager else None
+    pieces: list[tuple[int, int, FloatArray | Callable[[], FloatArray]]] = []
     check_memory(8.0 * knots.size * plan.C.shape[0], what=f"{plan.C.shape[0]} outputs at "
                  f"{knots.size} times", advice="ask for fewer outputs (--to) or a longer --dt")
     y = np.empty((knots.size, plan.C.shape[0]))
@@ -945,21 +984,26 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
             ran = engine
         if final and len(cuts) == 2 and callable(xs):  # one segment: states formed on demand
             lazy, y[lo:hi + 1] = (lambda xs=xs, n=hi - lo + 1: xs()[:n]), ys[: hi - lo + 1]
-        elif final and x is None:  # one segment, states given by the engine
+        elif final and len(cuts) == 2:  # one segment, states given by the engine
             x, y[lo:hi + 1] = np.asarray(xs[: hi - lo + 1]), ys[: hi - lo + 1]
-        elif final:
-            xs = xs() if callable(xs) else xs
-            x[lo:hi + 1], y[lo:hi + 1] = xs[: hi - lo + 1], ys[: hi - lo + 1]
         else:
-            xs = xs() if callable(xs) else xs
-            x[lo:hi], y[lo:hi] = xs[:-1], ys[:-1]
-            x_left[s], y_left[s] = xs[-1], ys[-1]  # the segment ends at event number s
-            state = xs[-1].copy()
-            for (_, mode, rows), at in zip(plan.modes, first, strict=True):
-                if at == hi:
-                    state[rows] += mode.w0
+            stop = hi + 1 if final else hi
+            y[lo:stop] = ys[: stop - lo]
+            if x is not None:  # eager: formed now, the engine's modes let go
+                xs = xs() if callable(xs) else xs
+                x[lo:stop] = xs[: stop - lo]
+            else:
+                pieces.append((lo, stop, xs))
+            if not final:
+                x_left[s], y_left[s] = _last_state(xs), ys[-1]  # the end, at event number s
+                state = x_left[s].copy()
+                for (_, mode, rows), at in zip(plan.modes, first, strict=True):
+                    if at == hi:
+                        state[rows] += mode.w0
         if progress is not None:
             progress(float(knots[hi]) / T)
+    if pieces:
+        lazy = functools.partial(_joined, pieces, knots.size, k, len(cuts) - 2)
     u_total = _linear_values(plan, ext, slice(0, knots.size))
     for (j, mode, _), at in zip(plan.modes, first, strict=True):
         if at is not None:
@@ -1347,10 +1391,14 @@ def _harmonic_start(plan: _Plan, knots: FloatArray) -> FloatArray | None:
     return x0
 
 
-def _march_final(plan: _Plan, knots: FloatArray) -> tuple[FloatArray, float]:
+def _march_final(plan: _Plan, knots: FloatArray, modes: ClassicalModes | None = None
+                 ) -> tuple[FloatArray, float]:
     """The augmented state at ``T`` from plant rest (generators running) and the march's
     error amplification: the run of :func:`_segments`, cut at the same jumps, keeping
-    only each segment's final state (no ``N n`` states, no ``n x r`` modal basis)."""
+    only each segment's final state (no ``N n`` states, no ``n x r`` modal basis).
+
+    ``modes``: the plant's classical modes (with its ``B`` and ``C``); without generators
+    every segment runs the classical engine on them instead of decomposing ``A`` again."""
     T = float(knots[-1])
     ext = np.append(knots, _tail(plan, T, knots))
     events, _ = _events(plan, ext, periodic=True)
@@ -1366,14 +1414,23 @@ def _march_final(plan: _Plan, knots: FloatArray) -> tuple[FloatArray, float]:
         u[-1] = _linear_values(plan, ext, slice(hi, hi + 1), side="left")[0]
         for a in range(lo, hi, CHUNK):  # bounded runs, the state carried over
             b = min(a + CHUNK, hi)
-            r = simulate_lti(plan.A, plan.B, plan.C, plan.D, ext[a:b + 1], u[a - lo:b - lo + 1],
-                             x0=state, D1=plan.D1)
+            t, ua = ext[a:b + 1], u[a - lo:b - lo + 1]
+            if modes is not None and not plan.modes:
+                own = dataclasses.replace(modes, Wx0=modes.project_state(state))
+                r = _classical_response(own, plan.A, plan.B, plan.C, plan.D, _no_d1(plan),
+                                        t, ua, state, periodic=False)
+            else:
+                r = simulate_lti(plan.A, plan.B, plan.C, plan.D, t, ua, x0=state, D1=plan.D1)
             state, cond = np.array(r.x_final, dtype=float), max(cond, r.cond)
         if hi != knots.size - 1:
             for (_, mode, rows), at in zip(plan.modes, first, strict=True):
                 if at == hi:
                     state[rows] += mode.w0
     return state, cond
+
+
+def _no_d1(plan: _Plan) -> FloatArray:
+    return plan.D1 if plan.D1 is not None else np.zeros_like(plan.D)
 
 
 # From this many plant states a classically damped model takes the GMRES periodic start
@@ -1390,12 +1447,12 @@ def _krylov_plant(plan: _Plan, knots: FloatArray) -> KrylovStart | None:
 
     n = plan.n
     A = sps.csr_matrix(plan.A[:n, :n])
-    modes = classical_modes(A, np.zeros((n, 1)), np.zeros((1, n)), np.zeros(n))
+    modes = classical_modes(A, plan.B[:n], plan.C[:, :n], np.zeros(n))
     if modes is None or modes.cond > _MODAL_COND_LIMIT:
         return None
     T = float(knots[-1] - knots[0])
     _refuse_without_periodic_state(modes.lam, T, float(sparse_norm(A, 1)))
-    b, cond = _march_final(plan, knots)
+    b, cond = _march_final(plan, knots, modes)
     return krylov_start(modes, T, b[:n], cond=max(cond, modes.cond))
 
 
@@ -1500,11 +1557,17 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         x0, start = _periodic_start(plan, knots)
         run = _segments(plan, knots, x0, periodic=True, progress=None)
     pick = np.searchsorted(run.t, grid)
-    x, y, u = run.x[pick, :plan.n], run.y[pick], run.u[pick]
-    x[-1], y[-1], u[-1] = x[0], y[0], u[0]  # the next period's start
+    y, u = run.y[pick], run.u[pick]
+    y[-1], u[-1] = y[0], u[0]  # the next period's start
+
+    def states() -> FloatArray:  # formed when read (N n of them: the outputs need none)
+        x = run.x[pick, :plan.n]
+        x[-1] = x[0]
+        return x
+
     exact = _Exact(plan_waves, run.t, run, run.events, pick, True)  # type: ignore[arg-type]
     return check_response(Response(
-        grid, y, ss.outputs, x, u, ss, numeric, dict(waves), periodic=True, jumps=run.events,
+        grid, y, ss.outputs, states, u, ss, numeric, dict(waves), periodic=True, jumps=run.events,
         y_left=run.y_left, x_left=run.x_left[:, :plan.n], exact=exact, engine=run.engine,
         cond=run.cond, start=start))
 
