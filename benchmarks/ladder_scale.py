@@ -44,6 +44,8 @@ import scipy.sparse as sps
 from scipy.signal import lsim
 
 from ve_circuits.analog.spice import find_ngspice, run_ngspice, spice_deck
+from ve_circuits.budget import MEMORY_BUDGET
+from ve_circuits.errors import ResourceError
 from ve_circuits.netlist.parser import parse_netlist
 from ve_circuits.timedomain.lti import periodic_steady_state, simulate_lti
 from ve_circuits.timedomain.timeresponse import simulate
@@ -263,26 +265,38 @@ def bench_periodic_start(sizes: list[int], dense_max: int) -> None:
                 setattr(tr, k, v)
 
     big = 10**9
+    dense = {"_PERIODIC_MODAL_MIN": big, "_KRYLOV_MIN": big, "_KRYLOV_SPARSE": False}
     for N in sizes:
         for pump in (False, True):
             text, motion = _rod_motion(N, pump)
             label = "motion + pump PULSE" if pump else "motion alone"
-            ref = None
             rows = [("default", {})]
             if not pump:
                 rows.append(("GMRES (forced)", {"_PERIODIC_MODAL_MIN": big}))
-            if dense_max >= N:
-                rows.append(("dense expm", {"_PERIODIC_MODAL_MIN": big, "_KRYLOV_MIN": big,
-                                            "SPARSE_FROM": big}))  # dense A: expm(A T)
+            # run where it is cheap enough, or where its budget check refuses it at once
+            if dense_max >= N or 80.0 * (2 * N) ** 2 > MEMORY_BUDGET:
+                rows.append(("dense expm", dense))
+            done: dict[str, tuple[float, float, object]] = {}
             for name, force in rows:
-                total, start, r = run(text, motion, N, **force)
-                err = "" if ref is None else f"  vs default {rel(r.y, ref[2].y):.1e}"
-                ratio = "" if ref is None else f"  ({total / ref[0]:.1f}x the default's time)"
-                ref = ref or (total, start, r)
+                t0 = time.perf_counter()
+                try:
+                    total, start, r = run(text, motion, N, **force)
+                except ResourceError as err:
+                    print(f"  N = {N:5d} ({2 * N:5d} states) {label:19s} {name:15s} refused "
+                          f"after {time.perf_counter() - t0:.1f} s: {err}", flush=True)
+                    continue
+                ref = done.get("default")
+                err = "" if ref is None else f"  vs default {rel(r.y, ref[2].y):.1e}"  # type: ignore[attr-defined]
+                done[name] = (total, start, r)
                 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
                 print(f"  N = {N:5d} ({2 * N:5d} states) {label:19s} {name:15s} total "
-                      f"{total:7.2f} s  start {start:7.2f} s{ratio}{err}  peak RSS "
-                      f"{peak:5.0f} MiB\n      start: {r.start}", flush=True)
+                      f"{total:7.2f} s  start {start:7.2f} s{err}  peak RSS "
+                      f"{peak:5.0f} MiB\n      start: {r.start}", flush=True)  # type: ignore[attr-defined]
+            gm = done.get("GMRES (forced)", done["default"]) if "default" in done else None
+            if gm is not None and "dense expm" in done and "GMRES" in gm[2].start:  # type: ignore[attr-defined]
+                d = done["dense expm"]
+                print(f"      dense / GMRES: start {d[1] / gm[1]:.1f}x, total "
+                      f"{d[0] / gm[0]:.1f}x", flush=True)
 
 
 def _time_v(report: str) -> tuple[float, float]:

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from ve_circuits.errors import AnalysisError
+from ve_circuits.errors import AnalysisError, ResourceError
 from ve_circuits.netlist.parser import parse_netlist
 from ve_circuits.timedomain import timeresponse as tr
 from ve_circuits.timedomain import waveforms as wf
@@ -174,3 +174,13 @@ def test_verbose_names_the_periodic_start(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "periodic start: sparse GMRES" in done.stderr and "residual" in done.stderr
+
+
+def test_a_large_model_without_classical_damping_is_refused_with_the_reason():
+    # 2,700 segments (5,400 states, sparse) with dashpots not in proportion to the masses:
+    # no banded modes, so no GMRES start; the dense start is refused by the budget
+    N = 2700
+    text = _ladder(N, "F1 n1 0 PULSE(0 1 0.3 0 0.5 1.1 4)", damp=0.0)
+    text += "\n" + "\n".join(f"D{i} n{i} 0 {0.5 + 0.4 * (i % 3)}" for i in range(1, N + 1))
+    with pytest.raises(ResourceError, match=r"2 GiB.*needs a classically damped model"):
+        periodic_response(parse_netlist(text), outputs=["x(n2)"], period=T, dt=4e-2)

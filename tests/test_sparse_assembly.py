@@ -200,8 +200,11 @@ def test_a_dense_step_beyond_the_memory_budget_is_refused_before_it_runs(monkeyp
                        r"more than the memory budget of 97\.7 KiB"):
         r.x  # noqa: B018
     pulse = parse_netlist(_frame_ladder(N, "PULSE(0 1 0 0 0 1 2)"))
+    monkeypatch.setattr(tr, "_KRYLOV_SPARSE", False)  # the dense start (before GMRES)
     with pytest.raises(ResourceError, match=r"periodic start .* 80 states"):
         tr.periodic_response(pulse, outputs=["x(n1)"], dt=0.01)
+    monkeypatch.setattr(tr, "_KRYLOV_SPARSE", True)  # the GMRES start needs no n x n
+    assert "GMRES" in tr.periodic_response(pulse, outputs=["x(n1)"], dt=0.01).start
 
 
 def test_blocked_tridiagonal_eigenvectors_are_orthonormal_eigenvectors():

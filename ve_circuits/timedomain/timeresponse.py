@@ -732,15 +732,15 @@ def _plan(ss: NumericStateSpace, waves: Sequence[wf.Waveform]) -> _Plan:
     return _Plan(A, B, C, ss.D, D1, n, tuple(linear), tuple(modes))
 
 
-def _dense_plant(A, what: str) -> FloatArray:
+def _dense_plant(A, what: str, *, advice: str = "the sparse engines cannot do this step; "
+                 "use a smaller model (fewer segments)") -> FloatArray:
     """``A`` as a dense array, refused (ResourceError) beyond the memory budget."""
     if not sps.issparse(A):
         return A
     n = A.shape[0]
     # measured: the periodic start of 6,000 states (eigvals, expm, solve) peaked at 2.8 GB
     check_memory(8.0 * 10 * n * n, what=f"{what} with {n} states (dense: about ten "
-                 f"{n} x {n} matrices)", advice="the sparse engines cannot do this step; "
-                 "use a smaller model (fewer segments)")
+                 f"{n} x {n} matrices)", advice=advice)
     return A.toarray()
 
 
@@ -1437,6 +1437,9 @@ def _no_d1(plan: _Plan) -> FloatArray:
 # (one march and the banded modes) instead of the dense expm(A T) (measured: equal cost
 # near 200 states, 10x faster at 1,000; benchmarks/README.md).
 _KRYLOV_MIN = 200
+# A sparse model takes the GMRES start whatever its size (off: the dense start, as before;
+# for the benchmarks' side-by-side runs).
+_KRYLOV_SPARSE = True
 
 
 def _krylov_plant(plan: _Plan, knots: FloatArray) -> KrylovStart | None:
@@ -1475,11 +1478,15 @@ def _periodic_start(plan: _Plan, knots: FloatArray) -> tuple[FloatArray, str]:
         if harmonic is not None:
             return harmonic, ("sparse solves: A x_dc = -B u_dc and a Sylvester system "
                               "per sine (constants and undamped sines)")
-    if sps.issparse(plan.A) or n >= _KRYLOV_MIN:
+    if (sps.issparse(plan.A) and _KRYLOV_SPARSE) or n >= _KRYLOV_MIN:
         krylov = _krylov_plant(plan, knots)
         if krylov is not None:
             return krylov.x0, krylov.describe()
-    A = _dense_plant(plan.A[:n, :n], "the periodic start (I - expm(A T)) x0 = x(T)")
+    A = _dense_plant(plan.A[:n, :n], "the periodic start (I - expm(A T)) x0 = x(T)",
+                     advice="the sparse periodic start (GMRES on the banded modes) needs a "
+                     "classically damped model (dashpots to the frame in proportion to the "
+                     "masses, or across the springs in proportion to them); use that damping "
+                     "or a smaller model (fewer segments)")
     _refuse_without_periodic_state(np.linalg.eigvals(A), T, float(np.linalg.norm(A, 1)))
     zs = _segments(plan, knots, np.zeros(n), periodic=True, progress=None)
     Phi = sla.expm(A * T)
