@@ -201,6 +201,7 @@ def test_a_dense_step_beyond_the_memory_budget_is_refused_before_it_runs(monkeyp
         r.x  # noqa: B018
     pulse = parse_netlist(_frame_ladder(N, "PULSE(0 1 0 0 0 1 2)"))
     monkeypatch.setattr(tr, "_KRYLOV_SPARSE", False)  # the dense start (before GMRES)
+    monkeypatch.setattr(tr, "_KRYLOV_MIN", 10**9)
     with pytest.raises(ResourceError, match=r"periodic start .* 80 states"):
         tr.periodic_response(pulse, outputs=["x(n1)"], dt=0.01)
     monkeypatch.setattr(tr, "_KRYLOV_SPARSE", True)  # the GMRES start needs no n x n

@@ -1434,9 +1434,10 @@ def _no_d1(plan: _Plan) -> FloatArray:
 
 
 # From this many plant states a classically damped model takes the GMRES periodic start
-# (one march and the banded modes) instead of the dense expm(A T) (measured: equal cost
-# near 200 states, 10x faster at 1,000; benchmarks/README.md).
-_KRYLOV_MIN = 200
+# (one march and the banded modes) instead of the dense expm(A T) (the start under a PULSE
+# on a ladder, measured: 0.018 s against 0.015 s at 16 states, 0.032 s against 0.075 s at
+# 64, 0.065 s against 5.1 s at 400; benchmarks/README.md).
+_KRYLOV_MIN = 32
 # A sparse model takes the GMRES start whatever its size (off: the dense start, as before;
 # for the benchmarks' side-by-side runs).
 _KRYLOV_SPARSE = True
