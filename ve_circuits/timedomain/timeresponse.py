@@ -1347,6 +1347,13 @@ def _refuse_without_periodic_state(lam: NDArray, T: float, normA: float) -> None
             f"{lam.real.max():.3g} > 0): no attracting periodic steady state")
 
 
+def _modal_scale(modes: ClassicalModes) -> float:
+    """The scale the banded modes' eigenvalues are accurate to (as ``lti.periodic_steady_state``
+    takes it): their largest magnitude, not ``||A||`` (a rod string's spring-force states
+    put k ~ 2e8 N/m in A: a pole -0.15+6.6j, 1.4 of decay per stroke, read as marginal)."""
+    return float(np.max(np.abs(modes.lam), initial=0.0))
+
+
 def _harmonic_start(plan: _Plan, knots: FloatArray) -> FloatArray | None:
     """The periodic start by sparse solves, for constant inputs plus undamped sines.
 
@@ -1356,7 +1363,6 @@ def _harmonic_start(plan: _Plan, knots: FloatArray) -> FloatArray | None:
     took 369 s and 2.8 GB that way).  None when the inputs are not of that form or the
     plant is not classically damped (its stability is read from the banded modes).
     """
-    from scipy.sparse.linalg import norm as sparse_norm
     from scipy.sparse.linalg import splu
 
     from ve_circuits.timedomain.banded import classical_modes
@@ -1375,8 +1381,7 @@ def _harmonic_start(plan: _Plan, knots: FloatArray) -> FloatArray | None:
     modes = classical_modes(A, np.zeros((n, 1)), np.zeros((1, n)), np.zeros(n))
     if modes is None:
         return None
-    _refuse_without_periodic_state(modes.lam, float(knots[-1] - knots[0]),
-                                   float(sparse_norm(A, 1)))
+    _refuse_without_periodic_state(modes.lam, float(knots[-1] - knots[0]), _modal_scale(modes))
     x0 = -splu(A).solve(np.asarray(plan.B[:n], float) @ np.array(constants))
     AR = plan.A[:n, n:].toarray() if sps.issparse(plan.A) else plan.A[:n, n:]
     eye = sps.identity(n, format="csc")
@@ -1445,8 +1450,6 @@ _KRYLOV_SPARSE = True
 
 def _krylov_plant(plan: _Plan, knots: FloatArray) -> KrylovStart | None:
     """The GMRES periodic start of a classically damped plant, or None (no such modes)."""
-    from scipy.sparse.linalg import norm as sparse_norm
-
     from ve_circuits.timedomain.banded import classical_modes
 
     n = plan.n
@@ -1455,7 +1458,7 @@ def _krylov_plant(plan: _Plan, knots: FloatArray) -> KrylovStart | None:
     if modes is None or modes.cond > _MODAL_COND_LIMIT:
         return None
     T = float(knots[-1] - knots[0])
-    _refuse_without_periodic_state(modes.lam, T, float(sparse_norm(A, 1)))
+    _refuse_without_periodic_state(modes.lam, T, _modal_scale(modes))
     b, cond = _march_final(plan, knots, modes)
     return krylov_start(modes, T, b[:n], cond=max(cond, modes.cond))
 
