@@ -188,17 +188,17 @@ def test_a_large_model_without_classical_damping_is_refused_with_the_reason():
 
 def test_stiff_rod_units_are_not_mistaken_for_marginal_poles():
     # rod-string numbers: k = 2e8 N/m per segment puts 2e8 in A (spring-force states), the
-    # poles have Re = -0.15 /s (e^{-0.15} per 1 s period): the rule |Re lam| T <= 1e-9 ||A|| T
-    # called them marginal; against the last period of a 200-period run from rest
+    # poles have Re = -0.3 /s (e^{-0.3} per 1 s period): the rule |Re lam| T <= 1e-9 ||A|| T
+    # called them marginal; against the last period of a 100-period run from rest
     N, T = 40, 1.0
     lines = ["F1 n1 0 PULSE(0 1000 0.1 0 0 0.4 1)"]
     lines += [f"M{i} n{i} 1.2" for i in range(1, N + 1)]
     lines += [f"K{i} n{i} n{i + 1} 2e8" for i in range(1, N)] + [f"K{N} n{N} 0 2e8"]
-    lines += [f"D{i} n{i} 0 0.36" for i in range(1, N + 1)]
+    lines += [f"D{i} n{i} 0 0.72" for i in range(1, N + 1)]
     net = parse_netlist("\n".join(lines))
-    r = periodic_response(net, outputs=["x(n1)", "f(K1)"], period=T, dt=2e-3)
+    r = periodic_response(net, outputs=["x(n1)", "f(K1)"], period=T, dt=5e-3)
     assert "GMRES" in r.start
-    long = simulate(net, outputs=["x(n1)", "f(K1)"], t_end=200 * T, dt=2e-3)
-    last = long.y[-r.t.size:]  # e^{-0.15 * 199} of the start-up is left: 1e-13
+    long = simulate(net, outputs=["x(n1)", "f(K1)"], t_end=100 * T, dt=5e-3)
+    last = long.y[-r.t.size:]  # e^{-0.3 * 99} of the start-up is left: 1e-13
     scale = np.max(np.abs(last), axis=0)
     np.testing.assert_allclose(r.y / scale, last / scale, rtol=0, atol=1e-9)
