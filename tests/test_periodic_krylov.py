@@ -202,3 +202,22 @@ def test_stiff_rod_units_are_not_mistaken_for_marginal_poles():
     last = long.y[-r.t.size:]  # e^{-0.3 * 99} of the start-up is left: 1e-13
     scale = np.max(np.abs(last), axis=0)
     np.testing.assert_allclose(r.y / scale, last / scale, rtol=0, atol=1e-9)
+
+
+def test_blocked_modes_start_satisfies_the_periodic_condition_by_expm_multiply():
+    # 4,100 modes: the eigenvectors come in blocks (banded.BLOCKED_FROM); the condition
+    # (I - e^{A T}) x0 = b is checked with scipy's expm_multiply on the sparse A (no modes)
+    from scipy.sparse.linalg import expm_multiply
+
+    from ve_circuits.timedomain.banded import TridiagonalVectors
+
+    N = 4100
+    A = tr._system(parse_netlist(_ladder(N, "F1 n1 0 0")), ["x(n1)"], None)[1].A
+    n = A.shape[0]
+    modes = classical_modes(A, np.zeros((n, 1)), np.zeros((1, n)), np.zeros(n))
+    assert isinstance(modes._basis[3], TridiagonalVectors)
+    b = np.random.default_rng(0).standard_normal(n)
+    start = krylov_start(modes, T, b, cond=modes.cond)
+    residual = np.linalg.norm(start.x0 - expm_multiply(A * T, start.x0) - b)
+    assert residual <= start.tolerance * np.linalg.norm(b)
+    assert start.products <= 3

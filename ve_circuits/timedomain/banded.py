@@ -99,14 +99,22 @@ class ClassicalModes:
     _basis: tuple
     _cache: dict = field(default_factory=dict, compare=False, repr=False)  # LU, vectors
 
-    def project_state(self, x: FloatArray) -> NDArray[np.complex128]:
-        """Modal coordinates of a state vector ``x`` (shape (n,))."""
-        return _modal_state(self._basis, np.asarray(x, dtype=float))
+    def project_state(self, x: FloatArray, *, keep: bool = False) -> NDArray[np.complex128]:
+        """Modal coordinates of a state vector ``x`` (shape (n,)); ``keep`` as in
+        :meth:`state_of` (blocked eigenvectors formed once for repeated projections)."""
+        basis = self._basis
+        if keep and isinstance(basis[3], TridiagonalVectors):
+            if "Phi" not in self._cache:
+                self._cache["Phi"] = basis[3].full()
+            basis = (*basis[:3], self._cache["Phi"], *basis[4:])
+        return _modal_state(basis, np.asarray(x, dtype=float))
 
-    def state_of(self, z: NDArray[np.complex128]) -> FloatArray:
+    def state_of(self, z: NDArray[np.complex128], *, keep: bool = False) -> FloatArray:
         """The real state of modal coordinates ``z`` (shape (r,)): ``x = Re(V (c z))`` with
         ``c = 2`` for a pair, 1 for a real mode, without forming ``V`` (``n r`` complex):
-        products with the stiffness eigenvectors and one solve with ``A12``.
+        products with the stiffness eigenvectors and one solve with ``A12``.  ``keep``:
+        blocked eigenvectors (from 4,000 modes) formed as one matrix are kept for the
+        next call (repeated products); otherwise they are let go.
 
         Raises
         ------
@@ -115,10 +123,13 @@ class ClassicalModes:
             when formed as one matrix.
         """
         vi, fi, s, Phi, A12, w, P, _, src = self._basis
-        if isinstance(Phi, TridiagonalVectors):  # formed once, kept for the next products
-            if "Phi" not in self._cache:
-                self._cache["Phi"] = Phi.full()
-            Phi = self._cache["Phi"]
+        if isinstance(Phi, TridiagonalVectors):
+            full = self._cache.get("Phi")
+            if full is None:
+                full = Phi.full()
+                if keep:
+                    self._cache["Phi"] = full
+            Phi = full
         cz = np.where(self.pair, 2.0, 1.0) * np.asarray(z, dtype=complex)
         k = Phi.shape[1]
         qv = np.bincount(src, weights=(P[0] * cz).real, minlength=k)

@@ -171,10 +171,10 @@ def krylov_start(modes: ClassicalModes, T: float, b: FloatArray, *, cond: float
     def march(v: FloatArray) -> FloatArray:  # (I - Phi) v, Phi v the free march over T
         counted[0] += 1
         v = np.ravel(v)
-        return v - modes.state_of(decay * modes.project_state(v))
+        return v - modes.state_of(decay * modes.project_state(v, keep=True), keep=True)
 
     def inverse(r: FloatArray) -> FloatArray:
-        return modes.state_of(gain * modes.project_state(np.ravel(r)))
+        return modes.state_of(gain * modes.project_state(np.ravel(r), keep=True), keep=True)
 
     scale = float(np.linalg.norm(b))
     if scale == 0.0:
