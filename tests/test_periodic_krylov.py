@@ -221,3 +221,24 @@ def test_blocked_modes_start_satisfies_the_periodic_condition_by_expm_multiply()
     residual = np.linalg.norm(start.x0 - expm_multiply(A * T, start.x0) - b)
     assert residual <= start.tolerance * np.linalg.norm(b)
     assert start.products <= 3
+
+
+def test_a_march_that_does_not_close_is_refused_not_answered(monkeypatch):
+    # fault injection: every product of the march is off by 1e-7 (relative, random), far
+    # beyond its rounding; GMRES cannot reach the tolerance and says so, naming the mode
+    from ve_circuits.timedomain.banded import ClassicalModes
+
+    A = _plant(40)
+    n = A.shape[0]
+    modes = classical_modes(A, np.zeros((n, 1)), np.zeros((1, n)), np.zeros(n))
+    exact = ClassicalModes.state_of
+    rng = np.random.default_rng(5)
+
+    def noisy(self, z, *, keep=False):
+        x = exact(self, z, keep=keep)
+        return x + 1e-7 * np.linalg.norm(x) * rng.standard_normal(x.size) / np.sqrt(x.size)
+
+    monkeypatch.setattr(ClassicalModes, "state_of", noisy)
+    with pytest.raises(AnalysisError,
+                       match=r"did not converge: GMRES left a residual .* damped: the mode at"):
+        krylov_start(modes, 1.3, rng.standard_normal(n), cond=modes.cond)
