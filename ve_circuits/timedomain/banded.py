@@ -32,7 +32,7 @@ on request (:meth:`ClassicalModes.state_basis`).  Everything here is
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
@@ -97,10 +97,49 @@ class ClassicalModes:
     cond: float
     solver: str
     _basis: tuple
+    _cache: dict = field(default_factory=dict, compare=False, repr=False)  # LU, vectors
 
-    def project_state(self, x: FloatArray) -> NDArray[np.complex128]:
-        """Modal coordinates of a state vector ``x`` (shape (n,))."""
-        return _modal_state(self._basis, np.asarray(x, dtype=float))
+    def project_state(self, x: FloatArray, *, keep: bool = False) -> NDArray[np.complex128]:
+        """Modal coordinates of a state vector ``x`` (shape (n,)); ``keep`` as in
+        :meth:`state_of` (blocked eigenvectors formed once for repeated projections)."""
+        basis = self._basis
+        if keep and isinstance(basis[3], TridiagonalVectors):
+            if "Phi" not in self._cache:
+                self._cache["Phi"] = basis[3].full()
+            basis = (*basis[:3], self._cache["Phi"], *basis[4:])
+        return _modal_state(basis, np.asarray(x, dtype=float))
+
+    def state_of(self, z: NDArray[np.complex128], *, keep: bool = False) -> FloatArray:
+        """The real state of modal coordinates ``z`` (shape (r,)): ``x = Re(V (c z))`` with
+        ``c = 2`` for a pair, 1 for a real mode, without forming ``V`` (``n r`` complex):
+        products with the stiffness eigenvectors and one solve with ``A12``.  ``keep``:
+        blocked eigenvectors (from 4,000 modes) formed as one matrix are kept for the
+        next call (repeated products); otherwise they are let go.
+
+        Raises
+        ------
+        ResourceError
+            The blocked eigenvectors (from 4,000 modes) would exceed the memory budget
+            when formed as one matrix.
+        """
+        vi, fi, s, Phi, A12, w, P, _, src = self._basis
+        if isinstance(Phi, TridiagonalVectors):
+            full = self._cache.get("Phi")
+            if full is None:
+                full = Phi.full()
+                if keep:
+                    self._cache["Phi"] = full
+            Phi = full
+        cz = np.where(self.pair, 2.0, 1.0) * np.asarray(z, dtype=complex)
+        k = Phi.shape[1]
+        qv = np.bincount(src, weights=(P[0] * cz).real, minlength=k)
+        qf = np.bincount(src, weights=(P[1] * cz).real, minlength=k)
+        x = np.empty(2 * vi.size)
+        x[vi] = (Phi @ qv) / s
+        if "lu" not in self._cache:
+            self._cache["lu"] = splu(sps.csc_matrix(A12))
+        x[fi] = self._cache["lu"].solve((Phi @ (w * qf)) / s)
+        return x
 
     def state_basis(self) -> NDArray[np.complex128]:
         """Right eigenvectors as columns, shape (n, r): ``x = 2 Re(V z)`` for pairs."""

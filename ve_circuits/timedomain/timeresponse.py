@@ -42,6 +42,7 @@ periodic steady state under one stroke repeated, without start-up transient.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 import re
@@ -66,13 +67,17 @@ from ve_circuits.errors import AnalysisError, DroppedImpulseWarning, NetlistErro
 from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
 from ve_circuits.timedomain import waveforms as wf
+from ve_circuits.timedomain.banded import ClassicalModes
 from ve_circuits.timedomain.gridsize import check_grid
 from ve_circuits.timedomain.lti import (
+    _MODAL_COND_LIMIT,
     _check_periodic_poles,
+    _classical_response,
     periodic_steady_state,
     quadratic_integral,
     simulate_lti,
 )
+from ve_circuits.timedomain.periodic_start import KrylovStart, krylov_start
 
 __all__ = [
     "LBF",
@@ -138,6 +143,8 @@ class Response:
         The outputs and states just before each of ``jumps`` (left limits).
     engine : the time engine that ran (see :func:`ve_circuits.timedomain.lti.simulate_lti`)
         and its error amplification ``cond``.
+    start : for a periodic steady state, the route that found its initial state
+        (dense ``expm(A T)``, sparse solves, or GMRES with its products and residual).
     """
 
     t: FloatArray
@@ -155,6 +162,7 @@ class Response:
     exact: _Exact | None = field(default=None, repr=False, compare=False)
     engine: str = ""
     cond: float = 1.0
+    start: str = ""  # a periodic steady state: how its start was found (docs/engines.md)
 
     @property
     def x(self) -> FloatArray:
@@ -741,15 +749,15 @@ def _plan(ss: NumericStateSpace, waves: Sequence[wf.Waveform]) -> _Plan:
     return _Plan(A, B, C, ss.D, D1, n, tuple(linear), tuple(modes))
 
 
-def _dense_plant(A, what: str) -> FloatArray:
+def _dense_plant(A, what: str, *, advice: str = "the sparse engines cannot do this step; "
+                 "use a smaller model (fewer segments)") -> FloatArray:
     """``A`` as a dense array, refused (ResourceError) beyond the memory budget."""
     if not sps.issparse(A):
         return A
     n = A.shape[0]
     # measured: the periodic start of 6,000 states (eigvals, expm, solve) peaked at 2.8 GB
     check_memory(8.0 * 10 * n * n, what=f"{what} with {n} states (dense: about ten "
-                 f"{n} x {n} matrices)", advice="the sparse engines cannot do this step; "
-                 "use a smaller model (fewer segments)")
+                 f"{n} x {n} matrices)", advice=advice)
     return A.toarray()
 
 
@@ -869,6 +877,23 @@ def _start_index(knots: FloatArray, start: float) -> int | None:
     return at if abs(knots[at] - start) <= 2e-12 * max(span, abs(start)) else None
 
 
+@dataclass(frozen=True)
+class _LazyStates:
+    """A segment's states formed when called, and its last state without them."""
+
+    form: Callable[[], FloatArray]
+    last: Callable[[], FloatArray]
+
+    def __call__(self) -> FloatArray:
+        return self.form()
+
+
+def _last_state(xs: FloatArray | Callable[[], FloatArray]) -> FloatArray:
+    if isinstance(xs, _LazyStates):
+        return np.array(xs.last(), dtype=float)
+    return (xs() if callable(xs) else xs)[-1].copy()
+
+
 def _kernel(plan: _Plan, t: FloatArray, u: FloatArray, x0: FloatArray,
             report: Callable[[float], None] | None = None
             ) -> tuple[FloatArray, FloatArray, tuple[str, float]]:
@@ -882,7 +907,10 @@ def _kernel(plan: _Plan, t: FloatArray, u: FloatArray, x0: FloatArray,
         return x0[None, :].copy(), (x0 @ plan.C.T + u[0] @ plan.D.T)[None, :], ("none", 1.0)
     if N <= CHUNK:
         r = simulate_lti(plan.A, plan.B, plan.C, plan.D, t, u, x0=x0, D1=plan.D1)
-        return r.states_thunk(), r.y, (r.engine, r.cond)
+        xs = r.states_thunk()
+        if callable(xs):  # the last state without the others (a segment's carry-over)
+            xs = _LazyStates(xs, lambda r=r: r.x_final)
+        return xs, r.y, (r.engine, r.cond)
     check_memory(8.0 * N * x0.size, what=f"the states of a {N}-sample run ({x0.size} states, "
                  "run in chunks)", advice="use a longer step (--dt) or a shorter run")
     x = np.empty((N, x0.size))
@@ -914,6 +942,22 @@ def _tail(plan: _Plan, T: float, knots: FloatArray) -> float:
     return T + h if nxt >= T + h else T + 0.5 * (nxt - T)
 
 
+#: Runs cut into at most this many segments keep their states unformed until read.
+_LAZY_SEGMENTS = 4
+
+
+def _joined(pieces: Sequence[tuple[int, int, FloatArray | Callable[[], FloatArray]]],
+            size: int, k: int, jumps: int) -> FloatArray:
+    """The states of a run cut at input jumps, from its segments' (formed when called)."""
+    check_memory(8.0 * size * k, what=f"the states of a run cut at {jumps} input jump(s) "
+                 f"({k} states x {size} times)",
+                 advice="use a longer step (--dt) or smooth the jumps into ramps")
+    x = np.empty((size, k))
+    for lo, stop, xs in pieces:
+        x[lo:stop] = (xs() if callable(xs) else xs)[: stop - lo]
+    return x
+
+
 def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
               progress: Callable[[float], None] | None) -> _Run:
     """Run segment by segment between events; the state carries over (it is continuous)."""
@@ -923,11 +967,11 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
     bounds = np.searchsorted(knots, events)
     cuts = [0, *bounds.tolist(), knots.size - 1]
     k = plan.A.shape[0]
-    if len(cuts) > 2:  # the state carries over each jump: the states are formed
-        check_memory(8.0 * knots.size * k, what=f"the states of a run cut at {len(cuts) - 2} "
-                     f"input jump(s) ({k} states x {knots.size} times)",
-                     advice="use a longer step (--dt) or smooth the jumps into ramps")
-    x = np.empty((knots.size, k)) if len(cuts) > 2 else None
+    # the state carries over each jump; with a few segments their states are formed only
+    # when read (each keeps its engine's modes meanwhile), with more as the run goes
+    eager = len(cuts) - 1 > _LAZY_SEGMENTS
+    x = _joined([], knots.size, k, len(cuts) - 2) if eager else None
+    pieces: list[tuple[int, int, FloatArray | Callable[[], FloatArray]]] = []
     check_memory(8.0 * knots.size * plan.C.shape[0], what=f"{plan.C.shape[0]} outputs at "
                  f"{knots.size} times", advice="ask for fewer outputs (--to) or a longer --dt")
     y = np.empty((knots.size, plan.C.shape[0]))
@@ -957,21 +1001,26 @@ def _segments(plan: _Plan, knots: FloatArray, x0: FloatArray, *, periodic: bool,
             ran = engine
         if final and len(cuts) == 2 and callable(xs):  # one segment: states formed on demand
             lazy, y[lo:hi + 1] = (lambda xs=xs, n=hi - lo + 1: xs()[:n]), ys[: hi - lo + 1]
-        elif final and x is None:  # one segment, states given by the engine
+        elif final and len(cuts) == 2:  # one segment, states given by the engine
             x, y[lo:hi + 1] = np.asarray(xs[: hi - lo + 1]), ys[: hi - lo + 1]
-        elif final:
-            xs = xs() if callable(xs) else xs
-            x[lo:hi + 1], y[lo:hi + 1] = xs[: hi - lo + 1], ys[: hi - lo + 1]
         else:
-            xs = xs() if callable(xs) else xs
-            x[lo:hi], y[lo:hi] = xs[:-1], ys[:-1]
-            x_left[s], y_left[s] = xs[-1], ys[-1]  # the segment ends at event number s
-            state = xs[-1].copy()
-            for (_, mode, rows), at in zip(plan.modes, first, strict=True):
-                if at == hi:
-                    state[rows] += mode.w0
+            stop = hi + 1 if final else hi
+            y[lo:stop] = ys[: stop - lo]
+            if x is not None:  # eager: formed now, the engine's modes let go
+                xs = xs() if callable(xs) else xs
+                x[lo:stop] = xs[: stop - lo]
+            else:
+                pieces.append((lo, stop, xs))
+            if not final:
+                x_left[s], y_left[s] = _last_state(xs), ys[-1]  # the end, at event number s
+                state = x_left[s].copy()
+                for (_, mode, rows), at in zip(plan.modes, first, strict=True):
+                    if at == hi:
+                        state[rows] += mode.w0
         if progress is not None:
             progress(float(knots[hi]) / T)
+    if pieces:
+        lazy = functools.partial(_joined, pieces, knots.size, k, len(cuts) - 2)
     u_total = _linear_values(plan, ext, slice(0, knots.size))
     for (j, mode, _), at in zip(plan.modes, first, strict=True):
         if at is not None:
@@ -1285,15 +1334,22 @@ _PERIODIC_MODAL_MIN = 200
 def _periodic_by_modes(ss: NumericStateSpace, plan: _Plan, grid: FloatArray,
                        numeric: Netlist, waves: Mapping[str, wf.Waveform]) -> Response | None:
     """The periodic steady state from :func:`~ve_circuits.timedomain.lti.periodic_steady_state`
-    on the grid (every breakpoint is a grid point and no input jumps: FOH is exact)."""
-    u = _linear_values(plan, grid, slice(0, grid.size))
+    on the grid (every breakpoint is a grid point: FOH is exact); None when an input jumps
+    (the first-order hold would ramp across the step before it) or the solver refuses."""
+    T = float(grid[-1])
+    ext = np.append(grid, _tail(plan, T, grid))  # a corner at T takes its limit from inside
+    if _events(plan, ext, periodic=True)[0].size:
+        return None
+    u = _linear_values(plan, ext, slice(0, grid.size))
     u[-1] = u[0]
     try:
         r = periodic_steady_state(plan.A, plan.B, plan.C, ss.D, grid, u, D1=plan.D1)
     except ValueError:
         return None  # the segment run says why, in its own words
+    start = ("per-mode closed form z0 = z_zs(T) / (1 - e^{lam T}) (classical modes)"
+             if r.engine == "classical" else f"dense expm(A T) ({plan.n} states)")
     return Response(grid, r.y, ss.outputs, r.states_thunk(), u, ss, numeric, dict(waves),
-                    periodic=True, engine=r.engine, cond=r.cond)
+                    periodic=True, engine=r.engine, cond=r.cond, start=start)
 
 
 def _refuse_without_periodic_state(lam: NDArray, T: float, normA: float) -> None:
@@ -1308,6 +1364,13 @@ def _refuse_without_periodic_state(lam: NDArray, T: float, normA: float) -> None
             f"{lam.real.max():.3g} > 0): no attracting periodic steady state")
 
 
+def _modal_scale(modes: ClassicalModes) -> float:
+    """The scale the banded modes' eigenvalues are accurate to (as ``lti.periodic_steady_state``
+    takes it): their largest magnitude, not ``||A||`` (a rod string's spring-force states
+    put k ~ 2e8 N/m in A: a pole -0.15+6.6j, 1.4 of decay per stroke, read as marginal)."""
+    return float(np.max(np.abs(modes.lam), initial=0.0))
+
+
 def _harmonic_start(plan: _Plan, knots: FloatArray) -> FloatArray | None:
     """The periodic start by sparse solves, for constant inputs plus undamped sines.
 
@@ -1317,7 +1380,6 @@ def _harmonic_start(plan: _Plan, knots: FloatArray) -> FloatArray | None:
     took 369 s and 2.8 GB that way).  None when the inputs are not of that form or the
     plant is not classically damped (its stability is read from the banded modes).
     """
-    from scipy.sparse.linalg import norm as sparse_norm
     from scipy.sparse.linalg import splu
 
     from ve_circuits.timedomain.banded import classical_modes
@@ -1336,8 +1398,7 @@ def _harmonic_start(plan: _Plan, knots: FloatArray) -> FloatArray | None:
     modes = classical_modes(A, np.zeros((n, 1)), np.zeros((1, n)), np.zeros(n))
     if modes is None:
         return None
-    _refuse_without_periodic_state(modes.lam, float(knots[-1] - knots[0]),
-                                   float(sparse_norm(A, 1)))
+    _refuse_without_periodic_state(modes.lam, float(knots[-1] - knots[0]), _modal_scale(modes))
     x0 = -splu(A).solve(np.asarray(plan.B[:n], float) @ np.array(constants))
     AR = plan.A[:n, n:].toarray() if sps.issparse(plan.A) else plan.A[:n, n:]
     eye = sps.identity(n, format="csc")
@@ -1352,24 +1413,105 @@ def _harmonic_start(plan: _Plan, knots: FloatArray) -> FloatArray | None:
     return x0
 
 
-def _periodic_start(plan: _Plan, knots: FloatArray) -> FloatArray:
-    """The plant state at ``t = 0`` of the periodic solution: ``(I - e^{AT}) x0 = x_zs(T)``.
+def _march_final(plan: _Plan, knots: FloatArray, modes: ClassicalModes | None = None
+                 ) -> tuple[FloatArray, float]:
+    """The augmented state at ``T`` from plant rest (generators running) and the march's
+    error amplification: the run of :func:`_segments`, cut at the same jumps, keeping
+    only each segment's final state (no ``N n`` states, no ``n x r`` modal basis).
+
+    ``modes``: the plant's classical modes (with its ``B`` and ``C``); without generators
+    every segment runs the classical engine on them instead of decomposing ``A`` again."""
+    T = float(knots[-1])
+    ext = np.append(knots, _tail(plan, T, knots))
+    events, _ = _events(plan, ext, periodic=True)
+    cuts = [0, *np.searchsorted(knots, events).tolist(), knots.size - 1]
+    state = np.zeros(plan.A.shape[0])
+    first = [_start_index(knots, mode.start) for _, mode, _ in plan.modes]
+    for (_, mode, rows), at in zip(plan.modes, first, strict=True):
+        if at == 0:
+            state[rows] = mode.w0
+    cond = 1.0
+    for lo, hi in itertools.pairwise(cuts):
+        u = _linear_values(plan, ext, slice(lo, hi + 1))
+        u[-1] = _linear_values(plan, ext, slice(hi, hi + 1), side="left")[0]
+        for a in range(lo, hi, CHUNK):  # bounded runs, the state carried over
+            b = min(a + CHUNK, hi)
+            t, ua = ext[a:b + 1], u[a - lo:b - lo + 1]
+            if modes is not None and not plan.modes:
+                own = dataclasses.replace(modes, Wx0=modes.project_state(state))
+                r = _classical_response(own, plan.A, plan.B, plan.C, plan.D, _no_d1(plan),
+                                        t, ua, state, periodic=False)
+            else:
+                r = simulate_lti(plan.A, plan.B, plan.C, plan.D, t, ua, x0=state, D1=plan.D1)
+            state, cond = np.array(r.x_final, dtype=float), max(cond, r.cond)
+        if hi != knots.size - 1:
+            for (_, mode, rows), at in zip(plan.modes, first, strict=True):
+                if at == hi:
+                    state[rows] += mode.w0
+    return state, cond
+
+
+def _no_d1(plan: _Plan) -> FloatArray:
+    return plan.D1 if plan.D1 is not None else np.zeros_like(plan.D)
+
+
+# From this many plant states a classically damped model takes the GMRES periodic start
+# (one march and the banded modes) instead of the dense expm(A T) (the start under a PULSE
+# on a ladder, measured: 0.018 s against 0.015 s at 16 states, 0.032 s against 0.075 s at
+# 64, 0.065 s against 5.1 s at 400; benchmarks/README.md).
+_KRYLOV_MIN = 32
+# A sparse model takes the GMRES start whatever its size (off: the dense start, as before;
+# for the benchmarks' side-by-side runs).
+_KRYLOV_SPARSE = True
+
+
+def _krylov_plant(plan: _Plan, knots: FloatArray) -> KrylovStart | None:
+    """The GMRES periodic start of a classically damped plant, or None (no such modes)."""
+    from ve_circuits.timedomain.banded import classical_modes
+
+    n = plan.n
+    A = sps.csr_matrix(plan.A[:n, :n])
+    modes = classical_modes(A, plan.B[:n], plan.C[:, :n], np.zeros(n))
+    if modes is None or modes.cond > _MODAL_COND_LIMIT:
+        return None
+    T = float(knots[-1] - knots[0])
+    _refuse_without_periodic_state(modes.lam, T, _modal_scale(modes))
+    b, cond = _march_final(plan, knots, modes)
+    return krylov_start(modes, T, b[:n], cond=max(cond, modes.cond))
+
+
+def _periodic_start(plan: _Plan, knots: FloatArray) -> tuple[FloatArray, str]:
+    """The plant state at ``t = 0`` of the periodic solution, ``(I - e^{AT}) x0 = x_zs(T)``,
+    and the route that found it (for ``--verbose``).
 
     ``x_zs`` is the response from plant rest with the generators running; they
-    are periodic themselves, so superposition gives the closed condition."""
+    are periodic themselves, so superposition gives the closed condition.  The route
+    (docs/engines.md): a sparse model under constants and undamped sines by sparse
+    solves (:func:`_harmonic_start`); any other input on a classically damped model of
+    :data:`_KRYLOV_MIN` states or more (sparse or not) by GMRES with the march as the
+    product (:mod:`~ve_circuits.timedomain.periodic_start`); otherwise ``expm(A T)``."""
     n = plan.n
     if n == 0:
-        return np.zeros(0)
+        return np.zeros(0), "none (no states)"
     T = float(knots[-1] - knots[0])
     if sps.issparse(plan.A):
         harmonic = _harmonic_start(plan, knots)
         if harmonic is not None:
-            return harmonic
-    A = _dense_plant(plan.A[:n, :n], "the periodic start (I - expm(A T)) x0 = x(T)")
+            return harmonic, ("sparse solves: A x_dc = -B u_dc and a Sylvester system "
+                              "per sine (constants and undamped sines)")
+    if (sps.issparse(plan.A) and _KRYLOV_SPARSE) or n >= _KRYLOV_MIN:
+        krylov = _krylov_plant(plan, knots)
+        if krylov is not None:
+            return krylov.x0, krylov.describe()
+    A = _dense_plant(plan.A[:n, :n], "the periodic start (I - expm(A T)) x0 = x(T)",
+                     advice="the sparse periodic start (GMRES on the banded modes) needs a "
+                     "classically damped model (dashpots to the frame in proportion to the "
+                     "masses, or across the springs in proportion to them); use that damping "
+                     "or a smaller model (fewer segments)")
     _refuse_without_periodic_state(np.linalg.eigvals(A), T, float(np.linalg.norm(A, 1)))
     zs = _segments(plan, knots, np.zeros(n), periodic=True, progress=None)
     Phi = sla.expm(A * T)
-    return np.linalg.solve(np.eye(n) - Phi, zs.x[-1, :n])
+    return np.linalg.solve(np.eye(n) - Phi, zs.x[-1, :n]), f"dense expm(A T) ({n} states)"
 
 
 def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
@@ -1440,16 +1582,22 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         if fast is not None:
             return check_response(fast)
     with np.errstate(over="ignore", invalid="ignore"):  # a NaN or inf is refused below
-        x0 = _periodic_start(plan, knots)
+        x0, start = _periodic_start(plan, knots)
         run = _segments(plan, knots, x0, periodic=True, progress=None)
     pick = np.searchsorted(run.t, grid)
-    x, y, u = run.x[pick, :plan.n], run.y[pick], run.u[pick]
-    x[-1], y[-1], u[-1] = x[0], y[0], u[0]  # the next period's start
+    y, u = run.y[pick], run.u[pick]
+    y[-1], u[-1] = y[0], u[0]  # the next period's start
+
+    def states() -> FloatArray:  # formed when read (N n of them: the outputs need none)
+        x = run.x[pick, :plan.n]
+        x[-1] = x[0]
+        return x
+
     exact = _Exact(plan_waves, run.t, run, run.events, pick, True)  # type: ignore[arg-type]
     return check_response(Response(
-        grid, y, ss.outputs, x, u, ss, numeric, dict(waves), periodic=True, jumps=run.events,
+        grid, y, ss.outputs, states, u, ss, numeric, dict(waves), periodic=True, jumps=run.events,
         y_left=run.y_left, x_left=run.x_left[:, :plan.n], exact=exact, engine=run.engine,
-        cond=run.cond))
+        cond=run.cond, start=start))
 
 
 def stderr_progress(label: str = "simulating") -> Callable[[float], None] | None:
