@@ -273,3 +273,25 @@ def test_fuzz_parser_only_raises_netlist_error(lines: list[str]) -> None:
         assert err.source.startswith("<fuzz>") or err.source.endswith("x.net")
         return
     assert net.elements
+
+
+def test_an_unknown_output_on_a_long_string_names_the_closest_not_every_element():
+    """A 3,000-segment rod string has ~9,000 elements: the error listed them all (120k
+    characters).  It now names the closest names and the count."""
+    from ve_circuits.errors import AnalysisError
+    from ve_circuits.netlist.outputs import parse_output
+    from ve_circuits.netlist.parser import parse_netlist
+
+    n = 400
+    lines = [f"M{i} n{i} 1\nK{i} {f'n{i - 1}' if i > 1 else '0'} n{i} 50" for i in range(1, n + 1)]
+    net = parse_netlist("\n".join(lines))
+    with pytest.raises(AnalysisError) as err:
+        parse_output("f(K4000)", net)
+    message = str(err.value)
+    assert len(message) < 300 and "K400" in message and "800 elements in all" in message
+    with pytest.raises(AnalysisError) as err:
+        parse_output("x(n4000)", net)
+    assert len(str(err.value)) < 300 and "n400" in str(err.value)
+    small = parse_netlist("M1 a 1\nK1 a 0 5")
+    with pytest.raises(AnalysisError, match=r"elements: M1, K1\)"):
+        parse_output("f(K2)", small)

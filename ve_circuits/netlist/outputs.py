@@ -109,6 +109,27 @@ def _check_domain(text: str, netlist: Netlist, wanted: Domain, *, nodes: tuple[s
     return 0
 
 
+#: Most names an error lists; a rod string of thousands of segments has tens of thousands.
+_LIST_LIMIT = 20
+
+
+def _listing(wanted: str, names: list[str], *, what: str = "elements") -> str:
+    """``elements: A, B, ...`` -- all of them, or the closest and a count when there are many.
+
+    >>> _listing("x1", [f"k{i}" for i in range(100)] + ["x10"])
+    'closest: x10, k1; 101 elements in all'
+    """
+    if len(names) <= _LIST_LIMIT:
+        return f"{what}: {', '.join(names)}"
+    import difflib
+
+    by_case = {n.lower(): n for n in names}
+    close = difflib.get_close_matches(wanted.lower(), list(by_case), n=5, cutoff=0.5)
+    head = (f"closest: {', '.join(by_case[c] for c in close)}" if close else
+            f"first: {', '.join(names[:_LIST_LIMIT])}")
+    return f"{head}; {len(names)} {what} in all"
+
+
 def parse_output(text: str, netlist: Netlist, *, allow_dangling: bool = False) -> Output:
     """Parse and validate an output name against a netlist.
 
@@ -147,9 +168,9 @@ def parse_output(text: str, netlist: Netlist, *, allow_dangling: bool = False) -
             raise AnalysisError(f"output {text!r}: {letter}() takes one element name "
                                 f"(expected {_help(netlist)})")
         if not netlist.has_element(first):
-            names = ", ".join(e.name for e in netlist.elements)
+            names = _listing(first, [e.name for e in netlist.elements])
             raise AnalysisError(f"unknown output {text!r}: no element {first!r} in "
-                                f"{netlist.source} (elements: {names})")
+                                f"{netlist.source} ({names})")
         element = netlist.element(first).name
         port = _check_domain(text, netlist, wanted, element=element)
         return Output(f"{letter}({element})", variable, order, element=element, unit=unit,
@@ -161,9 +182,9 @@ def parse_output(text: str, netlist: Netlist, *, allow_dangling: bool = False) -
             continue
         node = FRAME if raw.lower() in ("0", "gnd") else raw.lower()
         if node not in netlist.nodes:
-            known = ", ".join(n for n in netlist.nodes if n != FRAME)
+            known = _listing(raw, [n for n in netlist.nodes if n != FRAME], what="nodes")
             raise AnalysisError(f"unknown output {text!r}: no node {raw!r} in {netlist.source} "
-                                f"(nodes: {known}; 0 is the frame)")
+                                f"({known}; 0 is the frame)")
         nodes.append(node)
     dangling = {} if allow_dangling else dangling_nodes(netlist)
     for node in nodes:
