@@ -77,3 +77,17 @@ def test_bad_input_exit_2(argv, message, capsys):
 def test_missing_t_end(capsys):
     assert cli.main(["simulate", KELVIN, "--to", "x(mid)"]) == 2
     assert "--t-end is needed" in capsys.readouterr().err
+
+
+def test_an_unquoted_waveform_gets_a_hint_to_quote_it():
+    """The shell splits F1=SIN(0 1 1) into three words; argparse only says 'unrecognized
+    arguments: 1 1)'.  The hint shows the quoted form (run as a user runs it)."""
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-m", "ve_circuits", "simulate", "netlists/kelvin.net",
+                          "--input", "F1=SIN(0", "1", "1)"], capture_output=True, text=True,
+                         cwd=Path(__file__).resolve().parents[1], timeout=60)
+    assert run.returncode == 2
+    assert "quote a waveform with spaces: --input 'F1=SIN(0 1 1)'" in run.stderr
+    assert "Traceback" not in run.stderr

@@ -446,6 +446,29 @@ def _terminated(signum: int, frame: object) -> None:
     raise SystemExit(128 + signum)
 
 
+def _unquoted_waveform(argv: list[str]) -> str:
+    """A hint when a waveform with spaces was given unquoted (the shell split it).
+
+    >>> _unquoted_waveform(["simulate", "k.net", "--input", "F1=SIN(0", "1", "1)"])
+    "ve-circuits: hint: quote a waveform with spaces: --input 'F1=SIN(0 1 1)'"
+    >>> _unquoted_waveform(["simulate", "k.net", "--input", "F1=SIN(0 1 1)"])
+    ''
+    """
+    for i, arg in enumerate(argv):
+        value = arg.split("=", 1)[1] if arg.startswith("--input=") else (
+            argv[i + 1] if arg == "--input" and i + 1 < len(argv) else None)
+        if value is None or value.count("(") <= value.count(")"):
+            continue
+        start = i + (0 if arg.startswith("--input=") else 1)
+        pieces = [value]
+        for rest in argv[start + 1:]:
+            pieces.append(rest)
+            if ")" in rest:
+                break
+        return f"ve-circuits: hint: quote a waveform with spaces: --input '{' '.join(pieces)}'"
+    return ""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     if threading.current_thread() is threading.main_thread():
@@ -454,6 +477,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
     except SystemExit as exit_:  # argparse: 2 for bad arguments, 0 for --help
+        hint = _unquoted_waveform(sys.argv[1:] if argv is None else list(argv))
+        if exit_.code == 2 and hint:
+            print(hint, file=sys.stderr)
         return int(exit_.code or 0)
     if isinstance(getattr(args, "to", None), list):  # --to 'p(c),q(V1)' as well as --to twice
         args.to = [piece for item in args.to for piece in split_outputs(item)]
