@@ -137,6 +137,18 @@ def _tapered_from(args: argparse.Namespace) -> dict:
             "fluid_density": string.fluid_sg * WATER}
 
 
+def _short_rods(rods) -> str:
+    """The rods in a figure title's width."""
+    from ve_circuits.pump.predict import TaperedRods
+    from ve_circuits.pump.units import IN
+
+    if isinstance(rods, TaperedRods):
+        tapers = ", ".join(f"{sec.diameter / IN:.4g} in x {sec.length / 0.3048:.0f} ft"
+                           for sec in rods.string.sections)
+        return f"{rods.length / 0.3048:.0f} ft of rods ({tapers})"
+    return f"{rods.length / 0.3048:.0f} ft of {rods.diameter / IN:.4g} in rods"
+
+
 def _describe_rods(rods) -> str:
     from ve_circuits.pump.predict import TaperedRods
     from ve_circuits.pump.units import IN
@@ -229,6 +241,9 @@ def cmd_predict(args: argparse.Namespace) -> int:
 
         fig, ax = plt.subplots(figsize=(7, 4.5))
         plot_cards(card, ax=ax)
+        ax.set_title(f"Predicted cards: {_short_rods(well.rods)}\n"
+                     f"{well.plunger_diameter / IN:.4g} in pump, {well.spm:g} SPM, "
+                     f"{well.stroke / IN:.4g} in {well.motion} stroke", fontsize=9)
         # atomic (a unique temporary file, removed on any failure or Ctrl-C), and an
         # unwritable folder is "cannot write", exit 2
         print(f"wrote {save_figure(fig, plot_path, force=args.force, dpi=110)}")
