@@ -279,3 +279,60 @@ def test_complex_modulus_is_the_fourier_transform_of_G():
         im = quad(lambda x, om=om: (G(x) - ee) * math.sin(om * x), 0, 200, limit=400)[0]
         expected = ee + 1j * om * (re - 1j * im)
         assert Estar(om) == pytest.approx(expected, rel=1e-6)
+
+
+def test_creep_and_relaxation_as_an_instrument_writes_them_strain_and_stress():
+    """Instruments write time, strain and stress.  Creep holds the stress: J = strain /
+    stress; relaxation holds the strain: G = stress / strain (by hand here, % strain)."""
+    from ve_circuits.materials.data import parse_material_data
+
+    t = [1.0, 2.0, 4.0, 8.0, 16.0]
+    strain = [0.10, 0.14, 0.17, 0.19, 0.20]  # %
+    creep = "Time [s]\tStrain [%]\tStress [MPa]\n" + "".join(
+        f"{a}\t{e}\t{2.0 + 0.001 * i}\n" for i, (a, e) in enumerate(zip(t, strain, strict=True)))
+    d = parse_material_data(creep, source="creep.txt")
+    assert d.kind == "creep" and d.stress_unit == "mpa"
+    expected = [e / 100 / ((2.0 + 0.001 * i) * 1e6) for i, e in enumerate(strain)]
+    np.testing.assert_allclose(d.y, expected, rtol=1e-12)
+    stress = [3.0, 2.6, 2.3, 2.1, 2.0]  # MPa, strain held at 0.5 %
+    relax = "t [min], sigma [MPa], eps [-]\n" + "".join(
+        f"{a}, {s}, 0.005\n" for a, s in zip(t, stress, strict=True))
+    d = parse_material_data(relax, source="relax.csv")
+    assert d.kind == "relaxation"
+    np.testing.assert_allclose(d.x, [60 * a for a in t])
+    np.testing.assert_allclose(d.y, [s * 1e6 / 0.005 for s in stress], rtol=1e-12)
+
+
+def test_strain_and_stress_that_both_vary_are_neither_test():
+    from ve_circuits.materials.data import MaterialDataError, parse_material_data
+
+    text = "t [s], strain [%], stress [MPa]\n" + "".join(
+        f"{i + 1}, {0.1 * (i + 1)}, {1.0 + 0.5 * i}\n" for i in range(5))
+    with pytest.raises(MaterialDataError, match="neither is held"):
+        parse_material_data(text, source="ramp.csv")
+
+
+def test_fit_material_recovers_a_standard_solid_from_strain_and_stress_columns(tmp_path):
+    """A creep test of the standard linear solid (E0 10 MPa, E1 990 MPa, eta1 99 MPa s)
+    written as time, strain [%], stress [MPa], 2 MPa held; its compliance in closed form
+    J = 1/E0 - (1/E0 - 1/(E0 + E1)) exp(-t/tau), tau = eta1 (E0 + E1) / (E0 E1)."""
+    import subprocess
+    import sys
+
+    E0, E1, eta = 10e6, 990e6, 99e6
+    tau = eta * (E0 + E1) / (E0 * E1)
+    t = np.logspace(-1, 3, 40)
+    J = 1 / E0 - (1 / E0 - 1 / (E0 + E1)) * np.exp(-t / tau)
+    path = tmp_path / "creep.txt"
+    path.write_text("# creep, 2 MPa\nTime [s]\tStrain [%]\tStress [MPa]\n" + "".join(
+        f"{a:.10g}\t{100 * 2e6 * j:.10g}\t2\n" for a, j in zip(t, J, strict=True)))
+    run = subprocess.run([sys.executable, "-m", "ve_circuits", "fit-material", str(path),
+                          "--model", "zener", "--json"], capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode == 0, run.stderr
+    import json
+
+    values = {p["name"]: p["value"] for p in json.loads(run.stdout)["parameters"]}
+    assert values["E0"] == pytest.approx(E0, rel=1e-5)
+    assert values["E1"] == pytest.approx(E1, rel=1e-5)
+    assert values["eta1"] == pytest.approx(eta, rel=1e-5)

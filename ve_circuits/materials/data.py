@@ -18,6 +18,9 @@ File format
   ==============  ======================================  =========================
   relaxation      ``t`` (``time``), ``G`` (``E(t)``)      time; stress
   creep           ``t`` (``time``), ``J`` (``D(t)``)      time; 1/stress
+  either          ``t``, ``strain``, ``stress``:          time; strain; stress
+                  creep if the stress is held,
+                  relaxation if the strain is
   DMA sweep       ``f`` (``freq``) or ``omega`` (``w``),  frequency; stress, stress
                   ``E'`` (``storage``), ``E''`` (``loss``)
   ==============  ======================================  =========================
@@ -27,7 +30,8 @@ File format
   not done).
 * Units: time ``s``, ``ms``, ``min``, ``h``; frequency ``Hz``, ``kHz``,
   ``rad/s``; stress ``Pa``, ``kPa``, ``MPa``, ``GPa``, ``psi``, ``ksi``;
-  compliance ``1/Pa``, ``1/kPa``, ``1/MPa``, ``1/GPa``, ``1/psi``.  A column
+  compliance ``1/Pa``, ``1/kPa``, ``1/MPa``, ``1/GPa``, ``1/psi``; strain ``-``,
+  ``mm/mm``, ``in/in``, ``%``, ``ue`` (microstrain).  A column
   without a unit is an error: nothing is guessed.
 * Values must be finite and positive (E'' may be zero only where E' is not).
 
@@ -60,6 +64,12 @@ FREQUENCY_UNITS: Mapping[str, float] = {"rad/s": 1.0, "hz": 2 * math.pi, "khz": 
 STRESS_UNITS: Mapping[str, float] = {"pa": 1.0, "kpa": 1e3, "mpa": 1e6, "gpa": 1e9,
                                      "psi": 6894.757293168361, "ksi": 6894757.293168361}
 COMPLIANCE_UNITS: Mapping[str, float] = {f"1/{k}": 1 / v for k, v in STRESS_UNITS.items()}
+#: Strain per unit (``-`` or an empty-looking ratio is 1).
+STRAIN_UNITS: Mapping[str, float] = {"-": 1.0, "1": 1.0, "m/m": 1.0, "mm/mm": 1.0,
+                                     "in/in": 1.0, "%": 1e-2, "ue": 1e-6, "microstrain": 1e-6}
+#: A column is "held" (the test's imposed quantity) when it varies by less than this
+#: fraction of its median: creep holds the stress, relaxation the strain.
+HELD_SPREAD = 0.02
 MIN_POINTS = 4
 MAX_POINTS = 1_000_000
 MAX_BYTES = 64 * 1024 * 1024
@@ -74,6 +84,8 @@ _COLUMNS = {
     "E2": ("e''", "e\"", "e2", "loss", "loss modulus"),
     "tan": ("tan delta", "tan_delta", "tandelta", "tan d", "tan"),
     "temperature": ("temperature", "temp"),
+    "strain": ("strain", "eps", "epsilon", "ε"),
+    "stress": ("stress", "sigma", "σ"),
 }
 _HEADER_RE = re.compile(r"^\s*(.*?)\s*(?:[\[(]\s*([^\])]*?)\s*[\])])?\s*$")
 
@@ -161,7 +173,7 @@ def _header(fields: list[str], source: str, line: int, text: str
             cols.append((kind, 1.0))
             continue
         table = {"time": TIME_UNITS, "frequency": FREQUENCY_UNITS, "omega": FREQUENCY_UNITS,
-                 "J": COMPLIANCE_UNITS}.get(kind, STRESS_UNITS)
+                 "J": COMPLIANCE_UNITS, "strain": STRAIN_UNITS}.get(kind, STRESS_UNITS)
         factor = _unit_factor(kind, unit, table, source, line, text)
         if kind == "frequency" and unit.strip().lower() == "rad/s":
             kind = "omega"
@@ -174,7 +186,7 @@ def _header(fields: list[str], source: str, line: int, text: str
         key = unit.strip().lower().replace(" ", "")
         if kind == "time":
             chosen["time"] = key
-        elif kind in ("G", "E1", "E2"):
+        elif kind in ("G", "E1", "E2", "stress"):
             chosen["stress"] = key
         elif kind == "J":
             chosen["stress"] = key.removeprefix("1/")
@@ -184,12 +196,31 @@ def _header(fields: list[str], source: str, line: int, text: str
                                 text=text, expected="one column per quantity")
     found = set(kinds)
     for test, need in (("relaxation", {"time", "G"}), ("creep", {"time", "J"}),
+                       ("strain-stress", {"time", "strain", "stress"}),
                        ("dma", {"frequency", "E1", "E2"}), ("dma", {"omega", "E1", "E2"})):
         if found == need:
             return test, cols, tuple(units), chosen
     raise MaterialDataError(
         f"columns {', '.join(sorted(found))} are not one test", source=source, line=line,
-        text=text, expected="t,G (relaxation), t,J (creep) or f|omega,E',E'' (DMA)")
+        text=text, expected="t,G (relaxation), t,J (creep), t,strain,stress (either, as an "
+        "instrument writes it) or f|omega,E',E'' (DMA)")
+
+
+def _held(data: dict[str, FloatArray], source: str) -> tuple[str, dict[str, FloatArray]]:
+    """Strain and stress columns: a creep test (stress held, ``J = strain / stress``) or a
+    relaxation test (strain held, ``G = stress / strain``), by which column is held."""
+    spread = {k: float(np.ptp(data[k]) / np.median(data[k])) for k in ("stress", "strain")}
+    stress_held, strain_held = (spread[k] < HELD_SPREAD for k in ("stress", "strain"))
+    if stress_held == strain_held:
+        what = "both are" if stress_held else "neither is"
+        raise MaterialDataError(
+            f"strain and stress columns: {what} held (the stress varies by "
+            f"{spread['stress']:.3g}, the strain by {spread['strain']:.3g} of its median)",
+            source=source, expected=f"creep (stress held within {HELD_SPREAD:g}) or relaxation "
+            "(strain held), or a J or G column")
+    if stress_held:
+        return "creep", {**data, "J": data["strain"] / data["stress"]}
+    return "relaxation", {**data, "G": data["stress"] / data["strain"]}
 
 
 def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
@@ -261,6 +292,8 @@ def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:
             f"the file holds several temperatures ({data['temperature'].min():g} to "
             f"{data['temperature'].max():g}): time-temperature superposition is not done",
             source=source, expected="one temperature per file (fit each on its own)")
+    if test == "strain-stress":
+        test, data = _held(data, source)
     x = data["time"] if test in ("relaxation", "creep") else data.get("omega", data.get(
         "frequency"))
     if np.unique(x).size != x.size:
