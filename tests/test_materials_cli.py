@@ -93,3 +93,20 @@ def test_bad_data_file_names_file_and_line(tmp_path, monkeypatch):
     r = run("fit-material", str(bad), "--model", "zener", cwd=tmp_path,
             monkeypatch=monkeypatch)
     assert r.returncode == 2 and f"{bad}:4: error: a value is not a number" in r.stderr
+
+
+def test_the_material_report_prints_evaluated_roots_to_twelve_digits(tmp_path, monkeypatch):
+    """kelvin.net's creep compliance has complex roots that sympy evaluates to 30 digits; the
+    report shows 12.  The slow oscillation is at sqrt of the quadratic factor's constant
+    term: the printed 1.41487742471 rad/s against the roots of Q(s) found here by numpy."""
+    import re
+
+    import numpy as np
+
+    r = run("material", str(NETS / "kelvin.net"), "--port", "top,0", "--numeric",
+            cwd=tmp_path, monkeypatch=monkeypatch)
+    assert r.returncode == 0, r.stderr
+    assert not re.search(r"\d\.0*[1-9]\d{12,}", r.stdout), r.stdout  # 13+ significant
+    roots = np.roots([1 / 40, 1, 1 / 10, 2])  # Q(s) = s^3/40 + s^2 + s/10 + 2, as printed
+    omega = max(abs(z.imag) for z in roots)
+    assert f"sin({omega:.12g}*t)" in r.stdout

@@ -62,6 +62,16 @@ def _geometry(args: argparse.Namespace):
     return Geometry(args.area, args.length) if args.area is not None else None
 
 
+def _shown(expr: object) -> object:
+    """``expr`` with its floating-point numbers to 12 digits, for the report (sympy's own
+    printing of an evaluated root carries 30)."""
+    import sympy as sp
+
+    if isinstance(expr, sp.Basic) and expr.atoms(sp.Float):
+        return expr.xreplace({f: sp.Float(f, 12) for f in expr.atoms(sp.Float)})
+    return expr
+
+
 def _material_text(mat) -> str:
     from ve_circuits.errors import AnalysisError as _Err
 
@@ -74,7 +84,8 @@ def _material_text(mat) -> str:
              f"  E(s) = Q/P = {mat.modulus}   [{unit}]"]
     for label, fn in (("G(t)", mat.relaxation), ("J(t)", mat.creep)):
         try:
-            lines.append(f"  {label} = {fn()}   [{unit if label == 'G(t)' else inverse}]")
+            lines.append(f"  {label} = {_shown(fn())}   "
+                         f"[{unit if label == 'G(t)' else inverse}]")
         except _Err as err:
             lines.append(f"  {label}: {err}")
     e1, e2 = mat.complex_modulus()
@@ -89,10 +100,11 @@ def _material_text(mat) -> str:
         except _Err as err:
             lines.append(f"  {name} spectrum: {err}")
             continue
-        pairs = ", ".join(f"({tau}, {wt})" for tau, wt in zip(spec.times, spec.weights,
-                                                               strict=True)) or "none"
-        extra = (f"E_e = {spec.constant}, impulse eta = {spec.linear}, inertia = {spec.inertia}"
-                 if name == "relaxation" else f"J_g = {spec.constant}, 1/eta_f = {spec.linear}")
+        pairs = ", ".join(f"({_shown(tau)}, {_shown(wt)})" for tau, wt in zip(
+            spec.times, spec.weights, strict=True)) or "none"
+        extra = (f"E_e = {_shown(spec.constant)}, impulse eta = {_shown(spec.linear)}, "
+                 f"inertia = {_shown(spec.inertia)}" if name == "relaxation" else
+                 f"J_g = {_shown(spec.constant)}, 1/eta_f = {_shown(spec.linear)}")
         lines.append(f"  {name} spectrum (time [s], weight): {pairs}; {extra}")
     if unit == "N/m":
         lines.append("  units: 'modulus' is force/displacement (N/m), viscosities N*s/m; give "

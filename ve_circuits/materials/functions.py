@@ -414,8 +414,8 @@ def _spectrum_terms(terms, kind: str) -> tuple[tuple, tuple, sp.Expr]:
         else:
             raise AnalysisError(
                 f"not a {kind} spectrum: the {'modulus' if kind == 'relaxation' else 'compliance'}"
-                f" has a term t^{term.power} exp({term.root} t) (a complex or repeated root: "
-                "inertia inside the network, or equal times)")
+                f" has a term t^{term.power} exp({sp.N(term.root, 6)} t) (a complex or repeated "
+                "root: inertia inside the network, or equal times)")
     return tuple(times), tuple(weights), sp.factor(constant)
 
 
