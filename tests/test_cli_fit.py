@@ -154,6 +154,13 @@ def test_a_mixed_folder_gives_one_row_per_card_naming_its_model(tmp_path):
     assert believable == {"crank_card.json": "True", "crank_card.mat": "True",
                           "crank_headerless.txt": "False"}
     assert "assumed lbf" in rows[1]["assumptions"]  # MAT files carry no units
+    # the table names the parameters the verdict calls poorly determined (a 95 % interval
+    # spanning over 100x): a "believable" row no longer hides them
+    for r in rows:
+        loose = set(r["poorly_determined"].split())
+        assert loose <= {"m", "c0", "k0", "scale"}
+        assert all(name in r["verdict"] for name in loose)
+        assert bool(loose) == ("Poorly determined" in r["verdict"])
     assert code == 1  # one card has a negative verdict
     assert "3/3 cards" in err and "1 row with a negative verdict" in err
 

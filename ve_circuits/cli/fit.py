@@ -135,6 +135,7 @@ def _row(path: str, model: str, result, rank: str = "") -> dict[str, object]:
         row["rank"] = rank
     row.update({"nrmse": result.nrmse, "r2": result.r2, "aic": result.aic,
                 "identifiable": result.identifiable, "believable": result.believable,
+                "poorly_determined": " ".join(result.poorly_determined),
                 "iterations": result.iterations, "seconds": round(result.seconds, 4)})
     for p in result.parameters:
         if p.free:

@@ -435,6 +435,9 @@ class FitResult:
     message: str = ""
     warnings: tuple[str, ...] = ()
     poles: tuple[complex, ...] = ()
+    #: Free parameters whose interval spans more than a factor of 100 (the verdict's
+    #: "Poorly determined"): values that describe this card, not measurements.
+    poorly_determined: tuple[str, ...] = ()
 
     @property
     def believable(self) -> bool:
@@ -496,6 +499,7 @@ class FitResult:
                       "card_load": self.card.load_unit},
             "message": self.message, "warnings": list(self.warnings),
             "believable": self.believable,
+            "poorly_determined": list(self.poorly_determined),
             "per_card_unit": {n: {"value": v, "unit": u, "card_value": cv, "card_unit": cu}
                               for n, v, u, cv, cu in self.per_card_unit},
             "assumptions": list(self.card.assumptions),
@@ -894,7 +898,8 @@ def _record(setup: _Setup, a: Assessment, linear: tuple[float, float, float, Flo
         r2=1 - rss / ss_tot if ss_tot > 0 else math.nan, aic=a.aic, aicc=a.aicc, bic=a.bic,
         n_effective_parameters=a.rank, iterations=iterations, evaluations=evaluations,
         seconds=seconds, identifiable=a.identifiable, verdict=a.verdict,
-        problems=a.problems, residual_autocorrelation=a.residual_autocorrelation,
+        problems=a.problems, poorly_determined=a.poorly_determined,
+        residual_autocorrelation=a.residual_autocorrelation,
         variance_inflation=a.variance_inflation, confidence=a.confidence, errors=a.errors,
         position=np.append(position, position[0]), residuals=np.append(resid, resid[0]),
         card=card, message=message)
