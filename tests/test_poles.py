@@ -94,7 +94,7 @@ def test_lossless_networks_print_imaginary_poles(tmp_path_factory, seed: int, n:
     text = random_network(rng, n, lossless=True)
     poles, _ = printed_poles(tmp_path_factory.mktemp("p"), text, "x(n1)")
     assert poles.size > 0
-    assert np.all(np.abs(poles.real) <= 1e-9 * np.abs(poles)), poles
+    assert np.all(poles.real == 0.0), poles  # on the axis exactly (energy is conserved)
 
 
 def test_undamped_50_mass_chain_poles_match_closed_form(tmp_path) -> None:
@@ -168,3 +168,26 @@ def test_ss_numeric_prints_sparse_equations(tmp_path, capsys) -> None:
     assert "  d v(n1)/dt = -0.5*v(n1) - f(K1) + F1" in out
     assert "  d f(K40)/dt = 100*v(n40)" in out
     assert "  x(n40) = 0.01*f(K40)" in out
+
+
+def test_a_lossless_network_has_its_poles_on_the_imaginary_axis_exactly():
+    """No dashpot: energy is conserved, every pole is imaginary -- printed as such, not as
+    6.7e-16+2j (which reads as unstable).  Two masses, two springs: 2 s^4 + 15 s^2 + 12, so
+    s^2 = (-15 +- sqrt(129)) / 4 by hand.  A dashpot of 1e-9 N s/m keeps its real part."""
+    import math
+
+    import numpy as np
+
+    from ve_circuits.analysis.laplace import numeric_factors
+    from ve_circuits.netlist.parser import parse_netlist
+
+    net = parse_netlist("M1 a 1\nK1 a b 4\nM2 b 2\nK2 b 0 3\nF1 a 0 1")
+    f = numeric_factors(net, "F1", "x(b)")
+    assert np.all(f.poles.real == 0.0)
+    omegas = sorted(math.sqrt((15 + sign * math.sqrt(129)) / 4) for sign in (-1, 1))
+    np.testing.assert_allclose(sorted(set(np.abs(f.poles.imag).round(12))), omegas,
+                               rtol=1e-12)
+    damped = numeric_factors(parse_netlist("M1 a 1\nK1 a 0 4\nD1 a 0 1e-9\nF1 a 0 1"),
+                             "F1", "x(a)")
+    # (the real part of a 2 rad/s pole is known to the eigensolver's eps |lambda|, 4e-16)
+    np.testing.assert_allclose(damped.poles.real, [-5e-10, -5e-10], rtol=0, atol=2e-15)

@@ -956,6 +956,7 @@ def numeric_factors_all(netlist: Netlist, input: str, outputs: list[str], *,
         raise AnalysisError(f"no source {input!r} (sources: {', '.join(nss.inputs) or 'none'})")
     j = names.index(input.lower())
     A, b = nss.A, nss.B[:, j]
+    lossless = _lossless(netlist)
     modal = _classical(A, b, nss.C)
     exponents = (0, [0] * len(nss.outputs))  # of 2: frequency and gain scales (below)
     if modal is None:
@@ -963,7 +964,7 @@ def numeric_factors_all(netlist: Netlist, input: str, outputs: list[str], *,
         A, b = nss.A, nss.B[:, j]
         staircase = _staircase_factors(input, nss, j, degrees)
         if staircase is not None:
-            return _rescaled(staircase, *exponents)
+            return _on_the_axis(_rescaled(staircase, *exponents), lossless)
         modal = _modes(A, b, nss.C)
     lam_all, wb_all, cv_all, solver, scores = modal
     out = []
@@ -982,7 +983,33 @@ def numeric_factors_all(netlist: Netlist, input: str, outputs: list[str], *,
             dc = float((d - np.sum(cv * wb / lam)).real)
         out.append(NumericFactors(input, name, _tidy_conjugates(lam), zeros, dc, A.shape[0],
                                   solver))
-    return _rescaled(out, *exponents)
+    return _on_the_axis(_rescaled(out, *exponents), lossless)
+
+
+def _lossless(netlist: Netlist) -> bool:
+    """No dashpot or resistor (nor a valve): the network stores energy and never loses it.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> _lossless(parse_netlist("M1 a 1\\nK1 a 0 4\\nF1 a 0 1")), _lossless(parse_netlist(
+    ...     "M1 a 1\\nK1 a 0 4\\nD1 a 0 0.1\\nF1 a 0 1"))
+    (True, False)
+    """
+    from ve_circuits.netlist.elements import Role
+
+    return not any(e.kind.role in (Role.DISSIPATOR, Role.SWITCH) for e in netlist.elements)
+
+
+def _on_the_axis(factors: list[NumericFactors], lossless: bool) -> list[NumericFactors]:
+    """A lossless network's poles on the imaginary axis exactly.
+
+    With no dissipation the stored energy is conserved, so every free motion is an
+    undamped oscillation (or a rigid drift): every pole is purely imaginary.  An
+    eigensolver returns them with real parts of rounding size (``6.7e-16 + 2j`` for a
+    mass on a spring), which read as unstable; they are set to zero.
+    """
+    if not lossless:
+        return factors
+    return [replace(f, poles=1j * f.poles.imag + 0.0) for f in factors]  # (+0.0: no -0)
 
 
 def _balance_exponents(A: np.ndarray, sweeps: int = 60) -> np.ndarray:
