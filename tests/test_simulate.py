@@ -255,3 +255,26 @@ def test_parse_waveform_uses_the_netlist_parser():
             parse_waveform(bad, net, "F1")
     with pytest.raises(AnalysisError, match="no source"):
         parse_waveform("1", net, "K1x")
+
+
+def test_a_card_file_drives_a_source_in_its_declared_units_and_stroke(tmp_path):
+    """The package's card files say their units and speed in comments ('# units: time=s,
+    position=in, load=lbf', '# spm: 6.4') and sample one stroke without its closing row.
+    Read as a series: the position in inches (it was taken as metres), and periodic with
+    the stroke 60/6.4 = 9.375 s, closed by the first sample."""
+    from ve_circuits.timedomain.timeresponse import load_series
+
+    card = Path(__file__).resolve().parents[1] / "netlists" / "data" / "cards" / \
+        "rodstring_20seg.csv"
+    s = load_series(card)
+    assert s.times[3] == pytest.approx(0.1) and s.values[3] == pytest.approx(
+        0.1458933738 * 0.0254, rel=1e-12)
+    p = load_series(card, periodic=True)
+    assert p.times[-1] == pytest.approx(60 / 6.4, rel=1e-12) and p.values[-1] == p.values[0]
+    assert p.period == pytest.approx(9.375, rel=1e-12)
+    bad = tmp_path / "bad.csv"
+    bad.write_text(card.read_text().replace("# spm: 6.4", "# spm: 6"))
+    from ve_circuits.errors import NetlistError as Err
+
+    with pytest.raises(Err, match=r"spans 9\.36667 s but '# spm: 6' makes the stroke 10 s"):
+        load_series(bad, periodic=True)

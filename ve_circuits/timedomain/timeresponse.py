@@ -337,6 +337,86 @@ def _cells(text: str, source: str, number: int) -> list[str]:
     return fields
 
 
+_DECLARED_RE = re.compile(r"^#\s*(units|spm|strokes per minute)\s*:\s*(.*?)\s*$",
+                          re.IGNORECASE)
+
+
+def _declared(lines: list[str]) -> tuple[dict[str, str], float | None]:
+    """What the comments declare, as the package's card files do: ``# units: time=s,
+    position=in, load=lbf`` (column name -> unit, lower case) and ``# spm: 6.4``."""
+    units: dict[str, str] = {}
+    spm = None
+    for raw in lines:
+        match = _DECLARED_RE.match(raw.strip())
+        if not match:
+            continue
+        key, text = match.group(1).lower(), match.group(2)
+        if key == "units":
+            for pair in text.split(","):
+                name, _, unit = pair.partition("=")
+                if unit.strip():
+                    units[name.strip().lower()] = unit.strip().lower()
+        else:
+            try:
+                spm = float(text.replace(",", "."))
+            except ValueError:
+                spm = None
+    return units, spm
+
+
+def _column_units(fields: list[str], declared: dict[str, str]) -> tuple[str | None, str | None]:
+    """The header's units of the first two columns; a ``# units:`` entry for a column's
+    name stands in for a unit the header does not give."""
+    out = []
+    for cell in fields[:2]:
+        unit = _unit(cell)
+        name = re.sub(r"[\[(].*$", "", cell).strip().lower()
+        out.append(unit if unit is not None else declared.get(name))
+    return out[0], out[1]
+
+
+def _header_scales(fields: list[str], declared: dict[str, str], unit: str | None,
+                   name: str, number: int, raw: str) -> tuple[float, float]:
+    """Time and value scales to SI from a header row (and the declared units)."""
+    tu, vu = _column_units(fields, declared) if len(fields) >= 2 else (None, None)
+    t_scale = v_scale = 1.0
+    if tu is not None:
+        if tu not in _TIME_UNITS:
+            raise NetlistError(f"unknown time unit {tu!r} in the header", source=name,
+                               line=number, text=raw, expected="s, ms or min")
+        t_scale = _TIME_UNITS[tu]
+    if vu is not None:
+        if vu not in _VALUE_UNITS:
+            raise NetlistError(f"unknown unit {vu!r} in the header", source=name, line=number,
+                               text=raw, expected="N, kN, lbf, klbf, kip, m, mm, in or ft")
+        if unit is not None and _VALUE_SI[vu] != unit:
+            raise NetlistError(
+                f"the value column {fields[1]!r} is in {vu!r}, a quantity in "
+                f"{_VALUE_SI[vu]}, but the source it drives is in {unit}",
+                source=name, line=number, text=raw,
+                expected=f"'time, value' with the value in {unit} (or a unit "
+                "converting to it); only the first two columns are read")
+        v_scale = _VALUE_UNITS[vu]
+    return t_scale, v_scale
+
+
+def _close_period(times: list[float], vals: list[float], spm: float, name: str) -> None:
+    """One stroke sampled without its closing sample (``# spm:`` says the period): add it,
+    the first value at ``t0 + 60/spm`` (the series repeats)."""
+    period = 60.0 / spm
+    span = times[-1] - times[0]
+    step = float(np.median(np.diff(times)))
+    if abs(span - period) <= 1e-9 * period:
+        return
+    if span < period and period - span <= 1.5 * step:
+        times.append(times[0] + period)
+        vals.append(vals[0])
+        return
+    raise NetlistError(f"the series spans {span:.6g} s but '# spm: {spm:g}' makes the stroke "
+                       f"{period:.6g} s", source=name,
+                       expected="one stroke of samples (the last within one sample of 60/spm)")
+
+
 def load_series(path: str | Path, *, periodic: bool = False,
                 unit: str | None = None) -> wf.Series:
     """Read a CSV time series (time, value) into a
@@ -346,10 +426,14 @@ def load_series(path: str | Path, *, periodic: bool = False,
     header; units in it (``t [s]``, ``load [lbf]``, ``load_lbf``,
     ``F (kN)``) convert the columns to SI: time ``s``/``ms``/``min``; value
     ``N``/``kN``/``lbf``/``klbf``/``kip`` (and ``m``/``mm``/``in``/``ft`` for
-    displacements).  Without a unit the numbers are taken as SI.  Only the
+    displacements).  A comment ``# units: time=s, position=in, load=lbf`` (the
+    package's card files) gives the unit of a header column named there.  Without a
+    unit the numbers are taken as SI.  Only the
     first two columns are read: a row may have more cells (ignored), but fewer
     than two, or an empty one among the first two, is an error naming the row.
-    ``periodic`` repeats the series with period ``times[-1] - times[0]``.
+    ``periodic`` repeats the series with period ``times[-1] - times[0]``; with a
+    ``# spm: N`` comment the period is ``60/N``, and a stroke sampled without its
+    closing sample (the last within one sample of ``60/N``) is closed with the first.
     ``unit``: the SI unit of the source it drives (``"N"`` for a force source): a header
     unit of another kind (a position in ``in`` driving a force) is an error.
 
@@ -357,8 +441,9 @@ def load_series(path: str | Path, *, periodic: bool = False,
     ------
     NetlistError
         ``FILE:LINE: error: ...`` for a missing file, a bad number, NaN,
-        times that do not increase, fewer than two rows, an unknown unit or a value
-        unit of another quantity than ``unit``.
+        times that do not increase, fewer than two rows, an unknown unit, a value
+        unit of another quantity than ``unit``, or (periodic) a span that is not the
+        declared stroke.
 
     Examples
     --------
@@ -378,6 +463,7 @@ def load_series(path: str | Path, *, periodic: bool = False,
     except UnicodeDecodeError as err:
         raise NetlistError(f"not UTF-8 text (byte {err.start})", source=name,
                            expected="a CSV file 'time, value'") from None
+    declared, spm = _declared(lines)
     times: list[float] = []
     vals: list[float] = []
     t_scale, v_scale = 1.0, 1.0
@@ -394,29 +480,7 @@ def load_series(path: str | Path, *, periodic: bool = False,
         except ValueError:
             if not times and not header_seen:
                 header_seen = True
-                if len(fields) >= 2:
-                    tu, vu = _unit(fields[0]), _unit(fields[1])
-                    if tu is not None:
-                        if tu not in _TIME_UNITS:
-                            raise NetlistError(f"unknown time unit {tu!r} in the header",
-                                               source=name, line=number, text=raw,
-                                               expected="s, ms or min") from None
-                        t_scale = _TIME_UNITS[tu]
-                    if vu is not None:
-                        if vu not in _VALUE_UNITS:
-                            raise NetlistError(f"unknown unit {vu!r} in the header",
-                                               source=name, line=number, text=raw,
-                                               expected="N, kN, lbf, klbf, kip, m, mm, in "
-                                               "or ft") from None
-                        if unit is not None and _VALUE_SI[vu] != unit:
-                            raise NetlistError(
-                                f"the value column {fields[1]!r} is in {vu!r}, a quantity in "
-                                f"{_VALUE_SI[vu]}, but the source it drives is in {unit}",
-                                source=name, line=number, text=raw,
-                                expected=f"'time, value' with the value in {unit} (or a unit "
-                                "converting to it); only the first two columns are read"
-                            ) from None
-                        v_scale = _VALUE_UNITS[vu]
+                t_scale, v_scale = _header_scales(fields, declared, unit, name, number, raw)
                 continue
             raise NetlistError("bad data row", source=name, line=number, text=raw,
                                expected="'time, value' numbers") from None
@@ -432,6 +496,8 @@ def load_series(path: str | Path, *, periodic: bool = False,
     if len(times) < 2:
         raise NetlistError(f"fewer than two data rows ({len(times)})", source=name,
                            line=len(lines) or None, expected="at least two 'time, value' rows")
+    if periodic and spm is not None and spm > 0:
+        _close_period(times, vals, spm, name)
     return wf.Series(tuple(times), tuple(vals), periodic=periodic)
 
 
