@@ -22,7 +22,8 @@ from nbclient import NotebookClient
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
 PLOTTING = re.compile(r"\bplt\.|\bdraw\(|\bplot_\w+\(|fit_figure\(")
-EXPECTED = {"kelvin_maxwell.ipynb", "paper_figures.ipynb", "exercises.ipynb"}
+EXPECTED = {"kelvin_maxwell.ipynb", "paper_figures.ipynb", "exercises.ipynb",
+            "materials.ipynb", "pump_cards.ipynb"}
 
 
 def _tags(cell) -> set[str]:
