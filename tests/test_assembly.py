@@ -15,9 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.sparse as sps
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from ve_circuits.analysis.sparse_assembly import sparse_state_space
 from ve_circuits.analysis.statespace import numeric_state_space, state_space
 from ve_circuits.errors import VeCircuitsError
 from ve_circuits.netlist.parser import parse_netlist
@@ -84,21 +86,14 @@ def test_numeric_assembly_equals_the_symbolic_one(case):
         _close(a, b)
 
 
-def _ladder(N: int, c: float, kv: bool) -> str:
-    lines = [f".param m=2 k=300 c={c}", "F1 n1 0 1"]
-    lines += [f"M{i} n{i} m" for i in range(1, N + 1)]
-    lines += [f"K{i} n{i} n{i + 1} k" for i in range(1, N)] + [f"K{N} n{N} 0 k"]
-    if kv:
-        lines += [f"D{i} n{i} n{i + 1} c" for i in range(1, N)] + [f"D{N} n{N} 0 c"]
-    else:
-        lines += [f"D{i} n{i} 0 c" for i in range(1, N + 1)]
-    return "\n".join(lines)
-
-
+@pytest.mark.parametrize("sparse", [False, True], ids=["dense", "sparse"])
 @pytest.mark.parametrize("kv", [False, True])
-def test_ladder_matrices_written_by_hand(kv):
+def test_ladder_matrices_written_by_hand(kv, sparse, ladder):
+    """Both assemblers (numeric_state_space; sparse_state_space, in CSR with no stored
+    zeros) against the ladder's matrices written by hand."""
     N, m, k, c = 300, 2.0, 300.0, 0.7
-    ss = numeric_state_space(parse_netlist(_ladder(N, c, kv)), outputs=["x(n1)", f"x(n{N})"])
+    assemble = sparse_state_space if sparse else numeric_state_space
+    ss = assemble(parse_netlist(ladder(N, c, kv)), outputs=["x(n1)", f"x(n{N})"])
     assert ss.states == tuple(f"v(n{i})" for i in range(1, N + 1)) + tuple(
         f"f(K{i})" for i in range(1, N + 1))
     # spring i joins mass i to mass i+1 (spring N to the frame): G[i, i] = 1, G[i+1, i] = -1
@@ -110,7 +105,10 @@ def test_ladder_matrices_written_by_hand(kv):
     C = np.zeros((2, 2 * N))
     C[0, N:] = 1 / k  # x(n1) = sum of the stretches below it
     C[1, 2 * N - 1] = 1 / k
-    np.testing.assert_allclose(ss.A, A, rtol=1e-14, atol=0)
-    np.testing.assert_allclose(ss.B, B, rtol=1e-14, atol=0)
-    np.testing.assert_allclose(ss.C, C, rtol=1e-14, atol=0)
+    if sparse:
+        assert sps.issparse(ss.A) and ss.A.nnz == np.count_nonzero(A)
+    dense = [x.toarray() if sps.issparse(x) else x for x in (ss.A, ss.B, ss.C)]
+    np.testing.assert_allclose(dense[0], A, rtol=1e-14, atol=0)
+    np.testing.assert_allclose(dense[1], B, rtol=1e-14, atol=0)
+    np.testing.assert_allclose(dense[2], C, rtol=1e-14, atol=0)
     assert not ss.D.any() and not ss.D_derivatives and not ss.input_shift

@@ -4,7 +4,8 @@
   in the tree, all four source kinds driving stores directly: shifted and
   removed states, input derivatives): the same states, order, definitions and
   matrices as :func:`numeric_state_space` (dense), to 1e-14 relative;
-- the rod-string ladder's matrices written out by hand, in CSR;
+- the rod-string ladder's matrices written out by hand, in CSR (in test_assembly.py, beside
+  the dense assembler's, from the shared ``ladder`` fixture of conftest.py);
 - the time response of a 4,000-segment ladder goes through the sparse path
   (no dense ``n x n`` matrix) and agrees with the modal closed form;
 - a dense step that would exceed the memory budget is refused before it runs.
@@ -81,38 +82,6 @@ def test_sparse_assembly_equals_the_dense_one(case):
     assert len(sparse.input_shift) == len(dense.input_shift)
     for a, b in zip(dense.input_shift, sparse.input_shift, strict=True):
         _same(a, b)
-
-
-def _ladder(N: int, c: float, kv: bool) -> str:
-    lines = [f".param m=2 k=300 c={c}", "F1 n1 0 1"]
-    lines += [f"M{i} n{i} m" for i in range(1, N + 1)]
-    lines += [f"K{i} n{i} n{i + 1} k" for i in range(1, N)] + [f"K{N} n{N} 0 k"]
-    if kv:
-        lines += [f"D{i} n{i} n{i + 1} c" for i in range(1, N)] + [f"D{N} n{N} 0 c"]
-    else:
-        lines += [f"D{i} n{i} 0 c" for i in range(1, N + 1)]
-    return "\n".join(lines)
-
-
-@pytest.mark.parametrize("kv", [False, True])
-def test_ladder_matrices_written_by_hand(kv):
-    N, m, k, c = 300, 2.0, 300.0, 0.7
-    net = parse_netlist(_ladder(N, c, kv))
-    ss = sparse_state_space(net, outputs=["x(n1)", f"x(n{N})"])
-    assert ss.states == tuple(f"v(n{i})" for i in range(1, N + 1)) + tuple(
-        f"f(K{i})" for i in range(1, N + 1))
-    # spring i joins mass i to mass i+1 (spring N to the frame): G[i, i] = 1, G[i+1, i] = -1
-    G = np.eye(N) - np.eye(N, k=-1)
-    damping = c * (G @ G.T) if kv else c * np.eye(N)
-    A = np.block([[-damping / m, -G / m], [k * G.T, np.zeros((N, N))]])
-    C = np.zeros((2, 2 * N))
-    C[0, N:] = 1 / k  # x(n1) = sum of the stretches below it
-    C[1, 2 * N - 1] = 1 / k
-    assert sps.issparse(ss.A) and ss.A.nnz == np.count_nonzero(A)
-    np.testing.assert_allclose(ss.A.toarray(), A, rtol=1e-14, atol=0)
-    np.testing.assert_allclose(ss.C.toarray(), C, rtol=1e-14, atol=0)
-    assert ss.B.toarray().ravel().tolist() == [1 / m] + [0.0] * (2 * N - 1)
-    assert not ss.D.any() and not ss.D_derivatives and not ss.input_shift
 
 
 def _frame_ladder(N: int, source: str) -> str:
@@ -236,14 +205,15 @@ def test_blocked_tridiagonal_eigenvectors_are_orthonormal_eigenvectors():
 
 
 @pytest.mark.parametrize("damping", ["frame", "kv"])
-def test_classical_engine_with_blocked_vectors_matches_the_closed_form(monkeypatch, damping):
+def test_classical_engine_with_blocked_vectors_matches_the_closed_form(monkeypatch, damping,
+                                                                    ladder):
     """With the blocked route forced (as from BLOCKED_FROM modes), the classical engine's
     response of a ladder equals the closed form and the route with all vectors at once."""
     import ve_circuits.timedomain.banded as banded
     from ve_circuits.timedomain.lti import simulate_lti
 
     N = 300
-    net = parse_netlist(_ladder(N, 0.7 if damping == "frame" else 0.01, damping == "kv"))
+    net = parse_netlist(ladder(N, 0.7 if damping == "frame" else 0.01, damping == "kv"))
     ss = sparse_state_space(net, outputs=["x(n1)", f"x(n{N})"])
     t = np.arange(2001) * 0.01
     u = np.ones(t.size)
@@ -259,7 +229,7 @@ def test_classical_engine_with_blocked_vectors_matches_the_closed_form(monkeypat
     assert np.abs(blocked.x - dense.x).max() <= 1e-10 * float(np.abs(dense.x).max())
 
 
-def test_sparse_unstructured_model_beyond_the_dense_budget_is_refused(monkeypatch):
+def test_sparse_unstructured_model_beyond_the_dense_budget_is_refused(monkeypatch, ladder):
     """A sparse A without the classical structure (a dashpot from the top mass to the far
     bottom one) goes to the dense engines: within the budget they run and match lsim's
     exact first-order hold; beyond it they are refused, naming the size and the limit."""
@@ -270,7 +240,7 @@ def test_sparse_unstructured_model_beyond_the_dense_budget_is_refused(monkeypatc
     from ve_circuits.timedomain.lti import simulate_lti
 
     N = 40
-    net = parse_netlist(_ladder(N, 0.7, False) + f"\nDFAR n1 n{N} 2")
+    net = parse_netlist(ladder(N, 0.7, False) + f"\nDFAR n1 n{N} 2")
     ss = sparse_state_space(net, outputs=[f"x(n{N})"])
     t = np.arange(501) * 0.01
     u = np.ones(t.size)

@@ -1,0 +1,24 @@
+"""Fixtures shared by test files: the ladder netlist the assembly tests build."""
+
+from __future__ import annotations
+
+import pytest
+
+
+def _ladder(N: int, c: float, kv: bool) -> str:
+    """N masses m = 2 in a chain of springs k = 300 (the last to the frame), driven by F1 at
+    n1; dashpots c across the springs (``kv``, Kelvin-Voigt) or from each mass to the frame."""
+    lines = [f".param m=2 k=300 c={c}", "F1 n1 0 1"]
+    lines += [f"M{i} n{i} m" for i in range(1, N + 1)]
+    lines += [f"K{i} n{i} n{i + 1} k" for i in range(1, N)] + [f"K{N} n{N} 0 k"]
+    if kv:
+        lines += [f"D{i} n{i} n{i + 1} c" for i in range(1, N)] + [f"D{N} n{N} 0 c"]
+    else:
+        lines += [f"D{i} n{i} 0 c" for i in range(1, N + 1)]
+    return "\n".join(lines)
+
+
+@pytest.fixture
+def ladder():
+    """:func:`_ladder`: ``ladder(N, c, kv)`` is the netlist text."""
+    return _ladder
