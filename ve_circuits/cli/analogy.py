@@ -104,7 +104,7 @@ def cmd_analog(args: argparse.Namespace) -> int:
 
 def cmd_spice(args: argparse.Namespace) -> int:
     """Write an ngspice deck; with --run, run it and compare with ve_circuits."""
-    from ve_circuits.analog.spice import DEFAULT_TOLERANCE, cross_check, find_ngspice, spice_deck
+    from ve_circuits.analog.spice import DEFAULT_TOLERANCE, cross_check, spice_deck
 
     netlist = _load(args, numeric=True)
     data_file = (Path(args.output).with_suffix(".data").name
@@ -119,9 +119,7 @@ def cmd_spice(args: argparse.Namespace) -> int:
         write_output(args.output, deck.text, force=args.force)
     if not args.run_ngspice:
         return EXIT_OK
-    if find_ngspice() is None:
-        raise AnalysisError("--run needs ngspice, which is not installed (no 'ngspice' on PATH; "
-                            "install it, e.g. 'apt-get install ngspice', or set NGSPICE)")
+    _require_ngspice()
     tolerance = DEFAULT_TOLERANCE if args.tolerance is None else args.tolerance
     check = cross_check(netlist, analogy=args.analogy, t_end=args.t_end, dt=args.dt,
                         outputs=args.to, tolerance=tolerance)
@@ -131,11 +129,19 @@ def cmd_spice(args: argparse.Namespace) -> int:
 
 
 
+def _require_ngspice() -> None:
+    from ve_circuits.analog.spice import find_ngspice
+
+    if find_ngspice() is None:
+        raise AnalysisError("--run needs ngspice, which is not installed (no 'ngspice' on PATH; "
+                            "install it, e.g. 'apt-get install ngspice', or set NGSPICE)")
+
+
 def _hydraulic_spice(args: argparse.Namespace, netlist, data_file: str) -> int:
     """The deck of a netlist with hydraulic elements, plungers or valves (analog/hydraulic.py)."""
     from ve_circuits.analog.hydraulic import hydraulic_cross_check, hydraulic_deck
-    from ve_circuits.analog.spice import find_ngspice
     from ve_circuits.analysis.statespace import _default_outputs
+    from ve_circuits.netlist.elements import Role
 
     outputs = args.to or _default_outputs(netlist)
     deck = hydraulic_deck(netlist, t_end=args.t_end, dt=args.dt, outputs=outputs,
@@ -144,9 +150,8 @@ def _hydraulic_spice(args: argparse.Namespace, netlist, data_file: str) -> int:
         write_output(args.output, deck.text, force=args.force)
     if not args.run_ngspice:
         return EXIT_OK
-    if find_ngspice() is None:
-        raise AnalysisError("--run needs ngspice, which is not installed")
-    valves = any(e.role.value == "one-way switch" for e in netlist.elements)
+    _require_ngspice()
+    valves = any(e.role is Role.SWITCH for e in netlist.elements)
     tolerance = args.tolerance if args.tolerance is not None else (5e-3 if valves else 1e-4)
     check = hydraulic_cross_check(netlist, t_end=args.t_end, dt=args.dt, outputs=outputs,
                                   analogy=args.analogy)
