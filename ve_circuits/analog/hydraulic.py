@@ -140,6 +140,20 @@ def _valve_lines(e: Element, r_small: float, r_large: float, notes: list[str]) -
             f".model sw_{name} sw(vt=0 vh=0 ron={ron:.12g} roff={roff:.12g})"]
 
 
+#: (mechanical?, letter) -> (SPICE card, grounded, value inverted): the mechanical part in
+#: the force-current (mobility) analogy, the hydraulic part as it stands.
+_STORES_AND_LOSSES = {
+    (True, "M"): ("c", True, False), (True, "K"): ("l", False, True),
+    (True, "D"): ("r", False, True),
+    (False, "R"): ("r", False, False), (False, "C"): ("c", True, False),
+    (False, "L"): ("l", False, False),
+}
+#: (mechanical?, letter) -> (SPICE card, nodes reversed): through sources are current sources
+#: from b to a, across sources voltage sources from a to b.
+_SOURCE_CARDS = {(True, "F"): ("i", True), (True, "V"): ("v", False),
+                 (False, "P"): ("v", False), (False, "Q"): ("i", True)}
+
+
 def _element_lines(e: Element, rise: float, r_small: float, r_large: float,
                    notes: list[str]) -> list[str]:
     name = e.name.lower()
@@ -155,29 +169,15 @@ def _element_lines(e: Element, rise: float, r_small: float, r_large: float,
                 "A v(ma,mb) into ha",
                 f"g_{name}_m {ma} {mb} {ha} {hb} {area}",
                 f"g_{name}_h {hb} {ha} {ma} {mb} {area}"]
-    value = float(e.value) if not e.kind.is_source else None
-    if e.kind.domain is Domain.MECHANICAL:
-        if letter == "M":
-            return [f"c_{name} {a} 0 {value:.12g}"]
-        if letter == "K":
-            return [f"l_{name} {a} {b} {1 / value:.12g}"]
-        if letter == "D":
-            return [f"r_{name} {a} {b} {1 / value:.12g}"]
-        if letter == "F":
-            return [f"i_{name} {b} {a} {_source_value(e, rise)}"]
-        if letter == "V":
-            return [f"v_{name} {a} {b} {_source_value(e, rise)}"]
-    else:
-        if letter == "R":
-            return [f"r_{name} {a} {b} {value:.12g}"]
-        if letter == "C":
-            return [f"c_{name} {a} 0 {value:.12g}"]
-        if letter == "L":
-            return [f"l_{name} {a} {b} {value:.12g}"]
-        if letter == "P":
-            return [f"v_{name} {a} {b} {_source_value(e, rise)}"]
-        if letter == "Q":
-            return [f"i_{name} {b} {a} {_source_value(e, rise)}"]
+    key = (e.kind.domain is Domain.MECHANICAL, letter)
+    if key in _STORES_AND_LOSSES:
+        card, grounded, inverse = _STORES_AND_LOSSES[key]
+        value = 1 / float(e.value) if inverse else float(e.value)
+        return [f"{card}_{name} {a} {'0' if grounded else b} {value:.12g}"]
+    if key in _SOURCE_CARDS:
+        card, reversed_nodes = _SOURCE_CARDS[key]
+        first, second = (b, a) if reversed_nodes else (a, b)
+        return [f"{card}_{name} {first} {second} {_source_value(e, rise)}"]
     raise e.location.error(f"{e.kind.noun} {e.name} has no element in the hydraulic deck",
                            expected="M K D F V and the hydraulic elements, plungers, valves")
 
