@@ -328,7 +328,10 @@ OUTPUTS = ("polished-rod load", "plunger position", "pump load", "chamber pressu
 def pump_system(well: PumpWell) -> SwitchedSystem:
     """The eight LTI networks (standing valve, travelling valve, void) of a well."""
     _check_well(well)
-    ladder = rod_ladder(well.rods, damping=well.damping)
+    return _system_of(well, rod_ladder(well.rods, damping=well.damping))
+
+
+def _system_of(well: PumpWell, ladder: RodLadder) -> SwitchedSystem:
     return tabulate(("standing valve", "travelling valve", "void"),
                     lambda on: _mode(well, ladder, on))
 
@@ -456,7 +459,9 @@ def predict_card(well: PumpWell, *, steps: int = 2000, tol: float = 1e-7,
     """
     if steps < 50:
         raise ValueError("need at least 50 steps per stroke")
-    system = pump_system(well)
+    _check_well(well)
+    ladder = rod_ladder(well.rods, damping=well.damping)  # once: the modes and the top node
+    system = _system_of(well, ladder)
     t = np.linspace(0.0, well.period, steps + 1)
     u = np.column_stack((polished_rod_position(well, t), np.ones_like(t)))
     u[-1, 0] = u[0, 0]
@@ -464,7 +469,6 @@ def predict_card(well: PumpWell, *, steps: int = 2000, tol: float = 1e-7,
                                    max_periods=max_strokes)
     plunger = r.y[:, 1]
     # the polished rod carries the top node too: its weight in fluid, damping and inertia
-    ladder = rod_ladder(well.rods, damping=well.damping)
     velocity, acceleration = polished_rod_motion(well, t)
     buoyant = G * (1 - well.fluid_density / well.rods.density)
     top = ladder.top_mass * (buoyant + acceleration) + ladder.top_damping * velocity
