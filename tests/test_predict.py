@@ -179,7 +179,8 @@ def test_the_rod_wave_estimate_holds_over_the_field_range(depth_ft, spm):
 
 def test_the_rod_wave_estimate_of_a_crank_uses_the_crank_motion():
     """Given the motion as a function, the estimate finds the release instants by root
-    finding: with harmonic motion written out here it is the closed form; with a crank
+    finding: with harmonic motion written out here it is the default (harmonic) estimate,
+    which the typical-well test checks against the closed form by hand; with a crank
     (x = S/2 (1 - cos) + S/(2r) (1 - sqrt(1 - r^2 sin^2)), written out here too) the
     model's peak and minimum are within 2 % of it at 4 and 6.4 SPM (measured 0.5-1.6 %)."""
     from ve_circuits.pump.handcalc import hand_estimate as classical

@@ -199,30 +199,42 @@ def hand_estimate(*, rod_length: float, rod_area: float, rod_modulus: float,
         notes += f"; rod-wave term OUTSIDE its checked range (N/No <= {WAVE_LIMIT:g})"
     else:
         notes += f"; rod-wave term within its checked range (N/No <= {WAVE_LIMIT:g})"
-    wave = _rod_wave(length=rod_length, area=rod_area, modulus=rod_modulus,
-                     density=rod_density, stretch=stretch, stroke=stroke, omega=omega,
-                     damping=damping, rod_weight=wr, alpha=alpha)
-    up, down = wave[0], -wave[0]
-    if motion is not None and stretch < stroke:
-        up, down = _rod_wave_of(motion, period=2 * math.pi / omega, stretch=stretch,
-                                stroke=stroke, impedance=wave[1], transit=wave[2],
-                                damping=damping, rod_mass=wr / G)
+    speed = math.sqrt(rod_modulus / rod_density)
+    impedance, transit = rod_modulus * rod_area / speed, rod_length / speed
+    up = down = v_r = math.nan  # no pick-up inside the stroke
+    if stretch < stroke:
+        up, down, v_r = _rod_wave(motion or _harmonic(stroke, omega),
+                                  period=2 * math.pi / omega, stretch=stretch, stroke=stroke,
+                                  impedance=impedance, transit=transit, damping=damping,
+                                  rod_mass=wr / G)
     return HandEstimate(
         pprl=wrf + fluid_load + wr * alpha, mprl=wrf - wr * alpha,
         plunger_stroke=stroke - stretch + overtravel, rod_stretch=stretch,
         overtravel=overtravel, alpha=alpha, rod_weight=wr, rod_weight_fluid=wrf,
         fluid_load=fluid_load, n_over_no=n_over_no, fo_over_skr=fluid_load / (stroke * kr),
         rigid=rigid, notes=notes, wave_pprl=wrf + fluid_load + up,
-        wave_mprl=wrf + down, impedance=wave[1], transit=wave[2], pickup_velocity=wave[3])
+        wave_mprl=wrf + down, impedance=impedance, transit=transit, pickup_velocity=v_r)
 
 
-def _rod_wave_of(motion: Motion, *, period: float, stretch: float, stroke: float,
-                 impedance: float, transit: float, damping: float,
-                 rod_mass: float) -> tuple[float, float]:
-    """The rod-wave dynamic terms of the upstroke and the downstroke for a given motion.
+def _harmonic(stroke: float, omega: float) -> Motion:
+    """``x = (S/2)(1 - cos omega t)`` with its speed and acceleration."""
+    half = stroke / 2
+
+    def motion(t: float) -> tuple[float, float, float]:
+        return (half * (1 - math.cos(omega * t)), half * omega * math.sin(omega * t),
+                half * omega**2 * math.cos(omega * t))
+
+    return motion
+
+
+def _rod_wave(motion: Motion, *, period: float, stretch: float, stroke: float,
+              impedance: float, transit: float, damping: float,
+              rod_mass: float) -> tuple[float, float, float]:
+    """The dynamic terms of the upstroke and the downstroke, and the pick-up speed ``v_r``.
 
     Upstroke: released where ``x = e_r``, peak a transit later; downstroke: released
-    where ``x = S - e_r`` (the rods have given the load back), low a transit later.
+    where ``x = S - e_r`` (the rods have given the load back), low a transit later.  Each
+    term is ``M a + c M v`` a transit after the release plus ``Z v_r exp(-c tau / 2)``.
     """
     from scipy.optimize import brentq
 
@@ -230,37 +242,19 @@ def _rod_wave_of(motion: Motion, *, period: float, stretch: float, stroke: float
         def f(t: float) -> float:
             return motion(t)[0] - level
 
-        if not f(a) < 0 < f(b) and not f(a) > 0 > f(b):
+        fa, fb = f(a), f(b)
+        if fa == 0 or fb == 0:  # at a stroke end (a vanishing fluid load)
+            return a if fa == 0 else b
+        if fa * fb > 0:
             raise ValueError(f"hand estimate: the motion does not pass {level:.6g} m between "
                              f"t = {a:.6g} and {b:.6g} s (bottom at t = 0, top at T/2?)")
         return brentq(f, a, b, xtol=1e-12 * period)
 
-    terms = []
+    terms, speeds = [], []
     for level, a, b in ((stretch, 0.0, period / 2), (stroke - stretch, period / 2, period)):
         released = crossing(level, a, b)
-        v_r = motion(released)[1]
+        speeds.append(motion(released)[1])
         _, v, acc = motion(released + transit)
         terms.append(rod_mass * acc + damping * rod_mass * v
-                     + impedance * v_r * math.exp(-damping * transit / 2))
-    return terms[0], terms[1]
-
-
-def _rod_wave(*, length: float, area: float, modulus: float, density: float, stretch: float,
-              stroke: float, omega: float, damping: float, rod_weight: float,
-              alpha: float) -> tuple[float, float, float, float]:
-    """The dynamic term ``D`` of Mills plus the rod-wave term, ``Z``, ``tau`` and ``v_r``.
-
-    ``D`` is NaN when the rod stretch reaches the stroke (no pick-up inside the stroke).
-    """
-    speed = math.sqrt(modulus / density)
-    impedance = modulus * area / speed
-    transit = length / speed
-    if stretch >= stroke:
-        return math.nan, impedance, transit, math.nan
-    theta_r = math.acos(1 - 2 * stretch / stroke)
-    v_r = stroke / 2 * omega * math.sin(theta_r)
-    theta_p = theta_r + omega * transit
-    dynamic = (rod_weight * alpha * math.cos(theta_p)
-               + damping * rod_weight / G * stroke / 2 * omega * math.sin(theta_p)
-               + impedance * v_r * math.exp(-damping * transit / 2))
-    return dynamic, impedance, transit, v_r
+                     + impedance * speeds[-1] * math.exp(-damping * transit / 2))
+    return terms[0], terms[1], speeds[0]
