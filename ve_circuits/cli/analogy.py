@@ -141,7 +141,7 @@ def _hydraulic_spice(args: argparse.Namespace, netlist, data_file: str) -> int:
     """The deck of a netlist with hydraulic elements, plungers or valves (analog/hydraulic.py)."""
     from ve_circuits.analog.hydraulic import hydraulic_cross_check, hydraulic_deck
     from ve_circuits.analysis.statespace import _default_outputs
-    from ve_circuits.netlist.elements import Role
+    from ve_circuits.pump.netvalves import has_valves
 
     outputs = args.to or _default_outputs(netlist)
     deck = hydraulic_deck(netlist, t_end=args.t_end, dt=args.dt, outputs=outputs,
@@ -151,7 +151,7 @@ def _hydraulic_spice(args: argparse.Namespace, netlist, data_file: str) -> int:
     if not args.run_ngspice:
         return EXIT_OK
     _require_ngspice()
-    valves = any(e.role is Role.SWITCH for e in netlist.elements)
+    valves = has_valves(netlist)
     tolerance = args.tolerance if args.tolerance is not None else (5e-3 if valves else 1e-4)
     check = hydraulic_cross_check(netlist, t_end=args.t_end, dt=args.dt, outputs=outputs,
                                   analogy=args.analogy)
