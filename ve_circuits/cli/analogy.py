@@ -115,11 +115,8 @@ def cmd_spice(args: argparse.Namespace) -> int:
         return _hydraulic_spice(args, netlist, data_file)
     deck = spice_deck(netlist, analogy=args.analogy, t_end=args.t_end, dt=args.dt,
                       outputs=args.to, data_file=data_file)
-    if args.output is not None or not args.run_ngspice:
-        write_output(args.output, deck.text, force=args.force)
-    if not args.run_ngspice:
+    if not _deck_written(args, deck.text):
         return EXIT_OK
-    _require_ngspice()
     tolerance = DEFAULT_TOLERANCE if args.tolerance is None else args.tolerance
     check = cross_check(netlist, analogy=args.analogy, t_end=args.t_end, dt=args.dt,
                         outputs=args.to, tolerance=tolerance)
@@ -129,12 +126,17 @@ def cmd_spice(args: argparse.Namespace) -> int:
 
 
 
-def _require_ngspice() -> None:
+def _deck_written(args: argparse.Namespace, text: str) -> bool:
+    """Write the deck where asked (to stdout unless it is to run); True when ngspice is to run
+    it (and is there)."""
     from ve_circuits.analog.spice import find_ngspice
 
-    if find_ngspice() is None:
+    if args.output is not None or not args.run_ngspice:
+        write_output(args.output, text, force=args.force)
+    if args.run_ngspice and find_ngspice() is None:
         raise AnalysisError("--run needs ngspice, which is not installed (no 'ngspice' on PATH; "
                             "install it, e.g. 'apt-get install ngspice', or set NGSPICE)")
+    return bool(args.run_ngspice)
 
 
 def _hydraulic_spice(args: argparse.Namespace, netlist, data_file: str) -> int:
@@ -146,11 +148,8 @@ def _hydraulic_spice(args: argparse.Namespace, netlist, data_file: str) -> int:
     outputs = args.to or _default_outputs(netlist)
     deck = hydraulic_deck(netlist, t_end=args.t_end, dt=args.dt, outputs=outputs,
                           analogy=args.analogy, data_file=data_file)
-    if args.output is not None or not args.run_ngspice:
-        write_output(args.output, deck.text, force=args.force)
-    if not args.run_ngspice:
+    if not _deck_written(args, deck.text):
         return EXIT_OK
-    _require_ngspice()
     valves = has_valves(netlist)
     tolerance = args.tolerance if args.tolerance is not None else (5e-3 if valves else 1e-4)
     check = hydraulic_cross_check(netlist, t_end=args.t_end, dt=args.dt, outputs=outputs,
