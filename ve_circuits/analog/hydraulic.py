@@ -38,7 +38,7 @@ the largest; a leaking valve (``Roff``) gets its ``Roff`` in the switch, so
 its shut flow is ``(Δp - Popen)/Roff`` instead of ``Δp/Roff`` (a difference of
 ``Popen/Roff``).  Expect agreement with ve_circuits to about 1e-5 of the
 signal from the valve approximation, plus ngspice's time-step error at the
-switching instants (tolerances in ``tests/test_hydraulic_spice.py``).
+switching instants (tolerances in ``tests/analog/test_hydraulic_spice.py``).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ Every equation the paper prints for its Kelvin and Maxwell models is a row of
 the time functions ``u(t)``, ``u1(t)``, ``u2(t)``, ``F0(t)``, ``F(t)`` (state
 forms as matrices).  Rows whose printed form is right say so (``ok``).  The
 test suite checks every row against the models' own relations, solved by hand
-in the test, and against the netlists (``tests/test_errata.py``).
+in the test, and against the netlists (``tests/analysis/test_errata.py``).
 
 >>> [r.key for r in ERRATA if not r.ok]
 ['kelvin-third-order', 'maxwell-force-balance', 'maxwell-third-order', 'maxwell-state-form']

@@ -4,7 +4,7 @@ What is written here is valid for pdflatex (with ``amsmath``) and for MathJax/Ka
 only ``amsmath`` environments that both know (``align*``, ``aligned``, ``matrix``,
 ``array``), derivatives as ``\\dot{v}_{\\mathrm{top}}`` (the dot over the symbol, not
 over its subscript), node and element names upright in a subscript, and prose in text
-mode with every special character escaped.  ``tests/test_latex.py`` compiles every output
+mode with every special character escaped.  ``tests/analysis/test_latex.py`` compiles every output
 with pdflatex.
 """
 

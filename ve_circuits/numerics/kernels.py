@@ -139,7 +139,7 @@ def phi12(z: NDArray) -> tuple[NDArray, NDArray]:
 
     Taylor series near 0 (``|z| < 0.5``) avoid the cancellation of the closed
     forms; elsewhere ``expm1``.  Accurate to a few ulps at every ``z``, real or
-    complex (tests/test_numerics.py checks it against 50-digit arithmetic).
+    complex (tests/numerics/test_kernels.py checks it against 50-digit arithmetic).
 
     >>> p1, p2 = phi12(np.array([0.0, 1.0]))
     >>> bool(np.allclose(p1, [1.0, np.e - 1])), bool(np.allclose(p2, [0.5, np.e - 2]))

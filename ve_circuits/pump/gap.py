@@ -26,7 +26,7 @@ shear force (``1 / sqrt(1 - eps^2)``, which follows from averaging the local
 shear ``mu v / h`` over ``h = delta (1 + eps cos theta)``); and its text puts the
 Poiseuille flow both "to the left" and "from chamber A to chamber B" with A the
 higher pressure on the side the plunger moves towards, which cannot both hold.
-Here every sign follows from the velocity profile (see tests/test_leakage.py
+Here every sign follows from the velocity profile (see tests/pump/test_leakage.py
 for the independent sympy derivation from the annular Navier–Stokes solution).
 """
 

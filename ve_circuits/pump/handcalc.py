@@ -34,7 +34,7 @@ predicted-card model has none), harmonic polished-rod motion.
   by the load pick-up itself and by earlier strokes, so it holds while the
   pick-up takes longer than a transit (``N / N_o`` up to about 0.3; measured
   against the package's model over 2,000-8,000 ft and 2-12 SPM in docs/pump.md,
-  five of those points tested in tests/test_predict.py).
+  five of those points tested in tests/pump/test_predict.py).
 * **Plunger stroke (elastic rods, quasi-static inertia; Marsh, Coberly).**
   ``S_p = S - e_r + e_o``: the fluid load stretches the rods by
   ``e_r = F_o L / (E A_r)`` when it is picked up and released, and the rods'
@@ -77,7 +77,7 @@ RP11L_WAVE_SPEED = 16300 * FT
 #: longitudinal mode, where a harmonic term is amplified by ``1 / (1 - 0.1^2)``, 1 %.
 RIGID_LIMIT = 0.1
 #: Largest ``N / N_o`` at which the rod-wave estimate was checked against the package's
-#: model (tests/test_predict.py; 2,000-8,000 ft, 2-12 SPM): peak within 2.5 %.
+#: model (tests/pump/test_predict.py; 2,000-8,000 ft, 2-12 SPM): peak within 2.5 %.
 WAVE_LIMIT = 0.3
 
 

@@ -32,7 +32,7 @@ viscosity [cP], ``L`` plunger length [in]; result in bbl/d):
   Southwestern Petroleum Short Course, Lubbock, 2000, as programmed in the
   ChevronTexaco/Phillips calculator that cites it.  Verified: the coefficient
   and the clearance exponent against seven entries of that calculator's table
-  (2351 psi, 1 cP, 48 in; tests/test_leakage.py).  Not verifiable from the
+  (2351 psi, 1 cP, 48 in; tests/pump/test_leakage.py).  Not verifiable from the
   table: the viscosity exponent (every entry is at 1 cP) -- 0.52 is the
   reading of the calculator's garbled formula line.
 * Patterson (ARCO-HF with a pumping-speed term), two public readings:

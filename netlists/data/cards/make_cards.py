@@ -27,7 +27,7 @@ Run from the repository root::
     where the RK4 loop had a whole one at the pump): the mean load still agrees to
     0.1 % and the range to 2 %, the ringing after the load transfer shifts by up to
     6 % of the range; against a finite-difference solution of the wave equation
-    (tests/test_rod_wave.py) the engine is 1.6 % of the range off at worst, the
+    (tests/pump/test_rod_wave.py) the engine is 1.6 % of the range off at worst, the
     CSV 5.9 %.  The CSV (a fixed data set for the fitting examples) was not remade.
     The recorded load is the polished-rod load: the buoyant weight of the
     rods plus the force of the top spring.  No noise is added.

@@ -1,0 +1,109 @@
+"""The pump-card classifier: hand-drawn cards of each class, and predicted ones.
+
+The hand-drawn cards are the textbook shapes written as formulas here (a
+rectangle, a late load drop, a spike at one end ...); the predicted ones come
+from benchmarks/card_classes.py's generator (the same construction as the
+confusion matrix in docs/wells.md), a few per test to stay fast.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from ve_circuits.wells.cardclass import CLASS_NAMES, RULES, classify, ramp
+
+W = 30_000.0  # buoyant rod weight [N]
+FO = 9_000.0  # fluid load [N]
+S = 2.5  # plunger stroke [m]
+N = 200
+
+
+def harmonic():
+    """Plunger position and velocity sign over one stroke (up first)."""
+    theta = np.linspace(0, 2 * np.pi, N, endpoint=False)
+    x = S / 2 * (1 - np.cos(theta))
+    return x, np.sin(theta) > 0
+
+
+def card(label: str):
+    x, up = harmonic()
+    s = x / S
+    v = np.abs(np.sin(np.linspace(0, 2 * np.pi, N, endpoint=False)))
+    f = np.where(up, FO * np.clip(s / 0.005, 0, 1), FO * np.clip((s - 0.995) / 0.005, 0, 1))
+    if label == "pound":
+        f = np.where(up, f, FO * np.clip((s - 0.55) / 0.01, 0, 1))
+    elif label == "gas":  # isothermal: p V = const from the top, 40 % gas, pin/pd = 0.2
+        comp = 0.2 * 0.4 / np.maximum(0.4 - (1 - s), 1e-9)
+        expand = 0.1 / (0.1 + s)
+        f = np.where(up, FO * np.clip((1 - expand) / 0.8, 0, 1),
+                     FO * np.clip((1 - comp) / 0.8, 0, 1))
+    elif label == "tv_leak":  # the load follows the plunger speed where it is slow
+        f = np.where(up, FO * np.minimum(1, v / 0.8), f)
+    elif label == "sv_leak":
+        f = np.where(up, f, FO * np.clip(1 - v / 0.6, 0, 1))
+    elif label == "tag_down":
+        f = f - 0.6 * FO * np.clip((0.03 - s) / 0.03, 0, 1)
+    elif label == "tag_up":
+        f = f + 0.6 * FO * np.clip((s - 0.97) / 0.03, 0, 1) * up
+    elif label == "unanchored":  # 5 % of the stroke of straight load transfer each way
+        f = np.where(up, FO * np.clip(s / 0.05, 0, 1), FO * np.clip((s - 0.95) / 0.05, 0, 1))
+    elif label == "worn_barrel":
+        bump = np.where((s > 0.3) & (s < 0.7), np.sin(np.pi * (s - 0.3) / 0.4) ** 2, 0)
+        f = np.where(up, f - 0.5 * FO * bump, f)
+    elif label == "parted":  # no pump load, the rods below the part missing
+        f = -0.3 * W + 0.02 * W * np.sin(np.linspace(0, 2 * np.pi, N, endpoint=False))
+    return x, f
+
+
+@pytest.mark.parametrize("label", sorted(CLASS_NAMES))
+def test_hand_drawn_card_of_each_class(label):
+    x, f = card(label)
+    got = classify(x, f, buoyant_weight=W)
+    assert got.name == label, (got.name, dict(got.features))
+    assert 0.5 <= got.confidence <= 1.0
+    assert got.deciding and all(name in got.features for name, _ in got.deciding)
+
+
+def test_full_and_pound_fillage_features():
+    full = classify(*card("full"), buoyant_weight=W)
+    pound = classify(*card("pound"), buoyant_weight=W)
+    assert full.features["fillage"] == pytest.approx(1.0, abs=0.01)
+    assert pound.features["fillage"] == pytest.approx(0.555, abs=0.01)  # mid of 0.55..0.56
+
+
+def test_ramp_and_rules_are_transparent():
+    assert ramp(math.nan, 0, 1) == 0.0
+    assert ramp(0.3, 0.4, 0.2) == pytest.approx(0.5)
+    for name, rule in RULES.items():
+        assert name in CLASS_NAMES
+        assert rule.terms  # every rule says its features and ramps
+
+
+def _generator():
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "card_classes.py"
+    spec = importlib.util.spec_from_file_location("card_classes", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("label", sorted(CLASS_NAMES))
+def test_generated_card_of_every_class_analysed(label):
+    from ve_circuits.wells.analyze import analyze_report, analyze_well_card
+
+    gen = _generator()
+    c, rods, damping, figures, _ = gen.case(4500, 1.5, 8.0, label, 1)
+    well = SimpleNamespace(**vars(figures), rods=rods, rod_grades=None, rod_damping=None,
+                           assumptions=())
+    wa = analyze_well_card(c, well, damping=damping)
+    assert wa.card_class.name == label, dict(wa.card_class.features)
+    text = analyze_report(wa)
+    for figure in ("fillage", "displacement", "discharge", "intake", "fluid level",
+                   "taper 1", "taper 2", "taper 3", "Goodman", "PRHP", CLASS_NAMES[label]):
+        assert figure in text, figure
