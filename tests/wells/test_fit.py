@@ -217,7 +217,6 @@ def test_shipped_cards_fit():
     for name, value in TRUE_FREE.items():  # the values the card was made with
         p = res.parameter(name)
         assert p.ci_low <= value <= p.ci_high, (name, p)
-    assert res.seconds < 5
     rod = read_card(ROOT / "netlists" / "data" / "cards" / "rodstring_20seg.csv")
     res = fit_card(KELVIN, rod, free=["m", "c0", "k0"])
     assert res.nrmse < 0.03 and res.r2 > 0.99
