@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import re
 import tomllib
 from pathlib import Path
@@ -57,6 +58,16 @@ def test_readme_python_example_runs(monkeypatch):
         exec(compile(block, "README.md", "exec"), {"__name__": "__readme__"})
 
 
+@functools.cache
+def _parsed(path: Path):
+    """The module at ``path`` parsed once per test process (the rules below read every
+    module of the package many times over; the trees are only read)."""
+    import ast
+
+    return ast.parse(path.read_text(encoding="utf-8"))
+
+
+@functools.cache
 def _package_modules() -> dict[str, Path]:
     package = ROOT / "ve_circuits"
     modules = {}
@@ -74,7 +85,7 @@ def _imports(name: str, path: Path, modules) -> list[tuple[str, str | None, int]
 
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     found = []
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    for node in ast.walk(_parsed(path)):
         if isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
@@ -174,11 +185,11 @@ def test_no_imports_of_another_modules_private_names():
             if taken and taken.startswith("_") and not taken.startswith("__") and target != name:
                 private.append(f"{name}:{line}: {target}.{taken}")
         # module.attr on a module of the package bound to a name (import x.y as m)
-        bound = {a.asname or a.name for n in ast.walk(ast.parse(path.read_text("utf-8")))
+        bound = {a.asname or a.name for n in ast.walk(_parsed(path))
                  if isinstance(n, ast.Import | ast.ImportFrom) for a in n.names
                  if (isinstance(n, ast.Import) and a.name.startswith("ve_circuits") and a.asname)
                  or (isinstance(n, ast.ImportFrom) and f"{n.module}.{a.name}" in modules)}
-        for n in ast.walk(ast.parse(path.read_text("utf-8"))):
+        for n in ast.walk(_parsed(path)):
             if (isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name)
                     and n.value.id in bound and n.attr.startswith("_")
                     and not n.attr.startswith("__")):
@@ -193,7 +204,7 @@ def _defined_at_top(names: set[str]) -> dict[str, list[str]]:
 
     found: dict[str, list[str]] = {}
     for module, path in _package_modules().items():
-        for node in ast.parse(path.read_text(encoding="utf-8")).body:
+        for node in _parsed(path).body:
             if isinstance(node, ast.FunctionDef | ast.ClassDef):
                 defined = [node.name]
             elif isinstance(node, ast.Assign | ast.AnnAssign):
@@ -292,7 +303,7 @@ def test_long_functions_do_not_grow():
 
     found = {}
     for path in (ROOT / "ve_circuits").rglob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        for node in ast.walk(_parsed(path)):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
                 length = _code_lines(node)
                 if length > 80:
@@ -400,7 +411,7 @@ def test_listed_packages_raise_only_the_hierarchy():
     bare = []
     for package in OWN_ERRORS_ONLY:
         for path in (ROOT / "ve_circuits" / package).rglob("*.py"):
-            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            for node in ast.walk(_parsed(path)):
                 if isinstance(node, ast.Raise) and node.exc is not None:
                     exc = node.exc.func if isinstance(node.exc, ast.Call) else node.exc
                     if isinstance(exc, ast.Name) and isinstance(getattr(builtins, exc.id, None),
@@ -418,7 +429,7 @@ def test_the_command_line_holds_no_solver():
     solving = []
     for name, path in modules.items():
         if name.startswith("ve_circuits.cli"):
-            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            for node in ast.walk(_parsed(path)):
                 if isinstance(node, ast.Import | ast.ImportFrom):
                     mod = node.module if isinstance(node, ast.ImportFrom) else node.names[0].name
                     if mod and mod.split(".")[0] == "scipy":
