@@ -63,7 +63,14 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares, lsq_linear
 
 from ve_circuits.analysis.statespace import s
-from ve_circuits.fitting import FitError, LogFit, fit_log_parameters, information_criteria
+from ve_circuits.fitting import (
+    Coordinate,
+    FitError,
+    LogFit,
+    assess,
+    fit_log_parameters,
+    information_criteria,
+)
 from ve_circuits.materials.data import MaterialData
 from ve_circuits.materials.functions import material_functions
 from ve_circuits.netlist.parser import Netlist
@@ -454,32 +461,66 @@ def _fit_prony_n(data: MaterialData, n: int, *, seed: int, confidence: float,
     residual = _residual(model, data)
     lo = np.log([bounds[nm][0] for nm in names])
     hi = np.log([bounds[nm][1] for nm in names])
+    if n > ALL_REFINED:  # many arms: one converged pass from the grid, then the assessment
+        fit = _refine_once(residual, jac, np.log(start), lo, hi, names, units, n, c,
+                           confidence)
+        return fit, float(np.sqrt(np.mean(fit.residuals**2)))
     # a loose first pass from the grid (the shared fit's tolerances are tight: it then
     # only polishes), the arms sorted by time so that the names follow the order
     rough = least_squares(residual, np.log(start), jac=jac, bounds=(lo, hi), method="trf",
                           ftol=1e-6, xtol=1e-8, max_nfev=100).x
-    order = np.argsort(rough[c + n:])
-    ordered = np.exp([*rough[:c], *rough[c:c + n][order], *rough[c + n:][order]])
+    ordered = np.exp(_sorted_arms(rough, n, c))
     ordered = [min(max(x, bounds[nm][0] * 1.000001), bounds[nm][1] / 1.000001)
                for x, nm in zip(ordered, names, strict=True)]
-    few = n <= ALL_REFINED  # a few arms: random starts too (local minima are cheap to escape)
+    # a few arms: random starts too (local minima are cheap to escape)
     fit = fit_log_parameters(residual, names=names, units=units,
-                             starts=[ordered, *(_shifted(start, n, c, f) for f in (0.3, 3.0))
-                                     ] if few else [ordered],
-                             bounds=bounds, jacobian=jac, n_starts=4 if few else 1, seed=seed,
-                             screen=few, subject="data set", confidence=confidence)
-    if few:  # a random start may have won with its arms out of order: sort and polish
-        v = np.array(fit.values)
-        order = np.argsort(v[c + n:])
-        if np.any(order != np.arange(n)):
-            again = [*v[:c], *v[c:c + n][order], *v[c + n:][order]]
-            again = [min(max(x, bounds[nm][0] * 1.000001), bounds[nm][1] / 1.000001)
-                     for x, nm in zip(again, names, strict=True)]
-            fit = fit_log_parameters(residual, names=names, units=units, starts=[again],
-                                     bounds=bounds, jacobian=jac, subject="data set",
-                                     confidence=confidence)
+                             starts=[ordered, *(_shifted(start, n, c, f) for f in (0.3, 3.0))],
+                             bounds=bounds, jacobian=jac, n_starts=4, seed=seed,
+                             screen=True, subject="data set", confidence=confidence)
+    # a random start may have won with its arms out of order: sort and polish
+    v = np.array(fit.values)
+    order = np.argsort(v[c + n:])
+    if np.any(order != np.arange(n)):
+        again = [*v[:c], *v[c:c + n][order], *v[c + n:][order]]
+        again = [min(max(x, bounds[nm][0] * 1.000001), bounds[nm][1] / 1.000001)
+                 for x, nm in zip(again, names, strict=True)]
+        fit = fit_log_parameters(residual, names=names, units=units, starts=[again],
+                                 bounds=bounds, jacobian=jac, subject="data set",
+                                 confidence=confidence)
     r = residual(fit.theta)
     return fit, float(np.sqrt(np.mean(r**2)))
+
+
+def _sorted_arms(theta: FloatArray, n: int, c: int) -> FloatArray:
+    """``theta`` with the arms (moduli at ``c..c+n``, times after) in increasing time."""
+    order = np.argsort(theta[c + n:])
+    return np.concatenate([theta[:c], theta[c:c + n][order], theta[c + n:][order]])
+
+
+#: The many-arm refinement's tolerances: it stops when a step changes the cost by less than
+#: REFINE_FTOL of it, i.e. the BIC (``N ln(cost)``, N points) by less than ``N * 1e-6`` --
+#: well below the differences it decides (measured on pyvisco's master curves: the rms log
+#: misfit agrees with a 1e-12 polish to 6 digits, at half the iterations).
+REFINE_FTOL = 1e-6
+REFINE_NFEV = 400
+
+
+def _refine_once(residual, jac, theta0: FloatArray, lo: FloatArray, hi: FloatArray,
+                 names, units, n: int, c: int, confidence: float) -> LogFit:
+    """One trust-region pass from the grid fit (exact Jacobian), the arms sorted by time (a
+    permutation: the cost is unchanged), and the shared assessment at the optimum."""
+    sol = least_squares(residual, theta0, jac=jac, bounds=(lo, hi), method="trf",
+                        ftol=REFINE_FTOL, xtol=1e-10, gtol=1e-10, max_nfev=REFINE_NFEV)
+    theta = _sorted_arms(np.asarray(sol.x), n, c)
+    r = residual(theta)
+    coords = [Coordinate(nm, u) for nm, u in zip(names, units, strict=True)]
+    at = [bool(theta[i] <= lo[i] + 1e-6 or theta[i] >= hi[i] - 1e-6) for i in range(n * 2 + c)]
+    a = assess(jac(theta), r, coords, np.exp(theta), at_bound=at, confidence=confidence,
+               subject="data set")
+    message = str(sol.message) if sol.status > 0 else \
+        f"{sol.message} (the refinement's budget of {REFINE_NFEV} evaluations)"
+    return LogFit(tuple(names), tuple(units), theta, r, float(r @ r) / 2, int(sol.njev or 0),
+                  int(sol.nfev), message, (float(sol.cost),), 0, a)
 
 
 def fit_prony(data: MaterialData, *, arms: int | str = "auto", seed: int = 0,
