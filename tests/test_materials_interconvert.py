@@ -90,7 +90,13 @@ def check_identities(fit, c, phi, terms) -> None:
         assert s**2 * g_hat * j_hat == pytest.approx(1.0, rel=1e-9)
 
 
-@pytest.mark.parametrize("n", [6, 12, 20, 40])
+# 40 arms: `material` is exact end to end (sympy's sparse determinant of an 81-element
+# network ~2 s, exact bisection of 40 roots ~2 s, residues, cancel and printing ~7 s; profiled
+# 2026-12-24): ~10-14 s on a shared machine, so slow-marked; the smaller sizes stay < 5 s.
+SIZES = [6, 12, 20, pytest.param(40, marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("n", SIZES)
 def test_material_gives_the_exact_creep_of_an_n_arm_fit(n, tmp_path):
     fit = series_fit(n)
     assert fit.arms == n
@@ -104,7 +110,7 @@ def test_material_gives_the_exact_creep_of_an_n_arm_fit(n, tmp_path):
     check_identities(fit, c, phi, terms)
 
 
-@pytest.mark.parametrize("n", [6, 12, 20, 40])
+@pytest.mark.parametrize("n", SIZES)
 def test_equivalent_gives_the_kelvin_chain_of_an_n_arm_fit(n, tmp_path):
     fit = series_fit(n)
     path = tmp_path / f"fit{n}.net"

@@ -3,6 +3,7 @@ constants, and from pyvisco's example temperature sweeps against pyvisco's own s
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -93,6 +94,84 @@ def test_pyvisco_sweeps_against_pyvisco_shift_factors():
         assert abs(ours - theirs[k, 1]) < 0.65, (temp, ours, theirs[k, 1])
     ours_wlf = fit_wlf(sf)
     assert ours_wlf.values[0] > 0 and ours_wlf.values[1] > 0
+
+
+def pyvisco_file(name: str, head: str) -> Path:
+    """Our copy of a pyvisco example rebuilt with pyvisco's own two-row header."""
+    import tempfile
+
+    rows = [ln for ln in (DATA / name).read_text().splitlines() if ln and not ln.startswith("#")]
+    out = Path(tempfile.mkdtemp()) / name
+    out.write_text(head + "\n".join(rows[1:]) + "\n")
+    return out
+
+
+def moved_wlf(c1: float, c2: float, delta: float) -> tuple[float, float]:
+    """WLF constants at T_ref + delta (by hand: log a_T relative to the new reference is
+    -C1 (T - T1)/(C2 + T - T1) + C1 delta/(C2 + delta) = -C1' (T - T1')/(C2' + T - T1') with
+    C2' = C2 + delta and C1' = C1 C2 / (C2 + delta))."""
+    return c1 * c2 / (c2 + delta), c2 + delta
+
+
+def our_wlf_on_pyvisco_sweeps():
+    """Our shift factors of pyvisco's time sweeps (weighted WLF fit at the sweep's own
+    2.51 C) and the reference they are at."""
+    domain, sw = read_sweeps(DATA / "time_raw.csv")
+    reference = min((x.temperature for x in sw), key=lambda temp: abs(temp - PYVISCO_REF))
+    sf = shift_factors(sw, reference=reference, domain=domain)
+    return sf, fit_wlf(sf)
+
+
+PYVISCO_REF = 3.0  # pyvisco's reference: the set at 2.51 C, its temperature rounded as it does
+
+
+def test_wlf_constants_against_pyvisco_wlf_fit_of_its_published_shift_factors():
+    visco = pytest.importorskip("pyvisco")
+    import pandas as pd
+
+    from ve_circuits.materials.tts import ShiftFactors
+
+    pub = np.loadtxt(DATA / "time_raw_shift_factors.csv", delimiter=",", comments="#",
+                     skiprows=4)
+    _, c1_theirs, c2_theirs = visco.shift.fit_WLF(
+        PYVISCO_REF, pd.DataFrame({"T": pub[:, 0], "log_aT": pub[:, 1]})).values[0]
+    # the same least squares (their factors, unweighted) in our code: the same constants
+    same = fit_wlf(ShiftFactors(pub[:, 0], pub[:, 1], np.ones(len(pub)), PYVISCO_REF, "time"))
+    assert same.values == pytest.approx((c1_theirs, c2_theirs), rel=1e-4)
+    sf, ours = our_wlf_on_pyvisco_sweeps()
+    c1, c2 = moved_wlf(*ours.values, PYVISCO_REF - sf.reference)
+    # within our errors before they are widened for the WLF form's misfit (chi2/dof ~ 26)
+    narrow = np.array(ours.stderr) / math.sqrt(ours.misfit)
+    assert ours.misfit > 4 and "widened" in ours.note
+    assert abs(c1 - c1_theirs) <= narrow[0], (c1, c1_theirs, ours)
+    assert abs(c2 - c2_theirs) <= narrow[1], (c2, c2_theirs, ours)
+
+
+@pytest.mark.slow  # pyvisco's own shift routine (master.get_aT) takes ~11 s on these sweeps
+def test_wlf_constants_against_pyvisco_own_shift_and_wlf_fit():
+    visco = pytest.importorskip("pyvisco")
+    import warnings
+
+    import pandas as pd
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        raw = visco.load.file(str(pyvisco_file("time_raw.csv", "t,E_relax,T,Set\ns,MPa,C,-\n")))
+        df_raw, _temps, _units = visco.load.user_raw(raw, "time", "E")
+        df_at, _ = visco.master.get_aT(df_raw, PYVISCO_REF)
+        _, c1_theirs, c2_theirs = visco.shift.fit_WLF(PYVISCO_REF, df_at).values[0]
+    sf, ours = our_wlf_on_pyvisco_sweeps()
+    c1, c2 = moved_wlf(*ours.values, PYVISCO_REF - sf.reference)
+    # its current shift routine gives factors up to 0.7 decade from its published ones, and
+    # C1, C2 ~10 % higher: inside two of our (widened) errors, not inside the narrow ones
+    assert abs(c1 - c1_theirs) <= 2 * ours.stderr[0], (c1, c1_theirs, ours)
+    assert abs(c2 - c2_theirs) <= 2 * ours.stderr[1], (c2, c2_theirs, ours)
+    # the difference is in the shift factors, not the weighting: pyvisco's own unweighted
+    # WLF fit of our factors is within one of our errors of our weighted one
+    _, c1_on_ours, c2_on_ours = visco.shift.fit_WLF(
+        sf.reference, pd.DataFrame({"T": sf.temperatures, "log_aT": sf.log_at})).values[0]
+    assert abs(c1_on_ours - ours.values[0]) <= ours.stderr[0]
+    assert abs(c2_on_ours - ours.values[1]) <= ours.stderr[1]
 
 
 def test_refusals():

@@ -76,6 +76,19 @@ class ShiftFit:
     values: tuple[float, ...]
     stderr: tuple[float, ...]
     reference: float
+    #: chi-square per degree of freedom of the weighted fit: about 1 when the function
+    #: follows the shift factors within their errors; above 1 the standard errors have been
+    #: widened by its square root (the function's own misfit counted as noise)
+    misfit: float = 1.0
+
+    @property
+    def note(self) -> str:
+        """What the standard errors include (empty when the function fits within the errors)."""
+        if self.misfit <= 1.0:
+            return ""
+        return (f"the {self.kind} function misses the shift factors by more than their errors "
+                f"(chi-square per degree of freedom {self.misfit:.3g}): the standard errors are "
+                f"widened by its square root ({math.sqrt(self.misfit):.3g}x)")
 
     def __call__(self, temperature) -> FloatArray:
         """``log10 a_T`` at ``temperature`` [C]."""
@@ -183,9 +196,15 @@ def _fit(kind: str, names, shifts: ShiftFactors, p0) -> ShiftFit:
     except (RuntimeError, ValueError) as err:
         raise AnalysisError(f"the {kind} shift function does not fit these shift factors "
                             f"({err})") from None
-    se = np.sqrt(np.abs(np.diag(pcov)))
+    fitted = _FUNCTIONS[kind](dt[keep], shifts.reference, *popt)
+    dof = int(keep.sum()) - len(popt)
+    chi2 = float(np.sum(((fitted - shifts.log_at[keep]) / sigma) ** 2))
+    misfit = chi2 / dof if dof > 0 else 1.0
+    # a function that misses the factors by more than their errors: its misfit is noise
+    # the errors did not carry (Birge ratio); never narrowed below the propagated errors
+    se = np.sqrt(np.abs(np.diag(pcov)) * max(misfit, 1.0))
     return ShiftFit(kind, tuple(names), tuple(float(v) for v in popt),
-                    tuple(float(v) for v in se), shifts.reference)
+                    tuple(float(v) for v in se), shifts.reference, misfit)
 
 
 def fit_wlf(shifts: ShiftFactors) -> ShiftFit:
