@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import sys
 from pathlib import Path
@@ -27,7 +28,7 @@ from ve_circuits.cli.common import (
 )
 from ve_circuits.errors import AnalysisError
 
-__all__ = ["cmd_equivalent", "cmd_fit_material", "cmd_material", "register"]
+__all__ = ["cmd_equivalent", "cmd_fit_material", "cmd_master_curve", "cmd_material", "register"]
 
 
 def _outputs(args: argparse.Namespace) -> None:
@@ -216,10 +217,18 @@ def cmd_fit_material(args: argparse.Namespace) -> int:
             network.source.removeprefix("ve:models.lib ")
         fit = fit_network(data, network, free=free, port=args.port, seed=args.seed,
                           label=label)
+    shift = _file_shift(data, args.export)
     text = json.dumps(fit.to_json(), indent=2, allow_nan=False) if args.json else fit.report()
+    if shift is not None and not args.json:
+        text += (f"\nshift function (from the file's comments): {shift.kind}, T_ref = "
+                 f"{shift.reference:g} C, " + ", ".join(
+                     f"{n} = {v:.6g}" for n, v in zip(shift.names, shift.values, strict=True)) +
+                 ("; written with --export" if args.export not in (None, "netlist") else ""))
     write_output(args.output, text + "\n", force=args.force)
     if args.export:
-        write_output(args.export_file, _export_text(fit, args.export), force=args.force)
+        wlf = (shift.reference, *shift.values) if shift is not None else None
+        write_output(args.export_file, _export_text(fit, args.export, shift=wlf),
+                     force=args.force)
     if args.plot:
         from ve_circuits.materials.plots import fit_figure
 
@@ -227,7 +236,24 @@ def cmd_fit_material(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _export_text(fit, fmt: str) -> str:
+def _file_shift(data, fmt: str | None):
+    """The shift function a master-curve file carries (``master-curve --out``), or None; an
+    FE export of one that is not WLF is refused (the blocks are written with WLF only)."""
+    from ve_circuits.materials.tts import read_shift
+
+    try:
+        shift = read_shift(data.notes)
+    except AnalysisError as err:
+        raise AnalysisError(f"{data.source}: {err}") from None
+    if shift is not None and fmt not in (None, "netlist") and shift.kind != "WLF":
+        raise AnalysisError(
+            f"{data.source}: its shift function is {shift.kind}; --export {fmt} writes a WLF "
+            "shift only (Abaqus *TRS, ANSYS TB,SHIFT, LS-DYNA comment): rebuild the master "
+            "curve with --shift wlf")
+    return shift
+
+
+def _export_text(fit, fmt: str, *, shift=None) -> str:
     """The fitted series in an FE program's syntax (creep fits converted to relaxation)."""
     from ve_circuits.materials.export import write_prony
     from ve_circuits.materials.interconvert import Kelvin, relaxation_of
@@ -243,7 +269,96 @@ def _export_text(fit, fmt: str) -> str:
         einf = v.get("Einf", 0.0)
         moduli = tuple(v[f"E{i}"] for i in range(1, n + 1))
         times = tuple(v[f"tau{i}"] for i in range(1, n + 1))
-    return write_prony(fmt, einf, moduli, times, title=f"{fit.model} of {fit.data.source}")
+    return write_prony(fmt, einf, moduli, times, shift=shift,
+                       title=f"{fit.model} of {fit.data.source}")
+
+
+def cmd_master_curve(args: argparse.Namespace) -> int:
+    """Shift multi-temperature sweeps onto a master curve; fit the shift function."""
+    from ve_circuits.materials.tts import (
+        fit_shift,
+        master_curve_text,
+        nearest_reference,
+        read_sweeps,
+        shift_factors,
+    )
+
+    distinct_outputs(output=output_target(args.output, force=args.force),
+                     out=output_target(args.out, force=args.force),
+                     plot=output_target(args.plot, force=args.force, plot=True))
+    domain, sweeps = read_sweeps(args.sweeps)
+    reference = nearest_reference(sweeps, args.tref)
+    shifts = shift_factors(sweeps, reference=reference, domain=domain)
+    fit = fit_shift(shifts, args.shift, degree=args.degree)
+    if args.json:
+        text = json.dumps(_master_json(args, shifts, fit), indent=2, allow_nan=False) + "\n"
+    else:
+        text = _master_text(args, sweeps, shifts, fit)
+    write_output(args.output, text, force=args.force)
+    if args.out:
+        write_output(args.out, master_curve_text(sweeps, shifts, fit, source=args.sweeps),
+                     force=args.force)
+    if args.plot:
+        from ve_circuits.materials.plots import master_curve_figure
+
+        _save_figure(master_curve_figure(sweeps, shifts, fit), args.plot, force=args.force)
+    return EXIT_OK
+
+
+def _master_text(args: argparse.Namespace, sweeps, shifts, fit) -> str:
+    what = "relaxation G(t)" if shifts.domain == "time" else "storage and loss E'(w), E''(w)"
+    lines = [f"master curve of {args.sweeps}: {len(sweeps)} {what} sweeps, "
+             f"{shifts.temperatures.min():g} to {shifts.temperatures.max():g} C",
+             f"reference temperature {shifts.reference:.6g} C (the sweep nearest --tref "
+             f"{args.tref:g} C)",
+             "T [C]        log10 a_T    std. error   (a_T > 1 below the reference: slower)"]
+    for temp, la, se in zip(shifts.temperatures, shifts.log_at, shifts.stderr, strict=True):
+        lines.append(f"{temp:9.4g}   {la:10.4f}   {se:10.3g}")
+    span = float(shifts.log_at.max() - shifts.log_at.min())
+    lines.append(f"span of the shifts: {span:.3g} decades")
+    form = {"WLF": "log10 a_T = -C1 (T - T_ref)/(C2 + T - T_ref)",
+            "Arrhenius": "log10 a_T = Ea/(R ln 10) (1/T - 1/T_ref), T in K",
+            "polynomial": "log10 a_T = sum c_k (T - T_ref)^k"}[fit.kind]
+    units = {"C2": "C", "Ea": "J/mol"}
+    lines.append(f"{fit.kind} shift function, {form}, T_ref = {fit.reference:.6g} C:")
+    for name, value, se in zip(fit.names, fit.values, fit.stderr, strict=True):
+        unit = units.get(name, "C^-k" if name.startswith("c") else "")
+        lines.append(f"  {name:4s} = {value:12.6g} +- {se:.3g} {unit}".rstrip())
+    lines.append(f"  chi-square per degree of freedom {fit.misfit:.3g}")
+    if fit.note:
+        lines.append(f"  Note: {fit.note}.")
+    lines.append("(standard errors: each shift's from its overlap fit, added in quadrature from "
+                 "the reference; the correlation of the summed shifts is not carried)")
+    return "\n".join(lines) + "\n"
+
+
+def _master_json(args: argparse.Namespace, shifts, fit) -> dict:
+    return {"source": args.sweeps, "domain": shifts.domain, "reference_C": shifts.reference,
+            "temperatures_C": shifts.temperatures.tolist(), "log10_aT": shifts.log_at.tolist(),
+            "stderr": shifts.stderr.tolist(),
+            "shift": {"kind": fit.kind, "names": list(fit.names), "values": list(fit.values),
+                      "stderr": list(fit.stderr), "chi2_per_dof": fit.misfit,
+                      "note": fit.note}}
+
+
+def _temperature(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a temperature in C, got {text!r}") from None
+    if not math.isfinite(value) or not -273.15 < value < 1e4:
+        raise argparse.ArgumentTypeError(f"expected a temperature above -273.15 C, got {text}")
+    return value
+
+
+def _degree(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 1 <= value <= 6:
+        raise argparse.ArgumentTypeError(f"expected 1..6, got {value}")
+    return value
 
 
 def _max_elements(text: str) -> int:
@@ -277,7 +392,8 @@ def _arms(text: str) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``material``, ``equivalent`` and ``fit-material`` to ``ve-circuits``' subparsers.
+    """Add ``material``, ``equivalent``, ``fit-material`` and ``master-curve`` to
+    ``ve-circuits``' subparsers.
 
     >>> parser = argparse.ArgumentParser(prog="ve-circuits")
     >>> register(parser.add_subparsers(dest="command"))
@@ -346,3 +462,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", metavar="OUT.png", help="data and fitted model")
     p.add_argument("--force", action="store_true", help="overwrite output files")
     p.set_defaults(run=cmd_fit_material)
+
+    p = subparsers.add_parser(
+        "master-curve", help="shift sweeps at several temperatures onto a master curve (TTS)",
+        description="Time-temperature superposition: read relaxation or DMA sweeps at several "
+        "temperatures (one CSV with a 'temperature [C]' column, optionally 'set', or a folder "
+        "of CSV files each with a '# T = ... C' comment), find each sweep's shift factor "
+        "log10 a_T with its standard error, fit a shift function (WLF, Arrhenius or "
+        "polynomial) with uncertainty, and write the shifted master curve (SI units, the "
+        "shift function in a comment: fit-material --export writes it).")
+    p.add_argument("sweeps", metavar="SWEEPS.csv|FOLDER")
+    p.add_argument("--tref", type=_temperature, required=True, metavar="T",
+                   help="reference temperature [C]: the sweep within 1 C of it")
+    p.add_argument("--shift", choices=["wlf", "arrhenius", "poly"], default="wlf",
+                   help="shift function to fit (default wlf)")
+    p.add_argument("--degree", type=_degree, default=3, metavar="N",
+                   help="degree of --shift poly (1..6, default 3)")
+    p.add_argument("--out", metavar="MASTER.csv",
+                   help="write the shifted master curve (a fit-material data file)")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("-o", "--output", metavar="OUT", help="write the report here (default stdout)")
+    p.add_argument("--plot", metavar="OUT.png", help="raw and shifted sweeps, log10 a_T(T)")
+    p.add_argument("--force", action="store_true", help="overwrite output files")
+    p.set_defaults(run=cmd_master_curve)

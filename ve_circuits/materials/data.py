@@ -243,6 +243,15 @@ def _check_range(data: dict[str, FloatArray], source: str) -> None:
                 f"moduli lie between {MIN_MODULUS:g} and {MAX_MODULUS:g} Pa "
                 "(diamond 1.2e12 Pa); check the column's unit", source=source,
                 expected="moduli and compliances of a real material")
+    for kind, limit in (("G", MIN_MODULUS), ("E1", MIN_MODULUS), ("J", 1 / MAX_MODULUS)):
+        if kind in data and data[kind].min() < limit:
+            row = int(np.argmin(data[kind]))
+            label, unit = _LABELS[kind], "Pa" if kind != "J" else "1/Pa"
+            raise MaterialDataError(
+                f"{label} value {data[kind][row]:.3g} {unit} (in SI, data row {row + 1}) is "
+                f"below any material: moduli lie between {MIN_MODULUS:g} and "
+                f"{MAX_MODULUS:g} Pa; check the column's unit", source=source,
+                expected="moduli and compliances of a real material")
 
 
 def parse_material_data(text: str, *, source: str = "<data>") -> MaterialData:

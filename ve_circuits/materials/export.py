@@ -39,7 +39,7 @@ import re
 
 from ve_circuits.errors import AnalysisError
 
-__all__ = ["FORMATS", "read_prony", "write_prony"]
+__all__ = ["FORMATS", "read_prony", "read_prony_shift", "write_prony"]
 
 FORMATS = ("abaqus", "ansys", "lsdyna", "csv")
 
@@ -64,6 +64,8 @@ def write_prony(fmt: str, einf: float, moduli, times, *,
     """The Prony series in ``fmt`` (one of :data:`FORMATS`) as text; ``shift`` = WLF
     ``(T_ref [C], C1, C2)`` or ``None``."""
     e0, g, tau = _normalised(einf, moduli, times)
+    if shift is not None and (len(shift) != 3 or not all(math.isfinite(v) for v in shift)):
+        raise AnalysisError("a WLF shift is (T_ref [C], C1, C2), three finite numbers")
     head = f"ve_circuits Prony series{': ' + title if title else ''}; E0 = {_g(e0)} Pa, " \
            f"E_inf = {_g(einf)} Pa, {len(g)} terms"
     no_shift = "no temperature shift function: valid at the master curve's own temperature"
@@ -71,7 +73,9 @@ def write_prony(fmt: str, einf: float, moduli, times, *,
         lines = [f"** {head}", "** E0 is the instantaneous modulus for *ELASTIC (Pa)",
                  "*VISCOELASTIC, TIME=PRONY"]
         lines += [f"{_g(gi)}, {_g(gi)}, {_g(ti)}" for gi, ti in zip(g, tau, strict=True)]
-        lines += (["*TRS, DEFINITION=WLF", ", ".join(_g(v) for v in shift)] if shift
+        lines += (["** WLF: log10 a_T = -C1 (T - theta0)/(C2 + T - theta0); theta0 in C (the "
+                   "model's temperatures in C too)",
+                   "*TRS, DEFINITION=WLF", ", ".join(_g(v) for v in shift)] if shift
                   else [f"** {no_shift}"])
     elif fmt == "ansys":
         lines = [f"! {head}", "! E0 is the instantaneous modulus for MP,EX (Pa)",
@@ -79,15 +83,19 @@ def write_prony(fmt: str, einf: float, moduli, times, *,
         pairs = [v for gi, ti in zip(g, tau, strict=True) for v in (gi, ti)]
         for k in range(0, len(pairs), 6):
             lines.append(f"TBDATA,{k + 1}," + ",".join(_g(v) for v in pairs[k:k + 6]))
-        lines += (["TB,SHIFT,1,1,3,WLF", "TBDATA,1," + ",".join(_g(v) for v in shift)]
+        lines += (["! WLF constants Tr [C], C1, C2 (ANSYS writes log10 A = C1 (T - Tr)/(C2 + T "
+                   "- Tr) for A = 1/a_T: the same C1, C2)",
+                   "TB,SHIFT,1,1,3,WLF", "TBDATA,1," + ",".join(_g(v) for v in shift)]
                   if shift else [f"! {no_shift}"])
     elif fmt == "lsdyna":
         lines = [f"$ {head}", "*MAT_GENERAL_VISCOELASTIC",
                  "$ GI [Pa] = g_i E0, BETAI [1/s] = 1/tau_i"]
         lines += [f"{_g(gi * e0)}, {_g(1 / ti)}" for gi, ti in zip(g, tau, strict=True)]
         lines.append(f"$ E0 = {_g(e0)}")
-        lines.append(f"$ {no_shift}" if not shift else
-                     "$ WLF shift: T_ref, C1, C2 = " + ", ".join(_g(v) for v in shift))
+        lines += ([f"$ {no_shift}"] if not shift else [
+            "$ WLF shift, log10 a_T = -C1 (T - T_ref)/(C2 + T - T_ref), T in C: put it in "
+            "MAT_076's TREF, A, B in the form your LS-DYNA version documents",
+            "$ WLF shift: T_ref, C1, C2 = " + ", ".join(_g(v) for v in shift)])
     elif fmt == "csv":
         lines = [f"# {head}", f"# E0 = {_g(e0)} Pa", f"# E_inf = {_g(einf)} Pa",
                  "i, g_i, tau [s], E_i [Pa]"]
@@ -139,6 +147,37 @@ def read_prony(fmt: str, text: str) -> tuple[float, tuple[float, ...], tuple[flo
         raise AnalysisError(f"unknown export format {fmt!r}")
     moduli = tuple(gi * e0 for gi in g)
     return e0 - math.fsum(moduli), moduli, tuple(tau)
+
+
+def read_prony_shift(fmt: str, text: str) -> tuple[float, float, float] | None:
+    """The WLF shift ``(T_ref [C], C1, C2)`` of a block :func:`write_prony` wrote, or None.
+
+    >>> read_prony_shift("abaqus", write_prony("abaqus", 1.0, (1.0,), (1.0,),
+    ...                                        shift=(20.0, 8.86, 101.6)))
+    (20.0, 8.86, 101.6)
+    """
+    body = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    found: str | None = None
+    if fmt == "abaqus" and "*TRS, DEFINITION=WLF" in body:
+        at = body.index("*TRS, DEFINITION=WLF") + 1
+        found = body[at] if at < len(body) else ""
+    elif fmt == "ansys" and "TB,SHIFT,1,1,3,WLF" in body:
+        at = body.index("TB,SHIFT,1,1,3,WLF") + 1
+        found = ",".join(body[at].split(",")[2:]) if at < len(body) else ""
+    elif fmt in ("lsdyna", "csv"):
+        mark = "$ WLF shift: T_ref, C1, C2 =" if fmt == "lsdyna" else \
+            "# WLF shift: T_ref [C], C1, C2 ="
+        found = next((ln.removeprefix(mark) for ln in body if ln.startswith(mark)), None)
+    elif fmt not in FORMATS:
+        raise AnalysisError(f"unknown export format {fmt!r}")
+    if found is None:
+        return None
+    try:
+        t_ref, c1, c2 = (float(v) for v in found.split(","))
+    except ValueError:
+        raise AnalysisError(f"a WLF shift line that does not read as T_ref, C1, C2: {found!r}"
+                            ) from None
+    return t_ref, c1, c2
 
 
 def _after_shift(body: list[str], line: str) -> bool:

@@ -242,7 +242,8 @@ def plot_shift_factors(shifts, *, fits=(), ax=None, title: str | None = None):
                 color="black", capsize=2, label="shift factors (±2 s.e.)")
     grid = np.linspace(shifts.temperatures.min(), shifts.temperatures.max(), 200)
     for fit in fits:
-        text = ", ".join(f"{n} {v:.3g}±{e:.1g}" for n, v, e in
+        unit = {"C2": " C", "Ea": " J/mol"}
+        text = ", ".join(f"{n} {v:.3g} ± {e:.2g}{unit.get(n, '')}" for n, v, e in
                          zip(fit.names, fit.values, fit.stderr, strict=True))
         ax.plot(grid, fit(grid), lw=1.5, label=f"{fit.kind}: {text}")
     ax.set_xlabel("temperature T [C]")
@@ -252,3 +253,22 @@ def plot_shift_factors(shifts, *, fits=(), ax=None, title: str | None = None):
     if title:
         ax.set_title(title, fontsize=10)
     return ax
+
+
+def master_curve_figure(sweeps, shifts, fit=None, *, path: str | Path | None = None):
+    """Three panels: the raw sweeps, the sweeps shifted to the reference temperature, and
+    ``log10 a_T(T)`` with the fitted shift function.  Returns the figure (saved to ``path``
+    when given)."""
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(1, 3, figsize=(15, 4.4))
+    what = "G(t)" if shifts.domain == "time" else "E'(w)"
+    plot_sweeps(sweeps, ax=axs[0], title=f"measured {what}, {len(sweeps)} temperatures")
+    if shifts.domain == "freq":
+        axs[0].set_xlabel("angular frequency w [rad/s]")
+    plot_sweeps(sweeps, shifts=shifts, ax=axs[1],
+                title=f"master curve at {shifts.reference:.3g} C")
+    plot_shift_factors(shifts, fits=[fit] if fit is not None else [], ax=axs[2],
+                       title="shift factors" + (f" and {fit.kind} fit" if fit else ""))
+    fig.tight_layout()
+    return _save(fig, path)

@@ -38,8 +38,9 @@ from scipy.optimize import curve_fit, minimize_scalar
 
 from ve_circuits.errors import AnalysisError
 
-__all__ = ["ShiftFactors", "ShiftFit", "Sweep", "fit_arrhenius", "fit_polynomial", "fit_wlf",
-           "master_axis", "read_sweeps", "shift_factors"]
+__all__ = ["SHIFT_KINDS", "ShiftFactors", "ShiftFit", "Sweep", "fit_arrhenius", "fit_polynomial",
+           "fit_shift", "fit_wlf", "master_axis", "master_curve", "master_curve_text",
+           "nearest_reference", "read_shift", "read_sweeps", "shift_factors", "shift_line"]
 
 FloatArray = NDArray[np.float64]
 GAS_CONSTANT = 8.314462618  # J/(mol K)
@@ -53,6 +54,7 @@ class Sweep:
     temperature: float
     x: FloatArray
     y: FloatArray
+    y2: FloatArray | None = None  # E'' of a frequency sweep (shifted with E', not matched)
 
 
 @dataclass(frozen=True)
@@ -229,71 +231,266 @@ def read_sweeps(path) -> tuple[str, list[Sweep]]:
     """Sweeps at several temperatures from one file with a temperature column (grouped by a
     ``set`` column when there is one, else by runs of rows within 1 C), or from a folder of
     single-temperature files.  Returns ``(domain, sweeps)``; each group is read by
-    :func:`~ve_circuits.materials.data.parse_material_data` (units, checks, SI)."""
+    :func:`~ve_circuits.materials.data.parse_material_data` (units, checks, SI), with the
+    file's own line numbers in its errors."""
     from pathlib import Path
 
-    from ve_circuits.materials.data import parse_material_data, read_material_data
+    from ve_circuits.materials.data import MaterialDataError, read_material_data
     from ve_circuits.safeio import decode_text, read_input
 
     path = Path(path)
     if path.is_dir():
-        datas = [read_material_data(f) for f in sorted(path.glob("*.csv"))]
-        return _sweeps_of(datas, [_temperature_of(f) for f in sorted(path.glob("*.csv"))],
+        files = sorted(f for f in path.glob("*.csv") if f.is_file())
+        if not files:
+            raise MaterialDataError("a folder of sweeps without a *.csv file", source=str(path),
+                                    expected="one CSV file per temperature, each with a "
+                                    "'# T = ... C' comment")
+        datas = [read_material_data(f) for f in files]
+        return _sweeps_of(datas, [_temperature_of(f, d) for f, d in zip(files, datas,
+                                                                         strict=True)],
                           str(path))
-    text = decode_text(read_input(path, what="material data"))
+    try:
+        text = decode_text(read_input(path, what="material data", error=MaterialDataError))
+    except UnicodeDecodeError:
+        raise MaterialDataError("not UTF-8 text", source=str(path),
+                                expected="a CSV text file") from None
     lines = text.splitlines()
+    head_at, t_col, s_col = _sweep_header(lines, str(path))
+    groups = _group_rows(lines, head_at, t_col, s_col, str(path))
+    keep = [i for i in range(len(lines[head_at].split(","))) if i != s_col]
+    parsed = [_parse_group(lines, head_at, rows, keep, str(path)) for rows in groups.values()]
+    return _sweeps_of([g.data for g in parsed], [float(np.mean(g.temperature)) for g in parsed],
+                      str(path))
+
+
+@dataclass(frozen=True)
+class _Group:
+    data: object
+    temperature: FloatArray
+
+
+def _sweep_header(lines: list[str], source: str) -> tuple[int, int, int | None]:
+    """The header's line index, the temperature column and the ``set`` column (or None)."""
+    from ve_circuits.materials.data import MaterialDataError
+
     head_at = next((i for i, ln in enumerate(lines) if ln.strip()
                     and not ln.lstrip().startswith("#")), None)
     if head_at is None:
-        raise AnalysisError(f"{path}: no header and no data")
+        raise MaterialDataError("no header and no data", source=source, line=1,
+                                expected="a header such as 't [s], G [MPa], temperature [C]'")
     names = [f.strip().split("[")[0].strip().lower() for f in lines[head_at].split(",")]
     if not any(n in ("temp", "temperature") for n in names):
-        raise AnalysisError(f"{path}: no temperature column (temperature [C]) to group the "
-                            "sweeps by")
+        raise MaterialDataError("no temperature column to group the sweeps by", source=source,
+                                line=head_at + 1, text=lines[head_at],
+                                expected="a column 'temperature [C]' (and optionally 'set'), "
+                                "comma-separated")
     t_col = next(i for i, n in enumerate(names) if n in ("temp", "temperature"))
-    s_col = names.index("set") if "set" in names else None
-    keep = [i for i in range(len(names)) if i != s_col]
-    groups: dict[str, list[str]] = {}
+    return head_at, t_col, (names.index("set") if "set" in names else None)
+
+
+def _group_rows(lines: list[str], head_at: int, t_col: int, s_col: int | None,
+                source: str) -> dict[str, list[int]]:
+    """Line indices of each sweep: by the ``set`` column, else by runs within 1 C."""
+    from ve_circuits.materials.data import MaterialDataError
+
+    width = len(lines[head_at].split(","))
+    groups: dict[str, list[int]] = {}
     last_t, key = None, 0
-    for ln in lines[head_at + 1:]:
+    for i in range(head_at + 1, len(lines)):
+        ln = lines[i]
         if not ln.strip() or ln.lstrip().startswith("#"):
             continue
         fields = [f.strip() for f in ln.split(",")]
+        if len(fields) != width:
+            raise MaterialDataError(f"{len(fields)} values, the header has {width}",
+                                    source=source, line=i + 1, text=ln,
+                                    expected="one value per column")
+        try:
+            temp = float(fields[t_col])
+        except ValueError:
+            raise MaterialDataError("the temperature is not a number", source=source,
+                                    line=i + 1, text=ln, expected="degrees C") from None
+        if not math.isfinite(temp) or not -273.15 < temp < 1e4:
+            raise MaterialDataError(f"temperature {temp:g} C is not a temperature",
+                                    source=source, line=i + 1, text=ln,
+                                    expected="a finite temperature above -273.15 C")
         if s_col is not None:
             gkey = fields[s_col]
         else:
-            temp = float(fields[t_col])
             if last_t is not None and abs(temp - last_t) > 1.0:
                 key += 1
             last_t, gkey = temp, str(key)
-        groups.setdefault(gkey, []).append(",".join(fields[i] for i in keep))
-    header = ",".join(lines[head_at].split(",")[i] for i in keep)
-    datas, temps = [], []
-    for gkey, rows in groups.items():
-        d = parse_material_data("\n".join([header, *rows]) + "\n",
-                                source=f"{path} (set {gkey})")
-        datas.append(d)
-        col = t_col if s_col is None or t_col < s_col else t_col - 1
-        temps.append(float(np.mean([float(r.split(",")[col]) for r in rows])))
-    return _sweeps_of(datas, temps, str(path))
+        groups.setdefault(gkey, []).append(i)
+    if not groups:
+        raise MaterialDataError("a header and no data rows", source=source,
+                                line=head_at + 1, expected="rows of numbers")
+    return groups
 
 
-def _temperature_of(path) -> float:
-    from ve_circuits.materials.data import read_material_data
+def _parse_group(lines: list[str], head_at: int, rows: list[int], keep: list[int],
+                 source: str) -> _Group:
+    """One sweep parsed with every other line blanked, so errors carry the file's lines."""
+    from ve_circuits.materials.data import parse_material_data
 
-    notes = " ".join(read_material_data(path).notes)
+    chosen = set(rows)
+    out = []
+    for i, ln in enumerate(lines):
+        if i == head_at or i in chosen:
+            fields = ln.split(",")
+            out.append(",".join(fields[j] for j in keep))
+        elif i < head_at and ln.lstrip().startswith("#"):
+            out.append(ln)
+        else:
+            out.append("")
+    data = parse_material_data("\n".join(out) + "\n", source=source)
+    t_col = next(j for j, k in enumerate(keep) if lines[head_at].split(",")[k].strip()
+                 .lower().startswith("temp"))
+    temps = np.array([float(lines[i].split(",")[keep[t_col]]) for i in rows])
+    return _Group(data, temps)
+
+
+def _temperature_of(path, data) -> float:
     import re
 
-    m = re.search(r"T\s*=\s*([-+0-9.eE]+)\s*C", notes)
-    if not m:
-        raise AnalysisError(f"{path}: no '# T = ... C' comment giving the sweep's temperature")
-    return float(m.group(1))
+    from ve_circuits.materials.data import MaterialDataError
+
+    m = re.search(r"T\s*=\s*([-+0-9.eE]+)\s*C", " ".join(data.notes))
+    try:
+        temp = float(m.group(1)) if m else math.nan
+    except ValueError:
+        temp = math.nan
+    if not math.isfinite(temp) or not -273.15 < temp < 1e4:
+        raise MaterialDataError("no '# T = ... C' comment giving the sweep's temperature",
+                                source=str(path), line=1,
+                                expected="a comment such as '# T = 25 C'")
+    return temp
 
 
 def _sweeps_of(datas, temps, source: str) -> tuple[str, list[Sweep]]:
+    from ve_circuits.materials.data import MaterialDataError
+
     kinds = {d.kind for d in datas}
     if len(kinds) != 1 or kinds & {"creep"}:
-        raise AnalysisError(f"{source}: the sweeps must all be relaxation or all DMA "
-                            f"(got {', '.join(sorted(kinds))})")
+        raise MaterialDataError(f"the sweeps must all be relaxation or all DMA (got "
+                                f"{', '.join(sorted(kinds))})", source=source,
+                                expected="G(t) sweeps or E', E'' sweeps")
+    if len(datas) < 2:
+        raise MaterialDataError(f"one temperature only ({temps[0]:g} C): nothing to shift",
+                                source=source, expected="sweeps at two or more temperatures")
+    ordered = sorted(temps)
+    close = [(a, b) for a, b in itertools.pairwise(ordered) if b - a < 0.5]
+    if close:
+        raise MaterialDataError(
+            f"two sweeps at the same temperature ({close[0][0]:g} and {close[0][1]:g} C)",
+            source=source, expected="one sweep per temperature (merge them, or number the "
+            "sets apart by at least 0.5 C)")
     domain = "time" if kinds == {"relaxation"} else "freq"
-    return domain, [Sweep(temp, d.x, d.y) for d, temp in zip(datas, temps, strict=True)]
+    return domain, [Sweep(temp, d.x, d.y, d.y2) for d, temp in zip(datas, temps, strict=True)]
+
+
+SHIFT_KINDS = ("wlf", "arrhenius", "poly")
+
+
+def nearest_reference(sweeps: list[Sweep], temperature: float, *, within: float = 1.0
+                      ) -> float:
+    """The sweep temperature nearest ``temperature`` [C] (the reference must be a sweep's),
+    refused when none is ``within`` degrees.
+
+    >>> nearest_reference([Sweep(2.51, np.ones(1), np.ones(1)), Sweep(10.0, np.ones(1),
+    ...                    np.ones(1))], 2.5)
+    2.51
+    """
+    temps = np.array([sw.temperature for sw in sweeps])
+    k = int(np.argmin(np.abs(temps - temperature)))
+    if not math.isfinite(temperature) or abs(temps[k] - temperature) > within:
+        raise AnalysisError(f"reference temperature {temperature:g} C: no sweep within "
+                            f"{within:g} C (the sweeps are at "
+                            f"{', '.join(f'{t:.4g}' for t in sorted(temps))} C)")
+    return float(temps[k])
+
+
+def fit_shift(shifts: ShiftFactors, kind: str, *, degree: int = 3) -> ShiftFit:
+    """The shift function ``kind`` (one of :data:`SHIFT_KINDS`) fitted to ``shifts``."""
+    if kind == "wlf":
+        return fit_wlf(shifts)
+    if kind == "arrhenius":
+        return fit_arrhenius(shifts)
+    if kind == "poly":
+        return fit_polynomial(shifts, degree)
+    raise AnalysisError(f"unknown shift function {kind!r}: expected one of "
+                        f"{', '.join(SHIFT_KINDS)}")
+
+
+def master_curve(sweeps: list[Sweep], shifts: ShiftFactors
+                 ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+    """Every sweep on the reference axis, merged and sorted: ``(x, y, y2)`` (``y2`` E'' of
+    frequency sweeps); a point that lands on another's axis value exactly is dropped."""
+    xs, ys, y2s = [], [], []
+    for sw in sweeps:
+        k = int(np.argmin(np.abs(shifts.temperatures - sw.temperature)))
+        xs.append(master_axis(sw, float(shifts.log_at[k]), shifts.domain))
+        ys.append(sw.y)
+        y2s.append(sw.y2 if sw.y2 is not None else np.full(sw.y.shape, np.nan))
+    x, y, y2 = np.concatenate(xs), np.concatenate(ys), np.concatenate(y2s)
+    x, first = np.unique(x, return_index=True)
+    y, y2 = y[first], y2[first]
+    return x, y, (None if np.all(np.isnan(y2)) else y2)
+
+
+def shift_line(fit: ShiftFit) -> str:
+    """The shift function as one comment line (17 digits: :func:`read_shift` reads it back).
+
+    >>> line = shift_line(ShiftFit("WLF", ("C1", "C2"), (8.86, 101.6), (0.1, 2.0), 20.0))
+    >>> line
+    'shift function: WLF, T_ref = 20 C, C1 = 8.8599999999999994, C2 = 101.59999999999999'
+    >>> read_shift([line]).values == (8.86, 101.6)
+    True
+    """
+    return (f"shift function: {fit.kind}, T_ref = {fit.reference:.17g} C, " +
+            ", ".join(f"{n} = {v:.17g}" for n, v in zip(fit.names, fit.values, strict=True)))
+
+
+_SHIFT_RE = r"shift function:\s*(WLF|Arrhenius|polynomial),\s*T_ref\s*=\s*(\S+)\s*C,(.*)"
+
+
+def read_shift(notes) -> ShiftFit | None:
+    """The shift function of a master-curve file's comments (:func:`shift_line`), or None."""
+    import re
+
+    for note in notes:
+        m = re.fullmatch(_SHIFT_RE, note.strip())
+        if not m:
+            continue
+        pairs = [p.split("=") for p in m.group(3).split(",")]
+        try:
+            names = tuple(p[0].strip() for p in pairs)
+            values = tuple(float(p[1]) for p in pairs)
+            reference = float(m.group(2))
+        except (IndexError, ValueError):
+            raise AnalysisError(f"a shift-function comment that does not read: {note!r}"
+                                ) from None
+        if not all(math.isfinite(v) for v in (*values, reference)):
+            raise AnalysisError(f"a shift-function comment with a non-finite number: {note!r}")
+        return ShiftFit(m.group(1), names, values, (math.nan,) * len(values), reference)
+    return None
+
+
+def master_curve_text(sweeps: list[Sweep], shifts: ShiftFactors, fit: ShiftFit | None, *,
+                      source: str) -> str:
+    """The master curve as a material data file (SI units, sorted), its origin and shift
+    function in comments; ``fit-material`` reads it and its ``--export`` writes the shift."""
+    x, y, y2 = master_curve(sweeps, shifts)
+    notes = [f"master curve at T_ref = {shifts.reference:.6g} C from {source} "
+             f"({len(sweeps)} sweeps, {shifts.temperatures.min():g} to "
+             f"{shifts.temperatures.max():g} C; shifted by ve-circuits master-curve)"]
+    if fit is not None:
+        notes.append(shift_line(fit))
+    if shifts.domain == "time":
+        head, cols = "t [s], G [Pa]", [x, y]
+    elif y2 is None:
+        head, cols = "omega [rad/s], E' [Pa]", [x, y]
+    else:
+        head, cols = "omega [rad/s], E' [Pa], E'' [Pa]", [x, y, y2]
+    lines = [f"# {n}" for n in notes] + [head]
+    lines += [", ".join(f"{v:.12g}" for v in row) for row in zip(*cols, strict=True)]
+    return "\n".join(lines) + "\n"
