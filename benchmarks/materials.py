@@ -14,6 +14,13 @@ reduction of the number of terms, its own suggested count at its default
 tolerance 1.5; the time includes the fit before it).  Ours: ``fit_prony(data)``
 with ``arms="auto"``.
 
+Then the WLF constants of pyvisco's example temperature sweeps (``time_raw.csv``,
+21 temperatures): pyvisco's own shift routine and WLF fit (``master.get_aT``,
+``shift.fit_WLF`` at its reference 3 C, the 2.51 C set rounded as it rounds), its
+WLF fit of its published shift factors, and ours (``shift_factors``, ``fit_wlf`` at
+2.51 C, errors widened by the WLF form's misfit; also moved to 3 C exactly:
+``C2' = C2 + dT``, ``C1' = C1 C2/(C2 + dT)``).
+
 Both are scored the same way: the RMS over the data points of
 ``ln(model) - ln(data)`` (for the frequency curve E' and E'' together), with
 the model evaluated from each program's Prony terms by the same closed form
@@ -111,6 +118,45 @@ def pyvisco_file(kind: str) -> Path:
     return out
 
 
+def wlf_rows() -> list[tuple[str, float, float, float, str]]:
+    """(who, T_ref, C1, C2, note) for pyvisco's time sweeps."""
+    import pandas as pd
+    import pyvisco as visco
+
+    from ve_circuits.materials.tts import fit_wlf, read_sweeps, shift_factors
+
+    path = DATA / "time_raw.csv"
+    rows = [line for line in path.read_text().splitlines() if line and not line.startswith("#")]
+    raw_path = Path(os.environ.get("TMPDIR", "/tmp")) / "ve_bench_pyvisco_time_raw.csv"
+    raw_path.write_text("t,E_relax,T,Set\ns,MPa,C,-\n" + "\n".join(rows[1:]) + "\n")
+    out = []
+    sink = io.StringIO()
+    with redirect_stdout(sink), redirect_stderr(sink), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t0 = time.perf_counter()
+        df_raw, _t, _u = visco.load.user_raw(visco.load.file(str(raw_path)), "time", "E")
+        df_at, _ = visco.master.get_aT(df_raw, 3.0)
+        _, c1, c2 = visco.shift.fit_WLF(3.0, df_at).values[0]
+        out.append(("pyvisco get_aT + fit_WLF", 3.0, c1, c2,
+                    f"{time.perf_counter() - t0:.2f} s"))
+        pub = np.loadtxt(DATA / "time_raw_shift_factors.csv", delimiter=",", comments="#",
+                         skiprows=4)
+        _, c1, c2 = visco.shift.fit_WLF(3.0, pd.DataFrame({"T": pub[:, 0],
+                                                           "log_aT": pub[:, 1]})).values[0]
+        out.append(("pyvisco fit_WLF of its published factors", 3.0, c1, c2, ""))
+    t0 = time.perf_counter()
+    domain, sweeps = read_sweeps(path)
+    ref = min((sw.temperature for sw in sweeps), key=lambda temp: abs(temp - 3.0))
+    fit = fit_wlf(shift_factors(sweeps, reference=ref, domain=domain))
+    (c1, c2), (e1, e2) = fit.values, fit.stderr
+    out.append(("ve_circuits shift_factors + fit_wlf", ref, c1, c2,
+                f"+- {e1:.2g}, +- {e2:.2g} (chi2/dof {fit.misfit:.3g}); "
+                f"{time.perf_counter() - t0:.2f} s"))
+    dt = 3.0 - ref
+    out.append(("ve_circuits, moved to 3 C", 3.0, c1 * c2 / (c2 + dt), c2 + dt, ""))
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -130,6 +176,10 @@ def main() -> None:
             einf, moduli, taus, n, note = result
             err = rms_log(kind, data, einf, moduli, taus)
             print(f"{kind:6s} {name:15s} {n:4d} {err:10.4f} {statistics.median(times):9.2f} {note}")
+    print()
+    print(f"{'WLF constants of time_raw.csv':42s} {'T_ref [C]':>9s} {'C1':>8s} {'C2 [C]':>8s}")
+    for who, ref, c1, c2, note in wlf_rows():
+        print(f"{who:42s} {ref:9.3g} {c1:8.2f} {c2:8.1f}  {note}")
 
 
 if __name__ == "__main__":
