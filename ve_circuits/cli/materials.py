@@ -462,7 +462,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", metavar="OUT.png", help="data and fitted model")
     p.add_argument("--force", action="store_true", help="overwrite output files")
     p.set_defaults(run=cmd_fit_material)
+    _register_master_curve(subparsers)
 
+
+def _register_master_curve(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "master-curve", help="shift sweeps at several temperatures onto a master curve (TTS)",
         description="Time-temperature superposition: read relaxation or DMA sweeps at several "
