@@ -34,6 +34,7 @@ GOOD = HEAD + rows()
     ("one_temperature.csv", HEAD + rows((20.0,)), "one temperature only"),
     ("wrong_unit.csv", GOOD.replace("[MPa]", "[furlong]"), "wrong_unit.csv:1"),
     ("ragged.csv", GOOD + "1, 2\n", "ragged.csv:26"),
+    ("two_temperatures.csv", HEAD + rows((0.0, 20.0)), "3 or more temperatures besides"),
     ("no_temperature.csv", "t [s], G [MPa]\n1, 2\n2, 1.5\n3, 1.2\n4, 1.1\n", "temperature"),
 ])
 def test_master_curve_refuses_bad_sweeps_naming_the_file(name, content, says, cli, put, h):

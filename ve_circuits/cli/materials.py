@@ -287,9 +287,12 @@ def cmd_master_curve(args: argparse.Namespace) -> int:
                      out=output_target(args.out, force=args.force),
                      plot=output_target(args.plot, force=args.force, plot=True))
     domain, sweeps = read_sweeps(args.sweeps)
-    reference = nearest_reference(sweeps, args.tref)
-    shifts = shift_factors(sweeps, reference=reference, domain=domain)
-    fit = fit_shift(shifts, args.shift, degree=args.degree)
+    try:
+        reference = nearest_reference(sweeps, args.tref)
+        shifts = shift_factors(sweeps, reference=reference, domain=domain)
+        fit = fit_shift(shifts, args.shift, degree=args.degree)
+    except AnalysisError as err:
+        raise AnalysisError(f"{args.sweeps}: {err}") from None
     if args.json:
         text = json.dumps(_master_json(args, shifts, fit), indent=2, allow_nan=False) + "\n"
     else:
@@ -322,7 +325,7 @@ def _master_text(args: argparse.Namespace, sweeps, shifts, fit) -> str:
     units = {"C2": "C", "Ea": "J/mol"}
     lines.append(f"{fit.kind} shift function, {form}, T_ref = {fit.reference:.6g} C:")
     for name, value, se in zip(fit.names, fit.values, fit.stderr, strict=True):
-        unit = units.get(name, "C^-k" if name.startswith("c") else "")
+        unit = units.get(name, f"C^-{name[1:]}" if name.startswith("c") else "")
         lines.append(f"  {name:4s} = {value:12.6g} +- {se:.3g} {unit}".rstrip())
     lines.append(f"  chi-square per degree of freedom {fit.misfit:.3g}")
     if fit.note:

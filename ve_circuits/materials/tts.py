@@ -191,13 +191,29 @@ def _fit(kind: str, names, shifts: ShiftFactors, p0) -> ShiftFit:
     dt = shifts.temperatures - shifts.reference
     keep = ~np.isclose(dt, 0)  # the reference is 0 by definition
     sigma = np.maximum(shifts.stderr[keep], 1e-6)
+    if int(keep.sum()) <= len(p0):
+        raise AnalysisError(
+            f"the {kind} shift function has {len(p0)} constant(s): it needs shift factors at "
+            f"{len(p0) + 1} or more temperatures besides the reference (got "
+            f"{int(keep.sum())}) to be fitted with an uncertainty; measure more temperatures" +
+            ("" if len(p0) == 1 else " or choose a function with fewer constants (arrhenius "
+             "has one)"))
+    import warnings
+
+    from scipy.optimize import OptimizeWarning
+
     try:
-        popt, pcov = curve_fit(lambda x, *p: _FUNCTIONS[kind](x, shifts.reference, *p),
-                               dt[keep], shifts.log_at[keep], p0=p0, sigma=sigma,
-                               absolute_sigma=True, maxfev=20000)
-    except (RuntimeError, ValueError) as err:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", OptimizeWarning)
+            popt, pcov = curve_fit(lambda x, *p: _FUNCTIONS[kind](x, shifts.reference, *p),
+                                   dt[keep], shifts.log_at[keep], p0=p0, sigma=sigma,
+                                   absolute_sigma=True, maxfev=20000)
+    except (RuntimeError, ValueError, TypeError, OptimizeWarning) as err:
         raise AnalysisError(f"the {kind} shift function does not fit these shift factors "
                             f"({err})") from None
+    if not (np.all(np.isfinite(popt)) and np.all(np.isfinite(pcov))):
+        raise AnalysisError(f"the {kind} shift function's constants or their uncertainty "
+                            "could not be determined from these shift factors")
     fitted = _FUNCTIONS[kind](dt[keep], shifts.reference, *popt)
     dof = int(keep.sum()) - len(popt)
     chi2 = float(np.sum(((fitted - shifts.log_at[keep]) / sigma) ** 2))
