@@ -162,3 +162,24 @@ def test_units_import_no_scipy():
                            "print('scipy' in sys.modules)"], capture_output=True, text=True,
                           check=True, timeout=60)
     assert done.stdout.strip() == "False"
+
+
+def test_unit_systems_are_coherent_by_the_definitions():
+    """One klbf/in is 4448.2216152605 N / 0.0254 m; mass in klbf*s^2/in has the same factor
+    (F = m a with a in in/s^2); the named systems and FORCE/LENGTH; bad names list the table."""
+    from ve_circuits.units import unit_system
+
+    paper = unit_system("paper")
+    assert paper.factor("N/m") == pytest.approx(4448.2216152605 / 0.0254, rel=1e-15)
+    assert paper.factor("kg") == paper.factor("N*s/m") == paper.factor("N/m")
+    assert paper.factor("m/s") == paper.factor("m") == 0.0254
+    assert paper.factor("N") == 4448.2216152605
+    assert paper.label("m/s²") == "in/s²" and paper.label("N*s/m") == "klbf*s/in"
+    assert unit_system(" Field ").factor("N") == 4.4482216152605
+    assert unit_system("kN/mm").factor("N/m") == pytest.approx(1e6, rel=1e-15)
+    assert unit_system("si").label("Pa") == "Pa"
+    for bad in ("klbf", "in/klbf", "furlong/in", "paperr"):
+        with pytest.raises(ValueError, match="FORCE/LENGTH with FORCE one of n, dan"):
+            unit_system(bad)
+    with pytest.raises(KeyError, match="not a mechanical unit"):
+        paper.label("Pa")

@@ -149,24 +149,37 @@ def plot_time(t: ArrayLike, series: Mapping[str, ArrayLike], *, ax: Any | None =
 
 
 def plot_response(response: Any, names: Sequence[str] | None = None, *, ax: Any | None = None,
-                  title: str | None = None) -> Any:
-    """The outputs of a :class:`~ve_circuits.timedomain.timeresponse.Response` over time."""
+                  title: str | None = None, units: Mapping[str, str] | None = None) -> Any:
+    """The outputs of a :class:`~ve_circuits.timedomain.timeresponse.Response` over time.
+
+    ``units``: output name -> the unit its numbers are in, for a response in another
+    unit system than SI (``simulate --units paper``: ``{"x(top)": "in"}``)."""
     chosen = list(names) if names is not None else list(response.names)
-    electrical = response.netlist.domain.value == "electrical"
     series = {n: response[n] for n in chosen}
-    units = {n: output_quantity(n, response.netlist, electrical=electrical)[1] for n in chosen}
+    units = _response_units(response, chosen, units)
     return plot_time(response.t, series, ax=ax, units=units,
                      title=title or f"{response.netlist.title}: time response")
 
 
+def _response_units(response: Any, chosen: list[str],
+                    given: Mapping[str, str] | None) -> dict[str, str]:
+    """Each output's unit: ``given`` where it says, else the SI unit of its quantity."""
+    electrical = response.netlist.domain.value == "electrical"
+    return {n: (given or {}).get(n) or output_quantity(n, response.netlist,
+                                                       electrical=electrical)[1]
+            for n in chosen}
+
+
 def plot_response_by_unit(response: Any, names: Sequence[str] | None = None, *,
-                          axes: Sequence[Any] | None = None, title: str | None = None) -> Any:
+                          axes: Sequence[Any] | None = None, title: str | None = None,
+                          units: Mapping[str, str] | None = None) -> Any:
     """The outputs of a response over time, one panel per unit, sharing the time axis.
 
     Outputs of different quantities (a pressure of 1e5 Pa and a flow of 1e-4
     m^3/s) drawn on one axis hide all but the largest; here each unit gets its
     own panel, in the order the outputs first use it.  ``axes``: as many axes
-    as units (else a new figure).  Returns the axes as a numpy array.
+    as units (else a new figure); ``units`` as for :func:`plot_response`.  Returns the
+    axes as a numpy array.
 
     Examples
     --------
@@ -179,8 +192,7 @@ def plot_response_by_unit(response: Any, names: Sequence[str] | None = None, *,
     >>> plt.close("all")
     """
     chosen = list(names) if names is not None else list(response.names)
-    electrical = response.netlist.domain.value == "electrical"
-    units = {n: output_quantity(n, response.netlist, electrical=electrical)[1] for n in chosen}
+    units = _response_units(response, chosen, units)
     groups: dict[str, list[str]] = {}
     for n in chosen:
         groups.setdefault(units[n], []).append(n)

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Mapping
+from dataclasses import dataclass
 from fractions import Fraction
 from types import MappingProxyType
 
@@ -45,12 +46,15 @@ __all__ = [
     "LB_FT3",
     "PSI",
     "SPM",
+    "SYSTEMS",
     "UNITS",
     "WATER_DENSITY",
     "G",
+    "UnitSystem",
     "parse_quantity",
     "to_unit",
     "unit_factor",
+    "unit_system",
 ]
 
 
@@ -187,3 +191,92 @@ def to_unit(value: float, dimension: str, unit: str) -> float:
     0.008851
     """
     return value / unit_factor(dimension, unit)
+
+
+#: The named systems of ``--units``: name -> (force unit, length unit), seconds always.
+SYSTEMS: Mapping[str, tuple[str, str]] = MappingProxyType(
+    {"si": ("N", "m"), "paper": ("klbf", "in"), "field": ("lbf", "in")})
+
+# How a unit of the table is written in a header or on an axis (the table is lower case).
+_SPELLED = {"n": "N", "dan": "daN", "kn": "kN", "mn": "MN", "um": "µm"}
+
+# The SI unit of a mechanical quantity -> its (force, length) exponents (time in s).
+_MECHANICAL = {"N": (1, 0), "m": (0, 1), "m/s": (0, 1), "m/s^2": (0, 1), "m/s²": (0, 1),
+               "N/m": (1, -1), "N*s/m": (1, -1), "kg": (1, -1), "J": (1, 1), "W": (1, 1)}
+
+
+@dataclass(frozen=True)
+class UnitSystem:
+    """A coherent mechanical unit system: a force unit, a length unit and the second.
+
+    Every mechanical quantity has its unit in it: stiffness force/length, damping
+    force*s/length, mass force*s^2/length, velocity length/s.  A netlist whose numbers
+    are in one system gives its responses in that system, with no factor applied (the
+    laws are the same in every coherent system); the factors below convert a series
+    read in SI into it, and name the outputs' units.
+
+    Examples
+    --------
+    >>> paper = unit_system("paper")
+    >>> paper.label("N/m"), paper.label("m/s"), paper.label("kg")
+    ('klbf/in', 'in/s', 'klbf*s^2/in')
+    >>> round(paper.factor("N/m"), 3)  # one klbf/in in N/m
+    175126.835
+    """
+
+    name: str
+    force: str  #: as the header spells it, e.g. ``klbf``
+    length: str  #: e.g. ``in``
+
+    def _exponents(self, si_unit: str) -> tuple[int, int]:
+        try:
+            return _MECHANICAL[si_unit]
+        except KeyError:
+            raise KeyError(f"{si_unit!r} is not a mechanical unit (one of "
+                           f"{', '.join(_MECHANICAL)})") from None
+
+    def factor(self, si_unit: str) -> float:
+        """The SI value of one unit of this system for a quantity whose SI unit is
+        ``si_unit`` (``"N"``, ``"m"``, ``"m/s"``, ``"N/m"``, ``"kg"``, ``"J"`` ...)."""
+        fe, le = self._exponents(si_unit)
+        return (unit_factor("force", self.force) ** fe) * (unit_factor("length", self.length)
+                                                           ** le)
+
+    def label(self, si_unit: str) -> str:
+        """How the unit of the quantity whose SI unit is ``si_unit`` is written here."""
+        if self.name == "si":  # every SI unit, hydraulic and electrical ones too
+            return si_unit
+        self._exponents(si_unit)  # a quantity this system has
+        f, length = self.force, self.length
+        return {"N": f, "m": length, "m/s": f"{length}/s", "m/s^2": f"{length}/s^2",
+                "m/s²": f"{length}/s²", "N/m": f"{f}/{length}", "N*s/m": f"{f}*s/{length}",
+                "kg": f"{f}*s^2/{length}", "J": f"{f}*{length}", "W": f"{f}*{length}/s",
+                }[si_unit]
+
+
+def unit_system(text: str) -> UnitSystem:
+    """The unit system named ``text``: ``si`` (N, m), ``paper`` (klbf, in: the seed
+    paper's reading), ``field`` (lbf, in) or ``FORCE/LENGTH`` with units of the table
+    (``kN/mm``).
+
+    Raises ``ValueError`` naming what is accepted.
+
+    >>> unit_system("kN/mm")
+    UnitSystem(name='kN/mm', force='kN', length='mm')
+    >>> unit_system("furlong")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: 'furlong' is not a unit system: expected si, paper, field or FORCE/LENGTH ...
+    """
+    key = text.strip().lower()
+    if key in SYSTEMS:
+        force, length = SYSTEMS[key]
+        return UnitSystem(key, force, length)
+    force, slash, length = key.partition("/")
+    accepted = (f"expected {', '.join(SYSTEMS)} or FORCE/LENGTH with FORCE one of "
+                f"{', '.join(_TABLE['force'])} and LENGTH one of {', '.join(_TABLE['length'])} "
+                "(e.g. klbf/in)")
+    if not slash or force.strip() not in _TABLE["force"] or length.strip() not in _TABLE["length"]:
+        raise ValueError(f"{text!r} is not a unit system: {accepted}")
+    force, length = (_SPELLED.get(u.strip(), u.strip()) for u in (force, length))
+    return UnitSystem(f"{force}/{length}", force, length)

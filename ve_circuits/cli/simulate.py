@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     import numpy as np
 
     from ve_circuits.netlist.parser import Netlist
+    from ve_circuits.units import UnitSystem
 
 __all__ = ["cmd_simulate", "register"]
 
@@ -39,20 +40,62 @@ __all__ = ["cmd_simulate", "register"]
 _LONG_RUN = 2_000_000
 
 
-def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray) -> str:
+def _csv_text(names: tuple[str, ...], t: np.ndarray, y: np.ndarray,
+              units: dict[str, str] | None = None) -> str:
+    """The CSV; with ``units`` (``--units``) every column says its unit: ``x(top) [in]``."""
     import numpy as np
 
-    header = ",".join(f'"{n}"' if "," in n else n for n in ("t", *names))
+    columns = ("t", *names) if units is None else (
+        "t [s]", *(f"{n} [{units[n]}]" for n in names))
+    header = ",".join(f'"{n}"' if "," in n else n for n in columns)
     buf = io.StringIO()
     buf.write(header + "\n")
     np.savetxt(buf, np.column_stack((t, y)), delimiter=",", fmt="%.12g")
     return buf.getvalue()
 
 
+def _unit_system(text: str) -> UnitSystem:
+    """``--units``: a named system or FORCE/LENGTH; a bad name is a usage error (exit 2)
+    that lists what is accepted."""
+    from ve_circuits.units import unit_system
+
+    try:
+        return unit_system(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def _series(path: str, element, args: argparse.Namespace, *, periodic: bool):
+    """A CSV series for a source, in SI or (``--units``) in the chosen system."""
+    from ve_circuits.timedomain.series import load_series, load_series_in
+
+    if args.units is None or args.units.name == "si":
+        return load_series(path, periodic=periodic, unit=element.kind.unit)
+    return load_series_in(path, args.units, unit=element.kind.unit, periodic=periodic)
+
+
+def _check_units(args: argparse.Namespace, netlist: Netlist) -> None:
+    """``--units`` other than SI: only for a mechanical network (its numbers are read in the
+    system, and a hydraulic or electrical value has no unit there), without ``--energy``."""
+    if args.units is None or args.units.name == "si":
+        return
+    foreign = [e.name for e in netlist.elements
+               if e.kind.domain.value != "mechanical" or e.kind.prefix]
+    if netlist.domain.value != "mechanical" or foreign:
+        what = ", ".join(foreign[:5]) or f"a {netlist.domain.value} netlist"
+        raise UsageError(f"--units {args.units.name}: only for a mechanical network (masses, "
+                         f"springs, dashpots, inerters, friction, stops, mechanical sources); "
+                         f"{netlist.source} has {what}, whose values are SI only: use --units si")
+    if args.energy:
+        raise UsageError(f"--units {args.units.name} with --energy: the energy report is in "
+                         "joules; use --units si for it")
+
+
 def _inputs(args: argparse.Namespace, netlist: Netlist, values: dict[str, float]
             ) -> dict[str, object]:
-    """The waveforms of --input and --input-csv (and repeated CSV sources), by source."""
-    from ve_circuits.timedomain.timeresponse import load_series, parse_waveform
+    """The waveforms of --input and --input-csv (and repeated CSV sources), by source; with
+    ``--units`` every CSV series, the netlist's own too, in the chosen system."""
+    from ve_circuits.timedomain.timeresponse import parse_waveform
 
     inputs: dict[str, object] = {}
     for src, text in parse_pairs(args.input, "--input", example="F1='SIN(0 1 0.5)'",
@@ -66,15 +109,14 @@ def _inputs(args: argparse.Namespace, netlist: Netlist, values: dict[str, float]
             raise AnalysisError(f"--input-csv {src}=...: no source {src!r} in {netlist.source} "
                                 f"(sources: {names})")
         element = netlist.element(src)
-        inputs[element.name] = load_series(path, periodic=periodic, unit=element.kind.unit)
-    if args.repeat:
-        # CSV sources of the netlist itself repeat too.
-        from ve_circuits.timedomain.timeresponse import source_waveform
-
+        inputs[element.name] = _series(path, element, args, periodic=periodic)
+    if args.repeat or (args.units is not None and args.units.name != "si"):
+        # CSV sources of the netlist itself repeat too, and are read in the system.
         numeric = netlist.numeric(values)  # --param values, applied once here
         for e in numeric.sources:
             if e.name not in inputs and e.source is not None and e.source.kind == "CSV":
-                inputs[e.name] = source_waveform(e, periodic=True)
+                assert e.source.path is not None
+                inputs[e.name] = _series(e.source.path, e, args, periodic=periodic)
     return inputs
 
 
@@ -91,6 +133,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     # The --param values are applied once, by simulate(values=...): loading with them
     # too removed the parameters, and simulate then failed on "no parameter 'k'".
     netlist = load(args.file)
+    _check_units(args, netlist)
     values = parse_param_options(args.param)
     try:
         netlist.with_values(values)  # unknown names and bad values: exit 2 here
@@ -133,7 +176,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
               f"amplification {response.cond:.3g}: about {bound:.1g} relative)", file=sys.stderr)
         if response.start:
             print(f"periodic start: {response.start}", file=sys.stderr)
-    text = _csv_text(response.names, response.t, response.y)
+    units = _output_units(args, response)
+    text = _csv_text(response.names, response.t, response.y, units)
     if csv_path is None and (plot_path is None or args.csv == "-"):  # --csv -: stdout
         sys.stdout.write(text)
     if csv_path is not None:
@@ -148,10 +192,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         electrical = net.domain.value == "electrical"
         several = len({plots.output_quantity(n, net, electrical=electrical)[1]
                        for n in response.names}) > 1
+        if units is not None and args.units.name != "si":
+            what += f", in {args.units.force}, {args.units.length} and s"
         if several:  # one panel per unit: a flow next to a pressure would be a flat line
-            fig = plots.plot_response_by_unit(response, title=f"{netlist.title}: {what}")[0].figure
+            fig = plots.plot_response_by_unit(response, title=f"{netlist.title}: {what}",
+                                              units=units)[0].figure
         else:
-            fig = plots.plot_response(response, title=f"{netlist.title}: {what}").figure
+            fig = plots.plot_response(response, title=f"{netlist.title}: {what}",
+                                      units=units).figure
         save_figure(fig, plot_path, force=args.force)
         print(f"wrote {plot_path}", file=sys.stderr)
     if args.energy:
@@ -161,6 +209,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+
+
+def _output_units(args: argparse.Namespace, response) -> dict[str, str] | None:
+    """With ``--units``: each output's unit in the chosen system (``x(top)`` -> ``in``)."""
+    if args.units is None:
+        return None
+    from ve_circuits import plots
+
+    net = response.netlist
+    electrical = net.domain.value == "electrical"
+    return {n: args.units.label(plots.output_quantity(n, net, electrical=electrical)[1])
+            for n in response.names}
 
 
 def _has_valves(netlist: Netlist) -> bool:
@@ -233,6 +293,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--input-csv", action="append", metavar="SRC=PATH",
                    help="drive a source with a CSV time series 'time, value' (units from the "
                    "header: s; N, kN, lbf; lbf is converted to N)")
+    p.add_argument("--units", type=_unit_system, metavar="SYSTEM",
+                   help="the unit system of every bare number -- the netlist's values, "
+                   "--input, --ic, a CSV value column without a unit -- and of the outputs "
+                   "(CSV header and plot axes then say each unit): si (N, m), paper (klbf, "
+                   "in: the seed paper's reading, k in klbf/in, m in klbf*s^2/in), field "
+                   "(lbf, in) or FORCE/LENGTH (e.g. kN/mm); seconds always.  Mechanical "
+                   "networks only.  Without it: SI and the header 't,<output>,...'")
     p.add_argument("--ic", action="append", metavar="QUANTITY=VALUE",
                    help="initial condition at t = 0- (overrides the netlist's .ic): x(node)= "
                    "displacement [m] (springs stretched to match), v(node)= velocity of a "

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,14 +20,17 @@ from ve_circuits.errors import NetlistError
 from ve_circuits.timedomain import waveforms as wf
 from ve_circuits.units import UNITS
 
-__all__ = ["load_series"]
+if TYPE_CHECKING:
+    from ve_circuits.units import UnitSystem
+
+__all__ = ["load_series", "load_series_in"]
 
 _VALUE_UNITS = {**{u: UNITS["force"][u] for u in ("n", "kn", "lbf", "klbf", "kip")},
                 **{u: UNITS["length"][u] for u in ("m", "mm", "in", "ft")},
-                "m/s": 1.0, "v": 1.0, "a": 1.0}
+                **{u: UNITS["velocity"][u] for u in ("m/s", "in/s", "ft/s")}, "v": 1.0, "a": 1.0}
 #: The SI unit each value unit above converts to (checked against the source's own).
 _VALUE_SI = {"n": "N", "kn": "N", "lbf": "N", "klbf": "N", "kip": "N", "m": "m", "mm": "m",
-             "in": "m", "ft": "m", "m/s": "m/s", "v": "V", "a": "A"}
+             "in": "m", "ft": "m", "m/s": "m/s", "in/s": "m/s", "ft/s": "m/s", "v": "V", "a": "A"}
 _TIME_UNITS = {u: UNITS["time"][u] for u in ("s", "ms", "min")}
 _UNIT_RE = re.compile(r"(?:\[\s*([^\]]+?)\s*\]|\(\s*([^)]+?)\s*\)|_([A-Za-z/]+))\s*$")
 
@@ -77,10 +81,12 @@ def _column_units(fields: list[str], declared: dict[str, str]) -> tuple[str | No
 
 
 def _header_scales(fields: list[str], declared: dict[str, str], unit: str | None,
-                   name: str, number: int, raw: str) -> tuple[float, float]:
-    """Time and value scales to SI from a header row (and the declared units)."""
+                   name: str, number: int, raw: str, *, bare: float = 1.0
+                   ) -> tuple[float, float]:
+    """Time and value scales to SI from a header row (and the declared units); a value
+    column without a unit is in ``bare`` (the SI value of one of its units)."""
     tu, vu = _column_units(fields, declared) if len(fields) >= 2 else (None, None)
-    t_scale = v_scale = 1.0
+    t_scale, v_scale = 1.0, bare
     if tu is not None:
         if tu not in _TIME_UNITS:
             raise NetlistError(f"unknown time unit {tu!r} in the header", source=name,
@@ -89,7 +95,8 @@ def _header_scales(fields: list[str], declared: dict[str, str], unit: str | None
     if vu is not None:
         if vu not in _VALUE_UNITS:
             raise NetlistError(f"unknown unit {vu!r} in the header", source=name, line=number,
-                               text=raw, expected="N, kN, lbf, klbf, kip, m, mm, in or ft")
+                               text=raw,
+                               expected="N, kN, lbf, klbf, kip, m, mm, in, ft, m/s, in/s or ft/s")
         if unit is not None and _VALUE_SI[vu] != unit:
             raise NetlistError(
                 f"the value column {fields[1]!r} is in {vu!r}, a quantity in "
@@ -119,7 +126,7 @@ def _close_period(times: list[float], vals: list[float], spm: float, name: str) 
 
 
 def load_series(path: str | Path, *, periodic: bool = False,
-                unit: str | None = None) -> wf.Series:
+                unit: str | None = None, bare: float = 1.0) -> wf.Series:
     """Read a CSV time series (time, value) into a
     :class:`~ve_circuits.timedomain.waveforms.Series`.
 
@@ -137,6 +144,8 @@ def load_series(path: str | Path, *, periodic: bool = False,
     closing sample (the last within one sample of ``60/N``) is closed with the first.
     ``unit``: the SI unit of the source it drives (``"N"`` for a force source): a header
     unit of another kind (a position in ``in`` driving a force) is an error.
+    ``bare``: the SI value of one unit of a value column whose unit is not given (1: SI;
+    ``simulate --units paper`` passes one klbf for a force, so bare numbers are klbf).
 
     Raises
     ------
@@ -168,7 +177,7 @@ def load_series(path: str | Path, *, periodic: bool = False,
     declared, spm = _declared(lines, name)
     times: list[float] = []
     vals: list[float] = []
-    t_scale, v_scale = 1.0, 1.0
+    t_scale, v_scale = 1.0, bare
     header_seen = False
     for number, raw in enumerate(lines, start=1):
         text = raw.strip()
@@ -182,7 +191,8 @@ def load_series(path: str | Path, *, periodic: bool = False,
         except ValueError:
             if not times and not header_seen:
                 header_seen = True
-                t_scale, v_scale = _header_scales(fields, declared, unit, name, number, raw)
+                t_scale, v_scale = _header_scales(fields, declared, unit, name, number, raw,
+                                                  bare=bare)
                 continue
             raise NetlistError("bad data row", source=name, line=number, text=raw,
                                expected="'time, value' numbers") from None
@@ -201,3 +211,25 @@ def load_series(path: str | Path, *, periodic: bool = False,
     if periodic and spm is not None and spm > 0:
         _close_period(times, vals, spm, name)
     return wf.Series(tuple(times), tuple(vals), periodic=periodic)
+
+
+def load_series_in(path: str | Path, system: UnitSystem, *, unit: str,
+                   periodic: bool = False) -> wf.Series:
+    """A CSV series (:func:`load_series`) expressed in a unit system: the values in the
+    system's unit of the quantity whose SI unit is ``unit`` (a force in klbf for
+    ``unit_system("paper")``).  A header unit converts as always; a value column without
+    one is already in the system's unit.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from ve_circuits.units import unit_system
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     p = os.path.join(d, "f.csv")
+    ...     _ = open(p, "w").write("t [s],load [lbf]\\n0,1000\\n1,2500\\n")
+    ...     load_series_in(p, unit_system("paper"), unit="N").values
+    (1.0, 2.5)
+    """
+    factor = system.factor(unit)
+    si = load_series(path, periodic=periodic, unit=unit, bare=factor)
+    return wf.Series(si.times, tuple(v / factor for v in si.values), periodic=si.periodic)
