@@ -1,0 +1,305 @@
+"""The numbers and trends the docs, the README and the notebooks' text state about results,
+read from the files and recomputed (docs/claims.md lists every claim and where it is
+checked).  Each test finds its sentence by a pattern, so a sentence that changes fails
+here until the test is updated with it; the values are recomputed by a route written in the
+test where one is cheap (harmonic balance or ``scipy.signal`` on the hand-written
+transfer functions, ``numpy`` on the CSV), else by the package's own run, to keep the text
+equal to what the code gives.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import nbformat
+import numpy as np
+import pytest
+from scipy import signal
+
+ROOT = Path(__file__).resolve().parents[2]
+LOAD = ROOT / "netlists" / "data" / "polished_rod_load.csv"
+LBF = 4.4482216152605  # N, the definition
+KLBF = 1e3 * LBF
+INCH = 0.0254  # m
+# the paper's values, as netlists/kelvin.net and maxwell.net give them
+M, K, K0, C0, W0 = 1.0, 4.0, 4.0, 0.2, 10.0
+
+
+def _flat(relative: str) -> str:
+    return " ".join((ROOT / relative).read_text(encoding="utf-8").split())
+
+
+def _markdown(name: str) -> str:
+    nb = nbformat.read(ROOT / "notebooks" / name, as_version=4)
+    return " ".join(" ".join(c.source for c in nb.cells if c.cell_type == "markdown").split())
+
+
+def _number(text: str) -> float:
+    return float(text.replace(",", ""))
+
+
+def _said(pattern: str, text: str, where: str) -> tuple[float, ...]:
+    found = re.search(pattern, text)
+    assert found, f"{where}: the sentence /{pattern}/ is gone or changed: update this test"
+    return tuple(_number(g) for g in found.groups())
+
+
+def _load() -> tuple[np.ndarray, np.ndarray]:
+    """The shipped load by numpy alone: time [s], load [lbf] (the header says lbf)."""
+    lines = [ln for ln in LOAD.read_text().splitlines() if ln and not ln.startswith("#")]
+    assert "lbf" in lines[0]
+    data = np.array([[float(c) for c in ln.split(",")[:2]] for ln in lines[1:]])
+    return data[:, 0], data[:, 1]
+
+
+def _loops(samples: int = 4096) -> dict[str, np.ndarray]:
+    """The models' periodic x(top) under the load in klbf, by harmonic balance on the
+    hand-written transfer functions: Kelvin 1/(m s^2 + k (k0 + c0 s)/(k + k0 + c0 s)),
+    Maxwell (c0 s + k0)/(m c0 s^3 + m k0 s^2 + c0 (k + k0) s + k k0)."""
+    t, f = _load()
+    period = t[-1] - t[0]
+    grid = t[0] + np.arange(samples) * period / samples
+    force = np.interp(grid, t, f) / 1e3
+    s = 2j * np.pi * np.fft.rfftfreq(samples, period / samples)
+    kelvin = 1 / (M * s**2 + K * (K0 + C0 * s) / (K + K0 + C0 * s))
+    maxwell = (C0 * s + K0) / (M * C0 * s**3 + M * K0 * s**2 + C0 * (K + K0) * s + K * K0)
+    spectrum = np.fft.rfft(force)
+    return {name: np.fft.irfft(spectrum * h, samples)
+            for name, h in (("Kelvin", kelvin), ("Maxwell", maxwell))}
+
+
+# --- the paper's loops, their load and their units -------------------------------------
+
+def test_the_load_file_is_what_every_text_says():
+    t, f = _load()
+    step = np.diff(t)
+    period = t[-1] - t[0]
+    for where, text in (("docs/simulation.md", _flat("docs/simulation.md")),):
+        rate, num, den, spm, low, high = _said(
+            r"(\d+) samples/s, T = (\d+)/(\d+) s \(([\d.]+) strokes/min\), ([\d,]+) to "
+            r"([\d,]+) lbf", text, where)
+        assert np.allclose(step, 1 / rate, atol=1e-6) and period == pytest.approx(num / den)
+        assert spm == pytest.approx(60 / period, abs=0.005)
+        assert (low, high) == (pytest.approx(f.min(), abs=0.5), pytest.approx(f.max(), abs=0.5))
+    for name in ("paper_figures.ipynb", "kelvin_maxwell.ipynb"):
+        low, high = _said(r"([\d,]+)–([\d,]+) lbf", _markdown(name), name)
+        assert (low, high) == (pytest.approx(f.min(), abs=0.5), pytest.approx(f.max(), abs=0.5))
+    spm, = _said(r"([\d.]+) strokes/min\)", _markdown("paper_figures.ipynb"), "paper_figures")
+    assert spm == pytest.approx(60 / period, abs=0.05)
+    low, high = _said(r"the card's ([\d.]+)–([\d.]+) klbf", _markdown("paper_figures.ipynb"),
+                      "paper_figures")
+    assert (low, high) == (pytest.approx(f.min() / 1e3, abs=0.05),
+                           pytest.approx(f.max() / 1e3, abs=0.05))
+    kn, = _said(r"under a load of about (\d+) kN", _flat("docs/simulation.md"), "simulation")
+    assert kn == pytest.approx(np.mean(f) * LBF / 1e3, rel=0.05)
+
+
+def test_the_loop_spans_in_readme_simulation_and_teaching():
+    loops = _loops()
+    stroke = {name: 85 * np.ptp(x) for name, x in loops.items()}  # inches
+    newtons = stroke["Kelvin"] * KLBF / 1e6  # the load read in N, the model in SI: 1e6 m
+    readme = _flat("README.md")
+    kel, mx, big = _said(r"the loops span (\d+) in and (\d+) in, .*?span ([\d.]+)e6 m", readme,
+                         "README.md")
+    assert (kel, mx) == (pytest.approx(stroke["Kelvin"], abs=1),
+                         pytest.approx(stroke["Maxwell"], abs=1))
+    assert big == pytest.approx(newtons, abs=0.05)
+    sim = _flat("docs/simulation.md")
+    kel, mx = _said(r"85 × the displacement spans (\d+) in \(Kelvin\) and (\d+) in \(Maxwell\)",
+                    sim, "docs/simulation.md")
+    assert (kel, mx) == (pytest.approx(stroke["Kelvin"], abs=1),
+                         pytest.approx(stroke["Maxwell"], abs=1))
+    assert _said(r"would span ~([\d.]+)e6 m", sim, "simulation")[0] == pytest.approx(
+        newtons, abs=0.05)
+    assert _said(r"85 × its swing the (\d+) in", sim, "simulation")[0] == pytest.approx(
+        stroke["Kelvin"], abs=1)
+    for name in ("paper_figures.ipynb", "kelvin_maxwell.ipynb"):
+        big, = _said(r"span[s]? (?:about |~)([\d.]+) × 10⁶ m", _markdown(name), name)
+        assert big == pytest.approx(newtons, abs=0.05)
+    low, high = _said(r"within the ~(\d+)–(\d+) in of long-stroke units",
+                      _markdown("paper_figures.ipynb"), "paper_figures")
+    assert low < min(stroke.values()) and max(stroke.values()) < high
+
+
+def test_the_paper_values_in_the_notebooks_are_the_netlists():
+    text = (ROOT / "netlists" / "kelvin.net").read_text() + (ROOT / "netlists" / "maxwell.net"
+                                                              ).read_text()
+    params = dict(re.findall(r"\b(m|k|k0|c0|W0)\s*=\s*([\d.]+)", text))
+    assert {n: float(v) for n, v in params.items()} == {"m": M, "k": K, "k0": K0, "c0": C0,
+                                                        "W0": W0}
+    md = _markdown("paper_figures.ipynb")
+    m, k, c0, w0 = _said(r"`m = ([\d.]+) kg`, `k = k0 = ([\d.]+) N/m`, `c0 = ([\d.]+) N·s/m`, "
+                         r"`W0 = ([\d.]+) N`", md, "paper_figures")
+    assert (m, k, c0, w0) == (M, K, C0, W0)
+    end, = _said(r"`W0/k = ([\d.]+) m`", md, "paper_figures")
+    assert end == W0 / K  # Maxwell: the arm's dashpot carries nothing at rest
+    w0, = _said(r"A dead weight `W0 = ([\d.]+) N`", _markdown("kelvin_maxwell.ipynb"),
+                "kelvin_maxwell")
+    assert w0 == W0
+
+
+def test_simulate_units_doc_numbers_are_hand_calculations():
+    sim = _flat("docs/simulation.md")
+    tonnes, = _said(r"is 1 klbf·s²/in, (\d+) t\)", sim, "simulation")
+    assert tonnes == pytest.approx(KLBF / INCH / 1e3, abs=0.5)  # klbf*s^2/in in kg, / 1000
+    k, f, x = _said(r"A spring of ([\d.]+) klbf/in pushed by a series rising to ([\d.]+) klbf "
+                    r"stretches ([\d.]+) in", sim, "simulation")
+    assert x == f / k
+    low, high = _said(r"the load between ([\d.]+) and ([\d.]+) klbf", sim, "simulation")
+    _, load = _load()
+    assert (low, high) == (pytest.approx(load.min() / 1e3, abs=0.05),
+                           pytest.approx(load.max() / 1e3, abs=0.05))
+
+
+# --- the dead-weight responses ------------------------------------------------------------
+
+def test_simulation_md_maxwell_consistent_start_table():
+    """First peaks of x(top) under W0 from rest: the netlist's (x/F = (c0 s + k0)/D) and the
+    paper's form without the F' term (x/F = k0/D), D = m c0 s^3 + m k0 s^2 + c0 (k+k0) s + k k0."""
+    sim = _flat("docs/simulation.md")
+    consistent, dropped, at, gap = _said(
+        r"u''\(0\+\) = W0/m\) \| ([\d.]+) m \| — \| \| paper's form, F' term dropped, u''\(0\) "
+        r"= 0 \| ([\d.]+) m \(exact, t = ([\d.]+) s\) \| ([\d.]+) m \|", sim, "simulation")
+    den = [M * C0, M * K0, C0 * (K + K0), K * K0]
+    t = np.linspace(0, 30, 60001)
+    _, full = signal.step(([W0 * C0, W0 * K0], den), T=t)
+    _, without = signal.step(([W0 * K0], den), T=t)
+
+    def first_peak(y):
+        i = int(np.argmax(np.diff(np.sign(np.diff(y))) < 0)) + 1
+        return y[i], t[i]
+
+    assert consistent == pytest.approx(first_peak(full)[0], abs=5e-4)
+    assert (dropped, at) == (pytest.approx(first_peak(without)[0], abs=5e-4),
+                             pytest.approx(first_peak(without)[1], abs=5e-4))
+    assert gap == pytest.approx(np.abs(full - without).max(), abs=0.005)
+
+
+def test_tutorial_poles_decay_and_end_value():
+    text = (ROOT / "docs" / "tutorial.md").read_text(encoding="utf-8")
+    params = dict(re.findall(r"(\w+)=([\d.]+)", re.search(r"\.param (.*)", text).group(1)))
+    m, k, c, w = (float(params[n]) for n in ("m", "k", "c", "W"))
+    flat = " ".join(text.split())
+    re_, im_, inv, tau = _said(r"The poles `(-[\d.]+) ± ([\d.]+)j`: it rings at about [\d.]+ "
+                               r"rad/s and the ringing decays with the time constant `1/([\d.]+) "
+                               r"= ([\d.]+) s`", flat, "tutorial")
+    poles = np.roots([m, c, k])
+    assert re_ == pytest.approx(poles[0].real, abs=5e-3)
+    assert im_ == pytest.approx(abs(poles[0].imag), abs=5e-3)
+    assert inv == -re_ and tau == pytest.approx(-1 / poles[0].real)
+    t_end, decays = _said(r"over (\d+) s \((\w+) decay times\)", flat.replace("eight", "8"),
+                          "tutorial")
+    assert decays == pytest.approx(t_end / tau)
+    end, = _said(r"overshoots and settles at `W/k = ([\d.]+) m`", flat, "tutorial")
+    assert end == w / k
+    zeta = c / (2 * np.sqrt(k * m))
+    assert zeta < 1  # it overshoots: underdamped, by 1 + exp(-pi zeta / sqrt(1 - zeta^2))
+    assert np.exp(-t_end / tau) < 1e-3  # and has settled by t_end
+
+
+# --- periodic steady state and energy (docs/simulation.md) --------------------------------
+
+@pytest.mark.slow
+def test_periodic_state_agrees_with_a_long_run_and_the_energy_closes():
+    from ve_circuits.netlist.parser import read_netlist
+    from ve_circuits.timedomain.energy import energy_balance, loop_area
+    from ve_circuits.timedomain.timeresponse import load_series, periodic_response, simulate
+
+    sim = _flat("docs/simulation.md")
+    agree, = _said(r"It agrees with the last period of a long simulation to (1e-\d+)", sim,
+                   "simulation")
+    per_cycle, = _said(r"equals the energy dissipated per cycle \(to (1e-\d+)\)", sim,
+                       "simulation")
+    area, dt = _said(r"\((1e-\d+) relative at dt = ([\d.]+) s for the shipped load\)", sim,
+                     "simulation")
+    closes, = _said(r"the balance .*? is a real check \(it closes to ~(1e-\d+)\)", sim,
+                    "simulation")
+    net = read_netlist(ROOT / "netlists" / "kelvin.net")
+    load = load_series(LOAD, periodic=True)
+    p = periodic_response(net, outputs=["x(top)", "f(F1)"], inputs={"F1": load}, dt=dt)
+    periods = 100  # the slowest decay time is 40 s: 100 periods are 23 of them
+    long = simulate(net, outputs=["x(top)"], inputs={"F1": load}, t_end=periods * load.period,
+                    dt=dt)
+    shifted = long.t - (periods - 1) * load.period  # the last period, on the periodic grid
+    at = np.searchsorted(shifted, p.t - 1e-9)
+    common = np.abs(shifted[np.minimum(at, shifted.size - 1)] - p.t) < 1e-9
+    assert common.sum() > 200  # the load's knots (30 a second) are on both grids
+    gap = long["x(top)"][at[common]] - p["x(top)"][common]
+    assert np.abs(gap).max() <= agree * np.abs(p["x(top)"]).max()
+    e = energy_balance(p)
+    assert e.relative_residual <= 10 * closes
+    work, lost = float(e.total_work[-1]), float(e.total_dissipated[-1])  # over one period
+    assert abs(work - lost) <= per_cycle * abs(lost)
+    exact = abs(lost)
+    shoelace = abs(loop_area(p["x(top)"], -p["f(F1)"]))
+    assert abs(shoelace / exact - 1) <= 3 * area
+
+
+# --- teaching.md and analogies.md --------------------------------------------------------
+
+def test_teaching_counts_the_notebooks():
+    said = re.search(r"\b(\w+) notebooks, listed in the README", _flat("docs/teaching.md"))
+    words = {"five": 5, "six": 6, "seven": 7}
+    assert said and words[said.group(1).lower()] == len(list((ROOT / "notebooks").glob(
+        "*.ipynb")))
+
+
+def test_analogies_mode_frequency_of_the_paper_models():
+    w_k, w_m, t_end, dt, e_k, e_m = _said(
+        r"their lightly damped modes at `ω ≈ ([\d.]+) rad/s`, Kelvin, and `([\d.]+) rad/s`, "
+        r"Maxwell; (\d+) s, (\d+) ms\) that is about (\de-\d) and (\de-\d) of the mode's",
+        _flat("docs/analogies.md"), "analogies")
+    kelvin = np.roots([M * C0, M * (K + K0), C0 * K, K * K0])
+    maxwell = np.roots([M * C0, M * K0, C0 * (K + K0), K * K0])
+    for said, roots, bound in ((w_k, kelvin, e_k), (w_m, maxwell, e_m)):
+        omega = max(abs(r.imag) for r in roots)
+        assert said == pytest.approx(omega, abs=0.005)
+        error = t_end * (dt * 1e-3) ** 2 * omega**3 / 12  # the text's trapezoidal estimate
+        assert bound == pytest.approx(error, rel=0.1)
+
+
+# --- the pump (docs/pump.md) ----------------------------------------------------------
+
+@pytest.mark.slow
+def test_pump_table_model_columns_and_energy():
+    """The model columns of the typical-well table (PPRL / MPRL) at each speed and the
+    energy paragraph, recomputed by the package (2000 steps a stroke, the default; the
+    energy at 1,000 as the text says); the hand columns are tested in test_predict.py."""
+    from ve_circuits.pump.predict import HP, card_energy, example_well, predict_card
+
+    doc = (ROOT / "docs" / "pump.md").read_text(encoding="utf-8")
+    rows = re.findall(r"^\| \**([\d.]+)(, c = ([\d.]+))?\** \| [\d.]+ \| \**([\d,]+) [/(].*?\| "
+                      r"\**([\d,]+) [/(]", doc, flags=re.M)
+    assert len(rows) == 7, rows
+    for spm, _, damping, pprl, mprl in rows:
+        changes = {"spm": float(spm)} | ({"damping": float(damping)} if damping else {})
+        card = predict_card(example_well(**changes))
+        assert _number(pprl) == pytest.approx(card.surface_load.max() / LBF, abs=1)
+        assert _number(mprl) == pytest.approx(card.surface_load.min() / LBF, abs=1)
+    flat = " ".join(doc.split())
+    imbalance, hp, area, pump, rods = _said(
+        r"it closes to ([\d.]+e-\d+) at 1,000 steps for the full pump.*?The typical well "
+        r"takes ([\d.]+) hp at the polished rod \(a surface card of ([\d,]+) in·lbf\), gives "
+        r"([\d.]+) hp to the pump and loses ([\d.]+) hp in the rods", flat, "pump")
+    e = card_energy(predict_card(example_well(), steps=1000))
+    assert abs(e.imbalance) == pytest.approx(imbalance, rel=0.05)
+    assert (hp, pump, rods) == (pytest.approx(e.surface_power / HP, abs=0.005),
+                                pytest.approx(e.pump_power / HP, abs=0.005),
+                                pytest.approx(e.rod_dissipation / e.period / HP, abs=0.005))
+    assert area == pytest.approx(e.surface_work / (INCH * LBF), abs=1)
+
+
+@pytest.mark.slow
+def test_pump_grid_steps_change_the_loads_as_the_text_says():
+    from ve_circuits.pump.predict import example_well, predict_card
+
+    flat = _flat("docs/pump.md")
+    typical, slow_bound, slow_spm = _said(
+        r"1000 and 4000 give the same peak and minimum loads to (\de-\d) for the typical well "
+        r"at 6.4 SPM, to (\de-\d) at (\d) SPM", flat, "pump")
+    for spm, bound in ((6.4, typical), (slow_spm, slow_bound)):
+        coarse, fine = (predict_card(example_well(spm=spm), steps=n).surface_load
+                        for n in (1000, 4000))
+        worst = max(abs(coarse.max() / fine.max() - 1), abs(coarse.min() / fine.min() - 1))
+        assert worst <= bound and (spm == 6.4 or worst > typical)  # 8e-4 is not 2e-4
