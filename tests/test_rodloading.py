@@ -9,6 +9,8 @@ computed from the surface card.
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -89,9 +91,19 @@ def test_loads_at_a_taper_top_match_the_simulated_ladder():
     boundary = 0.5 * (tension[:, seg - 1] + tension[:, seg])
     sim = np.interp(dh.t, pc.t, boundary)[:-1]
     span = np.ptp(sim)
-    assert abs(ours.max() - sim.max()) < 0.02 * span
-    assert abs(ours.min() - sim.min()) < 0.02 * span
-    assert np.sqrt(np.mean((ours - sim) ** 2)) < 0.02 * span
+    peak, low = abs(ours.max() - sim.max()) / span, abs(ours.min() - sim.min()) / span
+    rms = np.sqrt(np.mean((ours - sim) ** 2)) / span
+    assert max(peak, low, rms) < 0.02
+    # docs/wells.md states the three numbers: they are these, to the digits it gives
+    root = next(p for p in Path(__file__).resolve().parents if (p / "pyproject.toml").is_file())
+    doc = " ".join((root / "docs" / "wells.md").read_text(encoding="utf-8").split())
+    said = re.search(r"peak ([\d.]+) %, minimum ([\d.]+) %, RMS ([\d.]+) % of the load range "
+                     r"\(the test asks (\d+) %", doc)
+    assert said, "docs/wells.md's sentence on the taper-boundary loads changed"
+    for text, value in zip(said.groups()[:3], (peak, low, rms), strict=True):
+        digits = len(text.partition(".")[2])
+        assert abs(100 * value - float(text)) <= 10.0 ** -digits, (text, 100 * value)
+    assert float(said.group(4)) == 2
 
 
 def _dh(loads: float, span: float) -> SimpleNamespace:
