@@ -303,3 +303,60 @@ def test_pump_grid_steps_change_the_loads_as_the_text_says():
                         for n in (1000, 4000))
         worst = max(abs(coarse.max() / fine.max() - 1), abs(coarse.min() / fine.min() - 1))
         assert worst <= bound and (spm == 6.4 or worst > typical)  # 8e-4 is not 2e-4
+
+
+# --- the card classifier's pasted results (docs/wells.md) --------------------------------
+
+def _confusion_blocks(text: str) -> list[tuple[tuple[float, ...], np.ndarray, int, float]]:
+    """Each pasted classifier result: (right, total, percent), the matrix, the number of
+    'not generated' lines after it, the worst fillage difference [%]."""
+    out = []
+    for head in re.finditer(r"(\d+) of (\d+) cards classified correctly \(([\d.]+)%\)", text):
+        rest = text[head.end():]
+        rows = []
+        for line in rest.splitlines()[1:]:
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if line.startswith("| true") or line.startswith("|---") or not line.strip():
+                continue
+            if not line.startswith("|"):
+                break
+            rows.append([int(c) for c in cells[1:]])
+        block = rest.split("fillage of", 1)
+        missing = block[0].count("- not generated:")
+        worst = float(re.match(r" (\d+) intake-limited cards: worst \|reported - "
+                               r"travelling-valve opening\| = ([\d.]+)%", block[1]).group(2))
+        out.append((tuple(float(g) for g in head.groups()), np.array(rows), missing, worst))
+    return out
+
+
+def test_wells_classifier_results_add_up_as_the_text_reads_them():
+    """The pasted output of benchmarks/card_classes.py (356 + 160 generated cards: minutes,
+    not rerun here): its counts, percentages, missing cards and the sentences that quote
+    them agree with the tables."""
+    doc = (ROOT / "docs" / "wells.md").read_text(encoding="utf-8")
+    (tuning, held) = _confusion_blocks(doc)
+    for (right, total, percent), matrix, missing, _ in (tuning, held):
+        assert matrix.shape == (10, 10)
+        assert np.trace(matrix) == right and matrix.sum() == total
+        assert percent == pytest.approx(100 * right / total, abs=0.05)
+        per_class = matrix.sum(axis=1)
+        assert per_class.max() * 10 - per_class.sum() == missing  # the not-generated ones
+    flat = " ".join(doc.split())
+    assert _said(r"\*\*not generated\*\*: (\d+) parted-rod cards", flat, "wells")[0] == tuning[2]
+    within = _said(r"within ([\d.]+) % \((\d+) tuning cards\) and ([\d.]+) % \((\d+) held-out "
+                   r"cards\)", flat, "wells")
+    assert within[0] == round(tuning[3], 1) and within[2] == round(held[3], 1)
+    names = ["full", "pound", "gas", "tv_leak", "sv_leak", "tag_up", "tag_down", "unanchored",
+             "worn_barrel", "parted"]
+    tm, hm = tuning[1], held[1]
+    ix = names.index
+    said = _said(r"unanchored tubing given as full pump\*\* \((\d+) tuning cards", flat, "wells")
+    assert said[0] == tm[ix("unanchored"), ix("full")]
+    said = _said(r"gas interference given as unanchored tubing\*\* \((\d+) tuning \+ (\d+) "
+                 r"held-out card", flat, "wells")
+    assert said == (tm[ix("gas"), ix("unanchored")], hm[ix("gas"), ix("unanchored")])
+    said = _said(r"standing-valve leak given as full pump\*\* \((\d+) held-out card", flat,
+                 "wells")
+    assert said[0] == hm[ix("sv_leak"), ix("full")]
+    off = (tm.sum() - np.trace(tm)) + (hm.sum() - np.trace(hm))
+    assert off == 3 + 2 + 1  # every confusion is one of the three explained
