@@ -10,6 +10,7 @@ the torque factor also by the classical closed form ``A R sin(alpha) / (C sin(be
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -285,14 +286,24 @@ def test_a_card_by_position_timed_by_the_unit_gives_the_timed_downhole_card(tmp_
     ref = downhole_card(timed, well.rods, damping=damping)
     span = np.ptp(ref.pump_load)
 
-    def error(kinematics):
+    def errors(kinematics):
         card = read_card(by_position, kinematics=kinematics)
         dh = downhole_card(card, well.rods, damping=damping)
-        return np.max(np.abs(np.interp(ref.t, dh.t, dh.pump_load, period=ref.period)
-                             - ref.pump_load)) / span
+        gap = np.interp(ref.t, dh.t, dh.pump_load, period=ref.period) - ref.pump_load
+        return np.max(np.abs(gap)) / span, np.sqrt(np.mean(gap**2)) / span
 
-    assert error(LinkageMotion(unit)) < 0.005
-    assert error("harmonic") > 0.03  # what the harmonic guess costs on this card
+    linkage, harmonic = errors(LinkageMotion(unit)), errors("harmonic")
+    assert linkage[0] < 0.005
+    assert harmonic[0] > 0.03  # what the harmonic guess costs on this card
+    # docs/unit.md states the three numbers: they are these, to the digits it gives
+    root = next(p for p in Path(__file__).resolve().parents if (p / "pyproject.toml").is_file())
+    doc = " ".join((root / "docs" / "unit.md").read_text(encoding="utf-8").split())
+    said = re.search(r"matches the timed one to \*\*([\d.]+) % of the pump-load range\*\*; the "
+                     r"harmonic guess misses by ([\d.]+) % \(max; ([\d.]+) % rms\)", doc)
+    assert said, "docs/unit.md's sentence on the card timed by the unit changed"
+    for text, value in zip(said.groups(), (linkage[0], *harmonic), strict=True):
+        digits = len(text.partition(".")[2])
+        assert abs(100 * value - float(text)) <= 10.0 ** -digits, (text, 100 * value)
 
 
 # ----------------------------------------------------------------------------------
