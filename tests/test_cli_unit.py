@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -30,6 +31,22 @@ def test_torque_report_in_oilfield_units_with_every_assumption(tmp_path):
     assert "Traceback" not in out.stderr
     rows = (tmp_path / "t.csv").read_text().splitlines()
     assert rows[1].startswith("theta_deg") and len(rows) == 2 + 400
+    # docs/unit.md's caption of this figure quotes this report: the same numbers
+    root = next(p for p in Path(__file__).resolve().parents if (p / "pyproject.toml").is_file())
+    doc = " ".join((root / "docs" / "unit.md").read_text(encoding="utf-8").split())
+    said = re.search(r"counterbalance \((\d+) in-klb\) and net torque; the net peak of (\d+) "
+                     r"in-klb is (\d+) % of the (\d+) in-klb rating \(OVERLOADED, exit 1\), and "
+                     r"even the optimal (\d+) in-klb leaves (\d+) %", doc)
+    assert said, "docs/unit.md's torque caption changed"
+    peak, share = (float(g) for g in re.search(
+        r"peak net torque: ([\d.]+) in-klb, gearbox ([\d.]+) %", out.stdout).groups())
+    rating = float(re.search(r"rated (\d+) in-klb", out.stdout).group(1))
+    cb = float(re.search(r"counterbalance: ([\d.]+) in-klb", out.stdout).group(1))
+    best, left = (float(g) for g in re.search(
+        r"optimal counterbalance \(minimum peak torque\): ([\d.]+) in-klb.*?, ([\d.]+) % of "
+        r"rating", out.stdout).groups())
+    quoted = [float(g) for g in said.groups()]
+    assert quoted == [round(cb), round(peak), int(share), rating, round(best), round(left)]
     assert (tmp_path / "t.png").stat().st_size > 10_000
     again = run("torque", str(CARD), "--well", str(WELL), "--csv", str(tmp_path / "t.csv"))
     assert again.returncode == 2 and "--force" in again.stderr
