@@ -360,3 +360,23 @@ def test_wells_classifier_results_add_up_as_the_text_reads_them():
     assert said[0] == hm[ix("sv_leak"), ix("full")]
     off = (tm.sum() - np.trace(tm)) + (hm.sum() - np.trace(hm))
     assert off == 3 + 2 + 1  # every confusion is one of the three explained
+
+
+def test_pump_table_percentages_are_the_ratios_of_its_own_columns():
+    """Every 'A / B (+x %)' of docs/pump.md's typical-well table: x = 100 (A/B - 1), with A
+    the model column (or the row's first number), B the hand estimate."""
+    doc = (ROOT / "docs" / "pump.md").read_text(encoding="utf-8")
+    block = doc.split("| SPM | N/N_o | PPRL model / Mills / rod-wave [lbf]", 1)[1]
+    table = [ln for ln in block.split("\n\n", 1)[0].splitlines()[2:] if ln.startswith("| ")]
+    assert len(table) == 7
+    checked = 0
+    for line in table:
+        for cell in line.replace("*", "").split("|")[3:]:
+            numbers = re.findall(r"([\d,.]+)(?: \(([+−-][\d.]+) %\))?", cell.strip())
+            model = _number(numbers[0][0]) if numbers and numbers[0][0] else None
+            for value, pct in numbers[1:] if numbers and not numbers[0][1] else []:
+                if pct:
+                    expected = 100 * (model / _number(value) - 1)
+                    assert float(pct.replace("−", "-")) == pytest.approx(expected, abs=0.051), line
+                    checked += 1
+    assert checked >= 20
