@@ -606,16 +606,39 @@ def _oscillator_closed_form(t: np.ndarray, *, d: float) -> np.ndarray:
                      for tt in map(mp.mpf, t.tolist())])
 
 
+def _msl_row(example: str) -> tuple[float, float]:
+    """docs/simulation.md's MSL table: the row's peak and its max deviation / max value."""
+    import re
+    from pathlib import Path
+
+    root = next(p for p in Path(__file__).resolve().parents if (p / "pyproject.toml").is_file())
+    doc = (root / "docs" / "simulation.md").read_text(encoding="utf-8")
+    row = re.search(rf"^\| {re.escape(example)} \| `[^`]+` \(peak ([\d.e-]+) \w+\) \| "
+                    r"([\d.e-]+) \|$", doc, flags=re.M)
+    assert row, f"docs/simulation.md: the MSL table's row {example!r} changed"
+    return float(row.group(1)), float(row.group(2))
+
+
+def _as_said(value: float, text_value: float) -> bool:
+    """``value`` written to the significant digits of ``text_value`` (as the table does)."""
+    digits = len(f"{text_value:.12g}".replace(".", "").replace("-", "").split("e")[0].strip("0"))
+    return float(f"{value:.{max(digits, 1)}g}") == text_value
+
+
 def test_msl_oscillator_matches_closed_form_at_modelica_interval():
     from ve_circuits.netlist.parser import read_netlist
 
     net = read_netlist(MSL / "oscillator.net")
     r = simulate(net, outputs=["x(mass1)", "x(mass2)"], t_end=1.0, dt=0.001)  # Interval
     assert r.t.size == 1001
-    for out, d in (("x(mass1)", 0.0), ("x(mass2)", 10.0)):
+    for out, d, row in (("x(mass1)", 0.0, "Oscillator, undamped"),
+                        ("x(mass2)", 10.0, "Oscillator, damped")):
         want = _oscillator_closed_form(r.t, d=d)
         err = np.max(np.abs(r[out] - want)) / np.max(np.abs(want))
         assert err < 1e-9, (out, err)
+        peak, deviation = _msl_row(row)  # the doc's table: the peak, and a rounding-level error
+        assert _as_said(np.max(np.abs(want)), peak), (row, np.max(np.abs(want)))
+        assert err < 100 * deviation < 1e-9, (row, err)
 
 
 def _cauer_closed_form(t: np.ndarray) -> np.ndarray:
@@ -661,6 +684,8 @@ def test_msl_cauer_low_pass_matches_closed_form_at_modelica_interval():
     want = _cauer_closed_form(r.t)
     err = np.max(np.abs(r["v(4)"] - want)) / np.max(np.abs(want))
     assert err < 1e-9, err
+    peak, deviation = _msl_row("CauerLowPassAnalog")
+    assert _as_said(np.max(np.abs(want)), peak) and err < 100 * deviation < 1e-9, (peak, err)
     assert r.jumps.tolist() == [1.0]
 
 
