@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -202,6 +203,15 @@ def test_example_card_gives_a_rectangular_pump_card():
     assert abs(lower) < 0.01 * fo
     assert dh.net_pump_stroke > 0.9 * dh.pump_stroke  # full pump
     assert abs(dh.energy_residual) < 1e-12
+    # docs/wells.md quotes this card's fluid load, the hand figure and how far apart they are
+    doc = " ".join((ROOT / "docs" / "wells.md").read_text(encoding="utf-8").split())
+    said = re.search(r"fluid load ([\d,]+) lbf against ([\d,]+) lbf = 900 kg/m\^3 · g · 4000 ft "
+                     r"· \(pi/4\)\(1.75 in\)\^2 \(([\d.]+) % low", doc)
+    assert said, "docs/wells.md's sentence on the example card's fluid load changed"
+    got, hand, low = (float(g.replace(",", "")) for g in said.groups())
+    by_hand = 900 * 9.80665 * 1219.2 * math.pi / 4 * (1.75 * IN) ** 2 / LBF
+    assert got == round(dh.fluid_load / LBF, -1) and hand == round(by_hand)
+    assert low == round(100 * (1 - dh.fluid_load / LBF / by_hand), 2)
 
 
 def test_plot_takes_an_axis_and_labels_units():
