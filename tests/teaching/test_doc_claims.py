@@ -380,3 +380,63 @@ def test_pump_table_percentages_are_the_ratios_of_its_own_columns():
                     assert float(pct.replace("−", "-")) == pytest.approx(expected, abs=0.051), line
                     checked += 1
     assert checked >= 20
+
+
+# --- the example cards and their fits (docs/fitting.md) ------------------------------------
+
+def test_fitting_example_cards_are_as_described():
+    """Samples, rate, period and load range by numpy on the CSV (in lbf, as its header says)."""
+    flat = _flat("docs/fitting.md")
+    samples, rate, spm, period = _said(r"(\d+) samples at (\d+) samples/s over one stroke at "
+                                       r"([\d.]+) strokes/min \(T = ([\d.]+) s", flat, "fitting")
+    low, high = _said(r"Loads ([\d,]+)–([\d,]+) lbf\. No noise", flat, "fitting")
+    lines = [ln for ln in (ROOT / "netlists/data/cards/rodstring_20seg.csv").read_text()
+             .splitlines() if ln and not ln.startswith("#")]
+    header = lines[0].lower()
+    assert "lbf" in header or "load" in header
+    data = np.array([[float(c) for c in ln.split(",")[:3]] for ln in lines[1:]])
+    assert data.shape[0] == samples
+    assert np.allclose(np.diff(data[:, 0]), 1 / rate, atol=1e-6)
+    assert period == pytest.approx(60 / spm, abs=1e-3)
+    assert samples / rate == pytest.approx(period, abs=1.5 / rate)  # one stroke, open at its end
+    assert (low, high) == (round(data[:, 2].min(), -2), round(data[:, 2].max(), -2))
+
+
+@pytest.mark.slow
+def test_fitting_kelvin_fits_of_the_example_cards():
+    """The Kelvin row of the table and the kelvin_known recovery, by the package's fit (the
+    figures the text quotes from its report)."""
+    import ve_circuits as vc
+
+    flat = _flat("docs/fitting.md")
+    nrmse, r2, rms, aic = _said(r"\| Kelvin \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) in \| −([\d.]+) "
+                                r"\| yes \|", flat, "fitting")
+    inflated, = _said(r"standard errors are inflated ×(\d+) for that", flat, "fitting")
+    kel = vc.read_netlist(ROOT / "netlists" / "kelvin.net")
+    report = vc.fit_card(kel, vc.read_card(ROOT / "netlists/data/cards/rodstring_20seg.csv"),
+                         free=["m", "c0", "k0"]).report()
+    got = re.search(r"NRMSE ([\d.]+) \(RMS ([\d.]+) in .*?R\^2 ([\d.]+)\s+AIC (-[\d.]+)", report,
+                    flags=re.S)
+    assert float(got.group(1)) == pytest.approx(nrmse, abs=5e-6)
+    assert float(got.group(3)) == pytest.approx(r2, abs=5e-6)
+    assert float(got.group(2)) == pytest.approx(rms, abs=0.005)
+    assert float(got.group(4)) == pytest.approx(-aic, abs=0.05)
+    assert "identifiable: yes" in report
+    variance = float(re.search(r"variance x([\d.]+) \(ar1", report).group(1))
+    assert inflated == round(np.sqrt(variance))
+    said = _said(r"the fit returns `m = ([\d.]+) ± ([\d.]+)`, `c0 = ([\d.]+) ± ([\d.]+)`, "
+                 r"`k0 = ([\d.]+) ± ([\d.]+)` \(the true values lie inside the 99 % intervals\), "
+                 r"NRMSE (\d+\.\d+) \(the noise level\), residual autocorrelation (\d+\.\d+)", flat,
+                 "fitting")
+    known = vc.fit_card(kel, vc.read_card(ROOT / "netlists/data/cards/kelvin_known.csv"),
+                        free=["m", "c0", "k0"]).report()
+    for i, (name, true) in enumerate((("m", 0.5), ("c0", 2.0), ("k0", 3.0))):
+        value, err = (float(g) for g in re.search(
+            rf"^\s+{name}\s+([\d.]+)\s+([\d.]+)", known, flags=re.M).groups())
+        assert said[2 * i] == pytest.approx(value, abs=10 ** -(len(str(said[2 * i])) - 2))
+        assert said[2 * i + 1] == pytest.approx(err, rel=0.05)
+        assert abs(value - true) < 2.576 * err  # inside the 99 % interval
+    nrmse_known = float(re.search(r"NRMSE ([\d.]+)", known).group(1))
+    lag = float(re.search(r"lag-1 autocorrelation ([\d.]+)", known).group(1))
+    assert said[6] == pytest.approx(nrmse_known, abs=5e-5) and said[7] == pytest.approx(lag,
+                                                                                        abs=5e-3)
