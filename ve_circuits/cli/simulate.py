@@ -176,6 +176,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
               f"amplification {response.cond:.3g}: about {bound:.1g} relative)", file=sys.stderr)
         if response.start:
             print(f"periodic start: {response.start}", file=sys.stderr)
+    _write_outputs(args, response, csv_path, plot_path)
+    if args.energy:
+        from ve_circuits.timedomain.energy import energy_balance
+
+        print(energy_balance(response).report(), file=sys.stderr)
+    return EXIT_OK
+
+
+
+
+def _write_outputs(args: argparse.Namespace, response, csv_path, plot_path) -> None:
+    """The CSV (stdout or ``--csv``) and the ``--plot``, with ``--units``' units."""
     units = _output_units(args, response)
     text = _csv_text(response.names, response.t, response.y, units)
     if csv_path is None and (plot_path is None or args.csv == "-"):  # --csv -: stdout
@@ -195,20 +207,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if units is not None and args.units.name != "si":
             what += f", in {args.units.force}, {args.units.length} and s"
         if several:  # one panel per unit: a flow next to a pressure would be a flat line
-            fig = plots.plot_response_by_unit(response, title=f"{netlist.title}: {what}",
+            fig = plots.plot_response_by_unit(response, title=f"{net.title}: {what}",
                                               units=units)[0].figure
         else:
-            fig = plots.plot_response(response, title=f"{netlist.title}: {what}",
+            fig = plots.plot_response(response, title=f"{net.title}: {what}",
                                       units=units).figure
         save_figure(fig, plot_path, force=args.force)
         print(f"wrote {plot_path}", file=sys.stderr)
-    if args.energy:
-        from ve_circuits.timedomain.energy import energy_balance
-
-        print(energy_balance(response).report(), file=sys.stderr)
-    return EXIT_OK
-
-
 
 
 def _output_units(args: argparse.Namespace, response) -> dict[str, str] | None:
