@@ -440,3 +440,19 @@ def test_fitting_kelvin_fits_of_the_example_cards():
     lag = float(re.search(r"lag-1 autocorrelation ([\d.]+)", known).group(1))
     assert said[6] == pytest.approx(nrmse_known, abs=5e-5) and said[7] == pytest.approx(lag,
                                                                                         abs=5e-3)
+
+
+def test_the_fast_extra_speedup_quoted_is_the_benchmark_table():
+    """README and docs/engines.md quote the [fast] extra's speed-up; it is the ratio of the
+    pure-Python and gmpy2 columns of benchmarks/README.md's Ground types table (a
+    measurement, dated there: the quote must be that table's, not a time of its own)."""
+    bench = (ROOT / "benchmarks" / "README.md").read_text(encoding="utf-8")
+    table = bench.split("| N | pure Python | python-flint 0.9 | gmpy2 2.3 |", 1)[1]
+    rows = re.findall(r"^\| (\d+) \| ([\d.]+) s \| ([\d.]+) s \| ([\d.]+) s \|$", table, re.M)
+    ratios = [float(pure) / float(gmpy) for _, pure, _, gmpy in rows]
+    assert len(ratios) == 3
+    low, high = _said(r"transfer functions (\d+)-(\d+)x faster", _flat("README.md"), "README")
+    assert (low, high) == (int(min(ratios)), round(max(ratios)))
+    low, high = _said(r"measured ([\d.]+)-([\d.]+)x faster on", _flat("docs/engines.md"),
+                      "engines")
+    assert (low, high) == (round(min(ratios), 1), round(max(ratios), 1))
