@@ -456,3 +456,23 @@ def test_the_fast_extra_speedup_quoted_is_the_benchmark_table():
     low, high = _said(r"measured ([\d.]+)-([\d.]+)x faster on", _flat("docs/engines.md"),
                       "engines")
     assert (low, high) == (round(min(ratios), 1), round(max(ratios), 1))
+
+
+def test_symbolic_md_term_count_at_five_segments():
+    """docs/symbolic.md: 571 denominator terms at N = 5, counted here by expanding the
+    tridiagonal determinant's recurrence by hand, D_i = a_i D_(i-1) - k_(i-1)^2 D_(i-2),
+    a_i = m_i s^2 + c_i s + k_(i-1) + k_i (the 413,403 at N = 10 take the package 24 s: not
+    rerun)."""
+    import sympy as sp
+
+    said = re.search(r"the N-segment rod string has ([\d,]+) denominator terms at N = (\d+)",
+                     _flat("docs/symbolic.md"))
+    assert said, "docs/symbolic.md's term count changed"
+    terms, n = _number(said.group(1)), int(said.group(2))
+    s = sp.Symbol("s")
+    m, c, k = (sp.symbols(f"{x}1:{n + 1}") for x in "mck")
+    a = [m[i] * s**2 + c[i] * s + k[i] + (k[i - 1] if i else 0) for i in range(n)]
+    det = [sp.Integer(1), a[0]]
+    for i in range(1, n):
+        det.append(sp.expand(a[i] * det[-1] - k[i - 1] ** 2 * det[-2]))
+    assert len(sp.Add.make_args(det[-1])) == terms
