@@ -476,3 +476,28 @@ def test_symbolic_md_term_count_at_five_segments():
     for i in range(1, n):
         det.append(sp.expand(a[i] * det[-1] - k[i - 1] ** 2 * det[-2]))
     assert len(sp.Add.make_args(det[-1])) == terms
+
+
+def test_wells_kinematics_of_the_by_position_card():
+    """docs/wells.md: the by-position card re-timed with the crank law against the harmonic
+    default (the package's downhole card of the shipped file, both ways)."""
+    from ve_circuits.wells.cards import read_card
+    from ve_circuits.wells.downhole import downhole_card
+    from ve_circuits.wells.line import Damping
+    from ve_circuits.wells.rodstring import read_rods
+
+    said = re.search(r"\(`--kinematics (crank:[\d.,]+)`\) gives a fluid load of ([\d,]+) lbf, "
+                     r"with the harmonic default ([\d,]+) lbf \((\d+) % lower, and a (\d+) lbf "
+                     r"lower plateau instead of (\d+)\)", _flat("docs/wells.md"))
+    assert said, "docs/wells.md's sentence on the by-position card's kinematics changed"
+    kinematics = said.group(1)
+    law, harmonic, percent, plateau, crank_plateau = (_number(g) for g in said.groups()[1:])
+    rods = read_rods(ROOT / "netlists/data/rods/rodstring_20seg.toml")
+    path = ROOT / "netlists/data/cards/formats/crank_by_position.csv"
+    cards = {k: downhole_card(read_card(path, **({"kinematics": k} if k else {})), rods,
+                              damping=Damping("viscous", c=0.4)) for k in (None, kinematics)}
+    fluid = {k: dh.fluid_load / LBF for k, dh in cards.items()}
+    lower = {k: dh.load_levels()[0] / LBF for k, dh in cards.items()}
+    assert (law, harmonic) == (round(fluid[kinematics]), round(fluid[None]))
+    assert percent == round(100 * (1 - fluid[None] / fluid[kinematics]))
+    assert (plateau, crank_plateau) == (round(lower[None]), round(lower[kinematics]))
