@@ -501,3 +501,55 @@ def test_wells_kinematics_of_the_by_position_card():
     assert (law, harmonic) == (round(fluid[kinematics]), round(fluid[None]))
     assert percent == round(100 * (1 - fluid[None] / fluid[kinematics]))
     assert (plateau, crank_plateau) == (round(lower[None]), round(lower[kinematics]))
+
+
+def test_wells_wave_speed_paragraph_by_hand():
+    """docs/wells.md: steel's bar speed sqrt(E/rho) at 30.5e6 psi and 490 lb/ft^3; the
+    couplings' extra mass per foot from the table's own columns; 7/8 in with couplings."""
+    flat = _flat("docs/wells.md")
+    bar, = _said(r"with E = 30.5e6 psi and 490 lb/ft\^3, is ([\d,]+) ft/s", flat, "wells")
+    low, high = _said(r"carries (\d+)-(\d+) % more mass per foot", flat, "wells")
+    seven_eighths, = _said(r"([\d,]+) ft/s for 7/8 in, the field's figure", flat, "wells")
+    g = 9.80665 / 0.3048  # ft/s^2
+    modulus = 30.5e6 * 144  # lbf/ft^2
+    assert bar == round(np.sqrt(modulus * g / 490))
+    rows = re.findall(r"^\| ([\d /]+) \| ([\d.]+) \| ([\d.]+) \| [\d,]+ \|$",
+                      (ROOT / "docs" / "wells.md").read_text(encoding="utf-8"), re.M)
+    extra = [100 * (float(w) / float(b) - 1) for _, w, b in rows]
+    assert len(rows) >= 6 and low <= min(extra) and max(extra) <= high + 0.5
+    area = np.pi / 4 * (0.875 / 12) ** 2  # ft^2
+    assert seven_eighths == round(np.sqrt(modulus * area * g / 2.224))
+
+
+def test_wells_rodstring_console_shows_what_the_command_prints(tmp_path):
+    """The documented `ve-circuits rodstring` command, run in a fresh folder (by the CLI's
+    main, in this process): every line shown under it is printed, in order ('...' skips)."""
+    import contextlib
+    import io
+    import os
+    import shlex
+
+    from ve_circuits.cli import main
+
+    text = (ROOT / "docs" / "wells.md").read_text(encoding="utf-8")
+    block = re.search(r"```console\n\$ (ve-circuits rodstring [^\n]+)\n(.*?)```", text, re.S)
+    assert block, "docs/wells.md's rodstring example changed"
+    (tmp_path / "netlists").symlink_to(ROOT / "netlists")
+    out, err = io.StringIO(), io.StringIO()
+    here = Path.cwd()
+    os.chdir(tmp_path)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main(shlex.split(block.group(1))[1:])
+    finally:
+        os.chdir(here)
+    assert code == 0, err.getvalue()
+    printed = (out.getvalue() + err.getvalue()).splitlines()
+    at = 0
+    for line in block.group(2).splitlines():
+        if line.strip() == "...":
+            continue
+        while at < len(printed) and printed[at] != line:
+            at += 1
+        assert at < len(printed), f"not printed (in this order): {line!r}"
+        at += 1
