@@ -19,7 +19,21 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 PAGES = [*sorted((ROOT / "docs").glob("*.md")), ROOT / "README.md"]
 SKIP = {"tutorial.md", "materials.md"}  # run by test_tutorial; owned by the materials work
-SLOW = ("fit-rods", "predict", "analyze", "design")
+SLOW = ("fit-rods", "predict", "analyze", "design", "ladder10")
+
+
+def _ladder(n: int) -> str:
+    """docs/symbolic.md's N-segment rod string (benchmarks/symbolic_ladder.py's): mass and
+    dashpot to the frame at every node, a spring to the next, the last to the frame."""
+    lines = []
+    for i in range(1, n + 1):
+        nxt = f"n{i + 1}" if i < n else "0"
+        lines += [f"M{i} n{i} m{i}", f"D{i} n{i} 0 c{i}", f"K{i} n{i} {nxt} k{i}"]
+    return "\n".join([*lines, "F1 n1 0 1", ""])
+
+
+#: inputs the text describes but does not ship, made here as it describes them
+MADE = {"ladder10.net": lambda: _ladder(10)}
 
 
 def _blocks() -> list[tuple[str, int, list[tuple[str, list[str]]]]]:
@@ -81,6 +95,8 @@ def _shown_in_order(shown: list[str], printed: list[str]) -> str | None:
     for p, n, s in BLOCKS])
 def test_console_example_prints_what_it_shows(page, line, steps, tmp_path):
     (tmp_path / "netlists").symlink_to(ROOT / "netlists")
+    for name, make in MADE.items():
+        (tmp_path / name).write_text(make(), encoding="utf-8")
     for command, shown in steps:
         words = shlex.split(command, comments=False)
         if words[0] != "ve-circuits":
