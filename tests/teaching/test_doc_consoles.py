@@ -1,5 +1,5 @@
 """Every console example in the docs and the README that shows output (besides the
-tutorial, run by tests/test_tutorial.py): its commands are run in a fresh folder beside the
+tutorial, run by tests/teaching/test_tutorial.py): its commands are run in a fresh folder beside the
 repository's netlists (by the CLI's ``main``, in this process), and every output line shown
 is printed, in order (a line ``...`` skips lines; ``...`` inside a line stands for any
 text).  A block whose input files are made by hand in the text (``leaky.csv``) is skipped,
