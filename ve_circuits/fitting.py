@@ -46,8 +46,6 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-import scipy.optimize as so
-import scipy.special as sc
 from numpy.typing import NDArray
 
 from ve_circuits.errors import AnalysisError
@@ -61,17 +59,23 @@ __all__ = [
     "Estimate",
     "FitError",
     "LogFit",
+    "Solution",
     "assess",
+    "box_least_squares",
     "fit_log_parameters",
     "information_criteria",
     "log_bounds",
     "minimise",
     "start_points",
+    "student_t_quantile",
 ]
 
 FloatArray = NDArray[np.float64]
 Residual = Callable[[FloatArray], FloatArray]
 Errors = Literal["ar1", "white"]
+#: ``"lm"``: :func:`box_least_squares` (this module; no SciPy import, which costs a
+#: command ~0.3-0.6 s of start-up); ``"trf"``: :func:`scipy.optimize.least_squares`.
+Optimiser = Literal["lm", "trf"]
 
 #: Relative singular value below which a direction is called not identifiable.
 NULL_TOL = 1e-6
@@ -307,26 +311,258 @@ def central_jacobian(residual: Residual, step: float = FD_STEP) -> Callable[[Flo
 
 
 # ---------------------------------------------------------------------------
+# a box-constrained Levenberg-Marquardt solver (small dense problems)
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The end of one local least-squares run.
+
+    ``status``: 1 gradient, 2 cost change, 3 step below tolerance, 0 evaluation
+    budget reached, -2 stopped by the callback (the numbering of
+    :func:`scipy.optimize.least_squares`).
+    """
+
+    x: FloatArray
+    cost: float  # half the sum of squares
+    fun: FloatArray = field(repr=False)
+    status: int
+    nfev: int
+    njev: int
+    message: str
+
+
+_MESSAGES = {0: "the evaluation budget is used up", 1: "the projected gradient is below gtol",
+             2: "the relative reduction of the cost is below ftol",
+             3: "the step is below xtol", -2: "stopped: an optimum already reached"}
+
+
+def _lm_step(A: FloatArray, g: FloatArray, free: NDArray[np.bool_], mu: float
+             ) -> FloatArray | None:
+    """``-(A_f + mu diag(A_f))^-1 g_f`` on the free coordinates (Marquardt's scaling)."""
+    d = np.zeros_like(g)
+    if not free.any():
+        return d
+    Af = A[np.ix_(free, free)]
+    diag = np.diag(Af)
+    scale = np.maximum(diag, 1e-12 * max(float(diag.max()), 1e-300))
+    try:
+        d[free] = np.linalg.solve(Af + mu * np.diag(scale), -g[free])
+    except np.linalg.LinAlgError:
+        return None
+    return d if np.all(np.isfinite(d)) else None
+
+
+def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray],
+                      x0: FloatArray, lo: FloatArray, hi: FloatArray, *,
+                      max_nfev: int = 200, callback: Callable | None = None,
+                      ftol: float = 1e-12, xtol: float = 1e-10, gtol: float = 1e-10
+                      ) -> Solution:
+    """Minimise ``|residual(x)|^2 / 2`` on the box ``lo <= x <= hi`` (Levenberg-Marquardt).
+
+    Each step solves ``(J^T J + mu D) d = -J^T r`` on the coordinates not held
+    by an active bound (``D`` the diagonal of ``J^T J``) and projects ``x + d``
+    on the box; a step is kept when the cost falls by at least ``1e-4`` of what
+    the linear model predicts, and ``mu`` follows Nielsen's update.  It stops
+    on the projected gradient (``gtol``, absolute), the cost change
+    (``ftol``, relative), the step (``xtol``, relative) or after ``max_nfev``
+    residual calls; ``callback(x)`` after each kept step may raise
+    :class:`StopIteration` (status -2).  No SciPy: this module is on the start-up
+    path of ``fit`` and ``fit-rods``.
+
+    Raises
+    ------
+    FitError
+        The residual is not finite at the start.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 1, 20)
+    >>> sol = box_least_squares(lambda x: x[0] * np.exp(-x[1] * t) - 2 * np.exp(-3 * t),
+    ...                         lambda x: np.column_stack([np.exp(-x[1] * t),
+    ...                                                    -x[0] * t * np.exp(-x[1] * t)]),
+    ...                         np.array([1.0, 1.0]), np.array([0.0, 0.0]), np.array([10.0, 2.5]))
+    >>> [round(float(v), 3) for v in sol.x], sol.status > 0  # b held at its bound 2.5
+    ([1.845, 2.5], True)
+
+    (with ``b = 2.5`` the best ``a`` is ``2 sum e^{-5.5 t} / sum e^{-5 t} = 1.8451``.)
+    """
+    x = np.clip(np.asarray(x0, dtype=float), lo, hi)
+    r = residual(x)
+    nfev, njev = 1, 1
+    cost = 0.5 * float(r @ r)
+    if not math.isfinite(cost):
+        raise FitError("the residuals are not finite at the start point")
+    J = jac(x)
+    A, g = J.T @ J, J.T @ r
+    mu, nu, status = 1e-3 * max(float(np.max(np.diag(A), initial=0.0)), 1e-300), 2.0, 0
+    while True:
+        free = ~(((x <= lo) & (g > 0)) | ((x >= hi) & (g < 0)))
+        if not free.any() or float(np.max(np.abs(g[free]))) < gtol:
+            status = 1
+            break
+        if nfev >= max_nfev:
+            status = 0
+            break
+        d = _lm_step(A, g, free, mu)
+        if d is None:
+            mu, nu = mu * nu, nu * 2
+            continue
+        step = np.clip(x + d, lo, hi) - x
+        if float(np.linalg.norm(step)) < xtol * (xtol + float(np.linalg.norm(x))):
+            status = 3
+            break
+        r_new = residual(x + step)
+        nfev += 1
+        new = 0.5 * float(r_new @ r_new)
+        Js = J @ step
+        predicted = -(float(g @ step) + 0.5 * float(Js @ Js))
+        actual = cost - new if math.isfinite(new) else -math.inf
+        if not (predicted > 0 and actual > 1e-4 * predicted):
+            mu, nu = mu * nu, nu * 2
+            if mu > 1e300:
+                status = 3
+                break
+            continue
+        rho = actual / predicted
+        x, r, old, cost = x + step, r_new, cost, new
+        mu, nu = mu * max(1 / 3, 1 - (2 * rho - 1) ** 3), 2.0
+        J = jac(x)
+        njev += 1
+        A, g = J.T @ J, J.T @ r
+        if callback is not None:
+            try:
+                callback(x)
+            except StopIteration:
+                status = -2
+                break
+        if actual < ftol * old and rho > 0.25:
+            status = 2
+            break
+    return Solution(x, cost, r, status, nfev, njev, _MESSAGES[status])
+
+
+# ---------------------------------------------------------------------------
+# Student's t quantile (no scipy.special on the start-up path)
+# ---------------------------------------------------------------------------
+
+
+def _beta_fraction(a: float, b: float, x: float) -> float:
+    """The continued fraction of the incomplete beta function (modified Lentz)."""
+    tiny = 1e-300
+    c, d = 1.0, 1.0 - (a + b) * x / (a + 1)
+    d = 1.0 / (d if abs(d) > tiny else tiny)
+    h = d
+    for m in range(1, 10_000):
+        for num in (m * (b - m) * x / ((a + 2 * m - 1) * (a + 2 * m)),
+                    -(a + m) * (a + b + m) * x / ((a + 2 * m) * (a + 2 * m + 1))):
+            d = 1.0 + num * d
+            d = 1.0 / (d if abs(d) > tiny else tiny)
+            c = 1.0 + num / c
+            c = c if abs(c) > tiny else tiny
+            h *= c * d
+        if abs(c * d - 1.0) < 1e-16:
+            break
+    return h
+
+
+def _regularised_beta(a: float, b: float, x: float, y: float) -> float:
+    """``I_x(a, b)``, the regularised incomplete beta function (``y = 1 - x``, given
+    separately so that neither loses digits)."""
+    if x <= 0.0:
+        return 0.0
+    if y <= 0.0:
+        return 1.0
+    log_front = (math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x)
+                 + b * math.log(y))
+    if x < (a + 1) / (a + b + 2):
+        return math.exp(log_front) * _beta_fraction(a, b, x) / a
+    return 1.0 - math.exp(log_front) * _beta_fraction(b, a, y) / b
+
+
+def _t_tail(dof: float, t: float) -> float:
+    """``P(T > t)`` for ``t >= 0``."""
+    return 0.5 * _regularised_beta(dof / 2, 0.5, dof / (dof + t * t), t * t / (dof + t * t))
+
+
+def student_t_quantile(dof: float, p: float) -> float:
+    """The ``p`` quantile of Student's t distribution with ``dof`` degrees of freedom.
+
+    The tail ``1/2 I_{dof/(dof+t^2)}(dof/2, 1/2)`` by its continued fraction,
+    inverted by Newton's method on the log of the tail inside a bracket
+    (bisection when Newton leaves it).  Relative accuracy about 1e-13 up to
+    ``dof`` ~ 1e3, 1e-12 at 1e4, 1e-10 at 1e6 (the ``lgamma`` differences of
+    the beta function's prefactor lose digits as ``dof`` grows).
+
+    Raises
+    ------
+    FitError
+        ``dof`` not positive or ``p`` not strictly between 0 and 1.
+
+    Examples
+    --------
+    >>> round(student_t_quantile(1.0, 0.975), 10)  # Cauchy: tan(0.475 pi)
+    12.7062047362
+    >>> round(student_t_quantile(2.0, 0.975), 10)  # closed form 0.95 / sqrt(2 * 0.975 * 0.025)
+    4.3026527297
+    """
+    if not (dof > 0 and math.isfinite(dof)) or not 0 < p < 1:
+        raise FitError(f"Student's t quantile needs dof > 0 and 0 < p < 1, got {dof}, {p}")
+    if p < 0.5:
+        return -student_t_quantile(dof, 1.0 - p)
+    q = 1.0 - p
+    if q == 0.5:
+        return 0.0
+    low, high = 0.0, 1.0
+    while _t_tail(dof, high) > q:
+        low, high = high, 2.0 * high
+    t = 0.5 * (low + high)
+    log_norm = (math.lgamma((dof + 1) / 2) - math.lgamma(dof / 2)
+                - 0.5 * math.log(dof * math.pi))
+    for _ in range(200):
+        tail = _t_tail(dof, t)
+        if tail > q:
+            low = t
+        else:
+            high = t
+        pdf = math.exp(log_norm - (dof + 1) / 2 * math.log1p(t * t / dof))
+        step = (math.log(tail) - math.log(q)) * tail / pdf if tail > 0 and pdf > 0 else 0.0
+        new = t + step
+        if not low < new < high:
+            new = 0.5 * (low + high)
+        if abs(new - t) <= 1e-15 * max(t, 1e-300) or high - low <= 1e-15 * high:
+            return new
+        t = new
+    return t
+
+
+# ---------------------------------------------------------------------------
 # optimisation
 # ---------------------------------------------------------------------------
 
 
-def _solve(residual: Residual, jac: Callable | str, x0: FloatArray, lo: FloatArray,
-           hi: FloatArray, max_nfev: int, callback: Callable | None = None
-           ) -> so.OptimizeResult:
-    opts = {"callback": callback} if callback is not None and _HAS_CALLBACK else {}
-    return so.least_squares(residual, x0, jac=jac, bounds=(lo, hi), method="trf",
-                            x_scale=1.0, ftol=1e-12, xtol=1e-10, gtol=1e-10,
-                            max_nfev=max_nfev, **opts)
-
-
-def _has_callback() -> bool:
+def _solve(residual: Residual, jac: Callable, x0: FloatArray, lo: FloatArray,
+           hi: FloatArray, max_nfev: int, callback: Callable | None = None,
+           optimiser: Optimiser = "trf") -> Solution:
+    if optimiser == "lm":
+        return box_least_squares(residual, jac, x0, lo, hi, max_nfev=max_nfev,
+                                 callback=callback, ftol=1e-12, xtol=1e-10, gtol=1e-10)
+    if optimiser != "trf":
+        raise FitError(f"unknown optimiser {optimiser!r} (expected 'lm' or 'trf')")
     import inspect
 
-    return "callback" in inspect.signature(so.least_squares).parameters
+    import scipy.optimize as so  # here: its import costs ~0.3-0.6 s of start-up
+
+    opts = ({"callback": callback} if callback is not None
+            and "callback" in inspect.signature(so.least_squares).parameters else {})
+    sol = so.least_squares(residual, x0, jac=jac, bounds=(lo, hi), method="trf",
+                           x_scale=1.0, ftol=1e-12, xtol=1e-10, gtol=1e-10,
+                           max_nfev=max_nfev, **opts)
+    return Solution(np.asarray(sol.x, dtype=float), float(sol.cost), sol.fun, int(sol.status),
+                    int(sol.nfev), int(sol.njev or 0), str(sol.message))
 
 
-_HAS_CALLBACK = _has_callback()
 #: A start that comes within this distance (every log coordinate) of an optimum
 #: another start has reached is stopped there: it would only walk the same path.
 MEET_RADIUS = 1e-2
@@ -342,7 +578,8 @@ def _meets(optima: list[FloatArray]) -> Callable:
 
 def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
              hi: FloatArray, *, jacobian: Callable | None = None, max_nfev: int = 200,
-             early_exit: bool = True) -> tuple[so.OptimizeResult, int, tuple[float, ...], int]:
+             early_exit: bool = True, optimiser: Optimiser = "trf"
+             ) -> tuple[Solution, int, tuple[float, ...], int]:
     """Least squares from every start; the best solution wins.
 
     With several starts and ``early_exit``, every start first runs
@@ -350,8 +587,9 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
     :data:`HOPELESS_FACTOR` times the best one's is dropped; the others run on
     from where they stopped, best first, and one that comes within
     :data:`MEET_RADIUS` (every log coordinate) of an optimum an earlier start
-    reached is stopped there: it would only walk the same path (SciPy >= 1.16;
-    older SciPy runs it to the end).
+    reached is stopped there: it would only walk the same path (with ``"trf"``,
+    SciPy >= 1.16; older SciPy runs it to the end).  ``optimiser``: ``"lm"``
+    (:func:`box_least_squares`) or ``"trf"`` (SciPy's trust-region reflective).
 
     Returns ``(best, iterations, final cost per start, dropped)``.
     """
@@ -362,8 +600,9 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
         jac = jacobian
     iterations = 0
     if len(starts) > 1 and early_exit:
-        first = [_solve(residual, jac, x, lo, hi, FIRST_STAGE_NFEV) for x in starts]
-        iterations += sum(int(s.njev or 0) for s in first)
+        first = [_solve(residual, jac, x, lo, hi, FIRST_STAGE_NFEV, optimiser=optimiser)
+                 for x in starts]
+        iterations += sum(s.njev for s in first)
         best_cost = min(s.cost for s in first)
         keep = [s.cost <= HOPELESS_FACTOR * best_cost + 1e-300 for s in first]
     else:
@@ -383,8 +622,9 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
             sol = pre
         else:
             sol = _solve(residual, jac, pre.x if pre is not None else starts[i], lo, hi,
-                         max_nfev, callback=_meets(optima) if early_exit else None)
-            iterations += int(sol.njev or 0)
+                         max_nfev, callback=_meets(optima) if early_exit else None,
+                         optimiser=optimiser)
+            iterations += sol.njev
         if sol.status == -2:  # met an optimum already reached: the same basin
             by_index[i] = math.inf
             continue
@@ -495,8 +735,8 @@ def assess(jacobian: FloatArray, residuals: FloatArray, coordinates: Sequence[Co
     inflation = (1 + r1) / (1 - r1) if errors == "ar1" and 0 < r1 < 1 else 1.0
     inflation = min(inflation, float(n))
     dof = max(1.0, float(n - rank))
-    # Student's t quantile (what scipy.stats.t.ppf calls; scipy.stats costs ~0.5 s to import)
-    tq = float(sc.stdtrit(dof, 0.5 + confidence / 2))
+    # Student's t quantile (scipy.stats costs ~0.5 s to import, scipy.special ~0.3 s)
+    tq = student_t_quantile(dof, 0.5 + confidence / 2)
     if p:
         keep = [i for i in range(sv.size) if i not in null]
         cov = ((Vt[keep].T / sv[keep] ** 2) @ Vt[keep]) / np.outer(safe, safe)
@@ -582,6 +822,7 @@ def fit_log_parameters(
     seed: int = 0,
     screen: bool = False,
     early_exit: bool = True,
+    optimiser: Optimiser = "trf",
     confidence: float = 0.95,
     errors: Errors = "ar1",
     subject: str = "data set",
@@ -605,6 +846,9 @@ def fit_log_parameters(
         Random starts and screening (see :func:`start_points`).
     early_exit : bool
         Drop hopeless starts after a short first stage (see :func:`minimise`).
+    optimiser : {"trf", "lm"}
+        SciPy's trust-region reflective (imported when used) or
+        :func:`box_least_squares`.
     confidence, errors :
         See :func:`assess`.
 
@@ -634,7 +878,7 @@ def fit_log_parameters(
     pts = start_points(counted, theta0, lo, hi, n_starts=n_starts, seed=seed, screen=screen,
                        extra=extra)
     best, iterations, finals, dropped = minimise(counted, pts, lo, hi, jacobian=jacobian,
-                                                 early_exit=early_exit)
+                                                 early_exit=early_exit, optimiser=optimiser)
     theta = best.x
     r = counted(theta)
     J = (jacobian or central_jacobian(counted))(theta)

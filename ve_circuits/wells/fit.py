@@ -860,7 +860,7 @@ def _optimise(setup: _Setup, theta0: FloatArray, lo: FloatArray, hi: FloatArray,
         return theta0, 0, 0, "no netlist parameter free: linear least squares only"
     starts = start_points(residual, theta0, lo, hi, n_starts=n_starts, seed=seed,
                           screen=screen, extra=extra)
-    best, iterations, _, _ = minimise(residual, starts, lo, hi)
+    best, iterations, _, _ = minimise(residual, starts, lo, hi, optimiser="lm")
     return best.x, iterations, counter[0], str(best.message)
 
 
