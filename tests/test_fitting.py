@@ -89,3 +89,83 @@ def test_starts_that_meet_a_reached_optimum_stop_and_the_result_does_not_change(
     assert many.values == pytest.approx(one.values, rel=1e-8)
     assert many.dropped >= 1  # one basin: later starts stop where an earlier one ended
     assert sum(math.isfinite(c) for c in many.start_costs) == 8 - many.dropped
+
+
+# --- the solver and the t quantile of ve_circuits.fitting (no SciPy on the start-up path) ---
+
+
+@pytest.mark.parametrize("dof", [1.0, 1.5, 2.0, 3.0, 7.0, 30.0, 282.0, 456.0, 1000.0, 1e4])
+def test_student_t_quantile_equals_scipys(dof):
+    # (1e-10 at dof 1e4: the lgamma differences of the prefactor lose digits; documented)
+    from scipy.special import stdtrit  # the independent program
+
+    from ve_circuits.fitting import student_t_quantile
+
+    for p in (0.52, 0.6, 0.75, 0.9, 0.95, 0.975, 0.99, 0.995, 0.9999, 1 - 1e-8, 0.025, 1e-3):
+        assert student_t_quantile(dof, p) == pytest.approx(float(stdtrit(dof, p)),
+                                                           rel=2e-11 if dof <= 1e3 else 1e-10)
+
+
+def test_student_t_quantile_closed_forms_and_bad_input():
+    from ve_circuits.fitting import student_t_quantile
+
+    # dof 1 is the Cauchy distribution, dof 2 has t = (2p - 1) / sqrt(2 p (1 - p))
+    for p in (0.6, 0.9, 0.975, 0.999):
+        assert student_t_quantile(1.0, p) == pytest.approx(math.tan(math.pi * (p - 0.5)),
+                                                           rel=1e-12)
+        assert student_t_quantile(2.0, p) == pytest.approx(
+            (2 * p - 1) / math.sqrt(2 * p * (1 - p)), rel=1e-12)
+    assert student_t_quantile(5.0, 0.5) == 0.0
+    for dof, p in ((0.0, 0.9), (3.0, 1.0), (3.0, 0.0), (math.nan, 0.9)):
+        with pytest.raises(FitError):
+            student_t_quantile(dof, p)
+
+
+def test_box_least_squares_reaches_the_linear_least_squares_optimum():
+    from ve_circuits.fitting import box_least_squares
+
+    rng = np.random.default_rng(7)
+    M = rng.normal(size=(40, 4))
+    y = rng.normal(size=40)
+    exact = np.linalg.lstsq(M, y, rcond=None)[0]  # independent: the normal equations' answer
+    big = np.full(4, 1e3)
+    sol = box_least_squares(lambda x: M @ x - y, lambda x: M, np.zeros(4), -big, big)
+    assert sol.status in (1, 2, 3)
+    np.testing.assert_allclose(sol.x, exact, rtol=1e-9, atol=1e-12)
+
+
+def test_box_least_squares_holds_a_bound_and_stops_when_told():
+    from ve_circuits.fitting import box_least_squares
+
+    def residual(x):
+        return decay(x[0], x[1]) - decay(2.0, 1.5)
+
+    def jac(x):
+        e = np.exp(-x[1] * T)
+        return np.column_stack([e, -x[0] * T * e])
+
+    lo, hi = np.array([0.0, 0.0]), np.array([10.0, 1.0])
+    sol = box_least_squares(residual, jac, np.array([1.0, 0.5]), lo, hi)
+    # b on its bound 1: the best a is sum(2 e^{-2.5 t}) / sum(e^{-2 t}) (linear in a)
+    a_best = 2 * np.sum(np.exp(-2.5 * T)) / np.sum(np.exp(-2.0 * T))
+    assert sol.x[1] == 1.0 and sol.x[0] == pytest.approx(a_best, rel=1e-9)
+    few = box_least_squares(residual, jac, np.array([1.0, 0.5]), lo, np.array([10.0, 5.0]),
+                            max_nfev=2)
+    assert few.status == 0 and few.nfev == 2
+
+    def stop(x):
+        raise StopIteration
+
+    told = box_least_squares(residual, jac, np.array([1.0, 0.5]), lo, hi, callback=stop)
+    assert told.status == -2 and told.njev == 2
+
+
+def test_the_lm_optimiser_finds_scipys_optimum():
+    rng = np.random.default_rng(11)
+    y = decay(2.0, 1.5) + rng.normal(0, 0.02, T.size)
+    fits = [fit_log_parameters(lambda th: decay(*np.exp(th)) - y, names=("a", "b"),
+                               starts=[(0.1, 10.0)], n_starts=4, optimiser=o)
+            for o in ("lm", "trf")]
+    np.testing.assert_allclose(fits[0].values, fits[1].values, rtol=1e-7)
+    assert fits[0].assessment.estimates[0].stderr == pytest.approx(
+        fits[1].assessment.estimates[0].stderr, rel=1e-5)
