@@ -73,7 +73,8 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 Residual = Callable[[FloatArray], FloatArray]
 Errors = Literal["ar1", "white"]
-#: ``"lm"``: :func:`box_least_squares` (this module; no SciPy import, which costs a
+#: ``"lm"``: :func:`box_least_squares` (a trust region solved through the SVD, the
+#: Levenberg-Marquardt step of the radius; this module; no SciPy import, which costs a
 #: command ~0.3-0.6 s of start-up); ``"trf"``: :func:`scipy.optimize.least_squares`.
 Optimiser = Literal["lm", "trf"]
 
@@ -311,7 +312,7 @@ def central_jacobian(residual: Residual, step: float = FD_STEP) -> Callable[[Flo
 
 
 # ---------------------------------------------------------------------------
-# a box-constrained Levenberg-Marquardt solver (small dense problems)
+# a box-constrained trust-region solver (small dense problems)
 # ---------------------------------------------------------------------------
 
 
@@ -338,20 +339,48 @@ _MESSAGES = {0: "the evaluation budget is used up", 1: "the projected gradient i
              3: "the step is below xtol", -2: "stopped: an optimum already reached"}
 
 
-def _lm_step(A: FloatArray, g: FloatArray, free: NDArray[np.bool_], mu: float
-             ) -> FloatArray | None:
-    """``-(A_f + mu diag(A_f))^-1 g_f`` on the free coordinates (Marquardt's scaling)."""
-    d = np.zeros_like(g)
+def _tr_step(J: FloatArray, r: FloatArray, free: NDArray[np.bool_], radius: float
+             ) -> FloatArray:
+    """The step minimising ``|J d + r|`` over ``|d| <= radius`` on the free coordinates.
+
+    From the SVD of the free columns: the Gauss-Newton step if it is inside the
+    radius, else ``d(mu) = -V diag(s / (s^2 + mu)) U^T r`` with ``|d(mu)| = radius``
+    (Newton's method on ``1/|d| - 1/radius``, Moré's form of the secular equation).
+    """
+    d = np.zeros(J.shape[1])
     if not free.any():
         return d
-    Af = A[np.ix_(free, free)]
-    diag = np.diag(Af)
-    scale = np.maximum(diag, 1e-12 * max(float(diag.max()), 1e-300))
-    try:
-        d[free] = np.linalg.solve(Af + mu * np.diag(scale), -g[free])
-    except np.linalg.LinAlgError:
-        return None
-    return d if np.all(np.isfinite(d)) else None
+    U, s, Vt = np.linalg.svd(J[:, free], full_matrices=False)
+    uf = U.T @ r
+    keep = s > s[0] * 1e-15 if s.size and s[0] > 0 else np.zeros(s.size, dtype=bool)
+    if not keep.any():
+        return d
+    s, uf, Vt = s[keep], uf[keep], Vt[keep]
+    gn = -(Vt.T @ (uf / s))
+    if float(np.linalg.norm(gn)) <= radius:
+        d[free] = gn
+        return d
+    mu = 0.0
+    for _ in range(50):
+        w = s * uf / (s * s + mu)
+        norm = float(np.linalg.norm(w))
+        if abs(norm - radius) <= 1e-3 * radius:
+            break
+        dnorm = -float(np.sum(w * w / (s * s + mu))) / norm  # d|w|/d mu
+        mu = max(mu - (norm - radius) / radius * norm / dnorm, 0.0 if mu == 0 else mu / 10)
+    d[free] = -(Vt.T @ (s * uf / (s * s + mu)))
+    return d
+
+
+def _coleman_li(x: FloatArray, g: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
+    """Coleman and Li's scaling: the square root of the distance to the bound the
+    gradient points at (1 for an infinite bound); steps shrink near a bound."""
+    v = np.ones_like(x)
+    down = (g > 0) & np.isfinite(lo)
+    up = (g < 0) & np.isfinite(hi)
+    v[down] = x[down] - lo[down]
+    v[up] = hi[up] - x[up]
+    return np.sqrt(np.maximum(v, 1e-300))
 
 
 def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray],
@@ -359,15 +388,18 @@ def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray
                       max_nfev: int = 200, callback: Callable | None = None,
                       ftol: float = 1e-12, xtol: float = 1e-10, gtol: float = 1e-10
                       ) -> Solution:
-    """Minimise ``|residual(x)|^2 / 2`` on the box ``lo <= x <= hi`` (Levenberg-Marquardt).
+    """Minimise ``|residual(x)|^2 / 2`` on the box ``lo <= x <= hi`` (a trust region).
 
-    Each step solves ``(J^T J + mu D) d = -J^T r`` on the coordinates not held
-    by an active bound (``D`` the diagonal of ``J^T J``) and projects ``x + d``
-    on the box; a step is kept when the cost falls by at least ``1e-4`` of what
-    the linear model predicts, and ``mu`` follows Nielsen's update.  It stops
-    on the projected gradient (``gtol``, absolute), the cost change
-    (``ftol``, relative), the step (``xtol``, relative) or after ``max_nfev``
-    residual calls; ``callback(x)`` after each kept step may raise
+    Each step minimises the linear model ``|J d + r|`` within a trust radius
+    (first ``max(|x0|, 1)``, as SciPy's ``trf`` with ``x_scale=1``) on the
+    coordinates not held by an active bound (at a bound with the gradient
+    pointing out), solved exactly from the SVD of the free columns, and projects
+    ``x + d`` on the box.  A step that lowers the cost is kept; the radius is
+    quartered when the cost fell by less than a quarter of the predicted
+    reduction (or rose) and doubled when by more than three quarters at the
+    radius.  It stops on the projected gradient (``gtol``, absolute), the cost
+    change (``ftol``, relative), the step (``xtol``, relative) or after
+    ``max_nfev`` residual calls; ``callback(x)`` after each kept step may raise
     :class:`StopIteration` (status -2).  No SciPy: this module is on the start-up
     path of ``fit`` and ``fit-rods``.
 
@@ -395,8 +427,8 @@ def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray
     if not math.isfinite(cost):
         raise FitError("the residuals are not finite at the start point")
     J = jac(x)
-    A, g = J.T @ J, J.T @ r
-    mu, nu, status = 1e-3 * max(float(np.max(np.diag(A), initial=0.0)), 1e-300), 2.0, 0
+    g = J.T @ r
+    radius, status = float(np.linalg.norm(x / _coleman_li(x, g, lo, hi))) or 1.0, 0
     while True:
         free = ~(((x <= lo) & (g > 0)) | ((x >= hi) & (g < 0)))
         if not free.any() or float(np.max(np.abs(g[free]))) < gtol:
@@ -405,12 +437,10 @@ def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray
         if nfev >= max_nfev:
             status = 0
             break
-        d = _lm_step(A, g, free, mu)
-        if d is None:
-            mu, nu = mu * nu, nu * 2
-            continue
-        step = np.clip(x + d, lo, hi) - x
-        if float(np.linalg.norm(step)) < xtol * (xtol + float(np.linalg.norm(x))):
+        scaling = _coleman_li(x, g, lo, hi)
+        step = np.clip(x + scaling * _tr_step(J * scaling, r, free, radius), lo, hi) - x
+        size = float(np.linalg.norm(step / scaling))
+        if size < xtol * (xtol + float(np.linalg.norm(x))):
             status = 3
             break
         r_new = residual(x + step)
@@ -419,18 +449,17 @@ def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray
         Js = J @ step
         predicted = -(float(g @ step) + 0.5 * float(Js @ Js))
         actual = cost - new if math.isfinite(new) else -math.inf
-        if not (predicted > 0 and actual > 1e-4 * predicted):
-            mu, nu = mu * nu, nu * 2
-            if mu > 1e300:
-                status = 3
-                break
+        rho = actual / predicted if predicted > 0 else -math.inf
+        if rho < 0.25:
+            radius = 0.25 * size
+        elif rho > 0.75 and size > 0.95 * radius:
+            radius = 2.0 * radius
+        if not actual > 0:
             continue
-        rho = actual / predicted
         x, r, old, cost = x + step, r_new, cost, new
-        mu, nu = mu * max(1 / 3, 1 - (2 * rho - 1) ** 3), 2.0
         J = jac(x)
         njev += 1
-        A, g = J.T @ J, J.T @ r
+        g = J.T @ r
         if callback is not None:
             try:
                 callback(x)
