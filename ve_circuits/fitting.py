@@ -372,15 +372,20 @@ def _tr_step(J: FloatArray, r: FloatArray, free: NDArray[np.bool_], radius: floa
     return d
 
 
-def _coleman_li(x: FloatArray, g: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
-    """Coleman and Li's scaling: the square root of the distance to the bound the
-    gradient points at (1 for an infinite bound); steps shrink near a bound."""
+def _coleman_li(x: FloatArray, g: FloatArray, lo: FloatArray, hi: FloatArray
+                ) -> tuple[FloatArray, FloatArray]:
+    """Coleman and Li's scaling ``sqrt(v)`` (``v`` the distance to the bound the
+    gradient points at, 1 for an infinite bound: steps shrink near a bound) and
+    their diagonal term ``|g|`` where such a bound is finite (long steps are
+    damped while the gradient is large)."""
     v = np.ones_like(x)
+    dv = np.zeros_like(x)
     down = (g > 0) & np.isfinite(lo)
     up = (g < 0) & np.isfinite(hi)
     v[down] = x[down] - lo[down]
     v[up] = hi[up] - x[up]
-    return np.sqrt(np.maximum(v, 1e-300))
+    dv[down], dv[up] = 1.0, -1.0
+    return np.sqrt(np.maximum(v, 1e-300)), g * dv
 
 
 def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray],
@@ -390,11 +395,12 @@ def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray
                       ) -> Solution:
     """Minimise ``|residual(x)|^2 / 2`` on the box ``lo <= x <= hi`` (a trust region).
 
-    Each step minimises the linear model ``|J d + r|`` within a trust radius
-    (first ``max(|x0|, 1)``, as SciPy's ``trf`` with ``x_scale=1``) on the
-    coordinates not held by an active bound (at a bound with the gradient
-    pointing out), solved exactly from the SVD of the free columns, and projects
-    ``x + d`` on the box.  A step that lowers the cost is kept; the radius is
+    Each step minimises the linear model ``|J d + r|`` plus Coleman and Li's
+    diagonal term, in their scaled variables, within a trust radius (first
+    ``|x0|`` scaled, as SciPy's ``trf`` with ``x_scale=1``) on the coordinates
+    not held by an active bound (at a bound with the gradient pointing out),
+    solved exactly from the SVD of the free columns, and projects ``x + d`` on
+    the box (SciPy reflects instead).  A step that lowers the cost is kept; the radius is
     quartered when the cost fell by less than a quarter of the predicted
     reduction (or rose) and doubled when by more than three quarters at the
     radius.  It stops on the projected gradient (``gtol``, absolute), the cost
@@ -428,7 +434,7 @@ def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray
         raise FitError("the residuals are not finite at the start point")
     J = jac(x)
     g = J.T @ r
-    radius, status = float(np.linalg.norm(x / _coleman_li(x, g, lo, hi))) or 1.0, 0
+    radius, status = float(np.linalg.norm(x / _coleman_li(x, g, lo, hi)[0])) or 1.0, 0
     while True:
         free = ~(((x <= lo) & (g > 0)) | ((x >= hi) & (g < 0)))
         if not free.any() or float(np.max(np.abs(g[free]))) < gtol:
@@ -437,17 +443,20 @@ def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray
         if nfev >= max_nfev:
             status = 0
             break
-        scaling = _coleman_li(x, g, lo, hi)
-        step = np.clip(x + scaling * _tr_step(J * scaling, r, free, radius), lo, hi) - x
-        size = float(np.linalg.norm(step / scaling))
+        scaling, extra = _coleman_li(x, g, lo, hi)
+        Jh = np.vstack([J * scaling, np.diag(np.sqrt(extra))])
+        h = _tr_step(Jh, np.concatenate([r, np.zeros(x.size)]), free, radius)
+        step = np.clip(x + scaling * h, lo, hi) - x
+        h = step / scaling
+        size = float(np.linalg.norm(h))
         if size < xtol * (xtol + float(np.linalg.norm(x))):
             status = 3
             break
         r_new = residual(x + step)
         nfev += 1
         new = 0.5 * float(r_new @ r_new)
-        Js = J @ step
-        predicted = -(float(g @ step) + 0.5 * float(Js @ Js))
+        Jsh = Jh @ h
+        predicted = -(float(g @ step) + 0.5 * float(Jsh @ Jsh))
         actual = cost - new if math.isfinite(new) else -math.inf
         rho = actual / predicted if predicted > 0 else -math.inf
         if rho < 0.25:

@@ -96,9 +96,13 @@ from ve_circuits.fitting import (
 from ve_circuits.netlist.elements import Role
 from ve_circuits.netlist.parser import Netlist
 from ve_circuits.numerics.kernels import periodic_modal
-from ve_circuits.timedomain.lti import input_slopes, periodic_steady_state
 from ve_circuits.units import LB
 from ve_circuits.wells.cards import Card
+from ve_circuits.wells.fit_sensitivity import (
+    COMPLEX_STEP,
+    modal_sensitivities,
+    projection_derivative,
+)
 from ve_circuits.wells.plausibility import Verdict, check_model
 
 __all__ = [
@@ -253,13 +257,7 @@ class PeriodicModel:
         """``A, B, C, D, D1`` (B, D, D1 for the driving source only)."""
         args = ([float(params[n]) for n in self.free] if isinstance(params, Mapping)
                 else [float(v) for v in params])
-        A, B, C, D, D1 = self._fn(*args)
-        n = self.n_states
-        return (np.asarray(A, dtype=float).reshape(n, n),
-                np.asarray(B, dtype=float).reshape(n, 1),
-                np.asarray(C, dtype=float).reshape(1, n),
-                np.asarray(D, dtype=float).reshape(1, 1),
-                np.asarray(D1, dtype=float).reshape(1, 1))
+        return self._shaped(self._fn(*args), float)
 
     def static_compliance(self, params: Mapping[str, float] | Sequence[float]) -> float:
         """``G(0) = D - C A^-1 B``: static position per unit load."""
@@ -288,10 +286,20 @@ class PeriodicModel:
     def evaluate(self, params: Mapping[str, float] | Sequence[float], t: FloatArray,
                  load: FloatArray) -> tuple[FloatArray, float]:
         """``(response(params, t, load), static_compliance(params))`` from one compile call."""
-        A, B, C, D, D1 = self.matrices(params)
+        state = self.modal_state(params, t, load)
+        return state.y, state.g0
+
+    def modal_state(self, params: Mapping[str, float] | Sequence[float], t: FloatArray,
+                    load: FloatArray) -> ModalState:
+        """The response with what its derivatives need (:meth:`sensitivities`)."""
+        mats = self.matrices(params)
+        A, B, C, D, D1 = mats
         n = self.n_states
         if n == 0:
-            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0], float(D[0, 0])
+            from ve_circuits.timedomain.lti import periodic_steady_state
+
+            y = periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0]
+            return ModalState(mats, y, float(D[0, 0]))
         g0 = float(D[0, 0] - (C @ np.linalg.solve(A, B))[0, 0])
         lam, V = np.linalg.eig(A)
         T = float(t[-1] - t[0])
@@ -303,12 +311,86 @@ class PeriodicModel:
                 or np.any(lam.real * T >= -1e-9)):
             # ill conditioned, marginal or unstable: the general solver (which raises
             # ValueError on poles on the imaginary axis).
-            return periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0], g0
-        z = periodic_modal(lam, (W @ B)[:, 0], t, load)
-        y = (z @ (C @ V)[0]).real + D[0, 0] * load
+            from ve_circuits.timedomain.lti import periodic_steady_state
+
+            return ModalState(mats, periodic_steady_state(A, B, C, D, t, load, D1=D1).y[:, 0],
+                              g0)
+        zeta = periodic_modal(lam, np.ones_like(lam), t, load)
+        y = (zeta @ ((C @ V)[0] * (W @ B)[:, 0])).real + D[0, 0] * load
+        slopes = None
         if D1[0, 0] != 0:
-            y = y + D1[0, 0] * input_slopes(t, load[:, None], periodic=False)[:, 0]
-        return y, g0
+            slopes = _slopes(t, load)
+            y = y + D1[0, 0] * slopes
+        return ModalState(mats, y, g0, lam, V, W, zeta, slopes)
+
+    def matrix_derivatives(self, params: Sequence[float]
+                           ) -> list[tuple[FloatArray, ...]]:
+        """``d(A, B, C, D, D1) / d log p_j`` for every free parameter, by a complex step.
+
+        ``Im M(p + i h p_j e_j) / h`` (``h = 1e-20``) is the derivative to rounding
+        for the analytic expressions a netlist holds (no subtraction, so no
+        cancellation).
+        """
+        p = np.asarray(params, dtype=float)
+        h = COMPLEX_STEP
+        out = []
+        for j in range(p.size):
+            args = p.astype(complex)
+            args[j] += 1j * h * p[j]
+            out.append(tuple(np.imag(m) / h for m in self._shaped(self._fn(*args), complex)))
+        return out
+
+    def sensitivities(self, state: ModalState, params: Sequence[float], t: FloatArray,
+                      load: FloatArray) -> tuple[FloatArray, FloatArray] | None:
+        """``(d y / d log p, d G(0) / d log p)`` at the state :meth:`modal_state` gave.
+
+        Exact (:mod:`ve_circuits.wells.fit_sensitivity`); ``None`` where the modal
+        form does not apply (then finite differences).
+        """
+        if state.zeta is None:
+            return None
+        dmats = self.matrix_derivatives(params)
+        dy = modal_sensitivities(state.mats, dmats, state.lam, state.V, state.W, state.zeta,
+                                 t, load, state.slopes)
+        if dy is None:
+            return None
+        A, B, C, _, _ = state.mats
+        AiB = np.linalg.solve(A, B)
+        CAi = np.linalg.solve(A.T, C.T).T
+        dg0 = np.array([float((dD - dC @ AiB + CAi @ dA @ AiB - CAi @ dB)[0, 0])
+                        for dA, dB, dC, dD, _ in dmats])
+        return dy, dg0
+
+    def _shaped(self, mats: Sequence[object], dtype: type) -> tuple[NDArray, ...]:
+        n = self.n_states
+        A, B, C, D, D1 = mats
+        return (np.asarray(A, dtype=dtype).reshape(n, n),
+                np.asarray(B, dtype=dtype).reshape(n, 1),
+                np.asarray(C, dtype=dtype).reshape(1, n),
+                np.asarray(D, dtype=dtype).reshape(1, 1),
+                np.asarray(D1, dtype=dtype).reshape(1, 1))
+
+
+@dataclass(frozen=True)
+class ModalState:
+    """A periodic response with its modal pieces (``lam is None``: no modal form)."""
+
+    mats: tuple[FloatArray, ...]
+    y: FloatArray
+    g0: float
+    lam: NDArray[np.complex128] | None = None
+    V: NDArray[np.complex128] | None = None
+    W: NDArray[np.complex128] | None = None
+    zeta: NDArray[np.complex128] | None = None
+    slopes: FloatArray | None = None
+
+
+def _slopes(t: FloatArray, load: FloatArray) -> FloatArray:
+    """The load's right-sided slopes, the last sample taking the last interval's."""
+    du = np.empty_like(load)
+    du[:-1] = np.diff(load) / np.diff(t)
+    du[-1] = du[-2] if load.size > 1 else 0.0
+    return du
 
 
 # ---------------------------------------------------------------------------
@@ -550,8 +632,12 @@ def _projection(setup: _Setup, yc: FloatArray, g0: float
     scale, origin, static = setup.scale, setup.origin, setup.static
     offset_free = setup.fit_origin or setup.fit_static
     if setup.fit_scale and offset_free:
-        M = np.column_stack([base, np.ones(n)])
-        (a, b), *_ = np.linalg.lstsq(M, setup.y, rcond=None)
+        # least squares on [base, 1] in closed form (centred): no SVD per trial
+        mb = float(np.mean(base))
+        cb = base - mb
+        denom = float(cb @ cb)
+        a = float(cb @ setup.y) / denom if denom > 0 else 0.0
+        b = float(np.mean(setup.y)) - a * mb
         scale = float(a)
         if setup.fit_origin:
             origin = float(b - scale * shift0)
@@ -842,26 +928,93 @@ def _card_setup(model: PeriodicModel, card: Card, *, fit_scale: bool, scale: flo
 def _optimise(setup: _Setup, theta0: FloatArray, lo: FloatArray, hi: FloatArray, *,
               n_starts: int, seed: int, screen: bool, extra: Sequence[FloatArray]
               ) -> tuple[FloatArray, int, int, str]:
-    """Variable projection: the optimiser sees only the netlist parameters."""
+    """Variable projection: the optimiser sees only the netlist parameters.
+
+    The Jacobian is exact (:func:`_residual_jacobian`) where the modal form holds,
+    forward differences elsewhere; it reuses the response the residual just
+    computed at the same point.
+    """
     counter = [0]
     penalty = (setup.y - np.mean(setup.y)) * 10.0 + np.ptp(setup.y)
+    last: dict[str, object] = {}
 
     def residual(theta: FloatArray) -> FloatArray:
         counter[0] += 1
+        last.clear()
         try:
-            yc, g0 = _evaluate(setup, theta)
-            if not (np.all(np.isfinite(yc)) and math.isfinite(g0)):
+            state = setup.model.modal_state(np.exp(theta), setup.t, setup.u)
+            if not (np.all(np.isfinite(state.y)) and math.isfinite(state.g0)):
                 return penalty
-            return _projection(setup, yc, g0)[3] - setup.y
+            r = _projection(setup, state.y, state.g0)[3] - setup.y
         except (ValueError, np.linalg.LinAlgError):
             return penalty
+        last.update(theta=theta.copy(), state=state, r=r)
+        return r
+
+    def jacobian(theta: FloatArray) -> FloatArray:
+        if "theta" not in last or not np.array_equal(last["theta"], theta):
+            residual(theta)
+        if "state" in last:
+            J = _residual_jacobian(setup, theta, last["state"], last["r"])  # type: ignore[arg-type]
+            if J is not None:
+                return J
+        r0 = last.get("r", penalty)
+        cols = []
+        for i in range(theta.size):
+            d = np.zeros_like(theta)
+            d[i] = 1e-7
+            cols.append((residual(theta + d) - r0) / 1e-7)
+        return np.column_stack(cols)
 
     if not theta0.size:
         return theta0, 0, 0, "no netlist parameter free: linear least squares only"
     starts = start_points(residual, theta0, lo, hi, n_starts=n_starts, seed=seed,
                           screen=screen, extra=extra)
-    best, iterations, _, _ = minimise(residual, starts, lo, hi, optimiser="lm")
+    best, iterations, _, _ = minimise(residual, starts, lo, hi, jacobian=jacobian,
+                                      optimiser="lm")
     return best.x, iterations, counter[0], str(best.message)
+
+
+def _model_derivative(setup: _Setup, theta: FloatArray, state: ModalState
+                      ) -> tuple[FloatArray, FloatArray] | None:
+    """``(d base / d theta, d G(0) / d theta)`` on the N distinct samples, or None."""
+    sens = setup.model.sensitivities(state, np.exp(theta), setup.t, setup.u)
+    if sens is None:
+        return None
+    dy, dg0 = sens
+    return dy[: setup.y.size], dg0
+
+
+def _residual_jacobian(setup: _Setup, theta: FloatArray, state: ModalState, r: FloatArray
+                       ) -> FloatArray | None:
+    """The exact Jacobian of the projected residual ``_projection(...)[3] - y``.
+
+    The model is ``M alpha + f`` with the columns ``M`` the linear parameters
+    multiply (the shifted response if the scale is fitted, ones if an offset is)
+    and ``f`` the rest; :func:`~ve_circuits.wells.fit_sensitivity.projection_derivative`
+    differentiates through the linear solve.
+    """
+    der = _model_derivative(setup, theta, state)
+    if der is None:
+        return None
+    dbase, dg0 = der
+    n = setup.y.size
+    c = setup.mean_load - setup.static
+    dcol = dbase + np.outer(np.ones(n), dg0) * c  # d (base + g0 c)
+    scale, _, _, _ = _projection(setup, state.y, state.g0)
+    offset = setup.fit_origin or setup.fit_static
+    columns, dcols = [], []
+    if setup.fit_scale:
+        columns.append(state.y[:n] + state.g0 * c)
+        dcols.append(dcol)
+    if offset:
+        columns.append(np.ones(n))
+        dcols.append(np.zeros_like(dcol))
+    M = np.column_stack(columns) if columns else np.zeros((n, 0))
+    dM = np.stack(dcols, axis=-1).transpose(1, 0, 2) if dcols else np.zeros((theta.size, n, 0))
+    # the direct effect: alpha's column moves (scale free) or the fixed scale's part does
+    q = scale * dcol
+    return projection_derivative(M, r, dM, q)
 
 
 def _full_jacobian(setup: _Setup, theta: FloatArray, yc: FloatArray, g0: float,
@@ -878,10 +1031,16 @@ def _full_jacobian(setup: _Setup, theta: FloatArray, yc: FloatArray, g0: float,
 
     cols: list[FloatArray] = []
     coords: list[Coordinate] = []
+    exact = (_model_derivative(setup, theta, setup.model.modal_state(np.exp(theta), setup.t,
+                                                                     setup.u))
+             if theta.size else None)
     for i, name in enumerate(setup.model.free):
-        step = np.zeros_like(theta)
-        step[i] = FD_STEP
-        cols.append((model_at(theta + step) - model_at(theta - step)) / (2 * FD_STEP))
+        if exact is not None:
+            cols.append(fit_s * (exact[0][:, i] + exact[1][i] * (setup.mean_load - fit_fs)))
+        else:  # no modal form: central differences
+            step = np.zeros_like(theta)
+            step[i] = FD_STEP
+            cols.append((model_at(theta + step) - model_at(theta - step)) / (2 * FD_STEP))
         coords.append(Coordinate(name, parameter_unit(netlist, name), kind="netlist"))
     if setup.fit_scale:
         cols.append(fit_s * (yc[:n] + g0 * (setup.mean_load - fit_fs)))

@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ve_circuits.numerics.kernels import periodic_modal, phi12
+from ve_circuits.numerics.kernels import periodic_modal, phi12  # noqa: F401 (doctest)
 
 __all__ = ["COMPLEX_STEP", "MIN_EIGEN_GAP", "modal_sensitivities",
            "periodic_lambda_derivative", "phi12_derivatives", "projection_derivative"]
@@ -79,23 +79,41 @@ def phi12_derivatives(x: ComplexArray) -> tuple[ComplexArray, ComplexArray]:
     return d1, d2
 
 
-def _periodic_recurrence(lam: ComplexArray, t: FloatArray, f: ComplexArray) -> ComplexArray:
-    """The periodic solution of ``z[i+1] = e^{lam h_i} z[i] + f[i]`` (``Re lam < 0``)."""
+def _periodic_recurrence(lam: ComplexArray, t: FloatArray, f: ComplexArray,
+                         a: ComplexArray) -> ComplexArray:
+    """The periodic solution of ``z[i+1] = a[i] z[i] + f[i]``, ``a[i] = e^{lam h_i}``.
+
+    Modes with ``|Re lam| T <= 200``: ``z[k] = E_k sum_{i<k} f_i / E_{i+1}`` (``E_k =
+    e^{lam (t_k - t_0)}``), plus the periodic start ``z_N E / (1 - E_N)``.  Faster
+    modes forget their past within a few steps: ``z[k+1] = f[k] + a[k] f[k-1] + ...``
+    (cyclically) is summed until the products of ``a`` fall below 1e-17 of one.
+    """
     full = np.exp(np.outer(t - t[0], lam))
     z = np.zeros((t.size, lam.size), dtype=complex)
     mild = np.abs(lam.real) * (t[-1] - t[0]) <= 200.0
     if mild.any():
         fm = full[1:, mild]
         z[1:, mild] = fm * np.cumsum(f[:, mild] / fm, axis=0)
-    steps = np.diff(t)
+        z[:, mild] += (z[-1, mild] / (1.0 - full[-1, mild]))[None, :] * full[:, mild]
     for j in np.flatnonzero(~mild):
-        a = np.exp(lam[j] * steps).tolist()
-        zk, out = 0j, [0j]
-        for ak, fk in zip(a, f[:, j].tolist(), strict=True):
-            zk = ak * zk + fk
-            out.append(zk)
-        z[:, j] = out
-    return z + (z[-1] / (1.0 - full[-1]))[None, :] * full
+        aj, fj = a[:, j], f[:, j]
+        worst = float(np.max(np.abs(aj)))
+        terms = int(np.ceil(-39.2 / np.log(worst))) if 0 < worst < 0.4 else 1 if worst == 0 else 0
+        if not 0 < terms <= min(43, aj.size):  # slow decay: the recurrence step by step
+            zk, out = 0j, [0j]
+            for ak, fk in zip(aj.tolist(), fj.tolist(), strict=True):
+                zk = ak * zk + fk
+                out.append(zk)
+            z[:, j] = out
+            z[:, j] += z[-1, j] / (1.0 - full[-1, j]) * full[:, j]
+            continue
+        acc, prod = fj.copy(), np.ones_like(aj)
+        for m in range(1, terms):  # acc[k] = sum_m (a[k] ... a[k-m+1]) f[k-m]
+            prod = prod * np.roll(aj, m - 1)
+            acc = acc + prod * np.roll(fj, m)
+        z[1:, j] = acc
+        z[0, j] = acc[-1]
+    return z
 
 
 def periodic_lambda_derivative(lam: ComplexArray, zeta: ComplexArray, t: FloatArray,
@@ -112,49 +130,40 @@ def periodic_lambda_derivative(lam: ComplexArray, zeta: ComplexArray, t: FloatAr
     >>> bool(np.allclose(periodic_lambda_derivative(lam, z(lam), t, u), fd, atol=1e-8))
     True
     """
-    h = np.diff(t)[:, None]
-    x = lam[None, :] * h
+    # a card's steps take few distinct values: the coefficients once per distinct step
+    hs, which = np.unique(np.diff(t), return_inverse=True)
+    x = lam[None, :] * hs[:, None]
     d1, d2 = phi12_derivatives(x)
-    dc0 = h * h * (d1 - d2)
-    dc1 = h * h * d2
-    force = h * np.exp(x) * zeta[:-1] + dc0 * u[:-1, None] + dc1 * u[1:, None]
-    return _periodic_recurrence(lam, t, force)
+    h = hs[:, None]
+    a = np.exp(x)
+    dc0, dc1, da = (h * h * (d1 - d2))[which], (h * h * d2)[which], (h * a)[which]
+    force = da * zeta[:-1] + dc0 * u[:-1, None] + dc1 * u[1:, None]
+    return _periodic_recurrence(lam, t, force, a[which])
 
 
 def modal_sensitivities(mats: tuple[FloatArray, ...], dmats: list[tuple[FloatArray, ...]],
-                        t: FloatArray, u: FloatArray, slopes: FloatArray | None
-                        ) -> tuple[FloatArray, FloatArray] | None:
-    """``(y, dy)``: the periodic output and its derivative per parameter.
+                        lam: ComplexArray, V: ComplexArray, W: ComplexArray,
+                        zeta: ComplexArray, t: FloatArray, u: FloatArray,
+                        slopes: FloatArray | None) -> FloatArray | None:
+    """``dy``: the derivative of the periodic output along each parameter.
 
     ``mats = (A, B, C, D, D1)`` (single input, single output), ``dmats[j]`` their
-    derivatives along parameter ``j``, ``slopes`` the load's slopes ``u'`` (for
-    ``D1``).  ``dy`` has shape ``(t.size, len(dmats))``.  ``None`` when the fast
-    path does not apply (eigenvalues closer than :data:`MIN_EIGEN_GAP`, ill
-    conditioned eigenvectors, a pole not in the left half plane): the caller
-    then uses finite differences.
+    derivatives along parameter ``j``; ``lam, V, W`` the eigen form of ``A``
+    (``W = V^-1``, every ``Re lam < 0``) and ``zeta`` the unit-input periodic modal
+    responses (:func:`ve_circuits.numerics.kernels.periodic_modal` with ``beta =
+    1``); ``slopes`` the load's slopes ``u'`` (for ``D1``).  Shape ``(t.size,
+    len(dmats))``.  ``None`` when two eigenvalues are closer than
+    :data:`MIN_EIGEN_GAP` (relative): the perturbation formula does not hold there
+    and the caller uses finite differences.
     """
     A, B, C, D, D1 = mats
-    lam, V = np.linalg.eig(A)
-    T = float(t[-1] - t[0])
-    if np.any(lam.real * T >= -1e-9):
-        return None
     gap = lam[None, :] - lam[:, None]
     np.fill_diagonal(gap, 1.0)
-    if np.min(np.abs(gap)) < MIN_EIGEN_GAP * max(float(np.max(np.abs(lam))), 1e-300):
-        return None
-    try:
-        W = np.linalg.inv(V)
-    except np.linalg.LinAlgError:
-        return None
-    if np.linalg.norm(V, 1) * np.linalg.norm(W, 1) > 1e6:
+    if lam.size > 1 and np.min(np.abs(gap)) < MIN_EIGEN_GAP * float(np.max(np.abs(lam))):
         return None
     beta = W @ B[:, 0]
     c = (C @ V)[0]
-    zeta = periodic_modal(lam, np.ones_like(lam), t, u)
     sigma = periodic_lambda_derivative(lam, zeta, t, u)
-    y = (zeta @ (c * beta)).real + D[0, 0] * u
-    if D1[0, 0] != 0 and slopes is not None:
-        y = y + D1[0, 0] * slopes
     dy = np.empty((t.size, len(dmats)))
     for j, (dA, dB, dC, dD, dD1) in enumerate(dmats):
         At = W @ dA @ V
@@ -167,15 +176,15 @@ def modal_sensitivities(mats: tuple[FloatArray, ...], dmats: list[tuple[FloatArr
         if dD1[0, 0] != 0 and slopes is not None:
             col = col + dD1[0, 0] * slopes
         dy[:, j] = col
-    return y, dy
+    return dy
 
 
-def projection_derivative(M: FloatArray, alpha: FloatArray, r: FloatArray, dM: FloatArray,
-                          q: FloatArray) -> FloatArray:
+def projection_derivative(M: FloatArray, r: FloatArray, dM: FloatArray, q: FloatArray
+                          ) -> FloatArray:
     """Derivative of a variable-projection residual ``r = M alpha + f - y``.
 
     ``alpha`` solves the linear least squares for the columns ``M`` (shape
-    ``(n, m)``, possibly ``m = 0``); ``dM`` (shape ``(p, n, m)``) are the columns'
+    ``(n, m)``, possibly ``m = 0``), ``r`` is the residual there; ``dM`` (shape ``(p, n, m)``) are the columns'
     derivatives along each of ``p`` parameters and ``q`` (shape ``(n, p)``) the
     direct effect ``dM alpha + df``.  Returns ``dr`` (shape ``(n, p)``)::
 
@@ -185,7 +194,7 @@ def projection_derivative(M: FloatArray, alpha: FloatArray, r: FloatArray, dM: F
     derivative of the residual the optimiser sees).
 
     >>> M = np.ones((3, 1)); r = np.zeros(3); q = np.array([[1.0], [2.0], [3.0]])
-    >>> projection_derivative(M, np.ones(1), r, np.zeros((1, 3, 1)), q)[:, 0].tolist()
+    >>> projection_derivative(M, r, np.zeros((1, 3, 1)), q)[:, 0].tolist()
     [-1.0, 0.0, 1.0]
     """
     if M.shape[1] == 0:
