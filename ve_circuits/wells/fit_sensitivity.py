@@ -53,7 +53,7 @@ def phi12_derivatives(x: ComplexArray) -> tuple[ComplexArray, ComplexArray]:
     ``|x| < 0.5`` (no cancellation), the closed forms elsewhere.
 
     >>> d1, d2 = phi12_derivatives(np.array([0.0 + 0j, 1.0 + 0j]))
-    >>> bool(np.allclose(d1, [0.5, 1.0])), bool(np.allclose(d2, [1 / 6, np.e - 2 - 2 * (np.e - 2.5)]))
+    >>> bool(np.allclose(d1, [0.5, 1.0])), bool(np.allclose(d2, [1 / 6, 3 - np.e]))
     (True, True)
     """
     x = np.asarray(x, dtype=complex)
@@ -156,7 +156,7 @@ def modal_sensitivities(mats: tuple[FloatArray, ...], dmats: list[tuple[FloatArr
     :data:`MIN_EIGEN_GAP` (relative): the perturbation formula does not hold there
     and the caller uses finite differences.
     """
-    A, B, C, D, D1 = mats
+    _, B, C, _, _ = mats
     gap = lam[None, :] - lam[:, None]
     np.fill_diagonal(gap, 1.0)
     if lam.size > 1 and np.min(np.abs(gap)) < MIN_EIGEN_GAP * float(np.max(np.abs(lam))):
@@ -184,9 +184,9 @@ def projection_derivative(M: FloatArray, r: FloatArray, dM: FloatArray, q: Float
     """Derivative of a variable-projection residual ``r = M alpha + f - y``.
 
     ``alpha`` solves the linear least squares for the columns ``M`` (shape
-    ``(n, m)``, possibly ``m = 0``), ``r`` is the residual there; ``dM`` (shape ``(p, n, m)``) are the columns'
-    derivatives along each of ``p`` parameters and ``q`` (shape ``(n, p)``) the
-    direct effect ``dM alpha + df``.  Returns ``dr`` (shape ``(n, p)``)::
+    ``(n, m)``, possibly ``m = 0``), ``r`` is the residual there; ``dM`` (shape
+    ``(p, n, m)``) are the columns' derivatives along each of ``p`` parameters
+    and ``q`` (shape ``(n, p)``) the direct effect ``dM alpha + df``.  Returns ``dr`` (shape ``(n, p)``)::
 
         dr = (I - M M^+) q - M (M^T M)^-1 dM^T r
 
