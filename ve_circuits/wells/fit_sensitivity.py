@@ -186,7 +186,8 @@ def projection_derivative(M: FloatArray, r: FloatArray, dM: FloatArray, q: Float
     ``alpha`` solves the linear least squares for the columns ``M`` (shape
     ``(n, m)``, possibly ``m = 0``), ``r`` is the residual there; ``dM`` (shape
     ``(p, n, m)``) are the columns' derivatives along each of ``p`` parameters
-    and ``q`` (shape ``(n, p)``) the direct effect ``dM alpha + df``.  Returns ``dr`` (shape ``(n, p)``)::
+    and ``q`` (shape ``(n, p)``) the direct effect ``dM alpha + df``.  Returns
+    ``dr`` (shape ``(n, p)``)::
 
         dr = (I - M M^+) q - M (M^T M)^-1 dM^T r
 
