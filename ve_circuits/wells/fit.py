@@ -25,15 +25,19 @@ Method
 ------
 The netlist parameters named free are fitted in log space (positivity is
 kept; bounds are bounds on the logarithms), by
-:func:`scipy.optimize.least_squares` (trust-region reflective).  ``scale``,
+:func:`ve_circuits.fitting.box_least_squares` (a trust region with Coleman and
+Li's scaling, the steps of SciPy's trust-region reflective method without its
+~0.5 s import).  ``scale``,
 ``x0`` and ``F_static`` enter linearly, so for each trial of the netlist
 parameters they are solved by linear least squares (variable projection,
 separable least squares): the optimiser only sees the netlist parameters.
-The Jacobian is by central finite differences in log space (step 1e-6)
-of the exact periodic response.  The state space is made symbolic once in
+The Jacobian is exact (:mod:`ve_circuits.wells.fit_sensitivity`: the modal
+solution differentiated, the eigen-perturbation of each parameter, Golub and
+Pereyra's derivative through the linear solve); finite differences in log space
+only where the modal form does not hold (repeated or marginal poles).  The state space is made symbolic once in
 the free parameters (:func:`~ve_circuits.analysis.statespace.state_space`) and
-compiled with :func:`sympy.lambdify`, so each trial costs one periodic
-solve (~1 ms for a three-state model on 300 samples).
+compiled (:func:`~ve_circuits.wells.fit_compile.compile_matrices`), so each trial
+costs one periodic solve (~1 ms for a three-state model on 300 samples).
 
 Uncertainty and identifiability
 -------------------------------
@@ -98,6 +102,7 @@ from ve_circuits.netlist.parser import Netlist
 from ve_circuits.numerics.kernels import periodic_modal
 from ve_circuits.units import LB
 from ve_circuits.wells.cards import Card
+from ve_circuits.wells.fit_compile import compile_matrices
 from ve_circuits.wells.fit_sensitivity import (
     COMPLEX_STEP,
     modal_sensitivities,
@@ -246,7 +251,7 @@ class PeriodicModel:
                                f"load (it only sets a source value, which the card replaces, "
                                "or an element the output does not see): it cannot be fitted")
         self.n_states = A.shape[0]
-        self._fn = sp.lambdify(symbols, [A, B, C, D, D1], modules="numpy", cse=True)
+        self._fn = compile_matrices([A, B, C, D, D1], symbols)
         self.starts = {}
         for name, symbol in zip(self.free, symbols, strict=True):
             if symbol in netlist.defaults:
