@@ -36,8 +36,9 @@ solution differentiated, the eigen-perturbation of each parameter, Golub and
 Pereyra's derivative through the linear solve); finite differences in log space
 only where the modal form does not hold (repeated or marginal poles).  The
 state space is made symbolic once in the free parameters
-(:func:`~ve_circuits.analysis.statespace.state_space`) and compiled (:func:`~ve_circuits.wells.fit_compile.compile_matrices`), so each trial
-costs one periodic solve (~1 ms for a three-state model on 300 samples).
+(:func:`~ve_circuits.analysis.statespace.state_space`) and compiled
+(:func:`~ve_circuits.wells.fit_compile.compile_matrices`), so each trial costs one
+periodic solve (~1 ms for a three-state model on 300 samples).
 
 Uncertainty and identifiability
 -------------------------------
