@@ -169,3 +169,22 @@ def test_the_lm_optimiser_finds_scipys_optimum():
     np.testing.assert_allclose(fits[0].values, fits[1].values, rtol=1e-7)
     assert fits[0].assessment.estimates[0].stderr == pytest.approx(
         fits[1].assessment.estimates[0].stderr, rel=1e-5)
+
+
+def test_box_least_squares_stops_a_start_that_cannot_reach_the_target():
+    from ve_circuits.fitting import box_least_squares
+
+    def residual(x):  # Rosenbrock's valley: slow progress along the curve x1 = x0^2
+        return np.array([10 * (x[1] - x[0] ** 2), 1 - x[0]])
+
+    def jac(x):
+        return np.array([[-20 * x[0], 10.0], [-1.0, 0.0]])
+
+    box = np.array([-5.0, -5.0]), np.array([5.0, 5.0])
+    free = box_least_squares(residual, jac, np.array([-1.2, 1.0]), *box)
+    np.testing.assert_allclose(free.x, [1.0, 1.0], atol=1e-8)  # the known minimum
+    # a target no run can reach (a cost below zero): stopped once its rate of descent
+    # cannot close the gap in the evaluations left
+    told = box_least_squares(residual, jac, np.array([-1.2, 1.0]), *box, target=-1.0,
+                             max_nfev=30)
+    assert told.status == -3 and told.cost > 0

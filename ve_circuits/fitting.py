@@ -336,7 +336,11 @@ class Solution:
 
 _MESSAGES = {0: "the evaluation budget is used up", 1: "the projected gradient is below gtol",
              2: "the relative reduction of the cost is below ftol",
-             3: "the step is below xtol", -2: "stopped: an optimum already reached"}
+             3: "the step is below xtol", -2: "stopped: an optimum already reached",
+             -3: "stopped: at its rate of descent it cannot reach the best cost within its "
+                 "evaluation budget"}
+#: Accepted steps over which the rate of descent is measured for ``target``.
+RATE_STEPS = 5
 
 
 def _tr_step(J: FloatArray, r: FloatArray, free: NDArray[np.bool_], radius: float
@@ -391,8 +395,8 @@ def _coleman_li(x: FloatArray, g: FloatArray, lo: FloatArray, hi: FloatArray
 def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray],
                       x0: FloatArray, lo: FloatArray, hi: FloatArray, *,
                       max_nfev: int = 200, callback: Callable | None = None,
-                      ftol: float = 1e-12, xtol: float = 1e-10, gtol: float = 1e-10
-                      ) -> Solution:
+                      ftol: float = 1e-12, xtol: float = 1e-10, gtol: float = 1e-10,
+                      target: float | None = None) -> Solution:
     """Minimise ``|residual(x)|^2 / 2`` on the box ``lo <= x <= hi`` (a trust region).
 
     Each step minimises the linear model ``|J d + r|`` plus Coleman and Li's
@@ -406,7 +410,11 @@ def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray
     radius.  It stops on the projected gradient (``gtol``, absolute), the cost
     change (``ftol``, relative), the step (``xtol``, relative) or after
     ``max_nfev`` residual calls; ``callback(x)`` after each kept step may raise
-    :class:`StopIteration` (status -2).  No SciPy: this module is on the start-up
+    :class:`StopIteration` (status -2).  With ``target`` (the best cost another
+    start reached), a run above it whose cost fell, over its last
+    :data:`RATE_STEPS` kept steps, too slowly to reach it in the evaluations it
+    has left (a start creeping along a flat valley above the best optimum) stops
+    (status -3).  No SciPy: this module is on the start-up
     path of ``fit`` and ``fit-rods``.
 
     Raises
@@ -435,6 +443,7 @@ def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray
     J = jac(x)
     g = J.T @ r
     radius, status = float(np.linalg.norm(x / _coleman_li(x, g, lo, hi)[0])) or 1.0, 0
+    history: list[tuple[int, float]] = [(nfev, cost)]
     while True:
         free = ~(((x <= lo) & (g > 0)) | ((x >= hi) & (g < 0)))
         if not free.any() or float(np.max(np.abs(g[free]))) < gtol:
@@ -478,6 +487,12 @@ def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray
         if actual < ftol * old and rho > 0.25:
             status = 2
             break
+        history.append((nfev, cost))
+        if target is not None and cost > target and len(history) > RATE_STEPS:
+            n0, c0 = history[-1 - RATE_STEPS]
+            if cost - target > (max_nfev - nfev) * (c0 - cost) / (nfev - n0):
+                status = -3
+                break
     return Solution(x, cost, r, status, nfev, njev, _MESSAGES[status])
 
 
@@ -582,10 +597,11 @@ def student_t_quantile(dof: float, p: float) -> float:
 
 def _solve(residual: Residual, jac: Callable, x0: FloatArray, lo: FloatArray,
            hi: FloatArray, max_nfev: int, callback: Callable | None = None,
-           optimiser: Optimiser = "trf") -> Solution:
+           optimiser: Optimiser = "trf", target: float | None = None) -> Solution:
     if optimiser == "lm":
         return box_least_squares(residual, jac, x0, lo, hi, max_nfev=max_nfev,
-                                 callback=callback, ftol=1e-12, xtol=1e-10, gtol=1e-10)
+                                 callback=callback, ftol=1e-12, xtol=1e-10, gtol=1e-10,
+                                 target=target)
     if optimiser != "trf":
         raise FitError(f"unknown optimiser {optimiser!r} (expected 'lm' or 'trf')")
     import inspect
@@ -626,7 +642,9 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
     from where they stopped, best first, and one that comes within
     :data:`MEET_RADIUS` (every log coordinate) of an optimum an earlier start
     reached is stopped there: it would only walk the same path (with ``"trf"``,
-    SciPy >= 1.16; older SciPy runs it to the end).  ``optimiser``: ``"lm"``
+    SciPy >= 1.16; older SciPy runs it to the end); with ``"lm"`` a start that
+    cannot reach the best cost so far at its rate of descent stops too (its
+    cost, a worse local optimum's, is kept).  ``optimiser``: ``"lm"``
     (:func:`box_least_squares`) or ``"trf"`` (SciPy's trust-region reflective).
 
     Returns ``(best, iterations, final cost per start, dropped)``.
@@ -661,7 +679,8 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
         else:
             sol = _solve(residual, jac, pre.x if pre is not None else starts[i], lo, hi,
                          max_nfev, callback=_meets(optima) if early_exit else None,
-                         optimiser=optimiser)
+                         optimiser=optimiser,
+                         target=best.cost if early_exit and best is not None else None)
             iterations += sol.njev
         if sol.status == -2:  # met an optimum already reached: the same basin
             by_index[i] = math.inf

@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ve_circuits.numerics.kernels import periodic_modal, phi12  # noqa: F401 (doctest)
+from ve_circuits.numerics.kernels import periodic_modal  # noqa: F401 (doctest)
 
 __all__ = ["COMPLEX_STEP", "MIN_EIGEN_GAP", "modal_sensitivities",
            "periodic_lambda_derivative", "phi12_derivatives", "projection_derivative"]
@@ -60,22 +60,28 @@ def phi12_derivatives(x: ComplexArray) -> tuple[ComplexArray, ComplexArray]:
     d1 = np.empty_like(x)
     d2 = np.empty_like(x)
     small = np.abs(x) < 0.5
-    xl = x[~small]
-    p1, p2 = phi12(xl)
-    d1[~small] = (np.exp(xl) - p1) / xl
-    d2[~small] = (p1 - 2.0 * p2) / xl
-    xs = x[small]
-    s1 = np.zeros_like(xs)
-    s2 = np.zeros_like(xs)
-    term1 = np.full_like(xs, 0.5)  # (m + 1) x^m / (m + 2)! at m = 0
-    term2 = np.full_like(xs, 1.0 / 6.0)
-    for m in range(24):  # 0.5^24 / 26! ~ 1e-34
-        s1 = s1 + term1
-        s2 = s2 + term2
-        term1 = term1 * xs * (m + 2) / ((m + 1) * (m + 3))
-        term2 = term2 * xs * (m + 2) / ((m + 1) * (m + 4))
-    d1[small] = s1
-    d2[small] = s2
+    if not small.all():
+        xl = x[~small]
+        em1 = np.expm1(xl)
+        p1 = em1 / xl
+        p2 = (em1 - xl) / (xl * xl)
+        d1[~small] = (em1 + 1.0 - p1) / xl
+        d2[~small] = (p1 - 2.0 * p2) / xl
+    if small.any():
+        xs = x[small]
+        s1 = np.zeros_like(xs)
+        s2 = np.zeros_like(xs)
+        term1 = np.full_like(xs, 0.5)  # (m + 1) x^m / (m + 2)! at m = 0
+        term2 = np.full_like(xs, 1.0 / 6.0)
+        for m in range(24):  # 0.5^24 / 26! ~ 1e-34; stop once below rounding
+            s1 = s1 + term1
+            s2 = s2 + term2
+            if float(np.max(np.abs(term1))) < 1e-18:
+                break
+            term1 = term1 * xs * (m + 2) / ((m + 1) * (m + 3))
+            term2 = term2 * xs * (m + 2) / ((m + 1) * (m + 4))
+        d1[small] = s1
+        d2[small] = s2
     return d1, d2
 
 
