@@ -184,3 +184,20 @@ def test_fitted_optimum_is_scipys_on_an_independent_residual(card):
                         jac="3-point", xtol=1e-12, ftol=1e-14, gtol=1e-14)
     np.testing.assert_allclose(theta, ref.x, rtol=0, atol=2e-5)
     assert fit.rss == pytest.approx(2 * ref.cost, rel=1e-8)
+
+
+@pytest.mark.parametrize("shape", ["linear", "quadratic"])
+def test_pump_trapezoid_derivatives_against_differences(shape):
+    # fit-rods' Jacobian in the pump's times: the harmonics of the trapezoid differentiated
+    from ve_circuits.wells.rodfit import _trapezoid_derivatives, _trapezoid_harmonics
+
+    k = np.arange(31)
+    period = 9.375
+    p = np.array([2.1, 1.2, 6.7, 1.35])  # t_up, ramp_up, t_down, ramp_down [s]
+    exact = _trapezoid_derivatives(k, period, *p, shape=shape)
+    for j in range(4):
+        d = np.zeros(4)
+        d[j] = 1e-6
+        fd = (_trapezoid_harmonics(k, period, *(p + d), shape=shape)
+              - _trapezoid_harmonics(k, period, *(p - d), shape=shape)) / 2e-6
+        assert np.max(np.abs(exact[j] - fd)) <= 1e-6 * np.max(np.abs(fd))

@@ -141,6 +141,44 @@ def _trapezoid_harmonics(k: NDArray[np.int_], period: float, t_up: float, ramp_u
     return out
 
 
+def _kinks(t_up: float, ramp_up: float, t_down: float, ramp_down: float, shape: str
+           ) -> list[tuple[float, float, float, NDArray, NDArray, NDArray]]:
+    """The trapezoid's kinks ``(time, dH', dH'')`` with their derivatives along
+    ``(t_up, ramp_up, t_down, ramp_down)``."""
+    e = np.eye(4)
+    z = np.zeros(4)
+    ru, rd = ramp_up, ramp_down
+    if shape == "linear":
+        return [(t_up, 1 / ru, 0.0, e[0], -e[1] / ru**2, z),
+                (t_up + ru, -1 / ru, 0.0, e[0] + e[1], e[1] / ru**2, z),
+                (t_down, -1 / rd, 0.0, e[2], e[3] / rd**2, z),
+                (t_down + rd, 1 / rd, 0.0, e[2] + e[3], -e[3] / rd**2, z)]
+    return [(t_up, 0.0, 2 / ru**2, e[0], z, -4 * e[1] / ru**3),
+            (t_up + ru, -2 / ru, -2 / ru**2, e[0] + e[1], 2 * e[1] / ru**2, 4 * e[1] / ru**3),
+            (t_down, 0.0, -2 / rd**2, e[2], z, 4 * e[3] / rd**3),
+            (t_down + rd, 2 / rd, 2 / rd**2, e[2] + e[3], -2 * e[3] / rd**2,
+             -4 * e[3] / rd**3)]
+
+
+def _trapezoid_derivatives(k: NDArray[np.int_], period: float, t_up: float, ramp_up: float,
+                           t_down: float, ramp_down: float, *, shape: str = "linear"
+                           ) -> NDArray[np.complex128]:
+    """``d c_k / d (t_up, ramp_up, t_down, ramp_down)`` of :func:`_trapezoid_harmonics`
+    (shape ``(4, k.size)``): each kink term differentiated in its time and jumps."""
+    area = 0.5 if shape == "linear" else 1 / 3
+    out = np.zeros((4, k.size), dtype=complex)
+    nz = k != 0
+    iw = 1j * (2 * math.pi * k[nz] / period)
+    for tj, d1, d2, dt, dd1, dd2 in _kinks(t_up, ramp_up, t_down, ramp_down, shape):
+        phase = np.exp(-iw * tj)
+        term = phase * (d1 / iw**2 + d2 / iw**3)
+        out[:, nz] += (np.outer(dt, -iw * term) + np.outer(dd1, phase / iw**2)
+                       + np.outer(dd2, phase / iw**3))
+    out[:, nz] /= period
+    out[:, ~nz] = (np.array([-1.0, area - 1.0, 1.0, 1.0 - area]) / period)[:, None]
+    return out
+
+
 def _starts_from_gibbs(card: object, rods: RodString, harmonics: int) -> tuple[float, ...]:
     """Fo and the load-transfer times from a Gibbs downhole card at c = 0.5 1/s."""
     dh = downhole_card(card, rods, damping=Damping("viscous", c=0.5), harmonics=harmonics)
@@ -241,11 +279,29 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
         return out
 
     def residual(theta: FloatArray) -> FloatArray:
-        d = (predict(theta) - Fm) / scale
-        d[1:] *= math.sqrt(2.0)  # each harmonic k >= 1 stands for k and -k
-        return np.concatenate([[d[0].real], d[1:].real, d[1:].imag])
+        return _stacked((predict(theta) - Fm) / scale)
 
-    fit = fit_log_parameters(residual, names=(*names, *PUMP),
+    def jacobian(theta: FloatArray) -> FloatArray:
+        """Exact in the pump's five parameters (the chain computed once), central
+        differences in the damping's (one or two chain pairs)."""
+        damping, (fo, t_up, r_up, t_down, r_down) = split(theta)
+        a = rod_chain(s, rods, damping, method, segments)[:, 0, 0]
+        h = _trapezoid_harmonics(k, period, t_ref + t_up, r_up, t_ref + t_down, r_down,
+                                 shape=pump)
+        dh = _trapezoid_derivatives(k, period, t_ref + t_up, r_up, t_ref + t_down, r_down,
+                                    shape=pump)
+        cols = []
+        for j in range(len(names)):
+            d = np.zeros_like(theta)
+            d[j] = 1e-6
+            cols.append((predict(theta + d) - predict(theta - d)) / 2e-6)
+        for row, value in zip([h / fo, *dh], (fo, t_up, r_up, t_down, r_down), strict=True):
+            col = fo * value * row  # d out / d log p = p d out / d p: fo h, or fo p dh/dp
+            col[1:] /= a
+            cols.append(col)
+        return np.column_stack([_stacked(c / scale) for c in cols])
+
+    fit = fit_log_parameters(residual, names=(*names, *PUMP), jacobian=jacobian,
                              units=(*units, "N", "s", "s", "s", "s"),
                              starts=[(*damp0, *pump0)], bounds=_bounds(names, fo0, period),
                              n_starts=starts, seed=seed, subject="card", optimiser="lm")
@@ -286,6 +342,14 @@ def _rod_fit(card: object, rods: RodString, fit: LogFit, damping: Damping,
                   getattr(card, "load_unit", "N"), rods, period, pump,
                   position=_closed(x), load=_closed(f), model_load=_closed(model_load),
                   pump_model=_closed(_series(fo * h, n)), downhole=dh)
+
+
+def _stacked(d: NDArray[np.complex128]) -> FloatArray:
+    """The real residual of harmonic differences: ``Re d_0``, then ``sqrt 2`` times the
+    real and imaginary parts of ``d_k`` (each ``k >= 1`` stands for ``k`` and ``-k``)."""
+    d = d.copy()
+    d[1:] *= math.sqrt(2.0)
+    return np.concatenate([d[:1].real, d[1:].real, d[1:].imag], axis=0)
 
 
 def _series(harmonics: NDArray[np.complex128], n: int) -> FloatArray:
