@@ -627,6 +627,8 @@ class _Setup:
     origin: float
     fit_static: bool
     static: float
+    #: Responses computed outside the optimiser (the assessment's Jacobian).
+    responses: list[int] = field(default_factory=lambda: [0])
 
 
 def _projection(setup: _Setup, yc: FloatArray, g0: float
@@ -759,7 +761,7 @@ def fit_card(
                                            errors=errors)
     poles = _poles(setup, theta)
     result = _record(setup, assessment, linear, resid, iterations=iterations,
-                     evaluations=evals + 2 * theta.size, message=message,
+                     evaluations=evals + 1 + setup.responses[0], message=message,
                      seconds=time.perf_counter() - t_start)
     return replace(result, warnings=tuple(not_to_be_believed(card, linear[0], poles,
                                                              r2=result.r2)),
@@ -1040,6 +1042,7 @@ def _full_jacobian(setup: _Setup, theta: FloatArray, yc: FloatArray, g0: float,
     exact = (_model_derivative(setup, theta, setup.model.modal_state(np.exp(theta), setup.t,
                                                                      setup.u))
              if theta.size else None)
+    setup.responses[0] += 1 if exact is not None else 1 + 2 * theta.size
     for i, name in enumerate(setup.model.free):
         if exact is not None:
             cols.append(fit_s * (exact[0][:, i] + exact[1][i] * (setup.mean_load - fit_fs)))
