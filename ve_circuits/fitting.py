@@ -244,12 +244,14 @@ def start_points(residual: Residual, theta0: FloatArray, lo: FloatArray, hi: Flo
     of ``theta0``; the best two that beat ``theta0`` become starts.  Then
     ``n_starts - 1`` log-uniform draws within a factor 10 (seeded).
     """
-    rng = np.random.default_rng(seed)
     out = [np.asarray(theta0, dtype=float),
            *(np.clip(np.asarray(x, dtype=float), lo + 1e-9, hi - 1e-9) for x in extra)]
     p = theta0.size
     if p == 0:
         return out[:1]
+    if not screen and n_starts <= 1:
+        return out  # no draws: numpy.random (~20-40 ms of start-up) stays unimported
+    rng = np.random.default_rng(seed)
     if screen:
         trials = theta0 + rng.uniform(-SCREEN_SPAN, SCREEN_SPAN,
                                       size=(SCREEN_PER_PARAMETER * p, p))
