@@ -160,12 +160,12 @@ def test_box_least_squares_holds_a_bound_and_stops_when_told():
     assert told.status == -2 and told.njev == 2
 
 
-def test_the_lm_optimiser_finds_scipys_optimum():
+def test_the_box_optimiser_finds_scipys_optimum():
     rng = np.random.default_rng(11)
     y = decay(2.0, 1.5) + rng.normal(0, 0.02, T.size)
     fits = [fit_log_parameters(lambda th: decay(*np.exp(th)) - y, names=("a", "b"),
                                starts=[(0.1, 10.0)], n_starts=4, optimiser=o)
-            for o in ("lm", "trf")]
+            for o in ("box", "trf")]
     np.testing.assert_allclose(fits[0].values, fits[1].values, rtol=1e-7)
     assert fits[0].assessment.estimates[0].stderr == pytest.approx(
         fits[1].assessment.estimates[0].stderr, rel=1e-5)

@@ -73,10 +73,10 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 Residual = Callable[[FloatArray], FloatArray]
 Errors = Literal["ar1", "white"]
-#: ``"lm"``: :func:`box_least_squares` (a trust region solved through the SVD, the
-#: Levenberg-Marquardt step of the radius; this module; no SciPy import, which costs a
-#: command ~0.3-0.6 s of start-up); ``"trf"``: :func:`scipy.optimize.least_squares`.
-Optimiser = Literal["lm", "trf"]
+#: ``"box"``: :func:`box_least_squares` (this module's trust region, SciPy trf's steps
+#: without SciPy's import, which costs a command ~0.3-0.6 s of start-up); ``"trf"``:
+#: :func:`scipy.optimize.least_squares`.
+Optimiser = Literal["box", "trf"]
 
 #: Relative singular value below which a direction is called not identifiable.
 NULL_TOL = 1e-6
@@ -600,12 +600,12 @@ def student_t_quantile(dof: float, p: float) -> float:
 def _solve(residual: Residual, jac: Callable, x0: FloatArray, lo: FloatArray,
            hi: FloatArray, max_nfev: int, callback: Callable | None = None,
            optimiser: Optimiser = "trf", target: float | None = None) -> Solution:
-    if optimiser == "lm":
+    if optimiser == "box":
         return box_least_squares(residual, jac, x0, lo, hi, max_nfev=max_nfev,
                                  callback=callback, ftol=1e-12, xtol=1e-10, gtol=1e-10,
                                  target=target)
     if optimiser != "trf":
-        raise FitError(f"unknown optimiser {optimiser!r} (expected 'lm' or 'trf')")
+        raise FitError(f"unknown optimiser {optimiser!r} (expected 'box' or 'trf')")
     import inspect
 
     import scipy.optimize as so  # here: its import costs ~0.3-0.6 s of start-up
@@ -644,9 +644,9 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
     from where they stopped, best first, and one that comes within
     :data:`MEET_RADIUS` (every log coordinate) of an optimum an earlier start
     reached is stopped there: it would only walk the same path (with ``"trf"``,
-    SciPy >= 1.16; older SciPy runs it to the end); with ``"lm"`` a start that
+    SciPy >= 1.16; older SciPy runs it to the end); with ``"box"`` a start that
     cannot reach the best cost so far at its rate of descent stops too (its
-    cost, a worse local optimum's, is kept).  ``optimiser``: ``"lm"``
+    cost, a worse local optimum's, is kept).  ``optimiser``: ``"box"``
     (:func:`box_least_squares`) or ``"trf"`` (SciPy's trust-region reflective).
 
     Returns ``(best, iterations, final cost per start, dropped)``.
@@ -905,7 +905,7 @@ def fit_log_parameters(
         Random starts and screening (see :func:`start_points`).
     early_exit : bool
         Drop hopeless starts after a short first stage (see :func:`minimise`).
-    optimiser : {"trf", "lm"}
+    optimiser : {"trf", "box"}
         SciPy's trust-region reflective (imported when used) or
         :func:`box_least_squares`.
     confidence, errors :

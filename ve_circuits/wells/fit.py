@@ -979,7 +979,7 @@ def _optimise(setup: _Setup, theta0: FloatArray, lo: FloatArray, hi: FloatArray,
     starts = start_points(residual, theta0, lo, hi, n_starts=n_starts, seed=seed,
                           screen=screen, extra=extra)
     best, iterations, _, _ = minimise(residual, starts, lo, hi, jacobian=jacobian,
-                                      optimiser="lm")
+                                      optimiser="box")
     return best.x, iterations, counter[0], str(best.message)
 
 

@@ -304,7 +304,7 @@ def fit_rod_damping(card: object, rods: RodString, *, model: str, harmonics: int
     fit = fit_log_parameters(residual, names=(*names, *PUMP), jacobian=jacobian,
                              units=(*units, "N", "s", "s", "s", "s"),
                              starts=[(*damp0, *pump0)], bounds=_bounds(names, fo0, period),
-                             n_starts=starts, seed=seed, subject="card", optimiser="lm")
+                             n_starts=starts, seed=seed, subject="card", optimiser="box")
     damping, pump_values = split(fit.theta)
     return _rod_fit(card, rods, fit, damping, pump_values, predict(fit.theta), x, f,
                     t_ref=t_ref, period=period, pump=pump, method=method, segments=segments,
