@@ -46,8 +46,6 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-import scipy.optimize as so
-import scipy.special as sc
 from numpy.typing import NDArray
 
 from ve_circuits.errors import AnalysisError
@@ -61,17 +59,24 @@ __all__ = [
     "Estimate",
     "FitError",
     "LogFit",
+    "Solution",
     "assess",
+    "box_least_squares",
     "fit_log_parameters",
     "information_criteria",
     "log_bounds",
     "minimise",
     "start_points",
+    "student_t_quantile",
 ]
 
 FloatArray = NDArray[np.float64]
 Residual = Callable[[FloatArray], FloatArray]
 Errors = Literal["ar1", "white"]
+#: ``"box"``: :func:`box_least_squares` (this module's trust region, SciPy trf's steps
+#: without SciPy's import, which costs a command ~0.3-0.6 s of start-up); ``"trf"``:
+#: :func:`scipy.optimize.least_squares`.
+Optimiser = Literal["box", "trf"]
 
 #: Relative singular value below which a direction is called not identifiable.
 NULL_TOL = 1e-6
@@ -239,12 +244,14 @@ def start_points(residual: Residual, theta0: FloatArray, lo: FloatArray, hi: Flo
     of ``theta0``; the best two that beat ``theta0`` become starts.  Then
     ``n_starts - 1`` log-uniform draws within a factor 10 (seeded).
     """
-    rng = np.random.default_rng(seed)
     out = [np.asarray(theta0, dtype=float),
            *(np.clip(np.asarray(x, dtype=float), lo + 1e-9, hi - 1e-9) for x in extra)]
     p = theta0.size
     if p == 0:
         return out[:1]
+    if not screen and n_starts <= 1:
+        return out  # no draws: numpy.random (~20-40 ms of start-up) stays unimported
+    rng = np.random.default_rng(seed)
     if screen:
         trials = theta0 + rng.uniform(-SCREEN_SPAN, SCREEN_SPAN,
                                       size=(SCREEN_PER_PARAMETER * p, p))
@@ -307,26 +314,311 @@ def central_jacobian(residual: Residual, step: float = FD_STEP) -> Callable[[Flo
 
 
 # ---------------------------------------------------------------------------
+# a box-constrained trust-region solver (small dense problems)
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The end of one local least-squares run.
+
+    ``status``: 1 gradient, 2 cost change, 3 step below tolerance, 0 evaluation
+    budget reached, -2 stopped by the callback (the numbering of
+    :func:`scipy.optimize.least_squares`).
+    """
+
+    x: FloatArray
+    cost: float  # half the sum of squares
+    fun: FloatArray = field(repr=False)
+    status: int
+    nfev: int
+    njev: int
+    message: str
+
+
+_MESSAGES = {0: "the evaluation budget is used up", 1: "the projected gradient is below gtol",
+             2: "the relative reduction of the cost is below ftol",
+             3: "the step is below xtol", -2: "stopped: an optimum already reached",
+             -3: "stopped: at its rate of descent it cannot reach the best cost within its "
+                 "evaluation budget"}
+#: Accepted steps over which the rate of descent is measured for ``target``.
+RATE_STEPS = 5
+
+
+def _tr_step(J: FloatArray, r: FloatArray, free: NDArray[np.bool_], radius: float
+             ) -> FloatArray:
+    """The step minimising ``|J d + r|`` over ``|d| <= radius`` on the free coordinates.
+
+    From the SVD of the free columns: the Gauss-Newton step if it is inside the
+    radius, else ``d(mu) = -V diag(s / (s^2 + mu)) U^T r`` with ``|d(mu)| = radius``
+    (Newton's method on ``1/|d| - 1/radius``, Moré's form of the secular equation).
+    """
+    d = np.zeros(J.shape[1])
+    if not free.any():
+        return d
+    U, s, Vt = np.linalg.svd(J[:, free], full_matrices=False)
+    uf = U.T @ r
+    keep = s > s[0] * 1e-15 if s.size and s[0] > 0 else np.zeros(s.size, dtype=bool)
+    if not keep.any():
+        return d
+    s, uf, Vt = s[keep], uf[keep], Vt[keep]
+    gn = -(Vt.T @ (uf / s))
+    if float(np.linalg.norm(gn)) <= radius:
+        d[free] = gn
+        return d
+    mu = 0.0
+    for _ in range(50):
+        w = s * uf / (s * s + mu)
+        norm = float(np.linalg.norm(w))
+        if abs(norm - radius) <= 1e-3 * radius:
+            break
+        dnorm = -float(np.sum(w * w / (s * s + mu))) / norm  # d|w|/d mu
+        mu = max(mu - (norm - radius) / radius * norm / dnorm, 0.0 if mu == 0 else mu / 10)
+    d[free] = -(Vt.T @ (s * uf / (s * s + mu)))
+    return d
+
+
+def _coleman_li(x: FloatArray, g: FloatArray, lo: FloatArray, hi: FloatArray
+                ) -> tuple[FloatArray, FloatArray]:
+    """Coleman and Li's scaling ``sqrt(v)`` (``v`` the distance to the bound the
+    gradient points at, 1 for an infinite bound: steps shrink near a bound) and
+    their diagonal term ``|g|`` where such a bound is finite (long steps are
+    damped while the gradient is large)."""
+    v = np.ones_like(x)
+    dv = np.zeros_like(x)
+    down = (g > 0) & np.isfinite(lo)
+    up = (g < 0) & np.isfinite(hi)
+    v[down] = x[down] - lo[down]
+    v[up] = hi[up] - x[up]
+    dv[down], dv[up] = 1.0, -1.0
+    return np.sqrt(np.maximum(v, 1e-300)), g * dv
+
+
+def box_least_squares(residual: Residual, jac: Callable[[FloatArray], FloatArray],
+                      x0: FloatArray, lo: FloatArray, hi: FloatArray, *,
+                      max_nfev: int = 200, callback: Callable | None = None,
+                      ftol: float = 1e-12, xtol: float = 1e-10, gtol: float = 1e-10,
+                      target: float | None = None) -> Solution:
+    """Minimise ``|residual(x)|^2 / 2`` on the box ``lo <= x <= hi`` (a trust region).
+
+    Each step minimises the linear model ``|J d + r|`` plus Coleman and Li's
+    diagonal term, in their scaled variables, within a trust radius (first
+    ``|x0|`` scaled, as SciPy's ``trf`` with ``x_scale=1``) on the coordinates
+    not held by an active bound (at a bound with the gradient pointing out),
+    solved exactly from the SVD of the free columns, and projects ``x + d`` on
+    the box (SciPy reflects instead).  A step that lowers the cost is kept; the radius is
+    quartered when the cost fell by less than a quarter of the predicted
+    reduction (or rose) and doubled when by more than three quarters at the
+    radius.  It stops on the projected gradient (``gtol``, absolute), the cost
+    change (``ftol``, relative), the step (``xtol``, relative) or after
+    ``max_nfev`` residual calls; ``callback(x)`` after each kept step may raise
+    :class:`StopIteration` (status -2).  With ``target`` (the best cost another
+    start reached), a run above it whose cost fell, over its last
+    :data:`RATE_STEPS` kept steps, too slowly to reach it in the evaluations it
+    has left (a start creeping along a flat valley above the best optimum) stops
+    (status -3).  No SciPy: this module is on the start-up
+    path of ``fit`` and ``fit-rods``.
+
+    Raises
+    ------
+    FitError
+        The residual is not finite at the start.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 1, 20)
+    >>> sol = box_least_squares(lambda x: x[0] * np.exp(-x[1] * t) - 2 * np.exp(-3 * t),
+    ...                         lambda x: np.column_stack([np.exp(-x[1] * t),
+    ...                                                    -x[0] * t * np.exp(-x[1] * t)]),
+    ...                         np.array([1.0, 1.0]), np.array([0.0, 0.0]), np.array([10.0, 2.5]))
+    >>> [round(float(v), 3) for v in sol.x], sol.status > 0  # b held at its bound 2.5
+    ([1.845, 2.5], True)
+
+    (with ``b = 2.5`` the best ``a`` is ``2 sum e^{-5.5 t} / sum e^{-5 t} = 1.8451``.)
+    """
+    x = np.clip(np.asarray(x0, dtype=float), lo, hi)
+    r = residual(x)
+    nfev, njev = 1, 1
+    cost = 0.5 * float(r @ r)
+    if not math.isfinite(cost):
+        raise FitError("the residuals are not finite at the start point")
+    J = jac(x)
+    g = J.T @ r
+    radius, status = float(np.linalg.norm(x / _coleman_li(x, g, lo, hi)[0])) or 1.0, 0
+    history: list[tuple[int, float]] = [(nfev, cost)]
+    while True:
+        free = ~(((x <= lo) & (g > 0)) | ((x >= hi) & (g < 0)))
+        if not free.any() or float(np.max(np.abs(g[free]))) < gtol:
+            status = 1
+            break
+        if nfev >= max_nfev:
+            status = 0
+            break
+        scaling, extra = _coleman_li(x, g, lo, hi)
+        Jh = np.vstack([J * scaling, np.diag(np.sqrt(extra))])
+        h = _tr_step(Jh, np.concatenate([r, np.zeros(x.size)]), free, radius)
+        step = np.clip(x + scaling * h, lo, hi) - x
+        h = step / scaling
+        size = float(np.linalg.norm(h))
+        if size < xtol * (xtol + float(np.linalg.norm(x))):
+            status = 3
+            break
+        r_new = residual(x + step)
+        nfev += 1
+        new = 0.5 * float(r_new @ r_new)
+        Jsh = Jh @ h
+        predicted = -(float(g @ step) + 0.5 * float(Jsh @ Jsh))
+        actual = cost - new if math.isfinite(new) else -math.inf
+        rho = actual / predicted if predicted > 0 else -math.inf
+        if rho < 0.25:
+            radius = 0.25 * size
+        elif rho > 0.75 and size > 0.95 * radius:
+            radius = 2.0 * radius
+        if not actual > 0:
+            continue
+        x, r, old, cost = x + step, r_new, cost, new
+        J = jac(x)
+        njev += 1
+        g = J.T @ r
+        if callback is not None:
+            try:
+                callback(x)
+            except StopIteration:
+                status = -2
+                break
+        if actual < ftol * old and rho > 0.25:
+            status = 2
+            break
+        history.append((nfev, cost))
+        if target is not None and cost > target and len(history) > RATE_STEPS:
+            n0, c0 = history[-1 - RATE_STEPS]
+            if cost - target > (max_nfev - nfev) * (c0 - cost) / (nfev - n0):
+                status = -3
+                break
+    return Solution(x, cost, r, status, nfev, njev, _MESSAGES[status])
+
+
+# ---------------------------------------------------------------------------
+# Student's t quantile (no scipy.special on the start-up path)
+# ---------------------------------------------------------------------------
+
+
+def _beta_fraction(a: float, b: float, x: float) -> float:
+    """The continued fraction of the incomplete beta function (modified Lentz)."""
+    tiny = 1e-300
+    c, d = 1.0, 1.0 - (a + b) * x / (a + 1)
+    d = 1.0 / (d if abs(d) > tiny else tiny)
+    h = d
+    for m in range(1, 10_000):
+        for num in (m * (b - m) * x / ((a + 2 * m - 1) * (a + 2 * m)),
+                    -(a + m) * (a + b + m) * x / ((a + 2 * m) * (a + 2 * m + 1))):
+            d = 1.0 + num * d
+            d = 1.0 / (d if abs(d) > tiny else tiny)
+            c = 1.0 + num / c
+            c = c if abs(c) > tiny else tiny
+            h *= c * d
+        if abs(c * d - 1.0) < 1e-16:
+            break
+    return h
+
+
+def _regularised_beta(a: float, b: float, x: float, y: float) -> float:
+    """``I_x(a, b)``, the regularised incomplete beta function (``y = 1 - x``, given
+    separately so that neither loses digits)."""
+    if x <= 0.0:
+        return 0.0
+    if y <= 0.0:
+        return 1.0
+    log_front = (math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x)
+                 + b * math.log(y))
+    if x < (a + 1) / (a + b + 2):
+        return math.exp(log_front) * _beta_fraction(a, b, x) / a
+    return 1.0 - math.exp(log_front) * _beta_fraction(b, a, y) / b
+
+
+def _t_tail(dof: float, t: float) -> float:
+    """``P(T > t)`` for ``t >= 0``."""
+    return 0.5 * _regularised_beta(dof / 2, 0.5, dof / (dof + t * t), t * t / (dof + t * t))
+
+
+def student_t_quantile(dof: float, p: float) -> float:
+    """The ``p`` quantile of Student's t distribution with ``dof`` degrees of freedom.
+
+    The tail ``1/2 I_{dof/(dof+t^2)}(dof/2, 1/2)`` by its continued fraction,
+    inverted by Newton's method on the log of the tail inside a bracket
+    (bisection when Newton leaves it).  Relative accuracy about 1e-13 up to
+    ``dof`` ~ 1e3, 1e-12 at 1e4, 1e-10 at 1e6 (the ``lgamma`` differences of
+    the beta function's prefactor lose digits as ``dof`` grows).
+
+    Raises
+    ------
+    FitError
+        ``dof`` not positive or ``p`` not strictly between 0 and 1.
+
+    Examples
+    --------
+    >>> round(student_t_quantile(1.0, 0.975), 10)  # Cauchy: tan(0.475 pi)
+    12.7062047362
+    >>> round(student_t_quantile(2.0, 0.975), 10)  # closed form 0.95 / sqrt(2 * 0.975 * 0.025)
+    4.3026527297
+    """
+    if not (dof > 0 and math.isfinite(dof)) or not 0 < p < 1:
+        raise FitError(f"Student's t quantile needs dof > 0 and 0 < p < 1, got {dof}, {p}")
+    if p < 0.5:
+        return -student_t_quantile(dof, 1.0 - p)
+    q = 1.0 - p
+    if q == 0.5:
+        return 0.0
+    low, high = 0.0, 1.0
+    while _t_tail(dof, high) > q:
+        low, high = high, 2.0 * high
+    t = 0.5 * (low + high)
+    log_norm = (math.lgamma((dof + 1) / 2) - math.lgamma(dof / 2)
+                - 0.5 * math.log(dof * math.pi))
+    for _ in range(200):
+        tail = _t_tail(dof, t)
+        if tail > q:
+            low = t
+        else:
+            high = t
+        pdf = math.exp(log_norm - (dof + 1) / 2 * math.log1p(t * t / dof))
+        step = (math.log(tail) - math.log(q)) * tail / pdf if tail > 0 and pdf > 0 else 0.0
+        new = t + step
+        if not low < new < high:
+            new = 0.5 * (low + high)
+        if abs(new - t) <= 1e-15 * max(t, 1e-300) or high - low <= 1e-15 * high:
+            return new
+        t = new
+    return t
+
+
+# ---------------------------------------------------------------------------
 # optimisation
 # ---------------------------------------------------------------------------
 
 
-def _solve(residual: Residual, jac: Callable | str, x0: FloatArray, lo: FloatArray,
-           hi: FloatArray, max_nfev: int, callback: Callable | None = None
-           ) -> so.OptimizeResult:
-    opts = {"callback": callback} if callback is not None and _HAS_CALLBACK else {}
-    return so.least_squares(residual, x0, jac=jac, bounds=(lo, hi), method="trf",
-                            x_scale=1.0, ftol=1e-12, xtol=1e-10, gtol=1e-10,
-                            max_nfev=max_nfev, **opts)
-
-
-def _has_callback() -> bool:
+def _solve(residual: Residual, jac: Callable, x0: FloatArray, lo: FloatArray,
+           hi: FloatArray, max_nfev: int, callback: Callable | None = None,
+           optimiser: Optimiser = "trf", target: float | None = None) -> Solution:
+    if optimiser == "box":
+        return box_least_squares(residual, jac, x0, lo, hi, max_nfev=max_nfev,
+                                 callback=callback, ftol=1e-12, xtol=1e-10, gtol=1e-10,
+                                 target=target)
+    if optimiser != "trf":
+        raise FitError(f"unknown optimiser {optimiser!r} (expected 'box' or 'trf')")
     import inspect
 
-    return "callback" in inspect.signature(so.least_squares).parameters
+    import scipy.optimize as so  # here: its import costs ~0.3-0.6 s of start-up
+
+    opts = ({"callback": callback} if callback is not None
+            and "callback" in inspect.signature(so.least_squares).parameters else {})
+    sol = so.least_squares(residual, x0, jac=jac, bounds=(lo, hi), method="trf",
+                           x_scale=1.0, ftol=1e-12, xtol=1e-10, gtol=1e-10,
+                           max_nfev=max_nfev, **opts)
+    return Solution(np.asarray(sol.x, dtype=float), float(sol.cost), sol.fun, int(sol.status),
+                    int(sol.nfev), int(sol.njev or 0), str(sol.message))
 
 
-_HAS_CALLBACK = _has_callback()
 #: A start that comes within this distance (every log coordinate) of an optimum
 #: another start has reached is stopped there: it would only walk the same path.
 MEET_RADIUS = 1e-2
@@ -342,7 +634,8 @@ def _meets(optima: list[FloatArray]) -> Callable:
 
 def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
              hi: FloatArray, *, jacobian: Callable | None = None, max_nfev: int = 200,
-             early_exit: bool = True) -> tuple[so.OptimizeResult, int, tuple[float, ...], int]:
+             early_exit: bool = True, optimiser: Optimiser = "trf"
+             ) -> tuple[Solution, int, tuple[float, ...], int]:
     """Least squares from every start; the best solution wins.
 
     With several starts and ``early_exit``, every start first runs
@@ -350,8 +643,11 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
     :data:`HOPELESS_FACTOR` times the best one's is dropped; the others run on
     from where they stopped, best first, and one that comes within
     :data:`MEET_RADIUS` (every log coordinate) of an optimum an earlier start
-    reached is stopped there: it would only walk the same path (SciPy >= 1.16;
-    older SciPy runs it to the end).
+    reached is stopped there: it would only walk the same path (with ``"trf"``,
+    SciPy >= 1.16; older SciPy runs it to the end); with ``"box"`` a start that
+    cannot reach the best cost so far at its rate of descent stops too (its
+    cost, a worse local optimum's, is kept).  ``optimiser``: ``"box"``
+    (:func:`box_least_squares`) or ``"trf"`` (SciPy's trust-region reflective).
 
     Returns ``(best, iterations, final cost per start, dropped)``.
     """
@@ -362,8 +658,9 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
         jac = jacobian
     iterations = 0
     if len(starts) > 1 and early_exit:
-        first = [_solve(residual, jac, x, lo, hi, FIRST_STAGE_NFEV) for x in starts]
-        iterations += sum(int(s.njev or 0) for s in first)
+        first = [_solve(residual, jac, x, lo, hi, FIRST_STAGE_NFEV, optimiser=optimiser)
+                 for x in starts]
+        iterations += sum(s.njev for s in first)
         best_cost = min(s.cost for s in first)
         keep = [s.cost <= HOPELESS_FACTOR * best_cost + 1e-300 for s in first]
     else:
@@ -383,8 +680,10 @@ def minimise(residual: Residual, starts: Sequence[FloatArray], lo: FloatArray,
             sol = pre
         else:
             sol = _solve(residual, jac, pre.x if pre is not None else starts[i], lo, hi,
-                         max_nfev, callback=_meets(optima) if early_exit else None)
-            iterations += int(sol.njev or 0)
+                         max_nfev, callback=_meets(optima) if early_exit else None,
+                         optimiser=optimiser,
+                         target=best.cost if early_exit and best is not None else None)
+            iterations += sol.njev
         if sol.status == -2:  # met an optimum already reached: the same basin
             by_index[i] = math.inf
             continue
@@ -495,8 +794,8 @@ def assess(jacobian: FloatArray, residuals: FloatArray, coordinates: Sequence[Co
     inflation = (1 + r1) / (1 - r1) if errors == "ar1" and 0 < r1 < 1 else 1.0
     inflation = min(inflation, float(n))
     dof = max(1.0, float(n - rank))
-    # Student's t quantile (what scipy.stats.t.ppf calls; scipy.stats costs ~0.5 s to import)
-    tq = float(sc.stdtrit(dof, 0.5 + confidence / 2))
+    # Student's t quantile (scipy.stats costs ~0.5 s to import, scipy.special ~0.3 s)
+    tq = student_t_quantile(dof, 0.5 + confidence / 2)
     if p:
         keep = [i for i in range(sv.size) if i not in null]
         cov = ((Vt[keep].T / sv[keep] ** 2) @ Vt[keep]) / np.outer(safe, safe)
@@ -582,6 +881,7 @@ def fit_log_parameters(
     seed: int = 0,
     screen: bool = False,
     early_exit: bool = True,
+    optimiser: Optimiser = "trf",
     confidence: float = 0.95,
     errors: Errors = "ar1",
     subject: str = "data set",
@@ -605,6 +905,9 @@ def fit_log_parameters(
         Random starts and screening (see :func:`start_points`).
     early_exit : bool
         Drop hopeless starts after a short first stage (see :func:`minimise`).
+    optimiser : {"trf", "box"}
+        SciPy's trust-region reflective (imported when used) or
+        :func:`box_least_squares`.
     confidence, errors :
         See :func:`assess`.
 
@@ -634,7 +937,7 @@ def fit_log_parameters(
     pts = start_points(counted, theta0, lo, hi, n_starts=n_starts, seed=seed, screen=screen,
                        extra=extra)
     best, iterations, finals, dropped = minimise(counted, pts, lo, hi, jacobian=jacobian,
-                                                 early_exit=early_exit)
+                                                 early_exit=early_exit, optimiser=optimiser)
     theta = best.x
     r = counted(theta)
     J = (jacobian or central_jacobian(counted))(theta)
