@@ -274,6 +274,13 @@ class PumpWell:
     motion: str | Motion  # "harmonic", "crank" or a ve_circuits.motion.Motion
     crank_ratio: float = 0.3  # crank radius / connecting rod (motion="crank")
     void_pressure: float = -101325.0  # a void holds vacuum (gauge)
+    gas_exponent: float = 1.0  # n of the free gas's p V^n = const (1 isothermal, 1.4 adiabatic)
+
+    @property
+    def dead_volume(self) -> float:
+        """The chamber's volume left with the plunger at the bottom [m^3]: ``chamber_volume``
+        less the swept volume ``A_p S``."""
+        return self.chamber_volume - self.plunger_area * self.stroke
 
     @property
     def plunger_area(self) -> float:
@@ -339,6 +346,13 @@ def _check_well(well: PumpWell) -> None:
                             "per minute)")
     if not 0 <= well.gas_fraction < 1:
         raise AnalysisError("gas_fraction must be in [0, 1)")
+    if not 1.0 <= well.gas_exponent <= 5 / 3:
+        raise AnalysisError(f"gas_exponent n must be in [1, 1.67] (1 isothermal, 1.4 adiabatic "
+                            f"air, 5/3 monatomic), got {well.gas_exponent!r}")
+    if well.gas_fraction > 0 and not well.dead_volume > 0:
+        raise AnalysisError(f"a chamber with free gas needs a dead volume: chamber_volume "
+                            f"{well.chamber_volume:.6g} m^3 is not above the swept volume "
+                            f"{well.plunger_area * well.stroke:.6g} m^3")
     if well.damping < 0 or well.valve_opening < 0:
         raise AnalysisError("damping and valve_opening must be >= 0")
     if not isinstance(well.motion, Motion) and well.motion not in ("harmonic", "crank"):
@@ -482,6 +496,7 @@ class PredictedCard:
     chamber_pressure: np.ndarray
     response: SwitchedResponse
     periods: int
+    engine: str = "switching engine: exact LTI modes, valve instants to 1e-9 s"
 
 
 def _static_state(system: SwitchedSystem, u0: np.ndarray) -> np.ndarray:
@@ -509,15 +524,48 @@ def predict_card(well: PumpWell, *, steps: int = 2000, tol: float = 1e-7,
     t = np.linspace(0.0, well.period, steps + 1)
     u = np.column_stack((polished_rod_position(well, t), np.ones_like(t)))
     u[-1, 0] = u[0, 0]
-    r, periods = periodic_switched(system, t, u, x0=_static_state(system, u[0]), tol=tol,
-                                   max_periods=max_strokes)
+    x0 = _static_state(system, u[0])
+    if well.gas_fraction > 0:
+        r, periods, engine = _gas_chamber_stroke(well, ladder, t, x0, tol=tol,
+                                                 max_strokes=max_strokes)
+    else:
+        r, periods = periodic_switched(system, t, u, x0=x0, tol=tol, max_periods=max_strokes)
+        engine = PredictedCard.engine
     plunger = r.y[:, 1]
     # the polished rod carries the top node too: its weight in fluid, damping and inertia
     velocity, acceleration = polished_rod_motion(well, t)
     buoyant = G * (1 - well.fluid_density / well.rods.density)
     top = ladder.top_mass * (buoyant + acceleration) + ladder.top_damping * velocity
     return PredictedCard(well, t, u[:, 0], r.y[:, 0] + top, plunger - plunger.min(),
-                         r.y[:, 2], r.y[:, 3], r, periods)
+                         r.y[:, 2], r.y[:, 3], r, periods, engine)
+
+
+def _gas_chamber_stroke(well: PumpWell, ladder: RodLadder, t: np.ndarray, x0: np.ndarray, *,
+                        tol: float, max_strokes: int):
+    """The stroke of a chamber with free gas (:mod:`ve_circuits.pump.gaschamber`): the
+    rods of the all-shut void mode (chamber at ``p_void``) plus the gas chamber's force."""
+    from ve_circuits.pump.gaschamber import GasChamber, LinearRods, periodic_gas_chamber
+
+    n = ladder.masses.size
+    mode = _mode(well, ladder, (False, False, True))
+    rods = LinearRods(mode.A[:2 * n, :2 * n], mode.B[:2 * n], mode.C[:, :2 * n], mode.D,
+                      bottom=n - 1, mass=float(ladder.masses[-1]), p_ref=well.void_pressure,
+                      u0=float(x0[n - 1]))
+    gap = well.gap
+    chamber = GasChamber(
+        area=well.plunger_area, dead_volume=well.dead_volume, gas_fraction=well.gas_fraction,
+        exponent=well.gas_exponent, intake_pressure=well.intake_pressure,
+        discharge_pressure=well.discharge_pressure,
+        inflow_conductance=1 / well.inflow_resistance,
+        valve_conductance=1 / well.valve_resistance,
+        leak_conductance=1 / well.tv_leak_resistance, gap_conductance=gap.conductance,
+        coupling=gap.coupling, crack=well.valve_opening)
+
+    def drive(times: np.ndarray) -> np.ndarray:
+        return polished_rod_position(well, times)
+
+    return periodic_gas_chamber(rods, chamber, t, drive, x0=x0[:2 * n], tol=tol,
+                                max_periods=max_strokes)
 
 
 @dataclass(frozen=True)
