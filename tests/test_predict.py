@@ -310,9 +310,14 @@ def test_four_textbook_shapes_each_from_one_input(full):
     opened = _event(pound, "travelling valve", True)[0]
     where = np.interp(opened, pound.t, pound.pump_position) / pound.pump_position.max()
     assert opened > half and 0.3 < where < 0.8
-    # gas interference: the travelling valve opens much later on the downstroke
+    # gas interference (a gas chamber, tests/pump/test_gas_chamber.py): the standing valve
+    # opens only after the dead volume's gas has expanded, and the travelling valve only
+    # after the chamber's gas has been compressed -- both later than the full pump's
+    gas_sv = np.interp(_event(gas, "standing valve", True)[0], gas.t, gas.pump_position)
+    full_sv = np.interp(_event(full, "standing valve", True)[0], full.t, full.pump_position)
+    assert gas_sv > full_sv + 2 * IN
     gas_open = _event(gas, "travelling valve", True)[0]
-    assert np.interp(gas_open, gas.t, gas.pump_position) < 0.6 * gas.pump_position.max()
+    assert np.interp(gas_open, gas.t, gas.pump_position) < 0.9 * gas.pump_position.max()
     # leaking travelling valve: the standing valve shuts well before the top of the stroke
     assert _event(leak, "standing valve", False)[0] < _event(full, "standing valve", False)[0] - 0.5
 

@@ -75,7 +75,7 @@ def table():
 CASES = {
     "full pump": {},
     "fluid pound: intake 500 -> 10 psi": {"intake_pressure": 10 * PSI},
-    "gas interference: 20 % free gas": {"gas_fraction": 0.2},
+    "gas interference: 20 % free gas, isothermal gas chamber": {"gas_fraction": 0.2},
     "leaking travelling valve: R_leak 1e10 Pa s/m^3": {"tv_leak_resistance": 1e10},
 }
 
@@ -86,6 +86,14 @@ def cards_figure(force):
         card = predict_card(example_well(**change), steps=2000)
         plot_cards(card, ax=ax)
         ax.set_title(f"{name} ({len(card.response.events)} switches/stroke)", fontsize=10)
+        if change.get("gas_fraction"):  # mark where the valves open on the pump card
+            for e in card.response.events:
+                if e.on:
+                    x = np.interp(e.time, card.t, card.pump_position) / IN
+                    f = np.interp(e.time, card.t, card.pump_load) / (1000 * LBF)
+                    what = "SV opens" if e.name == "standing valve" else "TV opens"
+                    ax.annotate(f"{what} at {x:.1f} in", (x, f), xytext=(x + 6, f + 0.6),
+                                fontsize=8, arrowprops={"arrowstyle": "->", "lw": 0.8})
     fig.suptitle("Predicted cards: 4,000 ft of 7/8 in rods (20 segments), 1.75 in pump, "
                  "6.4 SPM, 100 in harmonic stroke", fontsize=11)
     fig.tight_layout()

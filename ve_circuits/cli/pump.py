@@ -118,7 +118,8 @@ def _well_from(args: argparse.Namespace):
                                     segments=args.segments or rods.segments)}
     for option, field in (("plunger", "plunger_diameter"), ("clearance", "clearance"),
                           ("spm", "spm"), ("stroke", "stroke"), ("intake", "intake_pressure"),
-                          ("gas", "gas_fraction"), ("tv_leak", "tv_leak_resistance"),
+                          ("gas", "gas_fraction"), ("gas_n", "gas_exponent"),
+                          ("tv_leak", "tv_leak_resistance"),
                           ("viscosity", "viscosity"), ("motion", "motion")):
         value = getattr(args, option)
         if value is not None:
@@ -232,6 +233,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
           f"{well.fluid_density:g} kg/m^3")
     print(f"  periodic steady state after {card.periods} strokes, "
           f"{len(card.response.events)} valve/void switches per stroke")
+    print(f"  engine: {card.engine}")
     if h is None:
         print(f"  peak polished-rod load {card.surface_load.max() / LBF:.0f} lbf, min "
               f"{card.surface_load.min() / LBF:.0f} lbf, plunger stroke "
@@ -325,7 +327,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "this well file's [unit] (its stroke, or --stroke by the crank radius); the "
                    "gearbox torque and power from the same run (docs/unit.md)")
     p.add_argument("--intake", type=_quantity("pressure"), help="pump intake pressure (gauge)")
-    p.add_argument("--gas", type=float, help="free-gas volume fraction in the chamber [0, 1)")
+    p.add_argument("--gas", type=float, help="free-gas volume fraction of the inflow at the "
+                   "intake pressure [0, 1): the chamber is then a gas chamber p V^n = const "
+                   "with the dead volume (docs/pump.md)")
+    p.add_argument("--gas-n", type=float, metavar="N", help="polytropic exponent of the free "
+                   "gas, 1 (isothermal, the default) to 1.67 (1.4 adiabatic air)")
     p.add_argument("--tv-leak", type=positive_number, metavar="PA_S_PER_M3",
                    help="travelling-valve resistance when shut (leaking valve)")
     p.add_argument("--steps", type=int, default=2000, help="grid steps per stroke (2000)")

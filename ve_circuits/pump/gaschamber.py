@@ -31,7 +31,7 @@ the chamber's contents go by BDF2 and the step's end pressure is solved together
 the rods (implicit: the stiff gas spring and valves set no step limit).  The step is
 controlled by step halving (``ERROR_TOL`` of the load range).  Checked against
 :func:`scipy.integrate.solve_ivp` (Radau, rtol 1e-8) on the example gas card: the valve
-instants agree to 1e-4 s; Radau takes 100 times as long (docs/pump.md).
+instants agree to 4e-4 s; Radau takes about 30 times as long (docs/pump.md).
 """
 
 from __future__ import annotations
@@ -132,6 +132,7 @@ class _Chamber:
         self.Ad, self.B0, self.B1 = foh_step(rods.A, Bb, h)
         self.g = self.B1[:, 2].copy()
         self.gu, self.gv = float(self.g[self.iu]), float(self.g[self.iv])
+        self.slope = 1.0  # d residual / dp of the last step (1 for a stiff chamber)
         self.h, self.r, self.ch = h, rods, ch
         self.p_in_abs = ch.intake_pressure + ATMOSPHERE
 
@@ -188,18 +189,23 @@ class _Chamber:
 
         scale = ch.discharge_pressure + ATMOSPHERE
         p, tol = p0, 1e-12 * scale
-        for _ in range(8):
-            f = residual(p)
-            d = 1e-7 * scale
-            slope = (residual(p + d) - f) / d
+        f = residual(p)
+        slope = self.slope
+        for _ in range(12):  # Newton with the last step's slope, then secant updates
             if not (math.isfinite(f) and slope > 0):
                 break
             step = f / slope
-            p -= step
+            p_new = p - step
             if abs(step) < tol:
-                dp = p - p_ref
-                liq, gas, _ = contents(p, uf + gu * dp, vf + gv * dp, a_liq, a_gas, beta)
-                return p, liq, gas
+                dp = p_new - p_ref
+                liq, gas, _ = contents(p_new, uf + gu * dp, vf + gv * dp, a_liq, a_gas, beta)
+                self.slope = slope
+                return p_new, liq, gas
+            f_new = residual(p_new)
+            if math.isfinite(f_new) and f_new != f:
+                slope = (f_new - f) / (p_new - p)
+            p, f = p_new, f_new
+        self.slope = 1.0
         return self._bracketed(residual, p0, (uf, vf, gu, gv), a_liq, a_gas, beta)
 
     def _bracketed(self, residual, p0: float, free, a_liq: float, a_gas: float,
@@ -235,10 +241,13 @@ def _stroke(cham: _Chamber, drive: np.ndarray, x0: np.ndarray, c0: np.ndarray, p
     N = x0.size
     xs, cs, ps = np.empty((steps + 1, N)), np.empty((steps + 1, 2)), np.empty(steps + 1)
     xs[0], cs[0], ps[0] = x0, c0, p0
-    B0, B1u = cham.B0, cham.B1[:, :2]
     p_ref = cham.r.p_ref
+    # the drive's part of every step at once: B0 [x_k, 1] + B1 [x_k+1, 1]
+    known = (np.outer(drive[:-1], cham.B0[:, 0]) + np.outer(drive[1:], cham.B1[:, 0])
+             + cham.B0[:, 1] + cham.B1[:, 1])
+    b0p, Ad, g = cham.B0[:, 2], cham.Ad, cham.g
     for k in range(steps):
-        xf = cham.Ad @ xs[k] + B0 @ (drive[k], 1.0, ps[k] - p_ref) + B1u @ (drive[k + 1], 1.0)
+        xf = Ad @ xs[k] + known[k] + b0p * (ps[k] - p_ref)
         prev = c_prev if k == 0 else cs[k - 1]
         if prev is None:
             a_liq, a_gas, beta = cs[k, 0], cs[k, 1], 1.0
@@ -246,7 +255,7 @@ def _stroke(cham: _Chamber, drive: np.ndarray, x0: np.ndarray, c0: np.ndarray, p
             a_liq, a_gas = (4 * cs[k] - prev) / 3
             beta = 2.0 / 3.0
         p, liq, gas = cham.solve(xf, ps[k], a_liq, a_gas, beta)
-        xs[k + 1] = xf + cham.g * (p - p_ref)
+        xs[k + 1] = xf + g * (p - p_ref)
         cs[k + 1], ps[k + 1] = (liq, gas), p
     return xs, cs, ps
 
@@ -304,7 +313,7 @@ def _halved_error(rods: LinearRods, chamber: GasChamber, fine_t: np.ndarray, dri
 #: The step-halving error estimate a gas-chamber stroke must meet (of the load range).
 ERROR_TOL = 1e-3
 #: The internal step the first try aims at [s]; refined by halving until ERROR_TOL holds.
-FIRST_STEP = 2.5e-3
+FIRST_STEP = 5e-3
 #: At most this many internal steps per stroke (a bound before the work is spent).
 MAX_STEPS = 64_000
 
