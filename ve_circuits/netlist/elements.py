@@ -60,7 +60,7 @@ from typing import Any
 import sympy as sp
 
 __all__ = ["KINDS", "NONLINEAR_ROLES", "PLUNGER", "Domain", "ElementKind", "Role", "kind_for",
-           "kind_of_name", "node_domains", "refuse_nonlinear", "refuse_switches"]
+           "kind_of_name", "node_domains", "refuse_nonlinear", "refuse_switches", "smooth_kind"]
 
 
 class Domain(StrEnum):
@@ -79,6 +79,7 @@ class Role(StrEnum):
     SWITCH = "one-way switch"  # check valve: piecewise linear, open or shut
     FRICTION = "Coulomb friction"  # stick / slip+ / slip-: a state-dependent constraint
     STOP = "stop"  # elasto-gap: a spring-damper that engages past a gap
+    SMOOTH = "smooth nonlinear"  # a force/flow/pressure law of one variable (netlist/smooth.py)
 
 
 @dataclass(frozen=True)
@@ -162,7 +163,8 @@ class ElementKind:
         return 1 / value if self.invert else value
 
 
-#: Roles whose law is not linear: refused where an LTI network is needed.
+#: Roles run by the exact-event engine (friction, stops): refused where an LTI network is
+#: needed.  The smooth kinds (Role.SMOOTH) are refused there too, by :func:`refuse_nonlinear`.
 NONLINEAR_ROLES = (Role.FRICTION, Role.STOP)
 
 _M, _E, _H = Domain.MECHANICAL, Domain.ELECTRICAL, Domain.HYDRAULIC
@@ -217,14 +219,35 @@ KINDS: tuple[ElementKind, ...] = (
     # G: a stop (elasto-gap), value = the contact stiffness k; the gap, the contact
     # damping d and the sides (1 or 2) ride in SourceSpec("STOP", (gap, d, sides)).
     ElementKind("G", _M, "stop", Role.STOP, "contact stiffness k", "N/m"),
+    # Smooth nonlinear kinds: a K, D, HR or HC line with key=value options instead of a
+    # value (netlist/smooth.py); run by the implicit integrator (timedomain/smooth.py).
+    # They share their letter with the linear row, so they are found by smooth_kind().
+    ElementKind("K", _M, "nonlinear spring", Role.SMOOTH, "force law f(stretch)", "N"),
+    ElementKind("D", _M, "nonlinear dashpot", Role.SMOOTH, "force law f(velocity)", "N"),
+    ElementKind("R", _H, "quadratic orifice", Role.SMOOTH, "orifice coefficient k",
+                "Pa*s^2/m^6", prefix="H"),
+    ElementKind("C", _H, "gas chamber", Role.SMOOTH, "gas volume V at t = 0", "m^3",
+                grounded=True, prefix="H"),
 )
 
 # The plunger: a two-port, not a row of one domain (its first node pair is
 # mechanical, its second hydraulic).  Only mechanical netlists spell it (HA).
 PLUNGER = ElementKind("A", _M, "plunger", Role.GYRATOR, "area A", "m^2", prefix="H")
 
-_BY_KEY = {(k.domain, k.letter): k for k in KINDS}
-_BY_SPELLING = {k.spelling: k for k in (*KINDS, PLUNGER) if k.prefix}
+_BY_KEY = {(k.domain, k.letter): k for k in KINDS if k.role is not Role.SMOOTH}
+_BY_SPELLING = {k.spelling: k for k in (*KINDS, PLUNGER) if k.prefix and k.role is not Role.SMOOTH}
+_SMOOTH = {(k.domain, k.letter): k for k in KINDS if k.role is Role.SMOOTH}
+
+
+def smooth_kind(kind: ElementKind) -> ElementKind | None:
+    """The smooth nonlinear kind that a line of ``kind`` with options is, or ``None``.
+
+    >>> smooth_kind(kind_for(Domain.MECHANICAL, "K")).noun
+    'nonlinear spring'
+    >>> smooth_kind(kind_for(Domain.MECHANICAL, "M")) is None
+    True
+    """
+    return _SMOOTH.get((kind.domain, kind.letter))
 
 
 def kind_for(domain: Domain, letter: str) -> ElementKind | None:
@@ -260,7 +283,7 @@ def kind_of_name(domain: Domain, name: str) -> ElementKind | None:
 
 def letters(domain: Domain) -> str:
     """The element letters of a domain, for error messages."""
-    own = [k.letter for k in KINDS if k.domain is domain]
+    own = [k.letter for k in KINDS if k.domain is domain and k.role is not Role.SMOOTH]
     if domain is Domain.MECHANICAL:
         own += sorted(_BY_SPELLING)
     return " ".join(own)
@@ -314,6 +337,12 @@ def refuse_nonlinear(elements: Iterable[Any], what: str) -> None:
     ve_circuits.errors.NetlistError: <string>:2: error: Coulomb friction Y1 is nonlinear ...
     """
     for element in elements:
+        if element.kind.role is Role.SMOOTH:
+            raise element.location.error(
+                f"{element.kind.noun} {element.name} is nonlinear (a smooth law): {what} "
+                "needs a linear network; linearise it about an operating point with --at "
+                "(ss and tf), or use simulate, which integrates it (docs/nonlinear.md)",
+                expected="a linear netlist, ss/tf --at, or ve-circuits simulate")
         if element.kind.role in NONLINEAR_ROLES:
             raise element.location.error(
                 f"{element.kind.noun} {element.name} is nonlinear (stick/slip or contact "

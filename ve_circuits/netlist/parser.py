@@ -31,6 +31,7 @@ from ve_circuits.netlist.elements import (
     kind_of_name,
     letters,
     node_domains,
+    smooth_kind,
 )
 from ve_circuits.netlist.expr import LIMITS as EXPR_LIMITS
 from ve_circuits.netlist.expr import (
@@ -492,6 +493,19 @@ _NONLINEAR_USAGE = {
     Role.STOP: "'{name} NODE_A NODE_B k=K [d=D] [gap=G] [sides=1|2]' (k in N/m, d in N*s/m, "
                "gap in m, < 0: overlapping at t = 0; engages when x(A)-x(B) < -gap, and also > gap "
                "with sides=2)",
+}
+
+
+_OPTION = re.compile(r"[A-Za-z][A-Za-z0-9_]*=")
+_SMOOTH_USAGE = {
+    "nonlinear spring": "'{name} NODE_A NODE_B poly=k1,k2,...' (f = k1 e + k2 e^2 + ... N, e in "
+                        "m) or 'table=e1:f1,e2:f2,...' or 'table=FILE.csv' (increasing)",
+    "nonlinear dashpot": "'{name} NODE_A NODE_B poly=c1,c2,...' (f = sign(w)(c1|w| + c2|w|^2 "
+                         "...) N, w in m/s, c_i >= 0) or 'table=...' (increasing, through 0:0)",
+    "quadratic orifice": "'{name} NODE_A NODE_B quad=K [lam=R]' (dp = R Q + K Q|Q|; K in "
+                         "Pa*s^2/m^6 > 0, R in Pa*s/m^3 >= 0)",
+    "gas chamber": "'{name} NODE V=V0 p0=P0 [n=N]' (gas volume V0 m^3 at gauge pressure P0 Pa "
+                   "at t = 0; p V^n = const, 1 <= n <= 1.67)",
 }
 
 
@@ -1132,6 +1146,8 @@ class _Parser:
             return self._valve(kind, name, args, loc, node, resolve)
         if kind.role in NONLINEAR_ROLES:
             return self._nonlinear(kind, name, args, loc, node, resolve)
+        if any(_OPTION.match(a) for a in args) and smooth_kind(kind) is not None:
+            return self._smooth(smooth_kind(kind), name, args, loc, node, resolve, base)
         if kind.role is Role.GYRATOR:
             nodes, value_fields = _plunger_nodes(name, args, loc, node)
         elif kind.grounded:
@@ -1245,6 +1261,46 @@ class _Parser:
         value, tag, spec_args = element_options(kind, name, options, loc, usage,
                                                 lambda x: approximate(sp.sympify(x), env))
         return Element(name, kind, nodes, value, loc, SourceSpec(tag, spec_args))
+
+    def _smooth(self, kind: ElementKind, name: str, args: list[str], loc: Location,
+                node: Callable[[str], str], resolve: Callable[[str], sp.Expr],
+                base: Path | None) -> Element:
+        """A smooth nonlinear line (netlist/smooth.py): nodes, then ``key=value`` options."""
+        from ve_circuits.netlist.smooth import smooth_options
+
+        usage = _SMOOTH_USAGE[kind.noun].format(name=name)
+        fields = [a for a in args if not _OPTION.match(a)]
+        if kind.grounded:
+            if len(fields) not in (1, 2) or (len(fields) == 2 and node(fields[1]) != FRAME):
+                raise loc.error(f"{kind.noun} {name} needs one node (to the reservoir)",
+                                expected=usage)
+            nodes: tuple[str, ...] = (node(fields[0]),)
+        else:
+            if len(fields) != 2:
+                raise loc.error(f"{kind.noun} {name} needs two nodes", expected=usage)
+            nodes = (node(fields[0]), node(fields[1]))
+            if nodes[0] == nodes[1]:
+                raise loc.error(f"{kind.noun} {name} has both ends on node {fields[0]!r}",
+                                expected="two different nodes")
+        raw: dict[str, str] = {}
+        for item in args[len(fields):]:
+            key, sep, text = item.partition("=")
+            if not sep or not text or not _OPTION.match(item):
+                raise loc.error(f"bad field {item[:40]!r} for {kind.noun} {name}",
+                                expected=usage)
+            if key.lower() in raw:
+                raise loc.error(f"{kind.noun} {name} gives {key} twice", expected=usage)
+            raw[key.lower()] = text
+        env = {k: v for k, v in self._floats().items() if v is not None}
+
+        def number(text: str, what: str) -> float | None:
+            return approximate(sp.sympify(self._value(text.strip(), loc, resolve, what=what)),
+                               env)
+
+        value, tag, spec_args = smooth_options(kind.noun, name, raw, loc, usage, number, base)
+        # exact rationals of the checked floats: the value checks evaluate them again
+        return Element(name, kind, nodes, sp.Rational(value), loc,
+                       SourceSpec(tag, tuple(sp.Rational(a) for a in spec_args)))
 
     def _floats(self) -> dict[sp.Symbol, float | None]:
         """Floats of the parameter defaults, for the value checks.

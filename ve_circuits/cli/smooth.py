@@ -1,0 +1,56 @@
+"""``simulate`` of a netlist with smooth nonlinear elements (the implicit-integrator route).
+
+:func:`ve_circuits.cli.simulate.cmd_simulate` hands a netlist with nonlinear springs,
+dashpots, orifices or gas chambers here; the engine is
+:mod:`ve_circuits.timedomain.netsmooth`.  This module only parses and prints.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ve_circuits.cli.common import UsageError, parse_pairs
+from ve_circuits.errors import AnalysisError
+
+__all__ = ["has_smooth_kinds", "simulate_smooth_cli"]
+
+
+def has_smooth_kinds(netlist) -> bool:
+    """True when the netlist has a smooth nonlinear element (the implicit route)."""
+    from ve_circuits.timedomain.netsmooth import has_smooth
+
+    return has_smooth(netlist)
+
+
+def simulate_smooth_cli(args: argparse.Namespace, netlist, inputs: dict, values: dict):
+    """Run the smooth engine; returns the response for ``simulate`` to write as CSV.
+
+    It says on stderr which engine ran, with its tolerances.
+    """
+    from ve_circuits.timedomain.netsmooth import simulate_smooth
+
+    refused = [flag for flag, given in (("--periodic", args.periodic),
+                                        ("--repeat", args.repeat), ("--plot", args.plot),
+                                        ("--energy", args.energy), ("--input", bool(inputs)))
+               if given]
+    if refused:
+        raise AnalysisError(f"{' and '.join(refused)}: not available for a netlist with smooth "
+                            "nonlinear elements (the implicit engine runs the sources of the "
+                            "netlist from the initial state over --t-end and writes CSV)")
+    if args.t_end is None:
+        raise AnalysisError("--t-end is needed (the simulated time in s)")
+    initial = parse_pairs(args.ic, "--ic", example="x(K1)=0.1", form="QUANTITY=VALUE")
+    numbers = {}
+    for name, text in initial.items():
+        try:
+            numbers[name] = float(text)
+        except ValueError:
+            raise UsageError(f"--ic {name}={text}: expected a number (SI units)") from None
+        if numbers[name] != numbers[name] or abs(numbers[name]) == float("inf"):
+            raise UsageError(f"--ic {name}={text}: expected a finite number")
+    r = simulate_smooth(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt, values=values,
+                        initial=numbers or None)
+    print(f"engine: {r.engine}", file=sys.stderr)
+    args.energy = args.verbose = False  # the LTI engine's reports do not apply
+    return r

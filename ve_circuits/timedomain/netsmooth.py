@@ -1,0 +1,315 @@
+"""Netlists with smooth nonlinear elements: the smooth engine's system, and ``simulate``.
+
+Each nonlinear spring or dashpot is replaced by a force source between its nodes, each
+quadratic orifice by a flow source, each gas chamber by a pressure source from its node
+to the reservoir; the rest is assembled by the normal path
+(:func:`~ve_circuits.analysis.statespace.numeric_state_space`), which is also asked for
+the variable each law reads: ``v(a,b)`` for a spring or dashpot, ``p(a,b)`` for an
+orifice, the flow ``q`` into a chamber.  That is a
+:class:`~ve_circuits.timedomain.smooth.SmoothSystem`.
+
+Outputs: every output of the netlist, and for a smooth element ``NAME``: ``f(NAME)``
+(spring, dashpot: the force it carries, positive when it resists ``x(a) > x(b)`` or
+``v(a) > v(b)``), ``x(NAME)`` (a spring's stretch from ``t = 0`` plus its ``.ic``),
+``v(NAME)`` (its relative velocity), ``q(NAME)`` (an orifice's flow from a to b, a
+chamber's flow in), ``p(NAME)`` (an orifice's pressure drop, a chamber's pressure).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+import sympy as sp
+
+from ve_circuits.errors import AnalysisError
+from ve_circuits.netlist.elements import Domain, Role, kind_for
+from ve_circuits.netlist.parser import FRAME, Element, Netlist, SourceSpec
+from ve_circuits.timedomain.smooth import (
+    ATOL,
+    RTOL,
+    SmoothLaw,
+    SmoothSystem,
+    simulate_smooth_system,
+)
+
+__all__ = ["SmoothResponse", "has_smooth", "simulate_smooth", "smooth_law", "smooth_system"]
+
+_KIND = {"nonlinear spring": "spring", "nonlinear dashpot": "dashpot",
+         "quadratic orifice": "orifice", "gas chamber": "gas"}
+
+
+def has_smooth(netlist: Netlist) -> bool:
+    """True when the netlist has a smooth nonlinear element.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> has_smooth(parse_netlist("M1 a 1\\nK1 a 0 poly=1,0,2"))
+    True
+    """
+    return any(e.role is Role.SMOOTH for e in netlist.elements)
+
+
+def smooth_law(e: Element) -> SmoothLaw:
+    """An element's law from its line's numbers (checked again: ``--param`` may change them).
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> smooth_law(parse_netlist("M1 a 1\\nD1 a 0 poly=2,3").element("D1")).value(-1.0)
+    -5.0
+    """
+    numbers = tuple(float(sp.sympify(x)) for x in (e.value, *e.source.args))
+    if not all(np.isfinite(numbers)):
+        raise e.location.error(f"{e.kind.noun} {e.name} has a value that is not finite",
+                               expected="finite values")
+    kind = _KIND[e.kind.noun]
+    if e.source.kind == "POLY":
+        return SmoothLaw(e.name, kind, "POLY", numbers[1:])
+    if e.source.kind == "TABLE":
+        return SmoothLaw(e.name, kind, "TABLE", numbers[1:])
+    if e.source.kind == "ORIFICE":
+        return SmoothLaw(e.name, kind, "ORIFICE", (numbers[0], numbers[1]))
+    return SmoothLaw(e.name, kind, "GAS", numbers)
+
+
+def _read(e: Element) -> str:
+    """The variable the law of ``e`` reads, as an output of the replaced network."""
+    kind = _KIND[e.kind.noun]
+    if kind == "gas":
+        return f"q({e.name})"
+    letter = "p" if kind == "orifice" else "v"
+    return f"{letter}({e.a})" if e.b == FRAME else f"{letter}({e.a},{e.b})"
+
+
+@dataclass(frozen=True)
+class _Net:
+    system: SmoothSystem
+    names: tuple[str, ...]
+    inputs: tuple[str, ...]
+    states: tuple[str, ...]
+    smooth: tuple[Element, ...]
+    special: dict[str, tuple[str, int]]
+
+
+def _replaced(numeric: Netlist, smooth: tuple[Element, ...]) -> Netlist:
+    force = kind_for(Domain.MECHANICAL, "F")
+    flow, pressure = kind_for(Domain.HYDRAULIC, "Q"), kind_for(Domain.HYDRAULIC, "P")
+    out = []
+    for e in numeric.elements:
+        if e.role is not Role.SMOOTH:
+            out.append(e)
+            continue
+        kind = _KIND[e.kind.noun]
+        stand_in = {"spring": force, "dashpot": force, "orifice": flow, "gas": pressure}[kind]
+        nodes = (e.a, FRAME) if kind == "gas" else e.nodes
+        out.append(Element(e.name, stand_in, nodes, sp.Integer(0), e.location,
+                           SourceSpec("DC")))
+    return replace(numeric, elements=tuple(out))
+
+
+def smooth_system(netlist: Netlist, *, outputs: Sequence[str] | None = None,
+                  values: Mapping[str, object] | None = None) -> _Net:
+    """The smooth engine's system of a netlist with smooth nonlinear elements.
+
+    Raises
+    ------
+    AnalysisError
+        No smooth element; friction, stops or valves in the same netlist; a source that
+        enters through its derivative.
+
+    Examples
+    --------
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = smooth_system(parse_netlist("M1 a 2\\nK1 a 0 poly=50,0,1e3"),
+    ...                     outputs=["x(a)", "f(K1)"])
+    >>> net.states, net.names
+    (('v(a)',), ('x(a)', 'f(K1)'))
+    """
+    from ve_circuits.analysis.statespace import default_outputs, numeric_state_space
+
+    numeric = netlist.numeric(values)
+    smooth = tuple(e for e in numeric.elements if e.role is Role.SMOOTH)
+    if not smooth:
+        raise AnalysisError(f"{netlist.source} has no smooth nonlinear element")
+    other = next((e for e in numeric.elements
+                  if e.role in (Role.FRICTION, Role.STOP, Role.SWITCH)), None)
+    if other is not None:
+        raise other.location.error(
+            f"{other.kind.noun} {other.name} with smooth nonlinear elements in one netlist: "
+            "the event engine and the smooth engine are not joined yet",
+            expected="smooth kinds, or friction/stops/valves, not both")
+    base = _replaced(numeric, smooth)
+    index = {e.name: j for j, e in enumerate(smooth)}
+    own = {f"{h}({e.name})" for e in smooth for h in "fxvqp"}
+    wanted = list(outputs) if outputs is not None else [
+        o for o in default_outputs(base) if o not in own]
+    special: dict[str, tuple[str, int]] = {}
+    plain: list[str] = []
+    for o in wanted:
+        key = o.replace(" ", "")
+        head, _, rest = key.partition("(")
+        name = rest[:-1].upper() if rest.endswith(")") else ""
+        if head.lower() in ("f", "x", "v", "q", "p") and name in index:
+            special[f"{head.lower()}({name})"] = (head.lower(), index[name])
+        else:
+            plain.append(o)
+    ss = numeric_state_space(base, outputs=[*plain, *[_read(e) for e in smooth]])
+    return _split(ss, smooth, plain, wanted, special)
+
+
+def _split(ss, smooth, plain, wanted, special) -> _Net:
+    if ss.D_derivatives or any(np.any(P) for P in ss.input_shift):
+        raise AnalysisError(
+            "a source or a smooth element drives a store directly (a state needs an input's "
+            "derivative or integral): drive with a force or velocity source, and give a "
+            "nonlinear spring or dashpot a mass on one of its nodes, a gas chamber no "
+            "compliance in parallel (the smooth engine's states must be the network's)")
+    names = {e.name for e in smooth}
+    vcol = [ss.inputs.index(e.name) for e in smooth]
+    ucol = [j for j, name in enumerate(ss.inputs) if name not in names]
+    p = len(plain)
+    laws = tuple(smooth_law(e) for e in smooth)
+    # a spring pushes node a by -f, a dashpot too; an orifice delivers -Q into node a;
+    # a chamber's pressure source holds p(a) = p; its flow in is -q(source)
+    signs = np.array([1.0 if law.kind == "gas" else -1.0 for law in laws])
+    state_signs = np.array([-1.0 if law.kind == "gas" else 1.0 for law in laws
+                            if law.stateful])
+    system = SmoothSystem(ss.A, ss.B[:, ucol], ss.B[:, vcol], ss.C[p:], ss.D[p:][:, ucol],
+                          ss.D[p:][:, vcol], ss.C[:p], ss.D[:p][:, ucol], ss.D[:p][:, vcol],
+                          laws, signs, state_signs)
+    ordered = []
+    for o in wanted:
+        key = o.replace(" ", "")
+        head, _, rest = key.partition("(")
+        short = f"{head.lower()}({rest[:-1].upper()})" if rest.endswith(")") else key
+        ordered.append(short if short in special else ss.outputs[plain.index(o)])
+    return _Net(system, tuple(ordered), tuple(ss.inputs[j] for j in ucol), ss.states,
+                smooth, special)
+
+
+@dataclass(frozen=True)
+class SmoothResponse:
+    """A response of a netlist with smooth nonlinear elements: ``t``, ``y`` with ``names``,
+    ``states`` (the network's, then ``x(K)`` of each nonlinear spring and ``w(C)``, the
+    volume taken in, of each gas chamber), ``z`` their values, and ``engine``."""
+
+    t: np.ndarray
+    y: np.ndarray
+    names: tuple[str, ...]
+    states: tuple[str, ...]
+    z: np.ndarray
+    engine: str
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.y[:, self.names.index(name)]
+
+
+def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | None
+                   ) -> np.ndarray:
+    """``.ic`` lines and ``initial``: a state's name, ``x(K1)`` for a spring's stretch
+    (linear or nonlinear)."""
+    stateful = [e for e, law in zip(net.smooth, net.system.laws, strict=True) if law.stateful]
+    extra = [f"x({e.name})" if _KIND[e.kind.noun] == "spring" else f"w({e.name})"
+             for e in stateful]
+    z = np.zeros(len(net.states) + len(extra))
+    given = [(iv.name, float(sp.sympify(iv.value).subs(numeric.defaults)), iv.location)
+             for iv in numeric.initial]
+    given += [(k.replace(" ", ""), float(v), None) for k, v in (initial or {}).items()]
+    for name, value, loc in given:
+        head, _, rest = name.partition("(")
+        inner = rest[:-1]
+        key = f"{head.lower()}({inner.upper() if head.lower() in 'fx' else inner})"
+        spring = f"f({inner.upper()})"
+        if key in net.states:
+            z[net.states.index(key)] = value
+        elif key in extra and key.startswith("x("):
+            z[len(net.states) + extra.index(key)] = value
+        elif head.lower() == "x" and spring in net.states:
+            z[net.states.index(spring)] = value * float(sp.sympify(
+                numeric.element(inner.upper()).value))
+        else:
+            message = (f"initial value {name}: not a state of this network (its states: "
+                       f"{', '.join([*net.states, *extra])})")
+            if loc is not None:
+                raise loc.error(message, expected="a state name")
+            raise AnalysisError(message)
+    return z
+
+
+def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
+                    t_end: float, dt: float | None = None,
+                    values: Mapping[str, object] | None = None,
+                    initial: Mapping[str, float] | None = None, rtol: float = RTOL,
+                    atol: float = ATOL) -> SmoothResponse:
+    """Time response of a netlist with smooth nonlinear elements (implicit, error-controlled).
+
+    Parameters
+    ----------
+    netlist : a netlist with nonlinear springs or dashpots, orifices or gas chambers.
+    outputs : output names (see the module docstring for the elements' own).
+    t_end, dt : simulated time and output grid step [s] (``dt`` default ``t_end/1000``;
+        the integrator chooses its own steps).
+    values, initial : parameter values; initial states by name (with ``.ic`` lines).
+    rtol, atol : the integrator's tolerances (``atol`` on every state in its SI unit).
+
+    Examples
+    --------
+    A 1 kg mass on ``f = 100 e + 1e4 e^3``, released at 0.1 m: it swings to -0.1 m.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 a 1\\nK1 a 0 poly=100,0,1e4\\n.ic x(K1)=0.1")
+    >>> r = simulate_smooth(net, outputs=["x(K1)"], t_end=1.0, dt=0.001)
+    >>> round(float(r["x(K1)"].min()), 6)
+    -0.1
+    """
+    from ve_circuits.timedomain.sources import source_waveform
+
+    numeric = netlist.numeric(values)
+    net = smooth_system(numeric, outputs=outputs)
+    t_end = float(t_end)
+    if not (np.isfinite(t_end) and t_end > 0):
+        raise AnalysisError(f"t_end must be a positive time, got {t_end:g} s")
+    dt = float(dt) if dt is not None else t_end / 1000
+    if not (np.isfinite(dt) and 0 < dt <= t_end) or t_end / dt > 1e7:
+        raise AnalysisError(f"dt {dt:g} s must be in (0, t_end] with at most 1e7 steps")
+    steps = max(1, round(t_end / dt))
+    t = np.linspace(0.0, t_end, steps + 1)
+    waves = [source_waveform(numeric.element(name), t_end=t_end, dt=dt) for name in net.inputs]
+
+    def u(time: float) -> np.ndarray:
+        return np.array([float(w.evaluate(np.array([time]))[0]) for w in waves])
+
+    z0 = _initial_state(numeric, net, initial)
+    raw = simulate_smooth_system(net.system, t, u, z0=z0, rtol=rtol, atol=atol)
+    return _response(net, raw)
+
+
+def _response(net: _Net, raw) -> SmoothResponse:
+    sys_ = net.system
+    n = sys_.A.shape[0]
+    stateful = sys_.stateful
+    cols, plain = [], 0
+    ys = raw.reads
+    for name in net.names:
+        if name in net.special:
+            what, j = net.special[name]
+            law = sys_.laws[j]
+            if what == "x" and law.kind == "spring":
+                cols.append(raw.z[:, n + stateful.index(j)])
+            elif (what == "f" and law.kind in ("spring", "dashpot")) or \
+                    (what == "q" and law.kind == "orifice"):
+                cols.append(-raw.v[:, j])  # the law's value (its source carries minus it)
+            elif what == "q" and law.kind == "gas":
+                cols.append(-ys[:, j])
+            elif what == "p" and law.kind == "gas":
+                cols.append(raw.v[:, j])
+            elif what in ("v", "p") and law.kind in ("spring", "dashpot", "orifice"):
+                cols.append(ys[:, j])
+            else:
+                raise AnalysisError(f"{name}: not an output of {law.kind} {law.name}")
+        else:
+            cols.append(raw.y[:, plain])
+            plain += 1
+    y = np.column_stack(cols) + 0.0 if cols else np.zeros((raw.t.size, 0))
+    extra = tuple(f"x({sys_.laws[j].name})" if sys_.laws[j].kind == "spring"
+                  else f"w({sys_.laws[j].name})" for j in stateful)
+    return SmoothResponse(raw.t, y, net.names, (*net.states, *extra), raw.z, raw.engine)
