@@ -88,9 +88,8 @@ class SmoothLaw:
             return math.copysign(sum(c * abs(x) ** (i + 1) for i, c in enumerate(p)), x)
         if self.kind == "orifice":
             k, lam = p
-            a = abs(x)
-            q = (-lam + math.sqrt(lam * lam + 4 * k * a)) / (2 * k) if a > 0 else 0.0
-            return math.copysign(q, x)
+            a = abs(x)  # Q = 2|dp| / (lam + sqrt(lam^2 + 4 k |dp|)): no cancellation
+            return math.copysign(2 * a / (lam + math.sqrt(lam * lam + 4 * k * a)), x)
         volume, p0, n = p
         if not x < volume:
             raise AnalysisError(f"gas chamber {self.name}: the liquid has filled its gas volume "
@@ -137,9 +136,17 @@ class SmoothSystem:
     signs: np.ndarray
     state_signs: np.ndarray  # s' = state_sign * y for the stateful laws
 
+    def __post_init__(self) -> None:
+        stateful = [j for j, law in enumerate(self.laws) if law.stateful]
+        alg = [j for j, law in enumerate(self.laws) if not law.stateful]
+        object.__setattr__(self, "_stateful", stateful)
+        object.__setattr__(self, "_alg", alg)
+        object.__setattr__(self, "_loop", bool(alg) and bool(self.Dvy[np.ix_(alg, alg)].any()))
+
     @property
     def stateful(self) -> list[int]:
-        return [j for j, law in enumerate(self.laws) if law.stateful]
+        """The laws with a state of their own (springs, gas chambers), in state order."""
+        return self._stateful
 
     def sources(self, z: np.ndarray, u: np.ndarray, guess: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
@@ -153,7 +160,7 @@ class SmoothSystem:
         for k, j in enumerate(stateful):
             v[j] = self.signs[j] * laws[j].value(s[k])
             slopes[j] = self.signs[j] * laws[j].slope(s[k])
-        alg = [j for j in range(len(laws)) if not laws[j].stateful]
+        alg = self._alg
         if not alg:
             return v, slopes
         base = self.Cy @ x + self.Duy @ u
@@ -163,8 +170,7 @@ class SmoothSystem:
             slope = np.array([self.signs[j] * laws[j].slope(y[j]) for j in alg])
             slopes[alg] = slope
             residual = v[alg] - target
-            if np.all(np.abs(residual) <= 1e-13 * (np.abs(target) + 1e-300)) or \
-                    not self.Dvy[np.ix_(alg, alg)].any():
+            if not self._loop or np.all(np.abs(residual) <= 1e-13 * (np.abs(target) + 1e-300)):
                 v[alg] = target
                 return v, slopes
             J = np.eye(len(alg)) - slope[:, None] * self.Dvy[np.ix_(alg, alg)]
@@ -185,8 +191,7 @@ class SmoothSystem:
         """``df/dz`` from the laws' slopes: ``dv/dz`` through the algebraic laws."""
         n, m = self.A.shape[0], len(self.laws)
         nz = z.size
-        stateful = self.stateful
-        alg = [j for j in range(m) if not self.laws[j].stateful]
+        stateful, alg = self._stateful, self._alg
         dv = np.zeros((m, nz))
         for k, j in enumerate(stateful):
             dv[j, n + k] = slopes[j]
@@ -254,17 +259,25 @@ def simulate_smooth_system(system: SmoothSystem, t: np.ndarray,
     calls = [0]
     last = [None]
 
+    memo: list = [None, None]
+
+    def inputs(time: float) -> np.ndarray:
+        if memo[0] != time:  # the Jacobian and the right-hand side ask at the same times
+            memo[0], memo[1] = time, u(time)
+        return memo[1]
+
     def fun(time, z):
         calls[0] += 1
         if calls[0] > max_steps:
             raise AnalysisError(f"the smooth engine asked for more than {max_steps:,} "
                                 "right-hand sides: a stiffer or longer run than its budget")
-        v, _ = system.sources(z, u(time), last[0])
+        uu = inputs(time)
+        v, _ = system.sources(z, uu, last[0])
         last[0] = v
-        return system.rhs(z, u(time), v)
+        return system.rhs(z, uu, v)
 
     def jac(time, z):
-        uu = u(time)
+        uu = inputs(time)
         v, slopes = system.sources(z, uu, last[0])
         return system.jacobian(z, uu, v, slopes)
 
