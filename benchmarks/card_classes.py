@@ -14,9 +14,7 @@ x 3 speeds = 18 wells, two severities per class, 360 cards; the held-out grid:
 
 * with :func:`ve_circuits.pump.predict.predict_card` (rods, plunger, gap, two
   valves, chamber, simulated to steady state):
-  ``full`` (default well); ``gas`` (30 % or 50 % free gas in the inflow at the
-  intake pressure: predict's isothermal gas chamber, ``p V = const``, with the 10 %
-  dead volume of these wells); ``pound`` (an intake-limited chamber: the inflow
+  ``full`` (default well); ``pound`` (an intake-limited chamber: the inflow
   resistance that fills 55 % or 75 % of the swept volume per upstroke);
   ``tv_leak`` (a shut travelling valve that leaks 100 % or 140 % of the mean
   plunger displacement rate at the fluid load); ``unanchored`` (the tubing's
@@ -28,9 +26,13 @@ x 3 speeds = 18 wells, two severities per class, 360 cards; the held-out grid:
   well's full predicted card (its Gibbs downhole card), and the surface card that
   makes exactly this pump card, ``[U0, F0] = M [U_pump, F_pump]`` through the
   exact damped line (:func:`surface_from_pump`, 60 harmonics; the polished rod's
-  motion is then what that pump card needs, close to the unit's): ``sv_leak`` (a
-  leaking standing valve, incompressible liquid: the travelling valve opens only while
-  the plunger outruns the leak,
+  motion is then what that pump card needs, close to the unit's): ``gas`` (an
+  isothermal gas chamber,
+  ``p V = const``, 30 % or 50 % free gas in the swept volume at the top of the
+  stroke and the 10 % dead volume full of gas at the discharge pressure at the
+  bottom -- not predict's linearised chamber, whose card is the unanchored-tubing
+  card); ``sv_leak`` (a leaking standing valve, incompressible liquid: the
+  travelling valve opens only while the plunger outruns the leak,
   ``F = Fo max(0, 1 - |v| / v*)``, ``v*`` 50 % or 80 % of the peak plunger
   speed); ``worn_barrel`` (slippage in the middle 40 % of the barrel: the
   upstroke load dips by 35 % or 60 % of ``Fo``, a sin^2 bump);
@@ -95,8 +97,6 @@ def _predicted(well, string, label: str, severity: int):
         head = well.intake_pressure + 101325.0 - well.valve_opening
         resistance = head * well.period / 2 / (fill * area * stroke)
         return replace(well, inflow_resistance=resistance), string
-    if label == "gas":
-        return replace(well, gas_fraction=(0.3, 0.5)[severity]), string
     if label == "tv_leak":
         beta = (1.0, 1.4)[severity]
         fo = well.discharge_pressure - well.intake_pressure
@@ -136,6 +136,15 @@ def _constructed_load(label: str, severity: int, x, v, f0, fo, well) -> np.ndarr
         if label == "tag_down":
             return f0 - beta * fo * np.clip((d - s) / d, 0, 1)
         return f0 + beta * fo * np.clip((s - 1 + d) / d, 0, 1) * up
+    if label == "gas":
+        phi, dead = (0.3, 0.5)[severity], 0.1
+        pd, pin = well.discharge_pressure, well.intake_pressure
+        g0 = phi  # gas volume at the top [swept volumes]
+        comp = pin * g0 / np.maximum(g0 - (1 - s), 1e-9)       # downstroke compression
+        expand = pd * dead / (dead + s)                          # upstroke expansion
+        down = np.clip((pd - comp) / (pd - pin), 0, 1) * fo
+        upl = np.clip((pd - expand) / (pd - pin), 0, 1) * fo
+        return np.where(up, np.minimum(f0, np.maximum(upl, f0 * 0)), np.maximum(f0, down))
     raise ValueError(label)
 
 
@@ -152,7 +161,7 @@ def case(depth: int, plunger: float, spm: float, label: str, severity: int):
     well, string = base_well(depth, plunger, spm)
     damping = Damping("viscous", c=well.damping)
     truth = {}
-    if label in ("full", "pound", "gas", "tv_leak", "unanchored", "parted"):
+    if label in ("full", "pound", "tv_leak", "unanchored", "parted"):
         pwell, _ = _predicted(well, string, label, severity)
         pc = _predict(pwell)
         card = SimpleNamespace(t=pc.t, position=pc.surface_position, load=pc.surface_load,
