@@ -16,3 +16,63 @@ import pytest
 ])
 def test_predict_refuses_a_gas_no_chamber_has(args, says, cli, h):
     h.refused(cli("predict", "--steps", "100", *args), *says)
+
+
+@pytest.mark.parametrize(("line", "says"), [
+    ("K1 a 0 poly=-100", ["net:2", "k1 must be > 0"]),
+    ("K1 a 0 poly=100,0,-1e4", ["net:2", "not monotone"]),
+    ("K1 a 0 poly=nan", ["net:2", "nan"]),
+    ("K1 a 0 poly=100,inf", ["net:2"]),
+    ("K1 a 0 table=0:0,0.02:5,0.01:10", ["net:2", "not strictly increasing"]),
+    ("K1 a 0 table=0:0,0.01:10,0.02:5", ["net:2", "not strictly increasing"]),
+    ("K1 a 0 table=0:0", ["net:2", "at least two points"]),
+    ("K1 a 0 poly=1 table=0:0,1:1", ["net:2", "one of poly= or table="]),
+    ("K1 a 0 stiff=3", ["net:2", "no option 'stiff'"]),
+    ("D1 a 0 poly=-0.5", ["net:2", ">= 0"]),
+    ("D1 a 0 table=-1:-1,1:2", ["net:2", "through velocity 0"]),
+])
+def test_nonlinear_spring_and_dashpot_bad_lines(line, says, cli, h, tmp_path):
+    net = tmp_path / "bad.net"
+    net.write_text(f"M1 a 1\n{line}\nF1 a 0 1\n")
+    h.refused(cli("simulate", str(net), "--t-end", "1"), *says)
+
+
+def test_a_table_file_that_turns_back_is_refused_at_its_own_line(cli, h, tmp_path):
+    (tmp_path / "k.csv").write_text("stretch [m], force [N]\n0, 0\n0.01, 10\n# a comment\n"
+                                    "0.02, 5\n")
+    net = tmp_path / "bad.net"
+    net.write_text("M1 a 1\nK1 a 0 table=k.csv\n")
+    h.refused(cli("simulate", str(net), "--t-end", "1"), "k.csv:5", "not strictly increasing")
+
+
+def test_a_table_file_with_a_bad_row_or_missing(cli, h, tmp_path):
+    (tmp_path / "k.csv").write_text("e,f\n0,0\n0.01,ten\n")
+    net = tmp_path / "bad.net"
+    net.write_text("M1 a 1\nK1 a 0 table=k.csv\n")
+    h.refused(cli("simulate", str(net), "--t-end", "1"), "k.csv:3", "not two numbers")
+    net.write_text("M1 a 1\nK1 a 0 table=missing.csv\n")
+    h.refused(cli("simulate", str(net), "--t-end", "1"), "bad.net:2", "no such file")
+
+
+@pytest.mark.parametrize(("line", "says"), [
+    ("C1 a V=1e-3 p0=2e5 n=0.9", ["net:3", "outside [1, 1.67]"]),
+    ("C1 a V=1e-3 p0=2e5 n=1.8", ["net:3", "outside [1, 1.67]"]),
+    ("C1 a V=-1e-3 p0=2e5", ["net:3", "gas volume"]),
+    ("C1 a V=1e-3 p0=-2e5", ["net:3", "vacuum"]),
+    ("C1 a V=nan p0=2e5", ["net:3", "nan"]),
+    ("C1 a p0=2e5", ["net:3", "no V="]),
+    ("R1 a 0 quad=-1", ["net:3", "quad"]),
+    ("R1 a 0 quad=1e9 lam=-5", ["net:3", "lam"]),
+])
+def test_gas_chamber_and_orifice_bad_lines(line, says, cli, h, tmp_path):
+    net = tmp_path / "bad.net"
+    net.write_text(f".domain hydraulic\nQ1 a 0 1e-6\n{line}\nR9 a 0 1e9\n")
+    h.refused(cli("simulate", str(net), "--t-end", "1"), *says)
+
+
+def test_ss_and_spice_refuse_a_smooth_kind_with_the_reason(cli, h, tmp_path):
+    net = tmp_path / "duffing.net"
+    net.write_text("M1 a 1\nK1 a 0 poly=100,0,1e4\nF1 a 0 1\n")
+    h.refused(cli("ss", str(net)), "duffing.net:2", "--at")
+    h.refused(cli("spice", str(net), "--analogy", "force-voltage", "--t-end", "1", "--dt",
+                  "0.01"), "duffing.net:2", "nonlinear")

@@ -52,6 +52,13 @@ def _check_states(netlist: Netlist) -> argparse.Namespace:
         for note in counted.notes:
             print(note, file=sys.stderr)
         return counted
+    if any(e.role is Role.SMOOTH for e in netlist.elements):
+        from ve_circuits.timedomain.netsmooth import check_smooth
+
+        counted = check_smooth(netlist)
+        for note in counted.notes:
+            print(note, file=sys.stderr)
+        return counted
     if any(e.role is Role.SWITCH for e in netlist.elements):
         from ve_circuits.timedomain.netswitches import check_states
 

@@ -352,6 +352,10 @@ def _frame_mark(canvas: _Canvas, domain: Domain, top: str | None) -> tuple[Point
 
 
 def _label(e: Element, netlist: Netlist) -> str:
+    if e.role is Role.SMOOTH:  # the law as written (docs/nonlinear.md, smooth kinds)
+        from ve_circuits.netlist.smooth import describe
+
+        return f"{e.name} {e.kind.noun}\n{describe(e)}"
     if e.role in (Role.FRICTION, Role.STOP):  # their options, as written (docs/nonlinear.md)
         a, b, *rest = (f"{float(x):.4g}" if x.is_number else x
                        for x in (sp.sympify(x) for x in (e.value, *e.source.args)))

@@ -31,7 +31,8 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ATMOSPHERE", "MAX_TABLE_POINTS", "SMOOTH_KEYS", "read_table", "smooth_options"]
+__all__ = ["ATMOSPHERE", "MAX_TABLE_POINTS", "SMOOTH_KEYS", "describe", "read_table",
+           "smooth_options"]
 
 ATMOSPHERE = 101325.0  #: [Pa]: a gauge pressure is above -1 atm
 MAX_TABLE_POINTS = 10_000  #: a table with more points is refused before it is read further
@@ -238,3 +239,23 @@ def _gas(name, raw, loc, usage, number):
         raise loc.error(f"gas chamber {name}: n = {n:.6g} is outside [1, 1.67] (1 isothermal, "
                         "1.4 adiabatic air, 1.67 monatomic)", expected="1 <= n <= 1.67")
     return volume, "GAS", (p0, n)
+
+
+def describe(element: Any) -> str:
+    """A smooth element's law in the line's own words, for drawings and reports.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> describe(parse_netlist("M1 a 1\\nK1 a 0 poly=1e3,0,5e6").element("K1"))
+    'poly=1000,0,5e+06 (N, m)'
+    """
+    tag = element.source.kind
+    args = [float(a) for a in element.source.args]
+    if tag == "POLY":
+        unit = "(N, m)" if element.kind.noun == "nonlinear spring" else "(N, m/s)"
+        return "poly=" + ",".join(f"{a:.4g}" for a in args) + f" {unit}"
+    if tag == "TABLE":
+        return f"table of {len(args) // 2} points, {args[0]:.4g}..{args[-2]:.4g}"
+    if tag == "ORIFICE":
+        lam = f" lam={args[0]:.4g}" if args[0] else ""
+        return f"quad={float(element.value):.4g}{lam} (dp = lam Q + k Q|Q|)"
+    return f"V={float(element.value):.4g} m^3 p0={args[0]:.4g} Pa n={args[1]:.4g}"

@@ -34,7 +34,8 @@ from ve_circuits.timedomain.smooth import (
     simulate_smooth_system,
 )
 
-__all__ = ["SmoothResponse", "has_smooth", "simulate_smooth", "smooth_law", "smooth_system"]
+__all__ = ["SmoothResponse", "check_smooth", "has_smooth", "simulate_smooth", "smooth_law",
+           "smooth_system"]
 
 _KIND = {"nonlinear spring": "spring", "nonlinear dashpot": "dashpot",
          "quadratic orifice": "orifice", "gas chamber": "gas"}
@@ -313,3 +314,28 @@ def _response(net: _Net, raw) -> SmoothResponse:
     extra = tuple(f"x({sys_.laws[j].name})" if sys_.laws[j].kind == "spring"
                   else f"w({sys_.laws[j].name})" for j in stateful)
     return SmoothResponse(raw.t, y, net.names, (*net.states, *extra), raw.z, raw.engine)
+
+
+def check_smooth(netlist: Netlist):
+    """What ``ve-circuits check`` says of a netlist with smooth nonlinear elements.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> r = check_smooth(parse_netlist("M1 a 1\\nK1 a 0 poly=9,0,1"))
+    >>> r.order, r.states
+    (2, ('v(a)', 'x(K1)'))
+    """
+    from types import SimpleNamespace
+
+    names = ", ".join(e.name for e in netlist.elements if e.role is Role.SMOOTH)
+    inputs = tuple(e.name for e in netlist.sources)
+    if netlist.free_symbols:
+        return SimpleNamespace(order=0, states=(), inputs=inputs, notes=[
+            f"{netlist.source}: note: smooth nonlinear {names}: the states are counted only "
+            "with a number for every parameter"])
+    net = smooth_system(netlist, outputs=[])
+    extra = tuple(f"x({net.system.laws[j].name})" if net.system.laws[j].kind == "spring"
+                  else f"w({net.system.laws[j].name})" for j in net.system.stateful)
+    states = (*net.states, *extra)
+    return SimpleNamespace(order=len(states), states=states, inputs=inputs, notes=[
+        f"{netlist.source}: note: smooth nonlinear {names}: run by simulate on an implicit "
+        "integrator (Radau); ss and tf linearise them with --at; analog and spice refuse them"])
