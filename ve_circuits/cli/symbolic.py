@@ -9,9 +9,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from collections.abc import Sequence
 
-from ve_circuits.cli.common import EXIT_FAIL, EXIT_OK, add_param_option, load
+from ve_circuits.cli.common import EXIT_FAIL, EXIT_OK, UsageError, add_param_option, load
 
 __all__ = ["EXACT_NUMERIC_MAX_ORDER", "NESTED_ABOVE_TERMS", "cmd_compare", "cmd_ss", "cmd_tf",
            "register"]
@@ -28,11 +29,34 @@ def _symbolic_budget(args: argparse.Namespace, what: str):
         "N=V for each), or a longer --time-limit"))
 
 
+def _at(args: argparse.Namespace, netlist):
+    """``--at``: the netlist linearised about its equilibrium or the given point (said on
+    stdout for text, on stderr for --json/--latex); without it, the netlist itself."""
+    if args.at is None:
+        return netlist
+    from ve_circuits.cli.common import parse_pairs
+    from ve_circuits.timedomain.linearise import linearised
+
+    given = [] if args.at == ["equilibrium"] else args.at
+    pairs = parse_pairs(given, "--at", example="x(K1)=0.01", form="QUANTITY=VALUE")
+    numbers = {}
+    for name, text in pairs.items():
+        try:
+            numbers[name] = float(text)
+        except ValueError:
+            raise UsageError(f"--at {name}={text}: expected a number (SI units)") from None
+    linear, notes = linearised(netlist, at=numbers or None)
+    stream = sys.stderr if (args.json or args.latex) else sys.stdout
+    for note in notes:
+        print(note, file=stream)
+    return linear
+
+
 def cmd_ss(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.report import state_space_json, state_space_latex, state_space_text
     from ve_circuits.analysis.statespace import state_space
 
-    netlist = load(args.file, args.param, numeric=args.numeric)
+    netlist = _at(args, load(args.file, args.param, numeric=args.numeric))
     if args.steps:  # the derivation, ending in the matrices printed below (cli/teach.py)
         from ve_circuits.budget import time_budget
         from ve_circuits.cli.teach import print_steps
@@ -88,7 +112,7 @@ def cmd_tf(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.laplace import numeric_factors_all, transfer_function
     from ve_circuits.analysis.report import factored_text, tf_json, tf_latex_block, tf_text
 
-    netlist = load(args.file, args.param, numeric=args.numeric)
+    netlist = _at(args, load(args.file, args.param, numeric=args.numeric))
     if args.numeric and not args.expand:
         factors = numeric_factors_all(netlist, args.source, args.to)
         _check_finite_roots(factors)
@@ -244,6 +268,13 @@ def _add_time_limit(parser: argparse.ArgumentParser) -> None:
                         "not used with --numeric)")
 
 
+def _add_at(p) -> None:
+    p.add_argument("--at", action="append", metavar="equilibrium|NAME=VALUE",
+                   help="linearise the smooth nonlinear elements: 'equilibrium' (found from the "
+                   "netlist, sources at their DC values) or each element's point, e.g. "
+                   "'x(K1)=0.01' (repeatable; docs/nonlinear.md)")
+
+
 def register(sub) -> None:
     """Add the ``ss``, ``tf`` and ``compare`` subcommands."""
     p = sub.add_parser("ss", help="symbolic state space")
@@ -257,6 +288,7 @@ def register(sub) -> None:
     fmt.add_argument("--latex", action="store_true")
     p.add_argument("--steps", action="store_true",
                    help="the derivation step by step: tree, laws, KCL/KVL, elimination, A B C D")
+    _add_at(p)
     _add_time_limit(p)
     p.set_defaults(run=cmd_ss)
 
@@ -276,6 +308,7 @@ def register(sub) -> None:
     fmt = p.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true")
     fmt.add_argument("--latex", action="store_true")
+    _add_at(p)
     _add_time_limit(p)
     p.set_defaults(run=cmd_tf)
 

@@ -89,6 +89,8 @@ class SmoothLaw:
         if self.kind == "orifice":
             k, lam = p
             a = abs(x)  # Q = 2|dp| / (lam + sqrt(lam^2 + 4 k |dp|)): no cancellation
+            if a == 0:
+                return 0.0
             return math.copysign(2 * a / (lam + math.sqrt(lam * lam + 4 * k * a)), x)
         volume, p0, n = p
         if not x < volume:
