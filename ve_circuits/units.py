@@ -45,6 +45,7 @@ __all__ = [
     "LB_FT3",
     "PSI",
     "SPM",
+    "STANDARD_ATMOSPHERE",
     "UNITS",
     "WATER_DENSITY",
     "G",
@@ -69,6 +70,7 @@ KLBF: float = 1e3 * LBF  #: N
 KGF: float = G  #: N (9.80665, exact)
 PSI: float = LBF / IN**2  #: Pa (6894.757...)
 KSI: float = _exact(PSI, 1e3)  #: Pa
+STANDARD_ATMOSPHERE: float = 101325.0  #: Pa: absolute = gauge + this (the gas laws)
 CP: float = 1e-3  #: Pa*s (one centipoise)
 BBL: float = 42 * (231 * IN**3)  #: m^3 (42 US gal, 0.158987...)
 BBL_PER_DAY: float = BBL / 86400.0  #: m^3/s

@@ -48,7 +48,7 @@ def test_nonlinear_dashpot_at_a_velocity_and_a_gas_chamber_at_its_equilibrium():
     q, r, v0, p0, n = 1e-5, 2e10, 1e-3, 1e5, 1.4
     gas = parse_netlist(f".domain hydraulic\nQ1 a 0 {q}\nR1 a 0 {r}\n"
                         f"C1 a V={v0} p0={p0} n={n}\n")
-    lin, notes = linearised(gas)
+    lin, _ = linearised(gas)
     p_abs = q * r + ATM
     vg = v0 * ((p0 + ATM) / p_abs) ** (1 / n)
     cap = vg / (n * p_abs)

@@ -31,10 +31,12 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+from ve_circuits.units import STANDARD_ATMOSPHERE
+
 __all__ = ["ATMOSPHERE", "MAX_TABLE_POINTS", "SMOOTH_KEYS", "describe", "read_table",
            "smooth_options"]
 
-ATMOSPHERE = 101325.0  #: [Pa]: a gauge pressure is above -1 atm
+ATMOSPHERE = STANDARD_ATMOSPHERE  #: [Pa]: gauge + this = absolute (units.py)
 MAX_TABLE_POINTS = 10_000  #: a table with more points is refused before it is read further
 
 #: The options of each smooth kind, by its noun.

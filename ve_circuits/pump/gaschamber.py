@@ -44,10 +44,11 @@ import numpy as np
 
 from ve_circuits.errors import AnalysisError
 from ve_circuits.timedomain.switching import SwitchedResponse, SwitchEvent
+from ve_circuits.units import STANDARD_ATMOSPHERE
 
 __all__ = ["ATMOSPHERE", "GasChamber", "LinearRods", "gas_pressure", "periodic_gas_chamber"]
 
-ATMOSPHERE = 101325.0  #: [Pa]: gauge + this = absolute
+ATMOSPHERE = STANDARD_ATMOSPHERE  #: [Pa]: gauge + this = absolute (units.py)
 RTOL = 1e-8  #: the integrator's relative tolerance
 ATOL = 1e-10  #: its absolute tolerance, on states scaled to order one
 

@@ -25,6 +25,7 @@ import sympy as sp
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import kind_for
 from ve_circuits.netlist.parser import Element, Netlist
+from ve_circuits.units import STANDARD_ATMOSPHERE as ATMOSPHERE
 
 __all__ = ["linearised"]
 
@@ -101,9 +102,9 @@ def _point(law, what: str, value: float) -> float:
         return lam * value + k * value * abs(value)
     if law.kind == "gas" and what == "p":
         volume, p0, n = law.params
-        if not value > -101325.0:
+        if not value > -ATMOSPHERE:
             raise AnalysisError(f"--at p({law.name}): below vacuum")
-        return volume * (1 - ((p0 + 101325.0) / (value + 101325.0)) ** (1 / n))
+        return volume * (1 - ((p0 + ATMOSPHERE) / (value + ATMOSPHERE)) ** (1 / n))
     return value
 
 

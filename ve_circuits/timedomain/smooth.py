@@ -25,11 +25,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ve_circuits.errors import AnalysisError
+from ve_circuits.units import STANDARD_ATMOSPHERE
 
 __all__ = ["ATMOSPHERE", "ATOL", "RTOL", "SmoothLaw", "SmoothResult", "SmoothSystem",
            "simulate_smooth_system"]
 
-ATMOSPHERE = 101325.0  #: [Pa]: gauge + this = absolute
+ATMOSPHERE = STANDARD_ATMOSPHERE  #: [Pa]: gauge + this = absolute (units.py)
 RTOL = 1e-9  #: the integrator's default relative tolerance
 ATOL = 1e-12  #: its default absolute tolerance (SI units of each state)
 _NEWTON_ITERATIONS = 50
