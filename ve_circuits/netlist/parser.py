@@ -1297,7 +1297,8 @@ class _Parser:
             return approximate(sp.sympify(self._value(text.strip(), loc, resolve, what=what)),
                                env)
 
-        value, tag, spec_args = smooth_options(kind.noun, name, raw, loc, usage, number, base)
+        value, tag, spec_args = smooth_options(kind.noun, name, raw, loc, usage, number, base,
+                                               locate=Location)
         # exact rationals of the checked floats: the value checks evaluate them again
         return Element(name, kind, nodes, sp.Rational(value), loc,
                        SourceSpec(tag, tuple(sp.Rational(a) for a in spec_args)))

@@ -60,11 +60,13 @@ def _finite(value: float | None, what: str, loc: Any, usage: str, *, positive: b
 
 
 def smooth_options(noun: str, name: str, raw: Mapping[str, str], loc: Any, usage: str,
-                   number: Callable[[str, str], float | None], base: Path | None):
+                   number: Callable[[str, str], float | None], base: Path | None, *,
+                   locate: Callable[[str, int, str], Any] | None = None):
     """The value, spec tag and spec arguments of a smooth kind's line from its options.
 
     ``raw`` maps each key to its text; ``number(text, what)`` evaluates one number at the
-    line (parameters and suffixes as everywhere).
+    line (parameters and suffixes as everywhere); ``locate(file, line, text)`` makes the
+    location of a table file's line (the parser's ``Location``).
 
     Raises
     ------
@@ -98,7 +100,7 @@ def smooth_options(noun: str, name: str, raw: Mapping[str, str], loc: Any, usage
             _finite(c, f"coefficient {i + 1} of {noun} {name}", loc, usage, positive=False)
         _check_poly(noun, name, coeffs, loc, usage)
         return coeffs[0], "POLY", tuple(coeffs)
-    points = _points(raw["table"], noun, name, loc, usage, number, base)
+    points = _points(raw["table"], noun, name, loc, usage, number, base, locate)
     flat = tuple(v for point in points for v in point)
     return points[0][1], "TABLE", flat
 
@@ -129,7 +131,7 @@ def _check_poly(noun: str, name: str, coeffs: list, loc: Any, usage: str) -> Non
             "the stretch everywhere (k1 > 0 and no real root of f')")
 
 
-def _points(text: str, noun: str, name: str, loc: Any, usage: str, number, base):
+def _points(text: str, noun: str, name: str, loc: Any, usage: str, number, base, locate):
     """The table's points, inline ``e:f,...`` or from a CSV file, strictly increasing."""
     if ":" in text:
         points = []
@@ -142,7 +144,8 @@ def _points(text: str, noun: str, name: str, loc: Any, usage: str, number, base)
                            number(y, f"table point {i + 1} of {name}")))
         where = [loc] * len(points)
     else:
-        points, where = read_table(text, loc, base, what=f"the table of {noun} {name}")
+        points, where = read_table(text, loc, base, what=f"the table of {noun} {name}",
+                                   locate=locate)
     if len(points) < 2:
         raise loc.error(f"{noun} {name}: a table needs at least two points", expected=usage)
     if len(points) > MAX_TABLE_POINTS:
@@ -166,7 +169,8 @@ def _points(text: str, noun: str, name: str, loc: Any, usage: str, number, base)
     return points
 
 
-def read_table(path_text: str, loc: Any, base: Path | None, *, what: str):
+def read_table(path_text: str, loc: Any, base: Path | None, *, what: str,
+               locate: Callable[[str, int, str], Any] | None):
     """Points ``(x, f)`` of a two-column CSV (``#`` comments, an optional header) and the
     location of each, for FILE:LINE errors.
 
@@ -177,8 +181,11 @@ def read_table(path_text: str, loc: Any, base: Path | None, *, what: str):
         file's line).
     """
     from ve_circuits.errors import InputFileError, NetlistError
-    from ve_circuits.netlist.parser import Location
     from ve_circuits.safeio import decode_text, read_input
+
+    if locate is None:
+        raise loc.error(f"{what}: a table file needs the parser's locations",
+                        expected="an inline table")
 
     path = Path(path_text)
     if not path.is_absolute() and base is not None:
@@ -193,7 +200,7 @@ def read_table(path_text: str, loc: Any, base: Path | None, *, what: str):
         body = line.split("#", 1)[0].strip()
         if not body:
             continue
-        at = Location(str(path), number, line)
+        at = locate(str(path), number, line)
         cells = [c.strip() for c in body.replace(";", ",").split(",")]
         try:
             row = [float(c) for c in cells]

@@ -122,8 +122,8 @@ def smooth_system(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = smooth_system(parse_netlist("M1 a 2\\nK1 a 0 poly=50,0,1e3"),
     ...                     outputs=["x(a)", "f(K1)"])
-    >>> net.states, net.names
-    (('v(a)',), ('x(a)', 'f(K1)'))
+    >>> net.states, net.names  # x(a) asked for: the network integrates it
+    (('v(a)', 'x(a)'), ('x(a)', 'f(K1)'))
     """
     from ve_circuits.analysis.statespace import default_outputs, numeric_state_space
 
