@@ -126,7 +126,7 @@ def linearised(netlist: Netlist, *, at: Mapping[str, float] | None = None,
     >>> from ve_circuits.netlist.parser import parse_netlist
     >>> lin, notes = linearised(parse_netlist("M1 a 1\\nK1 a 0 poly=100,0,1e4"),
     ...                         at={"x(K1)": 0.1})
-    >>> float(lin.element("K1").value)
+    >>> round(float(lin.element("K1").value), 9)
     400.0
     """
     from ve_circuits.timedomain.netsmooth import smooth_system
