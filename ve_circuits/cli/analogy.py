@@ -109,8 +109,11 @@ def cmd_spice(args: argparse.Namespace) -> int:
     netlist = _load(args, numeric=True)
     data_file = (Path(args.output).with_suffix(".data").name
                  if args.output not in (None, "-") else "ve_circuits.data")
+    from ve_circuits.analog.behavioural import needs_behavioural_deck
     from ve_circuits.analog.hydraulic import needs_hydraulic_deck
 
+    if needs_behavioural_deck(netlist):  # smooth kinds: B-sources (force-current)
+        return _behavioural_spice(args, netlist, data_file)
     if needs_hydraulic_deck(netlist):
         return _hydraulic_spice(args, netlist, data_file)
     deck = spice_deck(netlist, analogy=args.analogy, t_end=args.t_end, dt=args.dt,
@@ -124,6 +127,28 @@ def cmd_spice(args: argparse.Namespace) -> int:
     return EXIT_OK if check.agrees else EXIT_FAIL
 
 
+
+
+def _behavioural_spice(args: argparse.Namespace, netlist, data_file: str) -> int:
+    """The B-source deck of a netlist with smooth kinds (analog/behavioural.py)."""
+    from ve_circuits.analog.behavioural import behavioural_cross_check, behavioural_deck
+    from ve_circuits.analog.spice import DEFAULT_TOLERANCE
+
+    if args.analogy != "force-current":
+        raise AnalysisError("a behavioural deck is written in the force-current analogy "
+                            "(velocity = voltage, force = current): give --analogy "
+                            "force-current")
+    outputs = args.to or [f"x({e.name})" for e in netlist.elements
+                          if e.kind.noun == "nonlinear spring"]
+    deck = behavioural_deck(netlist, t_end=args.t_end, dt=args.dt, outputs=outputs,
+                            data_file=data_file)
+    if not _deck_written(args, deck):
+        return EXIT_OK
+    tolerance = DEFAULT_TOLERANCE if args.tolerance is None else args.tolerance
+    agrees, report = behavioural_cross_check(netlist, t_end=args.t_end, dt=args.dt,
+                                             outputs=outputs, tolerance=tolerance)
+    print(report)
+    return EXIT_OK if agrees else EXIT_FAIL
 
 
 def _deck_written(args: argparse.Namespace, text: str) -> bool:
