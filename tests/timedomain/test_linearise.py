@@ -94,3 +94,8 @@ def test_cli_ss_and_tf_say_the_linearisation(tmp_path, capsys):
     assert "linearised about the equilibrium" in out and "100" in out
     assert main(["ss", str(net)]) == 2  # refused with the reason, --at named
     assert "--at" in capsys.readouterr().err
+    assert main(["ss", "--steps", str(net)]) == 2
+    assert "nonlinear spring K1 is nonlinear" in capsys.readouterr().err
+    assert main(["ss", "--steps", str(net), "--at", "x(K1)=0.1"]) == 0
+    out = capsys.readouterr().out
+    assert "linearised about" in out and "400" in out
