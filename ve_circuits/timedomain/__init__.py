@@ -25,6 +25,7 @@ _HOMES = {
     "ExactForm": "timeresponse", "exact_form": "timeresponse",
     "load_series": "series", "parse_waveform": "sources", "source_waveform": "sources",
     "initial_state": "initial", "stderr_progress": "progress",
+    "simulate_smooth": "netsmooth", "linearised": "linearise",
 }
 
 __all__ = sorted(_HOMES)
