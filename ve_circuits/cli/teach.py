@@ -34,9 +34,8 @@ def _default_name(file: str, analogy: str | None) -> str:
 
 
 def cmd_draw(args: argparse.Namespace) -> int:
-    from matplotlib.figure import Figure
-
     from ve_circuits.drawing import layout, render
+    from ve_circuits.drawing.render import new_axes
 
     target = output_target(args.output or _default_name(args.file, args.analogy),
                            force=args.force, plot=True)  # no extension: .png added
@@ -51,11 +50,8 @@ def cmd_draw(args: argparse.Namespace) -> int:
 
         netlist = electrical_analogue(netlist, analogy=args.analogy).electrical
     drawing = layout(netlist)
-    xmin, xmax, ymin, ymax = drawing.extent
-    fig = Figure(figsize=(min(0.75 * (xmax - xmin + 1.5) + 0.5, 12.0),
-                          min(0.75 * (ymax - ymin + 1.5) + 0.6, 12.0)), layout="constrained")
-    render(drawing, ax=fig.add_subplot())
-    save_plot(fig, target, force=args.force, dpi=130)
+    ax = render(drawing, ax=new_axes(drawing))
+    save_plot(ax.figure, target, force=args.force, dpi=130)
     print(f"wrote {name} ({drawing.arrangement} layout, {len(drawing.symbols)} symbols)",
           file=sys.stderr)
     return EXIT_OK

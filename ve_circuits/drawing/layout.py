@@ -79,6 +79,13 @@ class PlacedNode:
     #: where the frame hatch (a horizontal wire: its two ends) or the ground
     #: symbol (a point at the end of a tap wire) goes; ``None`` for other nodes.
     mark: tuple[Point, Point] | None = None
+    #: what the reference is drawn as: ``"hatch"`` (the mechanical frame),
+    #: ``"ground"`` (a circuit) or ``"reservoir"`` (hydraulic: a tank at zero pressure)
+    mark_kind: str = ""
+    #: the side of the wire the hatch is on (+1 above, -1 below)
+    mark_side: int = 1
+    #: whether the name is written (False: no clear place was found for it)
+    named: bool = True
 
 
 @dataclass(frozen=True)
@@ -99,23 +106,22 @@ class Drawing:
 
     @property
     def extent(self) -> tuple[float, float, float, float]:
-        """``(xmin, xmax, ymin, ymax)`` of everything placed."""
-        xs, ys = [], []
+        """``(xmin, xmax, ymin, ymax)`` of everything placed, labels included."""
+        from .geometry import label_box, link_label_box, mark_box, symbol_box
+
+        boxes = []
         for n in self.nodes:
-            for seg in n.segments:
-                xs += [seg[0][0], seg[1][0]]
-                ys += [seg[0][1], seg[1][1]]
+            boxes += [(*a, *b) for a, b in n.segments]
+            if mark_box(n) is not None:
+                boxes.append(mark_box(n))
+            if not n.is_frame and n.segments and n.named:
+                boxes.append(label_box(n.name, n.label_at))
         for s in self.symbols:
-            xs += [p[0] for p in s.ends] + [s.label_at[0] + 1.6]
-            ys += [p[1] for p in s.ends]
-            if s.box:
-                xs += [s.box[0], s.box[2]]
-                ys += [s.box[1], s.box[3]]
-            if s.shaft:
-                xs += [p[0] for p in s.shaft]
-                ys += [p[1] for p in s.shaft]
-        for points, _ in self.links:
-            ys += [p[1] + 0.4 for p in points]  # the label above the line
+            boxes += [symbol_box(s), label_box(s.label, s.label_at)]
+        for points, text in self.links:
+            boxes += [(*p, *p) for p in points] + [link_label_box(points, text)]
+        xs = [x for b in boxes for x in (b[0], b[2])]
+        ys = [y for b in boxes for y in (b[1], b[3])]
         return min(xs), max(xs), min(ys), max(ys)
 
 
@@ -225,9 +231,23 @@ class _Canvas:
     wires: dict[str, list[Segment]] = field(default_factory=lambda: defaultdict(list))
     symbols: list[PlacedSymbol] = field(default_factory=list)
     top: str | None = None  # the node drawn at the top (series-parallel arrangement)
+    reference_bar: tuple[float, float] | None = None  # the frame's bar (orthogonal)
 
     def wire(self, node: str, p: Point, q: Point) -> None:
-        self.wires[node].append((p, q))
+        if p != q:
+            self.wires[node].append((p, q))
+
+    def two(self, e: Element, pa: Point, pb: Point) -> None:
+        """A two-terminal symbol with its a end at ``pa`` and its b end at ``pb``."""
+        mid = ((pa[0] + pb[0]) / 2, (pa[1] + pb[1]) / 2)
+        self.symbols.append(PlacedSymbol(e.name, symbol_for(e.kind.domain, e.kind.letter),
+                                         (e.a, e.b), (pa, pb), _label(e, self.netlist), mid))
+
+    def mass(self, e: Element, x: float, top: float) -> None:
+        _block(e, self, x, top)
+
+    def load(self, e: Element, start: Point, direction: Point) -> None:
+        _arrow(e, self, start, direction)
 
 
 def _size(block, canvas: _Canvas) -> tuple[float, float]:
@@ -472,56 +492,50 @@ def _joints_of(block) -> set[str]:
     return out
 
 
-def _layered(netlist: Netlist, canvas: _Canvas, edges: list[Element]) -> None:
-    """Nodes in rows by distance from the frame (staggered within a row); each element a
-    symbol of the usual size in the middle of the line between its nodes, wired to them."""
-    depth = _depths(netlist, edges)
-    layers: dict[int, list[str]] = defaultdict(list)
-    for node in netlist.nodes:
-        layers[depth[node]].append(node)
-    where: dict[str, Point] = {}
-    for d, names in layers.items():
-        for i, name in enumerate(names):
-            where[name] = ((i - (len(names) - 1) / 2) * 1.6 * COLUMN,
-                           -d * 2 * (LEAF_HEIGHT + 0.6) - (i % 2) * (LEAF_HEIGHT + 0.6))
-    pairs: dict[frozenset, list[Element]] = defaultdict(list)
+def _grid(netlist: Netlist, canvas: _Canvas, edges: list[Element], *,
+          one_per_row: bool = False) -> None:
+    """The orthogonal layout (:mod:`.grid`) of ``netlist`` on ``canvas``."""
+    from .geometry import text_size
+    from .grid import emit, grid_layout
+
+    width: dict[str, float] = {}
+    heights: dict[str, float] = {}
     for e in edges:
-        pairs[frozenset((e.a, e.b))].append(e)
-    for group in pairs.values():
-        for i, e in enumerate(group):
-            _straight(e, canvas, where, (i - (len(group) - 1) / 2) * 0.9)
-    for node, (x, y) in where.items():
-        canvas.wire(node, (x - 0.3, y), (x + 0.3, y))
-        for i, mass in enumerate(canvas.masses.get(node, [])):  # blocks to the left
-            w, h = BLOCK
-            right = x - 0.3 - i * (w + 0.2)
-            canvas.symbols.append(PlacedSymbol(
-                mass.name, symbol_for(mass.kind.domain, mass.kind.letter), (node,),
-                ((right, y),), _label(mass, canvas.netlist), (right - w, y + h / 2 + 0.25),
-                box=(right - w, y - h / 2, right, y + h / 2)))
-            canvas.wire(node, (right, y), (x - 0.3, y))
-        for i, force in enumerate(canvas.arrows.get(node, [])):
-            _arrow(force, canvas, (x + 0.3, y - 0.15 * i), (1.0, 0.0))
+        w, h = text_size(_label(e, netlist))
+        width[e.name], heights[e.name] = max(2.0, 0.75 + w + 0.35), h
+    pendants: dict[str, list[Element]] = {}
+    for node in sorted(set(canvas.masses) | set(canvas.arrows)):
+        masses, loads = canvas.masses.get(node, []), canvas.arrows.get(node, [])
+        pendants[node] = [*masses, *loads]
+        w = max(text_size(_label(e, netlist))[0] for e in pendants[node])
+        width[f"pendant {node}"] = max(2.0, BLOCK[0] / 2 + 0.7 * len(loads) + w + 0.4)
+        heights[f"pendant {node}"] = 0.35 + BLOCK[1] * len(masses) + (ARROW + 0.1) * bool(loads)
+    nodes = list(netlist.nodes)
+    root = FRAME if FRAME in nodes else nodes[0]
+    grid = grid_layout(nodes, edges, pendants, root, width=width, heights=heights,
+                       one_per_row=one_per_row)
+    sign = -1.0 if netlist.domain is Domain.MECHANICAL else 1.0
+    bars = emit(grid, canvas, sign=sign, block_h=BLOCK[1])
+    canvas.top = root
+    canvas.reference_bar = bars.get(FRAME)
 
 
-def _straight(e: Element, canvas: _Canvas, where: dict[str, Point], offset: float) -> None:
-    """One element between two placed nodes: wire, symbol (usual size), wire."""
-    (xa, ya), (xb, yb) = where[e.a], where[e.b]
-    length = max(((xb - xa) ** 2 + (yb - ya) ** 2) ** 0.5, 1e-9)
-    dx, dy = (xb - xa) / length, (yb - ya) / length
-    nx, ny = -dy * offset, dx * offset
-    size = min(LEAF_HEIGHT, 0.6 * length)
-    mx, my = (xa + xb) / 2 + nx, (ya + yb) / 2 + ny
-    sa = (mx - dx * size / 2, my - dy * size / 2)
-    sb = (mx + dx * size / 2, my + dy * size / 2)
-    bend_a, bend_b = (xa + nx, ya + ny), (xb + nx, yb + ny)
-    for node, (x, y), bend, end in ((e.a, where[e.a], bend_a, sa), (e.b, where[e.b], bend_b, sb)):
-        if offset:
-            canvas.wire(node, (x, y), bend)
-        canvas.wire(node, bend, end)
-    canvas.symbols.append(PlacedSymbol(
-        e.name, symbol_for(e.kind.domain, e.kind.letter), (e.a, e.b), (sa, sb),
-        _label(e, canvas.netlist), (mx + 0.3, my)))
+def _grid_mark(canvas: _Canvas, domain: Domain) -> tuple[tuple[Point, Point] | None, str, int]:
+    """The reference's mark in the orthogonal layout: the frame hatched above its bar,
+    or a ground (reservoir) under the middle of the ground bar on a tap wire."""
+    bar = canvas.reference_bar
+    if bar is None:
+        return None, "", 1
+    x0, x1 = bar
+    xc = (x0 + x1) / 2
+    if domain is Domain.MECHANICAL:
+        if x1 - x0 < 1.2:
+            x0, x1 = xc - 0.6, xc + 0.6
+            canvas.wire(FRAME, (x0, 0.0), (x1, 0.0))
+        return ((x0, 0.0), (x1, 0.0)), "hatch", 1
+    canvas.wire(FRAME, (xc, 0.0), (xc, -0.35))
+    kind = "reservoir" if domain is Domain.HYDRAULIC else "ground"
+    return ((xc, -0.35), (xc, -0.35)), kind, 1
 
 
 _SIDE = {Domain.MECHANICAL: ElementKind("HA", Domain.MECHANICAL, "plunger (mechanical side)",
@@ -547,17 +561,8 @@ def _with_plungers(netlist: Netlist) -> Drawing:
     hx0, _, _, hy1 = hyd.extent
     dx, dy = x1 - hx0 + 1.5, y1 - hy1
 
-    def moved(p: Point) -> Point:
-        return (p[0] + dx, p[1] + dy)
-
-    hsyms = [replace(s, ends=tuple(moved(p) for p in s.ends), label_at=moved(s.label_at),
-                     box=None if s.box is None else (*moved(s.box[:2]), *moved(s.box[2:])),
-                     shaft=None if s.shaft is None else (moved(s.shaft[0]), moved(s.shaft[1])))
-             for s in hyd.symbols]
-    hnodes = [replace(n, segments=tuple((moved(a), moved(b)) for a, b in n.segments),
-                      label_at=moved(n.label_at),
-                      mark=None if n.mark is None else (moved(n.mark[0]), moved(n.mark[1])))
-              for n in hyd.nodes]
+    shifted = _shifted(hyd, dx, dy)
+    hsyms, hnodes = shifted.symbols, shifted.nodes
     symbols, links = [], []
     by_name = {s.element: s for s in hsyms if s.symbol.letter == "HA"}
     for s in mech.symbols:
@@ -575,10 +580,19 @@ def _with_plungers(netlist: Netlist) -> Drawing:
     for k, (a, b, text) in enumerate(links):  # up from each side, across above the drawing
         level = top + 0.45 * k
         routes.append(((a, (a[0], level), (b[0], level), b), text))
-    notes = (*mech.notes, "node 0 is the frame (left) and the reservoir at zero pressure "
-             "(right); a plunger's two sides are joined by a dashed link")
-    return Drawing(netlist.title, netlist.domain, mech.arrangement, tuple(symbols),
-                   (*mech.nodes, *hnodes), notes, tuple(routes))
+    notes = (*mech.notes, *hyd.notes, "node 0 is the frame (left) and the reservoir at zero "
+             "pressure (right); a plunger's two sides are joined by a dashed link")
+    drawing = Drawing(netlist.title, netlist.domain, f"{mech.arrangement} + {hyd.arrangement}",
+                      tuple(symbols), (*mech.nodes, *hnodes), notes, tuple(routes))
+    return _relabelled(drawing)
+
+
+def _relabelled(drawing: Drawing) -> Drawing:
+    """Labels placed again on the whole drawing (after its parts were put together)."""
+    from .geometry import place_labels
+
+    drawing, unplaced = place_labels(drawing)
+    return _unname(drawing, [u for u in unplaced if u.startswith("node ")])
 
 
 def _middle(s: PlacedSymbol) -> Point:
@@ -606,7 +620,7 @@ def layout(netlist: Netlist) -> Drawing:
     return _layout(netlist)
 
 
-def _layout(netlist: Netlist) -> Drawing:
+def _split(netlist: Netlist):
     masses: dict[str, list[Element]] = defaultdict(list)
     arrows: dict[str, list[Element]] = defaultdict(list)
     edges = []
@@ -617,23 +631,124 @@ def _layout(netlist: Netlist) -> Drawing:
             arrows[e.b if e.a == FRAME else e.a].append(e)
         else:
             edges.append(e)
-    canvas = _Canvas(netlist, dict(masses), dict(arrows))
-    arrangement = "series-parallel"
-    if not _series_parallel(netlist, canvas, edges):
-        canvas = _Canvas(netlist, dict(masses), dict(arrows))
-        _layered(netlist, canvas, edges)
-        arrangement = "layered"
-    mark = _frame_mark(canvas, netlist.domain, canvas.top)
+    return dict(masses), dict(arrows), edges
+
+
+def _parts(netlist: Netlist) -> list[Netlist]:
+    """The parts of ``netlist`` that meet only at the reference node, in file order."""
+    parent: dict[str, str] = {}
+
+    def find(n: str) -> str:
+        while parent.setdefault(n, n) != n:
+            parent[n] = parent[parent[n]]
+            n = parent[n]
+        return n
+
+    for e in netlist.elements:
+        ends = [n for n in e.nodes[:2] if n != FRAME]
+        for n in ends[1:]:
+            parent[find(n)] = find(ends[0])
+    groups: dict[str, list[Element]] = {}
+    for e in netlist.elements:
+        ends = [n for n in e.nodes[:2] if n != FRAME]
+        key = find(ends[0]) if ends else next(iter(groups), "")
+        groups.setdefault(key, []).append(e)
+    return [replace(netlist, elements=tuple(els)) for els in groups.values()]
+
+
+def _layout(netlist: Netlist) -> Drawing:
+    parts = _parts(netlist)
+    if len(parts) == 1:
+        return _one_part(netlist)
+    drawn = [_one_part(part) for part in parts]
+    symbols, nodes, x = [], [], 0.0
+    for i, d in enumerate(drawn):
+        x0, x1, _, _ = d.extent
+        dx = 0.0 if i == 0 else x - x0
+        moved = _shifted(d, dx, 0.0)
+        symbols += moved.symbols
+        nodes += moved.nodes
+        x = x1 + dx + 1.5
+    kinds = ", ".join(d.arrangement for d in drawn)
+    notes = tuple(dict.fromkeys(n for d in drawn for n in d.notes))
+    notes += (f"{len(drawn)} parts that meet only at node 0, side by side",)
+    return Drawing(netlist.title, netlist.domain, f"{len(drawn)} parts ({kinds})",
+                   tuple(symbols), tuple(nodes), notes)
+
+
+def _shifted(d: Drawing, dx: float, dy: float) -> Drawing:
+    def moved(p: Point) -> Point:
+        return (p[0] + dx, p[1] + dy)
+
+    symbols = [replace(s, ends=tuple(moved(p) for p in s.ends), label_at=moved(s.label_at),
+                       box=None if s.box is None else (*moved(s.box[:2]), *moved(s.box[2:])),
+                       shaft=None if s.shaft is None else (moved(s.shaft[0]), moved(s.shaft[1])))
+               for s in d.symbols]
+    nodes = [replace(n, segments=tuple((moved(a), moved(b)) for a, b in n.segments),
+                     label_at=moved(n.label_at),
+                     mark=None if n.mark is None else (moved(n.mark[0]), moved(n.mark[1])))
+             for n in d.nodes]
+    links = tuple((tuple(moved(p) for p in pts), text) for pts, text in d.links)
+    return replace(d, symbols=tuple(symbols), nodes=tuple(nodes), links=links)
+
+
+def _attempt(netlist: Netlist, how: str) -> Drawing | None:
+    masses, arrows, edges = _split(netlist)
+    canvas = _Canvas(netlist, masses, arrows)
+    if how == "series-parallel":
+        if not _series_parallel(netlist, canvas, edges):
+            return None
+        mark = _frame_mark(canvas, netlist.domain, canvas.top)
+        kind, side = "hatch", 1 if canvas.top == FRAME else -1
+        if netlist.domain is not Domain.MECHANICAL:
+            kind = "reservoir" if netlist.domain is Domain.HYDRAULIC else "ground"
+    else:
+        _grid(netlist, canvas, edges, one_per_row=how != "orthogonal")
+        mark, kind, side = _grid_mark(canvas, netlist.domain)
     nodes = []
     for name in netlist.nodes:
         segs = tuple(canvas.wires.get(name, ()))
-        if not segs:
-            continue
-        lowest = min(segs, key=lambda s: min(s[0][1], s[1][1]))
-        at = (min(p[0] for s in segs for p in s) - 0.15, max(lowest[0][1], lowest[1][1]))
-        nodes.append(PlacedNode(name, segs, at, name == FRAME, mark if name == FRAME else None))
+        if segs:
+            frame = name == FRAME
+            nodes.append(PlacedNode(name, segs, segs[0][0], frame, mark if frame else None,
+                                    kind if frame else "", side))
     notes = ()
     if netlist.domain is Domain.MECHANICAL:
         notes = ("positive displacement points away from the frame (down the page)",)
-    return Drawing(netlist.title, netlist.domain, arrangement, tuple(canvas.symbols),
-                   tuple(nodes), notes)
+    return Drawing(netlist.title, netlist.domain, how, tuple(canvas.symbols), tuple(nodes),
+                   notes)
+
+
+def _unname(drawing: Drawing, unplaced: list[str]) -> Drawing:
+    """Leave out the names of nodes that found no clear place, and say so."""
+    if not unplaced:
+        return drawing
+    names = {u.split(" ", 1)[1] for u in unplaced}
+    nodes = tuple(replace(n, named=False) if n.name in names else n for n in drawing.nodes)
+    note = f"no clear place for the name of node(s) {', '.join(sorted(names))}: left out"
+    return replace(drawing, nodes=nodes, notes=(*drawing.notes, note))
+
+
+def _one_part(netlist: Netlist) -> Drawing:
+    """The first arrangement whose labels all find a clear place and nothing collides:
+    series-parallel (mechanical), orthogonal, orthogonal with one node per row."""
+    from .geometry import place_labels, problems
+
+    ways = ["orthogonal", "orthogonal, one node per row"]
+    if netlist.domain is Domain.MECHANICAL:
+        ways.insert(0, "series-parallel")
+    best = None
+    for how in ways:
+        drawing = _attempt(netlist, how)
+        if drawing is None:
+            continue
+        drawing, unplaced = place_labels(drawing)
+        drawing = _unname(drawing, [u for u in unplaced if u.startswith("node ")])
+        found = problems(drawing)
+        if not found:
+            return drawing
+        if best is None or len(found) < len(best[1]):
+            best = (drawing, found)
+    drawing, found = best
+    return replace(drawing, notes=(*drawing.notes, f"{len(found)} overlaps left: "
+                                   + "; ".join(found[:3])))

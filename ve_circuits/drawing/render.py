@@ -14,7 +14,7 @@ from ve_circuits.netlist.parser import Netlist
 
 from .layout import Drawing, PlacedNode, PlacedSymbol, layout
 
-__all__ = ["draw", "render"]
+__all__ = ["draw", "figure_size", "new_axes", "render"]
 
 _INK = "black"
 _LW = 1.4
@@ -28,7 +28,7 @@ def _to_global(sym: PlacedSymbol, u: float, w: float) -> tuple[float, float]:
     return xa + u * dx + w * length * nx, ya + u * dy + w * length * ny
 
 
-def _two_terminal(ax: Any, sym: PlacedSymbol) -> None:
+def _two_terminal(ax: Any, sym: PlacedSymbol, size: float) -> None:
     from matplotlib.patches import Circle, Polygon
 
     row = sym.symbol
@@ -47,19 +47,20 @@ def _two_terminal(ax: Any, sym: PlacedSymbol) -> None:
                             zorder=3))
     if row.text:
         ax.text(*_to_global(sym, 0.5, 0.0), row.text, ha="center", va="center", zorder=5,
-                fontsize=9)
+                fontsize=size * 1.1, parse_math=False)
     if row.name == "voltage source":  # mark the + end (terminal a)
-        ax.text(*_to_global(sym, 0.22, -0.14), "+", ha="center", va="center", fontsize=9)
+        ax.text(*_to_global(sym, 0.22, -0.14), "+", ha="center", va="center",
+                fontsize=size * 1.1)
 
 
-def _block(ax: Any, sym: PlacedSymbol) -> None:
+def _block(ax: Any, sym: PlacedSymbol, size: float) -> None:
     from matplotlib.patches import Rectangle
 
     x0, y0, x1, y1 = sym.box
     ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="0.88", edgecolor=_INK,
                            lw=_LW, zorder=5))
     ax.text((x0 + x1) / 2, (y0 + y1) / 2, sym.element, ha="center", va="center", zorder=6,
-            fontsize=9, weight="bold")
+            fontsize=size * 1.1, weight="bold", parse_math=False)
 
 
 def _arrow(ax: Any, sym: PlacedSymbol) -> None:
@@ -90,57 +91,107 @@ def _ground(ax: Any, node: PlacedNode) -> None:
         ax.plot([x - half, x + half], [yy, yy], color=_INK, lw=_LW)
 
 
+def _reservoir(ax: Any, node: PlacedNode) -> None:
+    """The hydraulic reference: an open tank (ISO 1219) at zero pressure."""
+    (x, y), _ = node.mark
+    ax.plot([x - 0.35, x - 0.35, x + 0.35, x + 0.35], [y, y - 0.55, y - 0.55, y], color=_INK,
+            lw=_LW, zorder=4)
+    ax.plot([x, x], [y, y - 0.35], color=_INK, lw=_LW, zorder=4)  # the pipe into it
+
+
+def _mark(ax: Any, node: PlacedNode) -> None:
+    if node.mark_kind == "hatch":
+        if node.mark[0] != node.mark[1]:
+            _hatch(ax, node, above=node.mark_side > 0)
+        else:
+            x, y = node.mark[0]
+            _hatch(ax, PlacedNode(node.name, (), node.label_at, True, ((x, y), (x + 0.3, y))),
+                   above=False)
+    elif node.mark_kind == "reservoir":
+        _reservoir(ax, node)
+    else:
+        _ground(ax, node)
+
+
+def figure_size(drawing: Drawing, *, most: float = 14.0) -> tuple[float, float]:
+    """Figure width and height (inches) that show ``drawing`` at
+    :data:`~ve_circuits.drawing.geometry.INCH_PER_UNIT`, scaled down to fit ``most``."""
+    from .geometry import INCH_PER_UNIT
+
+    xmin, xmax, ymin, ymax = drawing.extent
+    w, h = xmax - xmin + 0.8, ymax - ymin + 0.8
+    scale = min(INCH_PER_UNIT, most / w, most / (h + 0.5))
+    return w * scale, h * scale + 0.45
+
+
+def _units_to_inch(ax: Any, xlim: tuple[float, float], ylim: tuple[float, float]) -> float:
+    fig = ax.figure
+    pos = ax.get_position()
+    width, height = fig.get_size_inches()
+    return min(pos.width * width / (xlim[1] - xlim[0]), pos.height * height / (ylim[1] - ylim[0]))
+
+
 def render(drawing: Drawing, *, ax: Any | None = None, title: str | None = None,
            node_names: bool = True) -> Any:
-    """Draw ``drawing`` on ``ax`` (a new figure when None) and return the axes."""
-    xmin, xmax, ymin, ymax = drawing.extent
+    """Draw ``drawing`` on ``ax`` (a new figure when None) and return the axes.
+
+    The labels' font is scaled with the drawing, so that they fill the boxes
+    the layout reserved for them (:mod:`.geometry`).
+    """
+    from .geometry import FONT_PT, INCH_PER_UNIT, LINE_SPACING
+
     if ax is None:
         import matplotlib.pyplot as plt
 
-        width = min(max(xmax - xmin + 1.5, 3.0), 14.0)
-        height = min(max(ymax - ymin + 1.5, 3.0), 14.0)
-        fig = plt.figure(figsize=(0.75 * width + 0.5, 0.75 * height + 0.6), layout="constrained")
-        ax = fig.add_subplot()
-    mechanical = drawing.domain is Domain.MECHANICAL
+        ax = new_axes(drawing, figure=plt.figure)
+    xmin, xmax, ymin, ymax = drawing.extent
+    xlim, ylim = (xmin - 0.4, xmax + 0.4), (ymin - 0.4, ymax + 0.4)
+    ax.set_aspect("equal")
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_axis_off()
+    size = FONT_PT * _units_to_inch(ax, xlim, ylim) / INCH_PER_UNIT
+    text = {"fontsize": size, "parse_math": False, "linespacing": LINE_SPACING}
     for node in drawing.nodes:
         for (x0, y0), (x1, y1) in node.segments:
-            ax.plot([x0, x1], [y0, y1], color=_INK, lw=_LW, zorder=2)
+            ax.plot([x0, x1], [y0, y1], color=_INK, lw=_LW, zorder=2, solid_capstyle="butt")
         if node.is_frame and node.mark is not None:
-            if mechanical and node.mark[0] != node.mark[1]:
-                _hatch(ax, node, above=True)
-            elif mechanical:
-                x, y = node.mark[0]
-                _hatch(ax, PlacedNode(node.name, (), node.label_at, True,
-                                      ((x, y), (x + 0.3, y))), above=False)
-            else:
-                _ground(ax, node)
-        elif node_names:
-            ax.text(*node.label_at, node.name, ha="right", va="bottom", fontsize=8,
-                    color="tab:blue", style="italic")
+            _mark(ax, node)
+        elif node_names and not node.is_frame and node.named:
+            ax.text(*node.label_at, node.name, ha="left", va="center", color="tab:blue",
+                    style="italic", **text)
     for sym in drawing.symbols:
         if sym.box is not None:
-            _block(ax, sym)
+            _block(ax, sym, size)
         elif sym.shaft is not None:
             _arrow(ax, sym)
         else:
-            _two_terminal(ax, sym)
-        ax.text(*sym.label_at, sym.label, ha="left", va="center", fontsize=8, zorder=7,
-                linespacing=1.1)
-    for points, text in drawing.links:  # a two-port's two sides (a plunger)
+            _two_terminal(ax, sym, size)
+        ax.text(*sym.label_at, sym.label, ha="left", va="center", zorder=7, **text)
+    for points, label in drawing.links:  # a two-port's two sides (a plunger)
         ax.plot([p[0] for p in points], [p[1] for p in points], color="tab:purple", lw=1.2,
                 ls="--", zorder=1)
         (xa, y), (xb, _) = points[1], points[2]
-        ax.text((xa + xb) / 2, y + 0.08, text, ha="center", va="bottom", fontsize=8,
-                color="tab:purple", zorder=7)
-    ax.set_aspect("equal")
-    ax.set_xlim(xmin - 0.6, xmax + 0.4)
-    ax.set_ylim(ymin - 0.7, ymax + 0.5)
-    ax.set_axis_off()
+        ax.text((xa + xb) / 2, y + 0.08 + 0.04, label, ha="center", va="bottom",
+                color="tab:purple", zorder=7, **text)
     heading = title if title is not None else (
         "" if drawing.title.startswith("<") else drawing.title)
     if heading:
-        ax.set_title(heading, fontsize=10)
+        ax.set_title(heading, fontsize=max(size + 2, 6))
     return ax
+
+
+def new_axes(drawing: Drawing, *, figure: Any = None) -> Any:
+    """Axes on a new figure sized by :func:`figure_size`, filling it but for the title.
+
+    ``figure`` makes the figure (``matplotlib.figure.Figure`` when None, so no
+    backend is chosen; ``pyplot.figure`` to show it).
+    """
+    if figure is None:
+        from matplotlib.figure import Figure as figure
+    w, h = figure_size(drawing)
+    fig = figure(figsize=(w, h))
+    return fig.add_axes((0.0, 0.0, 1.0, (h - 0.45) / h))
 
 
 def draw(netlist: Netlist, *, ax: Any | None = None, title: str | None = None) -> Any:
