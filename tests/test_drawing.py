@@ -58,7 +58,10 @@ def check_drawing(netlist) -> None:
     d = layout(netlist)
     drawn = [s.element for s in d.symbols]
     assert sorted(drawn) == sorted(e.name for e in netlist.elements), "each element once"
-    wires = {n.name: n.segments for n in d.nodes}
+    wires: dict[str, tuple] = {}
+    for n in d.nodes:  # node 0 is drawn once per part that meets it
+        wires[n.name] = wires.get(n.name, ()) + n.segments
+        assert _connected(n.segments), f"wires of node {n.name} fall apart"
     for sym in d.symbols:
         e = netlist.element(sym.element)
         one_ended = (e.kind.domain is Domain.MECHANICAL
@@ -72,8 +75,6 @@ def check_drawing(netlist) -> None:
         for node, end in zip(sym.nodes * len(sym.ends), sym.ends, strict=False):
             assert any(_on_segment(end, seg) for seg in wires[node]), \
                 f"{sym.element}: end {end} not on a wire of node {node}"
-    for name, segs in wires.items():
-        assert _connected(segs), f"wires of node {name} fall apart"
     names = list(wires)
     for i, a in enumerate(names):
         for b in names[i + 1:]:
@@ -94,7 +95,8 @@ def test_shipped_networks_are_drawn_faithfully(name, analogy):
     if analogy:
         net = electrical_analogue(net, analogy=analogy).electrical
     check_drawing(net)
-    assert layout(net).arrangement == "series-parallel"
+    # mechanical networks as the paper's Fig. 1; circuits as circuits (rails and shunts)
+    assert layout(net).arrangement == ("series-parallel" if analogy is None else "orthogonal")
 
 
 def test_kelvin_looks_like_the_papers_figure_1():
@@ -120,10 +122,10 @@ def test_maxwell_arm_is_series_beside_the_spring():
     assert by["K1"].ends[0][0] != pytest.approx(by["K0"].ends[0][0])
 
 
-def test_bridge_falls_back_to_layers_and_stays_faithful():
+def test_bridge_is_laid_out_orthogonally_and_stays_faithful():
     net = parse_netlist("M1 a 1\nM2 b 1\nK1 a 0 1\nK2 b 0 1\nK3 a b 1\nK4 a c 1\n"
                         "K5 b c 1\nD1 c 0 1\nF1 a 0 1")
-    assert layout(net).arrangement == "layered"
+    assert layout(net).arrangement == "orthogonal"
     check_drawing(net)
 
 
@@ -161,8 +163,12 @@ def test_draw_returns_the_axes_it_was_given():
     assert draw(read_netlist(NETS / "kelvin.net"), ax=ax) is ax
     assert len(ax.patches) == 1  # the mass block (springs and dashpot are strokes)
     texts = " ".join(t.get_text() for t in ax.texts)
-    for name in ("K1", "K0", "D0", "M1", "F1", "mid", "top"):
+    for name in ("K1", "K0", "D0", "M1", "F1", "mid"):
         assert name in texts
+    # a node's name is written unless no clear place was found for it (and then it says so)
+    d = layout(read_netlist(NETS / "kelvin.net"))
+    assert ("top" in texts) == d.node("top").named
+    assert d.node("top").named or any("top" in note for note in d.notes)
 
 
 def _cli(*args):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import subprocess
 import sys
 from pathlib import Path
@@ -55,7 +56,9 @@ def test_plunger_drawn_on_both_sides_with_every_end_on_its_nodes_wire(text):
         (xa, ya), (xb, yb) = half.ends
         assert point == pytest.approx(((xa + xb) / 2, (ya + yb) / 2))
     assert label.startswith("plunger HA1, area ")
-    assert all(p[1] > max(q[1] for s in d.symbols for q in s.ends) for p in points[1:3])
+    # it runs over the top of the drawing, horizontally and vertically only
+    assert all(p[1] > max(q[1] for s in d.symbols for q in s.ends) for p in points[2:4])
+    assert all(p[0] == q[0] or p[1] == q[1] for p, q in itertools.pairwise(points))
     assert sum(n.name == FRAME for n in d.nodes) == 2
 
 

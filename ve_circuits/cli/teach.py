@@ -54,6 +54,9 @@ def cmd_draw(args: argparse.Namespace) -> int:
     save_plot(ax.figure, target, force=args.force, dpi=130)
     print(f"wrote {name} ({drawing.arrangement} layout, {len(drawing.symbols)} symbols)",
           file=sys.stderr)
+    for note in drawing.notes:  # what was left out or still overlaps is said, not hidden
+        if "overlap" in note or "left out" in note:
+            print(f"warning: {note}", file=sys.stderr)
     return EXIT_OK
 
 

@@ -17,6 +17,7 @@ True
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import defaultdict
 from functools import lru_cache
@@ -26,7 +27,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .layout import Drawing, PlacedNode, PlacedSymbol
 
 __all__ = ["FONT_PT", "INCH_PER_UNIT", "LINE_SPACING", "Index", "label_box", "mark_box",
-           "place_labels", "problems", "symbol_box", "text_size"]
+           "place_labels", "problems", "symbol_box", "text_size", "top_run"]
 
 Box = tuple[float, float, float, float]
 Point = tuple[float, float]
@@ -40,19 +41,27 @@ GAP = 0.05  # the least clearance between two things
 
 @lru_cache(maxsize=1)
 def _font():
-    from matplotlib import font_manager
+    from pathlib import Path
+
+    import matplotlib
     from matplotlib.ft2font import FT2Font
 
-    font = FT2Font(font_manager.findfont(font_manager.FontProperties(family="DejaVu Sans")))
+    # the font the renderer writes labels in (render.py names it): matplotlib's own copy
+    font = FT2Font(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"))
     font.set_size(FONT_PT, 72)
     return font
 
 
+@lru_cache(maxsize=1024)
+def _advance(char: str) -> float:
+    """A character's advance, in drawing units (the font at FONT_PT, 72 dpi)."""
+    glyph = _font().load_char(ord(char))
+    return glyph.linearHoriAdvance / 65536.0 / 72.0 / INCH_PER_UNIT
+
+
 @lru_cache(maxsize=8192)
 def _line_width(line: str) -> float:
-    font = _font()
-    font.set_text(line, 0.0)
-    return font.get_width_height()[0] / 64.0 / 72.0 / INCH_PER_UNIT  # 1/64 px at 72 dpi
+    return 1.02 * sum(_advance(c) for c in line)  # 2 % for rounding and kerning
 
 
 def text_size(text: str) -> tuple[float, float]:
@@ -105,7 +114,7 @@ def mark_box(node: PlacedNode) -> Box | None:
     """The box of a reference node's mark (hatch, ground or reservoir), if it has one."""
     if node.mark is None or not node.is_frame:
         return None
-    (x0, y0), (x1, y1) = node.mark
+    (x0, y0), (x1, _y1) = node.mark
     kind = node.mark_kind
     if kind == "hatch":
         lo, hi = min(x0, x1) - 0.3, max(x0, x1) + 0.3
@@ -172,14 +181,20 @@ def _obstacles(drawing: Drawing) -> Index:
         for seg in node.segments:
             index.add("wire", node, _seg_box(seg))
     for points, _ in drawing.links:
-        for seg in zip(points, points[1:], strict=False):
+        for seg in itertools.pairwise(points):
             index.add("link", None, _seg_box(seg))
     return index
 
 
+def top_run(points) -> tuple[Point, Point]:
+    """The highest horizontal run of a link's polyline (its label goes above it)."""
+    runs = [(p, q) for p, q in itertools.pairwise(points) if p[1] == q[1]]
+    return max(runs, key=lambda r: (r[0][1], abs(r[1][0] - r[0][0])))
+
+
 def link_label_box(points, text: str) -> Box:
     """The box of a two-port link's label (centred above the link's top run)."""
-    (xa, y), (xb, _) = points[1], points[2]
+    (xa, y), (xb, _) = top_run(points)
     w, h = text_size(text)
     cx = (xa + xb) / 2
     return (cx - w / 2, y + 0.08, cx + w / 2, y + 0.08 + h)
@@ -214,6 +229,9 @@ def _node_candidates(node: PlacedNode, size: tuple[float, float]) -> list[Point]
             x, y = x0 + f * (x1 - x0), y0 + f * (y1 - y0)
             out += [(x + 0.1, y + h / 2 + 0.1), (x - w - 0.1, y + h / 2 + 0.1),
                     (x + 0.1, y - h / 2 - 0.1), (x - w - 0.1, y - h / 2 - 0.1)]
+    for (x0, y0), (x1, y1) in segs[:8]:  # clear of a block or a symbol on the wire
+        for d in (0.7, 1.0):
+            out += [(min(x0, x1) - w - d, (y0 + y1) / 2), (max(x0, x1) + d, (y0 + y1) / 2)]
     return out
 
 

@@ -22,6 +22,7 @@ The result is what :func:`~ve_circuits.drawing.layout.layout` assembles into a
 
 from __future__ import annotations
 
+import itertools
 from collections import defaultdict, deque
 from dataclasses import dataclass, field
 
@@ -66,6 +67,15 @@ class Grid:
     pendant_x: dict[str, float] = field(default_factory=dict)
     t: list[float] = field(default_factory=list)  # depth of each row
     gap: list[tuple[float, float, float]] = field(default_factory=list)  # tracks, jogs, band
+    by_lo: dict[str, list[_Piece]] = field(default_factory=lambda: defaultdict(list))
+    by_hi: dict[str, list[_Piece]] = field(default_factory=lambda: defaultdict(list))
+    by_gap: dict[int, list[_Piece]] = field(default_factory=lambda: defaultdict(list))
+
+    def index(self) -> None:
+        for p in self.pieces:
+            self.by_lo[p.lo].append(p)
+            self.by_hi[p.hi].append(p)
+            self.by_gap[self.row[p.lo]].append(p)
 
 
 def _adjacency(edges: list[Element]) -> dict[str, set[str]]:
@@ -140,14 +150,19 @@ def levels(nodes: list[str], edges: list[Element], root: str, *,
         depth[n] -= 1
         if not _linear_forest(_at(depth, depth[n]), adj, depth):
             depth[n] += 1
-    toward = {n: sum(1 for e in edges if n in (e.a, e.b)
-                     and depth.get(e.b if e.a == n else e.a, 0) < depth[n]) for n in depth}
-    for _ in range(4 * len(depth) + 10):  # of a row that is not chains, lift a node
-        bad = next((d for d in range(1, max(depth.values()) + 1)
-                    if not _linear_forest(_at(depth, d), adj, depth)), None)
+    toward = dict.fromkeys(depth, 0)
+    for e in edges:
+        for n, m in ((e.a, e.b), (e.b, e.a)):
+            toward[n] += depth[m] < depth[n]
+    for _ in range(min(4 * len(depth) + 10, 200)):  # of a row that is not chains, lift a node
+        rows: dict[int, list[str]] = defaultdict(list)
+        for n in depth:
+            rows[depth[n]].append(n)
+        bad = next((d for d in sorted(rows) if d and not _linear_forest(rows[d], adj, depth)),
+                   None)
         if bad is None:
             return depth
-        row = _at(depth, bad)
+        row = rows[bad]
         same = {n: sum(depth[m] == bad for m in adj[n]) for n in row}
         pick = max(row, key=lambda n: (same[n] > 0, same[n] > 2, toward[n], same[n], n))
         depth[pick] += 1
@@ -172,7 +187,7 @@ def _pieces(edges: list[Element], row: dict[str, int]) -> tuple[list[_Piece], li
             flat.append(e)
             continue
         chain = [lo] + [f"{THROUGH}{e.name}@{r}" for r in range(row[lo] + 1, row[hi])] + [hi]
-        for i, (u, v) in enumerate(zip(chain, chain[1:], strict=False)):
+        for i, (u, v) in enumerate(itertools.pairwise(chain)):
             row.setdefault(v, row[u] + 1)
             pieces.append(_Piece(e, u, v, symbol=i == 0, real_lo=lo, real_hi=hi))
     return pieces, flat
@@ -255,15 +270,17 @@ def _bump(x: float, taken: list[float]) -> float:
 def _place_row(grid: Grid, r: int, width: dict[str, float], span: dict[tuple, float]) -> None:
     """x of the ports of row ``r``'s nodes (rows below already placed)."""
     pos_up = {n: i for i, n in enumerate(grid.order[r + 1])} if r + 1 < len(grid.order) else {}
-    below_taken = [p.x_lo for p in grid.pieces if grid.row[p.lo] == r - 1]
-    below_taken += [x for n, x in grid.pendant_x.items() if grid.row[n] == r - 1]
+    below_taken = [p.x_lo for p in grid.by_gap.get(r - 1, ())]
+    below_taken += [grid.pendant_x[n] for n in grid.order[r - 1] if n in grid.pendant_x] \
+        if r else []
     prev, reach = None, None
     for n in grid.order[r]:
         start = reach if reach is not None else None
         if prev is not None and (prev, n) in grid.flats:
             start = max(reach, grid.x[prev][1] + 0.6 + span[(prev, n)])
-        below = sorted((p for p in grid.pieces if p.hi == n), key=lambda p: (p.x_lo, p.element.name))
-        above = sorted((p for p in grid.pieces if p.lo == n),
+        below = sorted(grid.by_hi.get(n, ()), key=lambda p: (p.x_lo, p.element.name))
+
+        above = sorted(grid.by_lo.get(n, ()),
                        key=lambda p: (pos_up.get(p.hi, 0), p.element.name))
         cursor, xs, reaches = start, [], []
         for p in below:
@@ -296,10 +313,13 @@ def _gaps(grid: Grid, heights: dict[str, float]) -> None:
     """Depth of every row: tracks, jogs and the symbol band of each gap."""
     top = len(grid.order) - 1
     t = [0.0]
+    stacked: dict[int, list[int]] = defaultdict(list)
+    for (u, _), v in grid.flats.items():
+        stacked[grid.row[u]].append(len(v) - 1)
     for g in range(top + 1):
-        stacks = [len(v) - 1 for (u, _), v in grid.flats.items() if grid.row[u] == g]
+        stacks = stacked.get(g, [])
         tracks = (max(stacks) * TRACK + 0.35) if stacks and max(stacks) else 0.0
-        inside = [p for p in grid.pieces if grid.row[p.lo] == g]
+        inside = grid.by_gap.get(g, [])
         jogged = sorted((p for p in inside if abs(p.x_lo - p.x_hi) > 1e-9),
                         key=lambda p: (p.x_lo, p.x_hi))
         for j, p in enumerate(jogged):
@@ -308,8 +328,9 @@ def _gaps(grid: Grid, heights: dict[str, float]) -> None:
         band = [LEAF + 0.8 if p.symbol else 0.6 for p in inside]
         band += [heights[p.element.name] + 0.5 for p in inside if p.symbol]
         band += [heights[f"pendant {n}"] + 0.5 for n in grid.order[g] if grid.pendants.get(n)]
-        grid.gap.append((tracks, jogs, max(band, default=0.0)))
-        t.append(t[-1] + tracks + jogs + max(band, default=0.0))
+        least = 1.0 if g < top else 0.0  # rows apart even with nothing between them
+        grid.gap.append((tracks, jogs, max(band, default=least)))
+        t.append(t[-1] + tracks + jogs + max(band, default=least))
     grid.t = t[:top + 1]
 
 
@@ -327,11 +348,12 @@ def grid_layout(nodes: list[str], edges: list[Element], pendants: dict[str, list
     order = _order(row, pieces, flat)
     flats: dict[tuple[str, str], list[Element]] = {}
     for members in order:
-        for u, v in zip(members, members[1:], strict=False):
+        for u, v in itertools.pairwise(members):
             group = sorted((e for e in flat if {e.a, e.b} == {u, v}), key=lambda e: e.name)
             if group:
                 flats[(u, v)] = group
     grid = Grid(row, order, pieces, flats, {n: v for n, v in pendants.items() if v})
+    grid.index()
     span = {k: max(LEAF + 0.5, *(width[e.name] - 0.5 for e in v)) for k, v in flats.items()}
     for _ in range(4):  # again with each element's lower end under its upper end
         grid.x.clear()
@@ -362,13 +384,13 @@ def _emit_piece(grid: Grid, p: _Piece, canvas, sign: float) -> None:
         path += [pt(p.x_lo, tj), pt(p.x_hi, tj)]
     if not p.symbol:
         path.append(pt(p.x_hi, t1))
-        for a, b in zip(path, path[1:], strict=False):
+        for a, b in itertools.pairwise(path):
             canvas.wire(first, a, b)
         return
     mid = t0 + tracks + jogs + band / 2
     s_lo, s_hi = pt(p.x_hi, mid - LEAF / 2), pt(p.x_hi, mid + LEAF / 2)
     path.append(s_lo)
-    for a, b in zip(path, path[1:], strict=False):
+    for a, b in itertools.pairwise(path):
         canvas.wire(first, a, b)
     canvas.wire(p.real_hi, s_hi, pt(p.x_hi, t1))
     e = p.element
@@ -424,7 +446,7 @@ def emit(grid: Grid, canvas, *, sign: float, block_h: float) -> dict[str, tuple[
         y = sign * grid.t[grid.row[n]]
         owner = n
         if n.startswith(THROUGH):  # a pass-through point: its wire is the element's
-            owner = next(p.real_hi for p in grid.pieces if p.hi == n)
+            owner = grid.by_hi[n][0].real_hi
         if x1 > x0 + 1e-9:
             canvas.wire(owner, (x0, y), (x1, y))
         if owner == n:

@@ -510,8 +510,9 @@ def _grid(netlist: Netlist, canvas: _Canvas, edges: list[Element], *,
         w = max(text_size(_label(e, netlist))[0] for e in pendants[node])
         width[f"pendant {node}"] = max(2.0, BLOCK[0] / 2 + 0.7 * len(loads) + w + 0.4)
         heights[f"pendant {node}"] = 0.35 + BLOCK[1] * len(masses) + (ARROW + 0.1) * bool(loads)
-    nodes = list(netlist.nodes)
-    root = FRAME if FRAME in nodes else nodes[0]
+    wired = {n for e in edges for n in (e.a, e.b)}
+    nodes = [n for n in netlist.nodes if n != FRAME or FRAME in wired]  # masses alone: no frame
+    root = FRAME if FRAME in nodes else next((n for n in nodes if n in wired), nodes[0])
     grid = grid_layout(nodes, edges, pendants, root, width=width, heights=heights,
                        one_per_row=one_per_row)
     sign = -1.0 if netlist.domain is Domain.MECHANICAL else 1.0
@@ -576,10 +577,12 @@ def _with_plungers(netlist: Netlist) -> Drawing:
         symbols.append(s)
     symbols += [by_name.get(s.element, s) if s.symbol.letter == "HA" else s for s in hsyms]
     top = max(y1, hy1 + dy) + 0.6
+    beside = max(x1, max(p[0] for n in mech.nodes for seg in n.segments for p in seg) + 0.5)
     routes = []
-    for k, (a, b, text) in enumerate(links):  # up from each side, across above the drawing
-        level = top + 0.45 * k
-        routes.append(((a, (a[0], level), (b[0], level), b), text))
+    for k, (a, b, text) in enumerate(links):  # out of the mechanical part to its right,
+        level = top + 0.45 * k                # over the top, down beside the other side
+        xm, xh = beside + 0.3 * k, b[0] + 0.45
+        routes.append(((a, (xm, a[1]), (xm, level), (xh, level), (xh, b[1]), b), text))
     notes = (*mech.notes, *hyd.notes, "node 0 is the frame (left) and the reservoir at zero "
              "pressure (right); a plunger's two sides are joined by a dashed link")
     drawing = Drawing(netlist.title, netlist.domain, f"{mech.arrangement} + {hyd.arrangement}",
@@ -734,7 +737,7 @@ def _one_part(netlist: Netlist) -> Drawing:
     series-parallel (mechanical), orthogonal, orthogonal with one node per row."""
     from .geometry import place_labels, problems
 
-    ways = ["orthogonal", "orthogonal, one node per row"]
+    ways = ["orthogonal", "one node per row"]
     if netlist.domain is Domain.MECHANICAL:
         ways.insert(0, "series-parallel")
     best = None

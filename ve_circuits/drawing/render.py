@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ve_circuits.netlist.elements import Domain
 from ve_circuits.netlist.parser import Netlist
 
 from .layout import Drawing, PlacedNode, PlacedSymbol, layout
@@ -138,7 +137,7 @@ def render(drawing: Drawing, *, ax: Any | None = None, title: str | None = None,
     The labels' font is scaled with the drawing, so that they fill the boxes
     the layout reserved for them (:mod:`.geometry`).
     """
-    from .geometry import FONT_PT, INCH_PER_UNIT, LINE_SPACING
+    from .geometry import FONT_PT, INCH_PER_UNIT, LINE_SPACING, top_run
 
     if ax is None:
         import matplotlib.pyplot as plt
@@ -151,7 +150,8 @@ def render(drawing: Drawing, *, ax: Any | None = None, title: str | None = None,
     ax.set_ylim(*ylim)
     ax.set_axis_off()
     size = FONT_PT * _units_to_inch(ax, xlim, ylim) / INCH_PER_UNIT
-    text = {"fontsize": size, "parse_math": False, "linespacing": LINE_SPACING}
+    text = {"fontsize": size, "parse_math": False, "linespacing": LINE_SPACING,
+            "fontfamily": "DejaVu Sans"}  # the font geometry.py measures
     for node in drawing.nodes:
         for (x0, y0), (x1, y1) in node.segments:
             ax.plot([x0, x1], [y0, y1], color=_INK, lw=_LW, zorder=2, solid_capstyle="butt")
@@ -171,7 +171,7 @@ def render(drawing: Drawing, *, ax: Any | None = None, title: str | None = None,
     for points, label in drawing.links:  # a two-port's two sides (a plunger)
         ax.plot([p[0] for p in points], [p[1] for p in points], color="tab:purple", lw=1.2,
                 ls="--", zorder=1)
-        (xa, y), (xb, _) = points[1], points[2]
+        (xa, y), (xb, _) = top_run(points)
         ax.text((xa + xb) / 2, y + 0.08 + 0.04, label, ha="center", va="bottom",
                 color="tab:purple", zorder=7, **text)
     heading = title if title is not None else (
