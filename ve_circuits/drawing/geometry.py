@@ -21,10 +21,11 @@ import itertools
 import math
 from collections import defaultdict
 from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import Any
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .layout import Drawing, PlacedNode, PlacedSymbol
+# The records (Drawing, PlacedNode, PlacedSymbol) are layout.py's; layout imports this
+# module, so their annotations here are Any (no import cycle).
+Drawing = PlacedNode = PlacedSymbol = Any
 
 __all__ = ["FONT_PT", "INCH_PER_UNIT", "LINE_SPACING", "Index", "label_box", "mark_box",
            "place_labels", "problems", "symbol_box", "text_size", "top_run"]

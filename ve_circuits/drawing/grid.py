@@ -202,7 +202,9 @@ def _chains(members: list[str], flat: list[Element], row: dict[str, int]) -> lis
             adj[e.b].add(e.a)
     seen: set[str] = set()
     out = []
-    for n in sorted(members, key=lambda n: (len(adj[n]) != 1, n)):  # start at path ends
+    rank = {n: i for i, n in enumerate(members)}
+    starts = sorted(members, key=lambda n: (len(adj[n]) != 1, rank[n]))  # from path ends
+    for n in starts:
         if n in seen:
             continue
         path, cur = [n], n
@@ -215,7 +217,7 @@ def _chains(members: list[str], flat: list[Element], row: dict[str, int]) -> lis
             seen.add(nxt)
             cur = nxt
         out.append(path)
-    return out
+    return sorted(out, key=lambda path: min(rank[n] for n in path))
 
 
 def _sweep(blocks: list[list[str]], pos: dict[str, float],
@@ -235,8 +237,13 @@ def _sweep(blocks: list[list[str]], pos: dict[str, float],
 
 
 def _order(row: dict[str, int], pieces: list[_Piece], flat: list[Element]) -> list[list[str]]:
+    """Left to right in each row: sources first (a circuit reads from its source), then
+    by the mean place of the neighbours, swept up, down and up again."""
+    sourced = {p.lo for p in pieces if p.element.kind.is_source}
+    sourced |= {p.hi for p in pieces if p.element.kind.is_source}
+    sourced |= {n for e in flat if e.kind.is_source for n in (e.a, e.b)}
     rows: dict[int, list[str]] = defaultdict(list)
-    for n in sorted(row, key=str):
+    for n in sorted(row, key=lambda n: (n not in sourced, n.lstrip(THROUGH))):
         rows[row[n]].append(n)
     top = max(rows)
     blocks = {r: _chains(rows[r], flat, row) for r in range(top + 1)}

@@ -149,6 +149,8 @@ def render(drawing: Drawing, *, ax: Any | None = None, title: str | None = None,
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
     ax.set_axis_off()
+    if ax.figure.get_layout_engine() is not None:  # the axes' final place, before sizing text
+        ax.figure.draw_without_rendering()
     size = FONT_PT * _units_to_inch(ax, xlim, ylim) / INCH_PER_UNIT
     text = {"fontsize": size, "parse_math": False, "linespacing": LINE_SPACING,
             "fontfamily": "DejaVu Sans"}  # the font geometry.py measures
