@@ -213,9 +213,10 @@ def test_the_cauer_ladder_is_a_rail_over_the_ground():
     rail = by["R1"].ends[0][1]
     for name in ("R1", "L1", "C2", "L2", "C4"):  # the series elements: horizontal
         assert by[name].ends[0][1] == by[name].ends[1][1]
-    for pair in (("L1", "C2"), ("L2", "C4")):  # one of each tank on the rail, one beside
-        assert sorted(by[n].ends[0][1] == rail for n in pair) == [False, True]
-        assert len({tuple(sorted(p[0] for p in by[n].ends)) for n in pair}) == 1  # stacked
+    for coil, cap in (("L1", "C2"), ("L2", "C4")):  # each tank: the capacitor on the rail,
+        assert by[cap].ends[0][1] == rail < by[coil].ends[0][1]  # its inductor on a track over
+        spans = {tuple(sorted(p[0] for p in by[n].ends)) for n in (coil, cap)}
+        assert len(spans) == 1  # one over the other, between the same two joints
     assert by["R1"].ends[0][0] < by["L1"].ends[0][0] < by["L2"].ends[0][0]
     for name in ("C1", "C3", "C5", "R2", "V1"):  # shunts: vertical, below the rail
         (xa, ya), (xb, yb) = by[name].ends
@@ -302,3 +303,24 @@ def test_rendered_text_stays_in_its_box(tmp_path):
             assert box[1] - 0.02 <= y0 and y1 <= box[3] + 0.02, text.get_text()
             checked += 1
         assert checked == len(d.symbols)
+
+
+def test_a_3000_mass_chain_is_refused_before_any_work(tmp_path):
+    """The symbol budget: 6,001 elements are refused at once (exit 2, the budget named),
+    not laid out for minutes."""
+    import subprocess
+    import sys
+    import time
+
+    lines = ["K1 n1 0 1"] + [f"K{i} n{i} n{i - 1} 1" for i in range(2, 3001)]
+    lines += [f"M{i} n{i} 1" for i in range(1, 3001)] + ["F1 n3000 0 1"]
+    path = tmp_path / "chain.net"
+    path.write_text("\n".join(lines) + "\n")
+    start = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "ve_circuits", "draw", str(path), "-o",
+                        str(tmp_path / "chain.png")], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert "budget of 2,000" in r.stderr and "Traceback" not in r.stderr
+    assert time.perf_counter() - start < 30
+    assert not (tmp_path / "chain.png").exists()

@@ -266,9 +266,10 @@ def _order(row: dict[str, int], pieces: list[_Piece], flat: list[Element]) -> li
     return [[n for b in blocks[r] for n in b] for r in range(top + 1)]
 
 
-def _bump(x: float, taken: list[float]) -> float:
-    for _ in range(len(taken) + 1):
-        if all(abs(x - f) >= 0.3 for f in taken):
+def _bump(x: float, taken: list[tuple[float, float]]) -> float:
+    """``x`` moved right until it is clear of every ``(x, clearance)`` taken."""
+    for _ in range(4 * len(taken) + 1):
+        if all(abs(x - f) >= clear for f, clear in taken):
             return x
         x += 0.35
     return x
@@ -277,9 +278,9 @@ def _bump(x: float, taken: list[float]) -> float:
 def _place_row(grid: Grid, r: int, width: dict[str, float], span: dict[tuple, float]) -> None:
     """x of the ports of row ``r``'s nodes (rows below already placed)."""
     pos_up = {n: i for i, n in enumerate(grid.order[r + 1])} if r + 1 < len(grid.order) else {}
-    below_taken = [p.x_lo for p in grid.by_gap.get(r - 1, ())]
-    below_taken += [grid.pendant_x[n] for n in grid.order[r - 1] if n in grid.pendant_x] \
-        if r else []
+    below_taken = [(p.x_lo, 0.3) for p in grid.by_gap.get(r - 1, ())]
+    below_taken += [(grid.pendant_x[n], 1.0) for n in grid.order[r - 1]
+                    if n in grid.pendant_x] if r else []  # a mass block is wide
     prev, reach = None, None
     for n in grid.order[r]:
         start = reach if reach is not None else None
@@ -292,7 +293,7 @@ def _place_row(grid: Grid, r: int, width: dict[str, float], span: dict[tuple, fl
         cursor, xs, reaches = start, [], []
         for p in below:
             x = p.x_lo if cursor is None else max(p.x_lo, cursor)
-            x = _bump(x, [f for f in below_taken if f != p.x_lo])
+            x = _bump(x, [f for f in below_taken if f[0] != p.x_lo])
             p.x_hi = x
             cursor = x + (width[p.element.name] if p.symbol else 0.8)
             xs.append(x)
