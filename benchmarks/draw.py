@@ -67,7 +67,7 @@ def ladder(n: int) -> str:  # springs to the frame, dashpots along, bridging spr
     lines = [f"K{i} n{i} 0 1" for i in range(1, n + 1)]
     lines += [f"D{i} n{i} n{i + 1} 1" for i in range(1, n)]
     lines += [f"K{n + i} n{i} n{i + 2} 1" for i in range(1, n - 1, 3)]
-    return "\n".join(lines + ["M1 n1 1", "F1 n1 0 1"])
+    return "\n".join([*lines, "M1 n1 1", "F1 n1 0 1"])
 
 
 def main() -> None:
@@ -80,15 +80,14 @@ def main() -> None:
         t = best(lambda net=net: layout(net), 1 if name in big else 3)
         d = layout(net)
         print(f"{name}: layout {t:.3f} s ({d.arrangement}, {len(d.symbols)} symbols)")
-    try:
-        import schemdraw  # noqa: F401
-    except ImportError:
-        schemdraw = None
+    from importlib.util import find_spec
+
     for name, net in circuits.items():
         d = layout(net)
-        line = f"{name}: render+PNG ours {best(lambda d=d: ours_png(d, f'{name}_ours.png')):.3f} s"
-        if schemdraw is not None:
-            t = best(lambda d=d: schemdraw_png(d, f"{name}_schemdraw.png"))
+        ours = best(lambda d=d, out=f"{name}_ours.png": ours_png(d, out))
+        line = f"{name}: render+PNG ours {ours:.3f} s"
+        if find_spec("schemdraw") is not None:
+            t = best(lambda d=d, out=f"{name}_schemdraw.png": schemdraw_png(d, out))
             line += f", schemdraw {t:.3f} s"
         print(line)
 
