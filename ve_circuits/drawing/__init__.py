@@ -1,13 +1,17 @@
 """Schematics drawn from netlists: textbook mechanical symbols and the analogue circuits.
 
 :func:`layout` turns a netlist into a :class:`Drawing` record (placed symbols,
-node wires); :func:`render` draws a record with matplotlib; :func:`draw` does
-both.  Symbols are data, one row per element kind (:mod:`.symbols`).
+node wires, label places); :func:`render` draws a record with matplotlib;
+:func:`draw` does both.  Symbols are data, one row per element kind
+(:mod:`.symbols`); series-parallel mechanical networks are drawn as the paper's
+Fig. 1 (:mod:`.layout`), everything else orthogonally (:mod:`.grid`), and every
+symbol and label has a box that :func:`problems` checks (:mod:`.geometry`).
 """
 
+from ve_circuits.drawing.geometry import label_box, problems, symbol_box
 from ve_circuits.drawing.layout import Drawing, PlacedNode, PlacedSymbol, layout
-from ve_circuits.drawing.render import draw, render
+from ve_circuits.drawing.render import draw, figure_size, new_axes, render
 from ve_circuits.drawing.symbols import SYMBOLS, Symbol, symbol_for
 
-__all__ = ["SYMBOLS", "Drawing", "PlacedNode", "PlacedSymbol", "Symbol", "draw", "layout",
-           "render", "symbol_for"]
+__all__ = ["SYMBOLS", "Drawing", "PlacedNode", "PlacedSymbol", "Symbol", "draw", "figure_size",
+           "label_box", "layout", "new_axes", "problems", "render", "symbol_box", "symbol_for"]

@@ -74,7 +74,12 @@ def text_size(text: str) -> tuple[float, float]:
 
 
 def label_box(text: str, at: Point) -> Box:
-    """The box of ``text`` written with its left middle at ``at`` (ha=left, va=center)."""
+    """The box of ``text`` written with its left middle at ``at`` (ha=left, va=center).
+
+    >>> x0, y0, x1, y1 = label_box("K1", (1.0, 2.0))
+    >>> x0 < 1.0 < x1 and y0 < 2.0 < y1
+    True
+    """
     w, h = text_size(text)
     return (at[0] - _PAD, at[1] - h / 2, at[0] + w - _PAD, at[1] + h / 2)
 
@@ -92,7 +97,15 @@ def _body_extent(sym: PlacedSymbol) -> tuple[float, float, float]:
 
 
 def symbol_box(sym: PlacedSymbol) -> Box:
-    """The bounding box of a placed symbol, from terminal to terminal."""
+    """The bounding box of a placed symbol, from terminal to terminal.
+
+    >>> from ve_circuits.drawing import layout
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> k1 = layout(parse_netlist("K1 a 0 1\\nF1 a 0 1")).symbols[0]
+    >>> x0, y0, x1, y1 = symbol_box(k1)
+    >>> (y1 - y0) > (x1 - x0)  # a vertical spring
+    True
+    """
     if sym.box is not None:
         return sym.box
     if sym.shaft is not None:
@@ -112,7 +125,14 @@ def symbol_box(sym: PlacedSymbol) -> Box:
 
 
 def mark_box(node: PlacedNode) -> Box | None:
-    """The box of a reference node's mark (hatch, ground or reservoir), if it has one."""
+    """The box of a reference node's mark (hatch, ground or reservoir), if it has one.
+
+    >>> from ve_circuits.drawing import layout
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> d = layout(parse_netlist(".domain hydraulic\\nP1 a 0 1\\nR1 a 0 1"))
+    >>> d.node("0").mark_kind, mark_box(d.node("0")) is not None
+    ('reservoir', True)
+    """
     if node.mark is None or not node.is_frame:
         return None
     (x0, y0), (x1, _y1) = node.mark
@@ -137,7 +157,13 @@ def _segment_hits(seg, box: Box, gap: float = 0.0) -> bool:
 
 
 class Index:
-    """A uniform grid of cells over boxes and segments, for collision queries."""
+    """A uniform grid of cells over boxes and segments, for collision queries.
+
+    >>> index = Index()
+    >>> index.add("symbol", "K1", (0.0, 0.0, 0.5, 1.3))
+    >>> [owner for _, owner, _ in index.near((0.4, 1.0, 2.0, 2.0))]
+    ['K1']
+    """
 
     def __init__(self, cell: float = 1.0) -> None:
         self.cell = cell
@@ -188,13 +214,22 @@ def _obstacles(drawing: Drawing) -> Index:
 
 
 def top_run(points) -> tuple[Point, Point]:
-    """The highest horizontal run of a link's polyline (its label goes above it)."""
+    """The highest horizontal run of a link's polyline (its label goes above it).
+
+    >>> top_run([(0, 0), (1, 0), (1, 2), (4, 2), (4, 1)])
+    ((1, 2), (4, 2))
+    """
     runs = [(p, q) for p, q in itertools.pairwise(points) if p[1] == q[1]]
     return max(runs, key=lambda r: (r[0][1], abs(r[1][0] - r[0][0])))
 
 
 def link_label_box(points, text: str) -> Box:
-    """The box of a two-port link's label (centred above the link's top run)."""
+    """The box of a two-port link's label (centred above the link's top run).
+
+    >>> box = link_label_box([(0, 0), (0, 2), (4, 2), (4, 0)], "plunger")
+    >>> box[1] > 2 and box[0] < 2 < box[2]
+    True
+    """
     (xa, y), (xb, _) = top_run(points)
     w, h = text_size(text)
     cx = (xa + xb) / 2
@@ -245,6 +280,12 @@ def place_labels(drawing: Drawing) -> tuple[Drawing, list[str]]:
 
     Returns the new record and the names whose labels found no clear place
     (they keep their first candidate).
+
+    >>> from ve_circuits.drawing.layout import _attempt
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> d, unplaced = place_labels(_attempt(parse_netlist("K1 a 0 1\\nF1 a 0 1"), "orthogonal"))
+    >>> unplaced, problems(d)
+    ([], [])
     """
     from dataclasses import replace
 
@@ -287,7 +328,14 @@ def _first_clear(index: Index, text: str, candidates: list[Point], name: str,
 
 def problems(drawing: Drawing) -> list[str]:
     """What collides in ``drawing``: overlapping symbols or labels, a label on a wire,
-    a wire through a symbol (a mass block's own node may run through it), a slanted wire."""
+    a wire through a symbol (a mass block's own node may run through it), a slanted wire.
+
+    >>> from ve_circuits.drawing import layout
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> problems(layout(parse_netlist("M1 a 1\\nK1 a b 1\\nK2 a c 2\\nK3 b 0 3\\nK4 c 0 4\\n"
+    ...                                "K5 b c 5\\nF1 a 0 1")))
+    []
+    """
     found: list[str] = []
     things: list[tuple[str, str, Box, str | None]] = []  # (kind, name, box, own node)
     for sym in drawing.symbols:

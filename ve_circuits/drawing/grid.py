@@ -350,6 +350,14 @@ def grid_layout(nodes: list[str], edges: list[Element], pendants: dict[str, list
     ``width`` and ``heights`` give each element's column width and label height
     (and ``"pendant NODE"`` those of a node's hanging masses and loads); a
     horizontal group's span is its widest label.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist(".domain electrical\\nV1 1 0 1\\nR1 1 2 1\\nC1 2 0 1")
+    >>> size = {e.name: 2.0 for e in net.elements}
+    >>> g = grid_layout(list(net.nodes), list(net.elements), {}, "0", width=size,
+    ...                 heights=size)
+    >>> g.order, list(g.flats)  # a rail 1-2 over the ground, R1 along it
+    ([['0'], ['1', '2']], [('1', '2')])
     """
     row = levels(nodes, edges, root, one_per_row=one_per_row)
     pieces, flat = _pieces(edges, row)
@@ -443,7 +451,21 @@ def _emit_pendants(grid: Grid, canvas, sign: float, block_h: float) -> None:
 
 def emit(grid: Grid, canvas, *, sign: float, block_h: float) -> dict[str, tuple[float, float]]:
     """Draw ``grid`` on ``canvas`` (its ``wire``, ``two``, ``mass`` and ``load``);
-    rows at ``y = sign * t``.  Returns each real node's bar ``(x0, x1)``."""
+    rows at ``y = sign * t``.  Returns each real node's bar ``(x0, x1)``.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> class Canvas:
+    ...     def __init__(self): self.wires, self.parts = [], []
+    ...     def wire(self, node, p, q): self.wires.append(node)
+    ...     def two(self, e, pa, pb): self.parts.append(e.name)
+    >>> net = parse_netlist(".domain electrical\\nV1 1 0 1\\nR1 1 0 1")
+    >>> size = {e.name: 2.0 for e in net.elements}
+    >>> g = grid_layout(list(net.nodes), list(net.elements), {}, "0", width=size,
+    ...                 heights=size)
+    >>> canvas = Canvas()
+    >>> sorted(emit(g, canvas, sign=1.0, block_h=0.7)), sorted(canvas.parts)
+    (['0', '1'], ['R1', 'V1'])
+    """
     bars = {n: list(v) for n, v in grid.x.items()}
     _emit_flats(grid, canvas, sign, bars)
     for p in grid.pieces:

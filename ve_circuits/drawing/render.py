@@ -114,7 +114,13 @@ def _mark(ax: Any, node: PlacedNode) -> None:
 
 def figure_size(drawing: Drawing, *, most: float = 14.0) -> tuple[float, float]:
     """Figure width and height (inches) that show ``drawing`` at
-    :data:`~ve_circuits.drawing.geometry.INCH_PER_UNIT`, scaled down to fit ``most``."""
+    :data:`~ve_circuits.drawing.geometry.INCH_PER_UNIT`, scaled down to fit ``most``.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> w, h = figure_size(layout(parse_netlist("K1 a 0 1\\nF1 a 0 1")))
+    >>> 1 < w < 14 and 1 < h < 14.5
+    True
+    """
     from .geometry import INCH_PER_UNIT
 
     xmin, xmax, ymin, ymax = drawing.extent
@@ -149,6 +155,10 @@ def render(drawing: Drawing, *, ax: Any | None = None, title: str | None = None,
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
     ax.set_axis_off()
+    heading = title if title is not None else (
+        "" if drawing.title.startswith("<") else drawing.title)
+    if heading:  # before the layout engine places the axes (a title takes room)
+        ax.set_title(heading, fontsize=10)
     if ax.figure.get_layout_engine() is not None:  # the axes' final place, before sizing text
         ax.figure.draw_without_rendering()
     size = FONT_PT * _units_to_inch(ax, xlim, ylim) / INCH_PER_UNIT
@@ -176,10 +186,6 @@ def render(drawing: Drawing, *, ax: Any | None = None, title: str | None = None,
         (xa, y), (xb, _) = top_run(points)
         ax.text((xa + xb) / 2, y + 0.08 + 0.04, label, ha="center", va="bottom",
                 color="tab:purple", zorder=7, **text)
-    heading = title if title is not None else (
-        "" if drawing.title.startswith("<") else drawing.title)
-    if heading:
-        ax.set_title(heading, fontsize=max(size + 2, 6))
     return ax
 
 
@@ -188,6 +194,13 @@ def new_axes(drawing: Drawing, *, figure: Any = None) -> Any:
 
     ``figure`` makes the figure (``matplotlib.figure.Figure`` when None, so no
     backend is chosen; ``pyplot.figure`` to show it).
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> d = layout(parse_netlist("K1 a 0 1\\nF1 a 0 1"))
+    >>> ax = render(d, ax=new_axes(d))
+    >>> tuple(round(x, 2) for x in ax.figure.get_size_inches()) == tuple(
+    ...     round(x, 2) for x in figure_size(d))
+    True
     """
     if figure is None:
         from matplotlib.figure import Figure as figure
