@@ -372,6 +372,9 @@ def _frame_mark(canvas: _Canvas, domain: Domain, top: str | None) -> tuple[Point
 
 
 def _label(e: Element, netlist: Netlist) -> str:
+    if e.kind in _SIDE.values():  # one side of a plunger (the link carries its area)
+        return (f"{e.name} mechanical side\nF = A·Δp" if e.kind.domain is Domain.MECHANICAL
+                else f"{e.name} hydraulic side\nQ = A·v")
     if e.role in (Role.FRICTION, Role.STOP):  # their options, as written (docs/nonlinear.md)
         a, b, *rest = (f"{float(x):.4g}" if x.is_number else x
                        for x in (sp.sympify(x) for x in (e.value, *e.source.args)))
@@ -548,6 +551,8 @@ _SIDE = {Domain.MECHANICAL: ElementKind("HA", Domain.MECHANICAL, "plunger (mecha
 def _with_plungers(netlist: Netlist) -> Drawing:
     """A mechanical part and a hydraulic part side by side, each plunger a symbol in both
     (its mechanical pair a piston rod, its hydraulic pair a cylinder) joined by a link."""
+    from .geometry import symbol_box, text_size
+
     parts: dict[Domain, list[Element]] = {Domain.MECHANICAL: [], Domain.HYDRAULIC: []}
     for e in netlist.elements:
         if e.role is Role.GYRATOR:
@@ -568,20 +573,19 @@ def _with_plungers(netlist: Netlist) -> Drawing:
     by_name = {s.element: s for s in hsyms if s.symbol.letter == "HA"}
     for s in mech.symbols:
         if s.symbol.letter == "HA":
-            other = by_name[s.element]
             area = _label(netlist.element(s.element), netlist).split("\n", 1)[1]
-            s = replace(s, label=f"{s.element} mechanical side\nF = A·Δp")
-            by_name[s.element] = replace(other, label=f"{s.element} hydraulic side\nQ = A·v")
-            links.append((_middle(s), _middle(by_name[s.element]),
+            links.append((s.element, _middle(s), _middle(by_name[s.element]),
                           f"plunger {s.element}, area {area}"))
         symbols.append(s)
     symbols += [by_name.get(s.element, s) if s.symbol.letter == "HA" else s for s in hsyms]
     top = max(y1, hy1 + dy) + 0.6
     beside = max(x1, max(p[0] for n in mech.nodes for seg in n.segments for p in seg) + 0.5)
     routes = []
-    for k, (a, b, text) in enumerate(links):  # out of the mechanical part to its right,
+    for k, (name, a, b, text) in enumerate(links):  # out of the mechanical part to its right,
         level = top + 0.45 * k                # over the top, down beside the other side
-        xm, xh = beside + 0.3 * k, b[0] + 0.45
+        side = by_name[name]
+        xh = symbol_box(side)[2] + text_size(side.label)[0] + 0.35  # right of its label
+        xm = beside + 0.3 * k
         routes.append(((a, (xm, a[1]), (xm, level), (xh, level), (xh, b[1]), b), text))
     notes = (*mech.notes, *hyd.notes, "node 0 is the frame (left) and the reservoir at zero "
              "pressure (right); a plunger's two sides are joined by a dashed link")
