@@ -324,3 +324,29 @@ def test_a_3000_mass_chain_is_refused_before_any_work(tmp_path):
     assert "budget of 2,000" in r.stderr and "Traceback" not in r.stderr
     assert time.perf_counter() - start < 30
     assert not (tmp_path / "chain.png").exists()
+
+
+def _complete(kind: str) -> str:
+    import itertools
+
+    if kind == "K5":
+        pairs = itertools.combinations(["0", "a", "b", "c", "d"], 2)
+    else:  # K3,3
+        pairs = itertools.product(["0", "a", "b"], ["c", "d", "e"])
+    lines = [f"K{i} {u} {v} {i + 1}" for i, (u, v) in enumerate(pairs)]
+    return "\n".join([*lines, "M1 a 1", "F1 a 0 1"])
+
+
+@pytest.mark.parametrize("kind", ["K5", "K3,3"])
+def test_non_planar_networks_are_drawn_clear(kind):
+    """No planar drawing exists: wires must cross, but only wire over wire (no symbol or
+    label on a wire, no junction where there is none)."""
+    check(parse_netlist(_complete(kind)))
+
+
+def test_the_last_resort_gives_every_node_a_row_of_its_own():
+    from ve_circuits.drawing.grid import levels
+
+    net = parse_netlist(_complete("K5"))
+    rows = levels(list(net.nodes), list(net.elements), FRAME, one_per_row=True)
+    assert rows[FRAME] == 0 and sorted(rows.values()) == list(range(len(net.nodes)))

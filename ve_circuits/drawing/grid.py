@@ -371,15 +371,24 @@ def grid_layout(nodes: list[str], edges: list[Element], pendants: dict[str, list
     grid = Grid(row, order, pieces, flats, {n: v for n, v in pendants.items() if v})
     grid.index()
     span = {k: max(LEAF + 0.5, *(width[e.name] - 0.5 for e in v)) for k, v in flats.items()}
+    best = None
     for _ in range(4):  # again with each element's lower end under its upper end
         grid.x.clear()
         grid.pendant_x.clear()
         for r in range(len(order)):
             _place_row(grid, r, width, span)
+        jogs = sum(abs(p.x_hi - p.x_lo) > 1e-9 for p in pieces)
+        cost = max((x1 for _, x1 in grid.x.values()), default=0.0) + 2.0 * jogs
+        if best is None or cost < best[0]:  # keep the pass that draws narrowest, straightest
+            best = (cost, [(p.x_lo, p.x_hi) for p in pieces], dict(grid.x),
+                    dict(grid.pendant_x))
         if all(p.want == p.x_hi for p in pieces):
             break
         for p in pieces:
             p.want = p.x_hi
+    _, xs, grid.x, grid.pendant_x = best
+    for p, (lo, hi) in zip(pieces, xs, strict=True):
+        p.x_lo, p.x_hi = lo, hi
     _gaps(grid, heights)
     return grid
 
