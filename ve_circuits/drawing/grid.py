@@ -266,10 +266,15 @@ def _order(row: dict[str, int], pieces: list[_Piece], flat: list[Element]) -> li
     return [[n for b in blocks[r] for n in b] for r in range(top + 1)]
 
 
-def _bump(x: float, taken: list[tuple[float, float]]) -> float:
-    """``x`` moved right until it is clear of every ``(x, clearance)`` taken."""
+def _bump(x: float, taken: list[tuple[float, float]], keys: list[float], own: float) -> float:
+    """``x`` moved right until it is clear of every ``(x, clearance)`` in ``taken``
+    (sorted, ``keys`` their x; clearances at most 1.0) but ``own``."""
+    from bisect import bisect_left
+
     for _ in range(4 * len(taken) + 1):
-        if all(abs(x - f) >= clear for f, clear in taken):
+        lo = bisect_left(keys, x - 1.0)
+        near = [(f, c) for f, c in taken[lo:lo + 64] if f <= x + 1.0 and f != own]
+        if all(abs(x - f) >= c for f, c in near):
             return x
         x += 0.35
     return x
@@ -281,6 +286,8 @@ def _place_row(grid: Grid, r: int, width: dict[str, float], span: dict[tuple, fl
     below_taken = [(p.x_lo, 0.3) for p in grid.by_gap.get(r - 1, ())]
     below_taken += [(grid.pendant_x[n], 1.0) for n in grid.order[r - 1]
                     if n in grid.pendant_x] if r else []  # a mass block is wide
+    below_taken.sort()
+    keys = [f for f, _ in below_taken]
     prev, reach = None, None
     for n in grid.order[r]:
         start = reach if reach is not None else None
@@ -293,7 +300,7 @@ def _place_row(grid: Grid, r: int, width: dict[str, float], span: dict[tuple, fl
         cursor, xs, reaches = start, [], []
         for p in below:
             x = p.x_lo if cursor is None else max(p.x_lo, cursor)
-            x = _bump(x, [f for f in below_taken if f[0] != p.x_lo])
+            x = _bump(x, below_taken, keys, p.x_lo)
             p.x_hi = x
             cursor = x + (width[p.element.name] if p.symbol else 0.8)
             xs.append(x)
