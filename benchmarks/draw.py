@@ -75,7 +75,8 @@ def main() -> None:
     circuits = {"cauer_low_pass": read_netlist(NETS / "msl" / "cauer_low_pass.net"),
                 "bridge_fc": electrical_analogue(bridge, analogy="force-current").electrical}
     big = {"chain of 500 masses": parse_netlist(chain(500)),
-           "bridged ladder, 300 nodes": parse_netlist(ladder(300))}
+           "bridged ladder, 300 nodes": parse_netlist(ladder(300)),
+           "bridged ladder, 850 nodes (the symbol budget)": parse_netlist(ladder(850))}
     for name, net in {**circuits, **big}.items():
         t = best(lambda net=net: layout(net), 1 if name in big else 3)
         d = layout(net)

@@ -350,3 +350,16 @@ def test_the_last_resort_gives_every_node_a_row_of_its_own():
     net = parse_netlist(_complete("K5"))
     rows = levels(list(net.nodes), list(net.elements), FRAME, one_per_row=True)
     assert rows[FRAME] == 0 and sorted(rows.values()) == list(range(len(net.nodes)))
+
+
+def test_cli_draws_the_bridge_and_says_how(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "bridge_fc.png"
+    r = subprocess.run([sys.executable, "-m", "ve_circuits", "draw", str(NETS / "bridge.net"),
+                        "--analogy", "force-current", "-o", str(out)], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "orthogonal layout, 7 symbols" in r.stderr and "warning" not in r.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -154,7 +154,7 @@ def levels(nodes: list[str], edges: list[Element], root: str, *,
     for e in edges:
         for n, m in ((e.a, e.b), (e.b, e.a)):
             toward[n] += depth[m] < depth[n]
-    for _ in range(min(4 * len(depth) + 10, 200)):  # of a row that is not chains, lift a node
+    for _ in range(4 * len(depth) + 10):  # of a row that is not chains, lift a node
         rows: dict[int, list[str]] = defaultdict(list)
         for n in depth:
             rows[depth[n]].append(n)
@@ -271,12 +271,13 @@ def _bump(x: float, taken: list[tuple[float, float]], keys: list[float], own: fl
     (sorted, ``keys`` their x; clearances at most 1.0) but ``own``."""
     from bisect import bisect_left
 
-    for _ in range(4 * len(taken) + 1):
+    for _ in range(len(taken) + 1):
         lo = bisect_left(keys, x - 1.0)
         near = [(f, c) for f, c in taken[lo:lo + 64] if f <= x + 1.0 and f != own]
-        if all(abs(x - f) >= c for f, c in near):
+        hit = [f + c for f, c in near if abs(x - f) < c]
+        if not hit:
             return x
-        x += 0.35
+        x = max(hit)  # just clear of the furthest it touches
     return x
 
 

@@ -7,8 +7,12 @@ paper's Fig. 1) and the node the load acts on; in a circuit the two nodes of its
 source, the source drawn as the left branch.  Series blocks stack downwards,
 parallel branches side by side between two bus bars.  Masses are blocks at
 their node (inertia is referred to the frame, so they have no second wire) and
-force sources to the frame are arrows at their node.  A network that is not
-series-parallel (a bridge) is laid out in layers by distance from the frame.
+force sources to the frame are arrows at their node.  Circuits, hydraulic
+networks and networks that are not series-parallel (a bridge) get the
+orthogonal layout of :mod:`.grid`; parts that meet only at the frame are
+drawn side by side; labels are placed last, clear of everything
+(:mod:`.geometry`), and an arrangement that leaves anything touching gives way
+to the next.
 
 The result, a :class:`Drawing`, is plain data: every symbol with its terminal
 points, every node with the wire segments drawn at its potential.  A symbol's
@@ -94,7 +98,9 @@ class Drawing:
 
     title: str
     domain: Domain
-    arrangement: str  # "series-parallel" or "layered"
+    #: "series-parallel", "orthogonal", "one node per row", "N parts (...)" or
+    #: "MECH + HYD" (a network with plungers)
+    arrangement: str
     symbols: tuple[PlacedSymbol, ...]
     nodes: tuple[PlacedNode, ...]
     notes: tuple[str, ...] = ()
