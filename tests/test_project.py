@@ -130,7 +130,8 @@ def test_no_import_cycles_between_modules():
 # from its own layer or below.  A package or top-level module missing here fails the
 # test below: place a new one in the layer it belongs to.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "units", "budget", "safeio", "checks", "comments", "_gc", "_moved"),  # foundation
+    ("errors", "units", "budget", "safeio", "checks", "comments", "_gc", "_moved",
+     "_lazy"),  # foundation
     ("numerics", "fitting", "motion"),  # numbers only: eigen-solvers, kernels, least
     # squares; and the polished rod's motion over a stroke (kinematics, no network)
     ("netlist",),  # the language: kinds, parser, topology

@@ -86,21 +86,57 @@ HEAVY = ("sympy", "matplotlib", "networkx", "scipy.signal", "scipy.stats",
       str(DATA / "rods" / "rodstring_20seg.toml"), "--damping", "viscous:c=0.4"],
      (*HEAVY, "scipy")),
     (["analyze", "--help"], (*HEAVY, "scipy")),
-    # simulate parses into sympy (and checks the topology with networkx): those are used;
-    # a small uniform run needs no scipy.signal, and without --plot no matplotlib
-    # (scipy.optimize still comes with the friction route's module, timedomain/friction.py)
+    # simulate of a netlist of plain numbers: parse_plain (no sympy), the topology by
+    # union-find (no networkx), a 3-state run on numpy alone (no scipy at all), and only
+    # its own command module
     (["simulate", str(DATA.parent / "kelvin.net"), "--t-end", "1"],
-     ("matplotlib", "scipy.signal", "scipy.stats", "concurrent.futures.process")),
+     (*HEAVY, "scipy", "ve_circuits.cli.analogy", "ve_circuits.cli.wells",
+      "ve_circuits.cli.symbolic", "ve_circuits.netlist.expr")),
+    # with --param the full parser (sympy) runs, still without scipy or networkx
+    (["simulate", str(DATA.parent / "kelvin.net"), "--t-end", "1", "--param", "k=5"],
+     ("networkx", "scipy", "matplotlib", "ve_circuits.cli.analogy")),
     # a damping fit: scipy.optimize's least squares, not scipy.stats (the t quantile is
     # scipy.special's), nor the symbolic side
     (["fit-rods", str(DATA / "cards" / "rodstring_20seg.csv"), "--rods",
       str(DATA / "rods" / "rodstring_20seg.toml"), "--model", "viscous"],
      ("sympy", "networkx", "matplotlib", "scipy.signal", "scipy.stats",
       "concurrent.futures.process")),
-], ids=["downhole", "analyze-help", "simulate", "fit-rods"])
+], ids=["downhole", "analyze-help", "simulate", "simulate-param", "fit-rods"])
 def test_a_command_imports_only_what_it_uses(command, forbidden) -> None:
     done = subprocess.run([sys.executable, "-c", BUDGET_PROBE, ",".join(forbidden), *command],
                           capture_output=True, text=True, timeout=120, check=False)
     code, _, loaded = done.stdout.strip().splitlines()[-1].partition(" ")
     assert code in ("0", "None"), done.stderr
     assert loaded == "[]", f"{command[0]} imported {loaded}"
+
+
+def test_every_command_is_in_the_routing_table():
+    # a command missing from cli/app.py's COMMANDS still runs (every module is imported
+    # then), but pays for all of them: the table names each module's commands
+    import argparse
+    import importlib
+
+    from ve_circuits.cli.app import COMMANDS
+
+    for module, names in COMMANDS.items():
+        sub = argparse.ArgumentParser().add_subparsers()
+        importlib.import_module(f"ve_circuits.cli.{module}").register(sub)
+        assert tuple(sub.choices) == names, module
+    listed = {p.stem for p in (Path(__file__).resolve().parents[1] / "ve_circuits" / "cli")
+              .glob("*.py") if "def register(" in p.read_text(encoding="utf-8")}
+    assert listed == set(COMMANDS)
+
+
+def test_a_ladder_of_2000_states_runs_without_sympy_or_networkx(tmp_path):
+    # the banded engine needs scipy (eigh_tridiagonal, sparse), not the symbolic side
+    n = 1000
+    lines = [".param m=1 k=100 c=0.5", "F1 n1 0 1"]
+    lines += [f"M{i} n{i} m" for i in range(1, n + 1)]
+    lines += [f"K{i} n{i} n{i + 1} k" for i in range(1, n)] + [f"K{n} n{n} 0 k"]
+    lines += [f"D{i} n{i} 0 c" for i in range(1, n + 1)]
+    net = tmp_path / "ladder.net"
+    net.write_text("\n".join(lines), encoding="utf-8")
+    done = subprocess.run([sys.executable, "-c", BUDGET_PROBE, "sympy,networkx,matplotlib",
+                           "simulate", str(net), "--t-end", "1", "--dt", "0.01", "--to",
+                           f"x(n{n})"], capture_output=True, text=True, timeout=120, check=False)
+    assert done.stdout.strip().splitlines()[-1] == "0 []", done.stderr

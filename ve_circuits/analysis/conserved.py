@@ -30,12 +30,14 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
-import sympy as sp
 
+from ve_circuits._lazy import lazy_module
 from ve_circuits.netlist.elements import Role
 from ve_circuits.netlist.parser import Element, Netlist
 
 __all__ = ["Reduction", "conservation_candidates", "conserved_reduction", "eliminate_conserved"]
+
+sp = lazy_module("sympy")  # the symbolic reduction only
 
 #: Relative size below which a numeric singular value or pivot counts as zero.
 _TOL = 1e-10

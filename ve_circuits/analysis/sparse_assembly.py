@@ -22,10 +22,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-import scipy.sparse as sps
-import sympy as sp
 
 from ve_circuits._gc import paused_gc
+from ve_circuits._lazy import lazy_module
 from ve_circuits.analysis.conserved import conservation_candidates, conserved_reduction
 from ve_circuits.analysis.statespace import (
     Lin,
@@ -39,6 +38,9 @@ from ve_circuits.checks import check_call
 from ve_circuits.netlist.parser import Netlist
 
 __all__ = ["sparse_state_space"]
+
+sp = lazy_module("sympy")  # only for the text of a refused input derivative
+sps = lazy_module("scipy.sparse")
 
 
 def _csr(lins: list[Lin], kind: str, order: int | None, width: int) -> sps.csr_matrix:

@@ -19,34 +19,42 @@ so the numeric path never goes through sympy.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
-import sympy as sp
 
 from ve_circuits._gc import paused_gc
+from ve_circuits._lazy import lazy_module
 from ve_circuits.analysis.conserved import conservation_candidates, eliminate_conserved
 from ve_circuits.checks import check_call
 from ve_circuits.errors import AnalysisError, TopologyError
 from ve_circuits.netlist.elements import Domain, Role, node_domains, refuse_switches
-from ve_circuits.netlist.expr import expr_text
 from ve_circuits.netlist.outputs import Output, parse_output
 from ve_circuits.netlist.parser import FRAME, Element, Netlist
+from ve_circuits.netlist.plain import is_plain, value_is_zero, value_text
 from ve_circuits.netlist.topology import (
+    UnionFind,
     check_network,
     dangling_nodes,
-    graph_of,
     normal_tree,
     winding_key,
 )
 
-__all__ = ["NumericStateSpace", "StateSpace", "numeric_state_space", "s", "state_space"]
+# s: made on first use by __getattr__ below
+__all__ = ["NumericStateSpace", "StateSpace", "numeric_state_space", "s", "state_space"]  # noqa: F822
 
-#: The Laplace variable used in every transfer function.
-s = sp.Symbol("s")
+sp = lazy_module("sympy")  # the symbolic path only: a numeric assembly of numbers needs none
+
+
+
+def __getattr__(name: str) -> object:
+    # ``s``, the Laplace variable used in every transfer function, is made on first use
+    # (``from ve_circuits.analysis.statespace import s`` works as before): a numeric
+    # assembly never needs sympy.
+    if name == "s":
+        return sp.Symbol("s")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 # Keys of the linear combinations the assembly works with.
 # ("z", i): state i;  ("zd", i): its derivative;  ("u", j, k): k-th derivative of input j;
@@ -111,7 +119,7 @@ class _Assembly:
         self.r_solution: list[Lin] | None = None
         self.zd_solution: list[Lin] | None = None
         self.z_dependent: dict[int, Lin] = {}
-        self._springs_graph: nx.MultiGraph | None = None
+        self._springs_graph: dict[str, list[tuple[str, Element]]] | None = None
         self._solve_dissipators()
         self._solve_states()
         self.z_dependent = self._springs_on_tree_springs()
@@ -121,7 +129,8 @@ class _Assembly:
     # -- numbers ------------------------------------------------------------
 
     def coef(self, element: Element) -> object:
-        value = element.kind.coefficient(sp.sympify(element.value))
+        value = element.value
+        value = element.kind.coefficient(value if is_plain(value) else sp.sympify(value))
         if self.numeric:
             return float(value)
         return value
@@ -249,7 +258,7 @@ class _Assembly:
         follows the coupling, not the size of the network.
         """
         n = len(equations)
-        forest = nx.utils.UnionFind(range(n))
+        forest = UnionFind(range(n))
         for i, eq in enumerate(equations):
             for key in eq:
                 if key[0] == unknown:
@@ -407,13 +416,12 @@ class _Assembly:
 
     def _static_displacement(self, a: str, b: str) -> Lin | None:
         """x(a) - x(b) from spring deflections and displacement sources, if a path exists."""
-        graph = self._displacement_graph()
-        if a not in graph or b not in graph or not nx.has_path(graph, a, b):
+        nodes = self.netlist.nodes
+        path = _path(self._displacement_graph(), a, b) if a in nodes and b in nodes else None
+        if path is None:
             return None
-        path = nx.shortest_path(graph, a, b)
         terms = []
-        for p, q in itertools.pairwise(path):
-            element = next(iter(graph.get_edge_data(p, q).values()))["element"]
+        for element, p in path:
             sign = 1 if element.a == p else -1
             if element.role is Role.A_SOURCE:
                 terms.append((sign, {("u", self.input_index[element.name], 0): 1}))
@@ -423,14 +431,15 @@ class _Assembly:
                               self.through(element)))
         return self.substitute(_combine(terms))
 
-    def _displacement_graph(self) -> nx.MultiGraph:
-        """Springs and displacement sources: built once, for every displacement output."""
+    def _displacement_graph(self) -> dict[str, list[tuple[str, Element]]]:
+        """Springs and integrated (displacement) sources as an adjacency list, in the
+        netlist's order: built once, for every displacement output."""
         if self._springs_graph is None:
-            graph = graph_of(self.netlist, [Role.T_STORE, Role.A_SOURCE])
-            graph.remove_edges_from([(u, v, k)
-                                     for u, v, k, d in graph.edges(keys=True, data=True)
-                                     if d["element"].role is Role.A_SOURCE
-                                     and not d["element"].kind.integrated])
+            graph: dict[str, list[tuple[str, Element]]] = {}
+            for e in self.netlist.elements:
+                if e.role is Role.T_STORE or (e.role is Role.A_SOURCE and e.kind.integrated):
+                    graph.setdefault(e.a, []).append((e.b, e))
+                    graph.setdefault(e.b, []).append((e.a, e))
             self._springs_graph = graph
         return self._springs_graph
 
@@ -452,9 +461,7 @@ class _Assembly:
                 return state, f"velocity v({element.a})-v({element.b}) across {what} [m/s]"
             return state, f"voltage across {element.name} [V]"
         if mech:
-            stiffness = expr_text(sp.sympify(element.value))
-            if not sp.sympify(element.value).is_Atom:
-                stiffness = f"({stiffness})"
+            stiffness = value_text(element.value)
             return f"f({element.name})", (f"force of spring {element.name}, "
                                           f"{stiffness}*(x({element.a})-x({element.b})) [N]")
         return f"i({element.name})", f"current through {element.name} [A]"
@@ -474,34 +481,70 @@ def _spring_cycles(springs: list[Element], displacements: list[Element]
     as springs whose stretch is the input itself (a spring in a loop with
     springs and a displacement source is fixed by the others and the input).
     """
-    graph = nx.Graph()
-    forest = nx.utils.UnionFind()
+    graph: dict[str, list[tuple[str, Element]]] = {}  # a forest: one path between two nodes
+    forest = UnionFind()
     states: list[Element] = []
     paths: dict[str, list] = {}
+
+    def join(e: Element) -> None:
+        forest.union(e.a, e.b)
+        graph.setdefault(e.a, []).append((e.b, e))
+        graph.setdefault(e.b, []).append((e.a, e))
+
     for e in displacements:  # no loop of sources alone (the topology check refuses it)
         if forest[e.a] != forest[e.b]:
-            forest.union(e.a, e.b)
-            graph.add_edge(e.a, e.b, element=e)
+            join(e)
     for e in springs:
-        a, b = e.a, e.b
-        if forest[a] == forest[b]:
-            path = nx.shortest_path(graph, a, b)
-            terms = []
-            for p, q in itertools.pairwise(path):
-                other = graph.edges[p, q]["element"]
-                terms.append((other.name, 1 if other.a == p else -1))
-            paths[e.name] = terms
+        if forest[e.a] == forest[e.b]:
+            paths[e.name] = [(other.name, 1 if other.a == p else -1)
+                             for other, p in _path(graph, e.a, e.b) or []]
             continue
-        forest.union(a, b)
-        graph.add_edge(a, b, element=e)
+        join(e)
         states.append(e)
     return states, paths
+
+
+def _path(graph: dict[str, list[tuple[str, Element]]], a: str, b: str
+          ) -> list[tuple[Element, str]] | None:
+    """A shortest path from ``a`` to ``b`` (breadth first) as (element, the node it is
+    left from) steps; ``None`` without one, ``[]`` from a node to itself.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 a 1\\nK1 a b 1\\nK2 b 0 1\\nF1 a 0 1")
+    >>> g = {}
+    >>> for e in net.elements[1:3]:
+    ...     g.setdefault(e.a, []).append((e.b, e)); g.setdefault(e.b, []).append((e.a, e))
+    >>> [(e.name, p) for e, p in _path(g, "a", "0")], _path(g, "a", "c")
+    ([('K1', 'a'), ('K2', 'b')], None)
+    """
+    if a == b:
+        return []
+    if a not in graph or b not in graph:
+        return None
+    came: dict[str, tuple[str, Element] | None] = {a: None}
+    frontier = [a]
+    while frontier and b not in came:
+        ahead = []
+        for here in frontier:
+            for there, element in graph[here]:
+                if there not in came:
+                    came[there] = (here, element)
+                    ahead.append(there)
+        frontier = ahead
+    if b not in came:
+        return None
+    steps: list[tuple[Element, str]] = []
+    node = b
+    while (step := came[node]) is not None:
+        node = step[0]
+        steps.append((step[1], node))
+    return steps[::-1]
 
 
 def _without_zero_dampers(netlist: Netlist) -> tuple[Netlist, frozenset[str]]:
     """The netlist without dashpots of zero damping (they carry no force: open links)."""
     zero = frozenset(e.name for e in netlist.elements
-                     if e.kind.zero_allowed and sp.sympify(e.value).is_zero is True)
+                     if e.kind.zero_allowed and value_is_zero(e.value))
     if not zero:
         return netlist, zero
     kept = tuple(e for e in netlist.elements if e.name not in zero)
@@ -795,7 +838,7 @@ class StateSpace:
         """The feedthrough as a polynomial matrix in ``s``: ``D + D1 s + D2 s^2 ...``."""
         out = sp.Matrix(self.D)
         for k, Dk in enumerate(self.D_derivatives, start=1):
-            out += Dk * s**k
+            out += Dk * sp.Symbol("s")**k
         return sp.ImmutableMatrix(out)
 
     def transfer_function(self, input: str, output: str) -> sp.Expr:
@@ -812,7 +855,7 @@ class StateSpace:
         extra = self.D_of_s()[i, j]
         if n == 0:
             return sp.cancel(extra)
-        M = s * sp.eye(n) - sp.Matrix(self.A)
+        M = sp.Symbol("s") * sp.eye(n) - sp.Matrix(self.A)
         x = M.LUsolve(sp.Matrix(self.B[:, j]))
         value = (sp.Matrix(self.C[i, :]) * x)[0, 0] + extra
         return sp.factor_terms(sp.cancel(sp.together(value)))

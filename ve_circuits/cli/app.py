@@ -9,6 +9,7 @@ unexpected failures.
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import signal
 import sys
@@ -16,26 +17,34 @@ import threading
 from collections.abc import Sequence
 
 from ve_circuits import __version__
-from ve_circuits.cli.analogy import register as register_analogy
-from ve_circuits.cli.analyze import register as register_analyze
-from ve_circuits.cli.check import register as register_check
 from ve_circuits.cli.common import EXIT_FAIL, EXIT_OK, EXIT_USAGE, INCLUDE_ROOT
-from ve_circuits.cli.course import register as register_course
-from ve_circuits.cli.demo import register as register_demo
-from ve_circuits.cli.fit import register as register_fit
-from ve_circuits.cli.materials import register as register_materials
-from ve_circuits.cli.pump import register as register_pump
-from ve_circuits.cli.simulate import register as register_simulate
-from ve_circuits.cli.symbolic import register as register_symbolic
-from ve_circuits.cli.teach import register as register_teach
-from ve_circuits.cli.unit import register as register_unit
-from ve_circuits.cli.wells import register as register_wells
 from ve_circuits.errors import VeCircuitsError
 
 __all__ = ["main"]
 
 
-def _build_parser() -> argparse.ArgumentParser:
+#: Each command module of ve_circuits.cli and the subcommands its ``register()`` adds, in
+#: the order of --help (docs/architecture.md: how to add a command).  A command runs
+#: with only its own module imported; --help, and a name not listed here, import them all.
+COMMANDS: dict[str, tuple[str, ...]] = {
+    "check": ("check",),
+    "symbolic": ("ss", "tf", "compare"),
+    "demo": ("demo",),
+    "analogy": ("analog", "spice"),
+    "simulate": ("simulate",),
+    "fit": ("fit",),
+    "wells": ("rodstring", "downhole", "fit-rods"),
+    "teach": ("draw",),
+    "materials": ("material", "equivalent", "fit-material"),
+    "pump": ("leakage", "predict"),
+    "analyze": ("analyze",),
+    "unit": ("torque", "design"),
+    "course": ("bode", "pzmap", "loop", "examples", "phase"),
+}
+
+
+def _build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; with ``command``, only the module that registers it is imported."""
     parser = argparse.ArgumentParser(
         prog="ve-circuits",
         description="Acausal circuit-analogy simulator for lumped viscoelastic mechanical "
@@ -43,22 +52,20 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    # One line per command module, in the order of --help (each module's register()
-    # adds its subcommands; docs/architecture.md: how to add a command).
-    register_check(sub)  # check
-    register_symbolic(sub)  # ss, tf, compare
-    register_demo(sub)  # demo
-    register_analogy(sub)  # analog, spice
-    register_simulate(sub)  # simulate
-    register_fit(sub)  # fit
-    register_wells(sub)  # rodstring, downhole
-    register_teach(sub)  # draw
-    register_materials(sub)  # material, equivalent, fit-material
-    register_pump(sub)  # leakage, predict
-    register_analyze(sub)  # analyze
-    register_unit(sub)  # torque, design
-    register_course(sub)  # bode, pzmap, loop, phase
+    modules = [m for m, names in COMMANDS.items() if command in names] or list(COMMANDS)
+    for module in modules:
+        importlib.import_module(f"ve_circuits.cli.{module}").register(sub)
     return parser
+
+
+def _command(argv: Sequence[str]) -> str | None:
+    """The subcommand named on the command line (the first argument that is not an
+    option: the top-level options take no value), or None.
+
+    >>> _command(["--version"]), _command(["simulate", "k.net"])
+    (None, 'simulate')
+    """
+    return next((arg for arg in argv if not arg.startswith("-")), None)
 
 
 def split_outputs(text: str) -> list[str]:
@@ -113,7 +120,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             # a signal ignored by the parent (nohup) stays ignored
             if signum is not None and signal.getsignal(signum) is not signal.SIG_IGN:
                 signal.signal(signum, _terminated)
-    parser = _build_parser()
+    parser = _build_parser(_command(sys.argv[1:] if argv is None else list(argv)))
     try:
         args = parser.parse_args(argv)
     except SystemExit as exit_:  # argparse: 2 for bad arguments, 0 for --help

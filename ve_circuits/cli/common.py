@@ -125,11 +125,18 @@ class TimedCommand:
 
 
 def load(path: str, params: Sequence[str] | None = None, *, numeric: bool = False,
-         domain: str | None = None) -> Netlist:
-    """Read a netlist, print its warnings, apply ``--param`` (and ``--numeric``)."""
-    from ve_circuits.netlist.parser import read_netlist
+         domain: str | None = None, plain: bool = False) -> Netlist:
+    """Read a netlist, print its warnings, apply ``--param`` (and ``--numeric``).
 
-    netlist = read_netlist(path, domain=domain, include_root=INCLUDE_ROOT.get())
+    ``plain``: a netlist of plain numbers is read without sympy (``parse_plain``: it
+    comes back numeric, with no parameters left to set), any other by the full parser.
+    """
+    from ve_circuits.netlist.parser import read_netlist, read_plain_netlist
+
+    if plain and domain is None:
+        netlist = read_plain_netlist(path, include_root=INCLUDE_ROOT.get())
+    else:
+        netlist = read_netlist(path, domain=domain, include_root=INCLUDE_ROOT.get())
     for warning in netlist.warnings:
         print(warning, file=sys.stderr)
     values = parse_param_options(params)

@@ -90,8 +90,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     # The --param values are applied once, by simulate(values=...): loading with them
     # too removed the parameters, and simulate then failed on "no parameter 'k'".
-    netlist = load(args.file)
     values = parse_param_options(args.param)
+    netlist = _load(args, values)
     try:
         netlist.with_values(values)  # unknown names and bad values: exit 2 here
     except KeyError as err:
@@ -161,6 +161,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+
+
+def _load(args: argparse.Namespace, values: dict[str, float]) -> Netlist:
+    """The netlist; plain numbers with nothing to set (an --input waveform may name the
+    netlist's parameters) are read without sympy (start-up, tests/test_startup.py)."""
+    return load(args.file, plain=not values and not args.energy and not args.input)
 
 
 def _has_valves(netlist: Netlist) -> bool:

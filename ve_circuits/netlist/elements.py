@@ -55,9 +55,11 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import sympy as sp
+if TYPE_CHECKING:
+    import sympy as sp
+
 
 __all__ = ["KINDS", "NONLINEAR_ROLES", "PLUNGER", "Domain", "ElementKind", "Role", "kind_for",
            "kind_of_name", "node_domains", "refuse_nonlinear", "refuse_switches"]

@@ -15,12 +15,12 @@ import numbers
 import re
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
+from fractions import Fraction
 from pathlib import Path
 from types import MappingProxyType
 
-import sympy as sp
-
 from ve_circuits._gc import paused_gc
+from ve_circuits._lazy import lazy_module
 from ve_circuits.checks import check_mapping
 from ve_circuits.errors import InputFileError, NetlistError
 from ve_circuits.netlist.elements import (
@@ -32,13 +32,6 @@ from ve_circuits.netlist.elements import (
     letters,
     node_domains,
 )
-from ve_circuits.netlist.expr import LIMITS as EXPR_LIMITS
-from ve_circuits.netlist.expr import (
-    ExpressionError,
-    approximate,
-    exact_digits,
-    parse_expression,
-)
 from ve_circuits.safeio import read_input
 
 __all__ = [
@@ -49,8 +42,15 @@ __all__ = [
     "Netlist",
     "SourceSpec",
     "parse_netlist",
+    "parse_plain",
     "read_netlist",
+    "read_plain_netlist",
 ]
+
+# sympy and the expression language are loaded on first use: a netlist of plain numbers
+# read by parse_plain (simulate's fast path) needs neither (tests/test_startup.py).
+sp = lazy_module("sympy")
+_expr = lazy_module("ve_circuits.netlist.expr")
 
 #: The reference node: the fixed frame (mechanical) or ground (electrical).
 FRAME = "0"
@@ -261,14 +261,16 @@ class Netlist:
         2
         """
         check_mapping(values, "Netlist.with_values")
+        if not values and not self.symbols and not self.defaults:
+            return self  # nothing to substitute: its values passed the checks when read
         subs: dict[sp.Symbol, sp.Expr] = {}
         for name, raw in values.items():
             subs[self._symbol(name)] = _to_number(raw, name, self.source)
         # Floats of every known number, to check each value before the exact
         # substitution: sympy would compute 2**k for k = 1e10 exactly.
         known = {**self.defaults, **subs}
-        env = {sym: approximate(val) for sym, val in known.items()}
-        sizes = {sym: exact_digits(val) for sym, val in known.items()}
+        env = {sym: _expr.approximate(val) for sym, val in known.items()}
+        sizes = {sym: _expr.exact_digits(val) for sym, val in known.items()}
         elements = []
         # A value met before with the same kind passed the same checks and gives the same
         # number: a 6,000-element ladder has three distinct values.
@@ -364,7 +366,7 @@ def _used_symbols(elements: Iterable[Element]) -> set[sp.Symbol]:
 
 
 def _no_names(name: str) -> sp.Expr:
-    raise ExpressionError(f"a parameter value must be a number, not the name {name!r}", 0)
+    raise _expr.ExpressionError(f"a parameter value must be a number, not the name {name!r}", 0)
 
 
 def _to_number(raw: object, name: str, source: str) -> sp.Expr:
@@ -384,17 +386,17 @@ def _to_number(raw: object, name: str, source: str) -> sp.Expr:
         raw = str(raw)
     if isinstance(raw, str):
         try:
-            value = parse_expression(raw.strip(), _no_names)
-            approximate(value)
-        except ExpressionError as err:
+            value = _expr.parse_expression(raw.strip(), _no_names)
+            _expr.approximate(value)
+        except _expr.ExpressionError as err:
             raise NetlistError(f"parameter {name}: bad value {raw[:40]!r}: {err.message}",
                                source=source,
                                expected="a number such as 4, -0.2, 2.5k or 1e-3") from None
         return value
     if isinstance(raw, sp.Basic) and not raw.free_symbols:
         try:
-            approximate(raw)
-        except ExpressionError as err:
+            _expr.approximate(raw)
+        except _expr.ExpressionError as err:
             raise NetlistError(f"parameter {name}: {err.message}", source=source,
                                expected="a finite real number") from None
         return raw
@@ -506,8 +508,8 @@ def _check_value(kind: ElementKind, value: sp.Expr, location: Location,
     """
     known = {sym: val for sym, val in env.items() if val is not None}
     try:
-        number = approximate(sp.sympify(value), known)
-    except ExpressionError as err:
+        number = _expr.approximate(sp.sympify(value), known)
+    except _expr.ExpressionError as err:
         raise location.error(f"value {_short(value)} of {kind.noun} {name} is not usable: "
                              f"{err.message}", expected=f"a finite {kind.value_name} in "
                              f"{kind.unit}") from None
@@ -527,12 +529,12 @@ def _check_size(element: Element, sizes: Mapping[sp.Symbol, float]) -> None:
     """Refuse a value whose exact substitution would compute a huge rational
     (``a**900`` with ``a = 1.2345678901`` has 9,000 digits) before ``xreplace`` does."""
     exprs = [element.value, *(element.source.args if element.source else ())]
-    digits = max(exact_digits(sp.sympify(x), sizes) for x in exprs)
-    if digits > EXPR_LIMITS["max_exact_digits"]:
+    digits = max(_expr.exact_digits(sp.sympify(x), sizes) for x in exprs)
+    if digits > _expr.LIMITS["max_exact_digits"]:
         raise element.location.error(
             f"the exact value of {element.name} with these parameter values would need about "
             f"{digits:.3g} digits (the limit for exact numbers is "
-            f"{EXPR_LIMITS['max_exact_digits']:g})",
+            f"{_expr.LIMITS['max_exact_digits']:g})",
             expected="parameter values with fewer digits, or a decimal value for the element")
 
 
@@ -995,8 +997,8 @@ class _Parser:
         definition = self.params.get(name)
         if definition is None:
             if name in _RESERVED:
-                raise ExpressionError(f"{name!r} is reserved (s is the Laplace variable, t is "
-                                      "time) and cannot be a parameter", 0)
+                raise _expr.ExpressionError(f"{name!r} is reserved (s is the Laplace variable, "
+                                            "t is time) and cannot be a parameter", 0)
             # A name with no .param value is a free symbol.
             if name not in self.symbols:
                 twins = [p for p in self.params if p.lower() == name.lower()]
@@ -1038,8 +1040,8 @@ class _Parser:
         if len(text) > 1 and (text[0], text[-1]) in (("{", "}"), ("'", "'")):
             raw = text[1:-1]
         try:
-            value = parse_expression(raw, resolve)
-        except ExpressionError as err:
+            value = _expr.parse_expression(raw, resolve)
+        except _expr.ExpressionError as err:
             shown = text if len(text) <= 60 else text[:57] + "..."
             raise location.error(f"bad value {shown!r} for {what}: {err.message}",
                                  expected="a number (with optional suffix T G MEG K M U N P F),"
@@ -1205,7 +1207,7 @@ class _Parser:
         for value, what, unit in ((ron, "open resistance Ron", "Pa*s/m^3 (0: ideal)"),
                                   (popen, "opening pressure Popen", "Pa")):
             _check_value(kind, value, loc, env, argument=True, name=name)  # finite, real
-            number = approximate(sp.sympify(value), {k: v for k, v in env.items()
+            number = _expr.approximate(sp.sympify(value), {k: v for k, v in env.items()
                                                      if v is not None})
             if number is not None and number < 0:
                 shown = _short(value) if not sp.sympify(value).free_symbols else \
@@ -1243,7 +1245,7 @@ class _Parser:
             options[key] = self._value(text, loc, resolve, what=f"{key} of {kind.noun} {name}")
         env = {k: v for k, v in self._floats().items() if v is not None}
         value, tag, spec_args = element_options(kind, name, options, loc, usage,
-                                                lambda x: approximate(sp.sympify(x), env))
+                                                lambda x: _expr.approximate(sp.sympify(x), env))
         return Element(name, kind, nodes, value, loc, SourceSpec(tag, spec_args))
 
     def _floats(self) -> dict[sp.Symbol, float | None]:
@@ -1255,7 +1257,7 @@ class _Parser:
         """
         size, floats = self._float_cache
         if size != len(self.defaults):
-            floats = {sym: approximate(val) for sym, val in self.defaults.items()}
+            floats = {sym: _expr.approximate(val) for sym, val in self.defaults.items()}
             self._float_cache = (len(self.defaults), floats)
         return dict(floats)
 
@@ -1307,7 +1309,7 @@ class _Parser:
     def _check_times(wave: str, args: tuple[sp.Expr, ...], env: Mapping[sp.Symbol, float],
                      loc: Location) -> None:
         """The time arguments that are numbers must make sense (as ngspice requires)."""
-        values = [approximate(a, env) for a in args]
+        values = [_expr.approximate(a, env) for a in args]
         if wave == "PWL":
             times = values[0::2]
             for i in range(1, len(times)):
@@ -1546,6 +1548,191 @@ def parse_netlist(text: str, *, source: str = "<string>", domain: Domain | str |
         warnings=tuple(parser.warnings),
         initial=tuple(initial),
     )
+
+
+# ---------------------------------------------------------------------------
+# The plain fast path: numbers only, no sympy
+# ---------------------------------------------------------------------------
+
+_PLAIN_NUMBER = re.compile(r"-?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d{1,3})?(meg|[tgkmunpf])?",
+                           re.IGNORECASE)
+_PLAIN_SCALE = {"t": 12, "g": 9, "meg": 6, "k": 3, "m": -3, "u": -6, "n": -9, "p": -12,
+                "f": -15}
+_PLAIN_ROLES = (Role.A_STORE, Role.T_STORE, Role.DISSIPATOR, Role.A_SOURCE, Role.T_SOURCE)
+
+
+def _plain_number(text: str) -> Fraction | None:
+    """A plain number as :func:`ve_circuits.netlist.expr.parse_number` reads it, or None
+    for anything else (a capital ``M``: SPICE's milli, which the full parser warns of)."""
+    match = _PLAIN_NUMBER.fullmatch(text)
+    if match is None or len(text) > 40 or "M" in text:
+        return None
+    suffix = match.group(1)
+    value = Fraction(text[: len(text) - len(suffix)] if suffix else text)
+    if suffix:
+        value *= Fraction(10) ** _PLAIN_SCALE[suffix.lower()]
+    if value and not 1e-290 < abs(value) < 1e290:  # the full parser's range checks
+        return None
+    return value
+
+
+def _plain_value(text: str, params: Mapping[str, Fraction]) -> Fraction | None:
+    """``4``, ``2.5k``, ``k`` or ``{k}`` of a plain netlist; None otherwise."""
+    if len(text) > 2 and text[0] == "{" and text[-1] == "}":
+        text = text[1:-1].strip()
+    if text in params:
+        return params[text]
+    return _plain_number(text)
+
+
+def _plain_lines(text: str) -> list[tuple[int, str, str]] | None:
+    """(line number, raw line, body) of the lines that are not blank or comments, up
+    to ``.end``; None for anything the full parser must see (continuations, control
+    characters, a domain named in a header comment)."""
+    if text.startswith("\ufeff") or _CONTROL_RE.search(text):
+        return None
+    out = []
+    for number, raw in enumerate(physical_lines(text), start=1):
+        stripped = raw.strip()
+        if stripped.startswith("*") and "(domain=" in stripped:
+            return None
+        if not stripped or stripped.startswith("*"):
+            continue
+        if stripped.startswith("+"):
+            return None
+        body = stripped.split(";", 1)[0].strip()
+        if body.split(None, 1)[0].lower() == ".end" if body else False:
+            break
+        if body:
+            out.append((number, raw, body))
+    return out
+
+
+def _plain_directives(lines: list[tuple[int, str, str]]
+                      ) -> tuple[str | None, dict[str, Fraction]] | None:
+    """The ``.title`` and the ``.param`` numbers; None for any other directive (or a
+    ``.domain`` after an element line, which the full parser refuses)."""
+    title, params, elements_seen = None, {}, False
+    for _, _, body in lines:
+        word, rest = [*body.split(None, 1), ""][:2]
+        word = word.lower()
+        if not word.startswith("."):
+            elements_seen = True
+        elif word == ".title":
+            title = rest.strip()
+        elif word == ".domain" and rest.strip().lower() == "mechanical" and not elements_seen:
+            continue
+        elif word == ".param" and rest.split():
+            for item in rest.split():
+                name, sep, value = item.partition("=")
+                number = _plain_number(value) if sep else None
+                if (number is None or not _PARAM_NAME_RE.fullmatch(name)
+                        or name in _RESERVED or name in params):
+                    return None
+                params[name] = number
+        else:
+            return None
+    return title, params
+
+
+def _plain_element(body: str, location: Location, params: Mapping[str, Fraction]
+                   ) -> Element | None:
+    """One element line of a plain netlist, as the full parser reads it, or None."""
+    fields = body.split()
+    name = fields[0]
+    kind = kind_of_name(Domain.MECHANICAL, name) if _NAME_RE.fullmatch(name) else None
+    if kind is None or kind.domain is not Domain.MECHANICAL or kind.role not in _PLAIN_ROLES:
+        return None
+    # no waveform, expression or option; braces only around the whole value ({k})
+    if any(ch in body for ch in "()='") or body.count("{") + body.count("}") not in (0, 2):
+        return None
+    nodes_text = fields[1:-1]
+    if not all(_NODE_RE.fullmatch(n) for n in nodes_text):
+        return None
+    nodes = tuple(FRAME if n.lower() in _FRAME_ALIASES else n.lower() for n in nodes_text)
+    if kind.grounded:  # 'M1 top m' or 'M1 top 0 m' (the nodes kept as written)
+        if not 1 <= len(nodes) <= 2 or nodes[0] == FRAME or (len(nodes) == 2
+                                                              and nodes[1] != FRAME):
+            return None
+    elif len(nodes) != 2 or nodes[0] == nodes[1]:
+        return None
+    value = _plain_value(fields[-1], params)
+    if value is None:
+        return None
+    if not kind.is_source and kind.positive and not (value > 0 or (kind.zero_allowed
+                                                                   and value == 0)):
+        return None  # the full parser says what is wrong, at the line
+    source = SourceSpec("DC", (value,)) if kind.is_source else None
+    return Element(name.upper(), kind, nodes, value, location, source)
+
+
+def parse_plain(text: str, *, source: str = "<string>") -> Netlist | None:
+    """A netlist of plain numbers read without sympy, or None when it is not one.
+
+    *Plain*: mechanical elements (masses, springs, dashpots, inerters, force and
+    motion sources with constant values), ``.title``, ``.domain mechanical``,
+    ``.param NAME=NUMBER`` and ``.end``; each value a number with an optional scale
+    suffix, a parameter name or ``{name}``.  Anything else -- expressions,
+    waveforms, subcircuits, includes, ``.ic``, a capital ``M`` (milli, warned of),
+    a value out of range, a duplicate name -- returns None, and the full
+    :func:`parse_netlist` reads it (and says what is wrong).
+
+    The netlist returned is the full parser's with every parameter substituted
+    (``parse_netlist(text).numeric()``): the same elements, nodes, order and
+    locations, its values ``fractions.Fraction`` (exact, as sympy's ``Rational``);
+    it has no parameters, so ``--param`` needs the full parser.
+
+    Examples
+    --------
+    >>> net = parse_plain(".param k=4\\nM1 top 1\\nK1 top 0 k\\nF1 top 0 {k}")
+    >>> [(e.name, e.nodes, str(e.value)) for e in net.elements]
+    [('M1', ('top',), '1'), ('K1', ('top', '0'), '4'), ('F1', ('top', '0'), '4')]
+    >>> parse_plain("K1 a 0 {2*k}") is None
+    True
+    """
+    lines = _plain_lines(text) if isinstance(text, str) else None
+    directives = _plain_directives(lines) if lines else None
+    if directives is None:
+        return None
+    title, params = directives
+    elements: list[Element] = []
+    for number, raw, body in lines:
+        if body.startswith("."):
+            continue
+        element = _plain_element(body, Location(source, number, raw), params)
+        if element is None or len(elements) >= MAX_ELEMENTS:
+            return None
+        elements.append(element)
+    if not elements or len({e.name for e in elements}) != len(elements):
+        return None
+    return Netlist(title=title or source, domain=Domain.MECHANICAL, elements=tuple(elements),
+                   defaults=MappingProxyType({}), symbols=MappingProxyType({}), source=source)
+
+
+def read_plain_netlist(path: str | Path, *, include_root: str | Path | None = None
+                       ) -> Netlist:
+    """Read a netlist file by :func:`parse_plain` when it is plain, else by the full parser
+    (:func:`read_netlist`: the same errors).  A plain netlist comes back numeric.
+
+    Raises
+    ------
+    InputFileError
+        As :func:`read_netlist`.
+    NetlistError
+        As :func:`read_netlist`.
+    TypeError
+        ``path`` is not a path.
+    """
+    if not isinstance(path, (str, Path)):
+        raise TypeError(f"read_plain_netlist: expected a path (str or pathlib.Path), got "
+                        f"{type(path).__name__}")
+    path = Path(path)
+    data = read_input(path, what="a netlist file")
+    text = decode_netlist_bytes(data, str(path))
+    plain = parse_plain(text, source=str(path))
+    if plain is not None:
+        return plain
+    return parse_netlist(text, source=str(path), include_root=include_root)
 
 
 def _check_parse_arguments(text: object, source: object, base_dir: object,

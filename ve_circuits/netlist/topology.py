@@ -1,8 +1,10 @@
 """Network topology: the checks made before any algebra, and the normal tree.
 
-The network is a networkx multigraph whose edges are elements (a mass is an
-edge from its node to the frame).  The checks find what would make the motion
-undetermined or over-determined and name the elements and their lines.
+The network is a multigraph whose edges are elements (a mass is an edge from its
+node to the frame).  The checks find what would make the motion undetermined or
+over-determined and name the elements and their lines.  A network that passes is
+checked with a union-find alone; networkx is imported only to name the elements
+of a failure (and by :func:`graph_of`), so a numeric run does not load it.
 """
 
 from __future__ import annotations
@@ -11,20 +13,61 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from itertools import pairwise
 
-import networkx as nx
-
+from ve_circuits._lazy import lazy_module
 from ve_circuits.errors import TopologyError
 from ve_circuits.netlist.elements import Role
 from ve_circuits.netlist.parser import FRAME, Element, Netlist
 
-__all__ = ["NormalTree", "check_network", "dangling_nodes", "graph_of", "normal_tree",
-           "winding_key", "windings"]
+__all__ = ["NormalTree", "UnionFind", "check_network", "dangling_nodes", "graph_of",
+           "normal_tree", "winding_key", "windings"]
+
+nx = lazy_module("networkx")
 
 # Normal-tree priority: sources of the across variable first, through sources never.
 _TREE_PRIORITY = {Role.A_SOURCE: 0, Role.A_STORE: 1, Role.DISSIPATOR: 2, Role.T_STORE: 3,
                   Role.T_SOURCE: 4}
 # A plunger (gyrator) is never a tree branch: each of its two node pairs ("windings")
 # is a link whose through variable the other pair's across variable sets.
+
+
+class UnionFind:
+    """Disjoint sets of hashable items (networkx's ``UnionFind`` without networkx).
+
+    ``forest[x]`` is the representative of ``x``'s set (a new item is a set of its
+    own); ``union(a, b)`` joins two sets; ``to_sets()`` lists them.
+
+    >>> forest = UnionFind(["a", "b", "c"])
+    >>> forest.union("a", "b")
+    >>> forest["a"] == forest["b"], forest["a"] == forest["c"]
+    (True, False)
+    >>> sorted(sorted(s) for s in forest.to_sets())
+    [['a', 'b'], ['c']]
+    """
+
+    def __init__(self, items: Iterable[object] = ()) -> None:
+        self.parent: dict[object, object] = {x: x for x in items}
+
+    def __getitem__(self, item: object) -> object:
+        parent = self.parent
+        root = parent.setdefault(item, item)
+        while parent[root] != root:
+            root = parent[root]
+        while parent[item] != root:  # path compression
+            parent[item], item = root, parent[item]
+        return root
+
+    def union(self, a: object, b: object) -> None:
+        """Join the sets of ``a`` and ``b``."""
+        ra, rb = self[a], self[b]
+        if ra != rb:
+            self.parent[rb] = ra
+
+    def to_sets(self) -> list[set[object]]:
+        """The sets, each once."""
+        groups: dict[object, set[object]] = {}
+        for item in self.parent:
+            groups.setdefault(self[item], set()).add(item)
+        return list(groups.values())
 
 
 def winding_key(name: str, port: int) -> str:
@@ -112,6 +155,8 @@ def check_network(netlist: Netlist) -> tuple[str, ...]:
                          f"mass {element.name} has second node {element.nodes[1]!r}: a mass is "
                          "always referenced to the inertial frame",
                          f"'{element.name} NODE VALUE' or '{element.name} NODE 0 VALUE'")
+    if _passes(netlist):
+        return _dangling_warnings(netlist)
     full = graph_of(netlist)
     for component in nx.connected_components(full):
         if FRAME not in component:
@@ -163,11 +208,49 @@ def check_network(netlist: Netlist) -> tuple[str, ...]:
             f"{_describe(cut)} separate node(s) {', '.join(sorted(component))} from the frame",
             "a mass, spring or dashpot at the nodes the source drives",
         )
-    warnings = []
-    for node, element in dangling_nodes(netlist).items():
-        warnings.append(f"{element.location}: warning: node {node!r} is connected only to "
-                        f"{element.name}")
-    return tuple(warnings)
+    return _dangling_warnings(netlist)  # pragma: no cover (_passes said it fails)
+
+
+def _dangling_warnings(netlist: Netlist) -> tuple[str, ...]:
+    return tuple(f"{element.location}: warning: node {node!r} is connected only to "
+                 f"{element.name}" for node, element in dangling_nodes(netlist).items())
+
+
+def _edges(netlist: Netlist, roles: Iterable[Role] | None = None) -> list[tuple[str, str]]:
+    """The node pairs of :func:`graph_of`'s edges, without building the graph."""
+    wanted = set(roles) if roles is not None else None
+    pairs: list[tuple[str, str]] = []
+    for element in netlist.elements:
+        if wanted is not None and element.role not in wanted:
+            continue
+        pairs.extend(windings(element) if element.role is Role.GYRATOR
+                     else [(element.a, element.b)])
+    return pairs
+
+
+def _passes(netlist: Netlist) -> bool:
+    """Whether :func:`check_network`'s three checks all pass (union-find only).
+
+    Every component of the whole graph holds the frame; no edge of the across
+    sources closes a loop; every component without the through sources and
+    plungers holds the frame.  A failure is then named by the networkx code.
+    """
+    def all_reach_frame(pairs: list[tuple[str, str]]) -> bool:
+        forest = UnionFind(netlist.nodes)
+        for a, b in pairs:
+            forest.union(a, b)
+        frame = forest[FRAME]
+        return all(forest[node] == frame for node in netlist.nodes)
+
+    if not all_reach_frame(_edges(netlist)):
+        return False
+    forest = UnionFind()
+    for a, b in _edges(netlist, [Role.A_SOURCE]):
+        if forest[a] == forest[b]:
+            return False
+        forest.union(a, b)
+    return all_reach_frame(_edges(netlist, [r for r in Role
+                                            if r not in (Role.T_SOURCE, Role.GYRATOR)]))
 
 
 def _crosses(element: Element, component: set[str]) -> bool:
@@ -199,7 +282,7 @@ def normal_tree(netlist: Netlist) -> NormalTree:
     """Choose a normal tree (sources, then masses, dashpots, springs) of a checked network."""
     order = sorted((e for e in netlist.elements if e.role is not Role.GYRATOR),
                    key=lambda e: _TREE_PRIORITY[e.role])
-    forest = nx.utils.UnionFind(netlist.nodes)
+    forest = UnionFind(netlist.nodes)
     tree: list[Element] = []
     links: list[Element] = []
     for element in order:

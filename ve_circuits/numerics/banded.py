@@ -35,15 +35,17 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse as sps
 from numpy.typing import NDArray
-from scipy.sparse.csgraph import breadth_first_order, reverse_cuthill_mckee
-from scipy.sparse.linalg import splu
 
+from ve_circuits._lazy import lazy_module
 from ve_circuits.budget import check_memory
 
 __all__ = ["ClassicalModes", "classical_modes"]
+
+sla = lazy_module("scipy.linalg")  # loaded when used (start-up: tests/test_startup.py)
+sps = lazy_module("scipy.sparse")
+csgraph = lazy_module("scipy.sparse.csgraph")
+spla = lazy_module("scipy.sparse.linalg")
 
 FloatArray = NDArray[np.float64]
 
@@ -137,7 +139,7 @@ class ClassicalModes:
         x = np.empty(2 * vi.size)
         x[vi] = (Phi @ qv) / s
         if "lu" not in self._cache:
-            self._cache["lu"] = splu(sps.csc_matrix(A12))
+            self._cache["lu"] = spla.splu(sps.csc_matrix(A12))
         x[fi] = self._cache["lu"].solve((Phi @ (w * qf)) / s)
         return x
 
@@ -147,7 +149,7 @@ class ClassicalModes:
         if isinstance(Phi, TridiagonalVectors):
             Phi = Phi.full()
         Vv = (Phi / s[:, None])[:, src] * P[0][None, :]
-        lu = splu(sps.csc_matrix(A12))
+        lu = spla.splu(sps.csc_matrix(A12))
         Vf = lu.solve(np.ascontiguousarray(Phi / s[:, None] * w[None, :]))[:, src]
         V = np.empty((2 * vi.size, src.size), dtype=complex)
         V[vi] = Vv
@@ -201,7 +203,7 @@ def classical_modes(A, B: FloatArray, C: FloatArray, x0: FloatArray) -> Classica
     Ks = 0.5 * (Ks + Ks.T)
     Cs = 0.5 * (Cs + Cs.T)
     try:
-        lu = splu(A12)
+        lu = spla.splu(A12)
     except RuntimeError:  # exactly singular
         return None
     eig = _eigh_sparse(Ks)
@@ -356,7 +358,7 @@ def _symmetriser(Kq: sps.csr_matrix) -> FloatArray | None:
     for root in range(n):
         if seen[root]:
             continue
-        order, pred = breadth_first_order(graph, root, directed=False)
+        order, pred = csgraph.breadth_first_order(graph, root, directed=False)
         seen[order] = True
         for j in order[1:].tolist():
             i = int(pred[j])
@@ -384,7 +386,7 @@ def _eigh_sparse(Ks: sps.csr_matrix) -> tuple[FloatArray, FloatArray, str] | Non
     band = int(np.max(np.abs(coo.row - coo.col), initial=0))
     perm = None
     if band > 1:
-        perm = reverse_cuthill_mckee(Ks, symmetric_mode=True)
+        perm = csgraph.reverse_cuthill_mckee(Ks, symmetric_mode=True)
         Kp = Ks[perm][:, perm].tocoo()
         band_p = int(np.max(np.abs(Kp.row - Kp.col), initial=0))
         if band_p < band:

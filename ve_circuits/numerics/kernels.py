@@ -21,11 +21,14 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
+
+from ve_circuits._lazy import lazy_module
 
 __all__ = ["MODAL_MAX_STATES", "PADE13_THETA", "FohMatrices", "eigen_form", "foh_step",
            "modal_factors", "periodic_modal", "phi12"]
+
+sla = lazy_module("scipy.linalg")  # loaded when used (start-up: tests/test_startup.py)
 
 FloatArray = NDArray[np.float64]
 
@@ -88,7 +91,7 @@ def eigen_form(A: FloatArray) -> tuple[NDArray, NDArray, NDArray, float] | None:
     >>> lam.real.tolist(), cond
     ([-1.0, -2.0], 1.0)
     """
-    lam, V = sla.eig(A, check_finite=False)
+    lam, V = np.linalg.eig(A)  # LAPACK geev, as scipy.linalg.eig (no scipy import)
     try:
         W = np.linalg.inv(V)
     except np.linalg.LinAlgError:

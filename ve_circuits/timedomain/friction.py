@@ -43,9 +43,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
-from scipy.optimize import brentq
 
+from ve_circuits._lazy import lazy_module
 from ve_circuits.budget import EVENT_BUDGET, check_events
 from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.expm_small import expm_small
@@ -53,6 +52,8 @@ from ve_circuits.numerics.kernels import eigen_form, phi12
 
 __all__ = ["ChatteringError", "EventResponse", "EventSystem", "Nonlinear", "PhaseEvent",
            "simulate_events"]
+
+sla = lazy_module("scipy.linalg")  # loaded when used: every simulate imports this module
 
 STICK, FREE = 0, 0
 PHASE_NAMES = {("friction", 0): "stick", ("friction", 1): "slip+", ("friction", -1): "slip-",
@@ -346,6 +347,8 @@ class _Run:
                 lo = next((h * 0.5 ** k for k in _PROBES if g(h * 0.5 ** k) > 0), None)
                 if lo is None or g0[r] < -tol0[r]:
                     return 0.0, int(r)  # violated at once: a transition at this instant
+            from scipy.optimize import brentq  # lazily: every simulate reaches this module
+
             root = brentq(g, lo, h, xtol=self.time_tol, rtol=4 * np.finfo(float).eps)
             if best is None or root < best[0]:
                 best = (root, int(r))

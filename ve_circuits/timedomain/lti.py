@@ -96,10 +96,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse as sps
 from numpy.typing import ArrayLike, NDArray
 
+from ve_circuits._lazy import issparse, lazy_module
 from ve_circuits.budget import check_memory
 from ve_circuits.numerics.banded import ClassicalModes, classical_modes
 from ve_circuits.numerics.kernels import (
@@ -123,6 +122,9 @@ __all__ = [
     "simulate_lti",
 ]
 
+sla = lazy_module("scipy.linalg")  # loaded when used (start-up: tests/test_startup.py)
+sps = lazy_module("scipy.sparse")
+
 FloatArray = NDArray[np.float64]
 Method = Literal["auto", "modal", "dense", "classical"]
 
@@ -134,6 +136,10 @@ _BLOCK_ELEMENTS = 4_000_000
 #: Samples times modes of a uniform run above which lfilter is worth importing scipy.signal
 #: for (about 0.3 s of CPU on a quiet machine, against a few ns an element saved).
 _LFILTER_MIN = 20_000_000
+#: Samples up to which the mode recurrence is a loop over the samples (all modes at once)
+#: rather than LAPACK's banded solve: a few microseconds a sample, against scipy.linalg's
+#: import (0.2-0.4 s) for a short run.
+_LOOP_MAX_SAMPLES = 5_000
 # Flush-to-zero in the dense engine.  expm of a sparse (e.g. chain) A has
 # entries decaying super-exponentially away from the diagonal; products of
 # such entries with small states are subnormal floats, which make BLAS
@@ -211,7 +217,7 @@ class LtiResponse:
 
 def _matrix(name: str, value: ArrayLike, shape: tuple[int | None, int | None]) -> FloatArray:
     """Return ``value`` as a finite 2-D float array with the given shape."""
-    if sps.issparse(value):  # B, C, D of a sparse model: states x inputs, outputs x states
+    if issparse(value):  # B, C, D of a sparse model: states x inputs, outputs x states
         value = value.toarray()
     try:
         arr = np.asarray(value, dtype=float)
@@ -244,7 +250,7 @@ def _system(
 
     ``A`` may be a scipy.sparse matrix (kept sparse, as CSR).
     """
-    if sps.issparse(A):
+    if issparse(A):
         A_ = sps.csr_matrix(A, dtype=float)
         if A_.ndim != 2 or not np.all(np.isfinite(A_.data)):
             raise ValueError("A contains NaN or inf")
@@ -631,7 +637,7 @@ def _respond(
         raise ValueError(f"method must be one of {', '.join(map(repr, _METHODS))}, got {method!r}")
     n = A.shape[0]
     if n > 0 and t.size > 1 and (method == "classical" or (
-            method == "auto" and (n >= _CLASSICAL_MIN_STATES or sps.issparse(A)))):
+            method == "auto" and (n >= _CLASSICAL_MIN_STATES or issparse(A)))):
         modes = classical_modes(A, B, C, x0)
         if modes is not None and modes.cond <= MODAL_COND_LIMIT:
             return classical_response(modes, A, B, C, D, D1, t, u, x0, periodic=periodic)
@@ -663,7 +669,7 @@ _DENSE_COPIES = 6
 
 
 def _dense(A: FloatArray | sps.spmatrix) -> FloatArray:
-    if not sps.issparse(A):
+    if not issparse(A):
         return A  # type: ignore[return-value]
     n = A.shape[0]
     check_memory(8.0 * _DENSE_COPIES * n * n, what=f"the dense time engines on {n} states "
@@ -735,7 +741,7 @@ def _exo_response(A, B, C, D, D1, t, u, x0) -> LtiResponse | None:
     not safely diagonalisable, or a mode resonates with a generator.
     """
     n = A.shape[0]
-    sparse = sps.issparse(A)
+    sparse = issparse(A)
     if sparse:
         A = sps.csr_matrix(A)
 
@@ -1044,11 +1050,19 @@ def _modal_run(
     ab = np.zeros((2, N), dtype=lam.dtype)
     ab[0] = 1.0
     rhs = np.empty((N, 1), dtype=lam.dtype)
-    tbtrs = sla.get_lapack_funcs("tbtrs", (rhs,))
+    # A short run steps all modes of a block at once (a loop over the samples): the same
+    # recurrence as ?tbtrs, without importing scipy.linalg for it (start-up).
+    tbtrs = sla.get_lapack_funcs("tbtrs", (rhs,)) if N > _LOOP_MAX_SAMPLES else None
     for s in range(0, lam.size, nb):
         sl_ = slice(s, s + nb)
         ub = u @ Bm[sl_].T  # (N, nb)
         g = c0[key, sl_] * ub[:-1] + c1[key, sl_] * ub[1:]
+        if tbtrs is None:
+            zb, dk = z[:, sl_], decay[key, sl_]
+            zb[0] = z0[sl_]
+            for k in range(N - 1):
+                zb[k + 1] = dk[k] * zb[k] + g[k]
+            continue
         for jj, j in enumerate(range(s, min(s + nb, lam.size))):
             ab[1, :-1] = -decay[key, j]
             rhs[0, 0] = z0[j]
@@ -1283,7 +1297,7 @@ def periodic_steady_state(
     u_[-1] = u_[0]
     n = A_.shape[0]
     if n > 0 and (method == "classical" or (method == "auto" and (
-            n >= _CLASSICAL_MIN_STATES or sps.issparse(A_)))):
+            n >= _CLASSICAL_MIN_STATES or issparse(A_)))):
         modes = classical_modes(A_, B_, C_, np.zeros(n))
         if modes is not None and modes.cond <= MODAL_COND_LIMIT:
             T = float(t_[-1] - t_[0])

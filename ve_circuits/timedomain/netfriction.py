@@ -22,8 +22,8 @@ from dataclasses import dataclass, replace
 from types import SimpleNamespace
 
 import numpy as np
-import sympy as sp
 
+from ve_circuits._lazy import lazy_module
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import NONLINEAR_ROLES, Domain, Role, kind_for
 from ve_circuits.netlist.parser import FRAME, Element, Netlist, SourceSpec
@@ -37,6 +37,8 @@ from ve_circuits.timedomain.friction import (
 
 __all__ = ["NonlinearResponse", "check_nonlinear", "event_system", "has_nonlinear",
            "simulate_nonlinear"]
+
+sp = lazy_module("sympy")  # loaded when used: simulate imports this module for every netlist
 
 
 def has_nonlinear(netlist: Netlist) -> bool:

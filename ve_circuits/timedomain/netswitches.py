@@ -45,8 +45,8 @@ from dataclasses import dataclass, replace
 from types import SimpleNamespace
 
 import numpy as np
-import sympy as sp
 
+from ve_circuits._lazy import lazy_module
 from ve_circuits.errors import AnalysisError, ResourceError, TopologyError
 from ve_circuits.netlist.elements import Domain, Role, kind_for
 from ve_circuits.netlist.outputs import Output, parse_output
@@ -72,6 +72,8 @@ __all__ = [
     "simulate_switches",
     "switch_network",
 ]
+
+sp = lazy_module("sympy")  # loaded when used: simulate imports this module for every netlist
 
 
 #: At most this many valves in one netlist (each of the 2^n valve states is assembled).

@@ -29,7 +29,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse.linalg import LinearOperator, gmres
 
 from ve_circuits.budget import check_memory
 from ve_circuits.errors import AnalysisError
@@ -180,6 +179,8 @@ def krylov_start(modes: ClassicalModes, T: float, b: FloatArray, *, cond: float
     if scale == 0.0:
         return KrylovStart(np.zeros(n), 0, 0.0, tol, amplification)
     x0 = inverse(b)
+    from scipy.sparse.linalg import LinearOperator, gmres  # used here only (start-up)
+
     op = LinearOperator((n, n), matvec=march, dtype=float)
     pre = LinearOperator((n, n), matvec=inverse, dtype=float)
     x0, _ = gmres(op, b, x0=x0, M=pre, rtol=0.1 * tol, atol=0.0, restart=MAX_PRODUCTS,

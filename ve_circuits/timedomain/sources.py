@@ -11,19 +11,24 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import sympy as sp
-
+from ve_circuits._lazy import lazy_module
 from ve_circuits.errors import AnalysisError, NetlistError
 from ve_circuits.netlist.parser import Element, Netlist, parse_netlist
+from ve_circuits.netlist.plain import is_plain
 from ve_circuits.timedomain import waveforms as wf
 from ve_circuits.timedomain.series import load_series
 
 __all__ = ["parse_waveform", "source_waveform"]
 
+sp = lazy_module("sympy")  # values of a parse_plain netlist are plain numbers
+
 
 def _floats(spec_args: Sequence[sp.Expr], element: Element) -> list[float]:
     out = []
     for arg in spec_args:
+        if is_plain(arg):  # a number of parse_plain: no sympy
+            out.append(float(arg))
+            continue
         value = sp.sympify(arg)
         if value.free_symbols:
             names = ", ".join(sorted(str(s) for s in value.free_symbols))

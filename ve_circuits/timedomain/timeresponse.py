@@ -49,10 +49,9 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse as sps
 from numpy.typing import ArrayLike, NDArray
 
+from ve_circuits._lazy import issparse, lazy_module
 from ve_circuits.analysis.health import check_numerical_health
 from ve_circuits.analysis.sparse_assembly import sparse_state_space
 from ve_circuits.analysis.statespace import NumericStateSpace, numeric_state_space
@@ -78,6 +77,9 @@ from ve_circuits.timedomain.progress import stderr_progress
 from ve_circuits.timedomain.series import load_series
 from ve_circuits.timedomain.sources import parse_waveform, source_waveform
 from ve_circuits.units import LBF
+
+sla = lazy_module("scipy.linalg")  # loaded when used: a small run needs numpy alone
+sps = lazy_module("scipy.sparse")
 
 __all__ = [
     "LBF",
@@ -299,19 +301,19 @@ def _plan(ss: NumericStateSpace, waves: Sequence[wf.Waveform]) -> _Plan:
             size = mode.S.shape[0]
             modes.append((j, mode, slice(k, k + size)))
             k += size
-    sparse = sps.issparse(ss.A)
+    sparse = issparse(ss.A)
     if sparse:
         # C, and the classical engine's complex modal projection of it (twice its size)
         check_memory(24.0 * p * k, what=f"the output matrices ({p} outputs x {k} states)",
                      advice="ask for fewer outputs (--to)")
-    Bp = ss.B.toarray() if sps.issparse(ss.B) else ss.B
+    Bp = ss.B.toarray() if issparse(ss.B) else ss.B
     extra = k - n
     AR = np.zeros((n, extra))  # the generators drive the plant through B
     AS = np.zeros((extra, extra))
     B = np.zeros((k, m))
     B[:n] = Bp
     C = np.zeros((p, k))
-    C[:, :n] = ss.C.toarray() if sps.issparse(ss.C) else ss.C
+    C[:, :n] = ss.C.toarray() if issparse(ss.C) else ss.C
     for j, mode, rows in modes:
         own = slice(rows.start - n, rows.stop - n)
         AS[own, own] = mode.S
@@ -330,7 +332,7 @@ def _plan(ss: NumericStateSpace, waves: Sequence[wf.Waveform]) -> _Plan:
 def _dense_plant(A, what: str, *, advice: str = "the sparse engines cannot do this step; "
                  "use a smaller model (fewer segments)") -> FloatArray:
     """``A`` as a dense array, refused (ResourceError) beyond the memory budget."""
-    if not sps.issparse(A):
+    if not issparse(A):
         return A
     n = A.shape[0]
     # measured: the periodic start of 6,000 states (eigvals, expm, solve) peaked at 2.8 GB
@@ -684,7 +686,7 @@ def exact_form(response: Response, ss: NumericStateSpace) -> ExactForm:
     if ex is None:
         raise AnalysisError("the response has no exact run (a zero-length simulation)")
     plan = _plan(ss, ex.waves)
-    if sps.issparse(plan.A):  # the exact quadratic integrals are dense (Van Loan)
+    if issparse(plan.A):  # the exact quadratic integrals are dense (Van Loan)
         plan = dataclasses.replace(plan, A=_dense_plant(plan.A, "the exact energy integrals"))
     knots = ex.knots
     ext = np.append(knots, _tail(plan, float(knots[-1]), knots))
@@ -980,7 +982,7 @@ def _harmonic_start(plan: _Plan, knots: FloatArray) -> FloatArray | None:
         return None
     _refuse_without_periodic_state(modes.lam, float(knots[-1] - knots[0]), _modal_scale(modes))
     x0 = -splu(A).solve(np.asarray(plan.B[:n], float) @ np.array(constants))
-    AR = plan.A[:n, n:].toarray() if sps.issparse(plan.A) else plan.A[:n, n:]
+    AR = plan.A[:n, n:].toarray() if issparse(plan.A) else plan.A[:n, n:]
     eye = sps.identity(n, format="csc")
     for _, mode, rows in plan.modes:
         G = AR[:, rows.start - n:rows.stop - n]
@@ -1074,12 +1076,12 @@ def _periodic_start(plan: _Plan, knots: FloatArray) -> tuple[FloatArray, str]:
     if n == 0:
         return np.zeros(0), "none (no states)"
     T = float(knots[-1] - knots[0])
-    if sps.issparse(plan.A):
+    if issparse(plan.A):
         harmonic = _harmonic_start(plan, knots)
         if harmonic is not None:
             return harmonic, ("sparse solves: A x_dc = -B u_dc and a Sylvester system "
                               "per sine (constants and undamped sines)")
-    if (sps.issparse(plan.A) and _KRYLOV_SPARSE) or n >= _KRYLOV_MIN:
+    if (issparse(plan.A) and _KRYLOV_SPARSE) or n >= _KRYLOV_MIN:
         krylov = _krylov_plant(plan, knots)
         if krylov is not None:
             return krylov.x0, krylov.describe()
