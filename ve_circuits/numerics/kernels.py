@@ -91,7 +91,8 @@ def eigen_form(A: FloatArray) -> tuple[NDArray, NDArray, NDArray, float] | None:
     >>> lam.real.tolist(), cond
     ([-1.0, -2.0], 1.0)
     """
-    lam, V = np.linalg.eig(A)  # LAPACK geev, as scipy.linalg.eig (no scipy import)
+    lam, V = np.linalg.eig(A)  # LAPACK geev, as scipy.linalg.eig (no scipy import);
+    lam, V = lam.astype(complex), V.astype(complex)  # complex always, as scipy returns
     try:
         W = np.linalg.inv(V)
     except np.linalg.LinAlgError:
