@@ -210,6 +210,10 @@ def classical_modes(A, B: FloatArray, C: FloatArray, x0: FloatArray) -> Classica
     if eig is None:
         return None
     kappa, Phi, solver = eig
+    ends = _end_projections(Phi, s, B, C, x0, vi, fi, A12, A21)
+    if ends is not None:  # inputs and outputs at a few nodes: those rows of the vectors only
+        Phi, projections = ends
+        kappa, solver = Phi.kappa, "tridiagonal end rows"
     d = _modal_damping(Cs, Ks, kappa, Phi)
     if d is None and isinstance(Phi, TridiagonalVectors):  # damping checked on the vectors
         Phi = Phi.full()
@@ -221,20 +225,10 @@ def classical_modes(A, B: FloatArray, C: FloatArray, x0: FloatArray) -> Classica
         return None
     lam, pair, P, Pinv, cond2, src = modes
     w = np.where(kappa > 0, np.sqrt(np.abs(kappa)), 1.0)
-    Cv, Cf = C[:, vi], C[:, fi]
-    if Cf.size:
-        Y = lu.solve(np.ascontiguousarray(Cf.T, dtype=float), trans="T")
+    if ends is not None:
+        a_in, b_in, cv, cf = projections
     else:
-        Y = np.zeros((vi.size, C.shape[0]))
-    if isinstance(Phi, TridiagonalVectors):  # one pass over the vector blocks for all four
-        a_in, b_in, cv, cf = Phi.project([s[:, None] * B[vi], s[:, None] * (A12 @ B[fi]),
-                                          (Cv / s[None, :]).T, (Y.T / s[None, :]).T])
-        cv, cf = cv.T, cf.T
-    else:
-        a_in = Phi.T @ (s[:, None] * B[vi])
-        b_in = Phi.T @ (s[:, None] * (A12 @ B[fi]))
-        cv = (Cv / s[None, :]) @ Phi
-        cf = (Y.T / s[None, :]) @ Phi
+        a_in, b_in, cv, cf = _projections(Phi, s, B, C, vi, fi, A12, lu)
     b_in = b_in / w[:, None]
     cf = cf * w[None, :]
     WB = Pinv[0][:, None] * a_in[src] + Pinv[1][:, None] * b_in[src]
@@ -243,6 +237,57 @@ def classical_modes(A, B: FloatArray, C: FloatArray, x0: FloatArray) -> Classica
     Wx0 = _modal_state(basis, x0)
     cond = cond2 * float(s.max() / s.min())
     return ClassicalModes(lam, pair, WB, Wx0, CV, cond, solver, basis)
+
+
+def _projections(Phi: FloatArray | TridiagonalVectors, s: FloatArray, B: FloatArray,
+                 C: FloatArray, vi: NDArray[np.intp], fi: NDArray[np.intp],
+                 A12: sps.csc_matrix, lu: object) -> tuple:
+    """``Phi^T`` of the scaled inputs and the scaled outputs times ``Phi`` (all rows)."""
+    Cv, Cf = C[:, vi], C[:, fi]
+    Y = lu.solve(np.ascontiguousarray(Cf.T, dtype=float), trans="T") if Cf.size \
+        else np.zeros((vi.size, C.shape[0]))
+    if isinstance(Phi, TridiagonalVectors):  # one pass over the vector blocks for all four
+        a_in, b_in, cv, cf = Phi.project([s[:, None] * B[vi], s[:, None] * (A12 @ B[fi]),
+                                          (Cv / s[None, :]).T, (Y.T / s[None, :]).T])
+        return a_in, b_in, cv.T, cf.T
+    return (Phi.T @ (s[:, None] * B[vi]), Phi.T @ (s[:, None] * (A12 @ B[fi])),
+            (Cv / s[None, :]) @ Phi, (Y.T / s[None, :]) @ Phi)
+
+
+def _end_projections(Phi: object, s: FloatArray, B: FloatArray, C: FloatArray,
+                     x0: FloatArray, vi: NDArray[np.intp], fi: NDArray[np.intp],
+                     A12: sps.csc_matrix, A21: sps.csr_matrix) -> tuple | None:
+    """The four modal projections of :func:`classical_modes` from a few rows of a chain's
+    eigenvectors (:func:`chain_rows`), when the inputs and outputs touch few nodes.
+
+    A displacement output reads spring forces all along a path (a dense row of ``C``);
+    with ``Ks Phi = Phi kappa`` and ``Y^T A12 = Cf`` its projection is
+    ``Y^T S^-1 Phi = -(Cf A21) S^-1 Phi / kappa``, and ``Cf A21`` (the output's
+    derivative in velocities) touches one node.  Returns ``(Phi, (a_in, b_in, cv, cf))``
+    (``Phi`` with the refined eigenvalues), or None: not a blocked chain, a nonzero
+    initial state, more than :data:`END_ROWS_MAX` rows, an eigenvalue not positive.
+    """
+    if not isinstance(Phi, TridiagonalVectors) or np.any(x0):
+        return None
+    Cv, Cf = C[:, vi], C[:, fi]
+    R = np.asarray((A21.T @ np.ascontiguousarray(Cf.T, dtype=float)).T).reshape(Cv.shape)
+    mats = [s[:, None] * B[vi], s[:, None] * np.asarray(A12 @ B[fi]).reshape(vi.size, -1),
+            (Cv / s[None, :]).T, -(R / s[None, :]).T]
+    rows = np.flatnonzero(np.any(np.hstack(mats) != 0, axis=1))
+    n = Phi.kappa.size
+    inv = np.arange(n) if Phi.perm is None else np.argsort(Phi.perm)
+    chain = np.unique(np.concatenate(([0], inv[rows])))  # row 0 of the chain: the signs
+    if rows.size > END_ROWS_MAX:
+        return None
+    found = chain_rows(Phi.diagonal, Phi.offdiagonal, Phi.kappa, chain)
+    if found is None or not np.all(found[1] > 0):
+        return None
+    Z, kappa, _ = found
+    Z = Z * np.where(Z[0] < 0, -1.0, 1.0)[None, :]  # as TridiagonalVectors.block signs them
+    Zr = Z[np.searchsorted(chain, inv[rows])]  # (rows, modes)
+    a_in, b_in, cv, cf = (Zr.T @ M[rows] for M in mats)
+    Phi = TridiagonalVectors(Phi.diagonal, Phi.offdiagonal, kappa, Phi.perm)
+    return Phi, (a_in, b_in, cv.T, (cf / kappa[:, None]).T)
 
 
 def _modal_damping(Cs: sps.csr_matrix, Ks: sps.csr_matrix, kappa: FloatArray,
@@ -505,6 +550,7 @@ class TridiagonalVectors:
         Z = _twisted_vectors(self.diagonal, self.offdiagonal, self.kappa[elo:ehi])
         Z = _ritz_refined(self.diagonal, self.offdiagonal, Z, self.kappa[elo:ehi], lo - elo,
                           hi - elo)
+        Z *= np.where(Z[0] < 0, -1.0, 1.0)[None, :]  # signed as chain_rows: first row >= 0
         if self.perm is None:
             return Z
         out = np.empty_like(Z)
@@ -592,3 +638,165 @@ def _twisted_vectors(a: FloatArray, b: FloatArray, lam: FloatArray) -> FloatArra
         z[i + 1] = np.where(i >= r, (-b[i] / Dm[i + 1]) * z[i], z[i + 1])
     z /= np.linalg.norm(z, axis=0)[None, :]
     return z
+
+
+# ---------------------------------------------------------------------------
+# a few rows of every eigenvector of a chain, by recurrences (O(n) memory)
+# ---------------------------------------------------------------------------
+
+#: Most rows of the eigenvectors asked for by recurrence (inputs and outputs at few nodes).
+END_ROWS_MAX = 32
+#: Eigenvalues per sweep of the recurrences (working arrays of this width).
+_SWEEP_WIDTH = 4096
+#: Eigenvalues below this fraction of the largest are refined by one Newton step.
+_NEWTON_BELOW = 1e-2
+_RESCALE_EVERY = 16
+#: A unit vector whose far-end residual is below this (times ||T||) is not swept again.
+_GOOD_RESIDUAL = 1e-13
+
+
+def _sweep(a: FloatArray, b: FloatArray, lam: FloatArray, rows: NDArray[np.intp], *,
+           derivative: bool = False) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+    """Rows ``rows`` of the unit eigenvectors of the tridiagonal ``(a, b)`` for eigenvalues
+    ``lam``, by the recurrence from row 0 down, with the residual of the last row.
+
+    The recurrence runs on the differences ``e_i = z_(i+1) - z_i`` and the row sums
+    ``g_i = a_i + b_(i-1) + b_i`` (the form of a spring chain: ``-b_i e_i = -b_(i-1)
+    e_(i-1) + (g_i - lam) z_i``), which keeps a low mode's small eigenvalue in every
+    step instead of losing it in ``2 z_i - z_(i-1)`` (that lost ~1e-8 of the component
+    at 10,000 modes); the vectors are rescaled as they grow, normalised at the end.
+    Returns ``(Z, residual, newton)``: ``Z`` shape (len(rows), q), the last row's
+    residual of each unit vector, and with ``derivative`` the Newton step
+    ``f / f'`` of that residual as a function of ``lam`` (else None).
+    """
+    n, q = a.size, lam.size
+    cm = -np.concatenate(([0.0], b))  # -b_(i-1)
+    cp = -b  # -b_i
+    g = a - cm - np.concatenate((cp, [0.0]))  # row sums: a_i + b_(i-1) + b_i
+    ratio, inv, gl = (cm[:-1] / cp).tolist(), (1.0 / cp).tolist(), g.tolist()
+    where = {int(r): k for k, r in enumerate(rows)}
+    x, e, tmp = np.ones(q), np.zeros(q), np.empty(q)
+    dx, de = (np.zeros(q), np.zeros(q)) if derivative else (None, None)
+    ss, logf = np.ones(q), np.zeros(q)
+    Z, Zlog = np.zeros((rows.size, q)), np.zeros((rows.size, q))
+    if 0 in where:
+        Z[where[0]] = 1.0
+    for i in range(n - 1):
+        if derivative:  # d/dlam of the recurrence, before x and e move on
+            de *= ratio[i]
+            np.subtract(gl[i], lam, out=tmp)
+            tmp *= dx
+            tmp -= x
+            tmp *= inv[i]
+            de += tmp
+            dx += de
+        np.subtract(gl[i], lam, out=tmp)
+        tmp *= x
+        tmp *= inv[i]
+        e *= ratio[i]
+        e += tmp
+        x += e
+        np.multiply(x, x, out=tmp)
+        ss += tmp
+        if i % _RESCALE_EVERY == _RESCALE_EVERY - 1:
+            big = np.maximum(np.abs(x), np.abs(e))
+            if np.any(big > 1e100):
+                f = np.where(big > 1e100, 1.0 / big, 1.0)
+                x *= f
+                e *= f
+                ss *= f * f
+                logf += np.log(f)
+                if derivative:
+                    dx *= f
+                    de *= f
+        k = where.get(i + 1)
+        if k is not None:
+            Z[k], Zlog[k] = x, logf
+    norm = np.sqrt(ss)
+    last = cm[n - 1] * e + (g[n - 1] - lam) * x  # row n-1: -b e_(n-2) + (g - lam) z = 0
+    newton = None
+    if derivative:
+        slope = cm[n - 1] * de + (g[n - 1] - lam) * dx - x
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = np.where(slope != 0, last / slope, 0.0)
+    with np.errstate(under="ignore"):
+        Z *= np.exp(logf[None, :] - Zlog) / norm[None, :]
+    return Z, np.abs(last) / norm, newton
+
+
+def _refined(a: FloatArray, b: FloatArray, kappa: FloatArray) -> FloatArray:
+    """``kappa`` with its low eigenvalues refined by one Newton step on the recurrence.
+
+    ``dsterf`` is accurate to about ``eps ||T||``: 1e-8 relative for the lowest mode of a
+    10,000-mass chain.  A Newton step on the last row's residual of the difference
+    recurrence (whose value keeps the relative accuracy of a small eigenvalue) makes
+    it accurate to rounding; a step larger than a tenth of the gap to a neighbour is
+    not taken (the eigenvalue keeps its first value).
+    """
+    top = float(np.max(np.abs(kappa), initial=0.0))
+    gaps = np.minimum(np.diff(kappa, prepend=-np.inf), np.diff(kappa, append=np.inf))
+    low = np.flatnonzero(kappa < _NEWTON_BELOW * top)
+    if low.size == 0:
+        return kappa
+    out = kappa.copy()
+    for lo in range(0, low.size, _SWEEP_WIDTH):
+        idx = low[lo:lo + _SWEEP_WIDTH]
+        _, _, step = _sweep(a, b, kappa[idx], np.zeros(0, dtype=np.intp), derivative=True)
+        ok = np.isfinite(step) & (np.abs(step) < 0.1 * gaps[idx])
+        out[idx[ok]] = kappa[idx[ok]] - step[ok]
+    return out if np.all(np.diff(out) > 0) else kappa
+
+
+def chain_rows(a: FloatArray, b: FloatArray, kappa: FloatArray, rows: NDArray[np.intp]
+               ) -> tuple[FloatArray, FloatArray, float] | None:
+    """Rows of the unit eigenvectors of a symmetric tridiagonal matrix, in O(n) memory.
+
+    Parameters
+    ----------
+    a, b : the diagonal (n) and the off-diagonal (n - 1, no zero).
+    kappa : its eigenvalues, ascending (``dsterf``).
+    rows : the rows wanted (indices into ``0..n-1``).
+
+    Returns
+    -------
+    (Z, kappa, residual) or None
+        ``Z[k, j]`` is row ``rows[k]`` of the eigenvector of ``kappa[j]`` (signs
+        arbitrary per column), ``kappa`` refined (low modes, :func:`_refined`) and the
+        largest relative residual; None when a recurrence failed (the residual of
+        both sweeps above ``1e-8 ||T||``).
+
+    Each vector comes from whichever of the sweeps (from row 0 down, from row n-1 up)
+    leaves the smaller residual at its far end: a mode that decays towards one end is
+    followed from that end.  Cost ``O(n)`` per eigenvalue, no ``n x n`` matrix.
+
+    Examples
+    --------
+    The free-fixed chain of three unit springs and masses (modes known in closed form):
+
+    >>> a, b = np.array([1.0, 2.0, 2.0]), np.array([-1.0, -1.0])
+    >>> kappa = np.linalg.eigvalsh(np.diag(a) + np.diag(b, 1) + np.diag(b, -1))
+    >>> Z, k2, res = chain_rows(a, b, kappa, np.array([0, 2]))
+    >>> j = np.arange(1, 4)
+    >>> bool(np.allclose(np.abs(Z[0]), np.cos((2 * j - 1) * np.pi / 14) * np.sqrt(2 / 3.5)))
+    True
+    """
+    if a.size < 2 or not np.all(b != 0) or not np.all(np.isfinite(kappa)):
+        return None
+    kappa = _refined(a, b, kappa)
+    rows = np.asarray(rows, dtype=np.intp)
+    scale = float(np.max(np.abs(a)) + 2 * np.max(np.abs(b)))
+    Z = np.empty((rows.size, kappa.size))
+    worst = 0.0
+    for lo in range(0, kappa.size, _SWEEP_WIDTH):
+        lam = kappa[lo:lo + _SWEEP_WIDTH]
+        Zd, rd, _ = _sweep(a, b, lam, rows)
+        redo = np.flatnonzero(rd > _GOOD_RESIDUAL * scale)  # followed badly from row 0
+        if redo.size:
+            Zu, ru, _ = _sweep(a[::-1].copy(), b[::-1].copy(), lam[redo], a.size - 1 - rows)
+            up = ru < rd[redo]
+            Zd[:, redo[up]], rd[redo[up]] = Zu[:, up], ru[up]
+        Z[:, lo:lo + lam.size] = Zd
+        worst = max(worst, float(np.max(rd, initial=0.0)))
+    if not worst <= 1e-8 * scale:
+        return None
+    return Z, kappa, worst / scale
