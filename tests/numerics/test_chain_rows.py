@@ -81,10 +81,11 @@ def _closed_form(n: int, t: np.ndarray) -> np.ndarray:
 
 @pytest.mark.parametrize("blocked_from", [10, 10**9], ids=["end-rows", "eigh_tridiagonal"])
 def test_the_ladder_response_matches_the_closed_form(monkeypatch, blocked_from):
-    # The end-rows route (forced from 10 modes) and the full-vector one agree with the
-    # closed form to 1e-10 of the largest displacement.
+    # The end-rows route (from 10 modes) and the full-vector one (never lazy) agree with
+    # the closed form to 1e-10 of the largest displacement.
     n = 1500
     monkeypatch.setattr(banded, "BLOCKED_FROM", blocked_from)
+    monkeypatch.setattr(banded, "END_ROWS_FROM", blocked_from)
     r = simulate(parse_plain(_ladder(n)), outputs=["x(n1)", f"x(n{n})"], t_end=20.0, dt=0.02)
     assert r.engine == "classical"
     ref = _closed_form(n, r.t)

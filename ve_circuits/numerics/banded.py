@@ -206,11 +206,12 @@ def classical_modes(A, B: FloatArray, C: FloatArray, x0: FloatArray) -> Classica
         lu = spla.splu(A12)
     except RuntimeError:  # exactly singular
         return None
-    eig = _eigh_sparse(Ks)
+    plan = _row_plan(s, B, C, x0, vi, fi, A12, A21)
+    eig = _eigh_sparse(Ks, lazy=plan is not None and vi.size >= END_ROWS_FROM)
     if eig is None:
         return None
     kappa, Phi, solver = eig
-    ends = _end_projections(Phi, s, B, C, x0, vi, fi, A12, A21)
+    ends = _end_projections(Phi, plan) if plan is not None else None
     if ends is not None:  # inputs and outputs at a few nodes: those rows of the vectors only
         Phi, projections = ends
         kappa, solver = Phi.kappa, "tridiagonal end rows"
@@ -254,31 +255,42 @@ def _projections(Phi: FloatArray | TridiagonalVectors, s: FloatArray, B: FloatAr
             (Cv / s[None, :]) @ Phi, (Y.T / s[None, :]) @ Phi)
 
 
-def _end_projections(Phi: object, s: FloatArray, B: FloatArray, C: FloatArray,
-                     x0: FloatArray, vi: NDArray[np.intp], fi: NDArray[np.intp],
-                     A12: sps.csc_matrix, A21: sps.csr_matrix) -> tuple | None:
-    """The four modal projections of :func:`classical_modes` from a few rows of a chain's
-    eigenvectors (:func:`chain_rows`), when the inputs and outputs touch few nodes.
+def _row_plan(s: FloatArray, B: FloatArray, C: FloatArray, x0: FloatArray,
+              vi: NDArray[np.intp], fi: NDArray[np.intp], A12: sps.csc_matrix,
+              A21: sps.csr_matrix) -> tuple[list[FloatArray], NDArray[np.intp]] | None:
+    """The four matrices whose projections on the modes :func:`classical_modes` needs,
+    and the rows where any is nonzero, when those are few (else None).
 
     A displacement output reads spring forces all along a path (a dense row of ``C``);
     with ``Ks Phi = Phi kappa`` and ``Y^T A12 = Cf`` its projection is
     ``Y^T S^-1 Phi = -(Cf A21) S^-1 Phi / kappa``, and ``Cf A21`` (the output's
-    derivative in velocities) touches one node.  Returns ``(Phi, (a_in, b_in, cv, cf))``
-    (``Phi`` with the refined eigenvalues), or None: not a blocked chain, a nonzero
-    initial state, more than :data:`END_ROWS_MAX` rows, an eigenvalue not positive.
+    derivative in velocities) touches one node.  None: a nonzero initial state, or
+    more than :data:`END_ROWS_MAX` rows.
     """
-    if not isinstance(Phi, TridiagonalVectors) or np.any(x0):
+    if np.any(x0):
         return None
     Cv, Cf = C[:, vi], C[:, fi]
     R = np.asarray((A21.T @ np.ascontiguousarray(Cf.T, dtype=float)).T).reshape(Cv.shape)
     mats = [s[:, None] * B[vi], s[:, None] * np.asarray(A12 @ B[fi]).reshape(vi.size, -1),
             (Cv / s[None, :]).T, -(R / s[None, :]).T]
     rows = np.flatnonzero(np.any(np.hstack(mats) != 0, axis=1))
+    return (mats, rows) if rows.size <= END_ROWS_MAX else None
+
+
+def _end_projections(Phi: object, plan: tuple[list[FloatArray], NDArray[np.intp]]
+                     ) -> tuple | None:
+    """The four modal projections of :func:`classical_modes` from a few rows of a chain's
+    eigenvectors (:func:`chain_rows`; the matrices and rows of :func:`_row_plan`).
+
+    Returns ``(Phi, (a_in, b_in, cv, cf))`` (``Phi`` with the refined eigenvalues), or
+    None: not a lazily formed chain, an eigenvalue not positive, a sweep that failed.
+    """
+    if not isinstance(Phi, TridiagonalVectors):
+        return None
+    mats, rows = plan
     n = Phi.kappa.size
     inv = np.arange(n) if Phi.perm is None else np.argsort(Phi.perm)
     chain = np.unique(np.concatenate(([0], inv[rows])))  # row 0 of the chain: the signs
-    if rows.size > END_ROWS_MAX:
-        return None
     found = chain_rows(Phi.diagonal, Phi.offdiagonal, Phi.kappa, chain)
     if found is None or not np.all(found[1] > 0):
         return None
@@ -424,8 +436,11 @@ def _symmetric(M: sps.csr_matrix) -> bool:
     return float(abs(diff).max()) <= _SYM_TOL * float(abs(M).max()) if diff.nnz else True
 
 
-def _eigh_sparse(Ks: sps.csr_matrix) -> tuple[FloatArray, FloatArray, str] | None:
-    """Eigenvalues and orthonormal eigenvectors of a sparse symmetric matrix."""
+def _eigh_sparse(Ks: sps.csr_matrix, *, lazy: bool = False
+                 ) -> tuple[FloatArray, FloatArray, str] | None:
+    """Eigenvalues and orthonormal eigenvectors of a sparse symmetric matrix (a chain's
+    formed lazily, :class:`TridiagonalVectors`, from ``BLOCKED_FROM`` modes or when
+    ``lazy``: the caller needs a few of their rows)."""
     n = Ks.shape[0]
     coo = Ks.tocoo()
     band = int(np.max(np.abs(coo.row - coo.col), initial=0))
@@ -438,7 +453,7 @@ def _eigh_sparse(Ks: sps.csr_matrix) -> tuple[FloatArray, FloatArray, str] | Non
             Ks, coo, band = Kp.tocsr(), Kp, band_p
         else:
             perm = None
-    if band <= 1 and n >= BLOCKED_FROM:
+    if band <= 1 and (n >= BLOCKED_FROM or lazy):
         dg, off = Ks.diagonal(), Ks.diagonal(1)
         kappa = sla.eigvalsh_tridiagonal(dg, off, lapack_driver="sterf", check_finite=False)
         if not np.all(np.isfinite(kappa)):
@@ -646,6 +661,9 @@ def _twisted_vectors(a: FloatArray, b: FloatArray, lam: FloatArray) -> FloatArra
 
 #: Most rows of the eigenvectors asked for by recurrence (inputs and outputs at few nodes).
 END_ROWS_MAX = 32
+#: From this many modes a chain read at few rows takes them by recurrence (below, its
+#: dense eigenvectors cost no more).
+END_ROWS_FROM = 256
 #: Eigenvalues per sweep of the recurrences (working arrays of this width).
 _SWEEP_WIDTH = 4096
 #: Eigenvalues below this fraction of the largest are refined by one Newton step.
