@@ -254,3 +254,19 @@ def test_sparse_unstructured_model_beyond_the_dense_budget_is_refused(monkeypatc
     with pytest.raises(ResourceError, match=r"dense time engines on 80 states .* needs "
                        r"300 KiB, more than the memory budget of 97\.7 KiB"):
         simulate_lti(ss.A, ss.B, ss.C, ss.D, t, u)
+
+
+def test_parallel_springs_to_a_free_massless_node_are_no_state_in_either_assembly():
+    # Found by the property above: seven springs in parallel from the mass at n1 to n2,
+    # where nothing else is.  Their common stretch carries no force (n2 has no mass and
+    # no other element), so by hand the state is v(n1), v(n4) and the integrators of the
+    # displacements asked for; the sparse path kept f(K1) as a seventh (uncontrollable)
+    # state where the dense one, since the tree-spring rule, did not.
+    springs = "\n".join(f"K{i} n1 n2 1" for i in range(7))
+    net = parse_netlist(f"M1 n1 1\nM4 n4 1\n{springs}\nK7 n3 n4 1\nF1 n3 0 1")
+    outputs = [f"x({n})" for n in ("n1", "n2", "n3", "n4")]
+    dense = numeric_state_space(net, outputs=outputs)
+    sparse = sparse_state_space(net, outputs=outputs)
+    expected = ("v(n1)", "v(n4)", "x(n1)", "x(n2)", "x(n3)", "x(n4)")
+    assert dense.states == expected
+    assert sparse.states == expected

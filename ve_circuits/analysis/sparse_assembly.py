@@ -155,6 +155,9 @@ def sparse_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None
     keep = _free(A, B, shifted)
     names = eqs.names
     asm = eqs.asm
+    # link springs on tree springs are algebraic, as in the dense assembly (their rows and
+    # columns are substituted out already; the state itself is dropped here)
+    keep[list(asm.z_dependent)] = False
     candidates = conservation_candidates(asm.netlist, asm.state_elements,
                                          list(asm.spring_paths), n)
     if not keep.all():
