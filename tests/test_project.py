@@ -28,6 +28,13 @@ def test_ci_runs_the_readme_test_command_verbatim():
     assert _readme_commands()[1] in ci
 
 
+def test_ci_runs_the_slow_tests_the_readme_command_leaves_out():
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    readme = _readme_commands()[1]
+    assert readme.endswith('-m "not slow"')
+    assert ci.index(readme) < ci.index(".venv/bin/python -m pytest -n auto -m slow")
+
+
 def test_runtime_dependencies_are_only_the_five():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     names = sorted(re.split(r"[<>=!~ ]", d)[0] for d in project["dependencies"])
