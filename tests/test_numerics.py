@@ -79,3 +79,29 @@ def test_the_closed_form_the_fit_used_cancels_where_phi12_does_not():
     closed = (np.exp(x) - 1 - x) / (x * x)
     assert abs(closed - exact) > 1e-14 * exact
     assert abs(phi12(np.array([x]))[1][0] - exact) < 1e-15 * exact
+
+
+def test_periodic_modal_start_is_the_fixed_point_of_one_period_by_van_loan():
+    # Two modes (one fast, one a slow complex pair member), two inputs, a non-uniform grid:
+    # z0 must satisfy z0 = e^{lam T} z0 + z_zs(T), with z_zs(T) stepped here by Van Loan's
+    # block exponential of each interval (an independent discretisation of the same law).
+    from ve_circuits.numerics import periodic_modal_start
+
+    lam = np.array([-30.0 + 0j, -0.3 + 2.0j])
+    WB = np.array([[1.0, -0.5], [0.2 + 0.1j, 1.0]])
+    t = np.concatenate((np.linspace(0.0, 1.0, 40), np.linspace(1.05, 2.5, 17)))
+    u = np.column_stack((np.interp(t, [0, 1.2, 2.5], [0.0, 1.0, 0.0]),
+                         np.interp(t, [0, 0.4, 2.5], [2.0, -1.0, 2.0])))
+    z0 = periodic_modal_start(lam, WB, t, u)
+    for j in range(2):
+        z = 0j
+        for k in range(t.size - 1):
+            h = t[k + 1] - t[k]
+            M = np.zeros((3, 3), dtype=complex)  # [z, u0-weight, slope]
+            M[0, 0], M[0, 1], M[1, 2] = lam[j] * h, h, 1.0
+            E = sla.expm(M)
+            v0, v1 = WB[j] @ u[k], WB[j] @ u[k + 1]
+            z = E[0, 0] * z + (E[0, 1] - E[0, 2]) * v0 + E[0, 2] * v1
+        T = t[-1] - t[0]
+        expected = z / (1.0 - np.exp(lam[j] * T))
+        assert abs(z0[j] - expected) <= 1e-12 * abs(expected)

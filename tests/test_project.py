@@ -212,8 +212,11 @@ def _defined_at_top(names: set[str]) -> dict[str, list[str]]:
 ONE_DEFINITION: list[tuple[str, str, set[str]]] = [
     ("the phi1/phi2 (first-order hold) kernel", "ve_circuits.numerics.kernels",
      {"phi12", "_phi12", "_phi"}),
+    # the classical engine's periodic steady state starts from periodic_modal_start and runs
+    # the modes with modal_recurrence: a second runner of the periodic modes is refused
     ("the periodic modal kernel", "ve_circuits.numerics.kernels",
-     {"periodic_modal", "_modal_periodic"}),
+     {"periodic_modal", "_modal_periodic", "periodic_modal_start", "_periodic_modal_start",
+      "modal_recurrence", "_modal_run", "step_classes", "_step_classes"}),
     ("the banded and modal eigen-solvers", "ve_circuits.numerics.banded",
      {"classical_modes", "ClassicalModes", "TridiagonalVectors"}),
     ("the switching engine", "ve_circuits.timedomain.switching",

@@ -20,8 +20,10 @@ from ve_circuits.numerics.kernels import (
     foh_step,
     modal_factors,
     periodic_modal,
+    periodic_modal_start,
     phi12,
 )
 
 __all__ = ["ClassicalModes", "FohMatrices", "classical_modes",
-           "eigen_form", "expm_small", "foh_step", "modal_factors", "periodic_modal", "phi12"]
+           "eigen_form", "expm_small", "foh_step", "modal_factors", "periodic_modal",
+           "periodic_modal_start", "phi12"]

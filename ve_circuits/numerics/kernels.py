@@ -10,7 +10,10 @@ An input linear over a step ``h`` drives ``x' = A x + B u`` exactly to
   form when it beats ``expm``'s squarings (:func:`modal_factors`,
   :func:`eigen_form`), else from Van Loan's block exponential;
 * :func:`periodic_modal` -- the periodic steady state of diagonal (modal)
-  coordinates under a periodic piecewise-linear input, in closed form.
+  coordinates under a periodic piecewise-linear input, in closed form;
+* :func:`modal_recurrence` -- the scalar FOH recurrences of modal coordinates on a
+  grid grouped into :func:`step_classes`, and :func:`periodic_modal_start`, the
+  periodic start they run from (the classical engine's periodic steady state).
 
 Numbers in, numbers out: nothing here knows a netlist (the layer above,
 :mod:`ve_circuits.timedomain`, does).
@@ -24,14 +27,21 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-__all__ = ["MODAL_MAX_STATES", "PADE13_THETA", "FohMatrices", "eigen_form", "foh_step",
-           "modal_factors", "periodic_modal", "phi12"]
+__all__ = ["BLOCK_ELEMENTS", "LFILTER_MIN", "MODAL_MAX_STATES", "PADE13_THETA", "FohMatrices",
+           "eigen_form", "foh_step", "modal_factors", "modal_recurrence", "periodic_modal",
+           "periodic_modal_start", "phi12", "step_classes"]
 
 FloatArray = NDArray[np.float64]
 
 # Above this state dimension a dense eigendecomposition (~25 n^3 flops, not
 # BLAS-3 friendly) costs more than the dense engine on few step classes.
 MODAL_MAX_STATES = 256
+
+# Target number of elements per block of modes (limits temporary memory).
+BLOCK_ELEMENTS = 4_000_000
+#: Samples times modes of a uniform run above which lfilter is worth importing scipy.signal
+#: for (about 0.3 s of CPU on a quiet machine, against a few ns an element saved).
+LFILTER_MIN = 20_000_000
 
 
 class FohMatrices(NamedTuple):
@@ -211,3 +221,137 @@ def periodic_modal(lam: NDArray[np.complex128], beta: NDArray[np.complex128], t:
         z[:, j] = out
     free = z[-1] / (1.0 - full[-1])
     return z + free[None, :] * full
+
+
+def step_classes(t: FloatArray) -> tuple[FloatArray, NDArray[np.intp] | None]:
+    """Group grid steps of equal length.
+
+    Returns the representative step of every class and the class index of
+    every step (None when the grid is uniform: a single class).  Steps
+    equal up to the rounding noise of ``t`` (16 ulp of
+    ``max|t|``) share a class; the representative is the class mean, so a
+    linspace grid is one class and positions do not drift.
+    """
+    h = np.diff(t)
+    if h.size == 0:
+        return np.zeros(0), None
+    tol = 16 * np.finfo(float).eps * max(abs(t[0]), abs(t[-1]))
+    if h.max() - h.min() <= tol:
+        return np.array([(t[-1] - t[0]) / h.size]), None
+    order = np.argsort(h, kind="stable")
+    hs = h[order]
+    starts = np.concatenate(([True], np.diff(hs) > tol))
+    cls_sorted = np.cumsum(starts) - 1
+    # Chained near-equal values could make a class wide; split such classes.
+    spread = np.maximum.reduceat(hs, np.flatnonzero(starts)) - hs[starts]
+    if np.any(spread > 4 * tol):
+        cls_sorted = np.unique(hs, return_inverse=True)[1]
+    key = np.empty_like(cls_sorted)
+    key[order] = cls_sorted
+    counts = np.bincount(key)
+    reps = np.bincount(key, weights=h) / counts
+    return reps, key.astype(np.intp)
+
+
+def modal_recurrence(
+    lam: NDArray,
+    Bm: NDArray,
+    z0: NDArray,
+    u: FloatArray,
+    reps: FloatArray,
+    key: NDArray[np.intp] | None,
+    *,
+    lfilter_min: int = LFILTER_MIN,
+) -> NDArray:
+    """Scalar FOH recurrences ``z[k+1] = a z[k] + c0 b.u[k] + c1 b.u[k+1]``.
+
+    Returns shape (N, modes).  ``reps, key`` are the grid's step classes
+    (:func:`step_classes`; ``key is None`` means a uniform grid).  A uniform run of
+    more than ``lfilter_min`` samples x modes uses :func:`scipy.signal.lfilter`,
+    others a unit lower-bidiagonal solve (the same recurrence).
+
+    >>> t = np.linspace(0.0, 1.0, 11)
+    >>> z = modal_recurrence(np.array([-1.0]), np.array([[1.0]]), np.zeros(1),
+    ...                      np.ones((11, 1)), *step_classes(t))
+    >>> bool(np.isclose(z[-1, 0], 1 - np.exp(-1.0)))
+    True
+    """
+    N, m = u.shape
+    z = np.empty((N, lam.size), dtype=lam.dtype)
+    if lam.size == 0:
+        return z
+    arg = reps[:, None] * lam[None, :]  # (classes, modes)
+    decay = np.exp(arg)
+    p1, p2 = phi12(arg)
+    c0 = reps[:, None] * (p1 - p2)
+    c1 = reps[:, None] * p2
+    if key is None and N * lam.size <= lfilter_min:
+        # A small uniform run: the bidiagonal solve below (one step class) costs less than
+        # importing scipy.signal for lfilter (it pulls in scipy.stats: about 1 s of start-up).
+        key = np.zeros(N - 1, dtype=np.intp)
+    if key is None:
+        # lfilter: z[k] = a z[k-1] + c1 v[k] + c0 v[k-1] with v = b.u; the
+        # initial condition zi makes z[0] = z0.  Imported here: scipy.signal pulls in
+        # scipy.stats (about 1 s of start-up) and only large uniform runs need it.
+        from scipy.signal import lfilter
+
+        for j in range(lam.size):
+            if m == 1:
+                v = u[:, 0]
+                b = np.array([c1[0, j], c0[0, j]]) * Bm[j, 0]
+            else:
+                v = u @ Bm[j]
+                b = np.array([c1[0, j], c0[0, j]])
+            zi = np.array([z0[j] - b[0] * v[0]])
+            z[:, j] = lfilter(b, np.array([1.0, -decay[0, j]]), v, zi=zi)[0]
+        return z
+    # Non-uniform: z[k+1] - a_k z[k] = g_k is a unit lower-bidiagonal solve
+    # (LAPACK ?tbtrs), done per block of modes to bound temporaries.
+    nb = max(1, BLOCK_ELEMENTS // N)
+    ab = np.zeros((2, N), dtype=lam.dtype)
+    ab[0] = 1.0
+    rhs = np.empty((N, 1), dtype=lam.dtype)
+    tbtrs = sla.get_lapack_funcs("tbtrs", (rhs,))
+    for s in range(0, lam.size, nb):
+        sl_ = slice(s, s + nb)
+        ub = u @ Bm[sl_].T  # (N, nb)
+        g = c0[key, sl_] * ub[:-1] + c1[key, sl_] * ub[1:]
+        for jj, j in enumerate(range(s, min(s + nb, lam.size))):
+            ab[1, :-1] = -decay[key, j]
+            rhs[0, 0] = z0[j]
+            rhs[1:, 0] = g[:, jj]
+            sol, info = tbtrs(ab, rhs, uplo="L", trans="N", diag="U")
+            if info != 0:  # pragma: no cover - a unit diagonal is never singular
+                raise RuntimeError(f"LAPACK tbtrs failed with info={info}")
+            z[:, j] = sol[:, 0]
+    return z
+
+
+def periodic_modal_start(lam: NDArray, WB: NDArray, t: FloatArray, u: FloatArray
+                         ) -> NDArray:
+    """Modal initial state of the periodic solution: ``z0 = z_zs(T) / (1 - e^{lam T})``.
+
+    ``z_zs(T)`` is the zero-state end of :func:`modal_recurrence` (run in blocks of
+    modes: memory ``N`` x a block), ``WB`` the modal input matrix (modes x inputs)
+    and ``u`` the input on the closed grid ``t`` (``N`` x inputs).  Every mode must
+    be off the imaginary axis (the caller refuses the others).  The classical
+    engine's periodic steady state
+    (:func:`ve_circuits.timedomain.lti.periodic_steady_state`) starts here;
+    :func:`periodic_modal` is the same start for a whole trajectory in closed form.
+
+    >>> t = np.linspace(0.0, 2.0, 201)
+    >>> z0 = periodic_modal_start(np.array([-1.0 + 0j]), np.array([[1.0 + 0j]]), t,
+    ...                           np.ones((201, 1)))
+    >>> bool(np.allclose(z0, 1.0))
+    True
+    """
+    reps, key = step_classes(t)
+    N = u.shape[0]
+    T = float(t[-1] - t[0])
+    z_end = np.empty(lam.size, dtype=complex)
+    nb = max(1, BLOCK_ELEMENTS // (2 * N))
+    for s in range(0, lam.size, nb):
+        sl = slice(s, s + nb)
+        z_end[sl] = modal_recurrence(lam[sl], WB[sl], np.zeros(lam[sl].size, complex), u, reps,
+                                     key)[-1]
+    return z_end / (1.0 - np.exp(lam * T))

@@ -103,13 +103,18 @@ from numpy.typing import ArrayLike, NDArray
 from ve_circuits.budget import check_memory
 from ve_circuits.numerics.banded import ClassicalModes, classical_modes
 from ve_circuits.numerics.kernels import (
+    BLOCK_ELEMENTS,
+    LFILTER_MIN,
     MODAL_MAX_STATES,
     PADE13_THETA,
     FohMatrices,
     eigen_form,
     foh_step,
     modal_factors,
+    modal_recurrence,
+    periodic_modal_start,
     phi12,
+    step_classes,
 )
 
 __all__ = [
@@ -129,11 +134,10 @@ Method = Literal["auto", "modal", "dense", "classical"]
 # Eigenvector matrices worse conditioned than this use the dense engine:
 # the modal change of basis amplifies rounding errors by about cond(V).
 MODAL_COND_LIMIT = 1e5
-# Target number of elements per block of modes (limits temporary memory).
-_BLOCK_ELEMENTS = 4_000_000
-#: Samples times modes of a uniform run above which lfilter is worth importing scipy.signal
-#: for (about 0.3 s of CPU on a quiet machine, against a few ns an element saved).
-_LFILTER_MIN = 20_000_000
+# Elements per block of modes, and the uniform-run size from which lfilter is worth
+# importing scipy.signal: the kernels' own (monkeypatch _LFILTER_MIN to steer lti's runs).
+_BLOCK_ELEMENTS = BLOCK_ELEMENTS
+_LFILTER_MIN = LFILTER_MIN
 # Flush-to-zero in the dense engine.  expm of a sparse (e.g. chain) A has
 # entries decaying super-exponentially away from the diagonal; products of
 # such entries with small states are subnormal floats, which make BLAS
@@ -469,36 +473,6 @@ def _foh_many(
     return Ads, B0s, B1s
 
 
-def _step_classes(t: FloatArray) -> tuple[FloatArray, NDArray[np.intp] | None]:
-    """Group grid steps of equal length.
-
-    Returns the representative step of every class and the class index of
-    every step (None when the grid is uniform: a single class).  Steps
-    equal up to the rounding noise of ``t`` (16 ulp of
-    ``max|t|``) share a class; the representative is the class mean, so a
-    linspace grid is one class and positions do not drift.
-    """
-    h = np.diff(t)
-    if h.size == 0:
-        return np.zeros(0), None
-    tol = 16 * np.finfo(float).eps * max(abs(t[0]), abs(t[-1]))
-    if h.max() - h.min() <= tol:
-        return np.array([(t[-1] - t[0]) / h.size]), None
-    order = np.argsort(h, kind="stable")
-    hs = h[order]
-    starts = np.concatenate(([True], np.diff(hs) > tol))
-    cls_sorted = np.cumsum(starts) - 1
-    # Chained near-equal values could make a class wide; split such classes.
-    spread = np.maximum.reduceat(hs, np.flatnonzero(starts)) - hs[starts]
-    if np.any(spread > 4 * tol):
-        cls_sorted = np.unique(hs, return_inverse=True)[1]
-    key = np.empty_like(cls_sorted)
-    key[order] = cls_sorted
-    counts = np.bincount(key)
-    reps = np.bincount(key, weights=h) / counts
-    return reps, key.astype(np.intp)
-
-
 def input_slopes(t: ArrayLike, u: ArrayLike, *, periodic: bool = False) -> FloatArray:
     """Right-sided slopes ``u'`` of the piecewise-linear input at grid times.
 
@@ -693,12 +667,12 @@ def classical_response(
     outputs at once (``N * block`` memory); the states are formed only if
     :attr:`LtiResponse.x` is read (by re-running the modes on the state basis).
     """
-    reps, key = _step_classes(t)
+    reps, key = step_classes(t)
     weight = np.where(modes.pair, 2.0, 1.0)
     CV = modes.CV * weight[None, :]
     z0 = modes.Wx0
     if periodic:
-        z0 = _periodic_modal_start(modes.lam, modes.WB, u, reps, key, float(t[-1] - t[0]))
+        z0 = periodic_modal_start(modes.lam, modes.WB, t, u)
     yx, z_end = _modal_project(modes.lam, modes.WB, z0, CV, u, reps, key)
     y = yx + u @ D.T
     if np.any(D1):
@@ -762,7 +736,7 @@ def _exo_response(A, B, C, D, D1, t, u, x0) -> LtiResponse | None:
     if np.any(np.abs(gap) <= 1e-8 * np.maximum(np.abs(lam), 1.0)[:, None]):
         return None  # resonance: the particular solution is secular
     Pm = (modes.WB[:, m:] @ Q) * (Qi @ w0)[None, :] / gap  # (modes, generators)
-    reps, key = _step_classes(t)
+    reps, key = step_classes(t)
     weight = np.where(modes.pair, 2.0, 1.0)
     z0 = modes.Wx0 - Pm.sum(axis=1)
     E = np.exp(np.outer(t - t[0], mu))  # (N, generators)
@@ -804,7 +778,8 @@ def _modal_project(
     plus the convolution of the input with the exact discrete impulse
     response (the FOH Markov parameters ``sum_i CV_i a_i^l c_i b_i``), formed
     from blocks of mode powers by matrix products; otherwise the modes are
-    run one by one (:func:`_modal_run`).  Memory is ``N * block`` either way.
+    run one by one (:func:`~ve_circuits.numerics.kernels.modal_recurrence`).  Memory is
+    ``N * block`` either way.
     """
     N, m = u.shape
     p = CV.shape[0]
@@ -815,7 +790,8 @@ def _modal_project(
     nb = max(1, _BLOCK_ELEMENTS // (2 * N))
     for s in range(0, lam.size, nb):
         sl = slice(s, s + nb)
-        z = _modal_run(lam[sl], WB[sl], z0[sl], u, reps, key)
+        z = modal_recurrence(lam[sl], WB[sl], z0[sl], u, reps, key,
+                             lfilter_min=_LFILTER_MIN)
         z_end[sl] = z[-1]
         _flush(z.real)
         out += (z @ CV[:, sl].T).real
@@ -901,19 +877,6 @@ def _fft_convolve(a: FloatArray, b: FloatArray) -> FloatArray:
     return oaconvolve(a, b)
 
 
-def _periodic_modal_start(
-    lam: NDArray, WB: NDArray, u: FloatArray, reps: FloatArray, key, T: float
-) -> NDArray:
-    """Modal initial state of the periodic solution: ``z_zs(T) / (1 - e^{lam T})``."""
-    N = u.shape[0]
-    z_end = np.empty(lam.size, dtype=complex)
-    nb = max(1, _BLOCK_ELEMENTS // (2 * N))
-    for s in range(0, lam.size, nb):
-        sl = slice(s, s + nb)
-        z_end[sl] = _modal_run(lam[sl], WB[sl], np.zeros(lam[sl].size, complex), u, reps, key)[-1]
-    return z_end / (1.0 - np.exp(lam * T))
-
-
 def _outputs(
     C: FloatArray,
     D: FloatArray,
@@ -948,7 +911,7 @@ def _states_engine(
         return x0[None, :].copy(), ("none", 1.0)
     if method not in _METHODS:
         raise ValueError(f"method must be one of {', '.join(map(repr, _METHODS))}, got {method!r}")
-    reps, key = _step_classes(t)
+    reps, key = step_classes(t)
     if method == "modal" or (method == "auto" and (n <= MODAL_MAX_STATES or reps.size > 8)):
         modal = _simulate_modal(A, B, u, x0, reps, key)
         if modal is not None:
@@ -989,75 +952,14 @@ def _simulate_modal(
     Z = np.empty((N, n))
     Wr = W[real_idx].real
     Wc = W[cplx_idx]
-    Z[:, :nr] = _modal_run(lam[real_idx].real, Wr @ B, Wr @ x0, u, reps, key)
-    zc = _modal_run(lam[cplx_idx], Wc @ B, Wc @ x0, u, reps, key)
+    Z[:, :nr] = modal_recurrence(lam[real_idx].real, Wr @ B, Wr @ x0, u, reps, key,
+                                 lfilter_min=_LFILTER_MIN)
+    zc = modal_recurrence(lam[cplx_idx], Wc @ B, Wc @ x0, u, reps, key,
+                          lfilter_min=_LFILTER_MIN)
     Z[:, nr : nr + nc] = zc.real
     Z[:, nr + nc :] = zc.imag
     # Decayed modes can be subnormal, which would slow the product ~100x.
     return _flush(Z) @ T.T, kappa
-
-
-def _modal_run(
-    lam: NDArray,
-    Bm: NDArray,
-    z0: NDArray,
-    u: FloatArray,
-    reps: FloatArray,
-    key: NDArray[np.intp] | None,
-) -> NDArray:
-    """Scalar FOH recurrences ``z[k+1] = a z[k] + c0 b.u[k] + c1 b.u[k+1]``.
-
-    Returns shape (N, modes).  ``key is None`` means a uniform grid.
-    """
-    N, m = u.shape
-    z = np.empty((N, lam.size), dtype=lam.dtype)
-    if lam.size == 0:
-        return z
-    arg = reps[:, None] * lam[None, :]  # (classes, modes)
-    decay = np.exp(arg)
-    p1, p2 = phi12(arg)
-    c0 = reps[:, None] * (p1 - p2)
-    c1 = reps[:, None] * p2
-    if key is None and N * lam.size <= _LFILTER_MIN:
-        # A small uniform run: the bidiagonal solve below (one step class) costs less than
-        # importing scipy.signal for lfilter (it pulls in scipy.stats: about 1 s of start-up).
-        key = np.zeros(N - 1, dtype=np.intp)
-    if key is None:
-        # lfilter: z[k] = a z[k-1] + c1 v[k] + c0 v[k-1] with v = b.u; the
-        # initial condition zi makes z[0] = z0.  Imported here: scipy.signal pulls in
-        # scipy.stats (about 1 s of start-up) and only large uniform runs need it.
-        from scipy.signal import lfilter
-
-        for j in range(lam.size):
-            if m == 1:
-                v = u[:, 0]
-                b = np.array([c1[0, j], c0[0, j]]) * Bm[j, 0]
-            else:
-                v = u @ Bm[j]
-                b = np.array([c1[0, j], c0[0, j]])
-            zi = np.array([z0[j] - b[0] * v[0]])
-            z[:, j] = lfilter(b, np.array([1.0, -decay[0, j]]), v, zi=zi)[0]
-        return z
-    # Non-uniform: z[k+1] - a_k z[k] = g_k is a unit lower-bidiagonal solve
-    # (LAPACK ?tbtrs), done per block of modes to bound temporaries.
-    nb = max(1, _BLOCK_ELEMENTS // N)
-    ab = np.zeros((2, N), dtype=lam.dtype)
-    ab[0] = 1.0
-    rhs = np.empty((N, 1), dtype=lam.dtype)
-    tbtrs = sla.get_lapack_funcs("tbtrs", (rhs,))
-    for s in range(0, lam.size, nb):
-        sl_ = slice(s, s + nb)
-        ub = u @ Bm[sl_].T  # (N, nb)
-        g = c0[key, sl_] * ub[:-1] + c1[key, sl_] * ub[1:]
-        for jj, j in enumerate(range(s, min(s + nb, lam.size))):
-            ab[1, :-1] = -decay[key, j]
-            rhs[0, 0] = z0[j]
-            rhs[1:, 0] = g[:, jj]
-            sol, info = tbtrs(ab, rhs, uplo="L", trans="N", diag="U")
-            if info != 0:  # pragma: no cover - a unit diagonal is never singular
-                raise RuntimeError(f"LAPACK tbtrs failed with info={info}")
-            z[:, j] = sol[:, 0]
-    return z
 
 
 # Runs of at least this many equal steps use the blocked recurrence; shorter
@@ -1483,7 +1385,7 @@ def quadratic_integral(
     F[:n, :n] = A_
     F[:n, n : n + m] = B_
     F[n : n + m, n + m :] = np.eye(m)
-    reps, key = _step_classes(t_)
+    reps, key = step_classes(t_)
     Ms = _gramians(F, Wz, reps)
     if key is None:
         step = np.einsum("ki,ki->k", xi @ Ms[0], xi)
