@@ -275,15 +275,13 @@ def test_lone_g_refused_by_the_cli_as_a_subprocess(tmp_path):
         assert "Traceback" not in done.stderr and not done.stdout
 
 
-def test_wrong_analogy_and_mass_off_ground_are_refused():
+def test_wrong_analogy_is_refused():
+    # (a capacitor off ground once was refused as "a mass off ground"; it reads back as the
+    # inerter now: tests/analog/test_readback_inerter.py)
     deck = parse_deck("C_M1 top 0 2\nG_HA1_M top 0 h 0 0.01\nG_HA1_H 0 h top 0 0.01\n"
                       "R_HR1 h 0 1e9\n")
     with pytest.raises(AnalysisError, match="--analogy force-current"):
         read_back(deck, analogy="force-voltage")
-    off = parse_deck("C1 a b 2\nL1 b 0 1\nG_HA1_M a 0 h 0 0.01\nG_HA1_H 0 h a 0 0.01\n"
-                     "R_HR1 h 0 1e9\n")
-    with pytest.raises(NetlistError, match=r"^<string>:1: error: capacitor C1 becomes a mass"):
-        read_back(off)
 
 
 def test_hand_written_deck_with_plain_spice_names():

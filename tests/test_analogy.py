@@ -286,10 +286,13 @@ def test_parallel_rlc_force_current():
     assert same(vc.transfer_function(mech, "FI1", "x(1)").expr, 1 / (3 * s**2 + 2 * s + 4))
 
 
-def test_force_current_capacitor_not_to_ground():
+def test_force_current_capacitor_not_to_ground_is_an_inerter():
+    # (once refused: a mass must stand on the frame; the inerter's row reads it back)
     circuit = vc.parse_netlist("I1 0 1 1\nR1 1 0 1\nC1 1 2 1\nR2 2 0 1", domain="electrical")
-    with pytest.raises(NetlistError, match="referenced to the frame"):
-        to_mechanical(circuit, analogy="force-current")
+    mech = to_mechanical(circuit, analogy="force-current")
+    assert {e.name: e.kind.noun for e in mech.elements}["BC1"] == "inerter"
+    # by hand, the circuit: v(1) = I (R1 || (1/(C s) + R2)) = (s + 1)/(2 s + 1)
+    assert same(vc.transfer_function(mech, "FI1", "v(1)").expr, (s + 1) / (2 * s + 1))
 
 
 def test_force_voltage_inductors_must_share_a_mesh():

@@ -47,7 +47,7 @@ import sympy as sp
 
 from ve_circuits.checks import check_netlist
 from ve_circuits.errors import AnalysisError, NetlistError
-from ve_circuits.netlist.elements import KINDS, Domain, Role, kind_for
+from ve_circuits.netlist.elements import KINDS, Domain, ElementKind, Role, kind_for
 from ve_circuits.netlist.outputs import Output, parse_output
 from ve_circuits.netlist.parser import FRAME, Element, Netlist, parse_netlist
 
@@ -57,6 +57,7 @@ __all__ = [
     "Correspondence",
     "Reading",
     "Term",
+    "back_letter",
     "electrical_analogue",
     "format_value",
     "mechanical_analogue",
@@ -97,6 +98,47 @@ for _a in _ANALOGIES:
     INVERTED[_a].update({e: INVERTED[_a][m] for e, m in BACK_LETTERS[_a].items()
                          if m in INVERTED[_a]})
 _SPICE_SAFE = re.compile(r"[^A-Za-z0-9_]")
+_WRITER_PREFIX = re.compile(r"[a-z]_(.+)", re.I)  # the hydraulic deck writer's "C_B1"
+
+
+def back_letter(analogy: Analogy, letter: str, name: str, ends: tuple[str, str]) -> str:
+    """The mechanical letter an electrical element reads back as, chosen by the rows.
+
+    The candidates are the mechanical rows whose analogue in ``analogy`` is ``letter``
+    (a force-current capacitor: the mass and the inerter).  The row the writer named
+    it after wins (``CB1`` or ``C_B1``: ``B``) if its grounding fits the element's
+    mechanical ``ends``; otherwise a grounded row (the mass) on an element with an end
+    on the frame and an ungrounded row (the inerter) between two nodes; else the first.
+
+    >>> fc = Analogy.FORCE_CURRENT
+    >>> back_letter(fc, "C", "CB1", ("a", "0")), back_letter(fc, "C", "C1", ("a", "0"))
+    ('B', 'M')
+    >>> back_letter(fc, "C", "C1", ("a", "c")), back_letter(fc, "R", "R1", ("a", "c"))
+    ('B', 'D')
+    """
+    rows = _back_rows(analogy, letter)
+    if len(rows) < 2:
+        return rows[0].letter if rows else BACK_LETTERS[analogy][letter]
+    on_frame = FRAME in ends
+    fits = [k for k in rows if on_frame or not k.grounded]
+    named = _written_row(fits, name)
+    if named is not None:
+        return named.letter
+    preferred = [k for k in fits if k.grounded == on_frame]
+    return (preferred or fits or rows)[0].letter
+
+
+def _back_rows(analogy: Analogy, letter: str) -> list[ElementKind]:
+    """The mechanical rows whose analogue in ``analogy`` is the electrical ``letter``."""
+    i = _ANALOGIES.index(analogy)
+    return [k for k in _TRANSLATED if k.analogue[i] == letter]
+
+
+def _written_row(rows: list[ElementKind], name: str) -> ElementKind | None:
+    """The row among ``rows`` the writer named an element after (``CB1``, ``C_B1``: B)."""
+    m = _WRITER_PREFIX.fullmatch(name)
+    written = (m.group(1) if m else name[1:]).upper()
+    return next((k for k in rows if written.startswith(k.spelling) and len(written) > 1), None)
 
 
 @dataclass(frozen=True)
@@ -409,17 +451,25 @@ def as_analogy(value: Analogy | str) -> Analogy:
                             "force-current)") from None
 
 
-def _new_names(netlist: Netlist, analogy: Analogy, to: Domain) -> dict[str, str]:
+def _new_names(netlist: Netlist, analogy: Analogy, to: Domain,
+               ends: Mapping[str, tuple[str, str]]) -> dict[str, str]:
     """Analogue names: the new letter before the old name; going back, strip it."""
-    table = _LETTER[analogy] if to is Domain.ELECTRICAL else BACK_LETTERS[analogy]
+    if to is Domain.ELECTRICAL:
+        table = {e.name: _LETTER[analogy][e.kind.letter] for e in netlist.elements}
+    else:  # by the rows: a capacitor between two nodes is an inerter, to the frame a mass
+        table = {e.name: back_letter(analogy, e.kind.letter, e.name, ends[e.name])
+                 for e in netlist.elements if e.name in ends}
     names: dict[str, str] = {}
     for e in netlist.elements:
-        letter = table[e.kind.letter]
+        if e.name not in table:
+            continue
+        letter = table[e.name]
         rest = e.name[1:]
         stripped = to is Domain.MECHANICAL and rest[:1].upper() == letter and len(rest) > 1
         names[e.name] = _safe(rest if stripped else letter + e.name)
     if len(set(names.values())) != len(names):  # stripping collided: prefix everything
-        names = {e.name: _safe(table[e.kind.letter] + e.name) for e in netlist.elements}
+        names = {e.name: _safe(table[e.name] + e.name) for e in netlist.elements
+                 if e.name in table}
     return names
 
 
@@ -456,7 +506,6 @@ HEADER_READINGS = 200
 def _convert(netlist: Netlist, analogy: Analogy) -> Analogue:
     _check_convertible(netlist)
     to = Domain.ELECTRICAL if netlist.domain is Domain.MECHANICAL else Domain.MECHANICAL
-    names = _new_names(netlist, analogy, to)
     elements = list(netlist.elements)
     omitted: list[str] = []
     if analogy is Analogy.FORCE_CURRENT:
@@ -464,6 +513,7 @@ def _convert(netlist: Netlist, analogy: Analogy) -> Analogue:
         ends = {e.name: (node_names[e.a], node_names[e.b]) for e in elements}
     else:
         ends, omitted = dual_ends(netlist, elements)
+    names = _new_names(netlist, analogy, to, ends)
     lines: list[str] = []
     corr: list[Correspondence] = []
     for e in elements:
@@ -482,7 +532,7 @@ def _convert(netlist: Netlist, analogy: Analogy) -> Analogue:
             swap = e.role is Role.A_SOURCE  # electrical V -> force source
         if swap:
             n1, n2, sign = n2, n1, -1
-        is_mass = to is Domain.MECHANICAL and letter == "M"
+        is_mass = to is Domain.MECHANICAL and kind_for(to, letter).grounded
         if is_mass:
             if n1 == FRAME and n2 != FRAME:  # a mass is written NODE -> frame
                 n1, n2, sign = n2, n1, -sign
@@ -494,7 +544,7 @@ def _convert(netlist: Netlist, analogy: Analogy) -> Analogue:
         if e.kind.is_source:
             value = source_text(e)
         else:
-            invert = INVERTED[analogy][e.kind.letter]
+            invert = INVERTED[analogy][letter if to is Domain.MECHANICAL else e.kind.letter]
             value = format_value(1 / sp.sympify(e.value) if invert else e.value)
         what = f"{e.kind.noun} {e.name}"
         lines.append(_element_line(names[e.name], n1, n2, value, is_mass, f"from {what}"))
@@ -583,7 +633,11 @@ def dual_ends(netlist: Netlist, elements: list[Element]) -> tuple[dict[str, tupl
             f"{netlist.source}: part of the network hangs from the rest by a single element "
             "(a bridge), so the force-voltage dual cannot be drawn; use --analogy "
             "force-current")
-    hub = [e.name for e in kept if to_mech and e.kind.letter == "L"]
+    # the inductors that become grounded stores (masses): all but those the writer named
+    # after an ungrounded row (an inerter's LB1 may sit between two meshes)
+    back = _back_rows(Analogy.FORCE_VOLTAGE, "L")
+    hub = [e.name for e in kept if to_mech and e.kind.letter == "L"
+           and getattr(_written_row(back, e.name), "grounded", True)]
     faces = _faces(kept, hub)
     if faces is None and not hub:
         nodes = ", ".join(_nonplanar_nodes(kept))

@@ -50,10 +50,10 @@ import networkx as nx
 import sympy as sp
 
 from ve_circuits.analog.analogy import (
-    BACK_LETTERS,
     INVERTED,
     Analogy,
     as_analogy,
+    back_letter,
     dual_ends,
     format_value,
     source_text,
@@ -667,7 +667,6 @@ def _mechanical_lines(mech: list[Element], plungers: list[_Plunger], analogy: An
                       deck: Deck, names: _Names, taken: set[str]
                       ) -> tuple[list[str], dict[str, tuple[str, str]], list[str]]:
     """Lines of the mechanical part, the mechanical pair of every plunger, left-out bridges."""
-    letters = BACK_LETTERS[analogy]
     if analogy is Analogy.FORCE_CURRENT or not (mech or plungers):
         ends = {e.name: e.nodes[:2] for e in mech}
         pairs = {p.parts[0]: p.mech for p in plungers}
@@ -694,16 +693,16 @@ def _mechanical_lines(mech: list[Element], plungers: list[_Plunger], analogy: An
     for e in mech:
         if e.name in omitted:
             continue
-        letter = letters[e.kind.letter]
         n1, n2 = ends[e.name]
+        letter = back_letter(analogy, e.kind.letter, e.name, (n1, n2))
         swap = e.role is (Role.T_SOURCE if analogy is Analogy.FORCE_CURRENT else Role.A_SOURCE)
         if swap:
             n1, n2 = n2, n1
-        value = _value(e, INVERTED[analogy].get(e.kind.letter, False))
+        value = _value(e, INVERTED[analogy].get(letter, False))
         name = names(e.name, letter)
         what = f"from {e.kind.noun} {e.name}"
-        if letter == "M":
-            node = _grounded(replace(e, nodes=(n1, n2)), "mass")
+        if kind_for(Domain.MECHANICAL, letter).grounded:
+            node = _grounded(replace(e, nodes=(n1, n2)), kind_for(Domain.MECHANICAL, letter).noun)
             lines.append(_line(name, [node], value, what))
         else:
             lines.append(_line(name, [n1, n2], value, what))
