@@ -34,13 +34,53 @@ def test_a_malformed_library_chain_is_bad_input_not_a_verdict(chain, cli, h):
     h.refused(done, chain)
 
 
+def _no_infinity_symbol(text: str) -> None:
+    """No sympy infinity printed as a value (``oo``, ``-oo``, ``zoo``) nor nan; ``E(oo)``,
+    the name of the limit, may stand."""
+    import re
+
+    values = text.replace("E(oo)", "E(omega->infinity)")
+    assert not re.search(r"(?<![A-Za-z])(-?oo|zoo|nan)(?![A-Za-z])", values), text[-2000:]
+
+
 def test_a_lone_dashpot_prints_no_zoo(cli, put):
     done = cli("material", put("dash.net", "D1 a 0 2\nF1 a 0 1\n").name, "--port", "a,0")
     assert done.status == 0, done.err
-    assert "zoo" not in done.out and "nan" not in done.out
+    _no_infinity_symbol(done.out)
     assert "tan delta  = unbounded" in done.out
+    # a dashpot alone has no spring in series: E(s) = 2 s grows without bound (was "= oo")
+    assert "glassy modulus E(oo) = unbounded" in done.out
     # E*(i w) = 2 i w by hand: E' = 0, E'' = 2 w
     assert "E'(omega)  = 0" in done.out
+
+
+def test_a_lone_dashpot_on_a_tiny_specimen_has_q_equal_c_l_over_a_s(cli, put):
+    # Q(s) = c (L/A) s by hand: c = 2 N s/m, L/A = 1 m / 1e-50 m^2.  sympy's nsimplify took
+    # 1e-50 for 0, so L/A was zoo and Q(s) = zoo*s (an internal error at 1e-300).
+    import json
+
+    import sympy as sp
+
+    done = cli("material", put("dash.net", "D1 a 0 2\n").name, "--port", "a,0", "--json",
+               "--area", "1e-50", "--length", "1")
+    assert done.status == 0, done.err
+    _no_infinity_symbol(done.out)
+    got = json.loads(done.out)
+    s = sp.Symbol("s")
+    assert sp.simplify(sp.sympify(got["Q"]) / sp.sympify(got["P"]) - 2 * 10**50 * s) == 0
+    assert got["glassy"].startswith("unbounded")
+
+
+@pytest.mark.parametrize(("net", "extra", "says"), [
+    # L/A = 1e-600 underflows: the moduli were all 0 ("Q(s) = 0", order (0, -oo))
+    ("D1 a 0 2\n", ("--area", "1e300", "--length", "1e-300"), "beyond floating point"),
+    # a dashpot of zero damping is left out: nothing between the ports (was Q = 0, -oo)
+    ("D1 a 0 0\n", (), "carries no force"),
+])
+def test_a_material_beyond_floating_point_or_empty_is_refused(net, extra, says, cli, put, h):
+    done = cli("material", put("m.net", net).name, "--port", "a,0", *extra)
+    h.refused(done, says)
+    _no_infinity_symbol(done.err + done.out)
 
 
 @pytest.mark.parametrize(("sig", "status", "says"), [

@@ -62,6 +62,17 @@ def _shown(expr: object) -> object:
     return expr
 
 
+def _limit(value: object) -> str:
+    """A limit modulus as text: ``unbounded`` where sympy has oo or zoo (a lone dashpot or a
+    mass stiffens without limit as omega -> oo), never the symbol."""
+    import sympy as sp
+
+    if isinstance(value, sp.Basic) and value.has(sp.oo, -sp.oo, sp.zoo, sp.nan):
+        return ("unbounded (no spring in series: the network stiffens without limit)"
+                if value in (sp.oo, sp.zoo) else "undefined")
+    return str(value)
+
+
 def _material_text(mat) -> str:
     from ve_circuits.errors import AnalysisError as _Err
 
@@ -82,8 +93,8 @@ def _material_text(mat) -> str:
     lines += [f"  E'(omega)  = {e1}   [{unit}]", f"  E''(omega) = {e2}   [{unit}]",
               "  tan delta  = unbounded (E' = 0: the network stores no energy, a pure loss)"
               if e1 == 0 else f"  tan delta  = {mat.loss_tangent()}",
-              f"  glassy modulus E(oo) = {mat.glassy_modulus}   [{unit}]",
-              f"  rubbery modulus E(0) = {mat.rubbery_modulus}   [{unit}]"]
+              f"  glassy modulus E(oo) = {_limit(mat.glassy_modulus)}   [{unit}]",
+              f"  rubbery modulus E(0) = {_limit(mat.rubbery_modulus)}   [{unit}]"]
     for name, fn in (("relaxation", mat.relaxation_spectrum),
                      ("retardation", mat.retardation_spectrum)):
         try:
@@ -124,7 +135,7 @@ def cmd_material(args: argparse.Namespace) -> int:
         obj = {"source": mat.source, "port": list(mat.port), "unit": mat.unit,
                "P": str(mat.operator[0]), "Q": str(mat.operator[1]), "order": list(mat.order),
                "E(s)": str(mat.modulus), "E'": str(e1), "E''": str(e2),
-               "glassy": str(mat.glassy_modulus), "rubbery": str(mat.rubbery_modulus)}
+               "glassy": _limit(mat.glassy_modulus), "rubbery": _limit(mat.rubbery_modulus)}
         for key, fn in (("G(t)", mat.relaxation), ("J(t)", mat.creep)):
             try:
                 obj[key] = str(sp.sympify(fn()))

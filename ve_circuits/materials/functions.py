@@ -86,10 +86,37 @@ class Geometry:
                                                and math.isfinite(value) and value > 0):
                 raise AnalysisError(f"geometry {name} must be a positive number, got {value!r}")
 
+        ratio = self.length / self.area  # both finite and positive: the ratio may overflow
+        if not (GEOMETRY_RANGE[0] <= self.area <= GEOMETRY_RANGE[1]
+                and GEOMETRY_RANGE[0] <= self.length <= GEOMETRY_RANGE[1]
+                and GEOMETRY_RANGE[0] <= ratio <= GEOMETRY_RANGE[1]):
+            raise AnalysisError(
+                f"geometry area {self.area:g} m^2, length {self.length:g} m: the moduli in Pa "
+                f"are k x length/area = k x {self.length:g}/{self.area:g} 1/m, beyond floating "
+                "point (area, length and their ratio must lie in 1e-300..1e300)")
+
     @property
     def factor(self) -> sp.Expr:
-        """``L/A`` [1/m], exact for the numbers given."""
-        return sp.nsimplify(self.length) / sp.nsimplify(self.area)
+        """``L/A`` [1/m], exact for the numbers given.
+
+        >>> Geometry(area=1e-60, length=1.0).factor
+        1000000000000000000000000000000000000000000000000000000000000
+        """
+        return _exact(self.length) / _exact(self.area)
+
+
+#: Area, length and their ratio L/A: the magnitudes floating point carries (netlist.expr).
+GEOMETRY_RANGE = (1e-300, 1e300)
+
+
+def _exact(value: float) -> sp.Rational:
+    """The simplest rational sympy finds for ``value`` when it is that number to 1e-15,
+    else the float's decimal exactly (``nsimplify`` gives 0 for 1e-50: an area of 1e-50
+    m^2 once made L/A = zoo and Q(s) = zoo*s)."""
+    near = sp.nsimplify(value)
+    if near != 0 and abs(float(near) - value) <= 1e-15 * abs(value):
+        return sp.Rational(near)
+    return sp.Rational(repr(float(value)))
 
 
 @dataclass(frozen=True)
@@ -351,6 +378,11 @@ def material_functions(netlist: Netlist, port: tuple[str, str] | str = ("a", "b"
     modulus = transfer_function(probe, _PROBE, f"f({_PROBE})").expr
     scale = geometry.factor if geometry is not None else sp.Integer(1)
     num, den = sp.fraction(sp.cancel(sp.together(modulus * scale)))
+    if num == 0:
+        raise AnalysisError(
+            f"{netlist.source}: the network between {a} and {b} carries no force (its modulus "
+            "is 0: every path between the ports is open, e.g. a dashpot of zero damping); "
+            "there is no material to describe")
     return MaterialFunctions(source=netlist.source, port=(a, b), P=sp.expand(den),
                              Q=sp.expand(num), unit="Pa" if geometry is not None else "N/m")
 
