@@ -250,7 +250,8 @@ def test_sparse_unstructured_model_beyond_the_dense_budget_is_refused(monkeypatc
                        interp=True)
     assert np.abs(r.y[:, 0] - y_ref).max() <= 1e-10 * float(np.abs(y_ref).max())
     monkeypatch.setattr(budget, "MEMORY_BUDGET", 1e5)
-    # six dense 80 x 80 matrices: 8 * 6 * 6400 = 307,200 bytes = 300 KiB
-    with pytest.raises(ResourceError, match=r"dense time engines on 80 states .* needs "
-                       r"300 KiB, more than the memory budget of 97\.7 KiB"):
+    # the dense engine's peak, 11 dense 80 x 80 matrices and the states and outputs at 501
+    # times: 8 * (11 * 6400 + 2 * 501 * 80) = 1,204,480 bytes = 1.15 MiB
+    with pytest.raises(ResourceError, match=r"dense time engine on 80 states .* needs "
+                       r"1\.15 MiB, more than the memory budget of 97\.7 KiB"):
         simulate_lti(ss.A, ss.B, ss.C, ss.D, t, u)

@@ -618,7 +618,7 @@ def _respond(
                 "(A = [[A11, A12], [A21, 0]] with symmetrisable -A12 A21 and damping "
                 "decoupled by its modes, no mode near critical damping)"
             )
-    A = _dense(A)
+    A = _dense(A, t.size)
     if periodic:
         x, (engine, cond) = _periodic_states(A, B, t, u, method)
     else:
@@ -631,20 +631,40 @@ _METHODS = ("auto", "modal", "dense", "classical")
 # From this many states "auto" tries the classical engine first (its structure
 # check costs ~1 ms; a dense eigendecomposition of 32 states about as much).
 _CLASSICAL_MIN_STATES = 32
-# A sparse A is densified for the dense/modal engines only within the memory budget:
-# they hold about this many n x n matrices (A, its exponential, the Pade terms).
-_DENSE_COPIES = 6
+# The dense and modal engines' peak memory, in n x n matrices of doubles at one step length,
+# measured with tracemalloc on free chains of 399 to 799 states (10.1): the state matrix,
+# Van Loan's block and expm's Pade terms and squarings, the step matrices and the flush
+# temporaries (the eigenvectors and their inverse, complex, for the modal engine).  Each
+# further step length adds its step matrix; the N x n states and outputs come on top.
+_DENSE_PEAK = 11
 
 
-def _dense(A: FloatArray | sps.spmatrix) -> FloatArray:
+def dense_engine_bytes(n: int, samples: int, step_lengths: int = 1) -> float:
+    """Bytes the dense (or modal) engine holds at its peak on ``n`` states.
+
+    >>> round(dense_engine_bytes(6001, 11) / 2**30, 2)  # a 6,001-state free chain: > 2 GiB
+    2.95
+    """
+    return 8.0 * ((_DENSE_PEAK + step_lengths - 1) * n * n + 2.0 * samples * n)
+
+
+def check_dense_memory(n: int, samples: int, step_lengths: int = 1) -> None:
+    """Refuse the dense engine before it allocates when :func:`dense_engine_bytes` is over
+    the memory budget (:func:`~ve_circuits.budget.check_memory`)."""
+    check_memory(dense_engine_bytes(n, samples, step_lengths), what=(
+        f"the dense time engine on {n} states (the state matrix lacks the classically damped "
+        f"structure of the sparse engine; {_DENSE_PEAK + step_lengths - 1} dense {n} x {n} "
+        f"matrices: A, its exponential and Pade terms, the step matrices; and the states at "
+        f"{samples} times)"),
+        advice="use a smaller model, or classical damping (dashpots to the frame in "
+        "proportion to the masses, or across the springs in proportion to them)")
+
+
+def _dense(A: FloatArray | sps.spmatrix, samples: int) -> FloatArray:
+    """``A`` as a dense array, priced first for the whole dense engine (one step length)."""
+    check_dense_memory(A.shape[0], samples)
     if not sps.issparse(A):
         return A  # type: ignore[return-value]
-    n = A.shape[0]
-    check_memory(8.0 * _DENSE_COPIES * n * n, what=f"the dense time engines on {n} states "
-                 "(the state matrix lacks the classically damped structure of the sparse "
-                 f"engine; about {_DENSE_COPIES} dense {n} x {n} matrices)",
-                 advice="use a smaller model, or classical damping (dashpots to the frame in "
-                 "proportion to the masses, or across the springs in proportion to them)")
     return A.toarray()
 
 
@@ -912,6 +932,8 @@ def _states_engine(
     if method not in _METHODS:
         raise ValueError(f"method must be one of {', '.join(map(repr, _METHODS))}, got {method!r}")
     reps, key = step_classes(t)
+    if reps.size > 1:  # each further step length holds its step matrices
+        check_dense_memory(n, N, reps.size)
     if method == "modal" or (method == "auto" and (n <= MODAL_MAX_STATES or reps.size > 8)):
         modal = _simulate_modal(A, B, u, x0, reps, key)
         if modal is not None:
@@ -1193,7 +1215,7 @@ def periodic_steady_state(
                                   require_stable=require_stable)
             return classical_response(modes, A_, B_, C_, D_, D1_, t_, u_, np.zeros(n),
                                        periodic=True)
-    A_ = _dense(A_)
+    A_ = _dense(A_, t_.size)
     if n > 0:
         check_periodic_poles(np.linalg.eigvals(A_), float(t_[-1] - t_[0]),
                               float(np.linalg.norm(A_, 1)), require_stable=require_stable)
@@ -1370,7 +1392,7 @@ def quadratic_integral(
             R_ = _matrix("R", R, (m, m))
             Wz[n : n + m, n : n + m] = 0.5 * (R_ + R_.T)
     if x is None:
-        xs = _states(_dense(A_), B_, t_, u_, _initial_state(x0, n), method)
+        xs = _states(_dense(A_, t_.size), B_, t_, u_, _initial_state(x0, n), method)
     else:
         if x0 is not None:
             raise TypeError("pass either x or x0, not both")
