@@ -31,13 +31,15 @@ from __future__ import annotations
 
 import signal
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
 from ve_circuits.errors import ResourceError
 
 __all__ = ["BUDGETS", "EVENT_BUDGET", "LONG_BUDGET", "MEMORY_BUDGET", "SYMBOLIC_BUDGET",
-           "check_count", "check_events", "check_memory", "time_budget"]
+           "check_count", "check_events", "check_memory", "check_time", "remaining_time",
+           "time_budget"]
 
 #: Seconds the command line gives a symbolic ``ss`` or ``tf`` (``--time-limit``).
 SYMBOLIC_BUDGET = 60.0
@@ -159,6 +161,39 @@ def check_memory(nbytes: float, *, what: str, advice: str,
                             f"{_size(cap)}: {advice}")
 
 
+#: Deadlines (``time.monotonic()``) of the :func:`time_budget` blocks running, innermost last.
+_DEADLINES: list[float] = []
+
+
+def remaining_time() -> float | None:
+    """Seconds left of the innermost :func:`time_budget` running, or None (no budget).
+
+    >>> remaining_time() is None
+    True
+    >>> with time_budget(30.0, what="x", advice="y"):
+    ...     0 < remaining_time() <= 30.0
+    True
+    """
+    return max(0.0, _DEADLINES[-1] - time.monotonic()) if _DEADLINES else None
+
+
+def check_time(seconds: float, *, what: str, advice: str) -> None:
+    """Refuse work priced at ``seconds`` when it is more than the running time budget has
+    left (:func:`remaining_time`; nothing is refused without a budget).
+
+    >>> with time_budget(10.0, what="x", advice="y"):
+    ...     try:
+    ...         check_time(500.0, what="the run", advice="use fewer steps")
+    ...     except ResourceError as err:
+    ...         print(str(err)[:60])
+    the run would take about 500 s, more than the 10 s left of t
+    """
+    left = remaining_time()
+    if left is not None and seconds > left:
+        raise ResourceError(f"{what} would take about {seconds:.3g} s, more than the "
+                            f"{left:.3g} s left of the time budget: {advice}")
+
+
 class _Expired(BaseException):
     """Raised by the alarm; never escapes :func:`time_budget`."""
 
@@ -177,11 +212,13 @@ def time_budget(seconds: float | None, *, what: str, advice: str) -> Iterator[No
 
     previous = signal.signal(signal.SIGALRM, expire)
     signal.setitimer(signal.ITIMER_REAL, float(seconds))  # type: ignore[arg-type]
+    _DEADLINES.append(time.monotonic() + float(seconds))  # type: ignore[arg-type]
     try:
         yield
     except _Expired:
         raise ResourceError(f"{what} did not finish within {seconds:g} s (the time budget): "
                             f"{advice}") from None
     finally:
+        _DEADLINES.pop()
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)

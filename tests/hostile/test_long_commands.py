@@ -20,11 +20,23 @@ def _chain(n: int, *, symbolic: bool) -> str:
 
 
 def test_a_valve_simulation_stops_at_its_time_limit(cli, h):
-    # 1e7 steps of a switching network: far more than 2 s
+    # 1e7 steps of a switching network: far more than 2 s.  Priced from its first 20,000
+    # steps (it would take about ...) or, if the start-up ate the 2 s, stopped at the limit.
     done = cli("simulate", h.ROOT / VALVES, "--t-end", "10", "--dt", "1e-6", "--to", "q(V1)",
                "--time-limit", "2")
-    h.refused(done, "within 2 s", "--time-limit")
+    h.refused(done, "--time-limit")
+    assert "within 2 s" in done.err or "would take about" in done.err, done.err
     assert done.out == ""
+
+
+def test_a_long_valve_run_is_priced_before_it_is_spent(cli, h):
+    # the pump's two valves over 4e6 steps (~4 us a step on a quiet machine, 16 s or more)
+    # with 15 s allowed: priced from the first 20,000 steps and refused at once, naming the
+    # estimate and the options, not stopped at the deadline
+    done = cli("simulate", h.ROOT / "netlists/valves/pump_valves.net", "--t-end", "10",
+               "--dt", "2.5e-6", "--to", "p(c)", "--time-limit", "15")
+    h.refused(done, "4,000,000 steps", "would take about", "--dt", "--time-limit")
+    assert done.seconds < 15
 
 
 def test_ss_steps_stops_at_its_time_limit(cli, put, h):

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ve_circuits.numerics.kernels import eigen_form, foh_step, modal_factors, phi12
+from ve_circuits.numerics.kernels import eigen_form, foh_step, modal_factors, phi12, step_classes
 from ve_circuits.timedomain.lti import discretize_foh
 
 __all__ = [
@@ -307,16 +307,118 @@ def _run(stepper: _Stepper, t: np.ndarray, u: np.ndarray, x: np.ndarray, on0: St
     steps = np.diff(t)
     if np.ptp(steps) <= 1e-12 * steps.mean():  # a uniform grid: one kernel per switch state
         steps[:] = steps.mean()
-    for i in range(t.size - 1):
+    else:
+        # steps equal but for the rounding of long grids' times (1e7 steps of 1e-6 s take
+        # hundreds of values 1e-8 apart): one kernel per class of equal steps, as the LTI
+        # engines do (each value was an exponential of its own)
+        reps, key = step_classes(t)
+        steps = np.full(steps.size, reps[0]) if key is None else reps[key]
+    clock = _Clock(t.size - 1)
+    i, block = 0, _BLOCK_MIN
+    while i < t.size - 1:
+        # runs of steps with no switch, the switching functions checked at once
+        done = _quiet_steps(stepper, on, x, steps[i:i + block], u[i:i + block + 1], X[i + 1:])
+        ON[i + 1:i + 1 + done] = on
+        if done:
+            x = X[i + done].copy()
+            i += done
+            clock.tick(i)
+        block = min(2 * block, _BLOCK_MAX) if done == block else _BLOCK_MIN
+        if i == t.size - 1:
+            break
         x, on = _step(stepper, on, x, ends[i] - steps[i], steps[i], u[i], u[i + 1], events,
                       limit)
         X[i + 1], ON[i + 1] = x, on
+        i += 1
+        clock.tick(i)
     Y = np.empty((t.size, next(iter(system.modes.values())).C.shape[0]))
-    for state in {tuple(row) for row in ON}:
-        rows = np.flatnonzero(np.all(np.array(state) == ON, axis=1))
-        mode = system.modes[state]
+    codes = ON @ (1 << np.arange(ON.shape[1]))  # each row's switch states as one integer
+    for code in np.unique(codes).tolist():  # (a set of row tuples: ~5 s at 1e7 rows)
+        rows = np.flatnonzero(codes == code)
+        mode = system.modes[tuple(bool(b) for b in ON[rows[0]])]
         Y[rows] = X[rows] @ mode.C.T + u[rows] @ mode.D.T
     return SwitchedResponse(t, X, Y, ON, tuple(events))
+
+
+# Steps run at once between switches: from _BLOCK_MIN after a switch, doubling to _BLOCK_MAX.
+_BLOCK_MIN, _BLOCK_MAX = 16, 4096
+# A switching function within this many ulps of its scale of zero is left to _step's own test.
+_SIGN_MARGIN = 64 * np.finfo(float).eps
+
+
+def _quiet_steps(stepper: _Stepper, on: State, x: np.ndarray, hs: np.ndarray, u: np.ndarray,
+                 out: np.ndarray) -> int:
+    """Run full steps of mode ``on`` from ``x`` while no switch is due; their count.
+
+    Each step is :meth:`_Stepper.propagate`'s own ``Ad x + B0 u0 + B1 u1`` (the same
+    numbers as step by step); then the switching functions at all the step ends are
+    evaluated at once, and the steps up to the first that would switch, or whose switching
+    function is within rounding of 0, are kept in ``out`` (the rest go through
+    :func:`_step`).  Python's cost per step falls from the step-by-step tests (~80 us) to
+    the three products.
+    """
+    k = u.shape[0] - 1
+    if k <= 0:
+        return 0
+    mode = stepper.system.modes[on]
+    lengths, which = np.unique(hs, return_inverse=True)  # few: rounding of the grid's times
+    for h in lengths.tolist():
+        if (on, h) not in stepper.cache:
+            stepper.cache[(on, h)] = tuple(discretize_foh(mode.A, mode.B, h))
+    mats = [stepper.cache[(on, h)] for h in lengths.tolist()]
+    xs = out[:k]
+    xk = x
+    if xs.shape[1] == 0:  # no states (a valve between sources and resistances)
+        pass
+    elif u.shape[1] == 1:
+        # one input: B0 @ u[j] is one product per entry, the same numbers formed for all j
+        # at once (and so for B1); the sum keeps _Stepper.propagate's order
+        Ads = [m[0] for m in mats]
+        f0 = u[:-1] * np.stack([m[1][:, 0] for m in mats])[which]
+        f1 = u[1:] * np.stack([m[2][:, 0] for m in mats])[which]
+        for j, w in enumerate(which.tolist()):
+            xk = Ads[w] @ xk + f0[j] + f1[j]
+            xs[j] = xk
+    else:
+        for j, w in enumerate(which.tolist()):
+            Ad, B0, B1 = mats[w]
+            xk = Ad @ xk + B0 @ u[j] + B1 @ u[j + 1]
+            xs[j] = xk
+    mode = stepper.system.modes[on]
+    s = xs @ mode.S.T + u[1:] @ mode.T.T
+    scale = np.abs(xs) @ np.abs(mode.S).T + np.abs(u[1:]) @ np.abs(mode.T).T
+    same = np.all(((s > 0) == np.array(on, dtype=bool)) & (np.abs(s) > _SIGN_MARGIN * scale),
+                  axis=1)
+    return k if same.all() else int(np.argmin(same))
+
+
+class _Clock:
+    """Prices a run from its first steps (:func:`ve_circuits.budget.check_time`): a run the
+    time budget cannot finish stops early, naming its estimate, not at the deadline."""
+
+    def __init__(self, total: int) -> None:
+        import time
+
+        self.total, self.start, self.checked = total, time.perf_counter(), False
+
+    def tick(self, done: int) -> None:
+        if self.checked or done < min(self.total, _PRICE_AFTER):
+            return
+        import time
+
+        from ve_circuits.budget import check_time
+
+        self.checked = True
+        spent = time.perf_counter() - self.start
+        estimate = spent * self.total / max(done, 1)
+        check_time(estimate - spent, what=(
+            f"the switching simulation ({self.total:,} steps at {1e6 * spent / done:.3g} us "
+            f"a step, measured on its first {done:,})"),
+            advice="a larger --dt, a shorter --t-end, or a longer --time-limit")
+
+
+# Steps after which a run is priced (the first blocks, switches included, as they come).
+_PRICE_AFTER = 20_000
 
 
 def _step(stepper: _Stepper, on: State, x: np.ndarray, t0: float, h: float, u0: np.ndarray,
