@@ -70,6 +70,48 @@ def run(args: list[str], *, cwd: Path, timeout: float = TIMEOUT) -> Done:
     return Done(done.returncode, done.stdout, done.stderr, time.monotonic() - start)
 
 
+#: One child for many command lines: ``main(argv)`` (what ``python -m ve_circuits`` runs)
+#: per case, its stdout and stderr captured apart; the interpreter and the imports, most of a
+#: case's CPU, are paid once.  A case that escapes ``main`` is reported with its traceback.
+BATCH = """
+import contextlib, io, json, sys, traceback
+from ve_circuits.cli.app import main
+results = []
+for argv in json.loads(sys.argv[1]):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            status = main(argv)
+        except SystemExit as stop:
+            status = stop.code if isinstance(stop.code, int) else 1
+        except BaseException:
+            traceback.print_exc()
+            status = 1
+    results.append([status, out.getvalue(), err.getvalue()])
+sys.__stdout__.write(json.dumps(results))
+"""
+
+
+def run_batch(cases: list[list[str]], *, cwd: Path, timeout: float = TIMEOUT) -> list[Done]:
+    """Each of ``cases`` (the arguments after ``ve-circuits``) in one capped child, in order
+    (the caps of :func:`run` hold for the whole batch: keep a batch to cheap cases)."""
+    import json
+
+    start = time.monotonic()
+    argv = [[str(a) for a in case] for case in cases]
+    try:
+        done = subprocess.run([sys.executable, "-c", BATCH, json.dumps(argv)],
+                              capture_output=True, text=True, timeout=timeout, env=ENV, cwd=cwd,
+                              preexec_fn=_cap_memory, check=False)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"a batch of {len(cases)} cases ran more than {timeout} s: {argv}")
+    if done.returncode in (-signal.SIGXCPU, -signal.SIGKILL):
+        pytest.fail(f"a batch of {len(cases)} cases used more than {CPU_LIMIT} s of CPU: {argv}")
+    assert done.returncode == 0, done.stderr[-2000:]
+    each = (time.monotonic() - start) / max(1, len(cases))
+    return [Done(status, out, err, each) for status, out, err in json.loads(done.stdout)]
+
+
 def refused(done: Done, *names: str) -> None:
     """Exit 2, one message naming each of ``names``, no traceback, nothing NaN printed."""
     assert done.status == 2, (done.status, done.err[-2000:], done.out[-500:])
@@ -93,6 +135,17 @@ def cli(tmp_path: Path) -> Callable[..., Done]:
 
     def call(*args: object, timeout: float = TIMEOUT) -> Done:
         return run([str(a) for a in args], cwd=tmp_path, timeout=timeout)
+
+    return call
+
+
+@pytest.fixture
+def cli_batch(tmp_path: Path) -> Callable[..., list[Done]]:
+    """``cli_batch([args, ...])``: many command lines in one child in ``tmp_path``
+    (see :func:`run_batch`)."""
+
+    def call(cases: list[list[object]], timeout: float = TIMEOUT) -> list[Done]:
+        return run_batch([[str(a) for a in c] for c in cases], cwd=tmp_path, timeout=timeout)
 
     return call
 

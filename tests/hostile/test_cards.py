@@ -55,11 +55,12 @@ def _reader(kind: str, card: str, h) -> list[str]:
             }[kind]
 
 
-@pytest.mark.parametrize("name", sorted(BAD_CARDS))
-def test_downhole_refuses_a_bad_card(name, cli, put, h):
-    content, message = BAD_CARDS[name]
-    card = put(name, content)
-    h.refused(cli(*_reader("downhole", card.name, h)), name, message)
+def test_downhole_refuses_a_bad_card(cli_batch, put, h):
+    # every bad card in one child (the start-up paid once), each named in its refusal
+    names = sorted(BAD_CARDS)
+    cases = [_reader("downhole", put(name, BAD_CARDS[name][0]).name, h) for name in names]
+    for name, done in zip(names, cli_batch(cases), strict=True):
+        h.refused(done, name, BAD_CARDS[name][1])
 
 
 @pytest.mark.parametrize("name", ["deep.json", "field past the csv limit.csv"])

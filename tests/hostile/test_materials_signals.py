@@ -15,17 +15,22 @@ HEAD = "t [min], J [1/GPa]\n"
 ROWS = "".join(f"{10 ** (i / 4 - 1):.6g}, {0.5 + 0.01 * i:.6g}\n" for i in range(20))
 
 
-@pytest.mark.parametrize(("name", "content"), [
+BAD_DATA = [
     ("empty.csv", ""),
     ("binary.csv", bytes(range(256)) * 8),
     ("nan.csv", HEAD + ROWS + "5, nan\n"),
     ("inf.csv", HEAD + "1, inf\n" + ROWS),
     ("wrong unit.csv", HEAD.replace("[1/GPa]", "[furlong]") + ROWS),
     ("huge.csv", HEAD + ROWS + "1e5, 1e301\n"),  # past materials.data's range
-])
-def test_fit_material_refuses_bad_data_naming_the_file(name, content, cli, put, h):
-    data = put(name, content)
-    h.refused(cli("fit-material", data.name, "--model", "prony"), name)
+]
+
+
+def test_fit_material_refuses_bad_data_naming_the_file(cli_batch, put, h):
+    # every bad data file in one child (the start-up paid once), each named in its refusal
+    names = [put(name, content).name for name, content in BAD_DATA]
+    runs = cli_batch([["fit-material", name, "--model", "prony"] for name in names])
+    for name, done in zip(names, runs, strict=True):
+        h.refused(done, name)
 
 
 @pytest.mark.parametrize("chain", ["GKELVINx", "GMAXWELL0", "GKELVIN-1"])

@@ -35,22 +35,26 @@ GENERIC = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(GENERIC))
-def test_check_refuses_the_generic_families(case, cli, put, h):
-    text, message = GENERIC[case]
-    done = cli("check", put("bad.net", text).name)
-    h.refused(done, "bad.net")
-    assert message.lower() in done.err.lower(), done.err
+def test_check_refuses_the_generic_families(cli_batch, put, h):
+    # every family in one child (the start-up paid once); each case its own file
+    cases = sorted(GENERIC)
+    names = [put(f"bad-{i}.net", GENERIC[case][0]).name for i, case in enumerate(cases)]
+    for case, name, done in zip(cases, names, cli_batch([["check", n] for n in names]),
+                                strict=True):
+        h.refused(done, name)
+        assert GENERIC[case][1].lower() in done.err.lower(), (case, done.err)
 
 
 # the same reader behind every other command: a few families each
 @pytest.mark.parametrize("case", ["binary", "1e301"])
-@pytest.mark.parametrize("command", sorted(set(READERS) - {"check"}))
-def test_every_netlist_reader_refuses_them_too(command, case, cli, put, h):
+def test_every_netlist_reader_refuses_them_too(case, cli_batch, put, h):
     text, message = GENERIC[case]
-    done = cli(command, put("bad.net", text).name, *READERS[command])
-    h.refused(done, "bad.net")
-    assert message.lower() in done.err.lower(), done.err
+    bad = put("bad.net", text).name
+    commands = sorted(set(READERS) - {"check"})
+    for command, done in zip(commands, cli_batch([[c, bad, *READERS[c]] for c in commands]),
+                             strict=True):
+        h.refused(done, "bad.net")
+        assert message.lower() in done.err.lower(), (command, done.err)
 
 
 def _bomb(put, levels: int = 30) -> str:

@@ -43,13 +43,14 @@ BAD_RODS = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(BAD_RODS))
-def test_rodstring_refuses_a_bad_rods_file(case, cli, put, h):
-    content, message = BAD_RODS[case]
-    rods = put("bad.toml", content)
-    done = cli(*_command("rodstring", rods.name, h))
-    h.refused(done, "bad.toml", message)
-    assert "K99" not in done.out
+def test_rodstring_refuses_a_bad_rods_file(cli_batch, put, h):
+    # every bad rods file in one child (the start-up paid once), each its own file
+    cases = sorted(BAD_RODS)
+    names = [put(f"bad-{i}.toml", BAD_RODS[case][0]).name for i, case in enumerate(cases)]
+    runs = cli_batch([_command("rodstring", name, h) for name in names])
+    for case, name, done in zip(cases, names, runs, strict=True):
+        h.refused(done, name, BAD_RODS[case][1])
+        assert "K99" not in done.out, case
 
 
 # The same reader serves the other commands: a few cases each show it is the one used.
