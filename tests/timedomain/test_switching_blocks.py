@@ -46,7 +46,6 @@ def test_blocks_give_the_step_by_step_numbers(t, monkeypatch):
 
 def test_a_run_the_budget_cannot_finish_is_refused_from_its_first_steps(monkeypatch):
     t = np.linspace(0.0, 3.0, 60_001)
-    u = np.ones((t.size, 1))
     monkeypatch.setattr(switching, "_PRICE_AFTER", 2_000)
     with budget.time_budget(30.0, what="x", advice="y"):
         # a step priced at 1 ms: 60,000 of them are a minute, past the 30 s budget
