@@ -45,12 +45,15 @@ def test_blocks_give_the_step_by_step_numbers(t, monkeypatch):
 
 
 def test_a_run_the_budget_cannot_finish_is_refused_from_its_first_steps(monkeypatch):
+    import time
+
     t = np.linspace(0.0, 3.0, 60_001)
     monkeypatch.setattr(switching, "_PRICE_AFTER", 2_000)
     with budget.time_budget(30.0, what="x", advice="y"):
         # a step priced at 1 ms: 60,000 of them are a minute, past the 30 s budget
+        readings = iter([100.0, 102.0])  # the first 2,000 steps took 2 s (a fake clock)
+        monkeypatch.setattr(time, "perf_counter", lambda: next(readings))
         clock = switching._Clock(t.size - 1)
-        clock.start -= 2.0  # the first 2,000 steps took 2 s
         with pytest.raises(ResourceError, match=r"60,000 steps at 1e\+03 us a step.*would "
                            r"take about 58 s, more than the .* s left of the time budget"):
             clock.tick(2_000)
