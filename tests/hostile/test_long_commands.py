@@ -29,14 +29,16 @@ def test_a_valve_simulation_stops_at_its_time_limit(cli, h):
     assert done.out == ""
 
 
-def test_a_long_valve_run_is_priced_before_it_is_spent(cli, h):
-    # the pump's two valves over 4e6 steps (~4 us a step on a quiet machine, 16 s or more)
-    # with 15 s allowed: priced from the first 20,000 steps and refused at once, naming the
-    # estimate and the options, not stopped at the deadline
-    done = cli("simulate", h.ROOT / "netlists/valves/pump_valves.net", "--t-end", "10",
-               "--dt", "2.5e-6", "--to", "p(c)", "--time-limit", "15")
-    h.refused(done, "4,000,000 steps", "would take about", "--dt", "--time-limit")
-    assert done.seconds < 15
+def test_a_long_valve_run_is_priced_before_it_is_spent(cli, put, h):
+    # a valve switching twice every 50 steps (a 20 kHz pressure on a leaky chamber) over 1e6
+    # steps: milliseconds a switch, minutes in all.  Priced from its first 20,000 steps and
+    # refused at once, naming the estimate and the options, not stopped at the deadline.
+    net = put("chatter.net", ".domain hydraulic\nP1 a 0 SIN(0 1e5 2e4)\nV1 a b Ron=1e8\n"
+              "R1 b 0 1e9\nC1 b 1e-13\n")
+    done = cli("simulate", net.name, "--t-end", "1", "--dt", "1e-6", "--to", "q(V1)",
+               "--time-limit", "30")
+    h.refused(done, "1,000,000 steps", "would take about", "--dt", "--time-limit")
+    assert done.seconds < 30
 
 
 def test_ss_steps_stops_at_its_time_limit(cli, put, h):
