@@ -87,17 +87,23 @@ def test_one_word_lines_of_another_file_are_not_echoed(cli, put, h):
     assert "myhost" not in done.err
 
 
-@pytest.mark.parametrize(("command", "include"), [
-    ("check", "../outside.net"), ("check", "/etc/passwd"), ("check", "link.net"),
-    ("simulate", "../outside.net"), ("draw", "link.net")])
-def test_include_root_refuses_what_is_outside_it(command, include, cli, tmp_path, h):
+OUTSIDE = [("check", "../outside.net"), ("check", "/etc/passwd"), ("check", "link.net"),
+           ("simulate", "../outside.net"), ("draw", "link.net")]
+
+
+def test_include_root_refuses_what_is_outside_it(cli_batch, tmp_path, h):
     (tmp_path / "outside.net").write_text("K2 a 0 1\n")
     root = tmp_path / "root"
     root.mkdir()
     (root / "link.net").symlink_to(tmp_path / "outside.net")
-    (root / "main.net").write_text(f".include {include}\n" + RC)
-    done = cli(command, "root/main.net", *READERS[command], "--include-root", "root")
-    h.refused(done, "include root")
+    cases = []
+    for i, (command, include) in enumerate(OUTSIDE):  # one capped child for all five
+        (root / f"main{i}.net").write_text(f".include {include}\n" + RC)
+        cases.append([command, f"root/main{i}.net", *READERS[command], "--include-root",
+                      "root"])
+    for (command, include), done in zip(OUTSIDE, cli_batch(cases), strict=True):
+        assert done.status == 2, (command, include, done.err)
+        h.refused(done, "include root")
 
 
 def test_include_root_allows_what_is_inside_it(cli, tmp_path):

@@ -16,7 +16,7 @@ def _with(args: list[str], option: str, value: str) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize(("option", "value", "says"), [
+LEAK_CASES = [
     ("--clearance", "1e-250in", "clearance"),
     ("--clearance", "1e300in", "clearance"),
     ("--viscosity", "1e-300cP", "viscosity"),
@@ -24,10 +24,16 @@ def _with(args: list[str], option: str, value: str) -> list[str]:
     ("--plunger", "nan", "--plunger"),
     ("--dp", "infpsi", "--dp"),
     ("--viscosity", "1kg", "viscosity"),  # a wrong unit
-])
-def test_leakage_refuses_values_no_pump_has(option, value, says, cli, h):
-    done = cli(*_with(LEAK, option, value), "--spm", "6", "--stroke", "100in")
-    h.refused(done, says)
+]
+
+
+def test_leakage_refuses_values_no_pump_has(cli_batch, h):
+    # every case in one capped child (the start-up paid once)
+    runs = cli_batch([[*_with(LEAK, option, value), "--spm", "6", "--stroke", "100in"]
+                      for option, value, _ in LEAK_CASES])
+    for (option, value, says), done in zip(LEAK_CASES, runs, strict=True):
+        assert done.status == 2, (option, value, done.err)
+        h.refused(done, says)
 
 
 @pytest.mark.parametrize("density", ["0kg/m3", "-5kg/m3", "1e300kg/m3"])
@@ -42,7 +48,7 @@ def test_leakage_prints_finite_numbers_at_its_edges(cli):
         assert "nan" not in stream.lower() and " inf" not in stream.lower(), stream
 
 
-@pytest.mark.parametrize(("args", "says"), [
+PREDICT_CASES = [
     (["--steps", "2000000"], ["2,000,000", "budget", "--steps"]),
     (["--segments", "3000"], ["3,000", "budget", "--segments"]),
     (["--intake=-1000psi"], ["intake", "vacuum"]),
@@ -50,9 +56,16 @@ def test_leakage_prints_finite_numbers_at_its_edges(cli):
     (["--spm", "1e-300"], ["spm"]),
     (["--spm", "1e300"], ["spm"]),
     (["--stroke", "100furlong"], ["--stroke"]),
-])
-def test_predict_refuses_before_the_work(args, says, cli, h):
-    h.refused(cli("predict", *args), *says)
+]
+
+
+def test_predict_refuses_before_the_work(cli_batch, h):
+    # every case in one capped child (the start-up paid once): each is refused before the
+    # work, so the batch stays well inside the child's CPU cap
+    runs = cli_batch([["predict", *args] for args, _ in PREDICT_CASES])
+    for (args, says), done in zip(PREDICT_CASES, runs, strict=True):
+        assert done.status == 2, (args, done.err)
+        h.refused(done, *says)
 
 
 def test_predict_honours_its_time_limit(cli, h):

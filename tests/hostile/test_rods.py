@@ -55,11 +55,14 @@ def test_rodstring_refuses_a_bad_rods_file(cli_batch, put, h):
 
 # The same reader serves the other commands: a few cases each show it is the one used.
 @pytest.mark.parametrize("case", ["nested 5000 deep", "material with a newline"])
-@pytest.mark.parametrize("kind", ["downhole", "fit-rods", "predict"])
-def test_every_other_reader_refuses_a_bad_rods_file(kind, case, cli, put, h):
+def test_every_other_reader_refuses_a_bad_rods_file(case, cli_batch, put, h):
     content, message = BAD_RODS[case]
     rods = put("bad.toml", content)
-    h.refused(cli(*_command(kind, rods.name, h)), "bad.toml", message)
+    kinds = ["downhole", "fit-rods", "predict"]  # in one capped child, the start-up paid once
+    for kind, done in zip(kinds, cli_batch([_command(k, rods.name, h) for k in kinds]),
+                          strict=True):
+        assert done.status == 2, (kind, done.err)
+        h.refused(done, "bad.toml", message)
 
 
 @pytest.mark.parametrize("name", ["a b", "", "x;y", ".end", "a\nK99 top 0 1e9", "*c"])
