@@ -20,11 +20,25 @@ def _chain(n: int, *, symbolic: bool) -> str:
 
 
 def test_a_valve_simulation_stops_at_its_time_limit(cli, h):
-    # 1e7 steps of a switching network: far more than 2 s
+    # 1e7 steps of a switching network: far more than 2 s.  Priced from its first 20,000
+    # steps (it would take about ...) or, if the start-up ate the 2 s, stopped at the limit.
     done = cli("simulate", h.ROOT / VALVES, "--t-end", "10", "--dt", "1e-6", "--to", "q(V1)",
                "--time-limit", "2")
-    h.refused(done, "within 2 s", "--time-limit")
+    h.refused(done, "--time-limit")
+    assert "within 2 s" in done.err or "would take about" in done.err, done.err
     assert done.out == ""
+
+
+def test_a_long_valve_run_is_priced_before_it_is_spent(cli, put, h):
+    # a valve switching twice every 50 steps (a 20 kHz pressure on a leaky chamber) over 1e6
+    # steps: milliseconds a switch, minutes in all.  Priced from its first 20,000 steps and
+    # refused at once, naming the estimate and the options, not stopped at the deadline.
+    net = put("chatter.net", ".domain hydraulic\nP1 a 0 SIN(0 1e5 2e4)\nV1 a b Ron=1e8\n"
+              "R1 b 0 1e9\nC1 b 1e-13\n")
+    done = cli("simulate", net.name, "--t-end", "1", "--dt", "1e-6", "--to", "q(V1)",
+               "--time-limit", "30")
+    h.refused(done, "1,000,000 steps", "would take about", "--dt", "--time-limit")
+    assert done.seconds < 30
 
 
 def test_ss_steps_stops_at_its_time_limit(cli, put, h):

@@ -35,22 +35,26 @@ GENERIC = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(GENERIC))
-def test_check_refuses_the_generic_families(case, cli, put, h):
-    text, message = GENERIC[case]
-    done = cli("check", put("bad.net", text).name)
-    h.refused(done, "bad.net")
-    assert message.lower() in done.err.lower(), done.err
+def test_check_refuses_the_generic_families(cli_batch, put, h):
+    # every family in one child (the start-up paid once); each case its own file
+    cases = sorted(GENERIC)
+    names = [put(f"bad-{i}.net", GENERIC[case][0]).name for i, case in enumerate(cases)]
+    for case, name, done in zip(cases, names, cli_batch([["check", n] for n in names]),
+                                strict=True):
+        h.refused(done, name)
+        assert GENERIC[case][1].lower() in done.err.lower(), (case, done.err)
 
 
 # the same reader behind every other command: a few families each
 @pytest.mark.parametrize("case", ["binary", "1e301"])
-@pytest.mark.parametrize("command", sorted(set(READERS) - {"check"}))
-def test_every_netlist_reader_refuses_them_too(command, case, cli, put, h):
+def test_every_netlist_reader_refuses_them_too(case, cli_batch, put, h):
     text, message = GENERIC[case]
-    done = cli(command, put("bad.net", text).name, *READERS[command])
-    h.refused(done, "bad.net")
-    assert message.lower() in done.err.lower(), done.err
+    bad = put("bad.net", text).name
+    commands = sorted(set(READERS) - {"check"})
+    for command, done in zip(commands, cli_batch([[c, bad, *READERS[c]] for c in commands]),
+                             strict=True):
+        h.refused(done, "bad.net")
+        assert message.lower() in done.err.lower(), (command, done.err)
 
 
 def _bomb(put, levels: int = 30) -> str:
@@ -83,17 +87,23 @@ def test_one_word_lines_of_another_file_are_not_echoed(cli, put, h):
     assert "myhost" not in done.err
 
 
-@pytest.mark.parametrize(("command", "include"), [
-    ("check", "../outside.net"), ("check", "/etc/passwd"), ("check", "link.net"),
-    ("simulate", "../outside.net"), ("draw", "link.net")])
-def test_include_root_refuses_what_is_outside_it(command, include, cli, tmp_path, h):
+OUTSIDE = [("check", "../outside.net"), ("check", "/etc/passwd"), ("check", "link.net"),
+           ("simulate", "../outside.net"), ("draw", "link.net")]
+
+
+def test_include_root_refuses_what_is_outside_it(cli_batch, tmp_path, h):
     (tmp_path / "outside.net").write_text("K2 a 0 1\n")
     root = tmp_path / "root"
     root.mkdir()
     (root / "link.net").symlink_to(tmp_path / "outside.net")
-    (root / "main.net").write_text(f".include {include}\n" + RC)
-    done = cli(command, "root/main.net", *READERS[command], "--include-root", "root")
-    h.refused(done, "include root")
+    cases = []
+    for i, (command, include) in enumerate(OUTSIDE):  # one capped child for all five
+        (root / f"main{i}.net").write_text(f".include {include}\n" + RC)
+        cases.append([command, f"root/main{i}.net", *READERS[command], "--include-root",
+                      "root"])
+    for (command, include), done in zip(OUTSIDE, cli_batch(cases), strict=True):
+        assert done.status == 2, (command, include, done.err)
+        h.refused(done, "include root")
 
 
 def test_include_root_allows_what_is_inside_it(cli, tmp_path):

@@ -102,13 +102,18 @@ from ve_circuits._lazy import issparse, lazy_module
 from ve_circuits.budget import check_memory
 from ve_circuits.numerics.banded import ClassicalModes, classical_modes
 from ve_circuits.numerics.kernels import (
+    BLOCK_ELEMENTS,
+    LFILTER_MIN,
     MODAL_MAX_STATES,
     PADE13_THETA,
     FohMatrices,
     eigen_form,
     foh_step,
     modal_factors,
+    modal_recurrence,
+    periodic_modal_start,
     phi12,
+    step_classes,
 )
 
 __all__ = [
@@ -131,15 +136,10 @@ Method = Literal["auto", "modal", "dense", "classical"]
 # Eigenvector matrices worse conditioned than this use the dense engine:
 # the modal change of basis amplifies rounding errors by about cond(V).
 MODAL_COND_LIMIT = 1e5
-# Target number of elements per block of modes (limits temporary memory).
-_BLOCK_ELEMENTS = 4_000_000
-#: Samples times modes of a uniform run above which lfilter is worth importing scipy.signal
-#: for (about 0.3 s of CPU on a quiet machine, against a few ns an element saved).
-_LFILTER_MIN = 20_000_000
-#: Samples up to which the mode recurrence is a loop over the samples (all modes at once)
-#: rather than LAPACK's banded solve: a few microseconds a sample, against scipy.linalg's
-#: import (0.2-0.4 s) for a short run.
-_LOOP_MAX_SAMPLES = 5_000
+# Elements per block of modes, and the uniform-run size from which lfilter is worth
+# importing scipy.signal: the kernels' own (monkeypatch _LFILTER_MIN to steer lti's runs).
+_BLOCK_ELEMENTS = BLOCK_ELEMENTS
+_LFILTER_MIN = LFILTER_MIN
 # Flush-to-zero in the dense engine.  expm of a sparse (e.g. chain) A has
 # entries decaying super-exponentially away from the diagonal; products of
 # such entries with small states are subnormal floats, which make BLAS
@@ -475,36 +475,6 @@ def _foh_many(
     return Ads, B0s, B1s
 
 
-def _step_classes(t: FloatArray) -> tuple[FloatArray, NDArray[np.intp] | None]:
-    """Group grid steps of equal length.
-
-    Returns the representative step of every class and the class index of
-    every step (None when the grid is uniform: a single class).  Steps
-    equal up to the rounding noise of ``t`` (16 ulp of
-    ``max|t|``) share a class; the representative is the class mean, so a
-    linspace grid is one class and positions do not drift.
-    """
-    h = np.diff(t)
-    if h.size == 0:
-        return np.zeros(0), None
-    tol = 16 * np.finfo(float).eps * max(abs(t[0]), abs(t[-1]))
-    if h.max() - h.min() <= tol:
-        return np.array([(t[-1] - t[0]) / h.size]), None
-    order = np.argsort(h, kind="stable")
-    hs = h[order]
-    starts = np.concatenate(([True], np.diff(hs) > tol))
-    cls_sorted = np.cumsum(starts) - 1
-    # Chained near-equal values could make a class wide; split such classes.
-    spread = np.maximum.reduceat(hs, np.flatnonzero(starts)) - hs[starts]
-    if np.any(spread > 4 * tol):
-        cls_sorted = np.unique(hs, return_inverse=True)[1]
-    key = np.empty_like(cls_sorted)
-    key[order] = cls_sorted
-    counts = np.bincount(key)
-    reps = np.bincount(key, weights=h) / counts
-    return reps, key.astype(np.intp)
-
-
 def input_slopes(t: ArrayLike, u: ArrayLike, *, periodic: bool = False) -> FloatArray:
     """Right-sided slopes ``u'`` of the piecewise-linear input at grid times.
 
@@ -650,7 +620,7 @@ def _respond(
                 "(A = [[A11, A12], [A21, 0]] with symmetrisable -A12 A21 and damping "
                 "decoupled by its modes, no mode near critical damping)"
             )
-    A = _dense(A)
+    A = _dense(A, t.size)
     if periodic:
         x, (engine, cond) = _periodic_states(A, B, t, u, method)
     else:
@@ -663,20 +633,40 @@ _METHODS = ("auto", "modal", "dense", "classical")
 # From this many states "auto" tries the classical engine first (its structure
 # check costs ~1 ms; a dense eigendecomposition of 32 states about as much).
 _CLASSICAL_MIN_STATES = 32
-# A sparse A is densified for the dense/modal engines only within the memory budget:
-# they hold about this many n x n matrices (A, its exponential, the Pade terms).
-_DENSE_COPIES = 6
+# The dense and modal engines' peak memory, in n x n matrices of doubles at one step length,
+# measured with tracemalloc on free chains of 399 to 799 states (10.1): the state matrix,
+# Van Loan's block and expm's Pade terms and squarings, the step matrices and the flush
+# temporaries (the eigenvectors and their inverse, complex, for the modal engine).  Each
+# further step length adds its step matrix; the N x n states and outputs come on top.
+_DENSE_PEAK = 11
 
 
-def _dense(A: FloatArray | sps.spmatrix) -> FloatArray:
+def dense_engine_bytes(n: int, samples: int, step_lengths: int = 1) -> float:
+    """Bytes the dense (or modal) engine holds at its peak on ``n`` states.
+
+    >>> round(dense_engine_bytes(6001, 11) / 2**30, 2)  # a 6,001-state free chain: > 2 GiB
+    2.95
+    """
+    return 8.0 * ((_DENSE_PEAK + step_lengths - 1) * n * n + 2.0 * samples * n)
+
+
+def check_dense_memory(n: int, samples: int, step_lengths: int = 1) -> None:
+    """Refuse the dense engine before it allocates when :func:`dense_engine_bytes` is over
+    the memory budget (:func:`~ve_circuits.budget.check_memory`)."""
+    check_memory(dense_engine_bytes(n, samples, step_lengths), what=(
+        f"the dense time engine on {n} states (the state matrix lacks the classically damped "
+        f"structure of the sparse engine; {_DENSE_PEAK + step_lengths - 1} dense {n} x {n} "
+        f"matrices: A, its exponential and Pade terms, the step matrices; and the states at "
+        f"{samples} times)"),
+        advice="use a smaller model, or classical damping (dashpots to the frame in "
+        "proportion to the masses, or across the springs in proportion to them)")
+
+
+def _dense(A: FloatArray | sps.spmatrix, samples: int) -> FloatArray:
+    """``A`` as a dense array, priced first for the whole dense engine (one step length)."""
+    check_dense_memory(A.shape[0], samples)
     if not issparse(A):
         return A  # type: ignore[return-value]
-    n = A.shape[0]
-    check_memory(8.0 * _DENSE_COPIES * n * n, what=f"the dense time engines on {n} states "
-                 "(the state matrix lacks the classically damped structure of the sparse "
-                 f"engine; about {_DENSE_COPIES} dense {n} x {n} matrices)",
-                 advice="use a smaller model, or classical damping (dashpots to the frame in "
-                 "proportion to the masses, or across the springs in proportion to them)")
     return A.toarray()
 
 
@@ -699,12 +689,12 @@ def classical_response(
     outputs at once (``N * block`` memory); the states are formed only if
     :attr:`LtiResponse.x` is read (by re-running the modes on the state basis).
     """
-    reps, key = _step_classes(t)
+    reps, key = step_classes(t)
     weight = np.where(modes.pair, 2.0, 1.0)
     CV = modes.CV * weight[None, :]
     z0 = modes.Wx0
     if periodic:
-        z0 = _periodic_modal_start(modes.lam, modes.WB, u, reps, key, float(t[-1] - t[0]))
+        z0 = periodic_modal_start(modes.lam, modes.WB, t, u)
     yx, z_end = _modal_project(modes.lam, modes.WB, z0, CV, u, reps, key)
     y = yx + u @ D.T
     if np.any(D1):
@@ -768,7 +758,7 @@ def _exo_response(A, B, C, D, D1, t, u, x0) -> LtiResponse | None:
     if np.any(np.abs(gap) <= 1e-8 * np.maximum(np.abs(lam), 1.0)[:, None]):
         return None  # resonance: the particular solution is secular
     Pm = (modes.WB[:, m:] @ Q) * (Qi @ w0)[None, :] / gap  # (modes, generators)
-    reps, key = _step_classes(t)
+    reps, key = step_classes(t)
     weight = np.where(modes.pair, 2.0, 1.0)
     z0 = modes.Wx0 - Pm.sum(axis=1)
     E = np.exp(np.outer(t - t[0], mu))  # (N, generators)
@@ -810,7 +800,8 @@ def _modal_project(
     plus the convolution of the input with the exact discrete impulse
     response (the FOH Markov parameters ``sum_i CV_i a_i^l c_i b_i``), formed
     from blocks of mode powers by matrix products; otherwise the modes are
-    run one by one (:func:`_modal_run`).  Memory is ``N * block`` either way.
+    run one by one (:func:`~ve_circuits.numerics.kernels.modal_recurrence`).  Memory is
+    ``N * block`` either way.
     """
     N, m = u.shape
     p = CV.shape[0]
@@ -821,7 +812,8 @@ def _modal_project(
     nb = max(1, _BLOCK_ELEMENTS // (2 * N))
     for s in range(0, lam.size, nb):
         sl = slice(s, s + nb)
-        z = _modal_run(lam[sl], WB[sl], z0[sl], u, reps, key)
+        z = modal_recurrence(lam[sl], WB[sl], z0[sl], u, reps, key,
+                             lfilter_min=_LFILTER_MIN)
         z_end[sl] = z[-1]
         _flush(z.real)
         out += (z @ CV[:, sl].T).real
@@ -907,19 +899,6 @@ def _fft_convolve(a: FloatArray, b: FloatArray) -> FloatArray:
     return oaconvolve(a, b)
 
 
-def _periodic_modal_start(
-    lam: NDArray, WB: NDArray, u: FloatArray, reps: FloatArray, key, T: float
-) -> NDArray:
-    """Modal initial state of the periodic solution: ``z_zs(T) / (1 - e^{lam T})``."""
-    N = u.shape[0]
-    z_end = np.empty(lam.size, dtype=complex)
-    nb = max(1, _BLOCK_ELEMENTS // (2 * N))
-    for s in range(0, lam.size, nb):
-        sl = slice(s, s + nb)
-        z_end[sl] = _modal_run(lam[sl], WB[sl], np.zeros(lam[sl].size, complex), u, reps, key)[-1]
-    return z_end / (1.0 - np.exp(lam * T))
-
-
 def _outputs(
     C: FloatArray,
     D: FloatArray,
@@ -954,7 +933,9 @@ def _states_engine(
         return x0[None, :].copy(), ("none", 1.0)
     if method not in _METHODS:
         raise ValueError(f"method must be one of {', '.join(map(repr, _METHODS))}, got {method!r}")
-    reps, key = _step_classes(t)
+    reps, key = step_classes(t)
+    if reps.size > 1:  # each further step length holds its step matrices
+        check_dense_memory(n, N, reps.size)
     if method == "modal" or (method == "auto" and (n <= MODAL_MAX_STATES or reps.size > 8)):
         modal = _simulate_modal(A, B, u, x0, reps, key)
         if modal is not None:
@@ -995,83 +976,14 @@ def _simulate_modal(
     Z = np.empty((N, n))
     Wr = W[real_idx].real
     Wc = W[cplx_idx]
-    Z[:, :nr] = _modal_run(lam[real_idx].real, Wr @ B, Wr @ x0, u, reps, key)
-    zc = _modal_run(lam[cplx_idx], Wc @ B, Wc @ x0, u, reps, key)
+    Z[:, :nr] = modal_recurrence(lam[real_idx].real, Wr @ B, Wr @ x0, u, reps, key,
+                                 lfilter_min=_LFILTER_MIN)
+    zc = modal_recurrence(lam[cplx_idx], Wc @ B, Wc @ x0, u, reps, key,
+                          lfilter_min=_LFILTER_MIN)
     Z[:, nr : nr + nc] = zc.real
     Z[:, nr + nc :] = zc.imag
     # Decayed modes can be subnormal, which would slow the product ~100x.
     return _flush(Z) @ T.T, kappa
-
-
-def _modal_run(
-    lam: NDArray,
-    Bm: NDArray,
-    z0: NDArray,
-    u: FloatArray,
-    reps: FloatArray,
-    key: NDArray[np.intp] | None,
-) -> NDArray:
-    """Scalar FOH recurrences ``z[k+1] = a z[k] + c0 b.u[k] + c1 b.u[k+1]``.
-
-    Returns shape (N, modes).  ``key is None`` means a uniform grid.
-    """
-    N, m = u.shape
-    z = np.empty((N, lam.size), dtype=lam.dtype)
-    if lam.size == 0:
-        return z
-    arg = reps[:, None] * lam[None, :]  # (classes, modes)
-    decay = np.exp(arg)
-    p1, p2 = phi12(arg)
-    c0 = reps[:, None] * (p1 - p2)
-    c1 = reps[:, None] * p2
-    if key is None and N * lam.size <= _LFILTER_MIN:
-        # A small uniform run: the bidiagonal solve below (one step class) costs less than
-        # importing scipy.signal for lfilter (it pulls in scipy.stats: about 1 s of start-up).
-        key = np.zeros(N - 1, dtype=np.intp)
-    if key is None:
-        # lfilter: z[k] = a z[k-1] + c1 v[k] + c0 v[k-1] with v = b.u; the
-        # initial condition zi makes z[0] = z0.  Imported here: scipy.signal pulls in
-        # scipy.stats (about 1 s of start-up) and only large uniform runs need it.
-        from scipy.signal import lfilter
-
-        for j in range(lam.size):
-            if m == 1:
-                v = u[:, 0]
-                b = np.array([c1[0, j], c0[0, j]]) * Bm[j, 0]
-            else:
-                v = u @ Bm[j]
-                b = np.array([c1[0, j], c0[0, j]])
-            zi = np.array([z0[j] - b[0] * v[0]])
-            z[:, j] = lfilter(b, np.array([1.0, -decay[0, j]]), v, zi=zi)[0]
-        return z
-    # Non-uniform: z[k+1] - a_k z[k] = g_k is a unit lower-bidiagonal solve
-    # (LAPACK ?tbtrs), done per block of modes to bound temporaries.
-    nb = max(1, _BLOCK_ELEMENTS // N)
-    ab = np.zeros((2, N), dtype=lam.dtype)
-    ab[0] = 1.0
-    rhs = np.empty((N, 1), dtype=lam.dtype)
-    # A short run steps all modes of a block at once (a loop over the samples): the same
-    # recurrence as ?tbtrs, without importing scipy.linalg for it (start-up).
-    tbtrs = sla.get_lapack_funcs("tbtrs", (rhs,)) if N > _LOOP_MAX_SAMPLES else None
-    for s in range(0, lam.size, nb):
-        sl_ = slice(s, s + nb)
-        ub = u @ Bm[sl_].T  # (N, nb)
-        g = c0[key, sl_] * ub[:-1] + c1[key, sl_] * ub[1:]
-        if tbtrs is None:
-            zb, dk = z[:, sl_], decay[key, sl_]
-            zb[0] = z0[sl_]
-            for k in range(N - 1):
-                zb[k + 1] = dk[k] * zb[k] + g[k]
-            continue
-        for jj, j in enumerate(range(s, min(s + nb, lam.size))):
-            ab[1, :-1] = -decay[key, j]
-            rhs[0, 0] = z0[j]
-            rhs[1:, 0] = g[:, jj]
-            sol, info = tbtrs(ab, rhs, uplo="L", trans="N", diag="U")
-            if info != 0:  # pragma: no cover - a unit diagonal is never singular
-                raise RuntimeError(f"LAPACK tbtrs failed with info={info}")
-            z[:, j] = sol[:, 0]
-    return z
 
 
 # Runs of at least this many equal steps use the blocked recurrence; shorter
@@ -1305,7 +1217,7 @@ def periodic_steady_state(
                                   require_stable=require_stable)
             return classical_response(modes, A_, B_, C_, D_, D1_, t_, u_, np.zeros(n),
                                        periodic=True)
-    A_ = _dense(A_)
+    A_ = _dense(A_, t_.size)
     if n > 0:
         check_periodic_poles(np.linalg.eigvals(A_), float(t_[-1] - t_[0]),
                               float(np.linalg.norm(A_, 1)), require_stable=require_stable)
@@ -1482,7 +1394,7 @@ def quadratic_integral(
             R_ = _matrix("R", R, (m, m))
             Wz[n : n + m, n : n + m] = 0.5 * (R_ + R_.T)
     if x is None:
-        xs = _states(_dense(A_), B_, t_, u_, _initial_state(x0, n), method)
+        xs = _states(_dense(A_, t_.size), B_, t_, u_, _initial_state(x0, n), method)
     else:
         if x0 is not None:
             raise TypeError("pass either x or x0, not both")
@@ -1497,7 +1409,7 @@ def quadratic_integral(
     F[:n, :n] = A_
     F[:n, n : n + m] = B_
     F[n : n + m, n + m :] = np.eye(m)
-    reps, key = _step_classes(t_)
+    reps, key = step_classes(t_)
     Ms = _gramians(F, Wz, reps)
     if key is None:
         step = np.einsum("ki,ki->k", xi @ Ms[0], xi)
