@@ -4,7 +4,7 @@
 but imports nothing until an attribute is asked for (``sp.Symbol``); from then on the
 real module's names are copied onto the stand-in, so later look-ups cost what they
 cost on the module itself.  Until then the module is not in ``sys.modules``, so the
-start-up tests (``tests/test_startup.py``) see what a command really loaded.
+start-up tests (``tests/cli/test_startup.py``) see what a command really loaded.
 
 >>> m = lazy_module("fractions")
 >>> m.Fraction(1, 3)

@@ -22,7 +22,7 @@ from ve_circuits.analog.readback import parse_deck, read_back
 ANALOGIES = ("force-current", "force-voltage")
 # b x'' + k x = F: x/F = 1/(b s^2 + k), omega^2 = k/b
 OSCILLATOR = ".param b=2 k=8\nB1 a 0 {b}\nK1 a 0 {k}\nF1 a 0 1\n"
-# the inerter between two masses (tests/test_inerter.py): Cramer on
+# the inerter between two masses (tests/netlist/test_inerter.py): Cramer on
 # [[m1+b, -b], [-b, m2+b]] s^2 + diag(k1, k2) gives x(c)/F = b s^2 / det
 TWO_MASSES = "M1 a 1\nM2 c 1\nB1 a c 2\nK1 a 0 10\nK2 c 0 10\nF1 a 0 1\n"
 # the same two masses with a plunger on mass a into a resistance and a compliance: the

@@ -230,7 +230,7 @@ def _output_units(args: argparse.Namespace, response) -> dict[str, str] | None:
 
 def _load(args: argparse.Namespace, values: dict[str, float]) -> Netlist:
     """The netlist; plain numbers with nothing to set (an --input waveform may name the
-    netlist's parameters) are read without sympy (start-up, tests/test_startup.py)."""
+    netlist's parameters) are read without sympy (start-up, tests/cli/test_startup.py)."""
     return load(args.file, plain=not values and not args.energy and not args.input)
 
 

@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 # sympy and the expression language are loaded on first use: a netlist of plain numbers
-# read by parse_plain (simulate's fast path) needs neither (tests/test_startup.py).
+# read by parse_plain (simulate's fast path) needs neither (tests/cli/test_startup.py).
 sp = lazy_module("sympy")
 _expr = lazy_module("ve_circuits.netlist.expr")
 

@@ -42,7 +42,7 @@ from ve_circuits.budget import check_memory
 
 __all__ = ["ClassicalModes", "classical_modes"]
 
-sla = lazy_module("scipy.linalg")  # loaded when used (start-up: tests/test_startup.py)
+sla = lazy_module("scipy.linalg")  # loaded when used (start-up: tests/cli/test_startup.py)
 sps = lazy_module("scipy.sparse")
 csgraph = lazy_module("scipy.sparse.csgraph")
 spla = lazy_module("scipy.sparse.linalg")

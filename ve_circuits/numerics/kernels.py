@@ -32,7 +32,7 @@ __all__ = ["BLOCK_ELEMENTS", "LFILTER_MIN", "LOOP_MAX_SAMPLES", "MODAL_MAX_STATE
            "PADE13_THETA", "FohMatrices", "eigen_form", "foh_step", "modal_factors",
            "modal_recurrence", "periodic_modal", "periodic_modal_start", "phi12", "step_classes"]
 
-sla = lazy_module("scipy.linalg")  # loaded when used (start-up: tests/test_startup.py)
+sla = lazy_module("scipy.linalg")  # loaded when used (start-up: tests/cli/test_startup.py)
 
 FloatArray = NDArray[np.float64]
 

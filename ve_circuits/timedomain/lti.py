@@ -127,7 +127,7 @@ __all__ = [
     "simulate_lti",
 ]
 
-sla = lazy_module("scipy.linalg")  # loaded when used (start-up: tests/test_startup.py)
+sla = lazy_module("scipy.linalg")  # loaded when used (start-up: tests/cli/test_startup.py)
 sps = lazy_module("scipy.sparse")
 
 FloatArray = NDArray[np.float64]
