@@ -16,6 +16,10 @@ x 3 speeds = 18 wells, two severities per class, 360 cards; the held-out grid:
   valves, chamber, simulated to steady state):
   ``full`` (default well); ``pound`` (an intake-limited chamber: the inflow
   resistance that fills 55 % or 75 % of the swept volume per upstroke);
+  ``gas`` (free gas in the inflow, 30 % or 50 % of its volume at the intake
+  pressure: the gas chamber, ``p V^n = const`` with n = 1 and the wells' 10 %
+  dead volume, :mod:`ve_circuits.pump.gaschamber`: the true gas-interference
+  card, a delayed standing-valve opening and a gradual, concave unloading);
   ``tv_leak`` (a shut travelling valve that leaks 100 % or 140 % of the mean
   plunger displacement rate at the fluid load); ``unanchored`` (the tubing's
   stretch ``Ap^2 L / (E At)`` as the chamber's compliance -- the same linear
@@ -26,12 +30,8 @@ x 3 speeds = 18 wells, two severities per class, 360 cards; the held-out grid:
   well's full predicted card (its Gibbs downhole card), and the surface card that
   makes exactly this pump card, ``[U0, F0] = M [U_pump, F_pump]`` through the
   exact damped line (:func:`surface_from_pump`, 60 harmonics; the polished rod's
-  motion is then what that pump card needs, close to the unit's): ``gas`` (an
-  isothermal gas chamber,
-  ``p V = const``, 30 % or 50 % free gas in the swept volume at the top of the
-  stroke and the 10 % dead volume full of gas at the discharge pressure at the
-  bottom -- not predict's linearised chamber, whose card is the unanchored-tubing
-  card); ``sv_leak`` (a leaking standing valve, incompressible liquid: the
+  motion is then what that pump card needs, close to the unit's):
+  ``sv_leak`` (a leaking standing valve, incompressible liquid: the
   travelling valve opens only while the plunger outruns the leak,
   ``F = Fo max(0, 1 - |v| / v*)``, ``v*`` 50 % or 80 % of the peak plunger
   speed); ``worn_barrel`` (slippage in the middle 40 % of the barrel: the
@@ -65,6 +65,8 @@ TAPERS = {3000: [("7/8", 3000)], 4500: [("1", 1200), ("7/8", 1400), ("3/4", 1900
           # held out: wells the rules' ramps were not set on
           3800: [("7/8", 1600), ("3/4", 2200)],
           5200: [("1", 1300), ("7/8", 1600), ("3/4", 2300)]}
+#: the classes made by predict_card; the others are constructed pump cards
+PREDICTED = ("full", "pound", "gas", "tv_leak", "unanchored", "parted")
 FLUID = 950.0  # kg/m^3
 TUBING_AREA = 1.812 * IN**2  # 2 7/8 in tubing wall
 STEEL_E = 30.5e6 * PSI
@@ -105,6 +107,10 @@ def _predicted(well, string, label: str, severity: int):
     if label == "unanchored":
         stretch = (1.0, 2.0)[severity] * area**2 * string.length / (STEEL_E * TUBING_AREA)
         return replace(well, bulk_modulus=well.chamber_volume / stretch), string
+    if label == "gas":
+        # free gas in the inflow at the intake pressure; the chamber is the gas chamber
+        # (p V^n = const, n = 1) with the wells' 10 % dead volume (docs/pump.md)
+        return replace(well, gas_fraction=(0.3, 0.5)[severity]), string
     if label == "parted":
         part = (0.55, 0.75)[severity] * string.length
         top, sections = 0.0, []
@@ -136,15 +142,6 @@ def _constructed_load(label: str, severity: int, x, v, f0, fo, well) -> np.ndarr
         if label == "tag_down":
             return f0 - beta * fo * np.clip((d - s) / d, 0, 1)
         return f0 + beta * fo * np.clip((s - 1 + d) / d, 0, 1) * up
-    if label == "gas":
-        phi, dead = (0.3, 0.5)[severity], 0.1
-        pd, pin = well.discharge_pressure, well.intake_pressure
-        g0 = phi  # gas volume at the top [swept volumes]
-        comp = pin * g0 / np.maximum(g0 - (1 - s), 1e-9)       # downstroke compression
-        expand = pd * dead / (dead + s)                          # upstroke expansion
-        down = np.clip((pd - comp) / (pd - pin), 0, 1) * fo
-        upl = np.clip((pd - expand) / (pd - pin), 0, 1) * fo
-        return np.where(up, np.minimum(f0, np.maximum(upl, f0 * 0)), np.maximum(f0, down))
     raise ValueError(label)
 
 
@@ -161,7 +158,7 @@ def case(depth: int, plunger: float, spm: float, label: str, severity: int):
     well, string = base_well(depth, plunger, spm)
     damping = Damping("viscous", c=well.damping)
     truth = {}
-    if label in ("full", "pound", "tv_leak", "unanchored", "parted"):
+    if label in PREDICTED:
         pwell, _ = _predicted(well, string, label, severity)
         pc = _predict(pwell)
         card = SimpleNamespace(t=pc.t, position=pc.surface_position, load=pc.surface_load,

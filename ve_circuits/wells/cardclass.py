@@ -7,9 +7,18 @@ The features (all dimensionless):
 
 ``fillage``        the load-off corner's fillage;
 ``pickup``         upstroke travel to the mid-load (load transfer);
-``release``        downstroke travel from l = 0.9 to l = 0.1;
+``release``        downstroke travel from l = 0.9 to l = 0.1: the fraction of the
+                   stroke spent unloading (a full pump's and a pound's are a few
+                   per cent: a corner; a gas compression's a long part of it);
 ``bulge``          load at the middle of that release, less 0.5 (a convex,
                    gas-compression release is > 0; a straight one ~ 0);
+``steepening``     the load's drop per unit of travel over the last third of the
+                   release (l 0.37 -> 0.1) over that on its first third (0.9 ->
+                   0.63), capped at 100: 1 on a straight transfer (and on a
+                   step, with no travel to measure), > 1 on a
+                   concave one (a gas compression: the pressure rises ever
+                   faster as the volume shrinks, ``dp/dV = -n p / V``, so the
+                   slope grows about as ``p^2``), < 1 on a convex one;
 ``up_end``         mean load on the upstroke for s in 0.80..0.95;
 ``up_dip``         the upstroke's mean load at s 0.15..0.30 and 0.70..0.85, less
                    its minimum for s in 0.35..0.65 (slippage mid-barrel);
@@ -88,10 +97,13 @@ RULES: Mapping[str, Callable[[Mapping[str, float]], float]] = MappingProxyType({
     "tag_down": _rule(("spike_down", 0.15, 0.3), ("down_end", 0.15, 0.05),
                       ("level", -0.15, -0.1)),
     "tag_up": _rule(("spike_up", 0.15, 0.3), ("level", -0.15, -0.1)),
-    "pound": _rule(("fillage", 0.95, 0.9), ("release", 0.06, 0.04), ("pickup", 0.04, 0.025),
+    # a pound: the load-off corner well below the top, and sharp (released within a
+    # few per cent of the stroke); gas: unloading over a long part of the downstroke,
+    # concave (the drop steepens as the gas compresses); neither needs a late pick-up
+    "pound": _rule(("fillage", 0.97, 0.94), ("release", 0.06, 0.04), ("pickup", 0.04, 0.025),
                    ("down_end", 0.3, 0.15), ("level", -0.15, -0.1)),
-    "gas": _rule(("fillage", 0.97, 0.92), ("pickup", 0.03, 0.06), ("release", 0.03, 0.05),
-                 ("bulge", 0.05, 0.1), ("down_end", 0.3, 0.15), ("level", -0.15, -0.1)),
+    "gas": _rule(("fillage", 0.97, 0.92), ("release", 0.06, 0.1), ("steepening", 1.8, 2.6),
+                 ("down_end", 0.3, 0.15), ("level", -0.15, -0.1)),
     "unanchored": _rule(("pickup", 0.008, 0.012), ("release", 0.012, 0.018),
                         ("bulge", 0.1, 0.05), ("up_end", 0.8, 0.9),
                         ("up_dip", 0.15, 0.05), ("level", -0.15, -0.1)),
@@ -141,6 +153,21 @@ def _release(s: FloatArray, ld: FloatArray) -> tuple[float, float]:
     return travel, mid_load - 0.5
 
 
+def _steepening(s: FloatArray, ld: FloatArray) -> float:
+    """The downstroke's (``s`` falling from the top) drop per travel over the last third
+    of the release over that on its first third (crossings of l = 0.9, 0.633, 0.367,
+    0.1), capped at 100."""
+    def first_below(level: float) -> float:
+        idx = np.nonzero(ld < level)[0]
+        return float(s[idx[0]]) if idx.size else float(s[-1])
+
+    a, b, c, d = (first_below(v) for v in (0.9, 0.9 - 0.8 / 3, 0.1 + 0.8 / 3, 0.1))
+    first, last = max(a - b, 0.0), max(c - d, 0.0)
+    if first <= 0:
+        return 1.0 if last <= 0 else 0.0  # no travel to measure: a step, called straight
+    return float(min(first / max(last, 1e-12), 100.0))
+
+
 def card_features(x: FloatArray, f: FloatArray, *, buoyant_weight: float,
                   construction: FillageConstruction | None = None) -> dict[str, float]:
     """The features of one pump card (see the module docstring); one stroke, time order."""
@@ -161,6 +188,7 @@ def card_features(x: FloatArray, f: FloatArray, *, buoyant_weight: float,
         "pickup": c.load_transfer / max(c.gross_stroke, 1e-12),
         "release": release,
         "bulge": bulge,
+        "steepening": _steepening(s[down], ld[down]),
         "up_end": _window(s[up], ld[up], 0.80, 0.95),
         "up_dip": float(sides - _window(s[up], ld[up], 0.35, 0.65, np.min)),
         "down_end": _window(s[down], ld[down], 0.01, 0.08),
