@@ -330,7 +330,7 @@ def _confusion_blocks(text: str) -> list[tuple[tuple[float, ...], np.ndarray, in
 
 
 def test_wells_classifier_results_add_up_as_the_text_reads_them():
-    """The pasted output of benchmarks/card_classes.py (356 + 160 generated cards: minutes,
+    """The pasted output of benchmarks/card_classes.py (355 + 158 generated cards: minutes,
     not rerun here): its counts, percentages, missing cards and the sentences that quote
     them agree with the tables."""
     doc = (ROOT / "docs" / "wells.md").read_text(encoding="utf-8")
@@ -342,7 +342,9 @@ def test_wells_classifier_results_add_up_as_the_text_reads_them():
         per_class = matrix.sum(axis=1)
         assert per_class.max() * 10 - per_class.sum() == missing  # the not-generated ones
     flat = " ".join(doc.split())
-    assert _said(r"\*\*not generated\*\*: (\d+) parted-rod cards", flat, "wells")[0] == tuning[2]
+    said = _said(r"\*\*not generated\*\*: (\d+) cards of the tuning grid and (\d+) of the "
+                 r"held-out one", flat, "wells")
+    assert said == (tuning[2], held[2])
     within = _said(r"within ([\d.]+) % \((\d+) tuning cards\) and ([\d.]+) % \((\d+) held-out "
                    r"cards\)", flat, "wells")
     assert within[0] == round(tuning[3], 1) and within[2] == round(held[3], 1)
@@ -352,14 +354,11 @@ def test_wells_classifier_results_add_up_as_the_text_reads_them():
     ix = names.index
     said = _said(r"unanchored tubing given as full pump\*\* \((\d+) tuning cards", flat, "wells")
     assert said[0] == tm[ix("unanchored"), ix("full")]
-    said = _said(r"gas interference given as unanchored tubing\*\* \((\d+) tuning \+ (\d+) "
+    said = _said(r"standing-valve leak given as full pump\*\* \((\d+) tuning \+ (\d+) "
                  r"held-out card", flat, "wells")
-    assert said == (tm[ix("gas"), ix("unanchored")], hm[ix("gas"), ix("unanchored")])
-    said = _said(r"standing-valve leak given as full pump\*\* \((\d+) held-out card", flat,
-                 "wells")
-    assert said[0] == hm[ix("sv_leak"), ix("full")]
+    assert said == (tm[ix("sv_leak"), ix("full")], hm[ix("sv_leak"), ix("full")])
     off = (tm.sum() - np.trace(tm)) + (hm.sum() - np.trace(hm))
-    assert off == 3 + 2 + 1  # every confusion is one of the three explained
+    assert off == 3 + 1 + 1  # every confusion is one of the two explained
 
 
 def test_pump_table_percentages_are_the_ratios_of_its_own_columns():

@@ -107,3 +107,66 @@ def test_generated_card_of_every_class_analysed(label):
     for figure in ("fillage", "displacement", "discharge", "intake", "fluid level",
                    "taper 1", "taper 2", "taper 3", "Goodman", "PRHP", CLASS_NAMES[label]):
         assert figure in text, figure
+
+
+# --- predict's true gas card (the gas chamber, p V^n = const with a dead volume) against
+# a fluid pound of the same fillage: the two must be told apart by the unloading's shape.
+
+def _analysed(gen, well, string, plunger):
+    """analyze (a user's view: the surface card, the rods, the damping) of a predicted well."""
+    from ve_circuits.wells.analyze import analyze_well_card
+    from ve_circuits.wells.line import Damping
+
+    pc = gen._predict(well)
+    card = SimpleNamespace(t=pc.t, position=pc.surface_position, load=pc.surface_load,
+                           period=well.period, source="test")
+    figures = SimpleNamespace(pump_depth=string.length, plunger_diameter=plunger * 0.0254,
+                              fluid_sg=gen.FLUID / 999.0, tubing_pressure=well.head_pressure,
+                              casing_pressure=0.0, measured_production=None, rods=string,
+                              rod_grades=None, rod_damping=None, assumptions=())
+    return pc, analyze_well_card(card, figures, damping=Damping("viscous", c=well.damping))
+
+
+@pytest.fixture(scope="module")
+def gas_card():
+    from dataclasses import replace
+
+    gen = _generator()
+    well, string = gen.base_well(3000, 1.5, 8.0)
+    # 30 % free gas in the inflow at the intake pressure, the 10 % dead volume
+    return _analysed(gen, replace(well, gas_fraction=0.3), string, 1.5)[1]
+
+
+def test_predicted_gas_card_is_gas_interference_not_a_full_pump(gas_card):
+    got = gas_card.card_class
+    # the pump fills only part of the barrel: liquid is displaced only after the gas is
+    # compressed to the discharge pressure (fillage well below a full pump's ~1)
+    assert gas_card.analysis.fillage < 0.9
+    assert got.name == "gas", dict(got.features)
+    deciding = dict(got.deciding)
+    assert {"release", "steepening", "fillage"} <= set(deciding)
+    # what the literature reads: a long unloading (> 10 % of the stroke), concave (the
+    # drop per travel steepens: isothermal dp/dV = -p/V), not a sharp corner
+    assert deciding["release"] > 0.1 and deciding["steepening"] > 2.0
+
+
+def test_fluid_pound_of_the_same_fillage_is_told_from_gas(gas_card):
+    from dataclasses import replace
+
+    gen = _generator()
+    well, string = gen.base_well(3000, 1.5, 8.0)
+    target = gas_card.analysis.fillage
+    # an intake-limited chamber: the inflow resistance whose upstroke inflow (head over
+    # resistance for half a period) fills ``target`` of the swept volume; the chamber
+    # also fills on the downstroke until the void collapses and the plunger's stroke is
+    # not the polished rod's, so one secant step on the fillage the simulated travelling
+    # valve gives (fill ~ 1 / resistance) brings it to the gas card's
+    head = well.intake_pressure + 101325.0 - well.valve_opening
+    resistance = head * well.period / 2 / (target * well.plunger_area * well.stroke)
+    first = gen.valve_fillage(gen._predict(replace(well, inflow_resistance=resistance)))
+    resistance *= first / target
+    pc, pound = _analysed(gen, replace(well, inflow_resistance=resistance), string, 1.5)
+    assert pound.analysis.fillage == pytest.approx(gas_card.analysis.fillage, abs=0.05)
+    assert pound.card_class.name == "pound", dict(pound.card_class.features)
+    assert pound.card_class.features["release"] < 0.04  # a sharp corner
+    assert gas_card.card_class.name == "gas"
