@@ -12,6 +12,12 @@ The features (all dimensionless):
                    per cent: a corner; a gas compression's a long part of it);
 ``bulge``          load at the middle of that release, less 0.5 (a convex,
                    gas-compression release is > 0; a straight one ~ 0);
+``release_share``  that release over the travel from the top to the load-off corner,
+                   ``release / max(1 - fillage, 0.01)``: ~0.9 when the load falls
+                   all the way from the top to the corner (a gas compression),
+                   well under 0.5 when it is held and then dropped (a pound's
+                   corner), above 1 when the corner is the top (an ordinary load
+                   transfer);
 ``steepening``     the load's drop per unit of travel over the last third of the
                    release (l 0.37 -> 0.1) over that on its first third (0.9 ->
                    0.63), capped at 100: 1 on a straight transfer (and on a
@@ -97,13 +103,14 @@ RULES: Mapping[str, Callable[[Mapping[str, float]], float]] = MappingProxyType({
     "tag_down": _rule(("spike_down", 0.15, 0.3), ("down_end", 0.15, 0.05),
                       ("level", -0.15, -0.1)),
     "tag_up": _rule(("spike_up", 0.15, 0.3), ("level", -0.15, -0.1)),
-    # a pound: the load-off corner well below the top, and sharp (released within a
-    # few per cent of the stroke); gas: unloading over a long part of the downstroke,
-    # concave (the drop steepens as the gas compresses); neither needs a late pick-up
-    "pound": _rule(("fillage", 0.97, 0.94), ("release", 0.06, 0.04), ("pickup", 0.04, 0.025),
-                   ("down_end", 0.3, 0.15), ("level", -0.15, -0.1)),
-    "gas": _rule(("fillage", 0.97, 0.92), ("release", 0.06, 0.1), ("steepening", 1.8, 2.6),
-                 ("down_end", 0.3, 0.15), ("level", -0.15, -0.1)),
+    # a pound: the load-off corner below the top, and sharp (the load held, then dropped
+    # within a small share of the travel down to the corner); gas: the load falling all
+    # the way from the top to the corner, concave (the drop steepens as the gas
+    # compresses); neither needs a late pick-up, which the true gas card does not have
+    "pound": _rule(("fillage", 0.98, 0.96), ("release_share", 0.4, 0.25),
+                   ("pickup", 0.04, 0.025), ("down_end", 0.3, 0.15), ("level", -0.15, -0.1)),
+    "gas": _rule(("fillage", 0.98, 0.96), ("release_share", 0.4, 0.6),
+                 ("steepening", 1.8, 2.6), ("down_end", 0.3, 0.15), ("level", -0.15, -0.1)),
     "unanchored": _rule(("pickup", 0.008, 0.012), ("release", 0.012, 0.018),
                         ("bulge", 0.1, 0.05), ("up_end", 0.8, 0.9),
                         ("up_dip", 0.15, 0.05), ("level", -0.15, -0.1)),
@@ -183,11 +190,14 @@ def card_features(x: FloatArray, f: FloatArray, *, buoyant_weight: float,
     down = (c.top_index + np.arange((c.bottom_index - c.top_index) % n + 1)) % n
     release, bulge = _release(s[down], ld[down])
     sides = np.nanmean([_window(s[up], ld[up], 0.15, 0.30), _window(s[up], ld[up], 0.70, 0.85)])
+    fillage = c.fillage if c.defined else math.nan
     return {
-        "fillage": c.fillage if c.defined else math.nan,
+        "fillage": fillage,
         "pickup": c.load_transfer / max(c.gross_stroke, 1e-12),
         "release": release,
         "bulge": bulge,
+        "release_share": release / max(1.0 - fillage, 0.01) if math.isfinite(fillage)
+        else math.nan,
         "steepening": _steepening(s[down], ld[down]),
         "up_end": _window(s[up], ld[up], 0.80, 0.95),
         "up_dip": float(sides - _window(s[up], ld[up], 0.35, 0.65, np.min)),
