@@ -144,10 +144,12 @@ def test_predicted_gas_card_is_gas_interference_not_a_full_pump(gas_card):
     assert gas_card.analysis.fillage < 0.9
     assert got.name == "gas", dict(got.features)
     deciding = dict(got.deciding)
-    assert {"release", "steepening", "fillage"} <= set(deciding)
-    # what the literature reads: a long unloading (> 10 % of the stroke), concave (the
-    # drop per travel steepens: isothermal dp/dV = -p/V), not a sharp corner
-    assert deciding["release"] > 0.1 and deciding["steepening"] > 2.0
+    assert {"release_share", "steepening", "fillage"} <= set(deciding)
+    # what the literature reads: a long unloading (> 10 % of the stroke, most of the
+    # travel from the top to the corner), concave (the drop per travel steepens:
+    # isothermal dp/dV = -p/V), not a sharp corner
+    assert got.features["release"] > 0.1 and deciding["release_share"] > 0.6
+    assert deciding["steepening"] > 2.0
 
 
 def test_fluid_pound_of_the_same_fillage_is_told_from_gas(gas_card):
@@ -168,5 +170,20 @@ def test_fluid_pound_of_the_same_fillage_is_told_from_gas(gas_card):
     pc, pound = _analysed(gen, replace(well, inflow_resistance=resistance), string, 1.5)
     assert pound.analysis.fillage == pytest.approx(gas_card.analysis.fillage, abs=0.05)
     assert pound.card_class.name == "pound", dict(pound.card_class.features)
-    assert pound.card_class.features["release"] < 0.04  # a sharp corner
+    assert pound.card_class.features["release_share"] < 0.25  # a sharp corner
     assert gas_card.card_class.name == "gas"
+
+
+def test_light_gas_card_near_full_is_still_gas_interference():
+    """10 % free gas: the load-off corner is near the top, so the release is short in
+    stroke (a few per cent, like a pound's) yet spans most of the travel from the top
+    to the corner: the share, not the release, tells gas from a sharp pound."""
+    from dataclasses import replace
+
+    gen = _generator()
+    well, string = gen.base_well(3000, 1.5, 8.0)
+    _, light = _analysed(gen, replace(well, gas_fraction=0.1), string, 1.5)
+    got = light.card_class
+    assert 0.85 < light.analysis.fillage < 0.97
+    assert got.name == "gas", dict(got.features)
+    assert got.features["release"] < 0.1 and got.features["release_share"] > 0.6
