@@ -168,7 +168,9 @@ def test_fluid_pound_of_the_same_fillage_is_told_from_gas(gas_card):
     first = gen.valve_fillage(gen._predict(replace(well, inflow_resistance=resistance)))
     resistance *= first / target
     pc, pound = _analysed(gen, replace(well, inflow_resistance=resistance), string, 1.5)
-    assert pound.analysis.fillage == pytest.approx(gas_card.analysis.fillage, abs=0.05)
+    by_valve = gen.valve_fillage(pc)  # where the simulated travelling valve opens
+    assert by_valve == pytest.approx(target, abs=0.05)  # the same fillage as the gas card
+    assert pound.analysis.fillage == pytest.approx(by_valve, abs=0.02)
     assert pound.card_class.name == "pound", dict(pound.card_class.features)
     assert pound.card_class.features["release_share"] < 0.25  # a sharp corner
     assert gas_card.card_class.name == "gas"
@@ -187,3 +189,24 @@ def test_light_gas_card_near_full_is_still_gas_interference():
     assert 0.85 < light.analysis.fillage < 0.97
     assert got.name == "gas", dict(got.features)
     assert got.features["release"] < 0.1 and got.features["release_share"] > 0.6
+
+
+def test_steepening_of_a_straight_and_an_isothermal_unloading_by_hand():
+    """A straight unloading has steepening 1; an isothermal one (p V = const from the top,
+    40 % gas at the intake pressure, p_in / p_d = 0.2) its crossings in closed form:
+    l = (1 - p) / 0.8 with p = 0.08 / (s - 0.6), so s(l) = 0.6 + 0.08 / (1 - 0.8 l) and
+    steepening = (s(0.9) - s(0.633)) / (s(0.367) - s(0.1)) = 4.71."""
+    theta = np.linspace(0, 2 * np.pi, 20_000, endpoint=False)
+    s = (1 - np.cos(theta)) / 2
+    up = np.sin(theta) > 0
+    def s_of(level):
+        return 0.6 + 0.08 / (1 - 0.8 * level)
+    by_hand = (s_of(0.9) - s_of(0.9 - 0.8 / 3)) / (s_of(0.1 + 0.8 / 3) - s_of(0.1))
+    assert by_hand == pytest.approx(4.71, abs=0.01)
+    comp = 0.08 / np.maximum(s - 0.6, 1e-9)
+    curves = {"straight": np.clip((s - 0.6) / 0.3, 0, 1),
+              "isothermal": np.clip((1 - comp) / 0.8, 0, 1)}
+    for name, expected in (("straight", 1.0), ("isothermal", by_hand)):
+        f = FO * np.where(up, np.clip(s / 0.005, 0, 1), curves[name])
+        got = classify(S * s, f, buoyant_weight=W).features["steepening"]
+        assert got == pytest.approx(expected, rel=0.01), name

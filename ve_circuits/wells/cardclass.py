@@ -143,13 +143,15 @@ def _window(s: FloatArray, ld: FloatArray, lo: float, hi: float, how=np.mean) ->
     return float(how(ld[inside])) if inside.any() else math.nan
 
 
+def _first_below(s: FloatArray, ld: FloatArray, level: float) -> float:
+    """The position where the downstroke's load first falls below ``level`` (else its end)."""
+    idx = np.nonzero(ld < level)[0]
+    return float(s[idx[0]]) if idx.size else float(s[-1])
+
+
 def _release(s: FloatArray, ld: FloatArray) -> tuple[float, float]:
     """Downstroke travel from l = 0.9 to l = 0.1, and the load at its middle less 0.5."""
-    def first_below(level: float) -> float:
-        idx = np.nonzero(ld < level)[0]
-        return float(s[idx[0]]) if idx.size else float(s[-1])
-
-    hi, lo = first_below(0.9), first_below(0.1)
+    hi, lo = _first_below(s, ld, 0.9), _first_below(s, ld, 0.1)
     travel = max(hi - lo, 0.0)
     if travel <= 0:
         return 0.0, 0.0
@@ -164,11 +166,7 @@ def _steepening(s: FloatArray, ld: FloatArray) -> float:
     """The downstroke's (``s`` falling from the top) drop per travel over the last third
     of the release over that on its first third (crossings of l = 0.9, 0.633, 0.367,
     0.1), capped at 100."""
-    def first_below(level: float) -> float:
-        idx = np.nonzero(ld < level)[0]
-        return float(s[idx[0]]) if idx.size else float(s[-1])
-
-    a, b, c, d = (first_below(v) for v in (0.9, 0.9 - 0.8 / 3, 0.1 + 0.8 / 3, 0.1))
+    a, b, c, d = (_first_below(s, ld, v) for v in (0.9, 0.9 - 0.8 / 3, 0.1 + 0.8 / 3, 0.1))
     first, last = max(a - b, 0.0), max(c - d, 0.0)
     if first <= 0:
         return 1.0 if last <= 0 else 0.0  # no travel to measure: a step, called straight
