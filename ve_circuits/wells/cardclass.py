@@ -7,9 +7,24 @@ The features (all dimensionless):
 
 ``fillage``        the load-off corner's fillage;
 ``pickup``         upstroke travel to the mid-load (load transfer);
-``release``        downstroke travel from l = 0.9 to l = 0.1;
+``release``        downstroke travel from l = 0.9 to l = 0.1: the fraction of the
+                   stroke spent unloading (a full pump's and a pound's are a few
+                   per cent: a corner; a gas compression's a long part of it);
 ``bulge``          load at the middle of that release, less 0.5 (a convex,
                    gas-compression release is > 0; a straight one ~ 0);
+``release_share``  that release over the travel from the top to the load-off corner,
+                   ``release / max(1 - fillage, 0.01)``: ~0.9 when the load falls
+                   all the way from the top to the corner (a gas compression),
+                   well under 0.5 when it is held and then dropped (a pound's
+                   corner), above 1 when the corner is the top (an ordinary load
+                   transfer);
+``steepening``     the load's drop per unit of travel over the last third of the
+                   release (l 0.37 -> 0.1) over that on its first third (0.9 ->
+                   0.63), capped at 100: 1 on a straight transfer (and on a
+                   step, with no travel to measure), > 1 on a
+                   concave one (a gas compression: the pressure rises ever
+                   faster as the volume shrinks, ``dp/dV = -n p / V``, so the
+                   slope grows about as ``p^2``), < 1 on a convex one;
 ``up_end``         mean load on the upstroke for s in 0.80..0.95;
 ``up_dip``         the upstroke's mean load at s 0.15..0.30 and 0.70..0.85, less
                    its minimum for s in 0.35..0.65 (slippage mid-barrel);
@@ -88,10 +103,14 @@ RULES: Mapping[str, Callable[[Mapping[str, float]], float]] = MappingProxyType({
     "tag_down": _rule(("spike_down", 0.15, 0.3), ("down_end", 0.15, 0.05),
                       ("level", -0.15, -0.1)),
     "tag_up": _rule(("spike_up", 0.15, 0.3), ("level", -0.15, -0.1)),
-    "pound": _rule(("fillage", 0.95, 0.9), ("release", 0.06, 0.04), ("pickup", 0.04, 0.025),
-                   ("down_end", 0.3, 0.15), ("level", -0.15, -0.1)),
-    "gas": _rule(("fillage", 0.97, 0.92), ("pickup", 0.03, 0.06), ("release", 0.03, 0.05),
-                 ("bulge", 0.05, 0.1), ("down_end", 0.3, 0.15), ("level", -0.15, -0.1)),
+    # a pound: the load-off corner below the top, and sharp (the load held, then dropped
+    # within a small share of the travel down to the corner); gas: the load falling all
+    # the way from the top to the corner, concave (the drop steepens as the gas
+    # compresses); neither needs a late pick-up, which the true gas card does not have
+    "pound": _rule(("fillage", 0.98, 0.96), ("release_share", 0.4, 0.25),
+                   ("pickup", 0.04, 0.025), ("down_end", 0.3, 0.15), ("level", -0.15, -0.1)),
+    "gas": _rule(("fillage", 0.98, 0.96), ("release_share", 0.4, 0.6),
+                 ("steepening", 1.8, 2.6), ("down_end", 0.3, 0.15), ("level", -0.15, -0.1)),
     "unanchored": _rule(("pickup", 0.008, 0.012), ("release", 0.012, 0.018),
                         ("bulge", 0.1, 0.05), ("up_end", 0.8, 0.9),
                         ("up_dip", 0.15, 0.05), ("level", -0.15, -0.1)),
@@ -124,13 +143,15 @@ def _window(s: FloatArray, ld: FloatArray, lo: float, hi: float, how=np.mean) ->
     return float(how(ld[inside])) if inside.any() else math.nan
 
 
+def _first_below(s: FloatArray, ld: FloatArray, level: float) -> float:
+    """The position where the downstroke's load first falls below ``level`` (else its end)."""
+    idx = np.nonzero(ld < level)[0]
+    return float(s[idx[0]]) if idx.size else float(s[-1])
+
+
 def _release(s: FloatArray, ld: FloatArray) -> tuple[float, float]:
     """Downstroke travel from l = 0.9 to l = 0.1, and the load at its middle less 0.5."""
-    def first_below(level: float) -> float:
-        idx = np.nonzero(ld < level)[0]
-        return float(s[idx[0]]) if idx.size else float(s[-1])
-
-    hi, lo = first_below(0.9), first_below(0.1)
+    hi, lo = _first_below(s, ld, 0.9), _first_below(s, ld, 0.1)
     travel = max(hi - lo, 0.0)
     if travel <= 0:
         return 0.0, 0.0
@@ -139,6 +160,17 @@ def _release(s: FloatArray, ld: FloatArray) -> tuple[float, float]:
     j = np.nonzero(inside)[0]
     mid_load = float(np.interp(middle, s[j][::-1], ld[j][::-1])) if j.size > 1 else 0.5
     return travel, mid_load - 0.5
+
+
+def _steepening(s: FloatArray, ld: FloatArray) -> float:
+    """The downstroke's (``s`` falling from the top) drop per travel over the last third
+    of the release over that on its first third (crossings of l = 0.9, 0.633, 0.367,
+    0.1), capped at 100."""
+    a, b, c, d = (_first_below(s, ld, v) for v in (0.9, 0.9 - 0.8 / 3, 0.1 + 0.8 / 3, 0.1))
+    first, last = max(a - b, 0.0), max(c - d, 0.0)
+    if first <= 0:
+        return 1.0 if last <= 0 else 0.0  # no travel to measure: a step, called straight
+    return float(min(first / max(last, 1e-12), 100.0))
 
 
 def card_features(x: FloatArray, f: FloatArray, *, buoyant_weight: float,
@@ -156,11 +188,15 @@ def card_features(x: FloatArray, f: FloatArray, *, buoyant_weight: float,
     down = (c.top_index + np.arange((c.bottom_index - c.top_index) % n + 1)) % n
     release, bulge = _release(s[down], ld[down])
     sides = np.nanmean([_window(s[up], ld[up], 0.15, 0.30), _window(s[up], ld[up], 0.70, 0.85)])
+    fillage = c.fillage if c.defined else math.nan
     return {
-        "fillage": c.fillage if c.defined else math.nan,
+        "fillage": fillage,
         "pickup": c.load_transfer / max(c.gross_stroke, 1e-12),
         "release": release,
         "bulge": bulge,
+        "release_share": release / max(1.0 - fillage, 0.01) if math.isfinite(fillage)
+        else math.nan,
+        "steepening": _steepening(s[down], ld[down]),
         "up_end": _window(s[up], ld[up], 0.80, 0.95),
         "up_dip": float(sides - _window(s[up], ld[up], 0.35, 0.65, np.min)),
         "down_end": _window(s[down], ld[down], 0.01, 0.08),
