@@ -2,24 +2,26 @@
 tutorial, run by tests/teaching/test_tutorial.py): its commands are run in a fresh folder beside the
 repository's netlists (by the CLI's ``main``, in this process), and every output line shown
 is printed, in order (a line ``...`` skips lines; ``...`` inside a line stands for any
-text).  A block whose input files are made by hand in the text (``leaky.csv``) is skipped,
-saying so."""
+text).  Inputs the text describes but does not ship are made here as it describes them
+(``MADE``); a block whose input is made by hand elsewhere is skipped, saying so."""
 
 from __future__ import annotations
 
 import contextlib
 import io
+import math
 import os
 import re
 import shlex
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGES = [*sorted((ROOT / "docs").glob("*.md")), ROOT / "README.md"]
-SKIP = {"tutorial.md", "materials.md"}  # run by test_tutorial; owned by the materials work
-SLOW = ("fit-rods", "predict", "analyze", "design", "ladder10")
+SKIP = {"tutorial.md"}  # run by test_tutorial
+SLOW = ("fit-rods", "predict", "analyze", "design", "ladder10", "creep_kelvin2", "master-curve")
 
 
 def _ladder(n: int) -> str:
@@ -32,8 +34,22 @@ def _ladder(n: int) -> str:
     return "\n".join([*lines, "F1 n1 0 1", ""])
 
 
+def _two_decades() -> str:
+    """docs/materials.md's refused example: relaxation data over two decades of time (a
+    Maxwell arm with an equilibrium spring; the refusal reads only the span)."""
+    rows = [f"{t:.6g},{1e6 + 1e6 * math.exp(-t / 10):.6g}" for t in np.logspace(0, 2, 21)]
+    return "\n".join(["t [s],G [Pa]", *rows, ""])
+
+
 #: inputs the text describes but does not ship, made here as it describes them
-MADE = {"ladder10.net": lambda: _ladder(10)}
+MADE = {"ladder10.net": lambda: _ladder(10),
+        # docs/materials.md: "zener_bar.net is .include ve:models.lib and X1 a 0 ZENER ..."
+        "zener_bar.net": lambda: ".include ve:models.lib\nX1 a 0 ZENER E0=10 E1=990 eta1=99\n",
+        # docs/materials.md's comment on the command: "X1 a 0 ZENER E0=E0 E1=E1 eta1=eta1 /
+        # PTH E1=P1 E2=P2 eta2=Q2"
+        "zener.net": lambda: ".include ve:models.lib\nX1 a 0 ZENER E0=E0 E1=E1 eta1=eta1\n",
+        "pth.net": lambda: ".include ve:models.lib\nX1 a 0 PTH E1=P1 E2=P2 eta2=Q2\n",
+        "two_decades.csv": _two_decades}
 
 
 def _blocks() -> list[tuple[str, int, list[tuple[str, list[str]]]]]:
@@ -95,10 +111,12 @@ def _shown_in_order(shown: list[str], printed: list[str]) -> str | None:
     for p, n, s in BLOCKS])
 def test_console_example_prints_what_it_shows(page, line, steps, tmp_path):
     (tmp_path / "netlists").symlink_to(ROOT / "netlists")
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests" / "data").symlink_to(ROOT / "tests" / "data")  # pyvisco's sweeps
     for name, make in MADE.items():
         (tmp_path / name).write_text(make(), encoding="utf-8")
     for command, shown in steps:
-        words = shlex.split(command, comments=False)
+        words = shlex.split(command, comments=True)  # a `# ...` note after a command
         if words[0] != "ve-circuits":
             pytest.skip(f"{page}:{line}: not a ve-circuits command ({words[0]})")
         outputs = {words[i + 1] for i, w in enumerate(words[:-1])
