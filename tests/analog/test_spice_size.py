@@ -22,6 +22,8 @@ import pytest
 
 from ve_circuits.analog import spice
 
+ROOT = Path(__file__).resolve().parents[2]
+
 NGSPICE = spice.find_ngspice()
 pytestmark = pytest.mark.skipif(NGSPICE is None and os.environ.get("REQUIRE_NGSPICE") != "1",
                                 reason="ngspice not installed (REQUIRE_NGSPICE=1: a failure)")
@@ -37,6 +39,7 @@ def _ladder(n: int) -> str:
     return "\n".join(lines) + "\n"
 
 
+@pytest.mark.slow  # 11-28 s: ngspice on a 600-segment deck
 def test_600_segment_ladder_runs_in_ngspice_and_matches(tmp_path: Path):
     assert NGSPICE is not None, "REQUIRE_NGSPICE=1 but ngspice is not on PATH"
     net = tmp_path / "ladder.net"
@@ -58,6 +61,11 @@ def test_600_segment_ladder_runs_in_ngspice_and_matches(tmp_path: Path):
             if m.group(1) in ("x(n1)", "v(n1)", "v(n600)")}
     assert set(rows) == {"x(n1)", "v(n1)", "v(n600)"}
     assert all(r <= 1e-4 for r in rows.values()), rows
+    # docs/minimality.md says the worst of the resolved outputs, to its two digits
+    said = re.search(r"agrees with ve_circuits to ([\d.]+e-\d+) of each output's peak",
+                     " ".join((ROOT / "docs" / "minimality.md").read_text().split()))
+    assert said, "docs/minimality.md: the 600-segment sentence changed: update this test"
+    assert max(rows["x(n1)"], rows["v(n1)"]) == pytest.approx(float(said.group(1)), rel=0.1)
     assert "x(n1)          (1/1000)*i(LK2) + ... (600 terms)" in out  # the long sum, shown short
     assert "v(n600): at most" in out  # the far end: below ngspice's resolution, said so
     text = deck.read_text()

@@ -76,3 +76,16 @@ def test_the_quoted_refusal_is_the_engines():
         simulate_lti(a, b, c, np.zeros((1, 1)), t=np.linspace(0, 1, 11), u=np.ones((11, 1)))
     assert str(err.value).startswith(f"the dense time engines on {n} states (")
     assert tail in str(err.value)
+
+
+def test_minimality_deck_limits_are_the_packages():
+    """docs/minimality.md's two limits of long SPICE decks (its agreement figure is read by
+    tests/analog/test_spice_size.py, which runs the 600-segment deck through ngspice)."""
+    from ve_circuits.analog import analogy, spice
+
+    flat = " ".join((ROOT / "docs" / "minimality.md").read_text(encoding="utf-8").split())
+    header = re.search(r"the readings of at most (\d+) outputs \(`HEADER_READINGS`", flat)
+    uniform = re.search(r"above (\d+) energy stores \(`UNIFORM_REFERENCE_STATES`\)", flat)
+    assert header and uniform, "docs/minimality.md: the deck limits changed: update this test"
+    assert int(header.group(1)) == analogy.HEADER_READINGS
+    assert int(uniform.group(1)) == spice.UNIFORM_REFERENCE_STATES
