@@ -7,6 +7,7 @@ its outputs are compared with ve_circuits' own simulation on the same grid.
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -28,6 +29,26 @@ PUMP = (Path(__file__).resolve().parents[2] / "netlists" / "valves" / "pump_valv
         ).read_text(encoding="utf-8")  # the shipped example (docs/valves.md)
 
 
+def _doc_row(network: str) -> list[tuple[float, float]]:
+    """docs/valves.md's ngspice table: the (measured, test bound) pairs of the row whose
+    network cell starts with ``network``; each test below asserts both, so the row cannot
+    drift from what the test measures."""
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "valves.md").read_text(encoding="utf-8")
+    for line in doc.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and cells[0].startswith(network):
+            pairs = re.findall(r"([\d.]+e-\d+)[^;(]*\(test: ([\d.]+e-\d+)\)", cells[2])
+            if pairs:  # the closed-form table above has no "(test: ...)" cells
+                return [(float(m), float(b)) for m, b in pairs]
+    raise AssertionError(f"docs/valves.md: no ngspice row for {network!r}: update this test")
+
+
+def _as_measured(worst: float, network: str, which: int = 0) -> None:
+    measured, bound = _doc_row(network)[which]
+    assert worst < bound, (worst, bound)
+    assert worst == pytest.approx(measured, rel=0.15), (network, worst, measured)
+
+
 def test_plunger_is_a_pair_of_vccs_with_the_netlist_signs():
     net = parse_netlist(MIXED)
     deck = hydraulic_deck(net, t_end=1, dt=1e-3, outputs=["v(top)", "f(HA1)", "q(HA1)"])
@@ -44,7 +65,7 @@ def test_mixed_network_agrees_with_ngspice():
     outs = ["x(top)", "v(top)", "p(h)", "p(c)", "q(HR1)", "f(K1)", "f(HA1)", "q(HA1)"]
     check = hydraulic_cross_check(parse_netlist(MIXED), t_end=2.0, dt=1e-3, outputs=outs)
     rel = check.relative()
-    assert max(rel) < 1e-4, dict(zip(outs, rel, strict=True))  # measured 2.4e-5
+    _as_measured(max(rel), "mass–spring on a plunger through a resistance")
     assert min(check.peak) > 0
 
 
@@ -66,10 +87,10 @@ def test_rectifier_agrees_with_ngspice():
     check = hydraulic_cross_check(net, t_end=2.0, dt=dt, outputs=outs)
     events = simulate_switches(net, outputs=outs, t_end=2.0, dt=dt).events
     assert [round(e.time, 6) for e in events] == [0.0, 0.5, 1.0, 1.5]  # open, shut, ...
-    assert max(check.relative()) < 3e-3  # measured 1.3e-3, at t = 1.5 (ngspice's step)
+    _as_measured(max(check.relative()), "rectifier (ideal valve)")  # at t = 1.5 (ngspice's step)
     keep = _away_from_switches(check, events, dt)
     away = np.max(np.abs(check.ngspice[keep] - check.reference[keep]), axis=0) / check.peak
-    assert np.all(away < 2e-5), away  # measured 5.1e-6
+    _as_measured(float(np.max(away)), "rectifier (ideal valve)", 1)
 
 
 PUMPS = {
@@ -87,7 +108,8 @@ def test_pump_with_valves_agrees_with_ngspice(case):
     check = hydraulic_cross_check(parse_netlist(PUMPS[case]), t_end=2.0, dt=2.5e-4,
                                   outputs=outs)
     rel = check.relative()
-    assert max(rel) < 5e-4, dict(zip(outs, rel, strict=True))
+    _as_measured(max(rel), {"no-leak": "pump, travelling valve with Popen, no leak",
+                            "leak": "pump, leaking travelling valve without Popen"}[case])
 
 
 @needs_ngspice
@@ -98,7 +120,7 @@ def test_leaking_valve_with_opening_pressure_shows_the_stated_approximation():
     outs = ["v(top)", "p(c)"]
     check = hydraulic_cross_check(parse_netlist(PUMP), t_end=2.0, dt=2.5e-4, outputs=outs)
     assert any("(dp - Popen)/Roff" in n for n in check.deck.notes)
-    assert max(check.relative()) < 3e-3
+    _as_measured(max(check.relative()), "pump, leaking travelling valve with Popen")
 
 
 @needs_ngspice
@@ -130,7 +152,7 @@ def test_force_voltage_deck_makes_the_plunger_a_transformer_and_agrees_with_ngsp
     check = hydraulic_cross_check(net, t_end=2.0, dt=1e-3, outputs=outs,
                                   analogy="force-voltage")
     rel = check.relative()
-    assert max(rel) < 1e-4, dict(zip(outs, rel, strict=True))  # measured 2.4e-5
+    _as_measured(max(rel), "force–voltage deck (transformer)")
 
 
 @needs_ngspice
@@ -139,7 +161,7 @@ def test_force_voltage_pump_with_valves_agrees_with_ngspice():
     check = hydraulic_cross_check(parse_netlist(PUMPS["leak"]), t_end=2.0, dt=2.5e-4,
                                   outputs=outs, analogy="force-voltage")
     rel = check.relative()
-    assert max(rel) < 5e-4, dict(zip(outs, rel, strict=True))  # measured 1.8e-4
+    _as_measured(max(rel), "force–voltage deck of the leaking pump")
 
 
 def test_analog_cli_writes_the_circuit_of_a_pump(tmp_path):
