@@ -202,6 +202,15 @@ def test_the_data_card_well_engine_is_closer_to_the_continuum_than_the_old_rk4_l
     csv_err = np.max(np.abs(old[:, 2] - fd_at_csv)) / span
     # measured: engine 1.6 %, CSV 5.9 % of the load range, at worst, from the continuum
     assert engine_err < 0.025 and csv_err > 2 * engine_err
+    import re
+
+    text = " ".join((root / "docs" / "pump.md").read_text(encoding="utf-8").split())
+    said = re.search(r"the engine's card is within ([\d.]+) % of the load range of a "
+                     r"finite-difference continuum solution everywhere; the committed CSV, "
+                     r"made by the old RK4 loop on the old ladder, is ([\d.]+) % off", text)
+    assert said, "docs/pump.md: the data-card sentence changed: update this test"
+    assert (round(100 * engine_err, 1), round(100 * csv_err, 1)) == tuple(
+        float(v) for v in said.groups())
 
 
 def test_the_excess_over_mills_is_the_fluid_load_transfer():
@@ -223,3 +232,38 @@ def test_the_excess_over_mills_is_the_fluid_load_transfer():
             assert card.surface_load.min() == pytest.approx(h.mprl, rel=0.035)
     (small_up, small_down), (full_up, full_down) = excess
     assert small_up < 0.2 * full_up and small_down < 0.2 * full_down
+
+
+def test_docs_quote_this_continuum_solution(both):
+    """docs/pump.md's sentences about this finite-difference solution, read from the page:
+    its loads and plunger stroke, their distance from the rod-wave estimate, and the
+    20-segment model's distance from it (the 200-cell figure is not rerun here)."""
+    import re
+    from pathlib import Path
+
+    from ve_circuits.pump.predict import well_hand_estimate
+
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "pump.md")
+                    .read_text(encoding="utf-8").split())
+    found = re.search(
+        r"gives, at 6\.4 SPM: - PPRL ([\d,]+) lbf and MPRL ([\d,]+) lbf, \+([\d.]+) % and "
+        r"\+([\d.]+) % from the rod-wave estimate; - a plunger stroke of ([\d.]+) in; .*? The "
+        r"20-segment model is −([\d.]+) % / \+([\d.]+) % / ([\d.]+) in from it, and its whole "
+        r"surface card is within ([\d.]+) % of the load range", text)
+    assert found, "docs/pump.md: the finite-difference sentences changed: update this test"
+    pprl, mprl, up, down, stroke, m_up, m_down, m_stroke, shape = (
+        float(v.replace(",", "")) for v in found.groups())
+    well, card, (t, _, load, plunger) = both
+    h = well_hand_estimate(well)
+    assert (pprl, mprl) == (pytest.approx(load.max() / LBF, abs=0.5),
+                            pytest.approx(load.min() / LBF, abs=0.5))
+    assert up == pytest.approx(100 * (load.max() / h.wave_pprl - 1), abs=0.006)
+    assert down == pytest.approx(100 * (load.min() / h.wave_mprl - 1), abs=0.006)
+    assert stroke == pytest.approx(plunger.max() / IN, abs=0.005)
+    assert -m_up == pytest.approx(100 * (card.surface_load.max() / load.max() - 1), abs=0.006)
+    assert m_down == pytest.approx(100 * (card.surface_load.min() / load.min() - 1), abs=0.051)
+    assert m_stroke == pytest.approx(abs(card.pump_position.max() - plunger.max()) / IN,
+                                     abs=0.005)
+    lumped = np.interp(t, card.t, card.surface_load)
+    worst = np.max(np.abs(lumped - load)) / np.ptp(load)
+    assert worst <= shape / 100 and worst > (shape - 0.1) / 100
