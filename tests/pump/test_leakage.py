@@ -73,6 +73,31 @@ def test_narrow_gap_limit_of_the_exact_annulus_gives_the_papers_four_terms():
     assert got.flow == pytest.approx(exact, rel=3e-3)
 
 
+def test_the_docs_case_is_the_four_forms_by_hand_and_the_packages():
+    """docs/pump.md's evaluated case, read from the page: the paper's four forms by hand
+    (narrow gap: Q_p = pi D d^3 dp / (12 mu L), Q_c = pi D d v / 2, F_p = pi dp D d / 2,
+    F_c = pi L mu D v / d) and the package, to the digits printed."""
+    import re
+    from pathlib import Path
+
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "pump.md")
+                    .read_text(encoding="utf-8").split())
+    case = re.search(r"Evaluated at one case \(([\d.]+) in, ([\d.]+) in radial gap, (\d+) in, "
+                     r"(\d+) cP, (\d+) psi, (\d+) m/s\).*?`Q_p = ([\d.e-]+) m³/s`, "
+                     r"`Q_c = ([\d.e-]+) m³/s`, `F_p = ([\d.]+) N`, `F_c = ([\d.]+) N`", text)
+    assert case, "docs/pump.md: the evaluated leakage case changed: update this test"
+    dia, gap_in, length, cp, psi, vel, *said = (float(g) for g in case.groups())
+    d, delta, ell, mu, dp = dia * IN, gap_in * IN, length * IN, cp * 1e-3, psi * PSI
+    hand = (math.pi * d * delta**3 * dp / (12 * mu * ell), math.pi * d * delta * vel / 2,
+            math.pi * dp * d * delta / 2, math.pi * ell * mu * d * vel / delta)
+    got = gap_flow(AnnularGap(diameter=d, gap=delta, length=ell, viscosity=mu), dp, vel,
+                   density=900.0)
+    package = (got.poiseuille, got.couette, got.pressure_force, got.shear_force)
+    for value, by_hand, ours in zip(said, hand, package, strict=True):
+        assert value == pytest.approx(by_hand, rel=6e-5)  # five significant digits
+        assert ours == pytest.approx(by_hand, rel=1e-12)
+
+
 def test_eccentric_factors_from_averaging_the_local_channel_flow():
     theta, eps, delta = sp.symbols("theta epsilon delta", positive=True)
     h = delta * (1 + eps * sp.cos(theta))
