@@ -45,6 +45,18 @@ ROOT = Path(__file__).resolve().parents[2]
 BOTH = ["force-voltage", "force-current"]
 TOL = 1e-4  # of each output's peak; see the module docstring
 
+
+def _doc_measured() -> tuple[float, float, float]:
+    """docs/analogies.md's measured ngspice errors: the paper models' range and the rod
+    string's figure (the tests below assert them, so the sentence cannot drift)."""
+    import re
+
+    text = " ".join((ROOT / "docs" / "analogies.md").read_text(encoding="utf-8").split())
+    found = re.search(r"\(measured (\de-\d) to (\de-\d) of the peak; the five-segment rod "
+                      r"string, .*?, (\de-\d)\)", text)
+    assert found, "docs/analogies.md: the measured-tolerance sentence changed: update this test"
+    return tuple(float(v) for v in found.groups())
+
 NGSPICE = find_ngspice()
 needs_ngspice = pytest.mark.skipif(
     NGSPICE is None and os.environ.get("REQUIRE_NGSPICE") != "1",
@@ -169,6 +181,8 @@ def test_kelvin_step_response(analogy, ngspice):
     check = cross_check(kelvin(), analogy=analogy, t_end=30, dt=1e-3, outputs=outs,
                         tolerance=TOL, ngspice=ngspice)
     assert check.agrees, check.report()
+    low, high, _ = _doc_measured()
+    assert low <= max(check.relative) <= high, check.report()
     # The step is from rest: the mass starts still and accelerates at W0/m = 10 at 0+.
     t, y = check.result.t, check.result.y
     assert abs(y[0, 0]) < 1e-6 and abs(y[0, 3] - 10) < 1e-3 and t[0] < 1e-6
@@ -181,6 +195,8 @@ def test_maxwell_step_response(analogy, ngspice):
                         outputs=["x(top)", "x(arm)", "v(top)", "f(K0)", "f(M1)"],
                         tolerance=TOL, ngspice=ngspice)
     assert check.agrees, check.report()
+    low, high, _ = _doc_measured()
+    assert low <= max(check.relative) <= high, check.report()
 
 
 @needs_ngspice
@@ -223,6 +239,7 @@ def test_rod_string(tmp_path, analogy, ngspice):
                         outputs=["x(r1)", "x(r3)", "x(r5)", "f(X1.K1)", "v(r5)"],
                         tolerance=TOL, ngspice=ngspice)
     assert check.agrees, check.report()
+    assert max(check.relative) == pytest.approx(_doc_measured()[2], rel=0.15), check.report()
 
 
 @needs_ngspice
