@@ -32,6 +32,19 @@ from ve_circuits.timedomain.timeresponse import periodic_response, simulate
 RTOL = 1e-9
 
 
+def test_docs_state_this_tolerance():
+    """docs/simulation.md's exactness paragraph says the tolerance the tests here assert."""
+    import re
+    from pathlib import Path
+
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "simulation.md")
+                    .read_text(encoding="utf-8").split())
+    found = re.search(r"one `scipy\.linalg\.expm` per piece\), to (1e-\d+) relative, right and "
+                      r"left limits", text)
+    assert found, "docs/simulation.md: the exactness sentence changed: update this test"
+    assert float(found.group(1)) == RTOL
+
+
 # ---------------------------------------------------------------------------
 # the reference: inputs from their definitions, propagation by expm
 # ---------------------------------------------------------------------------

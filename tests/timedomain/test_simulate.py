@@ -35,6 +35,21 @@ def step_by_residues(num: list[float], den: list[float], t: np.ndarray, W: float
     return np.real(np.exp(np.outer(t, p)) @ r)
 
 
+def _doc_accuracy() -> float:
+    """docs/simulation.md's accuracy sentence, read: its bound is the one these tests assert
+    (the Kelvin, Maxwell and stiff-network closed forms below), and the stiff network it
+    describes is the one simulated here."""
+    import re
+
+    text = " ".join((ROOT / "docs" / "simulation.md").read_text(encoding="utf-8").split())
+    found = re.search(r"Accuracy: the Kelvin and Maxwell step responses agree with their closed "
+                      r"forms \(residues of the hand-derived transfer functions\) to better than "
+                      r"(1e-\d+) relative; stiff networks \(time constants 1e-6 s and 1e3 s in one "
+                      r"model, step 1 s\) too", text)
+    assert found, "docs/simulation.md: the accuracy sentence changed: update this test"
+    return float(found.group(1))
+
+
 def max_rel(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
@@ -45,7 +60,7 @@ def test_kelvin_step_matches_closed_form():
     r = simulate(read_netlist(NETS / "kelvin.net"), outputs=["x(mid)", "a(top)"], t_end=30.0,
                  dt=0.01)
     expected = step_by_residues([k], den, r.t, W0)
-    assert max_rel(r["x(mid)"], expected) < 1e-9
+    assert max_rel(r["x(mid)"], expected) < _doc_accuracy()
     assert r["a(top)"][0] == pytest.approx(W0 / m, rel=1e-12)
 
 
@@ -55,7 +70,7 @@ def test_maxwell_step_matches_closed_form():
     r = simulate(read_netlist(NETS / "maxwell.net"), outputs=["x(top)", "a(top)", "v(top)"],
                  t_end=30.0, dt=0.01)
     expected = step_by_residues([c0, k0], den, r.t, W0)
-    assert max_rel(r["x(top)"], expected) < 1e-9
+    assert max_rel(r["x(top)"], expected) < _doc_accuracy()
     assert r["a(top)"][0] == pytest.approx(W0 / m, rel=1e-12)
     assert r["v(top)"][0] == 0.0
     assert r["x(top)"].max() == pytest.approx(4.638, abs=5e-4)
@@ -110,9 +125,9 @@ def test_stiff_network_matches_closed_form():
     # Two Kelvin units in series: time constants 1e-6 s and 1e3 s
     net = parse_netlist("K1 a b 1e6\nD1 a b 1\nK2 b 0 1\nD2 b 0 1e3\nF1 a 0 2")
     r = simulate(net, outputs=["x(a,b)", "x(b)"], t_end=5000.0, dt=1.0)
-    assert max_rel(r["x(b)"], 2.0 * (1 - np.exp(-r.t / 1e3))) < 1e-9
+    assert max_rel(r["x(b)"], 2.0 * (1 - np.exp(-r.t / 1e3))) < _doc_accuracy()
     ab = 2e-6 * (1 - np.exp(-r.t / 1e-6))
-    assert max_rel(r["x(a,b)"], ab) < 1e-9
+    assert max_rel(r["x(a,b)"], ab) < _doc_accuracy()
 
 
 def test_velocity_source_on_a_mass_jumps_at_start():
