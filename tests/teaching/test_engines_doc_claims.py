@@ -49,12 +49,18 @@ def test_memory_sizes_are_the_arithmetic():
     (states,) = _said(r"refused beyond the 2 GiB budget \(about ([\d,]+) states\)")
     largest = math.sqrt(budget.MEMORY_BUDGET / (10 * 8))
     assert round(largest, -2) == int(states.replace(",", ""))
-    # the quoted refusal: "the dense engines on an unstructured sparse model (about six
-    # n x n matrices)" ... "on 9000 states (...) needs 3.62 GiB"
-    _said(r"the dense engines on an unstructured sparse model \(about six `n x n` matrices\)")
-    n, need = _said(r"`the dense time engines on (\d+) states \(\.\.\.\) needs ([\d.]+) GiB, "
-                    r"more than the memory budget of 2 GiB")
-    assert round(6 * int(n) ** 2 * 8 / 2**30, 2) == float(need)
+    # the quoted refusal: "the dense engine on an unstructured sparse model (eleven n x n
+    # matrices at its peak, ... and the states at every sample time)": 2 numbers a state
+    # and sample ... "on 9000 states (...) needs 6.64 GiB ... (11 samples)"
+    (peak,) = _said(r"the dense engine on an unstructured sparse model \((\w+) `n x n` "
+                    r"matrices at its peak, one more for each further step length, and the "
+                    r"states at every sample time\)")
+    n, need, samples = _said(r"`the dense time engine on (\d+) states \(\.\.\.\) needs "
+                             r"([\d.]+) GiB, more than the memory budget of 2 GiB: .*?` "
+                             r"\((\d+) samples\)")
+    copies = {"ten": 10, "eleven": 11, "twelve": 12}[peak]
+    n, samples = int(n), int(samples)
+    assert round(8 * (copies * n**2 + 2 * samples * n) / 2**30, 2) == float(need)
     # "memory n * 400 instead of n^2 / 4" and the 4e6-number block bound are stated sizes
     assert _said(r"memory `n \* (\d+)` instead of `n\^2 / 4`") == ("400",)
 
@@ -66,15 +72,16 @@ def test_the_quoted_refusal_is_the_engines():
     from ve_circuits.errors import ResourceError
     from ve_circuits.timedomain.lti import simulate_lti
 
-    (n,) = _said(r"`the dense time engines on (\d+) states")
-    n = int(n)
+    n, samples = (int(v) for v in _said(r"`the dense time engine on (\d+) states .*?` "
+                                        r"\((\d+) samples\)"))
     (tail,) = _said(r"\(\.\.\.\) (needs [\d.]+ GiB, more than the memory budget of 2 GiB: use a "
                     r"smaller model, or classical damping) \.\.\.`")
     a = (-sps.eye(n) + sps.random(n, n, density=2 / n, random_state=1)).tocsr()  # no structure
     b, c = sps.csr_matrix(np.ones((n, 1))), sps.csr_matrix(np.ones((1, n)))
     with pytest.raises(ResourceError) as err:
-        simulate_lti(a, b, c, np.zeros((1, 1)), t=np.linspace(0, 1, 11), u=np.ones((11, 1)))
-    assert str(err.value).startswith(f"the dense time engines on {n} states (")
+        simulate_lti(a, b, c, np.zeros((1, 1)), t=np.linspace(0, 1, samples),
+                     u=np.ones((samples, 1)))
+    assert str(err.value).startswith(f"the dense time engine on {n} states (")
     assert tail in str(err.value)
 
 
