@@ -43,9 +43,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
-from scipy.optimize import brentq
-
 from ve_circuits.budget import EVENT_BUDGET, check_events
 from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.expm_small import expm_small
@@ -262,9 +259,11 @@ class _Run:
         self.elements = system.elements
         self.time_tol, self.max_events = time_tol, max_events
         self.zeno_count, self.zeno_span = zeno_count, zeno_span
-        self.events: list[PhaseEvent] = []
+        self.events: list[tuple[float, int, int, int]] = []
         self.full: dict[tuple[tuple[int, ...], float], np.ndarray] = {}
-        self.eigen: dict[tuple[int, ...], tuple | None] = {}
+        self.eigen: dict[tuple[bool, ...], tuple | None] = {}
+        self.modal_b: dict[tuple[int, ...], tuple | None] = {}
+        self.u: np.ndarray | None = None  # the input samples (set by simulate_events)
         self.viscous = bool(system.power_pairs) or any(
             el.c > 0 if el.kind == "friction" else el.d > 0 for el in system.elements)
 
@@ -275,22 +274,41 @@ class _Run:
         M[nz:nz + p, nz + p:] = np.eye(p)
         return expm_small(M * tau)[:nz]
 
-    def _modal(self, phases):
-        """The mode's balanced eigen form ``(lam, V, W, W Bm)`` when it is well conditioned
-        (``cond(V) <= _EIGEN_LIMIT``: error a few hundred ulps), else None."""
-        if phases not in self.eigen:
+    def structure(self, phases: tuple[int, ...]) -> tuple[bool, ...]:
+        """What a mode's matrix ``Am`` depends on: which frictions stick and which stops
+        push (slip+ and slip-, a stop's two sides, free and released share ``Am``)."""
+        return tuple(ph == STICK if el.kind == "friction" else ph in (-1, 1)
+                     for el, ph in zip(self.elements, phases, strict=True))
+
+    def _eigen_of(self, phases):
+        """The balanced eigen form ``(lam, V, W)`` of the mode's ``Am``, cached by its
+        :meth:`structure`, or None when ``cond(V) > _EIGEN_LIMIT`` (or defective)."""
+        key = self.structure(phases)
+        if key not in self.eigen:
+            import scipy.linalg as sla
+
             if len(self.eigen) >= _CACHE_LIMIT:
                 self.eigen.clear()
             mode = self.modes(phases)
             Ab, (scale, _) = sla.matrix_balance(mode.Am, permute=False, separate=True)
             form = eigen_form(Ab)
             if form is None or form[3] > _EIGEN_LIMIT or not np.all(np.isfinite(form[0])):
-                self.eigen[phases] = None
+                self.eigen[key] = None
             else:
                 lam, Vb, Wb, _ = form
-                V, W = scale[:, None] * Vb, Wb / scale[None, :]
-                self.eigen[phases] = (lam, V, W, W @ mode.Bm)
-        return self.eigen[phases]
+                self.eigen[key] = (lam, scale[:, None] * Vb, Wb / scale[None, :])
+        return self.eigen[key]
+
+    def _modal(self, phases):
+        """The mode's balanced eigen form ``(lam, V, W, W Bm)`` when it is well conditioned
+        (``cond(V) <= _EIGEN_LIMIT``: error a few hundred ulps), else None."""
+        if phases not in self.modal_b:
+            if len(self.modal_b) >= _CACHE_LIMIT:
+                self.modal_b.clear()
+            form = self._eigen_of(phases)
+            self.modal_b[phases] = None if form is None else (
+                *form, form[2] @ self.modes(phases).Bm)
+        return self.modal_b[phases]
 
     def propagate(self, phases, z, nu0, dnu, tau, *, cache: bool = False) -> np.ndarray:
         """``z(tau)`` from ``z`` in the mode of ``phases`` with ``nu(t) = nu0 + t dnu``."""
@@ -346,6 +364,8 @@ class _Run:
                 lo = next((h * 0.5 ** k for k in _PROBES if g(h * 0.5 ** k) > 0), None)
                 if lo is None or g0[r] < -tol0[r]:
                     return 0.0, int(r)  # violated at once: a transition at this instant
+            from scipy.optimize import brentq  # here: start-up does not pay for scipy.optimize
+
             root = brentq(g, lo, h, xtol=self.time_tol, rtol=4 * np.finfo(float).eps)
             if best is None or root < best[0]:
                 best = (root, int(r))
@@ -355,20 +375,26 @@ class _Run:
         return PHASE_NAMES[(self.elements[j].kind, phase)]
 
     def _record(self, when: float, j: int, before: int, after: int) -> None:
-        """Count the event against the budget (before it is spent), watch for Zeno, keep it."""
-        check_events(len(self.events) + 1, limit=self.max_events,
-                     what=f"the stick/slip/contact events (at t = {when:.9g} s)",
-                     advice="shorten --t-end, or raise the event budget (max_events)")
-        self.events.append(PhaseEvent(when, self.elements[j].name, self._name(j, before),
-                                      self._name(j, after)))
+        """Count the event against the budget (before it is spent), watch for Zeno, keep it
+        (as a plain tuple: :meth:`phase_events` names them at the end)."""
+        events = self.events
+        if len(events) >= self.max_events:
+            check_events(len(events) + 1, limit=self.max_events,
+                         what=f"the stick/slip/contact events (at t = {when:.9g} s)",
+                         advice="shorten --t-end, or raise the event budget (max_events)")
+        events.append((when, j, before, after))
         n = self.zeno_count
-        if len(self.events) >= n and when - self.events[-n].time < self.zeno_span:
-            names = sorted({e.name for e in self.events[-n:]})
+        if len(events) >= n and when - events[-n][0] < self.zeno_span:
+            names = sorted({self.elements[e[1]].name for e in events[-n:]})
             raise ChatteringError(
                 f"chattering (Zeno): {n} events of {', '.join(names)} within "
-                f"{when - self.events[-n].time:.3g} s up to t = {when:.9g} s (the events pile "
+                f"{when - events[-n][0]:.3g} s up to t = {when:.9g} s (the events pile "
                 f"up faster than the Zeno span {self.zeno_span:.3g} s); the phases do not "
                 "settle: add viscous friction c=, contact damping d=, or a mass")
+
+    def phase_events(self) -> tuple[PhaseEvent, ...]:
+        return tuple(PhaseEvent(when, self.elements[j].name, self._name(j, before),
+                                self._name(j, after)) for when, j, before, after in self.events)
 
     def settle(self, phases, z, nu, when: float) -> tuple[tuple[int, ...], np.ndarray]:
         """Apply violated guards at one instant until none is violated (bounded)."""
@@ -580,6 +606,7 @@ def simulate_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
 
     phases = _initial_phases(run, z, nu(0, slopes[0] if m else np.zeros(0)), phases0,
                              float(t[0]))
+    run.u = u
     return _loop(run, t, steps, slopes, nu, z, phases)
 
 
@@ -594,16 +621,22 @@ def _loop(run: _Run, t, steps, slopes, nu, z, phases) -> EventResponse:
         dnu = np.concatenate([slopes[i], np.zeros_like(slopes[i]), [0.0]])
         phases, z, work = run.step(phases, z, float(t[i]), float(steps[i]), n0, dnu)
         Z[i + 1], PH[i + 1], W[i + 1] = z, phases, W[i] + work
+    return _assemble(run, t, slopes, Z, PH, W)
+
+
+def _assemble(run: _Run, t, slopes, Z, PH, W) -> EventResponse:
+    """The forces, relative velocities and outputs on the grid, one product per mode met."""
+    N, q = t.size, len(run.elements)
+    s, M = run.modes.s, run.modes
+    n, m = s.A.shape[0], s.Bu.shape[1]
+    u = np.asarray(run.u)
+    NU = np.hstack([u, slopes[np.minimum(np.arange(N), N - 2)], np.ones((N, 1))])
     F = np.empty((N, q))
-    Wv = np.empty((N, q))
-    s = run.modes.s
-    Y = np.empty((N, s.Cy.shape[0]))
-    for i in range(N):
-        slope = slopes[min(i, N - 2)]
-        n_i = nu(i, slope)
-        mode = run.modes(tuple(int(p) for p in PH[i]))
-        F[i] = mode.Fz @ Z[i] + mode.Fnu @ n_i
-        Wv[i] = run.modes.Wz @ Z[i] + run.modes.Wnu @ n_i
-        x = Z[i, :s.A.shape[0]]
-        Y[i] = s.Cy @ x + s.Dyu @ n_i[:s.Bu.shape[1]] + s.Dyf @ F[i]
-    return EventResponse(t, Z, Y, F, Wv, PH, tuple(run.events), W[:, :q], W[:, q:])
+    codes, inverse = np.unique(PH, axis=0, return_inverse=True)
+    for c, phases in enumerate(codes):
+        rows = np.flatnonzero(inverse.ravel() == c)
+        mode = M(tuple(int(p) for p in phases))
+        F[rows] = Z[rows] @ mode.Fz.T + NU[rows] @ mode.Fnu.T
+    Wv = Z @ M.Wz.T + NU @ M.Wnu.T
+    Y = Z[:, :n] @ s.Cy.T + NU[:, :m] @ s.Dyu.T + F @ s.Dyf.T
+    return EventResponse(t, Z, Y, F, Wv, PH, run.phase_events(), W[:, :q], W[:, q:])
