@@ -43,10 +43,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
 from ve_circuits.budget import EVENT_BUDGET, check_events
 from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.expm_small import expm_small
 from ve_circuits.numerics.kernels import eigen_form, phi12
+from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
 
 __all__ = ["ChatteringError", "EventResponse", "EventSystem", "Nonlinear", "PhaseEvent",
            "simulate_events"]
@@ -410,6 +412,10 @@ class _Run:
             if phases in seen and len(seen) > 2 * len(phases) + 2:
                 break
             seen.add(phases)
+        self.no_consistent_phase(when)
+
+    def no_consistent_phase(self, when: float):
+        """Raise: the phases keep switching each other at one instant."""
         raise ChatteringError(
             f"no consistent stick/slip/contact phase at t = {when:.9g} s: the elements "
             f"{', '.join(e.name for e in self.elements)} keep switching each other at one "
@@ -596,7 +602,8 @@ def simulate_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
                zeno_span=span)
     m = u.shape[1]
     steps = np.diff(t)
-    if np.ptp(steps) <= 1e-12 * steps.mean():  # a uniform grid: one exponential per mode
+    uniform = bool(np.ptp(steps) <= 1e-12 * steps.mean())
+    if uniform:  # a uniform grid: one exponential per mode
         steps[:] = steps.mean()
     ends = u[1:] if u_left is None else np.asarray(u_left, dtype=float)[1:]
     slopes = (ends - u[:-1]) / steps[:, None]
@@ -607,6 +614,9 @@ def simulate_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
     phases = _initial_phases(run, z, nu(0, slopes[0] if m else np.zeros(0)), phases0,
                              float(t[0]))
     run.u = u
+    if not run.viscous and z.size <= LEAN_STATES:
+        Z, PH, W = lean_loop(run, t, steps, u, slopes, z, phases)
+        return _assemble(run, t, slopes, Z, PH, W)
     return _loop(run, t, steps, slopes, nu, z, phases)
 
 
