@@ -39,7 +39,7 @@ which the exponential handles exactly).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,13 +51,14 @@ from ve_circuits.numerics.kernels import eigen_form, phi12
 from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
 
 __all__ = ["ChatteringError", "EventResponse", "EventSystem", "Nonlinear", "PhaseEvent",
-           "simulate_events"]
+           "SwitchTable", "periodic_events", "simulate_events"]
 
 STICK, FREE = 0, 0
 PHASE_NAMES = {("friction", 0): "stick", ("friction", 1): "slip+", ("friction", -1): "slip-",
                ("stop", 0): "free", ("stop", -1): "contact (closing side)",
                ("stop", 1): "contact (opening side)", ("stop", -2): "released (closing side)",
-               ("stop", 2): "released (opening side)"}
+               ("stop", 2): "released (opening side)", ("switch", 0): "off",
+               ("switch", 1): "on"}
 
 
 class ChatteringError(AnalysisError):
@@ -66,7 +67,9 @@ class ChatteringError(AnalysisError):
 
 @dataclass(frozen=True)
 class Nonlinear:
-    """One nonlinear element: ``kind`` "friction" (fs, fk, c) or "stop" (k, d, gap, sides)."""
+    """One nonlinear element: ``kind`` "friction" (fs, fk, c), "stop" (k, d, gap, sides) or
+    "switch" (a check valve of :attr:`EventSystem.switches`, its index in ``sides``; its
+    columns of ``Bf`` and rows of ``Cw`` are zero)."""
 
     name: str
     kind: str
@@ -100,6 +103,19 @@ class EventSystem:
     #: integrated on the exact solution into :attr:`EventResponse.port_work` (a source's
     #: work, a dashpot's dissipation)
     power_pairs: tuple[tuple[int, int, float], ...] = ()
+    #: switches (check valves) joined to the engine, or None: see :class:`SwitchTable`
+    switches: SwitchTable | None = None
+
+
+@dataclass(frozen=True)
+class SwitchTable:
+    """Switches whose states change the linear part: for each tuple ``on`` of their
+    states (True: on), ``modes[on] = (A, Bu, S, T)`` replaces the system's ``A`` and
+    ``Bu``; switch ``k`` turns on when ``S[k] x + T[k] u`` turns positive and off when
+    it turns negative (a check valve: ``S x + T u`` the pressure across it less its
+    opening pressure).  The elements of kind "switch" carry the states, in order."""
+
+    modes: Mapping[tuple[bool, ...], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
 
 
 @dataclass(frozen=True)
@@ -149,12 +165,23 @@ class _Modes:
         m = system.Bu.shape[1]
         self.n, self.q, self.m = n, q, m
         self.p = 2 * m + 1  # nu = [u, du/dt, 1]
-        self.Z0 = np.block([[system.A, np.zeros((n, q))], [system.Cw, np.zeros((q, q))]])
-        self.N0 = np.hstack([np.vstack([system.Bu, system.Dw]), np.zeros((n + q, m + 1))])
+        self.Z0, self.N0 = self._base(system.A, system.Bu)
+        self.switch_of = [j for j, el in enumerate(system.elements) if el.kind == "switch"]
         self.Bzf = np.vstack([system.Bf, np.zeros((q, q))])
         self.Wz = np.hstack([system.Cw, np.zeros((q, q))])  # w = Wz z + Wnu nu
         self.Wnu = np.hstack([system.Dw, np.zeros((q, m + 1))])
         self.cache: dict[tuple[int, ...], _Mode] = {}
+
+    def _base(self, A: np.ndarray, Bu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n, q, m, s = self.n, self.q, self.m, self.s
+        return (np.block([[A, np.zeros((n, q))], [s.Cw, np.zeros((q, q))]]),
+                np.hstack([np.vstack([Bu, s.Dw]), np.zeros((n + q, m + 1))]))
+
+    def switched(self, phases: tuple[int, ...]):
+        """The linear part ``(Z0, N0, S, T)`` under the switch states of ``phases``."""
+        on = tuple(bool(phases[j]) for j in self.switch_of)
+        A, Bu, S, T = self.s.switches.modes[on]
+        return (*self._base(A, Bu), S, T)
 
     def __call__(self, phases: tuple[int, ...]) -> _Mode:
         mode = self.cache.get(phases)
@@ -180,7 +207,9 @@ class _Modes:
 
     def _build(self, phases: tuple[int, ...]) -> _Mode:
         Fz, Fnu = self._forces(phases)
-        Az, Anu = self.Z0 + self.Bzf @ Fz, self.N0 + self.Bzf @ Fnu
+        Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0, None,
+                                                                      None)
+        Az, Anu = Z0 + self.Bzf @ Fz, N0 + self.Bzf @ Fnu
         stuck = [j for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True))
                  if el.kind == "friction" and ph == STICK]
         if stuck:
@@ -199,10 +228,10 @@ class _Modes:
             Lnu = -np.linalg.solve(PG, P @ Anu + Q)
             Az, Anu = Az + G @ Lz, Anu + G @ Lnu
             Fz[stuck], Fnu[stuck] = Lz, Lnu
-        Gz, Gnu, targets = self._guards(phases, Fz, Fnu)
+        Gz, Gnu, targets = self._guards(phases, Fz, Fnu, S, T)
         return _Mode(Az, Anu, Fz, Fnu, Gz, Gnu, targets)
 
-    def _guards(self, phases, Fz, Fnu):
+    def _guards(self, phases, Fz, Fnu, S=None, T=None):
         rows_z, rows_nu, targets = [], [], []
 
         def add(gz, gnu, j, target):
@@ -214,6 +243,14 @@ class _Modes:
         one[-1] = 1.0
         for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True)):
             w_z, w_nu, e_z = self.Wz[j], self.Wnu[j], np.eye(self.n + self.q)[self.n + j]
+            if el.kind == "switch":  # on while s = S x + T u > 0
+                sign = 1.0 if ph else -1.0
+                gz = np.zeros(self.n + self.q)
+                gz[:self.n] = sign * S[el.sides]
+                gnu = np.zeros(self.p)
+                gnu[:self.m] = sign * T[el.sides]
+                add(gz, gnu, j, 0 if ph else 1)
+                continue
             if el.kind == "friction":
                 if ph == STICK:
                     add(-Fz[j], el.fs * one - Fnu[j], j, -1)  # f > Fs: slips backwards
@@ -280,6 +317,7 @@ class _Run:
         """What a mode's matrix ``Am`` depends on: which frictions stick and which stops
         push (slip+ and slip-, a stop's two sides, free and released share ``Am``)."""
         return tuple(ph == STICK if el.kind == "friction" else ph in (-1, 1)
+                     if el.kind == "stop" else bool(ph)
                      for el, ph in zip(self.elements, phases, strict=True))
 
     def _eigen_of(self, phases):
@@ -394,9 +432,10 @@ class _Run:
                 f"up faster than the Zeno span {self.zeno_span:.3g} s); the phases do not "
                 "settle: add viscous friction c=, contact damping d=, or a mass")
 
-    def phase_events(self) -> tuple[PhaseEvent, ...]:
+    def phase_events(self, first: int = 0) -> tuple[PhaseEvent, ...]:
         return tuple(PhaseEvent(when, self.elements[j].name, self._name(j, before),
-                                self._name(j, after)) for when, j, before, after in self.events)
+                                self._name(j, after))
+                     for when, j, before, after in self.events[first:])
 
     def settle(self, phases, z, nu, when: float) -> tuple[tuple[int, ...], np.ndarray]:
         """Apply violated guards at one instant until none is violated (bounded)."""
@@ -533,7 +572,7 @@ def _initial_phases(run: _Run, z: np.ndarray, nu: np.ndarray,
         phases = tuple(int(p) for p in phases0)
     else:
         w = run.modes.Wz @ z + run.modes.Wnu @ nu
-        phases = tuple(0 if el.kind == "stop" else int(np.sign(w[j]))
+        phases = tuple(int(np.sign(w[j])) if el.kind == "friction" else 0
                        for j, el in enumerate(run.elements))
     count = len(run.events)
     phases, _ = run.settle(phases, z, nu, t0)
@@ -600,10 +639,14 @@ def simulate_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
     span = 1e-9 * float(t[-1] - t[0]) if zeno_span is None else float(zeno_span)
     run = _Run(system, time_tol=time_tol, max_events=max_events, zeno_count=zeno_count,
                zeno_span=span)
+    return _simulate(run, t, u, z, phases0, u_left)
+
+
+def _simulate(run: _Run, t, u, z, phases0, u_left, *, start: bool = True) -> EventResponse:
+    """One run over grid ``t`` on ``run`` (its caches kept from any run before)."""
     m = u.shape[1]
     steps = np.diff(t)
-    uniform = bool(np.ptp(steps) <= 1e-12 * steps.mean())
-    if uniform:  # a uniform grid: one exponential per mode
+    if np.ptp(steps) <= 1e-12 * steps.mean():  # a uniform grid: one exponential per mode
         steps[:] = steps.mean()
     ends = u[1:] if u_left is None else np.asarray(u_left, dtype=float)[1:]
     slopes = (ends - u[:-1]) / steps[:, None]
@@ -611,16 +654,59 @@ def simulate_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
     def nu(i: int, slope: np.ndarray) -> np.ndarray:
         return np.concatenate([u[i], slope, [1.0]])
 
-    phases = _initial_phases(run, z, nu(0, slopes[0] if m else np.zeros(0)), phases0,
-                             float(t[0]))
+    first = len(run.events)
+    if start:
+        phases = _initial_phases(run, z, nu(0, slopes[0] if m else np.zeros(0)), phases0,
+                                 float(t[0]))
+    else:
+        phases = tuple(int(p) for p in phases0)
     run.u = u
     if not run.viscous and z.size <= LEAN_STATES:
         Z, PH, W = lean_loop(run, t, steps, u, slopes, z, phases)
-        return _assemble(run, t, slopes, Z, PH, W)
-    return _loop(run, t, steps, slopes, nu, z, phases)
+        return _assemble(run, t, slopes, Z, PH, W, first)
+    return _loop(run, t, steps, slopes, nu, z, phases, first)
 
 
-def _loop(run: _Run, t, steps, slopes, nu, z, phases) -> EventResponse:
+def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np.ndarray,
+                    phases0: Sequence[int] | None = None, tol: float = 1e-8,
+                    max_periods: int = 200, time_tol: float = 1e-12,
+                    max_events: int = EVENT_BUDGET) -> tuple[EventResponse, int]:
+    """Periodic steady state: the period ``t[0]..t[-1]`` repeated until the state repeats.
+
+    As :func:`ve_circuits.timedomain.switching.periodic_switched`: ``u`` periodic;
+    converged when the state at the end of a period differs from its start by less than
+    ``tol`` times each state's range over the period.  One run's caches (modes, eigen
+    forms, exponentials) serve every period; the event budget counts all periods.
+    Returns the last period's response (its events only) and the periods run.
+
+    Raises
+    ------
+    AnalysisError
+        ``u`` not periodic, or no steady state after ``max_periods``.
+    ChatteringError, ResourceError
+        As :func:`simulate_events`.
+    """
+    t, u = np.asarray(t, dtype=float), np.asarray(u, dtype=float)
+    z = np.asarray(z0, dtype=float).copy()
+    _check(system, t, u, z)
+    if not np.allclose(u[-1], u[0], rtol=1e-12, atol=1e-12 * (np.abs(u).max() + 1)):
+        raise AnalysisError("a periodic steady state needs u[-1] == u[0]")
+    run = _Run(system, time_tol=time_tol, max_events=max_events, zeno_count=1000,
+               zeno_span=1e-9 * float(t[-1] - t[0]))
+    phases, change = phases0, np.inf
+    for period in range(1, max_periods + 1):
+        r = _simulate(run, t, u, z, phases, None, start=period == 1)
+        scale = np.ptp(r.z, axis=0)
+        floor = np.abs(r.z).max(axis=0) * 1e-12 + 1e-300
+        change = float(np.max(np.abs(r.z[-1] - r.z[0]) / np.maximum(scale, floor)))
+        z, phases = r.z[-1].copy(), tuple(int(p) for p in r.phases[-1])
+        if change < tol:
+            return r, period
+    raise AnalysisError(f"no periodic steady state after {max_periods} periods (last change "
+                        f"{change:.3g} of the state's range)")
+
+
+def _loop(run: _Run, t, steps, slopes, nu, z, phases, first: int = 0) -> EventResponse:
     N, q = t.size, len(run.elements)
     Z = np.empty((N, z.size))
     PH = np.empty((N, q), dtype=int)
@@ -631,10 +717,10 @@ def _loop(run: _Run, t, steps, slopes, nu, z, phases) -> EventResponse:
         dnu = np.concatenate([slopes[i], np.zeros_like(slopes[i]), [0.0]])
         phases, z, work = run.step(phases, z, float(t[i]), float(steps[i]), n0, dnu)
         Z[i + 1], PH[i + 1], W[i + 1] = z, phases, W[i] + work
-    return _assemble(run, t, slopes, Z, PH, W)
+    return _assemble(run, t, slopes, Z, PH, W, first)
 
 
-def _assemble(run: _Run, t, slopes, Z, PH, W) -> EventResponse:
+def _assemble(run: _Run, t, slopes, Z, PH, W, first: int = 0) -> EventResponse:
     """The forces, relative velocities and outputs on the grid, one product per mode met."""
     N, q = t.size, len(run.elements)
     s, M = run.modes.s, run.modes
@@ -649,4 +735,4 @@ def _assemble(run: _Run, t, slopes, Z, PH, W) -> EventResponse:
         F[rows] = Z[rows] @ mode.Fz.T + NU[rows] @ mode.Fnu.T
     Wv = Z @ M.Wz.T + NU @ M.Wnu.T
     Y = Z[:, :n] @ s.Cy.T + NU[:, :m] @ s.Dyu.T + F @ s.Dyf.T
-    return EventResponse(t, Z, Y, F, Wv, PH, run.phase_events(), W[:, :q], W[:, q:])
+    return EventResponse(t, Z, Y, F, Wv, PH, run.phase_events(first), W[:, :q], W[:, q:])

@@ -1,0 +1,127 @@
+"""Predicted cards in a deviated well (issue 21): drag at every rod node against hand algebra.
+
+The side loads of a uniform 2-D build are worked out here from the soft-string law
+(per segment ``|w dL sin I_mean - T dI|``) with the tensions summed by hand; the drag
+energy of a slow (quasi-static) stroke is ``mu N_i`` times twice each node's stroke,
+the node strokes from the polished rod's less the change of the rods' stretch between
+the up- and downstroke (the fluid load and the drag of the nodes below, ``h / (E A)``
+a segment); the vertical, frictionless limit is today's card.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ve_circuits.errors import AnalysisError
+from ve_circuits.pump.deviated import predict_deviated
+from ve_circuits.pump.predict import (
+    STEEL_DENSITY,
+    STEEL_E,
+    G,
+    bar_rods,
+    card_energy,
+    example_well,
+    predict_card,
+)
+from ve_circuits.units import FT, IN
+from ve_circuits.wells.survey import Survey
+
+SEG = 5
+H = 800 * FT  # segment length: 4000 ft in 5
+BUILD = math.radians(3.0) / (100 * FT)  # 3 deg / 100 ft from the kick-off at 800 ft
+MU = 0.2
+
+
+def _well(**changes):
+    return example_well(rods=bar_rods(length=4000 * FT, diameter=0.875 * IN, segments=SEG),
+                        **changes)
+
+
+def _build_survey() -> Survey:
+    md = np.append(np.arange(SEG + 1) * H, 4500 * FT)
+    return Survey(md, np.where(md > H, BUILD * (md - H), 0.0), np.zeros(md.size))
+
+
+def _hand_side_loads(well):
+    """Node side loads [N] of the build by hand, and the fluid load F_o."""
+    area = math.pi * (0.875 * IN) ** 2 / 4
+    m = STEEL_DENSITY * area * H
+    masses = np.array([m / 2] + [m] * (SEG - 1) + [m / 2])
+    inc = np.maximum(BUILD * (np.arange(SEG + 1) * H - H), 0.0)
+    gb = G * (1 - well.fluid_density / STEEL_DENSITY)
+    tvd = H + math.sin(inc[-1]) / BUILD  # vertical to the kick-off, then the arc
+    fo = (well.head_pressure + well.fluid_density * G * tvd - well.intake_pressure) * (
+        math.pi * well.plunger_diameter ** 2 / 4)
+    node = np.zeros(SEG + 1)
+    for k in range(SEG):  # segment k joins nodes k and k + 1
+        tension = sum(masses[i] * gb * math.cos(inc[i]) for i in range(k + 1, SEG + 1)) \
+            + fo / 2
+        load = abs(STEEL_DENSITY * area * gb * H * math.sin((inc[k] + inc[k + 1]) / 2)
+                   - tension * (inc[k + 1] - inc[k]))
+        node[k] += load / 2
+        node[k + 1] += load / 2
+    return node, fo, area
+
+
+@pytest.fixture(scope="module")
+def slow():
+    well = _well(spm=1.0)
+    return well, predict_deviated(well, _build_survey(), friction=MU, steps=600)
+
+
+def test_side_loads_of_a_uniform_build_by_hand(slow):
+    well, d = slow
+    node, _, _ = _hand_side_loads(well)
+    assert np.all(node[2:] > 0) and node[0] == 0.0  # the build is felt below the kick-off
+    assert np.allclose(d.side_load, node, rtol=1e-9, atol=1e-9)
+    assert d.tvd == pytest.approx(H + math.sin(BUILD * 4 * H) / BUILD, rel=1e-12)
+
+
+def test_drag_energy_of_a_slow_stroke_is_mu_n_times_twice_the_node_strokes(slow):
+    well, d = slow
+    node, fo, area = _hand_side_loads(well)
+    ea = STEEL_E * area
+    drag = MU * node
+    # quasi-static: segment k's tension changes by F_o plus twice the drag of the nodes
+    # below it between the upstroke and the downstroke
+    change = np.array([fo + 2 * drag[k + 1:].sum() for k in range(SEG)])
+    strokes = well.stroke - np.concatenate([[0.0], np.cumsum(change * H / ea)])
+    hand = float(np.sum(drag * 2 * strokes))
+    assert d.events > 2 * SEG  # every node sticks and slips at both reversals
+    assert d.drag_energy == pytest.approx(hand, rel=0.02)
+    # the engine's per-node energy is Fk times the distance slid: twice its stroke
+    x = d.card.response.x[:, :SEG]
+    assert np.allclose(d.node_drag[1:], drag[1:] * 2 * np.ptp(x, axis=0), rtol=1e-6)
+    # and the polished rod's work goes to the pump, the damping and the drag
+    e = card_energy(d.card)
+    assert e.surface_work - e.pump_work - e.rod_dissipation == pytest.approx(d.drag_energy,
+                                                                             rel=2e-3)
+
+
+def test_vertical_survey_without_friction_is_todays_card():
+    well = _well()
+    md = np.array([0.0, 2000 * FT, 4100 * FT])
+    vertical = Survey(md, np.zeros(3), np.zeros(3))
+    today = predict_card(well, steps=400)
+    for mu in (0.0, 0.3):  # a vertical hole bears no side load: no drag either way
+        d = predict_deviated(well, vertical, friction=mu, steps=400)
+        assert d.drag_energy == 0.0 and d.events == 0
+        for a, b in ((d.card.surface_load, today.surface_load),
+                     (d.card.pump_load, today.pump_load),
+                     (d.card.pump_position, today.pump_position)):
+            assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b))
+
+
+@pytest.mark.parametrize("mu,why", [(-0.1, "0..1"), (float("nan"), "0..1"), (1.5, "0..1")])
+def test_a_friction_coefficient_outside_0_to_1_is_refused(mu, why):
+    with pytest.raises(AnalysisError, match=why):
+        predict_deviated(_well(), _build_survey(), friction=mu, steps=100)
+
+
+def test_a_survey_that_does_not_reach_the_pump_is_refused():
+    short = Survey(np.array([0.0, 1000 * FT]), np.zeros(2), np.zeros(2))
+    with pytest.raises(AnalysisError, match="above the pump"):
+        predict_deviated(_well(), short, friction=0.2, steps=100)

@@ -1,0 +1,262 @@
+"""Predicted cards in a deviated well: Coulomb drag of the rods on the tubing at every node.
+
+The well of :mod:`ve_circuits.pump.predict` (the rod ladder, plunger, gap, valves
+and chamber), its rod string laid along a directional survey
+(:mod:`ve_circuits.wells.survey`):
+
+* **side loads** -- the soft-string model on every rod segment
+  (:func:`~ve_circuits.wells.survey.side_loads`) under the segment's static
+  tension: the axial buoyant weight of the rods below (``w cos I`` along the hole)
+  plus half the fluid load ``F_o = (p_d - p_in) A_p`` (its mean over a full-pump
+  stroke); each node takes half of each segment beside it, as the masses are lumped;
+* **drag** -- a Coulomb friction element (kind ``Y``, :mod:`ve_circuits.timedomain.friction`)
+  from every rod node to the tubing with ``Fs = Fk = mu N``: the exact stick/slip
+  event engine, the valves joined to it as switches, run stroke after stroke to the
+  periodic steady state.  The polished rod's own half segment drags with the sign of
+  its imposed velocity (added to the polished-rod load);
+* **gravity** -- each node's weight in fluid along the hole, ``m g (1 - rho_f/rho_s) cos I``;
+  the discharge pressure from the true vertical depth of the pump, ``p_head + rho_f g TVD``.
+
+The drag energy per stroke is what the friction elements dissipate over the last
+stroke (``Fk`` times the distance slid, exact) plus the polished rod's ``mu N_0 2 S``.
+With no drag (``mu = 0``, or a vertical hole: no side load) it is the vertical
+model with the weights along the hole, run by the switching engine as
+:func:`~ve_circuits.pump.predict.predict_card` runs it (a vertical survey gives
+today's card to rounding).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ve_circuits.errors import AnalysisError
+from ve_circuits.pump.predict import (
+    G,
+    PredictedCard,
+    PumpWell,
+    polished_rod_motion,
+    polished_rod_position,
+    pump_system,
+    rod_ladder,
+)
+from ve_circuits.timedomain.switching import (
+    SwitchedMode,
+    SwitchedResponse,
+    SwitchedSystem,
+    SwitchEvent,
+    periodic_switched,
+)
+from ve_circuits.units import FT
+from ve_circuits.wells.survey import Survey, minimum_curvature, side_loads, survey_at
+
+__all__ = ["METHOD", "DeviatedCard", "node_side_loads", "predict_deviated", "pump_tvd"]
+
+#: What the output says of the method.
+METHOD = ("deviated well: soft-string side loads (static tension: axial buoyant weight below "
+          "plus half the fluid load) on every rod segment, Coulomb drag mu*N at every rod node "
+          "by the exact stick/slip event engine (sign from the rod velocity), weights along the "
+          "hole, discharge pressure from the pump's TVD")
+
+
+@dataclass(frozen=True)
+class DeviatedCard:
+    """A predicted card in a deviated well (SI).
+
+    ``card`` the predicted card (its ``pump_load`` is the fluid and gap force on the
+    plunger, its ``surface_load`` includes the drag); ``depths`` [m] MD of the ladder's
+    nodes (0: the polished rod); ``side_load`` [N] on each node; ``inclination`` [rad]
+    at each node; ``drag_energy`` [J] per stroke, ``node_drag`` [J] per node;
+    ``events`` the stick/slip and valve events of the last stroke; ``tvd`` [m] of the pump.
+    """
+
+    card: PredictedCard
+    friction: float
+    depths: np.ndarray
+    side_load: np.ndarray
+    inclination: np.ndarray
+    drag_energy: float
+    node_drag: np.ndarray
+    events: int
+    tvd: float
+    method: str = METHOD
+
+
+def _nodes(well: PumpWell) -> np.ndarray:
+    """MD [m] of the ladder's nodes, the polished rod first."""
+    ends = [0.0]
+    for sec in well.rods.string.sections:
+        h = sec.length / well.rods.segments
+        ends += [ends[-1] + h * (k + 1) for k in range(well.rods.segments)]
+    return np.array(ends)
+
+
+def _check(well: PumpWell, survey: Survey, friction: float) -> None:
+    if not (isinstance(friction, float | int) and math.isfinite(friction)
+            and 0 <= friction <= 1):
+        raise AnalysisError(f"the friction coefficient must be within 0..1 (rods on tubing "
+                            f"0.05-0.4), got {friction!r}")
+    if survey.md[-1] < well.rods.length * (1 - 1e-9):
+        raise AnalysisError(f"{survey.source}: the survey ends at {survey.md[-1] / FT:.0f} ft "
+                            f"MD, above the pump at {well.rods.length / FT:.0f} ft: it must "
+                            "cover the rod string")
+    if survey.md[0] > 1e-9 * well.rods.length:
+        raise AnalysisError(f"{survey.source}: the survey starts at {survey.md[0] / FT:.0f} ft "
+                            "MD: it must start at the surface (MD 0)")
+
+
+def pump_tvd(survey: Survey, depth: float) -> float:
+    """True vertical depth [m] at measured depth ``depth`` (minimum curvature).
+
+    >>> s = Survey(np.array([0.0, 1000.0]), np.zeros(2), np.zeros(2))
+    >>> pump_tvd(s, 800.0)
+    800.0
+    """
+    inside = survey.md < depth
+    inc, azi = survey_at(survey, np.array([depth]))
+    md = np.append(survey.md[inside], depth)
+    _, _, _, tvd = minimum_curvature(md, np.append(survey.inc[inside], inc),
+                                     np.append(survey.azi[inside], azi))
+    return float(tvd[-1])
+
+
+def node_side_loads(well: PumpWell, survey: Survey) -> tuple[np.ndarray, np.ndarray,
+                                                             np.ndarray]:
+    """``(depths, side load [N], inclination [rad])`` at every node of the well's ladder.
+
+    Segment loads by :func:`~ve_circuits.wells.survey.side_loads` under the static
+    tension of the module notes; a node takes half of each adjacent segment's load.
+    """
+    depths = _nodes(well)
+    ladder = rod_ladder(well.rods, damping=0.0)
+    masses = np.concatenate([[ladder.top_mass], ladder.masses])
+    inc, _ = survey_at(survey, depths)
+    buoyant = G * (1 - well.fluid_density / well.rods.density)
+    axial = masses * buoyant * np.cos(inc)
+    discharge = well.head_pressure + well.fluid_density * G * pump_tvd(survey, well.rods.length)
+    fo = (discharge - well.intake_pressure) * well.plunger_area
+    # tension in segment k (nodes k, k+1): everything hanging from node k+1 down
+    below = np.cumsum(axial[::-1])[::-1]
+    tension = below[1:] + fo / 2
+    seg_mass = np.diff(np.concatenate([[0.0], np.cumsum([
+        sec.density * sec.area * sec.length / well.rods.segments
+        for sec in well.rods.string.sections for _ in range(well.rods.segments)])]))
+    weight = seg_mass * buoyant / np.diff(depths)
+    seg = side_loads(survey, depths, tension=tension, weight=weight)
+    node = np.zeros(depths.size)
+    node[:-1] += seg / 2
+    node[1:] += seg / 2
+    return depths, node, inc
+
+
+def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: int = 2000,
+                     tol: float = 1e-7, max_strokes: int = 200) -> DeviatedCard:
+    """The periodic steady-state card of ``well`` along ``survey`` with drag coefficient
+    ``friction`` (module notes).
+
+    Raises
+    ------
+    AnalysisError
+        A friction coefficient outside 0..1, a survey that does not cover the rods
+        from the surface, a well :func:`~ve_circuits.pump.predict.pump_system` refuses,
+        or no steady state.
+    ChatteringError, ResourceError
+        From the event engine (events that do not settle; the event budget).
+
+    Examples
+    --------
+    A vertical hole has no side load, and no drag:
+
+    >>> from ve_circuits.pump.predict import example_well
+    >>> from ve_circuits.units import FT
+    >>> s = Survey(np.array([0.0, 5000 * FT]), np.zeros(2), np.zeros(2))
+    >>> d = predict_deviated(example_well(), s, friction=0.2, steps=200)
+    >>> d.drag_energy, d.events
+    (0.0, 0)
+    """
+    _check(well, survey, friction)
+    if steps < 50:
+        raise AnalysisError("need at least 50 steps per stroke")
+    tvd = pump_tvd(survey, well.rods.length)
+    depths, normal, inc = node_side_loads(well, survey)
+    # the discharge pressure of the system from the TVD: p_head + rho g L -> rho g TVD
+    system_well = replace(well, head_pressure=well.head_pressure
+                          - well.fluid_density * G * (well.rods.length - tvd))
+    base = pump_system(system_well)
+    buoyant = G * (1 - well.fluid_density / well.rods.density)
+    n = depths.size - 1
+    lift = buoyant * (1 - np.cos(inc[1:]))  # the weight across the hole, off each node
+    modes = {}
+    for on, mode in base.modes.items():
+        B = mode.B.copy()
+        B[n + np.arange(n), 1] += lift
+        modes[on] = SwitchedMode(mode.A, B, mode.C, mode.D, mode.S, mode.T)
+    system = SwitchedSystem(base.names, modes)
+    ladder = rod_ladder(well.rods, damping=well.damping)
+    t = np.linspace(0.0, well.period, steps + 1)
+    u = np.column_stack((polished_rod_position(well, t), np.ones_like(t)))
+    u[-1, 0] = u[0, 0]
+    still = modes[(False, True, False)]
+    x0 = np.linalg.solve(still.A, -still.B @ u[0])
+    drag = friction * normal
+    if np.any(drag[1:] > 0):
+        r, periods, node_drag, count = _with_drag(system, ladder, drag, t, u, x0, tol,
+                                                  max_strokes)
+    else:
+        r, periods = periodic_switched(system, t, u, x0=x0, tol=tol, max_periods=max_strokes)
+        node_drag, count = np.zeros(n + 1), 0
+    velocity, acceleration = polished_rod_motion(well, t)
+    top = (ladder.top_mass * (buoyant * math.cos(inc[0]) + acceleration)
+           + ladder.top_damping * velocity + drag[0] * np.sign(velocity))
+    node_drag[0] = drag[0] * 2 * well.stroke
+    plunger = r.y[:, 1]
+    card = PredictedCard(well, t, u[:, 0], r.y[:, 0] + top, plunger - plunger.min(),
+                         r.y[:, 2], r.y[:, 3], r, periods)
+    return DeviatedCard(card, float(friction), depths, normal, inc, float(node_drag.sum()),
+                        node_drag, count, tvd)
+
+
+def _with_drag(system: SwitchedSystem, ladder, drag: np.ndarray, t, u, x0, tol: float,
+               max_strokes: int):
+    """The event engine's periodic run with a friction on every dragging node and the
+    three valves as switches; returns the card's response in the switching engine's form."""
+    from ve_circuits.timedomain.friction import (
+        EventSystem,
+        Nonlinear,
+        SwitchTable,
+        periodic_events,
+    )
+
+    N = system.order
+    n = ladder.masses.size
+    nodes = [i for i in range(n) if drag[i + 1] > 0]  # mass i is node i + 1
+    q = len(nodes) + len(system.names)
+    Bf, Cw = np.zeros((N, q)), np.zeros((q, N))
+    for j, i in enumerate(nodes):
+        Bf[n + i, j] = 1.0 / ladder.masses[i]
+        Cw[j, n + i] = 1.0
+    elements = tuple(Nonlinear(f"drag at node {i + 1}", "friction", fs=float(drag[i + 1]),
+                               fk=float(drag[i + 1])) for i in nodes) + tuple(
+        Nonlinear(name, "switch", sides=k) for k, name in enumerate(system.names))
+    table = SwitchTable({on: (m.A, m.B, m.S, m.T) for on, m in system.modes.items()})
+    off = system.modes[(False, False, False)]
+    events = EventSystem(off.A, off.B, Bf, Cw, np.zeros((q, 2)), off.C, off.D,
+                         np.zeros((off.C.shape[0], q)), elements, switches=table)
+    phases0 = [0] * len(nodes) + [0, 1, 0]
+    raw, periods = periodic_events(events, t, u, z0=np.concatenate([x0, np.zeros(q)]),
+                                   phases0=phases0, tol=tol, max_periods=max_strokes)
+    x = raw.z[:, :N]
+    on = raw.phases[:, len(nodes):].astype(bool)
+    y = np.empty((t.size, off.C.shape[0]))
+    for state in {tuple(bool(b) for b in row) for row in on}:
+        rows = np.flatnonzero(np.all(on == np.array(state), axis=1))
+        mode = system.modes[state]
+        y[rows] = x[rows] @ mode.C.T + u[rows] @ mode.D.T
+    switches = tuple(SwitchEvent(e.time, system.names.index(e.name), e.name, e.after == "on")
+                     for e in raw.events if e.name in system.names)
+    node_drag = np.zeros(n + 1)
+    for j, i in enumerate(nodes):
+        node_drag[i + 1] = raw.dissipated[-1, j] - raw.dissipated[0, j]
+    return SwitchedResponse(t, x, y, on, switches), periods, node_drag, len(raw.events)
