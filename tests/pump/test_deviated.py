@@ -115,7 +115,7 @@ def test_vertical_survey_without_friction_is_todays_card():
             assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b))
 
 
-@pytest.mark.parametrize("mu,why", [(-0.1, "0..1"), (float("nan"), "0..1"), (1.5, "0..1")])
+@pytest.mark.parametrize("mu,why", [(-0.1, r"0\.\.1"), (float("nan"), r"0\.\.1"), (1.5, r"0\.\.1")])
 def test_a_friction_coefficient_outside_0_to_1_is_refused(mu, why):
     with pytest.raises(AnalysisError, match=why):
         predict_deviated(_well(), _build_survey(), friction=mu, steps=100)

@@ -28,15 +28,18 @@ __all__ = [
     "UsageError",
     "add_include_root",
     "add_param_option",
+    "add_survey_options",
     "add_time_limit",
     "distinct_outputs",
     "finite_number",
+    "friction_coefficient",
     "load",
     "output_target",
     "parse_pairs",
     "parse_param_options",
     "positive_number",
     "save_figure",
+    "survey_from",
     "whole_number",
     "write_output",
 ]
@@ -218,6 +221,39 @@ def positive_number(text: str) -> float:
     if not (value > 0 and math.isfinite(value)):
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return value
+
+
+def friction_coefficient(text: str) -> float:
+    """argparse type: a Coulomb friction coefficient, a finite number in 0..1."""
+    value = _number(text, "a friction coefficient")
+    if not (math.isfinite(value) and 0 <= value <= 1):
+        raise argparse.ArgumentTypeError(f"expected a friction coefficient in 0..1 (rods on "
+                                         f"tubing 0.05-0.4), got {text!r}")
+    return value
+
+
+def add_survey_options(parser: argparse.ArgumentParser) -> None:
+    """``--survey FILE`` and ``--friction MU``: a deviated well (docs/wells.md)."""
+    parser.add_argument("--survey", metavar="SURVEY.csv",
+                        help="directional survey (MD, Inc, Azi with units in the header): a "
+                        "deviated well, Coulomb drag of the rods on the tubing (with --friction)")
+    parser.add_argument("--friction", type=friction_coefficient, metavar="MU",
+                        help="rod-tubing friction coefficient for --survey (0..1; 0.05-0.4 "
+                        "typical)")
+
+
+def survey_from(args: argparse.Namespace):
+    """The survey of ``--survey`` and the coefficient of ``--friction`` (both or neither),
+    or None."""
+    survey, mu = getattr(args, "survey", None), getattr(args, "friction", None)
+    if survey is None and mu is None:
+        return None
+    if survey is None or mu is None:
+        raise UsageError("--survey and --friction go together: the deviated-well method needs "
+                         "the hole and the rod-tubing friction coefficient (0 for none)")
+    from ve_circuits.wells.survey import read_survey
+
+    return read_survey(survey), mu
 
 
 def finite_number(text: str) -> float:

@@ -13,8 +13,10 @@ from ve_circuits.cli.common import (
     EXIT_FAIL,
     EXIT_OK,
     UsageError,
+    add_survey_options,
     add_time_limit,
     positive_number,
+    survey_from,
 )
 
 __all__ = ["cmd_leakage", "cmd_predict", "register"]
@@ -213,6 +215,19 @@ def _print_energy(card) -> None:
           f"{energy.rod_dissipation / energy.period / HP:.2f} hp")
 
 
+def _print_deviated(dev) -> None:
+    from ve_circuits.units import FT, IN, LBF
+
+    at = int(dev.side_load.argmax())
+    print(f"  deviated well: {dev.method}")
+    print(f"    friction coefficient {dev.friction:g}; pump TVD {dev.tvd / FT:,.0f} ft; side "
+          f"load on the {dev.side_load.size} rod nodes {dev.side_load.sum() / LBF:,.0f} lbf in "
+          f"all, largest {dev.side_load[at] / LBF:,.0f} lbf at {dev.depths[at] / FT:,.0f} ft MD")
+    print(f"    drag energy per stroke {dev.drag_energy / (IN * LBF):,.0f} in*lbf "
+          f"({dev.drag_energy:,.0f} J); {dev.events} stick/slip and valve events in the last "
+          "stroke")
+
+
 def cmd_predict(args: argparse.Namespace) -> int:
     """Predict the surface and pump cards of a well; print loads beside the hand estimates."""
     from ve_circuits.cli.common import output_target
@@ -220,9 +235,16 @@ def cmd_predict(args: argparse.Namespace) -> int:
     from ve_circuits.units import IN, LBF
 
     plot_path = output_target(args.plot, force=args.force, plot=True)
+    deviated = survey_from(args)
     try:
         well = _well_from(args)
-        card = predict_card(well, steps=args.steps)
+        if deviated is None:
+            card = predict_card(well, steps=args.steps)
+        else:
+            from ve_circuits.pump.deviated import predict_deviated
+
+            dev = predict_deviated(well, deviated[0], friction=deviated[1], steps=args.steps)
+            card = dev.card
         tapered = len(well.rods.string.sections) > 1
         h = None if tapered else well_hand_estimate(well)
     except ValueError as err:
@@ -240,6 +262,8 @@ def cmd_predict(args: argparse.Namespace) -> int:
     else:
         _print_hand(well, card, h)
     _print_energy(card)
+    if deviated is not None:
+        _print_deviated(dev)
     if h is not None:
         print(f"  API RP 11L groups: N/No {h.n_over_no:.3g}, Fo/Skr {h.fo_over_skr:.3g} "
               f"(chart loads not computed, docs/pump.md); {h.notes}")
@@ -329,6 +353,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--tv-leak", type=positive_number, metavar="PA_S_PER_M3",
                    help="travelling-valve resistance when shut (leaking valve)")
     p.add_argument("--steps", type=int, default=2000, help="grid steps per stroke (2000)")
+    add_survey_options(p)
     p.add_argument("--plot", metavar="PNG", help="write the surface and pump cards")
     p.add_argument("--force", action="store_true", help="replace an existing --plot file")
     add_time_limit(p, cmd_predict, what="the prediction", advice="fewer --steps or --segments")

@@ -15,12 +15,14 @@ from ve_circuits.cli.common import (
     EXIT_OK,
     UsageError,
     add_card_options,
+    add_survey_options,
     add_time_limit,
     distinct_outputs,
     finite_number,
     output_target,
     positive_number,
     save_figure,
+    survey_from,
     whole_number,
     write_output,
 )
@@ -116,10 +118,37 @@ def _rods(args: argparse.Namespace, meta):
     return rods
 
 
+def _deviated(args: argparse.Namespace, card, rods, deviated):
+    """The downhole card of a deviated well (--survey, --friction): finite differences with
+    Coulomb drag, a given viscous damping."""
+    from ve_circuits.wells.downhole import deviated_card, viscous_from_factor
+    from ve_circuits.wells.line import Damping, parse_damping
+
+    if args.production or args.segments or args.downstroke_damping is not None or (
+            args.damping and args.damping.strip().lower() == "ej"):
+        raise AnalysisError("--survey runs the finite-difference march with drag and a given "
+                            "damping (--damping viscous:c=... or --damping-factor); "
+                            "--production, --segments, --downstroke-damping and --damping ej "
+                            "are not joined to it yet")
+    if args.damping_factor:
+        damping = Damping("viscous", c=viscous_from_factor(args.damping_factor, rods))
+    elif args.damping:
+        damping = parse_damping(args.damping)
+    else:
+        raise AnalysisError("the damping is needed: give --damping viscous:c=C or "
+                            "--damping-factor D")
+    survey, mu = deviated
+    return deviated_card(card, rods, damping=damping, survey=survey, friction=mu,
+                         harmonics=args.harmonics)
+
+
 def _downhole(args: argparse.Namespace, card, rods):
     from ve_circuits.wells.downhole import downhole_card, hydraulic_work, solve_damping
     from ve_circuits.wells.line import parse_damping
 
+    deviated = survey_from(args)
+    if deviated is not None:
+        return _deviated(args, card, rods, deviated)
     if args.method == "fd" and args.segments:
         raise AnalysisError("--segments is for Gibbs' lumped ladder; --method fd marches the "
                             "wave equation itself (drop one)")
@@ -544,6 +573,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", choices=("gibbs", "fd"), default="gibbs",
                    help="gibbs: harmonic by harmonic (default); fd: Everitt-Jennings finite "
                    "differences in depth (viscous damping; a cross-check of Gibbs)")
+    add_survey_options(p)
     _card_options(p)
     _pump_options(p)
     p.add_argument("--plot", metavar="OUT.png", help="surface and pump cards together")

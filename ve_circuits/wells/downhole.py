@@ -48,9 +48,11 @@ from ve_circuits.wells.rodstring import WATER, G, RodString
 
 __all__ = [
     "BBL",
+    "DEVIATED_METHOD",
     "DownholeCard",
     "check_card_for_rods",
     "damping_factor",
+    "deviated_card",
     "downhole_card",
     "downhole_cards",
     "downhole_report",
@@ -133,11 +135,19 @@ class DownholeCard:
     #: With separate upstroke and downstroke damping (``method="fd"``): the downstroke's
     #: viscous c [1/s] (``damping`` holds on the upstroke), else None.
     downstroke_c: float | None = None
+    #: In a deviated well (:func:`deviated_card`): the Coulomb drag's work per stroke [J],
+    #: the friction coefficient and the survey's file; else None.
+    drag_work: float | None = None
+    friction: float | None = None
+    survey: str | None = None
 
     @property
     def energy_residual(self) -> float:
-        """``(W_surface - W_pump - W_damping) / W_surface``: rounding if all is right."""
-        return (self.surface_work - self.pump_work - self.damping_work) / self.surface_work
+        """``(W_surface - W_pump - W_damping - W_drag) / W_surface``: rounding if all is
+        right."""
+        drag = self.drag_work or 0.0
+        return (self.surface_work - self.pump_work - self.damping_work - drag) / \
+            self.surface_work
 
     @property
     def pump_stroke(self) -> float:
@@ -629,6 +639,66 @@ def _fd_card(card: object, rods: RodString, damping: Damping, harmonics: int,
                         downstroke_c=downstroke_c)
 
 
+#: The downhole method for deviated wells, as the report states it.
+DEVIATED_METHOD = ("Everitt-Jennings finite differences in depth with Coulomb drag: mu times "
+                   "the soft-string side force per length (the tension at that depth and time: "
+                   "static less the axial weight above, plus the march's own, from the step "
+                   "above), against the rod velocity; the axial buoyant weight along the hole "
+                   "taken off the mean load")
+
+
+def deviated_card(card: object, rods: RodString, *, damping: Damping, survey: object,
+                  friction: float, harmonics: int = DEFAULT_HARMONICS,
+                  criterion: str = "given") -> DownholeCard:
+    """The pump card of a deviated well: :data:`DEVIATED_METHOD`
+    (:func:`ve_circuits.wells.fd.fd_drag_card`), with the drag's work per stroke.
+
+    The damping's work is the surface less the pump card area less the drag's work.
+    A vertical survey with ``friction = 0`` gives the ``method="fd"`` card to rounding.
+
+    Raises
+    ------
+    AnalysisError
+        A damping other than viscous (or none), a friction coefficient outside 0..1, a
+        survey that does not cover the rods from the surface, or as :func:`downhole_card`.
+    """
+    from ve_circuits.wells.fd import fd_drag_card
+
+    check_wells_call("deviated_card", card, rods, damping)
+    if damping.model not in ("viscous", "none"):
+        raise AnalysisError(f"the deviated-well method (finite differences) takes viscous "
+                            f"damping (or none), not {damping.model}")
+    if not (isinstance(friction, float | int) and math.isfinite(friction)
+            and 0 <= friction <= 1):
+        raise AnalysisError(f"the friction coefficient must be within 0..1 (rods on tubing "
+                            f"0.05-0.4), got {friction!r}")
+    if survey.md[0] > 1e-9 * rods.length or survey.md[-1] < rods.length * (1 - 1e-9):
+        raise AnalysisError(f"{survey.source}: the survey covers MD {survey.md[0]:.1f} to "
+                            f"{survey.md[-1]:.1f} m; it must run from the surface to the pump "
+                            f"({rods.length:.1f} m)")
+    c = damping.c if damping.model == "viscous" else 0.0
+    x, f, period = uniform_card(card)
+    k = _check_harmonics(harmonics, x.size)
+    r = fd_drag_card(x, f, period, rods, c=c, harmonics=k, survey=survey, mu=friction)
+    pump_x = r.position - r.position.min() + x.min()
+    pump_f = r.tension + float(np.mean(f)) - r.axial_weight
+
+    def loop(pos: FloatArray, load: FloatArray) -> float:
+        pos, load = np.append(pos, pos[0]), np.append(load, load[0])
+        return float(np.sum(0.5 * (load[1:] + load[:-1]) * np.diff(pos)))
+
+    w_s, w_p = loop(x, f), loop(pump_x, pump_f)
+    t = np.arange(x.size + 1) * period / x.size
+    return DownholeCard(t, np.append(x, x[0]), np.append(f, f[0]), np.append(pump_x, pump_x[0]),
+                        np.append(pump_f, pump_f[0]), period, k, "fd-drag", None, damping,
+                        r.axial_weight, w_s, w_p, w_s - w_p - r.drag_work,
+                        getattr(card, "position_unit", "m"), getattr(card, "load_unit", "N"),
+                        getattr(card, "source", "<card>"), criterion,
+                        damping_factor=damping_factor(c, rods) if c > 0 else None,
+                        drag_work=r.drag_work, friction=float(friction),
+                        survey=getattr(survey, "source", "<survey>"))
+
+
 def surface_card(t: FloatArray, surface_position: FloatArray, pump_load: FloatArray, *,
                  period: float, rods: RodString, damping: Damping, method: str = "exact",
                  segments: int | None = None,
@@ -775,8 +845,10 @@ def downhole_report(card: DownholeCard) -> str:
     lower, upper = card.load_levels()
     how = {"exact": "Gibbs, exact damped wave equation",
            "fd": "Everitt-Jennings finite differences in depth (damping work: surface less "
-                 "pump card area)"}.get(card.method, f"Gibbs, lumped ladder, {card.segments} "
-                                                    "segments per section")
+                 "pump card area)",
+           "fd-drag": f"deviated well ({card.survey}, friction coefficient "
+                      f"{card.friction}): {DEVIATED_METHOD}"}.get(
+        card.method, f"Gibbs, lumped ladder, {card.segments} segments per section")
 
     def work(j: float) -> str:
         return f"{j / (px * pf):,.6g} {lu}*{pu} ({j:,.6g} J)"
@@ -793,7 +865,8 @@ def downhole_report(card: DownholeCard) -> str:
            f"(D = {card.damping_factor * card.downstroke_c / card.damping.c:.4g}), the string "
            "switching with the polished rod's direction"]
           if card.downstroke_c is not None and card.damping_factor else []),
-        f"  rod weight : buoyant {card.buoyant_weight / pf:,.6g} {lu} taken off the mean "
+        f"  rod weight : buoyant {card.buoyant_weight / pf:,.6g} {lu} "
+        f"{'along the hole ' if card.drag_work is not None else ''}taken off the mean "
         "load (pump load is the effective plunger load)",
         f"  pump stroke: {card.pump_stroke / px:.4g} {pu} gross, "
         f"{card.net_pump_stroke / px:.4g} {pu} net (upstroke travel above half the fluid load)",
@@ -804,6 +877,9 @@ def downhole_report(card: DownholeCard) -> str:
         f"  work/stroke: surface {work(card.surface_work)}, pump {work(card.pump_work)}",
         f"               damping {work(card.damping_work)}; balance closes to "
         f"{card.energy_residual:.1e} of the surface work",
+        *([f"  drag/stroke: {work(card.drag_work)} (Coulomb drag on the tubing; the damping is "
+           "the surface less the pump card area less the drag)"]
+          if card.drag_work is not None else []),
     ]
     return "\n".join(lines)
 

@@ -42,17 +42,20 @@ True
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ve_circuits.errors import AnalysisError
 
-__all__ = ["fd_pump_card"]
+__all__ = ["DragResult", "fd_drag_card", "fd_pump_card"]
 
 
-def _march(u0: np.ndarray, t0: np.ndarray, sec: object, c: float | np.ndarray, dt: float
-           ) -> tuple[np.ndarray, np.ndarray]:
-    """Position and tension at the bottom of one taper from those at its top."""
+def _march(u0: np.ndarray, t0: np.ndarray, sec: object, c: float | np.ndarray, dt: float,
+           drag: _Drag | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Position and tension at the bottom of one taper from those at its top (with
+    ``drag``: the Coulomb drag term of :func:`fd_drag_card`, the taper's top at
+    ``drag.depth``)."""
     a, ea = sec.wave_speed, sec.modulus * sec.area
     m = max(2, math.ceil(sec.length / (a * dt)))
     dx = sec.length / m
@@ -62,18 +65,59 @@ def _march(u0: np.ndarray, t0: np.ndarray, sec: object, c: float | np.ndarray, d
         up, um = np.roll(u, -1), np.roll(u, 1)
         return (up - 2 * u + um) / dt**2 + c * (up - um) / (2 * dt)
 
-    prev, cur = u0, u0 - dx * t0 / ea + 0.5 * r2 * rhs(u0)
+    def force(k: int, u: np.ndarray, tension: np.ndarray) -> np.ndarray:
+        return rhs(u) if drag is None else rhs(u) + drag.term(sec, k, dx, u, tension, dt,
+                                                              ends=k in (0, m))
+
+    prev, cur = u0, u0 - dx * t0 / ea + 0.5 * r2 * force(0, u0, t0)
     nodes = [prev, cur]
-    for _ in range(m - 1):
-        prev, cur = cur, 2 * cur - prev + r2 * rhs(cur)
+    for k in range(1, m):
+        tension = -ea * (cur - prev) / dx
+        prev, cur = cur, 2 * cur - prev + r2 * force(k, cur, tension)
         nodes.append(cur)
     tension = -ea * (3 * nodes[-1] - 4 * nodes[-2] + nodes[-3]) / (2 * dx)
+    if drag is not None:
+        drag.term(sec, m, dx, nodes[-1], tension, dt, ends=True)  # the bottom's energy
+        drag.depth += sec.length
     return nodes[-1], tension
 
 
+class _Drag:
+    """The Coulomb drag along the hole: per unit length ``mu n(x, t)`` against the rod
+    velocity, ``n`` the soft-string side force with the tension there and then (the static
+    tension, the surface card's mean less the axial buoyant weight above, plus the march's
+    dynamic tension); keeps the drag's work and the axial buoyant weight."""
+
+    def __init__(self, survey, mu: float, fluid_density: float, mean_load: float) -> None:
+        self.survey, self.mu, self.rho_f = survey, mu, fluid_density
+        self.depth, self.static, self.work, self.axial = 0.0, mean_load, 0.0, 0.0
+        self.at = -1.0
+
+    def term(self, sec, k: int, dx: float, u, tension, dt: float, *, ends: bool):
+        from ve_circuits.wells.rodstring import G
+        from ve_circuits.wells.survey import survey_at
+
+        x = self.depth + k * dx
+        inc, azi = survey_at(self.survey, np.array([x - dx / 2, x, x + dx / 2]))
+        w = sec.density * sec.area * G * (1 - self.rho_f / sec.bar_density)
+        if x > self.at:  # the static tension falls by the axial weight of each step
+            step = 0.0 if k == 0 else dx
+            self.axial += w * math.cos(inc[1]) * step
+            self.static -= w * math.cos(inc[1]) * step
+            self.at = x
+        d_inc = (inc[2] - inc[0]) / dx
+        d_azi = ((azi[2] - azi[0] + math.pi) % (2 * math.pi) - math.pi) / dx
+        t = self.static + tension
+        n = np.hypot(t * d_azi * math.sin(inc[1]), w * math.sin(inc[1]) - t * d_inc)
+        ut = (np.roll(u, -1) - np.roll(u, 1)) / (2 * dt)
+        f = self.mu * n
+        self.work += (0.5 if ends else 1.0) * dx * float(np.sum(f * np.abs(ut))) * dt
+        return f * np.sign(ut) / (sec.density * sec.area)
+
+
 def fd_pump_card(position: np.ndarray, load: np.ndarray, period: float, rods: object, *,
-                 c: float, harmonics: int,
-                 c_down: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                 c: float, harmonics: int, c_down: float | None = None,
+                 drag: _Drag | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The pump end's motion and tension harmonics 1..K (about their means) on the card's
     grid, by the march of the module notes.
 
@@ -101,7 +145,58 @@ def fd_pump_card(position: np.ndarray, load: np.ndarray, period: float, rods: ob
         rising = np.roll(u, -1) - np.roll(u, 1) > 0
         c = np.where(rising, c, c_down)
     for sec in rods.sections:
-        u, tension = _march(u, tension, sec, c, dt)
+        u, tension = _march(u, tension, sec, c, dt, drag)
     if not (np.all(np.isfinite(u)) and np.all(np.isfinite(tension))):
         raise AnalysisError("the finite-difference march overflowed: use fewer harmonics")
     return u[::p], tension[::p]
+
+
+@dataclass(frozen=True)
+class DragResult:
+    """The march with drag: the pump's motion and tension harmonics (as
+    :func:`fd_pump_card`, plus the mean the drag adds), ``drag_work`` [J] per stroke and
+    ``axial_weight`` [N], the buoyant weight along the hole (``sum w cos I dx``)."""
+
+    position: np.ndarray
+    tension: np.ndarray
+    drag_work: float
+    axial_weight: float
+
+
+def fd_drag_card(position: np.ndarray, load: np.ndarray, period: float, rods: object, *,
+                 c: float, harmonics: int, survey: object, mu: float) -> DragResult:
+    """The march of :func:`fd_pump_card` in a deviated hole with Coulomb drag.
+
+    The damped wave equation gains the drag per unit length, ``u_tt + c u_t + (mu n /
+    (rho A)) sign(u_t) = a^2 u_xx``, ``n`` the soft-string side force per length
+    ``sqrt((T A' sin I)^2 + (w sin I - T I')^2)`` (``I'``, ``A'`` the hole's rates of
+    inclination and azimuth over the step, ``w`` the buoyant weight per length) under
+    the tension at that depth and time: the static tension (the card's mean load less
+    the axial buoyant weight above) plus the march's own, from the step above (explicit,
+    as the march is).  The sign is the rod velocity's (central differences in time).
+
+    Raises
+    ------
+    AnalysisError
+        If the march overflows (too many harmonics).
+
+    Examples
+    --------
+    In a vertical hole there is no side force and no drag:
+
+    >>> from ve_circuits.wells.rodstring import rod_string
+    >>> from ve_circuits.wells.survey import Survey
+    >>> rods = rod_string([("7/8", 3000)], units="oilfield", fluid_sg=1.0)
+    >>> t = np.linspace(0, 10, 64, endpoint=False)
+    >>> hole = Survey(np.array([0.0, 1000.0]), np.zeros(2), np.zeros(2))
+    >>> r = fd_drag_card(np.cos(2 * np.pi * t / 10), np.full(64, 1e4), 10.0, rods, c=0.2,
+    ...                  harmonics=5, survey=hole, mu=0.3)
+    >>> r.drag_work, round(r.axial_weight / rods.buoyant_weight, 12)
+    (0.0, 1.0)
+    """
+    from ve_circuits.wells.rodstring import WATER
+
+    drag = _Drag(survey, mu, rods.fluid_sg * WATER, float(np.mean(load)))
+    u, tension = fd_pump_card(position, load, period, rods, c=c, harmonics=harmonics,
+                              drag=drag)
+    return DragResult(u, tension, drag.work, drag.axial)

@@ -1,0 +1,80 @@
+"""The downhole card of a deviated well (issue 21): finite differences with Coulomb drag.
+
+Checked against hand algebra: in a straight slant hole (constant inclination I, no
+dogleg) the soft-string side force per length is ``w sin I`` whatever the tension, so
+the drag's work per stroke of a slow harmonic stroke, every depth following the
+polished rod, is ``mu w sin I L * 2 S``; the axial weight is ``w L cos I``.  In a
+vertical hole without friction the card is the plain finite-difference card.
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from ve_circuits.errors import AnalysisError
+from ve_circuits.wells.downhole import deviated_card, downhole_card, downhole_report
+from ve_circuits.wells.line import Damping
+from ve_circuits.wells.rodstring import WATER, G, rod_string
+from ve_circuits.wells.survey import Survey
+
+FT = 0.3048
+
+
+def _card(period: float, stroke: float, load: float, n: int = 256):
+    t = np.arange(n + 1) * period / n
+    position = 0.5 * stroke * (1 - np.cos(2 * np.pi * t / period))
+    return SimpleNamespace(t=t, position=position, load=np.full(n + 1, load), period=period)
+
+
+def test_a_vertical_hole_without_friction_is_the_finite_difference_card():
+    rods = rod_string([("7/8", 2000), ("3/4", 2000)], units="oilfield", fluid_sg=0.9)
+    th = 2 * np.pi * np.arange(257) / 256
+    card = SimpleNamespace(t=np.arange(257) * 10 / 256, period=10.0,
+                           position=1.2 * (1 - np.cos(th)),
+                           load=rods.buoyant_weight * (1.3 + 0.25 * np.sin(th + 0.4)))
+    hole = Survey(np.array([0.0, 5000 * FT]), np.zeros(2), np.zeros(2))
+    damping = Damping("viscous", c=0.3)
+    plain = downhole_card(card, rods, damping=damping, harmonics=10, method="fd")
+    dev = deviated_card(card, rods, damping=damping, survey=hole, friction=0.0, harmonics=10)
+    for a, b in ((dev.pump_load, plain.pump_load), (dev.pump_position, plain.pump_position)):
+        assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b))
+    assert dev.drag_work == 0.0
+    assert "Coulomb drag" in downhole_report(dev)
+
+
+def test_drag_work_in_a_straight_slant_hole_by_hand():
+    length, inc, mu, stroke = 3000 * FT, math.radians(30.0), 0.25, 2.0
+    rods = rod_string([("7/8", 3000)], units="oilfield", fluid_sg=1.0)
+    sec = rods.sections[0]
+    w = sec.density * sec.area * G * (1 - WATER / sec.bar_density)
+    hole = Survey(np.array([0.0, 4000 * FT]), np.full(2, inc), np.zeros(2))
+    axial = w * length * math.cos(inc)
+    card = _card(60.0, stroke, axial + 5000.0)  # 1 SPM: quasi-static
+    dev = deviated_card(card, rods, damping=Damping("viscous", c=0.05), survey=hole,
+                        friction=mu, harmonics=8)
+    assert dev.buoyant_weight == pytest.approx(axial, rel=1e-9)
+    hand = mu * w * math.sin(inc) * length * 2 * stroke
+    assert dev.drag_work == pytest.approx(hand, rel=0.03)
+    # the energy balance: surface = pump + damping + drag (the damping is what is left)
+    assert dev.surface_work - dev.pump_work - dev.drag_work == pytest.approx(dev.damping_work)
+
+
+@pytest.mark.parametrize("mu", [-0.1, 1.5, float("nan")])
+def test_a_friction_coefficient_outside_0_to_1_is_refused(mu):
+    rods = rod_string([("7/8", 3000)], units="oilfield", fluid_sg=1.0)
+    hole = Survey(np.array([0.0, 4000 * FT]), np.zeros(2), np.zeros(2))
+    with pytest.raises(AnalysisError, match=r"0\.\.1"):
+        deviated_card(_card(10.0, 2.0, 3e4), rods, damping=Damping("viscous", c=0.2),
+                      survey=hole, friction=mu, harmonics=5)
+
+
+def test_a_survey_short_of_the_pump_is_refused():
+    rods = rod_string([("7/8", 3000)], units="oilfield", fluid_sg=1.0)
+    hole = Survey(np.array([0.0, 1000 * FT]), np.zeros(2), np.zeros(2))
+    with pytest.raises(AnalysisError, match="surface to the pump"):
+        deviated_card(_card(10.0, 2.0, 3e4), rods, damping=Damping("viscous", c=0.2),
+                      survey=hole, friction=0.2, harmonics=5)
