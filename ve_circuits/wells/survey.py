@@ -223,10 +223,15 @@ def read_survey(path: str | Path) -> Survey:
     ------
     InputFileError
         At its line: a header without units, a row that is not three numbers, a
-        measured depth that does not increase, an inclination outside 0..180 deg.
+        measured depth that does not increase, an inclination outside 0..180 deg; a
+        file that is not text.
     """
     name = str(path)
-    text = decode_text(read_input(path, what="a survey CSV file"))
+    try:
+        text = decode_text(read_input(path, what="a survey CSV file"))
+    except UnicodeDecodeError as err:  # binary, or another encoding: not a survey
+        raise InputFileError(f"not text (UTF-8 or UTF-16): {err.reason} at byte {err.start}",
+                             source=name, expected="a survey CSV file (text)") from None
     factors, rows = None, []
     for line_no, line in enumerate(text.splitlines(), start=1):
         body = line.strip()

@@ -1,0 +1,80 @@
+"""``predict`` and ``downhole`` with ``--survey``/``--friction`` (issue 21) as a subprocess:
+bad surveys and bad coefficients exit 2 naming the file and line, never a traceback."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = ROOT / "netlists" / "data"
+CARD = ["downhole", str(DATA / "cards" / "rodstring_20seg.csv"), "--rods",
+        str(DATA / "rods" / "rodstring_20seg.toml"), "--damping", "viscous:c=0.4"]
+ENV = {**os.environ, "MPLBACKEND": "Agg", "OMP_NUM_THREADS": "1",
+       "OPENBLAS_NUM_THREADS": "1"}
+ENV.pop("VE_CIRCUITS_DEBUG", None)
+HEAD = "MD [ft],Inc [deg],Azi [deg]\n"
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "ve_circuits", *args], capture_output=True,
+                          text=True, env=ENV, timeout=120, cwd=ROOT)
+
+
+@pytest.mark.parametrize("body,why,line", [
+    (HEAD + "0,0,0\n3000,10,0\n2000,20,0\n5000,20,0\n", "does not increase", 4),
+    (HEAD + "0,0,0\n3000,190,0\n5000,20,0\n", "inclination outside", 3),
+    (HEAD + "0,0,0\n3000,nan,0\n5000,20,0\n", "three finite numbers", 3),
+    ("", "at least two stations", None),
+    ("MD,Inc,Azi\n0,0,0\n5000,0,0\n", "name and unit", 1),
+])
+def test_a_bad_survey_is_refused_at_its_line(tmp_path, body, why, line):
+    path = tmp_path / "survey.csv"
+    path.write_text(body)
+    r = _run(*CARD, "--survey", str(path), "--friction", "0.2")
+    assert r.returncode == 2, r.stderr
+    assert why in r.stderr and str(path) in r.stderr
+    if line is not None:
+        assert f"{path}:{line}:" in r.stderr
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr
+
+
+def test_a_binary_survey_is_refused(tmp_path):
+    path = tmp_path / "survey.csv"
+    path.write_bytes(b"\x00\xff\xfe\x00PK\x03\x04" * 40)
+    r = _run(*CARD, "--survey", str(path), "--friction", "0.2")
+    assert r.returncode == 2 and str(path) in r.stderr
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr
+
+
+@pytest.mark.parametrize("mu", ["-0.2", "nan", "2"])
+def test_a_bad_friction_coefficient_exits_2(tmp_path, mu):
+    path = tmp_path / "survey.csv"
+    path.write_text(HEAD + "0,0,0\n5000,0,0\n")
+    for args in (CARD, ["predict", "--steps", "100"]):
+        r = _run(*args, "--survey", str(path), f"--friction={mu}")
+        assert r.returncode == 2, r.stderr
+        assert "friction coefficient in 0..1" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_survey_without_friction_is_refused(tmp_path):
+    path = tmp_path / "survey.csv"
+    path.write_text(HEAD + "0,0,0\n5000,0,0\n")
+    r = _run(*CARD, "--survey", str(path))
+    assert r.returncode == 2 and "--survey and --friction go together" in r.stderr
+
+
+def test_predict_in_a_deviated_well_states_the_method_and_the_drag(tmp_path):
+    path = tmp_path / "survey.csv"
+    rows = [f"{md},{min(max(0.0, (md - 1000) * 0.03), 30.0):.3f},45"
+            for md in range(0, 5001, 250)]
+    path.write_text(HEAD + "\n".join(rows) + "\n")
+    r = _run("predict", "--segments", "4", "--steps", "300", "--survey", str(path),
+             "--friction", "0.2")
+    assert r.returncode in (0, 1), r.stderr
+    assert "Coulomb drag mu*N at every rod node" in r.stdout
+    assert "drag energy per stroke" in r.stdout and "in*lbf" in r.stdout
