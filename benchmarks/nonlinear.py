@@ -1,13 +1,20 @@
 """Benchmark the exact-event friction engine (issue 21): events per second.
 
-A 1 kg block on a 1e4 N/m spring with a small Coulomb friction (Fs = Fk = 1e-3 N)
+(a) A 1 kg block on a 1e4 N/m spring with a small Coulomb friction (Fs = Fk = 1e-3 N)
 released 0.5 m out: it reverses every pi/100 s, two events per reversal (stick,
 then slip the other way at the same instant), and the amplitude falls by only
 4e-7 m per cycle, so it keeps reversing for the whole run.  Each run reports the
-events located, the wall time, events per second and the largest event-time
-error against the closed form n pi / w.
+events located, the wall and CPU time, events per second and the largest event-time
+error against the closed form n pi / w.  ``--belt``: the block dragged by a belt
+(stick-slip for ever: finite stick phases, two events a cycle), event times against
+the closed form of tests/test_friction.py.
 
-    PYTHONPATH=. python benchmarks/nonlinear.py --events 20000
+(b) ``--deviated N``: the predicted card of the example well (4,000 ft of 7/8 in rods)
+in N segments along a build survey (vertical to 1,000 ft, 3 deg/100 ft to 30 deg),
+mu = 0.2, a Coulomb drag at every rod node, stroke after stroke to the periodic
+steady state (:func:`ve_circuits.pump.deviated.predict_deviated`).
+
+    PYTHONPATH=. python benchmarks/nonlinear.py --events 100000 --belt --deviated 100
 """
 
 from __future__ import annotations
@@ -28,14 +35,55 @@ def run(events: int) -> dict[str, float]:
     half = math.pi / w
     t_end = (events // 2) * half + 0.5 * half
     net = parse_netlist(f"M1 a {m}\nK1 a 0 {k}\nY1 a 0 Fs={f}\n.ic x(K1)=0.5")
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     r = simulate_nonlinear(net, outputs=["x(a)"], t_end=t_end, dt=half / 3.7,
                            max_events=events + 10)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     times = np.array([e.time for e in r.events if e.after == "stick"])
     n = np.arange(1, times.size + 1)
-    return {"events": len(r.events), "wall": wall, "rate": len(r.events) / wall,
+    return {"events": len(r.events), "wall": wall, "cpu": cpu, "rate": len(r.events) / wall,
             "error": float(np.max(np.abs(times - n * half)))}
+
+
+def belt(events: int) -> dict[str, float]:
+    """The block on a spring dragged by a belt at 0.1 m/s (Fs 10 N, Fk 6 N, k 400 N/m)."""
+    m, k, fs, fk, vb = 1.0, 400.0, 10.0, 6.0, 0.1
+    w = math.sqrt(k / m)
+    t1 = math.asin(vb * k / (w * fk)) / w
+    t2 = t1 + (fs / k - fk / k * (1 - math.cos(w * t1))) / vb
+    delta = (fs - fk) / k
+    slip, stick = (math.pi + 2 * math.atan2(vb / w, delta)) / w, 2 * delta / vb
+    cycles = events // 2
+    net = parse_netlist(f"M1 a {m}\nK1 a 0 {k}\nY1 a belt Fs={fs} Fk={fk}\nV1 belt 0 {vb}")
+    start, cpu = time.perf_counter(), time.process_time()
+    r = simulate_nonlinear(net, outputs=["x(a)"], t_end=t2 + cycles * (slip + stick) - 0.01,
+                           dt=slip / 4.3, max_events=events + 10)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    got = np.array([e.time for e in r.events])
+    expected = np.concatenate([[t1, t2], t2 + np.repeat(np.arange(1, cycles), 2)
+                               * (slip + stick) - np.tile([stick, 0.0], cycles - 1)])
+    count = min(got.size, expected.size)
+    return {"events": len(r.events), "wall": wall, "cpu": cpu, "rate": len(r.events) / wall,
+            "error": float(np.max(np.abs(got[:count] - expected[:count])))}
+
+
+def deviated(segments: int) -> dict[str, float]:
+    """The example well in ``segments`` segments along a build, drag at every node."""
+    from ve_circuits.pump.deviated import predict_deviated
+    from ve_circuits.pump.predict import bar_rods, example_well
+    from ve_circuits.units import FT, IN
+    from ve_circuits.wells.survey import Survey
+
+    well = example_well(rods=bar_rods(length=4000 * FT, diameter=0.875 * IN,
+                                      segments=segments))
+    md = np.arange(0.0, 5001.0, 100.0) * FT
+    inc = np.radians(np.clip((md / FT - 1000.0) * 0.03, 0.0, 30.0))
+    start, cpu = time.perf_counter(), time.process_time()
+    d = predict_deviated(well, Survey(md, inc, np.full(md.size, np.pi / 4)), friction=0.2,
+                         steps=1000)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    return {"events": d.events, "strokes": d.card.periods, "wall": wall, "cpu": cpu,
+            "drag": d.drag_energy}
 
 
 def rod(segments: int) -> dict[str, float]:
@@ -57,10 +105,25 @@ def main() -> None:
     parser.add_argument("--events", type=int, default=20000)
     parser.add_argument("--rod", type=int, default=0, metavar="N",
                         help="also run an N-segment rod chain with friction at every node")
+    parser.add_argument("--belt", action="store_true", help="also the belt-driven stick-slip")
+    parser.add_argument("--deviated", type=int, default=0, metavar="N",
+                        help="also the example well in N segments in a deviated hole")
     args = parser.parse_args()
     out = run(args.events)
-    print(f"friction oscillator: {out['events']} events in {out['wall']:.2f} s "
-          f"({out['rate']:.0f} events/s); event times within {out['error']:.2g} s of n pi/w")
+    print(f"friction oscillator: {out['events']} events in {out['wall']:.2f} s wall, "
+          f"{out['cpu']:.2f} s CPU ({out['rate']:.0f} events/s); event times within "
+          f"{out['error']:.2g} s of n pi/w")
+    if args.belt:
+        out = belt(args.events)
+        print(f"belt stick-slip: {out['events']} events in {out['wall']:.2f} s wall, "
+              f"{out['cpu']:.2f} s CPU ({out['rate']:.0f} events/s); event times within "
+              f"{out['error']:.2g} s of the closed form")
+    if args.deviated:
+        out = deviated(args.deviated)
+        print(f"deviated well, {args.deviated} segments, drag at every node: periodic steady "
+              f"state after {out['strokes']} strokes, {out['events']} events in the last "
+              f"stroke, {out['wall']:.2f} s wall, {out['cpu']:.2f} s CPU; drag "
+              f"{out['drag']:.0f} J per stroke")
     if args.rod:
         out = rod(args.rod)
         print(f"rod chain, {args.rod} segments, friction at every node, one stroke: "
