@@ -277,6 +277,9 @@ class _Modes:
         return np.array(rows_z), np.array(rows_nu), tuple(targets)
 
 
+# Systems of more states than this propagate every mode in its held/ramp/modal-core form
+# (timedomain/reducedmodes.py); smaller ones by the block exponential and the eigen form.
+_REDUCED_STATES = 16
 # At most this many modes (phase tuples) are kept built at once; the caches are emptied
 # past it (a network with many frictions meets many phase tuples: memory stays bounded).
 _CACHE_LIMIT = 256
@@ -303,6 +306,11 @@ class _Run:
         self.eigen: dict[tuple[bool, ...], tuple | None] = {}
         self.modal_b: dict[tuple[int, ...], tuple | None] = {}
         self.u: np.ndarray | None = None  # the input samples (set by simulate_events)
+        # large systems: stick modes split into held, ramp and modal core states
+        self.large = system.A.shape[0] + len(system.elements) > _REDUCED_STATES
+        self.reduced: dict[tuple[int, ...], object] = {}
+        self.phis: dict[tuple[int, ...], dict] = {}
+        self.blocks: dict = {}
         self.viscous = bool(system.power_pairs) or any(
             el.c > 0 if el.kind == "friction" else el.d > 0 for el in system.elements)
 
@@ -350,10 +358,29 @@ class _Run:
                 *form, form[2] @ self.modes(phases).Bm)
         return self.modal_b[phases]
 
+    def _reduced(self, phases):
+        """The held/ramp/core form of a large mode (:mod:`ve_circuits.timedomain.reducedmodes`),
+        or None (a small system, or a core block without a trusted eigen form)."""
+        if phases not in self.reduced:
+            from ve_circuits.timedomain.reducedmodes import reduced_form
+
+            if len(self.reduced) >= _CACHE_LIMIT:
+                self.reduced.clear()
+                self.phis.clear()
+            mode = self.modes(phases)
+            self.reduced[phases] = reduced_form(mode.Am, mode.Bm, self.modes.m,
+                                                cache=self.blocks)
+            self.phis[phases] = {}
+        return self.reduced[phases]
+
     def propagate(self, phases, z, nu0, dnu, tau, *, cache: bool = False) -> np.ndarray:
         """``z(tau)`` from ``z`` in the mode of ``phases`` with ``nu(t) = nu0 + t dnu``."""
         if tau <= 0:
             return z
+        if self.large:
+            red = self._reduced(phases)
+            if red is not None:
+                return red.propagate(z, nu0, dnu, tau, self.phis[phases] if cache else None)
         if not cache:
             modal = self._modal(phases)
             if modal is not None:  # exact in modal coordinates: phi1, phi2 of lam tau

@@ -1,0 +1,175 @@
+"""Exact propagation of a stick mode of a large network: held states split off, the rest modal.
+
+A mode of :mod:`ve_circuits.timedomain.friction` in which frictions stick holds
+their relative velocities at zero: those states have zero rows in ``Am`` and
+``Bm`` (*held*: constant over the piece), and the states they alone drive (a
+stuck node's position, a friction's stretch) have rows on the held states only
+(*ramps*: ``z(tau) = z0 + tau r``, ``r`` their constant derivative).  That makes
+``Am`` defective (a held velocity feeding an integrator is a Jordan block), so it
+has no eigen form, and every partial step fell back to a block exponential of the
+whole mode (a 300-state rod string: ~0.1-0.5 s each, dozens per event).
+
+Here the other states (the *core*) see the held and ramp states as an affine
+input, ``z_C' = A_CC z_C + b0 + tau b1``, and ``A_CC`` is block diagonal: a stuck
+node cuts a rod string into independent pieces.  Each connected block gets its
+own balanced eigen form, cached by its matrix (the same piece of string stuck at
+the same nodes recurs stroke after stroke), and the core is propagated exactly in
+modal coordinates, ``xi(tau) = e^(lam tau) xi0 + tau phi1 b0 + tau^2 phi2 b1``.
+A block whose eigenvectors are worse conditioned than ``limit`` makes the whole
+form None (the caller uses the block exponential).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ve_circuits.numerics.kernels import eigen_form
+
+__all__ = ["ReducedForm", "reduced_form"]
+
+_TINY = 1e-14  # a row below this times max |Am| is rounding left by the stick constraint
+
+
+@dataclass(frozen=True)
+class ReducedForm:
+    """``held``, ``ramp``, ``core`` index arrays; the core's ``lam``, ``V``, ``W`` (block
+    diagonal, as dense arrays) and the pieces of ``Am``/``Bm`` the propagation needs."""
+
+    held: np.ndarray
+    ramp: np.ndarray
+    core: np.ndarray
+    lam: np.ndarray
+    V: np.ndarray
+    W: np.ndarray
+    A_rh: np.ndarray  # ramp rows on the held states
+    B_r: np.ndarray  # ramp rows of Bm
+    A_ch: np.ndarray  # core rows on the held states
+    A_cr: np.ndarray  # core rows on the ramp states
+    B_c: np.ndarray
+
+    def propagate(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, tau: float,
+                  phis: dict | None = None) -> np.ndarray:
+        """``z(tau)`` (``phis``: a cache of ``(e^(lam tau), tau phi1, tau^2 phi2)`` by tau)."""
+        zh, zr, zc = z[self.held], z[self.ramp], z[self.core]
+        rate = self.A_rh @ zh + self.B_r @ nu0  # the ramps' constant derivative
+        out = np.empty_like(z)
+        out[self.held] = zh
+        out[self.ramp] = zr + tau * rate
+        if self.core.size:
+            got = phis.get(tau) if phis is not None else None
+            if got is None:
+                x = self.lam * tau
+                p1, p2 = _phi12(x)
+                got = (np.exp(x), tau * p1, tau * tau * p2)
+                if phis is not None:
+                    if len(phis) >= 16:
+                        phis.clear()
+                    phis[tau] = got
+            e, q1, q2 = got
+            b0 = self.W @ (self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0)
+            b1 = self.W @ (self.A_cr @ rate + self.B_c @ dnu)
+            out[self.core] = (self.V @ (e * (self.W @ zc) + q1 * b0 + q2 * b1)).real
+        return out
+
+
+def _phi12(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``phi1 = (e^z - 1)/z``, ``phi2 = (e^z - 1 - z)/z^2`` as
+    :func:`ve_circuits.numerics.kernels.phi12` (closed forms for ``|z| >= 1/2``, the
+    Taylor series below), the series cut where its next term is below 2^-56 of the
+    first for the largest small ``|z|`` (a root search's short steps need few terms).
+
+    >>> p1, p2 = _phi12(np.array([1e-3 + 0j, 2.0 + 0j]))
+    >>> bool(np.allclose(p1, np.expm1([1e-3, 2.0]) / [1e-3, 2.0], rtol=1e-15))
+    True
+    """
+    small = np.abs(z) < 0.5
+    p1, p2 = np.empty_like(z), np.empty_like(z)
+    zl = z[~small]
+    em1 = np.expm1(zl)
+    p1[~small] = em1 / zl
+    p2[~small] = (em1 - zl) / (zl * zl)
+    zs = z[small]
+    if zs.size:
+        r = float(np.abs(zs).max())
+        k, term = 0, 1.0
+        while term > 2.0 ** -56 and k < 20:
+            k += 1
+            term *= r / (k + 2)
+        s1 = np.ones_like(zs)
+        s2 = np.ones_like(zs)
+        for j in range(k, -1, -1):
+            s1 = s1 * zs / (j + 2) + 1.0
+            s2 = s2 * zs / (j + 3) + 1.0
+        p1[small], p2[small] = s1, s2 / 2.0
+    return p1, p2
+
+
+def _blocks(A: np.ndarray) -> list[np.ndarray]:
+    """Index sets of the connected blocks of ``A``'s pattern (undirected)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    pattern = csr_matrix((A != 0) | (A.T != 0))
+    count, label = connected_components(pattern, directed=False)
+    return [np.flatnonzero(label == k) for k in range(count)]
+
+
+def _block_form(A: np.ndarray, cache: dict, limit: float):
+    import scipy.linalg as sla
+
+    key = (A.shape[0], A.tobytes())
+    if key not in cache:
+        if len(cache) >= 1024:
+            cache.clear()
+        Ab, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
+        form = eigen_form(Ab)
+        if form is None or form[3] > limit or not np.all(np.isfinite(form[0])):
+            cache[key] = None
+        else:
+            lam, Vb, Wb, _ = form
+            cache[key] = (lam, scale[:, None] * Vb, Wb / scale[None, :])
+    return cache[key]
+
+
+def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
+                 limit: float = 1e6) -> ReducedForm | None:
+    """The held/ramp/core split of a mode ``z' = Am z + Bm nu`` (``nu = [u, du/dt, 1]``,
+    ``m`` inputs), or None when a core block has no trusted eigen form.
+
+    Examples
+    --------
+    A mass held still (row 0 zero) whose position (row 1) ramps from its velocity,
+    beside a free oscillator (rows 2, 3):
+
+    >>> A = np.array([[0.0, 0, 0, 0], [1, 0, 0, 0], [0, 0, 0, 1], [0, 0, -4, 0]])
+    >>> r = reduced_form(A, np.zeros((4, 1)), 0, cache={})
+    >>> r.held.tolist(), r.ramp.tolist(), r.core.tolist()
+    ([0], [1], [2, 3])
+    >>> z = r.propagate(np.array([0.0, 1.0, 1.0, 0.0]), np.ones(1), np.zeros(1), np.pi / 4)
+    >>> [round(float(v), 12) + 0.0 for v in z]
+    [0.0, 1.0, 0.0, -2.0]
+    """
+    scale = float(np.abs(Am).max(initial=0.0)) or 1.0
+    A = np.where(np.abs(Am) <= _TINY * scale, 0.0, Am)
+    B = np.where(np.abs(Bm) <= _TINY * max(float(np.abs(Bm).max(initial=0.0)), 1e-300), 0.0,
+                 Bm)
+    held_mask = ~np.any(A != 0, axis=1) & ~np.any(B != 0, axis=1)
+    off_held = np.any(A[:, ~held_mask] != 0, axis=1)
+    ramp_mask = ~held_mask & ~off_held & ~np.any(B[:, :m] != 0, axis=1)
+    core_mask = ~(held_mask | ramp_mask)
+    held, ramp, core = (np.flatnonzero(k) for k in (held_mask, ramp_mask, core_mask))
+    lam = np.zeros(core.size, dtype=complex)
+    V = np.zeros((core.size, core.size), dtype=complex)
+    W = np.zeros_like(V)
+    Acc = A[np.ix_(core, core)]
+    for block in _blocks(Acc) if core.size else []:
+        form = _block_form(Acc[np.ix_(block, block)], cache, limit)
+        if form is None:
+            return None
+        lam[block] = form[0]
+        V[np.ix_(block, block)] = form[1]
+        W[np.ix_(block, block)] = form[2]
+    return ReducedForm(held, ramp, core, lam, V, W, A[np.ix_(ramp, held)], B[ramp],
+                       A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core])
