@@ -48,6 +48,7 @@ class ReducedForm:
     A_ch: np.ndarray  # core rows on the held states
     A_cr: np.ndarray  # core rows on the ramp states
     B_c: np.ndarray
+    parts: tuple[np.ndarray, ...] = ()  # W.real, W.imag, V.real, V.imag (contiguous)
 
     def propagate(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, tau: float,
                   phis: dict | None = None) -> np.ndarray:
@@ -68,10 +69,24 @@ class ReducedForm:
                         phis.clear()
                     phis[tau] = got
             e, q1, q2 = got
-            b0 = self.W @ (self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0)
-            b1 = self.W @ (self.A_cr @ rate + self.B_c @ dnu)
-            out[self.core] = (self.V @ (e * (self.W @ zc) + q1 * b0 + q2 * b1)).real
+            # complex products as real ones: a complex matrix-vector product through a
+            # threaded BLAS on a shared machine costs ~100x its real parts (measured)
+            Wr, Wi = self.W_parts
+            f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
+            f1 = self.A_cr @ rate + self.B_c @ dnu
+            xi = e * (Wr @ zc + 1j * (Wi @ zc)) + q1 * (Wr @ f0 + 1j * (Wi @ f0)) \
+                + q2 * (Wr @ f1 + 1j * (Wi @ f1))
+            Vr, Vi = self.V_parts
+            out[self.core] = Vr @ xi.real - Vi @ xi.imag
         return out
+
+    @property
+    def W_parts(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.parts[0], self.parts[1]
+
+    @property
+    def V_parts(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.parts[2], self.parts[3]
 
 
 def _phi12(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -171,5 +186,6 @@ def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
         lam[block] = form[0]
         V[np.ix_(block, block)] = form[1]
         W[np.ix_(block, block)] = form[2]
+    parts = tuple(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag))
     return ReducedForm(held, ramp, core, lam, V, W, A[np.ix_(ramp, held)], B[ramp],
-                       A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core])
+                       A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core], parts)
