@@ -40,7 +40,7 @@ which the exponential handles exactly).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -669,10 +669,14 @@ def simulate_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
     return _simulate(run, t, u, z, phases0, u_left)
 
 
-def _simulate(run: _Run, t, u, z, phases0, u_left, *, start: bool = True) -> EventResponse:
-    """One run over grid ``t`` on ``run`` (its caches kept from any run before)."""
+def _simulate(run: _Run, t, u, z, phases0, u_left, *, start: bool = True,
+              offset: float = 0.0) -> EventResponse:
+    """One run over grid ``t`` on ``run`` (its caches kept from any run before); the
+    events are timed on ``t + offset`` (the steps are those of ``t``)."""
     m = u.shape[1]
     steps = np.diff(t)
+    if offset:
+        t = t + offset
     if np.ptp(steps) <= 1e-12 * steps.mean():  # a uniform grid: one exponential per mode
         steps[:] = steps.mean()
     ends = u[1:] if u_left is None else np.asarray(u_left, dtype=float)[1:]
@@ -721,14 +725,19 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
     run = _Run(system, time_tol=time_tol, max_events=max_events, zeno_count=1000,
                zeno_span=1e-9 * float(t[-1] - t[0]))
     phases, change = phases0, np.inf
+    span = float(t[-1] - t[0])
     for period in range(1, max_periods + 1):
-        r = _simulate(run, t, u, z, phases, None, start=period == 1)
+        # each period on its own stretch of time: the event record (and the Zeno watch)
+        # sees one clock; the response is given back on t
+        offset = (period - 1) * span
+        r = _simulate(run, t, u, z, phases, None, start=period == 1, offset=offset)
         scale = np.ptp(r.z, axis=0)
         floor = np.abs(r.z).max(axis=0) * 1e-12 + 1e-300
         change = float(np.max(np.abs(r.z[-1] - r.z[0]) / np.maximum(scale, floor)))
         z, phases = r.z[-1].copy(), tuple(int(p) for p in r.phases[-1])
         if change < tol:
-            return r, period
+            events = tuple(replace(e, time=e.time - offset) for e in r.events)
+            return replace(r, t=t, events=events), period
     raise AnalysisError(f"no periodic steady state after {max_periods} periods (last change "
                         f"{change:.3g} of the state's range)")
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ve_circuits.numerics.kernels import eigen_form
+from ve_circuits.numerics.kernels import eigen_form, phi12
 
 __all__ = ["ReducedForm", "reduced_form"]
 
@@ -62,7 +62,7 @@ class ReducedForm:
             got = phis.get(tau) if phis is not None else None
             if got is None:
                 x = self.lam * tau
-                p1, p2 = _phi12(x)
+                p1, p2 = phi12(x)
                 got = (np.exp(x), tau * p1, tau * tau * p2)
                 if phis is not None:
                     if len(phis) >= 16:
@@ -87,38 +87,6 @@ class ReducedForm:
     @property
     def V_parts(self) -> tuple[np.ndarray, np.ndarray]:
         return self.parts[2], self.parts[3]
-
-
-def _phi12(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``phi1 = (e^z - 1)/z``, ``phi2 = (e^z - 1 - z)/z^2`` as
-    :func:`ve_circuits.numerics.kernels.phi12` (closed forms for ``|z| >= 1/2``, the
-    Taylor series below), the series cut where its next term is below 2^-56 of the
-    first for the largest small ``|z|`` (a root search's short steps need few terms).
-
-    >>> p1, p2 = _phi12(np.array([1e-3 + 0j, 2.0 + 0j]))
-    >>> bool(np.allclose(p1, np.expm1([1e-3, 2.0]) / [1e-3, 2.0], rtol=1e-15))
-    True
-    """
-    small = np.abs(z) < 0.5
-    p1, p2 = np.empty_like(z), np.empty_like(z)
-    zl = z[~small]
-    em1 = np.expm1(zl)
-    p1[~small] = em1 / zl
-    p2[~small] = (em1 - zl) / (zl * zl)
-    zs = z[small]
-    if zs.size:
-        r = float(np.abs(zs).max())
-        k, term = 0, 1.0
-        while term > 2.0 ** -56 and k < 20:
-            k += 1
-            term *= r / (k + 2)
-        s1 = np.ones_like(zs)
-        s2 = np.ones_like(zs)
-        for j in range(k, -1, -1):
-            s1 = s1 * zs / (j + 2) + 1.0
-            s2 = s2 * zs / (j + 3) + 1.0
-        p1[small], p2[small] = s1, s2 / 2.0
-    return p1, p2
 
 
 def _blocks(A: np.ndarray) -> list[np.ndarray]:
