@@ -167,8 +167,12 @@ class _Modes:
         self.p = 2 * m + 1  # nu = [u, du/dt, 1]
         self.Z0, self.N0 = self._base(system.A, system.Bu)
         self.switch_of = [j for j, el in enumerate(system.elements) if el.kind == "switch"]
+        self.bases: dict[tuple[bool, ...], tuple] = {}  # 2^switches at most
         self.Bzf = np.vstack([system.Bf, np.zeros((q, q))])
         self.Wz = np.hstack([system.Cw, np.zeros((q, q))])  # w = Wz z + Wnu nu
+        from scipy.sparse import csr_matrix
+
+        self.sparse = (csr_matrix(self.Bzf), csr_matrix(self.Wz))
         self.Wnu = np.hstack([system.Dw, np.zeros((q, m + 1))])
         self.cache: dict[tuple[int, ...], _Mode] = {}
 
@@ -180,8 +184,10 @@ class _Modes:
     def switched(self, phases: tuple[int, ...]):
         """The linear part ``(Z0, N0, S, T)`` under the switch states of ``phases``."""
         on = tuple(bool(phases[j]) for j in self.switch_of)
-        A, Bu, S, T = self.s.switches.modes[on]
-        return (*self._base(A, Bu), S, T)
+        if on not in self.bases:
+            A, Bu, S, T = self.s.switches.modes[on]
+            self.bases[on] = (*self._base(A, Bu), S, T)
+        return self.bases[on]
 
     def __call__(self, phases: tuple[int, ...]) -> _Mode:
         mode = self.cache.get(phases)
@@ -209,15 +215,18 @@ class _Modes:
         Fz, Fnu = self._forces(phases)
         Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0, None,
                                                                       None)
-        Az, Anu = Z0 + self.Bzf @ Fz, N0 + self.Bzf @ Fnu
+        # sparse products: Bzf and Wz have a few entries a column / row, and a dense
+        # product through threaded BLAS on the shared machine cost ~60 ms at 150 states
+        Bs, Ws = self.sparse
+        Az, Anu = Z0 + Bs @ Fz, N0 + Bs @ Fnu
         stuck = [j for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True))
                  if el.kind == "friction" and ph == STICK]
         if stuck:
-            G = self.Bzf[:, stuck]
-            P = self.Wz[stuck]
+            G = Bs[:, stuck]
+            P = Ws[stuck]
             Q = np.zeros((len(stuck), self.p))
             Q[:, self.m:2 * self.m] = self.s.Dw[stuck]  # d/dt of Dw u is Dw du/dt
-            PG = P @ G
+            PG = (P @ G).toarray()
             if np.linalg.cond(PG) > 1e12:
                 names = ", ".join(self.s.elements[j].name for j in stuck)
                 raise AnalysisError(f"friction {names}: stuck, its relative velocity does not "
@@ -227,6 +236,7 @@ class _Modes:
             Lz = -np.linalg.solve(PG, P @ Az)
             Lnu = -np.linalg.solve(PG, P @ Anu + Q)
             Az, Anu = Az + G @ Lz, Anu + G @ Lnu
+            Az, Anu = np.asarray(Az), np.asarray(Anu)
             Fz[stuck], Fnu[stuck] = Lz, Lnu
         Gz, Gnu, targets = self._guards(phases, Fz, Fnu, S, T)
         return _Mode(Az, Anu, Fz, Fnu, Gz, Gnu, targets)
@@ -242,7 +252,9 @@ class _Modes:
         one = np.zeros(self.p)
         one[-1] = 1.0
         for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True)):
-            w_z, w_nu, e_z = self.Wz[j], self.Wnu[j], np.eye(self.n + self.q)[self.n + j]
+            w_z, w_nu = self.Wz[j], self.Wnu[j]
+            e_z = np.zeros(self.n + self.q)
+            e_z[self.n + j] = 1.0
             if el.kind == "switch":  # on while s = S x + T u > 0
                 sign = 1.0 if ph else -1.0
                 gz = np.zeros(self.n + self.q)
