@@ -433,10 +433,14 @@ class _Run:
         g0 = self.guards(phases, z, nu0)
         tol0 = self.tolerance(phases, z, nu0)
         best: tuple[float, int] | None = None
+        red = self._reduced(phases) if self.large else None
         for r in np.flatnonzero(g_end < 0):
             def g(tau: float, r: int = int(r)) -> float:
                 zt = self.propagate(phases, z, nu0, dnu, tau)
                 return float(mode.Gz[r] @ zt + mode.Gnu[r] @ (nu0 + tau * dnu))
+
+            if red is not None:  # the guard itself along the piece: exponentials + a polynomial
+                g = red.guard(z, nu0, dnu, mode.Gz[r], mode.Gnu[r], h)
 
             lo = 0.0
             if g0[r] <= tol0[r]:  # at zero (just entered): look for where it is positive

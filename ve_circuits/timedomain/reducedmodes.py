@@ -80,6 +80,51 @@ class ReducedForm:
             out[self.core] = Vr @ xi.real - Vi @ xi.imag
         return out
 
+    def guard(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, gz: np.ndarray,
+              gnu: np.ndarray, h: float):
+        """The guard ``gz z(tau) + gnu nu(tau)`` along the piece from ``z`` as a function
+        of ``tau`` in ``[0, h]``: ``Re(sum C e^(lam tau)) + P(tau)``, set up once (a root
+        search then costs one exponential of the fast modes an evaluation, not a
+        propagation).  A mode with ``|lam| h >= 1e-3`` is ``(xi0 - alpha) e^(lam tau) +
+        alpha + beta tau`` (``beta = -b1/lam``, ``alpha = (beta - b0)/lam``); a slower one
+        its Taylor series to ``tau^6``."""
+        zh, zr, zc = z[self.held], z[self.ramp], z[self.core]
+        rate = self.A_rh @ zh + self.B_r @ nu0
+        poly = np.zeros(7)
+        poly[0] = gz[self.held] @ zh + gz[self.ramp] @ zr + gnu @ nu0
+        poly[1] = gz[self.ramp] @ rate + gnu @ dnu
+        if not self.core.size:
+            return lambda tau: float(np.polyval(poly[::-1], tau))
+        Wr, Wi = self.W_parts
+        Vr, Vi = self.V_parts
+        gc = gz[self.core]
+        c = gc @ Vr + 1j * (gc @ Vi)
+        f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
+        f1 = self.A_cr @ rate + self.B_c @ dnu
+        xi0, b0, b1 = ((Wr @ v + 1j * (Wi @ v)) for v in (zc, f0, f1))
+        lam = self.lam
+        fast = np.abs(lam) * h >= 1e-3
+        lf = lam[fast]
+        beta = -b1[fast] / lf
+        alpha = (beta - b0[fast]) / lf
+        C = c[fast] * (xi0[fast] - alpha)
+        poly[0] += float((c[fast] * alpha).sum().real)
+        poly[1] += float((c[fast] * beta).sum().real)
+        ls, cs = lam[~fast], c[~fast]
+        term = xi0[~fast]
+        series = [term, ls * term + b0[~fast]]
+        series.append((ls * series[1] + b1[~fast]) / 2)
+        for k in range(3, 7):
+            series.append(ls * series[-1] / k)
+        for k, sk in enumerate(series):
+            poly[k] += float((cs * sk).sum().real)
+        rev = poly[::-1].copy()
+
+        def g(tau: float) -> float:
+            return float((C * np.exp(lf * tau)).real.sum() + np.polyval(rev, tau))
+
+        return g
+
     @property
     def W_parts(self) -> tuple[np.ndarray, np.ndarray]:
         return self.parts[0], self.parts[1]
