@@ -125,3 +125,8 @@ def test_a_survey_that_does_not_reach_the_pump_is_refused():
     short = Survey(np.array([0.0, 1000 * FT]), np.zeros(2), np.zeros(2))
     with pytest.raises(AnalysisError, match="above the pump"):
         predict_deviated(_well(), short, friction=0.2, steps=100)
+
+
+def test_free_gas_with_drag_is_refused_not_linearised():
+    with pytest.raises(AnalysisError, match="free gas"):
+        predict_deviated(_well(gas_fraction=0.2), _build_survey(), friction=0.2, steps=100)

@@ -98,6 +98,10 @@ def _check(well: PumpWell, survey: Survey, friction: float) -> None:
             and 0 <= friction <= 1):
         raise AnalysisError(f"the friction coefficient must be within 0..1 (rods on tubing "
                             f"0.05-0.4), got {friction!r}")
+    if well.gas_fraction > 0:
+        raise AnalysisError("a deviated well with free gas in the chamber: the drag engine "
+                            "takes a liquid-filled chamber only (gas_fraction 0); the gas "
+                            "chamber is not joined to it yet")
     if survey.md[-1] < well.rods.length * (1 - 1e-9):
         raise AnalysisError(f"{survey.source}: the survey ends at {survey.md[-1] / FT:.0f} ft "
                             f"MD, above the pump at {well.rods.length / FT:.0f} ft: it must "
@@ -160,8 +164,8 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     ------
     AnalysisError
         A friction coefficient outside 0..1, a survey that does not cover the rods
-        from the surface, a well :func:`~ve_circuits.pump.predict.pump_system` refuses,
-        or no steady state.
+        from the surface, free gas in the chamber (not joined yet), a well
+        :func:`~ve_circuits.pump.predict.pump_system` refuses, or no steady state.
     ChatteringError, ResourceError
         From the event engine (events that do not settle; the event budget).
 
