@@ -39,8 +39,8 @@ which the exponential handles exactly).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -49,9 +49,10 @@ from ve_circuits.budget import EVENT_BUDGET, check_events
 from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.expm_small import expm_small
 from ve_circuits.numerics.kernels import eigen_form, phi12
+from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
 
 __all__ = ["ChatteringError", "EventResponse", "EventSystem", "Nonlinear", "PhaseEvent",
-           "simulate_events"]
+           "SwitchTable", "periodic_events", "simulate_events"]
 
 sla = lazy_module("scipy.linalg")  # loaded when used: every simulate imports this module
 
@@ -59,7 +60,8 @@ STICK, FREE = 0, 0
 PHASE_NAMES = {("friction", 0): "stick", ("friction", 1): "slip+", ("friction", -1): "slip-",
                ("stop", 0): "free", ("stop", -1): "contact (closing side)",
                ("stop", 1): "contact (opening side)", ("stop", -2): "released (closing side)",
-               ("stop", 2): "released (opening side)"}
+               ("stop", 2): "released (opening side)", ("switch", 0): "off",
+               ("switch", 1): "on"}
 
 
 class ChatteringError(AnalysisError):
@@ -68,7 +70,9 @@ class ChatteringError(AnalysisError):
 
 @dataclass(frozen=True)
 class Nonlinear:
-    """One nonlinear element: ``kind`` "friction" (fs, fk, c) or "stop" (k, d, gap, sides)."""
+    """One nonlinear element: ``kind`` "friction" (fs, fk, c), "stop" (k, d, gap, sides) or
+    "switch" (a check valve of :attr:`EventSystem.switches`, its index in ``sides``; its
+    columns of ``Bf`` and rows of ``Cw`` are zero)."""
 
     name: str
     kind: str
@@ -102,6 +106,19 @@ class EventSystem:
     #: integrated on the exact solution into :attr:`EventResponse.port_work` (a source's
     #: work, a dashpot's dissipation)
     power_pairs: tuple[tuple[int, int, float], ...] = ()
+    #: switches (check valves) joined to the engine, or None: see :class:`SwitchTable`
+    switches: SwitchTable | None = None
+
+
+@dataclass(frozen=True)
+class SwitchTable:
+    """Switches whose states change the linear part: for each tuple ``on`` of their
+    states (True: on), ``modes[on] = (A, Bu, S, T)`` replaces the system's ``A`` and
+    ``Bu``; switch ``k`` turns on when ``S[k] x + T[k] u`` turns positive and off when
+    it turns negative (a check valve: ``S x + T u`` the pressure across it less its
+    opening pressure).  The elements of kind "switch" carry the states, in order."""
+
+    modes: Mapping[tuple[bool, ...], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
 
 
 @dataclass(frozen=True)
@@ -151,12 +168,29 @@ class _Modes:
         m = system.Bu.shape[1]
         self.n, self.q, self.m = n, q, m
         self.p = 2 * m + 1  # nu = [u, du/dt, 1]
-        self.Z0 = np.block([[system.A, np.zeros((n, q))], [system.Cw, np.zeros((q, q))]])
-        self.N0 = np.hstack([np.vstack([system.Bu, system.Dw]), np.zeros((n + q, m + 1))])
+        self.Z0, self.N0 = self._base(system.A, system.Bu)
+        self.switch_of = [j for j, el in enumerate(system.elements) if el.kind == "switch"]
+        self.bases: dict[tuple[bool, ...], tuple] = {}  # 2^switches at most
         self.Bzf = np.vstack([system.Bf, np.zeros((q, q))])
         self.Wz = np.hstack([system.Cw, np.zeros((q, q))])  # w = Wz z + Wnu nu
+        from scipy.sparse import csr_matrix
+
+        self.sparse = (csr_matrix(self.Bzf), csr_matrix(self.Wz))
         self.Wnu = np.hstack([system.Dw, np.zeros((q, m + 1))])
         self.cache: dict[tuple[int, ...], _Mode] = {}
+
+    def _base(self, A: np.ndarray, Bu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n, q, m, s = self.n, self.q, self.m, self.s
+        return (np.block([[A, np.zeros((n, q))], [s.Cw, np.zeros((q, q))]]),
+                np.hstack([np.vstack([Bu, s.Dw]), np.zeros((n + q, m + 1))]))
+
+    def switched(self, phases: tuple[int, ...]):
+        """The linear part ``(Z0, N0, S, T)`` under the switch states of ``phases``."""
+        on = tuple(bool(phases[j]) for j in self.switch_of)
+        if on not in self.bases:
+            A, Bu, S, T = self.s.switches.modes[on]
+            self.bases[on] = (*self._base(A, Bu), S, T)
+        return self.bases[on]
 
     def __call__(self, phases: tuple[int, ...]) -> _Mode:
         mode = self.cache.get(phases)
@@ -182,15 +216,20 @@ class _Modes:
 
     def _build(self, phases: tuple[int, ...]) -> _Mode:
         Fz, Fnu = self._forces(phases)
-        Az, Anu = self.Z0 + self.Bzf @ Fz, self.N0 + self.Bzf @ Fnu
+        Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0, None,
+                                                                      None)
+        # sparse products: Bzf and Wz have a few entries a column / row, and a dense
+        # product through threaded BLAS on the shared machine cost ~60 ms at 150 states
+        Bs, Ws = self.sparse
+        Az, Anu = Z0 + Bs @ Fz, N0 + Bs @ Fnu
         stuck = [j for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True))
                  if el.kind == "friction" and ph == STICK]
         if stuck:
-            G = self.Bzf[:, stuck]
-            P = self.Wz[stuck]
+            G = Bs[:, stuck]
+            P = Ws[stuck]
             Q = np.zeros((len(stuck), self.p))
             Q[:, self.m:2 * self.m] = self.s.Dw[stuck]  # d/dt of Dw u is Dw du/dt
-            PG = P @ G
+            PG = (P @ G).toarray()
             if np.linalg.cond(PG) > 1e12:
                 names = ", ".join(self.s.elements[j].name for j in stuck)
                 raise AnalysisError(f"friction {names}: stuck, its relative velocity does not "
@@ -200,11 +239,12 @@ class _Modes:
             Lz = -np.linalg.solve(PG, P @ Az)
             Lnu = -np.linalg.solve(PG, P @ Anu + Q)
             Az, Anu = Az + G @ Lz, Anu + G @ Lnu
+            Az, Anu = np.asarray(Az), np.asarray(Anu)
             Fz[stuck], Fnu[stuck] = Lz, Lnu
-        Gz, Gnu, targets = self._guards(phases, Fz, Fnu)
+        Gz, Gnu, targets = self._guards(phases, Fz, Fnu, S, T)
         return _Mode(Az, Anu, Fz, Fnu, Gz, Gnu, targets)
 
-    def _guards(self, phases, Fz, Fnu):
+    def _guards(self, phases, Fz, Fnu, S=None, T=None):
         rows_z, rows_nu, targets = [], [], []
 
         def add(gz, gnu, j, target):
@@ -215,7 +255,17 @@ class _Modes:
         one = np.zeros(self.p)
         one[-1] = 1.0
         for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True)):
-            w_z, w_nu, e_z = self.Wz[j], self.Wnu[j], np.eye(self.n + self.q)[self.n + j]
+            w_z, w_nu = self.Wz[j], self.Wnu[j]
+            e_z = np.zeros(self.n + self.q)
+            e_z[self.n + j] = 1.0
+            if el.kind == "switch":  # on while s = S x + T u > 0
+                sign = 1.0 if ph else -1.0
+                gz = np.zeros(self.n + self.q)
+                gz[:self.n] = sign * S[el.sides]
+                gnu = np.zeros(self.p)
+                gnu[:self.m] = sign * T[el.sides]
+                add(gz, gnu, j, 0 if ph else 1)
+                continue
             if el.kind == "friction":
                 if ph == STICK:
                     add(-Fz[j], el.fs * one - Fnu[j], j, -1)  # f > Fs: slips backwards
@@ -242,6 +292,9 @@ class _Modes:
         return np.array(rows_z), np.array(rows_nu), tuple(targets)
 
 
+# Systems of more states than this propagate every mode in its held/ramp/modal-core form
+# (timedomain/reducedmodes.py); smaller ones by the block exponential and the eigen form.
+_REDUCED_STATES = 16
 # At most this many modes (phase tuples) are kept built at once; the caches are emptied
 # past it (a network with many frictions meets many phase tuples: memory stays bounded).
 _CACHE_LIMIT = 256
@@ -263,9 +316,16 @@ class _Run:
         self.elements = system.elements
         self.time_tol, self.max_events = time_tol, max_events
         self.zeno_count, self.zeno_span = zeno_count, zeno_span
-        self.events: list[PhaseEvent] = []
+        self.events: list[tuple[float, int, int, int]] = []
         self.full: dict[tuple[tuple[int, ...], float], np.ndarray] = {}
-        self.eigen: dict[tuple[int, ...], tuple | None] = {}
+        self.eigen: dict[tuple[bool, ...], tuple | None] = {}
+        self.modal_b: dict[tuple[int, ...], tuple | None] = {}
+        self.u: np.ndarray | None = None  # the input samples (set by simulate_events)
+        # large systems: stick modes split into held, ramp and modal core states
+        self.large = system.A.shape[0] + len(system.elements) > _REDUCED_STATES
+        self.reduced: dict[tuple[int, ...], object] = {}
+        self.phis: dict[tuple[int, ...], dict] = {}
+        self.blocks: dict = {}
         self.viscous = bool(system.power_pairs) or any(
             el.c > 0 if el.kind == "friction" else el.d > 0 for el in system.elements)
 
@@ -276,27 +336,66 @@ class _Run:
         M[nz:nz + p, nz + p:] = np.eye(p)
         return expm_small(M * tau)[:nz]
 
-    def _modal(self, phases):
-        """The mode's balanced eigen form ``(lam, V, W, W Bm)`` when it is well conditioned
-        (``cond(V) <= _EIGEN_LIMIT``: error a few hundred ulps), else None."""
-        if phases not in self.eigen:
+    def structure(self, phases: tuple[int, ...]) -> tuple[bool, ...]:
+        """What a mode's matrix ``Am`` depends on: which frictions stick and which stops
+        push (slip+ and slip-, a stop's two sides, free and released share ``Am``)."""
+        return tuple(ph == STICK if el.kind == "friction" else ph in (-1, 1)
+                     if el.kind == "stop" else bool(ph)
+                     for el, ph in zip(self.elements, phases, strict=True))
+
+    def _eigen_of(self, phases):
+        """The balanced eigen form ``(lam, V, W)`` of the mode's ``Am``, cached by its
+        :meth:`structure`, or None when ``cond(V) > _EIGEN_LIMIT`` (or defective)."""
+        key = self.structure(phases)
+        if key not in self.eigen:
+            import scipy.linalg as sla
+
             if len(self.eigen) >= _CACHE_LIMIT:
                 self.eigen.clear()
             mode = self.modes(phases)
             Ab, (scale, _) = sla.matrix_balance(mode.Am, permute=False, separate=True)
             form = eigen_form(Ab)
             if form is None or form[3] > _EIGEN_LIMIT or not np.all(np.isfinite(form[0])):
-                self.eigen[phases] = None
+                self.eigen[key] = None
             else:
                 lam, Vb, Wb, _ = form
-                V, W = scale[:, None] * Vb, Wb / scale[None, :]
-                self.eigen[phases] = (lam, V, W, W @ mode.Bm)
-        return self.eigen[phases]
+                self.eigen[key] = (lam, scale[:, None] * Vb, Wb / scale[None, :])
+        return self.eigen[key]
+
+    def _modal(self, phases):
+        """The mode's balanced eigen form ``(lam, V, W, W Bm)`` when it is well conditioned
+        (``cond(V) <= _EIGEN_LIMIT``: error a few hundred ulps), else None."""
+        if phases not in self.modal_b:
+            if len(self.modal_b) >= _CACHE_LIMIT:
+                self.modal_b.clear()
+            form = self._eigen_of(phases)
+            self.modal_b[phases] = None if form is None else (
+                *form, form[2] @ self.modes(phases).Bm)
+        return self.modal_b[phases]
+
+    def _reduced(self, phases):
+        """The held/ramp/core form of a large mode (:mod:`ve_circuits.timedomain.reducedmodes`),
+        or None (a small system, or a core block without a trusted eigen form)."""
+        if phases not in self.reduced:
+            from ve_circuits.timedomain.reducedmodes import reduced_form
+
+            if len(self.reduced) >= _CACHE_LIMIT:
+                self.reduced.clear()
+                self.phis.clear()
+            mode = self.modes(phases)
+            self.reduced[phases] = reduced_form(mode.Am, mode.Bm, self.modes.m,
+                                                cache=self.blocks)
+            self.phis[phases] = {}
+        return self.reduced[phases]
 
     def propagate(self, phases, z, nu0, dnu, tau, *, cache: bool = False) -> np.ndarray:
         """``z(tau)`` from ``z`` in the mode of ``phases`` with ``nu(t) = nu0 + t dnu``."""
         if tau <= 0:
             return z
+        if self.large:
+            red = self._reduced(phases)
+            if red is not None:
+                return red.propagate(z, nu0, dnu, tau, self.phis[phases] if cache else None)
         if not cache:
             modal = self._modal(phases)
             if modal is not None:  # exact in modal coordinates: phi1, phi2 of lam tau
@@ -337,10 +436,14 @@ class _Run:
         g0 = self.guards(phases, z, nu0)
         tol0 = self.tolerance(phases, z, nu0)
         best: tuple[float, int] | None = None
+        red = self._reduced(phases) if self.large else None
         for r in np.flatnonzero(g_end < 0):
             def g(tau: float, r: int = int(r)) -> float:
                 zt = self.propagate(phases, z, nu0, dnu, tau)
                 return float(mode.Gz[r] @ zt + mode.Gnu[r] @ (nu0 + tau * dnu))
+
+            if red is not None:  # the guard itself along the piece: exponentials + a polynomial
+                g = red.guard(z, nu0, dnu, mode.Gz[r], mode.Gnu[r], h)
 
             lo = 0.0
             if g0[r] <= tol0[r]:  # at zero (just entered): look for where it is positive
@@ -358,20 +461,27 @@ class _Run:
         return PHASE_NAMES[(self.elements[j].kind, phase)]
 
     def _record(self, when: float, j: int, before: int, after: int) -> None:
-        """Count the event against the budget (before it is spent), watch for Zeno, keep it."""
-        check_events(len(self.events) + 1, limit=self.max_events,
-                     what=f"the stick/slip/contact events (at t = {when:.9g} s)",
-                     advice="shorten --t-end, or raise the event budget (max_events)")
-        self.events.append(PhaseEvent(when, self.elements[j].name, self._name(j, before),
-                                      self._name(j, after)))
+        """Count the event against the budget (before it is spent), watch for Zeno, keep it
+        (as a plain tuple: :meth:`phase_events` names them at the end)."""
+        events = self.events
+        if len(events) >= self.max_events:
+            check_events(len(events) + 1, limit=self.max_events,
+                         what=f"the stick/slip/contact events (at t = {when:.9g} s)",
+                         advice="shorten --t-end, or raise the event budget (max_events)")
+        events.append((when, j, before, after))
         n = self.zeno_count
-        if len(self.events) >= n and when - self.events[-n].time < self.zeno_span:
-            names = sorted({e.name for e in self.events[-n:]})
+        if len(events) >= n and when - events[-n][0] < self.zeno_span:
+            names = sorted({self.elements[e[1]].name for e in events[-n:]})
             raise ChatteringError(
                 f"chattering (Zeno): {n} events of {', '.join(names)} within "
-                f"{when - self.events[-n].time:.3g} s up to t = {when:.9g} s (the events pile "
+                f"{when - events[-n][0]:.3g} s up to t = {when:.9g} s (the events pile "
                 f"up faster than the Zeno span {self.zeno_span:.3g} s); the phases do not "
                 "settle: add viscous friction c=, contact damping d=, or a mass")
+
+    def phase_events(self, first: int = 0) -> tuple[PhaseEvent, ...]:
+        return tuple(PhaseEvent(when, self.elements[j].name, self._name(j, before),
+                                self._name(j, after))
+                     for when, j, before, after in self.events[first:])
 
     def settle(self, phases, z, nu, when: float) -> tuple[tuple[int, ...], np.ndarray]:
         """Apply violated guards at one instant until none is violated (bounded)."""
@@ -387,6 +497,10 @@ class _Run:
             if phases in seen and len(seen) > 2 * len(phases) + 2:
                 break
             seen.add(phases)
+        self.no_consistent_phase(when)
+
+    def no_consistent_phase(self, when: float):
+        """Raise: the phases keep switching each other at one instant."""
         raise ChatteringError(
             f"no consistent stick/slip/contact phase at t = {when:.9g} s: the elements "
             f"{', '.join(e.name for e in self.elements)} keep switching each other at one "
@@ -504,7 +618,7 @@ def _initial_phases(run: _Run, z: np.ndarray, nu: np.ndarray,
         phases = tuple(int(p) for p in phases0)
     else:
         w = run.modes.Wz @ z + run.modes.Wnu @ nu
-        phases = tuple(0 if el.kind == "stop" else int(np.sign(w[j]))
+        phases = tuple(int(np.sign(w[j])) if el.kind == "friction" else 0
                        for j, el in enumerate(run.elements))
     count = len(run.events)
     phases, _ = run.settle(phases, z, nu, t0)
@@ -571,8 +685,17 @@ def simulate_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
     span = 1e-9 * float(t[-1] - t[0]) if zeno_span is None else float(zeno_span)
     run = _Run(system, time_tol=time_tol, max_events=max_events, zeno_count=zeno_count,
                zeno_span=span)
+    return _simulate(run, t, u, z, phases0, u_left)
+
+
+def _simulate(run: _Run, t, u, z, phases0, u_left, *, start: bool = True,
+              offset: float = 0.0) -> EventResponse:
+    """One run over grid ``t`` on ``run`` (its caches kept from any run before); the
+    events are timed on ``t + offset`` (the steps are those of ``t``)."""
     m = u.shape[1]
     steps = np.diff(t)
+    if offset:
+        t = t + offset
     if np.ptp(steps) <= 1e-12 * steps.mean():  # a uniform grid: one exponential per mode
         steps[:] = steps.mean()
     ends = u[1:] if u_left is None else np.asarray(u_left, dtype=float)[1:]
@@ -581,12 +704,64 @@ def simulate_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
     def nu(i: int, slope: np.ndarray) -> np.ndarray:
         return np.concatenate([u[i], slope, [1.0]])
 
-    phases = _initial_phases(run, z, nu(0, slopes[0] if m else np.zeros(0)), phases0,
-                             float(t[0]))
-    return _loop(run, t, steps, slopes, nu, z, phases)
+    first = len(run.events)
+    if start:
+        phases = _initial_phases(run, z, nu(0, slopes[0] if m else np.zeros(0)), phases0,
+                                 float(t[0]))
+    else:
+        phases = tuple(int(p) for p in phases0)
+    run.u = u
+    if not run.viscous and z.size <= LEAN_STATES:
+        Z, PH, W = lean_loop(run, t, steps, u, slopes, z, phases)
+        return _assemble(run, t, slopes, Z, PH, W, first)
+    return _loop(run, t, steps, slopes, nu, z, phases, first)
 
 
-def _loop(run: _Run, t, steps, slopes, nu, z, phases) -> EventResponse:
+def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np.ndarray,
+                    phases0: Sequence[int] | None = None, tol: float = 1e-8,
+                    max_periods: int = 200, time_tol: float = 1e-12,
+                    max_events: int = EVENT_BUDGET) -> tuple[EventResponse, int]:
+    """Periodic steady state: the period ``t[0]..t[-1]`` repeated until the state repeats.
+
+    As :func:`ve_circuits.timedomain.switching.periodic_switched`: ``u`` periodic;
+    converged when the state at the end of a period differs from its start by less than
+    ``tol`` times each state's range over the period.  One run's caches (modes, eigen
+    forms, exponentials) serve every period; the event budget counts all periods.
+    Returns the last period's response (its events only) and the periods run.
+
+    Raises
+    ------
+    AnalysisError
+        ``u`` not periodic, or no steady state after ``max_periods``.
+    ChatteringError, ResourceError
+        As :func:`simulate_events`.
+    """
+    t, u = np.asarray(t, dtype=float), np.asarray(u, dtype=float)
+    z = np.asarray(z0, dtype=float).copy()
+    _check(system, t, u, z)
+    if not np.allclose(u[-1], u[0], rtol=1e-12, atol=1e-12 * (np.abs(u).max() + 1)):
+        raise AnalysisError("a periodic steady state needs u[-1] == u[0]")
+    run = _Run(system, time_tol=time_tol, max_events=max_events, zeno_count=1000,
+               zeno_span=1e-9 * float(t[-1] - t[0]))
+    phases, change = phases0, np.inf
+    span = float(t[-1] - t[0])
+    for period in range(1, max_periods + 1):
+        # each period on its own stretch of time: the event record (and the Zeno watch)
+        # sees one clock; the response is given back on t
+        offset = (period - 1) * span
+        r = _simulate(run, t, u, z, phases, None, start=period == 1, offset=offset)
+        scale = np.ptp(r.z, axis=0)
+        floor = np.abs(r.z).max(axis=0) * 1e-12 + 1e-300
+        change = float(np.max(np.abs(r.z[-1] - r.z[0]) / np.maximum(scale, floor)))
+        z, phases = r.z[-1].copy(), tuple(int(p) for p in r.phases[-1])
+        if change < tol:
+            events = tuple(replace(e, time=e.time - offset) for e in r.events)
+            return replace(r, t=t, events=events), period
+    raise AnalysisError(f"no periodic steady state after {max_periods} periods (last change "
+                        f"{change:.3g} of the state's range)")
+
+
+def _loop(run: _Run, t, steps, slopes, nu, z, phases, first: int = 0) -> EventResponse:
     N, q = t.size, len(run.elements)
     Z = np.empty((N, z.size))
     PH = np.empty((N, q), dtype=int)
@@ -597,16 +772,22 @@ def _loop(run: _Run, t, steps, slopes, nu, z, phases) -> EventResponse:
         dnu = np.concatenate([slopes[i], np.zeros_like(slopes[i]), [0.0]])
         phases, z, work = run.step(phases, z, float(t[i]), float(steps[i]), n0, dnu)
         Z[i + 1], PH[i + 1], W[i + 1] = z, phases, W[i] + work
+    return _assemble(run, t, slopes, Z, PH, W, first)
+
+
+def _assemble(run: _Run, t, slopes, Z, PH, W, first: int = 0) -> EventResponse:
+    """The forces, relative velocities and outputs on the grid, one product per mode met."""
+    N, q = t.size, len(run.elements)
+    s, M = run.modes.s, run.modes
+    n, m = s.A.shape[0], s.Bu.shape[1]
+    u = np.asarray(run.u)
+    NU = np.hstack([u, slopes[np.minimum(np.arange(N), N - 2)], np.ones((N, 1))])
     F = np.empty((N, q))
-    Wv = np.empty((N, q))
-    s = run.modes.s
-    Y = np.empty((N, s.Cy.shape[0]))
-    for i in range(N):
-        slope = slopes[min(i, N - 2)]
-        n_i = nu(i, slope)
-        mode = run.modes(tuple(int(p) for p in PH[i]))
-        F[i] = mode.Fz @ Z[i] + mode.Fnu @ n_i
-        Wv[i] = run.modes.Wz @ Z[i] + run.modes.Wnu @ n_i
-        x = Z[i, :s.A.shape[0]]
-        Y[i] = s.Cy @ x + s.Dyu @ n_i[:s.Bu.shape[1]] + s.Dyf @ F[i]
-    return EventResponse(t, Z, Y, F, Wv, PH, tuple(run.events), W[:, :q], W[:, q:])
+    codes, inverse = np.unique(PH, axis=0, return_inverse=True)
+    for c, phases in enumerate(codes):
+        rows = np.flatnonzero(inverse.ravel() == c)
+        mode = M(tuple(int(p) for p in phases))
+        F[rows] = Z[rows] @ mode.Fz.T + NU[rows] @ mode.Fnu.T
+    Wv = Z @ M.Wz.T + NU @ M.Wnu.T
+    Y = Z[:, :n] @ s.Cy.T + NU[:, :m] @ s.Dyu.T + F @ s.Dyf.T
+    return EventResponse(t, Z, Y, F, Wv, PH, run.phase_events(first), W[:, :q], W[:, q:])

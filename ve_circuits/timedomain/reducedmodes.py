@@ -1,0 +1,204 @@
+"""Exact propagation of a stick mode of a large network: held states split off, the rest modal.
+
+A mode of :mod:`ve_circuits.timedomain.friction` in which frictions stick holds
+their relative velocities at zero: those states have zero rows in ``Am`` and
+``Bm`` (*held*: constant over the piece), and the states they alone drive (a
+stuck node's position, a friction's stretch) have rows on the held states only
+(*ramps*: ``z(tau) = z0 + tau r``, ``r`` their constant derivative).  That makes
+``Am`` defective (a held velocity feeding an integrator is a Jordan block), so it
+has no eigen form, and every partial step fell back to a block exponential of the
+whole mode (a 300-state rod string: ~0.1-0.5 s each, dozens per event).
+
+Here the other states (the *core*) see the held and ramp states as an affine
+input, ``z_C' = A_CC z_C + b0 + tau b1``, and ``A_CC`` is block diagonal: a stuck
+node cuts a rod string into independent pieces.  Each connected block gets its
+own balanced eigen form, cached by its matrix (the same piece of string stuck at
+the same nodes recurs stroke after stroke), and the core is propagated exactly in
+modal coordinates, ``xi(tau) = e^(lam tau) xi0 + tau phi1 b0 + tau^2 phi2 b1``.
+A block whose eigenvectors are worse conditioned than ``limit`` makes the whole
+form None (the caller uses the block exponential).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ve_circuits.numerics.kernels import eigen_form, phi12
+
+__all__ = ["ReducedForm", "reduced_form"]
+
+_TINY = 1e-14  # a row below this times max |Am| is rounding left by the stick constraint
+
+
+@dataclass(frozen=True)
+class ReducedForm:
+    """``held``, ``ramp``, ``core`` index arrays; the core's ``lam``, ``V``, ``W`` (block
+    diagonal, as dense arrays) and the pieces of ``Am``/``Bm`` the propagation needs."""
+
+    held: np.ndarray
+    ramp: np.ndarray
+    core: np.ndarray
+    lam: np.ndarray
+    V: np.ndarray
+    W: np.ndarray
+    A_rh: np.ndarray  # ramp rows on the held states
+    B_r: np.ndarray  # ramp rows of Bm
+    A_ch: np.ndarray  # core rows on the held states
+    A_cr: np.ndarray  # core rows on the ramp states
+    B_c: np.ndarray
+    parts: tuple[np.ndarray, ...] = ()  # W.real, W.imag, V.real, V.imag (contiguous)
+
+    def propagate(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, tau: float,
+                  phis: dict | None = None) -> np.ndarray:
+        """``z(tau)`` (``phis``: a cache of ``(e^(lam tau), tau phi1, tau^2 phi2)`` by tau)."""
+        zh, zr, zc = z[self.held], z[self.ramp], z[self.core]
+        rate = self.A_rh @ zh + self.B_r @ nu0  # the ramps' constant derivative
+        out = np.empty_like(z)
+        out[self.held] = zh
+        out[self.ramp] = zr + tau * rate
+        if self.core.size:
+            got = phis.get(tau) if phis is not None else None
+            if got is None:
+                x = self.lam * tau
+                p1, p2 = phi12(x)
+                got = (np.exp(x), tau * p1, tau * tau * p2)
+                if phis is not None:
+                    if len(phis) >= 16:
+                        phis.clear()
+                    phis[tau] = got
+            e, q1, q2 = got
+            # complex products as real ones: a complex matrix-vector product through a
+            # threaded BLAS on a shared machine costs ~100x its real parts (measured)
+            Wr, Wi = self.W_parts
+            f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
+            f1 = self.A_cr @ rate + self.B_c @ dnu
+            xi = e * (Wr @ zc + 1j * (Wi @ zc)) + q1 * (Wr @ f0 + 1j * (Wi @ f0)) \
+                + q2 * (Wr @ f1 + 1j * (Wi @ f1))
+            Vr, Vi = self.V_parts
+            out[self.core] = Vr @ xi.real - Vi @ xi.imag
+        return out
+
+    def guard(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, gz: np.ndarray,
+              gnu: np.ndarray, h: float):
+        """The guard ``gz z(tau) + gnu nu(tau)`` along the piece from ``z`` as a function
+        of ``tau`` in ``[0, h]``: ``Re(sum C e^(lam tau)) + P(tau)``, set up once (a root
+        search then costs one exponential of the fast modes an evaluation, not a
+        propagation).  A mode with ``|lam| h >= 1e-3`` is ``(xi0 - alpha) e^(lam tau) +
+        alpha + beta tau`` (``beta = -b1/lam``, ``alpha = (beta - b0)/lam``); a slower one
+        its Taylor series to ``tau^6``."""
+        zh, zr, zc = z[self.held], z[self.ramp], z[self.core]
+        rate = self.A_rh @ zh + self.B_r @ nu0
+        poly = np.zeros(7)
+        poly[0] = gz[self.held] @ zh + gz[self.ramp] @ zr + gnu @ nu0
+        poly[1] = gz[self.ramp] @ rate + gnu @ dnu
+        if not self.core.size:
+            return lambda tau: float(np.polyval(poly[::-1], tau))
+        Wr, Wi = self.W_parts
+        Vr, Vi = self.V_parts
+        gc = gz[self.core]
+        c = gc @ Vr + 1j * (gc @ Vi)
+        f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
+        f1 = self.A_cr @ rate + self.B_c @ dnu
+        xi0, b0, b1 = ((Wr @ v + 1j * (Wi @ v)) for v in (zc, f0, f1))
+        lam = self.lam
+        fast = np.abs(lam) * h >= 1e-3
+        lf = lam[fast]
+        beta = -b1[fast] / lf
+        alpha = (beta - b0[fast]) / lf
+        C = c[fast] * (xi0[fast] - alpha)
+        poly[0] += float((c[fast] * alpha).sum().real)
+        poly[1] += float((c[fast] * beta).sum().real)
+        ls, cs = lam[~fast], c[~fast]
+        term = xi0[~fast]
+        series = [term, ls * term + b0[~fast]]
+        series.append((ls * series[1] + b1[~fast]) / 2)
+        for k in range(3, 7):
+            series.append(ls * series[-1] / k)
+        for k, sk in enumerate(series):
+            poly[k] += float((cs * sk).sum().real)
+        rev = poly[::-1].copy()
+
+        def g(tau: float) -> float:
+            return float((C * np.exp(lf * tau)).real.sum() + np.polyval(rev, tau))
+
+        return g
+
+    @property
+    def W_parts(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.parts[0], self.parts[1]
+
+    @property
+    def V_parts(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.parts[2], self.parts[3]
+
+
+def _blocks(A: np.ndarray) -> list[np.ndarray]:
+    """Index sets of the connected blocks of ``A``'s pattern (undirected)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    pattern = csr_matrix((A != 0) | (A.T != 0))
+    count, label = connected_components(pattern, directed=False)
+    return [np.flatnonzero(label == k) for k in range(count)]
+
+
+def _block_form(A: np.ndarray, cache: dict, limit: float):
+    import scipy.linalg as sla
+
+    key = (A.shape[0], A.tobytes())
+    if key not in cache:
+        if len(cache) >= 1024:
+            cache.clear()
+        Ab, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
+        form = eigen_form(Ab)
+        if form is None or form[3] > limit or not np.all(np.isfinite(form[0])):
+            cache[key] = None
+        else:
+            lam, Vb, Wb, _ = form
+            cache[key] = (lam, scale[:, None] * Vb, Wb / scale[None, :])
+    return cache[key]
+
+
+def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
+                 limit: float = 1e6) -> ReducedForm | None:
+    """The held/ramp/core split of a mode ``z' = Am z + Bm nu`` (``nu = [u, du/dt, 1]``,
+    ``m`` inputs), or None when a core block has no trusted eigen form.
+
+    Examples
+    --------
+    A mass held still (row 0 zero) whose position (row 1) ramps from its velocity,
+    beside a free oscillator (rows 2, 3):
+
+    >>> A = np.array([[0.0, 0, 0, 0], [1, 0, 0, 0], [0, 0, 0, 1], [0, 0, -4, 0]])
+    >>> r = reduced_form(A, np.zeros((4, 1)), 0, cache={})
+    >>> r.held.tolist(), r.ramp.tolist(), r.core.tolist()
+    ([0], [1], [2, 3])
+    >>> z = r.propagate(np.array([0.0, 1.0, 1.0, 0.0]), np.ones(1), np.zeros(1), np.pi / 4)
+    >>> [round(float(v), 12) + 0.0 for v in z]
+    [0.0, 1.0, 0.0, -2.0]
+    """
+    scale = float(np.abs(Am).max(initial=0.0)) or 1.0
+    A = np.where(np.abs(Am) <= _TINY * scale, 0.0, Am)
+    B = np.where(np.abs(Bm) <= _TINY * max(float(np.abs(Bm).max(initial=0.0)), 1e-300), 0.0,
+                 Bm)
+    held_mask = ~np.any(A != 0, axis=1) & ~np.any(B != 0, axis=1)
+    off_held = np.any(A[:, ~held_mask] != 0, axis=1)
+    ramp_mask = ~held_mask & ~off_held & ~np.any(B[:, :m] != 0, axis=1)
+    core_mask = ~(held_mask | ramp_mask)
+    held, ramp, core = (np.flatnonzero(k) for k in (held_mask, ramp_mask, core_mask))
+    lam = np.zeros(core.size, dtype=complex)
+    V = np.zeros((core.size, core.size), dtype=complex)
+    W = np.zeros_like(V)
+    Acc = A[np.ix_(core, core)]
+    for block in _blocks(Acc) if core.size else []:
+        form = _block_form(Acc[np.ix_(block, block)], cache, limit)
+        if form is None:
+            return None
+        lam[block] = form[0]
+        V[np.ix_(block, block)] = form[1]
+        W[np.ix_(block, block)] = form[2]
+    parts = tuple(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag))
+    return ReducedForm(held, ramp, core, lam, V, W, A[np.ix_(ramp, held)], B[ramp],
+                       A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core], parts)
