@@ -78,3 +78,5 @@ def test_predict_in_a_deviated_well_states_the_method_and_the_drag(tmp_path):
     assert r.returncode in (0, 1), r.stderr
     assert "Coulomb drag mu*N at every rod node" in r.stdout
     assert "drag energy per stroke" in r.stdout and "in*lbf" in r.stdout
+    # the engine line names the event engine that ran, not the valve engine's default
+    assert "engine: event engine: exact stick/slip" in r.stdout, r.stdout

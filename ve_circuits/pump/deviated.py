@@ -216,8 +216,11 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
            + ladder.top_damping * velocity + drag[0] * np.sign(velocity))
     node_drag[0] = drag[0] * 2 * well.stroke
     plunger = r.y[:, 1]
+    engine = ("event engine: exact stick/slip and valve instants (Coulomb drag at every "
+              "rod node, valves as switches)" if count or np.any(drag[1:] > 0)
+              else PredictedCard.engine)
     card = PredictedCard(well, t, u[:, 0], r.y[:, 0] + top, plunger - plunger.min(),
-                         r.y[:, 2], r.y[:, 3], r, periods)
+                         r.y[:, 2], r.y[:, 3], r, periods, engine)
     return DeviatedCard(card, float(friction), depths, normal, inc, float(node_drag.sum()),
                         node_drag, count, tvd)
 
