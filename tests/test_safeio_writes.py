@@ -376,7 +376,7 @@ def test_a_signal_mid_write_leaves_no_temporary_file(tmp_path, net, signum, inde
 # --------------------------------------------------------------------------- one writer
 
 #: Writes that are not a user's file: a deck in a private temporary folder for ngspice.
-_SCRATCH = {"analog/spice.py": 1, "analog/hydraulic.py": 1}
+_SCRATCH = {"analog/spice.py": 1, "analog/hydraulic.py": 1, "analog/behavioural.py": 1}
 
 
 def _writes(tree) -> list[tuple[int, str]]:

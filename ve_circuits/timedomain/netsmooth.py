@@ -21,8 +21,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-import sympy as sp
 
+from ve_circuits._lazy import lazy_module
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import Domain, Role, kind_for
 from ve_circuits.netlist.parser import FRAME, Element, Netlist, SourceSpec
@@ -33,6 +33,8 @@ from ve_circuits.timedomain.smooth import (
     SmoothSystem,
     simulate_smooth_system,
 )
+
+sp = lazy_module("sympy")  # the symbolic side only when a law needs it (start-up)
 
 __all__ = ["SmoothResponse", "check_smooth", "has_smooth", "simulate_smooth", "smooth_law",
            "smooth_system"]
