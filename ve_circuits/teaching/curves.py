@@ -84,9 +84,16 @@ def pzmap_data(netlist, source: str, output: str, *,
     >>> sorted(np.round(c.y, 6).tolist())
     [-2.0, 2.0]
     """
+    from ve_circuits.analysis.laplace import numeric_factors
+
+    # from the balanced realisation, never polynomial roots: np.roots of s^2 + s + 1e-300
+    # gives the pole -1e-300 as 0, and a model beyond floating point is refused
     num, den = _tf(netlist, source, output, values or {})
-    poles = np.roots(den)
-    zeros = np.roots(num) if num.size > 1 else np.zeros(0, dtype=complex)
+    factors = numeric_factors(netlist.numeric(dict(values or {})), source, output,
+                              degrees=(num.size - 1, den.size - 1))
+    poles = np.asarray(factors.poles, dtype=complex)
+    zeros = (np.asarray(factors.zeros, dtype=complex) if factors.zeros is not None
+             else np.roots(num) if num.size > 1 else np.zeros(0, dtype=complex))
     return Curve(label, poles.real, poles.imag, zeros.astype(complex))
 
 

@@ -1166,6 +1166,10 @@ def periodic_response(netlist: Netlist, *, outputs: Sequence[str] | None = None,
             return check_response(fast)
     with np.errstate(over="ignore", invalid="ignore"):  # a NaN or inf is refused below
         x0, start = _periodic_start(plan, knots)
+        if not np.all(np.isfinite(x0)):  # a load near 1e308: the start overflowed
+            raise NumericalError(
+                "the periodic steady state is not finite: its start state overflowed "
+                "floating point (inputs of at most ~1e300 in size, or scale the model's units)")
         run = _segments(plan, knots, x0, periodic=True, progress=None)
     pick = np.searchsorted(run.t, grid)
     y, u = run.y[pick], run.u[pick]

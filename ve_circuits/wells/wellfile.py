@@ -318,8 +318,8 @@ def parse_well(text: str, *, source: str = "<well>", base: Path | None = None) -
     depth = values.get("pump.depth")
     if depth is not None and rods is not None \
             and not math.isclose(rods.length, depth, rel_tol=0.02):
-        raise _fail(f"[pump] depth {depth / FT:.0f} ft differs from the rod string's length "
-                    f"{rods.length / FT:.0f} ft by more than 2 %", source,
+        raise _fail(f"[pump] depth {depth / FT:.6g} ft differs from the rod string's length "
+                    f"{rods.length / FT:.6g} ft by more than 2 %", source,
                     expected="rods that reach the pump")
     return WellFile(
         source=source, name=name, rods=rods,
