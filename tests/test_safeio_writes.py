@@ -34,6 +34,10 @@ KELVIN = str(ROOT / "netlists/kelvin.net")
 KELVIN_CARD = str(ROOT / "netlists/data/cards/kelvin_known.csv")
 DMA = str(ROOT / "netlists/materials/dma_sls.csv")
 RC = "K1 a 0 1\nD1 a 0 1\nF1 a 0 1\n"  # x(t) = 1 - exp(-t) under a unit force
+SWEEPS = str(ROOT / "tests/data/pyvisco/time_raw.csv")
+WELL = str(ROOT / "netlists/data/wells/example_unit.toml")
+UNIT_CARD = str(ROOT / "netlists/data/cards/unit_example.csv")
+LOAD = str(ROOT / "netlists/data/polished_rod_load.csv")
 ENV = {**os.environ, "MPLBACKEND": "Agg"}
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -96,6 +100,27 @@ WRITERS = [
     ("fit-material -o", ["fit-material", DMA, "--model", "zener", "-o", "OUT"], False),
     ("fit-material --plot", ["fit-material", DMA, "--model", "zener", "--plot", "OUT"], True),
     ("predict --plot", ["predict", "--steps", "200", "--plot", "OUT"], True),
+    ("master-curve --out", ["master-curve", SWEEPS, "--tref", "2.5", "--out", "OUT"], False),
+    ("master-curve --plot", ["master-curve", SWEEPS, "--tref", "2.5", "--plot", "OUT"], True),
+    ("master-curve -o", ["master-curve", SWEEPS, "--tref", "2.5", "-o", "OUT"], False),
+    ("analyze --csv", ["analyze", UNIT_CARD, "--well", WELL, "--csv", "OUT"], False),
+    ("analyze --plot", ["analyze", UNIT_CARD, "--well", WELL, "--plot", "OUT"], True),
+    ("torque --csv", ["torque", UNIT_CARD, "--well", WELL, "--csv", "OUT"], False),
+    ("torque --plot", ["torque", UNIT_CARD, "--well", WELL, "--plot", "OUT"], True),
+    ("design --csv", ["design", WELL, "--spm", "8", "--stroke", "86", "--plunger", "1.75",
+                      "--csv", "OUT"], False),
+    ("design --plot", ["design", WELL, "--spm", "8", "--stroke", "86", "--plunger", "1.75",
+                       "--plot", "OUT"], True),
+    ("bode --csv", ["bode", "{net}", "--from", "F1", "--to", "x(a)", "--csv", "OUT"], False),
+    ("bode --plot", ["bode", "{net}", "--from", "F1", "--to", "x(a)", "--plot", "OUT"], True),
+    ("pzmap --csv", ["pzmap", "{net}", "--from", "F1", "--to", "x(a)", "--csv", "OUT"], False),
+    ("pzmap --plot", ["pzmap", "{net}", "--from", "F1", "--to", "x(a)", "--plot", "OUT"], True),
+    ("loop --csv", ["loop", KELVIN, "--to", "x(top)", "--input-csv", f"F1={LOAD}", "--csv",
+                    "OUT"], False),
+    ("loop --plot", ["loop", KELVIN, "--to", "x(top)", "--input-csv", f"F1={LOAD}", "--plot",
+                     "OUT"], True),
+    ("phase --csv", ["phase", "{net}", "--node", "a", "--t-end", "1", "--csv", "OUT"], False),
+    ("phase --plot", ["phase", "{net}", "--node", "a", "--t-end", "1", "--plot", "OUT"], True),
 ]
 IDS = [name for name, _, _ in WRITERS]
 
@@ -353,8 +378,10 @@ sys.exit(main(sys.argv[1:]))
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=["TERM", "HUP"])
-@pytest.mark.parametrize("index", [6, 3], ids=["rodstring -o", "simulate --plot"])
-def test_a_signal_mid_write_leaves_no_temporary_file(tmp_path, net, signum, index):
+@pytest.mark.parametrize("name", ["rodstring -o", "simulate --plot", "master-curve --out",
+                                  "bode --csv", "torque --csv"])
+def test_a_signal_mid_write_leaves_no_temporary_file(tmp_path, net, signum, name):
+    index = IDS.index(name)
     out = tmp_path / ("out.png" if WRITERS[index][2] else "out.net")
     child = subprocess.Popen([sys.executable, "-c", _SLOW_FSYNC,
                               *argv(WRITERS[index][1], out, net)],
@@ -419,3 +446,40 @@ def test_the_scan_finds_a_writer():
     tree = ast.parse("import os\nos.replace(a, b)\nfig.savefig(p)\nopen(p, 'w')\n"
                      "Path(p).write_text(t)\ns.replace('a', 'b')\nopen(p)\n")
     assert [n for _, n in _writes(tree)] == ["replace", "savefig", "open 'w'", "write_text"]
+
+
+_BATCH = """
+import contextlib, io, json, sys
+from ve_circuits.cli.app import main
+results = []
+for argv in json.loads(sys.argv[1]):
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        try:
+            status = main(argv)
+        except SystemExit as stop:
+            status = stop.code if isinstance(stop.code, int) else 1
+    results.append([status, err.getvalue()])
+sys.__stdout__.write(json.dumps(results))
+"""
+
+
+def test_every_writer_refuses_to_replace_through_a_symlink_without_force(tmp_path, net):
+    # one child for all the writers (main(argv) each): the link's target exists, so each
+    # must stop before any work with "LINK exists" and leave the target as it was
+    import json
+
+    cases = []
+    for i, (_, template, plot) in enumerate(WRITERS):
+        real = tmp_path / f"real{i}{'.png' if plot else '.txt'}"
+        real.write_text("old\n")
+        link = tmp_path / f"link{i}{'.png' if plot else '.txt'}"
+        link.symlink_to(real)
+        cases.append(argv(template, link, net))
+    done = subprocess.run([sys.executable, "-c", _BATCH, json.dumps(cases)], capture_output=True,
+                          text=True, timeout=120, env=ENV, check=True)
+    for (name, _, plot), (status, err), i in zip(WRITERS, json.loads(done.stdout),
+                                                 range(len(WRITERS)), strict=True):
+        link = tmp_path / f"link{i}{'.png' if plot else '.txt'}"
+        assert status == 2 and f"{link} exists" in err and "Traceback" not in err, (name, err)
+        assert link.is_symlink() and link.read_text() == "old\n", name
