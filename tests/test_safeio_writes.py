@@ -483,3 +483,18 @@ def test_every_writer_refuses_to_replace_through_a_symlink_without_force(tmp_pat
         link = tmp_path / f"link{i}{'.png' if plot else '.txt'}"
         assert status == 2 and f"{link} exists" in err and "Traceback" not in err, (name, err)
         assert link.is_symlink() and link.read_text() == "old\n", name
+
+
+@pytest.mark.parametrize("command", [["demo", "--figures"], ["examples"]], ids=["demo", "examples"])
+def test_the_folder_writers_refuse_a_file_or_a_read_only_folder_before_any_work(tmp_path,
+                                                                               command):
+    afile = tmp_path / "afile"
+    afile.write_text("mine\n")
+    done = cli([*command, str(afile)])
+    refused(done, str(afile), "not a folder")
+    assert done.stdout == "" and afile.read_text() == "mine\n"  # demo printed nothing first
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o555)
+    done = cli([*command, str(locked)], modes_hold=True)
+    refused(done, str(locked))
+    assert done.stdout == "" and list(locked.iterdir()) == []

@@ -18,6 +18,7 @@ It returns the paths and a short text summary for the demo to print.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -146,6 +147,8 @@ def prepare_folder(folder: str | Path) -> Path:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as err:  # a read-only or missing place: say so, not a traceback
         raise AnalysisError(f"cannot make the folder {path}: {err.strerror or err}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise AnalysisError(f"cannot write into the folder {path}: it is not writable")
     return path
 
 

@@ -17,7 +17,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ve_circuits.demo import run_demo
+    from ve_circuits.figures import prepare_folder
 
+    if not args.no_figures:  # the folder checked before the work, not after it
+        prepare_folder(args.figures)
     run_demo(latex=args.latex, out=sys.stdout,
              figures=None if args.no_figures else Path(args.figures))
     return EXIT_OK
