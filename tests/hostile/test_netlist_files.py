@@ -46,10 +46,16 @@ def test_check_refuses_the_generic_families(cli_batch, put, h):
 
 
 # the same reader behind every other command: a few families each
-@pytest.mark.parametrize("case", ["binary", "1e301"])
+@pytest.mark.parametrize("case", ["binary", "1e301", "empty", "nan", "wrong unit", "huge file"])
 def test_every_netlist_reader_refuses_them_too(case, cli_batch, put, h):
-    text, message = GENERIC[case]
+    if case == "huge file":  # sparse, one byte over the input cap: refused by its stat
+        text, message = "", "the limit is 67108864 bytes"
+    else:
+        text, message = GENERIC[case]
     bad = put("bad.net", text).name
+    if case == "huge file":
+        with open(put("bad.net", ""), "wb") as handle:
+            handle.truncate(64 * 2**20 + 1)
     commands = sorted(set(READERS) - {"check"})
     for command, done in zip(commands, cli_batch([[c, bad, *READERS[c]] for c in commands]),
                              strict=True):
