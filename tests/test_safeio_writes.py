@@ -377,9 +377,17 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=["TERM", "HUP"])
-@pytest.mark.parametrize("name", ["rodstring -o", "simulate --plot", "master-curve --out",
-                                  "bode --csv", "torque --csv"])
+#: One writer of every command that writes a file, under SIGTERM (SIGHUP too for the first).
+SIGNALLED = ["rodstring -o", "simulate --plot", "master-curve --out", "bode --csv",
+             "torque --csv", "analog -o", "spice -o", "fit --table", "downhole --csv",
+             "fit-rods --plot", "draw -o", "material -o", "fit-material -o", "predict --plot",
+             "analyze --csv", "design --csv", "pzmap --csv", "loop --csv", "phase --csv"]
+
+
+@pytest.mark.parametrize(("name", "signum"), [
+    *[(n, signal.SIGTERM) for n in SIGNALLED],
+    *[(n, signal.SIGHUP) for n in SIGNALLED[:5]]],
+    ids=[*[f"{n}-TERM" for n in SIGNALLED], *[f"{n}-HUP" for n in SIGNALLED[:5]]])
 def test_a_signal_mid_write_leaves_no_temporary_file(tmp_path, net, signum, name):
     index = IDS.index(name)
     out = tmp_path / ("out.png" if WRITERS[index][2] else "out.net")
