@@ -234,3 +234,33 @@ def test_examples_into_a_file_or_a_read_only_folder(cli_batch, put, tmp_path, h)
     for case, done in zip(cases, cli_batch(cases), strict=True):
         h.refused(done, case[1])
     assert list(locked.iterdir()) == []
+
+
+SWEEPS = ROOT / "tests" / "data" / "pyvisco" / "time_raw.csv"
+DATA_READERS = {
+    "master-curve": lambda f: ["master-curve", f, "--tref", "20"],
+    "fit-material": lambda f: ["fit-material", f, "--model", "zener"],
+    "downhole": lambda f: ["downhole", f, "--rods", RODS, "--damping", "viscous:c=0.4"],
+    "fit-rods": lambda f: ["fit-rods", f, "--rods", RODS, "--model", "viscous"],
+    "rodstring": lambda f: ["rodstring", f, "--segments", "2", "--damping", "viscous:c=0.3"],
+    "compare": lambda f: ["compare", KELVIN, f],
+}
+
+
+def test_every_data_reader_refuses_a_file_over_the_input_cap(cli_batch, put, h):
+    # a sparse file one byte over 64 MiB: refused from its stat, before a byte is read
+    huge = _huge(put("huge.csv", "")).name
+    commands = sorted(DATA_READERS)
+    for command, done in zip(commands, cli_batch([DATA_READERS[c](huge) for c in commands]),
+                             strict=True):
+        h.refused(done, huge)
+        assert any(cap in done.err for cap in ("67108864 bytes", "1000000 bytes", "64 MiB")), (
+            command, done.err)
+
+
+def test_fit_material_counts_its_arms_before_the_fit(cli_batch, h):
+    data = ROOT / "netlists" / "materials" / "relaxation_6decades.csv"
+    over, beyond = cli_batch([["fit-material", data, "--model", "prony", "--arms", "201"],
+                              ["fit-material", data, "--model", "prony", "--max-arms", "3000"]])
+    h.refused(over, "201", "--max-arms")
+    h.refused(beyond, "--max-arms")
