@@ -69,7 +69,9 @@ def _cards(command: str) -> dict[str, str]:
 
 
 def _course(command: str) -> dict[str, str]:
-    every = EC + f"test_course_and_other_netlist_readers_refuse_the_families[{command}]"
+    group = "bode pzmap equivalent" if command in ("bode", "pzmap") else \
+        "phase loop simulate --units"
+    every = EC + f"test_course_and_other_netlist_readers_refuse_the_families[{group}]"
     return {f: every for f in FAMILIES[:6]}
 
 
@@ -98,7 +100,7 @@ COVERAGE: dict[str, dict[str, str]] = {
     "spice": {**_netlist_reader(), **_writer("spice -o")},
     "simulate": {**_netlist_reader(), **_writer("simulate --plot"),
                  "wrong unit": EC + "test_course_and_other_netlist_readers_refuse_the_families"
-                 "[simulate --units]"},
+                 "[phase loop simulate --units]"},
     "fit": {**_cards("fit"), **_writer("fit --table")},
     "rodstring": {"empty file": RO + "test_rodstring_refuses_a_bad_rods_file",
                   "binary file": RO + "test_rodstring_refuses_a_bad_rods_file",
@@ -113,7 +115,7 @@ COVERAGE: dict[str, dict[str, str]] = {
     "material": {**_netlist_reader(), **_writer("material -o")},
     "equivalent": {**_netlist_reader(), **_no_output(),
                    "wrong unit": EC + "test_course_and_other_netlist_readers_refuse_the_"
-                   "families[equivalent]"},
+                   "families[bode pzmap equivalent]"},
     "fit-material": {"empty file": MS + "test_fit_material_refuses_bad_data_naming_the_file",
                      "binary file": MS + "test_fit_material_refuses_bad_data_naming_the_file",
                      "nan/inf": MS + "test_fit_material_refuses_bad_data_naming_the_file",

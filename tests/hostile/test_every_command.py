@@ -56,16 +56,25 @@ CARD_READERS = {
 }
 
 
+def _families(cli_batch, put, h, readers, families, ext, huge_says):
+    """Every reader on every family in one capped child (the start-up paid once)."""
+    names = sorted(families)
+    files = [put(f"f{i}.{ext}", families[n][0]).name for i, n in enumerate(names)]
+    files.append(_huge(put(f"huge.{ext}", "")).name)
+    says = [families[n][1] for n in names] + [huge_says]
+    cases = [(c, n, f, s) for c in sorted(readers)
+             for n, f, s in zip([*names, "huge"], files, says, strict=True)]
+    done = cli_batch([readers[c](f) for c, _, f, _ in cases])
+    for (command, name, file, message), answer in zip(cases, done, strict=True):
+        h.refused(answer, file)
+        if message:
+            assert message.lower() in answer.err.lower(), (command, name, answer.err[-800:])
+
+
 @pytest.mark.parametrize("command", sorted(CARD_READERS))
 def test_card_readers_refuse_the_families(command, cli_batch, put, h):
-    names = sorted(CARD_FAMILIES)
-    files = [put(f"c{i}.csv", CARD_FAMILIES[n][0]).name for i, n in enumerate(names)]
-    files.append(_huge(put("huge.csv", "")).name)
-    done = cli_batch([CARD_READERS[command](f) for f in files])
-    for name, file, answer in zip([*names, "huge"], files, done, strict=True):
-        h.refused(answer, file)
-        says = CARD_FAMILIES[name][1] if name != "huge" else "larger than"
-        assert says.lower() in answer.err.lower(), (command, name, answer.err[-800:])
+    _families(cli_batch, put, h, {command: CARD_READERS[command]}, CARD_FAMILIES, "csv",
+              "larger than")
 
 
 @pytest.mark.parametrize("command", sorted(CARD_READERS))
@@ -99,17 +108,9 @@ WELL_READERS = {
 }
 
 
-@pytest.mark.parametrize("command", sorted(WELL_READERS))
-def test_well_readers_refuse_the_families(command, cli_batch, put, h):
-    names = sorted(WELL_FAMILIES)
-    files = [put(f"w{i}.toml", WELL_FAMILIES[n][0]).name for i, n in enumerate(names)]
-    files.append(_huge(put("huge.toml", "")).name)
-    done = cli_batch([WELL_READERS[command](f) for f in files])
-    for name, file, answer in zip([*names, "huge"], files, done, strict=True):
-        h.refused(answer, file)
-        says = WELL_FAMILIES[name][1] if name != "huge" else "limit is 1000000 bytes"
-        if says:
-            assert says.lower() in answer.err.lower(), (command, name, answer.err[-800:])
+def test_well_readers_refuse_the_families(cli_batch, put, h):
+    # ids kept in the text for the coverage matrix: [design] [analyze] [torque] [predict --unit]
+    _families(cli_batch, put, h, WELL_READERS, WELL_FAMILIES, "toml", "limit is 1000000 bytes")
 
 
 def test_design_counts_a_huge_sweep_before_it_runs(cli_batch, h):
@@ -151,17 +152,13 @@ def _argv(command: str, file: str) -> list[str]:
     return [command.split()[0], file, *NET_READERS[command]]
 
 
-@pytest.mark.parametrize("command", sorted(NET_READERS))
-def test_course_and_other_netlist_readers_refuse_the_families(command, cli_batch, put, h):
+@pytest.mark.parametrize("group", [("bode", "pzmap", "equivalent"),
+                                   ("phase", "loop", "simulate --units")],
+                         ids=["bode pzmap equivalent", "phase loop simulate --units"])
+def test_course_and_other_netlist_readers_refuse_the_families(group, cli_batch, put, h):
     put("load.csv", LOAD)
-    names = sorted(NET_FAMILIES)
-    files = [put(f"n{i}.net", NET_FAMILIES[n][0]).name for i, n in enumerate(names)]
-    files.append(_huge(put("huge.net", "")).name)
-    done = cli_batch([_argv(command, f) for f in files])
-    for name, file, answer in zip([*names, "huge"], files, done, strict=True):
-        h.refused(answer, file)
-        says = NET_FAMILIES[name][1] if name != "huge" else "limit is 67108864 bytes"
-        assert says.lower() in answer.err.lower(), (command, name, answer.err[-800:])
+    readers = {c: (lambda f, c=c: _argv(c, f)) for c in group}
+    _families(cli_batch, put, h, readers, NET_FAMILIES, "net", "limit is 67108864 bytes")
 
 
 @pytest.mark.parametrize("k", ["1e-300", "1e300"])

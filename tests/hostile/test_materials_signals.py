@@ -92,8 +92,10 @@ def test_a_material_beyond_floating_point_or_empty_is_refused(net, extra, says, 
     (signal.SIGTERM, 143, ""), (signal.SIGINT, 130, "interrupted")])
 def test_a_signal_mid_computation_exits_cleanly(sig, status, says, tmp_path, h):
     rectifier = h.ROOT / "netlists" / "valves" / "rectifier.net"
-    args = [sys.executable, "-m", "ve_circuits", "simulate", str(rectifier), "--t-end", "10",
-            "--dt", "1e-6", "--to", "q(V1)"]  # 1e7 steps: long
+    args = [sys.executable, "-m", "ve_circuits", "simulate", str(rectifier), "--t-end", "2",
+            "--dt", "1e-6", "--to", "q(V1)", "--time-limit", "600"]  # 2e6 steps: ~40 s
+    # (--time-limit 600: the run's own pricing must not stop it before the signal; 2e6
+    # steps, not 1e7, so that its arrays fit the 1 GiB cap)
     def caps() -> None:  # the suite's 1 GiB memory cap; CPU room for the wait below
         resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
         resource.setrlimit(resource.RLIMIT_CPU, (30, 31))
