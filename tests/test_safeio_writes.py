@@ -261,6 +261,7 @@ def test_save_plot_writes_the_format_the_name_says(tmp_path):
 
 
 @pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS], ids=IDS)
+@pytest.mark.slow
 def test_every_writer_refuses_a_folder(tmp_path, net, template, plot):
     folder = tmp_path / ("folder.png" if plot else "folder")
     folder.mkdir()
@@ -268,6 +269,7 @@ def test_every_writer_refuses_a_folder(tmp_path, net, template, plot):
 
 
 @pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS], ids=IDS)
+@pytest.mark.slow
 def test_every_writer_refuses_a_name_too_long(tmp_path, net, template, plot):
     out = tmp_path / ("x" * 300 + (".png" if plot else ".txt"))
     refused(cli(argv(template, out, net)), "cannot write", "bytes long, the file system "
@@ -275,6 +277,7 @@ def test_every_writer_refuses_a_name_too_long(tmp_path, net, template, plot):
 
 
 @pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS], ids=IDS)
+@pytest.mark.slow
 def test_every_writer_refuses_a_read_only_folder(tmp_path, net, template, plot):
     locked = tmp_path / "locked"
     locked.mkdir(mode=0o555)
@@ -286,6 +289,7 @@ def test_every_writer_refuses_a_read_only_folder(tmp_path, net, template, plot):
 
 @pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS if p],
                          ids=[n for n, _, p in WRITERS if p])
+@pytest.mark.slow
 def test_every_plot_refuses_an_unknown_extension(tmp_path, net, template, plot):
     out = tmp_path / "card.xyz"
     refused(cli(argv(template, out, net)), "'.xyz' is not a plot format", ".png, .svg")
@@ -294,6 +298,7 @@ def test_every_plot_refuses_an_unknown_extension(tmp_path, net, template, plot):
 
 @pytest.mark.parametrize("mask", [0o022, 0o077])
 @pytest.mark.parametrize("template", [WRITERS[6][1], WRITERS[10][1]], ids=["text", "plot"])
+@pytest.mark.slow
 def test_the_command_line_writes_with_the_users_umask(tmp_path, net, mask, template):
     out = tmp_path / ("out.svg" if template[0] == "draw" else "out.net")
     done = cli(argv(template, out, net), umask=mask)
@@ -301,6 +306,7 @@ def test_the_command_line_writes_with_the_users_umask(tmp_path, net, mask, templ
     assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~mask
 
 
+@pytest.mark.slow
 def test_the_command_line_writes_through_a_symlink(tmp_path, net):
     real = tmp_path / "real.net"
     real.write_text("old\n")
@@ -312,6 +318,7 @@ def test_the_command_line_writes_through_a_symlink(tmp_path, net):
     assert link.is_symlink() and ".subckt" in real.read_text().lower()
 
 
+@pytest.mark.slow
 def test_a_plot_is_written_in_the_format_its_name_says(tmp_path, net):
     svg = tmp_path / "x.svg"
     assert cli(argv(WRITERS[3][1], svg, net)).returncode == 0
@@ -350,6 +357,7 @@ def test_the_same_file_twice_is_refused(tmp_path, net, options):
     assert not Path(same).exists()
 
 
+@pytest.mark.slow
 def test_two_concurrent_writers_one_wins(tmp_path, net):
     out = tmp_path / "rods.net"
     command = [sys.executable, "-m", "ve_circuits", *argv(WRITERS[6][1], out, net)]
@@ -388,6 +396,7 @@ SIGNALLED = ["rodstring -o", "simulate --plot", "master-curve --out", "bode --cs
     *[(n, signal.SIGTERM) for n in SIGNALLED],
     *[(n, signal.SIGHUP) for n in SIGNALLED[:5]]],
     ids=[*[f"{n}-TERM" for n in SIGNALLED], *[f"{n}-HUP" for n in SIGNALLED[:5]]])
+@pytest.mark.slow
 def test_a_signal_mid_write_leaves_no_temporary_file(tmp_path, net, signum, name):
     index = IDS.index(name)
     out = tmp_path / ("out.png" if WRITERS[index][2] else "out.net")
@@ -435,6 +444,7 @@ def _writes(tree) -> list[tuple[int, str]]:
     return found
 
 
+@pytest.mark.slow
 def test_only_the_one_writer_writes_files():
     import ast
 

@@ -157,6 +157,7 @@ def mechanical_outputs(net: vc.Netlist) -> list[str]:
 
 @pytest.mark.parametrize("path", NETLISTS, ids=[p.stem for p in NETLISTS])
 @pytest.mark.parametrize("analogy", BOTH)
+@pytest.mark.slow
 def test_shipped_netlists_same_transfer_functions(path, analogy):
     net = vc.read_netlist(path)
     an = electrical_analogue(net, analogy=analogy)
@@ -230,6 +231,7 @@ def networks(draw) -> str:
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(networks(), st.sampled_from(BOTH))
+@pytest.mark.slow
 def test_random_networks_same_transfer_functions(text, analogy):
     net = vc.parse_netlist(text)
     an = electrical_analogue(net, analogy=analogy)
@@ -436,6 +438,7 @@ def electrical_outputs(circuit: vc.Netlist) -> list[str]:
 
 @pytest.mark.parametrize("path", NETLISTS, ids=[p.stem for p in NETLISTS])
 @pytest.mark.parametrize("analogy", BOTH)
+@pytest.mark.slow
 def test_circuit_outputs_read_from_the_mechanism(path, analogy):
     # The way back: a circuit's voltages, currents and charges computed on its
     # mechanical model equal the circuit's own transfer functions.
@@ -449,6 +452,7 @@ def test_circuit_outputs_read_from_the_mechanism(path, analogy):
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(networks(), st.sampled_from(BOTH))
+@pytest.mark.slow
 def test_random_circuit_outputs_read_from_the_mechanism(text, analogy):
     circuit = to_electrical(vc.parse_netlist(text), analogy=analogy)
     back = mechanical_analogue(circuit, analogy=analogy)

@@ -23,6 +23,7 @@ def test_the_deck_states_its_approximations_and_writes_the_laws_as_products():
 
 
 @pytest.mark.skipif(shutil.which("ngspice") is None, reason="ngspice is not installed")
+@pytest.mark.slow
 def test_ngspice_runs_the_deck_and_matches_the_smooth_engine():
     """A Duffing mass with a quadratic-drag dashpot, coupled to a second mass: ngspice's
     trapezoidal integration of the B-source deck against Radau, to 1e-4 of each range."""

@@ -124,6 +124,7 @@ def test_leaking_valve_with_opening_pressure_shows_the_stated_approximation():
 
 
 @needs_ngspice
+@pytest.mark.slow
 def test_spice_cli_runs_a_valve_deck(tmp_path):
     path = tmp_path / "pump.net"
     path.write_text(PUMP)
@@ -164,6 +165,7 @@ def test_force_voltage_pump_with_valves_agrees_with_ngspice():
     _as_measured(max(rel), "force–voltage deck of the leaking pump")
 
 
+@pytest.mark.slow
 def test_analog_cli_writes_the_circuit_of_a_pump(tmp_path):
     path = tmp_path / "pump.net"
     path.write_text(PUMP)

@@ -161,6 +161,7 @@ def test_valve_round_trip_is_the_same_network_in_every_valve_state(name, analogy
                                        expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
 
 
+@pytest.mark.slow
 def test_cli_round_trip_and_check_as_a_user_runs_them(tmp_path):
     deck = tmp_path / "pump.cir"
     back = tmp_path / "pump.net"
@@ -261,6 +262,7 @@ def test_bad_deck_is_refused_at_its_line(case, tmp_path, capsys):
     assert f"{path}:{line}: error: " in err_text
 
 
+@pytest.mark.slow
 def test_lone_g_refused_by_the_cli_as_a_subprocess(tmp_path):
     path = tmp_path / "lone.cir"
     path.write_text("* hand-written\nC1 a 0 2\nG1 a 0 h 0 0.01\nR1 h 0 1e9\n")

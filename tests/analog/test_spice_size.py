@@ -74,6 +74,7 @@ def test_600_segment_ladder_runs_in_ngspice_and_matches(tmp_path: Path):
     assert elapsed < 240, elapsed
 
 
+@pytest.mark.slow
 def test_uniform_comparison_of_large_decks_agrees_with_the_exact_one(monkeypatch):
     """Above UNIFORM_REFERENCE_STATES the check compares at uniform times with ngspice's
     output interpolated; on a 150-segment ladder both ways give the same verdict, and the

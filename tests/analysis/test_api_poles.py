@@ -40,6 +40,7 @@ def stiffness(springs: list[float]) -> np.ndarray:
     return K
 
 
+@pytest.mark.slow
 def test_uniform_50_mass_chain_poles_closed_form() -> None:
     # fixed-fixed chain, m = k = 1: w_j = 2 sin(j pi / (2 (N + 1))), poles +-i w_j
     n = 50

@@ -57,6 +57,7 @@ def test_finite_gains_are_still_numbers(capsys):
     assert json.loads(capsys.readouterr().out)["dc_gain"] == "1/4"
 
 
+@pytest.mark.slow
 def test_factored_numeric_output_of_a_free_chain(tmp_path):
     """80 states (above the exact-coefficient limit): the factored form, as a user runs it.
     x of the free chain has the rigid body's double pole, v a single one."""

@@ -177,6 +177,7 @@ def test_a_dense_step_beyond_the_memory_budget_is_refused_before_it_runs(monkeyp
     assert "GMRES" in tr.periodic_response(pulse, outputs=["x(n1)"], dt=0.01).start
 
 
+@pytest.mark.slow
 def test_blocked_tridiagonal_eigenvectors_are_orthonormal_eigenvectors():
     """The blocked eigenvectors (twisted factorisations refined by Rayleigh-Ritz) of a
     uniform chain, whose top and bottom eigenvalues crowd together (gaps ~ 1/n^2), against

@@ -184,6 +184,7 @@ def test_kelvin_in_its_natural_orientation():
     assert state_space(net, outputs=["x(mid)"]).order == 3
 
 
+@pytest.mark.slow
 def test_two_cells_driven_by_a_velocity_source():
     # lcapy's state space for this did not finish in 600 s.
     m1, m2, k1, k2, c1, c2 = sp.symbols("m1 m2 k1 k2 c1 c2")

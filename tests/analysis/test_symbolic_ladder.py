@@ -300,6 +300,7 @@ def _rebuild(lines: list[list[str]], num: str, den: str) -> sp.Expr:
     return sp.sympify(num, locals=names) / sp.sympify(den, locals=names)
 
 
+@pytest.mark.slow
 def test_cli_prints_the_nested_form_of_a_big_ladder_and_expands_on_request(tmp_path):
     run = _tf(tmp_path, ladder(6), "--from", "F1", "--to", "v(n6)")
     assert run.returncode == 0, run.stderr
@@ -320,6 +321,7 @@ def test_cli_prints_the_nested_form_of_a_big_ladder_and_expands_on_request(tmp_p
     assert rebuilt.subs(point) == exact.subs(point)
 
 
+@pytest.mark.slow
 def test_cli_keeps_the_expanded_form_of_a_small_ladder_and_of_numbers(tmp_path):
     small = _tf(tmp_path, ladder(3), "--from", "F1", "--to", "v(n3)")
     assert small.returncode == 0 and "nested" not in small.stdout and "D3" not in small.stdout

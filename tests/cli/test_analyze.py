@@ -90,6 +90,7 @@ def test_impossible_intake_exits_1(tmp_path):
     assert "below vacuum" in r.stdout
 
 
+@pytest.mark.slow
 def test_csv_and_plot_written_and_not_overwritten(tmp_path):
     csv, plot = tmp_path / "a.csv", tmp_path / "a.png"
     r = run(CARD, "--well", WELL, "--csv", csv, "--plot", plot)
@@ -195,6 +196,7 @@ def test_a_folder_without_cards_is_refused(tmp_path):
     assert_refused(run(tmp_path, "--well", WELL), "no card files")
 
 
+@pytest.mark.slow
 def test_a_well_with_a_unit_gets_the_gearbox_section_of_the_torque_command():
     # The example unit is overloaded at 8 SPM (the torque command says so): analyze prints
     # the same torque section after the card analysis and exits 1 for it.

@@ -220,6 +220,7 @@ def test_the_stroke_refusal_gives_inches_once(unit, shown):
     assert shown in str(err.value)
 
 
+@pytest.mark.slow
 def test_material_plot_of_a_symbolic_network_is_refused_first_saying_numeric(tmp_path, capsys):
     # before: the report was printed, then 'give the parameters numbers first: c0, k, k0,
     # m' (exit 2) without naming --numeric; kelvin.net has .param values for all four

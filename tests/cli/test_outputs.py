@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 import sympy as sp
 
 from ve_circuits.cli.app import main
@@ -95,6 +96,7 @@ def test_unknown_param_and_bad_param_syntax(capsys):
     assert "NAME=VALUE" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_demo_prints_both_models_and_the_verdicts(capsys):
     assert main(["demo", "--no-figures"]) == 0
     text = capsys.readouterr().out

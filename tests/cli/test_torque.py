@@ -20,6 +20,7 @@ def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
                           text=True, timeout=120, cwd=cwd)
 
 
+@pytest.mark.slow
 def test_torque_report_in_oilfield_units_with_every_assumption(tmp_path):
     out = run("torque", str(CARD), "--well", str(WELL), "--csv", str(tmp_path / "t.csv"),
               "--plot", str(tmp_path / "t.png"))
@@ -52,6 +53,7 @@ def test_torque_report_in_oilfield_units_with_every_assumption(tmp_path):
     assert again.returncode == 2 and "--force" in again.stderr
 
 
+@pytest.mark.slow
 def test_the_unit_is_read_from_a_json_exports_surface_unit_block(tmp_path):
     lines = [ln.split(",") for ln in CARD.read_text().splitlines() if ln[:1].isdigit()]
     export = {"time": [float(r[0]) for r in lines], "position": [float(r[1]) for r in lines],
@@ -118,6 +120,7 @@ def test_bad_options_and_no_unit_exit_2(tmp_path):
     assert none.returncode == 2 and "no pumping unit" in none.stderr
 
 
+@pytest.mark.slow
 def test_downhole_times_a_card_by_position_with_the_unit(tmp_path):
     lines = CARD.read_text().splitlines()
     head = [ln for ln in lines if ln.startswith("#")]

@@ -216,6 +216,7 @@ def test_cli_checks_the_analogue_decks_it_writes(tmp_path):
     assert code == 0 and "1 state" in out
 
 
+@pytest.mark.slow
 def test_cli_draw_as_a_user_runs_it(tmp_path):
     r = subprocess.run([sys.executable, "-m", "ve_circuits", "draw", str(NETS / "kelvin.net"),
                         "--analogy", "force-voltage"], cwd=tmp_path, capture_output=True,

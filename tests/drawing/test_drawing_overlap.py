@@ -352,6 +352,7 @@ def test_the_last_resort_gives_every_node_a_row_of_its_own():
     assert rows[FRAME] == 0 and sorted(rows.values()) == list(range(len(net.nodes)))
 
 
+@pytest.mark.slow
 def test_cli_draws_the_bridge_and_says_how(tmp_path):
     import subprocess
     import sys

@@ -71,6 +71,7 @@ def test_valve_symbol_and_label():
     assert hv2.nodes == ("c", "out")
 
 
+@pytest.mark.slow
 def test_draw_cli_writes_the_plunger_schematic(tmp_path):
     path = tmp_path / "pump.net"
     path.write_text(PUMP)
@@ -104,6 +105,7 @@ def test_steps_of_a_plunger_write_the_transformer_relations_and_give_the_state_s
     assert sp.simplify(d.B - sp.Matrix([1 / m, 0, 0])) == sp.zeros(3, 1)
 
 
+@pytest.mark.slow
 def test_ss_steps_cli_takes_a_plunger(tmp_path):
     path = tmp_path / "mixed.net"
     path.write_text(MIXED)

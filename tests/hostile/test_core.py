@@ -102,6 +102,7 @@ def test_devices_are_refused(device: str, tmp_path: Path,
     refused(status, err, f"{net}:3: error:", "device")
 
 
+@pytest.mark.slow
 def test_csv_source_from_a_device_or_fifo(tmp_path: Path) -> None:
     os.mkfifo(tmp_path / "pipe.csv")
     for name in ("/dev/zero", "pipe.csv"):
@@ -309,6 +310,7 @@ def test_check_counts_states_like_the_state_space(monkeypatch: pytest.MonkeyPatc
     assert all(s in out for s in full.states)
 
 
+@pytest.mark.slow
 def test_symbolic_budget_names_the_numeric_alternative(tmp_path: Path) -> None:
     lines = []
     for i in range(1, 11):
@@ -477,6 +479,7 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+@pytest.mark.slow
 def test_sigterm_mid_write_leaves_old_or_complete(tmp_path: Path) -> None:
     net = write(tmp_path, "rc.net", RC)
     target = write(tmp_path, "out.csv", "old,complete\n")

@@ -19,6 +19,7 @@ def _chain(n: int, *, symbolic: bool) -> str:
     return "\n".join([*lines, f"K{n} n{n} 0 1", "F1 n0 0 1"]) + "\n"
 
 
+@pytest.mark.slow
 def test_a_valve_simulation_stops_at_its_time_limit(cli, h):
     # 1e7 steps of a switching network: far more than 2 s.  Priced from its first 20,000
     # steps (it would take about ...) or, if the start-up ate the 2 s, stopped at the limit.
@@ -29,6 +30,7 @@ def test_a_valve_simulation_stops_at_its_time_limit(cli, h):
     assert done.out == ""
 
 
+@pytest.mark.slow
 def test_a_long_valve_run_is_priced_before_it_is_spent(cli, put, h):
     # a valve switching twice every 50 steps (a 20 kHz pressure on a leaky chamber) over 1e6
     # steps: milliseconds a switch, minutes in all.  Priced from its first 20,000 steps and
@@ -41,6 +43,7 @@ def test_a_long_valve_run_is_priced_before_it_is_spent(cli, put, h):
     assert done.seconds < 30
 
 
+@pytest.mark.slow
 def test_ss_steps_stops_at_its_time_limit(cli, put, h):
     net = put("chain40.net", _chain(40, symbolic=True))
     h.refused(cli("ss", net.name, "--steps", "--time-limit", "1"), "within 1 s", "--numeric")
@@ -78,6 +81,7 @@ def test_the_time_limit_is_the_budget_by_default():
     assert parser.parse_args([]).time_limit == LONG_BUDGET
 
 
+@pytest.mark.slow
 def test_periodic_on_an_undamped_oscillator_advises_damping(cli, put, h):
     net = put("osc.net", "M1 a 1\nK1 a 0 1\nF1 a 0 SIN(0 1 1)\n")
     done = cli("simulate", net.name, "--periodic", "--t-end", "1")

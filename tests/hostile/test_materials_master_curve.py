@@ -57,6 +57,7 @@ def test_a_reference_temperature_no_sweep_has_is_refused(cli, put, h):
     h.refused(cli("master-curve", "good.csv", "--tref", "nan"), "--tref")
 
 
+@pytest.mark.slow
 def test_outputs_a_directory_or_an_existing_file_through_a_symlink(cli, put, h, tmp_path):
     put("good.csv", GOOD)
     (tmp_path / "adir").mkdir()
@@ -71,6 +72,7 @@ def test_outputs_a_directory_or_an_existing_file_through_a_symlink(cli, put, h, 
     h.refused(cli("master-curve", "loop.csv", "--tref", "20"), "loop.csv")
 
 
+@pytest.mark.slow
 def test_a_broken_shift_comment_in_a_master_curve_is_refused(cli, put, h):
     body = "t [s], G [Pa]\n" + "".join(f"{10 ** k:g}, {1e6 + 1e7 / (1 + 10 ** k):.9g}\n"
                                         for k in range(-3, 5))

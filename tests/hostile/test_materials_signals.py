@@ -82,6 +82,7 @@ def test_a_lone_dashpot_on_a_tiny_specimen_has_q_equal_c_l_over_a_s(cli, put):
     # a dashpot of zero damping is left out: nothing between the ports (was Q = 0, -oo)
     ("D1 a 0 0\n", (), "carries no force"),
 ])
+@pytest.mark.slow
 def test_a_material_beyond_floating_point_or_empty_is_refused(net, extra, says, cli, put, h):
     done = cli("material", put("m.net", net).name, "--port", "a,0", *extra)
     h.refused(done, says)
@@ -90,6 +91,7 @@ def test_a_material_beyond_floating_point_or_empty_is_refused(net, extra, says, 
 
 @pytest.mark.parametrize(("sig", "status", "says"), [
     (signal.SIGTERM, 143, ""), (signal.SIGINT, 130, "interrupted")])
+@pytest.mark.slow
 def test_a_signal_mid_computation_exits_cleanly(sig, status, says, tmp_path, h):
     rectifier = h.ROOT / "netlists" / "valves" / "rectifier.net"
     args = [sys.executable, "-m", "ve_circuits", "simulate", str(rectifier), "--t-end", "2",

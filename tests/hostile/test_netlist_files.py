@@ -35,6 +35,7 @@ GENERIC = {
 }
 
 
+@pytest.mark.slow
 def test_check_refuses_the_generic_families(cli_batch, put, h):
     # every family in one child (the start-up paid once); each case its own file
     cases = sorted(GENERIC)
@@ -47,6 +48,7 @@ def test_check_refuses_the_generic_families(cli_batch, put, h):
 
 # the same reader behind every other command: a few families each
 @pytest.mark.parametrize("case", ["binary", "1e301", "empty", "nan", "wrong unit", "huge file"])
+@pytest.mark.slow
 def test_every_netlist_reader_refuses_them_too(case, cli_batch, put, h):
     if case == "huge file":  # sparse, one byte over the input cap: refused by its stat
         text, message = "", "the limit is 67108864 bytes"
@@ -147,6 +149,7 @@ def test_include_root_in_the_api(tmp_path):
                       include_root=str(tmp_path / "root"))
 
 
+@pytest.mark.slow
 def test_a_param_chain_is_arithmetic_in_check(cli, put):
     # p_i = (p_{i-1} + q)(p_{i-1} + r): p0 = 3, q = 1, r = 2 give 20, 462, 214832, ...
     lines = [".param q=1 r=2 p0=3"] + [f".param p{i}={{(p{i - 1}+q)*(p{i - 1}+r)}}"

@@ -31,6 +31,7 @@ def test_predict_refuses_a_gas_no_chamber_has(args, says, cli, h):
     ("D1 a 0 poly=-0.5", ["net:2", ">= 0"]),
     ("D1 a 0 table=-1:-1,1:2", ["net:2", "through velocity 0"]),
 ])
+@pytest.mark.slow
 def test_nonlinear_spring_and_dashpot_bad_lines(line, says, cli, h, tmp_path):
     net = tmp_path / "bad.net"
     net.write_text(f"M1 a 1\n{line}\nF1 a 0 1\n")
@@ -45,6 +46,7 @@ def test_a_table_file_that_turns_back_is_refused_at_its_own_line(cli, h, tmp_pat
     h.refused(cli("simulate", str(net), "--t-end", "1"), "k.csv:5", "not strictly increasing")
 
 
+@pytest.mark.slow
 def test_a_table_file_with_a_bad_row_or_missing(cli, h, tmp_path):
     (tmp_path / "k.csv").write_text("e,f\n0,0\n0.01,ten\n")
     net = tmp_path / "bad.net"
@@ -64,12 +66,14 @@ def test_a_table_file_with_a_bad_row_or_missing(cli, h, tmp_path):
     ("R1 a 0 quad=-1", ["net:3", "quad"]),
     ("R1 a 0 quad=1e9 lam=-5", ["net:3", "lam"]),
 ])
+@pytest.mark.slow
 def test_gas_chamber_and_orifice_bad_lines(line, says, cli, h, tmp_path):
     net = tmp_path / "bad.net"
     net.write_text(f".domain hydraulic\nQ1 a 0 1e-6\n{line}\nR9 a 0 1e9\n")
     h.refused(cli("simulate", str(net), "--t-end", "1"), *says)
 
 
+@pytest.mark.slow
 def test_ss_and_spice_refuse_a_smooth_kind_with_the_reason(cli, h, tmp_path):
     net = tmp_path / "duffing.net"
     net.write_text("M1 a 1\nK1 a 0 poly=100,0,1e4\nF1 a 0 1\n")

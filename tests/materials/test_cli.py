@@ -11,6 +11,8 @@ import sys
 from contextlib import redirect_stderr, redirect_stdout
 from pathlib import Path
 
+import pytest
+
 from ve_circuits.cli.app import main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -33,6 +35,7 @@ def run(*argv: str, cwd: Path, monkeypatch) -> subprocess.CompletedProcess:
     return subprocess.CompletedProcess(argv, code, out.getvalue(), err.getvalue())
 
 
+@pytest.mark.slow
 def test_fit_a_standard_linear_solid_to_a_dma_csv_is_one_command(tmp_path):
     r = cli("fit-material", str(DATA / "dma_sls.csv"), "--model", "zener", "--json",
             "--plot", "fit.png", cwd=tmp_path)
@@ -49,6 +52,7 @@ def test_fit_a_standard_linear_solid_to_a_dma_csv_is_one_command(tmp_path):
     assert again.returncode == 2 and "exists; not overwriting" in again.stderr
 
 
+@pytest.mark.slow
 def test_prony_arms_auto_and_refused(tmp_path, monkeypatch):
     r = run("fit-material", str(DATA / "relaxation_6decades.csv"), "--model", "prony",
             cwd=tmp_path, monkeypatch=monkeypatch)

@@ -52,6 +52,7 @@ def test_the_blocks_have_the_programs_syntax():
         ["1", "7"]
 
 
+@pytest.mark.slow
 def test_fit_material_exports_and_refuses_hostile_input(tmp_path):
     def run(*argv):
         return subprocess.run([sys.executable, "-m", "ve_circuits", *argv], cwd=tmp_path,

@@ -29,6 +29,7 @@ def noisy(y: np.ndarray, sigma: float, seed: int) -> np.ndarray:
     return y * np.exp(sigma * np.random.default_rng(seed).standard_normal(y.size))
 
 
+@pytest.mark.slow
 def test_six_decade_relaxation_recovers_three_arms_and_picks_three():
     t = np.logspace(-3, 3, 61)
     data = MaterialData("relaxation", t, noisy(relaxation(t), 0.01, 7), None, ("t [s]", "G [Pa]"))

@@ -312,6 +312,7 @@ def test_strain_and_stress_that_both_vary_are_neither_test():
         parse_material_data(text, source="ramp.csv")
 
 
+@pytest.mark.slow
 def test_fit_material_recovers_a_standard_solid_from_strain_and_stress_columns(tmp_path):
     """A creep test of the standard linear solid (E0 10 MPa, E1 990 MPa, eta1 99 MPa s)
     written as time, strain [%], stress [MPa], 2 MPa held; its compliance in closed form

@@ -97,6 +97,7 @@ SIZES = [6, 12, 20, pytest.param(40, marks=pytest.mark.slow)]
 
 
 @pytest.mark.parametrize("n", SIZES)
+@pytest.mark.slow
 def test_material_gives_the_exact_creep_of_an_n_arm_fit(n, tmp_path):
     fit = series_fit(n)
     assert fit.arms == n
@@ -111,6 +112,7 @@ def test_material_gives_the_exact_creep_of_an_n_arm_fit(n, tmp_path):
 
 
 @pytest.mark.parametrize("n", SIZES)
+@pytest.mark.slow
 def test_equivalent_gives_the_kelvin_chain_of_an_n_arm_fit(n, tmp_path):
     fit = series_fit(n)
     path = tmp_path / f"fit{n}.net"

@@ -42,6 +42,7 @@ def test_a_sign_change_gets_a_symmetric_log_axis():
     assert ax.get_yscale() == "symlog"
 
 
+@pytest.mark.slow
 def test_material_figure_of_a_network_in_pascal(tmp_path):
     net = parse_netlist(".include ve:models.lib\nX1 a 0 ZENER E0=10 E1=990 eta1=99")
     mat = material_functions(net, "a,0", geometry=Geometry(area=1e-6, length=1.0))

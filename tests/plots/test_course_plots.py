@@ -129,6 +129,7 @@ def test_bad_sweeps_are_refused_with_the_form(sweep, tmp_path):
     ("bode", ["--from", "F1", "--to", "x(top)"]), ("pzmap", ["--from", "F1", "--to", "x(top)"]),
     ("phase", ["--node", "top", "--t-end", "20"])])
 @pytest.mark.parametrize("net", ["kelvin.net", "maxwell.net", "generalized.net"])
+@pytest.mark.slow
 def test_every_plot_on_the_shipped_models(command, extra, net, tmp_path):
     run = _run(command, str(NETS / net), *extra, "--plot", "out.png", cwd=tmp_path)
     assert run.returncode == 0, run.stderr

@@ -19,6 +19,7 @@ from ve_circuits.timedomain.timeresponse import simulate
 NETS = Path(__file__).resolve().parents[2] / "netlists"
 
 
+@pytest.mark.slow
 def test_import_chooses_no_backend():
     # In a fresh interpreter with no MPLBACKEND, importing the plotting modules
     # must leave the backend to matplotlib: a notebook's inline backend is only
@@ -84,6 +85,7 @@ def test_step_responses_overlaid():
     assert len(ax.lines) == 2 and ax.get_title() == "steps"
 
 
+@pytest.mark.slow
 def test_demo_figures(tmp_path):
     out = write_demo_figures(tmp_path / "demo-output", dt=0.02)
     assert [p.name for p in out.paths] == list(FIGURE_NAMES)

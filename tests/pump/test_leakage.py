@@ -47,6 +47,7 @@ def _leading(expr, order):
     return sp.simplify(sp.series(expr, t, 0, order).removeO())
 
 
+@pytest.mark.slow
 def test_narrow_gap_limit_of_the_exact_annulus_gives_the_papers_four_terms():
     flow, force = _annulus_exact()
     delta = a * t

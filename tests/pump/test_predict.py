@@ -348,6 +348,7 @@ def _cli(*args, cwd=None):
                           text=True, timeout=120, cwd=cwd)
 
 
+@pytest.mark.slow
 def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path):
     png = tmp_path / "card.png"
     run = _cli("predict", "--steps", "1000", "--plot", str(png))
@@ -469,6 +470,7 @@ def test_tapered_string_obeys_the_mean_load_law_and_the_quasi_static_hand_values
         well_hand_estimate(w)
 
 
+@pytest.mark.slow
 def test_cli_predict_takes_a_tapered_string_from_a_rods_file(tmp_path):
     from pathlib import Path
 

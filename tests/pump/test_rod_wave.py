@@ -130,6 +130,7 @@ def both():
     return well, predict_card(well, steps=2000), _fd_card(well)
 
 
+@pytest.mark.slow
 def test_lumped_card_matches_the_wave_equation_solved_independently(both):
     """20 lumped segments against the 100-cell continuum: loads within 0.5 %, shape within
     1 % of the load range everywhere, plunger stroke within 0.2 in."""
@@ -176,6 +177,7 @@ def test_typical_well_against_the_classical_hand_estimates(both):
     assert load.min() == pytest.approx(h.wave_mprl, rel=0.01)
 
 
+@pytest.mark.slow
 def test_the_data_card_well_engine_is_closer_to_the_continuum_than_the_old_rk4_ladder():
     """netlists/data/cards: the crank-driven well whose CSV the old RK4 loop made with a
     bottom-lumped ladder.  The engine's card (the rod-string generator's lumping, 20

@@ -40,6 +40,7 @@ def test_the_notebooks_are_there():
 
 
 @pytest.mark.parametrize("path", sorted(NOTEBOOKS.glob("*.ipynb")), ids=lambda p: p.name)
+@pytest.mark.slow
 def test_notebook_runs_in_a_kernel_and_shows_its_figures(path, tmp_path, monkeypatch):
     monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's own (inline) backend
     copy = tmp_path / path.name

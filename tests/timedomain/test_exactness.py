@@ -336,6 +336,7 @@ def _scale(y):
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                     HealthCheck.filter_too_much])
 @given(data=st.data())
+@pytest.mark.slow
 def test_simulation_matches_expm_reference(data):
     text, refs, outputs = data.draw(networks())
     net, ss = _system(text, outputs)

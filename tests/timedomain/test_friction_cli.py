@@ -68,6 +68,7 @@ def test_linear_only_commands_refuse_friction_with_the_reason(tmp_path):
     assert r.returncode == 2 and f"{net}:3: error: Coulomb friction Y1" in r.stderr
 
 
+@pytest.mark.slow
 def test_simulate_and_check_run_friction(tmp_path):
     net = tmp_path / "f.net"
     net.write_text("M1 a 1\nK1 a 0 100\nY1 a 0 Fs=1\nF1 a 0 2\n")

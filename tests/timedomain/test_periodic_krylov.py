@@ -63,6 +63,7 @@ def test_the_modal_products_are_the_matrix_exponential():
     "F1 n1 0 PULSE(0 1 0.3 0 0.5 1.1 4)",  # jumps: the run is cut at both edges
     "F1 n1 0 0\nF2 n3 0 SIN(0.1 0.5 0.5)",  # a periodic series plus a sine generator
 ])
+@pytest.mark.slow
 def test_gmres_start_matches_the_dense_start_at_400_states(sources, monkeypatch):
     net = parse_netlist(_ladder(200, sources))
     inputs = {"F1": wf.Series(*KNOTS, periodic=True)} if "F2" in sources else None
@@ -114,6 +115,7 @@ def _fourier(k: np.ndarray) -> np.ndarray:
     return (e[:, 1:] - e[:, :-1]) @ slope / (T * w**2)
 
 
+@pytest.mark.slow
 def test_1000_segment_ladder_matches_an_independent_harmonic_solution():
     N = 1000
     net = parse_netlist(_ladder(N, "F1 n1 0 0\nF2 n3 0 SIN(0.1 0.5 0.5)"))
@@ -166,6 +168,7 @@ def test_a_mode_nearly_resonant_with_the_period_is_refused_by_name():
     assert np.linalg.norm(start.x0 - want) <= 1e-6 * np.linalg.norm(want)  # normwise
 
 
+@pytest.mark.slow
 def test_verbose_names_the_periodic_start(tmp_path):
     path = tmp_path / "ladder.net"
     path.write_text(_ladder(200, "F1 n1 0 PULSE(0 1 0.3 0 0.5 1.1 4)") + "\n")
@@ -176,6 +179,7 @@ def test_verbose_names_the_periodic_start(tmp_path):
     assert "periodic start: sparse GMRES" in done.stderr and "residual" in done.stderr
 
 
+@pytest.mark.slow
 def test_a_large_model_without_classical_damping_is_refused_with_the_reason():
     # 2,700 segments (5,400 states, sparse) with dashpots not in proportion to the masses:
     # no banded modes, so no GMRES start; the dense start is refused by the budget
@@ -186,6 +190,7 @@ def test_a_large_model_without_classical_damping_is_refused_with_the_reason():
         periodic_response(parse_netlist(text), outputs=["x(n2)"], period=T, dt=4e-2)
 
 
+@pytest.mark.slow
 def test_stiff_rod_units_are_not_mistaken_for_marginal_poles():
     # rod-string numbers: k = 2e8 N/m per segment puts 2e8 in A (spring-force states), the
     # poles have Re = -0.3 /s (e^{-0.3} per 1 s period): the rule |Re lam| T <= 1e-9 ||A|| T
@@ -204,6 +209,7 @@ def test_stiff_rod_units_are_not_mistaken_for_marginal_poles():
     np.testing.assert_allclose(r.y / scale, last / scale, rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_blocked_modes_start_satisfies_the_periodic_condition_by_expm_multiply():
     # 4,100 modes: the eigenvectors come in blocks (banded.BLOCKED_FROM); the condition
     # (I - e^{A T}) x0 = b is checked with scipy's expm_multiply on the sparse A (no modes)

@@ -45,6 +45,7 @@ def _duffing_taylor(t_end, h, *, m, c, k, k3, f0, w, x0, order=30):
     return [float(value) for value in out]
 
 
+@pytest.mark.slow
 def test_duffing_against_an_independent_taylor_integration():
     """m x'' + c x' + k x + k3 x^3 = F0 sin(2 pi f t), x(0) = 0.1, v(0) = 0 (the cubic
     term is 1x the linear one at the start): the engine against a 30th-order
@@ -152,6 +153,7 @@ def test_linear_limit_has_the_linear_elements_poles(linear, smooth):
     np.testing.assert_allclose(mine, want, rtol=0, atol=1e-12 * scale)
 
 
+@pytest.mark.slow
 def test_linear_limit_of_spring_and_dashpot_in_time():
     """And in time: the polynomial spring and dashpot against K and D on the exact LTI
     engine, to 1e-7 of the range (the integrator at rtol 1e-10)."""

@@ -68,6 +68,7 @@ def _source(t, amp=10.0, f=50.0):
     return np.column_stack((amp * np.sin(2 * math.pi * f * t), np.ones_like(t)))
 
 
+@pytest.mark.slow
 def test_half_wave_rectifier_against_solve_ivp_with_events():
     r_on, r_load, c, v_drop = 10.0, 1e3, 1e-4, 0.7
     t = np.linspace(0.0, 0.1, 801)

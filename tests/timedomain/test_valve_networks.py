@@ -115,6 +115,7 @@ def _rk4(f, x0, t_end, h):
     return np.array(ts), np.array(xs)
 
 
+@pytest.mark.slow
 def test_plunger_pump_with_two_valves_against_rk4():
     """A mass on a plunger, a chamber compliance, a standing valve from an intake and a
     leaking travelling valve to a discharge line: the hand-written ODE integrated by RK4."""
@@ -218,6 +219,7 @@ def test_leak_gives_a_pressure_path(tmp_path):
     np.testing.assert_allclose(r["p(a)"], 1e3, rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_tf_ss_refuse_and_simulate_runs(tmp_path, capsys):
     from ve_circuits.cli import main
 

@@ -143,6 +143,7 @@ def _pump_card(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize("key", list(CARDS))
+@pytest.mark.slow
 def test_every_format_gets_a_physical_downhole_card(trial, key):
     out, done = trial
     proc = done[key, "downhole"]

@@ -238,6 +238,7 @@ def run_cli(*args, cwd=ROOT):
                           capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_cli_downhole_with_plot_csv_and_the_hydraulic_criterion(tmp_path):
     card = "netlists/data/cards/rodstring_20seg.csv"
     rods = "netlists/data/rods/rodstring_20seg.toml"

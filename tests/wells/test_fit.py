@@ -197,6 +197,7 @@ def test_kelvin_and_maxwell_fit_a_card_equally():
     assert mx.values["scale"] == pytest.approx(alpha * v["scale"], rel=1e-4)
 
 
+@pytest.mark.slow
 def test_generalized_model_in_a_comparison():
     load = test_load()
     x = harmonic_balance(load, lambda s: kelvin_h(s, **TRUE), PERIOD)
@@ -382,6 +383,7 @@ def test_the_papers_model_per_unit_of_the_real_card():
     assert k_card == pytest.approx(4 / s / lbf_per_in) and "lbf/in" in res.report()
 
 
+@pytest.mark.slow
 def test_a_bigger_model_is_started_from_the_smaller_ones_optimum():
     """Generalized Maxwell contains Kelvin (arm 2 off, Kelvin -> Maxwell mapped); from
     poor defaults and one start it stalls far worse, and must be restarted."""
@@ -422,6 +424,7 @@ def test_compare_ranks_only_real_differences():
     assert table[3].startswith("2 ") and "mass only" in table[3]
 
 
+@pytest.mark.slow
 def test_a_fit_worse_than_the_mean_is_not_to_be_believed():
     # R^2 < 0: the model's position is further from the card's than the card's own mean
     # is -- no fit, however well its intervals are determined.  The paper's Kelvin model

@@ -171,6 +171,7 @@ def _independent_residual(model, card):
 
 
 @pytest.mark.parametrize("card", ["kelvin_known.csv", "rodstring_20seg.csv"])
+@pytest.mark.slow
 def test_fitted_optimum_is_scipys_on_an_independent_residual(card):
     from scipy.optimize import least_squares
 
