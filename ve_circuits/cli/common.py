@@ -33,6 +33,7 @@ __all__ = [
     "distinct_outputs",
     "finite_number",
     "friction_coefficient",
+    "initial_numbers",
     "load",
     "output_target",
     "parse_pairs",
@@ -66,6 +67,28 @@ def parse_pairs(items: Sequence[str] | None, option: str, *, example: str = "NAM
         out[name.strip()] = value.strip()
     return out
 
+
+
+def initial_numbers(items: Sequence[str] | None) -> dict[str, float]:
+    """``--ic NAME=VALUE`` pairs as finite numbers in SI units (the nonlinear engines').
+
+    >>> initial_numbers(["x(K1)=0.1"])
+    {'x(K1)': 0.1}
+    >>> initial_numbers(["x(K1)=nan"])
+    Traceback (most recent call last):
+    ...
+    ve_circuits.cli.common.UsageError: --ic x(K1)=nan: expected a finite number
+    """
+    numbers = {}
+    for name, text in parse_pairs(items, "--ic", example="x(K1)=0.1",
+                                  form="QUANTITY=VALUE").items():
+        try:
+            numbers[name] = float(text)
+        except ValueError:
+            raise UsageError(f"--ic {name}={text}: expected a number (SI units)") from None
+        if not math.isfinite(numbers[name]):
+            raise UsageError(f"--ic {name}={text}: expected a finite number")
+    return numbers
 
 def parse_param_options(items: Sequence[str] | None) -> dict[str, str]:
     """The ``--param NAME=VALUE`` options."""

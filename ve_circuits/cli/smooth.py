@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ve_circuits.cli.common import UsageError, parse_pairs
+from ve_circuits.cli.common import initial_numbers
 from ve_circuits.errors import AnalysisError
 
 __all__ = ["has_smooth_kinds", "simulate_smooth_cli"]
@@ -40,15 +40,7 @@ def simulate_smooth_cli(args: argparse.Namespace, netlist, inputs: dict, values:
                             "netlist from the initial state over --t-end and writes CSV)")
     if args.t_end is None:
         raise AnalysisError("--t-end is needed (the simulated time in s)")
-    initial = parse_pairs(args.ic, "--ic", example="x(K1)=0.1", form="QUANTITY=VALUE")
-    numbers = {}
-    for name, text in initial.items():
-        try:
-            numbers[name] = float(text)
-        except ValueError:
-            raise UsageError(f"--ic {name}={text}: expected a number (SI units)") from None
-        if numbers[name] != numbers[name] or abs(numbers[name]) == float("inf"):
-            raise UsageError(f"--ic {name}={text}: expected a finite number")
+    numbers = initial_numbers(args.ic)
     r = simulate_smooth(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt, values=values,
                         initial=numbers or None)
     print(f"engine: {r.engine}", file=sys.stderr)
