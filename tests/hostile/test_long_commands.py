@@ -56,7 +56,7 @@ def test_draw_counts_its_symbols_first(cli, put, h):
 
 
 @pytest.mark.parametrize("command", ["simulate", "draw", "predict", "fit", "fit-rods",
-                                     "downhole"])
+                                     "downhole", "analyze", "master-curve"])
 def test_every_long_command_has_a_time_limit_under_two_minutes(command):
     from ve_circuits.budget import LONG_BUDGET
     from ve_circuits.cli.app import main
@@ -88,3 +88,20 @@ def test_periodic_on_an_undamped_oscillator_advises_damping(cli, put, h):
     h.refused(done, "undamped", "dashpot")
     assert "rigid-body" not in done.err
 
+
+
+def test_analyze_and_master_curve_stop_at_their_time_limit(cli, put, h):
+    # both were unbounded in time (a folder of up to 100,000 cards; many sweeps): a limit
+    # far below one card's analysis must stop the command with exit 2 and name the option
+    card = h.ROOT / "netlists" / "data" / "cards" / "rodstring_20seg.csv"
+    well = h.ROOT / "netlists" / "data" / "wells" / "rodstring_20seg.toml"
+    h.refused(cli("analyze", card, "--well", well, "--time-limit", "1e-4"), "did not finish",
+              "--time-limit")
+    sweeps = "\n".join(["temperature [C],time [s],modulus [Pa]"] + [
+        f"{T},{10.0 ** k:.6g},{1e9 / (1 + 10.0 ** k * 10 ** (-(T - 20) / 10)):.6g}"
+        for T in (0, 20, 40, 60) for k in range(-2, 3)])
+    sweep = put("sweeps.csv", sweeps + "\n")
+    shift = ("--shift", "poly", "--degree", "1")  # log10 a_T is linear in T here
+    assert cli("master-curve", sweep.name, "--tref", "20", *shift).status == 0  # a good file
+    h.refused(cli("master-curve", sweep.name, "--tref", "20", *shift, "--time-limit", "1e-4"),
+              "did not finish", "--time-limit")

@@ -20,6 +20,7 @@ from ve_circuits.cli.common import (
     EXIT_USAGE,
     UsageError,
     add_card_options,
+    add_time_limit,
     distinct_outputs,
     output_target,
     positive_number,
@@ -217,4 +218,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--csv", metavar="OUT.csv", help="write the summary row(s) as CSV")
     p.add_argument("--force", action="store_true", help="replace existing output files")
     add_card_options(p, spm_help="strokes per minute if the card does not declare them")
-    p.set_defaults(run=cmd_analyze)
+    add_time_limit(p, cmd_analyze, what="the card analysis",
+                   advice="fewer cards a run (a smaller folder) or fewer --harmonics")

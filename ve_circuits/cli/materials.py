@@ -19,6 +19,7 @@ from ve_circuits.cli.common import (
     EXIT_OK,
     UsageError,
     add_param_option,
+    add_time_limit,
     distinct_outputs,
     load,
     output_target,
@@ -501,4 +502,5 @@ def _register_master_curve(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", metavar="OUT", help="write the report here (default stdout)")
     p.add_argument("--plot", metavar="OUT.png", help="raw and shifted sweeps, log10 a_T(T)")
     p.add_argument("--force", action="store_true", help="overwrite output files")
-    p.set_defaults(run=cmd_master_curve)
+    add_time_limit(p, cmd_master_curve, what="the master curve",
+                   advice="fewer sweeps or points, or a polynomial shift of lower --degree")
