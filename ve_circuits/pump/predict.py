@@ -58,13 +58,13 @@ from ve_circuits.timedomain.switching import (
     periodic_switched,
     tabulate,
 )
-from ve_circuits.units import FT, HP, IN, LB, LBF, PSI, G
+from ve_circuits.units import FT, HP, IN, LB, LBF, PSI, STANDARD_ATMOSPHERE, G
 
 if TYPE_CHECKING:
     from ve_circuits.wells.rodstring import RodString as WellsRodString
 
 #: One standard atmosphere [Pa]: a gauge intake pressure cannot be below -1 atm.
-ATMOSPHERE = 101325.0
+ATMOSPHERE = STANDARD_ATMOSPHERE
 
 __all__ = [
     "HP",
@@ -273,7 +273,7 @@ class PumpWell:
     stroke: float
     motion: str | Motion  # "harmonic", "crank" or a ve_circuits.motion.Motion
     crank_ratio: float = 0.3  # crank radius / connecting rod (motion="crank")
-    void_pressure: float = -101325.0  # a void holds vacuum (gauge)
+    void_pressure: float = -STANDARD_ATMOSPHERE  # a void holds vacuum (gauge)
     gas_exponent: float = 1.0  # n of the free gas's p V^n = const (1 isothermal, 1.4 adiabatic)
 
     @property

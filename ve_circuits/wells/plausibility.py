@@ -72,7 +72,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ve_circuits.units import FT, IN, KSI, LBF, PSI, WATER_DENSITY, G
+from ve_circuits.units import FT, IN, KSI, LBF, PSI, STANDARD_ATMOSPHERE, WATER_DENSITY, G
 
 __all__ = [
     "LARGEST_PLUNGER",
@@ -89,7 +89,7 @@ __all__ = [
 #: pumps stop at 2.75 in).
 LARGEST_PLUNGER = 3.75 * IN
 #: Atmospheric pressure [Pa]: the intake can be at vacuum at most.
-P_ATM = 101325.0
+P_ATM = STANDARD_ATMOSPHERE
 STROKE_MARGIN = 1.05
 WORK_MARGIN = 0.02
 FLUID_MARGIN = 1.10
