@@ -208,17 +208,16 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     if np.any(drag[1:] > 0):
         r, periods, node_drag, count = _with_drag(system, ladder, drag, t, u, x0, tol,
                                                   max_strokes)
+        engine = ("event engine: exact stick/slip and valve instants (Coulomb drag at every "
+                  "rod node, valves as switches)")
     else:
         r, periods = periodic_switched(system, t, u, x0=x0, tol=tol, max_periods=max_strokes)
-        node_drag, count = np.zeros(n + 1), 0
+        node_drag, count, engine = np.zeros(n + 1), 0, PredictedCard.engine
     velocity, acceleration = polished_rod_motion(well, t)
     top = (ladder.top_mass * (buoyant * math.cos(inc[0]) + acceleration)
            + ladder.top_damping * velocity + drag[0] * np.sign(velocity))
     node_drag[0] = drag[0] * 2 * well.stroke
     plunger = r.y[:, 1]
-    engine = ("event engine: exact stick/slip and valve instants (Coulomb drag at every "
-              "rod node, valves as switches)" if count or np.any(drag[1:] > 0)
-              else PredictedCard.engine)
     card = PredictedCard(well, t, u[:, 0], r.y[:, 0] + top, plunger - plunger.min(),
                          r.y[:, 2], r.y[:, 3], r, periods, engine)
     return DeviatedCard(card, float(friction), depths, normal, inc, float(node_drag.sum()),
