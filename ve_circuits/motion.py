@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ve_circuits.errors import NetlistError
+from ve_circuits.numerics.stats import median
 
 __all__ = [
     "KINEMATICS_SAMPLES",
@@ -259,7 +260,7 @@ def _motion_file(path: Path) -> TabulatedMotion:
     x = table[:, -1]
     t = table[:, 0] if table.shape[1] == 2 else np.arange(x.size, dtype=float)
     _check_stroke(t, x, path)
-    period = t[-1] - t[0] + (0 if x[-1] == x[0] else float(np.median(np.diff(t))))
+    period = t[-1] - t[0] + (0 if x[-1] == x[0] else median(np.diff(t)))
     t = np.append(t - t[0], period) if x[-1] != x[0] else t - t[0]
     x = np.append(x, x[0]) if x[-1] != x[0] else x
     k = int(np.argmin(x[:-1]))

@@ -37,7 +37,6 @@ import contextlib
 import errno
 import os
 import stat
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
@@ -252,6 +251,8 @@ def write_atomic(path: str | Path, data: bytes | str | Callable[[IO[bytes]], Non
     check_target(path, force=force)
     target = _writable_target(Path(path), name)
     folder = target.parent
+    import tempfile  # here, not at the top: a read-only command does not pay for it
+
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name[:24]}.", suffix=".part",
                                    dir=folder)

@@ -81,10 +81,13 @@ HEAVY = ("sympy", "matplotlib", "networkx", "scipy.signal", "scipy.stats",
 
 
 @pytest.mark.parametrize(("command", "forbidden"), [
-    # downhole: numpy and the card and rods readers only (scipy for --production's brentq)
+    # downhole: numpy and the card and rods readers only (scipy for --production's brentq);
+    # not numpy.ma (np.median's first call), the process pool's futures, tempfile (a
+    # report to stdout writes no file) or json (a .csv card): ~50 ms of a 0.3 s budget
     (["downhole", str(DATA / "cards" / "rodstring_20seg.csv"), "--rods",
       str(DATA / "rods" / "rodstring_20seg.toml"), "--damping", "viscous:c=0.4"],
-     (*HEAVY, "scipy")),
+     (*HEAVY, "scipy", "numpy.ma", "concurrent.futures", "tempfile", "json",
+      "ve_circuits.numerics.kernels")),
     (["analyze", "--help"], (*HEAVY, "scipy")),
     # simulate of a netlist of plain numbers: parse_plain (no sympy), the topology by
     # union-find (no networkx), a 3-state run on numpy alone (no scipy at all), and only

@@ -7,7 +7,6 @@ workers finish in; the progress bar counts cards as they finish.
 
 from __future__ import annotations
 
-import concurrent.futures
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -48,6 +47,8 @@ def _local(fn: Callable, items: Sequence, jobs: int, progress: Progress) -> list
             out.append(fn(item))
             progress.step()
         return out
+    import concurrent.futures  # only a parallel run pays for it
+
     with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = [pool.submit(fn, item) for item in items]
         for _ in concurrent.futures.as_completed(futures):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -194,6 +193,8 @@ def _unit(args: argparse.Namespace):
     if well is not None and well.unit is not None:
         return unit_from_table(well.unit, source=args.well), well, ()
     if Path(args.card).suffix.lower() == ".json":
+        import json
+
         from ve_circuits.safeio import decode_text, read_input
         from ve_circuits.wells.cards import MAX_CARD_BYTES, CardError
 

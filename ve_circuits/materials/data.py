@@ -51,6 +51,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ve_circuits.errors import NetlistError
+from ve_circuits.numerics.stats import median
 from ve_circuits.units import UNITS
 
 __all__ = ["COMPLIANCE_UNITS", "FREQUENCY_UNITS", "STRESS_UNITS", "TIME_UNITS",
@@ -217,7 +218,7 @@ def _header(fields: list[str], source: str, line: int, text: str
 def _held(data: dict[str, FloatArray], source: str) -> tuple[str, dict[str, FloatArray]]:
     """Strain and stress columns: a creep test (stress held, ``J = strain / stress``) or a
     relaxation test (strain held, ``G = stress / strain``), by which column is held."""
-    spread = {k: float(np.ptp(data[k]) / np.median(data[k])) for k in ("stress", "strain")}
+    spread = {k: float(np.ptp(data[k]) / median(data[k])) for k in ("stress", "strain")}
     stress_held, strain_held = (spread[k] < HELD_SPREAD for k in ("stress", "strain"))
     if stress_held == strain_held:
         what = "both are" if stress_held else "neither is"

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ve_circuits.errors import AnalysisError
+from ve_circuits.numerics.stats import median
 
 __all__ = ["fit_figure", "material_figure", "plot_creep", "plot_loss_tangent", "plot_moduli",
            "plot_relaxation", "plot_shift_factors", "plot_sweeps"]
@@ -28,7 +29,7 @@ def _scale(values: FloatArray, unit: str) -> tuple[float, str]:
     if unit != "Pa":
         return 1.0, unit
     finite = np.abs(values[np.isfinite(values) & (values != 0)])
-    size = float(np.median(finite)) if finite.size else 1.0
+    size = median(finite) if finite.size else 1.0
     for factor, prefix in _PREFIX:
         if size >= factor:
             return factor, f"{prefix}Pa"

@@ -5,25 +5,55 @@
 * :mod:`~ve_circuits.numerics.banded` -- modes of classically damped chains and
   banded networks without an ``O(n^3)`` eigen-decomposition;
 * :mod:`~ve_circuits.numerics.expm_small` -- the exponential of a small matrix on numpy
-  products (the friction engine's thousands of them).
+  products (the friction engine's thousands of them);
+* :mod:`~ve_circuits.numerics.stats` -- the median of sampled data without ``numpy.ma``.
 
 :mod:`ve_circuits.timedomain`, :mod:`ve_circuits.analysis` and
 :mod:`ve_circuits.wells` build on these; nothing here imports above
-:mod:`ve_circuits.budget`.
+:mod:`ve_circuits.budget`.  The names below load their module on first use, so a
+command that needs only one of them does not pay for the others.
 """
 
-from ve_circuits.numerics.banded import ClassicalModes, classical_modes
-from ve_circuits.numerics.expm_small import expm_small
-from ve_circuits.numerics.kernels import (
-    FohMatrices,
-    eigen_form,
-    foh_step,
-    modal_factors,
-    periodic_modal,
-    periodic_modal_start,
-    phi12,
-)
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ve_circuits.numerics.banded import ClassicalModes, classical_modes
+    from ve_circuits.numerics.expm_small import expm_small
+    from ve_circuits.numerics.kernels import (
+        FohMatrices,
+        eigen_form,
+        foh_step,
+        modal_factors,
+        periodic_modal,
+        periodic_modal_start,
+        phi12,
+    )
+    from ve_circuits.numerics.stats import median
+
+_LAZY = {
+    "ClassicalModes": "banded", "classical_modes": "banded", "expm_small": "expm_small",
+    "FohMatrices": "kernels", "eigen_form": "kernels", "foh_step": "kernels",
+    "modal_factors": "kernels", "periodic_modal": "kernels",
+    "periodic_modal_start": "kernels", "phi12": "kernels", "median": "stats",
+}
 
 __all__ = ["ClassicalModes", "FohMatrices", "classical_modes",
-           "eigen_form", "expm_small", "foh_step", "modal_factors", "periodic_modal",
+           "eigen_form", "expm_small", "foh_step", "median", "modal_factors", "periodic_modal",
            "periodic_modal_start", "phi12"]
+
+
+def __getattr__(name: str) -> object:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 've_circuits.numerics' has no attribute {name!r}")
+    from importlib import import_module
+
+    value = getattr(import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])

@@ -17,6 +17,7 @@ import numpy as np
 
 from ve_circuits.comments import read_comments
 from ve_circuits.errors import NetlistError
+from ve_circuits.numerics.stats import median
 from ve_circuits.timedomain import waveforms as wf
 from ve_circuits.units import UNITS
 
@@ -113,7 +114,7 @@ def _close_period(times: list[float], vals: list[float], spm: float, name: str) 
     the first value at ``t0 + 60/spm`` (the series repeats)."""
     period = 60.0 / spm
     span = times[-1] - times[0]
-    step = float(np.median(np.diff(times)))
+    step = median(np.diff(times))
     if abs(span - period) <= 1e-9 * period:
         return
     if span < period and period - span <= 1.5 * step:

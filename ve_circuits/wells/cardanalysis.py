@@ -54,6 +54,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ve_circuits.numerics.stats import median
 from ve_circuits.units import BBL_PER_DAY, FT, HP, IN, KLBF, PSI, WATER_DENSITY, G
 
 __all__ = [
@@ -171,7 +172,7 @@ def fillage_construction(pump_position: FloatArray, pump_load: FloatArray, *,
         x, f = x[:-1], f[:-1]
     n = x.size
     mid0 = 0.5 * (f.max() + f.min())
-    lower, upper = float(np.median(f[f <= mid0])), float(np.median(f[f > mid0])) \
+    lower, upper = median(f[f <= mid0]), median(f[f > mid0]) \
         if np.any(f > mid0) else float(mid0)
     mid = 0.5 * (lower + upper)
     top, bottom = int(np.argmax(x)), int(np.argmin(x))

@@ -81,7 +81,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -100,6 +99,7 @@ from ve_circuits.motion import (
     motion_from_spec,
     phase_of_position,
 )
+from ve_circuits.numerics.stats import median
 from ve_circuits.units import UNITS
 
 __all__ = [
@@ -532,6 +532,8 @@ def parse_json_card(text: str, *, source: str = "<card>") -> _Raw:
 
     Keys it does not read are ignored and listed in a note, never refused.
     """
+    import json
+
     from ve_circuits.wells.fieldjson import card_arrays, field_metadata
 
     try:
@@ -735,7 +737,7 @@ def _time_column(raw: _Raw, t_file: FloatArray, factor: float, spm: float | None
     t = (t_file - t_file[0]) * factor
     span = float(t[-1])
     steps = np.diff(t)
-    dt = float(np.median(steps))
+    dt = median(steps)
     integer = bool(np.all(t_file == np.round(t_file)) and np.all(np.diff(t_file) == 1))
     if spm is None:
         if integer and span + dt > 60.0:
@@ -830,16 +832,16 @@ def _check_loop(raw: _Raw, t: FloatArray | None, position: FloatArray, load: Flo
     stroke, span = float(np.ptp(position)), float(np.ptp(load))
     q = (position - position.min()) / stroke
     step = np.abs(np.diff(np.append(q, q[0])))
-    limit = max(GAP_FRACTION, 10 * float(np.median(step)))
+    limit = max(GAP_FRACTION, 10 * median(step))
     bad = step > limit
     if t is not None:
         dt = np.diff(t)
-        bad |= dt > 5 * float(np.median(dt))
+        bad |= dt > 5 * median(dt)
     if np.any(bad):
         r = int(np.flatnonzero(bad)[0])
         nxt = (r + 1) % position.size
         jump = (f"{100 * step[r]:.0f} % of the stroke" if step[r] > limit else
-                f"{dt[r]:.4g} s, {dt[r] / float(np.median(dt)):.0f} sample steps")
+                f"{dt[r]:.4g} s, {dt[r] / median(dt):.0f} sample steps")
         raise CardError(f"a gap in the loop between this sample and the "
                         f"{'first' if nxt == 0 else 'next'} one (a jump of {jump})",
                         source=raw.source, **raw.at(int(order[r])),

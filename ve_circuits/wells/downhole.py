@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ve_circuits.errors import AnalysisError, NumericalError
+from ve_circuits.numerics.stats import median
 from ve_circuits.units import IN
 from ve_circuits.wells.line import Damping, ladder_chain, string_chain
 from ve_circuits.wells.rodstring import WATER, G, RodString
@@ -159,7 +160,7 @@ class DownholeCard:
         above the middle of their range."""
         load = self.pump_load[:-1]
         mid = 0.5 * (load.max() + load.min())
-        return float(np.median(load[load <= mid])), float(np.median(load[load > mid]))
+        return median(load[load <= mid]), median(load[load > mid])
 
     @property
     def fluid_load(self) -> float:

@@ -72,6 +72,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ve_circuits.numerics.stats import median
 from ve_circuits.units import FT, IN, KSI, LBF, PSI, STANDARD_ATMOSPHERE, WATER_DENSITY, G
 
 __all__ = [
@@ -277,7 +278,7 @@ def _plateaus(load: np.ndarray) -> tuple[float, float]:
     if not np.ptp(load) > 0:  # a flat card: one level
         return float(load[0]), float(load[0])
     mid = 0.5 * (load.max() + load.min())
-    return float(np.median(load[load <= mid])), float(np.median(load[load > mid]))
+    return median(load[load <= mid]), median(load[load > mid])
 
 
 def check_card(*, surface_position: ArrayLike, surface_load: ArrayLike,
