@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import math
-from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
@@ -18,7 +17,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ve_circuits.pump.leakage import leakage, leakage_sweep, plot_leakage_sweep
-from ve_circuits.pump.predict import example_well, plot_cards, predict_card, well_hand_estimate
+from ve_circuits.pump.predict import (
+    bar_rods,
+    example_well,
+    plot_cards,
+    predict_card,
+    well_hand_estimate,
+)
 from ve_circuits.units import BBL_PER_DAY, FT, IN, LBF, PSI
 
 HERE = Path(__file__).resolve().parent
@@ -137,7 +142,8 @@ def wave_table():
     for depth in (2000, 4000, 6000, 8000):
         for spm in (2, 4, 6.4, 8, 10, 12):
             well = example_well(spm=spm, chamber_volume=1.2 * area * 100 * IN,
-                                rods=replace(example_well().rods, length=depth * FT))
+                                rods=bar_rods(length=depth * FT, diameter=0.875 * IN,
+                                             segments=20))
             card = predict_card(well, steps=1000)
             h = well_hand_estimate(well)
             peak, low = card.surface_load.max(), card.surface_load.min()
