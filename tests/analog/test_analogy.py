@@ -170,6 +170,8 @@ def test_shipped_netlists_same_transfer_functions(path, analogy):
 def round_trip_equivalent(net: vc.Netlist, analogy: str) -> None:
     there = electrical_analogue(net, analogy=analogy)
     back = mechanical_analogue(there.electrical, analogy=analogy).mechanical
+    # the title comes back too, not "... (force-current analogue) (force-current analogue)"
+    assert back.title == net.title
     # Names come back (CK1 -> K1) and every element keeps its value.
     assert sorted(e.name for e in back.elements) == sorted(
         e.name for e in net.elements if e.name not in there.omitted)

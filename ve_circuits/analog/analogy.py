@@ -685,7 +685,10 @@ def _header(netlist: Netlist, analogy: Analogy, to: Domain, corr: list[Correspon
     out += [f"*   {c.note}" for c in corr]
     for name in omitted:
         out.append(f"*   {name}: left out, a bridge (no force, no relative motion)")
-    out.append(f".title {netlist.title} ({analogy.value} analogue)")
+    # an analogue's analogue by the same analogy is the original: its title comes back
+    suffix = f" ({analogy.value} analogue)"
+    title = netlist.title.removesuffix(suffix)
+    out.append(f".title {title if title != netlist.title else netlist.title + suffix}")
     params = [f"{k}={format_value(v)}" for k, v in netlist.defaults.items()]
     if params:
         out.append(".param " + " ".join(params))
