@@ -11,8 +11,9 @@ writing its CSV), timed in this run, medians of ``--repeats``; the load average 
 printed before and after, and the CPU time (user + system of the child) beside the wall
 time, since on a shared machine the wall time of a short process is mostly waiting.
 
-* start-up: ``simulate netlists/kelvin.net --t-end 1`` against ``python -c pass`` and
-  ``python -c 'import numpy'``;
+* start-up: ``simulate netlists/kelvin.net --t-end 1``, ``downhole`` and ``fit-rods`` of
+  ``rodstring_20seg.csv`` against ``python -c pass`` and ``python -c 'import numpy'`` (each
+  run from /tmp, so the package comes from its install, as a user's does);
 * ladders of 1,000 and 2,000 segments (2,000 and 4,000 states; m = 1 kg, k = 100 N/m,
   c = 0.5 N s/m to the frame; unit step force on n1; x(n1), x(nN) over 100 s at
   dt = 0.01 s) against ``ngspice -b`` on ``spice_deck``'s force-current deck;
@@ -124,15 +125,24 @@ def spice_file(text: str, outputs: list[str], tmp: str, name: str) -> str:
 
 
 def bench_startup(tmp: str, repeats: int) -> None:
-    print("start-up (whole process):")
+    print("start-up (whole process; targets: simulate < 0.6 s, downhole < 0.3 s, "
+          "fit-rods < 1 s):")
+    data = ROOT / "netlists" / "data"
+    card = [str(data / "cards" / "rodstring_20seg.csv"), "--rods",
+            str(data / "rods" / "rodstring_20seg.toml")]
+    cli = [sys.executable, "-m", "ve_circuits"]
     for name, cmd in [("python -c pass", [sys.executable, "-c", "pass"]),
                       ("python -c 'import numpy'", [sys.executable, "-c", "import numpy"]),
                       ("simulate kelvin.net --t-end 1", simulate_cmd(
                           str(ROOT / "netlists" / "kelvin.net"), os.path.join(tmp, "k.csv"),
-                          [], 1.0, 0.001))]:
-        wall, cpu, _ = timed(cmd, repeats)
+                          [], 1.0, 0.001)),
+                      ("downhole rodstring_20seg.csv (viscous 0.4)",
+                       [*cli, "downhole", *card, "--damping", "viscous:c=0.4"]),
+                      ("fit-rods rodstring_20seg.csv (4 models)",
+                       [*cli, "fit-rods", *card, "--model", "all"])]:
+        wall, cpu, _ = timed(cmd, repeats, cwd="/tmp")
         show(name, wall, cpu)
-        if "simulate" in name:
+        if name.startswith(("simulate", "downhole", "fit-rods")):
             reference(cmd, repeats, name, (wall, cpu))
 
 
