@@ -31,6 +31,8 @@ def _run(*args: str) -> subprocess.CompletedProcess:
     (HEAD + "0,0,0\n3000,nan,0\n5000,20,0\n", "three finite numbers", 3),
     ("", "at least two stations", None),
     ("MD,Inc,Azi\n0,0,0\n5000,0,0\n", "name and unit", 1),
+    (HEAD + "0,0,0\n3000,10,0\n1e308,20,0\n", "outside 0..49,213 ft", 4),
+    (HEAD + "0,0,0\n3000,10,0\n3000.0001,60,0\n5000,60,0\n", "sharper than 100 deg/100 ft", 4),
 ])
 def test_a_bad_survey_is_refused_at_its_line(tmp_path, body, why, line):
     path = tmp_path / "survey.csv"

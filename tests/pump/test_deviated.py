@@ -130,3 +130,27 @@ def test_a_survey_that_does_not_reach_the_pump_is_refused():
 def test_free_gas_with_drag_is_refused_not_linearised():
     with pytest.raises(AnalysisError, match="free gas"):
         predict_deviated(_well(gas_fraction=0.2), _build_survey(), friction=0.2, steps=100)
+
+
+def test_the_verdict_of_a_deviated_card_takes_the_weight_along_the_hole(slow):
+    # the polished rod at rest carries the rods' buoyant weight along the hole, the
+    # integral of w_b cos I over MD = w_b TVD for a uniform bar (lumped: to O(h^2))
+    from ve_circuits.pump.predict import check_predicted
+
+    well, d = slow
+    area = math.pi * (0.875 * IN) ** 2 / 4
+    inc_end = BUILD * (4000 * FT - H)
+    tvd = H + math.sin(inc_end) / BUILD
+    w_b = STEEL_DENSITY * area * G * (1 - well.fluid_density / STEEL_DENSITY)
+    v = check_predicted(d.card, deviated=d)
+    peak = next(f for f in v.findings if f.rule == "peak-load")
+    # the lumped masses (half segments at the ends) make it the trapezoid rule on the nodes
+    inc = np.maximum(BUILD * (np.arange(SEG + 1) * H - H), 0.0)
+    trapezoid = w_b * H * (np.cos(inc).sum() - (np.cos(inc[0]) + np.cos(inc[-1])) / 2)
+    assert peak.bound == pytest.approx(trapezoid, rel=1e-12)
+    # ... within its error bound (beta h)^2 / 12 of the integral w_b TVD
+    assert peak.bound == pytest.approx(w_b * tvd, rel=(BUILD * H) ** 2 / 12)
+    assert peak.bound < w_b * 4000 * FT * 0.99  # less than the vertical string's weight
+    fluid = next(f for f in v.findings if f.rule == "fluid-load")
+    assert f"{tvd / FT:,.0f} ft TVD" in fluid.words
+    assert d.tvd == pytest.approx(tvd, rel=1e-12)

@@ -127,6 +127,27 @@ def test_peak_load_below_the_buoyant_rod_weight():
     assert finding(card(surface_load=np.full(N, 1.01 * W_B)), "peak-load").passed
 
 
+def test_a_deviated_well_is_held_to_its_weight_along_the_hole_and_its_tvd():
+    # rods lying along a 60 deg hole: the tubing carries W_B sin-part, the polished rod at
+    # rest W_B cos 60 = W_B / 2; the fluid column is the TVD, L cos 60 = 304.8 m (1,000 ft)
+    along, tvd = W_B * math.cos(math.radians(60)), L * math.cos(math.radians(60))
+    low = np.where(t < T / 2, along + 0.3 * W_B, along)  # peak 0.8 W_B: below W_B
+    vertical = card(surface_load=low)
+    assert "peak-load" in [x.rule for x in vertical.failures]
+    deviated = card(surface_load=low, rod_weight=along, tvd=tvd)
+    f = finding(deviated, "peak-load")
+    assert f.passed and f.bound == along and "along the hole" in f.words
+    assert deviated.plausible
+    assert not finding(card(surface_load=np.full(N, 0.99 * along), rod_weight=along,
+                            tvd=tvd), "peak-load").passed
+    # hydrostatic bound by hand over the TVD: 1.1 x (999 g 304.8 m + 1 atm) x A(3.75 in)
+    big = 1.1 * (999.0 * G * tvd + 101325.0) * math.pi * LARGEST_PLUNGER**2 / 4
+    g = finding(card(fluid_load=1.01 * big, rod_weight=along, tvd=tvd), "fluid-load")
+    assert not g.passed and g.bound == pytest.approx(big, rel=1e-12)
+    assert "1,000 ft TVD" in g.words
+    assert finding(card(fluid_load=1.01 * big), "fluid-load").passed  # over 2,000 ft MD
+
+
 def test_implausible_model_ranks_below_every_plausible_one():
     """The issue's case: Maxwell rods best by AIC but implying a pump stroke many times the
     surface stroke and negative pump work.  The implausible fit is made here by giving

@@ -79,6 +79,41 @@ def test_read_survey_in_field_units(tmp_path):
     assert s.azi[2] == pytest.approx(math.radians(45))
 
 
+@pytest.mark.parametrize("text", [
+    "MD [ft];Inc [deg];Azi [deg]\n0;0;0\n1000;0;0\n2000,5;10,25;45\n",  # decimal commas
+    "MD [ft]\tInc [deg]\tAzi [deg]\r\n0\t0\t0\r\n1000\t0\t0\r\n2000.5\t10.25\t45\r\n",
+    "\ufeffMD [ft],Inc [deg],Azi [deg]\n0,0,0\n1000,0,0\n2000.5,10.25,45\n",  # a BOM
+])
+def test_read_survey_as_other_programs_export_it(tmp_path, text):
+    path = tmp_path / "survey.csv"
+    path.write_text(text, encoding="utf-8")
+    s = read_survey(path)
+    assert s.md[-1] == pytest.approx(2000.5 * 0.3048, rel=1e-15)
+    assert s.inc[-1] == pytest.approx(math.radians(10.25), rel=1e-15)
+    assert s.azi[-1] == pytest.approx(math.radians(45), rel=1e-15)
+
+
+# 100 deg/100 ft at most: 10 deg of inclination over 10.1 ft passes, over 9.9 ft does not
+@pytest.mark.parametrize("body,why,line", [
+    ("MD [ft],Inc [deg],Azi [deg]\n0,0,0\n1000,0,0\n1010.1,10,0\n2000,10,0\n", None, None),
+    ("MD [ft],Inc [deg],Azi [deg]\n0,0,0\n1000,0,0\n1009.9,10,0\n2000,10,0\n",
+     "sharper than 100 deg/100 ft", 4),
+    ("MD [ft],Inc [deg],Azi [deg]\n0,0,0\n1000,0,0\n1e308,10,0\n", "outside 0..49,213 ft",
+     4),
+    ("MD [m],Inc [deg],Azi [deg]\n0,0,0\n15001,0,0\n", "outside 0..49,213 ft", 3),
+    ("MD [ft],Inc [deg],Azi [deg]\n-5,0,0\n100,0,0\n", "outside 0..49,213 ft", 2),
+])
+def test_depth_and_bend_bounds(tmp_path, body, why, line):
+    path = tmp_path / "s.csv"
+    path.write_text(body)
+    if why is None:
+        assert read_survey(path).md.size == 4
+        return
+    with pytest.raises(InputFileError, match=why) as err:
+        read_survey(path)
+    assert f"{path}:{line}: error:" in str(err.value)
+
+
 @pytest.mark.parametrize("body,why,line", [
     ("MD,Inc,Azi\n0,0,0\n100,1,0\n", "name and unit needed", 1),
     ("MD [ft],Inc [deg],Azi [deg]\n0,0,0\n0,1,0\n", "does not increase", 3),

@@ -220,7 +220,7 @@ def _print_deviated(dev) -> None:
     from ve_circuits.units import FT, IN, LBF
 
     at = int(dev.side_load.argmax())
-    print(f"  deviated well: {dev.method}")
+    print(f"  {dev.method}")
     print(f"    friction coefficient {dev.friction:g}; pump TVD {dev.tvd / FT:,.0f} ft; side "
           f"load on the {dev.side_load.size} rod nodes {dev.side_load.sum() / LBF:,.0f} lbf in "
           f"all, largest {dev.side_load[at] / LBF:,.0f} lbf at {dev.depths[at] / FT:,.0f} ft MD")
@@ -269,7 +269,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     if h is not None:
         print(f"  API RP 11L groups: N/No {h.n_over_no:.3g}, Fo/Skr {h.fo_over_skr:.3g} "
               f"(chart loads not computed, docs/pump.md); {h.notes}")
-    verdict = check_predicted(card)
+    verdict = check_predicted(card, deviated=dev if deviated is not None else None)
     print("  plausibility (docs/wells.md):")
     print(verdict.report(indent="    "))
     code = EXIT_OK if verdict.plausible else EXIT_FAIL

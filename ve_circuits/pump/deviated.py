@@ -50,7 +50,7 @@ from ve_circuits.timedomain.switching import (
     periodic_switched,
 )
 from ve_circuits.units import FT
-from ve_circuits.wells.survey import Survey, minimum_curvature, side_loads, survey_at
+from ve_circuits.wells.survey import Survey, side_loads, survey_at, tvd_at
 
 __all__ = ["METHOD", "DeviatedCard", "node_side_loads", "predict_deviated", "pump_tvd"]
 
@@ -112,18 +112,14 @@ def _check(well: PumpWell, survey: Survey, friction: float) -> None:
 
 
 def pump_tvd(survey: Survey, depth: float) -> float:
-    """True vertical depth [m] at measured depth ``depth`` (minimum curvature).
+    """True vertical depth [m] at measured depth ``depth``
+    (:func:`~ve_circuits.wells.survey.tvd_at`).
 
     >>> s = Survey(np.array([0.0, 1000.0]), np.zeros(2), np.zeros(2))
     >>> pump_tvd(s, 800.0)
     800.0
     """
-    inside = survey.md < depth
-    inc, azi = survey_at(survey, np.array([depth]))
-    md = np.append(survey.md[inside], depth)
-    _, _, _, tvd = minimum_curvature(md, np.append(survey.inc[inside], inc),
-                                     np.append(survey.azi[inside], azi))
-    return float(tvd[-1])
+    return tvd_at(survey, depth)
 
 
 def node_side_loads(well: PumpWell, survey: Survey) -> tuple[np.ndarray, np.ndarray,

@@ -643,12 +643,15 @@ def well_rods(well: PumpWell):
     return Taper(well.rods.string.sections, sg, well.rods.string.source)
 
 
-def check_predicted(card: PredictedCard):
+def check_predicted(card: PredictedCard, *, deviated: object | None = None):
     """The plausibility verdict (:mod:`ve_circuits.wells.plausibility`) on a predicted card.
 
     The well's pump depth, fluid, plunger and tubing head pressure bound it; a
     card the model predicts for an impossible well (rods in compression, a
-    plunger stroke beyond what the rods can give) is not a result.
+    plunger stroke beyond what the rods can give) is not a result.  ``deviated``
+    (a :class:`~ve_circuits.pump.deviated.DeviatedCard` of this card): the rods'
+    weight is the model's own along the hole (each node's buoyant weight times the
+    cosine of its inclination) and the fluid column the pump's true vertical depth.
 
     >>> check_predicted(predict_card(example_well(), steps=400)).plausible
     True
@@ -658,6 +661,13 @@ def check_predicted(card: PredictedCard):
     well = card.well
     energy = card_energy(card)
     rods = well_rods(well)
+    along = {}
+    if deviated is not None:
+        ladder = rod_ladder(well.rods, damping=0.0)
+        masses = np.concatenate([[ladder.top_mass], ladder.masses])
+        buoyant = G * (1 - well.fluid_density / well.rods.density)
+        along = {"rod_weight": float(masses @ np.cos(deviated.inclination)) * buoyant,
+                 "tvd": deviated.tvd}
     return check_card(surface_position=card.surface_position[:-1],
                       surface_load=card.surface_load[:-1],
                       pump_position=card.pump_position[:-1], pump_load=card.pump_load[:-1],
@@ -665,7 +675,7 @@ def check_predicted(card: PredictedCard):
                       period=well.period, rods=rods, pump_depth=rods.length,
                       fluid_density=well.fluid_density,
                       plunger_diameter=well.plunger_diameter,
-                      tubing_pressure=well.head_pressure)
+                      tubing_pressure=well.head_pressure, **along)
 
 
 def well_hand_estimate(well: PumpWell) -> HandEstimate:

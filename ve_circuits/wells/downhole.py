@@ -141,6 +141,8 @@ class DownholeCard:
     drag_work: float | None = None
     friction: float | None = None
     survey: str | None = None
+    #: In a deviated well: the pump's true vertical depth [m] (the fluid column's height).
+    tvd: float | None = None
 
     @property
     def energy_residual(self) -> float:
@@ -664,6 +666,7 @@ def deviated_card(card: object, rods: RodString, *, damping: Damping, survey: ob
         survey that does not cover the rods from the surface, or as :func:`downhole_card`.
     """
     from ve_circuits.wells.fd import fd_drag_card
+    from ve_circuits.wells.survey import tvd_at
 
     check_wells_call("deviated_card", card, rods, damping)
     if damping.model not in ("viscous", "none"):
@@ -697,7 +700,8 @@ def deviated_card(card: object, rods: RodString, *, damping: Damping, survey: ob
                         getattr(card, "source", "<card>"), criterion,
                         damping_factor=damping_factor(c, rods) if c > 0 else None,
                         drag_work=r.drag_work, friction=float(friction),
-                        survey=getattr(survey, "source", "<survey>"))
+                        survey=getattr(survey, "source", "<survey>"),
+                        tvd=tvd_at(survey, rods.length))
 
 
 def surface_card(t: FloatArray, surface_position: FloatArray, pump_load: FloatArray, *,

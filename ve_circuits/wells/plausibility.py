@@ -213,7 +213,8 @@ def _work_finding(pump_work: float, surface_work: float) -> Finding:
 
 
 def _fluid_finding(fluid_load: float, *, depth: float, fluid_density: float,
-                   tubing_pressure: float | None, plunger: float | None) -> Finding:
+                   tubing_pressure: float | None, plunger: float | None,
+                   vertical: bool = False) -> Finding:
     area = math.pi * (plunger or LARGEST_PLUNGER) ** 2 / 4
     head = tubing_pressure or 0.0
     dp = head + fluid_density * G * depth + P_ATM
@@ -227,16 +228,20 @@ def _fluid_finding(fluid_load: float, *, depth: float, fluid_density: float,
                    f"fluid load {_lbf(fluid_load)} " + ("within" if ok else "ABOVE")
                    + f" the hydrostatic maximum {_lbf(bound)}: 1.1 x ({tubing} + "
                    f"{fluid_density * G * depth / PSI:,.0f} psi of fluid over {depth / FT:,.0f}"
-                   f" ft + an intake at vacuum) on {said}")
+                   f" ft{' TVD' if vertical else ''} + an intake at vacuum) on {said}")
 
 
-def _plateau_finding(lower: float, buoyant_weight: float) -> Finding:
+def _weight_words(along: bool) -> str:
+    return "the rods' buoyant weight along the hole" if along else "the buoyant rod weight"
+
+
+def _plateau_finding(lower: float, buoyant_weight: float, *, along: bool = False) -> Finding:
     bound = max(PLATEAU_FLOOR, PLATEAU_FRACTION * buoyant_weight)
     ok = abs(lower) <= bound
     return Finding("downstroke-plateau", lower, bound, "force", ok,
                    f"downstroke pump-load plateau {_lbf(lower)} "
                    + ("within" if ok else "FARTHER than") + f" {_lbf(bound)} of zero "
-                   "(max of 500 lbf and 15 % of the buoyant rod weight)"
+                   f"(max of 500 lbf and 15 % of {_weight_words(along)})"
                    + ("" if ok else ": the travelling valve is open, the plunger cannot hold "
                       "the rods by this much -- rod weight or load unit wrong?"))
 
@@ -265,11 +270,11 @@ def _strength_finding(peak: float, rods: object) -> Finding:
                       "kN?) or not these rods"))
 
 
-def _peak_finding(peak: float, buoyant_weight: float) -> Finding:
+def _peak_finding(peak: float, buoyant_weight: float, *, along: bool = False) -> Finding:
     ok = peak >= buoyant_weight
     return Finding("peak-load", peak, buoyant_weight, "force", ok,
                    f"peak polished-rod load {_lbf(peak)} " + ("not below" if ok else "BELOW")
-                   + f" the buoyant rod weight {_lbf(buoyant_weight)}"
+                   + f" {_weight_words(along)} {_lbf(buoyant_weight)}"
                    + ("" if ok else ": the rods hang from the polished rod on the upstroke "
                       "-- load unit wrong (klbf read as lbf?) or not these rods"))
 
@@ -287,12 +292,17 @@ def check_card(*, surface_position: ArrayLike, surface_load: ArrayLike,
                pump_depth: float | None = None, fluid_density: float | None = None,
                plunger_diameter: float | None = None,
                tubing_pressure: float | None = None,
-               fluid_load: float | None = None) -> Verdict:
+               fluid_load: float | None = None, rod_weight: float | None = None,
+               tvd: float | None = None) -> Verdict:
     """Every rule on one stroke's surface and pump cards (SI; arrays over one open period).
 
     ``rods`` is a :class:`~ve_circuits.wells.rodstring.RodString`; ``pump_depth``
     defaults to its length and ``fluid_density`` to its fluid; ``fluid_load``
-    (e.g. a fitted one) replaces the pump card's plateau difference.
+    (e.g. a fitted one) replaces the pump card's plateau difference.  In a deviated
+    well ``rod_weight`` is the rods' buoyant weight along the hole (the axial parts,
+    what the polished rod carries at rest; the tubing carries the rest) and ``tvd``
+    the pump's true vertical depth, which bounds the fluid column; by default the
+    hole is vertical (``rods.buoyant_weight``, the pump depth).
 
     Examples
     --------
@@ -316,16 +326,18 @@ def check_card(*, surface_position: ArrayLike, surface_load: ArrayLike,
     depth = pump_depth if pump_depth is not None else rods.length
     rho = fluid_density if fluid_density is not None else rods.fluid_sg * WATER_DENSITY
     free = free_pump_stroke(xs, period, rods, harmonics=harmonics)
-    weight = rods.buoyant_weight
+    along = rod_weight is not None
+    weight = rod_weight if along else rods.buoyant_weight
     return Verdict((
         _stroke_finding(float(np.ptp(xp)), free, float(np.ptp(xs))),
         _work_finding(pump_work, surface_work),
-        _fluid_finding(fluid_load if fluid_load is not None else upper - lower, depth=depth,
-                       fluid_density=rho, tubing_pressure=tubing_pressure,
-                       plunger=plunger_diameter),
-        _plateau_finding(lower, weight),
+        _fluid_finding(fluid_load if fluid_load is not None else upper - lower,
+                       depth=tvd if tvd is not None else depth, fluid_density=rho,
+                       tubing_pressure=tubing_pressure, plunger=plunger_diameter,
+                       vertical=tvd is not None),
+        _plateau_finding(lower, weight, along=along),
         _strength_finding(float(fs.max()), rods),
-        _peak_finding(float(fs.max()), weight),
+        _peak_finding(float(fs.max()), weight, along=along),
     ))
 
 
@@ -333,13 +345,17 @@ def check_downhole(card: object, rods: object, **well: float | None) -> Verdict:
     """:func:`check_card` on a :class:`~ve_circuits.wells.downhole.DownholeCard`.
 
     ``well``: ``pump_depth``, ``fluid_density``, ``plunger_diameter``,
-    ``tubing_pressure``, ``fluid_load`` as for :func:`check_card`.
+    ``tubing_pressure``, ``fluid_load``, ``tvd`` as for :func:`check_card`.  A
+    deviated well's card (one with a survey) is held to its own weight along the hole.
     """
+    along = getattr(card, "survey", None) is not None
     return check_card(surface_position=card.surface_position[:-1],
                       surface_load=card.surface_load[:-1],
                       pump_position=card.pump_position[:-1], pump_load=card.pump_load[:-1],
                       pump_work=card.pump_work, surface_work=card.surface_work,
-                      period=card.period, rods=rods, harmonics=card.harmonics, **well)
+                      period=card.period, rods=rods, harmonics=card.harmonics,
+                      rod_weight=card.buoyant_weight if along else None,
+                      **{"tvd": getattr(card, "tvd", None), **well})
 
 
 def check_fit(fit: object, **well: float | None) -> Verdict:

@@ -44,9 +44,9 @@ import numpy as np
 
 from ve_circuits.errors import AnalysisError, InputFileError
 from ve_circuits.safeio import decode_text, read_input
-from ve_circuits.units import UNITS
+from ve_circuits.units import FT, UNITS
 
-__all__ = ["Survey", "minimum_curvature", "read_survey", "side_loads", "survey_at"]
+__all__ = ["Survey", "minimum_curvature", "read_survey", "side_loads", "survey_at", "tvd_at"]
 
 _LENGTH = {"m": UNITS["length"]["m"], "ft": UNITS["length"]["ft"],
            "feet": UNITS["length"]["ft"]}
@@ -156,6 +156,22 @@ def survey_at(survey: Survey, md: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return inc, azi
 
 
+def tvd_at(survey: Survey, md: float) -> float:
+    """True vertical depth [m] at measured depth ``md`` (minimum curvature to that point).
+
+    >>> s = Survey(np.array([0.0, 100.0, 300.0]), np.array([0.0, 0.0, np.pi / 3]),
+    ...            np.zeros(3))
+    >>> tvd_at(s, 100.0), round(tvd_at(s, 300.0), 9)  # 100 m + a 60 deg arc of 200 m
+    (100.0, 265.398163397)
+    """
+    inside = survey.md < md
+    inc, azi = survey_at(survey, np.array([md]))
+    _, _, _, tvd = minimum_curvature(np.append(survey.md[inside], md),
+                                     np.append(survey.inc[inside], inc),
+                                     np.append(survey.azi[inside], azi))
+    return float(tvd[-1])
+
+
 def side_loads(survey: Survey, ends: np.ndarray, *, tension: np.ndarray,
                weight: np.ndarray | float) -> np.ndarray:
     """Soft-string side load [N] on each rod segment between measured depths ``ends``.
@@ -214,17 +230,55 @@ def _header(cells: list[str], path: str, line_no: int, text: str) -> list[float]
     return factors
 
 
+#: The deepest a station may be [m]: deeper than any well drilled (12.3 km).
+MAX_MD = 15_000.0
+#: The sharpest bend a survey may hold: 100 deg per 100 ft (a short-radius lateral builds
+#: 1-3 deg/ft only over a few feet; rods run in holes under ~15 deg/100 ft).  Sharper is
+#: a misread station (a duplicated depth, an inclination in the azimuth's column).
+MAX_DLS = math.radians(100.0) / (100 * FT)
+
+
+def _delimiter(header: str) -> str:
+    """The column separator of a field export: comma, semicolon (decimal commas then
+    read as points) or tab."""
+    for sep in (",", ";", "\t"):
+        if sep in header:
+            return sep
+    return ","
+
+
+def _station(cells: list[str], sep: str, factors: list[float], where: dict) -> tuple:
+    try:
+        values = [float(c.replace(",", ".") if sep != "," else c) for c in cells]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise InputFileError("a survey station is three finite numbers: MD, Inc, Azi",
+                             expected="e.g. 1200,3.5,47", **where)
+    md, inc, azi = (v * f for v, f in zip(values, factors, strict=True))
+    if not 0 <= md <= MAX_MD:
+        raise InputFileError(f"measured depth {md / FT:,.6g} ft ({md:.6g} m) outside "
+                             f"0..{MAX_MD / FT:,.0f} ft ({MAX_MD:,.0f} m; no well is deeper "
+                             "than 12.3 km)", expected="a station's MD", **where)
+    if not 0 <= inc <= math.pi:
+        raise InputFileError("inclination outside 0..180 deg",
+                             expected="an inclination from vertical in 0..180 deg", **where)
+    return md, inc, azi
+
+
 def read_survey(path: str | Path) -> Survey:
     """A survey CSV as the field exports it: a header with units, then one station a line.
 
-    Lines starting with ``#`` and blank lines are skipped.
+    Columns are separated by commas, semicolons (a decimal comma is then read as a
+    point) or tabs; lines starting with ``#`` and blank lines are skipped.
 
     Raises
     ------
     InputFileError
         At its line: a header without units, a row that is not three numbers, a
-        measured depth that does not increase, an inclination outside 0..180 deg; a
-        file that is not text.
+        measured depth that does not increase or lies beyond :data:`MAX_MD`, an
+        inclination outside 0..180 deg, a bend sharper than :data:`MAX_DLS`; a file
+        that is not text.
     """
     name = str(path)
     try:
@@ -232,32 +286,33 @@ def read_survey(path: str | Path) -> Survey:
     except UnicodeDecodeError as err:  # binary, or another encoding: not a survey
         raise InputFileError(f"not text (UTF-8 or UTF-16): {err.reason} at byte {err.start}",
                              source=name, expected="a survey CSV file (text)") from None
-    factors, rows = None, []
+    factors, sep, rows, lines = None, ",", [], []
     for line_no, line in enumerate(text.splitlines(), start=1):
         body = line.strip()
         if not body or body.startswith("#"):
             continue
-        cells = body.split(",")
         if factors is None:
-            factors = _header(cells, name, line_no, line)
+            sep = _delimiter(body)
+            factors = _header(body.split(sep), name, line_no, line)
             continue
-        try:
-            values = [float(c) for c in cells]
-        except ValueError:
-            values = []
-        if len(values) != 3 or not all(math.isfinite(v) for v in values):
-            raise InputFileError("a survey station is three finite numbers: MD, Inc, Azi",
-                                 source=name, line=line_no, text=line, expected="e.g. 1200,3.5,47")
-        md, inc, azi = (v * f for v, f in zip(values, factors, strict=True))
-        if rows and md <= rows[-1][0]:
-            raise InputFileError("measured depth does not increase", source=name, line=line_no,
-                                 text=line, expected="an MD beyond the station before")
-        if not 0 <= inc <= math.pi:
-            raise InputFileError("inclination outside 0..180 deg", source=name, line=line_no,
-                                 text=line, expected="an inclination from vertical in 0..180 deg")
-        rows.append((md, inc, azi))
+        where = {"source": name, "line": line_no, "text": line}
+        row = _station(body.split(sep), sep, factors, where)
+        if rows and row[0] <= rows[-1][0]:
+            raise InputFileError("measured depth does not increase",
+                                 expected="an MD beyond the station before", **where)
+        rows.append(row)
+        lines.append((line_no, line))
     if len(rows) < 2:
         raise InputFileError("a survey needs at least two stations", source=name,
                              expected="a header and two or more station lines")
     md, inc, azi = (np.array(col) for col in zip(*rows, strict=True))
+    dls = minimum_curvature(md, inc, azi)[0] / np.diff(md)
+    if np.any(dls > MAX_DLS):
+        k = int(np.argmax(dls > MAX_DLS))
+        raise InputFileError(
+            f"a bend of {math.degrees(dls[k]) * 100 * FT:,.4g} deg/100 ft between MD "
+            f"{md[k] / FT:,.1f} and {md[k + 1] / FT:,.1f} ft: sharper than "
+            f"{math.degrees(MAX_DLS) * 100 * FT:.0f} deg/100 ft, not a drilled hole "
+            "(a duplicated depth, or a value in the wrong column?)", source=name,
+            line=lines[k + 1][0], text=lines[k + 1][1], expected="a station the hole can reach")
     return Survey(md, inc, azi, source=name)
