@@ -715,8 +715,9 @@ def electrical_analogue(netlist: Netlist, *, analogy: Analogy | str) -> Analogue
         raise AnalysisError(f"{netlist.source} is already electrical (use to_mechanical)")
     from ve_circuits.netlist.elements import refuse_nonlinear
 
-    refuse_nonlinear(netlist.elements, "an electrical analogue (and a SPICE deck: ngspice "
-                     "would need a smoothed behavioural friction, which is not written)")
+    refuse_nonlinear(netlist.elements, "an electrical analogue of linear elements (spice "
+                     "--analogy force-current writes the smooth kinds and a friction with "
+                     "Fs = Fk as B-sources, the friction smoothed)")
     return _convert(netlist, as_analogy(analogy))
 
 

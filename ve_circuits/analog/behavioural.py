@@ -42,7 +42,8 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ve_circuits.analog.bsource import (
-    MAX_DECK_TABLE_POINTS,
+    DP_EPS,
+    V_EPS,
     friction_expression,
     gas_expression,
     orifice_expression,
@@ -58,9 +59,6 @@ from ve_circuits.netlist.parser import FRAME, Element, Netlist
 __all__ = ["BehaviouralDeck", "behavioural_cross_check", "behavioural_deck",
            "default_behavioural_outputs", "needs_behavioural_deck"]
 
-V_EPS = 1e-4  #: [m/s] the default smoothing velocity of friction (``tanh(w / v_eps)``)
-DP_EPS = 1e-6  #: [Pa] the default pressure below which an orifice without a laminar part is
-#: laminar in the deck (its added laminar part is ``2 sqrt(k dp_eps)``)
 _LEAK = "1e15"
 
 
@@ -149,13 +147,7 @@ class _Writer:
         if tag == "POLY":
             expr = poly_expression(args, x, odd=not spring)
         elif tag == "TABLE":
-            points = list(zip(args[0::2], args[1::2], strict=True))
-            if len(points) > MAX_DECK_TABLE_POINTS:
-                raise e.location.error(
-                    f"{e.kind.noun} {e.name}: a table of {len(points):,} points is not "
-                    f"written into a deck (at most {MAX_DECK_TABLE_POINTS:,})",
-                    expected="a shorter table, or simulate")
-            expr = table_expression(points, x)
+            expr = table_expression(list(zip(args[0::2], args[1::2], strict=True)), x)
         else:
             raise e.location.error(f"{e.kind.noun} {e.name}: its law {tag} is not written",
                                    expected="poly= or table=")
@@ -376,7 +368,8 @@ def _assemble(numeric: Netlist, body: list[str], outputs: tuple[str, ...],
              f".options reltol={reltol:g} abstol=1e-15 vntol=1e-12 method={method}",
              ".control", f"tran {dt!r} {t_end!r} 0 {dt / 10!r} uic",
              *[f"* out{i} = {o}" for i, o in enumerate(outputs)], *lets]
-    lines += [f"wrdata {data_file} {' '.join(names) or 'V(0)'}", "quit", ".endc", ".end"]
+    lines += ["set numdgt=15", f"wrdata {data_file} {' '.join(names) or 'V(0)'}", "quit",
+              ".endc", ".end"]
     return BehaviouralDeck("\n".join(lines) + "\n", outputs, data_file, tuple(notes))
 
 

@@ -22,15 +22,20 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from ve_circuits.netlist.smooth import MAX_TABLE_POINTS
 from ve_circuits.units import STANDARD_ATMOSPHERE
 
-__all__ = ["MAX_DECK_TABLE_POINTS", "friction_expression", "gas_expression",
+__all__ = ["DP_EPS", "MAX_DECK_TABLE_POINTS", "V_EPS", "friction_expression", "gas_expression",
            "orifice_expression", "orifice_regularisation", "poly_expression", "table_expression",
            "wrap"]
 
-#: A table with more points than this is not written into a deck (its expression would be
-#: about 100 characters a point, parsed and differentiated by ngspice at load).
-MAX_DECK_TABLE_POINTS = 2_000
+V_EPS = 1e-4  #: [m/s] the default smoothing velocity of friction (``tanh(w / v_eps)``)
+DP_EPS = 1e-6  #: [Pa] the default ``dp_eps`` of an orifice with no laminar part
+
+#: A table with more points than this is not written into a deck: the netlist's own bound.
+#: Its expression is about 220 characters a point (2.2 MB at 10,000 points; ngspice-39 then
+#: took about 1 ms a time step on this project's machine).
+MAX_DECK_TABLE_POINTS = MAX_TABLE_POINTS
 
 
 def _shift(x: str, x0: float) -> str:

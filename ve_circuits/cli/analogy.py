@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ve_circuits.analog.bsource import DP_EPS, V_EPS
 from ve_circuits.cli.common import (
     EXIT_FAIL,
     EXIT_OK,
@@ -130,7 +131,8 @@ def cmd_spice(args: argparse.Namespace) -> int:
 
 
 def _behavioural_spice(args: argparse.Namespace, netlist, data_file: str) -> int:
-    """The B-source deck of a netlist with smooth kinds (analog/behavioural.py)."""
+    """The B-source deck of a netlist with smooth kinds or friction (analog/behavioural.py);
+    its approximations (friction smoothed, an orifice's added laminar part) on stderr."""
     from ve_circuits.analog.behavioural import behavioural_cross_check, behavioural_deck
     from ve_circuits.analog.spice import DEFAULT_TOLERANCE
 
@@ -138,15 +140,17 @@ def _behavioural_spice(args: argparse.Namespace, netlist, data_file: str) -> int
         raise AnalysisError("a behavioural deck is written in the force-current analogy "
                             "(velocity = voltage, force = current): give --analogy "
                             "force-current")
-    outputs = args.to or [f"x({e.name})" for e in netlist.elements
-                          if e.kind.noun == "nonlinear spring"]
-    deck = behavioural_deck(netlist, t_end=args.t_end, dt=args.dt, outputs=outputs,
-                            data_file=data_file)
-    if not _deck_written(args, deck):
+    smoothing = {"v_eps": args.v_eps, "dp_eps": args.dp_eps}
+    deck = behavioural_deck(netlist, t_end=args.t_end, dt=args.dt, outputs=args.to or (),
+                            data_file=data_file, **smoothing)
+    for note in deck.notes[2:]:  # the first two (ngspice's integration, the leaks): in the deck
+        print(f"approximation: {note}", file=sys.stderr)
+    if not _deck_written(args, deck.text):
         return EXIT_OK
     tolerance = DEFAULT_TOLERANCE if args.tolerance is None else args.tolerance
     agrees, report = behavioural_cross_check(netlist, t_end=args.t_end, dt=args.dt,
-                                             outputs=outputs, tolerance=tolerance)
+                                             outputs=deck.outputs, tolerance=tolerance,
+                                             **smoothing)
     print(report)
     return EXIT_OK if agrees else EXIT_FAIL
 
@@ -244,6 +248,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--tolerance", type=positive_number, metavar="REL",
                    help="largest deviation accepted, as a fraction of each output's peak "
                    "(default 1e-4)")
+    p.add_argument("--v-eps", type=positive_number, metavar="M/S", default=V_EPS,
+                   help="Coulomb friction in a behavioural deck is smoothed, Fk tanh(w/v_eps): "
+                   f"its velocity scale [m/s] (default {V_EPS:g}; stated in the deck)")
+    p.add_argument("--dp-eps", type=positive_number, metavar="PA", default=DP_EPS,
+                   help="an orifice with no laminar part gets lam = 2 sqrt(k dp_eps) in a "
+                   f"behavioural deck [Pa] (default {DP_EPS:g}; stated in the deck)")
     add_param_option(p)
     p.set_defaults(run=cmd_spice)
 

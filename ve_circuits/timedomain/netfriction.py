@@ -275,7 +275,8 @@ def check_nonlinear(netlist: Netlist) -> SimpleNamespace:
     states = (*net.states, *(f"x({e.name})" for e in net.nonlinear))
     return SimpleNamespace(order=len(states), states=states, inputs=inputs, notes=[
         f"{netlist.source}: note: friction/stops {names}: nonlinear, run by simulate with "
-        "exact stick/slip/contact events (ss, tf, analog and spice refuse them)"])
+        "exact stick/slip/contact events (ss, tf and analog refuse them; spice writes a "
+        "friction with Fs = Fk smoothed, said in its deck, and refuses stops)"])
 
 
 def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | None

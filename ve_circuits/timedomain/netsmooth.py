@@ -340,4 +340,5 @@ def check_smooth(netlist: Netlist):
     states = (*net.states, *extra)
     return SimpleNamespace(order=len(states), states=states, inputs=inputs, notes=[
         f"{netlist.source}: note: smooth nonlinear {names}: run by simulate on an implicit "
-        "integrator (Radau); ss and tf linearise them with --at; analog and spice refuse them"])
+        "integrator (Radau); ss and tf linearise them with --at; analog refuses them; spice "
+        "writes them as ngspice B-sources"])
