@@ -121,7 +121,7 @@ def test_ngspice_runs_the_polynomial_deck_and_matches_the_smooth_engine():
 @pytest.mark.slow
 def test_ngspice_runs_the_table_deck_and_matches_the_smooth_engine():
     """Tables written as the engine's PCHIP cubics: the stretch, the velocity and the
-    table dashpot's force agree to 1e-4 of their range (1e-6 seen)."""
+    table dashpot's force agree to 1e-4 of their range (6e-7 seen)."""
     _require()
     agrees, report = behavioural_cross_check(parse_netlist(TABLE), t_end=1.0, dt=0.001,
                                              outputs=["x(K1)", "v(a)", "f(D1)"],
@@ -153,3 +153,25 @@ def test_ngspice_smoothed_friction_matches_the_exact_events_while_it_slides():
                                              outputs=["f(K1)", "v(a)"], tolerance=1e-4)
     assert agrees, report
     assert "smoothed" in report and "v_eps = 0.0001 m/s" in report
+
+
+@needs_ngspice
+@pytest.mark.parametrize(("text", "outputs"), [
+    # a velocity source (a voltage source) shaking a Duffing spring and a drag dashpot
+    ("V1 a 0 SIN(0 0.5 1)\nK1 a b poly=100,0,1e4\nM1 b 1\nD1 b 0 poly=0.2,0.3\n",
+     ["x(K1)", "v(b)", "f(D1)"]),
+    # a PULSE force and an initial velocity (.ic v(a): the mass capacitor's IC=)
+    ("M1 a 1\nK1 a 0 poly=100,0,1e4\nF1 a 0 PULSE(0 5 0.1 0.01 0.01 0.3 1)\nD1 a 0 0.3\n"
+     ".ic v(a)=0.2\n", ["x(K1)", "v(a)"]),
+    # a plunger into a linear resistance and a gas chamber, fed through an orifice from a
+    # pressure source (HP, HR: hydraulic letters in a mechanical netlist)
+    ("M1 top 10\nF1 top 0 SIN(0 100 1)\nHA1 top 0 h 0 1e-3\nHC2 h 1e-10\nHR2 h g 1e9\n"
+     "HC1 g V=1e-4 p0=0 n=1.4\nHP1 s 0 1e5\nHR3 s g quad=1e13\n",
+     ["v(top)", "p(g)", "q(HR3)"]),
+])
+def test_the_other_sources_and_hydraulic_letters_agree_with_the_smooth_engine(text, outputs):
+    """Each within 1e-5 of its range (6e-7 to 4e-6 seen)."""
+    _require()
+    agrees, report = behavioural_cross_check(parse_netlist(text), t_end=1.0, dt=0.001,
+                                             outputs=outputs, tolerance=1e-5)
+    assert agrees, report
