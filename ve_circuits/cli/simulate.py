@@ -13,6 +13,7 @@ import warnings
 from typing import TYPE_CHECKING
 
 from ve_circuits.cli.common import (
+    EXIT_FAIL,
     EXIT_OK,
     UsageError,
     add_include_root,
@@ -181,7 +182,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         from ve_circuits.timedomain.energy import energy_balance
 
         print(energy_balance(response).report(), file=sys.stderr)
-    return EXIT_OK
+    return EXIT_FAIL if getattr(args, "verdict_failed", False) else EXIT_OK
 
 
 

@@ -26,13 +26,15 @@ def has_smooth_kinds(netlist) -> bool:
 def simulate_smooth_cli(args: argparse.Namespace, netlist, inputs: dict, values: dict):
     """Run the smooth engine; returns the response for ``simulate`` to write as CSV.
 
-    It says on stderr which engine ran, with its tolerances.
+    It says on stderr which engine ran, with its tolerances, and with ``--energy`` the
+    energy balance (:mod:`ve_circuits.timedomain.smoothenergy`); a balance that does not
+    close sets ``args.verdict_failed`` (``simulate`` then exits 1).
     """
     from ve_circuits.timedomain.netsmooth import simulate_smooth
 
     refused = [flag for flag, given in (("--periodic", args.periodic),
                                         ("--repeat", args.repeat), ("--plot", args.plot),
-                                        ("--energy", args.energy), ("--input", bool(inputs)))
+                                        ("--input", bool(inputs)))
                if given]
     if refused:
         raise AnalysisError(f"{' and '.join(refused)}: not available for a netlist with smooth "
@@ -41,8 +43,17 @@ def simulate_smooth_cli(args: argparse.Namespace, netlist, inputs: dict, values:
     if args.t_end is None:
         raise AnalysisError("--t-end is needed (the simulated time in s)")
     numbers = initial_numbers(args.ic)
-    r = simulate_smooth(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt, values=values,
-                        initial=numbers or None)
+    if args.energy:
+        from ve_circuits.timedomain.smoothenergy import simulate_smooth_energy
+
+        r, balance = simulate_smooth_energy(netlist, outputs=args.to, t_end=args.t_end,
+                                            dt=args.dt, values=values, initial=numbers or None)
+    else:
+        r = simulate_smooth(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt,
+                            values=values, initial=numbers or None)
     print(f"engine: {r.engine}", file=sys.stderr)
-    args.energy = args.verbose = False  # the LTI engine's reports do not apply
+    if args.energy:
+        print(balance.report(), file=sys.stderr)
+        args.verdict_failed = not balance.closes  # simulate exits 1: a negative verdict
+    args.energy = args.verbose = False  # said above; the LTI engine's reports do not apply
     return r
