@@ -26,29 +26,41 @@ def has_smooth_kinds(netlist) -> bool:
 def simulate_smooth_cli(args: argparse.Namespace, netlist, inputs: dict, values: dict):
     """Run the smooth engine; returns the response for ``simulate`` to write as CSV.
 
-    It says on stderr which engine ran, with its tolerances, and with ``--energy`` the
-    energy balance (:mod:`ve_circuits.timedomain.smoothenergy`); a balance that does not
-    close sets ``args.verdict_failed`` (``simulate`` then exits 1).
+    It says on stderr which engine ran, with its tolerances (``--periodic``: how the
+    periodic state was found), and with ``--energy`` the energy balance
+    (:mod:`ve_circuits.timedomain.smoothenergy`); a balance that does not close sets
+    ``args.verdict_failed`` (``simulate`` then exits 1).
     """
     from ve_circuits.timedomain.netsmooth import simulate_smooth
 
-    refused = [flag for flag, given in (("--periodic", args.periodic),
-                                        ("--repeat", args.repeat), ("--plot", args.plot),
-                                        ("--input", bool(inputs)))
+    refused = [flag for flag, given in (("--repeat", args.repeat), ("--plot", args.plot),
+                                        ("--input", bool(inputs)),
+                                        ("--ic with --periodic", args.periodic and args.ic))
                if given]
     if refused:
         raise AnalysisError(f"{' and '.join(refused)}: not available for a netlist with smooth "
                             "nonlinear elements (the implicit engine runs the sources of the "
-                            "netlist from the initial state over --t-end and writes CSV)")
+                            "netlist from the initial state over --t-end, or to its periodic "
+                            "steady state with --periodic, and writes CSV)")
     if args.t_end is None:
-        raise AnalysisError("--t-end is needed (the simulated time in s)")
+        raise AnalysisError("--t-end is needed (the simulated time in s; with --periodic, the "
+                            "period)")
     numbers = initial_numbers(args.ic)
+    start = None
+    if args.periodic:
+        from ve_circuits.timedomain.smoothperiodic import periodic_smooth
+
+        r = periodic_smooth(netlist, outputs=args.to, period=args.t_end, dt=args.dt,
+                            values=values)
+        start = r.z[0]
     if args.energy:
         from ve_circuits.timedomain.smoothenergy import simulate_smooth_energy
 
-        r, balance = simulate_smooth_energy(netlist, outputs=args.to, t_end=args.t_end,
-                                            dt=args.dt, values=values, initial=numbers or None)
-    else:
+        again, balance = simulate_smooth_energy(netlist, outputs=args.to, t_end=args.t_end,
+                                                dt=args.dt, values=values,
+                                                initial=numbers or None, z0=start)
+        r = again if start is None else r
+    elif start is None:
         r = simulate_smooth(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt,
                             values=values, initial=numbers or None)
     print(f"engine: {r.engine}", file=sys.stderr)

@@ -26,7 +26,7 @@ _HOMES = {
     "load_series": "series", "parse_waveform": "sources", "source_waveform": "sources",
     "initial_state": "initial", "stderr_progress": "progress",
     "simulate_smooth": "netsmooth", "linearised": "linearise",
-    "simulate_smooth_energy": "smoothenergy",
+    "simulate_smooth_energy": "smoothenergy", "periodic_smooth": "smoothperiodic",
 }
 
 __all__ = sorted(_HOMES)

@@ -242,7 +242,7 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                     t_end: float, dt: float | None = None,
                     values: Mapping[str, object] | None = None,
                     initial: Mapping[str, float] | None = None, rtol: float = RTOL,
-                    atol: float = ATOL) -> SmoothResponse:
+                    atol: float = ATOL, z0: Sequence[float] | None = None) -> SmoothResponse:
     """Time response of a netlist with smooth nonlinear elements (implicit, error-controlled).
 
     Parameters
@@ -253,6 +253,8 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         the integrator chooses its own steps).
     values, initial : parameter values; initial states by name (with ``.ic`` lines).
     rtol, atol : the integrator's tolerances (``atol`` on every state in its SI unit).
+    z0 : the whole initial state in the order of ``response.states`` (the network's, then
+        each spring's stretch and chamber's volume); it replaces ``.ic`` and ``initial``.
 
     Examples
     --------
@@ -281,8 +283,14 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     def u(time: float) -> np.ndarray:
         return np.array([float(w.evaluate(np.array([time]))[0]) for w in waves])
 
-    z0 = _initial_state(numeric, net, initial)
-    raw = simulate_smooth_system(net.system, t, u, z0=z0, rtol=rtol, atol=atol)
+    start = _initial_state(numeric, net, initial)
+    if z0 is not None:
+        given = np.asarray(z0, dtype=float)
+        if given.shape != start.shape or not np.all(np.isfinite(given)):
+            raise AnalysisError(f"z0 must be {start.size} finite numbers (the states "
+                                f"{', '.join(net.states)} and the laws' own)")
+        start = given
+    raw = simulate_smooth_system(net.system, t, u, z0=start, rtol=rtol, atol=atol)
     return _response(net, raw)
 
 

@@ -186,11 +186,12 @@ def _terms(numeric: Netlist) -> list[tuple[str, str, tuple[str, ...], object]]:
 def simulate_smooth_energy(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                            t_end: float, dt: float | None = None,
                            values: Mapping[str, object] | None = None,
-                           initial: Mapping[str, float] | None = None):
+                           initial: Mapping[str, float] | None = None,
+                           z0: Sequence[float] | None = None):
     """:func:`~ve_circuits.timedomain.netsmooth.simulate_smooth` and its energy balance.
 
     Returns ``(response, balance)``: the response with ``outputs`` only, and a
-    :class:`SmoothEnergy`.
+    :class:`SmoothEnergy`.  ``z0``: the whole initial state (as ``simulate_smooth``).
 
     Raises
     ------
@@ -222,7 +223,7 @@ def simulate_smooth_energy(netlist: Netlist, *, outputs: Sequence[str] | None = 
         wanted = list(smooth_system(numeric).names)
     hidden = [o for _, _, needs, _ in terms for o in needs]
     r = simulate_smooth(numeric, outputs=[*wanted, *hidden], t_end=t_end, dt=dt,
-                        initial=initial)
+                        initial=initial, z0=z0)
     col = {name: r.y[:, len(wanted) + k] for k, name in enumerate(hidden)}
     work, stored, dissipated = {}, {}, {}
     k = 0
