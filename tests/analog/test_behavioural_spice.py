@@ -73,8 +73,7 @@ def test_an_orifice_with_no_laminar_part_gets_one_and_the_deck_says_how_large():
 
 @pytest.mark.parametrize(("text", "error", "match"), [
     ("M1 a 1\nK1 a 0 100\nY1 a 0 Fs=2 Fk=1\n", NetlistError, "holds no force above Fk"),
-    ("M1 a 1\nK1 a 0 100\nY1 a 0 Fs=1\nG1 a 0 k=1e4 gap=0.01\n", NetlistError,
-     "not written"),
+    ("M1 a 1\nK1 a 0 100\nY1 a 0 Fs=1\nB1 a 0 0.1\n", NetlistError, "not written"),
     (".domain hydraulic\nQ1 a 0 1\nC1 a V=1e-3 p0=0\nV1 a 0\n", NetlistError, "not written"),
     ("M1 a 1\nK1 a 0 poly=1\nB1 a 0 1\n", NetlistError, "not written"),
     ("M1 a 1\nK1 a 0 poly=1\nS1 a 0 1\n", NetlistError, "not written"),
@@ -175,3 +174,23 @@ def test_the_other_sources_and_hydraulic_letters_agree_with_the_smooth_engine(te
     agrees, report = behavioural_cross_check(parse_netlist(text), t_end=1.0, dt=0.001,
                                              outputs=outputs, tolerance=1e-5)
     assert agrees, report
+
+
+@needs_ngspice
+@pytest.mark.parametrize(("text", "outputs", "tolerance"), [
+    # an undamped two-sided stop with friction: the contact force is continuous
+    ("M1 a 1\nK1 a 0 100\nY1 a 0 Fs=1\nG1 a 0 k=1e4 gap=0.03 sides=2\n.ic x(K1)=0.1\n",
+     ["f(K1)", "v(a)"], 1e-4),
+    # a mass dropped 5 cm onto a damped stop: the damping force jumps to d v at impact
+    ("M1 a 1\nF1 a 0 -9.81\nG1 a 0 k=1e4 d=20 gap=0.05\n", ["x(G1)", "v(a)"], 1e-2),
+])
+def test_a_stop_is_its_law_exactly_with_the_contacts_where_ngspice_steps(text, outputs,
+                                                                         tolerance):
+    """The stop's B-source is the event engine's law (it pushes only); ngspice does not
+    locate the contacts, its step control resolves them: 5e-5 of the range seen where the
+    force is continuous, 2.4e-3 where contact damping makes it jump at impact."""
+    _require()
+    agrees, report = behavioural_cross_check(parse_netlist(text), t_end=1.0, dt=0.001,
+                                             outputs=outputs, tolerance=tolerance)
+    assert agrees, report
+    assert "contact instants are not located" in report

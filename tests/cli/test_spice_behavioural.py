@@ -75,7 +75,7 @@ def test_a_bad_smoothing_is_refused(option, value, tmp_path):
 
 @pytest.mark.parametrize(("line", "says"), [
     ("Y1 a 0 Fs=2 Fk=1", "holds no force above Fk"),
-    ("G1 a 0 k=1e4 gap=0.01\nY2 a 0 Fs=1", "stop G1: not written"),
+    ("B1 a 0 0.1\nY2 a 0 Fs=1", "inerter B1: not written"),
 ])
 def test_friction_the_deck_cannot_write_is_refused_at_its_line(line, says, tmp_path):
     net = tmp_path / "bad.net"

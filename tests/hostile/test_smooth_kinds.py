@@ -80,7 +80,7 @@ def test_ss_and_spice_refuse_a_smooth_kind_with_the_reason(cli, h, tmp_path):
     h.refused(cli("ss", str(net)), "duffing.net:2", "--at")
     h.refused(cli("spice", str(net), "--analogy", "force-voltage", "--t-end", "1", "--dt",
                   "0.01"), "force-current")
-    net.write_text("M1 a 1\nK1 a 0 table=0:0,1:100\nG1 a 0 k=1e4 gap=0.01\n")
+    net.write_text("M1 a 1\nK1 a 0 table=0:0,1:100\nB1 a 0 0.1\n")
     h.refused(cli("spice", str(net), "--analogy", "force-current", "--t-end", "1", "--dt",
                   "0.01"), "duffing.net:3", "not written")
     net.write_text("M1 a 1\nK1 a 0 poly=100,0,1e4\nF1 a 0 1\n")

@@ -716,8 +716,8 @@ def electrical_analogue(netlist: Netlist, *, analogy: Analogy | str) -> Analogue
     from ve_circuits.netlist.elements import refuse_nonlinear
 
     refuse_nonlinear(netlist.elements, "an electrical analogue of linear elements (spice "
-                     "--analogy force-current writes the smooth kinds and a friction with "
-                     "Fs = Fk as B-sources, the friction smoothed)")
+                     "--analogy force-current writes the smooth kinds, stops and a friction "
+                     "with Fs = Fk as B-sources, the friction smoothed)")
     return _convert(netlist, as_analogy(analogy))
 
 

@@ -25,12 +25,17 @@ The nonlinear kinds (laws as text in :mod:`ve_circuits.analog.bsource`):
   it cannot stick, so where the engine sticks it creeps at ``v_eps atanh(F/Fk)``
   (stated in the deck with ``v_eps``).  A static force above the kinetic one (``Fs >
   Fk``) is refused: the smoothed law holds no force above ``Fk`` at rest, so every
-  stick phase the engine finds between ``Fk`` and ``Fs`` would become a slide.
+  stick phase the engine finds between ``Fk`` and ``Fs`` would become a slide;
+* a **stop** ``G`` is its law exactly, ``B a b I={...}`` of its stretch (an auxiliary node
+  as a spring's) and velocity: ``k`` times the penetration plus ``d`` times its rate past
+  the gap, never pulling (``max(0, ...)``); its contact instants are not located as events
+  but resolved by ngspice's step control (stated).
 
 **Approximations, stated in the deck**: ngspice integrates with its own method and
 tolerances (``.options`` below), not the smooth engine's Radau or the event engine's
-exact events; the 1e15 ohm leaks; the orifice's added laminar part; the smoothed friction.
-Stops, check valves, inerters, displacement and acceleration sources are refused.
+exact events; the 1e15 ohm leaks; the orifice's added laminar part; the smoothed friction;
+the stops' contacts not located.  Check valves, inerters, displacement and acceleration
+sources are refused.
 """
 
 from __future__ import annotations
@@ -49,6 +54,7 @@ from ve_circuits.analog.bsource import (
     orifice_expression,
     orifice_regularisation,
     poly_expression,
+    stop_expression,
     table_expression,
     wrap,
 )
@@ -63,8 +69,8 @@ _LEAK = "1e15"
 
 
 def needs_behavioural_deck(netlist: Netlist) -> bool:
-    """True when the netlist has a smooth nonlinear element or a Coulomb friction (its deck
-    is written here).
+    """True when the netlist has a smooth nonlinear element, a Coulomb friction or a stop (its
+    deck is written here).
 
     >>> from ve_circuits.netlist.parser import parse_netlist
     >>> needs_behavioural_deck(parse_netlist("M1 a 1\\nK1 a 0 poly=1,0,2"))
@@ -72,7 +78,7 @@ def needs_behavioural_deck(netlist: Netlist) -> bool:
     >>> needs_behavioural_deck(parse_netlist("M1 a 1\\nK1 a 0 9\\nY1 a 0 Fs=1"))
     True
     """
-    return any(e.role in (Role.SMOOTH, Role.FRICTION) for e in netlist.elements)
+    return any(e.role in (Role.SMOOTH, Role.FRICTION, Role.STOP) for e in netlist.elements)
 
 
 @dataclass(frozen=True)
@@ -176,6 +182,19 @@ class _Writer:
             " (|force| < Fk) it creeps at w = v_eps atanh(force / Fk)")
         return [f"B{e.name} {a} {b} I={{{expr}}}"]
 
+    def stop(self, e: Element) -> list[str]:
+        a, b = self.nodes(e)
+        k, (gap, d, sides) = _float(e.value), (_float(x) for x in e.source.args)
+        name = e.name.lower()
+        expr = stop_expression(k, d, gap, int(sides), f"V(x_{name})", f"V({a},{b})")
+        self.force[e.name] = expr
+        self.notes.append(f"stop {e.name}: its law exactly (it pushes only), but its contact "
+                          "instants are not located: ngspice's step control resolves the kink "
+                          "(the event engine locates them to 1e-12 s)")
+        return [*wrap(f"B{e.name} {a} {b} I={{{expr}}}"), f"G{e.name} 0 x_{name} {a} {b} 1",
+                f"C{e.name}x x_{name} 0 1 IC={self.ic(f'x({e.name})')!r}",
+                f"R{e.name}x x_{name} 0 {_LEAK}"]
+
     def linear(self, e: Element) -> list[str]:
         a, b = self.nodes(e)
         letter, name = e.kind.letter, e.name
@@ -187,11 +206,11 @@ class _Writer:
         if e.kind.is_source and letter in ("F", "V", "P", "Q"):
             return [_source(e, a, b)]
         inerter = letter == "B" and not _hydraulic(e)
-        if e.kind.is_source or e.role in (Role.SWITCH, Role.STOP) or inerter:
+        if e.kind.is_source or e.role is Role.SWITCH or inerter:
             raise e.location.error(
                 f"{e.kind.noun} {e.name}: not written in a behavioural deck",
                 expected="masses, springs, dashpots, force and velocity sources, the "
-                "hydraulic R C L P Q, plungers, the smooth kinds and friction (Fs = Fk)")
+                "hydraulic R C L P Q, plungers, the smooth kinds, friction (Fs = Fk), stops")
         value = _float(e.value)
         hydraulic = _hydraulic(e)
         if letter in ("M", "C"):
@@ -238,7 +257,8 @@ def _initial(netlist: Netlist) -> dict[str, float]:
 
 def default_behavioural_outputs(netlist: Netlist) -> list[str]:
     """The outputs a deck writes when none are asked for: every nonlinear spring's
-    stretch, every orifice's and chamber's flow, every friction's force, and the velocity
+    stretch, every orifice's and chamber's flow, every friction's and stop's force, and the
+    velocity
     (or pressure) of every node.
 
     >>> from ve_circuits.netlist.parser import parse_netlist
@@ -251,7 +271,7 @@ def default_behavioural_outputs(netlist: Netlist) -> list[str]:
             own.append(f"x({e.name})")
         elif e.kind.noun in ("quadratic orifice", "gas chamber"):
             own.append(f"q({e.name})")
-        elif e.role is Role.FRICTION:
+        elif e.role in (Role.FRICTION, Role.STOP):
             own.append(f"f({e.name})")
     hydraulic = {n for e in netlist.elements if _hydraulic(e) for n in e.nodes[:2]}
     if any(e.role is Role.GYRATOR for e in netlist.elements):
@@ -269,7 +289,7 @@ def _vector(out: str, netlist: Netlist, force: dict[str, str]) -> str:
         return f"V({_node(name.lower())})"
     e = netlist.element(name.upper()) if name and netlist.has_element(name) else None
     noun = e.kind.noun if e is not None else ""
-    if e is not None and head == "x" and noun == "nonlinear spring":
+    if e is not None and head == "x" and (noun == "nonlinear spring" or e.role is Role.STOP):
         return f"V(x_{e.name.lower()})"
     if e is not None and head == "x" and e.name in force and noun == "spring":
         return f"{force[e.name]}/{_float(e.value)!r}"  # i(LK1)/k
@@ -280,8 +300,9 @@ def _vector(out: str, netlist: Netlist, force: dict[str, str]) -> str:
     if e is not None and head == "p" and noun == "gas chamber":
         return f"V({_node(e.a)})"
     raise AnalysisError(f"output {out}: a behavioural deck writes v(node), p(node), x(K) of a "
-                        "spring, f(K), f(D) or f(Y) of a spring, nonlinear dashpot or "
-                        "friction, q(R) of an orifice, q(C) or p(C) of a gas chamber")
+                        "spring or x(G) of a stop, f(K), f(D), f(Y) or f(G) of a spring, "
+                        "nonlinear dashpot, friction or stop, q(R) of an orifice, q(C) or "
+                        "p(C) of a gas chamber")
 
 
 def behavioural_deck(netlist: Netlist, *, t_end: float, dt: float,
@@ -291,8 +312,9 @@ def behavioural_deck(netlist: Netlist, *, t_end: float, dt: float,
     """The ngspice deck of a netlist with smooth nonlinear elements or Coulomb friction.
 
     ``outputs`` (default :func:`default_behavioural_outputs`): ``v(node)``, ``p(node)``,
-    ``x(K)``, ``f(K)``, ``f(D)``, ``f(Y)``, ``q(R)`` of an orifice, ``q(C)``/``p(C)`` of a
-    gas chamber; ``wrdata`` writes them to ``data_file`` (time, then each output).
+    ``x(K)``, ``x(G)``, ``f(K)``, ``f(D)``, ``f(Y)``, ``f(G)``, ``q(R)`` of an orifice,
+    ``q(C)``/``p(C)`` of a gas chamber; ``wrdata`` writes them to ``data_file`` (time,
+    then each output).
     ``v_eps`` [m/s]: friction's smoothing velocity; ``dp_eps`` [Pa]: an orifice with no
     laminar part is given ``lam = 2 sqrt(k dp_eps)``.
 
@@ -329,6 +351,8 @@ def behavioural_deck(netlist: Netlist, *, t_end: float, dt: float,
             body += writer.smooth(e)
         elif e.role is Role.FRICTION:
             body += writer.friction(e)
+        elif e.role is Role.STOP:
+            body += writer.stop(e)
         else:
             body += writer.linear(e)
     unused = sorted(set(writer.initial) - writer.used)
@@ -344,11 +368,13 @@ def behavioural_deck(netlist: Netlist, *, t_end: float, dt: float,
 def _assemble(numeric: Netlist, body: list[str], outputs: tuple[str, ...],
               vectors: list[str], notes: list[str], *, t_end: float, dt: float,
               data_file: str, reltol: float) -> BehaviouralDeck:
-    method = "gear" if any(e.role is Role.FRICTION for e in numeric.elements) else "trap"
+    method = "gear" if any(e.role in (Role.FRICTION, Role.STOP) for e in numeric.elements) \
+        else "trap"
     notes = [f"ngspice's own integration ({'Gear' if method == 'gear' else 'trapezoidal'}, "
              f"reltol {reltol:g}, at most {dt / 10:g} s a step), not ve_circuits' engine",
-             "each nonlinear spring's stretch and each gas chamber's volume is the integral "
-             "of its velocity or flow on a unit capacitor with a 1e15 ohm leak (a DC path)",
+             "each nonlinear spring's and stop's stretch and each gas chamber's volume is the "
+             "integral of its velocity or flow on a unit capacitor with a 1e15 ohm leak (a DC "
+             "path)",
              *notes]
     names = [f"out{i}" for i in range(len(vectors))]
     probes: list[str] = []  # expressions of node voltages: a B-source on a node of its own
@@ -375,7 +401,7 @@ def _assemble(numeric: Netlist, body: list[str], outputs: tuple[str, ...],
 
 def _engine(netlist: Netlist, outputs: Sequence[str], t_end: float, dt: float):
     """ve_circuits' own response: the exact-event engine with friction, else the smooth one."""
-    if any(e.role is Role.FRICTION for e in netlist.elements):
+    if any(e.role in (Role.FRICTION, Role.STOP) for e in netlist.elements):
         from ve_circuits.timedomain.netfriction import simulate_nonlinear
 
         return simulate_nonlinear(netlist, outputs=list(outputs), t_end=t_end, dt=dt)

@@ -14,7 +14,9 @@ text (``V(x_k1)``, ``V(n_a,n_b)``).  What is exact and what is not:
   added and must be stated by the caller;
 * a gas chamber (:func:`gas_expression`): exact, ``p = (P0 + atm) (V0 / (V0 - w))^n - atm``;
 * Coulomb friction (:func:`friction_expression`): **smoothed**, ``Fk tanh(w / v_eps) + c
-  w`` -- no stick; the caller states it.
+  w`` -- no stick; the caller states it;
+* a stop (:func:`stop_expression`): the engine's law exactly (it pushes only), but its
+  contact instants are where ngspice's step control puts them, not located events.
 """
 
 from __future__ import annotations
@@ -26,8 +28,8 @@ from ve_circuits.netlist.smooth import MAX_TABLE_POINTS
 from ve_circuits.units import STANDARD_ATMOSPHERE
 
 __all__ = ["DP_EPS", "MAX_DECK_TABLE_POINTS", "V_EPS", "friction_expression", "gas_expression",
-           "orifice_expression", "orifice_regularisation", "poly_expression", "table_expression",
-           "wrap"]
+           "orifice_expression", "orifice_regularisation", "poly_expression", "stop_expression",
+           "table_expression", "wrap"]
 
 V_EPS = 1e-4  #: [m/s] the default smoothing velocity of friction (``tanh(w / v_eps)``)
 DP_EPS = 1e-6  #: [Pa] the default ``dp_eps`` of an orifice with no laminar part
@@ -172,3 +174,18 @@ def wrap(line: str, width: int = 200) -> list[str]:
             current = f"{current} {word}" if current else word
     out.append(current)
     return out
+
+
+def stop_expression(k: float, d: float, gap: float, sides: int, e: str, w: str) -> str:
+    """A stop's force with a dashpot's sign (``f = -`` the force on node a): in contact
+    past ``e < -gap`` (and ``e > gap`` when two-sided), ``k`` times the penetration plus
+    ``d`` times its rate, never pulling (``max(0, ...)``), else 0.
+
+    >>> stop_expression(1e4, 20.0, 0.05, 1, "V(x)", "V(a,0)")
+    '((V(x)) < -0.05 ? -max(0, 10000.0*(-0.05-(V(x))) - 20.0*(V(a,0))) : 0)'
+    """
+    closing = f"-max(0, {k!r}*({-gap!r}-({e})) - {d!r}*({w}))"
+    opening = f"max(0, {k!r}*(({e})-{gap!r}) + {d!r}*({w}))" if sides == 2 else "0"
+    if sides == 2:
+        opening = f"(({e}) > {gap!r} ? {opening} : 0)"
+    return f"(({e}) < {-gap!r} ? {closing} : {opening})"

@@ -275,8 +275,8 @@ def check_nonlinear(netlist: Netlist) -> SimpleNamespace:
     states = (*net.states, *(f"x({e.name})" for e in net.nonlinear))
     return SimpleNamespace(order=len(states), states=states, inputs=inputs, notes=[
         f"{netlist.source}: note: friction/stops {names}: nonlinear, run by simulate with "
-        "exact stick/slip/contact events (ss, tf and analog refuse them; spice writes a "
-        "friction with Fs = Fk smoothed, said in its deck, and refuses stops)"])
+        "exact stick/slip/contact events (ss, tf and analog refuse them; spice writes them "
+        "as B-sources, a friction with Fs = Fk smoothed, said in its deck)"])
 
 
 def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | None
