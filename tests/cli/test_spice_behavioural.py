@@ -50,6 +50,9 @@ def test_an_orifice_deck_says_the_laminar_part_it_added(tmp_path):
     assert r.returncode == 0, r.stderr
     # 2 sqrt(k dp_eps) = 2 sqrt(1e12 * 1e-4) = 2e4 Pa*s/m^3
     assert "lam = 2e+04 Pa*s/m^3" in r.stderr and "lam = 2e+04 Pa*s/m^3" in r.stdout
+    # no mechanical part: the analogy does not matter (the hydraulic part maps the same)
+    r = _cli("spice", str(net), "--analogy", "force-voltage", "--t-end", "1", "--dt", "0.001")
+    assert r.returncode == 0 and "BR1 n_a n_b" in r.stdout, r.stderr
 
 
 @pytest.mark.skipif(find_ngspice() is None and os.environ.get("REQUIRE_NGSPICE") != "1",

@@ -136,7 +136,9 @@ def _behavioural_spice(args: argparse.Namespace, netlist, data_file: str) -> int
     from ve_circuits.analog.behavioural import behavioural_cross_check, behavioural_deck
     from ve_circuits.analog.spice import DEFAULT_TOLERANCE
 
-    if args.analogy != "force-current":
+    mechanical = any(e.kind.domain.value == "mechanical" and e.role.name != "GYRATOR"
+                     for e in netlist.elements)
+    if args.analogy != "force-current" and mechanical:  # a hydraulic part maps the same
         raise AnalysisError("a behavioural deck is written in the force-current analogy "
                             "(velocity = voltage, force = current): give --analogy "
                             "force-current")
