@@ -240,7 +240,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="largest time step [s]")
     p.add_argument("--to", action="append", metavar="OUT",
                    help="mechanical output, e.g. 'x(mid)' or 'f(K1)' (repeatable; default: x of "
-                   "every node)")
+                   "every node; a behavioural deck of smooth kinds, friction or stops writes "
+                   "v(node), p(node), x(K), x(G), f(K), f(D), f(Y), f(G), q(R), q(C), p(C))")
     p.add_argument("-o", "--output", metavar="DECK",
                    help="write the deck here (default: stdout unless --run); its data file is "
                    "DECK with the suffix .data")
