@@ -27,6 +27,7 @@ piece, not of an interpolant.  Full grid steps use the mode's block exponential.
 from __future__ import annotations
 
 import cmath
+import gc
 from operator import mul
 
 import numpy as np
@@ -45,85 +46,200 @@ def _dot(a, b) -> float:
     return sum(map(mul, a, b))
 
 
+class _Form:
+    """A mode's exact solution as linear functionals of ``x = [z, nu0]`` (``[z, nu0, dnu]``
+    for a ramp): every row (the guards, then the states) is ``Re(sum_k c_k e^(lam_k tau))
+    + sum_n p_n tau^n`` with ``c = Mc x`` and ``p = Mp x`` (``Mc`` (R, K, nx) complex,
+    ``Mp`` (R, D, nx) real, flattened: one product each for all rows of a piece).
+
+    ``horizon``: how far from its start a piece stays exact (a slow mode's Taylor series,
+    a convergent series); ``plen``: each row's polynomial length without its zero tail.
+    """
+
+    __slots__ = ("D", "K", "Mc", "Mp", "Sexp", "Spoly", "horizon", "lam", "lams", "ng", "nz",
+                 "plen", "ramp")
+
+    def __init__(self, lam, Hexp, Hpoly, ng: int, horizon: float, ramp: bool) -> None:
+        self.ramp, self.horizon, self.ng = ramp, horizon, ng
+        R, K, nx = Hexp.shape
+        nonzero = np.flatnonzero(np.any(Hpoly != 0.0, axis=(0, 2)))
+        D = int(nonzero[-1]) + 1 if nonzero.size else 1
+        Hpoly = Hpoly[:, :D]
+        self.K, self.D, self.nz = K, D, R - ng
+        self.lam, self.lams = lam, lam.tolist()
+        self.Mc = Hexp.reshape(R * K, nx)
+        self.Mp = np.ascontiguousarray(Hpoly.reshape(R * D, nx))
+        self.Sexp, self.Spoly = Hexp[ng:], Hpoly[ng:]
+        plen = []
+        for row in Hpoly:
+            used = np.flatnonzero(np.any(row != 0.0, axis=1))
+            plen.append(int(used[-1]) + 1 if used.size else 1)
+        self.plen = plen
+
+
+def _pairs(lam, Hexp):
+    """Keep one of each conjugate pair of exponentials (twice its coefficient): the
+    rows are real, so the pair's sum is twice the real part of one."""
+    keep, used = [], set()
+    scale = float(np.abs(Hexp).max(initial=0.0)) + 1e-300
+    for k, lk in enumerate(lam):
+        if k in used:
+            continue
+        if lk.imag == 0.0:
+            keep.append((k, 1.0))
+            continue
+        near = [j for j in range(len(lam)) if j != k and j not in used
+                and abs(lam[j] - lk.conjugate()) <= 1e-12 * abs(lk)
+                and np.abs(Hexp[:, j] - Hexp[:, k].conj()).max(initial=0.0) <= 1e-12 * scale]
+        if not near:
+            return lam, Hexp
+        used.update((k, near[0]))
+        keep.append((k, 2.0))
+    idx = [k for k, _ in keep]
+    return lam[idx], Hexp[:, idx] * np.array([f for _, f in keep])[None, :, None]
+
+
+def _modal_form(mode: _LeanMode, lam, V, W, WB, ramp: bool) -> _Form:
+    """The form of a mode with a trusted eigen form (see the module docstring)."""
+    nz, p = W.shape[0], WB.shape[1]
+    nx = nz + (2 * p if ramp else p)
+    fast = np.abs(lam) * mode.h >= _SLOW
+    safe = np.where(fast, lam, 1.0)[:, None]
+    a = np.zeros((nz, nx), complex)
+    alpha, beta = np.zeros_like(a), np.zeros_like(a)
+    a[:, :nz], a[:, nz:nz + p], alpha[:, nz:nz + p] = W, WB / safe, -WB / safe
+    if ramp:
+        a[:, nz + p:], alpha[:, nz + p:], beta[:, nz + p:] = (WB / safe ** 2, -WB / safe ** 2,
+                                                              -WB / safe)
+    c = np.zeros((_TAYLOR, nz, nx), complex)  # the slow modes' Taylor rows
+    ls = np.where(fast, 0.0, lam)[:, None]
+    c[0, :, :nz] = W
+    c[1] = ls * c[0]
+    c[1, :, nz:nz + p] += WB
+    c[2] = ls * c[1]
+    if ramp:
+        c[2, :, nz + p:] += WB
+    c[2] /= 2
+    for n in range(3, _TAYLOR):
+        c[n] = ls * c[n - 1] / n
+    H = np.vstack([mode.mode.Gz @ V, V])
+    ng = H.shape[0] - nz
+    slow = ~fast
+    poly = np.zeros((H.shape[0], _TAYLOR, nx))
+    poly[:, 0] = (H[:, fast] @ alpha[fast]).real
+    poly[:, 1] = (H[:, fast] @ beta[fast]).real
+    for n in range(_TAYLOR):
+        poly[:, n] += (H[:, slow] @ c[n][slow]).real
+    poly[:ng, 0, nz:nz + p] += mode.mode.Gnu
+    if ramp:
+        poly[:ng, 1, nz + p:] += mode.mode.Gnu
+    kept, Hexp = _pairs(lam[fast], H[:, fast, None] * a[None, fast, :])
+    slow_lam = np.abs(lam[slow])
+    horizon = float(_SLOW / slow_lam.max()) if slow_lam.size and slow_lam.max() > 0 else np.inf
+    return _Form(kept, Hexp, poly, ng, horizon, ramp)
+
+
+def _series_form(mode: _LeanMode, ramp: bool) -> _Form:
+    """The form of a mode taken as its own series (nilpotent or fast-converging)."""
+    A, Bm = mode.mode.Am, mode.mode.Bm
+    nz, p = Bm.shape
+    nx = nz + (2 * p if ramp else p)
+    S = np.zeros((mode.deg + 1, nz, nx))
+    S[0, :, :nz] = np.eye(nz)
+    S[1] = A @ S[0]
+    S[1, :, nz:nz + p] += Bm
+    S[2] = A @ S[1]
+    if ramp:
+        S[2, :, nz + p:] += Bm
+    S[2] /= 2
+    for n in range(3, mode.deg + 1):
+        S[n] = A @ S[n - 1] / n
+    Gz, Gnu = mode.mode.Gz, mode.mode.Gnu
+    guards = np.einsum("rz,nzx->rnx", Gz, S)
+    guards[:, 0, nz:nz + p] += Gnu
+    if ramp:
+        guards[:, 1, nz + p:] += Gnu
+    poly = np.concatenate([guards, S.transpose(1, 0, 2)])
+    horizon = mode.horizon
+    if horizon == np.inf and np.any(S[nz + 1:]):  # not ended in floats: trusted over a step
+        horizon = mode.h
+    return _Form(np.zeros(0, complex), np.zeros((poly.shape[0], 0, nx), complex), poly,
+                 Gz.shape[0], horizon, ramp)
+
+
+def _gval(C, P, tau: float) -> float:
+    """``Re(sum c e^(lam tau)) + P(tau)``."""
+    g = 0.0
+    for lam, c in C:
+        g += (c * cmath.exp(lam * tau)).real
+    b = P[-1]
+    for a in P[-2::-1]:
+        b = b * tau + a
+    return g + b
+
+
 class _Piece:
-    """One mode's exact solution from a start: ``state(tau)`` and ``guard(r)`` coefficients."""
+    """One mode's exact solution from ``(z, nu0, dnu)``, starting ``off`` seconds after
+    the grid time ``base`` (its ``step``; the piece's own time is counted from grid times,
+    so the clock's rounding never enters the solution): the guards' and the states'
+    coefficients, two products.  ``form`` None: a state the general loop gave (constant:
+    a grid sample)."""
 
-    __slots__ = ("fast", "mode", "series", "slow", "z0")
+    __slots__ = ("base", "dnu", "end", "form", "g", "index", "mode", "nu0", "off", "phases",
+                 "ramp", "s", "step", "total", "x", "z0")
 
-    def __init__(self, mode: _LeanMode, z, nu0, dnu) -> None:
-        self.mode = mode
-        self.z0 = z
-        if mode.form == "series":
-            A, Bm = mode.A, mode.Bm
-            c1 = [_dot(a, z) + _dot(b, nu0) for a, b in zip(A, Bm, strict=True)]
-            c2 = [(_dot(a, c1) + _dot(b, dnu)) / 2 for a, b in zip(A, Bm, strict=True)]
-            series = [list(z), c1, c2]
-            for n in range(3, mode.deg + 1):
-                prev = series[-1]
-                series.append([_dot(a, prev) / n for a in A])
-            self.series = series
+    def __init__(self, mode: _LeanMode, phases, z, nu0, dnu, at: tuple[float, float, int],
+                 total, index: int, general: bool = False) -> None:
+        self.mode, self.phases, self.z0, self.nu0, self.dnu = mode, phases, z, nu0, dnu
+        self.base, self.off, self.step = at
+        self.total, self.index = list(total), index
+        self.ramp = ramp = any(dnu)
+        form = None if general else mode.form_for(ramp)
+        self.form = form
+        if form is None:
+            self.x, self.end, self.g, self.s = z, self.base, (), None
             return
-        xi0 = [_dot(w, z) for w in mode.W]
-        b0 = [_dot(w, nu0) for w in mode.WB]
-        b1 = [_dot(w, dnu) for w in mode.WB] if any(dnu) else [0.0] * len(mode.WB)
-        fast, slow = [], []
-        for k, lam in enumerate(mode.lam):
-            if abs(lam) * mode.h >= _SLOW:
-                beta = -b1[k] / lam
-                alpha = (beta - b0[k]) / lam
-                fast.append((k, lam, xi0[k] - alpha, alpha, beta))
-            else:
-                c = [xi0[k], lam * xi0[k] + b0[k]]
-                c.append((lam * c[1] + b1[k]) / 2)
-                for n in range(3, _TAYLOR):
-                    c.append(lam * c[-1] / n)
-                slow.append((k, c))
-        self.fast, self.slow = fast, slow
+        x = self.x = z + nu0 + dnu if ramp else z + nu0
+        self.end = self.base + self.off + form.horizon
+        xv = np.array(x)
+        K, D, lams, plen = form.K, form.D, form.lams, form.plen
+        cc = form.Mc.dot(xv).tolist() if K else []
+        pp = form.Mp.dot(xv).tolist()
+        self.g = [(list(zip(lams, cc[r * K:r * K + K])), pp[r * D:r * D + plen[r]])
+                  for r in range(form.ng)]
+        self.s = (cc, pp)
 
     def state(self, tau: float) -> list[float]:
-        mode = self.mode
-        if tau <= 0:
+        form = self.form
+        if tau <= 0 or form is None:
             return list(self.z0)
-        if mode.form == "series":
-            out = list(self.series[-1])
-            for c in reversed(self.series[:-1]):
-                out = [o * tau + x for o, x in zip(out, c, strict=True)]
-            return out
-        xi = [0j] * len(mode.lam)
-        for k, lam, a, alpha, beta in self.fast:
-            xi[k] = a * cmath.exp(lam * tau) + alpha + beta * tau
-        for k, c in self.slow:
-            v = c[-1]
-            for x in reversed(c[:-1]):
-                v = v * tau + x
-            xi[k] = v
-        return [_dot(row, xi).real for row in mode.V]
+        cc, pp = self.s
+        K, D = form.K, form.D
+        out = []
+        if K:
+            E = [cmath.exp(lam * tau) for lam in form.lams]
+            i = form.ng * K
+            for _ in range(form.nz):
+                g = 0.0
+                for e in E:
+                    g += (cc[i] * e).real
+                    i += 1
+                out.append(g)
+        else:
+            out = [0.0] * form.nz
+        i = form.ng * D + D - 1  # each state's polynomial, highest power first
+        for s in range(form.nz):
+            b = pp[i]
+            for j in range(i - 1, i - D, -1):
+                b = b * tau + pp[j]
+            out[s] += b
+            i += D
+        return out
 
-    def guard(self, r: int, nu0, dnu) -> tuple[list, list[float]]:
-        """``(C, P)``: guard ``r`` is ``Re(sum c e^(lam tau)) + sum P[n] tau^n``."""
-        mode = self.mode
-        gnu = mode.Gnu[r]
-        if mode.form == "series":
-            poly = [_dot(mode.Gz[r], c) for c in self.series]
-            poly[0] += _dot(gnu, nu0)
-            poly[1] += _dot(gnu, dnu)
-            return [], poly
-        G = mode.Gm[r]
-        poly = [0.0] * _TAYLOR
-        C = []
-        p0, p1 = _dot(gnu, nu0), _dot(gnu, dnu)
-        for k, lam, a, alpha, beta in self.fast:
-            C.append((lam, G[k] * a))
-            p0 += (G[k] * alpha).real
-            p1 += (G[k] * beta).real
-        for k, c in self.slow:
-            for n, x in enumerate(c):
-                poly[n] += (G[k] * x).real
-        poly[0] += p0
-        poly[1] += p1
-        while len(poly) > 1 and poly[-1] == 0.0:
-            poly.pop()
-        return C, poly
+    def nu(self, tau: float) -> list[float]:
+        if not self.ramp:
+            return self.nu0
+        return [a + tau * b for a, b in zip(self.nu0, self.dnu)]
 
 
 def _value(C, poly, tau: float) -> tuple[float, float]:
@@ -151,7 +267,13 @@ def _root(C, poly, lo: float, hi: float, glo: float, ghi: float, tol: float) -> 
             lo = x
         else:
             hi = x
-        xn = x - g / d if d != 0.0 else lo - 1.0
+        if d != 0.0:
+            step = g / d
+            if abs(step) <= max(1e-4 * tol, 8e-16 * abs(x)):  # converged (below the ulps)
+                return min(max(x - step, lo), hi)
+            xn = x - step
+        else:
+            xn = lo - 1.0
         if not lo < xn < hi:
             xn = 0.5 * (lo + hi)
         if abs(xn - x) <= max(1e-4 * tol, 8e-16 * abs(xn)) or hi - lo <= 1e-4 * tol:
@@ -168,12 +290,15 @@ class _LeanMode:
         Am = mode.Am
         nz = Am.shape[0]
         self.h, self.run, self.mode = h, run, mode
-        self.E: dict[float, list] = {}
+        self.forms: dict[bool, _Form] = {}
         self.Gz, self.Gnu = mode.Gz.tolist(), mode.Gnu.tolist()
         self.G = np.hstack([mode.Gz, mode.Gnu]).tolist()  # over z + nu at once
         self.aG = np.abs(np.hstack([mode.Gz, mode.Gnu])).tolist()
         self.mGz = np.abs(mode.Gz).max(axis=1, initial=0.0).tolist()
         self.mGnu = np.abs(mode.Gnu).max(axis=1, initial=0.0).tolist()
+        # the tolerance of a row is at most ``bound[r] * max|z, nu|`` (+ 1e-300)
+        self.bound = [1e-10 * sum(a) + 1e-13 * (b + c) + 1e-300 for a, b, c in
+                      zip(self.aG, self.mGz, self.mGnu, strict=True)]
         self.targets = mode.targets
         n = run.modes.n
         self.work = []
@@ -186,34 +311,33 @@ class _LeanMode:
         self.form = None
         if modal is not None:
             lam, V, W, WB = modal
-            self.form = "modal"
-            self.lam, self.V, self.W, self.WB = lam.tolist(), V.tolist(), W.tolist(), WB.tolist()
-            self.Gm = (mode.Gz @ V).tolist()
+            self.form, self.modal = "modal", (lam, V, W, WB)
             return
         norm = float(np.abs(Am).sum(axis=0).max(initial=0.0))
         power = np.linalg.matrix_power(Am, nz) if nz else Am
-        if norm * h <= 0.5:
-            self.deg = 24
-        elif float(np.abs(power).sum(axis=0).max(initial=0.0)) <= 1e-13 * norm ** nz:
-            self.deg = nz + 3
+        size = float(np.abs(power).sum(axis=0).max(initial=0.0))
+        if size == 0.0:  # nilpotent exactly: the series ends, exact at any length
+            self.deg, self.horizon = nz + 3, np.inf
+        elif norm * h <= 0.5:
+            self.deg, self.horizon = 24, 0.5 / norm
+        elif size <= 1e-13 * norm ** nz:  # nilpotent to rounding: trusted over a step
+            self.deg, self.horizon = nz + 3, h
         else:
             return
         self.form = "series"
-        self.A, self.Bm = Am.tolist(), mode.Bm.tolist()
 
-    def full(self, z, nu0, dnu, h: float) -> list[float]:
-        """The state after a whole grid step ``h`` (the block exponential, kept per step)."""
-        E = self.E.get(h)
-        if E is None:
-            if len(self.E) >= 8:
-                self.E.clear()
-            block = self.run._block(self.mode, h)
-            p = self.mode.Bm.shape[1]
-            E = self.E[h] = (block[:, :-p].tolist(), block[:, -p:].tolist())
-        x = z + nu0
-        if any(dnu):
-            return [_dot(row, x) + _dot(r1, dnu) for row, r1 in zip(*E, strict=True)]
-        return [_dot(row, x) for row in E[0]]
+    def form_for(self, ramp: bool) -> _Form | None:
+        """The mode's :class:`_Form` (with the ramp terms or not), None without a lean form."""
+        if self.form is None:
+            return None
+        form = self.forms.get(ramp)
+        if form is None:
+            if self.form == "modal":
+                form = _modal_form(self, *self.modal, ramp)
+            else:
+                form = _series_form(self, ramp)
+            self.forms[ramp] = form
+        return form
 
     def tolerance(self, r: int, z, nu) -> float:
         """How near zero guard ``r`` counts as zero (as the general loop's tolerance)."""
@@ -225,10 +349,14 @@ class _LeanMode:
     def violated(self, z, nu) -> list[tuple[float, int]]:
         out = []
         x = z + nu
+        big = None
         for r, row in enumerate(self.G):
             g = _dot(row, x)
-            if g < 0 and g < -self.tolerance(r, z, nu):
-                out.append((g, r))
+            if g < 0:
+                if big is None:
+                    big = max(map(abs, x))
+                if g < -self.bound[r] * big or g < -self.tolerance(r, z, nu):
+                    out.append((g, r))
         return out
 
     def add_work(self, z0, z1, total) -> None:
@@ -238,6 +366,17 @@ class _LeanMode:
             else:
                 p0, p1 = z0[i] - shift, z1[i] - shift
                 total[j] += 0.5 * a * (p1 * p1 - p0 * p0)
+
+    def grid_work(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
+        """:meth:`add_work` for many pieces at once: rows of start and end states."""
+        out = np.zeros((Z0.shape[0], len(self.run.elements)))
+        for j, i, friction, a, shift in self.work:
+            if friction:
+                out[:, j] = a * np.abs(Z1[:, i] - Z0[:, i])
+            else:
+                p0, p1 = Z0[:, i] - shift, Z1[:, i] - shift
+                out[:, j] = 0.5 * a * (p1 * p1 - p0 * p0)
+        return out
 
 
 class _Lean:
@@ -264,47 +403,53 @@ class _Lean:
         j, target = mode.targets[r]
         self.run._record(when, j, phases[j], target)
         new = (*phases[:j], target, *phases[j + 1:])
-        if self.friction[j] and target == 0 and self.wb[j] != 0.0:
+        if target == 0 and self.friction[j] and self.wb[j] != 0.0:
             s = (_dot(self.wz[j], z) + _dot(self.wnu[j], nu)) / self.wb[j]
-            z = [x - b * s for x, b in zip(z, self.b[j], strict=True)]
+            z = [x - b * s for x, b in zip(z, self.b[j])]
         return new, z
 
     def settle(self, phases, z, nu, when: float):
+        mode = self.mode(phases)
+        bad = mode.violated(z, nu)
+        if not bad:  # consistent already (the common case)
+            return phases, z
         seen = {phases}
-        for _ in range(4 * len(phases) + 4):
-            mode = self.mode(phases)
-            bad = mode.violated(z, nu)
-            if not bad:
-                return phases, z
+        for k in range(4 * len(phases) + 4):
+            if k:
+                mode = self.mode(phases)
+                bad = mode.violated(z, nu)
+                if not bad:
+                    return phases, z
             phases, z = self.switch(mode, phases, min(bad)[1], z, nu, when)
             if phases in seen and len(seen) > 2 * len(phases) + 2:
                 break
             seen.add(phases)
         self.run.no_consistent_phase(when)
 
-    def crossing(self, mode: _LeanMode, piece: _Piece, z, nu0, dnu, h: float, bad):
-        """The earliest guard root in ``[0, h]`` as (time, row), or None (marginal)."""
+    def crossing(self, piece: _Piece, lo: float, hi: float, bad):
+        """The earliest guard root in ``[lo, hi]`` of the piece as (tau, row), or None."""
         best = None
-        tol = self.run.time_tol
+        mode, tol = piece.mode, self.run.time_tol
         for _, r in bad:
-            C, poly = piece.guard(r, nu0, dnu)
-            g0 = _dot(mode.G[r], z + nu0)
-            tol0 = mode.tolerance(r, z, nu0)
-            lo, glo = 0.0, g0
-            if g0 <= tol0:  # at zero (just entered): where does it turn positive?
-                lo = None
+            C, P = piece.g[r]
+            g0 = _dot(mode.G[r], piece.x) if lo == 0.0 else _gval(C, P, lo)
+            a, glo = lo, g0
+            if g0 <= 0.0:  # at zero (just entered): where does it turn positive?
+                # (a start a little above zero brackets the root as the probes would)
+                a = None
                 for k in _PROBES:
-                    x = h * 0.5 ** k
-                    gx = _value(C, poly, x)[0]
+                    x = lo + (hi - lo) * 0.5 ** k
+                    gx = _gval(C, P, x)
                     if gx > 0:
-                        lo, glo = x, gx
+                        a, glo = x, gx
                         break
-                if lo is None or g0 < -tol0:
-                    return 0.0, r
-            ghi = _value(C, poly, h)[0]
-            if ghi > 0:  # marginal: the full step and the piece differ in the last bits
+                if a is None or (g0 < 0 and g0 < -mode.tolerance(r, piece.state(lo),
+                                                                 piece.nu(lo))):
+                    return lo, r
+            ghi = _gval(C, P, hi)
+            if ghi > 0:  # marginal: the guard at the grid time and the piece differ in bits
                 continue
-            root = _root(C, poly, lo, h, glo, ghi, tol)
+            root = _root(C, P, a, hi, glo, ghi, tol)
             if best is None or root < best[0]:
                 best = (root, r)
         return best
@@ -318,36 +463,83 @@ def _general(lean: _Lean, phases, z, t0: float, h: float, nu0, dnu, total):
     return ph, zz.tolist()
 
 
-def _step(lean: _Lean, phases, z, t0: float, h: float, nu0, dnu, total):
-    """One grid step with every event inside it (as :meth:`_Run.step`)."""
-    mode = lean.mode(phases)
-    if mode.form is None:
-        return _general(lean, phases, z, t0, h, nu0, dnu, total)
-    left, t, piece = h, t0, None
+class _Record:
+    """The pieces met (each with the elements' work at its start) and, for each grid
+    time, the piece it falls in."""
+
+    def __init__(self, lean: _Lean) -> None:
+        self.lean = lean
+        self.pieces: list[_Piece] = []
+        self.samples: list[int] = []
+
+    def start(self, phases, z, nu0, dnu, at, total, general: bool = False) -> _Piece:
+        piece = _Piece(self.lean.mode(phases), phases, z, nu0, dnu, at, total,
+                       len(self.pieces), general)
+        self.pieces.append(piece)
+        return piece
+
+    def violated(self, piece: _Piece, tau: float):
+        """The guards violated at ``tau`` of the piece: ``[(g, row)]`` (as :meth:`_LeanMode.violated`)."""
+        bad, z, nu = [], None, None
+        mode = piece.mode
+        for r, (C, P) in enumerate(piece.g):
+            g = _gval(C, P, tau)
+            if g < 0:
+                if z is None:
+                    z, nu = piece.state(tau), piece.nu(tau)
+                    big = max(map(abs, z + nu))
+                if g < -mode.bound[r] * big or g < -mode.tolerance(r, z, nu):
+                    bad.append((g, r))
+        return bad
+
+
+def _advance(rec: _Record, piece: _Piece, i: int, t0: float, t1: float, nu0, dnu,
+             fresh: bool, total) -> _Piece:
+    """The grid step ``[t0, t1]`` from ``piece`` with every event inside it (as
+    :meth:`_Run.step`); ``fresh``: the step's inputs do not continue the piece's.  Returns
+    the piece the grid time ``t1`` falls in (its sample recorded)."""
+    lean = rec.lean
+    if piece.form is None or (piece.step < i and (fresh or t1 > piece.end)):
+        z = piece.state((t0 - piece.base) - piece.off)  # re-anchored at the grid time
+        piece.mode.add_work(piece.z0, z, total)
+        piece = rec.start(piece.phases, z, nu0, dnu, (t0, 0.0, i), total)
+    tiny = lean.run.time_tol * 1e-3
     while True:
-        z_end = mode.full(z, nu0, dnu, h) if piece is None else piece.state(left)
-        nu_end = [a + left * b for a, b in zip(nu0, dnu, strict=True)]
-        bad = mode.violated(z_end, nu_end)
-        hit = None
-        if bad:
-            piece = piece or _Piece(mode, z, nu0, dnu)
-            hit = lean.crossing(mode, piece, z, nu0, dnu, left, bad)
+        if piece.form is None:  # no lean form: the general loop for the rest of the step
+            at = (piece.base - t0) + piece.off
+            phases, z = _general(lean, piece.phases, piece.z0, t0 + at, (t1 - t0) - at,
+                                 piece.nu0, piece.dnu, total)
+            piece = rec.start(phases, z, nu0, dnu, (t1, 0.0, i + 1), total, general=True)
+            break
+        back = (t0 - piece.base) - piece.off  # the step's start in the piece's time
+        hi = (t1 - t0) + back
+        bad = rec.violated(piece, hi)
+        hit = lean.crossing(piece, max(back, 0.0), hi, bad) if bad else None
         if hit is None:
-            mode.add_work(z, z_end, total)
-            return phases, z_end
+            break
         tau, r = hit
-        z_t = piece.state(tau)
-        mode.add_work(z, z_t, total)
-        nu0 = [a + tau * b for a, b in zip(nu0, dnu, strict=True)]
-        t, left = t + tau, left - tau
-        phases, z = lean.switch(mode, phases, r, z_t, nu0, t)
-        phases, z = lean.settle(phases, z, nu0, t)
-        if left <= lean.run.time_tol * 1e-3:
-            return phases, z
-        mode = lean.mode(phases)
-        if mode.form is None:
-            return _general(lean, phases, z, t, left, nu0, dnu, total)
-        piece = _Piece(mode, z, nu0, dnu)
+        z = piece.state(tau)
+        piece.mode.add_work(piece.z0, z, total)
+        nu, off = piece.nu(tau), tau - back  # the event, from the step's start
+        phases, z = lean.switch(piece.mode, piece.phases, r, z, nu, t0 + off)
+        phases, z = lean.settle(phases, z, nu, t0 + off)
+        left = (t1 - t0) - off
+        piece = rec.start(phases, z, nu, piece.dnu, (t0, off, i), total, general=left <= tiny)
+        if left <= tiny:
+            break
+    rec.samples.append(piece.index)
+    return piece
+
+
+def _continuing(u: np.ndarray, slopes: np.ndarray, steps: np.ndarray) -> list[bool]:
+    """For each step: do its inputs continue the step before's ramp (same slope, no jump)?"""
+    if u.shape[1] == 0:
+        return [True] * slopes.shape[0]
+    same = np.all(slopes[1:] == slopes[:-1], axis=1)
+    ends = u[:-2] + slopes[:-1] * steps[:-1, None]
+    scale = np.abs(u[1:-1]) + np.abs(u[:-2]) + np.abs(ends)
+    joined = np.all(np.abs(ends - u[1:-1]) <= 1e-13 * scale, axis=1)
+    return [True, *(same & joined).tolist()]
 
 
 def lean_loop(run, t: np.ndarray, steps: np.ndarray, u: np.ndarray, slopes: np.ndarray,
@@ -358,21 +550,87 @@ def lean_loop(run, t: np.ndarray, steps: np.ndarray, u: np.ndarray, slopes: np.n
     modes, budget, event record and phase logic; only systems without viscous parts
     or power terms (the work is exact from the stretches).  Returns ``(Z, PH, W)``.
     """
-    q = len(run.elements)
-    lean = _Lean(run, float(np.max(steps)))
-    hl = steps.tolist()
-    ul, sl = u.tolist(), slopes.tolist()
+    collect = gc.isenabled()
+    gc.disable()  # the loop makes many small lists and no cycles: no collector passes
+    try:
+        rec = _loop(run, t, steps, u, slopes, z, phases)
+    finally:
+        if collect:
+            gc.enable()
+    return _grid(rec, t, z.size, len(run.elements))
+
+
+def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
+    """The grid steps: inside a piece only its guards at each grid time."""
+    rec = _Record(_Lean(run, float(np.max(steps))))
+    tl, ul, sl = t.tolist(), u.tolist(), slopes.tolist()
     zeros = [0.0] * u.shape[1]
-    zl = z.tolist()
-    Zs, PHs = [zl], [phases]
-    total = [0.0] * q
-    Ws = [list(total)]
+    fresh = [not c for c in _continuing(u, slopes, steps)]
+    total = [0.0] * len(run.elements)
+    piece = rec.start(phases, z.tolist(), ul[0] + sl[0] + [1.0], sl[0] + zeros + [0.0],
+                      (tl[0], 0.0, 0), total)
+    samples = rec.samples
+    samples.append(piece.index)
+    cexp = cmath.exp
     for i in range(t.size - 1):
+        t1 = tl[i + 1]
+        if t1 <= piece.end and not (fresh[i] and piece.step < i):
+            tau = (t1 - piece.base) - piece.off  # inside the piece: its guards at t1
+            for C, P in piece.g:
+                g = 0.0
+                for lam, c in C:
+                    g += (c * cexp(lam * tau)).real
+                b = P[-1]
+                for a in P[-2::-1]:
+                    b = b * tau + a
+                if g + b < 0:
+                    break
+            else:
+                samples.append(piece.index)
+                continue
         s = sl[i]
-        phases, zl = _step(lean, phases, zl, float(t[i]), hl[i], ul[i] + s + [1.0],
-                           s + zeros + [0.0], total)
-        Zs.append(zl)
-        PHs.append(phases)
-        Ws.append(list(total))
-    return np.array(Zs), np.array(PHs, dtype=int).reshape(t.size, q), np.array(Ws).reshape(
-        t.size, q)
+        piece = _advance(rec, piece, i, tl[i], t1, ul[i] + s + [1.0], s + zeros + [0.0],
+                         fresh[i], total)
+    return rec
+
+
+def _grid(rec: _Record, t: np.ndarray, nz: int, q: int):
+    """``(Z, PH, W)`` at the grid times, each group of pieces (one form) evaluated at once."""
+    idx = np.array(rec.samples)
+    pieces = rec.pieces
+    groups: dict[tuple, int] = {}
+    gid = np.array([groups.setdefault((p.phases, id(p.form)), len(groups)) for p in pieces])
+    base = np.array([p.base for p in pieces])
+    off = np.array([p.off for p in pieces])
+    tau = np.maximum((t - base[idx]) - off[idx], 0.0)
+    PH = np.array([p.phases for p in pieces], dtype=int).reshape(len(pieces), q)[idx]
+    Z, W = np.empty((t.size, nz)), np.empty((t.size, q))
+    local = np.empty(len(pieces), dtype=int)
+    sample_gid = gid[idx]
+    for g in range(len(groups)):
+        members = np.flatnonzero(gid == g)
+        local[members] = np.arange(members.size)
+        rows = np.flatnonzero(sample_gid == g)
+        if rows.size == 0:
+            continue
+        first = pieces[members[0]]
+        form = first.form
+        which = local[idx[rows]]
+        X = np.array([pieces[j].x for j in members])[which]
+        W0 = np.array([pieces[j].total for j in members]).reshape(members.size, q)[which]
+        Z0 = X[:, :nz]
+        if form is None:
+            Z[rows], W[rows] = Z0, W0
+            continue
+        s = tau[rows]
+        zs = np.zeros((rows.size, nz))
+        for n in range(form.Spoly.shape[1] - 1, -1, -1):
+            zs = zs * s[:, None] + X @ form.Spoly[:, n, :].T
+        K = form.lam.size
+        if K:
+            coef = (X @ form.Sexp.reshape(nz * K, -1).T).reshape(rows.size, nz, K)
+            zs += (coef * np.exp(s[:, None, None] * form.lam[None, None, :])).real.sum(axis=2)
+        zs[s <= 0] = Z0[s <= 0]
+        Z[rows] = zs
+        W[rows] = W0 + first.mode.grid_work(Z0, zs)
+    return Z, PH, W
