@@ -479,9 +479,16 @@ class _Run:
                 "settle: add viscous friction c=, contact damping d=, or a mass")
 
     def phase_events(self, first: int = 0) -> tuple[PhaseEvent, ...]:
-        return tuple(PhaseEvent(when, self.elements[j].name, self._name(j, before),
-                                self._name(j, after))
-                     for when, j, before, after in self.events[first:])
+        names = {}  # each (element, before, after) named once
+        out = []
+        for when, j, before, after in self.events[first:]:
+            key = (j, before, after)
+            named = names.get(key)
+            if named is None:
+                named = names[key] = (self.elements[j].name, self._name(j, before),
+                                      self._name(j, after))
+            out.append(PhaseEvent(when, *named))
+        return tuple(out)
 
     def settle(self, phases, z, nu, when: float) -> tuple[tuple[int, ...], np.ndarray]:
         """Apply violated guards at one instant until none is violated (bounded)."""
@@ -775,6 +782,19 @@ def _loop(run: _Run, t, steps, slopes, nu, z, phases, first: int = 0) -> EventRe
     return _assemble(run, t, slopes, Z, PH, W, first)
 
 
+def _rows_by_phases(PH: np.ndarray) -> list[np.ndarray]:
+    """The grid rows of each distinct tuple of phases (phases are -2..2: a row is one
+    base-5 number while that fits, a 1-D unique instead of a slow row-wise one)."""
+    q = PH.shape[1]
+    if q <= 26:
+        keys = (PH + 2) @ (5 ** np.arange(q, dtype=np.int64))
+    else:
+        keys = np.unique(PH, axis=0, return_inverse=True)[1].ravel()
+    order = np.argsort(keys, kind="stable")
+    cuts = np.flatnonzero(np.diff(keys[order])) + 1
+    return np.split(order, cuts)
+
+
 def _assemble(run: _Run, t, slopes, Z, PH, W, first: int = 0) -> EventResponse:
     """The forces, relative velocities and outputs on the grid, one product per mode met."""
     N, q = t.size, len(run.elements)
@@ -783,10 +803,8 @@ def _assemble(run: _Run, t, slopes, Z, PH, W, first: int = 0) -> EventResponse:
     u = np.asarray(run.u)
     NU = np.hstack([u, slopes[np.minimum(np.arange(N), N - 2)], np.ones((N, 1))])
     F = np.empty((N, q))
-    codes, inverse = np.unique(PH, axis=0, return_inverse=True)
-    for c, phases in enumerate(codes):
-        rows = np.flatnonzero(inverse.ravel() == c)
-        mode = M(tuple(int(p) for p in phases))
+    for rows in _rows_by_phases(PH):
+        mode = M(tuple(int(p) for p in PH[rows[0]]))
         F[rows] = Z[rows] @ mode.Fz.T + NU[rows] @ mode.Fnu.T
     Wv = Z @ M.Wz.T + NU @ M.Wnu.T
     Y = Z[:, :n] @ s.Cy.T + NU[:, :m] @ s.Dyu.T + F @ s.Dyf.T

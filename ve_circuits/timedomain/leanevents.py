@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import cmath
 import gc
+from array import array
 from operator import mul
 
 import numpy as np
@@ -56,7 +57,7 @@ class _Form:
     a convergent series); ``plen``: each row's polynomial length without its zero tail.
     """
 
-    __slots__ = ("D", "K", "Mc", "Mp", "Sexp", "Spoly", "horizon", "lam", "lams", "ng", "nz",
+    __slots__ = ("D", "K", "M", "Sexp", "Spoly", "horizon", "lam", "lams", "ng", "nz",
                  "plen", "ramp")
 
     def __init__(self, lam, Hexp, Hpoly, ng: int, horizon: float, ramp: bool) -> None:
@@ -67,8 +68,9 @@ class _Form:
         Hpoly = Hpoly[:, :D]
         self.K, self.D, self.nz = K, D, R - ng
         self.lam, self.lams = lam, lam.tolist()
-        self.Mc = Hexp.reshape(R * K, nx)
-        self.Mp = np.ascontiguousarray(Hpoly.reshape(R * D, nx))
+        Mc = Hexp.reshape(R * K, nx)
+        # one real product for a piece: the real parts, the imaginary parts, the polynomials
+        self.M = np.ascontiguousarray(np.vstack([Mc.real, Mc.imag, Hpoly.reshape(R * D, nx)]))
         self.Sexp, self.Spoly = Hexp[ng:], Hpoly[ng:]
         plen = []
         for row in Hpoly:
@@ -168,12 +170,12 @@ def _series_form(mode: _LeanMode, ramp: bool) -> _Form:
 
 
 def _gval(C, P, tau: float) -> float:
-    """``Re(sum c e^(lam tau)) + P(tau)``."""
+    """``Re(sum c e^(lam tau)) + P(tau)`` (``P`` highest power first)."""
     g = 0.0
     for lam, c in C:
         g += (c * cmath.exp(lam * tau)).real
-    b = P[-1]
-    for a in P[-2::-1]:
+    b = 0.0
+    for a in P:
         b = b * tau + a
     return g + b
 
@@ -201,12 +203,14 @@ class _Piece:
             return
         x = self.x = z + nu0 + dnu if ramp else z + nu0
         self.end = self.base + self.off + form.horizon
-        xv = np.array(x)
         K, D, lams, plen = form.K, form.D, form.lams, form.plen
-        cc = form.Mc.dot(xv).tolist() if K else []
-        pp = form.Mp.dot(xv).tolist()
-        self.g = [(list(zip(lams, cc[r * K:r * K + K])), pp[r * D:r * D + plen[r]])
-                  for r in range(form.ng)]
+        every = form.M.dot(x).tolist()
+        n = K * (form.ng + form.nz)
+        cc = list(map(complex, every[:n], every[n:2 * n])) if K else []
+        pp = every[2 * n:]
+        # each guard: its exponentials (lam, c) and its polynomial, highest power first
+        self.g = [(list(zip(lams, cc[r * K:r * K + K])), pp[r * D + plen[r] - 1:r * D - 1:-1]
+                   if r else pp[plen[0] - 1::-1]) for r in range(form.ng)]
         self.s = (cc, pp)
 
     def state(self, tau: float) -> list[float]:
@@ -242,25 +246,22 @@ class _Piece:
         return [a + tau * b for a, b in zip(self.nu0, self.dnu)]
 
 
-def _value(C, poly, tau: float) -> tuple[float, float]:
-    """The guard and its derivative at ``tau``."""
-    g = d = 0.0
-    for lam, c in C:
-        e = c * cmath.exp(lam * tau)
-        g += e.real
-        d += (lam * e).real
-    b, der = poly[-1], 0.0
-    for a in reversed(poly[:-1]):
-        der = der * tau + b
-        b = b * tau + a
-    return g + b, d + der
-
-
-def _root(C, poly, lo: float, hi: float, glo: float, ghi: float, tol: float) -> float:
+def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float) -> float:
     """The root in ``[lo, hi]`` (``g(lo) > 0 >= g(hi)``): Newton kept in the bracket."""
     x = lo + (hi - lo) * glo / (glo - ghi)
+    small = 1e-4 * tol
+    cexp = cmath.exp
     for _ in range(200):
-        g, d = _value(C, poly, x)
+        g = d = b = db = 0.0
+        for lam, c in C:  # the guard and its derivative at x
+            e = c * cexp(lam * x)
+            g += e.real
+            d += (lam * e).real
+        for a in P:
+            db = db * x + b
+            b = b * x + a
+        g += b
+        d += db
         if g == 0.0:
             return x
         if g > 0:
@@ -269,14 +270,14 @@ def _root(C, poly, lo: float, hi: float, glo: float, ghi: float, tol: float) -> 
             hi = x
         if d != 0.0:
             step = g / d
-            if abs(step) <= max(1e-4 * tol, 8e-16 * abs(x)):  # converged (below the ulps)
+            if abs(step) <= small or abs(step) <= 8e-16 * abs(x):  # converged (the ulps)
                 return min(max(x - step, lo), hi)
             xn = x - step
         else:
             xn = lo - 1.0
         if not lo < xn < hi:
             xn = 0.5 * (lo + hi)
-        if abs(xn - x) <= max(1e-4 * tol, 8e-16 * abs(xn)) or hi - lo <= 1e-4 * tol:
+        if abs(xn - x) <= small or abs(xn - x) <= 8e-16 * abs(xn) or hi - lo <= small:
             return xn
         x = xn
     return x
@@ -471,11 +472,26 @@ class _Record:
         self.lean = lean
         self.pieces: list[_Piece] = []
         self.samples: list[int] = []
+        self.kinds: dict[tuple, int] = {}  # (phases, form) -> its number
+        self.kind: list[int] = []  # of each piece
+        self.row: list[int] = []  # of each piece among its kind's
+        # of each kind: its first piece, and its pieces' x, totals and (base, off), flat
+        self.data: list[tuple[_Piece, list, list, list]] = []
 
     def start(self, phases, z, nu0, dnu, at, total, general: bool = False) -> _Piece:
         piece = _Piece(self.lean.mode(phases), phases, z, nu0, dnu, at, total,
                        len(self.pieces), general)
         self.pieces.append(piece)
+        kinds = self.kinds
+        k = kinds.setdefault((phases, id(piece.form)), len(kinds))
+        if k == len(self.data):  # (packed while the numbers are fresh in the cache)
+            self.data.append((piece, array("d"), array("d"), array("d")))
+        data = self.data[k]
+        self.kind.append(k)
+        self.row.append(len(data[3]) // 2)
+        data[1].extend(piece.x)
+        data[2].extend(total)
+        data[3].extend(at[:2])
         return piece
 
     def violated(self, piece: _Piece, tau: float):
@@ -553,11 +569,10 @@ def lean_loop(run, t: np.ndarray, steps: np.ndarray, u: np.ndarray, slopes: np.n
     collect = gc.isenabled()
     gc.disable()  # the loop makes many small lists and no cycles: no collector passes
     try:
-        rec = _loop(run, t, steps, u, slopes, z, phases)
+        return _grid(_loop(run, t, steps, u, slopes, z, phases), t, z.size, len(run.elements))
     finally:
         if collect:
             gc.enable()
-    return _grid(rec, t, z.size, len(run.elements))
 
 
 def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
@@ -580,8 +595,8 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
                 g = 0.0
                 for lam, c in C:
                     g += (c * cexp(lam * tau)).real
-                b = P[-1]
-                for a in P[-2::-1]:
+                b = 0.0
+                for a in P:
                     b = b * tau + a
                 if g + b < 0:
                     break
@@ -595,42 +610,43 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
 
 
 def _grid(rec: _Record, t: np.ndarray, nz: int, q: int):
-    """``(Z, PH, W)`` at the grid times, each group of pieces (one form) evaluated at once."""
-    idx = np.array(rec.samples)
-    pieces = rec.pieces
-    groups: dict[tuple, int] = {}
-    gid = np.array([groups.setdefault((p.phases, id(p.form)), len(groups)) for p in pieces])
-    base = np.array([p.base for p in pieces])
-    off = np.array([p.off for p in pieces])
-    tau = np.maximum((t - base[idx]) - off[idx], 0.0)
-    PH = np.array([p.phases for p in pieces], dtype=int).reshape(len(pieces), q)[idx]
+    """``(Z, PH, W)`` at the grid times, each kind of piece (one form) evaluated at once."""
+    idx = np.fromiter(rec.samples, dtype=np.int64, count=len(rec.samples))
+    kind = np.fromiter(rec.kind, dtype=np.int64, count=len(rec.kind))[idx]
+    row = np.fromiter(rec.row, dtype=np.int64, count=len(rec.row))[idx]
     Z, W = np.empty((t.size, nz)), np.empty((t.size, q))
-    local = np.empty(len(pieces), dtype=int)
-    sample_gid = gid[idx]
-    for g in range(len(groups)):
-        members = np.flatnonzero(gid == g)
-        local[members] = np.arange(members.size)
-        rows = np.flatnonzero(sample_gid == g)
+    PH = np.empty((t.size, q), dtype=int)
+    for k, (first, xs, totals, starts) in enumerate(rec.data):
+        rows = np.flatnonzero(kind == k)
         if rows.size == 0:
             continue
-        first = pieces[members[0]]
-        form = first.form
-        which = local[idx[rows]]
-        X = np.array([pieces[j].x for j in members])[which]
-        W0 = np.array([pieces[j].total for j in members]).reshape(members.size, q)[which]
-        Z0 = X[:, :nz]
-        if form is None:
-            Z[rows], W[rows] = Z0, W0
+        which = row[rows]
+        X = np.frombuffer(xs, dtype=float).reshape(-1, len(first.x))
+        W0 = np.frombuffer(totals, dtype=float).reshape(-1, q)[which]
+        PH[rows] = first.phases
+        if first.form is None:
+            Z[rows], W[rows] = X[which, :nz], W0
             continue
-        s = tau[rows]
-        zs = np.zeros((rows.size, nz))
-        for n in range(form.Spoly.shape[1] - 1, -1, -1):
-            zs = zs * s[:, None] + X @ form.Spoly[:, n, :].T
-        K = form.lam.size
-        if K:
-            coef = (X @ form.Sexp.reshape(nz * K, -1).T).reshape(rows.size, nz, K)
-            zs += (coef * np.exp(s[:, None, None] * form.lam[None, None, :])).real.sum(axis=2)
-        zs[s <= 0] = Z0[s <= 0]
-        Z[rows] = zs
-        W[rows] = W0 + first.mode.grid_work(Z0, zs)
+        start = np.frombuffer(starts, dtype=float).reshape(-1, 2)[which]
+        s = np.maximum((t[rows] - start[:, 0]) - start[:, 1], 0.0)
+        Z[rows] = zs = _states(first.form, X, which, s)
+        W[rows] = W0 + first.mode.grid_work(X[which, :nz], zs)
     return Z, PH, W
+
+
+def _states(form: _Form, X: np.ndarray, which: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """The states of the pieces ``X[which]`` at their times ``s``, all at once (each
+    piece's coefficients once, then every sample of it)."""
+    nz = form.Spoly.shape[0]
+    D, K = form.Spoly.shape[1], form.lam.size
+    P = (X @ form.Spoly.reshape(nz * D, -1).T).reshape(-1, nz, D)[which]
+    zs = P[:, :, D - 1].copy()
+    for n in range(D - 2, -1, -1):
+        zs *= s[:, None]
+        zs += P[:, :, n]
+    if K:
+        C = (X @ form.Sexp.reshape(nz * K, -1).T).reshape(-1, nz, K)[which]
+        zs += (C * np.exp(s[:, None] * form.lam[None, :])[:, None, :]).real.sum(axis=2)
+    zero = s <= 0
+    zs[zero] = X[which[zero], :nz]
+    return zs
