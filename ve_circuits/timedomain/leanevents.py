@@ -27,7 +27,9 @@ piece, not of an interpolant.  Full grid steps use the mode's block exponential.
 from __future__ import annotations
 
 import cmath
+import math
 import gc
+from bisect import bisect_right
 from array import array
 from operator import mul
 
@@ -58,7 +60,7 @@ class _Form:
     """
 
     __slots__ = ("D", "K", "M", "Sexp", "Spoly", "horizon", "lam", "lams", "ng", "nz",
-                 "plen", "ramp")
+                 "plen", "ramp", "rho", "single")
 
     def __init__(self, lam, Hexp, Hpoly, ng: int, horizon: float, ramp: bool) -> None:
         self.ramp, self.horizon, self.ng = ramp, horizon, ng
@@ -67,7 +69,7 @@ class _Form:
         D = int(nonzero[-1]) + 1 if nonzero.size else 1
         Hpoly = Hpoly[:, :D]
         self.K, self.D, self.nz = K, D, R - ng
-        self.lam, self.lams = lam, lam.tolist()
+        self.lam, self.lams, self.rho = lam, lam.tolist(), lam.real.tolist()
         Mc = Hexp.reshape(R * K, nx)
         # one real product for a piece: the real parts, the imaginary parts, the polynomials
         self.M = np.ascontiguousarray(np.vstack([Mc.real, Mc.imag, Hpoly.reshape(R * D, nx)]))
@@ -77,6 +79,8 @@ class _Form:
             used = np.flatnonzero(np.any(row != 0.0, axis=1))
             plen.append(int(used[-1]) + 1 if used.size else 1)
         self.plen = plen
+        # one guard of one exponential and a constant: the grid loop's own case
+        self.single = ng == 1 and K == 1 and plen[0] == 1 and any(Hexp[0, 0])
 
 
 def _pairs(lam, Hexp):
@@ -188,18 +192,18 @@ class _Piece:
     a grid sample)."""
 
     __slots__ = ("base", "dnu", "end", "form", "g", "index", "mode", "nu0", "off", "phases",
-                 "ramp", "s", "step", "total", "x", "z0")
+                 "ramp", "s", "single", "step", "x", "z0")
 
     def __init__(self, mode: _LeanMode, phases, z, nu0, dnu, at: tuple[float, float, int],
                  total, index: int, general: bool = False) -> None:
         self.mode, self.phases, self.z0, self.nu0, self.dnu = mode, phases, z, nu0, dnu
         self.base, self.off, self.step = at
-        self.total, self.index = list(total), index
+        self.index = index
         self.ramp = ramp = any(dnu)
         form = None if general else mode.form_for(ramp)
         self.form = form
         if form is None:
-            self.x, self.end, self.g, self.s = z, self.base, (), None
+            self.x, self.end, self.g, self.s, self.single = z, self.base, (), None, None
             return
         x = self.x = z + nu0 + dnu if ramp else z + nu0
         self.end = self.base + self.off + form.horizon
@@ -209,9 +213,11 @@ class _Piece:
         cc = list(map(complex, every[:n], every[n:2 * n])) if K else []
         pp = every[2 * n:]
         # each guard: its exponentials (lam, c) and its polynomial, highest power first
-        self.g = [(list(zip(lams, cc[r * K:r * K + K])), pp[r * D + plen[r] - 1:r * D - 1:-1]
-                   if r else pp[plen[0] - 1::-1]) for r in range(form.ng)]
+        self.g = g = [(list(zip(lams, cc[r * K:r * K + K])),
+                       pp[r * D + plen[r] - 1:r * D - 1:-1] if r else pp[plen[0] - 1::-1])
+                      for r in range(form.ng)]
         self.s = (cc, pp)
+        self.single = (*g[0][0][0], g[0][1][0]) if form.single else None
 
     def state(self, tau: float) -> list[float]:
         form = self.form
@@ -240,6 +246,25 @@ class _Piece:
             i += D
         return out
 
+    def size(self, tau: float) -> float:
+        """An upper bound of ``max |z(tau), nu(tau)|`` from the coefficients' sizes."""
+        form = self.form
+        cc, pp = self.s
+        K, D, ng = form.K, form.D, form.ng
+        out = 0.0
+        for k in range(K):
+            a = max(map(abs, cc[ng * K + k::K]))
+            rho = form.rho[k]
+            out += a if rho <= 0.0 else a * math.exp(rho * tau)
+        b = 0.0
+        at = abs(tau)
+        for n in range(D - 1, -1, -1):
+            b = b * at + max(map(abs, pp[ng * D + n::D]))
+        nu = max(map(abs, self.nu0))
+        if self.ramp:
+            nu += at * max(map(abs, self.dnu))
+        return max(out + b, nu)
+
     def nu(self, tau: float) -> list[float]:
         if not self.ramp:
             return self.nu0
@@ -252,24 +277,29 @@ def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float) -> flo
     small = 1e-4 * tol
     cexp = cmath.exp
     for _ in range(200):
-        g = d = b = db = 0.0
-        for lam, c in C:  # the guard and its derivative at x
+        g = d = dd = b = db = ddb = 0.0
+        for lam, c in C:  # the guard and its first two derivatives at x
             e = c * cexp(lam * x)
             g += e.real
-            d += (lam * e).real
+            e *= lam
+            d += e.real
+            dd += (lam * e).real
         for a in P:
+            ddb = ddb * x + 2.0 * db
             db = db * x + b
             b = b * x + a
         g += b
         d += db
+        dd += ddb
         if g == 0.0:
             return x
         if g > 0:
             lo = x
         else:
             hi = x
-        if d != 0.0:
-            step = g / d
+        if d != 0.0:  # Halley's step (Newton's when the curvature term is not smaller)
+            den = 2.0 * d * d - g * dd
+            step = 2.0 * g * d / den if abs(g * dd) < d * d else g / d
             if abs(step) <= small or abs(step) <= 8e-16 * abs(x):  # converged (the ulps)
                 return min(max(x - step, lo), hi)
             xn = x - step
@@ -297,10 +327,12 @@ class _LeanMode:
         self.aG = np.abs(np.hstack([mode.Gz, mode.Gnu])).tolist()
         self.mGz = np.abs(mode.Gz).max(axis=1, initial=0.0).tolist()
         self.mGnu = np.abs(mode.Gnu).max(axis=1, initial=0.0).tolist()
-        # the tolerance of a row is at most ``bound[r] * max|z, nu|`` (+ 1e-300)
-        self.bound = [1e-10 * sum(a) + 1e-13 * (b + c) + 1e-300 for a, b, c in
+        # the tolerance of a row is at most ``bound[r] * max|z, nu| + 1e-300``
+        self.bound = [1e-10 * sum(a) + 1e-13 * (b + c) for a, b, c in
                       zip(self.aG, self.mGz, self.mGnu, strict=True)]
         self.targets = mode.targets
+        self.moves: list = [None] * len(mode.targets)  # each row's switch, when first taken
+        self.kinds: dict = {}  # the record's kind of piece, by (form is None, ramp)
         n = run.modes.n
         self.work = []
         for j, (el, ph) in enumerate(zip(run.elements, phases, strict=True)):
@@ -356,7 +388,7 @@ class _LeanMode:
             if g < 0:
                 if big is None:
                     big = max(map(abs, x))
-                if g < -self.bound[r] * big or g < -self.tolerance(r, z, nu):
+                if g < -self.bound[r] * big - 1e-300 or g < -self.tolerance(r, z, nu):
                     out.append((g, r))
         return out
 
@@ -401,12 +433,19 @@ class _Lean:
         return m
 
     def switch(self, mode: _LeanMode, phases, r: int, z, nu, when: float):
-        j, target = mode.targets[r]
-        self.run._record(when, j, phases[j], target)
-        new = (*phases[:j], target, *phases[j + 1:])
-        if target == 0 and self.friction[j] and self.wb[j] != 0.0:
-            s = (_dot(self.wz[j], z) + _dot(self.wnu[j], nu)) / self.wb[j]
-            z = [x - b * s for x, b in zip(z, self.b[j])]
+        move = mode.moves[r]
+        if move is None:
+            j, target = mode.targets[r]
+            project = target == 0 and self.friction[j] and self.wb[j] != 0.0
+            move = mode.moves[r] = (j, phases[j], target, (*phases[:j], target, *phases[j + 1:]),
+                                    (self.wz[j], self.wnu[j], self.wb[j], self.b[j])
+                                    if project else None)
+        j, before, target, new, project = move
+        self.run._record(when, j, before, target)
+        if project is not None:  # entering stick: w set exactly to zero
+            wz, wnu, wb, b = project
+            s = (_dot(wz, z) + _dot(wnu, nu)) / wb
+            z = [x - c * s for x, c in zip(z, b)]
         return new, z
 
     def settle(self, phases, z, nu, when: float):
@@ -431,7 +470,7 @@ class _Lean:
         """The earliest guard root in ``[lo, hi]`` of the piece as (tau, row), or None."""
         best = None
         mode, tol = piece.mode, self.run.time_tol
-        for _, r in bad:
+        for ghi, r in bad:  # (the guard at hi, negative)
             C, P = piece.g[r]
             g0 = _dot(mode.G[r], piece.x) if lo == 0.0 else _gval(C, P, lo)
             a, glo = lo, g0
@@ -447,9 +486,6 @@ class _Lean:
                 if a is None or (g0 < 0 and g0 < -mode.tolerance(r, piece.state(lo),
                                                                  piece.nu(lo))):
                     return lo, r
-            ghi = _gval(C, P, hi)
-            if ghi > 0:  # marginal: the guard at the grid time and the piece differ in bits
-                continue
             root = _root(C, P, a, hi, glo, ghi, tol)
             if best is None or root < best[0]:
                 best = (root, r)
@@ -470,20 +506,24 @@ class _Record:
 
     def __init__(self, lean: _Lean) -> None:
         self.lean = lean
-        self.pieces: list[_Piece] = []
-        self.samples: list[int] = []
+        self.count = 0  # pieces met (only their numbers are kept, packed by kind)
+        self.samples = array("q")
         self.kinds: dict[tuple, int] = {}  # (phases, form) -> its number
-        self.kind: list[int] = []  # of each piece
-        self.row: list[int] = []  # of each piece among its kind's
+        self.kind = array("q")  # of each piece
+        self.row = array("q")  # of each piece among its kind's
         # of each kind: its first piece, and its pieces' x, totals and (base, off), flat
         self.data: list[tuple[_Piece, list, list, list]] = []
 
     def start(self, phases, z, nu0, dnu, at, total, general: bool = False) -> _Piece:
         piece = _Piece(self.lean.mode(phases), phases, z, nu0, dnu, at, total,
-                       len(self.pieces), general)
-        self.pieces.append(piece)
-        kinds = self.kinds
-        k = kinds.setdefault((phases, id(piece.form)), len(kinds))
+                       self.count, general)
+        self.count += 1
+        mine = piece.mode.kinds
+        k = mine.get((general, piece.ramp))
+        if k is None:
+            kinds = self.kinds
+            k = mine[general, piece.ramp] = kinds.setdefault((phases, id(piece.form)),
+                                                             len(kinds))
         if k == len(self.data):  # (packed while the numbers are fresh in the cache)
             self.data.append((piece, array("d"), array("d"), array("d")))
         data = self.data[k]
@@ -498,13 +538,18 @@ class _Record:
         """The guards violated at ``tau`` of the piece: ``[(g, row)]`` (as :meth:`_LeanMode.violated`)."""
         bad, z, nu = [], None, None
         mode = piece.mode
+        big = None
         for r, (C, P) in enumerate(piece.g):
             g = _gval(C, P, tau)
             if g < 0:
+                if big is None:
+                    big = piece.size(tau)
+                if g < -mode.bound[r] * big - 1e-300:  # below any tolerance the state gives
+                    bad.append((g, r))
+                    continue
                 if z is None:
                     z, nu = piece.state(tau), piece.nu(tau)
-                    big = max(map(abs, z + nu))
-                if g < -mode.bound[r] * big or g < -mode.tolerance(r, z, nu):
+                if g < -mode.tolerance(r, z, nu):
                     bad.append((g, r))
         return bad
 
@@ -580,40 +625,60 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
     rec = _Record(_Lean(run, float(np.max(steps))))
     tl, ul, sl = t.tolist(), u.tolist(), slopes.tolist()
     zeros = [0.0] * u.shape[1]
+    n = t.size - 1
     fresh = [not c for c in _continuing(u, slopes, steps)]
+    after = [n] * (n + 1)  # after[i]: the first step j >= i whose inputs start afresh
+    for j in range(n - 1, 0, -1):
+        after[j] = j if fresh[j] else after[j + 1]
     total = [0.0] * len(run.elements)
     piece = rec.start(phases, z.tolist(), ul[0] + sl[0] + [1.0], sl[0] + zeros + [0.0],
                       (tl[0], 0.0, 0), total)
     samples = rec.samples
     samples.append(piece.index)
     cexp = cmath.exp
-    for i in range(t.size - 1):
-        t1 = tl[i + 1]
-        if t1 <= piece.end and not (fresh[i] and piece.step < i):
-            tau = (t1 - piece.base) - piece.off  # inside the piece: its guards at t1
-            for C, P in piece.g:
-                g = 0.0
-                for lam, c in C:
-                    g += (c * cexp(lam * tau)).real
-                b = 0.0
-                for a in P:
-                    b = b * tau + a
-                if g + b < 0:
-                    break
-            else:
-                samples.append(piece.index)
-                continue
+    i = 0
+    while i < n:
+        # the steps the piece reaches as it is: within its horizon, its inputs continued
+        stop = min(bisect_right(tl, piece.end) - 1, after[max(i, piece.step + 1)])
+        base, off, index = piece.base, piece.off, piece.index
+        if piece.single is not None:  # one guard, one exponential, a constant
+            lam, c, p = piece.single
+            while i < stop and (c * cexp(lam * ((tl[i + 1] - base) - off))).real + p >= 0:
+                samples.append(index)
+                i += 1
+        else:
+            while i < stop and _clear(piece.g, (tl[i + 1] - base) - off):
+                samples.append(index)
+                i += 1
+        if i == n:
+            break
         s = sl[i]
-        piece = _advance(rec, piece, i, tl[i], t1, ul[i] + s + [1.0], s + zeros + [0.0],
-                         fresh[i], total)
+        piece = _advance(rec, piece, i, tl[i], tl[i + 1], ul[i] + s + [1.0],
+                         s + zeros + [0.0], fresh[i], total)
+        i += 1
     return rec
+
+
+def _clear(guards, tau: float) -> bool:
+    """Every guard of a piece non-negative at ``tau``."""
+    cexp = cmath.exp
+    for C, P in guards:
+        g = 0.0
+        for lam, c in C:
+            g += (c * cexp(lam * tau)).real
+        b = 0.0
+        for a in P:
+            b = b * tau + a
+        if g + b < 0:
+            return False
+    return True
 
 
 def _grid(rec: _Record, t: np.ndarray, nz: int, q: int):
     """``(Z, PH, W)`` at the grid times, each kind of piece (one form) evaluated at once."""
-    idx = np.fromiter(rec.samples, dtype=np.int64, count=len(rec.samples))
-    kind = np.fromiter(rec.kind, dtype=np.int64, count=len(rec.kind))[idx]
-    row = np.fromiter(rec.row, dtype=np.int64, count=len(rec.row))[idx]
+    idx = np.frombuffer(rec.samples, dtype=np.int64)
+    kind = np.frombuffer(rec.kind, dtype=np.int64)[idx]
+    row = np.frombuffer(rec.row, dtype=np.int64)[idx]
     Z, W = np.empty((t.size, nz)), np.empty((t.size, q))
     PH = np.empty((t.size, q), dtype=int)
     for k, (first, xs, totals, starts) in enumerate(rec.data):
