@@ -173,9 +173,12 @@ class _Modes:
         self.bases: dict[tuple[bool, ...], tuple] = {}  # 2^switches at most
         self.Bzf = np.vstack([system.Bf, np.zeros((q, q))])
         self.Wz = np.hstack([system.Cw, np.zeros((q, q))])  # w = Wz z + Wnu nu
-        from scipy.sparse import csr_matrix
+        if self.n + q <= LEAN_STATES:  # small: dense products (and no scipy.sparse import)
+            self.sparse = (self.Bzf, self.Wz)
+        else:
+            from scipy.sparse import csr_matrix
 
-        self.sparse = (csr_matrix(self.Bzf), csr_matrix(self.Wz))
+            self.sparse = (csr_matrix(self.Bzf), csr_matrix(self.Wz))
         self.Wnu = np.hstack([system.Dw, np.zeros((q, m + 1))])
         self.cache: dict[tuple[int, ...], _Mode] = {}
 
@@ -229,7 +232,8 @@ class _Modes:
             P = Ws[stuck]
             Q = np.zeros((len(stuck), self.p))
             Q[:, self.m:2 * self.m] = self.s.Dw[stuck]  # d/dt of Dw u is Dw du/dt
-            PG = (P @ G).toarray()
+            PG = P @ G
+            PG = PG.toarray() if hasattr(PG, "toarray") else PG
             if np.linalg.cond(PG) > 1e12:
                 names = ", ".join(self.s.elements[j].name for j in stuck)
                 raise AnalysisError(f"friction {names}: stuck, its relative velocity does not "

@@ -35,6 +35,8 @@ from operator import mul
 
 import numpy as np
 
+from ve_circuits.numerics.kernels import eigen_form
+
 __all__ = ["LEAN_STATES", "lean_loop"]
 
 #: Systems of at most this many states (the linear states and the stretches) take this loop.
@@ -43,6 +45,8 @@ _SLOW = 1e-3
 _TAYLOR = 7
 _CACHE = 256
 _PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
+# a mode's eigen form is used when cond(V) of its balanced form is at most this
+_TRUST = 1e3
 
 
 def _dot(a, b) -> float:
@@ -313,6 +317,48 @@ def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float) -> flo
     return x
 
 
+def _balance(A: np.ndarray) -> np.ndarray:
+    """Diagonal scaling ``d`` (powers of 2) with ``A[i, j] d[j] / d[i]`` balanced: each
+    row and column of about the same 1-norm (Parlett and Reinsch; as LAPACK's gebal
+    without permutations, in numpy: small systems need no scipy import)."""
+    n = A.shape[0]
+    B, d = np.abs(A), np.ones(n)
+    np.fill_diagonal(B, 0.0)
+    for _ in range(64):
+        done = True
+        for i in range(n):
+            c, r = B[:, i].sum(), B[i, :].sum()
+            if c == 0.0 or r == 0.0:
+                continue
+            s, f = c + r, 1.0
+            while c < r / 2.0:
+                f, c = f * 2.0, c * 4.0
+            while c >= r * 2.0:
+                f, c = f / 2.0, c / 4.0
+            if (c + r) / f < 0.95 * s:
+                done = False
+                d[i] *= f
+                B[i, :] /= f
+                B[:, i] *= f
+        if done:
+            break
+    return d
+
+
+def _eigen(Am: np.ndarray):
+    """The balanced eigen form ``(lam, V, W)`` of ``Am`` (``Am = V diag(lam) W``), or None
+    when it is not well conditioned (``cond(V)`` of the balanced form above ``_TRUST``:
+    the error would exceed a few hundred ulps) or defective."""
+    if Am.shape[0] == 0:
+        return None
+    d = _balance(Am)
+    form = eigen_form(Am * d[None, :] / d[:, None])
+    if form is None or form[3] > _TRUST or not np.all(np.isfinite(form[0])):
+        return None
+    lam, Vb, Wb, _ = form
+    return lam, d[:, None] * Vb, Wb / d[None, :]
+
+
 class _LeanMode:
     """One mode (tuple of phases) as lists; ``form``: "modal", "series" or None."""
 
@@ -340,11 +386,11 @@ class _LeanMode:
                 self.work.append((j, n + j, True, el.fk, 0.0))
             elif el.kind == "stop" and ph in (-1, 1):
                 self.work.append((j, n + j, False, el.k, ph * el.gap))
-        modal = run._modal(phases)
+        modal = _eigen(Am)
         self.form = None
         if modal is not None:
-            lam, V, W, WB = modal
-            self.form, self.modal = "modal", (lam, V, W, WB)
+            lam, V, W = modal
+            self.form, self.modal = "modal", (lam, V, W, W @ mode.Bm)
             return
         norm = float(np.abs(Am).sum(axis=0).max(initial=0.0))
         power = np.linalg.matrix_power(Am, nz) if nz else Am
