@@ -389,3 +389,32 @@ def test_the_energy_balance_refuses_kinds_it_does_not_cover():
     net = parse_netlist("M1 a 1\nK1 a 0 400\nY1 a belt Fs=10\nV1 belt 0 0.1")
     with pytest.raises(AnalysisError, match="velocity source V1 is not covered"):
         simulate_nonlinear(net, t_end=0.1, energy=True)
+
+
+def test_many_reversals_on_a_coarse_grid_follow_the_arcs_at_every_grid_time():
+    """A lightly damped Coulomb oscillator over 400 reversals on a grid of 3.7 steps a
+    half cycle (so each solution piece spans several grid steps, its grid samples made
+    from the piece at the end): every grid sample on its harmonic arc about +-F/k, the
+    reversals at n pi / w, the friction's work F times the distance slid."""
+    m, k, f, x0 = 1.0, 1.0e4, 1.0e-3, 0.5
+    w = math.sqrt(k / m)
+    half = math.pi / w
+    n = 400
+    net = parse_netlist(f"M1 a {m}\nK1 a 0 {k}\nY1 a 0 Fs={f}\n.ic x(K1)={x0}")
+    r = simulate_nonlinear(net, outputs=["x(a)"], t_end=(n + 0.5) * half, dt=half / 3.7)
+    sticks = np.array([e.time for e in r.events if e.after == "stick"])
+    assert sticks.size == n
+    assert np.max(np.abs(sticks - half * np.arange(1, n + 1))) < 1e-9
+    # the arc of half cycle j starts at x_j and turns about c_j = sign(x_j) F / k
+    ends = [x0]
+    for _ in range(n + 1):
+        ends.append(2 * math.copysign(f / k, ends[-1]) - ends[-1])
+    j = np.minimum((r.t / half).astype(int), n)
+    start = np.array(ends)[j]
+    centre = np.sign(start) * f / k
+    expected = centre + (start - centre) * np.cos(w * (r.t - j * half))
+    assert np.max(np.abs(r["x(a)"] - expected)) < 1e-10
+    # each whole half cycle slides 2 |x_j - c_j|; the last part from x_n to where it ends
+    slid = 2 * np.sum(np.abs(np.array(ends[:n]) - np.sign(ends[:n]) * f / k)) \
+        + abs(expected[-1] - ends[n])
+    assert r.dissipated["Y1"][-1] == pytest.approx(f * slid, rel=1e-9)

@@ -7,30 +7,44 @@ most of the work, and the general loop spends ~40 products an event.
 
 Inside a mode the solution from ``(z, nu0, dnu)`` over ``tau`` is a sum of
 exponentials plus a polynomial.  With the mode's eigen form ``Am = V diag(lam)
-W`` each modal coordinate is, for ``|lam| h >= 1e-3``,
-``xi(tau) = (xi0 - alpha) e^(lam tau) + alpha + beta tau`` with
-``beta = -b1 / lam``, ``alpha = (beta - b0) / lam`` (``b0 = W Bm nu0``,
-``b1 = W Bm dnu``), and for the slow modes its Taylor series
-``c0 = xi0, c1 = lam c0 + b0, c2 = (lam c1 + b1) / 2, cn = lam c(n-1) / n`` to
-``tau^6`` (``|lam tau|^7 / 7! < 1e-24``).  A mode without a trusted eigen form
-(a stuck friction makes ``Am`` defective: the held velocity feeds integrators)
-is taken as its own series ``z(tau) = sum c_n tau^n`` with the vectors
-``c_n = (Am c(n-1) + ...)/n`` when that series ends (``Am`` nilpotent to
-rounding) or converges fast (``|Am|_1 h <= 1/2``).  Any other mode is handed to
-the general loop for that step.  A guard along the piece is then
-``g(tau) = Re(sum_k C_k e^(lam_k tau)) + P(tau)``, and its root is found by
-Newton's method kept inside a sign-change bracket (bisection when a step leaves
-it), from the regula-falsi point, to ``time_tol``: the exact root of the exact
-piece, not of an interpolant.  Full grid steps use the mode's block exponential.
+W`` (balanced, trusted when ``cond(V) <= 1e3``) each modal coordinate is, for
+``|lam| h >= 1e-3``, ``xi(tau) = (xi0 - alpha) e^(lam tau) + alpha + beta tau``
+with ``beta = -b1 / lam``, ``alpha = (beta - b0) / lam`` (``b0 = W Bm nu0``,
+``b1 = W Bm dnu``), and for the slow modes its Taylor series ``c0 = xi0, c1 =
+lam c0 + b0, c2 = (lam c1 + b1) / 2, cn = lam c(n-1) / n`` to ``tau^6``, exact
+while ``|lam tau| <= 1e-3`` (``|lam tau|^7 / 7! < 1e-24``: the piece's
+*horizon*).  A mode without a trusted eigen form (a stuck friction makes ``Am``
+defective: the held velocity feeds integrators) is taken as its own series
+``z(tau) = sum c_n tau^n`` with ``c_n = (Am c(n-1) + ...)/n`` when that series
+ends (``Am`` nilpotent: exact at any length when it ends in floats, else over a
+step) or converges fast (``|Am|_1 tau <= 1/2``).  Any other mode is handed to
+the general loop for that step.  Every guard and state along the piece is then
+``Re(sum_k C_k e^(lam_k tau)) + P(tau)`` with ``C_k`` and ``P`` linear in
+``x = [z, nu0, dnu]``: one product per piece gives them all (conjugate pairs of
+exponentials kept once, twice their coefficient).
+
+A *piece* lives from one event to the next, across grid steps while its inputs
+continue (same slope, no jump) and within its horizon; at each grid time only
+its guards are evaluated (the state is not).  A guard negative there is a
+crossing when it is below the tolerance of the general loop (``1e-10`` of its
+terms' sizes), decided by a certain bound of the state's size from the
+coefficients, or by the state itself when the bound cannot tell.  Its root is
+found by Halley's method kept inside the sign-change bracket from the grid
+time before (bisection when a step leaves it), from the regula-falsi point, to
+``time_tol``: the exact root of the exact piece, not of an interpolant.  A
+piece's time is counted from grid times (never from the clock's running sum),
+so the event times do not drift with the float clock.  The grid's states and
+the elements' work are evaluated at the end, for each kind of piece (mode and
+form) at once in numpy, from the pieces' packed starts.
 """
 
 from __future__ import annotations
 
 import cmath
-import math
 import gc
-from bisect import bisect_right
+import math
 from array import array
+from bisect import bisect_right
 from operator import mul
 
 import numpy as np
@@ -217,7 +231,7 @@ class _Piece:
         cc = list(map(complex, every[:n], every[n:2 * n])) if K else []
         pp = every[2 * n:]
         # each guard: its exponentials (lam, c) and its polynomial, highest power first
-        self.g = g = [(list(zip(lams, cc[r * K:r * K + K])),
+        self.g = g = [(list(zip(lams, cc[r * K:r * K + K], strict=True)),
                        pp[r * D + plen[r] - 1:r * D - 1:-1] if r else pp[plen[0] - 1::-1])
                       for r in range(form.ng)]
         self.s = (cc, pp)
@@ -272,7 +286,7 @@ class _Piece:
     def nu(self, tau: float) -> list[float]:
         if not self.ramp:
             return self.nu0
-        return [a + tau * b for a, b in zip(self.nu0, self.dnu)]
+        return [a + tau * b for a, b in zip(self.nu0, self.dnu, strict=True)]
 
 
 def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float) -> float:
@@ -491,11 +505,11 @@ class _Lean:
         if project is not None:  # entering stick: w set exactly to zero
             wz, wnu, wb, b = project
             s = (_dot(wz, z) + _dot(wnu, nu)) / wb
-            z = [x - c * s for x, c in zip(z, b)]
+            z = [x - c * s for x, c in zip(z, b, strict=True)]
         return new, z
 
     def settle(self, phases, z, nu, when: float):
-        mode = self.mode(phases)
+        mode = self.cache.get(phases) or self.mode(phases)
         bad = mode.violated(z, nu)
         if not bad:  # consistent already (the common case)
             return phases, z
@@ -581,7 +595,8 @@ class _Record:
         return piece
 
     def violated(self, piece: _Piece, tau: float):
-        """The guards violated at ``tau`` of the piece: ``[(g, row)]`` (as :meth:`_LeanMode.violated`)."""
+        """The guards violated at ``tau`` of the piece: ``[(g, row)]`` (as
+        :meth:`_LeanMode.violated`, most without the state: by a bound of its size)."""
         bad, z, nu = [], None, None
         mode = piece.mode
         big = None
@@ -600,23 +615,25 @@ class _Record:
         return bad
 
 
-def _advance(rec: _Record, piece: _Piece, i: int, t0: float, t1: float, nu0, dnu,
-             fresh: bool, total) -> _Piece:
-    """The grid step ``[t0, t1]`` from ``piece`` with every event inside it (as
-    :meth:`_Run.step`); ``fresh``: the step's inputs do not continue the piece's.  Returns
-    the piece the grid time ``t1`` falls in (its sample recorded)."""
+def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
+    """Grid step ``i`` from ``piece`` with every event inside it (as :meth:`_Run.step`);
+    ``grid``: the times, inputs, slopes, zero slopes and which steps start afresh.
+    Returns the piece the step's end falls in (its sample recorded)."""
     lean = rec.lean
-    if piece.form is None or (piece.step < i and (fresh or t1 > piece.end)):
+    tl, ul, sl, zeros, fresh = grid
+    t0, t1 = tl[i], tl[i + 1]
+    if piece.form is None or (piece.step < i and (fresh[i] or t1 > piece.end)):
         z = piece.state((t0 - piece.base) - piece.off)  # re-anchored at the grid time
         piece.mode.add_work(piece.z0, z, total)
-        piece = rec.start(piece.phases, z, nu0, dnu, (t0, 0.0, i), total)
+        piece = rec.start(piece.phases, z, ul[i] + sl[i] + [1.0], sl[i] + zeros + [0.0],
+                          (t0, 0.0, i), total)
     tiny = lean.run.time_tol * 1e-3
     while True:
         if piece.form is None:  # no lean form: the general loop for the rest of the step
             at = (piece.base - t0) + piece.off
             phases, z = _general(lean, piece.phases, piece.z0, t0 + at, (t1 - t0) - at,
                                  piece.nu0, piece.dnu, total)
-            piece = rec.start(phases, z, nu0, dnu, (t1, 0.0, i + 1), total, general=True)
+            piece = rec.start(phases, z, [], [], (t1, 0.0, i + 1), total, general=True)
             break
         back = (t0 - piece.base) - piece.off  # the step's start in the piece's time
         hi = (t1 - t0) + back
@@ -682,6 +699,7 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
     samples = rec.samples
     samples.append(piece.index)
     cexp = cmath.exp
+    grid = (tl, ul, sl, zeros, fresh)
     i = 0
     while i < n:
         # the steps the piece reaches as it is: within its horizon, its inputs continued
@@ -698,9 +716,7 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
                 i += 1
         if i == n:
             break
-        s = sl[i]
-        piece = _advance(rec, piece, i, tl[i], tl[i + 1], ul[i] + s + [1.0],
-                         s + zeros + [0.0], fresh[i], total)
+        piece = _advance(rec, piece, i, grid, total)
         i += 1
     return rec
 
