@@ -71,7 +71,8 @@ class _Form:
     """A mode's exact solution as linear functionals of ``x = [z, nu0]`` (``[z, nu0, dnu]``
     for a ramp): every row (the guards, then the states) is ``Re(sum_k c_k e^(lam_k tau))
     + sum_n p_n tau^n`` with ``c = Mc x`` and ``p = Mp x`` (``Mc`` (R, K, nx) complex,
-    ``Mp`` (R, D, nx) real, flattened: one product each for all rows of a piece).
+    ``Mp`` (R, D, nx) real; ``M`` stacks their real and imaginary parts and ``Mp``
+    flattened: one real product gives every coefficient of a piece).
 
     ``horizon``: how far from its start a piece stays exact (a slow mode's Taylor series,
     a convergent series); ``plen``: each row's polynomial length without its zero tail.
@@ -316,16 +317,19 @@ def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float) -> flo
         else:
             hi = x
         if d != 0.0:  # Halley's step (Newton's when the curvature term is not smaller)
-            den = 2.0 * d * d - g * dd
-            step = 2.0 * g * d / den if abs(g * dd) < d * d else g / d
-            if abs(step) <= small or abs(step) <= 8e-16 * abs(x):  # converged (the ulps)
-                return min(max(x - step, lo), hi)
+            curve, dd2 = g * dd, d * d
+            step = 2.0 * g * d / (2.0 * dd2 - curve) if -dd2 < curve < dd2 else g / d
+            size = step if step > 0 else -step
+            if size <= small or size <= 8e-16 * (x if x > 0 else -x):  # converged (ulps)
+                xn = x - step
+                return lo if xn < lo else hi if xn > hi else xn
             xn = x - step
         else:
             xn = lo - 1.0
         if not lo < xn < hi:
             xn = 0.5 * (lo + hi)
-        if abs(xn - x) <= small or abs(xn - x) <= 8e-16 * abs(xn) or hi - lo <= small:
+        size = xn - x if xn > x else x - xn
+        if size <= small or size <= 8e-16 * (xn if xn > 0 else -xn) or hi - lo <= small:
             return xn
         x = xn
     return x
@@ -444,7 +448,7 @@ class _LeanMode:
         x = z + nu
         big = None
         for r, row in enumerate(self.G):
-            g = _dot(row, x)
+            g = sum(map(mul, row, x))
             if g < 0:
                 if big is None:
                     big = max(map(abs, x))
@@ -504,7 +508,7 @@ class _Lean:
         self.run._record(when, j, before, target)
         if project is not None:  # entering stick: w set exactly to zero
             wz, wnu, wb, b = project
-            s = (_dot(wz, z) + _dot(wnu, nu)) / wb
+            s = (sum(map(mul, wz, z)) + sum(map(mul, wnu, nu))) / wb
             z = [x - c * s for x, c in zip(z, b, strict=True)]
         return new, z
 
