@@ -530,12 +530,23 @@ class _Lean:
             seen.add(phases)
         self.run.no_consistent_phase(when)
 
-    def crossing(self, piece: _Piece, lo: float, hi: float, bad):
-        """The earliest guard root in ``[lo, hi]`` of the piece as (tau, row), or None."""
-        best = None
+    def crossing(self, piece: _Piece, lo: float, hi: float):
+        """The earliest root in ``[lo, hi]`` of the piece's guards violated at ``hi`` (as
+        :meth:`_LeanMode.violated`, most without the state: by a bound of its size), as
+        (tau, row), or None."""
+        best = big = z = None
         mode, tol = piece.mode, self.run.time_tol
-        for ghi, r in bad:  # (the guard at hi, negative)
-            C, P = piece.g[r]
+        for r, (C, P) in enumerate(piece.g):
+            ghi = _gval(C, P, hi)
+            if ghi >= 0:
+                continue
+            if big is None:
+                big = piece.size(hi)
+            if not ghi < -mode.bound[r] * big - 1e-300:  # the bound cannot tell: the state
+                if z is None:
+                    z = piece.state(hi)
+                if not ghi < -mode.tolerance(r, z, piece.nu(hi)):
+                    continue
             g0 = _dot(mode.G[r], piece.x) if lo == 0.0 else _gval(C, P, lo)
             a, glo = lo, g0
             if g0 <= 0.0:  # at zero (just entered): where does it turn positive?
@@ -598,26 +609,6 @@ class _Record:
         data[3].extend(at[:2])
         return piece
 
-    def violated(self, piece: _Piece, tau: float):
-        """The guards violated at ``tau`` of the piece: ``[(g, row)]`` (as
-        :meth:`_LeanMode.violated`, most without the state: by a bound of its size)."""
-        bad, z, nu = [], None, None
-        mode = piece.mode
-        big = None
-        for r, (C, P) in enumerate(piece.g):
-            g = _gval(C, P, tau)
-            if g < 0:
-                if big is None:
-                    big = piece.size(tau)
-                if g < -mode.bound[r] * big - 1e-300:  # below any tolerance the state gives
-                    bad.append((g, r))
-                    continue
-                if z is None:
-                    z, nu = piece.state(tau), piece.nu(tau)
-                if g < -mode.tolerance(r, z, nu):
-                    bad.append((g, r))
-        return bad
-
 
 def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
     """Grid step ``i`` from ``piece`` with every event inside it (as :meth:`_Run.step`);
@@ -641,8 +632,7 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
             break
         back = (t0 - piece.base) - piece.off  # the step's start in the piece's time
         hi = (t1 - t0) + back
-        bad = rec.violated(piece, hi)
-        hit = lean.crossing(piece, max(back, 0.0), hi, bad) if bad else None
+        hit = lean.crossing(piece, back if back > 0.0 else 0.0, hi)
         if hit is None:
             break
         tau, r = hit
