@@ -4,10 +4,11 @@
 released 0.5 m out: it reverses every pi/100 s, two events per reversal (stick,
 then slip the other way at the same instant), and the amplitude falls by only
 4e-7 m per cycle, so it keeps reversing for the whole run.  Each run reports the
-events located, the wall and CPU time, events per second and the largest event-time
-error against the closed form n pi / w.  ``--belt``: the block dragged by a belt
-(stick-slip for ever: finite stick phases, two events a cycle), event times against
-the closed form of tests/test_friction.py.
+events located, the wall and CPU time of the one ``simulate_nonlinear`` call (the first
+in the process: the modules it imports on first use are in it), events per second and
+the largest event-time error against the closed form n pi / w.  ``--belt``: the block
+dragged by a belt (stick-slip for ever: finite stick phases, two events a cycle), event
+times against the closed form of tests/timedomain/test_friction.py.
 
 (b) ``--deviated N``: the predicted card of the example well (4,000 ft of 7/8 in rods)
 in N segments along a build survey (vertical to 1,000 ft, 3 deg/100 ft to 30 deg),

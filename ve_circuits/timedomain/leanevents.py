@@ -45,6 +45,7 @@ import gc
 import math
 from array import array
 from bisect import bisect_right
+from itertools import repeat
 from operator import mul
 
 import numpy as np
@@ -520,7 +521,7 @@ class _Lean:
         seen = {phases}
         for k in range(4 * len(phases) + 4):
             if k:
-                mode = self.mode(phases)
+                mode = self.cache.get(phases) or self.mode(phases)
                 bad = mode.violated(z, nu)
                 if not bad:
                     return phases, z
@@ -587,7 +588,7 @@ class _Record:
         self.kind = array("q")  # of each piece
         self.row = array("q")  # of each piece among its kind's
         # of each kind: its first piece, and its pieces' x, totals and (base, off), flat
-        self.data: list[tuple[_Piece, list, list, list]] = []
+        self.data: list[list] = []  # [first piece, x, totals, (base, off), count]
 
     def start(self, phases, z, nu0, dnu, at, total, general: bool = False) -> _Piece:
         piece = _Piece(self.lean.mode(phases), phases, z, nu0, dnu, at, total,
@@ -599,11 +600,12 @@ class _Record:
             kinds = self.kinds
             k = mine[general, piece.ramp] = kinds.setdefault((phases, id(piece.form)),
                                                              len(kinds))
-        if k == len(self.data):  # (packed while the numbers are fresh in the cache)
-            self.data.append((piece, array("d"), array("d"), array("d")))
+            if k == len(self.data):  # (packed while the numbers are fresh in the cache)
+                self.data.append([piece, array("d"), array("d"), array("d"), 0])
         data = self.data[k]
         self.kind.append(k)
-        self.row.append(len(data[3]) // 2)
+        self.row.append(data[4])
+        data[4] += 1
         data[1].extend(piece.x)
         data[2].extend(total)
         data[3].extend(at[:2])
@@ -699,15 +701,16 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
         # the steps the piece reaches as it is: within its horizon, its inputs continued
         stop = min(bisect_right(tl, piece.end) - 1, after[max(i, piece.step + 1)])
         base, off, index = piece.base, piece.off, piece.index
+        first = i
         if piece.single is not None:  # one guard, one exponential, a constant
             lam, c, p = piece.single
             while i < stop and (c * cexp(lam * ((tl[i + 1] - base) - off))).real + p >= 0:
-                samples.append(index)
                 i += 1
         else:
             while i < stop and _clear(piece.g, (tl[i + 1] - base) - off):
-                samples.append(index)
                 i += 1
+        if i > first:  # the grid times inside the piece
+            samples.extend(repeat(index, i - first))
         if i == n:
             break
         piece = _advance(rec, piece, i, grid, total)
@@ -737,7 +740,7 @@ def _grid(rec: _Record, t: np.ndarray, nz: int, q: int):
     row = np.frombuffer(rec.row, dtype=np.int64)[idx]
     Z, W = np.empty((t.size, nz)), np.empty((t.size, q))
     PH = np.empty((t.size, q), dtype=int)
-    for k, (first, xs, totals, starts) in enumerate(rec.data):
+    for k, (first, xs, totals, starts, _) in enumerate(rec.data):
         rows = np.flatnonzero(kind == k)
         if rows.size == 0:
             continue
