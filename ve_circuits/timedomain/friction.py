@@ -468,13 +468,14 @@ class _Run:
         """Count the event against the budget (before it is spent), watch for Zeno, keep it
         (as a plain tuple: :meth:`phase_events` names them at the end)."""
         events = self.events
-        if len(events) >= self.max_events:
-            check_events(len(events) + 1, limit=self.max_events,
+        count = len(events)
+        if count >= self.max_events:
+            check_events(count + 1, limit=self.max_events,
                          what=f"the stick/slip/contact events (at t = {when:.9g} s)",
                          advice="shorten --t-end, or raise the event budget (max_events)")
         events.append((when, j, before, after))
         n = self.zeno_count
-        if len(events) >= n and when - events[-n][0] < self.zeno_span:
+        if count >= n - 1 and when - events[-n][0] < self.zeno_span:
             names = sorted({self.elements[e[1]].name for e in events[-n:]})
             raise ChatteringError(
                 f"chattering (Zeno): {n} events of {', '.join(names)} within "

@@ -246,7 +246,10 @@ class _Piece:
         cc, pp = self.s
         K, D = form.K, form.D
         out = []
-        if K:
+        if K == 1:  # one exponential (one mode, or one conjugate pair)
+            e = cmath.exp(form.lams[0] * tau)
+            out = [(c * e).real for c in cc[form.ng:form.ng + form.nz]]
+        elif K:
             E = [cmath.exp(lam * tau) for lam in form.lams]
             i = form.ng * K
             for _ in range(form.nz):
