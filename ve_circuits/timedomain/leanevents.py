@@ -220,7 +220,7 @@ class _Piece:
         self.base, self.off, self.step = at
         self.index = index
         self.ramp = ramp = any(dnu)
-        form = None if general else mode.form_for(ramp)
+        form = None if general else mode.forms.get(ramp) or mode.form_for(ramp)
         self.form = form
         if form is None:
             self.x, self.end, self.g, self.s, self.single = z, self.base, (), None, None
@@ -539,9 +539,12 @@ class _Lean:
         :meth:`_LeanMode.violated`, most without the state: by a bound of its size), as
         (tau, row), or None."""
         best = big = z = None
-        mode, tol = piece.mode, self.run.time_tol
+        mode, tol, single = piece.mode, self.run.time_tol, piece.single
         for r, (C, P) in enumerate(piece.g):
-            ghi = _gval(C, P, hi)
+            if single is not None:  # (the one guard of one exponential, inline)
+                ghi = (single[1] * cmath.exp(single[0] * hi)).real + single[2]
+            else:
+                ghi = _gval(C, P, hi)
             if ghi >= 0:
                 continue
             if big is None:
@@ -551,7 +554,12 @@ class _Lean:
                     z = piece.state(hi)
                 if not ghi < -mode.tolerance(r, z, piece.nu(hi)):
                     continue
-            g0 = _dot(mode.G[r], piece.x) if lo == 0.0 else _gval(C, P, lo)
+            if lo == 0.0:
+                g0 = _dot(mode.G[r], piece.x)
+            elif single is not None:
+                g0 = (single[1] * cmath.exp(single[0] * lo)).real + single[2]
+            else:
+                g0 = _gval(C, P, lo)
             a, glo = lo, g0
             if g0 <= 0.0:  # at zero (just entered): where does it turn positive?
                 # (a start a little above zero brackets the root as the probes would)
@@ -594,8 +602,9 @@ class _Record:
         self.data: list[list] = []  # [first piece, x, totals, (base, off), count]
 
     def start(self, phases, z, nu0, dnu, at, total, general: bool = False) -> _Piece:
-        piece = _Piece(self.lean.mode(phases), phases, z, nu0, dnu, at, total,
-                       self.count, general)
+        lean = self.lean
+        piece = _Piece(lean.cache.get(phases) or lean.mode(phases), phases, z, nu0, dnu, at,
+                       total, self.count, general)
         self.count += 1
         mine = piece.mode.kinds
         k = mine.get((general, piece.ramp))
@@ -643,7 +652,8 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
         tau, r = hit
         z = piece.state(tau)
         piece.mode.add_work(piece.z0, z, total)
-        nu, off = piece.nu(tau), tau - back  # the event, from the step's start
+        nu = piece.nu(tau) if piece.ramp else piece.nu0
+        off = tau - back  # the event, from the step's start
         phases, z = lean.switch(piece.mode, piece.phases, r, z, nu, t0 + off)
         phases, z = lean.settle(phases, z, nu, t0 + off)
         left = (t1 - t0) - off
@@ -702,7 +712,7 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
     i = 0
     while i < n:
         # the steps the piece reaches as it is: within its horizon, its inputs continued
-        stop = min(bisect_right(tl, piece.end) - 1, after[max(i, piece.step + 1)])
+        stop = min(bisect_right(tl, piece.end) - 1, after[min(max(i, piece.step + 1), n)])
         base, off, index = piece.base, piece.off, piece.index
         first = i
         if piece.single is not None:  # one guard, one exponential, a constant
