@@ -173,9 +173,12 @@ class _Modes:
         self.bases: dict[tuple[bool, ...], tuple] = {}  # 2^switches at most
         self.Bzf = np.vstack([system.Bf, np.zeros((q, q))])
         self.Wz = np.hstack([system.Cw, np.zeros((q, q))])  # w = Wz z + Wnu nu
-        from scipy.sparse import csr_matrix
+        if self.n + q <= LEAN_STATES:  # small: dense products (and no scipy.sparse import)
+            self.sparse = (self.Bzf, self.Wz)
+        else:
+            from scipy.sparse import csr_matrix
 
-        self.sparse = (csr_matrix(self.Bzf), csr_matrix(self.Wz))
+            self.sparse = (csr_matrix(self.Bzf), csr_matrix(self.Wz))
         self.Wnu = np.hstack([system.Dw, np.zeros((q, m + 1))])
         self.cache: dict[tuple[int, ...], _Mode] = {}
 
@@ -229,7 +232,8 @@ class _Modes:
             P = Ws[stuck]
             Q = np.zeros((len(stuck), self.p))
             Q[:, self.m:2 * self.m] = self.s.Dw[stuck]  # d/dt of Dw u is Dw du/dt
-            PG = (P @ G).toarray()
+            PG = P @ G
+            PG = PG.toarray() if hasattr(PG, "toarray") else PG
             if np.linalg.cond(PG) > 1e12:
                 names = ", ".join(self.s.elements[j].name for j in stuck)
                 raise AnalysisError(f"friction {names}: stuck, its relative velocity does not "
@@ -464,13 +468,14 @@ class _Run:
         """Count the event against the budget (before it is spent), watch for Zeno, keep it
         (as a plain tuple: :meth:`phase_events` names them at the end)."""
         events = self.events
-        if len(events) >= self.max_events:
-            check_events(len(events) + 1, limit=self.max_events,
+        count = len(events)
+        if count >= self.max_events:
+            check_events(count + 1, limit=self.max_events,
                          what=f"the stick/slip/contact events (at t = {when:.9g} s)",
                          advice="shorten --t-end, or raise the event budget (max_events)")
         events.append((when, j, before, after))
         n = self.zeno_count
-        if len(events) >= n and when - events[-n][0] < self.zeno_span:
+        if count >= n - 1 and when - events[-n][0] < self.zeno_span:
             names = sorted({self.elements[e[1]].name for e in events[-n:]})
             raise ChatteringError(
                 f"chattering (Zeno): {n} events of {', '.join(names)} within "
@@ -479,9 +484,16 @@ class _Run:
                 "settle: add viscous friction c=, contact damping d=, or a mass")
 
     def phase_events(self, first: int = 0) -> tuple[PhaseEvent, ...]:
-        return tuple(PhaseEvent(when, self.elements[j].name, self._name(j, before),
-                                self._name(j, after))
-                     for when, j, before, after in self.events[first:])
+        names = {}  # each (element, before, after) named once
+        out = []
+        for when, j, before, after in self.events[first:]:
+            key = (j, before, after)
+            named = names.get(key)
+            if named is None:
+                named = names[key] = (self.elements[j].name, self._name(j, before),
+                                      self._name(j, after))
+            out.append(PhaseEvent(when, *named))
+        return tuple(out)
 
     def settle(self, phases, z, nu, when: float) -> tuple[tuple[int, ...], np.ndarray]:
         """Apply violated guards at one instant until none is violated (bounded)."""
@@ -775,6 +787,19 @@ def _loop(run: _Run, t, steps, slopes, nu, z, phases, first: int = 0) -> EventRe
     return _assemble(run, t, slopes, Z, PH, W, first)
 
 
+def _rows_by_phases(PH: np.ndarray) -> list[np.ndarray]:
+    """The grid rows of each distinct tuple of phases (phases are -2..2: a row is one
+    base-5 number while that fits, a 1-D unique instead of a slow row-wise one)."""
+    q = PH.shape[1]
+    if q <= 26:
+        keys = (PH + 2) @ (5 ** np.arange(q, dtype=np.int64))
+    else:
+        keys = np.unique(PH, axis=0, return_inverse=True)[1].ravel()
+    order = np.argsort(keys, kind="stable")
+    cuts = np.flatnonzero(np.diff(keys[order])) + 1
+    return np.split(order, cuts)
+
+
 def _assemble(run: _Run, t, slopes, Z, PH, W, first: int = 0) -> EventResponse:
     """The forces, relative velocities and outputs on the grid, one product per mode met."""
     N, q = t.size, len(run.elements)
@@ -783,10 +808,8 @@ def _assemble(run: _Run, t, slopes, Z, PH, W, first: int = 0) -> EventResponse:
     u = np.asarray(run.u)
     NU = np.hstack([u, slopes[np.minimum(np.arange(N), N - 2)], np.ones((N, 1))])
     F = np.empty((N, q))
-    codes, inverse = np.unique(PH, axis=0, return_inverse=True)
-    for c, phases in enumerate(codes):
-        rows = np.flatnonzero(inverse.ravel() == c)
-        mode = M(tuple(int(p) for p in phases))
+    for rows in _rows_by_phases(PH):
+        mode = M(tuple(int(p) for p in PH[rows[0]]))
         F[rows] = Z[rows] @ mode.Fz.T + NU[rows] @ mode.Fnu.T
     Wv = Z @ M.Wz.T + NU @ M.Wnu.T
     Y = Z[:, :n] @ s.Cy.T + NU[:, :m] @ s.Dyu.T + F @ s.Dyf.T

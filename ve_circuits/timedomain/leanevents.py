@@ -7,29 +7,50 @@ most of the work, and the general loop spends ~40 products an event.
 
 Inside a mode the solution from ``(z, nu0, dnu)`` over ``tau`` is a sum of
 exponentials plus a polynomial.  With the mode's eigen form ``Am = V diag(lam)
-W`` each modal coordinate is, for ``|lam| h >= 1e-3``,
-``xi(tau) = (xi0 - alpha) e^(lam tau) + alpha + beta tau`` with
-``beta = -b1 / lam``, ``alpha = (beta - b0) / lam`` (``b0 = W Bm nu0``,
-``b1 = W Bm dnu``), and for the slow modes its Taylor series
-``c0 = xi0, c1 = lam c0 + b0, c2 = (lam c1 + b1) / 2, cn = lam c(n-1) / n`` to
-``tau^6`` (``|lam tau|^7 / 7! < 1e-24``).  A mode without a trusted eigen form
-(a stuck friction makes ``Am`` defective: the held velocity feeds integrators)
-is taken as its own series ``z(tau) = sum c_n tau^n`` with the vectors
-``c_n = (Am c(n-1) + ...)/n`` when that series ends (``Am`` nilpotent to
-rounding) or converges fast (``|Am|_1 h <= 1/2``).  Any other mode is handed to
-the general loop for that step.  A guard along the piece is then
-``g(tau) = Re(sum_k C_k e^(lam_k tau)) + P(tau)``, and its root is found by
-Newton's method kept inside a sign-change bracket (bisection when a step leaves
-it), from the regula-falsi point, to ``time_tol``: the exact root of the exact
-piece, not of an interpolant.  Full grid steps use the mode's block exponential.
+W`` (balanced, trusted when ``cond(V) <= 1e3``) each modal coordinate is, for
+``|lam| h >= 1e-3``, ``xi(tau) = (xi0 - alpha) e^(lam tau) + alpha + beta tau``
+with ``beta = -b1 / lam``, ``alpha = (beta - b0) / lam`` (``b0 = W Bm nu0``,
+``b1 = W Bm dnu``), and for the slow modes its Taylor series ``c0 = xi0, c1 =
+lam c0 + b0, c2 = (lam c1 + b1) / 2, cn = lam c(n-1) / n`` to ``tau^6``, exact
+while ``|lam tau| <= 1e-3`` (``|lam tau|^7 / 7! < 1e-24``: the piece's
+*horizon*).  A mode without a trusted eigen form (a stuck friction makes ``Am``
+defective: the held velocity feeds integrators) is taken as its own series
+``z(tau) = sum c_n tau^n`` with ``c_n = (Am c(n-1) + ...)/n`` when that series
+ends (``Am`` nilpotent: exact at any length when it ends in floats, else over a
+step) or converges fast (``|Am|_1 tau <= 1/2``).  Any other mode is handed to
+the general loop for that step.  Every guard and state along the piece is then
+``Re(sum_k C_k e^(lam_k tau)) + P(tau)`` with ``C_k`` and ``P`` linear in
+``x = [z, nu0, dnu]``: one product per piece gives them all (conjugate pairs of
+exponentials kept once, twice their coefficient).
+
+A *piece* lives from one event to the next, across grid steps while its inputs
+continue (same slope, no jump) and within its horizon; at each grid time only
+its guards are evaluated (the state is not).  A guard negative there is a
+crossing when it is below the tolerance of the general loop (``1e-10`` of its
+terms' sizes), decided by a certain bound of the state's size from the
+coefficients, or by the state itself when the bound cannot tell.  Its root is
+found by Halley's method kept inside the sign-change bracket from the grid
+time before (bisection when a step leaves it), from the regula-falsi point, to
+``time_tol``: the exact root of the exact piece, not of an interpolant.  A
+piece's time is counted from grid times (never from the clock's running sum),
+so the event times do not drift with the float clock.  The grid's states and
+the elements' work are evaluated at the end, for each kind of piece (mode and
+form) at once in numpy, from the pieces' packed starts.
 """
 
 from __future__ import annotations
 
 import cmath
+import gc
+import math
+from array import array
+from bisect import bisect_right
+from itertools import repeat
 from operator import mul
 
 import numpy as np
+
+from ve_circuits.numerics.kernels import eigen_form
 
 __all__ = ["LEAN_STATES", "lean_loop"]
 
@@ -39,125 +60,325 @@ _SLOW = 1e-3
 _TAYLOR = 7
 _CACHE = 256
 _PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
+# a mode's eigen form is used when cond(V) of its balanced form is at most this
+_TRUST = 1e3
 
 
 def _dot(a, b) -> float:
     return sum(map(mul, a, b))
 
 
+class _Form:
+    """A mode's exact solution as linear functionals of ``x = [z, nu0]`` (``[z, nu0, dnu]``
+    for a ramp): every row (the guards, then the states) is ``Re(sum_k c_k e^(lam_k tau))
+    + sum_n p_n tau^n`` with ``c = Mc x`` and ``p = Mp x`` (``Mc`` (R, K, nx) complex,
+    ``Mp`` (R, D, nx) real; ``M`` stacks their real and imaginary parts and ``Mp``
+    flattened: one real product gives every coefficient of a piece).
+
+    ``horizon``: how far from its start a piece stays exact (a slow mode's Taylor series,
+    a convergent series); ``plen``: each row's polynomial length without its zero tail.
+    """
+
+    __slots__ = ("D", "K", "M", "Sexp", "Spoly", "horizon", "lam", "lams", "ng", "nz",
+                 "plen", "ramp", "rho", "single")
+
+    def __init__(self, lam, Hexp, Hpoly, ng: int, horizon: float, ramp: bool) -> None:
+        self.ramp, self.horizon, self.ng = ramp, horizon, ng
+        R, K, nx = Hexp.shape
+        nonzero = np.flatnonzero(np.any(Hpoly != 0.0, axis=(0, 2)))
+        D = int(nonzero[-1]) + 1 if nonzero.size else 1
+        Hpoly = Hpoly[:, :D]
+        self.K, self.D, self.nz = K, D, R - ng
+        self.lam, self.lams, self.rho = lam, lam.tolist(), lam.real.tolist()
+        Mc = Hexp.reshape(R * K, nx)
+        # one real product for a piece: the real parts, the imaginary parts, the polynomials
+        self.M = np.ascontiguousarray(np.vstack([Mc.real, Mc.imag, Hpoly.reshape(R * D, nx)]))
+        self.Sexp, self.Spoly = Hexp[ng:], Hpoly[ng:]
+        plen = []
+        for row in Hpoly:
+            used = np.flatnonzero(np.any(row != 0.0, axis=1))
+            plen.append(int(used[-1]) + 1 if used.size else 1)
+        self.plen = plen
+        # one guard of one exponential and a constant: the grid loop's own case
+        self.single = ng == 1 and K == 1 and plen[0] == 1 and any(Hexp[0, 0])
+
+
+def _pairs(lam, Hexp):
+    """Keep one of each conjugate pair of exponentials (twice its coefficient): the
+    rows are real, so the pair's sum is twice the real part of one."""
+    keep, used = [], set()
+    scale = float(np.abs(Hexp).max(initial=0.0)) + 1e-300
+    for k, lk in enumerate(lam):
+        if k in used:
+            continue
+        if lk.imag == 0.0:
+            keep.append((k, 1.0))
+            continue
+        near = [j for j in range(len(lam)) if j != k and j not in used
+                and abs(lam[j] - lk.conjugate()) <= 1e-12 * abs(lk)
+                and np.abs(Hexp[:, j] - Hexp[:, k].conj()).max(initial=0.0) <= 1e-12 * scale]
+        if not near:
+            return lam, Hexp
+        used.update((k, near[0]))
+        keep.append((k, 2.0))
+    idx = [k for k, _ in keep]
+    return lam[idx], Hexp[:, idx] * np.array([f for _, f in keep])[None, :, None]
+
+
+def _modal_form(mode: _LeanMode, lam, V, W, WB, ramp: bool) -> _Form:
+    """The form of a mode with a trusted eigen form (see the module docstring)."""
+    nz, p = W.shape[0], WB.shape[1]
+    nx = nz + (2 * p if ramp else p)
+    fast = np.abs(lam) * mode.h >= _SLOW
+    safe = np.where(fast, lam, 1.0)[:, None]
+    a = np.zeros((nz, nx), complex)
+    alpha, beta = np.zeros_like(a), np.zeros_like(a)
+    a[:, :nz], a[:, nz:nz + p], alpha[:, nz:nz + p] = W, WB / safe, -WB / safe
+    if ramp:
+        a[:, nz + p:], alpha[:, nz + p:], beta[:, nz + p:] = (WB / safe ** 2, -WB / safe ** 2,
+                                                              -WB / safe)
+    c = np.zeros((_TAYLOR, nz, nx), complex)  # the slow modes' Taylor rows
+    ls = np.where(fast, 0.0, lam)[:, None]
+    c[0, :, :nz] = W
+    c[1] = ls * c[0]
+    c[1, :, nz:nz + p] += WB
+    c[2] = ls * c[1]
+    if ramp:
+        c[2, :, nz + p:] += WB
+    c[2] /= 2
+    for n in range(3, _TAYLOR):
+        c[n] = ls * c[n - 1] / n
+    H = np.vstack([mode.mode.Gz @ V, V])
+    ng = H.shape[0] - nz
+    slow = ~fast
+    poly = np.zeros((H.shape[0], _TAYLOR, nx))
+    poly[:, 0] = (H[:, fast] @ alpha[fast]).real
+    poly[:, 1] = (H[:, fast] @ beta[fast]).real
+    for n in range(_TAYLOR):
+        poly[:, n] += (H[:, slow] @ c[n][slow]).real
+    poly[:ng, 0, nz:nz + p] += mode.mode.Gnu
+    if ramp:
+        poly[:ng, 1, nz + p:] += mode.mode.Gnu
+    kept, Hexp = _pairs(lam[fast], H[:, fast, None] * a[None, fast, :])
+    slow_lam = np.abs(lam[slow])
+    horizon = float(_SLOW / slow_lam.max()) if slow_lam.size and slow_lam.max() > 0 else np.inf
+    return _Form(kept, Hexp, poly, ng, horizon, ramp)
+
+
+def _series_form(mode: _LeanMode, ramp: bool) -> _Form:
+    """The form of a mode taken as its own series (nilpotent or fast-converging)."""
+    A, Bm = mode.mode.Am, mode.mode.Bm
+    nz, p = Bm.shape
+    nx = nz + (2 * p if ramp else p)
+    S = np.zeros((mode.deg + 1, nz, nx))
+    S[0, :, :nz] = np.eye(nz)
+    S[1] = A @ S[0]
+    S[1, :, nz:nz + p] += Bm
+    S[2] = A @ S[1]
+    if ramp:
+        S[2, :, nz + p:] += Bm
+    S[2] /= 2
+    for n in range(3, mode.deg + 1):
+        S[n] = A @ S[n - 1] / n
+    Gz, Gnu = mode.mode.Gz, mode.mode.Gnu
+    guards = np.einsum("rz,nzx->rnx", Gz, S)
+    guards[:, 0, nz:nz + p] += Gnu
+    if ramp:
+        guards[:, 1, nz + p:] += Gnu
+    poly = np.concatenate([guards, S.transpose(1, 0, 2)])
+    horizon = mode.horizon
+    if horizon == np.inf and np.any(S[nz + 1:]):  # not ended in floats: trusted over a step
+        horizon = mode.h
+    return _Form(np.zeros(0, complex), np.zeros((poly.shape[0], 0, nx), complex), poly,
+                 Gz.shape[0], horizon, ramp)
+
+
+def _gval(C, P, tau: float) -> float:
+    """``Re(sum c e^(lam tau)) + P(tau)`` (``P`` highest power first)."""
+    g = 0.0
+    for lam, c in C:
+        g += (c * cmath.exp(lam * tau)).real
+    b = 0.0
+    for a in P:
+        b = b * tau + a
+    return g + b
+
+
 class _Piece:
-    """One mode's exact solution from a start: ``state(tau)`` and ``guard(r)`` coefficients."""
+    """One mode's exact solution from ``(z, nu0, dnu)``, starting ``off`` seconds after
+    the grid time ``base`` (its ``step``; the piece's own time is counted from grid times,
+    so the clock's rounding never enters the solution): the guards' and the states'
+    coefficients, two products.  ``form`` None: a state the general loop gave (constant:
+    a grid sample)."""
 
-    __slots__ = ("fast", "mode", "series", "slow", "z0")
+    __slots__ = ("base", "dnu", "end", "form", "g", "index", "mode", "nu0", "off", "phases",
+                 "ramp", "s", "single", "step", "x", "z0")
 
-    def __init__(self, mode: _LeanMode, z, nu0, dnu) -> None:
-        self.mode = mode
-        self.z0 = z
-        if mode.form == "series":
-            A, Bm = mode.A, mode.Bm
-            c1 = [_dot(a, z) + _dot(b, nu0) for a, b in zip(A, Bm, strict=True)]
-            c2 = [(_dot(a, c1) + _dot(b, dnu)) / 2 for a, b in zip(A, Bm, strict=True)]
-            series = [list(z), c1, c2]
-            for n in range(3, mode.deg + 1):
-                prev = series[-1]
-                series.append([_dot(a, prev) / n for a in A])
-            self.series = series
+    def __init__(self, mode: _LeanMode, phases, z, nu0, dnu, at: tuple[float, float, int],
+                 total, index: int, general: bool = False) -> None:
+        self.mode, self.phases, self.z0, self.nu0, self.dnu = mode, phases, z, nu0, dnu
+        self.base, self.off, self.step = at
+        self.index = index
+        self.ramp = ramp = any(dnu)
+        form = None if general else mode.forms.get(ramp) or mode.form_for(ramp)
+        self.form = form
+        if form is None:
+            self.x, self.end, self.g, self.s, self.single = z, self.base, (), None, None
             return
-        xi0 = [_dot(w, z) for w in mode.W]
-        b0 = [_dot(w, nu0) for w in mode.WB]
-        b1 = [_dot(w, dnu) for w in mode.WB] if any(dnu) else [0.0] * len(mode.WB)
-        fast, slow = [], []
-        for k, lam in enumerate(mode.lam):
-            if abs(lam) * mode.h >= _SLOW:
-                beta = -b1[k] / lam
-                alpha = (beta - b0[k]) / lam
-                fast.append((k, lam, xi0[k] - alpha, alpha, beta))
-            else:
-                c = [xi0[k], lam * xi0[k] + b0[k]]
-                c.append((lam * c[1] + b1[k]) / 2)
-                for n in range(3, _TAYLOR):
-                    c.append(lam * c[-1] / n)
-                slow.append((k, c))
-        self.fast, self.slow = fast, slow
+        x = self.x = z + nu0 + dnu if ramp else z + nu0
+        self.end = self.base + self.off + form.horizon
+        K, D, lams, plen = form.K, form.D, form.lams, form.plen
+        every = form.M.dot(x).tolist()
+        n = K * (form.ng + form.nz)
+        cc = list(map(complex, every[:n], every[n:2 * n])) if K else []
+        pp = every[2 * n:]
+        # each guard: its exponentials (lam, c) and its polynomial, highest power first
+        self.g = g = [(list(zip(lams, cc[r * K:r * K + K], strict=True)),
+                       pp[r * D + plen[r] - 1:r * D - 1:-1] if r else pp[plen[0] - 1::-1])
+                      for r in range(form.ng)]
+        self.s = (cc, pp)
+        self.single = (*g[0][0][0], g[0][1][0]) if form.single else None
 
     def state(self, tau: float) -> list[float]:
-        mode = self.mode
-        if tau <= 0:
+        form = self.form
+        if tau <= 0 or form is None:
             return list(self.z0)
-        if mode.form == "series":
-            out = list(self.series[-1])
-            for c in reversed(self.series[:-1]):
-                out = [o * tau + x for o, x in zip(out, c, strict=True)]
-            return out
-        xi = [0j] * len(mode.lam)
-        for k, lam, a, alpha, beta in self.fast:
-            xi[k] = a * cmath.exp(lam * tau) + alpha + beta * tau
-        for k, c in self.slow:
-            v = c[-1]
-            for x in reversed(c[:-1]):
-                v = v * tau + x
-            xi[k] = v
-        return [_dot(row, xi).real for row in mode.V]
+        cc, pp = self.s
+        K, D = form.K, form.D
+        out = []
+        if K == 1:  # one exponential (one mode, or one conjugate pair)
+            e = cmath.exp(form.lams[0] * tau)
+            out = [(c * e).real for c in cc[form.ng:form.ng + form.nz]]
+        elif K:
+            E = [cmath.exp(lam * tau) for lam in form.lams]
+            i = form.ng * K
+            for _ in range(form.nz):
+                g = 0.0
+                for e in E:
+                    g += (cc[i] * e).real
+                    i += 1
+                out.append(g)
+        else:
+            out = [0.0] * form.nz
+        i = form.ng * D + D - 1  # each state's polynomial, highest power first
+        for s in range(form.nz):
+            b = pp[i]
+            for j in range(i - 1, i - D, -1):
+                b = b * tau + pp[j]
+            out[s] += b
+            i += D
+        return out
 
-    def guard(self, r: int, nu0, dnu) -> tuple[list, list[float]]:
-        """``(C, P)``: guard ``r`` is ``Re(sum c e^(lam tau)) + sum P[n] tau^n``."""
-        mode = self.mode
-        gnu = mode.Gnu[r]
-        if mode.form == "series":
-            poly = [_dot(mode.Gz[r], c) for c in self.series]
-            poly[0] += _dot(gnu, nu0)
-            poly[1] += _dot(gnu, dnu)
-            return [], poly
-        G = mode.Gm[r]
-        poly = [0.0] * _TAYLOR
-        C = []
-        p0, p1 = _dot(gnu, nu0), _dot(gnu, dnu)
-        for k, lam, a, alpha, beta in self.fast:
-            C.append((lam, G[k] * a))
-            p0 += (G[k] * alpha).real
-            p1 += (G[k] * beta).real
-        for k, c in self.slow:
-            for n, x in enumerate(c):
-                poly[n] += (G[k] * x).real
-        poly[0] += p0
-        poly[1] += p1
-        while len(poly) > 1 and poly[-1] == 0.0:
-            poly.pop()
-        return C, poly
+    def size(self, tau: float) -> float:
+        """An upper bound of ``max |z(tau), nu(tau)|`` from the coefficients' sizes."""
+        form = self.form
+        cc, pp = self.s
+        K, D, ng = form.K, form.D, form.ng
+        out = 0.0
+        for k in range(K):
+            a = max(map(abs, cc[ng * K + k::K]))
+            rho = form.rho[k]
+            out += a if rho <= 0.0 else a * math.exp(rho * tau)
+        b = 0.0
+        at = abs(tau)
+        for n in range(D - 1, -1, -1):
+            b = b * at + max(map(abs, pp[ng * D + n::D]))
+        nu = max(map(abs, self.nu0))
+        if self.ramp:
+            nu += at * max(map(abs, self.dnu))
+        return max(out + b, nu)
 
-
-def _value(C, poly, tau: float) -> tuple[float, float]:
-    """The guard and its derivative at ``tau``."""
-    g = d = 0.0
-    for lam, c in C:
-        e = c * cmath.exp(lam * tau)
-        g += e.real
-        d += (lam * e).real
-    b, der = poly[-1], 0.0
-    for a in reversed(poly[:-1]):
-        der = der * tau + b
-        b = b * tau + a
-    return g + b, d + der
+    def nu(self, tau: float) -> list[float]:
+        if not self.ramp:
+            return self.nu0
+        return [a + tau * b for a, b in zip(self.nu0, self.dnu, strict=True)]
 
 
-def _root(C, poly, lo: float, hi: float, glo: float, ghi: float, tol: float) -> float:
+def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float) -> float:
     """The root in ``[lo, hi]`` (``g(lo) > 0 >= g(hi)``): Newton kept in the bracket."""
     x = lo + (hi - lo) * glo / (glo - ghi)
+    small = 1e-4 * tol
+    cexp = cmath.exp
     for _ in range(200):
-        g, d = _value(C, poly, x)
+        g = d = dd = b = db = ddb = 0.0
+        for lam, c in C:  # the guard and its first two derivatives at x
+            e = c * cexp(lam * x)
+            g += e.real
+            e *= lam
+            d += e.real
+            dd += (lam * e).real
+        for a in P:
+            ddb = ddb * x + 2.0 * db
+            db = db * x + b
+            b = b * x + a
+        g += b
+        d += db
+        dd += ddb
         if g == 0.0:
             return x
         if g > 0:
             lo = x
         else:
             hi = x
-        xn = x - g / d if d != 0.0 else lo - 1.0
+        if d != 0.0:  # Halley's step (Newton's when the curvature term is not smaller)
+            curve, dd2 = g * dd, d * d
+            step = 2.0 * g * d / (2.0 * dd2 - curve) if -dd2 < curve < dd2 else g / d
+            size = step if step > 0 else -step
+            if size <= small or size <= 8e-16 * (x if x > 0 else -x):  # converged (ulps)
+                xn = x - step
+                return lo if xn < lo else hi if xn > hi else xn
+            xn = x - step
+        else:
+            xn = lo - 1.0
         if not lo < xn < hi:
             xn = 0.5 * (lo + hi)
-        if abs(xn - x) <= max(1e-4 * tol, 8e-16 * abs(xn)) or hi - lo <= 1e-4 * tol:
+        size = xn - x if xn > x else x - xn
+        if size <= small or size <= 8e-16 * (xn if xn > 0 else -xn) or hi - lo <= small:
             return xn
         x = xn
     return x
+
+
+def _balance(A: np.ndarray) -> np.ndarray:
+    """Diagonal scaling ``d`` (powers of 2) with ``A[i, j] d[j] / d[i]`` balanced: each
+    row and column of about the same 1-norm (Parlett and Reinsch; as LAPACK's gebal
+    without permutations, in numpy: small systems need no scipy import)."""
+    n = A.shape[0]
+    B, d = np.abs(A), np.ones(n)
+    np.fill_diagonal(B, 0.0)
+    for _ in range(64):
+        done = True
+        for i in range(n):
+            c, r = B[:, i].sum(), B[i, :].sum()
+            if c == 0.0 or r == 0.0:
+                continue
+            s, f = c + r, 1.0
+            while c < r / 2.0:
+                f, c = f * 2.0, c * 4.0
+            while c >= r * 2.0:
+                f, c = f / 2.0, c / 4.0
+            if (c + r) / f < 0.95 * s:
+                done = False
+                d[i] *= f
+                B[i, :] /= f
+                B[:, i] *= f
+        if done:
+            break
+    return d
+
+
+def _eigen(Am: np.ndarray):
+    """The balanced eigen form ``(lam, V, W)`` of ``Am`` (``Am = V diag(lam) W``), or None
+    when it is not well conditioned (``cond(V)`` of the balanced form above ``_TRUST``:
+    the error would exceed a few hundred ulps) or defective."""
+    if Am.shape[0] == 0:
+        return None
+    d = _balance(Am)
+    form = eigen_form(Am * d[None, :] / d[:, None])
+    if form is None or form[3] > _TRUST or not np.all(np.isfinite(form[0])):
+        return None
+    lam, Vb, Wb, _ = form
+    return lam, d[:, None] * Vb, Wb / d[None, :]
 
 
 class _LeanMode:
@@ -168,13 +389,18 @@ class _LeanMode:
         Am = mode.Am
         nz = Am.shape[0]
         self.h, self.run, self.mode = h, run, mode
-        self.E: dict[float, list] = {}
+        self.forms: dict[bool, _Form] = {}
         self.Gz, self.Gnu = mode.Gz.tolist(), mode.Gnu.tolist()
         self.G = np.hstack([mode.Gz, mode.Gnu]).tolist()  # over z + nu at once
         self.aG = np.abs(np.hstack([mode.Gz, mode.Gnu])).tolist()
         self.mGz = np.abs(mode.Gz).max(axis=1, initial=0.0).tolist()
         self.mGnu = np.abs(mode.Gnu).max(axis=1, initial=0.0).tolist()
+        # the tolerance of a row is at most ``bound[r] * max|z, nu| + 1e-300``
+        self.bound = [1e-10 * sum(a) + 1e-13 * (b + c) for a, b, c in
+                      zip(self.aG, self.mGz, self.mGnu, strict=True)]
         self.targets = mode.targets
+        self.moves: list = [None] * len(mode.targets)  # each row's switch, when first taken
+        self.kinds: dict = {}  # the record's kind of piece, by (form is None, ramp)
         n = run.modes.n
         self.work = []
         for j, (el, ph) in enumerate(zip(run.elements, phases, strict=True)):
@@ -182,38 +408,37 @@ class _LeanMode:
                 self.work.append((j, n + j, True, el.fk, 0.0))
             elif el.kind == "stop" and ph in (-1, 1):
                 self.work.append((j, n + j, False, el.k, ph * el.gap))
-        modal = run._modal(phases)
+        modal = _eigen(Am)
         self.form = None
         if modal is not None:
-            lam, V, W, WB = modal
-            self.form = "modal"
-            self.lam, self.V, self.W, self.WB = lam.tolist(), V.tolist(), W.tolist(), WB.tolist()
-            self.Gm = (mode.Gz @ V).tolist()
+            lam, V, W = modal
+            self.form, self.modal = "modal", (lam, V, W, W @ mode.Bm)
             return
         norm = float(np.abs(Am).sum(axis=0).max(initial=0.0))
         power = np.linalg.matrix_power(Am, nz) if nz else Am
-        if norm * h <= 0.5:
-            self.deg = 24
-        elif float(np.abs(power).sum(axis=0).max(initial=0.0)) <= 1e-13 * norm ** nz:
-            self.deg = nz + 3
+        size = float(np.abs(power).sum(axis=0).max(initial=0.0))
+        if size == 0.0:  # nilpotent exactly: the series ends, exact at any length
+            self.deg, self.horizon = nz + 3, np.inf
+        elif norm * h <= 0.5:
+            self.deg, self.horizon = 24, 0.5 / norm
+        elif size <= 1e-13 * norm ** nz:  # nilpotent to rounding: trusted over a step
+            self.deg, self.horizon = nz + 3, h
         else:
             return
         self.form = "series"
-        self.A, self.Bm = Am.tolist(), mode.Bm.tolist()
 
-    def full(self, z, nu0, dnu, h: float) -> list[float]:
-        """The state after a whole grid step ``h`` (the block exponential, kept per step)."""
-        E = self.E.get(h)
-        if E is None:
-            if len(self.E) >= 8:
-                self.E.clear()
-            block = self.run._block(self.mode, h)
-            p = self.mode.Bm.shape[1]
-            E = self.E[h] = (block[:, :-p].tolist(), block[:, -p:].tolist())
-        x = z + nu0
-        if any(dnu):
-            return [_dot(row, x) + _dot(r1, dnu) for row, r1 in zip(*E, strict=True)]
-        return [_dot(row, x) for row in E[0]]
+    def form_for(self, ramp: bool) -> _Form | None:
+        """The mode's :class:`_Form` (with the ramp terms or not), None without a lean form."""
+        if self.form is None:
+            return None
+        form = self.forms.get(ramp)
+        if form is None:
+            if self.form == "modal":
+                form = _modal_form(self, *self.modal, ramp)
+            else:
+                form = _series_form(self, ramp)
+            self.forms[ramp] = form
+        return form
 
     def tolerance(self, r: int, z, nu) -> float:
         """How near zero guard ``r`` counts as zero (as the general loop's tolerance)."""
@@ -225,10 +450,14 @@ class _LeanMode:
     def violated(self, z, nu) -> list[tuple[float, int]]:
         out = []
         x = z + nu
+        big = None
         for r, row in enumerate(self.G):
-            g = _dot(row, x)
-            if g < 0 and g < -self.tolerance(r, z, nu):
-                out.append((g, r))
+            g = sum(map(mul, row, x))
+            if g < 0:
+                if big is None:
+                    big = max(map(abs, x))
+                if g < -self.bound[r] * big - 1e-300 or g < -self.tolerance(r, z, nu):
+                    out.append((g, r))
         return out
 
     def add_work(self, z0, z1, total) -> None:
@@ -238,6 +467,17 @@ class _LeanMode:
             else:
                 p0, p1 = z0[i] - shift, z1[i] - shift
                 total[j] += 0.5 * a * (p1 * p1 - p0 * p0)
+
+    def grid_work(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
+        """:meth:`add_work` for many pieces at once: rows of start and end states."""
+        out = np.zeros((Z0.shape[0], len(self.run.elements)))
+        for j, i, friction, a, shift in self.work:
+            if friction:
+                out[:, j] = a * np.abs(Z1[:, i] - Z0[:, i])
+            else:
+                p0, p1 = Z0[:, i] - shift, Z1[:, i] - shift
+                out[:, j] = 0.5 * a * (p1 * p1 - p0 * p0)
+        return out
 
 
 class _Lean:
@@ -261,50 +501,79 @@ class _Lean:
         return m
 
     def switch(self, mode: _LeanMode, phases, r: int, z, nu, when: float):
-        j, target = mode.targets[r]
-        self.run._record(when, j, phases[j], target)
-        new = (*phases[:j], target, *phases[j + 1:])
-        if self.friction[j] and target == 0 and self.wb[j] != 0.0:
-            s = (_dot(self.wz[j], z) + _dot(self.wnu[j], nu)) / self.wb[j]
-            z = [x - b * s for x, b in zip(z, self.b[j], strict=True)]
+        move = mode.moves[r]
+        if move is None:
+            j, target = mode.targets[r]
+            project = target == 0 and self.friction[j] and self.wb[j] != 0.0
+            move = mode.moves[r] = (j, phases[j], target, (*phases[:j], target, *phases[j + 1:]),
+                                    (self.wz[j], self.wnu[j], self.wb[j], self.b[j])
+                                    if project else None)
+        j, before, target, new, project = move
+        self.run._record(when, j, before, target)
+        if project is not None:  # entering stick: w set exactly to zero
+            wz, wnu, wb, b = project
+            s = (sum(map(mul, wz, z)) + sum(map(mul, wnu, nu))) / wb
+            z = [x - c * s for x, c in zip(z, b, strict=True)]
         return new, z
 
     def settle(self, phases, z, nu, when: float):
+        mode = self.cache.get(phases) or self.mode(phases)
+        bad = mode.violated(z, nu)
+        if not bad:  # consistent already (the common case)
+            return phases, z
         seen = {phases}
-        for _ in range(4 * len(phases) + 4):
-            mode = self.mode(phases)
-            bad = mode.violated(z, nu)
-            if not bad:
-                return phases, z
+        for k in range(4 * len(phases) + 4):
+            if k:
+                mode = self.cache.get(phases) or self.mode(phases)
+                bad = mode.violated(z, nu)
+                if not bad:
+                    return phases, z
             phases, z = self.switch(mode, phases, min(bad)[1], z, nu, when)
             if phases in seen and len(seen) > 2 * len(phases) + 2:
                 break
             seen.add(phases)
         self.run.no_consistent_phase(when)
 
-    def crossing(self, mode: _LeanMode, piece: _Piece, z, nu0, dnu, h: float, bad):
-        """The earliest guard root in ``[0, h]`` as (time, row), or None (marginal)."""
-        best = None
-        tol = self.run.time_tol
-        for _, r in bad:
-            C, poly = piece.guard(r, nu0, dnu)
-            g0 = _dot(mode.G[r], z + nu0)
-            tol0 = mode.tolerance(r, z, nu0)
-            lo, glo = 0.0, g0
-            if g0 <= tol0:  # at zero (just entered): where does it turn positive?
-                lo = None
-                for k in _PROBES:
-                    x = h * 0.5 ** k
-                    gx = _value(C, poly, x)[0]
-                    if gx > 0:
-                        lo, glo = x, gx
-                        break
-                if lo is None or g0 < -tol0:
-                    return 0.0, r
-            ghi = _value(C, poly, h)[0]
-            if ghi > 0:  # marginal: the full step and the piece differ in the last bits
+    def crossing(self, piece: _Piece, lo: float, hi: float):
+        """The earliest root in ``[lo, hi]`` of the piece's guards violated at ``hi`` (as
+        :meth:`_LeanMode.violated`, most without the state: by a bound of its size), as
+        (tau, row), or None."""
+        best = big = z = None
+        mode, tol, single = piece.mode, self.run.time_tol, piece.single
+        for r, (C, P) in enumerate(piece.g):
+            if single is not None:  # (the one guard of one exponential, inline)
+                ghi = (single[1] * cmath.exp(single[0] * hi)).real + single[2]
+            else:
+                ghi = _gval(C, P, hi)
+            if ghi >= 0:
                 continue
-            root = _root(C, poly, lo, h, glo, ghi, tol)
+            if big is None:
+                big = piece.size(hi)
+            if not ghi < -mode.bound[r] * big - 1e-300:  # the bound cannot tell: the state
+                if z is None:
+                    z = piece.state(hi)
+                if not ghi < -mode.tolerance(r, z, piece.nu(hi)):
+                    continue
+            if lo == 0.0:
+                g0 = _dot(mode.G[r], piece.x)
+            elif single is not None:
+                g0 = (single[1] * cmath.exp(single[0] * lo)).real + single[2]
+            else:
+                g0 = _gval(C, P, lo)
+            a, glo = lo, g0
+            if g0 <= 0.0:  # at zero (just entered): where does it turn positive?
+                # (a start a little above zero brackets the root as the probes would)
+                a = None
+                for k in _PROBES:
+                    x = lo + (hi - lo) * 0.5 ** k
+                    gx = _gval(C, P, x)
+                    if gx > 0:
+                        a, glo = x, gx
+                        break
+                if a is None or (g0 < 0 and g0 < -mode.tolerance(r, piece.state(lo),
+                                                                 piece.nu(lo))):
+                    return lo, r
+            root = _root(C, P, a, hi, glo, ghi, tol)
             if best is None or root < best[0]:
                 best = (root, r)
         return best
@@ -318,36 +587,92 @@ def _general(lean: _Lean, phases, z, t0: float, h: float, nu0, dnu, total):
     return ph, zz.tolist()
 
 
-def _step(lean: _Lean, phases, z, t0: float, h: float, nu0, dnu, total):
-    """One grid step with every event inside it (as :meth:`_Run.step`)."""
-    mode = lean.mode(phases)
-    if mode.form is None:
-        return _general(lean, phases, z, t0, h, nu0, dnu, total)
-    left, t, piece = h, t0, None
+class _Record:
+    """The pieces met (each with the elements' work at its start) and, for each grid
+    time, the piece it falls in."""
+
+    def __init__(self, lean: _Lean) -> None:
+        self.lean = lean
+        self.count = 0  # pieces met (only their numbers are kept, packed by kind)
+        self.samples = array("q")
+        self.kinds: dict[tuple, int] = {}  # (phases, form) -> its number
+        self.kind = array("q")  # of each piece
+        self.row = array("q")  # of each piece among its kind's
+        # of each kind: its first piece, and its pieces' x, totals and (base, off), flat
+        self.data: list[list] = []  # [first piece, x, totals, (base, off), count]
+
+    def start(self, phases, z, nu0, dnu, at, total, general: bool = False) -> _Piece:
+        lean = self.lean
+        piece = _Piece(lean.cache.get(phases) or lean.mode(phases), phases, z, nu0, dnu, at,
+                       total, self.count, general)
+        self.count += 1
+        mine = piece.mode.kinds
+        k = mine.get((general, piece.ramp))
+        if k is None:
+            kinds = self.kinds
+            k = mine[general, piece.ramp] = kinds.setdefault((phases, id(piece.form)),
+                                                             len(kinds))
+            if k == len(self.data):  # (packed while the numbers are fresh in the cache)
+                self.data.append([piece, array("d"), array("d"), array("d"), 0])
+        data = self.data[k]
+        self.kind.append(k)
+        self.row.append(data[4])
+        data[4] += 1
+        data[1].extend(piece.x)
+        data[2].extend(total)
+        data[3].extend(at[:2])
+        return piece
+
+
+def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
+    """Grid step ``i`` from ``piece`` with every event inside it (as :meth:`_Run.step`);
+    ``grid``: the times, inputs, slopes, zero slopes and which steps start afresh.
+    Returns the piece the step's end falls in (its sample recorded)."""
+    lean = rec.lean
+    tl, ul, sl, zeros, fresh = grid
+    t0, t1 = tl[i], tl[i + 1]
+    if piece.form is None or (piece.step < i and (fresh[i] or t1 > piece.end)):
+        z = piece.state((t0 - piece.base) - piece.off)  # re-anchored at the grid time
+        piece.mode.add_work(piece.z0, z, total)
+        piece = rec.start(piece.phases, z, ul[i] + sl[i] + [1.0], sl[i] + zeros + [0.0],
+                          (t0, 0.0, i), total)
+    tiny = lean.run.time_tol * 1e-3
     while True:
-        z_end = mode.full(z, nu0, dnu, h) if piece is None else piece.state(left)
-        nu_end = [a + left * b for a, b in zip(nu0, dnu, strict=True)]
-        bad = mode.violated(z_end, nu_end)
-        hit = None
-        if bad:
-            piece = piece or _Piece(mode, z, nu0, dnu)
-            hit = lean.crossing(mode, piece, z, nu0, dnu, left, bad)
+        if piece.form is None:  # no lean form: the general loop for the rest of the step
+            at = (piece.base - t0) + piece.off
+            phases, z = _general(lean, piece.phases, piece.z0, t0 + at, (t1 - t0) - at,
+                                 piece.nu0, piece.dnu, total)
+            piece = rec.start(phases, z, [], [], (t1, 0.0, i + 1), total, general=True)
+            break
+        back = (t0 - piece.base) - piece.off  # the step's start in the piece's time
+        hi = (t1 - t0) + back
+        hit = lean.crossing(piece, back if back > 0.0 else 0.0, hi)
         if hit is None:
-            mode.add_work(z, z_end, total)
-            return phases, z_end
+            break
         tau, r = hit
-        z_t = piece.state(tau)
-        mode.add_work(z, z_t, total)
-        nu0 = [a + tau * b for a, b in zip(nu0, dnu, strict=True)]
-        t, left = t + tau, left - tau
-        phases, z = lean.switch(mode, phases, r, z_t, nu0, t)
-        phases, z = lean.settle(phases, z, nu0, t)
-        if left <= lean.run.time_tol * 1e-3:
-            return phases, z
-        mode = lean.mode(phases)
-        if mode.form is None:
-            return _general(lean, phases, z, t, left, nu0, dnu, total)
-        piece = _Piece(mode, z, nu0, dnu)
+        z = piece.state(tau)
+        piece.mode.add_work(piece.z0, z, total)
+        nu = piece.nu(tau) if piece.ramp else piece.nu0
+        off = tau - back  # the event, from the step's start
+        phases, z = lean.switch(piece.mode, piece.phases, r, z, nu, t0 + off)
+        phases, z = lean.settle(phases, z, nu, t0 + off)
+        left = (t1 - t0) - off
+        piece = rec.start(phases, z, nu, piece.dnu, (t0, off, i), total, general=left <= tiny)
+        if left <= tiny:
+            break
+    rec.samples.append(piece.index)
+    return piece
+
+
+def _continuing(u: np.ndarray, slopes: np.ndarray, steps: np.ndarray) -> list[bool]:
+    """For each step: do its inputs continue the step before's ramp (same slope, no jump)?"""
+    if u.shape[1] == 0:
+        return [True] * slopes.shape[0]
+    same = np.all(slopes[1:] == slopes[:-1], axis=1)
+    ends = u[:-2] + slopes[:-1] * steps[:-1, None]
+    scale = np.abs(u[1:-1]) + np.abs(u[:-2]) + np.abs(ends)
+    joined = np.all(np.abs(ends - u[1:-1]) <= 1e-13 * scale, axis=1)
+    return [True, *(same & joined).tolist()]
 
 
 def lean_loop(run, t: np.ndarray, steps: np.ndarray, u: np.ndarray, slopes: np.ndarray,
@@ -358,21 +683,107 @@ def lean_loop(run, t: np.ndarray, steps: np.ndarray, u: np.ndarray, slopes: np.n
     modes, budget, event record and phase logic; only systems without viscous parts
     or power terms (the work is exact from the stretches).  Returns ``(Z, PH, W)``.
     """
-    q = len(run.elements)
-    lean = _Lean(run, float(np.max(steps)))
-    hl = steps.tolist()
-    ul, sl = u.tolist(), slopes.tolist()
+    collect = gc.isenabled()
+    gc.disable()  # the loop makes many small lists and no cycles: no collector passes
+    try:
+        return _grid(_loop(run, t, steps, u, slopes, z, phases), t, z.size, len(run.elements))
+    finally:
+        if collect:
+            gc.enable()
+
+
+def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
+    """The grid steps: inside a piece only its guards at each grid time."""
+    rec = _Record(_Lean(run, float(np.max(steps))))
+    tl, ul, sl = t.tolist(), u.tolist(), slopes.tolist()
     zeros = [0.0] * u.shape[1]
-    zl = z.tolist()
-    Zs, PHs = [zl], [phases]
-    total = [0.0] * q
-    Ws = [list(total)]
-    for i in range(t.size - 1):
-        s = sl[i]
-        phases, zl = _step(lean, phases, zl, float(t[i]), hl[i], ul[i] + s + [1.0],
-                           s + zeros + [0.0], total)
-        Zs.append(zl)
-        PHs.append(phases)
-        Ws.append(list(total))
-    return np.array(Zs), np.array(PHs, dtype=int).reshape(t.size, q), np.array(Ws).reshape(
-        t.size, q)
+    n = t.size - 1
+    fresh = [not c for c in _continuing(u, slopes, steps)]
+    after = [n] * (n + 1)  # after[i]: the first step j >= i whose inputs start afresh
+    for j in range(n - 1, 0, -1):
+        after[j] = j if fresh[j] else after[j + 1]
+    total = [0.0] * len(run.elements)
+    piece = rec.start(phases, z.tolist(), ul[0] + sl[0] + [1.0], sl[0] + zeros + [0.0],
+                      (tl[0], 0.0, 0), total)
+    samples = rec.samples
+    samples.append(piece.index)
+    cexp = cmath.exp
+    grid = (tl, ul, sl, zeros, fresh)
+    i = 0
+    while i < n:
+        # the steps the piece reaches as it is: within its horizon, its inputs continued
+        stop = min(bisect_right(tl, piece.end) - 1, after[min(max(i, piece.step + 1), n)])
+        base, off, index = piece.base, piece.off, piece.index
+        first = i
+        if piece.single is not None:  # one guard, one exponential, a constant
+            lam, c, p = piece.single
+            while i < stop and (c * cexp(lam * ((tl[i + 1] - base) - off))).real + p >= 0:
+                i += 1
+        else:
+            while i < stop and _clear(piece.g, (tl[i + 1] - base) - off):
+                i += 1
+        if i > first:  # the grid times inside the piece
+            samples.extend(repeat(index, i - first))
+        if i == n:
+            break
+        piece = _advance(rec, piece, i, grid, total)
+        i += 1
+    return rec
+
+
+def _clear(guards, tau: float) -> bool:
+    """Every guard of a piece non-negative at ``tau``."""
+    cexp = cmath.exp
+    for C, P in guards:
+        g = 0.0
+        for lam, c in C:
+            g += (c * cexp(lam * tau)).real
+        b = 0.0
+        for a in P:
+            b = b * tau + a
+        if g + b < 0:
+            return False
+    return True
+
+
+def _grid(rec: _Record, t: np.ndarray, nz: int, q: int):
+    """``(Z, PH, W)`` at the grid times, each kind of piece (one form) evaluated at once."""
+    idx = np.frombuffer(rec.samples, dtype=np.int64)
+    kind = np.frombuffer(rec.kind, dtype=np.int64)[idx]
+    row = np.frombuffer(rec.row, dtype=np.int64)[idx]
+    Z, W = np.empty((t.size, nz)), np.empty((t.size, q))
+    PH = np.empty((t.size, q), dtype=int)
+    for k, (first, xs, totals, starts, _) in enumerate(rec.data):
+        rows = np.flatnonzero(kind == k)
+        if rows.size == 0:
+            continue
+        which = row[rows]
+        X = np.frombuffer(xs, dtype=float).reshape(-1, len(first.x))
+        W0 = np.frombuffer(totals, dtype=float).reshape(-1, q)[which]
+        PH[rows] = first.phases
+        if first.form is None:
+            Z[rows], W[rows] = X[which, :nz], W0
+            continue
+        start = np.frombuffer(starts, dtype=float).reshape(-1, 2)[which]
+        s = np.maximum((t[rows] - start[:, 0]) - start[:, 1], 0.0)
+        Z[rows] = zs = _states(first.form, X, which, s)
+        W[rows] = W0 + first.mode.grid_work(X[which, :nz], zs)
+    return Z, PH, W
+
+
+def _states(form: _Form, X: np.ndarray, which: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """The states of the pieces ``X[which]`` at their times ``s``, all at once (each
+    piece's coefficients once, then every sample of it)."""
+    nz = form.Spoly.shape[0]
+    D, K = form.Spoly.shape[1], form.lam.size
+    P = (X @ form.Spoly.reshape(nz * D, -1).T).reshape(-1, nz, D)[which]
+    zs = P[:, :, D - 1].copy()
+    for n in range(D - 2, -1, -1):
+        zs *= s[:, None]
+        zs += P[:, :, n]
+    if K:
+        C = (X @ form.Sexp.reshape(nz * K, -1).T).reshape(-1, nz, K)[which]
+        zs += (C * np.exp(s[:, None] * form.lam[None, :])[:, None, :]).real.sum(axis=2)
+    zero = s <= 0
+    zs[zero] = X[which[zero], :nz]
+    return zs
