@@ -305,6 +305,10 @@ _GAUSS = np.polynomial.legendre.leggauss(6)
 # Where a guard that is zero at the start of a step is probed for turning positive
 # (fractions 2^-k of the step, smallest first).
 _PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
+# Large systems: where the bounds of a guard over a step cannot rule out a dip below zero,
+# it is sampled down to this many parts of the step (a graze shallower than the bound
+# between samples this close is not an event).
+_DIP_SAMPLES = 64
 
 
 class _Run:
@@ -326,6 +330,13 @@ class _Run:
         self.reduced: dict[tuple[int, ...], object] = {}
         self.phis: dict[tuple[int, ...], dict] = {}
         self.blocks: dict = {}
+        self.abs_guards: dict[tuple[int, ...], tuple] = {}
+        kinds = [el.kind for el in system.elements]
+        self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
+        self.is_stop = np.array([k == "stop" for k in kinds], dtype=bool)
+        self.fk = np.array([el.fk for el in system.elements], dtype=float)
+        self.stiff = np.array([el.k for el in system.elements], dtype=float)
+        self.gap = np.array([el.gap for el in system.elements], dtype=float)
         self.viscous = bool(system.power_pairs) or any(
             el.c > 0 if el.kind == "friction" else el.d > 0 for el in system.elements)
 
@@ -422,12 +433,20 @@ class _Run:
 
     def tolerance(self, phases, z, nu) -> np.ndarray:
         """How near zero a guard counts as zero: rounding of its terms' sizes."""
-        mode = self.modes(phases)
-        size = np.abs(mode.Gz) @ np.abs(z) + np.abs(mode.Gnu) @ np.abs(nu)
+        got = self.abs_guards.get(phases)
+        if got is None:  # the moduli of the mode's guard rows, kept (every step asks)
+            mode = self.modes(phases)
+            aGz, aGnu = np.abs(mode.Gz), np.abs(mode.Gnu)
+            got = (aGz, aGnu, aGz.max(axis=1, initial=0.0), aGnu.max(axis=1, initial=0.0))
+            if len(self.abs_guards) >= _CACHE_LIMIT:
+                self.abs_guards.clear()
+            self.abs_guards[phases] = got
+        aGz, aGnu, mz, mnu = got
+        az, anu = np.abs(z), np.abs(nu)
+        size = aGz @ az + aGnu @ anu
         # a guard that is zero by cancellation (a velocity just projected to 0) has tiny
         # terms of its own: rounding at the scale of the whole state counts as zero too
-        whole = (np.abs(mode.Gz).max(axis=1, initial=0.0) * np.abs(z).max(initial=0.0)
-                 + np.abs(mode.Gnu).max(axis=1, initial=0.0) * np.abs(nu).max(initial=0.0))
+        whole = mz * az.max(initial=0.0) + mnu * anu.max(initial=0.0)
         return 1e-10 * size + 1e-13 * whole + 1e-300
 
     def first_crossing(self, phases, z, nu0, dnu, h, g_end) -> tuple[float, int] | None:
@@ -455,6 +474,54 @@ class _Run:
             root = brentq(g, lo, h, xtol=self.time_tol, rtol=4 * np.finfo(float).eps)
             if best is None or root < best[0]:
                 best = (root, int(r))
+        return best
+
+    def first_dip(self, red, phases, z, nu0, dnu, h, g_end, tol_end
+                  ) -> tuple[float, int] | None:
+        """The earliest instant in ``[0, h]`` where any guard goes below zero (time, guard
+        row), or None: each guard along the piece in closed form
+        (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`), a dip
+        between two non-negative samples ruled out by its derivative bounds or found by
+        bisection to ``h / _DIP_SAMPLES``
+        (:func:`~ve_circuits.timedomain.reducedmodes.earliest_dip`), the instant then by
+        Brent's method."""
+        from scipy.optimize import brentq  # lazily: every simulate reaches this module
+
+        from ve_circuits.timedomain.reducedmodes import earliest_dip
+
+        mode = self.modes(phases)
+        piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=h)
+        g0 = self.guards(phases, z, nu0)
+        tol0 = self.tolerance(phases, z, nu0)
+        tol = np.maximum(tol0, tol_end)
+        low = np.minimum(g0, g_end)
+        w = np.maximum(0.5 * (g0 + g_end - piece.slope * h), low - piece.curve * h * h / 8)
+        best: tuple[float, int] | None = None
+        for r in np.flatnonzero((w < -tol) | (g_end < -tol_end)):
+            r = int(r)
+
+            def g(tau: float, r: int = r) -> float:
+                return float(piece(tau, r))
+
+            a, ga = 0.0, float(g0[r])
+            if g0[r] <= tol0[r]:  # at zero (just entered): look for where it is positive
+                a = next((h * 0.5 ** k for k in _PROBES if g(h * 0.5 ** k) > 0), None)
+                if a is None or g0[r] < -tol0[r]:
+                    return 0.0, r  # violated at once: a transition at this instant
+                ga = g(a)
+            end = best[0] if best is not None else h  # only an earlier root counts
+            if a >= end:
+                continue
+            gb = g(end) if end < h else float(g_end[r])
+            dip = earliest_dip(g, piece, r, a, end, ga, gb, float(tol[r]),
+                               h / _DIP_SAMPLES)
+            if dip is None:
+                continue
+            lo, hi, glo, _ = dip
+            root = lo if glo <= 0 else brentq(g, lo, hi, xtol=self.time_tol,
+                                              rtol=4 * np.finfo(float).eps)
+            if best is None or root < best[0]:
+                best = (root, r)
         return best
 
     def _name(self, j: int, phase: int) -> str:
@@ -528,15 +595,17 @@ class _Run:
         return z - b * (w / wb)
 
     def _exact_work(self, phases, z0, z1) -> np.ndarray:
-        n = self.modes.n
-        out = np.zeros(len(phases))
-        for j, (el, ph) in enumerate(zip(self.elements, phases, strict=True)):
-            e0, e1 = z0[n + j], z1[n + j]
-            if el.kind == "friction" and ph != STICK:
-                out[j] = el.fk * abs(e1 - e0)
-            elif el.kind == "stop" and ph in (-1, 1):
-                p0, p1 = e0 - ph * el.gap, e1 - ph * el.gap  # +- the penetration
-                out[j] = 0.5 * el.k * (p1 * p1 - p0 * p0)
+        """Energy into each element between states ``z0`` and ``z1`` of one piece (no
+        viscous parts): ``Fk |e1 - e0|`` a slipping friction, the change of ``k p^2 / 2``
+        a stop in contact, nothing otherwise."""
+        n, q = self.modes.n, len(phases)
+        ph = np.fromiter(phases, dtype=int, count=q)
+        e0, e1 = z0[n:n + q], z1[n:n + q]
+        out = np.where(self.is_friction & (ph != STICK), self.fk * np.abs(e1 - e0), 0.0)
+        contact = self.is_stop & (np.abs(ph) == 1)
+        if contact.any():
+            p0, p1 = e0 - ph * self.gap, e1 - ph * self.gap  # +- the penetration
+            out = np.where(contact, 0.5 * self.stiff * (p1 * p1 - p0 * p0), out)
         return out
 
     def power(self, phases, z, nu) -> np.ndarray:
@@ -584,7 +653,10 @@ class _Run:
             g_end = self.guards(phases, z_end, nu0 + left * dnu)
             tol = self.tolerance(phases, z_end, nu0 + left * dnu)
             hit = None
-            if np.any(g_end < -tol):
+            red = self._reduced(phases) if self.large else None
+            if red is not None:  # every guard bounded over the step: a dip inside is found
+                hit = self.first_dip(red, phases, z, nu0, dnu, left, g_end, tol)
+            elif np.any(g_end < -tol):
                 hit = self.first_crossing(phases, z, nu0, dnu, left, np.where(g_end < -tol,
                                                                                g_end, 1.0))
             if hit is None:

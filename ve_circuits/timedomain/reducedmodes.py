@@ -21,15 +21,89 @@ form None (the caller uses the block exponential).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ve_circuits.numerics.kernels import eigen_form, phi12
 
-__all__ = ["ReducedForm", "reduced_form"]
+__all__ = ["GuardPiece", "ReducedForm", "reduced_form"]
 
 _TINY = 1e-14  # a row below this times max |Am| is rounding left by the stick constraint
+
+
+class GuardPiece:
+    """Guards along a piece, ``g_r(tau) = Re(sum_k c[r, k] d[k] e^(lam_k tau)) + P_r(tau)``
+    on ``[0, h]`` (``P_r`` of degree 6, ascending coefficients ``poly[r]``), with bounds on
+    ``|g_r'|`` (``slope``) and ``|g_r''|`` (``curve``) over the whole piece: a guard that
+    is not below ``-tol`` at two instants ``a < b`` stays above ``-tol`` between them
+    when ``(g(a) + g(b) - slope (b - a)) / 2`` or ``min(g(a), g(b)) - curve (b - a)^2 / 8``
+    is (a dip inside a grid step is ruled out, or found: :func:`earliest_dip`).
+    ``absc``: ``|c|``, when the caller keeps it.
+
+    >>> p = GuardPiece(np.array([[1.0 + 0j]]), np.ones(1, complex), np.array([-1.0 + 0j]),
+    ...                np.zeros((1, 7)), 1.0)
+    >>> bool(p(0.5)[0] == np.exp(-0.5)), float(p.slope[0]), float(p.curve[0])
+    (True, 1.0, 1.0)
+    """
+
+    def __init__(self, c: np.ndarray, d: np.ndarray, lam: np.ndarray, poly: np.ndarray,
+                 h: float, absc: np.ndarray | None = None) -> None:
+        self.c, self.d, self.lam, self.poly, self.h = c, d, lam, poly, h
+        absc = np.abs(c) if absc is None else absc
+        grow = np.exp(np.maximum(lam.real, 0.0) * h)  # |e^(lam tau)| <= this on [0, h]
+        amp = np.abs(d) * np.abs(lam) * grow
+        k = np.arange(7.0)
+        hk = h ** np.maximum(k - 1, 0)
+        hk2 = h ** np.maximum(k - 2, 0)
+        ap = np.abs(poly)
+        self.slope = absc @ amp + ap[:, 1:] @ (k[1:] * hk[1:])
+        self.curve = absc @ (amp * np.abs(lam)) + ap[:, 2:] @ (k[2:] * (k[2:] - 1) * hk2[2:])
+
+    def __call__(self, tau: float, rows=slice(None)) -> np.ndarray:
+        """The guards of ``rows`` at ``tau``."""
+        out = (self.c[rows] @ (self.d * np.exp(self.lam * tau))).real if self.lam.size else 0.0
+        p = self.poly[rows]
+        acc = p[..., 6]
+        for k in range(5, -1, -1):
+            acc = acc * tau + p[..., k]
+        return out + acc
+
+    def safe(self, r: int, a: float, b: float, ga: float, gb: float, tol: float) -> bool:
+        """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]`` by the bounds."""
+        w = b - a
+        low = max(0.5 * (ga + gb - self.slope[r] * w), min(ga, gb) - self.curve[r] * w * w / 8)
+        return low >= -tol
+
+
+def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb: float,
+                 tol: float, width: float) -> tuple[float, float, float, float] | None:
+    """The first bracket ``(a', b', g(a'), g(b'))`` inside ``[a, b]`` where guard ``r``
+    (the function ``g``) goes below ``-tol`` (``g(a') >= -tol > g(b')``, ``b' - a' <=
+    width``), or None when the bounds of ``piece`` rule it out on every part, or it is
+    not below ``-tol`` at any sample ``width`` apart (a graze shallower than the bound).
+
+    >>> p = GuardPiece(np.zeros((1, 0), complex), np.zeros(0, complex), np.zeros(0, complex),
+    ...                np.array([[1.0, -4.0, 4.0, 0, 0, 0, 0]]), 1.0)  # (1 - 2 tau)^2 - tiny
+    >>> g = lambda tau: float(p(tau)[0]) - 1e-6
+    >>> earliest_dip(g, p, 0, 0.0, 1.0, g(0.0), g(1.0), 1e-9, 1e-3)[:2]
+    (0.4990234375, 0.5)
+    """
+    stack = [(a, b, ga, gb)]
+    while stack:
+        a, b, ga, gb = stack.pop()
+        if gb < -tol and b - a <= width:
+            return a, b, ga, gb
+        if gb >= -tol and (b - a <= width or piece.safe(r, a, b, ga, gb, tol)):
+            continue
+        m = 0.5 * (a + b)
+        gm = g(m)
+        stack.append((m, b, gm, gb))  # the right half after the left (a stack: left first)
+        if gm < -tol:
+            stack = [(a, m, ga, gm)]  # a dip in the left half: nothing right of it counts
+        else:
+            stack.append((a, m, ga, gm))
+    return None
 
 
 @dataclass(frozen=True)
@@ -49,6 +123,7 @@ class ReducedForm:
     A_cr: np.ndarray  # core rows on the ramp states
     B_c: np.ndarray
     parts: tuple[np.ndarray, ...] = ()  # W.real, W.imag, V.real, V.imag (contiguous)
+    memo: dict = field(default_factory=dict, compare=False, repr=False)
 
     def propagate(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, tau: float,
                   phis: dict | None = None) -> np.ndarray:
@@ -83,47 +158,79 @@ class ReducedForm:
     def guard(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, gz: np.ndarray,
               gnu: np.ndarray, h: float):
         """The guard ``gz z(tau) + gnu nu(tau)`` along the piece from ``z`` as a function
-        of ``tau`` in ``[0, h]``: ``Re(sum C e^(lam tau)) + P(tau)``, set up once (a root
-        search then costs one exponential of the fast modes an evaluation, not a
+        of ``tau`` in ``[0, h]`` (one row of :meth:`guard_piece`)."""
+        piece = self.guard_piece(z, nu0, dnu, gz[None, :], gnu[None, :], h)
+        return lambda tau: float(piece(tau)[0])
+
+    def guard_piece(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, Gz: np.ndarray,
+                    Gnu: np.ndarray, h: float, *, memo: object = None) -> GuardPiece:
+        """The guards ``Gz z(tau) + Gnu nu(tau)`` (one per row) along the piece from ``z``
+        over ``tau`` in ``[0, h]``: ``Re(sum_k C_k e^(lam_k tau)) + P(tau)``, set up once (a
+        root search then costs one exponential of the fast modes an evaluation, not a
         propagation).  A mode with ``|lam| h >= 1e-3`` is ``(xi0 - alpha) e^(lam tau) +
         alpha + beta tau`` (``beta = -b1/lam``, ``alpha = (beta - b0)/lam``); a slower one
-        its Taylor series to ``tau^6``."""
+        its Taylor series to ``tau^6``.  ``memo``: a key under which the guards' modal
+        rows ``Gz V`` are kept (the same guards of the same mode, step after step)."""
         zh, zr, zc = z[self.held], z[self.ramp], z[self.core]
         rate = self.A_rh @ zh + self.B_r @ nu0
-        poly = np.zeros(7)
-        poly[0] = gz[self.held] @ zh + gz[self.ramp] @ zr + gnu @ nu0
-        poly[1] = gz[self.ramp] @ rate + gnu @ dnu
+        poly = np.zeros((Gz.shape[0], 7))
+        poly[:, 0] = Gz[:, self.held] @ zh + Gz[:, self.ramp] @ zr + Gnu @ nu0
+        poly[:, 1] = Gz[:, self.ramp] @ rate + Gnu @ dnu
+        lam = self.lam
+        fast = np.abs(lam) * h >= 1e-3
         if not self.core.size:
-            return lambda tau: float(np.polyval(poly[::-1], tau))
+            none = np.zeros(0, complex)
+            return GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
+        c, absc = self._modal_rows(Gz, fast, memo)
         Wr, Wi = self.W_parts
-        Vr, Vi = self.V_parts
-        gc = gz[self.core]
-        c = gc @ Vr + 1j * (gc @ Vi)
         f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
         f1 = self.A_cr @ rate + self.B_c @ dnu
         xi0, b0, b1 = ((Wr @ v + 1j * (Wi @ v)) for v in (zc, f0, f1))
-        lam = self.lam
-        fast = np.abs(lam) * h >= 1e-3
         lf = lam[fast]
         beta = -b1[fast] / lf
         alpha = (beta - b0[fast]) / lf
-        C = c[fast] * (xi0[fast] - alpha)
-        poly[0] += float((c[fast] * alpha).sum().real)
-        poly[1] += float((c[fast] * beta).sum().real)
-        ls, cs = lam[~fast], c[~fast]
-        term = xi0[~fast]
-        series = [term, ls * term + b0[~fast]]
-        series.append((ls * series[1] + b1[~fast]) / 2)
-        for k in range(3, 7):
-            series.append(ls * series[-1] / k)
-        for k, sk in enumerate(series):
-            poly[k] += float((cs * sk).sum().real)
-        rev = poly[::-1].copy()
+        poly[:, 0] += (c @ alpha).real
+        poly[:, 1] += (c @ beta).real
+        if not fast.all():
+            ls, cs = lam[~fast], self._slow_rows(Gz, fast, memo)
+            term = xi0[~fast]
+            series = [term, ls * term + b0[~fast]]
+            series.append((ls * series[1] + b1[~fast]) / 2)
+            for k in range(3, 7):
+                series.append(ls * series[-1] / k)
+            poly += (cs @ np.array(series).T).real
+        return GuardPiece(c, xi0[fast] - alpha, lf, poly, h, absc)
 
-        def g(tau: float) -> float:
-            return float((C * np.exp(lf * tau)).real.sum() + np.polyval(rev, tau))
+    def _all_rows(self, Gz: np.ndarray, memo: object) -> np.ndarray:
+        """``Gz[:, core] @ V`` (complex), kept under ``memo`` when given.  The guard rows
+        have a few entries each (a velocity, a spring force): a sparse product."""
+        key = ("all", memo)
+        got = self.memo.get(key) if memo is not None else None
+        if got is None:
+            from scipy.sparse import csr_matrix
 
-        return g
+            G = csr_matrix(Gz[:, self.core])
+            Vr, Vi = self.V_parts
+            got = np.asarray(G @ Vr) + 1j * np.asarray(G @ Vi)
+            if memo is not None:
+                if len(self.memo) >= 8:
+                    self.memo.clear()
+                self.memo[key] = got
+        return got
+
+    def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: object):
+        """The fast modes' columns of :meth:`_all_rows` and their moduli."""
+        key = ("fast", memo)
+        got = self.memo.get(key) if memo is not None else None
+        if got is None:
+            c = np.ascontiguousarray(self._all_rows(Gz, memo)[:, fast])
+            got = (c, np.abs(c))
+            if memo is not None:
+                self.memo[key] = got
+        return got
+
+    def _slow_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: object) -> np.ndarray:
+        return self._all_rows(Gz, memo)[:, ~fast]
 
     @property
     def W_parts(self) -> tuple[np.ndarray, np.ndarray]:
