@@ -172,10 +172,18 @@ def phi12(z: NDArray) -> tuple[NDArray, NDArray]:
     p1[~small] = em1 / zl
     p2[~small] = (em1 - zl) / (zl * zl)
     zs = z[small]
-    # Horner on sum_k z^k/(k+1)! and sum_k z^k/(k+2)!; 20 terms: 0.5^20/21! ~ 1e-26.
+    # Horner on sum_k z^k/(k+1)! and sum_k z^k/(k+2)!, to the first term K with
+    # r^(K+1)/(K+2)! < 1e-18 (r = max |z| here: 0.5 needs 15, 1e-3 needs 4): the
+    # truncation is below rounding at every z of the call.
+    r = float(np.abs(zs).max(initial=0.0))
+    terms, size, fact = 0, r, 2.0
+    while size / fact >= 1e-18 and terms < 20:
+        terms += 1
+        size *= r
+        fact *= terms + 2
     s1 = np.zeros_like(zs)
     s2 = np.zeros_like(zs)
-    for k in range(20, -1, -1):
+    for k in range(terms, -1, -1):
         s1 = s1 * zs / (k + 2) + 1.0
         s2 = s2 * zs / (k + 3) + 1.0
     p1[small] = s1

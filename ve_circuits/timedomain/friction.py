@@ -245,51 +245,68 @@ class _Modes:
         return _Mode(Az, Anu, Fz, Fnu, Gz, Gnu, targets)
 
     def _guards(self, phases, Fz, Fnu, S=None, T=None):
-        rows_z, rows_nu, targets = [], [], []
+        """Guard rows ``g = Gz z + Gnu nu >= 0`` of the mode and the (element, target phase)
+        of each, in element order: the friction rows filled at once (a rod string has a
+        friction at every node), the switches' and stops' one by one."""
+        nz, p = self.n + self.q, self.p
+        targets: list[tuple[int, int]] = []
+        stick_lo, stick_hi, stick_j, slip_r, slip_j, other = [], [], [], [], [], []
+        for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True)):
+            if el.kind == "friction":
+                if ph == STICK:  # f > Fs: slips backwards; f < -Fs: forwards
+                    stick_lo.append(len(targets))
+                    stick_hi.append(len(targets) + 1)
+                    stick_j.append(j)
+                    targets += [(j, -1), (j, 1)]
+                else:
+                    slip_r.append(len(targets))
+                    slip_j.append(j)
+                    targets.append((j, STICK))
+                continue
+            for gz, gnu, target in self._other_guards(j, el, ph, S, T):
+                other.append((len(targets), gz, gnu))
+                targets.append((j, target))
+        Gz, Gnu = np.zeros((len(targets), nz)), np.zeros((len(targets), p))
+        if stick_j:
+            fs = np.array([self.s.elements[j].fs for j in stick_j])
+            Gz[stick_lo], Gz[stick_hi] = -Fz[stick_j], Fz[stick_j]
+            Gnu[stick_lo], Gnu[stick_hi] = -Fnu[stick_j], Fnu[stick_j]
+            Gnu[stick_lo, -1] += fs
+            Gnu[stick_hi, -1] += fs
+        if slip_j:
+            sign = np.array([phases[j] for j in slip_j], dtype=float)[:, None]
+            Gz[slip_r], Gnu[slip_r] = sign * self.Wz[slip_j], sign * self.Wnu[slip_j]
+        for r, gz, gnu in other:
+            Gz[r], Gnu[r] = gz, gnu
+        return Gz, Gnu, tuple(targets)
 
-        def add(gz, gnu, j, target):
-            rows_z.append(gz)
-            rows_nu.append(gnu)
-            targets.append((j, target))
-
+    def _other_guards(self, j: int, el: Nonlinear, ph: int, S, T):
+        """The guard rows ``(gz, gnu, target)`` of a switch or a stop."""
         one = np.zeros(self.p)
         one[-1] = 1.0
-        for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True)):
-            w_z, w_nu = self.Wz[j], self.Wnu[j]
-            e_z = np.zeros(self.n + self.q)
-            e_z[self.n + j] = 1.0
-            if el.kind == "switch":  # on while s = S x + T u > 0
-                sign = 1.0 if ph else -1.0
-                gz = np.zeros(self.n + self.q)
-                gz[:self.n] = sign * S[el.sides]
-                gnu = np.zeros(self.p)
-                gnu[:self.m] = sign * T[el.sides]
-                add(gz, gnu, j, 0 if ph else 1)
-                continue
-            if el.kind == "friction":
-                if ph == STICK:
-                    add(-Fz[j], el.fs * one - Fnu[j], j, -1)  # f > Fs: slips backwards
-                    add(Fz[j], el.fs * one + Fnu[j], j, 1)
-                else:
-                    add(ph * w_z, ph * w_nu, j, STICK)
-                continue
-            # the stop: free, contact (-1 closing, +1 opening side), released (-2, +2)
-            cand_z = {s: -el.d * w_z - el.k * e_z for s in (-1, 1)}
-            cand_nu = {s: -el.d * w_nu + s * el.k * el.gap * one for s in (-1, 1)}
-            if ph == FREE:
-                add(e_z, el.gap * one, j, -1)  # e >= -gap
-                if el.sides == 2:
-                    add(-e_z, el.gap * one, j, 1)  # e <= gap
-            elif ph in (-1, 1):  # pushes only: -ph * f >= 0
-                add(-ph * cand_z[ph], -ph * cand_nu[ph], j, 2 * ph)
-            else:
-                s = ph // 2
-                # still penetrated: s * e > gap (back past the gap: free)
-                add(s * e_z, -el.gap * one, j, FREE)
-                add(s * cand_z[s], s * cand_nu[s], j, s)  # the law pushes again: contact
-        if not rows_z:
-            return np.zeros((0, self.n + self.q)), np.zeros((0, self.p)), ()
-        return np.array(rows_z), np.array(rows_nu), tuple(targets)
+        if el.kind == "switch":  # on while s = S x + T u > 0
+            sign = 1.0 if ph else -1.0
+            gz = np.zeros(self.n + self.q)
+            gz[:self.n] = sign * S[el.sides]
+            gnu = np.zeros(self.p)
+            gnu[:self.m] = sign * T[el.sides]
+            return [(gz, gnu, 0 if ph else 1)]
+        w_z, w_nu = self.Wz[j], self.Wnu[j]
+        e_z = np.zeros(self.n + self.q)
+        e_z[self.n + j] = 1.0
+        # the stop: free, contact (-1 closing, +1 opening side), released (-2, +2)
+        cand_z = {s: -el.d * w_z - el.k * e_z for s in (-1, 1)}
+        cand_nu = {s: -el.d * w_nu + s * el.k * el.gap * one for s in (-1, 1)}
+        if ph == FREE:
+            rows = [(e_z, el.gap * one, -1)]  # e >= -gap
+            if el.sides == 2:
+                rows.append((-e_z, el.gap * one, 1))  # e <= gap
+            return rows
+        if ph in (-1, 1):  # pushes only: -ph * f >= 0
+            return [(-ph * cand_z[ph], -ph * cand_nu[ph], 2 * ph)]
+        s = ph // 2
+        # still penetrated: s * e > gap (back past the gap: free); the law pushes again
+        return [(s * e_z, -el.gap * one, FREE), (s * cand_z[s], s * cand_nu[s], s)]
 
 
 # Systems of more states than this propagate every mode in its held/ramp/modal-core form
@@ -399,14 +416,17 @@ class _Run:
             self.phis[phases] = {}
         return self.reduced[phases]
 
-    def propagate(self, phases, z, nu0, dnu, tau, *, cache: bool = False) -> np.ndarray:
-        """``z(tau)`` from ``z`` in the mode of ``phases`` with ``nu(t) = nu0 + t dnu``."""
+    def propagate(self, phases, z, nu0, dnu, tau, *, cache: bool = False,
+                  start: tuple | None = None) -> np.ndarray:
+        """``z(tau)`` from ``z`` in the mode of ``phases`` with ``nu(t) = nu0 + t dnu``
+        (``start``: the reduced form's start of the piece, when the caller has it)."""
         if tau <= 0:
             return z
         if self.large:
             red = self._reduced(phases)
             if red is not None:
-                return red.propagate(z, nu0, dnu, tau, self.phis[phases] if cache else None)
+                return red.propagate(z, nu0, dnu, tau, self.phis[phases] if cache else None,
+                                     start)
         if not cache:
             modal = self._modal(phases)
             if modal is not None:  # exact in modal coordinates: phi1, phi2 of lam tau
@@ -476,7 +496,7 @@ class _Run:
                 best = (root, int(r))
         return best
 
-    def first_dip(self, red, phases, z, nu0, dnu, h, g_end, tol_end
+    def first_dip(self, red, phases, z, nu0, dnu, h, g_end, tol_end, start=None
                   ) -> tuple[float, int] | None:
         """The earliest instant in ``[0, h]`` where any guard goes below zero (time, guard
         row), or None: each guard along the piece in closed form
@@ -490,7 +510,7 @@ class _Run:
         from ve_circuits.timedomain.reducedmodes import earliest_dip
 
         mode = self.modes(phases)
-        piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=h)
+        piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=True, start=start)
         g0 = self.guards(phases, z, nu0)
         tol0 = self.tolerance(phases, z, nu0)
         tol = np.maximum(tol0, tol_end)
@@ -643,27 +663,37 @@ class _Run:
             total += wgt * self.power(phases, zt, nu0 + t * dnu)
         return 0.5 * tau * total
 
+    def _piece_work(self, phases, z, z_end, nu0, dnu, tau, cache: bool) -> np.ndarray:
+        """:meth:`work` over a piece whose end state ``z_end`` is known (no viscous parts:
+        from the two states, not a second propagation)."""
+        if not self.viscous and not self.modes.s.power_pairs:
+            return self._exact_work(phases, z, z_end) if tau > 0 else np.zeros(len(phases))
+        return self.work(phases, z, nu0, dnu, tau, cache=cache)
+
     def step(self, phases, z, t0: float, h: float, nu0, dnu):
         """One grid step with every event inside it; returns (phases, z, work)."""
         work = np.zeros(len(phases) + len(self.modes.s.power_pairs))
         left, t = h, t0
         full = True
         while True:
-            z_end = self.propagate(phases, z, nu0, dnu, left, cache=full)
+            red = self._reduced(phases) if self.large else None
+            start = red.start(z, nu0, dnu) if red is not None else None
+            z_end = self.propagate(phases, z, nu0, dnu, left, cache=full, start=start)
             g_end = self.guards(phases, z_end, nu0 + left * dnu)
             tol = self.tolerance(phases, z_end, nu0 + left * dnu)
             hit = None
-            red = self._reduced(phases) if self.large else None
             if red is not None:  # every guard bounded over the step: a dip inside is found
-                hit = self.first_dip(red, phases, z, nu0, dnu, left, g_end, tol)
+                hit = self.first_dip(red, phases, z, nu0, dnu, left, g_end, tol, start)
             elif np.any(g_end < -tol):
                 hit = self.first_crossing(phases, z, nu0, dnu, left, np.where(g_end < -tol,
                                                                                g_end, 1.0))
             if hit is None:
-                return phases, z_end, work + self.work(phases, z, nu0, dnu, left, cache=full)
+                return phases, z_end, work + self._piece_work(phases, z, z_end, nu0, dnu, left,
+                                                              full)
             tau, r = hit
-            work += self.work(phases, z, nu0, dnu, tau)
-            z = self.propagate(phases, z, nu0, dnu, tau)
+            z_tau = self.propagate(phases, z, nu0, dnu, tau, start=start)
+            work += self._piece_work(phases, z, z_tau, nu0, dnu, tau, False)
+            z = z_tau
             nu0 = nu0 + tau * dnu
             t, left, full = t + tau, left - tau, False
             phases, z = self.switch(phases, r, z, nu0, t)

@@ -125,11 +125,31 @@ class ReducedForm:
     parts: tuple[np.ndarray, ...] = ()  # W.real, W.imag, V.real, V.imag (contiguous)
     memo: dict = field(default_factory=dict, compare=False, repr=False)
 
-    def propagate(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, tau: float,
-                  phis: dict | None = None) -> np.ndarray:
-        """``z(tau)`` (``phis``: a cache of ``(e^(lam tau), tau phi1, tau^2 phi2)`` by tau)."""
+    def start(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray) -> tuple:
+        """What a piece from ``z`` needs, once for its propagation and its guards:
+        ``(zh, zr, rate, xi0, b0, b1)`` -- the held and ramp states, the ramps' constant
+        derivative, and the core in modal coordinates with its affine input ``b0 + tau
+        b1`` (``xi' = lam xi + b0 + tau b1``)."""
         zh, zr, zc = z[self.held], z[self.ramp], z[self.core]
         rate = self.A_rh @ zh + self.B_r @ nu0  # the ramps' constant derivative
+        if not self.core.size:
+            none = np.zeros(0, complex)
+            return zh, zr, rate, none, none, none
+        M = np.empty((self.core.size, 3))
+        M[:, 0] = zc
+        M[:, 1] = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
+        M[:, 2] = self.A_cr @ rate + self.B_c @ dnu
+        # complex products as real ones: a complex matrix product through a threaded
+        # BLAS on a shared machine costs ~100x its real parts (measured)
+        Wr, Wi = self.W_parts
+        X = Wr @ M + 1j * (Wi @ M)
+        return zh, zr, rate, X[:, 0], X[:, 1], X[:, 2]
+
+    def propagate(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, tau: float,
+                  phis: dict | None = None, start: tuple | None = None) -> np.ndarray:
+        """``z(tau)`` (``phis``: a cache of ``(e^(lam tau), tau phi1, tau^2 phi2)`` by tau;
+        ``start``: :meth:`start` of this piece, when the caller has it)."""
+        zh, zr, rate, xi0, b0, b1 = self.start(z, nu0, dnu) if start is None else start
         out = np.empty_like(z)
         out[self.held] = zh
         out[self.ramp] = zr + tau * rate
@@ -144,13 +164,7 @@ class ReducedForm:
                         phis.clear()
                     phis[tau] = got
             e, q1, q2 = got
-            # complex products as real ones: a complex matrix-vector product through a
-            # threaded BLAS on a shared machine costs ~100x its real parts (measured)
-            Wr, Wi = self.W_parts
-            f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
-            f1 = self.A_cr @ rate + self.B_c @ dnu
-            xi = e * (Wr @ zc + 1j * (Wi @ zc)) + q1 * (Wr @ f0 + 1j * (Wi @ f0)) \
-                + q2 * (Wr @ f1 + 1j * (Wi @ f1))
+            xi = e * xi0 + q1 * b0 + q2 * b1
             Vr, Vi = self.V_parts
             out[self.core] = Vr @ xi.real - Vi @ xi.imag
         return out
@@ -163,16 +177,16 @@ class ReducedForm:
         return lambda tau: float(piece(tau)[0])
 
     def guard_piece(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, Gz: np.ndarray,
-                    Gnu: np.ndarray, h: float, *, memo: object = None) -> GuardPiece:
+                    Gnu: np.ndarray, h: float, *, memo: bool = False,
+                    start: tuple | None = None) -> GuardPiece:
         """The guards ``Gz z(tau) + Gnu nu(tau)`` (one per row) along the piece from ``z``
         over ``tau`` in ``[0, h]``: ``Re(sum_k C_k e^(lam_k tau)) + P(tau)``, set up once (a
         root search then costs one exponential of the fast modes an evaluation, not a
         propagation).  A mode with ``|lam| h >= 1e-3`` is ``(xi0 - alpha) e^(lam tau) +
         alpha + beta tau`` (``beta = -b1/lam``, ``alpha = (beta - b0)/lam``); a slower one
-        its Taylor series to ``tau^6``.  ``memo``: a key under which the guards' modal
-        rows ``Gz V`` are kept (the same guards of the same mode, step after step)."""
-        zh, zr, zc = z[self.held], z[self.ramp], z[self.core]
-        rate = self.A_rh @ zh + self.B_r @ nu0
+        its Taylor series to ``tau^6``.  ``memo``: ``Gz`` is the mode's own guards (their
+        modal rows ``Gz V`` are kept, step after step); ``start``: as :meth:`propagate`."""
+        zh, zr, rate, xi0, b0, b1 = self.start(z, nu0, dnu) if start is None else start
         poly = np.zeros((Gz.shape[0], 7))
         poly[:, 0] = Gz[:, self.held] @ zh + Gz[:, self.ramp] @ zr + Gnu @ nu0
         poly[:, 1] = Gz[:, self.ramp] @ rate + Gnu @ dnu
@@ -182,10 +196,6 @@ class ReducedForm:
             none = np.zeros(0, complex)
             return GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
         c, absc = self._modal_rows(Gz, fast, memo)
-        Wr, Wi = self.W_parts
-        f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
-        f1 = self.A_cr @ rate + self.B_c @ dnu
-        xi0, b0, b1 = ((Wr @ v + 1j * (Wi @ v)) for v in (zc, f0, f1))
         lf = lam[fast]
         beta = -b1[fast] / lf
         alpha = (beta - b0[fast]) / lf
@@ -201,35 +211,38 @@ class ReducedForm:
             poly += (cs @ np.array(series).T).real
         return GuardPiece(c, xi0[fast] - alpha, lf, poly, h, absc)
 
-    def _all_rows(self, Gz: np.ndarray, memo: object) -> np.ndarray:
-        """``Gz[:, core] @ V`` (complex), kept under ``memo`` when given.  The guard rows
-        have a few entries each (a velocity, a spring force): a sparse product."""
-        key = ("all", memo)
-        got = self.memo.get(key) if memo is not None else None
+    def _all_rows(self, Gz: np.ndarray, memo: bool) -> np.ndarray:
+        """``Gz[:, core] @ V`` (complex), kept when ``memo`` (the mode's own guards, step
+        after step).  The guard rows have a few entries each (a velocity, a spring force):
+        a sparse product."""
+        got = self.memo.get("rows") if memo else None
         if got is None:
             from scipy.sparse import csr_matrix
 
             G = csr_matrix(Gz[:, self.core])
             Vr, Vi = self.V_parts
             got = np.asarray(G @ Vr) + 1j * np.asarray(G @ Vi)
-            if memo is not None:
-                if len(self.memo) >= 8:
-                    self.memo.clear()
-                self.memo[key] = got
+            if memo:
+                self.memo["rows"] = got
         return got
 
-    def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: object):
-        """The fast modes' columns of :meth:`_all_rows` and their moduli."""
-        key = ("fast", memo)
-        got = self.memo.get(key) if memo is not None else None
+    def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool):
+        """The fast modes' columns of :meth:`_all_rows` and their moduli, kept by the split
+        when ``memo`` (a few splits: the grid step's and the pieces' after events)."""
+        key = ("fast", fast.tobytes())
+        got = self.memo.get(key) if memo else None
         if got is None:
             c = np.ascontiguousarray(self._all_rows(Gz, memo)[:, fast])
             got = (c, np.abs(c))
-            if memo is not None:
+            if memo:
+                if len(self.memo) >= 6:  # bounded: "rows" and a few splits
+                    rows = self.memo.get("rows")
+                    self.memo.clear()
+                    self.memo["rows"] = rows
                 self.memo[key] = got
         return got
 
-    def _slow_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: object) -> np.ndarray:
+    def _slow_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool) -> np.ndarray:
         return self._all_rows(Gz, memo)[:, ~fast]
 
     @property
