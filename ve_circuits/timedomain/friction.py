@@ -32,7 +32,14 @@ instant than the elements can make (no consistent phase: chattering); events
 piling up faster than ``zeno_span`` (Zeno); more than ``max_events`` in all (the
 event budget, counted before each event is spent).
 
-Limitation: a guard that goes negative and back within one grid step is not
+Large systems (more than ``_REDUCED_STATES`` states, a mode with a trusted
+held/ramp/modal form, :mod:`ve_circuits.timedomain.reducedmodes`): every guard
+is bounded over each grid step (its closed form along the piece and bounds on
+its first and second derivatives), so a guard that goes negative and back
+inside one step is found; where the bounds cannot rule a dip out, it is sampled
+down to ``h / _DIP_SAMPLES`` (a graze shallower than the bound between such
+samples is not an event).  Limitation elsewhere (small systems, a mode without
+that form): a guard that goes negative and back within one grid step is not
 seen; the grid ``dt`` must resolve the guards' wiggles (not the stiff decays,
 which the exponential handles exactly).
 """
