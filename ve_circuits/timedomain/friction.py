@@ -46,6 +46,7 @@ which the exponential handles exactly).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
@@ -202,8 +203,7 @@ class _Modes:
     def __call__(self, phases: tuple[int, ...]) -> _Mode:
         mode = self.cache.get(phases)
         if mode is None:
-            if len(self.cache) >= _CACHE_LIMIT:  # bounded: rebuilt on demand past this
-                self.cache.clear()
+            _make_room(self.cache)  # bounded: rebuilt on demand past this
             mode = self.cache[phases] = self._build(phases)
         return mode
 
@@ -322,6 +322,23 @@ _REDUCED_STATES = 16
 # At most this many modes (phase tuples) are kept built at once; the caches are emptied
 # past it (a network with many frictions meets many phase tuples: memory stays bounded).
 _CACHE_LIMIT = 256
+_EVICTIONS = itertools.count(1)
+
+
+def _make_room(cache: dict, limit: int = _CACHE_LIMIT):
+    """Drop one entry of a full mode cache (returns its key, or None when there was room).
+
+    The entry is picked by a multiplicative hash of a running count, not the oldest: a
+    periodic run meets its modes in the same order stroke after stroke, and with more
+    modes a stroke than room, dropping the oldest (or all) keeps none of them for the next
+    stroke, while dropping a scattered one keeps about ``limit`` of them.
+    """
+    if len(cache) < limit:
+        return None
+    at = (next(_EVICTIONS) * 2654435761) % len(cache)
+    key = next(itertools.islice(cache, at, None))
+    del cache[key]
+    return key
 # Partial steps use the eigen form of a mode when cond(V) of its balanced form is below
 # this (error ~ cond * eps); otherwise the matrix exponential.
 _EIGEN_LIMIT = 1e3
@@ -414,9 +431,9 @@ class _Run:
         if phases not in self.reduced:
             from ve_circuits.timedomain.reducedmodes import reduced_form
 
-            if len(self.reduced) >= _CACHE_LIMIT:
-                self.reduced.clear()
-                self.phis.clear()
+            gone = _make_room(self.reduced)
+            if gone is not None:
+                self.phis.pop(gone, None)
             mode = self.modes(phases)
             self.reduced[phases] = reduced_form(mode.Am, mode.Bm, self.modes.m,
                                                 cache=self.blocks)
@@ -465,8 +482,7 @@ class _Run:
             mode = self.modes(phases)
             aGz, aGnu = np.abs(mode.Gz), np.abs(mode.Gnu)
             got = (aGz, aGnu, aGz.max(axis=1, initial=0.0), aGnu.max(axis=1, initial=0.0))
-            if len(self.abs_guards) >= _CACHE_LIMIT:
-                self.abs_guards.clear()
+            _make_room(self.abs_guards)
             self.abs_guards[phases] = got
         aGz, aGnu, mz, mnu = got
         az, anu = np.abs(z), np.abs(nu)

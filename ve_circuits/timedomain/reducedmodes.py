@@ -135,15 +135,14 @@ class ReducedForm:
         if not self.core.size:
             none = np.zeros(0, complex)
             return zh, zr, rate, none, none, none
-        M = np.empty((self.core.size, 3))
-        M[:, 0] = zc
-        M[:, 1] = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
-        M[:, 2] = self.A_cr @ rate + self.B_c @ dnu
-        # complex products as real ones: a complex matrix product through a threaded
-        # BLAS on a shared machine costs ~100x its real parts (measured)
+        f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
+        f1 = self.A_cr @ rate + self.B_c @ dnu
+        # complex products as real ones: a complex matrix-vector product through a
+        # threaded BLAS on a shared machine costs ~100x its real parts (measured); and
+        # three matrix-vector products, not one with three columns (numpy: 1.7x faster)
         Wr, Wi = self.W_parts
-        X = Wr @ M + 1j * (Wi @ M)
-        return zh, zr, rate, X[:, 0], X[:, 1], X[:, 2]
+        xi0, b0, b1 = ((Wr @ v + 1j * (Wi @ v)) for v in (zc, f0, f1))
+        return zh, zr, rate, xi0, b0, b1
 
     def propagate(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, tau: float,
                   phis: dict | None = None, start: tuple | None = None) -> np.ndarray:
