@@ -48,8 +48,12 @@ class GuardPiece:
     """
 
     def __init__(self, c: np.ndarray, d: np.ndarray, lam: np.ndarray, poly: np.ndarray,
-                 h: float, absc: np.ndarray | None = None) -> None:
-        self.c, self.d, self.lam, self.poly, self.h = c, d, lam, poly, h
+                 h: float, absc: np.ndarray | None = None,
+                 parts: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        self.d, self.lam, self.poly, self.h = d, lam, poly, h
+        # complex products as real ones (threaded BLAS on a shared machine: ~100x slower)
+        self.cr, self.ci = (np.ascontiguousarray(c.real), np.ascontiguousarray(c.imag)) \
+            if parts is None else parts
         absc = np.abs(c) if absc is None else absc
         grow = np.exp(np.maximum(lam.real, 0.0) * h)  # |e^(lam tau)| <= this on [0, h]
         amp = np.abs(d) * np.abs(lam) * grow
@@ -62,7 +66,11 @@ class GuardPiece:
 
     def __call__(self, tau: float, rows=slice(None)) -> np.ndarray:
         """The guards of ``rows`` at ``tau``."""
-        out = (self.c[rows] @ (self.d * np.exp(self.lam * tau))).real if self.lam.size else 0.0
+        if self.lam.size:
+            v = self.d * np.exp(self.lam * tau)
+            out = self.cr[rows] @ v.real - self.ci[rows] @ v.imag
+        else:
+            out = 0.0
         p = self.poly[rows]
         acc = p[..., 6]
         for k in range(5, -1, -1):
@@ -194,12 +202,12 @@ class ReducedForm:
         if not self.core.size:
             none = np.zeros(0, complex)
             return GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
-        c, absc = self._modal_rows(Gz, fast, memo)
+        c, absc, cr, ci = self._modal_rows(Gz, fast, memo)
         lf = lam[fast]
         beta = -b1[fast] / lf
         alpha = (beta - b0[fast]) / lf
-        poly[:, 0] += (c @ alpha).real
-        poly[:, 1] += (c @ beta).real
+        poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
+        poly[:, 1] += cr @ beta.real - ci @ beta.imag
         if not fast.all():
             ls, cs = lam[~fast], self._slow_rows(Gz, fast, memo)
             term = xi0[~fast]
@@ -207,8 +215,9 @@ class ReducedForm:
             series.append((ls * series[1] + b1[~fast]) / 2)
             for k in range(3, 7):
                 series.append(ls * series[-1] / k)
-            poly += (cs @ np.array(series).T).real
-        return GuardPiece(c, xi0[fast] - alpha, lf, poly, h, absc)
+            S = np.array(series).T
+            poly += cs.real @ S.real - cs.imag @ S.imag
+        return GuardPiece(c, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
 
     def _all_rows(self, Gz: np.ndarray, memo: bool) -> np.ndarray:
         """``Gz[:, core] @ V`` (complex), kept when ``memo`` (the mode's own guards, step
@@ -226,13 +235,14 @@ class ReducedForm:
         return got
 
     def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool):
-        """The fast modes' columns of :meth:`_all_rows` and their moduli, kept by the split
-        when ``memo`` (a few splits: the grid step's and the pieces' after events)."""
+        """The fast modes' columns of :meth:`_all_rows`, their moduli, real and imaginary
+        parts, kept by the split when ``memo`` (a few splits: the grid step's and the
+        pieces' after events)."""
         key = ("fast", fast.tobytes())
         got = self.memo.get(key) if memo else None
         if got is None:
             c = np.ascontiguousarray(self._all_rows(Gz, memo)[:, fast])
-            got = (c, np.abs(c))
+            got = (c, np.abs(c), np.ascontiguousarray(c.real), np.ascontiguousarray(c.imag))
             if memo:
                 if len(self.memo) >= 6:  # bounded: "rows" and a few splits
                     rows = self.memo.get("rows")
