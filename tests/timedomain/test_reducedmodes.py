@@ -112,3 +112,27 @@ def test_a_chain_with_friction_at_every_node_has_its_events_on_a_coarse_grid():
     assert len(coarse) > 20
     assert [e[1:] for e in coarse] == [e[1:] for e in fine]
     assert np.max(np.abs(np.array([e[0] for e in coarse]) - [e[0] for e in fine])) < 1e-9
+
+
+def test_the_energy_balance_of_the_chain_closes_on_the_coarse_grid():
+    """The same chain pushed by a force (the balance covers force sources): the work of
+    the force, the frictions' and the dashpot's dissipation and the stored energy close
+    on the 20 ms grid, its events those of the 1.25 ms grid (main: 39 of 53 events and a
+    balance off by 7e-5; the force's work by one 6-point rule over two periods of the
+    fastest mode: 3e-5)."""
+    from ve_circuits.netlist.parser import parse_netlist
+    from ve_circuits.timedomain.netfriction import simulate_nonlinear
+
+    lines = ["F1 n1 0 PWL(0 0 0.2 3000 0.6 -3000 1.0 3000)", "K0 n1 0 2e6"]
+    for i in range(1, 9):
+        if i > 1:
+            lines.append(f"K{i} n{i - 1} n{i} 2e6")
+        lines += [f"M{i} n{i} 20", f"Y{i} n{i} 0 Fs=200"]
+    lines.append("D1 n8 0 500")
+    runs = [simulate_nonlinear(parse_netlist("\n".join(lines)), outputs=["x(n8)"], t_end=0.8,
+                               dt=dt, energy=True) for dt in (0.02, 0.02 / 16)]
+    coarse, fine = ([(e.time, e.name, e.after) for e in r.events] for r in runs)
+    assert len(coarse) > 40
+    assert [e[1:] for e in coarse] == [e[1:] for e in fine]
+    assert runs[0].energy.relative < 1e-9
+    assert runs[0].energy.work["F1"][-1] > 0 and runs[0].energy.taken["Y1"][-1] > 0

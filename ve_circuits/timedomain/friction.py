@@ -343,6 +343,9 @@ def _make_room(cache: dict, limit: int = _CACHE_LIMIT):
 # this (error ~ cond * eps); otherwise the matrix exponential.
 _EIGEN_LIMIT = 1e3
 _GAUSS = np.polynomial.legendre.leggauss(6)
+# At most this many Gauss-Legendre panels a piece for the work of viscous parts and power
+# terms (a piece of ~130 of its fastest mode's radians at most is integrated to ~1e-12).
+_WORK_PANELS = 64
 # Where a guard that is zero at the start of a step is probed for turning positive
 # (fractions 2^-k of the step, smallest first).
 _PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
@@ -669,8 +672,11 @@ class _Run:
 
         Without viscous parts it is exact from the states: a slipping friction takes
         ``Fk |e1 - e0|`` (``w`` keeps its sign), a stuck one nothing, a stop in contact
-        the change of ``k p^2 / 2``.  With ``c`` or ``d`` it is 6-point Gauss-Legendre
-        on the exact solution (the integrand is smooth inside a piece).
+        the change of ``k p^2 / 2``.  With ``c`` or ``d`` (or power terms) it is 6-point
+        Gauss-Legendre on the exact solution (the integrand is smooth inside a piece), on
+        panels short enough for the mode's fastest eigenvalue (``|lam| tau_panel <= 2``:
+        error ~1e-12 of the integrand; at most ``_WORK_PANELS``), when its eigen form is
+        known (large systems, or a small one's modal form); one panel otherwise.
         """
         size = len(phases) + len(self.modes.s.power_pairs)
         if tau <= 0:
@@ -678,13 +684,28 @@ class _Run:
         if not self.viscous and size == len(phases):
             return self._exact_work(phases, z, self.propagate(phases, z, nu0, dnu, tau,
                                                               cache=cache))
+        panels = self._panels(phases, tau)
+        cache = cache and panels == 1  # the per-tau cache keeps a grid step's few taus
         nodes, weights = _GAUSS
         total = np.zeros(size)
-        for x, wgt in zip(nodes, weights, strict=True):
-            t = 0.5 * tau * (x + 1)
-            zt = self.propagate(phases, z, nu0, dnu, t, cache=cache)
-            total += wgt * self.power(phases, zt, nu0 + t * dnu)
-        return 0.5 * tau * total
+        span = tau / panels
+        for k in range(panels):
+            for x, wgt in zip(nodes, weights, strict=True):
+                t = span * (k + 0.5 * (x + 1))
+                zt = self.propagate(phases, z, nu0, dnu, t, cache=cache)
+                total += wgt * self.power(phases, zt, nu0 + t * dnu)
+        return 0.5 * span * total
+
+    def _panels(self, phases, tau: float) -> int:
+        """Gauss-Legendre panels over ``tau`` for the mode's fastest eigenvalue."""
+        red = self._reduced(phases) if self.large else None
+        if red is not None:
+            lam = red.lam
+        else:
+            modal = None if self.large else self._modal(phases)
+            lam = modal[0] if modal is not None else np.zeros(0)
+        fastest = float(np.abs(lam).max(initial=0.0))
+        return int(min(_WORK_PANELS, max(1, np.ceil(fastest * tau / 2.0))))
 
     def _piece_work(self, phases, z, z_end, nu0, dnu, tau, cache: bool) -> np.ndarray:
         """:meth:`work` over a piece whose end state ``z_end`` is known (no viscous parts:
