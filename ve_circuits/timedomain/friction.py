@@ -181,9 +181,6 @@ class _Modes:
         self.bases: dict[tuple[bool, ...], tuple] = {}  # 2^switches at most
         self.Bzf = np.vstack([system.Bf, np.zeros((q, q))])
         self.Wz = np.hstack([system.Cw, np.zeros((q, q))])  # w = Wz z + Wnu nu
-        from scipy.sparse import csr_matrix
-
-        self.sparse = (csr_matrix(self.Bzf), csr_matrix(self.Wz))
         self.Wnu = np.hstack([system.Dw, np.zeros((q, m + 1))])
         self.cache: dict[tuple[int, ...], _Mode] = {}
 
@@ -225,28 +222,33 @@ class _Modes:
         Fz, Fnu = self._forces(phases)
         Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0, None,
                                                                       None)
-        # sparse products: Bzf and Wz have a few entries a column / row, and a dense
-        # product through threaded BLAS on the shared machine cost ~60 ms at 150 states
-        Bs, Ws = self.sparse
-        Az, Anu = Z0 + Bs @ Fz, N0 + Bs @ Fnu
+        # products on the nonzero rows and columns only: Bzf and Wz have a few entries a
+        # column / row (a dense product through threaded BLAS on the shared machine cost
+        # ~60 ms at 150 states; scipy.sparse slicing ~1 ms a call)
+        Bz = self.Bzf
+        live = np.flatnonzero(np.any(Fz != 0, axis=1))  # no viscous part: Fz is zero
+        Az = Z0.copy()
+        if live.size:
+            Az += _product(Bz[:, live], Fz[live])
+        Anu = N0 + _product(Bz, Fnu)
         stuck = [j for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True))
                  if el.kind == "friction" and ph == STICK]
         if stuck:
-            G = Bs[:, stuck]
-            P = Ws[stuck]
+            G = Bz[:, stuck]
+            P = self.Wz[stuck]
             Q = np.zeros((len(stuck), self.p))
             Q[:, self.m:2 * self.m] = self.s.Dw[stuck]  # d/dt of Dw u is Dw du/dt
-            PG = (P @ G).toarray()
+            PG = _product(P, G)
             if np.linalg.cond(PG) > 1e12:
                 names = ", ".join(self.s.elements[j].name for j in stuck)
                 raise AnalysisError(f"friction {names}: stuck, its relative velocity does not "
                                     "respond to its force (no mass on its nodes, or two "
                                     "frictions across the same pair of nodes): the stick "
                                     "constraint is singular; put a mass on a friction's node")
-            Lz = -np.linalg.solve(PG, P @ Az)
-            Lnu = -np.linalg.solve(PG, P @ Anu + Q)
-            Az, Anu = Az + G @ Lz, Anu + G @ Lnu
-            Az, Anu = np.asarray(Az), np.asarray(Anu)
+            Lz = -np.linalg.solve(PG, _product(P, Az))
+            Lnu = -np.linalg.solve(PG, _product(P, Anu) + Q)
+            Az += _product(G, Lz)
+            Anu = Anu + _product(G, Lnu)
             Fz[stuck], Fnu[stuck] = Lz, Lnu
         Gz, Gnu, targets = self._guards(phases, Fz, Fnu, S, T)
         return _Mode(Az, Anu, Fz, Fnu, Gz, Gnu, targets)
@@ -314,6 +316,17 @@ class _Modes:
         s = ph // 2
         # still penetrated: s * e > gap (back past the gap: free); the law pushes again
         return [(s * e_z, -el.gap * one, FREE), (s * cand_z[s], s * cand_nu[s], s)]
+
+
+def _product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """``X @ Y`` through ``X``'s nonzero rows and columns only (``X`` has a few entries a
+    row or column: a friction's force acts on its nodes, its velocity reads them)."""
+    rows = np.flatnonzero(np.any(X != 0, axis=1))
+    cols = np.flatnonzero(np.any(X != 0, axis=0))
+    out = np.zeros((X.shape[0], Y.shape[1]))
+    if rows.size and cols.size:
+        out[rows] = X[np.ix_(rows, cols)] @ Y[cols]
+    return out
 
 
 # Systems of more states than this propagate every mode in its held/ramp/modal-core form

@@ -265,12 +265,14 @@ class ReducedForm:
 
 def _blocks(A: np.ndarray) -> list[np.ndarray]:
     """Index sets of the connected blocks of ``A``'s pattern (undirected)."""
-    from scipy.sparse import csr_matrix
+    from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    pattern = csr_matrix((A != 0) | (A.T != 0))
-    count, label = connected_components(pattern, directed=False)
-    return [np.flatnonzero(label == k) for k in range(count)]
+    rows, cols = np.nonzero(A)  # a few entries a row: the pattern from its indices
+    pattern = coo_matrix((np.ones(rows.size), (rows, cols)), shape=A.shape).tocsr()
+    _, label = connected_components(pattern, directed=False)
+    order = np.argsort(label, kind="stable")
+    return np.split(order, np.flatnonzero(np.diff(label[order])) + 1)
 
 
 def _block_form(A: np.ndarray, cache: dict, limit: float):
