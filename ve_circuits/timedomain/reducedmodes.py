@@ -39,7 +39,8 @@ class GuardPiece:
     is not below ``-tol`` at two instants ``a < b`` stays above ``-tol`` between them
     when ``(g(a) + g(b) - slope (b - a)) / 2`` or ``min(g(a), g(b)) - curve (b - a)^2 / 8``
     is (a dip inside a grid step is ruled out, or found: :func:`earliest_dip`).
-    ``absc``: ``|c|``, when the caller keeps it.
+    ``absc``, ``parts``: ``|c|`` and ``(c.real, c.imag)`` when the caller keeps them (then
+    ``c`` may be None).
 
     >>> p = GuardPiece(np.array([[1.0 + 0j]]), np.ones(1, complex), np.array([-1.0 + 0j]),
     ...                np.zeros((1, 7)), 1.0)
@@ -47,7 +48,7 @@ class GuardPiece:
     (True, 1.0, 1.0)
     """
 
-    def __init__(self, c: np.ndarray, d: np.ndarray, lam: np.ndarray, poly: np.ndarray,
+    def __init__(self, c: np.ndarray | None, d: np.ndarray, lam: np.ndarray, poly: np.ndarray,
                  h: float, absc: np.ndarray | None = None,
                  parts: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         self.d, self.lam, self.poly, self.h = d, lam, poly, h
@@ -117,14 +118,13 @@ def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb
 @dataclass(frozen=True)
 class ReducedForm:
     """``held``, ``ramp``, ``core`` index arrays; the core's ``lam``, ``V``, ``W`` (block
-    diagonal, as dense arrays) and the pieces of ``Am``/``Bm`` the propagation needs."""
+    diagonal, kept as the real and imaginary parts of dense arrays) and the pieces of
+    ``Am``/``Bm`` the propagation needs."""
 
     held: np.ndarray
     ramp: np.ndarray
     core: np.ndarray
     lam: np.ndarray
-    V: np.ndarray
-    W: np.ndarray
     A_rh: np.ndarray  # ramp rows on the held states
     B_r: np.ndarray  # ramp rows of Bm
     A_ch: np.ndarray  # core rows on the held states
@@ -202,14 +202,14 @@ class ReducedForm:
         if not self.core.size:
             none = np.zeros(0, complex)
             return GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
-        c, absc, cr, ci = self._modal_rows(Gz, fast, memo)
+        absc, cr, ci, cs = self._modal_rows(Gz, fast, memo)
         lf = lam[fast]
         beta = -b1[fast] / lf
         alpha = (beta - b0[fast]) / lf
         poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
         poly[:, 1] += cr @ beta.real - ci @ beta.imag
         if not fast.all():
-            ls, cs = lam[~fast], self._slow_rows(Gz, fast, memo)
+            ls = lam[~fast]
             term = xi0[~fast]
             series = [term, ls * term + b0[~fast]]
             series.append((ls * series[1] + b1[~fast]) / 2)
@@ -217,42 +217,39 @@ class ReducedForm:
                 series.append(ls * series[-1] / k)
             S = np.array(series).T
             poly += cs.real @ S.real - cs.imag @ S.imag
-        return GuardPiece(c, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
+        return GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
 
-    def _all_rows(self, Gz: np.ndarray, memo: bool) -> np.ndarray:
-        """``Gz[:, core] @ V`` (complex), kept when ``memo`` (the mode's own guards, step
-        after step).  The guard rows have a few entries each (a velocity, a spring force):
+    def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool):
+        """``Gz[:, core] @ V`` split at ``fast``: the fast columns' moduli, real and
+        imaginary parts, and the slow columns (complex); kept by the split when ``memo``
+        (the mode's own guards: a few splits, the grid step's and the pieces' after
+        events).  The guard rows have a few entries each (a velocity, a spring force):
         a sparse product."""
-        got = self.memo.get("rows") if memo else None
+        key = fast.tobytes()
+        got = self.memo.get(key) if memo else None
         if got is None:
             from scipy.sparse import csr_matrix
 
             G = csr_matrix(Gz[:, self.core])
             Vr, Vi = self.V_parts
-            got = np.asarray(G @ Vr) + 1j * np.asarray(G @ Vi)
+            cr, ci = np.asarray(G @ Vr), np.asarray(G @ Vi)
+            fr, fi = np.ascontiguousarray(cr[:, fast]), np.ascontiguousarray(ci[:, fast])
+            got = (np.hypot(fr, fi), fr, fi, cr[:, ~fast] + 1j * ci[:, ~fast])
             if memo:
-                self.memo["rows"] = got
-        return got
-
-    def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool):
-        """The fast modes' columns of :meth:`_all_rows`, their moduli, real and imaginary
-        parts, kept by the split when ``memo`` (a few splits: the grid step's and the
-        pieces' after events)."""
-        key = ("fast", fast.tobytes())
-        got = self.memo.get(key) if memo else None
-        if got is None:
-            c = np.ascontiguousarray(self._all_rows(Gz, memo)[:, fast])
-            got = (c, np.abs(c), np.ascontiguousarray(c.real), np.ascontiguousarray(c.imag))
-            if memo:
-                if len(self.memo) >= 6:  # bounded: "rows" and a few splits
-                    rows = self.memo.get("rows")
+                if len(self.memo) >= 3:  # bounded: a few splits
                     self.memo.clear()
-                    self.memo["rows"] = rows
                 self.memo[key] = got
         return got
 
-    def _slow_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool) -> np.ndarray:
-        return self._all_rows(Gz, memo)[:, ~fast]
+    @property
+    def V(self) -> np.ndarray:
+        """The core's eigenvectors (complex, block diagonal), from their stored parts."""
+        return self.parts[2] + 1j * self.parts[3]
+
+    @property
+    def W(self) -> np.ndarray:
+        """The inverse of :attr:`V`, from its stored parts."""
+        return self.parts[0] + 1j * self.parts[1]
 
     @property
     def W_parts(self) -> tuple[np.ndarray, np.ndarray]:
@@ -331,5 +328,5 @@ def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
         V[np.ix_(block, block)] = form[1]
         W[np.ix_(block, block)] = form[2]
     parts = tuple(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag))
-    return ReducedForm(held, ramp, core, lam, V, W, A[np.ix_(ramp, held)], B[ramp],
+    return ReducedForm(held, ramp, core, lam, A[np.ix_(ramp, held)], B[ramp],
                        A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core], parts)
