@@ -32,13 +32,21 @@ instant than the elements can make (no consistent phase: chattering); events
 piling up faster than ``zeno_span`` (Zeno); more than ``max_events`` in all (the
 event budget, counted before each event is spent).
 
-Limitation: a guard that goes negative and back within one grid step is not
+Large systems (more than ``_REDUCED_STATES`` states, a mode with a trusted
+held/ramp/modal form, :mod:`ve_circuits.timedomain.reducedmodes`): every guard
+is bounded over each grid step (its closed form along the piece and bounds on
+its first and second derivatives), so a guard that goes negative and back
+inside one step is found; where the bounds cannot rule a dip out, it is sampled
+down to ``h / _DIP_SAMPLES`` (a graze shallower than the bound between such
+samples is not an event).  Limitation elsewhere (small systems, a mode without
+that form): a guard that goes negative and back within one grid step is not
 seen; the grid ``dt`` must resolve the guards' wiggles (not the stiff decays,
 which the exponential handles exactly).
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
@@ -173,12 +181,6 @@ class _Modes:
         self.bases: dict[tuple[bool, ...], tuple] = {}  # 2^switches at most
         self.Bzf = np.vstack([system.Bf, np.zeros((q, q))])
         self.Wz = np.hstack([system.Cw, np.zeros((q, q))])  # w = Wz z + Wnu nu
-        if self.n + q <= LEAN_STATES:  # small: dense products (and no scipy.sparse import)
-            self.sparse = (self.Bzf, self.Wz)
-        else:
-            from scipy.sparse import csr_matrix
-
-            self.sparse = (csr_matrix(self.Bzf), csr_matrix(self.Wz))
         self.Wnu = np.hstack([system.Dw, np.zeros((q, m + 1))])
         self.cache: dict[tuple[int, ...], _Mode] = {}
 
@@ -198,8 +200,7 @@ class _Modes:
     def __call__(self, phases: tuple[int, ...]) -> _Mode:
         mode = self.cache.get(phases)
         if mode is None:
-            if len(self.cache) >= _CACHE_LIMIT:  # bounded: rebuilt on demand past this
-                self.cache.clear()
+            _make_room(self.cache)  # bounded: rebuilt on demand past this
             mode = self.cache[phases] = self._build(phases)
         return mode
 
@@ -221,79 +222,111 @@ class _Modes:
         Fz, Fnu = self._forces(phases)
         Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0, None,
                                                                       None)
-        # sparse products: Bzf and Wz have a few entries a column / row, and a dense
-        # product through threaded BLAS on the shared machine cost ~60 ms at 150 states
-        Bs, Ws = self.sparse
-        Az, Anu = Z0 + Bs @ Fz, N0 + Bs @ Fnu
+        # products on the nonzero rows and columns only: Bzf and Wz have a few entries a
+        # column / row (a dense product through threaded BLAS on the shared machine cost
+        # ~60 ms at 150 states; scipy.sparse slicing ~1 ms a call)
+        Bz = self.Bzf
+        live = np.flatnonzero(np.any(Fz != 0, axis=1))  # no viscous part: Fz is zero
+        Az = Z0.copy()
+        if live.size:
+            Az += _product(Bz[:, live], Fz[live])
+        Anu = N0 + _product(Bz, Fnu)
         stuck = [j for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True))
                  if el.kind == "friction" and ph == STICK]
         if stuck:
-            G = Bs[:, stuck]
-            P = Ws[stuck]
+            G = Bz[:, stuck]
+            P = self.Wz[stuck]
             Q = np.zeros((len(stuck), self.p))
             Q[:, self.m:2 * self.m] = self.s.Dw[stuck]  # d/dt of Dw u is Dw du/dt
-            PG = P @ G
-            PG = PG.toarray() if hasattr(PG, "toarray") else PG
+            PG = _product(P, G)
             if np.linalg.cond(PG) > 1e12:
                 names = ", ".join(self.s.elements[j].name for j in stuck)
                 raise AnalysisError(f"friction {names}: stuck, its relative velocity does not "
                                     "respond to its force (no mass on its nodes, or two "
                                     "frictions across the same pair of nodes): the stick "
                                     "constraint is singular; put a mass on a friction's node")
-            Lz = -np.linalg.solve(PG, P @ Az)
-            Lnu = -np.linalg.solve(PG, P @ Anu + Q)
-            Az, Anu = Az + G @ Lz, Anu + G @ Lnu
-            Az, Anu = np.asarray(Az), np.asarray(Anu)
+            Lz = -np.linalg.solve(PG, _product(P, Az))
+            Lnu = -np.linalg.solve(PG, _product(P, Anu) + Q)
+            Az += _product(G, Lz)
+            Anu = Anu + _product(G, Lnu)
             Fz[stuck], Fnu[stuck] = Lz, Lnu
         Gz, Gnu, targets = self._guards(phases, Fz, Fnu, S, T)
         return _Mode(Az, Anu, Fz, Fnu, Gz, Gnu, targets)
 
     def _guards(self, phases, Fz, Fnu, S=None, T=None):
-        rows_z, rows_nu, targets = [], [], []
+        """Guard rows ``g = Gz z + Gnu nu >= 0`` of the mode and the (element, target phase)
+        of each, in element order: the friction rows filled at once (a rod string has a
+        friction at every node), the switches' and stops' one by one."""
+        nz, p = self.n + self.q, self.p
+        targets: list[tuple[int, int]] = []
+        stick_lo, stick_hi, stick_j, slip_r, slip_j, other = [], [], [], [], [], []
+        for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True)):
+            if el.kind == "friction":
+                if ph == STICK:  # f > Fs: slips backwards; f < -Fs: forwards
+                    stick_lo.append(len(targets))
+                    stick_hi.append(len(targets) + 1)
+                    stick_j.append(j)
+                    targets += [(j, -1), (j, 1)]
+                else:
+                    slip_r.append(len(targets))
+                    slip_j.append(j)
+                    targets.append((j, STICK))
+                continue
+            for gz, gnu, target in self._other_guards(j, el, ph, S, T):
+                other.append((len(targets), gz, gnu))
+                targets.append((j, target))
+        Gz, Gnu = np.zeros((len(targets), nz)), np.zeros((len(targets), p))
+        if stick_j:
+            fs = np.array([self.s.elements[j].fs for j in stick_j])
+            Gz[stick_lo], Gz[stick_hi] = -Fz[stick_j], Fz[stick_j]
+            Gnu[stick_lo], Gnu[stick_hi] = -Fnu[stick_j], Fnu[stick_j]
+            Gnu[stick_lo, -1] += fs
+            Gnu[stick_hi, -1] += fs
+        if slip_j:
+            sign = np.array([phases[j] for j in slip_j], dtype=float)[:, None]
+            Gz[slip_r], Gnu[slip_r] = sign * self.Wz[slip_j], sign * self.Wnu[slip_j]
+        for r, gz, gnu in other:
+            Gz[r], Gnu[r] = gz, gnu
+        return Gz, Gnu, tuple(targets)
 
-        def add(gz, gnu, j, target):
-            rows_z.append(gz)
-            rows_nu.append(gnu)
-            targets.append((j, target))
-
+    def _other_guards(self, j: int, el: Nonlinear, ph: int, S, T):
+        """The guard rows ``(gz, gnu, target)`` of a switch or a stop."""
         one = np.zeros(self.p)
         one[-1] = 1.0
-        for j, (el, ph) in enumerate(zip(self.s.elements, phases, strict=True)):
-            w_z, w_nu = self.Wz[j], self.Wnu[j]
-            e_z = np.zeros(self.n + self.q)
-            e_z[self.n + j] = 1.0
-            if el.kind == "switch":  # on while s = S x + T u > 0
-                sign = 1.0 if ph else -1.0
-                gz = np.zeros(self.n + self.q)
-                gz[:self.n] = sign * S[el.sides]
-                gnu = np.zeros(self.p)
-                gnu[:self.m] = sign * T[el.sides]
-                add(gz, gnu, j, 0 if ph else 1)
-                continue
-            if el.kind == "friction":
-                if ph == STICK:
-                    add(-Fz[j], el.fs * one - Fnu[j], j, -1)  # f > Fs: slips backwards
-                    add(Fz[j], el.fs * one + Fnu[j], j, 1)
-                else:
-                    add(ph * w_z, ph * w_nu, j, STICK)
-                continue
-            # the stop: free, contact (-1 closing, +1 opening side), released (-2, +2)
-            cand_z = {s: -el.d * w_z - el.k * e_z for s in (-1, 1)}
-            cand_nu = {s: -el.d * w_nu + s * el.k * el.gap * one for s in (-1, 1)}
-            if ph == FREE:
-                add(e_z, el.gap * one, j, -1)  # e >= -gap
-                if el.sides == 2:
-                    add(-e_z, el.gap * one, j, 1)  # e <= gap
-            elif ph in (-1, 1):  # pushes only: -ph * f >= 0
-                add(-ph * cand_z[ph], -ph * cand_nu[ph], j, 2 * ph)
-            else:
-                s = ph // 2
-                # still penetrated: s * e > gap (back past the gap: free)
-                add(s * e_z, -el.gap * one, j, FREE)
-                add(s * cand_z[s], s * cand_nu[s], j, s)  # the law pushes again: contact
-        if not rows_z:
-            return np.zeros((0, self.n + self.q)), np.zeros((0, self.p)), ()
-        return np.array(rows_z), np.array(rows_nu), tuple(targets)
+        if el.kind == "switch":  # on while s = S x + T u > 0
+            sign = 1.0 if ph else -1.0
+            gz = np.zeros(self.n + self.q)
+            gz[:self.n] = sign * S[el.sides]
+            gnu = np.zeros(self.p)
+            gnu[:self.m] = sign * T[el.sides]
+            return [(gz, gnu, 0 if ph else 1)]
+        w_z, w_nu = self.Wz[j], self.Wnu[j]
+        e_z = np.zeros(self.n + self.q)
+        e_z[self.n + j] = 1.0
+        # the stop: free, contact (-1 closing, +1 opening side), released (-2, +2)
+        cand_z = {s: -el.d * w_z - el.k * e_z for s in (-1, 1)}
+        cand_nu = {s: -el.d * w_nu + s * el.k * el.gap * one for s in (-1, 1)}
+        if ph == FREE:
+            rows = [(e_z, el.gap * one, -1)]  # e >= -gap
+            if el.sides == 2:
+                rows.append((-e_z, el.gap * one, 1))  # e <= gap
+            return rows
+        if ph in (-1, 1):  # pushes only: -ph * f >= 0
+            return [(-ph * cand_z[ph], -ph * cand_nu[ph], 2 * ph)]
+        s = ph // 2
+        # still penetrated: s * e > gap (back past the gap: free); the law pushes again
+        return [(s * e_z, -el.gap * one, FREE), (s * cand_z[s], s * cand_nu[s], s)]
+
+
+def _product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """``X @ Y`` through ``X``'s nonzero rows and columns only (``X`` has a few entries a
+    row or column: a friction's force acts on its nodes, its velocity reads them)."""
+    rows = np.flatnonzero(np.any(X != 0, axis=1))
+    cols = np.flatnonzero(np.any(X != 0, axis=0))
+    out = np.zeros((X.shape[0], Y.shape[1]))
+    if rows.size and cols.size:
+        out[rows] = X[np.ix_(rows, cols)] @ Y[cols]
+    return out
 
 
 # Systems of more states than this propagate every mode in its held/ramp/modal-core form
@@ -302,13 +335,37 @@ _REDUCED_STATES = 16
 # At most this many modes (phase tuples) are kept built at once; the caches are emptied
 # past it (a network with many frictions meets many phase tuples: memory stays bounded).
 _CACHE_LIMIT = 256
+_EVICTIONS = itertools.count(1)
+
+
+def _make_room(cache: dict, limit: int = _CACHE_LIMIT):
+    """Drop one entry of a full mode cache (returns its key, or None when there was room).
+
+    The entry is picked by a multiplicative hash of a running count, not the oldest: a
+    periodic run meets its modes in the same order stroke after stroke, and with more
+    modes a stroke than room, dropping the oldest (or all) keeps none of them for the next
+    stroke, while dropping a scattered one keeps about ``limit`` of them.
+    """
+    if len(cache) < limit:
+        return None
+    at = (next(_EVICTIONS) * 2654435761) % len(cache)
+    key = next(itertools.islice(cache, at, None))
+    del cache[key]
+    return key
 # Partial steps use the eigen form of a mode when cond(V) of its balanced form is below
 # this (error ~ cond * eps); otherwise the matrix exponential.
 _EIGEN_LIMIT = 1e3
 _GAUSS = np.polynomial.legendre.leggauss(6)
+# At most this many Gauss-Legendre panels a piece for the work of viscous parts and power
+# terms (a piece of ~130 of its fastest mode's radians at most is integrated to ~1e-12).
+_WORK_PANELS = 64
 # Where a guard that is zero at the start of a step is probed for turning positive
 # (fractions 2^-k of the step, smallest first).
 _PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
+# Large systems: where the bounds of a guard over a step cannot rule out a dip below zero,
+# it is sampled down to this many parts of the step (a graze shallower than the bound
+# between samples this close is not an event).
+_DIP_SAMPLES = 64
 
 
 class _Run:
@@ -330,6 +387,13 @@ class _Run:
         self.reduced: dict[tuple[int, ...], object] = {}
         self.phis: dict[tuple[int, ...], dict] = {}
         self.blocks: dict = {}
+        self.abs_guards: dict[tuple[int, ...], tuple] = {}
+        kinds = [el.kind for el in system.elements]
+        self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
+        self.is_stop = np.array([k == "stop" for k in kinds], dtype=bool)
+        self.fk = np.array([el.fk for el in system.elements], dtype=float)
+        self.stiff = np.array([el.k for el in system.elements], dtype=float)
+        self.gap = np.array([el.gap for el in system.elements], dtype=float)
         self.viscous = bool(system.power_pairs) or any(
             el.c > 0 if el.kind == "friction" else el.d > 0 for el in system.elements)
 
@@ -383,23 +447,26 @@ class _Run:
         if phases not in self.reduced:
             from ve_circuits.timedomain.reducedmodes import reduced_form
 
-            if len(self.reduced) >= _CACHE_LIMIT:
-                self.reduced.clear()
-                self.phis.clear()
+            gone = _make_room(self.reduced)
+            if gone is not None:
+                self.phis.pop(gone, None)
             mode = self.modes(phases)
             self.reduced[phases] = reduced_form(mode.Am, mode.Bm, self.modes.m,
                                                 cache=self.blocks)
             self.phis[phases] = {}
         return self.reduced[phases]
 
-    def propagate(self, phases, z, nu0, dnu, tau, *, cache: bool = False) -> np.ndarray:
-        """``z(tau)`` from ``z`` in the mode of ``phases`` with ``nu(t) = nu0 + t dnu``."""
+    def propagate(self, phases, z, nu0, dnu, tau, *, cache: bool = False,
+                  start: tuple | None = None) -> np.ndarray:
+        """``z(tau)`` from ``z`` in the mode of ``phases`` with ``nu(t) = nu0 + t dnu``
+        (``start``: the reduced form's start of the piece, when the caller has it)."""
         if tau <= 0:
             return z
         if self.large:
             red = self._reduced(phases)
             if red is not None:
-                return red.propagate(z, nu0, dnu, tau, self.phis[phases] if cache else None)
+                return red.propagate(z, nu0, dnu, tau, self.phis[phases] if cache else None,
+                                     start)
         if not cache:
             modal = self._modal(phases)
             if modal is not None:  # exact in modal coordinates: phi1, phi2 of lam tau
@@ -426,12 +493,19 @@ class _Run:
 
     def tolerance(self, phases, z, nu) -> np.ndarray:
         """How near zero a guard counts as zero: rounding of its terms' sizes."""
-        mode = self.modes(phases)
-        size = np.abs(mode.Gz) @ np.abs(z) + np.abs(mode.Gnu) @ np.abs(nu)
+        got = self.abs_guards.get(phases)
+        if got is None:  # the moduli of the mode's guard rows, kept (every step asks)
+            mode = self.modes(phases)
+            aGz, aGnu = np.abs(mode.Gz), np.abs(mode.Gnu)
+            got = (aGz, aGnu, aGz.max(axis=1, initial=0.0), aGnu.max(axis=1, initial=0.0))
+            _make_room(self.abs_guards)
+            self.abs_guards[phases] = got
+        aGz, aGnu, mz, mnu = got
+        az, anu = np.abs(z), np.abs(nu)
+        size = aGz @ az + aGnu @ anu
         # a guard that is zero by cancellation (a velocity just projected to 0) has tiny
         # terms of its own: rounding at the scale of the whole state counts as zero too
-        whole = (np.abs(mode.Gz).max(axis=1, initial=0.0) * np.abs(z).max(initial=0.0)
-                 + np.abs(mode.Gnu).max(axis=1, initial=0.0) * np.abs(nu).max(initial=0.0))
+        whole = mz * az.max(initial=0.0) + mnu * anu.max(initial=0.0)
         return 1e-10 * size + 1e-13 * whole + 1e-300
 
     def first_crossing(self, phases, z, nu0, dnu, h, g_end) -> tuple[float, int] | None:
@@ -459,6 +533,54 @@ class _Run:
             root = brentq(g, lo, h, xtol=self.time_tol, rtol=4 * np.finfo(float).eps)
             if best is None or root < best[0]:
                 best = (root, int(r))
+        return best
+
+    def first_dip(self, red, phases, z, nu0, dnu, h, g_end, tol_end, start=None
+                  ) -> tuple[float, int] | None:
+        """The earliest instant in ``[0, h]`` where any guard goes below zero (time, guard
+        row), or None: each guard along the piece in closed form
+        (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`), a dip
+        between two non-negative samples ruled out by its derivative bounds or found by
+        bisection to ``h / _DIP_SAMPLES``
+        (:func:`~ve_circuits.timedomain.reducedmodes.earliest_dip`), the instant then by
+        Brent's method."""
+        from scipy.optimize import brentq  # lazily: every simulate reaches this module
+
+        from ve_circuits.timedomain.reducedmodes import earliest_dip
+
+        mode = self.modes(phases)
+        piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=True, start=start)
+        g0 = self.guards(phases, z, nu0)
+        tol0 = self.tolerance(phases, z, nu0)
+        tol = np.maximum(tol0, tol_end)
+        low = np.minimum(g0, g_end)
+        w = np.maximum(0.5 * (g0 + g_end - piece.slope * h), low - piece.curve * h * h / 8)
+        best: tuple[float, int] | None = None
+        for r in np.flatnonzero((w < -tol) | (g_end < -tol_end)):
+            r = int(r)
+
+            def g(tau: float, r: int = r) -> float:
+                return float(piece(tau, r))
+
+            a, ga = 0.0, float(g0[r])
+            if g0[r] <= tol0[r]:  # at zero (just entered): look for where it is positive
+                a = next((h * 0.5 ** k for k in _PROBES if g(h * 0.5 ** k) > 0), None)
+                if a is None or g0[r] < -tol0[r]:
+                    return 0.0, r  # violated at once: a transition at this instant
+                ga = g(a)
+            end = best[0] if best is not None else h  # only an earlier root counts
+            if a >= end:
+                continue
+            gb = g(end) if end < h else float(g_end[r])
+            dip = earliest_dip(g, piece, r, a, end, ga, gb, float(tol[r]),
+                               h / _DIP_SAMPLES)
+            if dip is None:
+                continue
+            lo, hi, glo, _ = dip
+            root = lo if glo <= 0 else brentq(g, lo, hi, xtol=self.time_tol,
+                                              rtol=4 * np.finfo(float).eps)
+            if best is None or root < best[0]:
+                best = (root, r)
         return best
 
     def _name(self, j: int, phase: int) -> str:
@@ -540,15 +662,17 @@ class _Run:
         return z - b * (w / wb)
 
     def _exact_work(self, phases, z0, z1) -> np.ndarray:
-        n = self.modes.n
-        out = np.zeros(len(phases))
-        for j, (el, ph) in enumerate(zip(self.elements, phases, strict=True)):
-            e0, e1 = z0[n + j], z1[n + j]
-            if el.kind == "friction" and ph != STICK:
-                out[j] = el.fk * abs(e1 - e0)
-            elif el.kind == "stop" and ph in (-1, 1):
-                p0, p1 = e0 - ph * el.gap, e1 - ph * el.gap  # +- the penetration
-                out[j] = 0.5 * el.k * (p1 * p1 - p0 * p0)
+        """Energy into each element between states ``z0`` and ``z1`` of one piece (no
+        viscous parts): ``Fk |e1 - e0|`` a slipping friction, the change of ``k p^2 / 2``
+        a stop in contact, nothing otherwise."""
+        n, q = self.modes.n, len(phases)
+        ph = np.fromiter(phases, dtype=int, count=q)
+        e0, e1 = z0[n:n + q], z1[n:n + q]
+        out = np.where(self.is_friction & (ph != STICK), self.fk * np.abs(e1 - e0), 0.0)
+        contact = self.is_stop & (np.abs(ph) == 1)
+        if contact.any():
+            p0, p1 = e0 - ph * self.gap, e1 - ph * self.gap  # +- the penetration
+            out = np.where(contact, 0.5 * self.stiff * (p1 * p1 - p0 * p0), out)
         return out
 
     def power(self, phases, z, nu) -> np.ndarray:
@@ -569,8 +693,11 @@ class _Run:
 
         Without viscous parts it is exact from the states: a slipping friction takes
         ``Fk |e1 - e0|`` (``w`` keeps its sign), a stuck one nothing, a stop in contact
-        the change of ``k p^2 / 2``.  With ``c`` or ``d`` it is 6-point Gauss-Legendre
-        on the exact solution (the integrand is smooth inside a piece).
+        the change of ``k p^2 / 2``.  With ``c`` or ``d`` (or power terms) it is 6-point
+        Gauss-Legendre on the exact solution (the integrand is smooth inside a piece), on
+        panels short enough for the mode's fastest eigenvalue (``|lam| tau_panel <= 2``:
+        error ~1e-12 of the integrand; at most ``_WORK_PANELS``), when its eigen form is
+        known (large systems, or a small one's modal form); one panel otherwise.
         """
         size = len(phases) + len(self.modes.s.power_pairs)
         if tau <= 0:
@@ -578,13 +705,35 @@ class _Run:
         if not self.viscous and size == len(phases):
             return self._exact_work(phases, z, self.propagate(phases, z, nu0, dnu, tau,
                                                               cache=cache))
+        panels = self._panels(phases, tau)
+        cache = cache and panels == 1  # the per-tau cache keeps a grid step's few taus
         nodes, weights = _GAUSS
         total = np.zeros(size)
-        for x, wgt in zip(nodes, weights, strict=True):
-            t = 0.5 * tau * (x + 1)
-            zt = self.propagate(phases, z, nu0, dnu, t, cache=cache)
-            total += wgt * self.power(phases, zt, nu0 + t * dnu)
-        return 0.5 * tau * total
+        span = tau / panels
+        for k in range(panels):
+            for x, wgt in zip(nodes, weights, strict=True):
+                t = span * (k + 0.5 * (x + 1))
+                zt = self.propagate(phases, z, nu0, dnu, t, cache=cache)
+                total += wgt * self.power(phases, zt, nu0 + t * dnu)
+        return 0.5 * span * total
+
+    def _panels(self, phases, tau: float) -> int:
+        """Gauss-Legendre panels over ``tau`` for the mode's fastest eigenvalue."""
+        red = self._reduced(phases) if self.large else None
+        if red is not None:
+            lam = red.lam
+        else:
+            modal = None if self.large else self._modal(phases)
+            lam = modal[0] if modal is not None else np.zeros(0)
+        fastest = float(np.abs(lam).max(initial=0.0))
+        return int(min(_WORK_PANELS, max(1, np.ceil(fastest * tau / 2.0))))
+
+    def _piece_work(self, phases, z, z_end, nu0, dnu, tau, cache: bool) -> np.ndarray:
+        """:meth:`work` over a piece whose end state ``z_end`` is known (no viscous parts:
+        from the two states, not a second propagation)."""
+        if not self.viscous and not self.modes.s.power_pairs:
+            return self._exact_work(phases, z, z_end) if tau > 0 else np.zeros(len(phases))
+        return self.work(phases, z, nu0, dnu, tau, cache=cache)
 
     def step(self, phases, z, t0: float, h: float, nu0, dnu):
         """One grid step with every event inside it; returns (phases, z, work)."""
@@ -592,18 +741,24 @@ class _Run:
         left, t = h, t0
         full = True
         while True:
-            z_end = self.propagate(phases, z, nu0, dnu, left, cache=full)
+            red = self._reduced(phases) if self.large else None
+            start = red.start(z, nu0, dnu) if red is not None else None
+            z_end = self.propagate(phases, z, nu0, dnu, left, cache=full, start=start)
             g_end = self.guards(phases, z_end, nu0 + left * dnu)
             tol = self.tolerance(phases, z_end, nu0 + left * dnu)
             hit = None
-            if np.any(g_end < -tol):
+            if red is not None:  # every guard bounded over the step: a dip inside is found
+                hit = self.first_dip(red, phases, z, nu0, dnu, left, g_end, tol, start)
+            elif np.any(g_end < -tol):
                 hit = self.first_crossing(phases, z, nu0, dnu, left, np.where(g_end < -tol,
                                                                                g_end, 1.0))
             if hit is None:
-                return phases, z_end, work + self.work(phases, z, nu0, dnu, left, cache=full)
+                return phases, z_end, work + self._piece_work(phases, z, z_end, nu0, dnu, left,
+                                                              full)
             tau, r = hit
-            work += self.work(phases, z, nu0, dnu, tau)
-            z = self.propagate(phases, z, nu0, dnu, tau)
+            z_tau = self.propagate(phases, z, nu0, dnu, tau, start=start)
+            work += self._piece_work(phases, z, z_tau, nu0, dnu, tau, False)
+            z = z_tau
             nu0 = nu0 + tau * dnu
             t, left, full = t + tau, left - tau, False
             phases, z = self.switch(phases, r, z, nu0, t)
