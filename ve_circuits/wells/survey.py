@@ -161,8 +161,9 @@ def tvd_at(survey: Survey, md: float) -> float:
 
     >>> s = Survey(np.array([0.0, 100.0, 300.0]), np.array([0.0, 0.0, np.pi / 3]),
     ...            np.zeros(3))
-    >>> tvd_at(s, 100.0), round(tvd_at(s, 300.0), 9)  # 100 m + a 60 deg arc of 200 m
-    (100.0, 265.398163397)
+    >>> # 100 m, then a 60 deg arc of 200 m (radius 600 / pi): 100 + 300 sqrt(3) / pi
+    >>> tvd_at(s, 100.0), round(tvd_at(s, 300.0), 9)
+    (100.0, 265.398668627)
     """
     inside = survey.md < md
     inc, azi = survey_at(survey, np.array([md]))
