@@ -220,7 +220,12 @@ n = int(sys.argv[2])
 r = simulate(parse_plain(text), outputs=["x(n1)", f"x(n{n})"], t_end=100.0, dt=0.01)
 wall, cpu = time.perf_counter() - t0, time.process_time() - c0
 np.save(sys.argv[3], np.column_stack((r.t, r.y)))
-print(wall, cpu, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, r.engine)
+# the peak of this program's own memory: VmHWM is reset at exec, while ru_maxrss keeps the
+# forking parent's peak (a benchmark that had grown to 284 MiB read as this run's)
+hwm = [ln for ln in open("/proc/self/status") if ln.startswith("VmHWM")]
+peak = int(hwm[0].split()[1]) / 1024 if hwm else \
+    resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(wall, cpu, peak, r.engine)
 """
 
 
