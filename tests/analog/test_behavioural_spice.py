@@ -4,6 +4,7 @@ runs, against the smooth engine and the exact-event engine (issue 21)."""
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import pytest
 
@@ -15,6 +16,8 @@ from ve_circuits.analog.behavioural import (
 from ve_circuits.analog.spice import find_ngspice
 from ve_circuits.errors import AnalysisError, NetlistError
 from ve_circuits.netlist.parser import parse_netlist
+
+NETLISTS = Path(__file__).resolve().parents[2] / "netlists"
 
 NGSPICE = find_ngspice()
 needs_ngspice = pytest.mark.skipif(
@@ -34,11 +37,10 @@ TABLE = ("M1 a 1\nK1 a 0 table=-0.2:-40,-0.1:-12,0:0,0.05:5,0.1:13,0.2:50\n"
          "D1 a 0 table=-1:-0.8,0:0,0.5:0.3,1:1\nF1 a 0 SIN(0 5 1.5)\n.ic x(K1)=0.1\n")
 # A gas shock absorber: a mass on a spring pushes a plunger; the oil (a small linear
 # compliance) goes through a turbulent orifice into an adiabatic gas chamber.
-SHOCK = ("M1 top 10\nK1 top 0 1e3\nF1 top 0 SIN(0 200 2)\nHA1 top 0 h 0 1e-3\nHC2 h 1e-10\n"
-         "HR1 h g quad=1e12\nHC1 g V=1e-4 p0=1e5 n=1.4\n")
+SHOCK = (NETLISTS / "nonlinear" / "gas_shock_absorber.net").read_text(encoding="utf-8")
 # The Coulomb-damped oscillator: 1 kg, 100 N/m, 1 N of friction, released 0.105 m out:
 # swings to 0.105 - 0.02 j (j = 1..5), then sticks at -0.005 m (0.5 N < 1 N).
-COULOMB = "M1 a 1\nK1 a 0 100\nY1 a 0 Fs=1\n.ic x(K1)=0.105\n"
+COULOMB = (NETLISTS / "nonlinear" / "coulomb_oscillator.net").read_text(encoding="utf-8")
 
 
 def test_the_deck_states_its_approximations_and_writes_the_laws_as_products():

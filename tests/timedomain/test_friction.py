@@ -8,14 +8,17 @@ taken from the engine.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from ve_circuits.errors import ResourceError
-from ve_circuits.netlist.parser import parse_netlist
+from ve_circuits.netlist.parser import parse_netlist, read_netlist
 from ve_circuits.timedomain.friction import ChatteringError
 from ve_circuits.timedomain.netfriction import simulate_nonlinear
+
+NETLISTS = Path(__file__).resolve().parents[2] / "netlists"
 
 # --- the Coulomb-damped oscillator -------------------------------------------------
 
@@ -213,7 +216,9 @@ def test_msl_elastogap_example():
 
     In node displacements y = s - 2: gap 2 overlaps by 1.5 m at the start (a
     negative gap), gap 1 closes when y < -2.5 m."""
-    net = parse_netlist("M2 b 1\nG1 b 0 k=10 d=1.5 gap=2.5\nG2 0 b k=10 d=1.5 gap=-1.5\n")
+    net = read_netlist(NETLISTS / "msl" / "elastogap.net")  # the shipped example
+    assert [(e.name, e.nodes) for e in net.elements] == [
+        ("M2", ("b",)), ("G1", ("b", "0")), ("G2", ("0", "b"))]
     r = simulate_nonlinear(net, outputs=["x(b)", "f(G1)", "f(G2)"], t_end=5.0, dt=0.005)
     s = r["x(b)"] + 2.0
     free = (s > -0.5 + 1e-9) & (s < 0.5 - 1e-9)
@@ -232,7 +237,7 @@ def test_msl_brake_example():
     Its documentation: the mass decelerates until it arrives at rest and remains at rest.
     Here the run starts when the brake acts (the first 0.1 s is free flight at 1 m/s):
     a friction mu N = 1 N stops it after m v / (mu N) = 1 s, 0.5 m on, for good."""
-    net = parse_netlist("M1 a 1\nY1 a 0 mu=0.5 N=2\n.ic v(a)=1")
+    net = read_netlist(NETLISTS / "msl" / "brake.net")  # the shipped example
     r = simulate_nonlinear(net, outputs=["x(a)", "v(a)", "f(Y1)"], t_end=3.0, dt=0.01)
     assert [e.after for e in r.events] == ["stick"]
     assert abs(r.events[0].time - 1.0) < 1e-9

@@ -3,10 +3,15 @@ linear-only commands refuse them with the reason; simulate runs them."""
 
 from __future__ import annotations
 
+import csv
+import math
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
+
+NETLISTS = Path(__file__).resolve().parents[2] / "netlists"
 
 
 def _cli(*argv: str, cwd=None) -> subprocess.CompletedProcess:
@@ -135,3 +140,31 @@ def test_a_displacement_source_with_friction_is_refused_naming_it():
     net = parse_netlist("S1 top 0 SIN(0 0.5 0.1)\nK1 top a 1e3\nM1 a 1\nY1 a 0 Fs=1")
     with pytest.raises(AnalysisError, match=r"source\(s\) S1 enter the states"):
         simulate_nonlinear(net, t_end=1.0)
+
+
+def test_the_shipped_coulomb_oscillator_and_its_plot(tmp_path):
+    # closed form: half swings end at (-1)^j (0.105 - 0.02 j), j = 1..5, pi/10 s apart;
+    # then stuck at -0.005 m (0.5 N < Fs = 1 N); the friction took 0.5 k (x0^2 - x5^2)
+    out, png = tmp_path / "co.csv", tmp_path / "co.png"
+    done = _cli("simulate", str(NETLISTS / "nonlinear" / "coulomb_oscillator.net"),
+                "--t-end", "3", "--dt", "0.001", "--to", "x(a)", "--csv", str(out),
+                "--plot", str(png), "--energy")
+    assert done.returncode == 0, done.stderr
+    rows = list(csv.reader(out.open()))[1:]
+    t = [float(r[0]) for r in rows]
+    x = [float(r[1]) for r in rows]
+    for j in range(1, 6):
+        k = round(j * math.pi / 10 / 0.001)  # the grid point nearest the turning time
+        assert abs(x[k] - (-1) ** j * (0.105 - 0.02 * j)) < 1e-6, (j, t[k], x[k])
+    assert all(abs(v + 0.005) < 1e-12 for v in x[round(1.6 / 0.001):])
+    assert "energy into Y1 over the run: 0.55" in done.stderr
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_smooth_network_is_plotted_one_panel_a_unit(tmp_path):
+    png = tmp_path / "gs.png"
+    done = _cli("simulate", str(NETLISTS / "nonlinear" / "gas_shock_absorber.net"),
+                "--t-end", "0.5", "--dt", "0.005", "--to", "x(top)", "--to", "p(g)",
+                "--plot", str(png))
+    assert done.returncode == 0, done.stderr
+    assert f"wrote {png}" in done.stderr and png.stat().st_size > 10_000

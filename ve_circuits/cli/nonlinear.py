@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 
 from ve_circuits.cli.common import initial_numbers
 from ve_circuits.errors import AnalysisError
@@ -32,8 +33,7 @@ def simulate_nonlinear_cli(args: argparse.Namespace, netlist, inputs: dict, valu
     from ve_circuits.timedomain.netfriction import simulate_nonlinear
 
     refused = [flag for flag, given in (("--periodic", args.periodic),
-                                        ("--repeat", args.repeat), ("--plot", args.plot))
-               if given]
+                                        ("--repeat", args.repeat)) if given]
     if refused:
         raise AnalysisError(f"{' and '.join(refused)}: not available for a netlist with "
                             "friction or stops (the exact-event engine runs from the initial "
@@ -45,6 +45,7 @@ def simulate_nonlinear_cli(args: argparse.Namespace, netlist, inputs: dict, valu
                            inputs=inputs, values=values, initial=numbers or None,
                            energy=args.energy)
     print(f"engine: {r.engine}", file=sys.stderr)
+    r = replace(r, netlist=netlist)  # the plot reads the outputs' quantities from it
     if args.energy:
         _print_energy(r.energy)
     args.energy = args.verbose = False  # said above; the LTI engine's reports do not apply

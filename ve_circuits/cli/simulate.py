@@ -200,7 +200,8 @@ def _write_outputs(args: argparse.Namespace, response, csv_path, plot_path) -> N
     if plot_path is not None:
         from ve_circuits import plots
 
-        what = "periodic steady state" if response.periodic else "time response"
+        periodic = getattr(response, "periodic", False) or bool(args.periodic)
+        what = "periodic steady state" if periodic else "time response"
         net = response.netlist
         electrical = net.domain.value == "electrical"
         several = len({plots.output_quantity(n, net, electrical=electrical)[1]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 
 from ve_circuits.cli.common import initial_numbers
 from ve_circuits.errors import AnalysisError
@@ -33,7 +34,7 @@ def simulate_smooth_cli(args: argparse.Namespace, netlist, inputs: dict, values:
     """
     from ve_circuits.timedomain.netsmooth import simulate_smooth
 
-    refused = [flag for flag, given in (("--repeat", args.repeat), ("--plot", args.plot),
+    refused = [flag for flag, given in (("--repeat", args.repeat),
                                         ("--input", bool(inputs)),
                                         ("--ic with --periodic", args.periodic and args.ic))
                if given]
@@ -64,6 +65,7 @@ def simulate_smooth_cli(args: argparse.Namespace, netlist, inputs: dict, values:
         r = simulate_smooth(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt,
                             values=values, initial=numbers or None)
     print(f"engine: {r.engine}", file=sys.stderr)
+    r = replace(r, netlist=netlist)  # the plot reads the outputs' quantities from it
     if args.energy:
         print(balance.report(), file=sys.stderr)
         args.verdict_failed = not balance.closes  # simulate exits 1: a negative verdict

@@ -250,6 +250,8 @@ class NonlinearResponse:
     states: tuple[str, ...]
     engine: str
     energy: SimpleNamespace | None = None
+    #: The netlist it came from (what the plots read the outputs' quantities from).
+    netlist: Netlist | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.y[:, self.names.index(name)]

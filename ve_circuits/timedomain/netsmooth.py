@@ -201,6 +201,8 @@ class SmoothResponse:
     states: tuple[str, ...]
     z: np.ndarray
     engine: str
+    #: The netlist it came from (what the plots read the outputs' quantities from).
+    netlist: Netlist | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.y[:, self.names.index(name)]
