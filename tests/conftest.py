@@ -1,6 +1,10 @@
-"""Fixtures shared by test files: the ladder netlist the assembly tests build."""
+"""Fixtures shared by test files: the ladder netlist the assembly tests build, and the
+command line as a subprocess."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
 
 import pytest
 
@@ -22,3 +26,15 @@ def _ladder(N: int, c: float, kv: bool) -> str:
 def ladder():
     """:func:`_ladder`: ``ladder(N, c, kv)`` is the netlist text."""
     return _ladder
+
+
+def _run_cli(*argv: str, cwd=None) -> subprocess.CompletedProcess:
+    """``python -m ve_circuits ARGV`` as a user runs it (text out, 120 s at most)."""
+    return subprocess.run([sys.executable, "-m", "ve_circuits", *argv], capture_output=True,
+                          text=True, timeout=120, cwd=cwd)
+
+
+@pytest.fixture
+def cli():
+    """:func:`_run_cli`: ``cli("simulate", path, ...)`` is the finished process."""
+    return _run_cli

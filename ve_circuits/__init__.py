@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from ve_circuits.netlist.elements import Domain, Role
     from ve_circuits.netlist.parser import FRAME, Element, Netlist, parse_netlist, read_netlist
     from ve_circuits.netlist.topology import check_network
+from ve_circuits._lazy import lazy_names
 from ve_circuits.errors import (
     AnalysisError,
     HandModelError,
@@ -60,19 +61,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> object:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 've_circuits' has no attribute {name!r}")
-    from importlib import import_module
-
-    value = getattr(import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *_LAZY])
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, globals())
 
 __all__ = [
     "FRAME",

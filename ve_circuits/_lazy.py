@@ -18,8 +18,9 @@ from __future__ import annotations
 import importlib
 import sys
 import types
+from collections.abc import Callable, Mapping
 
-__all__ = ["issparse", "lazy_module", "loaded"]
+__all__ = ["issparse", "lazy_module", "lazy_names", "loaded"]
 
 
 class _LazyModule(types.ModuleType):
@@ -62,3 +63,30 @@ def issparse(value: object) -> bool:
     False
     """
     return loaded("scipy.sparse") and sys.modules["scipy.sparse"].issparse(value)
+
+
+def lazy_names(package: str, table: Mapping[str, str], namespace: dict
+               ) -> tuple[Callable[[str], object], Callable[[], list[str]]]:
+    """A package's ``__getattr__`` and ``__dir__`` for names loaded on first use.
+
+    ``table`` maps each public name to the submodule (relative to ``package``) that
+    defines it; the first look-up imports that submodule and keeps the value in
+    ``namespace`` (the package's ``globals()``), so later ones cost a dict look-up.
+
+    >>> ns = {}
+    >>> get, names = lazy_names("ve_circuits", {"median": "numerics.stats"}, ns)
+    >>> get("median")([3.0, 1.0, 2.0]), "median" in ns, names()
+    (2.0, True, ['median'])
+    """
+    def __getattr__(name: str) -> object:
+        module = table.get(name)
+        if module is None:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        value = getattr(importlib.import_module(f".{module}", package), name)
+        namespace[name] = value
+        return value
+
+    def __dir__() -> list[str]:
+        return sorted({*namespace, *table})
+
+    return __getattr__, __dir__

@@ -4,8 +4,6 @@ against a closed form worked out here, and the balance closing on networks of ev
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -107,18 +105,13 @@ def test_a_kind_the_balance_does_not_cover_is_refused():
         simulate_smooth_energy(net, t_end=0.1)
 
 
-def _cli(*argv: str, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "ve_circuits", *argv], capture_output=True,
-                          text=True, timeout=120, cwd=cwd)
-
-
 @pytest.mark.slow
-def test_simulate_energy_reports_the_balance_and_exits_1_when_it_does_not_close(tmp_path):
+def test_simulate_energy_reports_the_balance_and_exits_1_when_it_does_not_close(tmp_path, cli):
     net = tmp_path / "duffing.net"
     net.write_text("M1 a 1\nK1 a 0 poly=100,0,1e4\nD1 a 0 poly=0.5,2\n.ic x(K1)=0.1\n")
-    r = _cli("simulate", str(net), "--t-end", "2", "--dt", "1e-3", "--energy")
+    r = cli("simulate", str(net), "--t-end", "2", "--dt", "1e-3", "--energy")
     assert r.returncode == 0, r.stderr
     assert "dissipated in D1" in r.stderr and "balance closes to" in r.stderr
-    r = _cli("simulate", str(net), "--t-end", "2", "--dt", "0.1", "--energy")  # too coarse
+    r = cli("simulate", str(net), "--t-end", "2", "--dt", "0.1", "--energy")  # too coarse
     assert r.returncode == 1 and "DOES NOT CLOSE" in r.stderr and "--dt" in r.stderr
     assert r.stdout.startswith("t,")  # the response is still written, flagged

@@ -3,9 +3,6 @@ periodic state in the linear limit and against a long transient, and its refusal
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
@@ -74,24 +71,19 @@ def test_a_gas_chamber_and_leak_cycle_repeats():
     assert np.mean(cycle.y[:-1]) == pytest.approx(1e4, rel=0.05)
 
 
-def _cli(*argv: str, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "ve_circuits", *argv], capture_output=True,
-                          text=True, timeout=120, cwd=cwd)
-
-
 @pytest.mark.slow
-def test_simulate_periodic_with_energy_and_its_refusals(tmp_path):
+def test_simulate_periodic_with_energy_and_its_refusals(tmp_path, cli):
     net = tmp_path / "gas.net"
     net.write_text(".domain hydraulic\nQ1 a 0 SIN(1e-5 1e-5 1)\nC1 a V=1e-3 p0=0\n"
                    "R1 a 0 1e9\n")
-    r = _cli("simulate", str(net), "--t-end", "1", "--dt", "0.01", "--periodic", "--energy",
+    r = cli("simulate", str(net), "--t-end", "1", "--dt", "0.01", "--periodic", "--energy",
              "--to", "p(a)")
     assert r.returncode == 0, r.stderr
     assert "shooting" in r.stderr and "balance closes to" in r.stderr
     rows = [line.split(",") for line in r.stdout.splitlines()[1:]]
     assert float(rows[0][1]) == pytest.approx(float(rows[-1][1]), rel=1e-9)
-    r = _cli("simulate", str(net), "--t-end", "1", "--periodic", "--ic", "x(C1)=0")
+    r = cli("simulate", str(net), "--t-end", "1", "--periodic", "--ic", "x(C1)=0")
     assert r.returncode == 2 and "--ic with --periodic" in r.stderr
     assert "Traceback" not in r.stderr
-    r = _cli("simulate", str(net), "--t-end", "0.7", "--periodic")
+    r = cli("simulate", str(net), "--t-end", "0.7", "--periodic")
     assert r.returncode == 2 and "does not repeat" in r.stderr and "Traceback" not in r.stderr

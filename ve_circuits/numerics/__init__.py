@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from ve_circuits._lazy import lazy_names
+
 if TYPE_CHECKING:
     from ve_circuits.numerics.banded import ClassicalModes, classical_modes
     from ve_circuits.numerics.expm_small import expm_small
@@ -44,16 +46,4 @@ __all__ = ["ClassicalModes", "FohMatrices", "classical_modes",
            "periodic_modal_start", "phi12"]
 
 
-def __getattr__(name: str) -> object:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 've_circuits.numerics' has no attribute {name!r}")
-    from importlib import import_module
-
-    value = getattr(import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *_LAZY])
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, globals())
