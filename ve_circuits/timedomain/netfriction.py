@@ -28,6 +28,7 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import NONLINEAR_ROLES, Domain, Role, kind_for
 from ve_circuits.netlist.parser import FRAME, Element, Netlist, SourceSpec
 from ve_circuits.timedomain import waveforms as wf
+from ve_circuits.timedomain.elementoutputs import ordered_outputs, split_outputs
 from ve_circuits.timedomain.friction import (
     EventResponse,
     EventSystem,
@@ -129,17 +130,8 @@ def event_system(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         if e.role in NONLINEAR_ROLES else e for e in numeric.elements))
     wanted = list(outputs) if outputs is not None else [
         o for o in default_outputs(base) if o not in {f"f({e.name})" for e in nonlinear}]
-    special: dict[str, tuple[str, int]] = {}
-    plain: list[str] = []
-    index = {e.name: j for j, e in enumerate(nonlinear)}
-    for o in wanted:
-        key = o.replace(" ", "")
-        head, _, rest = key.partition("(")
-        name = rest[:-1].upper() if rest.endswith(")") else ""
-        if head.lower() in ("f", "x", "v") and name in index:
-            special[f"{head.lower()}({name})"] = (head.lower(), index[name])
-        else:
-            plain.append(o)
+    special, plain = split_outputs(wanted, {e.name: j for j, e in enumerate(nonlinear)},
+                                   "fxv")
     hidden, pairs = _energy_terms(numeric, len(plain)) if energy else ([], [])
     ss = numeric_state_space(base, outputs=[*plain, *[o for o, _ in hidden],
                                             *[_velocity(e) for e in nonlinear]])
@@ -221,13 +213,8 @@ def _split(ss, nonlinear, plain, wanted, special) -> _Net:
     system = EventSystem(ss.A, ss.B[:, ucol], ss.B[:, fcol], Cw, Dw_all[:, ucol],
                          ss.C[:p], ss.D[:p][:, ucol], ss.D[:p][:, fcol],
                          tuple(_element(e) for e in nonlinear))
-    ordered = []
-    for o in wanted:
-        key = o.replace(" ", "")
-        head, _, rest = key.partition("(")
-        short = f"{head.lower()}({rest[:-1].upper()})" if rest.endswith(")") else key
-        ordered.append(short if short in special else ss.outputs[plain.index(o)])
-    return _Net(system, tuple(ordered), tuple(ss.inputs[j] for j in ucol), ss.states,
+    ordered = ordered_outputs(wanted, special, plain, ss.outputs)
+    return _Net(system, ordered, tuple(ss.inputs[j] for j in ucol), ss.states,
                 nonlinear, special)
 
 

@@ -26,6 +26,7 @@ from ve_circuits._lazy import lazy_module
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import Domain, Role, kind_for
 from ve_circuits.netlist.parser import FRAME, Element, Netlist, SourceSpec
+from ve_circuits.timedomain.elementoutputs import ordered_outputs, split_outputs
 from ve_circuits.timedomain.smooth import (
     ATOL,
     RTOL,
@@ -145,16 +146,7 @@ def smooth_system(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     own = {f"{h}({e.name})" for e in smooth for h in "fxvqp"}
     wanted = list(outputs) if outputs is not None else [
         o for o in default_outputs(base) if o not in own]
-    special: dict[str, tuple[str, int]] = {}
-    plain: list[str] = []
-    for o in wanted:
-        key = o.replace(" ", "")
-        head, _, rest = key.partition("(")
-        name = rest[:-1].upper() if rest.endswith(")") else ""
-        if head.lower() in ("f", "x", "v", "q", "p") and name in index:
-            special[f"{head.lower()}({name})"] = (head.lower(), index[name])
-        else:
-            plain.append(o)
+    special, plain = split_outputs(wanted, index, "fxvqp")
     ss = numeric_state_space(base, outputs=[*plain, *[_read(e) for e in smooth]])
     return _split(ss, smooth, plain, wanted, special)
 
@@ -179,13 +171,8 @@ def _split(ss, smooth, plain, wanted, special) -> _Net:
     system = SmoothSystem(ss.A, ss.B[:, ucol], ss.B[:, vcol], ss.C[p:], ss.D[p:][:, ucol],
                           ss.D[p:][:, vcol], ss.C[:p], ss.D[:p][:, ucol], ss.D[:p][:, vcol],
                           laws, signs, state_signs)
-    ordered = []
-    for o in wanted:
-        key = o.replace(" ", "")
-        head, _, rest = key.partition("(")
-        short = f"{head.lower()}({rest[:-1].upper()})" if rest.endswith(")") else key
-        ordered.append(short if short in special else ss.outputs[plain.index(o)])
-    return _Net(system, tuple(ordered), tuple(ss.inputs[j] for j in ucol), ss.states,
+    ordered = ordered_outputs(wanted, special, plain, ss.outputs)
+    return _Net(system, ordered, tuple(ss.inputs[j] for j in ucol), ss.states,
                 smooth, special)
 
 
