@@ -69,7 +69,9 @@ class DeviatedCard:
     plunger, its ``surface_load`` includes the drag); ``depths`` [m] MD of the ladder's
     nodes (0: the polished rod); ``side_load`` [N] on each node; ``inclination`` [rad]
     at each node; ``drag_energy`` [J] per stroke, ``node_drag`` [J] per node;
-    ``events`` the stick/slip and valve events of the last stroke; ``tvd`` [m] of the pump.
+    ``events`` the stick/slip and valve events of the last stroke; ``tvd`` [m] of the pump;
+    ``rod_weight`` [N] the rods' buoyant weight along the hole (each node's times the
+    cosine of its inclination: what the polished rod carries at rest).
     """
 
     card: PredictedCard
@@ -81,6 +83,7 @@ class DeviatedCard:
     node_drag: np.ndarray
     events: int
     tvd: float
+    rod_weight: float
     method: str = METHOD
 
 
@@ -216,8 +219,9 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     plunger = r.y[:, 1]
     card = PredictedCard(well, t, u[:, 0], r.y[:, 0] + top, plunger - plunger.min(),
                          r.y[:, 2], r.y[:, 3], r, periods, engine)
+    masses = np.concatenate([[ladder.top_mass], ladder.masses])
     return DeviatedCard(card, float(friction), depths, normal, inc, float(node_drag.sum()),
-                        node_drag, count, tvd)
+                        node_drag, count, tvd, float(masses @ np.cos(inc)) * buoyant)
 
 
 def _with_drag(system: SwitchedSystem, ladder, drag: np.ndarray, t, u, x0, tol: float,

@@ -650,8 +650,8 @@ def check_predicted(card: PredictedCard, *, deviated: object | None = None):
     card the model predicts for an impossible well (rods in compression, a
     plunger stroke beyond what the rods can give) is not a result.  ``deviated``
     (a :class:`~ve_circuits.pump.deviated.DeviatedCard` of this card): the rods'
-    weight is the model's own along the hole (each node's buoyant weight times the
-    cosine of its inclination) and the fluid column the pump's true vertical depth.
+    weight is the model's own along the hole (its ``rod_weight``) and the fluid column
+    the pump's true vertical depth.
 
     >>> check_predicted(predict_card(example_well(), steps=400)).plausible
     True
@@ -661,13 +661,8 @@ def check_predicted(card: PredictedCard, *, deviated: object | None = None):
     well = card.well
     energy = card_energy(card)
     rods = well_rods(well)
-    along = {}
-    if deviated is not None:
-        ladder = rod_ladder(well.rods, damping=0.0)
-        masses = np.concatenate([[ladder.top_mass], ladder.masses])
-        buoyant = G * (1 - well.fluid_density / well.rods.density)
-        along = {"rod_weight": float(masses @ np.cos(deviated.inclination)) * buoyant,
-                 "tvd": deviated.tvd}
+    along = {} if deviated is None else {"rod_weight": deviated.rod_weight,
+                                         "tvd": deviated.tvd}
     return check_card(surface_position=card.surface_position[:-1],
                       surface_load=card.surface_load[:-1],
                       pump_position=card.pump_position[:-1], pump_load=card.pump_load[:-1],

@@ -348,14 +348,14 @@ def check_downhole(card: object, rods: object, **well: float | None) -> Verdict:
     ``tubing_pressure``, ``fluid_load``, ``tvd`` as for :func:`check_card`.  A
     deviated well's card (one with a survey) is held to its own weight along the hole.
     """
-    along = getattr(card, "survey", None) is not None
+    deviated = {"rod_weight": card.buoyant_weight, "tvd": card.tvd} \
+        if getattr(card, "survey", None) is not None else {}
     return check_card(surface_position=card.surface_position[:-1],
                       surface_load=card.surface_load[:-1],
                       pump_position=card.pump_position[:-1], pump_load=card.pump_load[:-1],
                       pump_work=card.pump_work, surface_work=card.surface_work,
                       period=card.period, rods=rods, harmonics=card.harmonics,
-                      rod_weight=card.buoyant_weight if along else None,
-                      **{"tvd": getattr(card, "tvd", None), **well})
+                      **{**deviated, **well})
 
 
 def check_fit(fit: object, **well: float | None) -> Verdict:

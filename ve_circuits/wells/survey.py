@@ -307,7 +307,8 @@ def read_survey(path: str | Path) -> Survey:
         raise InputFileError("a survey needs at least two stations", source=name,
                              expected="a header and two or more station lines")
     md, inc, azi = (np.array(col) for col in zip(*rows, strict=True))
-    dls = minimum_curvature(md, inc, azi)[0] / np.diff(md)
+    survey = Survey(md, inc, azi, source=name)
+    dls = survey.dls
     if np.any(dls > MAX_DLS):
         k = int(np.argmax(dls > MAX_DLS))
         raise InputFileError(
@@ -316,4 +317,4 @@ def read_survey(path: str | Path) -> Survey:
             f"{math.degrees(MAX_DLS) * 100 * FT:.0f} deg/100 ft, not a drilled hole "
             "(a duplicated depth, or a value in the wrong column?)", source=name,
             line=lines[k + 1][0], text=lines[k + 1][1], expected="a station the hole can reach")
-    return Survey(md, inc, azi, source=name)
+    return survey
