@@ -87,14 +87,15 @@ def table_expression(points: Sequence[tuple[float, float]], x: str) -> str:
 (V(x))*(0.0 + (V(x))*0.0))) : (2.0 + 2.0*(V(x)-1.0))))'
     """
     import numpy as np
-    from scipy.interpolate import PchipInterpolator
+
+    from ve_circuits.timedomain.smooth import table_curve
 
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     if not 2 <= len(pts) <= MAX_DECK_TABLE_POINTS:
         raise ValueError(f"a table of {len(pts)} points (2 to {MAX_DECK_TABLE_POINTS:,} are "
                          "written into a deck)")
     xs, ys = pts[:, 0], pts[:, 1]
-    pchip = PchipInterpolator(xs, ys)
+    pchip = table_curve(pts)
     ends = [float(pchip(xs[0], 1)), float(pchip(xs[-1], 1))]
     pieces = [f"({float(ys[0])!r} + {ends[0]!r}*{_shift(x, float(xs[0]))})"]
     pieces += [_cubic(pchip.c[:, i], _shift(x, float(xs[i]))) for i in range(len(xs) - 1)]

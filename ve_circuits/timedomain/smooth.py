@@ -28,12 +28,28 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.units import STANDARD_ATMOSPHERE
 
 __all__ = ["ATMOSPHERE", "ATOL", "RTOL", "SmoothLaw", "SmoothResult", "SmoothSystem",
-           "simulate_smooth_system"]
+           "simulate_smooth_system", "table_curve"]
 
 ATMOSPHERE = STANDARD_ATMOSPHERE  #: [Pa]: gauge + this = absolute (units.py)
 RTOL = 1e-9  #: the integrator's default relative tolerance
 ATOL = 1e-12  #: its default absolute tolerance (SI units of each state)
 _NEWTON_ITERATIONS = 50
+
+
+def table_curve(params) -> object:
+    """The curve a ``table=`` law follows between its first and last points: the monotone
+    cubic (PCHIP, :class:`scipy.interpolate.PchipInterpolator`) through the flat
+    ``(x0, y0, x1, y1, ...)`` numbers; beyond the ends the law goes on straight with the
+    end slopes (the engine's value and slope, the deck's B-source, the stored energy).
+
+    >>> f = table_curve((0.0, 0.0, 1.0, 1.0, 2.0, 4.0))
+    >>> float(f(1.0)), bool(f(0.5, 1) > 0)
+    (1.0, True)
+    """
+    from scipy.interpolate import PchipInterpolator
+
+    pts = np.asarray(params, dtype=float).reshape(-1, 2)
+    return PchipInterpolator(pts[:, 0], pts[:, 1])
 
 
 @dataclass(frozen=True)
@@ -58,10 +74,7 @@ class SmoothLaw:
 
     def __post_init__(self) -> None:
         if self.form == "TABLE":
-            from scipy.interpolate import PchipInterpolator
-
-            pts = np.asarray(self.params, dtype=float).reshape(-1, 2)
-            object.__setattr__(self, "_pchip", PchipInterpolator(pts[:, 0], pts[:, 1]))
+            object.__setattr__(self, "_pchip", table_curve(self.params))
 
     @property
     def stateful(self) -> bool:

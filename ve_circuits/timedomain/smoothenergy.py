@@ -108,11 +108,11 @@ def _spring_potential(e: Element):
     args = [_float(a) for a in e.source.args]
     if e.source.kind == "POLY":
         return lambda x: sum(c * x ** (i + 2) / (i + 2) for i, c in enumerate(args))
-    from scipy.interpolate import PchipInterpolator
+    from ve_circuits.timedomain.smooth import table_curve
 
     pts = np.asarray(args).reshape(-1, 2)
     lo, hi = pts[0, 0], pts[-1, 0]
-    pchip = PchipInterpolator(pts[:, 0], pts[:, 1])
+    pchip = table_curve(args)
     area = pchip.antiderivative()
 
     def potential(x):
