@@ -168,3 +168,14 @@ def test_a_smooth_network_is_plotted_one_panel_a_unit(tmp_path):
                 "--plot", str(png))
     assert done.returncode == 0, done.stderr
     assert f"wrote {png}" in done.stderr and png.stat().st_size > 10_000
+
+
+def test_an_energy_balance_out_of_floating_point_range_is_a_negative_verdict(tmp_path):
+    # x0 = 1e300 on a 100 N/m spring stores 5e601 J: inf in floats; the balance cannot
+    # close, and says so with exit 1 (it printed 'closes to nan' with exit 0 before)
+    net = tmp_path / "huge.net"
+    net.write_text("M1 a 1\nK1 a 0 100\nY1 a 0 Fs=1e300\n.ic x(K1)=1e300\n")
+    r = _cli("simulate", str(net), "--t-end", "1", "--to", "x(a)", "--energy")
+    assert r.returncode == 1, r.stderr
+    assert "balance DOES NOT CLOSE: residual nan" in r.stderr
+    assert "Warning" not in r.stderr and "Traceback" not in r.stderr

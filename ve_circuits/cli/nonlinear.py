@@ -11,6 +11,8 @@ import argparse
 import sys
 from dataclasses import replace
 
+import numpy as np
+
 from ve_circuits.cli.common import initial_numbers
 from ve_circuits.errors import AnalysisError
 
@@ -41,24 +43,15 @@ def simulate_nonlinear_cli(args: argparse.Namespace, netlist, inputs: dict, valu
     if args.t_end is None:
         raise AnalysisError("--t-end is needed (the simulated time in s)")
     numbers = initial_numbers(args.ic)
-    r = simulate_nonlinear(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt,
-                           inputs=inputs, values=values, initial=numbers or None,
-                           energy=args.energy)
+    with np.errstate(over="ignore", invalid="ignore"):  # an inf term: the balance says it
+        r = simulate_nonlinear(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt,
+                               inputs=inputs, values=values, initial=numbers or None,
+                               energy=args.energy)
+        report = r.energy.report() if args.energy else None
     print(f"engine: {r.engine}", file=sys.stderr)
     r = replace(r, netlist=netlist)  # the plot reads the outputs' quantities from it
-    if args.energy:
-        _print_energy(r.energy)
+    if report is not None:
+        print(report, file=sys.stderr)
+        args.verdict_failed = not r.energy.closes  # simulate exits 1: a negative verdict
     args.energy = args.verbose = False  # said above; the LTI engine's reports do not apply
     return r
-
-
-def _print_energy(e) -> None:
-    """The balance over the run on stderr [J]."""
-    lines = [f"energy balance over 0..{e.t[-1]:g} s [J] (each term integrated on its own):"]
-    lines += [f"  work of {k}: {v[-1]:.9g}" for k, v in e.work.items()]
-    lines += [f"  stored in {k}: {v[-1] - v[0]:+.9g} (change)" for k, v in e.stored.items()]
-    lines += [f"  dissipated in {k}: {v[-1]:.9g}" for k, v in e.dissipated.items()]
-    lines += [f"  energy into {k} over the run: {v[-1]:.9g} (friction: dissipated; stop: "
-              "stored in the contact plus dissipated)" for k, v in e.taken.items()]
-    lines.append(f"  balance closes to {e.relative:.2g} of the largest stored energy")
-    print("\n".join(lines), file=sys.stderr)

@@ -35,6 +35,7 @@ from ve_circuits.timedomain.friction import (
     Nonlinear,
     simulate_events,
 )
+from ve_circuits.timedomain.smoothenergy import SmoothEnergy
 
 __all__ = ["NonlinearResponse", "check_nonlinear", "event_system", "has_nonlinear",
            "simulate_nonlinear"]
@@ -236,7 +237,7 @@ class NonlinearResponse:
     raw: EventResponse
     states: tuple[str, ...]
     engine: str
-    energy: SimpleNamespace | None = None
+    energy: SmoothEnergy | None = None
     #: The netlist it came from (what the plots read the outputs' quantities from).
     netlist: Netlist | None = None
 
@@ -362,7 +363,7 @@ def simulate_nonlinear(netlist: Netlist, *, outputs: Sequence[str] | None = None
     return replace(response, energy=_balance(net, raw)) if energy else response
 
 
-def _balance(net: _Net, raw: EventResponse) -> SimpleNamespace:
+def _balance(net: _Net, raw: EventResponse) -> SmoothEnergy:
     """The energy balance [J] over the grid: ``work = stored - stored(0) + dissipated +
     taken`` (taken: into the frictions and stops), each term computed on its own."""
     stored = {name: c * raw.y[:, i] ** 2 for i, (what, name, c) in net.energy_rows
@@ -379,9 +380,12 @@ def _balance(net: _Net, raw: EventResponse) -> SimpleNamespace:
                 - sum(dissipated.values(), np.zeros(raw.t.size))
                 - sum(taken.values(), np.zeros(raw.t.size)))
     scale = max(float(np.max(np.abs(total_stored))), 1e-300)
-    return SimpleNamespace(t=raw.t, work=work, stored=stored, dissipated=dissipated,
-                           taken=taken, residual=residual,
-                           relative=float(np.max(np.abs(residual))) / scale)
+    with np.errstate(invalid="ignore"):  # an inf or NaN term: relative NaN, not closed
+        relative = float(np.max(np.abs(residual))) / scale
+    return SmoothEnergy(raw.t, work, stored, dissipated, residual, relative,
+                        "each term integrated on its own", taken=taken,
+                        advice="the exact-event balance closes to rounding: a term out of "
+                        "floating point's range (inf or nan above)")
 
 
 def _response(net: _Net, raw: EventResponse, time_tol: float) -> NonlinearResponse:

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -43,8 +43,11 @@ CLOSES = 1e-4  #: a balance whose residual is larger (of the largest energy) doe
 @dataclass(frozen=True)
 class SmoothEnergy:
     """Energies [J] on the grid ``t``: ``work``, ``stored`` and ``dissipated`` by element
-    name, ``residual`` (work less stored change less dissipated) and ``relative`` (its
-    largest size over the largest energy of the run); ``method`` says how they were got."""
+    name, ``residual`` (work less stored change less dissipated less taken) and
+    ``relative`` (its largest size over the largest energy of the run); ``method`` says
+    how they were got.  The friction engine's balance has the same form: its ``taken``
+    is the energy into each friction (dissipated) and stop (stored in the contact plus
+    dissipated), and ``advice`` what a balance that does not close means there."""
 
     t: np.ndarray
     work: dict[str, np.ndarray]
@@ -53,6 +56,9 @@ class SmoothEnergy:
     residual: np.ndarray
     relative: float
     method: str
+    taken: dict[str, np.ndarray] = field(default_factory=dict)
+    advice: str = "the output grid is too coarse for its quadrature, or a source jumps: a " \
+        "smaller --dt"
 
     def report(self) -> str:
         """The balance over the run, one term a line."""
@@ -61,17 +67,18 @@ class SmoothEnergy:
         lines += [f"  stored in {k}: {v[-1] - v[0]:+.9g} (change)"
                   for k, v in self.stored.items()]
         lines += [f"  dissipated in {k}: {v[-1]:.9g}" for k, v in self.dissipated.items()]
+        lines += [f"  energy into {k} over the run: {v[-1]:.9g} (friction: dissipated; stop: "
+                  "stored in the contact plus dissipated)" for k, v in self.taken.items()]
         if self.closes:
             lines.append(f"  balance closes to {self.relative:.2g} of the largest energy")
         else:
             lines.append(f"  balance DOES NOT CLOSE: residual {self.relative:.2g} of the largest "
-                         f"energy (more than {CLOSES:g}; the output grid is too coarse for its "
-                         "quadrature, or a source jumps: a smaller --dt)")
+                         f"energy (more than {CLOSES:g}; {self.advice})")
         return "\n".join(lines)
 
     @property
     def closes(self) -> bool:
-        """The residual is within :data:`CLOSES` of the largest energy."""
+        """The residual is within :data:`CLOSES` of the largest energy (not NaN)."""
         return self.relative <= CLOSES
 
 
