@@ -101,6 +101,10 @@ def test_a_signal_mid_computation_exits_cleanly(sig, status, says, tmp_path, h):
     def caps() -> None:  # the suite's 1 GiB memory cap; CPU room for the wait below
         resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
         resource.setrlimit(resource.RLIMIT_CPU, (30, 31))
+        # a suite started in the background (`pytest ... &` in a script) ignores SIGINT, and
+        # a child inherits that: Python then installs no KeyboardInterrupt handler, the run
+        # finishes and exits 0.  The user at a terminal has SIGINT delivered; so does this.
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
 
     child = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              env=h.ENV, cwd=tmp_path, preexec_fn=caps)
