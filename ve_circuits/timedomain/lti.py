@@ -65,10 +65,11 @@ exactly.  Two engines run the recurrence
     for chains), see :mod:`ve_circuits.numerics.banded`.  The outputs are
     computed without the states: on a uniform grid as the free response plus
     the convolution of the input with the exact FOH impulse response (Markov
-    parameters from blocks of mode powers, one complex GEMM per block; direct
-    summation up to 20,000 samples), else mode by mode; memory is
-    ``N * block``.  The states are formed only if :attr:`LtiResponse.x` is
-    read.  ``O(n^2 + N n p)`` instead of ``O(n^3 + N n^2)``.  Accepts a
+    parameters as sums of mode powers ``a^(bL + j) = a^j a^(bL)``: one real
+    GEMM of the ``L`` heads with the weights scaled by the tails per chunk of
+    modes, no ``N x modes`` array; direct summation up to 20,000 samples),
+    else mode by mode; memory is ``N * block``.  The states are formed only
+    if :attr:`LtiResponse.x` is read.  ``O(n^2 + N n p)`` instead of ``O(n^3 + N n^2)``.  Accepts a
     ``scipy.sparse`` ``A``.
 
 ``method="auto"`` tries ``"classical"`` from 32 states (and for a sparse
@@ -824,72 +825,116 @@ def _modal_project(
 _CONV_MAX_CHANNELS = 8
 # Direct (exactly summed) convolution up to this many samples, FFT beyond.
 _DIRECT_CONV_MAX = 20_000
+# Each factor of a blocked mode power below this is zero, so their products never go
+# subnormal (which slows BLAS ~100x); a term dropped is below 1e-75 of its mode's weight.
+_POWER_FLUSH = 1e-75
 
 
-def _mode_powers(lam: NDArray, h: float, N: int) -> NDArray:
-    """``a_i^l = e^{lam_i h l}`` for ``l < N``, shape (N, modes), by blocked products."""
-    L = max(1, int(np.sqrt(N)))
+def _power_blocks(lam: NDArray, h: float, N: int, L: int) -> tuple[FloatArray, NDArray]:
+    """Factors of the mode powers ``a_i^l = a_i^j A_i^b`` (``a = e^{lam h}``, ``l = b L + j``):
+    ``head[j] = a^j`` for ``j < L`` (by products) and
+    ``tail[b] = e^{lam h b L}`` (exact) for ``b < ceil(N / L)``, each factor below
+    :data:`_POWER_FLUSH` set to zero.  Returns ``([Re head, Im head], tail)``, shapes
+    (L, 2 modes), real and contiguous for BLAS, and (blocks, modes)."""
     a = np.exp(lam * h)
     head = np.empty((L, lam.size), dtype=complex)
     head[0] = 1.0
     for j in range(1, L):
-        head[j] = head[j - 1] * a
-    out = np.empty((N, lam.size), dtype=complex)
-    for b in range(0, N, L):
-        rows = min(L, N - b)
-        out[b : b + rows] = head[:rows] * np.exp(lam * (h * b))[None, :]
-    # zero the decayed tails (|a|^l < 1e-150): subnormals slow the products
-    with np.errstate(divide="ignore"):
-        cut = np.ceil(np.log(_STATE_FLUSH) / (lam.real * h))
-    for i in np.flatnonzero((lam.real < 0) & (cut < N)):
-        out[int(cut[i]) :, i] = 0.0
-    return out
+        np.multiply(head[j - 1], a, out=head[j])
+    tail = np.exp(np.outer(h * L * np.arange(-(-N // L)), lam))
+    for f in (head, tail):
+        f[np.abs(f) < _POWER_FLUSH] = 0.0
+    return np.concatenate((head.real, head.imag), axis=1), tail
+
+
+def _power_sums(head: FloatArray, tail: NDArray, G: NDArray, N: int) -> FloatArray:
+    """``Re sum_i a_i^l G[i, c]`` for ``l < N`` from :func:`_power_blocks`, shape (N, c).
+
+    The tails scale the weights (``W[i, b, c] = tail[b, i] G[i, c]``) and one real matrix
+    product ``[Re head, Im head] @ [Re W; -Im W]`` gives every block of ``L`` samples at
+    once: ``N * modes * c`` products without an ``N x modes`` array of powers.
+
+    >>> lam, G = np.array([-0.1 + 2j, -1.0 + 0j]), np.array([[1.0 + 0.5j], [2.0 + 0j]])
+    >>> direct = (np.exp(np.outer(np.arange(7) * 0.1, lam)) @ G).real
+    >>> sums = _power_sums(*_power_blocks(lam, 0.1, 7, 3), G, 7)
+    >>> bool(np.allclose(sums, direct, rtol=0, atol=1e-14))
+    True
+    """
+    L, (nb, k), c = head.shape[0], tail.shape, G.shape[1]
+    W = (tail.T[:, :, None] * G[:, None, :]).reshape(k, nb * c)
+    Wc = np.empty((2 * k, nb * c))
+    Wc[:k] = W.real
+    np.negative(W.imag, out=Wc[k:])
+    del W
+    R = head @ Wc  # (L, blocks * c)
+    return R.reshape(L, nb, c).transpose(1, 0, 2).reshape(nb * L, c)[:N]
+
+
+def _power_contract(head: FloatArray, tail: NDArray, X: FloatArray) -> NDArray:
+    """``sum_l a_i^l X[l, c]`` over the rows of the real ``X`` (powers from
+    :func:`_power_blocks` for at least ``X.shape[0]`` samples), shape (modes, c).
+
+    >>> lam, X = np.array([-0.1 + 2j, -1.0 + 0j]), np.arange(12.0).reshape(6, 2)
+    >>> direct = np.exp(np.outer(lam, np.arange(6) * 0.1)) @ X
+    >>> got = _power_contract(*_power_blocks(lam, 0.1, 6, 4), X)
+    >>> bool(np.allclose(got, direct, rtol=0, atol=1e-13))
+    True
+    """
+    (N, c), L, (nb, k) = X.shape, head.shape[0], tail.shape
+    Xp = np.zeros((nb * L, c))
+    Xp[:N] = X
+    Xp = Xp.reshape(nb, L, c).transpose(1, 0, 2).reshape(L, nb * c)
+    S = head.T @ Xp  # (2 modes, blocks * c): real and imaginary parts
+    S = (S[:k] + 1j * S[k:]).reshape(k, nb, c)
+    return np.einsum("bi,ibc->ic", tail, S)
 
 
 def _modal_convolve(
     lam: NDArray, WB: NDArray, z0: NDArray, CV: NDArray, u: FloatArray, h: float
 ) -> tuple[FloatArray, NDArray]:
-    """:func:`_modal_project` on a uniform grid by impulse-response convolution."""
+    """:func:`_modal_project` on a uniform grid by impulse-response convolution.
+
+    ``y[k] = free[k] + sum_j Hs[k-j] u[j] - H1[k] u[0]`` (``k >= 1``) with the FOH Markov
+    parameters ``H0[l] = Re sum_i a^l c0_i g_i`` and ``H1[l] = Re sum_i a^l c1_i g_i``
+    (``g_i = CV_i b_i``), ``Hs[l] = H0[l-1] + H1[l] = Re sum_i a^(l-1) (c0 + a c1) g_i``:
+    the free response less ``H1 u[0]`` and ``Hs`` are ``p + p m`` sums of mode powers
+    (:func:`_power_sums`), formed in blocks of modes.
+    """
     N, m = u.shape
     p = CV.shape[0]
-    z = lam * h
-    p1, p2 = phi12(z)
-    c0 = h * (p1 - p2)
-    c1 = h * p2
-    free = np.zeros((N, p))
-    H0 = np.zeros((N, p, m))
-    H1 = np.zeros((N, p, m))
-    z_end = np.empty(lam.size, dtype=complex)
-    ur = np.ascontiguousarray(np.hstack((u[N - 2 :: -1], u[N - 1 : 0 : -1])))
-    nb = max(1, _BLOCK_ELEMENTS // (2 * N))
+    a = np.exp(lam * h)
+    p1, p2 = phi12(lam * h)
+    c0, c1 = h * (p1 - p2), h * p2
+    g = CV.T[:, :, None] * WB[:, None, :]  # (modes, p, m)
+    g1 = g * c1[:, None, None]
+    free = CV.T * z0[:, None] - g1 @ u[0]  # (modes, p)
+    gs = ((c0 + a * c1)[:, None, None] * g).reshape(lam.size, p * m)
+    out = np.zeros((N, p))
+    Hs = np.zeros((N, p * m))
+    Hs[0] = g1.real.sum(axis=0).reshape(p * m)  # H1[0]
+    # z[N-1] = a^(N-1) z0 + sum_j a^(N-2-j) (c0 b.u[j] + c1 b.u[j+1])
+    ur = np.hstack((u[N - 2 :: -1], u[N - 1 : 0 : -1]))  # rows l: u[N-2-l], u[N-1-l]
+    q = np.empty((lam.size, 2 * m), dtype=complex)
+    # blocks of L samples with L ~ sqrt(N c): the powers' heads (L x modes) and the
+    # weights scaled by their tails (N / L x c per mode) are of a size; modes in chunks
+    # of about _BLOCK_ELEMENTS floats (few and large matrix products)
+    L = max(1, int(np.sqrt(N * (p + p * m))))
+    per_mode = 2 * L + (N // L + 1) * (2 + 4 * (p + p * m) + 8 * m)
+    nb = max(1, _BLOCK_ELEMENTS // per_mode)
     for s in range(0, lam.size, nb):
         sl = slice(s, s + nb)
-        Pw = _mode_powers(lam[sl], h, N)
-        k = Pw.shape[1]
-        # one complex GEMM for the free response and both Markov sequences
-        G = np.empty((k, p + 2 * p * m), dtype=complex)
-        G[:, :p] = (CV[:, sl] * z0[sl][None, :]).T
-        G[:, p : p + p * m] = (CV[:, sl, None] * (c0[sl, None] * WB[sl])[None]).transpose(
-            1, 0, 2).reshape(k, p * m)
-        G[:, p + p * m :] = (CV[:, sl, None] * (c1[sl, None] * WB[sl])[None]).transpose(
-            1, 0, 2).reshape(k, p * m)
-        R = (Pw @ G).real
-        free += R[:, :p]
-        H0 += R[:, p : p + p * m].reshape(N, p, m)
-        H1 += R[:, p + p * m :].reshape(N, p, m)
-        # z[N-1] = a^(N-1) z0 + sum_j a^(N-2-j) (c0 b.u[j] + c1 b.u[j+1])
-        q = Pw[: N - 1].T @ ur  # (block, 2m): sums of a^l u[N-2-l] and a^l u[N-1-l]
-        z_end[sl] = (Pw[N - 1] * z0[sl] + c0[sl] * np.sum(q[:, :m] * WB[sl], axis=1)
-                     + c1[sl] * np.sum(q[:, m:] * WB[sl], axis=1))
-    out = free
+        head, tail = _power_blocks(lam[sl], h, N, L)
+        R = _power_sums(head, tail, np.hstack((free[sl], gs[sl])), N)
+        out += R[:, :p]
+        Hs[1:] += R[: N - 1, p:]
+        q[sl] = _power_contract(head, tail, ur)
+    out[0] += (g1.real.sum(axis=0) @ u[0])
+    z_end = (np.exp(lam * h * (N - 1)) * z0 + c0 * np.sum(q[:, :m] * WB, axis=1)
+             + c1 * np.sum(q[:, m:] * WB, axis=1))
     conv = np.convolve if N <= _DIRECT_CONV_MAX else _fft_convolve
-    # y[k] += sum_j H0[k-1-j] u[j] + H1[k-j] u[j] - H1[k] u[0]: one kernel
-    # Hs[l] = H0[l-1] + H1[l] per channel.
-    Hs = H1.copy()
-    Hs[1:] += H0[:-1]
     for i in range(p):
         for j in range(m):
-            out[1:, i] += conv(Hs[:, i, j], u[:, j])[1:N] - H1[1:, i, j] * u[0, j]
+            out[1:, i] += conv(Hs[:, i * m + j], u[:, j])[1:N]
     return out, z_end
 
 
