@@ -90,3 +90,25 @@ def test_the_ladder_response_matches_the_closed_form(monkeypatch, blocked_from):
     assert r.engine == "classical"
     ref = _closed_form(n, r.t)
     assert np.max(np.abs(r.y - ref)) < 1e-10 * np.max(np.abs(ref))
+
+
+def test_rows_of_a_graded_chain_match_dense_eigh():
+    # Springs and masses graded by 2 %: no closed form; numpy's dense eigh is the reference
+    # for the modes the recurrence from row 0 follows well (the low ones carry the response).
+    n = 600
+    x = np.linspace(0.0, 1.0, n)
+    k, m = 1 + 0.02 * np.sin(3 * x), 1 + 0.02 * x
+    a = np.zeros(n)
+    a[:-1] += k[:-1]
+    a[1:] += k[:-1]
+    a[-1] += k[-1]
+    a, b = a / m, -k[:-1] / np.sqrt(m[:-1] * m[1:])
+    kappa, V = np.linalg.eigh(np.diag(a) + np.diag(b, 1) + np.diag(b, -1))
+    rows = np.array([0, 5, n - 1])
+    Z, residual, newton = banded._sweep(a, b, kappa, rows, derivative=True)
+    good = residual < 1e-12 * 4
+    assert good[:100].all() and good.sum() > n // 2
+    err = np.abs(Z * np.sign(Z[0] * V[0])[None, :] - V[rows])
+    assert np.max(err[:, good]) < 1e-10
+    # dense eigh is ~eps ||T|| from each eigenvalue: the Newton step is of that size
+    assert np.max(np.abs(newton[:100])) < 1e-13 * 4

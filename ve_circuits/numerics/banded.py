@@ -678,68 +678,73 @@ def _sweep(a: FloatArray, b: FloatArray, lam: FloatArray, rows: NDArray[np.intp]
     """Rows ``rows`` of the unit eigenvectors of the tridiagonal ``(a, b)`` for eigenvalues
     ``lam``, by the recurrence from row 0 down, with the residual of the last row.
 
-    The recurrence runs on the differences ``e_i = z_(i+1) - z_i`` and the row sums
-    ``g_i = a_i + b_(i-1) + b_i`` (the form of a spring chain: ``-b_i e_i = -b_(i-1)
-    e_(i-1) + (g_i - lam) z_i``), which keeps a low mode's small eigenvalue in every
-    step instead of losing it in ``2 z_i - z_(i-1)`` (that lost ~1e-8 of the component
-    at 10,000 modes); the vectors are rescaled as they grow, normalised at the end.
-    Returns ``(Z, residual, newton)``: ``Z`` shape (len(rows), q), the last row's
-    residual of each unit vector, and with ``derivative`` the Newton step
-    ``f / f'`` of that residual as a function of ``lam`` (else None).
+    The recurrence runs on the spring forces ``f_i = -b_i (z_(i+1) - z_i)`` and the row
+    sums ``g_i = a_i + b_(i-1) + b_i`` (the form of a spring chain: ``f_i = f_(i-1) +
+    (g_i - lam) z_i``, then ``z_(i+1) = z_i - f_i / b_i``), which keeps a low mode's small
+    eigenvalue in every step instead of losing it in ``2 z_i - z_(i-1)`` (that lost ~1e-8
+    of the component at 10,000 modes); the vectors are rescaled as they grow (every
+    :data:`_RESCALE_EVERY` rows, where the squares of those rows join the norms in one
+    product), normalised at the end.  Returns ``(Z, residual, newton)``: ``Z`` shape
+    (len(rows), q), the last row's residual of each unit vector, and with ``derivative``
+    the Newton step ``f / f'`` of that residual as a function of ``lam`` (else None).
     """
     n, q = a.size, lam.size
-    cm = -np.concatenate(([0.0], b))  # -b_(i-1)
-    cp = -b  # -b_i
-    g = a - cm - np.concatenate((cp, [0.0]))  # row sums: a_i + b_(i-1) + b_i
-    ratio, inv, gl = (cm[:-1] / cp).tolist(), (1.0 / cp).tolist(), g.tolist()
+    g = a + np.concatenate(([0.0], b)) + np.concatenate((b, [0.0]))  # row sums
+    inv, gl = (-1.0 / b).tolist(), g.tolist()
     where = {int(r): k for k, r in enumerate(rows)}
-    x, e, tmp = np.ones(q), np.zeros(q), np.empty(q)
-    dx, de = (np.zeros(q), np.zeros(q)) if derivative else (None, None)
-    ss, logf = np.ones(q), np.zeros(q)
+    R = _RESCALE_EVERY
+    buf = np.empty((R, q))  # the last rows of z, for their squares
+    buf[0] = 1.0
+    f, tmp = np.zeros(q), np.empty(q)
+    dz, df = (np.zeros(q), np.zeros(q)) if derivative else (None, None)
+    ss, logf = np.zeros(q), np.zeros(q)
     Z, Zlog = np.zeros((rows.size, q)), np.zeros((rows.size, q))
     if 0 in where:
         Z[where[0]] = 1.0
     for i in range(n - 1):
-        if derivative:  # d/dlam of the recurrence, before x and e move on
-            de *= ratio[i]
+        x = buf[i % R]
+        if derivative:  # d/dlam of the recurrence, before z and f move on
             np.subtract(gl[i], lam, out=tmp)
-            tmp *= dx
+            tmp *= dz
             tmp -= x
-            tmp *= inv[i]
-            de += tmp
-            dx += de
+            df += tmp
+            np.multiply(df, inv[i], out=tmp)
+            dz += tmp
         np.subtract(gl[i], lam, out=tmp)
         tmp *= x
-        tmp *= inv[i]
-        e *= ratio[i]
-        e += tmp
-        x += e
-        np.multiply(x, x, out=tmp)
-        ss += tmp
-        if i % _RESCALE_EVERY == _RESCALE_EVERY - 1:
-            big = np.maximum(np.abs(x), np.abs(e))
+        f += tmp
+        np.multiply(f, inv[i], out=tmp)
+        if i % R == R - 1:
+            ss += np.einsum("ij,ij->j", buf, buf)
+            x = buf[0]
+        np.add(buf[i % R], tmp, out=x if i % R == R - 1 else buf[i % R + 1])
+        if i % R == R - 1:
+            big = np.maximum(np.abs(x), np.abs(f))
             if np.any(big > 1e100):
-                f = np.where(big > 1e100, 1.0 / big, 1.0)
-                x *= f
-                e *= f
-                ss *= f * f
-                logf += np.log(f)
+                s = np.where(big > 1e100, 1.0 / big, 1.0)
+                x *= s
+                f *= s
+                ss *= s * s
+                logf += np.log(s)
                 if derivative:
-                    dx *= f
-                    de *= f
+                    dz *= s
+                    df *= s
         k = where.get(i + 1)
         if k is not None:
-            Z[k], Zlog[k] = x, logf
+            Z[k], Zlog[k] = buf[(i + 1) % R], logf
+    last = (n - 1) % R
+    ss += np.einsum("ij,ij->j", buf[: last + 1], buf[: last + 1])
+    x = buf[last]
     norm = np.sqrt(ss)
-    last = cm[n - 1] * e + (g[n - 1] - lam) * x  # row n-1: -b e_(n-2) + (g - lam) z = 0
+    res = f + (g[n - 1] - lam) * x  # row n-1: f_(n-2) + (g - lam) z = 0
     newton = None
     if derivative:
-        slope = cm[n - 1] * de + (g[n - 1] - lam) * dx - x
+        slope = df + (g[n - 1] - lam) * dz - x
         with np.errstate(divide="ignore", invalid="ignore"):
-            newton = np.where(slope != 0, last / slope, 0.0)
+            newton = np.where(slope != 0, res / slope, 0.0)
     with np.errstate(under="ignore"):
         Z *= np.exp(logf[None, :] - Zlog) / norm[None, :]
-    return Z, np.abs(last) / norm, newton
+    return Z, np.abs(res) / norm, newton
 
 
 def _refined(a: FloatArray, b: FloatArray, kappa: FloatArray) -> FloatArray:
@@ -804,17 +809,17 @@ def chain_rows(a: FloatArray, b: FloatArray, kappa: FloatArray, rows: NDArray[np
     rows = np.asarray(rows, dtype=np.intp)
     scale = float(np.max(np.abs(a)) + 2 * np.max(np.abs(b)))
     Z = np.empty((rows.size, kappa.size))
-    worst = 0.0
+    res = np.empty(kappa.size)
     for lo in range(0, kappa.size, _SWEEP_WIDTH):
-        lam = kappa[lo:lo + _SWEEP_WIDTH]
-        Zd, rd, _ = _sweep(a, b, lam, rows)
-        redo = np.flatnonzero(rd > _GOOD_RESIDUAL * scale)  # followed badly from row 0
-        if redo.size:
-            Zu, ru, _ = _sweep(a[::-1].copy(), b[::-1].copy(), lam[redo], a.size - 1 - rows)
-            up = ru < rd[redo]
-            Zd[:, redo[up]], rd[redo[up]] = Zu[:, up], ru[up]
-        Z[:, lo:lo + lam.size] = Zd
-        worst = max(worst, float(np.max(rd, initial=0.0)))
+        hi = min(kappa.size, lo + _SWEEP_WIDTH)
+        Z[:, lo:hi], res[lo:hi], _ = _sweep(a, b, kappa[lo:hi], rows)
+    redo = np.flatnonzero(res > _GOOD_RESIDUAL * scale)  # followed badly from row 0
+    for lo in range(0, redo.size, _SWEEP_WIDTH):  # those from row n-1 up, in one sweep
+        idx = redo[lo:lo + _SWEEP_WIDTH]
+        Zu, ru, _ = _sweep(a[::-1].copy(), b[::-1].copy(), kappa[idx], a.size - 1 - rows)
+        up = ru < res[idx]
+        Z[:, idx[up]], res[idx[up]] = Zu[:, up], ru[up]
+    worst = float(np.max(res, initial=0.0))
     if not worst <= 1e-8 * scale:
         return None
     return Z, kappa, worst / scale
