@@ -117,3 +117,16 @@ def test_simulate_of_a_plain_netlist_writes_what_the_full_parser_gives(tmp_path)
                               capture_output=True, text=True, timeout=120, check=True)
         runs.append(done.stdout)
     assert runs[0] == runs[1] and runs[0].count("\n") == 1002
+
+
+def test_what_one_line_allowed_is_checked_again_for_another_kind():
+    # parse_plain remembers the kinds, nodes and values it has read (a generated netlist
+    # repeats them); a zero is a dashpot's value but not a spring's, and a node or value
+    # refused once is refused on every line, wherever it comes
+    assert _same("M1 a 1\nD1 a 0 0\nK1 a 0 1\nF1 a 0 1")
+    assert parse_plain("M1 a 1\nD1 a 0 0\nK1 a 0 0\nF1 a 0 1") is None
+    with pytest.raises(VeCircuitsError, match=r":3: .*stiffness k must be positive"):
+        parse_netlist("M1 a 1\nD1 a 0 0\nK1 a 0 0\nF1 a 0 1")
+    assert _same("M1 a 1\nd1 a 0 1\nD2 a 0 1\nk1 a 0 1\nK2 a GND 2\nF1 a gnd 1")
+    assert parse_plain("M1 a 1\nK1 a 0 1\nK2 a b 1\nM2 b 1\nK3 b a+ 1\nF1 a 0 1") is None
+    assert parse_plain("M1 a 1\nK1 a 0 1\nK2 a 0 1M\nF1 a 0 1") is None

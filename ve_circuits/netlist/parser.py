@@ -1692,33 +1692,69 @@ def _plain_directives(lines: list[tuple[int, str, str]]
     return title, params
 
 
-def _plain_element(body: str, location: Location, params: Mapping[str, Fraction]
-                   ) -> Element | None:
+_PLAIN_REFUSED = re.compile(r"[()=']")  # a waveform, an expression or an option
+
+
+@dataclass
+class _PlainMemo:
+    """What :func:`_plain_element` found of the kinds, nodes and values of a netlist so
+    far (a generated netlist repeats them on every line): ``None`` for text it refuses."""
+
+    params: Mapping[str, Fraction]
+    kinds: dict[str, ElementKind | None] = field(default_factory=dict)
+    nodes: dict[str, str | None] = field(default_factory=dict)
+    values: dict[tuple[str, str], Fraction | None] = field(default_factory=dict)
+
+    def kind(self, name: str) -> ElementKind | None:
+        if name[:2] not in self.kinds:
+            kind = kind_of_name(Domain.MECHANICAL, name)
+            self.kinds[name[:2]] = kind if (kind is not None
+                                             and kind.domain is Domain.MECHANICAL
+                                             and kind.role in _PLAIN_ROLES) else None
+        return self.kinds[name[:2]]
+
+    def node(self, text: str) -> str | None:
+        if text not in self.nodes:
+            self.nodes[text] = None if not _NODE_RE.fullmatch(text) else (
+                FRAME if text.lower() in _FRAME_ALIASES else text.lower())
+        return self.nodes[text]
+
+    def value(self, name: str, kind: ElementKind, text: str) -> Fraction | None:
+        """The value of an element ``name`` of ``kind``, or None (not plain, or one the
+        full parser refuses at the line); the kind follows from the name's first two
+        letters (:meth:`kind`)."""
+        key = (name[:2], text)
+        if key not in self.values:
+            value = _plain_value(text, self.params)
+            if value is not None and not kind.is_source and kind.positive and not (
+                    value > 0 or (kind.zero_allowed and value == 0)):
+                value = None
+            self.values[key] = value
+        return self.values[key]
+
+
+def _plain_element(body: str, location: Location, memo: _PlainMemo) -> Element | None:
     """One element line of a plain netlist, as the full parser reads it, or None."""
     fields = body.split()
     name = fields[0]
-    kind = kind_of_name(Domain.MECHANICAL, name) if _NAME_RE.fullmatch(name) else None
-    if kind is None or kind.domain is not Domain.MECHANICAL or kind.role not in _PLAIN_ROLES:
+    kind = memo.kind(name) if _NAME_RE.fullmatch(name) else None
+    if kind is None:
         return None
     # no waveform, expression or option; braces only around the whole value ({k})
-    if any(ch in body for ch in "()='") or body.count("{") + body.count("}") not in (0, 2):
+    if _PLAIN_REFUSED.search(body) or body.count("{") + body.count("}") not in (0, 2):
         return None
-    nodes_text = fields[1:-1]
-    if not all(_NODE_RE.fullmatch(n) for n in nodes_text):
+    nodes = tuple(memo.node(n) for n in fields[1:-1])
+    if None in nodes:
         return None
-    nodes = tuple(FRAME if n.lower() in _FRAME_ALIASES else n.lower() for n in nodes_text)
     if kind.grounded:  # 'M1 top m' or 'M1 top 0 m' (the nodes kept as written)
         if not 1 <= len(nodes) <= 2 or nodes[0] == FRAME or (len(nodes) == 2
                                                               and nodes[1] != FRAME):
             return None
     elif len(nodes) != 2 or nodes[0] == nodes[1]:
         return None
-    value = _plain_value(fields[-1], params)
+    value = memo.value(name, kind, fields[-1])
     if value is None:
-        return None
-    if not kind.is_source and kind.positive and not (value > 0 or (kind.zero_allowed
-                                                                   and value == 0)):
-        return None  # the full parser says what is wrong, at the line
+        return None  # not plain, or refused: the full parser says what is wrong, at the line
     source = SourceSpec("DC", (value,)) if kind.is_source else None
     return Element(name.upper(), kind, nodes, value, location, source)
 
@@ -1753,10 +1789,11 @@ def parse_plain(text: str, *, source: str = "<string>") -> Netlist | None:
         return None
     title, params = directives
     elements: list[Element] = []
+    memo = _PlainMemo(params)
     for number, raw, body in lines:
         if body.startswith("."):
             continue
-        element = _plain_element(body, Location(source, number, raw), params)
+        element = _plain_element(body, Location(source, number, raw), memo)
         if element is None or len(elements) >= MAX_ELEMENTS:
             return None
         elements.append(element)
