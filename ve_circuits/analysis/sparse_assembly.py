@@ -8,6 +8,14 @@ values) and stores ``A``, ``B``, ``C`` and the input shift as CSR matrices
 (``D`` and its derivatives stay dense: outputs x inputs).  Memory and time
 follow the number of elements, not ``n^2``.
 
+A grounded-mass network (a mass on every node; springs, dashpots and force
+sources; no spring loop and no conserved momentum: a rod-string ladder) skips
+the normal-tree algebra: its states are the node velocities (masses in order)
+and the spring forces (springs in order), and ``A``, ``B`` and ``C`` come from
+the elements' node indices and values as arrays, one COO build each -- the
+same states, names and values as the general path (tests/analysis/
+test_direct_assembly.py checks them against the dense assembly).
+
 Examples
 --------
 >>> from ve_circuits.netlist.parser import parse_netlist
@@ -20,6 +28,7 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -32,10 +41,15 @@ from ve_circuits.analysis.statespace import (
     assembly_rows,
     default_outputs,
     derivative_name,
+    state_label,
     trim_derivatives,
 )
 from ve_circuits.checks import check_call
-from ve_circuits.netlist.parser import Netlist
+from ve_circuits.netlist.elements import Domain, Role
+from ve_circuits.netlist.outputs import Output, parse_output
+from ve_circuits.netlist.parser import FRAME, Element, Netlist
+from ve_circuits.netlist.plain import value_float
+from ve_circuits.netlist.topology import UnionFind
 
 __all__ = ["sparse_state_space"]
 
@@ -120,6 +134,182 @@ def _definitions(names: list[tuple[str, str]], shifted: list, inputs: list[str]
     return tuple(states), tuple(definitions)
 
 
+# ---------------------------------------------------------------------------
+# grounded-mass networks (a mass on every node): the matrices straight from the elements
+# ---------------------------------------------------------------------------
+
+_DIRECT_LETTERS = {"M": Role.A_STORE, "K": Role.T_STORE, "D": Role.DISSIPATOR,
+                   "F": Role.T_SOURCE}
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """A network of masses (one on every node), springs, dashpots and force sources as
+    arrays: node indices (``-1`` the frame; a node's index is its mass's state) and values.
+    """
+
+    masses: list[Element]
+    springs: list[Element]
+    dashpots: list[Element]
+    inputs: list[Element]
+    m: np.ndarray
+    k: np.ndarray
+    c: np.ndarray
+    ends: dict[str, np.ndarray]  # "K", "D", "F": (2, count) node indices
+    index: dict[str, int]
+
+
+def _direct_parts(netlist: Netlist) -> _Parts | None:
+    """The arrays of a grounded-mass network, or None for any other (the general path)."""
+    if netlist.domain is not Domain.MECHANICAL:
+        return None
+    groups: dict[str, list[Element]] = {"M": [], "K": [], "D": [], "F": []}
+    for e in netlist.elements:
+        kind = e.kind
+        if (kind.prefix or _DIRECT_LETTERS.get(kind.letter) is not e.role
+                or kind.domain is not Domain.MECHANICAL or (kind.is_source and e.source is None)):
+            return None
+        groups[kind.letter].append(e)
+    masses = groups["M"]
+    index = {e.a: i for i, e in enumerate(masses)}
+    if (len(index) != len(masses) or FRAME in index or any(e.b != FRAME for e in masses)
+            or len(index) != len(netlist.nodes) - (FRAME in netlist.nodes)):
+        return None  # two masses on a node (a dependent store), or a node with none
+    values = {key: np.array([value_float(e.value) for e in groups[key]], dtype=float)
+              for key in "MKD"}
+    if np.any(values["D"] == 0) or not all(np.all(np.isfinite(v)) for v in values.values()):
+        return None  # a zero dashpot is left out of the network: the general path
+    index[FRAME] = -1
+    ends = {key: np.array([[index[e.a] for e in groups[key]], [index[e.b] for e in groups[key]]],
+                          dtype=np.intp).reshape(2, -1) for key in "KDF"}
+    return _Parts(masses, groups["K"], groups["D"], groups["F"], values["M"], values["K"],
+                  values["D"], ends, index)
+
+
+def _direct_matrices(parts: _Parts) -> tuple[sps.csr_matrix, sps.csr_matrix]:
+    """``A`` and ``B`` of a grounded-mass network in one COO build each: states ``v`` of
+    the nodes (masses in order), then ``f = k (x_a - x_b)`` of the springs (in order);
+    ``m_i v_i' = sum of the forces on node i``, ``f' = k (v_a - v_b)``."""
+    nm, nk = parts.m.size, parts.k.size
+    ka, kb = parts.ends["K"]
+    da, db = parts.ends["D"]
+    fa, fb = parts.ends["F"]
+    springs = nm + np.arange(nk)
+    rows, cols, vals = [], [], []
+
+    def put(r, c, v, keep):  # entries off the frame only
+        rows.append(r[keep])
+        cols.append(c[keep])
+        vals.append(np.broadcast_to(v, r.shape)[keep])
+
+    inv_m = np.concatenate((1.0 / parts.m, [0.0]))  # index -1: the frame
+    put(ka, springs, -inv_m[ka], ka >= 0)  # a spring pulls node a back by f ...
+    put(kb, springs, inv_m[kb], kb >= 0)  # ... and node b on by f
+    put(springs, ka, parts.k, ka >= 0)
+    put(springs, kb, -parts.k, kb >= 0)
+    for p, q in ((da, db), (db, da)):  # the dashpot's force c (v_p - v_q) on node p
+        put(p, p, -parts.c * inv_m[p], p >= 0)
+        put(p, q, parts.c * inv_m[p], (p >= 0) & (q >= 0))
+    n = nm + nk
+    A = sps.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                       shape=(n, n)).tocsr()
+    j = np.arange(fa.size)
+    keep_a, keep_b = fa >= 0, fb >= 0  # a force source pushes node a, pulls node b
+    B = sps.coo_matrix((np.concatenate((inv_m[fa][keep_a], -inv_m[fb][keep_b])),
+                        (np.concatenate((fa[keep_a], fb[keep_b])),
+                         np.concatenate((j[keep_a], j[keep_b])))), shape=(n, fa.size)).tocsr()
+    return A, B
+
+
+def _spring_forest(parts: _Parts) -> dict[int, tuple[int, int, float]] | None:
+    """For every node joined to the frame by springs, ``(parent, spring, sign)`` with
+    ``x(node) - x(parent) = sign f_spring / k_spring`` (a spanning tree from the frame);
+    None when the springs close a loop (the general path finds the conserved stretch)."""
+    ka, kb = parts.ends["K"]
+    forest = UnionFind()
+    adjacency: dict[int, list[tuple[int, int, float]]] = {}
+    for j, (a, b) in enumerate(zip(ka.tolist(), kb.tolist(), strict=True)):
+        if forest[a] == forest[b]:
+            return None
+        forest.union(a, b)
+        adjacency.setdefault(a, []).append((b, j, -1.0))  # x(b) - x(a) = -f / k
+        adjacency.setdefault(b, []).append((a, j, 1.0))
+    parent: dict[int, tuple[int, int, float]] = {-1: (-1, -1, 0.0)}
+    stack = [-1]
+    while stack:
+        here = stack.pop()
+        for there, j, sign in adjacency.get(here, []):
+            if there not in parent:
+                parent[there] = (here, j, sign)
+                stack.append(there)
+    return parent
+
+
+def _direct_output(out: Output, parts: _Parts, A: sps.csr_matrix, B: sps.csr_matrix,
+                   parent: dict | None) -> tuple[np.ndarray, np.ndarray] | None:
+    """The row of ``C`` and of ``D`` of one output, or None (not one this path writes)."""
+    n, m = A.shape[0], B.shape[1]
+    row, d = np.zeros(n), np.zeros(m)
+    index = parts.index
+    if out.variable == "through":
+        name = out.element
+        j = next((i for i, e in enumerate(parts.springs) if e.name == name), None)
+        if j is not None and out.order == 0:
+            row[parts.m.size + j] = 1.0
+            return row, d
+        j = next((i for i, e in enumerate(parts.dashpots) if e.name == name), None)
+        if j is None or out.order != 0:
+            return None
+        for node, sign in zip(parts.ends["D"][:, j].tolist(), (1.0, -1.0), strict=True):
+            if node >= 0:  # c (v_a - v_b)
+                row[node] += sign * parts.c[j]
+        return row, d
+    a, b = index.get(out.a), index.get(out.b)
+    if a is None or b is None:
+        return None
+    if out.order in (0, 1):
+        for node, sign in ((a, 1.0), (b, -1.0)):
+            if node >= 0:
+                if out.order == 0:
+                    row[node] += sign
+                else:  # the acceleration: that node's row of A and B
+                    row += sign * A.getrow(node).toarray().ravel()
+                    d += sign * B.getrow(node).toarray().ravel()
+        return row, d
+    if parent is None or a not in parent or b not in parent:
+        return None  # no spring path: the general path integrates the velocity
+    for node, sign in ((a, 1.0), (b, -1.0)):
+        while node != -1:
+            node, j, s = parent[node]
+            row[parts.m.size + j] += sign * s / parts.k[j]
+    return row, d
+
+
+def _direct_state_space(netlist: Netlist, outputs: list[str]) -> NumericStateSpace | None:
+    """:func:`sparse_state_space` of a grounded-mass network (a mass on every node; springs,
+    dashpots and force sources; no spring loop, no conserved momentum), with the general
+    assembly's states, order, names and values; None for any other network or output."""
+    parts = _direct_parts(netlist)
+    if parts is None:
+        return None
+    parsed = [parse_output(o, netlist) for o in outputs]  # its errors, as the general path's
+    stores = parts.masses + parts.springs
+    if conservation_candidates(netlist, stores, [], len(stores)):
+        return None
+    parent = _spring_forest(parts)
+    A, B = _direct_matrices(parts)
+    rows = [_direct_output(out, parts, A, B, parent) for out in parsed]
+    if any(r is None for r in rows):
+        return None
+    p, (n, m) = len(rows), B.shape
+    C = sps.csr_matrix(np.array([r[0] for r in rows]).reshape(p, n))
+    D = np.array([r[1] for r in rows]).reshape(p, m)
+    names = [state_label(netlist, e) for e in stores]
+    return NumericStateSpace(A, B, C, D, (), tuple(nm for nm, _ in names),
+                             tuple(e.name for e in parts.inputs), tuple(o.name for o in parsed),
+                             tuple(meaning for _, meaning in names), ())
+
+
 @paused_gc
 def sparse_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                        values: Mapping[str, object] | None = None) -> NumericStateSpace:
@@ -142,6 +332,10 @@ def sparse_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None
     """
     outputs = check_call("sparse_state_space", netlist, outputs, values)
     netlist = netlist.numeric(values)
+    direct = _direct_state_space(netlist, list(outputs) if outputs is not None
+                                 else default_outputs(netlist))
+    if direct is not None:
+        return direct
     eqs = assembly_rows(netlist, list(outputs) if outputs is not None
                          else default_outputs(netlist), numeric=True)
     rows, out_rows = eqs.rows, eqs.out_rows

@@ -446,25 +446,38 @@ class _Assembly:
     # -- state names ----------------------------------------------------------
 
     def state_name(self, element: Element) -> tuple[str, str]:
-        mech = self.netlist.domain is Domain.MECHANICAL
-        if element.kind.accelerating:
-            return (f"v({element.name})", f"velocity v({element.a})-v({element.b}) imposed by "
-                    f"acceleration source {element.name} (its integral from rest) [m/s]")
-        if element.kind.domain is Domain.HYDRAULIC:
-            return _hydraulic_state_name(element)
-        if element.role is Role.A_STORE:
-            state = element.kind.across_state(element.name, element.a, element.b)
-            what = f"{element.kind.noun} {element.name}"
-            if mech and element.b == FRAME:
-                return state, f"velocity of node {element.a} ({what}) [m/s]"
-            if mech:
-                return state, f"velocity v({element.a})-v({element.b}) across {what} [m/s]"
-            return state, f"voltage across {element.name} [V]"
+        return state_label(self.netlist, element)
+
+
+def state_label(netlist: Netlist, element: Element) -> tuple[str, str]:
+    """The name and meaning of the state a store (or acceleration source) of ``netlist``
+    gives, as the assembly writes them.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 a 2\\nK1 a 0 5")
+    >>> [state_label(net, e) for e in net.elements]  # doctest: +NORMALIZE_WHITESPACE
+    [('v(a)', 'velocity of node a (mass M1) [m/s]'),
+     ('f(K1)', 'force of spring K1, 5*(x(a)-x(0)) [N]')]
+    """
+    mech = netlist.domain is Domain.MECHANICAL
+    if element.kind.accelerating:
+        return (f"v({element.name})", f"velocity v({element.a})-v({element.b}) imposed by "
+                f"acceleration source {element.name} (its integral from rest) [m/s]")
+    if element.kind.domain is Domain.HYDRAULIC:
+        return _hydraulic_state_name(element)
+    if element.role is Role.A_STORE:
+        state = element.kind.across_state(element.name, element.a, element.b)
+        what = f"{element.kind.noun} {element.name}"
+        if mech and element.b == FRAME:
+            return state, f"velocity of node {element.a} ({what}) [m/s]"
         if mech:
-            stiffness = value_text(element.value)
-            return f"f({element.name})", (f"force of spring {element.name}, "
-                                          f"{stiffness}*(x({element.a})-x({element.b})) [N]")
-        return f"i({element.name})", f"current through {element.name} [A]"
+            return state, f"velocity v({element.a})-v({element.b}) across {what} [m/s]"
+        return state, f"voltage across {element.name} [V]"
+    if mech:
+        stiffness = value_text(element.value)
+        return f"f({element.name})", (f"force of spring {element.name}, "
+                                      f"{stiffness}*(x({element.a})-x({element.b})) [N]")
+    return f"i({element.name})", f"current through {element.name} [A]"
 
 
 def _spring_cycles(springs: list[Element], displacements: list[Element]
