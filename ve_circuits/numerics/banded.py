@@ -665,7 +665,7 @@ END_ROWS_MAX = 32
 #: dense eigenvectors cost no more).
 END_ROWS_FROM = 256
 #: Eigenvalues per sweep of the recurrences (working arrays of this width).
-_SWEEP_WIDTH = 4096
+_SWEEP_WIDTH = 16_384
 #: Eigenvalues below this fraction of the largest are refined by one Newton step.
 _NEWTON_BELOW = 1e-2
 _RESCALE_EVERY = 16
