@@ -14,10 +14,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ve_circuits.timedomain.lti import (
+    _TILE,
     _modal_convolve,
     _power_blocks,
     _power_contract,
     _power_sums,
+    _tiled_matmul,
 )
 
 
@@ -93,3 +95,13 @@ def test_a_step_from_rest_on_one_mode_is_its_closed_form():
     exact = (np.expm1(np.outer(t, lam)) / lam).real.sum(axis=1)
     assert np.max(np.abs(y[:, 0] - exact)) <= 1e-13 * np.max(np.abs(exact))
     assert np.allclose(z_end, np.expm1(lam * t[-1]) / lam, rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("shape", [(1, 1, 1), (_TILE, _TILE, _TILE), (_TILE + 1, 3, 2 * _TILE - 1),
+                                   (200, 300, 130), (5, 1000, 7)])
+def test_tiled_products_equal_numpy_s(shape):
+    M, K, N = shape
+    rng = np.random.default_rng(M * K * N)
+    A, B = rng.normal(size=(M, K)), rng.normal(size=(K, N))
+    exact = np.abs(A) @ np.abs(B)  # the rounding bound's scale
+    assert np.all(np.abs(_tiled_matmul(A, B) - A @ B) <= 1e-14 * (exact + 1))

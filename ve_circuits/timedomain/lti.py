@@ -847,6 +847,35 @@ def _power_blocks(lam: NDArray, h: float, N: int, L: int) -> tuple[FloatArray, N
     return np.concatenate((head.real, head.imag), axis=1), tail
 
 
+# Side of the tiles of :func:`_tiled_matmul`: OpenBLAS runs a product of at most
+# 64^3 multiply-adds on one thread, larger ones on every core -- which on a loaded
+# machine spends 3-6x the CPU time (and more wall time) waiting for the other threads.
+_TILE = 64
+
+
+def _tiled_matmul(A: FloatArray, B: FloatArray) -> FloatArray:
+    """``A @ B`` as products of ``_TILE x _TILE`` tiles (a stack of them per BLAS call).
+
+    >>> A, B = np.arange(12.0).reshape(3, 4), np.arange(8.0).reshape(4, 2)
+    >>> bool(np.array_equal(_tiled_matmul(A, B), A @ B))
+    True
+    """
+    (M, K), N, T = A.shape, B.shape[1], _TILE
+    m, k, n = -(-M // T), -(-K // T), -(-N // T)
+    Ap = np.zeros((m * T, k * T))
+    Ap[:M, :K] = A
+    Bp = np.zeros((k * T, n * T))
+    Bp[:K, :N] = B
+    At = Ap.reshape(m, T, k, T)[:, None]  # At[i, 0, :, t]: tile (i, t) of A
+    Bt = Bp.reshape(k, T, n, T).transpose(0, 2, 1, 3)  # Bt[t, j]: tile (t, j) of B
+    out = np.zeros((m, n, T, T))
+    part = np.empty_like(out)
+    for t in range(k):
+        np.matmul(At[:, :, :, t], Bt[t][None], out=part)
+        out += part
+    return out.transpose(0, 2, 1, 3).reshape(m * T, n * T)[:M, :N]
+
+
 def _power_sums(head: FloatArray, tail: NDArray, G: NDArray, N: int) -> FloatArray:
     """``Re sum_i a_i^l G[i, c]`` for ``l < N`` from :func:`_power_blocks`, shape (N, c).
 
@@ -866,7 +895,7 @@ def _power_sums(head: FloatArray, tail: NDArray, G: NDArray, N: int) -> FloatArr
     Wc[:k] = W.real
     np.negative(W.imag, out=Wc[k:])
     del W
-    R = head @ Wc  # (L, blocks * c)
+    R = _tiled_matmul(head, Wc)  # (L, blocks * c)
     return R.reshape(L, nb, c).transpose(1, 0, 2).reshape(nb * L, c)[:N]
 
 
@@ -884,7 +913,7 @@ def _power_contract(head: FloatArray, tail: NDArray, X: FloatArray) -> NDArray:
     Xp = np.zeros((nb * L, c))
     Xp[:N] = X
     Xp = Xp.reshape(nb, L, c).transpose(1, 0, 2).reshape(L, nb * c)
-    S = head.T @ Xp  # (2 modes, blocks * c): real and imaginary parts
+    S = _tiled_matmul(head.T, Xp)  # (2 modes, blocks * c): real and imaginary parts
     S = (S[:k] + 1j * S[k:]).reshape(k, nb, c)
     return np.einsum("bi,ibc->ic", tail, S)
 
@@ -915,10 +944,11 @@ def _modal_convolve(
     # z[N-1] = a^(N-1) z0 + sum_j a^(N-2-j) (c0 b.u[j] + c1 b.u[j+1])
     ur = np.hstack((u[N - 2 :: -1], u[N - 1 : 0 : -1]))  # rows l: u[N-2-l], u[N-1-l]
     q = np.empty((lam.size, 2 * m), dtype=complex)
-    # blocks of L samples with L ~ sqrt(N c): the powers' heads (L x modes) and the
-    # weights scaled by their tails (N / L x c per mode) are of a size; modes in chunks
-    # of about _BLOCK_ELEMENTS floats (few and large matrix products)
+    # blocks of L ~ sqrt(N c) samples (a multiple of the products' tiles): the powers'
+    # heads (L x modes) and the weights scaled by their tails (N / L x c per mode) are of
+    # a size; modes in chunks of about _BLOCK_ELEMENTS floats
     L = max(1, int(np.sqrt(N * (p + p * m))))
+    L = L if L < _TILE else _TILE * round(L / _TILE)
     per_mode = 2 * L + (N // L + 1) * (2 + 4 * (p + p * m) + 8 * m)
     nb = max(1, _BLOCK_ELEMENTS // per_mode)
     for s in range(0, lam.size, nb):
