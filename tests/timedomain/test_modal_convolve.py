@@ -82,6 +82,7 @@ def test_convolution_equals_the_modes_stepped_one_by_one(seed, N, p, m):
     u = rng.normal(size=(N, m))
     y, z_end = _modal_convolve(lam, WB, z0, CV, u, h)
     y_ref, z_ref = _foh_recurrence(lam, WB, z0, CV, u, h)
+    z_end = z_end()  # the final modes are formed when asked for
     assert np.max(np.abs(y - y_ref)) <= 1e-12 * np.max(np.abs(y_ref))
     assert np.max(np.abs(z_end - z_ref)) <= 1e-12 * np.max(np.abs(z_ref))
 
@@ -94,7 +95,7 @@ def test_a_step_from_rest_on_one_mode_is_its_closed_form():
                                np.ones((N, 1)), h)
     exact = (np.expm1(np.outer(t, lam)) / lam).real.sum(axis=1)
     assert np.max(np.abs(y[:, 0] - exact)) <= 1e-13 * np.max(np.abs(exact))
-    assert np.allclose(z_end, np.expm1(lam * t[-1]) / lam, rtol=1e-12, atol=0)
+    assert np.allclose(z_end(), np.expm1(lam * t[-1]) / lam, rtol=1e-12, atol=0)
 
 
 @pytest.mark.parametrize("shape", [(1, 1, 1), (_TILE, _TILE, _TILE), (_TILE + 1, 3, 2 * _TILE - 1),

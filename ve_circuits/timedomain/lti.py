@@ -696,7 +696,7 @@ def classical_response(
     z0 = modes.Wx0
     if periodic:
         z0 = periodic_modal_start(modes.lam, modes.WB, t, u)
-    yx, z_end = _modal_project(modes.lam, modes.WB, z0, CV, u, reps, key)
+    yx, z_end = _modal_project(modes.lam, modes.WB, z0, CV, u, reps, key)  # z_end: a thunk
     y = yx + u @ D.T
     if np.any(D1):
         y += input_slopes(t, u, periodic=periodic) @ D1.T
@@ -710,7 +710,7 @@ def classical_response(
         return _modal_project(modes.lam, modes.WB, z0, V, u, reps, key)[0]
 
     def final() -> FloatArray:
-        return modes.state_of(z_end)  # no n x r basis: products with the eigenvectors
+        return modes.state_of(z_end())  # no n x r basis: products with the eigenvectors
 
     return LtiResponse(t, states, y, "classical", modes.cond, final)
 
@@ -781,7 +781,7 @@ def _exo_response(A, B, C, D, D1, t, u, x0) -> LtiResponse | None:
         return np.hstack((xp, w.real))
 
     def final() -> FloatArray:  # the plant's modes at t[-1] with their particular part
-        return np.concatenate((modes.state_of(z_end + Pm @ E[-1]), w[-1].real))
+        return np.concatenate((modes.state_of(z_end() + Pm @ E[-1]), w[-1].real))
 
     return LtiResponse(t, states, y, "classical", modes.cond * eigen[3], final)
 
@@ -794,8 +794,9 @@ def _modal_project(
     u: FloatArray,
     reps: FloatArray,
     key: NDArray[np.intp] | None,
-) -> tuple[FloatArray, NDArray]:
-    """``Re(CV z(t))`` for the complex scalar modes ``z``, and the final modes ``z[-1]``.
+) -> tuple[FloatArray, Callable[[], NDArray]]:
+    """``Re(CV z(t))`` for the complex scalar modes ``z``, and a function giving the final
+    modes ``z[-1]`` (formed when called: a run of one segment never needs them).
 
     On a uniform grid with few outputs the response is the free response
     plus the convolution of the input with the exact discrete impulse
@@ -818,7 +819,7 @@ def _modal_project(
         z_end[sl] = z[-1]
         _flush(z.real)
         out += (z @ CV[:, sl].T).real
-    return out, z_end
+    return out, lambda: z_end
 
 
 # The convolution form is used up to this many output-input channels p * m.
@@ -920,7 +921,7 @@ def _power_contract(head: FloatArray, tail: NDArray, X: FloatArray) -> NDArray:
 
 def _modal_convolve(
     lam: NDArray, WB: NDArray, z0: NDArray, CV: NDArray, u: FloatArray, h: float
-) -> tuple[FloatArray, NDArray]:
+) -> tuple[FloatArray, Callable[[], NDArray]]:
     """:func:`_modal_project` on a uniform grid by impulse-response convolution.
 
     ``y[k] = free[k] + sum_j Hs[k-j] u[j] - H1[k] u[0]`` (``k >= 1``) with the FOH Markov
@@ -942,8 +943,6 @@ def _modal_convolve(
     Hs = np.zeros((N, p * m))
     Hs[0] = g1.real.sum(axis=0).reshape(p * m)  # H1[0]
     # z[N-1] = a^(N-1) z0 + sum_j a^(N-2-j) (c0 b.u[j] + c1 b.u[j+1])
-    ur = np.hstack((u[N - 2 :: -1], u[N - 1 : 0 : -1]))  # rows l: u[N-2-l], u[N-1-l]
-    q = np.empty((lam.size, 2 * m), dtype=complex)
     # blocks of L ~ sqrt(N c) samples (a multiple of the products' tiles): the powers'
     # heads (L x modes) and the weights scaled by their tails (N / L x c per mode) are of
     # a size; modes in chunks of about _BLOCK_ELEMENTS floats
@@ -957,14 +956,23 @@ def _modal_convolve(
         R = _power_sums(head, tail, np.hstack((free[sl], gs[sl])), N)
         out += R[:, :p]
         Hs[1:] += R[: N - 1, p:]
-        q[sl] = _power_contract(head, tail, ur)
     out[0] += (g1.real.sum(axis=0) @ u[0])
-    z_end = (np.exp(lam * h * (N - 1)) * z0 + c0 * np.sum(q[:, :m] * WB, axis=1)
-             + c1 * np.sum(q[:, m:] * WB, axis=1))
     conv = np.convolve if N <= _DIRECT_CONV_MAX else _fft_convolve
     for i in range(p):
         for j in range(m):
             out[1:, i] += conv(Hs[:, i * m + j], u[:, j])[1:N]
+
+    ur = np.hstack((u[N - 2 :: -1], u[N - 1 : 0 : -1]))  # rows l: u[N-2-l], u[N-1-l]
+
+    def z_end() -> NDArray:
+        """``z[N-1] = a^(N-1) z0 + sum_j a^(N-2-j) (c0 b.u[j] + c1 b.u[j+1])``."""
+        q = np.empty((lam.size, 2 * m), dtype=complex)
+        for s in range(0, lam.size, nb):
+            sl = slice(s, s + nb)
+            q[sl] = _power_contract(*_power_blocks(lam[sl], h, N, L), ur)
+        return (np.exp(lam * h * (N - 1)) * z0 + c0 * np.sum(q[:, :m] * WB, axis=1)
+                + c1 * np.sum(q[:, m:] * WB, axis=1))
+
     return out, z_end
 
 
