@@ -13,6 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ve_circuits.netlist.parser import parse_netlist
 from ve_circuits.timedomain.lti import (
     _TILE,
     _modal_convolve,
@@ -106,3 +107,40 @@ def test_tiled_products_equal_numpy_s(shape):
     A, B = rng.normal(size=(M, K)), rng.normal(size=(K, N))
     exact = np.abs(A) @ np.abs(B)  # the rounding bound's scale
     assert np.all(np.abs(_tiled_matmul(A, B) - A @ B) <= 1e-14 * (exact + 1))
+
+
+def _ladder_step(n: int, t: np.ndarray) -> np.ndarray:
+    """x(n1), x(nN) of the frame-damped ladder (m = 1, k = 100, c = 0.5 to the frame) under a
+    unit step force on n1 from rest, from the uniform free-fixed chain's closed-form modes."""
+    th = (2 * np.arange(1, n + 1) - 1) * np.pi / (2 * (2 * n + 1))
+    kappa = 400.0 * np.sin(th) ** 2
+    u1 = np.sqrt(2 / (n + 0.5)) * np.cos(th)
+    un = np.sqrt(2 / (n + 0.5)) * np.cos((2 * n - 1) * th)
+    mu = np.sqrt((0.0625 - kappa).astype(complex))[None, :]
+    tt = np.maximum(t, 0.0)[:, None]
+    q = ((1 - np.exp(-0.25 * tt) * (np.cosh(mu * tt) + 0.25 * np.sinh(mu * tt) / mu))
+         / kappa[None, :]).real
+    return np.column_stack((q @ (u1 * u1), q @ (u1 * un)))
+
+
+def test_a_pulse_carries_the_final_modes_over_its_edge(monkeypatch):
+    # The force switches off at t = 2: the run is cut there, and the second segment starts
+    # from the first's final modes (formed on demand).  Reference: the step response minus
+    # the step response delayed by 2 s, each from the closed form.
+    from ve_circuits.netlist.parser import parse_plain
+    from ve_circuits.timedomain import lti
+    from ve_circuits.timedomain.timeresponse import simulate
+
+    n = 100
+    calls = []
+    convolve = lti._modal_convolve
+    monkeypatch.setattr(lti, "_modal_convolve", lambda *a: calls.append(1) or convolve(*a))
+    lines = [".param m=1 k=100 c=0.5", "F1 n1 0 PULSE(0 1 0 0 0 2 100)"]
+    lines += [f"M{i} n{i} m" for i in range(1, n + 1)]
+    lines += [f"K{i} n{i} n{i + 1} k" for i in range(1, n)] + [f"K{n} n{n} 0 k"]
+    lines += [f"D{i} n{i} 0 c" for i in range(1, n + 1)]
+    net = parse_plain("\n".join(lines)) or parse_netlist("\n".join(lines))
+    r = simulate(net, outputs=["x(n1)", f"x(n{n})"], t_end=5.0, dt=0.01)
+    assert r.engine == "classical" and len(calls) >= 2  # both segments by convolution
+    ref = _ladder_step(n, r.t) - _ladder_step(n, r.t - 2.0) * (r.t >= 2.0)[:, None]
+    assert np.max(np.abs(r.y - ref)) < 1e-10 * np.max(np.abs(ref))
