@@ -64,7 +64,7 @@ def _equal(direct, general) -> None:
     assert len(general.D_derivatives) == len(general.input_shift) == 0
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(grounded_networks())
 def test_direct_assembly_equals_the_normal_tree_one(case):
     text, outputs = case
@@ -96,6 +96,8 @@ def test_a_small_ladder_by_hand():
 
 @pytest.mark.parametrize("text, outputs", [
     ("M1 a 1\nM2 b 1\nK1 a b 1\nK2 a b 2\nK3 b 0 1\nF1 a 0 1", ["v(a)"]),  # a spring loop
+    ("M1 a 1\nK1 a 0 1\nF1 a 0 1\nM2 b 1\nM3 c 1\nK2 b c 1\nK3 b c 2\nD1 b 0 1",
+     ["v(a)"]),  # ... undriven, off the frame
     ("M1 a 1\nM2 b 1\nK1 a b 1\nD1 a 0 0\nK3 b 0 1\nF1 a 0 1", ["v(a)"]),  # a zero dashpot
     ("M1 a 1\nK1 a b 1\nK2 b 0 1\nF1 a 0 1", ["v(a)"]),  # a node without a mass
     ("M1 a 1\nM2 a 2\nK1 a 0 1\nF1 a 0 1", ["v(a)"]),  # two masses on a node
@@ -118,3 +120,42 @@ def test_bad_outputs_are_refused_as_the_general_path_refuses_them():
         sparse_state_space(net, outputs=["x(zz)"])
     with pytest.raises(TopologyError, match="dangling"):
         sparse_state_space(net, outputs=["v(c)"])
+
+
+@st.composite
+def mass_on_every_node(draw):
+    """A mass on each of 1-6 nodes and springs, dashpots and force sources anywhere: loops
+    of springs, floating parts and undriven parts included (direct or general path)."""
+    n = draw(st.integers(1, 6))
+    nodes = [f"n{i}" for i in range(1, n + 1)]
+    lines = [f"M{i} {node} {draw(st.integers(1, 9))}" for i, node in enumerate(nodes, 1)]
+    for j in range(draw(st.integers(0, 9))):
+        a = draw(st.sampled_from(nodes))
+        b = draw(st.sampled_from([x for x in [*nodes, "0"] if x != a]))
+        lines.append(f"{draw(st.sampled_from('KKDF'))}{j} {a} {b} {draw(st.integers(1, 9))}")
+    if not any(line[0] == "F" for line in lines):
+        lines.append(f"F99 {nodes[0]} 0 1")
+    touched = [x for line in lines for x in line.split()[1:3]]
+    outputs = [f"{q}({node})" for node in nodes for q in "xva" if touched.count(node) > 1]
+    outputs += [f"f({line.split()[0]})" for line in lines if line[0] in "KD"]
+    return "\n".join(draw(st.permutations(lines))), outputs
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mass_on_every_node())
+def test_sparse_assembly_of_a_mass_on_every_node_equals_the_dense_one(case):
+    text, outputs = case
+    net = parse_plain(text)
+    try:
+        general = numeric_state_space(net, outputs=outputs)
+    except (AnalysisError, TopologyError) as err:  # a network or output it cannot give
+        with pytest.raises(type(err)):
+            sparse_state_space(net, outputs=outputs)
+        return
+    sparse = sparse_state_space(net, outputs=outputs)
+    assert (sparse.states, sparse.inputs, sparse.outputs, sparse.state_definitions) == (
+        general.states, general.inputs, general.outputs, general.state_definitions)
+    for got, want in ((sparse.A, general.A), (sparse.B, general.B), (sparse.C, general.C)):
+        np.testing.assert_allclose(got.toarray(), want, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(sparse.D, general.D, rtol=1e-14, atol=1e-14)
+

@@ -246,7 +246,7 @@ def _spring_forest(parts: _Parts) -> dict[int, tuple[int, int, float]] | None:
 
 
 def _direct_output(out: Output, parts: _Parts, A: sps.csr_matrix, B: sps.csr_matrix,
-                   parent: dict | None) -> tuple[np.ndarray, np.ndarray] | None:
+                   parent: dict) -> tuple[np.ndarray, np.ndarray] | None:
     """The row of ``C`` and of ``D`` of one output, or None (not one this path writes)."""
     n, m = A.shape[0], B.shape[1]
     row, d = np.zeros(n), np.zeros(m)
@@ -276,7 +276,7 @@ def _direct_output(out: Output, parts: _Parts, A: sps.csr_matrix, B: sps.csr_mat
                     row += sign * A.getrow(node).toarray().ravel()
                     d += sign * B.getrow(node).toarray().ravel()
         return row, d
-    if parent is None or a not in parent or b not in parent:
+    if a not in parent or b not in parent:
         return None  # no spring path: the general path integrates the velocity
     for node, sign in ((a, 1.0), (b, -1.0)):
         while node != -1:
@@ -297,6 +297,8 @@ def _direct_state_space(netlist: Netlist, outputs: list[str]) -> NumericStateSpa
     if conservation_candidates(netlist, stores, [], len(stores)):
         return None
     parent = _spring_forest(parts)
+    if parent is None:  # a loop of springs (undriven): one of them is no state
+        return None
     A, B = _direct_matrices(parts)
     rows = [_direct_output(out, parts, A, B, parent) for out in parsed]
     if any(r is None for r in rows):
