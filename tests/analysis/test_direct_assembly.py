@@ -159,3 +159,15 @@ def test_sparse_assembly_of_a_mass_on_every_node_equals_the_dense_one(case):
         np.testing.assert_allclose(got.toarray(), want, rtol=1e-14, atol=1e-14)
     np.testing.assert_allclose(sparse.D, general.D, rtol=1e-14, atol=1e-14)
 
+
+
+def test_every_node_s_velocity_is_a_sparse_output_matrix():
+    # the default outputs (every node's velocity): C holds one entry a row, built sparse
+    n = 200
+    lines = ["F1 n1 0 1", *(f"M{i} n{i} 1" for i in range(1, n + 1)),
+             *(f"K{i} n{i} n{i + 1} 3" for i in range(1, n)), f"K{n} n{n} 0 3"]
+    net = parse_plain("\n".join(lines))
+    ss = sparse_state_space(net)
+    assert ss.outputs == tuple(f"v(n{i})" for i in range(1, n + 1))
+    assert sps.issparse(ss.C) and ss.C.nnz == n
+    assert np.array_equal(ss.C.toarray(), np.eye(n, 2 * n))

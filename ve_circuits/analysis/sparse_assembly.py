@@ -246,42 +246,47 @@ def _spring_forest(parts: _Parts) -> dict[int, tuple[int, int, float]] | None:
 
 
 def _direct_output(out: Output, parts: _Parts, A: sps.csr_matrix, B: sps.csr_matrix,
-                   parent: dict) -> tuple[np.ndarray, np.ndarray] | None:
-    """The row of ``C`` and of ``D`` of one output, or None (not one this path writes)."""
-    n, m = A.shape[0], B.shape[1]
-    row, d = np.zeros(n), np.zeros(m)
-    index = parts.index
+                   parent: dict) -> tuple[dict[int, float], np.ndarray] | None:
+    """The row of ``C`` (column -> value) and of ``D`` of one output, or None (not one this
+    path writes)."""
+    row: dict[int, float] = {}
+    d = np.zeros(B.shape[1])
+
+    def add(col: int, value: float) -> None:
+        row[col] = row.get(col, 0.0) + value
+
     if out.variable == "through":
         name = out.element
         j = next((i for i, e in enumerate(parts.springs) if e.name == name), None)
         if j is not None and out.order == 0:
-            row[parts.m.size + j] = 1.0
-            return row, d
+            return {parts.m.size + j: 1.0}, d
         j = next((i for i, e in enumerate(parts.dashpots) if e.name == name), None)
         if j is None or out.order != 0:
             return None
         for node, sign in zip(parts.ends["D"][:, j].tolist(), (1.0, -1.0), strict=True):
             if node >= 0:  # c (v_a - v_b)
-                row[node] += sign * parts.c[j]
+                add(node, sign * parts.c[j])
         return row, d
-    a, b = index.get(out.a), index.get(out.b)
+    a, b = parts.index.get(out.a), parts.index.get(out.b)
     if a is None or b is None:
         return None
     if out.order in (0, 1):
         for node, sign in ((a, 1.0), (b, -1.0)):
-            if node >= 0:
-                if out.order == 0:
-                    row[node] += sign
-                else:  # the acceleration: that node's row of A and B
-                    row += sign * A.getrow(node).toarray().ravel()
-                    d += sign * B.getrow(node).toarray().ravel()
+            if node >= 0 and out.order == 0:
+                add(node, sign)
+            elif node >= 0:  # the acceleration: that node's row of A and B
+                lo, hi = A.indptr[node], A.indptr[node + 1]
+                for col, value in zip(A.indices[lo:hi].tolist(), A.data[lo:hi].tolist(),
+                                      strict=True):
+                    add(col, sign * value)
+                d += sign * B.getrow(node).toarray().ravel()
         return row, d
     if a not in parent or b not in parent:
         return None  # no spring path: the general path integrates the velocity
     for node, sign in ((a, 1.0), (b, -1.0)):
         while node != -1:
             node, j, s = parent[node]
-            row[parts.m.size + j] += sign * s / parts.k[j]
+            add(parts.m.size + j, sign * s / parts.k[j])
     return row, d
 
 
@@ -304,7 +309,10 @@ def _direct_state_space(netlist: Netlist, outputs: list[str]) -> NumericStateSpa
     if any(r is None for r in rows):
         return None
     p, (n, m) = len(rows), B.shape
-    C = sps.csr_matrix(np.array([r[0] for r in rows]).reshape(p, n))
+    C = sps.coo_matrix(([v for r in rows for v in r[0].values()],
+                        ([i for i, r in enumerate(rows) for _ in r[0]],
+                         [c for r in rows for c in r[0]])), shape=(p, n)).tocsr()
+    C.eliminate_zeros()  # (a path's springs common to both ends: +s/k - s/k)
     D = np.array([r[1] for r in rows]).reshape(p, m)
     names = [state_label(netlist, e) for e in stores]
     return NumericStateSpace(A, B, C, D, (), tuple(nm for nm, _ in names),
