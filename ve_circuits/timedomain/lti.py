@@ -850,7 +850,7 @@ def _power_blocks(lam: NDArray, h: float, N: int, L: int) -> tuple[FloatArray, N
 
 # Side of the tiles of :func:`_tiled_matmul`: OpenBLAS runs a product of at most
 # 64^3 multiply-adds on one thread, larger ones on every core -- which on a loaded
-# machine spends 3-6x the CPU time (and more wall time) waiting for the other threads.
+# machine spent 2-6x the CPU time (and more wall time) waiting for the other threads.
 _TILE = 64
 
 
@@ -942,13 +942,13 @@ def _modal_convolve(
     out = np.zeros((N, p))
     Hs = np.zeros((N, p * m))
     Hs[0] = g1.real.sum(axis=0).reshape(p * m)  # H1[0]
-    # z[N-1] = a^(N-1) z0 + sum_j a^(N-2-j) (c0 b.u[j] + c1 b.u[j+1])
     # blocks of L ~ sqrt(N c) samples (a multiple of the products' tiles): the powers'
     # heads (L x modes) and the weights scaled by their tails (N / L x c per mode) are of
-    # a size; modes in chunks of about _BLOCK_ELEMENTS floats
+    # a size; modes in chunks of about _BLOCK_ELEMENTS floats (the weights complex, real
+    # and padded to the tiles: 6 floats a column and block)
     L = max(1, int(np.sqrt(N * (p + p * m))))
     L = L if L < _TILE else _TILE * round(L / _TILE)
-    per_mode = 2 * L + (N // L + 1) * (2 + 4 * (p + p * m) + 8 * m)
+    per_mode = 2 * L + (N // L + 1) * (2 + 6 * (p + p * m) + 8 * m)
     nb = max(1, _BLOCK_ELEMENTS // per_mode)
     for s in range(0, lam.size, nb):
         sl = slice(s, s + nb)
