@@ -46,7 +46,7 @@ import math
 from array import array
 from bisect import bisect_right
 from itertools import repeat
-from operator import mul
+from operator import add, attrgetter, mul, sub
 
 import numpy as np
 
@@ -60,6 +60,7 @@ _SLOW = 1e-3
 _TAYLOR = 7
 _CACHE = 256
 _PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
+_REAL = attrgetter("real")
 # a mode's eigen form is used when cond(V) of its balanced form is at most this
 _TRUST = 1e3
 
@@ -227,17 +228,21 @@ class _Piece:
             return
         x = self.x = z + nu0 + dnu if ramp else z + nu0
         self.end = self.base + self.off + form.horizon
-        K, D, lams, plen = form.K, form.D, form.lams, form.plen
+        K = form.K
         every = form.M.dot(x).tolist()
         n = K * (form.ng + form.nz)
         cc = list(map(complex, every[:n], every[n:2 * n])) if K else []
         pp = every[2 * n:]
-        # each guard: its exponentials (lam, c) and its polynomial, highest power first
-        self.g = g = [(list(zip(lams, cc[r * K:r * K + K], strict=True)),
-                       pp[r * D + plen[r] - 1:r * D - 1:-1] if r else pp[plen[0] - 1::-1])
-                      for r in range(form.ng)]
         self.s = (cc, pp)
-        self.single = (*g[0][0][0], g[0][1][0]) if form.single else None
+        if form.single:  # one guard of one exponential and a constant: no lists of terms
+            self.single, self.g = (form.lams[0], cc[0], pp[0]), None
+            return
+        self.single = None
+        # each guard: its exponentials (lam, c) and its polynomial, highest power first
+        D, lams, plen = form.D, form.lams, form.plen
+        self.g = [(list(zip(lams, cc[r * K:r * K + K], strict=True)),
+                   pp[r * D + plen[r] - 1:r * D - 1:-1] if r else pp[plen[0] - 1::-1])
+                  for r in range(form.ng)]
 
     def state(self, tau: float) -> list[float]:
         form = self.form
@@ -247,8 +252,11 @@ class _Piece:
         K, D = form.K, form.D
         out = []
         if K == 1:  # one exponential (one mode, or one conjugate pair)
-            e = cmath.exp(form.lams[0] * tau)
-            out = [(c * e).real for c in cc[form.ng:form.ng + form.nz]]
+            ng = form.ng
+            e = map(_REAL, map(mul, cc[ng:], repeat(cmath.exp(form.lams[0] * tau))))
+            if D == 1:  # and constants
+                return list(map(add, e, pp[ng:]))
+            out = list(e)
         elif K:
             E = [cmath.exp(lam * tau) for lam in form.lams]
             i = form.ng * K
@@ -260,6 +268,8 @@ class _Piece:
                 out.append(g)
         else:
             out = [0.0] * form.nz
+        if D == 1:  # constants
+            return list(map(add, out, pp[form.ng:form.ng + form.nz]))
         i = form.ng * D + D - 1  # each state's polynomial, highest power first
         for s in range(form.nz):
             b = pp[i]
@@ -274,15 +284,27 @@ class _Piece:
         form = self.form
         cc, pp = self.s
         K, D, ng = form.K, form.D, form.ng
-        out = 0.0
-        for k in range(K):
-            a = max(map(abs, cc[ng * K + k::K]))
-            rho = form.rho[k]
-            out += a if rho <= 0.0 else a * math.exp(rho * tau)
-        b = 0.0
+        if K == 1 and D == 1 and not self.ramp:  # (a piece of one exponential, constants)
+            rho = form.rho[0]
+            return max(max(map(abs, cc[ng:])) * (math.exp(rho * tau) if rho > 0.0 else 1.0)
+                       + max(map(abs, pp[ng:])), max(map(abs, self.nu0)))
+        if K == 1:  # one exponential (one mode, or one conjugate pair)
+            out = max(map(abs, cc[ng:]))
+            if form.rho[0] > 0.0:
+                out *= math.exp(form.rho[0] * tau)
+        else:
+            out = 0.0
+            for k in range(K):
+                a = max(map(abs, cc[ng * K + k::K]))
+                rho = form.rho[k]
+                out += a if rho <= 0.0 else a * math.exp(rho * tau)
         at = abs(tau)
-        for n in range(D - 1, -1, -1):
-            b = b * at + max(map(abs, pp[ng * D + n::D]))
+        if D == 1:
+            b = max(map(abs, pp[ng:]))
+        else:
+            b = 0.0
+            for n in range(D - 1, -1, -1):
+                b = b * at + max(map(abs, pp[ng * D + n::D]))
         nu = max(map(abs, self.nu0))
         if self.ramp:
             nu += at * max(map(abs, self.dnu))
@@ -294,14 +316,36 @@ class _Piece:
         return [a + tau * b for a, b in zip(self.nu0, self.dnu, strict=True)]
 
 
-def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float) -> float:
-    """The root in ``[lo, hi]`` (``g(lo) > 0 >= g(hi)``): Newton kept in the bracket."""
-    x = lo + (hi - lo) * glo / (glo - ghi)
-    small = 1e-4 * tol
+def _start1(lam: complex, c: complex, p: float, lo: float, hi: float) -> float | None:
+    """The root in ``(lo, hi)`` of ``Re(c e^(lam tau)) + p`` where it falls through zero,
+    in closed form when ``lam`` is real (``tau = log(-p / Re c) / lam``) or imaginary
+    (``|c| cos(w tau + arg c) = -p``, the falling branch ``w sin(w tau + arg c) > 0``,
+    shifted by periods into the bracket); None when there is none in it."""
+    s, w = lam.real, lam.imag
+    if w == 0.0:
+        if s == 0.0 or c.real == 0.0 or -p / c.real <= 0.0:
+            return None
+        x = math.log(-p / c.real) / s
+    elif s == 0.0:
+        size = abs(c)
+        if not size > 0.0 or not -size <= p <= size:
+            return None
+        theta = math.acos(-p / size)
+        x = ((theta if w > 0 else -theta) - cmath.phase(c)) / w
+        period = 2.0 * math.pi / abs(w)
+        x += period * math.ceil((lo - x) / period)
+    else:
+        return None
+    return x if lo < x < hi else None
+
+
+def _terms(C, P):
+    """The guard ``Re(sum c e^(lam tau)) + P(tau)`` and its first two derivatives."""
     cexp = cmath.exp
-    for _ in range(200):
+
+    def f(x: float) -> tuple[float, float, float]:
         g = d = dd = b = db = ddb = 0.0
-        for lam, c in C:  # the guard and its first two derivatives at x
+        for lam, c in C:
             e = c * cexp(lam * x)
             g += e.real
             e *= lam
@@ -311,9 +355,30 @@ def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float) -> flo
             ddb = ddb * x + 2.0 * db
             db = db * x + b
             b = b * x + a
-        g += b
-        d += db
-        dd += ddb
+        return g + b, d + db, dd + ddb
+    return f
+
+
+def _term1(lam: complex, c: complex, p: float):
+    """:func:`_terms` of one exponential and a constant."""
+    cexp = cmath.exp
+
+    def f(x: float) -> tuple[float, float, float]:
+        e = c * cexp(lam * x)
+        de = lam * e
+        return e.real + p, de.real, (lam * de).real
+    return f
+
+
+def _root(f, lo: float, hi: float, glo: float, ghi: float, tol: float,
+          start: float | None = None) -> float:
+    """The root in ``[lo, hi]`` (``g(lo) > 0 >= g(hi)``) of the guard ``f`` gives (with
+    its first two derivatives): Halley's method kept in the bracket, from ``start`` (a
+    closed form's root) or the regula-falsi point."""
+    x = lo + (hi - lo) * glo / (glo - ghi) if start is None else start
+    small = 1e-4 * tol
+    for _ in range(200):
+        g, d, dd = f(x)
         if g == 0.0:
             return x
         if g > 0:
@@ -400,7 +465,7 @@ class _LeanMode:
                       zip(self.aG, self.mGz, self.mGnu, strict=True)]
         self.targets = mode.targets
         self.moves: list = [None] * len(mode.targets)  # each row's switch, when first taken
-        self.kinds: dict = {}  # the record's kind of piece, by (form is None, ramp)
+        self.kinds: dict = {}  # the record's kind of piece, by ramp + 2 * (form is None)
         n = run.modes.n
         self.work = []
         for j, (el, ph) in enumerate(zip(run.elements, phases, strict=True)):
@@ -448,11 +513,13 @@ class _LeanMode:
         return 1e-10 * size + 1e-13 * whole + 1e-300
 
     def violated(self, z, nu) -> list[tuple[float, int]]:
-        out = []
         x = z + nu
+        every = list(map(sum, map(map, repeat(mul), self.G, repeat(x))))  # each row . x
+        if not every or min(every) >= 0:
+            return []
+        out = []
         big = None
-        for r, row in enumerate(self.G):
-            g = sum(map(mul, row, x))
+        for r, g in enumerate(every):
             if g < 0:
                 if big is None:
                     big = max(map(abs, x))
@@ -509,11 +576,20 @@ class _Lean:
                                     (self.wz[j], self.wnu[j], self.wb[j], self.b[j])
                                     if project else None)
         j, before, target, new, project = move
-        self.run._record(when, j, before, target)
+        run = self.run
+        events, n = run.events, run.zeno_count
+        count = len(events)
+        # the budget (counted before the event is spent) and the Zeno watch of the run's
+        # record, inline; any refusal is the record's own (``_record`` raises it)
+        if n > 1 and count < run.max_events and (
+                count < n - 1 or when - events[count + 1 - n][0] >= run.zeno_span):
+            events.append((when, j, before, target))
+        else:
+            run._record(when, j, before, target)
         if project is not None:  # entering stick: w set exactly to zero
             wz, wnu, wb, b = project
             s = (sum(map(mul, wz, z)) + sum(map(mul, wnu, nu))) / wb
-            z = [x - c * s for x, c in zip(z, b, strict=True)]
+            z = list(map(sub, z, map(mul, b, repeat(s))))
         return new, z
 
     def settle(self, phases, z, nu, when: float):
@@ -538,13 +614,12 @@ class _Lean:
         """The earliest root in ``[lo, hi]`` of the piece's guards violated at ``hi`` (as
         :meth:`_LeanMode.violated`, most without the state: by a bound of its size), as
         (tau, row), or None."""
+        if piece.single is not None:
+            return self.crossing1(piece, lo, hi)
         best = big = z = None
-        mode, tol, single = piece.mode, self.run.time_tol, piece.single
+        mode, tol = piece.mode, self.run.time_tol
         for r, (C, P) in enumerate(piece.g):
-            if single is not None:  # (the one guard of one exponential, inline)
-                ghi = (single[1] * cmath.exp(single[0] * hi)).real + single[2]
-            else:
-                ghi = _gval(C, P, hi)
+            ghi = _gval(C, P, hi)
             if ghi >= 0:
                 continue
             if big is None:
@@ -554,29 +629,49 @@ class _Lean:
                     z = piece.state(hi)
                 if not ghi < -mode.tolerance(r, z, piece.nu(hi)):
                     continue
-            if lo == 0.0:
-                g0 = _dot(mode.G[r], piece.x)
-            elif single is not None:
-                g0 = (single[1] * cmath.exp(single[0] * lo)).real + single[2]
-            else:
-                g0 = _gval(C, P, lo)
+            g0 = _dot(mode.G[r], piece.x) if lo == 0.0 else _gval(C, P, lo)
             a, glo = lo, g0
             if g0 <= 0.0:  # at zero (just entered): where does it turn positive?
-                # (a start a little above zero brackets the root as the probes would)
-                a = None
-                for k in _PROBES:
-                    x = lo + (hi - lo) * 0.5 ** k
-                    gx = _gval(C, P, x)
-                    if gx > 0:
-                        a, glo = x, gx
-                        break
-                if a is None or (g0 < 0 and g0 < -mode.tolerance(r, piece.state(lo),
-                                                                 piece.nu(lo))):
+                a, glo = self._entered(piece, r, C, P, lo, hi, g0)
+                if a is None:
                     return lo, r
-            root = _root(C, P, a, hi, glo, ghi, tol)
+            root = _root(_terms(C, P), a, hi, glo, ghi, tol)
             if best is None or root < best[0]:
                 best = (root, r)
         return best
+
+    def crossing1(self, piece: _Piece, lo: float, hi: float):
+        """:meth:`crossing` of a piece of one guard ``Re(c e^(lam tau)) + p``: its root
+        started from the closed form where there is one (``lam`` real or imaginary)."""
+        lam, c, p = piece.single
+        ghi = (c * cmath.exp(lam * hi)).real + p
+        if ghi >= 0:
+            return None
+        mode = piece.mode
+        if not ghi < -mode.bound[0] * piece.size(hi) - 1e-300 and not ghi < -mode.tolerance(
+                0, piece.state(hi), piece.nu(hi)):  # the bound cannot tell: the state can
+            return None
+        g0 = _dot(mode.G[0], piece.x) if lo == 0.0 else (c * cmath.exp(lam * lo)).real + p
+        a, glo = lo, g0
+        if g0 <= 0.0:  # at zero (just entered): where does it turn positive?
+            a, glo = self._entered(piece, 0, ((lam, c),), (p,), lo, hi, g0)
+            if a is None:
+                return lo, 0
+        return _root(_term1(lam, c, p), a, hi, glo, ghi, self.run.time_tol,
+                     _start1(lam, c, p, a, hi)), 0
+
+    def _entered(self, piece: _Piece, r: int, C, P, lo: float, hi: float, g0: float):
+        """A guard at or below zero at ``lo`` (just entered): the first probe time above
+        ``lo`` where it is positive and its value (a start a little above zero brackets the
+        root as the probes would), or ``(None, None)``: the crossing is at ``lo``."""
+        for k in _PROBES:
+            x = lo + (hi - lo) * 0.5 ** k
+            gx = _gval(C, P, x)
+            if gx > 0:
+                if g0 < 0 and g0 < -piece.mode.tolerance(r, piece.state(lo), piece.nu(lo)):
+                    return None, None
+                return x, gx
+        return None, None
 
 
 def _general(lean: _Lean, phases, z, t0: float, h: float, nu0, dnu, total):
@@ -597,9 +692,8 @@ class _Record:
         self.samples = array("q")
         self.kinds: dict[tuple, int] = {}  # (phases, form) -> its number
         self.kind = array("q")  # of each piece
-        self.row = array("q")  # of each piece among its kind's
         # of each kind: its first piece, and its pieces' x, totals and (base, off), flat
-        self.data: list[list] = []  # [first piece, x, totals, (base, off), count]
+        self.data: list[list] = []  # [first piece, x, totals, (base, off)]
 
     def start(self, phases, z, nu0, dnu, at, total, general: bool = False) -> _Piece:
         lean = self.lean
@@ -607,20 +701,19 @@ class _Record:
                        total, self.count, general)
         self.count += 1
         mine = piece.mode.kinds
-        k = mine.get((general, piece.ramp))
+        k = mine.get(piece.ramp + 2 * general)
         if k is None:
             kinds = self.kinds
-            k = mine[general, piece.ramp] = kinds.setdefault((phases, id(piece.form)),
-                                                             len(kinds))
+            k = mine[piece.ramp + 2 * general] = kinds.setdefault((phases, id(piece.form)),
+                                                                  len(kinds))
             if k == len(self.data):  # (packed while the numbers are fresh in the cache)
-                self.data.append([piece, array("d"), array("d"), array("d"), 0])
-        data = self.data[k]
+                self.data.append([piece, array("d"), array("d"), array("d")])
         self.kind.append(k)
-        self.row.append(data[4])
-        data[4] += 1
-        data[1].extend(piece.x)
-        data[2].extend(total)
-        data[3].extend(at[:2])
+        _, xs, totals, starts = self.data[k]
+        xs.extend(piece.x)
+        totals.extend(total)
+        starts.append(at[0])
+        starts.append(at[1])
         return piece
 
 
@@ -749,11 +842,15 @@ def _clear(guards, tau: float) -> bool:
 def _grid(rec: _Record, t: np.ndarray, nz: int, q: int):
     """``(Z, PH, W)`` at the grid times, each kind of piece (one form) evaluated at once."""
     idx = np.frombuffer(rec.samples, dtype=np.int64)
-    kind = np.frombuffer(rec.kind, dtype=np.int64)[idx]
-    row = np.frombuffer(rec.row, dtype=np.int64)[idx]
+    kinds = np.frombuffer(rec.kind, dtype=np.int64)
+    row = np.empty_like(kinds)  # each piece's number among its kind's
+    for k in range(len(rec.data)):
+        mine = np.flatnonzero(kinds == k)
+        row[mine] = np.arange(mine.size)
+    kind, row = kinds[idx], row[idx]
     Z, W = np.empty((t.size, nz)), np.empty((t.size, q))
     PH = np.empty((t.size, q), dtype=int)
-    for k, (first, xs, totals, starts, _) in enumerate(rec.data):
+    for k, (first, xs, totals, starts) in enumerate(rec.data):
         rows = np.flatnonzero(kind == k)
         if rows.size == 0:
             continue
