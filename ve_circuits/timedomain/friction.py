@@ -46,6 +46,7 @@ which the exponential handles exactly).
 
 from __future__ import annotations
 
+import gc
 import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -606,6 +607,15 @@ class _Run:
                 "settle: add viscous friction c=, contact damping d=, or a mass")
 
     def phase_events(self, first: int = 0) -> tuple[PhaseEvent, ...]:
+        collect = gc.isenabled()
+        gc.disable()  # 10^5 records and no cycles: no collector passes over the heap
+        try:
+            return self._named_events(first)
+        finally:
+            if collect:
+                gc.enable()
+
+    def _named_events(self, first: int) -> tuple[PhaseEvent, ...]:
         names = {}  # each (element, before, after) named once
         out = []
         add, new = out.append, object.__new__

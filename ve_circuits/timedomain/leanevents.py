@@ -514,7 +514,7 @@ class _LeanMode:
 
     def violated(self, z, nu) -> list[tuple[float, int]]:
         x = z + nu
-        every = list(map(sum, map(map, repeat(mul), self.G, repeat(x))))  # each row . x
+        every = [sum(map(mul, row, x)) for row in self.G]
         if not every or min(every) >= 0:
             return []
         out = []
@@ -558,6 +558,9 @@ class _Lean:
         self.wz, self.wnu = M.Wz.tolist(), M.Wnu.tolist()
         self.wb = [float(M.Wz[j] @ M.Bzf[:, j]) for j in range(M.q)]
         self.friction = [el.kind == "friction" for el in run.elements]
+        # the run's event record and its limits (the list itself: appended in place)
+        self.events, self.budget = run.events, run.max_events
+        self.zeno = (run.zeno_count, run.zeno_span)
 
     def mode(self, phases) -> _LeanMode:
         m = self.cache.get(phases)
@@ -576,16 +579,16 @@ class _Lean:
                                     (self.wz[j], self.wnu[j], self.wb[j], self.b[j])
                                     if project else None)
         j, before, target, new, project = move
-        run = self.run
-        events, n = run.events, run.zeno_count
+        events = self.events
         count = len(events)
+        n, span = self.zeno
         # the budget (counted before the event is spent) and the Zeno watch of the run's
         # record, inline; any refusal is the record's own (``_record`` raises it)
-        if n > 1 and count < run.max_events and (
-                count < n - 1 or when - events[count + 1 - n][0] >= run.zeno_span):
+        if count < self.budget and n > 1 and (
+                count < n - 1 or when - events[count + 1 - n][0] >= span):
             events.append((when, j, before, target))
         else:
-            run._record(when, j, before, target)
+            self.run._record(when, j, before, target)
         if project is not None:  # entering stick: w set exactly to zero
             wz, wnu, wb, b = project
             s = (sum(map(mul, wz, z)) + sum(map(mul, wnu, nu))) / wb
@@ -593,17 +596,12 @@ class _Lean:
         return new, z
 
     def settle(self, phases, z, nu, when: float):
-        mode = self.cache.get(phases) or self.mode(phases)
-        bad = mode.violated(z, nu)
-        if not bad:  # consistent already (the common case)
-            return phases, z
-        seen = {phases}
-        for k in range(4 * len(phases) + 4):
-            if k:
-                mode = self.cache.get(phases) or self.mode(phases)
-                bad = mode.violated(z, nu)
-                if not bad:
-                    return phases, z
+        cache, seen = self.cache, {phases}
+        for _ in range(4 * len(phases) + 4):
+            mode = cache.get(phases) or self.mode(phases)
+            bad = mode.violated(z, nu)
+            if not bad:  # consistent
+                return phases, z
             phases, z = self.switch(mode, phases, min(bad)[1], z, nu, when)
             if phases in seen and len(seen) > 2 * len(phases) + 2:
                 break
@@ -739,7 +737,8 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
             break
         back = (t0 - piece.base) - piece.off  # the step's start in the piece's time
         hi = (t1 - t0) + back
-        hit = lean.crossing(piece, back if back > 0.0 else 0.0, hi)
+        hit = (lean.crossing(piece, back if back > 0.0 else 0.0, hi) if piece.single is None
+               else lean.crossing1(piece, back if back > 0.0 else 0.0, hi))
         if hit is None:
             break
         tau, r = hit
@@ -791,10 +790,12 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
     tl, ul, sl = t.tolist(), u.tolist(), slopes.tolist()
     zeros = [0.0] * u.shape[1]
     n = t.size - 1
-    fresh = [not c for c in _continuing(u, slopes, steps)]
-    after = [n] * (n + 1)  # after[i]: the first step j >= i whose inputs start afresh
-    for j in range(n - 1, 0, -1):
-        after[j] = j if fresh[j] else after[j + 1]
+    starts = ~np.array(_continuing(u, slopes, steps), dtype=bool)
+    fresh = starts.tolist()
+    # after[i]: the first step j >= i (i >= 1) whose inputs start afresh (n: none)
+    after = np.minimum.accumulate(np.where(starts, np.arange(n), n)[::-1])[::-1].tolist()
+    after[0] = n
+    after.append(n)
     total = [0.0] * len(run.elements)
     piece = rec.start(phases, z.tolist(), ul[0] + sl[0] + [1.0], sl[0] + zeros + [0.0],
                       (tl[0], 0.0, 0), total)
@@ -805,7 +806,10 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
     i = 0
     while i < n:
         # the steps the piece reaches as it is: within its horizon, its inputs continued
-        stop = min(bisect_right(tl, piece.end) - 1, after[min(max(i, piece.step + 1), n)])
+        end = piece.end
+        stop = after[min(max(i, piece.step + 1), n)]
+        if end < tl[stop]:  # the piece's horizon ends first
+            stop = bisect_right(tl, end, 0, stop) - 1
         base, off, index = piece.base, piece.off, piece.index
         first = i
         if piece.single is not None:  # one guard, one exponential, a constant
