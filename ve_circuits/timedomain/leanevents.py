@@ -215,18 +215,33 @@ class _Piece:
     __slots__ = ("base", "dnu", "end", "form", "g", "index", "mode", "nu0", "off", "phases",
                  "ramp", "s", "single", "step", "x", "z0")
 
-    def __init__(self, mode: _LeanMode, phases, z, nu0, dnu, at: tuple[float, float, int],
-                 total, index: int, general: bool = False) -> None:
-        self.mode, self.phases, self.z0, self.nu0, self.dnu = mode, phases, z, nu0, dnu
+    def __init__(self, rec: _Record, phases, z, nu0, dnu, at: tuple[float, float, int],
+                 total, general: bool = False) -> None:
+        lean = rec.lean
+        self.mode = mode = lean.cache.get(phases) or lean.mode(phases)
+        self.phases, self.z0, self.nu0, self.dnu = phases, z, nu0, dnu
         self.base, self.off, self.step = at
-        self.index = index
+        self.index = rec.count
+        rec.count += 1
         self.ramp = ramp = any(dnu)
-        form = None if general else mode.forms.get(ramp) or mode.form_for(ramp)
-        self.form = form
+        form = self.form = None if general else mode.forms.get(ramp) or mode.form_for(ramp)
         if form is None:
-            self.x, self.end, self.g, self.s, self.single = z, self.base, (), None, None
+            x = self.x = z
+        else:
+            x = self.x = z + nu0 + dnu if ramp else z + nu0
+        # the record: the piece's kind, its x, the elements' work at its start, its start
+        k = mode.kinds.get(ramp + 2 * general)
+        if k is None:
+            k = rec.kind_of(self, general)
+        rec.kind.append(k)
+        _, xs, totals, starts = rec.data[k]
+        xs.extend(x)
+        totals.extend(total)
+        starts.append(at[0])
+        starts.append(at[1])
+        if form is None:
+            self.end, self.g, self.s, self.single = self.base, (), None, None
             return
-        x = self.x = z + nu0 + dnu if ramp else z + nu0
         self.end = self.base + self.off + form.horizon
         K = form.K
         every = form.M.dot(x).tolist()
@@ -561,6 +576,7 @@ class _Lean:
         # the run's event record and its limits (the list itself: appended in place)
         self.events, self.budget = run.events, run.max_events
         self.zeno = (run.zeno_count, run.zeno_span)
+        self.tiny = run.time_tol * 1e-3  # what is left of a step after an event at its end
 
     def mode(self, phases) -> _LeanMode:
         m = self.cache.get(phases)
@@ -693,26 +709,14 @@ class _Record:
         # of each kind: its first piece, and its pieces' x, totals and (base, off), flat
         self.data: list[list] = []  # [first piece, x, totals, (base, off)]
 
-    def start(self, phases, z, nu0, dnu, at, total, general: bool = False) -> _Piece:
-        lean = self.lean
-        piece = _Piece(lean.cache.get(phases) or lean.mode(phases), phases, z, nu0, dnu, at,
-                       total, self.count, general)
-        self.count += 1
-        mine = piece.mode.kinds
-        k = mine.get(piece.ramp + 2 * general)
-        if k is None:
-            kinds = self.kinds
-            k = mine[piece.ramp + 2 * general] = kinds.setdefault((phases, id(piece.form)),
-                                                                  len(kinds))
-            if k == len(self.data):  # (packed while the numbers are fresh in the cache)
-                self.data.append([piece, array("d"), array("d"), array("d")])
-        self.kind.append(k)
-        _, xs, totals, starts = self.data[k]
-        xs.extend(piece.x)
-        totals.extend(total)
-        starts.append(at[0])
-        starts.append(at[1])
-        return piece
+    def kind_of(self, piece: _Piece, general: bool) -> int:
+        """The number of the piece's kind (mode and form), a new kind packed when first met."""
+        kinds = self.kinds
+        k = piece.mode.kinds[piece.ramp + 2 * general] = kinds.setdefault(
+            (piece.phases, id(piece.form)), len(kinds))
+        if k == len(self.data):  # (packed while the numbers are fresh in the cache)
+            self.data.append([piece, array("d"), array("d"), array("d")])
+        return k
 
 
 def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
@@ -725,15 +729,15 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
     if piece.form is None or (piece.step < i and (fresh[i] or t1 > piece.end)):
         z = piece.state((t0 - piece.base) - piece.off)  # re-anchored at the grid time
         piece.mode.add_work(piece.z0, z, total)
-        piece = rec.start(piece.phases, z, ul[i] + sl[i] + [1.0], sl[i] + zeros + [0.0],
-                          (t0, 0.0, i), total)
-    tiny = lean.run.time_tol * 1e-3
+        piece = _Piece(rec, piece.phases, z, ul[i] + sl[i] + [1.0], sl[i] + zeros + [0.0],
+                       (t0, 0.0, i), total)
+    tiny = lean.tiny
     while True:
         if piece.form is None:  # no lean form: the general loop for the rest of the step
             at = (piece.base - t0) + piece.off
             phases, z = _general(lean, piece.phases, piece.z0, t0 + at, (t1 - t0) - at,
                                  piece.nu0, piece.dnu, total)
-            piece = rec.start(phases, z, [], [], (t1, 0.0, i + 1), total, general=True)
+            piece = _Piece(rec, phases, z, [], [], (t1, 0.0, i + 1), total, general=True)
             break
         back = (t0 - piece.base) - piece.off  # the step's start in the piece's time
         hi = (t1 - t0) + back
@@ -749,7 +753,7 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
         phases, z = lean.switch(piece.mode, piece.phases, r, z, nu, t0 + off)
         phases, z = lean.settle(phases, z, nu, t0 + off)
         left = (t1 - t0) - off
-        piece = rec.start(phases, z, nu, piece.dnu, (t0, off, i), total, general=left <= tiny)
+        piece = _Piece(rec, phases, z, nu, piece.dnu, (t0, off, i), total, general=left <= tiny)
         if left <= tiny:
             break
     rec.samples.append(piece.index)
@@ -797,8 +801,8 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
     after[0] = n
     after.append(n)
     total = [0.0] * len(run.elements)
-    piece = rec.start(phases, z.tolist(), ul[0] + sl[0] + [1.0], sl[0] + zeros + [0.0],
-                      (tl[0], 0.0, 0), total)
+    piece = _Piece(rec, phases, z.tolist(), ul[0] + sl[0] + [1.0], sl[0] + zeros + [0.0],
+                   (tl[0], 0.0, 0), total)
     samples = rec.samples
     samples.append(piece.index)
     cexp = cmath.exp
