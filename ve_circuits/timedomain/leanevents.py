@@ -337,8 +337,8 @@ def _start1(lam: complex, c: complex, p: float, lo: float, hi: float) -> float |
     (``|c| cos(w tau + arg c) = -p``, the falling branch ``w sin(w tau + arg c) > 0``,
     shifted by periods into the bracket); None when there is none in it."""
     s, w = lam.real, lam.imag
-    if w == 0.0:
-        if s == 0.0 or c.real == 0.0 or -p / c.real <= 0.0:
+    if w == 0.0:  # (falling: Re c and lam of opposite signs)
+        if s == 0.0 or c.real * s >= 0.0 or -p / c.real <= 0.0:
             return None
         x = math.log(-p / c.real) / s
     elif s == 0.0:
