@@ -354,46 +354,35 @@ def _start1(lam: complex, c: complex, p: float, lo: float, hi: float) -> float |
     return x if lo < x < hi else None
 
 
-def _terms(C, P):
-    """The guard ``Re(sum c e^(lam tau)) + P(tau)`` and its first two derivatives."""
-    cexp = cmath.exp
-
-    def f(x: float) -> tuple[float, float, float]:
-        g = d = dd = b = db = ddb = 0.0
-        for lam, c in C:
-            e = c * cexp(lam * x)
-            g += e.real
-            e *= lam
-            d += e.real
-            dd += (lam * e).real
-        for a in P:
-            ddb = ddb * x + 2.0 * db
-            db = db * x + b
-            b = b * x + a
-        return g + b, d + db, dd + ddb
-    return f
-
-
-def _term1(lam: complex, c: complex, p: float):
-    """:func:`_terms` of one exponential and a constant."""
-    cexp = cmath.exp
-
-    def f(x: float) -> tuple[float, float, float]:
-        e = c * cexp(lam * x)
-        de = lam * e
-        return e.real + p, de.real, (lam * de).real
-    return f
-
-
-def _root(f, lo: float, hi: float, glo: float, ghi: float, tol: float,
+def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float,
           start: float | None = None) -> float:
-    """The root in ``[lo, hi]`` (``g(lo) > 0 >= g(hi)``) of the guard ``f`` gives (with
-    its first two derivatives): Halley's method kept in the bracket, from ``start`` (a
-    closed form's root) or the regula-falsi point."""
+    """The root in ``[lo, hi]`` (``g(lo) > 0 >= g(hi)``) of the guard ``Re(sum c
+    e^(lam tau)) + P(tau)``: Halley's method kept in the bracket, from ``start`` (a closed
+    form's root) or the regula-falsi point."""
     x = lo + (hi - lo) * glo / (glo - ghi) if start is None else start
     small = 1e-4 * tol
+    cexp = cmath.exp
+    one = len(C) == 1 and len(P) == 1  # one exponential and a constant: no loops
+    if one:
+        (lam, c), p = C[0], P[0]
     for _ in range(200):
-        g, d, dd = f(x)
+        if one:  # the guard and its first two derivatives at x
+            e = c * cexp(lam * x)
+            de = lam * e
+            g, d, dd = e.real + p, de.real, (lam * de).real
+        else:
+            g = d = dd = b = db = ddb = 0.0
+            for lk, ck in C:
+                e = ck * cexp(lk * x)
+                g += e.real
+                e *= lk
+                d += e.real
+                dd += (lk * e).real
+            for a in P:
+                ddb = ddb * x + 2.0 * db
+                db = db * x + b
+                b = b * x + a
+            g, d, dd = g + b, d + db, dd + ddb
         if g == 0.0:
             return x
         if g > 0:
@@ -649,7 +638,7 @@ class _Lean:
                 a, glo = self._entered(piece, r, C, P, lo, hi, g0)
                 if a is None:
                     return lo, r
-            root = _root(_terms(C, P), a, hi, glo, ghi, tol)
+            root = _root(C, P, a, hi, glo, ghi, tol)
             if best is None or root < best[0]:
                 best = (root, r)
         return best
@@ -667,12 +656,12 @@ class _Lean:
             return None
         g0 = _dot(mode.G[0], piece.x) if lo == 0.0 else (c * cmath.exp(lam * lo)).real + p
         a, glo = lo, g0
+        C, P = ((lam, c),), (p,)
         if g0 <= 0.0:  # at zero (just entered): where does it turn positive?
-            a, glo = self._entered(piece, 0, ((lam, c),), (p,), lo, hi, g0)
+            a, glo = self._entered(piece, 0, C, P, lo, hi, g0)
             if a is None:
                 return lo, 0
-        return _root(_term1(lam, c, p), a, hi, glo, ghi, self.run.time_tol,
-                     _start1(lam, c, p, a, hi)), 0
+        return _root(C, P, a, hi, glo, ghi, self.run.time_tol, _start1(lam, c, p, a, hi)), 0
 
     def _entered(self, piece: _Piece, r: int, C, P, lo: float, hi: float, g0: float):
         """A guard at or below zero at ``lo`` (just entered): the first probe time above
