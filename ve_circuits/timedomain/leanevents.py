@@ -61,6 +61,7 @@ _TAYLOR = 7
 _CACHE = 256
 _PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
 _REAL = attrgetter("real")
+_NEW = object.__new__
 # a mode's eigen form is used when cond(V) of its balanced form is at most this
 _TRUST = 1e3
 
@@ -215,50 +216,6 @@ class _Piece:
     __slots__ = ("base", "dnu", "end", "form", "g", "index", "mode", "nu0", "off", "phases",
                  "ramp", "s", "single", "step", "x", "z0")
 
-    def __init__(self, rec: _Record, phases, z, nu0, dnu, at: tuple[float, float, int],
-                 total, general: bool = False) -> None:
-        lean = rec.lean
-        self.mode = mode = lean.cache.get(phases) or lean.mode(phases)
-        self.phases, self.z0, self.nu0, self.dnu = phases, z, nu0, dnu
-        self.base, self.off, self.step = at
-        self.index = rec.count
-        rec.count += 1
-        self.ramp = ramp = any(dnu)
-        form = self.form = None if general else mode.forms.get(ramp) or mode.form_for(ramp)
-        if form is None:
-            x = self.x = z
-        else:
-            x = self.x = z + nu0 + dnu if ramp else z + nu0
-        # the record: the piece's kind, its x, the elements' work at its start, its start
-        k = mode.kinds.get(ramp + 2 * general)
-        if k is None:
-            k = rec.kind_of(self, general)
-        rec.kind.append(k)
-        _, xs, totals, starts = rec.data[k]
-        xs.extend(x)
-        totals.extend(total)
-        starts.append(at[0])
-        starts.append(at[1])
-        if form is None:
-            self.end, self.g, self.s, self.single = self.base, (), None, None
-            return
-        self.end = self.base + self.off + form.horizon
-        K = form.K
-        every = form.M.dot(x).tolist()
-        n = K * (form.ng + form.nz)
-        cc = list(map(complex, every[:n], every[n:2 * n])) if K else []
-        pp = every[2 * n:]
-        self.s = (cc, pp)
-        if form.single:  # one guard of one exponential and a constant: no lists of terms
-            self.single, self.g = (form.lams[0], cc[0], pp[0]), None
-            return
-        self.single = None
-        # each guard: its exponentials (lam, c) and its polynomial, highest power first
-        D, lams, plen = form.D, form.lams, form.plen
-        self.g = [(list(zip(lams, cc[r * K:r * K + K], strict=True)),
-                   pp[r * D + plen[r] - 1:r * D - 1:-1] if r else pp[plen[0] - 1::-1])
-                  for r in range(form.ng)]
-
     def state(self, tau: float) -> list[float]:
         form = self.form
         if tau <= 0 or form is None:
@@ -329,6 +286,54 @@ class _Piece:
         if not self.ramp:
             return self.nu0
         return [a + tau * b for a, b in zip(self.nu0, self.dnu, strict=True)]
+
+
+def _piece(rec: _Record, phases, z, nu0, dnu, at: tuple[float, float, int], total,
+           general: bool = False) -> _Piece:
+    """A new :class:`_Piece` (recorded; made without the class call's argument tuple)."""
+    self = _NEW(_Piece)
+    lean = rec.lean
+    self.mode = mode = lean.cache.get(phases) or lean.mode(phases)
+    self.phases, self.z0, self.nu0, self.dnu = phases, z, nu0, dnu
+    self.base, self.off, self.step = at
+    self.index = rec.count
+    rec.count += 1
+    self.ramp = ramp = any(dnu)
+    form = self.form = None if general else mode.forms.get(ramp) or mode.form_for(ramp)
+    if form is None:
+        x = self.x = z
+    else:
+        x = self.x = z + nu0 + dnu if ramp else z + nu0
+    # the record: the piece's kind, its x, the elements' work at its start, its start
+    k = mode.kinds.get(ramp + 2 * general)
+    if k is None:
+        k = rec.kind_of(self, general)
+    rec.kind.append(k)
+    _, xs, totals, starts = rec.data[k]
+    xs.fromlist(x)
+    totals.fromlist(total)
+    starts.append(at[0])
+    starts.append(at[1])
+    if form is None:
+        self.end, self.g, self.s, self.single = self.base, (), None, None
+        return self
+    self.end = self.base + self.off + form.horizon
+    K = form.K
+    every = form.M.dot(x).tolist()
+    n = K * (form.ng + form.nz)
+    cc = list(map(complex, every[:n], every[n:2 * n])) if K else []
+    pp = every[2 * n:]
+    self.s = (cc, pp)
+    if form.single:  # one guard of one exponential and a constant: no lists of terms
+        self.single, self.g = (form.lams[0], cc[0], pp[0]), None
+        return self
+    self.single = None
+    # each guard: its exponentials (lam, c) and its polynomial, highest power first
+    D, lams, plen = form.D, form.lams, form.plen
+    self.g = [(list(zip(lams, cc[r * K:r * K + K], strict=True)),
+               pp[r * D + plen[r] - 1:r * D - 1:-1] if r else pp[plen[0] - 1::-1])
+              for r in range(form.ng)]
+    return self
 
 
 def _start1(lam: complex, c: complex, p: float, lo: float, hi: float) -> float | None:
@@ -718,7 +723,7 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
     if piece.form is None or (piece.step < i and (fresh[i] or t1 > piece.end)):
         z = piece.state((t0 - piece.base) - piece.off)  # re-anchored at the grid time
         piece.mode.add_work(piece.z0, z, total)
-        piece = _Piece(rec, piece.phases, z, ul[i] + sl[i] + [1.0], sl[i] + zeros + [0.0],
+        piece = _piece(rec, piece.phases, z, ul[i] + sl[i] + [1.0], sl[i] + zeros + [0.0],
                        (t0, 0.0, i), total)
     tiny = lean.tiny
     while True:
@@ -726,7 +731,7 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
             at = (piece.base - t0) + piece.off
             phases, z = _general(lean, piece.phases, piece.z0, t0 + at, (t1 - t0) - at,
                                  piece.nu0, piece.dnu, total)
-            piece = _Piece(rec, phases, z, [], [], (t1, 0.0, i + 1), total, general=True)
+            piece = _piece(rec, phases, z, [], [], (t1, 0.0, i + 1), total, general=True)
             break
         back = (t0 - piece.base) - piece.off  # the step's start in the piece's time
         hi = (t1 - t0) + back
@@ -742,7 +747,7 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
         phases, z = lean.switch(piece.mode, piece.phases, r, z, nu, t0 + off)
         phases, z = lean.settle(phases, z, nu, t0 + off)
         left = (t1 - t0) - off
-        piece = _Piece(rec, phases, z, nu, piece.dnu, (t0, off, i), total, general=left <= tiny)
+        piece = _piece(rec, phases, z, nu, piece.dnu, (t0, off, i), total, general=left <= tiny)
         if left <= tiny:
             break
     rec.samples.append(piece.index)
@@ -790,7 +795,7 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
     after[0] = n
     after.append(n)
     total = [0.0] * len(run.elements)
-    piece = _Piece(rec, phases, z.tolist(), ul[0] + sl[0] + [1.0], sl[0] + zeros + [0.0],
+    piece = _piece(rec, phases, z.tolist(), ul[0] + sl[0] + [1.0], sl[0] + zeros + [0.0],
                    (tl[0], 0.0, 0), total)
     samples = rec.samples
     samples.append(piece.index)
