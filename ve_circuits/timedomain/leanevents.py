@@ -522,13 +522,11 @@ class _LeanMode:
         return 1e-10 * size + 1e-13 * whole + 1e-300
 
     def violated(self, z, nu) -> list[tuple[float, int]]:
-        x = z + nu
-        every = [sum(map(mul, row, x)) for row in self.G]
-        if not every or min(every) >= 0:
-            return []
         out = []
+        x = z + nu
         big = None
-        for r, g in enumerate(every):
+        for r, row in enumerate(self.G):
+            g = sum(map(mul, row, x))
             if g < 0:
                 if big is None:
                     big = max(map(abs, x))
