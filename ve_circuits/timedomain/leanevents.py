@@ -45,8 +45,7 @@ import gc
 import math
 from array import array
 from bisect import bisect_right
-from itertools import repeat
-from operator import add, attrgetter, mul, sub
+from operator import mul
 
 import numpy as np
 
@@ -60,7 +59,6 @@ _SLOW = 1e-3
 _TAYLOR = 7
 _CACHE = 256
 _PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
-_REAL = attrgetter("real")
 _NEW = object.__new__
 # a mode's eigen form is used when cond(V) of its balanced form is at most this
 _TRUST = 1e3
@@ -225,10 +223,10 @@ class _Piece:
         out = []
         if K == 1:  # one exponential (one mode, or one conjugate pair)
             ng = form.ng
-            e = map(_REAL, map(mul, cc[ng:], repeat(cmath.exp(form.lams[0] * tau))))
+            e = cmath.exp(form.lams[0] * tau)
             if D == 1:  # and constants
-                return list(map(add, e, pp[ng:]))
-            out = list(e)
+                return [(c * e).real + b for c, b in zip(cc[ng:], pp[ng:], strict=True)]
+            out = [(c * e).real for c in cc[ng:]]
         elif K:
             E = [cmath.exp(lam * tau) for lam in form.lams]
             i = form.ng * K
@@ -241,7 +239,7 @@ class _Piece:
         else:
             out = [0.0] * form.nz
         if D == 1:  # constants
-            return list(map(add, out, pp[form.ng:form.ng + form.nz]))
+            return [a + b for a, b in zip(out, pp[form.ng:form.ng + form.nz], strict=True)]
         i = form.ng * D + D - 1  # each state's polynomial, highest power first
         for s in range(form.nz):
             b = pp[i]
@@ -600,7 +598,7 @@ class _Lean:
         if project is not None:  # entering stick: w set exactly to zero
             wz, wnu, wb, b = project
             s = (sum(map(mul, wz, z)) + sum(map(mul, wnu, nu))) / wb
-            z = list(map(sub, z, map(mul, b, repeat(s))))
+            z = [x - c * s for x, c in zip(z, b, strict=True)]
         return new, z
 
     def settle(self, phases, z, nu, when: float):
@@ -802,8 +800,8 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
     i = 0
     while i < n:
         # the steps the piece reaches as it is: within its horizon, its inputs continued
-        end = piece.end
-        stop = after[min(max(i, piece.step + 1), n)]
+        end, j = piece.end, piece.step + 1
+        stop = after[i if j < i else n if j > n else j]
         if end < tl[stop]:  # the piece's horizon ends first
             stop = bisect_right(tl, end, 0, stop) - 1
         base, off, index = piece.base, piece.off, piece.index
@@ -816,7 +814,7 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
             while i < stop and _clear(piece.g, (tl[i + 1] - base) - off):
                 i += 1
         if i > first:  # the grid times inside the piece
-            samples.extend(repeat(index, i - first))
+            samples.fromlist([index] * (i - first))
         if i == n:
             break
         piece = _advance(rec, piece, i, grid, total)
