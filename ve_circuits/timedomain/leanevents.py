@@ -31,11 +31,17 @@ terms' sizes), decided by a certain bound of the state's size from the
 coefficients, or by the state itself when the bound cannot tell.  Its root is
 found by Halley's method kept inside the sign-change bracket from the grid
 time before (bisection when a step leaves it), from the regula-falsi point, to
-``time_tol``: the exact root of the exact piece, not of an interpolant.  A
+``time_tol``: the exact root of the exact piece, not of an interpolant.  A guard
+of one exponential and a constant, ``Re(c e^(lam tau)) + p`` (the slip of one
+block on a spring: ``lam`` imaginary), starts from its closed-form root instead
+(``|c| cos(w tau + arg c) = -p`` on the falling branch; ``log(-p / Re c) / lam``
+for a real ``lam``) and one Halley step confirms it to ulps.  A
 piece's time is counted from grid times (never from the clock's running sum),
 so the event times do not drift with the float clock.  The grid's states and
 the elements' work are evaluated at the end, for each kind of piece (mode and
-form) at once in numpy, from the pieces' packed starts.
+form) at once in numpy, from the pieces' packed starts.  The events go to the
+run's record as plain tuples, the budget and the Zeno watch checked inline
+before each is kept (a refusal is the record's own).
 """
 
 from __future__ import annotations
