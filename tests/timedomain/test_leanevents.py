@@ -49,14 +49,15 @@ def _first_falling_root(lam: complex, c: complex, p: float, lo: float, hi: float
 
 def test_the_closed_form_start_is_the_first_falling_root_in_the_bracket():
     """For an imaginary lam (an undamped arc) and a real lam (an exponential), the closed
-    form's root is the scan's first falling root, to 1e-12 of the bracket."""
+    form's root is the scan's first falling root, to 1e-12 of the bracket; where the loop
+    takes it without a Halley step, to a few ulps."""
     from hypothesis import given, settings
     from hypothesis import strategies as st
 
     @settings(max_examples=30, deadline=None, derandomize=True)
-    @given(w=st.floats(0.5, 50.0), sign=st.sampled_from([-1.0, 1.0]),
+    @given(w=st.floats(0.5, 200.0), sign=st.sampled_from([-1.0, 1.0]),
            phase=st.floats(-3.1, 3.1), size=st.floats(0.1, 10.0),
-           ratio=st.floats(-0.95, 0.95), lo=st.floats(0.0, 2.0), span=st.floats(0.05, 3.0))
+           ratio=st.floats(-0.95, 0.95), lo=st.floats(0.0, 0.5), span=st.floats(0.01, 2.0))
     def imaginary(w, sign, phase, size, ratio, lo, span):
         lam, c, p = complex(0.0, sign * w), size * complex(math.cos(phase), math.sin(phase)), \
             ratio * size
@@ -68,6 +69,10 @@ def test_the_closed_form_start_is_the_first_falling_root_in_the_bracket():
             assert got is None or abs(got - hi) < 1e-6 * span
             return
         assert got is not None and abs(got - expected) <= 1e-12 * max(1.0, hi)
+        if leanevents._trusted1(lam, c, p, got, 1e-12):  # taken without a Halley step:
+            # to a few ulps of the root and of 1 / w (the bisection's own error included)
+            assert abs(got - expected) <= 8e-15 * (1 / w + abs(expected))
+            trusted.append(got)
 
     @settings(max_examples=30, deadline=None, derandomize=True)
     @given(s=st.floats(-20.0, 20.0).filter(lambda s: abs(s) > 0.05),
@@ -81,9 +86,13 @@ def test_the_closed_form_start_is_the_first_falling_root_in_the_bracket():
             assert got is None or got > span * (1 - 1e-6)
             return
         assert got is not None and abs(got - expected) <= 1e-12 * max(1.0, abs(expected))
+        if leanevents._trusted1(lam, c, p, got, 1e-12):
+            assert abs(got - expected) <= 8e-15 * (1 / abs(s) + abs(expected))
 
+    trusted: list[float] = []
     imaginary()
     real()
+    assert len(trusted) >= 3  # the closed form alone was checked, not only as a start
 
 
 def test_a_rising_or_missing_root_gives_no_closed_form_start():

@@ -363,6 +363,17 @@ def _start1(lam: complex, c: complex, p: float, lo: float, hi: float) -> float |
     return x if lo < x < hi else None
 
 
+def _trusted1(lam: complex, c: complex, p: float, x: float, tol: float) -> bool:
+    """Is :func:`_start1`'s root ``x`` the root to well inside ``tol``, without a Halley
+    step?  Yes for a real ``lam`` (``log`` is good to an ulp: ``x`` to ``eps / |lam|``) and
+    for an imaginary one away from a graze (``|p| <= 0.9 |c|``: ``acos`` within 3 ulps),
+    when the rounding of ``x`` (a few ulps of ``x`` and of ``1 / |w|``) is below
+    ``tol / 1000``."""
+    if lam.imag != 0.0 and not abs(p) <= 0.9 * abs(c):
+        return False
+    return 4e-15 * (1.0 / abs(lam) + abs(x)) <= 1e-3 * tol
+
+
 def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float,
           start: float | None = None) -> float:
     """The root in ``[lo, hi]`` (``g(lo) > 0 >= g(hi)``) of the guard ``Re(sum c
@@ -668,7 +679,11 @@ class _Lean:
             a, glo = self._entered(piece, 0, C, P, lo, hi, g0)
             if a is None:
                 return lo, 0
-        return _root(C, P, a, hi, glo, ghi, self.run.time_tol, _start1(lam, c, p, a, hi)), 0
+        tol = self.run.time_tol
+        x = _start1(lam, c, p, a, hi)
+        if x is not None and _trusted1(lam, c, p, x, tol):
+            return x, 0
+        return _root(C, P, a, hi, glo, ghi, tol, x), 0
 
     def _entered(self, piece: _Piece, r: int, C, P, lo: float, hi: float, g0: float):
         """A guard at or below zero at ``lo`` (just entered): the first probe time above
