@@ -41,7 +41,11 @@ so the event times do not drift with the float clock.  The grid's states and
 the elements' work are evaluated at the end, for each kind of piece (mode and
 form) at once in numpy, from the pieces' packed starts.  The events go to the
 run's record as plain tuples, the budget and the Zeno watch checked inline
-before each is kept (a refusal is the record's own).
+before each is kept (a refusal is the record's own).  An event that settled the
+last time by one more switch without a projection (a stick left at once the
+other way) is settled from one product of both modes' guards and the next
+piece's coefficients, judged as the guards are judged one by one; any other
+outcome settles one by one, and that event is not predicted again.
 """
 
 from __future__ import annotations
@@ -293,7 +297,7 @@ class _Piece:
 
 
 def _piece(rec: _Record, phases, z, nu0, dnu, at: tuple[float, float, int], total,
-           general: bool = False) -> _Piece:
+           general: bool = False, made=None) -> _Piece:
     """A new :class:`_Piece` (recorded; made without the class call's argument tuple)."""
     self = _NEW(_Piece)
     lean = rec.lean
@@ -323,7 +327,8 @@ def _piece(rec: _Record, phases, z, nu0, dnu, at: tuple[float, float, int], tota
         return self
     self.end = self.base + self.off + form.horizon
     K = form.K
-    every = form.M.dot(x).tolist()
+    # (the coefficients a settling's one product made, when they are of this form)
+    every = made[0] if made is not None and made[1] is form else form.M.dot(x).tolist()
     n = K * (form.ng + form.nz)
     cc = list(map(complex, every[:n], every[n:2 * n])) if K else []
     pp = every[2 * n:]
@@ -549,6 +554,18 @@ class _LeanMode:
                     out.append((g, r))
         return out
 
+    def judge(self, every, z, nu, x) -> list[tuple[float, int]]:
+        """:meth:`violated` from the rows' values ``every`` (``G . x``, ``x = z + nu``)."""
+        out = []
+        big = None
+        for r, g in enumerate(every):
+            if g < 0:
+                if big is None:
+                    big = max(map(abs, x))
+                if g < -self.bound[r] * big - 1e-300 or g < -self.tolerance(r, z, nu):
+                    out.append((g, r))
+        return out
+
     def add_work(self, z0, z1, total) -> None:
         for j, i, friction, a, shift in self.work:
             if friction:
@@ -584,12 +601,15 @@ class _Lean:
         self.events, self.budget = run.events, run.max_events
         self.zeno = (run.zeno_count, run.zeno_span)
         self.tiny = run.time_tol * 1e-3  # what is left of a step after an event at its end
+        # settling as the last time from a mode (see :meth:`settle`), by the mode's phases
+        self.chains: dict[tuple[int, ...], tuple] = {}
 
     def mode(self, phases) -> _LeanMode:
         m = self.cache.get(phases)
         if m is None:
             if len(self.cache) >= _CACHE:
                 self.cache.clear()
+                self.chains.clear()
             m = self.cache[phases] = _LeanMode(self.run, phases, self.h)
         return m
 
@@ -618,18 +638,62 @@ class _Lean:
             z = [x - c * s for x, c in zip(z, b, strict=True)]
         return new, z
 
-    def settle(self, phases, z, nu, when: float):
-        cache, seen = self.cache, {phases}
-        for _ in range(4 * len(phases) + 4):
+    def settle(self, phases, z, nu, when: float, key=None):
+        """Switch violated guards at one instant until none is (bounded).  Returns the
+        phases, the state and the new piece's coefficients with their form, or None.
+
+        ``key``: the event that led here (its mode's phases and guard row; None for a
+        ramp).  When the phases settled after that event the last time by one switch
+        without a projection (a stick left at once the other way), one product gives both
+        modes' guards and the next mode's coefficients; the guards are judged as
+        :meth:`_LeanMode.violated` judges them.  Any other outcome settles as usual, and
+        that event is not predicted again."""
+        chain = None if key is None else self.chains.get(key)
+        if chain:
+            first, r, last, Q, n, form = chain
+            x = z + nu
+            every = Q.dot(x).tolist()
+            bad = first.judge(every[:n], z, nu, x)
+            if bad and min(bad)[1] == r:
+                after, z = self.switch(first, phases, r, z, nu, when)
+                if not last.judge(every[n:n + len(last.G)], z, nu, x):
+                    return after, z, (every[n + len(last.G):], form)
+                self.chains[key] = False
+                return self._settle(after, z, nu, when, {phases, after}, 1, None)
+            self.chains[key] = False
+            key = None
+        return self._settle(phases, z, nu, when, {phases}, 0, key)
+
+    def _settle(self, phases, z, nu, when: float, seen, done: int, key):
+        """:meth:`settle` as usual (``done`` switches made, ``seen`` the phases met),
+        keeping a one-switch settling after the event ``key`` for the next time."""
+        cache, path = self.cache, []
+        for _ in range(done, 4 * len(phases) + 4):
             mode = cache.get(phases) or self.mode(phases)
             bad = mode.violated(z, nu)
             if not bad:  # consistent
-                return phases, z
-            phases, z = self.switch(mode, phases, min(bad)[1], z, nu, when)
+                if len(path) == 1 and key is not None and key not in self.chains:
+                    self._keep(key, path[0], mode)
+                return phases, z, None
+            r = min(bad)[1]
+            path.append((mode, r))
+            phases, z = self.switch(mode, phases, r, z, nu, when)
             if phases in seen and len(seen) > 2 * len(phases) + 2:
                 break
             seen.add(phases)
         self.run.no_consistent_phase(when)
+
+    def _keep(self, key, step, last: _LeanMode) -> None:
+        """Keep the settling after the event ``key`` by ``step`` (mode, row) to ``last``:
+        its one product, when the switch projects nothing and ``last`` has a lean form
+        (else the event is not predicted)."""
+        first, r = step
+        form = last.form_for(False)
+        if first.moves[r][4] is not None or form is None or not first.G or not last.G:
+            self.chains[key] = False
+            return
+        Q = np.vstack([np.array(first.G), np.array(last.G), form.M])
+        self.chains[key] = (first, r, last, Q, len(first.G), form)
 
     def crossing(self, piece: _Piece, lo: float, hi: float):
         """The earliest root in ``[lo, hi]`` of the piece's guards violated at ``hi`` (as
@@ -762,9 +826,10 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
         nu = piece.nu(tau) if piece.ramp else piece.nu0
         off = tau - back  # the event, from the step's start
         phases, z = lean.switch(piece.mode, piece.phases, r, z, nu, t0 + off)
-        phases, z = lean.settle(phases, z, nu, t0 + off)
+        phases, z, made = lean.settle(phases, z, nu, t0 + off,
+                                      None if piece.ramp else (piece.phases, r))
         left = (t1 - t0) - off
-        piece = _piece(rec, phases, z, nu, piece.dnu, (t0, off, i), total, general=left <= tiny)
+        piece = _piece(rec, phases, z, nu, piece.dnu, (t0, off, i), total, left <= tiny, made)
         if left <= tiny:
             break
     rec.samples.append(piece.index)
