@@ -241,3 +241,37 @@ def test_the_event_records_are_the_dataclass_the_api_gives():
     assert replace(first, time=0.0) == PhaseEvent(0.0, "Y1", "slip-", "stick")
     with pytest.raises(FrozenInstanceError):
         first.time = 1.0
+
+
+@pytest.mark.parametrize("text,t_end,dt", [NETWORKS[0], NETWORKS[2]])
+def test_a_predicted_settling_gives_what_settling_one_by_one_gives(text, t_end, dt):
+    """Stick then slip the other way, settled from one product (the prediction), against
+    the same run with no prediction kept: the same events and states (to rounding).  (The
+    belt's stick holds for a while: nothing to predict there.)"""
+    net = parse_netlist(text)
+    kept = []
+    keep = leanevents._Lean._keep
+
+    def counted(self, key, step, last):
+        keep(self, key, step, last)
+        kept.append(bool(self.chains[key]))
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(leanevents._Lean, "_keep", counted)
+    try:
+        predicted = simulate_nonlinear(net, t_end=t_end, dt=dt)
+    finally:
+        mp.undo()
+    mp.setattr(leanevents._Lean, "_keep", lambda self, key, step, last: None)
+    try:
+        plain = simulate_nonlinear(net, t_end=t_end, dt=dt)
+    finally:
+        mp.undo()
+    assert any(kept)  # a prediction was made
+    assert [(e.name, e.before, e.after) for e in predicted.events] == \
+        [(e.name, e.before, e.after) for e in plain.events]
+    assert np.max(np.abs(np.array([e.time for e in predicted.events])
+                         - [e.time for e in plain.events])) < 1e-13
+    scale = np.max(np.abs(plain.raw.z), axis=0) + 1e-300
+    assert np.max(np.abs(predicted.raw.z - plain.raw.z) / scale) < 1e-12
+    assert np.allclose(predicted.y, plain.y, rtol=1e-12, atol=1e-15)
