@@ -170,6 +170,8 @@ NETWORKS = [
     ("M1 a 1\nK1 a 0 400\nY1 a belt Fs=10 Fk=6\nV1 belt 0 0.1", 3.0, 0.007),
     ("M1 a 1\nK1 a b 100\nM2 b 2\nK2 b 0 50\nY1 a 0 Fs=0.8\nY2 b 0 Fs=1.2 Fk=1\n"
      "F1 a 0 SIN(0 6 1.3)", 4.0, 0.01),
+    ("M1 a 1\nK1 a b 100\nM2 b 2\nK2 b 0 50\nY1 a 0 Fs=0.8 Fk=0.5\nY2 b 0 Fs=1.2 Fk=1\n"
+     ".ic x(K1)=0.3 x(K2)=-0.2", 4.0, 0.01),
     ("M1 a 1\nK1 a 0 100\nG1 a 0 k=1e4 gap=0.01\n.ic x(K1)=0.05", 2.0, 0.004),
     ("M1 a 1\nF1 a 0 -9.81\nG1 a 0 k=1e4 gap=0.01", 2.0, 0.004),
 ]
@@ -177,9 +179,10 @@ NETWORKS = [
 
 @pytest.mark.parametrize("text,t_end,dt", NETWORKS)
 def test_the_small_system_loop_gives_what_the_general_loop_gives(text, t_end, dt):
-    """Friction, a belt, two frictions under a sine force, a stop: the same events (to
-    1e-9 s), states, forces, outputs and dissipated energy (to 1e-9 of their size) from the
-    small-system loop and from the general loop (forced by a limit of no states)."""
+    """Friction, a belt, two frictions (under a sine force, and free), stops: the same
+    events (to 1e-9 s), states, forces, outputs and dissipated energy (to 1e-9 of their
+    size) from the small-system loop and from the general loop (forced by a limit of no
+    states)."""
     net = parse_netlist(text)
     lean = simulate_nonlinear(net, t_end=t_end, dt=dt)
     mp = pytest.MonkeyPatch()
@@ -243,11 +246,12 @@ def test_the_event_records_are_the_dataclass_the_api_gives():
         first.time = 1.0
 
 
-@pytest.mark.parametrize("text,t_end,dt", [NETWORKS[0], NETWORKS[2]])
+@pytest.mark.parametrize("text,t_end,dt", [NETWORKS[0], NETWORKS[3]])
 def test_a_predicted_settling_gives_what_settling_one_by_one_gives(text, t_end, dt):
     """Stick then slip the other way, settled from one product (the prediction), against
-    the same run with no prediction kept: the same events and states (to rounding).  (The
-    belt's stick holds for a while: nothing to predict there.)"""
+    the same run with no prediction kept: the same events and states (to rounding), for one
+    friction and for two frictions on two masses.  (The belt's stick holds for a while, and
+    a ramp's events are not predicted: nothing to predict there.)"""
     net = parse_netlist(text)
     kept = []
     keep = leanevents._Lean._keep
