@@ -46,13 +46,13 @@ which the exponential handles exactly).
 
 from __future__ import annotations
 
-import gc
 import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ve_circuits._gc import paused_gc
 from ve_circuits._lazy import lazy_module
 from ve_circuits.budget import EVENT_BUDGET, check_events
 from ve_circuits.errors import AnalysisError
@@ -606,16 +606,8 @@ class _Run:
                 f"up faster than the Zeno span {self.zeno_span:.3g} s); the phases do not "
                 "settle: add viscous friction c=, contact damping d=, or a mass")
 
+    @paused_gc  # 10^5 records and no cycles: no collector passes over the heap
     def phase_events(self, first: int = 0) -> tuple[PhaseEvent, ...]:
-        collect = gc.isenabled()
-        gc.disable()  # 10^5 records and no cycles: no collector passes over the heap
-        try:
-            return self._named_events(first)
-        finally:
-            if collect:
-                gc.enable()
-
-    def _named_events(self, first: int) -> tuple[PhaseEvent, ...]:
         names = {}  # each (element, before, after) named once
         out = []
         add, new = out.append, object.__new__
