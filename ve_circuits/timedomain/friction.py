@@ -52,6 +52,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ve_circuits._gc import paused_gc
 from ve_circuits._lazy import lazy_module
 from ve_circuits.budget import EVENT_BUDGET, check_events
 from ve_circuits.errors import AnalysisError
@@ -605,16 +606,25 @@ class _Run:
                 f"up faster than the Zeno span {self.zeno_span:.3g} s); the phases do not "
                 "settle: add viscous friction c=, contact damping d=, or a mass")
 
+    @paused_gc  # 10^5 records and no cycles: no collector passes over the heap
     def phase_events(self, first: int = 0) -> tuple[PhaseEvent, ...]:
         names = {}  # each (element, before, after) named once
         out = []
+        add, new = out.append, object.__new__
         for when, j, before, after in self.events[first:]:
             key = (j, before, after)
             named = names.get(key)
             if named is None:
-                named = names[key] = (self.elements[j].name, self._name(j, before),
-                                      self._name(j, after))
-            out.append(PhaseEvent(when, *named))
+                named = names[key] = {"name": self.elements[j].name,
+                                      "before": self._name(j, before),
+                                      "after": self._name(j, after)}
+            # the frozen record's fields set as its __init__ would (without its four
+            # object.__setattr__ calls: 10^5 events are read back in half the time)
+            event = new(PhaseEvent)
+            fields = event.__dict__
+            fields["time"] = when
+            fields.update(named)
+            add(event)
         return tuple(out)
 
     def settle(self, phases, z, nu, when: float) -> tuple[tuple[int, ...], np.ndarray]:

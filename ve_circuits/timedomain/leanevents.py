@@ -31,11 +31,21 @@ terms' sizes), decided by a certain bound of the state's size from the
 coefficients, or by the state itself when the bound cannot tell.  Its root is
 found by Halley's method kept inside the sign-change bracket from the grid
 time before (bisection when a step leaves it), from the regula-falsi point, to
-``time_tol``: the exact root of the exact piece, not of an interpolant.  A
+``time_tol``: the exact root of the exact piece, not of an interpolant.  A guard
+of one exponential and a constant, ``Re(c e^(lam tau)) + p`` (the slip of one
+block on a spring: ``lam`` imaginary), starts from its closed-form root instead
+(``|c| cos(w tau + arg c) = -p`` on the falling branch; ``log(-p / Re c) / lam``
+for a real ``lam``) and one Halley step confirms it to ulps.  A
 piece's time is counted from grid times (never from the clock's running sum),
 so the event times do not drift with the float clock.  The grid's states and
 the elements' work are evaluated at the end, for each kind of piece (mode and
-form) at once in numpy, from the pieces' packed starts.
+form) at once in numpy, from the pieces' packed starts.  The events go to the
+run's record as plain tuples, the budget and the Zeno watch checked inline
+before each is kept (a refusal is the record's own).  An event that settled the
+last time by one more switch without a projection (a stick left at once the
+other way) is settled from one product of both modes' guards and the next
+piece's coefficients, judged as the guards are judged one by one; any other
+outcome settles one by one, and that event is not predicted again.
 """
 
 from __future__ import annotations
@@ -45,7 +55,6 @@ import gc
 import math
 from array import array
 from bisect import bisect_right
-from itertools import repeat
 from operator import mul
 
 import numpy as np
@@ -60,6 +69,7 @@ _SLOW = 1e-3
 _TAYLOR = 7
 _CACHE = 256
 _PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
+_NEW = object.__new__
 # a mode's eigen form is used when cond(V) of its balanced form is at most this
 _TRUST = 1e3
 
@@ -214,31 +224,6 @@ class _Piece:
     __slots__ = ("base", "dnu", "end", "form", "g", "index", "mode", "nu0", "off", "phases",
                  "ramp", "s", "single", "step", "x", "z0")
 
-    def __init__(self, mode: _LeanMode, phases, z, nu0, dnu, at: tuple[float, float, int],
-                 total, index: int, general: bool = False) -> None:
-        self.mode, self.phases, self.z0, self.nu0, self.dnu = mode, phases, z, nu0, dnu
-        self.base, self.off, self.step = at
-        self.index = index
-        self.ramp = ramp = any(dnu)
-        form = None if general else mode.forms.get(ramp) or mode.form_for(ramp)
-        self.form = form
-        if form is None:
-            self.x, self.end, self.g, self.s, self.single = z, self.base, (), None, None
-            return
-        x = self.x = z + nu0 + dnu if ramp else z + nu0
-        self.end = self.base + self.off + form.horizon
-        K, D, lams, plen = form.K, form.D, form.lams, form.plen
-        every = form.M.dot(x).tolist()
-        n = K * (form.ng + form.nz)
-        cc = list(map(complex, every[:n], every[n:2 * n])) if K else []
-        pp = every[2 * n:]
-        # each guard: its exponentials (lam, c) and its polynomial, highest power first
-        self.g = g = [(list(zip(lams, cc[r * K:r * K + K], strict=True)),
-                       pp[r * D + plen[r] - 1:r * D - 1:-1] if r else pp[plen[0] - 1::-1])
-                      for r in range(form.ng)]
-        self.s = (cc, pp)
-        self.single = (*g[0][0][0], g[0][1][0]) if form.single else None
-
     def state(self, tau: float) -> list[float]:
         form = self.form
         if tau <= 0 or form is None:
@@ -247,8 +232,11 @@ class _Piece:
         K, D = form.K, form.D
         out = []
         if K == 1:  # one exponential (one mode, or one conjugate pair)
+            ng = form.ng
             e = cmath.exp(form.lams[0] * tau)
-            out = [(c * e).real for c in cc[form.ng:form.ng + form.nz]]
+            if D == 1:  # and constants
+                return [(c * e).real + b for c, b in zip(cc[ng:], pp[ng:], strict=True)]
+            out = [(c * e).real for c in cc[ng:]]
         elif K:
             E = [cmath.exp(lam * tau) for lam in form.lams]
             i = form.ng * K
@@ -260,6 +248,8 @@ class _Piece:
                 out.append(g)
         else:
             out = [0.0] * form.nz
+        if D == 1:  # constants
+            return [a + b for a, b in zip(out, pp[form.ng:form.ng + form.nz], strict=True)]
         i = form.ng * D + D - 1  # each state's polynomial, highest power first
         for s in range(form.nz):
             b = pp[i]
@@ -274,15 +264,27 @@ class _Piece:
         form = self.form
         cc, pp = self.s
         K, D, ng = form.K, form.D, form.ng
-        out = 0.0
-        for k in range(K):
-            a = max(map(abs, cc[ng * K + k::K]))
-            rho = form.rho[k]
-            out += a if rho <= 0.0 else a * math.exp(rho * tau)
-        b = 0.0
+        if K == 1 and D == 1 and not self.ramp:  # (a piece of one exponential, constants)
+            rho = form.rho[0]
+            return max(max(map(abs, cc[ng:])) * (math.exp(rho * tau) if rho > 0.0 else 1.0)
+                       + max(map(abs, pp[ng:])), max(map(abs, self.nu0)))
+        if K == 1:  # one exponential (one mode, or one conjugate pair)
+            out = max(map(abs, cc[ng:]))
+            if form.rho[0] > 0.0:
+                out *= math.exp(form.rho[0] * tau)
+        else:
+            out = 0.0
+            for k in range(K):
+                a = max(map(abs, cc[ng * K + k::K]))
+                rho = form.rho[k]
+                out += a if rho <= 0.0 else a * math.exp(rho * tau)
         at = abs(tau)
-        for n in range(D - 1, -1, -1):
-            b = b * at + max(map(abs, pp[ng * D + n::D]))
+        if D == 1:
+            b = max(map(abs, pp[ng:]))
+        else:
+            b = 0.0
+            for n in range(D - 1, -1, -1):
+                b = b * at + max(map(abs, pp[ng * D + n::D]))
         nu = max(map(abs, self.nu0))
         if self.ramp:
             nu += at * max(map(abs, self.dnu))
@@ -294,26 +296,118 @@ class _Piece:
         return [a + tau * b for a, b in zip(self.nu0, self.dnu, strict=True)]
 
 
-def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float) -> float:
-    """The root in ``[lo, hi]`` (``g(lo) > 0 >= g(hi)``): Newton kept in the bracket."""
-    x = lo + (hi - lo) * glo / (glo - ghi)
+def _piece(rec: _Record, phases, z, nu0, dnu, at: tuple[float, float, int], total,
+           general: bool = False, made=None) -> _Piece:
+    """A new :class:`_Piece` (recorded; made without the class call's argument tuple)."""
+    self = _NEW(_Piece)
+    lean = rec.lean
+    self.mode = mode = lean.cache.get(phases) or lean.mode(phases)
+    self.phases, self.z0, self.nu0, self.dnu = phases, z, nu0, dnu
+    self.base, self.off, self.step = at
+    self.index = rec.count
+    rec.count += 1
+    self.ramp = ramp = any(dnu)
+    form = self.form = None if general else mode.forms.get(ramp) or mode.form_for(ramp)
+    if form is None:
+        x = self.x = z
+    else:
+        x = self.x = z + nu0 + dnu if ramp else z + nu0
+    # the record: the piece's kind, its x, the elements' work at its start, its start
+    k = mode.kinds.get(ramp + 2 * general)
+    if k is None:
+        k = rec.kind_of(self, general)
+    rec.kind.append(k)
+    _, xs, totals, starts = rec.data[k]
+    xs.fromlist(x)
+    totals.fromlist(total)
+    starts.append(at[0])
+    starts.append(at[1])
+    if form is None:
+        self.end, self.g, self.s, self.single = self.base, (), None, None
+        return self
+    self.end = self.base + self.off + form.horizon
+    K = form.K
+    # (the coefficients a settling's one product made, when they are of this form)
+    every = made[0] if made is not None and made[1] is form else form.M.dot(x).tolist()
+    n = K * (form.ng + form.nz)
+    cc = list(map(complex, every[:n], every[n:2 * n])) if K else []
+    pp = every[2 * n:]
+    self.s = (cc, pp)
+    if form.single:  # one guard of one exponential and a constant: no lists of terms
+        self.single, self.g = (form.lams[0], cc[0], pp[0]), None
+        return self
+    self.single = None
+    # each guard: its exponentials (lam, c) and its polynomial, highest power first
+    D, lams, plen = form.D, form.lams, form.plen
+    self.g = [(list(zip(lams, cc[r * K:r * K + K], strict=True)),
+               pp[r * D + plen[r] - 1:r * D - 1:-1] if r else pp[plen[0] - 1::-1])
+              for r in range(form.ng)]
+    return self
+
+
+def _start1(lam: complex, c: complex, p: float, lo: float, hi: float) -> float | None:
+    """The root in ``(lo, hi)`` of ``Re(c e^(lam tau)) + p`` where it falls through zero,
+    in closed form when ``lam`` is real (``tau = log(-p / Re c) / lam``) or imaginary
+    (``|c| cos(w tau + arg c) = -p``, the falling branch ``w sin(w tau + arg c) > 0``,
+    shifted by periods into the bracket); None when there is none in it."""
+    s, w = lam.real, lam.imag
+    if w == 0.0:  # (falling: Re c and lam of opposite signs)
+        if s == 0.0 or c.real * s >= 0.0 or -p / c.real <= 0.0:
+            return None
+        x = math.log(-p / c.real) / s
+    elif s == 0.0:
+        size = abs(c)
+        if not size > 0.0 or not -size <= p <= size:
+            return None
+        theta = math.acos(-p / size)
+        x = ((theta if w > 0 else -theta) - cmath.phase(c)) / w
+        period = 2.0 * math.pi / abs(w)
+        x += period * math.ceil((lo - x) / period)
+    else:
+        return None
+    return x if lo < x < hi else None
+
+
+def _trusted1(lam: complex, c: complex, p: float, x: float, tol: float) -> bool:
+    """Is :func:`_start1`'s root ``x`` the root to well inside ``tol``, without a Halley
+    step?  Yes for a real ``lam`` (``log`` is good to an ulp: ``x`` to ``eps / |lam|``) and
+    for an imaginary one away from a graze (``|p| <= 0.9 |c|``: ``acos`` within 3 ulps),
+    when the rounding of ``x`` (a few ulps of ``x`` and of ``1 / |w|``) is below
+    ``tol / 1000``."""
+    if lam.imag != 0.0 and not abs(p) <= 0.9 * abs(c):
+        return False
+    return 4e-15 * (1.0 / abs(lam) + abs(x)) <= 1e-3 * tol
+
+
+def _root(C, P, lo: float, hi: float, glo: float, ghi: float, tol: float,
+          start: float | None = None) -> float:
+    """The root in ``[lo, hi]`` (``g(lo) > 0 >= g(hi)``) of the guard ``Re(sum c
+    e^(lam tau)) + P(tau)``: Halley's method kept in the bracket, from ``start`` (a closed
+    form's root) or the regula-falsi point."""
+    x = lo + (hi - lo) * glo / (glo - ghi) if start is None else start
     small = 1e-4 * tol
     cexp = cmath.exp
+    one = len(C) == 1 and len(P) == 1  # one exponential and a constant: no loops
+    if one:
+        (lam, c), p = C[0], P[0]
     for _ in range(200):
-        g = d = dd = b = db = ddb = 0.0
-        for lam, c in C:  # the guard and its first two derivatives at x
+        if one:  # the guard and its first two derivatives at x
             e = c * cexp(lam * x)
-            g += e.real
-            e *= lam
-            d += e.real
-            dd += (lam * e).real
-        for a in P:
-            ddb = ddb * x + 2.0 * db
-            db = db * x + b
-            b = b * x + a
-        g += b
-        d += db
-        dd += ddb
+            de = lam * e
+            g, d, dd = e.real + p, de.real, (lam * de).real
+        else:
+            g = d = dd = b = db = ddb = 0.0
+            for lk, ck in C:
+                e = ck * cexp(lk * x)
+                g += e.real
+                e *= lk
+                d += e.real
+                dd += (lk * e).real
+            for a in P:
+                ddb = ddb * x + 2.0 * db
+                db = db * x + b
+                b = b * x + a
+            g, d, dd = g + b, d + db, dd + ddb
         if g == 0.0:
             return x
         if g > 0:
@@ -400,7 +494,7 @@ class _LeanMode:
                       zip(self.aG, self.mGz, self.mGnu, strict=True)]
         self.targets = mode.targets
         self.moves: list = [None] * len(mode.targets)  # each row's switch, when first taken
-        self.kinds: dict = {}  # the record's kind of piece, by (form is None, ramp)
+        self.kinds: dict = {}  # the record's kind of piece, by ramp + 2 * (form is None)
         n = run.modes.n
         self.work = []
         for j, (el, ph) in enumerate(zip(run.elements, phases, strict=True)):
@@ -460,6 +554,18 @@ class _LeanMode:
                     out.append((g, r))
         return out
 
+    def judge(self, every, z, nu, x) -> list[tuple[float, int]]:
+        """:meth:`violated` from the rows' values ``every`` (``G . x``, ``x = z + nu``)."""
+        out = []
+        big = None
+        for r, g in enumerate(every):
+            if g < 0:
+                if big is None:
+                    big = max(map(abs, x))
+                if g < -self.bound[r] * big - 1e-300 or g < -self.tolerance(r, z, nu):
+                    out.append((g, r))
+        return out
+
     def add_work(self, z0, z1, total) -> None:
         for j, i, friction, a, shift in self.work:
             if friction:
@@ -491,12 +597,19 @@ class _Lean:
         self.wz, self.wnu = M.Wz.tolist(), M.Wnu.tolist()
         self.wb = [float(M.Wz[j] @ M.Bzf[:, j]) for j in range(M.q)]
         self.friction = [el.kind == "friction" for el in run.elements]
+        # the run's event record and its limits (the list itself: appended in place)
+        self.events, self.budget = run.events, run.max_events
+        self.zeno = (run.zeno_count, run.zeno_span)
+        self.tiny = run.time_tol * 1e-3  # what is left of a step after an event at its end
+        # settling as the last time from a mode (see :meth:`settle`), by the mode's phases
+        self.chains: dict[tuple[int, ...], tuple] = {}
 
     def mode(self, phases) -> _LeanMode:
         m = self.cache.get(phases)
         if m is None:
             if len(self.cache) >= _CACHE:
                 self.cache.clear()
+                self.chains.clear()
             m = self.cache[phases] = _LeanMode(self.run, phases, self.h)
         return m
 
@@ -509,42 +622,89 @@ class _Lean:
                                     (self.wz[j], self.wnu[j], self.wb[j], self.b[j])
                                     if project else None)
         j, before, target, new, project = move
-        self.run._record(when, j, before, target)
+        events = self.events
+        count = len(events)
+        n, span = self.zeno
+        # the budget (counted before the event is spent) and the Zeno watch of the run's
+        # record, inline; any refusal is the record's own (``_record`` raises it)
+        if count < self.budget and n > 1 and (
+                count < n - 1 or when - events[count + 1 - n][0] >= span):
+            events.append((when, j, before, target))
+        else:
+            self.run._record(when, j, before, target)
         if project is not None:  # entering stick: w set exactly to zero
             wz, wnu, wb, b = project
             s = (sum(map(mul, wz, z)) + sum(map(mul, wnu, nu))) / wb
             z = [x - c * s for x, c in zip(z, b, strict=True)]
         return new, z
 
-    def settle(self, phases, z, nu, when: float):
-        mode = self.cache.get(phases) or self.mode(phases)
-        bad = mode.violated(z, nu)
-        if not bad:  # consistent already (the common case)
-            return phases, z
-        seen = {phases}
-        for k in range(4 * len(phases) + 4):
-            if k:
-                mode = self.cache.get(phases) or self.mode(phases)
-                bad = mode.violated(z, nu)
-                if not bad:
-                    return phases, z
-            phases, z = self.switch(mode, phases, min(bad)[1], z, nu, when)
+    def settle(self, phases, z, nu, when: float, key=None):
+        """Switch violated guards at one instant until none is (bounded).  Returns the
+        phases, the state and the new piece's coefficients with their form, or None.
+
+        ``key``: the event that led here (its mode's phases and guard row; None for a
+        ramp).  When the phases settled after that event the last time by one switch
+        without a projection (a stick left at once the other way), one product gives both
+        modes' guards and the next mode's coefficients; the guards are judged as
+        :meth:`_LeanMode.violated` judges them.  Any other outcome settles as usual, and
+        that event is not predicted again."""
+        chain = None if key is None else self.chains.get(key)
+        if chain:
+            first, r, last, Q, n, form = chain
+            x = z + nu
+            every = Q.dot(x).tolist()
+            bad = first.judge(every[:n], z, nu, x)
+            if bad and min(bad)[1] == r:
+                after, z = self.switch(first, phases, r, z, nu, when)
+                if not last.judge(every[n:n + len(last.G)], z, nu, x):
+                    return after, z, (every[n + len(last.G):], form)
+                self.chains[key] = False
+                return self._settle(after, z, nu, when, {phases, after}, 1, None)
+            self.chains[key] = False
+            key = None
+        return self._settle(phases, z, nu, when, {phases}, 0, key)
+
+    def _settle(self, phases, z, nu, when: float, seen, done: int, key):
+        """:meth:`settle` as usual (``done`` switches made, ``seen`` the phases met),
+        keeping a one-switch settling after the event ``key`` for the next time."""
+        cache, path = self.cache, []
+        for _ in range(done, 4 * len(phases) + 4):
+            mode = cache.get(phases) or self.mode(phases)
+            bad = mode.violated(z, nu)
+            if not bad:  # consistent
+                if len(path) == 1 and key is not None and key not in self.chains:
+                    self._keep(key, path[0], mode)
+                return phases, z, None
+            r = min(bad)[1]
+            path.append((mode, r))
+            phases, z = self.switch(mode, phases, r, z, nu, when)
             if phases in seen and len(seen) > 2 * len(phases) + 2:
                 break
             seen.add(phases)
         self.run.no_consistent_phase(when)
 
+    def _keep(self, key, step, last: _LeanMode) -> None:
+        """Keep the settling after the event ``key`` by ``step`` (mode, row) to ``last``:
+        its one product, when the switch projects nothing and ``last`` has a lean form
+        (else the event is not predicted)."""
+        first, r = step
+        form = last.form_for(False)
+        if first.moves[r][4] is not None or form is None or not first.G or not last.G:
+            self.chains[key] = False
+            return
+        Q = np.vstack([np.array(first.G), np.array(last.G), form.M])
+        self.chains[key] = (first, r, last, Q, len(first.G), form)
+
     def crossing(self, piece: _Piece, lo: float, hi: float):
         """The earliest root in ``[lo, hi]`` of the piece's guards violated at ``hi`` (as
         :meth:`_LeanMode.violated`, most without the state: by a bound of its size), as
         (tau, row), or None."""
+        if piece.single is not None:
+            return self.crossing1(piece, lo, hi)
         best = big = z = None
-        mode, tol, single = piece.mode, self.run.time_tol, piece.single
+        mode, tol = piece.mode, self.run.time_tol
         for r, (C, P) in enumerate(piece.g):
-            if single is not None:  # (the one guard of one exponential, inline)
-                ghi = (single[1] * cmath.exp(single[0] * hi)).real + single[2]
-            else:
-                ghi = _gval(C, P, hi)
+            ghi = _gval(C, P, hi)
             if ghi >= 0:
                 continue
             if big is None:
@@ -554,29 +714,53 @@ class _Lean:
                     z = piece.state(hi)
                 if not ghi < -mode.tolerance(r, z, piece.nu(hi)):
                     continue
-            if lo == 0.0:
-                g0 = _dot(mode.G[r], piece.x)
-            elif single is not None:
-                g0 = (single[1] * cmath.exp(single[0] * lo)).real + single[2]
-            else:
-                g0 = _gval(C, P, lo)
+            g0 = _dot(mode.G[r], piece.x) if lo == 0.0 else _gval(C, P, lo)
             a, glo = lo, g0
             if g0 <= 0.0:  # at zero (just entered): where does it turn positive?
-                # (a start a little above zero brackets the root as the probes would)
-                a = None
-                for k in _PROBES:
-                    x = lo + (hi - lo) * 0.5 ** k
-                    gx = _gval(C, P, x)
-                    if gx > 0:
-                        a, glo = x, gx
-                        break
-                if a is None or (g0 < 0 and g0 < -mode.tolerance(r, piece.state(lo),
-                                                                 piece.nu(lo))):
+                a, glo = self._entered(piece, r, C, P, lo, hi, g0)
+                if a is None:
                     return lo, r
             root = _root(C, P, a, hi, glo, ghi, tol)
             if best is None or root < best[0]:
                 best = (root, r)
         return best
+
+    def crossing1(self, piece: _Piece, lo: float, hi: float):
+        """:meth:`crossing` of a piece of one guard ``Re(c e^(lam tau)) + p``: its root
+        started from the closed form where there is one (``lam`` real or imaginary)."""
+        lam, c, p = piece.single
+        ghi = (c * cmath.exp(lam * hi)).real + p
+        if ghi >= 0:
+            return None
+        mode = piece.mode
+        if not ghi < -mode.bound[0] * piece.size(hi) - 1e-300 and not ghi < -mode.tolerance(
+                0, piece.state(hi), piece.nu(hi)):  # the bound cannot tell: the state can
+            return None
+        g0 = _dot(mode.G[0], piece.x) if lo == 0.0 else (c * cmath.exp(lam * lo)).real + p
+        a, glo = lo, g0
+        C, P = ((lam, c),), (p,)
+        if g0 <= 0.0:  # at zero (just entered): where does it turn positive?
+            a, glo = self._entered(piece, 0, C, P, lo, hi, g0)
+            if a is None:
+                return lo, 0
+        tol = self.run.time_tol
+        x = _start1(lam, c, p, a, hi)
+        if x is not None and _trusted1(lam, c, p, x, tol):
+            return x, 0
+        return _root(C, P, a, hi, glo, ghi, tol, x), 0
+
+    def _entered(self, piece: _Piece, r: int, C, P, lo: float, hi: float, g0: float):
+        """A guard at or below zero at ``lo`` (just entered): the first probe time above
+        ``lo`` where it is positive and its value (a start a little above zero brackets the
+        root as the probes would), or ``(None, None)``: the crossing is at ``lo``."""
+        for k in _PROBES:
+            x = lo + (hi - lo) * 0.5 ** k
+            gx = _gval(C, P, x)
+            if gx > 0:
+                if g0 < 0 and g0 < -piece.mode.tolerance(r, piece.state(lo), piece.nu(lo)):
+                    return None, None
+                return x, gx
+        return None, None
 
 
 def _general(lean: _Lean, phases, z, t0: float, h: float, nu0, dnu, total):
@@ -597,31 +781,17 @@ class _Record:
         self.samples = array("q")
         self.kinds: dict[tuple, int] = {}  # (phases, form) -> its number
         self.kind = array("q")  # of each piece
-        self.row = array("q")  # of each piece among its kind's
         # of each kind: its first piece, and its pieces' x, totals and (base, off), flat
-        self.data: list[list] = []  # [first piece, x, totals, (base, off), count]
+        self.data: list[list] = []  # [first piece, x, totals, (base, off)]
 
-    def start(self, phases, z, nu0, dnu, at, total, general: bool = False) -> _Piece:
-        lean = self.lean
-        piece = _Piece(lean.cache.get(phases) or lean.mode(phases), phases, z, nu0, dnu, at,
-                       total, self.count, general)
-        self.count += 1
-        mine = piece.mode.kinds
-        k = mine.get((general, piece.ramp))
-        if k is None:
-            kinds = self.kinds
-            k = mine[general, piece.ramp] = kinds.setdefault((phases, id(piece.form)),
-                                                             len(kinds))
-            if k == len(self.data):  # (packed while the numbers are fresh in the cache)
-                self.data.append([piece, array("d"), array("d"), array("d"), 0])
-        data = self.data[k]
-        self.kind.append(k)
-        self.row.append(data[4])
-        data[4] += 1
-        data[1].extend(piece.x)
-        data[2].extend(total)
-        data[3].extend(at[:2])
-        return piece
+    def kind_of(self, piece: _Piece, general: bool) -> int:
+        """The number of the piece's kind (mode and form), a new kind packed when first met."""
+        kinds = self.kinds
+        k = piece.mode.kinds[piece.ramp + 2 * general] = kinds.setdefault(
+            (piece.phases, id(piece.form)), len(kinds))
+        if k == len(self.data):  # (packed while the numbers are fresh in the cache)
+            self.data.append([piece, array("d"), array("d"), array("d")])
+        return k
 
 
 def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
@@ -634,19 +804,20 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
     if piece.form is None or (piece.step < i and (fresh[i] or t1 > piece.end)):
         z = piece.state((t0 - piece.base) - piece.off)  # re-anchored at the grid time
         piece.mode.add_work(piece.z0, z, total)
-        piece = rec.start(piece.phases, z, ul[i] + sl[i] + [1.0], sl[i] + zeros + [0.0],
-                          (t0, 0.0, i), total)
-    tiny = lean.run.time_tol * 1e-3
+        piece = _piece(rec, piece.phases, z, ul[i] + sl[i] + [1.0], sl[i] + zeros + [0.0],
+                       (t0, 0.0, i), total)
+    tiny = lean.tiny
     while True:
         if piece.form is None:  # no lean form: the general loop for the rest of the step
             at = (piece.base - t0) + piece.off
             phases, z = _general(lean, piece.phases, piece.z0, t0 + at, (t1 - t0) - at,
                                  piece.nu0, piece.dnu, total)
-            piece = rec.start(phases, z, [], [], (t1, 0.0, i + 1), total, general=True)
+            piece = _piece(rec, phases, z, [], [], (t1, 0.0, i + 1), total, general=True)
             break
         back = (t0 - piece.base) - piece.off  # the step's start in the piece's time
         hi = (t1 - t0) + back
-        hit = lean.crossing(piece, back if back > 0.0 else 0.0, hi)
+        hit = (lean.crossing(piece, back if back > 0.0 else 0.0, hi) if piece.single is None
+               else lean.crossing1(piece, back if back > 0.0 else 0.0, hi))
         if hit is None:
             break
         tau, r = hit
@@ -655,9 +826,10 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
         nu = piece.nu(tau) if piece.ramp else piece.nu0
         off = tau - back  # the event, from the step's start
         phases, z = lean.switch(piece.mode, piece.phases, r, z, nu, t0 + off)
-        phases, z = lean.settle(phases, z, nu, t0 + off)
+        phases, z, made = lean.settle(phases, z, nu, t0 + off,
+                                      None if piece.ramp else (piece.phases, r))
         left = (t1 - t0) - off
-        piece = rec.start(phases, z, nu, piece.dnu, (t0, off, i), total, general=left <= tiny)
+        piece = _piece(rec, phases, z, nu, piece.dnu, (t0, off, i), total, left <= tiny, made)
         if left <= tiny:
             break
     rec.samples.append(piece.index)
@@ -698,13 +870,15 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
     tl, ul, sl = t.tolist(), u.tolist(), slopes.tolist()
     zeros = [0.0] * u.shape[1]
     n = t.size - 1
-    fresh = [not c for c in _continuing(u, slopes, steps)]
-    after = [n] * (n + 1)  # after[i]: the first step j >= i whose inputs start afresh
-    for j in range(n - 1, 0, -1):
-        after[j] = j if fresh[j] else after[j + 1]
+    starts = ~np.array(_continuing(u, slopes, steps), dtype=bool)
+    fresh = starts.tolist()
+    # after[i]: the first step j >= i (i >= 1) whose inputs start afresh (n: none)
+    after = np.minimum.accumulate(np.where(starts, np.arange(n), n)[::-1])[::-1].tolist()
+    after[0] = n
+    after.append(n)
     total = [0.0] * len(run.elements)
-    piece = rec.start(phases, z.tolist(), ul[0] + sl[0] + [1.0], sl[0] + zeros + [0.0],
-                      (tl[0], 0.0, 0), total)
+    piece = _piece(rec, phases, z.tolist(), ul[0] + sl[0] + [1.0], sl[0] + zeros + [0.0],
+                   (tl[0], 0.0, 0), total)
     samples = rec.samples
     samples.append(piece.index)
     cexp = cmath.exp
@@ -712,7 +886,10 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
     i = 0
     while i < n:
         # the steps the piece reaches as it is: within its horizon, its inputs continued
-        stop = min(bisect_right(tl, piece.end) - 1, after[min(max(i, piece.step + 1), n)])
+        end, j = piece.end, piece.step + 1
+        stop = after[i if j < i else n if j > n else j]
+        if end < tl[stop]:  # the piece's horizon ends first
+            stop = bisect_right(tl, end, 0, stop) - 1
         base, off, index = piece.base, piece.off, piece.index
         first = i
         if piece.single is not None:  # one guard, one exponential, a constant
@@ -723,7 +900,7 @@ def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
             while i < stop and _clear(piece.g, (tl[i + 1] - base) - off):
                 i += 1
         if i > first:  # the grid times inside the piece
-            samples.extend(repeat(index, i - first))
+            samples.fromlist([index] * (i - first))
         if i == n:
             break
         piece = _advance(rec, piece, i, grid, total)
@@ -749,11 +926,15 @@ def _clear(guards, tau: float) -> bool:
 def _grid(rec: _Record, t: np.ndarray, nz: int, q: int):
     """``(Z, PH, W)`` at the grid times, each kind of piece (one form) evaluated at once."""
     idx = np.frombuffer(rec.samples, dtype=np.int64)
-    kind = np.frombuffer(rec.kind, dtype=np.int64)[idx]
-    row = np.frombuffer(rec.row, dtype=np.int64)[idx]
+    kinds = np.frombuffer(rec.kind, dtype=np.int64)
+    row = np.empty_like(kinds)  # each piece's number among its kind's
+    for k in range(len(rec.data)):
+        mine = np.flatnonzero(kinds == k)
+        row[mine] = np.arange(mine.size)
+    kind, row = kinds[idx], row[idx]
     Z, W = np.empty((t.size, nz)), np.empty((t.size, q))
     PH = np.empty((t.size, q), dtype=int)
-    for k, (first, xs, totals, starts, _) in enumerate(rec.data):
+    for k, (first, xs, totals, starts) in enumerate(rec.data):
         rows = np.flatnonzero(kind == k)
         if rows.size == 0:
             continue
