@@ -154,17 +154,26 @@ class EventResponse:
     events: tuple[PhaseEvent, ...]
     dissipated: np.ndarray
     port_work: np.ndarray | None = None  # (N, len(power_pairs)) [J] since t[0]
+    #: what the run kept built (:data:`MODE_CACHE_BYTES`): ``modes``, ``forms`` (reduced
+    #: forms, large systems), ``moduli`` -- each ``(built, dropped for room, bytes kept)``
+    #: since the run began (all periods of :func:`periodic_events`)
+    cache: dict | None = None
 
 
 @dataclass(frozen=True)
 class _Mode:
-    Am: np.ndarray
+    Am: np.ndarray | None  # None once a large system's reduced form holds what it needs
     Bm: np.ndarray
     Fz: np.ndarray  # the element forces f = Fz z + Fnu nu
     Fnu: np.ndarray
     Gz: np.ndarray  # guards g = Gz z + Gnu nu >= 0, one row per (element, target phase)
     Gnu: np.ndarray
     targets: tuple[tuple[int, int], ...]
+
+    @property
+    def nbytes(self) -> int:
+        return sum(0 if a is None else a.nbytes
+                   for a in (self.Am, self.Bm, self.Fz, self.Fnu, self.Gz, self.Gnu))
 
 
 class _Modes:
@@ -182,7 +191,8 @@ class _Modes:
         self.Bzf = np.vstack([system.Bf, np.zeros((q, q))])
         self.Wz = np.hstack([system.Cw, np.zeros((q, q))])  # w = Wz z + Wnu nu
         self.Wnu = np.hstack([system.Dw, np.zeros((q, m + 1))])
-        self.cache: dict[tuple[int, ...], _Mode] = {}
+        self.cache = _Kept(MODE_CACHE_BYTES)
+        self.forms: dict | None = None  # a large run's reduced forms (then no Am is kept)
 
     def _base(self, A: np.ndarray, Bu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n, q, m, s = self.n, self.q, self.m, self.s
@@ -200,8 +210,10 @@ class _Modes:
     def __call__(self, phases: tuple[int, ...]) -> _Mode:
         mode = self.cache.get(phases)
         if mode is None:
-            _make_room(self.cache)  # bounded: rebuilt on demand past this
-            mode = self.cache[phases] = self._build(phases)
+            mode = self._build(phases)
+            if self.forms is not None and self.forms.get(phases) is not None:
+                mode = replace(mode, Am=None)  # its reduced form propagates it
+            self.cache.put(phases, mode, mode.nbytes)  # bounded: rebuilt on demand past it
         return mode
 
     def _forces(self, phases: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -247,8 +259,8 @@ class _Modes:
                                     "constraint is singular; put a mass on a friction's node")
             Lz = -np.linalg.solve(PG, _product(P, Az))
             Lnu = -np.linalg.solve(PG, _product(P, Anu) + Q)
-            Az += _product(G, Lz)
-            Anu = Anu + _product(G, Lnu)
+            _add_product(Az, G, Lz)  # the stuck rows only: G has a few rows
+            _add_product(Anu, G, Lnu)
             Fz[stuck], Fnu[stuck] = Lz, Lnu
         Gz, Gnu, targets = self._guards(phases, Fz, Fnu, S, T)
         return _Mode(Az, Anu, Fz, Fnu, Gz, Gnu, targets)
@@ -318,6 +330,16 @@ class _Modes:
         return [(s * e_z, -el.gap * one, FREE), (s * cand_z[s], s * cand_nu[s], s)]
 
 
+def _add_product(out: np.ndarray, X: np.ndarray, Y: np.ndarray) -> None:
+    """``out += X @ Y`` in place, through ``X``'s nonzero rows and columns only (as
+    :func:`_product`, with no full-size temporary)."""
+    nonzero = X != 0
+    rows = np.flatnonzero(np.any(nonzero, axis=1))
+    cols = np.flatnonzero(np.any(nonzero, axis=0))
+    if rows.size and cols.size:
+        out[rows] += X[np.ix_(rows, cols)] @ Y[cols]
+
+
 def _product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     """``X @ Y`` through ``X``'s nonzero rows and columns only (``X`` has a few entries a
     row or column: a friction's force acts on its nodes, its velocity reads them)."""
@@ -332,26 +354,69 @@ def _product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
 # Systems of more states than this propagate every mode in its held/ramp/modal-core form
 # (timedomain/reducedmodes.py); smaller ones by the block exponential and the eigen form.
 _REDUCED_STATES = 16
-# At most this many modes (phase tuples) are kept built at once; the caches are emptied
-# past it (a network with many frictions meets many phase tuples: memory stays bounded).
+# Small systems' eigen forms and exponentials: at most this many kept (few phase tuples).
 _CACHE_LIMIT = 256
 _EVICTIONS = itertools.count(1)
+#: What is kept built for the phase tuples met, at most, in bytes: each of the caches of
+#: modes, of their reduced forms (large systems) and of their guard rows' moduli (a
+#: network with many frictions meets hundreds of phase tuples a stroke).  Past it one
+#: scattered entry at a time is dropped and rebuilt on demand (the same numbers, more
+#: time): :attr:`EventResponse.cache` says how many were.
+MODE_CACHE_BYTES = 320 * 2**20
+#: The guard moduli cache, of the same phase tuples, at most (bytes).
+MODULI_CACHE_BYTES = 160 * 2**20
 
 
 def _make_room(cache: dict, limit: int = _CACHE_LIMIT):
-    """Drop one entry of a full mode cache (returns its key, or None when there was room).
+    """Drop one entry of a full cache (returns its key, or None when there was room).
 
     The entry is picked by a multiplicative hash of a running count, not the oldest: a
     periodic run meets its modes in the same order stroke after stroke, and with more
     modes a stroke than room, dropping the oldest (or all) keeps none of them for the next
-    stroke, while dropping a scattered one keeps about ``limit`` of them.
+    stroke, while dropping a scattered one keeps most of them.
     """
-    if len(cache) < limit:
+    if len(cache) < limit or not cache:
         return None
     at = (next(_EVICTIONS) * 2654435761) % len(cache)
     key = next(itertools.islice(cache, at, None))
     del cache[key]
     return key
+
+
+class _Kept(dict):
+    """A cache bounded in bytes: :meth:`put` gives each entry's size; past ``limit`` scattered
+    entries are dropped (:func:`_make_room`) until the new one fits.  ``built`` counts the
+    entries put, ``dropped`` those dropped for room."""
+
+    def __init__(self, limit: int) -> None:
+        super().__init__()
+        self.limit, self.used, self.built, self.dropped = limit, 0, 0, 0
+        self.sizes: dict = {}
+
+    def put(self, key, value, nbytes: int) -> list:
+        """Keep ``value`` (``nbytes``) under ``key``; returns the keys dropped for it."""
+        gone = []
+        if key in self:
+            self.used -= self.sizes.pop(key)
+            del self[key]
+        while self and self.used + nbytes > self.limit:
+            old = _make_room(self, 0)
+            self.used -= self.sizes.pop(old)
+            gone.append(old)
+        self.dropped += len(gone)
+        self.built += 1
+        self[key] = value
+        self.sizes[key] = nbytes
+        self.used += nbytes
+        return gone
+
+    def charge(self, key, nbytes: int) -> None:
+        """The entry under ``key`` has grown to ``nbytes`` (its own memo filled)."""
+        if key in self.sizes:
+            self.used += nbytes - self.sizes[key]
+            self.sizes[key] = nbytes
+
+
 # Partial steps use the eigen form of a mode when cond(V) of its balanced form is below
 # this (error ~ cond * eps); otherwise the matrix exponential.
 _EIGEN_LIMIT = 1e3
@@ -384,10 +449,12 @@ class _Run:
         self.u: np.ndarray | None = None  # the input samples (set by simulate_events)
         # large systems: stick modes split into held, ramp and modal core states
         self.large = system.A.shape[0] + len(system.elements) > _REDUCED_STATES
-        self.reduced: dict[tuple[int, ...], object] = {}
+        self.reduced = _Kept(MODE_CACHE_BYTES)
+        if self.large:
+            self.modes.forms = self.reduced
         self.phis: dict[tuple[int, ...], dict] = {}
         self.blocks: dict = {}
-        self.abs_guards: dict[tuple[int, ...], tuple] = {}
+        self.abs_guards = _Kept(MODULI_CACHE_BYTES)
         kinds = [el.kind for el in system.elements]
         self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
         self.is_stop = np.array([k == "stop" for k in kinds], dtype=bool)
@@ -447,12 +514,15 @@ class _Run:
         if phases not in self.reduced:
             from ve_circuits.timedomain.reducedmodes import reduced_form
 
-            gone = _make_room(self.reduced)
-            if gone is not None:
-                self.phis.pop(gone, None)
             mode = self.modes(phases)
-            self.reduced[phases] = reduced_form(mode.Am, mode.Bm, self.modes.m,
-                                                cache=self.blocks)
+            if mode.Am is None:  # its form was dropped for room, the mode kept: Am again
+                mode = self.modes._build(phases)
+            red = reduced_form(mode.Am, mode.Bm, self.modes.m, cache=self.blocks)
+            if red is not None and phases in self.modes.cache:  # propagation needs no Am
+                self.modes.cache[phases] = replace(mode, Am=None)
+                self.modes.cache.charge(phases, mode.nbytes - mode.Am.nbytes)
+            for gone in self.reduced.put(phases, red, 0 if red is None else red.nbytes):
+                self.phis.pop(gone, None)
             self.phis[phases] = {}
         return self.reduced[phases]
 
@@ -494,15 +564,16 @@ class _Run:
     def tolerance(self, phases, z, nu) -> np.ndarray:
         """How near zero a guard counts as zero: rounding of its terms' sizes."""
         got = self.abs_guards.get(phases)
-        if got is None:  # the moduli of the mode's guard rows, kept (every step asks)
-            mode = self.modes(phases)
-            aGz, aGnu = np.abs(mode.Gz), np.abs(mode.Gnu)
-            got = (aGz, aGnu, aGz.max(axis=1, initial=0.0), aGnu.max(axis=1, initial=0.0))
-            _make_room(self.abs_guards)
-            self.abs_guards[phases] = got
-        aGz, aGnu, mz, mnu = got
+        if got is None:  # the moduli of the mode's guard rows, kept (every step asks), on
+            mode = self.modes(phases)  # the columns they read only
+            cols = np.flatnonzero(np.any(mode.Gz != 0, axis=0))
+            aGz, aGnu = np.abs(mode.Gz[:, cols]), np.abs(mode.Gnu)
+            got = (cols, aGz, aGnu, aGz.max(axis=1, initial=0.0),
+                   aGnu.max(axis=1, initial=0.0))
+            self.abs_guards.put(phases, got, sum(a.nbytes for a in got))
+        cols, aGz, aGnu, mz, mnu = got
         az, anu = np.abs(z), np.abs(nu)
-        size = aGz @ az + aGnu @ anu
+        size = aGz @ az[cols] + aGnu @ anu
         # a guard that is zero by cancellation (a velocity just projected to 0) has tiny
         # terms of its own: rounding at the scale of the whole state counts as zero too
         whole = mz * az.max(initial=0.0) + mnu * anu.max(initial=0.0)
@@ -549,7 +620,10 @@ class _Run:
         from ve_circuits.timedomain.reducedmodes import earliest_dip
 
         mode = self.modes(phases)
+        kept = len(red.memo)
         piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=True, start=start)
+        if len(red.memo) != kept:  # its modal guard rows kept: counted against the bound
+            self.reduced.charge(phases, red.nbytes)
         g0 = self.guards(phases, z, nu0)
         tol0 = self.tolerance(phases, z, nu0)
         tol = np.maximum(tol0, tol_end)
@@ -968,4 +1042,7 @@ def _assemble(run: _Run, t, slopes, Z, PH, W, first: int = 0) -> EventResponse:
         F[rows] = Z[rows] @ mode.Fz.T + NU[rows] @ mode.Fnu.T
     Wv = Z @ M.Wz.T + NU @ M.Wnu.T
     Y = Z[:, :n] @ s.Cy.T + NU[:, :m] @ s.Dyu.T + F @ s.Dyf.T
-    return EventResponse(t, Z, Y, F, Wv, PH, run.phase_events(first), W[:, :q], W[:, q:])
+    kept = {name: (c.built, c.dropped, c.used) for name, c in
+            (("modes", M.cache), ("forms", run.reduced), ("moduli", run.abs_guards))}
+    return EventResponse(t, Z, Y, F, Wv, PH, run.phase_events(first), W[:, :q], W[:, q:],
+                         kept)

@@ -117,9 +117,12 @@ def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb
 
 @dataclass(frozen=True)
 class ReducedForm:
-    """``held``, ``ramp``, ``core`` index arrays; the core's ``lam``, ``V``, ``W`` (block
-    diagonal, kept as the real and imaginary parts of dense arrays) and the pieces of
-    ``Am``/``Bm`` the propagation needs."""
+    """``held``, ``ramp``, ``core`` index arrays (the core ordered block by block, so each
+    block of ``A_CC`` is one contiguous slice of it); the core's ``lam``; its eigen form
+    block by block, ``blocks`` = ``((slice, (lam, W.real, W.imag, V.real, V.imag)), ...)``
+    (the arrays are the block cache's own, shared by every mode with that block: nothing
+    of size core x core is made per mode); and the pieces of ``Am``/``Bm`` the
+    propagation needs."""
 
     held: np.ndarray
     ramp: np.ndarray
@@ -130,8 +133,25 @@ class ReducedForm:
     A_ch: np.ndarray  # core rows on the held states
     A_cr: np.ndarray  # core rows on the ramp states
     B_c: np.ndarray
-    parts: tuple[np.ndarray, ...] = ()  # W.real, W.imag, V.real, V.imag (contiguous)
+    blocks: tuple = ()
     memo: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of this form's own arrays (the shared block forms not counted: the
+        block cache bounds them) and of its kept modal guard rows."""
+        own = sum(a.nbytes for a in (self.held, self.ramp, self.core, self.lam, self.A_rh,
+                                     self.B_r, self.A_ch, self.A_cr, self.B_c))
+        return own + sum(a.nbytes for got in self.memo.values() for a in got)
+
+    def _modal(self, vectors) -> list[np.ndarray]:
+        """``W @ v`` (complex) of each core vector ``v``, block by block."""
+        out = [np.empty(self.core.size, complex) for _ in vectors]
+        for sl, (_, Wr, Wi, _, _) in self.blocks:
+            for o, v in zip(out, vectors, strict=True):
+                vb = v[sl]
+                o[sl] = Wr @ vb + 1j * (Wi @ vb)
+        return out
 
     def start(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray) -> tuple:
         """What a piece from ``z`` needs, once for its propagation and its guards:
@@ -148,8 +168,7 @@ class ReducedForm:
         # complex products as real ones: a complex matrix-vector product through a
         # threaded BLAS on a shared machine costs ~100x its real parts (measured); and
         # three matrix-vector products, not one with three columns (numpy: 1.7x faster)
-        Wr, Wi = self.W_parts
-        xi0, b0, b1 = ((Wr @ v + 1j * (Wi @ v)) for v in (zc, f0, f1))
+        xi0, b0, b1 = self._modal((zc, f0, f1))
         return zh, zr, rate, xi0, b0, b1
 
     def propagate(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, tau: float,
@@ -172,8 +191,11 @@ class ReducedForm:
                     phis[tau] = got
             e, q1, q2 = got
             xi = e * xi0 + q1 * b0 + q2 * b1
-            Vr, Vi = self.V_parts
-            out[self.core] = Vr @ xi.real - Vi @ xi.imag
+            xr, xim = xi.real, xi.imag
+            zc = np.empty(self.core.size)
+            for sl, (_, _, _, Vr, Vi) in self.blocks:
+                zc[sl] = Vr @ xr[sl] - Vi @ xim[sl]
+            out[self.core] = zc
         return out
 
     def guard(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, gz: np.ndarray,
@@ -224,15 +246,18 @@ class ReducedForm:
         imaginary parts, and the slow columns (complex); kept by the split when ``memo``
         (the mode's own guards: a few splits, the grid step's and the pieces' after
         events).  The guard rows have a few entries each (a velocity, a spring force):
-        a sparse product."""
+        each block is multiplied by the rows that read it only."""
         key = fast.tobytes()
         got = self.memo.get(key) if memo else None
         if got is None:
-            from scipy.sparse import csr_matrix
-
-            G = csr_matrix(Gz[:, self.core])
-            Vr, Vi = self.V_parts
-            cr, ci = np.asarray(G @ Vr), np.asarray(G @ Vi)
+            G = Gz[:, self.core]
+            cr, ci = np.zeros(G.shape), np.zeros(G.shape)
+            reads = G != 0
+            for sl, (_, _, _, Vr, Vi) in self.blocks:
+                rows = np.flatnonzero(reads[:, sl].any(axis=1))
+                if rows.size:
+                    Gb = G[rows, sl]
+                    cr[rows, sl], ci[rows, sl] = Gb @ Vr, Gb @ Vi
             fr, fi = np.ascontiguousarray(cr[:, fast]), np.ascontiguousarray(ci[:, fast])
             got = (np.hypot(fr, fi), fr, fi, cr[:, ~fast] + 1j * ci[:, ~fast])
             if memo:
@@ -243,49 +268,64 @@ class ReducedForm:
 
     @property
     def V(self) -> np.ndarray:
-        """The core's eigenvectors (complex, block diagonal), from their stored parts."""
-        return self.parts[2] + 1j * self.parts[3]
+        """The core's eigenvectors (complex, block diagonal), assembled from its blocks."""
+        return self._dense(3)
 
     @property
     def W(self) -> np.ndarray:
-        """The inverse of :attr:`V`, from its stored parts."""
-        return self.parts[0] + 1j * self.parts[1]
+        """The inverse of :attr:`V`, assembled from its blocks."""
+        return self._dense(1)
 
-    @property
-    def W_parts(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.parts[0], self.parts[1]
-
-    @property
-    def V_parts(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.parts[2], self.parts[3]
+    def _dense(self, at: int) -> np.ndarray:
+        out = np.zeros((self.core.size, self.core.size), complex)
+        for sl, form in self.blocks:
+            out[sl, sl] = form[at] + 1j * form[at + 1]
+        return out
 
 
 def _blocks(A: np.ndarray) -> list[np.ndarray]:
     """Index sets of the connected blocks of ``A``'s pattern (undirected)."""
-    from scipy.sparse import coo_matrix
+    from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
 
-    rows, cols = np.nonzero(A)  # a few entries a row: the pattern from its indices
-    pattern = coo_matrix((np.ones(rows.size), (rows, cols)), shape=A.shape).tocsr()
+    n = A.shape[0]
+    rows, cols = np.nonzero(A)  # a few entries a row: the pattern from its indices (sorted
+    indptr = np.zeros(n + 1, dtype=np.int64)  # by row: CSR directly, no COO conversion)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    pattern = csr_matrix((np.ones(rows.size), cols, indptr), shape=A.shape)
     _, label = connected_components(pattern, directed=False)
     order = np.argsort(label, kind="stable")
     return np.split(order, np.flatnonzero(np.diff(label[order])) + 1)
 
 
+#: The eigen forms of core blocks kept at most (bytes, their five arrays); past it the
+#: cache is emptied (forms are made again on demand: the same results, more time).
+BLOCK_CACHE_BYTES = 256 * 2**20
+
+
 def _block_form(A: np.ndarray, cache: dict, limit: float):
+    """``(lam, W.real, W.imag, V.real, V.imag)`` of a core block (balanced, contiguous
+    parts), or None when its eigenvectors are worse conditioned than ``limit``; cached by
+    the block's matrix, bounded by :data:`BLOCK_CACHE_BYTES`."""
     import scipy.linalg as sla
 
     key = (A.shape[0], A.tobytes())
     if key not in cache:
-        if len(cache) >= 1024:
-            cache.clear()
         Ab, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
         form = eigen_form(Ab)
         if form is None or form[3] > limit or not np.all(np.isfinite(form[0])):
-            cache[key] = None
+            got = None
         else:
             lam, Vb, Wb, _ = form
-            cache[key] = (lam, scale[:, None] * Vb, Wb / scale[None, :])
+            V, W = scale[:, None] * Vb, Wb / scale[None, :]
+            got = (lam, *(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag)))
+        size = 0 if got is None else sum(x.nbytes for x in got)
+        used = cache.get("bytes", 0) + size + len(key[1])
+        if used > BLOCK_CACHE_BYTES:
+            cache.clear()
+            used = size + len(key[1])
+        cache["bytes"] = used
+        cache[key] = got
     return cache[key]
 
 
@@ -311,22 +351,23 @@ def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
     A = np.where(np.abs(Am) <= _TINY * scale, 0.0, Am)
     B = np.where(np.abs(Bm) <= _TINY * max(float(np.abs(Bm).max(initial=0.0)), 1e-300), 0.0,
                  Bm)
-    held_mask = ~np.any(A != 0, axis=1) & ~np.any(B != 0, axis=1)
-    off_held = np.any(A[:, ~held_mask] != 0, axis=1)
+    nonzero = A != 0
+    held_mask = ~np.any(nonzero, axis=1) & ~np.any(B != 0, axis=1)
+    off_held = np.any(nonzero[:, ~held_mask], axis=1)
     ramp_mask = ~held_mask & ~off_held & ~np.any(B[:, :m] != 0, axis=1)
     core_mask = ~(held_mask | ramp_mask)
     held, ramp, core = (np.flatnonzero(k) for k in (held_mask, ramp_mask, core_mask))
-    lam = np.zeros(core.size, dtype=complex)
-    V = np.zeros((core.size, core.size), dtype=complex)
-    W = np.zeros_like(V)
     Acc = A[np.ix_(core, core)]
+    blocks, order, at = [], [], 0
     for block in _blocks(Acc) if core.size else []:
         form = _block_form(Acc[np.ix_(block, block)], cache, limit)
         if form is None:
             return None
-        lam[block] = form[0]
-        V[np.ix_(block, block)] = form[1]
-        W[np.ix_(block, block)] = form[2]
-    parts = tuple(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag))
+        blocks.append((slice(at, at + block.size), form))
+        order.append(block)
+        at += block.size
+    if order:  # the core block by block: each block one slice
+        core = core[np.concatenate(order)]
+    lam = np.concatenate([form[0] for _, form in blocks]) if blocks else np.zeros(0, complex)
     return ReducedForm(held, ramp, core, lam, A[np.ix_(ramp, held)], B[ramp],
-                       A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core], parts)
+                       A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core], tuple(blocks))
