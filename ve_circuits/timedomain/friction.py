@@ -384,14 +384,36 @@ def _make_room(cache: dict, limit: int = _CACHE_LIMIT):
 
 
 class _Kept(dict):
-    """A cache bounded in bytes: :meth:`put` gives each entry's size; past ``limit`` scattered
-    entries are dropped (:func:`_make_room`) until the new one fits.  ``built`` counts the
-    entries put, ``dropped`` those dropped for room."""
+    """A cache bounded in bytes: :meth:`put` gives each entry's size; past ``limit`` entries
+    are dropped until the new one fits -- the least recently used one when it has not been
+    asked for during the last ``len(self)`` look-ups (a periodic run's phase tuples of
+    strokes gone by), otherwise a scattered one (:func:`_make_room`: when a stroke meets
+    more than fit, dropping the oldest would keep none of them for the next stroke).
+    ``built`` counts the entries put, ``dropped`` those dropped for room."""
 
     def __init__(self, limit: int) -> None:
         super().__init__()
         self.limit, self.used, self.built, self.dropped = limit, 0, 0, 0
         self.sizes: dict = {}
+        self.last: dict = {}  # key -> the look-up count when it was last asked for
+        self.tick = 0
+
+    def get(self, key, default=None):
+        got = super().get(key, _ABSENT)
+        if got is _ABSENT:
+            return default
+        self.tick += 1
+        self.last[key] = self.tick
+        return got
+
+    def _victim(self):
+        if len(self.last) > 2 * len(self) + 64:  # forget the dropped keys' ticks
+            self.last = {k: self.last[k] for k in self}
+        oldest = min(self, key=lambda k: self.last.get(k, 0))
+        if self.tick - self.last.get(oldest, 0) > len(self):
+            return oldest
+        at = (next(_EVICTIONS) * 2654435761) % len(self)
+        return next(itertools.islice(self, at, None))
 
     def put(self, key, value, nbytes: int) -> list:
         """Keep ``value`` (``nbytes``) under ``key``; returns the keys dropped for it."""
@@ -400,14 +422,17 @@ class _Kept(dict):
             self.used -= self.sizes.pop(key)
             del self[key]
         while self and self.used + nbytes > self.limit:
-            old = _make_room(self, 0)
+            old = self._victim()
+            del self[old]
             self.used -= self.sizes.pop(old)
             gone.append(old)
         self.dropped += len(gone)
         self.built += 1
+        self.tick += 1
         self[key] = value
         self.sizes[key] = nbytes
         self.used += nbytes
+        self.last[key] = self.tick
         return gone
 
     def charge(self, key, nbytes: int) -> None:
@@ -415,6 +440,9 @@ class _Kept(dict):
         if key in self.sizes:
             self.used += nbytes - self.sizes[key]
             self.sizes[key] = nbytes
+
+
+_ABSENT = object()
 
 
 # Partial steps use the eigen form of a mode when cond(V) of its balanced form is below
@@ -511,7 +539,8 @@ class _Run:
     def _reduced(self, phases):
         """The held/ramp/core form of a large mode (:mod:`ve_circuits.timedomain.reducedmodes`),
         or None (a small system, or a core block without a trusted eigen form)."""
-        if phases not in self.reduced:
+        red = self.reduced.get(phases, _ABSENT)
+        if red is _ABSENT:
             from ve_circuits.timedomain.reducedmodes import reduced_form
 
             mode = self.modes(phases)
@@ -524,7 +553,7 @@ class _Run:
             for gone in self.reduced.put(phases, red, 0 if red is None else red.nbytes):
                 self.phis.pop(gone, None)
             self.phis[phases] = {}
-        return self.reduced[phases]
+        return red
 
     def propagate(self, phases, z, nu0, dnu, tau, *, cache: bool = False,
                   start: tuple | None = None) -> np.ndarray:

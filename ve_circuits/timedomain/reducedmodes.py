@@ -64,12 +64,20 @@ class GuardPiece:
         ap = np.abs(poly)
         self.slope = absc @ amp + ap[:, 1:] @ (k[1:] * hk[1:])
         self.curve = absc @ (amp * np.abs(lam)) + ap[:, 2:] @ (k[2:] * (k[2:] - 1) * hk2[2:])
+        self._at: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # the exponentials by tau
 
     def __call__(self, tau: float, rows=slice(None)) -> np.ndarray:
         """The guards of ``rows`` at ``tau``."""
         if self.lam.size:
-            v = self.d * np.exp(self.lam * tau)
-            out = self.cr[rows] @ v.real - self.ci[rows] @ v.imag
+            # the guards of one piece are sampled at the same instants (the probes, the
+            # bisection's dyadic points): each instant's exponentials made once
+            got = self._at.get(tau)
+            if got is None:
+                if len(self._at) >= 256:
+                    self._at.clear()
+                v = self.d * np.exp(self.lam * tau)
+                got = self._at[tau] = (v.real.copy(), v.imag.copy())
+            out = self.cr[rows] @ got[0] - self.ci[rows] @ got[1]
         else:
             out = 0.0
         p = self.poly[rows]
