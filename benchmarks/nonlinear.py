@@ -20,7 +20,14 @@ steady state (:func:`ve_circuits.pump.deviated.predict_deviated`).
 
 from __future__ import annotations
 
-import argparse
+import os
+
+# One BLAS thread unless the caller says otherwise: the engine's products are small (a
+# few hundred states), and on a shared 2-core machine a threaded BLAS only contends
+# (measured: the deviated run at load ~3 took 42-75 s threaded, 15-25 s with one thread).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # after the BLAS thread setting, which must precede numpy
 import math
 import time
 
@@ -84,7 +91,21 @@ def deviated(segments: int) -> dict[str, float]:
                          steps=1000)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     return {"events": d.events, "strokes": d.card.periods, "wall": wall, "cpu": cpu,
-            "drag": d.drag_energy}
+            "drag": d.drag_energy, "cache": d.cache}
+
+
+def _kept(cache: dict) -> str:
+    """What the engine's byte-bounded caches kept, and whether the bound shaped the run."""
+    from ve_circuits.timedomain.friction import MODE_CACHE_BYTES, MODULI_CACHE_BYTES
+
+    parts = [f"{name} {built} built, {dropped} dropped for room, {used / 2**20:.0f} MiB"
+             for name, (built, dropped, used) in cache.items()]
+    shaped = any(dropped for _, dropped, _ in cache.values())
+    return (f"  engine caches (bounds {MODE_CACHE_BYTES / 2**20:.0f} MiB each for modes and "
+            f"forms, {MODULI_CACHE_BYTES / 2**20:.0f} MiB moduli; BLAS threads "
+            f"{os.environ.get('OPENBLAS_NUM_THREADS', 'default')}): " + "; ".join(parts)
+            + ("; the bound shaped the time (dropped entries were rebuilt: the same numbers)"
+               if shaped else "; the bound did not bind"))
 
 
 def rod(segments: int) -> dict[str, float]:
@@ -125,6 +146,7 @@ def main() -> None:
               f"state after {out['strokes']} strokes, {out['events']} events in the last "
               f"stroke, {out['wall']:.2f} s wall, {out['cpu']:.2f} s CPU; drag "
               f"{out['drag']:.0f} J per stroke")
+        print(_kept(out["cache"]))
     if args.rod:
         out = rod(args.rod)
         print(f"rod chain, {args.rod} segments, friction at every node, one stroke: "

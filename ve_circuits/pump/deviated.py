@@ -71,7 +71,9 @@ class DeviatedCard:
     at each node; ``drag_energy`` [J] per stroke, ``node_drag`` [J] per node;
     ``events`` the stick/slip and valve events of the last stroke; ``tvd`` [m] of the pump;
     ``rod_weight`` [N] the rods' buoyant weight along the hole (each node's times the
-    cosine of its inclination: what the polished rod carries at rest).
+    cosine of its inclination: what the polished rod carries at rest); ``cache`` what the
+    event engine kept built and dropped for room over the run (its bound shapes the time,
+    never the numbers).
     """
 
     card: PredictedCard
@@ -85,6 +87,10 @@ class DeviatedCard:
     tvd: float
     rod_weight: float
     method: str = METHOD
+    #: what the event engine kept built (``EventResponse.cache`` of
+    #: :mod:`ve_circuits.timedomain.friction`: phase tuples built, dropped for room,
+    #: bytes), None without drag
+    cache: dict | None = None
 
 
 def _nodes(well: PumpWell) -> np.ndarray:
@@ -205,13 +211,13 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     x0 = np.linalg.solve(still.A, -still.B @ u[0])
     drag = friction * normal
     if np.any(drag[1:] > 0):
-        r, periods, node_drag, count = _with_drag(system, ladder, drag, t, u, x0, tol,
-                                                  max_strokes)
+        r, periods, node_drag, count, kept = _with_drag(system, ladder, drag, t, u, x0,
+                                                        tol, max_strokes)
         engine = ("event engine: exact stick/slip and valve instants (Coulomb drag at every "
                   "rod node, valves as switches)")
     else:
         r, periods = periodic_switched(system, t, u, x0=x0, tol=tol, max_periods=max_strokes)
-        node_drag, count, engine = np.zeros(n + 1), 0, PredictedCard.engine
+        node_drag, count, engine, kept = np.zeros(n + 1), 0, PredictedCard.engine, None
     velocity, acceleration = polished_rod_motion(well, t)
     top = (ladder.top_mass * (buoyant * math.cos(inc[0]) + acceleration)
            + ladder.top_damping * velocity + drag[0] * np.sign(velocity))
@@ -221,7 +227,8 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
                          r.y[:, 2], r.y[:, 3], r, periods, engine)
     masses = np.concatenate([[ladder.top_mass], ladder.masses])
     return DeviatedCard(card, float(friction), depths, normal, inc, float(node_drag.sum()),
-                        node_drag, count, tvd, float(masses @ np.cos(inc)) * buoyant)
+                        node_drag, count, tvd, float(masses @ np.cos(inc)) * buoyant,
+                        cache=kept)
 
 
 def _with_drag(system: SwitchedSystem, ladder, drag: np.ndarray, t, u, x0, tol: float,
@@ -265,4 +272,5 @@ def _with_drag(system: SwitchedSystem, ladder, drag: np.ndarray, t, u, x0, tol: 
     node_drag = np.zeros(n + 1)
     for j, i in enumerate(nodes):
         node_drag[i + 1] = raw.dissipated[-1, j] - raw.dissipated[0, j]
-    return SwitchedResponse(t, x, y, on, switches), periods, node_drag, len(raw.events)
+    return (SwitchedResponse(t, x, y, on, switches), periods, node_drag, len(raw.events),
+            raw.cache)

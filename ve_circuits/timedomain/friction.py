@@ -383,6 +383,9 @@ def _make_room(cache: dict, limit: int = _CACHE_LIMIT):
     return key
 
 
+_ABSENT = object()
+
+
 class _Kept(dict):
     """A cache bounded in bytes: :meth:`put` gives each entry's size; past ``limit`` entries
     are dropped until the new one fits -- the least recently used one when it has not been
@@ -415,18 +418,26 @@ class _Kept(dict):
         at = (next(_EVICTIONS) * 2654435761) % len(self)
         return next(itertools.islice(self, at, None))
 
-    def put(self, key, value, nbytes: int) -> list:
-        """Keep ``value`` (``nbytes``) under ``key``; returns the keys dropped for it."""
+    def _room(self, nbytes: int, keep=_ABSENT) -> list:
+        """Drop entries (not ``keep``) until ``nbytes`` more fit; the keys dropped."""
         gone = []
-        if key in self:
-            self.used -= self.sizes.pop(key)
-            del self[key]
-        while self and self.used + nbytes > self.limit:
+        while len(self) > (keep in self) and self.used + nbytes > self.limit:
             old = self._victim()
+            if old == keep:
+                old = next(k for k in self if k != keep)
             del self[old]
             self.used -= self.sizes.pop(old)
             gone.append(old)
         self.dropped += len(gone)
+        return gone
+
+    def put(self, key, value, nbytes: int) -> list:
+        """Keep ``value`` (``nbytes``) under ``key``; returns the keys dropped for it (an
+        entry larger than the bound alone is kept alone)."""
+        if key in self:
+            self.used -= self.sizes.pop(key)
+            del self[key]
+        gone = self._room(nbytes)
         self.built += 1
         self.tick += 1
         self[key] = value
@@ -435,14 +446,16 @@ class _Kept(dict):
         self.last[key] = self.tick
         return gone
 
-    def charge(self, key, nbytes: int) -> None:
-        """The entry under ``key`` has grown to ``nbytes`` (its own memo filled)."""
-        if key in self.sizes:
-            self.used += nbytes - self.sizes[key]
-            self.sizes[key] = nbytes
-
-
-_ABSENT = object()
+    def charge(self, key, nbytes: int) -> list:
+        """The entry under ``key`` is now ``nbytes`` (its own memo filled, or a part let
+        go): others are dropped while the bound is passed; returns their keys."""
+        if key not in self.sizes:
+            return []
+        self.used -= self.sizes[key]
+        gone = self._room(nbytes, keep=key)
+        self.used += nbytes
+        self.sizes[key] = nbytes
+        return gone
 
 
 # Partial steps use the eigen form of a mode when cond(V) of its balanced form is below
@@ -652,7 +665,8 @@ class _Run:
         kept = len(red.memo)
         piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=True, start=start)
         if len(red.memo) != kept:  # its modal guard rows kept: counted against the bound
-            self.reduced.charge(phases, red.nbytes)
+            for gone in self.reduced.charge(phases, red.nbytes):
+                self.phis.pop(gone, None)
         g0 = self.guards(phases, z, nu0)
         tol0 = self.tolerance(phases, z, nu0)
         tol = np.maximum(tol0, tol_end)
@@ -663,7 +677,7 @@ class _Run:
             r = int(r)
 
             def g(tau: float, r: int = r) -> float:
-                return float(piece(tau, r))
+                return piece.value(tau, r)
 
             a, ga = 0.0, float(g0[r])
             if g0[r] <= tol0[r]:  # at zero (just entered): look for where it is positive

@@ -65,19 +65,24 @@ class GuardPiece:
         self.slope = absc @ amp + ap[:, 1:] @ (k[1:] * hk[1:])
         self.curve = absc @ (amp * np.abs(lam)) + ap[:, 2:] @ (k[2:] * (k[2:] - 1) * hk2[2:])
         self._at: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # the exponentials by tau
+        self._rows: dict[int, tuple] = {}  # a row's polynomial and bounds as floats
+
+    def _exps(self, tau: float) -> tuple[np.ndarray, np.ndarray]:
+        # the guards of one piece are sampled at the same instants (the probes, the
+        # bisection's dyadic points): each instant's exponentials made once
+        got = self._at.get(tau)
+        if got is None:
+            if len(self._at) >= 256:
+                self._at.clear()
+            v = self.d * np.exp(self.lam * tau)
+            got = self._at[tau] = (v.real.copy(), v.imag.copy())
+        return got
 
     def __call__(self, tau: float, rows=slice(None)) -> np.ndarray:
         """The guards of ``rows`` at ``tau``."""
         if self.lam.size:
-            # the guards of one piece are sampled at the same instants (the probes, the
-            # bisection's dyadic points): each instant's exponentials made once
-            got = self._at.get(tau)
-            if got is None:
-                if len(self._at) >= 256:
-                    self._at.clear()
-                v = self.d * np.exp(self.lam * tau)
-                got = self._at[tau] = (v.real.copy(), v.imag.copy())
-            out = self.cr[rows] @ got[0] - self.ci[rows] @ got[1]
+            vr, vi = self._exps(tau)
+            out = self.cr[rows] @ vr - self.ci[rows] @ vi
         else:
             out = 0.0
         p = self.poly[rows]
@@ -86,10 +91,30 @@ class GuardPiece:
             acc = acc * tau + p[..., k]
         return out + acc
 
+    def _row(self, r: int) -> tuple:
+        got = self._rows.get(r)
+        if got is None:
+            got = self._rows[r] = (self.poly[r].tolist(), float(self.slope[r]),
+                                   float(self.curve[r]))
+        return got
+
+    def value(self, tau: float, r: int) -> float:
+        """Guard ``r`` at ``tau``, as a float: ``float(self(tau, r))`` in plain floats (the
+        same operations, the same number)."""
+        p = self._row(r)[0]
+        acc = p[6]
+        for k in range(5, -1, -1):
+            acc = acc * tau + p[k]
+        if not self.lam.size:
+            return acc
+        vr, vi = self._exps(tau)
+        return float(self.cr[r] @ vr - self.ci[r] @ vi) + acc
+
     def safe(self, r: int, a: float, b: float, ga: float, gb: float, tol: float) -> bool:
         """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]`` by the bounds."""
+        _, slope, curve = self._row(r)
         w = b - a
-        low = max(0.5 * (ga + gb - self.slope[r] * w), min(ga, gb) - self.curve[r] * w * w / 8)
+        low = max(0.5 * (ga + gb - slope * w), min(ga, gb) - curve * w * w / 8)
         return low >= -tol
 
 
