@@ -57,13 +57,15 @@ class GuardPiece:
             if parts is None else parts
         absc = np.abs(c) if absc is None else absc
         grow = np.exp(np.maximum(lam.real, 0.0) * h)  # |e^(lam tau)| <= this on [0, h]
-        amp = np.abs(d) * np.abs(lam) * grow
-        k = np.arange(7.0)
-        hk = h ** np.maximum(k - 1, 0)
-        hk2 = h ** np.maximum(k - 2, 0)
-        ap = np.abs(poly)
-        self.slope = absc @ amp + ap[:, 1:] @ (k[1:] * hk[1:])
-        self.curve = absc @ (amp * np.abs(lam)) + ap[:, 2:] @ (k[2:] * (k[2:] - 1) * hk2[2:])
+        alam = np.abs(lam)
+        amp = np.abs(d) * alam * grow
+        # |g'| and |g''| bounds of every row at once: the modes' (|c| times the amplitudes
+        # of the first and second derivatives) and the polynomial's (|p_k| times
+        # k h^(k-1) and k (k-1) h^(k-2))
+        bounds = np.abs(poly) @ _poly_weights(h)
+        if lam.size:
+            bounds += absc @ np.column_stack((amp, amp * alam))
+        self.slope, self.curve = bounds[:, 0].copy(), bounds[:, 1].copy()
         self._at: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # the exponentials by tau
         self._rows: dict[int, tuple] = {}  # a row's polynomial and bounds as floats
 
@@ -116,6 +118,24 @@ class GuardPiece:
         w = b - a
         low = max(0.5 * (ga + gb - slope * w), min(ga, gb) - curve * w * w / 8)
         return low >= -tol
+
+
+_WEIGHTS: dict[float, np.ndarray] = {}
+
+
+def _poly_weights(h: float) -> np.ndarray:
+    """(7, 2): ``k h^(k-1)`` and ``k (k-1) h^(k-2)`` (a degree-6 polynomial's bounds on
+    ``[0, h]`` of its first and second derivatives, by ``|p_k|``), kept by ``h``."""
+    got = _WEIGHTS.get(h)
+    if got is None:
+        if len(_WEIGHTS) >= 64:
+            _WEIGHTS.clear()
+        k = np.arange(7.0)
+        got = np.zeros((7, 2))
+        got[1:, 0] = k[1:] * h ** (k[1:] - 1)
+        got[2:, 1] = k[2:] * (k[2:] - 1) * h ** (k[2:] - 2)
+        _WEIGHTS[h] = got
+    return got
 
 
 def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb: float,
@@ -250,20 +270,22 @@ class ReducedForm:
         modal rows ``Gz V`` are kept, step after step); ``start``: as :meth:`propagate`."""
         zh, zr, rate, xi0, b0, b1 = self.start(z, nu0, dnu) if start is None else start
         poly = np.zeros((Gz.shape[0], 7))
-        poly[:, 0] = Gz[:, self.held] @ zh + Gz[:, self.ramp] @ zr + Gnu @ nu0
-        poly[:, 1] = Gz[:, self.ramp] @ rate + Gnu @ dnu
+        # the held and ramp states' part, as products of the whole rows (no column copies)
+        at = np.zeros((z.size, 2))
+        at[self.held, 0], at[self.ramp, 0], at[self.ramp, 1] = zh, zr, rate
+        poly[:, :2] = Gz @ at + Gnu @ np.column_stack((nu0, dnu))
         lam = self.lam
         fast = np.abs(lam) * h >= 1e-3
         if not self.core.size:
             none = np.zeros(0, complex)
             return GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
-        absc, cr, ci, cs = self._modal_rows(Gz, fast, memo)
+        absc, cr, ci, sr, si = self._modal_rows(Gz, fast, memo)
         lf = lam[fast]
         beta = -b1[fast] / lf
         alpha = (beta - b0[fast]) / lf
-        poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
-        poly[:, 1] += cr @ beta.real - ci @ beta.imag
-        if not fast.all():
+        ab = np.column_stack((alpha, beta))
+        poly[:, :2] += cr @ ab.real - ci @ ab.imag
+        if sr.shape[1]:
             ls = lam[~fast]
             term = xi0[~fast]
             series = [term, ls * term + b0[~fast]]
@@ -271,13 +293,13 @@ class ReducedForm:
             for k in range(3, 7):
                 series.append(ls * series[-1] / k)
             S = np.array(series).T
-            poly += cs.real @ S.real - cs.imag @ S.imag
+            poly += sr @ S.real - si @ S.imag
         return GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
 
     def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool):
         """``Gz[:, core] @ V`` split at ``fast``: the fast columns' moduli, real and
-        imaginary parts, and the slow columns (complex); kept by the split when ``memo``
-        (the mode's own guards: a few splits, the grid step's and the pieces' after
+        imaginary parts, and the slow columns' real and imaginary parts; kept by the split
+        when ``memo`` (the mode's own guards: a few splits, the grid step's and the pieces' after
         events).  The guard rows have a few entries each (a velocity, a spring force):
         each block is multiplied by the rows that read it only."""
         key = fast.tobytes()
@@ -292,7 +314,8 @@ class ReducedForm:
                     Gb = G[rows, sl]
                     cr[rows, sl], ci[rows, sl] = Gb @ Vr, Gb @ Vi
             fr, fi = np.ascontiguousarray(cr[:, fast]), np.ascontiguousarray(ci[:, fast])
-            got = (np.hypot(fr, fi), fr, fi, cr[:, ~fast] + 1j * ci[:, ~fast])
+            got = (np.hypot(fr, fi), fr, fi, np.ascontiguousarray(cr[:, ~fast]),
+                   np.ascontiguousarray(ci[:, ~fast]))
             if memo:
                 if len(self.memo) >= 3:  # bounded: a few splits
                     self.memo.clear()
