@@ -62,10 +62,12 @@ class GuardPiece:
         # |g'| and |g''| bounds of every row at once: the modes' (|c| times the amplitudes
         # of the first and second derivatives) and the polynomial's (|p_k| times
         # k h^(k-1) and k (k-1) h^(k-2))
-        bounds = np.abs(poly) @ _poly_weights(h)
+        # (matrix-vector products: a two-column product is ~2x slower in OpenBLAS here)
+        ap, (w1, w2) = np.abs(poly), _poly_weights(h)
+        self.slope, self.curve = ap @ w1, ap @ w2
         if lam.size:
-            bounds += absc @ np.column_stack((amp, amp * alam))
-        self.slope, self.curve = bounds[:, 0].copy(), bounds[:, 1].copy()
+            self.slope += absc @ amp
+            self.curve += absc @ (amp * alam)
         self._at: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # the exponentials by tau
         self._rows: dict[int, tuple] = {}  # a row's polynomial and bounds as floats
 
@@ -120,21 +122,21 @@ class GuardPiece:
         return low >= -tol
 
 
-_WEIGHTS: dict[float, np.ndarray] = {}
+_WEIGHTS: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
 
-def _poly_weights(h: float) -> np.ndarray:
-    """(7, 2): ``k h^(k-1)`` and ``k (k-1) h^(k-2)`` (a degree-6 polynomial's bounds on
+def _poly_weights(h: float) -> tuple[np.ndarray, np.ndarray]:
+    """``k h^(k-1)`` and ``k (k-1) h^(k-2)``, k = 0..6 (a degree-6 polynomial's bounds on
     ``[0, h]`` of its first and second derivatives, by ``|p_k|``), kept by ``h``."""
     got = _WEIGHTS.get(h)
     if got is None:
         if len(_WEIGHTS) >= 64:
             _WEIGHTS.clear()
         k = np.arange(7.0)
-        got = np.zeros((7, 2))
-        got[1:, 0] = k[1:] * h ** (k[1:] - 1)
-        got[2:, 1] = k[2:] * (k[2:] - 1) * h ** (k[2:] - 2)
-        _WEIGHTS[h] = got
+        w1, w2 = np.zeros(7), np.zeros(7)
+        w1[1:] = k[1:] * h ** (k[1:] - 1)
+        w2[2:] = k[2:] * (k[2:] - 1) * h ** (k[2:] - 2)
+        got = _WEIGHTS[h] = (w1, w2)
     return got
 
 
@@ -271,9 +273,10 @@ class ReducedForm:
         zh, zr, rate, xi0, b0, b1 = self.start(z, nu0, dnu) if start is None else start
         poly = np.zeros((Gz.shape[0], 7))
         # the held and ramp states' part, as products of the whole rows (no column copies)
-        at = np.zeros((z.size, 2))
-        at[self.held, 0], at[self.ramp, 0], at[self.ramp, 1] = zh, zr, rate
-        poly[:, :2] = Gz @ at + Gnu @ np.column_stack((nu0, dnu))
+        at, slope = np.zeros(z.size), np.zeros(z.size)
+        at[self.held], at[self.ramp], slope[self.ramp] = zh, zr, rate
+        poly[:, 0] = Gz @ at + Gnu @ nu0
+        poly[:, 1] = Gz @ slope + Gnu @ dnu
         lam = self.lam
         fast = np.abs(lam) * h >= 1e-3
         if not self.core.size:
@@ -283,8 +286,8 @@ class ReducedForm:
         lf = lam[fast]
         beta = -b1[fast] / lf
         alpha = (beta - b0[fast]) / lf
-        ab = np.column_stack((alpha, beta))
-        poly[:, :2] += cr @ ab.real - ci @ ab.imag
+        poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
+        poly[:, 1] += cr @ beta.real - ci @ beta.imag
         if sr.shape[1]:
             ls = lam[~fast]
             term = xi0[~fast]
