@@ -406,11 +406,12 @@ def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
     >>> [round(float(v), 12) + 0.0 for v in z]
     [0.0, 1.0, 0.0, -2.0]
     """
-    scale = float(np.abs(Am).max(initial=0.0)) or 1.0
-    A = np.where(np.abs(Am) <= _TINY * scale, 0.0, Am)
+    size = np.abs(Am)
+    scale = float(size.max(initial=0.0)) or 1.0
+    nonzero = size > _TINY * scale  # (an exact zero is not above it)
+    A = np.where(nonzero, Am, 0.0)
     B = np.where(np.abs(Bm) <= _TINY * max(float(np.abs(Bm).max(initial=0.0)), 1e-300), 0.0,
                  Bm)
-    nonzero = A != 0
     held_mask = ~np.any(nonzero, axis=1) & ~np.any(B != 0, axis=1)
     off_held = np.any(nonzero[:, ~held_mask], axis=1)
     ramp_mask = ~held_mask & ~off_held & ~np.any(B[:, :m] != 0, axis=1)
