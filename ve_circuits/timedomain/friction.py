@@ -359,28 +359,12 @@ _CACHE_LIMIT = 256
 _EVICTIONS = itertools.count(1)
 #: What is kept built for the phase tuples met, at most, in bytes: each of the caches of
 #: modes, of their reduced forms (large systems) and of their guard rows' moduli (a
-#: network with many frictions meets hundreds of phase tuples a stroke).  Past it one
-#: scattered entry at a time is dropped and rebuilt on demand (the same numbers, more
-#: time): :attr:`EventResponse.cache` says how many were.
+#: network with many frictions meets hundreds of phase tuples a stroke).  Past it entries
+#: are dropped (:class:`_Kept`) and rebuilt on demand (the same numbers, more time):
+#: :attr:`EventResponse.cache` says how many were.
 MODE_CACHE_BYTES = 320 * 2**20
 #: The guard moduli cache, of the same phase tuples, at most (bytes).
 MODULI_CACHE_BYTES = 160 * 2**20
-
-
-def _make_room(cache: dict, limit: int = _CACHE_LIMIT):
-    """Drop one entry of a full cache (returns its key, or None when there was room).
-
-    The entry is picked by a multiplicative hash of a running count, not the oldest: a
-    periodic run meets its modes in the same order stroke after stroke, and with more
-    modes a stroke than room, dropping the oldest (or all) keeps none of them for the next
-    stroke, while dropping a scattered one keeps most of them.
-    """
-    if len(cache) < limit or not cache:
-        return None
-    at = (next(_EVICTIONS) * 2654435761) % len(cache)
-    key = next(itertools.islice(cache, at, None))
-    del cache[key]
-    return key
 
 
 _ABSENT = object()
@@ -390,8 +374,9 @@ class _Kept(dict):
     """A cache bounded in bytes: :meth:`put` gives each entry's size; past ``limit`` entries
     are dropped until the new one fits -- the least recently used one when it has not been
     asked for during the last ``len(self)`` look-ups (a periodic run's phase tuples of
-    strokes gone by), otherwise a scattered one (:func:`_make_room`: when a stroke meets
-    more than fit, dropping the oldest would keep none of them for the next stroke).
+    strokes gone by), otherwise a scattered one, picked by a multiplicative hash of a
+    running count (when a stroke meets more than fit, dropping the oldest would keep none
+    of them for the next stroke; a scattered one keeps most).
     ``built`` counts the entries put, ``dropped`` those dropped for room."""
 
     def __init__(self, limit: int) -> None:
