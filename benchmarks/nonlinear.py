@@ -13,7 +13,10 @@ times against the closed form of tests/timedomain/test_friction.py.
 (b) ``--deviated N``: the predicted card of the example well (4,000 ft of 7/8 in rods)
 in N segments along a build survey (vertical to 1,000 ft, 3 deg/100 ft to 30 deg),
 mu = 0.2, a Coulomb drag at every rod node, stroke after stroke to the periodic
-steady state (:func:`ve_circuits.pump.deviated.predict_deviated`).
+steady state (:func:`ve_circuits.pump.deviated.predict_deviated`); it also prints what the
+engine's byte-bounded caches kept and dropped, and whether the bound shaped the run.
+
+OpenBLAS runs one thread unless ``OPENBLAS_NUM_THREADS`` says otherwise (printed).
 
     PYTHONPATH=. python benchmarks/nonlinear.py --events 100000 --belt --deviated 100
 """
@@ -24,7 +27,7 @@ import os
 
 # One BLAS thread unless the caller says otherwise: the engine's products are small (a
 # few hundred states), and on a shared 2-core machine a threaded BLAS only contends
-# (measured: the deviated run at load ~3 took 42-75 s threaded, 15-25 s with one thread).
+# (measured at load 2-3: main's deviated run took 42-122 s threaded, 25-46 s with one thread).
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # after the BLAS thread setting, which must precede numpy
