@@ -13,14 +13,24 @@ times against the closed form of tests/timedomain/test_friction.py.
 (b) ``--deviated N``: the predicted card of the example well (4,000 ft of 7/8 in rods)
 in N segments along a build survey (vertical to 1,000 ft, 3 deg/100 ft to 30 deg),
 mu = 0.2, a Coulomb drag at every rod node, stroke after stroke to the periodic
-steady state (:func:`ve_circuits.pump.deviated.predict_deviated`).
+steady state (:func:`ve_circuits.pump.deviated.predict_deviated`); it also prints what the
+engine's byte-bounded caches kept and dropped, and whether the bound shaped the run.
+
+OpenBLAS runs one thread unless ``OPENBLAS_NUM_THREADS`` says otherwise (printed).
 
     PYTHONPATH=. python benchmarks/nonlinear.py --events 100000 --belt --deviated 100
 """
 
 from __future__ import annotations
 
-import argparse
+import os
+
+# One BLAS thread unless the caller says otherwise: the engine's products are small (a
+# few hundred states), and on a shared 2-core machine a threaded BLAS only contends
+# (measured at load 2-3: main's deviated run took 42-122 s threaded, 25-46 s with one thread).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # after the BLAS thread setting, which must precede numpy
 import math
 import time
 
@@ -84,7 +94,21 @@ def deviated(segments: int) -> dict[str, float]:
                          steps=1000)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     return {"events": d.events, "strokes": d.card.periods, "wall": wall, "cpu": cpu,
-            "drag": d.drag_energy}
+            "drag": d.drag_energy, "cache": d.cache}
+
+
+def _kept(cache: dict) -> str:
+    """What the engine's byte-bounded caches kept, and whether the bound shaped the run."""
+    from ve_circuits.timedomain.friction import MODE_CACHE_BYTES, MODULI_CACHE_BYTES
+
+    parts = [f"{name} {built} built, {dropped} dropped for room, {used / 2**20:.0f} MiB"
+             for name, (built, dropped, used) in cache.items()]
+    shaped = any(dropped for _, dropped, _ in cache.values())
+    return (f"  engine caches (bounds {MODE_CACHE_BYTES / 2**20:.0f} MiB each for modes and "
+            f"forms, {MODULI_CACHE_BYTES / 2**20:.0f} MiB moduli; BLAS threads "
+            f"{os.environ.get('OPENBLAS_NUM_THREADS', 'default')}): " + "; ".join(parts)
+            + ("; the bound shaped the time (dropped entries were rebuilt: the same numbers)"
+               if shaped else "; the bound did not bind"))
 
 
 def rod(segments: int) -> dict[str, float]:
@@ -125,6 +149,7 @@ def main() -> None:
               f"state after {out['strokes']} strokes, {out['events']} events in the last "
               f"stroke, {out['wall']:.2f} s wall, {out['cpu']:.2f} s CPU; drag "
               f"{out['drag']:.0f} J per stroke")
+        print(_kept(out["cache"]))
     if args.rod:
         out = rod(args.rod)
         print(f"rod chain, {args.rod} segments, friction at every node, one stroke: "

@@ -57,19 +57,36 @@ class GuardPiece:
             if parts is None else parts
         absc = np.abs(c) if absc is None else absc
         grow = np.exp(np.maximum(lam.real, 0.0) * h)  # |e^(lam tau)| <= this on [0, h]
-        amp = np.abs(d) * np.abs(lam) * grow
-        k = np.arange(7.0)
-        hk = h ** np.maximum(k - 1, 0)
-        hk2 = h ** np.maximum(k - 2, 0)
-        ap = np.abs(poly)
-        self.slope = absc @ amp + ap[:, 1:] @ (k[1:] * hk[1:])
-        self.curve = absc @ (amp * np.abs(lam)) + ap[:, 2:] @ (k[2:] * (k[2:] - 1) * hk2[2:])
+        alam = np.abs(lam)
+        amp = np.abs(d) * alam * grow
+        # |g'| and |g''| bounds of every row at once: the modes' (|c| times the amplitudes
+        # of the first and second derivatives) and the polynomial's (|p_k| times
+        # k h^(k-1) and k (k-1) h^(k-2))
+        # (matrix-vector products: a two-column product is ~2x slower in OpenBLAS here)
+        ap, (w1, w2) = np.abs(poly), _poly_weights(h)
+        self.slope, self.curve = ap @ w1, ap @ w2
+        if lam.size:
+            self.slope += absc @ amp
+            self.curve += absc @ (amp * alam)
+        self._at: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # the exponentials by tau
+        self._rows: dict[int, tuple] = {}  # a row's polynomial and bounds as floats
+
+    def _exps(self, tau: float) -> tuple[np.ndarray, np.ndarray]:
+        # the guards of one piece are sampled at the same instants (the probes, the
+        # bisection's dyadic points): each instant's exponentials made once
+        got = self._at.get(tau)
+        if got is None:
+            if len(self._at) >= 256:
+                self._at.clear()
+            v = self.d * np.exp(self.lam * tau)
+            got = self._at[tau] = (v.real.copy(), v.imag.copy())
+        return got
 
     def __call__(self, tau: float, rows=slice(None)) -> np.ndarray:
         """The guards of ``rows`` at ``tau``."""
         if self.lam.size:
-            v = self.d * np.exp(self.lam * tau)
-            out = self.cr[rows] @ v.real - self.ci[rows] @ v.imag
+            vr, vi = self._exps(tau)
+            out = self.cr[rows] @ vr - self.ci[rows] @ vi
         else:
             out = 0.0
         p = self.poly[rows]
@@ -78,11 +95,49 @@ class GuardPiece:
             acc = acc * tau + p[..., k]
         return out + acc
 
+    def _row(self, r: int) -> tuple:
+        got = self._rows.get(r)
+        if got is None:
+            got = self._rows[r] = (self.poly[r].tolist(), float(self.slope[r]),
+                                   float(self.curve[r]))
+        return got
+
+    def value(self, tau: float, r: int) -> float:
+        """Guard ``r`` at ``tau``, as a float: ``float(self(tau, r))`` in plain floats (the
+        same operations, the same number)."""
+        p = self._row(r)[0]
+        acc = p[6]
+        for k in range(5, -1, -1):
+            acc = acc * tau + p[k]
+        if not self.lam.size:
+            return acc
+        vr, vi = self._exps(tau)
+        return float(self.cr[r] @ vr - self.ci[r] @ vi) + acc
+
     def safe(self, r: int, a: float, b: float, ga: float, gb: float, tol: float) -> bool:
         """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]`` by the bounds."""
+        _, slope, curve = self._row(r)
         w = b - a
-        low = max(0.5 * (ga + gb - self.slope[r] * w), min(ga, gb) - self.curve[r] * w * w / 8)
+        low = max(0.5 * (ga + gb - slope * w), min(ga, gb) - curve * w * w / 8)
         return low >= -tol
+
+
+_WEIGHTS: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _poly_weights(h: float) -> tuple[np.ndarray, np.ndarray]:
+    """``k h^(k-1)`` and ``k (k-1) h^(k-2)``, k = 0..6 (a degree-6 polynomial's bounds on
+    ``[0, h]`` of its first and second derivatives, by ``|p_k|``), kept by ``h``."""
+    got = _WEIGHTS.get(h)
+    if got is None:
+        if len(_WEIGHTS) >= 64:
+            _WEIGHTS.clear()
+        k = np.arange(7.0)
+        w1, w2 = np.zeros(7), np.zeros(7)
+        w1[1:] = k[1:] * h ** (k[1:] - 1)
+        w2[2:] = k[2:] * (k[2:] - 1) * h ** (k[2:] - 2)
+        got = _WEIGHTS[h] = (w1, w2)
+    return got
 
 
 def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb: float,
@@ -117,9 +172,12 @@ def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb
 
 @dataclass(frozen=True)
 class ReducedForm:
-    """``held``, ``ramp``, ``core`` index arrays; the core's ``lam``, ``V``, ``W`` (block
-    diagonal, kept as the real and imaginary parts of dense arrays) and the pieces of
-    ``Am``/``Bm`` the propagation needs."""
+    """``held``, ``ramp``, ``core`` index arrays (the core ordered block by block, so each
+    block of ``A_CC`` is one contiguous slice of it); the core's ``lam``; its eigen form
+    block by block, ``blocks`` = ``((slice, (lam, W.real, W.imag, V.real, V.imag)), ...)``
+    (the arrays are the block cache's own, shared by every mode with that block: nothing
+    of size core x core is made per mode); and the pieces of ``Am``/``Bm`` the
+    propagation needs."""
 
     held: np.ndarray
     ramp: np.ndarray
@@ -130,8 +188,25 @@ class ReducedForm:
     A_ch: np.ndarray  # core rows on the held states
     A_cr: np.ndarray  # core rows on the ramp states
     B_c: np.ndarray
-    parts: tuple[np.ndarray, ...] = ()  # W.real, W.imag, V.real, V.imag (contiguous)
+    blocks: tuple = ()
     memo: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of this form's own arrays (the shared block forms not counted: the
+        block cache bounds them) and of its kept modal guard rows."""
+        own = sum(a.nbytes for a in (self.held, self.ramp, self.core, self.lam, self.A_rh,
+                                     self.B_r, self.A_ch, self.A_cr, self.B_c))
+        return own + sum(a.nbytes for got in self.memo.values() for a in got)
+
+    def _modal(self, vectors) -> list[np.ndarray]:
+        """``W @ v`` (complex) of each core vector ``v``, block by block."""
+        out = [np.empty(self.core.size, complex) for _ in vectors]
+        for sl, (_, Wr, Wi, _, _) in self.blocks:
+            for o, v in zip(out, vectors, strict=True):
+                vb = v[sl]
+                o[sl] = Wr @ vb + 1j * (Wi @ vb)
+        return out
 
     def start(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray) -> tuple:
         """What a piece from ``z`` needs, once for its propagation and its guards:
@@ -148,8 +223,7 @@ class ReducedForm:
         # complex products as real ones: a complex matrix-vector product through a
         # threaded BLAS on a shared machine costs ~100x its real parts (measured); and
         # three matrix-vector products, not one with three columns (numpy: 1.7x faster)
-        Wr, Wi = self.W_parts
-        xi0, b0, b1 = ((Wr @ v + 1j * (Wi @ v)) for v in (zc, f0, f1))
+        xi0, b0, b1 = self._modal((zc, f0, f1))
         return zh, zr, rate, xi0, b0, b1
 
     def propagate(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, tau: float,
@@ -172,8 +246,11 @@ class ReducedForm:
                     phis[tau] = got
             e, q1, q2 = got
             xi = e * xi0 + q1 * b0 + q2 * b1
-            Vr, Vi = self.V_parts
-            out[self.core] = Vr @ xi.real - Vi @ xi.imag
+            xr, xim = xi.real, xi.imag
+            zc = np.empty(self.core.size)
+            for sl, (_, _, _, Vr, Vi) in self.blocks:
+                zc[sl] = Vr @ xr[sl] - Vi @ xim[sl]
+            out[self.core] = zc
         return out
 
     def guard(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, gz: np.ndarray,
@@ -195,20 +272,23 @@ class ReducedForm:
         modal rows ``Gz V`` are kept, step after step); ``start``: as :meth:`propagate`."""
         zh, zr, rate, xi0, b0, b1 = self.start(z, nu0, dnu) if start is None else start
         poly = np.zeros((Gz.shape[0], 7))
-        poly[:, 0] = Gz[:, self.held] @ zh + Gz[:, self.ramp] @ zr + Gnu @ nu0
-        poly[:, 1] = Gz[:, self.ramp] @ rate + Gnu @ dnu
+        # the held and ramp states' part, as products of the whole rows (no column copies)
+        at, slope = np.zeros(z.size), np.zeros(z.size)
+        at[self.held], at[self.ramp], slope[self.ramp] = zh, zr, rate
+        poly[:, 0] = Gz @ at + Gnu @ nu0
+        poly[:, 1] = Gz @ slope + Gnu @ dnu
         lam = self.lam
         fast = np.abs(lam) * h >= 1e-3
         if not self.core.size:
             none = np.zeros(0, complex)
             return GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
-        absc, cr, ci, cs = self._modal_rows(Gz, fast, memo)
+        absc, cr, ci, sr, si = self._modal_rows(Gz, fast, memo)
         lf = lam[fast]
         beta = -b1[fast] / lf
         alpha = (beta - b0[fast]) / lf
         poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
         poly[:, 1] += cr @ beta.real - ci @ beta.imag
-        if not fast.all():
+        if sr.shape[1]:
             ls = lam[~fast]
             term = xi0[~fast]
             series = [term, ls * term + b0[~fast]]
@@ -216,25 +296,29 @@ class ReducedForm:
             for k in range(3, 7):
                 series.append(ls * series[-1] / k)
             S = np.array(series).T
-            poly += cs.real @ S.real - cs.imag @ S.imag
+            poly += sr @ S.real - si @ S.imag
         return GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
 
     def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool):
         """``Gz[:, core] @ V`` split at ``fast``: the fast columns' moduli, real and
-        imaginary parts, and the slow columns (complex); kept by the split when ``memo``
-        (the mode's own guards: a few splits, the grid step's and the pieces' after
+        imaginary parts, and the slow columns' real and imaginary parts; kept by the split
+        when ``memo`` (the mode's own guards: a few splits, the grid step's and the pieces' after
         events).  The guard rows have a few entries each (a velocity, a spring force):
-        a sparse product."""
+        each block is multiplied by the rows that read it only."""
         key = fast.tobytes()
         got = self.memo.get(key) if memo else None
         if got is None:
-            from scipy.sparse import csr_matrix
-
-            G = csr_matrix(Gz[:, self.core])
-            Vr, Vi = self.V_parts
-            cr, ci = np.asarray(G @ Vr), np.asarray(G @ Vi)
+            G = Gz[:, self.core]
+            cr, ci = np.zeros(G.shape), np.zeros(G.shape)
+            reads = G != 0
+            for sl, (_, _, _, Vr, Vi) in self.blocks:
+                rows = np.flatnonzero(reads[:, sl].any(axis=1))
+                if rows.size:
+                    Gb = G[rows, sl]
+                    cr[rows, sl], ci[rows, sl] = Gb @ Vr, Gb @ Vi
             fr, fi = np.ascontiguousarray(cr[:, fast]), np.ascontiguousarray(ci[:, fast])
-            got = (np.hypot(fr, fi), fr, fi, cr[:, ~fast] + 1j * ci[:, ~fast])
+            got = (np.hypot(fr, fi), fr, fi, np.ascontiguousarray(cr[:, ~fast]),
+                   np.ascontiguousarray(ci[:, ~fast]))
             if memo:
                 if len(self.memo) >= 3:  # bounded: a few splits
                     self.memo.clear()
@@ -243,49 +327,64 @@ class ReducedForm:
 
     @property
     def V(self) -> np.ndarray:
-        """The core's eigenvectors (complex, block diagonal), from their stored parts."""
-        return self.parts[2] + 1j * self.parts[3]
+        """The core's eigenvectors (complex, block diagonal), assembled from its blocks."""
+        return self._dense(3)
 
     @property
     def W(self) -> np.ndarray:
-        """The inverse of :attr:`V`, from its stored parts."""
-        return self.parts[0] + 1j * self.parts[1]
+        """The inverse of :attr:`V`, assembled from its blocks."""
+        return self._dense(1)
 
-    @property
-    def W_parts(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.parts[0], self.parts[1]
-
-    @property
-    def V_parts(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.parts[2], self.parts[3]
+    def _dense(self, at: int) -> np.ndarray:
+        out = np.zeros((self.core.size, self.core.size), complex)
+        for sl, form in self.blocks:
+            out[sl, sl] = form[at] + 1j * form[at + 1]
+        return out
 
 
 def _blocks(A: np.ndarray) -> list[np.ndarray]:
     """Index sets of the connected blocks of ``A``'s pattern (undirected)."""
-    from scipy.sparse import coo_matrix
+    from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
 
-    rows, cols = np.nonzero(A)  # a few entries a row: the pattern from its indices
-    pattern = coo_matrix((np.ones(rows.size), (rows, cols)), shape=A.shape).tocsr()
+    n = A.shape[0]
+    rows, cols = np.nonzero(A)  # a few entries a row: the pattern from its indices (sorted
+    indptr = np.zeros(n + 1, dtype=np.int64)  # by row: CSR directly, no COO conversion)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    pattern = csr_matrix((np.ones(rows.size), cols, indptr), shape=A.shape)
     _, label = connected_components(pattern, directed=False)
     order = np.argsort(label, kind="stable")
     return np.split(order, np.flatnonzero(np.diff(label[order])) + 1)
 
 
+#: The eigen forms of core blocks kept at most (bytes, their five arrays); past it the
+#: cache is emptied (forms are made again on demand: the same results, more time).
+BLOCK_CACHE_BYTES = 256 * 2**20
+
+
 def _block_form(A: np.ndarray, cache: dict, limit: float):
+    """``(lam, W.real, W.imag, V.real, V.imag)`` of a core block (balanced, contiguous
+    parts), or None when its eigenvectors are worse conditioned than ``limit``; cached by
+    the block's matrix, bounded by :data:`BLOCK_CACHE_BYTES`."""
     import scipy.linalg as sla
 
     key = (A.shape[0], A.tobytes())
     if key not in cache:
-        if len(cache) >= 1024:
-            cache.clear()
         Ab, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
         form = eigen_form(Ab)
         if form is None or form[3] > limit or not np.all(np.isfinite(form[0])):
-            cache[key] = None
+            got = None
         else:
             lam, Vb, Wb, _ = form
-            cache[key] = (lam, scale[:, None] * Vb, Wb / scale[None, :])
+            V, W = scale[:, None] * Vb, Wb / scale[None, :]
+            got = (lam, *(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag)))
+        size = 0 if got is None else sum(x.nbytes for x in got)
+        used = cache.get("bytes", 0) + size + len(key[1])
+        if used > BLOCK_CACHE_BYTES:
+            cache.clear()
+            used = size + len(key[1])
+        cache["bytes"] = used
+        cache[key] = got
     return cache[key]
 
 
@@ -307,26 +406,28 @@ def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
     >>> [round(float(v), 12) + 0.0 for v in z]
     [0.0, 1.0, 0.0, -2.0]
     """
-    scale = float(np.abs(Am).max(initial=0.0)) or 1.0
-    A = np.where(np.abs(Am) <= _TINY * scale, 0.0, Am)
+    size = np.abs(Am)
+    scale = float(size.max(initial=0.0)) or 1.0
+    nonzero = size > _TINY * scale  # (an exact zero is not above it)
+    A = np.where(nonzero, Am, 0.0)
     B = np.where(np.abs(Bm) <= _TINY * max(float(np.abs(Bm).max(initial=0.0)), 1e-300), 0.0,
                  Bm)
-    held_mask = ~np.any(A != 0, axis=1) & ~np.any(B != 0, axis=1)
-    off_held = np.any(A[:, ~held_mask] != 0, axis=1)
+    held_mask = ~np.any(nonzero, axis=1) & ~np.any(B != 0, axis=1)
+    off_held = np.any(nonzero[:, ~held_mask], axis=1)
     ramp_mask = ~held_mask & ~off_held & ~np.any(B[:, :m] != 0, axis=1)
     core_mask = ~(held_mask | ramp_mask)
     held, ramp, core = (np.flatnonzero(k) for k in (held_mask, ramp_mask, core_mask))
-    lam = np.zeros(core.size, dtype=complex)
-    V = np.zeros((core.size, core.size), dtype=complex)
-    W = np.zeros_like(V)
     Acc = A[np.ix_(core, core)]
+    blocks, order, at = [], [], 0
     for block in _blocks(Acc) if core.size else []:
         form = _block_form(Acc[np.ix_(block, block)], cache, limit)
         if form is None:
             return None
-        lam[block] = form[0]
-        V[np.ix_(block, block)] = form[1]
-        W[np.ix_(block, block)] = form[2]
-    parts = tuple(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag))
+        blocks.append((slice(at, at + block.size), form))
+        order.append(block)
+        at += block.size
+    if order:  # the core block by block: each block one slice
+        core = core[np.concatenate(order)]
+    lam = np.concatenate([form[0] for _, form in blocks]) if blocks else np.zeros(0, complex)
     return ReducedForm(held, ramp, core, lam, A[np.ix_(ramp, held)], B[ramp],
-                       A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core], parts)
+                       A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core], tuple(blocks))
