@@ -16,9 +16,8 @@ import re
 from dataclasses import dataclass
 
 from ve_circuits.errors import AnalysisError, TopologyError
-from ve_circuits.netlist.elements import Domain, Role, node_domains
+from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.parser import FRAME, Netlist
-from ve_circuits.netlist.topology import dangling_nodes
 
 __all__ = ["Output", "parse_output"]
 
@@ -100,7 +99,7 @@ def _check_domain(text: str, netlist: Netlist, wanted: Domain, *, nodes: tuple[s
             raise AnalysisError(f"output {text!r}: {element} is a {kind.domain.value} element "
                                 f"(expected {_help(netlist)})")
         return 0
-    domains, _ = node_domains(netlist.elements)
+    domains = netlist.domains
     for node in nodes:
         have = domains.get(node, wanted)
         if node != FRAME and have is not wanted:
@@ -181,12 +180,12 @@ def parse_output(text: str, netlist: Netlist, *, allow_dangling: bool = False) -
             nodes.append(FRAME)
             continue
         node = FRAME if raw.lower() in ("0", "gnd") else raw.lower()
-        if node not in netlist.nodes:
+        if node not in netlist.node_set:
             known = _listing(raw, [n for n in netlist.nodes if n != FRAME], what="nodes")
             raise AnalysisError(f"unknown output {text!r}: no node {raw!r} in {netlist.source} "
                                 f"({known}; 0 is the frame)")
         nodes.append(node)
-    dangling = {} if allow_dangling else dangling_nodes(netlist)
+    dangling = {} if allow_dangling else netlist.dangling
     for node in nodes:
         if node in dangling:
             element = dangling[node]

@@ -229,6 +229,34 @@ class Netlist:
                 seen.setdefault(node, None)
         return tuple(seen)
 
+    @functools.cached_property
+    def dangling(self) -> Mapping[str, Element]:
+        """Nodes (other than the frame) touched by exactly one element, with that element
+        (computed once: every output asked for checks it, and a 2,000-mass ladder's
+        default outputs are 2,000 of them).
+
+        >>> net = parse_netlist("M1 a 1\\nK1 a b 4\\nF1 a 0 1")
+        >>> {node: e.name for node, e in net.dangling.items()}
+        {'b': 'K1'}
+        """
+        touching: dict[str, list[Element]] = {}
+        for element in self.elements:
+            for node in {*element.nodes, element.b}:
+                touching.setdefault(node, []).append(element)
+        return MappingProxyType({n: els[0] for n, els in touching.items()
+                                 if n != FRAME and len(els) == 1})
+
+    @functools.cached_property
+    def node_set(self) -> frozenset[str]:
+        """:attr:`nodes` as a set, for membership (computed once)."""
+        return frozenset(self.nodes)
+
+    @functools.cached_property
+    def domains(self) -> Mapping[str, Domain]:
+        """The domain of every node but the frame (:func:`node_domains`, computed once; a
+        netlist whose nodes join two domains raises its ``ValueError`` on every ask)."""
+        return MappingProxyType(node_domains(self.elements)[0])
+
     @property
     def sources(self) -> tuple[Element, ...]:
         return tuple(e for e in self.elements if e.kind.is_source)

@@ -123,12 +123,9 @@ def _error(elements: list[Element], message: str, expected: str) -> TopologyErro
 
 
 def dangling_nodes(netlist: Netlist) -> dict[str, Element]:
-    """Nodes (other than the frame) touched by exactly one element, with that element."""
-    touching: dict[str, list[Element]] = {}
-    for element in netlist.elements:
-        for node in {*element.nodes, element.b}:
-            touching.setdefault(node, []).append(element)
-    return {n: els[0] for n, els in touching.items() if n != FRAME and len(els) == 1}
+    """Nodes (other than the frame) touched by exactly one element, with that element
+    (:attr:`Netlist.dangling`, computed once per netlist)."""
+    return dict(netlist.dangling)
 
 
 def check_network(netlist: Netlist) -> tuple[str, ...]:
