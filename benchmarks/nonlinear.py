@@ -32,6 +32,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # after the BLAS thread setting, which must precede numpy
 import math
+import sys
 import time
 
 import numpy as np
@@ -134,6 +135,10 @@ def main() -> None:
     parser.add_argument("--deviated", type=int, default=0, metavar="N",
                         help="also the example well in N segments in a deviated hole")
     args = parser.parse_args()
+    if sys.flags.dont_write_bytecode:  # the timed calls import modules on first use
+        print("PYTHONDONTWRITEBYTECODE is set: modules without a current .pyc are compiled "
+              "inside the timed calls (a user's install has them; run compileall first)",
+              flush=True)
     out = run(args.events)
     print(f"friction oscillator: {out['events']} events in {out['wall']:.2f} s wall, "
           f"{out['cpu']:.2f} s CPU ({out['rate']:.0f} events/s); event times within "
