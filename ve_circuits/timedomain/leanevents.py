@@ -542,17 +542,9 @@ class _LeanMode:
         return 1e-10 * size + 1e-13 * whole + 1e-300
 
     def violated(self, z, nu) -> list[tuple[float, int]]:
-        out = []
+        """The guards below their tolerance at ``(z, nu)``: ``(value, row)``."""
         x = z + nu
-        big = None
-        for r, row in enumerate(self.G):
-            g = sum(map(mul, row, x))
-            if g < 0:
-                if big is None:
-                    big = max(map(abs, x))
-                if g < -self.bound[r] * big - 1e-300 or g < -self.tolerance(r, z, nu):
-                    out.append((g, r))
-        return out
+        return self.judge([sum(map(mul, row, x)) for row in self.G], z, nu, x)
 
     def judge(self, every, z, nu, x) -> list[tuple[float, int]]:
         """:meth:`violated` from the rows' values ``every`` (``G . x``, ``x = z + nu``)."""
