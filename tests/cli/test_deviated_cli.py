@@ -28,11 +28,14 @@ def _run(*args: str) -> subprocess.CompletedProcess:
 @pytest.mark.parametrize("body,why,line", [
     (HEAD + "0,0,0\n3000,10,0\n2000,20,0\n5000,20,0\n", "does not increase", 4),
     (HEAD + "0,0,0\n3000,190,0\n5000,20,0\n", "inclination outside", 3),
-    (HEAD + "0,0,0\n3000,nan,0\n5000,20,0\n", "three finite numbers", 3),
+    (HEAD + "0,0,0\n3000,nan,0\n5000,20,0\n", "finite numbers under MD, Inc, Azi", 3),
     ("", "at least two stations", None),
     ("MD,Inc,Azi\n0,0,0\n5000,0,0\n", "name and unit", 1),
     (HEAD + "0,0,0\n3000,10,0\n1e308,20,0\n", "outside 0..49,213 ft", 4),
     (HEAD + "0,0,0\n3000,10,0\n3000.0001,60,0\n5000,60,0\n", "sharper than 100 deg/100 ft", 4),
+    # an export's TVD column in metres under 'ft': the stations' own geometry says otherwise
+    ("MD (ft),Inc (deg),Azi (deg),TVD (ft)\n0,0,0,0\n3000,0,0,914.4\n5000,0,0,1524\n",
+     "TVD column says 914.4 ft", 3),
 ])
 def test_a_bad_survey_is_refused_at_its_line(tmp_path, body, why, line):
     path = tmp_path / "survey.csv"

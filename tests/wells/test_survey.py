@@ -118,7 +118,7 @@ def test_depth_and_bend_bounds(tmp_path, body, why, line):
     ("MD,Inc,Azi\n0,0,0\n100,1,0\n", "name and unit needed", 1),
     ("MD [ft],Inc [deg],Azi [deg]\n0,0,0\n0,1,0\n", "does not increase", 3),
     ("MD [ft],Inc [deg],Azi [deg]\n0,0,0\n100,190,0\n", "inclination outside", 3),
-    ("MD [m],Inc [deg],Azi [deg]\n0,0,0\n100,x,0\n", "three finite numbers", 3),
+    ("MD [m],Inc [deg],Azi [deg]\n0,0,0\n100,x,0\n", "finite numbers under MD, Inc, Azi", 3),
     ("MD [m],Inc [deg],Azi [deg]\n0,0,0\n", "at least two stations", None),
 ])
 def test_bad_surveys_are_refused_at_their_line(tmp_path, body, why, line):
@@ -128,3 +128,96 @@ def test_bad_surveys_are_refused_at_their_line(tmp_path, body, why, line):
         read_survey(path)
     if line is not None:
         assert f"{path}:{line}: error:" in str(err.value)
+
+
+# --- surveys as exported by directional-survey programs: named columns in any order, ---
+# --- other columns, units under the names, and a TVD column checked against MD/Inc/Azi ---
+
+def _export_rows():
+    """Vertical to 1,500 ft, a 3 deg/100 ft build to 45 deg, then held to 5,000 ft: MD, Inc
+    and the TVD by hand (a circular arc: R sin(I) down over the build, cos(45) dMD after),
+    rounded as exports round them (0.01 deg, 0.01 ft)."""
+    R = 100 / math.radians(3.0)  # ft
+    end_build = 1500 + 45 / 3 * 100  # 3,000 ft
+    rows = []
+    for md in range(0, 5001, 100):
+        if md <= 1500:
+            inc, tvd = 0.0, float(md)
+        elif md <= end_build:
+            inc = math.degrees((md - 1500) / R)
+            tvd = 1500 + R * math.sin((md - 1500) / R)
+        else:
+            inc, tvd = 45.0, 1500 + R * math.sin(math.radians(45)) + \
+                (md - end_build) * math.cos(math.radians(45))
+        rows.append((md, round(inc, 2), 120.0, round(tvd, 2)))
+    return rows
+
+
+def test_a_full_export_reads_as_its_three_columns_and_its_tvd_checks(tmp_path):
+    rows = _export_rows()
+    full = tmp_path / "export.csv"
+    full.write_text("Measured Depth (ft),Incl (\u00b0),Azimuth [deg],TVD (ft),N/S (ft),"
+                    "E/W (ft),DLS (\u00b0/100ft)\n"
+                    + "".join(f"{md},{inc},{azi},{tvd},0,0,\n" for md, inc, azi, tvd in rows),
+                    encoding="utf-8")
+    plain = tmp_path / "plain.csv"
+    plain.write_text("MD [ft],Inc [deg],Azi [deg]\n"
+                     + "".join(f"{md},{inc},{azi}\n" for md, inc, azi, _ in rows))
+    a, b = read_survey(full), read_survey(plain)
+    for x, y in ((a.md, b.md), (a.inc, b.inc), (a.azi, b.azi)):
+        assert np.array_equal(x, y)
+    # the hand TVD of the build's end, and the hold's: what the file says, to rounding
+    tvd = a.positions[2] / 0.3048
+    R = 100 / math.radians(3.0)
+    assert tvd[30] == pytest.approx(1500 + R * math.sin(math.radians(45)), abs=0.5)
+
+
+@pytest.mark.parametrize("header,units", [
+    ("MD_ft,Inc_deg,Azi_deg", None),
+    ("md ft;inc deg;azi deg", None),
+    ("MD,Inc,Azi", "ft,deg,deg"),
+    ("Azi (deg)\tMD (ft)\tInc (deg)", None),  # any order
+    ("MD,TVD,Inc,Azi", "[ft],[ft],[deg],[deg]"),
+])
+def test_header_forms_of_field_exports(tmp_path, header, units):
+    sep = ";" if ";" in header else "\t" if "\t" in header else ","
+    order = [c.strip().split()[0].split("_")[0].split("(")[0].lower() for c in header.split(sep)]
+    # two circular arcs of 1,000 ft, 10 deg each (radius R = 1000 / 10 deg in rad): down
+    # R sin(10 deg), then R (sin 20 deg - sin 10 deg); at inclination 0 the azimuth is moot
+    R = 1000 / math.radians(10)
+    tvd = (0, round(R * math.sin(math.radians(10)), 2), round(R * math.sin(math.radians(20)), 2))
+    values = {"md": (0, 1000, 2000), "inc": (0, 10, 20), "azi": (0, 45, 45), "tvd": tvd}
+    body = header + "\n" + (units.replace(",", sep) + "\n" if units else "")
+    body += "".join(sep.join(str(values[k][i]) for k in order) + "\n" for i in range(3))
+    path = tmp_path / "s.csv"
+    path.write_text(body)
+    s = read_survey(path)
+    assert np.allclose(s.md / 0.3048, [0, 1000, 2000], rtol=1e-12)
+    assert np.allclose(np.degrees(s.inc), [0, 10, 20], rtol=1e-12)
+    assert np.allclose(np.degrees(s.azi), [0, 45, 45], rtol=1e-12)
+
+
+@pytest.mark.parametrize("body,why,line", [
+    # a TVD column in metres under a header that says ft: refused where it strays
+    ("MD (ft),Inc (deg),Azi (deg),TVD (ft)\n0,0,0,0\n1000,0,0,304.8\n2000,0,0,609.6\n",
+     "TVD column says 304.8 ft", 3),
+    # inclination and azimuth swapped in the TVD's eyes: 45 deg held from the top
+    ("MD (ft),Inc (deg),Azi (deg),TVD (ft)\n0,45,0,0\n1000,45,0,1000\n", "minimum curvature", 3),
+    ("MD (ft),MD (m),Inc (deg),Azi (deg)\n0,0,0,0\n", "two MD columns", 1),
+    ("MD (ft),Inc (deg),TVD (ft)\n0,0,0\n100,1,100\n", "no Azi column", 1),
+    ("MD,Inc,Azi\nft,deg,furlong\n0,0,0\n", "unit 'furlong' is not one of", 2),
+    ("MD,Inc,Azi\n0,0,0\n100,1,0\n", "name and unit needed", 1),
+    ("MD [ft],Inc [deg],Azi [deg],DLS\n0,0,0,\n100,1,\n", "finite numbers under MD, Inc, Azi", 3),
+])
+def test_export_mistakes_are_refused_at_their_line(tmp_path, body, why, line):
+    path = tmp_path / "bad.csv"
+    path.write_text(body)
+    with pytest.raises(InputFileError, match=why) as err:
+        read_survey(path)
+    assert f"{path}:{line}: error:" in str(err.value)
+
+
+def test_a_tvd_without_a_unit_is_skipped_not_guessed(tmp_path):
+    path = tmp_path / "s.csv"
+    path.write_text("MD (ft),Inc (deg),Azi (deg),TVD\n0,0,0,0\n1000,0,0,304.8\n")
+    assert read_survey(path).md[-1] == pytest.approx(304.8)

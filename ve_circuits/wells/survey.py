@@ -30,7 +30,9 @@ the high side and gravity pulls it to the low side.  The Coulomb drag is
 ``mu N``, against the rod's motion.
 
 Units: SI inside (m, rad, N).  The survey file states its units in its header
-(``MD [ft]``, ``Inc [deg]``, ``Azi [deg]``); a file without them is refused.
+(``MD [ft]``, ``Inc [deg]``, ``Azi [deg]``, or a line of units under the names); a file
+without them is refused.  A TVD column, when the export has one, is checked against the
+minimum curvature of the stations.
 """
 
 from __future__ import annotations
@@ -209,25 +211,71 @@ def side_loads(survey: Survey, ends: np.ndarray, *, tension: np.ndarray,
     return np.hypot(lateral, in_plane)
 
 
-_HEAD = re.compile(r"^\s*([A-Za-z_ ]+?)\s*[\[(]\s*([A-Za-z]+)\s*[\])]\s*$")
+#: Column names a survey export uses, as read (lower case, ``_ . -`` as spaces): the
+#: three a survey needs, and a TVD column checked against them when it has a unit.
+_COLUMNS = {"md": ("md", "measured depth", "meas depth", "mdepth"),
+            "inc": ("inc", "incl", "inclination"),
+            "azi": ("az", "azi", "azim", "azimuth", "azm"),
+            "tvd": ("tvd", "true vertical depth")}
+_SHOWN = {"md": "MD", "inc": "Inc", "azi": "Azi", "tvd": "TVD"}
+_EXPECTED = ("a header naming MD, Inc and Azi with units, e.g. 'MD [ft], Inc [deg], Azi "
+             "[deg]' ('MD (ft)', 'MD_ft', 'Measured Depth (m)', 'Inc (°)' too, or the "
+             "units on a line of their own under the names; units ft or m, deg or rad; "
+             "other columns such as TVD, N/S, E/W, DLS may follow)")
 
 
-def _header(cells: list[str], path: str, line_no: int, text: str) -> list[float]:
-    """The SI factors of the MD, inclination and azimuth columns from the header."""
-    expected = "a header 'MD [ft], Inc [deg], Azi [deg]' (units ft or m; deg or rad)"
-    if len(cells) != 3:
-        raise InputFileError("a survey has three columns: measured depth, inclination, "
-                             "azimuth", source=path, line=line_no, text=text,
-                             expected=expected)
-    factors = []
-    for cell, want, table in zip(cells, ("md", "inc", "az"), (_LENGTH, _ANGLE, _ANGLE),
-                                 strict=True):
-        m = _HEAD.match(cell)
-        if m is None or not m.group(1).strip().lower().startswith(want) \
-                or m.group(2).lower() not in table:
-            raise InputFileError(f"survey column {cell.strip()!r}: name and unit needed",
-                                 source=path, line=line_no, text=text, expected=expected)
-        factors.append(table[m.group(2).lower()])
+def _name_unit(cell: str) -> tuple[str, str | None]:
+    """A header cell as ``(name, unit)``: ``MD [ft]``, ``MD (ft)``, ``MD_ft``, ``MD ft``.
+
+    >>> _name_unit("Measured Depth (ft)"), _name_unit("Inc_deg"), _name_unit("Azi")
+    (('measured depth', 'ft'), ('inc', 'deg'), ('azi', None))
+    """
+    text = cell.strip().lower().replace("\u00b0", " deg")
+    m = re.fullmatch(r"(.*?)\s*[\[(]\s*([a-z]+)\s*[\])]", text)
+    name, unit = (m.group(1), m.group(2)) if m else (text, None)
+    if m is None:
+        m = re.fullmatch(r"(.*?)[\s_]+([a-z]+)", text)
+        if m and (m.group(2) in _LENGTH or m.group(2) in _ANGLE):
+            name, unit = m.group(1), m.group(2)
+    return " ".join(re.sub(r"[_.\-]", " ", name).split()), unit
+
+
+def _columns(cells: list[str], where: dict) -> tuple[dict[str, int], list[str | None]]:
+    """The index of the MD, Inc, Azi (and TVD) columns, and every column's unit."""
+    found: dict[str, int] = {}
+    units: list[str | None] = []
+    for i, cell in enumerate(cells):
+        name, unit = _name_unit(cell)
+        units.append(unit)
+        for key, names in _COLUMNS.items():
+            if name in names:
+                if key in found:
+                    raise InputFileError(f"two {_SHOWN[key]} columns ({cells[found[key]]!r} "
+                                         f"and {cell.strip()!r})", expected=_EXPECTED,
+                                         **where)
+                found[key] = i
+    missing = [_SHOWN[k] for k in ("md", "inc", "azi") if k not in found]
+    if missing:
+        raise InputFileError(f"no {' or '.join(missing)} column in the header "
+                             f"({', '.join(repr(c.strip()) for c in cells)})",
+                             expected=_EXPECTED, **where)
+    return found, units
+
+
+def _factors(found: dict[str, int], units: list[str | None], cells: list[str],
+             where: dict) -> dict[str, float]:
+    """The SI factor of each found column from its unit (TVD left out when it has none)."""
+    factors = {}
+    for key, i in found.items():
+        table = _ANGLE if key in ("inc", "azi") else _LENGTH
+        unit = units[i]
+        if unit is None and key == "tvd":
+            continue
+        if unit is None or unit not in table:
+            raise InputFileError(f"survey column {cells[i].strip()!r}: name and unit needed"
+                                 + (f" (unit {unit!r} is not one of {', '.join(table)})"
+                                    if unit else ""), expected=_EXPECTED, **where)
+        factors[key] = table[unit]
     return factors
 
 
@@ -248,15 +296,21 @@ def _delimiter(header: str) -> str:
     return ","
 
 
-def _station(cells: list[str], sep: str, factors: list[float], where: dict) -> tuple:
+def _station(cells: list[str], sep: str, header: tuple[dict[str, int], dict[str, float]],
+             where: dict) -> tuple:
+    """``(md, inc, azi, tvd or nan)`` in SI from one station line."""
+    found, factors = header
+    keys = [k for k in ("md", "inc", "azi", "tvd") if k in factors]
     try:
-        values = [float(c.replace(",", ".") if sep != "," else c) for c in cells]
-    except ValueError:
+        values = [float(cells[found[k]].replace(",", ".") if sep != "," else cells[found[k]])
+                  for k in keys]
+    except (ValueError, IndexError):
         values = []
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise InputFileError("a survey station is three finite numbers: MD, Inc, Azi",
+    if len(values) != len(keys) or not all(math.isfinite(v) for v in values):
+        raise InputFileError(f"a survey station needs finite numbers under "
+                             f"{', '.join(_SHOWN[k] for k in keys)}",
                              expected="e.g. 1200,3.5,47", **where)
-    md, inc, azi = (v * f for v, f in zip(values, factors, strict=True))
+    md, inc, azi, *tvd = (v * factors[k] for v, k in zip(values, keys, strict=True))
     if not 0 <= md <= MAX_MD:
         raise InputFileError(f"measured depth {md / FT:,.6g} ft ({md:.6g} m) outside "
                              f"0..{MAX_MD / FT:,.0f} ft ({MAX_MD:,.0f} m; no well is deeper "
@@ -264,22 +318,102 @@ def _station(cells: list[str], sep: str, factors: list[float], where: dict) -> t
     if not 0 <= inc <= math.pi:
         raise InputFileError("inclination outside 0..180 deg",
                              expected="an inclination from vertical in 0..180 deg", **where)
-    return md, inc, azi
+    return md, inc, azi, tvd[0] if tvd else math.nan
+
+
+def _is_unit_row(cells: list[str], found: dict[str, int]) -> bool:
+    """A line of units under a header of names (``ft, deg, deg``): no number under MD,
+    Inc and Azi, but a word."""
+    def word(i: int) -> bool:
+        cell = cells[i].strip() if i < len(cells) else ""
+        try:
+            float(cell.replace(",", "."))
+        except ValueError:
+            return bool(cell)
+        return False
+
+    return all(word(i) for k, i in found.items() if k != "tvd")
+
+
+#: How far a survey's own TVD column may stray from the minimum-curvature TVD of its MD,
+#: Inc and Azi (both from the first station): 1 ft and 0.2 % of the MD below it.  Rounded
+#: exports stay well inside (Inc to 0.01 deg over 10,000 ft: under 1.3 ft); a column in
+#: other units, swapped columns or another hole do not.
+TVD_SLACK = (1.0 * FT, 2e-3)
+
+
+def _stations(text: str, name: str) -> tuple[list[tuple], list[tuple[int, str]]]:
+    """The station rows ``(md, inc, azi, tvd)`` [SI] of a survey text, with their lines."""
+    header, sep, pending, rows, lines = None, ",", None, [], []
+    for line_no, line in enumerate(text.splitlines(), start=1):
+        body = line.strip()
+        if not body or body.startswith("#"):
+            continue
+        where = {"source": name, "line": line_no, "text": line}
+        if header is None and pending is None:
+            sep = _delimiter(body)
+            cells = body.split(sep)
+            found, units = _columns(cells, where)
+            if all(units[i] is None for k, i in found.items() if k != "tvd"):
+                pending = (found, cells, where)  # the units may be on the next line
+                continue
+            header = (found, _factors(found, units, cells, where))
+            continue
+        if pending is not None:
+            found, cells, first = pending
+            pending = None
+            if not _is_unit_row(body.split(sep), found):
+                _factors(found, [None] * len(cells), cells, first)  # raises at the header
+            units = [u.strip().lower().replace("\u00b0", "deg").strip("[]() ") or None
+                     for u in body.split(sep)]
+            header = (found, _factors(found, units + [None] * len(cells), cells, where))
+            continue
+        row = _station(body.split(sep), sep, header, where)
+        if rows and row[0] <= rows[-1][0]:
+            raise InputFileError("measured depth does not increase",
+                                 expected="an MD beyond the station before", **where)
+        rows.append(row)
+        lines.append((line_no, line))
+    return rows, lines
+
+
+def _check_tvd(survey: Survey, tvd: np.ndarray, lines: list[tuple[int, str]]) -> None:
+    """Refuse a TVD column that the stations' own minimum curvature contradicts."""
+    if np.all(np.isnan(tvd)):
+        return
+    own = survey.positions[2]
+    slack = TVD_SLACK[0] + TVD_SLACK[1] * (survey.md - survey.md[0])
+    off = np.abs((tvd - tvd[0]) - (own - own[0]))
+    bad = np.flatnonzero(off > slack)
+    if bad.size:
+        k = int(bad[0])
+        raise InputFileError(
+            f"the survey's TVD column says {(tvd[k] - tvd[0]) / FT:,.1f} ft below the first "
+            f"station at MD {survey.md[k] / FT:,.1f} ft; minimum curvature of its MD, Inc "
+            f"and Azi gives {(own[k] - own[0]) / FT:,.1f} ft (more than "
+            f"{slack[k] / FT:,.1f} ft apart: a column in other units, swapped columns or "
+            "another hole?)", source=survey.source, line=lines[k][0], text=lines[k][1],
+            expected="a TVD column that agrees with the stations, or none")
 
 
 def read_survey(path: str | Path) -> Survey:
     """A survey CSV as the field exports it: a header with units, then one station a line.
 
-    Columns are separated by commas, semicolons (a decimal comma is then read as a
-    point) or tabs; lines starting with ``#`` and blank lines are skipped.
+    The header names the MD, inclination and azimuth columns with their units
+    (``MD [ft]``, ``MD (ft)``, ``MD_ft``, ``Measured Depth (m)``, ``Inc (°)``, or names
+    with the units on the next line); other columns may follow and are skipped, but a
+    TVD column with a unit is checked against the minimum curvature of the stations
+    (:data:`TVD_SLACK`).  Columns are separated by commas, semicolons (a decimal comma
+    is then read as a point) or tabs; lines starting with ``#`` and blank lines are
+    skipped.
 
     Raises
     ------
     InputFileError
-        At its line: a header without units, a row that is not three numbers, a
-        measured depth that does not increase or lies beyond :data:`MAX_MD`, an
-        inclination outside 0..180 deg, a bend sharper than :data:`MAX_DLS`; a file
-        that is not text.
+        At its line: a header without units, a row without numbers under MD, Inc, Azi,
+        a measured depth that does not increase or lies beyond :data:`MAX_MD`, an
+        inclination outside 0..180 deg, a bend sharper than :data:`MAX_DLS`, a TVD
+        column that the stations contradict; a file that is not text.
     """
     name = str(path)
     try:
@@ -287,26 +421,11 @@ def read_survey(path: str | Path) -> Survey:
     except UnicodeDecodeError as err:  # binary, or another encoding: not a survey
         raise InputFileError(f"not text (UTF-8 or UTF-16): {err.reason} at byte {err.start}",
                              source=name, expected="a survey CSV file (text)") from None
-    factors, sep, rows, lines = None, ",", [], []
-    for line_no, line in enumerate(text.splitlines(), start=1):
-        body = line.strip()
-        if not body or body.startswith("#"):
-            continue
-        if factors is None:
-            sep = _delimiter(body)
-            factors = _header(body.split(sep), name, line_no, line)
-            continue
-        where = {"source": name, "line": line_no, "text": line}
-        row = _station(body.split(sep), sep, factors, where)
-        if rows and row[0] <= rows[-1][0]:
-            raise InputFileError("measured depth does not increase",
-                                 expected="an MD beyond the station before", **where)
-        rows.append(row)
-        lines.append((line_no, line))
+    rows, lines = _stations(text, name)
     if len(rows) < 2:
         raise InputFileError("a survey needs at least two stations", source=name,
                              expected="a header and two or more station lines")
-    md, inc, azi = (np.array(col) for col in zip(*rows, strict=True))
+    md, inc, azi, tvd = (np.array(col) for col in zip(*rows, strict=True))
     survey = Survey(md, inc, azi, source=name)
     dls = survey.dls
     if np.any(dls > MAX_DLS):
@@ -317,4 +436,5 @@ def read_survey(path: str | Path) -> Survey:
             f"{math.degrees(MAX_DLS) * 100 * FT:.0f} deg/100 ft, not a drilled hole "
             "(a duplicated depth, or a value in the wrong column?)", source=name,
             line=lines[k + 1][0], text=lines[k + 1][1], expected="a station the hole can reach")
+    _check_tvd(survey, tvd, lines)
     return survey
