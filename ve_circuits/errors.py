@@ -45,6 +45,11 @@ class VeCircuitsError(Exception):
     """Base class of all errors raised by ve_circuits."""
 
 
+#: The most of an offending line an error echoes (a 200,000-character line is shown by its
+#: head and its length).
+_ECHO = 240
+
+
 class NetlistError(VeCircuitsError, ValueError):
     """Bad netlist text: carries source, line number, the line and what was expected.
 
@@ -79,7 +84,10 @@ class NetlistError(VeCircuitsError, ValueError):
         if self.expected:
             out += f" (expected {self.expected})"
         if self.text:
-            out += f"\n    {self.text.strip()}"
+            text = self.text.strip()
+            if len(text) > _ECHO:  # a line of a file that is not what it claims: its head
+                text = f"{text[:_ECHO]} ... ({len(text):,} characters)"
+            out += f"\n    {text}"
         return out
 
 

@@ -295,3 +295,26 @@ def test_an_unknown_output_on_a_long_string_names_the_closest_not_every_element(
     small = parse_netlist("M1 a 1\nK1 a 0 5")
     with pytest.raises(AnalysisError, match=r"elements: M1, K1\)"):
         parse_output("f(K2)", small)
+
+
+def test_a_huge_bad_line_is_echoed_by_its_head_and_length(tmp_path):
+    # a 100,000-character line (a binary blob, a minified export) is named and shown in
+    # part: the error keeps its file, line and reason, not 100 kB of the line
+    from ve_circuits.errors import NetlistError
+    from ve_circuits.netlist.parser import read_netlist
+
+    path = tmp_path / "huge.net"
+    path.write_text("M1 a 1\nK1 a 0 " + "9" * 100_000 + "x\n")
+    with pytest.raises(NetlistError) as err:
+        read_netlist(path)
+    text = str(err.value)
+    assert f"{path}:2: error:" in text
+    assert len(text) < 1500
+
+
+def test_an_error_echoes_a_long_line_by_its_head_and_length():
+    from ve_circuits.errors import InputFileError
+
+    err = InputFileError("no MD column", source="s.csv", line=1, text="x," * 50_000)
+    assert str(err).startswith("s.csv:1: error: no MD column")
+    assert str(err).endswith(" ... (100,000 characters)") and len(str(err)) < 400

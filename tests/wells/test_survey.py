@@ -208,6 +208,9 @@ def test_header_forms_of_field_exports(tmp_path, header, units):
     ("MD,Inc,Azi\nft,deg,furlong\n0,0,0\n", "unit 'furlong' is not one of", 2),
     ("MD,Inc,Azi\n0,0,0\n100,1,0\n", "name and unit needed", 1),
     ("MD [ft],Inc [deg],Azi [deg],DLS\n0,0,0,\n100,1,\n", "finite numbers under MD, Inc, Azi", 3),
+    ("MD,Inc,Azi\nft,deg\n0,0,0\n", "column 'Azi': name and unit needed", 2),
+    ("MD (ft),Inc (deg),Azi (deg),TVD (ft)\n0,0,0,0\n5000,0,0,1e308\n", "TVD 1e\\+308 ft", 3),
+    (",".join(["x"] * 100_000) + "\n", "100000 columns in all", 1),
 ])
 def test_export_mistakes_are_refused_at_their_line(tmp_path, body, why, line):
     path = tmp_path / "bad.csv"
@@ -215,6 +218,19 @@ def test_export_mistakes_are_refused_at_their_line(tmp_path, body, why, line):
     with pytest.raises(InputFileError, match=why) as err:
         read_survey(path)
     assert f"{path}:{line}: error:" in str(err.value)
+    assert len(str(err.value)) < 1200  # a 100,000-column header is not echoed whole
+
+
+def test_a_station_without_a_tvd_is_read_and_the_others_checked(tmp_path):
+    path = tmp_path / "s.csv"
+    path.write_text("MD (ft),Inc (deg),Azi (deg),TVD (ft)\n0,0,0,\n1000,0,0,1000\n"
+                    "2000,0,0,\n")
+    assert read_survey(path).md.size == 3
+    path.write_text("MD (ft),Inc (deg),Azi (deg),TVD (ft)\n0,0,0,0\n1000,0,0,\n"
+                    "2000,0,0,1500\n")  # 500 ft off at 2,000 ft: refused at its line
+    with pytest.raises(InputFileError, match=r"says 1,500\.0 ft") as err:
+        read_survey(path)
+    assert f"{path}:4: error:" in str(err.value)
 
 
 def test_a_tvd_without_a_unit_is_skipped_not_guessed(tmp_path):

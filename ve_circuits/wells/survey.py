@@ -256,8 +256,9 @@ def _columns(cells: list[str], where: dict) -> tuple[dict[str, int], list[str | 
                 found[key] = i
     missing = [_SHOWN[k] for k in ("md", "inc", "azi") if k not in found]
     if missing:
-        raise InputFileError(f"no {' or '.join(missing)} column in the header "
-                             f"({', '.join(repr(c.strip()) for c in cells)})",
+        shown = ", ".join(repr(c.strip()[:40]) for c in cells[:8])
+        more = f", ... {len(cells)} columns in all" if len(cells) > 8 else ""
+        raise InputFileError(f"no {' or '.join(missing)} column in the header ({shown}{more})",
                              expected=_EXPECTED, **where)
     return found, units
 
@@ -301,6 +302,8 @@ def _station(cells: list[str], sep: str, header: tuple[dict[str, int], dict[str,
     """``(md, inc, azi, tvd or nan)`` in SI from one station line."""
     found, factors = header
     keys = [k for k in ("md", "inc", "azi", "tvd") if k in factors]
+    if "tvd" in keys and (len(cells) <= found["tvd"] or not cells[found["tvd"]].strip()):
+        keys.remove("tvd")  # a station the export gave no TVD (a tie-in line): not checked
     try:
         values = [float(cells[found[k]].replace(",", ".") if sep != "," else cells[found[k]])
                   for k in keys]
@@ -318,21 +321,26 @@ def _station(cells: list[str], sep: str, header: tuple[dict[str, int], dict[str,
     if not 0 <= inc <= math.pi:
         raise InputFileError("inclination outside 0..180 deg",
                              expected="an inclination from vertical in 0..180 deg", **where)
+    if tvd and not abs(tvd[0]) <= MAX_MD:
+        raise InputFileError(f"TVD {tvd[0] / FT:,.6g} ft ({tvd[0]:.6g} m) beyond "
+                             f"{MAX_MD / FT:,.0f} ft ({MAX_MD:,.0f} m)",
+                             expected="a station's TVD, or none", **where)
     return md, inc, azi, tvd[0] if tvd else math.nan
 
 
 def _is_unit_row(cells: list[str], found: dict[str, int]) -> bool:
     """A line of units under a header of names (``ft, deg, deg``): no number under MD,
-    Inc and Azi, but a word."""
-    def word(i: int) -> bool:
+    Inc and Azi, and a word under one of them at least."""
+    def kind(i: int) -> str:
         cell = cells[i].strip() if i < len(cells) else ""
         try:
             float(cell.replace(",", "."))
         except ValueError:
-            return bool(cell)
-        return False
+            return "word" if cell else "blank"
+        return "number"
 
-    return all(word(i) for k, i in found.items() if k != "tvd")
+    kinds = [kind(i) for k, i in found.items() if k != "tvd"]
+    return "number" not in kinds and "word" in kinds
 
 
 #: How far a survey's own TVD column may stray from the minimum-curvature TVD of its MD,
