@@ -157,6 +157,7 @@ class _Parts:
     c: np.ndarray
     ends: dict[str, np.ndarray]  # "K", "D", "F": (2, count) node indices
     index: dict[str, int]
+    named: dict[str, tuple[str, int]]  # a spring's or dashpot's name -> ("K" or "D", its number)
 
 
 def _direct_parts(netlist: Netlist) -> _Parts | None:
@@ -182,8 +183,9 @@ def _direct_parts(netlist: Netlist) -> _Parts | None:
     index[FRAME] = -1
     ends = {key: np.array([[index[e.a] for e in groups[key]], [index[e.b] for e in groups[key]]],
                           dtype=np.intp).reshape(2, -1) for key in "KDF"}
+    named = {e.name: (key, j) for key in "KD" for j, e in enumerate(groups[key])}
     return _Parts(masses, groups["K"], groups["D"], groups["F"], values["M"], values["K"],
-                  values["D"], ends, index)
+                  values["D"], ends, index, named)
 
 
 def _direct_matrices(parts: _Parts) -> tuple[sps.csr_matrix, sps.csr_matrix]:
@@ -256,13 +258,11 @@ def _direct_output(out: Output, parts: _Parts, A: sps.csr_matrix, B: sps.csr_mat
         row[col] = row.get(col, 0.0) + value
 
     if out.variable == "through":
-        name = out.element
-        j = next((i for i, e in enumerate(parts.springs) if e.name == name), None)
-        if j is not None and out.order == 0:
-            return {parts.m.size + j: 1.0}, d
-        j = next((i for i, e in enumerate(parts.dashpots) if e.name == name), None)
-        if j is None or out.order != 0:
+        key, j = parts.named.get(out.element, ("", -1))
+        if out.order != 0 or not key:
             return None
+        if key == "K":
+            return {parts.m.size + j: 1.0}, d
         for node, sign in zip(parts.ends["D"][:, j].tolist(), (1.0, -1.0), strict=True):
             if node >= 0:  # c (v_a - v_b)
                 add(node, sign * parts.c[j])
@@ -342,12 +342,11 @@ def sparse_state_space(netlist: Netlist, *, outputs: Sequence[str] | None = None
     """
     outputs = check_call("sparse_state_space", netlist, outputs, values)
     netlist = netlist.numeric(values)
-    direct = _direct_state_space(netlist, list(outputs) if outputs is not None
-                                 else default_outputs(netlist))
+    outputs = list(outputs) if outputs is not None else default_outputs(netlist)
+    direct = _direct_state_space(netlist, outputs)
     if direct is not None:
         return direct
-    eqs = assembly_rows(netlist, list(outputs) if outputs is not None
-                         else default_outputs(netlist), numeric=True)
+    eqs = assembly_rows(netlist, outputs, numeric=True)
     rows, out_rows = eqs.rows, eqs.out_rows
     n, m, p = len(rows), len(eqs.asm.inputs), len(out_rows)
     top = max((k[2] for lin in (*rows, *out_rows) for k in lin if k[0] == "u"), default=0)

@@ -443,11 +443,6 @@ class _Assembly:
             self._springs_graph = graph
         return self._springs_graph
 
-    # -- state names ----------------------------------------------------------
-
-    def state_name(self, element: Element) -> tuple[str, str]:
-        return state_label(self.netlist, element)
-
 
 def state_label(netlist: Netlist, element: Element) -> tuple[str, str]:
     """The name and meaning of the state a store (or acceleration source) of ``netlist``
@@ -604,7 +599,7 @@ def assembly_rows(netlist: Netlist, outputs: Sequence[str], *, numeric: bool) ->
     asm = _Assembly(netlist, numeric)
     # State equation in the original basis: zd = sum over keys.
     rows: list[Lin] = list(asm.zd_solution or [])
-    names = [asm.state_name(e) for e in asm.state_elements]
+    names = [state_label(netlist, e) for e in asm.state_elements]
     out_rows: list[Lin] = []
     for out in parsed:
         lin, integrand, label = asm.output(out)
