@@ -332,8 +332,9 @@ class _Modes:
 
 
 def _add_product(out: np.ndarray, X: np.ndarray, Y: np.ndarray) -> None:
-    """``out += X @ Y`` in place, through ``X``'s nonzero rows and columns only (as
-    :func:`_product`, with no full-size temporary)."""
+    """``out += X @ Y`` in place, through ``X``'s nonzero rows and columns only (``X`` has a
+    few entries a row or column: a friction's force acts on its nodes, its velocity reads
+    them), with no full-size temporary."""
     nonzero = X != 0
     rows = np.flatnonzero(np.any(nonzero, axis=1))
     cols = np.flatnonzero(np.any(nonzero, axis=0))
@@ -342,13 +343,9 @@ def _add_product(out: np.ndarray, X: np.ndarray, Y: np.ndarray) -> None:
 
 
 def _product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """``X @ Y`` through ``X``'s nonzero rows and columns only (``X`` has a few entries a
-    row or column: a friction's force acts on its nodes, its velocity reads them)."""
-    rows = np.flatnonzero(np.any(X != 0, axis=1))
-    cols = np.flatnonzero(np.any(X != 0, axis=0))
+    """``X @ Y`` through ``X``'s nonzero rows and columns only (:func:`_add_product`)."""
     out = np.zeros((X.shape[0], Y.shape[1]))
-    if rows.size and cols.size:
-        out[rows] = X[np.ix_(rows, cols)] @ Y[cols]
+    _add_product(out, X, Y)
     return out
 
 
