@@ -808,8 +808,7 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
             break
         back = (t0 - piece.base) - piece.off  # the step's start in the piece's time
         hi = (t1 - t0) + back
-        hit = (lean.crossing(piece, back if back > 0.0 else 0.0, hi) if piece.single is None
-               else lean.crossing1(piece, back if back > 0.0 else 0.0, hi))
+        hit = lean.crossing(piece, back if back > 0.0 else 0.0, hi)
         if hit is None:
             break
         tau, r = hit
@@ -919,10 +918,10 @@ def _grid(rec: _Record, t: np.ndarray, nz: int, q: int):
     """``(Z, PH, W)`` at the grid times, each kind of piece (one form) evaluated at once."""
     idx = np.frombuffer(rec.samples, dtype=np.int64)
     kinds = np.frombuffer(rec.kind, dtype=np.int64)
-    row = np.empty_like(kinds)  # each piece's number among its kind's
-    for k in range(len(rec.data)):
-        mine = np.flatnonzero(kinds == k)
-        row[mine] = np.arange(mine.size)
+    row = np.empty_like(kinds)  # each piece's number among its kind's (kinds in order)
+    order = np.argsort(kinds, kind="stable")
+    counts = np.bincount(kinds, minlength=len(rec.data))
+    row[order] = np.arange(kinds.size) - np.repeat(np.cumsum(counts) - counts, counts)
     kind, row = kinds[idx], row[idx]
     Z, W = np.empty((t.size, nz)), np.empty((t.size, q))
     PH = np.empty((t.size, q), dtype=int)
