@@ -941,7 +941,8 @@ def _modal_convolve(
     gs = ((c0 + a * c1)[:, None, None] * g).reshape(lam.size, p * m)
     out = np.zeros((N, p))
     Hs = np.zeros((N, p * m))
-    Hs[0] = g1.real.sum(axis=0).reshape(p * m)  # H1[0]
+    h1_0 = g1.real.sum(axis=0)  # H1[0], (p, m)
+    Hs[0] = h1_0.reshape(p * m)
     # blocks of L ~ sqrt(N c) samples (a multiple of the products' tiles): the powers'
     # heads (L x modes) and the weights scaled by their tails (N / L x c per mode) are of
     # a size; modes in chunks of about _BLOCK_ELEMENTS floats (the weights complex, real
@@ -956,7 +957,7 @@ def _modal_convolve(
         R = _power_sums(head, tail, np.hstack((free[sl], gs[sl])), N)
         out += R[:, :p]
         Hs[1:] += R[: N - 1, p:]
-    out[0] += (g1.real.sum(axis=0) @ u[0])
+    out[0] += h1_0 @ u[0]
     conv = np.convolve if N <= _DIRECT_CONV_MAX else _fft_convolve
     for i in range(p):
         for j in range(m):
