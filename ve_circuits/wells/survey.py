@@ -273,11 +273,16 @@ def _factors(found: dict[str, int], units: list[str | None], cells: list[str],
         if unit is None and key == "tvd":
             continue
         if unit is None or unit not in table:
-            raise InputFileError(f"survey column {cells[i].strip()!r}: name and unit needed"
-                                 + (f" (unit {unit!r} is not one of {', '.join(table)})"
-                                    if unit else ""), expected=_EXPECTED, **where)
+            raise _unit_needed(cells[i], unit, table, where)
         factors[key] = table[unit]
     return factors
+
+
+def _unit_needed(cell: str, unit: str | None, table: dict, where: dict) -> InputFileError:
+    """The refusal of a column without a unit, or with ``unit`` not in ``table``."""
+    return InputFileError(f"survey column {cell.strip()!r}: name and unit needed"
+                          + (f" (unit {unit!r} is not one of {', '.join(table)})"
+                             if unit else ""), expected=_EXPECTED, **where)
 
 
 #: The deepest a station may be [m]: deeper than any well drilled (12.3 km).
@@ -370,8 +375,9 @@ def _stations(text: str, name: str) -> tuple[list[tuple], list[tuple[int, str]]]
         if pending is not None:
             found, cells, first = pending
             pending = None
-            if not _is_unit_row(body.split(sep), found):
-                _factors(found, [None] * len(cells), cells, first)  # raises at the header
+            if not _is_unit_row(body.split(sep), found):  # numbers: the header had no units
+                i = next(i for k, i in found.items() if k != "tvd")
+                raise _unit_needed(cells[i], None, _LENGTH, first)
             units = [u.strip().lower().replace("\u00b0", "deg").strip("[]() ") or None
                      for u in body.split(sep)]
             header = (found, _factors(found, units + [None] * len(cells), cells, where))
