@@ -586,17 +586,22 @@ class _Run:
         mode = self.modes(phases)
         return mode.Gz @ z + mode.Gnu @ nu
 
-    def tolerance(self, phases, z, nu) -> np.ndarray:
-        """How near zero a guard counts as zero: rounding of its terms' sizes."""
+    def _moduli(self, phases) -> tuple:
+        """The moduli of the mode's guard rows on the columns they read, and each row's
+        largest (kept: every step asks; built once per mode)."""
         got = self.abs_guards.get(phases)
-        if got is None:  # the moduli of the mode's guard rows, kept (every step asks), on
-            mode = self.modes(phases)  # the columns they read only
+        if got is None:
+            mode = self.modes(phases)
             cols = np.flatnonzero(np.any(mode.Gz != 0, axis=0))
             aGz, aGnu = np.abs(mode.Gz[:, cols]), np.abs(mode.Gnu)
             got = (cols, aGz, aGnu, aGz.max(axis=1, initial=0.0),
                    aGnu.max(axis=1, initial=0.0))
             self.abs_guards.put(phases, got, sum(a.nbytes for a in got))
-        cols, aGz, aGnu, mz, mnu = got
+        return got
+
+    def tolerance(self, phases, z, nu) -> np.ndarray:
+        """How near zero a guard counts as zero: rounding of its terms' sizes."""
+        cols, aGz, aGnu, mz, mnu = self._moduli(phases)
         az, anu = np.abs(z), np.abs(nu)
         size = aGz @ az[cols] + aGnu @ anu
         # a guard that is zero by cancellation (a velocity just projected to 0) has tiny
