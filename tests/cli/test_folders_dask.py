@@ -11,8 +11,6 @@ from __future__ import annotations
 import contextlib
 import io
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -80,13 +78,8 @@ def test_analyze_folder_on_dask_as_locally(cluster, tmp_path):
     assert f"on the Dask cluster at {cluster}" in err and "2/2 cards" in err
 
 
-def cli(*argv: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "ve_circuits", *argv], capture_output=True,
-                          text=True, timeout=120)
-
-
 @pytest.mark.slow
-def test_hostile_schedulers_as_the_user_meets_them(field_folder):
+def test_hostile_schedulers_as_the_user_meets_them(field_folder, cli):
     card = str(FIELD / "well_12a.json")
     well = str(DATA / "wells" / "rodstring_20seg.toml")
     for argv, words in (

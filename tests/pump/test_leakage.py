@@ -10,8 +10,6 @@ Published numbers: the ARCO/Hydro-F slippage calculator's table.
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import pytest
 import sympy as sp
@@ -261,13 +259,8 @@ def test_bad_gap_is_refused(kwargs, words):
         AnnularGap(**(base | kwargs))
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "ve_circuits", *args], capture_output=True,
-                          text=True, timeout=60)
-
-
-def test_cli_leakage_in_oilfield_units():
-    run = _cli("leakage", "--plunger", "1.75in", "--clearance", "0.003in", "--length", "48in",
+def test_cli_leakage_in_oilfield_units(cli):
+    run = cli("leakage", "--plunger", "1.75in", "--clearance", "0.003in", "--length", "48in",
                "--dp", "2500psi", "--viscosity", "1cP", "--spm", "6.4", "--stroke", "100in")
     assert run.returncode == 0, run.stderr
     out = run.stdout
@@ -277,8 +270,8 @@ def test_cli_leakage_in_oilfield_units():
     assert "headline inside the correlations' spread" in out
 
 
-def test_cli_leakage_without_a_pumping_speed_says_the_plunger_is_at_rest():
-    run = _cli("leakage", "--plunger", "1.75in", "--clearance", "0.003in", "--length", "48in",
+def test_cli_leakage_without_a_pumping_speed_says_the_plunger_is_at_rest(cli):
+    run = cli("leakage", "--plunger", "1.75in", "--clearance", "0.003in", "--length", "48in",
                "--dp", "2500psi", "--viscosity", "1cP")
     assert run.returncode == 0, run.stderr
     # touching at rest 12.4 against ARCO-HF's 11.6 (hand values in the tests above)

@@ -340,18 +340,10 @@ def test_bad_wells_are_refused(change, words):
         predict_card(example_well(**change), steps=100)
 
 
-def _cli(*args, cwd=None):
-    import subprocess
-    import sys
-
-    return subprocess.run([sys.executable, "-m", "ve_circuits", *args], capture_output=True,
-                          text=True, timeout=120, cwd=cwd)
-
-
 @pytest.mark.slow
-def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path):
+def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path, cli):
     png = tmp_path / "card.png"
-    run = _cli("predict", "--steps", "1000", "--plot", str(png))
+    run = cli("predict", "--steps", "1000", "--plot", str(png))
     assert run.returncode == 0, run.stderr
     out = run.stdout
     assert ("peak polished-rod load 11768 lbf (hand: Mills rigid rods 10274 lbf, with the "
@@ -360,7 +352,7 @@ def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path):
     assert "polished-rod power 4.96 hp" in out and "to the pump 4.23 hp" in out
     assert "= 94.6 in)" in out and "N/No 0.105" in out and "OUTSIDE their range" in out
     assert png.stat().st_size > 10_000
-    again = _cli("predict", "--steps", "1000", "--plot", str(png))
+    again = cli("predict", "--steps", "1000", "--plot", str(png))
     assert again.returncode == 2 and "--force" in again.stderr
 
 
@@ -471,18 +463,18 @@ def test_tapered_string_obeys_the_mean_load_law_and_the_quasi_static_hand_values
 
 
 @pytest.mark.slow
-def test_cli_predict_takes_a_tapered_string_from_a_rods_file(tmp_path):
+def test_cli_predict_takes_a_tapered_string_from_a_rods_file(tmp_path, cli):
     from pathlib import Path
 
     rods = Path(__file__).resolve().parents[2] / "netlists" / "data" / "rods" / "taper_86.toml"
-    run = _cli("predict", "--rods", str(rods), "--steps", "500")
+    run = cli("predict", "--rods", str(rods), "--steps", "500")
     assert run.returncode == 0, run.stderr
     assert "4500 ft of rods (1 in steel, 1200 ft; 7/8 in steel, 1400 ft; 3/4 in steel, " \
         "1900 ft; 7 segments per taper)" in run.stdout
     assert "fluid 999 kg/m^3" in run.stdout and "no hand estimates" in run.stdout
-    both = _cli("predict", "--rods", str(rods), "--rod", "0.875in")
+    both = cli("predict", "--rods", str(rods), "--rod", "0.875in")
     assert both.returncode == 2 and "drop --depth and --rod" in both.stderr
-    missing = _cli("predict", "--rods", str(tmp_path / "none.toml"))
+    missing = cli("predict", "--rods", str(tmp_path / "none.toml"))
     assert missing.returncode == 2 and "none.toml" in missing.stderr
     assert "Traceback" not in both.stderr + missing.stderr
 

@@ -802,22 +802,14 @@ def test_exp_source_through_a_pure_gain_matches_spice_definition():
     assert np.allclose(r["v(a)"], (1 - 3 * e1 + 3 * e2) / 0.5, rtol=1e-13, atol=1e-15)
 
 
-def _cli(*args, cwd):
-    import subprocess
-    import sys
-
-    return subprocess.run([sys.executable, "-m", "ve_circuits", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=120)
-
-
-def test_cli_ic_param_zero_damping_and_zero_state(tmp_path, capsys, monkeypatch):
+def test_cli_ic_param_zero_damping_and_zero_state(tmp_path, capsys, monkeypatch, cli):
     from ve_circuits.cli.app import main
 
     monkeypatch.chdir(tmp_path)
     (tmp_path / "osc.net").write_text(".param m=1 k=4 c=0.5\nM1 top m\nK1 top 0 k\n"
                                       "D1 top 0 c\nF1 top 0 0\n.ic x(top)=0.5\n")
     # as a user runs it, once: a subprocess
-    p = _cli("simulate", "osc.net", "--to", "x(top)", "--t-end", "1", "--dt", "0.5",
+    p = cli("simulate", "osc.net", "--to", "x(top)", "--t-end", "1", "--dt", "0.5",
              "--param", "c=0", "--ic", "v(top)=2", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     rows = [list(map(float, line.split(","))) for line in p.stdout.splitlines()[1:]]

@@ -5,18 +5,11 @@ from __future__ import annotations
 
 import csv
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 NETLISTS = Path(__file__).resolve().parents[2] / "netlists"
-
-
-def _cli(*argv: str, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "ve_circuits", *argv], capture_output=True,
-                          text=True, timeout=120, cwd=cwd)
 
 
 @pytest.mark.parametrize("line,why", [
@@ -45,16 +38,16 @@ def test_bad_nonlinear_lines_are_refused_at_their_line(tmp_path, line, why):
     assert f"{net}:3: error:" in str(err.value) and why in str(err.value)
 
 
-def test_the_command_line_exits_2_on_a_bad_friction_line(tmp_path):
+def test_the_command_line_exits_2_on_a_bad_friction_line(tmp_path, cli):
     net = tmp_path / "bad.net"
     net.write_text("M1 a 1\nK1 a 0 100\nY1 a 0 Fs=-3\n")
-    r = _cli("simulate", str(net), "--t-end", "1")
+    r = cli("simulate", str(net), "--t-end", "1")
     assert r.returncode == 2, r.stderr
     assert f"{net}:3: error: static friction force Fs of Y1 must be finite and > 0" in r.stderr
     assert "Traceback" not in r.stderr
 
 
-def test_linear_only_commands_refuse_friction_with_the_reason(tmp_path):
+def test_linear_only_commands_refuse_friction_with_the_reason(tmp_path, cli):
     from ve_circuits.analog.analogy import electrical_analogue
     from ve_circuits.analysis.laplace import transfer_function
     from ve_circuits.analysis.statespace import state_space
@@ -69,17 +62,17 @@ def test_linear_only_commands_refuse_friction_with_the_reason(tmp_path):
         with pytest.raises(NetlistError, match="Coulomb friction Y1 is nonlinear") as err:
             call()
         assert f"{net}:3: error:" in str(err.value) and "simulate" in str(err.value)
-    r = _cli("ss", str(net), "--steps")
+    r = cli("ss", str(net), "--steps")
     assert r.returncode == 2 and f"{net}:3: error: Coulomb friction Y1" in r.stderr
 
 
 @pytest.mark.slow
-def test_simulate_and_check_run_friction(tmp_path):
+def test_simulate_and_check_run_friction(tmp_path, cli):
     net = tmp_path / "f.net"
     net.write_text("M1 a 1\nK1 a 0 100\nY1 a 0 Fs=1\nF1 a 0 2\n")
-    r = _cli("check", str(net))
+    r = cli("check", str(net))
     assert r.returncode == 0 and "x(Y1)" in r.stdout and "exact" in r.stderr
-    r = _cli("simulate", str(net), "--t-end", "1", "--dt", "0.1", "--to", "x(a)", "--to",
+    r = cli("simulate", str(net), "--t-end", "1", "--dt", "0.1", "--to", "x(a)", "--to",
              "f(Y1)", "--energy")
     assert r.returncode == 0, r.stderr
     rows = [line.split(",") for line in r.stdout.splitlines()]
@@ -92,7 +85,7 @@ def test_simulate_and_check_run_friction(tmp_path):
     assert "work of F1: 0.04" in r.stderr  # 2 N * 0.02 m
     closes = float(r.stderr.split("balance closes to ")[1].split()[0])
     assert closes < 1e-9
-    r = _cli("simulate", str(net), "--t-end", "1", "--periodic")
+    r = cli("simulate", str(net), "--t-end", "1", "--periodic")
     assert r.returncode == 2 and "not available" in r.stderr
 
 
@@ -142,11 +135,11 @@ def test_a_displacement_source_with_friction_is_refused_naming_it():
         simulate_nonlinear(net, t_end=1.0)
 
 
-def test_the_shipped_coulomb_oscillator_and_its_plot(tmp_path):
+def test_the_shipped_coulomb_oscillator_and_its_plot(tmp_path, cli):
     # closed form: half swings end at (-1)^j (0.105 - 0.02 j), j = 1..5, pi/10 s apart;
     # then stuck at -0.005 m (0.5 N < Fs = 1 N); the friction took 0.5 k (x0^2 - x5^2)
     out, png = tmp_path / "co.csv", tmp_path / "co.png"
-    done = _cli("simulate", str(NETLISTS / "nonlinear" / "coulomb_oscillator.net"),
+    done = cli("simulate", str(NETLISTS / "nonlinear" / "coulomb_oscillator.net"),
                 "--t-end", "3", "--dt", "0.001", "--to", "x(a)", "--csv", str(out),
                 "--plot", str(png), "--energy")
     assert done.returncode == 0, done.stderr
@@ -161,21 +154,21 @@ def test_the_shipped_coulomb_oscillator_and_its_plot(tmp_path):
     assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_a_smooth_network_is_plotted_one_panel_a_unit(tmp_path):
+def test_a_smooth_network_is_plotted_one_panel_a_unit(tmp_path, cli):
     png = tmp_path / "gs.png"
-    done = _cli("simulate", str(NETLISTS / "nonlinear" / "gas_shock_absorber.net"),
+    done = cli("simulate", str(NETLISTS / "nonlinear" / "gas_shock_absorber.net"),
                 "--t-end", "0.5", "--dt", "0.005", "--to", "x(top)", "--to", "p(g)",
                 "--plot", str(png))
     assert done.returncode == 0, done.stderr
     assert f"wrote {png}" in done.stderr and png.stat().st_size > 10_000
 
 
-def test_an_energy_balance_out_of_floating_point_range_is_a_negative_verdict(tmp_path):
+def test_an_energy_balance_out_of_floating_point_range_is_a_negative_verdict(tmp_path, cli):
     # x0 = 1e300 on a 100 N/m spring stores 5e601 J: inf in floats; the balance cannot
     # close, and says so with exit 1 (it printed 'closes to nan' with exit 0 before)
     net = tmp_path / "huge.net"
     net.write_text("M1 a 1\nK1 a 0 100\nY1 a 0 Fs=1e300\n.ic x(K1)=1e300\n")
-    r = _cli("simulate", str(net), "--t-end", "1", "--to", "x(a)", "--energy")
+    r = cli("simulate", str(net), "--t-end", "1", "--to", "x(a)", "--energy")
     assert r.returncode == 1, r.stderr
     assert "balance DOES NOT CLOSE: residual nan" in r.stderr
     assert "Warning" not in r.stderr and "Traceback" not in r.stderr
