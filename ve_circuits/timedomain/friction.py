@@ -59,6 +59,7 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.expm_small import expm_small
 from ve_circuits.numerics.kernels import eigen_form, phi12
 from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
+from ve_circuits.timedomain.modelibrary import ModeLibrary, one_mass_frictions
 
 __all__ = ["ChatteringError", "EventResponse", "EventSystem", "Nonlinear", "PhaseEvent",
            "SwitchTable", "periodic_events", "simulate_events"]
@@ -194,6 +195,9 @@ class _Modes:
         self.Wnu = np.hstack([system.Dw, np.zeros((q, m + 1))])
         self.cache = _Kept(MODE_CACHE_BYTES)
         self.forms: dict | None = None  # a large run's reduced forms (then no Am is kept)
+        # frictions each on one mass of their own: modes gathered from per-element rows
+        self.one = one_mass_frictions(system.elements, system.Bf, system.Cw)
+        self.libraries: dict[tuple[bool, ...], ModeLibrary] = {}  # 2^switches at most
 
     def _base(self, A: np.ndarray, Bu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n, q, m, s = self.n, self.q, self.m, self.s
@@ -231,7 +235,27 @@ class _Modes:
                 Fnu[j, -1] += ph * el.k * el.gap
         return Fz, Fnu
 
-    def _build(self, phases: tuple[int, ...]) -> _Mode:
+    def library(self, phases: tuple[int, ...]) -> ModeLibrary | None:
+        """The per-element rows of the linear part under ``phases``' switch states
+        (:mod:`ve_circuits.timedomain.modelibrary`), or None: not that structure."""
+        if self.one is None:
+            return None
+        on = tuple(bool(phases[j]) for j in self.switch_of)
+        lib = self.libraries.get(on)
+        if lib is None:
+            Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0,
+                                                                          None, None)
+            lib = self.libraries[on] = ModeLibrary(
+                self.one, Z0, N0, self.Wz, self.Wnu, self.s.Dw, S, T,
+                [el.sides for el in self.s.elements], self.n, self.m)
+        return lib
+
+    def _build(self, phases: tuple[int, ...], *, general: bool = False) -> _Mode:
+        """The mode of ``phases``: gathered from its library when the network has that
+        structure (the same numbers), else solved (``general``: always solved)."""
+        lib = None if general else self.library(phases)
+        if lib is not None:
+            return _Mode(*lib.parts(phases))
         Fz, Fnu = self._forces(phases)
         Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0, None,
                                                                       None)
