@@ -247,7 +247,7 @@ class _Modes:
                                                                           None, None)
             lib = self.libraries[on] = ModeLibrary(
                 self.one, Z0, N0, self.Wz, self.Wnu, self.s.Dw, S, T,
-                [el.sides for el in self.s.elements], self.n, self.m)
+                [el.sides for el in self.s.elements], self.n, self.m, key=on)
         return lib
 
     def _build(self, phases: tuple[int, ...], *, general: bool = False) -> _Mode:
@@ -564,11 +564,15 @@ class _Run:
             from ve_circuits.timedomain.reducedmodes import reduced_form
 
             mode = self.modes(phases)
-            if mode.Am is None:  # its form was dropped for room, the mode kept: Am again
-                mode = self.modes._build(phases)
-            red = reduced_form(mode.Am, mode.Bm, self.modes.m, cache=self.blocks)
-            if red is not None and phases in self.modes.cache:  # propagation needs no Am
-                self.modes.cache[phases] = replace(mode, Am=None)
+            lib = self.modes.library(phases)
+            if lib is not None and lib.pattern is not None:  # the split from the rows
+                red = lib.reduced(phases, mode.Bm, self.blocks)
+            else:
+                if mode.Am is None:  # its form was dropped for room, the mode kept: Am again
+                    mode = self.modes._build(phases)
+                red = reduced_form(mode.Am, mode.Bm, self.modes.m, cache=self.blocks)
+            if red is not None and phases in self.modes.cache and mode.Am is not None:
+                self.modes.cache[phases] = replace(mode, Am=None)  # propagation needs no Am
                 self.modes.cache.charge(phases, mode.nbytes - mode.Am.nbytes)
             for gone in self.reduced.put(phases, red, 0 if red is None else red.nbytes):
                 self.phis.pop(gone, None)

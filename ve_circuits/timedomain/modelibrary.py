@@ -26,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ve_circuits.timedomain.reducedmodes import ReducedForm, mode_pattern, reduced_form_of
+
 __all__ = ["ModeLibrary", "OneMass", "one_mass_frictions"]
 
 #: ``cond(P G)`` of a stuck set above which the general build refuses the stick
@@ -99,7 +101,7 @@ class ModeLibrary:
     """
 
     def __init__(self, one: OneMass, Z0, N0, Wz, Wnu, Dw, S, T, sides, n: int,
-                 m: int) -> None:
+                 m: int, key: tuple = ()) -> None:
         self.one, self.Z0, self.N0 = one, Z0, N0
         self.n, self.m = n, m
         q = Wz.shape[0]
@@ -113,6 +115,12 @@ class ModeLibrary:
         self.res_z = Z0[r] + b[:, None] * self.Lz
         self.res_nu = N0[r] + b[:, None] * self.Lnu
         self._guard_rows(Wz, Wnu, S, T, sides, q)
+        # a slipping friction's force in Bm's last column, where it is not zero
+        self.lit = one.b * one.fk != 0
+        #: the split of every mode into held, ramp and core states from its rows (None:
+        #: the rounding threshold could tell, reduced_form reads each mode's matrices)
+        self.pattern = mode_pattern(key, Z0, N0, m, varying=r, residue_z=self.res_z,
+                                    residue_nu=self.res_nu, lit=(one.b * one.fk)[self.lit])
 
     def _guard_rows(self, Wz, Wnu, S, T, sides, q: int) -> None:
         """Every guard row any mode can have, in element order, with its element, the
@@ -155,6 +163,22 @@ class ModeLibrary:
     def stuck(self, phases) -> np.ndarray:
         """Which frictions stick (a mask in the order of :attr:`OneMass.friction`)."""
         return np.fromiter(phases, dtype=int, count=len(phases))[self.one.friction] == 0
+
+    def reduced(self, phases: tuple[int, ...], Bm: np.ndarray, cache: dict
+                ) -> ReducedForm | None:
+        """The mode's :func:`~ve_circuits.timedomain.reducedmodes.reduced_form` from
+        :attr:`pattern` (``Bm``: the mode's), or None as ``reduced_form``.
+
+        >>> from ve_circuits.timedomain.modelibrary import _demo
+        >>> lib = _demo()
+        >>> r = lib.reduced((1,), lib.parts((1,))[1], {})  # slipping: one oscillator
+        >>> r.held.tolist(), r.ramp.tolist(), r.core.tolist(), sorted(r.lam.imag.round(9))
+        ([], [], [0, 1, 2], [-1.414213562, 0.0, 1.414213562])
+        """
+        stuck = self.stuck(phases)
+        rows = self.one.rows
+        return reduced_form_of(self.pattern, Bm, rows[stuck], rows[~stuck & self.lit],
+                               cache=cache)
 
     def parts(self, phases: tuple[int, ...]):
         """``(Am, Bm, Fz, Fnu, Gz, Gnu, targets)`` of the mode of ``phases``: the numbers

@@ -344,14 +344,19 @@ class ReducedForm:
 
 def _blocks(A: np.ndarray) -> list[np.ndarray]:
     """Index sets of the connected blocks of ``A``'s pattern (undirected)."""
+    rows, cols = np.nonzero(A)  # a few entries a row: the pattern from its indices
+    return _components(A.shape[0], rows, cols)
+
+
+def _components(n: int, rows: np.ndarray, cols: np.ndarray) -> list[np.ndarray]:
+    """Index sets of the connected blocks of the pattern ``(rows, cols)`` (sorted by row)
+    on ``n`` nodes, in the order of their first node."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
 
-    n = A.shape[0]
-    rows, cols = np.nonzero(A)  # a few entries a row: the pattern from its indices (sorted
-    indptr = np.zeros(n + 1, dtype=np.int64)  # by row: CSR directly, no COO conversion)
+    indptr = np.zeros(n + 1, dtype=np.int64)  # sorted by row: CSR directly, no COO
     np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-    pattern = csr_matrix((np.ones(rows.size), cols, indptr), shape=A.shape)
+    pattern = csr_matrix((np.ones(rows.size), cols, indptr), shape=(n, n))
     _, label = connected_components(pattern, directed=False)
     order = np.argsort(label, kind="stable")
     return np.split(order, np.flatnonzero(np.diff(label[order])) + 1)
@@ -378,14 +383,49 @@ def _block_form(A: np.ndarray, cache: dict, limit: float):
             lam, Vb, Wb, _ = form
             V, W = scale[:, None] * Vb, Wb / scale[None, :]
             got = (lam, *(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag)))
-        size = 0 if got is None else sum(x.nbytes for x in got)
-        used = cache.get("bytes", 0) + size + len(key[1])
-        if used > BLOCK_CACHE_BYTES:
-            cache.clear()
-            used = size + len(key[1])
-        cache["bytes"] = used
-        cache[key] = got
+        _keep(cache, key, got, (0 if got is None else sum(x.nbytes for x in got))
+              + len(key[1]))
     return cache[key]
+
+
+def _keep(cache: dict, key, value, nbytes: int) -> None:
+    """``cache[key] = value`` counted in ``cache["bytes"]``; past
+    :data:`BLOCK_CACHE_BYTES` the cache is emptied first."""
+    used = cache.get("bytes", 0) + nbytes
+    if used > BLOCK_CACHE_BYTES:
+        cache.clear()
+        used = nbytes
+    cache["bytes"] = used
+    cache[key] = value
+
+
+def _split(nonzero: np.ndarray, B: np.ndarray, m: int):
+    """The held, ramp and core masks of a mode from its pattern ``nonzero`` and its
+    (thresholded) ``B``."""
+    held_mask = ~np.any(nonzero, axis=1) & ~np.any(B != 0, axis=1)
+    off_held = np.any(nonzero[:, ~held_mask], axis=1)
+    ramp_mask = ~held_mask & ~off_held & ~np.any(B[:, :m] != 0, axis=1)
+    return held_mask, ramp_mask, ~(held_mask | ramp_mask)
+
+
+def _form(A: np.ndarray, B: np.ndarray, held, ramp, core, blocks, block_form
+          ) -> ReducedForm | None:
+    """The form from the split (``A``, ``B``: the mode's matrices on the ramp and core
+    rows) and the core's blocks (index sets into ``core``), each block's eigen form by
+    ``block_form(block)`` (None: the whole form is None)."""
+    out, order, at = [], [], 0
+    for block in blocks:
+        form = block_form(block)
+        if form is None:
+            return None
+        out.append((slice(at, at + block.size), form))
+        order.append(block)
+        at += block.size
+    if order:  # the core block by block: each block one slice
+        core = core[np.concatenate(order)]
+    lam = np.concatenate([form[0] for _, form in out]) if out else np.zeros(0, complex)
+    return ReducedForm(held, ramp, core, lam, A[np.ix_(ramp, held)], B[ramp],
+                       A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core], tuple(out))
 
 
 def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
@@ -412,22 +452,119 @@ def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
     A = np.where(nonzero, Am, 0.0)
     B = np.where(np.abs(Bm) <= _TINY * max(float(np.abs(Bm).max(initial=0.0)), 1e-300), 0.0,
                  Bm)
-    held_mask = ~np.any(nonzero, axis=1) & ~np.any(B != 0, axis=1)
-    off_held = np.any(nonzero[:, ~held_mask], axis=1)
-    ramp_mask = ~held_mask & ~off_held & ~np.any(B[:, :m] != 0, axis=1)
+    held, ramp, core = (np.flatnonzero(k) for k in _split(nonzero, B, m))
+    Acc = A[np.ix_(core, core)]
+    blocks = _blocks(Acc) if core.size else []
+    return _form(A, B, held, ramp, core, blocks,
+                 lambda block: _block_form(Acc[np.ix_(block, block)], cache, limit))
+
+
+@dataclass(frozen=True)
+class ModePattern:
+    """What every mode of one linear part ``z' = Z0 z + N0 nu`` shares when a mode
+    differs from it only in *cleared* rows (a stuck mass: the stick constraint leaves
+    rounding of them) and *lit* ones (a slipping friction's force in ``N0``'s last
+    column), and :func:`reduced_form`'s rounding threshold sees nothing else there
+    (:func:`mode_pattern` checks it): the split and the core's blocks then follow from
+    the rows alone (:func:`reduced_form_of`), no matrix of the mode read."""
+
+    key: tuple
+    Z0: np.ndarray  # its zeros +0: the block matrices byte for byte reduced_form's
+    rows: np.ndarray  # Z0's pattern, entry by entry (sorted by row)
+    cols: np.ndarray
+    indptr: np.ndarray
+    any_a: np.ndarray  # a row with an entry of Z0
+    any_b: np.ndarray  # of N0
+    any_bu: np.ndarray  # of N0's input columns
+
+
+def mode_pattern(key: tuple, Z0: np.ndarray, N0: np.ndarray, m: int, *, varying: np.ndarray,
+                 residue_z: np.ndarray, residue_nu: np.ndarray, lit: np.ndarray
+                 ) -> ModePattern | None:
+    """The :class:`ModePattern` of a linear part, or None when the threshold could tell.
+
+    ``varying``: the rows a mode may clear or light; ``residue_z``, ``residue_nu``: what
+    a cleared row of them is left with; ``lit``: what a lit one gets in the last column
+    (a row each).  None unless every entry of ``Z0`` and ``N0`` (and every lit value)
+    is above the threshold of any mode, and every residue below it.
+
+    >>> Z0 = np.array([[0.0, -2.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    >>> pat = mode_pattern(("demo",), Z0, np.zeros((3, 1)), 0, varying=np.array([0]),
+    ...                    residue_z=np.zeros((1, 3)), residue_nu=np.zeros((1, 1)),
+    ...                    lit=np.array([-1.0]))
+    >>> pat.rows.tolist(), pat.cols.tolist()
+    ([0, 1, 2], [1, 0, 0])
+    """
+    never = np.ones(Z0.shape[0], dtype=bool)
+    never[varying] = False
+    az, an = np.abs(Z0), np.abs(N0)
+    rz = float(np.abs(residue_z).max(initial=0.0))
+    rn = float(np.abs(residue_nu).max(initial=0.0))
+    alit = np.abs(lit)
+    values = az[az > 0]
+    if not values.size or np.any(N0[varying, -1] != 0):
+        return None
+    if values.min() <= _TINY * max(float(az.max()), rz):
+        return None  # an entry of Z0 some mode's threshold would drop
+    if rz > _TINY * float(az[never].max(initial=0.0)):
+        return None  # a residue some mode's threshold would keep
+    b_values = np.concatenate([an[an > 0], alit[alit > 0]])
+    b_top = max(float(b_values.max(initial=0.0)), rn, 1e-300)
+    if b_values.size and b_values.min() <= _TINY * b_top:
+        return None
+    if rn > _TINY * max(float(an[never].max(initial=0.0)), 1e-300):
+        return None
+    rows, cols = np.nonzero(Z0)
+    indptr = np.zeros(Z0.shape[0] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=Z0.shape[0]), out=indptr[1:])
+    return ModePattern(key, np.where(Z0 != 0, Z0, 0.0), rows, cols, indptr,
+                       np.any(Z0 != 0, axis=1), np.any(N0 != 0, axis=1),
+                       np.any(N0[:, :m] != 0, axis=1))
+
+
+def reduced_form_of(pattern: ModePattern, Bm: np.ndarray, cleared: np.ndarray,
+                    lit: np.ndarray, *, cache: dict, limit: float = 1e6
+                    ) -> ReducedForm | None:
+    """:func:`reduced_form` of the mode of ``pattern``'s linear part whose rows
+    ``cleared`` are cleared and rows ``lit`` lit (``Bm`` its input matrix): the same
+    form, from the pattern's rows (the blocks' eigen forms by their index sets first,
+    then by their matrices, in ``cache``).
+
+    >>> Z0 = np.array([[0.0, -2.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    >>> pat = mode_pattern(("demo",), Z0, np.zeros((3, 1)), 0, varying=np.array([0]),
+    ...                    residue_z=np.zeros((1, 3)), residue_nu=np.zeros((1, 1)),
+    ...                    lit=np.array([-1.0]))
+    >>> r = reduced_form_of(pat, np.zeros((3, 1)), np.array([0]), np.array([], int), cache={})
+    >>> r.held.tolist(), r.ramp.tolist(), r.core.tolist()  # held still: all at rest
+    ([0], [1, 2], [])
+    """
+    any_a, any_b, any_bu = pattern.any_a.copy(), pattern.any_b.copy(), pattern.any_bu.copy()
+    any_b[lit] = True
+    any_a[cleared] = any_b[cleared] = any_bu[cleared] = False
+    held_mask = ~any_a & ~any_b
+    hit = np.zeros(pattern.cols.size + 1, dtype=np.int64)
+    np.cumsum(~held_mask[pattern.cols], out=hit[1:])  # entries in columns not held
+    off_held = hit[pattern.indptr[1:]] > hit[pattern.indptr[:-1]]
+    off_held[cleared] = False
+    ramp_mask = ~held_mask & ~off_held & ~any_bu
     core_mask = ~(held_mask | ramp_mask)
     held, ramp, core = (np.flatnonzero(k) for k in (held_mask, ramp_mask, core_mask))
-    Acc = A[np.ix_(core, core)]
-    blocks, order, at = [], [], 0
-    for block in _blocks(Acc) if core.size else []:
-        form = _block_form(Acc[np.ix_(block, block)], cache, limit)
-        if form is None:
-            return None
-        blocks.append((slice(at, at + block.size), form))
-        order.append(block)
-        at += block.size
-    if order:  # the core block by block: each block one slice
-        core = core[np.concatenate(order)]
-    lam = np.concatenate([form[0] for _, form in blocks]) if blocks else np.zeros(0, complex)
-    return ReducedForm(held, ramp, core, lam, A[np.ix_(ramp, held)], B[ramp],
-                       A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core], tuple(blocks))
+    blocks = []
+    if core.size:
+        keep = core_mask[pattern.rows] & core_mask[pattern.cols]
+        at = np.cumsum(core_mask) - 1  # a core state's place in the core
+        blocks = _components(core.size, at[pattern.rows[keep]], at[pattern.cols[keep]])
+
+    def block_form(block: np.ndarray):
+        states = core[block]
+        key = ("states", pattern.key, states.tobytes())
+        got = cache.get(key, _ABSENT)
+        if got is _ABSENT:
+            got = _block_form(pattern.Z0[np.ix_(states, states)], cache, limit)
+            _keep(cache, key, got, len(key[2]))
+        return got
+
+    return _form(pattern.Z0, Bm, held, ramp, core, blocks, block_form)
+
+
+_ABSENT = object()
