@@ -215,8 +215,11 @@ class _Modes:
     def __call__(self, phases: tuple[int, ...]) -> _Mode:
         mode = self.cache.get(phases)
         if mode is None:
-            mode = self._build(phases)
-            if self.forms is not None and self.forms.get(phases) is not None:
+            form = _ABSENT if self.forms is None else self.forms.get(phases, _ABSENT)
+            # a large run's mode needs no Am once its reduced form is (or will be) made:
+            # only a mode whose form is None (no trusted eigen form) is propagated by it
+            mode = self._build(phases, am=self.forms is None or form is None)
+            if mode.Am is not None and form is not _ABSENT and form is not None:
                 mode = replace(mode, Am=None)  # its reduced form propagates it
             self.cache.put(phases, mode, mode.nbytes)  # bounded: rebuilt on demand past it
         return mode
@@ -250,12 +253,14 @@ class _Modes:
                 [el.sides for el in self.s.elements], self.n, self.m, key=on)
         return lib
 
-    def _build(self, phases: tuple[int, ...], *, general: bool = False) -> _Mode:
+    def _build(self, phases: tuple[int, ...], *, general: bool = False,
+               am: bool = True) -> _Mode:
         """The mode of ``phases``: gathered from its library when the network has that
-        structure (the same numbers), else solved (``general``: always solved)."""
+        structure (the same numbers), else solved (``general``: always solved).  Not
+        ``am``: without ``Am`` when the library's pattern gives the reduced form."""
         lib = None if general else self.library(phases)
         if lib is not None:
-            return _Mode(*lib.parts(phases))
+            return _Mode(*lib.parts(phases, am=am or lib.pattern is None))
         Fz, Fnu = self._forces(phases)
         Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0, None,
                                                                       None)
@@ -567,6 +572,11 @@ class _Run:
             lib = self.modes.library(phases)
             if lib is not None and lib.pattern is not None:  # the split from the rows
                 red = lib.reduced(phases, mode.Bm, self.blocks)
+                if red is None and mode.Am is None:  # the block exponential needs Am
+                    mode = self.modes._build(phases)
+                    if phases in self.modes.cache:
+                        self.modes.cache[phases] = mode
+                        self.modes.cache.charge(phases, mode.nbytes)
             else:
                 if mode.Am is None:  # its form was dropped for room, the mode kept: Am again
                     mode = self.modes._build(phases)

@@ -180,9 +180,9 @@ class ModeLibrary:
         return reduced_form_of(self.pattern, Bm, rows[stuck], rows[~stuck & self.lit],
                                cache=cache)
 
-    def parts(self, phases: tuple[int, ...]):
+    def parts(self, phases: tuple[int, ...], *, am: bool = True):
         """``(Am, Bm, Fz, Fnu, Gz, Gnu, targets)`` of the mode of ``phases``: the numbers
-        of the general build.
+        of the general build (``Am`` None unless ``am``).
 
         Stuck, the mass is held (its velocity row zero) by the force ``f = 2 x`` that
         balances the spring, valid while ``|f| <= Fs`` (two guards); slipping forwards,
@@ -202,13 +202,15 @@ class ModeLibrary:
         stuck = pf == 0
         slip = ~stuck
         rs, rk = one.rows[slip], one.rows[stuck]
-        Am = self.Z0.copy()
-        Am[rk] = self.res_z[stuck]
+        Am = None
+        if am:
+            Am = self.Z0.copy()
+            Am[rk] = self.res_z[stuck]
         Bm = self.N0.copy()
         force = -(pf[slip] * one.fk[slip])  # f = -Fk sign(w) of the slipping ones
         Bm[rs, -1] = self.N0[rs, -1] + one.b[slip] * force
         Bm[rk] = self.res_nu[stuck]
-        Fz, Fnu = np.zeros((q, Am.shape[0])), np.zeros((q, Bm.shape[1]))
+        Fz, Fnu = np.zeros((q, self.Z0.shape[0])), np.zeros((q, Bm.shape[1]))
         Fz[one.friction[stuck]] = self.Lz[stuck]
         Fnu[one.friction[slip], -1] = force
         Fnu[one.friction[stuck]] = self.Lnu[stuck]

@@ -348,16 +348,26 @@ def _blocks(A: np.ndarray) -> list[np.ndarray]:
     return _components(A.shape[0], rows, cols)
 
 
-def _components(n: int, rows: np.ndarray, cols: np.ndarray) -> list[np.ndarray]:
+def _components(n: int, rows: np.ndarray, cols: np.ndarray, *,
+                symmetric: bool = False) -> list[np.ndarray]:
     """Index sets of the connected blocks of the pattern ``(rows, cols)`` (sorted by row)
-    on ``n`` nodes, in the order of their first node."""
+    on ``n`` nodes, in the order of their first node (``symmetric``: each entry's mirror
+    is in the pattern too)."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
 
-    indptr = np.zeros(n + 1, dtype=np.int64)  # sorted by row: CSR directly, no COO
+    indptr = np.zeros(n + 1, dtype=np.int32)  # sorted by row: CSR directly, no COO
     np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-    pattern = csr_matrix((np.ones(rows.size), cols, indptr), shape=(n, n))
-    _, label = connected_components(pattern, directed=False)
+    pattern = csr_matrix((np.ones(rows.size), cols.astype(np.int32), indptr), shape=(n, n))
+    if symmetric:  # a symmetric pattern's strong components are its blocks (no transpose)
+        count, label = connected_components(pattern, directed=True, connection="strong")
+        first = np.full(count, n)
+        np.minimum.at(first, label, np.arange(n))
+        rank = np.empty(count, dtype=label.dtype)
+        rank[np.argsort(first)] = np.arange(count)
+        label = rank[label]  # numbered by first node, as the undirected search numbers them
+    else:
+        _, label = connected_components(pattern, directed=False)
     order = np.argsort(label, kind="stable")
     return np.split(order, np.flatnonzero(np.diff(label[order])) + 1)
 
@@ -424,8 +434,11 @@ def _form(A: np.ndarray, B: np.ndarray, held, ramp, core, blocks, block_form
     if order:  # the core block by block: each block one slice
         core = core[np.concatenate(order)]
     lam = np.concatenate([form[0] for _, form in out]) if out else np.zeros(0, complex)
-    return ReducedForm(held, ramp, core, lam, A[np.ix_(ramp, held)], B[ramp],
-                       A[np.ix_(core, held)], A[np.ix_(core, ramp)], B[core], tuple(out))
+    def part(rows, cols):  # A[np.ix_(rows, cols)], in two gathers (half the time)
+        return A.take(rows, axis=0).take(cols, axis=1)
+
+    return ReducedForm(held, ramp, core, lam, part(ramp, held), B[ramp], part(core, held),
+                       part(core, ramp), B[core], tuple(out))
 
 
 def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
@@ -473,6 +486,7 @@ class ModePattern:
     rows: np.ndarray  # Z0's pattern, entry by entry (sorted by row)
     cols: np.ndarray
     indptr: np.ndarray
+    links: tuple  # (rows, cols) of Z0's pattern and its mirror, sorted by row
     any_a: np.ndarray  # a row with an entry of Z0
     any_b: np.ndarray  # of N0
     any_bu: np.ndarray  # of N0's input columns
@@ -517,7 +531,8 @@ def mode_pattern(key: tuple, Z0: np.ndarray, N0: np.ndarray, m: int, *, varying:
     rows, cols = np.nonzero(Z0)
     indptr = np.zeros(Z0.shape[0] + 1, dtype=np.int64)
     np.cumsum(np.bincount(rows, minlength=Z0.shape[0]), out=indptr[1:])
-    return ModePattern(key, np.where(Z0 != 0, Z0, 0.0), rows, cols, indptr,
+    links = np.nonzero((Z0 != 0) | (Z0 != 0).T)
+    return ModePattern(key, np.where(Z0 != 0, Z0, 0.0), rows, cols, indptr, links,
                        np.any(Z0 != 0, axis=1), np.any(N0 != 0, axis=1),
                        np.any(N0[:, :m] != 0, axis=1))
 
@@ -551,9 +566,10 @@ def reduced_form_of(pattern: ModePattern, Bm: np.ndarray, cleared: np.ndarray,
     held, ramp, core = (np.flatnonzero(k) for k in (held_mask, ramp_mask, core_mask))
     blocks = []
     if core.size:
-        keep = core_mask[pattern.rows] & core_mask[pattern.cols]
+        a, b = pattern.links
+        keep = core_mask[a] & core_mask[b]
         at = np.cumsum(core_mask) - 1  # a core state's place in the core
-        blocks = _components(core.size, at[pattern.rows[keep]], at[pattern.cols[keep]])
+        blocks = _components(core.size, at[a[keep]], at[b[keep]], symmetric=True)
 
     def block_form(block: np.ndarray):
         states = core[block]
