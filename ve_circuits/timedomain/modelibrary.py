@@ -172,7 +172,7 @@ class ModeLibrary:
         >>> from ve_circuits.timedomain.modelibrary import _demo
         >>> lib = _demo()
         >>> r = lib.reduced((1,), lib.parts((1,))[1], {})  # slipping: one oscillator
-        >>> r.held.tolist(), r.ramp.tolist(), r.core.tolist(), sorted(r.lam.imag.round(9))
+        >>> r.held.tolist(), r.ramp.tolist(), r.core.tolist(), sorted(r.lam.imag.round(9).tolist())
         ([], [], [0, 1, 2], [-1.414213562, 0.0, 1.414213562])
         """
         stuck = self.stuck(phases)
