@@ -113,6 +113,11 @@ def test_property_the_gathered_mode_is_the_solved_one():
                 _same(mine, theirs, scale)
             lean = modes._build(phases, am=False).Am is None  # only when the form needs none
             assert lean == (modes.library(phases).pattern is not None)
+            modes.forms = {}  # a large run's: Fz made when asked, not kept
+            made = modes._build(phases)
+            assert callable(made.forces) and made.nbytes < fast.nbytes
+            _same(made.Fz, general.Fz, scale)
+            modes.forms = None
 
     check()
 

@@ -47,7 +47,7 @@ which the exponential handles exactly).
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -166,16 +166,24 @@ class EventResponse:
 class _Mode:
     Am: np.ndarray | None  # None once a large system's reduced form holds what it needs
     Bm: np.ndarray
-    Fz: np.ndarray  # the element forces f = Fz z + Fnu nu
+    # Fz of the element forces f = Fz z + Fnu nu, or what makes it when asked (a gathered
+    # mode of a large network: (q, n + q), a few rows of it not zero, is not kept)
+    forces: np.ndarray | Callable[[], np.ndarray]
     Fnu: np.ndarray
     Gz: np.ndarray  # guards g = Gz z + Gnu nu >= 0, one row per (element, target phase)
     Gnu: np.ndarray
     targets: tuple[tuple[int, int], ...]
 
     @property
+    def Fz(self) -> np.ndarray:
+        """The element forces' rows on the state, ``f = Fz z + Fnu nu``."""
+        f = self.forces
+        return f if isinstance(f, np.ndarray) else f()
+
+    @property
     def nbytes(self) -> int:
-        return sum(0 if a is None else a.nbytes
-                   for a in (self.Am, self.Bm, self.Fz, self.Fnu, self.Gz, self.Gnu))
+        return sum(a.nbytes for a in (self.Am, self.Bm, self.forces, self.Fnu, self.Gz,
+                                      self.Gnu) if isinstance(a, np.ndarray))
 
 
 class _Modes:
@@ -260,7 +268,10 @@ class _Modes:
         ``am``: without ``Am`` when the library's pattern gives the reduced form."""
         lib = None if general else self.library(phases)
         if lib is not None:
-            return _Mode(*lib.parts(phases, am=am or lib.pattern is None))
+            # a large run without power terms reads Fz once a stroke (the grid's forces):
+            # made when asked, not kept
+            lazy = self.forms is not None and not self.s.power_pairs
+            return _Mode(*lib.parts(phases, am=am or lib.pattern is None, lazy=lazy))
         Fz, Fnu = self._forces(phases)
         Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0, None,
                                                                       None)

@@ -23,6 +23,7 @@ states) is built by the general path.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -228,9 +229,17 @@ class ModeLibrary:
         state = np.where(self.is_switch, ph != 0, ph)
         return np.flatnonzero(state[self.elem] == self.want)
 
-    def parts(self, phases: tuple[int, ...], *, am: bool = True):
+    def forces(self, phases: tuple[int, ...]) -> np.ndarray:
+        """``Fz`` of the mode of ``phases``: the stuck frictions' force rows, zero else."""
+        stuck = self.stuck(phases)
+        Fz = np.zeros((len(phases), self.Z0.shape[0]))
+        Fz[self.one.friction[stuck]] = self.Lz[stuck]
+        return Fz
+
+    def parts(self, phases: tuple[int, ...], *, am: bool = True, lazy: bool = False):
         """``(Am, Bm, Fz, Fnu, Gz, Gnu, targets)`` of the mode of ``phases``: the numbers
-        of the general build (``Am`` None unless ``am``).
+        of the general build (``Am`` None unless ``am``; ``lazy``: ``Fz`` is
+        ``partial(self.forces, phases)``, made when asked).
 
         Stuck, the mass is held (its velocity row zero) by the force ``f = 2 x`` that
         balances the spring, valid while ``|f| <= Fs`` (two guards); slipping forwards,
@@ -258,8 +267,8 @@ class ModeLibrary:
         force = -(pf[slip] * one.fk[slip])  # f = -Fk sign(w) of the slipping ones
         Bm[rs, -1] = self.N0[rs, -1] + one.b[slip] * force
         Bm[rk] = self.res_nu[stuck]
-        Fz, Fnu = np.zeros((q, self.Z0.shape[0])), np.zeros((q, Bm.shape[1]))
-        Fz[one.friction[stuck]] = self.Lz[stuck]
+        Fz = partial(self.forces, phases) if lazy else self.forces(phases)
+        Fnu = np.zeros((q, Bm.shape[1]))
         Fnu[one.friction[slip], -1] = force
         Fnu[one.friction[stuck]] = self.Lnu[stuck]
         rows = self.guard_rows(phases, ph)
