@@ -44,9 +44,10 @@ def _linear(masses, springs, dashpots, end):
     return A, Bu
 
 
-def _system(masses, springs, dashpots, where, fs, fk, *, switch=False, c=0.0):
+def _system(masses, springs, dashpots, where, fs, fk, *, switch=False, c=0.0, belts=None):
     """The chain with a friction on each mass of ``where`` (and a switch: the end spring
-    doubled while it is on, on while the first position is positive)."""
+    doubled while it is on, on while the first position is positive; ``belts``: each
+    friction's slip is relative to a belt moving at that multiple of the input)."""
     n, q = len(masses), len(where) + int(switch)
     A, Bu = _linear(masses, springs, dashpots, springs[0])
     Bf, Cw = np.zeros((2 * n, q)), np.zeros((q, 2 * n))
@@ -62,12 +63,15 @@ def _system(masses, springs, dashpots, where, fs, fk, *, switch=False, c=0.0):
         stiff, _ = _linear(masses, springs, dashpots, 2 * springs[0])
         table = SwitchTable({(False,): (A, Bu, S, T), (True,): (stiff, Bu, S, T)})
         elements += (Nonlinear("V", "switch", sides=0),)
-    return EventSystem(A, Bu, Bf, Cw, np.zeros((q, 1)), np.zeros((1, 2 * n)), np.zeros((1, 1)),
+    Dw = np.zeros((q, 1))
+    if belts is not None:
+        Dw[:len(where), 0] = -np.asarray(belts)  # w = v - belt u
+    return EventSystem(A, Bu, Bf, Cw, Dw, np.zeros((1, 2 * n)), np.zeros((1, 1)),
                        np.zeros((1, q)), elements, switches=table)
 
 
 @st.composite
-def _chains(draw, first: int = 0):
+def _chains(draw, first: int = 0, moving: bool = True):
     n = draw(st.integers(2, 7))
     masses = draw(st.lists(st.floats(0.5, 50.0), min_size=n, max_size=n))
     springs = draw(st.lists(st.floats(10.0, 1e6), min_size=n, max_size=n))
@@ -77,7 +81,9 @@ def _chains(draw, first: int = 0):
     fk = draw(st.lists(st.floats(0.1, 100.0), min_size=len(where), max_size=len(where)))
     fs = [b * draw(st.floats(1.0, 2.0)) for b in fk]
     switch = draw(st.booleans())
-    system = _system(masses, springs, dashpots, where, fs, fk, switch=switch)
+    belts = draw(st.lists(st.sampled_from([0.0, 0.5, -2.0] if moving else [0.0]),
+                          min_size=len(where), max_size=len(where)))
+    system = _system(masses, springs, dashpots, where, fs, fk, switch=switch, belts=belts)
     tuples = draw(st.lists(st.lists(st.sampled_from([-1, 0, 1]), min_size=len(where),
                                     max_size=len(where)), min_size=1, max_size=6))
     ons = draw(st.lists(st.booleans(), min_size=len(tuples), max_size=len(tuples)))
@@ -124,7 +130,9 @@ def test_property_the_gathered_mode_is_the_solved_one():
 
 def test_property_the_form_from_the_pattern_is_the_form_of_the_matrices():
     @settings(max_examples=40, deadline=None)
-    @given(_chains(first=1))  # the force on a mass without friction: some B not rounding
+    # the force on a mass without friction (some B not rounding), no belts (a stuck mass
+    # on a moving belt is not held: its row of Bm is the belt's acceleration)
+    @given(_chains(first=1, moving=False))
     def check(case):
         system, tuples = case
         modes = _Modes(system)
