@@ -462,8 +462,9 @@ def _block_rows(library: np.ndarray, rows: np.ndarray, states: np.ndarray, form:
     if not mine.size:
         return None
     at = at[mine]
-    new = np.unique(at[~done[at]])
+    new = at[~done[at]]
     if new.size:
+        new = np.unique(new)
         Gb = library[np.flatnonzero(place >= 0)[new]][:, states]
         Pr[new], Pi[new] = Gb @ form[3], Gb @ form[4]
         done[new] = True
