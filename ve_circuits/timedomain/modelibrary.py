@@ -194,7 +194,12 @@ class ModeLibrary:
                 self.top_z[rows], self.top_nu[rows])
 
     def stuck(self, phases) -> np.ndarray:
-        """Which frictions stick (a mask in the order of :attr:`OneMass.friction`)."""
+        """Which frictions stick (a mask in the order of :attr:`OneMass.friction`).
+
+        >>> from ve_circuits.timedomain.modelibrary import _demo
+        >>> _demo().stuck((0,)).tolist()
+        [True]
+        """
         return np.fromiter(phases, dtype=int, count=len(phases))[self.one.friction] == 0
 
     def reduced(self, phases: tuple[int, ...], Bm: np.ndarray, cache: dict
@@ -216,21 +221,37 @@ class ModeLibrary:
     def guard_source(self, phases: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray,
                                                              np.ndarray]:
         """``(base, rows, signs)``: the mode's guard rows are ``signs[i] * base[rows[i]]``
-        (the two guards of a stuck friction, and the slips either way, share a row)."""
+        (the two guards of a stuck friction, and the slips either way, share a row).
+
+        >>> from ve_circuits.timedomain.modelibrary import _demo
+        >>> base, rows, signs = _demo().guard_source((0,))  # stuck: -f and +f
+        >>> rows.tolist(), signs.tolist(), (base[rows[0]] + 0.0).tolist()
+        ([1, 1], [-1.0, 1.0], [0.0, 2.0, 0.0])
+        """
         rows = self.guard_rows(phases)
         return self.base_z, self.base_of[rows], self.sign_of[rows]
 
     def guard_rows(self, phases: tuple[int, ...], ph: np.ndarray | None = None
                    ) -> np.ndarray:
         """The library rows of the mode's guards, in its order (``ph``: ``phases`` as
-        an array, when the caller has it)."""
+        an array, when the caller has it).
+
+        >>> from ve_circuits.timedomain.modelibrary import _demo
+        >>> _demo().guard_rows((0,)).tolist(), _demo().guard_rows((-1,)).tolist()
+        ([2, 3], [1])
+        """
         if ph is None:
             ph = np.fromiter(phases, dtype=int, count=len(phases))
         state = np.where(self.is_switch, ph != 0, ph)
         return np.flatnonzero(state[self.elem] == self.want)
 
     def forces(self, phases: tuple[int, ...]) -> np.ndarray:
-        """``Fz`` of the mode of ``phases``: the stuck frictions' force rows, zero else."""
+        """``Fz`` of the mode of ``phases``: the stuck frictions' force rows, zero else.
+
+        >>> from ve_circuits.timedomain.modelibrary import _demo
+        >>> (_demo().forces((0,)) + 0.0).tolist(), _demo().forces((1,)).tolist()
+        ([[0.0, 2.0, 0.0]], [[0.0, 0.0, 0.0]])
+        """
         stuck = self.stuck(phases)
         Fz = np.zeros((len(phases), self.Z0.shape[0]))
         Fz[self.one.friction[stuck]] = self.Lz[stuck]
