@@ -22,6 +22,7 @@ form None (the caller uses the block exponential).
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from itertools import pairwise
 
 import numpy as np
 
@@ -402,16 +403,15 @@ def _components(n: int, rows: np.ndarray, cols: np.ndarray, *,
     np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
     pattern = csr_matrix((np.ones(rows.size), cols.astype(np.int32), indptr), shape=(n, n))
     if symmetric:  # a symmetric pattern's strong components are its blocks (no transpose)
-        count, label = connected_components(pattern, directed=True, connection="strong")
-        first = np.full(count, n)
-        np.minimum.at(first, label, np.arange(n))
-        rank = np.empty(count, dtype=label.dtype)
-        rank[np.argsort(first)] = np.arange(count)
-        label = rank[label]  # numbered by first node, as the undirected search numbers them
+        _, label = connected_components(pattern, directed=True, connection="strong")
     else:
         _, label = connected_components(pattern, directed=False)
-    order = np.argsort(label, kind="stable")
-    return np.split(order, np.flatnonzero(np.diff(label[order])) + 1)
+    order = np.argsort(label, kind="stable")  # each block's nodes ascending
+    cuts = [0, *(np.flatnonzero(np.diff(label[order])) + 1).tolist(), n]
+    blocks = [order[a:b] for a, b in pairwise(cuts)]
+    if symmetric:  # in the order of their first node, as the undirected search numbers them
+        blocks.sort(key=lambda block: int(block[0]))
+    return blocks
 
 
 #: The eigen forms of core blocks kept at most (bytes, their five arrays); past it the
