@@ -640,15 +640,13 @@ class _Run:
         largest (kept: every step asks; built once per mode)."""
         got = self.abs_guards.get(phases)
         if got is None:
-            lib = self.modes.library(phases)
-            if lib is not None:  # the library's moduli, gathered (the same numbers)
-                got = lib.moduli(phases)
-            else:
-                mode = self.modes(phases)
-                cols = np.flatnonzero(np.any(mode.Gz != 0, axis=0))
-                aGz, aGnu = np.abs(mode.Gz[:, cols]), np.abs(mode.Gnu)
-                got = (cols, aGz, aGnu, aGz.max(axis=1, initial=0.0),
-                       aGnu.max(axis=1, initial=0.0))
+            # (from the mode's own rows, just built and in cache: gathering the library's
+            # moduli instead measured 3x slower inside a run)
+            mode = self.modes(phases)
+            cols = np.flatnonzero(np.any(mode.Gz != 0, axis=0))
+            aGz, aGnu = np.abs(mode.Gz[:, cols]), np.abs(mode.Gnu)
+            got = (cols, aGz, aGnu, aGz.max(axis=1, initial=0.0),
+                   aGnu.max(axis=1, initial=0.0))
             self.abs_guards.put(phases, got, sum(a.nbytes for a in got))
         return got
 

@@ -129,7 +129,6 @@ class ModeLibrary:
         one, n, m = self.one, self.n, self.m
         nz, p = self.Z0.shape[0], self.N0.shape[1]
         blocks_z, blocks_nu, elem, want, target = [], [], [], [], []
-        base, base_of, sign_of = [], [], []
         at = {int(j): i for i, j in enumerate(one.friction)}
         for j in range(q):
             if j in at:
@@ -142,9 +141,6 @@ class ModeLibrary:
                 want += [1, -1, 0, 0]
                 target += [0, 0, -1, 1]
                 elem += [j] * 4
-                base_of += [len(base), len(base), len(base) + 1, len(base) + 1]
-                sign_of += [1.0, -1.0, -1.0, 1.0]
-                base += [Wz[j], self.Lz[i]]
                 continue
             on_z, on_nu = np.zeros(nz), np.zeros(p)
             on_z[:n], on_nu[:m] = S[sides[j]], T[sides[j]]
@@ -153,21 +149,10 @@ class ModeLibrary:
             want += [1, 0]
             target += [0, 1]
             elem += [j, j]
-            base_of += [len(base), len(base)]
-            sign_of += [1.0, -1.0]
-            base.append(on_z)
         self.guard_z, self.guard_nu = np.array(blocks_z), np.array(blocks_nu)
         self.elem, self.want = np.array(elem), np.array(want)
         self.target = np.array(target)
         self.pairs = tuple(zip(elem, target, strict=True))  # each row's (element, target)
-        # the moduli of the rows (the guards' rounding tolerance) and their largest
-        self.abs_z, self.abs_nu = np.abs(self.guard_z), np.abs(self.guard_nu)
-        self.top_z = self.abs_z.max(axis=1, initial=0.0)
-        self.top_nu = self.abs_nu.max(axis=1, initial=0.0)
-        self.reads = self.guard_z != 0
-        # the rows up to sign: each friction's velocity and stick force, each switch's row
-        self.base_z = np.array(base)
-        self.base_of, self.sign_of = np.array(base_of), np.array(sign_of)
         self.is_switch = np.zeros(q, dtype=bool)
         self.is_switch[one.switch] = True
 
@@ -175,23 +160,7 @@ class ModeLibrary:
     def nbytes(self) -> int:
         """Bytes of the library's own arrays (its linear part not counted)."""
         return sum(a.nbytes for a in (self.Lz, self.Lnu, self.res_z, self.res_nu,
-                                      self.guard_z, self.guard_nu, self.base_z, self.abs_z,
-                                      self.abs_nu, self.reads))
-
-    def moduli(self, phases: tuple[int, ...]) -> tuple:
-        """``(cols, |Gz[:, cols]|, |Gnu|, max |Gz| a row, max |Gnu| a row)`` of the mode's
-        guards, ``cols`` the columns they read (what the general build's moduli are, from
-        the library's rows).
-
-        >>> from ve_circuits.timedomain.modelibrary import _demo
-        >>> cols, aGz, aGnu, top_z, top_nu = _demo().moduli((0,))  # stuck: |f| <= Fs
-        >>> cols.tolist(), aGz.tolist(), top_nu.tolist()
-        ([1], [[2.0], [2.0]], [1.0, 1.0])
-        """
-        rows = self.guard_rows(phases)
-        cols = np.flatnonzero(self.reads[rows].any(axis=0))
-        return (cols, self.abs_z.take(rows, axis=0).take(cols, axis=1), self.abs_nu[rows],
-                self.top_z[rows], self.top_nu[rows])
+                                      self.guard_z, self.guard_nu))
 
     def stuck(self, phases) -> np.ndarray:
         """Which frictions stick (a mask in the order of :attr:`OneMass.friction`).
@@ -216,20 +185,7 @@ class ModeLibrary:
         stuck = self.stuck(phases)
         rows = self.one.rows
         return reduced_form_of(self.pattern, Bm, rows[stuck], rows[~stuck & self.lit],
-                               cache=cache, guards=self.guard_source(phases))
-
-    def guard_source(self, phases: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray,
-                                                             np.ndarray]:
-        """``(base, rows, signs)``: the mode's guard rows are ``signs[i] * base[rows[i]]``
-        (the two guards of a stuck friction, and the slips either way, share a row).
-
-        >>> from ve_circuits.timedomain.modelibrary import _demo
-        >>> base, rows, signs = _demo().guard_source((0,))  # stuck: -f and +f
-        >>> rows.tolist(), signs.tolist(), (base[rows[0]] + 0.0).tolist()
-        ([1, 1], [-1.0, 1.0], [0.0, 2.0, 0.0])
-        """
-        rows = self.guard_rows(phases)
-        return self.base_z, self.base_of[rows], self.sign_of[rows]
+                               cache=cache)
 
     def guard_rows(self, phases: tuple[int, ...], ph: np.ndarray | None = None
                    ) -> np.ndarray:

@@ -21,7 +21,7 @@ form None (the caller uses the block exponential).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from itertools import pairwise
 
 import numpy as np
@@ -191,11 +191,6 @@ class ReducedForm:
     B_c: np.ndarray
     blocks: tuple = ()
     memo: dict = field(default_factory=dict, compare=False, repr=False)
-    #: where the mode's own guard rows come from, or None: ``(library, rows, signs,
-    #: keys, cache)`` -- every row ``Gz[i] = signs[i] * library[rows[i]]``, each block's
-    #: modal rows of the library kept in ``cache`` under ``keys[b]`` as they are asked
-    #: for (shared by every mode with that block)
-    source: tuple | None = field(default=None, compare=False, repr=False)
 
     @property
     def nbytes(self) -> int:
@@ -314,59 +309,22 @@ class ReducedForm:
         key = fast.tobytes()
         got = self.memo.get(key) if memo else None
         if got is None:
-            if memo and self.source is not None:
-                fr, fi, sr, si = self._library_rows(fast)
-            else:
-                cr, ci = self._product_rows(Gz)
-                fr, fi = np.ascontiguousarray(cr[:, fast]), np.ascontiguousarray(ci[:, fast])
-                sr, si = np.ascontiguousarray(cr[:, ~fast]), np.ascontiguousarray(ci[:, ~fast])
-            got = (np.hypot(fr, fi), fr, fi, sr, si)
+            G = Gz[:, self.core]
+            cr, ci = np.zeros(G.shape), np.zeros(G.shape)
+            reads = G != 0
+            for sl, (_, _, _, Vr, Vi) in self.blocks:
+                rows = np.flatnonzero(reads[:, sl].any(axis=1))
+                if rows.size:
+                    Gb = G[rows, sl]
+                    cr[rows, sl], ci[rows, sl] = Gb @ Vr, Gb @ Vi
+            fr, fi = np.ascontiguousarray(cr[:, fast]), np.ascontiguousarray(ci[:, fast])
+            got = (np.hypot(fr, fi), fr, fi, np.ascontiguousarray(cr[:, ~fast]),
+                   np.ascontiguousarray(ci[:, ~fast]))
             if memo:
                 if len(self.memo) >= 3:  # bounded: a few splits
                     self.memo.clear()
                 self.memo[key] = got
         return got
-
-    def _product_rows(self, Gz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``Gz[:, core] @ V`` (real and imaginary parts), each block multiplied by the
-        rows that read it only."""
-        G = Gz[:, self.core]
-        cr, ci = np.zeros(G.shape), np.zeros(G.shape)
-        reads = G != 0
-        for sl, (_, _, _, Vr, Vi) in self.blocks:
-            rows = np.flatnonzero(reads[:, sl].any(axis=1))
-            if rows.size:
-                Gb = G[rows, sl]
-                cr[rows, sl], ci[rows, sl] = Gb @ Vr, Gb @ Vi
-        return cr, ci
-
-    def _library_rows(self, fast: np.ndarray) -> tuple[np.ndarray, ...]:
-        """:meth:`_product_rows` of the mode's own guards from :attr:`source`, split at
-        ``fast`` (real and imaginary parts of the fast columns, then of the slow): each
-        block's product with a library row made once (:func:`_block_rows`) and gathered
-        by every mode with that block and row (the same numbers: a row's product does
-        not depend on the rows beside it, and a sign flips it exactly)."""
-        library, rows, signs, keys, cache = self.source
-        count = int(fast.sum())
-        fr, fi = np.zeros((rows.size, count)), np.zeros((rows.size, count))
-        sr, si = np.zeros((rows.size, fast.size - count)), np.zeros((rows.size, fast.size - count))
-        before = np.concatenate([[0], np.cumsum(fast)])  # fast columns before each column
-        for (sl, form), key in zip(self.blocks, keys, strict=True):
-            got = _block_rows(library, rows, self.core[sl], form, key, cache)
-            if got is None:
-                continue
-            mine, at, Pr, Pi = got
-            sign = signs[mine, None]
-            f0, f1 = int(before[sl.start]), int(before[sl.stop])  # the block's fast columns
-            s0, s1 = sl.start - f0, sl.stop - f1  # and its slow ones
-            if f1 - f0 == sl.stop - sl.start:  # all fast (most blocks)
-                fr[mine, f0:f1], fi[mine, f0:f1] = sign * Pr[at], sign * Pi[at]
-                continue
-            part = fast[sl]
-            br, bi = sign * Pr[at], sign * Pi[at]
-            fr[mine, f0:f1], fi[mine, f0:f1] = br[:, part], bi[:, part]
-            sr[mine, s0:s1], si[mine, s0:s1] = br[:, ~part], bi[:, ~part]
-        return fr, fi, sr, si
 
     @property
     def V(self) -> np.ndarray:
@@ -438,37 +396,6 @@ def _block_form(A: np.ndarray, cache: dict, limit: float):
         _keep(cache, key, got, (0 if got is None else sum(x.nbytes for x in got))
               + len(key[1]))
     return cache[key]
-
-
-def _block_rows(library: np.ndarray, rows: np.ndarray, states: np.ndarray, form: tuple,
-                key, cache: dict):
-    """``(mine, at, Pr, Pi)``: which of ``rows`` (of ``library``) read the block's
-    ``states``, and their modal rows ``library[r, states] @ V`` as ``Pr[at]``, ``Pi[at]``
-    (real, imaginary); None when none reads it.  The block's products are kept in
-    ``cache`` under ``key`` (bounded with the block forms), each library row's made the
-    first time a mode asks for it."""
-    got = cache.get(key)
-    if got is None:
-        reads = np.flatnonzero((library[:, states] != 0).any(axis=1))
-        place = np.full(library.shape[0], -1, dtype=np.intp)
-        place[reads] = np.arange(reads.size)
-        k = states.size  # the products' rows as they are asked for (zeros: not touched)
-        got = (place, np.zeros(reads.size, dtype=bool), np.zeros((reads.size, k)),
-               np.zeros((reads.size, k)))
-        _keep(cache, key, got, sum(a.nbytes for a in got) + len(key[2]))
-    place, done, Pr, Pi = got
-    at = place[rows]
-    mine = np.flatnonzero(at >= 0)
-    if not mine.size:
-        return None
-    at = at[mine]
-    new = at[~done[at]]
-    if new.size:
-        new = np.unique(new)
-        Gb = library[np.flatnonzero(place >= 0)[new]][:, states]
-        Pr[new], Pi[new] = Gb @ form[3], Gb @ form[4]
-        done[new] = True
-    return mine, at, Pr, Pi
 
 
 def _keep(cache: dict, key, value, nbytes: int) -> None:
@@ -611,15 +538,12 @@ def mode_pattern(key: tuple, Z0: np.ndarray, N0: np.ndarray, m: int, *, varying:
 
 
 def reduced_form_of(pattern: ModePattern, Bm: np.ndarray, cleared: np.ndarray,
-                    lit: np.ndarray, *, cache: dict, limit: float = 1e6,
-                    guards: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+                    lit: np.ndarray, *, cache: dict, limit: float = 1e6
                     ) -> ReducedForm | None:
     """:func:`reduced_form` of the mode of ``pattern``'s linear part whose rows
     ``cleared`` are cleared and rows ``lit`` lit (``Bm`` its input matrix): the same
     form, from the pattern's rows (the blocks' eigen forms by their index sets first,
-    then by their matrices, in ``cache``).  ``guards``: ``(library, rows, signs)``, the
-    mode's guard rows are ``signs[:, None] * library[rows]`` (its modal guard rows are
-    then made block by block from the library's, :attr:`ReducedForm.source`).
+    then by their matrices, in ``cache``).
 
     >>> Z0 = np.array([[0.0, -2.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
     >>> pat = mode_pattern(("demo",), Z0, np.zeros((3, 1)), 0, varying=np.array([0]),
@@ -656,11 +580,7 @@ def reduced_form_of(pattern: ModePattern, Bm: np.ndarray, cleared: np.ndarray,
             _keep(cache, key, got, len(key[2]))
         return got
 
-    form = _form(pattern.Z0, Bm, held, ramp, core, blocks, block_form)
-    if form is None or guards is None:
-        return form
-    keys = tuple(("guards", pattern.key, form.core[sl].tobytes()) for sl, _ in form.blocks)
-    return replace(form, source=(*guards, keys, cache))
+    return _form(pattern.Z0, Bm, held, ramp, core, blocks, block_form)
 
 
 _ABSENT = object()
