@@ -640,8 +640,6 @@ class _Run:
         largest (kept: every step asks; built once per mode)."""
         got = self.abs_guards.get(phases)
         if got is None:
-            # (from the mode's own rows, just built and in cache: gathering the library's
-            # moduli instead measured 3x slower inside a run)
             mode = self.modes(phases)
             cols = np.flatnonzero(np.any(mode.Gz != 0, axis=0))
             aGz, aGnu = np.abs(mode.Gz[:, cols]), np.abs(mode.Gnu)
