@@ -47,7 +47,7 @@ which the exponential handles exactly).
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -59,6 +59,7 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.expm_small import expm_small
 from ve_circuits.numerics.kernels import eigen_form, phi12
 from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
+from ve_circuits.timedomain.modelibrary import ModeLibrary, one_mass_frictions
 
 __all__ = ["ChatteringError", "EventResponse", "EventSystem", "Nonlinear", "PhaseEvent",
            "SwitchTable", "periodic_events", "simulate_events"]
@@ -165,16 +166,24 @@ class EventResponse:
 class _Mode:
     Am: np.ndarray | None  # None once a large system's reduced form holds what it needs
     Bm: np.ndarray
-    Fz: np.ndarray  # the element forces f = Fz z + Fnu nu
+    # Fz of the element forces f = Fz z + Fnu nu, or what makes it when asked (a gathered
+    # mode of a large network: (q, n + q), a few rows of it not zero, is not kept)
+    forces: np.ndarray | Callable[[], np.ndarray]
     Fnu: np.ndarray
     Gz: np.ndarray  # guards g = Gz z + Gnu nu >= 0, one row per (element, target phase)
     Gnu: np.ndarray
     targets: tuple[tuple[int, int], ...]
 
     @property
+    def Fz(self) -> np.ndarray:
+        """The element forces' rows on the state, ``f = Fz z + Fnu nu``."""
+        f = self.forces
+        return f if isinstance(f, np.ndarray) else f()
+
+    @property
     def nbytes(self) -> int:
-        return sum(0 if a is None else a.nbytes
-                   for a in (self.Am, self.Bm, self.Fz, self.Fnu, self.Gz, self.Gnu))
+        return sum(a.nbytes for a in (self.Am, self.Bm, self.forces, self.Fnu, self.Gz,
+                                      self.Gnu) if isinstance(a, np.ndarray))
 
 
 class _Modes:
@@ -194,6 +203,9 @@ class _Modes:
         self.Wnu = np.hstack([system.Dw, np.zeros((q, m + 1))])
         self.cache = _Kept(MODE_CACHE_BYTES)
         self.forms: dict | None = None  # a large run's reduced forms (then no Am is kept)
+        # frictions each on one mass of their own: modes gathered from per-element rows
+        self.one = one_mass_frictions(system.elements, system.Bf, system.Cw)
+        self.libraries: dict[tuple[bool, ...], ModeLibrary] = {}  # 2^switches at most
 
     def _base(self, A: np.ndarray, Bu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n, q, m, s = self.n, self.q, self.m, self.s
@@ -211,8 +223,11 @@ class _Modes:
     def __call__(self, phases: tuple[int, ...]) -> _Mode:
         mode = self.cache.get(phases)
         if mode is None:
-            mode = self._build(phases)
-            if self.forms is not None and self.forms.get(phases) is not None:
+            form = _ABSENT if self.forms is None else self.forms.get(phases, _ABSENT)
+            # a large run's mode needs no Am once its reduced form is (or will be) made:
+            # only a mode whose form is None (no trusted eigen form) is propagated by it
+            mode = self._build(phases, am=self.forms is None or form is None)
+            if mode.Am is not None and form is not _ABSENT and form is not None:
                 mode = replace(mode, Am=None)  # its reduced form propagates it
             self.cache.put(phases, mode, mode.nbytes)  # bounded: rebuilt on demand past it
         return mode
@@ -231,7 +246,32 @@ class _Modes:
                 Fnu[j, -1] += ph * el.k * el.gap
         return Fz, Fnu
 
-    def _build(self, phases: tuple[int, ...]) -> _Mode:
+    def library(self, phases: tuple[int, ...]) -> ModeLibrary | None:
+        """The per-element rows of the linear part under ``phases``' switch states
+        (:mod:`ve_circuits.timedomain.modelibrary`), or None: not that structure."""
+        if self.one is None:
+            return None
+        on = tuple(bool(phases[j]) for j in self.switch_of)
+        lib = self.libraries.get(on)
+        if lib is None:
+            Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0,
+                                                                          None, None)
+            lib = self.libraries[on] = ModeLibrary(
+                self.one, Z0, N0, self.Wz, self.Wnu, self.s.Dw, S, T,
+                [el.sides for el in self.s.elements], self.n, self.m, key=on)
+        return lib
+
+    def _build(self, phases: tuple[int, ...], *, general: bool = False,
+               am: bool = True) -> _Mode:
+        """The mode of ``phases``: gathered from its library when the network has that
+        structure (the same numbers), else solved (``general``: always solved).  Not
+        ``am``: without ``Am`` when the library's pattern gives the reduced form."""
+        lib = None if general else self.library(phases)
+        if lib is not None:
+            # a large run without power terms reads Fz once a stroke (the grid's forces):
+            # made when asked, not kept
+            lazy = self.forms is not None and not self.s.power_pairs
+            return _Mode(*lib.parts(phases, am=am or lib.pattern is None, lazy=lazy))
         Fz, Fnu = self._forces(phases)
         Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0, None,
                                                                       None)
@@ -540,11 +580,20 @@ class _Run:
             from ve_circuits.timedomain.reducedmodes import reduced_form
 
             mode = self.modes(phases)
-            if mode.Am is None:  # its form was dropped for room, the mode kept: Am again
-                mode = self.modes._build(phases)
-            red = reduced_form(mode.Am, mode.Bm, self.modes.m, cache=self.blocks)
-            if red is not None and phases in self.modes.cache:  # propagation needs no Am
-                self.modes.cache[phases] = replace(mode, Am=None)
+            lib = self.modes.library(phases)
+            if lib is not None and lib.pattern is not None:  # the split from the rows
+                red = lib.reduced(phases, mode.Bm, self.blocks)
+                if red is None and mode.Am is None:  # the block exponential needs Am
+                    mode = self.modes._build(phases)
+                    if phases in self.modes.cache:
+                        self.modes.cache[phases] = mode
+                        self.modes.cache.charge(phases, mode.nbytes)
+            else:
+                if mode.Am is None:  # its form was dropped for room, the mode kept: Am again
+                    mode = self.modes._build(phases)
+                red = reduced_form(mode.Am, mode.Bm, self.modes.m, cache=self.blocks)
+            if red is not None and phases in self.modes.cache and mode.Am is not None:
+                self.modes.cache[phases] = replace(mode, Am=None)  # propagation needs no Am
                 self.modes.cache.charge(phases, mode.nbytes - mode.Am.nbytes)
             for gone in self.reduced.put(phases, red, 0 if red is None else red.nbytes):
                 self.phis.pop(gone, None)
