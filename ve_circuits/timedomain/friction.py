@@ -363,6 +363,9 @@ _EVICTIONS = itertools.count(1)
 MODE_CACHE_BYTES = 320 * 2**20
 #: The guard moduli cache, of the same phase tuples, at most (bytes).
 MODULI_CACHE_BYTES = 160 * 2**20
+#: The modes' modal input matrices (large systems: ``W B`` of a core, a few columns), at
+#: most (bytes).
+INPUTS_CACHE_BYTES = 64 * 2**20
 
 
 _ABSENT = object()
@@ -479,6 +482,9 @@ class _Run:
         self.phis: dict[tuple[int, ...], dict] = {}
         self.blocks: dict = {}
         self.abs_guards = _Kept(MODULI_CACHE_BYTES)
+        # the per-piece work's own: each mode's modal input matrices (met twice or more)
+        self.inputs = _Kept(INPUTS_CACHE_BYTES)
+        self.inputs_seen: set = set()
         kinds = [el.kind for el in system.elements]
         self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
         self.is_stop = np.array([k == "stop" for k in kinds], dtype=bool)
@@ -640,14 +646,12 @@ class _Run:
                   ) -> tuple[float, int] | None:
         """The earliest instant in ``[0, h]`` where any guard goes below zero (time, guard
         row), or None: each guard along the piece in closed form
-        (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`), a dip
-        between two non-negative samples ruled out by its derivative bounds or found by
-        bisection to ``h / _DIP_SAMPLES``
-        (:func:`~ve_circuits.timedomain.reducedmodes.earliest_dip`), the instant then by
-        Brent's method."""
-        from scipy.optimize import brentq  # lazily: every simulate reaches this module
-
-        from ve_circuits.timedomain.reducedmodes import earliest_dip
+        (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`); the guards
+        whose derivative bounds cannot rule a dip out sampled all at once every
+        ``grid / _DIP_SAMPLES`` (``grid``: the grid step, default ``h``), the instant then
+        by Newton's method on the closed form, bracketed
+        (:func:`~ve_circuits.timedomain.reducedmodes.first_grid_dip`)."""
+        from ve_circuits.timedomain.reducedmodes import first_root
 
         mode = self.modes(phases)
         kept = len(red.memo)
@@ -660,33 +664,19 @@ class _Run:
         tol = np.maximum(tol0, tol_end)
         low = np.minimum(g0, g_end)
         w = np.maximum(0.5 * (g0 + g_end - piece.slope * h), low - piece.curve * h * h / 8)
-        best: tuple[float, int] | None = None
-        for r in np.flatnonzero((w < -tol) | (g_end < -tol_end)):
-            r = int(r)
-
-            def g(tau: float, r: int = r) -> float:
-                return piece.value(tau, r)
-
-            a, ga = 0.0, float(g0[r])
-            if g0[r] <= tol0[r]:  # at zero (just entered): look for where it is positive
-                a = next((h * 0.5 ** k for k in _PROBES if g(h * 0.5 ** k) > 0), None)
-                if a is None or g0[r] < -tol0[r]:
-                    return 0.0, r  # violated at once: a transition at this instant
-                ga = g(a)
-            end = best[0] if best is not None else h  # only an earlier root counts
-            if a >= end:
-                continue
-            gb = g(end) if end < h else float(g_end[r])
-            dip = earliest_dip(g, piece, r, a, end, ga, gb, float(tol[r]),
-                               h / _DIP_SAMPLES)
-            if dip is None:
-                continue
-            lo, hi, glo, _ = dip
-            root = lo if glo <= 0 else brentq(g, lo, hi, xtol=self.time_tol,
-                                              rtol=4 * np.finfo(float).eps)
-            if best is None or root < best[0]:
-                best = (root, r)
-        return best
+        rows = np.flatnonzero((w < -tol) | (g_end < -tol_end))
+        if not rows.size:
+            return None
+        a, ga = np.zeros(rows.size), g0[rows]
+        for i in np.flatnonzero(g0[rows] <= tol0[rows]):  # at zero (just entered): where
+            r = int(rows[i])  # is it positive?
+            a[i] = next((h * 0.5 ** k for k in _PROBES if piece.value(h * 0.5 ** k, r) > 0),
+                        -1.0)
+            if a[i] < 0 or g0[r] < -tol0[r]:
+                return 0.0, r  # violated at once: a transition at this instant
+            ga[i] = piece.value(a[i], r)
+        return first_root(piece, rows, a, ga, g_end[rows], tol[rows], h, self.time_tol,
+                          _DIP_SAMPLES)
 
     def _name(self, j: int, phase: int) -> str:
         return PHASE_NAMES[(self.elements[j].kind, phase)]
@@ -849,6 +839,21 @@ class _Run:
             return self._exact_work(phases, z, z_end) if tau > 0 else np.zeros(len(phases))
         return self.work(phases, z, nu0, dnu, tau, cache=cache)
 
+    def _start(self, red, phases, z, nu0, dnu) -> tuple:
+        """:meth:`ReducedForm.start` of a piece, with the mode's modal input matrices once
+        it is met a second time (kept, bounded: :data:`INPUTS_CACHE_BYTES`)."""
+        got = self.inputs.get(phases)
+        if got is not None and got[0] is not red:  # (its form was made again)
+            got = None
+        if got is None and phases in self.inputs_seen:
+            got = (red, red.modal_inputs())
+            self.inputs.put(phases, got, sum(a.nbytes for a in got[1]))
+        elif got is None:
+            if len(self.inputs_seen) >= 1 << 16:
+                self.inputs_seen.clear()
+            self.inputs_seen.add(phases)
+        return red.start(z, nu0, dnu, inputs=None if got is None else got[1])
+
     def step(self, phases, z, t0: float, h: float, nu0, dnu):
         """One grid step with every event inside it; returns (phases, z, work)."""
         work = np.zeros(len(phases) + len(self.modes.s.power_pairs))
@@ -856,7 +861,7 @@ class _Run:
         full = True
         while True:
             red = self._reduced(phases) if self.large else None
-            start = red.start(z, nu0, dnu) if red is not None else None
+            start = self._start(red, phases, z, nu0, dnu) if red is not None else None
             z_end = self.propagate(phases, z, nu0, dnu, left, cache=full, start=start)
             g_end = self.guards(phases, z_end, nu0 + left * dnu)
             tol = self.tolerance(phases, z_end, nu0 + left * dnu)

@@ -27,7 +27,7 @@ import numpy as np
 
 from ve_circuits.numerics.kernels import eigen_form, phi12
 
-__all__ = ["GuardPiece", "ReducedForm", "reduced_form"]
+__all__ = ["GuardPiece", "ReducedForm", "first_root", "reduced_form"]
 
 _TINY = 1e-14  # a row below this times max |Am| is rounding left by the stick constraint
 
@@ -114,6 +114,69 @@ class GuardPiece:
         vr, vi = self._exps(tau)
         return float(self.cr[r] @ vr - self.ci[r] @ vi) + acc
 
+    def value_slope(self, tau: float, r: int) -> tuple[float, float]:
+        """Guard ``r`` and its derivative at ``tau`` (exact: ``Re(sum c d lam e^(lam tau))
+        + P'(tau)``)."""
+        p = self._row(r)[0]
+        acc, der = p[6], 0.0
+        for k in range(5, -1, -1):
+            der = der * tau + acc
+            acc = acc * tau + p[k]
+        if not self.lam.size:
+            return acc, der
+        v = self.d * np.exp(self.lam * tau)
+        lv = self.lam * v
+        cr, ci = self.cr[r], self.ci[r]
+        return (float(cr @ v.real - ci @ v.imag) + acc,
+                float(cr @ lv.real - ci @ lv.imag) + der)
+
+    def root(self, r: int, lo: float, hi: float, glo: float, ghi: float,
+             xtol: float) -> float:
+        """The root of guard ``r`` in ``[lo, hi]`` (``glo > 0 > ghi``) to ``xtol``: Newton's
+        method on the closed form and its exact derivative, kept inside the bracket (a
+        step that leaves it, or does not halve the last but one, is a bisection).
+
+        >>> p = GuardPiece(np.zeros((1, 0), complex), np.zeros(0, complex),
+        ...                np.zeros(0, complex), np.array([[2.0, 0, -1, 0, 0, 0, 0]]), 2.0)
+        >>> bool(abs(p.root(0, 1.0, 2.0, 1.0, -2.0, 1e-14) - 2 ** 0.5) < 1e-14)  # 2 - tau^2
+        True
+        """
+        x = lo + (hi - lo) * glo / (glo - ghi)  # false position: near a straight crossing
+        last = older = hi - lo
+        for _ in range(200):
+            g, dg = self.value_slope(x, r)
+            if g > 0:
+                lo = x
+            elif g < 0:
+                hi = x
+            else:
+                return x
+            step = g / dg if dg != 0 else np.inf
+            new = x - step
+            if not lo < new < hi or abs(step) > 0.5 * older:
+                new = 0.5 * (lo + hi)
+                step = x - new
+            older, last = last, abs(step)
+            if abs(step) <= 0.25 * xtol or hi - lo <= xtol:
+                return new
+            x = new
+        return 0.5 * (lo + hi)
+
+    def on_grid(self, rows: np.ndarray, w: float, count: int) -> np.ndarray:
+        """Guards ``rows`` at ``tau = w, 2 w, ..., count w``, ``(rows.size, count)``."""
+        taus = w * np.arange(1.0, count + 1)
+        out = self.poly[rows] @ (taus[None, :] ** np.arange(7.0)[:, None])
+        if self.lam.size:
+            Pr, Pi, Qr, Qi = _powers(self.lam, w, count)
+            cr, ci, dr, di = self.cr[rows], self.ci[rows], self.d.real, self.d.imag
+            ar, ai = cr * dr - ci * di, cr * di + ci * dr  # c d, by row
+            # (c d Q[q]) @ P.T: every row at j = 8 q + p + 1 (real arithmetic: a complex
+            # product broadcast over rows is ~20x slower in numpy)
+            br = (ar[:, None, :] * Qr[None] - ai[:, None, :] * Qi[None]).reshape(-1, ar.shape[1])
+            bi = (ar[:, None, :] * Qi[None] + ai[:, None, :] * Qr[None]).reshape(-1, ar.shape[1])
+            out += (br @ Pr.T - bi @ Pi.T).reshape(rows.size, -1)[:, :count]
+        return out
+
     def safe(self, r: int, a: float, b: float, ga: float, gb: float, tol: float) -> bool:
         """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]`` by the bounds."""
         _, slope, curve = self._row(r)
@@ -170,6 +233,141 @@ def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb
     return None
 
 
+def _powers(lam: np.ndarray, w: float, count: int) -> tuple:
+    """``P[p] = e^(lam (p + 1) w)``, ``p < 8``, and ``Q[q] = e^(lam 8 q w)``, ``q < ceil(count
+    / 8)``, as real and imaginary parts (``e^(lam j w)``, ``j = 8 q + p + 1``, is their
+    product: 16 exponentials' worth of products instead of ``count`` exponentials)."""
+    P = np.empty((8, lam.size), complex)
+    P[0] = np.exp(lam * w)
+    for p in range(1, 8):
+        np.multiply(P[p - 1], P[0], out=P[p])
+    Q = np.empty((max(-(-count // 8), 1), lam.size), complex)
+    Q[0] = 1.0
+    for q in range(1, Q.shape[0]):
+        np.multiply(Q[q - 1], P[7], out=Q[q])
+    return P.real.copy(), P.imag.copy(), Q.real.copy(), Q.imag.copy()
+
+
+_SAMPLED: dict[tuple[float, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _bisection_points(h: float, samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where :func:`earliest_dip` on ``[0, h]`` with ``width = h / samples`` (a power of 2)
+    can sample: ``points``, its midpoints ``(a + b) / 2`` down to ``samples`` parts (0 and
+    ``h`` included, as it computes them), and in the parts that rounding left wider than
+    ``width`` (``wide``: ``b - a > width`` by an ulp) their midpoints ``mid`` (it splits
+    those once more); kept by ``h``."""
+    got = _SAMPLED.get((h, samples))
+    if got is None:
+        points = np.array([0.0, h])
+        while points.size <= samples:
+            mid = 0.5 * (points[:-1] + points[1:])
+            both = np.empty(2 * points.size - 1)
+            both[0::2], both[1::2] = points, mid
+            points = both
+        if len(_SAMPLED) >= 64:
+            _SAMPLED.clear()
+        got = _SAMPLED[(h, samples)] = (points, np.diff(points) > h / samples,
+                                        0.5 * (points[:-1] + points[1:]))
+    return got
+
+
+def _safe_parts(piece: GuardPiece, rows: np.ndarray, G: np.ndarray, T: np.ndarray,
+                tol: np.ndarray) -> np.ndarray:
+    """``(rows, parts)``: the bounds prove guard ``rows[i]`` above ``-tol[i]`` between the
+    samples ``G[i, j]``, ``G[i, j + 1]`` (at ``T[j]``, ``T[j + 1]``)."""
+    span = np.diff(T)[None, :]
+    lo, hi = G[:, :-1], G[:, 1:]
+    low = np.maximum(0.5 * (lo + hi - piece.slope[rows, None] * span),
+                     np.minimum(lo, hi) - piece.curve[rows, None] * span * span / 8)
+    return low >= -tol[:, None]
+
+
+def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarray,
+               g_end: np.ndarray, tol: np.ndarray, h: float, xtol: float,
+               samples: int = 64) -> tuple[float, int] | None:
+    """The earliest root in ``(a, h]`` of the guards ``rows`` of ``piece`` that go below
+    ``-tol`` (time, row), or None: row after row, each from its ``a`` (value ``ga``) to
+    ``h`` (``g_end``) or to the earliest root found so far, the bracket as
+    :func:`earliest_dip` finds it with ``width = h / samples`` (a power of 2), the root
+    then by :meth:`GuardPiece.root` (or the bracket's start when it is already at or
+    below zero).  The rows from ``a = 0`` are sampled all at once at the bisection's
+    ``samples`` parts (:func:`_bisection_points`); what it finds is the earliest of its
+    points below ``-tol`` (it passes over only what the bounds prove to stay above):
+    a part's midpoint is looked at only where the bounds between the part's two samples
+    cannot rule a dip out.  A row after a root is ruled out the same way up to it, and
+    bisected only where that fails; a row from ``a > 0`` is bisected.
+
+    >>> p = GuardPiece(np.zeros((2, 0), complex), np.zeros(0, complex), np.zeros(0, complex),
+    ...                np.array([[1.0, -3.0, 0, 0, 0, 0, 0], [1.0, -4.0, 0, 0, 0, 0, 0]]), 1.0)
+    >>> rows, zero = np.arange(2), np.zeros(2)
+    >>> root, r = first_root(p, rows, zero, p(0.0), p(1.0), zero + 1e-12, 1.0, 1e-14)
+    >>> round(root, 12), r
+    (0.25, 1)
+    """
+    width = h / samples
+    fresh = np.flatnonzero(a == 0)
+    where = np.full(rows.size, -1)
+    where[fresh] = np.arange(fresh.size)
+    if fresh.size:
+        T, wide, mid = _bisection_points(h, samples)
+        G = np.empty((fresh.size, samples + 1))
+        G[:, 0], G[:, -1] = ga[fresh], g_end[fresh]
+        G[:, 1:-1] = piece.on_grid(rows[fresh], width, samples - 1)
+        safe = _safe_parts(piece, rows[fresh], G, T, tol[fresh])
+    best: tuple[float, int] | None = None
+    for i in range(rows.size):
+        r = int(rows[i])
+        end = h if best is None else best[0]
+        if a[i] >= end:
+            continue
+        f = where[i]
+        if f >= 0:
+            # the parts up to the end (the last one cut at it) the bounds cannot clear
+            last = int(np.searchsorted(T, end)) - 1 if end < h else samples - 1
+            unsafe = np.flatnonzero(~safe[f, :last + 1])
+            if end < h and unsafe.size and unsafe[-1] == last:  # cut at the end: bounded
+                gb = piece.value(end, r)  # again on the shorter part
+                unsafe = unsafe[:-1] if _safe_parts(piece, rows[i:i + 1], np.array(
+                    [[G[f, last], gb]]), np.array([T[last], end]), tol[i:i + 1])[0, 0] \
+                    else unsafe
+            dip = None
+            if end < h and unsafe.size:  # not this grid's points: bisect, as the loop would
+                dip = earliest_dip(lambda tau, r=r: piece.value(tau, r), piece, r, 0.0, end,
+                                   float(ga[i]), piece.value(end, r), float(tol[i]), width)
+            elif end == h:
+                dip = _from_samples(piece, r, G[f], T, wide, mid, unsafe, float(tol[i]))
+        else:
+            gb = float(g_end[i]) if end == h else piece.value(end, r)
+            dip = earliest_dip(lambda tau, r=r: piece.value(tau, r), piece, r, float(a[i]),
+                               end, float(ga[i]), gb, float(tol[i]), width)
+        if dip is None:
+            continue
+        lo, hi, glo, ghi = dip
+        root = lo if glo <= 0 else piece.root(r, float(lo), float(hi), float(glo),
+                                               float(ghi), xtol)
+        if best is None or root < best[0]:
+            best = (float(root), r)
+    return best
+
+
+def _from_samples(piece: GuardPiece, r: int, g: np.ndarray, T: np.ndarray, wide: np.ndarray,
+                  mid: np.ndarray, unsafe: np.ndarray, tol: float):
+    """The bisection's bracket from guard ``r``'s samples ``g`` at ``T`` (or None): the
+    earliest part ``j`` (of ``unsafe``, those the bounds do not clear) that ends below
+    ``-tol`` or, split at ``mid[j]`` (a ``wide`` part), dips there."""
+    for j in unsafe:
+        if wide[j]:
+            gm = piece.value(float(mid[j]), r)
+            if gm < -tol:
+                return T[j], mid[j], g[j], gm
+            if g[j + 1] < -tol:
+                return mid[j], T[j + 1], gm, g[j + 1]
+        elif g[j + 1] < -tol:
+            return T[j], T[j + 1], g[j], g[j + 1]
+    return None
+
+
 @dataclass(frozen=True)
 class ReducedForm:
     """``held``, ``ramp``, ``core`` index arrays (the core ordered block by block, so each
@@ -208,16 +406,35 @@ class ReducedForm:
                 o[sl] = Wr @ vb + 1j * (Wi @ vb)
         return out
 
-    def start(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray) -> tuple:
+    def modal_inputs(self) -> tuple[np.ndarray, np.ndarray]:
+        """``W B_c`` (real and imaginary parts, core x a few): the inputs' part of the core's
+        affine input in modal coordinates, for :meth:`start`."""
+        Mr, Mi = np.empty(self.B_c.shape), np.empty(self.B_c.shape)
+        for sl, (_, Wr, Wi, _, _) in self.blocks:
+            Mr[sl], Mi[sl] = Wr @ self.B_c[sl], Wi @ self.B_c[sl]
+        return Mr, Mi
+
+    def start(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, *,
+              inputs: tuple | None = None) -> tuple:
         """What a piece from ``z`` needs, once for its propagation and its guards:
         ``(zh, zr, rate, xi0, b0, b1)`` -- the held and ramp states, the ramps' constant
         derivative, and the core in modal coordinates with its affine input ``b0 + tau
-        b1`` (``xi' = lam xi + b0 + tau b1``)."""
+        b1`` (``xi' = lam xi + b0 + tau b1``).  ``inputs``: :meth:`modal_inputs`, when the
+        caller keeps them (then the held and ramp states' part, a few entries next to the
+        stuck nodes, is the only one taken into modal coordinates)."""
         zh, zr, zc = z[self.held], z[self.ramp], z[self.core]
         rate = self.A_rh @ zh + self.B_r @ nu0  # the ramps' constant derivative
         if not self.core.size:
             none = np.zeros(0, complex)
             return zh, zr, rate, none, none, none
+        if inputs is not None:
+            Mr, Mi = inputs
+            xi0, = self._modal((zc,))
+            b0 = self._modal_sparse(self.A_ch @ zh + self.A_cr @ zr)
+            b0 += Mr @ nu0 + 1j * (Mi @ nu0)
+            b1 = self._modal_sparse(self.A_cr @ rate)
+            b1 += Mr @ dnu + 1j * (Mi @ dnu)
+            return zh, zr, rate, xi0, b0, b1
         f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
         f1 = self.A_cr @ rate + self.B_c @ dnu
         # complex products as real ones: a complex matrix-vector product through a
@@ -225,6 +442,22 @@ class ReducedForm:
         # three matrix-vector products, not one with three columns (numpy: 1.7x faster)
         xi0, b0, b1 = self._modal((zc, f0, f1))
         return zh, zr, rate, xi0, b0, b1
+
+    def _modal_sparse(self, v: np.ndarray) -> np.ndarray:
+        """``W @ v`` of a core vector with a few nonzero entries, through those columns."""
+        nz = np.flatnonzero(v)
+        if 4 * nz.size > v.size:
+            return self._modal((v,))[0]
+        out = np.zeros(v.size, complex)
+        if not nz.size:
+            return out
+        for sl, (_, Wr, Wi, _, _) in self.blocks:
+            cols = nz[(nz >= sl.start) & (nz < sl.stop)]
+            if cols.size:
+                vb = v[cols]
+                cols = cols - sl.start
+                out[sl] = Wr[:, cols] @ vb + 1j * (Wi[:, cols] @ vb)
+        return out
 
     def propagate(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, tau: float,
                   phis: dict | None = None, start: tuple | None = None) -> np.ndarray:
@@ -234,23 +467,24 @@ class ReducedForm:
         out = np.empty_like(z)
         out[self.held] = zh
         out[self.ramp] = zr + tau * rate
-        if self.core.size:
-            got = phis.get(tau) if phis is not None else None
-            if got is None:
-                x = self.lam * tau
-                p1, p2 = phi12(x)
-                got = (np.exp(x), tau * p1, tau * tau * p2)
-                if phis is not None:
-                    if len(phis) >= 16:
-                        phis.clear()
-                    phis[tau] = got
-            e, q1, q2 = got
-            xi = e * xi0 + q1 * b0 + q2 * b1
-            xr, xim = xi.real, xi.imag
-            zc = np.empty(self.core.size)
-            for sl, (_, _, _, Vr, Vi) in self.blocks:
-                zc[sl] = Vr @ xr[sl] - Vi @ xim[sl]
-            out[self.core] = zc
+        if not self.core.size:
+            return out
+        got = phis.get(tau) if phis is not None else None
+        if got is None:
+            x = self.lam * tau
+            p1, p2 = phi12(x)
+            got = (np.exp(x), tau * p1, tau * tau * p2)
+            if phis is not None:
+                if len(phis) >= 16:
+                    phis.clear()
+                phis[tau] = got
+        e, q1, q2 = got
+        xi = e * xi0 + q1 * b0 + q2 * b1
+        xr, xim = xi.real, xi.imag
+        zc = np.empty(self.core.size)
+        for sl, (_, _, _, Vr, Vi) in self.blocks:
+            zc[sl] = Vr @ xr[sl] - Vi @ xim[sl]
+        out[self.core] = zc
         return out
 
     def guard(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, gz: np.ndarray,
