@@ -56,7 +56,8 @@ class GuardPiece:
         self.cr, self.ci = (np.ascontiguousarray(c.real), np.ascontiguousarray(c.imag)) \
             if parts is None else parts
         absc = np.abs(c) if absc is None else absc
-        grow = np.exp(np.maximum(lam.real, 0.0) * h)  # |e^(lam tau)| <= this on [0, h]
+        # |e^(lam tau)| <= grow on [0, h] (1 for every mode that does not grow)
+        grow = np.exp(np.maximum(lam.real, 0.0) * h) if np.any(lam.real > 0) else 1.0
         alam = np.abs(lam)
         amp = np.abs(d) * alam * grow
         # |g'| and |g''| bounds of every row at once: the modes' (|c| times the amplitudes
@@ -68,25 +69,25 @@ class GuardPiece:
         if lam.size:
             self.slope += absc @ amp
             self.curve += absc @ (amp * alam)
-        self._at: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # the exponentials by tau
+        self._at: dict[float, np.ndarray] = {}  # the exponentials by tau
         self._rows: dict[int, tuple] = {}  # a row's polynomial and bounds as floats
 
-    def _exps(self, tau: float) -> tuple[np.ndarray, np.ndarray]:
+    def _exps(self, tau: float) -> np.ndarray:
         # the guards of one piece are sampled at the same instants (the probes, the
-        # bisection's dyadic points): each instant's exponentials made once
+        # bisection's dyadic points): each instant's exponentials made once, as floats
+        # (real and imaginary parts interleaved: a view of the complex numbers)
         got = self._at.get(tau)
         if got is None:
             if len(self._at) >= 256:
                 self._at.clear()
-            v = self.d * np.exp(self.lam * tau)
-            got = self._at[tau] = (v.real.copy(), v.imag.copy())
+            got = self._at[tau] = (self.d * np.exp(self.lam * tau)).view(np.float64)
         return got
 
     def __call__(self, tau: float, rows=slice(None)) -> np.ndarray:
         """The guards of ``rows`` at ``tau``."""
         if self.lam.size:
-            vr, vi = self._exps(tau)
-            out = self.cr[rows] @ vr - self.ci[rows] @ vi
+            v = self._exps(tau)
+            out = self.cr[rows] @ v[0::2] - self.ci[rows] @ v[1::2]
         else:
             out = 0.0
         p = self.poly[rows]
@@ -96,28 +97,30 @@ class GuardPiece:
         return out + acc
 
     def _row(self, r: int) -> tuple:
+        """Row ``r``'s polynomial and bounds as floats, and its ``c`` as ``(Re, -Im)``
+        interleaved (one dot product with :meth:`_exps` is its modes' part)."""
         got = self._rows.get(r)
         if got is None:
+            c = np.empty(2 * self.lam.size)
+            c[0::2], c[1::2] = self.cr[r], -self.ci[r]
             got = self._rows[r] = (self.poly[r].tolist(), float(self.slope[r]),
-                                   float(self.curve[r]))
+                                   float(self.curve[r]), c)
         return got
 
     def value(self, tau: float, r: int) -> float:
-        """Guard ``r`` at ``tau``, as a float: ``float(self(tau, r))`` in plain floats (the
-        same operations, the same number)."""
-        p = self._row(r)[0]
+        """Guard ``r`` at ``tau``, as a float (``float(self(tau, r))`` to rounding)."""
+        p, _, _, c = self._row(r)
         acc = p[6]
         for k in range(5, -1, -1):
             acc = acc * tau + p[k]
         if not self.lam.size:
             return acc
-        vr, vi = self._exps(tau)
-        return float(self.cr[r] @ vr - self.ci[r] @ vi) + acc
+        return float(c @ self._exps(tau)) + acc
 
     def value_slope(self, tau: float, r: int) -> tuple[float, float]:
         """Guard ``r`` and its derivative at ``tau`` (exact: ``Re(sum c d lam e^(lam tau))
         + P'(tau)``)."""
-        p = self._row(r)[0]
+        p, _, _, c = self._row(r)
         acc, der = p[6], 0.0
         for k in range(5, -1, -1):
             der = der * tau + acc
@@ -125,10 +128,10 @@ class GuardPiece:
         if not self.lam.size:
             return acc, der
         v = self.d * np.exp(self.lam * tau)
-        lv = self.lam * v
-        cr, ci = self.cr[r], self.ci[r]
-        return (float(cr @ v.real - ci @ v.imag) + acc,
-                float(cr @ lv.real - ci @ lv.imag) + der)
+        both = np.empty((2, 2 * v.size))
+        both[0], both[1] = v.view(np.float64), (self.lam * v).view(np.float64)
+        g, dg = both @ c
+        return float(g) + acc, float(dg) + der
 
     def root(self, r: int, lo: float, hi: float, glo: float, ghi: float,
              xtol: float) -> float:
@@ -162,24 +165,33 @@ class GuardPiece:
             x = new
         return 0.5 * (lo + hi)
 
-    def on_grid(self, rows: np.ndarray, w: float, count: int) -> np.ndarray:
-        """Guards ``rows`` at ``tau = w, 2 w, ..., count w``, ``(rows.size, count)``."""
-        taus = w * np.arange(1.0, count + 1)
-        out = self.poly[rows] @ (taus[None, :] ** np.arange(7.0)[:, None])
+    def sampled(self, rows: np.ndarray, start: float, shift: tuple | None, w: float,
+                steps: tuple) -> np.ndarray:
+        """Guards ``rows`` at ``tau = start + j w``, ``j = 1..count``, ``(rows.size,
+        count)``: ``shift`` the real and imaginary parts of ``e^(lam start)`` (None: 1),
+        ``steps`` those of ``e^(lam j w)`` by row (:func:`_steps`)."""
+        sr, si = steps
+        taus = start + w * np.arange(1.0, sr.shape[0] + 1)
+        p = self.poly[rows]
+        out = p[:, 6:7] * taus  # the polynomial by Horner, every instant at once
+        for k in range(5, 0, -1):
+            out += p[:, k:k + 1]
+            out *= taus
+        out += p[:, :1]
         if self.lam.size:
-            Pr, Pi, Qr, Qi = _powers(self.lam, w, count)
-            cr, ci, dr, di = self.cr[rows], self.ci[rows], self.d.real, self.d.imag
-            ar, ai = cr * dr - ci * di, cr * di + ci * dr  # c d, by row
-            # (c d Q[q]) @ P.T: every row at j = 8 q + p + 1 (real arithmetic: a complex
-            # product broadcast over rows is ~20x slower in numpy)
-            br = (ar[:, None, :] * Qr[None] - ai[:, None, :] * Qi[None]).reshape(-1, ar.shape[1])
-            bi = (ar[:, None, :] * Qi[None] + ai[:, None, :] * Qr[None]).reshape(-1, ar.shape[1])
-            out += (br @ Pr.T - bi @ Pi.T).reshape(rows.size, -1)[:, :count]
+            dr, di = self.d.real, self.d.imag
+            if shift is not None:
+                dr, di = dr * shift[0] - di * shift[1], dr * shift[1] + di * shift[0]
+            cr, ci = self.cr[rows], self.ci[rows]
+            # c d e^(lam start) by row, times the steps (real arithmetic: a complex product
+            # broadcast over rows is ~20x slower in numpy)
+            out += (cr * dr - ci * di) @ sr.T
+            out -= (cr * di + ci * dr) @ si.T
         return out
 
     def safe(self, r: int, a: float, b: float, ga: float, gb: float, tol: float) -> bool:
         """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]`` by the bounds."""
-        _, slope, curve = self._row(r)
+        _, slope, curve, _ = self._row(r)
         w = b - a
         low = max(0.5 * (ga + gb - slope * w), min(ga, gb) - curve * w * w / 8)
         return low >= -tol
@@ -233,42 +245,32 @@ def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb
     return None
 
 
-def _powers(lam: np.ndarray, w: float, count: int) -> tuple:
-    """``P[p] = e^(lam (p + 1) w)``, ``p < 8``, and ``Q[q] = e^(lam 8 q w)``, ``q < ceil(count
-    / 8)``, as real and imaginary parts (``e^(lam j w)``, ``j = 8 q + p + 1``, is their
-    product: 16 exponentials' worth of products instead of ``count`` exponentials)."""
-    P = np.empty((8, lam.size), complex)
-    P[0] = np.exp(lam * w)
-    for p in range(1, 8):
-        np.multiply(P[p - 1], P[0], out=P[p])
-    Q = np.empty((max(-(-count // 8), 1), lam.size), complex)
-    Q[0] = 1.0
-    for q in range(1, Q.shape[0]):
-        np.multiply(Q[q - 1], P[7], out=Q[q])
-    return P.real.copy(), P.imag.copy(), Q.real.copy(), Q.imag.copy()
+def _steps(lam: np.ndarray, w: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """``e^(lam j w)``, ``j = 1..count``, as rows (one exponential, then products): its
+    real and imaginary parts, each contiguous."""
+    out = np.empty((count, lam.size), complex)
+    out[0] = np.exp(lam * w)
+    for j in range(1, count):
+        np.multiply(out[j - 1], out[0], out=out[j])
+    return out.real.copy(), out.imag.copy()
 
 
-_SAMPLED: dict[tuple[float, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+_EIGHTHS: dict[float, np.ndarray] = {}
 
 
-def _bisection_points(h: float, samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Where :func:`earliest_dip` on ``[0, h]`` with ``width = h / samples`` (a power of 2)
-    can sample: ``points``, its midpoints ``(a + b) / 2`` down to ``samples`` parts (0 and
-    ``h`` included, as it computes them), and in the parts that rounding left wider than
-    ``width`` (``wide``: ``b - a > width`` by an ulp) their midpoints ``mid`` (it splits
-    those once more); kept by ``h``."""
-    got = _SAMPLED.get((h, samples))
+def _eighths(h: float) -> np.ndarray:
+    """``[0, h]``'s eighths as :func:`earliest_dip` on it computes them (midpoints
+    ``(a + b) / 2``, three levels), kept by ``h``."""
+    got = _EIGHTHS.get(h)
     if got is None:
         points = np.array([0.0, h])
-        while points.size <= samples:
-            mid = 0.5 * (points[:-1] + points[1:])
+        for _ in range(3):
             both = np.empty(2 * points.size - 1)
-            both[0::2], both[1::2] = points, mid
+            both[0::2], both[1::2] = points, 0.5 * (points[:-1] + points[1:])
             points = both
-        if len(_SAMPLED) >= 64:
-            _SAMPLED.clear()
-        got = _SAMPLED[(h, samples)] = (points, np.diff(points) > h / samples,
-                                        0.5 * (points[:-1] + points[1:]))
+        if len(_EIGHTHS) >= 64:
+            _EIGHTHS.clear()
+        got = _EIGHTHS[h] = points
     return got
 
 
@@ -283,19 +285,67 @@ def _safe_parts(piece: GuardPiece, rows: np.ndarray, G: np.ndarray, T: np.ndarra
     return low >= -tol[:, None]
 
 
+class _Samples:
+    """The rows from ``a = 0`` of :func:`first_root` at the eighths of ``[0, h]`` (all at
+    once: points where :func:`earliest_dip` on ``[0, h]`` samples, as it computes them,
+    :func:`_eighths`), and which eighths the bounds clear between their two
+    samples."""
+
+    def __init__(self, piece: GuardPiece, rows: np.ndarray, ga: np.ndarray,
+                 g_end: np.ndarray, tol: np.ndarray, h: float, samples: int) -> None:
+        self.piece, self.rows, self.tol, self.h = piece, rows, tol, h
+        self.width = h / samples
+        self.Tc = _eighths(h)
+        G = np.empty((rows.size, 9))
+        G[:, 0], G[:, -1] = ga, g_end
+        G[:, 1:-1] = piece.sampled(rows, 0.0, None, h / 8, _steps(piece.lam, h / 8, 7))
+        self.G = G
+        self.clear = _safe_parts(piece, rows, G, self.Tc, tol)
+        self.whole = self.clear.all(axis=1).tolist()  # cleared on all of [0, h]
+        self.upto: tuple[float, list] | None = None  # ... on [0, end]
+
+    def cleared(self, i: int, end: float) -> bool:
+        """Row ``i``'s eighths up to ``end`` are all cleared (all rows at once, for each
+        ``end``)."""
+        if end >= self.h:
+            return self.whole[i]
+        if self.upto is None or self.upto[0] != end:
+            last = int(np.searchsorted(self.Tc, end)) - 1
+            self.upto = (end, self.clear[:, :last + 1].all(axis=1).tolist())
+        return self.upto[1][i]
+
+    def search(self, i: int, end: float):
+        """Row ``i`` on ``[0, end]``: the bisection's bracket or None (``end = h``: the
+        bisection of each eighth it would reach, in order), or :data:`_BISECT` (``end < h``:
+        the bisection of ``[0, end]`` has points of its own)."""
+        if end < self.h:
+            return _BISECT
+        piece, r, G, Tc = self.piece, int(self.rows[i]), self.G[i], self.Tc
+        for q in np.flatnonzero(~self.clear[i]).tolist():
+            dip = earliest_dip(lambda tau: piece.value(tau, r), piece, r, float(Tc[q]),
+                               float(Tc[q + 1]), float(G[q]), float(G[q + 1]),
+                               float(self.tol[i]), self.width)
+            if dip is not None:
+                return dip
+        return None
+
+
+_BISECT = object()
+
+
 def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarray,
                g_end: np.ndarray, tol: np.ndarray, h: float, xtol: float,
                samples: int = 64) -> tuple[float, int] | None:
     """The earliest root in ``(a, h]`` of the guards ``rows`` of ``piece`` that go below
     ``-tol`` (time, row), or None: row after row, each from its ``a`` (value ``ga``) to
     ``h`` (``g_end``) or to the earliest root found so far, the bracket as
-    :func:`earliest_dip` finds it with ``width = h / samples`` (a power of 2), the root
-    then by :meth:`GuardPiece.root` (or the bracket's start when it is already at or
-    below zero).  The rows from ``a = 0`` are sampled all at once at the bisection's
-    ``samples`` parts (:func:`_bisection_points`); what it finds is the earliest of its
-    points below ``-tol`` (it passes over only what the bounds prove to stay above):
-    a part's midpoint is looked at only where the bounds between the part's two samples
-    cannot rule a dip out.  A row after a root is ruled out the same way up to it, and
+    :func:`earliest_dip` finds it with ``width = h / samples`` (a power of 2, at least
+    8), the root then by :meth:`GuardPiece.root` (or the bracket's start when it is
+    already at or below zero).  The rows from ``a = 0`` are sampled where the bisection
+    samples (:class:`_Samples`): what it finds is the earliest of its points below
+    ``-tol`` (it passes over only what the bounds prove to stay above), so an eighth of
+    the piece, or a part of it, that the bounds clear between its two samples is passed
+    over, the others sampled.  A row after a root is cleared the same way up to it, and
     bisected only where that fails; a row from ``a > 0`` is bisected.
 
     >>> p = GuardPiece(np.zeros((2, 0), complex), np.zeros(0, complex), np.zeros(0, complex),
@@ -309,35 +359,18 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
     fresh = np.flatnonzero(a == 0)
     where = np.full(rows.size, -1)
     where[fresh] = np.arange(fresh.size)
-    if fresh.size:
-        T, wide, mid = _bisection_points(h, samples)
-        G = np.empty((fresh.size, samples + 1))
-        G[:, 0], G[:, -1] = ga[fresh], g_end[fresh]
-        G[:, 1:-1] = piece.on_grid(rows[fresh], width, samples - 1)
-        safe = _safe_parts(piece, rows[fresh], G, T, tol[fresh])
+    grid = _Samples(piece, rows[fresh], ga[fresh], g_end[fresh], tol[fresh], h, samples) \
+        if fresh.size else None
     best: tuple[float, int] | None = None
+    starts, at = a.tolist(), where.tolist()
     for i in range(rows.size):
-        r = int(rows[i])
         end = h if best is None else best[0]
-        if a[i] >= end:
+        f = at[i]
+        if starts[i] >= end or f >= 0 and grid.cleared(f, end):
             continue
-        f = where[i]
-        if f >= 0:
-            # the parts up to the end (the last one cut at it) the bounds cannot clear
-            last = int(np.searchsorted(T, end)) - 1 if end < h else samples - 1
-            unsafe = np.flatnonzero(~safe[f, :last + 1])
-            if end < h and unsafe.size and unsafe[-1] == last:  # cut at the end: bounded
-                gb = piece.value(end, r)  # again on the shorter part
-                unsafe = unsafe[:-1] if _safe_parts(piece, rows[i:i + 1], np.array(
-                    [[G[f, last], gb]]), np.array([T[last], end]), tol[i:i + 1])[0, 0] \
-                    else unsafe
-            dip = None
-            if end < h and unsafe.size:  # not this grid's points: bisect, as the loop would
-                dip = earliest_dip(lambda tau, r=r: piece.value(tau, r), piece, r, 0.0, end,
-                                   float(ga[i]), piece.value(end, r), float(tol[i]), width)
-            elif end == h:
-                dip = _from_samples(piece, r, G[f], T, wide, mid, unsafe, float(tol[i]))
-        else:
+        r = int(rows[i])
+        dip = _BISECT if f < 0 else grid.search(f, end)
+        if dip is _BISECT:
             gb = float(g_end[i]) if end == h else piece.value(end, r)
             dip = earliest_dip(lambda tau, r=r: piece.value(tau, r), piece, r, float(a[i]),
                                end, float(ga[i]), gb, float(tol[i]), width)
@@ -349,23 +382,6 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
         if best is None or root < best[0]:
             best = (float(root), r)
     return best
-
-
-def _from_samples(piece: GuardPiece, r: int, g: np.ndarray, T: np.ndarray, wide: np.ndarray,
-                  mid: np.ndarray, unsafe: np.ndarray, tol: float):
-    """The bisection's bracket from guard ``r``'s samples ``g`` at ``T`` (or None): the
-    earliest part ``j`` (of ``unsafe``, those the bounds do not clear) that ends below
-    ``-tol`` or, split at ``mid[j]`` (a ``wide`` part), dips there."""
-    for j in unsafe:
-        if wide[j]:
-            gm = piece.value(float(mid[j]), r)
-            if gm < -tol:
-                return T[j], mid[j], g[j], gm
-            if g[j + 1] < -tol:
-                return mid[j], T[j + 1], gm, g[j + 1]
-        elif g[j + 1] < -tol:
-            return T[j], T[j + 1], g[j], g[j + 1]
-    return None
 
 
 @dataclass(frozen=True)
@@ -420,19 +436,22 @@ class ReducedForm:
         ``(zh, zr, rate, xi0, b0, b1)`` -- the held and ramp states, the ramps' constant
         derivative, and the core in modal coordinates with its affine input ``b0 + tau
         b1`` (``xi' = lam xi + b0 + tau b1``).  ``inputs``: :meth:`modal_inputs`, when the
-        caller keeps them (then the held and ramp states' part, a few entries next to the
-        stuck nodes, is the only one taken into modal coordinates)."""
+        caller keeps them (then only the held and ramp states' part is taken into modal
+        coordinates)."""
         zh, zr, zc = z[self.held], z[self.ramp], z[self.core]
         rate = self.A_rh @ zh + self.B_r @ nu0  # the ramps' constant derivative
         if not self.core.size:
             none = np.zeros(0, complex)
             return zh, zr, rate, none, none, none
-        if inputs is not None:
+        if inputs is not None:  # W B_c kept: W times the held and ramp states' part only
             Mr, Mi = inputs
-            xi0, = self._modal((zc,))
-            b0 = self._modal_sparse(self.A_ch @ zh + self.A_cr @ zr)
+            fh = self.A_ch @ zh + self.A_cr @ zr
+            f1 = self.A_cr @ rate
+            if f1.any():
+                xi0, b0, b1 = self._modal((zc, fh, f1))
+            else:  # no ramp feeds the core (nothing stuck beside a free part)
+                (xi0, b0), b1 = self._modal((zc, fh)), np.zeros(zc.size, complex)
             b0 += Mr @ nu0 + 1j * (Mi @ nu0)
-            b1 = self._modal_sparse(self.A_cr @ rate)
             b1 += Mr @ dnu + 1j * (Mi @ dnu)
             return zh, zr, rate, xi0, b0, b1
         f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
@@ -442,22 +461,6 @@ class ReducedForm:
         # three matrix-vector products, not one with three columns (numpy: 1.7x faster)
         xi0, b0, b1 = self._modal((zc, f0, f1))
         return zh, zr, rate, xi0, b0, b1
-
-    def _modal_sparse(self, v: np.ndarray) -> np.ndarray:
-        """``W @ v`` of a core vector with a few nonzero entries, through those columns."""
-        nz = np.flatnonzero(v)
-        if 4 * nz.size > v.size:
-            return self._modal((v,))[0]
-        out = np.zeros(v.size, complex)
-        if not nz.size:
-            return out
-        for sl, (_, Wr, Wi, _, _) in self.blocks:
-            cols = nz[(nz >= sl.start) & (nz < sl.stop)]
-            if cols.size:
-                vb = v[cols]
-                cols = cols - sl.start
-                out[sl] = Wr[:, cols] @ vb + 1j * (Wi[:, cols] @ vb)
-        return out
 
     def propagate(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, tau: float,
                   phis: dict | None = None, start: tuple | None = None) -> np.ndarray:
