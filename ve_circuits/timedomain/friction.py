@@ -363,9 +363,9 @@ _EVICTIONS = itertools.count(1)
 MODE_CACHE_BYTES = 320 * 2**20
 #: The guard moduli cache, of the same phase tuples, at most (bytes).
 MODULI_CACHE_BYTES = 160 * 2**20
-#: The modes' modal input matrices (large systems: ``W B`` of a core, a few columns), at
-#: most (bytes).
-INPUTS_CACHE_BYTES = 64 * 2**20
+#: The modes' modal input matrices (large systems: ``W`` of a core times its input and,
+#: when they are few, its held and ramp columns: ReducedForm.modal_inputs), at most (bytes).
+INPUTS_CACHE_BYTES = 96 * 2**20
 
 
 _ABSENT = object()
@@ -847,7 +847,7 @@ class _Run:
             got = None
         if got is None and phases in self.inputs_seen:
             got = (red, red.modal_inputs())
-            self.inputs.put(phases, got, sum(a.nbytes for a in got[1]))
+            self.inputs.put(phases, got, got[1][0].nbytes + got[1][1].nbytes)
         elif got is None:
             if len(self.inputs_seen) >= 1 << 16:
                 self.inputs_seen.clear()

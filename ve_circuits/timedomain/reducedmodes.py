@@ -56,8 +56,9 @@ class GuardPiece:
         self.cr, self.ci = (np.ascontiguousarray(c.real), np.ascontiguousarray(c.imag)) \
             if parts is None else parts
         absc = np.abs(c) if absc is None else absc
-        # |e^(lam tau)| <= grow on [0, h] (1 for every mode that does not grow)
-        grow = np.exp(np.maximum(lam.real, 0.0) * h) if np.any(lam.real > 0) else 1.0
+        # |e^(lam tau)| <= grow on [0, h] for every mode (one bound for all: its fastest
+        # growth, none in a stable system)
+        grow = float(np.exp(max(float(lam.real.max(initial=0.0)), 0.0) * h))
         alam = np.abs(lam)
         amp = np.abs(d) * alam * grow
         # |g'| and |g''| bounds of every row at once: the modes' (|c| times the amplitudes
@@ -318,9 +319,17 @@ class _Samples:
         """Row ``i`` on ``[0, end]``: the bisection's bracket or None (``end = h``: the
         bisection of each eighth it would reach, in order), or :data:`_BISECT` (``end < h``:
         the bisection of ``[0, end]`` has points of its own)."""
-        if end < self.h:
-            return _BISECT
         piece, r, G, Tc = self.piece, int(self.rows[i]), self.G[i], self.Tc
+        if end < self.h:  # the eighths up to the end proved clear, or the bisection
+            for q in np.flatnonzero(~self.clear[i]).tolist():
+                if Tc[q] >= end:
+                    break
+                b, gb = (float(Tc[q + 1]), float(G[q + 1])) if Tc[q + 1] <= end else (
+                    end, piece.value(end, r))
+                if not _proved(piece, r, float(Tc[q]), b, float(G[q]), gb,
+                               float(self.tol[i]), self.width):
+                    return _BISECT
+            return None
         for q in np.flatnonzero(~self.clear[i]).tolist():
             dip = earliest_dip(lambda tau: piece.value(tau, r), piece, r, float(Tc[q]),
                                float(Tc[q + 1]), float(G[q]), float(G[q + 1]),
@@ -331,6 +340,26 @@ class _Samples:
 
 
 _BISECT = object()
+
+
+def _proved(piece: GuardPiece, r: int, a: float, b: float, ga: float, gb: float, tol: float,
+            width: float) -> bool:
+    """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]``: by the bounds, on parts
+    halved down to ``width`` (False as soon as a sample is below ``-tol`` or a part that
+    small is not cleared)."""
+    stack = [(a, b, ga, gb)]
+    while stack:
+        a, b, ga, gb = stack.pop()
+        if gb < -tol:
+            return False
+        if piece.safe(r, a, b, ga, gb, tol):
+            continue
+        if b - a <= width:
+            return False
+        m = 0.5 * (a + b)
+        gm = piece.value(m, r)
+        stack += [(m, b, gm, gb), (a, m, ga, gm)]
+    return True
 
 
 def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarray,
@@ -361,13 +390,19 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
     where[fresh] = np.arange(fresh.size)
     grid = _Samples(piece, rows[fresh], ga[fresh], g_end[fresh], tol[fresh], h, samples) \
         if fresh.size else None
-    best: tuple[float, int] | None = None
+    # the earliest dip so far: its root (None until it is needed: a bracket's end is a
+    # bound on it that clears most later rows as well), row and bracket
+    best: list | None = None
     starts, at = a.tolist(), where.tolist()
     for i in range(rows.size):
-        end = h if best is None else best[0]
+        end = h if best is None else best[3] if best[0] is None else best[0]
         f = at[i]
         if starts[i] >= end or f >= 0 and grid.cleared(f, end):
             continue
+        if best is not None and best[0] is None:  # searched up to the root itself
+            end = _resolve(piece, best, xtol)
+            if starts[i] >= end or f >= 0 and grid.cleared(f, end):
+                continue
         r = int(rows[i])
         dip = _BISECT if f < 0 else grid.search(f, end)
         if dip is _BISECT:
@@ -376,12 +411,22 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
                                end, float(ga[i]), gb, float(tol[i]), width)
         if dip is None:
             continue
-        lo, hi, glo, ghi = dip
-        root = lo if glo <= 0 else piece.root(r, float(lo), float(hi), float(glo),
-                                               float(ghi), xtol)
-        if best is None or root < best[0]:
-            best = (float(root), r)
-    return best
+        lo, hi, glo, ghi = (float(x) for x in dip)
+        new = [lo if glo <= 0 else None, r, lo, hi, glo, ghi]
+        if best is None or hi < end:  # (its root is at most hi: before the last one)
+            best = new
+        elif _resolve(piece, new, xtol) < end:
+            best = new
+    if best is None:
+        return None
+    return _resolve(piece, best, xtol), best[1]
+
+
+def _resolve(piece: GuardPiece, best: list, xtol: float) -> float:
+    """The root of ``best = [root or None, row, lo, hi, g(lo), g(hi)]`` (found once)."""
+    if best[0] is None:
+        best[0] = float(piece.root(best[1], best[2], best[3], best[4], best[5], xtol))
+    return best[0]
 
 
 @dataclass(frozen=True)
@@ -422,13 +467,17 @@ class ReducedForm:
                 o[sl] = Wr @ vb + 1j * (Wi @ vb)
         return out
 
-    def modal_inputs(self) -> tuple[np.ndarray, np.ndarray]:
-        """``W B_c`` (real and imaginary parts, core x a few): the inputs' part of the core's
-        affine input in modal coordinates, for :meth:`start`."""
-        Mr, Mi = np.empty(self.B_c.shape), np.empty(self.B_c.shape)
+    def modal_inputs(self, *, columns: int = 24) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The core's affine input in modal coordinates as matrices, for :meth:`start`:
+        ``W [A_ch, A_cr, B_c]`` (real and imaginary parts) when there are at most
+        ``columns`` held and ramp states (a few stuck nodes: then no product with ``W``
+        is left a piece but the core's own), else ``W B_c`` only; and which of the two."""
+        full = self.held.size + self.ramp.size <= columns
+        X = np.hstack([self.A_ch, self.A_cr, self.B_c]) if full else self.B_c
+        Mr, Mi = np.empty(X.shape), np.empty(X.shape)
         for sl, (_, Wr, Wi, _, _) in self.blocks:
-            Mr[sl], Mi[sl] = Wr @ self.B_c[sl], Wi @ self.B_c[sl]
-        return Mr, Mi
+            Mr[sl], Mi[sl] = Wr @ X[sl], Wi @ X[sl]
+        return Mr, Mi, full
 
     def start(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, *,
               inputs: tuple | None = None) -> tuple:
@@ -443,13 +492,19 @@ class ReducedForm:
         if not self.core.size:
             none = np.zeros(0, complex)
             return zh, zr, rate, none, none, none
-        if inputs is not None:  # W B_c kept: W times the held and ramp states' part only
-            Mr, Mi = inputs
-            fh = self.A_ch @ zh + self.A_cr @ zr
+        if inputs is not None:
+            Mr, Mi, full = inputs
+            if full:  # W [A_ch, A_cr, B_c] kept: only the core's own W z_c
+                x0, x1 = np.concatenate([zh, zr, nu0]), np.concatenate([rate, dnu])
+                k = zh.size
+                xi0, = self._modal((zc,))
+                return (zh, zr, rate, xi0, Mr @ x0 + 1j * (Mi @ x0),
+                        Mr[:, k:] @ x1 + 1j * (Mi[:, k:] @ x1))
+            fh = self.A_ch @ zh + self.A_cr @ zr  # W B_c kept: W times the rest
             f1 = self.A_cr @ rate
             if f1.any():
                 xi0, b0, b1 = self._modal((zc, fh, f1))
-            else:  # no ramp feeds the core (nothing stuck beside a free part)
+            else:  # no ramp feeds the core
                 (xi0, b0), b1 = self._modal((zc, fh)), np.zeros(zc.size, complex)
             b0 += Mr @ nu0 + 1j * (Mi @ nu0)
             b1 += Mr @ dnu + 1j * (Mi @ dnu)
