@@ -397,11 +397,11 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
     for i in range(rows.size):
         end = h if best is None else best[3] if best[0] is None else best[0]
         f = at[i]
-        if starts[i] >= end or f >= 0 and grid.cleared(f, end):
+        if starts[i] >= end or (f >= 0 and grid.cleared(f, end)):
             continue
         if best is not None and best[0] is None:  # searched up to the root itself
             end = _resolve(piece, best, xtol)
-            if starts[i] >= end or f >= 0 and grid.cleared(f, end):
+            if starts[i] >= end or (f >= 0 and grid.cleared(f, end)):
                 continue
         r = int(rows[i])
         dip = _BISECT if f < 0 else grid.search(f, end)
@@ -413,9 +413,7 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
             continue
         lo, hi, glo, ghi = (float(x) for x in dip)
         new = [lo if glo <= 0 else None, r, lo, hi, glo, ghi]
-        if best is None or hi < end:  # (its root is at most hi: before the last one)
-            best = new
-        elif _resolve(piece, new, xtol) < end:
+        if best is None or hi < end or _resolve(piece, new, xtol) < end:  # (its root is at most hi: before the last one)
             best = new
     if best is None:
         return None
