@@ -413,7 +413,8 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
             continue
         lo, hi, glo, ghi = (float(x) for x in dip)
         new = [lo if glo <= 0 else None, r, lo, hi, glo, ghi]
-        if best is None or hi < end or _resolve(piece, new, xtol) < end:  # (its root is at most hi: before the last one)
+        # (its root is at most hi: before the last one when hi is)
+        if best is None or hi < end or _resolve(piece, new, xtol) < end:
             best = new
     if best is None:
         return None
