@@ -136,3 +136,204 @@ def test_the_energy_balance_of_the_chain_closes_on_the_coarse_grid():
     assert [e[1:] for e in coarse] == [e[1:] for e in fine]
     assert runs[0].energy.relative < 1e-9
     assert runs[0].energy.work["F1"][-1] > 0 and runs[0].energy.taken["Y1"][-1] > 0
+
+
+# --- the all-rows search (first_root) and its parts -----------------------------------------
+
+def _small_form():
+    """Six states: a held velocity (0), the position it ramps (1), and two damped
+    oscillators (2-3 at 300 rad/s, 4-5 at 900 rad/s: two core blocks), the first fed by
+    the held state and the input, the second by the ramp and the constant input."""
+    from ve_circuits.timedomain.reducedmodes import reduced_form
+
+    A = np.zeros((6, 6))
+    A[1, 0] = 1.0
+    for (i, j), w in (((2, 3), 300.0), ((4, 5), 900.0)):
+        A[i, j], A[j, i], A[j, j] = -w, w, -0.02 * w
+    A[2, 0], A[4, 1] = 0.5, 2.0
+    B = np.zeros((6, 3))  # nu = [u, du/dt, 1]
+    B[3, 0], B[5, 2] = 1.0, 0.3
+    form = reduced_form(A, B, 1, cache={})
+    assert (form.held.tolist(), form.ramp.tolist(), len(form.blocks)) == ([0], [1], 2)
+    return A, B, form
+
+
+def _exact_states(A, B, z0, nu0, dnu, taus):
+    """z(tau) by Van Loan's block exponential of [[A, B, 0], [0, 0, I], [0, 0, 0]]: an
+    independent propagation (no modal form); on a uniform grid from 0, step by step (one
+    exponential: z(t + dt) from z(t) and nu(t))."""
+    import scipy.linalg as sla
+
+    n, p = B.shape
+    M = np.zeros((n + 2 * p, n + 2 * p))
+    M[:n, :n], M[:n, n:n + p], M[n:n + p, n + p:] = A, B, np.eye(p)
+    taus = np.asarray(taus, dtype=float)
+    if taus.size > 2 and taus[0] == 0.0 and np.allclose(np.diff(taus), taus[1]):
+        E = sla.expm(M * taus[1])[:n]
+        out = [z0]
+        for t in taus[:-1]:
+            out.append(E[:, :n] @ out[-1] + E[:, n:n + p] @ (nu0 + t * dnu) + E[:, n + p:] @ dnu)
+        return np.array(out)
+    out = []
+    for tau in taus:
+        E = sla.expm(M * tau)[:n]
+        out.append(E[:, :n] @ z0 + E[:, n:n + p] @ nu0 + E[:, n + p:] @ dnu)
+    return np.array(out)
+
+
+def test_the_modal_input_matrices_give_the_start_of_a_piece_to_rounding():
+    A, B, form = _small_form()
+    rng = np.random.default_rng(3)
+    z, nu0, dnu = rng.normal(size=6), rng.normal(size=3), rng.normal(size=3)
+    z[0] = 0.7  # the held velocity
+    plain = form.start(z, nu0, dnu)
+    for columns in (24, 0):  # W [A_ch, A_cr, B_c] kept, and W B_c only
+        inputs = form.modal_inputs(columns=columns)
+        assert inputs[2] == (columns > 0)
+        kept = form.start(z, nu0, dnu, inputs=inputs)
+        for a, b in zip(plain, kept, strict=True):
+            assert np.allclose(a, b, rtol=1e-13, atol=1e-13)
+    # and the propagation from it is the block exponential's (independent)
+    tau = 0.004
+    exact = _exact_states(A, B, z, nu0, dnu, [tau])[0]
+    assert np.allclose(form.propagate(z, nu0, dnu, tau, start=kept), exact, rtol=1e-11,
+                       atol=1e-12)
+
+
+def _reference_first(piece, rows, a, ga, g_end, tol, h, width):
+    """The search as it was, written out: row after row, earliest_dip from a (to h, or to
+    the earliest root so far), the root by Brent's method."""
+    from scipy.optimize import brentq
+
+    best = None
+    for i, r in enumerate(rows):
+        end = h if best is None else best[0]
+        if a[i] >= end:
+            continue
+        g = lambda tau, r=int(r): float(piece(tau, r))  # noqa: E731
+        gb = g_end[i] if end == h else g(end)
+        dip = earliest_dip(g, piece, int(r), a[i], end, ga[i], gb, tol[i], width)
+        if dip is None:
+            continue
+        lo, hi, glo, _ = dip
+        root = lo if glo <= 0 else brentq(g, lo, hi, xtol=1e-14, rtol=4 * np.finfo(float).eps)
+        if best is None or root < best[0]:
+            best = (root, int(r))
+    return best
+
+
+def test_property_all_rows_at_once_find_what_the_row_by_row_bisection_finds():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from ve_circuits.timedomain.reducedmodes import first_root
+
+    @settings(max_examples=60, deadline=None)
+    @given(st.integers(0, 2**32 - 1), st.integers(1, 7), st.floats(0.002, 0.02))
+    def check(seed, count, h):
+        rng = np.random.default_rng(seed)
+        modes = 4
+        lam = rng.uniform(-40, 0, modes) + 1j * rng.uniform(-1500, 1500, modes)
+        c = rng.normal(size=(count, modes)) + 1j * rng.normal(size=(count, modes))
+        poly = np.zeros((count, 7))
+        poly[:, 0] = rng.uniform(-0.5, 3.0, count)  # some rows dip, some never do
+        poly[:, 1] = rng.uniform(-200, 200, count)
+        p = GuardPiece(c, np.ones(modes, complex), lam, poly, h)
+        rows = np.arange(count)
+        g0, g_end = p(0.0), p(h)
+        keep = g0 > 1e-9
+        if not keep.any():
+            return
+        rows = rows[keep]
+        a = np.where(rng.random(rows.size) < 0.3, h * 2.0 ** -rng.integers(1, 12, rows.size),
+                     0.0)  # some rows from a later start (a guard just entered)
+        ga = np.array([float(p(x, r)) for x, r in zip(a, rows, strict=True)])
+        ok = (ga > 0) | (a == 0)
+        rows, a, ga = rows[ok], a[ok], np.where(a[ok] == 0, g0[rows[ok]], ga[ok])
+        if not rows.size:
+            return
+        tol = np.full(rows.size, 1e-9)
+        ref = _reference_first(p, rows, a, ga, g_end[rows], tol, h, h / 64)
+        got = first_root(p, rows, a, ga, g_end[rows], tol, h, 1e-14)
+        if ref is None:
+            assert got is None
+        else:
+            assert got is not None and got[1] == ref[1]
+            assert abs(got[0] - ref[0]) < 1e-12
+
+    check()
+
+
+def test_property_the_search_finds_a_dip_and_back_inside_a_step_on_the_propagated_state():
+    """A guard on an oscillator that goes below zero and back up inside one step: the
+    search along the piece's closed form finds its first root where an independent
+    search finds it (the block exponential's states sampled finely, then Brent's method
+    on them), unless the dip is no deeper than the bound lets a graze be."""
+    from hypothesis import assume, given, settings
+    from hypothesis import strategies as st
+    from scipy.optimize import brentq
+
+    from ve_circuits.timedomain.reducedmodes import first_root
+
+    A, B, form = _small_form()
+    h = 0.01  # ~1/2 period of the 300 rad/s mode, ~1.4 of the 900 rad/s one
+    inside: list[bool] = []
+
+    @settings(max_examples=40, deadline=None)
+    @given(st.integers(0, 2**32 - 1), st.floats(0.02, 0.6))
+    def check(seed, depth):
+        rng = np.random.default_rng(seed)
+        z, nu0, dnu = rng.normal(size=6), rng.normal(size=3), rng.normal(size=3)
+        nu0[2], dnu[2] = 1.0, 0.0  # the constant input
+        Gz = np.zeros((2, 6))
+        Gz[0, [2, 4]] = rng.normal(size=2)  # two guards, each reading both blocks
+        Gz[1, [3, 5]] = rng.normal(size=2)
+        fine = np.linspace(0.0, h, 2001)
+        states = _exact_states(A, B, z, nu0, dnu, fine)
+        wave = states @ Gz.T
+        # each guard's level: its dip reaches `depth` of its swing below zero
+        level = -wave.min(axis=0) - depth * np.ptp(wave, axis=0)
+        Gnu = np.zeros((2, 3))
+        Gnu[:, 2] = level
+        values = wave + level
+        assume(np.all(values[0] > 1e-6))  # both guards start above zero
+        inside.append(bool(np.all(values[-1] > 0)))  # ... and end above it: a dip inside
+        piece = form.guard_piece(z, nu0, dnu, Gz, Gnu, h)
+        tol = np.full(2, 1e-10)
+        got = first_root(piece, np.arange(2), np.zeros(2), values[0], values[-1], tol, h,
+                         1e-13)
+        graze = piece.curve * (h / 64) ** 2 / 8 + tol
+        roots = []
+        for r in range(2):
+            below = np.flatnonzero(values[:, r] < 0)
+            if below.size:
+                k = below[0]
+                exact = lambda tau, r=r: float(  # noqa: E731
+                    Gz[r] @ _exact_states(A, B, z, nu0, dnu, [tau])[0] + Gnu[r] @ nu0)
+                roots.append((brentq(exact, fine[k - 1], fine[k], xtol=1e-15), r))
+        if not roots:
+            assert got is None or values[:, got[1]].min() > -graze[got[1]]
+            return
+        first = min(roots)
+        if values[:, first[1]].min() < -10 * graze[first[1]]:  # deeper than any graze
+            assert got is not None and got[1] == first[1]
+            assert abs(got[0] - first[0]) < 1e-9
+
+    check()
+    assert sum(inside) >= 3  # the examples had dips that start and end inside the step
+
+
+def test_newton_on_the_closed_form_lands_on_the_root_in_a_few_steps():
+    calls = []
+    p = _cosine_piece(800.0, 0.004, 0.95, 0.0094)
+    real = p.value_slope
+
+    def counted(tau, r):
+        calls.append(tau)
+        return real(tau, r)
+
+    p.value_slope = counted
+    lo, hi = 0.0035, 0.0037  # g(lo) > 0 > g(hi): the first crossing, by hand below
+    root = p.root(0, lo, hi, float(p(lo, 0)), float(p(hi, 0)), 1e-14)
+    assert root == pytest.approx(0.004 - math.acos(0.95) / 800.0, abs=1e-14)
+    assert len(calls) <= 6
