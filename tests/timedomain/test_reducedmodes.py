@@ -187,7 +187,7 @@ def test_the_modal_input_matrices_give_the_start_of_a_piece_to_rounding():
     z, nu0, dnu = rng.normal(size=6), rng.normal(size=3), rng.normal(size=3)
     z[0] = 0.7  # the held velocity
     plain = form.start(z, nu0, dnu)
-    for columns in (24, 0):  # W [A_ch, A_cr, B_c] kept, and W B_c only
+    for columns in (8, 0):  # W [A_ch, A_cr, B_c] kept, and W B_c only
         inputs = form.modal_inputs(columns=columns)
         assert inputs[2] == (columns > 0)
         kept = form.start(z, nu0, dnu, inputs=inputs)

@@ -485,6 +485,7 @@ class _Run:
         # the per-piece work's own: each mode's modal input matrices (met twice or more)
         self.inputs = _Kept(INPUTS_CACHE_BYTES)
         self.inputs_seen: set = set()
+        self.settled: tuple | None = None  # (phases, z, nu, guards, tolerance) of settle
         kinds = [el.kind for el in system.elements]
         self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
         self.is_stop = np.array([k == "stop" for k in kinds], dtype=bool)
@@ -642,8 +643,8 @@ class _Run:
                 best = (root, int(r))
         return best
 
-    def first_dip(self, red, phases, z, nu0, dnu, h, g_end, tol_end, start=None
-                  ) -> tuple[float, int] | None:
+    def first_dip(self, red, phases, z, nu0, dnu, h, g_end, tol_end, start=None, *,
+                  columns=None) -> tuple[float, int] | None:
         """The earliest instant in ``[0, h]`` where any guard goes below zero (time, guard
         row), or None: each guard along the piece in closed form
         (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`); the guards
@@ -655,12 +656,16 @@ class _Run:
 
         mode = self.modes(phases)
         kept = len(red.memo)
-        piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=True, start=start)
+        piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=True, start=start,
+                                columns=columns)
         if len(red.memo) != kept:  # its modal guard rows kept: counted against the bound
             for gone in self.reduced.charge(phases, red.nbytes):
                 self.phis.pop(gone, None)
-        g0 = self.guards(phases, z, nu0)
-        tol0 = self.tolerance(phases, z, nu0)
+        got = self.settled  # a piece after an event starts where settle looked last
+        if got is not None and got[1] is z and got[2] is nu0 and got[0] == phases:
+            g0, tol0 = got[3], got[4]
+        else:
+            g0, tol0 = self.guards(phases, z, nu0), self.tolerance(phases, z, nu0)
         tol = np.maximum(tol0, tol_end)
         low = np.minimum(g0, g_end)
         w = np.maximum(0.5 * (g0 + g_end - piece.slope * h), low - piece.curve * h * h / 8)
@@ -727,8 +732,10 @@ class _Run:
         limit = 4 * len(phases) + 4
         for _ in range(limit):
             g = self.guards(phases, z, nu)
-            bad = np.flatnonzero(g < -self.tolerance(phases, z, nu))
+            tol = self.tolerance(phases, z, nu)
+            bad = np.flatnonzero(g < -tol)
             if bad.size == 0:
+                self.settled = (phases, z, nu, g, tol)  # the next piece starts from these
                 return phases, z
             r = int(bad[np.argmin(g[bad])])
             phases, z = self.switch(phases, r, z, nu, when)
@@ -839,20 +846,30 @@ class _Run:
             return self._exact_work(phases, z, z_end) if tau > 0 else np.zeros(len(phases))
         return self.work(phases, z, nu0, dnu, tau, cache=cache)
 
-    def _start(self, red, phases, z, nu0, dnu) -> tuple:
+    def _start(self, red, phases, z, nu0, dnu) -> tuple[tuple, tuple | None]:
         """:meth:`ReducedForm.start` of a piece, with the mode's modal input matrices once
-        it is met a second time (kept, bounded: :data:`INPUTS_CACHE_BYTES`)."""
+        it is met a second time, and its guards' held and ramp columns for
+        :meth:`ReducedForm.guard_piece` (kept, bounded: :data:`INPUTS_CACHE_BYTES`)."""
         got = self.inputs.get(phases)
         if got is not None and got[0] is not red:  # (its form was made again)
             got = None
         if got is None and phases in self.inputs_seen:
-            got = (red, red.modal_inputs())
-            self.inputs.put(phases, got, got[1][0].nbytes + got[1][1].nbytes)
+            inputs = red.modal_inputs()
+            cols = None
+            if inputs[2]:  # few held and ramp states: the guards' columns of them too
+                Gz = self.modes(phases).Gz
+                cols = (np.ascontiguousarray(Gz[:, red.held]),
+                        np.ascontiguousarray(Gz[:, red.ramp]))
+            got = (red, inputs, cols)
+            self.inputs.put(phases, got, inputs[0].nbytes + inputs[1].nbytes + (
+                0 if cols is None else cols[0].nbytes + cols[1].nbytes))
         elif got is None:
             if len(self.inputs_seen) >= 1 << 16:
                 self.inputs_seen.clear()
             self.inputs_seen.add(phases)
-        return red.start(z, nu0, dnu, inputs=None if got is None else got[1])
+        if got is None:
+            return red.start(z, nu0, dnu), None
+        return red.start(z, nu0, dnu, inputs=got[1]), got[2]
 
     def step(self, phases, z, t0: float, h: float, nu0, dnu):
         """One grid step with every event inside it; returns (phases, z, work)."""
@@ -861,13 +878,15 @@ class _Run:
         full = True
         while True:
             red = self._reduced(phases) if self.large else None
-            start = self._start(red, phases, z, nu0, dnu) if red is not None else None
+            start, cols = self._start(red, phases, z, nu0, dnu) if red is not None else (None,
+                                                                                          None)
             z_end = self.propagate(phases, z, nu0, dnu, left, cache=full, start=start)
             g_end = self.guards(phases, z_end, nu0 + left * dnu)
             tol = self.tolerance(phases, z_end, nu0 + left * dnu)
             hit = None
             if red is not None:  # every guard bounded over the step: a dip inside is found
-                hit = self.first_dip(red, phases, z, nu0, dnu, left, g_end, tol, start)
+                hit = self.first_dip(red, phases, z, nu0, dnu, left, g_end, tol, start,
+                                     columns=cols)
             elif np.any(g_end < -tol):
                 hit = self.first_crossing(phases, z, nu0, dnu, left, np.where(g_end < -tol,
                                                                                g_end, 1.0))

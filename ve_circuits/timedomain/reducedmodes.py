@@ -466,7 +466,7 @@ class ReducedForm:
                 o[sl] = Wr @ vb + 1j * (Wi @ vb)
         return out
 
-    def modal_inputs(self, *, columns: int = 24) -> tuple[np.ndarray, np.ndarray, bool]:
+    def modal_inputs(self, *, columns: int = 8) -> tuple[np.ndarray, np.ndarray, bool]:
         """The core's affine input in modal coordinates as matrices, for :meth:`start`:
         ``W [A_ch, A_cr, B_c]`` (real and imaginary parts) when there are at most
         ``columns`` held and ramp states (a few stuck nodes: then no product with ``W``
@@ -553,21 +553,26 @@ class ReducedForm:
 
     def guard_piece(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, Gz: np.ndarray,
                     Gnu: np.ndarray, h: float, *, memo: bool = False,
-                    start: tuple | None = None) -> GuardPiece:
+                    start: tuple | None = None, columns: tuple | None = None) -> GuardPiece:
         """The guards ``Gz z(tau) + Gnu nu(tau)`` (one per row) along the piece from ``z``
         over ``tau`` in ``[0, h]``: ``Re(sum_k C_k e^(lam_k tau)) + P(tau)``, set up once (a
         root search then costs one exponential of the fast modes an evaluation, not a
         propagation).  A mode with ``|lam| h >= 1e-3`` is ``(xi0 - alpha) e^(lam tau) +
         alpha + beta tau`` (``beta = -b1/lam``, ``alpha = (beta - b0)/lam``); a slower one
         its Taylor series to ``tau^6``.  ``memo``: ``Gz`` is the mode's own guards (their
-        modal rows ``Gz V`` are kept, step after step); ``start``: as :meth:`propagate`."""
+        modal rows ``Gz V`` are kept, step after step); ``start``: as :meth:`propagate`;
+        ``columns``: ``Gz``'s held and ramp columns, when the caller keeps them."""
         zh, zr, rate, xi0, b0, b1 = self.start(z, nu0, dnu) if start is None else start
         poly = np.zeros((Gz.shape[0], 7))
-        # the held and ramp states' part, as products of the whole rows (no column copies)
-        at, slope = np.zeros(z.size), np.zeros(z.size)
-        at[self.held], at[self.ramp], slope[self.ramp] = zh, zr, rate
-        poly[:, 0] = Gz @ at + Gnu @ nu0
-        poly[:, 1] = Gz @ slope + Gnu @ dnu
+        if columns is not None:  # the held and ramp states' part from their columns
+            Gh, Gr = columns
+            poly[:, 0] = Gh @ zh + Gr @ zr + Gnu @ nu0
+            poly[:, 1] = Gr @ rate + Gnu @ dnu
+        else:  # ... as products of the whole rows (no column copies)
+            at, slope = np.zeros(z.size), np.zeros(z.size)
+            at[self.held], at[self.ramp], slope[self.ramp] = zh, zr, rate
+            poly[:, 0] = Gz @ at + Gnu @ nu0
+            poly[:, 1] = Gz @ slope + Gnu @ dnu
         lam = self.lam
         fast = np.abs(lam) * h >= 1e-3
         if not self.core.size:
