@@ -486,6 +486,7 @@ class _Run:
         self.inputs = _Kept(INPUTS_CACHE_BYTES)
         self.inputs_seen: set = set()
         self.settled: tuple | None = None  # (phases, z, nu, guards, tolerance) of settle
+        self.work_of: dict = {}  # by phases: what _exact_work needs of them (bounded)
         kinds = [el.kind for el in system.elements]
         self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
         self.is_stop = np.array([k == "stop" for k in kinds], dtype=bool)
@@ -777,11 +778,19 @@ class _Run:
         viscous parts): ``Fk |e1 - e0|`` a slipping friction, the change of ``k p^2 / 2``
         a stop in contact, nothing otherwise."""
         n, q = self.modes.n, len(phases)
-        ph = np.fromiter(phases, dtype=int, count=q)
+        got = self.work_of.get(phases)
+        if got is None:  # each mode's slipping frictions' Fk and its contacts, once
+            if len(self.work_of) >= 4096:
+                self.work_of.clear()
+            ph = np.fromiter(phases, dtype=int, count=q)
+            contact = self.is_stop & (np.abs(ph) == 1)
+            got = self.work_of[phases] = (
+                ph, np.where(self.is_friction & (ph != STICK), self.fk, 0.0), contact,
+                bool(contact.any()))
+        ph, fk, contact, any_contact = got
         e0, e1 = z0[n:n + q], z1[n:n + q]
-        out = np.where(self.is_friction & (ph != STICK), self.fk * np.abs(e1 - e0), 0.0)
-        contact = self.is_stop & (np.abs(ph) == 1)
-        if contact.any():
+        out = fk * np.abs(e1 - e0)
+        if any_contact:
             p0, p1 = e0 - ph * self.gap, e1 - ph * self.gap  # +- the penetration
             out = np.where(contact, 0.5 * self.stiff * (p1 * p1 - p0 * p0), out)
         return out
