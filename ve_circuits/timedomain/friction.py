@@ -22,7 +22,8 @@ the system is linear, ``z' = Am z + Bm nu``:
 Each phase has linear *guards* ``g = Gz z + Gnu nu >= 0``.  A guard that is
 negative at the end of a step is a crossing: its instant is the root of the
 exactly propagated ``g(t)`` (the matrix exponential of the mode: no step-size
-error, no smoothing), found by Brent's method to ``time_tol`` seconds.  The state
+error, no smoothing), found to ``time_tol`` seconds by Brent's method (large systems:
+Newton's method on the guard's closed form and its exact derivative, bracketed).  The state
 is carried across unchanged, except that an element entering stick has its
 relative velocity set exactly to zero (a projection along its own force
 direction, of the size of the root's residual).  The phases are then made
@@ -487,6 +488,7 @@ class _Run:
         self.inputs_seen: set = set()
         self.settled: tuple | None = None  # (phases, z, nu, guards, tolerance) of settle
         self.work_of: dict = {}  # by phases: what _exact_work needs of them (bounded)
+        self.last_rows: tuple | None = None  # _guard_rows of the last phases asked
         kinds = [el.kind for el in system.elements]
         self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
         self.is_stop = np.array([k == "stop" for k in kinds], dtype=bool)
@@ -590,9 +592,18 @@ class _Run:
         nz, p = mode.Am.shape[0], mode.Bm.shape[1]
         return E[:, :nz] @ z + E[:, nz:nz + p] @ nu0 + E[:, nz + p:] @ dnu
 
+    def _guard_rows(self, phases) -> tuple:
+        """The mode's guard rows and their moduli (the last phases' kept: a piece asks
+        for them several times)."""
+        got = self.last_rows
+        if got is None or got[0] is not phases:
+            mode = self.modes(phases)
+            got = self.last_rows = (phases, mode.Gz, mode.Gnu, self._moduli(phases))
+        return got
+
     def guards(self, phases, z, nu) -> np.ndarray:
-        mode = self.modes(phases)
-        return mode.Gz @ z + mode.Gnu @ nu
+        _, Gz, Gnu, _ = self._guard_rows(phases)
+        return Gz @ z + Gnu @ nu
 
     def _moduli(self, phases) -> tuple:
         """The moduli of the mode's guard rows on the columns they read, and each row's
@@ -609,7 +620,7 @@ class _Run:
 
     def tolerance(self, phases, z, nu) -> np.ndarray:
         """How near zero a guard counts as zero: rounding of its terms' sizes."""
-        cols, aGz, aGnu, mz, mnu = self._moduli(phases)
+        cols, aGz, aGnu, mz, mnu = self._guard_rows(phases)[3]
         az, anu = np.abs(z), np.abs(nu)
         size = aGz @ az[cols] + aGnu @ anu
         # a guard that is zero by cancellation (a velocity just projected to 0) has tiny
@@ -958,7 +969,7 @@ def simulate_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
         Initial state: the linear states, then each element's stretch ``e`` [m].
     phases0 : optional initial phases (friction 0 stick, +-1 slip; stop 0 free, +-1
         contact); by default stuck where ``w = 0``, stops free, made consistent.
-    time_tol : the event instants are located to this many seconds (Brent's method).
+    time_tol : the event instants are located to this many seconds.
     max_events : the event budget (counted before each event is spent).
     zeno_count, zeno_span : ``zeno_count`` events within ``zeno_span`` seconds is
         chattering (default span: 1e-9 of the simulated time).
