@@ -337,3 +337,24 @@ def test_newton_on_the_closed_form_lands_on_the_root_in_a_few_steps():
     root = p.root(0, lo, hi, float(p(lo, 0)), float(p(hi, 0)), 1e-14)
     assert root == pytest.approx(0.004 - math.acos(0.95) / 800.0, abs=1e-14)
     assert len(calls) <= 6
+
+
+def test_a_lazy_piece_completed_on_some_rows_is_the_whole_piece_there():
+    A, B, form = _small_form()
+    rng = np.random.default_rng(5)
+    z, nu0, dnu = rng.normal(size=6), rng.normal(size=3), rng.normal(size=3)
+    Gz, Gnu = rng.normal(size=(4, 6)), rng.normal(size=(4, 3))
+    h = 0.006
+    whole = form.guard_piece(z, nu0, dnu, Gz, Gnu, h)
+    rows = np.array([1, 3])
+    for columns in (None, (np.ascontiguousarray(Gz[:, form.held]),
+                           np.ascontiguousarray(Gz[:, form.ramp]))):
+        lazy = form.guard_piece(z, nu0, dnu, Gz, Gnu, h, lazy=True, columns=columns)
+        assert np.allclose(lazy.slope, whole.slope) and np.allclose(lazy.curve, whole.curve)
+        lazy.complete(rows)
+        for tau in (0.0, 0.001, h):
+            assert np.allclose(lazy(tau, rows), whole(tau, rows), rtol=1e-13, atol=1e-13)
+    # and the whole piece is the guards of the independently propagated state
+    exact = _exact_states(A, B, z, nu0, dnu, [0.001])[0]
+    assert np.allclose(whole(0.001), Gz @ exact + Gnu @ (nu0 + 0.001 * dnu), rtol=1e-10,
+                       atol=1e-11)

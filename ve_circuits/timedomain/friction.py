@@ -669,7 +669,7 @@ class _Run:
         mode = self.modes(phases)
         kept = len(red.memo)
         piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=True, start=start,
-                                columns=columns)
+                                columns=columns, lazy=True)
         if len(red.memo) != kept:  # its modal guard rows kept: counted against the bound
             for gone in self.reduced.charge(phases, red.nbytes):
                 self.phis.pop(gone, None)
@@ -684,6 +684,7 @@ class _Run:
         rows = np.flatnonzero((w < -tol) | (g_end < -tol_end))
         if not rows.size:
             return None
+        piece.complete(rows)  # only these rows are looked at
         a, ga = np.zeros(rows.size), g0[rows]
         for i in np.flatnonzero(g0[rows] <= tol0[rows]):  # at zero (just entered): where
             r = int(rows[i])  # is it positive?

@@ -72,6 +72,14 @@ class GuardPiece:
             self.curve += absc @ (amp * alam)
         self._at: dict[float, np.ndarray] = {}  # the exponentials by tau
         self._rows: dict[int, tuple] = {}  # a row's polynomial and bounds as floats
+        self.pending = None  # a lazy piece's constant terms, by rows (complete)
+
+    def complete(self, rows: np.ndarray) -> None:
+        """Add the constant terms of ``rows`` a lazy piece left out
+        (:meth:`ReducedForm.guard_piece`); only those rows are then evaluated."""
+        if self.pending is not None:
+            self.poly[rows, 0] += self.pending(rows)
+            self.pending = None
 
     def _exps(self, tau: float) -> np.ndarray:
         # the guards of one piece are sampled at the same instants (the probes, the
@@ -553,7 +561,8 @@ class ReducedForm:
 
     def guard_piece(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, Gz: np.ndarray,
                     Gnu: np.ndarray, h: float, *, memo: bool = False,
-                    start: tuple | None = None, columns: tuple | None = None) -> GuardPiece:
+                    start: tuple | None = None, columns: tuple | None = None,
+                    lazy: bool = False) -> GuardPiece:
         """The guards ``Gz z(tau) + Gnu nu(tau)`` (one per row) along the piece from ``z``
         over ``tau`` in ``[0, h]``: ``Re(sum_k C_k e^(lam_k tau)) + P(tau)``, set up once (a
         root search then costs one exponential of the fast modes an evaluation, not a
@@ -561,28 +570,43 @@ class ReducedForm:
         alpha + beta tau`` (``beta = -b1/lam``, ``alpha = (beta - b0)/lam``); a slower one
         its Taylor series to ``tau^6``.  ``memo``: ``Gz`` is the mode's own guards (their
         modal rows ``Gz V`` are kept, step after step); ``start``: as :meth:`propagate`;
-        ``columns``: ``Gz``'s held and ramp columns, when the caller keeps them."""
+        ``columns``: ``Gz``'s held and ramp columns, when the caller keeps them; ``lazy``:
+        the constant terms (which no bound needs) left to :meth:`GuardPiece.complete` of
+        the rows the caller then looks at."""
         zh, zr, rate, xi0, b0, b1 = self.start(z, nu0, dnu) if start is None else start
         poly = np.zeros((Gz.shape[0], 7))
+        at = None
         if columns is not None:  # the held and ramp states' part from their columns
             Gh, Gr = columns
-            poly[:, 0] = Gh @ zh + Gr @ zr + Gnu @ nu0
+            if not lazy:
+                poly[:, 0] = Gh @ zh + Gr @ zr + Gnu @ nu0
             poly[:, 1] = Gr @ rate + Gnu @ dnu
         else:  # ... as products of the whole rows (no column copies)
             at, slope = np.zeros(z.size), np.zeros(z.size)
             at[self.held], at[self.ramp], slope[self.ramp] = zh, zr, rate
-            poly[:, 0] = Gz @ at + Gnu @ nu0
+            if not lazy:
+                poly[:, 0] = Gz @ at + Gnu @ nu0
             poly[:, 1] = Gz @ slope + Gnu @ dnu
+
+        def constant(rows, alpha=None, cr=None, ci=None):  # the rows' deferred constant terms
+            part = (columns[0][rows] @ zh + columns[1][rows] @ zr if at is None else
+                    Gz[rows] @ at) + Gnu[rows] @ nu0
+            return part if alpha is None else part + cr[rows] @ alpha.real - ci[rows] @ \
+                alpha.imag
         lam = self.lam
         fast = np.abs(lam) * h >= 1e-3
         if not self.core.size:
             none = np.zeros(0, complex)
-            return GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
+            piece = GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
+            if lazy:
+                piece.pending = constant
+            return piece
         absc, cr, ci, sr, si = self._modal_rows(Gz, fast, memo)
         lf = lam[fast]
         beta = -b1[fast] / lf
         alpha = (beta - b0[fast]) / lf
-        poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
+        if not lazy:
+            poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
         poly[:, 1] += cr @ beta.real - ci @ beta.imag
         if sr.shape[1]:
             ls = lam[~fast]
@@ -593,7 +617,10 @@ class ReducedForm:
                 series.append(ls * series[-1] / k)
             S = np.array(series).T
             poly += sr @ S.real - si @ S.imag
-        return GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
+        piece = GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
+        if lazy:
+            piece.pending = lambda rows: constant(rows, alpha, cr, ci)
+        return piece
 
     def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool):
         """``Gz[:, core] @ V`` split at ``fast``: the fast columns' moduli, real and
