@@ -659,11 +659,14 @@ class _Run:
                   columns=None) -> tuple[float, int] | None:
         """The earliest instant in ``[0, h]`` where any guard goes below zero (time, guard
         row), or None: each guard along the piece in closed form
-        (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`); the guards
-        whose derivative bounds cannot rule a dip out sampled all at once every
-        ``grid / _DIP_SAMPLES`` (``grid``: the grid step, default ``h``), the instant then
-        by Newton's method on the closed form, bracketed
-        (:func:`~ve_circuits.timedomain.reducedmodes.first_grid_dip`)."""
+        (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`, lazy: the
+        constant terms only for the rows looked at); the guards whose derivative bounds
+        cannot rule a dip out over the whole piece searched down to ``h / _DIP_SAMPLES``
+        (a guard just at zero from where it is positive, ``_PROBES``), the instant by
+        Newton's method on the closed form, bracketed
+        (:func:`~ve_circuits.timedomain.reducedmodes.first_root`: the bracket the row by
+        row bisection, :func:`~ve_circuits.timedomain.reducedmodes.earliest_dip`, finds).
+        ``columns``: the guards' held and ramp columns, when kept (:meth:`_start`)."""
         from ve_circuits.timedomain.reducedmodes import first_root
 
         mode = self.modes(phases)
