@@ -48,6 +48,7 @@ which the exponential handles exactly).
 from __future__ import annotations
 
 import itertools
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
@@ -875,7 +876,7 @@ class _Run:
         it is met a second time, and its guards' held and ramp columns for
         :meth:`ReducedForm.guard_piece` (kept, bounded: :data:`INPUTS_CACHE_BYTES`)."""
         got = self.inputs.get(phases)
-        if got is not None and got[0] is not red:  # (its form was made again)
+        if got is not None and got[0]() is not red:  # (its form was made again)
             got = None
         if got is None and phases in self.inputs_seen:
             inputs = red.modal_inputs()
@@ -884,11 +885,11 @@ class _Run:
                 Gz = self.modes(phases).Gz
                 cols = (np.ascontiguousarray(Gz[:, red.held]),
                         np.ascontiguousarray(Gz[:, red.ramp]))
-            got = (red, inputs, cols)
+            got = (weakref.ref(red), inputs, cols)  # (not keeping a dropped form alive)
             self.inputs.put(phases, got, inputs[0].nbytes + inputs[1].nbytes + (
                 0 if cols is None else cols[0].nbytes + cols[1].nbytes))
         elif got is None:
-            if len(self.inputs_seen) >= 1 << 16:
+            if len(self.inputs_seen) >= 4096:
                 self.inputs_seen.clear()
             self.inputs_seen.add(phases)
         if got is None:
