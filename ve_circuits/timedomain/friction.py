@@ -22,7 +22,8 @@ the system is linear, ``z' = Am z + Bm nu``:
 Each phase has linear *guards* ``g = Gz z + Gnu nu >= 0``.  A guard that is
 negative at the end of a step is a crossing: its instant is the root of the
 exactly propagated ``g(t)`` (the matrix exponential of the mode: no step-size
-error, no smoothing), found by Brent's method to ``time_tol`` seconds.  The state
+error, no smoothing), found to ``time_tol`` seconds by Brent's method (large systems:
+Newton's method on the guard's closed form and its exact derivative, bracketed).  The state
 is carried across unchanged, except that an element entering stick has its
 relative velocity set exactly to zero (a projection along its own force
 direction, of the size of the root's residual).  The phases are then made
@@ -403,6 +404,9 @@ _EVICTIONS = itertools.count(1)
 MODE_CACHE_BYTES = 320 * 2**20
 #: The guard moduli cache, of the same phase tuples, at most (bytes).
 MODULI_CACHE_BYTES = 160 * 2**20
+#: The modes' modal input matrices (large systems: ``W`` of a core times its input and,
+#: when they are few, its held and ramp columns: ReducedForm.modal_inputs), at most (bytes).
+INPUTS_CACHE_BYTES = 96 * 2**20
 
 
 _ABSENT = object()
@@ -519,6 +523,12 @@ class _Run:
         self.phis: dict[tuple[int, ...], dict] = {}
         self.blocks: dict = {}
         self.abs_guards = _Kept(MODULI_CACHE_BYTES)
+        # the per-piece work's own: each mode's modal input matrices (met twice or more)
+        self.inputs = _Kept(INPUTS_CACHE_BYTES)
+        self.inputs_seen: set = set()
+        self.settled: tuple | None = None  # (phases, z, nu, guards, tolerance) of settle
+        self.work_of: dict = {}  # by phases: what _exact_work needs of them (bounded)
+        self.last_rows: tuple | None = None  # _guard_rows of the last phases asked
         kinds = [el.kind for el in system.elements]
         self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
         self.is_stop = np.array([k == "stop" for k in kinds], dtype=bool)
@@ -631,9 +641,18 @@ class _Run:
         nz, p = mode.Am.shape[0], mode.Bm.shape[1]
         return E[:, :nz] @ z + E[:, nz:nz + p] @ nu0 + E[:, nz + p:] @ dnu
 
+    def _guard_rows(self, phases) -> tuple:
+        """The mode's guard rows and their moduli (the last phases' kept: a piece asks
+        for them several times)."""
+        got = self.last_rows
+        if got is None or got[0] is not phases:
+            mode = self.modes(phases)
+            got = self.last_rows = (phases, mode.Gz, mode.Gnu, self._moduli(phases))
+        return got
+
     def guards(self, phases, z, nu) -> np.ndarray:
-        mode = self.modes(phases)
-        return mode.Gz @ z + mode.Gnu @ nu
+        _, Gz, Gnu, _ = self._guard_rows(phases)
+        return Gz @ z + Gnu @ nu
 
     def _moduli(self, phases) -> tuple:
         """The moduli of the mode's guard rows on the columns they read, and each row's
@@ -650,7 +669,7 @@ class _Run:
 
     def tolerance(self, phases, z, nu) -> np.ndarray:
         """How near zero a guard counts as zero: rounding of its terms' sizes."""
-        cols, aGz, aGnu, mz, mnu = self._moduli(phases)
+        cols, aGz, aGnu, mz, mnu = self._guard_rows(phases)[3]
         az, anu = np.abs(z), np.abs(nu)
         size = aGz @ az[cols] + aGnu @ anu
         # a guard that is zero by cancellation (a velocity just projected to 0) has tiny
@@ -685,57 +704,49 @@ class _Run:
                 best = (root, int(r))
         return best
 
-    def first_dip(self, red, phases, z, nu0, dnu, h, g_end, tol_end, start=None
-                  ) -> tuple[float, int] | None:
+    def first_dip(self, red, phases, z, nu0, dnu, h, g_end, tol_end, start=None, *,
+                  columns=None) -> tuple[float, int] | None:
         """The earliest instant in ``[0, h]`` where any guard goes below zero (time, guard
         row), or None: each guard along the piece in closed form
-        (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`), a dip
-        between two non-negative samples ruled out by its derivative bounds or found by
-        bisection to ``h / _DIP_SAMPLES``
-        (:func:`~ve_circuits.timedomain.reducedmodes.earliest_dip`), the instant then by
-        Brent's method."""
-        from scipy.optimize import brentq  # lazily: every simulate reaches this module
-
-        from ve_circuits.timedomain.reducedmodes import earliest_dip
+        (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`, lazy: the
+        constant terms only for the rows looked at); the guards whose derivative bounds
+        cannot rule a dip out over the whole piece searched down to ``h / _DIP_SAMPLES``
+        (a guard just at zero from where it is positive, ``_PROBES``), the instant by
+        Newton's method on the closed form, bracketed
+        (:func:`~ve_circuits.timedomain.reducedmodes.first_root`: the bracket the row by
+        row bisection, :func:`~ve_circuits.timedomain.reducedmodes.earliest_dip`, finds).
+        ``columns``: the guards' held and ramp columns, when kept (:meth:`_start`)."""
+        from ve_circuits.timedomain.reducedmodes import first_root
 
         mode = self.modes(phases)
         kept = len(red.memo)
-        piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=True, start=start)
+        piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=True, start=start,
+                                columns=columns, lazy=True)
         if len(red.memo) != kept:  # its modal guard rows kept: counted against the bound
             for gone in self.reduced.charge(phases, red.nbytes):
                 self.phis.pop(gone, None)
-        g0 = self.guards(phases, z, nu0)
-        tol0 = self.tolerance(phases, z, nu0)
+        got = self.settled  # a piece after an event starts where settle looked last
+        if got is not None and got[1] is z and got[2] is nu0 and got[0] == phases:
+            g0, tol0 = got[3], got[4]
+        else:
+            g0, tol0 = self.guards(phases, z, nu0), self.tolerance(phases, z, nu0)
         tol = np.maximum(tol0, tol_end)
         low = np.minimum(g0, g_end)
         w = np.maximum(0.5 * (g0 + g_end - piece.slope * h), low - piece.curve * h * h / 8)
-        best: tuple[float, int] | None = None
-        for r in np.flatnonzero((w < -tol) | (g_end < -tol_end)):
-            r = int(r)
-
-            def g(tau: float, r: int = r) -> float:
-                return piece.value(tau, r)
-
-            a, ga = 0.0, float(g0[r])
-            if g0[r] <= tol0[r]:  # at zero (just entered): look for where it is positive
-                a = next((h * 0.5 ** k for k in _PROBES if g(h * 0.5 ** k) > 0), None)
-                if a is None or g0[r] < -tol0[r]:
-                    return 0.0, r  # violated at once: a transition at this instant
-                ga = g(a)
-            end = best[0] if best is not None else h  # only an earlier root counts
-            if a >= end:
-                continue
-            gb = g(end) if end < h else float(g_end[r])
-            dip = earliest_dip(g, piece, r, a, end, ga, gb, float(tol[r]),
-                               h / _DIP_SAMPLES)
-            if dip is None:
-                continue
-            lo, hi, glo, _ = dip
-            root = lo if glo <= 0 else brentq(g, lo, hi, xtol=self.time_tol,
-                                              rtol=4 * np.finfo(float).eps)
-            if best is None or root < best[0]:
-                best = (root, r)
-        return best
+        rows = np.flatnonzero((w < -tol) | (g_end < -tol_end))
+        if not rows.size:
+            return None
+        piece.complete(rows)  # only these rows are looked at
+        a, ga = np.zeros(rows.size), g0[rows]
+        for i in np.flatnonzero(g0[rows] <= tol0[rows]):  # at zero (just entered): where
+            r = int(rows[i])  # is it positive?
+            a[i] = next((h * 0.5 ** k for k in _PROBES if piece.value(h * 0.5 ** k, r) > 0),
+                        -1.0)
+            if a[i] < 0 or g0[r] < -tol0[r]:
+                return 0.0, r  # violated at once: a transition at this instant
+            ga[i] = piece.value(a[i], r)
+        return first_root(piece, rows, a, ga, g_end[rows], tol[rows], h, self.time_tol,
+                          _DIP_SAMPLES)
 
     def _name(self, j: int, phase: int) -> str:
         return PHASE_NAMES[(self.elements[j].kind, phase)]
@@ -786,8 +797,10 @@ class _Run:
         limit = 4 * len(phases) + 4
         for _ in range(limit):
             g = self.guards(phases, z, nu)
-            bad = np.flatnonzero(g < -self.tolerance(phases, z, nu))
+            tol = self.tolerance(phases, z, nu)
+            bad = np.flatnonzero(g < -tol)
             if bad.size == 0:
+                self.settled = (phases, z, nu, g, tol)  # the next piece starts from these
                 return phases, z
             r = int(bad[np.argmin(g[bad])])
             phases, z = self.switch(phases, r, z, nu, when)
@@ -829,11 +842,19 @@ class _Run:
         viscous parts): ``Fk |e1 - e0|`` a slipping friction, the change of ``k p^2 / 2``
         a stop in contact, nothing otherwise."""
         n, q = self.modes.n, len(phases)
-        ph = np.fromiter(phases, dtype=int, count=q)
+        got = self.work_of.get(phases)
+        if got is None:  # each mode's slipping frictions' Fk and its contacts, once
+            if len(self.work_of) >= 4096:
+                self.work_of.clear()
+            ph = np.fromiter(phases, dtype=int, count=q)
+            contact = self.is_stop & (np.abs(ph) == 1)
+            got = self.work_of[phases] = (
+                ph, np.where(self.is_friction & (ph != STICK), self.fk, 0.0), contact,
+                bool(contact.any()))
+        ph, fk, contact, any_contact = got
         e0, e1 = z0[n:n + q], z1[n:n + q]
-        out = np.where(self.is_friction & (ph != STICK), self.fk * np.abs(e1 - e0), 0.0)
-        contact = self.is_stop & (np.abs(ph) == 1)
-        if contact.any():
+        out = fk * np.abs(e1 - e0)
+        if any_contact:
             p0, p1 = e0 - ph * self.gap, e1 - ph * self.gap  # +- the penetration
             out = np.where(contact, 0.5 * self.stiff * (p1 * p1 - p0 * p0), out)
         return out
@@ -898,6 +919,33 @@ class _Run:
             return self._exact_work(phases, z, z_end) if tau > 0 else np.zeros(len(phases))
         return self.work(phases, z, nu0, dnu, tau, cache=cache)
 
+    def _start(self, red, phases, z, nu0, dnu) -> tuple[tuple, tuple | None]:
+        """:meth:`ReducedForm.start` of a piece, with the mode's modal input matrices once
+        it is met a second time, and its guards' held and ramp columns for
+        :meth:`ReducedForm.guard_piece` (kept, bounded: :data:`INPUTS_CACHE_BYTES`)."""
+        got = self.inputs.get(phases)
+        if got is not None and got[0]() is not red:  # (its form was made again)
+            got = None
+        if got is None and phases in self.inputs_seen:
+            inputs = red.modal_inputs()
+            cols = None
+            if inputs[2]:  # few held and ramp states: the guards' columns of them too
+                Gz = self.modes(phases).Gz
+                cols = (np.ascontiguousarray(Gz[:, red.held]),
+                        np.ascontiguousarray(Gz[:, red.ramp]))
+            import weakref  # (here: the module's imports untouched)
+
+            got = (weakref.ref(red), inputs, cols)  # (not keeping a dropped form alive)
+            self.inputs.put(phases, got, inputs[0].nbytes + inputs[1].nbytes + (
+                0 if cols is None else cols[0].nbytes + cols[1].nbytes))
+        elif got is None:
+            if len(self.inputs_seen) >= 4096:
+                self.inputs_seen.clear()
+            self.inputs_seen.add(phases)
+        if got is None:
+            return red.start(z, nu0, dnu), None
+        return red.start(z, nu0, dnu, inputs=got[1]), got[2]
+
     def step(self, phases, z, t0: float, h: float, nu0, dnu):
         """One grid step with every event inside it; returns (phases, z, work)."""
         work = np.zeros(len(phases) + len(self.modes.s.power_pairs))
@@ -905,13 +953,15 @@ class _Run:
         full = True
         while True:
             red = self._reduced(phases) if self.large else None
-            start = red.start(z, nu0, dnu) if red is not None else None
+            start, cols = self._start(red, phases, z, nu0, dnu) if red is not None else (None,
+                                                                                          None)
             z_end = self.propagate(phases, z, nu0, dnu, left, cache=full, start=start)
             g_end = self.guards(phases, z_end, nu0 + left * dnu)
             tol = self.tolerance(phases, z_end, nu0 + left * dnu)
             hit = None
             if red is not None:  # every guard bounded over the step: a dip inside is found
-                hit = self.first_dip(red, phases, z, nu0, dnu, left, g_end, tol, start)
+                hit = self.first_dip(red, phases, z, nu0, dnu, left, g_end, tol, start,
+                                     columns=cols)
             elif np.any(g_end < -tol):
                 hit = self.first_crossing(phases, z, nu0, dnu, left, np.where(g_end < -tol,
                                                                                g_end, 1.0))
@@ -974,7 +1024,7 @@ def simulate_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
         Initial state: the linear states, then each element's stretch ``e`` [m].
     phases0 : optional initial phases (friction 0 stick, +-1 slip; stop 0 free, +-1
         contact); by default stuck where ``w = 0``, stops free, made consistent.
-    time_tol : the event instants are located to this many seconds (Brent's method).
+    time_tol : the event instants are located to this many seconds.
     max_events : the event budget (counted before each event is spent).
     zeno_count, zeno_span : ``zeno_count`` events within ``zeno_span`` seconds is
         chattering (default span: 1e-9 of the simulated time).

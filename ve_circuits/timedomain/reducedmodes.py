@@ -28,7 +28,7 @@ import numpy as np
 
 from ve_circuits.numerics.kernels import eigen_form, phi12
 
-__all__ = ["GuardPiece", "ReducedForm", "reduced_form"]
+__all__ = ["GuardPiece", "ReducedForm", "first_root", "reduced_form"]
 
 _TINY = 1e-14  # a row below this times max |Am| is rounding left by the stick constraint
 
@@ -57,7 +57,9 @@ class GuardPiece:
         self.cr, self.ci = (np.ascontiguousarray(c.real), np.ascontiguousarray(c.imag)) \
             if parts is None else parts
         absc = np.abs(c) if absc is None else absc
-        grow = np.exp(np.maximum(lam.real, 0.0) * h)  # |e^(lam tau)| <= this on [0, h]
+        # |e^(lam tau)| <= grow on [0, h] for every mode (one bound for all: its fastest
+        # growth, none in a stable system)
+        grow = float(np.exp(max(float(lam.real.max(initial=0.0)), 0.0) * h))
         alam = np.abs(lam)
         amp = np.abs(d) * alam * grow
         # |g'| and |g''| bounds of every row at once: the modes' (|c| times the amplitudes
@@ -69,25 +71,33 @@ class GuardPiece:
         if lam.size:
             self.slope += absc @ amp
             self.curve += absc @ (amp * alam)
-        self._at: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # the exponentials by tau
+        self._at: dict[float, np.ndarray] = {}  # the exponentials by tau
         self._rows: dict[int, tuple] = {}  # a row's polynomial and bounds as floats
+        self.pending = None  # a lazy piece's constant terms, by rows (complete)
 
-    def _exps(self, tau: float) -> tuple[np.ndarray, np.ndarray]:
+    def complete(self, rows: np.ndarray) -> None:
+        """Add the constant terms of ``rows`` a lazy piece left out
+        (:meth:`ReducedForm.guard_piece`); only those rows are then evaluated."""
+        if self.pending is not None:
+            self.poly[rows, 0] += self.pending(rows)
+            self.pending = None
+
+    def _exps(self, tau: float) -> np.ndarray:
         # the guards of one piece are sampled at the same instants (the probes, the
-        # bisection's dyadic points): each instant's exponentials made once
+        # bisection's dyadic points): each instant's exponentials made once, as floats
+        # (real and imaginary parts interleaved: a view of the complex numbers)
         got = self._at.get(tau)
         if got is None:
             if len(self._at) >= 256:
                 self._at.clear()
-            v = self.d * np.exp(self.lam * tau)
-            got = self._at[tau] = (v.real.copy(), v.imag.copy())
+            got = self._at[tau] = (self.d * np.exp(self.lam * tau)).view(np.float64)
         return got
 
     def __call__(self, tau: float, rows=slice(None)) -> np.ndarray:
         """The guards of ``rows`` at ``tau``."""
         if self.lam.size:
-            vr, vi = self._exps(tau)
-            out = self.cr[rows] @ vr - self.ci[rows] @ vi
+            v = self._exps(tau)
+            out = self.cr[rows] @ v[0::2] - self.ci[rows] @ v[1::2]
         else:
             out = 0.0
         p = self.poly[rows]
@@ -97,27 +107,101 @@ class GuardPiece:
         return out + acc
 
     def _row(self, r: int) -> tuple:
+        """Row ``r``'s polynomial and bounds as floats, and its ``c`` as ``(Re, -Im)``
+        interleaved (one dot product with :meth:`_exps` is its modes' part)."""
         got = self._rows.get(r)
         if got is None:
+            c = np.empty(2 * self.lam.size)
+            c[0::2], c[1::2] = self.cr[r], -self.ci[r]
             got = self._rows[r] = (self.poly[r].tolist(), float(self.slope[r]),
-                                   float(self.curve[r]))
+                                   float(self.curve[r]), c)
         return got
 
     def value(self, tau: float, r: int) -> float:
-        """Guard ``r`` at ``tau``, as a float: ``float(self(tau, r))`` in plain floats (the
-        same operations, the same number)."""
-        p = self._row(r)[0]
+        """Guard ``r`` at ``tau``, as a float (``float(self(tau, r))`` to rounding)."""
+        p, _, _, c = self._row(r)
         acc = p[6]
         for k in range(5, -1, -1):
             acc = acc * tau + p[k]
         if not self.lam.size:
             return acc
-        vr, vi = self._exps(tau)
-        return float(self.cr[r] @ vr - self.ci[r] @ vi) + acc
+        return float(c @ self._exps(tau)) + acc
+
+    def value_slope(self, tau: float, r: int) -> tuple[float, float]:
+        """Guard ``r`` and its derivative at ``tau`` (exact: ``Re(sum c d lam e^(lam tau))
+        + P'(tau)``)."""
+        p, _, _, c = self._row(r)
+        acc, der = p[6], 0.0
+        for k in range(5, -1, -1):
+            der = der * tau + acc
+            acc = acc * tau + p[k]
+        if not self.lam.size:
+            return acc, der
+        v = self.d * np.exp(self.lam * tau)
+        both = np.empty((2, 2 * v.size))
+        both[0], both[1] = v.view(np.float64), (self.lam * v).view(np.float64)
+        g, dg = both @ c
+        return float(g) + acc, float(dg) + der
+
+    def root(self, r: int, lo: float, hi: float, glo: float, ghi: float,
+             xtol: float) -> float:
+        """The root of guard ``r`` in ``[lo, hi]`` (``glo > 0 > ghi``) to ``xtol``: Newton's
+        method on the closed form and its exact derivative, kept inside the bracket (a
+        step that leaves it, or does not halve the last but one, is a bisection).
+
+        >>> p = GuardPiece(np.zeros((1, 0), complex), np.zeros(0, complex),
+        ...                np.zeros(0, complex), np.array([[2.0, 0, -1, 0, 0, 0, 0]]), 2.0)
+        >>> bool(abs(p.root(0, 1.0, 2.0, 1.0, -2.0, 1e-14) - 2 ** 0.5) < 1e-14)  # 2 - tau^2
+        True
+        """
+        x = lo + (hi - lo) * glo / (glo - ghi)  # false position: near a straight crossing
+        last = older = hi - lo
+        for _ in range(200):
+            g, dg = self.value_slope(x, r)
+            if g > 0:
+                lo = x
+            elif g < 0:
+                hi = x
+            else:
+                return x
+            step = g / dg if dg != 0 else np.inf
+            new = x - step
+            if not lo < new < hi or abs(step) > 0.5 * older:
+                new = 0.5 * (lo + hi)
+                step = x - new
+            older, last = last, abs(step)
+            if abs(step) <= 0.25 * xtol or hi - lo <= xtol:
+                return new
+            x = new
+        return 0.5 * (lo + hi)
+
+    def sampled(self, rows: np.ndarray, start: float, shift: tuple | None, w: float,
+                steps: tuple) -> np.ndarray:
+        """Guards ``rows`` at ``tau = start + j w``, ``j = 1..count``, ``(rows.size,
+        count)``: ``shift`` the real and imaginary parts of ``e^(lam start)`` (None: 1),
+        ``steps`` those of ``e^(lam j w)`` by row (:func:`_steps`)."""
+        sr, si = steps
+        taus = start + w * np.arange(1.0, sr.shape[0] + 1)
+        p = self.poly[rows]
+        out = p[:, 6:7] * taus  # the polynomial by Horner, every instant at once
+        for k in range(5, 0, -1):
+            out += p[:, k:k + 1]
+            out *= taus
+        out += p[:, :1]
+        if self.lam.size:
+            dr, di = self.d.real, self.d.imag
+            if shift is not None:
+                dr, di = dr * shift[0] - di * shift[1], dr * shift[1] + di * shift[0]
+            cr, ci = self.cr[rows], self.ci[rows]
+            # c d e^(lam start) by row, times the steps (real arithmetic: a complex product
+            # broadcast over rows is ~20x slower in numpy)
+            out += (cr * dr - ci * di) @ sr.T
+            out -= (cr * di + ci * dr) @ si.T
+        return out
 
     def safe(self, r: int, a: float, b: float, ga: float, gb: float, tol: float) -> bool:
         """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]`` by the bounds."""
-        _, slope, curve = self._row(r)
+        _, slope, curve, _ = self._row(r)
         w = b - a
         low = max(0.5 * (ga + gb - slope * w), min(ga, gb) - curve * w * w / 8)
         return low >= -tol
@@ -171,6 +255,188 @@ def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb
     return None
 
 
+def _steps(lam: np.ndarray, w: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """``e^(lam j w)``, ``j = 1..count``, as rows (one exponential, then products): its
+    real and imaginary parts, each contiguous."""
+    out = np.empty((count, lam.size), complex)
+    out[0] = np.exp(lam * w)
+    for j in range(1, count):
+        np.multiply(out[j - 1], out[0], out=out[j])
+    return out.real.copy(), out.imag.copy()
+
+
+_EIGHTHS: dict[float, np.ndarray] = {}
+
+
+def _eighths(h: float) -> np.ndarray:
+    """``[0, h]``'s eighths as :func:`earliest_dip` on it computes them (midpoints
+    ``(a + b) / 2``, three levels), kept by ``h``."""
+    got = _EIGHTHS.get(h)
+    if got is None:
+        points = np.array([0.0, h])
+        for _ in range(3):
+            both = np.empty(2 * points.size - 1)
+            both[0::2], both[1::2] = points, 0.5 * (points[:-1] + points[1:])
+            points = both
+        if len(_EIGHTHS) >= 64:
+            _EIGHTHS.clear()
+        got = _EIGHTHS[h] = points
+    return got
+
+
+def _safe_parts(piece: GuardPiece, rows: np.ndarray, G: np.ndarray, T: np.ndarray,
+                tol: np.ndarray) -> np.ndarray:
+    """``(rows, parts)``: the bounds prove guard ``rows[i]`` above ``-tol[i]`` between the
+    samples ``G[i, j]``, ``G[i, j + 1]`` (at ``T[j]``, ``T[j + 1]``)."""
+    span = np.diff(T)[None, :]
+    lo, hi = G[:, :-1], G[:, 1:]
+    low = np.maximum(0.5 * (lo + hi - piece.slope[rows, None] * span),
+                     np.minimum(lo, hi) - piece.curve[rows, None] * span * span / 8)
+    return low >= -tol[:, None]
+
+
+class _Samples:
+    """The rows from ``a = 0`` of :func:`first_root` at the eighths of ``[0, h]`` (all at
+    once: points where :func:`earliest_dip` on ``[0, h]`` samples, as it computes them,
+    :func:`_eighths`), and which eighths the bounds clear between their two
+    samples."""
+
+    def __init__(self, piece: GuardPiece, rows: np.ndarray, ga: np.ndarray,
+                 g_end: np.ndarray, tol: np.ndarray, h: float, samples: int) -> None:
+        self.piece, self.rows, self.tol, self.h = piece, rows, tol, h
+        self.width = h / samples
+        self.Tc = _eighths(h)
+        G = np.empty((rows.size, 9))
+        G[:, 0], G[:, -1] = ga, g_end
+        G[:, 1:-1] = piece.sampled(rows, 0.0, None, h / 8, _steps(piece.lam, h / 8, 7))
+        self.G = G
+        self.clear = _safe_parts(piece, rows, G, self.Tc, tol)
+        self.whole = self.clear.all(axis=1).tolist()  # cleared on all of [0, h]
+        self.upto: tuple[float, list] | None = None  # ... on [0, end]
+
+    def cleared(self, i: int, end: float) -> bool:
+        """Row ``i``'s eighths up to ``end`` are all cleared (all rows at once, for each
+        ``end``)."""
+        if end >= self.h:
+            return self.whole[i]
+        if self.upto is None or self.upto[0] != end:
+            last = int(np.searchsorted(self.Tc, end)) - 1
+            self.upto = (end, self.clear[:, :last + 1].all(axis=1).tolist())
+        return self.upto[1][i]
+
+    def search(self, i: int, end: float):
+        """Row ``i`` on ``[0, end]``: the bisection's bracket or None (``end = h``: the
+        bisection of each eighth it would reach, in order), or :data:`_BISECT` (``end < h``:
+        the bisection of ``[0, end]`` has points of its own)."""
+        piece, r, G, Tc = self.piece, int(self.rows[i]), self.G[i], self.Tc
+        if end < self.h:  # the eighths up to the end proved clear, or the bisection
+            for q in np.flatnonzero(~self.clear[i]).tolist():
+                if Tc[q] >= end:
+                    break
+                b, gb = (float(Tc[q + 1]), float(G[q + 1])) if Tc[q + 1] <= end else (
+                    end, piece.value(end, r))
+                if not _proved(piece, r, float(Tc[q]), b, float(G[q]), gb,
+                               float(self.tol[i]), self.width):
+                    return _BISECT
+            return None
+        for q in np.flatnonzero(~self.clear[i]).tolist():
+            dip = earliest_dip(lambda tau: piece.value(tau, r), piece, r, float(Tc[q]),
+                               float(Tc[q + 1]), float(G[q]), float(G[q + 1]),
+                               float(self.tol[i]), self.width)
+            if dip is not None:
+                return dip
+        return None
+
+
+_BISECT = object()
+
+
+def _proved(piece: GuardPiece, r: int, a: float, b: float, ga: float, gb: float, tol: float,
+            width: float) -> bool:
+    """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]``: by the bounds, on parts
+    halved down to ``width`` (False as soon as a sample is below ``-tol`` or a part that
+    small is not cleared)."""
+    stack = [(a, b, ga, gb)]
+    while stack:
+        a, b, ga, gb = stack.pop()
+        if gb < -tol:
+            return False
+        if piece.safe(r, a, b, ga, gb, tol):
+            continue
+        if b - a <= width:
+            return False
+        m = 0.5 * (a + b)
+        gm = piece.value(m, r)
+        stack += [(m, b, gm, gb), (a, m, ga, gm)]
+    return True
+
+
+def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarray,
+               g_end: np.ndarray, tol: np.ndarray, h: float, xtol: float,
+               samples: int = 64) -> tuple[float, int] | None:
+    """The earliest root in ``(a, h]`` of the guards ``rows`` of ``piece`` that go below
+    ``-tol`` (time, row), or None: row after row, each from its ``a`` (value ``ga``) to
+    ``h`` (``g_end``) or to the earliest root found so far, the bracket as
+    :func:`earliest_dip` finds it with ``width = h / samples`` (a power of 2, at least
+    8), the root then by :meth:`GuardPiece.root` (or the bracket's start when it is
+    already at or below zero).  The rows from ``a = 0`` are sampled where the bisection
+    samples (:class:`_Samples`): what it finds is the earliest of its points below
+    ``-tol`` (it passes over only what the bounds prove to stay above), so an eighth of
+    the piece, or a part of it, that the bounds clear between its two samples is passed
+    over, the others sampled.  A row after a root is cleared the same way up to it, and
+    bisected only where that fails; a row from ``a > 0`` is bisected.
+
+    >>> p = GuardPiece(np.zeros((2, 0), complex), np.zeros(0, complex), np.zeros(0, complex),
+    ...                np.array([[1.0, -3.0, 0, 0, 0, 0, 0], [1.0, -4.0, 0, 0, 0, 0, 0]]), 1.0)
+    >>> rows, zero = np.arange(2), np.zeros(2)
+    >>> root, r = first_root(p, rows, zero, p(0.0), p(1.0), zero + 1e-12, 1.0, 1e-14)
+    >>> round(root, 12), r
+    (0.25, 1)
+    """
+    width = h / samples
+    fresh = np.flatnonzero(a == 0)
+    where = np.full(rows.size, -1)
+    where[fresh] = np.arange(fresh.size)
+    grid = _Samples(piece, rows[fresh], ga[fresh], g_end[fresh], tol[fresh], h, samples) \
+        if fresh.size else None
+    # the earliest dip so far: its root (None until it is needed: a bracket's end is a
+    # bound on it that clears most later rows as well), row and bracket
+    best: list | None = None
+    starts, at = a.tolist(), where.tolist()
+    for i in range(rows.size):
+        end = h if best is None else best[3] if best[0] is None else best[0]
+        f = at[i]
+        if starts[i] >= end or (f >= 0 and grid.cleared(f, end)):
+            continue
+        if best is not None and best[0] is None:  # searched up to the root itself
+            end = _resolve(piece, best, xtol)
+            if starts[i] >= end or (f >= 0 and grid.cleared(f, end)):
+                continue
+        r = int(rows[i])
+        dip = _BISECT if f < 0 else grid.search(f, end)
+        if dip is _BISECT:
+            gb = float(g_end[i]) if end == h else piece.value(end, r)
+            dip = earliest_dip(lambda tau, r=r: piece.value(tau, r), piece, r, float(a[i]),
+                               end, float(ga[i]), gb, float(tol[i]), width)
+        if dip is None:
+            continue
+        lo, hi, glo, ghi = (float(x) for x in dip)
+        new = [lo if glo <= 0 else None, r, lo, hi, glo, ghi]
+        # (its root is at most hi: before the last one when hi is)
+        if best is None or hi < end or _resolve(piece, new, xtol) < end:
+            best = new
+    if best is None:
+        return None
+    return _resolve(piece, best, xtol), best[1]
+
+
+def _resolve(piece: GuardPiece, best: list, xtol: float) -> float:
+    """The root of ``best = [root or None, row, lo, hi, g(lo), g(hi)]`` (found once)."""
+    if best[0] is None:
+        best[0] = float(piece.root(best[1], best[2], best[3], best[4], best[5], xtol))
+    return best[0]
+
+
 @dataclass(frozen=True)
 class ReducedForm:
     """``held``, ``ramp``, ``core`` index arrays (the core ordered block by block, so each
@@ -209,16 +475,48 @@ class ReducedForm:
                 o[sl] = Wr @ vb + 1j * (Wi @ vb)
         return out
 
-    def start(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray) -> tuple:
+    def modal_inputs(self, *, columns: int = 8) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The core's affine input in modal coordinates as matrices, for :meth:`start`:
+        ``W [A_ch, A_cr, B_c]`` (real and imaginary parts) when there are at most
+        ``columns`` held and ramp states (a few stuck nodes: then no product with ``W``
+        is left a piece but the core's own), else ``W B_c`` only; and which of the two."""
+        full = self.held.size + self.ramp.size <= columns
+        X = np.hstack([self.A_ch, self.A_cr, self.B_c]) if full else self.B_c
+        Mr, Mi = np.empty(X.shape), np.empty(X.shape)
+        for sl, (_, Wr, Wi, _, _) in self.blocks:
+            Mr[sl], Mi[sl] = Wr @ X[sl], Wi @ X[sl]
+        return Mr, Mi, full
+
+    def start(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, *,
+              inputs: tuple | None = None) -> tuple:
         """What a piece from ``z`` needs, once for its propagation and its guards:
         ``(zh, zr, rate, xi0, b0, b1)`` -- the held and ramp states, the ramps' constant
         derivative, and the core in modal coordinates with its affine input ``b0 + tau
-        b1`` (``xi' = lam xi + b0 + tau b1``)."""
+        b1`` (``xi' = lam xi + b0 + tau b1``).  ``inputs``: :meth:`modal_inputs`, when the
+        caller keeps them (then only the held and ramp states' part is taken into modal
+        coordinates)."""
         zh, zr, zc = z[self.held], z[self.ramp], z[self.core]
         rate = self.A_rh @ zh + self.B_r @ nu0  # the ramps' constant derivative
         if not self.core.size:
             none = np.zeros(0, complex)
             return zh, zr, rate, none, none, none
+        if inputs is not None:
+            Mr, Mi, full = inputs
+            if full:  # W [A_ch, A_cr, B_c] kept: only the core's own W z_c
+                x0, x1 = np.concatenate([zh, zr, nu0]), np.concatenate([rate, dnu])
+                k = zh.size
+                xi0, = self._modal((zc,))
+                return (zh, zr, rate, xi0, Mr @ x0 + 1j * (Mi @ x0),
+                        Mr[:, k:] @ x1 + 1j * (Mi[:, k:] @ x1))
+            fh = self.A_ch @ zh + self.A_cr @ zr  # W B_c kept: W times the rest
+            f1 = self.A_cr @ rate
+            if f1.any():
+                xi0, b0, b1 = self._modal((zc, fh, f1))
+            else:  # no ramp feeds the core
+                (xi0, b0), b1 = self._modal((zc, fh)), np.zeros(zc.size, complex)
+            b0 += Mr @ nu0 + 1j * (Mi @ nu0)
+            b1 += Mr @ dnu + 1j * (Mi @ dnu)
+            return zh, zr, rate, xi0, b0, b1
         f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
         f1 = self.A_cr @ rate + self.B_c @ dnu
         # complex products as real ones: a complex matrix-vector product through a
@@ -235,23 +533,24 @@ class ReducedForm:
         out = np.empty_like(z)
         out[self.held] = zh
         out[self.ramp] = zr + tau * rate
-        if self.core.size:
-            got = phis.get(tau) if phis is not None else None
-            if got is None:
-                x = self.lam * tau
-                p1, p2 = phi12(x)
-                got = (np.exp(x), tau * p1, tau * tau * p2)
-                if phis is not None:
-                    if len(phis) >= 16:
-                        phis.clear()
-                    phis[tau] = got
-            e, q1, q2 = got
-            xi = e * xi0 + q1 * b0 + q2 * b1
-            xr, xim = xi.real, xi.imag
-            zc = np.empty(self.core.size)
-            for sl, (_, _, _, Vr, Vi) in self.blocks:
-                zc[sl] = Vr @ xr[sl] - Vi @ xim[sl]
-            out[self.core] = zc
+        if not self.core.size:
+            return out
+        got = phis.get(tau) if phis is not None else None
+        if got is None:
+            x = self.lam * tau
+            p1, p2 = phi12(x)
+            got = (np.exp(x), tau * p1, tau * tau * p2)
+            if phis is not None:
+                if len(phis) >= 16:
+                    phis.clear()
+                phis[tau] = got
+        e, q1, q2 = got
+        xi = e * xi0 + q1 * b0 + q2 * b1
+        xr, xim = xi.real, xi.imag
+        zc = np.empty(self.core.size)
+        for sl, (_, _, _, Vr, Vi) in self.blocks:
+            zc[sl] = Vr @ xr[sl] - Vi @ xim[sl]
+        out[self.core] = zc
         return out
 
     def guard(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, gz: np.ndarray,
@@ -263,31 +562,52 @@ class ReducedForm:
 
     def guard_piece(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, Gz: np.ndarray,
                     Gnu: np.ndarray, h: float, *, memo: bool = False,
-                    start: tuple | None = None) -> GuardPiece:
+                    start: tuple | None = None, columns: tuple | None = None,
+                    lazy: bool = False) -> GuardPiece:
         """The guards ``Gz z(tau) + Gnu nu(tau)`` (one per row) along the piece from ``z``
         over ``tau`` in ``[0, h]``: ``Re(sum_k C_k e^(lam_k tau)) + P(tau)``, set up once (a
         root search then costs one exponential of the fast modes an evaluation, not a
         propagation).  A mode with ``|lam| h >= 1e-3`` is ``(xi0 - alpha) e^(lam tau) +
         alpha + beta tau`` (``beta = -b1/lam``, ``alpha = (beta - b0)/lam``); a slower one
         its Taylor series to ``tau^6``.  ``memo``: ``Gz`` is the mode's own guards (their
-        modal rows ``Gz V`` are kept, step after step); ``start``: as :meth:`propagate`."""
+        modal rows ``Gz V`` are kept, step after step); ``start``: as :meth:`propagate`;
+        ``columns``: ``Gz``'s held and ramp columns, when the caller keeps them; ``lazy``:
+        the constant terms (which no bound needs) left to :meth:`GuardPiece.complete` of
+        the rows the caller then looks at."""
         zh, zr, rate, xi0, b0, b1 = self.start(z, nu0, dnu) if start is None else start
         poly = np.zeros((Gz.shape[0], 7))
-        # the held and ramp states' part, as products of the whole rows (no column copies)
-        at, slope = np.zeros(z.size), np.zeros(z.size)
-        at[self.held], at[self.ramp], slope[self.ramp] = zh, zr, rate
-        poly[:, 0] = Gz @ at + Gnu @ nu0
-        poly[:, 1] = Gz @ slope + Gnu @ dnu
+        at = None
+        if columns is not None:  # the held and ramp states' part from their columns
+            Gh, Gr = columns
+            if not lazy:
+                poly[:, 0] = Gh @ zh + Gr @ zr + Gnu @ nu0
+            poly[:, 1] = Gr @ rate + Gnu @ dnu
+        else:  # ... as products of the whole rows (no column copies)
+            at, slope = np.zeros(z.size), np.zeros(z.size)
+            at[self.held], at[self.ramp], slope[self.ramp] = zh, zr, rate
+            if not lazy:
+                poly[:, 0] = Gz @ at + Gnu @ nu0
+            poly[:, 1] = Gz @ slope + Gnu @ dnu
+
+        def constant(rows, alpha=None, cr=None, ci=None):  # the rows' deferred constant terms
+            part = (columns[0][rows] @ zh + columns[1][rows] @ zr if at is None else
+                    Gz[rows] @ at) + Gnu[rows] @ nu0
+            return part if alpha is None else part + cr[rows] @ alpha.real - ci[rows] @ \
+                alpha.imag
         lam = self.lam
         fast = np.abs(lam) * h >= 1e-3
         if not self.core.size:
             none = np.zeros(0, complex)
-            return GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
+            piece = GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
+            if lazy:
+                piece.pending = constant
+            return piece
         absc, cr, ci, sr, si = self._modal_rows(Gz, fast, memo)
         lf = lam[fast]
         beta = -b1[fast] / lf
         alpha = (beta - b0[fast]) / lf
-        poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
+        if not lazy:
+            poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
         poly[:, 1] += cr @ beta.real - ci @ beta.imag
         if sr.shape[1]:
             ls = lam[~fast]
@@ -298,7 +618,10 @@ class ReducedForm:
                 series.append(ls * series[-1] / k)
             S = np.array(series).T
             poly += sr @ S.real - si @ S.imag
-        return GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
+        piece = GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
+        if lazy:
+            piece.pending = lambda rows: constant(rows, alpha, cr, ci)
+        return piece
 
     def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool):
         """``Gz[:, core] @ V`` split at ``fast``: the fast columns' moduli, real and
