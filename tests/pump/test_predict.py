@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from ve_circuits.pump.predict import (
+    RodLadder,
     bar_rods,
     example_well,
+    fastest_rod_period,
     hand_estimate,
     polished_rod_position,
     predict_card,
@@ -351,6 +353,8 @@ def test_cli_predict_prints_loads_beside_the_hand_estimate(tmp_path, cli):
     assert "rod-wave term within its checked range" in out
     assert "polished-rod power 4.96 hp" in out and "to the pump 4.23 hp" in out
     assert "= 94.6 in)" in out and "N/No 0.105" in out and "OUTSIDE their range" in out
+    # 9.375 s / 1000 steps; 20 segments of 200 ft at 16,300 ft/s: the fastest mode ~37 ms
+    assert "grid: 1000 steps per stroke (9.38 ms each)" in out and "does not resolve" not in out
     assert png.stat().st_size > 10_000
     again = cli("predict", "--steps", "1000", "--plot", str(png))
     assert again.returncode == 2 and "--force" in again.stderr
@@ -507,3 +511,24 @@ def test_rod_ladder_is_the_rod_string_generators_lumping():
     # the total is the string's mass with couplings: sum of w L / g
     total = (1200 * 2.904 + 1400 * 2.224 + 1900 * 1.634) * LBF / 9.80665
     assert lad.masses.sum() + lad.top_mass == pytest.approx(total, rel=1e-12)
+
+
+def test_the_fastest_rod_mode_of_a_two_mass_ladder_is_the_hand_eigenvalue():
+    # masses m1, m2 under springs k1 (polished rod - node 1) and k2 (node 1 - node 2):
+    # omega^2 are the eigenvalues of M^-1 K, K = [[k1 + k2, -k2], [-k2, k2]]
+    m1, m2, k1, k2 = 3.0, 2.0, 500.0, 700.0
+    a, b, c = k1 + k2, -k2, k2
+    tr, det = a / m1 + c / m2, (a * c - b * b) / (m1 * m2)
+    fastest = (tr + math.sqrt(tr * tr - 4 * det)) / 2
+    lad = RodLadder(np.array([m1, m2]), np.array([k1, k2]), np.zeros(2), 1.0, 0.0)
+    assert fastest_rod_period(lad) == pytest.approx(2 * math.pi / math.sqrt(fastest), rel=1e-12)
+
+
+def test_a_coarse_grid_for_many_segments_is_flagged(cli):
+    # 30 segments of 133 ft: a uniform chain's fastest mode is about 2 c / h = 2 * 16,300
+    # ft/s / 133 ft ~ 245 rad/s, a period near 25.7 ms, under one 31.2 ms step of 300
+    run = cli("predict", "--segments", "30", "--steps", "300")
+    assert run.returncode == 0, run.stderr
+    line = next(x for x in run.stdout.splitlines() if x.strip().startswith("grid:"))
+    period = float(line.split("period of ")[1].split(" ms")[0])
+    assert 22.0 < period < 28.0 and "the grid does not resolve it" in line

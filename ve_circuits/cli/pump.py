@@ -205,6 +205,20 @@ def _print_hand(well, card, h) -> None:
           + f"), max pump load {card.pump_load.max() / LBF:.0f} lbf")
 
 
+def _print_grid(well, steps: int) -> None:
+    """The grid the polished-rod motion is sampled on, beside the rods' fastest mode."""
+    from ve_circuits.pump.predict import fastest_rod_period, rod_ladder
+
+    step = well.period / steps
+    fastest = fastest_rod_period(rod_ladder(well.rods, damping=0.0))
+    print(f"  grid: {steps} steps per stroke ({step * 1e3:.3g} ms each), the polished-rod "
+          f"motion linear between them; the rods' fastest mode has a period of "
+          f"{fastest * 1e3:.3g} ms ({fastest / step:.2g} steps)"
+          + ("" if fastest >= 2 * step else ": the grid does not resolve it (under 2 steps "
+             "a period), the sampled motion's velocity steps kick it -- compare the card with "
+             "--steps doubled"))
+
+
 def _print_energy(card) -> None:
     from ve_circuits.pump.predict import HP, card_energy
     from ve_circuits.units import IN, LBF
@@ -256,6 +270,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     print(f"  periodic steady state after {card.periods} strokes, "
           f"{len(card.response.events)} valve/void switches per stroke")
     print(f"  engine: {card.engine}")
+    _print_grid(well, args.steps)
     if h is None:
         print(f"  peak polished-rod load {card.surface_load.max() / LBF:.0f} lbf, min "
               f"{card.surface_load.min() / LBF:.0f} lbf, plunger stroke "

@@ -78,6 +78,7 @@ __all__ = [
     "card_energy",
     "check_predicted",
     "example_well",
+    "fastest_rod_period",
     "hand_estimate",
     "plot_cards",
     "polished_rod_motion",
@@ -178,6 +179,28 @@ class RodLadder:
     damping: np.ndarray
     top_mass: float
     top_damping: float
+
+
+def fastest_rod_period(ladder: RodLadder) -> float:
+    """Period [s] of the fastest undamped mode of the rod ladder, the polished rod held.
+
+    The sampled polished-rod motion is linear between grid samples, so its velocity steps
+    at every sample; a grid step that is not short against this period kicks that mode
+    at every step (a card with many rod segments on a coarse grid).
+
+    >>> lad = RodLadder(np.array([2.0]), np.array([800.0]), np.zeros(1), 1.0, 0.0)
+    >>> round(fastest_rod_period(lad), 12) == round(2 * math.pi * math.sqrt(2.0 / 800.0), 12)
+    True
+    """
+    from scipy.linalg import eigvalsh_tridiagonal
+
+    m, k = ladder.masses, ladder.springs
+    below = np.append(k[1:], 0.0)  # the spring under each node (none under the pump)
+    scale = 1.0 / np.sqrt(m)
+    diag = (k + below) * scale * scale
+    off = -k[1:] * scale[:-1] * scale[1:]
+    top = eigvalsh_tridiagonal(diag, off, select="i", select_range=(m.size - 1, m.size - 1))
+    return 2 * math.pi / math.sqrt(float(top[0]))
 
 
 def bar_rods(*, length: float, diameter: float, segments: int, modulus: float = STEEL_E,
