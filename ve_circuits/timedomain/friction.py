@@ -48,6 +48,7 @@ which the exponential handles exactly).
 from __future__ import annotations
 
 import itertools
+import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 
@@ -933,8 +934,6 @@ class _Run:
                 Gz = self.modes(phases).Gz
                 cols = (np.ascontiguousarray(Gz[:, red.held]),
                         np.ascontiguousarray(Gz[:, red.ramp]))
-            import weakref  # (here: the module's imports untouched)
-
             got = (weakref.ref(red), inputs, cols)  # (not keeping a dropped form alive)
             self.inputs.put(phases, got, inputs[0].nbytes + inputs[1].nbytes + (
                 0 if cols is None else cols[0].nbytes + cols[1].nbytes))
