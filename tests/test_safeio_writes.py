@@ -400,9 +400,13 @@ SIGNALLED = ["rodstring -o", "simulate --plot", "master-curve --out", "bode --cs
 def test_a_signal_mid_write_leaves_no_temporary_file(tmp_path, net, signum, name):
     index = IDS.index(name)
     out = tmp_path / ("out.png" if WRITERS[index][2] else "out.net")
+    # the signal as a terminal delivers it: a suite run under nohup (or from a background
+    # job) passes SIGHUP ignored to its children, and the command line rightly keeps an
+    # ignored signal ignored
     child = subprocess.Popen([sys.executable, "-c", _SLOW_FSYNC,
                               *argv(WRITERS[index][1], out, net)],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV)
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV,
+                             preexec_fn=lambda: signal.signal(signum, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while child.poll() is None and time.monotonic() < deadline:
         if [p for p in tmp_path.iterdir() if p.name.endswith(".part")]:
@@ -516,3 +520,24 @@ def test_the_folder_writers_refuse_a_file_or_a_read_only_folder_before_any_work(
     done = cli([*command, str(locked)], modes_hold=True)
     refused(done, str(locked))
     assert done.stdout == "" and list(locked.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_an_ignored_sighup_stays_ignored_and_the_write_finishes(tmp_path, net):
+    # under nohup SIGHUP arrives ignored: the command line must not turn it into an exit
+    index = IDS.index("rodstring -o")
+    out = tmp_path / "out.net"
+    child = subprocess.Popen([sys.executable, "-c", _SLOW_FSYNC,
+                              *argv(WRITERS[index][1], out, net)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV,
+                             preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_IGN))
+    deadline = time.monotonic() + 120
+    while child.poll() is None and time.monotonic() < deadline:
+        if [p for p in tmp_path.iterdir() if p.name.endswith(".part")]:
+            break
+        time.sleep(0.01)
+    assert child.poll() is None, "the child ended before the write"
+    child.send_signal(signal.SIGHUP)
+    _, err = child.communicate(timeout=60)
+    assert child.returncode == 0, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.net", "rc.net"]
