@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from ve_circuits.timedomain.reducedmodes import GuardPiece, earliest_dip
+from ve_circuits.timedomain.guardsearch import GuardPiece, earliest_dip
 
 
 def _cosine_piece(omega: float, tau0: float, level: float, h: float) -> GuardPiece:
@@ -226,7 +226,7 @@ def test_property_all_rows_at_once_find_what_the_row_by_row_bisection_finds():
     from hypothesis import given, settings
     from hypothesis import strategies as st
 
-    from ve_circuits.timedomain.reducedmodes import first_root
+    from ve_circuits.timedomain.guardsearch import first_root
 
     @settings(max_examples=60, deadline=None)
     @given(st.integers(0, 2**32 - 1), st.integers(1, 7), st.floats(0.002, 0.02))
@@ -273,7 +273,7 @@ def test_property_the_search_finds_a_dip_and_back_inside_a_step_on_the_propagate
     from hypothesis import strategies as st
     from scipy.optimize import brentq
 
-    from ve_circuits.timedomain.reducedmodes import first_root
+    from ve_circuits.timedomain.guardsearch import first_root
 
     A, B, form = _small_form()
     h = 0.01  # ~1/2 period of the 300 rad/s mode, ~1.4 of the 900 rad/s one

@@ -714,10 +714,10 @@ class _Run:
         cannot rule a dip out over the whole piece searched down to ``h / _DIP_SAMPLES``
         (a guard just at zero from where it is positive, ``_PROBES``), the instant by
         Newton's method on the closed form, bracketed
-        (:func:`~ve_circuits.timedomain.reducedmodes.first_root`: the bracket the row by
-        row bisection, :func:`~ve_circuits.timedomain.reducedmodes.earliest_dip`, finds).
+        (:func:`~ve_circuits.timedomain.guardsearch.first_root`: the bracket the row by
+        row bisection, :func:`~ve_circuits.timedomain.guardsearch.earliest_dip`, finds).
         ``columns``: the guards' held and ramp columns, when kept (:meth:`_start`)."""
-        from ve_circuits.timedomain.reducedmodes import first_root
+        from ve_circuits.timedomain.guardsearch import first_root
 
         mode = self.modes(phases)
         kept = len(red.memo)

@@ -1,0 +1,422 @@
+"""Guards along a piece of a large mode in closed form, bounded, and their first root.
+
+Along a piece of a mode of :mod:`ve_circuits.timedomain.friction` every guard is
+``g_r(tau) = Re(sum_k c[r, k] d[k] e^(lam_k tau)) + P_r(tau)`` (the modal form of
+:mod:`ve_circuits.timedomain.reducedmodes`: its fast modes' exponentials and a
+polynomial of the slow ones and of the held and ramp states).  :class:`GuardPiece`
+holds that form with bounds on ``|g'|`` and ``|g''|`` over the whole piece, so a
+guard that dips below zero and back inside one grid step is found or ruled out
+(:func:`earliest_dip`, row by row; :func:`first_root`, all candidate rows at once, at
+the same sample points), and the instant is located by Newton's method on the closed
+form, kept inside the bracket.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["GuardPiece", "earliest_dip", "first_root"]
+
+
+class GuardPiece:
+    """Guards along a piece, ``g_r(tau) = Re(sum_k c[r, k] d[k] e^(lam_k tau)) + P_r(tau)``
+    on ``[0, h]`` (``P_r`` of degree 6, ascending coefficients ``poly[r]``), with bounds on
+    ``|g_r'|`` (``slope``) and ``|g_r''|`` (``curve``) over the whole piece: a guard that
+    is not below ``-tol`` at two instants ``a < b`` stays above ``-tol`` between them
+    when ``(g(a) + g(b) - slope (b - a)) / 2`` or ``min(g(a), g(b)) - curve (b - a)^2 / 8``
+    is (a dip inside a grid step is ruled out, or found: :func:`earliest_dip`).
+    ``absc``, ``parts``: ``|c|`` and ``(c.real, c.imag)`` when the caller keeps them (then
+    ``c`` may be None).
+
+    >>> p = GuardPiece(np.array([[1.0 + 0j]]), np.ones(1, complex), np.array([-1.0 + 0j]),
+    ...                np.zeros((1, 7)), 1.0)
+    >>> bool(p(0.5)[0] == np.exp(-0.5)), float(p.slope[0]), float(p.curve[0])
+    (True, 1.0, 1.0)
+    """
+
+    def __init__(self, c: np.ndarray | None, d: np.ndarray, lam: np.ndarray, poly: np.ndarray,
+                 h: float, absc: np.ndarray | None = None,
+                 parts: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        self.d, self.lam, self.poly, self.h = d, lam, poly, h
+        # complex products as real ones (threaded BLAS on a shared machine: ~100x slower)
+        self.cr, self.ci = (np.ascontiguousarray(c.real), np.ascontiguousarray(c.imag)) \
+            if parts is None else parts
+        absc = np.abs(c) if absc is None else absc
+        # |e^(lam tau)| <= grow on [0, h] for every mode (one bound for all: its fastest
+        # growth, none in a stable system)
+        grow = float(np.exp(max(float(lam.real.max(initial=0.0)), 0.0) * h))
+        alam = np.abs(lam)
+        amp = np.abs(d) * alam * grow
+        # |g'| and |g''| bounds of every row at once: the modes' (|c| times the amplitudes
+        # of the first and second derivatives) and the polynomial's (|p_k| times
+        # k h^(k-1) and k (k-1) h^(k-2))
+        # (matrix-vector products: a two-column product is ~2x slower in OpenBLAS here)
+        ap, (w1, w2) = np.abs(poly), _poly_weights(h)
+        self.slope, self.curve = ap @ w1, ap @ w2
+        if lam.size:
+            self.slope += absc @ amp
+            self.curve += absc @ (amp * alam)
+        self._at: dict[float, np.ndarray] = {}  # the exponentials by tau
+        self._rows: dict[int, tuple] = {}  # a row's polynomial and bounds as floats
+        self.pending = None  # a lazy piece's constant terms, by rows (complete)
+
+    def complete(self, rows: np.ndarray) -> None:
+        """Add the constant terms of ``rows`` a lazy piece left out
+        (:meth:`ReducedForm.guard_piece`); only those rows are then evaluated."""
+        if self.pending is not None:
+            self.poly[rows, 0] += self.pending(rows)
+            self.pending = None
+
+    def _exps(self, tau: float) -> np.ndarray:
+        # the guards of one piece are sampled at the same instants (the probes, the
+        # bisection's dyadic points): each instant's exponentials made once, as floats
+        # (real and imaginary parts interleaved: a view of the complex numbers)
+        got = self._at.get(tau)
+        if got is None:
+            if len(self._at) >= 256:
+                self._at.clear()
+            got = self._at[tau] = (self.d * np.exp(self.lam * tau)).view(np.float64)
+        return got
+
+    def __call__(self, tau: float, rows=slice(None)) -> np.ndarray:
+        """The guards of ``rows`` at ``tau``."""
+        if self.lam.size:
+            v = self._exps(tau)
+            out = self.cr[rows] @ v[0::2] - self.ci[rows] @ v[1::2]
+        else:
+            out = 0.0
+        p = self.poly[rows]
+        acc = p[..., 6]
+        for k in range(5, -1, -1):
+            acc = acc * tau + p[..., k]
+        return out + acc
+
+    def _row(self, r: int) -> tuple:
+        """Row ``r``'s polynomial and bounds as floats, and its ``c`` as ``(Re, -Im)``
+        interleaved (one dot product with :meth:`_exps` is its modes' part)."""
+        got = self._rows.get(r)
+        if got is None:
+            c = np.empty(2 * self.lam.size)
+            c[0::2], c[1::2] = self.cr[r], -self.ci[r]
+            got = self._rows[r] = (self.poly[r].tolist(), float(self.slope[r]),
+                                   float(self.curve[r]), c)
+        return got
+
+    def value(self, tau: float, r: int) -> float:
+        """Guard ``r`` at ``tau``, as a float (``float(self(tau, r))`` to rounding)."""
+        p, _, _, c = self._row(r)
+        acc = p[6]
+        for k in range(5, -1, -1):
+            acc = acc * tau + p[k]
+        if not self.lam.size:
+            return acc
+        return float(c @ self._exps(tau)) + acc
+
+    def value_slope(self, tau: float, r: int) -> tuple[float, float]:
+        """Guard ``r`` and its derivative at ``tau`` (exact: ``Re(sum c d lam e^(lam tau))
+        + P'(tau)``)."""
+        p, _, _, c = self._row(r)
+        acc, der = p[6], 0.0
+        for k in range(5, -1, -1):
+            der = der * tau + acc
+            acc = acc * tau + p[k]
+        if not self.lam.size:
+            return acc, der
+        v = self.d * np.exp(self.lam * tau)
+        both = np.empty((2, 2 * v.size))
+        both[0], both[1] = v.view(np.float64), (self.lam * v).view(np.float64)
+        g, dg = both @ c
+        return float(g) + acc, float(dg) + der
+
+    def root(self, r: int, lo: float, hi: float, glo: float, ghi: float,
+             xtol: float) -> float:
+        """The root of guard ``r`` in ``[lo, hi]`` (``glo > 0 > ghi``) to ``xtol``: Newton's
+        method on the closed form and its exact derivative, kept inside the bracket (a
+        step that leaves it, or does not halve the last but one, is a bisection).
+
+        >>> p = GuardPiece(np.zeros((1, 0), complex), np.zeros(0, complex),
+        ...                np.zeros(0, complex), np.array([[2.0, 0, -1, 0, 0, 0, 0]]), 2.0)
+        >>> bool(abs(p.root(0, 1.0, 2.0, 1.0, -2.0, 1e-14) - 2 ** 0.5) < 1e-14)  # 2 - tau^2
+        True
+        """
+        x = lo + (hi - lo) * glo / (glo - ghi)  # false position: near a straight crossing
+        last = older = hi - lo
+        for _ in range(200):
+            g, dg = self.value_slope(x, r)
+            if g > 0:
+                lo = x
+            elif g < 0:
+                hi = x
+            else:
+                return x
+            step = g / dg if dg != 0 else np.inf
+            new = x - step
+            if not lo < new < hi or abs(step) > 0.5 * older:
+                new = 0.5 * (lo + hi)
+                step = x - new
+            older, last = last, abs(step)
+            if abs(step) <= 0.25 * xtol or hi - lo <= xtol:
+                return new
+            x = new
+        return 0.5 * (lo + hi)
+
+    def sampled(self, rows: np.ndarray, start: float, shift: tuple | None, w: float,
+                steps: tuple) -> np.ndarray:
+        """Guards ``rows`` at ``tau = start + j w``, ``j = 1..count``, ``(rows.size,
+        count)``: ``shift`` the real and imaginary parts of ``e^(lam start)`` (None: 1),
+        ``steps`` those of ``e^(lam j w)`` by row (:func:`_steps`)."""
+        sr, si = steps
+        taus = start + w * np.arange(1.0, sr.shape[0] + 1)
+        p = self.poly[rows]
+        out = p[:, 6:7] * taus  # the polynomial by Horner, every instant at once
+        for k in range(5, 0, -1):
+            out += p[:, k:k + 1]
+            out *= taus
+        out += p[:, :1]
+        if self.lam.size:
+            dr, di = self.d.real, self.d.imag
+            if shift is not None:
+                dr, di = dr * shift[0] - di * shift[1], dr * shift[1] + di * shift[0]
+            cr, ci = self.cr[rows], self.ci[rows]
+            # c d e^(lam start) by row, times the steps (real arithmetic: a complex product
+            # broadcast over rows is ~20x slower in numpy)
+            out += (cr * dr - ci * di) @ sr.T
+            out -= (cr * di + ci * dr) @ si.T
+        return out
+
+    def safe(self, r: int, a: float, b: float, ga: float, gb: float, tol: float) -> bool:
+        """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]`` by the bounds."""
+        _, slope, curve, _ = self._row(r)
+        w = b - a
+        low = max(0.5 * (ga + gb - slope * w), min(ga, gb) - curve * w * w / 8)
+        return low >= -tol
+
+
+_WEIGHTS: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _poly_weights(h: float) -> tuple[np.ndarray, np.ndarray]:
+    """``k h^(k-1)`` and ``k (k-1) h^(k-2)``, k = 0..6 (a degree-6 polynomial's bounds on
+    ``[0, h]`` of its first and second derivatives, by ``|p_k|``), kept by ``h``."""
+    got = _WEIGHTS.get(h)
+    if got is None:
+        if len(_WEIGHTS) >= 64:
+            _WEIGHTS.clear()
+        k = np.arange(7.0)
+        w1, w2 = np.zeros(7), np.zeros(7)
+        w1[1:] = k[1:] * h ** (k[1:] - 1)
+        w2[2:] = k[2:] * (k[2:] - 1) * h ** (k[2:] - 2)
+        got = _WEIGHTS[h] = (w1, w2)
+    return got
+
+
+def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb: float,
+                 tol: float, width: float) -> tuple[float, float, float, float] | None:
+    """The first bracket ``(a', b', g(a'), g(b'))`` inside ``[a, b]`` where guard ``r``
+    (the function ``g``) goes below ``-tol`` (``g(a') >= -tol > g(b')``, ``b' - a' <=
+    width``), or None when the bounds of ``piece`` rule it out on every part, or it is
+    not below ``-tol`` at any sample ``width`` apart (a graze shallower than the bound).
+
+    >>> p = GuardPiece(np.zeros((1, 0), complex), np.zeros(0, complex), np.zeros(0, complex),
+    ...                np.array([[1.0, -4.0, 4.0, 0, 0, 0, 0]]), 1.0)  # (1 - 2 tau)^2 - tiny
+    >>> g = lambda tau: float(p(tau)[0]) - 1e-6
+    >>> earliest_dip(g, p, 0, 0.0, 1.0, g(0.0), g(1.0), 1e-9, 1e-3)[:2]
+    (0.4990234375, 0.5)
+    """
+    stack = [(a, b, ga, gb)]
+    while stack:
+        a, b, ga, gb = stack.pop()
+        if gb < -tol and b - a <= width:
+            return a, b, ga, gb
+        if gb >= -tol and (b - a <= width or piece.safe(r, a, b, ga, gb, tol)):
+            continue
+        m = 0.5 * (a + b)
+        gm = g(m)
+        stack.append((m, b, gm, gb))  # the right half after the left (a stack: left first)
+        if gm < -tol:
+            stack = [(a, m, ga, gm)]  # a dip in the left half: nothing right of it counts
+        else:
+            stack.append((a, m, ga, gm))
+    return None
+
+
+def _steps(lam: np.ndarray, w: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """``e^(lam j w)``, ``j = 1..count``, as rows (one exponential, then products): its
+    real and imaginary parts, each contiguous."""
+    out = np.empty((count, lam.size), complex)
+    out[0] = np.exp(lam * w)
+    for j in range(1, count):
+        np.multiply(out[j - 1], out[0], out=out[j])
+    return out.real.copy(), out.imag.copy()
+
+
+_EIGHTHS: dict[float, np.ndarray] = {}
+
+
+def _eighths(h: float) -> np.ndarray:
+    """``[0, h]``'s eighths as :func:`earliest_dip` on it computes them (midpoints
+    ``(a + b) / 2``, three levels), kept by ``h``."""
+    got = _EIGHTHS.get(h)
+    if got is None:
+        points = np.array([0.0, h])
+        for _ in range(3):
+            both = np.empty(2 * points.size - 1)
+            both[0::2], both[1::2] = points, 0.5 * (points[:-1] + points[1:])
+            points = both
+        if len(_EIGHTHS) >= 64:
+            _EIGHTHS.clear()
+        got = _EIGHTHS[h] = points
+    return got
+
+
+def _safe_parts(piece: GuardPiece, rows: np.ndarray, G: np.ndarray, T: np.ndarray,
+                tol: np.ndarray) -> np.ndarray:
+    """``(rows, parts)``: the bounds prove guard ``rows[i]`` above ``-tol[i]`` between the
+    samples ``G[i, j]``, ``G[i, j + 1]`` (at ``T[j]``, ``T[j + 1]``)."""
+    span = np.diff(T)[None, :]
+    lo, hi = G[:, :-1], G[:, 1:]
+    low = np.maximum(0.5 * (lo + hi - piece.slope[rows, None] * span),
+                     np.minimum(lo, hi) - piece.curve[rows, None] * span * span / 8)
+    return low >= -tol[:, None]
+
+
+class _Samples:
+    """The rows from ``a = 0`` of :func:`first_root` at the eighths of ``[0, h]`` (all at
+    once: points where :func:`earliest_dip` on ``[0, h]`` samples, as it computes them,
+    :func:`_eighths`), and which eighths the bounds clear between their two
+    samples."""
+
+    def __init__(self, piece: GuardPiece, rows: np.ndarray, ga: np.ndarray,
+                 g_end: np.ndarray, tol: np.ndarray, h: float, samples: int) -> None:
+        self.piece, self.rows, self.tol, self.h = piece, rows, tol, h
+        self.width = h / samples
+        self.Tc = _eighths(h)
+        G = np.empty((rows.size, 9))
+        G[:, 0], G[:, -1] = ga, g_end
+        G[:, 1:-1] = piece.sampled(rows, 0.0, None, h / 8, _steps(piece.lam, h / 8, 7))
+        self.G = G
+        self.clear = _safe_parts(piece, rows, G, self.Tc, tol)
+        self.whole = self.clear.all(axis=1).tolist()  # cleared on all of [0, h]
+        self.upto: tuple[float, list] | None = None  # ... on [0, end]
+
+    def cleared(self, i: int, end: float) -> bool:
+        """Row ``i``'s eighths up to ``end`` are all cleared (all rows at once, for each
+        ``end``)."""
+        if end >= self.h:
+            return self.whole[i]
+        if self.upto is None or self.upto[0] != end:
+            last = int(np.searchsorted(self.Tc, end)) - 1
+            self.upto = (end, self.clear[:, :last + 1].all(axis=1).tolist())
+        return self.upto[1][i]
+
+    def search(self, i: int, end: float):
+        """Row ``i`` on ``[0, end]``: the bisection's bracket or None (``end = h``: the
+        bisection of each eighth it would reach, in order), or :data:`_BISECT` (``end < h``:
+        the bisection of ``[0, end]`` has points of its own)."""
+        piece, r, G, Tc = self.piece, int(self.rows[i]), self.G[i], self.Tc
+        if end < self.h:  # the eighths up to the end proved clear, or the bisection
+            for q in np.flatnonzero(~self.clear[i]).tolist():
+                if Tc[q] >= end:
+                    break
+                b, gb = (float(Tc[q + 1]), float(G[q + 1])) if Tc[q + 1] <= end else (
+                    end, piece.value(end, r))
+                if not _proved(piece, r, float(Tc[q]), b, float(G[q]), gb,
+                               float(self.tol[i]), self.width):
+                    return _BISECT
+            return None
+        for q in np.flatnonzero(~self.clear[i]).tolist():
+            dip = earliest_dip(lambda tau: piece.value(tau, r), piece, r, float(Tc[q]),
+                               float(Tc[q + 1]), float(G[q]), float(G[q + 1]),
+                               float(self.tol[i]), self.width)
+            if dip is not None:
+                return dip
+        return None
+
+
+_BISECT = object()
+
+
+def _proved(piece: GuardPiece, r: int, a: float, b: float, ga: float, gb: float, tol: float,
+            width: float) -> bool:
+    """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]``: by the bounds, on parts
+    halved down to ``width`` (False as soon as a sample is below ``-tol`` or a part that
+    small is not cleared)."""
+    stack = [(a, b, ga, gb)]
+    while stack:
+        a, b, ga, gb = stack.pop()
+        if gb < -tol:
+            return False
+        if piece.safe(r, a, b, ga, gb, tol):
+            continue
+        if b - a <= width:
+            return False
+        m = 0.5 * (a + b)
+        gm = piece.value(m, r)
+        stack += [(m, b, gm, gb), (a, m, ga, gm)]
+    return True
+
+
+def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarray,
+               g_end: np.ndarray, tol: np.ndarray, h: float, xtol: float,
+               samples: int = 64) -> tuple[float, int] | None:
+    """The earliest root in ``(a, h]`` of the guards ``rows`` of ``piece`` that go below
+    ``-tol`` (time, row), or None: row after row, each from its ``a`` (value ``ga``) to
+    ``h`` (``g_end``) or to the earliest root found so far, the bracket as
+    :func:`earliest_dip` finds it with ``width = h / samples`` (a power of 2, at least
+    8), the root then by :meth:`GuardPiece.root` (or the bracket's start when it is
+    already at or below zero).  The rows from ``a = 0`` are sampled where the bisection
+    samples (:class:`_Samples`): what it finds is the earliest of its points below
+    ``-tol`` (it passes over only what the bounds prove to stay above), so an eighth of
+    the piece, or a part of it, that the bounds clear between its two samples is passed
+    over, the others sampled.  A row after a root is cleared the same way up to it, and
+    bisected only where that fails; a row from ``a > 0`` is bisected.
+
+    >>> p = GuardPiece(np.zeros((2, 0), complex), np.zeros(0, complex), np.zeros(0, complex),
+    ...                np.array([[1.0, -3.0, 0, 0, 0, 0, 0], [1.0, -4.0, 0, 0, 0, 0, 0]]), 1.0)
+    >>> rows, zero = np.arange(2), np.zeros(2)
+    >>> root, r = first_root(p, rows, zero, p(0.0), p(1.0), zero + 1e-12, 1.0, 1e-14)
+    >>> round(root, 12), r
+    (0.25, 1)
+    """
+    width = h / samples
+    fresh = np.flatnonzero(a == 0)
+    where = np.full(rows.size, -1)
+    where[fresh] = np.arange(fresh.size)
+    grid = _Samples(piece, rows[fresh], ga[fresh], g_end[fresh], tol[fresh], h, samples) \
+        if fresh.size else None
+    # the earliest dip so far: its root (None until it is needed: a bracket's end is a
+    # bound on it that clears most later rows as well), row and bracket
+    best: list | None = None
+    starts, at = a.tolist(), where.tolist()
+    for i in range(rows.size):
+        end = h if best is None else best[3] if best[0] is None else best[0]
+        f = at[i]
+        if starts[i] >= end or (f >= 0 and grid.cleared(f, end)):
+            continue
+        if best is not None and best[0] is None:  # searched up to the root itself
+            end = _resolve(piece, best, xtol)
+            if starts[i] >= end or (f >= 0 and grid.cleared(f, end)):
+                continue
+        r = int(rows[i])
+        dip = _BISECT if f < 0 else grid.search(f, end)
+        if dip is _BISECT:
+            gb = float(g_end[i]) if end == h else piece.value(end, r)
+            dip = earliest_dip(lambda tau, r=r: piece.value(tau, r), piece, r, float(a[i]),
+                               end, float(ga[i]), gb, float(tol[i]), width)
+        if dip is None:
+            continue
+        lo, hi, glo, ghi = (float(x) for x in dip)
+        new = [lo if glo <= 0 else None, r, lo, hi, glo, ghi]
+        # (its root is at most hi: before the last one when hi is)
+        if best is None or hi < end or _resolve(piece, new, xtol) < end:
+            best = new
+    if best is None:
+        return None
+    return _resolve(piece, best, xtol), best[1]
+
+
+def _resolve(piece: GuardPiece, best: list, xtol: float) -> float:
+    """The root of ``best = [root or None, row, lo, hi, g(lo), g(hi)]`` (found once)."""
+    if best[0] is None:
+        best[0] = float(piece.root(best[1], best[2], best[3], best[4], best[5], xtol))
+    return best[0]
