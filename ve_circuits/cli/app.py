@@ -3,7 +3,8 @@
 Exit status: 0 success, 1 a negative verdict (``compare``: not equivalent) or an
 unexpected failure, 2 bad input or bad arguments (``FILE:LINE: error: ...`` on
 stderr, never a traceback).  Set ``VE_CIRCUITS_DEBUG=1`` to see tracebacks of
-unexpected failures.
+unexpected failures.  A command runs its linear algebra on one BLAS thread unless the
+environment asks for more (:func:`one_blas_thread`).
 """
 
 from __future__ import annotations
@@ -84,6 +85,37 @@ def split_outputs(text: str) -> list[str]:
     return [p.strip() for p in pieces if p.strip()] or [text]
 
 
+#: The variables by which the BLAS libraries numpy and scipy load (OpenBLAS, MKL, BLIS,
+#: an OpenMP build) are told how many threads to use.
+THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS",
+                    "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
+
+
+def one_blas_thread(environ: dict | None = None) -> bool:
+    """One BLAS thread for this process (and its children) unless the environment already
+    names a thread count: sets OpenBLAS's, MKL's and BLIS's variables to 1 when none of
+    :data:`THREAD_VARIABLES` is set and numpy is not loaded yet (after that a variable
+    changes nothing).  Returns whether it set them.
+
+    The commands' linear algebra is many small products and factorizations (a rod
+    string's blocks, a step's exponentials): a second thread cannot speed those up, and
+    threads that wait by spinning contend with every other busy process (``predict
+    --segments 100`` on a loaded 2-core machine: 9.9-12.5 s threaded, 1.2-1.3 s on one
+    thread, benchmarks/threads.py).  A large dense problem on an idle many-core machine
+    may gain from threads: set ``OPENBLAS_NUM_THREADS=N`` (docs/errors.md).
+
+    >>> env = {"OMP_NUM_THREADS": "4"}
+    >>> one_blas_thread(env), env
+    (False, {'OMP_NUM_THREADS': '4'})
+    """
+    environ = os.environ if environ is None else environ
+    if "numpy" in sys.modules or any(name in environ for name in THREAD_VARIABLES):
+        return False
+    for name in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS"):
+        environ[name] = "1"
+    return True
+
+
 def _terminated(signum: int, frame: object) -> None:
     # SIGTERM and SIGHUP (the terminal closed) unwind like Ctrl-C, so a file being
     # written is removed, never left partial.
@@ -115,6 +147,7 @@ def _unquoted_waveform(argv: list[str]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
+    one_blas_thread()
     if threading.current_thread() is threading.main_thread():
         for signum in (signal.SIGTERM, getattr(signal, "SIGHUP", None)):  # no SIGHUP on Windows
             # a signal ignored by the parent (nohup) stays ignored
