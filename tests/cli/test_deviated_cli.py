@@ -85,3 +85,27 @@ def test_predict_in_a_deviated_well_states_the_method_and_the_drag(tmp_path):
     assert "drag energy per stroke" in r.stdout and "in*lbf" in r.stdout
     # the engine line names the event engine that ran, not the valve engine's default
     assert "engine: event engine: exact stick/slip" in r.stdout, r.stdout
+
+
+@pytest.mark.parametrize("mu", ["1e-12", "1e-320"])
+def test_a_friction_below_the_engines_resolution_is_refused_not_chattered(tmp_path, mu):
+    # such a drag (~1e-10 N a node) is within rounding of the rod loads: the event engine
+    # said "chattering (Zeno)" after a second of work; now it is refused at once
+    path = tmp_path / "survey.csv"
+    path.write_text(HEAD + "0,0,0\n5000,10,45\n")
+    r = _run("predict", "--steps", "100", "--survey", str(path), f"--friction={mu}")
+    assert r.returncode == 2, r.stderr
+    assert "below 1e-06" in r.stderr and "give 0 for no friction" in r.stderr
+    assert "chattering" not in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_prediction_budget_holds_in_a_deviated_well_too(tmp_path):
+    # plain predict refused 10^8 steps before any work; with --survey it ran until it
+    # could not allocate 48 GiB
+    path = tmp_path / "survey.csv"
+    path.write_text(HEAD + "0,0,0\n5000,10,45\n")
+    r = _run("predict", "--steps", "100000000", "--survey", str(path), "--friction", "0.2",
+             "--time-limit", "20")
+    assert r.returncode == 2, r.stderr
+    assert "100,000,000 steps x 20 segments" in r.stderr and "budget" in r.stderr
+    assert "out of memory" not in r.stderr and "Traceback" not in r.stderr

@@ -37,6 +37,7 @@ from ve_circuits.pump.predict import (
     G,
     PredictedCard,
     PumpWell,
+    check_prediction_size,
     polished_rod_motion,
     polished_rod_position,
     pump_system,
@@ -52,7 +53,14 @@ from ve_circuits.timedomain.switching import (
 from ve_circuits.units import FT
 from ve_circuits.wells.survey import Survey, side_loads, survey_at, tvd_at
 
-__all__ = ["METHOD", "DeviatedCard", "node_side_loads", "predict_deviated", "pump_tvd"]
+__all__ = ["FRICTION_FLOOR", "METHOD", "DeviatedCard", "node_side_loads", "predict_deviated",
+           "pump_tvd"]
+
+#: The smallest friction coefficient but 0 the event engine takes.  Below ~1e-12 here the
+#: drag of a node (mu N, N ~ 100 N) is under the engine's zero of a guard (1e-13 of the
+#: state's size, ~1e-9 N of ~3e4 N rod loads): rounding decides stick or slip, and the
+#: events chatter without end.  No rods on tubing come near: 0.05-0.4.
+FRICTION_FLOOR = 1e-6
 
 #: What the output says of the method.
 METHOD = ("deviated well: soft-string side loads (static tension: axial buoyant weight below "
@@ -107,6 +115,11 @@ def _check(well: PumpWell, survey: Survey, friction: float) -> None:
             and 0 <= friction <= 1):
         raise AnalysisError(f"the friction coefficient must be within 0..1 (rods on tubing "
                             f"0.05-0.4), got {friction!r}")
+    if 0 < friction < FRICTION_FLOOR:
+        raise AnalysisError(f"a friction coefficient of {friction:g} is below {FRICTION_FLOOR:g}: "
+                            "its drag is within rounding of the rod loads, where the event "
+                            "engine cannot tell stick from slip (give 0 for no friction; rods "
+                            "on tubing 0.05-0.4)")
     if well.gas_fraction > 0:
         raise AnalysisError("a deviated well with free gas in the chamber: the drag engine "
                             "takes a liquid-filled chamber only (gas_fraction 0); the gas "
@@ -168,11 +181,14 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     Raises
     ------
     AnalysisError
-        A friction coefficient outside 0..1, a survey that does not cover the rods
+        A friction coefficient outside 0..1 or below :data:`FRICTION_FLOOR` but not 0,
+        a survey that does not cover the rods
         from the surface, free gas in the chamber (not joined yet), a well
         :func:`~ve_circuits.pump.predict.pump_system` refuses, or no steady state.
     ChatteringError, ResourceError
-        From the event engine (events that do not settle; the event budget).
+        From the event engine (events that do not settle; the event budget); the
+        prediction's size budgets first
+        (:func:`~ve_circuits.pump.predict.check_prediction_size`).
 
     Examples
     --------
@@ -188,6 +204,7 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     _check(well, survey, friction)
     if steps < 50:
         raise AnalysisError("need at least 50 steps per stroke")
+    check_prediction_size(well, steps)
     tvd = pump_tvd(survey, well.rods.length)
     depths, normal, inc = node_side_loads(well, survey)
     # the discharge pressure of the system from the TVD: p_head + rho g L -> rho g TVD

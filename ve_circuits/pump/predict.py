@@ -77,6 +77,7 @@ __all__ = [
     "bar_rods",
     "card_energy",
     "check_predicted",
+    "check_prediction_size",
     "example_well",
     "fastest_rod_period",
     "hand_estimate",
@@ -393,9 +394,25 @@ def _check_well(well: PumpWell) -> None:
             "pressure or a deeper pump")
 
 
-def _check_size(well: PumpWell, steps: int) -> None:
-    """The budgets of a prediction, before anything is allocated: rod segments (the modes
-    cost segments^3) and grid steps x segments (the response is steps x 2 segments)."""
+def check_prediction_size(well: PumpWell, steps: int) -> None:
+    """The budgets of a prediction, checked before anything is allocated: rod segments (the
+    modes cost segments^3) and grid steps x segments (the response is steps x 2 segments);
+    every engine that predicts a card (:func:`predict_card`,
+    :func:`~ve_circuits.pump.deviated.predict_deviated`) checks them first.
+
+    Raises
+    ------
+    ResourceError
+        Over the ``predict_segments`` or ``predict_work`` budget (:mod:`ve_circuits.budget`).
+
+    Examples
+    --------
+    >>> check_prediction_size(example_well(), 2000)  # 20 segments x 2,000 steps: within
+    >>> check_prediction_size(example_well(), 10**8)
+    Traceback (most recent call last):
+    ...
+    ve_circuits.errors.ResourceError: 100,000,000 steps x 20 segments: ...
+    """
     from ve_circuits.budget import check_count
 
     string = getattr(well.rods, "string", None)
@@ -541,7 +558,7 @@ def predict_card(well: PumpWell, *, steps: int = 2000, tol: float = 1e-7,
     if steps < 50:
         raise AnalysisError("need at least 50 steps per stroke")
     _check_well(well)
-    _check_size(well, steps)
+    check_prediction_size(well, steps)
     ladder = rod_ladder(well.rods, damping=well.damping)  # once: the modes and the top node
     system = _system_of(well, ladder)
     t = np.linspace(0.0, well.period, steps + 1)
