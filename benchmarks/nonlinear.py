@@ -16,6 +16,12 @@ mu = 0.2, a Coulomb drag at every rod node, stroke after stroke to the periodic
 steady state (:func:`ve_circuits.pump.deviated.predict_deviated`); it also prints what the
 engine's byte-bounded caches kept and dropped, and whether the bound shaped the run.
 
+(c) ``--stiff``: a 1 kg mass dropped 0.1 m onto a stop (k = 1e6 N/m) with contact damping
+d = 1e5 and 1e7 N s/m, 2 s on a 2 ms grid, with the energy balance; beside it
+``scipy.integrate.solve_ivp`` (Radau, rtol 1e-10, the contact as an event, the stop's
+energy as an extra state) as the reference, and both against the closed form of the
+contact phase (the energy gravity gave the stop).
+
 OpenBLAS runs one thread unless ``OPENBLAS_NUM_THREADS`` says otherwise (printed).
 
     PYTHONPATH=. python benchmarks/nonlinear.py --events 100000 --belt --deviated 100
@@ -126,12 +132,53 @@ def rod(segments: int) -> dict[str, float]:
     return {"events": len(r.events), "wall": time.perf_counter() - start}
 
 
+def _stop_closed_form(d: float, m=1.0, k=1e6, h=0.1, T=2.0, g=9.81) -> float:
+    """The energy into the stop at ``T``: ``m g (h + p) - m p'^2 / 2`` from the contact
+    phase's ``m p'' + d p' + k p = m g`` (overdamped), ``p(0) = 0``, ``p'(0) = v0``."""
+    t0 = math.sqrt(2 * h / g)
+    root = math.sqrt(d * d - 4 * m * k)
+    r1, r2 = (-d + root) / (2 * m), (-d - root) / (2 * m)
+    pe = m * g / k
+    a = (g * t0 + r2 * pe) / (r1 - r2)
+    b = -pe - a
+    t = T - t0
+    p = pe + a * math.exp(r1 * t) + b * math.exp(r2 * t)
+    v = r1 * a * math.exp(r1 * t) + r2 * b * math.exp(r2 * t)
+    return m * g * (h + p) - 0.5 * m * v * v
+
+
+def stiff(d: float) -> dict[str, float]:
+    """The drop onto a damped stop (module notes), by the engine and by Radau."""
+    from scipy.integrate import solve_ivp
+
+    m, k, h, g, T = 1.0, 1e6, 0.1, 9.81, 2.0
+    net = parse_netlist(f"M1 a {m}\nF1 a 0 {-m * g}\nG1 a 0 k={k:g} d={d:g} gap={h}")
+    start = time.perf_counter()
+    r = simulate_nonlinear(net, outputs=["x(a)"], t_end=T, dt=0.002, energy=True)
+    wall = time.perf_counter() - start
+
+    def rhs(t, y):  # y = (x, v, energy into the stop); the stop pushes for x < -h
+        x, v, _ = y
+        p = -h - x
+        f = k * p - d * v if p > 0 else 0.0
+        return [v, -g + f / m, -f * v if p > 0 else 0.0]
+
+    start = time.perf_counter()
+    ref = solve_ivp(rhs, (0.0, T), [0.0, 0.0, 0.0], method="Radau", rtol=1e-10, atol=1e-14,
+                    max_step=1e-3)
+    return {"wall": wall, "events": len(r.events), "energy": r.energy.taken["G1"][-1],
+            "closes": abs(r.energy.relative), "ref_wall": time.perf_counter() - start,
+            "ref_energy": ref.y[2, -1], "closed": _stop_closed_form(d)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--events", type=int, default=20000)
     parser.add_argument("--rod", type=int, default=0, metavar="N",
                         help="also run an N-segment rod chain with friction at every node")
     parser.add_argument("--belt", action="store_true", help="also the belt-driven stick-slip")
+    parser.add_argument("--stiff", action="store_true",
+                        help="also the drop onto a heavily damped stop (energy exact)")
     parser.add_argument("--deviated", type=int, default=0, metavar="N",
                         help="also the example well in N segments in a deviated hole")
     args = parser.parse_args()
@@ -155,6 +202,15 @@ def main() -> None:
               f"stroke, {out['wall']:.2f} s wall, {out['cpu']:.2f} s CPU; drag "
               f"{out['drag']:.0f} J per stroke")
         print(_kept(out["cache"]))
+    if args.stiff:
+        for d in (1e5, 1e7):
+            out = stiff(d)
+            print(f"drop onto a stop, d = {d:g} N s/m: engine {out['wall']:.2f} s, energy "
+                  f"into the stop {out['energy']:.12g} J (closed form {out['closed']:.12g}, "
+                  f"{abs(out['energy'] / out['closed'] - 1):.1e} off; balance closes to "
+                  f"{out['closes']:.1e}); Radau {out['ref_wall']:.2f} s, "
+                  f"{out['ref_energy']:.12g} J ({abs(out['ref_energy'] / out['closed'] - 1):.1e}"
+                  f" off); {out['ref_wall'] / out['wall']:.1f}x")
     if args.rod:
         out = rod(args.rod)
         print(f"rod chain, {args.rod} segments, friction at every node, one stroke: "

@@ -6,6 +6,8 @@
   banded networks without an ``O(n^3)`` eigen-decomposition;
 * :mod:`~ve_circuits.numerics.expm_small` -- the exponential of a small matrix on numpy
   products (the friction engine's thousands of them);
+* :mod:`~ve_circuits.numerics.flowintegrals` -- exact integrals of quadratic forms along a
+  linear flow (the energy of viscous parts over a piece, stiff or not);
 * :mod:`~ve_circuits.numerics.stats` -- the median of sampled data without ``numpy.ma``.
 
 :mod:`ve_circuits.timedomain`, :mod:`ve_circuits.analysis` and
@@ -23,6 +25,7 @@ from ve_circuits._lazy import lazy_names
 if TYPE_CHECKING:
     from ve_circuits.numerics.banded import ClassicalModes, classical_modes
     from ve_circuits.numerics.expm_small import expm_small
+    from ve_circuits.numerics.flowintegrals import quadratic_integrals
     from ve_circuits.numerics.kernels import (
         FohMatrices,
         eigen_form,
@@ -39,11 +42,12 @@ _LAZY = {
     "FohMatrices": "kernels", "eigen_form": "kernels", "foh_step": "kernels",
     "modal_factors": "kernels", "periodic_modal": "kernels",
     "periodic_modal_start": "kernels", "phi12": "kernels", "median": "stats",
+    "quadratic_integrals": "flowintegrals",
 }
 
 __all__ = ["ClassicalModes", "FohMatrices", "classical_modes",
            "eigen_form", "expm_small", "foh_step", "median", "modal_factors", "periodic_modal",
-           "periodic_modal_start", "phi12"]
+           "periodic_modal_start", "phi12", "quadratic_integrals"]
 
 
 __getattr__, __dir__ = lazy_names(__name__, _LAZY, globals())

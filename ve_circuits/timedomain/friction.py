@@ -59,6 +59,7 @@ from ve_circuits._lazy import lazy_module
 from ve_circuits.budget import EVENT_BUDGET, check_events
 from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.expm_small import expm_small
+from ve_circuits.numerics.flowintegrals import quadratic_integrals
 from ve_circuits.numerics.kernels import eigen_form, phi12
 from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
 from ve_circuits.timedomain.modelibrary import ModeLibrary, one_mass_frictions
@@ -529,6 +530,8 @@ class _Run:
         self.inputs_seen: set = set()
         self.settled: tuple | None = None  # (phases, z, nu, guards, tolerance) of settle
         self.work_of: dict = {}  # by phases: what _exact_work needs of them (bounded)
+        self.power_forms: dict = {}  # by phases: the power as quadratic forms (small systems)
+        self.work_integrals: dict = {}  # by (phases, tau): their integrals over a grid step
         self.last_rows: tuple | None = None  # _guard_rows of the last phases asked
         kinds = [el.kind for el in system.elements]
         self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
@@ -878,11 +881,13 @@ class _Run:
 
         Without viscous parts it is exact from the states: a slipping friction takes
         ``Fk |e1 - e0|`` (``w`` keeps its sign), a stuck one nothing, a stop in contact
-        the change of ``k p^2 / 2``.  With ``c`` or ``d`` (or power terms) it is 6-point
-        Gauss-Legendre on the exact solution (the integrand is smooth inside a piece), on
-        panels short enough for the mode's fastest eigenvalue (``|lam| tau_panel <= 2``:
-        error ~1e-12 of the integrand; at most ``_WORK_PANELS``), when its eigen form is
-        known (large systems, or a small one's modal form); one panel otherwise.
+        the change of ``k p^2 / 2``.  With ``c`` or ``d`` (or power terms) the power is a
+        quadratic form in ``[z; nu; dnu]``: in a small system its integral along the
+        piece is exact (:func:`~ve_circuits.numerics.flowintegrals.quadratic_integrals`,
+        stiff modes too; kept for a grid step's ``tau``).  In a large one it is 6-point
+        Gauss-Legendre on the exact solution, on panels short enough for the mode's
+        fastest eigenvalue (``|lam| tau_panel <= 2``: error ~1e-12 of the integrand; at
+        most ``_WORK_PANELS``).
         """
         size = len(phases) + len(self.modes.s.power_pairs)
         if tau <= 0:
@@ -890,6 +895,8 @@ class _Run:
         if not self.viscous and size == len(phases):
             return self._exact_work(phases, z, self.propagate(phases, z, nu0, dnu, tau,
                                                               cache=cache))
+        if not self.large:
+            return self._exact_power_work(phases, np.concatenate([z, nu0, dnu]), tau, cache)
         panels = self._panels(phases, tau)
         cache = cache and panels == 1  # the per-tau cache keeps a grid step's few taus
         nodes, weights = _GAUSS
@@ -901,6 +908,80 @@ class _Run:
                 zt = self.propagate(phases, z, nu0, dnu, t, cache=cache)
                 total += wgt * self.power(phases, zt, nu0 + t * dnu)
         return 0.5 * span * total
+
+    def _exact_power_work(self, phases, x0: np.ndarray, tau: float, cache: bool) -> np.ndarray:
+        """:meth:`work` of a small system, exact: each power entry is ``a(s) b(s)`` with
+        ``a = A x``, ``b = B x`` along the flow ``x' = F x`` from ``x0``.  Written as
+        ``x(s) = x0 + Psi(s) y0`` (``y0 = F x0``, ``Psi(s) = int_0^s e^(F r) dr``), the
+        integral is ``tau a0 b0 + a0 B c + b0 A c + y0^T K y0`` with ``c = (int Psi) y0``
+        and ``K = int Psi^T sym(A^T B) Psi``: every term at the size of the power itself.
+        (The same integral as one quadratic form in ``x0`` cancels terms of the size of
+        ``k e^2``: a contact at rest, ``e`` at its gap, gained 1e-3 of the balance.)"""
+        flow, A, B, _ = self._power_forms(phases)
+        K, Lint = self._work_integrals(phases, tau, cache)
+        a0, b0, y0 = A @ x0, B @ x0, flow @ x0
+        c = Lint @ y0
+        return tau * a0 * b0 + a0 * (B @ c) + b0 * (A @ c) + (K @ y0) @ y0
+
+    def _work_integrals(self, phases, tau: float, cache: bool) -> tuple[np.ndarray, np.ndarray]:
+        """``K`` and ``int_0^tau Psi`` of :meth:`_exact_power_work`, from one
+        :func:`~ve_circuits.numerics.flowintegrals.quadratic_integrals` of the flow of
+        ``[chi; y]``, ``chi' = F chi + y``, ``y' = 0`` (so ``chi(s) = Psi(s) y``); kept
+        by ``(phases, tau)`` for a grid step (its ``tau`` recurs)."""
+        key = (phases, tau)
+        got = self.work_integrals.get(key) if cache else None
+        if got is None:
+            flow, _, _, forms = self._power_forms(phases)
+            N = flow.shape[0]
+            big = np.zeros((2 * N, 2 * N))
+            big[:N, :N], big[:N, N:] = flow, np.eye(N)
+            padded = np.zeros((forms.shape[0], 2 * N, 2 * N))
+            padded[:, :N, :N] = forms
+            integral, _, linear = quadratic_integrals(big, padded, tau)
+            got = (integral[:, N:, N:], linear[:N, N:])
+            if cache:
+                if len(self.work_integrals) >= 4 * _CACHE_LIMIT:
+                    self.work_integrals.clear()
+                self.work_integrals[key] = got
+        return got
+
+    def _power_forms(self, phases) -> tuple[np.ndarray, ...]:
+        """The mode's flow ``F`` on ``x = [z; nu; dnu]`` (``nu' = dnu``, ``dnu' = 0``) and
+        :meth:`power`'s entries as products of two linear forms, rows of ``A`` and ``B``
+        (``-f_j w_j``, ``c b_i b_j``), and as the quadratic forms ``sym(A_e^T B_e)``;
+        kept (small systems: few phase tuples)."""
+        got = self.power_forms.get(phases)
+        if got is None:
+            mode, M = self.modes(phases), self.modes
+            nz, p = mode.Am.shape[0], mode.Bm.shape[1]
+            N = nz + 2 * p
+            flow = np.zeros((N, N))
+            flow[:nz, :nz], flow[:nz, nz:nz + p] = mode.Am, mode.Bm
+            flow[nz:nz + p, nz + p:] = np.eye(p)
+
+            def rows(Rz: np.ndarray, Rnu: np.ndarray) -> np.ndarray:
+                out = np.zeros((Rz.shape[0], N))
+                out[:, :nz], out[:, nz:nz + p] = Rz, Rnu
+                return out
+
+            f = rows(mode.Fz, mode.Fnu)
+            left, right = [-f], [rows(M.Wz, M.Wnu)]
+            if M.s.power_pairs:  # as power(): y = Cy z[:n] + Dyu u + Dyf f, then the inputs
+                s, n, m = M.s, M.n, M.m
+                y = s.Dyf @ f
+                y[:, :n] += s.Cy
+                y[:, nz:nz + m] += s.Dyu
+                u = np.zeros((m, N))
+                u[np.arange(m), nz + m - 1 - np.arange(m)] = 1.0  # input j from the end
+                both = np.vstack([y, u])
+                left.append(np.array([c * both[i] for i, _, c in s.power_pairs]))
+                right.append(np.array([both[j] for _, j, _ in s.power_pairs]))
+            a, b = np.vstack(left), np.vstack(right)
+            forms = 0.5 * (a[:, :, None] * b[:, None, :] + b[:, :, None] * a[:, None, :])
+            if len(self.power_forms) >= _CACHE_LIMIT:
+                self.power_forms.clear()
+            got = self.power_forms[phases] = (flow, a, b, forms)
+        return got
 
     def _panels(self, phases, tau: float) -> int:
         """Gauss-Legendre panels over ``tau`` for the mode's fastest eigenvalue."""
