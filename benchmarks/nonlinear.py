@@ -17,10 +17,10 @@ steady state (:func:`ve_circuits.pump.deviated.predict_deviated`); it also print
 engine's byte-bounded caches kept and dropped, and whether the bound shaped the run.
 
 (c) ``--stiff``: a 1 kg mass dropped 0.1 m onto a stop (k = 1e6 N/m) with contact damping
-d = 1e5 and 1e7 N s/m, 2 s on a 2 ms grid, with the energy balance; beside it
-``scipy.integrate.solve_ivp`` (Radau, rtol 1e-10, the contact as an event, the stop's
-energy as an extra state) as the reference, and both against the closed form of the
-contact phase (the energy gravity gave the stop).
+d = 1e5 and 1e7 N s/m, 2 s on a 2 ms grid, with the energy balance, against the closed
+form of the contact phase (the energy gravity gave the stop). (``solve_ivp``'s Radau as
+a reference did not finish either drop within 15 minutes here; the engine before its
+exact power integrals took 34 and 33 s, benchmarks/README.md.)
 
 OpenBLAS runs one thread unless ``OPENBLAS_NUM_THREADS`` says otherwise (printed).
 
@@ -148,27 +148,14 @@ def _stop_closed_form(d: float, m=1.0, k=1e6, h=0.1, T=2.0, g=9.81) -> float:
 
 
 def stiff(d: float) -> dict[str, float]:
-    """The drop onto a damped stop (module notes), by the engine and by Radau."""
-    from scipy.integrate import solve_ivp
-
+    """The drop onto a damped stop (module notes) by the engine, and the closed form."""
     m, k, h, g, T = 1.0, 1e6, 0.1, 9.81, 2.0
     net = parse_netlist(f"M1 a {m}\nF1 a 0 {-m * g}\nG1 a 0 k={k:g} d={d:g} gap={h}")
     start = time.perf_counter()
     r = simulate_nonlinear(net, outputs=["x(a)"], t_end=T, dt=0.002, energy=True)
-    wall = time.perf_counter() - start
-
-    def rhs(t, y):  # y = (x, v, energy into the stop); the stop pushes for x < -h
-        x, v, _ = y
-        p = -h - x
-        f = k * p - d * v if p > 0 else 0.0
-        return [v, -g + f / m, -f * v if p > 0 else 0.0]
-
-    start = time.perf_counter()
-    ref = solve_ivp(rhs, (0.0, T), [0.0, 0.0, 0.0], method="Radau", rtol=1e-10, atol=1e-14,
-                    max_step=1e-3)
-    return {"wall": wall, "events": len(r.events), "energy": r.energy.taken["G1"][-1],
-            "closes": abs(r.energy.relative), "ref_wall": time.perf_counter() - start,
-            "ref_energy": ref.y[2, -1], "closed": _stop_closed_form(d)}
+    return {"wall": time.perf_counter() - start, "events": len(r.events),
+            "energy": r.energy.taken["G1"][-1], "closes": abs(r.energy.relative),
+            "closed": _stop_closed_form(d)}
 
 
 def main() -> None:
@@ -208,9 +195,7 @@ def main() -> None:
             print(f"drop onto a stop, d = {d:g} N s/m: engine {out['wall']:.2f} s, energy "
                   f"into the stop {out['energy']:.12g} J (closed form {out['closed']:.12g}, "
                   f"{abs(out['energy'] / out['closed'] - 1):.1e} off; balance closes to "
-                  f"{out['closes']:.1e}); Radau {out['ref_wall']:.2f} s, "
-                  f"{out['ref_energy']:.12g} J ({abs(out['ref_energy'] / out['closed'] - 1):.1e}"
-                  f" off); {out['ref_wall'] / out['wall']:.1f}x")
+                  f"{out['closes']:.1e})")
     if args.rod:
         out = rod(args.rod)
         print(f"rod chain, {args.rod} segments, friction at every node, one stroke: "
