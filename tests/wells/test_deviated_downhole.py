@@ -59,8 +59,30 @@ def test_drag_work_in_a_straight_slant_hole_by_hand():
     assert dev.buoyant_weight == pytest.approx(axial, rel=1e-9)
     hand = mu * w * math.sin(inc) * length * 2 * stroke
     assert dev.drag_work == pytest.approx(hand, rel=0.03)
-    # the energy balance: surface = pump + damping + drag (the damping is what is left)
-    assert dev.surface_work - dev.pump_work - dev.drag_work == pytest.approx(dev.damping_work)
+    # the damping's work on the march, by hand as the drag's: c (rho A L) int u_t^2 dt
+    # with every depth following the polished rod, 0.5 S (1 - cos w t)
+    hand_damping = 0.05 * sec.density * sec.area * length * math.pi ** 2 * stroke ** 2 / 120
+    assert dev.damping_work == pytest.approx(hand_damping, rel=0.01)
+    # the balance (surface = pump + damping + drag), each term computed on its own: the
+    # explicit drag's discretization (it was zero by construction when the damping was
+    # taken as the remainder, which then held the drag's 27 J error: 23 J, not 50)
+    assert 0 < abs(dev.energy_residual) < 3e-3
+
+
+def test_the_march_damping_is_gibbs_closed_form_damping():
+    # a vertical well: the finite differences' damping work on the march against Gibbs'
+    # method's, in closed form per harmonic (two independent computations)
+    rods = rod_string([("7/8", 2000), ("3/4", 2000)], units="oilfield", fluid_sg=0.9)
+    th = 2 * np.pi * np.arange(257) / 256
+    card = SimpleNamespace(t=np.arange(257) * 10 / 256, period=10.0,
+                           position=1.2 * (1 - np.cos(th)),
+                           load=rods.buoyant_weight * (1.3 + 0.25 * np.sin(th + 0.4)))
+    damping = Damping("viscous", c=0.3)
+    fd = downhole_card(card, rods, damping=damping, harmonics=10, method="fd")
+    gibbs = downhole_card(card, rods, damping=damping, harmonics=10, method="exact")
+    assert fd.damping_work == pytest.approx(gibbs.damping_work, rel=2e-3)
+    assert abs(gibbs.energy_residual) < 1e-12
+    assert 0 < abs(fd.energy_residual) < 2e-3  # a check of the march, not zero by design
 
 
 @pytest.mark.parametrize("mu", [-0.1, 1.5, float("nan")])

@@ -146,11 +146,13 @@ class DownholeCard:
 
     @property
     def energy_residual(self) -> float:
-        """``(W_surface - W_pump - W_damping - W_drag) / W_surface``: rounding if all is
-        right."""
+        """``(W_surface - W_pump - W_damping - W_drag)`` over the largest of the four
+        (the surface work on a real card): rounding for Gibbs' method, the march's
+        discretization for the finite differences (each term computed on its own)."""
         drag = self.drag_work or 0.0
-        return (self.surface_work - self.pump_work - self.damping_work - drag) / \
-            self.surface_work
+        terms = (self.surface_work, self.pump_work, self.damping_work, drag)
+        scale = max(abs(x) for x in terms)
+        return (terms[0] - terms[1] - terms[2] - drag) / scale if scale > 0 else 0.0
 
     @property
     def pump_stroke(self) -> float:
@@ -610,7 +612,7 @@ def _batch(x: FloatArray, f: FloatArray, period: float, h: _Harmonics, rods: Rod
 def _fd_card(card: object, rods: RodString, damping: Damping, harmonics: int,
              criterion: str, downstroke_c: float | None = None) -> DownholeCard:
     """The downhole card by Everitt and Jennings' finite differences
-    (:mod:`ve_circuits.wells.fd`); the damping work is the surface less the pump card area."""
+    (:mod:`ve_circuits.wells.fd`); the damping's work from the march itself."""
     from ve_circuits.wells.fd import fd_pump_card
 
     if damping.model not in ("viscous", "none"):
@@ -621,9 +623,9 @@ def _fd_card(card: object, rods: RodString, damping: Damping, harmonics: int,
     k = _check_harmonics(harmonics, x.size)
     if downstroke_c is not None and not (math.isfinite(downstroke_c) and downstroke_c >= 0):
         raise AnalysisError(f"the downstroke damping must be >= 0 1/s, got {downstroke_c!r}")
-    pump_x, pump_f = fd_pump_card(x, f, period, rods, c=c, harmonics=k, c_down=downstroke_c)
-    pump_x = pump_x - pump_x.min() + x.min()
-    pump_f = pump_f + float(np.mean(f)) - rods.buoyant_weight
+    march = fd_pump_card(x, f, period, rods, c=c, harmonics=k, c_down=downstroke_c)
+    pump_x = march.position - march.position.min() + x.min()
+    pump_f = march.tension + float(np.mean(f)) - rods.buoyant_weight
 
     def close(a: FloatArray) -> FloatArray:
         return np.append(a, a[0])
@@ -635,7 +637,7 @@ def _fd_card(card: object, rods: RodString, damping: Damping, harmonics: int,
     w_s, w_p = loop(x, f), loop(pump_x, pump_f)
     t = np.arange(x.size + 1) * period / x.size
     return DownholeCard(t, close(x), close(f), close(pump_x), close(pump_f), period, k, "fd",
-                        None, damping, rods.buoyant_weight, w_s, w_p, w_s - w_p,
+                        None, damping, rods.buoyant_weight, w_s, w_p, march.damping_work,
                         getattr(card, "position_unit", "m"), getattr(card, "load_unit", "N"),
                         getattr(card, "source", "<card>"), criterion,
                         damping_factor=damping_factor(c, rods) if c > 0 else None,
@@ -656,7 +658,8 @@ def deviated_card(card: object, rods: RodString, *, damping: Damping, survey: ob
     """The pump card of a deviated well: :data:`DEVIATED_METHOD`
     (:func:`ve_circuits.wells.fd.fd_drag_card`), with the drag's work per stroke.
 
-    The damping's work is the surface less the pump card area less the drag's work.
+    The damping's work is computed on the march (:mod:`ve_circuits.wells.fd`), so the
+    card's energy balance (surface = pump + damping + drag) is a check of the march.
     A vertical survey with ``friction = 0`` gives the ``method="fd"`` card to rounding.
 
     Raises
@@ -695,7 +698,7 @@ def deviated_card(card: object, rods: RodString, *, damping: Damping, survey: ob
     t = np.arange(x.size + 1) * period / x.size
     return DownholeCard(t, np.append(x, x[0]), np.append(f, f[0]), np.append(pump_x, pump_x[0]),
                         np.append(pump_f, pump_f[0]), period, k, "fd-drag", None, damping,
-                        r.axial_weight, w_s, w_p, w_s - w_p - r.drag_work,
+                        r.axial_weight, w_s, w_p, r.damping_work,
                         getattr(card, "position_unit", "m"), getattr(card, "load_unit", "N"),
                         getattr(card, "source", "<card>"), criterion,
                         damping_factor=damping_factor(c, rods) if c > 0 else None,
@@ -881,9 +884,9 @@ def downhole_report(card: DownholeCard) -> str:
         f"{lower / pf:,.6g} {lu} plateau)",
         f"  work/stroke: surface {work(card.surface_work)}, pump {work(card.pump_work)}",
         f"               damping {work(card.damping_work)}; balance closes to "
-        f"{card.energy_residual:.1e} of the surface work",
-        *([f"  drag/stroke: {work(card.drag_work)} (Coulomb drag on the tubing; the damping is "
-           "the surface less the pump card area less the drag)"]
+        f"{card.energy_residual:.1e} of the largest term",
+        *([f"  drag/stroke: {work(card.drag_work)} (Coulomb drag on the tubing, on the march "
+           "as the damping)"]
           if card.drag_work is not None else []),
     ]
     return "\n".join(lines)

@@ -19,7 +19,10 @@ Marching in space is stable for ``dx <= a dt``; each taper is cut into
 reduced to its first ``K`` harmonics (the same ``harmonics``) and sampled on at
 least ``16 K`` points per stroke; the statics are the same (the mean pump load
 is the mean surface load less the buoyant rod weight).  The damping's work per
-stroke is the surface less the pump card's area (not computed independently).
+stroke is computed on the march itself, ``sum c rho A u_t^2 dx dt`` over its nodes
+(trapezoids in depth, the stroke's samples in time), independently of the two cards'
+areas: the report's energy balance (surface = pump + damping [+ drag]) is then a check
+of the march, closing to its discretization, not zero by construction.
 
 Examples
 --------
@@ -48,24 +51,31 @@ import numpy as np
 
 from ve_circuits.errors import AnalysisError
 
-__all__ = ["DragResult", "fd_drag_card", "fd_pump_card"]
+__all__ = ["DragResult", "FdCard", "fd_drag_card", "fd_pump_card"]
 
 
 def _march(u0: np.ndarray, t0: np.ndarray, sec: object, c: float | np.ndarray, dt: float,
-           drag: _Drag | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Position and tension at the bottom of one taper from those at its top (with
-    ``drag``: the Coulomb drag term of :func:`fd_drag_card`, the taper's top at
-    ``drag.depth``)."""
+           drag: _Drag | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+    """Position and tension at the bottom of one taper from those at its top, and the
+    damping's work in the taper over the stroke (with ``drag``: the Coulomb drag term of
+    :func:`fd_drag_card`, the taper's top at ``drag.depth``)."""
     a, ea = sec.wave_speed, sec.modulus * sec.area
     m = max(2, math.ceil(sec.length / (a * dt)))
     dx = sec.length / m
     r2 = (dx / a) ** 2
+    mass = sec.density * sec.area  # per length
+    damping = [0.0]
+
+    def dissipated(k: int, u: np.ndarray) -> None:  # c rho A u_t^2, trapezoids in depth
+        ut = (np.roll(u, -1) - np.roll(u, 1)) / (2 * dt)
+        damping[0] += (0.5 if k in (0, m) else 1.0) * dx * mass * float(np.sum(c * ut * ut)) * dt
 
     def rhs(u: np.ndarray) -> np.ndarray:  # (u_tt + c u_t) by central differences
         up, um = np.roll(u, -1), np.roll(u, 1)
         return (up - 2 * u + um) / dt**2 + c * (up - um) / (2 * dt)
 
     def force(k: int, u: np.ndarray, tension: np.ndarray) -> np.ndarray:
+        dissipated(k, u)
         return rhs(u) if drag is None else rhs(u) + drag.term(sec, k, dx, u, tension, dt,
                                                               ends=k in (0, m))
 
@@ -76,10 +86,11 @@ def _march(u0: np.ndarray, t0: np.ndarray, sec: object, c: float | np.ndarray, d
         prev, cur = cur, 2 * cur - prev + r2 * force(k, cur, tension)
         nodes.append(cur)
     tension = -ea * (3 * nodes[-1] - 4 * nodes[-2] + nodes[-3]) / (2 * dx)
+    dissipated(m, nodes[-1])  # the bottom's energy
     if drag is not None:
-        drag.term(sec, m, dx, nodes[-1], tension, dt, ends=True)  # the bottom's energy
+        drag.term(sec, m, dx, nodes[-1], tension, dt, ends=True)
         drag.depth += sec.length
-    return nodes[-1], tension
+    return nodes[-1], tension, damping[0]
 
 
 class _Drag:
@@ -115,11 +126,21 @@ class _Drag:
         return f * np.sign(ut) / (sec.density * sec.area)
 
 
+@dataclass(frozen=True)
+class FdCard:
+    """The march's pump end: motion and tension harmonics 1..K (about their means) on the
+    card's grid, and the damping's work per stroke [J] on the march (module notes)."""
+
+    position: np.ndarray
+    tension: np.ndarray
+    damping_work: float
+
+
 def fd_pump_card(position: np.ndarray, load: np.ndarray, period: float, rods: object, *,
                  c: float, harmonics: int, c_down: float | None = None,
-                 drag: _Drag | None = None) -> tuple[np.ndarray, np.ndarray]:
+                 drag: _Drag | None = None) -> FdCard:
     """The pump end's motion and tension harmonics 1..K (about their means) on the card's
-    grid, by the march of the module notes.
+    grid and the damping's work, by the march of the module notes.
 
     ``position`` and ``load`` are one open period on a uniform grid (SI); ``c`` the
     viscous damping [1/s]; with ``c_down``, ``c`` holds while the polished rod moves up
@@ -144,23 +165,27 @@ def fd_pump_card(position: np.ndarray, load: np.ndarray, period: float, rods: ob
     if c_down is not None:
         rising = np.roll(u, -1) - np.roll(u, 1) > 0
         c = np.where(rising, c, c_down)
+    work = 0.0
     for sec in rods.sections:
-        u, tension = _march(u, tension, sec, c, dt, drag)
-    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(tension))):
+        u, tension, taper = _march(u, tension, sec, c, dt, drag)
+        work += taper
+    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(tension)) and math.isfinite(work)):
         raise AnalysisError("the finite-difference march overflowed: use fewer harmonics")
-    return u[::p], tension[::p]
+    return FdCard(u[::p], tension[::p], work)
 
 
 @dataclass(frozen=True)
 class DragResult:
     """The march with drag: the pump's motion and tension harmonics (as
-    :func:`fd_pump_card`, plus the mean the drag adds), ``drag_work`` [J] per stroke and
-    ``axial_weight`` [N], the buoyant weight along the hole (``sum w cos I dx``)."""
+    :func:`fd_pump_card`, plus the mean the drag adds), ``drag_work`` and
+    ``damping_work`` [J] per stroke, and ``axial_weight`` [N], the buoyant weight along
+    the hole (``sum w cos I dx``)."""
 
     position: np.ndarray
     tension: np.ndarray
     drag_work: float
     axial_weight: float
+    damping_work: float
 
 
 def fd_drag_card(position: np.ndarray, load: np.ndarray, period: float, rods: object, *,
@@ -197,6 +222,5 @@ def fd_drag_card(position: np.ndarray, load: np.ndarray, period: float, rods: ob
     from ve_circuits.wells.rodstring import WATER
 
     drag = _Drag(survey, mu, rods.fluid_sg * WATER, float(np.mean(load)))
-    u, tension = fd_pump_card(position, load, period, rods, c=c, harmonics=harmonics,
-                              drag=drag)
-    return DragResult(u, tension, drag.work, drag.axial)
+    got = fd_pump_card(position, load, period, rods, c=c, harmonics=harmonics, drag=drag)
+    return DragResult(got.position, got.tension, drag.work, drag.axial, got.damping_work)
