@@ -89,3 +89,18 @@ def test_a_lightly_damped_oscillation_inside_a_step_is_integrated_exactly():
     taken = r.energy.taken["G1"][-1]
     assert taken == pytest.approx(m * G * (h + m * G / k), rel=1e-11)
     assert np.all(np.diff(r.energy.taken["G1"][-50:]) >= -1e-15)  # at rest: no spurious power
+
+
+def test_a_chain_past_the_small_systems_closes_its_balance_with_a_stiff_stop():
+    # 10 masses (21 states and elements: the reduced-form engine) falling onto a stop
+    # with d = 1e7 at the bottom: Gauss-Legendre's capped panels left 1.4e-4 open (exit 1
+    # on the command line); the exact integrals close it to rounding. The balance is a
+    # law here: every term (the force's work, the masses' and springs' energy, the stop's)
+    # is integrated on its own
+    lines = ["F1 n1 0 -9.81"] + [f"M{i} n{i} 1" for i in range(1, 11)]
+    lines += [f"K{i} n{i} n{i + 1} 1e4" for i in range(1, 10)]
+    lines.append("G1 n10 0 k=1e6 d=1e7 gap=0.1")
+    r = simulate_nonlinear(parse_netlist("\n".join(lines)), outputs=["x(n10)"], t_end=2.0,
+                           dt=0.002, energy=True)
+    assert len(r.events) >= 1
+    assert abs(r.energy.relative) < 1e-9

@@ -404,6 +404,12 @@ _EVICTIONS = itertools.count(1)
 #: are dropped (:class:`_Kept`) and rebuilt on demand (the same numbers, more time):
 #: :attr:`EventResponse.cache` says how many were.
 MODE_CACHE_BYTES = 320 * 2**20
+#: The energy's exact integrals (:meth:`_Run.work`): a flow ``[z; nu; dnu]`` of at most this
+#: many states is integrated exactly (its products cost ``(2 N)^3`` a halving); a larger
+#: one by Gauss-Legendre panels.
+EXACT_WORK_STATES = 48
+#: Their power forms and grid-step integrals, kept at most (bytes).
+WORK_CACHE_BYTES = 64 * 2**20
 #: The guard moduli cache, of the same phase tuples, at most (bytes).
 MODULI_CACHE_BYTES = 160 * 2**20
 #: The modes' modal input matrices (large systems: ``W`` of a core times its input and,
@@ -530,8 +536,10 @@ class _Run:
         self.inputs_seen: set = set()
         self.settled: tuple | None = None  # (phases, z, nu, guards, tolerance) of settle
         self.work_of: dict = {}  # by phases: what _exact_work needs of them (bounded)
-        self.power_forms: dict = {}  # by phases: the power as quadratic forms (small systems)
-        self.work_integrals: dict = {}  # by (phases, tau): their integrals over a grid step
+        self.power_forms = _Kept(WORK_CACHE_BYTES)  # by phases: the power's forms
+        self.work_integrals = _Kept(WORK_CACHE_BYTES)  # by (phases, tau): a grid step's
+        self.exact_work = system.A.shape[0] + len(system.elements) + 2 * (
+            2 * system.Bu.shape[1] + 1) <= EXACT_WORK_STATES
         self.last_rows: tuple | None = None  # _guard_rows of the last phases asked
         kinds = [el.kind for el in system.elements]
         self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
@@ -882,12 +890,14 @@ class _Run:
         Without viscous parts it is exact from the states: a slipping friction takes
         ``Fk |e1 - e0|`` (``w`` keeps its sign), a stuck one nothing, a stop in contact
         the change of ``k p^2 / 2``.  With ``c`` or ``d`` (or power terms) the power is a
-        quadratic form in ``[z; nu; dnu]``: in a small system its integral along the
-        piece is exact (:func:`~ve_circuits.numerics.flowintegrals.quadratic_integrals`,
-        stiff modes too; kept for a grid step's ``tau``).  In a large one it is 6-point
-        Gauss-Legendre on the exact solution, on panels short enough for the mode's
-        fastest eigenvalue (``|lam| tau_panel <= 2``: error ~1e-12 of the integrand; at
-        most ``_WORK_PANELS``).
+        quadratic form in ``[z; nu; dnu]``: when that flow has at most
+        :data:`EXACT_WORK_STATES` states its integral along the piece is exact
+        (:func:`~ve_circuits.numerics.flowintegrals.quadratic_integrals`, stiff modes
+        too; kept for a grid step's ``tau``).  A larger one is 6-point Gauss-Legendre on
+        the exact solution, on panels short enough for the mode's fastest eigenvalue
+        (``|lam| tau_panel <= 2``: error ~1e-12 of the integrand; at most
+        ``_WORK_PANELS``: past that a stiff viscous part's energy is approximate, and
+        the energy balance says so by not closing).
         """
         size = len(phases) + len(self.modes.s.power_pairs)
         if tau <= 0:
@@ -895,7 +905,7 @@ class _Run:
         if not self.viscous and size == len(phases):
             return self._exact_work(phases, z, self.propagate(phases, z, nu0, dnu, tau,
                                                               cache=cache))
-        if not self.large:
+        if self.exact_work:
             return self._exact_power_work(phases, np.concatenate([z, nu0, dnu]), tau, cache)
         panels = self._panels(phases, tau)
         cache = cache and panels == 1  # the per-tau cache keeps a grid step's few taus
@@ -940,9 +950,7 @@ class _Run:
             integral, _, linear = quadratic_integrals(big, padded, tau)
             got = (integral[:, N:, N:], linear[:N, N:])
             if cache:
-                if len(self.work_integrals) >= 4 * _CACHE_LIMIT:
-                    self.work_integrals.clear()
-                self.work_integrals[key] = got
+                self.work_integrals.put(key, got, got[0].nbytes + got[1].nbytes)
         return got
 
     def _power_forms(self, phases) -> tuple[np.ndarray, ...]:
@@ -953,6 +961,8 @@ class _Run:
         got = self.power_forms.get(phases)
         if got is None:
             mode, M = self.modes(phases), self.modes
+            if mode.Am is None:  # a large run's mode propagated by its reduced form
+                mode = M._build(phases)
             nz, p = mode.Am.shape[0], mode.Bm.shape[1]
             N = nz + 2 * p
             flow = np.zeros((N, N))
@@ -978,9 +988,8 @@ class _Run:
                 right.append(np.array([both[j] for _, j, _ in s.power_pairs]))
             a, b = np.vstack(left), np.vstack(right)
             forms = 0.5 * (a[:, :, None] * b[:, None, :] + b[:, :, None] * a[:, None, :])
-            if len(self.power_forms) >= _CACHE_LIMIT:
-                self.power_forms.clear()
-            got = self.power_forms[phases] = (flow, a, b, forms)
+            got = (flow, a, b, forms)
+            self.power_forms.put(phases, got, sum(x.nbytes for x in got))
         return got
 
     def _panels(self, phases, tau: float) -> int:

@@ -384,8 +384,16 @@ def _balance(net: _Net, raw: EventResponse) -> SmoothEnergy:
         relative = float(np.max(np.abs(residual))) / scale
     return SmoothEnergy(raw.t, work, stored, dissipated, residual, relative,
                         "each term integrated on its own", taken=taken,
-                        advice="the exact-event balance closes to rounding: a term out of "
-                        "floating point's range (inf or nan above)")
+                        advice=_BALANCE_ADVICE)
+
+
+#: What a balance that does not close says: the two causes left when every term is
+#: exact (ve_circuits.timedomain.friction: EXACT_WORK_STATES, _Run.work).
+_BALANCE_ADVICE = ("the exact-event balance closes to rounding when every energy is integrated "
+                   "exactly: a term out of floating point's range (inf or nan above), or, in a "
+                   "network past 48 states and inputs, a viscous friction, contact damping or "
+                   "dashpot too stiff for the Gauss-Legendre panels of a grid step (a smaller "
+                   "--dt)")
 
 
 def _response(net: _Net, raw: EventResponse, time_tol: float) -> NonlinearResponse:
