@@ -17,7 +17,6 @@ import os
 import re
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -113,23 +112,35 @@ def _jobs(out: Path) -> dict[tuple[str, str], tuple[str, ...]]:
     return jobs
 
 
+class _Trial:
+    """The jobs of :func:`_jobs`, each run the first time a test asks for it and kept for
+    the module: a run of the slow tests needs only the downhole cards, the README's test
+    command only the fits and a few downhole refusals, and a job a test does not ask for
+    is not run (each job was run for both, on each worker that ran a test of the file)."""
+
+    # the fits of the cards that hold the same time samples as crank_card.csv (semicolon,
+    # JSON, MAT) and the by-position card (the headerless one's samples) run in this
+    # process: their reading is the downhole processes' too, and fit-rods' own process
+    # behaviour is shown on the other three
+    INLINE = {(k, "fit-rods") for k in ("semicolon", "json", "mat", "by-position")}
+
+    def __init__(self, out: Path):
+        self.out = out
+        self.jobs = _jobs(out)
+        self.done: dict[tuple[str, str], subprocess.CompletedProcess] = {}
+
+    def __getitem__(self, key: tuple[str, str]) -> subprocess.CompletedProcess:
+        if key not in self.done:
+            self.done[key] = (main if key in self.INLINE else run)(*self.jobs[key])
+        return self.done[key]
+
+
 @pytest.fixture(scope="module")
 def trial(tmp_path_factory):
     """Each format through downhole (--csv, --plot) and fit-rods, and the card of two
-    strokes, as processes 3 at a time."""
+    strokes, as processes (run when a test first asks for one)."""
     out = tmp_path_factory.mktemp("trial")
-    jobs = _jobs(out)
-    # to keep this file near 20 s on 2 shared cores, the fits of the cards that hold the
-    # same time samples as crank_card.csv (semicolon, JSON, MAT) and the by-position card
-    # (the headerless one's samples) run in this process: their reading is the downhole
-    # processes' too, and fit-rods' own process behaviour is shown on the other three
-    inline = {(k, "fit-rods") for k in ("semicolon", "json", "mat", "by-position")}
-    with ThreadPoolExecutor(max_workers=3) as pool:
-        futures = {key: pool.submit(run, *args) for key, args in jobs.items()
-                   if key not in inline}
-        done = {key: main(*jobs[key]) for key in inline}
-        done.update({key: future.result() for key, future in futures.items()})
-    return out, done
+    return out, _Trial(out)
 
 
 def _pump_card(path: Path) -> tuple[np.ndarray, np.ndarray]:
