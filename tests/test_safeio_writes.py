@@ -371,18 +371,45 @@ def test_two_concurrent_writers_one_wins(tmp_path, net):
     assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".part")] == []
 
 
-# The real command line in a child whose fsync takes 5 s: the signal surely arrives
-# while the new file is written but not yet in place.
+#: The command line with its first fsync held: it says so (a file ``in-fsync`` in the folder
+#: ``$HANDSHAKE``) and then waits, 60 s at most, for the test's file ``go`` there, which the
+#: test writes only after it has sent its signal: the signal comes mid-write, between the
+#: temporary file's write and its fsync, and nobody sleeps longer than the handshake takes.
 _SLOW_FSYNC = """
 import os, sys, time
 real = os.fsync
-def slow(fd):
-    time.sleep(5)
+folder = os.environ["HANDSHAKE"]
+def held(fd):
+    if not os.path.exists(os.path.join(folder, "go")):
+        open(os.path.join(folder, "in-fsync"), "w").close()
+        deadline = time.monotonic() + 60
+        while not os.path.exists(os.path.join(folder, "go")) and time.monotonic() < deadline:
+            time.sleep(0.01)
     real(fd)
-os.fsync = slow
+os.fsync = held
 from ve_circuits.cli.app import main
 sys.exit(main(sys.argv[1:]))
 """
+
+
+def _held_writer(argv: list[str], target: Path, handshake: Path, signum: int,
+                 disposition) -> subprocess.Popen:
+    """The command line of ``argv`` with its first fsync held (:data:`_SLOW_FSYNC`),
+    ``signum`` at ``disposition`` in it; returned once it is inside that fsync, its
+    temporary file beside ``target``."""
+    child = subprocess.Popen([sys.executable, "-c", _SLOW_FSYNC, *argv],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             env={**ENV, "HANDSHAKE": str(handshake)},
+                             preexec_fn=lambda: signal.signal(signum, disposition))
+    deadline = time.monotonic() + 120
+    while child.poll() is None and time.monotonic() < deadline:
+        if (handshake / "in-fsync").exists():
+            break  # written, waiting in fsync
+        time.sleep(0.01)
+    assert child.poll() is None, "the child ended before the write"
+    assert (handshake / "in-fsync").exists(), "the child did not reach the write in 120 s"
+    assert [p for p in target.parent.iterdir() if p.name.endswith(".part")]  # mid-write
+    return child
 
 
 #: One writer of every command that writes a file, under SIGTERM (SIGHUP too for the first).
@@ -397,24 +424,18 @@ SIGNALLED = ["rodstring -o", "simulate --plot", "master-curve --out", "bode --cs
     *[(n, signal.SIGHUP) for n in SIGNALLED[:5]]],
     ids=[*[f"{n}-TERM" for n in SIGNALLED], *[f"{n}-HUP" for n in SIGNALLED[:5]]])
 @pytest.mark.slow
-def test_a_signal_mid_write_leaves_no_temporary_file(tmp_path, net, signum, name):
+def test_a_signal_mid_write_leaves_no_temporary_file(tmp_path, tmp_path_factory, net, signum,
+                                                      name):
     index = IDS.index(name)
     out = tmp_path / ("out.png" if WRITERS[index][2] else "out.net")
     # the signal as a terminal delivers it: a suite run under nohup (or from a background
     # job) passes SIGHUP ignored to its children, and the command line rightly keeps an
     # ignored signal ignored
-    child = subprocess.Popen([sys.executable, "-c", _SLOW_FSYNC,
-                              *argv(WRITERS[index][1], out, net)],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV,
-                             preexec_fn=lambda: signal.signal(signum, signal.SIG_DFL))
-    deadline = time.monotonic() + 120
-    while child.poll() is None and time.monotonic() < deadline:
-        if [p for p in tmp_path.iterdir() if p.name.endswith(".part")]:
-            break  # written, waiting in fsync
-        time.sleep(0.01)
-    assert child.poll() is None, "the child ended before the write"
-    time.sleep(0.2)
+    handshake = tmp_path_factory.mktemp("handshake")
+    child = _held_writer(argv(WRITERS[index][1], out, net), out, handshake, signum,
+                         signal.SIG_DFL)
     child.send_signal(signum)
+    (handshake / "go").touch()  # after the signal: were it lost, the write would go on
     _, err = child.communicate(timeout=60)
     assert child.returncode == 128 + signum, err
     assert b"Traceback" not in err
@@ -523,21 +544,16 @@ def test_the_folder_writers_refuse_a_file_or_a_read_only_folder_before_any_work(
 
 
 @pytest.mark.slow
-def test_an_ignored_sighup_stays_ignored_and_the_write_finishes(tmp_path, net):
+def test_an_ignored_sighup_stays_ignored_and_the_write_finishes(tmp_path, tmp_path_factory,
+                                                                net):
     # under nohup SIGHUP arrives ignored: the command line must not turn it into an exit
     index = IDS.index("rodstring -o")
     out = tmp_path / "out.net"
-    child = subprocess.Popen([sys.executable, "-c", _SLOW_FSYNC,
-                              *argv(WRITERS[index][1], out, net)],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV,
-                             preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_IGN))
-    deadline = time.monotonic() + 120
-    while child.poll() is None and time.monotonic() < deadline:
-        if [p for p in tmp_path.iterdir() if p.name.endswith(".part")]:
-            break
-        time.sleep(0.01)
-    assert child.poll() is None, "the child ended before the write"
+    handshake = tmp_path_factory.mktemp("handshake")
+    child = _held_writer(argv(WRITERS[index][1], out, net), out, handshake, signal.SIGHUP,
+                         signal.SIG_IGN)
     child.send_signal(signal.SIGHUP)
+    (handshake / "go").touch()  # only now may the held fsync return: the signal came mid-write
     _, err = child.communicate(timeout=60)
     assert child.returncode == 0, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.net", "rc.net"]
