@@ -19,6 +19,7 @@ from ve_circuits.cli.common import (
     UsageError,
     add_param_option,
     load,
+    output_target,
     parse_param_options,
     positive_number,
     write_output,
@@ -83,6 +84,7 @@ def load_checked(args: argparse.Namespace) -> Netlist:
 
 def cmd_analog(args: argparse.Namespace) -> int:
     """Write the electrical analogue (or, with --electrical, the mechanical model)."""
+    output_target(args.output, force=args.force)  # refused before sympy is imported
     from ve_circuits.analog.analogy import electrical_analogue, mechanical_analogue
 
     if args.electrical:
@@ -105,6 +107,7 @@ def cmd_analog(args: argparse.Namespace) -> int:
 
 def cmd_spice(args: argparse.Namespace) -> int:
     """Write an ngspice deck; with --run, run it and compare with ve_circuits."""
+    output_target(args.output, force=args.force)  # refused before sympy and scipy
     from ve_circuits.analog.spice import DEFAULT_TOLERANCE, cross_check, spice_deck
 
     netlist = _load(args, numeric=True)

@@ -59,11 +59,18 @@ def _checked(netlist, runs) -> None:
             raise UsageError(str(err.args[0])) from None
 
 
-def _write(args: argparse.Namespace, kind: str, curves, header: str, rows, *, title: str,
-           x_label: str = "", y_label: str = "") -> int:
+def _targets(args: argparse.Namespace):
+    """(csv, plot) targets, refused before the netlist is read or a curve computed (a
+    refusal does not wait on sympy)."""
     csv_path = output_target(args.csv, force=args.force)
     plot_path = output_target(args.plot, force=args.force, plot=True)
     distinct_outputs(csv=csv_path, plot=plot_path)
+    return csv_path, plot_path
+
+
+def _write(args: argparse.Namespace, targets, kind: str, curves, header: str, rows, *,
+           title: str, x_label: str = "", y_label: str = "") -> int:
+    csv_path, plot_path = targets
     buf = io.StringIO()
     buf.write(header + "\n")
     for row in rows:
@@ -87,6 +94,7 @@ def _g(value: float) -> str:
 
 
 def cmd_bode(args: argparse.Namespace) -> int:
+    targets = _targets(args)
     from ve_circuits.teaching.curves import bode_data
 
     netlist = load(args.file)
@@ -96,12 +104,13 @@ def cmd_bode(args: argparse.Namespace) -> int:
               for label, v in runs]
     rows = [(c.label, _g(w), _g(g), _g(p)) for c in curves
             for w, g, p in zip(c.x, c.y, c.extra, strict=True)]
-    return _write(args, "bode", curves, "curve,w [rad/s],gain [dB],phase [deg]", rows,
+    return _write(args, targets, "bode", curves, "curve,w [rad/s],gain [dB],phase [deg]", rows,
                   title=f"{netlist.title}: {args.to}/{args.source}",
                   y_label=f"gain [dB re 1 {_unit(args.to)}/{_unit(args.source, netlist)}]")
 
 
 def cmd_pzmap(args: argparse.Namespace) -> int:
+    targets = _targets(args)
     from ve_circuits.teaching.curves import pzmap_data
 
     netlist = load(args.file)
@@ -112,12 +121,13 @@ def cmd_pzmap(args: argparse.Namespace) -> int:
     rows = [(c.label, "pole", _g(r), _g(i)) for c in curves for r, i in zip(c.x, c.y,
                                                                              strict=True)]
     rows += [(c.label, "zero", _g(z.real), _g(z.imag)) for c in curves for z in c.extra]
-    return _write(args, "pzmap", curves, "curve,kind,real [1/s],imag [rad/s]", rows,
+    return _write(args, targets, "pzmap", curves, "curve,kind,real [1/s],imag [rad/s]", rows,
                   title=f"{netlist.title}: poles (x) and zeros (o) of {args.to}/{args.source}",
                   x_label="real part σ [1/s]", y_label="imaginary part ω [rad/s]")
 
 
 def cmd_loop(args: argparse.Namespace) -> int:
+    targets = _targets(args)
     from ve_circuits.teaching.curves import loop_data
 
     netlist = load(args.file)
@@ -133,12 +143,14 @@ def cmd_loop(args: argparse.Namespace) -> int:
     x_unit, f_unit = ("85 × in", "klbf") if args.units == "paper" else ("m", "N")
     rows = [(c.label, _g(x), _g(f)) for c in curves for x, f in zip(c.x, c.y, strict=True)]
     note = ", the paper's reading (k in klbf/in ...)" if args.units == "paper" else ""
-    return _write(args, "loop", curves, f"curve,{args.to} [{x_unit}],f({source}) [{f_unit}]",
-                  rows, title=f"{netlist.title}: periodic loop{note}",
+    return _write(args, targets, "loop", curves,
+                  f"curve,{args.to} [{x_unit}],f({source}) [{f_unit}]", rows,
+                  title=f"{netlist.title}: periodic loop{note}",
                   x_label=f"{args.to} [{x_unit}]", y_label=f"load f({source}) [{f_unit}]")
 
 
 def cmd_phase(args: argparse.Namespace) -> int:
+    targets = _targets(args)
     from ve_circuits.teaching.curves import phase_data
 
     netlist = load(args.file)
@@ -147,7 +159,8 @@ def cmd_phase(args: argparse.Namespace) -> int:
     curves = [phase_data(netlist, args.node, t_end=args.t_end, dt=args.dt, values=v,
                          label=label) for label, v in runs]
     rows = [(c.label, _g(x), _g(v)) for c in curves for x, v in zip(c.x, c.y, strict=True)]
-    return _write(args, "phase", curves, f"curve,x({args.node}) [m],v({args.node}) [m/s]", rows,
+    return _write(args, targets, "phase", curves,
+                  f"curve,x({args.node}) [m],v({args.node}) [m/s]", rows,
                   title=f"{netlist.title}: phase portrait of {args.node} from rest, "
                   f"{args.t_end:g} s", x_label=f"displacement x({args.node}) [m]",
                   y_label=f"velocity v({args.node}) [m/s]")

@@ -120,9 +120,9 @@ def _material_text(mat) -> str:
 
 def cmd_material(args: argparse.Namespace) -> int:
     """Material functions of a network between two port nodes."""
+    _outputs(args)  # before sympy is imported
     from ve_circuits.materials.functions import check_material_size, material_functions
 
-    _outputs(args)
     netlist = load(args.netlist, args.param, numeric=args.numeric)
     check_material_size(netlist, limit=args.max_elements)
     mat = material_functions(netlist, args.port, geometry=_geometry(args))
@@ -208,7 +208,6 @@ def _model(args: argparse.Namespace):
 def cmd_fit_material(args: argparse.Namespace) -> int:
     """Fit a model to creep, relaxation or DMA data."""
     from ve_circuits.materials.data import read_material_data
-    from ve_circuits.materials.fit import fit_network, fit_prony
 
     data = read_material_data(args.data)
     if (args.export is None) != (args.export_file is None):
@@ -216,6 +215,9 @@ def cmd_fit_material(args: argparse.Namespace) -> int:
     distinct_outputs(output=output_target(args.output, force=args.force),
                      plot=output_target(args.plot, force=args.force, plot=True),
                      export=output_target(args.export_file, force=args.force))
+    # the fit (sympy, scipy.optimize) is imported once the data and outputs are accepted
+    from ve_circuits.materials.fit import fit_network, fit_prony
+
     network = _model(args)
     if network is None:
         arms: int | str = "auto" if args.arms == "auto" else _arms(args.arms)

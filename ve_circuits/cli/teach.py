@@ -34,15 +34,15 @@ def _default_name(file: str, analogy: str | None) -> str:
 
 
 def cmd_draw(args: argparse.Namespace) -> int:
-    from ve_circuits.drawing import layout, render
-    from ve_circuits.drawing.render import new_axes
-
     target = output_target(args.output or _default_name(args.file, args.analogy),
                            force=args.force, plot=True)  # no extension: .png added
     if target.suffix.lower() not in _SUFFIXES:
         raise OutputFileError(f"cannot write {target}: {target.suffix!r} is not a plot format "
                               f"draw writes (use one of {', '.join(_SUFFIXES)})",
                               source=str(target))
+    from ve_circuits.drawing import layout, render  # after the refusals: it imports sympy
+    from ve_circuits.drawing.render import new_axes
+
     name = str(target)
     netlist = load(args.file, args.param)
     if args.analogy:

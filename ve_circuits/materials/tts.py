@@ -34,7 +34,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import curve_fit, minimize_scalar
 
 from ve_circuits.errors import AnalysisError
 
@@ -101,6 +100,8 @@ class ShiftFit:
 def _pair_shift(lo_x, lo_y, hi_x, hi_y, domain: str) -> tuple[float, float]:
     """``d`` with the warmer sweep (hi) on the colder's (lo) curve at ``log10 x + d``, and
     its standard error; the colder's ln y interpolated in log10 x."""
+    from scipy.optimize import minimize_scalar  # here: reading the sweeps does not wait on it
+
     lx, ly = np.log10(lo_x), np.log(lo_y)
     hx, hy = np.log10(hi_x), np.log(hi_y)
     order = np.argsort(lx)
@@ -200,7 +201,7 @@ def _fit(kind: str, names, shifts: ShiftFactors, p0) -> ShiftFit:
              "has one)"))
     import warnings
 
-    from scipy.optimize import OptimizeWarning
+    from scipy.optimize import OptimizeWarning, curve_fit
 
     try:
         with warnings.catch_warnings():
