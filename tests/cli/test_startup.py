@@ -143,3 +143,47 @@ def test_a_ladder_of_2000_states_runs_without_sympy_or_networkx(tmp_path):
                            "simulate", str(net), "--t-end", "1", "--dt", "0.01", "--to",
                            f"x(n{n})"], capture_output=True, text=True, timeout=120, check=False)
     assert done.stdout.strip().splitlines()[-1] == "0 []", done.stderr
+
+
+REFUSED = """
+import contextlib, io, sys
+from ve_circuits.cli.app import main
+folder, net, root = sys.argv[1:4]
+commands = [
+    ["analog", net, "--analogy", "force-voltage", "-o", folder],
+    ["spice", net, "--analogy", "force-voltage", "--t-end", "1", "--dt", "0.1", "-o", folder],
+    ["draw", net, "-o", folder + ".png"],
+    ["material", net, "--port", "a,0", "-o", folder],
+    ["material", net, "--port", "a,0", "--plot", folder + ".png"],
+    ["fit-material", root + "/netlists/materials/dma_sls.csv", "--model", "zener", "-o", folder],
+    ["master-curve", root + "/tests/data/pyvisco/time_raw.csv", "--tref", "2.5", "--out", folder],
+    ["bode", net, "--from", "F1", "--to", "x(a)", "--csv", folder],
+    ["pzmap", net, "--from", "F1", "--to", "x(a)", "--plot", folder + ".png"],
+    ["loop", net, "--to", "x(a)", "--input-csv",
+     "F1=" + root + "/netlists/data/polished_rod_load.csv",
+     "--csv", folder],
+    ["phase", net, "--node", "a", "--t-end", "1", "--csv", folder],
+]
+for argv in commands:
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = main(argv)
+    heavy = sorted(m for m in ("sympy", "scipy", "matplotlib") if m in sys.modules)
+    print(argv[0], code, heavy, "cannot write" in err.getvalue() and "folder" in err.getvalue())
+"""
+
+
+def test_an_output_refused_waits_on_no_heavy_import(tmp_path) -> None:
+    # the output is checked before the netlist or data is read with sympy or fitted with
+    # scipy: a refusal answers in a tenth of a second (it took 1-1.4 s, the whole curve
+    # computed first for bode and pzmap)
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out.png").mkdir()
+    net = tmp_path / "rc.net"
+    net.write_text("K1 a 0 1\nD1 a 0 1\nF1 a 0 1\n")
+    root = Path(__file__).resolve().parents[2]
+    done = subprocess.run([sys.executable, "-c", REFUSED, str(tmp_path / "out"), str(net),
+                           str(root)], capture_output=True, text=True, timeout=60, check=True)
+    rows = done.stdout.splitlines()
+    assert len(rows) == 11, done.stderr
+    assert all(row.endswith(" 2 [] True") for row in rows), rows
