@@ -91,11 +91,12 @@ def test_a_material_beyond_floating_point_or_empty_is_refused(net, extra, says, 
 
 @pytest.mark.parametrize(("sig", "status", "says"), [
     (signal.SIGTERM, 143, ""), (signal.SIGINT, 130, "interrupted")])
-@pytest.mark.slow
 def test_a_signal_mid_computation_exits_cleanly(sig, status, says, tmp_path, h):
     rectifier = h.ROOT / "netlists" / "valves" / "rectifier.net"
-    args = [sys.executable, "-m", "ve_circuits", "simulate", str(rectifier), "--t-end", "2",
-            "--dt", "1e-6", "--to", "q(V1)", "--time-limit", "600"]  # 2e6 steps: ~40 s
+    marker = tmp_path / "in-the-engine"
+    args = [sys.executable, "-c", _MARKED_ENGINE, str(marker), "simulate", str(rectifier),
+            "--t-end", "2", "--dt", "1e-6", "--to", "q(V1)",
+            "--time-limit", "600"]  # 2e6 steps: ~40 s
     # (--time-limit 600: the run's own pricing must not stop it before the signal; 2e6
     # steps, not 1e7, so that its arrays fit the 1 GiB cap)
     def caps() -> None:  # the suite's 1 GiB memory cap; CPU room for the wait below
@@ -108,8 +109,30 @@ def test_a_signal_mid_computation_exits_cleanly(sig, status, says, tmp_path, h):
 
     child = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              env=h.ENV, cwd=tmp_path, preexec_fn=caps)
-    time.sleep(6)  # past start-up (slow on a shared machine), inside the valve engine
+    # past start-up (slow on a shared machine), inside the valve engine: the child says when
+    # it enters it (a fixed 6 s wait here was most of this test's time)
+    deadline = time.monotonic() + 60
+    while not marker.exists() and child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert marker.exists() and child.poll() is None, "the child never reached the engine"
+    time.sleep(0.2)  # into its steps
     child.send_signal(sig)
     _, err = child.communicate(timeout=60)
     assert child.returncode == status, err[-2000:]
     assert "Traceback" not in err and says in err
+
+
+#: The command line with the valve engine's entry marked: a file (argv[1]) is written as
+#: ``simulate_switches`` starts, then the engine runs unchanged.
+_MARKED_ENGINE = """
+import sys
+from pathlib import Path
+import ve_circuits.timedomain.netswitches as engine
+marker, real = Path(sys.argv.pop(1)), engine.simulate_switches
+def marked(*args, **kwargs):
+    marker.touch()
+    return real(*args, **kwargs)
+engine.simulate_switches = marked
+from ve_circuits.cli.app import main
+sys.exit(main(sys.argv[1:]))
+"""
