@@ -112,14 +112,20 @@ _FACTORS = {0.0254, 0.3048, 4.4482216152605, 4448.2216152605, 9.80665, 6894.7572
 
 
 def _constants(tree: ast.AST) -> list[tuple[int, float]]:
-    """Float literals outside docstrings (doctests may check a value independently)."""
-    docstrings = {id(node.body[0].value) for node in ast.walk(tree)
-                  if isinstance(node, ast.Module | ast.FunctionDef | ast.ClassDef
-                                | ast.AsyncFunctionDef)
-                  and node.body and isinstance(node.body[0], ast.Expr)}
-    return [(node.lineno, node.value) for node in ast.walk(tree)
-            if isinstance(node, ast.Constant) and isinstance(node.value, float)
-            and id(node) not in docstrings]
+    """Float literals outside docstrings (doctests may check a value independently).
+
+    One walk of the tree: a docstring is its owner's first statement, and ``ast.walk``
+    is breadth-first, so every owner is met before its docstring's constant."""
+    docstrings: set[int] = set()
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Module | ast.FunctionDef | ast.ClassDef | ast.AsyncFunctionDef) \
+                and node.body and isinstance(node.body[0], ast.Expr):
+            docstrings.add(id(node.body[0].value))
+        elif isinstance(node, ast.Constant) and isinstance(node.value, float) \
+                and id(node) not in docstrings:
+            found.append((node.lineno, node.value))
+    return found
 
 
 def test_no_module_but_units_defines_a_unit_factor_or_g():

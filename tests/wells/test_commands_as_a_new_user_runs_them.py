@@ -112,17 +112,19 @@ def _jobs(out: Path) -> dict[tuple[str, str], tuple[str, ...]]:
     return jobs
 
 
+#: the fits of the cards that hold the same time samples as crank_card.csv (semicolon,
+#: JSON, MAT) and the by-position card (the headerless one's samples) run in this
+#: process: their reading is the downhole processes' too, and fit-rods' own process
+#: behaviour is shown on the other three
+INLINE = frozenset((k, "fit-rods") for k in ("semicolon", "json", "mat", "by-position"))
+
+
 class _Trial:
     """The jobs of :func:`_jobs`, each run the first time a test asks for it and kept for
     the module: a run of the slow tests needs only the downhole cards, the README's test
-    command only the fits and a few downhole refusals, and a job a test does not ask for
-    is not run (each job was run for both, on each worker that ran a test of the file)."""
-
-    # the fits of the cards that hold the same time samples as crank_card.csv (semicolon,
-    # JSON, MAT) and the by-position card (the headerless one's samples) run in this
-    # process: their reading is the downhole processes' too, and fit-rods' own process
-    # behaviour is shown on the other three
-    INLINE = {(k, "fit-rods") for k in ("semicolon", "json", "mat", "by-position")}
+    command only the fits, the headerless card's downhole run and the two-stroke refusals;
+    a job no test asks for is not run (all 16 ran for both, on each worker that ran a test
+    of the file)."""
 
     def __init__(self, out: Path):
         self.out = out
@@ -131,7 +133,7 @@ class _Trial:
 
     def __getitem__(self, key: tuple[str, str]) -> subprocess.CompletedProcess:
         if key not in self.done:
-            self.done[key] = (main if key in self.INLINE else run)(*self.jobs[key])
+            self.done[key] = (main if key in INLINE else run)(*self.jobs[key])
         return self.done[key]
 
 
