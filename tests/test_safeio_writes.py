@@ -261,7 +261,6 @@ def test_save_plot_writes_the_format_the_name_says(tmp_path):
 
 
 @pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS], ids=IDS)
-@pytest.mark.slow
 def test_every_writer_refuses_a_folder(tmp_path, net, template, plot):
     folder = tmp_path / ("folder.png" if plot else "folder")
     folder.mkdir()
@@ -269,7 +268,6 @@ def test_every_writer_refuses_a_folder(tmp_path, net, template, plot):
 
 
 @pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS], ids=IDS)
-@pytest.mark.slow
 def test_every_writer_refuses_a_name_too_long(tmp_path, net, template, plot):
     out = tmp_path / ("x" * 300 + (".png" if plot else ".txt"))
     refused(cli(argv(template, out, net)), "cannot write", "bytes long, the file system "
@@ -277,7 +275,6 @@ def test_every_writer_refuses_a_name_too_long(tmp_path, net, template, plot):
 
 
 @pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS], ids=IDS)
-@pytest.mark.slow
 def test_every_writer_refuses_a_read_only_folder(tmp_path, net, template, plot):
     locked = tmp_path / "locked"
     locked.mkdir(mode=0o555)
@@ -289,7 +286,6 @@ def test_every_writer_refuses_a_read_only_folder(tmp_path, net, template, plot):
 
 @pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS if p],
                          ids=[n for n, _, p in WRITERS if p])
-@pytest.mark.slow
 def test_every_plot_refuses_an_unknown_extension(tmp_path, net, template, plot):
     out = tmp_path / "card.xyz"
     refused(cli(argv(template, out, net)), "'.xyz' is not a plot format", ".png, .svg")
@@ -423,7 +419,6 @@ SIGNALLED = ["rodstring -o", "simulate --plot", "master-curve --out", "bode --cs
     *[(n, signal.SIGTERM) for n in SIGNALLED],
     *[(n, signal.SIGHUP) for n in SIGNALLED[:5]]],
     ids=[*[f"{n}-TERM" for n in SIGNALLED], *[f"{n}-HUP" for n in SIGNALLED[:5]]])
-@pytest.mark.slow
 def test_a_signal_mid_write_leaves_no_temporary_file(tmp_path, tmp_path_factory, net, signum,
                                                       name):
     index = IDS.index(name)
@@ -543,7 +538,6 @@ def test_the_folder_writers_refuse_a_file_or_a_read_only_folder_before_any_work(
     assert done.stdout == "" and list(locked.iterdir()) == []
 
 
-@pytest.mark.slow
 def test_an_ignored_sighup_stays_ignored_and_the_write_finishes(tmp_path, tmp_path_factory,
                                                                 net):
     # under nohup SIGHUP arrives ignored: the command line must not turn it into an exit
