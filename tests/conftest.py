@@ -3,18 +3,10 @@ command line as a subprocess."""
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 
 import pytest
-
-# One BLAS thread per process, set before numpy is first imported (and inherited by every
-# command a test runs): the suite runs one xdist worker per core (-n auto), and OpenBLAS's
-# own threads on top, spinning for cores the other worker holds, made a linear-algebra-heavy
-# test 5-10x slower on 2 shared cores (pump peak 4.8 s -> 52 s under load; 9 s with one
-# thread).  A value the user set is kept.
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def _ladder(N: int, c: float, kv: bool) -> str:
