@@ -150,6 +150,26 @@ def cli_batch(tmp_path: Path) -> Callable[..., list[Done]]:
     return call
 
 
+@pytest.fixture(scope="module")
+def batch_once(tmp_path_factory) -> Callable[..., dict[str, Done]]:
+    """``batch_once(family, make)``: the results of the cases ``make(folder)`` returns
+    (a dict, name -> the arguments after ``ve-circuits``), run in one child
+    (:func:`run_batch`) in a fresh folder the first time a test asks for ``family``, and
+    kept for the module: a parametrized family of cheap refusals pays the start-up once on
+    each worker that runs one, not once a case; each case is still its own test."""
+    done: dict[str, dict[str, Done]] = {}
+
+    def get(family: str, make: Callable[[Path], dict[str, list[str]]]) -> dict[str, Done]:
+        if family not in done:
+            folder = tmp_path_factory.mktemp("batch")
+            cases = make(folder)
+            done[family] = dict(zip(cases, run_batch(list(cases.values()), cwd=folder),
+                                    strict=True))
+        return done[family]
+
+    return get
+
+
 @pytest.fixture
 def put(tmp_path: Path) -> Callable[[str, str | bytes], Path]:
     """``put(name, text_or_bytes)``: a file in ``tmp_path``."""

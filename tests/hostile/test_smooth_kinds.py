@@ -18,7 +18,7 @@ def test_predict_refuses_a_gas_no_chamber_has(args, says, cli, h):
     h.refused(cli("predict", "--steps", "100", *args), *says)
 
 
-@pytest.mark.parametrize(("line", "says"), [
+SPRINGS = [
     ("K1 a 0 poly=-100", ["net:2", "k1 must be > 0"]),
     ("K1 a 0 poly=100,0,-1e4", ["net:2", "not monotone"]),
     ("K1 a 0 poly=nan", ["net:2", "nan"]),
@@ -30,12 +30,28 @@ def test_predict_refuses_a_gas_no_chamber_has(args, says, cli, h):
     ("K1 a 0 stiff=3", ["net:2", "no option 'stiff'"]),
     ("D1 a 0 poly=-0.5", ["net:2", ">= 0"]),
     ("D1 a 0 table=-1:-1,1:2", ["net:2", "through velocity 0"]),
-])
-@pytest.mark.slow
-def test_nonlinear_spring_and_dashpot_bad_lines(line, says, cli, h, tmp_path):
-    net = tmp_path / "bad.net"
-    net.write_text(f"M1 a 1\n{line}\nF1 a 0 1\n")
-    h.refused(cli("simulate", str(net), "--t-end", "1"), *says)
+]
+
+
+def _netlists(template: str, lines: list[str]):
+    """``make`` for :func:`batch_once`: each bad line in its own netlist file, simulated."""
+    def make(folder) -> dict[str, list[str]]:
+        cases = {}
+        for i, line in enumerate(lines):
+            (folder / f"bad{i}.net").write_text(template.format(line=line))
+            cases[line] = ["simulate", f"bad{i}.net", "--t-end", "1"]
+        return cases
+
+    return make
+
+
+# each case its own test and file; the cases of a family in one child (batch_once): one
+# process a case waited ~1 s a case on sympy's import before its refusal
+@pytest.mark.parametrize(("line", "says"), SPRINGS)
+def test_nonlinear_spring_and_dashpot_bad_lines(line, says, batch_once, h):
+    done = batch_once("springs", _netlists("M1 a 1\n{line}\nF1 a 0 1\n",
+                                           [case for case, _ in SPRINGS]))
+    h.refused(done[line], *says)
 
 
 def test_a_table_file_that_turns_back_is_refused_at_its_own_line(cli, h, tmp_path):
@@ -56,7 +72,7 @@ def test_a_table_file_with_a_bad_row_or_missing(cli, h, tmp_path):
     h.refused(cli("simulate", str(net), "--t-end", "1"), "bad.net:2", "no such file")
 
 
-@pytest.mark.parametrize(("line", "says"), [
+CHAMBERS = [
     ("C1 a V=1e-3 p0=2e5 n=0.9", ["net:3", "outside [1, 1.67]"]),
     ("C1 a V=1e-3 p0=2e5 n=1.8", ["net:3", "outside [1, 1.67]"]),
     ("C1 a V=-1e-3 p0=2e5", ["net:3", "gas volume"]),
@@ -65,12 +81,14 @@ def test_a_table_file_with_a_bad_row_or_missing(cli, h, tmp_path):
     ("C1 a p0=2e5", ["net:3", "no V="]),
     ("R1 a 0 quad=-1", ["net:3", "quad"]),
     ("R1 a 0 quad=1e9 lam=-5", ["net:3", "lam"]),
-])
-@pytest.mark.slow
-def test_gas_chamber_and_orifice_bad_lines(line, says, cli, h, tmp_path):
-    net = tmp_path / "bad.net"
-    net.write_text(f".domain hydraulic\nQ1 a 0 1e-6\n{line}\nR9 a 0 1e9\n")
-    h.refused(cli("simulate", str(net), "--t-end", "1"), *says)
+]
+
+
+@pytest.mark.parametrize(("line", "says"), CHAMBERS)
+def test_gas_chamber_and_orifice_bad_lines(line, says, batch_once, h):
+    done = batch_once("chambers", _netlists(".domain hydraulic\nQ1 a 0 1e-6\n{line}\n"
+                                            "R9 a 0 1e9\n", [case for case, _ in CHAMBERS]))
+    h.refused(done[line], *says)
 
 
 @pytest.mark.slow
