@@ -91,16 +91,18 @@ def test_gas_chamber_and_orifice_bad_lines(line, says, batch_once, h):
     h.refused(done[line], *says)
 
 
-@pytest.mark.slow
-def test_ss_and_spice_refuse_a_smooth_kind_with_the_reason(cli, h, tmp_path):
-    net = tmp_path / "duffing.net"
-    net.write_text("M1 a 1\nK1 a 0 poly=100,0,1e4\nF1 a 0 1\n")
-    h.refused(cli("ss", str(net)), "duffing.net:2", "--at")
-    h.refused(cli("spice", str(net), "--analogy", "force-voltage", "--t-end", "1", "--dt",
-                  "0.01"), "force-current")
-    net.write_text("M1 a 1\nK1 a 0 table=0:0,1:100\nB1 a 0 0.1\n")
-    h.refused(cli("spice", str(net), "--analogy", "force-current", "--t-end", "1", "--dt",
-                  "0.01"), "duffing.net:3", "not written")
-    net.write_text("M1 a 1\nK1 a 0 poly=100,0,1e4\nF1 a 0 1\n")
-    h.refused(cli("ss", str(net), "--at", "x(K1)=nan"), "--at")
-    h.refused(cli("ss", str(net), "--at", "x(K9)=0.1"), "not a smooth element")
+def test_ss_and_spice_refuse_a_smooth_kind_with_the_reason(cli_batch, h, tmp_path):
+    # the five refusals in one child (the start-up paid once)
+    (tmp_path / "duffing.net").write_text("M1 a 1\nK1 a 0 poly=100,0,1e4\nF1 a 0 1\n")
+    (tmp_path / "inerter.net").write_text("M1 a 1\nK1 a 0 table=0:0,1:100\nB1 a 0 0.1\n")
+    spice = ["--t-end", "1", "--dt", "0.01"]
+    runs = cli_batch([["ss", "duffing.net"],
+                      ["spice", "duffing.net", "--analogy", "force-voltage", *spice],
+                      ["spice", "inerter.net", "--analogy", "force-current", *spice],
+                      ["ss", "duffing.net", "--at", "x(K1)=nan"],
+                      ["ss", "duffing.net", "--at", "x(K9)=0.1"]])
+    h.refused(runs[0], "duffing.net:2", "--at")
+    h.refused(runs[1], "force-current")
+    h.refused(runs[2], "inerter.net:3", "not written")
+    h.refused(runs[3], "--at")
+    h.refused(runs[4], "not a smooth element")
