@@ -260,36 +260,106 @@ def test_save_plot_writes_the_format_the_name_says(tmp_path):
 # --------------------------------------------------------------------------- every command
 
 
-@pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS], ids=IDS)
-def test_every_writer_refuses_a_folder(tmp_path, net, template, plot):
-    folder = tmp_path / ("folder.png" if plot else "folder")
-    folder.mkdir()
-    refused(cli(argv(template, folder, net)), f"cannot write {folder}", "folder")
+#: Many command lines in one child, each as ``main(argv)`` (what ``python -m ve_circuits``
+#: runs), its exit status and stderr kept: the start-up is paid once for a family.
+_BATCH = """
+import contextlib, io, json, sys
+from ve_circuits.cli.app import main
+results = []
+for argv in json.loads(sys.argv[1]):
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        try:
+            status = main(argv)
+        except SystemExit as stop:
+            status = stop.code if isinstance(stop.code, int) else 1
+    results.append([status, err.getvalue()])
+sys.__stdout__.write(json.dumps(results))
+"""
 
 
-@pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS], ids=IDS)
-def test_every_writer_refuses_a_name_too_long(tmp_path, net, template, plot):
-    out = tmp_path / ("x" * 300 + (".png" if plot else ".txt"))
-    refused(cli(argv(template, out, net)), "cannot write", "bytes long, the file system "
-            "allows")
+def _family(folder: Path, outs: dict[str, Path], *, modes_hold: bool = False
+            ) -> dict[str, subprocess.CompletedProcess[str]]:
+    """Every writer of ``outs`` (its name -> the file it is to write) in one child."""
+    import json
+
+    net = folder / "rc.net"
+    net.write_text(RC, encoding="utf-8")
+    templates = {name: template for name, template, _ in WRITERS}
+    cases = [argv(templates[name], out, net) for name, out in outs.items()]
+    done = subprocess.run([sys.executable, "-c", _BATCH, json.dumps(cases)],
+                          capture_output=True, text=True, timeout=300, env=ENV, check=False,
+                          preexec_fn=_drop_dac_override if modes_hold and os.geteuid() == 0
+                          else None)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return {name: subprocess.CompletedProcess(case, status, "", err) for name, case,
+            (status, err) in zip(outs, cases, json.loads(done.stdout), strict=True)}
 
 
-@pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS], ids=IDS)
-def test_every_writer_refuses_a_read_only_folder(tmp_path, net, template, plot):
-    locked = tmp_path / "locked"
-    locked.mkdir(mode=0o555)
-    out = locked / ("out.png" if plot else "out.txt")
-    refused(cli(argv(template, out, net), modes_hold=True), f"cannot write {out}",
-            "not writable")
-    assert list(locked.iterdir()) == []
+def _outputs(family: str, folder: Path) -> dict[str, Path]:
+    """The file each writer is asked to write in ``family``, its folders made."""
+    plots = {name: plot for name, _, plot in WRITERS}
+    if family == "folder":
+        outs = {name: folder / (f"folder{i}.png" if plots[name] else f"folder{i}")
+                for i, name in enumerate(IDS)}
+        for out in outs.values():
+            out.mkdir()
+        return outs
+    if family == "too long":
+        return {name: folder / ("x" * 300 + (".png" if plots[name] else ".txt"))
+                for name in IDS}
+    if family == "read-only":
+        outs = {}
+        for i, name in enumerate(IDS):
+            locked = folder / f"locked{i}"
+            locked.mkdir(mode=0o555)
+            outs[name] = locked / ("out.png" if plots[name] else "out.txt")
+        return outs
+    return {name: folder / f"card{i}.xyz" for i, name in enumerate(IDS) if plots[name]}
 
 
-@pytest.mark.parametrize(("template", "plot"), [(t, p) for _, t, p in WRITERS if p],
-                         ids=[n for n, _, p in WRITERS if p])
-def test_every_plot_refuses_an_unknown_extension(tmp_path, net, template, plot):
-    out = tmp_path / "card.xyz"
-    refused(cli(argv(template, out, net)), "'.xyz' is not a plot format", ".png, .svg")
-    assert not out.exists()
+@pytest.fixture(scope="module")
+def refusals(tmp_path_factory):
+    """``refusals(family)``: (outputs, results) of every writer's refusal of one kind of
+    output, run in one child the first time a test of the family asks (a process a writer
+    spent ~0.2-0.5 s starting for a 1 ms refusal); each writer is still its own test with
+    its own file."""
+    done: dict[str, tuple] = {}
+
+    def get(family: str):
+        if family not in done:
+            folder = tmp_path_factory.mktemp(family.replace(" ", "-"))
+            outs = _outputs(family, folder)
+            done[family] = outs, _family(folder, outs, modes_hold=family == "read-only")
+        return done[family]
+
+    return get
+
+
+@pytest.mark.parametrize("name", IDS)
+def test_every_writer_refuses_a_folder(refusals, name):
+    outs, done = refusals("folder")
+    refused(done[name], f"cannot write {outs[name]}", "folder")
+
+
+@pytest.mark.parametrize("name", IDS)
+def test_every_writer_refuses_a_name_too_long(refusals, name):
+    _, done = refusals("too long")
+    refused(done[name], "cannot write", "bytes long, the file system allows")
+
+
+@pytest.mark.parametrize("name", IDS)
+def test_every_writer_refuses_a_read_only_folder(refusals, name):
+    outs, done = refusals("read-only")
+    refused(done[name], f"cannot write {outs[name]}", "not writable")
+    assert list(outs[name].parent.iterdir()) == []
+
+
+@pytest.mark.parametrize("name", [n for n, _, p in WRITERS if p])
+def test_every_plot_refuses_an_unknown_extension(refusals, name):
+    outs, done = refusals("unknown extension")
+    refused(done[name], "'.xyz' is not a plot format", ".png, .svg")
+    assert not outs[name].exists()
 
 
 @pytest.mark.parametrize("mask", [0o022, 0o077])
