@@ -556,22 +556,6 @@ def test_the_scan_finds_a_writer():
     assert [n for _, n in _writes(tree)] == ["replace", "savefig", "open 'w'", "write_text"]
 
 
-_BATCH = """
-import contextlib, io, json, sys
-from ve_circuits.cli.app import main
-results = []
-for argv in json.loads(sys.argv[1]):
-    err = io.StringIO()
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
-        try:
-            status = main(argv)
-        except SystemExit as stop:
-            status = stop.code if isinstance(stop.code, int) else 1
-    results.append([status, err.getvalue()])
-sys.__stdout__.write(json.dumps(results))
-"""
-
-
 def test_every_writer_refuses_to_replace_through_a_symlink_without_force(tmp_path, net):
     # one child for all the writers (main(argv) each): the link's target exists, so each
     # must stop before any work with "LINK exists" and leave the target as it was

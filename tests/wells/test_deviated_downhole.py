@@ -30,12 +30,18 @@ def _card(period: float, stroke: float, load: float, n: int = 256):
     return SimpleNamespace(t=t, position=position, load=np.full(n + 1, load), period=period)
 
 
-def test_a_vertical_hole_without_friction_is_the_finite_difference_card():
+def _two_tapers():
+    """A 7/8-3/4 in string and a smooth 10 s card on it."""
     rods = rod_string([("7/8", 2000), ("3/4", 2000)], units="oilfield", fluid_sg=0.9)
     th = 2 * np.pi * np.arange(257) / 256
     card = SimpleNamespace(t=np.arange(257) * 10 / 256, period=10.0,
                            position=1.2 * (1 - np.cos(th)),
                            load=rods.buoyant_weight * (1.3 + 0.25 * np.sin(th + 0.4)))
+    return rods, card
+
+
+def test_a_vertical_hole_without_friction_is_the_finite_difference_card():
+    rods, card = _two_tapers()
     hole = Survey(np.array([0.0, 5000 * FT]), np.zeros(2), np.zeros(2))
     damping = Damping("viscous", c=0.3)
     plain = downhole_card(card, rods, damping=damping, harmonics=10, method="fd")
@@ -72,11 +78,7 @@ def test_drag_work_in_a_straight_slant_hole_by_hand():
 def test_the_march_damping_is_gibbs_closed_form_damping():
     # a vertical well: the finite differences' damping work on the march against Gibbs'
     # method's, in closed form per harmonic (two independent computations)
-    rods = rod_string([("7/8", 2000), ("3/4", 2000)], units="oilfield", fluid_sg=0.9)
-    th = 2 * np.pi * np.arange(257) / 256
-    card = SimpleNamespace(t=np.arange(257) * 10 / 256, period=10.0,
-                           position=1.2 * (1 - np.cos(th)),
-                           load=rods.buoyant_weight * (1.3 + 0.25 * np.sin(th + 0.4)))
+    rods, card = _two_tapers()
     damping = Damping("viscous", c=0.3)
     fd = downhole_card(card, rods, damping=damping, harmonics=10, method="fd")
     gibbs = downhole_card(card, rods, damping=damping, harmonics=10, method="exact")
