@@ -920,7 +920,8 @@ class _Run:
         return 0.5 * span * total
 
     def _exact_power_work(self, phases, x0: np.ndarray, tau: float, cache: bool) -> np.ndarray:
-        """:meth:`work` of a small system, exact: each power entry is ``a(s) b(s)`` with
+        """:meth:`work` of a flow of at most :data:`EXACT_WORK_STATES`, exact: each power
+        entry is ``a(s) b(s)`` with
         ``a = A x``, ``b = B x`` along the flow ``x' = F x`` from ``x0``.  Written as
         ``x(s) = x0 + Psi(s) y0`` (``y0 = F x0``, ``Psi(s) = int_0^s e^(F r) dr``), the
         integral is ``tau a0 b0 + a0 B c + b0 A c + y0^T K y0`` with ``c = (int Psi) y0``
@@ -957,7 +958,7 @@ class _Run:
         """The mode's flow ``F`` on ``x = [z; nu; dnu]`` (``nu' = dnu``, ``dnu' = 0``) and
         :meth:`power`'s entries as products of two linear forms, rows of ``A`` and ``B``
         (``-f_j w_j``, ``c b_i b_j``), and as the quadratic forms ``sym(A_e^T B_e)``;
-        kept (small systems: few phase tuples)."""
+        kept (bounded: :data:`WORK_CACHE_BYTES`)."""
         got = self.power_forms.get(phases)
         if got is None:
             mode, M = self.modes(phases), self.modes
