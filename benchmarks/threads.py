@@ -21,9 +21,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from ve_circuits.cli.app import THREAD_VARIABLES
+
 ROOT = Path(__file__).resolve().parents[1]
-VARIABLES = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS",
-             "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
 
 
 def _ladder(path: Path, n: int) -> Path:
@@ -36,7 +36,7 @@ def _ladder(path: Path, n: int) -> Path:
 
 
 def _run(argv: list[str], threads: str | None, cwd: Path) -> float:
-    env = {k: v for k, v in os.environ.items() if k not in VARIABLES}
+    env = {k: v for k, v in os.environ.items() if k not in THREAD_VARIABLES}
     if threads is not None:
         env["OPENBLAS_NUM_THREADS"] = threads
     t0 = time.perf_counter()

@@ -3,22 +3,19 @@ command line as a subprocess."""
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 
-# One BLAS thread in the test processes, as the command line takes by itself
-# (ve_circuits.cli.app.one_blas_thread): xdist runs a worker per core, and OpenBLAS's
-# spinning threads in each contend with the other (tests/timedomain + tests/pump: 95-109 s
-# threaded, 69-72 s on one thread, the same minutes). Set before numpy loads in any test
-# process (pytest reads this file before it starts the workers, which inherit it); a count
-# the caller set is left alone.
-if "numpy" not in sys.modules and not any(name in os.environ for name in (
-        "OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
-        "BLIS_NUM_THREADS")):
-    os.environ["OPENBLAS_NUM_THREADS"] = "1"
-
 import pytest
+
+from ve_circuits.cli.app import one_blas_thread  # loads no numpy
+
+# One BLAS thread in the test processes, as the command line takes by itself: xdist runs a
+# worker per core, and OpenBLAS's spinning threads in each contend with the other
+# (tests/timedomain + tests/pump: 95-109 s threaded, 69-72 s on one thread, the same
+# minutes). Set before numpy loads in any test process (pytest reads this file before it
+# starts the workers, which inherit it); a count the caller set is left alone.
+one_blas_thread()
 
 
 def _ladder(N: int, c: float, kv: bool) -> str:

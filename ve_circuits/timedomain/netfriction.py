@@ -30,6 +30,7 @@ from ve_circuits.netlist.parser import FRAME, Element, Netlist, SourceSpec
 from ve_circuits.timedomain import waveforms as wf
 from ve_circuits.timedomain.elementoutputs import ordered_outputs, split_outputs
 from ve_circuits.timedomain.friction import (
+    EXACT_WORK_STATES,
     EventResponse,
     EventSystem,
     Nonlinear,
@@ -391,9 +392,9 @@ def _balance(net: _Net, raw: EventResponse) -> SmoothEnergy:
 #: exact (ve_circuits.timedomain.friction: EXACT_WORK_STATES, _Run.work).
 _BALANCE_ADVICE = ("the exact-event balance closes to rounding when every energy is integrated "
                    "exactly: a term out of floating point's range (inf or nan above), or, in a "
-                   "network past 48 states and inputs, a viscous friction, contact damping or "
-                   "dashpot too stiff for the Gauss-Legendre panels of a grid step (a smaller "
-                   "--dt)")
+                   f"network past {EXACT_WORK_STATES} states and inputs, a viscous friction, "
+                   "contact damping or dashpot too stiff for the Gauss-Legendre panels of a grid "
+                   "step (a smaller --dt)")
 
 
 def _response(net: _Net, raw: EventResponse, time_tol: float) -> NonlinearResponse:
