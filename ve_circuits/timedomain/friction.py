@@ -536,6 +536,7 @@ class _Run:
         self.inputs_seen: set = set()
         self.settled: tuple | None = None  # (phases, z, nu, guards, tolerance) of settle
         self.work_of: dict = {}  # by phases: what _exact_work needs of them (bounded)
+        self.power_rows = _Kept(WORK_CACHE_BYTES)  # by phases: the power's linear forms
         self.power_forms = _Kept(WORK_CACHE_BYTES)  # by phases: the power's forms
         self.work_integrals = _Kept(WORK_CACHE_BYTES)  # by (phases, tau): a grid step's
         self.exact_work = system.A.shape[0] + len(system.elements) + 2 * (
@@ -872,17 +873,36 @@ class _Run:
         return out
 
     def power(self, phases, z, nu) -> np.ndarray:
-        """Power into each element, ``-f w`` [W] (friction: all of it dissipated)."""
-        mode = self.modes(phases)
-        f = mode.Fz @ z + mode.Fnu @ nu
-        w = self.modes.Wz @ z + self.modes.Wnu @ nu
-        pairs = self.modes.s.power_pairs
-        if not pairs:
-            return -f * w
-        s, n, m = self.modes.s, self.modes.n, self.modes.m
-        y = s.Cy @ z[:n] + s.Dyu @ nu[:m] + s.Dyf @ f
-        both = np.concatenate([y, nu[:m][::-1]])  # index -1 - j: input j (from the end)
-        return np.concatenate([-f * w, [c * both[i] * both[j] for i, j, c in pairs]])
+        """Power into each element, ``-f w`` [W] (friction: all of it dissipated), then the
+        power terms: :meth:`_power_rows`' products at ``[z; nu]``."""
+        a, b = self._power_rows(phases)
+        x = np.concatenate([z, nu])
+        return (a @ x) * (b @ x)
+
+    def _power_rows(self, phases) -> tuple[np.ndarray, np.ndarray]:
+        """Each power entry as the product of two linear forms on ``[z; nu]``, rows of
+        ``A`` and ``B``: ``-f_j w_j`` of each element, then ``c b_i b_j`` of each power
+        pair (``b = [y; the inputs, the last first]``, ``y = Cy z[:n] + Dyu u + Dyf f``);
+        kept (bounded: :data:`WORK_CACHE_BYTES`)."""
+        got = self.power_rows.get(phases)
+        if got is None:
+            mode, M = self.modes(phases), self.modes
+            f = np.hstack([mode.Fz, mode.Fnu])
+            left, right = [-f], [np.hstack([M.Wz, M.Wnu])]
+            if M.s.power_pairs:
+                s, n, m = M.s, M.n, M.m
+                nz = f.shape[1] - M.p
+                y = s.Dyf @ f
+                y[:, :n] += s.Cy
+                y[:, nz:nz + m] += s.Dyu
+                u = np.zeros((m, f.shape[1]))
+                u[np.arange(m), nz + m - 1 - np.arange(m)] = 1.0  # input j from the end
+                both = np.vstack([y, u])
+                left.append(np.array([c * both[i] for i, _, c in s.power_pairs]))
+                right.append(np.array([both[j] for _, j, _ in s.power_pairs]))
+            got = (np.vstack(left), np.vstack(right))
+            self.power_rows.put(phases, got, got[0].nbytes + got[1].nbytes)
+        return got
 
     def work(self, phases, z, nu0, dnu, tau, *, cache: bool = False) -> np.ndarray:
         """Energy into each element over ``[0, tau]``.
@@ -955,10 +975,9 @@ class _Run:
         return got
 
     def _power_forms(self, phases) -> tuple[np.ndarray, ...]:
-        """The mode's flow ``F`` on ``x = [z; nu; dnu]`` (``nu' = dnu``, ``dnu' = 0``) and
-        :meth:`power`'s entries as products of two linear forms, rows of ``A`` and ``B``
-        (``-f_j w_j``, ``c b_i b_j``), and as the quadratic forms ``sym(A_e^T B_e)``;
-        kept (bounded: :data:`WORK_CACHE_BYTES`)."""
+        """The mode's flow ``F`` on ``x = [z; nu; dnu]`` (``nu' = dnu``, ``dnu' = 0``),
+        :meth:`_power_rows` on ``x`` and the quadratic forms ``sym(A_e^T B_e)``; kept
+        (bounded: :data:`WORK_CACHE_BYTES`)."""
         got = self.power_forms.get(phases)
         if got is None:
             mode, M = self.modes(phases), self.modes
@@ -969,25 +988,8 @@ class _Run:
             flow = np.zeros((N, N))
             flow[:nz, :nz], flow[:nz, nz:nz + p] = mode.Am, mode.Bm
             flow[nz:nz + p, nz + p:] = np.eye(p)
-
-            def rows(Rz: np.ndarray, Rnu: np.ndarray) -> np.ndarray:
-                out = np.zeros((Rz.shape[0], N))
-                out[:, :nz], out[:, nz:nz + p] = Rz, Rnu
-                return out
-
-            f = rows(mode.Fz, mode.Fnu)
-            left, right = [-f], [rows(M.Wz, M.Wnu)]
-            if M.s.power_pairs:  # as power(): y = Cy z[:n] + Dyu u + Dyf f, then the inputs
-                s, n, m = M.s, M.n, M.m
-                y = s.Dyf @ f
-                y[:, :n] += s.Cy
-                y[:, nz:nz + m] += s.Dyu
-                u = np.zeros((m, N))
-                u[np.arange(m), nz + m - 1 - np.arange(m)] = 1.0  # input j from the end
-                both = np.vstack([y, u])
-                left.append(np.array([c * both[i] for i, _, c in s.power_pairs]))
-                right.append(np.array([both[j] for _, j, _ in s.power_pairs]))
-            a, b = np.vstack(left), np.vstack(right)
+            rows = self._power_rows(phases)  # on [z; nu]: no dnu column
+            a, b = (np.hstack([r, np.zeros((r.shape[0], p))]) for r in rows)
             forms = 0.5 * (a[:, :, None] * b[:, None, :] + b[:, :, None] * a[:, None, :])
             got = (flow, a, b, forms)
             self.power_forms.put(phases, got, sum(x.nbytes for x in got))
