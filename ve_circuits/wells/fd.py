@@ -66,18 +66,20 @@ def _march(u0: np.ndarray, t0: np.ndarray, sec: object, c: float | np.ndarray, d
     mass = sec.density * sec.area  # per length
     damping = [0.0]
 
-    def dissipated(k: int, u: np.ndarray) -> None:  # c rho A u_t^2, trapezoids in depth
-        ut = (np.roll(u, -1) - np.roll(u, 1)) / (2 * dt)
+    def velocity(u: np.ndarray) -> np.ndarray:  # u_t by central differences (periodic)
+        return (np.roll(u, -1) - np.roll(u, 1)) / (2 * dt)
+
+    def dissipated(k: int, ut: np.ndarray) -> None:  # c rho A u_t^2, trapezoids in depth
         damping[0] += (0.5 if k in (0, m) else 1.0) * dx * mass * float(np.sum(c * ut * ut)) * dt
 
-    def rhs(u: np.ndarray) -> np.ndarray:  # (u_tt + c u_t) by central differences
-        up, um = np.roll(u, -1), np.roll(u, 1)
-        return (up - 2 * u + um) / dt**2 + c * (up - um) / (2 * dt)
-
     def force(k: int, u: np.ndarray, tension: np.ndarray) -> np.ndarray:
-        dissipated(k, u)
-        return rhs(u) if drag is None else rhs(u) + drag.term(sec, k, dx, u, tension, dt,
-                                                              ends=k in (0, m))
+        # (u_tt + c u_t) by central differences, and the drag
+        ut = velocity(u)
+        dissipated(k, ut)
+        out = (np.roll(u, -1) - 2 * u + np.roll(u, 1)) / dt**2 + c * ut
+        if drag is not None:
+            out += drag.term(sec, k, dx, ut, tension, dt, ends=k in (0, m))
+        return out
 
     prev, cur = u0, u0 - dx * t0 / ea + 0.5 * r2 * force(0, u0, t0)
     nodes = [prev, cur]
@@ -86,9 +88,10 @@ def _march(u0: np.ndarray, t0: np.ndarray, sec: object, c: float | np.ndarray, d
         prev, cur = cur, 2 * cur - prev + r2 * force(k, cur, tension)
         nodes.append(cur)
     tension = -ea * (3 * nodes[-1] - 4 * nodes[-2] + nodes[-3]) / (2 * dx)
-    dissipated(m, nodes[-1])  # the bottom's energy
+    ut = velocity(nodes[-1])  # the bottom's energy
+    dissipated(m, ut)
     if drag is not None:
-        drag.term(sec, m, dx, nodes[-1], tension, dt, ends=True)
+        drag.term(sec, m, dx, ut, tension, dt, ends=True)
         drag.depth += sec.length
     return nodes[-1], tension, damping[0]
 
@@ -104,7 +107,9 @@ class _Drag:
         self.depth, self.static, self.work, self.axial = 0.0, mean_load, 0.0, 0.0
         self.at = -1.0
 
-    def term(self, sec, k: int, dx: float, u, tension, dt: float, *, ends: bool):
+    def term(self, sec, k: int, dx: float, ut, tension, dt: float, *, ends: bool):
+        """The drag per unit mass at node ``k`` (rod velocity ``ut`` over the stroke),
+        its work over the stroke added to :attr:`work`."""
         from ve_circuits.wells.rodstring import G
         from ve_circuits.wells.survey import survey_at
 
@@ -120,7 +125,6 @@ class _Drag:
         d_azi = ((azi[2] - azi[0] + math.pi) % (2 * math.pi) - math.pi) / dx
         t = self.static + tension
         n = np.hypot(t * d_azi * math.sin(inc[1]), w * math.sin(inc[1]) - t * d_inc)
-        ut = (np.roll(u, -1) - np.roll(u, 1)) / (2 * dt)
         f = self.mu * n
         self.work += (0.5 if ends else 1.0) * dx * float(np.sum(f * np.abs(ut))) * dt
         return f * np.sign(ut) / (sec.density * sec.area)
