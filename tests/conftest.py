@@ -47,3 +47,32 @@ def _run_cli(*argv: str, cwd=None) -> subprocess.CompletedProcess:
 def cli():
     """:func:`_run_cli`: ``cli("simulate", path, ...)`` is the finished process."""
     return _run_cli
+
+
+#: One child for many command lines: ``main(argv)`` (what ``python -m ve_circuits`` runs)
+#: per case, its stdout and stderr captured apart; the interpreter and the imports, most of a
+#: case's CPU, are paid once.  A case that escapes ``main`` is reported with its traceback.
+_BATCH = """
+import contextlib, io, json, sys, traceback
+from ve_circuits.cli.app import main
+results = []
+for argv in json.loads(sys.argv[1]):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            status = main(argv)
+        except SystemExit as stop:
+            status = stop.code if isinstance(stop.code, int) else 1
+        except BaseException:
+            traceback.print_exc()
+            status = 1
+    results.append([status, out.getvalue(), err.getvalue()])
+sys.__stdout__.write(json.dumps(results))
+"""
+
+
+@pytest.fixture(scope="session")
+def batch_program() -> str:
+    """The source of a child that runs many command lines (``python -c SOURCE JSON``, the
+    JSON a list of argument lists) and prints ``[[status, stdout, stderr], ...]``."""
+    return _BATCH

@@ -260,40 +260,23 @@ def test_save_plot_writes_the_format_the_name_says(tmp_path):
 # --------------------------------------------------------------------------- every command
 
 
-#: Many command lines in one child, each as ``main(argv)`` (what ``python -m ve_circuits``
-#: runs), its exit status and stderr kept: the start-up is paid once for a family.
-_BATCH = """
-import contextlib, io, json, sys
-from ve_circuits.cli.app import main
-results = []
-for argv in json.loads(sys.argv[1]):
-    err = io.StringIO()
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
-        try:
-            status = main(argv)
-        except SystemExit as stop:
-            status = stop.code if isinstance(stop.code, int) else 1
-    results.append([status, err.getvalue()])
-sys.__stdout__.write(json.dumps(results))
-"""
-
-
-def _family(folder: Path, outs: dict[str, Path], *, modes_hold: bool = False
+def _family(folder: Path, outs: dict[str, Path], program: str, *, modes_hold: bool = False
             ) -> dict[str, subprocess.CompletedProcess[str]]:
-    """Every writer of ``outs`` (its name -> the file it is to write) in one child."""
+    """Every writer of ``outs`` (its name -> the file it is to write) in one child
+    (``program``: the ``batch_program`` fixture)."""
     import json
 
     net = folder / "rc.net"
     net.write_text(RC, encoding="utf-8")
     templates = {name: template for name, template, _ in WRITERS}
     cases = [argv(templates[name], out, net) for name, out in outs.items()]
-    done = subprocess.run([sys.executable, "-c", _BATCH, json.dumps(cases)],
+    done = subprocess.run([sys.executable, "-c", program, json.dumps(cases)],
                           capture_output=True, text=True, timeout=300, env=ENV, check=False,
                           preexec_fn=_drop_dac_override if modes_hold and os.geteuid() == 0
                           else None)
     assert done.returncode == 0, done.stderr[-3000:]
     return {name: subprocess.CompletedProcess(case, status, "", err) for name, case,
-            (status, err) in zip(outs, cases, json.loads(done.stdout), strict=True)}
+            (status, _, err) in zip(outs, cases, json.loads(done.stdout), strict=True)}
 
 
 def _outputs(family: str, folder: Path) -> dict[str, Path]:
@@ -319,7 +302,7 @@ def _outputs(family: str, folder: Path) -> dict[str, Path]:
 
 
 @pytest.fixture(scope="module")
-def refusals(tmp_path_factory):
+def refusals(tmp_path_factory, batch_program):
     """``refusals(family)``: (outputs, results) of every writer's refusal of one kind of
     output, run in one child the first time a test of the family asks (a process a writer
     spent ~0.2-0.5 s starting for a 1 ms refusal); each writer is still its own test with
@@ -330,7 +313,8 @@ def refusals(tmp_path_factory):
         if family not in done:
             folder = tmp_path_factory.mktemp(family.replace(" ", "-"))
             outs = _outputs(family, folder)
-            done[family] = outs, _family(folder, outs, modes_hold=family == "read-only")
+            done[family] = outs, _family(folder, outs, batch_program,
+                                         modes_hold=family == "read-only")
         return done[family]
 
     return get
@@ -556,7 +540,8 @@ def test_the_scan_finds_a_writer():
     assert [n for _, n in _writes(tree)] == ["replace", "savefig", "open 'w'", "write_text"]
 
 
-def test_every_writer_refuses_to_replace_through_a_symlink_without_force(tmp_path, net):
+def test_every_writer_refuses_to_replace_through_a_symlink_without_force(tmp_path, net,
+                                                                          batch_program):
     # one child for all the writers (main(argv) each): the link's target exists, so each
     # must stop before any work with "LINK exists" and leave the target as it was
     import json
@@ -568,9 +553,9 @@ def test_every_writer_refuses_to_replace_through_a_symlink_without_force(tmp_pat
         link = tmp_path / f"link{i}{'.png' if plot else '.txt'}"
         link.symlink_to(real)
         cases.append(argv(template, link, net))
-    done = subprocess.run([sys.executable, "-c", _BATCH, json.dumps(cases)], capture_output=True,
-                          text=True, timeout=120, env=ENV, check=True)
-    for (name, _, plot), (status, err), i in zip(WRITERS, json.loads(done.stdout),
+    done = subprocess.run([sys.executable, "-c", batch_program, json.dumps(cases)],
+                          capture_output=True, text=True, timeout=120, env=ENV, check=True)
+    for (name, _, plot), (status, _, err), i in zip(WRITERS, json.loads(done.stdout),
                                                  range(len(WRITERS)), strict=True):
         link = tmp_path / f"link{i}{'.png' if plot else '.txt'}"
         assert status == 2 and f"{link} exists" in err and "Traceback" not in err, (name, err)

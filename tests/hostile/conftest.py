@@ -70,37 +70,17 @@ def run(args: list[str], *, cwd: Path, timeout: float = TIMEOUT) -> Done:
     return Done(done.returncode, done.stdout, done.stderr, time.monotonic() - start)
 
 
-#: One child for many command lines: ``main(argv)`` (what ``python -m ve_circuits`` runs)
-#: per case, its stdout and stderr captured apart; the interpreter and the imports, most of a
-#: case's CPU, are paid once.  A case that escapes ``main`` is reported with its traceback.
-BATCH = """
-import contextlib, io, json, sys, traceback
-from ve_circuits.cli.app import main
-results = []
-for argv in json.loads(sys.argv[1]):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            status = main(argv)
-        except SystemExit as stop:
-            status = stop.code if isinstance(stop.code, int) else 1
-        except BaseException:
-            traceback.print_exc()
-            status = 1
-    results.append([status, out.getvalue(), err.getvalue()])
-sys.__stdout__.write(json.dumps(results))
-"""
-
-
-def run_batch(cases: list[list[str]], *, cwd: Path, timeout: float = TIMEOUT) -> list[Done]:
-    """Each of ``cases`` (the arguments after ``ve-circuits``) in one capped child, in order
-    (the caps of :func:`run` hold for the whole batch: keep a batch to cheap cases)."""
+def run_batch(cases: list[list[str]], *, cwd: Path, program: str,
+              timeout: float = TIMEOUT) -> list[Done]:
+    """Each of ``cases`` (the arguments after ``ve-circuits``) in one capped child, in order,
+    by ``program`` (the ``batch_program`` fixture; the caps of :func:`run` hold for the
+    whole batch: keep a batch to cheap cases)."""
     import json
 
     start = time.monotonic()
     argv = [[str(a) for a in case] for case in cases]
     try:
-        done = subprocess.run([sys.executable, "-c", BATCH, json.dumps(argv)],
+        done = subprocess.run([sys.executable, "-c", program, json.dumps(argv)],
                               capture_output=True, text=True, timeout=timeout, env=ENV, cwd=cwd,
                               preexec_fn=_cap_memory, check=False)
     except subprocess.TimeoutExpired:
@@ -140,18 +120,19 @@ def cli(tmp_path: Path) -> Callable[..., Done]:
 
 
 @pytest.fixture
-def cli_batch(tmp_path: Path) -> Callable[..., list[Done]]:
+def cli_batch(tmp_path: Path, batch_program: str) -> Callable[..., list[Done]]:
     """``cli_batch([args, ...])``: many command lines in one child in ``tmp_path``
     (see :func:`run_batch`)."""
 
     def call(cases: list[list[object]], timeout: float = TIMEOUT) -> list[Done]:
-        return run_batch([[str(a) for a in c] for c in cases], cwd=tmp_path, timeout=timeout)
+        return run_batch([[str(a) for a in c] for c in cases], cwd=tmp_path,
+                         program=batch_program, timeout=timeout)
 
     return call
 
 
 @pytest.fixture(scope="module")
-def batch_once(tmp_path_factory) -> Callable[..., dict[str, Done]]:
+def batch_once(tmp_path_factory, batch_program: str) -> Callable[..., dict[str, Done]]:
     """``batch_once(family, make)``: the results of the cases ``make(folder)`` returns
     (a dict, name -> the arguments after ``ve-circuits``), run in one child
     (:func:`run_batch`) in a fresh folder the first time a test asks for ``family``, and
@@ -163,7 +144,8 @@ def batch_once(tmp_path_factory) -> Callable[..., dict[str, Done]]:
         if family not in done:
             folder = tmp_path_factory.mktemp("batch")
             cases = make(folder)
-            done[family] = dict(zip(cases, run_batch(list(cases.values()), cwd=folder),
+            done[family] = dict(zip(cases, run_batch(list(cases.values()), cwd=folder,
+                                                      program=batch_program),
                                     strict=True))
         return done[family]
 
