@@ -4,6 +4,7 @@ bad surveys and bad coefficients exit 2 naming the file and line, never a traceb
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -85,6 +86,42 @@ def test_predict_in_a_deviated_well_states_the_method_and_the_drag(tmp_path):
     assert "drag energy per stroke" in r.stdout and "in*lbf" in r.stdout
     # the engine line names the event engine that ran, not the valve engine's default
     assert "engine: event engine: exact stick/slip" in r.stdout, r.stdout
+
+
+def test_predict_in_a_slant_hole_gives_the_deviated_hand_loads_not_the_vertical_ones(tmp_path):
+    # a straight hole at 30 deg from the surface: the side loads add up to the rods'
+    # buoyant weight times sin I, the weight along the hole is it times cos I, the pump's
+    # TVD is L cos I; Mills' rigid-rod loads with the drag of every node slipping
+    import math
+
+    from ve_circuits.pump.predict import STEEL_DENSITY, G, example_well
+    from ve_circuits.units import FT, IN, LBF
+
+    path = tmp_path / "slant.csv"
+    path.write_text(HEAD + "0,30,0\n5000,30,0\n")
+    r = _run("predict", "--segments", "4", "--steps", "300", "--survey", str(path),
+             "--friction", "0.25")
+    assert r.returncode in (0, 1), r.stderr
+    w = example_well()
+    length, area = 4000 * FT, math.pi * (0.875 * IN) ** 2 / 4  # the example's bare bar
+    mass = STEEL_DENSITY * area * length
+    buoyant = mass * G * (1 - w.fluid_density / STEEL_DENSITY)
+    incl = math.radians(30)
+    fo = (w.head_pressure + w.fluid_density * G * length * math.cos(incl)
+          - w.intake_pressure) * math.pi * w.plunger_diameter ** 2 / 4
+    inertia = mass * (w.stroke / 2) * (2 * math.pi * w.spm / 60) ** 2
+    weight, drag = buoyant * math.cos(incl), 0.25 * buoyant * math.sin(incl)
+    hand = [weight + fo + inertia + drag, weight, fo, inertia, drag]
+    line = next(x for x in r.stdout.splitlines() if "peak polished-rod load" in x)
+    shown = [float(v) for v in re.findall(r"(\d+) (?:lbf|\+|\))", line.split("Mills")[1])]
+    assert len(shown) == 5, line
+    assert all(abs(s - h / LBF) <= 0.5 + 1e-9 for s, h in zip(shown, hand, strict=True)), \
+        (shown, hand)
+    low = next(x for x in r.stdout.splitlines() if "min polished-rod load" in x)
+    assert f"Mills rigid rods {(weight - inertia - drag) / LBF:.0f} lbf" in low, low
+    # the vertical forms are not this well's: not printed as its hand estimates
+    assert "rod-wave term" not in line and "API RP 11L groups" not in r.stdout
+    assert "vertical-well forms without drag: not given" in r.stdout
 
 
 @pytest.mark.parametrize("mu", ["1e-12", "1e-320"])

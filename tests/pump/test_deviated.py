@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from ve_circuits.errors import AnalysisError
-from ve_circuits.pump.deviated import predict_deviated
+from ve_circuits.pump.deviated import deviated_hand_estimate, predict_deviated
 from ve_circuits.pump.predict import (
     STEEL_DENSITY,
     STEEL_E,
@@ -99,6 +99,47 @@ def test_drag_energy_of_a_slow_stroke_is_mu_n_times_twice_the_node_strokes(slow)
     e = card_energy(d.card)
     assert e.surface_work - e.pump_work - e.rod_dissipation == pytest.approx(d.drag_energy,
                                                                              rel=2e-3)
+
+
+def test_mills_loads_of_a_straight_slant_hole_by_hand():
+    # straight at 25 deg from the surface: the side loads add up to the buoyant weight
+    # times sin I, the weight along the hole is it times cos I, the pump's TVD L cos I
+    well, incl = _well(), math.radians(25)
+    survey = Survey(np.array([0.0, 4500 * FT]), np.full(2, incl), np.zeros(2))
+    h = deviated_hand_estimate(well, survey, friction=MU)
+    area = math.pi * (0.875 * IN) ** 2 / 4
+    mass = STEEL_DENSITY * area * 4000 * FT
+    wb = mass * G * (1 - well.fluid_density / STEEL_DENSITY)
+    fo = (well.head_pressure + well.fluid_density * G * 4000 * FT * math.cos(incl)
+          - well.intake_pressure) * math.pi * well.plunger_diameter ** 2 / 4
+    inertia = mass * (well.stroke / 2) * (2 * math.pi * well.spm / 60) ** 2
+    assert h.rod_weight == pytest.approx(wb * math.cos(incl), rel=1e-12)
+    assert h.drag == pytest.approx(MU * wb * math.sin(incl), rel=1e-12)
+    assert h.fluid_load == pytest.approx(fo, rel=1e-12)
+    assert h.inertia == pytest.approx(inertia, rel=1e-12)
+    assert h.pprl == pytest.approx(wb * math.cos(incl) + fo + inertia + MU * wb * math.sin(incl),
+                                   rel=1e-12)
+    assert h.mprl == pytest.approx(wb * math.cos(incl) - inertia - MU * wb * math.sin(incl),
+                                   rel=1e-12)
+
+
+def test_a_slow_stroke_peaks_just_above_and_bottoms_just_below_the_mills_loads(slow):
+    # at 1 SPM the rods are nearly rigid: the card's extremes lie a few percent outside
+    # Mills' rigid-rod loads along the hole with every node's drag (the rods' damping and
+    # their ringing after the load pick-up); without the drag (9 % of the peak) they would not
+    well, d = slow
+    node, fo, area = _hand_side_loads(well)
+    m = STEEL_DENSITY * area * H
+    masses = np.array([m / 2] + [m] * (SEG - 1) + [m / 2])
+    inc = np.maximum(BUILD * (np.arange(SEG + 1) * H - H), 0.0)
+    weight = float(masses @ np.cos(inc)) * G * (1 - well.fluid_density / STEEL_DENSITY)
+    inertia = masses.sum() * (well.stroke / 2) * (2 * math.pi * well.spm / 60) ** 2
+    drag = MU * node.sum()
+    pprl, mprl = weight + fo + inertia + drag, weight - inertia - drag
+    peak, low = d.card.surface_load.max(), d.card.surface_load.min()
+    assert 0 < peak / pprl - 1 < 0.04 and 0 < 1 - low / mprl < 0.06, (peak, pprl, low, mprl)
+    h = deviated_hand_estimate(well, _build_survey(), friction=MU)
+    assert (h.pprl, h.mprl) == pytest.approx((pprl, mprl), rel=1e-9)
 
 
 def test_vertical_survey_without_friction_is_todays_card():

@@ -205,6 +205,25 @@ def _print_hand(well, card, h) -> None:
           + f"), max pump load {card.pump_load.max() / LBF:.0f} lbf")
 
 
+def _print_deviated_hand(well, card, dh) -> None:
+    """The loads beside Mills' rigid-rod estimate along the hole with the drag ``dh``
+    (:func:`ve_circuits.pump.deviated.deviated_hand_estimate`)."""
+    from ve_circuits.units import IN, LBF
+
+    harmonic = "" if well.motion == "harmonic" else ", for harmonic motion"
+    print(f"  peak polished-rod load {card.surface_load.max() / LBF:.0f} lbf (hand, deviated: "
+          f"Mills rigid rods{harmonic} {dh.pprl / LBF:.0f} lbf = buoyant weight along the hole "
+          f"{dh.rod_weight / LBF:.0f} + fluid load at the pump's TVD {dh.fluid_load / LBF:.0f}"
+          f" + inertia {dh.inertia / LBF:.0f} + drag mu*N {dh.drag / LBF:.0f} lbf)")
+    print(f"  min polished-rod load  {card.surface_load.min() / LBF:.0f} lbf (hand, deviated: "
+          f"Mills rigid rods {dh.mprl / LBF:.0f} lbf = {dh.rod_weight / LBF:.0f} - "
+          f"{dh.inertia / LBF:.0f} - {dh.drag / LBF:.0f} lbf)")
+    print(f"  plunger stroke {card.pump_position.max() / IN:.1f} in, max pump load "
+          f"{card.pump_load.max() / LBF:.0f} lbf (the rod-wave load term, the plunger "
+          "stroke's stretch and overtravel and API RP 11L are vertical-well forms without "
+          "drag: not given here)")
+
+
 def _print_grid(well, steps: int) -> None:
     """The grid the polished-rod motion is sampled on, beside the rods' fastest mode."""
     from ve_circuits.pump.predict import fastest_rod_period, rod_ladder
@@ -256,12 +275,14 @@ def cmd_predict(args: argparse.Namespace) -> int:
         if deviated is None:
             card = predict_card(well, steps=args.steps)
         else:
-            from ve_circuits.pump.deviated import predict_deviated
+            from ve_circuits.pump.deviated import deviated_hand_estimate, predict_deviated
 
             dev = predict_deviated(well, deviated[0], friction=deviated[1], steps=args.steps)
             card = dev.card
+            dh = deviated_hand_estimate(well, deviated[0], friction=deviated[1])
         tapered = len(well.rods.string.sections) > 1
-        h = None if tapered else well_hand_estimate(well)
+        # the vertical hand forms are not this well's in a deviated hole: its own above
+        h = None if tapered or deviated is not None else well_hand_estimate(well)
     except ValueError as err:
         raise UsageError(str(err)) from None
     print(f"predicted card: {_describe_rods(well.rods)}, {well.plunger_diameter / IN:.4g} in "
@@ -271,7 +292,9 @@ def cmd_predict(args: argparse.Namespace) -> int:
           f"{len(card.response.events)} valve/void switches per stroke")
     print(f"  engine: {card.engine}")
     _print_grid(well, args.steps)
-    if h is None:
+    if deviated is not None:
+        _print_deviated_hand(well, card, dh)
+    elif h is None:
         print(f"  peak polished-rod load {card.surface_load.max() / LBF:.0f} lbf, min "
               f"{card.surface_load.min() / LBF:.0f} lbf, plunger stroke "
               f"{card.pump_position.max() / IN:.1f} in (no hand estimates: they are for a "

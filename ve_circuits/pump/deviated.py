@@ -53,8 +53,8 @@ from ve_circuits.timedomain.switching import (
 from ve_circuits.units import FT
 from ve_circuits.wells.survey import Survey, side_loads, survey_at, tvd_at
 
-__all__ = ["FRICTION_FLOOR", "METHOD", "DeviatedCard", "node_side_loads", "predict_deviated",
-           "pump_tvd"]
+__all__ = ["FRICTION_FLOOR", "METHOD", "DeviatedCard", "DeviatedHand", "deviated_hand_estimate",
+           "node_side_loads", "predict_deviated", "pump_tvd"]
 
 #: The smallest friction coefficient but 0 the event engine takes.  Below ~1e-12 here the
 #: drag of a node (mu N, N ~ 100 N) is under the engine's zero of a guard (1e-13 of the
@@ -99,6 +99,84 @@ class DeviatedCard:
     #: :mod:`ve_circuits.timedomain.friction`: phase tuples built, dropped for room,
     #: bytes), None without drag
     cache: dict | None = None
+
+
+@dataclass(frozen=True)
+class DeviatedHand:
+    """Mills' rigid-rod polished-rod loads in a deviated well, with the drag (SI, N).
+
+    Rigid rods move with the polished rod, so every node slips as it does: just after
+    the bottom reversal the drag ``mu sum N`` adds to the load, just after the top it
+    takes from it.  ``rod_weight`` the buoyant weight along the hole (each node's
+    times the cosine of its inclination), ``fluid_load`` ``(p_d - p_in) A_p`` with the
+    discharge pressure from the pump's TVD, ``inertia`` ``W_r alpha`` (``W_r`` the rods'
+    weight in air, ``alpha = (S/2) omega^2 / g``: harmonic motion, as Mills'), ``drag``
+    the side loads of every node (the polished rod's half segment too) times ``mu``.
+    """
+
+    rod_weight: float
+    fluid_load: float
+    inertia: float
+    drag: float
+
+    @property
+    def pprl(self) -> float:
+        """Peak polished-rod load ``W_rf + F_o + W_r alpha + mu sum N`` [N]."""
+        return self.rod_weight + self.fluid_load + self.inertia + self.drag
+
+    @property
+    def mprl(self) -> float:
+        """Minimum polished-rod load ``W_rf - W_r alpha - mu sum N`` [N]."""
+        return self.rod_weight - self.inertia - self.drag
+
+
+def deviated_hand_estimate(well: PumpWell, survey: Survey, *, friction: float
+                           ) -> DeviatedHand:
+    """Mills' rigid-rod loads of ``well`` along ``survey`` with drag coefficient
+    ``friction`` (:class:`DeviatedHand`; the side loads of :func:`node_side_loads`).
+
+    Raises
+    ------
+    AnalysisError
+        As :func:`predict_deviated` refuses the well, survey or coefficient.
+
+    Examples
+    --------
+    A straight hole at 30 deg from the surface: the side loads add up to the buoyant
+    weight times ``sin I``, the weight along the hole is it times ``cos I``:
+
+    >>> from ve_circuits.pump.predict import example_well
+    >>> s = Survey(np.array([0.0, 5000 * FT]), np.full(2, np.radians(30)), np.zeros(2))
+    >>> h = deviated_hand_estimate(example_well(), s, friction=0.2)
+    >>> print(f"{h.drag / h.rod_weight:.12f} {0.2 * math.tan(math.radians(30)):.12f}")
+    0.115470053838 0.115470053838
+    """
+    _check(well, survey, friction)
+    _, normal, inc = node_side_loads(well, survey)
+    masses = _node_masses(well)
+    omega = 2 * math.pi / well.period
+    return DeviatedHand(_weight_along(well, inc), _fluid_load(well, survey),
+                        float(masses.sum()) * (well.stroke / 2) * omega ** 2,
+                        float(friction * normal.sum()))
+
+
+def _node_masses(well: PumpWell) -> np.ndarray:
+    """The ladder's masses [kg], the polished rod's half segment first."""
+    ladder = rod_ladder(well.rods, damping=0.0)
+    return np.concatenate([[ladder.top_mass], ladder.masses])
+
+
+def _weight_along(well: PumpWell, inc: np.ndarray) -> float:
+    """The rods' buoyant weight along the hole [N]: each node's times ``cos I``."""
+    buoyant = G * (1 - well.fluid_density / well.rods.density)
+    return float(_node_masses(well) @ np.cos(inc)) * buoyant
+
+
+def _fluid_load(well: PumpWell, survey: Survey) -> float:
+    """``(p_d - p_in) A_p`` [N], the discharge pressure from the pump's TVD."""
+    discharge = well.head_pressure + well.fluid_density * G * pump_tvd(survey,
+                                                                        well.rods.length)
+    return (discharge - well.intake_pressure) * well.plunger_area
 
 
 def _nodes(well: PumpWell) -> np.ndarray:
@@ -152,13 +230,11 @@ def node_side_loads(well: PumpWell, survey: Survey) -> tuple[np.ndarray, np.ndar
     tension of the module notes; a node takes half of each adjacent segment's load.
     """
     depths = _nodes(well)
-    ladder = rod_ladder(well.rods, damping=0.0)
-    masses = np.concatenate([[ladder.top_mass], ladder.masses])
+    masses = _node_masses(well)
     inc, _ = survey_at(survey, depths)
     buoyant = G * (1 - well.fluid_density / well.rods.density)
     axial = masses * buoyant * np.cos(inc)
-    discharge = well.head_pressure + well.fluid_density * G * pump_tvd(survey, well.rods.length)
-    fo = (discharge - well.intake_pressure) * well.plunger_area
+    fo = _fluid_load(well, survey)
     # tension in segment k (nodes k, k+1): everything hanging from node k+1 down
     below = np.cumsum(axial[::-1])[::-1]
     tension = below[1:] + fo / 2
@@ -242,10 +318,8 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     plunger = r.y[:, 1]
     card = PredictedCard(well, t, u[:, 0], r.y[:, 0] + top, plunger - plunger.min(),
                          r.y[:, 2], r.y[:, 3], r, periods, engine)
-    masses = np.concatenate([[ladder.top_mass], ladder.masses])
     return DeviatedCard(card, float(friction), depths, normal, inc, float(node_drag.sum()),
-                        node_drag, count, tvd, float(masses @ np.cos(inc)) * buoyant,
-                        cache=kept)
+                        node_drag, count, tvd, _weight_along(well, inc), cache=kept)
 
 
 def _with_drag(system: SwitchedSystem, ladder, drag: np.ndarray, t, u, x0, tol: float,
