@@ -360,16 +360,15 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
                g_end: np.ndarray, tol: np.ndarray, h: float, xtol: float,
                samples: int = 64) -> tuple[float, int] | None:
     """The earliest root in ``(a, h]`` of the guards ``rows`` of ``piece`` that go below
-    ``-tol`` (time, row), or None: row after row, each from its ``a`` (value ``ga``) to
-    ``h`` (``g_end``) or to the earliest root found so far, the bracket as
-    :func:`earliest_dip` finds it with ``width = h / samples`` (a power of 2, at least
-    8), the root then by :meth:`GuardPiece.root` (or the bracket's start when it is
-    already at or below zero).  The rows from ``a = 0`` are sampled where the bisection
-    samples (:class:`_Samples`): what it finds is the earliest of its points below
-    ``-tol`` (it passes over only what the bounds prove to stay above), so an eighth of
-    the piece, or a part of it, that the bounds clear between its two samples is passed
-    over, the others sampled.  A row after a root is cleared the same way up to it, and
-    bisected only where that fails; a row from ``a > 0`` is bisected.
+    ``-tol`` (time, row), or None.  The rows from ``a = 0`` are sampled all at once at
+    ``j h / samples``, ``j = 1..samples`` (a power of 2, at least 8; one product for
+    every row and instant): each row's first sample below ``-tol`` brackets its earliest
+    dip at that resolution (a graze between two samples that does not reach below
+    ``-tol`` at either is not an event), and the rows whose bracket comes first are
+    resolved by :meth:`GuardPiece.root` (the bracket's start when it is already at or
+    below zero), the earliest root, the first such row on a tie, taken.  A row from
+    ``a > 0`` (a guard that just entered) is bisected from ``a`` as :func:`earliest_dip`
+    does, to the earliest root so far.
 
     >>> p = GuardPiece(np.zeros((2, 0), complex), np.zeros(0, complex), np.zeros(0, complex),
     ...                np.array([[1.0, -3.0, 0, 0, 0, 0, 0], [1.0, -4.0, 0, 0, 0, 0, 0]]), 1.0)
@@ -380,43 +379,57 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
     """
     width = h / samples
     fresh = np.flatnonzero(a == 0)
-    where = np.full(rows.size, -1)
-    where[fresh] = np.arange(fresh.size)
-    grid = _Samples(piece, rows[fresh], ga[fresh], g_end[fresh], tol[fresh], h, samples) \
-        if fresh.size else None
-    # the earliest dip so far: its root (None until it is needed: a bracket's end is a
-    # bound on it that clears most later rows as well), row and bracket
-    best: list | None = None
-    starts, at = a.tolist(), where.tolist()
-    for i in range(rows.size):
-        end = h if best is None else best[3] if best[0] is None else best[0]
-        f = at[i]
-        if starts[i] >= end or (f >= 0 and grid.cleared(f, end)):
+    best = _first_sampled(piece, rows[fresh], ga[fresh], g_end[fresh], tol[fresh], h,
+                          samples, xtol) if fresh.size else None
+    for i in np.flatnonzero(a != 0).tolist():
+        end = h if best is None else best[0]
+        if a[i] >= end:
             continue
-        if best is not None and best[0] is None:  # searched up to the root itself
-            end = _resolve(piece, best, xtol)
-            if starts[i] >= end or (f >= 0 and grid.cleared(f, end)):
-                continue
         r = int(rows[i])
-        dip = _BISECT if f < 0 else grid.search(f, end)
-        if dip is _BISECT:
-            gb = float(g_end[i]) if end == h else piece.value(end, r)
-            dip = earliest_dip(lambda tau, r=r: piece.value(tau, r), piece, r, float(a[i]),
-                               end, float(ga[i]), gb, float(tol[i]), width)
+        gb = float(g_end[i]) if end == h else piece.value(end, r)
+        dip = earliest_dip(lambda tau, r=r: piece.value(tau, r), piece, r, float(a[i]), end,
+                           float(ga[i]), gb, float(tol[i]), width)
         if dip is None:
             continue
         lo, hi, glo, ghi = (float(x) for x in dip)
-        new = [lo if glo <= 0 else None, r, lo, hi, glo, ghi]
-        # (its root is at most hi: before the last one when hi is)
-        if best is None or hi < end or _resolve(piece, new, xtol) < end:
-            best = new
-    if best is None:
+        root = lo if glo <= 0 else float(piece.root(r, lo, hi, glo, ghi, xtol))
+        if best is None or root < best[0]:
+            best = (root, r)
+    return best
+
+
+def _first_sampled(piece: GuardPiece, rows: np.ndarray, ga: np.ndarray, g_end: np.ndarray,
+                   tol: np.ndarray, h: float, samples: int,
+                   xtol: float) -> tuple[float, int] | None:
+    """:func:`first_root` of rows from 0: every row at every sample at once."""
+    w = h / samples
+    G = np.empty((rows.size, samples + 1))
+    G[:, 0], G[:, -1] = ga, g_end
+    G[:, 1:-1] = piece.sampled(rows, 0.0, None, w, _powers(piece.lam, w, samples - 1))
+    below = G[:, 1:] < -tol[:, None]
+    hit = np.flatnonzero(below.any(axis=1))
+    if not hit.size:
         return None
-    return _resolve(piece, best, xtol), best[1]
+    first = below[hit].argmax(axis=1)
+    jmin = int(first.min())
+    best = None
+    for i in hit[first == jmin].tolist():  # the rows whose first sample below comes first
+        r, lo, hi = int(rows[i]), jmin * w, (jmin + 1) * w
+        glo, ghi = float(G[i, jmin]), float(G[i, jmin + 1])
+        root = lo if glo <= 0 else float(piece.root(r, lo, min(hi, h), glo, ghi, xtol))
+        if best is None or root < best[0]:
+            best = (root, r)
+    return best
 
 
-def _resolve(piece: GuardPiece, best: list, xtol: float) -> float:
-    """The root of ``best = [root or None, row, lo, hi, g(lo), g(hi)]`` (found once)."""
-    if best[0] is None:
-        best[0] = float(piece.root(best[1], best[2], best[3], best[4], best[5], xtol))
-    return best[0]
+def _powers(lam: np.ndarray, w: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """``e^(lam j w)``, ``j = 1..count``, as rows (one exponential, then products by
+    doubling: a few products, not ``count``): real and imaginary parts, each contiguous."""
+    out = np.empty((count, lam.size), complex)
+    out[0] = np.exp(lam * w)
+    done = 1
+    while done < count:
+        k = min(done, count - done)
+        np.multiply(out[:k], out[done - 1], out=out[done:done + k])
+        done += k
+    return out.real.copy(), out.imag.copy()
