@@ -164,7 +164,7 @@ class GuardPiece:
                 steps: tuple) -> np.ndarray:
         """Guards ``rows`` at ``tau = start + j w``, ``j = 1..count``, ``(rows.size,
         count)``: ``shift`` the real and imaginary parts of ``e^(lam start)`` (None: 1),
-        ``steps`` those of ``e^(lam j w)`` by row (:func:`_steps`)."""
+        ``steps`` those of ``e^(lam j w)`` by row (:func:`_powers`)."""
         sr, si = steps
         taus = start + w * np.arange(1.0, sr.shape[0] + 1)
         p = self.poly[rows]
@@ -238,122 +238,6 @@ def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb
         else:
             stack.append((a, m, ga, gm))
     return None
-
-
-def _steps(lam: np.ndarray, w: float, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """``e^(lam j w)``, ``j = 1..count``, as rows (one exponential, then products): its
-    real and imaginary parts, each contiguous."""
-    out = np.empty((count, lam.size), complex)
-    out[0] = np.exp(lam * w)
-    for j in range(1, count):
-        np.multiply(out[j - 1], out[0], out=out[j])
-    return out.real.copy(), out.imag.copy()
-
-
-_EIGHTHS: dict[float, np.ndarray] = {}
-
-
-def _eighths(h: float) -> np.ndarray:
-    """``[0, h]``'s eighths as :func:`earliest_dip` on it computes them (midpoints
-    ``(a + b) / 2``, three levels), kept by ``h``."""
-    got = _EIGHTHS.get(h)
-    if got is None:
-        points = np.array([0.0, h])
-        for _ in range(3):
-            both = np.empty(2 * points.size - 1)
-            both[0::2], both[1::2] = points, 0.5 * (points[:-1] + points[1:])
-            points = both
-        if len(_EIGHTHS) >= 64:
-            _EIGHTHS.clear()
-        got = _EIGHTHS[h] = points
-    return got
-
-
-def _safe_parts(piece: GuardPiece, rows: np.ndarray, G: np.ndarray, T: np.ndarray,
-                tol: np.ndarray) -> np.ndarray:
-    """``(rows, parts)``: the bounds prove guard ``rows[i]`` above ``-tol[i]`` between the
-    samples ``G[i, j]``, ``G[i, j + 1]`` (at ``T[j]``, ``T[j + 1]``)."""
-    span = np.diff(T)[None, :]
-    lo, hi = G[:, :-1], G[:, 1:]
-    low = np.maximum(0.5 * (lo + hi - piece.slope[rows, None] * span),
-                     np.minimum(lo, hi) - piece.curve[rows, None] * span * span / 8)
-    return low >= -tol[:, None]
-
-
-class _Samples:
-    """The rows from ``a = 0`` of :func:`first_root` at the eighths of ``[0, h]`` (all at
-    once: points where :func:`earliest_dip` on ``[0, h]`` samples, as it computes them,
-    :func:`_eighths`), and which eighths the bounds clear between their two
-    samples."""
-
-    def __init__(self, piece: GuardPiece, rows: np.ndarray, ga: np.ndarray,
-                 g_end: np.ndarray, tol: np.ndarray, h: float, samples: int) -> None:
-        self.piece, self.rows, self.tol, self.h = piece, rows, tol, h
-        self.width = h / samples
-        self.Tc = _eighths(h)
-        G = np.empty((rows.size, 9))
-        G[:, 0], G[:, -1] = ga, g_end
-        G[:, 1:-1] = piece.sampled(rows, 0.0, None, h / 8, _steps(piece.lam, h / 8, 7))
-        self.G = G
-        self.clear = _safe_parts(piece, rows, G, self.Tc, tol)
-        self.whole = self.clear.all(axis=1).tolist()  # cleared on all of [0, h]
-        self.upto: tuple[float, list] | None = None  # ... on [0, end]
-
-    def cleared(self, i: int, end: float) -> bool:
-        """Row ``i``'s eighths up to ``end`` are all cleared (all rows at once, for each
-        ``end``)."""
-        if end >= self.h:
-            return self.whole[i]
-        if self.upto is None or self.upto[0] != end:
-            last = int(np.searchsorted(self.Tc, end)) - 1
-            self.upto = (end, self.clear[:, :last + 1].all(axis=1).tolist())
-        return self.upto[1][i]
-
-    def search(self, i: int, end: float):
-        """Row ``i`` on ``[0, end]``: the bisection's bracket or None (``end = h``: the
-        bisection of each eighth it would reach, in order), or :data:`_BISECT` (``end < h``:
-        the bisection of ``[0, end]`` has points of its own)."""
-        piece, r, G, Tc = self.piece, int(self.rows[i]), self.G[i], self.Tc
-        if end < self.h:  # the eighths up to the end proved clear, or the bisection
-            for q in np.flatnonzero(~self.clear[i]).tolist():
-                if Tc[q] >= end:
-                    break
-                b, gb = (float(Tc[q + 1]), float(G[q + 1])) if Tc[q + 1] <= end else (
-                    end, piece.value(end, r))
-                if not _proved(piece, r, float(Tc[q]), b, float(G[q]), gb,
-                               float(self.tol[i]), self.width):
-                    return _BISECT
-            return None
-        for q in np.flatnonzero(~self.clear[i]).tolist():
-            dip = earliest_dip(lambda tau: piece.value(tau, r), piece, r, float(Tc[q]),
-                               float(Tc[q + 1]), float(G[q]), float(G[q + 1]),
-                               float(self.tol[i]), self.width)
-            if dip is not None:
-                return dip
-        return None
-
-
-_BISECT = object()
-
-
-def _proved(piece: GuardPiece, r: int, a: float, b: float, ga: float, gb: float, tol: float,
-            width: float) -> bool:
-    """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]``: by the bounds, on parts
-    halved down to ``width`` (False as soon as a sample is below ``-tol`` or a part that
-    small is not cleared)."""
-    stack = [(a, b, ga, gb)]
-    while stack:
-        a, b, ga, gb = stack.pop()
-        if gb < -tol:
-            return False
-        if piece.safe(r, a, b, ga, gb, tol):
-            continue
-        if b - a <= width:
-            return False
-        m = 0.5 * (a + b)
-        gm = piece.value(m, r)
-        stack += [(m, b, gm, gb), (a, m, ga, gm)]
-    return True
 
 
 def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarray,
