@@ -63,6 +63,7 @@ from ve_circuits.numerics.flowintegrals import quadratic_integrals
 from ve_circuits.numerics.kernels import eigen_form, phi12
 from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
 from ve_circuits.timedomain.modelibrary import ModeLibrary, one_mass_frictions
+from ve_circuits.timedomain.quietsteps import FIRST_BLOCK, LAST_BLOCK, quiet_steps
 
 __all__ = ["ChatteringError", "EventResponse", "EventSystem", "Nonlinear", "PhaseEvent",
            "SwitchTable", "periodic_events", "simulate_events"]
@@ -542,6 +543,7 @@ class _Run:
         self.exact_work = system.A.shape[0] + len(system.elements) + 2 * (
             2 * system.Bu.shape[1] + 1) <= EXACT_WORK_STATES
         self.last_rows: tuple | None = None  # _guard_rows of the last phases asked
+        self.flagged = False  # the last piece's bounds left a guard to search
         kinds = [el.kind for el in system.elements]
         self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
         self.is_stop = np.array([k == "stop" for k in kinds], dtype=bool)
@@ -747,6 +749,7 @@ class _Run:
         low = np.minimum(g0, g_end)
         w = np.maximum(0.5 * (g0 + g_end - piece.slope * h), low - piece.curve * h * h / 8)
         rows = np.flatnonzero((w < -tol) | (g_end < -tol_end))
+        self.flagged = bool(rows.size)  # (the loop's cue to go step by step a while)
         if not rows.size:
             return None
         piece.complete(rows)  # only these rows are looked at
@@ -1239,11 +1242,33 @@ def _loop(run: _Run, t, steps, slopes, nu, z, phases, first: int = 0) -> EventRe
     PH = np.empty((N, q), dtype=int)
     W = np.zeros((N, q + len(run.modes.s.power_pairs)))
     Z[0], PH[0] = z, phases
-    for i in range(N - 1):
+    # large systems without viscous parts on a uniform grid: the steps between events
+    # many at once (timedomain/quietsteps.py), each proved free of events as step by step
+    quiet = run.large and not run.viscous and not run.modes.s.power_pairs and \
+        bool(np.all(steps == steps[0]))
+    i, block, wait = 0, FIRST_BLOCK, False
+    while i < N - 1:
+        if quiet and not wait:
+            done = quiet_steps(run, phases, z, float(steps[0]), run.u, slopes, i,
+                               min(block, N - 1 - i), Z, W)
+            if done:
+                PH[i + 1:i + 1 + done] = phases
+                block = min(2 * block, LAST_BLOCK) if done == block else FIRST_BLOCK
+                i += done
+                z = Z[i].copy()
+                if i == N - 1:
+                    break
+            else:  # the step needs the search: step by step until one passes quietly
+                block, wait = FIRST_BLOCK, True
         n0 = nu(i, slopes[i])
         dnu = np.concatenate([slopes[i], np.zeros_like(slopes[i]), [0.0]])
+        run.flagged = False
         phases, z, work = run.step(phases, z, float(t[i]), float(steps[i]), n0, dnu)
         Z[i + 1], PH[i + 1], W[i + 1] = z, phases, W[i] + work
+        # a step whose search looked at a guard is likely followed by another: the
+        # quiet run is tried again after a step with nothing to look at
+        wait = run.flagged
+        i += 1
     return _assemble(run, t, slopes, Z, PH, W, first)
 
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["GuardPiece", "earliest_dip", "first_root"]
+__all__ = ["GuardPiece", "earliest_dip", "first_root", "poly_weights"]
 
 
 class GuardPiece:
@@ -51,7 +51,7 @@ class GuardPiece:
         # of the first and second derivatives) and the polynomial's (|p_k| times
         # k h^(k-1) and k (k-1) h^(k-2))
         # (matrix-vector products: a two-column product is ~2x slower in OpenBLAS here)
-        ap, (w1, w2) = np.abs(poly), _poly_weights(h)
+        ap, (w1, w2) = np.abs(poly), poly_weights(h)
         self.slope, self.curve = ap @ w1, ap @ w2
         if lam.size:
             self.slope += absc @ amp
@@ -195,7 +195,7 @@ class GuardPiece:
 _WEIGHTS: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
 
-def _poly_weights(h: float) -> tuple[np.ndarray, np.ndarray]:
+def poly_weights(h: float) -> tuple[np.ndarray, np.ndarray]:
     """``k h^(k-1)`` and ``k (k-1) h^(k-2)``, k = 0..6 (a degree-6 polynomial's bounds on
     ``[0, h]`` of its first and second derivatives, by ``|p_k|``), kept by ``h``."""
     got = _WEIGHTS.get(h)
