@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["GuardPiece", "earliest_dip", "first_root"]
+__all__ = ["GuardPiece", "earliest_dip", "first_root", "poly_weights"]
 
 
 class GuardPiece:
@@ -51,7 +51,7 @@ class GuardPiece:
         # of the first and second derivatives) and the polynomial's (|p_k| times
         # k h^(k-1) and k (k-1) h^(k-2))
         # (matrix-vector products: a two-column product is ~2x slower in OpenBLAS here)
-        ap, (w1, w2) = np.abs(poly), _poly_weights(h)
+        ap, (w1, w2) = np.abs(poly), poly_weights(h)
         self.slope, self.curve = ap @ w1, ap @ w2
         if lam.size:
             self.slope += absc @ amp
@@ -164,7 +164,7 @@ class GuardPiece:
                 steps: tuple) -> np.ndarray:
         """Guards ``rows`` at ``tau = start + j w``, ``j = 1..count``, ``(rows.size,
         count)``: ``shift`` the real and imaginary parts of ``e^(lam start)`` (None: 1),
-        ``steps`` those of ``e^(lam j w)`` by row (:func:`_steps`)."""
+        ``steps`` those of ``e^(lam j w)`` by row (:func:`_powers`)."""
         sr, si = steps
         taus = start + w * np.arange(1.0, sr.shape[0] + 1)
         p = self.poly[rows]
@@ -195,7 +195,7 @@ class GuardPiece:
 _WEIGHTS: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
 
-def _poly_weights(h: float) -> tuple[np.ndarray, np.ndarray]:
+def poly_weights(h: float) -> tuple[np.ndarray, np.ndarray]:
     """``k h^(k-1)`` and ``k (k-1) h^(k-2)``, k = 0..6 (a degree-6 polynomial's bounds on
     ``[0, h]`` of its first and second derivatives, by ``|p_k|``), kept by ``h``."""
     got = _WEIGHTS.get(h)
@@ -240,136 +240,19 @@ def earliest_dip(g, piece: GuardPiece, r: int, a: float, b: float, ga: float, gb
     return None
 
 
-def _steps(lam: np.ndarray, w: float, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """``e^(lam j w)``, ``j = 1..count``, as rows (one exponential, then products): its
-    real and imaginary parts, each contiguous."""
-    out = np.empty((count, lam.size), complex)
-    out[0] = np.exp(lam * w)
-    for j in range(1, count):
-        np.multiply(out[j - 1], out[0], out=out[j])
-    return out.real.copy(), out.imag.copy()
-
-
-_EIGHTHS: dict[float, np.ndarray] = {}
-
-
-def _eighths(h: float) -> np.ndarray:
-    """``[0, h]``'s eighths as :func:`earliest_dip` on it computes them (midpoints
-    ``(a + b) / 2``, three levels), kept by ``h``."""
-    got = _EIGHTHS.get(h)
-    if got is None:
-        points = np.array([0.0, h])
-        for _ in range(3):
-            both = np.empty(2 * points.size - 1)
-            both[0::2], both[1::2] = points, 0.5 * (points[:-1] + points[1:])
-            points = both
-        if len(_EIGHTHS) >= 64:
-            _EIGHTHS.clear()
-        got = _EIGHTHS[h] = points
-    return got
-
-
-def _safe_parts(piece: GuardPiece, rows: np.ndarray, G: np.ndarray, T: np.ndarray,
-                tol: np.ndarray) -> np.ndarray:
-    """``(rows, parts)``: the bounds prove guard ``rows[i]`` above ``-tol[i]`` between the
-    samples ``G[i, j]``, ``G[i, j + 1]`` (at ``T[j]``, ``T[j + 1]``)."""
-    span = np.diff(T)[None, :]
-    lo, hi = G[:, :-1], G[:, 1:]
-    low = np.maximum(0.5 * (lo + hi - piece.slope[rows, None] * span),
-                     np.minimum(lo, hi) - piece.curve[rows, None] * span * span / 8)
-    return low >= -tol[:, None]
-
-
-class _Samples:
-    """The rows from ``a = 0`` of :func:`first_root` at the eighths of ``[0, h]`` (all at
-    once: points where :func:`earliest_dip` on ``[0, h]`` samples, as it computes them,
-    :func:`_eighths`), and which eighths the bounds clear between their two
-    samples."""
-
-    def __init__(self, piece: GuardPiece, rows: np.ndarray, ga: np.ndarray,
-                 g_end: np.ndarray, tol: np.ndarray, h: float, samples: int) -> None:
-        self.piece, self.rows, self.tol, self.h = piece, rows, tol, h
-        self.width = h / samples
-        self.Tc = _eighths(h)
-        G = np.empty((rows.size, 9))
-        G[:, 0], G[:, -1] = ga, g_end
-        G[:, 1:-1] = piece.sampled(rows, 0.0, None, h / 8, _steps(piece.lam, h / 8, 7))
-        self.G = G
-        self.clear = _safe_parts(piece, rows, G, self.Tc, tol)
-        self.whole = self.clear.all(axis=1).tolist()  # cleared on all of [0, h]
-        self.upto: tuple[float, list] | None = None  # ... on [0, end]
-
-    def cleared(self, i: int, end: float) -> bool:
-        """Row ``i``'s eighths up to ``end`` are all cleared (all rows at once, for each
-        ``end``)."""
-        if end >= self.h:
-            return self.whole[i]
-        if self.upto is None or self.upto[0] != end:
-            last = int(np.searchsorted(self.Tc, end)) - 1
-            self.upto = (end, self.clear[:, :last + 1].all(axis=1).tolist())
-        return self.upto[1][i]
-
-    def search(self, i: int, end: float):
-        """Row ``i`` on ``[0, end]``: the bisection's bracket or None (``end = h``: the
-        bisection of each eighth it would reach, in order), or :data:`_BISECT` (``end < h``:
-        the bisection of ``[0, end]`` has points of its own)."""
-        piece, r, G, Tc = self.piece, int(self.rows[i]), self.G[i], self.Tc
-        if end < self.h:  # the eighths up to the end proved clear, or the bisection
-            for q in np.flatnonzero(~self.clear[i]).tolist():
-                if Tc[q] >= end:
-                    break
-                b, gb = (float(Tc[q + 1]), float(G[q + 1])) if Tc[q + 1] <= end else (
-                    end, piece.value(end, r))
-                if not _proved(piece, r, float(Tc[q]), b, float(G[q]), gb,
-                               float(self.tol[i]), self.width):
-                    return _BISECT
-            return None
-        for q in np.flatnonzero(~self.clear[i]).tolist():
-            dip = earliest_dip(lambda tau: piece.value(tau, r), piece, r, float(Tc[q]),
-                               float(Tc[q + 1]), float(G[q]), float(G[q + 1]),
-                               float(self.tol[i]), self.width)
-            if dip is not None:
-                return dip
-        return None
-
-
-_BISECT = object()
-
-
-def _proved(piece: GuardPiece, r: int, a: float, b: float, ga: float, gb: float, tol: float,
-            width: float) -> bool:
-    """Guard ``r`` is proved to stay above ``-tol`` on ``[a, b]``: by the bounds, on parts
-    halved down to ``width`` (False as soon as a sample is below ``-tol`` or a part that
-    small is not cleared)."""
-    stack = [(a, b, ga, gb)]
-    while stack:
-        a, b, ga, gb = stack.pop()
-        if gb < -tol:
-            return False
-        if piece.safe(r, a, b, ga, gb, tol):
-            continue
-        if b - a <= width:
-            return False
-        m = 0.5 * (a + b)
-        gm = piece.value(m, r)
-        stack += [(m, b, gm, gb), (a, m, ga, gm)]
-    return True
-
-
 def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarray,
                g_end: np.ndarray, tol: np.ndarray, h: float, xtol: float,
                samples: int = 64) -> tuple[float, int] | None:
     """The earliest root in ``(a, h]`` of the guards ``rows`` of ``piece`` that go below
-    ``-tol`` (time, row), or None: row after row, each from its ``a`` (value ``ga``) to
-    ``h`` (``g_end``) or to the earliest root found so far, the bracket as
-    :func:`earliest_dip` finds it with ``width = h / samples`` (a power of 2, at least
-    8), the root then by :meth:`GuardPiece.root` (or the bracket's start when it is
-    already at or below zero).  The rows from ``a = 0`` are sampled where the bisection
-    samples (:class:`_Samples`): what it finds is the earliest of its points below
-    ``-tol`` (it passes over only what the bounds prove to stay above), so an eighth of
-    the piece, or a part of it, that the bounds clear between its two samples is passed
-    over, the others sampled.  A row after a root is cleared the same way up to it, and
-    bisected only where that fails; a row from ``a > 0`` is bisected.
+    ``-tol`` (time, row), or None.  The rows from ``a = 0`` are sampled all at once at
+    ``j h / samples``, ``j = 1..samples`` (a power of 2, at least 8; one product for
+    every row and instant): each row's first sample below ``-tol`` brackets its earliest
+    dip at that resolution (a graze between two samples that does not reach below
+    ``-tol`` at either is not an event), and the rows whose bracket comes first are
+    resolved by :meth:`GuardPiece.root` (the bracket's start when it is already at or
+    below zero), the earliest root, the first such row on a tie, taken.  A row from
+    ``a > 0`` (a guard that just entered) is bisected from ``a`` as :func:`earliest_dip`
+    does, to the earliest root so far.
 
     >>> p = GuardPiece(np.zeros((2, 0), complex), np.zeros(0, complex), np.zeros(0, complex),
     ...                np.array([[1.0, -3.0, 0, 0, 0, 0, 0], [1.0, -4.0, 0, 0, 0, 0, 0]]), 1.0)
@@ -380,43 +263,57 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
     """
     width = h / samples
     fresh = np.flatnonzero(a == 0)
-    where = np.full(rows.size, -1)
-    where[fresh] = np.arange(fresh.size)
-    grid = _Samples(piece, rows[fresh], ga[fresh], g_end[fresh], tol[fresh], h, samples) \
-        if fresh.size else None
-    # the earliest dip so far: its root (None until it is needed: a bracket's end is a
-    # bound on it that clears most later rows as well), row and bracket
-    best: list | None = None
-    starts, at = a.tolist(), where.tolist()
-    for i in range(rows.size):
-        end = h if best is None else best[3] if best[0] is None else best[0]
-        f = at[i]
-        if starts[i] >= end or (f >= 0 and grid.cleared(f, end)):
+    best = _first_sampled(piece, rows[fresh], ga[fresh], g_end[fresh], tol[fresh], h,
+                          samples, xtol) if fresh.size else None
+    for i in np.flatnonzero(a != 0).tolist():
+        end = h if best is None else best[0]
+        if a[i] >= end:
             continue
-        if best is not None and best[0] is None:  # searched up to the root itself
-            end = _resolve(piece, best, xtol)
-            if starts[i] >= end or (f >= 0 and grid.cleared(f, end)):
-                continue
         r = int(rows[i])
-        dip = _BISECT if f < 0 else grid.search(f, end)
-        if dip is _BISECT:
-            gb = float(g_end[i]) if end == h else piece.value(end, r)
-            dip = earliest_dip(lambda tau, r=r: piece.value(tau, r), piece, r, float(a[i]),
-                               end, float(ga[i]), gb, float(tol[i]), width)
+        gb = float(g_end[i]) if end == h else piece.value(end, r)
+        dip = earliest_dip(lambda tau, r=r: piece.value(tau, r), piece, r, float(a[i]), end,
+                           float(ga[i]), gb, float(tol[i]), width)
         if dip is None:
             continue
         lo, hi, glo, ghi = (float(x) for x in dip)
-        new = [lo if glo <= 0 else None, r, lo, hi, glo, ghi]
-        # (its root is at most hi: before the last one when hi is)
-        if best is None or hi < end or _resolve(piece, new, xtol) < end:
-            best = new
-    if best is None:
+        root = lo if glo <= 0 else float(piece.root(r, lo, hi, glo, ghi, xtol))
+        if best is None or root < best[0]:
+            best = (root, r)
+    return best
+
+
+def _first_sampled(piece: GuardPiece, rows: np.ndarray, ga: np.ndarray, g_end: np.ndarray,
+                   tol: np.ndarray, h: float, samples: int,
+                   xtol: float) -> tuple[float, int] | None:
+    """:func:`first_root` of rows from 0: every row at every sample at once."""
+    w = h / samples
+    G = np.empty((rows.size, samples + 1))
+    G[:, 0], G[:, -1] = ga, g_end
+    G[:, 1:-1] = piece.sampled(rows, 0.0, None, w, _powers(piece.lam, w, samples - 1))
+    below = G[:, 1:] < -tol[:, None]
+    hit = np.flatnonzero(below.any(axis=1))
+    if not hit.size:
         return None
-    return _resolve(piece, best, xtol), best[1]
+    first = below[hit].argmax(axis=1)
+    jmin = int(first.min())
+    best = None
+    for i in hit[first == jmin].tolist():  # the rows whose first sample below comes first
+        r, lo, hi = int(rows[i]), jmin * w, (jmin + 1) * w
+        glo, ghi = float(G[i, jmin]), float(G[i, jmin + 1])
+        root = lo if glo <= 0 else float(piece.root(r, lo, min(hi, h), glo, ghi, xtol))
+        if best is None or root < best[0]:
+            best = (root, r)
+    return best
 
 
-def _resolve(piece: GuardPiece, best: list, xtol: float) -> float:
-    """The root of ``best = [root or None, row, lo, hi, g(lo), g(hi)]`` (found once)."""
-    if best[0] is None:
-        best[0] = float(piece.root(best[1], best[2], best[3], best[4], best[5], xtol))
-    return best[0]
+def _powers(lam: np.ndarray, w: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """``e^(lam j w)``, ``j = 1..count``, as rows (one exponential, then products by
+    doubling: a few products, not ``count``): real and imaginary parts, each contiguous."""
+    out = np.empty((count, lam.size), complex)
+    out[0] = np.exp(lam * w)
+    done = 1
+    while done < count:
+        k = min(done, count - done)
+        np.multiply(out[:k], out[done - 1], out=out[done:done + k])
+        done += k
+    return out.real.copy(), out.imag.copy()
