@@ -358,3 +358,86 @@ def test_a_lazy_piece_completed_on_some_rows_is_the_whole_piece_there():
     exact = _exact_states(A, B, z, nu0, dnu, [0.001])[0]
     assert np.allclose(whole(0.001), Gz @ exact + Gnu @ (nu0 + 0.001 * dnu), rtol=1e-10,
                        atol=1e-11)
+
+
+def _damped_chain(rng, n, alpha, *, stretches=True, extra=0.0):
+    """A chain of ``n`` masses on springs (positions, velocities, then each mass's
+    stretch, the integral of its velocity), frame dashpots ``alpha m``; ``extra``: more
+    damping on the last mass (a plunger's drag: not a classical chain); the states in a
+    random order."""
+    m, k = rng.uniform(5, 50, n), rng.uniform(1e4, 1e6, n + 1)
+    size = 3 * n if stretches else 2 * n
+    A = np.zeros((size, size))
+    A[:n, n:2 * n] = np.eye(n)
+    for i in range(n):
+        A[n + i, i] = -(k[i] + k[i + 1]) / m[i]
+        if i:
+            A[n + i, i - 1] = k[i] / m[i]
+        if i + 1 < n:
+            A[n + i, i + 1] = k[i + 1] / m[i]
+        A[n + i, n + i] = -alpha
+    A[2 * n - 1, 2 * n - 1] -= extra
+    if stretches:
+        A[2 * n:, n:2 * n] = np.eye(n)
+    order = rng.permutation(size)
+    return A[np.ix_(order, order)]
+
+
+def test_property_a_damped_chain_takes_a_symmetric_eigenproblem_of_half_its_size():
+    """A rod string between stuck nodes (frame dashpots in proportion to the masses, the
+    frictions' stretches as sinks) is diagonalised from LAPACK's eigh of its stiffness
+    alone: its parts still satisfy A V = V diag(lam), V W = I, and the propagation is
+    scipy's matrix exponential."""
+    import scipy.linalg as sla
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    import ve_circuits.timedomain.reducedmodes as rm
+
+    @settings(max_examples=25, deadline=None)
+    @given(st.integers(0, 2**32 - 1), st.integers(2, 14), st.floats(0.01, 5.0),
+           st.booleans())
+    def check(seed, n, alpha, stretches):
+        A = _damped_chain(np.random.default_rng(seed), n, alpha, stretches=stretches)
+        got = rm._chain_form(A, 1e6)
+        assert got is not rm._ABSENT and got is not None
+        lam, Wr, Wi, Vr, Vi = got
+        V, W = Vr + 1j * Vi, Wr + 1j * Wi
+        np.testing.assert_allclose(V @ W, np.eye(A.shape[0]), atol=1e-11)
+        np.testing.assert_allclose(A @ V, V * lam[None, :], atol=1e-11 * np.abs(A).max())
+        for tau in (1e-4, 0.02):
+            exact = sla.expm(A * tau)
+            np.testing.assert_allclose(((V * np.exp(lam * tau)) @ W).real, exact,
+                                       atol=1e-10 * np.abs(exact).max())
+
+    check()
+
+
+def test_the_chain_form_skips_the_general_eigenproblem(monkeypatch):
+    import ve_circuits.timedomain.reducedmodes as rm
+
+    calls = []
+    real = rm.eigen_form
+    monkeypatch.setattr(rm, "eigen_form", lambda M: calls.append(M.shape) or real(M))
+    A = _damped_chain(np.random.default_rng(1), 30, 0.64)
+    assert rm._block_form(A, {}, 1e6) is not None and calls == []
+    # a plunger's drag on the last mass: not a classical chain, the general form
+    A = _damped_chain(np.random.default_rng(1), 30, 0.64, extra=3.0)
+    assert rm._chain_form(A, 1e6) is rm._ABSENT
+    assert rm._block_form(A, {}, 1e6) is not None and calls == [(90, 90)]
+
+
+def test_a_chain_at_critical_damping_has_no_trusted_eigen_form():
+    import ve_circuits.timedomain.reducedmodes as rm
+
+    # two unit masses, springs 4, 4, 4 to the frame on both sides: mu = 4 and 12; frame
+    # damping alpha = 4 is critical for the first mode (a Jordan block): neither the
+    # chain form nor the general one gives eigenvectors to trust
+    A = np.zeros((4, 4))
+    A[:2, 2:] = np.eye(2)
+    A[2:, :2] = -np.array([[8.0, -4.0], [-4.0, 8.0]])
+    A[2:, 2:] = -4.0 * np.eye(2)
+    assert rm._chain_form(A, 1e6) in (None, rm._ABSENT)
+    assert rm._block_form(A, {}, 1e6) is None
+    A[2:, 2:] = -1.0 * np.eye(2)  # underdamped: the chain form
+    assert rm._chain_form(A, 1e6) not in (None, rm._ABSENT)

@@ -305,17 +305,148 @@ def _block_form(A: np.ndarray, cache: dict, limit: float):
 
     key = (A.shape[0], A.tobytes())
     if key not in cache:
-        Ab, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
-        form = eigen_form(Ab)
-        if form is None or form[3] > limit or not np.all(np.isfinite(form[0])):
-            got = None
-        else:
-            lam, Vb, Wb, _ = form
-            V, W = scale[:, None] * Vb, Wb / scale[None, :]
-            got = (lam, *(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag)))
+        got = _chain_form(A, limit)
+        if got is _ABSENT:  # not a classically damped chain: the general eigenproblem
+            Ab, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
+            form = eigen_form(Ab)
+            if form is None or form[3] > limit or not np.all(np.isfinite(form[0])):
+                got = None
+            else:
+                lam, Vb, Wb, _ = form
+                V, W = scale[:, None] * Vb, Wb / scale[None, :]
+                got = _parts(lam, V, W)
         _keep(cache, key, got, (0 if got is None else sum(x.nbytes for x in got))
               + len(key[1]))
     return cache[key]
+
+
+def _parts(lam: np.ndarray, V: np.ndarray, W: np.ndarray) -> tuple:
+    """``(lam, W.real, W.imag, V.real, V.imag)``, each part contiguous."""
+    return (lam, *(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag)))
+
+
+def _chain_form(A: np.ndarray, limit: float):
+    """The eigen parts of a block that is a classically damped chain, from a symmetric
+    eigenproblem of half its size, or :data:`_ABSENT` (not that structure: the general
+    eigenproblem decides; None: worse conditioned than ``limit``).
+
+    The structure: *position* states whose row is one 1 on a *velocity* state (``p' =
+    v``), one for each velocity, the velocities' rows ``v' = -K p - alpha v`` with one
+    ``alpha`` (dashpots to the frame in proportion to the masses: a rod string's frame
+    damping), ``K = M^-1 K_s`` symmetrised by a diagonal similarity ``D`` found from its
+    entries (``d_j^2 = d_i^2 K_ij / K_ji``), and any *sinks*, states no state reads (a
+    friction's stretch, ``e' = v``).  With ``D K D^-1 = Psi diag(mu) Psi^T`` and ``Phi =
+    D^-1 Psi`` each ``mu`` gives ``lam = -alpha/2 +- sqrt(alpha^2/4 - mu)`` and the
+    eigenvectors ``[phi; lam phi]``; the inverse is in closed form (a 2x2 per mode), a
+    sink's eigenvalue is 0 and its row ``A_sc V / lam`` (:func:`_with_sinks`).  LAPACK's
+    eigh on half the states instead of its general eigenproblem and an inverse on all of
+    them (a rod string between stuck nodes: ~10x less work); a mode near critical
+    damping, a rigid-body mode with sinks, or a chain that is not symmetrisable to
+    1e-12 is left to the general form.
+    """
+    import scipy.linalg as sla
+
+    nonzero = A != 0
+    sink = ~np.any(nonzero, axis=0)
+    rest = np.flatnonzero(~sink)
+    if rest.size < 4 or rest.size % 2:
+        return _ABSENT
+    counts = nonzero[rest].sum(axis=1)
+    ones = (counts == 1) & (A[rest].max(axis=1) == 1.0) & (A[rest].min(axis=1) == 0.0)
+    p = rest[ones]
+    v = np.argmax(nonzero[p], axis=1)  # the velocity each position follows
+    if 2 * p.size != rest.size or np.unique(v).size != p.size or np.any(sink[v]) or \
+            np.intersect1d(v, p).size:
+        return _ABSENT
+    Avv = A[np.ix_(v, v)]
+    alpha = -float(np.mean(np.diag(Avv)))
+    if np.any(Avv - np.diag(np.diag(Avv)) != 0) or np.any(
+            np.abs(np.diag(Avv) + alpha) > 1e-12 * max(abs(alpha), 1e-300)) or np.any(
+            A[np.ix_(v, sink)] != 0):
+        return _ABSENT
+    K = -A[np.ix_(v, p)]
+    d = _symmetriser(K)
+    if d is None:
+        return _ABSENT
+    Ks = d[:, None] * K / d[None, :]
+    if np.max(np.abs(Ks - Ks.T)) > 1e-12 * np.abs(Ks).max():
+        return _ABSENT
+    mu, Psi = sla.eigh(0.5 * (Ks + Ks.T))
+    root = np.sqrt((alpha * alpha / 4 - mu).astype(complex))
+    up, down = -alpha / 2 + root, -alpha / 2 - root
+    if np.any(np.abs(up - down) <= 1e-8 * np.maximum(np.abs(up), abs(alpha))):
+        return _ABSENT  # near critical damping: the 2x2 eigenvectors degenerate
+    Phi, Phinv = Psi / d[:, None], Psi.T * d[None, :]
+    k = p.size
+    V = np.zeros((A.shape[0], 2 * k), complex)
+    W = np.zeros((2 * k, A.shape[0]), complex)
+    V[p, :k], V[v, :k] = Phi, Phi * up[None, :]
+    V[p, k:], V[v, k:] = Phi, Phi * down[None, :]
+    gap = 1.0 / (down - up)
+    W[:k, p], W[:k, v] = (gap * down)[:, None] * Phinv, -gap[:, None] * Phinv
+    W[k:, p], W[k:, v] = -(gap * up)[:, None] * Phinv, gap[:, None] * Phinv
+    lam = np.concatenate([up, down])
+    got = _with_sinks(A, lam, V, W, np.flatnonzero(sink))
+    if got is None:
+        return _ABSENT
+    lam, V, W = got
+    return _parts(lam, V, W) if _balanced_cond(A, V, W) <= limit else None
+
+
+def _symmetriser(K: np.ndarray) -> np.ndarray | None:
+    """``d > 0`` with ``d_i^2 K_ij = d_j^2 K_ji`` (from the pattern's spanning tree, the
+    first state 1), or None (an entry whose mirror is zero or of the other sign)."""
+    n = K.shape[0]
+    d2 = np.zeros(n)
+    link = (K != 0) | (K.T != 0)
+    np.fill_diagonal(link, False)
+    for start in range(n):
+        if d2[start]:
+            continue
+        d2[start], todo = 1.0, [start]
+        while todo:
+            i = todo.pop()
+            for j in np.flatnonzero(link[i] & (d2 == 0)).tolist():
+                if K[i, j] == 0 or K[j, i] == 0 or (K[i, j] > 0) != (K[j, i] > 0):
+                    return None
+                d2[j] = d2[i] * K[i, j] / K[j, i]
+                todo.append(j)
+    return np.sqrt(d2)
+
+
+def _with_sinks(A: np.ndarray, lam: np.ndarray, V: np.ndarray, W: np.ndarray,
+                sinks: np.ndarray):
+    """The whole block's ``(lam, V, W)`` from the rest's eigenvectors (``V`` of the
+    block's height, zero on the sinks): a sink's eigenvalue is 0, its row of ``V`` is
+    ``A_sc V / lam``, of ``W`` ``-(A_sc V / lam) W`` (``V diag(1/lam) W = A_cc^-1``);
+    None when an eigenvalue of the rest is 0 with sinks to feed."""
+    if not sinks.size:
+        return lam, V, W
+    if np.any(np.abs(lam) <= 1e-9 * np.abs(lam).max()):
+        return None
+    m, k = A.shape[0], lam.size
+    Vs = (A[sinks] @ V) / lam[None, :]
+    Vf = np.zeros((m, m), complex)
+    Wf = np.zeros((m, m), complex)
+    Vf[:, :k] = V
+    Vf[sinks, :k] = Vs
+    Vf[sinks, k + np.arange(sinks.size)] = 1.0
+    Wf[:k] = W
+    Wf[k:] = -(Vs @ W)
+    Wf[k + np.arange(sinks.size), sinks] += 1.0
+    return np.concatenate([lam, np.zeros(sinks.size, complex)]), Vf, Wf
+
+
+def _balanced_cond(A: np.ndarray, V: np.ndarray, W: np.ndarray) -> float:
+    """``cond_1`` of the eigenvectors ``V`` (inverse ``W``) of ``A`` as the general form
+    measures it: in ``A``'s balanced coordinates, each column of unit length."""
+    import scipy.linalg as sla
+
+    _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
+    Vb, Wb = V / scale[:, None], W * scale[None, :]
+    norms = np.linalg.norm(Vb, axis=0)
+    Vb, Wb = Vb / norms[None, :], Wb * norms[:, None]
+    return float(np.linalg.norm(Vb, 1) * np.linalg.norm(Wb, 1))
 
 
 def _keep(cache: dict, key, value, nbytes: int) -> None:
