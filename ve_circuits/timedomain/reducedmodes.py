@@ -485,11 +485,12 @@ def _form(A: np.ndarray, B: np.ndarray, held, ramp, core, blocks, block_form
     if order:  # the core block by block: each block one slice
         core = core[np.concatenate(order)]
     lam = np.concatenate([form[0] for _, form in out]) if out else np.zeros(0, complex)
-    def part(rows, cols):  # A[np.ix_(rows, cols)], in two gathers (half the time)
-        return A.take(rows, axis=0).take(cols, axis=1)
-
-    return ReducedForm(held, ramp, core, lam, part(ramp, held), B[ramp], part(core, held),
-                       part(core, ramp), B[core], tuple(out))
+    # A[np.ix_(rows, cols)] as two gathers (half the time), the core's rows gathered once
+    # for both its parts, and their columns from the few held and ramp states
+    rows = A.take(core, axis=0)
+    return ReducedForm(held, ramp, core, lam, A.take(ramp, axis=0).take(held, axis=1),
+                       B[ramp], rows.take(held, axis=1), rows.take(ramp, axis=1), B[core],
+                       tuple(out))
 
 
 def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
