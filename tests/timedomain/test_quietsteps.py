@@ -98,6 +98,33 @@ def test_a_dip_and_back_inside_one_step_among_quiet_ones_is_not_lost(monkeypatch
     _same(fast, slow)
 
 
+def test_a_chain_with_a_two_sided_stop_and_no_inputs_gives_the_step_by_step_run(monkeypatch):
+    # a stop's contact energy is the work of its steps too; and a system without inputs
+    n = 9
+    base = _chain([10.0] * n, [2e5] * n, [1, 4], [30.0, 20.0], rate=0.5)
+    Bf = np.hstack([base.Bf, np.zeros((2 * n, 1))])
+    Cw = np.vstack([base.Cw, np.zeros((1, 2 * n))])
+    Bf[n + 6, 2], Cw[2, n + 6] = 0.1, 1.0
+    stop = Nonlinear("G6", "stop", k=5e5, gap=0.002, sides=2)
+    system = EventSystem(base.A, base.Bu, Bf, Cw, np.zeros((3, 1)), base.Cy, base.Dyu,
+                         np.zeros((2 * n, 3)), (*base.elements, stop))
+    t = np.linspace(0.0, 3.0, 601)
+    fast, slow, taken = _both(monkeypatch, system, t, (2000.0 * np.sin(2 * np.pi * t))[:, None])
+    assert sum(e.name == "G6" for e in slow.events) > 20 and taken > 100
+    _same(fast, slow)
+    free = EventSystem(base.A, np.zeros((2 * n, 0)), base.Bf, base.Cw, np.zeros((2, 0)),
+                       base.Cy, np.zeros((2 * n, 0)), base.Dyf, base.elements)
+    z0 = np.zeros(2 * n + 2)
+    z0[0] = 0.01  # released from a stretch
+    runs = []
+    for patch in (False, True):
+        if patch:
+            monkeypatch.setattr(friction, "quiet_steps", lambda *a, **k: 0)
+        runs.append(simulate_events(free, t, np.zeros((t.size, 0)), z0=z0))
+    assert len(runs[1].events) > 50
+    _same(*runs)
+
+
 @settings(max_examples=12, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_property_random_chains_give_the_step_by_step_run(seed):
