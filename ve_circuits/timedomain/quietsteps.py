@@ -70,7 +70,8 @@ def quiet_steps(run, phases: tuple[int, ...], z: np.ndarray, h: float, u: np.nda
     return done
 
 
-def _propagate(run, red, phases, z, h, NU0, DNU):
+def _propagate(run, red, phases: tuple[int, ...], z: np.ndarray, h: float, NU0: np.ndarray,
+               DNU: np.ndarray) -> tuple[np.ndarray, ...]:
     """The states at every step's start and end, the core's modal coordinates at the
     starts (and the last end), its modal inputs and the ramps' rates, step by step."""
     count = NU0.shape[1]
@@ -111,7 +112,7 @@ def _propagate(run, red, phases, z, h, NU0, DNU):
     return Zs, Ze, XI, B0, B1, RATE
 
 
-def _kernels(run, red, phases, h):
+def _kernels(run, red, phases: tuple[int, ...], h: float) -> tuple[np.ndarray, ...]:
     """``(e^(lam h), h phi1, h^2 phi2)`` of the core, from the run's cache of the mode's
     (the propagation's own, kept by ``h``)."""
     phis = run.phis.setdefault(phases, {})
@@ -126,7 +127,7 @@ def _kernels(run, red, phases, h):
     return got
 
 
-def _tolerances(run, phases, Zc, NU):
+def _tolerances(run, phases: tuple[int, ...], Zc: np.ndarray, NU: np.ndarray) -> np.ndarray:
     """:meth:`_Run.tolerance` of every column (a state and its inputs)."""
     cols, aGz, aGnu, mz, mnu = run._moduli(phases)
     az, anu = np.abs(Zc), np.abs(NU)
@@ -136,7 +137,8 @@ def _tolerances(run, phases, Zc, NU):
     return 1e-10 * size + 1e-13 * whole + 1e-300
 
 
-def _bounds(red, mode, h, XI, B0, B1, RATE, DNU):
+def _bounds(red, mode, h: float, XI: np.ndarray, B0: np.ndarray, B1: np.ndarray,
+            RATE: np.ndarray, DNU: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Bounds on ``|g'|`` and ``|g''|`` of every guard over every step: the terms of
     :meth:`ReducedForm.guard_piece` and :class:`GuardPiece`, a column a step."""
     from ve_circuits.timedomain.guardsearch import poly_weights
@@ -180,7 +182,7 @@ def _bounds(red, mode, h, XI, B0, B1, RATE, DNU):
     return slope, curve
 
 
-def _work(run, phases, Zs, Ze):
+def _work(run, phases: tuple[int, ...], Zs: np.ndarray, Ze: np.ndarray) -> np.ndarray:
     """The elements' exact work over every step (:meth:`_Run._exact_work`), a row a step."""
     return np.array([run._exact_work(phases, Zs[:, j], Ze[:, j])
                      for j in range(Zs.shape[1])])

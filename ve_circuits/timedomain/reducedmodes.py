@@ -325,7 +325,7 @@ def _parts(lam: np.ndarray, V: np.ndarray, W: np.ndarray) -> tuple:
     return (lam, *(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag)))
 
 
-def _chain_form(A: np.ndarray, limit: float):
+def _chain_form(A: np.ndarray, limit: float) -> tuple | object | None:
     """The eigen parts of a block that is a classically damped chain, from a symmetric
     eigenproblem of half its size, or :data:`_ABSENT` (not that structure: the general
     eigenproblem decides; None: worse conditioned than ``limit``).
@@ -415,7 +415,7 @@ def _symmetriser(K: np.ndarray) -> np.ndarray | None:
 
 
 def _with_sinks(A: np.ndarray, lam: np.ndarray, V: np.ndarray, W: np.ndarray,
-                sinks: np.ndarray):
+                sinks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The whole block's ``(lam, V, W)`` from the rest's eigenvectors (``V`` of the
     block's height, zero on the sinks): a sink's eigenvalue is 0, its row of ``V`` is
     ``A_sc V / lam``, of ``W`` ``-(A_sc V / lam) W`` (``V diag(1/lam) W = A_cc^-1``);
