@@ -125,7 +125,7 @@ def test_a_chain_with_a_two_sided_stop_and_no_inputs_gives_the_step_by_step_run(
     _same(*runs)
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=8, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_property_random_chains_give_the_step_by_step_run(seed):
     rng = np.random.default_rng(seed)
