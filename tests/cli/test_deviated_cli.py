@@ -124,6 +124,40 @@ def test_predict_in_a_slant_hole_gives_the_deviated_hand_loads_not_the_vertical_
     assert "vertical-well forms without drag: not given" in r.stdout
 
 
+def test_a_pump_too_shallow_to_lift_is_refused_by_its_tvd_not_its_md(tmp_path):
+    # straight at 80 deg: the pump at 4,000 ft MD lies 4000 cos 80 = 695 ft deep, and 500
+    # psi of intake exceeds the 271 psi of fluid over it. The vertical check, fed the
+    # TVD's discharge, named a tubing head of -1290 psi and 4000 ft of fluid.
+    import math
+
+    from ve_circuits.pump.predict import G, example_well
+    from ve_circuits.units import FT, PSI
+
+    path = tmp_path / "slant80.csv"
+    path.write_text(HEAD + "0,80,0\n5000,80,0\n")
+    r = _run("predict", "--segments", "4", "--steps", "200", "--survey", str(path),
+             "--friction", "0.2")
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    tvd = 4000 * math.cos(math.radians(80))
+    discharge = example_well().fluid_density * G * tvd * FT / PSI
+    assert f"discharge pressure {discharge:.0f} psi at the pump" in r.stderr, r.stderr
+    assert f"tubing head 0 psi + the fluid over the pump's {tvd:,.0f} ft TVD" in r.stderr
+
+
+def test_a_vertical_survey_says_it_has_no_drag_and_no_stick_slip_engine(tmp_path):
+    path = tmp_path / "vertical.csv"
+    path.write_text(HEAD + "0,0,0\n5000,0,0\n")
+    r = _run("predict", "--segments", "4", "--steps", "200", "--survey", str(path),
+             "--friction", "0.3")
+    assert r.returncode in (0, 1), r.stderr
+    assert "deviated well without drag" in r.stdout
+    assert "no side load on any of the 5 rod nodes" in r.stdout
+    assert "so no stick/slip events" in r.stdout
+    # the method it did not use is not claimed, nor a count of events it did not count
+    assert "stick/slip event engine" not in r.stdout
+    assert "stick/slip and valve events in the last stroke" not in r.stdout
+
+
 @pytest.mark.parametrize("mu", ["1e-12", "1e-320"])
 def test_a_friction_below_the_engines_resolution_is_refused_not_chattered(tmp_path, mu):
     # such a drag (~1e-10 N a node) is within rounding of the rod loads: the event engine

@@ -142,6 +142,16 @@ def test_a_slow_stroke_peaks_just_above_and_bottoms_just_below_the_mills_loads(s
     assert (h.pprl, h.mprl) == pytest.approx((pprl, mprl), rel=1e-9)
 
 
+def test_a_pump_above_the_level_the_intake_holds_is_refused_by_its_tvd():
+    # at 80 deg the 4,000 ft of rods reach 695 ft down: 271 psi of fluid over the pump
+    # against 500 psi of intake, the well would flow; both the card and the hand loads refuse
+    survey = Survey(np.array([0.0, 5000 * FT]), np.full(2, math.radians(80)), np.zeros(2))
+    for run in (lambda: predict_deviated(_well(), survey, friction=MU, steps=100),
+                lambda: deviated_hand_estimate(_well(), survey, friction=MU)):
+        with pytest.raises(AnalysisError, match=r"pump's 695 ft TVD"):
+            run()
+
+
 def test_vertical_survey_without_friction_is_todays_card():
     well = _well()
     md = np.array([0.0, 2000 * FT, 4100 * FT])

@@ -254,9 +254,17 @@ def _print_deviated(dev) -> None:
 
     at = int(dev.side_load.argmax())
     print(f"  {dev.method}")
-    print(f"    friction coefficient {dev.friction:g}; pump TVD {dev.tvd / FT:,.0f} ft; side "
-          f"load on the {dev.side_load.size} rod nodes {dev.side_load.sum() / LBF:,.0f} lbf in "
-          f"all, largest {dev.side_load[at] / LBF:,.0f} lbf at {dev.depths[at] / FT:,.0f} ft MD")
+    loads = (f"side load on the {dev.side_load.size} rod nodes {dev.side_load.sum() / LBF:,.0f}"
+             f" lbf in all, largest {dev.side_load[at] / LBF:,.0f} lbf at "
+             f"{dev.depths[at] / FT:,.0f} ft MD") if dev.side_load[at] > 0 else (
+        f"no side load on any of the {dev.side_load.size} rod nodes (a straight vertical hole)")
+    print(f"    friction coefficient {dev.friction:g}; pump TVD {dev.tvd / FT:,.0f} ft; {loads}")
+    from ve_circuits.pump.deviated import METHOD_NO_DRAG
+
+    if dev.method == METHOD_NO_DRAG:  # the switching engine ran: no stick/slip events
+        print("    no drag (friction 0, or no side load on any node), so no stick/slip "
+              "events; the valves as in plain predict")
+        return
     print(f"    drag energy per stroke {dev.drag_energy / (IN * LBF):,.0f} in*lbf "
           f"({dev.drag_energy:,.0f} J); {dev.events} stick/slip and valve events in the last "
           "stroke")

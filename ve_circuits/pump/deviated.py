@@ -50,17 +50,23 @@ from ve_circuits.timedomain.switching import (
     SwitchEvent,
     periodic_switched,
 )
-from ve_circuits.units import FT
+from ve_circuits.units import FT, PSI
 from ve_circuits.wells.survey import Survey, side_loads, survey_at, tvd_at
 
-__all__ = ["FRICTION_FLOOR", "METHOD", "DeviatedCard", "DeviatedHand", "deviated_hand_estimate",
-           "node_side_loads", "predict_deviated", "pump_tvd"]
+__all__ = ["FRICTION_FLOOR", "METHOD", "METHOD_NO_DRAG", "DeviatedCard", "DeviatedHand",
+           "deviated_hand_estimate", "node_side_loads", "predict_deviated", "pump_tvd"]
 
 #: The smallest friction coefficient but 0 the event engine takes.  Below ~1e-12 here the
 #: drag of a node (mu N, N ~ 100 N) is under the engine's zero of a guard (1e-13 of the
 #: state's size, ~1e-9 N of ~3e4 N rod loads): rounding decides stick or slip, and the
 #: events chatter without end.  No rods on tubing come near: 0.05-0.4.
 FRICTION_FLOOR = 1e-6
+
+#: What the output says of the method without drag (a friction coefficient of 0, or a
+#: survey that loads no node).
+METHOD_NO_DRAG = ("deviated well without drag (friction 0, or no side load on any node): the "
+                  "rods' weights along the hole and the discharge pressure from the pump's "
+                  "TVD, on the switching engine as plain predict")
 
 #: What the output says of the method.
 METHOD = ("deviated well: soft-string side loads (static tension: axial buoyant weight below "
@@ -152,6 +158,7 @@ def deviated_hand_estimate(well: PumpWell, survey: Survey, *, friction: float
     0.115470053838 0.115470053838
     """
     _check(well, survey, friction)
+    _check_lift(well, survey)
     _, normal, inc = node_side_loads(well, survey)
     masses = _node_masses(well)
     omega = 2 * math.pi / well.period
@@ -177,6 +184,21 @@ def _fluid_load(well: PumpWell, survey: Survey) -> float:
     discharge = well.head_pressure + well.fluid_density * G * pump_tvd(survey,
                                                                         well.rods.length)
     return (discharge - well.intake_pressure) * well.plunger_area
+
+
+def _check_lift(well: PumpWell, survey: Survey) -> None:
+    """Refuse an intake pressure at or above the discharge pressure at the pump's TVD (the
+    well would flow), naming the TVD (the vertical check would name the MD)."""
+    tvd = pump_tvd(survey, well.rods.length)
+    discharge = well.head_pressure + well.fluid_density * G * tvd
+    if not well.intake_pressure < discharge:
+        raise AnalysisError(
+            f"the intake pressure {well.intake_pressure / PSI:.0f} psi is not below the "
+            f"discharge pressure {discharge / PSI:.0f} psi at the pump (tubing head "
+            f"{well.head_pressure / PSI:.0f} psi + the fluid over the pump's "
+            f"{tvd / FT:,.0f} ft TVD, at {well.rods.length / FT:,.0f} ft MD along "
+            f"{survey.source}): the well would flow and the pump lift nothing; give a lower "
+            "intake pressure or a deeper pump")
 
 
 def _nodes(well: PumpWell) -> np.ndarray:
@@ -281,6 +303,7 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     if steps < 50:
         raise AnalysisError("need at least 50 steps per stroke")
     check_prediction_size(well, steps)
+    _check_lift(well, survey)
     tvd = pump_tvd(survey, well.rods.length)
     depths, normal, inc = node_side_loads(well, survey)
     # the discharge pressure of the system from the TVD: p_head + rho g L -> rho g TVD
@@ -303,6 +326,7 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     still = modes[(False, True, False)]
     x0 = np.linalg.solve(still.A, -still.B @ u[0])
     drag = friction * normal
+    method = METHOD
     if np.any(drag[1:] > 0):
         r, periods, node_drag, count, kept = _with_drag(system, ladder, drag, t, u, x0,
                                                         tol, max_strokes)
@@ -311,6 +335,7 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     else:
         r, periods = periodic_switched(system, t, u, x0=x0, tol=tol, max_periods=max_strokes)
         node_drag, count, engine, kept = np.zeros(n + 1), 0, PredictedCard.engine, None
+        method = METHOD_NO_DRAG
     velocity, acceleration = polished_rod_motion(well, t)
     top = (ladder.top_mass * (buoyant * math.cos(inc[0]) + acceleration)
            + ladder.top_damping * velocity + drag[0] * np.sign(velocity))
@@ -319,7 +344,8 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     card = PredictedCard(well, t, u[:, 0], r.y[:, 0] + top, plunger - plunger.min(),
                          r.y[:, 2], r.y[:, 3], r, periods, engine)
     return DeviatedCard(card, float(friction), depths, normal, inc, float(node_drag.sum()),
-                        node_drag, count, tvd, _weight_along(well, inc), cache=kept)
+                        node_drag, count, tvd, _weight_along(well, inc), method=method,
+                        cache=kept)
 
 
 def _with_drag(system: SwitchedSystem, ladder, drag: np.ndarray, t, u, x0, tol: float,
