@@ -180,3 +180,25 @@ def test_the_prediction_budget_holds_in_a_deviated_well_too(tmp_path):
     assert r.returncode == 2, r.stderr
     assert "100,000,000 steps x 20 segments" in r.stderr and "budget" in r.stderr
     assert "out of memory" not in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_plot_of_a_deviated_card_names_its_survey_tvd_friction_and_drag(tmp_path,
+                                                                           monkeypatch):
+    # the figure of a deviated prediction was titled as a vertical one's
+    import ve_circuits.pump.predict as predict
+    from ve_circuits.cli.app import main
+
+    seen = []
+    real = predict.plot_cards
+    monkeypatch.setattr(predict, "plot_cards",
+                        lambda *a, **k: seen.append(real(*a, **k)) or seen[-1])
+    path = tmp_path / "slant.csv"
+    path.write_text(HEAD + "0,20,0\n5000,20,0\n")
+    png = tmp_path / "card.png"
+    assert main(["predict", "--segments", "4", "--steps", "300", "--survey", str(path),
+                 "--friction", "0.25", "--plot", str(png)]) in (0, 1)
+    assert png.is_file() and png.stat().st_size > 1000
+    title = seen[-1].get_title()
+    assert "deviated: slant.csv" in title and "mu 0.25" in title
+    assert "pump TVD 3,759 ft" in title  # 4000 cos 20
+    assert "in*lbf a stroke" in title

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 
 from ve_circuits.cli.common import (
     EXIT_FAIL,
@@ -274,7 +275,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     """Predict the surface and pump cards of a well; print loads beside the hand estimates."""
     from ve_circuits.cli.common import output_target
     from ve_circuits.pump.predict import check_predicted, predict_card, well_hand_estimate
-    from ve_circuits.units import IN, LBF
+    from ve_circuits.units import FT, IN, LBF
 
     plot_path = output_target(args.plot, force=args.force, plot=True)
     deviated = survey_from(args)
@@ -343,9 +344,13 @@ def cmd_predict(args: argparse.Namespace) -> int:
 
         fig, ax = plt.subplots(figsize=(7, 4.5))
         plot_cards(card, ax=ax)
+        hole = "" if deviated is None else (
+            f"\ndeviated: {os.path.basename(deviated[0].source)}, pump TVD "
+            f"{dev.tvd / FT:,.0f} ft, "
+            f"mu {dev.friction:g}, drag {dev.drag_energy / (IN * LBF):,.0f} in*lbf a stroke")
         ax.set_title(f"Predicted cards: {_short_rods(well.rods)}\n"
                      f"{well.plunger_diameter / IN:.4g} in pump, {well.spm:g} SPM, "
-                     f"{well.stroke / IN:.4g} in {_motion_name(well)} stroke", fontsize=9)
+                     f"{well.stroke / IN:.4g} in {_motion_name(well)} stroke{hole}", fontsize=9)
         # atomic (a unique temporary file, removed on any failure or Ctrl-C), and an
         # unwritable folder is "cannot write", exit 2
         print(f"wrote {save_figure(fig, plot_path, force=args.force, dpi=110)}")
