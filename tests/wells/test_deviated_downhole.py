@@ -102,3 +102,21 @@ def test_a_survey_short_of_the_pump_is_refused():
     with pytest.raises(AnalysisError, match="surface to the pump"):
         deviated_card(_card(10.0, 2.0, 3e4), rods, damping=Damping("viscous", c=0.2),
                       survey=hole, friction=0.2, harmonics=5)
+
+
+def test_the_plot_of_a_deviated_downhole_card_names_its_survey_and_drag():
+    # the figure was titled with the card and the damping only, as a vertical well's
+    from ve_circuits.wells.downhole import plot_downhole
+
+    inc = math.radians(30.0)
+    rods = rod_string([("7/8", 3000)], units="oilfield", fluid_sg=1.0)
+    hole = Survey(np.array([0.0, 4000 * FT]), np.full(2, inc), np.zeros(2), source="slant.csv")
+    dev = deviated_card(_card(60.0, 2.0, 2e4), rods, damping=Damping("viscous", c=0.05),
+                        survey=hole, friction=0.25, harmonics=8)
+    title = plot_downhole(dev).get_title()
+    assert "deviated: slant.csv" in title and "mu 0.25" in title
+    assert f"pump TVD {3000 * math.cos(inc):,.0f} ft" in title  # 2,598 ft
+    assert f"drag {dev.drag_work:,.0f} J" in title
+    plain = downhole_card(_card(60.0, 2.0, 2e4), rods, damping=Damping("viscous", c=0.05),
+                          harmonics=8)
+    assert "deviated" not in plot_downhole(plain).get_title()
