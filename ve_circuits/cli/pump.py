@@ -275,7 +275,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     """Predict the surface and pump cards of a well; print loads beside the hand estimates."""
     from ve_circuits.cli.common import output_target
     from ve_circuits.pump.predict import check_predicted, predict_card, well_hand_estimate
-    from ve_circuits.units import FT, IN, LBF
+    from ve_circuits.units import IN, LBF
 
     plot_path = output_target(args.plot, force=args.force, plot=True)
     deviated = survey_from(args)
@@ -334,27 +334,38 @@ def cmd_predict(args: argparse.Namespace) -> int:
         text, overloaded = predict_unit_text(card, well.motion.unit)
         print(text, end="")
     if plot_path is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        from ve_circuits.cli.common import save_figure
-        from ve_circuits.pump.predict import plot_cards
-
-        fig, ax = plt.subplots(figsize=(7, 4.5))
-        plot_cards(card, ax=ax)
-        hole = "" if deviated is None else (
-            f"\ndeviated: {os.path.basename(deviated[0].source)}, pump TVD "
-            f"{dev.tvd / FT:,.0f} ft, "
-            f"mu {dev.friction:g}, drag {dev.drag_energy / (IN * LBF):,.0f} in*lbf a stroke")
-        ax.set_title(f"Predicted cards: {_short_rods(well.rods)}\n"
-                     f"{well.plunger_diameter / IN:.4g} in pump, {well.spm:g} SPM, "
-                     f"{well.stroke / IN:.4g} in {_motion_name(well)} stroke{hole}", fontsize=9)
-        # atomic (a unique temporary file, removed on any failure or Ctrl-C), and an
-        # unwritable folder is "cannot write", exit 2
-        print(f"wrote {save_figure(fig, plot_path, force=args.force, dpi=110)}")
+        _plot_predicted(plot_path, well, card, None if deviated is None else
+                        (deviated[0].source, dev), force=args.force)
     return EXIT_FAIL if overloaded else code
+
+
+def _plot_predicted(plot_path, well, card, hole, *, force: bool) -> None:
+    """The surface and pump cards to ``plot_path``, titled with the well (and for a
+    deviated one, ``hole = (survey file, DeviatedCard)``, the survey, TVD, friction and
+    drag)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ve_circuits.cli.common import save_figure
+    from ve_circuits.pump.predict import plot_cards
+    from ve_circuits.units import FT, IN, LBF
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    plot_cards(card, ax=ax)
+    if hole is not None:
+        source, dev = hole
+        hole = (f"\ndeviated: {os.path.basename(source)}, pump TVD {dev.tvd / FT:,.0f} ft, "
+                f"mu {dev.friction:g}, drag {dev.drag_energy / (IN * LBF):,.0f} in*lbf a "
+                "stroke")
+    ax.set_title(f"Predicted cards: {_short_rods(well.rods)}\n"
+                 f"{well.plunger_diameter / IN:.4g} in pump, {well.spm:g} SPM, "
+                 f"{well.stroke / IN:.4g} in {_motion_name(well)} stroke{hole or ''}",
+                 fontsize=9)
+    # atomic (a unique temporary file, removed on any failure or Ctrl-C), and an
+    # unwritable folder is "cannot write", exit 2
+    print(f"wrote {save_figure(fig, plot_path, force=force, dpi=110)}")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
