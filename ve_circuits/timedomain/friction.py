@@ -683,13 +683,16 @@ class _Run:
         return got
 
     def tolerance(self, phases, z, nu) -> np.ndarray:
-        """How near zero a guard counts as zero: rounding of its terms' sizes."""
+        """How near zero a guard counts as zero: rounding of its terms' sizes (of each
+        column, when ``z`` and ``nu`` are matrices)."""
         cols, aGz, aGnu, mz, mnu = self._guard_rows(phases)[3]
         az, anu = np.abs(z), np.abs(nu)
         size = aGz @ az[cols] + aGnu @ anu
         # a guard that is zero by cancellation (a velocity just projected to 0) has tiny
         # terms of its own: rounding at the scale of the whole state counts as zero too
-        whole = mz * az.max(initial=0.0) + mnu * anu.max(initial=0.0)
+        # (``z``, ``nu`` may be matrices of columns: quiet steps many at once)
+        whole = np.multiply.outer(mz, az.max(axis=0, initial=0.0)) + np.multiply.outer(
+            mnu, anu.max(axis=0, initial=0.0))
         return 1e-10 * size + 1e-13 * whole + 1e-300
 
     def first_crossing(self, phases, z, nu0, dnu, h, g_end) -> tuple[float, int] | None:
@@ -731,7 +734,7 @@ class _Run:
         (:func:`~ve_circuits.timedomain.guardsearch.first_root`: the bracket the row by
         row bisection, :func:`~ve_circuits.timedomain.guardsearch.earliest_dip`, finds).
         ``columns``: the guards' held and ramp columns, when kept (:meth:`_start`)."""
-        from ve_circuits.timedomain.guardsearch import first_root
+        from ve_circuits.timedomain.guardsearch import dip_flags, first_root
 
         mode = self.modes(phases)
         kept = len(red.memo)
@@ -746,9 +749,7 @@ class _Run:
         else:
             g0, tol0 = self.guards(phases, z, nu0), self.tolerance(phases, z, nu0)
         tol = np.maximum(tol0, tol_end)
-        low = np.minimum(g0, g_end)
-        w = np.maximum(0.5 * (g0 + g_end - piece.slope * h), low - piece.curve * h * h / 8)
-        rows = np.flatnonzero((w < -tol) | (g_end < -tol_end))
+        rows = np.flatnonzero(dip_flags(g0, g_end, piece.slope, piece.curve, h, tol, tol_end))
         self.flagged = bool(rows.size)  # (the loop's cue to go step by step a while)
         if not rows.size:
             return None
@@ -1244,8 +1245,7 @@ def _loop(run: _Run, t, steps, slopes, nu, z, phases, first: int = 0) -> EventRe
     Z[0], PH[0] = z, phases
     # large systems without viscous parts on a uniform grid: the steps between events
     # many at once (timedomain/quietsteps.py), each proved free of events as step by step
-    quiet = run.large and not run.viscous and not run.modes.s.power_pairs and \
-        bool(np.all(steps == steps[0]))
+    quiet = run.large and not run.viscous and bool(np.all(steps == steps[0]))
     i, block, wait = 0, FIRST_BLOCK, False
     while i < N - 1:
         if quiet and not wait:
@@ -1258,8 +1258,8 @@ def _loop(run: _Run, t, steps, slopes, nu, z, phases, first: int = 0) -> EventRe
                 z = Z[i].copy()
                 if i == N - 1:
                     break
-            else:  # the step needs the search: step by step until one passes quietly
-                block, wait = FIRST_BLOCK, True
+            else:  # the step needs the search
+                block = FIRST_BLOCK
         n0 = nu(i, slopes[i])
         dnu = np.concatenate([slopes[i], np.zeros_like(slopes[i]), [0.0]])
         run.flagged = False

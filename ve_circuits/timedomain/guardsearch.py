@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["GuardPiece", "earliest_dip", "first_root", "poly_weights"]
+__all__ = ["GuardPiece", "derivative_bounds", "dip_flags", "earliest_dip", "first_root",
+           "poly_weights"]
 
 
 class GuardPiece:
@@ -42,20 +43,7 @@ class GuardPiece:
         self.cr, self.ci = (np.ascontiguousarray(c.real), np.ascontiguousarray(c.imag)) \
             if parts is None else parts
         absc = np.abs(c) if absc is None else absc
-        # |e^(lam tau)| <= grow on [0, h] for every mode (one bound for all: its fastest
-        # growth, none in a stable system)
-        grow = float(np.exp(max(float(lam.real.max(initial=0.0)), 0.0) * h))
-        alam = np.abs(lam)
-        amp = np.abs(d) * alam * grow
-        # |g'| and |g''| bounds of every row at once: the modes' (|c| times the amplitudes
-        # of the first and second derivatives) and the polynomial's (|p_k| times
-        # k h^(k-1) and k (k-1) h^(k-2))
-        # (matrix-vector products: a two-column product is ~2x slower in OpenBLAS here)
-        ap, (w1, w2) = np.abs(poly), poly_weights(h)
-        self.slope, self.curve = ap @ w1, ap @ w2
-        if lam.size:
-            self.slope += absc @ amp
-            self.curve += absc @ (amp * alam)
+        self.slope, self.curve = derivative_bounds(poly, absc, d, lam, h)
         self._at: dict[float, np.ndarray] = {}  # the exponentials by tau
         self._rows: dict[int, tuple] = {}  # a row's polynomial and bounds as floats
         self.pending = None  # a lazy piece's constant terms, by rows (complete)
@@ -193,6 +181,50 @@ class GuardPiece:
 
 
 _WEIGHTS: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def dip_flags(g0: np.ndarray, g_end: np.ndarray, slope: np.ndarray, curve: np.ndarray,
+              h: float, tol: np.ndarray, tol_end: np.ndarray) -> np.ndarray:
+    """The guards the bounds cannot clear over ``[0, h]``: below ``-tol_end`` at the end,
+    or possibly below ``-tol`` inside, where neither ``(g0 + g_end - slope h) / 2`` nor
+    ``min(g0, g_end) - curve h^2 / 8`` stays above it (every row, or every row of every
+    column when the arguments are matrices of pieces).
+
+    >>> dip_flags(np.ones(2), np.array([1.0, -1.0]), np.zeros(2), np.zeros(2), 1.0,
+    ...           np.zeros(2), np.zeros(2)).tolist()
+    [False, True]
+    """
+    low = np.minimum(g0, g_end)
+    w = np.maximum(0.5 * (g0 + g_end - slope * h), low - curve * h * h / 8)
+    return (w < -tol) | (g_end < -tol_end)
+
+
+def derivative_bounds(poly: np.ndarray, absc: np.ndarray, d: np.ndarray, lam: np.ndarray,
+                      h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds on ``|g'|`` and ``|g''|`` over ``[0, h]`` of the guards ``Re(sum_k c[r, k]
+    d[k] e^(lam_k tau)) + P_r(tau)`` (:class:`GuardPiece`), every row at once: the modes'
+    ``|c|`` (``absc``) times the amplitudes of their first and second derivatives, and the
+    polynomial's ``|p_k|`` times ``k h^(k-1)`` and ``k (k-1) h^(k-2)``.  ``poly`` has the
+    ascending coefficients on its last axis; ``d`` is a vector, or a matrix of columns
+    (many pieces of one mode at once: then ``poly`` is ``(rows, pieces, 7)``).
+
+    >>> slope, curve = derivative_bounds(np.zeros((1, 7)), np.ones((1, 1)), np.ones(1),
+    ...                                  np.array([-2.0 + 0j]), 1.0)
+    >>> float(slope[0]), float(curve[0])
+    (2.0, 4.0)
+    """
+    # |e^(lam tau)| <= grow on [0, h] for every mode (one bound for all: its fastest
+    # growth, none in a stable system)
+    grow = float(np.exp(max(float(lam.real.max(initial=0.0)), 0.0) * h))
+    alam = np.abs(lam).reshape((-1,) + (1,) * (np.ndim(d) - 1))
+    amp = np.abs(d) * alam * grow
+    # (matrix-vector products: a two-column product is ~2x slower in OpenBLAS here)
+    ap, (w1, w2) = np.abs(poly), poly_weights(h)
+    slope, curve = ap @ w1, ap @ w2
+    if lam.size:
+        slope += absc @ amp
+        curve += absc @ (amp * alam)
+    return slope, curve
 
 
 def poly_weights(h: float) -> tuple[np.ndarray, np.ndarray]:

@@ -12,9 +12,10 @@ is done at once:
   same additions in the same order), the core's modal coordinates follow ``xi' = e xi
   + tau phi1 b0 + tau^2 phi2 b1`` step after step, its inputs ``b0, b1`` of every step
   in one product a block;
-* the guards at every step's start and end, their tolerances and the bounds on their
-  first and second derivatives over every step
-  (:class:`~ve_circuits.timedomain.guardsearch.GuardPiece`'s, the same terms) are
+* the guards at every step's start and end and their tolerances (the run's own
+  ``guards`` and ``tolerance``, on matrices) and the bounds on their first and second
+  derivatives over every step (:func:`~ve_circuits.timedomain.guardsearch.
+  derivative_bounds`, as a :class:`~ve_circuits.timedomain.guardsearch.GuardPiece`'s) are
   matrices, one column a step;
 * the steps up to the first one where a guard is below its tolerance at an end, or
   where the bounds cannot rule a dip out, are kept (their states, phases and the
@@ -30,7 +31,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ve_circuits.numerics.kernels import phi12
+from ve_circuits.timedomain.guardsearch import derivative_bounds, dip_flags
+from ve_circuits.timedomain.reducedmodes import slow_series
 
 __all__ = ["quiet_steps"]
 
@@ -48,20 +50,15 @@ def quiet_steps(run, phases: tuple[int, ...], z: np.ndarray, h: float, u: np.nda
     red = run._reduced(phases)
     if red is None or count <= 0:
         return 0
-    mode = run.modes(phases)
     m = u.shape[1]
     NU0 = np.vstack([u[i:i + count].T, slopes[i:i + count].T, np.ones((1, count))])
     DNU = np.vstack([slopes[i:i + count].T, np.zeros((m + 1, count))])
     Zs, Ze, XI, B0, B1, RATE = _propagate(run, red, phases, z, h, NU0, DNU)
     NUe = NU0 + h * DNU
-    G0 = mode.Gz @ Zs + mode.Gnu @ NU0
-    Ge = mode.Gz @ Ze + mode.Gnu @ NUe
-    tol0, tole = _tolerances(run, phases, Zs, NU0), _tolerances(run, phases, Ze, NUe)
-    slope, curve = _bounds(red, mode, h, XI, B0, B1, RATE, DNU)
-    tol = np.maximum(tol0, tole)
-    low = np.minimum(G0, Ge)
-    w = np.maximum(0.5 * (G0 + Ge - slope * h), low - curve * (h * h / 8))
-    bad = np.any((w < -tol) | (Ge < -tole), axis=0)
+    G0, Ge = run.guards(phases, Zs, NU0), run.guards(phases, Ze, NUe)
+    tol0, tole = run.tolerance(phases, Zs, NU0), run.tolerance(phases, Ze, NUe)
+    slope, curve = _bounds(red, run.modes(phases), h, XI, B0, B1, RATE, DNU)
+    bad = np.any(dip_flags(G0, Ge, slope, curve, h, np.maximum(tol0, tole), tole), axis=0)
     done = count if not bad.any() else int(np.argmax(bad))
     if done:
         Z[i + 1:i + 1 + done] = Ze[:, :done].T
@@ -83,28 +80,16 @@ def _propagate(run, red, phases: tuple[int, ...], z: np.ndarray, h: float, NU0: 
     Ze = np.empty((z.size, count))
     Ze[red.held] = zh[:, None]
     Ze[red.ramp] = ZR[:, 1:]
-    core = red.core
-    if core.size:
+    if red.core.size:
         F0 = red.A_ch @ zh[:, None] + red.A_cr @ ZR[:, :-1] + red.B_c @ NU0
         F1 = red.A_cr @ RATE + red.B_c @ DNU
-        xi0 = np.empty(core.size, complex)
-        B0 = np.empty((core.size, count), complex)
-        B1 = np.empty((core.size, count), complex)
-        zc = z[core]
-        for sl, (_, Wr, Wi, _, _) in red.blocks:
-            xi0[sl] = Wr @ zc[sl] + 1j * (Wi @ zc[sl])
-            B0[sl] = Wr @ F0[sl] + 1j * (Wi @ F0[sl])
-            B1[sl] = Wr @ F1[sl] + 1j * (Wi @ F1[sl])
-        e, q1, q2 = _kernels(run, red, phases, h)
-        XI = np.empty((core.size, count + 1), complex)
+        xi0, B0, B1 = red._modal((z[red.core], F0, F1))
+        e, q1, q2 = red.kernels(h, run.phis.setdefault(phases, {}))
+        XI = np.empty((red.core.size, count + 1), complex)
         XI[:, 0] = xi0
         for j in range(count):  # the recurrence of the exact step, as step by step
             XI[:, j + 1] = e * XI[:, j] + q1 * B0[:, j] + q2 * B1[:, j]
-        Xr, Xi = XI[:, 1:].real, XI[:, 1:].imag
-        out = np.empty((core.size, count))
-        for sl, (_, _, _, Vr, Vi) in red.blocks:
-            out[sl] = Vr @ Xr[sl] - Vi @ Xi[sl]
-        Ze[core] = out
+        Ze[red.core] = red.core_of(XI[:, 1:])
     else:
         XI = B0 = B1 = np.zeros((0, count + 1), complex)
     Zs[:, 0] = z
@@ -112,74 +97,29 @@ def _propagate(run, red, phases: tuple[int, ...], z: np.ndarray, h: float, NU0: 
     return Zs, Ze, XI, B0, B1, RATE
 
 
-def _kernels(run, red, phases: tuple[int, ...], h: float) -> tuple[np.ndarray, ...]:
-    """``(e^(lam h), h phi1, h^2 phi2)`` of the core, from the run's cache of the mode's
-    (the propagation's own, kept by ``h``)."""
-    phis = run.phis.setdefault(phases, {})
-    got = phis.get(h)
-    if got is None:
-        x = red.lam * h
-        p1, p2 = phi12(x)
-        got = (np.exp(x), h * p1, h * h * p2)
-        if len(phis) >= 16:
-            phis.clear()
-        phis[h] = got
-    return got
-
-
-def _tolerances(run, phases: tuple[int, ...], Zc: np.ndarray, NU: np.ndarray) -> np.ndarray:
-    """:meth:`_Run.tolerance` of every column (a state and its inputs)."""
-    cols, aGz, aGnu, mz, mnu = run._moduli(phases)
-    az, anu = np.abs(Zc), np.abs(NU)
-    size = aGz @ az[cols] + aGnu @ anu
-    whole = mz[:, None] * az.max(axis=0, initial=0.0) + mnu[:, None] * anu.max(axis=0,
-                                                                               initial=0.0)
-    return 1e-10 * size + 1e-13 * whole + 1e-300
-
-
 def _bounds(red, mode, h: float, XI: np.ndarray, B0: np.ndarray, B1: np.ndarray,
             RATE: np.ndarray, DNU: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bounds on ``|g'|`` and ``|g''|`` of every guard over every step: the terms of
-    :meth:`ReducedForm.guard_piece` and :class:`GuardPiece`, a column a step."""
-    from ve_circuits.timedomain.guardsearch import poly_weights
-
+    """Bounds on ``|g'|`` and ``|g''|`` of every guard over every step: the polynomial and
+    modal terms of :meth:`ReducedForm.guard_piece` (its constant terms, which no bound
+    needs, left out), a column a step."""
     count = DNU.shape[1]
-    q = mode.Gz.shape[0]
-    poly = np.zeros((7, q, count))
-    poly[1] = mode.Gz[:, red.ramp] @ RATE + mode.Gnu @ DNU
-    slope = np.zeros((q, count))
-    curve = np.zeros((q, count))
-    if red.core.size:
-        lam = red.lam
-        fast = np.abs(lam) * h >= 1e-3
-        absc, cr, ci, sr, si = red._modal_rows(mode.Gz, fast, True)
-        lf = lam[fast][:, None]
-        beta = -B1[fast] / lf
-        alpha = (beta - B0[fast]) / lf
-        poly[1] += cr @ beta.real - ci @ beta.imag
-        if sr.shape[1]:
-            ls = lam[~fast][:, None]
-            term = XI[~fast, :count]
-            term = ls * term + B0[~fast]
-            poly[1] += sr @ term.real - si @ term.imag
-            term = (ls * term + B1[~fast]) / 2
-            for k in range(2, 7):
-                if k > 2:
-                    term = ls * term / k
-                poly[k] += sr @ term.real - si @ term.imag
-        if lf.size:
-            grow = float(np.exp(max(float(lf.real.max()), 0.0) * h))
-            alam = np.abs(lf)
-            amp = np.abs(XI[fast, :count] - alpha) * alam * grow
-            slope += absc @ amp
-            curve += absc @ (amp * alam)
-    w1, w2 = poly_weights(h)
-    for k in range(1, 7):
-        ap = np.abs(poly[k])
-        slope += ap * w1[k]
-        if k >= 2:
-            curve += ap * w2[k]
-    return slope, curve
+    poly = np.zeros((mode.Gz.shape[0], count, 7))
+    poly[:, :, 1] = mode.Gz[:, red.ramp] @ RATE + mode.Gnu @ DNU
+    if not red.core.size:
+        return derivative_bounds(poly, np.zeros((poly.shape[0], 0)), np.zeros((0, count)),
+                                 np.zeros(0, complex), h)
+    lam = red.lam
+    fast = np.abs(lam) * h >= 1e-3
+    absc, cr, ci, sr, si = red._modal_rows(mode.Gz, fast, True)
+    lf = lam[fast][:, None]
+    beta = -B1[fast] / lf
+    alpha = (beta - B0[fast]) / lf
+    poly[:, :, 1] += cr @ beta.real - ci @ beta.imag
+    if sr.shape[1]:
+        series = slow_series(lam[~fast][:, None], XI[~fast, :count], B0[~fast], B1[~fast])
+        for k in range(1, 7):
+            poly[:, :, k] += sr @ series[k].real - si @ series[k].imag
+    return derivative_bounds(poly, absc, XI[fast, :count] - alpha, lam[fast], h)
 
 
 def _work(run, phases: tuple[int, ...], Zs: np.ndarray, Ze: np.ndarray) -> np.ndarray:

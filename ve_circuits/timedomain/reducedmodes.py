@@ -29,7 +29,7 @@ import numpy as np
 from ve_circuits.numerics.kernels import eigen_form, phi12
 from ve_circuits.timedomain.guardsearch import GuardPiece
 
-__all__ = ["ReducedForm", "reduced_form"]
+__all__ = ["ReducedForm", "reduced_form", "slow_series"]
 
 _TINY = 1e-14  # a row below this times max |Am| is rounding left by the stick constraint
 
@@ -64,8 +64,9 @@ class ReducedForm:
         return own + sum(a.nbytes for got in self.memo.values() for a in got)
 
     def _modal(self, vectors) -> list[np.ndarray]:
-        """``W @ v`` (complex) of each core vector ``v``, block by block."""
-        out = [np.empty(self.core.size, complex) for _ in vectors]
+        """``W @ v`` (complex) of each core vector ``v`` (or matrix of such columns), block
+        by block."""
+        out = [np.empty(v.shape, complex) for v in vectors]
         for sl, (_, Wr, Wi, _, _) in self.blocks:
             for o, v in zip(out, vectors, strict=True):
                 vb = v[sl]
@@ -132,6 +133,14 @@ class ReducedForm:
         out[self.ramp] = zr + tau * rate
         if not self.core.size:
             return out
+        e, q1, q2 = self.kernels(tau, phis)
+        out[self.core] = self.core_of(e * xi0 + q1 * b0 + q2 * b1)
+        return out
+
+    def kernels(self, tau: float, phis: dict | None = None) -> tuple[np.ndarray, ...]:
+        """``(e^(lam tau), tau phi1(lam tau), tau^2 phi2(lam tau))`` of the core, the exact
+        step of ``xi' = lam xi + b0 + t b1``; ``phis``: a cache of them by ``tau`` (kept
+        at 16)."""
         got = phis.get(tau) if phis is not None else None
         if got is None:
             x = self.lam * tau
@@ -141,14 +150,16 @@ class ReducedForm:
                 if len(phis) >= 16:
                     phis.clear()
                 phis[tau] = got
-        e, q1, q2 = got
-        xi = e * xi0 + q1 * b0 + q2 * b1
+        return got
+
+    def core_of(self, xi: np.ndarray) -> np.ndarray:
+        """The core's states ``Re(V xi)`` of modal coordinates ``xi`` (a vector, or a
+        matrix of columns), block by block."""
         xr, xim = xi.real, xi.imag
-        zc = np.empty(self.core.size)
+        zc = np.empty(xi.shape)
         for sl, (_, _, _, Vr, Vi) in self.blocks:
             zc[sl] = Vr @ xr[sl] - Vi @ xim[sl]
-        out[self.core] = zc
-        return out
+        return zc
 
     def guard(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, gz: np.ndarray,
               gnu: np.ndarray, h: float):
@@ -207,13 +218,7 @@ class ReducedForm:
             poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
         poly[:, 1] += cr @ beta.real - ci @ beta.imag
         if sr.shape[1]:
-            ls = lam[~fast]
-            term = xi0[~fast]
-            series = [term, ls * term + b0[~fast]]
-            series.append((ls * series[1] + b1[~fast]) / 2)
-            for k in range(3, 7):
-                series.append(ls * series[-1] / k)
-            S = np.array(series).T
+            S = np.array(slow_series(lam[~fast], xi0[~fast], b0[~fast], b1[~fast])).T
             poly += sr @ S.real - si @ S.imag
         piece = GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
         if lazy:
@@ -261,6 +266,23 @@ class ReducedForm:
         for sl, form in self.blocks:
             out[sl, sl] = form[at] + 1j * form[at + 1]
         return out
+
+
+def slow_series(lam: np.ndarray, xi0: np.ndarray, b0: np.ndarray,
+                b1: np.ndarray) -> list[np.ndarray]:
+    """The Taylor coefficients ``c_0 .. c_6`` of slow modal coordinates along a piece,
+    ``xi' = lam xi + b0 + t b1`` from ``xi0``: ``c0 = xi0, c1 = lam c0 + b0, c2 = (lam c1 +
+    b1) / 2, c_n = lam c_(n-1) / n`` (exact to rounding while ``|lam t| <= 1e-3``).  ``xi0,
+    b0, b1`` vectors, or matrices of columns (``lam`` then a column).
+
+    >>> [complex(c[0]) for c in slow_series(np.zeros(1), np.ones(1), np.ones(1), np.zeros(1))]
+    [(1+0j), (1+0j), 0j, 0j, 0j, 0j, 0j]
+    """
+    series = [xi0, lam * xi0 + b0]
+    series.append((lam * series[1] + b1) / 2)
+    for k in range(3, 7):
+        series.append(lam * series[-1] / k)
+    return series
 
 
 def _blocks(A: np.ndarray) -> list[np.ndarray]:
