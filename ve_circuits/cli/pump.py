@@ -251,6 +251,7 @@ def _print_energy(card) -> None:
 
 
 def _print_deviated(dev) -> None:
+    from ve_circuits.pump.deviated import METHOD_NO_DRAG
     from ve_circuits.units import FT, IN, LBF
 
     at = int(dev.side_load.argmax())
@@ -260,8 +261,6 @@ def _print_deviated(dev) -> None:
              f"{dev.depths[at] / FT:,.0f} ft MD") if dev.side_load[at] > 0 else (
         f"no side load on any of the {dev.side_load.size} rod nodes (a straight vertical hole)")
     print(f"    friction coefficient {dev.friction:g}; pump TVD {dev.tvd / FT:,.0f} ft; {loads}")
-    from ve_circuits.pump.deviated import METHOD_NO_DRAG
-
     if dev.method == METHOD_NO_DRAG:  # the switching engine ran: no stick/slip events
         print("    no drag (friction 0, or no side load on any node), so no stick/slip "
               "events; the valves as in plain predict")
@@ -284,11 +283,10 @@ def cmd_predict(args: argparse.Namespace) -> int:
         if deviated is None:
             card = predict_card(well, steps=args.steps)
         else:
-            from ve_circuits.pump.deviated import deviated_hand_estimate, predict_deviated
+            from ve_circuits.pump.deviated import predict_deviated
 
             dev = predict_deviated(well, deviated[0], friction=deviated[1], steps=args.steps)
             card = dev.card
-            dh = deviated_hand_estimate(well, deviated[0], friction=deviated[1])
         tapered = len(well.rods.string.sections) > 1
         # the vertical hand forms are not this well's in a deviated hole: its own above
         h = None if tapered or deviated is not None else well_hand_estimate(well)
@@ -302,7 +300,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     print(f"  engine: {card.engine}")
     _print_grid(well, args.steps)
     if deviated is not None:
-        _print_deviated_hand(well, card, dh)
+        _print_deviated_hand(well, card, dev.hand)
     elif h is None:
         print(f"  peak polished-rod load {card.surface_load.max() / LBF:.0f} lbf, min "
               f"{card.surface_load.min() / LBF:.0f} lbf, plunger stroke "
@@ -354,14 +352,15 @@ def _plot_predicted(plot_path, well, card, hole, *, force: bool) -> None:
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     plot_cards(card, ax=ax)
+    deviated = ""
     if hole is not None:
         source, dev = hole
-        hole = (f"\ndeviated: {os.path.basename(source)}, pump TVD {dev.tvd / FT:,.0f} ft, "
-                f"mu {dev.friction:g}, drag {dev.drag_energy / (IN * LBF):,.0f} in*lbf a "
-                "stroke")
+        deviated = (f"\ndeviated: {os.path.basename(source)}, pump TVD {dev.tvd / FT:,.0f} "
+                    f"ft, mu {dev.friction:g}, drag {dev.drag_energy / (IN * LBF):,.0f} in*lbf"
+                    " a stroke")
     ax.set_title(f"Predicted cards: {_short_rods(well.rods)}\n"
                  f"{well.plunger_diameter / IN:.4g} in pump, {well.spm:g} SPM, "
-                 f"{well.stroke / IN:.4g} in {_motion_name(well)} stroke{hole or ''}",
+                 f"{well.stroke / IN:.4g} in {_motion_name(well)} stroke{deviated}",
                  fontsize=9)
     # atomic (a unique temporary file, removed on any failure or Ctrl-C), and an
     # unwritable folder is "cannot write", exit 2

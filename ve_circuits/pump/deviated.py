@@ -101,6 +101,9 @@ class DeviatedCard:
     tvd: float
     rod_weight: float
     method: str = METHOD
+    #: Mills' rigid-rod loads of this well along the hole, with the drag
+    #: (:func:`deviated_hand_estimate`)
+    hand: DeviatedHand | None = None
     #: what the event engine kept built (``EventResponse.cache`` of
     #: :mod:`ve_circuits.timedomain.friction`: phase tuples built, dropped for room,
     #: bytes), None without drag
@@ -160,9 +163,15 @@ def deviated_hand_estimate(well: PumpWell, survey: Survey, *, friction: float
     _check(well, survey, friction)
     _check_lift(well, survey)
     _, normal, inc = node_side_loads(well, survey)
+    return _hand(well, survey, friction, normal, inc)
+
+
+def _hand(well: PumpWell, survey: Survey, friction: float, normal: np.ndarray,
+          inc: np.ndarray) -> DeviatedHand:
+    """:class:`DeviatedHand` from the nodes' side loads and inclinations."""
     masses = _node_masses(well)
     omega = 2 * math.pi / well.period
-    return DeviatedHand(_weight_along(well, inc), _fluid_load(well, survey),
+    return DeviatedHand(_weight_along(well, masses, inc), _fluid_load(well, survey),
                         float(masses.sum()) * (well.stroke / 2) * omega ** 2,
                         float(friction * normal.sum()))
 
@@ -173,24 +182,31 @@ def _node_masses(well: PumpWell) -> np.ndarray:
     return np.concatenate([[ladder.top_mass], ladder.masses])
 
 
-def _weight_along(well: PumpWell, inc: np.ndarray) -> float:
-    """The rods' buoyant weight along the hole [N]: each node's times ``cos I``."""
-    buoyant = G * (1 - well.fluid_density / well.rods.density)
-    return float(_node_masses(well) @ np.cos(inc)) * buoyant
+def _buoyancy(well: PumpWell) -> float:
+    """The rods' weight in the well's fluid per kilogram [N/kg]: ``g (1 - rho_f/rho_s)``."""
+    return G * (1 - well.fluid_density / well.rods.density)
+
+
+def _weight_along(well: PumpWell, masses: np.ndarray, inc: np.ndarray) -> float:
+    """The rods' buoyant weight along the hole [N]: each node's ``masses`` times ``cos I``."""
+    return float(masses @ np.cos(inc)) * _buoyancy(well)
+
+
+def _discharge(well: PumpWell, survey: Survey) -> float:
+    """The discharge pressure at the pump [Pa]: the tubing head plus the fluid over its
+    TVD."""
+    return well.head_pressure + well.fluid_density * G * pump_tvd(survey, well.rods.length)
 
 
 def _fluid_load(well: PumpWell, survey: Survey) -> float:
     """``(p_d - p_in) A_p`` [N], the discharge pressure from the pump's TVD."""
-    discharge = well.head_pressure + well.fluid_density * G * pump_tvd(survey,
-                                                                        well.rods.length)
-    return (discharge - well.intake_pressure) * well.plunger_area
+    return (_discharge(well, survey) - well.intake_pressure) * well.plunger_area
 
 
 def _check_lift(well: PumpWell, survey: Survey) -> None:
     """Refuse an intake pressure at or above the discharge pressure at the pump's TVD (the
     well would flow), naming the TVD (the vertical check would name the MD)."""
-    tvd = pump_tvd(survey, well.rods.length)
-    discharge = well.head_pressure + well.fluid_density * G * tvd
+    tvd, discharge = pump_tvd(survey, well.rods.length), _discharge(well, survey)
     if not well.intake_pressure < discharge:
         raise AnalysisError(
             f"the intake pressure {well.intake_pressure / PSI:.0f} psi is not below the "
@@ -254,7 +270,7 @@ def node_side_loads(well: PumpWell, survey: Survey) -> tuple[np.ndarray, np.ndar
     depths = _nodes(well)
     masses = _node_masses(well)
     inc, _ = survey_at(survey, depths)
-    buoyant = G * (1 - well.fluid_density / well.rods.density)
+    buoyant = _buoyancy(well)
     axial = masses * buoyant * np.cos(inc)
     fo = _fluid_load(well, survey)
     # tension in segment k (nodes k, k+1): everything hanging from node k+1 down
@@ -310,7 +326,7 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     system_well = replace(well, head_pressure=well.head_pressure
                           - well.fluid_density * G * (well.rods.length - tvd))
     base = pump_system(system_well)
-    buoyant = G * (1 - well.fluid_density / well.rods.density)
+    buoyant = _buoyancy(well)
     n = depths.size - 1
     lift = buoyant * (1 - np.cos(inc[1:]))  # the weight across the hole, off each node
     modes = {}
@@ -344,7 +360,8 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     card = PredictedCard(well, t, u[:, 0], r.y[:, 0] + top, plunger - plunger.min(),
                          r.y[:, 2], r.y[:, 3], r, periods, engine)
     return DeviatedCard(card, float(friction), depths, normal, inc, float(node_drag.sum()),
-                        node_drag, count, tvd, _weight_along(well, inc), method=method,
+                        node_drag, count, tvd, _weight_along(well, _node_masses(well), inc),
+                        method=method, hand=_hand(well, survey, friction, normal, inc),
                         cache=kept)
 
 
