@@ -26,6 +26,13 @@ def _run(*args: str) -> subprocess.CompletedProcess:
                           text=True, env=ENV, timeout=120, cwd=ROOT)
 
 
+def _predict_along(tmp_path, stations: str, *args: str) -> subprocess.CompletedProcess:
+    """``predict ARGS --survey`` a survey file of ``stations`` (rows of MD, Inc, Azi)."""
+    path = tmp_path / "survey.csv"
+    path.write_text(HEAD + stations)
+    return _run("predict", *args, "--survey", str(path))
+
+
 @pytest.mark.parametrize("body,why,line", [
     (HEAD + "0,0,0\n3000,10,0\n2000,20,0\n5000,20,0\n", "does not increase", 4),
     (HEAD + "0,0,0\n3000,190,0\n5000,20,0\n", "inclination outside", 3),
@@ -75,12 +82,10 @@ def test_survey_without_friction_is_refused(tmp_path):
 
 
 def test_predict_in_a_deviated_well_states_the_method_and_the_drag(tmp_path):
-    path = tmp_path / "survey.csv"
     rows = [f"{md},{min(max(0.0, (md - 1000) * 0.03), 30.0):.3f},45"
             for md in range(0, 5001, 250)]
-    path.write_text(HEAD + "\n".join(rows) + "\n")
-    r = _run("predict", "--segments", "4", "--steps", "300", "--survey", str(path),
-             "--friction", "0.2")
+    r = _predict_along(tmp_path, "\n".join(rows) + "\n", "--segments", "4", "--steps", "300",
+                       "--friction", "0.2")
     assert r.returncode in (0, 1), r.stderr
     assert "Coulomb drag mu*N at every rod node" in r.stdout
     assert "drag energy per stroke" in r.stdout and "in*lbf" in r.stdout
@@ -97,10 +102,8 @@ def test_predict_in_a_slant_hole_gives_the_deviated_hand_loads_not_the_vertical_
     from ve_circuits.pump.predict import STEEL_DENSITY, G, example_well
     from ve_circuits.units import FT, IN, LBF
 
-    path = tmp_path / "slant.csv"
-    path.write_text(HEAD + "0,30,0\n5000,30,0\n")
-    r = _run("predict", "--segments", "4", "--steps", "300", "--survey", str(path),
-             "--friction", "0.25")
+    r = _predict_along(tmp_path, "0,30,0\n5000,30,0\n", "--segments", "4", "--steps", "300",
+                       "--friction", "0.25")
     assert r.returncode in (0, 1), r.stderr
     w = example_well()
     length, area = 4000 * FT, math.pi * (0.875 * IN) ** 2 / 4  # the example's bare bar
@@ -133,10 +136,8 @@ def test_a_pump_too_shallow_to_lift_is_refused_by_its_tvd_not_its_md(tmp_path):
     from ve_circuits.pump.predict import G, example_well
     from ve_circuits.units import FT, PSI
 
-    path = tmp_path / "slant80.csv"
-    path.write_text(HEAD + "0,80,0\n5000,80,0\n")
-    r = _run("predict", "--segments", "4", "--steps", "200", "--survey", str(path),
-             "--friction", "0.2")
+    r = _predict_along(tmp_path, "0,80,0\n5000,80,0\n", "--segments", "4", "--steps", "200",
+                       "--friction", "0.2")
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     tvd = 4000 * math.cos(math.radians(80))
     discharge = example_well().fluid_density * G * tvd * FT / PSI
@@ -145,10 +146,8 @@ def test_a_pump_too_shallow_to_lift_is_refused_by_its_tvd_not_its_md(tmp_path):
 
 
 def test_a_vertical_survey_says_it_has_no_drag_and_no_stick_slip_engine(tmp_path):
-    path = tmp_path / "vertical.csv"
-    path.write_text(HEAD + "0,0,0\n5000,0,0\n")
-    r = _run("predict", "--segments", "4", "--steps", "200", "--survey", str(path),
-             "--friction", "0.3")
+    r = _predict_along(tmp_path, "0,0,0\n5000,0,0\n", "--segments", "4", "--steps", "200",
+                       "--friction", "0.3")
     assert r.returncode in (0, 1), r.stderr
     assert "deviated well without drag" in r.stdout
     assert "no side load on any of the 5 rod nodes" in r.stdout
@@ -162,9 +161,7 @@ def test_a_vertical_survey_says_it_has_no_drag_and_no_stick_slip_engine(tmp_path
 def test_a_friction_below_the_engines_resolution_is_refused_not_chattered(tmp_path, mu):
     # such a drag (~1e-10 N a node) is within rounding of the rod loads: the event engine
     # said "chattering (Zeno)" after a second of work; now it is refused at once
-    path = tmp_path / "survey.csv"
-    path.write_text(HEAD + "0,0,0\n5000,10,45\n")
-    r = _run("predict", "--steps", "100", "--survey", str(path), f"--friction={mu}")
+    r = _predict_along(tmp_path, "0,0,0\n5000,10,45\n", "--steps", "100", f"--friction={mu}")
     assert r.returncode == 2, r.stderr
     assert "below 1e-06" in r.stderr and "give 0 for no friction" in r.stderr
     assert "chattering" not in r.stderr and "Traceback" not in r.stderr
@@ -173,10 +170,8 @@ def test_a_friction_below_the_engines_resolution_is_refused_not_chattered(tmp_pa
 def test_the_prediction_budget_holds_in_a_deviated_well_too(tmp_path):
     # plain predict refused 10^8 steps before any work; with --survey it ran until it
     # could not allocate 48 GiB
-    path = tmp_path / "survey.csv"
-    path.write_text(HEAD + "0,0,0\n5000,10,45\n")
-    r = _run("predict", "--steps", "100000000", "--survey", str(path), "--friction", "0.2",
-             "--time-limit", "20")
+    r = _predict_along(tmp_path, "0,0,0\n5000,10,45\n", "--steps", "100000000", "--friction",
+                       "0.2", "--time-limit", "20")
     assert r.returncode == 2, r.stderr
     assert "100,000,000 steps x 20 segments" in r.stderr and "budget" in r.stderr
     assert "out of memory" not in r.stderr and "Traceback" not in r.stderr
