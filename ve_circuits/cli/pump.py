@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 
 from ve_circuits.cli.common import (
     EXIT_FAIL,
@@ -348,16 +347,16 @@ def _plot_predicted(plot_path, well, card, hole, *, force: bool) -> None:
 
     from ve_circuits.cli.common import save_figure
     from ve_circuits.pump.predict import plot_cards
-    from ve_circuits.units import FT, IN, LBF
+    from ve_circuits.units import IN
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     plot_cards(card, ax=ax)
     deviated = ""
     if hole is not None:
+        from ve_circuits.wells.survey import hole_label
+
         source, dev = hole
-        deviated = (f"\ndeviated: {os.path.basename(source)}, pump TVD {dev.tvd / FT:,.0f} "
-                    f"ft, mu {dev.friction:g}, drag {dev.drag_energy / (IN * LBF):,.0f} in*lbf"
-                    " a stroke")
+        deviated = "\n" + hole_label(source, dev.tvd, dev.friction, dev.drag_energy)
     ax.set_title(f"Predicted cards: {_short_rods(well.rods)}\n"
                  f"{well.plunger_diameter / IN:.4g} in pump, {well.spm:g} SPM, "
                  f"{well.stroke / IN:.4g} in {_motion_name(well)} stroke{deviated}",

@@ -35,7 +35,6 @@ from __future__ import annotations
 import functools
 import math
 import numbers
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -44,7 +43,7 @@ from numpy.typing import NDArray
 
 from ve_circuits.errors import AnalysisError, NumericalError
 from ve_circuits.numerics.stats import median
-from ve_circuits.units import FT, IN, LBF
+from ve_circuits.units import IN
 from ve_circuits.wells.line import Damping, ladder_chain, string_chain
 from ve_circuits.wells.rodstring import WATER, G, RodString
 
@@ -907,10 +906,10 @@ def plot_downhole(card: DownholeCard, *, ax=None, title: str | None = None):
     ax.axhline(0.0, color="0.6", lw=0.8)
     ax.set_xlabel(f"position [{card.position_unit}]")
     ax.set_ylabel(f"load [{card.load_unit}]")
-    hole = "" if card.survey is None else (
-        f"\ndeviated: {os.path.basename(card.survey)}, pump TVD {card.tvd / FT:,.0f} ft, "
-        f"mu {card.friction:g}, drag {card.drag_work:,.0f} J ({card.drag_work / (IN * LBF):,.0f}"
-        " in*lbf) a stroke")
+    from ve_circuits.wells.survey import hole_label
+
+    hole = "" if card.survey is None else "\n" + hole_label(card.survey, card.tvd,
+                                                            card.friction, card.drag_work)
     ax.set_title(title or f"{card.source}: {card.damping.describe()}{hole}", fontsize=10)
     ax.grid(True, alpha=0.3)
     low, high = ax.get_ylim()  # headroom: the legend above the cards, not on them

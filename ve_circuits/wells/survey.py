@@ -48,7 +48,8 @@ from ve_circuits.errors import AnalysisError, InputFileError
 from ve_circuits.safeio import decode_text, read_input
 from ve_circuits.units import FT, UNITS
 
-__all__ = ["Survey", "minimum_curvature", "read_survey", "side_loads", "survey_at", "tvd_at"]
+__all__ = ["Survey", "hole_label", "minimum_curvature", "read_survey", "side_loads", "survey_at",
+           "tvd_at"]
 
 _LENGTH = {"m": UNITS["length"]["m"], "ft": UNITS["length"]["ft"],
            "feet": UNITS["length"]["ft"]}
@@ -93,6 +94,20 @@ class Survey:
     def positions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(north, east, tvd)`` [m] at every station, from the first."""
         return minimum_curvature(self.md, self.inc, self.azi)[1:]
+
+
+def hole_label(source: str, tvd: float, friction: float, drag: float) -> str:
+    """One line naming a deviated well's hole for a figure: the survey file, the pump's
+    TVD ``tvd`` [m], the friction coefficient and the drag's work ``drag`` [J] a stroke
+    (in J and in*lbf).
+
+    >>> hole_label("/data/well 7.csv", 1000 * FT, 0.2, 1000.0)
+    'deviated: well 7.csv, pump TVD 1,000 ft, mu 0.2, drag 1,000 J, 8,851 in*lbf a stroke'
+    """
+    from ve_circuits.units import IN, LBF
+
+    return (f"deviated: {Path(source).name}, pump TVD {tvd / FT:,.0f} ft, mu {friction:g}, "
+            f"drag {drag:,.0f} J, {drag / (IN * LBF):,.0f} in*lbf a stroke")
 
 
 def minimum_curvature(md, inc, azi):
