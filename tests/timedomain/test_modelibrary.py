@@ -106,7 +106,10 @@ def test_property_the_gathered_mode_is_the_solved_one():
         assert modes.one is not None
         for phases in tuples:
             fast, general = modes._build(phases), modes._build(phases, general=True)
-            scale = np.abs(general.Am).max()
+            # the scale of the terms a stuck row cancels (the gathered rows are exact
+            # zeros there, the solved ones rounding of them)
+            Z0 = modes.switched(phases)[0] if modes.switch_of else modes.Z0
+            scale = max(np.abs(general.Am).max(), np.abs(Z0).max())
             for name in ("Am", "Bm", "Fz", "Fnu", "Gz", "Gnu"):
                 _same(getattr(fast, name), getattr(general, name), scale)
             assert fast.targets == general.targets
@@ -190,16 +193,41 @@ def test_a_pattern_whose_entries_a_mode_could_round_away_is_refused():
     assert modes.one is not None and modes.library((0, 0)).pattern is None
 
 
-def test_a_force_only_on_stuck_masses_leaves_the_pattern_to_each_mode():
-    """The input force on a friction's mass alone: with every friction stuck, ``Bm`` is
-    all rounding, and reduced_form's threshold (relative to ``Bm``'s largest) keeps it:
-    the pattern cannot say that mode's split, so none is given.  (With 1.27 kg the
-    rounding is not zero: ``b + b (-(b / b))`` is 2^-52 b in floats.)"""
+def test_a_stuck_mass_without_a_belt_is_held_exactly():
+    """The input force on a friction's mass alone, every friction stuck: in closed form
+    the constraint leaves the stuck masses' rows zero (``N0 + b (-(cw N0) / (cw b))``),
+    so the mode holds both masses and has no input at all.  The general solve leaves
+    rounding there instead (with 1.27 kg, ``b + b (-(b / b))`` is 2^-52 b in floats), and
+    a threshold relative to ``Bm``'s own largest entry would keep it: the gathered mode
+    has the exact zeros, and the pattern gives every mode's split."""
     system = _system([1.27, 2.0], [50.0, 60.0], [0.0, 0.0], [0, 1], [2.0, 2.0], [1.0, 1.0])
-    lib = _Modes(system).library((0, 0))
-    assert np.abs(lib.res_nu).max() > 0 and lib.pattern is None
-    mode = _Modes(system)._build((0, 0), general=True)
-    assert 0 < np.abs(mode.Bm).max() < 1e-15  # the general split sees that rounding
+    modes = _Modes(system)
+    lib = modes.library((0, 0))
+    assert not lib.res_z.any() and not lib.res_nu.any() and lib.pattern is not None
+    general = modes._build((0, 0), general=True)
+    assert 0 < np.abs(general.Bm).max() < 1e-15  # the rounding the closed form removes
+    fast = modes._build((0, 0))
+    # states: positions 0, 1, velocities 2, 3, the frictions' stretches 4, 5
+    assert not fast.Bm.any() and not fast.Am[2:4].any()  # both velocities held, no input
+    red = lib.reduced((0, 0), fast.Bm, {})
+    # the positions and stretches ramp from the held velocities (zero: they stay)
+    assert red.held.tolist() == [2, 3] and red.ramp.tolist() == [0, 1, 4, 5]
+    assert red.core.size == 0
+
+
+def test_a_mass_stuck_to_a_belt_moves_with_it():
+    """A friction whose slip is relative to a belt at twice the input's rate: stuck, the
+    mass's acceleration is the belt's, ``v' = 2 du/dt`` (by hand: ``w = v - 2 u`` held at
+    zero), exactly; the rest of its rows zero."""
+    system = _system([3.0, 2.0], [50.0, 60.0], [0.0, 0.0], [0], [2.0], [1.0], belts=[2.0])
+    lib = _Modes(system).library((0,))
+    m = system.Bu.shape[1]
+    assert not lib.res_z.any()
+    expected = np.zeros_like(lib.res_nu)
+    expected[0, m:2 * m] = 2.0  # the du/dt column(s) of nu = [u, du/dt, 1]
+    np.testing.assert_array_equal(lib.res_nu, expected)
+    general = _Modes(system)._build((0,), general=True)
+    np.testing.assert_allclose(general.Bm[2], expected[0], rtol=0, atol=1e-15)
 
 
 def test_the_engine_gives_the_general_builds_events_on_a_chain(monkeypatch):

@@ -112,9 +112,14 @@ class ModeLibrary:
         # the stuck force rows, as the general build solves them (Az's stuck rows are Z0's)
         self.Lz = -((one.cw[:, None] * Z0[r]) * inv[:, None])
         self.Lnu = -((one.cw[:, None] * N0[r] + Q) * inv[:, None])
-        # what the constraint leaves of a stuck mass's rows
-        self.res_z = Z0[r] + b[:, None] * self.Lz
-        self.res_nu = N0[r] + b[:, None] * self.Lnu
+        # what the constraint leaves of a stuck mass's rows, in closed form: ``Z0[r] + b Lz``
+        # is zero and ``N0[r] + b Lnu`` is ``-Q / cw`` (a belt's acceleration: a mass stuck
+        # to it moves with it).  The float sums leave rounding of the cancellation instead,
+        # which a mode whose every input force is on stuck masses (its ``Bm`` all rounding)
+        # would read as entries of their own: masses held still counted as moving, and no
+        # pattern for the network's modes (every form then solved from its matrices)
+        self.res_z = np.zeros_like(Z0[r])
+        self.res_nu = -Q / one.cw[:, None]
         self._guard_rows(Wz, Wnu, S, T, sides, q)
         # a slipping friction's force in Bm's last column, where it is not zero
         self.lit = one.b * one.fk != 0
