@@ -442,14 +442,26 @@ class _Kept(dict):
         if got is _ABSENT:
             return default
         self.tick += 1
-        self.last[key] = self.tick
+        self._touch(key)
         return got
 
+    def _touch(self, key) -> None:
+        """``key`` used now: its tick, and last in :attr:`last`'s order (which is then the
+        order of last use, the least recent first: no search for it)."""
+        last = self.last
+        last.pop(key, None)
+        last[key] = self.tick
+
     def _victim(self):
-        if len(self.last) > 2 * len(self) + 64:  # forget the dropped keys' ticks
-            self.last = {k: self.last[k] for k in self}
-        oldest = min(self, key=lambda k: self.last.get(k, 0))
-        if self.tick - self.last.get(oldest, 0) > len(self):
+        last = self.last
+        while last:  # the least recently used (keys dropped outside _room: forgotten here)
+            oldest = next(iter(last))
+            if oldest in self:
+                break
+            del last[oldest]
+        else:
+            return next(iter(self))
+        if self.tick - last[oldest] > len(self):
             return oldest
         at = (next(_EVICTIONS) * 2654435761) % len(self)
         return next(itertools.islice(self, at, None))
@@ -463,6 +475,7 @@ class _Kept(dict):
                 old = next(k for k in self if k != keep)
             del self[old]
             self.used -= self.sizes.pop(old)
+            self.last.pop(old, None)
             gone.append(old)
         self.dropped += len(gone)
         return gone
@@ -479,7 +492,7 @@ class _Kept(dict):
         self[key] = value
         self.sizes[key] = nbytes
         self.used += nbytes
-        self.last[key] = self.tick
+        self._touch(key)
         return gone
 
     def charge(self, key, nbytes: int) -> list:
