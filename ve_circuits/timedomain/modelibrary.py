@@ -106,7 +106,7 @@ class ModeLibrary:
         self.one, self.Z0, self.N0 = one, Z0, N0
         self.n, self.m = n, m
         q = Wz.shape[0]
-        r, b, inv = one.rows, one.b, 1.0 / (one.cw * one.b)
+        r, inv = one.rows, 1.0 / (one.cw * one.b)
         Q = np.zeros((r.size, N0.shape[1]))
         Q[:, m:2 * m] = Dw[one.friction]  # d/dt of Dw u is Dw du/dt
         # the stuck force rows, as the general build solves them (Az's stuck rows are Z0's)
