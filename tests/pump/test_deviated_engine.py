@@ -76,12 +76,14 @@ def test_a_cache_bound_that_drops_modes_all_the_time_changes_no_number(monkeypat
     well, survey = _case()
     free, a = _run(well, survey, STEPS, monkeypatch)
     assert all(dropped == 0 for _, dropped, _ in free.cache.values())
-    monkeypatch.setattr(friction, "MODE_CACHE_BYTES", 2**16)  # ~8 of its ~30 modes
+    # ~8 of its ~30 modes (~2 kB each: their guard rows gathered from the library's when
+    # asked), 2 of its forms
+    monkeypatch.setattr(friction, "MODE_CACHE_BYTES", 2**14)
     monkeypatch.setattr(friction, "MODULI_CACHE_BYTES", 2**12)
     tight, b = _run(well, survey, STEPS, monkeypatch)
     assert all(dropped > 0 for _, dropped, _ in tight.cache.values())
     assert all(used <= limit for (_, _, used), limit in
-               zip(tight.cache.values(), (2**16, 2**16, 2**12), strict=True))
+               zip(tight.cache.values(), (2**14, 2**14, 2**12), strict=True))
     assert tight.card.periods == free.card.periods
     assert a == b
     for name in ("surface_load", "pump_load", "pump_position"):

@@ -117,8 +117,20 @@ def test_property_the_gathered_mode_is_the_solved_one():
             assert lean == (modes.library(phases).pattern is not None)
             modes.forms = {}  # a large run's: Fz made when asked, not kept
             made = modes._build(phases)
-            assert callable(made.forces) and made.nbytes < fast.nbytes
+            assert callable(made.forces) and callable(made.guard_rows)
+            assert made.nbytes < fast.nbytes
             _same(made.Fz, general.Fz, scale)
+            _same(made.Gz, general.Gz, scale)
+            # the guards' rounding sizes from the library's moduli, row by row, are the
+            # mode's own: |Gz| |z| + |Gnu| |nu| for a state and input drawn here
+            z = np.linspace(-1.0, 2.0, general.Gz.shape[1])
+            nu = np.linspace(0.5, -3.0, general.Gnu.shape[1])
+            cols, aGz, aGnu, mz, mnu = modes.library(phases).moduli
+            own = np.abs(general.Gz) @ np.abs(z) + np.abs(general.Gnu) @ np.abs(nu)
+            got = (aGz @ np.abs(z)[cols] + aGnu @ np.abs(nu))[made.rows]
+            np.testing.assert_allclose(got, own, rtol=1e-12, atol=1e-12 * scale)
+            np.testing.assert_allclose(mz[made.rows], np.abs(general.Gz).max(axis=1),
+                                       rtol=1e-12, atol=1e-12 * scale)
             modes.forms = None
 
     check()
@@ -145,7 +157,7 @@ def test_property_the_form_from_the_pattern_is_the_form_of_the_matrices():
                 assert getattr(mine, name).tolist() == getattr(theirs, name).tolist()
             assert [sl for sl, _ in mine.blocks] == [sl for sl, _ in theirs.blocks]
             np.testing.assert_array_equal(mine.lam, theirs.lam)
-            for name in ("A_rh", "B_r", "A_ch", "A_cr", "B_c"):
+            for name in ("A_rh", "B_r", "A_ch", "A_cr", "B_c", "hc", "rc"):
                 _same(getattr(mine, name), getattr(theirs, name), 1.0)
 
 

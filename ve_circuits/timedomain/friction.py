@@ -62,7 +62,7 @@ from ve_circuits.numerics.expm_small import expm_small
 from ve_circuits.numerics.flowintegrals import quadratic_integrals
 from ve_circuits.numerics.kernels import eigen_form, phi12
 from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
-from ve_circuits.timedomain.modelibrary import ModeLibrary, one_mass_frictions
+from ve_circuits.timedomain.modelibrary import ModeLibrary, guard_moduli, one_mass_frictions
 from ve_circuits.timedomain.quietsteps import FIRST_BLOCK, LAST_BLOCK, quiet_steps
 
 __all__ = ["ChatteringError", "EventResponse", "EventSystem", "Nonlinear", "PhaseEvent",
@@ -174,9 +174,14 @@ class _Mode:
     # mode of a large network: (q, n + q), a few rows of it not zero, is not kept)
     forces: np.ndarray | Callable[[], np.ndarray]
     Fnu: np.ndarray
-    Gz: np.ndarray  # guards g = Gz z + Gnu nu >= 0, one row per (element, target phase)
+    # Gz of the guards g = Gz z + Gnu nu >= 0, one row per (element, target phase), or
+    # what gathers it when asked (a gathered mode of a large network: its rows are rows
+    # of the library's, a few entries each, not kept dense mode by mode)
+    guard_rows: np.ndarray | Callable[[], np.ndarray]
     Gnu: np.ndarray
     targets: tuple[tuple[int, int], ...]
+    #: the mode's guard rows as rows of its library's (a gathered mode), or None
+    rows: np.ndarray | None = None
 
     @property
     def Fz(self) -> np.ndarray:
@@ -185,9 +190,16 @@ class _Mode:
         return f if isinstance(f, np.ndarray) else f()
 
     @property
+    def Gz(self) -> np.ndarray:
+        """The guards' rows on the state, ``g = Gz z + Gnu nu``."""
+        g = self.guard_rows
+        return g if isinstance(g, np.ndarray) else g()
+
+    @property
     def nbytes(self) -> int:
-        return sum(a.nbytes for a in (self.Am, self.Bm, self.forces, self.Fnu, self.Gz,
-                                      self.Gnu) if isinstance(a, np.ndarray))
+        return sum(a.nbytes for a in (self.Am, self.Bm, self.forces, self.Fnu,
+                                      self.guard_rows, self.Gnu, self.rows)
+                   if isinstance(a, np.ndarray))
 
 
 class _Modes:
@@ -275,7 +287,8 @@ class _Modes:
             # a large run without power terms reads Fz once a stroke (the grid's forces):
             # made when asked, not kept
             lazy = self.forms is not None and not self.s.power_pairs
-            return _Mode(*lib.parts(phases, am=am or lib.pattern is None, lazy=lazy))
+            return _Mode(*lib.parts(phases, am=am or lib.pattern is None, lazy=lazy),
+                         rows=lib.guard_rows(phases) if lazy else None)
         Fz, Fnu = self._forces(phases)
         Z0, N0, S, T = self.switched(phases) if self.switch_of else (self.Z0, self.N0, None,
                                                                       None)
@@ -683,24 +696,32 @@ class _Run:
         return Gz @ z + Gnu @ nu
 
     def _moduli(self, phases) -> tuple:
-        """The moduli of the mode's guard rows on the columns they read, and each row's
-        largest (kept: every step asks; built once per mode)."""
+        """The moduli of the mode's guard rows on the columns they read, each row's
+        largest, and the rows they are of those moduli (kept: every step asks; built once
+        per mode).  A gathered mode's are its library's every row, once, and its rows of
+        them (None: the mode's own)."""
         got = self.abs_guards.get(phases)
         if got is None:
             mode = self.modes(phases)
-            cols = np.flatnonzero(np.any(mode.Gz != 0, axis=0))
-            aGz, aGnu = np.abs(mode.Gz[:, cols]), np.abs(mode.Gnu)
-            got = (cols, aGz, aGnu, aGz.max(axis=1, initial=0.0),
-                   aGnu.max(axis=1, initial=0.0))
-            self.abs_guards.put(phases, got, sum(a.nbytes for a in got))
+            if mode.rows is not None:
+                lib = self.modes.library(phases)
+                cols, aGz, aGnu, mz, mnu = lib.moduli
+                got = (cols, aGz, aGnu, mz[mode.rows], mnu[mode.rows], mode.rows)
+                nbytes = sum(a.nbytes for a in got[3:])
+            else:
+                got = (*guard_moduli(mode.Gz, mode.Gnu), None)
+                nbytes = sum(a.nbytes for a in got[:5])
+            self.abs_guards.put(phases, got, nbytes)
         return got
 
     def tolerance(self, phases, z, nu) -> np.ndarray:
         """How near zero a guard counts as zero: rounding of its terms' sizes (of each
         column, when ``z`` and ``nu`` are matrices)."""
-        cols, aGz, aGnu, mz, mnu = self._guard_rows(phases)[3]
+        cols, aGz, aGnu, mz, mnu, rows = self._guard_rows(phases)[3]
         az, anu = np.abs(z), np.abs(nu)
         size = aGz @ az[cols] + aGnu @ anu
+        if rows is not None:  # (a gathered mode: its rows of the library's)
+            size = size[rows]
         # a guard that is zero by cancellation (a velocity just projected to 0) has tiny
         # terms of its own: rounding at the scale of the whole state counts as zero too
         # (``z``, ``nu`` may be matrices of columns: quiet steps many at once)
@@ -749,9 +770,9 @@ class _Run:
         ``columns``: the guards' held and ramp columns, when kept (:meth:`_start`)."""
         from ve_circuits.timedomain.guardsearch import dip_flags, first_root
 
-        mode = self.modes(phases)
+        _, Gz, Gnu, _ = self._guard_rows(phases)
         kept = len(red.memo)
-        piece = red.guard_piece(z, nu0, dnu, mode.Gz, mode.Gnu, h, memo=True, start=start,
+        piece = red.guard_piece(z, nu0, dnu, Gz, Gnu, h, memo=True, start=start,
                                 columns=columns, lazy=True)
         if len(red.memo) != kept:  # its modal guard rows kept: counted against the bound
             for gone in self.reduced.charge(phases, red.nbytes):
@@ -1041,7 +1062,7 @@ class _Run:
             inputs = red.modal_inputs()
             cols = None
             if inputs[2]:  # few held and ramp states: the guards' columns of them too
-                Gz = self.modes(phases).Gz
+                Gz = self._guard_rows(phases)[1]
                 cols = (np.ascontiguousarray(Gz[:, red.held]),
                         np.ascontiguousarray(Gz[:, red.ramp]))
             got = (weakref.ref(red), inputs, cols)  # (not keeping a dropped form alive)

@@ -23,13 +23,13 @@ states) is built by the general path.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import partial
+from functools import cached_property, partial
 
 import numpy as np
 
 from ve_circuits.timedomain.reducedmodes import ReducedForm, mode_pattern, reduced_form_of
 
-__all__ = ["ModeLibrary", "OneMass", "one_mass_frictions"]
+__all__ = ["ModeLibrary", "OneMass", "guard_moduli", "one_mass_frictions"]
 
 #: ``cond(P G)`` of a stuck set above which the general build refuses the stick
 #: constraint; the library is not used where any stuck set could come near it.
@@ -167,6 +167,12 @@ class ModeLibrary:
         return sum(a.nbytes for a in (self.Lz, self.Lnu, self.res_z, self.res_nu,
                                       self.guard_z, self.guard_nu))
 
+    @cached_property
+    def moduli(self) -> tuple:
+        """:func:`guard_moduli` of every guard row a mode can have (a mode's are its rows
+        of them: :meth:`guard_rows`)."""
+        return guard_moduli(self.guard_z, self.guard_nu)
+
     def stuck(self, phases) -> np.ndarray:
         """Which frictions stick (a mask in the order of :attr:`OneMass.friction`).
 
@@ -221,7 +227,8 @@ class ModeLibrary:
     def parts(self, phases: tuple[int, ...], *, am: bool = True, lazy: bool = False):
         """``(Am, Bm, Fz, Fnu, Gz, Gnu, targets)`` of the mode of ``phases``: the numbers
         of the general build (``Am`` None unless ``am``; ``lazy``: ``Fz`` is
-        ``partial(self.forces, phases)``, made when asked).
+        ``partial(self.forces, phases)`` and ``Gz`` the gather of its rows of
+        :attr:`guard_z`, made when asked).
 
         Stuck, the mass is held (its velocity row zero) by the force ``f = 2 x`` that
         balances the spring, valid while ``|f| <= Fs`` (two guards); slipping forwards,
@@ -255,7 +262,23 @@ class ModeLibrary:
         Fnu[one.friction[stuck]] = self.Lnu[stuck]
         rows = self.guard_rows(phases, ph)
         targets = tuple(map(self.pairs.__getitem__, rows.tolist()))
-        return Am, Bm, Fz, Fnu, self.guard_z[rows], self.guard_nu[rows], targets
+        Gz = partial(np.take, self.guard_z, rows, axis=0) if lazy else self.guard_z[rows]
+        return Am, Bm, Fz, Fnu, Gz, self.guard_nu[rows], targets
+
+
+def guard_moduli(Gz: np.ndarray, Gnu: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``(cols, |Gz[:, cols]|, |Gnu|, mz, mnu)``: the moduli of guard rows on the columns
+    ``cols`` they read, and each row's largest of each part (what a guard's rounding
+    tolerance is made of).
+
+    >>> cols, aGz, aGnu, mz, mnu = guard_moduli(np.array([[0.0, -2.0, 1.0]]),
+    ...                                         np.array([[3.0]]))
+    >>> cols.tolist(), aGz.tolist(), mz.tolist(), mnu.tolist()
+    ([1, 2], [[2.0, 1.0]], [2.0], [3.0])
+    """
+    cols = np.flatnonzero(np.any(Gz != 0, axis=0))
+    aGz, aGnu = np.abs(Gz[:, cols]), np.abs(Gnu)
+    return cols, aGz, aGnu, aGz.max(axis=1, initial=0.0), aGnu.max(axis=1, initial=0.0)
 
 
 def _demo() -> ModeLibrary:

@@ -81,8 +81,8 @@ def _propagate(run, red, phases: tuple[int, ...], z: np.ndarray, h: float, NU0: 
     Ze[red.held] = zh[:, None]
     Ze[red.ramp] = ZR[:, 1:]
     if red.core.size:
-        F0 = red.A_ch @ zh[:, None] + red.A_cr @ ZR[:, :-1] + red.B_c @ NU0
-        F1 = red.A_cr @ RATE + red.B_c @ DNU
+        F0 = red.A_ch @ zh[red.hc, None] + red.A_cr @ ZR[red.rc, :-1] + red.B_c @ NU0
+        F1 = red.A_cr @ RATE[red.rc] + red.B_c @ DNU
         xi0, B0, B1 = red._modal((z[red.core], F0, F1))
         e, q1, q2 = red.kernels(h, run.phis.setdefault(phases, {}))
         XI = np.empty((red.core.size, count + 1), complex)
@@ -103,14 +103,15 @@ def _bounds(red, mode, h: float, XI: np.ndarray, B0: np.ndarray, B1: np.ndarray,
     modal terms of :meth:`ReducedForm.guard_piece` (its constant terms, which no bound
     needs, left out), a column a step."""
     count = DNU.shape[1]
-    poly = np.zeros((mode.Gz.shape[0], count, 7))
-    poly[:, :, 1] = mode.Gz[:, red.ramp] @ RATE + mode.Gnu @ DNU
+    Gz = mode.Gz  # (gathered when asked, a large network's mode: once)
+    poly = np.zeros((Gz.shape[0], count, 7))
+    poly[:, :, 1] = Gz[:, red.ramp] @ RATE + mode.Gnu @ DNU
     if not red.core.size:
         return derivative_bounds(poly, np.zeros((poly.shape[0], 0)), np.zeros((0, count)),
                                  np.zeros(0, complex), h)
     lam = red.lam
     fast = np.abs(lam) * h >= 1e-3
-    absc, cr, ci, sr, si = red._modal_rows(mode.Gz, fast, True)
+    absc, cr, ci, sr, si = red._modal_rows(Gz, fast, True)
     lf = lam[fast][:, None]
     beta = -B1[fast] / lf
     alpha = (beta - B0[fast]) / lf

@@ -49,9 +49,11 @@ class ReducedForm:
     lam: np.ndarray
     A_rh: np.ndarray  # ramp rows on the held states
     B_r: np.ndarray  # ramp rows of Bm
-    A_ch: np.ndarray  # core rows on the held states
-    A_cr: np.ndarray  # core rows on the ramp states
+    A_ch: np.ndarray  # core rows on the held states ``hc`` (the held states they read)
+    A_cr: np.ndarray  # core rows on the ramp states ``rc`` (the ramp states they read)
     B_c: np.ndarray
+    hc: np.ndarray  # (a core reads a few held and ramp states: those next to its blocks)
+    rc: np.ndarray
     blocks: tuple = ()
     memo: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -60,7 +62,8 @@ class ReducedForm:
         """Bytes of this form's own arrays (the shared block forms not counted: the
         block cache bounds them) and of its kept modal guard rows."""
         own = sum(a.nbytes for a in (self.held, self.ramp, self.core, self.lam, self.A_rh,
-                                     self.B_r, self.A_ch, self.A_cr, self.B_c))
+                                     self.B_r, self.A_ch, self.A_cr, self.B_c, self.hc,
+                                     self.rc))
         return own + sum(a.nbytes for got in self.memo.values() for a in got)
 
     def _modal(self, vectors) -> list[np.ndarray]:
@@ -79,11 +82,19 @@ class ReducedForm:
         ``columns`` held and ramp states (a few stuck nodes: then no product with ``W``
         is left a piece but the core's own), else ``W B_c`` only; and which of the two."""
         full = self.held.size + self.ramp.size <= columns
-        X = np.hstack([self.A_ch, self.A_cr, self.B_c]) if full else self.B_c
+        X = np.hstack([*self.wide(), self.B_c]) if full else self.B_c
         Mr, Mi = np.empty(X.shape), np.empty(X.shape)
         for sl, (_, Wr, Wi, _, _) in self.blocks:
             Mr[sl], Mi[sl] = Wr @ X[sl], Wi @ X[sl]
         return Mr, Mi, full
+
+    def wide(self) -> tuple[np.ndarray, np.ndarray]:
+        """The core's rows on every held and every ramp state (``A_ch``, ``A_cr`` with
+        the columns they do not read put back as zeros)."""
+        Ah = np.zeros((self.core.size, self.held.size))
+        Ar = np.zeros((self.core.size, self.ramp.size))
+        Ah[:, self.hc], Ar[:, self.rc] = self.A_ch, self.A_cr
+        return Ah, Ar
 
     def start(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, *,
               inputs: tuple | None = None) -> tuple:
@@ -106,8 +117,8 @@ class ReducedForm:
                 xi0, = self._modal((zc,))
                 return (zh, zr, rate, xi0, Mr @ x0 + 1j * (Mi @ x0),
                         Mr[:, k:] @ x1 + 1j * (Mi[:, k:] @ x1))
-            fh = self.A_ch @ zh + self.A_cr @ zr  # W B_c kept: W times the rest
-            f1 = self.A_cr @ rate
+            fh = self.A_ch @ zh[self.hc] + self.A_cr @ zr[self.rc]  # W B_c kept: W times
+            f1 = self.A_cr @ rate[self.rc]  # the rest
             if f1.any():
                 xi0, b0, b1 = self._modal((zc, fh, f1))
             else:  # no ramp feeds the core
@@ -115,8 +126,8 @@ class ReducedForm:
             b0 += Mr @ nu0 + 1j * (Mi @ nu0)
             b1 += Mr @ dnu + 1j * (Mi @ dnu)
             return zh, zr, rate, xi0, b0, b1
-        f0 = self.A_ch @ zh + self.A_cr @ zr + self.B_c @ nu0
-        f1 = self.A_cr @ rate + self.B_c @ dnu
+        f0 = self.A_ch @ zh[self.hc] + self.A_cr @ zr[self.rc] + self.B_c @ nu0
+        f1 = self.A_cr @ rate[self.rc] + self.B_c @ dnu
         # complex products as real ones: a complex matrix-vector product through a
         # threaded BLAS on a shared machine costs ~100x its real parts (measured); and
         # three matrix-vector products, not one with three columns (numpy: 1.7x faster)
@@ -510,9 +521,11 @@ def _form(A: np.ndarray, B: np.ndarray, held, ramp, core, blocks, block_form
     # A[np.ix_(rows, cols)] as two gathers (half the time), the core's rows gathered once
     # for both its parts, and their columns from the few held and ramp states
     rows = A.take(core, axis=0)
+    A_ch, A_cr = rows.take(held, axis=1), rows.take(ramp, axis=1)
+    hc, rc = (np.flatnonzero(np.any(X != 0, axis=0)) for X in (A_ch, A_cr))
     return ReducedForm(held, ramp, core, lam, A.take(ramp, axis=0).take(held, axis=1),
-                       B[ramp], rows.take(held, axis=1), rows.take(ramp, axis=1), B[core],
-                       tuple(out))
+                       B[ramp], A_ch.take(hc, axis=1), A_cr.take(rc, axis=1), B[core], hc,
+                       rc, tuple(out))
 
 
 def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
