@@ -12,9 +12,12 @@ times against the closed form of tests/timedomain/test_friction.py.
 
 (b) ``--deviated N``: the predicted card of the example well (4,000 ft of 7/8 in rods)
 in N segments along a build survey (vertical to 1,000 ft, 3 deg/100 ft to 30 deg),
-mu = 0.2, a Coulomb drag at every rod node, stroke after stroke to the periodic
-steady state (:func:`ve_circuits.pump.deviated.predict_deviated`); it also prints what the
-engine's byte-bounded caches kept and dropped, and whether the bound shaped the run.
+mu = 0.2, stroke after stroke to the periodic steady state
+(:func:`ve_circuits.pump.deviated.predict_deviated`); a Coulomb drag on every rod node
+with a side load (the vertical top has none: 76 of 100 nodes drag).  ``--surface``: the
+same build from the surface, so that every rod node drags.  Each prints the nodes that
+drag, and what the engine's byte-bounded caches kept and dropped, and whether the bound
+shaped the run.
 
 (c) ``--stiff``: a 1 kg mass dropped 0.1 m onto a stop (k = 1e6 N/m) with contact damping
 d = 1e5 and 1e7 N s/m, 2 s on a 2 ms grid, with the energy balance, against the closed
@@ -24,7 +27,7 @@ exact power integrals took 34 and 33 s, benchmarks/README.md.)
 
 OpenBLAS runs one thread unless ``OPENBLAS_NUM_THREADS`` says otherwise (printed).
 
-    PYTHONPATH=. python benchmarks/nonlinear.py --events 100000 --belt --deviated 100
+    PYTHONPATH=. python benchmarks/nonlinear.py --events 100000 --belt --deviated 100 --surface
 """
 
 from __future__ import annotations
@@ -85,8 +88,8 @@ def belt(events: int) -> dict[str, float]:
             "error": float(np.max(np.abs(got[:count] - expected[:count])))}
 
 
-def deviated(segments: int) -> dict[str, float]:
-    """The example well in ``segments`` segments along a build, drag at every node."""
+def deviated(segments: int, *, kickoff: float = 1000.0) -> dict[str, float]:
+    """The example well in ``segments`` segments along a build from ``kickoff`` [ft]."""
     from ve_circuits.pump.deviated import predict_deviated
     from ve_circuits.pump.predict import bar_rods, example_well
     from ve_circuits.units import FT, IN
@@ -95,13 +98,14 @@ def deviated(segments: int) -> dict[str, float]:
     well = example_well(rods=bar_rods(length=4000 * FT, diameter=0.875 * IN,
                                       segments=segments))
     md = np.arange(0.0, 5001.0, 100.0) * FT
-    inc = np.radians(np.clip((md / FT - 1000.0) * 0.03, 0.0, 30.0))
+    inc = np.radians(np.clip((md / FT - kickoff) * 0.03, 0.0, 30.0))
     start, cpu = time.perf_counter(), time.process_time()
     d = predict_deviated(well, Survey(md, inc, np.full(md.size, np.pi / 4)), friction=0.2,
                          steps=1000)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     return {"events": d.events, "strokes": d.card.periods, "wall": wall, "cpu": cpu,
-            "drag": d.drag_energy, "cache": d.cache}
+            "drag": d.drag_energy, "cache": d.cache,
+            "dragging": int(np.count_nonzero(d.side_load[1:] > 0))}
 
 
 def _kept(cache: dict) -> str:
@@ -168,6 +172,9 @@ def main() -> None:
                         help="also the drop onto a heavily damped stop (energy exact)")
     parser.add_argument("--deviated", type=int, default=0, metavar="N",
                         help="also the example well in N segments in a deviated hole")
+    parser.add_argument("--surface", action="store_true",
+                        help="with --deviated: also the build from the surface (every node "
+                        "drags)")
     args = parser.parse_args()
     if sys.flags.dont_write_bytecode:  # the timed calls import modules on first use
         print("PYTHONDONTWRITEBYTECODE is set: modules without a current .pyc are compiled "
@@ -183,12 +190,14 @@ def main() -> None:
               f"{out['cpu']:.2f} s CPU ({out['rate']:.0f} events/s); event times within "
               f"{out['error']:.2g} s of the closed form")
     if args.deviated:
-        out = deviated(args.deviated)
-        print(f"deviated well, {args.deviated} segments, drag at every node: periodic steady "
-              f"state after {out['strokes']} strokes, {out['events']} events in the last "
-              f"stroke, {out['wall']:.2f} s wall, {out['cpu']:.2f} s CPU; drag "
-              f"{out['drag']:.0f} J per stroke")
-        print(_kept(out["cache"]))
+        for kickoff in (1000.0, 0.0) if args.surface else (1000.0,):
+            out = deviated(args.deviated, kickoff=kickoff)
+            print(f"deviated well, {args.deviated} segments, build from {kickoff:.0f} ft, drag "
+                  f"at {out['dragging']} of {args.deviated} nodes: periodic steady state "
+                  f"after {out['strokes']} strokes, {out['events']} events in the last "
+                  f"stroke, {out['wall']:.2f} s wall, {out['cpu']:.2f} s CPU; drag "
+                  f"{out['drag']:.0f} J per stroke")
+            print(_kept(out["cache"]))
     if args.stiff:
         for d in (1e5, 1e7):
             out = stiff(d)
