@@ -120,3 +120,30 @@ def test_the_plot_of_a_deviated_downhole_card_names_its_survey_and_drag():
     plain = downhole_card(_card(60.0, 2.0, 2e4), rods, damping=Damping("viscous", c=0.05),
                           harmonics=8)
     assert "deviated" not in plot_downhole(plain).get_title()
+
+
+def test_the_event_engines_card_of_a_slant_hole_is_marched_back_corners_and_all():
+    """An independent model's card: the event engine's (predict --survey: a lumped ladder
+    with a Coulomb friction at every node) in a straight 30 deg hole, mu 0.2.  Marched back
+    from its surface card, the pump card is the engine's to 1 % of its range at the median
+    sample (0.28 %), and its corners, where the card's 30 harmonics ring, stay within 20 %
+    (17 and 18 %): the drag's step at each reversal is taken off as the card holds it, to
+    its harmonics (the full step left spikes of 49 % of the range below and 51 % above,
+    which the classifier read as a pump tagging down)."""
+    from ve_circuits.pump.deviated import predict_deviated
+    from ve_circuits.pump.predict import STEEL_DENSITY, STEEL_E, example_well
+
+    well = example_well()
+    hole = Survey(np.array([0.0, 5000 * FT]), np.full(2, math.radians(30.0)), np.zeros(2))
+    d = predict_deviated(well, hole, friction=0.2, steps=400)
+    rods = rod_string([{"diameter": 0.875 * 0.0254, "length": 4000 * FT, "modulus": STEEL_E,
+                        "density": STEEL_DENSITY, "material": "steel"}], units="si",
+                      fluid_sg=well.fluid_density / WATER)
+    card = SimpleNamespace(t=d.card.t, position=d.card.surface_position,
+                           load=d.card.surface_load, period=well.period)
+    dev = deviated_card(card, rods, damping=Damping("viscous", c=well.damping), survey=hole,
+                        friction=0.2, harmonics=30)
+    span = np.ptp(d.card.pump_load)
+    gap = np.abs(dev.pump_load[:-1] - d.card.pump_load[:-1])
+    assert np.median(gap) < 0.01 * span and np.max(gap) < 0.2 * span
+    assert dev.drag_work == pytest.approx(d.drag_energy, rel=0.01)

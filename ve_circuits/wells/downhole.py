@@ -648,8 +648,9 @@ def _fd_card(card: object, rods: RodString, damping: Damping, harmonics: int,
 DEVIATED_METHOD = ("Everitt-Jennings finite differences in depth with Coulomb drag: mu times "
                    "the soft-string side force per length (the tension at that depth and time: "
                    "static less the axial weight above, plus the march's own, from the step "
-                   "above), against the rod velocity; the axial buoyant weight along the hole "
-                   "taken off the mean load")
+                   "above), against the rod velocity, reduced at each depth to its mean and "
+                   "the card's harmonics; the axial buoyant weight along the hole taken off "
+                   "the mean load")
 
 
 def deviated_card(card: object, rods: RodString, *, damping: Damping, survey: object,

@@ -102,8 +102,10 @@ class _Drag:
     tension, the surface card's mean less the axial buoyant weight above, plus the march's
     dynamic tension); keeps the drag's work and the axial buoyant weight."""
 
-    def __init__(self, survey, mu: float, fluid_density: float, mean_load: float) -> None:
+    def __init__(self, survey, mu: float, fluid_density: float, mean_load: float,
+                 harmonics: int | None = None) -> None:
         self.survey, self.mu, self.rho_f = survey, mu, fluid_density
+        self.harmonics = harmonics  # the drag's own band (None: the sign's full steps)
         self.depth, self.static, self.work, self.axial = 0.0, mean_load, 0.0, 0.0
         self.at = -1.0
 
@@ -127,7 +129,12 @@ class _Drag:
         n = np.hypot(t * d_azi * math.sin(inc[1]), w * math.sin(inc[1]) - t * d_inc)
         f = self.mu * n
         self.work += (0.5 if ends else 1.0) * dx * float(np.sum(f * np.abs(ut))) * dt
-        return f * np.sign(ut) / (sec.density * sec.area)
+        force = f * np.sign(ut)
+        if self.harmonics is not None:  # its mean and harmonics 1..K, as the card's
+            spec = np.fft.rfft(force)
+            spec[self.harmonics + 1:] = 0.0
+            force = np.fft.irfft(spec, force.size)
+        return force / (sec.density * sec.area)
 
 
 @dataclass(frozen=True)
@@ -202,7 +209,12 @@ def fd_drag_card(position: np.ndarray, load: np.ndarray, period: float, rods: ob
     inclination and azimuth over the step, ``w`` the buoyant weight per length) under
     the tension at that depth and time: the static tension (the card's mean load less
     the axial buoyant weight above) plus the march's own, from the step above (explicit,
-    as the march is).  The sign is the rod velocity's (central differences in time).
+    as the march is).  The sign is the rod velocity's (central differences in time).  At
+    each depth the drag force over the stroke is reduced to its mean and harmonics 1..K,
+    as the card is: a drag that flips with the velocity is a step at each reversal, and
+    the card holds that step only to K harmonics, so the full step taken off it left a
+    spike of about half the step at the pump card's corners (a slant hole's card read as
+    a pump tagging bottom).  Its work is the full law's, ``mu n |u_t|``.
 
     Raises
     ------
@@ -225,6 +237,6 @@ def fd_drag_card(position: np.ndarray, load: np.ndarray, period: float, rods: ob
     """
     from ve_circuits.wells.rodstring import WATER
 
-    drag = _Drag(survey, mu, rods.fluid_sg * WATER, float(np.mean(load)))
+    drag = _Drag(survey, mu, rods.fluid_sg * WATER, float(np.mean(load)), harmonics)
     got = fd_pump_card(position, load, period, rods, c=c, harmonics=harmonics, drag=drag)
     return DragResult(got.position, got.tension, drag.work, drag.axial, got.damping_work)
