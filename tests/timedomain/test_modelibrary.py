@@ -125,7 +125,7 @@ def test_property_the_gathered_mode_is_the_solved_one():
             # mode's own: |Gz| |z| + |Gnu| |nu| for a state and input drawn here
             z = np.linspace(-1.0, 2.0, general.Gz.shape[1])
             nu = np.linspace(0.5, -3.0, general.Gnu.shape[1])
-            cols, aGz, aGnu, mz, mnu = modes.library(phases).moduli
+            cols, aGz, aGnu, mz, _ = modes.library(phases).moduli
             own = np.abs(general.Gz) @ np.abs(z) + np.abs(general.Gnu) @ np.abs(nu)
             got = (aGz @ np.abs(z)[cols] + aGnu @ np.abs(nu))[made.rows]
             np.testing.assert_allclose(got, own, rtol=1e-12, atol=1e-12 * scale)
