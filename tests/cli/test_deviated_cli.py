@@ -64,11 +64,15 @@ def test_a_binary_survey_is_refused(tmp_path):
     assert "Traceback" not in r.stderr and "internal error" not in r.stderr
 
 
+ANALYZE = ["analyze", str(DATA / "cards" / "rodstring_20seg.csv"), "--well",
+           str(DATA / "wells" / "rodstring_20seg.toml")]
+
+
 @pytest.mark.parametrize("mu", ["-0.2", "nan", "2"])
 def test_a_bad_friction_coefficient_exits_2(tmp_path, mu):
     path = tmp_path / "survey.csv"
     path.write_text(HEAD + "0,0,0\n5000,0,0\n")
-    for args in (CARD, ["predict", "--steps", "100"]):
+    for args in (CARD, ["predict", "--steps", "100"], ANALYZE):
         r = _run(*args, "--survey", str(path), f"--friction={mu}")
         assert r.returncode == 2, r.stderr
         assert "friction coefficient in 0..1" in r.stderr and "Traceback" not in r.stderr
@@ -197,3 +201,73 @@ def test_the_plot_of_a_deviated_card_names_its_survey_tvd_friction_and_drag(tmp_
     assert "deviated: slant.csv" in title and "mu 0.25" in title
     assert "pump TVD 3,759 ft" in title  # 4000 cos 20
     assert "in*lbf a stroke" in title
+
+
+def _survey(tmp_path, stations: str = "0,0,0\n300,20,45\n5000,20,45\n") -> Path:
+    path = tmp_path / "survey.csv"
+    path.write_text(HEAD + stations)
+    return path
+
+
+def test_analyze_in_a_deviated_well_states_the_hole_the_method_and_the_tvd(tmp_path):
+    r = _run(*ANALYZE, "--survey", str(_survey(tmp_path)), "--friction", "0.2")
+    assert r.returncode in (0, 1), r.stderr
+    out = r.stdout
+    assert "deviated     : survey" in out and "mu 0.2" in out and "ft TVD" in out
+    assert "drag/stroke" in out and "in*lbf" in out and "energy balance closes" in out
+    assert "finite-difference march with drag" in out  # the rod loads' source
+    assert "over the TVD" in out and "Traceback" not in r.stderr
+
+
+def test_analyze_takes_friction_and_survey_together_and_a_given_damping(tmp_path):
+    r = _run(*ANALYZE, "--friction", "0.2")
+    assert r.returncode == 2 and "--survey and --friction go together" in r.stderr
+    # a well file without a damping: Gibbs' criterion is not joined to the drag march
+    well = tmp_path / "well.toml"
+    text = (DATA / "wells" / "rodstring_20seg.toml").read_text()
+    text = text.replace('damping = "viscous:c=0.4"      # the card\'s rod friction, 0.4 1/s\n',
+                        "").replace('file = "../rods/', f'file = "{DATA}/rods/')
+    assert "damping" not in text
+    well.write_text(text)
+    r = _run("analyze", str(DATA / "cards" / "rodstring_20seg.csv"), "--well", str(well),
+             "--survey", str(_survey(tmp_path)), "--friction", "0.2")
+    assert r.returncode == 2, r.stderr
+    assert "needs a given viscous damping" in r.stderr and "Traceback" not in r.stderr
+    # a damping the march does not take
+    r = _run(*ANALYZE, "--survey", str(_survey(tmp_path)), "--friction", "0.2", "--damping",
+             "coulomb:f=100")
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+
+
+def test_analyze_refuses_a_bad_survey_at_its_line(tmp_path):
+    path = _survey(tmp_path, "0,0,0\n3000,10,0\n2000,20,0\n5000,20,0\n")
+    r = _run(*ANALYZE, "--survey", str(path), "--friction", "0.2")
+    assert r.returncode == 2 and f"{path}:4:" in r.stderr and "does not increase" in r.stderr
+    short = _survey(tmp_path, "0,0,0\n3000,10,0\n")
+    r = _run(*ANALYZE, "--survey", str(short), "--friction", "0.2")
+    assert r.returncode == 2 and "survey" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_analyze_a_folder_along_a_survey(tmp_path):
+    import shutil
+
+    cards = tmp_path / "cards"
+    cards.mkdir()
+    for name in ("a.csv", "b.csv"):
+        shutil.copy(DATA / "cards" / "rodstring_20seg.csv", cards / name)
+    r = _run("analyze", str(cards), "--well", str(DATA / "wells" / "rodstring_20seg.toml"),
+             "--survey", str(_survey(tmp_path)), "--friction", "0.2", "--jobs", "1")
+    assert r.returncode in (0, 1), r.stderr
+    rows = r.stdout.strip().splitlines()
+    assert len(rows) == 3 and all("refused" not in row for row in rows[1:]), r.stdout
+    plain = _run("analyze", str(cards), "--well", str(DATA / "wells" / "rodstring_20seg.toml"),
+                 "--jobs", "1")
+    assert plain.stdout.splitlines()[1] != rows[1]  # the drag and the TVD changed the row
+
+
+def test_a_vertical_wells_card_read_along_a_slanted_survey_is_not_plausible(tmp_path):
+    """The example card is a vertical well's: along a 20 deg hole with mu 0.2 the drag and
+    the weight along the hole taken off it leave its downstroke plateau far above zero."""
+    r = _run(*ANALYZE, "--survey", str(_survey(tmp_path)), "--friction", "0.2")
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "NOT PLAUSIBLE: the pump card's downstroke plateau sits at" in r.stdout

@@ -20,11 +20,13 @@ from ve_circuits.cli.common import (
     EXIT_USAGE,
     UsageError,
     add_card_options,
+    add_survey_options,
     add_time_limit,
     distinct_outputs,
     output_target,
     positive_number,
     save_figure,
+    survey_from,
     whole_number,
 )
 from ve_circuits.cli.folders import add_folder_options
@@ -42,10 +44,12 @@ def _options(args: argparse.Namespace) -> dict:
 
 
 def _analyse(path: str, well_path: str, opts: dict, damping: str | None, harmonics: int,
-             grade: str | None, service_factor: float | None, *, with_unit: bool = False):
+             grade: str | None, service_factor: float | None, deviated: tuple | None = None,
+             *, with_unit: bool = False):
     """The card's analysis; with ``with_unit``, also ``(card, unit, well)`` (unit None
     when the well file has no ``[unit]``).  A well with a unit times a card sampled by
-    position with the unit's linkage, unless ``--kinematics`` says otherwise."""
+    position with the unit's linkage, unless ``--kinematics`` says otherwise.
+    ``deviated``: ``(survey, friction)`` of ``--survey`` and ``--friction``."""
     from ve_circuits.wells.analyze import analyze_well_card
     from ve_circuits.wells.cards import read_card
     from ve_circuits.wells.downhole import check_card_for_rods
@@ -64,8 +68,10 @@ def _analyse(path: str, well_path: str, opts: dict, damping: str | None, harmoni
             opts = {**opts, "kinematics": LinkageMotion(unit)}
     card = read_card(path, **opts)
     check_card_for_rods(card, well.rods)
+    survey, friction = deviated if deviated is not None else (None, None)
     wa = analyze_well_card(card, well, damping=parse_damping(damping) if damping else None,
-                           harmonics=harmonics, grades=grade, service_factor=service_factor)
+                           harmonics=harmonics, grades=grade, service_factor=service_factor,
+                           survey=survey, friction=friction)
     return (wa, card, unit, well) if with_unit else wa
 
 
@@ -114,8 +120,9 @@ def _folder(args: argparse.Namespace, folder: Path, csv: Path | None) -> int:
     if not files:
         raise UsageError(f"{folder}: no card files ({', '.join(CARD_SUFFIXES)}) in the folder")
     files.sort()
+    deviated = survey_from(args)
     items = [(f, args.well, _options(args), args.damping, args.harmonics, args.grade,
-              args.service_factor) for f in files]
+              args.service_factor, deviated) for f in files]
     from ve_circuits.cli.folders import Progress, run_items
 
     done, where = run_items(_row, items, jobs=args.jobs, scheduler=args.scheduler,
@@ -166,7 +173,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         raise UsageError("--scheduler runs a folder of cards; give a folder")
     wa, surface, unit, well = _analyse(args.card, args.well, _options(args), args.damping,
                                        args.harmonics, args.grade, args.service_factor,
-                                       with_unit=True)
+                                       survey_from(args), with_unit=True)
     print(analyze_report(wa))
     over = False
     if unit is not None:
@@ -193,7 +200,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "analyze", help="card analysis: fillage, displacement, pump intake and discharge "
         "pressure, fluid level, Goodman loading per taper, PRHP and the card class",
         description="Analyse a surface card (or a folder of cards) of a well: the downhole "
-        "card (Gibbs), the fillage by the downstroke load-off corner, pump displacement "
+        "card (Gibbs; in a deviated well, --survey with --friction, finite differences with "
+        "Coulomb drag and the pressures from the pump's TVD), the fillage by the downstroke "
+        "load-off corner, pump displacement "
         "(0.1166 D^2 S SPM), intake and discharge pressure from the fluid load, the fluid "
         "level, loads and the modified Goodman loading at every taper's top, PRHP and the "
         "card class with its confidence. Exit 1 for a negative verdict (a rod over 100 % "
@@ -211,6 +220,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "[rods] grade, else D, said)")
     p.add_argument("--service-factor", type=positive_number, metavar="SF",
                    help="Goodman service factor (default 1.0, non-corrosive, said)")
+    add_survey_options(p)
     add_folder_options(p)
     p.add_argument("--plot", metavar="OUT.png",
                    help="surface + pump card with the fillage construction, and the Goodman "

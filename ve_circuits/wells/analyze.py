@@ -83,10 +83,40 @@ def _damping(card: object, well: object, rods: object, damping: object, harmonic
                 "depth: fluid level at the pump)")
 
 
+def _deviated(card: object, well: object, rods: object, damping: object, harmonics: int,
+              survey: object, friction: float | None):
+    """The downhole card of a deviated well (:func:`~ve_circuits.wells.downhole.deviated_card`),
+    where its damping came from, and the pump's TVD."""
+    from ve_circuits.wells.downhole import deviated_card
+    from ve_circuits.wells.line import parse_damping
+    from ve_circuits.wells.survey import tvd_at
+
+    if friction is None:
+        raise AnalysisError("a survey needs the rod-tubing friction coefficient (0..1; 0 for "
+                            "none): the deviated-well method's drag")
+    where = "given"
+    if damping is None and getattr(well, "rod_damping", None):
+        damping, where = parse_damping(well.rod_damping), "the well file's [rods] damping"
+    if damping is None:
+        raise AnalysisError("a deviated well's downhole card (finite differences with drag) "
+                            "needs a given viscous damping: give --damping viscous:c=C or "
+                            "[rods] damping in the well file (Gibbs' hydraulic-work "
+                            "criterion on the measured production is not joined to the drag "
+                            "march)")
+    dh = deviated_card(card, rods, damping=damping, survey=survey, friction=friction,
+                       harmonics=harmonics)
+    depth = getattr(well, "pump_depth", None) or rods.length
+    if survey.md[-1] < depth * (1 - 1e-9):
+        raise AnalysisError(f"{survey.source}: the survey ends at {survey.md[-1] / FT:,.0f} ft "
+                            f"MD, above the pump at {depth / FT:,.0f} ft: it must reach it")
+    return dh, where, tvd_at(survey, depth)
+
+
 def analyze_well_card(card: object, well: object, *, rods: object | None = None,
                       damping: object | None = None, harmonics: int = 30,
                       grades: Sequence[str] | str | None = None,
-                      service_factor: float | None = None) -> WellAnalysis:
+                      service_factor: float | None = None, survey: object | None = None,
+                      friction: float | None = None) -> WellAnalysis:
     """Analyse one surface card of a well.
 
     Parameters
@@ -99,6 +129,11 @@ def analyze_well_card(card: object, well: object, *, rods: object | None = None,
     harmonics : of the downhole card (default 30).
     grades, service_factor : for the Goodman loading (defaults: the well's
         ``[rods] grade``, else grade D; SF 1.0) -- said in the assumptions.
+    survey, friction : a deviated well's directional survey
+        (:func:`~ve_circuits.wells.survey.read_survey`) and rod-tubing friction
+        coefficient: the downhole card by :data:`~ve_circuits.wells.downhole.DEVIATED_METHOD`
+        (a given viscous damping), the rod loads at the tapers' tops from the same march,
+        and the pressures and fluid level from the pump's true vertical depth.
 
     Examples
     --------
@@ -116,8 +151,15 @@ def analyze_well_card(card: object, well: object, *, rods: object | None = None,
     if rods is None:
         raise AnalysisError("the rod string is needed: [rods] in the well file or --rods")
     check_load_range(card, rods)
-    dh, where = _damping(card, well, rods, damping, harmonics)
-    analysis = analyze_card(dh, well, rods=rods)
+    tvd = None
+    if survey is not None:
+        dh, where, tvd = _deviated(card, well, rods, damping, harmonics, survey, friction)
+    elif friction is not None:
+        raise AnalysisError("a friction coefficient without a survey: the drag needs the "
+                            "hole (give the survey, or no friction)")
+    else:
+        dh, where = _damping(card, well, rods, damping, harmonics)
+    analysis = analyze_card(dh, well, rods=rods, tvd=tvd)
     if grades is None:
         grades = getattr(well, "rod_grades", None)
         if grades is not None and len(grades) == 1:
@@ -176,13 +218,26 @@ def _opt(value: float | None, unit: float, fmt: str, name: str) -> str:
 
 def section_card(wa: WellAnalysis) -> list[str]:
     dh, a = wa.downhole, wa.analysis
-    return [
+    lines = [
         f"analyze {wa.source}: {a.spm:.4g} SPM, {dh.harmonics} harmonics, damping "
         f"{wa.damping_note}",
         f"  polished rod : peak {a.peak_load / LBF:,.0f} lbf, min {a.min_load / LBF:,.0f} lbf "
         f"({a.peak_load / 1e3:,.2f} / {a.min_load / 1e3:,.2f} kN); PRHP "
         f"{a.prhp / HP:.3g} hp ({a.prhp / 1e3:.3g} kW; surface card area x SPM)",
     ]
+    if getattr(dh, "drag_work", None) is not None:
+        from ve_circuits.wells.downhole import DEVIATED_METHOD
+
+        drag = dh.drag_work
+        lines += [
+            f"  deviated     : survey {dh.survey}, mu {dh.friction:g}; pump at "
+            f"{a.pump_depth / FT:,.0f} ft MD, {a.pump_tvd / FT:,.0f} ft TVD",
+            f"  drag/stroke  : {drag:,.0f} J ({drag / (IN * LBF):,.0f} in*lbf; Coulomb drag on "
+            f"the tubing, {drag / dh.surface_work:.1%} of the polished rod's work); energy "
+            f"balance closes to {dh.energy_residual:.1e}",
+            f"  downhole card: {DEVIATED_METHOD}",
+        ]
+    return lines
 
 
 def section_pump(wa: WellAnalysis) -> list[str]:
@@ -207,19 +262,24 @@ def section_pump(wa: WellAnalysis) -> list[str]:
 def section_pressures(wa: WellAnalysis) -> list[str]:
     a = wa.analysis
     depth = a.fluid_level_depth
+    tvd = getattr(a, "pump_tvd", None)
+    where = (f"pump at {a.pump_depth / FT:,.0f} ft" if tvd is None else
+             f"TVD; pump at {tvd / FT:,.0f} ft TVD, {a.pump_depth / FT:,.0f} ft MD")
     return [
         f"  pressures    : discharge {_opt(a.discharge_pressure, PSI, ',.0f', 'psi')}, intake "
         f"{_opt(a.intake_pressure, PSI, ',.0f', 'psi')} (gauge; Fo = (Pd - Pi) Ap, "
-        f"gradient {a.gradient / (PSI / FT):.4g} psi/ft)",
+        f"gradient {a.gradient / (PSI / FT):.4g} psi/ft"
+        + ("" if tvd is None else " over the TVD") + ")",
         f"  fluid level  : {_opt(a.fluid_level, FT, ',.0f', 'ft')} above the pump"
-        + ("" if depth is None else f", {depth / FT:,.0f} ft from the surface "
-           f"(pump at {a.pump_depth / FT:,.0f} ft)"),
+        + ("" if depth is None else f", {depth / FT:,.0f} ft from the surface ({where})"),
     ]
 
 
 def section_rods(wa: WellAnalysis) -> list[str]:
+    march = getattr(wa.downhole, "taper_loads", None) is not None
     lines = [f"  rod loading  : modified Goodman, SF {wa.loading.service_factor:g} "
-             "(loads at each taper's top from the wave solution)"]
+             + ("(loads at each taper's top from the finite-difference march with drag)"
+                if march else "(loads at each taper's top from the wave solution)")]
     for t in wa.loading.tapers:
         g = t.goodman
         if g is None:

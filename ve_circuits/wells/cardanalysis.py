@@ -54,8 +54,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.stats import median
-from ve_circuits.units import BBL_PER_DAY, FT, HP, IN, KLBF, PSI, WATER_DENSITY, G
+from ve_circuits.units import BBL_PER_DAY, FT, HP, IN, KLBF, LBF, PSI, WATER_DENSITY, G
 
 __all__ = [
     "CardAnalysis",
@@ -246,6 +247,9 @@ class CardAnalysis:
     pump_power: float
     assumptions: tuple[str, ...] = field(default=())
     problems: tuple[str, ...] = field(default=())
+    #: A deviated well's pump true vertical depth [m] (the fluid column's height: the
+    #: pressures and the fluid level are from it); None: vertical, ``pump_depth``.
+    pump_tvd: float | None = None
 
     @property
     def fillage(self) -> float:
@@ -262,15 +266,20 @@ class CardAnalysis:
     @property
     def fluid_level_depth(self) -> float | None:
         """Depth of the fluid level from the surface [m]."""
-        return None if self.fluid_level is None else self.pump_depth - self.fluid_level
+        if self.fluid_level is None:
+            return None
+        return (self.pump_depth if self.pump_tvd is None else self.pump_tvd) - self.fluid_level
 
 
-def _well_figures(well: object, rods: object) -> tuple[dict, list[str]]:
+def _well_figures(well: object, rods: object, tvd: float | None) -> tuple[dict, list[str]]:
     notes: list[str] = []
     depth = getattr(well, "pump_depth", None)
     if depth is None:
         depth = rods.length
         notes.append(f"pump depth {depth / FT:,.0f} ft: the rod string's length (not given)")
+    if tvd is not None:
+        notes.append(f"the fluid column's height is the pump's TVD {tvd / FT:,.0f} ft (of "
+                     f"{depth / FT:,.0f} ft MD): the pressures and the fluid level from it")
     sg = getattr(well, "fluid_sg", None)
     if sg is None:
         sg = rods.fluid_sg
@@ -286,33 +295,57 @@ def _well_figures(well: object, rods: object) -> tuple[dict, list[str]]:
     plunger = getattr(well, "plunger_diameter", None)
     if plunger is None:
         notes.append("no plunger diameter in [pump]: no displacement, pressures or fluid level")
-    return {"depth": depth, "gradient": sg * WATER_DENSITY * G, "tubing": tubing,
-            "casing": casing, "plunger": plunger,
-            "measured": getattr(well, "measured_production", None)}, notes
+    return {"depth": depth, "vertical": depth if tvd is None else tvd,
+            "gradient": sg * WATER_DENSITY * G, "tubing": tubing, "casing": casing,
+            "plunger": plunger, "measured": getattr(well, "measured_production", None)}, notes
 
 
 def _pressures(fo: float, w: dict, problems: list[str]) -> tuple:
     if w["plunger"] is None:
         return None, None, None
     area = math.pi * w["plunger"] ** 2 / 4
-    pd = w["tubing"] + w["gradient"] * w["depth"]
+    vertical = w["vertical"]  # the fluid column's height: the TVD in a deviated well
+    tvd = "" if vertical == w["depth"] else " TVD"
+    pd = w["tubing"] + w["gradient"] * vertical
     pi = pd - fo / area
     level = (pi - w["casing"]) / w["gradient"]
     if pi < VACUUM - 0.05 * pd:
         problems.append(
             f"intake pressure {pi / PSI:,.0f} psi is below vacuum (by more than 5 % of the "
             f"discharge pressure for valve drops): the fluid load "
-            f"{fo / KLBF:,.2f} klbf exceeds what {w['depth'] / FT:,.0f} ft of fluid "
+            f"{fo / KLBF:,.2f} klbf exceeds what {vertical / FT:,.0f} ft{tvd} of fluid "
             "over a plunger this size can make (units, pump depth or plunger wrong?)")
     if fo < 0:
         problems.append("negative fluid load: the intake pressure would exceed the discharge")
-    if level > w["depth"] * 1.02:
+    if level > vertical * 1.02:
         problems.append(f"fluid level {level / FT:,.0f} ft above the pump is above the "
-                        f"surface (pump depth {w['depth'] / FT:,.0f} ft): the well would flow")
+                        f"surface (pump depth {vertical / FT:,.0f} ft{tvd}): the well would "
+                        "flow")
     return pd, pi, level
 
 
-def analyze_card(dh: object, well: object, *, rods: object) -> CardAnalysis:
+#: The most a pump card's downstroke plateau may sit above zero, as the largest of: a
+#: part of the fluid load, of the rods' buoyant weight, and a force [N] (a plunger's
+#: weight is tens of lbf).
+FLOOR_LIMIT = (0.1, 0.02, 200 * LBF)
+
+
+def _check_floor(c: FillageConstruction, fo: float, weight: float, problems: list[str]) -> None:
+    """A downstroke plateau far above zero: the rod weight taken off does not fit the card
+    (a plunger moving down with its travelling valve open carries about nothing: its
+    weight, less its friction)."""
+    limit = max(FLOOR_LIMIT[0] * fo, FLOOR_LIMIT[1] * weight, FLOOR_LIMIT[2])
+    if c.defined and c.lower > limit:
+        problems.append(
+            f"the pump card's downstroke plateau sits at {c.lower / LBF:,.0f} lbf, above "
+            f"zero by more than {limit / LBF:,.0f} lbf: a plunger moving down with its "
+            "travelling valve open carries about nothing, so the rod weight taken off the "
+            f"card ({weight / LBF:,.0f} lbf) does not fit it -- check the rods, the fluid's "
+            "gravity and, in a deviated well, the survey")
+
+
+def analyze_card(dh: object, well: object, *, rods: object,
+                 tvd: float | None = None) -> CardAnalysis:
     """Fillage, displacement, pump pressures, fluid level and PRHP of one downhole card.
 
     Parameters
@@ -321,6 +354,8 @@ def analyze_card(dh: object, well: object, *, rods: object) -> CardAnalysis:
     well : the well (:class:`~ve_circuits.wells.wellfile.WellFile`, or any object
         with its attributes; absent ones are defaults, said in ``assumptions``).
     rods : the rod string the card went through (its buoyant weight and length).
+    tvd : a deviated well's pump true vertical depth [m]: the height of the fluid
+        columns (the discharge pressure, the fluid level); None: the pump depth.
 
     Examples
     --------
@@ -338,7 +373,13 @@ def analyze_card(dh: object, well: object, *, rods: object) -> CardAnalysis:
     >>> round(a.fillage, 3), round(a.intake_pressure / PSI)
     (1.0, 715)
     """
-    w, notes = _well_figures(well, rods)
+    if tvd is not None and not (math.isfinite(tvd) and tvd > 0):
+        raise AnalysisError(f"the pump's true vertical depth must be positive, got {tvd!r}")
+    w, notes = _well_figures(well, rods, tvd)
+    if tvd is not None and tvd > w["depth"] * (1 + 1e-9):
+        raise AnalysisError(f"the pump's true vertical depth {tvd / FT:,.1f} ft is below its "
+                            f"measured depth {w['depth'] / FT:,.1f} ft: no hole is deeper "
+                            "than it is long")
     notes.append("fluid load read as (Pd - Pi) Ap: the valves' and the pump's flow pressure "
                  "drops count in it, so the intake reads low by them")
     c = fillage_construction(dh.pump_position, dh.pump_load,
@@ -349,6 +390,7 @@ def analyze_card(dh: object, well: object, *, rods: object) -> CardAnalysis:
                      "fillage not defined")
     spm = 60.0 / dh.period
     fo = c.upper - c.lower
+    _check_floor(c, fo, dh.buoyant_weight, problems)
     pd, pi, level = _pressures(fo, w, problems)
     if pi is not None and pi < VACUUM + 0.02 * pd and c.defined and c.fillage < 0.95:
         notes.append(f"intake pressure {pi / PSI:,.0f} psi: at vacuum and the pump not "
@@ -376,7 +418,7 @@ def analyze_card(dh: object, well: object, *, rods: object) -> CardAnalysis:
     return CardAnalysis(c, spm, fo, w["plunger"], w["depth"], w["gradient"], gross, eff, vol,
                         pd, pi, level, float(np.max(dh.surface_load)),
                         float(np.min(dh.surface_load)), surface * spm / 60.0,
-                        pump * spm / 60.0, tuple(notes), tuple(problems))
+                        pump * spm / 60.0, tuple(notes), tuple(problems), tvd)
 
 
 def prhp_hp(analysis: CardAnalysis) -> float:
@@ -407,7 +449,8 @@ def plot_card_analysis(dh: object, construction: FillageConstruction, *, ax=None
     ax.plot(np.asarray(dh.surface_position) / IN, np.asarray(dh.surface_load) / KLBF,
             color="C0", lw=1.5, label="surface card (polished rod)")
     ax.plot(np.asarray(dh.pump_position) / IN, np.asarray(dh.pump_load) / KLBF, color="C3",
-            lw=1.5, label="pump card (Gibbs)")
+            lw=1.5, label="pump card (finite differences with drag)"
+            if getattr(dh, "drag_work", None) is not None else "pump card (Gibbs)")
     x0, x1 = c.x_bottom / IN, c.x_top / IN
     for level, style, name in ((c.upper, "-", "upper plateau"), (c.lower, "-", "lower plateau"),
                                (c.mid, "--", "mid-load")):

@@ -143,6 +143,11 @@ class DownholeCard:
     survey: str | None = None
     #: In a deviated well: the pump's true vertical depth [m] (the fluid column's height).
     tvd: float | None = None
+    #: In a deviated well: the rod load at each taper's top over the stroke [N], shape
+    #: (tapers, n) on the card's grid (open: without the closing sample), from the march
+    #: with drag, the first the measured polished-rod load; None: Gibbs' solution gives
+    #: them (:func:`ve_circuits.wells.rodloading.loads_at_depths`).
+    taper_loads: FloatArray | None = None
 
     @property
     def energy_residual(self) -> float:
@@ -697,6 +702,10 @@ def deviated_card(card: object, rods: RodString, *, damping: Damping, survey: ob
 
     w_s, w_p = loop(x, f), loop(pump_x, pump_f)
     t = np.arange(x.size + 1) * period / x.size
+    # each taper's top: its tension harmonics on the march, and the statics down the hole
+    tops = np.array([top + float(np.mean(f)) - axial
+                     for top, axial in zip(r.tops, r.axial_tops, strict=True)])
+    tops[0] = f  # the top taper's top: the measured polished-rod load itself
     return DownholeCard(t, np.append(x, x[0]), np.append(f, f[0]), np.append(pump_x, pump_x[0]),
                         np.append(pump_f, pump_f[0]), period, k, "fd-drag", None, damping,
                         r.axial_weight, w_s, w_p, r.damping_work,
@@ -705,7 +714,7 @@ def deviated_card(card: object, rods: RodString, *, damping: Damping, survey: ob
                         damping_factor=damping_factor(c, rods) if c > 0 else None,
                         drag_work=r.drag_work, friction=float(friction),
                         survey=getattr(survey, "source", "<survey>"),
-                        tvd=tvd_at(survey, rods.length))
+                        tvd=tvd_at(survey, rods.length), taper_loads=tops)
 
 
 def surface_card(t: FloatArray, surface_position: FloatArray, pump_load: FloatArray, *,

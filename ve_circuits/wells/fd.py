@@ -108,6 +108,7 @@ class _Drag:
         self.harmonics = harmonics  # the drag's own band (None: the sign's full steps)
         self.depth, self.static, self.work, self.axial = 0.0, mean_load, 0.0, 0.0
         self.at = -1.0
+        self.tops: list[float] = []  # the axial weight above each taper's top
 
     def term(self, sec, k: int, dx: float, ut, tension, dt: float, *, ends: bool):
         """The drag per unit mass at node ``k`` (rod velocity ``ut`` over the stroke),
@@ -140,11 +141,14 @@ class _Drag:
 @dataclass(frozen=True)
 class FdCard:
     """The march's pump end: motion and tension harmonics 1..K (about their means) on the
-    card's grid, and the damping's work per stroke [J] on the march (module notes)."""
+    card's grid, and the damping's work per stroke [J] on the march (module notes);
+    ``tops`` the tension harmonics at each taper's top (the first the surface's), on the
+    same grid."""
 
     position: np.ndarray
     tension: np.ndarray
     damping_work: float
+    tops: tuple[np.ndarray, ...] = ()
 
 
 def fd_pump_card(position: np.ndarray, load: np.ndarray, period: float, rods: object, *,
@@ -176,13 +180,17 @@ def fd_pump_card(position: np.ndarray, load: np.ndarray, period: float, rods: ob
     if c_down is not None:
         rising = np.roll(u, -1) - np.roll(u, 1) > 0
         c = np.where(rising, c, c_down)
-    work = 0.0
+    work, tops = 0.0, []
     for sec in rods.sections:
+        tops.append(tension[::p])
+        if drag is not None:
+            drag.tops.append(drag.axial)  # the axial weight above this taper's top
         u, tension, taper = _march(u, tension, sec, c, dt, drag)
         work += taper
-    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(tension)) and math.isfinite(work)):
+    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(tension)) and math.isfinite(work)
+            and all(np.all(np.isfinite(top)) for top in tops)):
         raise AnalysisError("the finite-difference march overflowed: use fewer harmonics")
-    return FdCard(u[::p], tension[::p], work)
+    return FdCard(u[::p], tension[::p], work, tuple(tops))
 
 
 @dataclass(frozen=True)
@@ -190,13 +198,17 @@ class DragResult:
     """The march with drag: the pump's motion and tension harmonics (as
     :func:`fd_pump_card`, plus the mean the drag adds), ``drag_work`` and
     ``damping_work`` [J] per stroke, and ``axial_weight`` [N], the buoyant weight along
-    the hole (``sum w cos I dx``)."""
+    the hole (``sum w cos I dx``); ``tops`` the tension at each taper's top as
+    ``tension`` is at the pump, and ``axial_tops`` [N] the axial buoyant weight above
+    each taper's top (the load there is ``tops[i] + mean surface load - axial_tops[i]``)."""
 
     position: np.ndarray
     tension: np.ndarray
     drag_work: float
     axial_weight: float
     damping_work: float
+    tops: tuple[np.ndarray, ...] = ()
+    axial_tops: tuple[float, ...] = ()
 
 
 def fd_drag_card(position: np.ndarray, load: np.ndarray, period: float, rods: object, *,
@@ -239,4 +251,5 @@ def fd_drag_card(position: np.ndarray, load: np.ndarray, period: float, rods: ob
 
     drag = _Drag(survey, mu, rods.fluid_sg * WATER, float(np.mean(load)), harmonics)
     got = fd_pump_card(position, load, period, rods, c=c, harmonics=harmonics, drag=drag)
-    return DragResult(got.position, got.tension, drag.work, drag.axial, got.damping_work)
+    return DragResult(got.position, got.tension, drag.work, drag.axial, got.damping_work,
+                      got.tops, tuple(drag.tops))

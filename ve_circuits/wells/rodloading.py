@@ -242,7 +242,14 @@ def rod_loading(dh: object, rods: RodString, *, grades: Sequence[str] | str | No
         service_factor = DEFAULT_SERVICE_FACTOR
         notes.append(f"service factor {DEFAULT_SERVICE_FACTOR:g} (non-corrosive; not given)")
     tops = np.cumsum([0.0] + [s.length for s in rods.sections[:-1]])
-    loads = loads_at_depths(dh, rods, tops)
+    given = getattr(dh, "taper_loads", None)
+    if given is not None:  # a deviated well's: from the march with drag along the hole
+        loads = np.array(given, dtype=float)
+        if loads.shape != (len(rods.sections), np.size(dh.surface_load) - 1):
+            raise AnalysisError(f"the downhole card's taper loads are {loads.shape}, not one "
+                                f"row a taper of {len(rods.sections)} on the card's grid")
+    else:
+        loads = loads_at_depths(dh, rods, tops)
     loads[0] = np.asarray(dh.surface_load, dtype=float)[:-1]
     tapers = []
     for i, (sec, depth) in enumerate(zip(rods.sections, tops, strict=True)):
