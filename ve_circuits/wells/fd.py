@@ -102,10 +102,13 @@ class _Drag:
     tension, the surface card's mean less the axial buoyant weight above, plus the march's
     dynamic tension); keeps the drag's work and the axial buoyant weight."""
 
-    def __init__(self, survey, mu: float, fluid_density: float, mean_load: float) -> None:
+    def __init__(self, survey, mu: float, fluid_density: float, mean_load: float,
+                 harmonics: int | None = None) -> None:
         self.survey, self.mu, self.rho_f = survey, mu, fluid_density
+        self.harmonics = harmonics  # the drag's own band (None: the sign's full steps)
         self.depth, self.static, self.work, self.axial = 0.0, mean_load, 0.0, 0.0
         self.at = -1.0
+        self.tops: list[float] = []  # the axial weight above each taper's top
 
     def term(self, sec, k: int, dx: float, ut, tension, dt: float, *, ends: bool):
         """The drag per unit mass at node ``k`` (rod velocity ``ut`` over the stroke),
@@ -127,17 +130,25 @@ class _Drag:
         n = np.hypot(t * d_azi * math.sin(inc[1]), w * math.sin(inc[1]) - t * d_inc)
         f = self.mu * n
         self.work += (0.5 if ends else 1.0) * dx * float(np.sum(f * np.abs(ut))) * dt
-        return f * np.sign(ut) / (sec.density * sec.area)
+        force = f * np.sign(ut)
+        if self.harmonics is not None:  # its mean and harmonics 1..K, as the card's
+            spec = np.fft.rfft(force)
+            spec[self.harmonics + 1:] = 0.0
+            force = np.fft.irfft(spec, force.size)
+        return force / (sec.density * sec.area)
 
 
 @dataclass(frozen=True)
 class FdCard:
     """The march's pump end: motion and tension harmonics 1..K (about their means) on the
-    card's grid, and the damping's work per stroke [J] on the march (module notes)."""
+    card's grid, and the damping's work per stroke [J] on the march (module notes);
+    ``tops`` the tension harmonics at each taper's top (the first the surface's), on the
+    same grid."""
 
     position: np.ndarray
     tension: np.ndarray
     damping_work: float
+    tops: tuple[np.ndarray, ...] = ()
 
 
 def fd_pump_card(position: np.ndarray, load: np.ndarray, period: float, rods: object, *,
@@ -169,13 +180,17 @@ def fd_pump_card(position: np.ndarray, load: np.ndarray, period: float, rods: ob
     if c_down is not None:
         rising = np.roll(u, -1) - np.roll(u, 1) > 0
         c = np.where(rising, c, c_down)
-    work = 0.0
+    work, tops = 0.0, []
     for sec in rods.sections:
+        tops.append(tension[::p])
+        if drag is not None:
+            drag.tops.append(drag.axial)  # the axial weight above this taper's top
         u, tension, taper = _march(u, tension, sec, c, dt, drag)
         work += taper
-    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(tension)) and math.isfinite(work)):
+    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(tension)) and math.isfinite(work)
+            and all(np.all(np.isfinite(top)) for top in tops)):
         raise AnalysisError("the finite-difference march overflowed: use fewer harmonics")
-    return FdCard(u[::p], tension[::p], work)
+    return FdCard(u[::p], tension[::p], work, tuple(tops))
 
 
 @dataclass(frozen=True)
@@ -183,13 +198,17 @@ class DragResult:
     """The march with drag: the pump's motion and tension harmonics (as
     :func:`fd_pump_card`, plus the mean the drag adds), ``drag_work`` and
     ``damping_work`` [J] per stroke, and ``axial_weight`` [N], the buoyant weight along
-    the hole (``sum w cos I dx``)."""
+    the hole (``sum w cos I dx``); ``tops`` the tension at each taper's top as
+    ``tension`` is at the pump, and ``axial_tops`` [N] the axial buoyant weight above
+    each taper's top (the load there is ``tops[i] + mean surface load - axial_tops[i]``)."""
 
     position: np.ndarray
     tension: np.ndarray
     drag_work: float
     axial_weight: float
     damping_work: float
+    tops: tuple[np.ndarray, ...] = ()
+    axial_tops: tuple[float, ...] = ()
 
 
 def fd_drag_card(position: np.ndarray, load: np.ndarray, period: float, rods: object, *,
@@ -202,7 +221,12 @@ def fd_drag_card(position: np.ndarray, load: np.ndarray, period: float, rods: ob
     inclination and azimuth over the step, ``w`` the buoyant weight per length) under
     the tension at that depth and time: the static tension (the card's mean load less
     the axial buoyant weight above) plus the march's own, from the step above (explicit,
-    as the march is).  The sign is the rod velocity's (central differences in time).
+    as the march is).  The sign is the rod velocity's (central differences in time).  At
+    each depth the drag force over the stroke is reduced to its mean and harmonics 1..K,
+    as the card is: a drag that flips with the velocity is a step at each reversal, and
+    the card holds that step only to K harmonics, so the full step taken off it left a
+    spike of about half the step at the pump card's corners (a slant hole's card read as
+    a pump tagging bottom).  Its work is the full law's, ``mu n |u_t|``.
 
     Raises
     ------
@@ -225,6 +249,7 @@ def fd_drag_card(position: np.ndarray, load: np.ndarray, period: float, rods: ob
     """
     from ve_circuits.wells.rodstring import WATER
 
-    drag = _Drag(survey, mu, rods.fluid_sg * WATER, float(np.mean(load)))
+    drag = _Drag(survey, mu, rods.fluid_sg * WATER, float(np.mean(load)), harmonics)
     got = fd_pump_card(position, load, period, rods, c=c, harmonics=harmonics, drag=drag)
-    return DragResult(got.position, got.tension, drag.work, drag.axial, got.damping_work)
+    return DragResult(got.position, got.tension, drag.work, drag.axial, got.damping_work,
+                      got.tops, tuple(drag.tops))
