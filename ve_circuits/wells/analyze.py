@@ -103,12 +103,12 @@ def _deviated(card: object, well: object, rods: object, damping: object, harmoni
                             "[rods] damping in the well file (Gibbs' hydraulic-work "
                             "criterion on the measured production is not joined to the drag "
                             "march)")
-    dh = deviated_card(card, rods, damping=damping, survey=survey, friction=friction,
-                       harmonics=harmonics)
     depth = getattr(well, "pump_depth", None) or rods.length
-    if survey.md[-1] < depth * (1 - 1e-9):
+    if survey.md[-1] < depth * (1 - 1e-9):  # (the march checks the rods' length)
         raise AnalysisError(f"{survey.source}: the survey ends at {survey.md[-1] / FT:,.0f} ft "
                             f"MD, above the pump at {depth / FT:,.0f} ft: it must reach it")
+    dh = deviated_card(card, rods, damping=damping, survey=survey, friction=friction,
+                       harmonics=harmonics)
     return dh, where, tvd_at(survey, depth)
 
 
