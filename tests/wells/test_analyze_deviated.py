@@ -184,13 +184,16 @@ def test_a_tvd_deeper_than_the_pump_is_refused():
 
 def test_a_pump_card_floating_above_zero_on_the_downstroke_is_not_plausible():
     """A square pump card whose downstroke plateau is at 0, and the same card lifted by
-    3,000 N (a rod weight taken off that does not fit it): only the lifted one is refused,
-    and it names the plateau; the limit is the largest of 10 % of the fluid load (800 N),
-    2 % of the buoyant weight and 200 lbf (890 N), by hand."""
+    8,000 N (a rod weight taken off that does not fit it): only the lifted one is refused,
+    and it names the plateau; the limit is the downstroke-plateau rule's, the larger of
+    500 lbf and 15 % of the buoyant rod weight (by hand: 4,000 ft of 7/8 in, 2.224 lb/ft
+    with couplings, buoyed as steel in water)."""
     from ve_circuits.units import LBF
     from ve_circuits.wells.cardanalysis import analyze_card
 
     rods = rod_string([("7/8", 4000)], units="oilfield", fluid_sg=1.0)
+    weight = 2.224 * 4000 * LBF * (1 - WATER / (490 * 0.45359237 / 0.3048**3))
+    assert rods.buoyant_weight == pytest.approx(weight, rel=1e-6)
     x = 0.05 + np.r_[np.linspace(0, 2.5, 50), np.linspace(2.5, 0, 50)]
     f = np.r_[np.full(50, 8000.0), np.zeros(50)]
     well = SimpleNamespace(pump_depth=4000 * FT, plunger_diameter=1.5 * IN, fluid_sg=1.0,
@@ -202,8 +205,9 @@ def test_a_pump_card_floating_above_zero_on_the_downstroke_is_not_plausible():
                                surface_load=np.r_[f, f[0]] + 3e4, period=7.5,
                                buoyant_weight=rods.buoyant_weight)
 
+    limit = max(500 * LBF, 0.15 * weight)
     assert not analyze_card(card(0.0), well, rods=rods).problems
-    limit = max(800.0, 0.02 * rods.buoyant_weight, 200 * LBF)
     assert not analyze_card(card(0.99 * limit), well, rods=rods).problems
-    problems = analyze_card(card(3000.0), well, rods=rods).problems
-    assert len(problems) == 1 and "downstroke plateau sits at 674 lbf" in problems[0]
+    assert not analyze_card(card(-3 * limit), well, rods=rods).problems  # the class's
+    problems = analyze_card(card(8000.0), well, rods=rods).problems
+    assert len(problems) == 1 and "downstroke plateau sits at 1,798 lbf" in problems[0]

@@ -324,24 +324,23 @@ def _pressures(fo: float, w: dict, problems: list[str]) -> tuple:
     return pd, pi, level
 
 
-#: The most a pump card's downstroke plateau may sit above zero, as the largest of: a
-#: part of the fluid load, of the rods' buoyant weight, and a force [N] (a plunger's
-#: weight is tens of lbf).
-FLOOR_LIMIT = (0.1, 0.02, 200 * LBF)
+def _check_floor(c: FillageConstruction, weight: float, problems: list[str]) -> None:
+    """A downstroke plateau floating above zero by more than the ``downstroke-plateau``
+    rule allows (:func:`~ve_circuits.wells.plausibility.plateau_bound`): the rod weight
+    taken off does not fit the card (a plunger moving down with its travelling valve open
+    carries about nothing: its weight, less its friction).  Below zero is left to the
+    card class: a parted string's card reads so."""
+    from ve_circuits.wells.plausibility import plateau_bound
 
-
-def _check_floor(c: FillageConstruction, fo: float, weight: float, problems: list[str]) -> None:
-    """A downstroke plateau far above zero: the rod weight taken off does not fit the card
-    (a plunger moving down with its travelling valve open carries about nothing: its
-    weight, less its friction)."""
-    limit = max(FLOOR_LIMIT[0] * fo, FLOOR_LIMIT[1] * weight, FLOOR_LIMIT[2])
+    limit = plateau_bound(weight)
     if c.defined and c.lower > limit:
         problems.append(
             f"the pump card's downstroke plateau sits at {c.lower / LBF:,.0f} lbf, above "
-            f"zero by more than {limit / LBF:,.0f} lbf: a plunger moving down with its "
-            "travelling valve open carries about nothing, so the rod weight taken off the "
-            f"card ({weight / LBF:,.0f} lbf) does not fit it -- check the rods, the fluid's "
-            "gravity and, in a deviated well, the survey")
+            f"zero by more than {limit / LBF:,.0f} lbf (500 lbf or 15 % of the rod weight "
+            "taken off): a plunger moving down with its travelling valve open carries "
+            f"about nothing, so the rod weight taken off the card ({weight / LBF:,.0f} lbf) "
+            "does not fit it -- check the rods, the fluid's gravity and, in a deviated "
+            "well, the survey")
 
 
 def analyze_card(dh: object, well: object, *, rods: object,
@@ -390,7 +389,7 @@ def analyze_card(dh: object, well: object, *, rods: object,
                      "fillage not defined")
     spm = 60.0 / dh.period
     fo = c.upper - c.lower
-    _check_floor(c, fo, dh.buoyant_weight, problems)
+    _check_floor(c, dh.buoyant_weight, problems)
     pd, pi, level = _pressures(fo, w, problems)
     if pi is not None and pi < VACUUM + 0.02 * pd and c.defined and c.fillage < 0.95:
         notes.append(f"intake pressure {pi / PSI:,.0f} psi: at vacuum and the pump not "

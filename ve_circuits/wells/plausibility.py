@@ -84,6 +84,7 @@ __all__ = [
     "check_fit",
     "check_model",
     "free_pump_stroke",
+    "plateau_bound",
 ]
 
 #: The largest rod pump's plunger diameter [m]: 3.75 in (API tubing pumps; insert
@@ -235,8 +236,18 @@ def _weight_words(along: bool) -> str:
     return "the rods' buoyant weight along the hole" if along else "the buoyant rod weight"
 
 
+def plateau_bound(buoyant_weight: float) -> float:
+    """How far from zero a pump card's downstroke plateau may sit [N]: ``max(500 lbf, 15 %
+    of the buoyant rod weight)`` (the ``downstroke-plateau`` rule).
+
+    >>> round(plateau_bound(10_000 * LBF) / LBF)
+    1500
+    """
+    return max(PLATEAU_FLOOR, PLATEAU_FRACTION * buoyant_weight)
+
+
 def _plateau_finding(lower: float, buoyant_weight: float, *, along: bool = False) -> Finding:
-    bound = max(PLATEAU_FLOOR, PLATEAU_FRACTION * buoyant_weight)
+    bound = plateau_bound(buoyant_weight)
     ok = abs(lower) <= bound
     return Finding("downstroke-plateau", lower, bound, "force", ok,
                    f"downstroke pump-load plateau {_lbf(lower)} "
