@@ -205,3 +205,35 @@ def test_the_verdict_of_a_deviated_card_takes_the_weight_along_the_hole(slow):
     fluid = next(f for f in v.findings if f.rule == "fluid-load")
     assert f"{tvd / FT:,.0f} ft TVD" in fluid.words
     assert d.tvd == pytest.approx(tvd, rel=1e-12)
+
+
+def test_a_combination_string_in_a_slant_hole_buoys_each_material_by_hand():
+    """3,500 ft of 1 in fiberglass over 500 ft of 1 1/2 in steel sinker bars, straight at
+    25 deg from the surface: the weight along the hole is each taper's weight in the
+    fluid, buoyed by its own material, times cos I, and the drag mu times it times sin I,
+    by hand; the predicted card's mean polished-rod load less its mean pump load is the
+    weight along the hole (the drag's up and down halves cancel over the stroke of a
+    straight hole, the side loads not depending on the tension there) to 1 %."""
+    from dataclasses import replace
+
+    from ve_circuits.pump.predict import TaperedRods
+    from ve_circuits.wells.rodstring import rod_string
+
+    string = rod_string([{"diameter": 1.0, "length": 3500, "material": "fiberglass"},
+                         {"size": "1 1/2", "sinker": True, "length": 500}], units="oilfield",
+                        fluid_sg=0.9)
+    well = replace(_well(), rods=TaperedRods(string, segments=6))
+    incl = math.radians(25)
+    survey = Survey(np.array([0.0, 4500 * FT]), np.full(2, incl), np.zeros(2))
+    a1, a2 = math.pi * (1.0 * IN) ** 2 / 4, math.pi * (1.5 * IN) ** 2 / 4
+    rho_f = well.fluid_density
+    wb = G * (2500 * a1 * 3500 * FT * (1 - rho_f / 2500)
+              + STEEL_DENSITY * a2 * 500 * FT * (1 - rho_f / STEEL_DENSITY))
+    h = deviated_hand_estimate(well, survey, friction=MU)
+    assert h.rod_weight == pytest.approx(wb * math.cos(incl), rel=1e-12)
+    assert h.drag == pytest.approx(MU * wb * math.sin(incl), rel=1e-12)
+    d = predict_deviated(well, survey, friction=MU, steps=400)
+    assert d.rod_weight == pytest.approx(wb * math.cos(incl), rel=1e-12)
+    c = d.card
+    mean = np.trapezoid(c.surface_load - c.pump_load, c.t) / well.period
+    assert mean == pytest.approx(wb * math.cos(incl), rel=0.01)

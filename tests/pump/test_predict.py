@@ -532,3 +532,67 @@ def test_a_coarse_grid_for_many_segments_is_flagged(cli):
     line = next(x for x in run.stdout.splitlines() if x.strip().startswith("grid:"))
     period = float(line.split("period of ")[1].split(" ms")[0])
     assert 22.0 < period < 28.0 and "the grid does not resolve it" in line
+
+
+def _fiberglass_over_sinkers(fluid_sg: float):
+    """3,500 ft of 1 in fiberglass (7.2e6 psi, 2,500 kg/m^3) over 500 ft of 1 1/2 in steel
+    sinker bars: a combination string, two materials."""
+    from ve_circuits.wells.rodstring import rod_string
+
+    return rod_string([{"diameter": 1.0, "length": 3500, "material": "fiberglass"},
+                       {"size": "1 1/2", "sinker": True, "length": 500}], units="oilfield",
+                      fluid_sg=fluid_sg)
+
+
+def test_a_combination_string_obeys_the_mean_load_law_with_each_material_buoyed():
+    """Mean polished-rod load less mean pump load = each taper's weight in the fluid, each
+    buoyed by its own material: ``g sum rho_i A_i L_i (1 - rho_f / rho_i)``, by hand (the
+    fiberglass keeps 64 % of its weight in a 900 kg/m^3 fluid, the steel 89 %)."""
+    from ve_circuits.pump.predict import TaperedRods
+
+    w = example_well(rods=TaperedRods(_fiberglass_over_sinkers(0.9), segments=10))
+    card = predict_card(w, steps=1000)
+    a1, a2 = math.pi * (1.0 * IN) ** 2 / 4, math.pi * (1.5 * IN) ** 2 / 4
+    steel = 490 * 0.45359237 / FT**3
+    hand = 9.80665 * (2500 * a1 * 3500 * FT * (1 - 900 / 2500)
+                      + steel * a2 * 500 * FT * (1 - 900 / steel))
+    mean = np.trapezoid(card.surface_load - card.pump_load, card.t) / w.period
+    assert mean == pytest.approx(hand, rel=1e-4)
+    with pytest.raises(ValueError, match="different densities"):
+        _ = w.rods.density  # no one density buoys both
+
+
+def test_a_combination_strings_predicted_card_is_gibbs_pump_card_of_its_surface_card():
+    """An independent model: Gibbs' continuous wave equation, section by section, takes the
+    predicted surface card down the same fiberglass-over-steel string; its pump card is
+    the lumped ladder's to 2 % of the load range at the median sample (the corners ring
+    in its 30 harmonics), the plunger stroke to 0.2 % and the mean pump load to 0.05 %."""
+    from types import SimpleNamespace
+
+    from ve_circuits.pump.predict import TaperedRods
+    from ve_circuits.wells.downhole import downhole_card
+    from ve_circuits.wells.line import Damping
+    from ve_circuits.wells.rodstring import WATER
+
+    w = example_well(rods=TaperedRods(_fiberglass_over_sinkers(0.9), segments=20))
+    card = predict_card(w, steps=1000)
+    surface = SimpleNamespace(t=card.t, position=card.surface_position,
+                              load=card.surface_load, period=w.period)
+    dh = downhole_card(surface, _fiberglass_over_sinkers(w.fluid_density / WATER),
+                       damping=Damping("viscous", c=w.damping), harmonics=30)
+    span = np.ptp(card.pump_load)
+    assert np.median(np.abs(dh.pump_load[:-1] - card.pump_load[:-1])) < 0.02 * span
+    assert dh.pump_stroke == pytest.approx(np.ptp(card.pump_position), rel=2e-3)
+    assert np.mean(dh.pump_load[:-1]) == pytest.approx(np.mean(card.pump_load[:-1]),
+                                                       rel=5e-4)
+
+
+def test_cli_predict_takes_a_fiberglass_combination_string(cli):
+    from pathlib import Path
+
+    rods = Path(__file__).resolve().parents[2] / "netlists" / "data" / "rods" / \
+        "fiberglass_combo.toml"
+    run = cli("predict", "--rods", str(rods), "--steps", "400")
+    assert run.returncode == 0, run.stderr
+    assert "1 in fiberglass, 3500 ft; 1.5 in steel, 500 ft" in run.stdout
+    assert "verdict: plausible" in run.stdout and "Traceback" not in run.stderr

@@ -171,7 +171,7 @@ def _hand(well: PumpWell, survey: Survey, friction: float, normal: np.ndarray,
     """:class:`DeviatedHand` from the nodes' side loads and inclinations."""
     masses = _node_masses(well)
     omega = 2 * math.pi / well.period
-    return DeviatedHand(_weight_along(well, masses, inc), _fluid_load(well, survey),
+    return DeviatedHand(_weight_along(well, inc), _fluid_load(well, survey),
                         float(masses.sum()) * (well.stroke / 2) * omega ** 2,
                         float(friction * normal.sum()))
 
@@ -182,14 +182,16 @@ def _node_masses(well: PumpWell) -> np.ndarray:
     return np.concatenate([[ladder.top_mass], ladder.masses])
 
 
-def _buoyancy(well: PumpWell) -> float:
-    """The rods' weight in the well's fluid per kilogram [N/kg]: ``g (1 - rho_f/rho_s)``."""
-    return G * (1 - well.fluid_density / well.rods.density)
+def _node_weights(well: PumpWell) -> np.ndarray:
+    """Each node's weight in the well's fluid [N], the polished rod's first: its half cells
+    each buoyed by their own material (:meth:`~ve_circuits.pump.predict.RodLadder.weights`)."""
+    weight, top = rod_ladder(well.rods, damping=0.0).weights(well.fluid_density)
+    return np.concatenate([[top], weight])
 
 
-def _weight_along(well: PumpWell, masses: np.ndarray, inc: np.ndarray) -> float:
-    """The rods' buoyant weight along the hole [N]: each node's ``masses`` times ``cos I``."""
-    return float(masses @ np.cos(inc)) * _buoyancy(well)
+def _weight_along(well: PumpWell, inc: np.ndarray) -> float:
+    """The rods' buoyant weight along the hole [N]: each node's times ``cos I``."""
+    return float(_node_weights(well) @ np.cos(inc))
 
 
 def _discharge(well: PumpWell, survey: Survey) -> float:
@@ -268,18 +270,15 @@ def node_side_loads(well: PumpWell, survey: Survey) -> tuple[np.ndarray, np.ndar
     tension of the module notes; a node takes half of each adjacent segment's load.
     """
     depths = _nodes(well)
-    masses = _node_masses(well)
     inc, _ = survey_at(survey, depths)
-    buoyant = _buoyancy(well)
-    axial = masses * buoyant * np.cos(inc)
+    axial = _node_weights(well) * np.cos(inc)
     fo = _fluid_load(well, survey)
     # tension in segment k (nodes k, k+1): everything hanging from node k+1 down
     below = np.cumsum(axial[::-1])[::-1]
     tension = below[1:] + fo / 2
-    seg_mass = np.diff(np.concatenate([[0.0], np.cumsum([
-        sec.density * sec.area * sec.length / well.rods.segments
-        for sec in well.rods.string.sections for _ in range(well.rods.segments)])]))
-    weight = seg_mass * buoyant / np.diff(depths)
+    # each segment's weight in the fluid per length, of its own section's material
+    weight = np.array([sec.density * sec.area * G * (1 - well.fluid_density / sec.bar_density)
+                       for sec in well.rods.string.sections for _ in range(well.rods.segments)])
     seg = side_loads(survey, depths, tension=tension, weight=weight)
     node = np.zeros(depths.size)
     node[:-1] += seg / 2
@@ -326,16 +325,17 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     system_well = replace(well, head_pressure=well.head_pressure
                           - well.fluid_density * G * (well.rods.length - tvd))
     base = pump_system(system_well)
-    buoyant = _buoyancy(well)
     n = depths.size - 1
-    lift = buoyant * (1 - np.cos(inc[1:]))  # the weight across the hole, off each node
+    ladder = rod_ladder(well.rods, damping=well.damping)
+    weights = _node_weights(well)
+    # the weight across the hole, off each node (per unit mass: the mode's input rows)
+    lift = weights[1:] / ladder.masses * (1 - np.cos(inc[1:]))
     modes = {}
     for on, mode in base.modes.items():
         B = mode.B.copy()
         B[n + np.arange(n), 1] += lift
         modes[on] = SwitchedMode(mode.A, B, mode.C, mode.D, mode.S, mode.T)
     system = SwitchedSystem(base.names, modes)
-    ladder = rod_ladder(well.rods, damping=well.damping)
     t = np.linspace(0.0, well.period, steps + 1)
     u = np.column_stack((polished_rod_position(well, t), np.ones_like(t)))
     u[-1, 0] = u[0, 0]
@@ -353,14 +353,14 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
         node_drag, count, engine, kept = np.zeros(n + 1), 0, PredictedCard.engine, None
         method = METHOD_NO_DRAG
     velocity, acceleration = polished_rod_motion(well, t)
-    top = (ladder.top_mass * (buoyant * math.cos(inc[0]) + acceleration)
+    top = (weights[0] * math.cos(inc[0]) + ladder.top_mass * acceleration
            + ladder.top_damping * velocity + drag[0] * np.sign(velocity))
     node_drag[0] = drag[0] * 2 * well.stroke
     plunger = r.y[:, 1]
     card = PredictedCard(well, t, u[:, 0], r.y[:, 0] + top, plunger - plunger.min(),
                          r.y[:, 2], r.y[:, 3], r, periods, engine)
     return DeviatedCard(card, float(friction), depths, normal, inc, float(node_drag.sum()),
-                        node_drag, count, tvd, _weight_along(well, _node_masses(well), inc),
+                        node_drag, count, tvd, _weight_along(well, inc),
                         method=method, hand=_hand(well, survey, friction, normal, inc),
                         cache=kept)
 

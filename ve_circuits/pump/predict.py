@@ -103,8 +103,10 @@ class TaperedRods:
     :func:`~ve_circuits.wells.rodstring.read_rods`, or :func:`bar_rods`), lumped into
     ``segments`` cells per section.
 
-    One material throughout (each node's weight in fluid uses one density, the
-    material's: with couplings the masses are heavier, the buoyancy is the steel's).
+    The tapers may be of different materials (a fiberglass string over steel sinker
+    bars): each node's weight in the fluid is that of the half cells it holds, each cell
+    buoyed by its own material's density (with couplings the masses are heavier, the
+    buoyancy is the bar's: :func:`rod_ladder`).
 
     Examples
     --------
@@ -124,11 +126,6 @@ class TaperedRods:
                 or self.segments < 1:
             raise AnalysisError(f"segments per section must be an integer >= 1, got "
                              f"{self.segments!r}")
-        densities = {sec.bar_density for sec in self.string.sections}
-        if len(densities) > 1:
-            raise AnalysisError("the predicted card takes one rod material: these tapers have "
-                             "densities " + ", ".join(f"{d:.6g}" for d in sorted(densities))
-                             + " kg/m^3 (each node's weight in fluid uses one density)")
 
     @property
     def length(self) -> float:
@@ -142,7 +139,20 @@ class TaperedRods:
     @property
     def density(self) -> float:
         """The rod material's density [kg/m^3]: what the fluid buoys (the masses, with
-        couplings for API sizes, are the string's own)."""
+        couplings for API sizes, are the string's own), when every taper is of one
+        material.
+
+        Raises
+        ------
+        AnalysisError
+            The tapers are of materials of different densities (each node's buoyancy is
+            then its own: :attr:`RodLadder.displaced`).
+        """
+        densities = {sec.bar_density for sec in self.string.sections}
+        if len(densities) > 1:
+            raise AnalysisError("the tapers are of materials of different densities ("
+                                + ", ".join(f"{d:.6g}" for d in sorted(densities))
+                                + " kg/m^3): no one density buoys them all")
         return self.string.sections[0].bar_density
 
     @property
@@ -172,7 +182,9 @@ class RodLadder:
     ``masses[i]`` [kg] and ``damping[i]`` [N s/m] belong to node ``i + 1`` (the
     last node is the pump), ``springs[i]`` [N/m] joins node ``i`` to node
     ``i + 1`` (node 0 is the polished rod, mass ``top_mass``, damping
-    ``top_damping``).
+    ``top_damping``); ``displaced[i]`` [m^3] is the rod material's volume at node
+    ``i + 1`` (each half cell's mass over its bar density: what the fluid buoys),
+    ``top_displaced`` the polished rod's (None: not known, no buoyancy).
     """
 
     masses: np.ndarray
@@ -180,6 +192,22 @@ class RodLadder:
     damping: np.ndarray
     top_mass: float
     top_damping: float
+    displaced: np.ndarray | None = None
+    top_displaced: float | None = None
+
+    def weights(self, fluid_density: float) -> tuple[np.ndarray, float]:
+        """Each node's weight in a fluid of ``fluid_density`` [N], ``g (m - rho_f V)``,
+        and the polished rod's.
+
+        >>> lad = rod_ladder(bar_rods(length=1000.0, diameter=0.02, segments=2), damping=0.0)
+        >>> w, top = lad.weights(0.0)  # in air: the masses' weight
+        >>> bool(np.allclose(w, lad.masses * G)), bool(np.isclose(top, lad.top_mass * G))
+        (True, True)
+        """
+        if self.displaced is None or self.top_displaced is None:
+            raise AnalysisError("this ladder has no rod volumes: its buoyancy is not known")
+        return (G * (self.masses - fluid_density * self.displaced),
+                G * (self.top_mass - fluid_density * self.top_displaced))
 
 
 def fastest_rod_period(ladder: RodLadder) -> float:
@@ -256,16 +284,21 @@ def rod_ladder(rods: TaperedRods, *, damping: float) -> RodLadder:
     if not damping >= 0:
         raise AnalysisError(f"damping must be >= 0, got {damping!r}")
     masses: list[float] = [0.0]
+    volumes: list[float] = [0.0]
     springs: list[float] = []
     for sec in rods.string.sections:
         h = sec.length / rods.segments
         m = sec.density * sec.area * h
+        v = m / sec.bar_density  # the material's volume (couplings counted as the bar)
         masses[-1] += m / 2
+        volumes[-1] += v / 2
         masses += [m] * (rods.segments - 1) + [m / 2]
+        volumes += [v] * (rods.segments - 1) + [v / 2]
         springs += [sec.modulus * sec.area / h] * rods.segments
-    mass = np.array(masses)
+    mass, volume = np.array(masses), np.array(volumes)
     dash = damping * mass
-    return RodLadder(mass[1:], np.array(springs), dash[1:], float(mass[0]), float(dash[0]))
+    return RodLadder(mass[1:], np.array(springs), dash[1:], float(mass[0]), float(dash[0]),
+                     volume[1:], float(volume[0]))
 
 
 @dataclass(frozen=True)
@@ -450,6 +483,7 @@ def _mode(well: PumpWell, ladder: RodLadder, on: tuple[bool, ...]) -> SwitchedMo
     A, B = np.zeros((N, N)), np.zeros((N, 2))
     iu, iv, iw = np.arange(n), n + np.arange(n), 2 * n
     A[iu, iv] = 1.0
+    weight, _ = ladder.weights(well.fluid_density)  # each node's own buoyancy
     for i in range(n):  # spring i joins node i-1 (the polished rod for i = 0) to mass i
         if i == 0:
             B[iv[0], 0] += k[0] / m[0]
@@ -459,7 +493,7 @@ def _mode(well: PumpWell, ladder: RodLadder, on: tuple[bool, ...]) -> SwitchedMo
             A[iv[i - 1], iu[i - 1]] -= k[i] / m[i - 1]
         A[iv[i], iu[i]] -= k[i] / m[i]
         A[iv[i], iv[i]] -= c[i] / m[i]
-        B[iv[i], 1] -= G * (1 - well.fluid_density / well.rods.density)
+        B[iv[i], 1] -= weight[i] / m[i]
     # plunger force (Ap + a)(p_c - p_d) - c v on the bottom mass
     bottom = iv[-1]
     A[bottom, iw] += (Ap + gap.coupling) * Pw / m[-1]
@@ -574,8 +608,8 @@ def predict_card(well: PumpWell, *, steps: int = 2000, tol: float = 1e-7,
     plunger = r.y[:, 1]
     # the polished rod carries the top node too: its weight in fluid, damping and inertia
     velocity, acceleration = polished_rod_motion(well, t)
-    buoyant = G * (1 - well.fluid_density / well.rods.density)
-    top = ladder.top_mass * (buoyant + acceleration) + ladder.top_damping * velocity
+    _, weight = ladder.weights(well.fluid_density)
+    top = weight + ladder.top_mass * acceleration + ladder.top_damping * velocity
     return PredictedCard(well, t, u[:, 0], r.y[:, 0] + top, plunger - plunger.min(),
                          r.y[:, 2], r.y[:, 3], r, periods, engine)
 
