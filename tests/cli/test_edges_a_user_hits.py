@@ -169,8 +169,8 @@ def test_an_intake_above_the_column_pressure_is_refused_with_both_pressures(caps
     assert "intake pressure 500 psi" in err and "fluid_load" not in err
 
 
-def _predict(capsys, *options: str) -> str:
-    assert main(["predict", "--segments", "5", "--steps", "300", *options]) == 0
+def _predict(capsys, *options: str, status: int = 0) -> str:
+    assert main(["predict", "--segments", "5", "--steps", "300", *options]) == status
     return capsys.readouterr().out
 
 
@@ -192,10 +192,12 @@ def test_a_negative_polished_rod_load_is_not_a_result(capsys):
 def test_no_nan_in_the_predict_report(capsys):
     # 40,000 ft: the fluid load stretches the rods more than the 100 in stroke, so the
     # rod-wave estimate has no value; it printed 'nan lbf' and a -726 in hand stroke
-    # (main fixed the same in parallel; its wording kept at the merge)
-    report = _predict(capsys, "--depth", "40000ft")
-    assert "nan" not in report.lower()
+    # (main fixed the same in parallel; its wording kept at the merge).  Such a string is
+    # stressed past grade D's tensile strength (Smax 128 ksi): exit 1, said
+    report = _predict(capsys, "--depth", "40000ft", status=1)
+    assert "nan" not in report.lower() and "inf" not in report.lower()
     assert "none (see the notes below)" in report and "none: the stretch exceeds" in report
+    assert "is at or above its modified Goodman allowable" in report
 
 
 @pytest.mark.parametrize("unit, shown", [("in", "the polished-rod stroke is 2,000 in: not"),

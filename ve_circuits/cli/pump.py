@@ -313,10 +313,11 @@ def cmd_predict(args: argparse.Namespace) -> int:
     if h is not None:
         print(f"  API RP 11L groups: N/No {h.n_over_no:.3g}, Fo/Skr {h.fo_over_skr:.3g} "
               f"(chart loads not computed, docs/pump.md); {h.notes}")
+    loading = _print_rod_loading(card, None if deviated is None else dev.inclination, args)
     verdict = check_predicted(card, deviated=dev if deviated is not None else None)
     print("  plausibility (docs/wells.md):")
     print(verdict.report(indent="    "))
-    code = EXIT_OK if verdict.plausible else EXIT_FAIL
+    code = EXIT_OK if verdict.plausible and not loading.problems() else EXIT_FAIL
     if card.surface_load.min() < 0:
         code = EXIT_FAIL
         print(f"  NOT A RESULT: the polished-rod load goes negative (min "
@@ -334,6 +335,39 @@ def cmd_predict(args: argparse.Namespace) -> int:
         _plot_predicted(plot_path, well, card, None if deviated is None else
                         (deviated[0].source, dev), force=args.force)
     return EXIT_FAIL if overloaded else code
+
+
+def _checked(name: str, first=str):
+    """argparse type: ``first`` of the text, then :mod:`ve_circuits.wells.rodloading`'s
+    check ``name`` (its refusal a usage error, said before anything is simulated)."""
+    def parse(text: str):
+        from ve_circuits.errors import AnalysisError
+        from ve_circuits.wells import rodloading
+
+        try:
+            return getattr(rodloading, name)(first(text))
+        except AnalysisError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+    return parse
+
+
+def _print_rod_loading(card, inclination, args: argparse.Namespace):
+    """The rod loading at each taper's top (modified Goodman; a fiberglass taper's bottom),
+    its assumptions and negative verdicts; returns it."""
+    from ve_circuits.pump.taperloads import predicted_rod_loading
+
+    try:
+        loading = predicted_rod_loading(card, inclination=inclination, grades=args.grade,
+                                        service_factor=args.service_factor)
+    except ValueError as err:  # (a grade for each taper that is not one a taper)
+        raise UsageError(str(err)) from None
+    for line in loading.lines(source="from the rod ladder, within a cell of it"):
+        print(line)
+    for note in loading.assumptions:
+        print(f"    assumed: {note}")
+    for problem in loading.problems():
+        print(f"    NOT WITHIN THE RODS' LIMITS: {problem}")
+    return loading
 
 
 def _plot_predicted(plot_path, well, card, hole, *, force: bool) -> None:
@@ -419,6 +453,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--tv-leak", type=positive_number, metavar="PA_S_PER_M3",
                    help="travelling-valve resistance when shut (leaking valve)")
     p.add_argument("--steps", type=int, default=2000, help="grid steps per stroke (2000)")
+    p.add_argument("--grade", type=_checked("check_grade"), metavar="GRADE",
+                   help="rod grade for the modified Goodman loading of every steel taper: C, "
+                   "K, D, KD, HS (default: the rods file's, else D, said)")
+    p.add_argument("--service-factor", type=_checked("check_service_factor", positive_number),
+                   metavar="SF", help="Goodman service factor, (0, 1.5] (default 1.0, "
+                   "non-corrosive, said)")
     add_survey_options(p)
     p.add_argument("--plot", metavar="PNG", help="write the surface and pump cards")
     p.add_argument("--force", action="store_true", help="replace an existing --plot file")

@@ -20,7 +20,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from ve_circuits.errors import AnalysisError
-from ve_circuits.units import BBL_PER_DAY, FT, HP, IN, KLBF, KSI, LBF, PSI
+from ve_circuits.units import BBL_PER_DAY, FT, HP, IN, KSI, LBF, PSI
 from ve_circuits.wells.cardanalysis import CardAnalysis, analyze_card
 from ve_circuits.wells.cardclass import CardClass, classify_card
 from ve_circuits.wells.rodloading import RodLoading, rod_loading
@@ -166,11 +166,7 @@ def analyze_well_card(card: object, well: object, *, rods: object | None = None,
             grades = grades[0]
     loading = rod_loading(dh, rods, grades=grades, service_factor=service_factor)
     cls = classify_card(dh, analysis.construction)
-    problems = list(analysis.problems)
-    for t in loading.overloaded:
-        problems.append(f"taper {t.index} ({t.description}) is loaded to {t.loading:.0%} of "
-                        f"its modified Goodman allowable (grade {t.grade}, SF "
-                        f"{loading.service_factor:g}): over 100 %")
+    problems = [*analysis.problems, *loading.problems()]
     notes = [*getattr(card, "assumptions", ()), *getattr(well, "assumptions", ()),
              *analysis.assumptions, *loading.assumptions]
     return WellAnalysis(getattr(card, "source", "<card>"), dh, analysis, loading, cls,
@@ -277,23 +273,8 @@ def section_pressures(wa: WellAnalysis) -> list[str]:
 
 def section_rods(wa: WellAnalysis) -> list[str]:
     march = getattr(wa.downhole, "taper_loads", None) is not None
-    lines = [f"  rod loading  : modified Goodman, SF {wa.loading.service_factor:g} "
-             + ("(loads at each taper's top from the finite-difference march with drag)"
-                if march else "(loads at each taper's top from the wave solution)")]
-    for t in wa.loading.tapers:
-        g = t.goodman
-        if g is None:
-            lines.append(f"    taper {t.index} {t.description} at {t.depth / FT:,.0f} ft: "
-                         f"{t.max_load / KLBF:.2f}/{t.min_load / KLBF:.2f} klbf; not steel: "
-                         "no modified Goodman loading")
-            continue
-        flag = "  OVERLOADED" if t.loading > 1 else ""
-        flag += "  (compressive minimum: buckling, not fatigue)" if t.compressive else ""
-        lines.append(
-            f"    taper {t.index} {t.description} at {t.depth / FT:,.0f} ft, grade {t.grade}: "
-            f"{t.max_load / KLBF:.2f}/{t.min_load / KLBF:.2f} klbf, Smax {g.smax / KSI:.1f} "
-            f"Smin {g.smin / KSI:.1f} Sa {g.allowable / KSI:.1f} ksi: {t.loading:.0%}{flag}")
-    return lines
+    return wa.loading.lines(source="from the finite-difference march with drag" if march
+                            else "from the wave solution")
 
 
 def section_class(wa: WellAnalysis) -> list[str]:

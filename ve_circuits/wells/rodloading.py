@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ve_circuits.errors import AnalysisError
-from ve_circuits.units import FT, IN, KLBF, KSI
+from ve_circuits.units import FT, IN, KLBF, KSI, LBF
 from ve_circuits.wells.line import string_chain
 from ve_circuits.wells.roddata import GRADES
 from ve_circuits.wells.rodstring import RodString
@@ -48,6 +48,8 @@ __all__ = [
     "Goodman",
     "RodLoading",
     "TaperLoad",
+    "check_grade",
+    "check_service_factor",
     "goodman",
     "loads_at_depths",
     "plot_goodman",
@@ -94,10 +96,34 @@ def goodman(*, smax: float, smin: float, tensile: float, service_factor: float) 
                         ("service_factor", service_factor)):
         if not math.isfinite(value):
             raise AnalysisError(f"Goodman: {name} must be finite, got {value!r}")
-    if tensile <= 0 or not 0 < service_factor <= 1.5:
-        raise AnalysisError("Goodman: the tensile strength must be positive and the service "
-                            f"factor in (0, 1.5], got {tensile!r} and {service_factor!r}")
+    if tensile <= 0:
+        raise AnalysisError(f"Goodman: the tensile strength must be positive, got {tensile!r}")
+    check_service_factor(service_factor)
     return Goodman(smax, smin, tensile, service_factor)
+
+
+def check_service_factor(value: float) -> float:
+    """A Goodman service factor: in (0, 1.5] (1.0 non-corrosive; 0.65-0.9 salt water, H2S).
+
+    >>> check_service_factor(0.9)
+    0.9
+    """
+    if not (math.isfinite(value) and 0 < value <= 1.5):
+        raise AnalysisError(f"the Goodman service factor must be in (0, 1.5] (1.0 "
+                            f"non-corrosive, 0.65-0.9 salt water or H2S), got {value!r}")
+    return value
+
+
+def check_grade(name: str) -> str:
+    """A rod grade's key (:data:`~ve_circuits.wells.roddata.GRADES`), any case.
+
+    >>> check_grade("kd")
+    'KD'
+    """
+    key = str(name).strip().upper()
+    if key not in GRADES:
+        raise AnalysisError(f"unknown rod grade {name!r} (expected one of {', '.join(GRADES)})")
+    return key
 
 
 @dataclass(frozen=True)
@@ -111,10 +137,19 @@ class TaperLoad:
     grade: str
     load: FloatArray
     goodman: Goodman | None  # None: not a steel rod (the steel diagram does not apply)
+    #: The load at the taper's bottom over the stroke (the next taper's top, the pump's
+    #: for the last), when the card gives it: a fiberglass rod must stay in tension there.
+    bottom: FloatArray | None = None
+    material: str = "steel"
 
     @property
     def max_load(self) -> float:
         return float(np.max(self.load))
+
+    @property
+    def bottom_min(self) -> float | None:
+        """The least load at the taper's bottom [N] (None: not known)."""
+        return None if self.bottom is None else float(np.min(self.bottom))
 
     @property
     def min_load(self) -> float:
@@ -146,6 +181,61 @@ class RodLoading:
     @property
     def overloaded(self) -> tuple[TaperLoad, ...]:
         return tuple(t for t in self.tapers if t.loading > 1.0)
+
+    @property
+    def compressed_fiberglass(self) -> tuple[TaperLoad, ...]:
+        """Fiberglass tapers whose bottom goes into compression over the stroke (the
+        makers' rule: fiberglass rods stay in tension; sinker bars below keep them so)."""
+        return tuple(t for t in self.tapers if t.material == "fiberglass"
+                     and t.bottom_min is not None and t.bottom_min < 0)
+
+    def problems(self) -> tuple[str, ...]:
+        """The negative verdicts, in words: a taper over its Goodman allowable, a
+        fiberglass taper in compression at its bottom."""
+        out = [(f"taper {t.index} ({t.description}) is loaded to {t.loading:.0%} of its "
+                f"modified Goodman allowable (grade {t.grade}, SF {self.service_factor:g}): "
+                "over 100 %") if math.isfinite(t.loading) else
+               (f"taper {t.index} ({t.description}): its least stress "
+                f"{t.goodman.smin / KSI:.1f} ksi is at or above its modified Goodman "
+                f"allowable {t.goodman.allowable / KSI:.1f} ksi (grade {t.grade}, SF "
+                f"{self.service_factor:g}): no range of stress is left")
+               for t in self.overloaded]
+        out += [f"taper {t.index} ({t.description}) goes into compression at its bottom "
+                f"(least load {t.bottom_min / LBF:,.0f} lbf): fiberglass rods must stay in "
+                "tension -- more sinker bars below, or a slower or shorter stroke"
+                for t in self.compressed_fiberglass]
+        return tuple(out)
+
+    def lines(self, *, source: str) -> list[str]:
+        """The report's lines (oilfield units), the loads' ``source`` said."""
+        out = [f"  rod loading  : modified Goodman, SF {self.service_factor:g} "
+               f"(loads at each taper's top {source})"]
+        for t in self.tapers:
+            g = t.goodman
+            if g is None:  # (a fiberglass taper: its bottom's least load, what limits it)
+                bottom = "" if t.bottom_min is None else \
+                    f"; least at its bottom {t.bottom_min / KLBF:.2f} klbf"
+                out.append(f"    taper {t.index} {t.description} at {t.depth / FT:,.0f} ft: "
+                           f"{t.max_load / KLBF:.2f}/{t.min_load / KLBF:.2f} klbf{bottom}; not "
+                           "steel: no modified Goodman loading"
+                           + ("  IN COMPRESSION" if t in self.compressed_fiberglass else ""))
+                continue
+            flag = "  OVERLOADED" if t.loading > 1 else ""
+            flag += "  (compressive minimum: buckling, not fatigue)" if t.compressive else ""
+            out.append(
+                f"    taper {t.index} {t.description} at {t.depth / FT:,.0f} ft, grade "
+                f"{t.grade}: {t.max_load / KLBF:.2f}/{t.min_load / KLBF:.2f} klbf, Smax "
+                f"{g.smax / KSI:.1f} Smin {g.smin / KSI:.1f} Sa {g.allowable / KSI:.1f} ksi: "
+                f"{_percent(t)}{flag}")
+        return out
+
+
+def _percent(t: TaperLoad) -> str:
+    """A taper's Goodman loading in words: a percentage, or, with its least stress at or
+    above the allowable (no range left), that it is above it."""
+    if math.isfinite(t.loading):
+        return f"{t.loading:.0%}"
+    return "beyond it (Smin at or above Sa)"
 
 
 def loads_at_depths(dh: object, rods: RodString, depths: Sequence[float]) -> FloatArray:
@@ -217,8 +307,10 @@ def _grades(rods: RodString, grades: Sequence[str] | str | None) -> tuple[list[s
         name = getattr(sec, "grade", None) or (grades[i] if grades is not None else None)
         if name is None:
             name = DEFAULT_GRADE
-            notes.append(f"taper {i + 1}: grade {DEFAULT_GRADE} assumed "
-                         f"({GRADES[DEFAULT_GRADE].tensile_strength / KSI:.0f} ksi; not given)")
+            if getattr(sec, "material", "steel") == "steel":  # (a grade is a steel's)
+                notes.append(f"taper {i + 1}: grade {DEFAULT_GRADE} assumed ("
+                             f"{GRADES[DEFAULT_GRADE].tensile_strength / KSI:.0f} ksi; not "
+                             "given)")
         key = str(name).strip().upper()
         if key not in GRADES:
             raise AnalysisError(f"taper {i + 1}: unknown rod grade {name!r} (expected one of "
@@ -263,8 +355,16 @@ def rod_loading(dh: object, rods: RodString, *, grades: Sequence[str] | str | No
             notes.append(f"taper {i + 1}: {sec.material} rods: the modified Goodman diagram "
                          "is for steel; its loading is not computed (use the maker's diagram)")
         desc = sec.describe() if hasattr(sec, "describe") else f"{sec.diameter / IN:.4g} in"
-        tapers.append(TaperLoad(i + 1, float(depth), desc, sec.area, names[i], load, g))
+        bottom = loads[i + 1] if i + 1 < len(loads) else _pump_load(dh)
+        tapers.append(TaperLoad(i + 1, float(depth), desc, sec.area, names[i], load, g,
+                                bottom, getattr(sec, "material", "steel")))
     return RodLoading(tuple(tapers), service_factor, tuple(notes))
+
+
+def _pump_load(dh: object) -> FloatArray | None:
+    """The card's pump load over one open period, when it has one."""
+    pump = getattr(dh, "pump_load", None)
+    return None if pump is None else np.asarray(pump, dtype=float)[:-1]
 
 
 def plot_goodman(loading: RodLoading, *, ax=None, title: str | None = None):
@@ -295,7 +395,7 @@ def plot_goodman(loading: RodLoading, *, ax=None, title: str | None = None):
         color = "C3" if t.loading > 1 else "C2"
         ax.plot([lo, lo], [lo, hi], color=color, lw=4, solid_capstyle="butt")
         ax.plot([lo], [sa], "o", color=color, ms=5, mfc="white")
-        ax.annotate(f"taper {t.index}: {t.loading:.0%} (Smax {hi:.1f}, Sa {sa:.1f} ksi)",
+        ax.annotate(f"taper {t.index}: {_percent(t)} (Smax {hi:.1f}, Sa {sa:.1f} ksi)",
                     (lo, hi), textcoords="offset points", xytext=(8, 14 * i - 4), fontsize=8,
                     arrowprops={"arrowstyle": "-", "color": "0.6", "lw": 0.6})
         top = max(top, hi, lo)
