@@ -271,3 +271,23 @@ def test_a_vertical_wells_card_read_along_a_slanted_survey_is_not_plausible(tmp_
     r = _run(*ANALYZE, "--survey", str(_survey(tmp_path)), "--friction", "0.2")
     assert r.returncode == 1, r.stdout + r.stderr
     assert "NOT PLAUSIBLE: the pump card's downstroke plateau sits at" in r.stdout
+
+
+def test_the_analyze_plot_of_a_deviated_card_names_its_hole(tmp_path, monkeypatch):
+    import ve_circuits.wells.cardanalysis as cardanalysis
+    from ve_circuits.cli.app import main
+
+    seen = []
+    real = cardanalysis.plot_card_analysis
+    monkeypatch.setattr(cardanalysis, "plot_card_analysis",
+                        lambda *a, **k: seen.append(real(*a, **k)) or seen[-1])
+    path = tmp_path / "slant.csv"
+    path.write_text(HEAD + "0,0,0\n300,3,0\n5000,3,0\n")
+    png = tmp_path / "analysis.png"
+    assert main([*ANALYZE[:4], "--survey", str(path), "--friction", "0.1", "--plot",
+                 str(png)]) in (0, 1)
+    assert png.is_file() and png.stat().st_size > 1000
+    title = seen[-1].get_title()
+    assert "deviated: slant.csv" in title and "mu 0.1" in title and "pump TVD" in title
+    assert "pump card (finite differences with drag)" in [
+        t.get_text() for t in seen[-1].get_legend().get_texts()]

@@ -152,8 +152,13 @@ def _plot(wa, target: Path, force: bool) -> None:
     from ve_circuits.wells.rodloading import plot_goodman
 
     fig, (left, right) = plt.subplots(1, 2, figsize=(13, 5))
-    plot_card_analysis(wa.downhole, wa.analysis.construction, ax=left,
-                       title=f"{Path(wa.source).name}: {wa.card_class.words}")
+    title = f"{Path(wa.source).name}: {wa.card_class.words}"
+    dh = wa.downhole
+    if getattr(dh, "drag_work", None) is not None:  # a deviated well's: its hole named
+        from ve_circuits.wells.survey import hole_label
+
+        title += "\n" + hole_label(dh.survey, wa.analysis.pump_tvd, dh.friction, dh.drag_work)
+    plot_card_analysis(dh, wa.analysis.construction, ax=left, title=title)
     plot_goodman(wa.loading, ax=right)
     fig.tight_layout()
     print(f"wrote {save_figure(fig, target, force=force)}", file=sys.stderr)
