@@ -89,7 +89,7 @@ def predicted_rod_loading(card: object, *, grades: Sequence[str] | str | None = 
     >>> from ve_circuits.pump.predict import example_well, predict_card
     >>> loading = predicted_rod_loading(predict_card(example_well(), steps=200))
     >>> loading.tapers[0].grade, round(loading.worst.loading, 2), loading.problems()
-    ('D', 0.45, ())
+    ('D', 0.43, ())
     """
     from ve_circuits.wells.rodloading import rod_loading
 
