@@ -130,3 +130,10 @@ def test_cli_predict_refuses_a_bad_grade_or_service_factor_before_simulating(cli
     r = cli("predict", "--steps", "400", *args)
     assert r.returncode == 2 and why in r.stderr
     assert r.stdout == "" and "Traceback" not in r.stderr
+
+
+def test_cli_predict_grade_is_what_both_the_goodman_loading_and_the_strength_rule_read(cli):
+    r = cli("predict", "--steps", "300", "--grade", "hs")
+    assert r.returncode == 0, r.stderr
+    assert "grade HS: 11." in r.stdout  # the Goodman loading's
+    assert "tensile strength 140 ksi of grade HS\n" in r.stdout  # given: not "the strongest"

@@ -278,7 +278,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     plot_path = output_target(args.plot, force=args.force, plot=True)
     deviated = survey_from(args)
     try:
-        well = _well_from(args)
+        well = _graded(_well_from(args), args.grade)
         if deviated is None:
             card = predict_card(well, steps=args.steps)
         else:
@@ -337,6 +337,20 @@ def cmd_predict(args: argparse.Namespace) -> int:
     return EXIT_FAIL if overloaded else code
 
 
+def _graded(well, grade: str | None):
+    """The well with ``--grade`` on each steel section that has no grade of its own (the
+    rods file's comes first): the Goodman loading and the tensile-strength rule both read
+    it."""
+    if grade is None:
+        return well
+    from dataclasses import replace
+
+    string = well.rods.string
+    sections = tuple(replace(sec, grade=grade) if sec.grade is None and sec.material == "steel"
+                     else sec for sec in string.sections)
+    return replace(well, rods=replace(well.rods, string=replace(string, sections=sections)))
+
+
 def _checked(name: str, first=str):
     """argparse type: ``first`` of the text, then :mod:`ve_circuits.wells.rodloading`'s
     check ``name`` (its refusal a usage error, said before anything is simulated)."""
@@ -357,7 +371,7 @@ def _print_rod_loading(card, inclination, args: argparse.Namespace):
     from ve_circuits.pump.taperloads import predicted_rod_loading
 
     try:
-        loading = predicted_rod_loading(card, inclination=inclination, grades=args.grade,
+        loading = predicted_rod_loading(card, inclination=inclination,
                                         service_factor=args.service_factor)
     except ValueError as err:  # (a grade for each taper that is not one a taper)
         raise UsageError(str(err)) from None
