@@ -181,16 +181,21 @@ def test_the_prediction_budget_holds_in_a_deviated_well_too(tmp_path):
     assert "out of memory" not in r.stderr and "Traceback" not in r.stderr
 
 
+def _axes_drawn(monkeypatch, module, name: str) -> list:
+    """The axes ``module.name`` (a plot function returning its axes) draws, kept as drawn."""
+    seen = []
+    real = getattr(module, name)
+    monkeypatch.setattr(module, name, lambda *a, **k: seen.append(real(*a, **k)) or seen[-1])
+    return seen
+
+
 def test_the_plot_of_a_deviated_card_names_its_survey_tvd_friction_and_drag(tmp_path,
                                                                            monkeypatch):
     # the figure of a deviated prediction was titled as a vertical one's
     import ve_circuits.pump.predict as predict
     from ve_circuits.cli.app import main
 
-    seen = []
-    real = predict.plot_cards
-    monkeypatch.setattr(predict, "plot_cards",
-                        lambda *a, **k: seen.append(real(*a, **k)) or seen[-1])
+    seen = _axes_drawn(monkeypatch, predict, "plot_cards")
     path = tmp_path / "slant.csv"
     path.write_text(HEAD + "0,20,0\n5000,20,0\n")
     png = tmp_path / "card.png"
@@ -277,10 +282,7 @@ def test_the_analyze_plot_of_a_deviated_card_names_its_hole(tmp_path, monkeypatc
     import ve_circuits.wells.cardanalysis as cardanalysis
     from ve_circuits.cli.app import main
 
-    seen = []
-    real = cardanalysis.plot_card_analysis
-    monkeypatch.setattr(cardanalysis, "plot_card_analysis",
-                        lambda *a, **k: seen.append(real(*a, **k)) or seen[-1])
+    seen = _axes_drawn(monkeypatch, cardanalysis, "plot_card_analysis")
     path = tmp_path / "slant.csv"
     path.write_text(HEAD + "0,0,0\n300,3,0\n5000,3,0\n")
     png = tmp_path / "analysis.png"
