@@ -137,3 +137,20 @@ def test_cli_predict_grade_is_what_both_the_goodman_loading_and_the_strength_rul
     assert r.returncode == 0, r.stderr
     assert "grade HS: 11." in r.stdout  # the Goodman loading's
     assert "tensile strength 140 ksi of grade HS\n" in r.stdout  # given: not "the strongest"
+
+
+def test_the_gas_chambers_card_has_its_taper_tops_too_and_a_stateless_one_is_refused():
+    """The gas chamber's engine keeps the rods' states as the others do: the mean-load law
+    at the second taper's top holds by hand; a response without them is refused."""
+    from dataclasses import replace
+
+    from ve_circuits.errors import AnalysisError
+
+    w = example_well(rods=TaperedRods(_api86(), segments=6), gas_fraction=0.3)
+    card = predict_card(w, steps=600)
+    loads = predicted_taper_loads(card)
+    w1 = 2.904 * 1200 * LBF * (1 - 900 / STEEL)
+    assert np.mean(loads[1]) == pytest.approx(np.mean(card.surface_load[:-1]) - w1, rel=1e-9)
+    bare = replace(card, response=replace(card.response, x=np.zeros((3, 2))))
+    with pytest.raises(AnalysisError, match="no loads below the polished rod"):
+        predicted_taper_loads(bare)

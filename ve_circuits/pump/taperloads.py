@@ -48,8 +48,9 @@ def predicted_taper_loads(card: object, *, inclination: np.ndarray | None = None
     Raises
     ------
     AnalysisError
-        The card's response holds no rod states (a chamber with free gas: its rods'
-        states are the gas engine's own).
+        The card's response does not hold the rods' states on its grid (the node
+        positions first, as every engine of :func:`~ve_circuits.pump.predict.predict_card`
+        and :func:`~ve_circuits.pump.deviated.predict_deviated` keeps them).
     """
     from ve_circuits.pump.predict import rod_ladder
 
@@ -58,8 +59,9 @@ def predicted_taper_loads(card: object, *, inclination: np.ndarray | None = None
     n = ladder.masses.size
     x = np.asarray(card.response.x, dtype=float)
     if x.ndim != 2 or x.shape[1] < n or x.shape[0] != np.size(card.surface_load):
-        raise AnalysisError("this predicted card keeps no rod states (the gas chamber's "
-                            "engine): no loads below the polished rod")
+        raise AnalysisError(f"this predicted card's response holds {x.shape} states, not "
+                            f"the {n} rod nodes' on its {np.size(card.surface_load)} samples: "
+                            "no loads below the polished rod")
     u = x[:-1, :n]  # node 1..n positions, the open period
     weight, _ = ladder.weights(card.well.fluid_density)
     out = [np.asarray(card.surface_load, dtype=float)[:-1]]
