@@ -268,6 +268,15 @@ def test_analyze_a_folder_along_a_survey(tmp_path):
     plain = _run("analyze", str(cards), "--well", str(DATA / "wells" / "rodstring_20seg.toml"),
                  "--jobs", "1")
     assert plain.stdout.splitlines()[1] != rows[1]  # the drag and the TVD changed the row
+    import csv
+
+    head, *body = list(csv.reader(rows))
+    assert head[-3:] == ["drag_j", "pump_tvd_ft", "verdict"]
+    for row in body:  # the drag a stroke and the pump's TVD (20 deg from 300 ft), filled
+        assert len(row) == len(head) and float(row[-3]) > 0
+        assert 3700 < float(row[-2]) < 4000
+    (flat,) = list(csv.reader(plain.stdout.splitlines()[1:2]))
+    assert len(flat) == len(head) and flat[-3] == flat[-2] == ""  # vertical: empty
 
 
 def test_a_vertical_wells_card_read_along_a_slanted_survey_is_not_plausible(tmp_path):

@@ -93,13 +93,12 @@ def _torque_text(card, unit, well) -> tuple[str, bool]:
 
 def _row(item: tuple) -> tuple[int, str, object | None]:
     """One card of a folder: (exit status, summary row or the refusal, analysis)."""
-    from ve_circuits.wells.analyze import csv_field, summary_row
+    from ve_circuits.wells.analyze import refused_row, summary_row
 
     try:
         wa = _analyse(*item)
     except VeCircuitsError as err:
-        reason = csv_field("refused: " + str(err).splitlines()[0])
-        return EXIT_USAGE, f"{csv_field(item[0])},,,,,,,,,,,,{reason}", None
+        return EXIT_USAGE, refused_row(item[0], "refused: " + str(err).splitlines()[0]), None
     return (EXIT_OK if wa.ok else EXIT_FAIL), summary_row(wa), None
 
 

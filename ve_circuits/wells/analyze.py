@@ -31,6 +31,7 @@ __all__ = [
     "analyze_report",
     "analyze_well_card",
     "csv_field",
+    "refused_row",
     "summary_header",
     "summary_row",
 ]
@@ -314,7 +315,7 @@ def analyze_report(wa: WellAnalysis, *,
 #: Columns of the one-row-per-card summary, with their units.
 SUMMARY = ("card", "class", "confidence", "fillage_pct", "displacement_bbl_d", "intake_psi",
            "discharge_psi", "fluid_level_ft", "peak_lbf", "min_lbf", "prhp_hp",
-           "goodman_max_pct", "verdict")
+           "goodman_max_pct", "drag_j", "pump_tvd_ft", "verdict")
 
 
 def summary_header() -> str:
@@ -322,7 +323,8 @@ def summary_header() -> str:
 
 
 def summary_row(wa: WellAnalysis) -> str:
-    """One CSV row (columns :data:`SUMMARY`; empty where a figure is not defined)."""
+    """One CSV row (columns :data:`SUMMARY`; empty where a figure is not defined: the drag
+    per stroke and the pump's TVD are a deviated well's)."""
     a = wa.analysis
 
     def num(value: float | None, unit: float, fmt: str) -> str:
@@ -336,7 +338,18 @@ def summary_row(wa: WellAnalysis) -> str:
         num(a.intake_pressure, PSI, ".0f"), num(a.discharge_pressure, PSI, ".0f"),
         num(a.fluid_level, FT, ".0f"), num(a.peak_load, LBF, ".0f"),
         num(a.min_load, LBF, ".0f"), num(a.prhp, HP, ".3g"), num(worst, 0.01, ".0f"),
-        csv_field(verdict)])
+        num(getattr(wa.downhole, "drag_work", None), 1.0, ".0f"),
+        num(getattr(a, "pump_tvd", None), FT, ".0f"), csv_field(verdict)])
+
+
+def refused_row(source: str, reason: str) -> str:
+    """The summary row of a card that could not be analysed: its name, the figures empty,
+    the refusal in the verdict column.
+
+    >>> refused_row("a.csv", "refused: no such file").count(",") == len(SUMMARY) - 1
+    True
+    """
+    return csv_field(source) + "," * (len(SUMMARY) - 1) + csv_field(reason)
 
 
 def csv_field(text: str) -> str:
