@@ -47,6 +47,21 @@ def test_the_mean_load_at_each_taper_top_is_the_statics_by_hand():
     assert np.mean(loads[2]) == pytest.approx(mean - w1 - w2, rel=1e-9)
 
 
+def test_the_mean_load_where_fiberglass_meets_steel_is_the_fiberglass_weight_off():
+    """3,500 ft of 1 in fiberglass (2,500 kg/m^3) over 500 ft of sinker bars in 900 kg/m^3:
+    the mean load at the sinkers' top is the polished rod's less the fiberglass's weight in
+    the fluid, ``g rho A L (1 - 900 / 2500)``, by hand (the node there holds a half cell of
+    each material: only the fiberglass's half is above the top)."""
+    w = example_well(rods=TaperedRods(_combo(3500, 500), segments=10))
+    card = predict_card(w, steps=1000)
+    loads = predicted_taper_loads(card)
+    area = math.pi * (1.0 * 0.0254) ** 2 / 4
+    fiberglass = 9.80665 * 2500 * area * 3500 * FT * (1 - 900 / 2500)
+    # (to the periodic state's tolerance; a node's weight split by mass was 1 % off here)
+    assert np.mean(loads[1]) == pytest.approx(np.mean(card.surface_load[:-1]) - fiberglass,
+                                              rel=1e-8)
+
+
 @pytest.mark.parametrize("string", ["api86", "combo"])
 def test_the_taper_tops_follow_gibbs_solution_of_the_same_surface_card(string):
     """Gibbs' wave equation, section by section, from the predicted surface card: the load

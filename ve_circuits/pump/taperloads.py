@@ -33,6 +33,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ve_circuits.errors import AnalysisError
+from ve_circuits.units import G
 
 __all__ = ["predicted_rod_loading", "predicted_taper_loads"]
 
@@ -63,20 +64,19 @@ def predicted_taper_loads(card: object, *, inclination: np.ndarray | None = None
                             f"the {n} rod nodes' on its {np.size(card.surface_load)} samples: "
                             "no loads below the polished rod")
     u = x[:-1, :n]  # node 1..n positions, the open period
-    weight, _ = ladder.weights(card.well.fluid_density)
+    rho_f = card.well.fluid_density
     out = [np.asarray(card.surface_load, dtype=float)[:-1]]
     seg = rods.segments
     for j in range(1, len(rods.string.sections)):
         b = j * seg  # the taper's top node
         above = ladder.springs[b - 1] * (u[:, b - 2] - u[:, b - 1]) if b >= 2 else \
             ladder.springs[0] * (np.asarray(card.surface_position)[:-1] - u[:, 0])
+        # the upper taper's half cell on that node, buoyed by its own material (the node
+        # holds the lower taper's half cell too, of another material in a combination)
         upper = rods.string.sections[j - 1]
         half = upper.density * upper.area * upper.length / seg / 2
-        # the node's weight is its two half cells'; the upper one's share of it
-        lower = rods.string.sections[j]
-        share = half / (half + lower.density * lower.area * lower.length / seg / 2)
         along = 1.0 if inclination is None else float(np.cos(inclination[b]))
-        out.append(above - share * weight[b - 1] * along)
+        out.append(above - G * half * (1 - rho_f / upper.bar_density) * along)
     return np.array(out)
 
 
