@@ -373,7 +373,7 @@ def _print_rod_loading(card, inclination, args: argparse.Namespace):
     try:
         loading = predicted_rod_loading(card, inclination=inclination,
                                         service_factor=args.service_factor)
-    except ValueError as err:  # (a grade for each taper that is not one a taper)
+    except ValueError as err:  # (a rods file's grade that is not a grade)
         raise UsageError(str(err)) from None
     for line in loading.lines(source="from the rod ladder, within a cell of it"):
         print(line)

@@ -114,15 +114,17 @@ def check_service_factor(value: float) -> float:
     return value
 
 
-def check_grade(name: str) -> str:
-    """A rod grade's key (:data:`~ve_circuits.wells.roddata.GRADES`), any case.
+def check_grade(name: str, *, where: str = "") -> str:
+    """A rod grade's key (:data:`~ve_circuits.wells.roddata.GRADES`), any case (``where``:
+    a prefix for the refusal, e.g. the taper's).
 
     >>> check_grade("kd")
     'KD'
     """
     key = str(name).strip().upper()
     if key not in GRADES:
-        raise AnalysisError(f"unknown rod grade {name!r} (expected one of {', '.join(GRADES)})")
+        raise AnalysisError(f"{where}unknown rod grade {name!r} (expected one of "
+                            f"{', '.join(GRADES)})")
     return key
 
 
@@ -311,11 +313,7 @@ def _grades(rods: RodString, grades: Sequence[str] | str | None) -> tuple[list[s
                 notes.append(f"taper {i + 1}: grade {DEFAULT_GRADE} assumed ("
                              f"{GRADES[DEFAULT_GRADE].tensile_strength / KSI:.0f} ksi; not "
                              "given)")
-        key = str(name).strip().upper()
-        if key not in GRADES:
-            raise AnalysisError(f"taper {i + 1}: unknown rod grade {name!r} (expected one of "
-                                f"{', '.join(GRADES)})")
-        out.append(key)
+        out.append(check_grade(name, where=f"taper {i + 1}: "))
     return out, notes
 
 
@@ -335,7 +333,7 @@ def rod_loading(dh: object, rods: RodString, *, grades: Sequence[str] | str | No
         notes.append(f"service factor {DEFAULT_SERVICE_FACTOR:g} (non-corrosive; not given)")
     tops = np.cumsum([0.0] + [s.length for s in rods.sections[:-1]])
     given = getattr(dh, "taper_loads", None)
-    if given is not None:  # a deviated well's: from the march with drag along the hole
+    if given is not None:  # the card's own (the drag march's, or a predicted ladder's)
         loads = np.array(given, dtype=float)
         if loads.shape != (len(rods.sections), np.size(dh.surface_load) - 1):
             raise AnalysisError(f"the downhole card's taper loads are {loads.shape}, not one "
