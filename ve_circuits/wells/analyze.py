@@ -59,15 +59,20 @@ class WellAnalysis:
         return not self.problems
 
 
+def _given_damping(well: object, damping: object) -> tuple[object, str]:
+    """The damping given, else the well file's ``[rods] damping`` (None: neither), and
+    where it came from."""
+    if damping is None and getattr(well, "rod_damping", None):
+        from ve_circuits.wells.line import parse_damping
+
+        return parse_damping(well.rod_damping), "the well file's [rods] damping"
+    return damping, "given"
+
+
 def _damping(card: object, well: object, rods: object, damping: object, harmonics: int):
     from ve_circuits.wells.downhole import downhole_card, hydraulic_work, solve_damping
-    from ve_circuits.wells.line import parse_damping
 
-    if damping is None and getattr(well, "rod_damping", None):
-        damping = parse_damping(well.rod_damping)
-        where = "the well file's [rods] damping"
-    else:
-        where = "given"
+    damping, where = _given_damping(well, damping)
     if damping is not None:
         return downhole_card(card, rods, damping=damping, harmonics=harmonics), where
     measured = getattr(well, "measured_production", None)
@@ -89,15 +94,12 @@ def _deviated(card: object, well: object, rods: object, damping: object, harmoni
     """The downhole card of a deviated well (:func:`~ve_circuits.wells.downhole.deviated_card`),
     where its damping came from, and the pump's TVD."""
     from ve_circuits.wells.downhole import deviated_card
-    from ve_circuits.wells.line import parse_damping
     from ve_circuits.wells.survey import tvd_at
 
     if friction is None:
         raise AnalysisError("a survey needs the rod-tubing friction coefficient (0..1; 0 for "
                             "none): the deviated-well method's drag")
-    where = "given"
-    if damping is None and getattr(well, "rod_damping", None):
-        damping, where = parse_damping(well.rod_damping), "the well file's [rods] damping"
+    damping, where = _given_damping(well, damping)
     if damping is None:
         raise AnalysisError("a deviated well's downhole card (finite differences with drag) "
                             "needs a given viscous damping: give --damping viscous:c=C or "
