@@ -182,10 +182,12 @@ def _node_masses(well: PumpWell) -> np.ndarray:
     return np.concatenate([[ladder.top_mass], ladder.masses])
 
 
-def _node_weights(well: PumpWell) -> np.ndarray:
+def _node_weights(well: PumpWell, ladder=None) -> np.ndarray:
     """Each node's weight in the well's fluid [N], the polished rod's first: its half cells
-    each buoyed by their own material (:meth:`~ve_circuits.pump.predict.RodLadder.weights`)."""
-    weight, top = rod_ladder(well.rods, damping=0.0).weights(well.fluid_density)
+    each buoyed by their own material (:meth:`~ve_circuits.pump.predict.RodLadder.weights`;
+    ``ladder``: the well's, when the caller has it)."""
+    ladder = rod_ladder(well.rods, damping=0.0) if ladder is None else ladder
+    weight, top = ladder.weights(well.fluid_density)
     return np.concatenate([[top], weight])
 
 
@@ -327,7 +329,7 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     base = pump_system(system_well)
     n = depths.size - 1
     ladder = rod_ladder(well.rods, damping=well.damping)
-    weights = _node_weights(well)
+    weights = _node_weights(well, ladder)
     # the weight across the hole, off each node (per unit mass: the mode's input rows)
     lift = weights[1:] / ladder.masses * (1 - np.cos(inc[1:]))
     modes = {}
