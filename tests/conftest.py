@@ -49,6 +49,28 @@ def cli():
     return _run_cli
 
 
+def _record_returns(patch, module, name: str) -> list:
+    """What ``module.name`` returns from now on, in a list as it returns it (the function
+    itself still runs), through ``patch`` (a pytest MonkeyPatch: undone with it)."""
+    seen = []
+    real = getattr(module, name)
+
+    def spy(*args, **kwargs):
+        out = real(*args, **kwargs)
+        seen.append(out)
+        return out
+
+    patch.setattr(module, name, spy)
+    return seen
+
+
+@pytest.fixture
+def record_returns():
+    """:func:`_record_returns` (stateless: a hypothesis example may use it with its own
+    patch): ``seen = record_returns(monkeypatch, plots, "plot_response")``."""
+    return _record_returns
+
+
 #: One child for many command lines: ``main(argv)`` (what ``python -m ve_circuits`` runs)
 #: per case, its stdout and stderr captured apart; the interpreter and the imports, most of a
 #: case's CPU, are paid once.  A case that escapes ``main`` is reported with its traceback.

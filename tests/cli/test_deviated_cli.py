@@ -181,21 +181,14 @@ def test_the_prediction_budget_holds_in_a_deviated_well_too(tmp_path):
     assert "out of memory" not in r.stderr and "Traceback" not in r.stderr
 
 
-def _axes_drawn(monkeypatch, module, name: str) -> list:
-    """The axes ``module.name`` (a plot function returning its axes) draws, kept as drawn."""
-    seen = []
-    real = getattr(module, name)
-    monkeypatch.setattr(module, name, lambda *a, **k: seen.append(real(*a, **k)) or seen[-1])
-    return seen
-
-
 def test_the_plot_of_a_deviated_card_names_its_survey_tvd_friction_and_drag(tmp_path,
-                                                                           monkeypatch):
+                                                                           monkeypatch,
+                                                                           record_returns):
     # the figure of a deviated prediction was titled as a vertical one's
     import ve_circuits.pump.predict as predict
     from ve_circuits.cli.app import main
 
-    seen = _axes_drawn(monkeypatch, predict, "plot_cards")
+    seen = record_returns(monkeypatch, predict, "plot_cards")
     path = tmp_path / "slant.csv"
     path.write_text(HEAD + "0,20,0\n5000,20,0\n")
     png = tmp_path / "card.png"
@@ -287,11 +280,12 @@ def test_a_vertical_wells_card_read_along_a_slanted_survey_is_not_plausible(tmp_
     assert "NOT PLAUSIBLE: the pump card's downstroke plateau sits at" in r.stdout
 
 
-def test_the_analyze_plot_of_a_deviated_card_names_its_hole(tmp_path, monkeypatch):
+def test_the_analyze_plot_of_a_deviated_card_names_its_hole(tmp_path, monkeypatch,
+                                                            record_returns):
     import ve_circuits.wells.cardanalysis as cardanalysis
     from ve_circuits.cli.app import main
 
-    seen = _axes_drawn(monkeypatch, cardanalysis, "plot_card_analysis")
+    seen = record_returns(monkeypatch, cardanalysis, "plot_card_analysis")
     path = tmp_path / "slant.csv"
     path.write_text(HEAD + "0,0,0\n300,3,0\n5000,3,0\n")
     png = tmp_path / "analysis.png"

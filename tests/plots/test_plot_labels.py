@@ -26,18 +26,9 @@ def _labels(ax) -> tuple[str, list[str]]:
 
 
 @pytest.fixture
-def captured(monkeypatch):
+def captured(monkeypatch, record_returns):
     """The axes the CLI's plot_response drew (the PNG itself has no text to read)."""
-    seen = []
-    original = plots.plot_response
-
-    def spy(*args, **kwargs):
-        ax = original(*args, **kwargs)
-        seen.append(ax)
-        return ax
-
-    monkeypatch.setattr(plots, "plot_response", spy)
-    return seen
+    return record_returns(monkeypatch, plots, "plot_response")
 
 
 def test_cli_plot_of_a_circuit_labels_voltages(tmp_path, captured, capsys):

@@ -10,7 +10,7 @@ velocities; a friction to ground on some masses."""
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ve_circuits.timedomain.friction as friction
@@ -42,17 +42,11 @@ def _chain(masses, springs, where, forces, *, end_damping=50.0, rate=0.0) -> Eve
                        np.zeros((2 * n, q)), elements)
 
 
-def _both(monkeypatch, system, t, u):
-    """The run with quiet steps (and how many it took at once), and without."""
-    taken = []
+def _both(monkeypatch, record, system, t, u):
+    """The run with quiet steps (and how many it took at once), and without (``record``:
+    the ``record_returns`` fixture's recorder)."""
     real = friction.quiet_steps
-
-    def counted(*args, **kwargs):
-        done = real(*args, **kwargs)
-        taken.append(done)
-        return done
-
-    monkeypatch.setattr(friction, "quiet_steps", counted)
+    taken = record(monkeypatch, friction, "quiet_steps")
     fast = simulate_events(system, t, u, z0=np.zeros(system.A.shape[0] + len(system.elements)))
     monkeypatch.setattr(friction, "quiet_steps", lambda *a, **k: 0)
     slow = simulate_events(system, t, u, z0=np.zeros(system.A.shape[0] + len(system.elements)))
@@ -71,17 +65,19 @@ def _same(fast, slow) -> None:
                                atol=1e-12 * np.abs(slow.dissipated).max())
 
 
-def test_a_driven_chain_gives_the_step_by_step_events_states_and_work(monkeypatch):
+def test_a_driven_chain_gives_the_step_by_step_events_states_and_work(
+        monkeypatch, record_returns):
     n = 9  # 18 states and the stretches: past _REDUCED_STATES, the reduced forms
     system = _chain([20.0] * n, [4e5] * n, [2, 4, 6, 8], [150.0, 120.0, 90.0, 60.0])
     t = np.linspace(0.0, 2.0, 801)
     u = (2500.0 * np.sin(2 * np.pi * 1.5 * t))[:, None]
-    fast, slow, taken = _both(monkeypatch, system, t, u)
+    fast, slow, taken = _both(monkeypatch, record_returns, system, t, u)
     assert len(slow.events) > 20 and taken > 300  # stick and slip, and long quiet runs
     _same(fast, slow)
 
 
-def test_a_dip_and_back_inside_one_step_among_quiet_ones_is_not_lost(monkeypatch):
+def test_a_dip_and_back_inside_one_step_among_quiet_ones_is_not_lost(
+        monkeypatch, record_returns):
     # a light mass on a soft spring rings at 100 rad/s (2 rad a step of 0.02 s), damped,
     # kicked by steps of the drive: its velocity passes zero and comes back inside single
     # steps (the same sign at both ends: the step-end guards alone would see nothing)
@@ -90,7 +86,7 @@ def test_a_dip_and_back_inside_one_step_among_quiet_ones_is_not_lost(monkeypatch
     t = np.linspace(0.0, 4.0, 201)
     u = (100.0 * (1 + 0.5 * np.sin(2 * np.pi * 0.25 * t)) + 100.0 * (t > 1.0)
          - 100.0 * (t > 2.5))[:, None]
-    fast, slow, taken = _both(monkeypatch, system, t, u)
+    fast, slow, taken = _both(monkeypatch, record_returns, system, t, u)
     w, h = slow.w[:, 0], t[1]
     inside = [e for e in slow.events
               if np.sign(w[int(e.time // h)]) == np.sign(w[int(e.time // h) + 1]) != 0]
@@ -98,7 +94,8 @@ def test_a_dip_and_back_inside_one_step_among_quiet_ones_is_not_lost(monkeypatch
     _same(fast, slow)
 
 
-def test_a_chain_with_a_two_sided_stop_and_no_inputs_gives_the_step_by_step_run(monkeypatch):
+def test_a_chain_with_a_two_sided_stop_and_no_inputs_gives_the_step_by_step_run(
+        monkeypatch, record_returns):
     # a stop's contact energy is the work of its steps too; and a system without inputs
     n = 9
     base = _chain([10.0] * n, [2e5] * n, [1, 4], [30.0, 20.0], rate=0.5)
@@ -109,7 +106,8 @@ def test_a_chain_with_a_two_sided_stop_and_no_inputs_gives_the_step_by_step_run(
     system = EventSystem(base.A, base.Bu, Bf, Cw, np.zeros((3, 1)), base.Cy, base.Dyu,
                          np.zeros((2 * n, 3)), (*base.elements, stop))
     t = np.linspace(0.0, 3.0, 601)
-    fast, slow, taken = _both(monkeypatch, system, t, (2000.0 * np.sin(2 * np.pi * t))[:, None])
+    fast, slow, taken = _both(monkeypatch, record_returns, system, t,
+                              (2000.0 * np.sin(2 * np.pi * t))[:, None])
     assert sum(e.name == "G6" for e in slow.events) > 20 and taken > 100
     _same(fast, slow)
     free = EventSystem(base.A, np.zeros((2 * n, 0)), base.Bf, base.Cw, np.zeros((2, 0)),
@@ -125,9 +123,11 @@ def test_a_chain_with_a_two_sided_stop_and_no_inputs_gives_the_step_by_step_run(
     _same(*runs)
 
 
-@settings(max_examples=8, deadline=None)
+# (the recorder is stateless: each example patches through its own _Patch)
+@settings(max_examples=8, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.integers(0, 2**32 - 1))
-def test_property_random_chains_give_the_step_by_step_run(seed):
+def test_property_random_chains_give_the_step_by_step_run(record_returns, seed):
     rng = np.random.default_rng(seed)
     n = int(rng.integers(8, 12))
     where = sorted(rng.choice(n, size=int(rng.integers(1, n)), replace=False).tolist())
@@ -136,7 +136,7 @@ def test_property_random_chains_give_the_step_by_step_run(seed):
     t = np.linspace(0.0, 1.0, 301)
     u = (rng.uniform(200, 3000) * np.sin(2 * np.pi * rng.uniform(0.5, 4) * t))[:, None]
     with _Patch() as patch:
-        fast, slow, _ = _both(patch, system, t, u)
+        fast, slow, _ = _both(patch, record_returns, system, t, u)
     _same(fast, slow)
 
 
