@@ -41,6 +41,7 @@ def _predict_along(tmp_path, stations: str, *args: str) -> subprocess.CompletedP
     ("MD,Inc,Azi\n0,0,0\n5000,0,0\n", "name and unit", 1),
     (HEAD + "0,0,0\n3000,10,0\n1e308,20,0\n", "outside 0..49,213 ft", 4),
     (HEAD + "0,0,0\n3000,10,0\n3000.0001,60,0\n5000,60,0\n", "sharper than 100 deg/100 ft", 4),
+    (HEAD + "0,0,0\n300,20,0\n1500,120,0\n5000,120,0\n", "above the surface", 5),
     # an export's TVD column in metres under 'ft': the stations' own geometry says otherwise
     ("MD (ft),Inc (deg),Azi (deg),TVD (ft)\n0,0,0,0\n3000,0,0,914.4\n5000,0,0,1524\n",
      "TVD column says 914.4 ft", 3),

@@ -237,3 +237,37 @@ def test_a_tvd_without_a_unit_is_skipped_not_guessed(tmp_path):
     path = tmp_path / "s.csv"
     path.write_text("MD (ft),Inc (deg),Azi (deg),TVD\n0,0,0,0\n1000,0,0,304.8\n")
     assert read_survey(path).md[-1] == pytest.approx(304.8)
+
+
+def _mc_tvd(md0: float, md1: float, inc0: float, inc1: float) -> float:
+    """Minimum curvature's TVD step of a plane (constant-azimuth) arc, by hand: the
+    dogleg is the inclination change, the ratio factor 2/b tan(b/2)."""
+    b = abs(inc1 - inc0)
+    rf = 1.0 if b == 0 else 2 / b * math.tan(b / 2)
+    return (md1 - md0) / 2 * (math.cos(inc0) + math.cos(inc1)) * rf
+
+
+def test_a_hole_that_climbs_out_of_the_ground_is_refused_at_its_station(tmp_path):
+    # 20 deg at 300 ft, 120 deg at 1,500 ft (8.3 deg/100 ft), then 120 deg held: the hole
+    # rises 1,750 ft over the last 3,500 ft, above the surface (its TVD by hand)
+    r = math.radians
+    tvd = (_mc_tvd(0, 300, 0, r(20)) + _mc_tvd(300, 1500, r(20), r(120))
+           + _mc_tvd(1500, 5000, r(120), r(120)))
+    assert tvd < 0
+    path = tmp_path / "up.csv"
+    path.write_text("MD [ft],Inc [deg],Azi [deg]\n0,0,0\n300,20,0\n1500,120,0\n5000,120,0\n")
+    with pytest.raises(InputFileError) as err:
+        read_survey(path)
+    text = str(err.value)
+    assert f"{path}:5:" in text and "rises" in text and "MD 5,000.0 ft" in text
+    assert f"{-tvd:,.1f} ft above the surface" in text
+    # the same hole held at 95 deg stays underground (a toe-up lateral): read
+    path.write_text("MD [ft],Inc [deg],Azi [deg]\n0,0,0\n3000,0,0\n4000,95,0\n5000,95,0\n")
+    assert read_survey(path).md.size == 4
+
+
+def test_a_tie_in_station_may_lie_below_the_surface_by_its_md(tmp_path):
+    # a survey from a tie-in at 2,000 ft MD rising 500 ft is still underground
+    path = tmp_path / "tie.csv"
+    path.write_text("MD [ft],Inc [deg],Azi [deg]\n2000,90,0\n2400,110,0\n3900,110,0\n")
+    assert read_survey(path).md[0] > 0

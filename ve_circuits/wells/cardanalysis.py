@@ -373,7 +373,9 @@ def analyze_card(dh: object, well: object, *, rods: object,
     (1.0, 715)
     """
     if tvd is not None and not (math.isfinite(tvd) and tvd > 0):
-        raise AnalysisError(f"the pump's true vertical depth must be positive, got {tvd!r}")
+        raise AnalysisError(f"the pump's true vertical depth must be positive, got "
+                            f"{tvd / FT:,.1f} ft" if math.isfinite(tvd) else
+                            f"the pump's true vertical depth must be finite, got {tvd!r}")
     w, notes = _well_figures(well, rods, tvd)
     if tvd is not None and tvd > w["depth"] * (1 + 1e-9):
         raise AnalysisError(f"the pump's true vertical depth {tvd / FT:,.1f} ft is below its "

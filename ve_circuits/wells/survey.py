@@ -441,8 +441,9 @@ def read_survey(path: str | Path) -> Survey:
     InputFileError
         At its line: a header without units, a row without numbers under MD, Inc, Azi,
         a measured depth that does not increase or lies beyond :data:`MAX_MD`, an
-        inclination outside 0..180 deg, a bend sharper than :data:`MAX_DLS`, a TVD
-        column that the stations contradict; a file that is not text.
+        inclination outside 0..180 deg, a bend sharper than :data:`MAX_DLS`, a hole
+        that rises above the surface, a TVD column that the stations contradict; a file
+        that is not text.
     """
     name = str(path)
     try:
@@ -465,5 +466,22 @@ def read_survey(path: str | Path) -> Survey:
             f"{math.degrees(MAX_DLS) * 100 * FT:.0f} deg/100 ft, not a drilled hole "
             "(a duplicated depth, or a value in the wrong column?)", source=name,
             line=lines[k + 1][0], text=lines[k + 1][1], expected="a station the hole can reach")
+    _check_rise(survey, lines)
     _check_tvd(survey, tvd, lines)
     return survey
+
+
+def _check_rise(survey: Survey, lines: list[tuple[int, str]]) -> None:
+    """Refuse a hole that climbs out of the ground: a station higher than the first by
+    more than the first's MD (the most a tie-in station can lie below the surface)."""
+    up = survey.positions[2]
+    above = (up[0] - up) - survey.md[0]
+    bad = np.flatnonzero(above > 1e-9 * max(float(survey.md[-1]), 1.0))
+    if bad.size:
+        k = int(bad[0])
+        raise InputFileError(
+            f"the hole rises {above[k] / FT:,.1f} ft above the surface at MD "
+            f"{survey.md[k] / FT:,.1f} ft (by minimum curvature of its MD, Inc and Azi): no "
+            "hole climbs out of the ground (an inclination over 90 deg held too long, or "
+            "a value in the wrong column?)", source=survey.source, line=lines[k][0],
+            text=lines[k][1], expected="stations below the surface")
