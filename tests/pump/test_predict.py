@@ -8,14 +8,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from ve_circuits.errors import AnalysisError
 from ve_circuits.pump.predict import (
     RodLadder,
     bar_rods,
+    check_pump_size,
     example_well,
     fastest_rod_period,
     hand_estimate,
     polished_rod_position,
     predict_card,
+    resized_well,
     rod_ladder,
     well_hand_estimate,
 )
@@ -336,6 +339,12 @@ def test_crank_motion_is_a_slider_crank():
     (dict(clearance=1.75 * IN), "clearance >= radius"),
     (dict(gas_fraction=1.0), "gas_fraction"),
     (dict(motion="sine"), "motion"),
+    # unit slips: a plunger in metres read as inches, a stroke of 1e300 or 1e-300
+    (dict(plunger_diameter=30 * IN), r"plunger diameter 30 in \(762 mm\) is not a pump's"),
+    (dict(plunger_diameter=1e300), "plunger diameter 3.937e\\+301 in"),
+    (dict(stroke=1e-300), "stroke 3.937e-299 in"),
+    (dict(stroke=1500 * IN), r"stroke 1,500 in \(3.81e\+04 mm\) is not a pump's: expected 1 to "
+                             "1,200 in"),
 ])
 def test_bad_wells_are_refused(change, words):
     with pytest.raises(ValueError, match=words):
@@ -376,7 +385,7 @@ def test_cli_predict_says_when_a_hand_estimate_does_not_exist(capsys):
 
 
 @pytest.mark.parametrize(("args", "words"), [
-    (["--plunger", "0in"], "plunger_diameter must be > 0"),
+    (["--plunger", "0in"], "plunger diameter 0 in (0 mm) is not a pump's"),
     (["--clearance", "2in"], "clearance >= radius"),
     (["--gas", "1.5"], "gas_fraction"),
     (["--depth", "4000"], "unit"),
@@ -596,3 +605,19 @@ def test_cli_predict_takes_a_fiberglass_combination_string(cli):
     assert run.returncode == 0, run.stderr
     assert "1 in fiberglass, 3500 ft; 1.5 in steel, 500 ft" in run.stdout
     assert "verdict: plausible" in run.stdout and "Traceback" not in run.stderr
+
+
+@pytest.mark.parametrize("change", [dict(plunger_diameter=1e300), dict(plunger_diameter=1e-300),
+                                    dict(stroke=1e300), dict(stroke=0.5 * IN)])
+def test_resizing_refuses_a_unit_slip_before_sizing_the_chamber_from_it(change):
+    # the chamber is 1.2 x the swept volume: a 1e300 m plunger overflowed it before
+    with pytest.raises(AnalysisError, match="is not a pump's"):
+        resized_well(example_well(), **change)
+
+
+def test_the_bounds_hold_the_field_sizes():
+    # API pumps 1-1/16 to 3-3/4 in, tubing pumps to 4-3/4 in; beam strokes 16-240 in,
+    # long-stroke units to 360 in and more: every one is a pump
+    for d in (1.0625, 1.25, 2.75, 3.75, 4.75):
+        for stroke in (16, 54, 100, 168, 240, 306, 360):
+            check_pump_size(plunger_diameter=d * IN, stroke=stroke * IN)

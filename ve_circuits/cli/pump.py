@@ -131,9 +131,8 @@ def _well_from(args: argparse.Namespace):
 
         if args.motion is not None:
             raise UsageError("--unit gives the motion: drop --motion")
-        _, linkage = predict_unit(args.unit, args.stroke,
-                                  changes.get("plunger_diameter", well.plunger_diameter))
-        changes.update(linkage)  # the linkage's stroke and its chamber
+        _, linkage = predict_unit(args.unit, args.stroke)
+        changes.update(linkage)  # the linkage's stroke (resized_well sizes the chamber)
     return resized_well(well, **changes)  # a new stroke or plunger resizes the chamber
 
 

@@ -13,7 +13,9 @@ from ve_circuits.cli.common import (
     add_card_options,
     distinct_outputs,
     output_target,
+    positive_number,
     save_figure,
+    whole_number,
     write_output,
 )
 
@@ -99,9 +101,9 @@ def _register_design(sub: argparse._SubParsersAction) -> None:
                    help="lumped segments per taper (default 4)")
     p.add_argument("--steps", type=int, default=300, metavar="N",
                    help="time steps per stroke (default 300)")
-    p.add_argument("--max-settings", type=int, default=MAX_SETTINGS, metavar="N",
+    p.add_argument("--max-settings", type=whole_number, default=MAX_SETTINGS, metavar="N",
                    help=f"refuse sweeps of more settings (default {MAX_SETTINGS})")
-    p.add_argument("--time-budget", type=float, default=TIME_BUDGET, metavar="S",
+    p.add_argument("--time-budget", type=positive_number, default=TIME_BUDGET, metavar="S",
                    help=f"refuse sweeps estimated longer (default {TIME_BUDGET:g} s)")
     p.add_argument("--csv", metavar="OUT.csv", help="one row per setting")
     p.add_argument("--plot", metavar="OUT.png", help="production over SPM, feasible filled")
@@ -153,11 +155,12 @@ def parse_grid(text: str, option: str, *, dimension: str | None = None,
     return values
 
 
-def predict_unit(path: str, stroke: float | None, plunger: float) -> tuple[object, dict]:
+def predict_unit(path: str, stroke: float | None) -> tuple[object, dict]:
     """``predict --unit WELL.toml``: the unit (its crank set for ``stroke`` if given) and
-    the :class:`~ve_circuits.pump.predict.PumpWell` changes that drive the rods by it."""
-    import math
-
+    the :class:`~ve_circuits.pump.predict.PumpWell` changes that drive the rods by it (its
+    stroke: :func:`~ve_circuits.pump.predict.resized_well` sizes the chamber from it)."""
+    from ve_circuits.errors import AnalysisError
+    from ve_circuits.pump.predict import check_pump_size
     from ve_circuits.unit import LinkageMotion, unit_from_table, unit_stroke
     from ve_circuits.unit.design import unit_for_stroke
     from ve_circuits.wells.wellfile import read_well
@@ -167,10 +170,12 @@ def predict_unit(path: str, stroke: float | None, plunger: float) -> tuple[objec
         raise UsageError(f"--unit {path}: the well file has no [unit] table")
     unit = unit_from_table(well.unit, source=path)
     if stroke is not None:
+        try:
+            check_pump_size(stroke=stroke)
+        except AnalysisError as err:
+            raise UsageError(f"--stroke: {err}") from None
         unit = unit_for_stroke(unit, stroke)
-    length = unit_stroke(unit).stroke
-    return unit, {"motion": LinkageMotion(unit), "stroke": length,
-                  "chamber_volume": 1.2 * math.pi * plunger**2 / 4 * length}
+    return unit, {"motion": LinkageMotion(unit), "stroke": unit_stroke(unit).stroke}
 
 
 def predict_unit_text(card, unit) -> tuple[str, bool]:
@@ -269,6 +274,8 @@ def cmd_torque(args: argparse.Namespace) -> int:
 
 
 def _design_inputs(args: argparse.Namespace):
+    from ve_circuits.errors import AnalysisError
+    from ve_circuits.pump.predict import check_pump_size
     from ve_circuits.unit import unit_from_table
     from ve_circuits.unit.design import design_grid, design_problem
     from ve_circuits.units import parse_quantity
@@ -279,6 +286,13 @@ def _design_inputs(args: argparse.Namespace):
         raise UsageError("--spm: pumping speeds from 0.5 to 40 SPM")
     strokes = parse_grid(args.stroke, "--stroke", dimension="length")
     plungers = parse_grid(args.plunger, "--plunger", dimension="length")
+    try:  # a unit slip in the grid is bad input, refused before anything runs
+        for stroke in strokes:
+            check_pump_size(stroke=stroke)
+        for plunger in plungers:
+            check_pump_size(plunger_diameter=plunger)
+    except AnalysisError as err:
+        raise UsageError(f"--stroke/--plunger: {err}") from None
     count = len(spm) * len(strokes) * len(plungers)
     if count > args.max_settings:
         raise UsageError(f"{count} settings ({len(spm)} SPM x {len(strokes)} strokes x "

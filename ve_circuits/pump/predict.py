@@ -68,6 +68,8 @@ ATMOSPHERE = STANDARD_ATMOSPHERE
 
 __all__ = [
     "HP",
+    "PLUNGER_RANGE",
+    "STROKE_RANGE",
     "CardEnergy",
     "G",
     "PredictedCard",
@@ -78,6 +80,7 @@ __all__ = [
     "card_energy",
     "check_predicted",
     "check_prediction_size",
+    "check_pump_size",
     "example_well",
     "fastest_rod_period",
     "hand_estimate",
@@ -390,6 +393,38 @@ def example_well(**changes: object) -> PumpWell:
     return replace(well, **changes)
 
 
+#: Plunger diameters a pump has [m]: API pumps 1-1/16 to 3-3/4 in, tubing pumps to 4-3/4 in,
+#: casing and large-bore pumps a little more; outside it a value is a unit slip.
+PLUNGER_RANGE = (0.5 * IN, 8.0 * IN)
+#: Polished-rod strokes a surface unit gives [m]: beam units 16-240 in, long-stroke and
+#: tower units to ~360 in and a few beyond; outside it a value is a unit slip.
+STROKE_RANGE = (1.0 * IN, 1200.0 * IN)
+
+
+def check_pump_size(*, plunger_diameter: float | None = None, stroke: float | None = None
+                    ) -> None:
+    """Refuse a plunger diameter or a stroke [m] (each when given) outside :data:`PLUNGER_RANGE` and
+    :data:`STROKE_RANGE` (a unit slip: a plunger in metres given as inches, a stroke of
+    1e300), naming the value in inches and millimetres.
+
+    >>> check_pump_size(plunger_diameter=1.75 * IN, stroke=100 * IN)
+    >>> check_pump_size(plunger_diameter=1.75)  # 1.75 m
+    Traceback (most recent call last):
+    ...
+    ve_circuits.errors.AnalysisError: plunger diameter 68.9 in (1,750 mm) is not a pump's: ...
+    """
+    for what, value, (low, high), example in (
+            ("plunger diameter", plunger_diameter, PLUNGER_RANGE,
+             "API pumps 1.06-3.75 in, tubing pumps to 4.75 in"),
+            ("stroke", stroke, STROKE_RANGE,
+             "beam units 16-240 in, long-stroke units to ~360 in")):
+        if value is not None and not low <= value <= high:
+            shown = (f"{value / IN:,.4g} in ({value * 1000:,.4g} mm)" if math.isfinite(value)
+                     else repr(value))
+            raise AnalysisError(f"{what} {shown} is not a pump's: expected {low / IN:g} to "
+                                f"{high / IN:,g} in ({example}); a unit slip?")
+
+
 def _check_well(well: PumpWell) -> None:
     positive = ("plunger_diameter", "plunger_length", "viscosity", "fluid_density",
                 "chamber_volume", "bulk_modulus", "inflow_resistance", "valve_resistance",
@@ -398,6 +433,7 @@ def _check_well(well: PumpWell) -> None:
     for name in positive:
         if not getattr(well, name) > 0:
             raise AnalysisError(f"{name} must be > 0, got {getattr(well, name)!r}")
+    check_pump_size(plunger_diameter=well.plunger_diameter, stroke=well.stroke)
     if not 1e-3 <= well.spm <= 1000:  # a unit slip (strokes per hour, Hz, 1e-300 ...)
         raise AnalysisError(f"spm {well.spm:g} is not a pumping speed (1e-3 to 1000 strokes "
                             "per minute)")
@@ -824,5 +860,6 @@ def resized_well(well: PumpWell, **changes: object) -> PumpWell:
     if ("stroke" in changes or "plunger_diameter" in changes) and "chamber_volume" not in changes:
         d = float(changes.get("plunger_diameter", well.plunger_diameter))  # type: ignore[arg-type]
         stroke = float(changes.get("stroke", well.stroke))  # type: ignore[arg-type]
+        check_pump_size(plunger_diameter=d, stroke=stroke)  # before sizing from them
         changes["chamber_volume"] = 1.2 * math.pi * d**2 / 4 * stroke
     return replace(well, **changes)

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.kernels import eigen_form, foh_step, modal_factors, phi12, step_classes
 from ve_circuits.timedomain.lti import discretize_foh
 
@@ -473,5 +474,5 @@ def periodic_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *,
         x, on = r.x[-1], tuple(bool(b) for b in r.on[-1])
         if change < tol:
             return r, period
-    raise ValueError(f"no periodic steady state after {max_periods} periods (last change "
+    raise AnalysisError(f"no periodic steady state after {max_periods} periods (last change "
                      f"{change:.3g} of the state's range)")

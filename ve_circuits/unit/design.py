@@ -162,6 +162,15 @@ def design_problem(well, unit: PumpingUnit, *, intake_pressure: float | None = N
                          run_time=run_time, segments=segments, steps=steps), tuple(notes)
 
 
+#: The shortest crank radius a setting's stroke is searched down to, as a fraction of the
+#: unit's (a shorter stroke is not a setting of this unit: refused, said).
+SHORTEST_CRANK = 0.2
+
+
+def _shortest_stroke(unit: PumpingUnit) -> float:
+    return unit_stroke(replace(unit, R=SHORTEST_CRANK * unit.R, stroke=None)).stroke
+
+
 def unit_for_stroke(unit: PumpingUnit, stroke: float) -> PumpingUnit:
     """The unit with the crank radius whose exact stroke is ``stroke`` (Brent on ``R``)."""
     from scipy.optimize import brentq
@@ -169,7 +178,11 @@ def unit_for_stroke(unit: PumpingUnit, stroke: float) -> PumpingUnit:
     def miss(radius: float) -> float:
         return unit_stroke(replace(unit, R=radius, stroke=None)).stroke - stroke
 
-    low, high = 0.2 * unit.R, unit.R
+    low, high = SHORTEST_CRANK * unit.R, unit.R
+    if miss(low) > 0:
+        raise UnitError(f"no crank radius gives a {stroke / IN:.4g} in stroke: the shortest "
+                        f"searched is {(miss(low) + stroke) / IN:.4g} in (crank radius "
+                        f"{SHORTEST_CRANK:g} x the unit's)", source=unit.source)
     while miss(high) < 0:
         high *= 1.15
         if high > unit.K:
@@ -233,6 +246,10 @@ def evaluate_setting(problem: DesignProblem, setting: DesignSetting) -> DesignRe
     if setting.stroke > problem.max_stroke * (1 + 1e-9):
         return _refused(setting, f"stroke beyond the unit's longest "
                                  f"({problem.max_stroke / IN:.0f} in)")
+    shortest = _shortest_stroke(problem.unit)
+    if setting.stroke < shortest:
+        return _refused(setting, f"stroke below the unit's shortest ({shortest / IN:.0f} in at "
+                                 f"{SHORTEST_CRANK:g} x its crank radius)")
     unit = unit_for_stroke(problem.unit, setting.stroke)
     card = predict_card(_well(problem, setting, unit), steps=problem.steps)
     inflow = float(np.trapezoid(card.response.y[:, 4], card.t))
