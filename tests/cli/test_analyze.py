@@ -178,8 +178,13 @@ def test_bad_well_files(tmp_path):
     grade.write_text(WELL.read_text().replace('grade = "D"', 'grade = "Z"')
                      .replace("../rods/", str(DATA / "rods") + "/"))
     assert_refused(run(CARD, "--well", grade), "grade")
-    assert_refused(run(CARD, "--well", WELL, "--grade", "Q"), "grade")
-    assert_refused(run(CARD, "--well", WELL, "--service-factor", "nan"))
+    # the options are refused as options (predict's words), before the card is read
+    assert_refused(run(CARD, "--well", WELL, "--grade", "Q"),
+                   "argument --grade: unknown rod grade 'Q'")
+    assert_refused(run(CARD, "--well", WELL, "--service-factor", "nan"),
+                   "argument --service-factor: expected a positive number")
+    assert_refused(run(CARD, "--well", WELL, "--service-factor", "1.6"),
+                   "argument --service-factor: the Goodman service factor must be in (0, 1.5]")
     folder = run(CARD, "--well", tmp_path)
     assert folder.returncode == 2 and "Traceback" not in folder.stderr
 

@@ -25,6 +25,7 @@ from ve_circuits.cli.common import (
     distinct_outputs,
     output_target,
     positive_number,
+    rod_check,
     save_figure,
     survey_from,
     whole_number,
@@ -219,10 +220,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "criterion on its measured production)")
     p.add_argument("--harmonics", type=whole_number, default=30, metavar="K",
                    help="harmonics of the downhole card (default 30)")
-    p.add_argument("--grade", metavar="GRADE",
+    p.add_argument("--grade", type=rod_check("check_grade"), metavar="GRADE",
                    help="rod grade for every taper: C, K, D, KD, HS (default: the well file's "
                    "[rods] grade, else D, said)")
-    p.add_argument("--service-factor", type=positive_number, metavar="SF",
+    p.add_argument("--service-factor", type=rod_check("check_service_factor", positive_number),
+                   metavar="SF",
                    help="Goodman service factor (default 1.0, non-corrosive, said)")
     add_survey_options(p)
     add_folder_options(p)

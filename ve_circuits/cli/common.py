@@ -9,7 +9,7 @@ import argparse
 import contextvars
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -39,6 +39,7 @@ __all__ = [
     "parse_pairs",
     "parse_param_options",
     "positive_number",
+    "rod_check",
     "save_figure",
     "survey_from",
     "whole_number",
@@ -251,6 +252,26 @@ def positive_number(text: str) -> float:
     if not (value > 0 and math.isfinite(value)):
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return value
+
+
+def rod_check(name: str, first: Callable[[str], object] = str):
+    """argparse type: ``first`` of the text, then :mod:`ve_circuits.wells.rodloading`'s
+    check ``name`` (``check_grade``, ``check_service_factor``): its refusal a usage error,
+    said before anything is read or simulated.
+
+    >>> rod_check("check_grade")("kd")
+    'KD'
+    """
+    def parse(text: str):
+        from ve_circuits.errors import AnalysisError
+        from ve_circuits.wells import rodloading
+
+        try:
+            return getattr(rodloading, name)(first(text))
+        except AnalysisError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+    parse.__name__ = name.removeprefix("check_").replace("_", " ")
+    return parse
 
 
 def friction_coefficient(text: str) -> float:

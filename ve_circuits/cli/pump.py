@@ -16,6 +16,7 @@ from ve_circuits.cli.common import (
     add_survey_options,
     add_time_limit,
     positive_number,
+    rod_check,
     survey_from,
 )
 
@@ -350,20 +351,6 @@ def _graded(well, grade: str | None):
     return replace(well, rods=replace(well.rods, string=replace(string, sections=sections)))
 
 
-def _checked(name: str, first=str):
-    """argparse type: ``first`` of the text, then :mod:`ve_circuits.wells.rodloading`'s
-    check ``name`` (its refusal a usage error, said before anything is simulated)."""
-    def parse(text: str):
-        from ve_circuits.errors import AnalysisError
-        from ve_circuits.wells import rodloading
-
-        try:
-            return getattr(rodloading, name)(first(text))
-        except AnalysisError as err:
-            raise argparse.ArgumentTypeError(str(err)) from None
-    return parse
-
-
 def _print_rod_loading(card, inclination, args: argparse.Namespace):
     """The rod loading at each taper's top (modified Goodman; a fiberglass taper's bottom),
     its assumptions and negative verdicts; returns it."""
@@ -466,10 +453,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--tv-leak", type=positive_number, metavar="PA_S_PER_M3",
                    help="travelling-valve resistance when shut (leaking valve)")
     p.add_argument("--steps", type=int, default=2000, help="grid steps per stroke (2000)")
-    p.add_argument("--grade", type=_checked("check_grade"), metavar="GRADE",
+    p.add_argument("--grade", type=rod_check("check_grade"), metavar="GRADE",
                    help="rod grade for the modified Goodman loading of every steel taper: C, "
                    "K, D, KD, HS (default: the rods file's, else D, said)")
-    p.add_argument("--service-factor", type=_checked("check_service_factor", positive_number),
+    p.add_argument("--service-factor", type=rod_check("check_service_factor", positive_number),
                    metavar="SF", help="Goodman service factor, (0, 1.5] (default 1.0, "
                    "non-corrosive, said)")
     add_survey_options(p)
