@@ -393,9 +393,11 @@ def example_well(**changes: object) -> PumpWell:
     return replace(well, **changes)
 
 
-#: Plunger diameters a pump has [m]: API pumps 1-1/16 to 3-3/4 in, tubing pumps to 4-3/4 in,
-#: casing and large-bore pumps a little more; outside it a value is a unit slip.
-PLUNGER_RANGE = (0.5 * IN, 8.0 * IN)
+#: Plunger diameters a model may have [m]: API pumps 1-1/16 to 3-3/4 in, tubing pumps to
+#: 4-3/4 in, casing and large-bore pumps a little more; down to 0.1 in for a model's
+#: negligible plunger (a parted string's, benchmarks/card_classes.py); outside it a value
+#: is a unit slip.
+PLUNGER_RANGE = (0.1 * IN, 8.0 * IN)
 #: Polished-rod strokes a surface unit gives [m]: beam units 16-240 in, long-stroke and
 #: tower units to ~360 in and a few beyond; outside it a value is a unit slip.
 STROKE_RANGE = (1.0 * IN, 1200.0 * IN)
@@ -403,9 +405,9 @@ STROKE_RANGE = (1.0 * IN, 1200.0 * IN)
 
 def check_pump_size(*, plunger_diameter: float | None = None, stroke: float | None = None
                     ) -> None:
-    """Refuse a plunger diameter or a stroke [m] (each when given) outside :data:`PLUNGER_RANGE` and
-    :data:`STROKE_RANGE` (a unit slip: a plunger in metres given as inches, a stroke of
-    1e300), naming the value in inches and millimetres.
+    """Refuse a plunger diameter or a stroke [m] (each when given) outside
+    :data:`PLUNGER_RANGE` and :data:`STROKE_RANGE` (a unit slip: a plunger in metres given
+    as inches, a stroke of 1e300), naming the value in inches and millimetres.
 
     >>> check_pump_size(plunger_diameter=1.75 * IN, stroke=100 * IN)
     >>> check_pump_size(plunger_diameter=1.75)  # 1.75 m
@@ -415,7 +417,8 @@ def check_pump_size(*, plunger_diameter: float | None = None, stroke: float | No
     """
     for what, value, (low, high), example in (
             ("plunger diameter", plunger_diameter, PLUNGER_RANGE,
-             "API pumps 1.06-3.75 in, tubing pumps to 4.75 in"),
+             "API pumps 1.06-3.75 in, tubing pumps to 4.75 in; below 1 in only a "
+             "model's negligible plunger"),
             ("stroke", stroke, STROKE_RANGE,
              "beam units 16-240 in, long-stroke units to ~360 in")):
         if value is not None and not low <= value <= high:
