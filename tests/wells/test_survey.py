@@ -83,6 +83,16 @@ def test_read_survey_in_field_units(tmp_path):
     "MD [ft];Inc [deg];Azi [deg]\n0;0;0\n1000;0;0\n2000,5;10,25;45\n",  # decimal commas
     "MD [ft]\tInc [deg]\tAzi [deg]\r\n0\t0\t0\r\n1000\t0\t0\r\n2000.5\t10.25\t45\r\n",
     "\ufeffMD [ft],Inc [deg],Azi [deg]\n0,0,0\n1000,0,0\n2000.5,10.25,45\n",  # a BOM
+    # a text report's aligned columns: names with spaces, two spaces or more between them
+    "Measured Depth (ft)   Inclination (deg)   Azimuth (deg)   TVD (ft)\n"
+    "      0.00                0.00               0.00           0.00\n"
+    "   1000.00                0.00               0.00        1000.00\n"
+    "   2000.50               10.25              45.00\n",
+    # one space, the units bracketed after each name
+    "MD (ft) Inc (deg) Azi (deg)\n0 0 0\n1000 0 0\n2000.5 10.25 45\n",
+    # names, then their units on a line of their own (and a DLS column), as listings print
+    "  MD      Inc     Azi     DLS\n (ft)    (°)     (°)  (°/100ft)\n  0   0   0   0\n"
+    "  1000   0   0   0\n  2000.5   10.25   45   1.02\n",
 ])
 def test_read_survey_as_other_programs_export_it(tmp_path, text):
     path = tmp_path / "survey.csv"
@@ -271,3 +281,22 @@ def test_a_tie_in_station_may_lie_below_the_surface_by_its_md(tmp_path):
     path = tmp_path / "tie.csv"
     path.write_text("MD [ft],Inc [deg],Azi [deg]\n2000,90,0\n2400,110,0\n3900,110,0\n")
     assert read_survey(path).md[0] > 0
+
+
+def test_aligned_columns_read_each_value_under_its_name(tmp_path):
+    # a blank Inc cell in a space-aligned report would move the azimuth under Inc if the
+    # values were taken in order: each stands under its name, so the station is refused
+    # for its missing inclination, at its line
+    path = tmp_path / "report.txt"
+    path.write_text("MD (ft)   Inc (deg)   Azi (deg)\n0         0           0\n"
+                    "1000      0           0\n2000                  45\n")
+    with pytest.raises(InputFileError) as err:
+        read_survey(path)
+    assert f"{path}:4:" in str(err.value) and "finite numbers under MD, Inc, Azi" in str(
+        err.value)
+    # a value under no name, or two under one, is refused, not guessed
+    path.write_text("MD (ft)   Inc (deg)   Azi (deg)\n0   0   0\n1000   0   0\n"
+                    "2000                                45\n")
+    with pytest.raises(InputFileError, match="stands under no column's name") as err:
+        read_survey(path)
+    assert f"{path}:4:" in str(err.value)

@@ -236,7 +236,8 @@ _SHOWN = {"md": "MD", "inc": "Inc", "azi": "Azi", "tvd": "TVD"}
 _EXPECTED = ("a header naming MD, Inc and Azi with units, e.g. 'MD [ft], Inc [deg], Azi "
              "[deg]' ('MD (ft)', 'MD_ft', 'Measured Depth (m)', 'Inc (°)' too, or the "
              "units on a line of their own under the names; units ft or m, deg or rad; "
-             "other columns such as TVD, N/S, E/W, DLS may follow)")
+             "other columns such as TVD, N/S, E/W, DLS may follow; columns separated by "
+             "commas, semicolons, tabs or spaces)")
 
 
 def _name_unit(cell: str) -> tuple[str, str | None]:
@@ -308,13 +309,40 @@ MAX_MD = 15_000.0
 MAX_DLS = math.radians(100.0) / (100 * FT)
 
 
-def _delimiter(header: str) -> str:
+def _delimiter(header: str) -> str | None:
     """The column separator of a field export: comma, semicolon (decimal commas then
-    read as points) or tab."""
+    read as points), tab, or None: runs of spaces (a text report's aligned columns)."""
     for sep in (",", ";", "\t"):
         if sep in header:
             return sep
-    return ","
+    return None
+
+
+def _cells(body: str, sep: str | None, *, header: bool = False) -> list[str]:
+    """The cells of a line.  Aligned columns (``sep`` None): a header splits at runs of
+    two or more spaces when that gives three cells or more, else at every space with a
+    bracketed unit joined to the name before it (``MD (ft) Inc (deg)``); a data line at
+    every run of spaces.
+
+    >>> _cells("Measured Depth (ft)   Inc (deg)   Azi (deg)", None, header=True)
+    ['Measured Depth (ft)', 'Inc (deg)', 'Azi (deg)']
+    >>> _cells("MD (ft) Inc (deg) Azi (deg) TVD", None, header=True)
+    ['MD (ft)', 'Inc (deg)', 'Azi (deg)', 'TVD']
+    """
+    if sep is not None:
+        return body.split(sep)
+    if not header:
+        return body.split()
+    wide = re.split(r"\s{2,}", body.strip())
+    if len(wide) >= 3:
+        return wide
+    cells: list[str] = []
+    for word in body.split():
+        if cells and re.fullmatch(r"[\[(][^\])]*[\])]", word):
+            cells[-1] += " " + word
+        else:
+            cells.append(word)
+    return cells
 
 
 def _station(cells: list[str], sep: str, header: tuple[dict[str, int], dict[str, float]],
@@ -372,7 +400,7 @@ TVD_SLACK = (1.0 * FT, 2e-3)
 
 def _stations(text: str, name: str) -> tuple[list[tuple], list[tuple[int, str]]]:
     """The station rows ``(md, inc, azi, tvd)`` [SI] of a survey text, with their lines."""
-    header, sep, pending, rows, lines = None, ",", None, [], []
+    header, sep, pending, rows, lines, spans = None, ",", None, [], [], []
     for line_no, line in enumerate(text.splitlines(), start=1):
         body = line.strip()
         if not body or body.startswith("#"):
@@ -380,7 +408,8 @@ def _stations(text: str, name: str) -> tuple[list[tuple], list[tuple[int, str]]]
         where = {"source": name, "line": line_no, "text": line}
         if header is None and pending is None:
             sep = _delimiter(body)
-            cells = body.split(sep)
+            cells = _cells(body, sep, header=True)
+            spans = _spans(line, cells) if sep is None else []
             found, units = _columns(cells, where)
             if all(units[i] is None for k, i in found.items() if k != "tvd"):
                 pending = (found, cells, where)  # the units may be on the next line
@@ -390,20 +419,57 @@ def _stations(text: str, name: str) -> tuple[list[tuple], list[tuple[int, str]]]
         if pending is not None:
             found, cells, first = pending
             pending = None
-            if not _is_unit_row(body.split(sep), found):  # numbers: the header had no units
-                i = next(i for k, i in found.items() if k != "tvd")
+            if not _is_unit_row(_aligned(line, sep, spans, where), found):
+                i = next(i for k, i in found.items() if k != "tvd")  # numbers: no units
                 raise _unit_needed(cells[i], None, _LENGTH, first)
             units = [u.strip().lower().replace("\u00b0", "deg").strip("[]() ") or None
-                     for u in body.split(sep)]
+                     for u in _aligned(line, sep, spans, where)]
             header = (found, _factors(found, units + [None] * len(cells), cells, where))
             continue
-        row = _station(body.split(sep), sep, header, where)
+        row = _station(_aligned(line, sep, spans, where), sep, header, where)
         if rows and row[0] <= rows[-1][0]:
             raise InputFileError("measured depth does not increase",
                                  expected="an MD beyond the station before", **where)
         rows.append(row)
         lines.append((line_no, line))
     return rows, lines
+
+
+def _spans(line: str, cells: list[str]) -> list[tuple[int, int]]:
+    """Where each of a header's ``cells`` stands in its ``line`` (first to last)."""
+    spans, at = [], 0
+    for cell in cells:
+        start = line.index(cell.strip(), at)
+        at = start + len(cell.strip())
+        spans.append((start, at))
+    return spans
+
+
+def _aligned(line: str, sep: str | None, spans: list[tuple[int, int]],
+             where: dict) -> list[str]:
+    """A line's cells.  In aligned columns (``sep`` None) a line with as many values as
+    the header has names takes them in order; one with fewer (a blank cell: a tie-in
+    station without a TVD) puts each value under the header name it stands under, and
+    refuses a value under none or two under one: a value is never read under another
+    column's name."""
+    if sep is not None:
+        return line.strip().split(sep)
+    words = [(m.start(), m.end(), m.group()) for m in re.finditer(r"\S+", line)]
+    if len(words) == len(spans):
+        return [w[2] for w in words]
+    cells = [""] * len(spans)
+    for start, end, word in words:
+        overlap = [min(end, b) - max(start, a) for a, b in spans]
+        k = int(np.argmax(overlap))
+        if overlap[k] <= 0 or cells[k]:
+            raise InputFileError(
+                f"{len(words)} values on a line under a header of {len(spans)} columns "
+                f"(columns separated by spaces), and {word!r} stands under "
+                + ("no column's name" if overlap[k] <= 0 else "a name that has a value"),
+                expected="each value under its column's name, or commas or tabs between "
+                "the columns", **where)
+        cells[k] = word
+    return cells
 
 
 def _check_tvd(survey: Survey, tvd: np.ndarray, lines: list[tuple[int, str]]) -> None:
@@ -433,8 +499,9 @@ def read_survey(path: str | Path) -> Survey:
     with the units on the next line); other columns may follow and are skipped, but a
     TVD column with a unit is checked against the minimum curvature of the stations
     (:data:`TVD_SLACK`).  Columns are separated by commas, semicolons (a decimal comma
-    is then read as a point) or tabs; lines starting with ``#`` and blank lines are
-    skipped.
+    is then read as a point), tabs or spaces (a text report's aligned columns: every
+    line then has as many values as the header has names); lines starting with ``#``
+    and blank lines are skipped.
 
     Raises
     ------
