@@ -38,6 +38,7 @@ from contextlib import contextmanager
 from ve_circuits.errors import ResourceError
 
 __all__ = ["BUDGETS", "EVENT_BUDGET", "LONG_BUDGET", "MEMORY_BUDGET", "SYMBOLIC_BUDGET",
+           "TIME_LIMIT_RANGE",
            "check_count", "check_events", "check_memory", "check_time", "remaining_time",
            "time_budget"]
 
@@ -51,6 +52,10 @@ MEMORY_BUDGET = 2 * 2**30
 #: Seconds the command line gives a long numeric command (``simulate``, ``ss --steps``,
 #: ``draw``, ``predict``, ``fit``, ``fit-rods``) unless ``--time-limit S`` says otherwise.
 LONG_BUDGET = 60.0
+
+#: The range a time budget may take (seconds): below a millisecond the alarm can fire
+#: before the command has started, above a million seconds (11.6 days) it is no budget.
+TIME_LIMIT_RANGE = (1e-3, 1e6)
 
 #: Counts a command refuses *before* it spends the work they decide: name -> (limit, what
 #: it bounds, what to do instead).  docs/errors.md lists them; :func:`check_count` applies them.
@@ -200,9 +205,26 @@ class _Expired(BaseException):
 
 @contextmanager
 def time_budget(seconds: float | None, *, what: str, advice: str) -> Iterator[None]:
-    """Run the ``with`` body for at most ``seconds`` (``None``: no limit)."""
+    """Run the ``with`` body for at most ``seconds`` (``None``: no limit).
+
+    ``seconds`` outside :data:`TIME_LIMIT_RANGE` (or not finite) is refused before the
+    alarm is set; an alarm that fires at any moment, the setup included, ends as a
+    :class:`~ve_circuits.errors.ResourceError`, never as an escaping signal.
+
+    >>> try:
+    ...     with time_budget(1e300, what="x", advice="y"):
+    ...         pass
+    ... except ResourceError as err:
+    ...     print(str(err)[:55])
+    a time budget of 1e+300 s is outside 0.001 s to 1e+06 s
+    """
     usable = (seconds is not None and hasattr(signal, "setitimer")
               and threading.current_thread() is threading.main_thread())
+    if seconds is not None:
+        low, high = TIME_LIMIT_RANGE
+        if not (low <= seconds <= high):  # NaN fails too
+            raise ResourceError(f"a time budget of {seconds:g} s is outside {low:g} s to "
+                                f"{high:g} s (the range a budget may take)")
     if not usable:
         yield
         return
@@ -211,14 +233,20 @@ def time_budget(seconds: float | None, *, what: str, advice: str) -> Iterator[No
         raise _Expired
 
     previous = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, float(seconds))  # type: ignore[arg-type]
-    _DEADLINES.append(time.monotonic() + float(seconds))  # type: ignore[arg-type]
+    armed = False
     try:
+        _DEADLINES.append(time.monotonic() + float(seconds))  # type: ignore[arg-type]
+        armed = True
+        signal.setitimer(signal.ITIMER_REAL, float(seconds))  # type: ignore[arg-type]
         yield
     except _Expired:
         raise ResourceError(f"{what} did not finish within {seconds:g} s (the time budget): "
                             f"{advice}") from None
     finally:
-        _DEADLINES.pop()
-        signal.setitimer(signal.ITIMER_REAL, 0)
+        try:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+        except _Expired:  # fired as the body ended: the body finished, the alarm is moot
+            signal.setitimer(signal.ITIMER_REAL, 0)
+        if armed:
+            _DEADLINES.pop()
         signal.signal(signal.SIGALRM, previous)

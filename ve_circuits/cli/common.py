@@ -25,6 +25,7 @@ __all__ = [
     "EXIT_OK",
     "EXIT_USAGE",
     "INCLUDE_ROOT",
+    "TIME_LIMIT_TEXT",
     "UsageError",
     "add_include_root",
     "add_param_option",
@@ -39,9 +40,11 @@ __all__ = [
     "parse_pairs",
     "parse_param_options",
     "positive_number",
+    "random_seed",
     "rod_check",
     "save_figure",
     "survey_from",
+    "time_limit",
     "whole_number",
     "write_output",
 ]
@@ -127,9 +130,9 @@ def add_time_limit(parser: argparse.ArgumentParser, run: Any, *, what: str,
     """
     from ve_circuits.budget import LONG_BUDGET
 
-    parser.add_argument("--time-limit", type=positive_number, metavar="S", default=LONG_BUDGET,
-                        help=f"seconds allowed (default {LONG_BUDGET:g}); past it the command "
-                        "stops with exit 2")
+    parser.add_argument("--time-limit", type=time_limit, metavar="S", default=LONG_BUDGET,
+                        help=f"seconds allowed, {TIME_LIMIT_TEXT} (default {LONG_BUDGET:g}); "
+                        "past it the command stops with exit 2")
 
     parser.set_defaults(run=TimedCommand(run, what, advice))
 
@@ -254,6 +257,28 @@ def positive_number(text: str) -> float:
     return value
 
 
+#: The accepted range of ``--time-limit``, as the help and the refusal say it.
+TIME_LIMIT_TEXT = "0.001 to 1e6"
+
+
+def time_limit(text: str) -> float:
+    """argparse type: seconds of a ``--time-limit``, within :data:`budget.TIME_LIMIT_RANGE`.
+
+    >>> time_limit("2.5")
+    2.5
+    >>> time_limit("1e300")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: expected seconds from 0.001 to 1e6, got '1e300'
+    """
+    from ve_circuits.budget import TIME_LIMIT_RANGE
+
+    value = _number(text, f"seconds from {TIME_LIMIT_TEXT}")
+    low, high = TIME_LIMIT_RANGE
+    if not (low <= value <= high):
+        raise argparse.ArgumentTypeError(f"expected seconds from {TIME_LIMIT_TEXT}, got {text!r}")
+    return value
+
+
 def rod_check(name: str, first: Callable[[str], object] = str):
     """argparse type: ``first`` of the text, then :mod:`ve_circuits.wells.rodloading`'s
     check ``name`` (``check_grade``, ``check_service_factor``): its refusal a usage error,
@@ -323,6 +348,24 @@ def whole_number(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
+    return value
+
+
+def random_seed(text: str) -> int:
+    """argparse type: a random seed, a whole number >= 0 (numpy refuses negative ones).
+
+    >>> random_seed("7")
+    7
+    >>> random_seed("-1")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: expected a whole number >= 0, got '-1'
+    """
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
     return value
 
 

@@ -33,6 +33,7 @@ from ve_circuits.cli.common import (
     finite_number,
     output_target,
     parse_pairs,
+    random_seed,
     save_figure,
     whole_number,
     write_output,
@@ -69,17 +70,6 @@ def _bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
         out[name] = (_number(low, f"--bounds {name}"),
                      math.inf if high.strip() in ("inf", "") else _number(high, f"--bounds {name}"))
     return out
-
-
-def _seed(text: str) -> int:
-    """argparse type: a random seed, a whole number >= 0 (numpy refuses negative ones)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
-    return value
 
 
 def _options(args: argparse.Namespace) -> dict[str, object]:
@@ -352,7 +342,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--starts", type=whole_number, default=8, metavar="N",
                    help="number of starts (multi-start, hopeless starts dropped early; "
                    "default 8: one start stalls on real cards)")
-    p.add_argument("--seed", type=_seed, default=0, help="seed of the multi-start draws "
+    p.add_argument("--seed", type=random_seed, default=0, help="seed of the multi-start draws "
                    "(a whole number >= 0)")
     p.add_argument("--confidence", type=_probability, default=0.95, metavar="P",
                    help="confidence level of the intervals (default 0.95)")

@@ -24,6 +24,7 @@ from ve_circuits.cli.common import (
     load,
     output_target,
     positive_number,
+    random_seed,
     save_figure,
     write_output,
 )
@@ -473,7 +474,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--fit", metavar="P1,P2", help="parameters to fit (default all)")
     p.add_argument("--port", default="a,0", metavar="A,B", help="model port (default a,0)")
     add_param_option(p)
-    p.add_argument("--seed", type=int, default=0, help="random starts seed (default 0)")
+    p.add_argument("--seed", type=random_seed, default=0, help="random starts seed (default 0)")
     p.add_argument("--json", action="store_true")
     p.add_argument("-o", "--output", metavar="OUT", help="write the report here (default stdout)")
     p.add_argument("--plot", metavar="OUT.png", help="data and fitted model")

@@ -260,12 +260,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def _add_time_limit(parser: argparse.ArgumentParser) -> None:
     from ve_circuits.budget import SYMBOLIC_BUDGET
-    from ve_circuits.cli.common import positive_number
+    from ve_circuits.cli.common import TIME_LIMIT_TEXT, time_limit
 
-    parser.add_argument("--time-limit", type=positive_number, metavar="S",
+    parser.add_argument("--time-limit", type=time_limit, metavar="S",
                         default=SYMBOLIC_BUDGET,
-                        help=f"seconds allowed for symbolic algebra (default {SYMBOLIC_BUDGET:g}; "
-                        "not used with --numeric)")
+                        help=f"seconds allowed for symbolic algebra, {TIME_LIMIT_TEXT} (default "
+                        f"{SYMBOLIC_BUDGET:g}; not used with --numeric)")
 
 
 def _add_at(p) -> None:
