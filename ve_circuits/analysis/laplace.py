@@ -28,8 +28,8 @@ from ve_circuits.netlist.outputs import Output, parse_output
 from ve_circuits.netlist.parser import FRAME, Netlist
 from ve_circuits.netlist.topology import check_network
 
-__all__ = ["LadderForm", "NumericFactors", "TransferFunction", "ladder_form", "numeric_factors",
-           "numeric_factors_all", "transfer_function"]
+__all__ = ["LadderForm", "NumericFactors", "TransferFunction", "check_scales", "ladder_form",
+           "numeric_factors", "numeric_factors_all", "transfer_function"]
 
 
 @dataclass(frozen=True)
@@ -1062,6 +1062,51 @@ def _normalised(nss, j: int):
     D[:, j] = [np.ldexp(D[i, j], p - q - r[i]) for i in range(D.shape[0])]
     check_numerical_health(A, B[:, j])
     return dataclasses.replace(nss, A=A, B=B, C=C, D=D), (p, [q + ri - p for ri in r])
+
+
+#: States above which :func:`check_scales` checks the unbalanced entries (linear in
+#: them) instead of balancing a dense ``A``.
+DENSE_SCALE_CHECK = 2000
+
+
+def check_scales(netlist: Netlist) -> None:
+    """Refuse a numeric model whose matrices, balanced as :func:`numeric_factors` balances
+    them, still span more than floating point holds: one check for every numeric report
+    (tf, pzmap, bode, ss --numeric, material, compare, analog, spice, fit).
+
+    A model of more than :data:`DENSE_SCALE_CHECK` states is checked on its unbalanced
+    entries (stricter, linear in them).
+
+    Raises
+    ------
+    NumericalError
+        NaN or inf in the matrices, or a balanced spread beyond
+        :data:`~ve_circuits.analysis.health.MAX_SPREAD` (a 1e300 N/m spring beside a 1 kg
+        mass); a 1e300 kg mass on a 1e-300 N/m spring balances to unit sizes and passes.
+
+    Examples
+    --------
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> check_scales(parse_netlist("M1 a 1e300\\nK1 a 0 1e-300\\nF1 a 0 1"))
+    >>> try:
+    ...     check_scales(parse_netlist("M1 a 1\\nK1 a b 1e300\\nK2 b 0 4\\nD1 b 0 0.2\\nF1 a 0 1"))
+    ... except Exception as err:
+    ...     print(type(err).__name__, str(err)[:31])
+    NumericalError the model's matrix entries span
+    """
+    from ve_circuits.analysis.statespace import numeric_state_space
+
+    nss = numeric_state_space(netlist, outputs=[])
+    if nss.A.shape[0] > DENSE_SCALE_CHECK or nss.A.shape[0] == 0:
+        check_numerical_health(nss.A, nss.B)
+        return
+    if not nss.inputs:
+        A = nss.A.toarray() if hasattr(nss.A, "toarray") else np.asarray(nss.A, dtype=float)
+        e = _balance_exponents(A)
+        check_numerical_health(np.ldexp(A, e[None, :] - e[:, None]), np.zeros((A.shape[0], 0)))
+        return
+    for j in range(len(nss.inputs)):
+        _normalised(nss, j)
 
 
 def _rescaled(factors: list[NumericFactors], p: int, gains: list[int]) -> list[NumericFactors]:

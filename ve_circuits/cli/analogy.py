@@ -18,6 +18,7 @@ from ve_circuits.cli.common import (
     EXIT_OK,
     UsageError,
     add_param_option,
+    check_span,
     load,
     output_target,
     parse_param_options,
@@ -39,7 +40,9 @@ _ANALOGIES = ("force-voltage", "force-current")
 def _load(args: argparse.Namespace, *, numeric: bool = False):
     # A SPICE file carries no '.domain' card: --electrical reads it as electrical.
     domain = "electrical" if getattr(args, "electrical", False) else None
-    return load(args.file, args.param, numeric=numeric, domain=domain)
+    netlist = load(args.file, args.param, numeric=numeric, domain=domain)
+    check_span(netlist, args.param)
+    return netlist
 
 
 def _read_back(args: argparse.Namespace, *, analogy: str | None):

@@ -31,6 +31,7 @@ __all__ = [
     "add_param_option",
     "add_survey_options",
     "add_time_limit",
+    "check_span",
     "distinct_outputs",
     "finite_number",
     "friction_coefficient",
@@ -176,6 +177,30 @@ def load(path: str, params: Sequence[str] | None = None, *, numeric: bool = Fals
         return netlist.with_values(values) if values else netlist
     except KeyError as err:
         raise UsageError(str(err.args[0])) from None
+
+
+def check_span(netlist: Netlist, params: Sequence[str] | None = None, *,
+               option: str = "--param") -> None:
+    """Refuse, naming ``option``, a model whose numbers span more than floating point holds
+    (:func:`ve_circuits.analysis.laplace.check_scales`: the check pzmap and simulate make),
+    before a numeric report prints NaN, inf or 300-digit numbers.
+
+    A netlist with a parameter left without a number stays exact (symbolic) and is not
+    checked; nor is one the state space does not model (valves, smooth kinds): its own
+    command says what it refuses.
+    """
+    from ve_circuits.analysis.laplace import check_scales
+    from ve_circuits.errors import NumericalError
+
+    try:
+        numeric = netlist.numeric()
+        check_scales(numeric)
+    except NumericalError as err:
+        if not params:
+            raise
+        raise UsageError(f"{option} {' '.join(params)}: {err}") from None
+    except VeCircuitsError:
+        return
 
 
 def output_target(path: str | None, *, force: bool, plot: bool = False) -> Path | None:

@@ -15,6 +15,7 @@ import sys
 from ve_circuits.cli.common import (
     EXIT_OK,
     UsageError,
+    check_span,
     distinct_outputs,
     load,
     output_target,
@@ -100,6 +101,9 @@ def cmd_bode(args: argparse.Namespace) -> int:
     netlist = load(args.file)
     runs = _sweep(args)
     _checked(netlist, runs)
+    for _, values in runs:
+        check_span(netlist.with_values(values), args.param or [args.sweep],
+                   option="--param" if args.param else "--sweep")
     curves = [bode_data(netlist, args.source, args.to, values=v, label=label)
               for label, v in runs]
     rows = [(c.label, _g(w), _g(g), _g(p)) for c in curves

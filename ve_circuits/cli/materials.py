@@ -20,6 +20,7 @@ from ve_circuits.cli.common import (
     UsageError,
     add_param_option,
     add_time_limit,
+    check_span,
     distinct_outputs,
     load,
     output_target,
@@ -126,6 +127,7 @@ def cmd_material(args: argparse.Namespace) -> int:
 
     netlist = load(args.netlist, args.param, numeric=args.numeric)
     check_material_size(netlist, limit=args.max_elements)
+    check_span(netlist, args.param)
     mat = material_functions(netlist, args.port, geometry=_geometry(args))
     if args.plot and mat.symbols:  # refused before the report is written: how to give numbers
         names = ", ".join(sorted(map(str, mat.symbols)))

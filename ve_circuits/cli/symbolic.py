@@ -12,7 +12,14 @@ import math
 import sys
 from collections.abc import Sequence
 
-from ve_circuits.cli.common import EXIT_FAIL, EXIT_OK, UsageError, add_param_option, load
+from ve_circuits.cli.common import (
+    EXIT_FAIL,
+    EXIT_OK,
+    UsageError,
+    add_param_option,
+    check_span,
+    load,
+)
 
 __all__ = ["EXACT_NUMERIC_MAX_ORDER", "NESTED_ABOVE_TERMS", "cmd_compare", "cmd_ss", "cmd_tf",
            "register"]
@@ -57,6 +64,8 @@ def cmd_ss(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.statespace import state_space
 
     netlist = _at(args, load(args.file, args.param, numeric=args.numeric))
+    if args.numeric:
+        check_span(netlist, args.param)
     if args.steps:  # the derivation, ending in the matrices printed below (cli/teach.py)
         from ve_circuits.budget import time_budget
         from ve_circuits.cli.teach import print_steps
@@ -236,6 +245,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.handmodel import compare, read_hand_model
 
     netlist = load(args.netlist, args.param)
+    check_span(netlist, args.param)
     hand = read_hand_model(args.handfile)
     result = compare(netlist, hand)
     if args.json:
