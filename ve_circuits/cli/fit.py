@@ -14,6 +14,7 @@ long runs (``--progress`` to force it).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import functools
 import io
@@ -29,6 +30,7 @@ from ve_circuits.cli.common import (
     add_card_options,
     add_include_root,
     add_time_limit,
+    check_span,
     distinct_outputs,
     finite_number,
     output_target,
@@ -39,7 +41,7 @@ from ve_circuits.cli.common import (
     write_output,
 )
 from ve_circuits.cli.folders import Progress, add_folder_options, run_items
-from ve_circuits.errors import AnalysisError, VeCircuitsError
+from ve_circuits.errors import AnalysisError, NumericalError, VeCircuitsError
 
 __all__ = ["cmd_fit", "register"]
 
@@ -112,12 +114,14 @@ def _fit_one(card_path: str, opts: dict[str, object]):
     net = read_netlist(opts["netlist"], include_root=opts["include_root"])
     static = float(opts["static_value"]) * card.load_factor
     origin = float(opts["origin_value"]) * card.position_factor
+    _check_static(static, card, opts["static_value"])
     values = {k: _number(v, f"--param {k}") for k, v in opts["params"].items()}
     if values:
         try:
             net = net.with_values(values)
         except KeyError as err:
             raise AnalysisError(str(err.args[0])) from None
+        check_span(net, [f"{k}={v}" for k, v in opts["params"].items()])
     rods = None
     if opts.get("rods"):
         from ve_circuits.wells.rodstring import read_rods
@@ -135,10 +139,37 @@ def _fit_one(card_path: str, opts: dict[str, object]):
                            read_netlist(path, include_root=opts["include_root"]), free))
         return compare_models(card, models, n_starts=opts["starts"], **common), card
     start = {k: _number(v, f"--start {k}") for k, v in opts["start"].items()}
-    result = fit_card(net, card, free=opts["free"], output=opts["output"],
-                      source=opts["input"], start=start, bounds=opts["bounds"],
-                      n_starts=opts["starts"], **common)
+    if start:
+        with contextlib.suppress(KeyError):  # a name the netlist lacks: fit_card names it
+            check_span(net.with_values(start), [f"{k}={v}" for k, v in opts["start"].items()],
+                       option="--start")
+    from numpy.linalg import LinAlgError
+
+    try:
+        result = fit_card(net, card, free=opts["free"], output=opts["output"],
+                          source=opts["input"], start=start, bounds=opts["bounds"],
+                          n_starts=opts["starts"], **common)
+    except (ArithmeticError, LinAlgError) as err:  # floating point gave out mid-fit
+        raise NumericalError(f"the fit failed numerically ({type(err).__name__}: {err}): "
+                             "restate the parameters, starts or --bounds in units that keep "
+                             "the model's numbers closer together") from None
     return result, card
+
+
+#: The largest ``--static-load`` accepted, in multiples of the card's largest |load|.
+STATIC_LOAD_RANGE = 1e3
+
+
+def _check_static(static: float, card, text: object) -> None:
+    """Refuse a fixed static load beyond :data:`STATIC_LOAD_RANGE` times the card's largest
+    load: no rod string carries it, and the fit's sums overflow on it."""
+    import numpy as np
+
+    top = float(np.max(np.abs(card.load)))
+    if abs(static) > STATIC_LOAD_RANGE * max(top, 1e-12):
+        raise AnalysisError(f"--static-load {text}: expected at most {STATIC_LOAD_RANGE:g} times "
+                            f"the card's largest load ({top / card.load_factor:.4g} in the "
+                            "card's load unit)")
 
 
 def _row(path: str, model: str, result, rank: str = "") -> dict[str, object]:
