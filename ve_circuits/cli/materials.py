@@ -24,6 +24,7 @@ from ve_circuits.cli.common import (
     distinct_outputs,
     load,
     output_target,
+    parse_param_options,
     positive_number,
     random_seed,
     save_figure,
@@ -205,7 +206,14 @@ def _model(args: argparse.Namespace):
         text = model_netlist(name)
     except ValueError as err:
         raise AnalysisError(f"--model {name}: {err}; or 'prony', or a netlist file") from None
-    return parse_netlist(text, source=f"ve:models.lib {name.upper()}")
+    network = parse_netlist(text, source=f"ve:models.lib {name.upper()}")
+    values = parse_param_options(args.param)  # as for a netlist file: checked, then fixed
+    if not values:
+        return network
+    try:
+        return network.with_values(values)
+    except KeyError as err:
+        raise UsageError(f"--param: {err.args[0]}") from None
 
 
 def cmd_fit_material(args: argparse.Namespace) -> int:
