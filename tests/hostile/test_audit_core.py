@@ -48,3 +48,54 @@ def test_a_negative_seed_is_a_usage_error(cli_batch, h):
                            ["fit", h.ROOT / K, "--card",
                             h.ROOT / "netlists/data/cards/kelvin_known.csv", "--seed=-1"]]):
         h.refused(done, "--seed", "expected a whole number >= 0")
+
+
+SPAN = "more than the 1e+100 floating point can simulate reliably"
+CARD = "netlists/data/cards/kelvin_known.csv"
+
+
+def test_a_parameter_span_is_refused_by_every_numeric_report(cli_batch, h):
+    # Kelvin: a 1e300 N/m spring beside a 1 kg mass and a 4 N/m spring: A holds k/m = 1e300
+    # and 1, a span no balancing of states removes (before: nan rows, 300-digit numbers)
+    net = h.ROOT / K
+    cases = []
+    for k in ("1e300", "1e-300"):
+        cases += [["bode", net, "--from", "F1", "--to", "x(mid)", f"--param=k={k}"],
+                  ["ss", net, "--numeric", f"--param=k={k}"],
+                  ["material", net, "--port", "top,0", "--numeric", f"--param=k={k}"],
+                  ["compare", net, h.ROOT / "netlists/paper/kelvin_hand.toml", f"--param=k={k}"],
+                  ["analog", net, "--analogy", "force-current", f"--param=k={k}"],
+                  ["spice", net, "--analogy", "force-current", "--t-end", "1", "--dt", "0.01",
+                   f"--param=k={k}"]]
+    for done in cli_batch(cases):
+        h.refused(done, "--param k=1e", SPAN)
+        assert done.out == "", done.out[-500:]  # nothing printed as a result
+
+
+def test_a_balanced_extreme_model_still_reports():
+    # a 1e300 kg mass on a 1e-300 N/m spring: balanced, A is [[0, 1], [-1, 0]] times
+    # 1e-300 (poles +-1e-300 j), floating point holds it: not refused
+    from ve_circuits.analysis.laplace import check_scales
+    from ve_circuits.netlist.parser import parse_netlist
+
+    check_scales(parse_netlist("M1 a 0 1e300\nK1 a 0 1e-300\nF1 a 0 1\n"))
+
+
+def test_fit_refuses_spans_and_absurd_static_loads(cli_batch, h):
+    base = ["fit", h.ROOT / K, "--card", h.ROOT / CARD, "--fit", "k0,c0", "--scale",
+            "--starts", "1"]
+    span, static = cli_batch([[*base, "--param=k=1e300"], [*base, "--static-load=1e300"]])
+    h.refused(span, "--param k=1e300", SPAN)
+    h.refused(static, "--static-load", "expected at most 1000 times the card's largest load")
+    for done in cli_batch([[*base, "--param=k=1e-300"], [*base, "--start=k0=1e-300"]]):
+        h.refused(done, "=1e-300", SPAN)
+        assert "--param" in done.err or "--start" in done.err
+
+
+def test_fit_material_refuses_bad_param_values(cli_batch, h):
+    base = ["fit-material", h.ROOT / DMA, "--model", "zener"]
+    bad_form, inf, unknown = cli_batch([[*base, "--param=nan"], [*base, "--param=E1=inf"],
+                                        [*base, "--param=zz=3"]])
+    h.refused(bad_form, "--param", "expected NAME=VALUE")
+    h.refused(inf, "E1", "values must be finite numbers")
+    h.refused(unknown, "--param", "no parameter 'zz'", "E0, E1, eta1")
