@@ -24,9 +24,9 @@ def test_time_limit_bounds_both_ends_for_several_commands(cli_batch, h):
 
 def test_time_budget_refuses_a_value_the_platform_cannot_hold():
     for seconds in (1e300, 1e-300, float("nan")):
-        with pytest.raises(ResourceError, match="outside 0.001 s to 1e"):
-            with budget.time_budget(seconds, what="x", advice="y"):
-                pass
+        with pytest.raises(ResourceError, match=r"outside 0\.001 s to 1e\+06 s"), \
+                budget.time_budget(seconds, what="x", advice="y"):
+            pass
     assert budget.remaining_time() is None  # nothing left armed
 
 
@@ -34,9 +34,9 @@ def test_an_alarm_firing_at_once_is_a_resource_error_never_an_escape():
     import time
 
     for _ in range(20):  # the shortest budget, spent by the body: always ResourceError
-        with pytest.raises(ResourceError, match="within 0.001 s"):
-            with budget.time_budget(1e-3, what="x", advice="y"):
-                time.sleep(0.05)
+        with pytest.raises(ResourceError, match=r"within 0\.001 s"), \
+                budget.time_budget(1e-3, what="x", advice="y"):
+            time.sleep(0.05)
     with budget.time_budget(1e-3, what="x", advice="y"):
         pass  # a body that ends first: no alarm after it
     time.sleep(0.01)
@@ -99,3 +99,21 @@ def test_fit_material_refuses_bad_param_values(cli_batch, h):
     h.refused(bad_form, "--param", "expected NAME=VALUE")
     h.refused(inf, "E1", "values must be finite numbers")
     h.refused(unknown, "--param", "no parameter 'zz'", "E0, E1, eta1")
+
+
+def test_include_root_compare_and_confidence_are_checked_as_options(cli_batch, h):
+    net = h.ROOT / K
+    card = ["--card", h.ROOT / CARD]
+    missing = h.ROOT / "no-such-folder"
+    runs = cli_batch([["check", net, "--include-root", missing],
+                      ["ss", net, "--include-root", missing],
+                      ["fit-material", h.ROOT / DMA, "--model", "zener", "--include-root", net],
+                      ["fit", net, *card, "--compare="],
+                      ["fit", net, *card, "--confidence=1e-300"],
+                      ["fit", net, *card, "--confidence=0.99999"]])
+    for done in runs[:2]:
+        h.refused(done, "--include-root", "expected a folder", "does not exist")
+    h.refused(runs[2], "--include-root", "expected a folder", "is not a folder")
+    h.refused(runs[3], "--compare", "expected a netlist file, got empty text")
+    for done in runs[4:]:
+        h.refused(done, "--confidence", "expected a number from 0.5 to 0.9999")

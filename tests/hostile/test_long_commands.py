@@ -91,11 +91,12 @@ def test_periodic_on_an_undamped_oscillator_advises_damping(cli, put, h):
 
 
 def test_analyze_and_master_curve_stop_at_their_time_limit(cli, put, h):
+    # (1e-3 s: the least --time-limit accepts, budget.TIME_LIMIT_RANGE)
     # both were unbounded in time (a folder of up to 100,000 cards; many sweeps): a limit
     # far below one card's analysis must stop the command with exit 2 and name the option
     card = h.ROOT / "netlists" / "data" / "cards" / "rodstring_20seg.csv"
     well = h.ROOT / "netlists" / "data" / "wells" / "rodstring_20seg.toml"
-    h.refused(cli("analyze", card, "--well", well, "--time-limit", "1e-4"), "did not finish",
+    h.refused(cli("analyze", card, "--well", well, "--time-limit", "1e-3"), "did not finish",
               "--time-limit")
     sweeps = "\n".join(["temperature [C],time [s],modulus [Pa]"] + [
         f"{T},{10.0 ** k:.6g},{1e9 / (1 + 10.0 ** k * 10 ** (-(T - 20) / 10)):.6g}"
@@ -103,5 +104,5 @@ def test_analyze_and_master_curve_stop_at_their_time_limit(cli, put, h):
     sweep = put("sweeps.csv", sweeps + "\n")
     shift = ("--shift", "poly", "--degree", "1")  # log10 a_T is linear in T here
     assert cli("master-curve", sweep.name, "--tref", "20", *shift).status == 0  # a good file
-    h.refused(cli("master-curve", sweep.name, "--tref", "20", *shift, "--time-limit", "1e-4"),
+    h.refused(cli("master-curve", sweep.name, "--tref", "20", *shift, "--time-limit", "1e-3"),
               "did not finish", "--time-limit")

@@ -33,6 +33,7 @@ __all__ = [
     "add_time_limit",
     "check_span",
     "distinct_outputs",
+    "existing_folder",
     "finite_number",
     "friction_coefficient",
     "initial_numbers",
@@ -108,7 +109,7 @@ INCLUDE_ROOT: contextvars.ContextVar[str | None] = contextvars.ContextVar("inclu
 
 def add_include_root(parser: argparse.ArgumentParser) -> None:
     """``--include-root DIR``: includes and CSV files of the netlist must be inside DIR."""
-    parser.add_argument("--include-root", metavar="DIR",
+    parser.add_argument("--include-root", metavar="DIR", type=existing_folder,
                         help="for untrusted netlists: refuse .include, .lib and CSV(...) files "
                         "outside DIR (symlinks followed)")
 
@@ -392,6 +393,19 @@ def random_seed(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
     return value
+
+
+def existing_folder(text: str) -> str:
+    """argparse type: a folder that exists (a misspelt ``--include-root`` would otherwise
+    be taken as a root holding nothing).
+
+    >>> existing_folder(".")
+    '.'
+    """
+    if not Path(text).is_dir():
+        what = "is not a folder" if Path(text).exists() else "does not exist"
+        raise argparse.ArgumentTypeError(f"expected a folder, got {text!r}: it {what}")
+    return text
 
 
 def add_card_options(p: argparse.ArgumentParser, *, spm_help: str) -> None:

@@ -313,13 +313,28 @@ def _fit_folder(args: argparse.Namespace, opts: dict[str, object], folder: Path)
     return EXIT_FAIL if negative else EXIT_OK
 
 
+def _nonempty(text: str) -> str:
+    """argparse type: a file name, not empty text."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a netlist file, got empty text")
+    return text
+
+
+#: The confidence levels ``--confidence`` accepts (below one half an "interval" holds the
+#: value less often than not; above 0.9999 Student's t is set by the far tail alone).
+CONFIDENCE_RANGE = (0.5, 0.9999)
+
+
 def _probability(text: str) -> float:
+    low, high = CONFIDENCE_RANGE
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
-    if not 0 < value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a number from {low:g} to {high:g}, "
+                                         f"got {text!r}") from None
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"expected a number from {low:g} to {high:g}, "
+                                         f"got {text!r}")
     return value
 
 
@@ -376,11 +391,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=random_seed, default=0, help="seed of the multi-start draws "
                    "(a whole number >= 0)")
     p.add_argument("--confidence", type=_probability, default=0.95, metavar="P",
-                   help="confidence level of the intervals (default 0.95)")
+                   help="confidence level of the intervals, 0.5 to 0.9999 (default 0.95)")
     p.add_argument("--errors", choices=("ar1", "white"), default="ar1",
                    help="noise model of the standard errors (default ar1: inflated for "
                    "correlated residuals)")
-    p.add_argument("--compare", action="append", metavar="NETLIST[:NAMES]",
+    p.add_argument("--compare", action="append", metavar="NETLIST[:NAMES]", type=_nonempty,
                    help="also fit this netlist (its free parameters after ':', default the "
                    "--fit list) and compare the models (repeatable)")
     p.add_argument("--rods", metavar="RODS", help="the well's rods file (TOML): bound the "
