@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from ve_circuits import budget
-from ve_circuits.errors import ResourceError
+from ve_circuits.errors import NumericalError, ResourceError
 
 K = "netlists/kelvin.net"
 DMA = "netlists/materials/dma_sls.csv"
@@ -78,7 +78,12 @@ def test_a_balanced_extreme_model_still_reports():
     from ve_circuits.analysis.laplace import check_scales
     from ve_circuits.netlist.parser import parse_netlist
 
-    check_scales(parse_netlist("M1 a 0 1e300\nK1 a 0 1e-300\nF1 a 0 1\n"))
+    check_scales(parse_netlist("M1 a 1e300\nK1 a 0 1e-300\nF1 a 0 1\n"))
+    # two sources 1e120 apart: each input is scaled on its own, as numeric_factors does
+    check_scales(parse_netlist("M1 a 1\nK1 a b 1\nM2 b 1\nD1 b 0 1\nF1 a 0 1e-60\n"
+                               "F2 b 0 1e60\n"))
+    with pytest.raises(NumericalError, match="span"):  # the paper's Kelvin, k = 1e300
+        check_scales(parse_netlist("M1 a 1\nK1 a b 1e300\nK0 b 0 4\nD0 b 0 0.2\nF1 a 0 1\n"))
 
 
 def test_fit_refuses_spans_and_absurd_static_loads(cli_batch, h):

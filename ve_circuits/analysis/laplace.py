@@ -1100,13 +1100,16 @@ def check_scales(netlist: Netlist) -> None:
     if nss.A.shape[0] > DENSE_SCALE_CHECK or nss.A.shape[0] == 0:
         check_numerical_health(nss.A, nss.B)
         return
-    if not nss.inputs:
-        A = nss.A.toarray() if hasattr(nss.A, "toarray") else np.asarray(nss.A, dtype=float)
-        e = _balance_exponents(A)
-        check_numerical_health(np.ldexp(A, e[None, :] - e[:, None]), np.zeros((A.shape[0], 0)))
-        return
-    for j in range(len(nss.inputs)):
-        _normalised(nss, j)
+    # as _normalised balances for each input, all inputs at once: A balanced, each column
+    # of B to unit size (the stacked spread is the worst column's, within a factor 2)
+    A = nss.A.toarray() if hasattr(nss.A, "toarray") else np.asarray(nss.A, dtype=float)
+    e = _balance_exponents(A)
+    A = np.ldexp(A, e[None, :] - e[:, None])
+    B = np.ldexp(np.asarray(nss.B, dtype=float).reshape(A.shape[0], -1), -e[:, None])
+    with np.errstate(all="ignore"):  # sizes as powers of 2: A's largest, each B column's
+        top = np.concatenate([[np.max(np.abs(A))], np.max(np.abs(B), axis=0, initial=0.0)])
+        sizes = np.where((top > 0) & np.isfinite(top), np.rint(np.log2(top)), 0).astype(int)
+    check_numerical_health(np.ldexp(A, -sizes[0]), np.ldexp(B, -sizes[None, 1:]))
 
 
 def _rescaled(factors: list[NumericFactors], p: int, gains: list[int]) -> list[NumericFactors]:
