@@ -101,8 +101,9 @@ def cmd_bode(args: argparse.Namespace) -> int:
     netlist = load(args.file)
     runs = _sweep(args)
     _checked(netlist, runs)
+    named = args.param or ([args.sweep] if args.sweep else None)
     for _, values in runs:
-        check_span(netlist.with_values(values), args.param or [args.sweep],
+        check_span(netlist.with_values(values), named,
                    option="--param" if args.param else "--sweep")
     curves = [bode_data(netlist, args.source, args.to, values=v, label=label)
               for label, v in runs]
