@@ -189,6 +189,14 @@ def check_span(netlist: Netlist, params: Sequence[str] | None = None, *,
     A netlist with a parameter left without a number stays exact (symbolic) and is not
     checked; nor is one the state space does not model (valves, smooth kinds): its own
     command says what it refuses.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 a 1\\nK1 a b 1e300\\nK0 b 0 4\\nD0 b 0 0.2\\nF1 a 0 1")
+    >>> try:
+    ...     check_span(net, ["k=1e300"])
+    ... except UsageError as err:
+    ...     print(str(err)[:45])
+    --param k=1e300: the model's matrix entries s
     """
     from ve_circuits.analysis.laplace import check_scales
     from ve_circuits.errors import NumericalError
