@@ -25,12 +25,15 @@ __all__ = [
     "EXIT_OK",
     "EXIT_USAGE",
     "INCLUDE_ROOT",
+    "TIME_LIMIT_TEXT",
     "UsageError",
     "add_include_root",
     "add_param_option",
     "add_survey_options",
     "add_time_limit",
+    "check_span",
     "distinct_outputs",
+    "existing_folder",
     "finite_number",
     "friction_coefficient",
     "initial_numbers",
@@ -39,9 +42,11 @@ __all__ = [
     "parse_pairs",
     "parse_param_options",
     "positive_number",
+    "random_seed",
     "rod_check",
     "save_figure",
     "survey_from",
+    "time_limit",
     "whole_number",
     "write_output",
 ]
@@ -104,7 +109,7 @@ INCLUDE_ROOT: contextvars.ContextVar[str | None] = contextvars.ContextVar("inclu
 
 def add_include_root(parser: argparse.ArgumentParser) -> None:
     """``--include-root DIR``: includes and CSV files of the netlist must be inside DIR."""
-    parser.add_argument("--include-root", metavar="DIR",
+    parser.add_argument("--include-root", metavar="DIR", type=existing_folder,
                         help="for untrusted netlists: refuse .include, .lib and CSV(...) files "
                         "outside DIR (symlinks followed)")
 
@@ -127,9 +132,9 @@ def add_time_limit(parser: argparse.ArgumentParser, run: Any, *, what: str,
     """
     from ve_circuits.budget import LONG_BUDGET
 
-    parser.add_argument("--time-limit", type=positive_number, metavar="S", default=LONG_BUDGET,
-                        help=f"seconds allowed (default {LONG_BUDGET:g}); past it the command "
-                        "stops with exit 2")
+    parser.add_argument("--time-limit", type=time_limit, metavar="S", default=LONG_BUDGET,
+                        help=f"seconds allowed, {TIME_LIMIT_TEXT} (default {LONG_BUDGET:g}); "
+                        "past it the command stops with exit 2")
 
     parser.set_defaults(run=TimedCommand(run, what, advice))
 
@@ -173,6 +178,38 @@ def load(path: str, params: Sequence[str] | None = None, *, numeric: bool = Fals
         return netlist.with_values(values) if values else netlist
     except KeyError as err:
         raise UsageError(str(err.args[0])) from None
+
+
+def check_span(netlist: Netlist, params: Sequence[str] | None = None, *,
+               option: str = "--param") -> None:
+    """Refuse, naming ``option``, a model whose numbers span more than floating point holds
+    (:func:`ve_circuits.analysis.laplace.check_scales`: the check pzmap and simulate make),
+    before a numeric report prints NaN, inf or 300-digit numbers.
+
+    A netlist with a parameter left without a number stays exact (symbolic) and is not
+    checked; nor is one the state space does not model (valves, smooth kinds): its own
+    command says what it refuses.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 a 1\\nK1 a b 1e300\\nK0 b 0 4\\nD0 b 0 0.2\\nF1 a 0 1")
+    >>> try:
+    ...     check_span(net, ["k=1e300"])
+    ... except UsageError as err:
+    ...     print(str(err)[:45])
+    --param k=1e300: the model's matrix entries s
+    """
+    from ve_circuits.analysis.laplace import check_scales
+    from ve_circuits.errors import NumericalError
+
+    try:
+        numeric = netlist.numeric()
+        check_scales(numeric)
+    except NumericalError as err:
+        if not params:
+            raise
+        raise UsageError(f"{option} {' '.join(params)}: {err}") from None
+    except VeCircuitsError:
+        return
 
 
 def output_target(path: str | None, *, force: bool, plot: bool = False) -> Path | None:
@@ -254,6 +291,28 @@ def positive_number(text: str) -> float:
     return value
 
 
+#: The accepted range of ``--time-limit``, as the help and the refusal say it.
+TIME_LIMIT_TEXT = "0.001 to 1e6"
+
+
+def time_limit(text: str) -> float:
+    """argparse type: seconds of a ``--time-limit``, within :data:`budget.TIME_LIMIT_RANGE`.
+
+    >>> time_limit("2.5")
+    2.5
+    >>> time_limit("1e300")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: expected seconds from 0.001 to 1e6, got '1e300'
+    """
+    from ve_circuits.budget import TIME_LIMIT_RANGE
+
+    value = _number(text, f"seconds from {TIME_LIMIT_TEXT}")
+    low, high = TIME_LIMIT_RANGE
+    if not (low <= value <= high):
+        raise argparse.ArgumentTypeError(f"expected seconds from {TIME_LIMIT_TEXT}, got {text!r}")
+    return value
+
+
 def rod_check(name: str, first: Callable[[str], object] = str):
     """argparse type: ``first`` of the text, then :mod:`ve_circuits.wells.rodloading`'s
     check ``name`` (``check_grade``, ``check_service_factor``): its refusal a usage error,
@@ -324,6 +383,37 @@ def whole_number(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
     return value
+
+
+def random_seed(text: str) -> int:
+    """argparse type: a random seed, a whole number >= 0 (numpy refuses negative ones).
+
+    >>> random_seed("7")
+    7
+    >>> random_seed("-1")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: expected a whole number >= 0, got '-1'
+    """
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return value
+
+
+def existing_folder(text: str) -> str:
+    """argparse type: a folder that exists (a misspelt ``--include-root`` would otherwise
+    be taken as a root holding nothing).
+
+    >>> existing_folder(".")
+    '.'
+    """
+    if not Path(text).is_dir():
+        what = "is not a folder" if Path(text).exists() else "does not exist"
+        raise argparse.ArgumentTypeError(f"expected a folder, got {text!r}: it {what}")
+    return text
 
 
 def add_card_options(p: argparse.ArgumentParser, *, spm_help: str) -> None:

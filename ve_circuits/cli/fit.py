@@ -14,6 +14,7 @@ long runs (``--progress`` to force it).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import functools
 import io
@@ -29,16 +30,18 @@ from ve_circuits.cli.common import (
     add_card_options,
     add_include_root,
     add_time_limit,
+    check_span,
     distinct_outputs,
     finite_number,
     output_target,
     parse_pairs,
+    random_seed,
     save_figure,
     whole_number,
     write_output,
 )
 from ve_circuits.cli.folders import Progress, add_folder_options, run_items
-from ve_circuits.errors import AnalysisError, VeCircuitsError
+from ve_circuits.errors import AnalysisError, NumericalError, VeCircuitsError
 
 __all__ = ["cmd_fit", "register"]
 
@@ -69,17 +72,6 @@ def _bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
         out[name] = (_number(low, f"--bounds {name}"),
                      math.inf if high.strip() in ("inf", "") else _number(high, f"--bounds {name}"))
     return out
-
-
-def _seed(text: str) -> int:
-    """argparse type: a random seed, a whole number >= 0 (numpy refuses negative ones)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
-    return value
 
 
 def _options(args: argparse.Namespace) -> dict[str, object]:
@@ -122,12 +114,14 @@ def _fit_one(card_path: str, opts: dict[str, object]):
     net = read_netlist(opts["netlist"], include_root=opts["include_root"])
     static = float(opts["static_value"]) * card.load_factor
     origin = float(opts["origin_value"]) * card.position_factor
+    _check_static(static, card, opts["static_value"])
     values = {k: _number(v, f"--param {k}") for k, v in opts["params"].items()}
     if values:
         try:
             net = net.with_values(values)
         except KeyError as err:
             raise AnalysisError(str(err.args[0])) from None
+        check_span(net, [f"{k}={v}" for k, v in opts["params"].items()])
     rods = None
     if opts.get("rods"):
         from ve_circuits.wells.rodstring import read_rods
@@ -145,10 +139,37 @@ def _fit_one(card_path: str, opts: dict[str, object]):
                            read_netlist(path, include_root=opts["include_root"]), free))
         return compare_models(card, models, n_starts=opts["starts"], **common), card
     start = {k: _number(v, f"--start {k}") for k, v in opts["start"].items()}
-    result = fit_card(net, card, free=opts["free"], output=opts["output"],
-                      source=opts["input"], start=start, bounds=opts["bounds"],
-                      n_starts=opts["starts"], **common)
+    if start:
+        with contextlib.suppress(KeyError):  # a name the netlist lacks: fit_card names it
+            check_span(net.with_values(start), [f"{k}={v}" for k, v in opts["start"].items()],
+                       option="--start")
+    from numpy.linalg import LinAlgError
+
+    try:
+        result = fit_card(net, card, free=opts["free"], output=opts["output"],
+                          source=opts["input"], start=start, bounds=opts["bounds"],
+                          n_starts=opts["starts"], **common)
+    except (ArithmeticError, LinAlgError) as err:  # floating point gave out mid-fit
+        raise NumericalError(f"the fit failed numerically ({type(err).__name__}: {err}): "
+                             "restate the parameters, starts or --bounds in units that keep "
+                             "the model's numbers closer together") from None
     return result, card
+
+
+#: The largest ``--static-load`` accepted, in multiples of the card's largest |load|.
+STATIC_LOAD_RANGE = 1e3
+
+
+def _check_static(static: float, card, text: object) -> None:
+    """Refuse a fixed static load beyond :data:`STATIC_LOAD_RANGE` times the card's largest
+    load: no rod string carries it, and the fit's sums overflow on it."""
+    import numpy as np
+
+    top = float(np.max(np.abs(card.load)))
+    if abs(static) > STATIC_LOAD_RANGE * max(top, 1e-12):
+        raise AnalysisError(f"--static-load {text}: expected at most {STATIC_LOAD_RANGE:g} times "
+                            f"the card's largest load ({top / card.load_factor:.4g} in the "
+                            "card's load unit)")
 
 
 def _row(path: str, model: str, result, rank: str = "") -> dict[str, object]:
@@ -292,13 +313,28 @@ def _fit_folder(args: argparse.Namespace, opts: dict[str, object], folder: Path)
     return EXIT_FAIL if negative else EXIT_OK
 
 
+def _nonempty(text: str) -> str:
+    """argparse type: a file name, not empty text."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a netlist file, got empty text")
+    return text
+
+
+#: The confidence levels ``--confidence`` accepts (below one half an "interval" holds the
+#: value less often than not; above 0.9999 Student's t is set by the far tail alone).
+CONFIDENCE_RANGE = (0.5, 0.9999)
+
+
 def _probability(text: str) -> float:
+    low, high = CONFIDENCE_RANGE
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
-    if not 0 < value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a number from {low:g} to {high:g}, "
+                                         f"got {text!r}") from None
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"expected a number from {low:g} to {high:g}, "
+                                         f"got {text!r}")
     return value
 
 
@@ -352,14 +388,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--starts", type=whole_number, default=8, metavar="N",
                    help="number of starts (multi-start, hopeless starts dropped early; "
                    "default 8: one start stalls on real cards)")
-    p.add_argument("--seed", type=_seed, default=0, help="seed of the multi-start draws "
+    p.add_argument("--seed", type=random_seed, default=0, help="seed of the multi-start draws "
                    "(a whole number >= 0)")
     p.add_argument("--confidence", type=_probability, default=0.95, metavar="P",
-                   help="confidence level of the intervals (default 0.95)")
+                   help="confidence level of the intervals, 0.5 to 0.9999 (default 0.95)")
     p.add_argument("--errors", choices=("ar1", "white"), default="ar1",
                    help="noise model of the standard errors (default ar1: inflated for "
                    "correlated residuals)")
-    p.add_argument("--compare", action="append", metavar="NETLIST[:NAMES]",
+    p.add_argument("--compare", action="append", metavar="NETLIST[:NAMES]", type=_nonempty,
                    help="also fit this netlist (its free parameters after ':', default the "
                    "--fit list) and compare the models (repeatable)")
     p.add_argument("--rods", metavar="RODS", help="the well's rods file (TOML): bound the "

@@ -20,10 +20,13 @@ from ve_circuits.cli.common import (
     UsageError,
     add_param_option,
     add_time_limit,
+    check_span,
     distinct_outputs,
     load,
     output_target,
+    parse_param_options,
     positive_number,
+    random_seed,
     save_figure,
     write_output,
 )
@@ -125,6 +128,7 @@ def cmd_material(args: argparse.Namespace) -> int:
 
     netlist = load(args.netlist, args.param, numeric=args.numeric)
     check_material_size(netlist, limit=args.max_elements)
+    check_span(netlist, args.param)
     mat = material_functions(netlist, args.port, geometry=_geometry(args))
     if args.plot and mat.symbols:  # refused before the report is written: how to give numbers
         names = ", ".join(sorted(map(str, mat.symbols)))
@@ -202,7 +206,14 @@ def _model(args: argparse.Namespace):
         text = model_netlist(name)
     except ValueError as err:
         raise AnalysisError(f"--model {name}: {err}; or 'prony', or a netlist file") from None
-    return parse_netlist(text, source=f"ve:models.lib {name.upper()}")
+    network = parse_netlist(text, source=f"ve:models.lib {name.upper()}")
+    values = parse_param_options(args.param)  # as for a netlist file: checked, then fixed
+    if not values:
+        return network
+    try:
+        return network.with_values(values)
+    except KeyError as err:
+        raise UsageError(f"--param: {err.args[0]}") from None
 
 
 def cmd_fit_material(args: argparse.Namespace) -> int:
@@ -473,7 +484,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--fit", metavar="P1,P2", help="parameters to fit (default all)")
     p.add_argument("--port", default="a,0", metavar="A,B", help="model port (default a,0)")
     add_param_option(p)
-    p.add_argument("--seed", type=int, default=0, help="random starts seed (default 0)")
+    p.add_argument("--seed", type=random_seed, default=0, help="random starts seed (default 0)")
     p.add_argument("--json", action="store_true")
     p.add_argument("-o", "--output", metavar="OUT", help="write the report here (default stdout)")
     p.add_argument("--plot", metavar="OUT.png", help="data and fitted model")
