@@ -28,7 +28,7 @@ from ve_circuits.cli.common import (
 )
 from ve_circuits.cli.folders import add_folder_options
 from ve_circuits.errors import AnalysisError
-from ve_circuits.units import FT, IN
+from ve_circuits.units import BBL_PER_DAY, CP, FT, IN, PSI
 
 __all__ = ["register"]
 
@@ -214,9 +214,11 @@ def _ej(args: argparse.Namespace, card, rods, common: dict):
         print(f"{args.card}: note: plunger length not given (--plunger-length): 48 in taken",
               file=sys.stderr)
     slip = Slippage(well["plunger_diameter"], args.clearance * IN, length,
-                    args.viscosity * 1e-3, sg * WATER_DENSITY, place=args.plunger_place)
+                    args.viscosity * 1e-3, sg * WATER_DENSITY,
+                    place=args.plunger_place or "touching")
+    u = 0.05 if args.production_uncertainty is None else args.production_uncertainty
     result = ej_damping(card, rods, production_bbl_d=args.production, net_lift=depth,
-                        fluid_sg=sg, slippage=slip, uncertainty=args.production_uncertainty,
+                        fluid_sg=sg, slippage=slip, uncertainty=u,
                         **common)
     args.ej_result = result
     return result.card
@@ -362,6 +364,8 @@ def cmd_downhole(args: argparse.Namespace) -> int:
     from ve_circuits.wells.downhole import downhole_report
     from ve_circuits.wells.plausibility import check_downhole
 
+    ej = bool(args.damping) and args.damping.strip().lower() == "ej"
+    _refuse_unused_slippage(args, used=ej, why="no --damping ej")
     if Path(args.card).is_dir():
         return _folder(args)
     if args.scheduler:
@@ -415,6 +419,10 @@ def cmd_fit_rods(args: argparse.Namespace) -> int:
     from ve_circuits.cli.common import EXIT_FAIL
     from ve_circuits.wells.rodfit import fit_rod_damping, pump_sensitivity, rodfit_report
 
+    _refuse_unused_slippage(args, used=bool(args.production and args.clearance
+                                            and args.viscosity),
+                            why="the iteration needs --production, --clearance and "
+                            "--viscosity")
     if Path(args.card).is_dir():
         return _folder(args)
     if args.scheduler:
@@ -471,30 +479,90 @@ def _fraction(text: str) -> float:
     return value
 
 
+def _bounded(check, name: str, size: float, first=positive_number):
+    """argparse type: ``first`` of the text (a number in field units), then the library's
+    bound on it (``check()`` returns the check, called with ``name=value * size``): its
+    refusal a usage error naming the option, before anything is read or computed.
+
+    >>> _well_input("fluid_sg", 1.0)("0.9")
+    0.9
+    """
+    def parse(text: str) -> float:
+        value = first(text)
+        try:
+            check()(**{name: value * size})
+        except AnalysisError as err:
+            raise argparse.ArgumentTypeError(f"{err} (got {text!r})") from None
+        return value
+    parse.__name__ = name.replace("_", " ")
+    return parse
+
+
+def _well_check():
+    from ve_circuits.pump.wellinputs import check_well_inputs
+
+    return check_well_inputs
+
+
+def _gap_check():
+    from ve_circuits.pump.leakage import check_leakage_inputs
+
+    return check_leakage_inputs
+
+
+def _well_input(name: str, size: float, first=positive_number):
+    """A pump depth, fluid gravity, tubing pressure, production or plunger diameter
+    (:func:`ve_circuits.pump.wellinputs.check_well_inputs`)."""
+    return _bounded(_well_check, name, size, first)
+
+
+def _gap_input(name: str, size: float):
+    """A clearance, plunger length or viscosity for the slippage
+    (:func:`ve_circuits.pump.leakage.check_leakage_inputs`)."""
+    return _bounded(_gap_check, name, size)
+
+
+#: The options only the Everitt-Jennings iteration reads (its slippage).
+SLIPPAGE_OPTIONS = ("clearance", "plunger_length", "viscosity", "plunger_place",
+                    "production_uncertainty")
+
+
+def _refuse_unused_slippage(args: argparse.Namespace, *, used: bool, why: str) -> None:
+    """Refuse the slippage options when the Everitt-Jennings iteration does not run: they
+    would change nothing of the result (an option taken silently)."""
+    given = [f"--{o.replace('_', '-')}" for o in SLIPPAGE_OPTIONS
+             if getattr(args, o, None) is not None]
+    if given and not used:
+        raise UsageError(f"{', '.join(given)}: not used here ({why}): the slippage options "
+                         "are for the Everitt-Jennings iteration (downhole --damping ej; "
+                         "fit-rods --production with --clearance and --viscosity); drop them")
+
+
 def _slippage_options(p: argparse.ArgumentParser) -> None:
     """The pump's gap for the Everitt-Jennings iteration (docs/wells.md)."""
-    p.add_argument("--clearance", type=positive_number, metavar="IN",
+    p.add_argument("--clearance", type=_gap_input("clearance", IN), metavar="IN",
                    help="the pump's diametral clearance [in] (the Everitt-Jennings "
                    "iteration: downhole --damping ej, fit-rods --production)")
-    p.add_argument("--plunger-length", type=positive_number, metavar="IN",
-                   help="plunger length [in] for the slippage (default 48, said)")
-    p.add_argument("--viscosity", type=positive_number, metavar="CP",
+    p.add_argument("--plunger-length", type=_gap_input("length", IN), metavar="IN",
+                   help="plunger length [in] for the slippage (6 to 240; default 48, said)")
+    p.add_argument("--viscosity", type=_gap_input("viscosity", CP), metavar="CP",
                    help="fluid viscosity at the pump [cP] for the slippage")
-    p.add_argument("--plunger-place", choices=("touching", "concentric"), default="touching",
+    p.add_argument("--plunger-place", choices=("touching", "concentric"),
                    help="the plunger against the barrel wall (the expected state; default) "
                    "or concentric (the least slippage)")
-    p.add_argument("--production-uncertainty", type=_fraction, default=0.05, metavar="U",
+    p.add_argument("--production-uncertainty", type=_fraction, metavar="U",
                    help="relative uncertainty of --production (default 0.05): the energy "
                    "dampings' intervals, to say whether criterion, iteration and fit agree")
 
 
 def _pump_options(p: argparse.ArgumentParser) -> None:
     """The pump and tubing the plausibility rules bound the result by."""
-    p.add_argument("--plunger", type=positive_number, metavar="IN",
-                   help="plunger diameter [in] (bounds the fluid load; default: the largest "
-                   "rod pump, 3.75 in)")
-    p.add_argument("--tubing-pressure", type=finite_number, metavar="PSI",
-                   help="tubing head pressure [psi] (bounds the fluid load; default 0, said)")
+    p.add_argument("--plunger", type=_well_input("plunger_diameter", IN), metavar="IN",
+                   help="plunger diameter [in], 0.1 to 8 (bounds the fluid load; default: the "
+                   "largest rod pump, 3.75 in)")
+    p.add_argument("--tubing-pressure", type=_well_input("tubing_pressure", PSI, finite_number),
+                   metavar="PSI", help="tubing head pressure [psi, gauge], -14.7 to 10,000 "
+                   "(bounds the fluid load; default 0, said)")
 
 
 def _card_options(p: argparse.ArgumentParser) -> None:
@@ -554,11 +622,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--damping-factor", type=positive_number, metavar="D",
                    help="viscous damping by the field's dimensionless factor D (c = pi a D / "
                    "(2 L); typical 0.05-0.3)")
-    p.add_argument("--production", type=positive_number, metavar="BBL/D",
+    p.add_argument("--production", type=_well_input("production", BBL_PER_DAY),
+                   metavar="BBL/D",
                    help="find the viscous damping from this production (bbl/d)")
-    p.add_argument("--pump-depth", type=positive_number, metavar="FT",
+    p.add_argument("--pump-depth", type=_well_input("pump_depth", FT), metavar="FT",
                    help="net lift for the hydraulic work (default: the rod string's length)")
-    p.add_argument("--fluid-sg", type=positive_number, metavar="SG",
+    p.add_argument("--fluid-sg", type=_well_input("fluid_sg", 1.0), metavar="SG",
                    help="fluid specific gravity for the hydraulic work (default: the rods "
                    "file's)")
     p.add_argument("--harmonics", type=whole_number, default=30, metavar="K",
@@ -616,10 +685,11 @@ def _register_fit_rods(sub: argparse._SubParsersAction) -> None:
                    "the other shape is fitted too and the difference reported")
     p.add_argument("--starts", type=whole_number, default=1, metavar="N",
                    help="number of starts (default 1)")
-    p.add_argument("--pump-depth", type=positive_number, metavar="FT",
+    p.add_argument("--pump-depth", type=_well_input("pump_depth", FT), metavar="FT",
                    help="pump depth for the plausibility rules and --production (default: "
                    "the rods' length)")
-    p.add_argument("--production", type=positive_number, metavar="BBL/D",
+    p.add_argument("--production", type=_well_input("production", BBL_PER_DAY),
+                   metavar="BBL/D",
                    help="also find the viscous damping by Gibbs' criterion and say whether it "
                    "agrees with the fit within the fit's interval")
     _pump_options(p)

@@ -58,6 +58,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
@@ -65,8 +66,9 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.pump.gap import LAMINAR_REYNOLDS, AnnularGap, gap_flow
 from ve_circuits.units import BBL_PER_DAY, IN, PSI
 
-__all__ = ["TOUCHING_FACTOR", "Leakage", "StrokeLeakage", "arco_hf", "leakage", "leakage_sweep",
-           "patterson", "patterson_workbook", "plot_leakage_sweep"]
+__all__ = ["LEAKAGE_RANGES", "TOUCHING_FACTOR", "Leakage", "StrokeLeakage", "arco_hf",
+           "check_leakage_inputs", "leakage", "leakage_sweep", "patterson",
+           "patterson_workbook", "plot_leakage_sweep"]
 
 #: Poiseuille factor ``1 + 1.5 eps^2`` of a plunger touching the barrel (eps -> 1).
 TOUCHING_FACTOR = 2.5
@@ -203,16 +205,35 @@ def _correlations(field: dict[str, float], spm: float | None) -> dict[str, float
 
 
 #: What a plunger fit and a well fluid can be, SI; outside is a unit slip (1e-250 in, 1e-300 cP
-#: gave a division by zero and "Re inf"): (low, high, unit shown, its size in SI).
-_RANGES = {"clearance": (1e-5 * IN, 0.5 * IN, "in", IN),
-           "viscosity": (1e-6, 1e4, "cP", 1e-3),
-           "density": (1.0, 3e4, "kg/m^3", 1.0)}
+#: gave a division by zero and "Re inf"; a 1e-300 in plunger length 5.93e+302 bbl/d): (low,
+#: high, unit shown, its size in SI).  The plunger's diameter is bounded by
+#: :func:`ve_circuits.pump.predict.check_pump_size`; its length: 6 in to 20 ft (API
+#: plungers are 1-6 ft long, a few longer).
+LEAKAGE_RANGES = MappingProxyType({
+    "clearance": (1e-5 * IN, 0.5 * IN, "in", IN),
+    "viscosity": (1e-6, 1e4, "cP", 1e-3),
+    "density": (1.0, 3e4, "kg/m^3", 1.0),
+    "length": (6 * IN, 240 * IN, "in", IN)})
 
 
-def _check_ranges(**values: float) -> None:
-    """Refuse a clearance, viscosity or density no pump has, naming it and the range."""
+def check_leakage_inputs(**values: float) -> None:
+    """Refuse a clearance, viscosity, density, plunger length (:data:`LEAKAGE_RANGES`) or
+    plunger diameter no pump has, naming it and the range.
+
+    >>> check_leakage_inputs(clearance=0.003 * IN, length=48 * IN, diameter=1.75 * IN)
+    >>> check_leakage_inputs(length=1e-300 * IN)
+    Traceback (most recent call last):
+    ...
+    ve_circuits.errors.AnalysisError: length 1e-300 in is outside what a pump has (6 to 240 in)
+    """
+    diameter = values.pop("diameter", None)
+    if diameter is not None:
+        from ve_circuits.pump.predict import check_pump_size  # scipy: when needed
+
+        real = isinstance(diameter, numbers.Real) and not isinstance(diameter, bool)
+        check_pump_size(plunger_diameter=diameter if real else math.nan)
     for name, value in values.items():
-        low, high, unit, size = _RANGES[name]
+        low, high, unit, size = LEAKAGE_RANGES[name]
         real = isinstance(value, numbers.Real) and not isinstance(value, bool)
         if not (real and math.isfinite(value) and low <= value <= high):
             shown = f"{value / size:.4g} {unit}" if real else repr(value)
@@ -259,7 +280,8 @@ def leakage(*, diameter: float, clearance: float, length: float, dp: float, visc
         raise AnalysisError("leakage over a stroke needs both spm and stroke")
     if not (math.isfinite(dp) and dp > 0):
         raise AnalysisError(f"differential pressure must be > 0, got {dp!r}")
-    _check_ranges(clearance=clearance, viscosity=viscosity, density=density)
+    check_leakage_inputs(clearance=clearance, viscosity=viscosity, density=density,
+                         length=length, diameter=diameter)
     gap = AnnularGap(diameter=diameter, gap=clearance / 2, length=length, viscosity=viscosity)
     flow = gap_flow(gap, -dp, 0.0, density=density)
     rate = -flow.poiseuille

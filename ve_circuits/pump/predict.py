@@ -67,6 +67,7 @@ if TYPE_CHECKING:
 ATMOSPHERE = STANDARD_ATMOSPHERE
 
 __all__ = [
+    "GAS_FLOOR",
     "HP",
     "PLUNGER_RANGE",
     "STROKE_RANGE",
@@ -78,6 +79,7 @@ __all__ = [
     "TaperedRods",
     "bar_rods",
     "card_energy",
+    "check_gas_fraction",
     "check_predicted",
     "check_prediction_size",
     "check_pump_size",
@@ -428,6 +430,32 @@ def check_pump_size(*, plunger_diameter: float | None = None, stroke: float | No
                                 f"{high / IN:,g} in ({example}); a unit slip?")
 
 
+#: The least free-gas fraction a chamber may hold but 0: below it the gas-chamber engine's
+#: step shrinks with the gas (1e-4 ran past 30 s on a 4-segment, 100-step card; 1e-3 took
+#: ~10 s, 0.05 2 s), while 0 is the exact liquid-full chamber (its compressibility the
+#: liquid's).
+GAS_FLOOR = 1e-3
+
+
+def check_gas_fraction(gas_fraction: float) -> None:
+    """Refuse a free-gas fraction outside ``[0, 1)`` or in ``(0, GAS_FLOOR)``.
+
+    >>> check_gas_fraction(0.0); check_gas_fraction(0.2)
+    >>> check_gas_fraction(1e-300)
+    Traceback (most recent call last):
+    ...
+    ve_circuits.errors.AnalysisError: a free-gas fraction of 1e-300 is below 0.001: ...
+    """
+    if not 0 <= gas_fraction < 1:
+        raise AnalysisError(f"a free-gas fraction must be in [0, 1) (a volume fraction of "
+                            f"the inflow), got {gas_fraction!r}")
+    if 0 < gas_fraction < GAS_FLOOR:
+        raise AnalysisError(f"a free-gas fraction of {gas_fraction:g} is below {GAS_FLOOR:g}: "
+                            "so little gas makes the gas-chamber engine's steps vanish (it "
+                            f"runs past any time budget); give 0 (no free gas, the liquid's "
+                            f"compressibility) or at least {GAS_FLOOR:g}")
+
+
 def _check_well(well: PumpWell) -> None:
     positive = ("plunger_diameter", "plunger_length", "viscosity", "fluid_density",
                 "chamber_volume", "bulk_modulus", "inflow_resistance", "valve_resistance",
@@ -440,8 +468,13 @@ def _check_well(well: PumpWell) -> None:
     if not 1e-3 <= well.spm <= 1000:  # a unit slip (strokes per hour, Hz, 1e-300 ...)
         raise AnalysisError(f"spm {well.spm:g} is not a pumping speed (1e-3 to 1000 strokes "
                             "per minute)")
-    if not 0 <= well.gas_fraction < 1:
-        raise AnalysisError("gas_fraction must be in [0, 1)")
+    check_gas_fraction(well.gas_fraction)
+    if not well.tv_leak_resistance >= well.valve_resistance:
+        raise AnalysisError(
+            f"a travelling-valve leak resistance of {well.tv_leak_resistance:.4g} Pa s/m^3 is "
+            f"below the open valve's {well.valve_resistance:.4g} Pa s/m^3: a shut valve that "
+            "passes more than an open one is an open valve, not a leak; give at least the "
+            "open resistance (inf: no leak)")
     if not 1.0 <= well.gas_exponent <= 5 / 3:
         raise AnalysisError(f"gas_exponent n must be in [1, 1.67] (1 isothermal, 1.4 adiabatic "
                             f"air, 5/3 monatomic), got {well.gas_exponent!r}")

@@ -75,7 +75,7 @@ from ve_circuits.safeio import decode_text, read_input
 from ve_circuits.units import FT, WATER_DENSITY, G, parse_quantity
 from ve_circuits.wells.rodstring import RodString, parse_rods, read_rods
 
-__all__ = ["WellFile", "WellFileError", "parse_well", "read_well"]
+__all__ = ["FLUID_SG_RANGE", "WellFile", "WellFileError", "parse_well", "read_well"]
 
 
 class WellFileError(NetlistError):
@@ -91,8 +91,11 @@ _SCHEMA: Mapping[str, Mapping[str, str | None]] = MappingProxyType({
     "production": {"measured": "flow", "spm": None, "stroke": "length", "run_time": None},
 })
 _TOP = {"name", "rods", "unit", *_SCHEMA}
+#: The specific gravity a produced fluid may have: outside it a unit slip or a typo (also
+#: the bound of a command's --fluid-sg, :mod:`ve_circuits.pump.wellinputs`).
+FLUID_SG_RANGE = (0.3, 2.5)
 #: plausible ranges of the plain numbers (outside: a unit slip or a typo)
-_RANGES = {"specific_gravity": (0.3, 2.5), "water_cut": (0.0, 1.0), "oil_api": (5.0, 80.0),
+_RANGES = {"specific_gravity": FLUID_SG_RANGE, "water_cut": (0.0, 1.0), "oil_api": (5.0, 80.0),
            "water_sg": (0.95, 1.3), "spm": (0.5, 40.0), "run_time": (0.0, 24.0)}
 
 

@@ -1,0 +1,76 @@
+"""The bounds of the well a command is told about: pump depth, fluid gravity, tubing
+pressure, production and plunger, each outside its range a unit slip or a typo.
+
+One definition each, reused: the pump depth is bounded as a survey's stations are
+(:data:`ve_circuits.wells.survey.MAX_MD`), the fluid's specific gravity as a well
+file's ``[fluid] specific_gravity`` (:data:`ve_circuits.wells.wellfile.FLUID_SG_RANGE`),
+the plunger as a predicted card's (:func:`ve_circuits.pump.predict.check_pump_size`).
+The command line maps a refusal to exit 2 before anything is computed or printed: a
+pump at 1e300 ft would print a hydrostatic bound of 300 digits, not a result.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ve_circuits.errors import AnalysisError
+from ve_circuits.units import BBL_PER_DAY, FT, PSI, STANDARD_ATMOSPHERE
+from ve_circuits.wells.survey import MAX_MD
+from ve_circuits.wells.wellfile import FLUID_SG_RANGE
+
+__all__ = ["FLUID_SG_RANGE", "PRODUCTION_RANGE", "PUMP_DEPTH_RANGE", "TUBING_PRESSURE_RANGE",
+           "check_well_inputs"]
+
+#: Pump depths [m]: 10 ft (a pump below the wellhead) to the deepest survey station.
+PUMP_DEPTH_RANGE = (10 * FT, MAX_MD)
+#: Tubing-head pressures [Pa, gauge]: vacuum to 10,000 psi (the API 6A 10K wellhead rating,
+#: above any rod-pumped well's tubing head, commonly 50-500 psi).
+TUBING_PRESSURE_RANGE = (-STANDARD_ATMOSPHERE, 10_000 * PSI)
+#: Daily productions [m^3/s]: 0.1 to 10,000 bbl/d (rod pumps lift ~1 to ~5,000 bbl/d).
+PRODUCTION_RANGE = (0.1 * BBL_PER_DAY, 10_000 * BBL_PER_DAY)
+
+
+def _shown(value: float, size: float, unit: str) -> str:
+    return f"{value / size:,.4g} {unit}" if math.isfinite(value) else repr(value)
+
+
+def check_well_inputs(*, pump_depth: float | None = None, fluid_sg: float | None = None,
+                      tubing_pressure: float | None = None, production: float | None = None,
+                      plunger_diameter: float | None = None) -> None:
+    """Refuse each given value (SI; ``fluid_sg`` plain) outside its range, naming the
+    quantity, the value in field units and the range.
+
+    Raises
+    ------
+    AnalysisError
+        A value outside :data:`PUMP_DEPTH_RANGE`, :data:`FLUID_SG_RANGE`,
+        :data:`TUBING_PRESSURE_RANGE`, :data:`PRODUCTION_RANGE` or the plunger's
+        :data:`~ve_circuits.pump.predict.PLUNGER_RANGE`.
+
+    Examples
+    --------
+    >>> check_well_inputs(pump_depth=4000 * FT, fluid_sg=1.0, tubing_pressure=100 * PSI)
+    >>> check_well_inputs(pump_depth=1e300)
+    Traceback (most recent call last):
+    ...
+    ve_circuits.errors.AnalysisError: pump depth 3.281e+300 ft is not a well's: ...
+    """
+    checks = (
+        ("pump depth", pump_depth, PUMP_DEPTH_RANGE, FT, "ft",
+         "no well is deeper than 12.3 km"),
+        ("fluid specific gravity", fluid_sg, FLUID_SG_RANGE, 1.0, "",
+         "produced liquids: light oil 0.75 to heavy brine 1.2"),
+        ("tubing pressure", tubing_pressure, TUBING_PRESSURE_RANGE, PSI, "psi",
+         "gauge: vacuum to a 10K wellhead; rod-pumped wells commonly 50-500 psi"),
+        ("production", production, PRODUCTION_RANGE, BBL_PER_DAY, "bbl/d",
+         "rod pumps lift about 1 to 5,000 bbl/d"))
+    for what, value, (low, high), size, unit, example in checks:
+        if value is not None and not low <= value <= high:
+            shown = _shown(value, size, unit).rstrip()
+            raise AnalysisError(f"{what} {shown} is not a well's: expected "
+                                f"{low / size:,.4g} to {high / size:,.6g}"
+                                f"{' ' + unit if unit else ''} ({example}); a unit slip?")
+    if plunger_diameter is not None:
+        from ve_circuits.pump.predict import check_pump_size  # scipy: only when needed
+
+        check_pump_size(plunger_diameter=plunger_diameter)
