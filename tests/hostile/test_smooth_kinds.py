@@ -11,8 +11,8 @@ import pytest
     (["--gas", "0.2", "--gas-n", "0.9"], ["gas_exponent", "[1, 1.67]"]),
     (["--gas", "0.2", "--gas-n", "1.8"], ["gas_exponent"]),
     (["--gas", "0.2", "--gas-n", "nan"], ["gas_exponent"]),
-    (["--gas", "nan"], ["gas_fraction"]),
-    (["--gas", "-0.1"], ["gas_fraction"]),
+    (["--gas", "nan"], ["--gas", "free-gas fraction"]),
+    (["--gas", "-0.1"], ["--gas", "free-gas fraction"]),
 ])
 def test_predict_refuses_a_gas_no_chamber_has(args, says, cli, h):
     h.refused(cli("predict", "--steps", "100", *args), *says)

@@ -337,7 +337,7 @@ def test_crank_motion_is_a_slider_crank():
     (dict(plunger_diameter=0.0), "plunger_diameter must be > 0"),
     (dict(plunger_diameter=-1.0), "plunger_diameter must be > 0"),
     (dict(clearance=1.75 * IN), "clearance >= radius"),
-    (dict(gas_fraction=1.0), "gas_fraction"),
+    (dict(gas_fraction=1.0), "free-gas fraction"),
     (dict(motion="sine"), "motion"),
     # unit slips: a plunger in metres read as inches, a stroke of 1e300 or 1e-300
     (dict(plunger_diameter=30 * IN), r"plunger diameter 30 in \(762 mm\) is not a pump's"),
@@ -387,7 +387,7 @@ def test_cli_predict_says_when_a_hand_estimate_does_not_exist(capsys):
 @pytest.mark.parametrize(("args", "words"), [
     (["--plunger", "0in"], "plunger diameter 0 in (0 mm) is not a pump's"),
     (["--clearance", "2in"], "clearance >= radius"),
-    (["--gas", "1.5"], "gas_fraction"),
+    (["--gas", "1.5"], "--gas"),
     (["--depth", "4000"], "unit"),
 ])
 def test_cli_predict_bad_input_exits_2(args, words, capsys):

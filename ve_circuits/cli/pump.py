@@ -36,6 +36,68 @@ def _quantity(dimension: str):
     return parse
 
 
+def _checked(dimension: str, check, name: str):
+    """argparse type: a quantity of ``dimension``, then the library's ``check()(name=value)``
+    (:func:`ve_circuits.pump.leakage.check_leakage_inputs`,
+    :func:`ve_circuits.pump.wellinputs.check_well_inputs`): its refusal names the option."""
+    quantity = _quantity(dimension)
+
+    def parse(text: str) -> float:
+        from ve_circuits.errors import AnalysisError
+
+        value = quantity(text)
+        try:
+            check()(**{name: value})
+        except AnalysisError as err:
+            raise argparse.ArgumentTypeError(f"{err} (got {text!r})") from None
+        return value
+
+    parse.__name__ = dimension
+    return parse
+
+
+def _leak_check():
+    from ve_circuits.pump.leakage import check_leakage_inputs
+
+    return check_leakage_inputs
+
+
+def _well_check():
+    from ve_circuits.pump.wellinputs import check_well_inputs
+
+    return check_well_inputs
+
+
+def _gas_fraction(text: str) -> float:
+    """argparse type: ``--gas``, checked by :func:`ve_circuits.pump.predict.check_gas_fraction`."""
+    from ve_circuits.errors import AnalysisError
+    from ve_circuits.pump.predict import check_gas_fraction
+
+    try:
+        value = float(text)
+        check_gas_fraction(value)
+    except ValueError as err:  # AnalysisError is a ValueError too
+        why = str(err) if isinstance(err, AnalysisError) else \
+            "expected a free-gas fraction in [0, 1)"
+        raise argparse.ArgumentTypeError(f"{why} (got {text!r})") from None
+    return value
+
+
+def _tv_leak(text: str) -> float:
+    """argparse type: ``--tv-leak``, not below the example well's open-valve resistance
+    (the library's well check, :func:`ve_circuits.pump.predict.pump_system`)."""
+    from ve_circuits.pump.predict import example_well
+
+    value = positive_number(text)
+    opened = example_well().valve_resistance
+    if not value >= opened:
+        raise argparse.ArgumentTypeError(
+            f"a leak resistance of {value:.4g} Pa s/m^3 is below the open travelling valve's "
+            f"{opened:.4g}: a shut valve passing more than an open one is an open valve, not "
+            f"a leak; give at least {opened:.4g} (got {text!r})")
+    return value
+
+
 def _both(si: float, dimension: str, unit: str, digits: int = 3) -> str:
     from ve_circuits.units import to_unit
 
@@ -101,6 +163,11 @@ def cmd_leakage(args: argparse.Namespace) -> int:
     for name, rate in r.correlations.items():
         print(f"    {name}: {_both(rate, 'flow', 'bbl/d')}")
     print(_against(r))
+    if not r.regime.startswith("laminar"):  # the rates above are the laminar formula's
+        print(f"  NOT A RESULT: the gap's flow is not laminar ({r.regime}): the Poiseuille "
+              "rates above do not hold for it (the correlations were fitted to laminar "
+              "test-stand leakage too)")
+        return EXIT_FAIL
     return EXIT_OK
 
 
@@ -403,16 +470,19 @@ def _plot_predicted(plot_path, well, card, hole, *, force: bool) -> None:
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``leakage`` and ``predict`` subcommands to the ``ve-circuits`` subparsers."""
     p = sub.add_parser("leakage", help="plunger leakage (slippage) in bbl/d and m^3/s")
-    p.add_argument("--plunger", required=True, type=_quantity("length"), metavar="D",
-                   help="plunger diameter, e.g. 1.75in")
-    p.add_argument("--clearance", required=True, type=_quantity("length"), metavar="C",
-                   help="diametral clearance (barrel ID - plunger OD), e.g. 0.003in")
-    p.add_argument("--length", required=True, type=_quantity("length"), metavar="L",
-                   help="plunger length, e.g. 48in")
+    p.add_argument("--plunger", required=True, type=_checked("length", _leak_check, "diameter"),
+                   metavar="D", help="plunger diameter, e.g. 1.75in (0.1 to 8 in)")
+    p.add_argument("--clearance", required=True,
+                   type=_checked("length", _leak_check, "clearance"), metavar="C",
+                   help="diametral clearance (barrel ID - plunger OD), e.g. 0.003in "
+                   "(0.00001 to 0.5 in)")
+    p.add_argument("--length", required=True, type=_checked("length", _leak_check, "length"),
+                   metavar="L", help="plunger length, e.g. 48in (6 to 240 in)")
     p.add_argument("--dp", required=True, type=_quantity("pressure"), metavar="DP",
                    help="differential pressure across the plunger, e.g. 2500psi")
-    p.add_argument("--viscosity", required=True, type=_quantity("viscosity"), metavar="MU",
-                   help="fluid viscosity, e.g. 1cP")
+    p.add_argument("--viscosity", required=True,
+                   type=_checked("viscosity", _leak_check, "viscosity"), metavar="MU",
+                   help="fluid viscosity, e.g. 1cP (0.001 to 1e7 cP)")
     p.add_argument("--density", type=_quantity("density"), default=1000.0, metavar="RHO",
                    help="fluid density for the Reynolds number (default 1000kg/m3)")
     p.add_argument("--spm", type=positive_number, help="strokes per minute (with --stroke)")
@@ -423,7 +493,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Options not given keep the example well's values "
                        "(docs/pump.md): 4000ft of 0.875in rods in 20 segments, 1.75in pump, "
                        "0.003in clearance, 5cP, 500psi intake, 6.4 SPM, 100in harmonic.")
-    p.add_argument("--depth", type=_quantity("length"), help="rod length = pump depth, e.g. 4000ft")
+    p.add_argument("--depth", type=_checked("length", _well_check, "pump_depth"),
+                   help="rod length = pump depth, e.g. 4000ft (10 to 49,212 ft)")
     p.add_argument("--rod", type=_quantity("length"), help="rod diameter, e.g. 0.875in or "
                    "7/8in (bare steel bar, as the example well; --rods for API weights with "
                    "couplings)")
@@ -445,13 +516,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "this well file's [unit] (its stroke, or --stroke by the crank radius); the "
                    "gearbox torque and power from the same run (docs/unit.md)")
     p.add_argument("--intake", type=_quantity("pressure"), help="pump intake pressure (gauge)")
-    p.add_argument("--gas", type=float, help="free-gas volume fraction of the inflow at the "
-                   "intake pressure [0, 1): the chamber is then a gas chamber p V^n = const "
-                   "with the dead volume (docs/pump.md)")
+    p.add_argument("--gas", type=_gas_fraction, help="free-gas volume fraction of the inflow "
+                   "at the intake pressure, 0 or 0.001 to under 1: the chamber is then a gas "
+                   "chamber p V^n = const with the dead volume (docs/pump.md)")
     p.add_argument("--gas-n", type=float, metavar="N", help="polytropic exponent of the free "
                    "gas, 1 (isothermal, the default) to 1.67 (1.4 adiabatic air)")
-    p.add_argument("--tv-leak", type=positive_number, metavar="PA_S_PER_M3",
-                   help="travelling-valve resistance when shut (leaking valve)")
+    p.add_argument("--tv-leak", type=_tv_leak, metavar="PA_S_PER_M3",
+                   help="travelling-valve resistance when shut (leaking valve), at least the "
+                   "open valve's 2e8")
     p.add_argument("--steps", type=int, default=2000, help="grid steps per stroke (2000)")
     p.add_argument("--grade", type=rod_check("check_grade"), metavar="GRADE",
                    help="rod grade for the modified Goodman loading of every steel taper: C, "

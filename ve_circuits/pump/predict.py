@@ -447,8 +447,8 @@ def check_gas_fraction(gas_fraction: float) -> None:
     ve_circuits.errors.AnalysisError: a free-gas fraction of 1e-300 is below 0.001: ...
     """
     if not 0 <= gas_fraction < 1:
-        raise AnalysisError(f"a free-gas fraction must be in [0, 1) (a volume fraction of "
-                            f"the inflow), got {gas_fraction!r}")
+        raise AnalysisError(f"a free-gas fraction of {gas_fraction!r} is not in [0, 1) (a "
+                            "volume fraction of the inflow)")
     if 0 < gas_fraction < GAS_FLOOR:
         raise AnalysisError(f"a free-gas fraction of {gas_fraction:g} is below {GAS_FLOOR:g}: "
                             "so little gas makes the gas-chamber engine's steps vanish (it "
