@@ -85,3 +85,10 @@ def test_leakage_within_the_bounds_still_runs(cli):
     done = cli(*LEAK)
     assert done.status == 0, done.err
     assert "NOT A RESULT" not in done.out
+
+
+@pytest.mark.parametrize("base", [D, FIT, ["predict"]], ids=["downhole", "fit-rods", "predict"])
+def test_an_empty_unit_file_is_named_as_the_option(base, cli, h):
+    done = cli(*base, "--unit=")
+    h.refused(done, "--unit", "well file")
+    assert "is a folder" not in done.err

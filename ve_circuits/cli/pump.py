@@ -197,6 +197,9 @@ def _well_from(args: argparse.Namespace):
     if getattr(args, "unit", None) is not None:
         from ve_circuits.cli.unit import predict_unit
 
+        if not args.unit.strip():
+            raise UsageError("--unit: expected a well file (WELL.toml with a [unit] table), "
+                             "got ''")
         if args.motion is not None:
             raise UsageError("--unit gives the motion: drop --motion")
         _, linkage = predict_unit(args.unit, args.stroke)

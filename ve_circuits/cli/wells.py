@@ -457,6 +457,8 @@ def cmd_fit_rods(args: argparse.Namespace) -> int:
 
 def _kinematics_option(args: argparse.Namespace) -> str | None:
     unit = getattr(args, "unit", None)
+    if unit is not None and not unit.strip():
+        raise UsageError("--unit: expected a well file (WELL.toml with a [unit] table), got ''")
     if unit is not None and args.kinematics is not None:
         raise UsageError("give --unit or --kinematics, not both")
     return f"unit:{unit}" if unit is not None else args.kinematics
