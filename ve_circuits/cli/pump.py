@@ -39,7 +39,7 @@ def _quantity(dimension: str):
 def _checked(dimension: str, check, name: str):
     """argparse type: a quantity of ``dimension``, then the library's ``check()(name=value)``
     (:func:`ve_circuits.pump.leakage.check_leakage_inputs`,
-    :func:`ve_circuits.pump.wellinputs.check_well_inputs`): its refusal names the option."""
+    :func:`ve_circuits.wells.wellinputs.check_well_inputs`): its refusal names the option."""
     quantity = _quantity(dimension)
 
     def parse(text: str) -> float:
@@ -63,7 +63,7 @@ def _leak_check():
 
 
 def _well_check():
-    from ve_circuits.pump.wellinputs import check_well_inputs
+    from ve_circuits.wells.wellinputs import check_well_inputs
 
     return check_well_inputs
 

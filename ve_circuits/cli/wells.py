@@ -501,7 +501,7 @@ def _bounded(check, name: str, size: float, first=positive_number):
 
 
 def _well_check():
-    from ve_circuits.pump.wellinputs import check_well_inputs
+    from ve_circuits.wells.wellinputs import check_well_inputs
 
     return check_well_inputs
 
@@ -514,7 +514,7 @@ def _gap_check():
 
 def _well_input(name: str, size: float, first=positive_number):
     """A pump depth, fluid gravity, tubing pressure, production or plunger diameter
-    (:func:`ve_circuits.pump.wellinputs.check_well_inputs`)."""
+    (:func:`ve_circuits.wells.wellinputs.check_well_inputs`)."""
     return _bounded(_well_check, name, size, first)
 
 

@@ -207,7 +207,7 @@ def _correlations(field: dict[str, float], spm: float | None) -> dict[str, float
 #: What a plunger fit and a well fluid can be, SI; outside is a unit slip (1e-250 in, 1e-300 cP
 #: gave a division by zero and "Re inf"; a 1e-300 in plunger length 5.93e+302 bbl/d): (low,
 #: high, unit shown, its size in SI).  The plunger's diameter is bounded by
-#: :func:`ve_circuits.pump.predict.check_pump_size`; its length: 6 in to 20 ft (API
+#: :func:`ve_circuits.wells.wellinputs.check_plunger`; its length: 6 in to 20 ft (API
 #: plungers are 1-6 ft long, a few longer).
 LEAKAGE_RANGES = MappingProxyType({
     "clearance": (1e-5 * IN, 0.5 * IN, "in", IN),
@@ -228,10 +228,10 @@ def check_leakage_inputs(**values: float) -> None:
     """
     diameter = values.pop("diameter", None)
     if diameter is not None:
-        from ve_circuits.pump.predict import check_pump_size  # scipy: when needed
+        from ve_circuits.wells.wellinputs import check_plunger
 
         real = isinstance(diameter, numbers.Real) and not isinstance(diameter, bool)
-        check_pump_size(plunger_diameter=diameter if real else math.nan)
+        check_plunger(diameter if real else math.nan)
     for name, value in values.items():
         low, high, unit, size = LEAKAGE_RANGES[name]
         real = isinstance(value, numbers.Real) and not isinstance(value, bool)

@@ -59,6 +59,7 @@ from ve_circuits.timedomain.switching import (
     tabulate,
 )
 from ve_circuits.units import FT, HP, IN, LB, LBF, PSI, STANDARD_ATMOSPHERE, G
+from ve_circuits.wells.wellinputs import PLUNGER_RANGE, check_plunger
 
 if TYPE_CHECKING:
     from ve_circuits.wells.rodstring import RodString as WellsRodString
@@ -395,11 +396,6 @@ def example_well(**changes: object) -> PumpWell:
     return replace(well, **changes)
 
 
-#: Plunger diameters a model may have [m]: API pumps 1-1/16 to 3-3/4 in, tubing pumps to
-#: 4-3/4 in, casing and large-bore pumps a little more; down to 0.1 in for a model's
-#: negligible plunger (a parted string's, benchmarks/card_classes.py); outside it a value
-#: is a unit slip.
-PLUNGER_RANGE = (0.1 * IN, 8.0 * IN)
 #: Polished-rod strokes a surface unit gives [m]: beam units 16-240 in, long-stroke and
 #: tower units to ~360 in and a few beyond; outside it a value is a unit slip.
 STROKE_RANGE = (1.0 * IN, 1200.0 * IN)
@@ -417,12 +413,11 @@ def check_pump_size(*, plunger_diameter: float | None = None, stroke: float | No
     ...
     ve_circuits.errors.AnalysisError: plunger diameter 68.9 in (1,750 mm) is not a pump's: ...
     """
+    if plunger_diameter is not None:
+        check_plunger(plunger_diameter)  # the plunger's bound is the wells' (command options)
     for what, value, (low, high), example in (
-            ("plunger diameter", plunger_diameter, PLUNGER_RANGE,
-             "API pumps 1.06-3.75 in, tubing pumps to 4.75 in; below 1 in only a "
-             "model's negligible plunger"),
             ("stroke", stroke, STROKE_RANGE,
-             "beam units 16-240 in, long-stroke units to ~360 in")):
+             "beam units 16-240 in, long-stroke units to ~360 in"),):
         if value is not None and not low <= value <= high:
             shown = (f"{value / IN:,.4g} in ({value * 1000:,.4g} mm)" if math.isfinite(value)
                      else repr(value))

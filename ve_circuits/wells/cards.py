@@ -555,6 +555,7 @@ def parse_json_card(text: str, *, source: str = "<card>") -> _Raw:
                 or (isinstance(value, int) and abs(value) > 1e300):
             raise CardError(f"spm {str(value)[:40]!r} is not a number", source=source)
     meta = field_metadata(obj)
+    _check_metadata(meta, source)
     spm = None
     if "spm" in meta.values:
         spm = (meta.values["spm"], None)
@@ -570,6 +571,21 @@ def parse_json_card(text: str, *, source: str = "<card>") -> _Raw:
         notes.append("keys not read (ignored): " + ", ".join(ignored))
     return _Raw(source=source, columns=columns, declared=declared, spm=spm,
                 notes=tuple(notes), what="element", metadata=meta)
+
+
+def _check_metadata(meta, source: str) -> None:
+    """A field export's pump depth, plunger, tubing pressure and fluid gravity within the
+    bounds a command's options have (:func:`~ve_circuits.wells.wellinputs.check_well_inputs`):
+    a plunger of 1e300 in was an OverflowError, a pump depth of 1e300 ft a 300-digit bound."""
+    from ve_circuits.errors import AnalysisError
+    from ve_circuits.wells.wellinputs import check_well_inputs
+
+    for name in ("pump_depth", "plunger_diameter", "tubing_pressure", "fluid_sg"):
+        if name in meta.values:
+            try:
+                check_well_inputs(**{name: meta.values[name]})
+            except AnalysisError as err:
+                raise CardError(f"{meta.origin[name]}: {err}", source=source) from None
 
 
 def _read_mat(data: bytes, source: str) -> _Raw:

@@ -92,7 +92,7 @@ _SCHEMA: Mapping[str, Mapping[str, str | None]] = MappingProxyType({
 })
 _TOP = {"name", "rods", "unit", *_SCHEMA}
 #: The specific gravity a produced fluid may have: outside it a unit slip or a typo (also
-#: the bound of a command's --fluid-sg, :mod:`ve_circuits.pump.wellinputs`).
+#: the bound of a command's --fluid-sg, :mod:`ve_circuits.wells.wellinputs`).
 FLUID_SG_RANGE = (0.3, 2.5)
 #: plausible ranges of the plain numbers (outside: a unit slip or a typo)
 _RANGES = {"specific_gravity": FLUID_SG_RANGE, "water_cut": (0.0, 1.0), "oil_api": (5.0, 80.0),

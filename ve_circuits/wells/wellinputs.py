@@ -4,7 +4,8 @@ pressure, production and plunger, each outside its range a unit slip or a typo.
 One definition each, reused: the pump depth is bounded as a survey's stations are
 (:data:`ve_circuits.wells.survey.MAX_MD`), the fluid's specific gravity as a well
 file's ``[fluid] specific_gravity`` (:data:`ve_circuits.wells.wellfile.FLUID_SG_RANGE`),
-the plunger as a predicted card's (:func:`ve_circuits.pump.predict.check_pump_size`).
+the plunger's (:data:`PLUNGER_RANGE`, here, below the pump that also bounds its
+predicted cards by it: :func:`ve_circuits.pump.predict.check_pump_size`).
 The command line maps a refusal to exit 2 before anything is computed or printed: a
 pump at 1e300 ft would print a hydrostatic bound of 300 digits, not a result.
 """
@@ -14,12 +15,18 @@ from __future__ import annotations
 import math
 
 from ve_circuits.errors import AnalysisError
-from ve_circuits.units import BBL_PER_DAY, FT, PSI, STANDARD_ATMOSPHERE
+from ve_circuits.units import BBL_PER_DAY, FT, IN, PSI, STANDARD_ATMOSPHERE
 from ve_circuits.wells.survey import MAX_MD
 from ve_circuits.wells.wellfile import FLUID_SG_RANGE
 
-__all__ = ["FLUID_SG_RANGE", "PRODUCTION_RANGE", "PUMP_DEPTH_RANGE", "TUBING_PRESSURE_RANGE",
-           "check_well_inputs"]
+__all__ = ["FLUID_SG_RANGE", "PLUNGER_RANGE", "PRODUCTION_RANGE", "PUMP_DEPTH_RANGE",
+           "TUBING_PRESSURE_RANGE", "check_plunger", "check_well_inputs"]
+
+#: Plunger diameters a model may have [m]: API pumps 1-1/16 to 3-3/4 in, tubing pumps to
+#: 4-3/4 in, casing and large-bore pumps a little more; down to 0.1 in for a model's
+#: negligible plunger (a parted string's, benchmarks/card_classes.py); outside it a value
+#: is a unit slip.
+PLUNGER_RANGE = (0.1 * IN, 8.0 * IN)
 
 #: Pump depths [m]: 10 ft (a pump below the wellhead) to the deepest survey station.
 PUMP_DEPTH_RANGE = (10 * FT, MAX_MD)
@@ -44,8 +51,7 @@ def check_well_inputs(*, pump_depth: float | None = None, fluid_sg: float | None
     ------
     AnalysisError
         A value outside :data:`PUMP_DEPTH_RANGE`, :data:`FLUID_SG_RANGE`,
-        :data:`TUBING_PRESSURE_RANGE`, :data:`PRODUCTION_RANGE` or the plunger's
-        :data:`~ve_circuits.pump.predict.PLUNGER_RANGE`.
+        :data:`TUBING_PRESSURE_RANGE`, :data:`PRODUCTION_RANGE` or :data:`PLUNGER_RANGE`.
 
     Examples
     --------
@@ -71,6 +77,24 @@ def check_well_inputs(*, pump_depth: float | None = None, fluid_sg: float | None
                                 f"{low / size:,.4g} to {high / size:,.6g}"
                                 f"{' ' + unit if unit else ''} ({example}); a unit slip?")
     if plunger_diameter is not None:
-        from ve_circuits.pump.predict import check_pump_size  # scipy: only when needed
+        check_plunger(plunger_diameter)
 
-        check_pump_size(plunger_diameter=plunger_diameter)
+
+def check_plunger(diameter: float) -> None:
+    """Refuse a plunger diameter [m] outside :data:`PLUNGER_RANGE` (a plunger in metres
+    given as inches, 1e300), naming it in inches and millimetres.
+
+    >>> check_plunger(1.75 * IN)
+    >>> check_plunger(1.75)  # 1.75 m
+    Traceback (most recent call last):
+    ...
+    ve_circuits.errors.AnalysisError: plunger diameter 68.9 in (1,750 mm) is not a pump's: ...
+    """
+    low, high = PLUNGER_RANGE
+    if not low <= diameter <= high:
+        shown = (f"{diameter / IN:,.4g} in ({diameter * 1000:,.4g} mm)"
+                 if math.isfinite(diameter) else repr(diameter))
+        raise AnalysisError(f"plunger diameter {shown} is not a pump's: expected {low / IN:g} "
+                            f"to {high / IN:,g} in (API pumps 1.06-3.75 in, tubing pumps to "
+                            "4.75 in; below 1 in only a model's negligible plunger); a unit "
+                            "slip?")
