@@ -55,3 +55,22 @@ def test_a_field_export_past_a_bound_is_refused_naming_its_key(tmp_path, key, va
     with pytest.raises(VeCircuitsError, match=says) as err:
         read_card(path)
     assert ".".join(key) in str(err.value)
+
+
+@pytest.mark.parametrize(("line", "bad", "says"), [
+    ('plunger = "1.75in"', 'plunger = "1e300in"', r"\[pump\] plunger: plunger diameter"),
+    ('tubing = "100psi"', 'tubing = "1e300psi"', r"\[pressures\] tubing: tubing pressure"),
+    ('casing = "40psi"', 'casing = "-20psi"', r"\[pressures\] casing: casing pressure"),
+    ('measured = "220bbl/d"', 'measured = "1e-300bbl/d"', r"\[production\] measured"),
+])
+def test_a_well_file_past_a_bound_is_refused_naming_its_key(tmp_path, line, bad, says):
+    from ve_circuits.wells.wellfile import read_well
+
+    wells = FIELD.parents[1] / "wells"
+    text = (wells / "example.toml").read_text()
+    assert line in text
+    text = text.replace(line, bad).replace("../rods/", f"{(wells.parent / 'rods').as_posix()}/")
+    path = tmp_path / "well.toml"
+    path.write_text(text)
+    with pytest.raises(VeCircuitsError, match=says):
+        read_well(path)

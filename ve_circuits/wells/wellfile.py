@@ -70,12 +70,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
-from ve_circuits.errors import NetlistError
+from ve_circuits.errors import AnalysisError, NetlistError
 from ve_circuits.safeio import decode_text, read_input
 from ve_circuits.units import FT, WATER_DENSITY, G, parse_quantity
 from ve_circuits.wells.rodstring import RodString, parse_rods, read_rods
+from ve_circuits.wells.wellinputs import FLUID_SG_RANGE, check_well_inputs
 
-__all__ = ["FLUID_SG_RANGE", "WellFile", "WellFileError", "parse_well", "read_well"]
+__all__ = ["WellFile", "WellFileError", "parse_well", "read_well"]
 
 
 class WellFileError(NetlistError):
@@ -91,9 +92,6 @@ _SCHEMA: Mapping[str, Mapping[str, str | None]] = MappingProxyType({
     "production": {"measured": "flow", "spm": None, "stroke": "length", "run_time": None},
 })
 _TOP = {"name", "rods", "unit", *_SCHEMA}
-#: The specific gravity a produced fluid may have: outside it a unit slip or a typo (also
-#: the bound of a command's --fluid-sg, :mod:`ve_circuits.wells.wellinputs`).
-FLUID_SG_RANGE = (0.3, 2.5)
 #: plausible ranges of the plain numbers (outside: a unit slip or a typo)
 _RANGES = {"specific_gravity": FLUID_SG_RANGE, "water_cut": (0.0, 1.0), "oil_api": (5.0, 80.0),
            "water_sg": (0.95, 1.3), "spm": (0.5, 40.0), "run_time": (0.0, 24.0)}
@@ -318,6 +316,7 @@ def parse_well(text: str, *, source: str = "<well>", base: Path | None = None) -
     unit = data.get("unit")
     if unit is not None and not isinstance(unit, Mapping):
         raise _fail("[unit] must be a table", source)
+    _check_bounds(values, source)
     depth = values.get("pump.depth")
     if depth is not None and rods is not None \
             and not math.isclose(rods.length, depth, rel_tol=0.02):
@@ -337,6 +336,24 @@ def parse_well(text: str, *, source: str = "<well>", base: Path | None = None) -
         unit=MappingProxyType(dict(unit)) if unit is not None else None,
         rod_grades=grades, rod_damping=damping,
         assumptions=tuple(notes + rod_notes))
+
+
+#: the well file's keys the command options' bounds hold (:mod:`ve_circuits.wells.wellinputs`)
+_BOUNDED = {"pump.depth": "pump_depth", "pump.plunger": "plunger_diameter",
+            "pressures.tubing": "tubing_pressure", "pressures.casing": "casing_pressure",
+            "production.measured": "production"}
+
+
+def _check_bounds(values: Mapping[str, float], source: str) -> None:
+    """A depth, plunger, pressure or production no well has (1e300 ft, a plunger of
+    1e300 in: an OverflowError, a 300-digit pressure) refused naming the table and key."""
+    for key, name in _BOUNDED.items():
+        if key in values:
+            try:
+                check_well_inputs(**{name: values[key]})
+            except AnalysisError as err:
+                table, _, item = key.partition(".")
+                raise _fail(f"[{table}] {item}: {err}", source) from None
 
 
 def read_well(path: str | Path) -> WellFile:

@@ -3,7 +3,8 @@ pressure, production and plunger, each outside its range a unit slip or a typo.
 
 One definition each, reused: the pump depth is bounded as a survey's stations are
 (:data:`ve_circuits.wells.survey.MAX_MD`), the fluid's specific gravity as a well
-file's ``[fluid] specific_gravity`` (:data:`ve_circuits.wells.wellfile.FLUID_SG_RANGE`),
+file's ``[fluid] specific_gravity`` (:data:`FLUID_SG_RANGE`; a well file's values are held
+to all of these, :mod:`ve_circuits.wells.wellfile`),
 the plunger's (:data:`PLUNGER_RANGE`, here, below the pump that also bounds its
 predicted cards by it: :func:`ve_circuits.pump.predict.check_pump_size`).
 The command line maps a refusal to exit 2 before anything is computed or printed: a
@@ -17,7 +18,6 @@ import math
 from ve_circuits.errors import AnalysisError
 from ve_circuits.units import BBL_PER_DAY, FT, IN, PSI, STANDARD_ATMOSPHERE
 from ve_circuits.wells.survey import MAX_MD
-from ve_circuits.wells.wellfile import FLUID_SG_RANGE
 
 __all__ = ["FLUID_SG_RANGE", "PLUNGER_RANGE", "PRODUCTION_RANGE", "PUMP_DEPTH_RANGE",
            "TUBING_PRESSURE_RANGE", "check_plunger", "check_well_inputs"]
@@ -28,6 +28,9 @@ __all__ = ["FLUID_SG_RANGE", "PLUNGER_RANGE", "PRODUCTION_RANGE", "PUMP_DEPTH_RA
 #: is a unit slip.
 PLUNGER_RANGE = (0.1 * IN, 8.0 * IN)
 
+#: The specific gravity a produced fluid may have (a well file's, a command's --fluid-sg):
+#: outside it a unit slip or a typo.
+FLUID_SG_RANGE = (0.3, 2.5)
 #: Pump depths [m]: 10 ft (a pump below the wellhead) to the deepest survey station.
 PUMP_DEPTH_RANGE = (10 * FT, MAX_MD)
 #: Tubing-head pressures [Pa, gauge]: vacuum to 10,000 psi (the API 6A 10K wellhead rating,
@@ -43,7 +46,8 @@ def _shown(value: float, size: float, unit: str) -> str:
 
 def check_well_inputs(*, pump_depth: float | None = None, fluid_sg: float | None = None,
                       tubing_pressure: float | None = None, production: float | None = None,
-                      plunger_diameter: float | None = None) -> None:
+                      plunger_diameter: float | None = None,
+                      casing_pressure: float | None = None) -> None:
     """Refuse each given value (SI; ``fluid_sg`` plain) outside its range, naming the
     quantity, the value in field units and the range.
 
@@ -51,7 +55,8 @@ def check_well_inputs(*, pump_depth: float | None = None, fluid_sg: float | None
     ------
     AnalysisError
         A value outside :data:`PUMP_DEPTH_RANGE`, :data:`FLUID_SG_RANGE`,
-        :data:`TUBING_PRESSURE_RANGE`, :data:`PRODUCTION_RANGE` or :data:`PLUNGER_RANGE`.
+        :data:`TUBING_PRESSURE_RANGE` (the casing's too), :data:`PRODUCTION_RANGE` or
+        :data:`PLUNGER_RANGE`.
 
     Examples
     --------
@@ -68,6 +73,8 @@ def check_well_inputs(*, pump_depth: float | None = None, fluid_sg: float | None
          "produced liquids: light oil 0.75 to heavy brine 1.2"),
         ("tubing pressure", tubing_pressure, TUBING_PRESSURE_RANGE, PSI, "psi",
          "gauge: vacuum to a 10K wellhead; rod-pumped wells commonly 50-500 psi"),
+        ("casing pressure", casing_pressure, TUBING_PRESSURE_RANGE, PSI, "psi",
+         "gauge: vacuum to a 10K wellhead"),
         ("production", production, PRODUCTION_RANGE, BBL_PER_DAY, "bbl/d",
          "rod pumps lift about 1 to 5,000 bbl/d"))
     for what, value, (low, high), size, unit, example in checks:
