@@ -44,6 +44,9 @@ CASES = [
     (["predict"], "--gas=1e300", "[0, 1)"),
     (["predict"], "--tv-leak=1e-300", "open valve"),
     (["predict"], "--depth=1e300in", "ft"),
+    (["predict"], "--plunger=1e300in", "0.1 to 8 in"),
+    (["predict"], "--clearance=1e-300in", "clearance"),  # was an overflow and exit 1
+    (["predict"], "--stroke=1e300in", "1 to 1,200 in"),
 ]
 
 

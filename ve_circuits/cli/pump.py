@@ -62,6 +62,12 @@ def _leak_check():
     return check_leakage_inputs
 
 
+def _pump_check():
+    from ve_circuits.pump.predict import check_pump_size
+
+    return check_pump_size
+
+
 def _well_check():
     from ve_circuits.wells.wellinputs import check_well_inputs
 
@@ -509,11 +515,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "weights with couplings (the default)")
     p.add_argument("--segments", type=int,
                    help="lumped rod segments (with --rods: per taper, default 20 in all)")
-    p.add_argument("--plunger", type=_quantity("length"), help="plunger diameter, e.g. 1.75in")
-    p.add_argument("--clearance", type=_quantity("length"), help="diametral clearance")
-    p.add_argument("--viscosity", type=_quantity("viscosity"), help="e.g. 5cP")
+    p.add_argument("--plunger", type=_checked("length", _leak_check, "diameter"),
+                   help="plunger diameter, e.g. 1.75in (0.1 to 8 in)")
+    p.add_argument("--clearance", type=_checked("length", _leak_check, "clearance"),
+                   help="diametral clearance (0.00001 to 0.5 in)")
+    p.add_argument("--viscosity", type=_checked("viscosity", _leak_check, "viscosity"),
+                   help="e.g. 5cP (0.001 to 1e7 cP)")
     p.add_argument("--spm", type=positive_number, help="strokes per minute")
-    p.add_argument("--stroke", type=_quantity("length"), help="polished-rod stroke, e.g. 100in")
+    p.add_argument("--stroke", type=_checked("length", _pump_check, "stroke"),
+                   help="polished-rod stroke, e.g. 100in (1 to 1,200 in)")
     p.add_argument("--motion", choices=("harmonic", "crank"))
     p.add_argument("--unit", metavar="WELL.toml", help="drive the rods by the pumping unit of "
                    "this well file's [unit] (its stroke, or --stroke by the crank radius); the "
