@@ -386,7 +386,8 @@ def test_cli_predict_says_when_a_hand_estimate_does_not_exist(capsys):
 
 @pytest.mark.parametrize(("args", "words"), [
     (["--plunger", "0in"], "plunger diameter 0 in (0 mm) is not a pump's"),
-    (["--clearance", "2in"], "clearance >= radius"),
+    (["--clearance", "2in"], "argument --clearance"),  # past the leakage model's 0.5 in
+    (["--plunger", "0.3in", "--clearance", "0.4in"], "clearance >= radius"),  # 0.2 > 0.15
     (["--gas", "1.5"], "--gas"),
     (["--depth", "4000"], "unit"),
 ])
