@@ -59,6 +59,7 @@ from ve_circuits.timedomain.switching import (
     tabulate,
 )
 from ve_circuits.units import FT, HP, IN, LB, LBF, PSI, STANDARD_ATMOSPHERE, G
+from ve_circuits.wells.wellinputs import PLUNGER_RANGE, check_plunger
 
 if TYPE_CHECKING:
     from ve_circuits.wells.rodstring import RodString as WellsRodString
@@ -67,6 +68,7 @@ if TYPE_CHECKING:
 ATMOSPHERE = STANDARD_ATMOSPHERE
 
 __all__ = [
+    "GAS_FLOOR",
     "HP",
     "PLUNGER_RANGE",
     "STROKE_RANGE",
@@ -78,6 +80,7 @@ __all__ = [
     "TaperedRods",
     "bar_rods",
     "card_energy",
+    "check_gas_fraction",
     "check_predicted",
     "check_prediction_size",
     "check_pump_size",
@@ -393,11 +396,6 @@ def example_well(**changes: object) -> PumpWell:
     return replace(well, **changes)
 
 
-#: Plunger diameters a model may have [m]: API pumps 1-1/16 to 3-3/4 in, tubing pumps to
-#: 4-3/4 in, casing and large-bore pumps a little more; down to 0.1 in for a model's
-#: negligible plunger (a parted string's, benchmarks/card_classes.py); outside it a value
-#: is a unit slip.
-PLUNGER_RANGE = (0.1 * IN, 8.0 * IN)
 #: Polished-rod strokes a surface unit gives [m]: beam units 16-240 in, long-stroke and
 #: tower units to ~360 in and a few beyond; outside it a value is a unit slip.
 STROKE_RANGE = (1.0 * IN, 1200.0 * IN)
@@ -415,17 +413,42 @@ def check_pump_size(*, plunger_diameter: float | None = None, stroke: float | No
     ...
     ve_circuits.errors.AnalysisError: plunger diameter 68.9 in (1,750 mm) is not a pump's: ...
     """
+    if plunger_diameter is not None:
+        check_plunger(plunger_diameter)  # the plunger's bound is the wells' (command options)
     for what, value, (low, high), example in (
-            ("plunger diameter", plunger_diameter, PLUNGER_RANGE,
-             "API pumps 1.06-3.75 in, tubing pumps to 4.75 in; below 1 in only a "
-             "model's negligible plunger"),
             ("stroke", stroke, STROKE_RANGE,
-             "beam units 16-240 in, long-stroke units to ~360 in")):
+             "beam units 16-240 in, long-stroke units to ~360 in"),):
         if value is not None and not low <= value <= high:
             shown = (f"{value / IN:,.4g} in ({value * 1000:,.4g} mm)" if math.isfinite(value)
                      else repr(value))
             raise AnalysisError(f"{what} {shown} is not a pump's: expected {low / IN:g} to "
                                 f"{high / IN:,g} in ({example}); a unit slip?")
+
+
+#: The least free-gas fraction a chamber may hold but 0: below it the gas-chamber engine's
+#: step shrinks with the gas (1e-4 ran past 30 s on a 4-segment, 100-step card; 1e-3 took
+#: ~10 s, 0.05 2 s), while 0 is the exact liquid-full chamber (its compressibility the
+#: liquid's).
+GAS_FLOOR = 1e-3
+
+
+def check_gas_fraction(gas_fraction: float) -> None:
+    """Refuse a free-gas fraction outside ``[0, 1)`` or in ``(0, GAS_FLOOR)``.
+
+    >>> check_gas_fraction(0.0); check_gas_fraction(0.2)
+    >>> check_gas_fraction(1e-300)
+    Traceback (most recent call last):
+    ...
+    ve_circuits.errors.AnalysisError: a free-gas fraction of 1e-300 is below 0.001: ...
+    """
+    if not 0 <= gas_fraction < 1:
+        raise AnalysisError(f"a free-gas fraction of {gas_fraction!r} is not in [0, 1) (a "
+                            "volume fraction of the inflow)")
+    if 0 < gas_fraction < GAS_FLOOR:
+        raise AnalysisError(f"a free-gas fraction of {gas_fraction:g} is below {GAS_FLOOR:g}: "
+                            "so little gas makes the gas-chamber engine's steps vanish (it "
+                            f"runs past any time budget); give 0 (no free gas, the liquid's "
+                            f"compressibility) or at least {GAS_FLOOR:g}")
 
 
 def _check_well(well: PumpWell) -> None:
@@ -440,8 +463,13 @@ def _check_well(well: PumpWell) -> None:
     if not 1e-3 <= well.spm <= 1000:  # a unit slip (strokes per hour, Hz, 1e-300 ...)
         raise AnalysisError(f"spm {well.spm:g} is not a pumping speed (1e-3 to 1000 strokes "
                             "per minute)")
-    if not 0 <= well.gas_fraction < 1:
-        raise AnalysisError("gas_fraction must be in [0, 1)")
+    check_gas_fraction(well.gas_fraction)
+    if not well.tv_leak_resistance >= well.valve_resistance:
+        raise AnalysisError(
+            f"a travelling-valve leak resistance of {well.tv_leak_resistance:.4g} Pa s/m^3 is "
+            f"below the open valve's {well.valve_resistance:.4g} Pa s/m^3: a shut valve that "
+            "passes more than an open one is an open valve, not a leak; give at least the "
+            "open resistance (inf: no leak)")
     if not 1.0 <= well.gas_exponent <= 5 / 3:
         raise AnalysisError(f"gas_exponent n must be in [1, 1.67] (1 isothermal, 1.4 adiabatic "
                             f"air, 5/3 monatomic), got {well.gas_exponent!r}")
