@@ -229,3 +229,31 @@ def test_as_the_user_runs_it_in_a_process(tmp_path):
     done = proc("fit", KELVIN, "--card", "bad.json", "--fit", "m")
     assert done.returncode == 2
     assert done.stderr.strip() == "bad.json: error: load[1] = 'x' is not a finite number"
+
+
+@pytest.mark.parametrize("extra, said", [
+    (["--scale", "--scale-value", "2"], "--scale-value 2 not used: --scale fits the scale factor"),
+    (["--origin", "0.1"], "--origin 0.1 not used: the origin is fitted unless --no-origin"),
+    (["--fit-static-load", "--no-origin", "--static-load", "5"],
+     "--static-load 5 not used: --fit-static-load fits the static load"),
+])
+def test_a_value_for_an_offset_that_is_fitted_is_refused_not_dropped(extra, said):
+    # the fit solves the scale, origin and static load in closed form: a value given for
+    # one it fits changed nothing (before: --scale --scale-value 1e300 ran, 'plausible')
+    code, out, err = run("fit", KELVIN, "--card", str(CARDS / "kelvin_known.csv"),
+                         "--fit", "k0,c0", "--starts", "1", *extra)
+    assert code == 2 and said in err and out == ""
+
+
+def test_a_kept_origin_is_used():
+    # --no-origin keeps --origin (in the card's position unit, here in; reported in m),
+    # not fitted, and the fit differs from the one at the default 0
+    base = ("fit", KELVIN, "--card", str(CARDS / "kelvin_known.csv"), "--fit", "k0,c0",
+            "--starts", "1", "--no-origin", "--json")
+    code0, out0, _ = run(*base)
+    code1, out1, _ = run(*base, "--origin", "0.25")
+    assert code0 in (0, 1) and code1 in (0, 1)
+    p0, p1 = json.loads(out0)["parameters"], json.loads(out1)["parameters"]
+    assert p0["x0"]["value"] == 0.0 and p1["x0"]["value"] == pytest.approx(0.25 * 0.0254, rel=1e-12)
+    assert not p0["x0"]["free"] and not p1["x0"]["free"]
+    assert json.loads(out0)["nrmse"] != json.loads(out1)["nrmse"]

@@ -341,3 +341,18 @@ def test_a_card_sampled_unevenly_in_position_gets_the_same_times():
     assert uneven.n_samples == len(keep)
     # the even card starts at its bottom sample (row 0): kept rows keep their times
     np.testing.assert_allclose(uneven.t[:-1], even.t[:-1][keep], atol=1e-9)
+
+
+def test_a_columns_option_on_a_file_with_a_header_is_checked_and_said_unused():
+    # the header decides; a typo in the option is still refused, and a sound one is said
+    # unused rather than silently dropped (before: --columns nan ran with exit 0)
+    card_path = FORMATS.parent / "rodstring_20seg.csv"
+    plain = read_card(card_path)
+    with pytest.raises(CardError, match="cannot read 'nan'"):
+        read_card(card_path, columns="nan")
+    swapped = read_card(card_path, columns="load,position")  # the header's order wins
+    assert swapped.load.tolist() == plain.load.tolist()
+    assert swapped.position.tolist() == plain.position.tolist()
+    assert any("columns 'load,position' not used: the file's header names its columns" in a
+               for a in swapped.assumptions)
+    assert not any("not used" in a for a in plain.assumptions)

@@ -27,6 +27,7 @@ from ve_circuits.cli.common import (
     EXIT_FAIL,
     EXIT_OK,
     EXIT_USAGE,
+    UsageError,
     add_card_options,
     add_include_root,
     add_time_limit,
@@ -74,14 +75,32 @@ def _bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
     return out
 
 
+def _kept_values(args: argparse.Namespace) -> tuple[float, float, float]:
+    """``(scale, origin, static load)`` kept when not fitted (defaults 1, 0, 0); a value
+    given for one that is fitted changes nothing (the fit solves it in closed form), so it
+    is refused, not silently dropped."""
+    for given, fitted, option, why in (
+            (args.scale_value, args.scale, "--scale-value", "--scale fits the scale factor"),
+            (args.origin_value, not args.no_origin, "--origin",
+             "the origin is fitted unless --no-origin"),
+            (args.static_load, args.fit_static_load, "--static-load",
+             "--fit-static-load fits the static load")):
+        if given is not None and fitted:
+            raise UsageError(f"{option} {given:g} not used: {why} (drop one)")
+    return (1.0 if args.scale_value is None else args.scale_value,
+            0.0 if args.origin_value is None else args.origin_value,
+            0.0 if args.static_load is None else args.static_load)
+
+
 def _options(args: argparse.Namespace) -> dict[str, object]:
     """Everything a worker needs, as plain data (picklable)."""
+    scale, origin, static = _kept_values(args)
     return {
         "netlist": args.netlist, "include_root": args.include_root,
         "params": parse_pairs(args.param, "--param", example="m=2"),
-        "free": _names(args.fit), "scale": args.scale, "scale_value": args.scale_value,
-        "origin": not args.no_origin, "origin_value": args.origin_value,
-        "fit_static": args.fit_static_load, "static_value": args.static_load,
+        "free": _names(args.fit), "scale": args.scale, "scale_value": scale,
+        "origin": not args.no_origin, "origin_value": origin,
+        "fit_static": args.fit_static_load, "static_value": static,
         "output": args.to, "input": args.input,
         "start": parse_pairs(args.start, "--start", example="m=2"),
         "bounds": _bounds(args.bounds), "starts": args.starts, "seed": args.seed,
@@ -368,15 +387,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--fit", default="", metavar="NAMES",
                    help="comma-separated netlist parameters to fit, e.g. m,c0,k0")
     p.add_argument("--scale", action="store_true", help="fit the displacement scale factor")
-    p.add_argument("--scale-value", type=finite_number, default=1.0, metavar="S",
+    p.add_argument("--scale-value", type=finite_number, metavar="S",
                    help="the scale factor when not fitted (default 1)")
     p.add_argument("--no-origin", action="store_true",
                    help="do not fit the position origin x0 (keep --origin)")
-    p.add_argument("--origin", dest="origin_value", type=finite_number, default=0.0, metavar="X0",
+    p.add_argument("--origin", dest="origin_value", type=finite_number, metavar="X0",
                    help="position origin in the card's position unit when not fitted (default 0)")
     p.add_argument("--fit-static-load", action="store_true",
                    help="fit the static load F_static (identifiable only with --no-origin)")
-    p.add_argument("--static-load", type=finite_number, default=0.0, metavar="F",
+    p.add_argument("--static-load", type=finite_number, metavar="F",
                    help="static load in the card's load unit when not fitted (default 0)")
     p.add_argument("--to", default="x(top)", metavar="OUT",
                    help="the model's position output (default x(top))")

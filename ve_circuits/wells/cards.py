@@ -283,6 +283,7 @@ class _Raw:
     header_text: str | None = None
     what: str = "sample"  # how a sample is named where there are no lines
     metadata: object | None = None  # a field export's FieldMetadata
+    unused: tuple[str, ...] = ()  # options the file made moot, said with the assumptions
 
     def at(self, r: int) -> dict[str, object]:
         """``line`` and ``text`` for an error about sample ``r``."""
@@ -406,6 +407,7 @@ def _text_rows(text: str, source: str) -> tuple[list[tuple[int, str]], dict, tup
 
 def _read_text(text: str, source: str, columns: Sequence[str] | str | None) -> _Raw:
     rows, declared, spm, notes = _text_rows(text, source)
+    unused: list[str] = []
     data_at = 1 if len(rows) > 1 else 0
     split, _ = _splitter(rows[data_at][1])
     first = split(rows[0][1])
@@ -421,6 +423,10 @@ def _read_text(text: str, source: str, columns: Sequence[str] | str | None) -> _
     else:
         kinds = _header(first, rows[0][0], rows[0][1], source, declared)
         body, names = rows[1:], [f.strip() for f in first]
+        if columns is not None:  # checked all the same (a typo is a typo), and said unused
+            _column_option(columns, source)
+            given = columns if isinstance(columns, str) else ",".join(columns)
+            unused.append(f"columns {given!r} not used: the file's header names its columns")
         header_line, header_text = rows[0]
         for need in ("position", "load"):
             if need not in kinds:
@@ -431,7 +437,7 @@ def _read_text(text: str, source: str, columns: Sequence[str] | str | None) -> _
     return _Raw(source=source, columns={k: data[:, c] for c, k in enumerate(kinds)},
                 declared=declared, spm=spm, notes=tuple(notes),
                 lines=[n for n, _ in body], texts=[t for _, t in body],
-                header_line=header_line, header_text=header_text)
+                header_line=header_line, header_text=header_text, unused=tuple(unused))
 
 
 def _numbers(body: list[tuple[int, str]], split, kinds: list[str], names: list[str] | None,
@@ -881,6 +887,7 @@ def _build(raw: _Raw, *, position_unit: str | None, load_unit: str | None,
     units, assumptions = _resolve_units(raw, {"position": position_unit, "load": load_unit,
                                               "time": time_unit})
     spm = _resolve_spm(raw, spm)
+    assumptions.extend(raw.unused)
     position = raw.columns["position"] * POSITION_UNITS[units["position"].lower()]
     load = raw.columns["load"] * LOAD_UNITS[units["load"].lower()]
     if np.ptp(position) <= 1e-9 * max(1.0, float(np.max(np.abs(position)))):
