@@ -33,6 +33,11 @@ __all__ = ["DP_EPS", "MAX_DECK_TABLE_POINTS", "V_EPS", "friction_expression", "g
 
 V_EPS = 1e-4  #: [m/s] the default smoothing velocity of friction (``tanh(w / v_eps)``)
 DP_EPS = 1e-6  #: [Pa] the default ``dp_eps`` of an orifice with no laminar part
+#: What a smoothing velocity may be [m/s]: above 1 m/s friction is smoothed away, below
+#: 1e-9 m/s the tanh is a step ngspice cannot integrate.
+V_EPS_RANGE = (1e-9, 1.0)
+#: What ``dp_eps`` may be [Pa]: from a rounding-level laminar part to 1 bar.
+DP_EPS_RANGE = (1e-12, 1e5)
 
 #: A table with more points than this is not written into a deck: the netlist's own bound.
 #: Its expression is about 220 characters a point (2.2 MB at 10,000 points; ngspice-39 then

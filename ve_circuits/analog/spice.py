@@ -62,6 +62,9 @@ __all__ = [
 SPICE_OPTIONS = "reltol=1e-6 abstol=1e-12 vntol=1e-9 chgtol=1e-15"
 #: Default relative tolerance of the cross-check, as a fraction of each output's peak.
 DEFAULT_TOLERANCE = 1e-4
+#: What ``--tolerance`` may be (a fraction of each output's peak): below 1e-9 no two
+#: solvers agree, above 0.5 nothing is checked.
+TOLERANCE_RANGE = (1e-9, 0.5)
 
 
 @dataclass(frozen=True)

@@ -12,12 +12,13 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ve_circuits.analog.bsource import DP_EPS, V_EPS
+from ve_circuits.analog.bsource import DP_EPS, DP_EPS_RANGE, V_EPS, V_EPS_RANGE
 from ve_circuits.cli.common import (
     EXIT_FAIL,
     EXIT_OK,
     UsageError,
     add_param_option,
+    bounded_number,
     check_span,
     load,
     output_target,
@@ -206,6 +207,14 @@ def _hydraulic_spice(args: argparse.Namespace, netlist, data_file: str) -> int:
     return EXIT_OK if ok else EXIT_FAIL
 
 
+def _tolerance(text: str) -> float:
+    """argparse type: ``--tolerance`` within :data:`ve_circuits.analog.spice.TOLERANCE_RANGE`
+    (the deck writer imported only when the option is given)."""
+    from ve_circuits.analog.spice import TOLERANCE_RANGE
+
+    return bounded_number(*TOLERANCE_RANGE)(text)
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``analog`` and ``spice`` subcommands to ``ve-circuits``' subparsers.
 
@@ -254,13 +263,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace DECK if it exists")
     p.add_argument("--run", dest="run_ngspice", action="store_true",
                    help="run ngspice and compare with ve_circuits' own simulation")
-    p.add_argument("--tolerance", type=positive_number, metavar="REL",
+    p.add_argument("--tolerance", type=_tolerance, metavar="REL",
                    help="largest deviation accepted, as a fraction of each output's peak "
                    "(default 1e-4)")
-    p.add_argument("--v-eps", type=positive_number, metavar="M/S", default=V_EPS,
+    p.add_argument("--v-eps", type=bounded_number(*V_EPS_RANGE, "m/s"), metavar="M/S",
+                   default=V_EPS,
                    help="Coulomb friction in a behavioural deck is smoothed, Fk tanh(w/v_eps): "
                    f"its velocity scale [m/s] (default {V_EPS:g}; stated in the deck)")
-    p.add_argument("--dp-eps", type=positive_number, metavar="PA", default=DP_EPS,
+    p.add_argument("--dp-eps", type=bounded_number(*DP_EPS_RANGE, "Pa"), metavar="PA",
+                   default=DP_EPS,
                    help="an orifice with no laminar part gets lam = 2 sqrt(k dp_eps) in a "
                    f"behavioural deck [Pa] (default {DP_EPS:g}; stated in the deck)")
     add_param_option(p)

@@ -31,6 +31,7 @@ __all__ = [
     "add_param_option",
     "add_survey_options",
     "add_time_limit",
+    "bounded_number",
     "check_span",
     "distinct_outputs",
     "existing_folder",
@@ -330,6 +331,22 @@ def rod_check(name: str, first: Callable[[str], object] = str):
         except AnalysisError as err:
             raise argparse.ArgumentTypeError(str(err)) from None
     parse.__name__ = name.removeprefix("check_").replace("_", " ")
+    return parse
+
+
+def bounded_number(low: float, high: float, unit: str = ""):
+    """argparse type: a number in ``[low, high]`` (``unit`` shown in the refusal).
+
+    >>> bounded_number(1e-9, 0.5)("1e-4")
+    0.0001
+    """
+    def parse(text: str) -> float:
+        value = _number(text, "a number")
+        if not low <= value <= high:  # (nan is not)
+            raise argparse.ArgumentTypeError(
+                f"expected {low:g} to {high:g}{' ' + unit if unit else ''}, got {text!r}")
+        return value
+    parse.__name__ = "number"
     return parse
 
 
