@@ -282,3 +282,13 @@ def unit_system(text: str) -> UnitSystem:
         raise ValueError(f"{text!r} is not a unit system: {accepted}")
     force, length = (_SPELLED.get(u.strip(), u.strip()) for u in (force, length))
     return UnitSystem(f"{force}/{length}", force, length)
+
+
+def whole_text(value: float) -> str:
+    """``value`` rounded to a whole number with thousands separators, or in exponent form
+    when it is too large to read that way (a report never prints 300 digits).
+
+    >>> whole_text(1561.3), whole_text(-55.0), whole_text(1e300)
+    ('1,561', '-55', '1e+300')
+    """
+    return f"{value:,.0f}" if abs(value) < 1e9 else f"{value:.4g}"

@@ -61,3 +61,23 @@ def test_a_stroke_below_the_units_shortest_is_a_refused_setting_not_a_crash():
     # for R small beside the linkage): 0.2 x the unit's 86 in stroke
     assert abs(int(row.group(1)) - 0.2 * 86) <= 0.05 * 0.2 * 86
     assert re.search(r"^\s+6\s+64\s+1\.5\s+\d+", r.stdout, re.M)  # the other one ran
+
+
+@pytest.mark.parametrize("option, said", [
+    ("--segments=0", "argument --segments: expected at least 1"),
+    ("--rod=1e300in", "argument --rod: diameter 1e+300 in is not a sucker rod's: expected "
+                      "0.25 to 3 in"),
+    ("--rod=0in", "argument --rod: diameter 0 in is not a sucker rod's"),
+])
+def test_rod_options_out_of_range_are_refused_naming_the_option(option, said):
+    # before: --segments 0 and --rod 0in fell back to the example's 20 segments and 7/8 in
+    # without a word (a falsy value read as "not given")
+    r = _run(*PREDICT, option)
+    assert r.returncode == 2 and said in r.stderr and r.stdout == ""
+
+
+def test_an_intake_of_1e300_psi_is_refused_in_readable_numbers():
+    r = _run(*PREDICT, "--intake=1e300psi")
+    assert r.returncode == 2
+    assert "the intake pressure 1e+300 psi is not below the discharge pressure" in r.stderr
+    assert not re.search(r"\d{12}", r.stderr)  # no 300-digit number

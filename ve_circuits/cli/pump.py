@@ -18,6 +18,7 @@ from ve_circuits.cli.common import (
     positive_number,
     rod_check,
     survey_from,
+    whole_number,
 )
 
 __all__ = ["cmd_leakage", "cmd_predict", "register"]
@@ -72,6 +73,21 @@ def _well_check():
     from ve_circuits.wells.wellinputs import check_well_inputs
 
     return check_well_inputs
+
+
+def _rod_diameter(text: str) -> float:
+    """argparse type: ``--rod``, a length within
+    :data:`ve_circuits.wells.rodstring.ROD_DIAMETER_RANGE`."""
+    from ve_circuits.units import IN
+    from ve_circuits.wells.rodstring import ROD_DIAMETER_RANGE
+
+    value = _quantity("length")(text)
+    low, high = ROD_DIAMETER_RANGE
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"diameter {value / IN:.4g} in is not a sucker "
+                                         f"rod's: expected {low / IN:g} to {high / IN:g} in "
+                                         f"(got {text!r})")
+    return value
 
 
 def _gas_fraction(text: str) -> float:
@@ -189,9 +205,10 @@ def _well_from(args: argparse.Namespace):
         changes = _tapered_from(args)
     else:  # the example's bare bar, resized
         rods = well.rods
-        changes = {"rods": bar_rods(length=args.depth or rods.length,
-                                    diameter=args.rod or rods.diameter,
-                                    segments=args.segments or rods.segments)}
+        changes = {"rods": bar_rods(
+            length=rods.length if args.depth is None else args.depth,
+            diameter=rods.diameter if args.rod is None else args.rod,
+            segments=rods.segments if args.segments is None else args.segments)}
     for option, field in (("plunger", "plunger_diameter"), ("clearance", "clearance"),
                           ("spm", "spm"), ("stroke", "stroke"), ("intake", "intake_pressure"),
                           ("gas", "gas_fraction"), ("gas_n", "gas_exponent"),
@@ -504,7 +521,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "0.003in clearance, 5cP, 500psi intake, 6.4 SPM, 100in harmonic.")
     p.add_argument("--depth", type=_checked("length", _well_check, "pump_depth"),
                    help="rod length = pump depth, e.g. 4000ft (10 to 49,212 ft)")
-    p.add_argument("--rod", type=_quantity("length"), help="rod diameter, e.g. 0.875in or "
+    p.add_argument("--rod", type=_rod_diameter, help="rod diameter, e.g. 0.875in or "
                    "7/8in (bare steel bar, as the example well; --rods for API weights with "
                    "couplings)")
     p.add_argument("--rods", metavar="RODS.toml",
@@ -513,7 +530,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--bare-steel", action="store_true",
                    help="with --rods: weigh API-size steel rods as bare bar instead of the API "
                    "weights with couplings (the default)")
-    p.add_argument("--segments", type=int,
+    p.add_argument("--segments", type=whole_number,
                    help="lumped rod segments (with --rods: per taper, default 20 in all)")
     p.add_argument("--plunger", type=_checked("length", _leak_check, "diameter"),
                    help="plunger diameter, e.g. 1.75in (0.1 to 8 in)")

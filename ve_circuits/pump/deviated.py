@@ -50,7 +50,7 @@ from ve_circuits.timedomain.switching import (
     SwitchEvent,
     periodic_switched,
 )
-from ve_circuits.units import FT, PSI
+from ve_circuits.units import FT, PSI, whole_text
 from ve_circuits.wells.survey import Survey, side_loads, survey_at, tvd_at
 
 __all__ = ["FRICTION_FLOOR", "METHOD", "METHOD_NO_DRAG", "DeviatedCard", "DeviatedHand",
@@ -213,9 +213,9 @@ def _check_lift(well: PumpWell, survey: Survey) -> None:
     tvd, discharge = pump_tvd(survey, well.rods.length), _discharge(well, survey)
     if not well.intake_pressure < discharge:
         raise AnalysisError(
-            f"the intake pressure {well.intake_pressure / PSI:.0f} psi is not below the "
-            f"discharge pressure {discharge / PSI:.0f} psi at the pump (tubing head "
-            f"{well.head_pressure / PSI:.0f} psi + the fluid over the pump's "
+            f"the intake pressure {whole_text(well.intake_pressure / PSI)} psi is not below the "
+            f"discharge pressure {whole_text(discharge / PSI)} psi at the pump (tubing head "
+            f"{whole_text(well.head_pressure / PSI)} psi + the fluid over the pump's "
             f"{tvd / FT:,.0f} ft TVD, at {well.rods.length / FT:,.0f} ft MD along "
             f"{survey.source}): the well would flow and the pump lift nothing; give a lower "
             "intake pressure or a deeper pump")

@@ -58,7 +58,17 @@ from ve_circuits.timedomain.switching import (
     periodic_switched,
     tabulate,
 )
-from ve_circuits.units import FT, HP, IN, LB, LBF, PSI, STANDARD_ATMOSPHERE, G
+from ve_circuits.units import (
+    FT,
+    HP,
+    IN,
+    LB,
+    LBF,
+    PSI,
+    STANDARD_ATMOSPHERE,
+    G,
+    whole_text,
+)
 from ve_circuits.wells.wellinputs import PLUNGER_RANGE, check_plunger
 
 if TYPE_CHECKING:
@@ -487,11 +497,11 @@ def _check_well(well: PumpWell) -> None:
                             f"is below vacuum ({-ATMOSPHERE / PSI:.3g} psi gauge)")
     if not well.intake_pressure < well.discharge_pressure:  # the pump would lift nothing
         raise AnalysisError(
-            f"the intake pressure {well.intake_pressure / PSI:.0f} psi is not below the "
-            f"discharge pressure {well.discharge_pressure / PSI:.0f} psi (tubing head "
-            f"{well.head_pressure / PSI:.0f} psi + {well.rods.length / FT:.0f} ft of fluid over "
-            "the pump): the well would flow and the pump lift nothing; give a lower intake "
-            "pressure or a deeper pump")
+            f"the intake pressure {whole_text(well.intake_pressure / PSI)} psi is not below the "
+            f"discharge pressure {whole_text(well.discharge_pressure / PSI)} psi (tubing head "
+            f"{whole_text(well.head_pressure / PSI)} psi + {well.rods.length / FT:.0f} ft of "
+            "fluid over the pump): the well would flow and the pump lift nothing; give a lower "
+            "intake pressure or a deeper pump")
 
 
 def check_prediction_size(well: PumpWell, steps: int) -> None:

@@ -75,6 +75,7 @@ from ve_circuits.wells.line import Damping
 __all__ = [
     "API_SIZES",
     "MATERIALS",
+    "ROD_DIAMETER_RANGE",
     "G",
     "RodSection",
     "RodString",
@@ -98,7 +99,9 @@ MATERIALS: Mapping[str, tuple[float, float]] = {
 _MATERIAL_ALIASES = {"fibreglass": "fiberglass", "frp": "fiberglass", "glass": "fiberglass"}
 _UNITS = {"oilfield": (IN, FT, PSI, LB_FT3), "si": (1.0, 1.0, 1.0, 1.0)}
 #: Bounds that catch a unit mix-up (diameter 0.875 m, length 4000 in ...).
-_DIAMETER_RANGE = (0.25 * IN, 3.0 * IN)
+#: Sucker-rod diameters [m]: API rods 5/8-1 1/8 in, sinker bars to 2 in, fiberglass and
+#: continuous rods within; outside it a diameter is a unit slip.
+ROD_DIAMETER_RANGE = (0.25 * IN, 3.0 * IN)
 _LENGTH_MAX = 40000 * FT
 _LENGTH_MIN = 0.1 * FT  # shorter is a unit slip (pony rods start at 2 ft)
 #: Young's modulus and density a rod can have (fiberglass 7.2e6 psi, 156 lb/ft^3 to steel
@@ -296,7 +299,7 @@ def _section(item: Mapping[str, object], where: str, units: str, *, source: str,
         raise RodsError(f"{where}: give one of size (API name) or diameter", source=source)
     raw = item.get("size", item.get("diameter"))
     dia = _diameter(raw, where, dia_u, source=source, sinker=bool(item.get("sinker")))
-    if not _DIAMETER_RANGE[0] <= dia <= _DIAMETER_RANGE[1]:
+    if not ROD_DIAMETER_RANGE[0] <= dia <= ROD_DIAMETER_RANGE[1]:
         raise RodsError(f"{where}: diameter {dia / IN:.4g} in is not a sucker rod "
                         f"(units = {units!r}: diameter in {'in' if units == 'oilfield' else 'm'})",
                         source=source, expected="0.25 to 3 in")
