@@ -356,3 +356,14 @@ def test_a_columns_option_on_a_file_with_a_header_is_checked_and_said_unused():
     assert any("columns 'load,position' not used: the file's header names its columns" in a
                for a in swapped.assumptions)
     assert not any("not used" in a for a in plain.assumptions)
+
+
+def test_a_kinematics_option_on_a_timed_card_is_checked_and_said_unused():
+    # the time column decides; a kinematics that is not one is refused all the same
+    # (before: --kinematics nan was said 'not used' and the run went on)
+    card_path = FORMATS.parent / "rodstring_20seg.csv"
+    with pytest.raises(CardError):
+        read_card(card_path, kinematics="nan")
+    card = read_card(card_path, kinematics="harmonic")
+    assert any("kinematics 'harmonic' not used: the card has a time column" in a
+               for a in card.assumptions)

@@ -796,16 +796,20 @@ def _time_index(raw: _Raw, index: FloatArray, period: float, closed: bool) -> Fl
     return (index - index[0]) * period / intervals
 
 
+def _motion(raw: _Raw, spec: str) -> Motion:
+    """The motion of a ``kinematics`` spec, its refusal a :class:`CardError`."""
+    try:
+        return motion_from_spec(spec, source=raw.source)
+    except KinematicsError as err:
+        raise CardError(err.message, source=err.source, line=err.line,
+                        expected=err.expected) from None
+
+
 def _time_kinematics(raw: _Raw, position: FloatArray, period: float,
                      kinematics: str | Motion
                      ) -> tuple[FloatArray, NDArray[np.int_], str]:
     """Time of a card sampled by position; returns ``(t, order of samples, text)``."""
-    try:
-        motion = kinematics if isinstance(kinematics, Motion) else motion_from_spec(
-            kinematics, source=raw.source)
-    except KinematicsError as err:
-        raise CardError(err.message, source=err.source, line=err.line,
-                        expected=err.expected) from None
+    motion = kinematics if isinstance(kinematics, Motion) else _motion(raw, kinematics)
     k0 = int(np.argmin(position))
     order = np.roll(np.arange(position.size), -k0)
     q = (position[order] - position.min()) / np.ptp(position)
@@ -905,6 +909,8 @@ def _build(raw: _Raw, *, position_unit: str | None, load_unit: str | None,
                         expected="--spm N (or a '# spm: N' line, a time column, or 'spm' in "
                         "a JSON or MAT card)")
     if kinematics is not None and ("time" in raw.columns or "index" in raw.columns):
+        if isinstance(kinematics, str):  # checked all the same (a typo is a typo)
+            _motion(raw, kinematics)
         used = kinematics if isinstance(kinematics, str) else kinematics.description
         assumptions.append(f"kinematics {used!r} not used: the card has "
                            f"{'a time column' if 'time' in raw.columns else 'a sample index'}")
