@@ -391,15 +391,20 @@ def finite_number(text: str) -> float:
     return value
 
 
-def whole_number(text: str) -> int:
-    """argparse type: a whole number >= 1."""
+def _whole(text: str, least: int, wanted: str) -> int:
+    """``text`` as a whole number at least ``least`` (``wanted``: the refusal's words)."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
+    if value < least:
+        raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
     return value
+
+
+def whole_number(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    return _whole(text, 1, "at least 1")
 
 
 def random_seed(text: str) -> int:
@@ -411,13 +416,7 @@ def random_seed(text: str) -> int:
     Traceback (most recent call last):
     argparse.ArgumentTypeError: expected a whole number >= 0, got '-1'
     """
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
-    return value
+    return _whole(text, 0, "a whole number >= 0")
 
 
 def existing_folder(text: str) -> str:
