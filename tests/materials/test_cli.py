@@ -114,3 +114,23 @@ def test_the_material_report_prints_evaluated_roots_to_twelve_digits(tmp_path, m
     roots = np.roots([1 / 40, 1, 1 / 10, 2])  # Q(s) = s^3/40 + s^2 + s/10 + 2, as printed
     omega = max(abs(z.imag) for z in roots)
     assert f"sin({omega:.12g}*t)" in r.stdout
+
+
+KV_NET = "K1 a 0 4\nD1 a 0 1\nF1 a 0 1\n"  # a Kelvin-Voigt pair, numeric
+
+
+def test_port_b_of_a_library_chain_is_refused_as_unused(tmp_path, monkeypatch):
+    # a library chain (GKELVINn) is driven at its own ports: --port-b changed nothing
+    # (before: --port-b nan was taken and the equivalence printed as if it had been used)
+    kv = tmp_path / "kv.net"
+    kv.write_text(KV_NET)
+    r = run("equivalent", str(kv), "GKELVIN1", "--port-b", "x,y", cwd=tmp_path,
+            monkeypatch=monkeypatch)
+    assert r.returncode == 2 and "--port-b 'x,y' not used: the library chain GKELVIN1" in \
+        r.stderr and "Traceback" not in r.stderr
+    r = run("equivalent", str(kv), "GKELVIN1", cwd=tmp_path, monkeypatch=monkeypatch)
+    assert r.returncode == 0 and "not used" not in r.stderr, r.stderr
+    # a spring k = 4 beside a dashpot c = 1 is a Kelvin-Voigt solid: the chain's series
+    # spring stiff beyond measure, its Kelvin pair the spring and the dashpot themselves
+    assert "E0 = inf, E1 = 4, eta1 = 1" in r.stdout
+

@@ -169,11 +169,14 @@ def cmd_equivalent(args: argparse.Namespace) -> int:
         raise UsageError(f"B {args.b!r}: a library chain is GMAXWELLn, GMAXWELLFn (no spring "
                          "alone: a fluid) or GKELVINn with n a whole number >= 1 (e.g. "
                          "GKELVIN2), or give a netlist file")
+    if library and args.port_b is not None:  # a library chain's ports are its own
+        raise UsageError(f"--port-b {args.port_b!r} not used: the library chain {args.b} is "
+                         "driven at its own ports a,0 (give a netlist file for B to choose)")
     a = load(args.a, args.param)
     check_material_size(a, limit=args.max_elements)
     b = args.b if library else load(args.b)
     try:
-        eq = equivalent(a, b, port_a=args.port_a, port_b=args.port_b)
+        eq = equivalent(a, b, port_a=args.port_a, port_b=args.port_b or "a,0")
     except ConversionError as err:
         print(f"ve-circuits: {err}", file=sys.stderr)
         return EXIT_FAIL
@@ -457,7 +460,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("a", metavar="A.net")
     p.add_argument("b", metavar="B.net|GMAXWELLn|GKELVINn")
     p.add_argument("--port-a", default="a,0", metavar="A,B", help="ports of A (default a,0)")
-    p.add_argument("--port-b", default="a,0", metavar="A,B", help="ports of B (default a,0)")
+    p.add_argument("--port-b", metavar="A,B", help="ports of B when it is a netlist file "
+                   "(default a,0; a library chain has its own)")
     p.add_argument("--max-elements", type=_max_elements, default=120, metavar="N",
                    help="budget: springs, dashpots and masses in the network (default 120)")
     add_param_option(p)
