@@ -18,14 +18,16 @@ from ve_circuits.cli.common import (
     EXIT_FAIL,
     EXIT_OK,
     EXIT_USAGE,
+    GRADE,
+    SERVICE_FACTOR,
     UsageError,
     add_card_options,
     add_survey_options,
     add_time_limit,
     distinct_outputs,
+    library_check,
     output_target,
     positive_number,
-    rod_check,
     save_figure,
     survey_from,
     whole_number,
@@ -220,10 +222,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "criterion on its measured production)")
     p.add_argument("--harmonics", type=whole_number, default=30, metavar="K",
                    help="harmonics of the downhole card (default 30)")
-    p.add_argument("--grade", type=rod_check("check_grade"), metavar="GRADE",
+    p.add_argument("--grade", type=library_check(GRADE, echo=False), metavar="GRADE",
                    help="rod grade for every taper: C, K, D, KD, HS (default: the well file's "
                    "[rods] grade, else D, said)")
-    p.add_argument("--service-factor", type=rod_check("check_service_factor", positive_number),
+    p.add_argument("--service-factor", type=library_check(SERVICE_FACTOR, positive_number,
+                                                          echo=False),
                    metavar="SF",
                    help="Goodman service factor (default 1.0, non-corrosive, said)")
     add_survey_options(p)

@@ -24,8 +24,13 @@ __all__ = [
     "EXIT_FAIL",
     "EXIT_OK",
     "EXIT_USAGE",
+    "GRADE",
     "INCLUDE_ROOT",
+    "LEAKAGE",
+    "PUMP_SIZE",
+    "SERVICE_FACTOR",
     "TIME_LIMIT_TEXT",
+    "WELL_INPUTS",
     "UsageError",
     "add_include_root",
     "add_param_option",
@@ -38,13 +43,13 @@ __all__ = [
     "finite_number",
     "friction_coefficient",
     "initial_numbers",
+    "library_check",
     "load",
     "output_target",
     "parse_pairs",
     "parse_param_options",
     "positive_number",
     "random_seed",
-    "rod_check",
     "save_figure",
     "survey_from",
     "time_limit",
@@ -314,23 +319,44 @@ def time_limit(text: str) -> float:
     return value
 
 
-def rod_check(name: str, first: Callable[[str], object] = str):
-    """argparse type: ``first`` of the text, then :mod:`ve_circuits.wells.rodloading`'s
-    check ``name`` (``check_grade``, ``check_service_factor``): its refusal a usage error,
-    said before anything is read or simulated.
+#: The library checks the command options are held to (:func:`library_check`).
+GRADE = "ve_circuits.wells.rodloading:check_grade"
+SERVICE_FACTOR = "ve_circuits.wells.rodloading:check_service_factor"
+WELL_INPUTS = "ve_circuits.wells.wellinputs:check_well_inputs"
+LEAKAGE = "ve_circuits.pump.leakage:check_leakage_inputs"
+PUMP_SIZE = "ve_circuits.pump.predict:check_pump_size"
 
-    >>> rod_check("check_grade")("kd")
+
+def library_check(check: str, first: Callable[[str], Any] = str, *, name: str | None = None,
+                  size: float = 1.0, echo: bool = True):
+    """argparse type: ``first`` of the text, then the library's ``check`` (``"module:function"``,
+    imported when the option is given, not for ``--help``) on it: ``check(value)``, or with
+    ``name`` ``check(name=value * size)`` (``size``: the option's field unit in SI).  Its
+    refusal is a usage error naming the option, said before anything is read or computed
+    (``echo``: the text given appended).  Returns the check's result when it gives one (a
+    grade's key), else the value.
+
+    >>> library_check(GRADE, echo=False)("kd")
     'KD'
+    >>> library_check(WELL_INPUTS, float, name="fluid_sg")("0.9")
+    0.9
     """
-    def parse(text: str):
-        from ve_circuits.errors import AnalysisError
-        from ve_circuits.wells import rodloading
+    module, _, function = check.partition(":")
 
+    def parse(text: str):
+        from importlib import import_module
+
+        from ve_circuits.errors import AnalysisError
+
+        checked = getattr(import_module(module), function)
+        value = first(text)
         try:
-            return getattr(rodloading, name)(first(text))
+            got = checked(value) if name is None else checked(**{name: value * size})
         except AnalysisError as err:
-            raise argparse.ArgumentTypeError(str(err)) from None
-    parse.__name__ = name.removeprefix("check_").replace("_", " ")
+            raise argparse.ArgumentTypeError(f"{err} (got {text!r})" if echo else str(err)
+                                             ) from None
+        return value if got is None else got
+    parse.__name__ = (name or function.removeprefix("check_")).replace("_", " ")
     return parse
 
 

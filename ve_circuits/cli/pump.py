@@ -12,11 +12,16 @@ import math
 from ve_circuits.cli.common import (
     EXIT_FAIL,
     EXIT_OK,
+    GRADE,
+    LEAKAGE,
+    PUMP_SIZE,
+    SERVICE_FACTOR,
+    WELL_INPUTS,
     UsageError,
     add_survey_options,
     add_time_limit,
+    library_check,
     positive_number,
-    rod_check,
     survey_from,
     whole_number,
 )
@@ -35,44 +40,6 @@ def _quantity(dimension: str):
 
     parse.__name__ = dimension  # argparse names the type in its message
     return parse
-
-
-def _checked(dimension: str, check, name: str):
-    """argparse type: a quantity of ``dimension``, then the library's ``check()(name=value)``
-    (:func:`ve_circuits.pump.leakage.check_leakage_inputs`,
-    :func:`ve_circuits.wells.wellinputs.check_well_inputs`): its refusal names the option."""
-    quantity = _quantity(dimension)
-
-    def parse(text: str) -> float:
-        from ve_circuits.errors import AnalysisError
-
-        value = quantity(text)
-        try:
-            check()(**{name: value})
-        except AnalysisError as err:
-            raise argparse.ArgumentTypeError(f"{err} (got {text!r})") from None
-        return value
-
-    parse.__name__ = dimension
-    return parse
-
-
-def _leak_check():
-    from ve_circuits.pump.leakage import check_leakage_inputs
-
-    return check_leakage_inputs
-
-
-def _pump_check():
-    from ve_circuits.pump.predict import check_pump_size
-
-    return check_pump_size
-
-
-def _well_check():
-    from ve_circuits.wells.wellinputs import check_well_inputs
-
-    return check_well_inputs
 
 
 def _rod_diameter(text: str) -> float:
@@ -496,18 +463,21 @@ def _plot_predicted(plot_path, well, card, hole, *, force: bool) -> None:
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``leakage`` and ``predict`` subcommands to the ``ve-circuits`` subparsers."""
     p = sub.add_parser("leakage", help="plunger leakage (slippage) in bbl/d and m^3/s")
-    p.add_argument("--plunger", required=True, type=_checked("length", _leak_check, "diameter"),
+    p.add_argument("--plunger", required=True,
+                   type=library_check(LEAKAGE, _quantity("length"), name="diameter"),
                    metavar="D", help="plunger diameter, e.g. 1.75in (0.1 to 8 in)")
     p.add_argument("--clearance", required=True,
-                   type=_checked("length", _leak_check, "clearance"), metavar="C",
+                   type=library_check(LEAKAGE, _quantity("length"), name="clearance"), metavar="C",
                    help="diametral clearance (barrel ID - plunger OD), e.g. 0.003in "
                    "(0.00001 to 0.5 in)")
-    p.add_argument("--length", required=True, type=_checked("length", _leak_check, "length"),
+    p.add_argument("--length", required=True,
+                   type=library_check(LEAKAGE, _quantity("length"), name="length"),
                    metavar="L", help="plunger length, e.g. 48in (6 to 240 in)")
     p.add_argument("--dp", required=True, type=_quantity("pressure"), metavar="DP",
                    help="differential pressure across the plunger, e.g. 2500psi")
     p.add_argument("--viscosity", required=True,
-                   type=_checked("viscosity", _leak_check, "viscosity"), metavar="MU",
+                   type=library_check(LEAKAGE, _quantity("viscosity"), name="viscosity"),
+                   metavar="MU",
                    help="fluid viscosity, e.g. 1cP (0.001 to 1e7 cP)")
     p.add_argument("--density", type=_quantity("density"), default=1000.0, metavar="RHO",
                    help="fluid density for the Reynolds number (default 1000kg/m3)")
@@ -519,7 +489,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Options not given keep the example well's values "
                        "(docs/pump.md): 4000ft of 0.875in rods in 20 segments, 1.75in pump, "
                        "0.003in clearance, 5cP, 500psi intake, 6.4 SPM, 100in harmonic.")
-    p.add_argument("--depth", type=_checked("length", _well_check, "pump_depth"),
+    p.add_argument("--depth",
+                   type=library_check(WELL_INPUTS, _quantity("length"), name="pump_depth"),
                    help="rod length = pump depth, e.g. 4000ft (10 to 49,212 ft)")
     p.add_argument("--rod", type=_rod_diameter, help="rod diameter, e.g. 0.875in or "
                    "7/8in (bare steel bar, as the example well; --rods for API weights with "
@@ -532,14 +503,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "weights with couplings (the default)")
     p.add_argument("--segments", type=whole_number,
                    help="lumped rod segments (with --rods: per taper, default 20 in all)")
-    p.add_argument("--plunger", type=_checked("length", _leak_check, "diameter"),
+    p.add_argument("--plunger", type=library_check(LEAKAGE, _quantity("length"), name="diameter"),
                    help="plunger diameter, e.g. 1.75in (0.1 to 8 in)")
-    p.add_argument("--clearance", type=_checked("length", _leak_check, "clearance"),
+    p.add_argument("--clearance",
+                   type=library_check(LEAKAGE, _quantity("length"), name="clearance"),
                    help="diametral clearance (0.00001 to 0.5 in)")
-    p.add_argument("--viscosity", type=_checked("viscosity", _leak_check, "viscosity"),
+    p.add_argument("--viscosity",
+                   type=library_check(LEAKAGE, _quantity("viscosity"), name="viscosity"),
                    help="e.g. 5cP (0.001 to 1e7 cP)")
     p.add_argument("--spm", type=positive_number, help="strokes per minute")
-    p.add_argument("--stroke", type=_checked("length", _pump_check, "stroke"),
+    p.add_argument("--stroke", type=library_check(PUMP_SIZE, _quantity("length"), name="stroke"),
                    help="polished-rod stroke, e.g. 100in (1 to 1,200 in)")
     p.add_argument("--motion", choices=("harmonic", "crank"))
     p.add_argument("--unit", metavar="WELL.toml", help="drive the rods by the pumping unit of "
@@ -555,10 +528,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="travelling-valve resistance when shut (leaking valve), at least the "
                    "open valve's 2e8")
     p.add_argument("--steps", type=int, default=2000, help="grid steps per stroke (2000)")
-    p.add_argument("--grade", type=rod_check("check_grade"), metavar="GRADE",
+    p.add_argument("--grade", type=library_check(GRADE, echo=False), metavar="GRADE",
                    help="rod grade for the modified Goodman loading of every steel taper: C, "
                    "K, D, KD, HS (default: the rods file's, else D, said)")
-    p.add_argument("--service-factor", type=rod_check("check_service_factor", positive_number),
+    p.add_argument("--service-factor",
+                   type=library_check(SERVICE_FACTOR, positive_number, echo=False),
                    metavar="SF", help="Goodman service factor, (0, 1.5] (default 1.0, "
                    "non-corrosive, said)")
     add_survey_options(p)

@@ -13,12 +13,15 @@ from pathlib import Path
 
 from ve_circuits.cli.common import (
     EXIT_OK,
+    LEAKAGE,
+    WELL_INPUTS,
     UsageError,
     add_card_options,
     add_survey_options,
     add_time_limit,
     distinct_outputs,
     finite_number,
+    library_check,
     output_target,
     positive_number,
     save_figure,
@@ -481,47 +484,21 @@ def _fraction(text: str) -> float:
     return value
 
 
-def _bounded(check, name: str, size: float, first=positive_number):
-    """argparse type: ``first`` of the text (a number in field units), then the library's
-    bound on it (``check()`` returns the check, called with ``name=value * size``): its
-    refusal a usage error naming the option, before anything is read or computed.
+def _well_input(name: str, size: float, first=positive_number):
+    """A pump depth, fluid gravity, tubing pressure, production or plunger diameter in
+    field units (``size`` in SI), bounded by
+    :func:`ve_circuits.wells.wellinputs.check_well_inputs`.
 
     >>> _well_input("fluid_sg", 1.0)("0.9")
     0.9
     """
-    def parse(text: str) -> float:
-        value = first(text)
-        try:
-            check()(**{name: value * size})
-        except AnalysisError as err:
-            raise argparse.ArgumentTypeError(f"{err} (got {text!r})") from None
-        return value
-    parse.__name__ = name.replace("_", " ")
-    return parse
-
-
-def _well_check():
-    from ve_circuits.wells.wellinputs import check_well_inputs
-
-    return check_well_inputs
-
-
-def _gap_check():
-    from ve_circuits.pump.leakage import check_leakage_inputs
-
-    return check_leakage_inputs
-
-
-def _well_input(name: str, size: float, first=positive_number):
-    """A pump depth, fluid gravity, tubing pressure, production or plunger diameter
-    (:func:`ve_circuits.wells.wellinputs.check_well_inputs`)."""
-    return _bounded(_well_check, name, size, first)
+    return library_check(WELL_INPUTS, first, name=name, size=size)
 
 
 def _gap_input(name: str, size: float):
-    """A clearance, plunger length or viscosity for the slippage
-    (:func:`ve_circuits.pump.leakage.check_leakage_inputs`)."""
-    return _bounded(_gap_check, name, size)
+    """A clearance, plunger length or viscosity for the slippage, bounded by
+    :func:`ve_circuits.pump.leakage.check_leakage_inputs`."""
+    return library_check(LEAKAGE, positive_number, name=name, size=size)
 
 
 #: The options only the Everitt-Jennings iteration reads (its slippage).
