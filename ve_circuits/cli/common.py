@@ -30,6 +30,7 @@ __all__ = [
     "PUMP_SIZE",
     "SERVICE_FACTOR",
     "TIME_LIMIT_TEXT",
+    "TV_LEAK",
     "WELL_INPUTS",
     "UsageError",
     "add_include_root",
@@ -325,6 +326,7 @@ SERVICE_FACTOR = "ve_circuits.wells.rodloading:check_service_factor"
 WELL_INPUTS = "ve_circuits.wells.wellinputs:check_well_inputs"
 LEAKAGE = "ve_circuits.pump.leakage:check_leakage_inputs"
 PUMP_SIZE = "ve_circuits.pump.predict:check_pump_size"
+TV_LEAK = "ve_circuits.pump.predict:check_tv_leak"
 
 
 def library_check(check: str, first: Callable[[str], Any] = str, *, name: str | None = None,

@@ -16,6 +16,7 @@ from ve_circuits.cli.common import (
     LEAKAGE,
     PUMP_SIZE,
     SERVICE_FACTOR,
+    TV_LEAK,
     WELL_INPUTS,
     UsageError,
     add_survey_options,
@@ -69,21 +70,6 @@ def _gas_fraction(text: str) -> float:
         why = str(err) if isinstance(err, AnalysisError) else \
             "expected a free-gas fraction in [0, 1)"
         raise argparse.ArgumentTypeError(f"{why} (got {text!r})") from None
-    return value
-
-
-def _tv_leak(text: str) -> float:
-    """argparse type: ``--tv-leak``, not below the example well's open-valve resistance
-    (the library's well check, :func:`ve_circuits.pump.predict.pump_system`)."""
-    from ve_circuits.pump.predict import example_well
-
-    value = positive_number(text)
-    opened = example_well().valve_resistance
-    if not value >= opened:
-        raise argparse.ArgumentTypeError(
-            f"a leak resistance of {value:.4g} Pa s/m^3 is below the open travelling valve's "
-            f"{opened:.4g}: a shut valve passing more than an open one is an open valve, not "
-            f"a leak; give at least {opened:.4g} (got {text!r})")
     return value
 
 
@@ -524,7 +510,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "chamber p V^n = const with the dead volume (docs/pump.md)")
     p.add_argument("--gas-n", type=float, metavar="N", help="polytropic exponent of the free "
                    "gas, 1 (isothermal, the default) to 1.67 (1.4 adiabatic air)")
-    p.add_argument("--tv-leak", type=_tv_leak, metavar="PA_S_PER_M3",
+    p.add_argument("--tv-leak", metavar="PA_S_PER_M3",
+                   type=library_check(TV_LEAK, positive_number, name="tv_leak_resistance"),
                    help="travelling-valve resistance when shut (leaking valve), at least the "
                    "open valve's 2e8")
     p.add_argument("--steps", type=int, default=2000, help="grid steps per stroke (2000)")

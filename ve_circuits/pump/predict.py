@@ -80,6 +80,7 @@ ATMOSPHERE = STANDARD_ATMOSPHERE
 __all__ = [
     "GAS_FLOOR",
     "HP",
+    "OPEN_VALVE_RESISTANCE",
     "PLUNGER_RANGE",
     "STROKE_RANGE",
     "CardEnergy",
@@ -94,6 +95,7 @@ __all__ = [
     "check_predicted",
     "check_prediction_size",
     "check_pump_size",
+    "check_tv_leak",
     "example_well",
     "fastest_rod_period",
     "hand_estimate",
@@ -399,7 +401,8 @@ def example_well(**changes: object) -> PumpWell:
         plunger_diameter=1.75 * IN, plunger_length=48 * IN, clearance=0.003 * IN,
         viscosity=5e-3, fluid_density=900.0, head_pressure=0.0,
         intake_pressure=500 * PSI, chamber_volume=1.2 * area * 100 * IN,
-        bulk_modulus=1.5e9, gas_fraction=0.0, inflow_resistance=3e8, valve_resistance=2e8,
+        bulk_modulus=1.5e9, gas_fraction=0.0, inflow_resistance=3e8,
+        valve_resistance=OPEN_VALVE_RESISTANCE,
         valve_opening=5 * PSI, tv_leak_resistance=math.inf, damping=0.4,
         spm=6.4, stroke=100 * IN, motion="harmonic",
     )
@@ -425,14 +428,13 @@ def check_pump_size(*, plunger_diameter: float | None = None, stroke: float | No
     """
     if plunger_diameter is not None:
         check_plunger(plunger_diameter)  # the plunger's bound is the wells' (command options)
-    for what, value, (low, high), example in (
-            ("stroke", stroke, STROKE_RANGE,
-             "beam units 16-240 in, long-stroke units to ~360 in"),):
-        if value is not None and not low <= value <= high:
-            shown = (f"{value / IN:,.4g} in ({value * 1000:,.4g} mm)" if math.isfinite(value)
-                     else repr(value))
-            raise AnalysisError(f"{what} {shown} is not a pump's: expected {low / IN:g} to "
-                                f"{high / IN:,g} in ({example}); a unit slip?")
+    low, high = STROKE_RANGE
+    if stroke is not None and not low <= stroke <= high:
+        shown = (f"{stroke / IN:,.4g} in ({stroke * 1000:,.4g} mm)" if math.isfinite(stroke)
+                 else repr(stroke))
+        raise AnalysisError(f"stroke {shown} is not a pump's: expected {low / IN:g} to "
+                            f"{high / IN:,g} in (beam units 16-240 in, long-stroke units to "
+                            "~360 in); a unit slip?")
 
 
 #: The least free-gas fraction a chamber may hold but 0: below it the gas-chamber engine's
@@ -461,6 +463,29 @@ def check_gas_fraction(gas_fraction: float) -> None:
                             f"compressibility) or at least {GAS_FLOOR:g}")
 
 
+#: The example well's travelling valve open [Pa s/m^3] (:func:`example_well`).
+OPEN_VALVE_RESISTANCE = 2e8
+
+
+def check_tv_leak(*, tv_leak_resistance: float,
+                  open_resistance: float = OPEN_VALVE_RESISTANCE) -> None:
+    """Refuse a shut travelling valve's leak resistance below the open valve's: a valve
+    that passes more shut than open is an open valve, not a leak.
+
+    >>> check_tv_leak(tv_leak_resistance=1e10)
+    >>> check_tv_leak(tv_leak_resistance=1e-300)
+    Traceback (most recent call last):
+    ...
+    ve_circuits.errors.AnalysisError: a travelling-valve leak resistance of 1e-300 Pa s/m^3 ...
+    """
+    if not tv_leak_resistance >= open_resistance:
+        raise AnalysisError(
+            f"a travelling-valve leak resistance of {tv_leak_resistance:.4g} Pa s/m^3 is "
+            f"below the open valve's {open_resistance:.4g} Pa s/m^3: a shut valve that "
+            "passes more than an open one is an open valve, not a leak; give at least the "
+            "open resistance (inf: no leak)")
+
+
 def _check_well(well: PumpWell) -> None:
     positive = ("plunger_diameter", "plunger_length", "viscosity", "fluid_density",
                 "chamber_volume", "bulk_modulus", "inflow_resistance", "valve_resistance",
@@ -474,12 +499,8 @@ def _check_well(well: PumpWell) -> None:
         raise AnalysisError(f"spm {well.spm:g} is not a pumping speed (1e-3 to 1000 strokes "
                             "per minute)")
     check_gas_fraction(well.gas_fraction)
-    if not well.tv_leak_resistance >= well.valve_resistance:
-        raise AnalysisError(
-            f"a travelling-valve leak resistance of {well.tv_leak_resistance:.4g} Pa s/m^3 is "
-            f"below the open valve's {well.valve_resistance:.4g} Pa s/m^3: a shut valve that "
-            "passes more than an open one is an open valve, not a leak; give at least the "
-            "open resistance (inf: no leak)")
+    check_tv_leak(tv_leak_resistance=well.tv_leak_resistance,
+                  open_resistance=well.valve_resistance)
     if not 1.0 <= well.gas_exponent <= 5 / 3:
         raise AnalysisError(f"gas_exponent n must be in [1, 1.67] (1 isothermal, 1.4 adiabatic "
                             f"air, 5/3 monatomic), got {well.gas_exponent!r}")
