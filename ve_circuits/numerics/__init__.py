@@ -8,6 +8,8 @@
   their pattern's order, so that the assembly's structural zeros stay exactly 0;
 * :mod:`~ve_circuits.numerics.expm_small` -- the exponential of a small matrix on numpy
   products (the friction engine's thousands of them);
+* :mod:`~ve_circuits.numerics.graphs` -- connected components of a pattern on numpy alone
+  (the friction engine's blocks of every stick mode, without importing ``scipy.sparse``);
 * :mod:`~ve_circuits.numerics.flowintegrals` -- exact integrals of quadratic forms along a
   linear flow (the energy of viscous parts over a piece, stiff or not);
 * :mod:`~ve_circuits.numerics.stats` -- the median of sampled data without ``numpy.ma``.
@@ -29,6 +31,7 @@ if TYPE_CHECKING:
     from ve_circuits.numerics.blocksolve import block_triangular_solve
     from ve_circuits.numerics.expm_small import expm_small
     from ve_circuits.numerics.flowintegrals import quadratic_integrals
+    from ve_circuits.numerics.graphs import component_labels, components
     from ve_circuits.numerics.kernels import (
         FohMatrices,
         eigen_form,
@@ -46,12 +49,14 @@ _LAZY = {
     "FohMatrices": "kernels", "eigen_form": "kernels", "foh_step": "kernels",
     "modal_factors": "kernels", "periodic_modal": "kernels",
     "periodic_modal_start": "kernels", "phi12": "kernels", "median": "stats",
-    "quadratic_integrals": "flowintegrals",
+    "quadratic_integrals": "flowintegrals", "component_labels": "graphs",
+    "components": "graphs",
 }
 
 __all__ = ["ClassicalModes", "FohMatrices", "block_triangular_solve", "classical_modes",
-           "eigen_form", "expm_small", "foh_step", "median", "modal_factors", "periodic_modal",
-           "periodic_modal_start", "phi12", "quadratic_integrals"]
+           "component_labels", "components", "eigen_form", "expm_small", "foh_step",
+           "median", "modal_factors", "periodic_modal", "periodic_modal_start", "phi12",
+           "quadratic_integrals"]
 
 
 __getattr__, __dir__ = lazy_names(__name__, _LAZY, globals())

@@ -22,10 +22,10 @@ form None (the caller uses the block exponential).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import pairwise
 
 import numpy as np
 
+from ve_circuits.numerics.graphs import components
 from ve_circuits.numerics.kernels import eigen_form, phi12
 from ve_circuits.timedomain.guardsearch import GuardPiece
 
@@ -297,32 +297,10 @@ def slow_series(lam: np.ndarray, xi0: np.ndarray, b0: np.ndarray,
 
 
 def _blocks(A: np.ndarray) -> list[np.ndarray]:
-    """Index sets of the connected blocks of ``A``'s pattern (undirected)."""
+    """Index sets of the connected blocks of ``A``'s pattern (undirected), in the order
+    of their first state, each ascending."""
     rows, cols = np.nonzero(A)  # a few entries a row: the pattern from its indices
-    return _components(A.shape[0], rows, cols)
-
-
-def _components(n: int, rows: np.ndarray, cols: np.ndarray, *,
-                symmetric: bool = False) -> list[np.ndarray]:
-    """Index sets of the connected blocks of the pattern ``(rows, cols)`` (sorted by row)
-    on ``n`` nodes, in the order of their first node (``symmetric``: each entry's mirror
-    is in the pattern too)."""
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    indptr = np.zeros(n + 1, dtype=np.int32)  # sorted by row: CSR directly, no COO
-    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-    pattern = csr_matrix((np.ones(rows.size), cols.astype(np.int32), indptr), shape=(n, n))
-    if symmetric:  # a symmetric pattern's strong components are its blocks (no transpose)
-        _, label = connected_components(pattern, directed=True, connection="strong")
-    else:
-        _, label = connected_components(pattern, directed=False)
-    order = np.argsort(label, kind="stable")  # each block's nodes ascending
-    cuts = [0, *(np.flatnonzero(np.diff(label[order])) + 1).tolist(), n]
-    blocks = [order[a:b] for a, b in pairwise(cuts)]
-    if symmetric:  # in the order of their first node, as the undirected search numbers them
-        blocks.sort(key=lambda block: int(block[0]))
-    return blocks
+    return components(A.shape[0], rows, cols)
 
 
 #: The eigen forms of core blocks kept at most (bytes, their five arrays); past it the
@@ -656,7 +634,7 @@ def reduced_form_of(pattern: ModePattern, Bm: np.ndarray, cleared: np.ndarray,
         a, b = pattern.links
         keep = core_mask[a] & core_mask[b]
         at = np.cumsum(core_mask) - 1  # a core state's place in the core
-        blocks = _components(core.size, at[a[keep]], at[b[keep]], symmetric=True)
+        blocks = components(core.size, at[a[keep]], at[b[keep]])
 
     def block_form(block: np.ndarray):
         states = core[block]
