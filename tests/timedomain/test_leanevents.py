@@ -279,3 +279,53 @@ def test_a_predicted_settling_gives_what_settling_one_by_one_gives(text, t_end, 
     scale = np.max(np.abs(plain.raw.z), axis=0) + 1e-300
     assert np.max(np.abs(predicted.raw.z - plain.raw.z) / scale) < 1e-12
     assert np.allclose(predicted.y, plain.y, rtol=1e-12, atol=1e-15)
+
+
+def _stop_closed_form(m: float, k: float, F: float, v0: float) -> tuple[float, float]:
+    """A mass ``m`` on a spring ``k`` from x = 0 at ``v0`` > 0 against a Coulomb force
+    ``F`` (``m x'' = -F - k x``): ``x = (v0/w) sin wt + (F/k)(cos wt - 1)`` stops at
+    ``tan wt = v0 k / (F w)``, where energy gives ``m v0^2 / 2 = F x + k x^2 / 2``,
+    ``x = m v0^2 / (F + sqrt(F^2 + k m v0^2))`` (the root without cancellation)."""
+    w = math.sqrt(k / m)
+    return (math.atan2(v0 * k, F * w) / w,
+            m * v0 * v0 / (F + math.sqrt(F * F + k * m * v0 * v0)))
+
+
+@pytest.mark.parametrize("F", [1e-2, 1e2, 1e4, 1e6, 1e8, 1e10, 1e12])
+def test_a_huge_friction_on_a_light_mass_stops_it_where_the_closed_form_does(F):
+    """2 kg on 50 N/m at 1.5 m/s against Fs = Fk = F, 1 ms grid: from 1e-2 N (it never
+    stops in 5 ms) to 1e12 N (it stops within 3 ps). The lean loop's modal form of the
+    slip is a difference of the particular solution (F/k = 2e10 m at 1e12 N) and the
+    free part: before, 1e8 N stopped it 0.7 % short and 1e12 N 2.4 um on the wrong side
+    (1e6 times the distance); now such a run is taken by the general loop, exactly."""
+    m, k, v0 = 2.0, 50.0, 1.5
+    net = parse_netlist(f"M1 a {m}\nK2 a 0 {k}\nY1 a 0 Fs={F:g}\n.ic v(a)={v0}")
+    t = 0.005
+    r = simulate_nonlinear(net, outputs=["x(a)", "v(a)"], t_end=t, dt=1e-3)
+    t_stop, x_stop = _stop_closed_form(m, k, F, v0)
+    if t_stop > t:  # still slipping at the end: the arc itself
+        w = math.sqrt(k / m)
+        x_end = v0 / w * math.sin(w * t) + F / k * (math.cos(w * t) - 1)
+        assert not r.events
+        assert r.y[-1, 0] == pytest.approx(x_end, rel=1e-10)
+        return
+    assert [e.after for e in r.events] == ["stick"]
+    assert r.events[0].time == pytest.approx(t_stop, rel=1e-6, abs=2e-12)
+    assert r.y[-1, 0] == pytest.approx(x_stop, rel=1e-9)
+    assert r.y[-1, 1] == 0.0
+
+
+def test_the_cancellation_check_leaves_an_ordinary_run_on_the_lean_loop(monkeypatch):
+    """The Coulomb oscillator of the benchmark (1 kg, 1e4 N/m, 1e-3 N, 0.5 m out) keeps
+    the lean loop: its terms are of the state's own size."""
+    seen = []
+    real = leanevents.cancelled
+
+    def spy(rec, Z):
+        seen.append(real(rec, Z))
+        return seen[-1]
+
+    monkeypatch.setattr(leanevents, "cancelled", spy)
+    net = parse_netlist("M1 a 1\nK1 a 0 1e4\nY1 a 0 Fs=1e-3\n.ic x(K1)=0.5")
+    simulate_nonlinear(net, outputs=["x(a)"], t_end=1.0, dt=1e-2)
+    assert seen == [False]

@@ -1313,8 +1313,11 @@ def _simulate(run: _Run, t, u, z, phases0, u_left, *, start: bool = True,
         phases = tuple(int(p) for p in phases0)
     run.u = u
     if not run.viscous and z.size <= LEAN_STATES:
-        Z, PH, W = lean_loop(run, t, steps, u, slopes, z, phases)
-        return _assemble(run, t, slopes, Z, PH, W, first)
+        got = lean_loop(run, t, steps, u, slopes, z, phases)
+        if got is not None:
+            return _assemble(run, t, slopes, *got, first)
+        # its terms cancelled (leanevents.cancelled): the general loop, from the start
+        del run.events[first:]
     return _loop(run, t, steps, slopes, nu, z, phases, first)
 
 

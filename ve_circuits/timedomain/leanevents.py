@@ -840,7 +840,8 @@ def _continuing(u: np.ndarray, slopes: np.ndarray, steps: np.ndarray) -> list[bo
 
 def lean_loop(run, t: np.ndarray, steps: np.ndarray, u: np.ndarray, slopes: np.ndarray,
               z: np.ndarray, phases: tuple[int, ...]):
-    """States, phases and the elements' work on the grid ``t`` (its ``steps``).
+    """States, phases and the elements' work on the grid ``t`` (its ``steps``), or None
+    when a piece's terms cancelled (:func:`cancelled`: the caller runs the general loop).
 
     ``run`` is the general loop's run (:mod:`ve_circuits.timedomain.friction`): its
     modes, budget, event record and phase logic; only systems without viscous parts
@@ -849,10 +850,54 @@ def lean_loop(run, t: np.ndarray, steps: np.ndarray, u: np.ndarray, slopes: np.n
     collect = gc.isenabled()
     gc.disable()  # the loop makes many small lists and no cycles: no collector passes
     try:
-        return _grid(_loop(run, t, steps, u, slopes, z, phases), t, z.size, len(run.elements))
+        rec = _loop(run, t, steps, u, slopes, z, phases)
+        Z, PH, W = _grid(rec, t, z.size, len(run.elements))
+        return None if cancelled(rec, Z) else (Z, PH, W)
     finally:
         if collect:
             gc.enable()
+
+
+#: A piece whose terms for a state exceed this many times the state's size over the run
+#: cancels: their sum keeps fewer than ~9 of its digits (the terms' rounding, ~1e-16
+#: of them, passes 1e-9 of the state's size)
+CANCELLING = 1e5
+
+
+def cancelled(rec: _Record, Z: np.ndarray) -> bool:
+    """Whether any piece's state is a sum of terms much larger than the state itself.
+
+    A fast mode's coordinate along a piece is ``(xi0 - alpha) e^(lam tau) + alpha +
+    beta tau``: under a force that would carry the state far away (``alpha``: the
+    particular solution) a piece that ends soon after it starts (a huge friction force
+    stopping a light mass within picoseconds) is a difference of two large numbers.  For
+    each state, its exponential terms and constant, summed in modulus (``|M| |x|`` over
+    the piece's coefficient rows, every piece of a kind at once), against the largest
+    size the state has on the grid and at the pieces' starts, beyond
+    :data:`CANCELLING`: then the general loop's ``phi`` functions, which carry the
+    increment itself, give the run exactly.
+    """
+    nz = Z.shape[1]
+    scale = np.abs(Z).max(axis=0, initial=0.0)
+    packed = []
+    for first, xs, _, _ in rec.data:
+        if first.form is None:
+            continue
+        X = np.abs(np.frombuffer(xs, dtype=float).reshape(-1, len(first.x)))
+        scale = np.maximum(scale, X[:, :nz].max(axis=0, initial=0.0))
+        packed.append((first.form, X))
+    for form, X in packed:
+        R, K, D = form.ng + form.nz, form.K, form.D
+        aM = np.abs(form.M)
+        terms = np.zeros((form.nz, aM.shape[1]))
+        for s in range(form.nz):
+            r = form.ng + s
+            rows = [r * K + k for k in range(K)] + [R * K + r * K + k for k in range(K)]
+            terms[s] = aM[rows].sum(axis=0) + aM[2 * R * K + r * D]
+        sizes = X @ terms.T  # each piece's terms of each state, in modulus
+        if np.any(sizes > CANCELLING * scale + 1e-300):
+            return True
+    return False
 
 
 def _loop(run, t, steps, u, slopes, z, phases) -> _Record:
