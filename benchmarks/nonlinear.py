@@ -14,10 +14,13 @@ times against the closed form of tests/timedomain/test_friction.py.
 in N segments along a build survey (vertical to 1,000 ft, 3 deg/100 ft to 30 deg),
 mu = 0.2, stroke after stroke to the periodic steady state
 (:func:`ve_circuits.pump.deviated.predict_deviated`); a Coulomb drag on every rod node
-with a side load (the vertical top has none: 76 of 100 nodes drag).  ``--surface``: the
-same build from the surface, so that every rod node drags.  Each prints the nodes that
-drag, and what the engine's byte-bounded caches kept and dropped, and whether the bound
-shaped the run.
+with a side load (the vertical top has none: 76 of 100 nodes drag), each stroke's time
+printed.  ``--steps`` (1,000 by default, the case the earlier sessions timed) is the
+grid: at 100 segments 1,000 steps give 0.79 a period of the rods' fastest mode, which
+``predict`` flags (the sampled motion's velocity steps kick it); 2,600 resolve it.
+``--surface``: the same build from the surface, so that every rod node drags.  Each
+prints the nodes that drag, and what the engine's byte-bounded caches kept and dropped,
+and whether the bound shaped the run.
 
 (c) ``--stiff``: a 1 kg mass dropped 0.1 m onto a stop (k = 1e6 N/m) with contact damping
 d = 1e5 and 1e7 N s/m, 2 s on a 2 ms grid, with the energy balance, against the closed
@@ -88,10 +91,12 @@ def belt(events: int) -> dict[str, float]:
             "error": float(np.max(np.abs(got[:count] - expected[:count])))}
 
 
-def deviated(segments: int, *, kickoff: float = 1000.0) -> dict[str, float]:
-    """The example well in ``segments`` segments along a build from ``kickoff`` [ft]."""
+def deviated(segments: int, *, kickoff: float = 1000.0, steps: int = 1000
+             ) -> dict[str, float]:
+    """The example well in ``segments`` segments along a build from ``kickoff`` [ft], on
+    ``steps`` grid steps a stroke; the wall time of each stroke too."""
     from ve_circuits.pump.deviated import predict_deviated
-    from ve_circuits.pump.predict import bar_rods, example_well
+    from ve_circuits.pump.predict import bar_rods, example_well, fastest_rod_period, rod_ladder
     from ve_circuits.units import FT, IN
     from ve_circuits.wells.survey import Survey
 
@@ -99,13 +104,20 @@ def deviated(segments: int, *, kickoff: float = 1000.0) -> dict[str, float]:
                                       segments=segments))
     md = np.arange(0.0, 5001.0, 100.0) * FT
     inc = np.radians(np.clip((md / FT - kickoff) * 0.03, 0.0, 30.0))
+    laps = []
+
+    def lap(stroke: int, change: float, events: int) -> None:
+        laps.append(time.perf_counter())
+
     start, cpu = time.perf_counter(), time.process_time()
     d = predict_deviated(well, Survey(md, inc, np.full(md.size, np.pi / 4)), friction=0.2,
-                         steps=1000)
+                         steps=steps, on_stroke=lap)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    fastest = fastest_rod_period(rod_ladder(well.rods, damping=0.0))
     return {"events": d.events, "strokes": d.card.periods, "wall": wall, "cpu": cpu,
             "drag": d.drag_energy, "cache": d.cache,
-            "dragging": int(np.count_nonzero(d.side_load[1:] > 0))}
+            "dragging": int(np.count_nonzero(d.side_load[1:] > 0)),
+            "laps": np.diff([start, *laps]), "per_mode": fastest / (well.period / steps)}
 
 
 def _kept(cache: dict) -> str:
@@ -175,6 +187,9 @@ def main() -> None:
     parser.add_argument("--surface", action="store_true",
                         help="with --deviated: also the build from the surface (every node "
                         "drags)")
+    parser.add_argument("--steps", type=int, default=1000,
+                        help="with --deviated: grid steps a stroke (1000; the rods' fastest "
+                        "mode needs 2 a period, about 2,530 at 100 segments)")
     args = parser.parse_args()
     if sys.flags.dont_write_bytecode:  # the timed calls import modules on first use
         print("PYTHONDONTWRITEBYTECODE is set: modules without a current .pyc are compiled "
@@ -191,12 +206,14 @@ def main() -> None:
               f"{out['error']:.2g} s of the closed form")
     if args.deviated:
         for kickoff in (1000.0, 0.0) if args.surface else (1000.0,):
-            out = deviated(args.deviated, kickoff=kickoff)
+            out = deviated(args.deviated, kickoff=kickoff, steps=args.steps)
+            laps = ", ".join(f"{x:.2f}" for x in out["laps"])
             print(f"deviated well, {args.deviated} segments, build from {kickoff:.0f} ft, drag "
-                  f"at {out['dragging']} of {args.deviated} nodes: periodic steady state "
-                  f"after {out['strokes']} strokes, {out['events']} events in the last "
-                  f"stroke, {out['wall']:.2f} s wall, {out['cpu']:.2f} s CPU; drag "
-                  f"{out['drag']:.0f} J per stroke")
+                  f"at {out['dragging']} of {args.deviated} nodes, {args.steps} steps a "
+                  f"stroke ({out['per_mode']:.2f} a period of the rods' fastest mode): "
+                  f"periodic steady state after {out['strokes']} strokes ({laps} s each), "
+                  f"{out['events']} events in the last stroke, {out['wall']:.2f} s wall, "
+                  f"{out['cpu']:.2f} s CPU; drag {out['drag']:.0f} J per stroke")
             print(_kept(out["cache"]))
     if args.stiff:
         for d in (1e5, 1e7):

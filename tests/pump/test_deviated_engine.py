@@ -89,3 +89,16 @@ def test_a_cache_bound_that_drops_modes_all_the_time_changes_no_number(monkeypat
     for name in ("surface_load", "pump_load", "pump_position"):
         np.testing.assert_array_equal(getattr(tight.card, name), getattr(free.card, name))
     assert tight.drag_energy == free.drag_energy
+
+
+def test_each_stroke_is_reported_with_its_change_and_events():
+    """``on_stroke`` sees every stroke once, in order: the last one's change is under the
+    tolerance (the run stopped there), every earlier one's is not, and the last one's
+    events are the card's."""
+    well, survey = _case()
+    seen = []
+    d = predict_deviated(well, survey, friction=0.2, steps=STEPS,
+                         on_stroke=lambda k, change, events: seen.append((k, change, events)))
+    assert [k for k, _, _ in seen] == list(range(1, d.card.periods + 1))
+    assert seen[-1][1] < 1e-7 and all(change >= 1e-7 for _, change, _ in seen[:-1])
+    assert seen[-1][2] == d.events > 0

@@ -28,6 +28,7 @@ today's card to rounding).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -289,9 +290,13 @@ def node_side_loads(well: PumpWell, survey: Survey) -> tuple[np.ndarray, np.ndar
 
 
 def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: int = 2000,
-                     tol: float = 1e-7, max_strokes: int = 200) -> DeviatedCard:
+                     tol: float = 1e-7, max_strokes: int = 200,
+                     on_stroke: Callable[[int, float, int], None] | None = None
+                     ) -> DeviatedCard:
     """The periodic steady-state card of ``well`` along ``survey`` with drag coefficient
-    ``friction`` (module notes).
+    ``friction`` (module notes).  ``on_stroke(stroke, change, events)``: called after each
+    stroke of the event engine (with drag), as
+    :func:`~ve_circuits.timedomain.friction.periodic_events`'s ``on_period``.
 
     Raises
     ------
@@ -347,7 +352,7 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
     method = METHOD
     if np.any(drag[1:] > 0):
         r, periods, node_drag, count, kept = _with_drag(system, ladder, drag, t, u, x0,
-                                                        tol, max_strokes)
+                                                        tol, max_strokes, on_stroke)
         engine = ("event engine: exact stick/slip and valve instants (Coulomb drag at every "
                   "rod node, valves as switches)")
     else:
@@ -368,7 +373,7 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
 
 
 def _with_drag(system: SwitchedSystem, ladder, drag: np.ndarray, t, u, x0, tol: float,
-               max_strokes: int):
+               max_strokes: int, on_stroke=None):
     """The event engine's periodic run with a friction on every dragging node and the
     three valves as switches; returns the card's response in the switching engine's form."""
     from ve_circuits.timedomain.friction import (
@@ -395,7 +400,8 @@ def _with_drag(system: SwitchedSystem, ladder, drag: np.ndarray, t, u, x0, tol: 
                          np.zeros((off.C.shape[0], q)), elements, switches=table)
     phases0 = [0] * len(nodes) + [0, 1, 0]
     raw, periods = periodic_events(events, t, u, z0=np.concatenate([x0, np.zeros(q)]),
-                                   phases0=phases0, tol=tol, max_periods=max_strokes)
+                                   phases0=phases0, tol=tol, max_periods=max_strokes,
+                                   on_period=on_stroke)
     x = raw.z[:, :N]
     on = raw.phases[:, len(nodes):].astype(bool)
     y = np.empty((t.size, off.C.shape[0]))

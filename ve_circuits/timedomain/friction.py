@@ -1324,7 +1324,9 @@ def _simulate(run: _Run, t, u, z, phases0, u_left, *, start: bool = True,
 def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np.ndarray,
                     phases0: Sequence[int] | None = None, tol: float = 1e-8,
                     max_periods: int = 200, time_tol: float = 1e-12,
-                    max_events: int = EVENT_BUDGET) -> tuple[EventResponse, int]:
+                    max_events: int = EVENT_BUDGET,
+                    on_period: Callable[[int, float, int], None] | None = None
+                    ) -> tuple[EventResponse, int]:
     """Periodic steady state: the period ``t[0]..t[-1]`` repeated until the state repeats.
 
     As :func:`ve_circuits.timedomain.switching.periodic_switched`: ``u`` periodic;
@@ -1332,6 +1334,8 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
     ``tol`` times each state's range over the period.  One run's caches (modes, eigen
     forms, exponentials) serve every period; the event budget counts all periods.
     Returns the last period's response (its events only) and the periods run.
+    ``on_period(period, change, events)``, when given, is called after each period
+    (its number from 1, its change as above, its events): a caller's progress or timing.
 
     Raises
     ------
@@ -1358,6 +1362,8 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
         floor = np.abs(r.z).max(axis=0) * 1e-12 + 1e-300
         change = float(np.max(np.abs(r.z[-1] - r.z[0]) / np.maximum(scale, floor)))
         z, phases = r.z[-1].copy(), tuple(int(p) for p in r.phases[-1])
+        if on_period is not None:
+            on_period(period, change, len(r.events))
         if change < tol:
             events = tuple(replace(e, time=e.time - offset) for e in r.events)
             return replace(r, t=t, events=events), period
