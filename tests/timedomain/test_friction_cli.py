@@ -139,6 +139,40 @@ def test_a_displacement_source_with_friction_is_refused_naming_it():
         simulate_nonlinear(net, t_end=1.0)
 
 
+def test_a_source_that_sets_a_frictions_motion_is_refused_for_that_reason(tmp_path, cli):
+    """A velocity source on the friction's node (its relative velocity is the source's:
+    no force of it changes it) and a displacement source there (its derivative) are
+    refused naming the source; before, both blamed a missing mass (M1 is on the node)."""
+    cases = [("V1 a 0 SIN(0 0.1 1)", "relative velocity is set by source(s) V1 alone"),
+             ("S1 a 0 SIN(0 0.1 1)", "relative velocity of Y1 is the derivative of source(s) S1")]
+    for line, why in cases:
+        net = tmp_path / "driven.net"
+        net.write_text(f"M1 a 1\nK1 a 0 10\nY1 a 0 Fs=1\n{line}\n")
+        r = cli("simulate", str(net), "--t-end", "1")
+        assert r.returncode == 2 and why in r.stderr, r.stderr
+        assert "Traceback" not in r.stderr and "without mass" not in r.stderr
+
+
+def test_a_displacement_source_through_a_spring_is_a_force_source(tmp_path, cli):
+    """``K2 a b 100`` to ``S1 b 0 SIN(0 0.1 1)`` pushes the mass with ``100 (x_b - x_a)``:
+    the same as ``K2 a 0 100`` and a force ``SIN(0 10 1)`` on it (hand algebra), events
+    and all.  Only the output ``v(b)`` (the source's derivative) is refused, by name."""
+    common = "M1 a 1\nK1 a 0 10\nY1 a 0 Fs=1\n"
+    runs = []
+    for tail in ("K2 a b 100\nS1 b 0 SIN(0 0.1 1)\n", "K2 a 0 100\nF1 a 0 SIN(0 10 1)\n"):
+        net = tmp_path / f"n{len(runs)}.net"
+        net.write_text(common + tail)
+        r = cli("simulate", str(net), "--t-end", "2", "--to", "x(a)")
+        assert r.returncode == 0, r.stderr
+        runs.append(np.array([[float(v) for v in row] for row in
+                              csv.reader(r.stdout.splitlines()[1:])]))
+    assert runs[0].shape == runs[1].shape
+    assert np.max(np.abs(runs[0] - runs[1])) <= 1e-9 * np.max(np.abs(runs[1][:, 1]))
+    r = cli("simulate", str(tmp_path / "n0.net"), "--t-end", "2")  # default outputs: v(b)
+    assert r.returncode == 2 and "the output(s) v(b) are the derivative of source(s) S1" \
+        in r.stderr, r.stderr
+
+
 def test_the_shipped_coulomb_oscillator_and_its_plot(tmp_path, cli):
     # closed form: half swings end at (-1)^j (0.105 - 0.02 j), j = 1..5, pi/10 s apart;
     # then stuck at -0.005 m (0.5 N < Fs = 1 N); the friction took 0.5 k (x0^2 - x5^2)

@@ -208,6 +208,52 @@ def _energy_terms(numeric: Netlist, first: int):
     return hidden, pairs
 
 
+def _refuse_derivatives(ss, nonlinear, wanted: Sequence[str], first: int) -> None:
+    """Refuse, naming them, outputs that are a source's derivative (the velocity of a
+    displacement source's node): the event engine takes inputs linear between samples,
+    without their derivatives.  ``first``: the row of the elements' own velocity outputs
+    (after the asked-for and hidden ones).  Returns when every derivative is of an
+    element's own force."""
+    own = {e.name for e in nonlinear}
+    velocity_rows = {first + j: e for j, e in enumerate(nonlinear)}
+    hits = [(int(i), ss.inputs[j]) for P in ss.D_derivatives
+            for i, j in zip(*np.nonzero(P), strict=True) if ss.inputs[j] not in own]
+    if not hits:
+        return
+    sources = ", ".join(sorted({name for _, name in hits}))
+    driven = sorted({velocity_rows[i].name for i, _ in hits if i in velocity_rows})
+    if driven:
+        raise AnalysisError(
+            f"the relative velocity of {', '.join(driven)} is the derivative of source(s) "
+            f"{sources} (a displacement source on its node sets its motion): no force of it "
+            "can change that motion, and the event engine takes inputs linear between "
+            "samples, not their derivatives; put a spring between the source and the "
+            "element's mass, or drive with a velocity source V through a spring")
+    outs = sorted({ss.outputs[i] for i, _ in hits if ss.outputs[i] in wanted})
+    what = f"the output(s) {', '.join(outs)} are" if outs else "an output is"
+    raise AnalysisError(f"{what} the derivative of source(s) {sources} (the velocity of a "
+                        "displacement source's node): the event engine takes each input "
+                        "linear between samples, not its derivative; ask for other outputs "
+                        "(--to), e.g. the node's position x(...), or drive with a velocity "
+                        "source V")
+
+
+def _refuse_imposed(nonlinear, Cw: np.ndarray, Dw: np.ndarray, ucol: list[int],
+                    inputs: Sequence[str]) -> None:
+    """Refuse a friction or stop whose relative velocity the sources alone set (a velocity
+    source on its node): no force of it can change that velocity, so it cannot stick."""
+    for j, e in enumerate(nonlinear):
+        if np.any(Cw[j] != 0):
+            continue
+        set_by = [inputs[c] for c in ucol if Dw[j, c] != 0]
+        if set_by:
+            raise AnalysisError(
+                f"{e.kind.noun} {e.name}: its relative velocity is set by source(s) "
+                f"{', '.join(set_by)} alone (a velocity source on its node), so no force of "
+                "it can change it: it could never stick or hold a contact; put a mass and a "
+                "spring between the source and the element's node")
+
+
 def _split(ss, nonlinear, plain, wanted, special) -> _Net:
     if ss.D_derivatives or any(np.any(P) for P in ss.input_shift):
         own = {e.name for e in nonlinear}
@@ -218,6 +264,7 @@ def _split(ss, nonlinear, plain, wanted, special) -> _Net:
                                 "integral or derivative (a displacement or acceleration source): "
                                 "the event engine takes their velocity instead; drive with a "
                                 "velocity source V")
+        _refuse_derivatives(ss, nonlinear, wanted, len(plain))
         names = ", ".join(e.name for e in nonlinear)
         raise AnalysisError("a source drives a store directly (an output or a state needs an "
                             "input's derivative): the event engine needs the states to be the "
@@ -228,6 +275,7 @@ def _split(ss, nonlinear, plain, wanted, special) -> _Net:
     ucol = [j for j, name in enumerate(ss.inputs) if name not in names]
     p, q = len(plain), len(nonlinear)
     Cw, Dw_all = ss.C[p:p + q], ss.D[p:p + q]
+    _refuse_imposed(nonlinear, Cw, Dw_all, ucol, ss.inputs)
     if np.any(np.abs(Dw_all[:, fcol]) > 0):
         bad = [e.name for j, e in enumerate(nonlinear) if np.any(Dw_all[j, fcol] != 0)]
         raise AnalysisError(f"{', '.join(bad)}: the relative velocity jumps with the element's "
