@@ -3,6 +3,8 @@ against hand-derived tangents (issue 21)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -99,3 +101,23 @@ def test_cli_ss_and_tf_say_the_linearisation(tmp_path, capsys):
     assert main(["ss", "--steps", str(net), "--at", "x(K1)=0.1"]) == 0
     out = capsys.readouterr().out
     assert "linearised about" in out and "400" in out
+
+
+def test_an_equilibrium_the_root_finder_misses_says_why_in_its_own_words(cli):
+    """The shipped gas shock absorber: its orifice has no laminar part, so at the
+    equilibrium's zero flow its law is flat. The refusal names the orifice and the
+    remedies, exit 2, and none of scipy's own wording reaches the user."""
+    net = Path(__file__).resolve().parents[2] / "netlists" / "nonlinear" / \
+        "gas_shock_absorber.net"
+    r = cli("ss", str(net), "--at", "equilibrium")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "orifice HR1 has no laminar part" in r.stderr and "lam=" in r.stderr
+    assert "Jacobian" not in r.stderr and "iteration is not making" not in r.stderr
+
+
+def test_friction_with_at_is_refused_as_event_laws_not_as_missing(cli):
+    net = Path(__file__).resolve().parents[2] / "netlists" / "nonlinear" / \
+        "coulomb_oscillator.net"
+    r = cli("ss", str(net), "--at", "equilibrium")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "Y1 switch between linear laws at events" in r.stderr

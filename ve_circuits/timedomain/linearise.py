@@ -67,8 +67,16 @@ def _equilibrium(net, numeric: Netlist) -> tuple[np.ndarray, np.ndarray]:
     sol = root(fun, np.zeros(nz), jac=jac, method="hybr", options={"xtol": 1e-13})
     scale = max(1.0, float(np.abs(rest).max()))
     if not sol.success or float(np.abs(fun(sol.x)).max()) > 1e-9 * scale:
-        raise AnalysisError(f"no equilibrium found from rest ({sol.message.strip()}): give "
-                            "the operating point with --at NAME=VALUE")
+        left = float(np.abs(fun(sol.x)).max())
+        flat = [law.name for law in sys_.laws if law.kind == "orifice" and law.params[1] == 0]
+        why = (f"; orifice {', '.join(flat)} has no laminar part, so at zero flow (where an "
+               "equilibrium without a flow source has it) its law dp = k Q|Q| is flat and its "
+               "small-signal resistance 0: give lam=, or an operating flow --at q(...)="
+               if flat else "")
+        raise AnalysisError(f"no equilibrium found from rest (the root finder, Powell's "
+                            f"hybrid method, stalled with a residual of {left:.3g} against "
+                            f"{scale:.3g} at rest){why}; give the operating point with --at "
+                            "NAME=VALUE")
     return sol.x, u0
 
 

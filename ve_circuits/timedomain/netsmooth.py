@@ -133,7 +133,12 @@ def smooth_system(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     numeric = netlist.numeric(values)
     smooth = tuple(e for e in numeric.elements if e.role is Role.SMOOTH)
     if not smooth:
-        raise AnalysisError(f"{netlist.source} has no smooth nonlinear element")
+        events = [e.name for e in numeric.elements
+                  if e.role in (Role.FRICTION, Role.STOP, Role.SWITCH)]
+        raise AnalysisError(f"{netlist.source} has no smooth nonlinear element" + (
+            f": {', '.join(events)} switch between linear laws at events (friction, stops, "
+            "valves), which no operating point linearises; ss and tf take linear networks and "
+            "smooth laws, simulate runs these with exact events" if events else ""))
     other = next((e for e in numeric.elements
                   if e.role in (Role.FRICTION, Role.STOP, Role.SWITCH)), None)
     if other is not None:
