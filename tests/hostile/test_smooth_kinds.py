@@ -13,6 +13,8 @@ import pytest
     (["--gas", "0.2", "--gas-n", "nan"], ["gas_exponent"]),
     (["--gas", "nan"], ["--gas", "free-gas fraction"]),
     (["--gas", "-0.1"], ["--gas", "free-gas fraction"]),
+    (["--gas-n", "1.4"], ["--gas-n 1.4", "this well has none", "give --gas"]),  # was ignored
+    (["--gas", "0", "--gas-n", "1.2"], ["--gas-n 1.2", "this well has none"]),
 ])
 def test_predict_refuses_a_gas_no_chamber_has(args, says, cli, h):
     h.refused(cli("predict", "--steps", "100", *args), *says)

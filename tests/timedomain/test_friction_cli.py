@@ -260,3 +260,15 @@ def test_a_grid_too_coarse_for_a_small_networks_oscillation_is_refused(tmp_path,
                          str(tmp_path / "ok.csv")], capture_output=True, text=True, cwd=ROOT,
                         timeout=120)
     assert ok.returncode == 0, ok.stderr
+
+
+def test_check_refuses_smooth_kinds_beside_friction_as_simulate_does(tmp_path, cli):
+    """A polynomial spring and a friction: ``check`` gave the state-space refusal (``use
+    simulate``), which simulate then refuses; now both say the engines are not joined."""
+    net = tmp_path / "both.net"
+    net.write_text("M1 a 1\nK1 a 0 poly=100,0,1e4\nY1 a 0 Fs=1\n.ic x(K1)=0.1\n")
+    for command in ("check", "simulate"):
+        r = cli(command, str(net), *(["--t-end", "1"] if command == "simulate" else []))
+        assert r.returncode == 2 and "Traceback" not in r.stderr
+        assert f"{net}:3: error: Coulomb friction Y1 with smooth nonlinear elements in one " \
+            "netlist" in r.stderr, (command, r.stderr)

@@ -121,3 +121,24 @@ def test_friction_with_at_is_refused_as_event_laws_not_as_missing(cli):
     r = cli("ss", str(net), "--at", "equilibrium")
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "Y1 switch between linear laws at events" in r.stderr
+
+
+def test_json_and_latex_carry_the_linearisation_note(tmp_path, cli):
+    """The small-signal network's documents say they are one: the JSON object's
+    ``linearised`` and the LaTeX's leading comment give the tangent (Duffing at F = 5 N:
+    k + 3 k3 x0^2 with 100 x0 + 1e4 x0^3 = 5, by bisection here)."""
+    import json
+
+    lo, hi = 0.0, 0.1
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if 100 * mid + 1e4 * mid ** 3 < 5 else (lo, mid)
+    k_t = 100 + 3e4 * lo * lo
+    net = tmp_path / "duffing.net"
+    net.write_text("M1 a 1\nK1 a 0 poly=100,0,1e4\nF1 a 0 5\n")
+    r = cli("tf", str(net), "--from", "F1", "--to", "x(a)", "--at", "equilibrium", "--json")
+    assert r.returncode == 0, r.stderr
+    note = json.loads(r.stdout)["linearised"][0]
+    assert note.startswith("linearised about the equilibrium") and f"{k_t:.6g} N/m" in note
+    r = cli("ss", str(net), "--at", "equilibrium", "--latex")
+    assert r.returncode == 0 and r.stdout.startswith("% linearised about the equilibrium")

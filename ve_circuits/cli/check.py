@@ -45,17 +45,19 @@ def _check_states(netlist: Netlist) -> argparse.Namespace:
     from ve_circuits.netlist.elements import NONLINEAR_ROLES, Role
     from ve_circuits.netlist.topology import normal_tree
 
-    if any(e.role in NONLINEAR_ROLES for e in netlist.elements):
-        from ve_circuits.timedomain.netfriction import check_nonlinear
-
-        counted = check_nonlinear(netlist)
-        for note in counted.notes:
-            print(note, file=sys.stderr)
-        return counted
+    # smooth kinds first, as simulate takes them: beside friction or stops they are
+    # refused there with the reason (the two engines are not joined)
     if any(e.role is Role.SMOOTH for e in netlist.elements):
         from ve_circuits.timedomain.netsmooth import check_smooth
 
         counted = check_smooth(netlist)
+        for note in counted.notes:
+            print(note, file=sys.stderr)
+        return counted
+    if any(e.role in NONLINEAR_ROLES for e in netlist.elements):
+        from ve_circuits.timedomain.netfriction import check_nonlinear
+
+        counted = check_nonlinear(netlist)
         for note in counted.notes:
             print(note, file=sys.stderr)
         return counted

@@ -180,7 +180,11 @@ def _well_from(args: argparse.Namespace):
             raise UsageError("--unit gives the motion: drop --motion")
         _, linkage = predict_unit(args.unit, args.stroke)
         changes.update(linkage)  # the linkage's stroke (resized_well sizes the chamber)
-    return resized_well(well, **changes)  # a new stroke or plunger resizes the chamber
+    out = resized_well(well, **changes)  # a new stroke or plunger resizes the chamber
+    if getattr(args, "gas_n", None) is not None and not out.gas_fraction > 0:
+        raise UsageError(f"--gas-n {args.gas_n:g}: the exponent of the free gas, and this "
+                         "well has none; give --gas (its fraction of the chamber at intake)")
+    return out
 
 
 def _tapered_from(args: argparse.Namespace) -> dict:

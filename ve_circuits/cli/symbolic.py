@@ -37,10 +37,12 @@ def _symbolic_budget(args: argparse.Namespace, what: str):
 
 
 def _at(args: argparse.Namespace, netlist):
-    """``--at``: the netlist linearised about its equilibrium or the given point (said on
-    stdout for text, on stderr for --json/--latex); without it, the netlist itself."""
+    """``--at``: the netlist linearised about its equilibrium or the given point, and the
+    notes that say so (printed on stdout for text, on stderr for --json/--latex, whose
+    documents carry them too: :func:`_with_notes`); without it, the netlist itself and no
+    notes."""
     if args.at is None:
-        return netlist
+        return netlist, []
     from ve_circuits.cli.common import parse_pairs
     from ve_circuits.timedomain.linearise import linearised
 
@@ -56,14 +58,27 @@ def _at(args: argparse.Namespace, netlist):
     stream = sys.stderr if (args.json or args.latex) else sys.stdout
     for note in notes:
         print(note, file=stream)
-    return linear
+    return linear, notes
+
+
+def _with_notes(document, notes: Sequence[str], *, latex: bool = False):
+    """A --json object (or list of them) with ``"linearised"``: the --at notes; a --latex
+    document with them as comment lines first (the network it states is the small-signal
+    one, and the file says so wherever it goes)."""
+    if not notes:
+        return document
+    if latex:
+        return "".join(f"% {note}\n" for note in notes) + document
+    for obj in document if isinstance(document, list) else [document]:
+        obj["linearised"] = list(notes)
+    return document
 
 
 def cmd_ss(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.report import state_space_json, state_space_latex, state_space_text
     from ve_circuits.analysis.statespace import state_space
 
-    netlist = _at(args, load(args.file, args.param, numeric=args.numeric))
+    netlist, notes = _at(args, load(args.file, args.param, numeric=args.numeric))
     if args.numeric:
         check_span(netlist, args.param)
     if args.steps:  # the derivation, ending in the matrices printed below (cli/teach.py)
@@ -84,9 +99,9 @@ def cmd_ss(args: argparse.Namespace) -> int:
     with _symbolic_budget(args, "the symbolic state space"):
         ss = state_space(netlist, outputs=args.to)
     if args.json:
-        print(json.dumps(state_space_json(ss), indent=2))
+        print(json.dumps(_with_notes(state_space_json(ss), notes), indent=2))
     elif args.latex:
-        print(state_space_latex(ss))
+        print(_with_notes(state_space_latex(ss), notes, latex=True))
     else:
         print(state_space_text(ss))
     return EXIT_OK
@@ -121,7 +136,7 @@ def cmd_tf(args: argparse.Namespace) -> int:
     from ve_circuits.analysis.laplace import numeric_factors_all, transfer_function
     from ve_circuits.analysis.report import factored_text, tf_json, tf_latex_block, tf_text
 
-    netlist = _at(args, load(args.file, args.param, numeric=args.numeric))
+    netlist, notes = _at(args, load(args.file, args.param, numeric=args.numeric))
     if args.numeric and not args.expand:
         factors = numeric_factors_all(netlist, args.source, args.to)
         _check_finite_roots(factors)
@@ -144,12 +159,13 @@ def cmd_tf(args: argparse.Namespace) -> int:
                 obj.update(_factors_json(factors[i]))
             obj["dc_gain"] = dc_gain_text(tf)
             objs.append(obj)
-        print(json.dumps(objs[0] if len(objs) == 1 else objs, indent=2))
+        print(json.dumps(_with_notes(objs[0] if len(objs) == 1 else objs, notes), indent=2))
         return EXIT_OK
     for i, tf in enumerate(results):
         if args.latex:  # one align* block: valid for pdflatex and MathJax (no plain lines)
-            print(tf_latex_block(tf, poles=factors[i].poles if numeric else None,
-                                 zeros=factors[i].zeros if numeric else None))
+            print(_with_notes(tf_latex_block(tf, poles=factors[i].poles if numeric else None,
+                                             zeros=factors[i].zeros if numeric else None),
+                              notes if i == 0 else [], latex=True))
             continue
         print(tf_text(tf))
         if numeric:

@@ -879,7 +879,8 @@ class _Run:
         if count >= self.max_events:
             check_events(count + 1, limit=self.max_events,
                          what=f"the stick/slip/contact events (at t = {when:.9g} s)",
-                         advice="shorten --t-end, or raise the event budget (max_events)")
+                         advice="shorten --t-end (the library call takes a larger "
+                         "max_events; the command line keeps this budget)")
         events.append((when, j, before, after))
         n = self.zeno_count
         if count >= n - 1 and when - events[-n][0] < self.zeno_span:
