@@ -147,3 +147,30 @@ def test_the_event_engines_card_of_a_slant_hole_is_marched_back_corners_and_all(
     gap = np.abs(dev.pump_load[:-1] - d.card.pump_load[:-1])
     assert np.median(gap) < 0.01 * span and np.max(gap) < 0.2 * span
     assert dev.drag_work == pytest.approx(d.drag_energy, rel=0.01)
+
+
+def test_a_balance_the_drags_harmonics_leave_open_is_said_and_more_harmonics_close_it():
+    """The shipped field card on three tapers (taper_86) in a build from 1,000 ft to 30
+    deg, mu 0.2: the drag flips at each reversal, and 30 harmonics of it leave the energy
+    balance (surface = pump + damping + drag, each term on its own) open by 2.2 % (0.24 %
+    at 60, 0.08 % at 100), silently before. The report now says so and names
+    --harmonics; the balance closes as the harmonics grow, the law the advice rests on."""
+    from pathlib import Path
+
+    from ve_circuits.wells.cards import read_card
+    from ve_circuits.wells.downhole import DRAG_BALANCE
+    from ve_circuits.wells.rodstring import read_rods
+
+    data = Path(__file__).resolve().parents[2] / "netlists" / "data"
+    card = read_card(data / "cards" / "field" / "well_12a.json")
+    rods = read_rods(data / "rods" / "taper_86.toml")
+    md = np.arange(0.0, 5001.0, 100.0) * FT
+    inc = np.radians(np.clip((md / FT - 1000.0) * 0.03, 0.0, 30.0))
+    hole = Survey(md, inc, np.full(md.size, np.pi / 4))
+    got = {k: deviated_card(card, rods, damping=Damping("viscous", c=0.4), survey=hole,
+                            friction=0.2, harmonics=k) for k in (30, 60, 100)}
+    residuals = [abs(got[k].energy_residual) for k in (30, 60, 100)]
+    assert residuals[0] > 10 * DRAG_BALANCE and residuals[2] < DRAG_BALANCE
+    assert residuals[0] > residuals[1] > residuals[2]
+    assert "give --harmonics 60 (or more)" in downhole_report(got[30])
+    assert "give --harmonics" not in downhole_report(got[100])

@@ -259,7 +259,7 @@ def section_card(wa: WellAnalysis) -> list[str]:
             f"{a.pump_depth / FT:,.0f} ft MD, {a.pump_tvd / FT:,.0f} ft TVD",
             f"  drag/stroke  : {drag:,.0f} J ({drag / (IN * LBF):,.0f} in*lbf; Coulomb drag on "
             f"the tubing, {drag / dh.surface_work:.1%} of the polished rod's work); energy "
-            f"balance closes to {dh.energy_residual:.1e}",
+            f"balance closes to {dh.energy_residual:.1e}{dh.balance_caveat}",
             f"  downhole card: {DEVIATED_METHOD}",
         ]
     return lines

@@ -50,6 +50,7 @@ from ve_circuits.wells.rodstring import WATER, G, RodString
 __all__ = [
     "BBL",
     "DEVIATED_METHOD",
+    "DRAG_BALANCE",
     "DownholeCard",
     "check_card_for_rods",
     "damping_factor",
@@ -158,6 +159,32 @@ class DownholeCard:
         terms = (self.surface_work, self.pump_work, self.damping_work, drag)
         scale = max(abs(x) for x in terms)
         return (terms[0] - terms[1] - terms[2] - drag) / scale if scale > 0 else 0.0
+
+    @property
+    def balance_caveat(self) -> str:
+        """What a deviated card's energy balance says when it closes worse than
+        :data:`DRAG_BALANCE` (else ``""``): the drag, a step at each reversal, is cut to
+        the card's harmonics, and the cut shows in the drag's work and the card.
+
+        >>> from dataclasses import replace
+        >>> from types import SimpleNamespace
+        >>> from ve_circuits.wells.rodstring import rod_string
+        >>> rods = rod_string([("7/8", 4000)], units="oilfield", fluid_sg=1.0)
+        >>> t = np.linspace(0, 10, 65)
+        >>> card = SimpleNamespace(t=t, position=0.5 * (1 - np.cos(2 * np.pi * t / 10)),
+        ...                        period=10.0, load=rods.buoyant_weight * np.ones(65))
+        >>> dh = downhole_card(card, rods, damping=Damping("viscous", c=0.2), harmonics=5)
+        >>> dh.balance_caveat  # no drag: nothing to say
+        ''
+        >>> off = replace(dh, drag_work=0.1 * dh.surface_work + 1.0)  # 10 % unbalanced
+        >>> off.balance_caveat[:61]
+        '; above 1e-03: the drag, a step at each reversal, is cut to 5'
+        """
+        if self.drag_work is None or abs(self.energy_residual) <= DRAG_BALANCE:
+            return ""
+        return (f"; above {DRAG_BALANCE:.0e}: the drag, a step at each reversal, is cut to "
+                f"{self.harmonics} harmonics on the march while its work is the full law's: "
+                f"give --harmonics {2 * self.harmonics} (or more) until the balance closes")
 
     @property
     def pump_stroke(self) -> float:
@@ -650,6 +677,11 @@ def _fd_card(card: object, rods: RodString, damping: Damping, harmonics: int,
 
 
 #: The downhole method for deviated wells, as the report states it.
+#: A deviated card's energy balance (surface = pump + damping + drag) closes to the
+#: march's discretization (~1e-4) when the drag's harmonics suffice; past this the report
+#: says what the cut to harmonics costs (:attr:`DownholeCard.balance_caveat`)
+DRAG_BALANCE = 1e-3
+
 DEVIATED_METHOD = ("Everitt-Jennings finite differences in depth with Coulomb drag: mu times "
                    "the soft-string side force per length (the tension at that depth and time: "
                    "static less the axial weight above, plus the march's own, from the step "
@@ -894,7 +926,7 @@ def downhole_report(card: DownholeCard) -> str:
         f"{lower / pf:,.6g} {lu} plateau)",
         f"  work/stroke: surface {work(card.surface_work)}, pump {work(card.pump_work)}",
         f"               damping {work(card.damping_work)}; balance closes to "
-        f"{card.energy_residual:.1e} of the largest term",
+        f"{card.energy_residual:.1e} of the largest term{card.balance_caveat}",
         *([f"  drag/stroke: {work(card.drag_work)} (Coulomb drag on the tubing, on the march "
            "as the damping)"]
           if card.drag_work is not None else []),
