@@ -233,3 +233,16 @@ def test_fit_rods_on_a_folder_takes_the_rods_from_each_export(tmp_path):
     assert rows[0].startswith("card\tSPM") and rows[1].startswith("well_12a.json\t6.4\t")
     assert "viscous c=" in rows[1] and rows[1].endswith("plausible")
     assert "fit-rods: 1 card in " in err and "\r" not in err and code == 0  # (a pipe)
+
+
+def test_rods_that_do_not_reach_the_card_files_pump_are_said(cli):
+    """The field card's pump is at 4,000 ft; taper_86.toml's rods reach 4,500 ft. The card
+    is solved on the rods and the fluid column taken at the pump: the disagreement is
+    said (it was not); the card's own 4,000 ft rods say nothing of it."""
+    card = str(FIELD / "well_12a.json")
+    r = cli("downhole", card, "--rods", str(DATA / "rods" / "taper_86.toml"),
+            "--damping", "viscous:c=0.4")
+    assert r.returncode == 0, r.stderr
+    assert "the rods reach 4,500 ft but the pump is at 4,000 ft (the card file)" in r.stderr
+    r = cli("downhole", card, "--damping", "viscous:c=0.4")
+    assert r.returncode == 0 and "the rods reach" not in r.stderr, r.stderr

@@ -270,9 +270,15 @@ def _card_csv(dh) -> str:
     return "\n".join(rows) + "\n"
 
 
-def _well(args: argparse.Namespace, card=None) -> dict:
+#: A pump depth (given, or the card file's) farther than this from the rods' length is
+#: said: the rods hang from the polished rod to the pump, so the two name one depth
+DEPTH_MISMATCH = 0.01
+
+
+def _well(args: argparse.Namespace, card=None, rods=None) -> dict:
     """The pump and well the plausibility rules need (SI): the command line's, else the
-    card file's (said on stderr)."""
+    card file's (said on stderr); with ``rods``, a pump depth the rods do not reach (or
+    pass) by more than :data:`DEPTH_MISMATCH` is said too."""
     from ve_circuits.units import IN, PSI, WATER_DENSITY
 
     out: dict = {}
@@ -292,6 +298,13 @@ def _well(args: argparse.Namespace, card=None) -> dict:
             out[name] = meta.values[name]
             print(f"{args.card}: note: {say(out[name])} from the card file "
                   f"({meta.origin[name]})", file=sys.stderr)
+    depth = out.get("pump_depth")
+    if rods is not None and depth and abs(depth - rods.length) > DEPTH_MISMATCH * rods.length:
+        print(f"{args.card}: note: the rods reach {rods.length / FT:,.0f} ft but the pump is "
+              f"at {depth / FT:,.0f} ft ({'--pump-depth' if args.pump_depth else 'the card file'}"
+              "): the card is solved on the rods, the plausibility's fluid column taken at "
+              "the pump depth; the rods hang to the pump, so check that both are this well's",
+              file=sys.stderr)
     return out
 
 
@@ -323,7 +336,7 @@ def _folder_row(task: tuple[str, argparse.Namespace]) -> tuple[str, str, int]:
                 what = fits[0].damping.describe()
             else:
                 dh = _downhole(args, card, rods)
-                verdict = check_downhole(dh, rods, **_well(args, card))
+                verdict = check_downhole(dh, rods, **_well(args, card, rods))
                 what = dh.damping.describe()
         except (VeCircuitsError, OSError) as err:
             return f"{Path(path).name}\trefused: {err}", 2
@@ -386,7 +399,7 @@ def cmd_downhole(args: argparse.Namespace) -> int:
         from ve_circuits.pump.ejdamping import ej_report
 
         print(ej_report(args.ej_result), file=report)
-    code = _verdict_exit(check_downhole(dh, rods, **_well(args, card)), file=report)
+    code = _verdict_exit(check_downhole(dh, rods, **_well(args, card, rods)), file=report)
     if args.csv is not None:  # a file, or stdout for '-'
         write_output(args.csv, _card_csv(dh), force=args.force)
     if plot is not None:
