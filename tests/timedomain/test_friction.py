@@ -53,8 +53,16 @@ def test_coulomb_oscillator_amplitude_falls_4F_over_k_and_sticks_in_the_band(fs,
     sticks = [e.time for e in r.events if e.after == "stick"]
     assert len(sticks) == len(times)
     assert np.max(np.abs(np.array(sticks) - times)) < 1e-9
-    # every swing that crosses the centre loses 2 fk / k (4 fk / k per cycle)
-    amps = np.abs(xs)
+    # every swing that crosses the centre loses 2 fk / k (4 fk / k per cycle): the
+    # engine's own positions at the reversals, on a grid whose samples fall on them
+    # (every pi/w: at rest there, so a sample 1e-9 s off moves x by ~1e-16 m)
+    w = math.sqrt(k / m)
+    on = simulate_nonlinear(net, outputs=["x(a)"], t_end=times[-1] + 1e-6,
+                            dt=math.pi / w / 40)
+    at = [int(np.argmin(np.abs(on.t - tr))) for tr in times]
+    assert np.max(np.abs(on.t[at] - times)) < 1e-12
+    amps = np.abs(np.concatenate([[x0], on["x(a)"][at]]))
+    assert np.allclose(amps, np.abs(xs), rtol=0, atol=1e-12)
     crossing = amps[:-1] >= 2 * fk / k
     assert crossing.sum() >= 2
     assert np.allclose((amps[:-1] - amps[1:])[crossing], 2 * fk / k, rtol=0, atol=1e-12)
@@ -64,7 +72,6 @@ def test_coulomb_oscillator_amplitude_falls_4F_over_k_and_sticks_in_the_band(fs,
     assert k * abs(xs[-1]) <= fs
     assert r["x(a)"][-1] == pytest.approx(xs[-1], abs=1e-12)
     # between reversals the motion is the harmonic arc about +-fk/k
-    w = math.sqrt(k / m)
     t = r.t
     i = (t > 0) & (t < times[0])
     centre = math.copysign(fk / k, x0)
