@@ -100,8 +100,8 @@ def test_draw_labels_friction_and_stops_with_their_options():
     net = parse_netlist("M1 a 1\nK1 a 0 100\nY1 a 0 Fs=1.5 Fk=1 c=0.2\n"
                         "G1 a 0 k=1e4 d=3 gap=0.01 sides=2\n")
     labels = {s.element: s.label for s in layout(net).symbols}
-    assert labels["Y1"] == "Y1 friction\nFs=1.5 N Fk=1 N c=0.2"
-    assert labels["G1"] == "G1 stop k=1e+04 N/m\ngap=0.01 m d=3 two-sided"
+    assert labels["Y1"] == "Y1 friction\nFs=1.5 N Fk=1 N c=0.2 N·s/m"
+    assert labels["G1"] == "G1 stop k=1e+04 N/m\ngap=0.01 m d=3 N·s/m two-sided"
 
 
 def test_parameter_values_that_break_the_friction_law_are_refused_at_the_line(tmp_path):

@@ -390,13 +390,13 @@ def _label(e: Element, netlist: Netlist) -> str:
                  for x in (sp.sympify(x) for x in (e.value, *e.source.args))]
         if e.source.normal is not None:  # pressed by another element's force
             name, sign = e.source.normal
-            extra = f" c={shown[1]}" if shown[1] != "0" else ""
+            extra = f" c={shown[1]} N·s/m" if shown[1] != "0" else ""
             return f"{e.name} friction\nmu={shown[0]} N={'-' if sign < 0 else ''}f({name}){extra}"
         a, b, *rest = shown
-        extra = f" c={rest[0]}" if rest[0] != "0" else ""
+        extra = f" c={rest[0]} N·s/m" if rest[0] != "0" else ""
         if e.role is Role.FRICTION:
             return f"{e.name} friction\nFs={a} N Fk={b} N{extra}"
-        extra = (f" d={rest[0]}" if rest[0] != "0" else "") + \
+        extra = (f" d={rest[0]} N·s/m" if rest[0] != "0" else "") + \
             (" two-sided" if rest[1] == "2" else "")
         return f"{e.name} stop k={a} N/m\ngap={b} m{extra}"
     if e.role is Role.SWITCH:

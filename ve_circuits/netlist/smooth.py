@@ -266,5 +266,5 @@ def describe(element: Any) -> str:
         return f"table of {len(args) // 2} points, {args[0]:.4g}..{args[-2]:.4g}"
     if tag == "ORIFICE":
         lam = f" lam={args[0]:.4g}" if args[0] else ""
-        return f"quad={float(element.value):.4g}{lam} (dp = lam Q + k Q|Q|)"
+        return f"quad={float(element.value):.4g}{lam} (dp = lam Q + quad Q|Q|)"
     return f"V={float(element.value):.4g} m^3 p0={args[0]:.4g} Pa n={args[1]:.4g}"
