@@ -915,3 +915,17 @@ def test_a_network_at_rest_starts_at_exactly_zero(segments, drive):
     assert np.all(r.y[0] == 0.0), r.y[0]
     assert np.all(r.x[0] == 0.0)
     assert np.any(r.y[1] != 0.0)  # and then it moves
+
+
+def test_an_input_derivative_just_after_the_start_keeps_its_digits():
+    """A force on a massless spring node (``v(n2) = F'/k``) sampled 1e-9 s after the
+    start of its ramp: the first interval's difference quotient alone carries the
+    samples' rounding over 1e-9 s (1.6e-9 relative, found by the property test above);
+    the ramp's slope is -1/0.13 to rounding at both samples."""
+    net = parse_netlist("K1 n1 0 1.0\nM1 n1 0 1.0\nK2 n2 0 1.0\n"
+                        "F1 n2 0 PWL(0.0 1.0 0.13 0.0 0.13 0.0)")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DroppedImpulseWarning)
+        r = simulate(net, outputs=["v(n2)"], t=np.array([0.0, 1e-9, 1.713]))
+    assert r.y[:2, 0] == pytest.approx([-1 / 0.13] * 2, rel=1e-14)
+    assert r.y[2, 0] == 0.0

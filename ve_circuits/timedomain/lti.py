@@ -490,12 +490,24 @@ def input_slopes(t: ArrayLike, u: ArrayLike, *, periodic: bool = False) -> Float
     Returns
     -------
     ndarray, same shape as ``u``
-        ``du[k] = (u[k+1] - u[k]) / (t[k+1] - t[k])``; zeros when ``N == 1``.
+        ``du[k] = (u[k+1] - u[k]) / (t[k+1] - t[k])``; zeros when ``N == 1``.  A short
+        interval's difference quotient carries the samples' rounding over its length
+        (``~eps |u| / h``: at ``h = 1e-9`` s the eighth digit): where a neighbouring
+        interval's slope agrees with it within that rounding and is known more
+        precisely, the neighbour's is taken (the input is one line there, as far as
+        the samples can tell; :func:`_sharper_slopes`).
 
     Examples
     --------
     >>> input_slopes([0.0, 1.0, 3.0], [0.0, 2.0, 2.0]).tolist()
     [2.0, 0.0, 0.0]
+
+    A line sampled 1e-9 s after its start: the first interval's quotient alone is
+    ``-7.692307684e+00``; the line's slope is ``-1 / 0.13``:
+
+    >>> t = [0.0, 1e-9, 0.13]
+    >>> print(f"{input_slopes(t, [1.0, 1.0 - 1e-9 / 0.13, 0.0])[0]:.15f}")
+    -7.692307692307693
     """
     t_ = _time_grid(t)
     u_ = np.asarray(u, dtype=float)
@@ -503,9 +515,35 @@ def input_slopes(t: ArrayLike, u: ArrayLike, *, periodic: bool = False) -> Float
     u2 = _input(u_[:, None] if squeeze else u_, t_.size, 1 if squeeze else u_.shape[-1])
     du = np.zeros_like(u2)
     if t_.size > 1:
-        du[:-1] = np.diff(u2, axis=0) / np.diff(t_)[:, None]
+        du[:-1] = _sharper_slopes(t_, u2)
         du[-1] = du[0] if periodic else du[-2]
     return du[:, 0] if squeeze else du
+
+
+def _sharper_slopes(t: FloatArray, u: FloatArray) -> FloatArray:
+    """Each interval's slope, an imprecise one replaced by a consistent, sharper neighbour's.
+
+    ``r_k = 4 eps (|u_k| + |u_(k+1)|) / h_k`` bounds interval ``k``'s rounding; a
+    neighbour ``j`` whose slope is within ``r_k + r_j`` of it and whose ``r_j`` is
+    under a hundredth of ``r_k`` gives its slope instead (the sharper of the two
+    neighbours when both qualify).  The neighbours' own slopes are never changed, so
+    a kink between two well-resolved intervals is kept whatever lies between them.
+    """
+    h = np.diff(t)[:, None]
+    q = np.diff(u, axis=0) / h
+    if q.shape[0] < 2:
+        return q
+    r = 4 * np.finfo(float).eps * (np.abs(u[:-1]) + np.abs(u[1:])) / h
+    out = q.copy()
+    best = np.full(q.shape, np.inf)
+    for step in (1, -1):  # the right neighbour, then the left
+        me = slice(0, -1) if step == 1 else slice(1, None)
+        other = slice(1, None) if step == 1 else slice(0, -1)
+        ok = (np.abs(q[me] - q[other]) <= r[me] + r[other]) & (r[other] < 0.01 * r[me]) \
+            & (r[other] < best[me])
+        out[me] = np.where(ok, q[other], out[me])
+        best[me] = np.where(ok, r[other], best[me])
+    return out
 
 
 # ---------------------------------------------------------------------------
@@ -577,8 +615,8 @@ def _exact_start(r: LtiResponse, C: FloatArray, D: FloatArray, D1: FloatArray, u
         return r
     y = r.y.copy()
     y[0] = C @ x0 + D @ u[0]
-    if np.any(D1):
-        y[0] += D1 @ ((u[1] - u[0]) / (r.t[1] - r.t[0]))
+    if np.any(D1):  # u0' as every other sample's (input_slopes: the sharper neighbour)
+        y[0] += D1 @ _sharper_slopes(r.t[:3], u[:3])[0]
     states = r.states_thunk()
 
     def exact_states(states=states) -> FloatArray:
