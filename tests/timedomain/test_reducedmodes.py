@@ -392,17 +392,16 @@ def test_property_a_damped_chain_takes_a_symmetric_eigenproblem_of_half_its_size
     from hypothesis import given, settings
     from hypothesis import strategies as st
 
-    import ve_circuits.timedomain.reducedmodes as rm
+    import ve_circuits.timedomain.blockforms as bf
 
     @settings(max_examples=25, deadline=None)
     @given(st.integers(0, 2**32 - 1), st.integers(2, 14), st.floats(0.01, 5.0),
            st.booleans())
     def check(seed, n, alpha, stretches):
         A = _damped_chain(np.random.default_rng(seed), n, alpha, stretches=stretches)
-        got = rm._chain_form(A, 1e6)
-        assert got is not rm._ABSENT and got is not None
-        lam, Wr, Wi, Vr, Vi = got
-        V, W = Vr + 1j * Vi, Wr + 1j * Wi
+        got = bf.chain_form(A, 1e6)
+        assert got is not bf.NOT_CHAIN and got is not None
+        lam, V, W = got.lam, got.V, got.W
         np.testing.assert_allclose(V @ W, np.eye(A.shape[0]), atol=1e-11)
         np.testing.assert_allclose(A @ V, V * lam[None, :], atol=1e-11 * np.abs(A).max())
         for tau in (1e-4, 0.02):
@@ -414,6 +413,7 @@ def test_property_a_damped_chain_takes_a_symmetric_eigenproblem_of_half_its_size
 
 
 def test_the_chain_form_skips_the_general_eigenproblem(monkeypatch):
+    import ve_circuits.timedomain.blockforms as bf
     import ve_circuits.timedomain.reducedmodes as rm
 
     calls = []
@@ -423,11 +423,12 @@ def test_the_chain_form_skips_the_general_eigenproblem(monkeypatch):
     assert rm._block_form(A, {}, 1e6) is not None and calls == []
     # a plunger's drag on the last mass: not a classical chain, the general form
     A = _damped_chain(np.random.default_rng(1), 30, 0.64, extra=3.0)
-    assert rm._chain_form(A, 1e6) is rm._ABSENT
+    assert bf.chain_form(A, 1e6) is bf.NOT_CHAIN
     assert rm._block_form(A, {}, 1e6) is not None and calls == [(90, 90)]
 
 
 def test_a_chain_at_critical_damping_has_no_trusted_eigen_form():
+    import ve_circuits.timedomain.blockforms as bf
     import ve_circuits.timedomain.reducedmodes as rm
 
     # two unit masses, springs 4, 4, 4 to the frame on both sides: mu = 4 and 12; frame
@@ -437,7 +438,7 @@ def test_a_chain_at_critical_damping_has_no_trusted_eigen_form():
     A[:2, 2:] = np.eye(2)
     A[2:, :2] = -np.array([[8.0, -4.0], [-4.0, 8.0]])
     A[2:, 2:] = -4.0 * np.eye(2)
-    assert rm._chain_form(A, 1e6) in (None, rm._ABSENT)
+    assert bf.chain_form(A, 1e6) in (None, bf.NOT_CHAIN)
     assert rm._block_form(A, {}, 1e6) is None
     A[2:, 2:] = -1.0 * np.eye(2)  # underdamped: the chain form
-    assert rm._chain_form(A, 1e6) not in (None, rm._ABSENT)
+    assert bf.chain_form(A, 1e6) not in (None, bf.NOT_CHAIN)

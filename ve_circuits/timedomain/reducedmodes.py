@@ -27,6 +27,7 @@ from itertools import pairwise
 import numpy as np
 
 from ve_circuits.numerics.kernels import eigen_form, phi12
+from ve_circuits.timedomain.blockforms import NOT_CHAIN, DenseBlock, chain_form
 from ve_circuits.timedomain.guardsearch import GuardPiece
 
 __all__ = ["ReducedForm", "reduced_form", "slow_series"]
@@ -38,10 +39,12 @@ _TINY = 1e-14  # a row below this times max |Am| is rounding left by the stick c
 class ReducedForm:
     """``held``, ``ramp``, ``core`` index arrays (the core ordered block by block, so each
     block of ``A_CC`` is one contiguous slice of it); the core's ``lam``; its eigen form
-    block by block, ``blocks`` = ``((slice, (lam, W.real, W.imag, V.real, V.imag)), ...)``
-    (the arrays are the block cache's own, shared by every mode with that block: nothing
-    of size core x core is made per mode); and the pieces of ``Am``/``Bm`` the
-    propagation needs."""
+    block by block, ``blocks`` = ``((slice, form), ...)`` (each form a
+    :class:`~ve_circuits.timedomain.blockforms.DenseBlock` or
+    :class:`~ve_circuits.timedomain.blockforms.ChainBlock`, whose methods give the
+    products; the block cache's own, shared by every mode with that block: nothing of
+    size core x core is made per mode); and the pieces of ``Am``/``Bm`` the propagation
+    needs."""
 
     held: np.ndarray
     ramp: np.ndarray
@@ -70,10 +73,9 @@ class ReducedForm:
         """``W @ v`` (complex) of each core vector ``v`` (or matrix of such columns), block
         by block."""
         out = [np.empty(v.shape, complex) for v in vectors]
-        for sl, (_, Wr, Wi, _, _) in self.blocks:
+        for sl, form in self.blocks:
             for o, v in zip(out, vectors, strict=True):
-                vb = v[sl]
-                o[sl] = Wr @ vb + 1j * (Wi @ vb)
+                o[sl] = form.modal(v[sl])
         return out
 
     def modal_inputs(self, *, columns: int = 8) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -84,8 +86,9 @@ class ReducedForm:
         full = self.held.size + self.ramp.size <= columns
         X = np.hstack([*self.wide(), self.B_c]) if full else self.B_c
         Mr, Mi = np.empty(X.shape), np.empty(X.shape)
-        for sl, (_, Wr, Wi, _, _) in self.blocks:
-            Mr[sl], Mi[sl] = Wr @ X[sl], Wi @ X[sl]
+        for sl, form in self.blocks:
+            got = form.modal(X[sl])
+            Mr[sl], Mi[sl] = got.real, got.imag
         return Mr, Mi, full
 
     def wide(self) -> tuple[np.ndarray, np.ndarray]:
@@ -168,8 +171,8 @@ class ReducedForm:
         matrix of columns), block by block."""
         xr, xim = xi.real, xi.imag
         zc = np.empty(xi.shape)
-        for sl, (_, _, _, Vr, Vi) in self.blocks:
-            zc[sl] = Vr @ xr[sl] - Vi @ xim[sl]
+        for sl, form in self.blocks:
+            zc[sl] = form.states(xr[sl], xim[sl])
         return zc
 
     def guard(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, gz: np.ndarray,
@@ -248,11 +251,10 @@ class ReducedForm:
             G = Gz[:, self.core]
             cr, ci = np.zeros(G.shape), np.zeros(G.shape)
             reads = G != 0
-            for sl, (_, _, _, Vr, Vi) in self.blocks:
+            for sl, form in self.blocks:
                 rows = np.flatnonzero(reads[:, sl].any(axis=1))
                 if rows.size:
-                    Gb = G[rows, sl]
-                    cr[rows, sl], ci[rows, sl] = Gb @ Vr, Gb @ Vi
+                    cr[rows, sl], ci[rows, sl] = form.rows(G[rows, sl])
             fr, fi = np.ascontiguousarray(cr[:, fast]), np.ascontiguousarray(ci[:, fast])
             got = (np.hypot(fr, fi), fr, fi, np.ascontiguousarray(cr[:, ~fast]),
                    np.ascontiguousarray(ci[:, ~fast]))
@@ -275,7 +277,7 @@ class ReducedForm:
     def _dense(self, at: int) -> np.ndarray:
         out = np.zeros((self.core.size, self.core.size), complex)
         for sl, form in self.blocks:
-            out[sl, sl] = form[at] + 1j * form[at + 1]
+            out[sl, sl] = form.V if at == 3 else form.W
         return out
 
 
@@ -325,21 +327,23 @@ def _components(n: int, rows: np.ndarray, cols: np.ndarray, *,
     return blocks
 
 
-#: The eigen forms of core blocks kept at most (bytes, their five arrays); past it the
+#: The eigen forms of core blocks kept at most (bytes, their arrays); past it the
 #: cache is emptied (forms are made again on demand: the same results, more time).
 BLOCK_CACHE_BYTES = 256 * 2**20
 
 
 def _block_form(A: np.ndarray, cache: dict, limit: float):
-    """``(lam, W.real, W.imag, V.real, V.imag)`` of a core block (balanced, contiguous
-    parts), or None when its eigenvectors are worse conditioned than ``limit``; cached by
-    the block's matrix, bounded by :data:`BLOCK_CACHE_BYTES`."""
+    """The eigen form of a core block (a :class:`~ve_circuits.timedomain.blockforms.
+    ChainBlock` when it is a classically damped chain, else the general eigenproblem's
+    balanced :class:`~ve_circuits.timedomain.blockforms.DenseBlock`), or None when its
+    eigenvectors are worse conditioned than ``limit``; cached by the block's matrix,
+    bounded by :data:`BLOCK_CACHE_BYTES`."""
     import scipy.linalg as sla
 
     key = (A.shape[0], A.tobytes())
     if key not in cache:
-        got = _chain_form(A, limit)
-        if got is _ABSENT:  # not a classically damped chain: the general eigenproblem
+        got = chain_form(A, limit)
+        if got is NOT_CHAIN:  # not a classically damped chain: the general eigenproblem
             Ab, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
             form = eigen_form(Ab)
             if form is None or form[3] > limit or not np.all(np.isfinite(form[0])):
@@ -347,139 +351,9 @@ def _block_form(A: np.ndarray, cache: dict, limit: float):
             else:
                 lam, Vb, Wb, _ = form
                 V, W = scale[:, None] * Vb, Wb / scale[None, :]
-                got = _parts(lam, V, W)
-        _keep(cache, key, got, (0 if got is None else sum(x.nbytes for x in got))
-              + len(key[1]))
+                got = DenseBlock.of(lam, V, W)
+        _keep(cache, key, got, (0 if got is None else got.nbytes) + len(key[1]))
     return cache[key]
-
-
-def _parts(lam: np.ndarray, V: np.ndarray, W: np.ndarray) -> tuple:
-    """``(lam, W.real, W.imag, V.real, V.imag)``, each part contiguous."""
-    return (lam, *(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag)))
-
-
-def _chain_form(A: np.ndarray, limit: float) -> tuple | object | None:
-    """The eigen parts of a block that is a classically damped chain, from a symmetric
-    eigenproblem of half its size, or :data:`_ABSENT` (not that structure: the general
-    eigenproblem decides; None: worse conditioned than ``limit``).
-
-    The structure: *position* states whose row is one 1 on a *velocity* state (``p' =
-    v``), one for each velocity, the velocities' rows ``v' = -K p - alpha v`` with one
-    ``alpha`` (dashpots to the frame in proportion to the masses: a rod string's frame
-    damping), ``K = M^-1 K_s`` symmetrised by a diagonal similarity ``D`` found from its
-    entries (``d_j^2 = d_i^2 K_ij / K_ji``), and any *sinks*, states no state reads (a
-    friction's stretch, ``e' = v``).  With ``D K D^-1 = Psi diag(mu) Psi^T`` and ``Phi =
-    D^-1 Psi`` each ``mu`` gives ``lam = -alpha/2 +- sqrt(alpha^2/4 - mu)`` and the
-    eigenvectors ``[phi; lam phi]``; the inverse is in closed form (a 2x2 per mode), a
-    sink's eigenvalue is 0 and its row ``A_sc V / lam`` (:func:`_with_sinks`).  LAPACK's
-    eigh on half the states instead of its general eigenproblem and an inverse on all of
-    them (a rod string between stuck nodes: ~10x less work); a mode near critical
-    damping, a rigid-body mode with sinks, or a chain that is not symmetrisable to
-    1e-12 is left to the general form.
-    """
-    import scipy.linalg as sla
-
-    nonzero = A != 0
-    sink = ~np.any(nonzero, axis=0)
-    rest = np.flatnonzero(~sink)
-    if rest.size < 4 or rest.size % 2:
-        return _ABSENT
-    counts = nonzero[rest].sum(axis=1)
-    ones = (counts == 1) & (A[rest].max(axis=1) == 1.0) & (A[rest].min(axis=1) == 0.0)
-    p = rest[ones]
-    v = np.argmax(nonzero[p], axis=1)  # the velocity each position follows
-    if 2 * p.size != rest.size or np.unique(v).size != p.size or np.any(sink[v]) or \
-            np.intersect1d(v, p).size:
-        return _ABSENT
-    Avv = A[np.ix_(v, v)]
-    alpha = -float(np.mean(np.diag(Avv)))
-    if np.any(Avv - np.diag(np.diag(Avv)) != 0) or np.any(
-            np.abs(np.diag(Avv) + alpha) > 1e-12 * max(abs(alpha), 1e-300)) or np.any(
-            A[np.ix_(v, sink)] != 0):
-        return _ABSENT
-    K = -A[np.ix_(v, p)]
-    d = _symmetriser(K)
-    if d is None:
-        return _ABSENT
-    Ks = d[:, None] * K / d[None, :]
-    if np.max(np.abs(Ks - Ks.T)) > 1e-12 * np.abs(Ks).max():
-        return _ABSENT
-    mu, Psi = sla.eigh(0.5 * (Ks + Ks.T))
-    root = np.sqrt((alpha * alpha / 4 - mu).astype(complex))
-    up, down = -alpha / 2 + root, -alpha / 2 - root
-    if np.any(np.abs(up - down) <= 1e-8 * np.maximum(np.abs(up), abs(alpha))):
-        return _ABSENT  # near critical damping: the 2x2 eigenvectors degenerate
-    Phi, Phinv = Psi / d[:, None], Psi.T * d[None, :]
-    k = p.size
-    V = np.zeros((A.shape[0], 2 * k), complex)
-    W = np.zeros((2 * k, A.shape[0]), complex)
-    V[p, :k], V[v, :k] = Phi, Phi * up[None, :]
-    V[p, k:], V[v, k:] = Phi, Phi * down[None, :]
-    gap = 1.0 / (down - up)
-    W[:k, p], W[:k, v] = (gap * down)[:, None] * Phinv, -gap[:, None] * Phinv
-    W[k:, p], W[k:, v] = -(gap * up)[:, None] * Phinv, gap[:, None] * Phinv
-    lam = np.concatenate([up, down])
-    got = _with_sinks(A, lam, V, W, np.flatnonzero(sink))
-    if got is None:
-        return _ABSENT
-    lam, V, W = got
-    return _parts(lam, V, W) if _balanced_cond(A, V, W) <= limit else None
-
-
-def _symmetriser(K: np.ndarray) -> np.ndarray | None:
-    """``d > 0`` with ``d_i^2 K_ij = d_j^2 K_ji`` (from the pattern's spanning tree, the
-    first state 1), or None (an entry whose mirror is zero or of the other sign)."""
-    n = K.shape[0]
-    d2 = np.zeros(n)
-    link = (K != 0) | (K.T != 0)
-    np.fill_diagonal(link, False)
-    for start in range(n):
-        if d2[start]:
-            continue
-        d2[start], todo = 1.0, [start]
-        while todo:
-            i = todo.pop()
-            for j in np.flatnonzero(link[i] & (d2 == 0)).tolist():
-                if K[i, j] == 0 or K[j, i] == 0 or (K[i, j] > 0) != (K[j, i] > 0):
-                    return None
-                d2[j] = d2[i] * K[i, j] / K[j, i]
-                todo.append(j)
-    return np.sqrt(d2)
-
-
-def _with_sinks(A: np.ndarray, lam: np.ndarray, V: np.ndarray, W: np.ndarray,
-                sinks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """The whole block's ``(lam, V, W)`` from the rest's eigenvectors (``V`` of the
-    block's height, zero on the sinks): a sink's eigenvalue is 0, its row of ``V`` is
-    ``A_sc V / lam``, of ``W`` ``-(A_sc V / lam) W`` (``V diag(1/lam) W = A_cc^-1``);
-    None when an eigenvalue of the rest is 0 with sinks to feed."""
-    if not sinks.size:
-        return lam, V, W
-    if np.any(np.abs(lam) <= 1e-9 * np.abs(lam).max()):
-        return None
-    m, k = A.shape[0], lam.size
-    Vs = (A[sinks] @ V) / lam[None, :]
-    Vf = np.zeros((m, m), complex)
-    Wf = np.zeros((m, m), complex)
-    Vf[:, :k] = V
-    Vf[sinks, :k] = Vs
-    Vf[sinks, k + np.arange(sinks.size)] = 1.0
-    Wf[:k] = W
-    Wf[k:] = -(Vs @ W)
-    Wf[k + np.arange(sinks.size), sinks] += 1.0
-    return np.concatenate([lam, np.zeros(sinks.size, complex)]), Vf, Wf
-
-
-def _balanced_cond(A: np.ndarray, V: np.ndarray, W: np.ndarray) -> float:
-    """``cond_1`` of the eigenvectors ``V`` (inverse ``W``) of ``A`` as the general form
-    measures it: in ``A``'s balanced coordinates, each column of unit length."""
-    import scipy.linalg as sla
-
-    _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
-    Vb, Wb = V / scale[:, None], W * scale[None, :]
-    norms = np.linalg.norm(Vb, axis=0)
-    Vb, Wb = Vb / norms[None, :], Wb * norms[:, None]
-    return float(np.linalg.norm(Vb, 1) * np.linalg.norm(Wb, 1))
 
 
 def _keep(cache: dict, key, value, nbytes: int) -> None:
@@ -502,11 +376,13 @@ def _split(nonzero: np.ndarray, B: np.ndarray, m: int):
     return held_mask, ramp_mask, ~(held_mask | ramp_mask)
 
 
-def _form(A: np.ndarray, B: np.ndarray, held, ramp, core, blocks, block_form
-          ) -> ReducedForm | None:
+def _form(A: np.ndarray, B: np.ndarray, held, ramp, core, blocks, block_form, *,
+          entries: tuple | None = None) -> ReducedForm | None:
     """The form from the split (``A``, ``B``: the mode's matrices on the ramp and core
     rows) and the core's blocks (index sets into ``core``), each block's eigen form by
-    ``block_form(block)`` (None: the whole form is None)."""
+    ``block_form(block)`` (None: the whole form is None); ``entries``: ``A``'s nonzero
+    entries ``(rows, cols, values)``, when the caller has them (then its core, held and
+    ramp parts are put together from them, no rows of ``A`` gathered)."""
     out, order, at = [], [], 0
     for block in blocks:
         form = block_form(block)
@@ -517,15 +393,44 @@ def _form(A: np.ndarray, B: np.ndarray, held, ramp, core, blocks, block_form
         at += block.size
     if order:  # the core block by block: each block one slice
         core = core[np.concatenate(order)]
-    lam = np.concatenate([form[0] for _, form in out]) if out else np.zeros(0, complex)
-    # A[np.ix_(rows, cols)] as two gathers (half the time), the core's rows gathered once
-    # for both its parts, and their columns from the few held and ramp states
-    rows = A.take(core, axis=0)
-    A_ch, A_cr = rows.take(held, axis=1), rows.take(ramp, axis=1)
+    lam = np.concatenate([form.lam for _, form in out]) if out else np.zeros(0, complex)
+    if entries is not None:
+        A_rh, A_ch, A_cr, hc, rc = _parts_of(A.shape[0], entries, held, ramp, core)
+    else:
+        # A[np.ix_(rows, cols)] as two gathers (half the time), the core's rows gathered
+        # once for both its parts, and their columns from the few held and ramp states
+        rows = A.take(core, axis=0)
+        A_ch, A_cr = rows.take(held, axis=1), rows.take(ramp, axis=1)
+        hc, rc = (np.flatnonzero(np.any(X != 0, axis=0)) for X in (A_ch, A_cr))
+        A_rh, A_ch, A_cr = (A.take(ramp, axis=0).take(held, axis=1), A_ch.take(hc, axis=1),
+                            A_cr.take(rc, axis=1))
+    return ReducedForm(held, ramp, core, lam, A_rh, B[ramp], A_ch, A_cr, B[core], hc, rc,
+                       tuple(out))
+
+
+def _parts_of(n: int, entries: tuple, held, ramp, core) -> tuple:
+    """``(A_rh, A_ch[:, hc], A_cr[:, rc], hc, rc)`` of :func:`_form` from the nonzero
+    entries ``(rows, cols, values)`` of an ``n x n`` matrix (the same numbers as its
+    gathers: each entry put at its place, +0 elsewhere; ``hc``, ``rc`` the held and ramp
+    columns the core reads, ascending)."""
+    rows, cols, values = entries
+    place = {}
+    for name, idx in (("h", held), ("r", ramp), ("c", core)):
+        at = np.full(n, -1, dtype=np.int64)
+        at[idx] = np.arange(idx.size)
+        place[name] = (at[rows], at[cols])
+
+    def part(r: str, c: str, size: tuple) -> np.ndarray:
+        i, j = place[r][0], place[c][1]
+        keep = (i >= 0) & (j >= 0)
+        M = np.zeros(size)
+        M[i[keep], j[keep]] = values[keep]
+        return M
+
+    A_rh = part("r", "h", (ramp.size, held.size))
+    A_ch, A_cr = part("c", "h", (core.size, held.size)), part("c", "r", (core.size, ramp.size))
     hc, rc = (np.flatnonzero(np.any(X != 0, axis=0)) for X in (A_ch, A_cr))
-    return ReducedForm(held, ramp, core, lam, A.take(ramp, axis=0).take(held, axis=1),
-                       B[ramp], A_ch.take(hc, axis=1), A_cr.take(rc, axis=1), B[core], hc,
-                       rc, tuple(out))
+    return A_rh, A_ch.take(hc, axis=1), A_cr.take(rc, axis=1), hc, rc
 
 
 def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
@@ -667,7 +572,8 @@ def reduced_form_of(pattern: ModePattern, Bm: np.ndarray, cleared: np.ndarray,
             _keep(cache, key, got, len(key[2]))
         return got
 
-    return _form(pattern.Z0, Bm, held, ramp, core, blocks, block_form)
+    entries = (pattern.rows, pattern.cols, pattern.Z0[pattern.rows, pattern.cols])
+    return _form(pattern.Z0, Bm, held, ramp, core, blocks, block_form, entries=entries)
 
 
 _ABSENT = object()

@@ -1,0 +1,168 @@
+"""The chain block's structured products (timedomain/blockforms.py) equal the dense ones.
+
+A classically damped chain's eigen form is kept as ``Phi``, ``Phinv`` and elementwise
+factors; its ``W x``, ``Re(V xi)`` and ``G V`` are computed from them.  Here the dense
+``V`` and ``W`` are checked against the block's matrix itself (``A V = V diag(lam)``, ``V W
+= I``), and the structured products against plain products with them; the condition
+number against the definition written out on the dense matrices (scipy's balancing,
+unit columns, 1-norms).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+
+def _chain(rng, n: int, alpha: float, sinks: str) -> np.ndarray:
+    """A chain of ``n`` masses on springs (to the frame at both ends), frame dashpots
+    ``alpha m``, and sinks: ``"none"``; ``"stretch"`` (each mass's stretch, ``e' = v``);
+    ``"weighted"`` (a random coefficient on each, and only some masses); ``"mixed"``
+    (sinks reading a position and a velocity, and two reading the same velocity); the
+    states in a random order."""
+    m, k = rng.uniform(5, 50, n), rng.uniform(1e4, 1e6, n + 1)
+    rows = []
+    if sinks == "stretch":
+        rows = [{n + i: 1.0} for i in range(n)]
+    elif sinks == "weighted":
+        rows = [{n + i: rng.uniform(0.5, 2.0)} for i in range(n) if rng.random() < 0.6]
+    elif sinks == "mixed":
+        j = int(rng.integers(n))
+        rows = [{j: rng.uniform(1, 3), n + j: 1.0}, {n + j: -2.0}, {n + (j + 1) % n: 1.0}]
+    size = 2 * n + len(rows)
+    A = np.zeros((size, size))
+    A[:n, n:2 * n] = np.eye(n)
+    for i in range(n):
+        A[n + i, i] = -(k[i] + k[i + 1]) / m[i]
+        if i:
+            A[n + i, i - 1] = k[i] / m[i]
+        if i + 1 < n:
+            A[n + i, i + 1] = k[i + 1] / m[i]
+        A[n + i, n + i] = -alpha
+    for r, row in enumerate(rows):
+        for c, value in row.items():
+            A[2 * n + r, c] = value
+    order = rng.permutation(size)
+    return A[np.ix_(order, order)]
+
+
+def _dense_cond(A: np.ndarray, V: np.ndarray, W: np.ndarray) -> float:
+    """``cond_1`` of ``V`` in ``A``'s balanced coordinates, each column of unit length."""
+    import scipy.linalg as sla
+
+    _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
+    Vb, Wb = V / scale[:, None], W * scale[None, :]
+    norms = np.linalg.norm(Vb, axis=0)
+    Vb, Wb = Vb / norms[None, :], Wb * norms[:, None]
+    return float(np.linalg.norm(Vb, 1) * np.linalg.norm(Wb, 1))
+
+
+def test_property_the_structured_products_are_the_dense_ones(monkeypatch):
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    import ve_circuits.timedomain.blockforms as bf
+
+    monkeypatch.setattr(bf, "CHAIN_MIN_STATES", 0)  # the structure at every size
+
+    @settings(max_examples=40, deadline=None)
+    @given(st.integers(0, 2**32 - 1), st.integers(2, 30), st.floats(0.01, 5.0),
+           st.sampled_from(["none", "stretch", "weighted", "mixed"]))
+    def check(seed, n, alpha, sinks):
+        rng = np.random.default_rng(seed)
+        A = _chain(rng, n, alpha, sinks)
+        form = bf.chain_form(A, 1e12)
+        assert isinstance(form, bf.ChainBlock)
+        V, W, lam = form.V, form.W, form.lam
+        size = A.shape[0]
+        assert V.shape == W.shape == (size, size)
+        np.testing.assert_allclose(V @ W, np.eye(size), atol=1e-10)
+        np.testing.assert_allclose(A @ V, V * lam[None, :],
+                                   atol=1e-11 * np.abs(A).max() * np.abs(V).max())
+        x, X = rng.normal(size=size), rng.normal(size=(size, 3))
+        for v in (x, X):
+            got = form.modal(v)
+            assert got.shape == v.shape and got.dtype == complex
+            np.testing.assert_allclose(got, W @ v, rtol=0, atol=1e-12 * np.abs(W @ v).max())
+        xi = W @ X + 1j * rng.normal(size=(size, 3))
+        for c in (xi[:, 0], xi):
+            want = (V @ c).real
+            got = form.states(np.ascontiguousarray(c.real), np.ascontiguousarray(c.imag))
+            assert got.shape == want.shape
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(V).max()
+                                       * np.abs(c).max() * size)
+        G = rng.normal(size=(4, size)) * (rng.random((4, size)) < 0.3)
+        cr, ci = form.rows(G)
+        np.testing.assert_allclose(cr + 1j * ci, G @ V, rtol=0,
+                                   atol=1e-13 * np.abs(V).max() * size)
+        dense = form.dense()
+        np.testing.assert_array_equal(dense.V, V)
+        np.testing.assert_array_equal(dense.W, W)
+        assert bf.balanced_cond(A, form) == pytest.approx(_dense_cond(A, V, W), rel=1e-9)
+
+    check()
+
+
+def test_the_sinks_one_entry_rows_are_kept_as_entries():
+    from ve_circuits.timedomain.blockforms import SinkRows
+
+    M = np.array([[0.0, 0.0, 3.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    rows = SinkRows(M)
+    assert rows.dense is None and np.array_equal(rows.matrix(), M)
+    x, G = np.array([1.0, 2.0, 4.0]), np.array([[1.0, 2.0, 5.0]])
+    assert rows.apply(x).tolist() == [12.0, 0.0, -1.0]
+    assert rows.apply(np.column_stack([x, 2 * x])).tolist() == [[12, 24], [0, 0], [-1, -2]]
+    assert rows.left(G).tolist() == [[-5.0, 0.0, 3.0]]
+    M[1, 2] = 1.0  # the column read twice: the dense rows
+    rows = SinkRows(M)
+    assert rows.dense is not None and rows.apply(x).tolist() == [12.0, 4.0, -1.0]
+    assert rows.left(G).tolist() == [[-5.0, 0.0, 5.0]]
+
+
+def test_a_chain_block_is_sixteen_times_smaller_than_its_dense_form():
+    """100 masses with their stretches (300 states): ``Phi`` and ``Phinv`` (2 x 100^2
+    floats) and a few vectors against ``V`` and ``W`` (4 x 300^2 floats)."""
+    from ve_circuits.timedomain.blockforms import ChainBlock, chain_form
+
+    A = _chain(np.random.default_rng(3), 100, 0.64, "stretch")
+    form = chain_form(A, 1e6)
+    assert isinstance(form, ChainBlock)
+    assert form.nbytes < 2 * 100**2 * 8 + 20 * 300 * 8
+    assert form.dense().nbytes > 4 * 300**2 * 8
+    assert form.nbytes * 16 < form.dense().nbytes
+
+
+def test_a_reduced_mode_with_a_chain_block_propagates_as_the_exponential():
+    """A stuck mass beside a 12-mass chain with its stretches (a core block of 36 states,
+    fed by the held velocity and the input): the modal propagation and a guard along it
+    against Van Loan's block exponential of the whole mode."""
+    import scipy.linalg as sla
+
+    from ve_circuits.timedomain.blockforms import ChainBlock
+    from ve_circuits.timedomain.reducedmodes import reduced_form
+
+    rng = np.random.default_rng(7)
+    chain = _chain(rng, 12, 0.5, "stretch")
+    n = chain.shape[0]
+    A = np.zeros((n + 2, n + 2))
+    A[2:, 2:] = chain
+    A[1, 0] = 1.0  # held velocity 0, its position 1 ramps
+    vel = 2 + int(np.flatnonzero(np.abs(np.diag(chain)) > 0)[0])  # a chain velocity
+    A[vel, 0] = 3.0
+    B = np.zeros((n + 2, 3))
+    B[vel, 0], B[vel, 2] = 1e-2, 0.5
+    form = reduced_form(A, B, 1, cache={})
+    assert (form.held.tolist(), form.ramp.tolist()) == ([0], [1])
+    assert [type(f) for _, f in form.blocks] == [ChainBlock]
+    z, nu0, dnu = rng.normal(size=n + 2), rng.normal(size=3), rng.normal(size=3)
+    dnu[2] = 0.0
+    M = np.zeros((n + 8, n + 8))
+    M[:n + 2, :n + 2], M[:n + 2, n + 2:n + 5], M[n + 2:n + 5, n + 5:] = A, B, np.eye(3)
+    for tau in (1e-4, 3e-3):
+        E = sla.expm(M * tau)[:n + 2]
+        want = E[:, :n + 2] @ z + E[:, n + 2:n + 5] @ nu0 + E[:, n + 5:] @ dnu
+        got = form.propagate(z, nu0, dnu, tau)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * np.abs(want).max())
+        gz = rng.normal(size=n + 2)
+        g = form.guard(z, nu0, dnu, gz, np.zeros(3), 3e-3)
+        assert g(tau) == pytest.approx(gz @ want, rel=1e-8, abs=1e-9 * np.abs(want).max())
