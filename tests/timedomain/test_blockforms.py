@@ -79,23 +79,31 @@ def test_property_the_structured_products_are_the_dense_ones(monkeypatch):
         np.testing.assert_allclose(V @ W, np.eye(size), atol=1e-10)
         np.testing.assert_allclose(A @ V, V * lam[None, :],
                                    atol=1e-11 * np.abs(A).max() * np.abs(V).max())
+        dense = form.dense()
         x, X = rng.normal(size=size), rng.normal(size=(size, 3))
         for v in (x, X):
-            got = form.modal(v)
-            assert got.shape == v.shape and got.dtype == complex
-            np.testing.assert_allclose(got, W @ v, rtol=0, atol=1e-12 * np.abs(W @ v).max())
+            for f in (form, dense):
+                got = f.modal(v)
+                assert got.shape == v.shape and got.dtype == complex
+                np.testing.assert_allclose(got, W @ v, rtol=0,
+                                           atol=1e-12 * np.abs(W @ v).max())
+                into = np.empty(v.shape, complex)
+                assert f.modal(v, out=into) is into and np.array_equal(into, got)
         xi = W @ X + 1j * rng.normal(size=(size, 3))
-        for c in (xi[:, 0], xi):
+        for c in (xi[:, 0], xi, xi[:, 1:]):  # a vector (strided), columns, a column slice
             want = (V @ c).real
-            got = form.states(np.ascontiguousarray(c.real), np.ascontiguousarray(c.imag))
-            assert got.shape == want.shape
-            np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(V).max()
-                                       * np.abs(c).max() * size)
+            for f in (form, dense):
+                got = f.states(c)
+                assert got.shape == want.shape
+                np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(V).max()
+                                           * np.abs(c).max() * size)
+                into = np.empty(want.shape)
+                assert f.states(c, out=into) is into and np.array_equal(into, got)
         G = rng.normal(size=(4, size)) * (rng.random((4, size)) < 0.3)
-        cr, ci = form.rows(G)
-        np.testing.assert_allclose(cr + 1j * ci, G @ V, rtol=0,
-                                   atol=1e-13 * np.abs(V).max() * size)
-        dense = form.dense()
+        for f in (form, dense):
+            cr, ci = f.rows(G)
+            np.testing.assert_allclose(cr + 1j * ci, G @ V, rtol=0,
+                                       atol=1e-13 * np.abs(V).max() * size)
         np.testing.assert_array_equal(dense.V, V)
         np.testing.assert_array_equal(dense.W, W)
         assert bf.balanced_cond(A, form) == pytest.approx(_dense_cond(A, V, W), rel=1e-9)
@@ -132,14 +140,19 @@ def test_a_chain_block_is_sixteen_times_smaller_than_its_dense_form():
     assert form.nbytes * 16 < form.dense().nbytes
 
 
-def test_a_reduced_mode_with_a_chain_block_propagates_as_the_exponential():
+@pytest.mark.parametrize("structured", [True, False])
+def test_a_reduced_mode_with_a_chain_block_propagates_as_the_exponential(structured,
+                                                                         monkeypatch):
     """A stuck mass beside a 12-mass chain with its stretches (a core block of 36 states,
-    fed by the held velocity and the input): the modal propagation and a guard along it
-    against Van Loan's block exponential of the whole mode."""
+    fed by the held velocity and the input), the block structured or dense: the modal
+    propagation and a guard along it against Van Loan's block exponential of the whole
+    mode."""
     import scipy.linalg as sla
 
-    from ve_circuits.timedomain.blockforms import ChainBlock
+    import ve_circuits.timedomain.blockforms as bf
     from ve_circuits.timedomain.reducedmodes import reduced_form
+
+    monkeypatch.setattr(bf, "CHAIN_MIN_STATES", 0 if structured else 10**9)
 
     rng = np.random.default_rng(7)
     chain = _chain(rng, 12, 0.5, "stretch")
@@ -153,7 +166,7 @@ def test_a_reduced_mode_with_a_chain_block_propagates_as_the_exponential():
     B[vel, 0], B[vel, 2] = 1e-2, 0.5
     form = reduced_form(A, B, 1, cache={})
     assert (form.held.tolist(), form.ramp.tolist()) == ([0], [1])
-    assert [type(f) for _, f in form.blocks] == [ChainBlock]
+    assert [type(f) for _, f in form.blocks] == [bf.ChainBlock if structured else bf.DenseBlock]
     z, nu0, dnu = rng.normal(size=n + 2), rng.normal(size=3), rng.normal(size=3)
     dnu[2] = 0.0
     M = np.zeros((n + 8, n + 8))
@@ -166,3 +179,55 @@ def test_a_reduced_mode_with_a_chain_block_propagates_as_the_exponential():
         gz = rng.normal(size=n + 2)
         g = form.guard(z, nu0, dnu, gz, np.zeros(3), 3e-3)
         assert g(tau) == pytest.approx(gz @ want, rel=1e-8, abs=1e-9 * np.abs(want).max())
+
+
+def test_property_a_chain_is_symmetrised_as_the_tree_search_does_it():
+    """A tridiagonal ``K`` (a chain in node order) takes the path's running products:
+    ``d_i^2 K_ij = d_j^2 K_ji`` on every link (the law), the very floats of the tree
+    search written out below; a far link (a ring) is not a path (the general search,
+    the law again); a link whose mirror has the other sign is not symmetrisable."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    import ve_circuits.timedomain.blockforms as bf
+
+    @settings(max_examples=40, deadline=None)
+    @given(st.integers(0, 2**32 - 1), st.integers(2, 60))
+    def check(seed, n):
+        rng = np.random.default_rng(seed)
+        K = np.diag(rng.uniform(1, 5, n)) + np.diag(-rng.uniform(0.1, 3, n - 1), 1) + \
+            np.diag(-rng.uniform(0.1, 3, n - 1), -1)
+        assert bf._path_symmetriser(K) is not False
+        d = bf._symmetriser(K)
+        np.testing.assert_allclose(d[:-1] ** 2 * np.diag(K, 1), d[1:] ** 2 * np.diag(K, -1),
+                                   rtol=1e-13)
+        assert np.array_equal(d, _tree_search(K))
+        if n > 2:  # masses on a ring of springs: M^-1 K_s, symmetrisable on every link
+            S = np.diag(rng.uniform(1, 5, n)) + np.diag(-np.ones(n - 1), 1) + \
+                np.diag(-np.ones(n - 1), -1)
+            S[0, -1] = S[-1, 0] = -0.5
+            ring = S / rng.uniform(1, 10, n)[:, None]
+            assert bf._path_symmetriser(ring) is False
+            d = bf._symmetriser(ring)
+            i, j = np.nonzero(ring)
+            np.testing.assert_allclose(d[i] ** 2 * ring[i, j], d[j] ** 2 * ring[j, i],
+                                       rtol=1e-12)
+        flipped = K.copy()
+        flipped[0, 1] = -flipped[0, 1]
+        assert bf._symmetriser(flipped) is None
+
+    check()
+
+
+def _tree_search(K: np.ndarray) -> np.ndarray:
+    """``d`` by the spanning-tree search from state 0, written out (the reference)."""
+    n = K.shape[0]
+    d2, todo = np.zeros(n), [0]
+    d2[0] = 1.0
+    while todo:
+        i = todo.pop()
+        for j in range(n):
+            if j != i and K[i, j] != 0 and d2[j] == 0:
+                d2[j] = d2[i] * K[i, j] / K[j, i]
+                todo.append(j)
+    return np.sqrt(d2)

@@ -38,51 +38,73 @@ NOT_CHAIN = object()
 
 #: A chain block smaller than this is kept dense (its few products cost less in one
 #: matrix than in the structure's several small ones).
-CHAIN_MIN_STATES = 24
+CHAIN_MIN_STATES = 120
 
 
 @dataclass(frozen=True, eq=False)
 class DenseBlock:
-    """A block's eigen form as dense matrices: ``lam`` and the real and imaginary parts
-    of ``W`` and ``V`` (each contiguous)."""
+    """A block's eigen form as dense matrices, laid out so that each product is one BLAS
+    call: ``lam``; ``Mw`` (``2m x m``) the real and imaginary parts of ``W``'s rows
+    interleaved, so that ``Mw x`` read as complex is ``W x``; ``Nv`` (``m x 2m``) ``conj(V)``
+    read as real, so that ``Nv`` times ``xi`` read as real is ``Re(V xi)``."""
 
     lam: np.ndarray
-    Wr: np.ndarray
-    Wi: np.ndarray
-    Vr: np.ndarray
-    Vi: np.ndarray
+    Mw: np.ndarray
+    Nv: np.ndarray
 
     @classmethod
     def of(cls, lam: np.ndarray, V: np.ndarray, W: np.ndarray) -> DenseBlock:
         """The form of eigenvalues ``lam``, eigenvectors ``V`` and their inverse ``W``."""
-        return cls(lam, *(np.ascontiguousarray(x) for x in (W.real, W.imag, V.real, V.imag)))
+        Mw = np.empty((2 * W.shape[0], W.shape[1]))
+        Mw[0::2], Mw[1::2] = W.real, W.imag
+        return cls(lam, Mw, np.ascontiguousarray(np.conj(V)).view(float))
 
     @property
     def nbytes(self) -> int:
         """Bytes of its arrays."""
-        return sum(x.nbytes for x in (self.lam, self.Wr, self.Wi, self.Vr, self.Vi))
+        return self.lam.nbytes + self.Mw.nbytes + self.Nv.nbytes
 
     @property
     def V(self) -> np.ndarray:
         """The eigenvectors (complex)."""
-        return self.Vr + 1j * self.Vi
+        return np.conj(self.Nv.view(complex))
 
     @property
     def W(self) -> np.ndarray:
         """The inverse of :attr:`V`."""
-        return self.Wr + 1j * self.Wi
+        return self.Mw[0::2] + 1j * self.Mw[1::2]
 
-    def modal(self, x: np.ndarray) -> np.ndarray:
-        """``W x`` (complex) of a real vector, or matrix of columns, ``x``."""
-        return self.Wr @ x + 1j * (self.Wi @ x)
+    def modal(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``W x`` (complex) of a real vector, or matrix of columns, ``x`` (``out``: a
+        contiguous complex vector to write it to)."""
+        if x.ndim == 1:
+            if out is None:
+                return (self.Mw @ x).view(complex)
+            np.matmul(self.Mw, x, out=out.view(float))
+            return out
+        y = (self.Mw @ x).reshape(x.shape[0], 2, x.shape[1])
+        got = y[:, 0] + 1j * y[:, 1]
+        if out is None:
+            return got
+        out[...] = got
+        return out
 
-    def states(self, xr: np.ndarray, xi: np.ndarray) -> np.ndarray:
-        """``Re(V (xr + i xi))``."""
-        return self.Vr @ xr - self.Vi @ xi
+    def states(self, xi: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``Re(V xi)`` of a complex vector, or matrix of columns, ``xi`` (``out``: a
+        contiguous real vector to write it to)."""
+        if xi.ndim == 1:
+            xf = (xi if xi.flags.c_contiguous else np.ascontiguousarray(xi)).view(float)
+            return self.Nv @ xf if out is None else np.matmul(self.Nv, xf, out=out)
+        got = (np.ascontiguousarray(xi.T).view(float) @ self.Nv.T).T
+        if out is None:
+            return got
+        out[...] = got
+        return out
 
     def rows(self, G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The real and imaginary parts of ``G V`` (``G`` real rows)."""
-        return G @ self.Vr, G @ self.Vi
+        y = G @ self.Nv  # conj(G V) as real
+        return y[:, 0::2], -y[:, 1::2]
 
 
 def _index(idx: np.ndarray) -> slice | np.ndarray:
@@ -111,6 +133,10 @@ class SinkRows:
             self.cols.size
         self.vals = M[self.rows, self.cols]
         self.dense = None if single else M
+        # every row one entry: M x is a gather (times the entries, unless all are 1)
+        self.direct = bool(single and self.rows.size == M.shape[0])
+        self.take = _index(self.cols) if self.direct else None
+        self.unit = self.direct and bool(np.all(self.vals == 1.0))
 
     @property
     def nbytes(self) -> int:
@@ -130,6 +156,9 @@ class SinkRows:
         """``M x`` of a vector, or matrix of columns, ``x``."""
         if self.dense is not None:
             return self.dense @ x
+        if self.direct:
+            got = x[self.take]
+            return got if self.unit else (self.vals if x.ndim == 1 else self.vals[:, None]) * got
         out = np.zeros((self.shape[0], *x.shape[1:]))
         out[self.rows] = (self.vals if x.ndim == 1 else self.vals[:, None]) * x[self.cols]
         return out
@@ -170,22 +199,54 @@ class ChainBlock:
     inv_mu: np.ndarray
     size: int
 
+    def __post_init__(self) -> None:
+        k = self.Phi.shape[0]
+        # a vector's products in few numpy calls: cp, cv as real (2, k, 2) views, the
+        # chain eigenvalues' parts as (2, k), and whether the sinks are a gather of x_p
+        fast = {"_k": k, "_cpf": self.cp.view(float).reshape(2, k, 2),
+                "_cvf": self.cv.view(float).reshape(2, k, 2),
+                "_lr": np.ascontiguousarray(self.lam[:2 * k].real.reshape(2, k)),
+                "_li": np.ascontiguousarray(self.lam[:2 * k].imag.reshape(2, k)),
+                "_gather": self.lam.size == 2 * k or (self.Fp is None and self.Asv.direct)}
+        for name, value in fast.items():
+            object.__setattr__(self, name, value)
+
     @property
     def k(self) -> int:
         """The chain's masses (its modes are ``2k``, its sinks' the rest)."""
-        return self.Phi.shape[0]
+        return self._k
 
     @property
     def nbytes(self) -> int:
         """Bytes of its arrays (the index arrays and sink rows too)."""
-        arrays = (self.lam, self.Phi, self.Phinv, self.cp, self.cv, self.inv_mu,
+        arrays = (self.lam, self.Phi, self.Phinv, self.cp, self.cv, self.inv_mu, self._lr,
+                  self._li,
                   *(x for x in (self.p, self.v, self.s, self.Fp) if isinstance(x, np.ndarray)))
         return sum(x.nbytes for x in arrays) + self.Asv.nbytes
 
-    def modal(self, x: np.ndarray) -> np.ndarray:
+    def modal(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """``W x`` (complex) of a real vector, or matrix of columns, ``x``: ``a = Phinv
         x_p``, ``b = Phinv x_v``, ``xi_chain = cp a + cv b``, ``xi_s = x_s - A_sv x_p + Fp
-        ((alpha a + b) / mu)``."""
+        ((alpha a + b) / mu)`` (``out``: a contiguous complex array to write it to)."""
+        if x.ndim != 1 or not self._gather:
+            got = self._modal(x)
+            if out is None:
+                return got
+            out[...] = got
+            return out
+        k = self._k
+        xp = x[self.p]
+        a, b = self.Phinv @ xp, self.Phinv @ x[self.v]
+        if out is None:
+            out = np.empty(self.lam.size, complex)
+        chain = out[:2 * k].view(float).reshape(2, k, 2)
+        np.multiply(self._cpf, a[:, None], out=chain)
+        chain += self._cvf * b[:, None]
+        if self.lam.size > 2 * k:
+            out[2 * k:] = x[self.s] - self.Asv.apply(xp)
+        return out
+
+    def _modal(self, x: np.ndarray) -> np.ndarray:
         k = self.k
         xp = x[self.p]
         a, b = self.Phinv @ xp, self.Phinv @ x[self.v]
@@ -203,9 +264,32 @@ class ChainBlock:
             out[2 * k:] = sink
         return out
 
-    def states(self, xr: np.ndarray, xi: np.ndarray) -> np.ndarray:
-        """``Re(V (xr + i xi))``: ``z_p = Phi (xr_up + xr_down)``, ``z_v = Phi Re(up xi_up
-        + down xi_down)``, ``z_s = xr_s + A_sv z_p + Fp Re(xi_up / up + xi_down / down)``."""
+    def states(self, xi: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``Re(V xi)`` of a complex vector, or matrix of columns, ``xi``: ``z_p = Phi
+        (xr_up + xr_down)``, ``z_v = Phi Re(up xi_up + down xi_down)``, ``z_s = xr_s + A_sv
+        z_p + Fp Re(xi_up / up + xi_down / down)`` (``out``: a real array to write it
+        to)."""
+        xr, xim = xi.real, xi.imag
+        if xi.ndim != 1 or not self._gather:
+            got = self._states(xr, xim)
+            if out is None:
+                return got
+            out[...] = got
+            return out
+        k = self._k
+        cr, ci = xr[:2 * k].reshape(2, k), xim[:2 * k].reshape(2, k)
+        if out is None:
+            out = np.empty(self.size)
+        zp = self.Phi @ (cr[0] + cr[1])
+        out[self.p] = zp
+        t = self._lr * cr
+        t -= self._li * ci
+        out[self.v] = self.Phi @ (t[0] + t[1])
+        if self.lam.size > 2 * k:
+            out[self.s] = xr[2 * k:] + self.Asv.apply(zp)
+        return out
+
+    def _states(self, xr: np.ndarray, xi: np.ndarray) -> np.ndarray:
         k = self.k
         shape = (2, k) if xr.ndim == 1 else (2, k, xr.shape[1])
         lam = self.lam[:2 * k].reshape(2, k) if xr.ndim == 1 else \
@@ -365,6 +449,9 @@ def _symmetriser(K: np.ndarray) -> np.ndarray | None:
     """``d > 0`` with ``d_i^2 K_ij = d_j^2 K_ji`` (from the pattern's spanning tree, the
     first state 1), or None (an entry whose mirror is zero or of the other sign)."""
     n = K.shape[0]
+    path = _path_symmetriser(K)
+    if path is not False:
+        return path
     d2 = np.zeros(n)
     link = (K != 0) | (K.T != 0)
     np.fill_diagonal(link, False)
@@ -380,6 +467,26 @@ def _symmetriser(K: np.ndarray) -> np.ndarray | None:
                 d2[j] = d2[i] * K[i, j] / K[j, i]
                 todo.append(j)
     return np.sqrt(d2)
+
+
+def _path_symmetriser(K: np.ndarray):
+    """:func:`_symmetriser` of a ``K`` whose pattern is a path in node order (a chain:
+    tridiagonal, no zero off the diagonal's neighbours), by the same float operations in
+    the same order (``d2[i + 1] = d2[i] * K[i, i + 1] / K[i + 1, i]``, as the tree search
+    from state 0 goes); False when ``K`` is not such a path."""
+    n = K.shape[0]
+    if n < 2:
+        return False
+    upper, lower = np.diag(K, 1), np.diag(K, -1)
+    if not (upper.all() and lower.all()) or np.count_nonzero(K) != 2 * (n - 1) + \
+            np.count_nonzero(np.diag(K)):
+        return False
+    if np.any((upper > 0) != (lower > 0)):
+        return None
+    d2 = [1.0]
+    for a, b in zip(upper.tolist(), lower.tolist(), strict=True):
+        d2.append(d2[-1] * a / b)
+    return np.sqrt(np.array(d2))
 
 
 def balanced_cond(A: np.ndarray, form: ChainBlock) -> float:

@@ -75,7 +75,7 @@ class ReducedForm:
         out = [np.empty(v.shape, complex) for v in vectors]
         for sl, form in self.blocks:
             for o, v in zip(out, vectors, strict=True):
-                o[sl] = form.modal(v[sl])
+                form.modal(v[sl], out=o[sl])
         return out
 
     def modal_inputs(self, *, columns: int = 8) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -169,10 +169,9 @@ class ReducedForm:
     def core_of(self, xi: np.ndarray) -> np.ndarray:
         """The core's states ``Re(V xi)`` of modal coordinates ``xi`` (a vector, or a
         matrix of columns), block by block."""
-        xr, xim = xi.real, xi.imag
         zc = np.empty(xi.shape)
         for sl, form in self.blocks:
-            zc[sl] = form.states(xr[sl], xim[sl])
+            form.states(xi[sl], out=zc[sl])
         return zc
 
     def guard(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, gz: np.ndarray,
@@ -420,17 +419,20 @@ def _parts_of(n: int, entries: tuple, held, ramp, core) -> tuple:
         at[idx] = np.arange(idx.size)
         place[name] = (at[rows], at[cols])
 
-    def part(r: str, c: str, size: tuple) -> np.ndarray:
+    def part(r: str, c: str, rows: int, cols: int | None = None) -> tuple:
         i, j = place[r][0], place[c][1]
         keep = (i >= 0) & (j >= 0)
-        M = np.zeros(size)
-        M[i[keep], j[keep]] = values[keep]
-        return M
+        i, j = i[keep], j[keep]
+        read = None
+        if cols is None:  # only the columns read, ascending
+            read = np.unique(j)
+            j, cols = np.searchsorted(read, j), read.size
+        M = np.zeros((rows, cols))
+        M[i, j] = values[keep]
+        return M, read
 
-    A_rh = part("r", "h", (ramp.size, held.size))
-    A_ch, A_cr = part("c", "h", (core.size, held.size)), part("c", "r", (core.size, ramp.size))
-    hc, rc = (np.flatnonzero(np.any(X != 0, axis=0)) for X in (A_ch, A_cr))
-    return A_rh, A_ch.take(hc, axis=1), A_cr.take(rc, axis=1), hc, rc
+    (A_ch, hc), (A_cr, rc) = part("c", "h", core.size), part("c", "r", core.size)
+    return part("r", "h", ramp.size, held.size)[0], A_ch, A_cr, hc, rc
 
 
 def reduced_form(Am: np.ndarray, Bm: np.ndarray, m: int, *, cache: dict,
