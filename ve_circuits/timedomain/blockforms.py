@@ -3,9 +3,10 @@
 A core block of :mod:`ve_circuits.timedomain.reducedmodes` (a piece of rod string between
 stuck nodes) is ``A = V diag(lam) W`` (``W = V^-1``); propagating it takes ``W x`` (modal
 coordinates of states), ``Re(V xi)`` (states of modal coordinates) and ``G V`` (guard
-rows in modal coordinates).  :class:`DenseBlock` keeps ``V`` and ``W`` as they are
-(complex, split in real parts: a general eigenproblem's).  :class:`ChainBlock` keeps a
-*classically damped chain*'s in the structure they have (:func:`chain_form`):
+rows in modal coordinates).  :class:`DenseBlock` keeps ``V`` and ``W`` as they are (a
+general eigenproblem's, or a small chain's), laid out so that each product is one BLAS
+call.  :class:`ChainBlock` keeps a *classically damped chain*'s in the structure they
+have (:func:`chain_form`):
 
 * position states ``p`` (``p' = v``), velocity states ``v`` (``v' = -K p - alpha v``, one
   ``alpha``) and *sinks* ``s`` (states no state reads: a friction's stretch, ``e' = v``);
@@ -18,9 +19,11 @@ rows in modal coordinates).  :class:`DenseBlock` keeps ``V`` and ``W`` as they a
   Vs [W_up; W_down]``.
 
 So a chain's ``W x`` is two real ``k x k`` products (``Phinv x_p``, ``Phinv x_v``) and
-elementwise factors where the dense form takes two real ``2k x 2k`` ones (4x the flops,
-8x the memory read and kept); ``Re(V xi)`` and ``G V`` likewise two products with ``Phi``.
-Both classes give the same products to rounding; :attr:`~ChainBlock.V` and
+elementwise factors where the dense form takes a ``3k x 3k`` complex one (with its
+stretches; 9x the flops, 16x the memory read and kept); ``Re(V xi)`` and ``G V``
+likewise two products with ``Phi``.  The structure's few numpy calls cost more than one
+BLAS call below :data:`CHAIN_MIN_STATES` states: a smaller chain is kept dense.  Both
+classes give the same products to rounding; :attr:`~ChainBlock.V` and
 :attr:`~ChainBlock.W` assemble the dense matrices when asked.
 """
 
@@ -36,8 +39,9 @@ __all__ = ["CHAIN_MIN_STATES", "NOT_CHAIN", "ChainBlock", "DenseBlock", "SinkRow
 #: :func:`chain_form`'s answer for a block without the chain structure.
 NOT_CHAIN = object()
 
-#: A chain block smaller than this is kept dense (its few products cost less in one
-#: matrix than in the structure's several small ones).
+#: A chain block smaller than this is kept dense (one BLAS call a product costs less
+#: than the structure's dozen numpy calls there; measured, 2026-12-24: from ~120 states
+#: the chain's guard rows ``G V`` are 1.5-3x cheaper, its ``W x`` and ``Re(V xi)`` even).
 CHAIN_MIN_STATES = 120
 
 
