@@ -167,6 +167,10 @@ def test_a_reduced_mode_with_a_chain_block_propagates_as_the_exponential(structu
     form = reduced_form(A, B, 1, cache={})
     assert (form.held.tolist(), form.ramp.tolist()) == ([0], [1])
     assert [type(f) for _, f in form.blocks] == [bf.ChainBlock if structured else bf.DenseBlock]
+    V, W, core = form.V, form.W, form.core  # assembled from the block
+    np.testing.assert_allclose(V @ W, np.eye(core.size), atol=1e-10)
+    np.testing.assert_allclose(A[np.ix_(core, core)] @ V, V * form.lam[None, :],
+                               atol=1e-11 * np.abs(A).max() * np.abs(V).max())
     z, nu0, dnu = rng.normal(size=n + 2), rng.normal(size=3), rng.normal(size=3)
     dnu[2] = 0.0
     M = np.zeros((n + 8, n + 8))

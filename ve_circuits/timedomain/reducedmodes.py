@@ -266,17 +266,17 @@ class ReducedForm:
     @property
     def V(self) -> np.ndarray:
         """The core's eigenvectors (complex, block diagonal), assembled from its blocks."""
-        return self._dense(3)
+        return self._dense("V")
 
     @property
     def W(self) -> np.ndarray:
         """The inverse of :attr:`V`, assembled from its blocks."""
-        return self._dense(1)
+        return self._dense("W")
 
-    def _dense(self, at: int) -> np.ndarray:
+    def _dense(self, which: str) -> np.ndarray:
         out = np.zeros((self.core.size, self.core.size), complex)
         for sl, form in self.blocks:
-            out[sl, sl] = form.V if at == 3 else form.W
+            out[sl, sl] = getattr(form, which)
         return out
 
 
