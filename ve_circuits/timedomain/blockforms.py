@@ -40,8 +40,10 @@ __all__ = ["CHAIN_MIN_STATES", "NOT_CHAIN", "ChainBlock", "DenseBlock", "SinkRow
 NOT_CHAIN = object()
 
 #: A chain block smaller than this is kept dense (one BLAS call a product costs less
-#: than the structure's dozen numpy calls there; measured, 2026-12-24: from ~120 states
-#: the chain's guard rows ``G V`` are 1.5-3x cheaper, its ``W x`` and ``Re(V xi)`` even).
+#: than the structure's dozen numpy calls there). Measured 2026-12-25, warm caches: the
+#: chain's guard rows ``G V`` (a few to 40 rows) are even at 120 states and 1.5-3x
+#: cheaper from 180; its ``W x`` and ``Re(V xi)`` ~2 us a call dearer at 120, even at
+#: 180, 2x cheaper at 280 -- and 16x less to keep and read from memory throughout.
 CHAIN_MIN_STATES = 120
 
 
