@@ -175,36 +175,56 @@ def phi12(z: NDArray) -> tuple[NDArray, NDArray]:
     (True, True)
     """
     z = np.asarray(z)
+    size = np.abs(z)
+    small = size < 0.5
+    if z.ndim == 1 and np.issubdtype(z.dtype, np.inexact):
+        # every z on one side (a short piece: all small; a long one of fast modes: all
+        # large): the same arithmetic on z itself, without the gathers and scatters
+        count = int(np.count_nonzero(small))
+        if count == z.size:
+            return _phi12_series(z, float(size.max(initial=0.0)))
+        if count == 0:
+            em1 = np.expm1(z)
+            return em1 / z, (em1 - z) / (z * z)
     p1 = np.empty_like(z)
     p2 = np.empty_like(z)
-    small = np.abs(z) < 0.5
     zl = z[~small]
     em1 = np.expm1(zl)
     p1[~small] = em1 / zl
     p2[~small] = (em1 - zl) / (zl * zl)
     zs = z[small]
+    if zs.size:
+        p1[small], p2[small] = _phi12_series(zs, float(np.abs(zs).max(initial=0.0)))
+    return p1, p2
+
+
+def _phi12_series(zs: NDArray, r: float) -> tuple[NDArray, NDArray]:
+    """:func:`phi12` of a vector ``zs`` with every ``|z| < 0.5`` (``r``: the largest) by
+    its Taylor series."""
     # sum_k z^k/(k+1)! and sum_k z^k/(k+2)!, to the first term K with
     # r^(K+1)/(K+2)! < 1e-18 (r = max |z| here: 0.5 needs 15, 1e-3 needs 4): the
     # truncation is below rounding at every z of the call.
-    r = float(np.abs(zs).max(initial=0.0))
     terms, size, fact = 0, r, 2.0
     while size / fact >= 1e-18 and terms < 20:
         terms += 1
         size *= r
         fact *= terms + 2
-    # the powers z^k at once (one cumulative product) and both sums as one product with
-    # the coefficients 1/(k+1)! and 1/(k+2)!, smallest terms first: the same truncation,
-    # a few numpy calls instead of four per term (a 200-mode core: ~6x faster)
+    # the powers z^k by doubling (z^(k+j) = z^k z^j: four products for fifteen powers; a
+    # cumulative product along the powers is ~2x slower in numpy) and both sums as one
+    # product with the coefficients 1/(k+1)! and 1/(k+2)!, smallest terms first: the same
+    # truncation, a few numpy calls instead of four per term (a 200-mode core: ~6x faster)
     coef = _PHI_COEFFS[terms]
-    if zs.size:
-        powers = np.empty((terms + 1, zs.size), dtype=zs.dtype)
-        powers[0] = 1.0
-        if terms:
-            powers[1:] = zs
-            np.cumprod(powers[1:], axis=0, out=powers[1:])
-        sums = coef @ powers[::-1]
-        p1[small], p2[small] = sums[0], sums[1]
-    return p1, p2
+    powers = np.empty((terms + 1, zs.size), dtype=zs.dtype)
+    powers[0] = 1.0
+    if terms:
+        powers[1] = zs
+    done = 2
+    while done <= terms:  # z^0 .. z^(done - 1) made: z^(done - 1) z^j, j = 1 .. done - 1
+        k = min(done - 1, terms + 1 - done)
+        np.multiply(powers[1:1 + k], powers[done - 1], out=powers[done:done + k])
+        done += k
+    sums = coef @ powers[::-1]
+    return sums[0], sums[1]
 
 
 def periodic_modal(lam: NDArray[np.complex128], beta: NDArray[np.complex128], t: FloatArray,
