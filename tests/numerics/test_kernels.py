@@ -105,3 +105,18 @@ def test_periodic_modal_start_is_the_fixed_point_of_one_period_by_van_loan():
         T = t[-1] - t[0]
         expected = z / (1.0 - np.exp(lam[j] * T))
         assert abs(z0[j] - expected) <= 1e-12 * abs(expected)
+
+
+def test_phi12_of_a_vector_is_each_entry_to_rounding():
+    # a vector on both sides of the series' switch (0.5), one all below it (the series on
+    # the whole vector, its powers by doubling, up to 15 of them), one all above it
+    rng = np.random.default_rng(5)
+    small = 0.4999 * rng.random(40) * np.exp(2j * np.pi * rng.random(40))
+    large = (0.5 + 40 * rng.random(20)) * np.exp(2j * np.pi * rng.random(20))
+    for z in (np.array(POINTS, dtype=complex), small, small.real.copy(), large,
+              np.concatenate([small, large])):
+        p1, p2 = phi12(z)
+        assert p1.shape == p2.shape == z.shape and p1.dtype == z.dtype
+        for x, a, b in zip(z, p1, p2, strict=True):
+            e1, e2 = _exact_phi(complex(x))
+            assert abs(a - e1) <= 2e-15 * abs(e1) and abs(b - e2) <= 2e-15 * abs(e2)

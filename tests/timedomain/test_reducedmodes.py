@@ -441,3 +441,35 @@ def test_a_chain_at_critical_damping_has_no_trusted_eigen_form():
     assert rm._block_form(A, {}, 1e6) is None
     A[2:, 2:] = -1.0 * np.eye(2)  # underdamped: the chain form
     assert rm._chain_form(A, 1e6) not in (None, rm._ABSENT)
+
+
+def test_a_sink_no_guard_reads_is_left_out_and_the_piece_is_the_propagated_guard():
+    """A friction's stretch (e' = v, read by no state) is a mode at 0 of the core: a guard
+    that does not read it has no slow term (slow_rows leaves it out), one that reads it
+    has; either way the piece is the guard on the independently propagated state."""
+    from ve_circuits.timedomain.reducedmodes import reduced_form, slow_rows
+
+    A = np.array([[-0.4, -900.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    B = np.array([[1.0, 0.0, 0.3], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # nu = [u, du/dt, 1]
+    form = reduced_form(A, B, 1, cache={})
+    assert form.core.size == 3 and np.count_nonzero(form.lam == 0) == 1
+    h = 0.01
+    fast = np.abs(form.lam) * h >= 1e-3
+    rng = np.random.default_rng(7)
+    z, nu0, dnu = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+    taus = np.linspace(0.0, h, 9)
+    exact = _exact_states(A, B, z, nu0, dnu, taus)
+    for Gz, reads in ((np.array([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]]), False),
+                      (np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]), True)):
+        Gnu = rng.normal(size=(2, 3))
+        for memo in (False, True, True):  # (the second memo call: the kept columns)
+            piece = form.guard_piece(z, nu0, dnu, Gz, Gnu, h, memo=memo)
+            for tau, state in zip(taus, exact, strict=True):
+                want = Gz @ state + Gnu @ (nu0 + tau * dnu)
+                assert np.allclose(piece(tau), want, rtol=1e-11, atol=1e-11)
+        # the sink's columns: zero unless a row reads the stretch
+        sink = np.flatnonzero(~fast)
+        cols = np.zeros((2, sink.size))
+        cols[0] = 1.0 if reads else 0.0
+        assert slow_rows(fast, cols, np.zeros_like(cols), keep=False)[0].size == int(reads)
+        form.memo.clear()

@@ -111,10 +111,8 @@ class GuardPiece:
         if not self.lam.size:
             return acc, der
         v = self.d * np.exp(self.lam * tau)
-        both = np.empty((2, 2 * v.size))
-        both[0], both[1] = v.view(np.float64), (self.lam * v).view(np.float64)
-        g, dg = both @ c
-        return float(g) + acc, float(dg) + der
+        return float(c @ v.view(np.float64)) + acc, float(
+            c @ (self.lam * v).view(np.float64)) + der
 
     def root(self, r: int, lo: float, hi: float, glo: float, ghi: float,
              xtol: float) -> float:
@@ -148,13 +146,12 @@ class GuardPiece:
             x = new
         return 0.5 * (lo + hi)
 
-    def sampled(self, rows: np.ndarray, start: float, shift: tuple | None, w: float,
-                steps: tuple) -> np.ndarray:
+    def sampled(self, rows: np.ndarray, start: float, shift: complex | np.ndarray | None,
+                w: float, steps: np.ndarray) -> np.ndarray:
         """Guards ``rows`` at ``tau = start + j w``, ``j = 1..count``, ``(rows.size,
-        count)``: ``shift`` the real and imaginary parts of ``e^(lam start)`` (None: 1),
-        ``steps`` those of ``e^(lam j w)`` by row (:func:`_powers`)."""
-        sr, si = steps
-        taus = start + w * np.arange(1.0, sr.shape[0] + 1)
+        count)``: ``shift`` ``e^(lam start)`` (None: 1), ``steps`` ``e^(lam j w)``, a row
+        an instant (:func:`_powers`)."""
+        taus = start + w * np.arange(1.0, steps.shape[0] + 1)
         p = self.poly[rows]
         out = p[:, 6:7] * taus  # the polynomial by Horner, every instant at once
         for k in range(5, 0, -1):
@@ -162,14 +159,12 @@ class GuardPiece:
             out *= taus
         out += p[:, :1]
         if self.lam.size:
-            dr, di = self.d.real, self.d.imag
-            if shift is not None:
-                dr, di = dr * shift[0] - di * shift[1], dr * shift[1] + di * shift[0]
-            cr, ci = self.cr[rows], self.ci[rows]
-            # c d e^(lam start) by row, times the steps (real arithmetic: a complex product
-            # broadcast over rows is ~20x slower in numpy)
-            out += (cr * dr - ci * di) @ sr.T
-            out -= (cr * di + ci * dr) @ si.T
+            d = self.d if shift is None else self.d * shift
+            # conj(c d) by row, as floats [Re(c d), -Im(c d)] interleaved, times the
+            # exponentials as floats [Re, Im] interleaved: Re(c d e^(lam tau)) in one real
+            # product (a complex product broadcast over rows is ~20x slower in numpy)
+            cd = (self.cr[rows] - 1j * self.ci[rows]) * d.conj()
+            out += cd.view(np.float64) @ steps.view(np.float64).T
         return out
 
     def safe(self, r: int, a: float, b: float, ga: float, gb: float, tol: float) -> bool:
@@ -338,9 +333,9 @@ def _first_sampled(piece: GuardPiece, rows: np.ndarray, ga: np.ndarray, g_end: n
     return best
 
 
-def _powers(lam: np.ndarray, w: float, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """``e^(lam j w)``, ``j = 1..count``, as rows (one exponential, then products by
-    doubling: a few products, not ``count``): real and imaginary parts, each contiguous."""
+def _powers(lam: np.ndarray, w: float, count: int) -> np.ndarray:
+    """``e^(lam j w)``, ``j = 1..count``, a row each (complex, contiguous: one exponential,
+    then products by doubling: a few products, not ``count``)."""
     out = np.empty((count, lam.size), complex)
     out[0] = np.exp(lam * w)
     done = 1
@@ -348,4 +343,4 @@ def _powers(lam: np.ndarray, w: float, count: int) -> tuple[np.ndarray, np.ndarr
         k = min(done, count - done)
         np.multiply(out[:k], out[done - 1], out=out[done:done + k])
         done += k
-    return out.real.copy(), out.imag.copy()
+    return out

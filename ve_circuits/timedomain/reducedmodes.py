@@ -29,7 +29,7 @@ import numpy as np
 from ve_circuits.numerics.kernels import eigen_form, phi12
 from ve_circuits.timedomain.guardsearch import GuardPiece
 
-__all__ = ["ReducedForm", "reduced_form", "slow_series"]
+__all__ = ["ReducedForm", "reduced_form", "slow_rows", "slow_series"]
 
 _TINY = 1e-14  # a row below this times max |Am| is rounding left by the stick constraint
 
@@ -228,9 +228,11 @@ class ReducedForm:
         if not lazy:
             poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
         poly[:, 1] += cr @ beta.real - ci @ beta.imag
-        if sr.shape[1]:
-            S = np.array(slow_series(lam[~fast], xi0[~fast], b0[~fast], b1[~fast])).T
-            poly += sr @ S.real - si @ S.imag
+        if sr.shape[1]:  # the slow modes a guard reads (a friction's stretch: none)
+            slow, sr, si = slow_rows(fast, sr, si, keep=memo)
+            if slow.size:
+                S = np.array(slow_series(lam[slow], xi0[slow], b0[slow], b1[slow])).T
+                poly += sr @ S.real - si @ S.imag
         piece = GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
         if lazy:
             piece.pending = lambda rows: constant(rows, alpha, cr, ci)
@@ -277,6 +279,36 @@ class ReducedForm:
         for sl, form in self.blocks:
             out[sl, sl] = form[at] + 1j * form[at + 1]
         return out
+
+
+_SLOW_ROWS: dict[int, tuple] = {}
+
+
+def slow_rows(fast: np.ndarray, sr: np.ndarray, si: np.ndarray, *,
+              keep: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The slow modes (not ``fast``) that some guard row reads, and the rows' columns of
+    them (``sr``, ``si``: the real and imaginary parts of the rows' slow columns).  A
+    friction's stretch is a sink of the core, a mode at 0 whose eigenvector is that state
+    alone, which no guard reads: its columns are zero, its Taylor series no term of any
+    guard (a rod string's core has one at every friction, of ~1 live slow mode).  Kept by
+    the arrays themselves when ``keep`` (a mode's kept modal rows, the same objects step
+    after step; at most 64).
+
+    >>> fast = np.array([True, False, False])
+    >>> slow, r, i = slow_rows(fast, np.array([[0.0, 2.0]]), np.zeros((1, 2)))
+    >>> slow.tolist(), r.tolist()
+    ([2], [[2.0]])
+    """
+    got = _SLOW_ROWS.get(id(sr)) if keep else None
+    if got is None or got[0] is not sr or got[1] is not si:
+        reads = np.flatnonzero(np.any(sr != 0, axis=0) | np.any(si != 0, axis=0))
+        got = (sr, si, np.flatnonzero(~fast)[reads], np.ascontiguousarray(sr[:, reads]),
+               np.ascontiguousarray(si[:, reads]))
+        if keep:
+            if len(_SLOW_ROWS) >= 64:
+                _SLOW_ROWS.clear()
+            _SLOW_ROWS[id(sr)] = got
+    return got[2:]
 
 
 def slow_series(lam: np.ndarray, xi0: np.ndarray, b0: np.ndarray,
