@@ -265,3 +265,35 @@ def test_the_engine_gives_the_general_builds_events_on_a_chain(monkeypatch):
     np.testing.assert_allclose([e.time for e in a.events], [e.time for e in b.events],
                                rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.z, b.z, rtol=0, atol=1e-12 * np.abs(b.z).max())
+
+
+def test_property_the_padded_tolerance_is_the_dense_one():
+    """A gathered mode's guard tolerances from its library's padded rows (a few entries
+    each) are the dense formula's on the solved mode, for a state and for a matrix of
+    states (each column the vector's own, to the bit)."""
+    from ve_circuits.timedomain.friction import _Run
+
+    @settings(max_examples=30, deadline=None)
+    @given(_chains(), st.integers(0, 2**32 - 1))
+    def check(case, seed):
+        system, tuples = case
+        run = _Run(system, time_tol=1e-12, max_events=100, zeno_count=1000, zeno_span=1e-9)
+        run.modes.forms = {}  # a large run's modes: gathered, rows of the library's
+        rng = np.random.default_rng(seed)
+        for phases in tuples:
+            general = run.modes._build(phases, general=True)
+            if run.modes(phases).rows is None:
+                continue
+            Z = rng.normal(size=(general.Gz.shape[1], 3)) * 10.0 ** rng.integers(-3, 4, 3)
+            NU = rng.normal(size=(general.Gnu.shape[1], 3))
+            aG, aN = np.abs(general.Gz), np.abs(general.Gnu)
+            want = 1e-10 * (aG @ np.abs(Z) + aN @ np.abs(NU)) + 1e-13 * (
+                np.outer(aG.max(axis=1, initial=0.0), np.abs(Z).max(axis=0))
+                + np.outer(aN.max(axis=1, initial=0.0), np.abs(NU).max(axis=0))) + 1e-300
+            got = run.tolerance(phases, Z, NU)
+            assert run._moduli(phases)[0].ndim == 2  # (the padded rows' columns)
+            np.testing.assert_allclose(got, want, rtol=1e-12)
+            for j in range(3):
+                assert np.array_equal(run.tolerance(phases, Z[:, j], NU[:, j]), got[:, j])
+
+    check()

@@ -595,6 +595,8 @@ _WORK_PANELS = 64
 # Where a guard that is zero at the start of a step is probed for turning positive
 # (fractions 2^-k of the step, smallest first).
 _PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
+# A library's guard rows of at most this many entries each have padded moduli (_padded).
+_PADDED_ENTRIES = 16
 # Large systems: where the bounds of a guard over a step cannot rule out a dip below zero,
 # it is sampled down to this many parts of the step (a graze shallower than the bound
 # between samples this close is not an event).
@@ -623,6 +625,7 @@ class _Run:
         self.phis: dict[tuple[int, ...], dict] = {}
         self.blocks: dict = {}
         self.abs_guards = _Kept(MODULI_CACHE_BYTES)
+        self.padded: dict[int, tuple] = {}  # by library (2^switches at most): _padded
         # the per-piece work's own: each mode's modal input matrices (met twice or more)
         self.inputs = _Kept(INPUTS_CACHE_BYTES)
         self.inputs_seen: set = set()
@@ -767,13 +770,20 @@ class _Run:
     def _moduli(self, phases) -> tuple:
         """The moduli of the mode's guard rows on the columns they read, each row's
         largest, and the rows they are of those moduli (kept: every step asks; built once
-        per mode).  A gathered mode's are its library's every row, once, and its rows of
-        them (None: the mode's own)."""
+        per mode).  A gathered mode's are its rows of its library's padded rows
+        (:meth:`_padded`: ``cols`` then the ``(K, rows)`` columns, ``aGz`` their moduli),
+        or of its library's every row (None: the mode's own)."""
         got = self.abs_guards.get(phases)
         if got is None:
             mode = self.modes(phases)
-            if mode.rows is not None:
-                lib = self.modes.library(phases)
+            lib = self.modes.library(phases) if mode.rows is not None else None
+            padded = None if lib is None else self._padded(lib)
+            if padded is not None:  # the library's padded rows: the mode's of them
+                idx, aval, aGnu, mz, mnu = padded
+                rows = mode.rows
+                got = (idx[:, rows], aval[:, rows], aGnu[rows], mz[rows], mnu[rows], None)
+                nbytes = sum(a.nbytes for a in got[:5])
+            elif lib is not None:
                 cols, aGz, aGnu, mz, mnu = lib.moduli
                 got = (cols, aGz, aGnu, mz[mode.rows], mnu[mode.rows], mode.rows)
                 nbytes = sum(a.nbytes for a in got[3:])
@@ -783,14 +793,40 @@ class _Run:
             self.abs_guards.put(phases, got, nbytes)
         return got
 
+    def _padded(self, lib: ModeLibrary) -> tuple | None:
+        """The moduli of the library's guard rows on the state as padded rows (each row's
+        few entries, ``(K, rows)``: their columns ``idx`` and moduli ``aval``, a padding
+        entry a zero), their moduli on the inputs and each row's largest of both (kept by
+        library: a mode's are its rows of them); None when a row has more than
+        :data:`_PADDED_ENTRIES` entries (then the dense moduli)."""
+        got = self.padded.get(id(lib))
+        if got is None or got[0] is not lib:
+            G = lib.guard_z
+            nonzero = G != 0
+            width = max(int(nonzero.sum(axis=1).max(initial=0)), 1)
+            if width > _PADDED_ENTRIES:
+                self.padded[id(lib)] = (lib, None)
+                return None
+            # each row's columns with an entry first, in column order (padding after)
+            idx = np.argsort(~nonzero, axis=1, kind="stable")[:, :width]
+            aval = np.abs(np.take_along_axis(G, idx, axis=1))
+            _, _, aGnu, mz, mnu = lib.moduli
+            got = self.padded[id(lib)] = (lib, np.ascontiguousarray(idx.T),
+                                          np.ascontiguousarray(aval.T), aGnu, mz, mnu)
+        return got[1] if len(got) == 2 else got[1:]
+
     def tolerance(self, phases, z, nu) -> np.ndarray:
         """How near zero a guard counts as zero: rounding of its terms' sizes (of each
         column, when ``z`` and ``nu`` are matrices)."""
         cols, aGz, aGnu, mz, mnu, rows = self._guard_rows(phases)[3]
         az, anu = np.abs(z), np.abs(nu)
-        size = aGz @ az[cols] + aGnu @ anu
-        if rows is not None:  # (a gathered mode: its rows of the library's)
-            size = size[rows]
+        if cols.ndim == 2:  # a gathered mode: its padded rows (a few entries each)
+            terms = aGz * az[cols] if az.ndim == 1 else aGz[:, :, None] * az[cols]
+            size = np.add.reduce(terms, axis=0) + aGnu @ anu
+        else:
+            size = aGz @ az[cols] + aGnu @ anu
+            if rows is not None:  # (a gathered mode: its rows of the library's)
+                size = size[rows]
         # a guard that is zero by cancellation (a velocity just projected to 0) has tiny
         # terms of its own: rounding at the scale of the whole state counts as zero too
         # (``z``, ``nu`` may be matrices of columns: quiet steps many at once)

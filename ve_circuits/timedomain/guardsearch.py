@@ -210,9 +210,11 @@ def derivative_bounds(poly: np.ndarray, absc: np.ndarray, d: np.ndarray, lam: np
     """
     # |e^(lam tau)| <= grow on [0, h] for every mode (one bound for all: its fastest
     # growth, none in a stable system)
-    grow = float(np.exp(max(float(lam.real.max(initial=0.0)), 0.0) * h))
+    growth = float(lam.real.max(initial=0.0))
     alam = np.abs(lam).reshape((-1,) + (1,) * (np.ndim(d) - 1))
-    amp = np.abs(d) * alam * grow
+    amp = np.abs(d) * alam
+    if growth > 0:  # (else the bound is 1)
+        amp *= float(np.exp(growth * h))
     # (matrix-vector products: a two-column product is ~2x slower in OpenBLAS here)
     ap, (w1, w2) = np.abs(poly), poly_weights(h)
     slope, curve = ap @ w1, ap @ w2
@@ -229,11 +231,10 @@ def poly_weights(h: float) -> tuple[np.ndarray, np.ndarray]:
     if got is None:
         if len(_WEIGHTS) >= 64:
             _WEIGHTS.clear()
-        k = np.arange(7.0)
-        w1, w2 = np.zeros(7), np.zeros(7)
-        w1[1:] = k[1:] * h ** (k[1:] - 1)
-        w2[2:] = k[2:] * (k[2:] - 1) * h ** (k[2:] - 2)
-        got = _WEIGHTS[h] = (w1, w2)
+        powers = [h ** float(k) for k in range(6)]  # (a step's h is new after an event)
+        got = _WEIGHTS[h] = (
+            np.array([0.0] + [k * powers[k - 1] for k in range(1, 7)]),
+            np.array([0.0, 0.0] + [k * (k - 1) * powers[k - 2] for k in range(2, 7)]))
     return got
 
 

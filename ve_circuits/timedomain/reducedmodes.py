@@ -21,6 +21,7 @@ form None (the caller uses the block exponential).
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 from itertools import pairwise
 
@@ -281,6 +282,8 @@ class ReducedForm:
         return out
 
 
+#: slow_rows' answers by the identity of the columns they are of (each entry forgotten
+#: when its arrays are: a mode's kept modal rows live as long as its reduced form)
 _SLOW_ROWS: dict[int, tuple] = {}
 
 
@@ -291,23 +294,24 @@ def slow_rows(fast: np.ndarray, sr: np.ndarray, si: np.ndarray, *,
     friction's stretch is a sink of the core, a mode at 0 whose eigenvector is that state
     alone, which no guard reads: its columns are zero, its Taylor series no term of any
     guard (a rod string's core has one at every friction, of ~1 live slow mode).  Kept by
-    the arrays themselves when ``keep`` (a mode's kept modal rows, the same objects step
-    after step; at most 64).
+    the arrays themselves when ``keep`` (a mode's kept modal rows: the same objects step
+    after step), for as long as they live.
 
     >>> fast = np.array([True, False, False])
     >>> slow, r, i = slow_rows(fast, np.array([[0.0, 2.0]]), np.zeros((1, 2)))
     >>> slow.tolist(), r.tolist()
     ([2], [[2.0]])
     """
-    got = _SLOW_ROWS.get(id(sr)) if keep else None
-    if got is None or got[0] is not sr or got[1] is not si:
+    key = id(sr)
+    got = _SLOW_ROWS.get(key) if keep else None
+    if got is None or got[0]() is not sr or got[1]() is not si:
         reads = np.flatnonzero(np.any(sr != 0, axis=0) | np.any(si != 0, axis=0))
-        got = (sr, si, np.flatnonzero(~fast)[reads], np.ascontiguousarray(sr[:, reads]),
-               np.ascontiguousarray(si[:, reads]))
-        if keep:
-            if len(_SLOW_ROWS) >= 64:
-                _SLOW_ROWS.clear()
-            _SLOW_ROWS[id(sr)] = got
+        answer = (np.flatnonzero(~fast)[reads], np.ascontiguousarray(sr[:, reads]),
+                  np.ascontiguousarray(si[:, reads]))
+        if not keep:
+            return answer
+        got = _SLOW_ROWS[key] = (weakref.ref(sr, lambda _, key=key: _SLOW_ROWS.pop(key, None)),
+                                 weakref.ref(si), *answer)
     return got[2:]
 
 
