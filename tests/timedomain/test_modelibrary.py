@@ -267,10 +267,10 @@ def test_the_engine_gives_the_general_builds_events_on_a_chain(monkeypatch):
     np.testing.assert_allclose(a.z, b.z, rtol=0, atol=1e-12 * np.abs(b.z).max())
 
 
-def test_property_the_padded_tolerance_is_the_dense_one():
-    """A gathered mode's guard tolerances from its library's padded rows (a few entries
-    each) are the dense formula's on the solved mode, for a state and for a matrix of
-    states (each column the vector's own, to the bit)."""
+def test_property_the_padded_guards_and_tolerances_are_the_dense_ones():
+    """A gathered mode's guards and their tolerances from its library's padded rows (a few
+    entries each) are the dense formulas' on the solved mode, for a state and for a matrix
+    of states (each column the vector's own, to the bit)."""
     from ve_circuits.timedomain.friction import _Run
 
     @settings(max_examples=30, deadline=None)
@@ -293,7 +293,12 @@ def test_property_the_padded_tolerance_is_the_dense_one():
             got = run.tolerance(phases, Z, NU)
             assert run._moduli(phases)[0].ndim == 2  # (the padded rows' columns)
             np.testing.assert_allclose(got, want, rtol=1e-12)
+            # and the guards themselves from the padded rows: the dense product's
+            guards = run.guards(phases, Z, NU)
+            scale = np.abs(general.Gz) @ np.abs(Z) + np.abs(general.Gnu) @ np.abs(NU)
+            assert np.all(np.abs(guards - (general.Gz @ Z + general.Gnu @ NU)) <= 1e-14 * scale)
             for j in range(3):
                 assert np.array_equal(run.tolerance(phases, Z[:, j], NU[:, j]), got[:, j])
+                assert np.array_equal(run.guards(phases, Z[:, j], NU[:, j]), guards[:, j])
 
     check()

@@ -473,3 +473,32 @@ def test_a_sink_no_guard_reads_is_left_out_and_the_piece_is_the_propagated_guard
         cols[0] = 1.0 if reads else 0.0
         assert slow_rows(fast, cols, np.zeros_like(cols), keep=False)[0].size == int(reads)
         form.memo.clear()
+
+
+def test_the_piece_from_padded_rows_is_the_piece_from_dense_rows():
+    """guard_piece with ``Gz`` given also as padded rows (a few entries each): the guards
+    on the propagated state, its constant terms left to complete() too, and the bounds of
+    the dense rows' piece."""
+    from ve_circuits.timedomain.guardsearch import padded_dot
+
+    A, B, form = _small_form()
+    rng = np.random.default_rng(11)
+    z, nu0, dnu = rng.normal(size=6), rng.normal(size=3), rng.normal(size=3)
+    Gz = np.zeros((3, 6))
+    Gz[0, [0, 2]], Gz[1, [1, 4, 5]], Gz[2, 3] = rng.normal(size=2), rng.normal(size=3), 2.0
+    Gnu = rng.normal(size=(3, 3))
+    idx = np.argsort(Gz == 0, axis=1, kind="stable")[:, :3].T
+    val = np.take_along_axis(Gz, idx.T, axis=1).T
+    assert np.allclose(padded_dot(idx, val, z), Gz @ z, rtol=1e-15, atol=1e-15)
+    h = 0.006
+    taus = (0.0, 0.002, h)
+    exact = _exact_states(A, B, z, nu0, dnu, taus)  # (independent: the block exponential)
+    dense = form.guard_piece(z, nu0, dnu, Gz, Gnu, h)
+    for lazy in (False, True):
+        got = form.guard_piece(z, nu0, dnu, Gz, Gnu, h, lazy=lazy, padded=(idx, val))
+        if lazy:
+            got.complete(np.arange(3))
+        for tau, state in zip(taus, exact, strict=True):
+            want = Gz @ state + Gnu @ (nu0 + tau * dnu)
+            assert np.allclose(got(tau), want, rtol=1e-11, atol=1e-11)
+        assert np.allclose(got.slope, dense.slope) and np.allclose(got.curve, dense.curve)

@@ -68,6 +68,7 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.expm_small import expm_small
 from ve_circuits.numerics.flowintegrals import quadratic_integrals
 from ve_circuits.numerics.kernels import eigen_form, phi12
+from ve_circuits.timedomain.guardsearch import padded_dot
 from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
 from ve_circuits.timedomain.modelibrary import ModeLibrary, guard_moduli, one_mass_frictions
 from ve_circuits.timedomain.quietsteps import FIRST_BLOCK, LAST_BLOCK, quiet_steps
@@ -217,6 +218,37 @@ class _Mode:
         return sum(a.nbytes for a in (self.Am, self.Bm, self.forces, self.Fnu,
                                       self.guard_rows, self.Gnu, self.rows)
                    if isinstance(a, np.ndarray))
+
+
+class _Gathered:
+    """A mode's guard rows ``Gz`` made when first read (:attr:`array`; indexing and
+    products read it): a gathered mode's dense rows are a gather of its library's, which
+    most pieces do not need (their products go through the padded rows, and the modal
+    rows are kept by the reduced form)."""
+
+    __slots__ = ("_array", "_mode")
+
+    def __init__(self, mode: _Mode) -> None:
+        self._mode, self._array = mode, None
+
+    @property
+    def array(self) -> np.ndarray:
+        if self._array is None:
+            self._array = self._mode.Gz
+        return self._array
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self._mode.Gnu.shape[0], self._mode.Bm.shape[0])
+
+    def __getitem__(self, key) -> np.ndarray:
+        return self.array[key]
+
+    def __matmul__(self, other: np.ndarray) -> np.ndarray:
+        return self.array @ other
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        return self.array if dtype is None else self.array.astype(dtype)
 
 
 class _Modes:
@@ -755,47 +787,53 @@ class _Run:
         return E[:, :nz] @ z + E[:, nz:nz + p] @ nu0 + E[:, nz + p:] @ dnu
 
     def _guard_rows(self, phases) -> tuple:
-        """The mode's guard rows and their moduli (the last phases' kept: a piece asks
-        for them several times)."""
+        """The mode's guard rows (:class:`_Gathered`: a gathered mode's dense rows made
+        when first read), their rows on the inputs and their moduli (:meth:`_moduli`);
+        the last phases' kept: a piece asks for them several times."""
         got = self.last_rows
         if got is None or got[0] is not phases:
             mode = self.modes(phases)
-            got = self.last_rows = (phases, mode.Gz, mode.Gnu, self._moduli(phases))
+            got = self.last_rows = (phases, _Gathered(mode), mode.Gnu, self._moduli(phases))
         return got
 
     def guards(self, phases, z, nu) -> np.ndarray:
-        _, Gz, Gnu, _ = self._guard_rows(phases)
+        """The mode's guards at ``z``, ``nu`` (vectors, or matrices of columns): a gathered
+        mode's from its padded rows (:meth:`_moduli`), else ``Gz z + Gnu nu``."""
+        _, Gz, Gnu, moduli = self._guard_rows(phases)
+        if moduli[6] is not None:
+            return padded_dot(moduli[0], moduli[6], z) + Gnu @ nu
         return Gz @ z + Gnu @ nu
 
     def _moduli(self, phases) -> tuple:
         """The moduli of the mode's guard rows on the columns they read, each row's
         largest, and the rows they are of those moduli (kept: every step asks; built once
         per mode).  A gathered mode's are its rows of its library's padded rows
-        (:meth:`_padded`: ``cols`` then the ``(K, rows)`` columns, ``aGz`` their moduli),
-        or of its library's every row (None: the mode's own)."""
+        (:meth:`_padded`: ``cols`` then the ``(K, rows)`` columns, ``aGz`` their moduli, and
+        last the rows' values), or of its library's every row (None: the mode's own)."""
         got = self.abs_guards.get(phases)
         if got is None:
             mode = self.modes(phases)
             lib = self.modes.library(phases) if mode.rows is not None else None
             padded = None if lib is None else self._padded(lib)
             if padded is not None:  # the library's padded rows: the mode's of them
-                idx, aval, aGnu, mz, mnu = padded
+                idx, val, aval, aGnu, mz, mnu = padded
                 rows = mode.rows
-                got = (idx[:, rows], aval[:, rows], aGnu[rows], mz[rows], mnu[rows], None)
-                nbytes = sum(a.nbytes for a in got[:5])
+                got = (idx[:, rows], aval[:, rows], aGnu[rows], mz[rows], mnu[rows], None,
+                       val[:, rows])
+                nbytes = sum(a.nbytes for a in got if a is not None)
             elif lib is not None:
                 cols, aGz, aGnu, mz, mnu = lib.moduli
-                got = (cols, aGz, aGnu, mz[mode.rows], mnu[mode.rows], mode.rows)
-                nbytes = sum(a.nbytes for a in got[3:])
+                got = (cols, aGz, aGnu, mz[mode.rows], mnu[mode.rows], mode.rows, None)
+                nbytes = sum(a.nbytes for a in got[3:6])
             else:
-                got = (*guard_moduli(mode.Gz, mode.Gnu), None)
+                got = (*guard_moduli(mode.Gz, mode.Gnu), None, None)
                 nbytes = sum(a.nbytes for a in got[:5])
             self.abs_guards.put(phases, got, nbytes)
         return got
 
     def _padded(self, lib: ModeLibrary) -> tuple | None:
-        """The moduli of the library's guard rows on the state as padded rows (each row's
-        few entries, ``(K, rows)``: their columns ``idx`` and moduli ``aval``, a padding
+        """The library's guard rows on the state as padded rows (each row's few entries,
+        ``(K, rows)``: their columns ``idx``, values ``val`` and moduli ``aval``, a padding
         entry a zero), their moduli on the inputs and each row's largest of both (kept by
         library: a mode's are its rows of them); None when a row has more than
         :data:`_PADDED_ENTRIES` entries (then the dense moduli)."""
@@ -809,16 +847,16 @@ class _Run:
                 return None
             # each row's columns with an entry first, in column order (padding after)
             idx = np.argsort(~nonzero, axis=1, kind="stable")[:, :width]
-            aval = np.abs(np.take_along_axis(G, idx, axis=1))
+            val = np.ascontiguousarray(np.take_along_axis(G, idx, axis=1).T)
             _, _, aGnu, mz, mnu = lib.moduli
-            got = self.padded[id(lib)] = (lib, np.ascontiguousarray(idx.T),
-                                          np.ascontiguousarray(aval.T), aGnu, mz, mnu)
+            got = self.padded[id(lib)] = (lib, np.ascontiguousarray(idx.T), val,
+                                          np.abs(val), aGnu, mz, mnu)
         return got[1] if len(got) == 2 else got[1:]
 
     def tolerance(self, phases, z, nu) -> np.ndarray:
         """How near zero a guard counts as zero: rounding of its terms' sizes (of each
         column, when ``z`` and ``nu`` are matrices)."""
-        cols, aGz, aGnu, mz, mnu, rows = self._guard_rows(phases)[3]
+        cols, aGz, aGnu, mz, mnu, rows, _ = self._guard_rows(phases)[3]
         az, anu = np.abs(z), np.abs(nu)
         if cols.ndim == 2:  # a gathered mode: its padded rows (a few entries each)
             terms = aGz * az[cols] if az.ndim == 1 else aGz[:, :, None] * az[cols]
@@ -875,10 +913,11 @@ class _Run:
         ``columns``: the guards' held and ramp columns, when kept (:meth:`_start`)."""
         from ve_circuits.timedomain.guardsearch import dip_flags, first_root
 
-        _, Gz, Gnu, _ = self._guard_rows(phases)
+        _, Gz, Gnu, moduli = self._guard_rows(phases)
         kept = len(red.memo)
         piece = red.guard_piece(z, nu0, dnu, Gz, Gnu, h, memo=True, start=start,
-                                columns=columns, lazy=True)
+                                columns=columns, lazy=True,
+                                padded=None if moduli[6] is None else (moduli[0], moduli[6]))
         if len(red.memo) != kept:  # its modal guard rows kept: counted against the bound
             for gone in self.reduced.charge(phases, red.nbytes):
                 self.phis.pop(gone, None)
@@ -1185,7 +1224,7 @@ class _Run:
             inputs = red.modal_inputs()
             cols = None
             if inputs[2]:  # few held and ramp states: the guards' columns of them too
-                Gz = self._guard_rows(phases)[1]
+                Gz = self._guard_rows(phases)[1].array
                 cols = (np.ascontiguousarray(Gz[:, red.held]),
                         np.ascontiguousarray(Gz[:, red.ramp]))
             got = (weakref.ref(red), inputs, cols)  # (not keeping a dropped form alive)

@@ -16,7 +16,24 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["GuardPiece", "derivative_bounds", "dip_flags", "earliest_dip", "first_root",
-           "poly_weights"]
+           "padded_dot", "poly_weights"]
+
+
+def padded_dot(idx: np.ndarray, val: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``G @ x`` of a matrix ``G`` given by padded rows: row ``r`` has the entries
+    ``val[:, r]`` in the columns ``idx[:, r]`` (``(K, rows)``, a padding entry a zero on
+    any column), ``x`` a vector or a matrix of columns.  Each row's terms are added in
+    their order, one after the other, for a vector and for every column alike (guard rows
+    have a few entries: ``K rows`` products, not ``rows n``, and no dense gather of them).
+
+    >>> idx, val = np.array([[1, 0], [3, 0]]), np.array([[2.0, 3.0], [-1.0, 0.0]])
+    >>> padded_dot(idx, val, np.arange(4.0)).tolist()
+    [-1.0, 0.0]
+    >>> padded_dot(idx, val, np.ones((4, 1))).tolist()
+    [[1.0], [3.0]]
+    """
+    terms = val * x[idx] if x.ndim == 1 else val[:, :, None] * x[idx]
+    return np.add.reduce(terms, axis=0)
 
 
 class GuardPiece:

@@ -23,12 +23,13 @@ from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass, field
+from functools import partial
 from itertools import pairwise
 
 import numpy as np
 
 from ve_circuits.numerics.kernels import eigen_form, phi12
-from ve_circuits.timedomain.guardsearch import GuardPiece
+from ve_circuits.timedomain.guardsearch import GuardPiece, padded_dot
 
 __all__ = ["ReducedForm", "reduced_form", "slow_rows", "slow_series"]
 
@@ -183,7 +184,7 @@ class ReducedForm:
     def guard_piece(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, Gz: np.ndarray,
                     Gnu: np.ndarray, h: float, *, memo: bool = False,
                     start: tuple | None = None, columns: tuple | None = None,
-                    lazy: bool = False) -> GuardPiece:
+                    lazy: bool = False, padded: tuple | None = None) -> GuardPiece:
         """The guards ``Gz z(tau) + Gnu nu(tau)`` (one per row) along the piece from ``z``
         over ``tau`` in ``[0, h]``: ``Re(sum_k C_k e^(lam_k tau)) + P(tau)``, set up once (a
         root search then costs one exponential of the fast modes an evaluation, not a
@@ -193,7 +194,9 @@ class ReducedForm:
         modal rows ``Gz V`` are kept, step after step); ``start``: as :meth:`propagate`;
         ``columns``: ``Gz``'s held and ramp columns, when the caller keeps them; ``lazy``:
         the constant terms (which no bound needs) left to :meth:`GuardPiece.complete` of
-        the rows the caller then looks at."""
+        the rows the caller then looks at; ``padded``: ``Gz`` as padded rows ``(idx,
+        val)`` (:func:`~ve_circuits.timedomain.guardsearch.padded_dot`), for its products
+        (``Gz`` itself then read only for its modal rows when they are not kept)."""
         zh, zr, rate, xi0, b0, b1 = self.start(z, nu0, dnu) if start is None else start
         poly = np.zeros((Gz.shape[0], 7))
         at = None
@@ -205,13 +208,15 @@ class ReducedForm:
         else:  # ... as products of the whole rows (no column copies)
             at, slope = np.zeros(z.size), np.zeros(z.size)
             at[self.held], at[self.ramp], slope[self.ramp] = zh, zr, rate
+            dot = Gz.__matmul__ if padded is None else partial(padded_dot, *padded)
             if not lazy:
-                poly[:, 0] = Gz @ at + Gnu @ nu0
-            poly[:, 1] = Gz @ slope + Gnu @ dnu
+                poly[:, 0] = dot(at) + Gnu @ nu0
+            poly[:, 1] = dot(slope) + Gnu @ dnu
 
         def constant(rows, alpha=None, cr=None, ci=None):  # the rows' deferred constant terms
             part = (columns[0][rows] @ zh + columns[1][rows] @ zr if at is None else
-                    Gz[rows] @ at) + Gnu[rows] @ nu0
+                    Gz[rows] @ at if padded is None else
+                    padded_dot(padded[0][:, rows], padded[1][:, rows], at)) + Gnu[rows] @ nu0
             return part if alpha is None else part + cr[rows] @ alpha.real - ci[rows] @ \
                 alpha.imag
         lam = self.lam
