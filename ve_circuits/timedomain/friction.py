@@ -868,9 +868,17 @@ class _Run:
         # a guard that is zero by cancellation (a velocity just projected to 0) has tiny
         # terms of its own: rounding at the scale of the whole state counts as zero too
         # (``z``, ``nu`` may be matrices of columns: quiet steps many at once)
-        whole = np.multiply.outer(mz, az.max(axis=0, initial=0.0)) + np.multiply.outer(
-            mnu, anu.max(axis=0, initial=0.0))
-        return 1e-10 * size + 1e-13 * whole + 1e-300
+        top_z = np.maximum.reduce(az, axis=0, initial=0.0)
+        top_nu = np.maximum.reduce(anu, axis=0, initial=0.0)
+        if az.ndim == 1:  # (a state: the outer products are products by numbers)
+            whole = mz * float(top_z) + mnu * float(top_nu)
+        else:
+            whole = np.multiply.outer(mz, top_z) + np.multiply.outer(mnu, top_nu)
+        size *= 1e-10
+        whole *= 1e-13
+        size += whole
+        size += 1e-300
+        return size
 
     def first_crossing(self, phases, z, nu0, dnu, h, g_end) -> tuple[float, int] | None:
         """The earliest guard root in ``[0, h]`` (time, guard row), or None."""
@@ -1248,8 +1256,9 @@ class _Run:
             start, cols = self._start(red, phases, z, nu0, dnu) if red is not None else (None,
                                                                                           None)
             z_end = self.propagate(phases, z, nu0, dnu, left, cache=full, start=start)
-            g_end = self.guards(phases, z_end, nu0 + left * dnu)
-            tol = self.tolerance(phases, z_end, nu0 + left * dnu)
+            nu_end = nu0 + left * dnu
+            g_end = self.guards(phases, z_end, nu_end)
+            tol = self.tolerance(phases, z_end, nu_end)
             hit = None
             if red is not None:  # every guard bounded over the step: a dip inside is found
                 hit = self.first_dip(red, phases, z, nu0, dnu, left, g_end, tol, start,

@@ -307,10 +307,13 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
     (0.25, 1)
     """
     width = h / samples
+    later = np.flatnonzero(a != 0)
+    if not later.size:  # (most pieces: every row from 0)
+        return _first_sampled(piece, rows, ga, g_end, tol, h, samples, xtol)
     fresh = np.flatnonzero(a == 0)
     best = _first_sampled(piece, rows[fresh], ga[fresh], g_end[fresh], tol[fresh], h,
                           samples, xtol) if fresh.size else None
-    for i in np.flatnonzero(a != 0).tolist():
+    for i in later.tolist():
         end = h if best is None else best[0]
         if a[i] >= end:
             continue
