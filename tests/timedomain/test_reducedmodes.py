@@ -502,3 +502,19 @@ def test_the_piece_from_padded_rows_is_the_piece_from_dense_rows():
             want = Gz @ state + Gnu @ (nu0 + tau * dnu)
             assert np.allclose(got(tau), want, rtol=1e-11, atol=1e-11)
         assert np.allclose(got.slope, dense.slope) and np.allclose(got.curve, dense.curve)
+
+
+@pytest.mark.parametrize("root", [0.0011, 0.0024, 0.0026, 0.007, 0.0099])
+def test_the_sampled_search_finds_a_root_early_or_late_in_the_step(root):
+    """0.5 + cos(omega tau) first crosses zero at omega tau = 2 pi / 3: a root in the
+    first quarter of the step (the samples made first) or after it (the rest, from the
+    shifted exponentials), found where the closed form puts it."""
+    from ve_circuits.timedomain.guardsearch import first_root
+
+    h = 0.01
+    omega = 2 * math.pi / 3 / root
+    p = GuardPiece(np.array([[1.0 + 0j]]), np.ones(1, complex), np.array([1j * omega]),
+                   np.array([[0.5, 0, 0, 0, 0, 0, 0]]), h)
+    got = first_root(p, np.arange(1), np.zeros(1), p(0.0), p(h), np.full(1, 1e-12), h,
+                     1e-14)
+    assert got is not None and got[1] == 0 and abs(got[0] - root) < 1e-12

@@ -333,12 +333,21 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
 def _first_sampled(piece: GuardPiece, rows: np.ndarray, ga: np.ndarray, g_end: np.ndarray,
                    tol: np.ndarray, h: float, samples: int,
                    xtol: float) -> tuple[float, int] | None:
-    """:func:`first_root` of rows from 0: every row at every sample at once."""
+    """:func:`first_root` of rows from 0: every row at every sample at once, the first
+    quarter of the samples first (the earliest sample below is all that counts: when one
+    is there, the later ones are not made; an event after another in a stick wave comes
+    early in the rest of the step)."""
     w = h / samples
     G = np.empty((rows.size, samples + 1))
     G[:, 0], G[:, -1] = ga, g_end
-    G[:, 1:-1] = piece.sampled(rows, 0.0, None, w, _powers(piece.lam, w, samples - 1))
-    below = G[:, 1:] < -tol[:, None]
+    early = max(samples // 4, 1)
+    steps = _powers(piece.lam, w, early)
+    G[:, 1:early + 1] = piece.sampled(rows, 0.0, None, w, steps)
+    below = G[:, 1:early + 1] < -tol[:, None]
+    if not below.any() and samples - 1 > early:  # the rest, from e^(lam early w) on
+        G[:, early + 1:-1] = piece.sampled(rows, early * w, steps[-1], w,
+                                           _powers(piece.lam, w, samples - 1 - early))
+        below = G[:, 1:] < -tol[:, None]
     hit = np.flatnonzero(below.any(axis=1))
     if not hit.size:
         return None
