@@ -442,3 +442,80 @@ def test_a_chain_at_critical_damping_has_no_trusted_eigen_form():
     assert rm._block_form(A, {}, 1e6) is None
     A[2:, 2:] = -1.0 * np.eye(2)  # underdamped: the chain form
     assert bf.chain_form(A, 1e6) not in (None, bf.NOT_CHAIN)
+
+
+def test_a_sink_no_guard_reads_is_left_out_and_the_piece_is_the_propagated_guard():
+    """A friction's stretch (e' = v, read by no state) is a mode at 0 of the core: a guard
+    that does not read it has no slow term (slow_rows leaves it out), one that reads it
+    has; either way the piece is the guard on the independently propagated state."""
+    from ve_circuits.timedomain.reducedmodes import reduced_form, slow_rows
+
+    A = np.array([[-0.4, -900.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    B = np.array([[1.0, 0.0, 0.3], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # nu = [u, du/dt, 1]
+    form = reduced_form(A, B, 1, cache={})
+    assert form.core.size == 3 and np.count_nonzero(form.lam == 0) == 1
+    h = 0.01
+    fast = np.abs(form.lam) * h >= 1e-3
+    rng = np.random.default_rng(7)
+    z, nu0, dnu = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+    taus = np.linspace(0.0, h, 9)
+    exact = _exact_states(A, B, z, nu0, dnu, taus)
+    for Gz, reads in ((np.array([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]]), False),
+                      (np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]), True)):
+        Gnu = rng.normal(size=(2, 3))
+        for memo in (False, True, True):  # (the second memo call: the kept columns)
+            piece = form.guard_piece(z, nu0, dnu, Gz, Gnu, h, memo=memo)
+            for tau, state in zip(taus, exact, strict=True):
+                want = Gz @ state + Gnu @ (nu0 + tau * dnu)
+                assert np.allclose(piece(tau), want, rtol=1e-11, atol=1e-11)
+        # the sink's columns: zero unless a row reads the stretch
+        sink = np.flatnonzero(~fast)
+        cols = np.zeros((2, sink.size))
+        cols[0] = 1.0 if reads else 0.0
+        assert slow_rows(fast, cols, np.zeros_like(cols), keep=False)[0].size == int(reads)
+        form.memo.clear()
+
+
+def test_the_piece_from_padded_rows_is_the_piece_from_dense_rows():
+    """guard_piece with ``Gz`` given also as padded rows (a few entries each): the guards
+    on the propagated state, its constant terms left to complete() too, and the bounds of
+    the dense rows' piece."""
+    from ve_circuits.timedomain.guardsearch import padded_dot
+
+    A, B, form = _small_form()
+    rng = np.random.default_rng(11)
+    z, nu0, dnu = rng.normal(size=6), rng.normal(size=3), rng.normal(size=3)
+    Gz = np.zeros((3, 6))
+    Gz[0, [0, 2]], Gz[1, [1, 4, 5]], Gz[2, 3] = rng.normal(size=2), rng.normal(size=3), 2.0
+    Gnu = rng.normal(size=(3, 3))
+    idx = np.argsort(Gz == 0, axis=1, kind="stable")[:, :3].T
+    val = np.take_along_axis(Gz, idx.T, axis=1).T
+    assert np.allclose(padded_dot(idx, val, z), Gz @ z, rtol=1e-15, atol=1e-15)
+    h = 0.006
+    taus = (0.0, 0.002, h)
+    exact = _exact_states(A, B, z, nu0, dnu, taus)  # (independent: the block exponential)
+    dense = form.guard_piece(z, nu0, dnu, Gz, Gnu, h)
+    for lazy in (False, True):
+        got = form.guard_piece(z, nu0, dnu, Gz, Gnu, h, lazy=lazy, padded=(idx, val))
+        if lazy:
+            got.complete(np.arange(3))
+        for tau, state in zip(taus, exact, strict=True):
+            want = Gz @ state + Gnu @ (nu0 + tau * dnu)
+            assert np.allclose(got(tau), want, rtol=1e-11, atol=1e-11)
+        assert np.allclose(got.slope, dense.slope) and np.allclose(got.curve, dense.curve)
+
+
+@pytest.mark.parametrize("root", [0.0011, 0.0024, 0.0026, 0.007, 0.0099])
+def test_the_sampled_search_finds_a_root_early_or_late_in_the_step(root):
+    """0.5 + cos(omega tau) first crosses zero at omega tau = 2 pi / 3: a root in the
+    first quarter of the step (the samples made first) or after it (the rest, from the
+    shifted exponentials), found where the closed form puts it."""
+    from ve_circuits.timedomain.guardsearch import first_root
+
+    h = 0.01
+    omega = 2 * math.pi / 3 / root
+    p = GuardPiece(np.array([[1.0 + 0j]]), np.ones(1, complex), np.array([1j * omega]),
+                   np.array([[0.5, 0, 0, 0, 0, 0, 0]]), h)
+    got = first_root(p, np.arange(1), np.zeros(1), p(0.0), p(h), np.full(1, 1e-12), h,
+                     1e-14)
+    assert got is not None and got[1] == 0 and abs(got[0] - root) < 1e-12

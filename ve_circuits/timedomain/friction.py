@@ -68,6 +68,7 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.expm_small import expm_small
 from ve_circuits.numerics.flowintegrals import quadratic_integrals
 from ve_circuits.numerics.kernels import eigen_form, phi12
+from ve_circuits.timedomain.guardsearch import padded_dot
 from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
 from ve_circuits.timedomain.modelibrary import ModeLibrary, guard_moduli, one_mass_frictions
 from ve_circuits.timedomain.quietsteps import FIRST_BLOCK, LAST_BLOCK, quiet_steps
@@ -217,6 +218,37 @@ class _Mode:
         return sum(a.nbytes for a in (self.Am, self.Bm, self.forces, self.Fnu,
                                       self.guard_rows, self.Gnu, self.rows)
                    if isinstance(a, np.ndarray))
+
+
+class _Gathered:
+    """A mode's guard rows ``Gz`` made when first read (:attr:`array`; indexing and
+    products read it): a gathered mode's dense rows are a gather of its library's, which
+    most pieces do not need (their products go through the padded rows, and the modal
+    rows are kept by the reduced form)."""
+
+    __slots__ = ("_array", "_mode")
+
+    def __init__(self, mode: _Mode) -> None:
+        self._mode, self._array = mode, None
+
+    @property
+    def array(self) -> np.ndarray:
+        if self._array is None:
+            self._array = self._mode.Gz
+        return self._array
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self._mode.Gnu.shape[0], self._mode.Bm.shape[0])
+
+    def __getitem__(self, key) -> np.ndarray:
+        return self.array[key]
+
+    def __matmul__(self, other: np.ndarray) -> np.ndarray:
+        return self.array @ other
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        return self.array if dtype is None else self.array.astype(dtype)
 
 
 class _Modes:
@@ -595,6 +627,8 @@ _WORK_PANELS = 64
 # Where a guard that is zero at the start of a step is probed for turning positive
 # (fractions 2^-k of the step, smallest first).
 _PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
+# A library's guard rows of at most this many entries each have padded moduli (_padded).
+_PADDED_ENTRIES = 16
 # Large systems: where the bounds of a guard over a step cannot rule out a dip below zero,
 # it is sampled down to this many parts of the step (a graze shallower than the bound
 # between samples this close is not an event).
@@ -623,6 +657,7 @@ class _Run:
         self.phis: dict[tuple[int, ...], dict] = {}
         self.blocks: dict = {}
         self.abs_guards = _Kept(MODULI_CACHE_BYTES)
+        self.padded: dict[int, tuple] = {}  # by library (2^switches at most): _padded
         # the per-piece work's own: each mode's modal input matrices (met twice or more)
         self.inputs = _Kept(INPUTS_CACHE_BYTES)
         self.inputs_seen: set = set()
@@ -752,51 +787,98 @@ class _Run:
         return E[:, :nz] @ z + E[:, nz:nz + p] @ nu0 + E[:, nz + p:] @ dnu
 
     def _guard_rows(self, phases) -> tuple:
-        """The mode's guard rows and their moduli (the last phases' kept: a piece asks
-        for them several times)."""
+        """The mode's guard rows (:class:`_Gathered`: a gathered mode's dense rows made
+        when first read), their rows on the inputs and their moduli (:meth:`_moduli`);
+        the last phases' kept: a piece asks for them several times."""
         got = self.last_rows
         if got is None or got[0] is not phases:
             mode = self.modes(phases)
-            got = self.last_rows = (phases, mode.Gz, mode.Gnu, self._moduli(phases))
+            got = self.last_rows = (phases, _Gathered(mode), mode.Gnu, self._moduli(phases))
         return got
 
     def guards(self, phases, z, nu) -> np.ndarray:
-        _, Gz, Gnu, _ = self._guard_rows(phases)
+        """The mode's guards at ``z``, ``nu`` (vectors, or matrices of columns): a gathered
+        mode's from its padded rows (:meth:`_moduli`), else ``Gz z + Gnu nu``."""
+        _, Gz, Gnu, moduli = self._guard_rows(phases)
+        if moduli[6] is not None:
+            return padded_dot(moduli[0], moduli[6], z) + Gnu @ nu
         return Gz @ z + Gnu @ nu
 
     def _moduli(self, phases) -> tuple:
         """The moduli of the mode's guard rows on the columns they read, each row's
         largest, and the rows they are of those moduli (kept: every step asks; built once
-        per mode).  A gathered mode's are its library's every row, once, and its rows of
-        them (None: the mode's own)."""
+        per mode).  A gathered mode's are its rows of its library's padded rows
+        (:meth:`_padded`: ``cols`` then the ``(K, rows)`` columns, ``aGz`` their moduli, and
+        last the rows' values), or of its library's every row (None: the mode's own)."""
         got = self.abs_guards.get(phases)
         if got is None:
             mode = self.modes(phases)
-            if mode.rows is not None:
-                lib = self.modes.library(phases)
+            lib = self.modes.library(phases) if mode.rows is not None else None
+            padded = None if lib is None else self._padded(lib)
+            if padded is not None:  # the library's padded rows: the mode's of them
+                idx, val, aval, aGnu, mz, mnu = padded
+                rows = mode.rows
+                got = (idx[:, rows], aval[:, rows], aGnu[rows], mz[rows], mnu[rows], None,
+                       val[:, rows])
+                nbytes = sum(a.nbytes for a in got if a is not None)
+            elif lib is not None:
                 cols, aGz, aGnu, mz, mnu = lib.moduli
-                got = (cols, aGz, aGnu, mz[mode.rows], mnu[mode.rows], mode.rows)
-                nbytes = sum(a.nbytes for a in got[3:])
+                got = (cols, aGz, aGnu, mz[mode.rows], mnu[mode.rows], mode.rows, None)
+                nbytes = sum(a.nbytes for a in got[3:6])
             else:
-                got = (*guard_moduli(mode.Gz, mode.Gnu), None)
+                got = (*guard_moduli(mode.Gz, mode.Gnu), None, None)
                 nbytes = sum(a.nbytes for a in got[:5])
             self.abs_guards.put(phases, got, nbytes)
         return got
 
+    def _padded(self, lib: ModeLibrary) -> tuple | None:
+        """The library's guard rows on the state as padded rows (each row's few entries,
+        ``(K, rows)``: their columns ``idx``, values ``val`` and moduli ``aval``, a padding
+        entry a zero), their moduli on the inputs and each row's largest of both (kept by
+        library: a mode's are its rows of them); None when a row has more than
+        :data:`_PADDED_ENTRIES` entries (then the dense moduli)."""
+        got = self.padded.get(id(lib))
+        if got is None or got[0] is not lib:
+            G = lib.guard_z
+            nonzero = G != 0
+            width = max(int(nonzero.sum(axis=1).max(initial=0)), 1)
+            if width > _PADDED_ENTRIES:
+                self.padded[id(lib)] = (lib, None)
+                return None
+            # each row's columns with an entry first, in column order (padding after)
+            idx = np.argsort(~nonzero, axis=1, kind="stable")[:, :width]
+            val = np.ascontiguousarray(np.take_along_axis(G, idx, axis=1).T)
+            _, _, aGnu, mz, mnu = lib.moduli
+            got = self.padded[id(lib)] = (lib, np.ascontiguousarray(idx.T), val,
+                                          np.abs(val), aGnu, mz, mnu)
+        return got[1] if len(got) == 2 else got[1:]
+
     def tolerance(self, phases, z, nu) -> np.ndarray:
         """How near zero a guard counts as zero: rounding of its terms' sizes (of each
         column, when ``z`` and ``nu`` are matrices)."""
-        cols, aGz, aGnu, mz, mnu, rows = self._guard_rows(phases)[3]
+        cols, aGz, aGnu, mz, mnu, rows, _ = self._guard_rows(phases)[3]
         az, anu = np.abs(z), np.abs(nu)
-        size = aGz @ az[cols] + aGnu @ anu
-        if rows is not None:  # (a gathered mode: its rows of the library's)
-            size = size[rows]
+        if cols.ndim == 2:  # a gathered mode: its padded rows (a few entries each)
+            terms = aGz * az[cols] if az.ndim == 1 else aGz[:, :, None] * az[cols]
+            size = np.add.reduce(terms, axis=0) + aGnu @ anu
+        else:
+            size = aGz @ az[cols] + aGnu @ anu
+            if rows is not None:  # (a gathered mode: its rows of the library's)
+                size = size[rows]
         # a guard that is zero by cancellation (a velocity just projected to 0) has tiny
         # terms of its own: rounding at the scale of the whole state counts as zero too
         # (``z``, ``nu`` may be matrices of columns: quiet steps many at once)
-        whole = np.multiply.outer(mz, az.max(axis=0, initial=0.0)) + np.multiply.outer(
-            mnu, anu.max(axis=0, initial=0.0))
-        return 1e-10 * size + 1e-13 * whole + 1e-300
+        top_z = np.maximum.reduce(az, axis=0, initial=0.0)
+        top_nu = np.maximum.reduce(anu, axis=0, initial=0.0)
+        if az.ndim == 1:  # (a state: the outer products are products by numbers)
+            whole = mz * float(top_z) + mnu * float(top_nu)
+        else:
+            whole = np.multiply.outer(mz, top_z) + np.multiply.outer(mnu, top_nu)
+        size *= 1e-10
+        whole *= 1e-13
+        size += whole
+        size += 1e-300
+        return size
 
     def first_crossing(self, phases, z, nu0, dnu, h, g_end) -> tuple[float, int] | None:
         """The earliest guard root in ``[0, h]`` (time, guard row), or None."""
@@ -839,10 +921,11 @@ class _Run:
         ``columns``: the guards' held and ramp columns, when kept (:meth:`_start`)."""
         from ve_circuits.timedomain.guardsearch import dip_flags, first_root
 
-        _, Gz, Gnu, _ = self._guard_rows(phases)
+        _, Gz, Gnu, moduli = self._guard_rows(phases)
         kept = len(red.memo)
         piece = red.guard_piece(z, nu0, dnu, Gz, Gnu, h, memo=True, start=start,
-                                columns=columns, lazy=True)
+                                columns=columns, lazy=True,
+                                padded=None if moduli[6] is None else (moduli[0], moduli[6]))
         if len(red.memo) != kept:  # its modal guard rows kept: counted against the bound
             for gone in self.reduced.charge(phases, red.nbytes):
                 self.phis.pop(gone, None)
@@ -1150,7 +1233,7 @@ class _Run:
             inputs = red.modal_inputs()
             cols = None
             if inputs[2]:  # few held and ramp states: the guards' columns of them too
-                Gz = self._guard_rows(phases)[1]
+                Gz = self._guard_rows(phases)[1].array
                 cols = (np.ascontiguousarray(Gz[:, red.held]),
                         np.ascontiguousarray(Gz[:, red.ramp]))
             got = (weakref.ref(red), inputs, cols)  # (not keeping a dropped form alive)
@@ -1174,8 +1257,9 @@ class _Run:
             start, cols = self._start(red, phases, z, nu0, dnu) if red is not None else (None,
                                                                                           None)
             z_end = self.propagate(phases, z, nu0, dnu, left, cache=full, start=start)
-            g_end = self.guards(phases, z_end, nu0 + left * dnu)
-            tol = self.tolerance(phases, z_end, nu0 + left * dnu)
+            nu_end = nu0 + left * dnu
+            g_end = self.guards(phases, z_end, nu_end)
+            tol = self.tolerance(phases, z_end, nu_end)
             hit = None
             if red is not None:  # every guard bounded over the step: a dip inside is found
                 hit = self.first_dip(red, phases, z, nu0, dnu, left, g_end, tol, start,

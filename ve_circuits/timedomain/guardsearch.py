@@ -16,7 +16,24 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["GuardPiece", "derivative_bounds", "dip_flags", "earliest_dip", "first_root",
-           "poly_weights"]
+           "padded_dot", "poly_weights"]
+
+
+def padded_dot(idx: np.ndarray, val: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``G @ x`` of a matrix ``G`` given by padded rows: row ``r`` has the entries
+    ``val[:, r]`` in the columns ``idx[:, r]`` (``(K, rows)``, a padding entry a zero on
+    any column), ``x`` a vector or a matrix of columns.  Each row's terms are added in
+    their order, one after the other, for a vector and for every column alike (guard rows
+    have a few entries: ``K rows`` products, not ``rows n``, and no dense gather of them).
+
+    >>> idx, val = np.array([[1, 0], [3, 0]]), np.array([[2.0, 3.0], [-1.0, 0.0]])
+    >>> padded_dot(idx, val, np.arange(4.0)).tolist()
+    [-1.0, 0.0]
+    >>> padded_dot(idx, val, np.ones((4, 1))).tolist()
+    [[1.0], [3.0]]
+    """
+    terms = val * x[idx] if x.ndim == 1 else val[:, :, None] * x[idx]
+    return np.add.reduce(terms, axis=0)
 
 
 class GuardPiece:
@@ -111,10 +128,8 @@ class GuardPiece:
         if not self.lam.size:
             return acc, der
         v = self.d * np.exp(self.lam * tau)
-        both = np.empty((2, 2 * v.size))
-        both[0], both[1] = v.view(np.float64), (self.lam * v).view(np.float64)
-        g, dg = both @ c
-        return float(g) + acc, float(dg) + der
+        return float(c @ v.view(np.float64)) + acc, float(
+            c @ (self.lam * v).view(np.float64)) + der
 
     def root(self, r: int, lo: float, hi: float, glo: float, ghi: float,
              xtol: float) -> float:
@@ -148,13 +163,12 @@ class GuardPiece:
             x = new
         return 0.5 * (lo + hi)
 
-    def sampled(self, rows: np.ndarray, start: float, shift: tuple | None, w: float,
-                steps: tuple) -> np.ndarray:
+    def sampled(self, rows: np.ndarray, start: float, shift: complex | np.ndarray | None,
+                w: float, steps: np.ndarray) -> np.ndarray:
         """Guards ``rows`` at ``tau = start + j w``, ``j = 1..count``, ``(rows.size,
-        count)``: ``shift`` the real and imaginary parts of ``e^(lam start)`` (None: 1),
-        ``steps`` those of ``e^(lam j w)`` by row (:func:`_powers`)."""
-        sr, si = steps
-        taus = start + w * np.arange(1.0, sr.shape[0] + 1)
+        count)``: ``shift`` ``e^(lam start)`` (None: 1), ``steps`` ``e^(lam j w)``, a row
+        an instant (:func:`_powers`)."""
+        taus = start + w * np.arange(1.0, steps.shape[0] + 1)
         p = self.poly[rows]
         out = p[:, 6:7] * taus  # the polynomial by Horner, every instant at once
         for k in range(5, 0, -1):
@@ -162,14 +176,12 @@ class GuardPiece:
             out *= taus
         out += p[:, :1]
         if self.lam.size:
-            dr, di = self.d.real, self.d.imag
-            if shift is not None:
-                dr, di = dr * shift[0] - di * shift[1], dr * shift[1] + di * shift[0]
-            cr, ci = self.cr[rows], self.ci[rows]
-            # c d e^(lam start) by row, times the steps (real arithmetic: a complex product
-            # broadcast over rows is ~20x slower in numpy)
-            out += (cr * dr - ci * di) @ sr.T
-            out -= (cr * di + ci * dr) @ si.T
+            d = self.d if shift is None else self.d * shift
+            # conj(c d) by row, as floats [Re(c d), -Im(c d)] interleaved, times the
+            # exponentials as floats [Re, Im] interleaved: Re(c d e^(lam tau)) in one real
+            # product (a complex product broadcast over rows is ~20x slower in numpy)
+            cd = (self.cr[rows] - 1j * self.ci[rows]) * d.conj()
+            out += cd.view(np.float64) @ steps.view(np.float64).T
         return out
 
     def safe(self, r: int, a: float, b: float, ga: float, gb: float, tol: float) -> bool:
@@ -215,9 +227,11 @@ def derivative_bounds(poly: np.ndarray, absc: np.ndarray, d: np.ndarray, lam: np
     """
     # |e^(lam tau)| <= grow on [0, h] for every mode (one bound for all: its fastest
     # growth, none in a stable system)
-    grow = float(np.exp(max(float(lam.real.max(initial=0.0)), 0.0) * h))
+    growth = float(lam.real.max(initial=0.0))
     alam = np.abs(lam).reshape((-1,) + (1,) * (np.ndim(d) - 1))
-    amp = np.abs(d) * alam * grow
+    amp = np.abs(d) * alam
+    if growth > 0:  # (else the bound is 1)
+        amp *= float(np.exp(growth * h))
     # (matrix-vector products: a two-column product is ~2x slower in OpenBLAS here)
     ap, (w1, w2) = np.abs(poly), poly_weights(h)
     slope, curve = ap @ w1, ap @ w2
@@ -234,11 +248,10 @@ def poly_weights(h: float) -> tuple[np.ndarray, np.ndarray]:
     if got is None:
         if len(_WEIGHTS) >= 64:
             _WEIGHTS.clear()
-        k = np.arange(7.0)
-        w1, w2 = np.zeros(7), np.zeros(7)
-        w1[1:] = k[1:] * h ** (k[1:] - 1)
-        w2[2:] = k[2:] * (k[2:] - 1) * h ** (k[2:] - 2)
-        got = _WEIGHTS[h] = (w1, w2)
+        powers = [h ** float(k) for k in range(6)]  # (a step's h is new after an event)
+        got = _WEIGHTS[h] = (
+            np.array([0.0] + [k * powers[k - 1] for k in range(1, 7)]),
+            np.array([0.0, 0.0] + [k * (k - 1) * powers[k - 2] for k in range(2, 7)]))
     return got
 
 
@@ -294,10 +307,13 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
     (0.25, 1)
     """
     width = h / samples
+    later = np.flatnonzero(a != 0)
+    if not later.size:  # (most pieces: every row from 0)
+        return _first_sampled(piece, rows, ga, g_end, tol, h, samples, xtol)
     fresh = np.flatnonzero(a == 0)
     best = _first_sampled(piece, rows[fresh], ga[fresh], g_end[fresh], tol[fresh], h,
                           samples, xtol) if fresh.size else None
-    for i in np.flatnonzero(a != 0).tolist():
+    for i in later.tolist():
         end = h if best is None else best[0]
         if a[i] >= end:
             continue
@@ -317,12 +333,21 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
 def _first_sampled(piece: GuardPiece, rows: np.ndarray, ga: np.ndarray, g_end: np.ndarray,
                    tol: np.ndarray, h: float, samples: int,
                    xtol: float) -> tuple[float, int] | None:
-    """:func:`first_root` of rows from 0: every row at every sample at once."""
+    """:func:`first_root` of rows from 0: every row at every sample at once, the first
+    quarter of the samples first (the earliest sample below is all that counts: when one
+    is there, the later ones are not made; an event after another in a stick wave comes
+    early in the rest of the step)."""
     w = h / samples
     G = np.empty((rows.size, samples + 1))
     G[:, 0], G[:, -1] = ga, g_end
-    G[:, 1:-1] = piece.sampled(rows, 0.0, None, w, _powers(piece.lam, w, samples - 1))
-    below = G[:, 1:] < -tol[:, None]
+    early = max(samples // 4, 1)
+    steps = _powers(piece.lam, w, early)
+    G[:, 1:early + 1] = piece.sampled(rows, 0.0, None, w, steps)
+    below = G[:, 1:early + 1] < -tol[:, None]
+    if not below.any() and samples - 1 > early:  # the rest, from e^(lam early w) on
+        G[:, early + 1:-1] = piece.sampled(rows, early * w, steps[-1], w,
+                                           _powers(piece.lam, w, samples - 1 - early))
+        below = G[:, 1:] < -tol[:, None]
     hit = np.flatnonzero(below.any(axis=1))
     if not hit.size:
         return None
@@ -338,9 +363,9 @@ def _first_sampled(piece: GuardPiece, rows: np.ndarray, ga: np.ndarray, g_end: n
     return best
 
 
-def _powers(lam: np.ndarray, w: float, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """``e^(lam j w)``, ``j = 1..count``, as rows (one exponential, then products by
-    doubling: a few products, not ``count``): real and imaginary parts, each contiguous."""
+def _powers(lam: np.ndarray, w: float, count: int) -> np.ndarray:
+    """``e^(lam j w)``, ``j = 1..count``, a row each (complex, contiguous: one exponential,
+    then products by doubling: a few products, not ``count``)."""
     out = np.empty((count, lam.size), complex)
     out[0] = np.exp(lam * w)
     done = 1
@@ -348,4 +373,4 @@ def _powers(lam: np.ndarray, w: float, count: int) -> tuple[np.ndarray, np.ndarr
         k = min(done, count - done)
         np.multiply(out[:k], out[done - 1], out=out[done:done + k])
         done += k
-    return out.real.copy(), out.imag.copy()
+    return out

@@ -21,16 +21,18 @@ form None (the caller uses the block exponential).
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
 from ve_circuits.numerics.graphs import components
 from ve_circuits.numerics.kernels import eigen_form, phi12
 from ve_circuits.timedomain.blockforms import NOT_CHAIN, DenseBlock, chain_form
-from ve_circuits.timedomain.guardsearch import GuardPiece
+from ve_circuits.timedomain.guardsearch import GuardPiece, padded_dot
 
-__all__ = ["ReducedForm", "reduced_form", "slow_series"]
+__all__ = ["ReducedForm", "reduced_form", "slow_rows", "slow_series"]
 
 _TINY = 1e-14  # a row below this times max |Am| is rounding left by the stick constraint
 
@@ -184,7 +186,7 @@ class ReducedForm:
     def guard_piece(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, Gz: np.ndarray,
                     Gnu: np.ndarray, h: float, *, memo: bool = False,
                     start: tuple | None = None, columns: tuple | None = None,
-                    lazy: bool = False) -> GuardPiece:
+                    lazy: bool = False, padded: tuple | None = None) -> GuardPiece:
         """The guards ``Gz z(tau) + Gnu nu(tau)`` (one per row) along the piece from ``z``
         over ``tau`` in ``[0, h]``: ``Re(sum_k C_k e^(lam_k tau)) + P(tau)``, set up once (a
         root search then costs one exponential of the fast modes an evaluation, not a
@@ -194,7 +196,9 @@ class ReducedForm:
         modal rows ``Gz V`` are kept, step after step); ``start``: as :meth:`propagate`;
         ``columns``: ``Gz``'s held and ramp columns, when the caller keeps them; ``lazy``:
         the constant terms (which no bound needs) left to :meth:`GuardPiece.complete` of
-        the rows the caller then looks at."""
+        the rows the caller then looks at; ``padded``: ``Gz`` as padded rows ``(idx,
+        val)`` (:func:`~ve_circuits.timedomain.guardsearch.padded_dot`), for its products
+        (``Gz`` itself then read only for its modal rows when they are not kept)."""
         zh, zr, rate, xi0, b0, b1 = self.start(z, nu0, dnu) if start is None else start
         poly = np.zeros((Gz.shape[0], 7))
         at = None
@@ -206,13 +210,15 @@ class ReducedForm:
         else:  # ... as products of the whole rows (no column copies)
             at, slope = np.zeros(z.size), np.zeros(z.size)
             at[self.held], at[self.ramp], slope[self.ramp] = zh, zr, rate
+            dot = Gz.__matmul__ if padded is None else partial(padded_dot, *padded)
             if not lazy:
-                poly[:, 0] = Gz @ at + Gnu @ nu0
-            poly[:, 1] = Gz @ slope + Gnu @ dnu
+                poly[:, 0] = dot(at) + Gnu @ nu0
+            poly[:, 1] = dot(slope) + Gnu @ dnu
 
         def constant(rows, alpha=None, cr=None, ci=None):  # the rows' deferred constant terms
             part = (columns[0][rows] @ zh + columns[1][rows] @ zr if at is None else
-                    Gz[rows] @ at) + Gnu[rows] @ nu0
+                    Gz[rows] @ at if padded is None else
+                    padded_dot(padded[0][:, rows], padded[1][:, rows], at)) + Gnu[rows] @ nu0
             return part if alpha is None else part + cr[rows] @ alpha.real - ci[rows] @ \
                 alpha.imag
         lam = self.lam
@@ -230,9 +236,11 @@ class ReducedForm:
         if not lazy:
             poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
         poly[:, 1] += cr @ beta.real - ci @ beta.imag
-        if sr.shape[1]:
-            S = np.array(slow_series(lam[~fast], xi0[~fast], b0[~fast], b1[~fast])).T
-            poly += sr @ S.real - si @ S.imag
+        if sr.shape[1]:  # the slow modes a guard reads (a friction's stretch: none)
+            slow, sr, si = slow_rows(fast, sr, si, keep=memo)
+            if slow.size:
+                S = np.array(slow_series(lam[slow], xi0[slow], b0[slow], b1[slow])).T
+                poly += sr @ S.real - si @ S.imag
         piece = GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
         if lazy:
             piece.pending = lambda rows: constant(rows, alpha, cr, ci)
@@ -278,6 +286,39 @@ class ReducedForm:
         for sl, form in self.blocks:
             out[sl, sl] = getattr(form, which)
         return out
+
+
+#: slow_rows' answers by the identity of the columns they are of (each entry forgotten
+#: when its arrays are: a mode's kept modal rows live as long as its reduced form)
+_SLOW_ROWS: dict[int, tuple] = {}
+
+
+def slow_rows(fast: np.ndarray, sr: np.ndarray, si: np.ndarray, *,
+              keep: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The slow modes (not ``fast``) that some guard row reads, and the rows' columns of
+    them (``sr``, ``si``: the real and imaginary parts of the rows' slow columns).  A
+    friction's stretch is a sink of the core, a mode at 0 whose eigenvector is that state
+    alone, which no guard reads: its columns are zero, its Taylor series no term of any
+    guard (a rod string's core has one at every friction, of ~1 live slow mode).  Kept by
+    the arrays themselves when ``keep`` (a mode's kept modal rows: the same objects step
+    after step), for as long as they live.
+
+    >>> fast = np.array([True, False, False])
+    >>> slow, r, i = slow_rows(fast, np.array([[0.0, 2.0]]), np.zeros((1, 2)))
+    >>> slow.tolist(), r.tolist()
+    ([2], [[2.0]])
+    """
+    key = id(sr)
+    got = _SLOW_ROWS.get(key) if keep else None
+    if got is None or got[0]() is not sr or got[1]() is not si:
+        reads = np.flatnonzero(np.any(sr != 0, axis=0) | np.any(si != 0, axis=0))
+        answer = (np.flatnonzero(~fast)[reads], np.ascontiguousarray(sr[:, reads]),
+                  np.ascontiguousarray(si[:, reads]))
+        if not keep:
+            return answer
+        got = _SLOW_ROWS[key] = (weakref.ref(sr, lambda _, key=key: _SLOW_ROWS.pop(key, None)),
+                                 weakref.ref(si), *answer)
+    return got[2:]
 
 
 def slow_series(lam: np.ndarray, xi0: np.ndarray, b0: np.ndarray,
