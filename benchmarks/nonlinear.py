@@ -18,7 +18,10 @@ with a side load (the vertical top has none: 76 of 100 nodes drag), each stroke'
 printed.  ``--steps`` (1,000 by default, the case the earlier sessions timed) is the
 grid: at 100 segments 1,000 steps give 0.79 a period of the rods' fastest mode, which
 ``predict`` flags (the sampled motion's velocity steps kick it); 2,600 resolve it.
-``--surface``: the same build from the surface, so that every rod node drags.  Each
+``--surface``: the same build from the surface, so that every rod node drags.
+``--warm``: each case run twice in the process, the first call paying the modules it
+imports on first use (scipy.linalg's import alone is 0.2-0.5 s), the second not; every
+cache of the engine is its run's own, so the second builds all its modes again.  Each
 prints the nodes that drag, and what the engine's byte-bounded caches kept and dropped,
 and whether the bound shaped the run.
 
@@ -187,6 +190,10 @@ def main() -> None:
     parser.add_argument("--surface", action="store_true",
                         help="with --deviated: also the build from the surface (every node "
                         "drags)")
+    parser.add_argument("--warm", action="store_true",
+                        help="with --deviated: time each case a second time in the same "
+                        "process too (its imports done; the engine's caches are each run's "
+                        "own)")
     parser.add_argument("--steps", type=int, default=1000,
                         help="with --deviated: grid steps a stroke (1000; the rods' fastest "
                         "mode needs 2 a period, about 2,530 at 100 segments)")
@@ -205,11 +212,14 @@ def main() -> None:
               f"{out['cpu']:.2f} s CPU ({out['rate']:.0f} events/s); event times within "
               f"{out['error']:.2g} s of the closed form")
     if args.deviated:
-        for kickoff in (1000.0, 0.0) if args.surface else (1000.0,):
+        runs = [(k, "") for k in ((1000.0, 0.0) if args.surface else (1000.0,))]
+        if args.warm:  # the first call of each pays its imports (scipy.linalg: ~0.2-0.5 s)
+            runs = [(k, how) for k, _ in runs for how in (" (first call)", " (again: warm)")]
+        for kickoff, how in runs:
             out = deviated(args.deviated, kickoff=kickoff, steps=args.steps)
             laps = ", ".join(f"{x:.2f}" for x in out["laps"])
-            print(f"deviated well, {args.deviated} segments, build from {kickoff:.0f} ft, drag "
-                  f"at {out['dragging']} of {args.deviated} nodes, {args.steps} steps a "
+            print(f"deviated well{how}, {args.deviated} segments, build from {kickoff:.0f} ft, "
+                  f"drag at {out['dragging']} of {args.deviated} nodes, {args.steps} steps a "
                   f"stroke ({out['per_mode']:.2f} a period of the rods' fastest mode): "
                   f"periodic steady state after {out['strokes']} strokes ({laps} s each), "
                   f"{out['events']} events in the last stroke, {out['wall']:.2f} s wall, "
