@@ -19,9 +19,10 @@ printed.  ``--steps`` (1,000 by default, the case the earlier sessions timed) is
 grid: at 100 segments 1,000 steps give 0.79 a period of the rods' fastest mode, which
 ``predict`` flags (the sampled motion's velocity steps kick it); 2,600 resolve it.
 ``--surface``: the same build from the surface, so that every rod node drags.
-``--warm``: each case run twice in the process, the first call paying the modules it
-imports on first use (scipy.linalg's import alone is 0.2-0.5 s), the second not; every
-cache of the engine is its run's own, so the second builds all its modes again.  Each
+``--warm``: each case run twice in the process.  Only the process's first run pays the
+modules it imports on first use (scipy.linalg's import alone is 0.2-0.5 s), and each line
+says which it is; every cache of the engine is its run's own, so a second run builds all
+its modes again.  Each
 prints the nodes that drag, and what the engine's byte-bounded caches kept and dropped,
 and whether the bound shaped the run.
 
@@ -212,10 +213,12 @@ def main() -> None:
               f"{out['cpu']:.2f} s CPU ({out['rate']:.0f} events/s); event times within "
               f"{out['error']:.2g} s of the closed form")
     if args.deviated:
-        runs = [(k, "") for k in ((1000.0, 0.0) if args.surface else (1000.0,))]
-        if args.warm:  # the first call of each pays its imports (scipy.linalg: ~0.2-0.5 s)
-            runs = [(k, how) for k, _ in runs for how in (" (first call)", " (again: warm)")]
-        for kickoff, how in runs:
+        cases = (1000.0, 0.0) if args.surface else (1000.0,)
+        runs = [k for k in cases for _ in range(2 if args.warm else 1)]
+        for n, kickoff in enumerate(runs):
+            # only the process's first run pays the imports (scipy.linalg: ~0.2-0.5 s)
+            how = (" (the process's first: its first-use imports in it)" if n == 0 else
+                   " (imports done)")
             out = deviated(args.deviated, kickoff=kickoff, steps=args.steps)
             laps = ", ".join(f"{x:.2f}" for x in out["laps"])
             print(f"deviated well{how}, {args.deviated} segments, build from {kickoff:.0f} ft, "
