@@ -68,7 +68,7 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.expm_small import expm_small
 from ve_circuits.numerics.flowintegrals import quadratic_integrals
 from ve_circuits.numerics.kernels import eigen_form, phi12
-from ve_circuits.timedomain.guardsearch import padded_dot
+from ve_circuits.timedomain.guardsearch import columns_dot, padded_dot
 from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
 from ve_circuits.timedomain.modelibrary import ModeLibrary, guard_moduli, one_mass_frictions
 from ve_circuits.timedomain.quietsteps import FIRST_BLOCK, LAST_BLOCK, quiet_steps
@@ -800,8 +800,8 @@ class _Run:
         """The mode's guards at ``z``, ``nu`` (vectors, or matrices of columns): a gathered
         mode's from its padded rows (:meth:`_moduli`), else ``Gz z + Gnu nu``."""
         _, Gz, Gnu, moduli = self._guard_rows(phases)
-        if moduli[6] is not None:
-            return padded_dot(moduli[0], moduli[6], z) + Gnu @ nu
+        if moduli[6] is not None:  # (bit for bit the same for a state and for columns)
+            return padded_dot(moduli[0], moduli[6], z) + columns_dot(Gnu, nu)
         return Gz @ z + Gnu @ nu
 
     def _moduli(self, phases) -> tuple:
@@ -860,7 +860,7 @@ class _Run:
         az, anu = np.abs(z), np.abs(nu)
         if cols.ndim == 2:  # a gathered mode: its padded rows (a few entries each)
             terms = aGz * az[cols] if az.ndim == 1 else aGz[:, :, None] * az[cols]
-            size = np.add.reduce(terms, axis=0) + aGnu @ anu
+            size = np.add.reduce(terms, axis=0) + columns_dot(aGnu, anu)
         else:
             size = aGz @ az[cols] + aGnu @ anu
             if rows is not None:  # (a gathered mode: its rows of the library's)

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["GuardPiece", "derivative_bounds", "dip_flags", "earliest_dip", "first_root",
-           "padded_dot", "poly_weights"]
+__all__ = ["GuardPiece", "columns_dot", "derivative_bounds", "dip_flags", "earliest_dip",
+           "first_root", "padded_dot", "poly_weights"]
 
 
 def padded_dot(idx: np.ndarray, val: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -34,6 +34,24 @@ def padded_dot(idx: np.ndarray, val: np.ndarray, x: np.ndarray) -> np.ndarray:
     """
     terms = val * x[idx] if x.ndim == 1 else val[:, :, None] * x[idx]
     return np.add.reduce(terms, axis=0)
+
+
+def columns_dot(M: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``M @ x`` for a few columns of ``M`` (the guards' input part), each column's
+    products added one after the other, for a vector ``x`` and for every column of a
+    matrix alike: the same bits either way (BLAS's matrix-vector and matrix-matrix
+    products may add in other orders, and quiet steps take states many at once).
+
+    >>> M = np.array([[1.0, 2.0], [3.0, 4.0]])
+    >>> columns_dot(M, np.array([1.0, 1.0])).tolist(), columns_dot(M, np.ones((2, 1))).tolist()
+    ([3.0, 7.0], [[3.0], [7.0]])
+    """
+    if not M.shape[1]:
+        return np.zeros((M.shape[0], *x.shape[1:]))
+    out = M[:, 0] * x[0] if x.ndim == 1 else np.multiply.outer(M[:, 0], x[0])
+    for c in range(1, M.shape[1]):
+        out += M[:, c] * x[c] if x.ndim == 1 else np.multiply.outer(M[:, c], x[c])
+    return out
 
 
 class GuardPiece:
