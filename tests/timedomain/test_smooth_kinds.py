@@ -190,3 +190,30 @@ def test_small_signal_gas_chamber_is_a_compliance_v_over_n_p():
     diff = np.abs(gauge - exact.y[:, 0]).max() / span
     assert diff < 2 * bound
     assert bound < 1e-6
+
+
+@pytest.mark.parametrize("n", [1.0, 1.4])
+def test_a_mass_on_a_gas_chamber_moves_as_an_independent_integration_says(n):
+    """A 10 kg plunger (area 1e-3 m^2) on a chamber of 1e-4 m^3 at 1e5 Pa, pushed by 300 N:
+    ``m x'' = F - A p``, ``p = (p0 + atm) (V0 / (V0 - A x))^n - atm`` (the gas taken in by
+    the plunger's travel, resisting it), integrated here by scipy's DOP853 at rtol 1e-12.
+    The law with dynamics in it, not the flow alone; it oscillates about A p = F."""
+    from scipy.integrate import solve_ivp
+
+    m, A, V0, p0, F = 10.0, 1e-3, 1e-4, 1e5, 300.0
+    net = parse_netlist(f".domain mechanical\nM1 top {m}\nF1 top 0 {F}\nHA1 top 0 g 0 {A}\n"
+                        f"HC1 g V={V0} p0={p0} n={n}\n")
+    r = simulate_smooth(net, outputs=["x(top)", "p(g)"], t_end=0.5, dt=1e-3)
+
+    def pressure(x):
+        return (p0 + ATM) * (V0 / (V0 - A * x)) ** n - ATM
+
+    def rhs(_, z):
+        return [z[1], (F - A * pressure(z[0])) / m]
+
+    ref = solve_ivp(rhs, (0.0, 0.5), [0.0, 0.0], t_eval=r.t, method="DOP853", rtol=1e-12,
+                    atol=1e-15)
+    x = ref.y[0]
+    assert np.ptp(x) > 0.01 and np.ptp(pressure(x)) > 1e5  # the gas law is exercised
+    np.testing.assert_allclose(r["x(top)"], x, rtol=0, atol=1e-9 * np.ptp(x))  # its rtol
+    np.testing.assert_allclose(r["p(g)"], pressure(x), rtol=0, atol=1e-9 * np.ptp(pressure(x)))
