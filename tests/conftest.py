@@ -37,6 +37,43 @@ def ladder():
     return _ladder
 
 
+def _damped_chain(rng, n: int, alpha: float, *, sinks=None, extra: float = 0.0):
+    """The matrix of a classically damped chain (the friction engine's rod-string block):
+    ``n`` masses (5-50 kg) on ``n + 1`` springs (1e4-1e6 N/m, to the frame at both ends),
+    frame dashpots ``alpha m``; states: positions, velocities, then the sinks
+    ``sinks(rng, n)`` gives (rows ``{column: coefficient}``, drawn after the masses and
+    springs: a friction's stretch ``e' = v`` is ``{n + i: 1.0}``); ``extra``: more damping
+    on the last mass (a plunger's drag: not a classical chain); the states in a random
+    order."""
+    import numpy as np  # (not at the top: the BLAS thread setting precedes numpy)
+
+    m, k = rng.uniform(5, 50, n), rng.uniform(1e4, 1e6, n + 1)
+    rows = [] if sinks is None else sinks(rng, n)
+    size = 2 * n + len(rows)
+    A = np.zeros((size, size))
+    A[:n, n:2 * n] = np.eye(n)
+    for i in range(n):
+        A[n + i, i] = -(k[i] + k[i + 1]) / m[i]
+        if i:
+            A[n + i, i - 1] = k[i] / m[i]
+        if i + 1 < n:
+            A[n + i, i + 1] = k[i + 1] / m[i]
+        A[n + i, n + i] = -alpha
+    A[2 * n - 1, 2 * n - 1] -= extra
+    for r, row in enumerate(rows):
+        for c, value in row.items():
+            A[2 * n + r, c] = value
+    order = rng.permutation(size)
+    return A[np.ix_(order, order)]
+
+
+@pytest.fixture
+def damped_chain():
+    """:func:`_damped_chain`: ``damped_chain(rng, n, alpha, sinks=..., extra=...)`` is the
+    block's matrix (tests/timedomain: the chain forms and the reduced modes)."""
+    return _damped_chain
+
+
 def _run_cli(*argv: str, cwd=None) -> subprocess.CompletedProcess:
     """``python -m ve_circuits ARGV`` as a user runs it (text out, 120 s at most)."""
     return subprocess.run([sys.executable, "-m", "ve_circuits", *argv], capture_output=True,

@@ -14,36 +14,22 @@ import numpy as np
 import pytest
 
 
-def _chain(rng, n: int, alpha: float, sinks: str) -> np.ndarray:
-    """A chain of ``n`` masses on springs (to the frame at both ends), frame dashpots
-    ``alpha m``, and sinks: ``"none"``; ``"stretch"`` (each mass's stretch, ``e' = v``);
-    ``"weighted"`` (a random coefficient on each, and only some masses); ``"mixed"``
-    (sinks reading a position and a velocity, and two reading the same velocity); the
-    states in a random order."""
-    m, k = rng.uniform(5, 50, n), rng.uniform(1e4, 1e6, n + 1)
-    rows = []
-    if sinks == "stretch":
-        rows = [{n + i: 1.0} for i in range(n)]
-    elif sinks == "weighted":
-        rows = [{n + i: rng.uniform(0.5, 2.0)} for i in range(n) if rng.random() < 0.6]
-    elif sinks == "mixed":
-        j = int(rng.integers(n))
-        rows = [{j: rng.uniform(1, 3), n + j: 1.0}, {n + j: -2.0}, {n + (j + 1) % n: 1.0}]
-    size = 2 * n + len(rows)
-    A = np.zeros((size, size))
-    A[:n, n:2 * n] = np.eye(n)
-    for i in range(n):
-        A[n + i, i] = -(k[i] + k[i + 1]) / m[i]
-        if i:
-            A[n + i, i - 1] = k[i] / m[i]
-        if i + 1 < n:
-            A[n + i, i + 1] = k[i + 1] / m[i]
-        A[n + i, n + i] = -alpha
-    for r, row in enumerate(rows):
-        for c, value in row.items():
-            A[2 * n + r, c] = value
-    order = rng.permutation(size)
-    return A[np.ix_(order, order)]
+def _chain(build, rng, n: int, alpha: float, sinks: str) -> np.ndarray:
+    """``build`` (the ``damped_chain`` fixture) with sinks: ``"none"``; ``"stretch"`` (each
+    mass's stretch, ``e' = v``); ``"weighted"`` (a random coefficient on each, and only
+    some masses); ``"mixed"`` (sinks reading a position and a velocity, and two reading
+    the same velocity)."""
+    def rows(rng, n):
+        if sinks == "stretch":
+            return [{n + i: 1.0} for i in range(n)]
+        if sinks == "weighted":
+            return [{n + i: rng.uniform(0.5, 2.0)} for i in range(n) if rng.random() < 0.6]
+        if sinks == "mixed":
+            j = int(rng.integers(n))
+            return [{j: rng.uniform(1, 3), n + j: 1.0}, {n + j: -2.0}, {n + (j + 1) % n: 1.0}]
+        return []
+
+    return build(rng, n, alpha, sinks=rows)
 
 
 def _dense_cond(A: np.ndarray, V: np.ndarray, W: np.ndarray) -> float:
@@ -57,7 +43,7 @@ def _dense_cond(A: np.ndarray, V: np.ndarray, W: np.ndarray) -> float:
     return float(np.linalg.norm(Vb, 1) * np.linalg.norm(Wb, 1))
 
 
-def test_property_the_structured_products_are_the_dense_ones(monkeypatch):
+def test_property_the_structured_products_are_the_dense_ones(monkeypatch, damped_chain):
     from hypothesis import given, settings
     from hypothesis import strategies as st
 
@@ -70,7 +56,7 @@ def test_property_the_structured_products_are_the_dense_ones(monkeypatch):
            st.sampled_from(["none", "stretch", "weighted", "mixed"]))
     def check(seed, n, alpha, sinks):
         rng = np.random.default_rng(seed)
-        A = _chain(rng, n, alpha, sinks)
+        A = _chain(damped_chain, rng, n, alpha, sinks)
         form = bf.chain_form(A, 1e12)
         assert isinstance(form, bf.ChainBlock)
         V, W, lam = form.V, form.W, form.lam
@@ -127,12 +113,12 @@ def test_the_sinks_one_entry_rows_are_kept_as_entries():
     assert rows.left(G).tolist() == [[-5.0, 0.0, 5.0]]
 
 
-def test_a_chain_block_is_sixteen_times_smaller_than_its_dense_form():
+def test_a_chain_block_is_sixteen_times_smaller_than_its_dense_form(damped_chain):
     """100 masses with their stretches (300 states): ``Phi`` and ``Phinv`` (2 x 100^2
     floats) and a few vectors against ``V`` and ``W`` (4 x 300^2 floats)."""
     from ve_circuits.timedomain.blockforms import ChainBlock, chain_form
 
-    A = _chain(np.random.default_rng(3), 100, 0.64, "stretch")
+    A = _chain(damped_chain, np.random.default_rng(3), 100, 0.64, "stretch")
     form = chain_form(A, 1e6)
     assert isinstance(form, ChainBlock)
     assert form.nbytes < 2 * 100**2 * 8 + 20 * 300 * 8
@@ -142,7 +128,8 @@ def test_a_chain_block_is_sixteen_times_smaller_than_its_dense_form():
 
 @pytest.mark.parametrize("structured", [True, False])
 def test_a_reduced_mode_with_a_chain_block_propagates_as_the_exponential(structured,
-                                                                         monkeypatch):
+                                                                         monkeypatch,
+                                                                         damped_chain):
     """A stuck mass beside a 12-mass chain with its stretches (a core block of 36 states,
     fed by the held velocity and the input), the block structured or dense: the modal
     propagation and a guard along it against Van Loan's block exponential of the whole
@@ -155,7 +142,7 @@ def test_a_reduced_mode_with_a_chain_block_propagates_as_the_exponential(structu
     monkeypatch.setattr(bf, "CHAIN_MIN_STATES", 0 if structured else 10**9)
 
     rng = np.random.default_rng(7)
-    chain = _chain(rng, 12, 0.5, "stretch")
+    chain = _chain(damped_chain, rng, 12, 0.5, "stretch")
     n = chain.shape[0]
     A = np.zeros((n + 2, n + 2))
     A[2:, 2:] = chain

@@ -360,30 +360,13 @@ def test_a_lazy_piece_completed_on_some_rows_is_the_whole_piece_there():
                        atol=1e-11)
 
 
-def _damped_chain(rng, n, alpha, *, stretches=True, extra=0.0):
-    """A chain of ``n`` masses on springs (positions, velocities, then each mass's
-    stretch, the integral of its velocity), frame dashpots ``alpha m``; ``extra``: more
-    damping on the last mass (a plunger's drag: not a classical chain); the states in a
-    random order."""
-    m, k = rng.uniform(5, 50, n), rng.uniform(1e4, 1e6, n + 1)
-    size = 3 * n if stretches else 2 * n
-    A = np.zeros((size, size))
-    A[:n, n:2 * n] = np.eye(n)
-    for i in range(n):
-        A[n + i, i] = -(k[i] + k[i + 1]) / m[i]
-        if i:
-            A[n + i, i - 1] = k[i] / m[i]
-        if i + 1 < n:
-            A[n + i, i + 1] = k[i + 1] / m[i]
-        A[n + i, n + i] = -alpha
-    A[2 * n - 1, 2 * n - 1] -= extra
-    if stretches:
-        A[2 * n:, n:2 * n] = np.eye(n)
-    order = rng.permutation(size)
-    return A[np.ix_(order, order)]
+def _stretches(rng, n):
+    """Each mass's stretch, the integral of its velocity (the ``damped_chain`` fixture's
+    sinks)."""
+    return [{n + i: 1.0} for i in range(n)]
 
 
-def test_property_a_damped_chain_takes_a_symmetric_eigenproblem_of_half_its_size():
+def test_property_a_damped_chain_takes_a_symmetric_eigenproblem_of_half_its_size(damped_chain):
     """A rod string between stuck nodes (frame dashpots in proportion to the masses, the
     frictions' stretches as sinks) is diagonalised from LAPACK's eigh of its stiffness
     alone: its parts still satisfy A V = V diag(lam), V W = I, and the propagation is
@@ -398,7 +381,8 @@ def test_property_a_damped_chain_takes_a_symmetric_eigenproblem_of_half_its_size
     @given(st.integers(0, 2**32 - 1), st.integers(2, 14), st.floats(0.01, 5.0),
            st.booleans())
     def check(seed, n, alpha, stretches):
-        A = _damped_chain(np.random.default_rng(seed), n, alpha, stretches=stretches)
+        A = damped_chain(np.random.default_rng(seed), n, alpha,
+                         sinks=_stretches if stretches else None)
         got = bf.chain_form(A, 1e6)
         assert got is not bf.NOT_CHAIN and got is not None
         lam, V, W = got.lam, got.V, got.W
@@ -412,17 +396,17 @@ def test_property_a_damped_chain_takes_a_symmetric_eigenproblem_of_half_its_size
     check()
 
 
-def test_the_chain_form_skips_the_general_eigenproblem(monkeypatch):
+def test_the_chain_form_skips_the_general_eigenproblem(monkeypatch, damped_chain):
     import ve_circuits.timedomain.blockforms as bf
     import ve_circuits.timedomain.reducedmodes as rm
 
     calls = []
     real = rm.eigen_form
     monkeypatch.setattr(rm, "eigen_form", lambda M: calls.append(M.shape) or real(M))
-    A = _damped_chain(np.random.default_rng(1), 30, 0.64)
+    A = damped_chain(np.random.default_rng(1), 30, 0.64, sinks=_stretches)
     assert rm._block_form(A, {}, 1e6) is not None and calls == []
     # a plunger's drag on the last mass: not a classical chain, the general form
-    A = _damped_chain(np.random.default_rng(1), 30, 0.64, extra=3.0)
+    A = damped_chain(np.random.default_rng(1), 30, 0.64, sinks=_stretches, extra=3.0)
     assert bf.chain_form(A, 1e6) is bf.NOT_CHAIN
     assert rm._block_form(A, {}, 1e6) is not None and calls == [(90, 90)]
 
