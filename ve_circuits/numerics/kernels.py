@@ -194,7 +194,7 @@ def phi12(z: NDArray) -> tuple[NDArray, NDArray]:
     p2[~small] = (em1 - zl) / (zl * zl)
     zs = z[small]
     if zs.size:
-        p1[small], p2[small] = _phi12_series(zs, float(np.abs(zs).max(initial=0.0)))
+        p1[small], p2[small] = _phi12_series(zs, float(size[small].max(initial=0.0)))
     return p1, p2
 
 
