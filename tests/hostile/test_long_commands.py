@@ -33,14 +33,16 @@ def test_a_valve_simulation_stops_at_its_time_limit(cli, h):
 @pytest.mark.slow
 def test_a_long_valve_run_is_priced_before_it_is_spent(cli, put, h):
     # a valve switching twice every 50 steps (a 20 kHz pressure on a leaky chamber) over 1e6
-    # steps: milliseconds a switch, minutes in all.  Priced from its first 20,000 steps and
-    # refused at once, naming the estimate and the options, not stopped at the deadline.
+    # steps: milliseconds a switch, tens of seconds in all.  Priced from its first 20,000
+    # steps and refused at once, naming the estimate and the options, not stopped at the
+    # deadline.  (A 30 s limit was within 10 % of the estimate on a quick machine, 31-34 s
+    # against 28.8 s left, and one run in three finished: 10 s leaves a 3x margin.)
     net = put("chatter.net", ".domain hydraulic\nP1 a 0 SIN(0 1e5 2e4)\nV1 a b Ron=1e8\n"
               "R1 b 0 1e9\nC1 b 1e-13\n")
     done = cli("simulate", net.name, "--t-end", "1", "--dt", "1e-6", "--to", "q(V1)",
-               "--time-limit", "30")
+               "--time-limit", "10")
     h.refused(done, "1,000,000 steps", "would take about", "--dt", "--time-limit")
-    assert done.seconds < 30
+    assert done.seconds < 10
 
 
 @pytest.mark.slow
