@@ -224,3 +224,32 @@ def test_edge_case_derivations_compile(tmp_path):
     bodies = [derive(parse_netlist(t), outputs=["v(a)"]).latex() for t in texts]
     text = compile_tex(tex_document("\n\\clearpage\n".join(bodies)), tmp_path)
     assert text.count("The result") == len(texts)
+
+
+def test_a_linearised_derivation_says_so_in_every_form(tmp_path, cli):
+    """``ss --steps --at``: the derivation is of the small-signal network. The text states
+    the linearisation once, first; the LaTeX document (compiled) states it in its body,
+    not only on stderr; the graph gives the source as the deviation from its DC value, and
+    the spring as its tangent stiffness, k + 3 k3 x0^2 at the equilibrium k x0 + k3 x0^3 = F
+    (solved here by hand: Newton on the cubic)."""
+    net = tmp_path / "hardening.net"
+    net.write_text("M1 a 2\nK1 a 0 poly=100,0,1e6\nD1 a 0 3\nF1 a 0 5\n")
+    x0 = 0.0
+    for _ in range(60):
+        x0 -= (100 * x0 + 1e6 * x0**3 - 5) / (100 + 3e6 * x0**2)
+    tangent = 100 + 3e6 * x0**2
+    r = cli("ss", str(net), "--steps", "--at", "equilibrium")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("linearised about the equilibrium")
+    assert r.stdout.count("linearised about") == 1
+    graph = r.stdout.split("1. The graph")[1].split("2. The normal tree")[0]
+    assert "F1: force source, a -> 0, the small-signal input: its deviation from its " \
+        "value at the operating point, 5 [N]" in graph
+    shown = float(re.search(r"K1: spring, a -> 0, value ([0-9.]+)", graph).group(1))
+    assert abs(shown / tangent - 1) < 1e-12
+    r = cli("ss", str(net), "--steps", "--at", "equilibrium", "--latex")
+    assert r.returncode == 0 and "linearised about" in r.stderr
+    text = " ".join(compile_tex(r.stdout, tmp_path).split())
+    assert "The small-signal state space of" in text
+    assert "The small-signal network. linearised about the equilibrium" in text
+    assert "the small-signal input: its deviation from its value at the operating point" in text

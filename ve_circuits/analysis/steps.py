@@ -181,6 +181,9 @@ class Derivation:
     state_space: StateSpace
     independent: bool
     io: tuple[IOEquation, ...] = ()
+    #: the notes of a linearisation (:func:`~ve_circuits.timedomain.linearise.linearised`):
+    #: the network derived is the small-signal one, and every form of it says so first
+    linearised: tuple[str, ...] = ()
 
     def __repr__(self) -> str:
         return (f"<Derivation of {self.netlist.title!r}: {len(self.steps)} steps, states "
@@ -188,7 +191,8 @@ class Derivation:
 
     def text(self) -> str:
         """The derivation as plain text."""
-        out = []
+        out = [*self.linearised,
+               *([""] if self.linearised else [])]
         for number, step in enumerate(self.steps, start=1):
             out.append(f"{number}. {step.title}")
             out += [f"   {line}".rstrip() for line in step.lines]
@@ -200,7 +204,9 @@ class Derivation:
         """The derivation as LaTeX: a ``\\subsection*`` per step, its prose as
         paragraphs, its equations in ``align*``; with ``document``, a complete pdflatex
         document (what ``ss --steps --latex`` prints)."""
-        out = []
+        out = [*(f"\\paragraph{{The small-signal network.}} {tex_text(note)}"
+                 for note in self.linearised),
+               *([""] if self.linearised else [])]
         for number, step in enumerate(self.steps, start=1):
             out.append(f"\\subsection*{{{number}. {tex_text(step.title)}}}")
             for line in (step.lines if step.tex_lines is None else step.tex_lines):
@@ -210,13 +216,14 @@ class Derivation:
             if step.tex_rows():
                 out += [tex_rows(step.tex_rows()), ""]
         body = "\n".join(out)
-        return tex_document(body, title=f"The state space of {self.netlist.title}") \
+        what = "small-signal state space" if self.linearised else "state space"
+        return tex_document(body, title=f"The {what} of {self.netlist.title}") \
             if document else body
 
     def markdown(self) -> str:
         """The derivation for a notebook: headings, prose, and each step's equations in
         one ``$$\\begin{aligned} ... \\end{aligned}$$`` block (MathJax, KaTeX, pdflatex)."""
-        out = []
+        out = [f"*The small-signal network:* {_md_text(note)}\n" for note in self.linearised]
         for number, step in enumerate(self.steps, start=1):
             out.append(f"**{number}. {_md_text(step.title)}**\n")
             for line in (step.lines if step.tex_lines is None else step.tex_lines):
@@ -415,7 +422,7 @@ _WORDS = {Domain.MECHANICAL: ("force", "velocity"), Domain.ELECTRICAL: ("current
           Domain.HYDRAULIC: ("flow", "pressure")}
 
 
-def _graph_lines(netlist: Netlist) -> list[str]:
+def _graph_lines(netlist: Netlist, *, small_signal: bool = False) -> list[str]:
     frame = {Domain.MECHANICAL: "the fixed frame", Domain.ELECTRICAL: "ground",
              Domain.HYDRAULIC: "the reservoir"}[netlist.domain]
     lines = [f"nodes: {', '.join(netlist.nodes)} (0 is {frame})"]
@@ -429,7 +436,11 @@ def _graph_lines(netlist: Netlist) -> list[str]:
                     if e.kind.domain is Domain.HYDRAULIC else " (inertia referred to the frame)")
         ends = f"{e.a} -> {e.b}" + (referred
                                      if e.role is Role.A_STORE and len(e.nodes) == 1 else "")
-        lines.append(f"{e.name}: {e.kind.noun}, {ends}, value {expr_text(e.value)} [{e.kind.unit}]")
+        value = f"value {expr_text(e.value)} [{e.kind.unit}]"
+        if small_signal and e.kind.is_source:  # the input is the deviation from it
+            value = (f"the small-signal input: its deviation from its value at the operating "
+                     f"point, {expr_text(e.value)} [{e.kind.unit}]")
+        lines.append(f"{e.name}: {e.kind.noun}, {ends}, {value}")
     return lines
 
 
@@ -488,12 +499,16 @@ def _transformation(ss: StateSpace, index: int, order: int) -> tuple[sp.Matrix, 
 
 
 def derive(netlist: Netlist, *, outputs: Sequence[str] | None = None,
-           scale: dict[str, sp.Expr] | None = None) -> Derivation:
+           scale: dict[str, sp.Expr] | None = None,
+           linearised: Sequence[str] = ()) -> Derivation:
     """The derivation of ``netlist``'s state space, step by step (see the module notes).
 
     ``outputs`` are the outputs of step 7 and the ones that get an
     input-output equation (step 8); ``scale`` divides an output's equation by a
-    factor (``{"x(mid)": k}`` gives the paper's Kelvin form).
+    factor (``{"x(mid)": k}`` gives the paper's Kelvin form); ``linearised``: the notes
+    of :func:`~ve_circuits.timedomain.linearise.linearised` when ``netlist`` is its
+    small-signal network (each form of the derivation states them first, and the graph
+    gives each source as the deviation from its operating value).
     """
     ss = state_space(netlist, outputs=outputs)
     tree = normal_tree(netlist)
@@ -509,7 +524,7 @@ def derive(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                    and all(e.role is not Role.T_STORE for e in tree.tree)
                    and not any(e.kind.integrated for e in netlist.elements))
     steps = [
-        Step("The graph", tuple(_graph_lines(netlist))),
+        Step("The graph", tuple(_graph_lines(netlist, small_signal=bool(linearised)))),
         Step("The normal tree and the states",
              (f"tree (across sources, then {_ORDER[netlist.domain]} first): "
               f"{', '.join(e.name for e in tree.tree) or 'none'}",
@@ -553,7 +568,7 @@ def derive(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         steps.append(_io_step(ss, eq))
     steps.append(_result_step(ss))
     return Derivation(netlist, tuple(steps), tuple(laws), tuple(kcl), tuple(kvl), states, inputs,
-                      solution, A, B, ss, independent, io)
+                      solution, A, B, ss, independent, io, tuple(linearised))
 
 
 def _conserved_lines(ss: StateSpace) -> list[str]:

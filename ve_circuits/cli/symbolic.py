@@ -39,8 +39,8 @@ def _symbolic_budget(args: argparse.Namespace, what: str):
 def _at(args: argparse.Namespace, netlist):
     """``--at``: the netlist linearised about its equilibrium or the given point, and the
     notes that say so (printed on stdout for text, on stderr for --json/--latex, whose
-    documents carry them too: :func:`_with_notes`); without it, the netlist itself and no
-    notes."""
+    documents carry them too: :func:`_with_notes`; ``--steps`` text: by the derivation,
+    first); without it, the netlist itself and no notes."""
     if args.at is None:
         return netlist, []
     from ve_circuits.cli.common import parse_pairs
@@ -55,6 +55,8 @@ def _at(args: argparse.Namespace, netlist):
         except ValueError:
             raise UsageError(f"--at {name}={text}: expected a number (SI units)") from None
     linear, notes = linearised(netlist, at=numbers or None)
+    if getattr(args, "steps", False) and not args.latex:
+        return linear, notes  # the derivation's text states them first
     stream = sys.stderr if (args.json or args.latex) else sys.stdout
     for note in notes:
         print(note, file=stream)
@@ -87,7 +89,8 @@ def cmd_ss(args: argparse.Namespace) -> int:
 
         with time_budget(args.time_limit, what="the step-by-step derivation", advice=(
                 "too large to derive by hand; use 'ss --numeric', or a longer --time-limit")):
-            return print_steps(netlist, args.to, latex=args.latex, json=args.json)
+            return print_steps(netlist, args.to, latex=args.latex, json=args.json,
+                               notes=tuple(notes))
     if args.numeric and not (args.json or args.latex):
         from ve_circuits.analysis.report import numeric_state_space_text
         from ve_circuits.analysis.statespace import numeric_state_space

@@ -60,14 +60,16 @@ def cmd_draw(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def print_steps(netlist, outputs, *, latex: bool, json: bool = False) -> int:
-    """Print the step-by-step derivation (``ss FILE --steps [--latex]``)."""
+def print_steps(netlist, outputs, *, latex: bool, json: bool = False,
+                notes: tuple[str, ...] = ()) -> int:
+    """Print the step-by-step derivation (``ss FILE --steps [--latex]``); ``notes``: the
+    ``--at`` linearisation's, which the derivation states first."""
     from ve_circuits.analysis.steps import derive
 
     if json:
         raise UsageError("--steps prints text or LaTeX (--latex), not --json")
 
-    steps = derive(netlist, outputs=outputs)
+    steps = derive(netlist, outputs=outputs, linearised=notes)
     print(steps.latex(document=True) if latex else steps.text())
     return EXIT_OK
 
