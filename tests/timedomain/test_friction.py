@@ -480,3 +480,49 @@ def test_many_reversals_on_a_coarse_grid_follow_the_arcs_at_every_grid_time():
     slid = 2 * np.sum(np.abs(np.array(ends[:n]) - np.sign(ends[:n]) * f / k)) \
         + abs(expected[-1] - ends[n])
     assert r.dissipated["Y1"][-1] == pytest.approx(f * slid, rel=1e-9)
+
+
+# --- a chain of frictions all at their break-away force at once --------------------
+
+
+def _breakaway_chain(n: int, k: float, fs: float, m: float) -> str:
+    """``n`` blocks in a chain (springs ``k`` between them, the last to the frame, the
+    first pulled by a velocity ramp 0 -> 0.1 m/s over 1 s through ``K0``), each on a
+    Coulomb friction ``Fs = Fk = fs``, the springs' stretches set so that every block's
+    net spring force is exactly ``fs`` forwards at t = 0: every block at its break-away."""
+    lines = ["V1 p 0 PWL(0 0 1 0.1)", f"K0 p n1 {k}"]
+    for i in range(1, n + 1):
+        lines += [f"M{i} n{i} {m}", f"Y{i} n{i} 0 Fs={fs}"]
+        lines.append(f"K{i} n{i} n{i + 1} {k}" if i < n else f"K{i} n{i} 0 {k}")
+    lines.append(".ic " + " ".join(f"x(K{i})={(n - i) * fs / k!r}" for i in range(n)))
+    return "\n".join(lines)
+
+
+@pytest.mark.parametrize("dt", [0.001, 0.0005])
+def test_a_chain_at_its_breakaway_slips_as_the_frictionless_chain(dt):
+    """Every block at exactly its break-away force and Fs = Fk: as the pull starts, each
+    block's friction is a constant Fk that the initial spring forces balance, so while
+    they all slide forwards the deviations from the start obey the *frictionless* chain,
+    ``m d'' = -K d + k x_p(t) e_1`` with ``x_p = 0.05 t^2``, from rest: in each mode
+    ``q'' + w^2 q = 0.05 b t^2``, ``q = 0.05 b (t^2/w^2 - 2/w^4 (1 - cos w t))`` (by hand).
+    Its velocities stay positive here, so no block sticks again.  The pull reaches the
+    n-th block at order t^(2n): the far blocks leave their stick band at so high an order
+    that rounding hid the sign, and the engine handed one block's instant back and forth
+    between stick and slip until the Zeno watch refused the run ("chattering"), or on
+    another grid took stick/slip events that are not there."""
+    n, k, fs, m = 6, 100.0, 1.0, 1.0
+    r = simulate_nonlinear(parse_netlist(_breakaway_chain(n, k, fs, m)),
+                           outputs=[f"x(n{i})" for i in range(1, n + 1)], t_end=1.0, dt=dt,
+                           energy=True)
+    assert [(e.name, e.after) for e in r.events] == [(f"Y{i}", "slip+")
+                                                     for i in range(1, n + 1)]
+    K = 2 * k * np.eye(n) - k * (np.eye(n, k=1) + np.eye(n, k=-1))
+    w2, Phi = np.linalg.eigh(K / m)
+    b = Phi[0] * k / m  # the pull on block 1 in each mode
+    T = r.t[:, None]
+    q = 0.05 * b * (T**2 / w2 - 2 / w2**2 * (1 - np.cos(np.sqrt(w2) * T)))
+    expected = q @ Phi.T
+    assert np.all(np.diff(expected, axis=0) > -1e-15)  # (all moving forwards: no stick)
+    got = r.y - r.y[0]
+    assert np.max(np.abs(got - expected)) < 1e-9 * np.ptp(expected)
+    assert abs(r.energy.relative) < 1e-10

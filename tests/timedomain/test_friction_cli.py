@@ -272,3 +272,22 @@ def test_check_refuses_smooth_kinds_beside_friction_as_simulate_does(tmp_path, c
         assert r.returncode == 2 and "Traceback" not in r.stderr
         assert f"{net}:3: error: Coulomb friction Y1 with smooth nonlinear elements in one " \
             "netlist" in r.stderr, (command, r.stderr)
+
+
+def test_simulate_runs_a_chain_started_at_its_breakaway(tmp_path, cli):
+    """The chain of tests/timedomain/test_friction.py (every block at exactly its
+    break-away force) as the user runs it, on simulate's own grid (t_end/1000): exit 0,
+    the last block moving forwards only (no stick comes: its frictionless closed form is
+    there), not the chattering refusal it met before."""
+    lines = ["V1 p 0 PWL(0 0 1 0.1)", "K0 p n1 100"]
+    for i in range(1, 7):
+        lines += [f"M{i} n{i} 1", f"Y{i} n{i} 0 Fs=1",
+                  f"K{i} n{i} n{i + 1} 100" if i < 6 else f"K{i} n{i} 0 100"]
+    lines.append(".ic " + " ".join(f"x(K{i})={(6 - i) / 100!r}" for i in range(6)))
+    net = tmp_path / "chain.net"
+    net.write_text("\n".join(lines) + "\n")
+    r = cli("simulate", str(net), "--t-end", "0.5", "--to", "x(n6)")
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.reader(r.stdout.splitlines()))[1:]
+    x = np.array([float(row[1]) for row in rows])
+    assert x[-1] > x[0] and np.all(np.diff(x) >= -1e-15)

@@ -68,7 +68,7 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.expm_small import expm_small
 from ve_circuits.numerics.flowintegrals import quadratic_integrals
 from ve_circuits.numerics.kernels import eigen_form, phi12
-from ve_circuits.timedomain.guardsearch import columns_dot, padded_dot
+from ve_circuits.timedomain.guardsearch import columns_dot, entered, padded_dot
 from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
 from ve_circuits.timedomain.modelibrary import ModeLibrary, guard_moduli, one_mass_frictions
 from ve_circuits.timedomain.quietsteps import FIRST_BLOCK, LAST_BLOCK, quiet_steps
@@ -624,9 +624,6 @@ _GAUSS = np.polynomial.legendre.leggauss(6)
 # At most this many Gauss-Legendre panels a piece for the work of viscous parts and power
 # terms (a piece of ~130 of its fastest mode's radians at most is integrated to ~1e-12).
 _WORK_PANELS = 64
-# Where a guard that is zero at the start of a step is probed for turning positive
-# (fractions 2^-k of the step, smallest first).
-_PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
 # A library's guard rows of at most this many entries each have padded moduli (_padded).
 _PADDED_ENTRIES = 16
 # Large systems: where the bounds of a guard over a step cannot rule out a dip below zero,
@@ -895,14 +892,22 @@ class _Run:
             if red is not None:  # the guard itself along the piece: exponentials + a polynomial
                 g = red.guard(z, nu0, dnu, mode.Gz[r], mode.Gnu[r], h)
 
-            lo = 0.0
+            lo, f = 0.0, g
             if g0[r] <= tol0[r]:  # at zero (just entered): look for where it is positive
-                lo = next((h * 0.5 ** k for k in _PROBES if g(h * 0.5 ** k) > 0), None)
-                if lo is None or g0[r] < -tol0[r]:
+                band = float(tol0[r])
+                got = None if g0[r] < -tol0[r] else entered(g, 0.0, h, band)
+                if got is None:
                     return 0.0, int(r)  # violated at once: a transition at this instant
+                lo = got[0]
+                if got[1] <= 0:  # within its band at every probe: where it leaves it
+                    if not g(h) < -band:
+                        continue
+
+                    def f(tau: float, g=g, band: float = band) -> float:
+                        return g(tau) + band
             from scipy.optimize import brentq  # lazily: every simulate reaches this module
 
-            root = brentq(g, lo, h, xtol=self.time_tol, rtol=4 * np.finfo(float).eps)
+            root = brentq(f, lo, h, xtol=self.time_tol, rtol=4 * np.finfo(float).eps)
             if best is None or root < best[0]:
                 best = (root, int(r))
         return best
@@ -914,7 +919,8 @@ class _Run:
         (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`, lazy: the
         constant terms only for the rows looked at); the guards whose derivative bounds
         cannot rule a dip out over the whole piece searched down to ``h / _DIP_SAMPLES``
-        (a guard just at zero from where it is positive, ``_PROBES``), the instant by
+        (a guard just at zero from where it is positive, :func:`~ve_circuits.timedomain.
+        guardsearch.entered`), the instant by
         Newton's method on the closed form, bracketed
         (:func:`~ve_circuits.timedomain.guardsearch.first_root`: the bracket the row by
         row bisection, :func:`~ve_circuits.timedomain.guardsearch.earliest_dip`, finds).
@@ -943,11 +949,11 @@ class _Run:
         a, ga = np.zeros(rows.size), g0[rows]
         for i in np.flatnonzero(g0[rows] <= tol0[rows]):  # at zero (just entered): where
             r = int(rows[i])  # is it positive?
-            a[i] = next((h * 0.5 ** k for k in _PROBES if piece.value(h * 0.5 ** k, r) > 0),
-                        -1.0)
-            if a[i] < 0 or g0[r] < -tol0[r]:
+            got = None if g0[r] < -tol0[r] else entered(
+                lambda tau, r=r: piece.value(tau, r), 0.0, h, float(tol0[r]))
+            if got is None:
                 return 0.0, r  # violated at once: a transition at this instant
-            ga[i] = piece.value(a[i], r)
+            a[i], ga[i] = got
         return first_root(piece, rows, a, ga, g_end[rows], tol[rows], h, self.time_tol,
                           _DIP_SAMPLES)
 

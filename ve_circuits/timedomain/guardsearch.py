@@ -15,8 +15,44 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["GuardPiece", "columns_dot", "derivative_bounds", "dip_flags", "earliest_dip",
-           "first_root", "padded_dot", "poly_weights"]
+__all__ = ["PROBES", "GuardPiece", "columns_dot", "derivative_bounds", "dip_flags",
+           "earliest_dip", "entered", "first_root", "padded_dot", "poly_weights"]
+
+#: Where a guard that is zero at the start of a piece is probed for turning positive
+#: (:func:`entered`: fractions 2^-k of the piece, smallest first).
+PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
+
+
+def entered(value, lo: float, hi: float, tol) -> tuple[float, float] | None:
+    """Where a guard that is zero at ``lo`` (just entered: its phase begins there) is
+    searched from: the first of the :data:`PROBES` ``lo + (hi - lo) 2^-k`` where
+    ``value(tau)`` is positive, with its value there; else, when every probe is within
+    ``tol`` of zero (``tol`` a number, or a function giving it, called only then), the
+    first probe and its value; else None (below zero at once: a transition at ``lo``).
+
+    A guard that stays within its rounding of zero at every probe leaves zero at so high
+    an order in ``tau`` that rounding hides its sign (the far end of a chain of
+    frictions that all start to slip at one instant: the motion reaches the n-th node at
+    order ``tau^2n``).  It is not taken as violated: in both phases it would be, and the
+    two would hand the instant back and forth without end.  The search from the first
+    probe finds its transition where it leaves the band, if it does.
+
+    >>> entered(lambda t: t - 0.25, 0.0, 1.0, 1e-12)  # positive from 1/2 on
+    (0.5, 0.25)
+    >>> entered(lambda t: -t, 0.0, 1.0, 1e-12) is None  # below zero at once
+    True
+    >>> entered(lambda t: -1e-20 * t, 0.0, 1.0, 1e-15)  # within the band: searched on
+    (3.552713678800501e-15, -3.552713678800501e-35)
+    """
+    seen = []
+    for k in PROBES:
+        tau = lo + (hi - lo) * 0.5 ** k
+        got = value(tau)
+        if got > 0:
+            return tau, got
+        seen.append((tau, got))
+    band = tol() if callable(tol) else tol
+    return seen[0] if all(got >= -band for _, got in seen) else None
 
 
 def padded_dot(idx: np.ndarray, val: np.ndarray, x: np.ndarray) -> np.ndarray:

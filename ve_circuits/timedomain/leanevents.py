@@ -60,6 +60,7 @@ from operator import mul
 import numpy as np
 
 from ve_circuits.numerics.kernels import eigen_form
+from ve_circuits.timedomain.guardsearch import entered
 
 __all__ = ["LEAN_STATES", "lean_loop"]
 
@@ -68,7 +69,6 @@ LEAN_STATES = 8
 _SLOW = 1e-3
 _TAYLOR = 7
 _CACHE = 256
-_PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
 _NEW = object.__new__
 # a mode's eigen form is used when cond(V) of its balanced form is at most this
 _TRUST = 1e3
@@ -744,15 +744,15 @@ class _Lean:
     def _entered(self, piece: _Piece, r: int, C, P, lo: float, hi: float, g0: float):
         """A guard at or below zero at ``lo`` (just entered): the first probe time above
         ``lo`` where it is positive and its value (a start a little above zero brackets the
-        root as the probes would), or ``(None, None)``: the crossing is at ``lo``."""
-        for k in _PROBES:
-            x = lo + (hi - lo) * 0.5 ** k
-            gx = _gval(C, P, x)
-            if gx > 0:
-                if g0 < 0 and g0 < -piece.mode.tolerance(r, piece.state(lo), piece.nu(lo)):
-                    return None, None
-                return x, gx
-        return None, None
+        root as the probes would: :func:`~ve_circuits.timedomain.guardsearch.entered`'s
+        probes), or ``(None, None)``: the crossing is at ``lo``."""
+        got = entered(lambda x: _gval(C, P, x), lo, hi, 0.0)
+        # (a guard of a few states leaves zero at a low order in tau: one that is not
+        # positive at any probe has crossed at lo, band or not)
+        if got is None or got[1] <= 0 or (
+                g0 < 0 and g0 < -piece.mode.tolerance(r, piece.state(lo), piece.nu(lo))):
+            return None, None
+        return got
 
 
 def _general(lean: _Lean, phases, z, t0: float, h: float, nu0, dnu, total):
