@@ -128,14 +128,17 @@ def _kept(cache: dict) -> str:
     """What the engine's byte-bounded caches kept, and whether the bound shaped the run."""
     from ve_circuits.timedomain.friction import MODE_CACHE_BYTES, MODULI_CACHE_BYTES
 
-    parts = [f"{name} {built} built, {dropped} dropped for room, {used / 2**20:.0f} MiB"
-             for name, (built, dropped, used) in cache.items()]
-    shaped = any(dropped for _, dropped, _ in cache.values())
+    parts = [f"{name} {built} built, {dropped} dropped for room ({rebuilt} of them asked for "
+             f"again and rebuilt), {used / 2**20:.0f} MiB"
+             for name, (built, dropped, used, rebuilt) in cache.items()]
+    rebuilt = sum(c[3] for c in cache.values())
+    dropped = sum(c[1] for c in cache.values())
     return (f"  engine caches (bounds {MODE_CACHE_BYTES / 2**20:.0f} MiB each for modes and "
             f"forms, {MODULI_CACHE_BYTES / 2**20:.0f} MiB moduli; BLAS threads "
             f"{os.environ.get('OPENBLAS_NUM_THREADS', 'default')}): " + "; ".join(parts)
-            + ("; the bound shaped the time (dropped entries were rebuilt: the same numbers)"
-               if shaped else "; the bound did not bind"))
+            + ("; the bound shaped the time by the rebuilds (the same numbers)" if rebuilt
+               else "; the bound dropped entries never asked for again: it did not shape the "
+               "time" if dropped else "; the bound did not bind"))
 
 
 def rod(segments: int) -> dict[str, float]:

@@ -75,14 +75,14 @@ def test_a_coarse_grid_has_the_events_and_card_of_a_grid_8_times_finer(monkeypat
 def test_a_cache_bound_that_drops_modes_all_the_time_changes_no_number(monkeypatch):
     well, survey = _case()
     free, a = _run(well, survey, STEPS, monkeypatch)
-    assert all(dropped == 0 for _, dropped, _ in free.cache.values())
+    assert all(dropped == rebuilt == 0 for _, dropped, _, rebuilt in free.cache.values())
     # ~8 of its ~30 modes (~2 kB each: their guard rows gathered from the library's when
     # asked), 2 of its forms
     monkeypatch.setattr(friction, "MODE_CACHE_BYTES", 2**14)
     monkeypatch.setattr(friction, "MODULI_CACHE_BYTES", 2**12)
     tight, b = _run(well, survey, STEPS, monkeypatch)
-    assert all(dropped > 0 for _, dropped, _ in tight.cache.values())
-    assert all(used <= limit for (_, _, used), limit in
+    assert all(dropped > 0 for _, dropped, _, _ in tight.cache.values())
+    assert all(used <= limit for (_, _, used, _), limit in
                zip(tight.cache.values(), (2**14, 2**14, 2**12), strict=True))
     assert tight.card.periods == free.card.periods
     assert a == b

@@ -100,3 +100,23 @@ def test_a_full_cache_drops_the_entry_not_asked_for_longest():
         kept.get(0)
     assert kept.put(3, 3, 10) == [1]
     assert sorted(kept) == [0, 2, 3] and kept.used == 30 and kept.dropped == 1
+
+
+def test_rebuilt_counts_only_the_dropped_entries_asked_for_again():
+    """What the bound cost is the entries made again, not the ones dropped.  By hand, each
+    drop the least recently used (more than 3 look-ups ago, so never the scattered pick):
+    the cache of the test above drops 1 for 3 (tick 2, now 7); 1 put again is a rebuild
+    and drops 2 (tick 3, now 8); after four look-ups of 3 and 1 (ticks 10-13), 4 a new
+    entry drops 0 (tick 7) and is no rebuild; 1 put once more, in the cache, is
+    replaced, no rebuild either."""
+    kept = friction._Kept(30)
+    for key in range(3):
+        kept.put(key, key, 10)
+    for _ in range(4):
+        kept.get(0)
+    assert kept.put(3, 3, 10) == [1] and kept.rebuilt == 0
+    assert kept.put(1, 1, 10) == [2] and kept.rebuilt == 1
+    for key in (3, 1, 3, 1):
+        kept.get(key)
+    assert kept.put(4, 4, 10) == [0] and kept.rebuilt == 1 and kept.dropped == 3
+    assert kept.put(1, 1, 10) == [] and kept.rebuilt == 1 and kept.built == 7

@@ -107,7 +107,7 @@ class DeviatedCard:
     hand: DeviatedHand | None = None
     #: what the event engine kept built (``EventResponse.cache`` of
     #: :mod:`ve_circuits.timedomain.friction`: phase tuples built, dropped for room,
-    #: bytes), None without drag
+    #: bytes, rebuilt after a drop), None without drag
     cache: dict | None = None
 
 

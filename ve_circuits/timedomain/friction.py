@@ -179,8 +179,8 @@ class EventResponse:
     dissipated: np.ndarray
     port_work: np.ndarray | None = None  # (N, len(power_pairs)) [J] since t[0]
     #: what the run kept built (:data:`MODE_CACHE_BYTES`): ``modes``, ``forms`` (reduced
-    #: forms, large systems), ``moduli`` -- each ``(built, dropped for room, bytes kept)``
-    #: since the run began (all periods of :func:`periodic_events`)
+    #: forms, large systems), ``moduli`` -- each ``(built, dropped for room, bytes kept,
+    #: rebuilt after a drop)`` since the run began (all periods of :func:`periodic_events`)
     cache: dict | None = None
 
 
@@ -538,11 +538,15 @@ class _Kept(dict):
     strokes gone by), otherwise a scattered one, picked by a multiplicative hash of a
     running count (when a stroke meets more than fit, dropping the oldest would keep none
     of them for the next stroke; a scattered one keeps most).
-    ``built`` counts the entries put, ``dropped`` those dropped for room."""
+    ``built`` counts the entries put, ``dropped`` those dropped for room, ``rebuilt`` the
+    puts of a key dropped for room before (what the bound cost: an entry dropped and
+    never asked for again cost nothing)."""
 
     def __init__(self, limit: int) -> None:
         super().__init__()
         self.limit, self.used, self.built, self.dropped = limit, 0, 0, 0
+        self.rebuilt = 0
+        self.gone: set = set()  # hashes of the keys dropped for room (a count's, not kept)
         self.sizes: dict = {}
         self.last: dict = {}  # key -> the look-up count when it was last asked for
         self.tick = 0
@@ -552,24 +556,19 @@ class _Kept(dict):
         if got is _ABSENT:
             return default
         self.tick += 1
-        self._touch(key)
+        self.last[key] = self.tick  # (one hash of the key: a look-up is on every piece)
         return got
 
     def _touch(self, key) -> None:
-        """``key`` used now: its tick, and last in :attr:`last`'s order (which is then the
-        order of last use, the least recent first: no search for it)."""
-        last = self.last
-        last.pop(key, None)
-        last[key] = self.tick
+        """``key`` used now: its tick."""
+        self.last[key] = self.tick
 
     def _victim(self):
         last = self.last
-        while last:  # the least recently used (keys dropped outside _room: forgotten here)
-            oldest = next(iter(last))
-            if oldest in self:
-                break
-            del last[oldest]
-        else:
+        # the least recently used: the smallest tick of a key kept (a search, made only
+        # when the bound is reached; keys dropped outside _room are not in self)
+        oldest = min((k for k in last if k in self), key=last.__getitem__, default=_ABSENT)
+        if oldest is _ABSENT:
             return next(iter(self))
         if self.tick - last[oldest] > len(self):
             return oldest
@@ -588,6 +587,7 @@ class _Kept(dict):
             self.last.pop(old, None)
             gone.append(old)
         self.dropped += len(gone)
+        self.gone.update(map(hash, gone))
         return gone
 
     def put(self, key, value, nbytes: int) -> list:
@@ -598,6 +598,9 @@ class _Kept(dict):
             del self[key]
         gone = self._room(nbytes)
         self.built += 1
+        if self.gone and hash(key) in self.gone:
+            self.gone.discard(hash(key))
+            self.rebuilt += 1
         self.tick += 1
         self[key] = value
         self.sizes[key] = nbytes
@@ -1523,7 +1526,7 @@ def _assemble(run: _Run, t, slopes, Z, PH, W, first: int = 0) -> EventResponse:
         F[rows] = Z[rows] @ mode.Fz.T + NU[rows] @ mode.Fnu.T
     Wv = Z @ M.Wz.T + NU @ M.Wnu.T
     Y = Z[:, :n] @ s.Cy.T + NU[:, :m] @ s.Dyu.T + F @ s.Dyf.T
-    kept = {name: (c.built, c.dropped, c.used) for name, c in
+    kept = {name: (c.built, c.dropped, c.used, c.rebuilt) for name, c in
             (("modes", M.cache), ("forms", run.reduced), ("moduli", run.abs_guards))}
     return EventResponse(t, Z, Y, F, Wv, PH, run.phase_events(first), W[:, :q], W[:, q:],
                          kept)
