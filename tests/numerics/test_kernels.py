@@ -120,3 +120,29 @@ def test_phi12_of_a_vector_is_each_entry_to_rounding():
         for x, a, b in zip(z, p1, p2, strict=True):
             e1, e2 = _exact_phi(complex(x))
             assert abs(a - e1) <= 2e-15 * abs(e1) and abs(b - e2) <= 2e-15 * abs(e2)
+
+
+def test_eigen_form_of_a_nearly_defective_matrix_is_none_without_a_warning():
+    """A mode of a friction chain met by a random sweep (five blocks, two of them stuck:
+    zero rows, and sinks; four eigenvalues 0 in Jordan chains): LAPACK's eigenvectors are
+    parallel to rounding, ``|V|_1 |V^-1|_1`` overflows here, and the form is None (the
+    callers then use the exponential), with no RuntimeWarning on the user's terminal (one
+    was printed before)."""
+    import warnings
+
+    from ve_circuits.numerics.kernels import eigen_form
+
+    entries = [(1, 1, -0.010000000000000002), (1, 5, 204.8), (1, 6, -6.4), (2, 6, 320.0),
+               (2, 7, -320.0), (3, 7, 128.0), (3, 8, -128.0), (4, 4, -1.0), (4, 8, 320.0),
+               (4, 9, -320.0), (5, 0, 312.5), (5, 1, -4.8828125), (6, 1, 156.25),
+               (6, 2, -312.5), (7, 2, 312.5), (7, 3, -78.125), (8, 3, 78.125),
+               (8, 4, -312.5), (9, 4, 312.5), (10, 0, 1.0), (11, 1, 0.015625),
+               (12, 2, 0.03125), (13, 3, 0.0078125), (14, 4, 0.03125)]
+    A = np.zeros((15, 15))
+    for i, j, value in entries:
+        A[i, j] = value
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = eigen_form(A)
+    # (another LAPACK may round V to a finite, if useless, condition number)
+    assert got is None or got[3] > 1e100

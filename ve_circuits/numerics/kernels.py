@@ -112,7 +112,8 @@ def eigen_form(A: FloatArray) -> tuple[NDArray, NDArray, NDArray, float] | None:
         W = np.linalg.inv(V)
     except np.linalg.LinAlgError:
         return None
-    kappa = float(np.linalg.norm(V, 1) * np.linalg.norm(W, 1))
+    with np.errstate(over="ignore", invalid="ignore"):  # a near-singular V: None, no warning
+        kappa = float(np.linalg.norm(V, 1) * np.linalg.norm(W, 1))
     return (lam, V, W, kappa) if np.isfinite(kappa) else None
 
 
