@@ -531,6 +531,11 @@ INPUTS_CACHE_BYTES = 96 * 2**20
 _ABSENT = object()
 
 
+#: How many dropped keys' hashes a :class:`_Kept` remembers to count rebuilds (past it
+#: they are forgotten: a rebuild of one of them counts as a new entry).
+_GONE_KEPT = 1 << 16
+
+
 class _Kept(dict):
     """A cache bounded in bytes: :meth:`put` gives each entry's size; past ``limit`` entries
     are dropped until the new one fits -- the least recently used one when it has not been
@@ -540,7 +545,8 @@ class _Kept(dict):
     of them for the next stroke; a scattered one keeps most).
     ``built`` counts the entries put, ``dropped`` those dropped for room, ``rebuilt`` the
     puts of a key dropped for room before (what the bound cost: an entry dropped and
-    never asked for again cost nothing)."""
+    never asked for again cost nothing; the keys of at most :data:`_GONE_KEPT` drops
+    are remembered for it at a time)."""
 
     def __init__(self, limit: int) -> None:
         super().__init__()
@@ -587,6 +593,8 @@ class _Kept(dict):
             self.last.pop(old, None)
             gone.append(old)
         self.dropped += len(gone)
+        if len(self.gone) > _GONE_KEPT:  # bounded: the count is of the drops since
+            self.gone.clear()
         self.gone.update(map(hash, gone))
         return gone
 

@@ -23,12 +23,12 @@ __all__ = ["PROBES", "GuardPiece", "columns_dot", "derivative_bounds", "dip_flag
 PROBES = (48, 36, 26, 18, 12, 8, 5, 3, 2, 1)
 
 
-def entered(value, lo: float, hi: float, tol) -> tuple[float, float] | None:
+def entered(value, lo: float, hi: float, tol: float) -> tuple[float, float] | None:
     """Where a guard that is zero at ``lo`` (just entered: its phase begins there) is
     searched from: the first of the :data:`PROBES` ``lo + (hi - lo) 2^-k`` where
     ``value(tau)`` is positive, with its value there; else, when every probe is within
-    ``tol`` of zero (``tol`` a number, or a function giving it, called only then), the
-    first probe and its value; else None (below zero at once: a transition at ``lo``).
+    ``tol`` of zero, the first probe and its value; else None (below zero at once: a
+    transition at ``lo``).
 
     A guard that stays within its rounding of zero at every probe leaves zero at so high
     an order in ``tau`` that rounding hides its sign (the far end of a chain of
@@ -51,8 +51,7 @@ def entered(value, lo: float, hi: float, tol) -> tuple[float, float] | None:
         if got > 0:
             return tau, got
         seen.append((tau, got))
-    band = tol() if callable(tol) else tol
-    return seen[0] if all(got >= -band for _, got in seen) else None
+    return seen[0] if all(got >= -tol for _, got in seen) else None
 
 
 def padded_dot(idx: np.ndarray, val: np.ndarray, x: np.ndarray) -> np.ndarray:
