@@ -7,6 +7,7 @@ taken from the engine.
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -197,6 +198,36 @@ def test_a_mass_rattling_in_a_two_sided_stop():
     assert np.max(np.abs(np.array(leaves) - (np.array(starts[:3]) + contact))) < 1e-9
     free = r.t < starts[0]
     assert np.allclose(r["x(a)"][free], v0 * r.t[free], rtol=1e-13)
+
+
+@pytest.mark.parametrize("dt", [0.002, 0.0005])
+def test_a_two_sided_stop_without_a_gap_is_a_linear_spring(dt):
+    """A two-sided stop with gap 0 and no damping pushes back ``-k x`` on either side: a
+    linear spring.  So the mass on it, pulled through ``K0`` by a point moving
+    ``x_p = A (1 - cos W t)`` (a velocity source ``0.2 sin W t``, ``A = 0.2 / W``), follows
+    ``x'' + w^2 x = (K0 A / m)(1 - cos W t)`` from rest, ``w^2 = (K0 + k) / m`` (by hand):
+    ``x = (K0 A / m) [1/w^2 - cos(W t)/(w^2 - W^2) - (1/w^2 - 1/(w^2 - W^2)) cos(w t)]``.
+    Its contacts change sides at every zero crossing, where the contact's release and
+    the released phase's pressing again meet at one force; the root's residual left the
+    force pushing by more than its rounding band (the band shrinks with the penetration,
+    0 here), and on this grid the two phases handed the instant back and forth until
+    the Zeno watch refused the run."""
+    m, k0, k = 1.0, 10.0, 1000.0
+    W = 2 * math.pi
+    A = 0.2 / W
+    net = parse_netlist(f"V1 p 0 SIN(0 0.2 1)\nK0 p a {k0}\nM1 a {m}\n"
+                        f"G1 a 0 k={k} gap=0 sides=2")
+    r = simulate_nonlinear(net, outputs=["x(a)"], t_end=3.0, dt=dt, energy=True)
+    w2 = (k0 + k) / m
+    t = r.t
+    expected = k0 * A / m * (1 / w2 - np.cos(W * t) / (w2 - W**2)
+                             - (1 / w2 - 1 / (w2 - W**2)) * np.cos(math.sqrt(w2) * t))
+    # (the event engine takes the source linear between grid samples: second order in
+    # the drive's W dt, 1.6e-6 and 1.0e-7 of the range seen at these steps)
+    assert np.max(np.abs(r["x(a)"] - expected)) < 0.1 * (W * dt) ** 2 * np.ptp(expected)
+    assert abs(r.energy.relative) < 1e-10
+    sides = [e.after for e in r.events if e.after.startswith("contact")]
+    assert len(sides) >= 6 and all(a != b for a, b in itertools.pairwise(sides))
 
 
 def test_stop_energy_is_stored_plus_dissipated():

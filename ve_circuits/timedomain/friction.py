@@ -1038,10 +1038,13 @@ class _Run:
             "instant (chattering); check Fk <= Fs, the masses on the friction nodes, and the "
             "stop directions")
 
-    def switch(self, phases, r: int, z, nu, when: float):
-        """Take guard row ``r`` of the mode: its element goes to the row's target phase."""
+    def switch(self, phases, r: int, z, nu, when: float, *, root: bool = False):
+        """Take guard row ``r`` of the mode: its element goes to the row's target phase
+        (``root``: at the root of that row, as the piece search located it)."""
         j, target = self.modes(phases).targets[r]
         before = phases[j]
+        if root and self.elements[j].kind == "stop":
+            z = self._stop_projection(phases, r, j, z, nu)
         if target == _CLOSE:  # pressed again: stuck if it does not move, else slipping
             M = self.modes
             w = float(M.Wz[j] @ z + M.Wnu[j] @ nu)
@@ -1054,6 +1057,28 @@ class _Run:
         if self.elements[j].kind == "friction" and target == STICK:
             z = self._stick_projection(new, j, z, nu)
         return new, z
+
+    def _stop_projection(self, phases, r: int, j: int, z, nu) -> np.ndarray:
+        """Set guard row ``r`` of stop ``j`` exactly to zero at its root, along the stop's
+        own stretch: the root's residual (``time_tol`` times the guard's rate) would
+        otherwise be left.  A stop's guards meet there in pairs that must agree in sign
+        -- a contact releases where its force is zero, and the released phase presses
+        again where that same force pushes -- and where the residual outgrows the guards'
+        rounding band (a gap of 0 without damping: the force's terms vanish with the
+        penetration) the two phases handed the instant back and forth until the Zeno watch
+        refused the run.  The stretch moves by the residual alone (``|g| / k``); a guard
+        further from zero than 1000 times its rounding band is not a residual (a start
+        inside the stop is a penetration) and is left as it is."""
+        mode = self.modes(phases)
+        row = mode.Gz[r]
+        at = self.modes.n + j
+        slope = float(row[at])
+        g = float(row @ z + mode.Gnu[r] @ nu)
+        if slope == 0.0 or not abs(g) <= 1e3 * float(self.tolerance(phases, z, nu)[r]):
+            return z
+        out = np.array(z, dtype=float)
+        out[at] -= g / slope
+        return out
 
     def _normal_projection(self, j: int, z, nu) -> np.ndarray:
         """Set the normal force of friction ``j`` exactly to 0 (along its own row) as the
@@ -1293,7 +1318,7 @@ class _Run:
             z = z_tau
             nu0 = nu0 + tau * dnu
             t, left, full = t + tau, left - tau, False
-            phases, z = self.switch(phases, r, z, nu0, t)
+            phases, z = self.switch(phases, r, z, nu0, t, root=True)
             phases, z = self.settle(phases, z, nu0, t)
             if left <= self.time_tol * 1e-3:
                 return phases, z, work
