@@ -10,6 +10,7 @@ import pytest
 
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.parser import parse_netlist
+from ve_circuits.timedomain.netsmooth import simulate_smooth
 from ve_circuits.timedomain.smoothenergy import cumulative_integral, simulate_smooth_energy
 
 ATM = 101325.0  # [Pa]
@@ -92,11 +93,27 @@ def test_a_table_spring_beyond_its_last_point_stores_the_straight_ends_energy():
     "R1 b c quad=1e12 lam=1e6\nC1 c V=1e-3 p0=1e5\nP1 d 0 PWL(0 0 0.01 1e5)\nR2 d c 1e9\n",
 ])
 def test_the_balance_closes_on_every_kind(text):
-    """To 1e-6 of the largest energy (1e-8 to 2e-7 seen); the PWL's corner at 10 ms puts
-    a kink in its power, which the three-point rule straddles: 2.6e-5 there."""
+    """To 1e-7 of the largest energy (2e-10 to 2e-9 seen, with the integrals on 4 steps in
+    each output step); the PWL's corner at 10 ms puts a kink in its power, which the
+    three-point rule straddles: 1.6e-6 there."""
     _, e = simulate_smooth_energy(parse_netlist(text), outputs=[], t_end=1.0, dt=1e-3)
-    assert e.relative < (1e-4 if "PWL" in text else 1e-6), e.report()
+    assert e.relative < (1e-5 if "PWL" in text else 1e-7), e.report()
     assert "closes to" in e.report()
+
+
+def test_a_stiff_springs_balance_closes_on_the_default_grid_and_its_response_is_the_plain_run():
+    """A 0.1 kg mass on ``f = 10 e + 1e7 e^3`` pushed by a PWL force over 2 s, on the
+    default 1,000 steps: the balance's time integrals on the output grid alone left 6.4e-4
+    of the largest energy (``simulate --energy`` said DOES NOT CLOSE and exited 1); on 4
+    steps in each output step it closes (1.1e-5 seen).  The response given back is
+    :func:`simulate_smooth`'s on the same grid, bit for bit (the integrator's steps do not
+    follow the output times)."""
+    net = parse_netlist("F1 a 0 PWL(0 0 0.5 10 1 0)\nM1 a 0.1\nK1 a 0 poly=10,0,1e7\n")
+    r, e = simulate_smooth_energy(net, outputs=["x(a)", "v(a)"], t_end=2.0)
+    assert e.closes and e.relative < 5e-5, e.report()
+    plain = simulate_smooth(net, outputs=["x(a)", "v(a)"], t_end=2.0)
+    np.testing.assert_array_equal(r.t, plain.t)
+    np.testing.assert_array_equal(r.y, plain.y)
 
 
 def test_a_kind_the_balance_does_not_cover_is_refused():

@@ -236,7 +236,8 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                     t_end: float, dt: float | None = None,
                     values: Mapping[str, object] | None = None,
                     initial: Mapping[str, float] | None = None, rtol: float = RTOL,
-                    atol: float = ATOL, z0: Sequence[float] | None = None) -> SmoothResponse:
+                    atol: float = ATOL, z0: Sequence[float] | None = None,
+                    substeps: int = 1) -> SmoothResponse:
     """Time response of a netlist with smooth nonlinear elements (implicit, error-controlled).
 
     Parameters
@@ -249,6 +250,10 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     rtol, atol : the integrator's tolerances (``atol`` on every state in its SI unit).
     z0 : the whole initial state in the order of ``response.states`` (the network's, then
         each spring's stretch and chamber's volume); it replaces ``.ic`` and ``initial``.
+    substeps : the response also at ``substeps - 1`` equally spaced times inside each grid
+        step (the grid's own times exactly among them, every ``substeps``-th); the
+        integrator's steps are its own either way (they do not follow the output times),
+        so the values at the grid's times are the same.
 
     Examples
     --------
@@ -271,7 +276,13 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     if not (np.isfinite(dt) and 0 < dt <= t_end) or t_end / dt > 1e7:
         raise AnalysisError(f"dt {dt:g} s must be in (0, t_end] with at most 1e7 steps")
     steps = max(1, round(t_end / dt))
+    if not (isinstance(substeps, int) and 1 <= substeps <= 64) or steps * substeps > 1e7:
+        raise AnalysisError(f"substeps must be 1..64 with at most 1e7 output times, got "
+                            f"{substeps!r}")
     t = np.linspace(0.0, t_end, steps + 1)
+    if substeps > 1:  # the grid's times exactly, and equally spaced ones between
+        inner = t[:-1, None] + np.diff(t)[:, None] * (np.arange(substeps) / substeps)
+        t = np.append(inner.ravel(), t[-1])
     waves = [source_waveform(numeric.element(name), t_end=t_end, dt=dt) for name in net.inputs]
 
     def u(time: float) -> np.ndarray:

@@ -16,10 +16,13 @@ each term on its own:
   ``U f(V)``, a flow ``Q p(a,b)``, a pressure source ``P q(P)``.  A plunger stores and
   loses nothing.
 
-The integrals over time are taken on the output grid by the three-point rule (each step
-from the quadratic through it and a neighbour: third order in ``dt``), so the balance
-``work = stored - stored(0) + dissipated`` closes to that quadrature's error plus the
-integrator's; its residual is reported, relative to the largest energy of the run.
+The integrals over time are taken by the three-point rule (each step from the quadratic
+through it and a neighbour: third order in the step) on the output grid with
+:data:`SUBSTEPS` equal steps inside each of its steps (the integrator's dense output
+there: its steps are its own), so the balance ``work = stored - stored(0) +
+dissipated`` closes to that quadrature's error (``SUBSTEPS^3`` times smaller than on
+the output grid alone) plus the integrator's; its residual is reported, relative to
+the largest energy of the run, on the output grid.
 """
 
 from __future__ import annotations
@@ -35,9 +38,14 @@ from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.parser import FRAME, Element, Netlist
 from ve_circuits.units import STANDARD_ATMOSPHERE
 
-__all__ = ["CLOSES", "SmoothEnergy", "cumulative_integral", "simulate_smooth_energy"]
+__all__ = ["CLOSES", "SUBSTEPS", "SmoothEnergy", "cumulative_integral",
+           "simulate_smooth_energy"]
 
 CLOSES = 1e-4  #: a balance whose residual is larger (of the largest energy) does not close
+#: Equal steps inside each output step for the balance's time integrals (module notes):
+#: a stiff spring's power on the default grid of 1,000 steps took 4e-4 to 6e-4 of the
+#: largest energy off the balance by the quadrature alone; 4 take it 64 times lower.
+SUBSTEPS = 4
 
 
 @dataclass(frozen=True)
@@ -230,7 +238,7 @@ def simulate_smooth_energy(netlist: Netlist, *, outputs: Sequence[str] | None = 
         wanted = list(smooth_system(numeric).names)
     hidden = [o for _, _, needs, _ in terms for o in needs]
     r = simulate_smooth(numeric, outputs=[*wanted, *hidden], t_end=t_end, dt=dt,
-                        initial=initial, z0=z0)
+                        initial=initial, z0=z0, substeps=SUBSTEPS)
     col = {name: r.y[:, len(wanted) + k] for k, name in enumerate(hidden)}
     work, stored, dissipated = {}, {}, {}
     k = 0
@@ -248,9 +256,11 @@ def simulate_smooth_energy(netlist: Netlist, *, outputs: Sequence[str] | None = 
         else:
             wave = source_waveform(numeric.element(name), t_end=float(t_end), dt=dt)
             work[name] = cumulative_integral(np.asarray(wave.evaluate(r.t)) * ys[0], r.t)
-    response = SmoothResponse(r.t, r.y[:, :len(wanted)], r.names[:len(wanted)], r.states,
-                              r.z, r.engine)
-    return response, _balance(r.t, work, stored, dissipated)
+    grid = slice(None, None, SUBSTEPS)  # the output grid's times, every SUBSTEPS-th
+    response = SmoothResponse(r.t[grid], r.y[grid, :len(wanted)], r.names[:len(wanted)],
+                              r.states, r.z[grid], r.engine)
+    return response, _balance(r.t[grid], *({name: x[grid] for name, x in group.items()}
+                                            for group in (work, stored, dissipated)))
 
 
 def _balance(t, work, stored, dissipated) -> SmoothEnergy:
@@ -259,8 +269,9 @@ def _balance(t, work, stored, dissipated) -> SmoothEnergy:
     residual = sum(work.values(), zero) - (total - total[0]) - sum(dissipated.values(), zero)
     scale = max([float(np.max(np.abs(v))) for group in (work, stored, dissipated)
                  for v in group.values()] + [1e-300])
-    method = ("stored energies in closed form, work and dissipation integrated on the "
-              "output grid by the three-point rule (third order in dt)")
+    method = ("stored energies in closed form, work and dissipation integrated by the "
+              f"three-point rule on {SUBSTEPS} equal steps in each output step (third order "
+              "in dt)")
     return SmoothEnergy(t, work, stored, dissipated, residual,
                         float(np.max(np.abs(residual))) / scale if math.isfinite(scale)
                         else float("inf"), method)
