@@ -195,6 +195,9 @@ class SmoothResponse:
     engine: str
     #: The netlist it came from (what the plots read the outputs' quantities from).
     netlist: Netlist | None = None
+    #: Output times a grid step (:func:`simulate_smooth`'s ``substeps``, as used): the
+    #: grid's own times are every ``substeps``-th.
+    substeps: int = 1
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.y[:, self.names.index(name)]
@@ -253,7 +256,8 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     substeps : the response also at ``substeps - 1`` equally spaced times inside each grid
         step (the grid's own times exactly among them, every ``substeps``-th); the
         integrator's steps are its own either way (they do not follow the output times),
-        so the values at the grid's times are the same.
+        so the values at the grid's times are the same.  Fewer where the output times
+        would pass 1e7 (``response.substeps`` says how many).
 
     Examples
     --------
@@ -276,9 +280,9 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     if not (np.isfinite(dt) and 0 < dt <= t_end) or t_end / dt > 1e7:
         raise AnalysisError(f"dt {dt:g} s must be in (0, t_end] with at most 1e7 steps")
     steps = max(1, round(t_end / dt))
-    if not (isinstance(substeps, int) and 1 <= substeps <= 64) or steps * substeps > 1e7:
-        raise AnalysisError(f"substeps must be 1..64 with at most 1e7 output times, got "
-                            f"{substeps!r}")
+    if not (isinstance(substeps, int) and 1 <= substeps <= 64):
+        raise AnalysisError(f"substeps must be an integer 1..64, got {substeps!r}")
+    substeps = max(1, min(substeps, int(1e7 // steps)))  # the output times' bound
     t = np.linspace(0.0, t_end, steps + 1)
     if substeps > 1:  # the grid's times exactly, and equally spaced ones between
         inner = t[:-1, None] + np.diff(t)[:, None] * (np.arange(substeps) / substeps)
@@ -296,7 +300,7 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                                 f"{', '.join(net.states)} and the laws' own)")
         start = given
     raw = simulate_smooth_system(net.system, t, u, z0=start, rtol=rtol, atol=atol)
-    return _response(net, raw)
+    return replace(_response(net, raw), substeps=substeps)
 
 
 def _response(net: _Net, raw) -> SmoothResponse:

@@ -44,7 +44,8 @@ __all__ = ["CLOSES", "SUBSTEPS", "SmoothEnergy", "cumulative_integral",
 CLOSES = 1e-4  #: a balance whose residual is larger (of the largest energy) does not close
 #: Equal steps inside each output step for the balance's time integrals (module notes):
 #: a stiff spring's power on the default grid of 1,000 steps took 4e-4 to 6e-4 of the
-#: largest energy off the balance by the quadrature alone; 4 take it 64 times lower.
+#: largest energy off the balance by the quadrature alone; 4 take it 64 times lower
+#: (fewer where the output times would pass 1e7: the method line says how many).
 SUBSTEPS = 4
 
 
@@ -256,22 +257,23 @@ def simulate_smooth_energy(netlist: Netlist, *, outputs: Sequence[str] | None = 
         else:
             wave = source_waveform(numeric.element(name), t_end=float(t_end), dt=dt)
             work[name] = cumulative_integral(np.asarray(wave.evaluate(r.t)) * ys[0], r.t)
-    grid = slice(None, None, SUBSTEPS)  # the output grid's times, every SUBSTEPS-th
+    grid = slice(None, None, r.substeps)  # the output grid's times
     response = SmoothResponse(r.t[grid], r.y[grid, :len(wanted)], r.names[:len(wanted)],
                               r.states, r.z[grid], r.engine)
     return response, _balance(r.t[grid], *({name: x[grid] for name, x in group.items()}
-                                            for group in (work, stored, dissipated)))
+                                            for group in (work, stored, dissipated)),
+                              substeps=r.substeps)
 
 
-def _balance(t, work, stored, dissipated) -> SmoothEnergy:
+def _balance(t, work, stored, dissipated, *, substeps: int) -> SmoothEnergy:
     zero = np.zeros(t.size)
     total = sum(stored.values(), zero)
     residual = sum(work.values(), zero) - (total - total[0]) - sum(dissipated.values(), zero)
     scale = max([float(np.max(np.abs(v))) for group in (work, stored, dissipated)
                  for v in group.values()] + [1e-300])
     method = ("stored energies in closed form, work and dissipation integrated by the "
-              f"three-point rule on {SUBSTEPS} equal steps in each output step (third order "
-              "in dt)")
+              f"three-point rule on {substeps} equal step{'s' if substeps > 1 else ''} in "
+              "each output step (third order in dt)")
     return SmoothEnergy(t, work, stored, dissipated, residual,
                         float(np.max(np.abs(residual))) / scale if math.isfinite(scale)
                         else float("inf"), method)
