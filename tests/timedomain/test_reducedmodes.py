@@ -456,7 +456,7 @@ def test_a_sink_no_guard_reads_is_left_out_and_the_piece_is_the_propagated_guard
         sink = np.flatnonzero(~fast)
         cols = np.zeros((2, sink.size))
         cols[0] = 1.0 if reads else 0.0
-        assert slow_rows(fast, cols, np.zeros_like(cols), keep=False)[0].size == int(reads)
+        assert slow_rows(fast, cols, np.zeros_like(cols))[0].size == int(reads)
         form.memo.clear()
 
 

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from ve_circuits.timedomain.guardsearch import derivative_bounds, dip_flags
-from ve_circuits.timedomain.reducedmodes import slow_rows, slow_series
+from ve_circuits.timedomain.reducedmodes import slow_series
 
 __all__ = ["quiet_steps"]
 
@@ -111,15 +111,12 @@ def _bounds(red, mode, h: float, XI: np.ndarray, B0: np.ndarray, B1: np.ndarray,
                                  np.zeros(0, complex), h)
     lam = red.lam
     fast = np.abs(lam) * h >= 1e-3
-    absc, cr, ci, sr, si = red._modal_rows(Gz, fast, True)
+    absc, cr, ci, slow, sr, si = red._modal_rows(Gz, fast, True)
     lf = lam[fast][:, None]
     beta = -B1[fast] / lf
     alpha = (beta - B0[fast]) / lf
     poly[:, :, 1] += cr @ beta.real - ci @ beta.imag
-    slow = np.zeros(0, dtype=int)
-    if sr.shape[1]:  # the slow modes a guard reads (slow_rows: a friction's stretch none)
-        slow, sr, si = slow_rows(fast, sr, si)
-    if slow.size:
+    if slow.size:  # the slow modes a guard reads (a friction's stretch: none)
         series = slow_series(lam[slow][:, None], XI[slow, :count], B0[slow], B1[slow])
         for k in range(1, 7):
             poly[:, :, k] += sr @ series[k].real - si @ series[k].imag

@@ -21,7 +21,6 @@ form None (the caller uses the block exponential).
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass, field
 from functools import partial
 
@@ -229,18 +228,16 @@ class ReducedForm:
             if lazy:
                 piece.pending = constant
             return piece
-        absc, cr, ci, sr, si = self._modal_rows(Gz, fast, memo)
+        absc, cr, ci, slow, sr, si = self._modal_rows(Gz, fast, memo)
         lf = lam[fast]
         beta = -b1[fast] / lf
         alpha = (beta - b0[fast]) / lf
         if not lazy:
             poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
         poly[:, 1] += cr @ beta.real - ci @ beta.imag
-        if sr.shape[1]:  # the slow modes a guard reads (a friction's stretch: none)
-            slow, sr, si = slow_rows(fast, sr, si, keep=memo)
-            if slow.size:
-                S = np.array(slow_series(lam[slow], xi0[slow], b0[slow], b1[slow])).T
-                poly += sr @ S.real - si @ S.imag
+        if slow.size:  # the slow modes a guard reads (a friction's stretch: none)
+            S = np.array(slow_series(lam[slow], xi0[slow], b0[slow], b1[slow])).T
+            poly += sr @ S.real - si @ S.imag
         piece = GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
         if lazy:
             piece.pending = lambda rows: constant(rows, alpha, cr, ci)
@@ -248,7 +245,8 @@ class ReducedForm:
 
     def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool):
         """``Gz[:, core] @ V`` split at ``fast``: the fast columns' moduli, real and
-        imaginary parts, and the slow columns' real and imaginary parts; kept by the split
+        imaginary parts, and the slow modes some row reads with those columns' real and
+        imaginary parts (:func:`slow_rows`); kept by the split
         when ``memo`` (the mode's own guards: a few splits, the grid step's and the pieces' after
         events).  The guard rows have a few entries each (a velocity, a spring force):
         each block is multiplied by the rows that read it only."""
@@ -263,8 +261,7 @@ class ReducedForm:
                 if rows.size:
                     cr[rows, sl], ci[rows, sl] = form.rows(G[rows, sl])
             fr, fi = np.ascontiguousarray(cr[:, fast]), np.ascontiguousarray(ci[:, fast])
-            got = (np.hypot(fr, fi), fr, fi, np.ascontiguousarray(cr[:, ~fast]),
-                   np.ascontiguousarray(ci[:, ~fast]))
+            got = (np.hypot(fr, fi), fr, fi, *slow_rows(fast, cr[:, ~fast], ci[:, ~fast]))
             if memo:
                 if len(self.memo) >= 3:  # bounded: a few splits
                     self.memo.clear()
@@ -288,37 +285,22 @@ class ReducedForm:
         return out
 
 
-#: slow_rows' answers by the identity of the columns they are of (each entry forgotten
-#: when its arrays are: a mode's kept modal rows live as long as its reduced form)
-_SLOW_ROWS: dict[int, tuple] = {}
-
-
-def slow_rows(fast: np.ndarray, sr: np.ndarray, si: np.ndarray, *,
-              keep: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def slow_rows(fast: np.ndarray, sr: np.ndarray, si: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The slow modes (not ``fast``) that some guard row reads, and the rows' columns of
     them (``sr``, ``si``: the real and imaginary parts of the rows' slow columns).  A
     friction's stretch is a sink of the core, a mode at 0 whose eigenvector is that state
     alone, which no guard reads: its columns are zero, its Taylor series no term of any
-    guard (a rod string's core has one at every friction, of ~1 live slow mode).  Kept by
-    the arrays themselves when ``keep`` (a mode's kept modal rows: the same objects step
-    after step), for as long as they live.
+    guard (a rod string's core has one at every friction, of ~1 live slow mode).
 
     >>> fast = np.array([True, False, False])
     >>> slow, r, i = slow_rows(fast, np.array([[0.0, 2.0]]), np.zeros((1, 2)))
     >>> slow.tolist(), r.tolist()
     ([2], [[2.0]])
     """
-    key = id(sr)
-    got = _SLOW_ROWS.get(key) if keep else None
-    if got is None or got[0]() is not sr or got[1]() is not si:
-        reads = np.flatnonzero(np.any(sr != 0, axis=0) | np.any(si != 0, axis=0))
-        answer = (np.flatnonzero(~fast)[reads], np.ascontiguousarray(sr[:, reads]),
-                  np.ascontiguousarray(si[:, reads]))
-        if not keep:
-            return answer
-        got = _SLOW_ROWS[key] = (weakref.ref(sr, lambda _, key=key: _SLOW_ROWS.pop(key, None)),
-                                 weakref.ref(si), *answer)
-    return got[2:]
+    reads = np.flatnonzero(np.any(sr != 0, axis=0) | np.any(si != 0, axis=0))
+    return (np.flatnonzero(~fast)[reads], np.ascontiguousarray(sr[:, reads]),
+            np.ascontiguousarray(si[:, reads]))
 
 
 def slow_series(lam: np.ndarray, xi0: np.ndarray, b0: np.ndarray,
