@@ -643,6 +643,21 @@ _PADDED_ENTRIES = 16
 _DIP_SAMPLES = 64
 
 
+def _padded_rows(lib: ModeLibrary) -> tuple | None:
+    """:meth:`_Run._padded` of a library, made: ``(idx, val, aval, aGnu, mz, mnu)``, or
+    None past :data:`_PADDED_ENTRIES` entries a row."""
+    G = lib.guard_z
+    nonzero = G != 0
+    width = max(int(nonzero.sum(axis=1).max(initial=0)), 1)
+    if width > _PADDED_ENTRIES:
+        return None
+    # each row's columns with an entry first, in column order (padding after)
+    idx = np.argsort(~nonzero, axis=1, kind="stable")[:, :width]
+    val = np.ascontiguousarray(np.take_along_axis(G, idx, axis=1).T)
+    _, _, aGnu, mz, mnu = lib.moduli
+    return np.ascontiguousarray(idx.T), val, np.abs(val), aGnu, mz, mnu
+
+
 class _Run:
     """One simulation: propagation inside a mode, event location and the phase logic."""
 
@@ -847,19 +862,8 @@ class _Run:
         :data:`_PADDED_ENTRIES` entries (then the dense moduli)."""
         got = self.padded.get(id(lib))
         if got is None or got[0] is not lib:
-            G = lib.guard_z
-            nonzero = G != 0
-            width = max(int(nonzero.sum(axis=1).max(initial=0)), 1)
-            if width > _PADDED_ENTRIES:
-                self.padded[id(lib)] = (lib, None)
-                return None
-            # each row's columns with an entry first, in column order (padding after)
-            idx = np.argsort(~nonzero, axis=1, kind="stable")[:, :width]
-            val = np.ascontiguousarray(np.take_along_axis(G, idx, axis=1).T)
-            _, _, aGnu, mz, mnu = lib.moduli
-            got = self.padded[id(lib)] = (lib, np.ascontiguousarray(idx.T), val,
-                                          np.abs(val), aGnu, mz, mnu)
-        return got[1] if len(got) == 2 else got[1:]
+            got = self.padded[id(lib)] = (lib, _padded_rows(lib))
+        return got[1]
 
     def tolerance(self, phases, z, nu) -> np.ndarray:
         """How near zero a guard counts as zero: rounding of its terms' sizes (of each
