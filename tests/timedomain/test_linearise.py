@@ -142,3 +142,18 @@ def test_json_and_latex_carry_the_linearisation_note(tmp_path, cli):
     assert note.startswith("linearised about the equilibrium") and f"{k_t:.6g} N/m" in note
     r = cli("ss", str(net), "--at", "equilibrium", "--latex")
     assert r.returncode == 0 and r.stdout.startswith("% linearised about the equilibrium")
+
+
+def test_an_operating_point_past_floating_points_range_is_refused(tmp_path, cli):
+    """``--at x(K1)=1e300`` on a cubic spring: its tangent ``k + 3 k3 x^2`` overflows.
+    Refused with the element, its point and what to give, exit 2 (it was an internal
+    error, exit 1); a large but finite tangent is still given."""
+    net = tmp_path / "duffing.net"
+    net.write_text(DUFFING.format(m=1, k=100, k3=1e4, c=0.5, f0=0))
+    r = cli("ss", str(net), "--at", "x(K1)=1e300")
+    assert r.returncode == 2 and "internal error" not in r.stderr
+    assert "K1 at x(K1) = 1e+300 m: its tangent is not a finite number" in r.stderr
+    r = cli("ss", str(net), "--steps", "--at", "x(K1)=1e300")
+    assert r.returncode == 2 and "its tangent is not a finite number" in r.stderr
+    r = cli("ss", str(net), "--at", "x(K1)=1e100")
+    assert r.returncode == 0 and "tangent stiffness 3e+204 N/m" in r.stdout

@@ -160,21 +160,36 @@ def linearised(netlist: Netlist, *, at: Mapping[str, float] | None = None,
     for j, law in enumerate(sys_.laws):
         e = numeric.element(law.name)
         x = float(points[j])
-        slope = law.slope(x)
         if law.kind == "orifice" and law.params[1] == 0 and x == 0:
             raise AnalysisError(f"orifice {law.name} at zero flow with no laminar part: its "
                                 "small-signal resistance is 0 (dp = k Q|Q| is flat there); "
                                 "give lam= or an operating flow --at q(...)=")
-        value, noun = _tangent(law, slope)
+        what = {"spring": "x", "dashpot": "v", "orifice": "p", "gas": "w"}[law.kind]
+        value, noun = _finite_tangent(law, x, what)
         replaced[law.name] = replace(e, kind=kind_for(e.kind.domain, e.kind.letter),
                                      value=sp.Float(value, 17), source=None)
-        what = {"spring": "x", "dashpot": "v", "orifice": "p", "gas": "w"}[law.kind]
         said.append(f"{law.name} at {what}({law.name}) = {x:.6g} {_UNIT[what]}: {noun} "
                     f"{value:.6g} {_TANGENT_UNIT[law.kind]}")
     elements = tuple(replaced.get(e.name, e) for e in numeric.elements)
     linear = replace(numeric, elements=elements)
     return linear, [f"linearised about {where}: " + "; ".join(said) +
                     " (the small-signal network: deviations from that point)"]
+
+
+def _finite_tangent(law, x: float, what: str) -> tuple[float, str]:
+    """:func:`_tangent` of ``law`` at its variable ``x``, refused when it is no finite
+    number (a polynomial's terms past floating point's range, a gas chamber's whole
+    volume taken in)."""
+    try:
+        value, noun = _tangent(law, law.slope(x))
+    except (OverflowError, ZeroDivisionError):
+        value, noun = float("inf"), ""
+    if not np.isfinite(value):
+        raise AnalysisError(f"{law.name} at {what}({law.name}) = {x:.6g} {_UNIT[what]}: its "
+                            "tangent is not a finite number there (its law leaves floating "
+                            "point's range, or the chamber's whole volume is taken in); give an "
+                            "operating point within the element's working range (--at)")
+    return value, noun
 
 
 def _tangent(law, slope: float) -> tuple[float, str]:
