@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import itertools
 import re
+import textwrap
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from enum import StrEnum
@@ -58,11 +59,16 @@ __all__ = [
     "Reading",
     "Term",
     "back_letter",
+    "deck_rise",
     "electrical_analogue",
     "format_value",
+    "jump_note",
+    "jump_ramp",
+    "jumps",
     "mechanical_analogue",
     "read_series",
     "source_text",
+    "spice_reading",
     "to_electrical",
     "to_mechanical",
 ]
@@ -338,11 +344,33 @@ def read_series(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(series.times, dtype=float), np.asarray(series.values, dtype=float)
 
 
-def source_text(element: Element, *, numeric: bool = False) -> str:
-    """The value field of a source as SPICE text (``CSV`` files become ``PWL``)."""
+def source_text(element: Element, *, numeric: bool = False,
+                jumps_as: float | None = None) -> str:
+    """The value field of a source as SPICE text (``CSV`` files become ``PWL``).
+
+    ``jumps_as``: a deck's ramp [s].  A PULSE's TR or TF of 0 and a PWL's repeated time
+    are jumps in ve_circuits, but SPICE reads a zero TR or TF as TSTEP (and ngspice can
+    step over the second of two PWL points at one time): with ``jumps_as`` each such jump
+    is written as a ramp of that length from its instant (a PULSE's PW shortened by it
+    after a zero TR, so that its fall starts where the netlist's does).
+
+    Examples
+    --------
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("V1 a 0 PULSE(0 2 0.1 0 0 0.2 1)\\nV2 b 0 PWL(0 0 1 0 1 3)")
+    >>> source_text(net.element("V1"), numeric=True, jumps_as=1e-9)
+    'PULSE(0 2 0.1 1e-09 1e-09 0.199999999 1)'
+    >>> source_text(net.element("V2"), numeric=True, jumps_as=1e-9)
+    'PWL(0 0 1 0 1.000000001 3)'
+    """
     spec = element.source
     if spec is None or spec.kind == "DC":
         return format_value(element.value, numeric=numeric)
+    if jumps_as is not None and spec.kind in ("PULSE", "PWL"):
+        args = [float(format_value(a, numeric=True)) for a in spec.args]
+        args = _pulse_ramps(args, jumps_as) if spec.kind == "PULSE" else \
+            _pwl_ramps(args, jumps_as)
+        return f"{spec.kind}({' '.join(format_value(a, numeric=True) for a in args)})"
     if spec.kind == "CSV":
         assert spec.path is not None
         t, y = read_series(spec.path)
@@ -352,6 +380,123 @@ def source_text(element: Element, *, numeric: bool = False) -> str:
         return "PWL(" + "\n+ ".join(chunks) + ")"
     args = " ".join(format_value(a, numeric=numeric) for a in spec.args)
     return f"{spec.kind}({args})"
+
+
+def deck_rise(t_end: float, dt: float) -> float:
+    """The ramp [s] a deck writes for a constant source's step at t = 0:
+    ``min(1e-9 t_end, 1e-3 dt)``, far inside ngspice's first step; a cross-check's samples
+    inside it are left out.
+
+    >>> deck_rise(1.0, 1e-3)
+    1e-09
+    """
+    return min(1e-9 * t_end, 1e-3 * dt)
+
+
+def jump_ramp(max_step: float) -> float:
+    """The ramp [s] a deck writes for a source's jump after t = 0 (a PULSE's TR or TF of 0,
+    a PWL's repeated time): ``1e-3`` of ngspice's maximum step.  ngspice does not land on
+    two breakpoints much closer than ~1e-4 of it (seen with ngspice 42 at a 1e-4 s step: a
+    PULSE fall of 1e-8 s was stepped over, 2e-8 s landed on) and then integrates the
+    jump inside a step; a cross-check's samples on the ramp are left out.
+
+    >>> jump_ramp(1e-3)
+    1e-06
+    """
+    return 1e-3 * max_step
+
+
+def jumps(element: Element) -> bool:
+    """Whether a source's waveform jumps after t = 0 as it is written: a PULSE with a TR or
+    TF of 0, a PWL with a repeated time (values or parameters alike).
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist(".param T=1\\nV1 a 0 PWL(0 0 {T} 0 {T} 1)\\nV2 b 0 PULSE(0 1 0 1m)")
+    >>> jumps(net.element("V1")), jumps(net.element("V2"))
+    (True, False)
+    """
+    spec = element.source
+    if not element.kind.is_source or spec is None:
+        return False
+    args = [sp.sympify(a) for a in spec.args]
+    if spec.kind == "PULSE":
+        return any(len(args) > k and args[k] == 0 for k in (3, 4))
+    if spec.kind == "PWL":
+        times = args[0::2]
+        return any(a == b for a, b in itertools.pairwise(times))
+    return False
+
+
+def spice_reading(netlist: Netlist) -> list[str]:
+    """What SPICE makes of the sources that jump as an analogue writes them (the
+    netlist's waveform kept): one sentence a source.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> spice_reading(parse_netlist("M1 a 1\\nF1 a 0 PULSE(0 1 0.1 0 0 1 2)"))[0][:40]
+    "Source F1 jumps (a PULSE's TR or TF of 0"
+    """
+    return [f"Source {e.name} jumps (a PULSE's TR or TF of 0, a PWL's repeated time): SPICE "
+            "reads a TR or TF of 0 as TSTEP, and ngspice may step over a PWL's second point "
+            "at one time; 've-circuits spice' writes each jump as a short ramp."
+            for e in netlist.elements if jumps(e)]
+
+
+def jump_note(netlist: Netlist, ramp: float) -> str | None:
+    """The deck's sentence on the sources whose jumps it writes as ramps of ``ramp``
+    (:func:`source_text`'s ``jumps_as``), or None when no source jumps.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> jump_note(parse_netlist("M1 a 1\\nF1 a 0 PWL(0 0 1 0 1 2)"), 1e-6)[:40]
+    "F1's jumps (a PULSE's TR or TF of 0, a P"
+    >>> jump_note(parse_netlist("M1 a 1\\nF1 a 0 PWL(0 0 1 2)"), 1e-6) is None  # a ramp
+    True
+    """
+    names = [e.name for e in netlist.elements if jumps(e)]
+    if not names:
+        return None
+    return (f"{', '.join(names)}'s jumps (a PULSE's TR or TF of 0, a PWL's repeated time) "
+            f"are written as ramps of {ramp:.3g} s from their instants (SPICE reads a TR "
+            "or TF of 0 as TSTEP)")
+
+
+def _pulse_ramps(args: list[float], ramp: float) -> list[float]:
+    """PULSE ``V1 V2 TD TR TF PW PER`` with a TR or TF of 0 made a ramp (PW less the new
+    TR, so the area is kept when both were 0); omitted ones stay omitted (SPICE's
+    defaults, as the engine's).  A pulse of no width and no edges never leaves V1 (the
+    engine's reading): written so.  The ramp is ``ramp``, or the width when narrower."""
+    out = list(args)
+    tr0 = len(out) > 3 and out[3] == 0
+    tf0 = len(out) > 4 and out[4] == 0
+    width = out[5] if len(out) > 5 else None
+    if tr0 and tf0 and width == 0:
+        out[1] = out[0]
+        return out
+    r = min(ramp, width) if tr0 and width else ramp
+    if tr0:
+        out[3] = r
+        if width is not None:
+            out[5] = max(width - r, 0.0)
+    if tf0:
+        out[4] = r
+    return out
+
+
+def _pwl_ramps(args: list[float], ramp: float) -> list[float]:
+    """PWL ``T1 V1 T2 V2 ...`` with each run of points at one time spread over ``ramp``
+    from it (at most half the way to the next time)."""
+    times, values = args[0::2], args[1::2]
+    out_t = list(times)
+    i = 0
+    while i < len(times):
+        j = i
+        while j + 1 < len(times) and times[j + 1] == times[i]:
+            j += 1
+        if j > i:
+            room = ramp if j + 1 >= len(times) else min(ramp, (times[j + 1] - times[i]) / 2)
+            for k in range(i + 1, j + 1):
+                out_t[k] = times[i] + room * (k - i) / (j - i)
+        i = j + 1
+    return [x for pair in zip(out_t, values, strict=True) for x in pair]
 
 
 # ---------------------------------------------------------------------------
@@ -676,6 +821,9 @@ def _header(netlist: Netlist, analogy: Analogy, to: Domain, corr: list[Correspon
     if to is Domain.ELECTRICAL:
         out.append("* ve_circuits reads this file as an electrical netlist (domain=electrical);")
         out.append("* no '.domain' card is written because SPICE does not know it.")
+        for sentence in spice_reading(netlist):
+            out += textwrap.wrap(sentence, 88, initial_indent="* ", subsequent_indent="* ",
+                                 break_on_hyphens=False)
     if analogy is Analogy.FORCE_VOLTAGE:
         out.append("* Topology: graph dual (meshes become nodes n1, n2 ...; one mesh is "
                    + ("ground)." if to is Domain.ELECTRICAL else "the frame)."))

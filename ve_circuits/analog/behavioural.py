@@ -117,6 +117,7 @@ class _Writer:
     force: dict[str, str]  # element -> the ngspice expression of its force / flow
     used: set[str]  # the .ic names taken
     elements: Mapping[str, Element] = field(default_factory=dict)  # by name (a pressing spring)
+    rise: float = 0.0  # the ramp a source's jump is written as (analogy.jump_ramp)
 
     def ic(self, key: str, default: float = 0.0) -> float:
         if key in self.initial:
@@ -230,7 +231,7 @@ class _Writer:
             return [f"G{name}m {ma} {mb} {ha} {hb} {area!r}",
                     f"G{name}h {hb} {ha} {ma} {mb} {area!r}"]
         if e.kind.is_source and letter in ("F", "V", "P", "Q"):
-            return [_source(e, a, b)]
+            return [_source(e, a, b, self.rise)]
         inerter = letter == "B" and not _hydraulic(e)
         if e.kind.is_source or e.role is Role.SWITCH or inerter:
             raise e.location.error(
@@ -253,16 +254,17 @@ class _Writer:
         return [f"R{name} {a} {b} {1 / value!r}"] if value else []
 
 
-def _source(e: Element, a: str, b: str) -> str:
+def _source(e: Element, a: str, b: str, rise: float) -> str:
     """A force or flow source into node a (``I b a``), a velocity or pressure source from
-    a to b (``V a b``); DC, SIN, PULSE and PWL as SPICE writes them."""
+    a to b (``V a b``); DC, SIN, PULSE and PWL as SPICE writes them, a jump as a ramp of
+    ``rise``."""
     from ve_circuits.analog.analogy import source_text
 
     spec = e.source
     if spec is not None and spec.kind not in ("DC", "SIN", "PULSE", "PWL"):
         raise e.location.error(f"{e.kind.noun} {e.name} ({spec.kind}): not written in a "
                                "behavioural deck", expected="DC, SIN, PULSE or PWL")
-    text = source_text(e, numeric=True)
+    text = source_text(e, numeric=True, jumps_as=rise)
     if spec is None or spec.kind == "DC":
         text = f"DC {_float(e.value)!r}"
     card = "I" if e.kind.letter in ("F", "Q") else "V"
@@ -369,9 +371,12 @@ def behavioural_deck(netlist: Netlist, *, t_end: float, dt: float,
     if not (0 < v_eps < float("inf") and 0 < dp_eps < float("inf")):
         raise AnalysisError(f"v_eps {v_eps:g} m/s and dp_eps {dp_eps:g} Pa must be finite "
                             "and > 0")
+    from ve_circuits.analog.analogy import jump_note, jump_ramp
+
     numeric = netlist.numeric()
     writer = _Writer(_initial(numeric), v_eps, dp_eps, [], {}, set(),
-                     MappingProxyType({x.name: x for x in numeric.elements}))
+                     MappingProxyType({x.name: x for x in numeric.elements}),
+                     jump_ramp(dt / 10))  # the deck's maximum step: dt / 10
     body: list[str] = []
     for e in numeric.elements:
         if e.role is Role.SMOOTH:
@@ -386,6 +391,9 @@ def behavioural_deck(netlist: Netlist, *, t_end: float, dt: float,
     if unused:
         raise AnalysisError(f".ic {unused[0]}: a behavioural deck takes x(K) or f(K) of a "
                             "spring and v(node) of a mass")
+    note = jump_note(numeric, writer.rise)
+    if note:
+        writer.notes.append(note)
     outputs = tuple(outputs) or tuple(default_behavioural_outputs(numeric))
     vectors = [_vector(o, numeric, writer.force) for o in outputs]
     return _assemble(numeric, body, outputs, vectors, writer.notes, t_end=t_end, dt=dt,
@@ -444,22 +452,37 @@ def behavioural_cross_check(netlist: Netlist, *, t_end: float, dt: float,
     """Run the behavioural deck in ngspice and compare with ve_circuits' engine.
 
     Each output's largest difference over its range, from ``t = dt`` on (ngspice's first
-    sample is after 0), must be within ``tolerance``.  Returns ``(agrees, report)``; the
-    report states the deck's approximations.
+    sample is after 0), must be within ``tolerance``; the samples at an input's jump
+    (written as a ramp, :func:`~ve_circuits.analog.spice.at_jumps`) are left out.
+    Returns ``(agrees, report)``; the report states the deck's approximations.
 
     Raises
     ------
     AnalysisError
         ngspice is missing, fails, or writes no table.
+    ResourceError
+        The inputs' breakpoints are more than a simulation's grid may hold (counted
+        before ngspice runs).
     """
     import numpy as np
 
+    from ve_circuits.analog.analogy import jump_ramp
+    from ve_circuits.analog.spice import at_jumps
+    from ve_circuits.timedomain.sources import input_jumps
+
     deck = behavioural_deck(netlist, t_end=t_end, dt=dt, outputs=outputs,
                             data_file="out.data", v_eps=v_eps, dp_eps=dp_eps)
+    instants = input_jumps(netlist, t_end=t_end, dt=dt)  # (the grid counted before ngspice)
     data = _run(deck)
     mine = _engine(netlist, deck.outputs, t_end, dt)
-    keep = mine.t >= dt
-    lines, agrees = [f"ngspice (behavioural deck) against {mine.engine}:"], True
+    ramp = jump_ramp(dt / 10)
+    jumps = at_jumps(mine.t, instants, ramp)
+    keep = (mine.t >= dt) & ~jumps
+    head = f"ngspice (behavioural deck) against {mine.engine}"
+    if np.any(jumps):
+        head += (f" ({int(np.count_nonzero(jumps))} samples at the inputs' jumps left out: "
+                 f"there the deck's {ramp:.3g} s ramp stands for the jump)")
+    lines, agrees = [head + ":"], True
     for k, name in enumerate(mine.names):
         theirs = np.interp(mine.t[keep], data[:, 2 * k], data[:, 2 * k + 1])
         ours = mine.y[keep, k]

@@ -49,11 +49,19 @@ import subprocess
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
-from ve_circuits.analog.analogy import format_value, source_text
+from ve_circuits.analog.analogy import (
+    deck_rise,
+    format_value,
+    jump_note,
+    jump_ramp,
+    source_text,
+    spice_reading,
+)
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import KINDS, Domain, Role
 from ve_circuits.netlist.outputs import parse_output
@@ -111,10 +119,13 @@ def _resistances(numeric: Netlist) -> list[float]:
     return out or [1.0]
 
 
-def _source_value(e: Element, rise: float) -> str:
+def _source_value(e: Element, rise: float, jump: float | None = None) -> str:
+    """A source's value field: a constant as a step ramped over ``rise``; a jump of a
+    waveform as a ramp of ``jump`` (:func:`~ve_circuits.analog.analogy.jump_ramp`; None in
+    an analogue's text, which keeps the netlist's waveform)."""
     if e.source is None or e.source.kind == "DC":
         return f"PWL(0 0 {rise:.6g} {format_value(e.value, numeric=True)})"
-    return source_text(e, numeric=True)
+    return source_text(e, numeric=True, jumps_as=jump)
 
 
 def _valve_lines(e: Element, r_small: float, r_large: float, notes: list[str]) -> list[str]:
@@ -156,7 +167,7 @@ _SOURCE_CARDS = {(True, "F"): ("i", True), (True, "V"): ("v", False),
 
 
 def _element_lines(e: Element, rise: float, r_small: float, r_large: float,
-                   notes: list[str]) -> list[str]:
+                   notes: list[str], jump: float | None = None) -> list[str]:
     name = e.name.lower()
     nodes = [_n(x) for x in e.nodes]
     a, b = nodes[0], nodes[1] if len(nodes) > 1 else FRAME
@@ -178,7 +189,7 @@ def _element_lines(e: Element, rise: float, r_small: float, r_large: float,
     if key in _SOURCE_CARDS:
         card, reversed_nodes = _SOURCE_CARDS[key]
         first, second = (b, a) if reversed_nodes else (a, b)
-        return [f"{card}_{name} {first} {second} {_source_value(e, rise)}"]
+        return [f"{card}_{name} {first} {second} {_source_value(e, rise, jump)}"]
     raise e.location.error(f"{e.kind.noun} {e.name} has no element in the hydraulic deck",
                            expected="M K D F V and the hydraulic elements, plungers, valves")
 
@@ -260,7 +271,8 @@ _HOW = {"force-current": [
     "* Approximations:"]}
 
 
-def _circuit(numeric: Netlist, rise: float, analogy: str = "force-current") -> _Circuit:
+def _circuit(numeric: Netlist, rise: float, analogy: str = "force-current",
+             jump: float | None = None) -> _Circuit:
     """The header comment, the element lines and the approximations of a netlist's circuit."""
     resist = _resistances(numeric)
     notes: list[str] = []
@@ -271,7 +283,8 @@ def _circuit(numeric: Netlist, rise: float, analogy: str = "force-current") -> _
     if analogy == "force-voltage":
         from ve_circuits.analog.transformer import dual_mechanical_lines
 
-        body, across, through, saves = dual_mechanical_lines(numeric, rise, _source_value, _n)
+        body, across, through, saves = dual_mechanical_lines(
+            numeric, rise, partial(_source_value, jump=jump), _n)
     elif analogy != "force-current":
         raise AnalysisError(f"unknown analogy {analogy!r} (expected force-voltage or "
                             "force-current)")
@@ -281,7 +294,11 @@ def _circuit(numeric: Netlist, rise: float, analogy: str = "force-current") -> _
             body.append(f"f_{e.name.lower()} {hb} {ha} vam_{e.name.lower()} "
                         f"{float(e.value):.12g}")
         elif analogy == "force-current" or e.kind.domain is Domain.HYDRAULIC:
-            body += _element_lines(e, rise, min(resist), max(resist), notes)
+            body += _element_lines(e, rise, min(resist), max(resist), notes, jump)
+    if jump is None:  # the analogue's text: the netlist's waveforms, and what SPICE reads
+        notes += spice_reading(numeric)
+    elif note := jump_note(numeric, jump):
+        notes.append(note)
     head = [f"* ngspice deck of {numeric.source}: {numeric.title}", *_HOW[analogy],
             *[f"*   {n}" for n in notes or ["none"]]]
     return _Circuit(head, body, notes, saves, across, through)
@@ -354,8 +371,8 @@ def hydraulic_deck(netlist: Netlist, *, t_end: float, dt: float, outputs: Sequen
         raise AnalysisError("no outputs to write")
     numeric = netlist.numeric(values)
     names = tuple(parse_output(o, numeric).name for o in outputs)
-    rise = min(1e-9 * t_end, 1e-3 * dt)
-    circuit = _circuit(numeric, rise, analogy)
+    rise = deck_rise(t_end, dt)
+    circuit = _circuit(numeric, rise, analogy, jump_ramp(dt))
     head, body, notes = circuit.head, circuit.body, circuit.notes
     vectors = tuple(f"out{i}" for i in range(len(names)))
     inner = {f"{e.name.lower()}_{k}" for e in numeric.elements if e.role is Role.SWITCH
@@ -443,18 +460,22 @@ def hydraulic_cross_check(netlist: Netlist, *, t_end: float, dt: float,
     AnalysisError
         As :func:`hydraulic_deck` and :func:`run_hydraulic_deck`.
     """
+    from ve_circuits.analog.spice import at_jumps
     from ve_circuits.timedomain.netswitches import has_switches, simulate_switches
+    from ve_circuits.timedomain.sources import input_jumps
     from ve_circuits.timedomain.timeresponse import simulate
 
     deck = hydraulic_deck(netlist, t_end=t_end, dt=dt, outputs=outputs, analogy=analogy)
-    t_sp, y_sp = run_hydraulic_deck(deck, ngspice=ngspice)
     numeric = netlist.numeric()
+    jumps = input_jumps(numeric, t_end=t_end, dt=dt)  # (the grid counted before ngspice runs)
+    t_sp, y_sp = run_hydraulic_deck(deck, ngspice=ngspice)
     if has_switches(numeric):
         ref = simulate_switches(numeric, outputs=list(deck.outputs), t_end=t_end, dt=dt)
     else:
         ref = simulate(numeric, outputs=list(deck.outputs), t_end=t_end, dt=dt)
-    t = ref.t[ref.t >= 10 * deck.rise]
-    y_ref = ref.y[ref.t >= 10 * deck.rise]
+    # after the constant sources' ramp at 0, and away from the inputs' jumps' ramps
+    keep = (ref.t >= 10 * deck.rise) & ~at_jumps(ref.t, jumps, jump_ramp(dt))
+    t, y_ref = ref.t[keep], ref.y[keep]
     y = np.column_stack([np.interp(t, t_sp, y_sp[:, j]) for j in range(y_sp.shape[1])])
     dev = tuple(float(np.max(np.abs(y[:, j] - y_ref[:, j]))) for j in range(y.shape[1]))
     peak = tuple(float(np.max(np.abs(y_ref[:, j]))) for j in range(y.shape[1]))

@@ -26,6 +26,7 @@ import re
 import shutil
 import subprocess
 import tempfile
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,8 +38,11 @@ from ve_circuits.analog.analogy import (
     Analogue,
     Analogy,
     Reading,
+    deck_rise,
     electrical_analogue,
     format_value,
+    jump_note,
+    jump_ramp,
     source_text,
 )
 from ve_circuits.checks import check_call, check_netlist, output_names
@@ -112,8 +116,10 @@ class SpiceResult:
 class CrossCheck:
     """ngspice against ve_circuits' own simulation, output by output.
 
-    The samples compared are ngspice's time points after the deck's rise time
-    (``result`` holds just those).
+    The samples compared are ngspice's time points after the deck's rise time, except
+    those at an input's jump (each written as a ramp of
+    :func:`~ve_circuits.analog.analogy.jump_ramp`: ``skipped`` of them,
+    :func:`at_jumps`); ``result`` holds just those.
 
     ``deviation[i]`` is ``max |y_ngspice - y_ve_circuits|`` of output ``i``,
     ``peak[i]`` is ``max |y_ve_circuits|``; an output agrees when its
@@ -132,6 +138,7 @@ class CrossCheck:
     tolerance: float
     floor: tuple[float, ...] = ()
     interpolated: bool = False
+    skipped: int = 0  # samples at an input's jump, left out (:func:`at_jumps`)
 
     @property
     def relative(self) -> tuple[float, ...]:
@@ -151,6 +158,9 @@ class CrossCheck:
         n = len(self.result.t)
         points = (f"compared at {n} uniform times (ngspice's output interpolated between its "
                   "own points)" if self.interpolated else f"{n} time points")
+        if self.skipped:
+            points += (f" ({self.skipped} more at the inputs' jumps left out: there the "
+                       f"deck's {jump_ramp(self.deck.dt):.3g} s ramp stands for the jump)")
         lines = [f"ngspice ran the {self.deck.analogue.analogy.value} analogue: {points}, "
                  f"t = 0 .. {self.deck.t_end:g} s, max step {self.deck.dt:g} s",
                  f"{'output':<14} {'read from the circuit':<34} {'max |ngspice - ve_circuits|':>28}"
@@ -301,21 +311,24 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
         raise AnalysisError("no outputs to write (the network has no moving node)")
     readings = tuple(analogue.electrical_reading(o) for o in names)
     vectors = _deck_vectors(readings, circuit)
-    rise = min(1e-9 * t_end, 1e-3 * dt)
+    rise = deck_rise(t_end, dt)
     lines = [analogue.text.splitlines()[0].replace("electrical analogue", "ngspice deck of the "
                                                     "electrical analogue")]
     for line in analogue.text.splitlines()[1:]:
         if line.startswith("*") and "add an analysis card" not in line and "'.tran" not in line:
             lines.append(_cut(line))
+    note = jump_note(circuit, jump_ramp(dt))
     lines += [
-        f"* Constant sources are steps at t = 0 from rest: written PWL(0 0 {rise:.3g} W), and",
+        f"* Constant sources are steps at t = 0 from rest: written PWL(0 0 {rise:.3g} W).",
+        *(textwrap.wrap(f"{note[0].upper()}{note[1:]}.", 88, initial_indent="* ",
+                        subsequent_indent="* ", break_on_hyphens=False) if note else []),
         "* '.tran ... uic' with '.ic v(node)=0' starts all capacitor voltages and inductor",
         "* currents at zero (no DC operating point, which would start at the static",
         "* deflection).  The .control block (ngspice) writes the columns listed below.",
         f".title {circuit.title}",
     ]
     for e in circuit.elements:
-        lines.append(_deck_line(e, rise))
+        lines.append(_deck_line(e, rise, jump_ramp(dt)))
     nodes = [n for n in circuit.nodes if n != FRAME]
     lines.append(f".options {SPICE_OPTIONS}")
     lines.append(f".tran {dt:.12g} {t_end:.12g} 0 {dt:.12g} uic")
@@ -438,14 +451,14 @@ def _ngspice_terms(reading: Reading, circuit: Netlist) -> list[str]:
     return parts
 
 
-def _deck_line(e: Element, rise: float) -> str:
+def _deck_line(e: Element, rise: float, jump: float) -> str:
     nodes = " ".join(e.nodes) if len(e.nodes) == 2 else f"{e.a} {FRAME}"
     if e.kind.is_source:
         if e.source is None or e.source.kind == "DC":
             w = format_value(e.value, numeric=True)
             value = f"PWL(0 0 {rise:.6g} {w})"
         else:
-            value = source_text(e, numeric=True)
+            value = source_text(e, numeric=True, jumps_as=jump)
     else:
         value = format_value(e.value, numeric=True)
     return f"{e.name} {nodes} {value}"
@@ -628,7 +641,12 @@ def cross_check(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: f
     """
     check_netlist(netlist, "cross_check")
     outputs = output_names(outputs, "cross_check")
+    from ve_circuits.timedomain.sources import input_jumps
+
     deck = spice_deck(netlist, analogy=analogy, t_end=t_end, dt=dt, outputs=outputs)
+    # (counts the inputs' breakpoints first: a grid the reference would refuse is refused
+    # before ngspice runs)
+    jumps = input_jumps(netlist, t_end=t_end, dt=dt)
     result = run_ngspice(deck, ngspice=ngspice)
     # Samples inside the deck's rise time (constant sources are written as a ramp of
     # deck.rise seconds) show the ramp, not the ideal step: compare after it.
@@ -639,13 +657,35 @@ def cross_check(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: f
     large = stores > UNIFORM_REFERENCE_STATES and t.size > 2
     if large:
         t, y = _on_uniform_times(t, y, t_end=t_end, dt=dt)
+    # ... and so do the samples at an input's jump, written as a ramp
+    outside = ~at_jumps(t, jumps, jump_ramp(dt))
+    skipped = int(t.size - np.count_nonzero(outside))
+    t, y = t[outside], y[outside]
     ref = reference_response(netlist, outputs=deck.outputs, t=t, t_end=t_end, dt=dt)
     deviation = tuple(float(np.max(np.abs(y[:, j] - ref[:, j])))
                       for j in range(len(deck.outputs)))
     peak = tuple(float(np.max(np.abs(ref[:, j]))) for j in range(len(deck.outputs)))
     result = SpiceResult(t, y, result.outputs, result.log)
     floor = tuple(_absolute_floor(r, t_end) for r in deck.readings)
-    return CrossCheck(deck, result, ref, deviation, peak, tolerance, floor, large)
+    return CrossCheck(deck, result, ref, deviation, peak, tolerance, floor, large, skipped)
+
+
+def at_jumps(t: np.ndarray, jumps: Sequence[float], rise: float) -> np.ndarray:
+    """Which samples ``t`` lie in ``[t_j - rise, t_j + 2 rise]`` of a jump ``t_j`` (its
+    ramp in a deck, with ``rise`` to spare either side for rounding): there the exact
+    response has jumped and ngspice's is on the ramp, or has not yet begun it.
+
+    >>> at_jumps(np.array([0.1, 0.1 + 1e-9, 0.1005]), [0.1], 1e-9).tolist()
+    [True, True, False]
+    """
+    t = np.asarray(t, dtype=float)
+    if not len(jumps):
+        return np.zeros(t.shape, dtype=bool)
+    j = np.asarray(jumps, dtype=float)
+    k = np.clip(np.searchsorted(j, t), 1, j.size) - 1  # the jump at or before, and after
+    near = (t >= j[k] - rise) & (t <= j[k] + 2 * rise)
+    k2 = np.minimum(k + 1, j.size - 1)
+    return near | ((t >= j[k2] - rise) & (t <= j[k2] + 2 * rise))
 
 
 #: Above this many energy stores the cross-check compares at uniform times (4 per

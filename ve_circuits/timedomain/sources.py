@@ -18,7 +18,7 @@ from ve_circuits.netlist.plain import is_plain
 from ve_circuits.timedomain import waveforms as wf
 from ve_circuits.timedomain.series import load_series
 
-__all__ = ["parse_waveform", "source_waveform"]
+__all__ = ["input_jumps", "parse_waveform", "source_waveform"]
 
 sp = lazy_module("sympy")  # values of a parse_plain netlist are plain numbers
 
@@ -89,6 +89,33 @@ def source_waveform(element: Element, *, t_end: float | None = None, dt: float |
             raise
         raise element.location.error(f"waveform of {element.name}: {err}") from None
     raise AnalysisError(f"unknown waveform kind {spec.kind!r}")  # pragma: no cover
+
+
+def input_jumps(netlist: Netlist, *, t_end: float, dt: float) -> tuple[float, ...]:
+    """The instants in ``(0, t_end)`` where a source of ``netlist`` jumps (a PULSE with TR
+    or TF 0, a PWL's repeated time, a periodic series' seam), sorted; ``dt`` resolves
+    PULSE defaults as :func:`source_waveform` does.
+
+    Raises
+    ------
+    ResourceError
+        The sources' breakpoints with the steps of ``dt`` are more than a simulation's
+        grid may hold (:func:`~ve_circuits.timedomain.gridsize.check_grid`).
+
+    Examples
+    --------
+    >>> text = "M1 a 1\\nF1 a 0 PWL(0 0 0.1 0 0.1 2)\\nV1 b 0 PULSE(0 1 0.3 0 0 0.1 1)"
+    >>> net = parse_netlist(text)
+    >>> input_jumps(net, t_end=1.0, dt=0.01)
+    (0.1, 0.3, 0.4)
+    """
+    from ve_circuits.timedomain.gridsize import check_grid
+
+    numeric = netlist.numeric()
+    waves = [source_waveform(e, t_end=t_end, dt=dt) for e in numeric.sources]
+    check_grid(t_end, dt, waves)  # a picosecond pulse train: refused before it is listed
+    times = [wf.jumps(w, 0.0, t_end) for w in waves]
+    return tuple(sorted({float(x) for part in times for x in part}))
 
 
 def parse_waveform(text: str, netlist: Netlist, source: str, *,

@@ -49,6 +49,7 @@ __all__ = [
     "Waveform",
     "breakpoints",
     "decompose",
+    "jumps",
     "left_limits",
     "one_sided_limits",
     "right_limits",
@@ -741,6 +742,30 @@ def breakpoints(waveform: Waveform, t_start: float, t_end: float) -> FloatArray:
     """
     _check(waveform)
     return waveform.breakpoints(t_start, t_end)
+
+
+def jumps(waveform: Waveform, t_start: float, t_end: float) -> FloatArray:
+    """The breakpoints of ``waveform`` strictly inside ``(t_start, t_end)`` where its value
+    jumps: its left and right limits differ by more than 1e-12 of the largest limit there
+    (the limits are extrapolations, exact to rounding).
+
+    Examples
+    --------
+    >>> jumps(Pwl((0.0, 1.0, 1.0, 2.0), (0.0, 0.0, 5.0, 6.0)), 0.0, 3.0).tolist()
+    [1.0]
+    >>> jumps(Pulse(0.0, 1.0, 0.5, 0.0, 0.1, 0.2, 1.0), 0.0, 2.0).tolist()  # TR 0, TF 0.1
+    [0.5, 1.5]
+    """
+    a, b = _window(t_start, t_end)
+    points = np.unique(breakpoints(waveform, a, b))
+    inside = points[(points > a) & (points < b)]
+    if not inside.size:
+        return inside
+    knots = np.unique(np.concatenate([[a], points, [b]]))
+    left = left_limits(waveform, inside, knots)
+    right = right_limits(waveform, inside, knots)
+    scale = max(float(np.abs(left).max()), float(np.abs(right).max()), 1e-300)
+    return inside[np.abs(right - left) > 1e-12 * scale]
 
 
 def time_grid(
