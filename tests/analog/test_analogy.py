@@ -462,3 +462,32 @@ def test_random_circuit_outputs_read_from_the_mechanism(text, analogy):
     for out in electrical_outputs(circuit)[:6]:
         expected = vc.transfer_function(circuit, source, out).expr
         assert same(back.transfer_function(source, out), expected), (out, circuit)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(1, 10**20), st.integers(-280, 280), st.booleans())
+def test_exact_decimals_far_from_one_are_written_so_the_parser_reads_them_back(m, e, neg):
+    """A value m 10^e the netlist took exactly (1e300, 1.5e-200) is written as a literal
+    of at most 100 digits the parser reads back to the same rational; before, 1e300 was
+    written out as 301 digits, which the parser refuses ('internal: the analogue text
+    does not parse', exit 2)."""
+    from ve_circuits.analog.analogy import format_value
+    from ve_circuits.netlist.parser import parse_netlist
+
+    value = (-1 if neg else 1) * sp.Integer(m) * sp.Rational(10) ** e
+    text = format_value(value)
+    assert len(text) <= 60 and "{" not in text
+    assert parse_netlist(f"M1 a 1\nF1 a 0 {text}").element("F1").value == value
+
+
+def test_an_analogue_of_extreme_exact_values_reads_back():
+    from ve_circuits.analog.analogy import electrical_analogue
+    from ve_circuits.netlist.parser import parse_netlist
+
+    net = parse_netlist("M1 a 1\nK1 a 0 1e200\nD1 a 0 1.5e-200\nV1 p 0 PWL(0 0 1e250 1)\n"
+                        "K2 p a 50\n")
+    text = electrical_analogue(net, analogy="force-current").text
+    back = parse_netlist(text)
+    assert back.element("LK1").value == sp.Rational(1, 10**200)
+    assert back.element("RD1").value == sp.Rational(2, 3) * sp.Integer(10) ** 200
+    assert "PWL(0 0 1e250 1)" in text

@@ -310,7 +310,7 @@ def format_value(value: object, *, numeric: bool = False) -> str:
         text = repr(float(expr))  # shortest text that reads back as the same double
         return text[:-2] if text.endswith(".0") else text
     if expr.is_Integer:
-        return str(expr)
+        return _short_decimal(str(expr), int(expr), 0)
     if expr.is_Rational:
         q = int(expr.q)
         twos = fives = 0
@@ -322,10 +322,32 @@ def format_value(value: object, *, numeric: bool = False) -> str:
             fives += 1
         if q == 1:  # an exact decimal: write it out without rounding
             digits = max(twos, fives)
-            text = f"{abs(int(expr.p)) * 10**digits // int(expr.q)}".rjust(digits + 1, "0")
+            whole = abs(int(expr.p)) * 10**digits // int(expr.q)
+            text = f"{whole}".rjust(digits + 1, "0")
             sign = "-" if expr < 0 else ""
-            return f"{sign}{text[:-digits]}.{text[-digits:]}"
+            return _short_decimal(f"{sign}{text[:-digits]}.{text[-digits:]}",
+                                  -whole if sign else whole, -digits)
+        p, q = int(expr.p), int(expr.q)  # (2/3) 10^200: numerator and denominator so too
+        return "{" + _short_decimal(str(p), p, 0) + "/" + _short_decimal(str(q), q, 0) + "}"
     return "{" + sp.sstr(expr) + "}"
+
+
+def _short_decimal(plain: str, mantissa: int, exponent: int) -> str:
+    """``plain``, the exact decimal ``mantissa * 10**exponent``, or past 24 characters the
+    same number as ``M e E`` (exact too: the netlist parser reads ``1e300`` as 10^300, and
+    a literal may have at most 100 digits).
+
+    >>> _short_decimal("1" + "0" * 300, 10**300, 0), _short_decimal("0.5", 5, -1)
+    ('1e300', '0.5')
+    >>> format_value(sp.Rational(2, 3) * 10**200)
+    '{2e200/3}'
+    """
+    if len(plain) <= 24 or mantissa == 0:
+        return plain
+    while mantissa % 10 == 0:
+        mantissa //= 10
+        exponent += 1
+    return f"{mantissa}e{exponent}"
 
 
 def _safe(name: str) -> str:
