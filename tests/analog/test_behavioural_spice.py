@@ -151,9 +151,35 @@ def test_ngspice_smoothed_friction_matches_the_exact_events_while_it_slides():
     friction with v_eps = 1e-4 m/s agrees with the exact-event engine to 1e-4 of the range."""
     _require()
     agrees, report = behavioural_cross_check(parse_netlist(COULOMB), t_end=1.8, dt=0.001,
-                                             outputs=["f(K1)", "v(a)"], tolerance=1e-4)
+                                             outputs=["f(K1)", "v(a)"], tolerance=1e-4,
+                                             v_eps=1e-4)
     assert agrees, report
     assert "smoothed" in report and "v_eps = 0.0001 m/s" in report
+
+
+@needs_ngspice
+@pytest.mark.parametrize(("name", "bound"), [
+    ("nonlinear/coulomb_oscillator.net", 1e-4),
+    pytest.param("msl/brake.net", 1e-5, marks=pytest.mark.slow),
+    pytest.param("msl/brake_onset.net", 1e-5, marks=pytest.mark.slow),
+    pytest.param("nonlinear/pressed_ramp.net", 1e-5, marks=pytest.mark.slow),
+    pytest.param("msl/elastogap.net", 2e-4, marks=pytest.mark.slow),
+])
+def test_the_shipped_friction_and_stop_netlists_agree_with_ngspice_as_the_user_runs_them(
+        name, bound):
+    """With the defaults, through the stick phases too: every output (each friction's
+    and stop's force, each node's velocity) within ``bound`` of its range (seen: 1.2e-5,
+    ~1e-26, 1.3e-6, 1.7e-7, 7.1e-5).  Before, v_eps = 1e-4 m/s left the Coulomb
+    oscillator's force 5.2e-2 off after it stuck (its creep), the brake onset's 3.4e-3;
+    and the brake's one sample at its stick instant (t = 1 s, where the exact force jumps)
+    counted 55 %: samples within dt/10 of an event are now left out, and counted."""
+    _require()
+    net = parse_netlist((NETLISTS / name).read_text(encoding="utf-8"))
+    agrees, report = behavioural_cross_check(net, t_end=2.0, dt=0.001, tolerance=bound)
+    assert agrees, report
+    assert "v_eps = 1e-06 m/s" in report or "friction" not in report
+    if name == "msl/brake.net":
+        assert "1 within 0.0001 s of an event" in report
 
 
 @needs_ngspice
@@ -189,8 +215,9 @@ def test_the_other_sources_and_hydraulic_letters_agree_with_the_smooth_engine(te
 def test_a_stop_is_its_law_exactly_with_the_contacts_where_ngspice_steps(text, outputs,
                                                                          tolerance):
     """The stop's B-source is the event engine's law (it pushes only); ngspice does not
-    locate the contacts, its step control resolves them: 5e-5 of the range seen where the
-    force is continuous, 2.4e-3 where contact damping makes it jump at impact."""
+    locate the contacts, its step control resolves them: 8.4e-5 of the range seen where the
+    force is continuous (5.5e-5 with v_eps = 1e-4 m/s), 2.4e-3 where contact damping makes
+    it jump at impact."""
     _require()
     agrees, report = behavioural_cross_check(parse_netlist(text), t_end=1.0, dt=0.001,
                                              outputs=outputs, tolerance=tolerance)

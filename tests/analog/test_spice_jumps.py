@@ -164,7 +164,7 @@ def test_the_msl_brake_onsets_velocity_source_agrees_with_ngspice():
     agrees, report = behavioural_cross_check(net, t_end=2.0, dt=1e-3,
                                              outputs=["v(a)", "v(p)"], tolerance=1e-5)
     assert agrees, report
-    assert "2 samples at the inputs' jumps left out" in report
+    assert "samples left out: 2 at the inputs' jumps" in report
     assert "VN's jumps" in report
 
 

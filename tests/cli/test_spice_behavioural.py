@@ -31,8 +31,8 @@ def test_the_friction_deck_states_its_smoothing_and_v_eps(tmp_path, cli):
     assert "approximation: friction Y1 smoothed" in r.stderr and "v_eps = 0.0005" in r.stderr
     deck = tmp_path / "coulomb.cir"
     r = _spice(cli, net, "-o", str(deck))
-    assert r.returncode == 0 and "v_eps = 0.0001 m/s" in deck.read_text()
-    assert "v_eps = 0.0001" in r.stderr  # the default, said
+    assert r.returncode == 0 and "v_eps = 1e-06 m/s" in deck.read_text()
+    assert "v_eps = 1e-06" in r.stderr  # the default, said
     r = _spice(cli, net, "-o", str(deck))  # no --force: not overwritten
     assert r.returncode == 2 and "Traceback" not in r.stderr
 

@@ -453,7 +453,9 @@ def behavioural_cross_check(netlist: Netlist, *, t_end: float, dt: float,
 
     Each output's largest difference over its range, from ``t = dt`` on (ngspice's first
     sample is after 0), must be within ``tolerance``; the samples at an input's jump
-    (written as a ramp, :func:`~ve_circuits.analog.spice.at_jumps`) are left out.
+    (written as a ramp, :func:`~ve_circuits.analog.spice.at_jumps`) and within ``dt / 10``
+    of an event of the exact-event engine (where its forces jump) are left out, and the
+    report counts them.
     Returns ``(agrees, report)``; the report states the deck's approximations.
 
     Raises
@@ -477,11 +479,19 @@ def behavioural_cross_check(netlist: Netlist, *, t_end: float, dt: float,
     mine = _engine(netlist, deck.outputs, t_end, dt)
     ramp = jump_ramp(dt / 10)
     jumps = at_jumps(mine.t, instants, ramp)
-    keep = (mine.t >= dt) & ~jumps
+    # a stick, slip or contact: the exact forces jump at the instant the engine located,
+    # while the smoothed deck's pass through the jump within its step (dt / 10)
+    events = sorted({float(e.time) for e in getattr(mine, "events", ())})
+    at_events = at_jumps(mine.t, events, dt / 10) & ~jumps
+    keep = (mine.t >= dt) & ~jumps & ~at_events
     head = f"ngspice (behavioural deck) against {mine.engine}"
-    if np.any(jumps):
-        head += (f" ({int(np.count_nonzero(jumps))} samples at the inputs' jumps left out: "
-                 f"there the deck's {ramp:.3g} s ramp stands for the jump)")
+    left = [f"{int(np.count_nonzero(jumps))} at the inputs' jumps (there the deck's "
+            f"{ramp:.3g} s ramp stands for the jump)" if np.any(jumps) else "",
+            f"{int(np.count_nonzero(at_events))} within {dt / 10:.3g} s of an event (there "
+            "the exact forces jump, and the deck's smoothed ones pass through the jump)"
+            if np.any(at_events) else ""]
+    if any(left):
+        head += f" (samples left out: {'; '.join(x for x in left if x)})"
     lines, agrees = [head + ":"], True
     for k, name in enumerate(mine.names):
         theirs = np.interp(mine.t[keep], data[:, 2 * k], data[:, 2 * k + 1])
@@ -490,6 +500,10 @@ def behavioural_cross_check(netlist: Netlist, *, t_end: float, dt: float,
         agrees &= rel <= tolerance
         lines.append(f"  {name}: largest difference {rel:.2e} of its range "
                      f"({'within' if rel <= tolerance else 'OUTSIDE'} {tolerance:g})")
+    if not agrees:  # most often ngspice's own steps (at most dt / 10), whose error ~ dt^2
+        lines.append(f"  ngspice's steps (at most dt/10) err as their square, or as the step "
+                     f"itself at a stop's contact: rerun with --dt {dt / 10:g}; a difference "
+                     "that does not shrink (about 100 times, at least 10) is a real one")
     lines += [f"  approximation: {n}" for n in deck.notes]
     return agrees, "\n".join(lines)
 

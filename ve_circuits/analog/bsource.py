@@ -31,7 +31,11 @@ __all__ = ["DP_EPS", "MAX_DECK_TABLE_POINTS", "V_EPS", "friction_expression", "g
            "orifice_expression", "orifice_regularisation", "poly_expression", "stop_expression",
            "table_expression", "wrap"]
 
-V_EPS = 1e-4  #: [m/s] the default smoothing velocity of friction (``tanh(w / v_eps)``)
+#: [m/s] the default smoothing velocity of friction (``tanh(w / v_eps)``).  At 1e-4 the
+#: shipped Coulomb oscillator's deck was 5e-2 off the exact force after it stuck (its
+#: creep, ``v_eps atanh(F / Fk)``, and its slow settling); at 1e-6 it agrees to 1.2e-5,
+#: the MSL brake's and the pressed ramp's to 1e-6, at the same ngspice run time.
+V_EPS = 1e-6
 DP_EPS = 1e-6  #: [Pa] the default ``dp_eps`` of an orifice with no laminar part
 #: What a smoothing velocity may be [m/s]: above 1 m/s friction is smoothed away, below
 #: 1e-9 m/s the tanh is a step ngspice cannot integrate.
