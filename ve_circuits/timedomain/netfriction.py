@@ -409,7 +409,9 @@ def _grid_and_inputs(numeric: Netlist, net: _Net, t_end: float, dt: float | None
         raise AnalysisError(f"inputs for unknown source(s) {', '.join(sorted(unknown))}")
     waves = [given.get(e.name) or source_waveform(e, t_end=t_end, dt=dt) for e in sources]
     grid = simulation_grid(t_end, dt, waves)
-    u = np.column_stack([w.evaluate(grid) for w in waves]) if waves else \
+    # right limits, as simulate's: evaluated at a pulse's corner, rounding can give the
+    # value before its edge (TD 0.2 s, PW 0.5 s: 0.7 - 0.2 < 0.5, still high at 0.7 s)
+    u = np.column_stack([wf.grid_values(w, grid) for w in waves]) if waves else \
         np.zeros((grid.size, 0))
     u_left = u.copy()
     if waves:

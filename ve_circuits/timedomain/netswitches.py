@@ -478,10 +478,16 @@ def _jumps(waves: Sequence[wf.Waveform], grid: np.ndarray) -> tuple[np.ndarray, 
     times = times[times > 0]
     if times.size == 0:
         return np.zeros(0, dtype=int), np.zeros((0, len(waves)))
-    idx = np.searchsorted(grid, times)
-    idx = idx[(idx < grid.size) & (grid[np.minimum(idx, grid.size - 1)] == times)]
+    # each breakpoint's grid time: itself, or the uniform time it was merged into (within
+    # 1e-9 dt, simulation_grid), the nearer of the two grid times around it
+    hi = np.clip(np.searchsorted(grid, times), 1, grid.size - 1)
+    idx = np.where(np.abs(grid[hi] - times) <= np.abs(grid[hi - 1] - times), hi, hi - 1)
+    near = np.abs(grid[idx] - times) <= 1e-9 * max(T - float(grid[0]), 1e-300)
+    idx = np.unique(idx[near & (idx > 0)])
+    if idx.size == 0:
+        return np.zeros(0, dtype=int), np.zeros((0, len(waves)))
     left = np.column_stack([wf.left_limits(w, grid[idx], grid) for w in waves])
-    right = np.column_stack([w.evaluate(grid[idx]) for w in waves])
+    right = np.column_stack([wf.grid_values(w, grid)[idx] for w in waves])
     scale = np.maximum(np.abs(left), np.abs(right)) + 1e-300
     jump = np.any(np.abs(left - right) > 1e-12 * scale, axis=1)
     return idx[jump], left[jump]
@@ -603,7 +609,7 @@ def _prepare(netlist: Netlist, outputs, t_end: float, dt: float | None, inputs, 
     grid = simulation_grid(t_end, dt, waves)
     u = np.tile(np.where(np.isnan(vs.offsets), 0.0, vs.offsets), (grid.size, 1))
     for j, w in enumerate(waves):
-        u[:, j] = w.evaluate(grid)
+        u[:, j] = wf.grid_values(w, grid)  # right limits (a pulse's corner: not by rounding)
     jump_idx, jump_left = _jumps(waves, grid)
     return numeric, vs, waves, grid, u, jump_idx, jump_left
 

@@ -402,28 +402,10 @@ def _linear_values(plan: _Plan, ext: FloatArray, idx: slice, *, side: str = "rig
         return u
     tol = 1e-12 * max(float(ext[-1] - ext[0]), 1e-300)
     step = 1 if side == "right" else -1
+    beyond = ext[np.arange(start, stop) + step]
     for j, w in enumerate(plan.linear):
-        col = w.evaluate(t)
-        corners = wf.breakpoints(w, float(t[0]) - tol, float(t[-1]) + tol)
-        if corners.size:
-            at = np.searchsorted(t, corners)
-            cand = np.unique(np.concatenate((np.clip(at, 0, t.size - 1),
-                                             np.clip(at - 1, 0, t.size - 1))))
-            dist = np.min(np.abs(t[cand][:, None] - corners[None, :]), axis=1) \
-                if corners.size * cand.size <= 4_000_000 else _nearest(t[cand], corners)
-            hit = cand[dist <= tol]
-            if hit.size:
-                col[hit] = wf.one_sided_limits(w, t[hit], ext[start + hit + step])
-        u[:, j] = col
+        u[:, j] = wf.sided_values(w, t, beyond, tol=tol)
     return u
-
-
-def _nearest(points: FloatArray, corners: FloatArray) -> FloatArray:
-    """Distance from each point to the nearest corner (corners sorted)."""
-    at = np.clip(np.searchsorted(corners, points), 1, max(corners.size - 1, 1))
-    lo = corners[np.clip(at - 1, 0, corners.size - 1)]
-    hi = corners[np.clip(at, 0, corners.size - 1)]
-    return np.minimum(np.abs(points - lo), np.abs(points - hi))
 
 
 def _events(plan: _Plan, ext: FloatArray, *, periodic: bool

@@ -49,11 +49,13 @@ __all__ = [
     "Waveform",
     "breakpoints",
     "decompose",
+    "grid_values",
     "jumps",
     "left_limits",
     "one_sided_limits",
     "right_limits",
     "sample",
+    "sided_values",
     "time_grid",
 ]
 
@@ -705,6 +707,72 @@ def one_sided_limits(waveform: Waveform, t: FloatArray, other: FloatArray) -> Fl
     q = t + 0.75 * (other - t)
     fp, fq = waveform.evaluate(p), waveform.evaluate(q)
     return fp + (fp - fq) * 2.0
+
+
+def sided_values(waveform: Waveform, t: FloatArray, beyond: FloatArray, *,
+                 tol: float) -> FloatArray:
+    """Values at the sorted times ``t``; where a breakpoint lies within ``tol`` of ``t[i]``
+    and the waveform jumps there, the limit from the side of ``beyond[i]`` (the next grid
+    time for right limits, the previous one for left), never the value evaluated at the
+    corner: rounding can put a pulse's phase ``mod(t - TD, PER)`` just before its edge
+    (``0.7 - 0.2`` is below 0.5).  Where it is continuous (the limit within 1e-12 of the
+    largest value), the value evaluated there.
+
+    Examples
+    --------
+    >>> p = Pulse(0.0, 5.0, 0.2, 0.0, 0.0, 0.5, 1.5)  # falls at 0.2 + 0.5
+    >>> t = np.array([0.699, 0.7, 0.701])
+    >>> p.evaluate(t).tolist(), sided_values(p, t, t + 1e-3, tol=1e-12).tolist()
+    ([5.0, 5.0, 0.0], [5.0, 0.0, 0.0])
+    """
+    col = waveform.evaluate(t)
+    corners = breakpoints(waveform, float(t[0]) - tol, float(t[-1]) + tol)
+    if corners.size:
+        at = np.searchsorted(t, corners)
+        cand = np.unique(np.concatenate((np.clip(at, 0, t.size - 1),
+                                         np.clip(at - 1, 0, t.size - 1))))
+        dist = np.min(np.abs(t[cand][:, None] - corners[None, :]), axis=1) \
+            if corners.size * cand.size <= 4_000_000 else _nearest(t[cand], corners)
+        hit = cand[dist <= tol]
+        if hit.size:
+            limit = one_sided_limits(waveform, t[hit], beyond[hit])
+            # where it is continuous, the value itself (a corner's 0 stays 0, not the
+            # extrapolation's 1e-18); where it jumps, the limit
+            scale = 1e-12 * max(float(np.max(np.abs(col))), float(np.max(np.abs(limit))),
+                                1e-300)
+            col[hit] = np.where(np.abs(limit - col[hit]) > scale, limit, col[hit])
+    return col
+
+
+def grid_values(waveform: Waveform, grid: ArrayLike) -> FloatArray:
+    """The right-continuous values of ``waveform`` on a sorted time grid: for a
+    piecewise-linear waveform (a step, PULSE, PWL, series), at a grid time within rounding
+    (1e-12 of the grid's span) of a breakpoint, the limit from the interval after it
+    (:func:`sided_values`; past the last time, one more step of the grid's last).  A SIN,
+    EXP or SFFM has no jump (its breakpoints are kinks) and is evaluated: the limits'
+    linear extrapolation would not be its value.
+
+    Examples
+    --------
+    >>> grid_values(Pulse(0.0, 5.0, 0.2, 0.0, 0.0, 0.5, 1.5), [0.2, 0.7, 1.0]).tolist()
+    [5.0, 0.0, 0.0]
+    >>> grid_values(Sine(0.0, 1.0, 1.0), [0.0, 0.25]).tolist()  # evaluated
+    [0.0, 1.0]
+    """
+    t = np.atleast_1d(np.asarray(grid, dtype=float))
+    if t.size < 2 or isinstance(waveform, (Sine, Exp, Sffm)):
+        return waveform.evaluate(t)
+    span = float(t[-1] - t[0])
+    beyond = np.append(t[1:], t[-1] + max(float(t[-1] - t[-2]), span * 1e-6, 1e-300))
+    return sided_values(waveform, t, beyond, tol=1e-12 * max(span, 1e-300))
+
+
+def _nearest(points: FloatArray, corners: FloatArray) -> FloatArray:
+    """Distance from each point to the nearest corner (corners sorted)."""
+    at = np.clip(np.searchsorted(corners, points), 1, max(corners.size - 1, 1))
+    lo = corners[np.clip(at - 1, 0, corners.size - 1)]
+    hi = corners[np.clip(at, 0, corners.size - 1)]
+    return np.minimum(np.abs(points - lo), np.abs(points - hi))
 
 
 Waveform = Step | Sine | Pulse | Pwl | Series | Exp | Sffm
