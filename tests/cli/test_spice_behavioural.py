@@ -87,3 +87,21 @@ def test_an_output_the_deck_cannot_write_is_refused(tmp_path, cli):
     net.write_text(COULOMB)
     r = _spice(cli, net, "--to", "a(a)")
     assert r.returncode == 2 and "writes v(node)" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.skipif(find_ngspice() is None and os.environ.get("REQUIRE_NGSPICE") != "1",
+                    reason="ngspice is not installed")
+def test_run_of_a_smooth_spring_beside_a_friction_says_the_engines_are_not_joined(tmp_path,
+                                                                                  cli):
+    """The deck is written (ngspice runs both laws), but no engine of ve_circuits takes the
+    two together: --run says so at the friction's line, before ngspice runs, exit 2.
+    Before, it ran ngspice and then said the spring needs a linear network for a state
+    space, and to use simulate (which refuses it too)."""
+    net = tmp_path / "mixed.net"
+    net.write_text("V1 p 0 SIN(0 0.3 1)\nK0 p a 2000\nM1 a 1\nK3 a 0 poly=2000,0,1e5\n"
+                   "K1 a b 2000\nM2 b 0.5\nD2 b 0 0.1\nY2 b 0 Fs=1.0\n", encoding="utf-8")
+    r = _spice(cli, net, "--run", "-o", str(tmp_path / "mixed.cir"))
+    assert r.returncode == 2, r.stderr
+    assert "mixed.net:8: error: Coulomb friction Y2 with smooth nonlinear elements" in r.stderr
+    assert "not joined yet" in r.stderr and "state space" not in r.stderr
+    assert "Traceback" not in r.stderr and (tmp_path / "mixed.cir").exists()

@@ -435,8 +435,11 @@ def _assemble(numeric: Netlist, body: list[str], outputs: tuple[str, ...],
 
 
 def _engine(netlist: Netlist, outputs: Sequence[str], t_end: float, dt: float):
-    """ve_circuits' own response: the exact-event engine with friction, else the smooth one."""
-    if any(e.role in (Role.FRICTION, Role.STOP) for e in netlist.elements):
+    """ve_circuits' own response: the exact-event engine with friction or stops and no
+    smooth kind, else the smooth one (which refuses friction or stops beside smooth kinds,
+    saying that the two engines are not joined)."""
+    roles = {e.role for e in netlist.elements}
+    if Role.SMOOTH not in roles and roles & {Role.FRICTION, Role.STOP}:
         from ve_circuits.timedomain.netfriction import simulate_nonlinear
 
         return simulate_nonlinear(netlist, outputs=list(outputs), t_end=t_end, dt=dt)
@@ -475,8 +478,8 @@ def behavioural_cross_check(netlist: Netlist, *, t_end: float, dt: float,
     deck = behavioural_deck(netlist, t_end=t_end, dt=dt, outputs=outputs,
                             data_file="out.data", v_eps=v_eps, dp_eps=dp_eps)
     instants = input_jumps(netlist, t_end=t_end, dt=dt)  # (the grid counted before ngspice)
+    mine = _engine(netlist, deck.outputs, t_end, dt)  # (a refusal before ngspice runs)
     data = _run(deck)
-    mine = _engine(netlist, deck.outputs, t_end, dt)
     ramp = jump_ramp(dt / 10)
     jumps = at_jumps(mine.t, instants, ramp)
     # a stick, slip or contact: the exact forces jump at the instant the engine located,
