@@ -585,9 +585,7 @@ def periodic_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None,
 def _check_periodic(numeric: Netlist, waves, grid: np.ndarray, period: float) -> None:
     """Refuse inputs that do not repeat with ``period`` (checked on the grid and a shift)."""
     for e, w in zip(numeric.sources, waves, strict=True):
-        now, later = w.evaluate(grid), w.evaluate(grid + period)
-        scale = max(float(np.max(np.abs(now), initial=0.0)), 1e-300)
-        if np.max(np.abs(later - now), initial=0.0) > 1e-9 * scale:
+        if not wf.repeats(w, period, grid):
             raise AnalysisError(f"source {e.name} does not repeat with the period {period:g} s "
                                 "(--t-end is the period with --periodic)")
 

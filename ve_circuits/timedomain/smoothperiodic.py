@@ -31,13 +31,11 @@ _FD_STEP = 1e-6
 def _check_periodic(numeric: Netlist, period: float, dt: float) -> None:
     """Refuse a source that does not repeat with ``period`` (on a grid and one period on)."""
     from ve_circuits.timedomain.sources import source_waveform
+    from ve_circuits.timedomain.waveforms import repeats
 
     grid = np.linspace(0.0, period, 257)[1:]  # from just after 0: a DC step starts at 0
     for e in numeric.sources:
-        wave = source_waveform(e, t_end=period, dt=dt)
-        now, later = np.asarray(wave.evaluate(grid)), np.asarray(wave.evaluate(grid + period))
-        scale = max(float(np.max(np.abs(now), initial=0.0)), 1e-300)
-        if np.max(np.abs(later - now), initial=0.0) > 1e-9 * scale:
+        if not repeats(source_waveform(e, t_end=period, dt=dt), period, grid):
             raise AnalysisError(f"source {e.name} does not repeat with the period {period:g} s "
                                 "(--t-end is the period with --periodic)")
 
@@ -108,11 +106,51 @@ def periodic_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
             "(an undamped or unstable network, or a quantity the network conserves, such as "
             "the liquid shut in between a plunger and a gas chamber, which the start sets); "
             "add damping or a leak, or simulate the transient without --periodic")
-    final = simulate_smooth(numeric, outputs=outputs, t_end=period, dt=step, z0=z)
+    start = _with_displacements(numeric, outputs, first.states, z, period, step)
+    final = simulate_smooth(numeric, outputs=outputs, t_end=period, dt=step, z0=start)
     said = (f"; periodic steady state by shooting: Newton on z(T) = z(0), {k} steps, {runs} "
             f"runs of one period, the state returns to {np.max(np.abs(f) / scale):.2g} of "
             f"its range; largest Floquet multiplier {multiplier:.3g} (attracting)")
     return replace(final, engine=final.engine + said)
+
+
+def _with_displacements(numeric: Netlist, outputs, states: tuple[str, ...], z: np.ndarray,
+                        period: float, step: float) -> np.ndarray:
+    """The periodic state ``z`` (of ``states``) with the states that ``outputs`` add: a
+    node's displacement ``x(node)``, the integral of its velocity, which no period fixes.
+    Its value is the one the springs give it: a node tied to the frame by springs is,
+    from rest, a fixed linear combination of the stretch states (each spring's force over
+    its stiffness, a nonlinear spring's own stretch), found on a run from rest and
+    checked there to 1e-9 of its range; a node with no such tie (its displacement drifts
+    with the start) is refused.
+
+    Raises
+    ------
+    AnalysisError
+        A displacement the states do not fix.
+    """
+    from ve_circuits.timedomain.netsmooth import simulate_smooth
+
+    run = simulate_smooth(numeric, outputs=outputs, t_end=period, dt=step)
+    extra = [k for k, name in enumerate(run.states) if name not in states]
+    if not extra:
+        return z
+    kept = [run.states.index(name) for name in states]
+    X = run.z[:, kept]
+    out = np.empty(run.states.__len__())
+    out[kept] = z
+    for k in extra:
+        x = run.z[:, k]
+        coef, *_ = np.linalg.lstsq(X, x, rcond=None)
+        miss = float(np.max(np.abs(X @ coef - x), initial=0.0))
+        if not miss <= 1e-9 * max(float(np.ptp(x)), float(np.max(np.abs(x), initial=0.0)),
+                                  1e-300):
+            raise AnalysisError(
+                f"--periodic: {run.states[k]} is the integral of the node's velocity from "
+                "the start, and no spring ties the node to the frame, so a periodic state "
+                "does not fix it; ask for a spring's stretch x(K) or the velocity instead")
+        out[k] = float(z @ coef)
+    return out
 
 
 def _one_period(numeric: Netlist, t: np.ndarray):

@@ -303,7 +303,11 @@ def _run(stepper: _Stepper, t: np.ndarray, u: np.ndarray, x: np.ndarray, on0: St
     X = np.empty((t.size, x.size))
     ON = np.empty((t.size, len(on)), dtype=bool)
     X[0], ON[0] = x, on
-    events: list[SwitchEvent] = []
+    # a run that carries on from given switch states (after an input's jump): what the
+    # jump switched at t[0] is an event too
+    events: list[SwitchEvent] = [SwitchEvent(float(t[0]), k, system.names[k], b)
+                                 for k, (a, b) in enumerate(zip(on0 or on, on, strict=True))
+                                 if a != b]
     ends = t[1:].copy()
     steps = np.diff(t)
     if np.ptp(steps) <= 1e-12 * steps.mean():  # a uniform grid: one kernel per switch state

@@ -53,6 +53,7 @@ __all__ = [
     "jumps",
     "left_limits",
     "one_sided_limits",
+    "repeats",
     "right_limits",
     "sample",
     "sided_values",
@@ -765,6 +766,26 @@ def grid_values(waveform: Waveform, grid: ArrayLike) -> FloatArray:
     span = float(t[-1] - t[0])
     beyond = np.append(t[1:], t[-1] + max(float(t[-1] - t[-2]), span * 1e-6, 1e-300))
     return sided_values(waveform, t, beyond, tol=1e-12 * max(span, 1e-300))
+
+
+def repeats(waveform: Waveform, period: float, grid: ArrayLike, *, rel: float = 1e-9
+            ) -> bool:
+    """Whether ``waveform`` takes the same values on ``grid`` and one ``period`` on (to
+    ``rel`` of its largest), each read as a right limit (:func:`grid_values`: at a pulse's
+    corner the evaluated value can round to the other side of its edge, and one grid
+    read so and the other not would differ by the whole jump).
+
+    Examples
+    --------
+    >>> p = Pulse(-1.0, 1.0, 0.2, 0.0, 0.0, 0.5, 1.0)
+    >>> t = np.linspace(0.0, 1.0, 1001)
+    >>> repeats(p, 1.0, t), repeats(p, 0.9, t)
+    (True, False)
+    """
+    t = np.atleast_1d(np.asarray(grid, dtype=float))
+    now, later = grid_values(waveform, t), grid_values(waveform, t + period)
+    scale = max(float(np.max(np.abs(now), initial=0.0)), 1e-300)
+    return not np.max(np.abs(later - now), initial=0.0) > rel * scale
 
 
 def _nearest(points: FloatArray, corners: FloatArray) -> FloatArray:
