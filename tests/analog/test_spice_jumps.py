@@ -22,7 +22,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ve_circuits.analog.analogy import jumps, source_text
+from ve_circuits.analog.analogy import source_jumps, source_text
 from ve_circuits.analog.spice import at_jumps, cross_check, find_ngspice, spice_deck
 from ve_circuits.netlist.parser import parse_netlist
 from ve_circuits.timedomain import waveforms as wf
@@ -100,9 +100,9 @@ def test_the_deck_states_its_ramps():
 
 
 def test_which_sources_jump():
-    assert jumps(_element(PULSE)) and jumps(_element(PWL))
-    assert not jumps(_element("V1 p 0 PULSE(0 2 0.1 1m 1m 0.2 1)"))
-    assert not jumps(_element("V1 p 0 PWL(0 0 0.1 2)"))
+    assert source_jumps(_element(PULSE)) and source_jumps(_element(PWL))
+    assert not source_jumps(_element("V1 p 0 PULSE(0 2 0.1 1m 1m 0.2 1)"))
+    assert not source_jumps(_element("V1 p 0 PWL(0 0 0.1 2)"))
     assert input_jumps(parse_netlist(PULSE), t_end=2.5, dt=1e-3) == pytest.approx(
         (0.1, 0.3, 1.1, 1.3, 2.1, 2.3), abs=1e-15)
 

@@ -64,9 +64,9 @@ __all__ = [
     "format_value",
     "jump_note",
     "jump_ramp",
-    "jumps",
     "mechanical_analogue",
     "read_series",
+    "source_jumps",
     "source_text",
     "spice_reading",
     "to_electrical",
@@ -428,13 +428,13 @@ def jump_ramp(max_step: float) -> float:
     return 1e-3 * max_step
 
 
-def jumps(element: Element) -> bool:
+def source_jumps(element: Element) -> bool:
     """Whether a source's waveform jumps after t = 0 as it is written: a PULSE with a TR or
     TF of 0, a PWL with a repeated time (values or parameters alike).
 
     >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = parse_netlist(".param T=1\\nV1 a 0 PWL(0 0 {T} 0 {T} 1)\\nV2 b 0 PULSE(0 1 0 1m)")
-    >>> jumps(net.element("V1")), jumps(net.element("V2"))
+    >>> source_jumps(net.element("V1")), source_jumps(net.element("V2"))
     (True, False)
     """
     spec = element.source
@@ -460,7 +460,7 @@ def spice_reading(netlist: Netlist) -> list[str]:
     return [f"Source {e.name} jumps (a PULSE's TR or TF of 0, a PWL's repeated time): SPICE "
             "reads a TR or TF of 0 as TSTEP, and ngspice may step over a PWL's second point "
             "at one time; 've-circuits spice' writes each jump as a short ramp."
-            for e in netlist.elements if jumps(e)]
+            for e in netlist.elements if source_jumps(e)]
 
 
 def jump_note(netlist: Netlist, ramp: float) -> str | None:
@@ -473,7 +473,7 @@ def jump_note(netlist: Netlist, ramp: float) -> str | None:
     >>> jump_note(parse_netlist("M1 a 1\\nF1 a 0 PWL(0 0 1 2)"), 1e-6) is None  # a ramp
     True
     """
-    names = [e.name for e in netlist.elements if jumps(e)]
+    names = [e.name for e in netlist.elements if source_jumps(e)]
     if not names:
         return None
     return (f"{', '.join(names)}'s jumps (a PULSE's TR or TF of 0, a PWL's repeated time) "

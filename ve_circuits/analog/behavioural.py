@@ -117,7 +117,7 @@ class _Writer:
     force: dict[str, str]  # element -> the ngspice expression of its force / flow
     used: set[str]  # the .ic names taken
     elements: Mapping[str, Element] = field(default_factory=dict)  # by name (a pressing spring)
-    rise: float = 0.0  # the ramp a source's jump is written as (analogy.jump_ramp)
+    jump: float = 0.0  # the ramp a source's jump is written as (analogy.jump_ramp)
 
     def ic(self, key: str, default: float = 0.0) -> float:
         if key in self.initial:
@@ -231,7 +231,7 @@ class _Writer:
             return [f"G{name}m {ma} {mb} {ha} {hb} {area!r}",
                     f"G{name}h {hb} {ha} {ma} {mb} {area!r}"]
         if e.kind.is_source and letter in ("F", "V", "P", "Q"):
-            return [_source(e, a, b, self.rise)]
+            return [_source(e, a, b, self.jump)]
         inerter = letter == "B" and not _hydraulic(e)
         if e.kind.is_source or e.role is Role.SWITCH or inerter:
             raise e.location.error(
@@ -254,17 +254,17 @@ class _Writer:
         return [f"R{name} {a} {b} {1 / value!r}"] if value else []
 
 
-def _source(e: Element, a: str, b: str, rise: float) -> str:
+def _source(e: Element, a: str, b: str, jump: float) -> str:
     """A force or flow source into node a (``I b a``), a velocity or pressure source from
     a to b (``V a b``); DC, SIN, PULSE and PWL as SPICE writes them, a jump as a ramp of
-    ``rise``."""
+    ``jump``."""
     from ve_circuits.analog.analogy import source_text
 
     spec = e.source
     if spec is not None and spec.kind not in ("DC", "SIN", "PULSE", "PWL"):
         raise e.location.error(f"{e.kind.noun} {e.name} ({spec.kind}): not written in a "
                                "behavioural deck", expected="DC, SIN, PULSE or PWL")
-    text = source_text(e, numeric=True, jumps_as=rise)
+    text = source_text(e, numeric=True, jumps_as=jump)
     if spec is None or spec.kind == "DC":
         text = f"DC {_float(e.value)!r}"
     card = "I" if e.kind.letter in ("F", "Q") else "V"
@@ -391,7 +391,7 @@ def behavioural_deck(netlist: Netlist, *, t_end: float, dt: float,
     if unused:
         raise AnalysisError(f".ic {unused[0]}: a behavioural deck takes x(K) or f(K) of a "
                             "spring and v(node) of a mass")
-    note = jump_note(numeric, writer.rise)
+    note = jump_note(numeric, writer.jump)
     if note:
         writer.notes.append(note)
     outputs = tuple(outputs) or tuple(default_behavioural_outputs(numeric))
@@ -485,7 +485,7 @@ def behavioural_cross_check(netlist: Netlist, *, t_end: float, dt: float,
     # a stick, slip or contact: the exact forces jump at the instant the engine located,
     # while the smoothed deck's pass through the jump within its step (dt / 10)
     events = sorted({float(e.time) for e in getattr(mine, "events", ())})
-    at_events = at_jumps(mine.t, events, dt / 10) & ~jumps
+    at_events = at_jumps(mine.t, events, dt / 10, after=dt / 10) & ~jumps
     keep = (mine.t >= dt) & ~jumps & ~at_events
     head = f"ngspice (behavioural deck) against {mine.engine}"
     left = [f"{int(np.count_nonzero(jumps))} at the inputs' jumps (there the deck's "

@@ -670,22 +670,27 @@ def cross_check(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: f
     return CrossCheck(deck, result, ref, deviation, peak, tolerance, floor, large, skipped)
 
 
-def at_jumps(t: np.ndarray, jumps: Sequence[float], rise: float) -> np.ndarray:
-    """Which samples ``t`` lie in ``[t_j - rise, t_j + 2 rise]`` of a jump ``t_j`` (its
-    ramp in a deck, with ``rise`` to spare either side for rounding): there the exact
-    response has jumped and ngspice's is on the ramp, or has not yet begun it.
+def at_jumps(t: np.ndarray, jumps: Sequence[float], rise: float, *,
+             after: float | None = None) -> np.ndarray:
+    """Which samples ``t`` lie in ``[t_j - rise, t_j + after]`` of a jump ``t_j``
+    (``after`` by default ``2 rise``: its ramp in a deck, with ``rise`` to spare either
+    side for rounding): there the exact response has jumped and ngspice's is on the ramp,
+    or has not yet begun it.
 
     >>> at_jumps(np.array([0.1, 0.1 + 1e-9, 0.1005]), [0.1], 1e-9).tolist()
     [True, True, False]
+    >>> at_jumps(np.array([0.1 + 1.5e-9]), [0.1], 1e-9, after=1e-9).tolist()
+    [False]
     """
+    after = 2 * rise if after is None else after
     t = np.asarray(t, dtype=float)
     if not len(jumps):
         return np.zeros(t.shape, dtype=bool)
     j = np.asarray(jumps, dtype=float)
     k = np.clip(np.searchsorted(j, t), 1, j.size) - 1  # the jump at or before, and after
-    near = (t >= j[k] - rise) & (t <= j[k] + 2 * rise)
+    near = (t >= j[k] - rise) & (t <= j[k] + after)
     k2 = np.minimum(k + 1, j.size - 1)
-    return near | ((t >= j[k2] - rise) & (t <= j[k2] + 2 * rise))
+    return near | ((t >= j[k2] - rise) & (t <= j[k2] + after))
 
 
 #: Above this many energy stores the cross-check compares at uniform times (4 per

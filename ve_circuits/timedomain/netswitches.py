@@ -470,8 +470,10 @@ def check_states(netlist: Netlist) -> SimpleNamespace:
         "ss and tf refuse)"])
 
 
-def _jumps(waves: Sequence[wf.Waveform], grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Grid indices > 0 where an input jumps, and the inputs' left limits there (rows)."""
+def _jumps(waves: Sequence[wf.Waveform], grid: np.ndarray, right: np.ndarray
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Grid indices > 0 where an input jumps, and the inputs' left limits there (rows);
+    ``right``: the inputs on the grid (right limits, a column each)."""
     T = float(grid[-1])
     times = np.unique(np.concatenate([wf.breakpoints(w, 0.0, T) for w in waves]
                                      or [np.zeros(0)]))
@@ -487,7 +489,7 @@ def _jumps(waves: Sequence[wf.Waveform], grid: np.ndarray) -> tuple[np.ndarray, 
     if idx.size == 0:
         return np.zeros(0, dtype=int), np.zeros((0, len(waves)))
     left = np.column_stack([wf.left_limits(w, grid[idx], grid) for w in waves])
-    right = np.column_stack([wf.grid_values(w, grid)[idx] for w in waves])
+    right = right[idx]
     scale = np.maximum(np.abs(left), np.abs(right)) + 1e-300
     jump = np.any(np.abs(left - right) > 1e-12 * scale, axis=1)
     return idx[jump], left[jump]
@@ -608,7 +610,7 @@ def _prepare(netlist: Netlist, outputs, t_end: float, dt: float | None, inputs, 
     u = np.tile(np.where(np.isnan(vs.offsets), 0.0, vs.offsets), (grid.size, 1))
     for j, w in enumerate(waves):
         u[:, j] = wf.grid_values(w, grid)  # right limits (a pulse's corner: not by rounding)
-    jump_idx, jump_left = _jumps(waves, grid)
+    jump_idx, jump_left = _jumps(waves, grid, u[:, :len(waves)])
     return numeric, vs, waves, grid, u, jump_idx, jump_left
 
 

@@ -129,15 +129,15 @@ def _with_displacements(numeric: Netlist, outputs, states: tuple[str, ...], z: n
     AnalysisError
         A displacement the states do not fix.
     """
-    from ve_circuits.timedomain.netsmooth import simulate_smooth
+    from ve_circuits.timedomain.netsmooth import simulate_smooth, smooth_system
 
+    if set(smooth_system(numeric, outputs=outputs).states) <= set(states):
+        return z  # no output adds a state: no run from rest is needed
     run = simulate_smooth(numeric, outputs=outputs, t_end=period, dt=step)
     extra = [k for k, name in enumerate(run.states) if name not in states]
-    if not extra:
-        return z
     kept = [run.states.index(name) for name in states]
     X = run.z[:, kept]
-    out = np.empty(run.states.__len__())
+    out = np.empty(len(run.states))
     out[kept] = z
     for k in extra:
         x = run.z[:, k]
