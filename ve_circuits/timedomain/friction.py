@@ -693,6 +693,7 @@ class _Run:
             2 * system.Bu.shape[1] + 1) <= EXACT_WORK_STATES
         self.last_rows: tuple | None = None  # _guard_rows of the last phases asked
         self.flagged = False  # the last piece's bounds left a guard to search
+        self.at_start: tuple | None = None  # the last step's state after an event at its start
         kinds = [el.kind for el in system.elements]
         self.is_friction = np.array([k == "friction" for k in kinds], dtype=bool)
         self.is_stop = np.array([k == "stop" for k in kinds], dtype=bool)
@@ -1294,10 +1295,15 @@ class _Run:
         return red.start(z, nu0, dnu, inputs=got[1]), got[2]
 
     def step(self, phases, z, t0: float, h: float, nu0, dnu):
-        """One grid step with every event inside it; returns (phases, z, work)."""
+        """One grid step with every event inside it; returns (phases, z, work).
+
+        An event at the step's very start (a guard that reached zero at the grid time
+        and turns negative at once) leaves the phases and state settled there in
+        :attr:`at_start` (else None): the grid sample at ``t0`` is their right limit."""
         work = np.zeros(len(phases) + len(self.modes.s.power_pairs))
         left, t = h, t0
         full = True
+        self.at_start = None
         while True:
             red = self._reduced(phases) if self.large else None
             start, cols = self._start(red, phases, z, nu0, dnu) if red is not None else (None,
@@ -1324,6 +1330,8 @@ class _Run:
             t, left, full = t + tau, left - tau, False
             phases, z = self.switch(phases, r, z, nu0, t, root=True)
             phases, z = self.settle(phases, z, nu0, t)
+            if t == t0:  # at the grid time itself: its sample is the state after it
+                self.at_start = (phases, z)
             if left <= self.time_tol * 1e-3:
                 return phases, z, work
 
@@ -1529,6 +1537,8 @@ def _loop(run: _Run, t, steps, slopes, nu, z, phases, first: int = 0) -> EventRe
         dnu = np.concatenate([slopes[i], np.zeros_like(slopes[i]), [0.0]])
         run.flagged = False
         phases, z, work = run.step(phases, z, float(t[i]), float(steps[i]), n0, dnu)
+        if run.at_start is not None:  # an event at t[i] itself: the sample its right limit
+            PH[i], Z[i] = run.at_start
         Z[i + 1], PH[i + 1], W[i + 1] = z, phases, W[i] + work
         # a step whose search looked at a guard is likely followed by another: the
         # quiet run is tried again after a step with nothing to look at

@@ -802,8 +802,14 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
     while True:
         if piece.form is None:  # no lean form: the general loop for the rest of the step
             at = (piece.base - t0) + piece.off
+            before = list(total)
             phases, z = _general(lean, piece.phases, piece.z0, t0 + at, (t1 - t0) - at,
                                  piece.nu0, piece.dnu, total)
+            settled = lean.run.at_start
+            if settled is not None and at == 0.0:  # an event at t0 itself: its sample
+                first = _piece(rec, settled[0], settled[1].tolist(), [], [], (t0, 0.0, i),
+                               before, general=True)  # is the state just after it
+                rec.samples[-1] = first.index
             piece = _piece(rec, phases, z, [], [], (t1, 0.0, i + 1), total, general=True)
             break
         back = (t0 - piece.base) - piece.off  # the step's start in the piece's time
@@ -821,6 +827,8 @@ def _advance(rec: _Record, piece: _Piece, i: int, grid, total) -> _Piece:
                                       None if piece.ramp else (piece.phases, r))
         left = (t1 - t0) - off
         piece = _piece(rec, phases, z, nu, piece.dnu, (t0, off, i), total, left <= tiny, made)
+        if off == 0.0:  # an event at t0 itself: its sample is the state just after it
+            rec.samples[-1] = piece.index
         if left <= tiny:
             break
     rec.samples.append(piece.index)

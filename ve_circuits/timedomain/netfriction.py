@@ -512,5 +512,6 @@ def _response(net: _Net, raw: EventResponse, time_tol: float) -> NonlinearRespon
     y = np.column_stack(cols) + 0.0 if cols else np.zeros((raw.t.size, 0))  # no -0
     dissipated = {e.name: raw.dissipated[:, j] for j, e in enumerate(net.nonlinear)}
     return NonlinearResponse(raw.t, y, net.names, raw.events, dissipated, raw, net.states,
-                             f"exact events ({len(raw.events)} stick/slip/contact events "
-                             f"located to {time_tol:g} s)")
+                             f"exact events ({len(raw.events)} stick/slip/contact "
+                             f"event{'' if len(raw.events) == 1 else 's'} located to "
+                             f"{time_tol:g} s)")
