@@ -22,7 +22,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ve_circuits.analog.analogy import source_jumps, source_text
+from ve_circuits.analog.analogy import jump_note, source_jumps, source_text, spice_reading
 from ve_circuits.analog.spice import at_jumps, cross_check, find_ngspice, spice_deck
 from ve_circuits.netlist.parser import parse_netlist
 from ve_circuits.timedomain import waveforms as wf
@@ -223,6 +223,20 @@ def test_narrow_and_empty_pulses_keep_their_area():
     assert _numbers(source_text(empty, numeric=True, jumps_as=1e-6))[:2] == [0.0, 0.0]
     assert not input_jumps(parse_netlist(BODY + "V1 p 0 PULSE(0 2 0.1 0 0 0 1)\n"),
                            t_end=1.0, dt=1e-3)
+
+
+@pytest.mark.parametrize("source", [
+    "V1 p 0 PULSE(0 2 0.1 0 0 0 1)",  # no width, no edges: never leaves V1
+    "V1 p 0 PULSE(2 2 0.1 0 0 0.2 1)",  # one level: nothing to jump between
+    "V1 p 0 PWL(0 0 0.1 2 0.1 5 0.1 2 0.3 0)",  # back to 2 at the same instant
+])
+def test_a_source_that_does_not_jump_gets_no_note_of_ramps(source):
+    """The deck's note names the sources whose jumps it writes as ramps: only those the
+    engine reads as jumps (waveforms.jumps finds none in these, by its hand rule)."""
+    net = parse_netlist(BODY + source + "\n")
+    assert not source_jumps(net.element("V1"))
+    assert not input_jumps(net, t_end=1.0, dt=1e-3)
+    assert jump_note(net, 1e-6) is None and spice_reading(net) == []
 
 
 @needs_ngspice

@@ -430,22 +430,29 @@ def jump_ramp(max_step: float) -> float:
 
 def source_jumps(element: Element) -> bool:
     """Whether a source's waveform jumps after t = 0 as it is written: a PULSE with a TR or
-    TF of 0, a PWL with a repeated time (values or parameters alike).
+    TF of 0 between two levels, a PWL with a repeated time whose first and last values
+    there differ (values or parameters alike; a parameter not known equal counts as
+    different).  A PULSE of no width and no edges never leaves V1 (the engine's reading):
+    it does not jump.
 
     >>> from ve_circuits.netlist.parser import parse_netlist
-    >>> net = parse_netlist(".param T=1\\nV1 a 0 PWL(0 0 {T} 0 {T} 1)\\nV2 b 0 PULSE(0 1 0 1m)")
-    >>> source_jumps(net.element("V1")), source_jumps(net.element("V2"))
-    (True, False)
+    >>> net = parse_netlist(".param T=1\\nV1 a 0 PWL(0 0 {T} 0 {T} 1)\\nV2 b 0 PULSE(0 1 0 1m)"
+    ...                     "\\nV3 c 0 PULSE(0 1 0 0 0 0 1)\\nV4 d 0 PWL(0 0 1 2 1 5 1 2)")
+    >>> [source_jumps(net.element(name)) for name in ("V1", "V2", "V3", "V4")]
+    [True, False, False, False]
     """
     spec = element.source
     if not element.kind.is_source or spec is None:
         return False
     args = [sp.sympify(a) for a in spec.args]
     if spec.kind == "PULSE":
-        return any(len(args) > k and args[k] == 0 for k in (3, 4))
-    if spec.kind == "PWL":
-        times = args[0::2]
-        return any(a == b for a, b in itertools.pairwise(times))
+        edge = [len(args) > k and args[k] == 0 for k in (3, 4)]
+        empty = edge[0] and edge[1] and len(args) > 5 and args[5] == 0
+        return len(args) > 1 and args[0] != args[1] and any(edge) and not empty
+    if spec.kind == "PWL":  # a time given more than once: its first and last values
+        times, values = args[0::2], args[1::2]
+        return any(values[times.index(t)] != values[len(times) - 1 - times[::-1].index(t)]
+                   for t, u in itertools.pairwise(times) if t == u)
     return False
 
 
