@@ -14,8 +14,12 @@ small networks by their size thresholds).
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ve_circuits.netlist.parser import parse_netlist
 from ve_circuits.timedomain import friction
@@ -59,3 +63,60 @@ def test_a_mass_that_meets_a_stop_on_a_grid_time_shows_the_contact_force_there(l
     assert r["x(a)"][at] == pytest.approx(0.5, abs=1e-15)
     assert abs(r["f(G1)"][at]) == pytest.approx(2.0, abs=1e-12)
     assert r["f(G1)"][at - 1] == 0.0
+
+
+@st.composite
+def _dyadic_network(draw):
+    """Masses in a chain on springs, each with a friction, a damped stop or neither (the
+    first one of the two), and an initial velocity: every value a power of 2, so that
+    stops and stick instants often fall on the grid of dt = 2^-6 s exactly in floats."""
+    n = draw(st.integers(1, 3))
+    power = partial(draw_power, draw)
+    lines, ics = [], []
+    for i in range(n):
+        lines.append(f"M{i} n{i} {power(-1, 2)}")
+        if i:
+            lines.append(f"K{i} n{i - 1} n{i} {power(2, 6)}")
+        kind = draw(st.sampled_from(["friction", "stop", "none"][:3 if i else 2]))
+        if kind == "friction":
+            lines.append(f"Y{i} n{i} 0 Fs={power(-2, 1)}")
+        elif kind == "stop":
+            d = draw(st.sampled_from([0, 0.5, 2]))
+            lines.append(f"G{i} 0 n{i} k={power(4, 8)} d={d} gap={power(-3, 0)}")
+        sign = draw(st.sampled_from([-1, 1]))
+        ics.append(f"v(n{i})={sign * power(-1, 1)}")
+    return "\n".join([*lines, ".ic " + " ".join(ics)])
+
+
+def draw_power(draw, lo: int, hi: int) -> float:
+    return 2.0 ** draw(st.integers(lo, hi))
+
+
+@settings(max_examples=15, deadline=None)
+@given(_dyadic_network())
+def test_every_event_on_a_grid_time_is_in_its_sample_and_the_loops_agree(text):
+    """The law: at a grid time (but the last) where events fall, the sample's phases are
+    the ones the last of those events left; and the three loops give the same run (to
+    1e-8 of each output's range)."""
+    net = parse_netlist(text)
+    runs = {}
+    for name in LOOPS:
+        with pytest.MonkeyPatch.context() as mp:
+            if name != "lean":
+                mp.setattr(friction, "LEAN_STATES", -1)
+            if name == "reduced":
+                mp.setattr(friction, "_REDUCED_STATES", 0)
+            runs[name] = simulate_nonlinear(net, t_end=2.0, dt=2.0 ** -6)
+    lean = runs["lean"]
+    for other in ("general", "reduced"):
+        scale = np.ptp(lean.y, axis=0) + 1e-12
+        assert np.max(np.abs(runs[other].y - lean.y) / scale, initial=0.0) <= 1e-8
+    names = list(lean.dissipated)  # the elements, in the phases' order
+    raw = lean.raw
+    for time in {e.time for e in lean.events} & set(raw.t[:-1].tolist()):
+        at = int(np.flatnonzero(raw.t == time)[0])
+        for e in [e for e in lean.events if e.time == time]:
+            j = names.index(e.name)
+            kind = "friction" if e.name.startswith("Y") else "stop"
+            last = [x for x in lean.events if x.time == time and x.name == e.name][-1]
+            assert friction.PHASE_NAMES[(kind, int(raw.phases[at][j]))] == last.after
