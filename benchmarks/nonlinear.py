@@ -15,9 +15,12 @@ in N segments along a build survey (vertical to 1,000 ft, 3 deg/100 ft to 30 deg
 mu = 0.2, stroke after stroke to the periodic steady state
 (:func:`ve_circuits.pump.deviated.predict_deviated`); a Coulomb drag on every rod node
 with a side load (the vertical top has none: 76 of 100 nodes drag), each stroke's time
-printed.  ``--steps`` (1,000 by default, the case the earlier sessions timed) is the
-grid: at 100 segments 1,000 steps give 0.79 a period of the rods' fastest mode, which
-``predict`` flags (the sampled motion's velocity steps kick it); 2,600 resolve it.
+printed.  ``--steps`` is the grid, by default the product's own (``predict_deviated``'s and
+the command line's: 2,000 steps a stroke).  ``--steps 1000`` is the case the sessions up to
+the thirteenth timed: at 100 segments 1,000 steps give 0.79 a period of the rods' fastest
+mode, which ``predict`` flags, and the sampled motion's velocity kinks at every step kick
+the rods into 30 % more stick/slip events than the motion itself makes (672 a stroke
+against 516 at 2,000 steps and 512 at 4,000; the drag is the same to 5 digits).
 ``--surface``: the same build from the surface, so that every rod node drags.
 ``--warm``: each case run twice in the process.  Only the process's first run pays the
 modules it imports on first use (scipy.linalg's import alone is 0.2-0.5 s), and each line
@@ -47,6 +50,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # after the BLAS thread setting, which must precede numpy
+import inspect
 import math
 import sys
 import time
@@ -95,8 +99,7 @@ def belt(events: int) -> dict[str, float]:
             "error": float(np.max(np.abs(got[:count] - expected[:count])))}
 
 
-def deviated(segments: int, *, kickoff: float = 1000.0, steps: int = 1000
-             ) -> dict[str, float]:
+def deviated(segments: int, *, kickoff: float = 1000.0, steps: int) -> dict[str, float]:
     """The example well in ``segments`` segments along a build from ``kickoff`` [ft], on
     ``steps`` grid steps a stroke; the wall time of each stroke too."""
     from ve_circuits.pump.deviated import predict_deviated
@@ -198,10 +201,15 @@ def main() -> None:
                         help="with --deviated: time each case a second time in the same "
                         "process too (its imports done; the engine's caches are each run's "
                         "own)")
-    parser.add_argument("--steps", type=int, default=1000,
-                        help="with --deviated: grid steps a stroke (1000; the rods' fastest "
+    parser.add_argument("--steps", type=int, default=None,
+                        help="with --deviated: grid steps a stroke (default: predict's own, "
+                        "2000; the sessions up to the thirteenth timed 1000; the rods' fastest "
                         "mode needs 2 a period, about 2,530 at 100 segments)")
     args = parser.parse_args()
+    if args.steps is None:  # the product's own grid: predict_deviated's default
+        from ve_circuits.pump.deviated import predict_deviated
+
+        args.steps = inspect.signature(predict_deviated).parameters["steps"].default
     if sys.flags.dont_write_bytecode:  # the timed calls import modules on first use
         print("PYTHONDONTWRITEBYTECODE is set: modules without a current .pyc are compiled "
               "inside the timed calls (a user's install has them; run compileall first)",

@@ -1428,6 +1428,14 @@ def _simulate(run: _Run, t, u, z, phases0, u_left, *, start: bool = True,
               offset: float = 0.0) -> EventResponse:
     """One run over grid ``t`` on ``run`` (its caches kept from any run before); the
     events are timed on ``t + offset`` (the steps are those of ``t``)."""
+    return _assemble(run, *_march(run, t, u, z, phases0, u_left, start=start, offset=offset))
+
+
+def _march(run: _Run, t, u, z, phases0, u_left, *, start: bool = True,
+           offset: float = 0.0) -> tuple:
+    """:func:`_simulate`'s run without the grid's forces and outputs: ``(t + offset,
+    slopes, Z, PH, W, first)`` (the states, phases and work on the grid; ``first``, the
+    run's first event in ``run.events``), for :func:`_assemble`."""
     m = u.shape[1]
     steps = np.diff(t)
     if offset:
@@ -1454,10 +1462,10 @@ def _simulate(run: _Run, t, u, z, phases0, u_left, *, start: bool = True,
     if not run.viscous and z.size <= LEAN_STATES:
         got = lean_loop(run, t, steps, u, slopes, z, phases)
         if got is not None:
-            return _assemble(run, t, slopes, *got, first)
+            return (t, slopes, *got, first)
         # its terms cancelled (leanevents.cancelled): the general loop, from the start
         del run.events[first:]
-    return _loop(run, t, steps, slopes, nu, z, phases, first)
+    return (t, slopes, *_loop(run, t, steps, slopes, nu, z, phases), first)
 
 
 def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np.ndarray,
@@ -1496,21 +1504,26 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
         # each period on its own stretch of time: the event record (and the Zeno watch)
         # sees one clock; the response is given back on t
         offset = (period - 1) * span
-        r = _simulate(run, t, u, z, phases, None, start=period == 1, offset=offset)
-        scale = np.ptp(r.z, axis=0)
-        floor = np.abs(r.z).max(axis=0) * 1e-12 + 1e-300
-        change = float(np.max(np.abs(r.z[-1] - r.z[0]) / np.maximum(scale, floor)))
-        z, phases = r.z[-1].copy(), tuple(int(p) for p in r.phases[-1])
+        # the grid's forces and outputs are assembled for the period that repeats only
+        marched = _march(run, t, u, z, phases, None, start=period == 1, offset=offset)
+        Z, PH = marched[2], marched[3]
+        scale = np.ptp(Z, axis=0)
+        floor = np.abs(Z).max(axis=0) * 1e-12 + 1e-300
+        change = float(np.max(np.abs(Z[-1] - Z[0]) / np.maximum(scale, floor)))
+        z, phases = Z[-1].copy(), tuple(int(p) for p in PH[-1])
         if on_period is not None:
-            on_period(period, change, len(r.events))
+            on_period(period, change, len(run.events) - marched[-1])
         if change < tol:
+            r = _assemble(run, *marched)
             events = tuple(replace(e, time=e.time - offset) for e in r.events)
             return replace(r, t=t, events=events), period
     raise AnalysisError(f"no periodic steady state after {max_periods} periods (last change "
                         f"{change:.3g} of the state's range)")
 
 
-def _loop(run: _Run, t, steps, slopes, nu, z, phases, first: int = 0) -> EventResponse:
+def _loop(run: _Run, t, steps, slopes, nu, z, phases) -> tuple[np.ndarray, ...]:
+    """The grid steps of the general loop: ``(Z, PH, W)``, the states, phases and the
+    elements' work at the grid times."""
     N, q = t.size, len(run.elements)
     Z = np.empty((N, z.size))
     PH = np.empty((N, q), dtype=int)
@@ -1544,7 +1557,7 @@ def _loop(run: _Run, t, steps, slopes, nu, z, phases, first: int = 0) -> EventRe
         # quiet run is tried again after a step with nothing to look at
         wait = run.flagged
         i += 1
-    return _assemble(run, t, slopes, Z, PH, W, first)
+    return Z, PH, W
 
 
 def _rows_by_phases(PH: np.ndarray) -> list[np.ndarray]:
