@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 
 from ve_circuits.analog.analogy import electrical_analogue
 from ve_circuits.cli import main
-from ve_circuits.drawing import SYMBOLS, draw, layout, symbol_for
+from ve_circuits.drawing import NONLINEAR_MARK, SYMBOLS, draw, layout, symbol_for
 from ve_circuits.netlist.elements import KINDS, Domain, Role
 from ve_circuits.netlist.parser import FRAME, parse_netlist, read_netlist
 
@@ -152,10 +152,27 @@ def test_random_ladders_are_drawn_faithfully(edges, loaded):
 
 def test_every_element_kind_has_a_symbol_row():
     for kind in KINDS:
-        row = symbol_for(kind.domain, kind.letter)
+        row = symbol_for(kind.domain, kind.letter, kind.noun)
         assert row.name != "box", kind
-    assert len({(r.domain, r.letter) for r in SYMBOLS}) == len(SYMBOLS)  # one row per kind
+    assert len({(r.domain, r.letter, r.noun) for r in SYMBOLS}) == len(SYMBOLS)  # one a kind
     assert symbol_for("hydraulic", "Q").text == "Q"  # a new kind still draws, as a box
+
+
+def test_a_smooth_kind_is_drawn_apart_from_the_linear_kind_of_its_letter():
+    """A nonlinear spring, dashpot or orifice carries IEC 60617's nonlinear mark over its
+    linear kind's symbol; a gas chamber is ISO 1219's gas-loaded accumulator, not the
+    linear compliance's symbol (the same letters, told apart by their options)."""
+    smooth = [kind for kind in KINDS if kind.role is Role.SMOOTH]
+    assert len(smooth) == 4
+    for kind in smooth:
+        row = symbol_for(kind.domain, kind.letter, kind.noun)
+        linear = symbol_for(kind.domain, kind.letter)
+        assert row != linear and row.noun == kind.noun
+        assert (NONLINEAR_MARK in row.strokes) == (kind.noun != "gas chamber")
+    drawn = {s.element: s.symbol for s in
+             layout(read_netlist(NETS / "nonlinear" / "gas_shock_absorber.net")).symbols}
+    assert drawn["HC1"].noun == "gas chamber" and drawn["HC2"].noun == ""
+    assert NONLINEAR_MARK in drawn["HR1"].strokes
 
 
 def test_draw_returns_the_axes_it_was_given():

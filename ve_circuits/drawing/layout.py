@@ -246,8 +246,9 @@ class _Canvas:
     def two(self, e: Element, pa: Point, pb: Point) -> None:
         """A two-terminal symbol with its a end at ``pa`` and its b end at ``pb``."""
         mid = ((pa[0] + pb[0]) / 2, (pa[1] + pb[1]) / 2)
-        self.symbols.append(PlacedSymbol(e.name, symbol_for(e.kind.domain, e.kind.letter),
-                                         (e.a, e.b), (pa, pb), _label(e, self.netlist), mid))
+        row = symbol_for(e.kind.domain, e.kind.letter, e.kind.noun)
+        self.symbols.append(PlacedSymbol(e.name, row, (e.a, e.b), (pa, pb),
+                                         _label(e, self.netlist), mid))
 
     def mass(self, e: Element, x: float, top: float) -> None:
         _block(e, self, x, top)
@@ -278,7 +279,7 @@ def _place(block, canvas: _Canvas, x: float, y: float, top: str, bottom: str) ->
         pa, pb = (x, y), (x, y - LEAF_HEIGHT)
         ends = (pa, pb) if block.top == e.a else (pb, pa)
         canvas.symbols.append(PlacedSymbol(
-            e.name, symbol_for(e.kind.domain, e.kind.letter), (e.a, e.b), ends,
+            e.name, symbol_for(e.kind.domain, e.kind.letter, e.kind.noun), (e.a, e.b), ends,
             _label(e, canvas.netlist), (x + 0.32, y - LEAF_HEIGHT / 2)))
         return
     if isinstance(block, _Series):

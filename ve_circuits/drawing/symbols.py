@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["FALLBACK", "SYMBOLS", "Symbol", "symbol_for"]
+__all__ = ["FALLBACK", "NONLINEAR_MARK", "SYMBOLS", "Symbol", "symbol_for"]
 
 Point = tuple[float, float]
 Polyline = tuple[Point, ...]
@@ -58,6 +58,9 @@ class Symbol:
     outlines: tuple[Polyline, ...] = ()
     circles: tuple[tuple[float, float, float], ...] = ()
     text: str = ""
+    #: The kind's noun when the row draws a smooth nonlinear kind that shares its letter
+    #: with a linear one (``"nonlinear spring"``); ``""`` for the letter's own row.
+    noun: str = ""
 
 
 def _zigzag(start: float, end: float, teeth: int, amplitude: float) -> Polyline:
@@ -83,8 +86,24 @@ def _coil(start: float, end: float, turns: int, radius: float) -> Polyline:
     return tuple(points)
 
 
+def _capsule(start: float, end: float, half: float, points: int = 8) -> Polyline:
+    """A stadium from ``start`` to ``end`` along the element, ``half`` across: its two ends
+    half circles (of ``points`` segments each)."""
+    import math
+
+    out = []
+    for centre, first in ((end - half, -math.pi / 2), (start + half, math.pi / 2)):
+        for j in range(points + 1):
+            angle = first + math.pi * j / points
+            out.append((centre + half * math.cos(angle), half * math.sin(angle)))
+    return tuple(out)
+
+
 _LEADS = (((0.0, 0.0), (0.3, 0.0)), ((0.7, 0.0), (1.0, 0.0)))
 _CIRCLE_LEADS = (((0.0, 0.0), (0.32, 0.0)), ((0.68, 0.0), (1.0, 0.0)))
+#: IEC 60617's mark of an inherent nonlinear variability (as on a varistor or a
+#: thermistor): a slanted line across the symbol with a short foot at its lower end.
+NONLINEAR_MARK: Polyline = ((0.2, -0.3), (0.3, -0.3), (0.72, 0.3))
 
 SYMBOLS: tuple[Symbol, ...] = (
     # -- mechanical --------------------------------------------------------
@@ -151,6 +170,11 @@ SYMBOLS: tuple[Symbol, ...] = (
            circles=((0.5, 0.0, 0.18),), text="p"),
     Symbol("hydraulic", "Q", "flow source", strokes=_CIRCLE_LEADS,  # delivers into node a
            circles=((0.5, 0.0, 0.18),), text="Q"),
+    # a gas chamber (p V^n = const): ISO 1219's gas-loaded accumulator -- a capsule, the
+    # separator across it, the gas (an open triangle: pneumatic) on the far side of the port
+    Symbol("hydraulic", "C", "gas-loaded accumulator (gas chamber)", noun="gas chamber",
+           strokes=(*_LEADS, ((0.5, -0.2), (0.5, 0.2))),
+           outlines=(_capsule(0.3, 0.7, 0.2), ((0.56, -0.08), (0.56, 0.08), (0.67, 0.0)))),
     Symbol("hydraulic", "V", "check valve", strokes=(             # flow a -> b only
         ((0.0, 0.0), (0.38, 0.0)), ((0.62, 0.0), (1.0, 0.0)),
         ((0.62, -0.16), (0.62, 0.16)),                             # seat
@@ -169,12 +193,35 @@ SYMBOLS: tuple[Symbol, ...] = (
 FALLBACK = Symbol("", "", "box", strokes=_LEADS,
                   outlines=(((0.3, -0.15), (0.7, -0.15), (0.7, 0.15), (0.3, 0.15)),))
 
-_BY_KEY = {(row.domain, row.letter): row for row in SYMBOLS}
+def _marked(domain: str, letter: str, noun: str) -> Symbol:
+    """The row of a smooth nonlinear kind drawn as its letter's linear row with the
+    :data:`NONLINEAR_MARK` across it."""
+    row = next(r for r in SYMBOLS if (r.domain, r.letter, r.noun) == (domain, letter, ""))
+    return Symbol(domain, letter, f"{row.name}, nonlinear (IEC mark)", row.placement,
+                  (*row.strokes, NONLINEAR_MARK), row.outlines, row.circles, row.text, noun)
 
 
-def symbol_for(domain: str, letter: str) -> Symbol:
-    """The symbol row of an element kind (the :data:`FALLBACK` box if none)."""
-    row = _BY_KEY.get((str(domain), letter.upper()))
+#: The smooth kinds drawn with the mark (the gas chamber has a row of its own).
+_MARKED = (("mechanical", "K", "nonlinear spring"), ("mechanical", "D", "nonlinear dashpot"),
+           ("hydraulic", "R", "quadratic orifice"))
+
+_BY_KEY = {(row.domain, row.letter, row.noun): row
+           for row in (*SYMBOLS, *(_marked(*key) for key in _MARKED))}
+
+
+def symbol_for(domain: str, letter: str, noun: str = "") -> Symbol:
+    """The symbol row of an element kind (the :data:`FALLBACK` box if none); ``noun``, the
+    kind's noun, picks a smooth nonlinear kind's own row where it has one.
+
+    >>> symbol_for("mechanical", "K", "nonlinear spring").strokes[-1] == NONLINEAR_MARK
+    True
+    >>> symbol_for("hydraulic", "C", "gas chamber").name
+    'gas-loaded accumulator (gas chamber)'
+    >>> symbol_for("hydraulic", "C", "compliance").name  # the letter's own row
+    'accumulator (compliance)'
+    """
+    key = (str(domain), letter.upper())
+    row = _BY_KEY.get((*key, noun)) or _BY_KEY.get((*key, ""))
     if row is None:
         return Symbol(str(domain), letter.upper(), FALLBACK.name, strokes=FALLBACK.strokes,
                       outlines=FALLBACK.outlines, text=letter.upper())
