@@ -173,8 +173,9 @@ SYMBOLS: tuple[Symbol, ...] = (
     # a gas chamber (p V^n = const): ISO 1219's gas-loaded accumulator -- a capsule, the
     # separator across it, the gas (an open triangle: pneumatic) on the far side of the port
     Symbol("hydraulic", "C", "gas-loaded accumulator (gas chamber)", noun="gas chamber",
-           strokes=(*_LEADS, ((0.5, -0.2), (0.5, 0.2))),
-           outlines=(_capsule(0.3, 0.7, 0.2), ((0.56, -0.08), (0.56, 0.08), (0.67, 0.0)))),
+           strokes=(((0.0, 0.0), (0.26, 0.0)), ((0.74, 0.0), (1.0, 0.0)),
+                    ((0.5, -0.17), (0.5, 0.17))),
+           outlines=(_capsule(0.26, 0.74, 0.17), ((0.56, -0.07), (0.56, 0.07), (0.66, 0.0)))),
     Symbol("hydraulic", "V", "check valve", strokes=(             # flow a -> b only
         ((0.0, 0.0), (0.38, 0.0)), ((0.62, 0.0), (1.0, 0.0)),
         ((0.62, -0.16), (0.62, 0.16)),                             # seat
