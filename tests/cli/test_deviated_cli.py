@@ -297,3 +297,30 @@ def test_the_analyze_plot_of_a_deviated_card_names_its_hole(tmp_path, monkeypatc
     assert "deviated: slant.csv" in title and "mu 0.1" in title and "pump TVD" in title
     assert "pump card (finite differences with drag)" in [
         t.get_text() for t in seen[-1].get_legend().get_texts()]
+
+
+def test_the_shipped_build_survey_is_its_closed_form_and_predict_runs_along_it():
+    """netlists/data/wells/build_survey.csv, the example a user runs ``predict --survey``
+    with: vertical to 1,000 ft, 3 deg/100 ft to 30 deg at 2,000 ft, held to 5,000 ft. By
+    hand: over the build the hole is a circular arc of radius R = 100 ft / (3 deg), so TVD
+    = 1,000 + R sin(I); held, each foot adds cos(30 deg). A 4,000 ft pump lies at 1,000 + R
+    sin(30 deg) + 2,000 cos(30 deg) = 3,686.98 ft TVD."""
+    import math
+
+    rows = (DATA / "wells" / "build_survey.csv").read_text().splitlines()
+    assert rows[1] == "MD [ft],Inc [deg],Azi [deg],TVD [ft]"
+    radius = 100.0 / math.radians(3.0)
+    for row in rows[2:]:
+        md, inc, azi, tvd = (float(x) for x in row.split(","))
+        want_inc = min(max(md - 1000.0, 0.0) * 0.03, 30.0)
+        want_tvd = (md if md <= 1000 else 1000 + radius * math.sin(math.radians(want_inc))
+                    if md <= 2000 else 1000 + radius / 2 + (md - 2000) * math.cos(math.pi / 6))
+        assert inc == pytest.approx(want_inc, abs=0.005)
+        assert tvd == pytest.approx(want_tvd, abs=0.005)
+        assert azi == (45.0 if want_inc else 0.0)
+    pump = 1000 + radius / 2 + 2000 * math.cos(math.pi / 6)
+    r = _run("predict", "--survey", str(DATA / "wells" / "build_survey.csv"), "--friction",
+             "0.2")
+    assert r.returncode == 0, r.stderr
+    assert f"pump TVD {pump:,.0f} ft" in r.stdout and "verdict: plausible" in r.stdout
+    assert "Coulomb drag at every rod node" in r.stdout

@@ -122,3 +122,31 @@ def test_pump_peak_converges_with_the_lumping_as_listed():
     from ve_circuits.pump.predict import well_hand_estimate
 
     assert wave == pytest.approx(well_hand_estimate(example_well()).wave_pprl / LBF, abs=1)
+
+
+def test_pump_deviated_example_is_the_run_it_quotes():
+    """docs/pump.md's deviated example, read from the page: the shipped survey's pump TVD
+    by hand (the arc's closed form: 1,000 + R sin 30 deg + 2,000 cos 30 deg, R = 100 ft /
+    3 deg), and the side load, drag and loads of ``predict_deviated`` along it (the
+    command's defaults: the example well, 20 segments, 2,000 steps)."""
+    from ve_circuits.pump.deviated import predict_deviated
+    from ve_circuits.pump.predict import example_well
+    from ve_circuits.wells.survey import read_survey
+
+    text = " ".join(_page().split())
+    tvd = re.search(r"4,000 ft pump lies at ([\d,]+) ft TVD", text)
+    said = re.search(r"side loads \(([\d,]+) lbf at most, at ([\d,]+) ft MD in the build\), "
+                     r"([\d,]+) J of drag a stroke and a peak load of ([\d,]+) lbf against "
+                     r"([\d,]+) lbf by hand", text)
+    assert tvd and said, "docs/pump.md: the deviated example's sentence changed: update this test"
+    radius = 100.0 / math.radians(3.0)
+    assert _number(tvd.group(1)) == round(1000 + radius / 2 + 2000 * math.cos(math.pi / 6))
+    survey = read_survey(ROOT / "netlists" / "data" / "wells" / "build_survey.csv")
+    dev = predict_deviated(example_well(), survey, friction=0.2)
+    at = int(dev.side_load.argmax())
+    assert _number(said.group(1)) == round(dev.side_load[at] / LBF)
+    assert _number(said.group(2)) == round(dev.depths[at] / FT)
+    assert _number(said.group(3)) == round(dev.drag_energy)
+    assert _number(said.group(4)) == round(dev.card.surface_load.max() / LBF)
+    assert _number(said.group(5)) == round(dev.hand.pprl / LBF)
+    assert round(dev.tvd / FT) == _number(tvd.group(1))
