@@ -31,22 +31,24 @@ def simulate_nonlinear_cli(args: argparse.Namespace, netlist, inputs: dict, valu
 
     It says on stderr which engine ran and, with ``--energy``, the energy into each
     friction and stop; both flags are then marked done (the LTI reports do not apply).
+    ``--periodic``: the periodic steady state over one period ``--t-end``, reached from
+    the initial state (:func:`~ve_circuits.timedomain.netfriction.periodic_nonlinear`).
     """
-    from ve_circuits.timedomain.netfriction import simulate_nonlinear
+    from ve_circuits.timedomain.netfriction import periodic_nonlinear, simulate_nonlinear
 
-    refused = [flag for flag, given in (("--periodic", args.periodic),
-                                        ("--repeat", args.repeat)) if given]
-    if refused:
-        raise AnalysisError(f"{' and '.join(refused)}: not available for a netlist with "
-                            "friction or stops (the exact-event engine runs from the initial "
-                            "state over --t-end and writes CSV)")
+    if args.repeat:
+        raise AnalysisError("--repeat: not available for a netlist with friction or stops (the "
+                            "exact-event engine runs from the initial state over --t-end, or "
+                            "to its periodic steady state with --periodic)")
     if args.t_end is None:
-        raise AnalysisError("--t-end is needed (the simulated time in s)")
+        raise AnalysisError("--t-end is needed (the simulated time in s; with --periodic, the "
+                            "period)")
     numbers = initial_numbers(args.ic)
+    run, span = (periodic_nonlinear, "period") if args.periodic else (simulate_nonlinear,
+                                                                        "t_end")
     with np.errstate(over="ignore", invalid="ignore"):  # an inf term: the balance says it
-        r = simulate_nonlinear(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt,
-                               inputs=inputs, values=values, initial=numbers or None,
-                               energy=args.energy)
+        r = run(netlist, outputs=args.to, dt=args.dt, inputs=inputs, values=values,
+                initial=numbers or None, energy=args.energy, **{span: args.t_end})
         report = r.energy.report() if args.energy else None
     print(f"engine: {r.engine}", file=sys.stderr)
     r = replace(r, netlist=netlist)  # the plot reads the outputs' quantities from it

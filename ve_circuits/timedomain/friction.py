@@ -1472,8 +1472,8 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
                     phases0: Sequence[int] | None = None, tol: float = 1e-8,
                     max_periods: int = 200, time_tol: float = 1e-12,
                     max_events: int = EVENT_BUDGET,
-                    on_period: Callable[[int, float, int], None] | None = None
-                    ) -> tuple[EventResponse, int]:
+                    on_period: Callable[[int, float, int], None] | None = None,
+                    u_left: np.ndarray | None = None) -> tuple[EventResponse, int]:
     """Periodic steady state: the period ``t[0]..t[-1]`` repeated until the state repeats.
 
     As :func:`ve_circuits.timedomain.switching.periodic_switched`: ``u`` periodic;
@@ -1483,6 +1483,8 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
     Returns the last period's response (its events only) and the periods run.
     ``on_period(period, change, events)``, when given, is called after each period
     (its number from 1, its change as above, its events): a caller's progress or timing.
+    ``u_left``: the inputs' left limits at the grid times, as :func:`simulate_events`
+    takes them (an input's jump inside the period).
 
     Raises
     ------
@@ -1505,7 +1507,7 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
         # sees one clock; the response is given back on t
         offset = (period - 1) * span
         # the grid's forces and outputs are assembled for the period that repeats only
-        marched = _march(run, t, u, z, phases, None, start=period == 1, offset=offset)
+        marched = _march(run, t, u, z, phases, u_left, start=period == 1, offset=offset)
         Z, PH = marched[2], marched[3]
         scale = np.ptp(Z, axis=0)
         floor = np.abs(Z).max(axis=0) * 1e-12 + 1e-300

@@ -39,7 +39,7 @@ from ve_circuits.timedomain.friction import (
 from ve_circuits.timedomain.smoothenergy import SmoothEnergy
 
 __all__ = ["NonlinearResponse", "check_nonlinear", "event_system", "has_nonlinear",
-           "simulate_nonlinear"]
+           "periodic_nonlinear", "simulate_nonlinear"]
 
 sp = lazy_module("sympy")  # loaded when used: simulate imports this module for every netlist
 
@@ -416,7 +416,7 @@ def _grid_and_inputs(numeric: Netlist, net: _Net, t_end: float, dt: float | None
     u_left = u.copy()
     if waves:
         u_left[1:] = np.column_stack([wf.left_limits(w, grid[1:], grid) for w in waves])
-    return grid, u, u_left
+    return grid, u, u_left, [(e.name, w) for e, w in zip(sources, waves, strict=True)]
 
 
 def simulate_nonlinear(netlist: Netlist, *, outputs: Sequence[str] | None = None,
@@ -457,11 +457,68 @@ def simulate_nonlinear(netlist: Netlist, *, outputs: Sequence[str] | None = None
 
     numeric = netlist.numeric(values)
     net = event_system(numeric, outputs=outputs, energy=energy)
-    grid, u, u_left = _grid_and_inputs(numeric, net, t_end, dt, inputs)
+    grid, u, u_left, _ = _grid_and_inputs(numeric, net, t_end, dt, inputs)
     z0 = _initial_state(numeric, net, initial)
     raw = simulate_events(net.system, grid, u, z0=z0, time_tol=time_tol, u_left=u_left,
                           max_events=EVENT_BUDGET if max_events is None else max_events)
     response = _response(net, raw, time_tol)
+    return replace(response, energy=_balance(net, raw)) if energy else response
+
+
+def periodic_nonlinear(netlist: Netlist, *, outputs: Sequence[str] | None = None,
+                       period: float, dt: float | None = None,
+                       inputs: Mapping[str, wf.Waveform] | None = None,
+                       values: Mapping[str, object] | None = None,
+                       initial: Mapping[str, float] | None = None, time_tol: float = 1e-12,
+                       max_events: int | None = None, tol: float = 1e-8,
+                       max_periods: int = 200, energy: bool = False) -> NonlinearResponse:
+    """The periodic steady state over one period ``[0, T]`` of a netlist with Coulomb
+    friction or stops: the period run again from where it ended, the phases as they were,
+    until every state returns to within ``tol`` of its range over the period
+    (:func:`~ve_circuits.timedomain.friction.periodic_events`; the event budget counts
+    every period's events).
+
+    The start is the initial state (rest, the netlist's ``.ic``, or ``initial``): with
+    stiction the periodic state need not be unique (a block that sticks under a weak
+    force stays where it stuck), and the one returned is the one this start reaches.
+    The response's ``engine`` says how many periods it took; its last sample is the first
+    of the next period (a left limit), and with ``energy`` the balance is the last
+    period's.  Parameters as :func:`simulate_nonlinear`, ``period`` for ``t_end``.
+
+    Raises
+    ------
+    AnalysisError
+        As :func:`simulate_nonlinear`; a source that does not repeat with the period; no
+        periodic state after ``max_periods`` periods.
+
+    Examples
+    --------
+    A 1 kg block with 1 N of Coulomb friction pushed by a square wave of +-3 N, 1 s: by
+    hand, each half period it turns round after ``T (F0 - Fk) / (4 F0)`` = 1/6 s and ends
+    at ``T (F0^2 - Fk^2) / (4 m F0)`` = 2/3 m/s the other way.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 a 1\\nY1 a 0 Fs=1\\nF1 a 0 PULSE(-3 3 0 0 0 0.5 1)")
+    >>> r = periodic_nonlinear(net, outputs=["v(a)"], period=1.0, dt=0.01, tol=1e-13)
+    >>> print(f"{r['v(a)'][0]:.12f} {r.events[0].time:.12f} {r.events[0].after}")
+    -0.666666666667 0.166666666667 stick
+    """
+    from ve_circuits.budget import EVENT_BUDGET
+    from ve_circuits.timedomain.friction import periodic_events
+    from ve_circuits.timedomain.sources import refuse_unrepeating
+
+    numeric = netlist.numeric(values)
+    net = event_system(numeric, outputs=outputs, energy=energy)
+    grid, u, u_left, waves = _grid_and_inputs(numeric, net, period, dt, inputs)
+    refuse_unrepeating(waves, float(period), grid)
+    z0 = _initial_state(numeric, net, initial)
+    raw, periods = periodic_events(
+        net.system, grid, u, z0=z0, tol=tol, max_periods=max_periods, time_tol=time_tol,
+        max_events=EVENT_BUDGET if max_events is None else max_events, u_left=u_left)
+    response = _response(net, raw, time_tol)
+    response = replace(response, engine=f"{response.engine}; periodic steady state after "
+                       f"{periods} period{'' if periods == 1 else 's'} (every state back to "
+                       f"{tol:g} of its range)")
     return replace(response, energy=_balance(net, raw)) if energy else response
 
 

@@ -586,10 +586,10 @@ def periodic_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None,
 
 def _check_periodic(numeric: Netlist, waves, grid: np.ndarray, period: float) -> None:
     """Refuse inputs that do not repeat with ``period`` (checked on the grid and a shift)."""
-    for e, w in zip(numeric.sources, waves, strict=True):
-        if not wf.repeats(w, period, grid):
-            raise AnalysisError(f"source {e.name} does not repeat with the period {period:g} s "
-                                "(--t-end is the period with --periodic)")
+    from ve_circuits.timedomain.sources import refuse_unrepeating
+
+    refuse_unrepeating([(e.name, w) for e, w in zip(numeric.sources, waves, strict=True)],
+                       period, grid)
 
 
 def _prepare(netlist: Netlist, outputs, t_end: float, dt: float | None, inputs, values):

@@ -30,14 +30,11 @@ _FD_STEP = 1e-6
 
 def _check_periodic(numeric: Netlist, period: float, dt: float) -> None:
     """Refuse a source that does not repeat with ``period`` (on a grid and one period on)."""
-    from ve_circuits.timedomain.sources import source_waveform
-    from ve_circuits.timedomain.waveforms import repeats
+    from ve_circuits.timedomain.sources import refuse_unrepeating, source_waveform
 
     grid = np.linspace(0.0, period, 257)[1:]  # from just after 0: a DC step starts at 0
-    for e in numeric.sources:
-        if not repeats(source_waveform(e, t_end=period, dt=dt), period, grid):
-            raise AnalysisError(f"source {e.name} does not repeat with the period {period:g} s "
-                                "(--t-end is the period with --periodic)")
+    refuse_unrepeating([(e.name, source_waveform(e, t_end=period, dt=dt))
+                        for e in numeric.sources], period, grid)
 
 
 def periodic_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,

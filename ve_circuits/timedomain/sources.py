@@ -18,7 +18,7 @@ from ve_circuits.netlist.plain import is_plain
 from ve_circuits.timedomain import waveforms as wf
 from ve_circuits.timedomain.series import load_series
 
-__all__ = ["input_jumps", "parse_waveform", "source_waveform"]
+__all__ = ["input_jumps", "parse_waveform", "refuse_unrepeating", "source_waveform"]
 
 sp = lazy_module("sympy")  # values of a parse_plain netlist are plain numbers
 
@@ -116,6 +116,28 @@ def input_jumps(netlist: Netlist, *, t_end: float, dt: float) -> tuple[float, ..
     check_grid(t_end, dt, waves)  # a picosecond pulse train: refused before it is listed
     times = [wf.jumps(w, 0.0, t_end) for w in waves]
     return tuple(sorted({float(x) for part in times for x in part}))
+
+
+def refuse_unrepeating(waves: Sequence[tuple[str, wf.Waveform]], period: float,
+                       grid: Sequence[float]) -> None:
+    """Refuse a source whose waveform does not repeat with ``period`` (read as right
+    limits on ``grid`` and one period on: :func:`~ve_circuits.timedomain.waveforms.repeats`),
+    naming it: a periodic steady state needs every input periodic.
+
+    ``waves``: ``(source name, waveform)`` pairs.
+
+    >>> import numpy as np
+    >>> refuse_unrepeating([("F1", wf.Sine(0.0, 1.0, 2.0))], 1.0, np.linspace(0, 1, 9))
+    >>> try:
+    ...     refuse_unrepeating([("F1", wf.Sine(0.0, 1.0, 1.5))], 1.0, np.linspace(0, 1, 9))
+    ... except AnalysisError as err:
+    ...     print(str(err)[:47])
+    source F1 does not repeat with the period 1 s
+    """
+    for name, w in waves:
+        if not wf.repeats(w, period, grid):
+            raise AnalysisError(f"source {name} does not repeat with the period {period:g} s "
+                                "(--t-end is the period with --periodic)")
 
 
 def parse_waveform(text: str, netlist: Netlist, source: str, *,
