@@ -131,7 +131,7 @@ def refuse_unrepeating(waves: Sequence[tuple[str, wf.Waveform]], period: float,
     >>> try:
     ...     refuse_unrepeating([("F1", wf.Sine(0.0, 1.0, 1.5))], 1.0, np.linspace(0, 1, 9))
     ... except AnalysisError as err:
-    ...     print(str(err)[:47])
+    ...     print(str(err).split(" (")[0])
     source F1 does not repeat with the period 1 s
     """
     for name, w in waves:
