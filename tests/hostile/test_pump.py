@@ -69,5 +69,8 @@ def test_predict_refuses_before_the_work(cli_batch, h):
 
 
 def test_predict_honours_its_time_limit(cli, h):
+    # stopped at the limit, or, if the start-up ate most of the 0.5 s, priced from its first
+    # steps (it would take about ...) and refused before it runs on
     done = cli("predict", "--steps", "200000", "--time-limit", "0.5")
-    h.refused(done, "within 0.5 s", "--time-limit")
+    h.refused(done, "--time-limit")
+    assert "within 0.5 s" in done.err or "would take about" in done.err, done.err

@@ -89,7 +89,14 @@ def test_simulate_and_check_run_friction(tmp_path, cli):
     assert "work of F1: 0.04" in r.stderr  # 2 N * 0.02 m
     closes = float(r.stderr.split("balance closes to ")[1].split()[0])
     assert closes < 1e-9
-    r = cli("simulate", str(net), "--t-end", "1", "--periodic")
+    r = cli("simulate", str(net), "--t-end", "1", "--periodic", "--to", "x(a)", "--to",
+            "f(Y1)")
+    # the periodic state this start reaches is that rest, the whole period through
+    assert r.returncode == 0 and "periodic steady state after" in r.stderr, r.stderr
+    rows = [[float(x) for x in line.split(",")] for line in r.stdout.splitlines()[1:]]
+    assert all(x == pytest.approx(0.02, abs=1e-12) and f == pytest.approx(0.0, abs=1e-9)
+               for _, x, f in rows)
+    r = cli("simulate", str(net), "--t-end", "1", "--repeat")
     assert r.returncode == 2 and "not available" in r.stderr
 
 

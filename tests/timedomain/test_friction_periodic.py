@@ -130,6 +130,8 @@ def test_the_command_line_writes_one_period_of_the_steady_state(tmp_path):
     (["--periodic", "--t-end", "0.7", "--dt", "0.01"], "does not repeat with the period 0.7 s"),
     (["--periodic", "--t-end", "-1"], "positive"),
     (["--periodic", "--t-end", "nan"], "positive"),
+    # 1e308 m/s carries the position past floating point's range in the second period
+    (["--periodic", "--t-end", "1", "--ic", "v(a)=1e308"], "left floating point's range"),
 ])
 def test_the_command_line_refuses_what_has_no_periodic_state(tmp_path, args, why):
     r = _cli(tmp_path, *args)

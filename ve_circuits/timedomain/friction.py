@@ -1509,6 +1509,9 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
         # the grid's forces and outputs are assembled for the period that repeats only
         marched = _march(run, t, u, z, phases, u_left, start=period == 1, offset=offset)
         Z, PH = marched[2], marched[3]
+        if not np.all(np.isfinite(Z[-1])):  # no period can repeat it: say so, do not go on
+            raise AnalysisError(f"no periodic steady state: the state left floating point's "
+                                f"range (inf or nan) in period {period}")
         scale = np.ptp(Z, axis=0)
         floor = np.abs(Z).max(axis=0) * 1e-12 + 1e-300
         change = float(np.max(np.abs(Z[-1] - Z[0]) / np.maximum(scale, floor)))
