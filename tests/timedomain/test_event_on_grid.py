@@ -28,17 +28,7 @@ from ve_circuits.timedomain.netfriction import simulate_nonlinear
 LOOPS = ["lean", "general", "reduced"]
 
 
-@pytest.fixture(params=LOOPS)
-def loop(request, monkeypatch):
-    """Which of the engine's loops runs the case."""
-    if request.param != "lean":
-        monkeypatch.setattr(friction, "LEAN_STATES", -1)
-    if request.param == "reduced":
-        monkeypatch.setattr(friction, "_REDUCED_STATES", 0)
-    return request.param
-
-
-def test_a_mass_that_sticks_on_a_grid_time_shows_the_stuck_force_there(loop):
+def test_a_mass_that_sticks_on_a_grid_time_shows_the_stuck_force_there(friction_loop):
     """1 kg at 1 m/s against mu N = 1 N: v = 1 - t, at rest at t = 1 s exactly (a grid
     time of dt = 0.01 s: 1 - 1.0 = 0 in floats).  Sliding, the friction force is 1 N;
     stuck, with nothing else on the mass, 0.  So at t = 1 s, 0 N, and v = 0."""
@@ -52,7 +42,7 @@ def test_a_mass_that_sticks_on_a_grid_time_shows_the_stuck_force_there(loop):
     assert "(1 stick/slip/contact event located" in r.engine  # one event, said as one
 
 
-def test_a_mass_that_meets_a_stop_on_a_grid_time_shows_the_contact_force_there(loop):
+def test_a_mass_that_meets_a_stop_on_a_grid_time_shows_the_contact_force_there(friction_loop):
     """1 kg at 1 m/s towards a stop 0.5 m away (k = 100 N/m, d = 2 N*s/m): x = t meets
     it at t = 0.5 s exactly.  Free, the stop's force is 0; in contact it is k p + d p'
     with p = 0 and p' = 1 m/s at that instant: 2 N.  Just before (t = 0.49 s), 0."""

@@ -26,7 +26,6 @@ import numpy as np
 import pytest
 
 from ve_circuits.netlist.parser import parse_netlist
-from ve_circuits.timedomain import friction
 from ve_circuits.timedomain.netfriction import periodic_nonlinear, simulate_nonlinear
 
 M, FK, F0, T = 1.0, 1.0, 3.0, 1.0
@@ -44,17 +43,7 @@ def _velocity(t: np.ndarray) -> np.ndarray:
     return sign * v
 
 
-@pytest.fixture(params=["lean", "general", "reduced"])
-def loop(request, monkeypatch):
-    """Which of the engine's loops runs the case."""
-    if request.param != "lean":
-        monkeypatch.setattr(friction, "LEAN_STATES", -1)
-    if request.param == "reduced":
-        monkeypatch.setattr(friction, "_REDUCED_STATES", 0)
-    return request.param
-
-
-def test_a_block_pushed_by_a_square_wave_settles_on_its_closed_form(loop):
+def test_a_block_pushed_by_a_square_wave_settles_on_its_closed_form(friction_loop):
     r = periodic_nonlinear(parse_netlist(SQUARE), outputs=["v(a)"], period=T, dt=0.01,
                            tol=1e-13, energy=True)
     inside = r.t < T  # the last sample is the next period's first, a left limit
