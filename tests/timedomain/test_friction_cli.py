@@ -96,8 +96,6 @@ def test_simulate_and_check_run_friction(tmp_path, cli):
     rows = [[float(x) for x in line.split(",")] for line in r.stdout.splitlines()[1:]]
     assert all(x == pytest.approx(0.02, abs=1e-12) and f == pytest.approx(0.0, abs=1e-9)
                for _, x, f in rows)
-    r = cli("simulate", str(net), "--t-end", "1", "--repeat")
-    assert r.returncode == 2 and "not available" in r.stderr
 
 
 def test_draw_labels_friction_and_stops_with_their_options():

@@ -115,7 +115,6 @@ def test_the_command_line_writes_one_period_of_the_steady_state(tmp_path):
 
 @pytest.mark.parametrize("args,why", [
     (["--periodic", "--dt", "0.01"], "--t-end is needed"),
-    (["--repeat", "--t-end", "1"], "--repeat: not available for a netlist with friction"),
     (["--periodic", "--t-end", "0.7", "--dt", "0.01"], "does not repeat with the period 0.7 s"),
     (["--periodic", "--t-end", "-1"], "positive"),
     (["--periodic", "--t-end", "nan"], "positive"),
@@ -127,3 +126,28 @@ def test_the_command_line_refuses_what_has_no_periodic_state(tmp_path, args, why
     assert r.returncode == 2, (r.returncode, r.stderr)
     assert why in r.stderr, r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_repeat_runs_a_csv_force_again_and_again_as_the_same_force_written_out(tmp_path):
+    """``--repeat``: a triangle force of one period in a CSV, repeated over 3 s from rest,
+    is the same run as that force written as one PWL over the 3 s (to 1e-12 of the
+    range): the block sticks and slips through both alike."""
+    (tmp_path / "f.csv").write_text("t [s],F [N]\n0,0\n0.25,3\n0.75,-3\n1,0\n")
+    points = " ".join(f"{k + t:g} {f:g}" for k in range(3) for t, f in
+                      ((0, 0), (0.25, 3), (0.75, -3))) + " 3 0"
+    base = f"M1 a {M}\nK1 a 0 20\nY1 a 0 Fs={FK}\n"
+    runs, said = [], []
+    for name, text, extra in (("csv.net", base + "F1 a 0 0\n", ("--input-csv",
+                               f"F1={tmp_path / 'f.csv'}", "--repeat")),
+                              ("pwl.net", base + f"F1 a 0 PWL({points})\n", ())):
+        (tmp_path / name).write_text(text)
+        r = subprocess.run([sys.executable, "-m", "ve_circuits", "simulate", name, "--t-end",
+                            "3", "--dt", "0.01", "--to", "x(a)", "--to", "f(Y1)", *extra],
+                           capture_output=True, text=True, env=ENV, timeout=120, cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        runs.append(np.loadtxt(r.stdout.splitlines()[1:], delimiter=","))
+        said.append(r.stderr.split("engine: exact events (")[1].split()[0])
+    csv, pwl = runs
+    assert csv.shape == pwl.shape == (301, 3)
+    assert np.max(np.abs(csv - pwl) / (np.ptp(pwl, axis=0) + 1e-300)) < 1e-12
+    assert said[0] == said[1] and int(said[0]) >= 6  # it sticks and slips, both alike

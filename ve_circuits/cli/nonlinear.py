@@ -32,14 +32,12 @@ def simulate_nonlinear_cli(args: argparse.Namespace, netlist, inputs: dict, valu
     It says on stderr which engine ran and, with ``--energy``, the energy into each
     friction and stop; both flags are then marked done (the LTI reports do not apply).
     ``--periodic``: the periodic steady state over one period ``--t-end``, reached from
-    the initial state (:func:`~ve_circuits.timedomain.netfriction.periodic_nonlinear`).
+    the initial state (:func:`~ve_circuits.timedomain.netfriction.periodic_nonlinear`);
+    ``--repeat``: the run from the initial state with the CSV inputs repeated (``inputs``
+    holds them so, as for every engine).
     """
     from ve_circuits.timedomain.netfriction import periodic_nonlinear, simulate_nonlinear
 
-    if args.repeat:
-        raise AnalysisError("--repeat: not available for a netlist with friction or stops (the "
-                            "exact-event engine runs from the initial state over --t-end, or "
-                            "to its periodic steady state with --periodic)")
     if args.t_end is None:
         raise AnalysisError("--t-end is needed (the simulated time in s; with --periodic, the "
                             "period)")
