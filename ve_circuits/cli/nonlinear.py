@@ -41,12 +41,13 @@ def simulate_nonlinear_cli(args: argparse.Namespace, netlist, inputs: dict, valu
     if args.t_end is None:
         raise AnalysisError("--t-end is needed (the simulated time in s; with --periodic, the "
                             "period)")
-    numbers = initial_numbers(args.ic)
-    run, span = (periodic_nonlinear, "period") if args.periodic else (simulate_nonlinear,
-                                                                        "t_end")
+    common = {"outputs": args.to, "dt": args.dt, "inputs": inputs, "values": values,
+              "initial": initial_numbers(args.ic) or None, "energy": args.energy}
     with np.errstate(over="ignore", invalid="ignore"):  # an inf term: the balance says it
-        r = run(netlist, outputs=args.to, dt=args.dt, inputs=inputs, values=values,
-                initial=numbers or None, energy=args.energy, **{span: args.t_end})
+        if args.periodic:
+            r = periodic_nonlinear(netlist, period=args.t_end, **common)
+        else:
+            r = simulate_nonlinear(netlist, t_end=args.t_end, **common)
         report = r.energy.report() if args.energy else None
     print(f"engine: {r.engine}", file=sys.stderr)
     r = replace(r, netlist=netlist)  # the plot reads the outputs' quantities from it
