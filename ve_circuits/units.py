@@ -102,6 +102,8 @@ _TABLE: dict[str, dict[str, float]] = {
     "flow": {"m3/s": 1.0, "m^3/s": 1.0, "m3/d": 1.0 / 86400.0, "bbl/d": BBL_PER_DAY,
              "bpd": BBL_PER_DAY, "l/s": 1e-3},
     "velocity": {"m/s": 1.0, "ft/s": FT, "in/s": IN},
+    "acceleration": {"m/s^2": 1.0, "m/s2": 1.0, "ft/s^2": FT, "ft/s2": FT, "in/s^2": IN,
+                     "in/s2": IN},
     "torque": {"n*m": 1.0, "nm": 1.0, "kn*m": 1e3, "in*lbf": IN * LBF, "in-lb": IN * LBF,
                "in*klbf": IN * KLBF, "in-klb": IN * KLBF, "ft*lbf": FT * LBF},
     "energy": {"j": 1.0, "kj": 1e3, "kwh": 3.6e6, "in*lbf": IN * LBF, "ft*lbf": FT * LBF},
@@ -115,8 +117,8 @@ UNITS: Mapping[str, Mapping[str, float]] = MappingProxyType(
 
 _EXAMPLE = {"length": "in", "time": "s", "mass": "kg", "force": "lbf", "pressure": "psi",
             "modulus": "psi", "viscosity": "cP", "rate": "spm", "density": "kg/m3",
-            "flow": "bbl/d", "velocity": "m/s", "torque": "in-klb", "energy": "J",
-            "power": "hp", "weight_per_length": "lb/ft"}
+            "flow": "bbl/d", "velocity": "m/s", "acceleration": "ft/s^2", "torque": "in-klb",
+            "energy": "J", "power": "hp", "weight_per_length": "lb/ft"}
 
 #: a field fraction of a length: "7/8in", "1-1/4in", "1 1/4 in"
 _FRACTION = re.compile(r"^\s*(?:(\d+)[\s-]+)?(\d+)\s*/\s*(\d+)\s*([A-Za-z]+)\s*$")

@@ -26,12 +26,15 @@ if TYPE_CHECKING:
 
 __all__ = ["load_series", "load_series_in"]
 
-_VALUE_UNITS = {**{u: UNITS["force"][u] for u in ("n", "kn", "lbf", "klbf", "kip")},
-                **{u: UNITS["length"][u] for u in ("m", "mm", "in", "ft")},
-                **{u: UNITS["velocity"][u] for u in ("m/s", "in/s", "ft/s")}, "v": 1.0, "a": 1.0}
+#: The quantity of each kind of source, by its SI unit: a value column's header may give
+#: any unit of it (units.UNITS), and a voltage or current source's own V or A.
+_SOURCE_QUANTITIES = {"N": "force", "m": "length", "m/s": "velocity",
+                      "m/s^2": "acceleration", "Pa": "pressure", "m^3/s": "flow"}
+_VALUE_UNITS = {**{u: f for dim in _SOURCE_QUANTITIES.values() for u, f in UNITS[dim].items()},
+                "v": 1.0, "a": 1.0}
 #: The SI unit each value unit above converts to (checked against the source's own).
-_VALUE_SI = {"n": "N", "kn": "N", "lbf": "N", "klbf": "N", "kip": "N", "m": "m", "mm": "m",
-             "in": "m", "ft": "m", "m/s": "m/s", "in/s": "m/s", "ft/s": "m/s", "v": "V", "a": "A"}
+_VALUE_SI = {**{u: si for si, dim in _SOURCE_QUANTITIES.items() for u in UNITS[dim]},
+             "v": "V", "a": "A"}
 _TIME_UNITS = {u: UNITS["time"][u] for u in ("s", "ms", "min")}
 _UNIT_RE = re.compile(r"(?:\[\s*([^\]]+?)\s*\]|\(\s*([^)]+?)\s*\)|_([A-Za-z/]+))\s*$")
 
@@ -81,6 +84,21 @@ def _column_units(fields: list[str], declared: dict[str, str]) -> tuple[str | No
     return out[0], out[1]
 
 
+def _units_expected(unit: str | None) -> str:
+    """The value units a header may give for a source in SI unit ``unit`` (all, if None).
+
+    >>> _units_expected("Pa")
+    'a pressure unit: pa, kpa, mpa, gpa, bar, psi, ksi'
+    """
+    dims = [_SOURCE_QUANTITIES[unit]] if unit in _SOURCE_QUANTITIES else \
+        list(_SOURCE_QUANTITIES.values())
+    if unit in ("V", "A"):
+        return f"{unit} (the source's own unit)"
+    listed = "; ".join(f"{'an' if d[0] in 'aeiou' else 'a'} {d} unit: {', '.join(UNITS[d])}"
+                       for d in dims)
+    return listed + ("; V or A" if len(dims) > 1 else "")
+
+
 def _header_scales(fields: list[str], declared: dict[str, str], unit: str | None,
                    name: str, number: int, raw: str, *, bare: float = 1.0
                    ) -> tuple[float, float]:
@@ -96,8 +114,7 @@ def _header_scales(fields: list[str], declared: dict[str, str], unit: str | None
     if vu is not None:
         if vu not in _VALUE_UNITS:
             raise NetlistError(f"unknown unit {vu!r} in the header", source=name, line=number,
-                               text=raw,
-                               expected="N, kN, lbf, klbf, kip, m, mm, in, ft, m/s, in/s or ft/s")
+                               text=raw, expected=_units_expected(unit))
         if unit is not None and _VALUE_SI[vu] != unit:
             raise NetlistError(
                 f"the value column {fields[1]!r} is in {vu!r}, a quantity in "
