@@ -311,7 +311,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "5)' or F1=7 (netlist syntax; repeatable)")
     p.add_argument("--input-csv", action="append", metavar="SRC=PATH",
                    help="drive a source with a CSV time series 'time, value' (units from the "
-                   "header: s; N, kN, lbf; lbf is converted to N)")
+                   "header, converted to SI: s, ms, min; any unit of the source's quantity, "
+                   "e.g. N, lbf, klbf; m, in, ft; m/s, ft/s; Pa, bar, psi; m^3/s, bbl/d)")
     p.add_argument("--units", type=_unit_system, metavar="SYSTEM",
                    help="the unit system of every bare number -- the netlist's values, "
                    "--input, --ic, a CSV value column without a unit -- and of the outputs "
@@ -325,8 +326,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "mass, f(K1)= spring force [N], x(K1)= spring stretch [m], or a state "
                    "name (repeatable)")
     p.add_argument("--periodic", action="store_true",
-                   help="periodic steady state over one period (CSV inputs repeated; no "
-                   "start-up transient)")
+                   help="periodic steady state over one period (CSV inputs repeated, the "
+                   "netlist's own CSV(...) sources too; no start-up transient)")
     p.add_argument("--repeat", action="store_true",
                    help="repeat CSV inputs periodically over --t-end (transient from rest)")
     p.add_argument("--csv", metavar="OUT.csv", help="write the outputs here (- for stdout)")

@@ -27,6 +27,9 @@ def has_smooth_kinds(netlist) -> bool:
 def simulate_smooth_cli(args: argparse.Namespace, netlist, inputs: dict, values: dict):
     """Run the smooth engine; returns the response for ``simulate`` to write as CSV.
 
+    ``inputs``: the ``--input`` and ``--input-csv`` waveforms (with ``--repeat``, the CSV
+    ones and the netlist's own ``CSV(...)`` sources read repeated), as for every engine.
+
     It says on stderr which engine ran, with its tolerances (``--periodic``: how the
     periodic state was found), and with ``--energy`` the energy balance
     (:mod:`ve_circuits.timedomain.smoothenergy`); a balance that does not close sets
@@ -34,15 +37,10 @@ def simulate_smooth_cli(args: argparse.Namespace, netlist, inputs: dict, values:
     """
     from ve_circuits.timedomain.netsmooth import simulate_smooth
 
-    refused = [flag for flag, given in (("--repeat", args.repeat),
-                                        ("--input", bool(inputs)),
-                                        ("--ic with --periodic", args.periodic and args.ic))
-               if given]
-    if refused:
-        raise AnalysisError(f"{' and '.join(refused)}: not available for a netlist with smooth "
-                            "nonlinear elements (the implicit engine runs the sources of the "
-                            "netlist from the initial state over --t-end, or to its periodic "
-                            "steady state with --periodic, and writes CSV)")
+    if args.periodic and args.ic:
+        raise AnalysisError("--ic with --periodic: not available for a netlist with smooth "
+                            "nonlinear elements (its periodic state is found by shooting, "
+                            "which no start changes; without --periodic --ic sets the start)")
     if args.t_end is None:
         raise AnalysisError("--t-end is needed (the simulated time in s; with --periodic, the "
                             "period)")
@@ -52,18 +50,19 @@ def simulate_smooth_cli(args: argparse.Namespace, netlist, inputs: dict, values:
         from ve_circuits.timedomain.smoothperiodic import periodic_smooth
 
         r = periodic_smooth(netlist, outputs=args.to, period=args.t_end, dt=args.dt,
-                            values=values)
+                            values=values, inputs=inputs)
         start = r.z[0]
     if args.energy:
         from ve_circuits.timedomain.smoothenergy import simulate_smooth_energy
 
         again, balance = simulate_smooth_energy(netlist, outputs=args.to, t_end=args.t_end,
                                                 dt=args.dt, values=values,
-                                                initial=numbers or None, z0=start)
+                                                initial=numbers or None, z0=start,
+                                                inputs=inputs)
         r = again if start is None else r
     elif start is None:
         r = simulate_smooth(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt,
-                            values=values, initial=numbers or None)
+                            values=values, initial=numbers or None, inputs=inputs)
     print(f"engine: {r.engine}", file=sys.stderr)
     r = replace(r, netlist=netlist)  # the plot reads the outputs' quantities from it
     if args.energy:

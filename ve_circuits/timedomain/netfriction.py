@@ -394,20 +394,19 @@ def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | N
     return x
 
 
-def _grid_and_inputs(numeric: Netlist, net: _Net, t_end: float, dt: float | None, inputs):
+def _grid_and_inputs(numeric: Netlist, net: _Net, t_end: float, dt: float | None, inputs, *,
+                     periodic: bool = False):
+    """The grid, the inputs on it and their left limits, and ``(name, waveform)`` pairs
+    (``periodic``: a netlist's ``CSV(...)`` source read repeated)."""
     from ve_circuits.timedomain.gridsize import simulation_grid
-    from ve_circuits.timedomain.timeresponse import source_waveform
+    from ve_circuits.timedomain.sources import source_waves
 
     t_end = float(t_end)
     if not (np.isfinite(t_end) and t_end > 0):
         raise AnalysisError(f"t_end must be a positive time, got {t_end:g} s")
     dt = float(dt) if dt is not None else t_end / 1000
-    given = {k.upper(): w for k, w in (inputs or {}).items()}
-    sources = [numeric.element(name) for name in net.inputs]
-    unknown = set(given) - set(net.inputs)
-    if unknown:
-        raise AnalysisError(f"inputs for unknown source(s) {', '.join(sorted(unknown))}")
-    waves = [given.get(e.name) or source_waveform(e, t_end=t_end, dt=dt) for e in sources]
+    named = source_waves(numeric, net.inputs, inputs, t_end=t_end, dt=dt, periodic=periodic)
+    waves = list(named.values())
     grid = simulation_grid(t_end, dt, waves)
     # right limits, as simulate's: evaluated at a pulse's corner, rounding can give the
     # value before its edge (TD 0.2 s, PW 0.5 s: 0.7 - 0.2 < 0.5, still high at 0.7 s)
@@ -416,7 +415,7 @@ def _grid_and_inputs(numeric: Netlist, net: _Net, t_end: float, dt: float | None
     u_left = u.copy()
     if waves:
         u_left[1:] = np.column_stack([wf.left_limits(w, grid[1:], grid) for w in waves])
-    return grid, u, u_left, [(e.name, w) for e, w in zip(sources, waves, strict=True)]
+    return grid, u, u_left, list(named.items())
 
 
 def simulate_nonlinear(netlist: Netlist, *, outputs: Sequence[str] | None = None,
@@ -509,7 +508,7 @@ def periodic_nonlinear(netlist: Netlist, *, outputs: Sequence[str] | None = None
 
     numeric = netlist.numeric(values)
     net = event_system(numeric, outputs=outputs, energy=energy)
-    grid, u, u_left, waves = _grid_and_inputs(numeric, net, period, dt, inputs)
+    grid, u, u_left, waves = _grid_and_inputs(numeric, net, period, dt, inputs, periodic=True)
     refuse_unrepeating(waves, float(period), grid)
     z0 = _initial_state(numeric, net, initial)
     raw, periods = periodic_events(

@@ -37,8 +37,8 @@ from ve_circuits.timedomain.smooth import (
 
 sp = lazy_module("sympy")  # the symbolic side only when a law needs it (start-up)
 
-__all__ = ["SmoothResponse", "check_smooth", "has_smooth", "simulate_smooth", "smooth_law",
-           "smooth_system"]
+__all__ = ["SmoothResponse", "check_smooth", "has_smooth", "input_function", "simulate_smooth",
+           "smooth_law", "smooth_system"]
 
 _KIND = {"nonlinear spring": "spring", "nonlinear dashpot": "dashpot",
          "quadratic orifice": "orifice", "gas chamber": "gas"}
@@ -240,7 +240,8 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                     values: Mapping[str, object] | None = None,
                     initial: Mapping[str, float] | None = None, rtol: float = RTOL,
                     atol: float = ATOL, z0: Sequence[float] | None = None,
-                    substeps: int = 1) -> SmoothResponse:
+                    substeps: int = 1,
+                    inputs: Mapping[str, object] | None = None) -> SmoothResponse:
     """Time response of a netlist with smooth nonlinear elements (implicit, error-controlled).
 
     Parameters
@@ -258,6 +259,8 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         integrator's steps are its own either way (they do not follow the output times),
         so the values at the grid's times are the same.  Fewer where the output times
         would pass 1e7 (``response.substeps`` says how many).
+    inputs : waveforms replacing the sources' own, by source name (``--input``,
+        ``--input-csv``; :func:`~ve_circuits.timedomain.sources.source_waves`).
 
     Examples
     --------
@@ -269,8 +272,6 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     >>> round(float(r["x(K1)"].min()), 6)
     -0.1
     """
-    from ve_circuits.timedomain.sources import source_waveform
-
     numeric = netlist.numeric(values)
     net = smooth_system(numeric, outputs=outputs)
     t_end = float(t_end)
@@ -287,10 +288,7 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     if substeps > 1:  # the grid's times exactly, and equally spaced ones between
         inner = t[:-1, None] + np.diff(t)[:, None] * (np.arange(substeps) / substeps)
         t = np.append(inner.ravel(), t[-1])
-    waves = [source_waveform(numeric.element(name), t_end=t_end, dt=dt) for name in net.inputs]
-
-    def u(time: float) -> np.ndarray:
-        return np.array([float(w.evaluate(np.array([time]))[0]) for w in waves])
+    u = input_function(numeric, net.inputs, inputs, t_end=t_end, dt=dt)
 
     start = _initial_state(numeric, net, initial)
     if z0 is not None:
@@ -301,6 +299,38 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         start = given
     raw = simulate_smooth_system(net.system, t, u, z0=start, rtol=rtol, atol=atol)
     return replace(_response(net, raw), substeps=substeps)
+
+
+def input_function(numeric: Netlist, names: Sequence[str], inputs: Mapping[str, object] | None,
+                   *, t_end: float, dt: float | None, periodic: bool = False):
+    """``u(t)``: the sources ``names`` at time ``t`` as the smooth engine asks for them
+    (the waveforms of :func:`~ve_circuits.timedomain.sources.source_waves`).
+
+    Raises
+    ------
+    AnalysisError
+        An input for a source not in ``names``, or one that is not a waveform (sampled
+        values: the implicit engine asks at the times its steps choose).
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 a 1\\nK1 a 0 poly=1,0,2\\nF1 a 0 PWL(0 0 1 4)")
+    >>> input_function(net, ["F1"], None, t_end=1.0, dt=0.1)(0.25).tolist()
+    [1.0]
+    """
+    from ve_circuits.timedomain import waveforms as wf
+    from ve_circuits.timedomain.sources import source_waves
+
+    waves = list(source_waves(numeric, names, inputs, t_end=t_end, dt=dt,
+                              periodic=periodic).items())
+    for name, w in waves:
+        if not isinstance(w, wf.WAVEFORM_TYPES):
+            raise AnalysisError(f"the input of {name} must be a waveform (the smooth engine "
+                                "asks for it at the times its steps choose), not samples")
+
+    def u(time: float) -> np.ndarray:
+        return np.array([float(w.evaluate(np.array([time]))[0]) for _, w in waves])
+
+    return u
 
 
 def _response(net: _Net, raw) -> SmoothResponse:

@@ -61,7 +61,7 @@ from ve_circuits.timedomain.switching import (
     consistent_state,
     simulate_switched,
 )
-from ve_circuits.timedomain.timeresponse import Response, check_response, source_waveform
+from ve_circuits.timedomain.timeresponse import Response, check_response
 
 __all__ = [
     "SwitchNetwork",
@@ -567,7 +567,7 @@ def periodic_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     if not (np.isfinite(period) and period > 0):
         raise AnalysisError(f"the period must be a positive time, got {period:g} s")
     numeric, vs, waves, grid, u, jump_idx, jump_left = _prepare(netlist, outputs, period, dt,
-                                                                inputs, values)
+                                                                inputs, values, periodic=True)
     _check_periodic(numeric, waves, grid, period)
     x, on = np.zeros(vs.system.order), None
     for _ in range(max_periods):
@@ -592,20 +592,19 @@ def _check_periodic(numeric: Netlist, waves, grid: np.ndarray, period: float) ->
                        period, grid)
 
 
-def _prepare(netlist: Netlist, outputs, t_end: float, dt: float | None, inputs, values):
-    """The valve system, the sources' waveforms, the grid and the input samples."""
+def _prepare(netlist: Netlist, outputs, t_end: float, dt: float | None, inputs, values, *,
+             periodic: bool = False):
+    """The valve system, the sources' waveforms, the grid and the input samples
+    (``periodic``: a netlist's ``CSV(...)`` source read repeated)."""
     from ve_circuits.timedomain.gridsize import simulation_grid
+    from ve_circuits.timedomain.sources import source_waves
 
     numeric = netlist.numeric(values)
     vs = switch_network(numeric, outputs=outputs)
     t_end = float(t_end)
     dt = float(dt) if dt is not None else t_end / 1000
-    given = {k.upper(): w for k, w in (inputs or {}).items()}
-    unknown = set(given) - {e.name for e in numeric.sources}
-    if unknown:
-        raise AnalysisError(f"inputs for unknown source(s) {', '.join(sorted(unknown))}")
-    waves = [given.get(e.name) or source_waveform(e, t_end=t_end, dt=dt)
-             for e in numeric.sources]
+    waves = list(source_waves(numeric, [e.name for e in numeric.sources], inputs, t_end=t_end,
+                              dt=dt, periodic=periodic).values())
     grid = simulation_grid(t_end, dt, waves)
     u = np.tile(np.where(np.isnan(vs.offsets), 0.0, vs.offsets), (grid.size, 1))
     for j, w in enumerate(waves):

@@ -203,11 +203,14 @@ def simulate_smooth_energy(netlist: Netlist, *, outputs: Sequence[str] | None = 
                            t_end: float, dt: float | None = None,
                            values: Mapping[str, object] | None = None,
                            initial: Mapping[str, float] | None = None,
-                           z0: Sequence[float] | None = None):
+                           z0: Sequence[float] | None = None,
+                           inputs: Mapping[str, object] | None = None):
     """:func:`~ve_circuits.timedomain.netsmooth.simulate_smooth` and its energy balance.
 
     Returns ``(response, balance)``: the response with ``outputs`` only, and a
-    :class:`SmoothEnergy`.  ``z0``: the whole initial state (as ``simulate_smooth``).
+    :class:`SmoothEnergy`.  ``z0``, ``inputs``: the whole initial state, and waveforms
+    replacing the sources' own (as ``simulate_smooth``; a source's work is that of the
+    waveform that drove it).
 
     Raises
     ------
@@ -228,9 +231,11 @@ def simulate_smooth_energy(netlist: Netlist, *, outputs: Sequence[str] | None = 
     (True, 0.75)
     """
     from ve_circuits.timedomain.netsmooth import SmoothResponse, simulate_smooth
-    from ve_circuits.timedomain.sources import source_waveform
+    from ve_circuits.timedomain.sources import source_waves
 
     numeric = netlist.numeric(values)
+    waves = source_waves(numeric, [e.name for e in numeric.sources], inputs,
+                         t_end=float(t_end), dt=dt)
     terms = _terms(numeric)
     wanted = list(outputs) if outputs is not None else None
     if wanted is None:
@@ -239,7 +244,7 @@ def simulate_smooth_energy(netlist: Netlist, *, outputs: Sequence[str] | None = 
         wanted = list(smooth_system(numeric).names)
     hidden = [o for _, _, needs, _ in terms for o in needs]
     r = simulate_smooth(numeric, outputs=[*wanted, *hidden], t_end=t_end, dt=dt,
-                        initial=initial, z0=z0, substeps=SUBSTEPS)
+                        initial=initial, z0=z0, substeps=SUBSTEPS, inputs=waves)
     col = {name: r.y[:, len(wanted) + k] for k, name in enumerate(hidden)}
     work, stored, dissipated = {}, {}, {}
     k = 0
@@ -255,8 +260,8 @@ def simulate_smooth_energy(netlist: Netlist, *, outputs: Sequence[str] | None = 
             power = law * ys[0] ** 2 if law is not None else ys[0] * ys[1]
             dissipated[name] = cumulative_integral(power, r.t)
         else:
-            wave = source_waveform(numeric.element(name), t_end=float(t_end), dt=dt)
-            work[name] = cumulative_integral(np.asarray(wave.evaluate(r.t)) * ys[0], r.t)
+            work[name] = cumulative_integral(np.asarray(waves[name].evaluate(r.t)) * ys[0],
+                                             r.t)
     grid = slice(None, None, r.substeps)  # the output grid's times
     response = SmoothResponse(r.t[grid], r.y[grid, :len(wanted)], r.names[:len(wanted)],
                               r.states, r.z[grid], r.engine)

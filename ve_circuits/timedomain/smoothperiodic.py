@@ -28,24 +28,29 @@ MAX_SHOOTING_STATES = 40  #: more states are refused (a Newton step is a run per
 _FD_STEP = 1e-6
 
 
-def _check_periodic(numeric: Netlist, period: float, dt: float) -> None:
-    """Refuse a source that does not repeat with ``period`` (on a grid and one period on)."""
-    from ve_circuits.timedomain.sources import refuse_unrepeating, source_waveform
+def _waves(numeric: Netlist, inputs, period: float, dt: float) -> dict:
+    """The sources' waveforms (``inputs`` replacing theirs; a ``CSV(...)`` source read
+    repeated), refused when one does not repeat with ``period`` (on a grid and one
+    period on)."""
+    from ve_circuits.timedomain.sources import refuse_unrepeating, source_waves
 
+    waves = source_waves(numeric, [e.name for e in numeric.sources], inputs, t_end=period,
+                         dt=dt, periodic=True)
     grid = np.linspace(0.0, period, 257)[1:]  # from just after 0: a DC step starts at 0
-    refuse_unrepeating([(e.name, source_waveform(e, t_end=period, dt=dt))
-                        for e in numeric.sources], period, grid)
+    refuse_unrepeating(list(waves.items()), period, grid)
+    return waves
 
 
 def periodic_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                     period: float, dt: float | None = None,
                     values: Mapping[str, object] | None = None, tol: float = 1e-8,
-                    max_newton: int = 12):
+                    max_newton: int = 12, inputs: Mapping[str, object] | None = None):
     """The periodic steady state over one period ``[0, T]`` (shooting; module docstring).
 
     Returns a :class:`~ve_circuits.timedomain.netsmooth.SmoothResponse` whose ``engine``
     says how the state was found (Newton steps, runs, the closing residual); its last
-    sample is the first of the next period.
+    sample is the first of the next period.  ``inputs``: waveforms replacing the
+    sources' own, as :func:`~ve_circuits.timedomain.netsmooth.simulate_smooth` takes them.
 
     Raises
     ------
@@ -72,14 +77,14 @@ def periodic_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         raise AnalysisError(f"the period must be a positive time, got {period:g} s")
     numeric = netlist.numeric(values)
     step = float(dt) if dt is not None else period / 1000
-    _check_periodic(numeric, period, step)
-    first = simulate_smooth(numeric, outputs=[], t_end=period, dt=step)
+    waves = _waves(numeric, inputs, period, step)
+    first = simulate_smooth(numeric, outputs=[], t_end=period, dt=step, inputs=waves)
     n = first.z.shape[1]
     if n > MAX_SHOOTING_STATES:
         raise AnalysisError(f"--periodic of smooth kinds: {n} states (at most "
                             f"{MAX_SHOOTING_STATES}: each Newton step is a run per state)")
     scale = np.maximum(np.ptp(first.z, axis=0), 1e-12 * np.abs(first.z).max(axis=0)) + 1e-300
-    phi = _one_period(numeric, first.t)
+    phi = _one_period(numeric, first.t, waves)
     z, runs, jac = first.z[-1].copy(), 2, None
     f = phi(z) - z
     for k in range(max_newton + 1):
@@ -103,8 +108,9 @@ def periodic_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
             "(an undamped or unstable network, or a quantity the network conserves, such as "
             "the liquid shut in between a plunger and a gas chamber, which the start sets); "
             "add damping or a leak, or simulate the transient without --periodic")
-    start = _with_displacements(numeric, outputs, first.states, z, period, step)
-    final = simulate_smooth(numeric, outputs=outputs, t_end=period, dt=step, z0=start)
+    start = _with_displacements(numeric, outputs, first.states, z, period, step, waves)
+    final = simulate_smooth(numeric, outputs=outputs, t_end=period, dt=step, z0=start,
+                            inputs=waves)
     said = (f"; periodic steady state by shooting: Newton on z(T) = z(0), {k} steps, {runs} "
             f"runs of one period, the state returns to {np.max(np.abs(f) / scale):.2g} of "
             f"its range; largest Floquet multiplier {multiplier:.3g} (attracting)")
@@ -112,7 +118,7 @@ def periodic_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
 
 
 def _with_displacements(numeric: Netlist, outputs, states: tuple[str, ...], z: np.ndarray,
-                        period: float, step: float) -> np.ndarray:
+                        period: float, step: float, waves: dict) -> np.ndarray:
     """The periodic state ``z`` (of ``states``) with the states that ``outputs`` add: a
     node's displacement ``x(node)``, the integral of its velocity, which no period fixes.
     Its value is the one the springs give it: a node tied to the frame by springs is,
@@ -130,7 +136,7 @@ def _with_displacements(numeric: Netlist, outputs, states: tuple[str, ...], z: n
 
     if set(smooth_system(numeric, outputs=outputs).states) <= set(states):
         return z  # no output adds a state: no run from rest is needed
-    run = simulate_smooth(numeric, outputs=outputs, t_end=period, dt=step)
+    run = simulate_smooth(numeric, outputs=outputs, t_end=period, dt=step, inputs=waves)
     extra = [k for k, name in enumerate(run.states) if name not in states]
     kept = [run.states.index(name) for name in states]
     X = run.z[:, kept]
@@ -150,21 +156,16 @@ def _with_displacements(numeric: Netlist, outputs, states: tuple[str, ...], z: n
     return out
 
 
-def _one_period(numeric: Netlist, t: np.ndarray):
+def _one_period(numeric: Netlist, t: np.ndarray, waves: dict):
     """``z -> phi(z)``: the smooth engine over one period from ``z`` (its system built
-    once)."""
-    from ve_circuits.timedomain.netsmooth import smooth_system
+    once; ``waves``: every source's waveform)."""
+    from ve_circuits.timedomain.netsmooth import input_function, smooth_system
     from ve_circuits.timedomain.smooth import simulate_smooth_system
-    from ve_circuits.timedomain.sources import source_waveform
 
     net = smooth_system(numeric, outputs=[])
     period, step = float(t[-1]), float(t[1] - t[0])
-    waves = [source_waveform(numeric.element(name), t_end=period, dt=step)
-             for name in net.inputs]
+    u = input_function(numeric, net.inputs, waves, t_end=period, dt=step)
     ends = np.array([0.0, period])
-
-    def u(time: float) -> np.ndarray:
-        return np.array([float(w.evaluate(np.array([time]))[0]) for w in waves])
 
     def phi(z: np.ndarray) -> np.ndarray:
         return simulate_smooth_system(net.system, ends, u, z0=z).z[-1]

@@ -18,7 +18,8 @@ from ve_circuits.netlist.plain import is_plain
 from ve_circuits.timedomain import waveforms as wf
 from ve_circuits.timedomain.series import load_series
 
-__all__ = ["input_jumps", "parse_waveform", "refuse_unrepeating", "source_waveform"]
+__all__ = ["input_jumps", "parse_waveform", "refuse_unrepeating", "source_waveform",
+           "source_waves"]
 
 sp = lazy_module("sympy")  # values of a parse_plain netlist are plain numbers
 
@@ -89,6 +90,43 @@ def source_waveform(element: Element, *, t_end: float | None = None, dt: float |
             raise
         raise element.location.error(f"waveform of {element.name}: {err}") from None
     raise AnalysisError(f"unknown waveform kind {spec.kind!r}")  # pragma: no cover
+
+
+def source_waves(numeric: Netlist, names: Sequence[str], inputs: Mapping[str, object] | None,
+                 *, t_end: float | None, dt: float | None, periodic: bool = False
+                 ) -> dict[str, object]:
+    """The waveform driving each source in ``names`` (in that order): ``inputs[name]``
+    where the caller gives one (``--input``, ``--input-csv``; a name in any case, passed
+    on as it is), else the source's own (:func:`source_waveform`; ``periodic``: a
+    ``CSV(...)`` source read repeated, as a periodic steady state reads it).  Every engine
+    takes its inputs through here.
+
+    Raises
+    ------
+    AnalysisError
+        An input given for a source not in ``names``.
+
+    Examples
+    --------
+    >>> net = parse_netlist("M1 a 1\\nK1 a 0 4\\nF1 a 0 2")
+    >>> source_waves(net, ["F1"], {"f1": wf.Sine(0.0, 1.0, 1.0)}, t_end=1.0, dt=0.1)
+    {'F1': Sine(offset=0.0, amplitude=1.0, freq=1.0, delay=0.0, damping=0.0, phase_deg=0.0)}
+    >>> source_waves(net, ["F1"], {"F9": wf.Step(1.0)}, t_end=1.0, dt=0.1)
+    Traceback (most recent call last):
+    ...
+    ve_circuits.errors.AnalysisError: inputs for unknown source(s) F9 (sources: F1)
+    """
+    given = {str(k).upper(): v for k, v in (inputs or {}).items()}
+    unknown = set(given) - {n.upper() for n in names}
+    if unknown:
+        raise AnalysisError(f"inputs for unknown source(s) {', '.join(sorted(unknown))} "
+                            f"(sources: {', '.join(names) or 'none'})")
+    out: dict[str, object] = {}
+    for name in names:
+        value = given.get(name.upper())
+        out[name] = value if value is not None else source_waveform(
+            numeric.element(name), t_end=t_end, dt=dt, periodic=periodic)
+    return out
 
 
 def input_jumps(netlist: Netlist, *, t_end: float, dt: float) -> tuple[float, ...]:

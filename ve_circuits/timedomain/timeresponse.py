@@ -74,7 +74,7 @@ from ve_circuits.timedomain.lti import (
 )
 from ve_circuits.timedomain.periodic_start import KrylovStart, krylov_start
 from ve_circuits.timedomain.series import load_series
-from ve_circuits.timedomain.sources import parse_waveform, source_waveform
+from ve_circuits.timedomain.sources import parse_waveform, source_waveform, source_waves
 from ve_circuits.units import LBF
 
 sla = lazy_module("scipy.linalg")  # loaded when used: a small run needs numpy alone
@@ -210,22 +210,9 @@ def _system(netlist: Netlist, outputs: Sequence[str] | None,
 def _waveforms(numeric: Netlist, ss: NumericStateSpace, inputs: Inputs | None, *,
                t_end: float | None, dt: float | None, periodic: bool
                ) -> dict[str, wf.Waveform | FloatArray]:
-    given = {k.upper(): v for k, v in (inputs or {}).items()}
-    unknown = set(given) - {n.upper() for n in ss.inputs}
-    if unknown:
-        raise AnalysisError(f"inputs for unknown source(s) {', '.join(sorted(unknown))} "
-                            f"(sources: {', '.join(ss.inputs) or 'none'})")
-    out: dict[str, wf.Waveform | FloatArray] = {}
-    for name in ss.inputs:
-        value = given.get(name.upper())
-        if value is None:
-            out[name] = source_waveform(numeric.element(name), t_end=t_end, dt=dt,
-                                        periodic=periodic)
-        elif isinstance(value, wf.WAVEFORM_TYPES):
-            out[name] = value
-        else:
-            out[name] = np.asarray(value, dtype=float)
-    return out
+    waves = source_waves(numeric, ss.inputs, inputs, t_end=t_end, dt=dt, periodic=periodic)
+    return {name: w if isinstance(w, wf.WAVEFORM_TYPES) else np.asarray(w, dtype=float)
+            for name, w in waves.items()}
 
 
 def check_response(response: Response) -> Response:
