@@ -222,3 +222,22 @@ def test_repeat_runs_a_smooth_netlists_csv_again_and_again(tmp_path):
     assert a.shape == b.shape == (301, 2)
     assert np.max(np.abs(a[:, 1] - b[:, 1])) < 1e-6 * np.ptp(b[:, 1])
     assert math.isclose(np.ptp(b[:, 1]), np.ptp(a[:, 1]), rel_tol=1e-5)
+
+
+@pytest.mark.parametrize("extra,text", [
+    (("--input-csv", "F1=huge.csv"), "F1 a 0 0"),
+    (("--input", "F1=SIN(0 1e300 1)"), "F1 a 0 0"),
+    ((), "F1 a 0 SIN(0 1e300 1)"),
+    (("--periodic",), "F1 a 0 SIN(0 1e300 1)"),
+    (("--energy",), "F1 a 0 SIN(0 1e300 1)"),
+])
+def test_a_force_past_floating_points_range_is_refused_not_an_internal_error(
+        tmp_path, extra, text):
+    """A 1e300 N force: the integrator's step sizes overflow.  It was an "internal error"
+    (exit 1, numpy's warnings on stderr) before the fifteenth session."""
+    (tmp_path / "huge.csv").write_text("t,F\n0,0\n1,1e308\n")
+    (tmp_path / "big.net").write_text(SMOOTH + text + "\n")
+    r = _run(tmp_path, "big.net", "--t-end", "1", "--dt", "0.01", "--to", "x(a)", *extra)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert "left floating point's range" in r.stderr and "Traceback" not in r.stderr
+    assert "internal error" not in r.stderr and "Warning" not in r.stderr, r.stderr

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ve_circuits.errors import AnalysisError
+from ve_circuits.errors import AnalysisError, NumericalError
 from ve_circuits.units import STANDARD_ATMOSPHERE
 
 __all__ = ["ATMOSPHERE", "ATOL", "RTOL", "SmoothLaw", "SmoothResult", "SmoothSystem",
@@ -235,6 +235,20 @@ class SmoothResult:
     calls: int
 
 
+def _finite(x: np.ndarray, time: float, what: str) -> np.ndarray:
+    """``x``, refused when a term left floating point's range (the integrator would go on
+    with it, or fail inside with no reason a user can act on).
+
+    >>> _finite(np.ones(2), 0.0, "its right-hand side").tolist()
+    [1.0, 1.0]
+    """
+    if not np.all(np.isfinite(x)):
+        raise NumericalError(f"the smooth engine's {what[4:]} left floating point's range (inf "
+                             f"or nan) at t = {time:.6g} s: a source, start or law too large "
+                             "for it (check the waveforms' amplitudes and the units)")
+    return x
+
+
 def simulate_smooth_system(system: SmoothSystem, t: np.ndarray,
                            u: Callable[[float], np.ndarray], *, z0: np.ndarray,
                            rtol: float = RTOL, atol: float = ATOL,
@@ -290,15 +304,24 @@ def simulate_smooth_system(system: SmoothSystem, t: np.ndarray,
         uu = inputs(time)
         v, _ = system.sources(z, uu, last[0])
         last[0] = v
-        return system.rhs(z, uu, v)
+        return _finite(system.rhs(z, uu, v), time, "its right-hand side")
 
     def jac(time, z):
         uu = inputs(time)
         v, slopes = system.sources(z, uu, last[0])
-        return system.jacobian(z, uu, v, slopes)
+        return _finite(system.jacobian(z, uu, v, slopes), time, "its Jacobian")
 
-    sol = solve_ivp(fun, (float(t[0]), float(t[-1])), np.asarray(z0, dtype=float),
-                    method="Radau", t_eval=t, jac=jac, rtol=rtol, atol=atol)
+    with np.errstate(over="ignore", invalid="ignore"):  # a term past range: refused here
+        try:
+            sol = solve_ivp(fun, (float(t[0]), float(t[-1])), np.asarray(z0, dtype=float),
+                            method="Radau", t_eval=t, jac=jac, rtol=rtol, atol=atol)
+        except ValueError as err:  # its own step sizes overflowed (a derivative ~1e300)
+            if "inf" not in str(err):
+                raise
+            raise NumericalError(
+                "the smooth engine's steps left floating point's range (inf or nan inside "
+                "the integrator): a source, start or law too large for it (check the "
+                "waveforms' amplitudes and the units)") from None
     if not sol.success:
         raise AnalysisError(f"the smooth engine stopped at t = {sol.t[-1]:.6g} s: "
                             f"{sol.message}")
