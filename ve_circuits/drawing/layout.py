@@ -382,7 +382,7 @@ def _label(e: Element, netlist: Netlist) -> str:
     if e.role is Role.SMOOTH:  # the law as written (docs/nonlinear.md, smooth kinds)
         from ve_circuits.netlist.smooth import describe
 
-        return f"{e.name} {e.kind.noun}\n{describe(e)}"
+        return f"{e.name} {e.kind.noun}\n{describe(e, lines=True)}"
     if e.kind in _SIDE.values():  # one side of a plunger (the link carries its area)
         return (f"{e.name} mechanical side\nF = A·Δp" if e.kind.domain is Domain.MECHANICAL
                 else f"{e.name} hydraulic side\nQ = A·v")

@@ -250,13 +250,19 @@ def _gas(name, raw, loc, usage, number):
     return volume, "GAS", (p0, n)
 
 
-def describe(element: Any) -> str:
-    """A smooth element's law in the line's own words, for drawings and reports.
+def describe(element: Any, *, lines: bool = False) -> str:
+    """A smooth element's law in the line's own words, for drawings and reports
+    (``lines``: a long one on two lines, as a drawing's label sits beside its symbol).
 
     >>> from ve_circuits.netlist.parser import parse_netlist
     >>> describe(parse_netlist("M1 a 1\\nK1 a 0 poly=1e3,0,5e6").element("K1"))
     'poly=1000,0,5e+06 (N, m)'
+    >>> gas = parse_netlist(".domain hydraulic\\nC1 a V=1e-4 p0=1e5 n=1.4").element("C1")
+    >>> print(describe(gas, lines=True))
+    V=0.0001 m^3
+    p0=1e+05 Pa n=1.4
     """
+    cut = "\n" if lines else " "
     tag = element.source.kind
     args = [float(a) for a in element.source.args]
     if tag == "POLY":
@@ -266,5 +272,5 @@ def describe(element: Any) -> str:
         return f"table of {len(args) // 2} points, {args[0]:.4g}..{args[-2]:.4g}"
     if tag == "ORIFICE":
         lam = f" lam={args[0]:.4g}" if args[0] else ""
-        return f"quad={float(element.value):.4g}{lam} (dp = lam Q + quad Q|Q|)"
-    return f"V={float(element.value):.4g} m^3 p0={args[0]:.4g} Pa n={args[1]:.4g}"
+        return f"quad={float(element.value):.4g}{lam}{cut}(dp = lam Q + quad Q|Q|)"
+    return f"V={float(element.value):.4g} m^3{cut}p0={args[0]:.4g} Pa n={args[1]:.4g}"
