@@ -269,7 +269,7 @@ def test_property_the_search_finds_a_dip_and_back_inside_a_step_on_the_propagate
     search along the piece's closed form finds its first root where an independent
     search finds it (the block exponential's states sampled finely, then Brent's method
     on them), unless the dip is no deeper than the bound lets a graze be."""
-    from hypothesis import assume, given, settings
+    from hypothesis import assume, example, given, settings
     from hypothesis import strategies as st
     from scipy.optimize import brentq
 
@@ -281,6 +281,10 @@ def test_property_the_search_finds_a_dip_and_back_inside_a_step_on_the_propagate
 
     @settings(max_examples=40, deadline=None)
     @given(st.integers(0, 2**32 - 1), st.floats(0.02, 0.6))
+    # a graze of 5.6e-4 under the bound (2.9e-3) inside the step, then that guard's deep
+    # dip at its end: the other guard's root between them is the first event (the test
+    # took the row's deepest value for its first dip's depth until the fifteenth session)
+    @example(seed=152256, depth=0.24114256846980997)
     def check(seed, depth):
         rng = np.random.default_rng(seed)
         z, nu0, dnu = rng.normal(size=6), rng.normal(size=3), rng.normal(size=3)
@@ -303,21 +307,26 @@ def test_property_the_search_finds_a_dip_and_back_inside_a_step_on_the_propagate
         got = first_root(piece, np.arange(2), np.zeros(2), values[0], values[-1], tol, h,
                          1e-13)
         graze = piece.curve * (h / 64) ** 2 / 8 + tol
-        roots = []
+        dips = []  # (root, row, depth): each excursion below zero, from the fine samples
         for r in range(2):
+            exact = lambda tau, r=r: float(  # noqa: E731
+                Gz[r] @ _exact_states(A, B, z, nu0, dnu, [tau])[0] + Gnu[r] @ nu0)
             below = np.flatnonzero(values[:, r] < 0)
-            if below.size:
-                k = below[0]
-                exact = lambda tau, r=r: float(  # noqa: E731
-                    Gz[r] @ _exact_states(A, B, z, nu0, dnu, [tau])[0] + Gnu[r] @ nu0)
-                roots.append((brentq(exact, fine[k - 1], fine[k], xtol=1e-15), r))
-        if not roots:
+            for run in np.split(below, np.flatnonzero(np.diff(below) > 1) + 1):
+                if run.size:
+                    k = run[0]
+                    dips.append((brentq(exact, fine[k - 1], fine[k], xtol=1e-15), r,
+                                 -float(values[run, r].min())))
+        if not dips:
             assert got is None or values[:, got[1]].min() > -graze[got[1]]
             return
-        first = min(roots)
-        if values[:, first[1]].min() < -10 * graze[first[1]]:  # deeper than any graze
-            assert got is not None and got[1] == first[1]
-            assert abs(got[0] - first[0]) < 1e-9
+        deep = [d for d in dips if d[2] > 10 * graze[d[1]]]  # deeper than any graze
+        if deep:
+            # found: the first deep dip, or an earlier crossing (a shallower graze the
+            # samples happened to see), and what it found is the root of a dip of its row
+            first = min(deep)
+            assert got is not None and got[0] <= first[0] + 1e-9
+            assert min(abs(got[0] - d[0]) for d in dips if d[1] == got[1]) < 1e-9
 
     check()
     assert sum(inside) >= 3  # the examples had dips that start and end inside the step
