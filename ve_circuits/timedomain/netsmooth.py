@@ -17,6 +17,7 @@ chamber's flow in), ``p(NAME)`` (an orifice's pressure drop, a chamber's pressur
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
@@ -203,10 +204,11 @@ class SmoothResponse:
         return self.y[:, self.names.index(name)]
 
 
-def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | None
-                   ) -> np.ndarray:
+def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | None,
+                   u0: np.ndarray | None = None) -> np.ndarray:
     """``.ic`` lines and ``initial``: a state's name, ``x(K1)`` for a spring's stretch
-    (linear or nonlinear)."""
+    (linear or nonlinear); then each node displacement the outputs add, as the springs
+    give it (:func:`_displacements_from_springs`; ``u0``: the inputs at t = 0)."""
     stateful = [e for e, law in zip(net.smooth, net.system.laws, strict=True) if law.stateful]
     extra = [f"x({e.name})" if _KIND[e.kind.noun] == "spring" else f"w({e.name})"
              for e in stateful]
@@ -232,7 +234,51 @@ def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | N
             if loc is not None:
                 raise loc.error(message, expected="a state name")
             raise AnalysisError(message)
+    _displacements_from_springs(numeric, net, z, extra, u0)
     return z
+
+
+def _displacements_from_springs(numeric: Netlist, net: _Net, z: np.ndarray,
+                                extra: list[str], u0: np.ndarray | None) -> None:
+    """Start each displacement state ``x(p)`` or ``x(p,q)`` (an output's integral of a
+    velocity) at what the springs say: along a path of springs, linear or nonlinear, and
+    displacement sources from ``p`` to ``q`` (the frame), the sum of their stretches at
+    the start (``.ic`` included), as the linear engine reads ``x(node)`` from its springs.
+    Without such a path the displacement is the one since t = 0 (0 at the start), as there.
+
+    Until the fifteenth session it was 0 at the start even when a nonlinear spring tied
+    the node to the frame: a Duffing mass released at ``x(K1)=1.5`` read ``x(a)`` 1.5 m
+    off its spring's stretch.
+    """
+    import networkx as nx
+
+    wanted = [k for k, name in enumerate(net.states) if name.startswith("x(")]
+    if not wanted:
+        return
+    graph = nx.MultiGraph()
+    for e in numeric.elements:
+        if e.role is Role.SMOOTH and _KIND[e.kind.noun] == "spring":
+            if f"x({e.name})" in extra:
+                graph.add_edge(e.a, e.b, stretch=float(z[len(net.states) +
+                                                         extra.index(f"x({e.name})")]), at=e.a)
+        elif e.role is Role.T_STORE and e.kind.domain is Domain.MECHANICAL and \
+                f"f({e.name})" in net.states:
+            force = float(z[net.states.index(f"f({e.name})")])
+            graph.add_edge(e.a, e.b, stretch=force / float(sp.sympify(e.value)), at=e.a)
+        elif e.role is Role.A_SOURCE and e.kind.integrated and u0 is not None and \
+                e.name in net.inputs:
+            graph.add_edge(e.a, e.b, stretch=float(u0[net.inputs.index(e.name)]), at=e.a)
+    for k in wanted:
+        p, _, q = net.states[k][2:-1].partition(",")
+        q = q or FRAME
+        if p not in graph or q not in graph or not nx.has_path(graph, p, q):
+            continue
+        path = nx.shortest_path(graph, p, q)
+        total = 0.0
+        for here, there in itertools.pairwise(path):
+            edge = next(iter(graph[here][there].values()))  # parallel ones stretch alike
+            total += edge["stretch"] if edge["at"] == here else -edge["stretch"]
+        z[k] = total
 
 
 def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
@@ -290,7 +336,7 @@ def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         t = np.append(inner.ravel(), t[-1])
     u = input_function(numeric, net.inputs, inputs, t_end=t_end, dt=dt)
 
-    start = _initial_state(numeric, net, initial)
+    start = _initial_state(numeric, net, initial, u0=u(0.0))
     if z0 is not None:
         given = np.asarray(z0, dtype=float)
         if given.shape != start.shape or not np.all(np.isfinite(given)):
