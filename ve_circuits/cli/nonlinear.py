@@ -16,14 +16,7 @@ import numpy as np
 from ve_circuits.cli.common import initial_numbers
 from ve_circuits.errors import AnalysisError
 
-__all__ = ["has_nonlinear_kinds", "simulate_nonlinear_cli"]
-
-
-def has_nonlinear_kinds(netlist) -> bool:
-    """True when the netlist has friction or stops (the exact-event route)."""
-    from ve_circuits.timedomain.netfriction import has_nonlinear
-
-    return has_nonlinear(netlist)
+__all__ = ["simulate_nonlinear_cli"]
 
 
 def simulate_nonlinear_cli(args: argparse.Namespace, netlist, inputs: dict, values: dict):

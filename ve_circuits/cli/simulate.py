@@ -239,25 +239,26 @@ def _load(args: argparse.Namespace, values: dict[str, float]) -> Netlist:
 
 
 def _has_valves(netlist: Netlist) -> bool:
-    """Valves, or friction and stops: a piecewise-linear engine (not the LTI one)."""
-    from ve_circuits.cli.nonlinear import has_nonlinear_kinds
-    from ve_circuits.cli.smooth import has_smooth_kinds
-    from ve_circuits.timedomain.netswitches import has_switches
+    """Valves, friction, stops or smooth kinds: not the LTI engine
+    (:func:`~ve_circuits.timedomain.engines.engine_for`)."""
+    from ve_circuits.timedomain.engines import engine_for
 
-    return has_switches(netlist) or has_nonlinear_kinds(netlist) or has_smooth_kinds(netlist)
+    return engine_for(netlist) != "linear"
 
 
 def _simulate_valves(args: argparse.Namespace, netlist: Netlist, inputs: dict[str, object],
                      values: dict[str, float]):
     """The valve route: the piecewise-linear engine (timedomain/netswitches.py), from rest or to
     the periodic steady state (``--periodic``, period ``--t-end``)."""
-    from ve_circuits.cli.nonlinear import has_nonlinear_kinds, simulate_nonlinear_cli
-    from ve_circuits.cli.smooth import has_smooth_kinds, simulate_smooth_cli
+    from ve_circuits.cli.nonlinear import simulate_nonlinear_cli
+    from ve_circuits.cli.smooth import simulate_smooth_cli
+    from ve_circuits.timedomain.engines import engine_for
     from ve_circuits.timedomain.netswitches import periodic_switches, simulate_switches
 
-    if has_smooth_kinds(netlist):  # smooth nonlinear laws: the implicit engine
+    engine = engine_for(netlist)
+    if engine == "smooth":  # smooth nonlinear laws: the implicit engine
         return simulate_smooth_cli(args, netlist, inputs, values)
-    if has_nonlinear_kinds(netlist):  # friction, stops: the exact-event engine
+    if engine == "events":  # friction, stops: the exact-event engine
         return simulate_nonlinear_cli(args, netlist, inputs, values)
     refused = [flag for flag, given in (("--repeat", args.repeat), ("--ic", args.ic),
                                         ("--energy", args.energy)) if given]

@@ -14,14 +14,7 @@ from dataclasses import replace
 from ve_circuits.cli.common import initial_numbers
 from ve_circuits.errors import AnalysisError
 
-__all__ = ["has_smooth_kinds", "simulate_smooth_cli"]
-
-
-def has_smooth_kinds(netlist) -> bool:
-    """True when the netlist has a smooth nonlinear element (the implicit route)."""
-    from ve_circuits.timedomain.netsmooth import has_smooth
-
-    return has_smooth(netlist)
+__all__ = ["simulate_smooth_cli"]
 
 
 def simulate_smooth_cli(args: argparse.Namespace, netlist, inputs: dict, values: dict):

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from ve_circuits.errors import AnalysisError
+
 __all__ = ["Curve", "bode_data", "loop_data", "phase_data", "plot_family", "pzmap_data",
            "sweep_values"]
 
@@ -105,9 +107,29 @@ def loop_data(netlist, output: str, source: str, load_path: str | Path, *,
     """The hysteresis loop of ``output`` against the load of ``source`` in the periodic
     steady state under the load in ``load_path``: SI (m, N), or with ``paper`` the
     paper's reading (load in klbf, displacement in inches magnified 85 times,
-    :func:`ve_circuits.figures.paper_loop`)."""
+    :func:`ve_circuits.figures.paper_loop`; linear networks).  A netlist with friction,
+    stops, valves or smooth nonlinear kinds runs on its own engine
+    (:func:`~ve_circuits.timedomain.engines.periodic`) over the load's period, sampled in
+    1,000 steps; ``note`` names the engine.
+
+    >>> import os, tempfile
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 a 1e-3\\nK1 a 0 1e3\\nY1 a 0 Fs=1\\nF1 a 0 0")
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = os.path.join(d, "f.csv")
+    ...     _ = open(path, "w").write("t [s],F [N]\\n0,0\\n0.25,3\\n0.75,-3\\n1,0\\n")
+    ...     c = loop_data(net, "x(a)", "F1", path)
+    >>> round(float(c.x.max()) * 1e3, 1), c.note.split(":")[0]   # (3 - 1) / 1e3 m
+    (2.0, 'engine')
+    """
     net = netlist.with_values(dict(values)) if values else netlist
+    from ve_circuits.timedomain.engines import engine_for
+
+    engine = engine_for(net)
     if paper:
+        if engine != "linear":
+            raise AnalysisError("the paper's reading (--units paper) is of a linear network; "
+                                f"{net.source} runs on the {engine} engine: use --units si")
         from ve_circuits.figures import paper_loop
 
         loop = paper_loop(net, load_path, output=output)
@@ -116,9 +138,35 @@ def loop_data(netlist, output: str, source: str, load_path: str | Path, *,
 
     element = net.element(source)
     load = load_series(load_path, periodic=True, unit=element.kind.unit)
-    r = periodic_response(net, outputs=[output, f"f({element.name})"],
-                          inputs={element.name: load})
-    return Curve(label, r[output][:-1], r[f"f({element.name})"][:-1])
+    wanted = [output, f"f({element.name})"]
+    if engine == "linear":
+        r = periodic_response(net, outputs=wanted, inputs={element.name: load})
+        return Curve(label, r[output][:-1], r[f"f({element.name})"][:-1])
+    from ve_circuits.timedomain.engines import periodic
+
+    period = load.times[-1] - load.times[0]  # (the engines add the series' own corners)
+    r = periodic(net, outputs=wanted, period=period, dt=period / 1000,
+                 inputs={element.name: load})
+    return Curve(label, r[output][:-1], r[f"f({element.name})"][:-1],
+                 note=f"engine: {getattr(r, 'engine', engine)}")
+
+
+def _nonlinear_portrait(netlist, node: str, *, t_end: float, dt: float,
+                        values: Mapping[str, float] | None, label: str) -> Curve:
+    """:func:`phase_data` of a netlist with friction, stops or smooth kinds: its engine's
+    run (exact events, or error-controlled), sampled every ``dt``; a node that never
+    moves is refused (its portrait is one point)."""
+    from ve_circuits.timedomain.engines import transient
+
+    wanted = [f"x({node})", f"v({node})"]
+    r = transient(netlist, outputs=wanted, t_end=t_end, dt=dt, values=dict(values or {}))
+    x, v = r[wanted[0]], r[wanted[1]]
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(v))):
+        raise AnalysisError(f"the phase portrait of {node} left floating point's range")
+    if np.ptp(x) == 0 and np.ptp(v) == 0:
+        raise AnalysisError(f"node {node!r} does not move over {t_end:g} s (its portrait "
+                            "would be one point): give it a start (.ic) or a source")
+    return Curve(label, x, v, note=f"engine: {r.engine}")
 
 
 def phase_data(netlist, node: str, *, t_end: float, dt: float | None = None,
@@ -137,7 +185,7 @@ def phase_data(netlist, node: str, *, t_end: float, dt: float | None = None,
     >>> round(float(c.x.max()), 3), round(float(c.y.max()), 3)   # x = 1 - cos t, v = sin t
     (2.0, 1.0)
     """
-    from ve_circuits.errors import AnalysisError
+    from ve_circuits.timedomain.engines import engine_for
     from ve_circuits.timedomain.timeresponse import simulate
 
     if netlist.domain.value != "mechanical":
@@ -146,9 +194,13 @@ def phase_data(netlist, node: str, *, t_end: float, dt: float | None = None,
     if node.strip().lower() in ("0", "gnd"):  # x = v = 0 at every sample: no portrait
         raise AnalysisError(f"node {node!r} is the fixed frame: it does not move, so it has "
                             "no phase portrait; give a node of the network")
+    step = dt if dt is not None else t_end / 2000
+    engine = engine_for(netlist)
+    if engine != "linear":  # exact events or error control: the grid only samples it
+        return _nonlinear_portrait(netlist, node, t_end=t_end, dt=step, values=values,
+                                   label=label)
     from ve_circuits.timedomain.timescales import check_not_flushed, check_time_grid
 
-    step = dt if dt is not None else t_end / 2000
     note = check_time_grid(netlist, t_end=t_end, dt=step, values=values,
                            dt_option="--dt" if dt is not None else
                            "the default --t-end/2000; --dt sets it")

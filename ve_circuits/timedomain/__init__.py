@@ -29,6 +29,7 @@ _HOMES = {
     "simulate_smooth_energy": "smoothenergy", "periodic_smooth": "smoothperiodic",
     "check_time_grid": "timescales", "mode_rates": "timescales",
     "check_not_flushed": "timescales",
+    "engine_for": "engines",
 }
 
 __all__ = sorted(_HOMES)

@@ -1,0 +1,117 @@
+"""Which time-domain engine runs a netlist, and a run of it from rest or to its periodic state.
+
+One rule, used by ``simulate`` and the course curves (``phase``, ``loop``):
+
+* ``"smooth"`` -- nonlinear springs or dashpots, quadratic orifices, gas chambers: the
+  implicit integrator (:mod:`~ve_circuits.timedomain.netsmooth`; it refuses them mixed
+  with friction, stops or valves);
+* ``"events"`` -- Coulomb friction or stops: the exact-event engine
+  (:mod:`~ve_circuits.timedomain.netfriction`; valves may be among them);
+* ``"valves"`` -- check valves only: the piecewise-linear switching engine
+  (:mod:`~ve_circuits.timedomain.netswitches`);
+* ``"linear"`` -- the rest: the exact LTI engine (:mod:`~ve_circuits.timedomain.timeresponse`).
+
+:func:`transient` and :func:`periodic` call the engine's own function with the options
+every engine takes (outputs, time, step, inputs, parameter values); each returns that
+engine's response, which every caller reads as ``r.t`` and ``r[name]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+from ve_circuits.netlist.parser import Netlist
+
+__all__ = ["ENGINES", "engine_for", "periodic", "transient"]
+
+#: the engines by name, with what sends a netlist to each (in the order they are tried)
+ENGINES: Mapping[str, str] = {
+    "smooth": "a nonlinear spring or dashpot, a quadratic orifice or a gas chamber",
+    "events": "Coulomb friction or a stop",
+    "valves": "a check valve",
+    "linear": "none of those",
+}
+
+
+def engine_for(netlist: Netlist) -> str:
+    """The name of the engine that runs ``netlist`` (a key of :data:`ENGINES`).
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> [engine_for(parse_netlist(text)) for text in ("M1 a 1\\nK1 a 0 poly=1,0,2",
+    ...  "M1 a 1\\nK1 a 0 1\\nY1 a 0 Fs=1", ".domain hydraulic\\nP1 a 0 1\\nV1 a b\\nR1 b 0 2",
+    ...  "M1 a 1\\nK1 a 0 1")]
+    ['smooth', 'events', 'valves', 'linear']
+    """
+    from ve_circuits.timedomain.netfriction import has_nonlinear
+    from ve_circuits.timedomain.netsmooth import has_smooth
+    from ve_circuits.timedomain.netswitches import has_switches
+
+    if has_smooth(netlist):
+        return "smooth"
+    if has_nonlinear(netlist):
+        return "events"
+    return "valves" if has_switches(netlist) else "linear"
+
+
+def transient(netlist: Netlist, *, outputs: Sequence[str], t_end: float,
+              dt: float | None = None, inputs: Mapping[str, object] | None = None,
+              values: Mapping[str, object] | None = None):
+    """The response from the initial state (rest, or the netlist's ``.ic``) over
+    ``t_end`` [s], by the engine :func:`engine_for` names.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> r = transient(parse_netlist("M1 a 1\\nK1 a 0 1\\nY1 a 0 Fs=0.1\\nF1 a 0 1"),
+    ...               outputs=["v(a)"], t_end=1.0, dt=0.5)
+    >>> [round(float(v), 6) for v in r["v(a)"]]  # (1 - 0.1) sin t
+    [0.0, 0.431483, 0.757324]
+    """
+    engine = engine_for(netlist)
+    common = {"outputs": list(outputs), "dt": dt, "inputs": inputs, "values": values}
+    if engine == "smooth":
+        from ve_circuits.timedomain.netsmooth import simulate_smooth
+
+        return simulate_smooth(netlist, t_end=t_end, **common)
+    if engine == "events":
+        from ve_circuits.timedomain.netfriction import simulate_nonlinear
+
+        return simulate_nonlinear(netlist, t_end=t_end, **common)
+    if engine == "valves":
+        from ve_circuits.timedomain.netswitches import simulate_switches
+
+        return simulate_switches(netlist, t_end=t_end, **common)
+    from ve_circuits.timedomain.timeresponse import simulate
+
+    return simulate(netlist, t_end=t_end, **common)
+
+
+def periodic(netlist: Netlist, *, outputs: Sequence[str], period: float,
+             dt: float | None = None, inputs: Mapping[str, object] | None = None,
+             values: Mapping[str, object] | None = None):
+    """The periodic steady state over one period ``period`` [s] (the sources, and the CSV
+    series of ``inputs``, repeated), by the engine :func:`engine_for` names; the last
+    sample is the next period's first.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 a 1\\nK1 a 0 poly=100,0,1e3\\nD1 a 0 20\\n"
+    ...                     "F1 a 0 SIN(0 10 1)")
+    >>> r = periodic(net, outputs=["x(K1)"], period=1.0, dt=0.01)
+    >>> bool(abs(r["x(K1)"][-1] - r["x(K1)"][0]) < 1e-7 * abs(r["x(K1)"]).max())
+    True
+    """
+    engine = engine_for(netlist)
+    common = {"outputs": list(outputs), "dt": dt, "inputs": inputs, "values": values}
+    if engine == "smooth":
+        from ve_circuits.timedomain.smoothperiodic import periodic_smooth
+
+        return periodic_smooth(netlist, period=period, **common)
+    if engine == "events":
+        from ve_circuits.timedomain.netfriction import periodic_nonlinear
+
+        return periodic_nonlinear(netlist, period=period, **common)
+    if engine == "valves":
+        from ve_circuits.timedomain.netswitches import periodic_switches
+
+        return periodic_switches(netlist, period=period, **common)
+    from ve_circuits.timedomain.timeresponse import periodic_response
+
+    return periodic_response(netlist, period=period, **common)
