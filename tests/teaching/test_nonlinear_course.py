@@ -157,3 +157,13 @@ def test_the_command_line_draws_them_and_refuses_what_it_cannot(tmp_path):
 def test_a_still_node_is_refused_by_the_library_too():
     with pytest.raises(AnalysisError, match="does not move"):
         phase_data(parse_netlist("M1 a 1\nK1 a 0 poly=1,0,1\nF1 a 0 0"), "a", t_end=1.0)
+
+
+def test_a_smooth_portraits_step_is_held_to_the_linearised_time_scales():
+    """--t-end 1e300 on a Duffing oscillator: 5e296 s steps that show only where it
+    settles.  The event engine refuses such a step itself; the smooth engine's portrait
+    holds it to the network linearised about its equilibrium (it ran, exit 0, before)."""
+    with pytest.raises(AnalysisError, match="longer than half the period of every mode"):
+        phase_data(parse_netlist(DUFFING), "a", t_end=1e300)
+    c = phase_data(parse_netlist(DUFFING), "a", t_end=20.0, dt=0.01)
+    assert "linearised about its equilibrium" in c.note

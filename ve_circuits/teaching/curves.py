@@ -155,9 +155,16 @@ def _nonlinear_portrait(netlist, node: str, *, t_end: float, dt: float,
                         values: Mapping[str, float] | None, label: str) -> Curve:
     """:func:`phase_data` of a netlist with friction, stops or smooth kinds: its engine's
     run (exact events, or error-controlled), sampled every ``dt``; a node that never
-    moves is refused (its portrait is one point)."""
-    from ve_circuits.timedomain.engines import transient
+    moves is refused (its portrait is one point).  The event engine refuses a step past
+    half a period of its fastest mode itself; for smooth kinds the step is held to the
+    time scales of the network linearised about its equilibrium
+    (:func:`~ve_circuits.timedomain.linearise.linearised`), as the linear engine's is to its
+    own (a hardening spring swings faster at large amplitude: a bound, said in the note)."""
+    from ve_circuits.timedomain.engines import engine_for, transient
 
+    said = ""
+    if engine_for(netlist) == "smooth":
+        said = _smooth_grid_note(netlist, t_end=t_end, dt=dt, values=values)
     wanted = [f"x({node})", f"v({node})"]
     r = transient(netlist, outputs=wanted, t_end=t_end, dt=dt, values=dict(values or {}))
     x, v = r[wanted[0]], r[wanted[1]]
@@ -166,7 +173,25 @@ def _nonlinear_portrait(netlist, node: str, *, t_end: float, dt: float,
     if np.ptp(x) == 0 and np.ptp(v) == 0:
         raise AnalysisError(f"node {node!r} does not move over {t_end:g} s (its portrait "
                             "would be one point): give it a start (.ic) or a source")
-    return Curve(label, x, v, note=f"engine: {r.engine}")
+    return Curve(label, x, v, note=f"engine: {r.engine}" + (f"; {said}" if said else ""))
+
+
+def _smooth_grid_note(netlist, *, t_end: float, dt: float,
+                      values: Mapping[str, float] | None) -> str:
+    """:func:`~ve_circuits.timedomain.timescales.check_time_grid` of the network linearised
+    about its equilibrium (refusing a step that skips every mode there), with what it
+    was checked against; or why it was not checked."""
+    from ve_circuits.timedomain.linearise import linearised
+    from ve_circuits.timedomain.timescales import check_time_grid
+
+    try:
+        lin, _ = linearised(netlist, values=values)
+    except AnalysisError as err:
+        return f"the grid was not checked against the network's time scales ({err})"
+    note = check_time_grid(lin, t_end=t_end, dt=dt, values=values)
+    bound = ("the grid held to the time scales of the network linearised about its "
+             "equilibrium (a hardening spring swings faster at large amplitude)")
+    return f"{bound}; {note}" if note else bound
 
 
 def phase_data(netlist, node: str, *, t_end: float, dt: float | None = None,
