@@ -53,6 +53,23 @@ def engine_for(netlist: Netlist) -> str:
     return "valves" if has_switches(netlist) else "linear"
 
 
+#: each engine's run from rest and to its periodic state: (module, function) pairs of
+#: this subpackage, the first taking ``t_end``, the second ``period``
+_RUNS: Mapping[str, tuple[tuple[str, str], tuple[str, str]]] = {
+    "smooth": (("netsmooth", "simulate_smooth"), ("smoothperiodic", "periodic_smooth")),
+    "events": (("netfriction", "simulate_nonlinear"), ("netfriction", "periodic_nonlinear")),
+    "valves": (("netswitches", "simulate_switches"), ("netswitches", "periodic_switches")),
+    "linear": (("timeresponse", "simulate"), ("timeresponse", "periodic_response")),
+}
+
+
+def _run(netlist: Netlist, which: int, **options):
+    from importlib import import_module
+
+    module, name = _RUNS[engine_for(netlist)][which]
+    return getattr(import_module(f"ve_circuits.timedomain.{module}"), name)(netlist, **options)
+
+
 def transient(netlist: Netlist, *, outputs: Sequence[str], t_end: float,
               dt: float | None = None, inputs: Mapping[str, object] | None = None,
               values: Mapping[str, object] | None = None):
@@ -65,23 +82,8 @@ def transient(netlist: Netlist, *, outputs: Sequence[str], t_end: float,
     >>> [round(float(v), 6) for v in r["v(a)"]]  # (1 - 0.1) sin t
     [0.0, 0.431483, 0.757324]
     """
-    engine = engine_for(netlist)
-    common = {"outputs": list(outputs), "dt": dt, "inputs": inputs, "values": values}
-    if engine == "smooth":
-        from ve_circuits.timedomain.netsmooth import simulate_smooth
-
-        return simulate_smooth(netlist, t_end=t_end, **common)
-    if engine == "events":
-        from ve_circuits.timedomain.netfriction import simulate_nonlinear
-
-        return simulate_nonlinear(netlist, t_end=t_end, **common)
-    if engine == "valves":
-        from ve_circuits.timedomain.netswitches import simulate_switches
-
-        return simulate_switches(netlist, t_end=t_end, **common)
-    from ve_circuits.timedomain.timeresponse import simulate
-
-    return simulate(netlist, t_end=t_end, **common)
+    return _run(netlist, 0, outputs=list(outputs), t_end=t_end, dt=dt, inputs=inputs,
+                values=values)
 
 
 def periodic(netlist: Netlist, *, outputs: Sequence[str], period: float,
@@ -98,20 +100,5 @@ def periodic(netlist: Netlist, *, outputs: Sequence[str], period: float,
     >>> bool(abs(r["x(K1)"][-1] - r["x(K1)"][0]) < 1e-7 * abs(r["x(K1)"]).max())
     True
     """
-    engine = engine_for(netlist)
-    common = {"outputs": list(outputs), "dt": dt, "inputs": inputs, "values": values}
-    if engine == "smooth":
-        from ve_circuits.timedomain.smoothperiodic import periodic_smooth
-
-        return periodic_smooth(netlist, period=period, **common)
-    if engine == "events":
-        from ve_circuits.timedomain.netfriction import periodic_nonlinear
-
-        return periodic_nonlinear(netlist, period=period, **common)
-    if engine == "valves":
-        from ve_circuits.timedomain.netswitches import periodic_switches
-
-        return periodic_switches(netlist, period=period, **common)
-    from ve_circuits.timedomain.timeresponse import periodic_response
-
-    return periodic_response(netlist, period=period, **common)
+    return _run(netlist, 1, outputs=list(outputs), period=period, dt=dt, inputs=inputs,
+                values=values)
