@@ -207,8 +207,8 @@ class SmoothResponse:
 def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | None,
                    u0: np.ndarray | None = None) -> np.ndarray:
     """``.ic`` lines and ``initial``: a state's name, ``x(K1)`` for a spring's stretch
-    (linear or nonlinear); then each node displacement the outputs add, as the springs
-    give it (:func:`_displacements_from_springs`; ``u0``: the inputs at t = 0)."""
+    (linear or nonlinear); then the stretches and displacements the springs fix
+    (:func:`_from_springs`; ``u0``: the inputs at t = 0)."""
     stateful = [e for e, law in zip(net.smooth, net.system.laws, strict=True) if law.stateful]
     extra = [f"x({e.name})" if _KIND[e.kind.noun] == "spring" else f"w({e.name})"
              for e in stateful]
@@ -216,6 +216,7 @@ def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | N
     given = [(iv.name, float(sp.sympify(iv.value).subs(numeric.defaults)), iv.location)
              for iv in numeric.initial]
     given += [(k.replace(" ", ""), float(v), None) for k, v in (initial or {}).items()]
+    set_by_hand: dict[int, object] = {}  # index in z -> where it was given (None: initial=)
     for name, value, loc in given:
         head, _, rest = name.partition("(")
         inner = rest[:-1]
@@ -225,6 +226,7 @@ def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | N
             z[net.states.index(key)] = value
         elif key in extra and key.startswith("x("):
             z[len(net.states) + extra.index(key)] = value
+            set_by_hand[len(net.states) + extra.index(key)] = loc
         elif head.lower() == "x" and spring in net.states:
             z[net.states.index(spring)] = value * float(sp.sympify(
                 numeric.element(inner.upper()).value))
@@ -234,51 +236,78 @@ def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | N
             if loc is not None:
                 raise loc.error(message, expected="a state name")
             raise AnalysisError(message)
-    _displacements_from_springs(numeric, net, z, extra, u0)
+    _from_springs(numeric, net, z, extra, u0, set_by_hand)
     return z
 
 
-def _displacements_from_springs(numeric: Netlist, net: _Net, z: np.ndarray,
-                                extra: list[str], u0: np.ndarray | None) -> None:
-    """Start each displacement state ``x(p)`` or ``x(p,q)`` (an output's integral of a
-    velocity) at what the springs say: along a path of springs, linear or nonlinear, and
-    displacement sources from ``p`` to ``q`` (the frame), the sum of their stretches at
-    the start (``.ic`` included), as the linear engine reads ``x(node)`` from its springs.
-    Without such a path the displacement is the one since t = 0 (0 at the start), as there.
+def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
+                  u0: np.ndarray | None, set_by_hand: Mapping[int, object]) -> None:
+    """What the springs fix at the start, as the linear engine reads them.
 
-    Until the fifteenth session it was 0 at the start even when a nonlinear spring tied
-    the node to the frame: a Duffing mass released at ``x(K1)=1.5`` read ``x(a)`` 1.5 m
-    off its spring's stretch.
+    * A nonlinear spring that closes a loop of springs (linear ones, displacement sources,
+      nonlinear ones before it) has the stretch the loop gives it: the sum of the others'
+      along a path between its nodes.  Its own stretch is a state of the engine, so a
+      start that broke the loop would act as a spring set in pre-stretched.  A stretch
+      given for it (``.ic``) that disagrees is refused, as the linear engine refuses one
+      for a spring whose stretch is fixed by others.
+    * Each displacement state ``x(p)`` or ``x(p,q)`` (an output's integral of a velocity)
+      starts at the sum of the stretches along a path of springs and displacement sources
+      from ``p`` to ``q`` (the frame); with no path it is the displacement since t = 0.
+
+    Until the fifteenth session neither was done: a Duffing mass released at
+    ``x(K1)=1.5`` read ``x(a)`` 1.5 m off its spring's stretch, and a nonlinear spring in a
+    triangle of springs started unstretched whatever the others' stretches (the motion
+    then differed from the linear engine's by up to 80 % for a spring with only a linear
+    term).
     """
     import networkx as nx
 
-    wanted = [k for k, name in enumerate(net.states) if name.startswith("x(")]
-    if not wanted:
-        return
     graph = nx.MultiGraph()
     for e in numeric.elements:
-        if e.role is Role.SMOOTH and _KIND[e.kind.noun] == "spring":
-            if f"x({e.name})" in extra:
-                graph.add_edge(e.a, e.b, stretch=float(z[len(net.states) +
-                                                         extra.index(f"x({e.name})")]), at=e.a)
-        elif e.role is Role.T_STORE and e.kind.domain is Domain.MECHANICAL and \
+        if e.role is Role.T_STORE and e.kind.domain is Domain.MECHANICAL and \
                 f"f({e.name})" in net.states:
             force = float(z[net.states.index(f"f({e.name})")])
             graph.add_edge(e.a, e.b, stretch=force / float(sp.sympify(e.value)), at=e.a)
         elif e.role is Role.A_SOURCE and e.kind.integrated and u0 is not None and \
                 e.name in net.inputs:
             graph.add_edge(e.a, e.b, stretch=float(u0[net.inputs.index(e.name)]), at=e.a)
-    for k in wanted:
-        p, _, q = net.states[k][2:-1].partition(",")
-        q = q or FRAME
-        if p not in graph or q not in graph or not nx.has_path(graph, p, q):
+    for e in numeric.elements:  # the nonlinear springs, each after the loops before it
+        if e.role is not Role.SMOOTH or f"x({e.name})" not in extra:
             continue
-        path = nx.shortest_path(graph, p, q)
-        total = 0.0
-        for here, there in itertools.pairwise(path):
-            edge = next(iter(graph[here][there].values()))  # parallel ones stretch alike
-            total += edge["stretch"] if edge["at"] == here else -edge["stretch"]
-        z[k] = total
+        k = len(net.states) + extra.index(f"x({e.name})")
+        along = _along(graph, e.a, e.b)
+        if along is not None:
+            if k in set_by_hand and abs(z[k] - along) > 1e-9 * max(abs(along), abs(z[k]),
+                                                                    1e-300):
+                message = (f"cannot start from x({e.name}) = {z[k]:g} m: its stretch is "
+                           f"fixed by the other springs of its loop ({along:g} m)")
+                loc = set_by_hand[k]
+                if loc is not None:
+                    raise loc.error(message, expected="no .ic for a spring that closes a "
+                                    "loop of springs")
+                raise AnalysisError(message)
+            z[k] = along
+        graph.add_edge(e.a, e.b, stretch=float(z[k]), at=e.a)
+    for k, name in enumerate(net.states):
+        if name.startswith("x("):
+            p, _, q = name[2:-1].partition(",")
+            along = _along(graph, p, q or FRAME)
+            if along is not None:
+                z[k] = along
+
+
+def _along(graph, p: str, q: str) -> float | None:
+    """``x(p) - x(q)`` as the sum of the stretches along a path of ``graph`` (edges with
+    their ``stretch`` from node ``at``), or None without a path."""
+    import networkx as nx
+
+    if p not in graph or q not in graph or not nx.has_path(graph, p, q):
+        return None
+    total = 0.0
+    for here, there in itertools.pairwise(nx.shortest_path(graph, p, q)):
+        edge = next(iter(graph[here][there].values()))  # parallel ones stretch alike
+        total += edge["stretch"] if edge["at"] == here else -edge["stretch"]
+    return total
 
 
 def simulate_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
