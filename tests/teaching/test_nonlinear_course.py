@@ -171,32 +171,46 @@ def test_a_smooth_portraits_step_is_held_to_the_linearised_time_scales():
 
 TRIANGLE = ("M1 n0 1.79\nM2 n1 1.56\nD1 n0 0 0.529\nD2 n1 n0 0.701\nF1 n1 0 SIN(0 3 0.7)\n"
             "K1 n0 0 24.166\nK3 n1 0 9.5086\nK2 n1 n0 {}\n.ic x(K1)=0.0183{}\n")
+BOTH = " x(K3)=0.01"  # K1 and K3 given: the loop fixes K2 at 0.01 - 0.0183 m
 
 
 def test_a_nonlinear_spring_that_closes_a_loop_of_springs_starts_stretched_as_the_loop_says():
     """K1 (n0 to the frame), K2 (n1 to n0) and K3 (n1 to the frame) make a loop: with K1
-    stretched 0.0183 m and K3 not, K2's stretch is x(n1) - x(n0) = -0.0183 m.  As a
+    stretched 0.0183 m and K3 0.01 m, K2's stretch is x(n1) - x(n0) = -0.0083 m.  As a
     nonlinear spring its stretch is a state of its own, which started at 0 before the
-    fifteenth session (a spring set in pre-stretched: the motion differed from the linear
-    engine's by 6 %); a poly=k spring now moves as the linear engine's K2 (which, last in
-    the loop, is the one whose stretch the others fix there too)."""
+    fifteenth session (a spring set in pre-stretched); a poly=k spring now moves as the
+    linear engine's K2, whose stretch the others fix there."""
     outs = ["x(n0)", "x(n1)", "f(K1)", "f(K2)", "f(K3)"]
-    lin = simulate(parse_netlist(TRIANGLE.format("33.38", "")), outputs=outs, t_end=3.0,
+    lin = simulate(parse_netlist(TRIANGLE.format("33.38", BOTH)), outputs=outs, t_end=3.0,
                    dt=0.01)
-    smooth = simulate_smooth(parse_netlist(TRIANGLE.format("poly=33.38", "")),
+    smooth = simulate_smooth(parse_netlist(TRIANGLE.format("poly=33.38", BOTH)),
                              outputs=[*outs, "x(K2)"], t_end=3.0, dt=0.01)
-    assert smooth["x(K2)"][0] == pytest.approx(-0.0183, rel=1e-12)  # by hand: 0 - 0.0183
-    assert lin["f(K2)"][0] == pytest.approx(-0.0183 * 33.38, rel=1e-12)
+    assert smooth["x(K2)"][0] == pytest.approx(0.01 - 0.0183, rel=1e-12)  # by hand
+    assert lin["f(K2)"][0] == pytest.approx((0.01 - 0.0183) * 33.38, rel=1e-12)
     for o in outs:
         assert np.max(np.abs(smooth[o] - lin[o])) < 1e-7 * np.abs(lin[o]).max(), o
 
 
 def test_a_start_that_breaks_a_loop_of_springs_is_refused_at_its_line():
-    with pytest.raises(NetlistError, match=r":10: .*x\(K2\) = 0.5 m: its stretch is fixed by "
-                       r"the other springs of its loop \(-0.0183 m\)"):
-        simulate_smooth(parse_netlist(TRIANGLE.format("poly=33.38", "\n.ic x(K2)=0.5")),
+    with pytest.raises(NetlistError, match=r":10: .*x\(K2\) = 0.5 m: its stretch is fixed "
+                       r"by the other springs of its loop \(-0.0083 m\)"):
+        simulate_smooth(parse_netlist(TRIANGLE.format("poly=33.38", BOTH + "\n.ic x(K2)=0.5")),
                         outputs=["x(n0)"], t_end=1.0)
     # the stretch the loop gives it, written out, is accepted
-    r = simulate_smooth(parse_netlist(TRIANGLE.format("poly=33.38", "\n.ic x(K2)=-0.0183")),
+    r = simulate_smooth(parse_netlist(TRIANGLE.format("poly=33.38",
+                                                      BOTH + "\n.ic x(K2)=-0.0083")),
                         outputs=["x(K2)"], t_end=0.1)
-    assert r["x(K2)"][0] == pytest.approx(-0.0183)
+    assert r["x(K2)"][0] == pytest.approx(-0.0083)
+
+
+@pytest.mark.parametrize("k2", ["33.38", "poly=33.38"])
+def test_a_loop_start_that_leaves_two_stretches_open_is_refused_by_both_engines(k2):
+    """Only K1's stretch given: K2 and K3 share the rest, and which one takes it was the
+    netlist's order in the linear engine (K2 last: K2; K3 last: K3) and, before the
+    fifteenth session, neither in the smooth one (K2 unstretched, against the loop)."""
+    run = simulate if k2[0].isdigit() else simulate_smooth
+    with pytest.raises(AnalysisError, match=r"K2, K3|K3, K2"):
+        run(parse_netlist(TRIANGLE.format(k2, "")), outputs=["x(n0)"], t_end=1.0, dt=0.1)
+    swapped = TRIANGLE.replace("K3 n1 0 9.5086\nK2 n1 n0 {}", "K2 n1 n0 {}\nK3 n1 0 9.5086")
+    with pytest.raises(AnalysisError, match=r"K2, K3|K3, K2"):
+        run(parse_netlist(swapped.format(k2, "")), outputs=["x(n0)"], t_end=1.0, dt=0.1)

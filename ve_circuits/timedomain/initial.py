@@ -5,6 +5,7 @@ velocities, voltages).  Moved out of :mod:`ve_circuits.timedomain.timeresponse`.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping
 
@@ -78,6 +79,8 @@ def _initial_states(ss: NumericStateSpace, numeric: Netlist,
         if key in plain and not (kind == "x" and arg in nodes and mech):
             x0[plain[key]] = value
             set_by_hand.add(plain[key])
+            if mech and kind == "f" and arg in springs:
+                _refuse_open_loop(numeric, springs[arg], given, where, key)
         elif mech and kind == "x" and arg in springs:
             name = f"f({arg})"
             if name not in plain:
@@ -85,6 +88,7 @@ def _initial_states(ss: NumericStateSpace, numeric: Netlist,
                                    "motion source")
             x0[plain[name]] = float(springs[arg].kind.coefficient(springs[arg].value)) * value
             set_by_hand.add(plain[name])
+            _refuse_open_loop(numeric, springs[arg], given, where, key)
         elif mech and kind == "x" and arg in nodes:
             displacement[arg] = value
         elif kind == "v" and arg in nodes and not mech:
@@ -115,6 +119,46 @@ def _initial_states(ss: NumericStateSpace, numeric: Netlist,
             if i is not None and i not in set_by_hand:
                 x0[i] = value
     return x0
+
+
+def _refuse_open_loop(numeric: Netlist, spring, given: Mapping[str, tuple[float, str]],
+                      where: str, key: str) -> None:
+    """Refuse a spring's stretch or force given in a loop of springs (and displacement
+    sources) in which two or more others are not given: the loop's remainder must go to
+    one of them, and which one is the state assembly's choice, i.e. the netlist's order
+    (a triangle of springs with one stretched started differently with its lines
+    swapped).  Node displacements ``x(node)=`` fix every stretch at once instead.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 a 1\\nM2 b 1\\nK1 a 0 1\\nK2 b a 2\\nK3 b 0 3")
+    >>> try:
+    ...     _refuse_open_loop(net, net.element("K1"), {"x(k1)": (0.1, "")}, "ic", "x(k1)")
+    ... except Exception as err:
+    ...     print(str(err)[:80])
+    ic: cannot start from x(k1): K1 is in a loop of springs (K1, K2, K3) whose other
+    """
+    import networkx as nx
+
+    graph = nx.MultiGraph()
+    for e in numeric.elements:
+        if e.role is Role.T_STORE or (e.role is Role.A_SOURCE and e.kind.integrated):
+            graph.add_edge(e.a.lower(), e.b.lower(), name=e.name)
+    a, b = spring.a.lower(), spring.b.lower()
+    graph.remove_edges_from([(a, b, k) for k, d in list(graph[a][b].items())
+                             if d["name"] == spring.name])
+    if not nx.has_path(graph, a, b):
+        return  # no loop through it
+    loop = [graph[p][q][next(iter(graph[p][q]))]["name"]
+            for p, q in itertools.pairwise(nx.shortest_path(graph, a, b))]
+    open_ = [n for n in loop if f"x({n.lower()})" not in given and f"f({n.lower()})" not in
+             given and numeric.element(n).role is Role.T_STORE]
+    if len(open_) >= 2:
+        raise AnalysisError(
+            f"{where}: cannot start from {key}: {spring.name} is in a loop of springs "
+            f"({', '.join([spring.name, *loop])}) whose other stretches {', '.join(open_)} are "
+            f"not given, so which of them takes up {spring.name}'s is the netlist's order; "
+            "give the nodes' displacements x(node)= instead, or the stretch or force of "
+            "every spring of the loop but one")
 
 
 def _massless_positions(numeric: Netlist, given: Mapping[str, float]) -> dict[str, float]:
