@@ -214,3 +214,24 @@ def test_a_loop_start_that_leaves_two_stretches_open_is_refused_by_both_engines(
     swapped = TRIANGLE.replace("K3 n1 0 9.5086\nK2 n1 n0 {}", "K2 n1 n0 {}\nK3 n1 0 9.5086")
     with pytest.raises(AnalysisError, match=r"K2, K3|K3, K2"):
         run(parse_netlist(swapped.format(k2, "")), outputs=["x(n0)"], t_end=1.0, dt=0.1)
+
+
+def test_the_periodic_state_of_a_nonlinear_spring_in_a_loop_of_springs():
+    """A poly=k spring closing a triangle of springs under a periodic pulse: the periodic
+    state the shooting finds is the linear engine's (to the integrator's tolerance).  Its
+    stretch follows the loop, a residual the motion conserves: a Floquet multiplier of 1,
+    which refused every such network before the fifteenth session."""
+    from ve_circuits.timedomain.smoothperiodic import periodic_smooth
+    from ve_circuits.timedomain.timeresponse import periodic_response
+
+    text = ("M1 n0 1.79\nM2 n1 1.56\nD1 n0 0 0.529\nD2 n1 n0 0.701\n"
+            "F1 n1 0 PULSE(0 2 0.1 0.05 0.05 0.3 1)\nK1 n0 0 24.166\nK3 n1 0 9.5086\n"
+            "K2 n1 n0 {}\n")
+    outs = ["x(n0)", "v(n1)", "f(K1)", "f(K2)", "f(K3)"]
+    lin = periodic_response(parse_netlist(text.format("33.38")), outputs=outs, period=1.0,
+                            dt=0.01)
+    smooth = periodic_smooth(parse_netlist(text.format("poly=33.38")), outputs=outs,
+                             period=1.0, dt=0.01)
+    for o in outs:
+        assert np.max(np.abs(smooth[o] - lin[o])) < 1e-6 * np.abs(lin[o]).max(), o
+    assert "Floquet multiplier" in smooth.engine

@@ -38,8 +38,8 @@ from ve_circuits.timedomain.smooth import (
 
 sp = lazy_module("sympy")  # the symbolic side only when a law needs it (start-up)
 
-__all__ = ["SmoothResponse", "check_smooth", "has_smooth", "input_function", "simulate_smooth",
-           "smooth_law", "smooth_system"]
+__all__ = ["SmoothResponse", "check_smooth", "has_smooth", "input_function", "settle_loops",
+           "simulate_smooth", "smooth_law", "smooth_system"]
 
 _KIND = {"nonlinear spring": "spring", "nonlinear dashpot": "dashpot",
          "quadratic orifice": "orifice", "gas chamber": "gas"}
@@ -209,9 +209,7 @@ def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | N
     """``.ic`` lines and ``initial``: a state's name, ``x(K1)`` for a spring's stretch
     (linear or nonlinear); then the stretches and displacements the springs fix
     (:func:`_from_springs`; ``u0``: the inputs at t = 0)."""
-    stateful = [e for e, law in zip(net.smooth, net.system.laws, strict=True) if law.stateful]
-    extra = [f"x({e.name})" if _KIND[e.kind.noun] == "spring" else f"w({e.name})"
-             for e in stateful]
+    extra = _law_states(net)
     z = np.zeros(len(net.states) + len(extra))
     given = [(iv.name, float(sp.sympify(iv.value).subs(numeric.defaults)), iv.location)
              for iv in numeric.initial]
@@ -245,9 +243,37 @@ def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | N
     return z
 
 
+def _law_states(net: _Net) -> list[str]:
+    """The laws' own states after the network's: ``x(K)`` of each nonlinear spring,
+    ``w(C)`` of each gas chamber."""
+    stateful = [e for e, law in zip(net.smooth, net.system.laws, strict=True) if law.stateful]
+    return [f"x({e.name})" if _KIND[e.kind.noun] == "spring" else f"w({e.name})"
+            for e in stateful]
+
+
+def settle_loops(numeric: Netlist, net, z: np.ndarray, *, u0: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, tuple[int, ...]]:
+    """``z`` (a whole state of :func:`smooth_system` ``net``) with each nonlinear spring
+    that closes a loop of springs at the stretch its loop gives it, and the indices of
+    those stretches: they are no states of their own (each is conserved as the loop's
+    residual), so a periodic state is sought over the others
+    (:mod:`~ve_circuits.timedomain.smoothperiodic`).
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 a 1\\nK1 a 0 2\\nK2 a 0 poly=3,0,1")
+    >>> system = smooth_system(net, outputs=[])
+    >>> z, closing = settle_loops(net, system, np.array([0.0, 2.0 * 0.1, 0.7]))
+    >>> system.states, round(float(z[2]), 12), closing   # K2 stretched as K1: 0.1 m
+    (('v(a)', 'f(K1)'), 0.1, (2,))
+    """
+    out = np.array(z, dtype=float)
+    closing = _from_springs(numeric, net, out, _law_states(net), u0, {}, set())
+    return out, tuple(closing)
+
+
 def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
                   u0: np.ndarray | None, set_by_hand: Mapping[int, object],
-                  springs_given: set[str] = frozenset()) -> None:
+                  springs_given: set[str] = frozenset()) -> list[int]:
     """What the springs fix at the start, as the linear engine reads them.
 
     * A nonlinear spring that closes a loop of springs (linear ones, displacement sources,
@@ -266,7 +292,7 @@ def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
     ``x(K1)=1.5`` read ``x(a)`` 1.5 m off its spring's stretch, and a nonlinear spring in a
     triangle of springs started unstretched whatever the others' stretches (the motion
     then differed from the linear engine's by up to 80 % for a spring with only a linear
-    term).
+    term).  Returns the indices in ``z`` of the loop-closing stretches.
     """
     import networkx as nx
 
@@ -281,12 +307,14 @@ def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
                 e.name in net.inputs:
             graph.add_edge(e.a, e.b, stretch=float(u0[net.inputs.index(e.name)]), at=e.a,
                            name=e.name, spring=False)
+    closing = []
     for e in numeric.elements:  # the nonlinear springs, each after the loops before it
         if e.role is not Role.SMOOTH or f"x({e.name})" not in extra:
             continue
         k = len(net.states) + extra.index(f"x({e.name})")
         along = _along(graph, e.a, e.b)
         if along is not None:
+            closing.append(k)
             _refuse_open_loop(graph, e, springs_given)
             if k in set_by_hand and abs(z[k] - along) > 1e-9 * max(abs(along), abs(z[k]),
                                                                     1e-300):
@@ -305,6 +333,7 @@ def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
             along = _along(graph, p, q or FRAME)
             if along is not None:
                 z[k] = along
+    return closing
 
 
 def _refuse_open_loop(graph, spring: Element, springs_given: set[str]) -> None:

@@ -84,9 +84,15 @@ def periodic_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         raise AnalysisError(f"--periodic of smooth kinds: {n} states (at most "
                             f"{MAX_SHOOTING_STATES}: each Newton step is a run per state)")
     scale = np.maximum(np.ptp(first.z, axis=0), 1e-12 * np.abs(first.z).max(axis=0)) + 1e-300
-    phi = _one_period(numeric, first.t, waves)
-    z, runs, jac = first.z[-1].copy(), 2, None
-    f = phi(z) - z
+    period_map = _one_period(numeric, first.t, waves)
+    free, expand = _over_free_states(numeric, first.z[-1], waves, period, step)
+    scale = scale[free]
+
+    def phi(y: np.ndarray) -> np.ndarray:  # the period map over the free states
+        return period_map(expand(y))[free]
+
+    y, runs, jac = expand(first.z[-1][free])[free], 2, None
+    f = phi(y) - y
     for k in range(max_newton + 1):
         if np.max(np.abs(f) / scale) <= tol:
             break
@@ -94,13 +100,14 @@ def periodic_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
             raise AnalysisError(f"no periodic steady state: Newton's method on the state "
                                 f"after one period did not converge in {max_newton} steps "
                                 f"(residual {np.max(np.abs(f) / scale):.3g} of the range)")
-        jac = _jacobian(phi, z, f, scale)
-        z, f, used = _newton_step(phi, jac, z, f, scale)
-        runs += used + n
+        jac = _jacobian(phi, y, f, scale)
+        y, f, used = _newton_step(phi, jac, y, f, scale)
+        runs += used + free.size
     if jac is None:
-        jac = _jacobian(phi, z, f, scale)
-        runs += n
-    multiplier = float(np.max(np.abs(np.linalg.eigvals(jac + np.eye(n)))))
+        jac = _jacobian(phi, y, f, scale)
+        runs += free.size
+    z = expand(y)
+    multiplier = float(np.max(np.abs(np.linalg.eigvals(jac + np.eye(free.size)))))
     if multiplier >= 1 - 1e-6:
         raise AnalysisError(
             f"the periodic solution found is not a steady state: a Floquet multiplier of "
@@ -154,6 +161,29 @@ def _with_displacements(numeric: Netlist, outputs, states: tuple[str, ...], z: n
                 "does not fix it; ask for a spring's stretch x(K) or the velocity instead")
         out[k] = float(z @ coef)
     return out
+
+
+def _over_free_states(numeric: Netlist, z0: np.ndarray, waves: dict, period: float,
+                      step: float):
+    """The period map on the states that are free: ``(free, expand)``, the indices of the
+    free states and ``expand(y)``, the whole state with the free states ``y`` and each
+    nonlinear spring that closes a loop of springs at the stretch its loop gives it
+    (:func:`~ve_circuits.timedomain.netsmooth.settle_loops`).  Such a stretch is no state
+    of its own: the loop's residual is conserved by the motion, a Floquet multiplier of 1
+    that made the shooting refuse every network with one (until the fifteenth session)."""
+    from ve_circuits.timedomain.netsmooth import input_function, settle_loops, smooth_system
+
+    net = smooth_system(numeric, outputs=[])
+    u0 = input_function(numeric, net.inputs, waves, t_end=period, dt=step)(0.0)
+    template, dependent = settle_loops(numeric, net, z0, u0=u0)
+    free = np.flatnonzero(np.isin(np.arange(z0.size), dependent, invert=True))
+
+    def expand(y: np.ndarray) -> np.ndarray:
+        z = template.copy()
+        z[free] = y
+        return settle_loops(numeric, net, z, u0=u0)[0]
+
+    return free, expand
 
 
 def _one_period(numeric: Netlist, t: np.ndarray, waves: dict):
