@@ -290,9 +290,10 @@ def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
 
     Until the fifteenth session neither was done: a Duffing mass released at
     ``x(K1)=1.5`` read ``x(a)`` 1.5 m off its spring's stretch, and a nonlinear spring in a
-    triangle of springs started unstretched whatever the others' stretches (the motion
-    then differed from the linear engine's by up to 80 % for a spring with only a linear
-    term).  Returns the indices in ``z`` of the loop-closing stretches.
+    triangle of springs started unstretched whatever the others' stretches (with two of
+    them stretched, a spring with only a linear term moved the nodes 2-3 % off the linear
+    engine's, its own force 11 %).  Returns the indices in ``z`` of the loop-closing
+    stretches.
     """
     import networkx as nx
 
