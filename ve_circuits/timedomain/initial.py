@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -17,7 +17,7 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.parser import Netlist
 
-__all__ = ["initial_state"]
+__all__ = ["initial_state", "refuse_open_loop"]
 
 FloatArray = NDArray[np.float64]
 
@@ -80,7 +80,7 @@ def _initial_states(ss: NumericStateSpace, numeric: Netlist,
             x0[plain[key]] = value
             set_by_hand.add(plain[key])
             if mech and kind == "f" and arg in springs:
-                _refuse_open_loop(numeric, springs[arg], given, where, key)
+                refuse_open_loop(numeric, springs[arg], _springs_given(given), where, key)
         elif mech and kind == "x" and arg in springs:
             name = f"f({arg})"
             if name not in plain:
@@ -88,7 +88,7 @@ def _initial_states(ss: NumericStateSpace, numeric: Netlist,
                                    "motion source")
             x0[plain[name]] = float(springs[arg].kind.coefficient(springs[arg].value)) * value
             set_by_hand.add(plain[name])
-            _refuse_open_loop(numeric, springs[arg], given, where, key)
+            refuse_open_loop(numeric, springs[arg], _springs_given(given), where, key)
         elif mech and kind == "x" and arg in nodes:
             displacement[arg] = value
         elif kind == "v" and arg in nodes and not mech:
@@ -121,27 +121,37 @@ def _initial_states(ss: NumericStateSpace, numeric: Netlist,
     return x0
 
 
-def _refuse_open_loop(numeric: Netlist, spring, given: Mapping[str, tuple[float, str]],
-                      where: str, key: str) -> None:
-    """Refuse a spring's stretch or force given in a loop of springs (and displacement
-    sources) in which two or more others are not given: the loop's remainder must go to
-    one of them, and which one is the state assembly's choice, i.e. the netlist's order
-    (a triangle of springs with one stretched started differently with its lines
-    swapped).  Node displacements ``x(node)=`` fix every stretch at once instead.
+def refuse_open_loop(numeric: Netlist, spring, given: Collection[str], where: str, key: str,
+                     *, displacements: bool = True) -> None:
+    """Refuse a spring's stretch or force given in a loop of springs (linear or nonlinear,
+    and displacement sources) in which two or more others are not given: the loop's
+    remainder must go to one of them, and which one would be the engine's choice (the
+    linear engine's state assembly: the netlist's order; a triangle of springs with one
+    stretched started differently with its lines swapped).  ``given``: the names of the
+    springs whose stretch or force is given (any case); ``displacements``: whether the
+    engine takes node displacements ``x(node)=``, which fix every stretch at once (said
+    in the advice).  Both engines call it (the smooth one:
+    :mod:`~ve_circuits.timedomain.netsmooth`).
 
     >>> from ve_circuits.netlist.parser import parse_netlist
     >>> net = parse_netlist("M1 a 1\\nM2 b 1\\nK1 a 0 1\\nK2 b a 2\\nK3 b 0 3")
     >>> try:
-    ...     _refuse_open_loop(net, net.element("K1"), {"x(k1)": (0.1, "")}, "ic", "x(k1)")
+    ...     refuse_open_loop(net, net.element("K1"), {"K1"}, "ic", "x(k1)")
     ... except Exception as err:
     ...     print(str(err)[:80])
     ic: cannot start from x(k1): K1 is in a loop of springs (K1, K2, K3) whose other
     """
     import networkx as nx
 
+    def is_spring(e) -> bool:
+        return e.role is Role.T_STORE or (e.role is Role.SMOOTH and
+                                          e.kind.noun == "nonlinear spring")
+
+    if not is_spring(spring):
+        return
     graph = nx.MultiGraph()
     for e in numeric.elements:
-        if e.role is Role.T_STORE or (e.role is Role.A_SOURCE and e.kind.integrated):
+        if is_spring(e) or (e.role is Role.A_SOURCE and e.kind.integrated):
             graph.add_edge(e.a.lower(), e.b.lower(), name=e.name)
     a, b = spring.a.lower(), spring.b.lower()
     graph.remove_edges_from([(a, b, k) for k, d in list(graph[a][b].items())
@@ -150,15 +160,22 @@ def _refuse_open_loop(numeric: Netlist, spring, given: Mapping[str, tuple[float,
         return  # no loop through it
     loop = [graph[p][q][next(iter(graph[p][q]))]["name"]
             for p, q in itertools.pairwise(nx.shortest_path(graph, a, b))]
-    open_ = [n for n in loop if f"x({n.lower()})" not in given and f"f({n.lower()})" not in
-             given and numeric.element(n).role is Role.T_STORE]
+    named = {n.upper() for n in given}
+    open_ = [n for n in loop if n.upper() not in named and is_spring(numeric.element(n))]
     if len(open_) >= 2:
+        advice = ("give the nodes' displacements x(node)= instead, or the stretch or force "
+                  "of every spring of the loop but one" if displacements else
+                  "give the stretch or force of every spring of the loop but one")
         raise AnalysisError(
             f"{where}: cannot start from {key}: {spring.name} is in a loop of springs "
             f"({', '.join([spring.name, *loop])}) whose other stretches {', '.join(open_)} are "
-            f"not given, so which of them takes up {spring.name}'s is the netlist's order; "
-            "give the nodes' displacements x(node)= instead, or the stretch or force of "
-            "every spring of the loop but one")
+            f"not given, so which of them takes up {spring.name}'s is the engine's choice; "
+            f"{advice}")
+
+
+def _springs_given(given: Mapping[str, tuple[float, str]]) -> set[str]:
+    """The names whose ``x(NAME)`` or ``f(NAME)`` is among the given keys."""
+    return {key[2:-1] for key in given if key[:2] in ("x(", "f(") and key.endswith(")")}
 
 
 def _massless_positions(numeric: Netlist, given: Mapping[str, float]) -> dict[str, float]:

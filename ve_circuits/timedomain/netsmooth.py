@@ -215,7 +215,7 @@ def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | N
              for iv in numeric.initial]
     given += [(k.replace(" ", ""), float(v), None) for k, v in (initial or {}).items()]
     set_by_hand: dict[int, object] = {}  # index in z -> where it was given (None: initial=)
-    springs_given: set[str] = set()  # the springs whose stretch or force was given
+    springs_given: dict[str, tuple[object, str]] = {}  # spring -> (where, as written)
     for name, value, loc in given:
         head, _, rest = name.partition("(")
         inner = rest[:-1]
@@ -224,22 +224,27 @@ def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | N
         if key in net.states:
             z[net.states.index(key)] = value
             if head.lower() == "f":
-                springs_given.add(inner.upper())
+                springs_given[inner.upper()] = (loc, name)
         elif key in extra and key.startswith("x("):
             z[len(net.states) + extra.index(key)] = value
             set_by_hand[len(net.states) + extra.index(key)] = loc
-            springs_given.add(inner.upper())
+            springs_given[inner.upper()] = (loc, name)
         elif head.lower() == "x" and spring in net.states:
             z[net.states.index(spring)] = value * float(sp.sympify(
                 numeric.element(inner.upper()).value))
-            springs_given.add(inner.upper())
+            springs_given[inner.upper()] = (loc, name)
         else:
             message = (f"initial value {name}: not a state of this network (its states: "
                        f"{', '.join([*net.states, *extra])})")
             if loc is not None:
                 raise loc.error(message, expected="a state name")
             raise AnalysisError(message)
-    _from_springs(numeric, net, z, extra, u0, set_by_hand, springs_given)
+    from ve_circuits.timedomain.initial import refuse_open_loop
+
+    for spring, (loc, name) in springs_given.items():  # the linear engine's rule
+        refuse_open_loop(numeric, numeric.element(spring), springs_given,
+                         "initial" if loc is None else str(loc), name, displacements=False)
+    _from_springs(numeric, net, z, extra, u0, set_by_hand)
     return z
 
 
@@ -267,13 +272,12 @@ def settle_loops(numeric: Netlist, net, z: np.ndarray, *, u0: np.ndarray | None 
     (('v(a)', 'f(K1)'), 0.1, (2,))
     """
     out = np.array(z, dtype=float)
-    closing = _from_springs(numeric, net, out, _law_states(net), u0, {}, set())
+    closing = _from_springs(numeric, net, out, _law_states(net), u0, {})
     return out, tuple(closing)
 
 
 def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
-                  u0: np.ndarray | None, set_by_hand: Mapping[int, object],
-                  springs_given: set[str] = frozenset()) -> list[int]:
+                  u0: np.ndarray | None, set_by_hand: Mapping[int, object]) -> list[int]:
     """What the springs fix at the start, as the linear engine reads them.
 
     * A nonlinear spring that closes a loop of springs (linear ones, displacement sources,
@@ -281,9 +285,9 @@ def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
       along a path between its nodes.  Its own stretch is a state of the engine, so a
       start that broke the loop would act as a spring set in pre-stretched.  A stretch
       given for it (``.ic``) that disagrees is refused, as the linear engine refuses one
-      for a spring whose stretch is fixed by others; so is a loop in which a stretch is
-      given and two or more springs' are not (which takes the remainder would be a choice,
-      as :func:`~ve_circuits.timedomain.initial.initial_state` refuses it too).
+      for a spring whose stretch is fixed by others.  (A loop in which a stretch is given
+      and two or more springs' are not is refused before, by
+      :func:`~ve_circuits.timedomain.initial.refuse_open_loop`, as in the linear engine.)
     * Each displacement state ``x(p)`` or ``x(p,q)`` (an output's integral of a velocity)
       starts at the sum of the stretches along a path of springs and displacement sources
       from ``p`` to ``q`` (the frame); with no path it is the displacement since t = 0.
@@ -302,12 +306,10 @@ def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
         if e.role is Role.T_STORE and e.kind.domain is Domain.MECHANICAL and \
                 f"f({e.name})" in net.states:
             force = float(z[net.states.index(f"f({e.name})")])
-            graph.add_edge(e.a, e.b, stretch=force / float(sp.sympify(e.value)), at=e.a,
-                           name=e.name, spring=True)
+            graph.add_edge(e.a, e.b, stretch=force / float(sp.sympify(e.value)), at=e.a)
         elif e.role is Role.A_SOURCE and e.kind.integrated and u0 is not None and \
                 e.name in net.inputs:
-            graph.add_edge(e.a, e.b, stretch=float(u0[net.inputs.index(e.name)]), at=e.a,
-                           name=e.name, spring=False)
+            graph.add_edge(e.a, e.b, stretch=float(u0[net.inputs.index(e.name)]), at=e.a)
     closing = []
     for e in numeric.elements:  # the nonlinear springs, each after the loops before it
         if e.role is not Role.SMOOTH or f"x({e.name})" not in extra:
@@ -316,7 +318,6 @@ def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
         along = _along(graph, e.a, e.b)
         if along is not None:
             closing.append(k)
-            _refuse_open_loop(graph, e, springs_given)
             if k in set_by_hand and abs(z[k] - along) > 1e-9 * max(abs(along), abs(z[k]),
                                                                     1e-300):
                 message = (f"cannot start from x({e.name}) = {z[k]:g} m: its stretch is "
@@ -327,7 +328,7 @@ def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
                                     "loop of springs")
                 raise AnalysisError(message)
             z[k] = along
-        graph.add_edge(e.a, e.b, stretch=float(z[k]), at=e.a, name=e.name, spring=True)
+        graph.add_edge(e.a, e.b, stretch=float(z[k]), at=e.a)
     for k, name in enumerate(net.states):
         if name.startswith("x("):
             p, _, q = name[2:-1].partition(",")
@@ -335,25 +336,6 @@ def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
             if along is not None:
                 z[k] = along
     return closing
-
-
-def _refuse_open_loop(graph, spring: Element, springs_given: set[str]) -> None:
-    """Refuse a loop closed by nonlinear ``spring`` in which a stretch is given and two or
-    more springs' (``spring`` among them) are not: which takes the remainder would be the
-    engine's choice (the linear engine refuses the same start)."""
-    import networkx as nx
-
-    edges = [next(iter(graph[p][q].values()))
-             for p, q in itertools.pairwise(nx.shortest_path(graph, spring.a, spring.b))]
-    loop = [spring.name, *(d["name"] for d in edges)]
-    springs = [spring.name, *(d["name"] for d in edges if d["spring"])]
-    open_ = [n for n in springs if n not in springs_given]
-    if len(open_) >= 2 and len(open_) < len(springs):
-        raise AnalysisError(
-            f"cannot start the loop of springs {', '.join(loop)}: stretches are given for "
-            f"{', '.join(n for n in springs if n in springs_given)} but not for "
-            f"{', '.join(open_)}, so which of them takes up the rest is a choice; give the "
-            "stretch or force of every spring of the loop but one (.ic x(K)=...)")
 
 
 def _along(graph, p: str, q: str) -> float | None:
