@@ -143,7 +143,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     inputs = _inputs(args, netlist, values)
     # simulate and periodic_response count the grid before allocating it and refuse a
     # model or result floating point cannot give (NaN/inf, 1e-150 N/m springs): exit 2.
-    if _has_valves(netlist):
+    if _not_linear(netlist):
         response = _simulate_valves(args, netlist, inputs, values)
     elif args.periodic:
         response = periodic_response(netlist, outputs=args.to, period=args.t_end, dt=args.dt,
@@ -238,7 +238,7 @@ def _load(args: argparse.Namespace, values: dict[str, float]) -> Netlist:
     return load(args.file, plain=not values and not args.energy and not args.input)
 
 
-def _has_valves(netlist: Netlist) -> bool:
+def _not_linear(netlist: Netlist) -> bool:
     """Valves, friction, stops or smooth kinds: not the LTI engine
     (:func:`~ve_circuits.timedomain.engines.engine_for`)."""
     from ve_circuits.timedomain.engines import engine_for

@@ -151,7 +151,7 @@ def loop_data(netlist, output: str, source: str, load_path: str | Path, *,
                  note=f"engine: {getattr(r, 'engine', engine)}")
 
 
-def _nonlinear_portrait(netlist, node: str, *, t_end: float, dt: float,
+def _nonlinear_portrait(netlist, node: str, *, engine: str, t_end: float, dt: float,
                         values: Mapping[str, float] | None, label: str) -> Curve:
     """:func:`phase_data` of a netlist with friction, stops or smooth kinds: its engine's
     run (exact events, or error-controlled), sampled every ``dt``; a node that never
@@ -160,10 +160,10 @@ def _nonlinear_portrait(netlist, node: str, *, t_end: float, dt: float,
     time scales of the network linearised about its equilibrium
     (:func:`~ve_circuits.timedomain.linearise.linearised`), as the linear engine's is to its
     own (a hardening spring swings faster at large amplitude: a bound, said in the note)."""
-    from ve_circuits.timedomain.engines import engine_for, transient
+    from ve_circuits.timedomain.engines import transient
 
     said = ""
-    if engine_for(netlist) == "smooth":
+    if engine == "smooth":
         said = _smooth_grid_note(netlist, t_end=t_end, dt=dt, values=values)
     wanted = [f"x({node})", f"v({node})"]
     r = transient(netlist, outputs=wanted, t_end=t_end, dt=dt, values=dict(values or {}))
@@ -222,8 +222,8 @@ def phase_data(netlist, node: str, *, t_end: float, dt: float | None = None,
     step = dt if dt is not None else t_end / 2000
     engine = engine_for(netlist)
     if engine != "linear":  # exact events or error control: the grid only samples it
-        return _nonlinear_portrait(netlist, node, t_end=t_end, dt=step, values=values,
-                                   label=label)
+        return _nonlinear_portrait(netlist, node, engine=engine, t_end=t_end, dt=step,
+                                   values=values, label=label)
     from ve_circuits.timedomain.timescales import check_not_flushed, check_time_grid
 
     note = check_time_grid(netlist, t_end=t_end, dt=step, values=values,
