@@ -193,7 +193,7 @@ def test_a_nonlinear_spring_that_closes_a_loop_of_springs_starts_stretched_as_th
 
 def test_a_start_that_breaks_a_loop_of_springs_is_refused_at_its_line():
     with pytest.raises(NetlistError, match=r":10: .*x\(K2\) = 0.5 m: its stretch is fixed "
-                       r"by the other springs of its loop \(-0.0083 m\)"):
+                       r"by the other springs \(and motion sources\) of its loop \(-0.0083 m\)"):
         simulate_smooth(parse_netlist(TRIANGLE.format("poly=33.38", BOTH + "\n.ic x(K2)=0.5")),
                         outputs=["x(n0)"], t_end=1.0)
     # the stretch the loop gives it, written out, is accepted
@@ -207,12 +207,13 @@ def test_a_start_that_breaks_a_loop_of_springs_is_refused_at_its_line():
 def test_a_loop_start_that_leaves_two_stretches_open_is_refused_by_both_engines(k2):
     """Only K1's stretch given: K2 and K3 share the rest, and which one takes it was the
     netlist's order in the linear engine (K2 last: K2; K3 last: K3) and, before the
-    fifteenth session, neither in the smooth one (K2 unstretched, against the loop)."""
+    fifteenth session, neither in the smooth one (K2 unstretched, against the loop).  Since
+    the sixteenth, refused at the .ic line (tests/timedomain/test_spring_start.py)."""
     run = simulate if k2[0].isdigit() else simulate_smooth
-    with pytest.raises(AnalysisError, match=r"K2, K3|K3, K2"):
+    with pytest.raises(NetlistError, match=r":9: .*K2, K3 \(not given\)"):
         run(parse_netlist(TRIANGLE.format(k2, "")), outputs=["x(n0)"], t_end=1.0, dt=0.1)
     swapped = TRIANGLE.replace("K3 n1 0 9.5086\nK2 n1 n0 {}", "K2 n1 n0 {}\nK3 n1 0 9.5086")
-    with pytest.raises(AnalysisError, match=r"K2, K3|K3, K2"):
+    with pytest.raises(NetlistError, match=r":9: .*K2, K3 \(not given\)"):
         run(parse_netlist(swapped.format(k2, "")), outputs=["x(n0)"], t_end=1.0, dt=0.1)
 
 

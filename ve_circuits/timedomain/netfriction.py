@@ -372,25 +372,46 @@ def check_nonlinear(netlist: Netlist) -> SimpleNamespace:
 def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | None
                    ) -> np.ndarray:
     """The states at t = 0 from ``.ic`` lines and ``initial`` (a state's name, or ``x(K1)``
-    for a spring's stretch); the stretches of the friction and stop elements start at 0."""
+    for a spring's stretch, ``f(K1)`` its force); the springs as
+    :func:`~ve_circuits.timedomain.initial.spring_start` says, whatever the netlist's
+    order; the stretches of the friction and stop elements start at 0."""
+    from ve_circuits.timedomain.initial import spring_start
+
     x = np.zeros(len(net.states) + len(net.nonlinear))
     given = [(iv.name, float(sp.sympify(iv.value).subs(numeric.defaults)), iv.location)
              for iv in numeric.initial]
     given += [(k.replace(" ", ""), float(v), None) for k, v in (initial or {}).items()]
+    springs = {e.name.upper(): e for e in numeric.elements
+               if e.role is Role.T_STORE and e.kind.domain is Domain.MECHANICAL}
+    stretches: dict[str, tuple[float, object, str]] = {}
     for name, value, loc in given:
         head, _, rest = name.partition("(")
         key = f"{head.lower()}({rest[:-1].upper() if head.lower() == 'f' else rest[:-1]})"
-        spring = f"f({rest[:-1].upper()})"
-        if key in net.states:
+        spring = springs.get(rest[:-1].upper()) if head.lower() in ("x", "f") else None
+        if spring is not None:
+            k = _float(spring.value)
+            stretches[spring.name] = (value if head.lower() == "x" else value / k,
+                                      f"initial {name!r}" if loc is None else loc, name)
+        elif key in net.states:
             x[net.states.index(key)] = value
-        elif head.lower() == "x" and spring in net.states:
-            x[net.states.index(spring)] = value * _float(numeric.element(spring[2:-1]).value)
         else:
             message = (f"initial value {name}: not a state of this network (its states: "
                        f"{', '.join(net.states)}; or x(SPRING) for a spring's stretch)")
             if loc is not None:
                 raise loc.error(message, expected="a state name")
             raise AnalysisError(message)
+    start = spring_start(numeric, stretches, displacements=False)
+    for name, e in springs.items():
+        if f"f({name})" in net.states:
+            x[net.states.index(f"f({name})")] = _float(e.value) * start[e.name]
+    unheld = {n: v for n, v in stretches.items() if f"f({n.upper()})" not in net.states}
+    if unheld:  # their forces at this start, from the engine's own output rows
+        from ve_circuits.timedomain.initial import refuse_unheld
+
+        rows = event_system(numeric, outputs=[f"f({n})" for n in unheld]).system
+        forces = rows.Cy @ x[:len(net.states)]
+        refuse_unheld(stretches, dict(zip(unheld, forces, strict=True)),
+                      {n: _float(springs[n.upper()].value) for n in unheld})
     return x
 
 

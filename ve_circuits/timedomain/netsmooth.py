@@ -207,44 +207,58 @@ class SmoothResponse:
 def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | None,
                    u0: np.ndarray | None = None) -> np.ndarray:
     """``.ic`` lines and ``initial``: a state's name, ``x(K1)`` for a spring's stretch
-    (linear or nonlinear); then the stretches and displacements the springs fix
-    (:func:`_from_springs`; ``u0``: the inputs at t = 0)."""
+    (linear or nonlinear), ``f(K1)`` a linear spring's force; every spring then as
+    :func:`~ve_circuits.timedomain.initial.spring_start` says (``u0``: the inputs at t = 0,
+    the displacement sources' part), whatever the netlist's order; then the displacements
+    the springs fix (:func:`_from_springs`)."""
+    from ve_circuits.timedomain.initial import spring_start
+
     extra = _law_states(net)
     z = np.zeros(len(net.states) + len(extra))
     given = [(iv.name, float(sp.sympify(iv.value).subs(numeric.defaults)), iv.location)
              for iv in numeric.initial]
     given += [(k.replace(" ", ""), float(v), None) for k, v in (initial or {}).items()]
-    set_by_hand: dict[int, object] = {}  # index in z -> where it was given (None: initial=)
-    springs_given: dict[str, tuple[object, str]] = {}  # spring -> (where, as written)
+    linear = {e.name.upper(): e for e in numeric.elements
+              if e.role is Role.T_STORE and e.kind.domain is Domain.MECHANICAL}
+    stretches: dict[str, tuple[float, object, str]] = {}
     for name, value, loc in given:
         head, _, rest = name.partition("(")
         inner = rest[:-1]
         key = f"{head.lower()}({inner.upper() if head.lower() in 'fx' else inner})"
-        spring = f"f({inner.upper()})"
-        if key in net.states:
-            z[net.states.index(key)] = value
-            if head.lower() == "f":
-                springs_given[inner.upper()] = (loc, name)
+        where = f"initial {name!r}" if loc is None else loc
+        if head.lower() in "fx" and inner.upper() in linear:
+            k = float(sp.sympify(linear[inner.upper()].value))
+            stretches[inner.upper()] = (value if head.lower() == "x" else value / k, where,
+                                        name)
         elif key in extra and key.startswith("x("):
-            z[len(net.states) + extra.index(key)] = value
-            set_by_hand[len(net.states) + extra.index(key)] = loc
-            springs_given[inner.upper()] = (loc, name)
-        elif head.lower() == "x" and spring in net.states:
-            z[net.states.index(spring)] = value * float(sp.sympify(
-                numeric.element(inner.upper()).value))
-            springs_given[inner.upper()] = (loc, name)
+            stretches[inner.upper()] = (value, where, name)
+        elif key in net.states:
+            z[net.states.index(key)] = value
         else:
             message = (f"initial value {name}: not a state of this network (its states: "
                        f"{', '.join([*net.states, *extra])})")
             if loc is not None:
                 raise loc.error(message, expected="a state name")
             raise AnalysisError(message)
-    from ve_circuits.timedomain.initial import refuse_open_loop
+    offsets = {} if u0 is None else {name: float(u0[i]) for i, name in enumerate(net.inputs)}
+    start = spring_start(numeric, stretches, offsets=offsets, displacements=False)
+    for name, stretch in start.items():
+        if f"f({name})" in net.states and name.upper() in linear:
+            z[net.states.index(f"f({name})")] = stretch * float(sp.sympify(
+                linear[name.upper()].value))
+        elif f"x({name})" in extra:
+            z[len(net.states) + extra.index(f"x({name})")] = stretch
+    _from_springs(numeric, net, z, extra, u0, {})
+    unheld = {n: v for n, v in stretches.items() if n in linear and f"f({n})" not in
+              net.states}
+    if unheld:  # their forces at this start, from the engine's own output rows
+        from ve_circuits.timedomain.initial import refuse_unheld
 
-    for spring, (loc, name) in springs_given.items():  # the linear engine's rule
-        refuse_open_loop(numeric, numeric.element(spring), springs_given,
-                         "initial" if loc is None else str(loc), name, displacements=False)
-    _from_springs(numeric, net, z, extra, u0, set_by_hand)
+        rows = smooth_system(numeric, outputs=[f"f({n})" for n in unheld]).system
+        u = np.zeros(rows.Bu.shape[1]) if u0 is None else np.asarray(u0, dtype=float)
+        forces = rows.Co @ z[:len(net.states)] + rows.Duo @ u + rows.Dvo @ rows.sources(z, u)[0]
+        refuse_unheld(stretches, dict(zip(unheld, forces, strict=True)),
+                      {n: float(sp.sympify(linear[n].value)) for n in unheld})
     return z
 
 
