@@ -250,6 +250,7 @@ def _simulate_valves(args: argparse.Namespace, netlist: Netlist, inputs: dict[st
                      values: dict[str, float]):
     """The valve route: the piecewise-linear engine (timedomain/netswitches.py), from rest or to
     the periodic steady state (``--periodic``, period ``--t-end``)."""
+    from ve_circuits.cli.common import initial_numbers
     from ve_circuits.cli.nonlinear import simulate_nonlinear_cli
     from ve_circuits.cli.smooth import simulate_smooth_cli
     from ve_circuits.timedomain.engines import engine_for
@@ -260,8 +261,8 @@ def _simulate_valves(args: argparse.Namespace, netlist: Netlist, inputs: dict[st
         return simulate_smooth_cli(args, netlist, inputs, values)
     if engine == "events":  # friction, stops: the exact-event engine
         return simulate_nonlinear_cli(args, netlist, inputs, values)
-    refused = [flag for flag, given in (("--repeat", args.repeat), ("--ic", args.ic),
-                                        ("--energy", args.energy)) if given]
+    refused = [flag for flag, given in (("--repeat", args.repeat), ("--energy", args.energy))
+               if given]
     if refused:
         raise AnalysisError(f"{' and '.join(refused)}: not available for a netlist with check "
                             "valves (the piecewise-linear engine runs from rest over --t-end, "
@@ -269,13 +270,14 @@ def _simulate_valves(args: argparse.Namespace, netlist: Netlist, inputs: dict[st
     if args.t_end is None:
         raise AnalysisError("--t-end is needed (the simulated time in s; with --periodic, the "
                             "period)")
+    initial = initial_numbers(args.ic) or None  # over the netlist's .ic lines
     try:
         if args.periodic:
             response = periodic_switches(netlist, outputs=args.to, period=args.t_end, dt=args.dt,
-                                       inputs=inputs, values=values)
+                                         inputs=inputs, values=values, initial=initial)
         else:
             response = simulate_switches(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt,
-                                       inputs=inputs, values=values)
+                                         inputs=inputs, values=values, initial=initial)
     except ValueError as err:  # chattering, no consistent valve state
         if isinstance(err, AnalysisError | NetlistError):
             raise

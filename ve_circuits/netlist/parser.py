@@ -957,7 +957,8 @@ class _Parser:
 
     def _read_ic(self, line: _Line, rest: str) -> None:
         """``.ic x(top)=0.1 v(top)=0 f(K1)=2``: kept as text, resolved after the parameters."""
-        expected = "'.ic QUANTITY=VALUE ...' with x(node), v(node), f(spring) or x(spring)"
+        expected = ("'.ic QUANTITY=VALUE ...' with x(node), v(node), f(spring) or x(spring); "
+                    "p(node), q(inertance) in a hydraulic netlist")
         items = re.findall(r"([A-Za-z]+\s*\([^()]*\))\s*=\s*(\S+)", rest)
         leftover = re.sub(r"([A-Za-z]+\s*\([^()]*\))\s*=\s*(\S+)", "", rest).strip()
         if not items or leftover:
@@ -965,7 +966,7 @@ class _Parser:
                                       expected=expected)
         for quantity, value in items:
             match = _IC_RE.fullmatch(quantity.strip())
-            if match is None or match.group(1).lower() not in ("x", "v", "f", "i"):
+            if match is None or match.group(1).lower() not in ("x", "v", "f", "i", "p", "q"):
                 raise line.location.error(f"unknown initial quantity {quantity!r}",
                                           expected=expected)
             self.ic_raw.append((f"{match.group(1).lower()}({match.group(2)})", value,

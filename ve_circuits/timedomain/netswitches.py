@@ -295,6 +295,7 @@ class _Built:
     mode: SwitchedMode
     states: tuple[str, ...]
     ss: object
+    net: Netlist | None = None  # the mode's netlist (its valves replaced)
 
 
 def _build_mode(numeric: Netlist, valves: Sequence[_Valve], on: dict[str, bool],
@@ -335,7 +336,7 @@ def _build_mode(numeric: Netlist, valves: Sequence[_Valve], on: dict[str, bool],
 
     C, D = matrices(rows)
     S, T = matrices(switches)
-    return _Built(SwitchedMode(ss.A, Bg, C, D, S, T), ss.states, ss)
+    return _Built(SwitchedMode(ss.A, Bg, C, D, S, T), ss.states, ss, net)
 
 
 def _inputs(numeric: Netlist, valves: Sequence[_Valve]) -> list[str]:
@@ -373,7 +374,8 @@ class SwitchNetwork:
     netlist order); ``outputs`` the output names; ``inputs`` the netlist's
     sources, then each valve's offset source ``V1_OPEN``; ``offsets`` the
     offset inputs' constant values (NaN for the netlist's own sources);
-    ``states`` the state names (the same in every mode).
+    ``states`` the state names (the same in every mode); ``reference`` the all-open
+    mode's state space and netlist, which :meth:`start` reads the initial values with.
     """
 
     system: SwitchedSystem
@@ -381,6 +383,27 @@ class SwitchNetwork:
     inputs: tuple[str, ...]
     offsets: np.ndarray
     states: tuple[str, ...]
+    reference: tuple | None = None
+
+    def start(self, initial: Mapping[str, float] | None = None) -> np.ndarray:
+        """The state at t = 0 from the netlist's ``.ic`` lines and ``initial`` (which
+        wins), as the linear engine reads them
+        (:func:`~ve_circuits.timedomain.initial.initial_state`: ``p(node)`` of a
+        compliance to the reservoir, a state's name, a spring's stretch ...); rest
+        without them.  The states are the same quantities in every valve state.
+
+        >>> from ve_circuits.netlist.parser import parse_netlist
+        >>> net = parse_netlist(".domain hydraulic\\nP1 a 0 1\\nV1 a b Ron=1\\nC1 b 0 2\\n"
+        ...                     "R1 b 0 4\\n.ic p(b)=3")
+        >>> switch_network(net, outputs=["p(b)"]).start().tolist()
+        [3.0]
+        """
+        if self.reference is None:
+            return np.zeros(self.system.order)
+        from ve_circuits.timedomain.initial import initial_state
+
+        ss, net = self.reference
+        return initial_state(ss, net, initial)
 
 
 def switch_network(netlist: Netlist, *, outputs: Sequence[str] | None = None,
@@ -433,8 +456,9 @@ def switch_network(netlist: Netlist, *, outputs: Sequence[str] | None = None,
         if v.offset is not None:
             offsets[inputs.index(f"{v.name}_OPEN")] = v.offset
     system = SwitchedSystem(tuple(v.name for v in valves), modes)
+    ref = built[max(built)]
     return SwitchNetwork(system, tuple(o.name for o in parsed), tuple(inputs), offsets,
-                       built[max(built)].states)
+                         ref.states, (ref.ss, ref.net))
 
 
 def check_states(netlist: Netlist) -> SimpleNamespace:
@@ -498,8 +522,9 @@ def _jumps(waves: Sequence[wf.Waveform], grid: np.ndarray, right: np.ndarray
 def simulate_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None, t_end: float,
                     dt: float | None = None, inputs: Mapping[str, wf.Waveform] | None = None,
                     values: Mapping[str, object] | None = None,
-                    time_tol: float = 1e-9) -> SwitchResponse:
-    """Time response of a netlist with check valves, from rest.
+                    time_tol: float = 1e-9,
+                    initial: Mapping[str, float] | None = None) -> SwitchResponse:
+    """Time response of a netlist with check valves, from rest or the ``.ic`` lines.
 
     Parameters
     ----------
@@ -510,11 +535,15 @@ def simulate_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     inputs : waveforms replacing the sources' own, by source name.
     values : parameter values.
     time_tol : the switching instants are located to this many seconds.
+    initial : initial values by name, over the netlist's ``.ic`` lines
+        (:meth:`SwitchNetwork.start`; until the sixteenth session ``.ic`` lines were
+        ignored here, the run from rest).
 
     Raises
     ------
     NetlistError, TopologyError, AnalysisError
-        As :func:`switch_network`; a bad grid; chattering valves.
+        As :func:`switch_network`; a bad grid; chattering valves; an initial value that
+        is no state (as :func:`~ve_circuits.timedomain.initial.initial_state`).
 
     Examples
     --------
@@ -529,7 +558,8 @@ def simulate_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     """
     numeric, vs, waves, grid, u, jump_idx, jump_left = _prepare(netlist, outputs, t_end, dt,
                                                                 inputs, values)
-    X, Y, ON, events, y_left = _run(vs.system, grid, u, jump_idx, jump_left, time_tol)
+    X, Y, ON, events, y_left = _run(vs.system, grid, u, jump_idx, jump_left, time_tol,
+                                    x0=vs.start(initial))
     return _response(numeric, vs, waves, grid, u, jump_idx, X, Y, ON, events, y_left,
                      time_tol, periodic=False)
 
@@ -537,10 +567,12 @@ def simulate_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None,
 def periodic_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None, period: float,
                     dt: float | None = None, inputs: Mapping[str, wf.Waveform] | None = None,
                     values: Mapping[str, object] | None = None, time_tol: float = 1e-9,
-                    tol: float = 1e-8, max_periods: int = 200) -> SwitchResponse:
+                    tol: float = 1e-8, max_periods: int = 200,
+                    initial: Mapping[str, float] | None = None) -> SwitchResponse:
     """Periodic steady state of a netlist with check valves, over one period ``[0, T]``.
 
-    The period is run again from where it ended, the valves as they were, until
+    From rest, or the ``.ic`` lines and ``initial`` (:meth:`SwitchNetwork.start`), the
+    period is run again from where it ended, the valves as they were, until
     the state at its end differs from its start by less than ``tol`` of each
     state's range over the period (the piecewise-linear network has no closed
     form for its cycle).  Every input must repeat with period ``T``.
@@ -569,7 +601,7 @@ def periodic_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     numeric, vs, waves, grid, u, jump_idx, jump_left = _prepare(netlist, outputs, period, dt,
                                                                 inputs, values, periodic=True)
     _check_periodic(numeric, waves, grid, period)
-    x, on = np.zeros(vs.system.order), None
+    x, on = vs.start(initial), None
     for _ in range(max_periods):
         X, Y, ON, events, y_left = _run(vs.system, grid, u, jump_idx, jump_left, time_tol,
                                         x0=x, on0=on)
