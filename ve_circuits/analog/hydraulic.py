@@ -352,7 +352,9 @@ def hydraulic_deck(netlist: Netlist, *, t_end: float, dt: float, outputs: Sequen
     AnalysisError
         A bad ``t_end``/``dt``, no outputs, or an output the deck cannot write.
     NetlistError
-        An element with no deck line (a displacement or acceleration source).
+        An element with no deck line (a displacement or acceleration source); an ``.ic``
+        line (this deck starts from rest; until the sixteenth session it did so without
+        a word, and its cross-check failed by the initial motion).
 
     Examples
     --------
@@ -370,6 +372,12 @@ def hydraulic_deck(netlist: Netlist, *, t_end: float, dt: float, outputs: Sequen
     if not outputs:
         raise AnalysisError("no outputs to write")
     numeric = netlist.numeric(values)
+    if numeric.initial:  # the deck would start from rest: a different run, said nowhere
+        first = numeric.initial[0]
+        raise first.location.error(
+            f"a deck with hydraulic elements, plungers or valves starts from rest: its "
+            f".ic {first.name} cannot be written into it yet (the mechanical decks carry "
+            f".ic as IC= on their stores)", expected="no .ic lines in a hydraulic deck's netlist")
     names = tuple(parse_output(o, numeric).name for o in outputs)
     rise = deck_rise(t_end, dt)
     circuit = _circuit(numeric, rise, analogy, jump_ramp(dt))

@@ -15,7 +15,9 @@ deflection), so a constant is written as ``PWL(0 0 TR W)`` with a rise ``TR``
 far below the time step, and ``.tran ... uic`` with ``.ic v(node)=0`` starts
 every capacitor voltage and inductor current at zero without an operating
 point.  Waveform sources (SIN, PULSE, PWL and CSV series, written as PWL)
-start at their ``t = 0`` value from rest, which is what ve_circuits does.
+start at their ``t = 0`` value from rest, which is what ve_circuits does.  A netlist's
+``.ic`` start is written as ``IC=`` on every inductor and capacitor
+(:func:`start_values`).
 """
 
 from __future__ import annotations
@@ -60,6 +62,7 @@ __all__ = [
     "reference_response",
     "run_ngspice",
     "spice_deck",
+    "start_values",
 ]
 
 #: ngspice accuracy options written into every deck (see :func:`spice_deck`).
@@ -318,17 +321,17 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
         if line.startswith("*") and "add an analysis card" not in line and "'.tran" not in line:
             lines.append(_cut(line))
     note = jump_note(circuit, jump_ramp(dt))
+    start = start_values(numeric, analogue)
     lines += [
         f"* Constant sources are steps at t = 0 from rest: written PWL(0 0 {rise:.3g} W).",
         *(textwrap.wrap(f"{note[0].upper()}{note[1:]}.", 88, initial_indent="* ",
                         subsequent_indent="* ", break_on_hyphens=False) if note else []),
-        "* '.tran ... uic' with '.ic v(node)=0' starts all capacitor voltages and inductor",
-        "* currents at zero (no DC operating point, which would start at the static",
-        "* deflection).  The .control block (ngspice) writes the columns listed below.",
+        *(_START_NOTE if start else _REST_NOTE),
         f".title {circuit.title}",
     ]
     for e in circuit.elements:
-        lines.append(_deck_line(e, rise, jump_ramp(dt)))
+        line = _deck_line(e, rise, jump_ramp(dt))
+        lines.append(line if e.name not in start else f"{line} IC={start[e.name]:.17g}")
     nodes = [n for n in circuit.nodes if n != FRAME]
     lines.append(f".options {SPICE_OPTIONS}")
     lines.append(f".tran {dt:.12g} {t_end:.12g} 0 {dt:.12g} uic")
@@ -449,6 +452,56 @@ def _ngspice_terms(reading: Reading, circuit: Netlist) -> list[str]:
             expr = f"integ({expr})"
         parts.append(f"({format_value(term.coefficient, numeric=True)})*{expr}")
     return parts
+
+
+_REST_NOTE = (
+    "* '.tran ... uic' with '.ic v(node)=0' starts all capacitor voltages and inductor",
+    "* currents at zero (no DC operating point, which would start at the static",
+    "* deflection).  The .control block (ngspice) writes the columns listed below.")
+_START_NOTE = (
+    "* The netlist's .ic start: IC= on every inductor and capacitor (each one's current",
+    "* or voltage at t = 0 in the start ve_circuits simulates), with '.tran ... uic' (no DC",
+    "* operating point; a device's IC= wins over the .ic node voltages of 0).  The .control",
+    "* block (ngspice) writes the columns listed below.")
+
+
+def start_values(numeric: Netlist, analogue: Analogue) -> dict[str, float]:
+    """The netlist's ``.ic`` start in its analogue: each inductor's current and each
+    capacitor's voltage at t = 0 (a deck's ``IC=``), by element name; empty without
+    ``.ic`` lines (the deck starts from rest).  The start is the linear engine's
+    (:func:`~ve_circuits.timedomain.initial.initial_state`: a spring's stretch, a mass's
+    velocity ...), read through the analogue's maps (:meth:`Analogue.mechanical_reading`
+    of the element's own current or voltage).  Until the sixteenth session decks
+    started from rest whatever the ``.ic`` lines said, and the cross-check then failed
+    by the whole initial motion.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> from ve_circuits.analog.analogy import electrical_analogue
+    >>> net = parse_netlist("M1 a 1\\nK1 a 0 100\\n.ic x(K1)=0.01 v(a)=0.5")
+    >>> start_values(net, electrical_analogue(net, analogy="force-current"))
+    {'CM1': 0.5, 'LK1': 1.0}
+    """
+    if not numeric.initial:
+        return {}
+    from ve_circuits.analysis.statespace import numeric_state_space
+    from ve_circuits.timedomain.initial import initial_state
+
+    ss = numeric_state_space(numeric, outputs=[])
+    x0 = initial_state(ss, numeric, None)
+    readings = {e.name: analogue.mechanical_reading(f"i({e.name})" if e.kind.letter == "L"
+                                                    else f"v({e.a},{e.b})")
+                for e in analogue.electrical.elements if e.kind.letter in ("L", "C")}
+    terms = [t for r in readings.values() for t in r.terms]
+    if any(t.integrated for t in terms):  # (a store read as an integral: never seen)
+        raise AnalysisError("the .ic start cannot be written into this deck (a store of the "
+                            "analogue reads an integral of the network's quantities)")
+    quantities = sorted({t.quantity for t in terms})
+    rows = numeric_state_space(numeric, outputs=quantities)
+    if rows.states != ss.states:  # (one assembly: never seen)
+        raise AnalysisError("internal: the deck's start assembled other states")
+    value = dict(zip(quantities, (rows.C @ x0).tolist(), strict=True))
+    return {name: float(sum(float(t.coefficient) * value[t.quantity] for t in r.terms))
+            for name, r in readings.items()}
 
 
 def _deck_line(e: Element, rise: float, jump: float) -> str:

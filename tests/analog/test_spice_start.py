@@ -1,0 +1,87 @@
+"""A netlist's ``.ic`` start in its SPICE deck (``IC=`` on the analogue's stores).
+
+Until the sixteenth session every deck started from rest (``.tran ... uic`` with
+``.ic v(node)=0``) whatever the netlist's ``.ic`` lines said: ngspice then ran another
+motion than ``simulate``, and the cross-check of a spring released from a stretch failed
+by the whole motion (a deviation of 100 % of the peak), said nowhere.  ngspice is the
+independent reference; the starts are checked against the ``.ic`` values themselves.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from ve_circuits.analog.analogy import electrical_analogue
+from ve_circuits.analog.spice import cross_check, find_ngspice, spice_deck, start_values
+from ve_circuits.errors import NetlistError
+from ve_circuits.netlist.parser import parse_netlist
+
+BOTH = ["force-voltage", "force-current"]
+NGSPICE = find_ngspice()
+needs_ngspice = pytest.mark.skipif(
+    NGSPICE is None and os.environ.get("REQUIRE_NGSPICE") != "1",
+    reason="ngspice is not installed (set REQUIRE_NGSPICE=1 to make this a failure)")
+
+#: two masses, a spring to the frame stretched 0.01 m, both masses moving at t = 0
+TWO = ("M1 a 0 1\nM2 b 0 2\nK1 a 0 100\nK2 a b 50\nD1 a b 1\nF1 b 0 1\n"
+       ".ic x(K1)=0.01 v(b)=0.3 v(a)=-0.2\n")
+#: K2 in parallel with K1: the assembly keeps K1's force, K2's is an output
+PARALLEL = "M1 a 0 1\nK1 a 0 100\nK2 a 0 50\nD1 a 0 2\n.ic x(K2)=0.01 v(a)=0.5\n"
+
+
+@needs_ngspice
+@pytest.mark.parametrize("analogy", BOTH)
+@pytest.mark.parametrize("text", [TWO, PARALLEL], ids=["two masses", "parallel springs"])
+def test_ngspice_runs_the_deck_from_the_netlists_start(analogy, text):
+    net = parse_netlist(text)
+    outs = ["x(a)", "v(a)", "f(K1)", "f(K2)"]
+    check = cross_check(net, analogy=analogy, t_end=1.0, dt=0.001, outputs=outs)
+    # ngspice's first sample, at t0 ~ 1e-4 s: the .ic values moved on by their velocity
+    # (x(a) = x0 + v0 t0 to t0^2 |a| / 2, a few 1e-8 m here)
+    t0 = float(check.result.t[0])
+    first = dict(zip(outs, check.result.y[0].tolist(), strict=True))
+    v0 = -0.2 if text is TWO else 0.5
+    assert first["x(a)"] == pytest.approx(0.01 + v0 * t0, abs=1e-7)
+    assert first["v(a)"] == pytest.approx(v0, rel=1e-2)
+    assert first["f(K1)"] == pytest.approx(100 * (0.01 + v0 * t0), abs=1e-5)
+    if text is PARALLEL:  # K2 parallel: 50 N/m at the same stretch
+        assert first["f(K2)"] == pytest.approx(50 * (0.01 + v0 * t0), abs=1e-5)
+    for out, dev, peak in zip(outs, check.deviation, check.peak, strict=True):
+        assert dev <= 1e-4 * peak, (out, dev / peak)
+
+
+@pytest.mark.parametrize("analogy", BOTH)
+def test_the_stores_start_values_are_the_ic_read_through_the_analogue(analogy):
+    """Hand algebra: FV, a mass's inductor carries its velocity and a spring's capacitor
+    its force; FC, a mass's capacitor its velocity and a spring's inductor its force."""
+    net = parse_netlist(PARALLEL)
+    got = start_values(net, electrical_analogue(net, analogy=analogy))
+    mass, k1, k2 = (("LM1", "CK1", "CK2") if analogy == "force-voltage" else
+                    ("CM1", "LK1", "LK2"))
+    assert {name: round(abs(v), 12) for name, v in got.items()} == {mass: 0.5, k1: 1.0,
+                                                                    k2: 0.5}
+    deck = spice_deck(net, analogy=analogy, t_end=1.0, dt=0.01, outputs=["x(a)"]).text
+    assert "IC=" in deck and "The netlist's .ic start" in deck
+
+
+def test_a_deck_from_rest_is_written_as_before():
+    net = parse_netlist(PARALLEL.replace(".ic x(K2)=0.01 v(a)=0.5\n", ""))
+    assert start_values(net, electrical_analogue(net, analogy="force-voltage")) == {}
+    deck = spice_deck(net, analogy="force-voltage", t_end=1.0, dt=0.01, outputs=["x(a)"])
+    assert "IC=" not in deck.text and "starts all capacitor voltages" in deck.text
+
+
+def test_a_hydraulic_deck_refuses_an_ic_it_cannot_carry(cli, tmp_path):
+    from ve_circuits.analog.hydraulic import hydraulic_deck
+
+    text = ".domain hydraulic\nP1 a 0 0\nV1 a b Ron=1\nC1 b 0 0.5\nR1 b 0 4\n.ic p(b)=3\n"
+    with pytest.raises(NetlistError, match=r":6: .*starts from rest: its \.ic p\(b\)"):
+        hydraulic_deck(parse_netlist(text), t_end=1.0, dt=0.01, outputs=["p(b)"])
+    path = tmp_path / "valve.net"
+    path.write_text(text)
+    done = cli("spice", str(path), "--analogy", "force-current", "--t-end", "1", "--dt",
+               "0.01")
+    assert done.returncode == 2 and "valve.net:6:" in done.stderr
+    assert "Traceback" not in done.stderr
