@@ -85,3 +85,21 @@ def test_a_hydraulic_deck_refuses_an_ic_it_cannot_carry(cli, tmp_path):
                "0.01")
     assert done.returncode == 2 and "valve.net:6:" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_the_analogue_text_says_it_does_not_carry_the_ic(cli, tmp_path):
+    """``analog`` writes the circuit, which runs from rest: it says so of the .ic lines
+    (before: dropped without a word), and what the deck does with them."""
+    path = tmp_path / "k.net"
+    path.write_text(PARALLEL)
+    done = cli("analog", str(path), "--analogy", "force-voltage")
+    assert done.returncode == 0, done.stderr
+    text = " ".join(line.lstrip("* ") for line in done.stdout.splitlines())
+    assert "The netlist's .ic (x(K2)=0.01 v(a)=0.5) is not carried into this text" in text
+    assert "writes it as IC= on the inductors and capacitors" in text
+    hyd = tmp_path / "v.net"
+    hyd.write_text(".domain hydraulic\nP1 a 0 0\nV1 a b Ron=1\nC1 b 0 0.5\nR1 b 0 4\n"
+                   ".ic p(b)=3\n")
+    done = cli("analog", str(hyd), "--analogy", "force-current")
+    assert done.returncode == 0, done.stderr
+    assert "refuses it: not carried yet" in " ".join(done.stdout.split())

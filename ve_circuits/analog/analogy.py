@@ -62,6 +62,7 @@ __all__ = [
     "deck_rise",
     "electrical_analogue",
     "format_value",
+    "ic_note",
     "jump_note",
     "jump_ramp",
     "mechanical_analogue",
@@ -835,6 +836,25 @@ def dual_ends(netlist: Netlist, elements: list[Element]) -> tuple[dict[str, tupl
     return ends, sorted(bridges, key=lambda n: [e.name for e in elements].index(n))
 
 
+def ic_note(netlist: Netlist, *, carried: bool = True) -> list[str]:
+    """The comment lines an analogue's text says of the netlist's ``.ic`` lines (it does
+    not carry them; a deck does, as ``IC=``, or with ``carried=False`` refuses them: a
+    hydraulic deck); none without them.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> ic_note(parse_netlist("M1 a 1\\nK1 a 0 1\\n.ic x(K1)=0.1"))[0][:44]
+    "* The netlist's .ic (x(K1)=0.1) is not carri"
+    """
+    if not netlist.initial:
+        return []
+    given = " ".join(f"{iv.name}={format_value(iv.value)}" for iv in netlist.initial)
+    deck = ("'ve-circuits spice' writes it as IC= on the inductors and capacitors" if carried
+            else "a deck of it ('ve-circuits spice') refuses it: not carried yet")
+    return textwrap.wrap(f"The netlist's .ic ({given}) is not carried into this text, which "
+                         f"runs from rest; {deck}.", 88, initial_indent="* ",
+                         subsequent_indent="* ", break_on_hyphens=False)
+
+
 def _header(netlist: Netlist, analogy: Analogy, to: Domain, corr: list[Correspondence],
             omitted: list[str]) -> str:
     kind = "electrical" if to is Domain.ELECTRICAL else "mechanical"
@@ -853,6 +873,7 @@ def _header(netlist: Netlist, analogy: Analogy, to: Domain, corr: list[Correspon
         for sentence in spice_reading(netlist):
             out += textwrap.wrap(sentence, 88, initial_indent="* ", subsequent_indent="* ",
                                  break_on_hyphens=False)
+    out += ic_note(netlist)  # said, not dropped without a word
     if analogy is Analogy.FORCE_VOLTAGE:
         out.append("* Topology: graph dual (meshes become nodes n1, n2 ...; one mesh is "
                    + ("ground)." if to is Domain.ELECTRICAL else "the frame)."))

@@ -57,6 +57,7 @@ import numpy as np
 from ve_circuits.analog.analogy import (
     deck_rise,
     format_value,
+    ic_note,
     jump_note,
     jump_ramp,
     source_text,
@@ -326,6 +327,7 @@ def hydraulic_analogue_text(netlist: Netlist, *, analogy: str = "force-current",
     numeric = netlist.numeric(values)
     circuit = _circuit(numeric, 0.0, analogy)
     head = [f"* electrical analogue of {numeric.source}: {numeric.title}", *circuit.head[1:],
+            *ic_note(numeric, carried=False),
             "* ve_circuits reads this file as an electrical netlist (domain=electrical) and"
             " maps it back",
             "* with 've-circuits analog --electrical'; no '.domain' card (SPICE does not know"

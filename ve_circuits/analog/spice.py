@@ -43,6 +43,7 @@ from ve_circuits.analog.analogy import (
     deck_rise,
     electrical_analogue,
     format_value,
+    ic_note,
     jump_note,
     jump_ramp,
     source_text,
@@ -317,8 +318,10 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
     rise = deck_rise(t_end, dt)
     lines = [analogue.text.splitlines()[0].replace("electrical analogue", "ngspice deck of the "
                                                     "electrical analogue")]
+    dropped = set(ic_note(numeric))  # the analogue's .ic note: the deck carries the .ic
     for line in analogue.text.splitlines()[1:]:
-        if line.startswith("*") and "add an analysis card" not in line and "'.tran" not in line:
+        if line.startswith("*") and "add an analysis card" not in line and \
+                "'.tran" not in line and line not in dropped:
             lines.append(_cut(line))
     note = jump_note(circuit, jump_ramp(dt))
     start = start_values(numeric, analogue)
