@@ -208,3 +208,22 @@ def test_a_stretch_given_at_a_massless_node_is_honoured_or_refused_never_ignored
                        r"state of its own here, and its stretch follows from the others' "
                        r"\(0 m\)"):
         _start(run, text + ".ic x(K1)=0.01\n", ["f(K1)"])
+
+
+def test_check_reads_the_start_as_simulate_does(tmp_path, cli):
+    """``check`` read no ``.ic`` line before the sixteenth session: an unknown quantity or
+    an open loop passed it (exit 0) and failed at ``simulate``."""
+    par = tmp_path / "par.net"
+    par.write_text("M1 a 0 1\nK1 a 0 100\nK2 a 0 50\nD1 a 0 1\n.ic x(K2)=0.01\n")
+    done = cli("check", str(par))
+    assert done.returncode == 0, done.stderr
+    assert "Start: 1 .ic value, as simulate reads them." in done.stdout
+    loop = tmp_path / "loop.net"
+    loop.write_text(_two_paths("50", False, ""))
+    done = cli("check", str(loop))
+    assert done.returncode == 2 and "loop.net:8:" in done.stderr
+    assert "K2, K3 (not given)" in done.stderr and "Traceback" not in done.stderr
+    bad = tmp_path / "bad.net"
+    bad.write_text("M1 a 0 1\nK1 a 0 100\n.ic x(zz)=0.01\n")
+    done = cli("check", str(bad))
+    assert done.returncode == 2 and "bad.net:3: cannot start from x(zz)" in done.stderr

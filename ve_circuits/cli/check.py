@@ -95,6 +95,12 @@ def cmd_check(args: argparse.Namespace) -> int:
     for warning in check_network(netlist):
         print(warning, file=sys.stderr)
     ss = _check_states(netlist)
+    start = ""
+    if netlist.initial and not netlist.free_symbols:  # read as simulate reads them
+        from ve_circuits.timedomain.engines import check_start
+
+        check_start(netlist)
+        start = f" Start: {_plural(len(netlist.initial), '.ic value')}, as simulate reads them."
     kinds: dict[str, int] = {}
     for e in netlist.elements:
         kinds[e.kind.noun] = kinds.get(e.kind.noun, 0) + 1
@@ -109,7 +115,7 @@ def cmd_check(args: argparse.Namespace) -> int:
           f"{_plural(ss.order, 'state')} ({_listed(list(ss.states))}), "
           f"{_plural(len(ss.inputs), 'input')} ({_listed(list(ss.inputs))}). "
           f"Parameters: {params or 'none'}"
-          + (f"; without a value: {', '.join(free)}" if free else "") + ".")
+          + (f"; without a value: {', '.join(free)}" if free else "") + "." + start)
     return EXIT_OK
 
 

@@ -22,7 +22,7 @@ from collections.abc import Mapping, Sequence
 
 from ve_circuits.netlist.parser import Netlist
 
-__all__ = ["ENGINES", "engine_for", "periodic", "transient"]
+__all__ = ["ENGINES", "check_start", "engine_for", "periodic", "transient"]
 
 #: the engines by name, with what sends a netlist to each (in the order they are tried)
 ENGINES: Mapping[str, str] = {
@@ -102,3 +102,26 @@ def periodic(netlist: Netlist, *, outputs: Sequence[str], period: float,
     """
     return _run(netlist, 1, outputs=list(outputs), period=period, dt=dt, inputs=inputs,
                 values=values)
+
+
+def check_start(netlist: Netlist) -> None:
+    """Read the netlist's ``.ic`` lines as :func:`transient` would, and raise what it would
+    raise (an unknown quantity, a loop of springs the start leaves open, a stretch at a
+    massless node ..., at the line): the engine's own start, on a run of one instant.
+    ``ve-circuits check`` calls it; nothing without ``.ic`` lines.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> check_start(parse_netlist("M1 a 1\\nK1 a 0 1\\nK2 a 0 2\\n.ic x(K2)=0.1"))
+    >>> try:
+    ...     check_start(parse_netlist("M1 a 1\\nK1 a 0 1\\n.ic x(zz)=0.1"))
+    ... except Exception as err:
+    ...     print(str(err)[:44])
+    <string>:3: cannot start from x(zz): no such
+    """
+    if not netlist.initial:
+        return
+    from ve_circuits.analysis.statespace import default_outputs
+
+    outputs = default_outputs(netlist)[:1]
+    if outputs:
+        transient(netlist, outputs=outputs, t_end=1e-9, dt=1e-9)
