@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
 import pytest
 
 from ve_circuits.analog.analogy import electrical_analogue
@@ -73,17 +74,42 @@ def test_a_deck_from_rest_is_written_as_before():
     assert "IC=" not in deck.text and "starts all capacitor voltages" in deck.text
 
 
-def test_a_hydraulic_deck_refuses_an_ic_it_cannot_carry(cli, tmp_path):
+#: a compliance at 3 Pa behind a check valve, an inertance L1 carrying 0.7 m^3/s out of it
+HYDRAULIC = (".domain hydraulic\nP1 a 0 SIN(0 10 1)\nV1 a b Ron=1\nC1 b 0 0.5\nR1 b 0 4\n"
+             "L1 b c 0.3\nR3 c 0 2\n.ic p(b)=3 q(L1)=0.7\n")
+
+
+@needs_ngspice
+def test_a_hydraulic_deck_starts_from_the_ic_and_ngspice_follows():
+    from ve_circuits.analog.hydraulic import hydraulic_cross_check
+
+    check = hydraulic_cross_check(parse_netlist(HYDRAULIC), t_end=1.0, dt=0.001,
+                                  outputs=["p(b)", "q(L1)"])
+    assert "c_c1 b 0 0.5 IC=3" in check.deck.text and "IC=0.7" in check.deck.text
+    assert max(check.relative()) < 1e-4, check.relative()
+    # the plunger's mass: its displacement (the deck's integral of its velocity) starts at
+    # the spring's stretch, x = 0.01 + 0.2 t at the first samples
+    from ve_circuits.analog.hydraulic import hydraulic_deck, run_hydraulic_deck
+
+    net = parse_netlist("M1 top 2\nK1 top 0 100\nHA1 top 0 h 0 0.01\nHC1 h 0 1e-9\n"
+                        "HR1 h 0 1e9\n.ic x(K1)=0.01 v(top)=0.2\n")
+    t, y = run_hydraulic_deck(hydraulic_deck(net, t_end=1e-3, dt=1e-5, outputs=["x(top)"]))
+    early = t < 2e-4
+    assert early.sum() >= 3
+    assert np.max(np.abs(y[early, 0] - (0.01 + 0.2 * t[early]))) < 1e-6
+
+
+def test_a_force_voltage_hydraulic_deck_refuses_an_ic_it_cannot_carry(cli, tmp_path):
     from ve_circuits.analog.hydraulic import hydraulic_deck
 
-    text = ".domain hydraulic\nP1 a 0 0\nV1 a b Ron=1\nC1 b 0 0.5\nR1 b 0 4\n.ic p(b)=3\n"
-    with pytest.raises(NetlistError, match=r":6: .*starts from rest: its \.ic p\(b\)"):
-        hydraulic_deck(parse_netlist(text), t_end=1.0, dt=0.01, outputs=["p(b)"])
+    with pytest.raises(NetlistError, match=r":8: .*force-voltage .*its \.ic p\(b\)"):
+        hydraulic_deck(parse_netlist(HYDRAULIC), t_end=1.0, dt=0.01, outputs=["p(b)"],
+                       analogy="force-voltage")
     path = tmp_path / "valve.net"
-    path.write_text(text)
-    done = cli("spice", str(path), "--analogy", "force-current", "--t-end", "1", "--dt",
+    path.write_text(HYDRAULIC)
+    done = cli("spice", str(path), "--analogy", "force-voltage", "--t-end", "1", "--dt",
                "0.01")
-    assert done.returncode == 2 and "valve.net:6:" in done.stderr
+    assert done.returncode == 2 and "valve.net:8:" in done.stderr
     assert "Traceback" not in done.stderr
 
 
@@ -98,8 +124,8 @@ def test_the_analogue_text_says_it_does_not_carry_the_ic(cli, tmp_path):
     assert "The netlist's .ic (x(K2)=0.01 v(a)=0.5) is not carried into this text" in text
     assert "writes it as IC= on the inductors and capacitors" in text
     hyd = tmp_path / "v.net"
-    hyd.write_text(".domain hydraulic\nP1 a 0 0\nV1 a b Ron=1\nC1 b 0 0.5\nR1 b 0 4\n"
-                   ".ic p(b)=3\n")
-    done = cli("analog", str(hyd), "--analogy", "force-current")
+    hyd.write_text(HYDRAULIC)
+    done = cli("analog", str(hyd), "--analogy", "force-voltage")
     assert done.returncode == 0, done.stderr
-    assert "refuses it: not carried yet" in " ".join(done.stdout.split())
+    assert "a deck in this analogy ('ve-circuits spice') refuses it" in " ".join(
+        done.stdout.split())

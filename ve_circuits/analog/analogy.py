@@ -849,7 +849,7 @@ def ic_note(netlist: Netlist, *, carried: bool = True) -> list[str]:
         return []
     given = " ".join(f"{iv.name}={format_value(iv.value)}" for iv in netlist.initial)
     deck = ("'ve-circuits spice' writes it as IC= on the inductors and capacitors" if carried
-            else "a deck of it ('ve-circuits spice') refuses it: not carried yet")
+            else "a deck in this analogy ('ve-circuits spice') refuses it: not carried yet")
     return textwrap.wrap(f"The netlist's .ic ({given}) is not carried into this text, which "
                          f"runs from rest; {deck}.", 88, initial_indent="* ",
                          subsequent_indent="* ", break_on_hyphens=False)

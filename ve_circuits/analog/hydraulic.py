@@ -69,7 +69,8 @@ from ve_circuits.netlist.outputs import parse_output
 from ve_circuits.netlist.parser import FRAME, Element, Netlist
 
 __all__ = ["HydraulicCheck", "HydraulicDeck", "hydraulic_analogue_text", "hydraulic_cross_check",
-           "hydraulic_deck", "needs_hydraulic_deck", "run_hydraulic_deck"]
+           "hydraulic_deck", "hydraulic_start_values", "needs_hydraulic_deck",
+           "run_hydraulic_deck"]
 
 _OPTIONS = "reltol=1e-6 abstol=1e-15 vntol=1e-6 chgtol=1e-18"
 
@@ -327,7 +328,7 @@ def hydraulic_analogue_text(netlist: Netlist, *, analogy: str = "force-current",
     numeric = netlist.numeric(values)
     circuit = _circuit(numeric, 0.0, analogy)
     head = [f"* electrical analogue of {numeric.source}: {numeric.title}", *circuit.head[1:],
-            *ic_note(numeric, carried=False),
+            *ic_note(numeric, carried=analogy == "force-current"),
             "* ve_circuits reads this file as an electrical netlist (domain=electrical) and"
             " maps it back",
             "* with 've-circuits analog --electrical'; no '.domain' card (SPICE does not know"
@@ -335,6 +336,60 @@ def hydraulic_analogue_text(netlist: Netlist, *, analogy: str = "force-current",
     body = [re.sub(r"PWL\(0 0 0 ([^ )]+)\)$", r"\1", line) for line in circuit.body]
     return "\n".join([*head, f".title {numeric.title} (electrical analogue)", *body, ".end"]) \
         + "\n"
+
+
+def hydraulic_start_values(numeric: Netlist, outputs: Sequence[str] = ()
+                           ) -> tuple[dict[str, float], tuple[float, ...]]:
+    """The netlist's ``.ic`` start in its force-current deck: the ``IC=`` of each store's
+    line, by the line's element name (a mass's or compliance's capacitor its velocity or
+    pressure, a spring's or inertance's inductor its force or flow), and what each of
+    ``outputs`` that the deck integrates (a displacement: ``integ`` of a velocity) held at
+    t = 0; from the start the engine that runs the netlist makes (the valve engine's
+    :meth:`~ve_circuits.timedomain.netswitches.SwitchNetwork.start`, else the linear
+    engine's :func:`~ve_circuits.timedomain.initial.initial_state`).  Until the sixteenth
+    session such decks started from rest whatever the ``.ic`` lines said.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> net = parse_netlist("M1 top 2\\nK1 top 0 100\\nHA1 top 0 h 0 0.01\\n"
+    ...                     "HC1 h 0 1e-9\\n.ic x(K1)=0.01 v(top)=0.2")
+    >>> hydraulic_start_values(net, ["x(top)"])
+    ({'c_m1': 0.2, 'l_k1': 1.0, 'c_hc1': 0.0}, (0.01,))
+    """
+    wanted: dict[str, str] = {}  # deck element -> the quantity its IC= is
+    for e in numeric.elements:
+        key = (e.kind.domain is Domain.MECHANICAL, e.kind.letter)
+        if key not in _STORES_AND_LOSSES or _STORES_AND_LOSSES[key][0] not in ("c", "l"):
+            continue
+        card, grounded, _ = _STORES_AND_LOSSES[key]
+        if card == "l":
+            wanted[f"l_{e.name.lower()}"] = f"{'f' if key[0] else 'q'}({e.name})"
+        else:
+            head = "v" if key[0] else "p"
+            wanted[f"c_{e.name.lower()}"] = (f"{head}({e.a})" if grounded or e.b == FRAME
+                                             else f"{head}({e.a},{e.b})")
+    parsed = [parse_output(o, numeric) for o in outputs]
+    integrated = [o.name for o in parsed if o.variable == "across" and o.order == -1]
+    value = _engine_start(numeric, list(dict.fromkeys([*wanted.values(), *integrated])))
+    return ({name: value[q] for name, q in wanted.items()},
+            tuple(value[o.name] if o.name in integrated else 0.0 for o in parsed))
+
+
+def _engine_start(numeric: Netlist, names: list[str]) -> dict[str, float]:
+    """The outputs ``names`` at t = 0 in the netlist's start, one assembly for all."""
+    from ve_circuits.analysis.statespace import numeric_state_space
+    from ve_circuits.timedomain.netswitches import has_switches, switch_network
+
+    if not names:
+        return {}
+    if has_switches(numeric):  # the all-open mode's rows (a store's quantity is the same
+        vs = switch_network(numeric, outputs=names)  # in every valve state)
+        values = vs.system.modes[max(vs.system.modes)].C @ vs.start()
+    else:
+        from ve_circuits.timedomain.initial import initial_state
+
+        ss = numeric_state_space(numeric, outputs=names)
+        values = ss.C @ initial_state(ss, numeric, None)  # (inputs zero before t = 0)
+    return dict(zip(names, values.tolist(), strict=True))
 
 
 def hydraulic_deck(netlist: Netlist, *, t_end: float, dt: float, outputs: Sequence[str],
@@ -355,8 +410,9 @@ def hydraulic_deck(netlist: Netlist, *, t_end: float, dt: float, outputs: Sequen
         A bad ``t_end``/``dt``, no outputs, or an output the deck cannot write.
     NetlistError
         An element with no deck line (a displacement or acceleration source); an ``.ic``
-        line (this deck starts from rest; until the sixteenth session it did so without
-        a word, and its cross-check failed by the initial motion).
+        line in a force-voltage deck (not carried yet: the force-current deck writes it
+        as ``IC=``, :func:`hydraulic_start_values`; until the sixteenth session every
+        such deck started from rest without a word).
 
     Examples
     --------
@@ -374,16 +430,23 @@ def hydraulic_deck(netlist: Netlist, *, t_end: float, dt: float, outputs: Sequen
     if not outputs:
         raise AnalysisError("no outputs to write")
     numeric = netlist.numeric(values)
-    if numeric.initial:  # the deck would start from rest: a different run, said nowhere
+    if numeric.initial and analogy != "force-current":  # it would start from rest
         first = numeric.initial[0]
         raise first.location.error(
-            f"a deck with hydraulic elements, plungers or valves starts from rest: its "
-            f".ic {first.name} cannot be written into it yet (the mechanical decks carry "
-            f".ic as IC= on their stores)", expected="no .ic lines in a hydraulic deck's netlist")
+            f"a force-voltage deck with hydraulic elements, plungers or valves starts from "
+            f"rest: its .ic {first.name} cannot be written into it yet",
+            expected="--analogy force-current (its stores carry the .ic as IC=)")
     names = tuple(parse_output(o, numeric).name for o in outputs)
     rise = deck_rise(t_end, dt)
     circuit = _circuit(numeric, rise, analogy, jump_ramp(dt))
     head, body, notes = circuit.head, circuit.body, circuit.notes
+    offsets = (0.0,) * len(names)
+    if numeric.initial:
+        start, offsets = hydraulic_start_values(numeric, names)
+        body = [f"{line} IC={start[line.split()[0]]!r}" if line.split()[0] in start
+                else line for line in body]
+        head = [*head, "* The netlist's .ic start: IC= on every store (inductors and "
+                "capacitors) with '.tran ... uic'; a displacement adds its start."]
     vectors = tuple(f"out{i}" for i in range(len(names)))
     inner = {f"{e.name.lower()}_{k}" for e in numeric.elements if e.role is Role.SWITCH
              for k in (1, 2)}  # a valve's inner nodes: set by its Popen source
@@ -400,8 +463,8 @@ def hydraulic_deck(netlist: Netlist, *, t_end: float, dt: float, outputs: Sequen
     if circuit.saves:
         lines.append("save all " + " ".join(circuit.saves))
     lines.append("run")
-    lines += [f"let {v} = {circuit.vector(numeric, n)}"
-              for v, n in zip(vectors, names, strict=True)]
+    lines += [f"let {v} = {circuit.vector(numeric, n)}" + (f" + ({x!r})" if x else "")
+              for v, n, x in zip(vectors, names, offsets, strict=True)]
     lines += ["set wr_singlescale", "set wr_vecnames", f"wrdata {data_file} {' '.join(vectors)}",
               "quit 0", ".endc", ".end"]
     return HydraulicDeck("\n".join(lines) + "\n", names, vectors, data_file, float(t_end),
@@ -460,7 +523,8 @@ class HydraulicCheck:
 def hydraulic_cross_check(netlist: Netlist, *, t_end: float, dt: float,
                           outputs: Sequence[str], analogy: str = "force-current",
                           ngspice: str | None = None) -> HydraulicCheck:
-    """Run the deck in ngspice and compare with ve_circuits' own simulation (from rest).
+    """Run the deck in ngspice and compare with ve_circuits' own simulation (from the
+    netlist's start: rest, or its ``.ic`` lines).
 
     Valves: :func:`ve_circuits.timedomain.netswitches.simulate_switches`; else
     :func:`ve_circuits.timedomain.timeresponse.simulate`.

@@ -63,6 +63,7 @@ __all__ = [
     "reference_response",
     "run_ngspice",
     "spice_deck",
+    "start_offsets",
     "start_values",
 ]
 
@@ -89,6 +90,9 @@ class SpiceDeck:
     data_file : the file name ``wrdata`` writes (relative to the folder ngspice runs in).
     t_end, dt : the ``.tran`` stop time and maximum step [s].
     rise : the rise time [s] of the ramp that stands for a constant source's step.
+    offsets : what each output's running integrals held at t = 0 in the netlist's ``.ic``
+        start (added to the output, in the deck's ``let`` and when read back); zeros from
+        rest.
     """
 
     text: str
@@ -100,6 +104,7 @@ class SpiceDeck:
     t_end: float
     dt: float
     rise: float
+    offsets: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -334,7 +339,7 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
     ]
     for e in circuit.elements:
         line = _deck_line(e, rise, jump_ramp(dt))
-        lines.append(line if e.name not in start else f"{line} IC={start[e.name]:.17g}")
+        lines.append(line if e.name not in start else f"{line} IC={start[e.name]!r}")
     nodes = [n for n in circuit.nodes if n != FRAME]
     lines.append(f".options {SPICE_OPTIONS}")
     lines.append(f".tran {dt:.12g} {t_end:.12g} 0 {dt:.12g} uic")
@@ -349,15 +354,18 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
     if saves:
         lines.append("save all " + " ".join(saves))
     lines += ["run"]
-    # The mechanical outputs themselves, so the data file reads in mechanical terms.
-    for name, reading in zip(mech, readings, strict=True):
-        lines += _let_lines(name, _ngspice_terms(reading, circuit))
+    # The mechanical outputs themselves, so the data file reads in mechanical terms (plus
+    # what their running integrals held at t = 0 in the .ic start)
+    offsets = start_offsets(numeric, analogue, readings) if start else (0.0,) * len(names)
+    for name, reading, offset in zip(mech, readings, offsets, strict=True):
+        lines += _let_lines(name, _ngspice_terms(reading, circuit) +
+                            ([f"({offset!r})"] if offset else []))
     lines += ["set wr_singlescale", "set wr_vecnames",
               f"wrdata {data_file} " + " ".join([*vectors, *mech]),
               "quit 0",  # ngspice -b exits 1 after a .control run without 'quit'
               ".endc", ".end"]
     return SpiceDeck("\n".join(lines) + "\n", analogue, tuple(names), readings, tuple(vectors),
-                     data_file, float(t_end), float(dt), rise)
+                     data_file, float(t_end), float(dt), rise, tuple(offsets))
 
 
 def _mechanical_vector_names(outputs: Sequence[str], taken: Sequence[str]) -> list[str]:
@@ -507,6 +515,57 @@ def start_values(numeric: Netlist, analogue: Analogue) -> dict[str, float]:
             for name, r in readings.items()}
 
 
+def start_offsets(numeric: Netlist, analogue: Analogue,
+                  readings: Sequence[Reading]) -> tuple[float, ...]:
+    """What each reading's running integrals held at t = 0 in the netlist's ``.ic`` start:
+    the output's value there (the linear engine's start) less the rest of its terms' (the
+    deck's stores start at :func:`start_values`, a running integral at 0).  A mass's
+    displacement read as its inductor's charge (the integral of its current) in a deck
+    that starts it displaced starts there this way, not at 0.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> from ve_circuits.analog.analogy import electrical_analogue
+    >>> net = parse_netlist("M1 a 1\\nK1 a b 100\\nM2 b 1\\nD1 b 0 1\\n"
+    ...                     ".ic x(b)=0.03")  # no spring to the frame: displacements
+    >>> an = electrical_analogue(net, analogy="force-voltage")
+    >>> readings = [an.electrical_reading(o) for o in ("x(a)", "x(b)")]
+    >>> [str(r) for r in readings], [round(v, 12) for v in start_offsets(net, an, readings)]
+    (['x(a) = q(LM1)', 'x(b) = q(LM2)'], [0.0, 0.03])
+    """
+    from ve_circuits.analysis.statespace import numeric_state_space
+    from ve_circuits.timedomain.initial import initial_state
+
+    circuit = analogue.electrical
+    behind: dict[str, Reading] = {}  # each circuit quantity read at t = 0, in mechanical terms
+    for reading in readings:
+        for term in reading.terms:
+            if not _running_integral(term, circuit) and term.quantity not in behind:
+                behind[term.quantity] = analogue.mechanical_reading(term.quantity)
+    if any(t.integrated for r in behind.values() for t in r.terms):
+        raise AnalysisError("the .ic start cannot be written into this deck (a circuit "
+                            "quantity reads an integral of the network's)")
+    names = list(dict.fromkeys([r.output for r in readings] +
+                               [t.quantity for r in behind.values() for t in r.terms]))
+    ss = numeric_state_space(numeric, outputs=names)  # one assembly for every value
+    value = dict(zip(names, (ss.C @ initial_state(ss, numeric, None)).tolist(), strict=True))
+    at_start = {q: sum(float(t.coefficient) * value[t.quantity] for t in r.terms)
+                for q, r in behind.items()}
+    return tuple(value[r.output] - sum(float(t.coefficient) * at_start[t.quantity]
+                                       for t in r.terms if t.quantity in at_start and
+                                       not _running_integral(t, circuit))
+                 for r in readings)
+
+
+def _running_integral(term, circuit: Netlist) -> bool:
+    """Whether a reading's term is a running integral in the deck (from 0 at t = 0): an
+    integrated term, or the charge of anything but a capacitor."""
+    if term.integrated:
+        return True
+    q = parse_output(term.quantity, circuit)
+    return q.order == -1 and (q.variable == "across" or
+                              circuit.element(q.element).kind.letter != "C")
+
+
 def _deck_line(e: Element, rise: float, jump: float) -> str:
     nodes = " ".join(e.nodes) if len(e.nodes) == 2 else f"{e.a} {FRAME}"
     if e.kind.is_source:
@@ -598,6 +657,8 @@ def _mechanical(deck: SpiceDeck, table: np.ndarray, log: str) -> SpiceResult:
             if term.integrated:
                 series = _integral(series, t)
             y[:, j] += float(term.coefficient) * series
+    if deck.offsets:
+        y += np.asarray(deck.offsets)
     return SpiceResult(t, y, deck.outputs, log)
 
 
