@@ -237,8 +237,10 @@ def test_tf_ss_refuse_and_simulate_runs(tmp_path, capsys):
     q = [float(row[1]) for row in rows]
     np.testing.assert_allclose(q, [0.0, 1e-4, 0.0, 0.0, 0.0], atol=1e-15)
     assert "valves: " in proc.stderr
+    # --ic is read (since the sixteenth session: before, refused for every valve network);
+    # this network has no state to start
     assert main(["simulate", str(path), "--to", "q(V1)", "--t-end", "1", "--ic", "p(a)=1"]) == 2
-    assert "not available" in capsys.readouterr().err
+    assert "cannot start from p(a): no such state" in capsys.readouterr().err
 
 
 def test_valve_values_from_parameters_are_checked_when_numbers_arrive():
