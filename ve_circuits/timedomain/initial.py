@@ -71,7 +71,8 @@ def _initial_states(ss: NumericStateSpace, numeric: Netlist,
     stretch is given itself."""
     x0 = np.zeros(len(ss.states))
     plain = {s.rstrip("~").lower(): i for i, s in enumerate(ss.states)}
-    springs = {e.name.lower(): e for e in numeric.elements if e.role is Role.T_STORE}
+    springs = {e.name.lower(): e for e in numeric.elements if e.role is Role.T_STORE and
+               e.kind.domain is Domain.MECHANICAL}  # (a pump's inertance is no spring)
     nodes = {nd.lower() for nd in numeric.nodes}
     displacement: dict[str, float] = {}
     stretches: dict[str, tuple[float, object, str]] = {}  # spring -> (stretch, where, key)
