@@ -201,12 +201,41 @@ def test_the_modal_input_matrices_give_the_start_of_a_piece_to_rounding():
 
 
 def _reference_first(piece, rows, a, ga, g_end, tol, h, width):
-    """The search as it was, written out: row after row, earliest_dip from a (to h, or to
-    the earliest root so far), the root by Brent's method."""
+    """The search first_root's contract states, written out row by row: a row from 0 is
+    looked at its samples ``j width`` (its first one below ``-tol`` brackets its earliest
+    dip at that resolution; a graze between two samples is no event), the earliest bracket
+    wins, the earliest root in it; then each row from a later start by earliest_dip from it
+    to the earliest root so far; roots by Brent's method.  (Until the sixteenth session the
+    rows from 0 were bisected too, cut at the earliest root so far: the bisection then fell
+    on other points than the samples, and a graze narrower than their spacing, no event at
+    that resolution, was found by one and not the other, on one seed in some thousands.
+    Seeds 1612142 and 27391 are such cases, pinned below.)"""
     from scipy.optimize import brentq
 
     best = None
-    for i, r in enumerate(rows):
+    samples = round(h / width)
+    fresh = [i for i in range(len(rows)) if a[i] == 0]
+    first = {}
+    for i in fresh:  # each row's first sample below -tol, evaluated one by one
+        r = int(rows[i])
+        for k in range(1, samples + 1):
+            g = float(g_end[i]) if k == samples else float(piece(k * width, r))
+            if g < -tol[i]:
+                first[i] = k
+                break
+    if first:
+        k = min(first.values())
+        for i in (i for i in fresh if first.get(i) == k):
+            r = int(rows[i])
+            lo, hi = (k - 1) * width, min(k * width, h)
+            glo = float(ga[i]) if k == 1 else float(piece(lo, r))
+            g = lambda tau, r=r: float(piece(tau, r))  # noqa: E731
+            root = lo if glo <= 0 else brentq(g, lo, hi, xtol=1e-14,
+                                              rtol=4 * np.finfo(float).eps)
+            if best is None or root < best[0]:
+                best = (root, r)
+    for i in (i for i in range(len(rows)) if a[i] != 0):
+        r = rows[i]
         end = h if best is None else best[0]
         if a[i] >= end:
             continue
@@ -223,13 +252,15 @@ def _reference_first(piece, rows, a, ga, g_end, tol, h, width):
 
 
 def test_property_all_rows_at_once_find_what_the_row_by_row_bisection_finds():
-    from hypothesis import given, settings
+    from hypothesis import example, given, settings
     from hypothesis import strategies as st
 
     from ve_circuits.timedomain.guardsearch import first_root
 
     @settings(max_examples=60, deadline=None)
     @given(st.integers(0, 2**32 - 1), st.integers(1, 7), st.floats(0.002, 0.02))
+    @example(1612142, 7, 0.015625)  # grazes between the old oracle's points
+    @example(27391, 2, 0.01628663132342821)
     def check(seed, count, h):
         rng = np.random.default_rng(seed)
         modes = 4
