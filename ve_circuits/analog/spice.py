@@ -15,7 +15,9 @@ deflection), so a constant is written as ``PWL(0 0 TR W)`` with a rise ``TR``
 far below the time step, and ``.tran ... uic`` with ``.ic v(node)=0`` starts
 every capacitor voltage and inductor current at zero without an operating
 point.  Waveform sources (SIN, PULSE, PWL and CSV series, written as PWL)
-start at their ``t = 0`` value from rest, which is what ve_circuits does.
+start at their ``t = 0`` value from rest, which is what ve_circuits does.  A netlist's
+``.ic`` start is written as ``IC=`` on every inductor and capacitor
+(:func:`start_values`).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from ve_circuits.analog.analogy import (
     deck_rise,
     electrical_analogue,
     format_value,
+    ic_note,
     jump_note,
     jump_ramp,
     source_text,
@@ -60,6 +63,8 @@ __all__ = [
     "reference_response",
     "run_ngspice",
     "spice_deck",
+    "start_offsets",
+    "start_values",
 ]
 
 #: ngspice accuracy options written into every deck (see :func:`spice_deck`).
@@ -85,6 +90,9 @@ class SpiceDeck:
     data_file : the file name ``wrdata`` writes (relative to the folder ngspice runs in).
     t_end, dt : the ``.tran`` stop time and maximum step [s].
     rise : the rise time [s] of the ramp that stands for a constant source's step.
+    offsets : what each output's running integrals held at t = 0 in the netlist's ``.ic``
+        start (added to the output, in the deck's ``let`` and when read back); zeros from
+        rest.
     """
 
     text: str
@@ -96,6 +104,7 @@ class SpiceDeck:
     t_end: float
     dt: float
     rise: float
+    offsets: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -314,21 +323,23 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
     rise = deck_rise(t_end, dt)
     lines = [analogue.text.splitlines()[0].replace("electrical analogue", "ngspice deck of the "
                                                     "electrical analogue")]
+    dropped = set(ic_note(numeric))  # the analogue's .ic note: the deck carries the .ic
     for line in analogue.text.splitlines()[1:]:
-        if line.startswith("*") and "add an analysis card" not in line and "'.tran" not in line:
+        if line.startswith("*") and "add an analysis card" not in line and \
+                "'.tran" not in line and line not in dropped:
             lines.append(_cut(line))
     note = jump_note(circuit, jump_ramp(dt))
+    start = start_values(numeric, analogue)
     lines += [
         f"* Constant sources are steps at t = 0 from rest: written PWL(0 0 {rise:.3g} W).",
         *(textwrap.wrap(f"{note[0].upper()}{note[1:]}.", 88, initial_indent="* ",
                         subsequent_indent="* ", break_on_hyphens=False) if note else []),
-        "* '.tran ... uic' with '.ic v(node)=0' starts all capacitor voltages and inductor",
-        "* currents at zero (no DC operating point, which would start at the static",
-        "* deflection).  The .control block (ngspice) writes the columns listed below.",
+        *(_START_NOTE if start else _REST_NOTE),
         f".title {circuit.title}",
     ]
     for e in circuit.elements:
-        lines.append(_deck_line(e, rise, jump_ramp(dt)))
+        line = _deck_line(e, rise, jump_ramp(dt))
+        lines.append(line if e.name not in start else f"{line} IC={start[e.name]!r}")
     nodes = [n for n in circuit.nodes if n != FRAME]
     lines.append(f".options {SPICE_OPTIONS}")
     lines.append(f".tran {dt:.12g} {t_end:.12g} 0 {dt:.12g} uic")
@@ -343,15 +354,18 @@ def spice_deck(netlist: Netlist, *, analogy: Analogy | str, t_end: float, dt: fl
     if saves:
         lines.append("save all " + " ".join(saves))
     lines += ["run"]
-    # The mechanical outputs themselves, so the data file reads in mechanical terms.
-    for name, reading in zip(mech, readings, strict=True):
-        lines += _let_lines(name, _ngspice_terms(reading, circuit))
+    # The mechanical outputs themselves, so the data file reads in mechanical terms (plus
+    # what their running integrals held at t = 0 in the .ic start)
+    offsets = start_offsets(numeric, analogue, readings) if start else (0.0,) * len(names)
+    for name, reading, offset in zip(mech, readings, offsets, strict=True):
+        lines += _let_lines(name, _ngspice_terms(reading, circuit) +
+                            ([f"({offset!r})"] if offset else []))
     lines += ["set wr_singlescale", "set wr_vecnames",
               f"wrdata {data_file} " + " ".join([*vectors, *mech]),
               "quit 0",  # ngspice -b exits 1 after a .control run without 'quit'
               ".endc", ".end"]
     return SpiceDeck("\n".join(lines) + "\n", analogue, tuple(names), readings, tuple(vectors),
-                     data_file, float(t_end), float(dt), rise)
+                     data_file, float(t_end), float(dt), rise, tuple(offsets))
 
 
 def _mechanical_vector_names(outputs: Sequence[str], taken: Sequence[str]) -> list[str]:
@@ -451,6 +465,107 @@ def _ngspice_terms(reading: Reading, circuit: Netlist) -> list[str]:
     return parts
 
 
+_REST_NOTE = (
+    "* '.tran ... uic' with '.ic v(node)=0' starts all capacitor voltages and inductor",
+    "* currents at zero (no DC operating point, which would start at the static",
+    "* deflection).  The .control block (ngspice) writes the columns listed below.")
+_START_NOTE = (
+    "* The netlist's .ic start: IC= on every inductor and capacitor (each one's current",
+    "* or voltage at t = 0 in the start ve_circuits simulates), with '.tran ... uic' (no DC",
+    "* operating point; a device's IC= wins over the .ic node voltages of 0).  The .control",
+    "* block (ngspice) writes the columns listed below.")
+
+
+def start_values(numeric: Netlist, analogue: Analogue) -> dict[str, float]:
+    """The netlist's ``.ic`` start in its analogue: each inductor's current and each
+    capacitor's voltage at t = 0 (a deck's ``IC=``), by element name; empty without
+    ``.ic`` lines (the deck starts from rest).  The start is the linear engine's
+    (:func:`~ve_circuits.timedomain.initial.initial_state`: a spring's stretch, a mass's
+    velocity ...), read through the analogue's maps (:meth:`Analogue.mechanical_reading`
+    of the element's own current or voltage).  Until the sixteenth session decks
+    started from rest whatever the ``.ic`` lines said, and the cross-check then failed
+    by the whole initial motion.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> from ve_circuits.analog.analogy import electrical_analogue
+    >>> net = parse_netlist("M1 a 1\\nK1 a 0 100\\n.ic x(K1)=0.01 v(a)=0.5")
+    >>> start_values(net, electrical_analogue(net, analogy="force-current"))
+    {'CM1': 0.5, 'LK1': 1.0}
+    """
+    if not numeric.initial:
+        return {}
+    from ve_circuits.analysis.statespace import numeric_state_space
+    from ve_circuits.timedomain.initial import initial_state
+
+    ss = numeric_state_space(numeric, outputs=[])
+    x0 = initial_state(ss, numeric, None)
+    readings = {e.name: analogue.mechanical_reading(f"i({e.name})" if e.kind.letter == "L"
+                                                    else f"v({e.a},{e.b})")
+                for e in analogue.electrical.elements if e.kind.letter in ("L", "C")}
+    terms = [t for r in readings.values() for t in r.terms]
+    if any(t.integrated for t in terms):  # (a store read as an integral: never seen)
+        raise AnalysisError("the .ic start cannot be written into this deck (a store of the "
+                            "analogue reads an integral of the network's quantities)")
+    quantities = sorted({t.quantity for t in terms})
+    rows = numeric_state_space(numeric, outputs=quantities)
+    if rows.states != ss.states:  # (one assembly: never seen)
+        raise AnalysisError("internal: the deck's start assembled other states")
+    value = dict(zip(quantities, (rows.C @ x0).tolist(), strict=True))
+    return {name: float(sum(float(t.coefficient) * value[t.quantity] for t in r.terms))
+            for name, r in readings.items()}
+
+
+def start_offsets(numeric: Netlist, analogue: Analogue,
+                  readings: Sequence[Reading]) -> tuple[float, ...]:
+    """What each reading's running integrals held at t = 0 in the netlist's ``.ic`` start:
+    the output's value there (the linear engine's start) less the rest of its terms' (the
+    deck's stores start at :func:`start_values`, a running integral at 0).  A mass's
+    displacement read as its inductor's charge (the integral of its current) in a deck
+    that starts it displaced starts there this way, not at 0.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> from ve_circuits.analog.analogy import electrical_analogue
+    >>> net = parse_netlist("M1 a 1\\nK1 a b 100\\nM2 b 1\\nD1 b 0 1\\n"
+    ...                     ".ic x(b)=0.03")  # no spring to the frame: displacements
+    >>> an = electrical_analogue(net, analogy="force-voltage")
+    >>> readings = [an.electrical_reading(o) for o in ("x(a)", "x(b)")]
+    >>> [str(r) for r in readings], [round(v, 12) for v in start_offsets(net, an, readings)]
+    (['x(a) = q(LM1)', 'x(b) = q(LM2)'], [0.0, 0.03])
+    """
+    from ve_circuits.analysis.statespace import numeric_state_space
+    from ve_circuits.timedomain.initial import initial_state
+
+    circuit = analogue.electrical
+    behind: dict[str, Reading] = {}  # each circuit quantity read at t = 0, in mechanical terms
+    for reading in readings:
+        for term in reading.terms:
+            if not _running_integral(term, circuit) and term.quantity not in behind:
+                behind[term.quantity] = analogue.mechanical_reading(term.quantity)
+    if any(t.integrated for r in behind.values() for t in r.terms):
+        raise AnalysisError("the .ic start cannot be written into this deck (a circuit "
+                            "quantity reads an integral of the network's)")
+    names = list(dict.fromkeys([r.output for r in readings] +
+                               [t.quantity for r in behind.values() for t in r.terms]))
+    ss = numeric_state_space(numeric, outputs=names)  # one assembly for every value
+    value = dict(zip(names, (ss.C @ initial_state(ss, numeric, None)).tolist(), strict=True))
+    at_start = {q: sum(float(t.coefficient) * value[t.quantity] for t in r.terms)
+                for q, r in behind.items()}
+    return tuple(value[r.output] - sum(float(t.coefficient) * at_start[t.quantity]
+                                       for t in r.terms if t.quantity in at_start and
+                                       not _running_integral(t, circuit))
+                 for r in readings)
+
+
+def _running_integral(term, circuit: Netlist) -> bool:
+    """Whether a reading's term is a running integral in the deck (from 0 at t = 0): an
+    integrated term, or the charge of anything but a capacitor."""
+    if term.integrated:
+        return True
+    q = parse_output(term.quantity, circuit)
+    return q.order == -1 and (q.variable == "across" or
+                              circuit.element(q.element).kind.letter != "C")
+
+
 def _deck_line(e: Element, rise: float, jump: float) -> str:
     nodes = " ".join(e.nodes) if len(e.nodes) == 2 else f"{e.a} {FRAME}"
     if e.kind.is_source:
@@ -542,6 +657,8 @@ def _mechanical(deck: SpiceDeck, table: np.ndarray, log: str) -> SpiceResult:
             if term.integrated:
                 series = _integral(series, t)
             y[:, j] += float(term.coefficient) * series
+    if deck.offsets:
+        y += np.asarray(deck.offsets)
     return SpiceResult(t, y, deck.outputs, log)
 
 
