@@ -227,3 +227,18 @@ def test_check_reads_the_start_as_simulate_does(tmp_path, cli):
     bad.write_text("M1 a 0 1\nK1 a 0 100\n.ic x(zz)=0.01\n")
     done = cli("check", str(bad))
     assert done.returncode == 2 and "bad.net:3: cannot start from x(zz)" in done.stderr
+
+
+def test_check_does_not_assemble_a_large_netlist_to_read_its_start(monkeypatch, capsys,
+                                                                    tmp_path):
+    """Above the element count at which check counts states from the tree (no assembly,
+    bounded memory), it does not run the engine for the .ic lines either: it says so."""
+    from ve_circuits.cli import check as app
+    from ve_circuits.cli.app import main
+
+    path = tmp_path / "loop.net"
+    path.write_text(_two_paths("50", False, ""))  # an open loop: simulate refuses it
+    monkeypatch.setattr(app, "_CHECK_ASSEMBLE_MAX", 3)
+    assert main(["check", str(path)]) == 0
+    assert "Start: 1 .ic value, not read here (over 3 elements: simulate reads them)." in \
+        capsys.readouterr().out

@@ -97,10 +97,15 @@ def cmd_check(args: argparse.Namespace) -> int:
     ss = _check_states(netlist)
     start = ""
     if netlist.initial and not netlist.free_symbols:  # read as simulate reads them
-        from ve_circuits.timedomain.engines import check_start
+        if len(netlist.elements) > _CHECK_ASSEMBLE_MAX:  # (bounded as the states are)
+            start = (f" Start: {_plural(len(netlist.initial), '.ic value')}, not read here "
+                     f"(over {_CHECK_ASSEMBLE_MAX} elements: simulate reads them).")
+        else:
+            from ve_circuits.timedomain.engines import check_start
 
-        check_start(netlist)
-        start = f" Start: {_plural(len(netlist.initial), '.ic value')}, as simulate reads them."
+            check_start(netlist)
+            start = (f" Start: {_plural(len(netlist.initial), '.ic value')}, as simulate "
+                     "reads them.")
     kinds: dict[str, int] = {}
     for e in netlist.elements:
         kinds[e.kind.noun] = kinds.get(e.kind.noun, 0) + 1
