@@ -22,6 +22,9 @@ mode, which ``predict`` flags, and the sampled motion's velocity kinks at every 
 the rods into 30 % more stick/slip events than the motion itself makes (672 a stroke
 against 516 at 2,000 steps and 512 at 4,000; the drag is the same to 5 digits).
 ``--surface``: the same build from the surface, so that every rod node drags.
+Each deviated line is followed by its ratio to the oscillator's 10^5 events timed in the
+same process (the machine's speed moves both alike: what a case takes on a machine where
+the oscillator takes 1 s).
 ``--warm``: each case run twice in the process.  Only the process's first run pays the
 modules it imports on first use (scipy.linalg's import alone is 0.2-0.5 s), and each line
 says which it is; every cache of the engine is its run's own, so a second run builds all
@@ -215,6 +218,7 @@ def main() -> None:
               "inside the timed calls (a user's install has them; run compileall first)",
               flush=True)
     out = run(args.events)
+    reference = out["wall"] * 1e5 / max(out["events"], 1)  # the oscillator's 10^5 events
     print(f"friction oscillator: {out['events']} events in {out['wall']:.2f} s wall, "
           f"{out['cpu']:.2f} s CPU ({out['rate']:.0f} events/s); event times within "
           f"{out['error']:.2g} s of n pi/w")
@@ -238,6 +242,12 @@ def main() -> None:
                   f"periodic steady state after {out['strokes']} strokes ({laps} s each), "
                   f"{out['events']} events in the last stroke, {out['wall']:.2f} s wall, "
                   f"{out['cpu']:.2f} s CPU; drag {out['drag']:.0f} J per stroke")
+            # the machine's speed in the same minutes moves both alike (sessions 12-16: the
+            # oscillator 0.85-1.59 s): the ratio says what a machine where the oscillator's
+            # 10^5 events take 1 s would take
+            print(f"  ratio to the oscillator's 10^5 events in this process: "
+                  f"{out['wall'] / reference:.2f} (so {5 * reference / out['wall']:.2f} s for "
+                  f"the oscillator is where this case takes 5 s)")
             print(_kept(out["cache"]))
     if args.stiff:
         for d in (1e5, 1e7):
