@@ -16,7 +16,6 @@ import pytest
 
 from ve_circuits.analog.analogy import electrical_analogue
 from ve_circuits.analog.spice import cross_check, find_ngspice, spice_deck, start_values
-from ve_circuits.errors import NetlistError
 from ve_circuits.netlist.parser import parse_netlist
 
 BOTH = ["force-voltage", "force-current"]
@@ -87,30 +86,27 @@ def test_a_hydraulic_deck_starts_from_the_ic_and_ngspice_follows():
                                   outputs=["p(b)", "q(L1)"])
     assert "c_c1 b 0 0.5 IC=3" in check.deck.text and "IC=0.7" in check.deck.text
     assert max(check.relative()) < 1e-4, check.relative()
-    # the plunger's mass: its displacement (the deck's integral of its velocity) starts at
-    # the spring's stretch, x = 0.01 + 0.2 t at the first samples
+
+
+@needs_ngspice
+@pytest.mark.parametrize("analogy", BOTH)
+def test_a_plunger_deck_starts_the_mass_where_the_ic_puts_it(analogy):
+    """A mass on a spring driving a plunger into a compliance, released from a 0.01 m
+    stretch at 0.2 m/s: the first samples are x = 0.01 + 0.2 t (its displacement, the
+    deck's integral of its velocity, offset by its start), v = 0.2 m/s and f(K1) = 1 N,
+    in force-current and in the mechanical part's dual (force-voltage)."""
     from ve_circuits.analog.hydraulic import hydraulic_deck, run_hydraulic_deck
 
     net = parse_netlist("M1 top 2\nK1 top 0 100\nHA1 top 0 h 0 0.01\nHC1 h 0 1e-9\n"
                         "HR1 h 0 1e9\n.ic x(K1)=0.01 v(top)=0.2\n")
-    t, y = run_hydraulic_deck(hydraulic_deck(net, t_end=1e-3, dt=1e-5, outputs=["x(top)"]))
+    deck = hydraulic_deck(net, t_end=1e-3, dt=1e-5, outputs=["x(top)", "v(top)", "f(K1)"],
+                          analogy=analogy)
+    t, y = run_hydraulic_deck(deck)
     early = t < 2e-4
     assert early.sum() >= 3
     assert np.max(np.abs(y[early, 0] - (0.01 + 0.2 * t[early]))) < 1e-6
-
-
-def test_a_force_voltage_hydraulic_deck_refuses_an_ic_it_cannot_carry(cli, tmp_path):
-    from ve_circuits.analog.hydraulic import hydraulic_deck
-
-    with pytest.raises(NetlistError, match=r":8: .*force-voltage .*its \.ic p\(b\)"):
-        hydraulic_deck(parse_netlist(HYDRAULIC), t_end=1.0, dt=0.01, outputs=["p(b)"],
-                       analogy="force-voltage")
-    path = tmp_path / "valve.net"
-    path.write_text(HYDRAULIC)
-    done = cli("spice", str(path), "--analogy", "force-voltage", "--t-end", "1", "--dt",
-               "0.01")
-    assert done.returncode == 2 and "valve.net:8:" in done.stderr
-    assert "Traceback" not in done.stderr
+    assert y[0, 1] == pytest.approx(0.2, rel=1e-4)
+    assert y[0, 2] == pytest.approx(1.0, rel=1e-4)
 
 
 def test_the_analogue_text_says_it_does_not_carry_the_ic(cli, tmp_path):
@@ -127,5 +123,5 @@ def test_the_analogue_text_says_it_does_not_carry_the_ic(cli, tmp_path):
     hyd.write_text(HYDRAULIC)
     done = cli("analog", str(hyd), "--analogy", "force-voltage")
     assert done.returncode == 0, done.stderr
-    assert "a deck in this analogy ('ve-circuits spice') refuses it" in " ".join(
+    assert "The netlist's .ic (p(b)=3 q(L1)=0.7) is not carried" in " ".join(
         done.stdout.split())

@@ -836,10 +836,9 @@ def dual_ends(netlist: Netlist, elements: list[Element]) -> tuple[dict[str, tupl
     return ends, sorted(bridges, key=lambda n: [e.name for e in elements].index(n))
 
 
-def ic_note(netlist: Netlist, *, carried: bool = True) -> list[str]:
+def ic_note(netlist: Netlist) -> list[str]:
     """The comment lines an analogue's text says of the netlist's ``.ic`` lines (it does
-    not carry them; a deck does, as ``IC=``, or with ``carried=False`` refuses them: a
-    hydraulic deck); none without them.
+    not carry them; a deck does, as ``IC=``); none without them.
 
     >>> from ve_circuits.netlist.parser import parse_netlist
     >>> ic_note(parse_netlist("M1 a 1\\nK1 a 0 1\\n.ic x(K1)=0.1"))[0][:44]
@@ -848,10 +847,9 @@ def ic_note(netlist: Netlist, *, carried: bool = True) -> list[str]:
     if not netlist.initial:
         return []
     given = " ".join(f"{iv.name}={format_value(iv.value)}" for iv in netlist.initial)
-    deck = ("'ve-circuits spice' writes it as IC= on the inductors and capacitors" if carried
-            else "a deck in this analogy ('ve-circuits spice') refuses it: not carried yet")
     return textwrap.wrap(f"The netlist's .ic ({given}) is not carried into this text, which "
-                         f"runs from rest; {deck}.", 88, initial_indent="* ",
+                         "runs from rest; 've-circuits spice' writes it as IC= on the "
+                         "inductors and capacitors.", 88, initial_indent="* ",
                          subsequent_indent="* ", break_on_hyphens=False)
 
 

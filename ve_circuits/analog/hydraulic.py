@@ -328,7 +328,7 @@ def hydraulic_analogue_text(netlist: Netlist, *, analogy: str = "force-current",
     numeric = netlist.numeric(values)
     circuit = _circuit(numeric, 0.0, analogy)
     head = [f"* electrical analogue of {numeric.source}: {numeric.title}", *circuit.head[1:],
-            *ic_note(numeric, carried=analogy == "force-current"),
+            *ic_note(numeric),
             "* ve_circuits reads this file as an electrical netlist (domain=electrical) and"
             " maps it back",
             "* with 've-circuits analog --electrical'; no '.domain' card (SPICE does not know"
@@ -338,11 +338,14 @@ def hydraulic_analogue_text(netlist: Netlist, *, analogy: str = "force-current",
         + "\n"
 
 
-def hydraulic_start_values(numeric: Netlist, outputs: Sequence[str] = ()
+def hydraulic_start_values(numeric: Netlist, outputs: Sequence[str] = (), *,
+                           analogy: str = "force-current"
                            ) -> tuple[dict[str, float], tuple[float, ...]]:
-    """The netlist's ``.ic`` start in its force-current deck: the ``IC=`` of each store's
-    line, by the line's element name (a mass's or compliance's capacitor its velocity or
-    pressure, a spring's or inertance's inductor its force or flow), and what each of
+    """The netlist's ``.ic`` start in its deck: the ``IC=`` of each store's line, by the
+    line's element name (force-current: a mass's or compliance's capacitor its velocity
+    or pressure, a spring's or inertance's inductor its force or flow; force-voltage: the
+    mechanical part's dual, a mass's inductor its velocity, a spring's capacitor its
+    force, the hydraulic part as in force-current), and what each of
     ``outputs`` that the deck integrates (a displacement: ``integ`` of a velocity) held at
     t = 0; from the start the engine that runs the netlist makes (the valve engine's
     :meth:`~ve_circuits.timedomain.netswitches.SwitchNetwork.start`, else the linear
@@ -360,13 +363,15 @@ def hydraulic_start_values(numeric: Netlist, outputs: Sequence[str] = ()
         key = (e.kind.domain is Domain.MECHANICAL, e.kind.letter)
         if key not in _STORES_AND_LOSSES or _STORES_AND_LOSSES[key][0] not in ("c", "l"):
             continue
-        card, grounded, _ = _STORES_AND_LOSSES[key]
-        if card == "l":
-            wanted[f"l_{e.name.lower()}"] = f"{'f' if key[0] else 'q'}({e.name})"
-        else:
-            head = "v" if key[0] else "p"
-            wanted[f"c_{e.name.lower()}"] = (f"{head}({e.a})" if grounded or e.b == FRAME
-                                             else f"{head}({e.a},{e.b})")
+        card = _STORES_AND_LOSSES[key][0]
+        if key[0] and analogy == "force-voltage":  # the dual: its own card, the same names
+            card = e.kind.analogue[0].lower()
+        across = (card == "c") == (analogy == "force-current" or not key[0])
+        ends = f"{e.a}" if e.b == FRAME else f"{e.a},{e.b}"
+        if across:  # a velocity (a mass's, an inerter's) or a compliance's pressure
+            wanted[f"{card}_{e.name.lower()}"] = f"{'v' if key[0] else 'p'}({ends})"
+        else:  # a spring's force or an inertance's flow
+            wanted[f"{card}_{e.name.lower()}"] = f"{'f' if key[0] else 'q'}({e.name})"
     parsed = [parse_output(o, numeric) for o in outputs]
     integrated = [o.name for o in parsed if o.variable == "across" and o.order == -1]
     value = _engine_start(numeric, list(dict.fromkeys([*wanted.values(), *integrated])))
@@ -409,10 +414,10 @@ def hydraulic_deck(netlist: Netlist, *, t_end: float, dt: float, outputs: Sequen
     AnalysisError
         A bad ``t_end``/``dt``, no outputs, or an output the deck cannot write.
     NetlistError
-        An element with no deck line (a displacement or acceleration source); an ``.ic``
-        line in a force-voltage deck (not carried yet: the force-current deck writes it
-        as ``IC=``, :func:`hydraulic_start_values`; until the sixteenth session every
-        such deck started from rest without a word).
+        An element with no deck line (a displacement or acceleration source).  (The
+        netlist's ``.ic`` start is written as ``IC=`` on the stores,
+        :func:`hydraulic_start_values`; until the sixteenth session every such deck
+        started from rest without a word.)
 
     Examples
     --------
@@ -430,19 +435,13 @@ def hydraulic_deck(netlist: Netlist, *, t_end: float, dt: float, outputs: Sequen
     if not outputs:
         raise AnalysisError("no outputs to write")
     numeric = netlist.numeric(values)
-    if numeric.initial and analogy != "force-current":  # it would start from rest
-        first = numeric.initial[0]
-        raise first.location.error(
-            f"a force-voltage deck with hydraulic elements, plungers or valves starts from "
-            f"rest: its .ic {first.name} cannot be written into it yet",
-            expected="--analogy force-current (its stores carry the .ic as IC=)")
     names = tuple(parse_output(o, numeric).name for o in outputs)
     rise = deck_rise(t_end, dt)
     circuit = _circuit(numeric, rise, analogy, jump_ramp(dt))
     head, body, notes = circuit.head, circuit.body, circuit.notes
     offsets = (0.0,) * len(names)
     if numeric.initial:
-        start, offsets = hydraulic_start_values(numeric, names)
+        start, offsets = hydraulic_start_values(numeric, names, analogy=analogy)
         body = [f"{line} IC={start[line.split()[0]]!r}" if line.split()[0] in start
                 else line for line in body]
         head = [*head, "* The netlist's .ic start: IC= on every store (inductors and "
