@@ -242,3 +242,16 @@ def test_check_does_not_assemble_a_large_netlist_to_read_its_start(monkeypatch, 
     assert main(["check", str(path)]) == 0
     assert "Start: 1 .ic value, not read here (over 3 elements: simulate reads them)." in \
         capsys.readouterr().out
+
+
+def test_a_long_open_loop_is_named_in_one_line():
+    """A ring of 40 springs through 40 masses, one stretched: the refusal names a few of
+    the 39 others and how many more (not all of them: a rod string's loop can be thousands
+    long)."""
+    lines = [f"M{i} n{i} 0 1" for i in range(40)]
+    lines += [f"K{i} n{i} n{(i + 1) % 40} 10" for i in range(40)]
+    net = parse_netlist("\n".join(lines) + "\n.ic x(K0)=0.01\n")
+    with pytest.raises(NetlistError, match=r"K1, K10, K11, K12, K13, K14, K15, K16 \.\.\. "
+                       r"\(31 more\) \(not given\)") as err:
+        simulate(net, outputs=["x(n1)"], t_end=0.01, dt=0.01)
+    assert len(str(err.value).splitlines()[0]) < 400

@@ -350,11 +350,22 @@ def _open_loop(e, ra: str, rb: str, links, ties: _Offsets, given, by_name, gap: 
     where, written = given[cause[-1]][1:] if cause else ("initial", e.name)
     advice = ("the stretch or force of every spring of the loop but one" +
               (", or the nodes' displacements x(node)=" if displacements else ""))
-    return _refuse(where, f"cannot start from {written}: {', '.join(open_)} (not given) "
-                   f"close a loop with the given stretch(es) of "
-                   f"{', '.join(by_name[c.upper()].name for c in cause) or 'none'} that "
+    named = [by_name[c.upper()].name for c in cause]
+    return _refuse(where, f"cannot start from {written}: {_few(open_)} (not given) close a "
+                   f"loop with the given stretch(es) of {_few(named) or 'none'} that "
                    f"leaves {abs(gap):g} m to take up, and which of them takes it is the "
                    "engine's choice", advice)
+
+
+def _few(names: list[str], most: int = 8) -> str:
+    """At most ``most`` names, then how many more (a loop of a rod string's springs can be
+    thousands long: the message stays a line).
+
+    >>> _few(["K1", "K2"]), _few([f"K{i}" for i in range(10)], most=3)
+    ('K1, K2', 'K0, K1, K2 ... (7 more)')
+    """
+    shown = ", ".join(names[:most])
+    return shown + (f" ... ({len(names) - most} more)" if len(names) > most else "")
 
 
 def _tree_path(links, a: str, b: str) -> list[tuple[str, str]]:
