@@ -38,7 +38,8 @@ def simulate_nonlinear_cli(args: argparse.Namespace, netlist, inputs: dict, valu
               "initial": initial_numbers(args.ic) or None, "energy": args.energy}
     with np.errstate(over="ignore", invalid="ignore"):  # an inf term: the balance says it
         if args.periodic:
-            r = periodic_nonlinear(netlist, period=args.t_end, **common)
+            more = {} if args.max_periods is None else {"max_periods": args.max_periods}
+            r = periodic_nonlinear(netlist, period=args.t_end, **common, **more)
         else:
             r = simulate_nonlinear(netlist, t_end=args.t_end, **common)
         report = r.energy.report() if args.energy else None

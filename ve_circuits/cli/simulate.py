@@ -143,8 +143,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     inputs = _inputs(args, netlist, values)
     # simulate and periodic_response count the grid before allocating it and refuse a
     # model or result floating point cannot give (NaN/inf, 1e-150 N/m springs): exit 2.
+    if args.max_periods is not None and not args.periodic:
+        raise AnalysisError("--max-periods counts the periods run to a periodic steady state: "
+                            "only with --periodic")
     if _not_linear(netlist):
         response = _simulate_valves(args, netlist, inputs, values)
+    elif args.max_periods is not None:
+        raise AnalysisError("--max-periods: the linear engine solves for the periodic state "
+                            "directly (no periods are run again); only for a netlist with "
+                            "friction, stops or valves")
     elif args.periodic:
         response = periodic_response(netlist, outputs=args.to, period=args.t_end, dt=args.dt,
                                      inputs=inputs, values=values)
@@ -257,6 +264,10 @@ def _simulate_valves(args: argparse.Namespace, netlist: Netlist, inputs: dict[st
     from ve_circuits.timedomain.netswitches import periodic_switches, simulate_switches
 
     engine = engine_for(netlist)
+    if engine == "smooth" and args.max_periods is not None:
+        raise AnalysisError("--max-periods: the smooth engine finds the periodic state by "
+                            "shooting (Newton's method on one period), not by running periods "
+                            "again; only for a netlist with friction, stops or valves")
     if engine == "smooth":  # smooth nonlinear laws: the implicit engine
         return simulate_smooth_cli(args, netlist, inputs, values)
     if engine == "events":  # friction, stops: the exact-event engine
@@ -273,8 +284,9 @@ def _simulate_valves(args: argparse.Namespace, netlist: Netlist, inputs: dict[st
     initial = initial_numbers(args.ic) or None  # over the netlist's .ic lines
     try:
         if args.periodic:
+            more = {} if args.max_periods is None else {"max_periods": args.max_periods}
             response = periodic_switches(netlist, outputs=args.to, period=args.t_end, dt=args.dt,
-                                         inputs=inputs, values=values, initial=initial)
+                                         inputs=inputs, values=values, initial=initial, **more)
         else:
             response = simulate_switches(netlist, outputs=args.to, t_end=args.t_end, dt=args.dt,
                                          inputs=inputs, values=values, initial=initial)
@@ -331,6 +343,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--periodic", action="store_true",
                    help="periodic steady state over one period (CSV inputs repeated, the "
                    "netlist's own CSV(...) sources too; no start-up transient)")
+    p.add_argument("--max-periods", type=int, default=None, metavar="N",
+                   help="with --periodic and friction, stops or valves: the most periods run "
+                   "from the start to reach the steady state (default 200, at most 100000; "
+                   "a lightly damped network may need more: the refusal says how many)")
     p.add_argument("--repeat", action="store_true",
                    help="repeat CSV inputs periodically over --t-end (transient from rest)")
     p.add_argument("--csv", metavar="OUT.csv", help="write the outputs here (- for stdout)")

@@ -1500,7 +1500,10 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
         raise AnalysisError("a periodic steady state needs u[-1] == u[0]")
     run = _Run(system, time_tol=time_tol, max_events=max_events, zeno_count=1000,
                zeno_span=1e-9 * float(t[-1] - t[0]))
-    phases, change = phases0, np.inf
+    from ve_circuits.timedomain.periodicity import check_max_periods
+
+    max_periods = check_max_periods(max_periods)
+    phases, change, changes = phases0, np.inf, []
     span = float(t[-1] - t[0])
     for period in range(1, max_periods + 1):
         # each period on its own stretch of time: the event record (and the Zeno watch)
@@ -1515,6 +1518,7 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
         scale = np.ptp(Z, axis=0)
         floor = np.abs(Z).max(axis=0) * 1e-12 + 1e-300
         change = float(np.max(np.abs(Z[-1] - Z[0]) / np.maximum(scale, floor)))
+        changes.append(change)
         z, phases = Z[-1].copy(), tuple(int(p) for p in PH[-1])
         if on_period is not None:
             on_period(period, change, len(run.events) - marched[-1])
@@ -1522,8 +1526,9 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
             r = _assemble(run, *marched)
             events = tuple(replace(e, time=e.time - offset) for e in r.events)
             return replace(r, t=t, events=events), period
-    raise AnalysisError(f"no periodic steady state after {max_periods} periods (last change "
-                        f"{change:.3g} of the state's range)")
+    from ve_circuits.timedomain.periodicity import no_steady_state
+
+    raise no_steady_state(changes, tol)
 
 
 def _loop(run: _Run, t, steps, slopes, nu, z, phases) -> tuple[np.ndarray, ...]:

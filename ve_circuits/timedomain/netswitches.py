@@ -601,19 +601,23 @@ def periodic_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     numeric, vs, waves, grid, u, jump_idx, jump_left = _prepare(netlist, outputs, period, dt,
                                                                 inputs, values, periodic=True)
     _check_periodic(numeric, waves, grid, period)
-    x, on = vs.start(initial), None
+    from ve_circuits.timedomain.periodicity import check_max_periods
+
+    max_periods = check_max_periods(max_periods)
+    x, on, changes = vs.start(initial), None, []
     for _ in range(max_periods):
         X, Y, ON, events, y_left = _run(vs.system, grid, u, jump_idx, jump_left, time_tol,
                                         x0=x, on0=on)
         scale = np.maximum(np.ptp(X, axis=0), np.abs(X).max(axis=0) * 1e-12) + 1e-300
         change = float(np.max(np.abs(X[-1] - X[0]) / scale, initial=0.0))
         x, on = X[-1].copy(), tuple(bool(b) for b in ON[-1])
+        changes.append(change)
         if change < tol:
             return _response(numeric, vs, waves, grid, u, jump_idx, X, Y, ON, events, y_left,
                              time_tol, periodic=True)
-    raise AnalysisError(f"no periodic steady state after {max_periods} periods of "
-                        f"{period:g} s (last change {change:.3g} of the state's range): the "
-                        "valves may not settle into a cycle at this period")
+    from ve_circuits.timedomain.periodicity import no_steady_state
+
+    raise no_steady_state(changes, tol, what=f" of {period:g} s")
 
 
 def _check_periodic(numeric: Netlist, waves, grid: np.ndarray, period: float) -> None:

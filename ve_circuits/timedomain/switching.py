@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.kernels import eigen_form, foh_step, modal_factors, phi12, step_classes
 from ve_circuits.timedomain.lti import discretize_foh
 
@@ -469,14 +468,19 @@ def periodic_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *,
     x = np.asarray(x0, dtype=float)
     _check(system, t, u, x)
     stepper = _Stepper(system, time_tol)
-    on = None
+    from ve_circuits.timedomain.periodicity import check_max_periods
+
+    max_periods = check_max_periods(max_periods)
+    on, changes = None, []
     for period in range(1, max_periods + 1):
         r = _run(stepper, t, u, x, on, 64)
         scale = np.ptp(r.x, axis=0) + 1e-300
         change = np.max(np.abs(r.x[-1] - r.x[0]) / np.maximum(scale, np.abs(r.x).max(axis=0)
                                                                * 1e-12))
         x, on = r.x[-1], tuple(bool(b) for b in r.on[-1])
+        changes.append(float(change))
         if change < tol:
             return r, period
-    raise AnalysisError(f"no periodic steady state after {max_periods} periods (last change "
-                     f"{change:.3g} of the state's range)")
+    from ve_circuits.timedomain.periodicity import no_steady_state
+
+    raise no_steady_state(changes, tol)
