@@ -38,7 +38,7 @@ def test_a_lightly_damped_network_is_told_how_many_periods_it_needs():
     more = int(text.split("about ")[1].split(" more")[0])
     # (from the printed factor and change, 3 digits each)
     assert more == pytest.approx(math.log(1e-8 / last) / math.log(factor), rel=0.03)
-    assert "--max-periods" in text
+    assert "simulate --periodic --max-periods N" in text
 
 
 def test_given_the_periods_it_reaches_the_driven_oscillators_closed_form():

@@ -356,7 +356,8 @@ def predict_deviated(well: PumpWell, survey: Survey, *, friction: float, steps: 
         engine = ("event engine: exact stick/slip and valve instants (Coulomb drag at every "
                   "rod node, valves as switches)")
     else:
-        r, periods = periodic_switched(system, t, u, x0=x0, tol=tol, max_periods=max_strokes)
+        r, periods = periodic_switched(system, t, u, x0=x0, tol=tol, max_periods=max_strokes,
+                                       advice="max_strokes= in Python")
         node_drag, count, engine, kept = np.zeros(n + 1), 0, PredictedCard.engine, None
         method = METHOD_NO_DRAG
     velocity, acceleration = polished_rod_motion(well, t)
@@ -401,7 +402,7 @@ def _with_drag(system: SwitchedSystem, ladder, drag: np.ndarray, t, u, x0, tol: 
     phases0 = [0] * len(nodes) + [0, 1, 0]
     raw, periods = periodic_events(events, t, u, z0=np.concatenate([x0, np.zeros(q)]),
                                    phases0=phases0, tol=tol, max_periods=max_strokes,
-                                   on_period=on_stroke)
+                                   on_period=on_stroke, advice="max_strokes= in Python")
     x = raw.z[:, :N]
     on = raw.phases[:, len(nodes):].astype(bool)
     y = np.empty((t.size, off.C.shape[0]))

@@ -701,7 +701,8 @@ def predict_card(well: PumpWell, *, steps: int = 2000, tol: float = 1e-7,
         r, periods, engine = _gas_chamber_stroke(well, ladder, t, x0, tol=tol,
                                                  max_strokes=max_strokes)
     else:
-        r, periods = periodic_switched(system, t, u, x0=x0, tol=tol, max_periods=max_strokes)
+        r, periods = periodic_switched(system, t, u, x0=x0, tol=tol, max_periods=max_strokes,
+                                       advice="max_strokes= in Python")
         engine = PredictedCard.engine
     plunger = r.y[:, 1]
     # the polished rod carries the top node too: its weight in fluid, damping and inertia

@@ -1473,7 +1473,8 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
                     max_periods: int = 200, time_tol: float = 1e-12,
                     max_events: int = EVENT_BUDGET,
                     on_period: Callable[[int, float, int], None] | None = None,
-                    u_left: np.ndarray | None = None) -> tuple[EventResponse, int]:
+                    u_left: np.ndarray | None = None,
+                    advice: str = "max_periods= in Python") -> tuple[EventResponse, int]:
     """Periodic steady state: the period ``t[0]..t[-1]`` repeated until the state repeats.
 
     As :func:`ve_circuits.timedomain.switching.periodic_switched`: ``u`` periodic;
@@ -1484,7 +1485,9 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
     ``on_period(period, change, events)``, when given, is called after each period
     (its number from 1, its change as above, its events): a caller's progress or timing.
     ``u_left``: the inputs' left limits at the grid times, as :func:`simulate_events`
-    takes them (an input's jump inside the period).
+    takes them (an input's jump inside the period).  ``advice``: how the caller gives
+    more periods, in the refusal
+    (:func:`~ve_circuits.timedomain.periodicity.no_steady_state`).
 
     Raises
     ------
@@ -1528,7 +1531,7 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
             return replace(r, t=t, events=events), period
     from ve_circuits.timedomain.periodicity import no_steady_state
 
-    raise no_steady_state(changes, tol)
+    raise no_steady_state(changes, tol, advice=advice)
 
 
 def _loop(run: _Run, t, steps, slopes, nu, z, phases) -> tuple[np.ndarray, ...]:

@@ -534,6 +534,7 @@ def periodic_nonlinear(netlist: Netlist, *, outputs: Sequence[str] | None = None
     z0 = _initial_state(numeric, net, initial)
     raw, periods = periodic_events(
         net.system, grid, u, z0=z0, tol=tol, max_periods=max_periods, time_tol=time_tol,
+        advice="simulate --periodic --max-periods N, max_periods= in Python",
         max_events=EVENT_BUDGET if max_events is None else max_events, u_left=u_left)
     response = _response(net, raw, time_tol)
     response = replace(response, engine=f"{response.engine}; periodic steady state after "

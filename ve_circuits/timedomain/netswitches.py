@@ -617,7 +617,8 @@ def periodic_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None,
                              time_tol, periodic=True)
     from ve_circuits.timedomain.periodicity import no_steady_state
 
-    raise no_steady_state(changes, tol, what=f" of {period:g} s")
+    raise no_steady_state(changes, tol, what=f" of {period:g} s",
+                          advice="simulate --periodic --max-periods N, max_periods= in Python")
 
 
 def _check_periodic(numeric: Netlist, waves, grid: np.ndarray, period: float) -> None:

@@ -30,14 +30,16 @@ MAX_PERIODS_LIMIT = 100_000
 _WINDOW = 50
 
 
-def no_steady_state(changes: Sequence[float], tol: float, *, what: str = "") -> AnalysisError:
+def no_steady_state(changes: Sequence[float], tol: float, *, what: str = "",
+                    advice: str = "max_periods= in Python") -> AnalysisError:
     """The refusal after ``len(changes)`` periods whose state changed by ``changes``
     (each a fraction of the state's range over its period) without falling below ``tol``.
 
     The factor a period is fitted to the log of the last changes (at most 51).  Below
     0.999 the network is settling, only slowly: the message says how many more periods
     would reach ``tol`` at that rate.  Otherwise it says the change did not fall (a drift,
-    or a cycle of another period).  ``what``: words after the count (``" of 1 s"``).
+    or a cycle of another period).  ``what``: words after the count (``" of 1 s"``);
+    ``advice``: how the caller gives more periods (the command line's flag, a keyword).
 
     >>> msg = str(no_steady_state([0.1 * 0.95 ** k for k in range(200)], 1e-8))
     >>> msg[msg.index("the change"):msg.index(" (a lightly")]
@@ -58,8 +60,7 @@ def no_steady_state(changes: Sequence[float], tol: float, *, what: str = "") -> 
         more = math.ceil(math.log(tol / last) / math.log(factor))
         return AnalysisError(
             f"{head}: the change falls by {factor:.3g} a period, so about {more} more periods "
-            f"would reach {tol:g} (a lightly damped network: give more, --max-periods on the "
-            "command line, max_periods= in Python)")
+            f"would reach {tol:g} (a lightly damped network: give it more, {advice})")
     return AnalysisError(
         f"{head}: the change did not fall over the last {max(len(window) - 1, 0)} periods (a "
         "drift, or a cycle of another period: the network does not settle into one cycle of "

@@ -453,7 +453,8 @@ def _step(stepper: _Stepper, on: State, x: np.ndarray, t0: float, h: float, u0: 
 
 def periodic_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *,
                       x0: np.ndarray, tol: float = 1e-8, max_periods: int = 200,
-                      time_tol: float = 1e-9) -> tuple[SwitchedResponse, int]:
+                      time_tol: float = 1e-9,
+                      advice: str = "max_periods= in Python") -> tuple[SwitchedResponse, int]:
     """Periodic steady state by repeating the period ``t[0]..t[-1]`` until the state repeats.
 
     ``u`` must be periodic (``u[-1] == u[0]``).  Converged when the state at
@@ -483,4 +484,4 @@ def periodic_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *,
             return r, period
     from ve_circuits.timedomain.periodicity import no_steady_state
 
-    raise no_steady_state(changes, tol)
+    raise no_steady_state(changes, tol, advice=advice)
