@@ -460,7 +460,9 @@ def periodic_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *,
     ``u`` must be periodic (``u[-1] == u[0]``).  Converged when the state at
     the end of a period differs from its start by less than ``tol`` times the
     state's range over the period (each state scaled on its own).  Returns the
-    last period's response and the number of periods run.
+    last period's response and the number of periods run.  ``advice``: how the caller
+    gives more periods, in the refusal
+    (:func:`~ve_circuits.timedomain.periodicity.no_steady_state`).
     """
     u = np.asarray(u, dtype=float)
     if not np.allclose(u[-1], u[0], rtol=1e-12, atol=1e-12 * (np.abs(u).max() + 1)):
