@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ve_circuits.errors import AnalysisError
 from ve_circuits.numerics.kernels import eigen_form, foh_step, modal_factors, phi12, step_classes
 from ve_circuits.timedomain.lti import discretize_foh
 
@@ -454,13 +453,16 @@ def _step(stepper: _Stepper, on: State, x: np.ndarray, t0: float, h: float, u0: 
 
 def periodic_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *,
                       x0: np.ndarray, tol: float = 1e-8, max_periods: int = 200,
-                      time_tol: float = 1e-9) -> tuple[SwitchedResponse, int]:
+                      time_tol: float = 1e-9,
+                      advice: str = "max_periods= in Python") -> tuple[SwitchedResponse, int]:
     """Periodic steady state by repeating the period ``t[0]..t[-1]`` until the state repeats.
 
     ``u`` must be periodic (``u[-1] == u[0]``).  Converged when the state at
     the end of a period differs from its start by less than ``tol`` times the
     state's range over the period (each state scaled on its own).  Returns the
-    last period's response and the number of periods run.
+    last period's response and the number of periods run.  ``advice``: how the caller
+    gives more periods, in the refusal
+    (:func:`~ve_circuits.timedomain.periodicity.no_steady_state`).
     """
     u = np.asarray(u, dtype=float)
     if not np.allclose(u[-1], u[0], rtol=1e-12, atol=1e-12 * (np.abs(u).max() + 1)):
@@ -469,14 +471,19 @@ def periodic_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *,
     x = np.asarray(x0, dtype=float)
     _check(system, t, u, x)
     stepper = _Stepper(system, time_tol)
-    on = None
+    from ve_circuits.timedomain.periodicity import check_max_periods
+
+    max_periods = check_max_periods(max_periods)
+    on, changes = None, []
     for period in range(1, max_periods + 1):
         r = _run(stepper, t, u, x, on, 64)
         scale = np.ptp(r.x, axis=0) + 1e-300
         change = np.max(np.abs(r.x[-1] - r.x[0]) / np.maximum(scale, np.abs(r.x).max(axis=0)
                                                                * 1e-12))
         x, on = r.x[-1], tuple(bool(b) for b in r.on[-1])
+        changes.append(float(change))
         if change < tol:
             return r, period
-    raise AnalysisError(f"no periodic steady state after {max_periods} periods (last change "
-                     f"{change:.3g} of the state's range)")
+    from ve_circuits.timedomain.periodicity import no_steady_state
+
+    raise no_steady_state(changes, tol, advice=advice)
