@@ -248,7 +248,7 @@ def _initial_state(numeric: Netlist, net: _Net, initial: Mapping[str, float] | N
                 linear[name.upper()].value))
         elif f"x({name})" in extra:
             z[len(net.states) + extra.index(f"x({name})")] = stretch
-    _from_springs(numeric, net, z, extra, u0, {})
+    _from_springs(numeric, net, z, extra, u0)
     unheld = {n: v for n, v in stretches.items() if n in linear and f"f({n})" not in
               net.states}
     if unheld:  # their forces at this start, from the engine's own output rows
@@ -286,22 +286,21 @@ def settle_loops(numeric: Netlist, net, z: np.ndarray, *, u0: np.ndarray | None 
     (('v(a)', 'f(K1)'), 0.1, (2,))
     """
     out = np.array(z, dtype=float)
-    closing = _from_springs(numeric, net, out, _law_states(net), u0, {})
+    closing = _from_springs(numeric, net, out, _law_states(net), u0)
     return out, tuple(closing)
 
 
 def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
-                  u0: np.ndarray | None, set_by_hand: Mapping[int, object]) -> list[int]:
+                  u0: np.ndarray | None) -> list[int]:
     """What the springs fix at the start, as the linear engine reads them.
 
     * A nonlinear spring that closes a loop of springs (linear ones, displacement sources,
       nonlinear ones before it) has the stretch the loop gives it: the sum of the others'
       along a path between its nodes.  Its own stretch is a state of the engine, so a
-      start that broke the loop would act as a spring set in pre-stretched.  A stretch
-      given for it (``.ic``) that disagrees is refused, as the linear engine refuses one
-      for a spring whose stretch is fixed by others.  (A loop in which a stretch is given
-      and two or more springs' are not is refused before, by
-      :func:`~ve_circuits.timedomain.initial.refuse_open_loop`, as in the linear engine.)
+      start that broke the loop would act as a spring set in pre-stretched.  (A stretch
+      given for it that disagrees, and a loop that leaves two or more springs to take up
+      a given stretch, are refused before, by
+      :func:`~ve_circuits.timedomain.initial.spring_start`, as in every engine.)
     * Each displacement state ``x(p)`` or ``x(p,q)`` (an output's integral of a velocity)
       starts at the sum of the stretches along a path of springs and displacement sources
       from ``p`` to ``q`` (the frame); with no path it is the displacement since t = 0.
@@ -332,15 +331,6 @@ def _from_springs(numeric: Netlist, net: _Net, z: np.ndarray, extra: list[str],
         along = _along(graph, e.a, e.b)
         if along is not None:
             closing.append(k)
-            if k in set_by_hand and abs(z[k] - along) > 1e-9 * max(abs(along), abs(z[k]),
-                                                                    1e-300):
-                message = (f"cannot start from x({e.name}) = {z[k]:g} m: its stretch is "
-                           f"fixed by the other springs of its loop ({along:g} m)")
-                loc = set_by_hand[k]
-                if loc is not None:
-                    raise loc.error(message, expected="no .ic for a spring that closes a "
-                                    "loop of springs")
-                raise AnalysisError(message)
             z[k] = along
         graph.add_edge(e.a, e.b, stretch=float(z[k]), at=e.a)
     for k, name in enumerate(net.states):
