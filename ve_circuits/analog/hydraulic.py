@@ -374,27 +374,11 @@ def hydraulic_start_values(numeric: Netlist, outputs: Sequence[str] = (), *,
             wanted[f"{card}_{e.name.lower()}"] = f"{'f' if key[0] else 'q'}({e.name})"
     parsed = [parse_output(o, numeric) for o in outputs]
     integrated = [o.name for o in parsed if o.variable == "across" and o.order == -1]
-    value = _engine_start(numeric, list(dict.fromkeys([*wanted.values(), *integrated])))
+    from ve_circuits.timedomain.initial import start_outputs
+
+    value = start_outputs(numeric, list(dict.fromkeys([*wanted.values(), *integrated])))
     return ({name: value[q] for name, q in wanted.items()},
             tuple(value[o.name] if o.name in integrated else 0.0 for o in parsed))
-
-
-def _engine_start(numeric: Netlist, names: list[str]) -> dict[str, float]:
-    """The outputs ``names`` at t = 0 in the netlist's start, one assembly for all."""
-    from ve_circuits.analysis.statespace import numeric_state_space
-    from ve_circuits.timedomain.netswitches import has_switches, switch_network
-
-    if not names:
-        return {}
-    if has_switches(numeric):  # the all-open mode's rows (a store's quantity is the same
-        vs = switch_network(numeric, outputs=names)  # in every valve state)
-        values = vs.system.modes[max(vs.system.modes)].C @ vs.start()
-    else:
-        from ve_circuits.timedomain.initial import initial_state
-
-        ss = numeric_state_space(numeric, outputs=names)
-        values = ss.C @ initial_state(ss, numeric, None)  # (inputs zero before t = 0)
-    return dict(zip(names, values.tolist(), strict=True))
 
 
 def hydraulic_deck(netlist: Netlist, *, t_end: float, dt: float, outputs: Sequence[str],

@@ -494,11 +494,8 @@ def start_values(numeric: Netlist, analogue: Analogue) -> dict[str, float]:
     """
     if not numeric.initial:
         return {}
-    from ve_circuits.analysis.statespace import numeric_state_space
-    from ve_circuits.timedomain.initial import initial_state
+    from ve_circuits.timedomain.initial import start_outputs
 
-    ss = numeric_state_space(numeric, outputs=[])
-    x0 = initial_state(ss, numeric, None)
     readings = {e.name: analogue.mechanical_reading(f"i({e.name})" if e.kind.letter == "L"
                                                     else f"v({e.a},{e.b})")
                 for e in analogue.electrical.elements if e.kind.letter in ("L", "C")}
@@ -506,11 +503,7 @@ def start_values(numeric: Netlist, analogue: Analogue) -> dict[str, float]:
     if any(t.integrated for t in terms):  # (a store read as an integral: never seen)
         raise AnalysisError("the .ic start cannot be written into this deck (a store of the "
                             "analogue reads an integral of the network's quantities)")
-    quantities = sorted({t.quantity for t in terms})
-    rows = numeric_state_space(numeric, outputs=quantities)
-    if rows.states != ss.states:  # (one assembly: never seen)
-        raise AnalysisError("internal: the deck's start assembled other states")
-    value = dict(zip(quantities, (rows.C @ x0).tolist(), strict=True))
+    value = start_outputs(numeric, sorted({t.quantity for t in terms}))
     return {name: float(sum(float(t.coefficient) * value[t.quantity] for t in r.terms))
             for name, r in readings.items()}
 
@@ -532,8 +525,7 @@ def start_offsets(numeric: Netlist, analogue: Analogue,
     >>> [str(r) for r in readings], [round(v, 12) for v in start_offsets(net, an, readings)]
     (['x(a) = q(LM1)', 'x(b) = q(LM2)'], [0.0, 0.03])
     """
-    from ve_circuits.analysis.statespace import numeric_state_space
-    from ve_circuits.timedomain.initial import initial_state
+    from ve_circuits.timedomain.initial import start_outputs
 
     circuit = analogue.electrical
     behind: dict[str, Reading] = {}  # each circuit quantity read at t = 0, in mechanical terms
@@ -544,10 +536,8 @@ def start_offsets(numeric: Netlist, analogue: Analogue,
     if any(t.integrated for r in behind.values() for t in r.terms):
         raise AnalysisError("the .ic start cannot be written into this deck (a circuit "
                             "quantity reads an integral of the network's)")
-    names = list(dict.fromkeys([r.output for r in readings] +
-                               [t.quantity for r in behind.values() for t in r.terms]))
-    ss = numeric_state_space(numeric, outputs=names)  # one assembly for every value
-    value = dict(zip(names, (ss.C @ initial_state(ss, numeric, None)).tolist(), strict=True))
+    value = start_outputs(numeric, list(dict.fromkeys(
+        [r.output for r in readings] + [t.quantity for r in behind.values() for t in r.terms])))
     at_start = {q: sum(float(t.coefficient) * value[t.quantity] for t in r.terms)
                 for q, r in behind.items()}
     return tuple(value[r.output] - sum(float(t.coefficient) * at_start[t.quantity]
