@@ -374,7 +374,7 @@ def hydraulic_start_values(numeric: Netlist, outputs: Sequence[str] = (), *,
             wanted[f"{card}_{e.name.lower()}"] = f"{'f' if key[0] else 'q'}({e.name})"
     parsed = [parse_output(o, numeric) for o in outputs]
     integrated = [o.name for o in parsed if o.variable == "across" and o.order == -1]
-    from ve_circuits.timedomain.initial import start_outputs
+    from ve_circuits.timedomain.engines import start_outputs
 
     value = start_outputs(numeric, list(dict.fromkeys([*wanted.values(), *integrated])))
     return ({name: value[q] for name, q in wanted.items()},

@@ -494,7 +494,7 @@ def start_values(numeric: Netlist, analogue: Analogue) -> dict[str, float]:
     """
     if not numeric.initial:
         return {}
-    from ve_circuits.timedomain.initial import start_outputs
+    from ve_circuits.timedomain.engines import start_outputs
 
     readings = {e.name: analogue.mechanical_reading(f"i({e.name})" if e.kind.letter == "L"
                                                     else f"v({e.a},{e.b})")
@@ -525,7 +525,7 @@ def start_offsets(numeric: Netlist, analogue: Analogue,
     >>> [str(r) for r in readings], [round(v, 12) for v in start_offsets(net, an, readings)]
     (['x(a) = q(LM1)', 'x(b) = q(LM2)'], [0.0, 0.03])
     """
-    from ve_circuits.timedomain.initial import start_outputs
+    from ve_circuits.timedomain.engines import start_outputs
 
     circuit = analogue.electrical
     behind: dict[str, Reading] = {}  # each circuit quantity read at t = 0, in mechanical terms

@@ -22,7 +22,7 @@ from collections.abc import Mapping, Sequence
 
 from ve_circuits.netlist.parser import Netlist
 
-__all__ = ["ENGINES", "check_start", "engine_for", "periodic", "transient"]
+__all__ = ["ENGINES", "check_start", "engine_for", "periodic", "start_outputs", "transient"]
 
 #: the engines by name, with what sends a netlist to each (in the order they are tried)
 ENGINES: Mapping[str, str] = {
@@ -125,3 +125,31 @@ def check_start(netlist: Netlist) -> None:
     outputs = default_outputs(netlist)[:1]
     if outputs:
         transient(netlist, outputs=outputs, t_end=1e-9, dt=1e-9)
+
+
+def start_outputs(numeric: Netlist, names: list[str]) -> dict[str, float]:
+    """The outputs ``names`` at t = 0 in the start the netlist's ``.ic`` lines give (the
+    valve engine's :meth:`~ve_circuits.timedomain.netswitches.SwitchNetwork.start` for a
+    netlist with valves, read on its all-open mode's rows: a store's quantity is the same
+    in every valve state; else
+    :func:`~ve_circuits.timedomain.initial.initial_state`), one assembly for all; inputs zero
+    before t = 0.  What a SPICE deck's ``IC=`` and offsets are made of.
+
+    >>> from ve_circuits.netlist.parser import parse_netlist
+    >>> start_outputs(parse_netlist("M1 a 1\\nK1 a 0 100\\n.ic x(K1)=0.01"), ["f(K1)"])
+    {'f(K1)': 1.0}
+    """
+    from ve_circuits.analysis.statespace import numeric_state_space
+    from ve_circuits.timedomain.netswitches import has_switches, switch_network
+
+    if not names:
+        return {}
+    if has_switches(numeric):
+        vs = switch_network(numeric, outputs=names)
+        values = vs.system.modes[max(vs.system.modes)].C @ vs.start()
+    else:
+        from ve_circuits.timedomain.initial import initial_state
+
+        ss = numeric_state_space(numeric, outputs=names)
+        values = ss.C @ initial_state(ss, numeric, None)
+    return dict(zip(names, values.tolist(), strict=True))

@@ -16,7 +16,7 @@ from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.elements import Domain, Role
 from ve_circuits.netlist.parser import Netlist
 
-__all__ = ["initial_state", "refuse_unheld", "spring_start", "start_outputs"]
+__all__ = ["initial_state", "refuse_unheld", "spring_start"]
 
 FloatArray = NDArray[np.float64]
 
@@ -44,31 +44,6 @@ def initial_state(ss: NumericStateSpace, numeric: Netlist,
         given[_ic_key(key)] = (_ic_number(value, f"initial {key!r}"), f"initial {key!r}",
                                key)
     return _initial_states(ss, numeric, given)
-
-
-def start_outputs(numeric: Netlist, names: list[str]) -> dict[str, float]:
-    """The outputs ``names`` at t = 0 in the start the netlist's ``.ic`` lines give (the
-    valve engine's :meth:`~ve_circuits.timedomain.netswitches.SwitchNetwork.start` for a
-    netlist with valves, read on its all-open mode's rows: a store's quantity is the same
-    in every valve state; else :func:`initial_state`), one assembly for all; inputs zero
-    before t = 0.  What a SPICE deck's ``IC=`` and offsets are made of.
-
-    >>> from ve_circuits.netlist.parser import parse_netlist
-    >>> start_outputs(parse_netlist("M1 a 1\\nK1 a 0 100\\n.ic x(K1)=0.01"), ["f(K1)"])
-    {'f(K1)': 1.0}
-    """
-    from ve_circuits.analysis.statespace import numeric_state_space
-    from ve_circuits.timedomain.netswitches import has_switches, switch_network
-
-    if not names:
-        return {}
-    if has_switches(numeric):
-        vs = switch_network(numeric, outputs=names)
-        values = vs.system.modes[max(vs.system.modes)].C @ vs.start()
-    else:
-        ss = numeric_state_space(numeric, outputs=names)
-        values = ss.C @ initial_state(ss, numeric, None)
-    return dict(zip(names, values.tolist(), strict=True))
 
 
 def _ic_key(name: str) -> str:
