@@ -9,6 +9,8 @@ velocities; a friction to ground on some masses."""
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -152,3 +154,47 @@ class _Patch:
     def __exit__(self, *exc):
         self.patch.undo()
         return False
+
+
+def test_tries_that_keep_no_step_are_left_out_doubling_and_blocks_stay_bounded(monkeypatch):
+    """The loop's schedule of quiet tries (friction._loop): after a try whose first step
+    already needs the search, the next 1, 2, 4, then at most MOST_SKIPPED tries are left
+    out (steps with nothing flagged that go through the search without a try); any step
+    kept starts again from none; no try is longer than LAST_BLOCK.  Read from the calls
+    themselves on the driven chain (stick waves and long quiet runs)."""
+    from ve_circuits.timedomain.quietsteps import LAST_BLOCK, MOST_SKIPPED
+
+    calls, flagged = [], []
+    real, step = friction.quiet_steps, friction._Run.step
+
+    def spy(run, phases, z, h, u, slopes, i, count, Z, W):
+        done = real(run, phases, z, h, u, slopes, i, count, Z, W)
+        calls.append((i, count, done))
+        return done
+
+    def stepping(self, phases, z, t0, h, nu0, dnu):
+        got = step(self, phases, z, t0, h, nu0, dnu)
+        flagged.append((round(t0 / h), self.flagged))
+        return got
+
+    monkeypatch.setattr(friction, "quiet_steps", spy)
+    monkeypatch.setattr(friction._Run, "step", stepping)
+    n = 9
+    system = _chain([20.0] * n, [4e5] * n, [2, 4, 6, 8], [150.0, 120.0, 90.0, 60.0])
+    t = np.linspace(0.0, 2.0, 801)
+    u = (2500.0 * np.sin(2 * np.pi * 1.5 * t))[:, None]
+    simulate_events(system, t, u, z0=np.zeros(2 * n + 4))
+    assert max(count for _, count, _ in calls) <= LAST_BLOCK
+    unflagged = {i for i, f in flagged if not f}
+    failed_runs = 0
+    skip = 0
+    for (i, _, done), (j, _, _) in pairwise(calls):
+        if done:
+            skip = 0
+            continue
+        skip = min(2 * skip, MOST_SKIPPED) if skip else 1
+        failed_runs += skip > 1
+        # the steps after i that had nothing flagged, before the next try: the ones left out
+        left_out = [k for k in range(i, j) if k in unflagged]
+        assert len(left_out) >= skip, (i, j, skip, left_out)
+    assert failed_runs >= 1  # the case meets tries that fail one after another

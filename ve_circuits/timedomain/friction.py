@@ -71,7 +71,7 @@ from ve_circuits.numerics.kernels import eigen_form, phi12
 from ve_circuits.timedomain.guardsearch import columns_dot, entered, padded_dot
 from ve_circuits.timedomain.leanevents import LEAN_STATES, lean_loop
 from ve_circuits.timedomain.modelibrary import ModeLibrary, guard_moduli, one_mass_frictions
-from ve_circuits.timedomain.quietsteps import FIRST_BLOCK, LAST_BLOCK, quiet_steps
+from ve_circuits.timedomain.quietsteps import FIRST_BLOCK, LAST_BLOCK, MOST_SKIPPED, quiet_steps
 
 __all__ = ["ChatteringError", "EventResponse", "EventSystem", "Nonlinear", "PhaseEvent",
            "SwitchTable", "periodic_events", "simulate_events"]
@@ -1546,19 +1546,24 @@ def _loop(run: _Run, t, steps, slopes, nu, z, phases) -> tuple[np.ndarray, ...]:
     # many at once (timedomain/quietsteps.py), each proved free of events as step by step
     quiet = run.large and not run.viscous and bool(np.all(steps == steps[0]))
     i, block, wait = 0, FIRST_BLOCK, False
+    skip = left = 0  # quiet tries left out after tries that kept no step (MOST_SKIPPED)
     while i < N - 1:
-        if quiet and not wait:
+        if quiet and not wait and left:
+            left -= 1
+        elif quiet and not wait:
             done = quiet_steps(run, phases, z, float(steps[0]), run.u, slopes, i,
                                min(block, N - 1 - i), Z, W)
             if done:
                 PH[i + 1:i + 1 + done] = phases
                 block = min(2 * block, LAST_BLOCK) if done == block else FIRST_BLOCK
+                skip = 0
                 i += done
                 z = Z[i].copy()
                 if i == N - 1:
                     break
             else:  # the step needs the search
                 block = FIRST_BLOCK
+                skip = left = min(2 * skip, MOST_SKIPPED) if skip else 1
         n0 = nu(i, slopes[i])
         dnu = np.concatenate([slopes[i], np.zeros_like(slopes[i]), [0.0]])
         run.flagged = False

@@ -34,10 +34,19 @@ import numpy as np
 from ve_circuits.timedomain.guardsearch import derivative_bounds, dip_flags
 from ve_circuits.timedomain.reducedmodes import slow_series
 
-__all__ = ["quiet_steps"]
+__all__ = ["FIRST_BLOCK", "LAST_BLOCK", "MOST_SKIPPED", "quiet_steps"]
 
-#: Steps tried at once after an event (doubled while all pass, up to the largest).
-FIRST_BLOCK, LAST_BLOCK = 8, 512
+#: Steps tried at once after an event (doubled while all pass, up to the largest).  A run
+#: that fails part way has spent its steps after the failing one for nothing: the largest
+#: block bounds that waste.  Measured 2026-12-25 (benchmarks/README.md, "Seventeenth
+#: session"): the 100-node deviated string's quiet steps took 170-181 ms a stroke with
+#: 512 (2,342 steps tried for 1,720 kept), 138-142 ms with 128 and 64.
+FIRST_BLOCK, LAST_BLOCK = 8, 128
+
+#: After a run whose first step already needed the search, the next this many tries are
+#: left out, doubling while they keep failing at once (a stick wave's steps: each try is
+#: a block's products for no step kept); any step kept starts again from none.
+MOST_SKIPPED = 4
 
 
 def quiet_steps(run, phases: tuple[int, ...], z: np.ndarray, h: float, u: np.ndarray,
