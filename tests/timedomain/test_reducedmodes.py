@@ -379,25 +379,27 @@ def test_newton_on_the_closed_form_lands_on_the_root_in_a_few_steps():
     assert len(calls) <= 6
 
 
-def test_a_lazy_piece_completed_on_some_rows_is_the_whole_piece_there():
+def test_the_piece_from_the_held_and_ramp_columns_is_the_piece_of_the_propagated_state():
+    """guard_piece from the guards' held and ramp columns (what the loop keeps) and from
+    the whole rows: the same piece, and both the guards of the independently propagated
+    state at every instant, the end of the piece too (the loop reads the guards at a
+    step's end from the piece, not from a propagated state)."""
     A, B, form = _small_form()
     rng = np.random.default_rng(5)
     z, nu0, dnu = rng.normal(size=6), rng.normal(size=3), rng.normal(size=3)
     Gz, Gnu = rng.normal(size=(4, 6)), rng.normal(size=(4, 3))
     h = 0.006
+    taus = (0.0, 0.001, h)
+    exact = _exact_states(A, B, z, nu0, dnu, taus)  # (independent: the block exponential)
     whole = form.guard_piece(z, nu0, dnu, Gz, Gnu, h)
-    rows = np.array([1, 3])
-    for columns in (None, (np.ascontiguousarray(Gz[:, form.held]),
-                           np.ascontiguousarray(Gz[:, form.ramp]))):
-        lazy = form.guard_piece(z, nu0, dnu, Gz, Gnu, h, lazy=True, columns=columns)
-        assert np.allclose(lazy.slope, whole.slope) and np.allclose(lazy.curve, whole.curve)
-        lazy.complete(rows)
-        for tau in (0.0, 0.001, h):
-            assert np.allclose(lazy(tau, rows), whole(tau, rows), rtol=1e-13, atol=1e-13)
-    # and the whole piece is the guards of the independently propagated state
-    exact = _exact_states(A, B, z, nu0, dnu, [0.001])[0]
-    assert np.allclose(whole(0.001), Gz @ exact + Gnu @ (nu0 + 0.001 * dnu), rtol=1e-10,
-                       atol=1e-11)
+    kept = form.guard_piece(z, nu0, dnu, Gz, Gnu, h,
+                            columns=(np.ascontiguousarray(Gz[:, form.held]),
+                                     np.ascontiguousarray(Gz[:, form.ramp])))
+    assert np.allclose(kept.slope, whole.slope) and np.allclose(kept.curve, whole.curve)
+    for tau, state in zip(taus, exact, strict=True):
+        want = Gz @ state + Gnu @ (nu0 + tau * dnu)
+        assert np.allclose(whole(tau), want, rtol=1e-10, atol=1e-11)
+        assert np.allclose(kept(tau), whole(tau), rtol=1e-13, atol=1e-13)
 
 
 def _stretches(rng, n):
@@ -502,8 +504,7 @@ def test_a_sink_no_guard_reads_is_left_out_and_the_piece_is_the_propagated_guard
 
 def test_the_piece_from_padded_rows_is_the_piece_from_dense_rows():
     """guard_piece with ``Gz`` given also as padded rows (a few entries each): the guards
-    on the propagated state, its constant terms left to complete() too, and the bounds of
-    the dense rows' piece."""
+    on the propagated state and the bounds of the dense rows' piece."""
     from ve_circuits.timedomain.guardsearch import padded_dot
 
     A, B, form = _small_form()
@@ -519,14 +520,11 @@ def test_the_piece_from_padded_rows_is_the_piece_from_dense_rows():
     taus = (0.0, 0.002, h)
     exact = _exact_states(A, B, z, nu0, dnu, taus)  # (independent: the block exponential)
     dense = form.guard_piece(z, nu0, dnu, Gz, Gnu, h)
-    for lazy in (False, True):
-        got = form.guard_piece(z, nu0, dnu, Gz, Gnu, h, lazy=lazy, padded=(idx, val))
-        if lazy:
-            got.complete(np.arange(3))
-        for tau, state in zip(taus, exact, strict=True):
-            want = Gz @ state + Gnu @ (nu0 + tau * dnu)
-            assert np.allclose(got(tau), want, rtol=1e-11, atol=1e-11)
-        assert np.allclose(got.slope, dense.slope) and np.allclose(got.curve, dense.curve)
+    got = form.guard_piece(z, nu0, dnu, Gz, Gnu, h, padded=(idx, val))
+    for tau, state in zip(taus, exact, strict=True):
+        want = Gz @ state + Gnu @ (nu0 + tau * dnu)
+        assert np.allclose(got(tau), want, rtol=1e-11, atol=1e-11)
+    assert np.allclose(got.slope, dense.slope) and np.allclose(got.curve, dense.curve)
 
 
 @pytest.mark.parametrize("root", [0.0011, 0.0024, 0.0026, 0.007, 0.0099])

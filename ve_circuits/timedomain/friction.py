@@ -928,12 +928,14 @@ class _Run:
                 best = (root, int(r))
         return best
 
-    def first_dip(self, red, phases, z, nu0, dnu, h, g_end, tol_end, start=None, *,
+    def first_dip(self, red, phases, z, nu0, dnu, h, start=None, *,
                   columns=None) -> tuple[float, int] | None:
         """The earliest instant in ``[0, h]`` where any guard goes below zero (time, guard
         row), or None: each guard along the piece in closed form
-        (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`, lazy: the
-        constant terms only for the rows looked at); the guards whose derivative bounds
+        (:meth:`~ve_circuits.timedomain.reducedmodes.ReducedForm.guard_piece`), the guards
+        at the end its value there and their rounding band the start's (a piece that ends
+        at an event never needs the state at the step's end: only one that reaches it
+        propagates there); the guards whose derivative bounds
         cannot rule a dip out over the whole piece searched down to ``h / _DIP_SAMPLES``
         (a guard just at zero from where it is positive, :func:`~ve_circuits.timedomain.
         guardsearch.entered`), the instant by
@@ -946,7 +948,7 @@ class _Run:
         _, Gz, Gnu, moduli = self._guard_rows(phases)
         kept = len(red.memo)
         piece = red.guard_piece(z, nu0, dnu, Gz, Gnu, h, memo=True, start=start,
-                                columns=columns, lazy=True,
+                                columns=columns,
                                 padded=None if moduli[6] is None else (moduli[0], moduli[6]))
         if len(red.memo) != kept:  # its modal guard rows kept: counted against the bound
             for gone in self.reduced.charge(phases, red.nbytes):
@@ -956,12 +958,11 @@ class _Run:
             g0, tol0 = got[3], got[4]
         else:
             g0, tol0 = self.guards(phases, z, nu0), self.tolerance(phases, z, nu0)
-        tol = np.maximum(tol0, tol_end)
-        rows = np.flatnonzero(dip_flags(g0, g_end, piece.slope, piece.curve, h, tol, tol_end))
+        g_end = piece(h)
+        rows = np.flatnonzero(dip_flags(g0, g_end, piece.slope, piece.curve, h, tol0, tol0))
         self.flagged = bool(rows.size)  # (the loop's cue to go step by step a while)
         if not rows.size:
             return None
-        piece.complete(rows)  # only these rows are looked at
         a, ga = np.zeros(rows.size), g0[rows]
         for i in np.flatnonzero(g0[rows] <= tol0[rows]):  # at zero (just entered): where
             r = int(rows[i])  # is it positive?
@@ -970,7 +971,7 @@ class _Run:
             if got is None:
                 return 0.0, r  # violated at once: a transition at this instant
             a[i], ga[i] = got
-        return first_root(piece, rows, a, ga, g_end[rows], tol[rows], h, self.time_tol,
+        return first_root(piece, rows, a, ga, g_end[rows], tol0[rows], h, self.time_tol,
                           _DIP_SAMPLES)
 
     def _name(self, j: int, phase: int) -> str:
@@ -1306,19 +1307,21 @@ class _Run:
         self.at_start = None
         while True:
             red = self._reduced(phases) if self.large else None
-            start, cols = self._start(red, phases, z, nu0, dnu) if red is not None else (None,
-                                                                                          None)
-            z_end = self.propagate(phases, z, nu0, dnu, left, cache=full, start=start)
-            nu_end = nu0 + left * dnu
-            g_end = self.guards(phases, z_end, nu_end)
-            tol = self.tolerance(phases, z_end, nu_end)
-            hit = None
             if red is not None:  # every guard bounded over the step: a dip inside is found
-                hit = self.first_dip(red, phases, z, nu0, dnu, left, g_end, tol, start,
-                                     columns=cols)
-            elif np.any(g_end < -tol):
-                hit = self.first_crossing(phases, z, nu0, dnu, left, np.where(g_end < -tol,
-                                                                               g_end, 1.0))
+                start, cols = self._start(red, phases, z, nu0, dnu)
+                hit = self.first_dip(red, phases, z, nu0, dnu, left, start, columns=cols)
+                if hit is None:  # (the end's state only for a piece that reaches it)
+                    z_end = self.propagate(phases, z, nu0, dnu, left, cache=full, start=start)
+            else:
+                start = None
+                z_end = self.propagate(phases, z, nu0, dnu, left, cache=full)
+                nu_end = nu0 + left * dnu
+                g_end = self.guards(phases, z_end, nu_end)
+                tol = self.tolerance(phases, z_end, nu_end)
+                hit = None
+                if np.any(g_end < -tol):
+                    hit = self.first_crossing(phases, z, nu0, dnu, left,
+                                              np.where(g_end < -tol, g_end, 1.0))
             if hit is None:
                 return phases, z_end, work + self._piece_work(phases, z, z_end, nu0, dnu, left,
                                                               full)

@@ -116,14 +116,6 @@ class GuardPiece:
         self.slope, self.curve = derivative_bounds(poly, absc, d, lam, h)
         self._at: dict[float, np.ndarray] = {}  # the exponentials by tau
         self._rows: dict[int, tuple] = {}  # a row's polynomial and bounds as floats
-        self.pending = None  # a lazy piece's constant terms, by rows (complete)
-
-    def complete(self, rows: np.ndarray) -> None:
-        """Add the constant terms of ``rows`` a lazy piece left out
-        (:meth:`ReducedForm.guard_piece`); only those rows are then evaluated."""
-        if self.pending is not None:
-            self.poly[rows, 0] += self.pending(rows)
-            self.pending = None
 
     def _exps(self, tau: float) -> np.ndarray:
         # the guards of one piece are sampled at the same instants (the probes, the

@@ -12,8 +12,9 @@ is done at once:
   same additions in the same order), the core's modal coordinates follow ``xi' = e xi
   + tau phi1 b0 + tau^2 phi2 b1`` step after step, its inputs ``b0, b1`` of every step
   in one product a block;
-* the guards at every step's start and end and their tolerances (the run's own
-  ``guards`` and ``tolerance``, on matrices) and the bounds on their first and second
+* the guards at every step's start and end, their tolerances at the start (the run's
+  own ``guards`` and ``tolerance``, on matrices: a guard's rounding band over a piece is
+  its start's, as the step-by-step search takes it) and the bounds on their first and second
   derivatives over every step (:func:`~ve_circuits.timedomain.guardsearch.
   derivative_bounds`, as a :class:`~ve_circuits.timedomain.guardsearch.GuardPiece`'s) are
   matrices, one column a step;
@@ -65,9 +66,9 @@ def quiet_steps(run, phases: tuple[int, ...], z: np.ndarray, h: float, u: np.nda
     Zs, Ze, XI, B0, B1, RATE = _propagate(run, red, phases, z, h, NU0, DNU)
     NUe = NU0 + h * DNU
     G0, Ge = run.guards(phases, Zs, NU0), run.guards(phases, Ze, NUe)
-    tol0, tole = run.tolerance(phases, Zs, NU0), run.tolerance(phases, Ze, NUe)
+    tol0 = run.tolerance(phases, Zs, NU0)  # (a step's band is its start's, as step by step)
     slope, curve = _bounds(red, run.modes(phases), h, XI, B0, B1, RATE, DNU)
-    bad = np.any(dip_flags(G0, Ge, slope, curve, h, np.maximum(tol0, tole), tole), axis=0)
+    bad = np.any(dip_flags(G0, Ge, slope, curve, h, tol0, tol0), axis=0)
     done = count if not bad.any() else int(np.argmax(bad))
     if done:
         Z[i + 1:i + 1 + done] = Ze[:, :done].T

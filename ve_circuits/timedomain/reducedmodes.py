@@ -185,7 +185,7 @@ class ReducedForm:
     def guard_piece(self, z: np.ndarray, nu0: np.ndarray, dnu: np.ndarray, Gz: np.ndarray,
                     Gnu: np.ndarray, h: float, *, memo: bool = False,
                     start: tuple | None = None, columns: tuple | None = None,
-                    lazy: bool = False, padded: tuple | None = None) -> GuardPiece:
+                    padded: tuple | None = None) -> GuardPiece:
         """The guards ``Gz z(tau) + Gnu nu(tau)`` (one per row) along the piece from ``z``
         over ``tau`` in ``[0, h]``: ``Re(sum_k C_k e^(lam_k tau)) + P(tau)``, set up once (a
         root search then costs one exponential of the fast modes an evaluation, not a
@@ -193,55 +193,37 @@ class ReducedForm:
         alpha + beta tau`` (``beta = -b1/lam``, ``alpha = (beta - b0)/lam``); a slower one
         its Taylor series to ``tau^6``.  ``memo``: ``Gz`` is the mode's own guards (their
         modal rows ``Gz V`` are kept, step after step); ``start``: as :meth:`propagate`;
-        ``columns``: ``Gz``'s held and ramp columns, when the caller keeps them; ``lazy``:
-        the constant terms (which no bound needs) left to :meth:`GuardPiece.complete` of
-        the rows the caller then looks at; ``padded``: ``Gz`` as padded rows ``(idx,
-        val)`` (:func:`~ve_circuits.timedomain.guardsearch.padded_dot`), for its products
-        (``Gz`` itself then read only for its modal rows when they are not kept)."""
+        ``columns``: ``Gz``'s held and ramp columns, when the caller keeps them;
+        ``padded``: ``Gz`` as padded rows ``(idx, val)``
+        (:func:`~ve_circuits.timedomain.guardsearch.padded_dot`), for its products (``Gz``
+        itself then read only for its modal rows when they are not kept)."""
         zh, zr, rate, xi0, b0, b1 = self.start(z, nu0, dnu) if start is None else start
         poly = np.zeros((Gz.shape[0], 7))
-        at = None
         if columns is not None:  # the held and ramp states' part from their columns
             Gh, Gr = columns
-            if not lazy:
-                poly[:, 0] = Gh @ zh + Gr @ zr + Gnu @ nu0
+            poly[:, 0] = Gh @ zh + Gr @ zr + Gnu @ nu0
             poly[:, 1] = Gr @ rate + Gnu @ dnu
         else:  # ... as products of the whole rows (no column copies)
             at, slope = np.zeros(z.size), np.zeros(z.size)
             at[self.held], at[self.ramp], slope[self.ramp] = zh, zr, rate
             dot = Gz.__matmul__ if padded is None else partial(padded_dot, *padded)
-            if not lazy:
-                poly[:, 0] = dot(at) + Gnu @ nu0
+            poly[:, 0] = dot(at) + Gnu @ nu0
             poly[:, 1] = dot(slope) + Gnu @ dnu
-
-        def constant(rows, alpha=None, cr=None, ci=None):  # the rows' deferred constant terms
-            part = (columns[0][rows] @ zh + columns[1][rows] @ zr if at is None else
-                    Gz[rows] @ at if padded is None else
-                    padded_dot(padded[0][:, rows], padded[1][:, rows], at)) + Gnu[rows] @ nu0
-            return part if alpha is None else part + cr[rows] @ alpha.real - ci[rows] @ \
-                alpha.imag
         lam = self.lam
         fast = np.abs(lam) * h >= 1e-3
         if not self.core.size:
             none = np.zeros(0, complex)
-            piece = GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
-            if lazy:
-                piece.pending = constant
-            return piece
+            return GuardPiece(np.zeros((Gz.shape[0], 0), complex), none, none, poly, h)
         absc, cr, ci, slow, sr, si = self._modal_rows(Gz, fast, memo)
         lf = lam[fast]
         beta = -b1[fast] / lf
         alpha = (beta - b0[fast]) / lf
-        if not lazy:
-            poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
+        poly[:, 0] += cr @ alpha.real - ci @ alpha.imag
         poly[:, 1] += cr @ beta.real - ci @ beta.imag
         if slow.size:  # the slow modes a guard reads (a friction's stretch: none)
             S = np.array(slow_series(lam[slow], xi0[slow], b0[slow], b1[slow])).T
             poly += sr @ S.real - si @ S.imag
-        piece = GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
-        if lazy:
-            piece.pending = lambda rows: constant(rows, alpha, cr, ci)
-        return piece
+        return GuardPiece(None, xi0[fast] - alpha, lf, poly, h, absc, (cr, ci))
 
     def _modal_rows(self, Gz: np.ndarray, fast: np.ndarray, memo: bool):
         """``Gz[:, core] @ V`` split at ``fast``: the fast columns' moduli, real and
