@@ -25,7 +25,11 @@ against 516 at 2,000 steps and 512 at 4,000; the drag is the same to 5 digits).
 Each deviated line is followed by its ratio to the oscillator's 10^5 events timed in the
 same process (the machine's speed moves both alike: what a case takes on a machine where
 the oscillator takes 1 s).
-``--warm``: each case run twice in the process.  Only the process's first run pays the
+``--repeat N``: each case N times, the oscillator timed again after each run, and each
+run's ratio taken to the mean of the oscillator's runs just before and after it (the load
+moves within a minute: a ratio to one oscillator run earlier in the process moved 3.5-6.4
+on one code in the seventeenth session); then the least and the median of the times and
+the ratios.  ``--warm``: each case run twice in the process.  Only the process's first run pays the
 modules it imports on first use (scipy.linalg's import alone is 0.2-0.5 s), and each line
 says which it is; every cache of the engine is its run's own, so a second run builds all
 its modes again.  Each
@@ -187,6 +191,50 @@ def stiff(d: float) -> dict[str, float]:
             "closed": _stop_closed_form(d)}
 
 
+def _deviated_cases(args: argparse.Namespace, reference: float) -> None:
+    """The deviated well's cases (``--deviated``, ``--surface``, ``--warm``, ``--repeat``),
+    each printed with its ratio to the oscillator's 10^5 events (``reference`` s)."""
+    cases = (1000.0, 0.0) if args.surface else (1000.0,)
+    runs = [k for k in cases for _ in range(max(args.repeat, 2 if args.warm else 1))]
+    seen: dict[float, list[tuple[float, float]]] = {}
+    for n, kickoff in enumerate(runs):
+        # only the process's first run pays the imports (scipy.linalg: ~0.2-0.5 s)
+        how = (" (the process's first: its first-use imports in it)" if n == 0 else
+               " (imports done)")
+        out = deviated(args.deviated, kickoff=kickoff, steps=args.steps)
+        before = reference
+        if args.repeat > 1:  # the oscillator again: the mean of the runs around this one
+            again = run(args.events)
+            reference = again["wall"] * 1e5 / max(again["events"], 1)
+            bracket = 0.5 * (before + reference)
+            seen.setdefault(kickoff, []).append((out["wall"], out["wall"] / bracket))
+        laps = ", ".join(f"{x:.2f}" for x in out["laps"])
+        print(f"deviated well{how}, {args.deviated} segments, build from {kickoff:.0f} ft, "
+              f"drag at {out['dragging']} of {args.deviated} nodes, {args.steps} steps a "
+              f"stroke ({out['per_mode']:.2f} a period of the rods' fastest mode): "
+              f"periodic steady state after {out['strokes']} strokes ({laps} s each), "
+              f"{out['events']} events in the last stroke, {out['wall']:.2f} s wall, "
+              f"{out['cpu']:.2f} s CPU; drag {out['drag']:.0f} J per stroke")
+        # the machine's speed in the same minutes moves both alike (sessions 12-16: the
+        # oscillator 0.85-1.59 s): the ratio says what a machine where the oscillator's
+        # 10^5 events take 1 s would take
+        if args.repeat > 1:
+            print(f"  ratio to the oscillator's 10^5 events just before and after it "
+                  f"({before:.2f} and {reference:.2f} s): {seen[kickoff][-1][1]:.2f}")
+        else:
+            print(f"  ratio to the oscillator's 10^5 events in this process: "
+                  f"{out['wall'] / reference:.2f} (so {5 * reference / out['wall']:.2f} s "
+                  "for the oscillator is where this case takes 5 s)")
+        print(_kept(out["cache"]))
+    for kickoff, got in seen.items():
+        walls, ratios = (np.array(x) for x in zip(*got, strict=True))
+        first = " (the process's first run, with its imports, among them)" if \
+            kickoff == runs[0] else ""
+        print(f"build from {kickoff:.0f} ft, {len(got)} runs: wall least "
+              f"{walls.min():.2f} s, median {np.median(walls):.2f} s; ratio least "
+              f"{ratios.min():.2f}, median {np.median(ratios):.2f}{first}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--events", type=int, default=20000)
@@ -204,6 +252,11 @@ def main() -> None:
                         help="with --deviated: time each case a second time in the same "
                         "process too (its imports done; the engine's caches are each run's "
                         "own)")
+    parser.add_argument("--repeat", type=int, default=1, metavar="N",
+                        help="with --deviated: run each case N times, the oscillator timed "
+                        "again after each run (a run's ratio is to the mean of the "
+                        "oscillator's runs just before and after it), then the least and "
+                        "the median of the times and ratios")
     parser.add_argument("--steps", type=int, default=None,
                         help="with --deviated: grid steps a stroke (default: predict's own, "
                         "2000; the sessions up to the thirteenth timed 1000; the rods' fastest "
@@ -228,27 +281,9 @@ def main() -> None:
               f"{out['cpu']:.2f} s CPU ({out['rate']:.0f} events/s); event times within "
               f"{out['error']:.2g} s of the closed form")
     if args.deviated:
-        cases = (1000.0, 0.0) if args.surface else (1000.0,)
-        runs = [k for k in cases for _ in range(2 if args.warm else 1)]
-        for n, kickoff in enumerate(runs):
-            # only the process's first run pays the imports (scipy.linalg: ~0.2-0.5 s)
-            how = (" (the process's first: its first-use imports in it)" if n == 0 else
-                   " (imports done)")
-            out = deviated(args.deviated, kickoff=kickoff, steps=args.steps)
-            laps = ", ".join(f"{x:.2f}" for x in out["laps"])
-            print(f"deviated well{how}, {args.deviated} segments, build from {kickoff:.0f} ft, "
-                  f"drag at {out['dragging']} of {args.deviated} nodes, {args.steps} steps a "
-                  f"stroke ({out['per_mode']:.2f} a period of the rods' fastest mode): "
-                  f"periodic steady state after {out['strokes']} strokes ({laps} s each), "
-                  f"{out['events']} events in the last stroke, {out['wall']:.2f} s wall, "
-                  f"{out['cpu']:.2f} s CPU; drag {out['drag']:.0f} J per stroke")
-            # the machine's speed in the same minutes moves both alike (sessions 12-16: the
-            # oscillator 0.85-1.59 s): the ratio says what a machine where the oscillator's
-            # 10^5 events take 1 s would take
-            print(f"  ratio to the oscillator's 10^5 events in this process: "
-                  f"{out['wall'] / reference:.2f} (so {5 * reference / out['wall']:.2f} s for "
-                  f"the oscillator is where this case takes 5 s)")
-            print(_kept(out["cache"]))
+        if not 1 <= args.repeat <= 20:
+            parser.error("--repeat takes 1 to 20 runs")
+        _deviated_cases(args, reference)
     if args.stiff:
         for d in (1e5, 1e7):
             out = stiff(d)
