@@ -959,12 +959,12 @@ class _Run:
         else:
             g0, tol0 = self.guards(phases, z, nu0), self.tolerance(phases, z, nu0)
         g_end = piece(h)
-        rows = np.flatnonzero(dip_flags(g0, g_end, piece.slope, piece.curve, h, tol0, tol0))
+        rows = dip_flags(g0, g_end, piece.slope, piece.curve, h, tol0, tol0).nonzero()[0]
         self.flagged = bool(rows.size)  # (the loop's cue to go step by step a while)
         if not rows.size:
             return None
         a, ga = np.zeros(rows.size), g0[rows]
-        for i in np.flatnonzero(g0[rows] <= tol0[rows]):  # at zero (just entered): where
+        for i in (g0[rows] <= tol0[rows]).nonzero()[0]:  # at zero (just entered): where
             r = int(rows[i])  # is it positive?
             got = None if g0[r] < -tol0[r] else entered(
                 lambda tau, r=r: piece.value(tau, r), 0.0, h, float(tol0[r]))
@@ -1025,7 +1025,7 @@ class _Run:
         for _ in range(limit):
             g = self.guards(phases, z, nu)
             tol = self.tolerance(phases, z, nu)
-            bad = np.flatnonzero(g < -tol)
+            bad = (g < -tol).nonzero()[0]
             if bad.size == 0:
                 self.settled = (phases, z, nu, g, tol)  # the next piece starts from these
                 return phases, z
@@ -1056,7 +1056,7 @@ class _Run:
             w = float(M.Wz[j] @ z + M.Wnu[j] @ nu)
             scale = float(np.abs(M.Wz[j]) @ np.abs(z) + np.abs(M.Wnu[j]) @ np.abs(nu))
             target = STICK if abs(w) <= 1e-12 * scale else int(np.sign(w))
-        new = tuple(target if i == j else p for i, p in enumerate(phases))
+        new = (*phases[:j], target, *phases[j + 1:])
         self._record(when, j, before, target)
         if j in self.modes.normal and OPEN in (before, target):
             z = self._normal_projection(j, z, nu)  # opens or closes where N is 0

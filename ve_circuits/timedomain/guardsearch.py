@@ -352,10 +352,10 @@ def first_root(piece: GuardPiece, rows: np.ndarray, a: np.ndarray, ga: np.ndarra
     (0.25, 1)
     """
     width = h / samples
-    later = np.flatnonzero(a != 0)
+    later = (a != 0).nonzero()[0]  # (1-D: flatnonzero's ravel and dispatch left out)
     if not later.size:  # (most pieces: every row from 0)
         return _first_sampled(piece, rows, ga, g_end, tol, h, samples, xtol)
-    fresh = np.flatnonzero(a == 0)
+    fresh = (a == 0).nonzero()[0]
     best = _first_sampled(piece, rows[fresh], ga[fresh], g_end[fresh], tol[fresh], h,
                           samples, xtol) if fresh.size else None
     for i in later.tolist():
@@ -393,7 +393,7 @@ def _first_sampled(piece: GuardPiece, rows: np.ndarray, ga: np.ndarray, g_end: n
         G[:, early + 1:-1] = piece.sampled(rows, early * w, steps[-1], w,
                                            _powers(piece.lam, w, samples - 1 - early))
         below = G[:, 1:] < -tol[:, None]
-    hit = np.flatnonzero(below.any(axis=1))
+    hit = below.any(axis=1).nonzero()[0]
     if not hit.size:
         return None
     first = below[hit].argmax(axis=1)

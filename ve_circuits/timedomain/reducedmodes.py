@@ -239,7 +239,7 @@ class ReducedForm:
             cr, ci = np.zeros(G.shape), np.zeros(G.shape)
             reads = G != 0
             for sl, form in self.blocks:
-                rows = np.flatnonzero(reads[:, sl].any(axis=1))
+                rows = reads[:, sl].any(axis=1).nonzero()[0]
                 if rows.size:
                     cr[rows, sl], ci[rows, sl] = form.rows(G[rows, sl])
             fr, fi = np.ascontiguousarray(cr[:, fast]), np.ascontiguousarray(ci[:, fast])
