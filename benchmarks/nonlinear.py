@@ -23,18 +23,19 @@ the rods into 30 % more stick/slip events than the motion itself makes (672 a st
 against 516 at 2,000 steps and 512 at 4,000; the drag is the same to 5 digits).
 ``--surface``: the same build from the surface, so that every rod node drags.
 Each deviated line is followed by its ratio to the oscillator's 10^5 events timed in the
-same process (the machine's speed moves both alike: what a case takes on a machine where
-the oscillator takes 1 s).
+same process.  The sixteenth session took it for what a case takes where the oscillator
+takes 1 s; the seventeenth found the two do not slow alike under this VM's contention
+(plain floats against numpy on a few hundred states: the ratio of one code 4.2-5.4 when
+the oscillator ran fast, 2.6-3.8 when it ran slow), so it is a rough reading only.
 ``--repeat N``: each case N times, the oscillator timed again after each run, and each
-run's ratio taken to the mean of the oscillator's runs just before and after it (the load
-moves within a minute: a ratio to one oscillator run earlier in the process moved 3.5-6.4
-on one code in the seventeenth session); then the least and the median of the times and
-the ratios.  ``--warm``: each case run twice in the process.  Only the process's first run pays the
-modules it imports on first use (scipy.linalg's import alone is 0.2-0.5 s), and each line
-says which it is; every cache of the engine is its run's own, so a second run builds all
-its modes again.  Each
-prints the nodes that drag, and what the engine's byte-bounded caches kept and dropped,
-and whether the bound shaped the run.
+run's ratio taken to the mean of the oscillator's runs just before and after it; then the
+least and the median of the times and the ratios (the least is the best reading of what
+the code costs on this machine).  ``--warm``: each case run twice in the process.  Only
+the process's first run pays the modules it imports on first use (scipy.linalg's import
+alone is 0.2-0.5 s), and each line says which it is; every cache of the engine is its
+run's own, so a second run builds all its modes again.  Each prints the nodes that drag,
+and what the engine's byte-bounded caches kept and dropped, and whether the bound shaped
+the run.
 
 (c) ``--stiff``: a 1 kg mass dropped 0.1 m onto a stop (k = 1e6 N/m) with contact damping
 d = 1e5 and 1e7 N s/m, 2 s on a 2 ms grid, with the energy balance, against the closed
@@ -215,9 +216,7 @@ def _deviated_cases(args: argparse.Namespace, reference: float) -> None:
               f"periodic steady state after {out['strokes']} strokes ({laps} s each), "
               f"{out['events']} events in the last stroke, {out['wall']:.2f} s wall, "
               f"{out['cpu']:.2f} s CPU; drag {out['drag']:.0f} J per stroke")
-        # the machine's speed in the same minutes moves both alike (sessions 12-16: the
-        # oscillator 0.85-1.59 s): the ratio says what a machine where the oscillator's
-        # 10^5 events take 1 s would take
+        # (a rough reading of the machine's speed in the same minutes: module notes)
         if args.repeat > 1:
             print(f"  ratio to the oscillator's 10^5 events just before and after it "
                   f"({before:.2f} and {reference:.2f} s): {seen[kickoff][-1][1]:.2f}")
