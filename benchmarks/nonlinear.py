@@ -222,8 +222,7 @@ def _deviated_cases(args: argparse.Namespace, reference: float) -> None:
                   f"({before:.2f} and {reference:.2f} s): {seen[kickoff][-1][1]:.2f}")
         else:
             print(f"  ratio to the oscillator's 10^5 events in this process: "
-                  f"{out['wall'] / reference:.2f} (so {5 * reference / out['wall']:.2f} s "
-                  "for the oscillator is where this case takes 5 s)")
+                  f"{out['wall'] / reference:.2f} (a rough reading: module notes)")
         print(_kept(out["cache"]))
     for kickoff, got in seen.items():
         walls, ratios = (np.array(x) for x in zip(*got, strict=True))
