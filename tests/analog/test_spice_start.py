@@ -125,3 +125,21 @@ def test_the_analogue_text_says_it_does_not_carry_the_ic(cli, tmp_path):
     assert done.returncode == 0, done.stderr
     assert "The netlist's .ic (p(b)=3 q(L1)=0.7) is not carried" in " ".join(
         done.stdout.split())
+
+
+def test_the_spice_help_says_the_deck_starts_from_the_ic_and_the_deck_does(cli, tmp_path):
+    """``spice --help`` said ".tran with initial conditions at rest" after the deck had
+    started carrying the .ic (sixteenth session): the help now says what the deck does,
+    and the deck written for a netlist with .ic lines has the IC= it names."""
+    done = cli("spice", "--help")
+    assert done.returncode == 0
+    text = " ".join(done.stdout.split())
+    assert "at rest, and a .control" not in text
+    assert ".tran from the netlist's .ic start (IC= on every inductor and capacitor; at rest " \
+        "without .ic lines)" in text
+    path = tmp_path / "k.net"
+    path.write_text(PARALLEL)
+    deck = cli("spice", str(path), "--analogy", "force-current", "--t-end", "0.1",
+               "--dt", "1e-3")
+    assert deck.returncode == 0, deck.stderr
+    assert any(" IC=" in line and not line.startswith("*") for line in deck.stdout.splitlines())

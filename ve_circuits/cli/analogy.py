@@ -243,8 +243,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "spice", help="write an ngspice deck of the analogue; --run cross-validates",
         description="Write a complete ngspice deck of the electrical analogue: sources from the "
-        "netlist's waveforms (constants as steps from rest), .tran with initial conditions "
-        "at rest, and a .control block writing the outputs' circuit quantities.  --run runs "
+        "netlist's waveforms (constants as steps from rest), .tran from the netlist's .ic start "
+        "(IC= on every inductor and capacitor; at rest without .ic lines), and a .control "
+        "block writing the outputs' circuit quantities.  --run runs "
         "'ngspice -b', reads the result back in mechanical terms and reports the largest "
         "deviation from ve_circuits' own simulation (exit 1 if beyond the tolerance).")
     p.add_argument("file")
