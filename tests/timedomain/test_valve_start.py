@@ -71,3 +71,20 @@ def test_the_command_line_gives_a_valve_network_its_ic(tmp_path, cli):
     assert [float(v) for v in done.stdout.splitlines()[1].split(",")] == [0.0, 5.0]
     bad = cli("simulate", str(path), "--t-end", "0.02", "--to", "p(b)", "--ic", "x(Q9)=1")
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_the_ic_help_names_the_hydraulic_starts_and_the_command_line_takes_them(tmp_path, cli):
+    """``simulate --help`` listed only the mechanical quantities of ``--ic``; a pressure
+    and a flow are taken too (sixteenth session): the help names them, and an inertance
+    L1 = 2 draining 0.7 m^3/s through R1 = 4 falls as 0.7 e^(-t R/L) from the one given."""
+    text = " ".join(cli("simulate", "--help").stdout.split())
+    assert "hydraulic: p(node)= a compliance's pressure [Pa], q(L1)= an inertance's flow " \
+        "[m^3/s]" in text
+    path = tmp_path / "l.net"
+    path.write_text(".domain hydraulic\nL1 a 0 2\nR1 a 0 4\n")
+    done = cli("simulate", str(path), "--t-end", "0.5", "--dt", "0.01", "--to", "q(L1)",
+               "--ic", "q(L1)=0.7")
+    assert done.returncode == 0, done.stderr
+    rows = np.array([[float(v) for v in line.split(",")]
+                     for line in done.stdout.splitlines()[1:]])
+    np.testing.assert_allclose(rows[:, 1], 0.7 * np.exp(-rows[:, 0] * 4 / 2), rtol=1e-8)

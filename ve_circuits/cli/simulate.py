@@ -338,8 +338,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--ic", action="append", metavar="QUANTITY=VALUE",
                    help="initial condition at t = 0- (overrides the netlist's .ic): x(node)= "
                    "displacement [m] (springs stretched to match), v(node)= velocity of a "
-                   "mass, f(K1)= spring force [N], x(K1)= spring stretch [m], or a state "
-                   "name (repeatable)")
+                   "mass, f(K1)= spring force [N], x(K1)= spring stretch [m]; hydraulic: "
+                   "p(node)= a compliance's pressure [Pa], q(L1)= an inertance's flow "
+                   "[m^3/s]; or a state name (repeatable)")
     p.add_argument("--periodic", action="store_true",
                    help="periodic steady state over one period (CSV inputs repeated, the "
                    "netlist's own CSV(...) sources too; no start-up transient)")
