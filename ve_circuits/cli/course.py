@@ -178,7 +178,8 @@ def cmd_phase(args: argparse.Namespace) -> int:
     rows = [(c.label, _g(x), _g(v)) for c in curves for x, v in zip(c.x, c.y, strict=True)]
     return _write(args, targets, "phase", curves,
                   f"curve,x({args.node}) [m],v({args.node}) [m/s]", rows,
-                  title=f"{netlist.title}: phase portrait of {args.node} from rest, "
+                  title=f"{netlist.title}: phase portrait of {args.node} "
+                  f"{'from its .ic start' if netlist.initial else 'from rest'}, "
                   f"{args.t_end:g} s", x_label=f"displacement x({args.node}) [m]",
                   y_label=f"velocity v({args.node}) [m/s]")
 
@@ -256,7 +257,8 @@ def register(sub) -> None:
     p.add_argument("folder", metavar="DIR", help="created if missing")
     p.add_argument("--force", action="store_true", help="replace files that exist")
     p.set_defaults(run=cmd_examples)
-    p = sub.add_parser("phase", help="phase portrait (x against v) of a mechanical node from rest")
+    p = sub.add_parser("phase", help="phase portrait (x against v) of a mechanical node from "
+                       "the netlist's .ic start (rest without one)")
     p.add_argument("file")
     p.add_argument("--node", required=True, help="the node, e.g. top")
     p.add_argument("--t-end", type=positive_number, required=True, metavar="T",

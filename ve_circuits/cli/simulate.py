@@ -255,8 +255,9 @@ def _not_linear(netlist: Netlist) -> bool:
 
 def _simulate_valves(args: argparse.Namespace, netlist: Netlist, inputs: dict[str, object],
                      values: dict[str, float]):
-    """The valve route: the piecewise-linear engine (timedomain/netswitches.py), from rest or to
-    the periodic steady state (``--periodic``, period ``--t-end``)."""
+    """The valve route: the piecewise-linear engine (timedomain/netswitches.py), from the
+    netlist's start (``.ic``, ``--ic``; rest without them) or to the periodic steady state
+    (``--periodic``, period ``--t-end``)."""
     from ve_circuits.cli.common import initial_numbers
     from ve_circuits.cli.nonlinear import simulate_nonlinear_cli
     from ve_circuits.cli.smooth import simulate_smooth_cli
@@ -276,8 +277,8 @@ def _simulate_valves(args: argparse.Namespace, netlist: Netlist, inputs: dict[st
                if given]
     if refused:
         raise AnalysisError(f"{' and '.join(refused)}: not available for a netlist with check "
-                            "valves (the piecewise-linear engine runs from rest over --t-end, "
-                            "or to its periodic steady state with --periodic)")
+                            "valves (the piecewise-linear engine runs over --t-end from the "
+                            "netlist's start, or to its periodic steady state with --periodic)")
     if args.t_end is None:
         raise AnalysisError("--t-end is needed (the simulated time in s; with --periodic, the "
                             "period)")

@@ -196,8 +196,9 @@ def _smooth_grid_note(netlist, *, t_end: float, dt: float,
 
 def phase_data(netlist, node: str, *, t_end: float, dt: float | None = None,
                values: Mapping[str, float] | None = None, label: str = "") -> Curve:
-    """The phase portrait of ``node`` from rest under the netlist's own sources:
-    displacement ``x`` [m] against velocity ``y`` [m/s] over ``t_end`` seconds.
+    """The phase portrait of ``node`` under the netlist's own sources, from its ``.ic``
+    start (rest without ``.ic`` lines, as ``simulate`` starts): displacement ``x`` [m]
+    against velocity ``y`` [m/s] over ``t_end`` seconds.
 
     The grid is held to the network's time scales
     (:mod:`ve_circuits.timedomain.timescales`): steps that skip every mode under constant
