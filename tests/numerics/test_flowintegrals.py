@@ -1,5 +1,6 @@
 """``quadratic_integrals`` against independent integrations: mpmath at 40 digits for stiff
-and ringing flows, scipy's adaptive quadrature of ``expm`` for random ones."""
+and ringing flows, composite Gauss-Legendre of scipy's ``expm`` for random ones (and
+scipy's adaptive quadrature of a closed form)."""
 
 from __future__ import annotations
 
@@ -76,9 +77,19 @@ def test_random_stable_flows_against_adaptive_quadrature(seed, tau):
     Q = rng.normal(size=(2, n, n))
     x0 = rng.normal(size=n)
     J, _, _ = quadratic_integrals(M, Q, tau)
+    # the reference: composite Gauss-Legendre of scipy's expm (16 panels of 20 nodes; each
+    # panel spans |lambda| h < 4 of the flow's fastest rate, so the rule is exact to
+    # rounding).  scipy's adaptive quad here warned of roundoff on some seeds, its own
+    # tolerance not reached: an oracle that says it is unsure is no oracle.
+    nodes, weights = np.polynomial.legendre.leggauss(20)
+    edges = np.linspace(0.0, tau, 17)
+    half = np.diff(edges) / 2
+    s = ((edges[:-1] + edges[1:]) / 2)[:, None] + half[:, None] * nodes[None, :]
+    w = (half[:, None] * weights[None, :]).ravel()
+    X = np.array([sla.expm(M * t) @ x0 for t in s.ravel()])
+    assert np.abs(np.linalg.eigvals(M)).max() * tau / 16 < 4
     for e in range(2):
-        ref = si.quad(lambda s, e=e: (x := sla.expm(M * s) @ x0) @ Q[e] @ x, 0, tau,
-                      epsabs=1e-15, epsrel=1e-12, limit=200)[0]
+        ref = float(w @ np.einsum("ki,ij,kj->k", X, Q[e], X))
         assert x0 @ J[e] @ x0 == pytest.approx(ref, rel=1e-9, abs=1e-12)
 
 
