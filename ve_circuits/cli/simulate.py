@@ -350,7 +350,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "from the start to reach the steady state (default 200, at most 100000; "
                    "a lightly damped network may need more: the refusal says how many)")
     p.add_argument("--repeat", action="store_true",
-                   help="repeat CSV inputs periodically over --t-end (transient from rest)")
+                   help="repeat CSV inputs periodically over --t-end (the transient from the "
+                   "netlist's start: rest, or its .ic and --ic)")
     p.add_argument("--csv", metavar="OUT.csv", help="write the outputs here (- for stdout)")
     p.add_argument("--plot", metavar="OUT.png", help="plot the outputs over time here")
     p.add_argument("--energy", action="store_true",
