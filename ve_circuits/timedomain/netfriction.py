@@ -364,8 +364,9 @@ def check_nonlinear(netlist: Netlist) -> SimpleNamespace:
     net = event_system(netlist, outputs=[])
     states = (*net.states, *(f"x({e.name})" for e in net.nonlinear))
     return SimpleNamespace(order=len(states), states=states, inputs=inputs, notes=[
-        f"{netlist.source}: note: friction/stops {names}: nonlinear, run by simulate with "
-        "exact stick/slip/contact events (ss, tf and analog refuse them; spice writes them "
+        f"{netlist.source}: note: friction/stops {names}: nonlinear, run by simulate, phase "
+        "and loop with exact stick/slip/contact events (ss, tf and analog refuse them; spice "
+        "writes them "
         "as B-sources, a friction with Fs = Fk smoothed, said in its deck)"])
 
 

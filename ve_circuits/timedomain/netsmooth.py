@@ -507,6 +507,7 @@ def check_smooth(netlist: Netlist):
                   else f"w({net.system.laws[j].name})" for j in net.system.stateful)
     states = (*net.states, *extra)
     return SimpleNamespace(order=len(states), states=states, inputs=inputs, notes=[
-        f"{netlist.source}: note: smooth nonlinear {names}: run by simulate on an implicit "
-        "integrator (Radau); ss and tf linearise them with --at; analog refuses them; spice "
+        f"{netlist.source}: note: smooth nonlinear {names}: run by simulate, phase and loop "
+        "on an implicit integrator (Radau); ss and tf linearise them with --at; analog "
+        "refuses them; spice "
         "writes them as ngspice B-sources"])
