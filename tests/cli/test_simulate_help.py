@@ -43,3 +43,16 @@ def test_repeat_runs_the_transient_from_the_ic_as_its_help_says(tmp_path, cli):
     wd = wn * np.sqrt(1 - zeta ** 2)
     exact = 0.1 * np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta * wn / wd * np.sin(wd * t))
     np.testing.assert_allclose(x, exact, atol=1e-9)
+
+
+def test_the_valve_routes_refusal_says_where_the_engine_starts(tmp_path, cli):
+    """The valve engine's refusal of ``--energy`` said it "runs from rest over --t-end";
+    it runs from the netlist's start (the .ic here puts 3 Pa on C1)."""
+    net = tmp_path / "v.net"
+    net.write_text(".domain hydraulic\nP1 a 0 0\nV1 a b Ron=1\nC1 b 0 0.5\nR1 b 0 4\n"
+                   ".ic p(b)=3\n")
+    done = cli("simulate", str(net), "--t-end", "1", "--to", "p(b)", "--energy")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    message = " ".join(done.stderr.split())
+    assert "runs from rest" not in message
+    assert "the piecewise-linear engine runs over --t-end from the netlist's start" in message
