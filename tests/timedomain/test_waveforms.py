@@ -341,3 +341,45 @@ def test_sffm_index_limit_is_the_documented_one():
     assert 2 * wf.Sffm(0.0, 1.0, 1.0, 53.0, 1.0).terms() + 1 <= wf.SFFM_MAX_TERMS
     with pytest.raises(ValueError, match="indices up to 53"):
         wf.Sffm(0.0, 1.0, 1.0, 54.0, 1.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.floats(-50, 50), min_size=1, max_size=8),
+       st.lists(st.floats(-1e3, 1e3), min_size=8, max_size=8),
+       st.booleans(), st.booleans(), st.lists(st.floats(-200, 200), min_size=1, max_size=6))
+def test_property_value_at_is_evaluate_bit_for_bit(steps, values, series, periodic, probes):
+    """``value_at`` (one time in plain floats, what the smooth engine's right-hand side
+    asks) is ``evaluate`` on that time, bit for bit: PWLs with repeated times (jumps),
+    series periodic or not, at random times, at the samples themselves, at and past the
+    ends and at the period's boundaries."""
+    times = np.cumsum(np.abs(steps))  # non-decreasing (PWL: repeats allowed)
+    if series:
+        times = np.unique(times)
+        if periodic and times.size < 2:
+            times = np.array([times[0], times[0] + 1.0])
+        w = wf.Series(tuple(times), tuple(values[:times.size]), periodic=periodic)
+    else:
+        w = wf.Pwl(tuple(times), tuple(values[:times.size]))
+    at = [*probes, *times.tolist(), float(times[0]) - 1.0, float(times[-1]) + 1.0]
+    if series and periodic:
+        T = float(times[-1] - times[0])
+        at += [float(times[0]) + k * T for k in (-2, 1, 2, 3)]
+    for t in at:
+        with np.errstate(over="ignore"):  # (a width of a few ulps: numpy says it overflowed)
+            want = float(w.evaluate(np.array([t]))[0])
+        got = wf.value_at(w, t)
+        assert got == want or (math.isnan(got) and math.isnan(want)), (t, got, want)
+        assert type(got) is float
+
+
+def test_value_at_of_the_other_kinds_and_of_infinite_times_is_evaluate():
+    for w in (wf.Step(2.0), wf.Sine(0.0, 1.0, 3.0), wf.Pulse(0.0, 1.0, 0.1, 0.01, 0.01, 0.2, 1.0),
+              wf.Exp(0.0, 1.0, 0.1, 0.2, 0.5, 0.3), wf.Sffm(0.0, 1.0, 5.0, 2.0, 0.5)):
+        for t in (0.0, 0.123, 0.7, 5.5):
+            assert wf.value_at(w, t) == float(w.evaluate(np.array([t]))[0])
+    pwl = wf.Pwl((0.0, 1.0), (2.0, 3.0))
+    assert wf.value_at(pwl, math.inf) == 3.0 and wf.value_at(pwl, -math.inf) == 2.0
+    with pytest.raises(ValueError, match="NaN"):
+        wf.value_at(pwl, math.nan)
+    with pytest.raises(TypeError, match="waveform must be"):
+        wf.value_at(object(), 0.0)

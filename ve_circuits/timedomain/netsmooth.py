@@ -449,7 +449,7 @@ def input_function(numeric: Netlist, names: Sequence[str], inputs: Mapping[str, 
                                 "asks for it at the times its steps choose), not samples")
 
     def u(time: float) -> np.ndarray:
-        return np.array([float(w.evaluate(np.array([time]))[0]) for _, w in waves])
+        return np.array([wf.value_at(w, time) for _, w in waves])
 
     return u
 

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -58,6 +59,7 @@ __all__ = [
     "sample",
     "sided_values",
     "time_grid",
+    "value_at",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -807,6 +809,41 @@ def _check(waveform: object) -> None:
             "waveform must be Step, Sine, Pulse, Pwl, Series, Exp or Sffm, got "
             f"{type(waveform).__name__}"
         )
+
+
+def value_at(waveform: Waveform, t: float) -> float:
+    """``waveform`` at one finite time ``t``: the same number as ``sample(waveform, [t])[0]``,
+    bit for bit, without the arrays (a PWL's or a series' interpolation in plain floats,
+    :func:`_interp`'s steps one by one; every other kind, and a time that is not finite,
+    through ``evaluate``).  An implicit integrator asks for its inputs one time at a
+    time, tens of thousands of times a run: ``evaluate`` on one time is ~15 numpy calls.
+
+    Examples
+    --------
+    >>> w = Series((0.0, 1.0, 2.0), (0.0, 1.0, 0.0), periodic=True)
+    >>> value_at(w, 2.5), float(sample(w, [2.5])[0])
+    (0.5, 0.5)
+    """
+    _check(waveform)
+    if not isinstance(waveform, (Pwl, Series)) or not math.isfinite(t):
+        return float(waveform.evaluate(np.array([float(t)]))[0])
+    tp, vp, t = waveform.times, waveform.values, float(t)
+    if isinstance(waveform, Series) and waveform.periodic:
+        t = tp[0] + (t - tp[0]) % waveform.period  # np.mod's floored remainder
+        if t >= tp[-1]:  # (rounded up to exactly T: the next period's start)
+            t = tp[0]
+    n = len(tp)
+    if n == 1:
+        return vp[0]
+    idx = bisect_right(tp, t)  # searchsorted(side="right")
+    if idx == 0:
+        return vp[0]
+    if idx >= n:
+        return vp[-1]
+    t0, t1 = tp[idx - 1], tp[idx]
+    width = t1 - t0
+    frac = min(max((t - t0) / width, 0.0), 1.0) if width > 0 else 1.0
+    return vp[idx - 1] + (vp[idx] - vp[idx - 1]) * frac
 
 
 def sample(waveform: Waveform, t: ArrayLike) -> FloatArray:
