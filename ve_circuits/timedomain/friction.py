@@ -1506,7 +1506,7 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
         raise AnalysisError("a periodic steady state needs u[-1] == u[0]")
     run = _Run(system, time_tol=time_tol, max_events=max_events, zeno_count=1000,
                zeno_span=1e-9 * float(t[-1] - t[0]))
-    from ve_circuits.timedomain.periodicity import check_max_periods
+    from ve_circuits.timedomain.periodicity import check_max_periods, period_change
 
     max_periods = check_max_periods(max_periods)
     phases, change, changes = phases0, np.inf, []
@@ -1521,9 +1521,7 @@ def periodic_events(system: EventSystem, t: np.ndarray, u: np.ndarray, *, z0: np
         if not np.all(np.isfinite(Z[-1])):  # no period can repeat it: say so, do not go on
             raise AnalysisError(f"no periodic steady state: the state left floating point's "
                                 f"range (inf or nan) in period {period}")
-        scale = np.ptp(Z, axis=0)
-        floor = np.abs(Z).max(axis=0) * 1e-12 + 1e-300
-        change = float(np.max(np.abs(Z[-1] - Z[0]) / np.maximum(scale, floor)))
+        change = period_change(Z)
         changes.append(change)
         z, phases = Z[-1].copy(), tuple(int(p) for p in PH[-1])
         if on_period is not None:

@@ -601,15 +601,14 @@ def periodic_switches(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     numeric, vs, waves, grid, u, jump_idx, jump_left = _prepare(netlist, outputs, period, dt,
                                                                 inputs, values, periodic=True)
     _check_periodic(numeric, waves, grid, period)
-    from ve_circuits.timedomain.periodicity import check_max_periods
+    from ve_circuits.timedomain.periodicity import check_max_periods, period_change
 
     max_periods = check_max_periods(max_periods)
     x, on, changes = vs.start(initial), None, []
     for _ in range(max_periods):
         X, Y, ON, events, y_left = _run(vs.system, grid, u, jump_idx, jump_left, time_tol,
                                         x0=x, on0=on)
-        scale = np.maximum(np.ptp(X, axis=0), np.abs(X).max(axis=0) * 1e-12) + 1e-300
-        change = float(np.max(np.abs(X[-1] - X[0]) / scale, initial=0.0))
+        change = period_change(X)
         x, on = X[-1].copy(), tuple(bool(b) for b in ON[-1])
         changes.append(change)
         if change < tol:

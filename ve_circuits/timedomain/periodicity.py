@@ -17,7 +17,8 @@ import numpy as np
 
 from ve_circuits.errors import AnalysisError
 
-__all__ = ["MAX_PERIODS_LIMIT", "check_max_periods", "no_steady_state"]
+__all__ = ["MAX_PERIODS_LIMIT", "check_max_periods", "no_steady_state", "period_change",
+           "state_scale"]
 
 #: The most periods a caller may ask for (``--max-periods``): each is a run of the period,
 #: and the event budget counts every period's events besides.
@@ -28,6 +29,28 @@ MAX_PERIODS_LIMIT = 100_000
 #: periods the ratio of two changes swings 0.6-1.6 about the decay; a fit of the log over
 #: tens of periods finds the decay itself).
 _WINDOW = 50
+
+
+def state_scale(X: np.ndarray) -> np.ndarray:
+    """Each state's range over a period, ``X`` its samples (a row a time): ``ptp``, at
+    least 1e-12 of the state's largest size (a state that stays put is measured against
+    itself), plus 1e-300 (one that stays at zero).
+
+    >>> state_scale(np.array([[0.0, 5.0, 0.0], [2.0, 5.0, 0.0]])).tolist()
+    [2.0, 5e-12, 1e-300]
+    """
+    return np.maximum(np.ptp(X, axis=0), 1e-12 * np.abs(X).max(axis=0)) + 1e-300
+
+
+def period_change(X: np.ndarray) -> float:
+    """How far a period's end is from its start, ``X`` its samples: the largest change of
+    a state as a fraction of its range (:func:`state_scale`); 0 for no states.  What every
+    engine that runs the period again compares with its ``tol``.
+
+    >>> period_change(np.array([[0.0, 1.0], [4.0, 1.0], [1.0, 1.0]]))
+    0.25
+    """
+    return float(np.max(np.abs(X[-1] - X[0]) / state_scale(X), initial=0.0))
 
 
 def no_steady_state(changes: Sequence[float], tol: float, *, what: str = "",

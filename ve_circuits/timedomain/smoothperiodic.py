@@ -21,6 +21,7 @@ import numpy as np
 
 from ve_circuits.errors import AnalysisError
 from ve_circuits.netlist.parser import Netlist
+from ve_circuits.timedomain.periodicity import state_scale
 
 __all__ = ["MAX_SHOOTING_STATES", "periodic_smooth"]
 
@@ -83,7 +84,7 @@ def periodic_smooth(netlist: Netlist, *, outputs: Sequence[str] | None = None,
     if n > MAX_SHOOTING_STATES:
         raise AnalysisError(f"--periodic of smooth kinds: {n} states (at most "
                             f"{MAX_SHOOTING_STATES}: each Newton step is a run per state)")
-    scale = np.maximum(np.ptp(first.z, axis=0), 1e-12 * np.abs(first.z).max(axis=0)) + 1e-300
+    scale = state_scale(first.z)
     period_map = _one_period(numeric, first.t, waves)
     free, expand = _over_free_states(numeric, first.z[-1], waves, period, step)
     scale = scale[free]

@@ -471,17 +471,15 @@ def periodic_switched(system: SwitchedSystem, t: np.ndarray, u: np.ndarray, *,
     x = np.asarray(x0, dtype=float)
     _check(system, t, u, x)
     stepper = _Stepper(system, time_tol)
-    from ve_circuits.timedomain.periodicity import check_max_periods
+    from ve_circuits.timedomain.periodicity import check_max_periods, period_change
 
     max_periods = check_max_periods(max_periods)
     on, changes = None, []
     for period in range(1, max_periods + 1):
         r = _run(stepper, t, u, x, on, 64)
-        scale = np.ptp(r.x, axis=0) + 1e-300
-        change = np.max(np.abs(r.x[-1] - r.x[0]) / np.maximum(scale, np.abs(r.x).max(axis=0)
-                                                               * 1e-12))
+        change = period_change(r.x)
         x, on = r.x[-1], tuple(bool(b) for b in r.on[-1])
-        changes.append(float(change))
+        changes.append(change)
         if change < tol:
             return r, period
     from ve_circuits.timedomain.periodicity import no_steady_state
